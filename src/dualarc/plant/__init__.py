@@ -1,0 +1,5 @@
+"""Truth models of the plant: aircraft, atmosphere, turbulence, simulation.
+
+Submodules are imported where used (``from dualarc.plant.turbulence import ...``), so
+``import dualarc.plant`` stays light.
+"""

@@ -1,0 +1,215 @@
+"""The thesis's manoeuvres as named, documented configurations (Sections 3.1, 4.1, 4.2).
+
+The control histories of the thesis survive only as lost figures; the text fixes the envelope
+(findings.md section 5): 10 s from trim at 300 kt and 20,000 ft, peak pitch rate about
+20 deg/s (largest pitch change per 0.01 s step 0.1985 deg), peak roll rate about 22 deg/s
+(0.2206 deg per step), loads up to about 3.5 g, turbulence peaks of 50-60 ft/s.  The
+scenarios below reach that envelope with simple inner loops (:class:`ControlLaw`) driven by
+smooth command pulses, so the peaks are repeatable across turbulence seeds.  Both the commands
+and the resulting surface deflections are recorded in the trajectory.
+
+=============  =========================================================================
+name           manoeuvre
+=============  =========================================================================
+``phase1``     longitudinal: pitch-rate pull (21.6 deg/s command, 1.0-2.8 s) then a
+               push (-10 deg/s, 4.5-6.3 s) on the elevator.
+``phase2``     transverse: roll-rate pulse right (22 deg/s, 1.0-2.8 s) and back left
+               (5.0-6.8 s) on the ailerons, the rudder suppressing sideslip.
+``phase3``     combined: the Phase I pitch commands (21 deg/s pull) together with the
+               roll-rate pulses of Phase II (right at 1.0-2.8 s, left at 5.5-7.3 s).
+=============  =========================================================================
+
+Every scenario flies with the same stability augmentation on all axes: the pitch-rate loop
+on the elevator, the roll-rate loop on the ailerons, sideslip suppression and a yaw damper on
+the rudder, and airspeed hold on thrust.  The manoeuvre is commanded only on the axes the
+thesis names (Phase I elevator, Phase II aileron and rudder, Phase III both); on the other axes
+the loops hold zero rate, which keeps the lightly damped short period (damping ratio 0.13 for
+the published set) from ringing at 40 deg/s in severe turbulence.
+
+Turbulence (``turbulence=True`` or a :class:`TurbulenceConfig`): MIL-F-8785C von Karman forms
+of thesis Table 3.2, severe (probability of exceedance 1e-5), scale length 2500 ft.
+
+Users define their own with :class:`Scenario` (any inputs as time functions, any duration).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from ..trajectory import Trajectory
+from ..units import DEG, FT
+from ..validation import choice, generator, positive
+from .aircraft import THESIS_AIRCRAFT, AircraftParameters
+from .simulate import ControlLaw, FlightCondition, Inputs, TrimResult, simulate, trim
+
+__all__ = ["SCENARIOS", "Scenario", "get_scenario", "pulse", "run_scenario"]
+
+#: Default turbulence scale length of the thesis (Table 3.3), m.
+THESIS_SCALE_LENGTH = 2500.0 * FT
+
+
+def pulse(t: np.ndarray, start: float, end: float, ramp: float = 0.3) -> np.ndarray:
+    """Smooth unit pulse: raised-cosine ramps of ``ramp`` s up at ``start`` and down to 0 at
+    ``end`` (flat top in between)."""
+    t = np.asarray(t, dtype=float)
+    up = np.clip((t - start) / ramp, 0.0, 1.0)
+    down = np.clip((end - t) / ramp, 0.0, 1.0)
+    return 0.5 - 0.5 * np.cos(np.pi * np.minimum(up, down))
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A manoeuvre: inputs as time functions, control law, duration and flight condition."""
+
+    name: str
+    description: str
+    inputs: Inputs
+    duration: float = 10.0
+    dt: float = 0.01
+    law: ControlLaw = field(default_factory=ControlLaw)
+    condition: FlightCondition = field(default_factory=FlightCondition)
+
+    def __post_init__(self) -> None:
+        positive("duration", self.duration, unit="s")
+        positive("dt", self.dt, unit="s")
+
+    def with_options(self, **changes: Any) -> Scenario:
+        """A copy with fields replaced (e.g. ``duration=50.0``)."""
+        return replace(self, **changes)
+
+
+def _phase1_q(t):
+    return 21.6 * DEG * pulse(t, 1.0, 2.8) - 10.0 * DEG * pulse(t, 4.5, 6.3)
+
+
+def _phase2_p(t):
+    return 22.0 * DEG * pulse(t, 1.0, 2.8) - 22.0 * DEG * pulse(t, 5.0, 6.8)
+
+
+def _phase3_q(t):
+    return 21.0 * DEG * pulse(t, 1.0, 2.8) - 10.0 * DEG * pulse(t, 4.5, 6.3)
+
+
+def _phase3_p(t):
+    return 22.0 * DEG * pulse(t, 1.0, 2.8) - 22.0 * DEG * pulse(t, 5.5, 7.3)
+
+
+_GAINS = ControlLaw(k_q=3.0, k_qi=6.0, k_p=1.0, k_pi=2.0)
+_ALL_LOOPS = ("pitch", "roll", "yaw", "speed")
+
+SCENARIOS: dict[str, Scenario] = {
+    "phase1": Scenario(
+        "phase1",
+        "Phase I, longitudinal manoeuvre: elevator pull-up and push-over (pitch-rate loop)",
+        Inputs(pitch_rate=_phase1_q, loops=_ALL_LOOPS),
+        law=_GAINS,
+    ),
+    "phase2": Scenario(
+        "phase2",
+        "Phase II, transverse manoeuvre: aileron roll right and back, rudder sideslip "
+        "suppression and yaw damping",
+        Inputs(roll_rate=_phase2_p, loops=_ALL_LOOPS),
+        law=_GAINS,
+    ),
+    "phase3": Scenario(
+        "phase3",
+        "Phase III, combined longitudinal/transverse manoeuvre: pull-up with roll right, "
+        "push-over with roll back",
+        Inputs(pitch_rate=_phase3_q, roll_rate=_phase3_p, loops=_ALL_LOOPS),
+        law=_GAINS,
+    ),
+}
+
+
+def get_scenario(name: str | Scenario) -> Scenario:
+    """Look up a named scenario (``phase1``, ``phase2``, ``phase3``) or pass one through."""
+    if isinstance(name, Scenario):
+        return name
+    return SCENARIOS[choice("scenario", name, tuple(SCENARIOS))]
+
+
+def _turbulence_config(turbulence: Any):
+    from .turbulence import TurbulenceConfig
+
+    if turbulence is None or turbulence is False:
+        return None
+    if turbulence is True:
+        return TurbulenceConfig(model="von_karman", level="severe",
+                                scale_length=THESIS_SCALE_LENGTH)
+    if isinstance(turbulence, str):
+        return TurbulenceConfig(model="von_karman", level=turbulence,
+                                scale_length=THESIS_SCALE_LENGTH)
+    if isinstance(turbulence, TurbulenceConfig):
+        return turbulence
+    raise TypeError(
+        "argument 'turbulence' must be None/False, True, a level name ('light', 'moderate', "
+        f"'severe') or a TurbulenceConfig; got {turbulence!r}"
+    )
+
+
+def run_scenario(
+    scenario: str | Scenario = "phase3",
+    *,
+    turbulence: Any = None,
+    rng: np.random.Generator | None = None,
+    batch: int | None = None,
+    aircraft: AircraftParameters = THESIS_AIRCRAFT,
+    trim_result: TrimResult | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> Trajectory:
+    """Fly a scenario (name or :class:`Scenario`) and return its truth record.
+
+    ``turbulence``: ``None``/``False`` (calm), ``True`` (thesis: severe von Karman, 2500 ft),
+    a level name, or a :class:`~dualarc.plant.turbulence.TurbulenceConfig`.  With turbulence a
+    ``numpy.random.Generator`` is required; each run of the batch gets its own gust record.
+    """
+    sc = get_scenario(scenario)
+    cfg = _turbulence_config(turbulence)
+    gusts = None
+    meta: dict[str, Any] = {"scenario": sc.name, "description": sc.description}
+    if cfg is not None:
+        from .turbulence import generate_gusts
+
+        if rng is None:
+            raise ValueError(
+                "argument 'rng' must be a numpy.random.Generator when turbulence is on "
+                "(e.g. numpy.random.default_rng(seed))"
+            )
+        generator("rng", rng)
+        gusts = generate_gusts(
+            cfg,
+            airspeed=sc.condition.airspeed,
+            altitude=sc.condition.altitude,
+            wingspan=aircraft.wingspan,
+            duration=sc.duration,
+            dt=sc.dt,
+            rng=rng,
+            batch=batch,
+        )
+        meta["turbulence"] = {
+            "model": cfg.model,
+            "level": cfg.level,
+            "sigma_m_s": list(gusts.sigma),
+            "scale_length_m": list(gusts.scale_length),
+        }
+    else:
+        meta["turbulence"] = None
+    if progress is not None:
+        progress(f"flying {sc.name} for {sc.duration:g} s")
+    tr = trim_result or trim(aircraft, sc.condition)
+    return simulate(
+        sc.duration,
+        dt=sc.dt,
+        inputs=sc.inputs,
+        aircraft=aircraft,
+        condition=sc.condition,
+        initial=tr,
+        gusts=gusts,
+        law=sc.law,
+        batch=batch if gusts is None else None,
+        metadata=meta,
+    )
