@@ -260,7 +260,9 @@ def quat_to_rotvec(q) -> np.ndarray:
     angle = 2.0 * np.arctan2(s, w)
     small = s < _SMALL_ANGLE
     safe = np.where(small, 1.0, s)
-    k = np.where(small, 2.0 / w * (1.0 - s * s / (3.0 * w * w)), angle / safe)
+    # Both branches are evaluated; keep the unused series branch off w = 0 (half turns).
+    w_safe = np.where(small, w, 1.0)
+    k = np.where(small, 2.0 / w_safe * (1.0 - s * s / (3.0 * w_safe * w_safe)), angle / safe)
     return k * v
 
 

@@ -1,0 +1,175 @@
+"""Complementary filter with dynamic triggering (thesis Section 4.5, Eq 4.41).
+
+For each of pitch and roll::
+
+    x_hat = tau^2 s / (tau s + 1)^2 * x_dot_Euler + (2 tau s + 1) / (tau s + 1)^2 * x_man
+
+with ``x_dot_Euler`` the Euler-angle rate from the rate gyro (Eq 2.22) and ``x_man`` the array's
+attitude estimate.  The realisation used (exactly Eq 4.41)::
+
+    x1_dot = x_dot_Euler + b + (2/tau)(x_man - x1),   b_dot = (x_man - x1) / tau^2,
+
+whose output ``x1`` is the estimate; ``b`` absorbs a constant rate bias.
+
+Dynamic triggering ("re-initialisation"): when two neighbouring sensors of an arc agree within
+the threshold (0.0003 g longitudinal, 0.0005 g transverse) after the imposed loads are removed
+(the pure-rotation readings of Eqs 4.12 and 4.22), gravity bisects the pair and the attitude is
+known: ``theta = atan(-cos(phi) tan(theta_m))`` (``theta_m`` the mean angle of the pair, so
+``theta = -theta_m`` wings level) for the longitudinal arc and ``phi = 90 deg - phi_m`` for the
+transverse arc.  The filter's angle state is then reset to that value.  The trigger events are
+part of the output.
+
+The thesis does not publish the time constant ``tau``; it is a parameter here (default 1 s).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..validation import as_array, positive
+
+__all__ = ["ComplementaryResult", "complementary_filter", "trigger_angles"]
+
+
+@dataclass(frozen=True)
+class ComplementaryResult:
+    """Pitch and roll (rad, (B, N)), with the trigger events.
+
+    ``trigger_lon``/``trigger_lat`` (B, N) are the index of the lower sensor of the triggering
+    pair (-1 where no trigger fired); ``trigger_pitch``/``trigger_roll`` (B, N) the attitude the
+    trigger implied (NaN where none).
+    """
+
+    time: np.ndarray
+    pitch: np.ndarray
+    roll: np.ndarray
+    trigger_lon: np.ndarray
+    trigger_lat: np.ndarray
+    trigger_pitch: np.ndarray
+    trigger_roll: np.ndarray
+    tau: float
+    label: str
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_triggers(self) -> tuple[int, int]:
+        """Number of longitudinal and transverse trigger events (all runs)."""
+        return int(np.sum(self.trigger_lon >= 0)), int(np.sum(self.trigger_lat >= 0))
+
+
+def trigger_angles(theta_i, phi_i, roll_estimate=0.0):
+    """Attitudes at which gravity bisects each neighbouring pair of sensors.
+
+    Returns ``(pitch (..., n_lon - 1), roll (n_lat - 1,))`` in rad.  Pitch depends on the roll
+    (``atan(-cos(phi) tan(theta_m))``); ``roll_estimate`` broadcasts against the leading axes.
+    """
+    th = np.asarray(theta_i, dtype=float)
+    ph = np.asarray(phi_i, dtype=float)
+    th_m = 0.5 * (th[:-1] + th[1:])
+    ph_m = 0.5 * (ph[:-1] + ph[1:])
+    cphi = np.cos(np.asarray(roll_estimate, dtype=float))[..., None]
+    pitch = np.arctan(-cphi * np.tan(th_m))
+    roll = 0.5 * np.pi - ph_m
+    return pitch, roll
+
+
+def complementary_filter(
+    time,
+    gyro,
+    pitch_man,
+    roll_man,
+    pr_lon,
+    pr_lat,
+    theta_i,
+    phi_i,
+    *,
+    tau: float = 1.0,
+    threshold_lon: float = 0.0003,
+    threshold_lat: float = 0.0005,
+    initial=None,
+    reinitialise: bool = True,
+    label: str = "complementary filter",
+) -> ComplementaryResult:
+    """Run Eq 4.41 with dynamic triggering over a record.
+
+    ``gyro`` (B, N, 3) rad/s; ``pitch_man``/``roll_man`` (B, N) rad, the array attitude;
+    ``pr_lon`` (B, N, n_lon) and ``pr_lat`` (B, N, n_lat) the pure-rotation readings (g);
+    ``theta_i``, ``phi_i`` the arc angles (rad); thresholds in g.  ``initial`` = (pitch, roll)
+    rad (default: the first array attitude).  Integration: explicit Euler at the sample
+    interval, as a digital filter would run.
+    """
+    t = as_array("time", time, ndim=1)
+    w = as_array("gyro", gyro, trailing=(3,), ndim=3)
+    b, n = w.shape[:2]
+    if t.size != n:
+        raise ValueError(f"argument 'time' has {t.size} samples but 'gyro' has {n}")
+    th_m = as_array("pitch_man", pitch_man, ndim=2)
+    ph_m = as_array("roll_man", roll_man, ndim=2)
+    lon = as_array("pr_lon", pr_lon, ndim=3)
+    lat = as_array("pr_lat", pr_lat, ndim=3)
+    for name, arr in (("pitch_man", th_m), ("roll_man", ph_m)):
+        if arr.shape != (b, n):
+            raise ValueError(f"argument '{name}' must have shape {(b, n)}; got {arr.shape}")
+    tau = positive("tau", tau, unit="s")
+    positive("threshold_lon", threshold_lon, unit="g")
+    positive("threshold_lat", threshold_lat, unit="g")
+    th_i = np.asarray(theta_i, dtype=float)
+    ph_i = np.asarray(phi_i, dtype=float)
+
+    pitch = np.empty((b, n))
+    roll = np.empty((b, n))
+    trig_lon = np.full((b, n), -1, dtype=np.int64)
+    trig_lat = np.full((b, n), -1, dtype=np.int64)
+    trig_th = np.full((b, n), np.nan)
+    trig_ph = np.full((b, n), np.nan)
+    if initial is None:
+        x_th, x_ph = th_m[:, 0].copy(), ph_m[:, 0].copy()
+    else:
+        init = as_array("initial", initial, trailing=(2,))
+        x_th = np.broadcast_to(init[..., 0], (b,)).astype(float).copy()
+        x_ph = np.broadcast_to(init[..., 1], (b,)).astype(float).copy()
+    b_th = np.zeros(b)
+    b_ph = np.zeros(b)
+    k1, k2 = 2.0 / tau, 1.0 / tau**2
+    rows = np.arange(b)
+    _, roll_pairs = trigger_angles(th_i, ph_i)
+    for k in range(n):
+        if reinitialise:
+            d_lon = np.abs(np.diff(lon[:, k, :], axis=-1))
+            i_lon = np.argmin(d_lon, axis=-1)
+            fire = d_lon[rows, i_lon] < threshold_lon
+            if np.any(fire):
+                pitch_pairs, _ = trigger_angles(th_i, ph_i, x_ph)
+                val = pitch_pairs[rows, i_lon]
+                x_th = np.where(fire, val, x_th)
+                trig_lon[fire, k] = i_lon[fire]
+                trig_th[fire, k] = val[fire]
+            d_lat = np.abs(np.diff(lat[:, k, :], axis=-1))
+            i_lat = np.argmin(d_lat, axis=-1)
+            fire = d_lat[rows, i_lat] < threshold_lat
+            if np.any(fire):
+                val = roll_pairs[i_lat]
+                x_ph = np.where(fire, val, x_ph)
+                trig_lat[fire, k] = i_lat[fire]
+                trig_ph[fire, k] = val[fire]
+        pitch[:, k] = x_th
+        roll[:, k] = x_ph
+        if k == n - 1:
+            break
+        dt = t[k + 1] - t[k]
+        p, q, r = w[:, k, 0], w[:, k, 1], w[:, k, 2]
+        sp, cp = np.sin(x_ph), np.cos(x_ph)
+        phi_dot = p + (q * sp + r * cp) * np.tan(x_th)
+        theta_dot = q * cp - r * sp
+        e_th = th_m[:, k] - x_th
+        e_ph = ph_m[:, k] - x_ph
+        x_th = x_th + dt * (theta_dot + b_th + k1 * e_th)
+        x_ph = x_ph + dt * (phi_dot + b_ph + k1 * e_ph)
+        b_th = b_th + dt * k2 * e_th
+        b_ph = b_ph + dt * k2 * e_ph
+    return ComplementaryResult(t, pitch, roll, trig_lon, trig_lat, trig_th, trig_ph, tau, label,
+                               {"threshold_lon_g": threshold_lon, "threshold_lat_g": threshold_lat,
+                                "reinitialise": reinitialise})

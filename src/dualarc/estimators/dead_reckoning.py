@@ -1,0 +1,119 @@
+"""Inertial velocity and position from attitude and the centre accelerometers (Section 4.6).
+
+Body-axis velocity from the consistent form of Eqs 4.42-4.44 (3.54-3.56)::
+
+    u_dot = f_x - g sin th          + r v - q w
+    v_dot = f_y + g sin ph cos th   + p w - r u
+    w_dot = f_z + g cos ph cos th   + q u - p v
+
+with ``f`` the centre-accelerometer specific force (m/s^2, body axes).  As printed, Eqs 4.42-4.44
+divide the accelerometer term by the mass, Eq 4.43 has the opposite sign on ``A_y,cg`` and
+drops ``cos th`` (thesis-deviations.md).  The NED velocity follows from Eq 3.57 (the Eq 2.18
+body-to-NED matrix) and is integrated once for position.
+
+Yaw is not estimated by the thesis's filters: :func:`dead_reckon` takes it as an input, or
+integrates the gyro's Euler-rate (Eq 2.22) from an initial heading.
+
+Integration: Heun's method (trapezoidal) on the samples, with the inputs linear between
+samples; second order in the sample interval.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..attitude import euler_to_dcm
+from ..units import G0
+from ..validation import as_array
+
+__all__ = ["DeadReckoning", "dead_reckon"]
+
+
+@dataclass(frozen=True)
+class DeadReckoning:
+    """Dead-reckoned velocity (body and NED, m/s) and NED position (m), shapes (B, N, 3)."""
+
+    time: np.ndarray
+    velocity_body: np.ndarray
+    velocity_ned: np.ndarray
+    position_ned: np.ndarray
+    yaw: np.ndarray
+    label: str
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+
+def _body_accel(vb, f, w, roll, pitch, g):
+    u, v, wz = vb[..., 0], vb[..., 1], vb[..., 2]
+    p, q, r = w[..., 0], w[..., 1], w[..., 2]
+    sth, cth = np.sin(pitch), np.cos(pitch)
+    sph, cph = np.sin(roll), np.cos(roll)
+    return np.stack(
+        [
+            f[..., 0] - g * sth + r * v - q * wz,
+            f[..., 1] + g * sph * cth + p * wz - r * u,
+            f[..., 2] + g * cph * cth + q * u - p * v,
+        ],
+        axis=-1,
+    )
+
+
+def dead_reckon(
+    time,
+    specific_force,
+    omega,
+    roll,
+    pitch,
+    *,
+    velocity0,
+    position0=None,
+    yaw=None,
+    yaw0=0.0,
+    g: float = G0,
+    label: str = "dead reckoning",
+) -> DeadReckoning:
+    """Integrate Eqs 4.42-4.44 and 3.57.
+
+    ``specific_force`` and ``omega`` (B, N, 3) in SI; ``roll``, ``pitch`` (B, N) rad from an
+    estimator; ``velocity0`` (B, 3) or (3,) initial body velocity (m/s); ``position0`` initial
+    NED position (default zero); ``yaw`` (B, N) rad, or None to integrate the Euler yaw rate of
+    the given ``omega`` from ``yaw0``.
+    """
+    t = as_array("time", time, ndim=1)
+    f = as_array("specific_force", specific_force, trailing=(3,), ndim=3)
+    w = as_array("omega", omega, trailing=(3,), ndim=3)
+    b, n = f.shape[:2]
+    if w.shape != f.shape or t.size != n:
+        raise ValueError(
+            f"arguments 'specific_force' {f.shape}, 'omega' {w.shape} and 'time' ({t.size},) "
+            "must agree"
+        )
+    ph = np.broadcast_to(as_array("roll", roll, ndim=2), (b, n))
+    th = np.broadcast_to(as_array("pitch", pitch, ndim=2), (b, n))
+    v0 = np.broadcast_to(as_array("velocity0", velocity0, trailing=(3,)), (b, 3))
+    p0 = np.zeros((b, 3)) if position0 is None else np.broadcast_to(
+        as_array("position0", position0, trailing=(3,)), (b, 3))
+    dt = np.diff(t)
+    if yaw is None:
+        psi = np.empty((b, n))
+        psi[:, 0] = yaw0
+        psi_dot = (w[..., 1] * np.sin(ph) + w[..., 2] * np.cos(ph)) / np.cos(th)
+        psi[:, 1:] = yaw0 + np.cumsum(0.5 * (psi_dot[:, 1:] + psi_dot[:, :-1]) * dt, axis=1)
+    else:
+        psi = np.broadcast_to(as_array("yaw", yaw, ndim=2), (b, n))
+    vb = np.empty((b, n, 3))
+    vb[:, 0] = v0
+    for k in range(n - 1):
+        a0 = _body_accel(vb[:, k], f[:, k], w[:, k], ph[:, k], th[:, k], g)
+        pred = vb[:, k] + dt[k] * a0
+        a1 = _body_accel(pred, f[:, k + 1], w[:, k + 1], ph[:, k + 1], th[:, k + 1], g)
+        vb[:, k + 1] = vb[:, k] + 0.5 * dt[k] * (a0 + a1)
+    rot = euler_to_dcm(ph, th, psi)
+    vn = np.einsum("bnij,bnj->bni", rot, vb)
+    pos = np.empty((b, n, 3))
+    pos[:, 0] = p0
+    pos[:, 1:] = p0[:, None, :] + np.cumsum(0.5 * (vn[:, 1:] + vn[:, :-1]) * dt[None, :, None],
+                                            axis=1)
+    return DeadReckoning(t, vb, vn, pos, psi, label, {"integrator": "Heun (trapezoidal)"})

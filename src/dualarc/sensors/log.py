@@ -1,0 +1,802 @@
+"""The sensor log (what the instruments deliver) and :func:`measure` (truth -> sensor log).
+
+A :class:`SensorLog` holds ``B`` runs of ``N`` samples on one time grid, batch first, SI units,
+body axes x forward / y right / z down, NED for navigation quantities, scalar-first quaternions
+rotating body vectors into NED (``docs/conventions.md``).  It is the one input format of the
+estimators, whether the data are simulated (:func:`measure`) or recorded
+(:meth:`SensorLog.from_csv`, columns in ``docs/sensor-log.md``).
+
+=========================  ============  ===================================================
+field                      shape         meaning
+=========================  ============  ===================================================
+``time``                   (N,)          s, strictly increasing
+``gyro``                   (B, N, 3)     rad/s, body rates measured by the gyro triad
+``accel``                  (B, N, 3)     m/s^2, specific force of the centre triad, body axes
+                                         (level flight: ``(0, 0, -9.81)``)
+``array``                  (B, N, M)     m/s^2, single-axis array readings (needs
+                                         ``geometry``)
+``geometry``               -             :class:`~dualarc.sensors.array.AccelerometerArray`
+``airspeed``               (B, N)        m/s, true airspeed
+``alpha``, ``beta``        (B, N)        rad, angle of attack and sideslip
+``gnss_velocity``          (B, N, 3)     m/s, NED velocity; all-NaN rows where there is no fix
+``reference_quaternion``   (B, N, 4)     body->NED reference attitude (``metadata
+                                         ['reference']`` says what it is); NaN rows allowed
+``saturated``              (B, N, M)     bool, array samples clipped at full scale
+``truth``                  dict          simulation only, batch-first arrays for scoring
+``metadata``               dict          units, source, spec, seeds, sample rate, ...
+=========================  ============  ===================================================
+
+Missing samples: NaN is accepted in ``gnss_velocity`` and ``reference_quaternion`` (whole rows),
+and in ``gyro``, ``accel``, ``array`` and the air data only when ``metadata['allow_missing']``
+is true.  Infinite values are always rejected.  Unit checks catch the two common mistakes
+(accelerometers in g, gyros in deg/s); ``metadata['unit_check'] = False`` switches them off.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..trajectory import Trajectory
+from ..units import DEG, G0
+from ..validation import _describe, choice, generator, positive
+from .array import AccelerometerArray, thesis_array
+from .errors import SensorSpec, get_preset, simulate_accelerometers, simulate_gyro
+
+__all__ = ["CSV_COLUMNS", "UNITS", "SensorLog", "measure"]
+
+#: Units of every field, recorded in the metadata of the logs this module builds.
+UNITS: dict[str, str] = {
+    "time": "s",
+    "gyro": "rad/s, body axes (x fwd, y right, z down)",
+    "accel": "m/s^2, specific force f = a - g, body axes (level: (0, 0, -9.81))",
+    "array": "m/s^2, single-axis readings u_i . f_i",
+    "airspeed": "m/s, true airspeed",
+    "alpha": "rad",
+    "beta": "rad",
+    "gnss_velocity": "m/s, NED",
+    "reference_quaternion": "scalar first, rotates body vectors into NED",
+}
+
+_GYRO = ("gyro_x_rad_s", "gyro_y_rad_s", "gyro_z_rad_s")
+_ACCEL = ("accel_x_m_s2", "accel_y_m_s2", "accel_z_m_s2")
+_AIR = {"airspeed": "airspeed_m_s", "alpha": "alpha_rad", "beta": "beta_rad"}
+_GNSS = ("gnss_vn_m_s", "gnss_ve_m_s", "gnss_vd_m_s")
+_REF = ("ref_q0", "ref_qx", "ref_qy", "ref_qz")
+
+#: Fixed CSV columns (array columns ``<name>_m_s2`` and ``<name>_saturated`` come from the
+#: geometry's sensor names).
+CSV_COLUMNS: tuple[str, ...] = ("time_s", *_GYRO, *_ACCEL, *_AIR.values(), *_GNSS, *_REF)
+
+#: Gyro values above this (rad/s, about 2000 deg/s) are taken for deg/s.
+GYRO_DEG_LIMIT = 35.0
+#: |reference quaternion| must be 1 to this.
+QUAT_NORM_TOL = 1e-5
+
+
+def _field_array(name: str, value: Any, shape: tuple[int | None, ...], *, nan: bool) -> np.ndarray:
+    """Float array of the given shape (None: free) with a message naming the SensorLog field."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(
+            f"SensorLog field '{name}' must be numeric; got {_describe(value)}"
+        ) from exc
+    ok = arr.ndim == len(shape) and all(s is None or s == d for s, d in zip(shape, arr.shape,
+                                                                             strict=False))
+    if not ok:
+        want = "(" + ", ".join("?" if s is None else str(s) for s in shape) + ")"
+        raise ValueError(f"SensorLog field '{name}' must have shape {want}; got {arr.shape}")
+    if np.any(np.isinf(arr)):
+        raise ValueError(f"SensorLog field '{name}' must not hold infinite values")
+    if not nan and np.any(np.isnan(arr)):
+        bad = int(np.count_nonzero(np.isnan(arr)))
+        raise ValueError(
+            f"SensorLog field '{name}' holds {bad} NaN value(s); missing samples are accepted "
+            "only with metadata['allow_missing'] = True"
+        )
+    return arr
+
+
+def _nan_rows(name: str, arr: np.ndarray) -> None:
+    nan = np.isnan(arr)
+    partial = nan.any(axis=-1) & ~nan.all(axis=-1)
+    if np.any(partial):
+        raise ValueError(
+            f"SensorLog field '{name}' has {int(partial.sum())} row(s) partly NaN; a row is "
+            "either complete or all NaN (no fix / no reference)"
+        )
+
+
+def _json_default(obj: Any) -> Any:
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, Mapping):
+        return dict(obj)
+    if isinstance(obj, tuple):
+        return list(obj)
+    return str(obj)
+
+
+@dataclass(frozen=True, eq=False)
+class SensorLog:
+    """What sensors deliver (SI).  Batch first; ``B`` may be 1.  See the module docstring."""
+
+    time: np.ndarray
+    gyro: np.ndarray
+    accel: np.ndarray
+    array: np.ndarray | None = None
+    geometry: AccelerometerArray | None = None
+    airspeed: np.ndarray | None = None
+    alpha: np.ndarray | None = None
+    beta: np.ndarray | None = None
+    gnss_velocity: np.ndarray | None = None
+    reference_quaternion: np.ndarray | None = None
+    saturated: np.ndarray | None = None
+    truth: Mapping[str, np.ndarray] = field(default_factory=dict)
+    metadata: Mapping[str, Any] = field(default_factory=dict)
+
+    # ------------------------------------------------------------------ validation
+    def __post_init__(self) -> None:
+        if not isinstance(self.metadata, Mapping):
+            raise TypeError(
+                f"SensorLog field 'metadata' must be a mapping; got {_describe(self.metadata)}"
+            )
+        meta = dict(self.metadata)
+        missing_ok = bool(meta.get("allow_missing", False))
+        set_ = object.__setattr__
+
+        t = _field_array("time", self.time, (None,), nan=False)
+        if t.size < 1:
+            raise ValueError("SensorLog field 'time' must hold at least one sample")
+        d = np.diff(t)
+        if np.any(d <= 0.0):
+            k = int(np.flatnonzero(d <= 0.0)[0]) + 1
+            raise ValueError(
+                "SensorLog field 'time' must be strictly increasing; sample "
+                f"{k} (t = {t[k]!r} s) follows t = {t[k - 1]!r} s"
+            )
+        n = t.size
+        gyro = _field_array("gyro", self.gyro, (None, n, 3), nan=missing_ok)
+        b = gyro.shape[0]
+        if b < 1:
+            raise ValueError("SensorLog field 'gyro' must hold at least one run (B >= 1)")
+        accel = _field_array("accel", self.accel, (b, n, 3), nan=missing_ok)
+        set_(self, "time", t)
+        set_(self, "gyro", gyro)
+        set_(self, "accel", accel)
+
+        if self.array is not None:
+            if not isinstance(self.geometry, AccelerometerArray):
+                raise ValueError(
+                    "SensorLog field 'array' needs 'geometry' (an AccelerometerArray describing "
+                    f"the sensors); got geometry={_describe(self.geometry)}"
+                )
+            arr = _field_array("array", self.array, (b, n, self.geometry.M), nan=missing_ok)
+            set_(self, "array", arr)
+        elif self.geometry is not None:
+            raise ValueError("SensorLog field 'geometry' is given but 'array' (readings) is not")
+
+        for name in ("airspeed", "alpha", "beta"):
+            val = getattr(self, name)
+            if val is not None:
+                set_(self, name, _field_array(name, val, (b, n), nan=missing_ok))
+        if self.gnss_velocity is not None:
+            g = _field_array("gnss_velocity", self.gnss_velocity, (b, n, 3), nan=True)
+            _nan_rows("gnss_velocity", g)
+            set_(self, "gnss_velocity", g)
+        if self.reference_quaternion is not None:
+            q = _field_array("reference_quaternion", self.reference_quaternion, (b, n, 4),
+                             nan=True)
+            _nan_rows("reference_quaternion", q)
+            norm = np.linalg.norm(q, axis=-1)
+            bad = np.isfinite(norm) & (np.abs(norm - 1.0) > QUAT_NORM_TOL)
+            if np.any(bad):
+                raise ValueError(
+                    "SensorLog field 'reference_quaternion' must hold unit quaternions (scalar "
+                    f"first, |q| = 1 to {QUAT_NORM_TOL:g}); {int(bad.sum())} row(s) have |q| "
+                    f"from {norm[bad].min():.6g} to {norm[bad].max():.6g}"
+                )
+            set_(self, "reference_quaternion", q)
+        if self.saturated is not None:
+            if self.array is None:
+                raise ValueError("SensorLog field 'saturated' is given but 'array' is not")
+            sat = np.asarray(self.saturated)
+            if sat.shape != self.array.shape:
+                raise ValueError(
+                    f"SensorLog field 'saturated' must have shape {self.array.shape} (as "
+                    f"'array'); got {sat.shape}"
+                )
+            if sat.dtype != bool:
+                if not np.all(np.isin(sat, (0, 1))):
+                    raise ValueError("SensorLog field 'saturated' must hold booleans (or 0/1)")
+                sat = sat.astype(bool)
+            set_(self, "saturated", sat)
+
+        if not isinstance(self.truth, Mapping):
+            raise TypeError(
+                f"SensorLog field 'truth' must be a mapping; got {_describe(self.truth)}"
+            )
+        truth: dict[str, np.ndarray] = {}
+        for key, val in self.truth.items():
+            arr = np.asarray(val)
+            if not isinstance(key, str) or arr.ndim < 1 or arr.shape[0] != b:
+                raise ValueError(
+                    f"SensorLog field 'truth[{key!r}]' must be a batch-first array with B={b} "
+                    f"runs; got shape {arr.shape}"
+                )
+            truth[key] = arr
+        set_(self, "truth", truth)
+        set_(self, "metadata", meta)
+        if meta.get("unit_check", True):
+            self._check_units()
+
+    def _check_units(self) -> None:
+        norms = np.linalg.norm(self.accel, axis=-1)
+        norms = norms[np.isfinite(norms)]
+        if norms.size:
+            med = float(np.median(norms))
+            if abs(med - 1.0) <= 0.2:
+                raise ValueError(
+                    "SensorLog field 'accel': accel looks like it is in g "
+                    f"(median |f| = {med:.2f}); convert to m/s^2 (multiply by {G0})"
+                )
+        g = self.gyro[np.isfinite(self.gyro)]
+        if g.size and float(np.max(np.abs(g))) > GYRO_DEG_LIMIT:
+            raise ValueError(
+                "SensorLog field 'gyro': gyro looks like deg/s "
+                f"(max |w| = {np.max(np.abs(g)):.1f}, "
+                f"more than {GYRO_DEG_LIMIT:g} rad/s); convert to rad/s (multiply by "
+                f"pi/180 = {DEG:.7f})"
+            )
+        for name in ("alpha", "beta"):
+            val = getattr(self, name)
+            if val is not None and np.any(np.abs(val[np.isfinite(val)]) > math.pi):
+                raise ValueError(
+                    f"SensorLog field '{name}': {name} looks like degrees (values beyond pi); "
+                    f"convert to rad (multiply by {DEG:.7f})"
+                )
+        if self.array is not None and self.geometry is not None:
+            # Readings predicted from the centre triad alone (rotation terms left out).
+            pred = np.abs(np.einsum("bnk,mk->bnm", self.accel, self.geometry.axes))
+            obs = np.abs(self.array)
+            pm = float(np.nanmedian(pred)) if np.any(np.isfinite(pred)) else 0.0
+            om = float(np.nanmedian(obs)) if np.any(np.isfinite(obs)) else 0.0
+            if pm > 1.0 and 0.06 < om / pm < 0.17:
+                raise ValueError(
+                    "SensorLog field 'array': array looks like it is in g (median |y| = "
+                    f"{om:.3g}, about 1/{pm / max(om, 1e-300):.1f} of what 'accel' predicts); "
+                    f"convert to m/s^2 (multiply by {G0})"
+                )
+
+    # ------------------------------------------------------------------ basic properties
+    @property
+    def n_runs(self) -> int:
+        """Number of runs ``B``."""
+        return int(self.gyro.shape[0])
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples ``N``."""
+        return int(self.time.size)
+
+    @property
+    def dt(self) -> float:
+        """Median sample interval (s); 0 for a single sample."""
+        return float(np.median(np.diff(self.time))) if self.time.size > 1 else 0.0
+
+    @property
+    def sample_rate(self) -> float:
+        """``1 / dt`` (Hz); 0 for a single sample."""
+        dt = self.dt
+        return 1.0 / dt if dt > 0.0 else 0.0
+
+    def __repr__(self) -> str:
+        opt = [n for n in ("array", "airspeed", "alpha", "beta", "gnss_velocity",
+                           "reference_quaternion", "saturated") if getattr(self, n) is not None]
+        return (f"SensorLog(B={self.n_runs}, N={self.n_samples}, dt={self.dt:g} s, "
+                f"optional={opt}, truth={sorted(self.truth)})")
+
+    def run(self, index: int) -> SensorLog:
+        """The single run ``index`` as a SensorLog with ``B = 1``."""
+        if isinstance(index, bool) or not isinstance(index, (int, np.integer)):
+            raise TypeError(f"argument 'index' must be an integer; got {_describe(index)}")
+        if not -self.n_runs <= index < self.n_runs:
+            raise IndexError(f"run index {index} out of range for {self.n_runs} run(s)")
+        i = int(index) % self.n_runs
+        sl = slice(i, i + 1)
+
+        def cut(x):
+            return None if x is None else x[sl]
+
+        meta = dict(self.metadata)
+        meta["run_index"] = i
+        return SensorLog(
+            time=self.time,
+            gyro=self.gyro[sl],
+            accel=self.accel[sl],
+            array=cut(self.array),
+            geometry=self.geometry,
+            airspeed=cut(self.airspeed),
+            alpha=cut(self.alpha),
+            beta=cut(self.beta),
+            gnss_velocity=cut(self.gnss_velocity),
+            reference_quaternion=cut(self.reference_quaternion),
+            saturated=cut(self.saturated),
+            truth={k: v[sl] for k, v in self.truth.items()},
+            metadata=meta,
+        )
+
+    # ------------------------------------------------------------------ CSV
+    def _columns(self, b: int) -> tuple[list[str], list[np.ndarray]]:
+        names: list[str] = ["time_s", *_GYRO, *_ACCEL]
+        cols: list[np.ndarray] = [self.time, *self.gyro[b].T, *self.accel[b].T]
+        if self.array is not None and self.geometry is not None:
+            clash = {c[: -len("_m_s2")] for c in _ACCEL} & set(self.geometry.names)
+            if clash:
+                raise ValueError(f"array sensor names {sorted(clash)} clash with CSV columns")
+            names += [f"{nm}_m_s2" for nm in self.geometry.names]
+            cols += list(self.array[b].T)
+        for fld, col in _AIR.items():
+            val = getattr(self, fld)
+            if val is not None:
+                names.append(col)
+                cols.append(val[b])
+        if self.gnss_velocity is not None:
+            names += list(_GNSS)
+            cols += list(self.gnss_velocity[b].T)
+        if self.reference_quaternion is not None:
+            names += list(_REF)
+            cols += list(self.reference_quaternion[b].T)
+        if self.saturated is not None and self.geometry is not None:
+            names += [f"{nm}_saturated" for nm in self.geometry.names]
+            cols += [c.astype(float) for c in self.saturated[b].T]
+        return names, cols
+
+    def to_csv(self, path: str | Path, *, run: int | None = None) -> Path:
+        """Write one run to a CSV file (columns and units in ``docs/sensor-log.md``).
+
+        ``run`` selects the run when ``B > 1``.  Values are written with 17 significant
+        digits (exact float round trip); NaN as ``nan``.  Sidecars next to the file:
+        ``<path>.geometry.json`` (when the log has an array; a stale one from an earlier write
+        is removed otherwise) and ``<path>.metadata.json``.  Truth is not written (use
+        :meth:`save`).  Returns the path written.
+        """
+        path = Path(path)
+        if run is None:
+            if self.n_runs != 1:
+                raise ValueError(
+                    f"argument 'run' is required: the log holds {self.n_runs} runs and a CSV "
+                    "file holds one"
+                )
+            run = 0
+        if isinstance(run, bool) or not isinstance(run, (int, np.integer)):
+            raise TypeError(f"argument 'run' must be an integer; got {_describe(run)}")
+        if not -self.n_runs <= run < self.n_runs:
+            raise IndexError(f"run index {run} out of range for {self.n_runs} run(s)")
+        b = int(run) % self.n_runs
+        names, cols = self._columns(b)
+        data = np.column_stack(cols)
+        with path.open("w", newline="") as fh:
+            fh.write(",".join(names) + "\n")
+            np.savetxt(fh, data, delimiter=",", fmt="%.17g")
+        geo = Path(str(path) + ".geometry.json")
+        if self.geometry is not None:
+            geo.write_text(json.dumps(self.geometry.to_dict(), indent=1))
+        elif geo.exists():
+            geo.unlink()
+        meta = dict(self.metadata)
+        if self.n_runs > 1:
+            meta["run_index"] = b
+        Path(str(path) + ".metadata.json").write_text(
+            json.dumps(meta, indent=1, default=_json_default)
+        )
+        return path
+
+    @classmethod
+    def from_csv(
+        cls,
+        path: str | Path,
+        geometry: AccelerometerArray | None = None,
+        *,
+        allow_missing: bool = False,
+        metadata: Mapping[str, Any] | None = None,
+        unknown_columns: str = "error",
+    ) -> SensorLog:
+        """Read one run from a CSV file (columns in ``docs/sensor-log.md``).
+
+        Parameters
+        ----------
+        path:
+            The file.  Required columns: ``time_s``, ``gyro_{x,y,z}_rad_s``,
+            ``accel_{x,y,z}_m_s2``; optional groups may be absent.  Empty cells and ``nan``
+            read as NaN.
+        geometry:
+            The array's geometry when the file has array columns ``<name>_m_s2``; by default
+            read from the sidecar ``<path>.geometry.json`` when it exists.
+        allow_missing:
+            Accept NaN in gyro, accel, array and air-data columns (missing samples).
+        metadata:
+            Merged over the sidecar ``<path>.metadata.json`` (when it exists).
+        unknown_columns:
+            ``"error"`` (default: a misspelt or wrongly-unitted column is an error) or
+            ``"ignore"``.
+        """
+        path = Path(path)
+        if not path.exists():
+            raise FileNotFoundError(f"sensor log file not found: {path}")
+        policy = choice("unknown_columns", unknown_columns, ("error", "ignore"))
+        lines = path.read_text().splitlines()
+        header = [h.strip() for h in next(csv.reader(lines[:1]), [])]
+        if not header:
+            raise ValueError(f"{path}: empty file (expected a header row of column names)")
+        if len(set(header)) != len(header):
+            dup = sorted({h for h in header if header.count(h) > 1})
+            raise ValueError(f"{path}: repeated column(s) {dup}")
+        rows = [ln for ln in lines[1:] if ln.strip()]
+        if not rows:
+            raise ValueError(f"{path}: no data rows after the header")
+        try:
+            data = np.genfromtxt(rows, delimiter=",", dtype=float, ndmin=2)
+        except ValueError as exc:  # rows of different lengths
+            raise ValueError(f"{path}: malformed rows ({exc})") from exc
+        if data.shape[1] != len(header):
+            raise ValueError(
+                f"{path}: rows have {data.shape[1]} values but the header names "
+                f"{len(header)} columns"
+            )
+        col = {h: data[:, k] for k, h in enumerate(header)}
+
+        required = ["time_s", *_GYRO, *_ACCEL]
+        missing = [c for c in required if c not in col]
+        if missing:
+            hint = ""
+            if any("deg" in h for h in header if h.startswith("gyro")):
+                hint = " (gyro columns must be in rad/s: gyro_x_rad_s, ...)"
+            elif any(h.startswith("accel") and h.endswith("_g") for h in header):
+                hint = " (accelerometer columns must be in m/s^2: accel_x_m_s2, ...)"
+            raise ValueError(f"{path}: missing required column(s) {missing}{hint}")
+
+        side_geo = Path(str(path) + ".geometry.json")
+        if geometry is None and side_geo.exists():
+            geometry = AccelerometerArray.from_dict(json.loads(side_geo.read_text()))
+        if geometry is not None and not isinstance(geometry, AccelerometerArray):
+            raise TypeError(
+                f"argument 'geometry' must be an AccelerometerArray; got {_describe(geometry)}"
+            )
+        used = set(required)
+
+        def group(names: tuple[str, ...] | list[str], label: str) -> np.ndarray | None:
+            present = [c for c in names if c in col]
+            if not present:
+                return None
+            if len(present) != len(names):
+                absent = [c for c in names if c not in col]
+                raise ValueError(f"{path}: {label} columns incomplete, missing {absent}")
+            used.update(names)
+            return np.stack([col[c] for c in names], axis=-1)[None]
+
+        array = saturated = None
+        if geometry is not None:
+            acols = [f"{nm}_m_s2" for nm in geometry.names]
+            array = group(acols, "array")
+            if array is None:
+                raise ValueError(
+                    f"{path}: geometry given ({geometry.M} sensors) but no array columns "
+                    f"({acols[0]}, ...) in the file"
+                )
+            saturated = group([f"{nm}_saturated" for nm in geometry.names], "saturated")
+        air = {}
+        for fld, c in _AIR.items():
+            if c in col:
+                air[fld] = col[c][None]
+                used.add(c)
+        gnss = group(_GNSS, "GNSS velocity")
+        ref = group(_REF, "reference quaternion")
+        unknown = [h for h in header if h not in used]
+        if unknown and policy == "error":
+            hint = ""
+            if geometry is None and any(h.endswith("_m_s2") for h in unknown):
+                hint = (" - columns ending in _m_s2 look like array readings: pass "
+                        "geometry= or put the geometry in " + side_geo.name)
+            raise ValueError(
+                f"{path}: unrecognised column(s) {unknown}{hint}; see docs/sensor-log.md "
+                "(or pass unknown_columns='ignore')"
+            )
+
+        meta: dict[str, Any] = {}
+        side_meta = Path(str(path) + ".metadata.json")
+        if side_meta.exists():
+            meta.update(json.loads(side_meta.read_text()))
+        else:
+            meta.update({"source": f"csv file {path.name}", "units": dict(UNITS),
+                         "reference": "from file" if ref is not None else None})
+        meta["file"] = str(path)
+        if metadata:
+            meta.update(metadata)
+        if allow_missing:
+            meta["allow_missing"] = True
+        return cls(
+            time=col["time_s"],
+            gyro=np.stack([col[c] for c in _GYRO], axis=-1)[None],
+            accel=np.stack([col[c] for c in _ACCEL], axis=-1)[None],
+            array=array,
+            geometry=geometry,
+            gnss_velocity=gnss,
+            reference_quaternion=ref,
+            saturated=None if saturated is None else saturated != 0.0,
+            metadata=meta,
+            **air,
+        )
+
+    # ------------------------------------------------------------------ npz
+    _ARRAYS = ("time", "gyro", "accel", "array", "airspeed", "alpha", "beta", "gnss_velocity",
+               "reference_quaternion", "saturated")
+
+    def save(self, path: str | Path) -> Path:
+        """Write every field to ``path`` (``.npz``, compressed; metadata and geometry as JSON
+        strings, truth entries under ``truth__<name>``).  Returns the path written."""
+        path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_suffix(".npz")
+        out: dict[str, Any] = {
+            n: getattr(self, n) for n in self._ARRAYS if getattr(self, n) is not None
+        }
+        out.update({f"truth__{k}": v for k, v in self.truth.items()})
+        out["metadata"] = np.array(json.dumps(dict(self.metadata), default=_json_default))
+        if self.geometry is not None:
+            out["geometry"] = np.array(json.dumps(self.geometry.to_dict()))
+        out["format"] = np.array("dualarc.SensorLog/1")
+        np.savez_compressed(path, **out)
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> SensorLog:
+        """Read a log written by :meth:`save`."""
+        path = Path(path)
+        if not path.exists():
+            raise FileNotFoundError(f"sensor log file not found: {path}")
+        with np.load(path, allow_pickle=False) as data:
+            if "format" not in data.files or not str(data["format"]).startswith(
+                "dualarc.SensorLog"
+            ):
+                raise ValueError(f"{path} is not a dualarc sensor log (no 'format' entry)")
+            kw: dict[str, Any] = {
+                n: np.array(data[n]) for n in cls._ARRAYS if n in data.files
+            }
+            kw["truth"] = {
+                k[len("truth__"):]: np.array(data[k]) for k in data.files if k.startswith("truth__")
+            }
+            kw["metadata"] = json.loads(str(data["metadata"]))
+            if "geometry" in data.files:
+                kw["geometry"] = AccelerometerArray.from_dict(json.loads(str(data["geometry"])))
+        return cls(**kw)
+
+
+# ----------------------------------------------------------------------------------------
+# measure
+# ----------------------------------------------------------------------------------------
+def _gnss_indices(time: np.ndarray, rate_hz: float) -> np.ndarray:
+    """First sample at or after each fix time ``t_0 + j / rate``."""
+    t0, t_end = float(time[0]), float(time[-1])
+    dt = float(np.median(np.diff(time))) if time.size > 1 else 1.0
+    n_fix = math.floor((t_end - t0) * rate_hz + 1e-9) + 1
+    fix_times = t0 + np.arange(n_fix) / rate_hz
+    idx = np.searchsorted(time, fix_times - 1e-6 * dt, side="left")
+    return np.unique(idx[idx < time.size])
+
+
+def measure(
+    traj: Trajectory,
+    spec: str | SensorSpec = "thesis",
+    rng: np.random.Generator | None = None,
+    *,
+    array: AccelerometerArray | str | None = "thesis",
+    air_data_noise: tuple[float, float] | None = (0.5, 0.2 * DEG),
+    gnss_velocity_std: float | None = 0.1,
+    gnss_rate_hz: float = 10.0,
+    reference: bool = True,
+) -> SensorLog:
+    """Simulate the sensors along a truth record; each run of the batch gets its own noise.
+
+    Parameters
+    ----------
+    traj:
+        :class:`~dualarc.trajectory.Trajectory` (``B`` runs, ``N`` samples).
+    spec:
+        Preset name (:data:`~dualarc.sensors.errors.PRESETS`, default ``"thesis"``) or a
+        :class:`~dualarc.sensors.errors.SensorSpec`.
+    rng:
+        ``numpy.random.Generator`` (required).  Split with ``rng.spawn(5)`` into
+        [gyro, array accelerometers, separate centre triad, air data, GNSS], each split further
+        as in :mod:`dualarc.sensors.errors`: the same seed gives the same log, and switching a
+        sensor group off leaves the others' draws unchanged.
+    array:
+        ``"thesis"`` (default: :func:`~dualarc.sensors.array.thesis_array`), any
+        :class:`~dualarc.sensors.array.AccelerometerArray`, or ``None`` (no array).  When the
+        array holds a centre triad (sensors at the origin along +x, +y, +z) the log's ``accel``
+        is those sensors' readings; otherwise a separate triad with the same error model is
+        simulated from its own stream.
+    air_data_noise:
+        ``(airspeed_std m/s, angle_std rad)`` white noise on true airspeed and on alpha and
+        beta; default ``(0.5 m/s, 0.2 deg)``.  ``None``: no air data in the log.
+    gnss_velocity_std:
+        m/s, white noise on each NED velocity component (default 0.1); ``None``: no GNSS.
+    gnss_rate_hz:
+        GNSS fix rate (default 10 Hz): a fix at the first sample at or after each
+        ``t_0 + j / rate``; rows between fixes are NaN.
+    reference:
+        Put the true attitude in ``reference_quaternion`` (``metadata['reference'] =
+        'truth (simulation)'``).  ``False``: no reference.
+
+    Returns a :class:`SensorLog` whose ``truth`` holds, batch first: ``gyro_bias`` (B, N, 3)
+    rad/s (true total bias at the sample times), ``gyro_scale_factor`` (B, 3),
+    ``gyro_saturated`` (B, N, 3); ``array_ideal`` (B, N, M) noise-free readings,
+    ``array_bias`` (B, M), ``array_scale_factor`` (B, M), ``array_axes`` (B, M, 3) actual
+    sensing axes; ``accel_bias``, ``accel_scale_factor``, ``accel_axes``, ``accel_saturated``
+    for the centre triad; and the trajectory's ``omega``, ``omega_dot``, ``specific_force``,
+    ``quaternion``, ``euler``, ``velocity_ned``, ``velocity_body``, ``position_ned``,
+    ``acceleration_body``, ``airspeed``, ``alpha``, ``beta``, ``gust_velocity``,
+    ``gust_rates``.  ``metadata``: ``source``, ``units``, ``spec``, ``spec_parameters``,
+    ``accel_noise_std`` / ``gyro_noise_std`` / ``gnss_velocity_std`` (SI), ``reference``,
+    ``sample_rate_hz``, ``dt``, ``accel_source``, ``air_data_noise``, ``gnss``, ``rng``
+    (entropy and spawn key of the seed), ``streams`` and the trajectory's own ``trajectory``.
+
+    Note: with the thesis array, ``accel`` and the array's ``cx, cy, cz`` columns are the same
+    readings (same noise); an estimator combining all accelerometers must count them once.
+    """
+    if not isinstance(traj, Trajectory):
+        raise TypeError(f"argument 'traj' must be a Trajectory; got {_describe(traj)}")
+    if isinstance(spec, str):
+        spec = get_preset(spec)
+    elif not isinstance(spec, SensorSpec):
+        raise TypeError(
+            f"argument 'spec' must be a preset name or a SensorSpec; got {_describe(spec)}"
+        )
+    if rng is None:
+        raise TypeError(
+            "argument 'rng' must be a numpy.random.Generator (e.g. numpy.random.default_rng(seed))"
+            "; got None"
+        )
+    generator("rng", rng)
+    if isinstance(array, str):
+        choice("array", array, ("thesis",))
+        array = thesis_array()
+    elif array is not None and not isinstance(array, AccelerometerArray):
+        raise TypeError(
+            "argument 'array' must be 'thesis', an AccelerometerArray or None; "
+            f"got {_describe(array)}"
+        )
+    if air_data_noise is not None:
+        if isinstance(air_data_noise, str) or len(tuple(air_data_noise)) != 2:
+            raise ValueError(
+                "argument 'air_data_noise' must be (airspeed_std m/s, angle_std rad) or None; "
+                f"got {air_data_noise!r}"
+            )
+        sd_v = positive("air_data_noise[0]", air_data_noise[0], allow_zero=True, unit="m/s")
+        sd_a = positive("air_data_noise[1]", air_data_noise[1], allow_zero=True, unit="rad")
+    if gnss_velocity_std is not None:
+        gnss_velocity_std = positive("gnss_velocity_std", gnss_velocity_std, allow_zero=True,
+                                     unit="m/s")
+    gnss_rate_hz = positive("gnss_rate_hz", gnss_rate_hz, unit="Hz")
+    if not isinstance(reference, bool):
+        raise TypeError(f"argument 'reference' must be True or False; got {_describe(reference)}")
+
+    fields_needed = ("specific_force", "omega", "omega_dot", "quaternion", "velocity_ned",
+                     "airspeed", "alpha", "beta")
+    bad_runs = sorted({int(b) for name in fields_needed
+                       for b in np.flatnonzero(~np.all(np.isfinite(
+                           getattr(traj, name).reshape(traj.n_runs, -1)), axis=1))})
+    if bad_runs:
+        raise ValueError(
+            f"argument 'traj' has non-finite values in run(s) {bad_runs} (diverged?); measure "
+            "the finite runs only, e.g. traj.run(i)"
+        )
+
+    s_gyro, s_array, s_triad, s_air, s_gnss = rng.spawn(5)
+    time = np.asarray(traj.time, dtype=float)
+    f, w, wd = traj.specific_force, traj.omega, traj.omega_dot
+    nb, n = traj.n_runs, traj.n_samples
+
+    gy = simulate_gyro(time, w, spec.gyro, s_gyro)
+    truth: dict[str, np.ndarray] = {
+        "gyro_bias": gy.bias,
+        "gyro_scale_factor": gy.scale_factor,
+        "gyro_saturated": gy.saturated,
+    }
+    for name in ("omega", "omega_dot", "specific_force", "quaternion", "euler", "velocity_ned",
+                 "velocity_body", "position_ned", "acceleration_body", "airspeed", "alpha",
+                 "beta", "gust_velocity", "gust_rates"):
+        truth[name] = np.array(getattr(traj, name), dtype=float)
+
+    arr_readings = saturated = None
+    triad = array.centre_triad() if array is not None else None
+    if array is not None:
+        acc = simulate_accelerometers(array, f, w, wd, spec.accelerometer, s_array)
+        arr_readings, saturated = acc.readings, acc.saturated
+        truth.update(array_ideal=acc.ideal, array_bias=acc.bias,
+                     array_scale_factor=acc.scale_factor, array_axes=acc.axes)
+    if triad is not None:
+        sel = list(triad)
+        accel = arr_readings[..., sel]
+        truth.update(accel_bias=acc.bias[:, sel], accel_scale_factor=acc.scale_factor[:, sel],
+                     accel_axes=acc.axes[:, sel], accel_saturated=acc.saturated[..., sel])
+        accel_source = (f"array centre sensors {', '.join(array.names[i] for i in sel)} "
+                        "(same readings as the corresponding array columns)")
+    else:
+        centre = thesis_array(longitudinal=False, transverse=False, centre=True)
+        tri = simulate_accelerometers(centre, f, w, wd, spec.accelerometer, s_triad)
+        accel = tri.readings
+        truth.update(accel_bias=tri.bias, accel_scale_factor=tri.scale_factor,
+                     accel_axes=tri.axes, accel_saturated=tri.saturated)
+        accel_source = "separate centre triad (own random stream)"
+
+    air: dict[str, np.ndarray | None] = {"airspeed": None, "alpha": None, "beta": None}
+    if air_data_noise is not None:
+        g_v, g_a, g_b = s_air.spawn(3)
+        air["airspeed"] = traj.airspeed + sd_v * g_v.standard_normal((nb, n))
+        air["alpha"] = traj.alpha + sd_a * g_a.standard_normal((nb, n))
+        air["beta"] = traj.beta + sd_a * g_b.standard_normal((nb, n))
+
+    gnss = None
+    fix_idx = np.zeros(0, dtype=int)
+    if gnss_velocity_std is not None:
+        fix_idx = _gnss_indices(time, gnss_rate_hz)
+        comps = s_gnss.spawn(3)
+        noise = np.stack([g.standard_normal((nb, fix_idx.size)) for g in comps], axis=-1)
+        gnss = np.full((nb, n, 3), np.nan)
+        gnss[:, fix_idx, :] = traj.velocity_ned[:, fix_idx, :] + gnss_velocity_std * noise
+
+    seed_seq = getattr(rng.bit_generator, "seed_seq", None)
+    rng_info = None
+    if seed_seq is not None:
+        rng_info = {"bit_generator": type(rng.bit_generator).__name__,
+                    "entropy": getattr(seed_seq, "entropy", None),
+                    "spawn_key": list(getattr(seed_seq, "spawn_key", ()))}
+    meta: dict[str, Any] = {
+        "source": "simulation (dualarc.sensors.measure)",
+        "units": dict(UNITS),
+        "spec": spec.name,
+        "spec_parameters": asdict(spec),
+        # Flat copies of the noise levels, SI, for estimator tuning.
+        "accel_noise_std": spec.accelerometer.noise_std,
+        "gyro_noise_std": spec.gyro.noise_std,
+        "gnss_velocity_std": gnss_velocity_std,
+        "reference": "truth (simulation)" if reference else None,
+        "sample_rate_hz": 1.0 / traj.dt if traj.dt > 0 else None,
+        "dt": traj.dt,
+        "accel_source": accel_source,
+        "air_data_noise": None if air_data_noise is None
+        else {"airspeed_std_m_s": sd_v, "angle_std_rad": sd_a},
+        "gnss": None if gnss_velocity_std is None
+        else {"velocity_std_m_s": gnss_velocity_std, "rate_hz": gnss_rate_hz,
+              "n_fixes": int(fix_idx.size)},
+        "rng": rng_info,
+        "streams": "rng.spawn(5) = [gyro, array accelerometers, separate centre triad, "
+                   "air data, GNSS]",
+        "trajectory": dict(traj.metadata),
+    }
+    return SensorLog(
+        time=time,
+        gyro=gy.readings,
+        accel=accel,
+        array=arr_readings,
+        geometry=array,
+        airspeed=air["airspeed"],
+        alpha=air["alpha"],
+        beta=air["beta"],
+        gnss_velocity=gnss,
+        reference_quaternion=np.array(traj.quaternion, dtype=float) if reference else None,
+        saturated=saturated,
+        truth=truth,
+        metadata=meta,
+    )
