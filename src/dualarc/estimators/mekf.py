@@ -198,7 +198,11 @@ def specific_force_lsq(log: Any, *, accel_noise: float | None = None,
     Wv = np.where(valid, wgt, 0.0)  # (B, N, M)
     info = np.einsum("bnm,mi,mj->bnij", Wv, U, U)
     rhs = np.einsum("bnm,mi,bnm->bni", Wv, U, np.where(valid, Y, 0.0))
-    cov = np.linalg.inv(info)
+    # samples whose valid sensors do not span all three axes give NaN (the update is skipped)
+    scale = np.maximum(np.trace(info, axis1=-2, axis2=-1) / 3.0, 1e-300)
+    ok = np.linalg.det(info / scale[..., None, None]) > 1e-9
+    cov = np.full(info.shape, np.nan)
+    cov[ok] = np.linalg.inv(info[ok])
     f = np.einsum("bnij,bnj->bni", cov, rhs)
     return f, cov
 
@@ -529,9 +533,14 @@ def _thesis_closed_loop(log, params, initial, initial_bias, method, sigma, covar
     nis = np.full((b, n_s, 2), np.nan)
     flags = np.zeros((b, n_s), dtype=np.int64)
     Rv = np.eye(3) * (sigma * G0) ** 2
+    q_init = np.broadcast_to(
+        np.array([1.0, 0.0, 0.0, 0.0]) if initial is None
+        else as_array("initial", initial, trailing=(4,)), (b, 4))
+    b_init = None if initial_bias is None else np.broadcast_to(
+        as_array("initial_bias", initial_bias, trailing=(3,)), (b, 3))
     for i in range(b):
-        flt = Mekf(params, initial=initial if initial is not None else None,
-                   initial_bias=initial_bias, gate=None)
+        flt = Mekf(params, initial=q_init[i], gate=None,
+                   initial_bias=None if b_init is None else b_init[i])
         for k in range(n_s):
             e = quat_to_euler(flt.state[K.S_Q : K.S_Q + 4])
             sel = (slice(i, i + 1), slice(k, k + 1))

@@ -314,6 +314,16 @@ def healthy(state, P, n):
 
 
 @njit
+def _fill_nan(q_out, b_out, v_out, b, k0, ns):
+    for kk in range(k0, ns):
+        for i in range(4):
+            q_out[b, kk, i] = math.nan
+        for i in range(3):
+            b_out[b, kk, i] = math.nan
+            v_out[b, kk, i] = math.nan
+
+
+@njit
 def run_batch(gyro, f_body, y_vec, R_vec_base, R_vec_add, y_vel, R_vel, dts, sv2, su2, sa2,
               ref, g_ned, gate_vec, gate_vel, state0, P0, n, store_full,
               q_out, b_out, v_out, P_out, innov_out, nis_out, flags_out):
@@ -343,6 +353,11 @@ def run_batch(gyro, f_body, y_vec, R_vec_base, R_vec_add, y_vel, R_vel, dts, sv2
             dt = dts[k - 1] if k > 0 else 0.0
             fl = propagate_held(state, P, gyro[b, k], f_body[b, k], dt, sv2[b], su2[b], sa2[b],
                                 g_ned, n)
+            if not healthy(state, P, n):
+                flags_out[b, k] = fl
+                status[b] = k
+                _fill_nan(q_out, b_out, v_out, b, k, ns)
+                break
             fl |= update_all(state, P, y_vec[b, k], Rv, y_vel[b, k], R_vel[b], ref, gate_vec,
                              gate_vel, n, innov, nis)
             flags_out[b, k] = fl
@@ -364,11 +379,6 @@ def run_batch(gyro, f_body, y_vec, R_vec_base, R_vec_add, y_vel, R_vel, dts, sv2
             nis_out[b, k, 1] = nis[1]
             if not healthy(state, P, n):
                 status[b] = k
-                for kk in range(k, ns):
-                    for i in range(4):
-                        q_out[b, kk, i] = math.nan
-                    for i in range(3):
-                        b_out[b, kk, i] = math.nan
-                        v_out[b, kk, i] = math.nan
+                _fill_nan(q_out, b_out, v_out, b, k, ns)
                 break
     return status

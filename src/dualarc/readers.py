@@ -1,0 +1,482 @@
+"""Readers for recorded sensor logs, and attitude metrics against a recorded reference.
+
+Every reader returns a :class:`~dualarc.sensors.log.SensorLog` in the project's conventions
+(``docs/conventions.md``): SI units, specific force, scalar-first Hamilton quaternions rotating
+body vectors into NED.
+
+* :func:`read_broad` - a trial of the BROAD benchmark (HDF5; needs ``h5py``).
+* :func:`read_px4` - a PX4 flight log (ULog; needs ``pyulog``).
+* :func:`read_log` - dispatch on the file extension (``.csv``, ``.npz``, ``.hdf5``/``.h5``,
+  ``.ulg``).
+* :func:`inclination_error`, :func:`broad_rmse` - the BROAD benchmark's heading-free error.
+* :func:`attitude_metrics` - a summary of an estimate against the log's reference (a dict, in
+  degrees: this is a reporting edge).
+
+Frames of BROAD
+---------------
+BROAD's IMU is not mounted in an aircraft: there is no "forward" axis.  The reader takes the
+**IMU sensor frame itself as the body frame** (gyro and accelerometer are passed through
+unrotated), and the **navigation frame is NED obtained from BROAD's ENU** by
+``x_NED = y_ENU, y_NED = x_ENU, z_NED = -z_ENU``.  That change of axes is a proper rotation
+(180 deg about ``(1, 1, 0)/sqrt 2``), :data:`Q_ENU_TO_NED`, so the reference is
+``q_ref = Q_ENU_TO_NED (x) q_opt`` (body->NED, as every estimator in the project).  BROAD's
+accelerometer gives specific force: lying flat (IMU z up) it reads about ``(0, 0, +9.81)``,
+which is ``A(q_ref) (0, 0, -g)`` because the IMU's z axis then points up, i.e. along NED -z.
+A level IMU therefore has roll about 180 deg in this frame; the BROAD metric (inclination) does
+not care, and roll/pitch errors are wrapped.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .attitude import quat_conjugate, quat_multiply, quat_normalize, quat_to_euler
+from .sensors.log import UNITS, SensorLog
+from .units import to_deg
+
+__all__ = [
+    "BROAD_CITATION",
+    "Q_ENU_TO_NED",
+    "SUPPORTED_FORMATS",
+    "attitude_metrics",
+    "broad_rmse",
+    "inclination_error",
+    "read_broad",
+    "read_log",
+    "read_px4",
+]
+
+#: Rotation taking ENU coordinates to NED coordinates (``v_ned = R(Q) v_enu``): 180 deg about
+#: ``(1, 1, 0) / sqrt 2``, scalar first.
+Q_ENU_TO_NED = np.array([0.0, math.sqrt(0.5), math.sqrt(0.5), 0.0])
+
+BROAD_CITATION = (
+    "D. Laidig, M. Caruso, A. Cereatti, T. Seel, 'BROAD - A Benchmark for Robust Inertial "
+    "Orientation Estimation', Data 6(7), 72, 2021, doi:10.3390/data6070072"
+)
+BROAD_REFERENCE = "optical motion capture (BROAD opt_quat)"
+PX4_REFERENCE = "PX4 vehicle_attitude (PX4's own estimate, not ground truth)"
+
+#: Extension -> what reads it.
+SUPPORTED_FORMATS: dict[str, str] = {
+    ".csv": "CSV sensor log (SensorLog.from_csv, docs/sensor-log.md)",
+    ".npz": "binary sensor log (SensorLog.load)",
+    ".hdf5": "BROAD benchmark trial (read_broad, needs h5py)",
+    ".h5": "BROAD benchmark trial (read_broad, needs h5py)",
+    ".ulg": "PX4 ULog flight log (read_px4, needs pyulog)",
+}
+
+#: Shortest stretch of rest (s) from which the reader estimates the sensor noise.
+_MIN_REST_S = 2.0
+#: Fallback noise (per sample) when a BROAD file has no usable rest segment: rad/s and m/s^2
+#: (the myon aktos-t of BROAD measures 0.08-0.13 deg/s and 0.04-0.07 m/s^2 at rest).
+_BROAD_GYRO_NOISE = 0.1 * math.pi / 180.0
+_BROAD_ACCEL_NOISE = 0.06
+
+
+def _missing_extra(package: str, what: str) -> ImportError:
+    return ImportError(
+        f"reading {what} needs the optional package '{package}', which is not installed; "
+        f"install it with `pip install {package}` (or `pip install dualarc[logs]`)"
+    )
+
+
+def _file(path: str | Path) -> Path:
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"sensor log file not found: {path}")
+    if not path.is_file():
+        raise ValueError(f"sensor log path is not a file: {path}")
+    return path
+
+
+def _rest_noise(gyro: np.ndarray, accel: np.ndarray, rest: np.ndarray, rate: float):
+    """Per-axis-mean white-noise std of gyro and accelerometer over the longest rest stretch
+    (``rest`` mask), from first differences (``std(diff) / sqrt 2``: insensitive to a constant
+    bias and to slow drift).  Returns ``(gyro_std, accel_std, (start, stop))`` or ``None`` when
+    no stretch is long enough."""
+    idx = np.flatnonzero(np.diff(np.concatenate([[0], rest.astype(np.int8), [0]])))
+    if idx.size == 0:
+        return None
+    starts, stops = idx[0::2], idx[1::2]
+    k = int(np.argmax(stops - starts))
+    a, b = int(starts[k]), int(stops[k])
+    # leave a margin of 0.5 s at both ends (the movement mask is generous, hands settle)
+    m = int(0.5 * rate)
+    a, b = a + m, b - m
+    if b - a < _MIN_REST_S * rate:
+        return None
+    g = np.diff(gyro[a:b], axis=0)
+    f = np.diff(accel[a:b], axis=0)
+    if not (np.all(np.isfinite(g)) and np.all(np.isfinite(f))):
+        return None
+    sg = float(np.mean(np.std(g, axis=0)) / math.sqrt(2.0))
+    sf = float(np.mean(np.std(f, axis=0)) / math.sqrt(2.0))
+    return sg, sf, (a, b)
+
+
+# ----------------------------------------------------------------------------------------
+# BROAD
+# ----------------------------------------------------------------------------------------
+def read_broad(path: str | Path) -> SensorLog:
+    """Read one BROAD trial (HDF5) as a single-run :class:`SensorLog`.
+
+    * ``gyro`` = ``imu_gyr`` (rad/s), ``accel`` = ``imu_acc`` (m/s^2, specific force), both in
+      the IMU sensor frame, which is taken as the body frame (module docstring).
+    * ``time`` = ``k / sampling_rate`` (285.714 Hz; the file has no time stamps).
+    * ``reference_quaternion`` = ``Q_ENU_TO_NED (x) opt_quat`` (IMU->NED), renormalised, ``q0 >= 0``;
+      rows where the markers were occluded stay NaN.
+    * ``truth['movement']`` (1, N) bool: the benchmark's movement mask, the samples that count
+      in its errors (:func:`broad_rmse`, :func:`attitude_metrics`).  ``truth['position_enu']``
+      (1, N, 3) m: the optical position (``opt_pos``), unrotated.
+    * ``metadata``: ``source``, ``file``, ``trial``, ``licence``, ``citation``, ``reference``,
+      ``sample_rate_hz``, ``frames``, and ``gyro_noise_std`` / ``accel_noise_std`` (per sample,
+      SI) estimated from the longest rest stretch outside the movement phase, from which the
+      estimators take their default tuning.  The magnetometer is not read (the project's
+      filters are 6D).
+    """
+    path = _file(path)
+    try:
+        import h5py
+    except ImportError as exc:
+        raise _missing_extra("h5py", "BROAD HDF5 files") from exc
+    with h5py.File(path, "r") as fh:
+        missing = [k for k in ("imu_gyr", "imu_acc", "opt_quat", "movement") if k not in fh]
+        if missing or "sampling_rate" not in fh.attrs:
+            raise ValueError(
+                f"{path}: not a BROAD trial (missing {missing or ['attribute sampling_rate']})"
+            )
+        gyro = np.asarray(fh["imu_gyr"][()], dtype=float)
+        accel = np.asarray(fh["imu_acc"][()], dtype=float)
+        q_opt = np.asarray(fh["opt_quat"][()], dtype=float)
+        movement = np.asarray(fh["movement"][()], dtype=bool)
+        pos = np.asarray(fh["opt_pos"][()], dtype=float) if "opt_pos" in fh else None
+        rate = float(np.asarray(fh.attrs["sampling_rate"]).item())
+        info = fh.attrs.get("info", "")
+    if isinstance(info, bytes):
+        info = info.decode("utf-8", "replace")
+    n = gyro.shape[0]
+    time = np.arange(n, dtype=float) / rate
+
+    # IMU->ENU to IMU->NED; occluded (NaN) rows stay NaN
+    ok = np.all(np.isfinite(q_opt), axis=-1)
+    q_ref = np.full((n, 4), np.nan)
+    if np.any(ok):
+        q_ref[ok] = quat_normalize(quat_multiply(Q_ENU_TO_NED, q_opt[ok]))
+
+    rest = ~movement & np.all(np.isfinite(gyro), axis=-1) & np.all(np.isfinite(accel), axis=-1)
+    noise = _rest_noise(gyro, accel, rest, rate)
+    if noise is None:
+        s_g, s_f = _BROAD_GYRO_NOISE, _BROAD_ACCEL_NOISE
+        noise_note = "no rest stretch of 2 s: documented defaults for the myon aktos-t"
+    else:
+        s_g, s_f, (a, b) = noise
+        noise_note = (f"estimated from the rest samples {a}..{b - 1} "
+                      f"({(b - a) / rate:.1f} s, std of first differences / sqrt 2)")
+
+    allow_missing = not (np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel)))
+    meta: dict[str, Any] = {
+        "source": f"BROAD benchmark trial {path.stem}",
+        "file": str(path),
+        "trial": path.stem,
+        "licence": "CC BY 4.0 (Creative Commons Attribution 4.0 International)",
+        "citation": BROAD_CITATION,
+        "reference": BROAD_REFERENCE,
+        "sample_rate_hz": rate,
+        "dt": 1.0 / rate,
+        "units": dict(UNITS, gyro="rad/s, IMU sensor frame (= body here)",
+                      accel="m/s^2, specific force, IMU sensor frame (lying flat: (0, 0, +9.81))"),
+        "frames": (
+            "body = the IMU sensor frame (not an aircraft frame); navigation = NED from BROAD's "
+            "ENU (x_NED = y_ENU, y_NED = x_ENU, z_NED = -z_ENU); reference_quaternion = "
+            "Q_ENU_TO_NED (x) opt_quat, IMU->NED"
+        ),
+        "gyro_noise_std": s_g,
+        "accel_noise_std": s_f,
+        "noise_estimate": noise_note,
+        "movement_samples": int(movement.sum()),
+        "reference_missing_samples": int((~ok).sum()),
+        "magnetometer": "imu_mag present in the file, not read",
+        "info": str(info),
+    }
+    if allow_missing:
+        meta["allow_missing"] = True
+    truth: dict[str, np.ndarray] = {"movement": movement[None]}
+    if pos is not None:
+        truth["position_enu"] = pos[None]
+    return SensorLog(time=time, gyro=gyro[None], accel=accel[None],
+                     reference_quaternion=q_ref[None], truth=truth, metadata=meta)
+
+
+# ----------------------------------------------------------------------------------------
+# PX4
+# ----------------------------------------------------------------------------------------
+def _first_instance(ulog: Any, topic: str, path: Path):
+    found = [d for d in ulog.data_list if d.name == topic]
+    if not found:
+        names = sorted({d.name for d in ulog.data_list})
+        raise ValueError(f"{path}: no '{topic}' topic in the log (topics: {names})")
+    return min(found, key=lambda d: d.multi_id)
+
+
+def _columns(data: Mapping[str, np.ndarray], stem: str, n: int, topic: str, path: Path):
+    keys = [f"{stem}[{i}]" for i in range(n)]
+    missing = [k for k in keys if k not in data]
+    if missing:
+        raise ValueError(f"{path}: topic '{topic}' lacks field(s) {missing}")
+    return np.stack([np.asarray(data[k], dtype=float) for k in keys], axis=-1)
+
+
+def _increasing(t_us: np.ndarray) -> tuple[np.ndarray, int]:
+    """Indices that sort ``t_us`` and keep the first of repeated time stamps; and how many
+    samples were dropped."""
+    order = np.argsort(t_us, kind="stable")
+    ts = t_us[order]
+    keep = np.concatenate([[True], np.diff(ts) > 0])
+    return order[keep], int((~keep).sum())
+
+
+def _interp_quaternion(t_src: np.ndarray, q_src: np.ndarray, t_dst: np.ndarray,
+                       max_gap: float) -> np.ndarray:
+    """Normalised linear interpolation (hemisphere-continuous) of unit quaternions; NaN rows
+    outside ``t_src`` and inside gaps longer than ``max_gap`` (same unit as the times)."""
+    q = np.array(q_src, dtype=float)
+    # make consecutive quaternions lie in the same hemisphere (q and -q are one attitude)
+    flip = np.concatenate([[False], np.sum(q[1:] * q[:-1], axis=-1) < 0.0])
+    sign = np.where(np.logical_xor.accumulate(flip), -1.0, 1.0)
+    q *= sign[:, None]
+    out = np.stack([np.interp(t_dst, t_src, q[:, i]) for i in range(4)], axis=-1)
+    out /= np.linalg.norm(out, axis=-1, keepdims=True)
+    out = np.where(out[:, :1] < 0.0, -out, out)
+    j = np.clip(np.searchsorted(t_src, t_dst), 1, t_src.size - 1)
+    gap = t_src[j] - t_src[j - 1]
+    bad = (t_dst < t_src[0]) | (t_dst > t_src[-1]) | (gap > max_gap)
+    out[bad] = np.nan
+    return out
+
+
+def read_px4(path: str | Path) -> SensorLog:
+    """Read a PX4 ULog flight log as a single-run :class:`SensorLog`.
+
+    * ``gyro`` = ``sensor_combined.gyro_rad`` (rad/s), ``accel`` =
+      ``sensor_combined.accelerometer_m_s2`` (m/s^2, specific force; about -9.8 on z at rest):
+      PX4's body frame is FRD, the project's body frame, so nothing is rotated.
+    * ``time`` (s) from 0 at the first sensor sample (``timestamp``, microseconds); repeated or
+      out-of-order samples are dropped (``metadata['dropped_samples']``).
+    * ``reference_quaternion``: ``vehicle_attitude.q`` (Hamilton, scalar first, rotation from
+      FRD body to NED, the project's convention) interpolated onto the sensor times
+      (normalised linear interpolation; NaN outside the attitude record and across gaps of more
+      than 0.2 s), labelled ``PX4's own estimate, not ground truth``.  Uses
+      ``timestamp_sample`` when the message has it.
+    * The first instance (lowest ``multi_id``) of each topic is used.
+    """
+    path = _file(path)
+    try:
+        from pyulog import ULog
+    except ImportError as exc:
+        raise _missing_extra("pyulog", "PX4 ULog files") from exc
+    try:
+        ulog = ULog(str(path), ["sensor_combined", "vehicle_attitude"])
+    except Exception as exc:  # pyulog raises bare Exceptions on bad files
+        raise ValueError(f"{path}: cannot be read as a PX4 ULog file ({exc})") from exc
+    sc = _first_instance(ulog, "sensor_combined", path)
+    att = _first_instance(ulog, "vehicle_attitude", path)
+
+    t_us = np.asarray(sc.data["timestamp"], dtype=np.int64)
+    keep, dropped = _increasing(t_us)
+    t_us = t_us[keep]
+    gyro = _columns(sc.data, "gyro_rad", 3, "sensor_combined", path)[keep]
+    accel = _columns(sc.data, "accelerometer_m_s2", 3, "sensor_combined", path)[keep]
+    t0 = int(t_us[0])
+    time = (t_us - t0).astype(float) * 1e-6
+
+    a_field = "timestamp_sample" if "timestamp_sample" in att.data else "timestamp"
+    ta_us = np.asarray(att.data[a_field], dtype=np.int64)
+    q_att = _columns(att.data, "q", 4, "vehicle_attitude", path)
+    ka, dropped_att = _increasing(ta_us)
+    ta_us, q_att = ta_us[ka], q_att[ka]
+    finite = np.all(np.isfinite(q_att), axis=-1) & (np.linalg.norm(q_att, axis=-1) > 0.5)
+    ta = (ta_us[finite] - t0).astype(float) * 1e-6
+    q_ref = _interp_quaternion(ta, q_att[finite], time, max_gap=0.2)
+
+    gyro_ok = np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel))
+    rate = 1.0 / float(np.median(np.diff(time))) if time.size > 1 else 0.0
+    att_rate = 1.0 / float(np.median(np.diff(ta))) if ta.size > 1 else 0.0
+    info = dict(getattr(ulog, "msg_info_dict", {}) or {})
+    meta: dict[str, Any] = {
+        "source": f"PX4 ULog {path.name}",
+        "file": str(path),
+        "reference": PX4_REFERENCE,
+        "sample_rate_hz": rate,
+        "dt": 1.0 / rate if rate else None,
+        "reference_rate_hz": att_rate,
+        "units": dict(UNITS),
+        "frames": "body = PX4 FRD (as the project's body axes); navigation NED",
+        "topics": {"sensor": f"sensor_combined (multi_id {sc.multi_id})",
+                   "reference": f"vehicle_attitude (multi_id {att.multi_id}, time from "
+                                f"{a_field}), normalised linear interpolation"},
+        "start_timestamp_us": t0,
+        "dropped_samples": dropped,
+        "dropped_reference_samples": dropped_att,
+        "system": {k: str(info[k]) for k in ("sys_name", "ver_hw", "ver_sw") if k in info},
+    }
+    if dropped:
+        meta["note"] = (f"{dropped} sensor_combined sample(s) with a repeated or earlier time "
+                        "stamp dropped to keep time strictly increasing")
+    if not gyro_ok:
+        meta["allow_missing"] = True
+    return SensorLog(time=time, gyro=gyro[None], accel=accel[None],
+                     reference_quaternion=q_ref[None], metadata=meta)
+
+
+# ----------------------------------------------------------------------------------------
+# dispatch
+# ----------------------------------------------------------------------------------------
+def read_log(path: str | Path, **kwargs: Any) -> SensorLog:
+    """Read a sensor log, choosing the reader by extension (:data:`SUPPORTED_FORMATS`):
+    ``.csv`` -> :meth:`SensorLog.from_csv` (``kwargs`` passed on), ``.npz`` ->
+    :meth:`SensorLog.load`, ``.hdf5`` / ``.h5`` -> :func:`read_broad`, ``.ulg`` ->
+    :func:`read_px4`.  Unknown extensions raise ``ValueError``; a missing file
+    ``FileNotFoundError``; a missing optional package ``ImportError``."""
+    path = Path(path)
+    ext = path.suffix.lower()
+    if ext not in SUPPORTED_FORMATS:
+        listing = "; ".join(f"{k} ({v})" for k, v in SUPPORTED_FORMATS.items())
+        raise ValueError(
+            f"unknown sensor log format '{ext or path.name}' ({path}); supported: {listing}"
+        )
+    _file(path)
+    if ext == ".csv":
+        return SensorLog.from_csv(path, **kwargs)
+    if kwargs:
+        raise TypeError(f"read_log: options {sorted(kwargs)} apply to CSV files only")
+    if ext == ".npz":
+        return SensorLog.load(path)
+    if ext in (".hdf5", ".h5"):
+        return read_broad(path)
+    return read_px4(path)
+
+
+# ----------------------------------------------------------------------------------------
+# metrics
+# ----------------------------------------------------------------------------------------
+def _quaternions(est: Any) -> np.ndarray:
+    q = getattr(est, "quaternion", est)
+    return np.asarray(q, dtype=float)
+
+
+def _fill(q: np.ndarray) -> np.ndarray:
+    """Non-finite quaternion rows replaced by the identity (for the NaN-refusing helpers)."""
+    ok = np.all(np.isfinite(q), axis=-1, keepdims=True)
+    return np.where(ok, q, np.array([1.0, 0.0, 0.0, 0.0]))
+
+
+def inclination_error(q_est, q_ref) -> np.ndarray:
+    """Inclination (heading-free) error of the BROAD benchmark, rad, shape ``q.shape[:-1]``.
+
+    ``d = q_est (x) q_ref^-1`` is the error rotation in the navigation frame (both quaternions
+    rotate sensor vectors into the same navigation frame, as body->NED does).  Splitting ``d``
+    into a rotation about the vertical z (heading) and one about a horizontal axis, the latter's
+    angle is ``2 acos(sqrt(d_w^2 + d_z^2))``, computed here as the equivalent, well-conditioned
+    ``2 atan2(sqrt(d_x^2 + d_y^2), sqrt(d_w^2 + d_z^2))``.  The benchmark states it for ENU; NED
+    has the vertical on z too (ENU->NED maps ``d_z`` to ``-d_z``), so the value is the same.  A
+    heading rotation of either estimate (``q_yaw (x) q_est``) leaves it unchanged.  NaN where
+    either quaternion is NaN.
+    """
+    qe = _quaternions(q_est)
+    qr = _quaternions(q_ref)
+    shape = np.broadcast_shapes(qe.shape, qr.shape)
+    bad = ~(np.all(np.isfinite(qe), axis=-1) & np.all(np.isfinite(qr), axis=-1))
+    d = quat_multiply(_fill(qe), quat_conjugate(_fill(qr)))
+    c = np.hypot(d[..., 0], d[..., 3])
+    s = np.hypot(d[..., 1], d[..., 2])
+    inc = np.broadcast_to(2.0 * np.arctan2(s, c), shape[:-1]).copy()
+    inc[np.broadcast_to(bad, shape[:-1])] = np.nan
+    return inc
+
+
+def _score_mask(log: SensorLog, inc: np.ndarray) -> np.ndarray:
+    mask = np.isfinite(inc)
+    mv = (log.truth or {}).get("movement")
+    if mv is not None:
+        mask &= np.broadcast_to(np.asarray(mv, dtype=bool), mask.shape)
+    return mask
+
+
+def broad_rmse(estimate: Any, log: SensorLog):
+    """RMSE (rad) of :func:`inclination_error` over the movement samples
+    (``log.truth['movement']``, all samples when absent) where the reference exists.
+    ``estimate``: an :class:`~dualarc.estimators.mekf.AttitudeEstimate` or quaternions
+    (B, N, 4).  A float for a single run, an array (B,) otherwise."""
+    if log.reference_quaternion is None:
+        raise ValueError("broad_rmse needs log.reference_quaternion; the log has no reference")
+    inc = inclination_error(_quaternions(estimate), log.reference_quaternion)
+    mask = _score_mask(log, inc)
+    sq = np.where(mask, inc, 0.0) ** 2
+    cnt = mask.sum(axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.sqrt(sq.sum(axis=-1) / cnt)
+    out = np.where(cnt > 0, out, np.nan)
+    return float(out[0]) if out.shape == (1,) else out
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+
+
+def attitude_metrics(est: Any, log: SensorLog) -> dict[str, Any]:
+    """Summary of an estimate against the log's reference, degrees (a reporting edge).
+
+    Always: ``estimator`` (label), ``reference`` (``metadata['reference']`` or None),
+    ``runs``, ``samples``, ``duration_s``, ``sample_rate_hz``.  With a reference, over the
+    scored samples (the reference exists, the estimate is finite and, when the log has
+    ``truth['movement']``, in the movement phase), pooled over the runs:
+    ``inclination_rmse_deg``, ``inclination_max_deg``, ``inclination_mean_deg``,
+    ``roll_rmse_deg``, ``pitch_rmse_deg`` (3-2-1 Euler angles, heading-free, differences
+    wrapped; they degrade near pitch +/-90 deg, where inclination does not), ``scored_samples``
+    and ``scored_on``.
+    """
+    q = _quaternions(est)
+    out: dict[str, Any] = {
+        "estimator": str(getattr(est, "label", "quaternions")),
+        "reference": (log.metadata or {}).get("reference") if log.reference_quaternion
+        is not None else None,
+        "runs": log.n_runs,
+        "samples": log.n_samples,
+        "duration_s": float(log.time[-1] - log.time[0]),
+        "sample_rate_hz": log.sample_rate,
+    }
+    status = getattr(est, "status", None)
+    if status is not None:
+        out["failed_runs"] = [int(i) for i in np.flatnonzero(np.asarray(status) >= 0)]
+    if log.reference_quaternion is None:
+        return out
+    ref = log.reference_quaternion
+    inc = inclination_error(q, ref)
+    mask = _score_mask(log, inc)
+    has_mv = "movement" in (log.truth or {})
+    out["scored_on"] = ("movement samples with a reference" if has_mv
+                        else "samples with a reference")
+    out["scored_samples"] = int(mask.sum())
+    if not np.any(mask):
+        out.update(inclination_rmse_deg=None, inclination_max_deg=None,
+                   inclination_mean_deg=None, roll_rmse_deg=None, pitch_rmse_deg=None)
+        return out
+    e_est = quat_to_euler(_fill(q))
+    e_ref = quat_to_euler(_fill(ref))
+    d_roll = _wrap(e_est[..., 0] - e_ref[..., 0])[mask]
+    d_pitch = (e_est[..., 1] - e_ref[..., 1])[mask]
+    i = inc[mask]
+    out.update(
+        inclination_rmse_deg=float(to_deg(np.sqrt(np.mean(i * i)))),
+        inclination_max_deg=float(to_deg(np.max(i))),
+        inclination_mean_deg=float(to_deg(np.mean(i))),
+        roll_rmse_deg=float(to_deg(np.sqrt(np.mean(d_roll**2)))),
+        pitch_rmse_deg=float(to_deg(np.sqrt(np.mean(d_pitch**2)))),
+    )
+    return out
