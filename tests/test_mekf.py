@@ -142,7 +142,8 @@ def test_nis_of_the_gravity_observation_is_consistent(mc25):
     est = estimate(log, params=PARAMS, initial=q0, initial_bias=b0, source="gravity",
                    acceleration="reference")
     res = consistency(est.nis[..., 0], dof=3)
-    print(f"NIS mean {res['mean']:.2f}, bounds {res['bounds']}, inside {res['fraction_inside']:.2f}")
+    print(f"NIS mean {res['mean']:.2f}, bounds {res['bounds']}, "
+          f"inside {res['fraction_inside']:.2f}")
     assert res["fraction_inside"] >= 0.90
 
 
@@ -234,7 +235,7 @@ def test_missing_samples_skip_updates_and_saturated_sensors_are_excluded():
 
 
 def test_divergence_is_detected_and_reported():
-    traj, log = _mc_logs(1, seed=8, scenario="phase1", turbulence=False)
+    _, log = _mc_logs(1, seed=8, scenario="phase1", turbulence=False)
     gyro = log.gyro.copy()
     gyro[:, 200:] = 1e300
     bad = SensorLog(time=log.time, gyro=gyro, accel=log.accel, metadata={"unit_check": False})
