@@ -40,6 +40,8 @@ def _parser() -> argparse.ArgumentParser:
             "  dualarc simulate --scenario phase1    Phase I, calm air\n"
             "  dualarc simulate --turbulence severe --seed 7 --out runs/\n"
             "  dualarc trim --density thesis         trim with the thesis's air density\n"
+            "  dualarc estimate flight.csv           MEKF attitude from a recorded log\n"
+            "  dualarc estimate ../shared/data/broad/02_undisturbed_slow_rotation_B.hdf5\n"
         ),
     )
     p.add_argument("--version", action="version", version=f"dualarc {__version__}")
@@ -63,7 +65,141 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--altitude-ft", type=float, default=20000.0, help="altitude (ft)")
     t.add_argument("--density", default="isa", choices=("isa", "thesis"),
                    help="air density model (default: isa)")
+
+    e = sub.add_parser(
+        "estimate", help="run the MEKF on a sensor log (CSV, NPZ, BROAD HDF5, PX4 ULog)",
+        description="Estimate attitude and gyro bias with the MEKF from a sensor log "
+                    "(.csv, .npz, BROAD .hdf5/.h5, PX4 .ulg).  With no array in the log the "
+                    "MEKF runs as a single-IMU filter.  Writes <stem>-estimate.npz, "
+                    "<stem>-metrics.json and <stem>-estimate.png.")
+    e.add_argument("log", type=Path, help="sensor log file")
+    e.add_argument("--mode", default="gravity", choices=("gravity", "gnss"),
+                   help="aiding: gravity from the accelerometers, or GNSS velocity "
+                        "(default: gravity)")
+    e.add_argument("--acceleration", default="none", choices=("none", "air-data"),
+                   help="vehicle-acceleration model subtracted from the specific force in "
+                        "gravity mode (default: none)")
+    e.add_argument("--out", type=Path, default=Path("dualarc-out"),
+                   help="output folder (default: ./dualarc-out)")
+    e.add_argument("--no-plot", action="store_true", help="do not write the PNG plot")
+    e.add_argument("--gyro-noise", type=float, default=None, metavar="DEG_S",
+                   help="gyro white noise per sample (deg/s); default: the log's metadata "
+                        "(BROAD: measured at rest), else 0.29 deg/s")
+    e.add_argument("--accel-noise", type=float, default=None, metavar="M_S2",
+                   help="accelerometer white noise per sample (m/s^2); default: the log's "
+                        "metadata, else 0.06 m/s^2")
     return p
+
+
+def _estimate_plot(path: Path, est, log, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .attitude import quat_to_euler
+
+    t = est.time
+    e = to_deg(est.euler[0])
+    # roll shown within +/-180 deg of the nearest multiple of 180 deg to its median, so that an
+    # upside-down sensor frame (BROAD: the IMU's z points up, roll ~ 180 deg) does not wrap
+    centre = 180.0 * np.round(np.nanmedian(e[:, 0]) / 180.0)
+
+    def roll(x):
+        return (x - centre + 180.0) % 360.0 - 180.0 + centre
+
+    e[:, 0] = roll(e[:, 0])
+    fig, ax = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    ref = log.reference_quaternion
+    if ref is not None:
+        r = ref[0]
+        ok = np.all(np.isfinite(r), axis=-1)
+        er = np.full((t.size, 3), np.nan)
+        er[ok] = to_deg(quat_to_euler(r[ok]))
+        er[:, 0] = roll(er[:, 0])
+        label = str(log.metadata.get("reference") or "reference")
+        ax[0].plot(t, er[:, 0], "k", lw=0.8, label=label)
+        ax[1].plot(t, er[:, 1], "k", lw=0.8, label=label)
+    ax[0].plot(t, e[:, 0], "C0", lw=0.8, label="MEKF")
+    ax[1].plot(t, e[:, 1], "C0", lw=0.8, label="MEKF")
+    ax[0].set_ylabel("roll (deg)")
+    ax[1].set_ylabel("pitch (deg)")
+    ax[0].legend(loc="best", fontsize=8)
+    b = to_deg(est.bias[0])
+    for i, name in enumerate("xyz"):
+        ax[2].plot(t, b[:, i], f"C{i}", lw=0.8, label=f"b_{name}")
+    ax[2].set_ylabel("gyro bias (deg/s)")
+    ax[2].set_xlabel("time (s)")
+    ax[2].legend(loc="best", fontsize=8)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _cmd_estimate(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from .estimators.mekf import estimate
+    from .readers import attitude_metrics, mekf_parameters, read_log
+    from .units import DEG
+
+    for flag, value in (("--gyro-noise", args.gyro_noise), ("--accel-noise", args.accel_noise)):
+        if value is not None and not value > 0.0:
+            print(f"dualarc: error: {flag} must be positive; got {value}", file=sys.stderr)
+            return EXIT_USAGE
+    try:
+        log = read_log(args.log)
+    except ImportError as exc:
+        print(f"dualarc: error: {exc}", file=sys.stderr)
+        return EXIT_ERROR
+    if args.accel_noise is not None:
+        log = replace(log, metadata={**log.metadata, "accel_noise_std": args.accel_noise})
+    params = mekf_parameters(log, None if args.gyro_noise is None else args.gyro_noise * DEG)
+    t0 = time.perf_counter()
+    est = estimate(log, source=args.mode, acceleration=args.acceleration, params=params,
+                   gate=0.9999, adaptive=1.0)
+    wall = time.perf_counter() - t0
+    metrics = attitude_metrics(est, log)
+    metrics.update({"log": str(args.log), "mode": args.mode, "acceleration": args.acceleration,
+                    "params": {"name": params.name, "sigma_v": params.sigma_v,
+                               "sigma_u": params.sigma_u, "p0_attitude": params.p0_attitude,
+                               "p0_bias": params.p0_bias, "note": params.note},
+                    "gate": 0.9999, "wall_time_s": wall})
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    stem = args.log.stem
+    npz = args.out / f"{stem}-estimate.npz"
+    np.savez_compressed(npz, time=est.time, quaternion=est.quaternion, euler=est.euler,
+                        bias=est.bias, std=est.std, nis=est.nis, flags=est.flags,
+                        status=est.status, label=np.array(est.label))
+    mpath = args.out / f"{stem}-metrics.json"
+    mpath.write_text(json.dumps(metrics, indent=2))
+
+    print(f"dualarc {__version__}: {est.label}")
+    print(f"  {'log':24s} {args.log} ({log.n_samples} samples, "
+          f"{metrics['duration_s']:.4g} s, {metrics['sample_rate_hz']:.4g} Hz)")
+    print(f"  {'reference':24s} {metrics['reference']}")
+    for key in ("inclination_rmse_deg", "inclination_max_deg", "roll_rmse_deg",
+                "pitch_rmse_deg"):
+        if metrics.get(key) is not None:
+            print(f"  {key:24s} {metrics[key]:.4g}")
+    print(f"  {'final_bias_deg_s':24s} "
+          + ", ".join(f"{v:.4g}" for v in to_deg(est.bias[0, -1])))
+    if metrics.get("failed_runs"):
+        print(f"  {'failed_runs':24s} {metrics['failed_runs']}")
+    print(f"  {'estimate_file':24s} {npz}")
+    print(f"  {'metrics_file':24s} {mpath}")
+    if not args.no_plot:
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            print("  plot skipped: matplotlib is not installed (pip install dualarc[plot])")
+        else:
+            png = args.out / f"{stem}-estimate.png"
+            _estimate_plot(png, est, log, f"{stem}: {est.label}")
+            print(f"  {'plot_file':24s} {png}")
+    return EXIT_OK
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
@@ -151,6 +287,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_simulate(args)
         if args.command == "trim":
             return _cmd_trim(args)
+        if args.command == "estimate":
+            return _cmd_estimate(args)
     except (ValueError, TypeError, RuntimeError, OSError) as exc:
         print(f"dualarc: error: {exc}", file=sys.stderr)
         return EXIT_ERROR

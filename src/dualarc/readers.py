@@ -46,6 +46,7 @@ __all__ = [
     "attitude_metrics",
     "broad_rmse",
     "inclination_error",
+    "mekf_parameters",
     "read_broad",
     "read_log",
     "read_px4",
@@ -77,6 +78,12 @@ _MIN_REST_S = 2.0
 #: (the myon aktos-t of BROAD measures 0.08-0.13 deg/s and 0.04-0.07 m/s^2 at rest).
 _BROAD_GYRO_NOISE = 0.1 * math.pi / 180.0
 _BROAD_ACCEL_NOISE = 0.06
+#: Default gyro white noise per sample (rad/s, about 0.29 deg/s) for a log that does not say:
+#: a consumer MEMS gyro at 100-1000 Hz (datasheet noise densities 0.005-0.015 deg/s/sqrt(Hz)).
+DEFAULT_GYRO_NOISE = 0.005
+#: Bias rate random walk (rad/s^1.5) for MEMS gyros: 1e-5 lets the bias wander about
+#: 0.03 deg/s in a minute, the order of the in-run bias instability of such parts.
+DEFAULT_BIAS_WALK = 1e-5
 
 
 def _missing_extra(package: str, what: str) -> ImportError:
@@ -129,8 +136,8 @@ def read_broad(path: str | Path) -> SensorLog:
     * ``gyro`` = ``imu_gyr`` (rad/s), ``accel`` = ``imu_acc`` (m/s^2, specific force), both in
       the IMU sensor frame, which is taken as the body frame (module docstring).
     * ``time`` = ``k / sampling_rate`` (285.714 Hz; the file has no time stamps).
-    * ``reference_quaternion`` = ``Q_ENU_TO_NED (x) opt_quat`` (IMU->NED), renormalised, ``q0 >= 0``;
-      rows where the markers were occluded stay NaN.
+    * ``reference_quaternion`` = ``Q_ENU_TO_NED (x) opt_quat`` (IMU->NED), renormalised,
+      ``q0 >= 0``; rows where the markers were occluded stay NaN.
     * ``truth['movement']`` (1, N) bool: the benchmark's movement mask, the samples that count
       in its errors (:func:`broad_rmse`, :func:`attitude_metrics`).  ``truth['position_enu']``
       (1, N, 3) m: the optical position (``opt_pos``), unrotated.
@@ -216,9 +223,11 @@ def read_broad(path: str | Path) -> SensorLog:
 # ----------------------------------------------------------------------------------------
 # PX4
 # ----------------------------------------------------------------------------------------
-def _first_instance(ulog: Any, topic: str, path: Path):
+def _first_instance(ulog: Any, topic: str, path: Path, required: bool = True):
     found = [d for d in ulog.data_list if d.name == topic]
     if not found:
+        if not required:
+            return None
         names = sorted({d.name for d in ulog.data_list})
         raise ValueError(f"{path}: no '{topic}' topic in the log (topics: {names})")
     return min(found, key=lambda d: d.multi_id)
@@ -272,7 +281,8 @@ def read_px4(path: str | Path) -> SensorLog:
       FRD body to NED, the project's convention) interpolated onto the sensor times
       (normalised linear interpolation; NaN outside the attitude record and across gaps of more
       than 0.2 s), labelled ``PX4's own estimate, not ground truth``.  Uses
-      ``timestamp_sample`` when the message has it.
+      ``timestamp_sample`` when the message has it.  A log without ``vehicle_attitude`` gives
+      a log without reference.
     * The first instance (lowest ``multi_id``) of each topic is used.
     """
     path = _file(path)
@@ -285,7 +295,7 @@ def read_px4(path: str | Path) -> SensorLog:
     except Exception as exc:  # pyulog raises bare Exceptions on bad files
         raise ValueError(f"{path}: cannot be read as a PX4 ULog file ({exc})") from exc
     sc = _first_instance(ulog, "sensor_combined", path)
-    att = _first_instance(ulog, "vehicle_attitude", path)
+    att = _first_instance(ulog, "vehicle_attitude", path, required=False)
 
     t_us = np.asarray(sc.data["timestamp"], dtype=np.int64)
     keep, dropped = _increasing(t_us)
@@ -295,14 +305,20 @@ def read_px4(path: str | Path) -> SensorLog:
     t0 = int(t_us[0])
     time = (t_us - t0).astype(float) * 1e-6
 
-    a_field = "timestamp_sample" if "timestamp_sample" in att.data else "timestamp"
-    ta_us = np.asarray(att.data[a_field], dtype=np.int64)
-    q_att = _columns(att.data, "q", 4, "vehicle_attitude", path)
-    ka, dropped_att = _increasing(ta_us)
-    ta_us, q_att = ta_us[ka], q_att[ka]
-    finite = np.all(np.isfinite(q_att), axis=-1) & (np.linalg.norm(q_att, axis=-1) > 0.5)
-    ta = (ta_us[finite] - t0).astype(float) * 1e-6
-    q_ref = _interp_quaternion(ta, q_att[finite], time, max_gap=0.2)
+    q_ref = None
+    ta = np.zeros(0)
+    dropped_att = 0
+    a_field = "timestamp"
+    if att is not None:
+        a_field = "timestamp_sample" if "timestamp_sample" in att.data else "timestamp"
+        ta_us = np.asarray(att.data[a_field], dtype=np.int64)
+        q_att = _columns(att.data, "q", 4, "vehicle_attitude", path)
+        ka, dropped_att = _increasing(ta_us)
+        ta_us, q_att = ta_us[ka], q_att[ka]
+        finite = np.all(np.isfinite(q_att), axis=-1) & (np.linalg.norm(q_att, axis=-1) > 0.5)
+        ta = (ta_us[finite] - t0).astype(float) * 1e-6
+        if ta.size >= 2:
+            q_ref = _interp_quaternion(ta, q_att[finite], time, max_gap=0.2)
 
     gyro_ok = np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel))
     rate = 1.0 / float(np.median(np.diff(time))) if time.size > 1 else 0.0
@@ -311,15 +327,16 @@ def read_px4(path: str | Path) -> SensorLog:
     meta: dict[str, Any] = {
         "source": f"PX4 ULog {path.name}",
         "file": str(path),
-        "reference": PX4_REFERENCE,
+        "reference": PX4_REFERENCE if q_ref is not None else None,
         "sample_rate_hz": rate,
         "dt": 1.0 / rate if rate else None,
         "reference_rate_hz": att_rate,
         "units": dict(UNITS),
         "frames": "body = PX4 FRD (as the project's body axes); navigation NED",
         "topics": {"sensor": f"sensor_combined (multi_id {sc.multi_id})",
-                   "reference": f"vehicle_attitude (multi_id {att.multi_id}, time from "
-                                f"{a_field}), normalised linear interpolation"},
+                   "reference": None if q_ref is None else
+                   f"vehicle_attitude (multi_id {att.multi_id}, time from {a_field}), "
+                   "normalised linear interpolation"},
         "start_timestamp_us": t0,
         "dropped_samples": dropped,
         "dropped_reference_samples": dropped_att,
@@ -331,7 +348,51 @@ def read_px4(path: str | Path) -> SensorLog:
     if not gyro_ok:
         meta["allow_missing"] = True
     return SensorLog(time=time, gyro=gyro[None], accel=accel[None],
-                     reference_quaternion=q_ref[None], metadata=meta)
+                     reference_quaternion=None if q_ref is None else q_ref[None],
+                     metadata=meta)
+
+
+# ----------------------------------------------------------------------------------------
+# tuning
+# ----------------------------------------------------------------------------------------
+def mekf_parameters(log: SensorLog, gyro_noise_std: float | None = None):
+    """:class:`~dualarc.estimators.mekf.MekfParameters` for a log (what ``dualarc estimate``
+    uses).
+
+    * ``gyro_noise_std`` (rad/s per sample) given: ``sigma_v = gyro_noise_std sqrt(dt)``.
+    * A simulated log (``metadata['spec']`` names a preset) without it:
+      :meth:`MekfParameters.from_spec` (the estimator's own default).
+    * Otherwise ``metadata['gyro_noise_std']`` (the BROAD reader measures it at rest), else
+      :data:`DEFAULT_GYRO_NOISE`; ``sigma_u`` = :data:`DEFAULT_BIAS_WALK`; initial variances
+      the defaults ((10 deg)^2 attitude, (1 deg/s)^2 bias: MEMS turn-on biases are a fraction of
+      a deg/s, 0.1-0.45 deg/s in the BROAD trials); ``sigma_accel`` (GNSS mode) from
+      ``metadata['accel_noise_std']`` when present.
+    """
+    from .estimators.mekf import MekfParameters
+
+    meta = dict(log.metadata or {})
+    dt = log.dt if log.dt > 0.0 else 0.01
+    spec = meta.get("sensor_spec") or meta.get("spec")
+    if spec and gyro_noise_std is None:
+        try:
+            from .sensors.errors import get_preset
+
+            return MekfParameters.from_spec(get_preset(str(spec)), dt)
+        except (ImportError, ValueError):
+            pass
+    if gyro_noise_std is not None:
+        s, where = float(gyro_noise_std), "given"
+    elif meta.get("gyro_noise_std") is not None:
+        s, where = float(meta["gyro_noise_std"]), "log metadata"
+    else:
+        s, where = DEFAULT_GYRO_NOISE, "default"
+    extra = {}
+    if meta.get("accel_noise_std") is not None:
+        extra["sigma_accel"] = float(meta["accel_noise_std"])
+    return MekfParameters(
+        sigma_v=s * math.sqrt(dt), sigma_u=DEFAULT_BIAS_WALK, name=f"gyro noise {where}",
+        note=f"gyro noise {s:.4g} rad/s per sample ({where}) at dt = {dt:.4g} s; "
+             f"sigma_u {DEFAULT_BIAS_WALK:g} rad/s^1.5", **extra)
 
 
 # ----------------------------------------------------------------------------------------

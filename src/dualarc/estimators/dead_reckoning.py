@@ -97,10 +97,11 @@ def dead_reckon(
         as_array("position0", position0, trailing=(3,)), (b, 3))
     dt = np.diff(t)
     if yaw is None:
+        y0 = np.broadcast_to(np.asarray(yaw0, dtype=float), (b,))[:, None]
         psi = np.empty((b, n))
-        psi[:, 0] = yaw0
+        psi[:, :1] = y0
         psi_dot = (w[..., 1] * np.sin(ph) + w[..., 2] * np.cos(ph)) / np.cos(th)
-        psi[:, 1:] = yaw0 + np.cumsum(0.5 * (psi_dot[:, 1:] + psi_dot[:, :-1]) * dt, axis=1)
+        psi[:, 1:] = y0 + np.cumsum(0.5 * (psi_dot[:, 1:] + psi_dot[:, :-1]) * dt, axis=1)
     else:
         psi = np.broadcast_to(as_array("yaw", yaw, ndim=2), (b, n))
     vb = np.empty((b, n, 3))

@@ -18,7 +18,10 @@ Measurement sources (``source``):
     Gravity from the specific force estimated by weighted least squares from all centre and
     arc accelerometers (centripetal terms removed with the gyro), after subtracting the vehicle
     acceleration of an ``acceleration`` model: ``none`` (a = 0), ``air-data`` (true airspeed,
-    alpha, beta: ``a = dV_b/dt + w x V_b``, derivative by a causal least-squares slope), or
+    alpha, beta: ``a = dV_b/dt + w x V_b``, derivative by a causal least-squares slope over
+    0.25 s; the two terms are each larger than ``a`` in a pull-up and nearly cancel, so the
+    differentiated air-data noise limits this mode: 0.2 deg of alpha noise at 154 m/s is 0.5 m/s
+    on ``w``, and the model error is a few m/s^2 even in calm air), or
     ``reference`` (a given acceleration, e.g. the simulation truth, for upper bounds; labelled
     ``TRUTH-FED`` when it comes from the truth).  The observation noise is the least-squares
     covariance plus a model term, inflated adaptively by the departure of ``|a - f|`` from g,
@@ -66,14 +69,14 @@ class MekfParameters:
     """Filter tuning (SI).
 
     ``sigma_v``: gyro angle random walk (rad/s^0.5); ``sigma_u``: bias rate random walk
-    (rad/s^1.5); ``p0_attitude`` (rad^2) and ``p0_bias`` ((rad/s)^2) initial variances per
-    axis; ``p0_velocity`` ((m/s)^2, GNSS mode); ``sigma_accel`` the accelerometer white noise
-    that drives the velocity in GNSS mode (m/s^2 per sample; PSD ``sigma_accel^2 dt``).
+    (rad/s^1.5); ``p0_attitude`` (rad^2, default (1 deg)^2: after a static alignment, heading
+    known to about a degree) and ``p0_bias`` ((rad/s)^2) initial variances per axis;
+    ``p0_velocity`` ((m/s)^2, GNSS mode); ``sigma_accel`` the accelerometer white noise that drives the velocity in GNSS mode (m/s^2 per sample; PSD ``sigma_accel^2 dt``).
     """
 
     sigma_v: float
     sigma_u: float
-    p0_attitude: float = (10.0 * DEG) ** 2
+    p0_attitude: float = (1.0 * DEG) ** 2
     p0_bias: float = (1.0 * DEG) ** 2
     p0_velocity: float = 1.0
     sigma_accel: float = 0.05
@@ -221,7 +224,7 @@ def _causal_slope(x: np.ndarray, dt: float, window: int) -> np.ndarray:
 
 def gravity_observation(log: Any, *, acceleration: str = "none", reference_acceleration=None,
                         use_array: bool = True, model_std: float | None = None,
-                        adaptive: float = 1.0, slope_window: int = 10):
+                        adaptive: float = 1.0, slope_window: int = 25):
     """The gravity vector in body axes, ``y = a - f`` (m/s^2), with its noise.
 
     Returns ``(y (B, N, 3), R_base (B, 3, 3), R_add (B, N), label)``: ``R = R_base + R_add I``
@@ -246,7 +249,7 @@ def gravity_observation(log: Any, *, acceleration: str = "none", reference_accel
         dt = float(np.median(np.diff(log.time)))
         vdot = _causal_slope(vb, dt, slope_window)
         a = vdot + np.cross(np.asarray(log.gyro, dtype=float), vb)
-        sm = 0.3 if model_std is None else model_std
+        sm = 2.0 if model_std is None else model_std
     else:
         if reference_acceleration is None:
             truth = getattr(log, "truth", {}) or {}

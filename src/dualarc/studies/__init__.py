@@ -1,0 +1,1 @@
+"""Studies: the thesis's feasibility study (Chapter 4) and its sensitivity and sensor studies."""

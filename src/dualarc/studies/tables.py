@@ -1,0 +1,164 @@
+"""Chapter 4 tables in the thesis's layout, each published value next to ours.
+
+A table is a list of row dicts (``TableData.rows``) with the keys of :data:`COLUMNS`, written to
+CSV and rendered in the report.  ``thesis`` is the published value (NaN where the thesis did
+not print one); ``ours`` the mean over the Monte Carlo runs, ``spread`` their standard
+deviation, ``run_min``/``run_max`` the extremes.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .reference import published_value
+
+__all__ = ["COLUMNS", "THESIS_TABLES", "TableData", "TableSpec", "build_tables", "write_csv"]
+
+COLUMNS = ("table", "phase", "turbulence", "estimator", "quantity", "statistic", "unit",
+           "thesis", "ours", "spread", "run_min", "run_max", "runs", "truth_fed", "label")
+
+
+@dataclass(frozen=True)
+class TableSpec:
+    """Which rows of the study make up a thesis table."""
+
+    table: str
+    title: str
+    estimator: str
+    quantities: tuple[str, ...]
+    phases: tuple[str, ...] = ("I", "II", "III")
+    turbulence: tuple[bool, ...] = (False, True)
+    study: str = "nominal"
+    statistics: tuple[str, ...] = ("max_abs", "mean_abs")
+    published_study: str | None = None
+
+
+_ATT = ("pitch_error", "roll_error")
+_EKF = ("pitch_error", "pitch_rate_bias_error", "roll_error", "roll_rate_bias_error")
+_POS = ("position_x_error", "position_y_error", "position_z_error")
+
+THESIS_TABLES: tuple[TableSpec, ...] = (
+    TableSpec("4.1", "Maximum and mean longitudinal attitude error, array with rate-gyro "
+              "imposed loading", "array_rate_based", ("pitch_error",)),
+    TableSpec("4.2", "Maximum and mean transverse attitude error, array with rate-gyro "
+              "imposed loading", "array_rate_based", ("roll_error",)),
+    TableSpec("4.3", "Signal differencing longitudinal attitude error", "array_signal_differencing",
+              ("pitch_error",)),
+    TableSpec("4.4", "Signal differencing transverse attitude error", "array_signal_differencing",
+              ("roll_error",)),
+    TableSpec("4.8", "Phase I, no turbulence: EKF attitude and bias", "ekf", _EKF, ("I",),
+              (False,)),
+    TableSpec("4.9", "Phase I, turbulence: EKF attitude and bias", "ekf", _EKF, ("I",), (True,)),
+    TableSpec("4.14", "Phase II, no turbulence: EKF attitude and bias", "ekf", _EKF, ("II",),
+              (False,)),
+    TableSpec("4.15", "Phase II, turbulence: EKF attitude and bias", "ekf", _EKF, ("II",),
+              (True,)),
+    TableSpec("4.20", "Phase III, no turbulence: EKF attitude and bias", "ekf", _EKF, ("III",),
+              (False,)),
+    TableSpec("4.21", "Phase III, turbulence: EKF attitude and bias", "ekf", _EKF, ("III",),
+              (True,)),
+    TableSpec("4.28", "Alternative sensor noise (Table 4.26), no turbulence: EKF", "ekf", _EKF,
+              turbulence=(False,), study="alt_noise_part1"),
+    TableSpec("4.29", "Alternative sensor noise (Table 4.26), turbulence: EKF", "ekf", _EKF,
+              turbulence=(True,), study="alt_noise_part1"),
+    TableSpec("4.37-4.42", "Complementary filter with dynamic triggering", "complementary_filter",
+              _ATT),
+    TableSpec("4.43", "Inertial position estimation error (dead reckoning)", "dead_reckoning",
+              _POS),
+)
+
+
+@dataclass
+class TableData:
+    """A rendered table: title, rows (dicts with :data:`COLUMNS`), and notes."""
+
+    table: str
+    title: str
+    rows: list[dict[str, Any]]
+    notes: list[str] = field(default_factory=list)
+
+
+def _published(spec: TableSpec, phase: str, turb: bool, quantity: str, statistic: str):
+    study = spec.published_study or spec.study
+    # (Table 4.14 omits its pitch row; the reference file carries it from Table 4.16, and the
+    # lookup by keys finds it there)
+    return published_value(study=study, phase=phase, turbulence=turb,
+                           estimator=spec.estimator, quantity=quantity, statistic=statistic)
+
+
+def build_tables(rows: list[dict[str, Any]],
+                 specs: tuple[TableSpec, ...] = THESIS_TABLES) -> list[TableData]:
+    """Join the study's metric rows with the published values, table by table."""
+    index = {}
+    for r in rows:
+        key = (r["study"], r["phase"], bool(r["turbulence"]), r["estimator"], r["quantity"],
+               r["statistic"])
+        index[key] = r
+    out = []
+    for spec in specs:
+        trows = []
+        for phase in spec.phases:
+            for turb in spec.turbulence:
+                for quantity in spec.quantities:
+                    for statistic in spec.statistics:
+                        ours = index.get((spec.study, phase, turb, spec.estimator, quantity,
+                                          statistic))
+                        pv = _published(spec, phase, turb, quantity, statistic)
+                        if ours is None and pv is None:
+                            continue
+                        trows.append({
+                            "table": spec.table, "phase": phase,
+                            "turbulence": "yes" if turb else "no",
+                            "estimator": spec.estimator, "quantity": quantity,
+                            "statistic": statistic,
+                            "unit": ours["unit"] if ours else pv.unit,
+                            "thesis": pv.value if pv else math.nan,
+                            "ours": ours["value"] if ours else math.nan,
+                            "spread": ours["spread_std"] if ours else math.nan,
+                            "run_min": ours["run_min"] if ours else math.nan,
+                            "run_max": ours["run_max"] if ours else math.nan,
+                            "runs": ours["runs"] if ours else 0,
+                            "truth_fed": ours["truth_fed"] if ours else True,
+                            "label": ours["label"] if ours else "(not run)",
+                        })
+        if trows:
+            out.append(TableData(spec.table, spec.title, trows))
+    return out
+
+
+def comparison_table(rows: list[dict[str, Any]], *, study: str = "nominal",
+                     quantities=("pitch_error", "roll_error", "pitch_rate_bias_error",
+                                 "roll_rate_bias_error"),
+                     statistics=("max_abs", "mean_abs", "rmse")) -> TableData:
+    """Every estimator on the same logs, side by side (the project's own table)."""
+    sel = [r for r in rows if r["study"] == study and r["quantity"] in quantities
+           and r["statistic"] in statistics]
+    trows = []
+    for r in sel:
+        pv = published_value(study=study, phase=r["phase"], turbulence=bool(r["turbulence"]),
+                             estimator=r["estimator"], quantity=r["quantity"],
+                             statistic=r["statistic"])
+        trows.append({
+            "table": "estimators", "phase": r["phase"],
+            "turbulence": "yes" if r["turbulence"] else "no", "estimator": r["estimator"],
+            "quantity": r["quantity"], "statistic": r["statistic"], "unit": r["unit"],
+            "thesis": pv.value if pv else math.nan, "ours": r["value"],
+            "spread": r["spread_std"], "run_min": r["run_min"], "run_max": r["run_max"],
+            "runs": r["runs"], "truth_fed": r["truth_fed"], "label": r["label"],
+        })
+    return TableData("estimators", "All estimators on the same sensor logs", trows)
+
+
+def write_csv(table: TableData, path: str | Path) -> Path:
+    """Write a table to CSV (columns :data:`COLUMNS`)."""
+    path = Path(path)
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=COLUMNS)
+        w.writeheader()
+        for r in table.rows:
+            w.writerow({k: r.get(k, "") for k in COLUMNS})
+    return path
