@@ -95,7 +95,9 @@ def make_log(seconds: float, batch: int, seed: int = 0):
     acc = f + spec.accelerometer.noise_std * rng.standard_normal((batch, n, 3))
     meta = {"accel_noise_std": spec.accelerometer.noise_std,
             "gyro_noise_std": spec.gyro.noise_std}
-    return SensorLog(time=t, gyro=gyro, accel=acc, metadata=meta), q, spec
+    ref = np.ascontiguousarray(np.broadcast_to(q, (batch, n, 4)))
+    return (SensorLog(time=t, gyro=gyro, accel=acc, reference_quaternion=ref, metadata=meta), q,
+            spec)
 
 
 def _row(name: str, mode: str, steps: int, seconds: float, note: str = "") -> dict:
@@ -105,6 +107,7 @@ def _row(name: str, mode: str, steps: int, seconds: float, note: str = "") -> di
 
 def bench_mekf(log, spec, repeats: int) -> tuple[list[dict], dict]:
     from dualarc.estimators.mekf import Mekf, MekfParameters, estimate
+    from dualarc.estimators.mekf_kernel import F_VEC_USED
 
     params = MekfParameters.from_spec(spec, DT)
     g = np.ascontiguousarray(log.gyro[0])
@@ -121,8 +124,12 @@ def bench_mekf(log, spec, repeats: int) -> tuple[list[dict], dict]:
         for k in range(1, n):
             m.step(g[k], DT, vector=y[k], R_vector=R)
 
-    rows = [_row("dualarc MEKF", "streaming Mekf.step", n - 1, _best(stream, repeats),
-                 "gyro + 3-axis accel, one run")]
+    t_stream = _best(stream, repeats)
+    m = Mekf(params, initial=q0)
+    used = sum(bool(m.step(g[k], DT if k else 0.0, vector=y[k], R_vector=R)["flags"]
+                    & F_VEC_USED) for k in range(n))
+    rows = [_row("dualarc MEKF", "streaming Mekf.step", n - 1, t_stream,
+                 f"one run; accel update used at {100 * used / n:.0f} % of samples")]
     one = log.run(0)
     t1 = _best(lambda: estimate(one, source="gravity", params=params, use_array=False,
                                 covariance="diag"), repeats)
@@ -242,8 +249,79 @@ def profile_stream(ctx: dict, repeats: int) -> dict:
                            innov, nis_)
         return fl, K.healthy(state, P_, n_)
 
+    out.update(_small_matrix_costs())
     out["fused_step_us"] = per_step(lambda k: fused(st, P, g[k], z3, DT, sv2, su2, 0.0, gn, y[k],
                                                     R, nan3, rvel, gn, gate, gate, 6, inn, nis))
+    return out
+
+
+def _small_matrix_costs(reps: int = 200_000) -> dict:
+    """What the kernels' building blocks cost inside numba (ns per operation)."""
+    from dualarc._jit import njit
+
+    @njit(cache=False)
+    def mm_blas(A, B, reps):
+        s = 0.0
+        for _ in range(reps):
+            C = A @ B
+            s += C[0, 0]
+        return s
+
+    @njit(cache=False)
+    def mm_loops(A, B, reps):
+        s = 0.0
+        C = np.empty((6, 6))
+        for _ in range(reps):
+            for i in range(6):
+                for j in range(6):
+                    acc = 0.0
+                    for k in range(6):
+                        acc += A[i, k] * B[k, j]
+                    C[i, j] = acc
+            s += C[0, 0]
+            A[0, 0] += 1e-300
+        return s
+
+    @njit(cache=False)
+    def inv_lapack(S, reps):
+        s = 0.0
+        for _ in range(reps):
+            s += np.linalg.inv(S)[0, 0]
+        return s
+
+    @njit(cache=False)
+    def inv_cofactor(S, reps):
+        s = 0.0
+        for _ in range(reps):
+            a, b, c = S[0, 0], S[0, 1], S[0, 2]
+            d, e, f = S[1, 0], S[1, 1], S[1, 2]
+            g, h, i = S[2, 0], S[2, 1], S[2, 2]
+            det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+            s += (e * i - f * h) / det
+            S[0, 0] += 1e-300
+        return s
+
+    @njit(cache=False)
+    def alloc(reps):
+        s = 0.0
+        for r in range(reps):
+            X = np.empty((6, 6))
+            X[0, 0] = r
+            s += X[0, 0]
+        return s
+
+    A, B = np.random.default_rng(0).random((2, 6, 6))
+    S = np.eye(3) * 2.0 + 0.1
+    out = {}
+    for key, fn, args in (("matmul_6x6_blas_ns", mm_blas, (A, B)),
+                          ("matmul_6x6_loops_ns", mm_loops, (A, B)),
+                          ("inv_3x3_lapack_ns", inv_lapack, (S,)),
+                          ("inv_3x3_cofactor_ns", inv_cofactor, (S,)),
+                          ("alloc_6x6_ns", alloc, ())):
+        fn(*args, 10)
+        t0 = time.perf_counter()
+        fn(*args, reps)
+        out[key] = 1e9 * (time.perf_counter() - t0) / reps
     return out
 
 
@@ -411,6 +489,10 @@ def _print(res: dict) -> None:
               f"  -> {1e6 / p['lean_step_us']:,.0f} updates/s")
         print(f"  prototype 'fused' step (1 njit call)      {p['fused_step_us']:6.2f}"
               f"  -> {1e6 / p['fused_step_us']:,.0f} updates/s")
+        print("  inside the kernels (ns per operation, numba): 6x6 matmul via BLAS "
+              f"{p['matmul_6x6_blas_ns']:.0f} vs loops {p['matmul_6x6_loops_ns']:.0f}; 3x3 "
+              f"np.linalg.inv {p['inv_3x3_lapack_ns']:.0f} vs cofactors "
+              f"{p['inv_3x3_cofactor_ns']:.0f}; np.empty((6, 6)) {p['alloc_6x6_ns']:.0f}")
     q = res.get("profile_batch_us")
     if q:
         print(f"\nprofile of batch estimate (us per run-step, B={res['batch']}, diag): "

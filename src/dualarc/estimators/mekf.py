@@ -71,7 +71,8 @@ class MekfParameters:
     ``sigma_v``: gyro angle random walk (rad/s^0.5); ``sigma_u``: bias rate random walk
     (rad/s^1.5); ``p0_attitude`` (rad^2, default (1 deg)^2: after a static alignment, heading
     known to about a degree) and ``p0_bias`` ((rad/s)^2) initial variances per axis;
-    ``p0_velocity`` ((m/s)^2, GNSS mode); ``sigma_accel`` the accelerometer white noise that drives the velocity in GNSS mode (m/s^2 per sample; PSD ``sigma_accel^2 dt``).
+    ``p0_velocity`` ((m/s)^2, GNSS mode); ``sigma_accel`` the accelerometer white noise that
+    drives the velocity in GNSS mode (m/s^2 per sample; PSD ``sigma_accel^2 dt``).
     """
 
     sigma_v: float
