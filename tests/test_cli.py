@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -24,10 +25,20 @@ def test_default_job_simulates_phase3_and_writes_trajectory(tmp_path, capsys):
     assert traj.metadata["turbulence"]["model"] == "von_karman"
 
 
-def test_no_arguments_runs_the_default(tmp_path, monkeypatch, capsys):
-    monkeypatch.chdir(tmp_path)
+def test_options_without_a_command_run_the_default_study(monkeypatch):
+    """``dualarc [options]`` is ``dualarc study [options]``: the main job."""
+    seen = {}
+
+    def fake(args):
+        seen["which"], seen["quick"], seen["out"] = args.which, args.quick, args.out
+        return 0
+
+    monkeypatch.setattr("dualarc.cli._cmd_study", fake)
+    assert main(["--quick", "--out", "x"]) == 0
+    assert seen == {"which": "nominal", "quick": True, "out": Path("x")}
+    seen.clear()
     assert main([]) == 0
-    assert (tmp_path / "dualarc-out" / "phase3.npz").exists()
+    assert seen["which"] == "nominal" and seen["quick"] is False
 
 
 def test_trim_subcommand(capsys):

@@ -1,8 +1,8 @@
 """Command line: ``dualarc``.
 
-With no sub-command it runs the main job on its built-in default.  Until the feasibility study
-exists, that is a simulation of the thesis's Phase III manoeuvre (with turbulence, seed 0): it
-prints a summary and writes the trajectory to ``dualarc-out/phase3.npz``.
+With no sub-command it runs the main job on its built-in default: the feasibility study
+(``dualarc study``: thesis Chapter 4 regenerated beside the published values, with the honest
+estimators), written to ``dualarc-report/``.
 
 Degrees, feet, knots and g appear only here, at the edge; everything inside is SI.
 """
@@ -21,6 +21,7 @@ import numpy as np
 from . import __version__
 from .units import G0, to_deg, to_ft, to_kt
 
+DEFAULT_RUNS = 20
 EXIT_OK = 0
 EXIT_ERROR = 1
 EXIT_USAGE = 2
@@ -31,12 +32,14 @@ def _parser() -> argparse.ArgumentParser:
         prog="dualarc",
         description=(
             "Attitude and rate-gyro-bias estimation with a dual-arc accelerometer array.\n"
-            "Run with no arguments for the default job: the thesis's Phase III manoeuvre."
+            "Run with no arguments for the default job: the feasibility study and its report."
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog=(
             "examples:\n"
-            "  dualarc                               default job (Phase III, turbulence)\n"
+            "  dualarc                               default job: the feasibility study\n"
+            "  dualarc study --quick --out /tmp/r    a short smoke-test study\n"
+            "  dualarc study sensitivity --runs 5    bias magnitude x slope study\n"
             "  dualarc simulate --scenario phase1    Phase I, calm air\n"
             "  dualarc simulate --turbulence severe --seed 7 --out runs/\n"
             "  dualarc trim --density thesis         trim with the thesis's air density\n"
@@ -65,6 +68,37 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--altitude-ft", type=float, default=20000.0, help="altitude (ft)")
     t.add_argument("--density", default="isa", choices=("isa", "thesis"),
                    help="air density model (default: isa)")
+
+    st = sub.add_parser(
+        "study", help="the thesis's feasibility study (Chapter 4) with an HTML report",
+        description="Regenerate the thesis's Chapter 4 side by side with the published values "
+                    "and the honest estimators, and write a report folder (index.html, "
+                    "report.md, tables/*.csv, figures/*.png, config.json).",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="studies:\n"
+               "  nominal      Phases I-III with and without turbulence (default)\n"
+               "  sensitivity  gyro bias 0.2-10 deg/s by slope 0-1 deg/s/hr "
+               "(Tables 4.10-4.25)\n"
+               "  sensors      alternative noise and ADXRS450/ADXL326 studies A-C "
+               "(Tables 4.26-4.36)\n"
+               "  extended     Phase III extended to 50 s (Figure 4.69)\n"
+               "  all          every study above\n")
+    st.add_argument("which", nargs="?", default="nominal",
+                    choices=("nominal", "sensitivity", "sensors", "extended", "all"),
+                    help="which study (default: nominal)")
+    st.add_argument("--runs", type=int, default=None,
+                    help=f"Monte Carlo runs per case (default: {DEFAULT_RUNS})")
+    st.add_argument("--seed", type=int, default=None, help="random seed (default: 0)")
+    st.add_argument("--out", type=Path, default=Path("dualarc-report"),
+                    help="report folder (default: ./dualarc-report)")
+    st.add_argument("--quick", action="store_true",
+                    help="a short version for smoke tests (few runs, small grids)")
+    st.add_argument("--config", type=Path, default=None, metavar="FILE.toml",
+                    help="TOML file overriding any StudyConfig field ([study] table)")
+    st.add_argument("--peers", action="store_true",
+                    help="also run the installed peer filters (gyro-only, Madgwick, Mahony, "
+                         "ahrs EKF, Fusion, VQF)")
+    st.add_argument("--no-progress", action="store_true", help="no progress output")
 
     e = sub.add_parser(
         "estimate", help="run the MEKF on a sensor log (CSV, NPZ, BROAD HDF5, PX4 ULog)",
@@ -264,6 +298,66 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+class _Progress:
+    """A one-line progress display on a terminal, plain lines otherwise (stderr)."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.enabled = enabled
+        self.tty = sys.stderr.isatty()
+        self.t0 = time.perf_counter()
+
+    def __call__(self, message: str) -> None:
+        if not self.enabled:
+            return
+        line = f"{time.perf_counter() - self.t0:7.1f} s  {message}"
+        if self.tty:
+            print("\r" + line[:110].ljust(110), end="", file=sys.stderr, flush=True)
+        else:
+            print(line, file=sys.stderr, flush=True)
+
+    def done(self) -> None:
+        if self.enabled and self.tty:
+            print(file=sys.stderr)
+
+
+def _cmd_study(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from .report.render import write_report
+    from .studies import study as S
+
+    cfg = S.load_config(args.config, S.StudyConfig(runs=DEFAULT_RUNS))
+    if args.runs is not None:
+        if args.runs < 1:
+            print(f"dualarc: error: --runs must be at least 1; got {args.runs}",
+                  file=sys.stderr)
+            return EXIT_USAGE
+        cfg = replace(cfg, runs=args.runs)
+    if args.seed is not None:
+        cfg = replace(cfg, seed=args.seed)
+    if args.peers:
+        from .estimators.peers import available_peers
+
+        cfg = replace(cfg, peers=tuple(available_peers()))
+    progress = _Progress(not args.no_progress)
+    which = ("nominal", "sensitivity", "sensors", "extended") if args.which == "all" else (
+        args.which,)
+    runners = {"nominal": S.run_nominal, "sensitivity": S.run_sensitivity,
+               "sensors": S.run_sensor_studies, "extended": S.run_extended}
+    t0 = time.perf_counter()
+    for name in which:
+        run = runners[name](cfg, quick=args.quick, progress=progress)
+        progress.done()
+        out = args.out if len(which) == 1 else args.out / name
+        index = write_report(run, out)
+        print(f"dualarc {__version__}: {run.title}: {sum(len(t.rows) for t in run.tables)} "
+              f"table rows, {len(run.cases)} cases x {cfg.runs if not args.quick else 'quick'} "
+              f"runs in {run.timings['total_s']:.1f} s")
+        print(f"  report: {index}")
+    print(f"  total wall time {time.perf_counter() - t0:.1f} s")
+    return EXIT_OK
+
+
 def _cmd_trim(args: argparse.Namespace) -> int:
     from .plant.simulate import FlightCondition, trim
     from .units import FT, KT
@@ -279,14 +373,17 @@ def _cmd_trim(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``dualarc`` command; returns the process exit code."""
     parser = _parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or (argv[0].startswith("-") and argv[0] not in ("-h", "--help", "--version")):
+        argv = ["study", *argv]  # the default job
     args = parser.parse_args(argv)
-    if args.command is None:
-        args = parser.parse_args(["simulate", *(argv or [])])
     try:
         if args.command == "simulate":
             return _cmd_simulate(args)
         if args.command == "trim":
             return _cmd_trim(args)
+        if args.command == "study":
+            return _cmd_study(args)
         if args.command == "estimate":
             return _cmd_estimate(args)
     except (ValueError, TypeError, RuntimeError, OSError) as exc:

@@ -374,5 +374,12 @@ class StudyConfig:
 
 def run_cases(cases: list[CaseConfig], *, progress: Callable[[str], None] | None = None
               ) -> list[CaseResult]:
-    """Run several cases in order (the scale issue adds parallel executors)."""
-    return [run_case(c, progress=progress) for c in cases]
+    """Run several cases in order, reporting ``[i/n] ...`` progress messages."""
+    out = []
+    for i, c in enumerate(cases):
+        def tagged(msg: str, i: int = i) -> None:
+            if progress is not None:
+                progress(f"[{i + 1}/{len(cases)}] {msg}")
+
+        out.append(run_case(c, progress=tagged))
+    return out
