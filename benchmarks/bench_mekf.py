@@ -296,8 +296,11 @@ def _small_matrix_costs(reps: int = 200_000) -> dict:
             a, b, c = S[0, 0], S[0, 1], S[0, 2]
             d, e, f = S[1, 0], S[1, 1], S[1, 2]
             g, h, i = S[2, 0], S[2, 1], S[2, 2]
-            det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-            s += (e * i - f * h) / det
+            c00, c01, c02 = e * i - f * h, c * h - b * i, b * f - c * e
+            c10, c11, c12 = f * g - d * i, a * i - c * g, c * d - a * f
+            c20, c21, c22 = d * h - e * g, b * g - a * h, a * e - b * d
+            r = 1.0 / (a * c00 + b * c10 + c * c20)
+            s += r * (c00 + c01 + c02 + c10 + c11 + c12 + c20 + c21 + c22)
             S[0, 0] += 1e-300
         return s
 

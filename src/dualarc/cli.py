@@ -98,6 +98,9 @@ def _parser() -> argparse.ArgumentParser:
     st.add_argument("--peers", action="store_true",
                     help="also run the installed peer filters (gyro-only, Madgwick, Mahony, "
                          "ahrs EKF, Fusion, VQF)")
+    st.add_argument("--plant", default=None, choices=("builtin", "jsbsim"),
+                    help="truth plant: the thesis aircraft (default) or JSBSim's f16 "
+                         "(extra 'jsbsim')")
     st.add_argument("--no-progress", action="store_true", help="no progress output")
 
     e = sub.add_parser(
@@ -335,6 +338,8 @@ def _cmd_study(args: argparse.Namespace) -> int:
         cfg = replace(cfg, runs=args.runs)
     if args.seed is not None:
         cfg = replace(cfg, seed=args.seed)
+    if args.plant is not None:
+        cfg = replace(cfg, plant=args.plant)
     if args.peers:
         from .estimators.peers import available_peers
 

@@ -74,6 +74,7 @@ from __future__ import annotations
 
 import importlib
 import math
+import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -435,6 +436,9 @@ def vqf(log: Any, initial=None, **kw) -> AttitudeEstimate:
     q0, how = _initial(initial, acc)
     qp0 = _to_peer(q0, Q_ENU_TO_NED)
     _, dt_med, uniform = _dt_info(t)
+    if not uniform:
+        warnings.warn(f"vqf: the log's time grid is not uniform; VQF runs at its median step "
+                      f"{dt_med:g} s", RuntimeWarning, stacklevel=2)
     nb, ns = gyro.shape[:2]
     qp = np.empty((nb, ns, 4))
     bias = np.empty((nb, ns, 3))

@@ -48,13 +48,15 @@ from ..estimators.thesis_array import (
 )
 from ..plant.scenarios import get_scenario, run_scenario
 from ..sensors.errors import get_preset
+from ..sensors.array import thesis_array
 from ..sensors.log import measure
-from ..units import DEG, HOUR, to_deg, to_ft
+from ..units import DEG, HOUR, INCH, to_deg, to_ft
 from ..validation import choice, positive
 
 __all__ = ["CaseConfig", "CaseResult", "StudyConfig", "run_case", "run_cases"]
 
 PHASES = {"phase1": "I", "phase2": "II", "phase3": "III"}
+PLANTS = ("builtin", "jsbsim")
 TRUTH_FED = {"array_rate_based", "array_signal_differencing", "ekf", "complementary_filter",
              "dead_reckoning", "mekf_reference"}
 THESIS_ESTIMATORS = ("array_rate_based", "array_signal_differencing", "array_sd_closed_loop",
@@ -80,9 +82,20 @@ class CaseConfig:
     peers: tuple[str, ...] = ()
     cf_tau: float = 1.0
     keep_data: bool = False
+    plant: str = "builtin"
+    turbulence_level: str = "severe"
+    n_per_arc: int = 13
+    radius: float = 3.0 * INCH
 
     def __post_init__(self) -> None:
         choice("scenario", self.scenario, tuple(PHASES))
+        choice("plant", self.plant, PLANTS)
+        choice("turbulence_level", self.turbulence_level, ("light", "moderate", "severe"))
+        if not isinstance(self.n_per_arc, int) or self.n_per_arc < 3 or self.n_per_arc % 2 == 0:
+            raise ValueError(
+                f"argument 'n_per_arc' must be an odd integer >= 3; got {self.n_per_arc!r}"
+            )
+        positive("radius", self.radius, unit="m")
         if not isinstance(self.runs, int) or self.runs < 1:
             raise ValueError(f"argument 'runs' must be a positive integer; got {self.runs!r}")
         positive("duration", self.duration, unit="s")
@@ -100,7 +113,9 @@ class CaseConfig:
         return [int(self.seed), list(PHASES).index(self.scenario), int(self.turbulence),
                 round(self.gyro_bias / DEG * 1000),
                 round(self.bias_slope / (DEG / HOUR) * 1000),
-                sum(map(ord, self.sensors)), round(self.duration * 100)]
+                sum(map(ord, self.sensors)), round(self.duration * 100),
+                sum(map(ord, self.plant + self.turbulence_level)), self.n_per_arc,
+                round(self.radius / INCH * 1000)]
 
 
 @dataclass
@@ -180,18 +195,29 @@ UNITS = {"pitch_error": "deg", "roll_error": "deg", "pitch_rate_bias_error": "de
          "within_3sigma": "fraction", "triggers": "count"}
 
 
+def fly(cfg: CaseConfig, rng: np.random.Generator):
+    """The truth trajectories of a case: the built-in plant, or JSBSim (``plant="jsbsim"``)."""
+    if cfg.plant == "jsbsim":
+        from ..plant.jsbsim_plant import fly_jsbsim
+
+        return fly_jsbsim(cfg.scenario, turbulence=cfg.turbulence_level if cfg.turbulence
+                          else None, rng=rng, batch=cfg.runs, duration=cfg.duration)
+    sc = get_scenario(cfg.scenario)
+    if cfg.duration != sc.duration:
+        sc = sc.with_options(duration=cfg.duration)
+    return run_scenario(sc, turbulence=cfg.turbulence_level if cfg.turbulence else None,
+                        rng=rng, batch=cfg.runs)
+
+
 def run_case(cfg: CaseConfig, *, progress: Callable[[str], None] | None = None) -> CaseResult:
     """Fly, sense and estimate one case; return its metric rows."""
     t0 = time.perf_counter()
     rng = np.random.default_rng(cfg.seed_sequence())
     r_plant, r_sensor = rng.spawn(2)
-    sc = get_scenario(cfg.scenario)
-    if cfg.duration != sc.duration:
-        sc = sc.with_options(duration=cfg.duration)
-    traj = run_scenario(sc, turbulence=True if cfg.turbulence else None, rng=r_plant,
-                        batch=cfg.runs)
+    traj = fly(cfg, r_plant)
     spec = _spec(cfg)
-    log = measure(traj, spec, r_sensor)
+    array = thesis_array(cfg.n_per_arc, cfg.radius)
+    log = measure(traj, spec, r_sensor, array=array)
     true_e = traj.euler
     true_b = log.truth["gyro_bias"]
     rows: list[dict[str, Any]] = []
@@ -356,13 +382,14 @@ class StudyConfig:
     duration: float = 10.0
     peers: tuple[str, ...] = ()
     cf_tau: float = 1.0
+    plant: str = "builtin"
 
     def cases(self, study: str = "nominal", **over: Any) -> list[CaseConfig]:
         base = {
             "runs": self.runs, "seed": self.seed, "sensors": self.sensors,
             "gyro_bias": self.gyro_bias_deg_s * DEG,
             "bias_slope": self.bias_slope_deg_s_hr * DEG / HOUR, "duration": self.duration,
-            "study": study, "peers": self.peers, "cf_tau": self.cf_tau,
+            "study": study, "peers": self.peers, "cf_tau": self.cf_tau, "plant": self.plant,
         }
         base.update(over)
         return [CaseConfig(scenario=s, turbulence=t, keep_data=(study == "nominal"), **base)

@@ -1,0 +1,471 @@
+"""Figures of a study report, in the spirit of thesis Chapter 4.
+
+Every figure is drawn from run 0 of the cases that kept their data (the nominal cases of
+:func:`dualarc.studies.study.run_nominal`, the extended case of ``run_extended``).  Each
+function takes the case(s) and an output folder, saves one PNG and returns its path, or
+``None`` where the case lacks the data the figure needs.  :func:`make_figures` draws them all
+and returns :class:`FigureInfo` records (path, title, caption) for the report.
+
+matplotlib (the optional extra ``plot``) is imported inside the functions and used through
+its object-oriented API with the Agg canvas, so the global backend of a caller is never
+touched.  :func:`matplotlib_available` says whether figures can be drawn.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..units import G0, to_deg, to_ft
+
+__all__ = [
+    "FigureInfo",
+    "accelerometer_readings",
+    "attitude_tracking",
+    "bias_estimation",
+    "case_tag",
+    "case_title",
+    "complementary_filter_triggers",
+    "dead_reckoning_error",
+    "error_bounds",
+    "imposed_loads",
+    "make_figures",
+    "matplotlib_available",
+    "turbulence_inputs",
+]
+
+DPI = 90
+_SCENARIO_ORDER = ("phase1", "phase2", "phase3")
+_PHASE = {"phase1": "I", "phase2": "II", "phase3": "III"}
+
+#: How the estimates appear in the figures: key -> (legend name, line style).
+_STYLE: dict[str, tuple[str, dict[str, Any]]] = {
+    "ekf": ("thesis EKF [TRUTH-FED]", {"color": "tab:red", "ls": "--", "lw": 1.4}),
+    "mekf_none": ("MEKF, no acceleration model", {"color": "tab:blue", "lw": 1.0}),
+    "mekf_air_data": ("MEKF, air-data acceleration", {"color": "tab:orange", "lw": 1.0}),
+    "mekf_gnss": ("MEKF/INS, GNSS velocity", {"color": "tab:green", "lw": 1.2}),
+    "mekf_reference": ("MEKF, true acceleration [TRUTH-FED]",
+                       {"color": "tab:gray", "ls": ":", "lw": 1.4}),
+}
+_TRUTH_STYLE = {"color": "black", "lw": 2.2, "alpha": 0.55}
+
+
+@dataclass(frozen=True)
+class FigureInfo:
+    """One saved figure: where it is, what it shows."""
+
+    path: Path
+    kind: str
+    title: str
+    caption: str
+
+
+def matplotlib_available() -> bool:
+    """True when matplotlib can be imported (figures can be drawn)."""
+    try:
+        import matplotlib  # noqa: F401
+        from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def case_tag(case) -> str:
+    """File-name tag of a case: ``<study>_<scenario>_<calm|turb>``."""
+    c = case.config
+    return f"{c.study}_{c.scenario}_{'turb' if c.turbulence else 'calm'}"
+
+
+def case_title(case) -> str:
+    """Readable name of a case, e.g. ``Phase II, turbulence``."""
+    c = case.config
+    name = f"Phase {_PHASE.get(c.scenario, c.scenario)}, "
+    name += "turbulence" if c.turbulence else "no turbulence"
+    if c.study != "nominal":
+        name += f" ({c.study})"
+    return name
+
+
+def _new_figure(nrows: int, ncols: int, *, width: float = 9.0, height: float = 2.3,
+                sharex: bool = True):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, max(2.6, height * nrows + 0.8)), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nrows, ncols, sharex=sharex, squeeze=False)
+    for ax in axes.flat:
+        ax.grid(True, lw=0.4, alpha=0.5)
+        ax.tick_params(labelsize=8)
+    return fig, axes
+
+
+def _save(fig, out_dir: Path, name: str) -> Path:
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / f"{name}.png"
+    fig.savefig(path, dpi=DPI)
+    return path
+
+
+def _legend(ax, **kw) -> None:
+    handles, _ = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(fontsize=7, loc=kw.pop("loc", "best"), framealpha=0.8, **kw)
+
+
+def _has(data: dict[str, Any], *keys: str) -> bool:
+    return all(data.get(k) is not None for k in keys)
+
+
+def _time(case) -> np.ndarray:
+    d = case.data
+    if d.get("time") is not None:
+        return np.asarray(d["time"], dtype=float)
+    return np.asarray(d["traj"].time, dtype=float)
+
+
+def _estimates(data: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
+    return [(k, data[k]) for k in _STYLE if isinstance(data.get(k), dict)]
+
+
+def _grid_positions(cases: Sequence[Any]) -> tuple[dict[int, tuple[int, int]], int, int]:
+    """Place cases on a grid: one row per scenario, one column per turbulence setting."""
+    scen = sorted({c.config.scenario for c in cases},
+                  key=lambda s: (_SCENARIO_ORDER.index(s) if s in _SCENARIO_ORDER else 99, s))
+    turb = sorted({bool(c.config.turbulence) for c in cases})
+    pos = {}
+    for i, c in enumerate(cases):
+        pos[i] = (scen.index(c.config.scenario), turb.index(bool(c.config.turbulence)))
+    return pos, len(scen), len(turb)
+
+
+def _grid_figure(cases, draw: Callable[[Any, Any], None], *, height: float = 2.4):
+    pos, nrows, ncols = _grid_positions(cases)
+    fig, axes = _new_figure(nrows, ncols, width=5.0 * ncols + 1.0, height=height,
+                            sharex=False)
+    used = set()
+    for i, c in enumerate(cases):
+        r, k = pos[i]
+        if (r, k) in used:  # two cases on one cell (several studies): keep the first
+            continue
+        used.add((r, k))
+        ax = axes[r, k]
+        draw(c, ax)
+        ax.set_title(case_title(c), fontsize=9)
+    for r in range(nrows):
+        for k in range(ncols):
+            if (r, k) not in used:
+                axes[r, k].set_visible(False)
+    for ax in axes[-1, :]:
+        ax.set_xlabel("time (s)", fontsize=8)
+    return fig
+
+
+# --------------------------------------------------------------------------- figures
+
+
+def attitude_tracking(case, out_dir) -> Path | None:
+    """True pitch and roll against the thesis EKF (TRUTH-FED) and the honest MEKF modes."""
+    d = case.data
+    if not _has(d, "traj"):
+        return None
+    t = _time(case)
+    true_e = to_deg(np.asarray(d["traj"].euler[0]))
+    fig, axes = _new_figure(2, 1)
+    for ax, idx, name in ((axes[0, 0], 1, "pitch"), (axes[1, 0], 0, "roll")):
+        ax.plot(t, true_e[:, idx], label="truth", **_TRUTH_STYLE)
+        for key, est in _estimates(d):
+            label, style = _STYLE[key]
+            ax.plot(t, to_deg(np.asarray(est["euler"])[:, idx]), label=label, **style)
+        ax.set_ylabel(f"{name} (deg)", fontsize=8)
+    axes[-1, 0].set_xlabel("time (s)", fontsize=8)
+    _legend(axes[0, 0], ncol=2)
+    fig.suptitle(f"Attitude tracking, {case_title(case)} (run 0)", fontsize=10)
+    return _save(fig, out_dir, f"attitude_{case_tag(case)}")
+
+
+def bias_estimation(case, out_dir) -> Path | None:
+    """True rate-gyro bias (p and q axes) against the estimates."""
+    d = case.data
+    if not _has(d, "true_bias") or not _estimates(d):
+        return None
+    t = _time(case)
+    tb = to_deg(np.asarray(d["true_bias"]))
+    fig, axes = _new_figure(2, 1)
+    for ax, idx, name in ((axes[0, 0], 0, "p (roll-rate) bias"),
+                          (axes[1, 0], 1, "q (pitch-rate) bias")):
+        ax.plot(t, tb[:, idx], label="truth", **_TRUTH_STYLE)
+        for key, est in _estimates(d):
+            label, style = _STYLE[key]
+            ax.plot(t, to_deg(np.asarray(est["bias"])[:, idx]), label=label, **style)
+        ax.set_ylabel(f"{name}\n(deg/s)", fontsize=8)
+    axes[-1, 0].set_xlabel("time (s)", fontsize=8)
+    _legend(axes[0, 0], ncol=2)
+    fig.suptitle(f"Rate-gyro bias estimation, {case_title(case)} (run 0)", fontsize=10)
+    return _save(fig, out_dir, f"bias_{case_tag(case)}")
+
+
+def _attitude_error(est: dict[str, Any], true_q: np.ndarray) -> np.ndarray:
+    from ..attitude import quat_conjugate, quat_multiply, quat_to_rotvec
+
+    q_hat = np.asarray(est["quaternion"], dtype=float)
+    return quat_to_rotvec(quat_multiply(quat_conjugate(q_hat), true_q))
+
+
+def error_bounds(case, out_dir, estimators: Sequence[str] = ("ekf", "mekf_gnss")
+                 ) -> Path | None:
+    """Estimation error with the filter's own +/-1 and +/-3 sigma bounds.
+
+    Attitude error: the body-axis rotation vector of ``q_hat^-1 (x) q_true`` about x (~ roll)
+    and y (~ pitch), against ``std[:, 0:2]``; bias error ``b_true - b_hat`` (p, q) against
+    ``std[:, 3:5]``.
+    """
+    d = case.data
+    keys = [k for k in estimators if isinstance(d.get(k), dict)]
+    if not keys or not _has(d, "traj", "true_bias"):
+        return None
+    t = _time(case)
+    true_q = np.asarray(d["traj"].quaternion[0], dtype=float)
+    tb = np.asarray(d["true_bias"], dtype=float)
+    fig, axes = _new_figure(4, len(keys), width=5.2 * len(keys) + 0.6, height=1.9)
+    rows = (("attitude error x (~roll)", "deg", 0, False), ("attitude error y (~pitch)", "deg",
+                                                             1, False),
+            ("p bias error", "deg/s", 0, True), ("q bias error", "deg/s", 1, True))
+    for k, key in enumerate(keys):
+        est = d[key]
+        std = np.asarray(est["std"], dtype=float)
+        att = _attitude_error(est, true_q)
+        berr = tb - np.asarray(est["bias"], dtype=float)
+        for r, (name, unit, i, is_bias) in enumerate(rows):
+            ax = axes[r, k]
+            err = berr[:, i] if is_bias else att[:, i]
+            sig = std[:, 3 + i] if is_bias else std[:, i]
+            err, sig = to_deg(err), to_deg(sig)
+            ax.fill_between(t, -3 * sig, 3 * sig, color="tab:blue", alpha=0.12,
+                            label="±3σ", lw=0)
+            ax.fill_between(t, -sig, sig, color="tab:blue", alpha=0.28, label="±1σ", lw=0)
+            ax.plot(t, err, color="black", lw=0.9, label="error")
+            inside = np.mean(np.abs(err) <= 3 * sig) if np.all(np.isfinite(sig)) else np.nan
+            ax.text(0.99, 0.95, f"{100 * inside:.0f}% inside 3σ", transform=ax.transAxes,
+                    ha="right", va="top", fontsize=7)
+            finite = np.abs(err[np.isfinite(err)])
+            if finite.size:  # keep the initial transient from flattening the plot
+                lim = max(np.percentile(finite, 99.5), np.nanmedian(3 * sig)) * 1.6
+                if np.isfinite(lim) and lim > 0:
+                    ax.set_ylim(-lim, lim)
+            ax.set_ylabel(f"{name}\n({unit})", fontsize=8)
+            if r == 0:
+                ax.set_title(_STYLE.get(key, (key,))[0], fontsize=9)
+        _legend(axes[0, k], loc="lower right", ncol=3)
+    for ax in axes[-1, :]:
+        ax.set_xlabel("time (s)", fontsize=8)
+    fig.suptitle(f"Estimation error and covariance bounds, {case_title(case)} (run 0)",
+                 fontsize=10)
+    return _save(fig, out_dir, f"error_bounds_{case_tag(case)}")
+
+
+def accelerometer_readings(case, out_dir) -> Path | None:
+    """The 13 longitudinal and 13 transverse arc readings (g) against time."""
+    d = case.data
+    if not _has(d, "log_array", "geometry"):
+        return None
+    groups = getattr(d["geometry"], "groups", {}) or {}
+    names = list(getattr(d["geometry"], "names", ()))
+    arcs = [(g, tuple(groups[g])) for g in ("longitudinal", "transverse") if groups.get(g)]
+    if not arcs:
+        return None
+    from matplotlib import colormaps
+
+    t = _time(case)
+    y = np.asarray(d["log_array"], dtype=float) / G0
+    fig, axes = _new_figure(len(arcs), 1, height=2.6)
+    for ax, (group, idx) in zip(axes[:, 0], arcs, strict=True):
+        cmap = colormaps["viridis"]
+        for j, i in enumerate(idx):
+            name = names[i] if i < len(names) else str(i)
+            ax.plot(t, y[:, i], color=cmap(j / max(1, len(idx) - 1)), lw=0.7, label=name)
+        ax.set_ylabel(f"{group} arc (g)", fontsize=8)
+        _legend(ax, ncol=7, loc="upper right")
+    axes[-1, 0].set_xlabel("time (s)", fontsize=8)
+    fig.suptitle(f"Accelerometer readings of both arcs, {case_title(case)} (run 0)",
+                 fontsize=10)
+    return _save(fig, out_dir, f"accelerometers_{case_tag(case)}")
+
+
+def imposed_loads(cases, out_dir) -> Path | None:
+    """Imposed loads of the signal-differencing array (x, z, y, z_t, in g), one panel a case."""
+    cases = [c for c in cases if c.data.get("arr_sd") is not None
+             and len(c.data["arr_sd"]) > 2 and c.data["arr_sd"][2]]
+    if not cases:
+        return None
+
+    def draw(c, ax):
+        t = _time(c)
+        loads = c.data["arr_sd"][2]
+        styles = {"x": {"lw": 0.9}, "z": {"lw": 2.2, "alpha": 0.5}, "y": {"lw": 0.9},
+                  "z_t": {"lw": 0.9, "ls": "--"}}
+        for key, style in styles.items():
+            if key in loads:
+                ax.plot(t, np.asarray(loads[key], dtype=float), label=key, **style)
+        ax.set_ylabel("load (g)", fontsize=8)
+        _legend(ax, ncol=4, loc="upper right")
+
+    fig = _grid_figure(cases, draw)
+    fig.suptitle("Imposed loads from signal differencing (run 0)", fontsize=10)
+    return _save(fig, out_dir, "loads")
+
+
+def turbulence_inputs(cases, out_dir) -> Path | None:
+    """Gust velocities (u, v, w, ft/s, body axes) of the turbulent cases."""
+    cases = [c for c in cases if c.config.turbulence and _has(c.data, "traj")]
+    if not cases:
+        return None
+    fig, axes = _new_figure(len(cases), 1, height=2.0)
+    for ax, c in zip(axes[:, 0], cases, strict=True):
+        t = _time(c)
+        g = to_ft(np.asarray(c.data["traj"].gust_velocity[0], dtype=float))
+        for i, name in enumerate(("u_g", "v_g", "w_g")):
+            ax.plot(t, g[:, i], lw=0.8, label=name)
+        ax.set_ylabel("gust (ft/s)", fontsize=8)
+        ax.set_title(case_title(c), fontsize=9)
+        _legend(ax, ncol=3, loc="upper right")
+    axes[-1, 0].set_xlabel("time (s)", fontsize=8)
+    fig.suptitle("Turbulence inputs: body-axis gust velocity (run 0)", fontsize=10)
+    return _save(fig, out_dir, "turbulence")
+
+
+def complementary_filter_triggers(case, out_dir) -> Path | None:
+    """Complementary-filter pitch and roll with the dynamic-trigger events marked."""
+    d = case.data
+    cf = d.get("complementary_filter")
+    if cf is None or not _has(d, "traj"):
+        return None
+    t = np.asarray(getattr(cf, "time", _time(case)), dtype=float)
+    true_e = to_deg(np.asarray(d["traj"].euler[0]))
+    fig, axes = _new_figure(2, 1)
+    arr = d.get("arr_sd")
+    panels = ((axes[0, 0], "pitch", 1, cf.pitch, cf.trigger_lon, "trigger_pitch",
+               "longitudinal", 0),
+              (axes[1, 0], "roll", 0, cf.roll, cf.trigger_lat, "trigger_roll", "transverse", 1))
+    for ax, name, idx, est, trig, trig_value, arc, arr_idx in panels:
+        ax.plot(t, true_e[:, idx], label="truth", **_TRUTH_STYLE)
+        if arr is not None:
+            ax.plot(t, to_deg(np.asarray(arr[arr_idx], dtype=float)), color="tab:purple",
+                    lw=0.6, alpha=0.6, label="array (signal differencing) [TRUTH-FED]")
+        ax.plot(t, to_deg(np.asarray(est)[0]), color="tab:red", lw=1.1,
+                label="complementary filter")
+        fired = np.flatnonzero(np.asarray(trig)[0] >= 0)
+        if fired.size:
+            values = getattr(cf, trig_value, None)
+            yv = (to_deg(np.asarray(values)[0, fired]) if values is not None
+                  else to_deg(np.asarray(est)[0, fired]))
+            ax.plot(t[fired], yv, "v", color="tab:green", ms=5,
+                    label=f"{arc} triggers ({fired.size})")
+            for tt in t[fired][:200]:
+                ax.axvline(tt, color="tab:green", lw=0.4, alpha=0.35)
+        else:
+            ax.text(0.01, 0.05, f"no {arc} trigger fired", transform=ax.transAxes,
+                    fontsize=7)
+        ax.set_ylabel(f"{name} (deg)", fontsize=8)
+        _legend(ax, ncol=2)
+    axes[-1, 0].set_xlabel("time (s)", fontsize=8)
+    fig.suptitle(f"Complementary filter with dynamic triggering [TRUTH-FED array input], "
+                 f"{case_title(case)} (run 0)", fontsize=10)
+    return _save(fig, out_dir, f"complementary_{case_tag(case)}")
+
+
+def dead_reckoning_error(cases, out_dir) -> Path | None:
+    """Inertial position error of dead reckoning (ft, NED x, y, z), one panel a case."""
+    cases = [c for c in cases if c.data.get("dead_reckoning") is not None
+             and _has(c.data, "traj")]
+    if not cases:
+        return None
+
+    def draw(c, ax):
+        t = _time(c)
+        est = np.asarray(c.data["dead_reckoning"].position_ned, dtype=float)
+        est = est[0] if est.ndim == 3 else est
+        err = to_ft(est - np.asarray(c.data["traj"].position_ned[0], dtype=float))
+        for i, name in enumerate(("north (x)", "east (y)", "down (z)")):
+            ax.plot(t, err[:, i], lw=0.9, label=name)
+        ax.set_ylabel("position error (ft)", fontsize=8)
+        _legend(ax, ncol=3, loc="upper left")
+
+    fig = _grid_figure(cases, draw)
+    fig.suptitle("Dead-reckoning position error with the thesis EKF attitude [TRUTH-FED] "
+                 "(run 0)", fontsize=10)
+    return _save(fig, out_dir, "dead_reckoning")
+
+
+# --------------------------------------------------------------------------- all
+
+
+_PER_CASE = (
+    ("attitude", attitude_tracking, "Attitude tracking",
+     "True pitch and roll (thick grey) against the thesis EKF (red dashed, TRUTH-FED: its "
+     "array measurement is the true attitude) and the MEKF modes; the MEKF given the true "
+     "acceleration (dotted) is TRUTH-FED too, an upper bound."),
+    ("bias", bias_estimation, "Bias estimation",
+     "True rate-gyro bias on the p and q axes against each filter's bias estimate."),
+    ("error_bounds", error_bounds, "Estimation error and covariance bounds",
+     "Estimation error (black) with the filter's own ±1σ (dark band) and ±3σ (light band) "
+     "bounds, for the thesis EKF (TRUTH-FED) and the GNSS-aided MEKF. Attitude error is the "
+     "body-axis rotation vector of q̂⁻¹⊗q about x (≈ roll) and y (≈ pitch)."),
+    ("accelerometers", accelerometer_readings, "Accelerometer readings",
+     "Readings of the 13 longitudinal and 13 transverse arc accelerometers (g, noise and "
+     "errors included)."),
+    ("complementary", complementary_filter_triggers, "Complementary filter",
+     "Complementary filter (Eq 4.41) on the TRUTH-FED signal-differencing array, with the "
+     "dynamic-trigger events marked (triangles at the attitude each trigger implied)."),
+)
+_GRIDS = (
+    ("loads", imposed_loads, "Imposed loads",
+     "Imposed loads x, z (longitudinal arc) and y, z_t (transverse arc) from signal "
+     "differencing, in g."),
+    ("turbulence", turbulence_inputs, "Turbulence inputs",
+     "Body-axis gust velocities u, v, w (ft/s) of the turbulent cases (MIL-F-8785C)."),
+    ("dead_reckoning", dead_reckoning_error, "Inertial position error",
+     "Dead-reckoning position error (ft) with the thesis EKF attitude (TRUTH-FED), "
+     "bias-corrected gyro, initial velocity and heading from the truth (Table 4.43)."),
+)
+
+
+def make_figures(cases, out_dir) -> tuple[list[FigureInfo], list[str]]:
+    """Draw every figure for the cases that kept their data.
+
+    Returns the figures (ordered by kind, then case) and notes about figures that could not be
+    drawn.  Raises ``ImportError`` when matplotlib is missing.
+    """
+    if not matplotlib_available():
+        raise ImportError("matplotlib is not installed (optional extra 'plot')")
+    out_dir = Path(out_dir)
+    cases = [c for c in cases if getattr(c, "data", None) and c.data.get("traj") is not None]
+    figures: list[FigureInfo] = []
+    notes: list[str] = []
+
+    def attempt(kind, title, caption, fn, *args):
+        try:
+            path = fn(*args, out_dir)
+        except Exception as exc:  # one broken figure must not lose the report
+            notes.append(f"figure {kind} ({title}) failed: {type(exc).__name__}: {exc}")
+            return
+        if path is not None:
+            figures.append(FigureInfo(Path(path), kind, title, caption))
+
+    for kind, fn, title, caption in _PER_CASE:
+        for c in cases:
+            attempt(kind, f"{title}, {case_title(c)}", caption, fn, c)
+    for kind, fn, title, caption in _GRIDS:
+        attempt(kind, title, caption, fn, cases)
+    order = [k for k, *_ in _PER_CASE[:3]] + ["accelerometers", "loads", "turbulence",
+                                              "complementary", "dead_reckoning"]
+    figures.sort(key=lambda f: order.index(f.kind) if f.kind in order else len(order))
+    return figures, notes
