@@ -47,8 +47,8 @@ from ..estimators.thesis_array import (
     pure_rotation_readings,
 )
 from ..plant.scenarios import get_scenario, run_scenario
-from ..sensors.errors import get_preset
 from ..sensors.array import thesis_array
+from ..sensors.errors import get_preset
 from ..sensors.log import measure
 from ..units import DEG, HOUR, INCH, to_deg, to_ft
 from ..validation import choice, positive
