@@ -125,11 +125,21 @@ def bench_mekf(log, spec, repeats: int) -> tuple[list[dict], dict]:
             m.step(g[k], DT, vector=y[k], R_vector=R)
 
     t_stream = _best(stream, repeats)
+
+    def stream_lean():
+        m = Mekf(params, initial=q0)
+        m.advance(g[0], 0.0, vector=y[0], R_vector=R)
+        for k in range(1, n):
+            m.advance(g[k], DT, vector=y[k], R_vector=R)
+
+    t_lean = _best(stream_lean, repeats)
     m = Mekf(params, initial=q0)
     used = sum(bool(m.step(g[k], DT if k else 0.0, vector=y[k], R_vector=R)["flags"]
                     & F_VEC_USED) for k in range(n))
     rows = [_row("dualarc MEKF", "streaming Mekf.step", n - 1, t_stream,
-                 f"one run; accel update used at {100 * used / n:.0f} % of samples")]
+                 f"one run; accel update used at {100 * used / n:.0f} % of samples"),
+            _row("dualarc MEKF", "streaming Mekf.advance (lean)", n - 1, t_lean,
+                 "same arithmetic; posterior read from views")]
     one = log.run(0)
     t1 = _best(lambda: estimate(one, source="gravity", params=params, use_array=False,
                                 covariance="diag"), repeats)
@@ -449,7 +459,8 @@ def run(seconds: float = 60.0, batch: int = 100, repeats: int = 3, profile: bool
     if peers:
         prow, notes = bench_peers(log, q_true, repeats)
         rows += prow
-    stream = rows[0]["per_s"]
+    # the streaming figure is the lean API (Mekf.advance); Mekf.step adds copies into a dict
+    stream = rows[1]["per_s"]
     res = {"machine": _machine(), "numba": HAVE_NUMBA, "seconds_of_data": seconds,
            "rate_hz": 1 / DT, "batch": batch, "rows": rows, "notes": notes,
            "target_streaming_per_s": TARGET, "streaming_per_s": stream,

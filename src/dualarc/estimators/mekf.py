@@ -489,32 +489,59 @@ class Mekf:
         self._zero3 = np.zeros(3)
         self._g = np.array([0.0, 0.0, G0])
         self.dt_nominal = dt_nominal
+        self._sv2 = params.sigma_v**2
+        self._su2 = params.sigma_u**2
+        self._R_default = np.eye(3) * 1e-4
+
+    def advance(self, gyro, dt: float, vector=None, R_vector=None, velocity=None,
+                specific_force=None) -> int:
+        """Lean streaming step: propagate over ``dt`` with ``gyro`` (float64 (3,)), update with
+        ``vector`` / ``velocity``, return the flag bit field.  The posterior is in
+        :attr:`quaternion`, :attr:`bias`, :attr:`velocity` and :attr:`P` (views, not copies)."""
+        return K.stream_step(
+            self.state, self.P, gyro, self._zero3 if specific_force is None else specific_force,
+            dt, self._sv2, self._su2, self.sa2(dt), self._g, self.n,
+            self._nan3 if vector is None else vector,
+            self._R_default if R_vector is None else R_vector,
+            self._nan3 if velocity is None else velocity, self.R_vel, self.ref, self.gate_vec,
+            self.gate_vel, self._innov, self._nis)
 
     def step(self, gyro, dt: float, vector=None, velocity=None, specific_force=None,
              R_vector=None) -> dict[str, Any]:
         """Advance to a new sample: propagate over ``dt`` (s since the previous sample; 0 for
         the first) with the mean of the previous and this ``gyro`` (rad/s), then update with
         this sample's ``vector`` (body, m/s^2, e.g. ``a - f``) and/or NED ``velocity``.
-        Returns the posterior at this sample."""
-        y_vec = self._nan3 if vector is None else np.asarray(vector, dtype=float)
-        y_vel = self._nan3 if velocity is None else np.asarray(velocity, dtype=float)
-        Rv = np.eye(3) * 1e-4 if R_vector is None else np.asarray(R_vector, dtype=float)
-        g = np.asarray(gyro, dtype=float)
-        fb = self._zero3 if specific_force is None else np.asarray(specific_force, dtype=float)
-        fl = K.propagate_held(self.state, self.P, g, fb, float(dt), self.params.sigma_v**2,
-                              self.params.sigma_u**2, self.sa2(dt), self._g, self.n)
-        fl |= K.update_all(self.state, self.P, y_vec, Rv, y_vel, self.R_vel, self.ref,
-                           self.gate_vec, self.gate_vel, self.n, self._innov, self._nis)
+        Returns the posterior at this sample (copies)."""
+        def f64(x):
+            return None if x is None else np.asarray(x, dtype=float)
+
+        fl = self.advance(f64(gyro), float(dt), vector=f64(vector), R_vector=f64(R_vector),
+                          velocity=f64(velocity), specific_force=f64(specific_force))
         return {
-            "quaternion": self.state[K.S_Q : K.S_Q + 4].copy(),
-            "bias": self.state[K.S_B : K.S_B + 3].copy(),
-            "velocity": self.state[K.S_V : K.S_V + 3].copy(),
+            "quaternion": self.quaternion.copy(),
+            "bias": self.bias.copy(),
+            "velocity": self.velocity.copy(),
             "P": self.P.copy(),
             "innovations": self._innov.copy(),
             "nis": self._nis.copy(),
             "flags": fl,
             "healthy": bool(K.healthy(self.state, self.P, self.n)),
         }
+
+    @property
+    def quaternion(self) -> np.ndarray:
+        """Current quaternion (body to NED), a view into the state."""
+        return self.state[K.S_Q : K.S_Q + 4]
+
+    @property
+    def bias(self) -> np.ndarray:
+        """Current gyro bias estimate (rad/s), a view."""
+        return self.state[K.S_B : K.S_B + 3]
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """Current NED velocity estimate (m/s, GNSS mode), a view."""
+        return self.state[K.S_V : K.S_V + 3]
 
     def sa2(self, dt: float) -> float:
         """Velocity process-noise PSD ``sigma_accel^2 dt_nominal`` (m^2/s^3)."""

@@ -165,16 +165,33 @@ def _apply(state, dx, n):
 
 
 @njit
-def update_vector(state, P, y, ref, Rm, gate, n, innov, out_nis):
-    """Vector observation ``y = A(q) ref + noise`` (body axes); H = [[A(q_hat) ref x], 0]."""
-    R = np.empty((3, 3))
-    _dcm_body_to_ned(state[S_Q : S_Q + 4], R)
-    b = R.T @ ref
-    H = np.zeros((3, n))
-    _skew(b, H, 0, 0)
-    nu = y - b
+def _inv3(S):
+    """Inverse of a 3x3 matrix by cofactors (no LAPACK call in the inner loop)."""
+    a, b, c = S[0, 0], S[0, 1], S[0, 2]
+    d, e, f = S[1, 0], S[1, 1], S[1, 2]
+    g, h, i = S[2, 0], S[2, 1], S[2, 2]
+    A = e * i - f * h
+    B = -(d * i - f * g)
+    C = d * h - e * g
+    det = a * A + b * B + c * C
+    out = np.empty((3, 3))
+    out[0, 0] = A / det
+    out[1, 0] = B / det
+    out[2, 0] = C / det
+    out[0, 1] = -(b * i - c * h) / det
+    out[1, 1] = (a * i - c * g) / det
+    out[2, 1] = -(a * h - b * g) / det
+    out[0, 2] = (b * f - c * e) / det
+    out[1, 2] = -(a * f - c * d) / det
+    out[2, 2] = (a * e - b * d) / det
+    return out
+
+
+@njit
+def _kalman_update(state, P, H, nu, Rm, gate, n, innov, out_nis):
+    """Joseph-form update with innovation ``nu`` (3,) and model ``H`` (3, n); gated on NIS."""
     S = H @ P @ H.T + Rm
-    Si = np.linalg.inv(S)
+    Si = _inv3(S)
     nis = nu @ Si @ nu
     for i in range(3):
         innov[i] = nu[i]
@@ -189,27 +206,25 @@ def update_vector(state, P, y, ref, Rm, gate, n, innov, out_nis):
 
 
 @njit
+def update_vector(state, P, y, ref, Rm, gate, n, innov, out_nis):
+    """Vector observation ``y = A(q) ref + noise`` (body axes); H = [[A(q_hat) ref x], 0]."""
+    R = np.empty((3, 3))
+    _dcm_body_to_ned(state[S_Q : S_Q + 4], R)
+    b = R.T @ ref
+    H = np.zeros((3, n))
+    _skew(b, H, 0, 0)
+    return _kalman_update(state, P, H, y - b, Rm, gate, n, innov, out_nis)
+
+
+@njit
 def update_velocity(state, P, y, Rm, gate, n, innov, out_nis):
     """NED velocity observation (GNSS); H = [0, 0, I]."""
     H = np.zeros((3, n))
-    for i in range(3):
-        H[i, 6 + i] = 1.0
     nu = np.empty(3)
     for i in range(3):
+        H[i, 6 + i] = 1.0
         nu[i] = y[i] - state[S_V + i]
-    S = H @ P @ H.T + Rm
-    Si = np.linalg.inv(S)
-    nis = nu @ Si @ nu
-    for i in range(3):
-        innov[i] = nu[i]
-    out_nis[0] = nis
-    if gate > 0.0 and nis > gate:
-        return False
-    K = P @ H.T @ Si
-    dx = K @ nu
-    _joseph(P, H, K, Rm, n, 3)
-    _apply(state, dx, n)
-    return True
+    return _kalman_update(state, P, H, nu, Rm, gate, n, innov, out_nis)
 
 
 @njit
@@ -299,6 +314,16 @@ def propagate_held(state, P, gyro, f_body, dt, sv2, su2, sa2, g_ned, n):
     if dt > 0.0:
         propagate(state, P, w, fb, dt, sv2, su2, sa2, g_ned, n)
     return 0 if gyro_ok else F_GYRO_HELD
+
+
+@njit
+def stream_step(state, P, gyro, f_body, dt, sv2, su2, sa2, g_ned, n, y_vec, R_vec, y_vel,
+                R_vel, ref, gate_vec, gate_vel, innov, nis):
+    """One streaming sample: :func:`propagate_held` then :func:`update_all` (one call)."""
+    fl = propagate_held(state, P, gyro, f_body, dt, sv2, su2, sa2, g_ned, n)
+    fl |= update_all(state, P, y_vec, R_vec, y_vel, R_vel, ref, gate_vec, gate_vel, n, innov,
+                     nis)
+    return fl
 
 
 @njit

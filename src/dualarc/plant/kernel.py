@@ -259,6 +259,20 @@ def derivative(x, c, gust, gdot, phys, aero, inertia, inertia_inv, xdot, aux):
 
 
 @njit
+def _roll_rate_command(x, cmd, gains, loops):
+    """Roll-rate command, with bank-angle feedback ``k_phi (phi_cmd - phi)`` when enabled."""
+    p_cmd = cmd[C_P]
+    if loops[L_BANK] > 0.5:
+        q0 = x[6]
+        qx = x[7]
+        qy = x[8]
+        qz = x[9]
+        phi = math.atan2(2.0 * (q0 * qx + qy * qz), q0 * q0 - qx * qx - qy * qy + qz * qz)
+        p_cmd += gains[K_PHI] * (cmd[C_PHI] - phi)
+    return p_cmd
+
+
+@njit
 def control_law(x, aux, cmd, ff, gains, loops, integ, lo, hi, c):
     """Inner loops on top of feed-forward surface positions; clipped to the position limits.
 
@@ -267,23 +281,13 @@ def control_law(x, aux, cmd, ff, gains, loops, integ, lo, hi, c):
     """
     for j in range(5):
         c[j] = ff[j]
-    p = x[10]
-    q = x[11]
-    r = x[12]
     if loops[L_PITCH] > 0.5:
-        c[0] += gains[K_Q_P] * (q - cmd[C_Q]) + gains[K_Q_I] * integ[0]
+        c[0] += gains[K_Q_P] * (x[11] - cmd[C_Q]) + gains[K_Q_I] * integ[0]
     if loops[L_ROLL] > 0.5:
-        p_cmd = cmd[C_P]
-        if loops[L_BANK] > 0.5:
-            q0 = x[6]
-            qx = x[7]
-            qy = x[8]
-            qz = x[9]
-            phi = math.atan2(2.0 * (q0 * qx + qy * qz), q0 * q0 - qx * qx - qy * qy + qz * qz)
-            p_cmd += gains[K_PHI] * (cmd[C_PHI] - phi)
-        c[1] += gains[K_P_P] * (p - p_cmd) + gains[K_P_I] * integ[1]
+        p_cmd = _roll_rate_command(x, cmd, gains, loops)
+        c[1] += gains[K_P_P] * (x[10] - p_cmd) + gains[K_P_I] * integ[1]
     if loops[L_YAW] > 0.5:
-        c[2] += -gains[K_BETA] * aux[A_BETA] + gains[K_R] * r
+        c[2] += -gains[K_BETA] * aux[A_BETA] + gains[K_R] * x[12]
     if loops[L_SPEED] > 0.5:
         c[4] += -gains[K_V_P] * (aux[A_VT] - cmd[C_V]) - gains[K_V_I] * integ[2]
     for j in range(5):
@@ -298,15 +302,7 @@ def _integrator_update(x, aux, cmd, gains, loops, integ, dt):
     if loops[L_PITCH] > 0.5:
         integ[0] += (x[11] - cmd[C_Q]) * dt
     if loops[L_ROLL] > 0.5:
-        p_cmd = cmd[C_P]
-        if loops[L_BANK] > 0.5:
-            q0 = x[6]
-            qx = x[7]
-            qy = x[8]
-            qz = x[9]
-            phi = math.atan2(2.0 * (q0 * qx + qy * qz), q0 * q0 - qx * qx - qy * qy + qz * qz)
-            p_cmd += gains[K_PHI] * (cmd[C_PHI] - phi)
-        integ[1] += (x[10] - p_cmd) * dt
+        integ[1] += (x[10] - _roll_rate_command(x, cmd, gains, loops)) * dt
     if loops[L_SPEED] > 0.5:
         integ[2] += (aux[A_VT] - cmd[C_V]) * dt
 

@@ -98,7 +98,7 @@ def _new_figure(nrows: int, ncols: int, *, width: float = 9.0, height: float = 2
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(width, max(2.6, height * nrows + 0.8)), layout="constrained")
+    fig = Figure(figsize=(width, max(2.6, height * nrows + 0.8)), dpi=DPI, layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(nrows, ncols, sharex=sharex, squeeze=False)
     for ax in axes.flat:
@@ -111,7 +111,15 @@ def _save(fig, out_dir: Path, name: str) -> Path:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / f"{name}.png"
-    fig.savefig(path, dpi=DPI)
+    try:  # a 256-colour palette PNG: a third of the size, the same to the eye
+        from PIL import Image
+
+        fig.canvas.draw()
+        rgba = np.asarray(fig.canvas.buffer_rgba())
+        image = Image.fromarray(np.ascontiguousarray(rgba[..., :3]))
+        image.quantize(colors=256, method=Image.Quantize.FASTOCTREE).save(path, "PNG")
+    except (ImportError, AttributeError, ValueError):
+        fig.savefig(path, dpi=DPI)
     return path
 
 
