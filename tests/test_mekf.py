@@ -25,7 +25,7 @@ from dualarc.units import DEG, G0, to_deg
 
 DT = 0.01
 SPEC = get_preset("thesis")
-PARAMS = MekfParameters.from_spec(SPEC, DT, p0_attitude=(0.5 * DEG) ** 2,
+PARAMS = MekfParameters.from_spec(SPEC, DT, p0_attitude=(2.0 * DEG) ** 2,
                                   p0_bias=(0.3 * DEG) ** 2)
 
 

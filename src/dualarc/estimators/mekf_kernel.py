@@ -40,6 +40,9 @@ S_G = 10
 S_F = 13
 N_STATE = 16
 
+#: Gauss-Newton iterations of the vector-observation update (1 = plain EKF).
+VEC_ITERATIONS = 3
+
 
 @njit
 def _skew(v, out, r0, c0):
@@ -206,14 +209,70 @@ def _kalman_update(state, P, H, nu, Rm, gate, n, innov, out_nis):
 
 
 @njit
+def _rotvec_between(qa, qb, out):
+    """Rotation vector of ``qa^-1 (x) qb`` (body frame of ``qa``)."""
+    w = qa[0] * qb[0] + qa[1] * qb[1] + qa[2] * qb[2] + qa[3] * qb[3]
+    x = qa[0] * qb[1] - qa[1] * qb[0] - qa[2] * qb[3] + qa[3] * qb[2]
+    y = qa[0] * qb[2] + qa[1] * qb[3] - qa[2] * qb[0] - qa[3] * qb[1]
+    z = qa[0] * qb[3] - qa[1] * qb[2] + qa[2] * qb[1] - qa[3] * qb[0]
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    s = math.sqrt(x * x + y * y + z * z)
+    k = 2.0 if s < 1e-12 else 2.0 * math.atan2(s, w) / s
+    out[0] = k * x
+    out[1] = k * y
+    out[2] = k * z
+
+
+@njit
 def update_vector(state, P, y, ref, Rm, gate, n, innov, out_nis):
-    """Vector observation ``y = A(q) ref + noise`` (body axes); H = [[A(q_hat) ref x], 0]."""
+    """Vector observation ``y = A(q) ref + noise`` (body axes); H = [[A(q_hat) ref x], 0].
+
+    Iterated EKF update (thesis Eqs 2.66-2.68; Gauss-Newton on the attitude manifold),
+    relinearised ``VEC_ITERATIONS`` times at the updated attitude, so that a tight measurement
+    (the least-squares specific force of 29 sensors) does not keep a linearisation error larger
+    than its own noise.  The innovation, its NIS and the gate are those of the final iterate
+    (``y - h(x_i) + H_i (x_i - x_prior)``); with one iteration this is the plain EKF.
+    A rejected update leaves state and covariance untouched."""
+    prior = state.copy()
     R = np.empty((3, 3))
-    _dcm_body_to_ned(state[S_Q : S_Q + 4], R)
-    b = R.T @ ref
     H = np.zeros((3, n))
-    _skew(b, H, 0, 0)
-    return _kalman_update(state, P, H, y - b, Rm, gate, n, innov, out_nis)
+    d = np.zeros(n)
+    da = np.empty(3)
+    K = np.zeros((n, 3))
+    nu = np.zeros(3)
+    Si = np.zeros((3, 3))
+    for it in range(VEC_ITERATIONS):
+        _dcm_body_to_ned(state[S_Q : S_Q + 4], R)
+        b = R.T @ ref
+        _skew(b, H, 0, 0)
+        nu = y - b
+        if it > 0:
+            # correct for the step already taken from the prior (d = x_i - x_prior)
+            _rotvec_between(prior[S_Q : S_Q + 4], state[S_Q : S_Q + 4], da)
+            for i in range(3):
+                d[i] = da[i]
+                d[3 + i] = state[S_B + i] - prior[S_B + i]
+                if n == 9:
+                    d[6 + i] = state[S_V + i] - prior[S_V + i]
+            nu = nu + H @ d
+        S = H @ P @ H.T + Rm
+        Si = _inv3(S)
+        K = P @ H.T @ Si
+        dx = K @ nu
+        for i in range(N_STATE):
+            state[i] = prior[i]
+        _apply(state, dx, n)
+    nis = nu @ Si @ nu
+    for i in range(3):
+        innov[i] = nu[i]
+    out_nis[0] = nis
+    if gate > 0.0 and nis > gate:
+        for i in range(N_STATE):
+            state[i] = prior[i]
+        return False
+    _joseph(P, H, K, Rm, n, 3)
+    return True
 
 
 @njit

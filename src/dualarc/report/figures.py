@@ -60,6 +60,7 @@ class FigureInfo:
 
     path: Path
     kind: str
+    section: str
     title: str
     caption: str
 
@@ -281,7 +282,7 @@ def error_bounds(case, out_dir, estimators: Sequence[str] = ("ekf", "mekf_gnss")
 
 
 def accelerometer_readings(case, out_dir) -> Path | None:
-    """The 13 longitudinal and 13 transverse arc readings (g) against time."""
+    """The longitudinal and transverse arc readings (g; 13 each on the thesis device)."""
     d = case.data
     if not _has(d, "log_array", "geometry"):
         return None
@@ -428,8 +429,8 @@ _PER_CASE = (
      "bounds, for the thesis EKF (TRUTH-FED) and the GNSS-aided MEKF. Attitude error is the "
      "body-axis rotation vector of q̂⁻¹⊗q about x (≈ roll) and y (≈ pitch)."),
     ("accelerometers", accelerometer_readings, "Accelerometer readings",
-     "Readings of the 13 longitudinal and 13 transverse arc accelerometers (g, noise and "
-     "errors included)."),
+     "Readings of the longitudinal and transverse arc accelerometers (13 each on the thesis's "
+     "device), in g, noise and errors included."),
     ("complementary", complementary_filter_triggers, "Complementary filter",
      "Complementary filter (Eq 4.41) on the TRUTH-FED signal-differencing array, with the "
      "dynamic-trigger events marked (triangles at the attitude each trigger implied)."),
@@ -459,20 +460,20 @@ def make_figures(cases, out_dir) -> tuple[list[FigureInfo], list[str]]:
     figures: list[FigureInfo] = []
     notes: list[str] = []
 
-    def attempt(kind, title, caption, fn, *args):
+    def attempt(kind, section, title, caption, fn, *args):
         try:
             path = fn(*args, out_dir)
         except Exception as exc:  # one broken figure must not lose the report
             notes.append(f"figure {kind} ({title}) failed: {type(exc).__name__}: {exc}")
             return
         if path is not None:
-            figures.append(FigureInfo(Path(path), kind, title, caption))
+            figures.append(FigureInfo(Path(path), kind, section, title, caption))
 
     for kind, fn, title, caption in _PER_CASE:
         for c in cases:
-            attempt(kind, f"{title}, {case_title(c)}", caption, fn, c)
+            attempt(kind, title, f"{title}, {case_title(c)}", caption, fn, c)
     for kind, fn, title, caption in _GRIDS:
-        attempt(kind, title, caption, fn, cases)
+        attempt(kind, title, title, caption, fn, cases)
     order = [k for k, *_ in _PER_CASE[:3]] + ["accelerometers", "loads", "turbulence",
                                               "complementary", "dead_reckoning"]
     figures.sort(key=lambda f: order.index(f.kind) if f.kind in order else len(order))

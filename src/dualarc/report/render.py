@@ -119,6 +119,7 @@ class _Table:
     row_cls: list[str] = field(default_factory=list)
     row_key: list[str] = field(default_factory=list)
     groups: list[tuple[str, int]] | None = None
+    subheader: list[str] | None = None  # short column names under ``groups`` (HTML)
     files: list[tuple[str, str]] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
 
@@ -300,7 +301,7 @@ def _column_keys(rows: list[dict[str, Any]], qkey: str = "quantity", skey: str =
                                        min(first[c] for c in cols if c[0] == k[0]), first[k]))
 
 
-def _pivot_tables(table: TableData, csv_name: str) -> list[tuple[str, _Table]]:
+def _pivot_tables(table: TableData) -> list[tuple[str, _Table]]:
     """One table per (phase, turbulence): estimators as rows, quantity x statistic columns."""
     groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for r in table.rows:
@@ -310,8 +311,10 @@ def _pivot_tables(table: TableData, csv_name: str) -> list[tuple[str, _Table]]:
         cols = _column_keys(rows)
         units = {r["quantity"]: str(r.get("unit", "")) for r in rows}
         header = ["Estimator", "Truth-fed?"]
+        sub = list(header)
         group_hdr: list[tuple[str, int]] = [("", 2)]
         for q, s in cols:
+            sub.append(_STAT_SHORT.get(s, s))
             header.append(f"{_QUANTITY_SHORT.get(q, q)} {_STAT_SHORT.get(s, s)} "
                           f"({units.get(q, '')})".replace(" ()", ""))
             label = f"{_QUANTITY_SHORT.get(q, q)} ({units.get(q, '')})".replace(" ()", "")
@@ -346,8 +349,7 @@ def _pivot_tables(table: TableData, csv_name: str) -> list[tuple[str, _Table]]:
         title = f"Phase {phase}, {turb_text}"
         tag = "turb" if turb == "yes" else "calm"
         anchor = f"tbl-{_slug(str(table.table))}-{_slug(phase)}-{tag}"
-        out.append((title, _Table(anchor, header, trows, cls, keys, group_hdr,
-                                  files=[(f"tables/{csv_name}.csv", f"tables/{csv_name}.csv")])))
+        out.append((title, _Table(anchor, header, trows, cls, keys, group_hdr, sub)))
     return out
 
 
@@ -432,8 +434,8 @@ def _further_tables(run) -> list[tuple[str, _Table]]:
             cls.append("tf" if fed else "")
             keys.append(est)
         out.append((f"{est} ({study})",
-                    _Table(f"tbl-further-{_slug(study)}-{_slug(est)}", header, trows, cls, keys,
-                           files=[("tables/metrics.csv", "tables/metrics.csv")])))
+                    _Table(f"tbl-further-{_slug(study)}-{_slug(est)}", header, trows, cls,
+                           keys)))
     return out
 
 
@@ -513,28 +515,41 @@ def _build(run, table_files: dict[int, str], figures, figure_note: str | None,
     blocks.append(("h", 2, "Thesis tables", "thesis-tables"))
     comparison = []
     n_thesis = 0
+    not_run: list[int] = []
     for i, t in enumerate(run.tables):
         if _is_comparison(t):
             comparison.append((i, t))
             continue
+        if not any(r.get("runs") for r in t.rows):  # published values only
+            not_run.append(i)
+            continue
         n_thesis += 1
         blocks.append(("h", 3, _table_heading(t), f"h-{_slug(str(t.table))}"))
         blocks.append(("table", _long_table(t, table_files[i])))
-    if not n_thesis:
+    if not_run:
+        parts: list[_Inline] = ["Not run in this study (the CSV files hold the published "
+                                "values): "]
+        for j, i in enumerate(not_run):
+            rel = f"tables/{table_files[i]}.csv"
+            parts += [", " if j else "", ("a", f"Table {run.tables[i].table}", rel)]
+        parts.append(".")
+        blocks.append(("p", parts))
+    elif not n_thesis:
         blocks.append(("p", ["This run has no thesis table."]))
 
     # -- comparison
     blocks.append(("h", 2, "All estimators side by side", "comparison"))
     blocks.append(("p", ["Every estimator ran on the same sensor logs. One table per phase and "
                          "turbulence setting: estimators as rows, the mean over the runs as "
-                         "values (hover a value for its spread, range and the thesis value). "
+                         "values (in the HTML report, hover a value for its spread, range and the "
+                         "thesis value; the long-form CSV has them all). "
                          "The estimator keys:"]))
     blocks.append(("table", _legend_table(run)))
     for i, t in comparison:
         blocks.append(("h", 3, _table_heading(t), f"h-{_slug(str(t.table))}"))
         blocks.append(("p", ["Long form: ", ("a", f"tables/{table_files[i]}.csv",
                                              f"tables/{table_files[i]}.csv"), "."]))
-        for title, pt in _pivot_tables(t, table_files[i]):
+        for title, pt in _pivot_tables(t):
             blocks.append(("h", 4, title, f"h-{pt.anchor}"))
             blocks.append(("table", pt))
         for note in t.notes:
@@ -570,7 +585,7 @@ def _build(run, table_files: dict[int, str], figures, figure_note: str | None,
         for f in figures:
             if f.kind != kind:
                 kind = f.kind
-                blocks.append(("h", 3, f.title.split(",")[0], f"fig-{_slug(kind)}"))
+                blocks.append(("h", 3, f.section, f"fig-{_slug(kind)}"))
                 blocks.append(("p", [f.caption]))
             blocks.append(("figure", f, f"figures/{f.path.name}"))
 
@@ -693,7 +708,12 @@ def _html_table(t: _Table) -> str:
         cells = "".join(f'<th class="grp" colspan="{n}">{_e(g)}</th>' if n > 1
                         else f'<th class="grp">{_e(g)}</th>' for g, n in t.groups)
         lines.append(f'<tr class="groups">{cells}</tr>')
-    lines.append("<tr>" + "".join(f"<th>{_e(h)}</th>" for h in t.header) + "</tr>")
+    if t.groups and t.subheader and len(t.subheader) == len(t.header):
+        lines.append("<tr>" + "".join(f'<th title="{_e(h)}">{_e(s)}</th>'
+                                      for h, s in zip(t.header, t.subheader, strict=True))
+                     + "</tr>")
+    else:
+        lines.append("<tr>" + "".join(f"<th>{_e(h)}</th>" for h in t.header) + "</tr>")
     lines.append("</thead>")
     lines.append("<tbody>")
     for i, row in enumerate(t.rows):
@@ -761,8 +781,9 @@ def _md_inline(parts: list[_Inline]) -> str:
             out.append(p)
         elif p[0] == "code":
             out.append(f"`{p[1]}`")
-        elif p[0] == "b":
-            out.append(f"**{p[1]}**")
+        elif p[0] == "b":  # emphasis must not end in a space in Markdown
+            text = p[1].rstrip()
+            out.append(f"**{text}**" + p[1][len(text):])
         elif p[0] == "a":
             out.append(f"[{p[1]}]({p[2]})")
     return "".join(out)

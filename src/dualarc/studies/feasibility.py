@@ -48,7 +48,7 @@ from ..estimators.thesis_array import (
 )
 from ..plant.scenarios import get_scenario, run_scenario
 from ..sensors.array import thesis_array
-from ..sensors.errors import get_preset
+from ..sensors.errors import PRESETS, get_preset
 from ..sensors.log import measure
 from ..units import DEG, HOUR, INCH, to_deg, to_ft
 from ..validation import choice, positive
@@ -101,7 +101,7 @@ class CaseConfig:
         positive("duration", self.duration, unit="s")
         positive("gyro_bias", self.gyro_bias, allow_zero=True, unit="rad/s")
         positive("bias_slope", self.bias_slope, allow_zero=True, unit="rad/s^2")
-        get_preset(self.sensors)
+        choice("sensors", self.sensors, tuple(PRESETS))
 
     @property
     def phase(self) -> str:

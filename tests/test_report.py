@@ -1,0 +1,397 @@
+"""The report writer: files, a self-contained HTML document, TRUTH-FED marking, numbers."""
+
+from __future__ import annotations
+
+import base64
+import csv
+import json
+import math
+import re
+import sys
+from dataclasses import replace
+from html.parser import HTMLParser
+
+import pytest
+
+from dualarc.report import figures as F
+from dualarc.report.render import format_number, is_truth_fed, table_file_name, write_report
+from dualarc.studies.feasibility import StudyConfig
+from dualarc.studies.study import run_nominal
+from dualarc.studies.tables import COLUMNS
+
+HAVE_MPL = F.matplotlib_available()
+PNG = b"\x89PNG\r\n\x1a\n"
+VOID = {"area", "base", "br", "col", "embed", "hr", "img", "input", "link", "meta", "source",
+        "track", "wbr"}
+PER_CASE = ("attitude", "bias", "error_bounds", "accelerometers", "complementary")
+
+
+class Doc(HTMLParser):
+    """Minimal DOM facts: tag balance, images, links, ids, tables (cells with attributes)."""
+
+    def __init__(self, text: str):
+        super().__init__(convert_charrefs=True)
+        self.stack: list[str] = []
+        self.errors: list[str] = []
+        self.opened: dict[str, int] = {}
+        self.closed: dict[str, int] = {}
+        self.imgs: list[str] = []
+        self.hrefs: list[str] = []
+        self.ids: set[str] = set()
+        self.tags: set[str] = set()
+        self.tables: dict[str, dict] = {}
+        self.text: list[str] = []
+        self.statement = ""
+        self._in_statement = 0
+        self._table = self._row = self._cell = None
+        self._head = False
+        self.feed(text)
+        self.close()
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        self.tags.add(tag)
+        self.opened[tag] = self.opened.get(tag, 0) + 1
+        if a.get("id"):
+            assert a["id"] not in self.ids, f"duplicate id {a['id']}"
+            self.ids.add(a["id"])
+        if tag not in VOID:
+            self.stack.append(tag)
+            if self._in_statement:
+                self._in_statement += 1
+            elif tag == "section" and "statement" in (a.get("class") or ""):
+                self._in_statement = 1
+        if tag == "img":
+            self.imgs.append(a.get("src", ""))
+        elif tag == "a":
+            self.hrefs.append(a.get("href", ""))
+        elif tag == "table":
+            self._table = {"id": a.get("id"), "head": [], "rows": []}
+            self.tables[a.get("id")] = self._table
+        elif tag == "thead":
+            self._head = True
+        elif tag == "tbody":
+            self._head = False
+        elif tag == "tr" and self._table is not None:
+            self._row = {"attrs": a, "cells": []}
+        elif tag in ("td", "th") and self._row is not None:
+            self._cell = {"attrs": a, "text": ""}
+
+    def handle_endtag(self, tag):
+        if tag in VOID:
+            return
+        self.closed[tag] = self.closed.get(tag, 0) + 1
+        if not self.stack or self.stack[-1] != tag:
+            self.errors.append(f"</{tag}> closes <{self.stack[-1] if self.stack else None}>")
+            if tag in self.stack:
+                while self.stack.pop() != tag:
+                    pass
+        else:
+            self.stack.pop()
+        if self._in_statement:
+            self._in_statement -= 1
+        if tag in ("td", "th") and self._cell is not None:
+            self._row["cells"].append(self._cell)
+            self._cell = None
+        elif tag == "tr" and self._row is not None:
+            (self._table["head"] if self._head else self._table["rows"]).append(self._row)
+            self._row = None
+        elif tag == "table":
+            self._table = None
+
+    def handle_data(self, data):
+        self.text.append(data)
+        if self._cell is not None:
+            self._cell["text"] += data
+        if self._in_statement:
+            self.statement += data
+
+
+def _norm(s: str) -> str:
+    return " ".join(s.split())
+
+
+@pytest.fixture(scope="module")
+def run():
+    return run_nominal(StudyConfig(runs=1, scenarios=("phase1",)))
+
+
+@pytest.fixture(scope="module")
+def report(run, tmp_path_factory):
+    out = tmp_path_factory.mktemp("report") / "nested" / "out"  # created by write_report
+    index = write_report(run, out)
+    return out, index
+
+
+@pytest.fixture(scope="module")
+def doc(report):
+    return Doc(report[1].read_text(encoding="utf-8"))
+
+
+# --------------------------------------------------------------------------- formatting
+
+
+def test_format_number():
+    assert format_number(2.8e-14) == "2.8e-14"
+    assert format_number(2.5443e-14) == "2.544e-14"
+    assert format_number(3.4194) == "3.419"
+    assert format_number(0.2) == "0.2"
+    assert format_number(0.0012345) == "0.001234"
+    assert format_number(12345.6) == "12346"
+    assert format_number(1.5e7) == "1.5e+07"
+    assert format_number(-0.5) == "-0.5"
+    assert format_number(0.0) == "0"
+    assert format_number(10) == "10"
+    assert format_number(float("nan")) == "—"
+    assert format_number(None) == "—"
+
+
+def test_table_file_names():
+    assert table_file_name("4.8") == "table_4.8"
+    assert table_file_name("4.37-4.42") == "table_4.37-4.42"
+    assert table_file_name("estimators") == "estimators"
+    assert table_file_name("4.34-4.36 study A") == "table_4.34-4.36_study_A"
+    assert table_file_name("../x/y") == "x_y"
+
+
+# --------------------------------------------------------------------------- files
+
+
+def test_files_written(run, report):
+    out, index = report
+    assert index == out / "index.html" and index.is_file()
+    assert (out / "report.md").is_file()
+    for t in run.tables:
+        path = out / "tables" / f"{table_file_name(t.table)}.csv"
+        with path.open() as fh:
+            rows = list(csv.DictReader(fh))
+        assert len(rows) == len(t.rows), t.table
+        assert tuple(rows[0])[: len(COLUMNS)] == COLUMNS
+    with (out / "tables" / "metrics.csv").open() as fh:
+        metrics = list(csv.DictReader(fh))
+    assert len(metrics) == len(run.rows)
+    assert float(metrics[0]["value"]) == pytest.approx(run.rows[0]["value"], rel=1e-12)
+
+
+def test_config_json_reproduces(run, report):
+    cfg = json.loads((report[0] / "config.json").read_text())
+    for key in ("config", "cases", "seeds", "environment", "timings", "notes",
+                "dualarc_version"):
+        assert key in cfg
+    assert len(cfg["cases"]) == len(run.cases)
+    assert cfg["cases"][0]["scenario"] == run.cases[0].config.scenario
+    assert cfg["cases"][0]["seed"] == run.cases[0].config.seed
+    assert cfg["seeds"]["cases"][0]["seed_sequence"] == run.cases[0].config.seed_sequence()
+    assert cfg["notes"] == run.notes
+    rebuilt = StudyConfig(**{k: tuple(v) if isinstance(v, list) else v
+                             for k, v in cfg["config"].items()})
+    assert rebuilt == StudyConfig(runs=1, scenarios=("phase1",))
+
+
+def test_figure_files(run, report):
+    if not HAVE_MPL:
+        pytest.skip("matplotlib not installed")
+    figs = report[0] / "figures"
+    names = {p.name for p in figs.glob("*.png")}
+    for c in run.cases:
+        if c.data:
+            for kind in PER_CASE:
+                assert f"{kind}_{F.case_tag(c)}.png" in names
+    assert {"loads.png", "turbulence.png", "dead_reckoning.png"} <= names
+    for name in names:
+        assert (figs / name).read_bytes()[:8] == PNG
+
+
+# --------------------------------------------------------------------------- HTML
+
+
+def test_html_well_formed(doc):
+    assert not doc.errors, doc.errors[:5]
+    assert doc.stack == []
+    for tag in ("html", "head", "body", "table", "tr", "td", "section", "figure"):
+        assert doc.opened.get(tag, 0) == doc.closed.get(tag, 0), tag
+    assert doc.opened["html"] == doc.opened["body"] == 1
+    assert doc.opened["table"] >= 10
+
+
+def test_html_self_contained(doc, report):
+    text = report[1].read_text(encoding="utf-8")
+    assert "<style>" in text
+    assert not {"script", "link", "iframe", "object", "embed"} & doc.tags
+    for url in doc.imgs + doc.hrefs:
+        assert not re.match(r"^([a-z]+:)?//", url, re.I), url
+    assert "@import" not in text and "url(" not in text.split("<body>")[0]
+
+
+def test_images_embedded(doc, report):
+    out = report[0]
+    for src in doc.imgs:
+        if src.startswith("data:"):
+            assert src.startswith("data:image/png;base64,")
+            assert base64.b64decode(src.split(",", 1)[1])[:8] == PNG
+        else:
+            assert (out / src).is_file(), src
+    if HAVE_MPL:
+        pngs = sorted((out / "figures").glob("*.png"))
+        assert len(doc.imgs) == len(pngs) > 0
+        assert all(s.startswith("data:") for s in doc.imgs)
+        for p in pngs:  # every figure file is linked from both documents
+            assert f"figures/{p.name}" in doc.hrefs
+            assert f"](figures/{p.name})" in (out / "report.md").read_text()
+
+
+def test_links_resolve(doc, report):
+    out = report[0]
+    assert doc.hrefs
+    for href in doc.hrefs:
+        if href.startswith("#"):
+            assert href[1:] in doc.ids, href
+        else:
+            assert (out / href).is_file(), href
+    for href in ("report.md", "config.json", "tables/metrics.csv"):
+        assert href in doc.hrefs
+    md = (out / "report.md").read_text()
+    for href in re.findall(r"\]\(([^)#][^)]*)\)", md):
+        assert (out / href).is_file(), href
+
+
+def test_statement_boxed(run, doc, report):
+    assert _norm(run.statement) in _norm(doc.statement)
+    assert "tests/test_thesis_array.py" in doc.statement
+    assert _norm(run.statement) in _norm((report[0] / "report.md").read_text())
+
+
+def _col(table: dict, name: str) -> int:
+    head = table["head"][-1]["cells"]
+    names = [c["attrs"].get("title") or c["text"] for c in head]
+    return names.index(name)
+
+
+def test_truth_fed_marking(run, doc):
+    fed = {r["estimator"] for r in run.rows if is_truth_fed(r)}
+    honest = {r["estimator"] for r in run.rows} - fed
+    assert "ekf" in fed and "mekf_gnss" in honest and "array_sd_closed_loop" in honest
+    seen = {"fed": 0, "honest": 0}
+    for t in doc.tables.values():
+        try:
+            k = _col(t, "Truth-fed?")
+        except ValueError:
+            continue
+        for row in t["rows"]:
+            est = row["attrs"].get("data-estimator")
+            if est is None:
+                continue
+            texts = [c["text"] for c in row["cells"]] + [c["attrs"].get("title") or ""
+                                                          for c in row["cells"]]
+            if est in fed:
+                assert row["cells"][k]["text"] == "TRUTH-FED", (t["id"], est)
+                assert "tf" in (row["attrs"].get("class") or "")
+                seen["fed"] += 1
+            else:
+                assert est in honest, est
+                assert row["cells"][k]["text"] == "no", (t["id"], est)
+                assert not any("TRUTH-FED" in s for s in texts), (t["id"], est)
+                seen["honest"] += 1
+    assert seen["fed"] > 20 and seen["honest"] > 5
+
+
+def _thesis_tables(run, doc):
+    """(TableData, parsed HTML table) of the thesis tables that were run."""
+    out = []
+    for t in run.tables:
+        if t.table == "estimators":
+            continue
+        anchor = f"tbl-{re.sub(r'[^a-z0-9]+', '-', t.table.lower()).strip('-')}"
+        if not any(r["runs"] for r in t.rows):  # e.g. Phase II tables of a Phase I run
+            assert anchor not in doc.tables
+            assert f"tables/{table_file_name(t.table)}.csv" in doc.hrefs
+            continue
+        out.append((t, doc.tables[anchor]))
+    assert len(out) >= 6
+    return out
+
+
+def test_thesis_table_rows_marked_row_by_row(run, doc):
+    for t, html_t in _thesis_tables(run, doc):
+        k = _col(html_t, "Truth-fed?")
+        assert len(html_t["rows"]) == len(t.rows)
+        for row, r in zip(html_t["rows"], t.rows, strict=True):
+            assert (row["cells"][k]["text"] == "TRUTH-FED") == is_truth_fed(r)
+
+
+def test_numbers_match_rows(run, doc):
+    checked = 0
+    for t, html_t in _thesis_tables(run, doc):
+        cols = {name: _col(html_t, name) for name in ("Thesis", "Ours (mean)",
+                                                       "± spread (std)", "Quantity")}
+        for row, r in zip(html_t["rows"], t.rows, strict=True):
+            cells = [c["text"] for c in row["cells"]]
+            assert cells[cols["Quantity"]] == r["quantity"]
+            for name, key in (("Thesis", "thesis"), ("Ours (mean)", "ours"),
+                              ("± spread (std)", "spread")):
+                text = cells[cols[name]]
+                assert text == format_number(r[key])
+                if math.isnan(r[key]):
+                    assert text == "—"
+                else:
+                    assert float(text) == pytest.approx(r[key], rel=1e-3, abs=1e-300)
+                checked += 1
+    assert checked > 50
+    # the comparison pivot: estimators as rows, quantity x statistic as columns
+    est = next(t for t in run.tables if t.table == "estimators")
+    pivot = doc.tables["tbl-estimators-i-calm"]
+    k = _col(pivot, "pitch error max (deg)")
+    values = {r["estimator"]: r["ours"] for r in est.rows
+              if (r["phase"], r["turbulence"], r["quantity"], r["statistic"]) ==
+              ("I", "no", "pitch_error", "max_abs")}
+    rows = {row["attrs"]["data-estimator"]: row["cells"][k]["text"] for row in pivot["rows"]}
+    assert rows.keys() == values.keys()
+    for name, v in values.items():
+        assert rows[name] == format_number(v)
+
+
+def test_markdown_tables(run, report):
+    md = (report[0] / "report.md").read_text()
+    assert md.startswith(f"# {run.title}")
+    t = next(t for t in run.tables if t.table == "4.8")
+    assert "### Table 4.8:" in md
+    r = t.rows[0]
+    line = next(x for x in md.splitlines()
+                if x.startswith(f"| {r['phase']} | {r['turbulence']} | ekf | {r['quantity']} "
+                                f"| {r['statistic']} |"))
+    assert f"| {format_number(r['ours'])} |" in line and "**TRUTH-FED**" in line
+    assert "| mekf_gnss | no |" in md
+
+
+# --------------------------------------------------------------------------- degraded
+
+
+def test_without_matplotlib(run, tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # import matplotlib -> ImportError
+    assert not F.matplotlib_available()
+    index = write_report(run, tmp_path / "r")
+    html = index.read_text(encoding="utf-8")
+    d = Doc(html)
+    assert not d.errors and not d.imgs
+    assert "Figures were skipped" in html
+    assert "Figures were skipped" in (tmp_path / "r" / "report.md").read_text()
+    assert not list((tmp_path / "r").glob("figures/*.png"))
+    assert (tmp_path / "r" / "tables" / "table_4.8.csv").is_file()
+    assert (tmp_path / "r" / "config.json").is_file()
+
+
+def test_cases_with_missing_data(run, tmp_path):
+    if not HAVE_MPL:
+        pytest.skip("matplotlib not installed")
+    drop = {"ekf", "complementary_filter", "dead_reckoning", "arr_sd", "mekf_gnss"}
+    cases = [replace(c, data={k: v for k, v in c.data.items() if k not in drop})
+             for c in run.cases]
+    figs, notes = F.make_figures(cases, tmp_path / "f")
+    assert not notes
+    kinds = {f.kind for f in figs}
+    assert {"attitude", "bias", "accelerometers", "turbulence"} <= kinds
+    assert not kinds & {"complementary", "loads", "dead_reckoning", "error_bounds"}
+    # no case data at all: the report says so and has no image
+    bare = replace(run, cases=[replace(c, data={}) for c in run.cases])
+    html = write_report(bare, tmp_path / "bare").read_text(encoding="utf-8")
+    assert "<img" not in html and "No figure" in html

@@ -1,0 +1,179 @@
+"""The feasibility study: thesis tables, labels, reproducibility, configuration, the command."""
+
+from __future__ import annotations
+
+import csv
+import json
+from html.parser import HTMLParser
+
+import numpy as np
+import pytest
+
+from dualarc.cli import main
+from dualarc.studies.feasibility import CaseConfig, StudyConfig, run_case
+from dualarc.studies.reference import published, published_value
+from dualarc.studies.study import load_config, run_nominal
+
+SMALL = StudyConfig(runs=2, scenarios=("phase1", "phase3"))
+
+
+@pytest.fixture(scope="module")
+def small_run():
+    return run_nominal(SMALL)
+
+
+def _table(run, table_id):
+    return next(t for t in run.tables if t.table == table_id)
+
+
+def test_published_values_are_shipped_with_the_package():
+    vals = published()
+    assert len(vals) == 204
+    v = published_value(study="nominal", phase="I", turbulence=False,
+                        estimator="array_signal_differencing", quantity="pitch_error",
+                        statistic="max_abs")
+    assert v is not None and v.value == pytest.approx(2.8422e-14) and v.table == "4.3"
+
+
+def test_truth_fed_pipeline_reproduces_tables_4_3_and_4_4_at_round_off(small_run):
+    for tid in ("4.3", "4.4"):
+        rows = [r for r in _table(small_run, tid).rows if np.isfinite(r["ours"])]
+        assert len(rows) == 8, tid  # 2 phases x 2 turbulence x max/mean
+        for r in rows:
+            assert r["ours"] < 1e-12  # deg: round-off, like the thesis's 5.8e-15 .. 3.9e-14
+            assert r["thesis"] < 1e-12
+            assert r["truth_fed"] and r["label"].startswith("TRUTH-FED")
+
+
+def test_every_thesis_table_has_published_and_computed_values(small_run):
+    ids = {t.table for t in small_run.tables}
+    expected = ("4.1", "4.2", "4.3", "4.4", "4.8", "4.9", "4.20", "4.21", "4.28", "4.29",
+                "4.37-4.42", "4.43")
+    for tid in (*expected, "estimators"):
+        assert tid in ids, tid
+    for t in small_run.tables:
+        if t.table not in expected:
+            continue  # e.g. Phase II tables: Phase II is not in this small configuration
+        computed = [r for r in t.rows if np.isfinite(r["ours"])]
+        published_rows = [r for r in t.rows if np.isfinite(r["thesis"])]
+        assert computed and published_rows, t.table
+
+
+def test_labels_separate_truth_fed_from_honest_estimators(small_run):
+    rows = small_run.rows
+    by_est = {}
+    for r in rows:
+        by_est.setdefault(r["estimator"], set()).add((r["truth_fed"], r["label"]))
+    for est in ("array_rate_based", "array_signal_differencing", "ekf", "complementary_filter",
+                "dead_reckoning", "mekf_reference"):
+        assert all(tf for tf, _ in by_est[est]), est
+        assert all("TRUTH-FED" in lab for _, lab in by_est[est]), est
+    for est in ("array_sd_closed_loop", "ekf_closed_loop", "mekf_none", "mekf_air_data",
+                "mekf_gnss", "dead_reckoning_gnss"):
+        assert not any(tf for tf, _ in by_est[est]), est
+        assert not any("TRUTH" in lab for _, lab in by_est[est]), est
+
+
+def test_closed_loop_pipeline_is_far_worse_than_the_truth_fed_one(small_run):
+    def val(est, stat="max_abs"):
+        return max(r["value"] for r in small_run.rows if r["estimator"] == est
+                   and r["quantity"] == "pitch_error" and r["statistic"] == stat)
+
+    assert val("array_signal_differencing") < 1e-12
+    assert val("array_sd_closed_loop") > 1.0
+    # the honest filters start from an alignment error drawn from P0 = (1 deg)^2 per axis
+    assert val("mekf_reference", "mean_abs") < 0.2
+    assert val("array_sd_closed_loop", "mean_abs") > 10 * val("mekf_reference", "mean_abs")
+
+
+def test_same_seed_same_numbers_and_different_seed_differs():
+    cfg = CaseConfig(scenario="phase2", turbulence=True, runs=2, seed=5,
+                     estimators=("ekf", "mekf_gnss"))
+    a = run_case(cfg).rows
+    b = run_case(cfg).rows
+    c = run_case(CaseConfig(**{**cfg.__dict__, "seed": 6})).rows
+    assert [r["value"] for r in a] == [r["value"] for r in b]
+    assert [r["value"] for r in a] != [r["value"] for r in c]
+
+
+def test_toml_config_overrides_and_rejects_unknown_keys(tmp_path):
+    p = tmp_path / "study.toml"
+    p.write_text('[study]\nruns = 3\nseed = 11\nscenarios = ["phase2"]\n')
+    cfg = load_config(p)
+    assert (cfg.runs, cfg.seed, cfg.scenarios) == (3, 11, ("phase2",))
+    p.write_text("[study]\nrunz = 3\n")
+    with pytest.raises(ValueError, match="runz"):
+        load_config(p)
+    with pytest.raises(FileNotFoundError):
+        load_config(tmp_path / "missing.toml")
+
+
+def test_bad_case_configuration():
+    with pytest.raises(ValueError, match="scenario"):
+        CaseConfig(scenario="phase9")
+    with pytest.raises(ValueError, match="runs"):
+        CaseConfig(runs=0)
+    with pytest.raises(ValueError, match="n_per_arc"):
+        CaseConfig(n_per_arc=4)
+    with pytest.raises(ValueError, match="sensors|preset"):
+        CaseConfig(sensors="unobtainium")
+
+
+class _Links(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.srcs, self.hrefs = [], []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "img":
+            self.srcs.append(a.get("src", ""))
+        if tag == "a" and a.get("href"):
+            self.hrefs.append(a["href"])
+
+
+def test_study_quick_end_to_end(tmp_path, capsys):
+    """``dualarc study --quick``: every table and figure file exists, the HTML parses, and its
+    links and images resolve."""
+    out = tmp_path / "report"
+    assert main(["study", "--quick", "--out", str(out), "--no-progress"]) == 0
+    assert "report:" in capsys.readouterr().out
+    index = out / "index.html"
+    assert index.exists() and (out / "report.md").exists() and (out / "config.json").exists()
+    tables = sorted((out / "tables").glob("*.csv"))
+    assert len(tables) >= 14
+    with tables[0].open() as fh:
+        assert next(csv.reader(fh))
+    figures = sorted((out / "figures").glob("*.png"))
+    assert figures
+    for fig in figures:
+        assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    parser = _Links()
+    parser.feed(index.read_text())
+    assert parser.srcs
+    for src in parser.srcs:
+        assert src.startswith("data:image/png;base64,") or (out / src).exists()
+    for href in parser.hrefs:
+        if not href.startswith(("http", "#", "mailto:")):
+            assert (out / href).exists(), href
+    cfg = json.loads((out / "config.json").read_text())
+    assert "environment" in json.dumps(cfg) or "dualarc" in json.dumps(cfg)
+    text = index.read_text()
+    assert "TRUTH-FED" in text and "reference attitude" in text
+
+
+def test_report_is_written_with_the_same_numbers_for_the_same_seed(tmp_path):
+    a = tmp_path / "a"
+    b = tmp_path / "b"
+    for d in (a, b):
+        assert main(["study", "--quick", "--out", str(d), "--no-progress", "--seed", "4"]) == 0
+    ta = (a / "tables" / "metrics.csv").read_text()
+    tb = (b / "tables" / "metrics.csv").read_text()
+    assert ta == tb
+
+
+def test_study_subcommand_errors(tmp_path, capsys):
+    assert main(["study", "--runs", "0", "--out", str(tmp_path)]) == 2
+    assert "--runs" in capsys.readouterr().err
+    assert main(["study", "--config", str(tmp_path / "nope.toml"), "--out", str(tmp_path)]) == 1
+    assert "config" in capsys.readouterr().err
