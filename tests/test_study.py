@@ -115,7 +115,7 @@ def test_bad_case_configuration():
         CaseConfig(runs=0)
     with pytest.raises(ValueError, match="n_per_arc"):
         CaseConfig(n_per_arc=4)
-    with pytest.raises(ValueError, match="sensors|preset"):
+    with pytest.raises(ValueError, match="sensors"):
         CaseConfig(sensors="unobtainium")
 
 

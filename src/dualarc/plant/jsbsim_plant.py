@@ -263,7 +263,7 @@ class JsbsimManoeuvre:
 
 
 def _p1_q(t):
-    return 20.0 * DEG * pulse(t, 1.0, 2.6) - 10.0 * DEG * pulse(t, 4.5, 6.1)
+    return 20.0 * DEG * pulse(t, 1.0, 2.6) - 8.0 * DEG * pulse(t, 4.5, 6.1)
 
 
 def _p2_p(t):
@@ -271,7 +271,7 @@ def _p2_p(t):
 
 
 def _p3_q(t):
-    return 19.0 * DEG * pulse(t, 1.0, 2.6) - 10.0 * DEG * pulse(t, 4.5, 6.1)
+    return 19.0 * DEG * pulse(t, 1.0, 2.6) - 8.0 * DEG * pulse(t, 4.5, 6.1)
 
 
 def _p3_p(t):
