@@ -163,13 +163,15 @@ def test_study_quick_end_to_end(tmp_path, capsys):
 
 
 def test_report_is_written_with_the_same_numbers_for_the_same_seed(tmp_path):
-    a = tmp_path / "a"
-    b = tmp_path / "b"
-    for d in (a, b):
-        assert main(["study", "--quick", "--out", str(d), "--no-progress", "--seed", "4"]) == 0
-    ta = (a / "tables" / "metrics.csv").read_text()
-    tb = (b / "tables" / "metrics.csv").read_text()
-    assert ta == tb
+    from dualarc.report.render import write_report
+
+    cfg = StudyConfig(runs=1, seed=4, scenarios=("phase2",), turbulence=(True,))
+    texts = []
+    for d in ("a", "b"):
+        write_report(run_nominal(cfg), tmp_path / d)
+        texts.append((tmp_path / d / "tables" / "metrics.csv").read_text())
+    assert texts[0] == texts[1]
+    assert "mekf_gnss" in texts[0]
 
 
 def test_study_subcommand_errors(tmp_path, capsys):

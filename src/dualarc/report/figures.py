@@ -222,19 +222,39 @@ def bias_estimation(case, out_dir) -> Path | None:
     return _save(fig, out_dir, f"bias_{case_tag(case)}")
 
 
-def _attitude_error(est: dict[str, Any], true_q: np.ndarray) -> np.ndarray:
-    from ..attitude import quat_conjugate, quat_multiply, quat_to_rotvec
+def _euler_error_and_sigma(est: dict[str, Any], true_euler: np.ndarray):
+    """Roll and pitch errors (rad, wrapped) and their one-sigma from the filter covariance.
 
-    q_hat = np.asarray(est["quaternion"], dtype=float)
-    return quat_to_rotvec(quat_multiply(quat_conjugate(q_hat), true_q))
+    The body-frame error covariance maps to Euler angles through the rows of Eq 2.22:
+    ``d phi = dx + (sin phi dy + cos phi dz) tan theta``, ``d theta = cos phi dy - sin phi dz``.
+    (Plotting the body-frame rotation vector instead would mix in the unobservable heading
+    error, which is huge for the thesis's P0 = 1e9.)
+    """
+    e = np.asarray(est["euler"], dtype=float)
+    err = np.angle(np.exp(1j * (e[:, :2] - true_euler[:, :2])))
+    phi, theta = e[:, 0], e[:, 1]
+    J = np.zeros((e.shape[0], 2, 3))
+    J[:, 0, 0] = 1.0
+    J[:, 0, 1] = np.sin(phi) * np.tan(theta)
+    J[:, 0, 2] = np.cos(phi) * np.tan(theta)
+    J[:, 1, 1] = np.cos(phi)
+    J[:, 1, 2] = -np.sin(phi)
+    if "cov_attitude" in est:
+        P = np.asarray(est["cov_attitude"], dtype=float)
+    else:
+        s = np.asarray(est["std"], dtype=float)[:, :3]
+        P = np.einsum("ni,ij->nij", s**2, np.eye(3))
+    cov = np.einsum("nij,njk,nlk->nil", J, P, J)
+    sig = np.sqrt(np.maximum(np.stack([cov[:, 0, 0], cov[:, 1, 1]], axis=1), 0.0))
+    return err, sig
 
 
 def error_bounds(case, out_dir, estimators: Sequence[str] = ("ekf", "mekf_gnss")
                  ) -> Path | None:
-    """Estimation error with the filter's own +/-1 and +/-3 sigma bounds.
+    """Estimation error with the filter's own +/-1 and +/-3 sigma bounds (thesis Figs 4.39).
 
-    Attitude error: the body-axis rotation vector of ``q_hat^-1 (x) q_true`` about x (~ roll)
-    and y (~ pitch), against ``std[:, 0:2]``; bias error ``b_true - b_hat`` (p, q) against
+    Roll and pitch errors against the covariance mapped to Euler angles
+    (:func:`_euler_error_and_sigma`); bias error ``b_true - b_hat`` (p, q) against
     ``std[:, 3:5]``.
     """
     d = case.data
@@ -242,21 +262,20 @@ def error_bounds(case, out_dir, estimators: Sequence[str] = ("ekf", "mekf_gnss")
     if not keys or not _has(d, "traj", "true_bias"):
         return None
     t = _time(case)
-    true_q = np.asarray(d["traj"].quaternion[0], dtype=float)
+    true_e = np.asarray(d["traj"].euler[0], dtype=float)
     tb = np.asarray(d["true_bias"], dtype=float)
     fig, axes = _new_figure(4, len(keys), width=5.2 * len(keys) + 0.6, height=1.9)
-    rows = (("attitude error x (~roll)", "deg", 0, False), ("attitude error y (~pitch)", "deg",
-                                                             1, False),
+    rows = (("roll error", "deg", 0, False), ("pitch error", "deg", 1, False),
             ("p bias error", "deg/s", 0, True), ("q bias error", "deg/s", 1, True))
     for k, key in enumerate(keys):
         est = d[key]
         std = np.asarray(est["std"], dtype=float)
-        att = _attitude_error(est, true_q)
+        att, att_sig = _euler_error_and_sigma(est, true_e)
         berr = tb - np.asarray(est["bias"], dtype=float)
         for r, (name, unit, i, is_bias) in enumerate(rows):
             ax = axes[r, k]
             err = berr[:, i] if is_bias else att[:, i]
-            sig = std[:, 3 + i] if is_bias else std[:, i]
+            sig = std[:, 3 + i] if is_bias else att_sig[:, i]
             err, sig = to_deg(err), to_deg(sig)
             ax.fill_between(t, -3 * sig, 3 * sig, color="tab:blue", alpha=0.12,
                             label="±3σ", lw=0)

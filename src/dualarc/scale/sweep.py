@@ -398,7 +398,8 @@ def _flatten(prefix: str, obj: Any, out: dict[str, np.ndarray]) -> None:
         for k, v in obj.items():
             _flatten(f"{prefix}.{k}" if prefix else str(k), v, out)
     elif isinstance(obj, (list, tuple)):
-        if obj and all(isinstance(v, (int, float)) for v in obj):
+        if obj and (all(isinstance(v, (int, float)) for v in obj)
+                    or all(isinstance(v, str) for v in obj)):
             out[prefix] = np.asarray(obj)
         else:
             for i, v in enumerate(obj):
@@ -866,6 +867,14 @@ ARRAY_ESTIMATORS = ("mekf_none", "mekf_air_data", "mekf_gnss", "mekf_reference")
 THESIS_PIPELINE = ("array_signal_differencing", "ekf")
 
 
+#: Runs per cell of the built-in sweeps (``quick``: 2).
+DEFAULT_RUNS = 20
+
+
+def _runs(runs: int | None, quick: bool) -> int:
+    return runs if runs is not None else (2 if quick else DEFAULT_RUNS)
+
+
 def _base(name: str, base: CaseConfig | None, **kw: Any) -> CaseConfig:
     defaults = {"scenario": "phase3", "turbulence": True, "turbulence_level": "severe",
                 "study": name}
@@ -873,7 +882,7 @@ def _base(name: str, base: CaseConfig | None, **kw: Any) -> CaseConfig:
     return replace(base or CaseConfig(), **defaults)
 
 
-def arc_count(runs: int = 20, seed: int = 0, *, quick: bool = False,
+def arc_count(runs: int | None = None, seed: int = 0, *, quick: bool = False,
               base: CaseConfig | None = None) -> Sweep:
     """Accelerometers per arc, ``n_per_arc`` = 3, 5, ..., 25 (M = 2 n + 3 sensors), Phase III
     in severe turbulence.  Estimators: the MEKF modes (least-squares specific force from all
@@ -882,22 +891,22 @@ def arc_count(runs: int = 20, seed: int = 0, *, quick: bool = False,
     values = (3, 13, 25) if quick else tuple(range(3, 26, 2))
     return Sweep("arc_count", _base("arc_count", base,
                                     estimators=THESIS_PIPELINE + ARRAY_ESTIMATORS),
-                 axes={"n_per_arc": values}, runs=2 if quick else runs, seed=seed,
+                 axes={"n_per_arc": values}, runs=_runs(runs, quick), seed=seed,
                  description="accelerometers per arc, 3-25 (thesis: 13)")
 
 
-def arc_radius(runs: int = 20, seed: int = 0, *, quick: bool = False,
+def arc_radius(runs: int | None = None, seed: int = 0, *, quick: bool = False,
                base: CaseConfig | None = None) -> Sweep:
     """Arc radius 1, 2, 3, 4, 6, 8, 12 in (thesis: 3 in), Phase III in severe turbulence,
     the estimators of :func:`arc_count`."""
     inches = (1.0, 3.0, 12.0) if quick else (1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0)
     return Sweep("arc_radius", _base("arc_radius", base,
                                      estimators=THESIS_PIPELINE + ARRAY_ESTIMATORS),
-                 axes={"radius": [v * INCH for v in inches]}, runs=2 if quick else runs,
+                 axes={"radius": [v * INCH for v in inches]}, runs=_runs(runs, quick),
                  seed=seed, description="arc radius 1-12 in (thesis: 3 in)")
 
 
-def sensor_grade(runs: int = 20, seed: int = 0, *, quick: bool = False,
+def sensor_grade(runs: int | None = None, seed: int = 0, *, quick: bool = False,
                  base: CaseConfig | None = None) -> Sweep:
     """Every sensor preset of :data:`~dualarc.sensors.errors.PRESETS` (noise, saturation; the
     gyro bias and slope stay the case's), Phase III in severe turbulence, the thesis pipeline
@@ -905,11 +914,11 @@ def sensor_grade(runs: int = 20, seed: int = 0, *, quick: bool = False,
     names = tuple(PRESETS)[:2] if quick else tuple(PRESETS)
     return Sweep("sensor_grade", _base("sensor_grade", base,
                                        estimators=("ekf", *ARRAY_ESTIMATORS)),
-                 axes={"sensors": names}, runs=2 if quick else runs, seed=seed,
+                 axes={"sensors": names}, runs=_runs(runs, quick), seed=seed,
                  description="sensor presets")
 
 
-def turbulence_level(runs: int = 20, seed: int = 0, *, quick: bool = False,
+def turbulence_level(runs: int | None = None, seed: int = 0, *, quick: bool = False,
                      base: CaseConfig | None = None) -> Sweep:
     """Calm air and MIL-F-8785C light, moderate, severe turbulence, Phase III, the thesis
     pipeline and the MEKF modes."""
@@ -918,11 +927,11 @@ def turbulence_level(runs: int = 20, seed: int = 0, *, quick: bool = False,
                                      for lv in levels]
     return Sweep("turbulence_level", _base("turbulence_level", base,
                                            estimators=("ekf", *ARRAY_ESTIMATORS)),
-                 points=pts, runs=2 if quick else runs, seed=seed,
+                 points=pts, runs=_runs(runs, quick), seed=seed,
                  description="calm, light, moderate, severe turbulence")
 
 
-def estimator_mode(runs: int = 20, seed: int = 0, *, quick: bool = False,
+def estimator_mode(runs: int | None = None, seed: int = 0, *, quick: bool = False,
                    base: CaseConfig | None = None) -> Sweep:
     """The thesis pipeline (truth-fed and closed-loop) and the four MEKF modes, on Phases
     I-III with and without turbulence.  The modes are compared within each cell: every run
@@ -932,11 +941,13 @@ def estimator_mode(runs: int = 20, seed: int = 0, *, quick: bool = False,
     return Sweep("estimator_mode", _base("estimator_mode", base, estimators=modes),
                  axes={"scenario": ("phase3",) if quick else ("phase1", "phase2", "phase3"),
                        "turbulence": (True,) if quick else (False, True)},
-                 runs=2 if quick else runs, seed=seed,
+                 runs=_runs(runs, quick), seed=seed,
                  description="estimator modes on Phases I-III, calm and severe turbulence")
 
 
-#: Built-in sweeps by name: ``f(runs, seed, *, quick, base) -> Sweep``.
+#: Built-in sweeps by name: ``f(runs=None, seed=0, *, quick=False, base=None) -> Sweep``
+#: (``runs`` default 20, or 2 with ``quick``; ``quick`` also trims the cells; ``base``
+#: replaces the default base configuration: Phase III, severe turbulence).
 BUILTIN_SWEEPS: dict[str, Callable[..., Sweep]] = {
     "arc_count": arc_count,
     "arc_radius": arc_radius,

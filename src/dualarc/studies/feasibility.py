@@ -364,8 +364,11 @@ def run_case(cfg: CaseConfig, *, progress: Callable[[str], None] | None = None) 
 
 def _first(est):
     """Run 0 of an estimate, reduced to what the figures need."""
-    return {"euler": est.euler[0], "bias": est.bias[0], "std": est.std[0],
-            "quaternion": est.quaternion[0], "label": est.label}
+    out = {"euler": est.euler[0], "bias": est.bias[0], "std": est.std[0],
+           "quaternion": est.quaternion[0], "label": est.label}
+    if est.covariance is not None:
+        out["cov_attitude"] = est.covariance[0, :, :3, :3]
+    return out
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,1 @@
+"""Array design: observability, Cramer-Rao bounds, posterior bounds along a trajectory."""
