@@ -1,0 +1,446 @@
+"""``dualarc design``: what an accelerometer array observes, how well, and what would help.
+
+Register it in the main parser with::
+
+    from .design.cli import add_design_parser, cmd_design
+    add_design_parser(sub)                       # in _parser(), after the other sub-commands
+    if args.command == "design":                 # in main()
+        return cmd_design(args)
+
+It writes into ``--out``: ``design.txt`` and ``design.md`` (the same report: rank, observable
+and unobservable quantities, Cramer-Rao bounds, the body-rate bounds, the radius and sensor-count
+scaling, the verified suggestions, the posterior bound along a manoeuvre beside the MEKF's
+Monte Carlo RMSE), ``design.json`` (the numbers), and the figures ``pcrb_vs_mekf.png`` and
+``crb_scaling.png`` (matplotlib; skipped with a note when it is absent or with ``--no-plot``).
+Degrees, inches and g appear only here, at the edge.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..units import DEG, G0, INCH
+
+__all__ = ["add_design_parser", "cmd_design", "design_report"]
+
+EXIT_OK = 0
+EXIT_ERROR = 1
+EXIT_USAGE = 2
+
+#: Sustained rates of the body-rate bound table (rad/s), findings.md section 3.
+RATE_TABLE = (0.1, 0.5, 1.0)
+RADII_IN = (1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 9.0, 12.0)
+COUNTS = (3, 5, 7, 9, 13, 19, 25, 37, 49)
+THESIS_NOISE_G = math.sqrt(0.000015)
+BIAS_DEG_S = 0.2
+
+
+def add_design_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the ``design`` sub-command to an ``argparse`` sub-parser collection."""
+    d = subparsers.add_parser(
+        "design", help="observability and Cramer-Rao bounds of an accelerometer array",
+        description="Analyse the dual-arc accelerometer array: rank of its measurement model, "
+                    "observable and unobservable kinematic quantities, Cramer-Rao bounds "
+                    "(specific force, rate products, the body rate from the centripetal "
+                    "terms), scaling with radius and sensor count, verified suggestions, and "
+                    "the posterior Cramer-Rao bound of attitude and gyro bias along a "
+                    "manoeuvre beside the MEKF's Monte Carlo RMSE.  Writes design.txt, "
+                    "design.md, design.json and figures into --out.",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    d.add_argument("--n-per-arc", type=int, default=13,
+                   help="sensors per arc (default: 13, the thesis's)")
+    d.add_argument("--radius-in", type=float, default=3.0,
+                   help="arc radius in inches (default: 3, the thesis's)")
+    d.add_argument("--noise-g", type=float, default=THESIS_NOISE_G,
+                   help="accelerometer white noise per sample, g "
+                        f"(default: {THESIS_NOISE_G:.5f}, the thesis's 0.000015 g^2)")
+    d.add_argument("--rate-hz", type=float, default=100.0,
+                   help="sample rate, Hz (default: 100)")
+    d.add_argument("--duration", type=float, default=10.0,
+                   help="averaging time of the bounds and length of the manoeuvre, s "
+                        "(default: 10)")
+    d.add_argument("--scenario", default="phase3", choices=("phase1", "phase2", "phase3"),
+                   help="manoeuvre for the posterior bound (default: phase3, calm air)")
+    d.add_argument("--runs", type=int, default=50,
+                   help="Monte Carlo runs of the MEKF (default: 50)")
+    d.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    d.add_argument("--out", type=Path, default=Path("dualarc-design"),
+                   help="output folder (default: ./dualarc-design)")
+    d.add_argument("--no-plot", action="store_true", help="do not write the figures")
+    return d
+
+
+def _inf(x: float) -> float | None:
+    return None if not np.isfinite(x) else float(x)
+
+
+def design_report(*, n_per_arc: int = 13, radius: float = 3 * INCH,
+                  noise: float = THESIS_NOISE_G * G0, rate_hz: float = 100.0,
+                  duration: float = 10.0, scenario: str = "phase3", runs: int = 50,
+                  seed: int = 0, keep: bool = False) -> dict[str, Any]:
+    """Every number of the report (SI inside; ``*_deg*`` entries in degrees).  With ``keep``
+    the result also holds the objects needed for the figures under ``"_objects"``."""
+    from ..plant.scenarios import get_scenario, run_scenario
+    from ..sensors.array import thesis_array
+    from ..sensors.errors import get_preset
+    from . import observability as O
+    from . import pcrb as P
+
+    arr = thesis_array(n_per_arc, radius)
+    arcs = arr.subset(list(arr.groups["longitudinal"]) + list(arr.groups["transverse"]))
+    rep = O.analyse(arr, noise, rate_hz=rate_hz, duration=duration)
+    out: dict[str, Any] = {
+        "array": {**O.describe_array(arr), "n_per_arc": n_per_arc},
+        "noise_m_s2": noise, "noise_g": noise / G0, "rate_hz": rate_hz, "duration_s": duration,
+        "observability": {
+            "rank": rep.rank, "unknowns": list(O.QUANTITIES),
+            "observable": list(rep.observable), "unobservable": list(rep.unobservable),
+            "unobservable_directions": list(rep.null_combinations),
+            "observable_combinations": list(rep.observable_combinations),
+            "crb_per_sample": {k: _inf(v) for k, v in rep.crb_per_sample.items()},
+            "crb_after": {k: _inf(v) for k, v in rep.crb_after.items()},
+            "units": dict(zip(O.QUANTITIES, O.UNITS, strict=True)),
+        },
+    }
+    rows = []
+    for axis, name in ((1, "pitch"), (0, "roll")):
+        for w in RATE_TABLE:
+            om = np.zeros(3)
+            om[axis] = w
+            unk = (O.RATE_NAMES[axis],)
+            row = {"motion": f"pure {name}", "rate_rad_s": w}
+            for label, a in (("array", arr), ("arcs_only", arcs)):
+                b = O.rate_crb(a, noise, om, unknown=unk, rate_hz=rate_hz, duration=duration)
+                row[f"{label}_per_sample_deg_s"] = _inf(b.per_sample[unk[0]] / DEG)
+                row[f"{label}_after_deg_s"] = _inf(b.after[unk[0]] / DEG)
+                if label == "array":
+                    per = b.per_sample[unk[0]]
+                    row["time_to_resolve_bias_s"] = _inf((per / (BIAS_DEG_S * DEG)) ** 2
+                                                         / rate_hz)
+            rows.append(row)
+    sing = O.rate_crb(arr, noise, (0.0, 0.5, 0.0), unknown=("p", "q", "r"), rate_hz=rate_hz,
+                      duration=duration)
+    qr = O.rate_crb(arr, noise, (0.0, 0.5, 0.0), unknown=("q", "r"), rate_hz=rate_hz,
+                    duration=duration)
+    out["rate_bounds"] = {
+        "note": "sustained rate, wdot = 0, f unknown, the other rate components known",
+        "table": rows,
+        "all_unknown_at_pure_pitch": {
+            "singular": sing.singular, "singular_directions": list(sing.singular_directions),
+            "per_sample_deg_s": {k: _inf(v / DEG) for k, v in sing.per_sample.items()}},
+        "q_and_r_unknown_at_pure_pitch": {
+            "singular": qr.singular,
+            "per_sample_deg_s": {k: _inf(v / DEG) for k, v in qr.per_sample.items()},
+            "after_deg_s": {k: _inf(v / DEG) for k, v in qr.after.items()}},
+    }
+    sr = O.sweep_radius([r * INCH for r in RADII_IN], n_per_arc=n_per_arc, sigma=noise,
+                        rate_hz=rate_hz, duration=duration)
+    sc = O.sweep_count(COUNTS, radius=radius, sigma=noise, rate_hz=rate_hz, duration=duration)
+    slope_r = float(np.polyfit(np.log(sr["radius"]), np.log(sr["after"]), 1)[0])
+    slope_n = float(np.polyfit(np.log(sc["sensors"] - 3), np.log(sc["after"]), 1)[0])
+    out["scaling"] = {
+        "rate_rad_s": 0.5, "motion": "pure pitch",
+        "radius_in": list(RADII_IN), "radius_after_deg_s": (sr["after"] / DEG).tolist(),
+        "radius_per_sample_deg_s": (sr["per_sample"] / DEG).tolist(),
+        "n_per_arc": list(COUNTS), "sensors": sc["sensors"].tolist(),
+        "count_after_deg_s": (sc["after"] / DEG).tolist(),
+        "count_per_sample_deg_s": (sc["per_sample"] / DEG).tolist(),
+        "exponent_radius": slope_r, "exponent_arc_sensors": slope_n,
+    }
+    sugg = O.suggestions(arr, sigma=noise, rate_hz=rate_hz, duration=duration)
+    out["suggestions"] = [
+        {"label": s.label, "sensors_added": s.added, "rank_before": s.rank_before,
+         "rank_after": s.rank_after, "verified": s.verified,
+         "newly_observable": list(s.newly_observable),
+         "new_combinations": list(s.new_combinations),
+         "still_unobservable": list(s.still_unobservable),
+         "crb_per_sample": {k: _inf(v) for k, v in s.crb_per_sample.items()},
+         "crb_after": {k: _inf(v) for k, v in s.crb_after.items()}} for s in sugg]
+
+    # posterior bound along a manoeuvre, and the MEKF beside it
+    spec = get_preset("thesis")
+    spec = replace(spec, accelerometer=replace(spec.accelerometer, noise_std=noise),
+                   name=f"thesis, accelerometer noise {noise / G0:.5g} g")
+    sce = get_scenario(scenario).with_options(duration=duration, dt=1.0 / rate_hz)
+    traj = run_scenario(sce)
+    rng = np.random.default_rng(seed)
+    pc: dict[str, Any] = {"scenario": sce.name, "description": sce.description,
+                          "turbulence": None, "runs": runs, "seed": seed, "modes": {}}
+    objects: dict[str, Any] = {"array": arr, "sweep_radius": sr, "sweep_count": sc}
+    for mode in P.MODES:
+        bound = P.attitude_pcrb(traj, array=arr, spec=spec, mode=mode)
+        mc = P.mekf_monte_carlo(traj, runs=runs, rng=rng, array=arr, spec=spec, mode=mode)
+        pc["modes"][mode] = P.compare(bound, mc, skip=0.0)
+        pc["modes"][mode]["label"] = mc.label
+        objects[mode] = (bound, mc)
+    out["pcrb"] = pc
+    if keep:
+        out["_objects"] = objects
+    return out
+
+
+# ----------------------------------------------------------------------------------------
+# rendering
+# ----------------------------------------------------------------------------------------
+def _fmt(x: float | None, spec: str = ".4g") -> str:
+    return "unobservable" if x is None else format(x, spec)
+
+
+def _lines(rep: dict[str, Any], md: bool) -> list[str]:
+    o = rep["observability"]
+    a = rep["array"]
+    L: list[str] = []
+
+    def h(text: str, level: int = 2) -> None:
+        L.append("")
+        if md:
+            L.append("#" * level + " " + text)
+        else:
+            L.append(text)
+            L.append(("=" if level == 1 else "-") * len(text))
+        L.append("")
+
+    def table(head: list[str], rows: list[list[str]]) -> None:
+        if md:
+            L.append("| " + " | ".join(head) + " |")
+            L.append("|" + "|".join("---" for _ in head) + "|")
+            L.extend("| " + " | ".join(r) + " |" for r in rows)
+        else:
+            wid = [max(len(head[i]), *(len(r[i]) for r in rows)) for i in range(len(head))]
+            L.append("  ".join(head[i].ljust(wid[i]) for i in range(len(head))))
+            L.append("  ".join("-" * w for w in wid))
+            L.extend("  ".join(r[i].ljust(wid[i]) for i in range(len(head))) for r in rows)
+
+    title = "Accelerometer array design report"
+    if md:
+        L.append(f"# {title}")
+    else:
+        L += [title, "=" * len(title)]
+    L.append("")
+    L.append(f"Array: {a['sensors']} sensors ({', '.join(f'{k} {v}' for k, v in a['groups'].items())}), "
+             f"{a['n_per_arc']} per arc, radius {a['radius_in']:.3g} in ({a['radius_m']:.4g} m). "
+             f"Noise {rep['noise_g']:.5g} g = {rep['noise_m_s2']:.4g} m/s^2 per sample at "
+             f"{rep['rate_hz']:g} Hz; bounds 'after' average {rep['duration_s']:g} s.")
+
+    h("Observability")
+    L.append(f"Rank {o['rank']} of {len(o['unknowns'])} unknowns "
+             f"[{', '.join(o['unknowns'])}].")
+    L.append(f"Observable: {', '.join(o['observable']) or 'none'}.")
+    L.append(f"Unobservable: {', '.join(o['unobservable']) or 'none'}.")
+    if o["unobservable_directions"]:
+        L.append("Unobservable directions (null space, reduced): "
+                 + "; ".join(o["unobservable_directions"]) + ".")
+    if {"pdot", "qdot", "rdot"} & set(o["unobservable"]):
+        L.append("Angular acceleration: radial sensors are blind to it (wdot x r_i is "
+                 "perpendicular to a radial axis u_i), and the centre triad sits at r = 0.")
+    if "pq" in o["unobservable"]:
+        L.append("pq: no sensor has a pq coefficient (r_x u_y + r_y u_x = 0 on both arcs and at "
+                 "the centre), so the rate is known only up to sign, and with r = 0 the sign "
+                 "of (p, q) against (p, -q) is lost.")
+    L.append("")
+    rows = []
+    for k in o["unknowns"]:
+        rows.append([k, o["units"][k], _fmt(o["crb_per_sample"][k]), _fmt(o["crb_after"][k])])
+    table(["quantity", "unit", "CRB per sample (1 sigma)", f"after {rep['duration_s']:g} s"],
+          rows)
+
+    rb = rep["rate_bounds"]
+    h("Body rate from the centripetal terms")
+    L.append(f"Cramer-Rao bound on the rate ({rb['note']}), deg/s; 'time to 0.2 deg/s' is "
+             "how long the array must average to resolve the thesis's gyro bias.")
+    L.append("")
+    rows = [[r["motion"], f"{r['rate_rad_s']:g}", _fmt(r["array_per_sample_deg_s"], ".3g"),
+             _fmt(r["array_after_deg_s"], ".3g"), _fmt(r["arcs_only_per_sample_deg_s"], ".3g"),
+             _fmt(r["arcs_only_after_deg_s"], ".3g"), _fmt(r["time_to_resolve_bias_s"], ".3g")]
+            for r in rb["table"]]
+    table(["motion", "rate (rad/s)", "array: per sample", f"after {rep['duration_s']:g} s",
+           "arcs only: per sample", f"after {rep['duration_s']:g} s",
+           "time to 0.2 deg/s (s)"], rows)
+    s = rb["all_unknown_at_pure_pitch"]
+    L.append("")
+    if s["singular"]:
+        L.append("With p, q and r all unknown at pure pitch (p = r = 0) the information matrix is "
+                 "singular along: " + ", ".join(s["singular_directions"])
+                 + " (dy/dp involves only pq and pr, both zero there, and pq is unobservable).")
+    qr = rb["q_and_r_unknown_at_pure_pitch"]
+    L.append("q and r unknown (p known): q "
+             f"{_fmt(qr['per_sample_deg_s']['q'], '.3g')} deg/s, r "
+             f"{_fmt(qr['per_sample_deg_s']['r'], '.3g')} deg/s per sample (r through qr).")
+
+    sc = rep["scaling"]
+    h("Scaling with radius and sensor count")
+    L.append(f"Bound on q after {rep['duration_s']:g} s at 0.5 rad/s pure pitch: it falls as "
+             f"radius^{sc['exponent_radius']:.2f} and as (arc sensors)^"
+             f"{sc['exponent_arc_sensors']:.2f} (the centripetal signal is r_d |w|^2; n sensors "
+             "average as 1/sqrt(n)).")
+    L.append("")
+    table(["radius (in)", "per sample (deg/s)", f"after {rep['duration_s']:g} s (deg/s)"],
+          [[f"{r:g}", f"{p:.3g}", f"{x:.3g}"] for r, p, x in
+           zip(sc["radius_in"], sc["radius_per_sample_deg_s"], sc["radius_after_deg_s"],
+               strict=True)])
+    L.append("")
+    table(["per arc", "sensors", "per sample (deg/s)", f"after {rep['duration_s']:g} s (deg/s)"],
+          [[str(n), str(m), f"{p:.3g}", f"{x:.3g}"] for n, m, p, x in
+           zip(sc["n_per_arc"], sc["sensors"], sc["count_per_sample_deg_s"],
+               sc["count_after_deg_s"], strict=True)])
+
+    h("Suggestions, verified")
+    L.append("Each candidate was appended to the array and the design rebuilt.")
+    L.append("")
+    rows = []
+    for s in rep["suggestions"]:
+        new = ", ".join(s["newly_observable"]) or (
+            "combination " + "; ".join(s["new_combinations"]) if s["new_combinations"] else "-")
+        crb = ", ".join(f"{k} {v:.3g}" for k, v in s["crb_per_sample"].items()
+                        if v is not None) or "-"
+        rows.append([s["label"], str(s["sensors_added"]),
+                     f"{s['rank_before']} -> {s['rank_after']}", new, crb,
+                     ", ".join(s["still_unobservable"]) or "none"])
+    table(["suggestion", "added", "rank", "newly observable", "CRB per sample (SI)",
+           "still unobservable"], rows)
+
+    pc = rep["pcrb"]
+    h("Posterior Cramer-Rao bound along a manoeuvre, beside the MEKF")
+    L.append(f"{pc['description']} ({pc['scenario']}, calm air, built-in plant), "
+             f"{rep['duration_s']:g} s. MEKF over {pc['runs']} Monte Carlo logs (seed "
+             f"{pc['seed']}), each filter started with errors drawn from its prior (1 deg, "
+             "1 deg/s), as the bound assumes. Time-RMS of the bound and of the RMSE over the "
+             "runs; ratio = RMSE / bound (1 = efficient; sampling error about "
+             f"{1 / math.sqrt(2 * max(pc['runs'], 1)):.0%}).")
+    for mode, c in pc["modes"].items():
+        L.append("")
+        L.append(f"{mode} aiding: {c['label']}")
+        L.append("")
+        rows = []
+        for name, v in c["states"].items():
+            unit, k = ("deg/s", 1 / DEG) if "beta" in name else (
+                ("m/s", 1.0) if name.startswith("dv") else ("deg", 1 / DEG))
+            rows.append([name, unit, f"{v['bound_rms'] * k:.4g}", f"{v['rmse_rms'] * k:.4g}",
+                         f"{v['ratio']:.3f}", f"{v['bound_final'] * k:.4g}",
+                         f"{v['rmse_final'] * k:.4g}"])
+        t = c["tilt"]
+        rows.append(["tilt", "deg", f"{t['bound_rms_deg']:.4g}", f"{t['rmse_rms_deg']:.4g}",
+                     f"{t['ratio']:.3f}", f"{t['bound_final_deg']:.4g}",
+                     f"{t['rmse_final_deg']:.4g}"])
+        table(["state", "unit", "bound (rms)", "MEKF RMSE (rms)", "ratio", "bound at end",
+               "RMSE at end"], rows)
+    L.append("")
+    return L
+
+
+def _plots(rep: dict[str, Any], out: Path) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .pcrb import plot_pcrb
+
+    obj = rep["_objects"]
+    paths = []
+    bound, mc = obj["reference"]
+    paths.append(plot_pcrb(bound, mc, out / "pcrb_vs_mekf.png",
+                           title=f"PCRB vs MEKF RMSE, {rep['pcrb']['scenario']}, reference "
+                                 f"acceleration, {mc.runs} runs"))
+    bound, mc = obj["gnss"]
+    paths.append(plot_pcrb(bound, mc, out / "pcrb_vs_mekf_gnss.png",
+                           title=f"PCRB vs MEKF RMSE, {rep['pcrb']['scenario']}, GNSS velocity "
+                                 f"aiding, {mc.runs} runs"))
+    sc = rep["scaling"]
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    ax[0].loglog(sc["radius_in"], sc["radius_after_deg_s"], "o-", label="after")
+    ax[0].loglog(sc["radius_in"], sc["radius_per_sample_deg_s"], "s--", label="per sample")
+    ax[0].axvline(rep["array"]["radius_in"], color="k", lw=0.6)
+    ax[0].set_xlabel("arc radius (in)")
+    ax[0].set_ylabel("CRB on q (deg/s)")
+    ax[1].loglog(sc["sensors"], sc["count_after_deg_s"], "o-", label="after")
+    ax[1].loglog(sc["sensors"], sc["count_per_sample_deg_s"], "s--", label="per sample")
+    ax[1].axvline(rep["array"]["sensors"], color="k", lw=0.6)
+    ax[1].set_xlabel("sensors (2 arcs + centre triad)")
+    for a in ax:
+        a.axhline(BIAS_DEG_S, color="C3", lw=0.8, ls=":", label="0.2 deg/s bias")
+        a.grid(True, which="both", alpha=0.3)
+        a.legend(fontsize=8)
+    fig.suptitle(f"Cramer-Rao bound on the pitch rate at 0.5 rad/s sustained, "
+                 f"after {rep['duration_s']:g} s at {rep['rate_hz']:g} Hz", fontsize=9)
+    fig.tight_layout()
+    p = out / "crb_scaling.png"
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    paths.append(p)
+    return paths
+
+
+def _json_ready(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _json_ready(v) for k, v in x.items() if not k.startswith("_")}
+    if isinstance(x, (list, tuple)):
+        return [_json_ready(v) for v in x]
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def cmd_design(args: argparse.Namespace) -> int:
+    """Run ``dualarc design``; returns the exit code."""
+    checks = (("--n-per-arc", args.n_per_arc >= 2, "at least 2"),
+              ("--radius-in", args.radius_in > 0, "positive"),
+              ("--noise-g", args.noise_g > 0, "positive"),
+              ("--rate-hz", args.rate_hz > 0, "positive"),
+              ("--duration", args.duration > 0, "positive"),
+              ("--runs", args.runs >= 2, "at least 2"))
+    for flag, ok, what in checks:
+        if not ok:
+            print(f"dualarc: error: {flag} must be {what}; got {getattr(args, flag[2:].replace('-', '_'))}",
+                  file=sys.stderr)
+            return EXIT_USAGE
+    t0 = time.perf_counter()
+    try:
+        rep = design_report(n_per_arc=args.n_per_arc, radius=args.radius_in * INCH,
+                            noise=args.noise_g * G0, rate_hz=args.rate_hz,
+                            duration=args.duration, scenario=args.scenario, runs=args.runs,
+                            seed=args.seed, keep=True)
+    except (ValueError, TypeError, RuntimeError) as exc:
+        print(f"dualarc: error: {exc}", file=sys.stderr)
+        return EXIT_ERROR
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "design.txt").write_text("\n".join(_lines(rep, md=False)))
+    (out / "design.md").write_text("\n".join(_lines(rep, md=True)))
+    (out / "design.json").write_text(json.dumps(_json_ready(rep), indent=2))
+    figures: list[Path] = []
+    note = ""
+    if not args.no_plot:
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            note = "figures skipped: matplotlib is not installed (pip install dualarc[plot])"
+        else:
+            figures = _plots(rep, out)
+    o = rep["observability"]
+    print(f"dualarc design: {rep['array']['sensors']} sensors, rank {o['rank']} of "
+          f"{len(o['unknowns'])}; unobservable: {', '.join(o['unobservable']) or 'none'}")
+    row = next(r for r in rep["rate_bounds"]["table"]
+               if r["motion"] == "pure pitch" and r["rate_rad_s"] == 0.5)
+    print(f"  CRB on q at 0.5 rad/s: {row['array_per_sample_deg_s']:.3g} deg/s per sample, "
+          f"{row['array_after_deg_s']:.3g} deg/s after {args.duration:g} s")
+    ref = rep["pcrb"]["modes"]["reference"]["tilt"]
+    print(f"  tilt, {rep['pcrb']['scenario']}: PCRB {ref['bound_rms_deg']:.3g} deg rms, MEKF "
+          f"RMSE {ref['rmse_rms_deg']:.3g} deg rms ({args.runs} runs)")
+    for p in [out / "design.txt", out / "design.md", out / "design.json", *figures]:
+        print(f"  wrote {p}")
+    if note:
+        print(f"  {note}")
+    print(f"  wall time {time.perf_counter() - t0:.1f} s")
+    return EXIT_OK
