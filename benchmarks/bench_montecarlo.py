@@ -139,8 +139,11 @@ def serial(runs: int, chunk: int, seed: int, out: Path) -> dict:
 
 
 def pooled(runs: int, chunk: int, seed: int, workers: int) -> dict:
+    from dualarc.scale.executors import single_threaded_blas
+
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    # one BLAS thread per worker: the processes are the parallelism
+    with ProcessPoolExecutor(max_workers=workers, initializer=single_threaded_blas) as pool:
         results = list(pool.map(run_chunk, _chunks(runs, chunk, seed)))
     wall = time.perf_counter() - t0
     return {"wall_s": wall, "runs_per_s": runs / wall,

@@ -44,6 +44,8 @@ def _parser() -> argparse.ArgumentParser:
             "  dualarc simulate --turbulence severe --seed 7 --out runs/\n"
             "  dualarc trim --density thesis         trim with the thesis's air density\n"
             "  dualarc estimate flight.csv           MEKF attitude from a recorded log\n"
+            "  dualarc design --radius-in 6          array observability and bounds\n"
+            "  dualarc sweep arc_count --runs 5      Monte Carlo sweep of sensors per arc\n"
             "  dualarc estimate ../shared/data/broad/02_undisturbed_slow_rotation_B.hdf5\n"
         ),
     )
@@ -125,6 +127,11 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--accel-noise", type=float, default=None, metavar="M_S2",
                    help="accelerometer white noise per sample (m/s^2); default: the log's "
                         "metadata, else 0.06 m/s^2")
+    from .design.cli import add_design_parser
+    from .scale.cli import add_sweep_parser
+
+    add_design_parser(sub)
+    add_sweep_parser(sub)
     return p
 
 
@@ -389,6 +396,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_trim(args)
         if args.command == "study":
             return _cmd_study(args)
+        if args.command == "design":
+            from .design.cli import cmd_design
+
+            return cmd_design(args)
+        if args.command == "sweep":
+            from .scale.cli import cmd_sweep
+
+            return cmd_sweep(args)
         if args.command == "estimate":
             return _cmd_estimate(args)
     except (ValueError, TypeError, RuntimeError, OSError) as exc:

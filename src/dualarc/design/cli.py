@@ -155,6 +155,9 @@ def design_report(*, n_per_arc: int = 13, radius: float = 3 * INCH,
         "count_after_deg_s": (sc["after"] / DEG).tolist(),
         "count_per_sample_deg_s": (sc["per_sample"] / DEG).tolist(),
         "exponent_radius": slope_r, "exponent_arc_sensors": slope_n,
+        "exponent_arc_sensors_end": float(
+            np.log(sc["after"][-1] / sc["after"][-2])
+            / np.log((sc["sensors"][-1] - 3) / (sc["sensors"][-2] - 3))),
     }
     sugg = O.suggestions(arr, sigma=noise, rate_hz=rate_hz, duration=duration)
     out["suggestions"] = [
@@ -226,8 +229,9 @@ def _lines(rep: dict[str, Any], md: bool) -> list[str]:
     else:
         L += [title, "=" * len(title)]
     L.append("")
-    L.append(f"Array: {a['sensors']} sensors ({', '.join(f'{k} {v}' for k, v in a['groups'].items())}), "
-             f"{a['n_per_arc']} per arc, radius {a['radius_in']:.3g} in ({a['radius_m']:.4g} m). "
+    groups = ", ".join(f"{k} {v}" for k, v in a["groups"].items())
+    L.append(f"Array: {a['sensors']} sensors ({groups}), {a['n_per_arc']} per arc, radius "
+             f"{a['radius_in']:.3g} in ({a['radius_m']:.4g} m). "
              f"Noise {rep['noise_g']:.5g} g = {rep['noise_m_s2']:.4g} m/s^2 per sample at "
              f"{rep['rate_hz']:g} Hz; bounds 'after' average {rep['duration_s']:g} s.")
 
@@ -278,10 +282,15 @@ def _lines(rep: dict[str, Any], md: bool) -> list[str]:
 
     sc = rep["scaling"]
     h("Scaling with radius and sensor count")
-    L.append(f"Bound on q after {rep['duration_s']:g} s at 0.5 rad/s pure pitch: it falls as "
-             f"radius^{sc['exponent_radius']:.2f} and as (arc sensors)^"
-             f"{sc['exponent_arc_sensors']:.2f} (the centripetal signal is r_d |w|^2; n sensors "
-             "average as 1/sqrt(n)).")
+    L.append(f"Bound on q after {rep['duration_s']:g} s at 0.5 rad/s pure pitch. It falls as "
+             f"radius^{sc['exponent_radius']:.2f} (the centripetal signal is r_d |w|^2) and, "
+             f"fitted over {sc['n_per_arc'][0]}..{sc['n_per_arc'][-1]} per arc, as (arc "
+             f"sensors)^{sc['exponent_arc_sensors']:.2f}, tending to -1/2 only for many sensors "
+             f"(locally {sc['exponent_arc_sensors_end']:.2f} at the top of the sweep): the part "
+             "of the centripetal signal that is not confounded with the specific force shrinks "
+             "as an arc fills in (a radial reading's constant rate term resembles f_z through "
+             "the mean of cos th_i; over a full half-circle only 1 - (2/pi)^2/(1/2) = 19% of the "
+             "longitudinal arc's q^2 information survives the estimate of f_z).")
     L.append("")
     table(["radius (in)", "per sample (deg/s)", f"after {rep['duration_s']:g} s (deg/s)"],
           [[f"{r:g}", f"{p:.3g}", f"{x:.3g}"] for r, p, x in
@@ -402,8 +411,8 @@ def cmd_design(args: argparse.Namespace) -> int:
               ("--runs", args.runs >= 2, "at least 2"))
     for flag, ok, what in checks:
         if not ok:
-            print(f"dualarc: error: {flag} must be {what}; got {getattr(args, flag[2:].replace('-', '_'))}",
-                  file=sys.stderr)
+            value = getattr(args, flag[2:].replace("-", "_"))
+            print(f"dualarc: error: {flag} must be {what}; got {value}", file=sys.stderr)
             return EXIT_USAGE
     t0 = time.perf_counter()
     try:

@@ -50,7 +50,7 @@ import numpy as np
 
 from ..sensors.array import AccelerometerArray, thesis_array
 from ..sensors.errors import THESIS_ACCEL_NOISE_STD
-from ..units import DEG, INCH
+from ..units import INCH
 from ..validation import _describe, as_array, positive
 
 __all__ = [
@@ -66,6 +66,7 @@ __all__ = [
     "design_matrix",
     "fisher_information",
     "lateral_end_sensors",
+    "least_squares",
     "rate_crb",
     "rate_product_jacobian",
     "rate_products",
@@ -281,6 +282,28 @@ def analyse(array: AccelerometerArray | str = "thesis", sigma=THESIS_ACCEL_NOISE
         crb_per_sample=per, crb_after=after,
         sigma=float(s) if s.ndim == 0 else float(np.sqrt(np.mean(s**2))),
         rate_hz=float(rate_hz), duration=float(duration), singular_values=sv)
+
+
+def least_squares(array: AccelerometerArray | str, readings, sigma=THESIS_ACCEL_NOISE_STD,
+                  tol: float = RANK_TOL) -> tuple[np.ndarray, np.ndarray]:
+    """Weighted least-squares estimate of the observable quantities from readings ``(..., M)``.
+
+    Returns ``(theta (..., 12), covariance (12, 12))``: the minimum-norm solution on the
+    observable subspace (``J^+ H^T R^-1 y``), NaN in the columns of unobservable quantities, and
+    its covariance ``J^+`` (the Cramer-Rao bound is attained: the model is linear-Gaussian).
+    """
+    a = _array(array)
+    H = design_matrix(a)
+    y = as_array("readings", readings, trailing=(a.M,))
+    w = 1.0 / _noise_vector(sigma, a.M) ** 2
+    J = H.T @ (w[:, None] * H)
+    Jp = np.linalg.pinv(J, rcond=1e-12, hermitian=True)
+    theta = np.einsum("ij,...j->...i", Jp @ (H.T * w[None, :]), y)
+    _, _, N = _null_space(H, tol)
+    if N.size:
+        bad = np.linalg.norm(N, axis=1) > 1e-6
+        theta[..., bad] = np.nan
+    return theta, Jp
 
 
 # ----------------------------------------------------------------------------------------
@@ -574,8 +597,3 @@ def describe_array(array: AccelerometerArray) -> dict[str, Any]:
     return {"sensors": array.M, "groups": {k: len(v) for k, v in array.groups.items()},
             "radius_m": array.radius,
             "radius_in": None if array.radius is None else array.radius / INCH}
-
-
-def deg_s(x: float) -> float:
-    """rad/s to deg/s (inf stays inf)."""
-    return float(x) / DEG

@@ -1,4 +1,4 @@
-r"""Posterior Cramer-Rao bound for attitude and gyro bias along a trajectory, and the MEKF beside it.
+r"""Posterior Cramer-Rao bound of attitude and gyro bias along a trajectory, the MEKF beside it.
 
 The bound (Tichavsky, Muravchik and Nehorai, IEEE Trans. Signal Processing 46(5), 1998)
 --------------------------------------------------------------------------------------

@@ -225,7 +225,8 @@ def _causal_slope(x: np.ndarray, dt: float, window: int) -> np.ndarray:
 
 def gravity_observation(log: Any, *, acceleration: str = "none", reference_acceleration=None,
                         use_array: bool = True, model_std: float | None = None,
-                        adaptive: float = 1.0, slope_window: int = 25):
+                        adaptive: float = 1.0, slope_window: int = 25,
+                        gravity: float = G0):
     """The gravity vector in body axes, ``y = a - f`` (m/s^2), with its noise.
 
     Returns ``(y (B, N, 3), R_base (B, 3, 3), R_add (B, N), label)``: ``R = R_base + R_add I``
@@ -265,7 +266,7 @@ def gravity_observation(log: Any, *, acceleration: str = "none", reference_accel
         sm = 0.0 if model_std is None else model_std
         adaptive = 0.0 if adaptive == 1.0 else adaptive
     y = a - f
-    dev = np.linalg.norm(y, axis=-1) - G0
+    dev = np.linalg.norm(y, axis=-1) - gravity
     r_add = sm**2 + adaptive * np.where(np.isfinite(dev), dev, 0.0) ** 2
     r_base = np.nanmean(cov, axis=1)
     return y, r_base, r_add, label
@@ -310,6 +311,7 @@ def estimate(
     adaptive: float = 1.0,
     model_std: float | None = None,
     covariance: str = "full",
+    gravity: float | None = None,
 ) -> AttitudeEstimate:
     """Run the MEKF over every run of ``log`` (batch form).
 
@@ -317,9 +319,12 @@ def estimate(
     spec, else tuned to the thesis's sensors.  ``initial``: quaternion (4,) or (B, 4); default a
     static alignment from the first specific force.  ``gate``: chi-square probability for the
     NIS gate (``None`` disables).  ``covariance``: ``"full"`` keeps P at every sample,
-    ``"diag"`` only its diagonal (for large Monte Carlo batches).
+    ``"diag"`` only its diagonal (for large Monte Carlo batches).  ``gravity`` (m/s^2): the
+    local gravity magnitude; default the log's ``metadata['gravity_m_s2']`` (or that of its
+    trajectory), else standard gravity (JSBSim's plant, for one, has 9.7615 m/s^2 at 20,000 ft).
     """
     source = choice("source", source, SOURCES)
+    g_loc = _gravity(log, gravity)
     covariance = choice("covariance", covariance, ("full", "diag"))
     t = as_array("log.time", log.time, ndim=1)
     gyro = as_array("log.gyro", log.gyro, trailing=(3,), ndim=3, finite=False)
@@ -334,13 +339,13 @@ def estimate(
     y_vel = np.full((b, n_s, 3), np.nan)
     r_vel = np.zeros((b, 3, 3))
     f_body = np.zeros((b, n_s, 3))
-    ref = np.array([0.0, 0.0, G0])
+    ref = np.array([0.0, 0.0, g_loc])
     label = ""
     meta: dict[str, Any] = {"source": source, "params": params.name}
     if source == "gravity":
         y_vec, r_base, r_add, label = gravity_observation(
             log, acceleration=acceleration, reference_acceleration=reference_acceleration,
-            use_array=use_array, model_std=model_std, adaptive=adaptive)
+            use_array=use_array, model_std=model_std, adaptive=adaptive, gravity=g_loc)
         meta["acceleration"] = acceleration
     elif source == "gnss":
         gv = getattr(log, "gnss_velocity", None)
@@ -357,7 +362,7 @@ def estimate(
         if thesis_reference == "filter":
             return _thesis_closed_loop(log, params, initial, initial_bias, thesis_method,
                                        thesis_sigma, covariance)
-        y_vec, label = _thesis_observation(log, thesis_method)
+        y_vec, label = _thesis_observation(log, thesis_method, g_loc)
         r_base = np.broadcast_to(np.eye(3) * (thesis_sigma * G0) ** 2, (b, 3, 3)).copy()
         meta["thesis_method"] = thesis_method
     gate_vec = chi2.ppf(gate, 3) if gate is not None and source != "thesis" else 0.0
@@ -375,8 +380,18 @@ def estimate(
     if n == 9:
         first = np.argmax(np.all(np.isfinite(y_vel), axis=-1), axis=1)
         state[:, K.S_V : K.S_V + 3] = np.nan_to_num(y_vel[np.arange(b), first])
+    meta["gravity_m_s2"] = g_loc
     return _run(t, gyro, f_body, y_vec, r_base, r_add, y_vel, r_vel, params, ref, gate_vec,
                 gate_vel, state, P0, n, covariance, label, meta)
+
+
+def _gravity(log: Any, gravity: float | None) -> float:
+    """Local gravity magnitude for the filter (argument, log metadata, or standard)."""
+    if gravity is not None:
+        return positive("gravity", gravity, unit="m/s^2")
+    meta = dict(getattr(log, "metadata", {}) or {})
+    value = meta.get("gravity_m_s2") or dict(meta.get("trajectory") or {}).get("gravity_m_s2")
+    return float(value) if value else G0
 
 
 def _default_params(log: Any, dt: float) -> MekfParameters:
@@ -410,7 +425,7 @@ def _run(t, gyro, f_body, y_vec, r_base, r_add, y_vel, r_vel, params, ref, gate_
     sv2 = np.full(b, params.sigma_v**2)
     su2 = np.full(b, params.sigma_u**2)
     sa2 = np.full(b, params.sigma_accel**2 * dt_med)
-    g_ned = np.array([0.0, 0.0, G0])
+    g_ned = ref.copy()
     status = K.run_batch(
         np.ascontiguousarray(gyro), np.ascontiguousarray(f_body), np.ascontiguousarray(y_vec),
         np.ascontiguousarray(r_base), np.ascontiguousarray(r_add), np.ascontiguousarray(y_vel),
@@ -432,7 +447,7 @@ def _run(t, gyro, f_body, y_vec, r_base, r_add, y_vel, r_vel, params, ref, gate_
         metadata=meta)
 
 
-def _thesis_observation(log: Any, method: str):
+def _thesis_observation(log: Any, method: str, gravity: float = G0):
     from .thesis_array import arc_readings_from_log, array_attitude
 
     readings = arc_readings_from_log(log)
@@ -446,8 +461,8 @@ def _thesis_observation(log: Any, method: str):
                          "attitude (log.truth['euler'] or log.reference_quaternion)")
     att = array_attitude(readings, method=method, reference="truth", true_euler=euler,
                          rates=np.asarray(log.gyro, dtype=float))
-    y = G0 * np.stack([-np.sin(att.pitch), np.sin(att.roll) * np.cos(att.pitch),
-                       np.cos(att.roll) * np.cos(att.pitch)], axis=-1)
+    y = gravity * np.stack([-np.sin(att.pitch), np.sin(att.roll) * np.cos(att.pitch),
+                            np.cos(att.roll) * np.cos(att.pitch)], axis=-1)
     return y, f"{TRUTH_LABEL} thesis pipeline: {att.label}"
 
 

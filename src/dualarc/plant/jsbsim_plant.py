@@ -42,9 +42,13 @@ What was verified on JSBSim 1.3.3 (``tests/test_jsbsim_plant.py`` re-checks the 
   the flaperons: ``fcs/aileron-pos-rad``, which the roll-moment tables read, is still the FBW
   roll-rate loop's output, ``0.375 clip(4 c - 0.955 p_aero + I, -1, 1)`` with
   ``c = fcs/aileron-cmd-norm``: aileron commands act as roll-rate demands whatever the override.
-  The yaw channel has no override: ``fcs/rudder-cmd-norm`` adds to the f16's yaw damper and
-  lateral-load loop.  ``fcs/throttle-cmd-norm`` is open loop.  Negative elevator command is
-  nose up.
+  The yaw channel has no override, and its yaw-damper PID (``fcs/yaw-load-pid``, input
+  ``rudder-cmd + 100 r_aero + 0.25 n_y``, gain 0.1055) writes ``fcs/rudder-pos-norm`` itself,
+  so the rate-limited rudder actuator restarts from the damper's output every frame: the
+  rudder command reaches the surface at a gain of about 0.1 plus one actuator step, and the
+  damper opposes the steady yaw rate of any turn (the loops below cancel that part).
+  ``fcs/throttle-cmd-norm`` is open loop.  Negative elevator command is nose up; positive
+  rudder command yaws left.
 * Integrators: rotational rate and attitude Adams-Bashforth 2
   (``simulation/integrator/rate|position/rotational = 3``; the defaults are rectangular Euler,
   which lags the attitude by half a step of rotation, 0.07 deg against a trapezoidal integration
@@ -94,17 +98,24 @@ trim, throttle, thrust, Nz), ``seeds`` (one JSBSim ``atmosphere/randomseed`` per
 ``None`` in calm air), the turbulence settings, the integrators, the loop gains,
 ``stick_commands`` (B, N, 4) with ``stick_command_names`` (what was written to
 ``fcs/elevator|aileron|rudder|throttle-cmd-norm`` at each sample, held over the next step), a
-``load_factor_check`` (largest ``|f - g0 N|`` with ``N`` shifted one step), and the note that
-JSBSim models Earth rotation.
+``load_factor_check_m_s2`` (largest ``|f - g0 N|`` with ``N`` shifted one step),
+``gravity_m_s2`` (the mean plumb-bob gravity ``|a - f|``, 9.7615 m/s^2 here, not ``G0``: a
+filter that assumes ``G0`` in its velocity model sees a 0.045 m/s^2 vertical error), and the
+note that JSBSim models Earth rotation.
 
 The manoeuvres (:data:`MANOEUVRES`)
 -----------------------------------
 Smooth command pulses (:func:`dualarc.plant.scenarios.pulse`) to the same stability
-augmentation on every axis: a pitch-rate PI loop on the elevator, a roll-rate PI loop with feed
-forward on the aileron command, sideslip feedback on the rudder command, airspeed PI on the
-throttle.  Phase I pitch pull and push; Phase II roll right and back; Phase III both.  Shaped
-to the thesis's envelope (findings.md section 5): peak pitch rate about 20 deg/s, roll rate
-about 22 deg/s, loads up to about 3.5 g.
+augmentation on every axis (:class:`JsbsimLoops`): a pitch-rate PI loop on the elevator, a
+roll-rate PI loop with feed forward on the aileron command, turn coordination and sideslip PI on
+the rudder command, airspeed PI on the throttle.  Phase I: pitch-rate pull (20 deg/s, 1.0-2.6 s)
+and push (-8 deg/s, 4.5-6.1 s); Phase II: roll rate right (22 deg/s, 1.0-2.8 s) and back
+(5.0-6.8 s); Phase III: both (19 deg/s pull; roll back at 5.5-7.3 s).  Shaped to the thesis's
+envelope (findings.md section 5).  Measured in calm air (``tests/test_jsbsim_plant.py``
+prints them): Phase I peak pitch rate 21.3 deg/s, 3.51 g, 0.26 g in the push; Phase II peak
+roll rate 23.0 deg/s, bank 34 deg, sideslip under 0.3 deg; Phase III 20.3 deg/s pitch, 22.5
+deg/s roll, 3.26 g, sideslip up to 3.2 deg (the rudder command is weak, see above).  Severe
+turbulence adds roll-rate peaks near 30 deg/s.
 """
 
 from __future__ import annotations
@@ -204,8 +215,34 @@ _PROPS: dict[str, str] = {
     "aileron": "fcs/aileron-pos-rad",
     "rudder": "fcs/rudder-pos-rad",
     "flap": "fcs/flaperon-mix-rad",
-    "thrust_lbs": "propulsion/engine/thrust-lbs",
 }
+#: Fall-backs for models other than the f16 (first one present is used).
+_ALTERNATIVES: dict[str, tuple[str, ...]] = {
+    "aileron": ("fcs/aileron-pos-rad", "fcs/left-aileron-pos-rad"),
+    "flap": ("fcs/flaperon-mix-rad", "fcs/flap-pos-rad"),
+}
+
+
+def _catalog(fdm) -> set[str]:
+    return {line.split(" (")[0] for line in fdm.query_property_catalog("").split("\n") if line}
+
+
+def _resolve_properties(fdm) -> dict[str, Any]:
+    """The property of every record entry for the loaded model (JSBSim returns 0 silently for
+    a property that does not exist, so each one is looked up in the catalog), and the thrust
+    properties of all engines (``_engines``)."""
+    cat = _catalog(fdm)
+    out: dict[str, Any] = {}
+    for key, prop in _PROPS.items():
+        options = _ALTERNATIVES.get(key, (prop,))
+        found = next((o for o in options if o in cat), None)
+        if found is None:
+            raise RuntimeError(f"JSBSim model has no property {' or '.join(options)}")
+        out[key] = found
+    engines = sorted(p for p in cat if p.startswith("propulsion/engine")
+                     and p.endswith("/thrust-lbs"))
+    out["_engines"] = engines
+    return out
 
 
 def jsbsim_available() -> bool:
@@ -298,8 +335,13 @@ class JsbsimLoops:
     ``k_pi``: integral of the rate error; ``k_beta``), per m/s (``k_v``) and per m (``k_vi``).
 
     ``elevator-cmd = -(k_q e_q + k_qi int e_q)``, ``e_q = q_cmd - q`` (negative is nose up);
-    ``aileron-cmd = k_pff p_cmd + k_p e_p + k_pi int e_p``; ``rudder-cmd = -(k_beta beta + k_betai int beta)``;
-    ``throttle-cmd = trim + k_v e_V + k_vi int e_V``, clipped to JSBSim's ranges.
+    ``aileron-cmd = k_pff p_cmd + k_p e_p + k_pi int e_p``;
+    ``rudder-cmd = -(k_rff r_c + k_beta beta + k_betai int beta)`` with the turn-coordination
+    rate ``r_c = g sin(phi) cos(theta) / V + p tan(alpha)`` (``k_rff = 100`` cancels the f16
+    yaw damper's ``fcs/yaw-rate-norm = 100 r`` for that part of the yaw rate; the f16's rudder
+    command passes through that damper at a gain of about 0.1, hence the large gains), clipped
+    to ``+-rudder_limit``; ``throttle-cmd = trim + k_v e_V + k_vi int e_V``; the others clipped
+    to [-1, 1] ([0, 1] for the throttle).
     """
 
     k_q: float = 4.0
@@ -387,13 +429,15 @@ def fly_jsbsim_raw(
         raise ValueError("argument 'duration' must span at least one step of 'dt'")
 
     fdm, has_fbw = _trimmed(jsbsim, model, dt)
+    props = _resolve_properties(fdm)
+    engines = props.pop("_engines")
     trim = {
         "alpha_deg": fdm["aero/alpha-deg"],
         "theta_deg": fdm["attitude/theta-deg"],
         "elevator_deg": fdm["fcs/elevator-pos-deg"],
         "pitch_trim_cmd_norm": fdm["fcs/pitch-trim-cmd-norm"],
         "throttle_cmd_norm": fdm["fcs/throttle-cmd-norm"],
-        "thrust_n": fdm["propulsion/engine/thrust-lbs"] * LBF,
+        "thrust_n": sum(fdm[e] for e in engines) * LBF,
         "nz": fdm["accelerations/Nz"],
         "airspeed_kt": fdm["velocities/vt-fps"] / KTS_TO_FPS,
         "altitude_ft": fdm["position/h-sl-ft"],
@@ -415,9 +459,10 @@ def fly_jsbsim_raw(
     v_cmd = v_trim + np.asarray(man.airspeed(t), dtype=float) * np.ones(n)
     cmd = np.stack([q_cmd, p_cmd, v_cmd, np.zeros(n)], axis=-1)
 
-    names = list(_PROPS.values())
-    keys = list(_PROPS)
+    keys = list(props)
+    names = [props[k] for k in keys]
     rec = np.empty((n + 1, len(names)))
+    thrust = np.empty(n + 1)
     stick = np.empty((n, 4))
     get = fdm.get_property_value
     thr0 = fdm["fcs/throttle-cmd-norm"]
@@ -431,6 +476,7 @@ def fly_jsbsim_raw(
         row = rec[k]
         for j, name in enumerate(names):
             row[j] = get(name)
+        thrust[k] = sum(get(e) for e in engines)
         if k == n:
             break  # the extra step only supplies the lagged load factors of the last sample
         # inner loops at t_k, held over the next step
@@ -457,6 +503,7 @@ def fly_jsbsim_raw(
             fdm[prop] = value
 
     raw: dict[str, Any] = {key: rec[:n, j].copy() for j, key in enumerate(keys)}
+    raw["thrust_lbs"] = thrust[:n].copy()
     for key in ("nx", "ny", "nz"):
         raw[f"{key}_next"] = rec[1:, keys.index(key)].copy()
     raw.update(
@@ -468,6 +515,7 @@ def fly_jsbsim_raw(
             "seed": None if turbulence is None else int(seed),
             "turbulence": turbulence,
             "sim_time_end_s": float(rec[n - 1, keys.index("t")]),
+            "properties": {**props, "thrust_lbs": " + ".join(engines)},
         },
     )
     return raw
@@ -593,6 +641,8 @@ def fly_jsbsim(
         "stick_commands": stick,
         "stick_command_names": list(STICK_COMMANDS),
         "load_factor_check_m_s2": check,
+        "gravity_m_s2": float(np.mean(np.linalg.norm(
+            fields_["acceleration_body"] - fields_["specific_force"], axis=-1))),
         "earth": "JSBSim models a rotating WGS84 Earth (J2 gravity, Coriolis, centrifugal); "
                  "the record maps it onto the project's flat Earth: positions from the start, "
                  "Earth-relative rates and velocities, acceleration_body = f + local plumb-bob "

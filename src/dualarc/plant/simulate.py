@@ -416,6 +416,7 @@ def simulate(
         "control_law": asdict(law),
         "loops": list(inputs.loops),
         "diverged_runs": diverged,
+        "gravity_m_s2": cond.gravity,
         "integrator": "RK4 fixed step, controls zero-order held, gusts linearly interpolated",
     }
     if metadata:

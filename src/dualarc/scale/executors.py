@@ -45,6 +45,7 @@ __all__ = [
     "SerialExecutor",
     "check_scheduler_address",
     "make_executor",
+    "single_threaded_blas",
 ]
 
 _ADDRESS = re.compile(
@@ -72,6 +73,57 @@ def check_scheduler_address(address: Any) -> str:
             f"tls, ucx, ws, wss and PORT in 1-65535 (e.g. tcp://10.0.0.5:8786); got {address!r}"
         )
     return address.strip()
+
+
+_THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS",
+               "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")
+_OPENBLAS_SETTERS = ("openblas_set_num_threads", "openblas_set_num_threads64_",
+                     "scipy_openblas_set_num_threads", "scipy_openblas_set_num_threads64_")
+
+
+def _openblas_set_threads(n: int) -> int:
+    """Set the thread count of every OpenBLAS already loaded in this process (Linux); returns
+    how many libraries were set.  What ``threadpoolctl`` does, for when it is not installed."""
+    import ctypes
+
+    try:
+        with open("/proc/self/maps") as fh:
+            fields = (line.split() for line in fh)
+            paths = {f[-1] for f in fields
+                     if len(f) >= 6 and "openblas" in f[-1].lower() and ".so" in f[-1]}
+    except OSError:
+        return 0
+    count = 0
+    for path in sorted(paths):
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for name in _OPENBLAS_SETTERS:
+            fn = getattr(lib, name, None)
+            if fn is not None:
+                fn(int(n))
+                count += 1
+                break
+    return count
+
+
+def single_threaded_blas() -> None:
+    """Worker-process initialiser: one BLAS / OpenMP thread per process.
+
+    ``N`` worker processes each running an ``N``-thread BLAS oversubscribe ``N`` cores (the
+    small stacked ``inv``/``det`` calls of the MEKF measurement model then run about 3x slower
+    on 2 cores).  Sets the usual environment variables (for libraries loaded later) and limits
+    the already loaded ones: with ``threadpoolctl`` when installed, else OpenBLAS directly.
+    """
+    for key in _THREAD_ENV:
+        os.environ[key] = "1"
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        _openblas_set_threads(1)
+    else:
+        threadpool_limits(limits=1)
 
 
 def _positive_int(name: str, value: Any) -> int:
@@ -126,20 +178,25 @@ class LocalExecutor(Executor):
         waiting to be stored.
     mp_context:
         A ``multiprocessing`` context (default: the platform's, ``fork`` on Linux).
+    single_threaded:
+        Run each worker with one BLAS thread (default ``True``: the processes are the
+        parallelism; see :func:`single_threaded_blas`).
     """
 
     def __init__(self, workers: int | None = None, *, window: int | None = None,
-                 mp_context: Any = None) -> None:
+                 mp_context: Any = None, single_threaded: bool = True) -> None:
         self.workers = _positive_int("workers", workers if workers is not None
                                      else (os.cpu_count() or 1))
         self.window = _positive_int("window", window if window is not None else 2 * self.workers)
         self._mp_context = mp_context
+        self._init = single_threaded_blas if single_threaded else None
         self._pool: ProcessPoolExecutor | None = None
 
     def _get_pool(self) -> ProcessPoolExecutor:
         if self._pool is None:
             self._pool = ProcessPoolExecutor(max_workers=self.workers,
-                                             mp_context=self._mp_context)
+                                             mp_context=self._mp_context,
+                                             initializer=self._init)
         return self._pool
 
     def imap_unordered(self, fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]:

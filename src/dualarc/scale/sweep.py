@@ -1084,9 +1084,16 @@ def summarise_trend(results: Any, param: str = "n_per_arc", *, statistic: str = 
 
 def summarise_arc_count(results: Any, **kw: Any) -> TrendTable:
     """The arc-count table: attitude error against accelerometers per arc (and the total
-    M = 2 n + 3), per estimator, with the fitted exponent of ``error ~ M^k`` (noise-limited
-    averaging over M sensors would give k = -1/2 on the measurement; a Kalman filter blending
-    it with a gyro gives about -1/4)."""
+    M = 2 n + 3), per estimator, with the fitted exponent of ``error ~ M^k``.
+
+    The fits leave out ``n_per_arc = 3`` by default (``fit_range=(5, inf)``; pass
+    ``fit_range=None`` for every cell): with 3 sensors per arc the thesis's signal-
+    differencing algorithm has no solution (NaN attitude), so its pipeline falls back to the
+    gyro alone there, another regime; the rows still show that cell.  Averaging M equal
+    sensors gives k = -1/2 on the specific force; a Kalman filter blending that measurement
+    with a gyro gives about -1/4 on the attitude (steady state ~ (q r)^(1/4)).
+    """
+    kw.setdefault("fit_range", (5, math.inf))
     return summarise_trend(results, "n_per_arc", **kw)
 
 

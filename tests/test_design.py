@@ -1,0 +1,312 @@
+"""Array design: observability, Cramer-Rao bounds, the posterior bound beside the MEKF, the CLI."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+import pytest
+
+from dualarc.design import observability as O
+from dualarc.design import pcrb as P
+from dualarc.sensors.array import AccelerometerArray, thesis_array
+from dualarc.sensors.errors import THESIS_ACCEL_NOISE_STD
+from dualarc.units import DEG, INCH
+
+SIGMA = THESIS_ACCEL_NOISE_STD  # 0.00387 g
+
+
+@pytest.fixture(scope="module")
+def phase3():
+    from dualarc.plant.scenarios import run_scenario
+
+    return run_scenario("phase3")
+
+
+# ------------------------------------------------------------------ observability
+def test_design_matrix_reproduces_the_exact_readings():
+    rng = np.random.default_rng(0)
+    arrays = [thesis_array(), AccelerometerArray(
+        positions=rng.normal(size=(7, 3)) * 0.1,
+        axes=(ax := rng.normal(size=(7, 3))) / np.linalg.norm(ax, axis=1, keepdims=True),
+        names=tuple(f"s{i}" for i in range(7)))]
+    for arr in arrays:
+        H = O.design_matrix(arr)
+        for _ in range(5):
+            f, w, wd = rng.normal(size=3) * 9, rng.normal(size=3), rng.normal(size=3) * 3
+            theta = np.concatenate([f, wd, O.rate_products(w)])
+            np.testing.assert_allclose(H @ theta, arr.readings(f, w, wd), atol=1e-12)
+        w = rng.normal(size=3)
+        eps = 1e-6
+        num = np.stack([(O.rate_products(w + eps * e) - O.rate_products(w - eps * e)) / (2 * eps)
+                        for e in np.eye(3)], axis=1)
+        np.testing.assert_allclose(O.rate_product_jacobian(w), num, atol=1e-8)
+
+
+def test_thesis_array_has_rank_8_with_wdot_and_pq_unobservable():
+    rep = O.analyse(thesis_array(), SIGMA)
+    print(rep.summary())
+    assert rep.rank == 8 and rep.n_unknowns == 12 and rep.M == 29
+    assert set(rep.unobservable) == {"pdot", "qdot", "rdot", "pq"}
+    assert set(rep.observable) == {"f_x", "f_y", "f_z", "p^2", "q^2", "r^2", "pr", "qr"}
+    assert set(rep.null_combinations) == {"pdot", "qdot", "rdot", "pq"}
+    assert all(np.isinf(rep.crb_per_sample[q]) for q in rep.unobservable)
+    assert all(np.isfinite(rep.crb_per_sample[q]) for q in rep.observable)
+    # after T s at fs the bound falls by sqrt(fs T)
+    for q in rep.observable:
+        assert rep.crb_after[q] == pytest.approx(rep.crb_per_sample[q] / np.sqrt(1000), rel=1e-9)
+    # estimated jointly with the rate products, f is known less well than with the rates
+    # known (the MEKF's least squares: 8, 8 and 13 sensor-equivalents on x, y, z)
+    s_known = np.sqrt(np.diag(P.specific_force_covariance(thesis_array(), SIGMA)))
+    assert rep.crb_per_sample["f_x"] == pytest.approx(rep.crb_per_sample["f_y"], rel=1e-9)
+    assert np.all(np.array([rep.crb_per_sample[q] for q in ("f_x", "f_y", "f_z")]) > s_known)
+
+
+def test_other_arrays_show_their_unobservable_combinations():
+    centre = O.analyse(thesis_array(longitudinal=False, transverse=False), SIGMA)
+    assert centre.rank == 3 and centre.observable == ("f_x", "f_y", "f_z")
+    lon = O.analyse(thesis_array(transverse=False, centre=False), SIGMA)
+    assert "f_y" in lon.unobservable and "pr" in lon.observable
+    assert "p^2 - q^2 + r^2" in lon.null_combinations  # the arc sees only combinations
+    assert any("q^2" in c for c in lon.observable_combinations)
+
+
+@pytest.mark.parametrize(
+    ("rate", "full_per", "full_after", "arcs_per", "arcs_after"),
+    [(0.1, 63.0, 2.0, 70.7, 2.24), (0.5, 12.6, 0.40, 14.1, 0.447), (1.0, 6.3, 0.20, 7.07, 0.224)],
+)
+def test_rate_bound_reproduces_findings_section_3(rate, full_per, full_after, arcs_per,
+                                                  arcs_after):
+    """Sustained pure pitch, f unknown, p = r = 0 known, 100 Hz, 10 s (findings.md table)."""
+    arr = thesis_array()
+    arcs = arr.subset(list(range(26)))
+    b = O.rate_crb(arr, SIGMA, (0.0, rate, 0.0), unknown=("q",), rate_hz=100.0, duration=10.0)
+    c = O.rate_crb(arcs, SIGMA, (0.0, rate, 0.0), unknown=("q",), rate_hz=100.0, duration=10.0)
+    print(f"{rate} rad/s: {b.per_sample['q'] / DEG:.2f} / {b.after['q'] / DEG:.3f} deg/s "
+          f"(26 + 3), {c.per_sample['q'] / DEG:.2f} / {c.after['q'] / DEG:.3f} deg/s (26 arc)")
+    assert not b.singular
+    assert b.per_sample["q"] / DEG == pytest.approx(full_per, rel=0.02)
+    assert b.after["q"] / DEG == pytest.approx(full_after, rel=0.02)
+    assert c.per_sample["q"] / DEG == pytest.approx(arcs_per, rel=0.02)
+    assert c.after["q"] / DEG == pytest.approx(arcs_after, rel=0.02)
+
+
+def test_rate_bound_is_singular_at_pure_pitch_with_p_unknown():
+    b = O.rate_crb(thesis_array(), SIGMA, (0.0, 0.5, 0.0), unknown=("p", "q", "r"))
+    assert b.singular and b.singular_directions == ("p",)
+    assert np.isinf(b.per_sample["p"]) and np.isfinite(b.per_sample["q"])
+    assert np.isfinite(b.per_sample["r"])  # r is seen through qr
+    # away from p = r = 0 the matrix is regular
+    assert not O.rate_crb(thesis_array(), SIGMA, (0.3, 0.5, 0.2), unknown=("p", "q", "r")).singular
+
+
+def test_least_squares_monte_carlo_attains_the_crb():
+    """Noisy readings of known (f, wdot, rate products): the LS estimate on the observable
+    subspace is unbiased and its empirical covariance is the CRB, within sampling error."""
+    arr = thesis_array()
+    rng = np.random.default_rng(42)
+    f, w, wd = np.array([1.2, -0.4, -9.6]), np.array([0.3, -0.5, 0.2]), np.array([1.0, 2, -1])
+    theta = np.concatenate([f, wd, O.rate_products(w)])
+    K = 20_000
+    y = arr.readings(f, w, wd) + SIGMA * rng.standard_normal((K, arr.M))
+    est, cov = O.least_squares(arr, y, SIGMA)
+    rep = O.analyse(arr, SIGMA)
+    obs = [O.QUANTITIES.index(q) for q in rep.observable]
+    assert np.all(np.isnan(est[:, [O.QUANTITIES.index(q) for q in rep.unobservable]]))
+    e = est[:, obs] - theta[obs]
+    sd = np.sqrt(np.diag(cov)[obs])
+    np.testing.assert_allclose(sd, [rep.crb_per_sample[q] for q in rep.observable], rtol=1e-9)
+    assert np.all(np.abs(e.mean(axis=0)) < 4 * sd / np.sqrt(K))
+    emp = np.cov(e, rowvar=False)
+    rel = np.sqrt(np.diag(emp)) / sd
+    print("empirical / CRB standard deviation:", dict(zip(rep.observable, rel.round(4),
+                                                          strict=True)))
+    assert np.all(np.abs(rel - 1) < 4 * np.sqrt(0.5 / K))  # std of a sample std: 1/sqrt(2K)
+    # the whole covariance, not just the diagonal: correlation coefficients agree
+    corr_e = emp / np.sqrt(np.outer(np.diag(emp), np.diag(emp)))
+    C = cov[np.ix_(obs, obs)]
+    corr_c = C / np.sqrt(np.outer(np.diag(C), np.diag(C)))
+    assert np.abs(corr_e - corr_c).max() < 5 / np.sqrt(K)
+
+
+def test_rate_estimator_monte_carlo_matches_the_rate_bound():
+    """q from the LS estimate of (f, q^2) over 10 s at 100 Hz, p = r = 0 known: its spread is the
+    bound of :func:`rate_crb` (0.40 deg/s at 0.5 rad/s)."""
+    arr = thesis_array()
+    H = O.design_matrix(arr)
+    G = np.column_stack([H[:, 0:3], H[:, 7]])  # f and q^2
+    f, q = np.array([0.8, 0.0, -9.7]), 0.5
+    rng = np.random.default_rng(7)
+    trials, n = 400, 1000
+    y = arr.readings(f, (0.0, q, 0.0), np.zeros(3)) + SIGMA * rng.standard_normal(
+        (trials, n, arr.M))
+    ybar = y.mean(axis=1)  # LS with constant unknowns only needs the mean reading
+    sol = np.linalg.lstsq(G, ybar.T, rcond=None)[0].T
+    q_hat = np.sqrt(sol[:, 3])
+    bound = O.rate_crb(arr, SIGMA, (0.0, q, 0.0), unknown=("q",), duration=10.0).after["q"]
+    print(f"rate estimator: std {q_hat.std(ddof=1) / DEG:.4f} deg/s, bound {bound / DEG:.4f}")
+    assert q_hat.std(ddof=1) == pytest.approx(bound, rel=4 / np.sqrt(2 * trials))
+    assert abs(q_hat.mean() - q) < 4 * bound / np.sqrt(trials)
+
+
+def test_tangential_sensors_make_angular_acceleration_observable():
+    arr = thesis_array()
+    base = O.analyse(arr, SIGMA)
+    tan = O.combine(arr, O.tangential_sensors(arr, "longitudinal"))
+    rep = O.analyse(tan, SIGMA)
+    assert rep.rank == base.rank + 1 and "qdot" in rep.observable
+    assert np.isfinite(rep.crb_per_sample["qdot"]) and rep.crb_per_sample["qdot"] < 1.0
+    sugg = {s.label: s for s in O.suggestions(arr, sigma=SIGMA)}
+    for s in sugg.values():
+        print(f"{s.label}: rank {s.rank_before} -> {s.rank_after}, new "
+              f"{s.newly_observable or s.new_combinations}")
+        assert s.verified and s.rank_after > s.rank_before
+    lon = sugg["tangential sensors at all 13 longitudinal-arc positions"]
+    assert lon.newly_observable == ("qdot",)
+    assert lon.crb_per_sample["qdot"] == pytest.approx(rep.crb_per_sample["qdot"])
+    tr = sugg["tangential sensors at all 13 transverse-arc positions"]
+    assert tr.newly_observable == ("pdot",)
+    pair = sugg["lateral (+y) sensors at the fore and aft ends of the longitudinal arc"]
+    assert pair.newly_observable == () and pair.new_combinations == ("rdot + pq",)
+    full = next(s for s in sugg.values()
+                if s.label.startswith("one tangential sensor at the middle of each arc"))
+    assert full.rank_after == 12 and full.still_unobservable == () and full.added == 6
+    assert all(np.isfinite(v) for v in full.crb_after.values())
+
+
+def test_bounds_scale_with_radius_and_sensor_count():
+    sr = O.sweep_radius([1 * INCH, 3 * INCH, 6 * INCH], sigma=SIGMA)
+    np.testing.assert_allclose(sr["after"] * sr["radius"], sr["after"][1] * sr["radius"][1],
+                               rtol=1e-9)  # exactly 1 / r_d
+    sc = O.sweep_count([3, 7, 13, 25], sigma=SIGMA)
+    assert np.all(np.diff(sc["after"]) < 0) and list(sc["sensors"]) == [9, 17, 29, 53]
+    # the thesis geometry at 0.5 rad/s (findings): 0.40 deg/s after 10 s
+    assert sc["after"][2] / DEG == pytest.approx(0.40, rel=0.02)
+
+
+# ------------------------------------------------------------------ the posterior bound
+def test_tichavsky_recursion_equals_the_covariance_form():
+    rng = np.random.default_rng(3)
+    n, m = 4, 2
+    J = np.eye(n) * 2.0
+    P_ = np.linalg.inv(J)
+    for _ in range(20):
+        F = np.eye(n) + 0.1 * rng.normal(size=(n, n))
+        A = rng.normal(size=(n, n))
+        Q = 0.05 * (A @ A.T) + 0.01 * np.eye(n)
+        H = rng.normal(size=(m, n))
+        R = np.diag(rng.uniform(0.1, 1.0, size=m))
+        J = P.tichavsky_step(J, *P.linear_gaussian_terms(F, Q, H, R))
+        P_ = np.linalg.inv(np.linalg.inv(F @ P_ @ F.T + Q) + H.T @ np.linalg.solve(R, H))
+        np.testing.assert_allclose(np.linalg.inv(J), P_, rtol=1e-9, atol=1e-12)
+
+
+def test_specific_force_covariance_counts_the_centre_triad_once():
+    S = P.specific_force_covariance(thesis_array(), SIGMA)
+    np.testing.assert_allclose(np.diag(S), SIGMA**2 / np.array([8.0, 8.0, 13.0]), rtol=1e-9)
+    arcs = thesis_array(centre=False)  # then a separate triad is added, as the MEKF does
+    np.testing.assert_allclose(P.specific_force_covariance(arcs, SIGMA), S, rtol=1e-9)
+    np.testing.assert_allclose(P.specific_force_covariance(None, SIGMA), SIGMA**2 * np.eye(3))
+
+
+def _check_bound_below_rmse(bound, mc, tol_hi=1.5):
+    c = P.compare(bound, mc)
+    low = 1.0 - 3.0 / np.sqrt(2.0 * mc.runs)  # 3 sigma of a root-mean-square over the runs
+    for name, v in c["states"].items():
+        print(f"  {name}: bound {v['bound_rms']:.4g}, MEKF RMSE {v['rmse_rms']:.4g}, "
+              f"ratio {v['ratio']:.3f}")
+        assert low < v["ratio"] < tol_hi, name
+    assert low < c["tilt"]["ratio"] < tol_hi
+    return c
+
+
+def test_pcrb_is_below_the_mekf_rmse_and_of_the_same_order(phase3):
+    """Reference mode (true acceleration) along Phase III: RMSE over 96 runs against the bound."""
+    bound = P.attitude_pcrb(phase3, mode="reference")
+    assert bound.std.shape == (phase3.n_samples, 6) and np.all(np.isfinite(bound.std))
+    assert bound.std[0, 0] < np.sqrt(bound.params["p0_attitude"])  # the first measurement
+    assert bound.std[-1, 3] < 0.05 * DEG  # the bias is learnt in 10 s of manoeuvre
+    mc = P.mekf_monte_carlo(phase3, runs=96, rng=np.random.default_rng(5), mode="reference")
+    assert mc.runs == 96 and not mc.failed_runs
+    print("reference aiding, Phase III:")
+    c = _check_bound_below_rmse(bound, mc)
+    print(f"  tilt: bound {c['tilt']['bound_rms_deg']:.3f} deg, RMSE "
+          f"{c['tilt']['rmse_rms_deg']:.3f} deg")
+    # the filter's own covariance follows the bound (it is the same linearised model)
+    np.testing.assert_allclose(np.median(mc.filter_std / bound.std, axis=0), 1.0, atol=0.05)
+
+
+def test_pcrb_with_gnss_aiding(phase3):
+    from dualarc.plant.scenarios import get_scenario, run_scenario
+
+    short = run_scenario(get_scenario("phase3").with_options(duration=6.0))
+    bound = P.attitude_pcrb(short, mode="gnss")
+    assert bound.std.shape == (short.n_samples, 9) and bound.labels[6] == "dv_n"
+    mc = P.mekf_monte_carlo(short, runs=64, rng=np.random.default_rng(6), mode="gnss")
+    print("GNSS aiding, Phase III (6 s):")
+    _check_bound_below_rmse(bound, mc)
+
+
+def test_plot_pcrb_writes_a_png(tmp_path, phase3):
+    pytest.importorskip("matplotlib")
+    bound = P.attitude_pcrb(phase3)
+    mc = P.mekf_monte_carlo(phase3, runs=4, rng=np.random.default_rng(1))
+    path = P.plot_pcrb(bound, mc, tmp_path / "p.png")
+    assert path.exists() and path.stat().st_size > 10_000
+
+
+# ------------------------------------------------------------------ the command
+def _parser():
+    from dualarc.design.cli import add_design_parser
+
+    p = argparse.ArgumentParser(prog="dualarc")
+    sub = p.add_subparsers(dest="command")
+    add_design_parser(sub)
+    return p
+
+
+def test_design_command_writes_its_report(tmp_path, capsys):
+    from dualarc.design.cli import cmd_design
+
+    out = tmp_path / "design"
+    args = _parser().parse_args(["design", "--runs", "6", "--out", str(out)])
+    assert args.n_per_arc == 13 and args.radius_in == 3.0 and args.rate_hz == 100.0
+    assert cmd_design(args) == 0
+    printed = capsys.readouterr().out
+    assert "rank 8 of 12" in printed
+    for name in ("design.txt", "design.md", "design.json"):
+        assert (out / name).stat().st_size > 1000, name
+    md = (out / "design.md").read_text()
+    txt = (out / "design.txt").read_text()
+    for text in (md, txt):
+        assert "Rank 8 of 12" in text and "Unobservable: pdot, qdot, rdot, pq." in text
+        assert "12.6" in text and "0.399" in text  # findings.md section 3
+        assert "8 -> 12" in text  # the verified full-rank suggestion
+        assert "PCRB" in text or "Posterior" in text
+    assert md.startswith("# ") and "| quantity |" in md
+    data = json.loads((out / "design.json").read_text())
+    assert data["observability"]["rank"] == 8
+    assert data["observability"]["crb_per_sample"]["pdot"] is None
+    assert set(data["pcrb"]["modes"]) == {"reference", "gnss"}
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        return
+    for name in ("pcrb_vs_mekf.png", "crb_scaling.png"):
+        assert (out / name).stat().st_size > 10_000, name
+
+
+def test_design_command_options_and_errors(tmp_path, capsys):
+    from dualarc.design.cli import cmd_design
+
+    args = _parser().parse_args(["design", "--n-per-arc", "7", "--radius-in", "6",
+                                 "--noise-g", "0.001", "--rate-hz", "50", "--runs", "3",
+                                 "--duration", "2", "--no-plot", "--out", str(tmp_path)])
+    assert cmd_design(args) == 0
+    data = json.loads((tmp_path / "design.json").read_text())
+    assert data["array"]["sensors"] == 17 and data["rate_hz"] == 50.0
+    assert not (tmp_path / "crb_scaling.png").exists()
+    bad = _parser().parse_args(["design", "--n-per-arc", "1", "--out", str(tmp_path)])
+    assert cmd_design(bad) == 2
+    assert "--n-per-arc" in capsys.readouterr().err
