@@ -92,8 +92,11 @@ def test_grid_points_and_blocks():
 
 
 def test_builtin_sweeps():
+    from dualarc.scale.cli import SWEEP_NAMES_HELP
+
     assert set(BUILTIN_SWEEPS) == {"arc_count", "arc_radius", "sensor_grade",
                                    "turbulence_level", "estimator_mode"}
+    assert list(SWEEP_NAMES_HELP) == list(BUILTIN_SWEEPS)
     a = arc_count()
     assert [c.params["n_per_arc"] for c in a.cells()] == list(range(3, 26, 2)) and a.runs == 20
     assert {"mekf_reference", "mekf_gnss", "ekf"} <= set(a.base.estimators)

@@ -255,3 +255,17 @@ def test_bad_arc_readings():
     with pytest.raises(ValueError, match="omega"):
         dead_reckon(np.arange(2.0), np.zeros((1, 2, 3)), np.zeros((1, 3, 3)), np.zeros((1, 2)),
                     np.zeros((1, 2)), velocity0=np.zeros(3))
+
+
+def test_signal_differencing_needs_five_sensors_per_arc():
+    small = thesis_array(3)
+    f = np.tile([0.0, 0.0, -G0], (1, 2, 1))
+    y = small.readings(f, np.zeros_like(f), np.zeros_like(f))
+    lon = y[..., list(small.groups["longitudinal"])] / G0
+    lat = y[..., list(small.groups["transverse"])] / G0
+    r = ArcReadings(lon, lat, -f / G0, np.asarray(small.arc_angles["longitudinal"]),
+                    np.asarray(small.arc_angles["transverse"]), RD)
+    with pytest.raises(ValueError, match="at least 5 sensors"):
+        imposed_loading(r, 0.0, 0.0, method="signal-differencing")
+    loads = imposed_loading(r, 0.0, 0.0, method="rate-gyro", rates=np.zeros((1, 2, 3)))
+    assert np.all(np.isfinite(loads["x"]))

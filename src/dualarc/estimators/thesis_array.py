@@ -208,6 +208,12 @@ def imposed_loading(
         r_lon = _rate_bracket_lon(w, th_i, readings.radius, readings.g)
         r_lat = _rate_bracket_lat(w, ph_i, readings.radius, readings.g)
     elif method == "signal-differencing":
+        for name, arr in (("lon", lon), ("lat", lat)):
+            if arr.shape[-1] < 5:
+                raise ValueError(
+                    f"signal differencing needs at least 5 sensors per arc (mirror pairs off "
+                    f"the arc's ends and centre); the '{name}' arc has {arr.shape[-1]}"
+                )
         r_lon = _sd_bracket(lon, st, ct, ax, az)
         r_lat = _sd_bracket(lat, cp, sp, ay, az)
     else:

@@ -21,7 +21,9 @@ EXIT_ERROR = 1
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
 
-_DESCRIPTIONS = {
+#: The built-in sweeps (``dualarc.scale.sweep.BUILTIN_SWEEPS``, listed here so that building
+#: the parser loads nothing heavy; a test checks the two agree).
+SWEEP_NAMES_HELP = {
     "arc_count": "accelerometers per arc 3, 5, ..., 25 (Phase III, severe turbulence)",
     "arc_radius": "arc radius 1, 2, 3, 4, 6, 8, 12 in (Phase III, severe turbulence)",
     "sensor_grade": "every sensor preset (Phase III, severe turbulence)",
@@ -32,9 +34,7 @@ _DESCRIPTIONS = {
 
 def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``sweep`` sub-command to ``subparsers`` (from ``add_subparsers``)."""
-    from .sweep import BUILTIN_SWEEPS
-
-    names = tuple(BUILTIN_SWEEPS)
+    names = tuple(SWEEP_NAMES_HELP)
     p = subparsers.add_parser(
         "sweep", help="Monte Carlo sweeps (arc count, radius, sensors, turbulence, estimators)",
         description="Run a built-in sweep: every cell x --runs seeded Monte Carlo runs, one "
@@ -42,7 +42,7 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
                     "and a summary with 95% confidence intervals (summary.csv).  Re-running "
                     "the same command resumes an interrupted sweep.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog="sweeps:\n" + "".join(f"  {n:17s}{_DESCRIPTIONS.get(n, '')}\n" for n in names)
+        epilog="sweeps:\n" + "".join(f"  {n:17s}{SWEEP_NAMES_HELP[n]}\n" for n in names)
         + "\nexamples:\n"
           "  dualarc sweep arc_count --runs 50\n"
           "  dualarc sweep arc_radius --quick --out /tmp/radius\n"

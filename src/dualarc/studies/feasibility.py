@@ -225,6 +225,12 @@ def run_case(cfg: CaseConfig, *, progress: Callable[[str], None] | None = None) 
     notes: list[str] = []
     data: dict[str, Any] = {}
     want = set(cfg.estimators)
+    sd_based = {"array_signal_differencing", "array_sd_closed_loop", "ekf", "ekf_closed_loop",
+                "complementary_filter", "dead_reckoning"}
+    if cfg.n_per_arc < 5 and want & sd_based:
+        notes.append(f"{sorted(want & sd_based)} skipped: signal differencing needs at least 5 "
+                     f"sensors per arc, this case has {cfg.n_per_arc}")
+        want -= sd_based
     readings = arc_readings_from_log(log)
     dt = float(np.median(np.diff(log.time)))
     params_spec = MekfParameters.from_spec(spec, dt)
