@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import os
 import time
-from contextlib import contextmanager
 
 import numpy as np
 
@@ -70,18 +69,8 @@ def jsbsim_available() -> bool:
     return os.path.isfile(os.path.join(root, "aircraft", "f16", "f16.xml"))
 
 
-@contextmanager
-def _quiet_jsbsim():
-    """Set ``JSBSIM_DEBUG=0`` while an ``FGFDMExec`` is constructed (silences the banner)."""
-    old = os.environ.get("JSBSIM_DEBUG")
-    os.environ["JSBSIM_DEBUG"] = "0"
-    try:
-        yield
-    finally:
-        if old is None:
-            os.environ.pop("JSBSIM_DEBUG", None)
-        else:
-            os.environ["JSBSIM_DEBUG"] = old
+# the banner-silencing context manager lives with the plant adapter
+from dualarc.plant.jsbsim_plant import _quiet_jsbsim  # noqa: E402
 
 
 def _trimmed_f16(dt: float, vt_kts: float, altitude_ft: float):

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
+from .progress import Progress
 from .units import G0, to_deg, to_ft, to_kt
 
 DEFAULT_RUNS = 20
@@ -308,28 +309,6 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-class _Progress:
-    """A one-line progress display on a terminal, plain lines otherwise (stderr)."""
-
-    def __init__(self, enabled: bool) -> None:
-        self.enabled = enabled
-        self.tty = sys.stderr.isatty()
-        self.t0 = time.perf_counter()
-
-    def __call__(self, message: str) -> None:
-        if not self.enabled:
-            return
-        line = f"{time.perf_counter() - self.t0:7.1f} s  {message}"
-        if self.tty:
-            print("\r" + line[:110].ljust(110), end="", file=sys.stderr, flush=True)
-        else:
-            print(line, file=sys.stderr, flush=True)
-
-    def done(self) -> None:
-        if self.enabled and self.tty:
-            print(file=sys.stderr)
-
-
 def _cmd_study(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
@@ -351,7 +330,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
         from .estimators.peers import available_peers
 
         cfg = replace(cfg, peers=tuple(available_peers()))
-    progress = _Progress(not args.no_progress)
+    progress = Progress(not args.no_progress)
     which = ("nominal", "sensitivity", "sensors", "extended") if args.which == "all" else (
         args.which,)
     runners = {"nominal": S.run_nominal, "sensitivity": S.run_sensitivity,

@@ -9,10 +9,10 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-import time
 from pathlib import Path
 
 from .. import __version__
+from ..progress import Progress
 
 __all__ = ["add_sweep_parser", "cmd_sweep"]
 
@@ -71,26 +71,6 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
                    help="also save every run's time histories (large)")
     p.add_argument("--no-progress", action="store_true", help="no progress output")
     return p
-
-
-class _Progress:
-    def __init__(self, enabled: bool) -> None:
-        self.enabled = enabled
-        self.tty = sys.stderr.isatty()
-        self.t0 = time.perf_counter()
-
-    def __call__(self, message: str) -> None:
-        if not self.enabled:
-            return
-        line = f"{time.perf_counter() - self.t0:7.1f} s  {message}"
-        if self.tty:
-            print("\r" + line[:110].ljust(110), end="", file=sys.stderr, flush=True)
-        else:
-            print(line, file=sys.stderr, flush=True)
-
-    def done(self) -> None:
-        if self.enabled and self.tty:
-            print(file=sys.stderr)
 
 
 def _usage(msg: str) -> int:
@@ -154,7 +134,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         kw["runs"] = args.runs
     spec = BUILTIN_SWEEPS[args.name](**kw)
     out = args.out if args.out is not None else Path("dualarc-sweeps") / args.name
-    progress = _Progress(not args.no_progress)
+    progress = Progress(not args.no_progress)
     try:
         executor = make_executor(args.workers, args.scheduler)
     except ImportError as exc:
