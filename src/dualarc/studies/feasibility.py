@@ -325,6 +325,9 @@ def run_case(cfg: CaseConfig, *, progress: Callable[[str], None] | None = None) 
         if name not in want and not (name == "mekf_gnss" and "dead_reckoning_gnss" in want):
             continue
         est = estimate(log, params=params_spec, initial=q_init, **kw)
+        p0_deg = float(to_deg(np.sqrt(params_spec.p0_attitude)))
+        est = replace(est, label=f"{est.label} (started from the true attitude with an "
+                                 f"alignment error drawn from P0 = ({p0_deg:g} deg)^2 per axis)")
         mekf_out[name] = est
         if name not in want:
             continue
