@@ -387,3 +387,24 @@ def test_dict_round_trip(arr):
     other = _random_array(np.random.default_rng(1))
     assert AccelerometerArray.from_dict(other.to_dict()) == other
     assert "M=29" in repr(arr)
+
+
+def test_arc_planes_as_a_parameter():
+    """Rotating the arc planes by 90 deg about body z puts the longitudinal arc in the y-z
+    plane: its sensor positions and readings follow the rotation exactly."""
+    from dualarc.sensors.array import thesis_array
+
+    base = thesis_array()
+    rot = thesis_array(plane_azimuth=np.pi / 2)
+    lon = list(base.groups["longitudinal"])
+    r90 = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    np.testing.assert_allclose(rot.positions[lon], base.positions[lon] @ r90.T, atol=1e-15)
+    np.testing.assert_allclose(rot.positions[list(rot.groups["centre"])], 0.0)
+    rng = np.random.default_rng(4)
+    f, w, wd = rng.normal(size=(3, 5, 3))
+    # readings of the rotated device = readings of the base device in a frame rotated back
+    y_rot = rot.readings(f, w, wd)
+    y_base = base.readings(f @ r90, w @ r90, wd @ r90)
+    np.testing.assert_allclose(y_rot[:, lon], y_base[:, lon], atol=1e-12)
+    with pytest.raises(ValueError, match="plane_azimuth"):
+        thesis_array(plane_azimuth=np.nan)

@@ -452,6 +452,7 @@ def thesis_array(
     longitudinal: bool = True,
     transverse: bool = True,
     centre: bool = True,
+    plane_azimuth: float = 0.0,
 ) -> AccelerometerArray:
     """The thesis's dual-arc device (Section 3.2, Tables D.1/D.2), device centre at the CG.
 
@@ -464,6 +465,11 @@ def thesis_array(
         Arc radius ``r_d``, m (default 3 in = 0.0762 m, the thesis's).
     longitudinal, transverse, centre:
         Which parts to build (any can be switched off; at least one must stay).
+    plane_azimuth:
+        Rotation (rad) of both arc planes about body z (default 0: the thesis's x-z and y-z
+        planes; pi/4 puts them on the diagonals).  The centre triad stays on the body axes.
+        The thesis's arc algorithms assume the default planes; the least-squares force and
+        the design analysis use any geometry.
 
     Sensor order: longitudinal arc (``lon01``.. , ``th`` = -90..90 deg), transverse arc
     (``lat01``.., ``ph`` = 0..180 deg), centre triad (``cx``, ``cy``, ``cz``).  Arc sensing
@@ -472,6 +478,11 @@ def thesis_array(
     """
     n = _count("n_per_arc", n_per_arc, 2)
     rd = positive("radius", radius, unit="m")
+    az = float(plane_azimuth)
+    if not np.isfinite(az):
+        raise ValueError(f"argument 'plane_azimuth' must be finite (rad); got {plane_azimuth!r}")
+    c_az, s_az = np.cos(az), np.sin(az)
+    rot = np.array([[c_az, -s_az, 0.0], [s_az, c_az, 0.0], [0.0, 0.0, 1.0]])
     if not (longitudinal or transverse or centre):
         raise ValueError(
             "arguments 'longitudinal', 'transverse' and 'centre' must not all be False; "
@@ -485,6 +496,7 @@ def thesis_array(
     angles: dict[str, np.ndarray] = {}
 
     def add(group: str, prefix: str, e: np.ndarray, ang: np.ndarray | None) -> None:
+        e = e @ rot.T
         start = len(names)
         pos.append(rd * e)
         ax.append(-e)  # radially inward
