@@ -450,3 +450,24 @@ def test_mekf_batch_equals_single_runs(three_runs):
             assert_allclose(one.quaternion[0], batch.quaternion[b], rtol=0, atol=1e-12)
             assert_allclose(one.bias[0], batch.bias[b], rtol=0, atol=1e-12)
             assert_allclose(one.std[0], batch.std[b], rtol=0, atol=1e-12)
+
+
+def test_cli_plant_option_reaches_the_sweep(monkeypatch, tmp_path):
+    """``dualarc sweep NAME --plant jsbsim`` flies every cell on JSBSim's f16."""
+    import argparse
+
+    from dualarc.scale import cli as scli
+
+    seen = {}
+
+    def fake_run_sweep(spec, out, **kw):
+        seen["plant"] = spec.base.plant
+        raise KeyboardInterrupt  # stop before any flying; the CLI reports it as resumable
+
+    monkeypatch.setattr("dualarc.scale.sweep.run_sweep", fake_run_sweep)
+    p = argparse.ArgumentParser()
+    scli.add_sweep_parser(p.add_subparsers(dest="command"))
+    args = p.parse_args(["sweep", "arc_radius", "--quick", "--plant", "jsbsim", "--workers", "1",
+                         "--out", str(tmp_path / "s"), "--no-progress"])
+    assert scli.cmd_sweep(args) == 130
+    assert seen["plant"] == "jsbsim"

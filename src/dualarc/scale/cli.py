@@ -69,6 +69,9 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
                    help="runs per stored block (default: min(runs, 20))")
     p.add_argument("--histories", action="store_true",
                    help="also save every run's time histories (large)")
+    p.add_argument("--plant", default="builtin", choices=("builtin", "jsbsim"),
+                   help="truth plant: the thesis aircraft (default) or JSBSim's f16 "
+                        "(extra 'jsbsim')")
     p.add_argument("--no-progress", action="store_true", help="no progress output")
     return p
 
@@ -132,6 +135,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     kw = {"seed": args.seed, "quick": args.quick}
     if args.runs is not None:
         kw["runs"] = args.runs
+    if getattr(args, "plant", "builtin") != "builtin":
+        from ..studies.feasibility import CaseConfig
+
+        kw["base"] = CaseConfig(plant=args.plant)
     spec = BUILTIN_SWEEPS[args.name](**kw)
     out = args.out if args.out is not None else Path("dualarc-sweeps") / args.name
     progress = Progress(not args.no_progress)
