@@ -98,9 +98,10 @@ def _parser() -> argparse.ArgumentParser:
                     help="a short version for smoke tests (few runs, small grids)")
     st.add_argument("--config", type=Path, default=None, metavar="FILE.toml",
                     help="TOML file overriding any StudyConfig field ([study] table)")
-    st.add_argument("--peers", action="store_true",
-                    help="also run the installed peer filters (gyro-only, Madgwick, Mahony, "
-                         "ahrs EKF, Fusion, VQF)")
+    st.add_argument("--no-peers", action="store_true",
+                    help="skip the peer filters (by default every installed one runs on the "
+                         "nominal study's logs: gyro-only, Madgwick, Mahony, ahrs EKF, Fusion, "
+                         "VQF; extra 'peers')")
     st.add_argument("--plant", default=None, choices=("builtin", "jsbsim"),
                     help="truth plant: the thesis aircraft (default) or JSBSim's f16 "
                          "(extra 'jsbsim')")
@@ -326,7 +327,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
         cfg = replace(cfg, seed=args.seed)
     if args.plant is not None:
         cfg = replace(cfg, plant=args.plant)
-    if args.peers:
+    if not args.no_peers and not cfg.peers:
         from .estimators.peers import available_peers
 
         cfg = replace(cfg, peers=tuple(available_peers()))

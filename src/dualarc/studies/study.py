@@ -126,7 +126,7 @@ def run_nominal(cfg: StudyConfig | None = None, *, quick: bool = False,
     t0 = time.perf_counter()
     cases = cfg.cases("nominal")
     alt = cfg.cases("alt_noise_part1", sensors="table-4.26",
-                    estimators=("ekf", "mekf_gnss", "mekf_reference"))
+                    estimators=("ekf", "mekf_gnss", "mekf_reference"), peers=())
     results = run_cases(cases + alt, progress=progress)
     nominal_rows = [r for c in results for r in c.rows]
     extra = [comparison_table(nominal_rows)]
@@ -152,7 +152,7 @@ def run_sensitivity(cfg: StudyConfig | None = None, *, quick: bool = False,
     for b in biases_deg_s:
         for s in slopes_deg_s_hr:
             cases += cfg.cases("sensitivity", gyro_bias=b * DEG, bias_slope=s * DEG / HOUR,
-                               estimators=("ekf", "mekf_gnss"))
+                               estimators=("ekf", "mekf_gnss"), peers=())
     results = run_cases(cases, progress=progress)
     rows = [r for c in results for r in c.rows]
     table = TableData("sensitivity", "Sensitivity to gyro bias magnitude and slope", [
@@ -180,7 +180,7 @@ def run_sensor_studies(cfg: StudyConfig | None = None, *, quick: bool = False,
     for study, sensors in (("alt_noise_part1", "table-4.26"), ("study_a", "adxrs450-adxl326-a"),
                            ("study_b", "adxrs450-adxl326-b"), ("study_c", "adxrs450-adxl326-c")):
         cases += cfg.cases(study, sensors=sensors, estimators=("ekf", "mekf_gnss",
-                                                               "mekf_reference"))
+                                                               "mekf_reference"), peers=())
     results = run_cases(cases, progress=progress)
     rows = [r for c in results for r in c.rows]
     extra = [comparison_table(rows, study=s) for s in ("study_a", "study_b", "study_c")]
@@ -196,8 +196,8 @@ def run_extended(cfg: StudyConfig | None = None, *, quick: bool = False,
     cfg = replace(cfg, duration=20.0 if quick else 50.0, scenarios=("phase3",),
                   runs=1 if quick else cfg.runs)
     t0 = time.perf_counter()
-    cases = [replace(c, estimators=("ekf", "mekf_gnss", "mekf_reference"), keep_data=True)
-             for c in cfg.cases("extended")]
+    cases = [replace(c, estimators=("ekf", "mekf_gnss", "mekf_reference"), keep_data=True,
+                     peers=()) for c in cfg.cases("extended")]
     results = run_cases(cases, progress=progress)
     rows = [r for c in results for r in c.rows]
     extra = [comparison_table(rows, study="extended")]
