@@ -255,7 +255,7 @@ def _extra_keys(table: TableData) -> list[str]:
 def _is_comparison(table: TableData) -> bool:
     if _extra_keys(table):
         return False
-    return table.table == "estimators" or len({r.get("estimator") for r in table.rows}) > 1
+    return getattr(table, "kind", "thesis") == "comparison"
 
 
 def _table_heading(table: TableData) -> str:

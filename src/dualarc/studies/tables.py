@@ -28,7 +28,7 @@ class TableSpec:
 
     table: str
     title: str
-    estimator: str
+    estimator: str | tuple[str, ...]
     quantities: tuple[str, ...]
     phases: tuple[str, ...] = ("I", "II", "III")
     turbulence: tuple[bool, ...] = (False, True)
@@ -49,6 +49,12 @@ THESIS_TABLES: tuple[TableSpec, ...] = (
     TableSpec("4.3", "Signal differencing longitudinal attitude error", "array_signal_differencing",
               ("pitch_error",)),
     TableSpec("4.4", "Signal differencing transverse attitude error", "array_signal_differencing",
+              ("roll_error",)),
+    TableSpec("4.5", "Longitudinal array attitude: rate-gyro imposed loading against signal "
+              "differencing", ("array_rate_based", "array_signal_differencing"),
+              ("pitch_error",)),
+    TableSpec("4.6", "Transverse array attitude: rate-gyro imposed loading against signal "
+              "differencing", ("array_rate_based", "array_signal_differencing"),
               ("roll_error",)),
     TableSpec("4.8", "Phase I, no turbulence: EKF attitude and bias", "ekf", _EKF, ("I",),
               (False,)),
@@ -80,14 +86,16 @@ class TableData:
     title: str
     rows: list[dict[str, Any]]
     notes: list[str] = field(default_factory=list)
+    kind: str = "thesis"  # "thesis" (the thesis's layout) or "comparison" (estimators pivot)
 
 
-def _published(spec: TableSpec, phase: str, turb: bool, quantity: str, statistic: str):
+def _published(spec: TableSpec, estimator: str, phase: str, turb: bool, quantity: str,
+               statistic: str):
     study = spec.published_study or spec.study
     # (Table 4.14 omits its pitch row; the reference file carries it from Table 4.16, and the
     # lookup by keys finds it there)
     return published_value(study=study, phase=phase, turbulence=turb,
-                           estimator=spec.estimator, quantity=quantity, statistic=statistic)
+                           estimator=estimator, quantity=quantity, statistic=statistic)
 
 
 def build_tables(rows: list[dict[str, Any]],
@@ -100,34 +108,56 @@ def build_tables(rows: list[dict[str, Any]],
         index[key] = r
     out = []
     for spec in specs:
+        estimators = (spec.estimator,) if isinstance(spec.estimator, str) else spec.estimator
         trows = []
         for phase in spec.phases:
             for turb in spec.turbulence:
-                for quantity in spec.quantities:
-                    for statistic in spec.statistics:
-                        ours = index.get((spec.study, phase, turb, spec.estimator, quantity,
-                                          statistic))
-                        pv = _published(spec, phase, turb, quantity, statistic)
-                        if ours is None and pv is None:
-                            continue
-                        trows.append({
-                            "table": spec.table, "phase": phase,
-                            "turbulence": "yes" if turb else "no",
-                            "estimator": spec.estimator, "quantity": quantity,
-                            "statistic": statistic,
-                            "unit": ours["unit"] if ours else pv.unit,
-                            "thesis": pv.value if pv else math.nan,
-                            "ours": ours["value"] if ours else math.nan,
-                            "spread": ours["spread_std"] if ours else math.nan,
-                            "run_min": ours["run_min"] if ours else math.nan,
-                            "run_max": ours["run_max"] if ours else math.nan,
-                            "runs": ours["runs"] if ours else 0,
-                            "truth_fed": ours["truth_fed"] if ours else True,
-                            "label": ours["label"] if ours else "(not run)",
-                        })
+                for estimator in estimators:
+                    for quantity in spec.quantities:
+                        for statistic in spec.statistics:
+                            row = _row(spec, index, estimator, phase, turb, quantity, statistic)
+                            if row is not None:
+                                trows.append(row)
         if trows:
-            out.append(TableData(spec.table, spec.title, trows))
+            table = TableData(spec.table, spec.title, trows)
+            if len(estimators) == 2:
+                table.notes.extend(_percent_decrease(trows, *estimators))
+            out.append(table)
     return out
+
+
+def _percent_decrease(rows, first: str, second: str) -> list[str]:
+    """The "percent decrease in mean error" column of Tables 4.5/4.6, ours, as notes."""
+    notes = []
+    mean = {(r["phase"], r["turbulence"], r["estimator"]): r["ours"] for r in rows
+            if r["statistic"] == "mean_abs"}
+    for (phase, turb, est), a in mean.items():
+        b = mean.get((phase, turb, second))
+        if est != first or b is None or not (math.isfinite(a) and math.isfinite(b)) or a == 0:
+            continue
+        notes.append(f"Phase {phase}, turbulence {turb}: mean error {100 * (a - b) / a:.4g} % "
+                     f"lower with {second} than with {first} (thesis: about 100 %)")
+    return notes
+
+
+def _row(spec, index, estimator, phase, turb, quantity, statistic):
+    ours = index.get((spec.study, phase, turb, estimator, quantity, statistic))
+    pv = _published(spec, estimator, phase, turb, quantity, statistic)
+    if ours is None and pv is None:
+        return None
+    return {
+        "table": spec.table, "phase": phase, "turbulence": "yes" if turb else "no",
+        "estimator": estimator, "quantity": quantity, "statistic": statistic,
+        "unit": ours["unit"] if ours else pv.unit,
+        "thesis": pv.value if pv else math.nan,
+        "ours": ours["value"] if ours else math.nan,
+        "spread": ours["spread_std"] if ours else math.nan,
+        "run_min": ours["run_min"] if ours else math.nan,
+        "run_max": ours["run_max"] if ours else math.nan,
+        "runs": ours["runs"] if ours else 0,
+        "truth_fed": ours["truth_fed"] if ours else True,
+        "label": ours["label"] if ours else "(not run)",
+    }
 
 
 def comparison_table(rows: list[dict[str, Any]], *, study: str = "nominal",
@@ -150,7 +180,8 @@ def comparison_table(rows: list[dict[str, Any]], *, study: str = "nominal",
             "spread": r["spread_std"], "run_min": r["run_min"], "run_max": r["run_max"],
             "runs": r["runs"], "truth_fed": r["truth_fed"], "label": r["label"],
         })
-    return TableData("estimators", "All estimators on the same sensor logs", trows)
+    return TableData("estimators", "All estimators on the same sensor logs", trows,
+                     kind="comparison")
 
 
 def write_csv(table: TableData, path: str | Path) -> Path:
