@@ -31,6 +31,7 @@ from .atmosphere import DENSITY_MODELS, air_density
 __all__ = [
     "ControlLaw",
     "FlightCondition",
+    "Inputs",
     "TrimResult",
     "derivative",
     "simulate",

@@ -18,7 +18,7 @@ import numpy as np
 
 from .. import __version__
 from ..units import DEG, HOUR
-from .feasibility import CaseConfig, CaseResult, StudyConfig, run_cases
+from .feasibility import CaseResult, StudyConfig, run_cases
 from .tables import TableData, build_tables, comparison_table
 
 __all__ = [
@@ -204,8 +204,3 @@ def run_extended(cfg: StudyConfig | None = None, *, quick: bool = False,
     extra[0].table, extra[0].title = "4.69", f"Phase III extended to {cfg.duration:g} s"
     return _finish("extended", f"Phase III extended to {cfg.duration:g} s", cfg, results, t0,
                    extra)
-
-
-def case_configs(run: StudyRun) -> list[CaseConfig]:
-    """The configurations of the cases of a run (for reproduction)."""
-    return [c.config for c in run.cases]
