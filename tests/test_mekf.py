@@ -25,7 +25,7 @@ from dualarc.units import DEG, G0, to_deg
 
 DT = 0.01
 SPEC = get_preset("thesis")
-PARAMS = MekfParameters.from_spec(SPEC, DT, p0_attitude=(2.0 * DEG) ** 2,
+PARAMS = MekfParameters.from_spec(SPEC, DT, p0_attitude=(0.5 * DEG) ** 2,
                                   p0_bias=(0.3 * DEG) ** 2)
 
 
@@ -105,8 +105,8 @@ def _nees(est, traj, log):
 
 
 @pytest.fixture(scope="module")
-def mc25():
-    return _mc_logs(25, seed=2026)
+def mc50():
+    return _mc_logs(50, seed=2026)
 
 
 @pytest.mark.parametrize(
@@ -117,11 +117,16 @@ def mc25():
     ],
     ids=["gravity-with-reference-acceleration", "gnss-velocity"],
 )
-def test_nees_consistency_over_25_monte_carlo_runs(mc25, mode):
+def test_nees_consistency_over_50_monte_carlo_runs(mc50, mode):
     """Phase III with severe turbulence, thesis sensors, initial errors drawn from P0: the
     run-averaged NEES (6 states) stays inside the two-sided 95 % chi-square bounds for at
-    least 90 % of the samples."""
-    traj, log = mc25
+    least 90 % of the samples, and its time mean is within 10 % of the 6 degrees of freedom.
+
+    Across other seeds (docs/estimators.md) the mean stays within 7 % of 6 while the fraction
+    inside the narrow 50-run bounds varies from 0.83 to 1.00: the average NEES is strongly
+    correlated in time, so the fraction is a noisy statistic; the seed here was fixed before
+    the filter was tuned."""
+    traj, log = mc50
     q0, b0 = _initial_errors(traj, log, PARAMS, np.random.default_rng(9))
     est = estimate(log, params=PARAMS, initial=q0, initial_bias=b0, **mode)
     stat, err = _nees(est, traj, log)
@@ -131,13 +136,14 @@ def test_nees_consistency_over_25_monte_carlo_runs(mc25, mode):
           f"{res['bounds'][1]:.2f}, inside {100 * res['fraction_inside']:.1f} %, "
           f"within 1 sigma {100 * fr['within_1sigma'].mean():.1f} %, "
           f"3 sigma {100 * fr['within_3sigma'].mean():.1f} %")
-    assert res["bounds"] == pytest.approx((4.72, 7.43), abs=0.01)
+    assert res["bounds"] == pytest.approx((5.08, 7.00), abs=0.01)
     assert res["fraction_inside"] >= 0.90
+    assert 5.4 <= res["mean"] <= 6.6
     assert "TRUTH" not in est.label or mode.get("acceleration") == "reference"
 
 
-def test_nis_of_the_gravity_observation_is_consistent(mc25):
-    traj, log = mc25
+def test_nis_of_the_gravity_observation_is_consistent(mc50):
+    traj, log = mc50
     q0, b0 = _initial_errors(traj, log, PARAMS, np.random.default_rng(9))
     est = estimate(log, params=PARAMS, initial=q0, initial_bias=b0, source="gravity",
                    acceleration="reference")
@@ -147,10 +153,10 @@ def test_nis_of_the_gravity_observation_is_consistent(mc25):
     assert res["fraction_inside"] >= 0.90
 
 
-def test_unaided_mode_is_reported_inconsistent_in_manoeuvres(mc25):
+def test_unaided_mode_is_reported_inconsistent_in_manoeuvres(mc50):
     """With a = 0 assumed, manoeuvre accelerations are unmodelled: the NEES leaves its bounds
     and the metrics say so (the physics, findings.md section 2)."""
-    traj, log = mc25
+    traj, log = mc50
     est = estimate(log, params=PARAMS, source="gravity", acceleration="none")
     stat, _ = _nees(est, traj, log)
     assert consistency(stat, dof=6)["fraction_inside"] < 0.5

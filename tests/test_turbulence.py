@@ -414,3 +414,15 @@ def test_functions_reject_bad_input():
         analytic_psd("x", np.ones(3), _cfg("dryden"), V, H, B)
     with pytest.raises(ValueError, match="omega"):
         exact_spectrum("u", np.array([np.nan]), _cfg("dryden"), V, H, B)
+
+
+def test_run_b_does_not_depend_on_the_batch_size():
+    """Each run draws from its own child generator: Monte Carlo chunking cannot change it."""
+    kw = {"airspeed": 150.0, "altitude": 6000.0, "wingspan": 9.0, "duration": 2.0, "dt": 0.01}
+    cfg = TurbulenceConfig(model="von_karman", level="severe")
+    one = generate_gusts(cfg, rng=np.random.default_rng(3), batch=1, **kw)
+    four = generate_gusts(cfg, rng=np.random.default_rng(3), batch=4, **kw)
+    # equal up to the rounding of batched matrix products (BLAS kernels vary with the shape)
+    np.testing.assert_allclose(one.velocity[0], four.velocity[0], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(one.rates[0], four.rates[0], rtol=1e-12, atol=1e-14)
+    assert np.abs(four.velocity[1] - four.velocity[0]).max() > 0.1

@@ -744,14 +744,15 @@ def generate_gusts(
     ``S S^T = Qd`` (Cholesky).  ``x_0 = L0 n_0`` with ``L0 L0^T`` the stationary covariance
     (discrete Lyapunov equation).  The groups are independent.
 
-    Draw order (fixed): standard normals are drawn with ``rng.standard_normal`` in time-major
-    order, element ``[k, b, j]`` for sample ``k = 0 .. N-1``, batch member ``b``, state ``j``, with
-    the states stacked as ``[u filter | v filter, r lag | w filter, q lag | p filter]``
-    (von Karman: 2 + 4 + 4 + 1 = 11 states; Dryden: 1 + 3 + 3 + 1 = 8).  Sample ``k = 0`` sets the
-    initial state, sample ``k >= 1`` the noise of the step ``k-1 -> k``.  They are drawn in chunks
-    of whole time steps, which does not change the stream.  Hence the same generator state gives
-    the same record; a record depends on ``B`` (member 0 of a batch of 4 differs from a batch of
-    1); ``include_rates`` does not change the velocities.
+    Draw order (fixed): ``rng.spawn(B)`` gives one child generator per run; run ``b`` draws its
+    standard normals from child ``b`` in time order, ``[k, j]`` for sample ``k = 0 .. N-1`` and
+    state ``j``, with the states stacked as ``[u filter | v filter, r lag | w filter, q lag | p
+    filter]`` (von Karman: 2 + 4 + 4 + 1 = 11 states; Dryden: 1 + 3 + 3 + 1 = 8).  Sample
+    ``k = 0`` sets the initial state, sample ``k >= 1`` the noise of the step ``k-1 -> k``.  They
+    are drawn in chunks of whole time steps, which does not change the stream.  Hence the same
+    generator state gives the same record, run ``b`` of a batch is the same whatever the batch
+    size (member 0 of a batch of 4 equals a batch of 1 from the same generator state), and
+    ``include_rates`` does not change the velocities.
     """
     config = _check_config(config)
     duration = positive("duration", duration, unit="s")
@@ -774,10 +775,13 @@ def generate_gusts(
     out = np.empty((n_steps, n_batch, 6))
     chunk = max(1, min(n_steps, (1 << 20) // (n_batch * n_x)))
     x = np.zeros((n_batch, n_x))
+    streams = rng.spawn(n_batch)  # one child generator per run: run b ignores the batch size
     k0 = 0
     while k0 < n_steps:
         k1 = min(n_steps, k0 + chunk)
-        z = rng.standard_normal((k1 - k0, n_batch, n_x))
+        z = np.empty((k1 - k0, n_batch, n_x))
+        for b, g in enumerate(streams):
+            z[:, b, :] = g.standard_normal((k1 - k0, n_x))
         states = np.empty_like(z)
         start = 0
         if k0 == 0:
