@@ -565,7 +565,7 @@ class Mekf:
 
 def _thesis_closed_loop(log, params, initial, initial_bias, method, sigma, covariance):
     """Thesis pipeline with the array's reference attitude taken from the filter itself."""
-    from .thesis_array import ArcReadings, arc_readings_from_log, imposed_loading
+    from .thesis_array import ArcReadings, _present_angles, arc_readings_from_log, imposed_loading
 
     readings = arc_readings_from_log(log)
     t = np.asarray(log.time, dtype=float)
@@ -595,9 +595,8 @@ def _thesis_closed_loop(log, params, initial, initial_bias, method, sigma, covar
                               readings.phi_i, readings.radius, readings.g)
             loads = imposed_loading(sub, e[1], e[0], method=method,
                                     rates=gyro[i : i + 1, k : k + 1])
-            ax, ay, az = sub.cg[0, 0]
-            pitch = np.arctan2(-(ax - loads["x"][0, 0]), (az - loads["z"][0, 0]) / np.cos(e[0]))
-            roll = np.arctan2(ay - loads["y"][0, 0], az - loads["z_t"][0, 0])
+            p_arr, r_arr = _present_angles(sub, loads, e[0], "atan")
+            pitch, roll = p_arr[0, 0], r_arr[0, 0]
             y = G0 * np.array([-np.sin(pitch), np.sin(roll) * np.cos(pitch),
                                np.cos(roll) * np.cos(pitch)])
             # the array's reference attitude is the filter's previous estimate (Section 4.2.1)

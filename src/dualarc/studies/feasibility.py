@@ -285,6 +285,7 @@ def run_case(cfg: CaseConfig, *, progress: Callable[[str], None] | None = None) 
             data["complementary_filter"] = cf
 
     def dr_rows(name, est, label):
+        label += " (bias-corrected gyro; initial position, velocity and heading from the truth)"
         e = est.euler
         # body rates corrected with the filter's own bias estimate
         dr = dead_reckon(log.time, log.accel, log.gyro - est.bias, e[..., 0], e[..., 1],
@@ -302,8 +303,7 @@ def run_case(cfg: CaseConfig, *, progress: Callable[[str], None] | None = None) 
         return dr
 
     if "dead_reckoning" in want and ekf is not None:
-        dr = dr_rows("dead_reckoning", ekf, f"dead reckoning with the {ekf.label} (bias-"
-                     "corrected gyro; initial velocity and heading from the truth)")
+        dr = dr_rows("dead_reckoning", ekf, f"dead reckoning with the {ekf.label}")
         if cfg.keep_data:
             data["dead_reckoning"] = dr
 
@@ -345,7 +345,7 @@ def run_case(cfg: CaseConfig, *, progress: Callable[[str], None] | None = None) 
         add(name, per_run, est.label)
     if "dead_reckoning_gnss" in want and "mekf_gnss" in mekf_out:
         dr_rows("dead_reckoning_gnss", mekf_out["mekf_gnss"],
-                f"dead reckoning with the {mekf_out['mekf_gnss'].label} attitude")
+                f"dead reckoning with the {mekf_out['mekf_gnss'].label}")
 
     for peer in cfg.peers:
         try:
