@@ -265,3 +265,30 @@ def test_feasibility_study_flies_jsbsim():
     cfg = CaseConfig(scenario="phase2", runs=2, plant="jsbsim", duration=2.0)
     tr = fly(cfg, np.random.default_rng(0))
     assert tr.n_runs == 2 and tr.metadata["plant"] == "jsbsim"
+
+
+@needs_jsbsim
+def test_banked_turn_holds_bank_and_load_factor():
+    """``turn60``: 20 s level, roll into 60 deg of bank over 20-25 s, hold the level turn to
+    85 s, roll out over 85-90 s, level to 100 s (the manoeuvre's default duration)."""
+    tr = J.fly_jsbsim("turn60")
+    assert tr.n_samples == 10001 and tr.time[-1] == pytest.approx(100.0)
+    for name in ("quaternion", "omega", "specific_force", "acceleration_body", "position_ned",
+                 "velocity_ned", "controls", "commands"):
+        assert np.all(np.isfinite(getattr(tr, name))), name
+    t = tr.time
+    hold = (t >= 30.0) & (t <= 85.0)
+    phi = tr.euler[0, :, 0] / DEG
+    nz = tr.load_factor[0]
+    dh = -tr.position_ned[0, :, 2]
+    print(f"turn60 JSBSim: hold bank mean {phi[hold].mean():.2f} deg "
+          f"({phi[hold].min():.2f}..{phi[hold].max():.2f}), n_z mean {nz[hold].mean():.3f} g, "
+          f"|f| / g0 {np.linalg.norm(tr.specific_force[0, hold], axis=-1).mean() / G0:.3f}, "
+          f"altitude change {dh.min():.1f}..{dh.max():.1f} m, |beta| <= "
+          f"{np.abs(tr.beta[0, hold]).max() / DEG:.2f} deg in the hold")
+    assert phi[hold].mean() == pytest.approx(60.0, abs=3.0)
+    assert nz[hold].mean() == pytest.approx(1.0 / np.cos(60.0 * DEG), rel=0.1)
+    assert np.abs(phi[(t < 20.0) | (t > 92.0)]).max() < 1.0  # wings level before and after
+    assert np.abs(dh).max() < 30.0  # level turn (altitude hold)
+    assert np.abs(tr.beta[0, hold]).max() < 1.0 * DEG  # coordinated
+    np.testing.assert_allclose(tr.commands[0, hold, 3], 60.0 * DEG, atol=1e-12)

@@ -103,7 +103,7 @@ def test_user_defined_scenario_any_duration():
 def test_scenarios_are_documented():
     for name, sc in SCENARIOS.items():
         assert sc.name == name and len(sc.description) > 20
-        assert sc.duration == 10.0 and sc.dt == 0.01
+        assert sc.duration == (100.0 if name.startswith("turn") else 10.0) and sc.dt == 0.01
 
 
 def test_bad_scenario_input():
@@ -119,3 +119,43 @@ def test_bad_scenario_input():
         run_scenario("phase1", turbulence=3.5)
     with pytest.raises(ValueError, match="duration"):
         Scenario("x", "y", Inputs(), duration=-10.0)
+
+
+# Banked turns: the hold of the level turn is 25-85 s (bank ramps over 20-25 s and 85-90 s).
+TURN_HOLD = (30.0, 85.0)
+
+
+@pytest.mark.parametrize(("name", "turbulence"),
+                         [("turn60", None), ("turn60", True), ("turn30", None)])
+def test_banked_turn_holds_bank_load_factor_and_altitude(name, turbulence):
+    bank = float(name[4:])
+    rng = np.random.default_rng(0) if turbulence else None
+    traj = run_scenario(name, turbulence=turbulence, rng=rng)
+    t = traj.time
+    hold = (t >= TURN_HOLD[0]) & (t <= TURN_HOLD[1])
+    phi = to_deg(traj.euler[0, :, 0])
+    nz = traj.load_factor[0]
+    h = -traj.position_ned[0, :, 2]
+    dh = h - h[0]
+    print(f"{name} {'severe' if turbulence else 'calm'}: hold bank mean {phi[hold].mean():.2f} "
+          f"deg ({phi[hold].min():.2f}..{phi[hold].max():.2f}), n_z mean {nz[hold].mean():.3f} g "
+          f"({nz[hold].min():.2f}..{nz[hold].max():.2f}), altitude change {dh.min():.1f}.."
+          f"{dh.max():.1f} m (end {dh[-1]:.1f} m), |beta| over the run <= "
+          f"{to_deg(np.abs(traj.beta[0])).max():.2f} deg")
+    assert traj.time[-1] == pytest.approx(100.0)
+    assert traj.metadata["diverged_runs"] == []
+    for field_ in ("quaternion", "omega", "specific_force", "position_ned", "velocity_ned",
+                   "controls", "commands"):
+        assert np.all(np.isfinite(getattr(traj, field_))), field_
+    assert phi[hold].mean() == pytest.approx(bank, abs=3.0)
+    assert nz[hold].mean() == pytest.approx(1.0 / np.cos(bank * DEG), rel=0.1)
+    # wings level before and after, level flight throughout (altitude loop)
+    level = (t < 20.0) | (t > 92.0)
+    assert np.abs(phi[level]).max() < (3.0 if turbulence else 0.01)
+    assert np.abs(dh).max() < (50.0 if turbulence else 5.0)
+    if not turbulence:
+        assert np.ptp(phi[hold]) < 0.5 and np.ptp(nz[hold]) < 0.05
+        assert np.abs(to_deg(traj.beta[0, hold])).max() < 0.1
+        # the specific force stays on body z: the accelerometer sees no bank
+        f = traj.specific_force[0, hold]
+        assert np.abs(f[:, 1]).max() < 0.05 and np.all(f[:, 2] < 0.0)

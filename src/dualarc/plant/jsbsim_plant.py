@@ -1,9 +1,10 @@
 """JSBSim as an independent truth source: the f16 flown through the thesis's manoeuvres.
 
 :func:`fly_jsbsim` trims JSBSim's f16 (default) at 300 kt true airspeed and 20,000 ft, straight
-and level, flies one of the thesis's three manoeuvre types with simple inner loops of its own on
-JSBSim's control commands, optionally in JSBSim's MIL-F-8785C ("Milspec") turbulence, and
-returns the project's :class:`~dualarc.trajectory.Trajectory` on the ``dt = 0.01 s`` grid.
+and level, flies one of the thesis's three manoeuvre types (or a long banked turn) with simple
+inner loops of its own on JSBSim's control commands, optionally in JSBSim's MIL-F-8785C
+("Milspec") turbulence, and returns the project's :class:`~dualarc.trajectory.Trajectory` on
+the ``dt = 0.01 s`` grid.
 ``jsbsim`` (the optional extra ``dualarc[jsbsim]``) is imported inside the functions.
 
 What was verified on JSBSim 1.3.3 (``tests/test_jsbsim_plant.py`` re-checks the starred items)
@@ -90,7 +91,8 @@ The record (``docs/conventions.md``: SI, body x fwd / y right / z down, NED)
                        scheduled flap ``fcs/tef-pos-rad`` cancels out of it); thrust
                        ``propulsion/engine/thrust-lbs`` in N
 ``commands``           the inner-loop commands: pitch rate, roll rate (rad/s), airspeed (m/s),
-                       bank (0: no bank loop)
+                       bank (rad; 0 without a bank command).  The time-function commands:
+                       the bank-hold and altitude-hold terms (turns) are not included
 =====================  =====================================================================
 
 ``metadata`` holds ``model``, ``jsbsim_version``, ``trim`` (alpha, theta, elevator, pitch
@@ -116,6 +118,19 @@ prints them): Phase I peak pitch rate 21.3 deg/s, 3.51 g, 0.26 g in the push; Ph
 roll rate 23.0 deg/s, bank 34 deg, sideslip under 0.3 deg; Phase III 20.3 deg/s pitch, 22.5
 deg/s roll, 3.26 g, sideslip up to 3.2 deg (the rudder command is weak, see above).  Severe
 turbulence adds roll-rate peaks near 30 deg/s.
+
+``turn60`` and ``turn30`` (100 s, their default ``duration``): the level coordinated turns of
+:mod:`dualarc.plant.scenarios` with the same command profiles: 20 s straight and level, a
+raised-cosine bank command to 60 (30) deg over 20-25 s, the hold to 85 s, the roll-out over
+85-90 s, wings level to 100 s.  These manoeuvres set :attr:`JsbsimManoeuvre.bank` (the roll-rate
+demand becomes the rate of the bank command plus ``k_phi (phi_cmd - phi)``) and
+:attr:`JsbsimManoeuvre.altitude_hold` (``k_h (h_0 - h) - k_hdot h_dot`` added to the
+pitch-rate command ``(g / V) sin(phi_cmd) tan(phi_cmd)`` plus the rate of the angle of attack,
+:data:`F16_ALPHA_PER_G`); the turn coordination above keeps the sideslip small.  Calm air,
+hold 30-85 s: bank 60.29 deg (30.09), ``n_z = -f_z / g0`` 1.94 g (1.14; the body-z part of
+the 2 g, at 10.6 deg angle of attack and JSBSim's 9.76 m/s^2 gravity), altitude within
+-3.3..+2.4 m over the run (-0.8..+1.0), sideslip under 0.15 deg in the hold (1.5 deg in the
+roll-in of ``turn60``, where the rudder command saturates).
 """
 
 from __future__ import annotations
@@ -131,7 +146,7 @@ import numpy as np
 from ..trajectory import Trajectory
 from ..units import DEG, FT, G0, KT, LBF, SLUG
 from ..validation import choice, generator, positive
-from .scenarios import pulse
+from .scenarios import TURN_DURATION, TURN_HOLD, TURN_RAMP, TURN_START, _Turn, pulse
 
 __all__ = [
     "MANOEUVRES",
@@ -290,13 +305,24 @@ def _zero(t):
 @dataclass(frozen=True)
 class JsbsimManoeuvre:
     """Commands to the inner loops as time functions (s -> rad/s; m/s for ``airspeed``, an
-    increment on the trim airspeed)."""
+    increment on the trim airspeed).
+
+    ``bank`` (optional, s -> rad): a bank-angle command; when given, the roll-rate demand
+    becomes ``roll_rate(t) + k_phi (bank(t) - phi)`` (a bank-hold term, :class:`JsbsimLoops`),
+    so ``roll_rate`` is then the feed forward (the rate of the bank command).
+    ``altitude_hold``: add ``k_h (h_0 - h) - k_hdot h_dot`` to the pitch-rate command, holding
+    the trim altitude ``h_0``.  Both default off (the thesis's manoeuvres).  ``duration``: the
+    length flown when :func:`fly_jsbsim` is given none (s).
+    """
 
     name: str
     description: str
     pitch_rate: Callable[[np.ndarray], np.ndarray] = _zero
     roll_rate: Callable[[np.ndarray], np.ndarray] = _zero
     airspeed: Callable[[np.ndarray], np.ndarray] = _zero
+    bank: Callable[[np.ndarray], np.ndarray] | None = None
+    altitude_hold: bool = False
+    duration: float = 10.0
 
 
 def _p1_q(t):
@@ -315,6 +341,26 @@ def _p3_p(t):
     return 22.0 * DEG * pulse(t, 1.0, 2.8) - 22.0 * DEG * pulse(t, 5.5, 7.3)
 
 
+#: Angle of attack per g of the f16 at the trim condition (rad), for the alpha-rate term of the
+#: turns' pitch-rate command (measured: 4.9 deg in trim at 1 g, 10.6 deg in the 2 g turn).
+F16_ALPHA_PER_G = 5.6 * DEG
+
+
+def _turn_manoeuvre(bank_deg: float) -> JsbsimManoeuvre:
+    """The level coordinated turn of :data:`dualarc.plant.scenarios.SCENARIOS` ``turn60`` /
+    ``turn30`` on the f16: the same bank, roll-rate and pitch-rate command profiles."""
+    turn = _Turn(bank_deg * DEG, VT_KTS * KT, 0.0, F16_ALPHA_PER_G, 0.0, 0.0)
+    return JsbsimManoeuvre(
+        f"turn{bank_deg:g}",
+        f"Level coordinated turn at {bank_deg:g} deg of bank on JSBSim's f16: {TURN_START:g} s "
+        f"straight and level, roll right over {TURN_RAMP:g} s (bank hold on the roll-rate "
+        f"loop), hold {TURN_HOLD:g} s (pitch-rate command of the level turn, altitude hold, "
+        f"turn coordination), roll out over {TURN_RAMP:g} s, wings level to "
+        f"{TURN_DURATION:g} s",
+        pitch_rate=turn.q, roll_rate=turn.p, bank=turn.phi, altitude_hold=True,
+        duration=TURN_DURATION)
+
+
 MANOEUVRES: dict[str, JsbsimManoeuvre] = {
     "phase1": JsbsimManoeuvre(
         "phase1", "Phase I on JSBSim's f16: pitch-rate pull-up then push-over (elevator)",
@@ -325,6 +371,8 @@ MANOEUVRES: dict[str, JsbsimManoeuvre] = {
     "phase3": JsbsimManoeuvre(
         "phase3", "Phase III on JSBSim's f16: pull-up with roll right, push-over with roll back",
         pitch_rate=_p3_q, roll_rate=_p3_p),
+    "turn60": _turn_manoeuvre(60.0),
+    "turn30": _turn_manoeuvre(30.0),
 }
 
 
@@ -341,7 +389,10 @@ class JsbsimLoops:
     yaw damper's ``fcs/yaw-rate-norm = 100 r`` for that part of the yaw rate; the f16's rudder
     command passes through that damper at a gain of about 0.1, hence the large gains), clipped
     to ``+-rudder_limit``; ``throttle-cmd = trim + k_v e_V + k_vi int e_V``; the others clipped
-    to [-1, 1] ([0, 1] for the throttle).
+    to [-1, 1] ([0, 1] for the throttle).  With a bank command (:class:`JsbsimManoeuvre`) the
+    roll-rate demand is ``p_cmd + k_phi (phi_cmd - phi)`` (``k_phi`` in 1/s); with altitude
+    hold the pitch-rate demand is ``q_cmd + k_h (h_0 - h) - k_hdot h_dot`` (``k_h`` in rad/s
+    per m, ``k_hdot`` in rad/s per m/s).
     """
 
     k_q: float = 4.0
@@ -355,6 +406,9 @@ class JsbsimLoops:
     rudder_limit: float = 5.0
     k_v: float = 0.05
     k_vi: float = 0.01
+    k_phi: float = 2.0
+    k_h: float = 1.0e-3
+    k_hdot: float = 5.0e-3
 
 
 # ----------------------------------------------------------------------------------------
@@ -406,7 +460,7 @@ def fly_jsbsim_raw(
     *,
     turbulence: str | None = None,
     seed: int | None = None,
-    duration: float = 10.0,
+    duration: float | None = None,
     dt: float = 0.01,
     model: str = "f16",
     loops: JsbsimLoops | None = None,
@@ -415,11 +469,12 @@ def fly_jsbsim_raw(
     as a ``(N,)`` array keyed by its short name, ``nx_next|ny_next|nz_next`` (the load factors
     read one step later, i.e. belonging to each sample), ``stick`` (N, 4) and ``cmd`` (N, 4)
     (pitch rate, roll rate, airspeed, bank), ``trim`` and ``info``.  ``N = round(duration /
-    dt) + 1`` samples from the trimmed state at ``t = 0``.
+    dt) + 1`` samples from the trimmed state at ``t = 0``; ``duration`` defaults to the
+    manoeuvre's (10 s for the thesis's, 100 s for the turns).
     """
     jsbsim = _import_jsbsim()
     man = _manoeuvre(scenario)
-    duration = positive("duration", duration, unit="s")
+    duration = positive("duration", man.duration if duration is None else duration, unit="s")
     dt = positive("dt", dt, unit="s")
     loops = loops or JsbsimLoops()
     if turbulence is not None:
@@ -457,7 +512,9 @@ def fly_jsbsim_raw(
     p_cmd = np.asarray(man.roll_rate(t), dtype=float) * np.ones(n)
     v_trim = fdm["velocities/vt-fps"] * FT
     v_cmd = v_trim + np.asarray(man.airspeed(t), dtype=float) * np.ones(n)
-    cmd = np.stack([q_cmd, p_cmd, v_cmd, np.zeros(n)], axis=-1)
+    phi_cmd = (np.zeros(n) if man.bank is None
+               else np.asarray(man.bank(t), dtype=float) * np.ones(n))
+    cmd = np.stack([q_cmd, p_cmd, v_cmd, phi_cmd], axis=-1)
 
     keys = list(props)
     names = [props[k] for k in keys]
@@ -470,6 +527,9 @@ def fly_jsbsim_raw(
     i_q_ix, i_p_ix, i_vt = keys.index("q"), keys.index("p"), keys.index("vt")
     i_beta, i_phi, i_theta = keys.index("beta"), keys.index("phi"), keys.index("theta")
     i_alpha = keys.index("alpha")
+    i_h, i_vd = keys.index("h_ft"), keys.index("vd")
+    bank_hold = man.bank is not None
+    h0 = fdm["position/h-sl-ft"] * FT
     for k in range(n + 1):
         if k > 0:
             fdm.run()
@@ -480,14 +540,20 @@ def fly_jsbsim_raw(
         if k == n:
             break  # the extra step only supplies the lagged load factors of the last sample
         # inner loops at t_k, held over the next step
-        e_q = q_cmd[k] - row[i_q_ix]
-        e_p = p_cmd[k] - row[i_p_ix]
+        q_c = q_cmd[k]
+        if man.altitude_hold:  # altitude hold: h_dot = -v_down
+            q_c += loops.k_h * (h0 - row[i_h] * FT) + loops.k_hdot * row[i_vd] * FT
+        p_c = p_cmd[k]
+        if bank_hold:
+            p_c += loops.k_phi * (phi_cmd[k] - row[i_phi])
+        e_q = q_c - row[i_q_ix]
+        e_p = p_c - row[i_p_ix]
         e_v = v_cmd[k] - row[i_vt] * FT
         i_q += e_q * dt
         i_p += e_p * dt
         i_v += e_v * dt
         elev = float(np.clip(-(loops.k_q * e_q + loops.k_qi * i_q), -1.0, 1.0))
-        ail = float(np.clip(loops.k_pff * p_cmd[k] + loops.k_p * e_p + loops.k_pi * i_p,
+        ail = float(np.clip(loops.k_pff * p_c + loops.k_p * e_p + loops.k_pi * i_p,
                             -1.0, 1.0))
         i_b += row[i_beta] * dt
         # turn coordination: cancel the f16 yaw damper's response to the yaw rate of a
@@ -572,14 +638,16 @@ def fly_jsbsim(
     turbulence: str | None = None,
     rng: np.random.Generator | None = None,
     batch: int = 1,
-    duration: float = 10.0,
+    duration: float | None = None,
     dt: float = 0.01,
     model: str = "f16",
 ) -> Trajectory:
     """Fly JSBSim's ``model`` (default the f16) through a thesis manoeuvre; return its truth
     record as a :class:`~dualarc.trajectory.Trajectory` (see the module docstring).
 
-    ``scenario``: ``"phase1"``, ``"phase2"``, ``"phase3"`` or a :class:`JsbsimManoeuvre`.
+    ``scenario``: ``"phase1"``, ``"phase2"``, ``"phase3"``, ``"turn60"``, ``"turn30"`` or a
+    :class:`JsbsimManoeuvre`.  ``duration`` (s): by default the manoeuvre's own (10 s for the
+    thesis's three, 100 s for the turns).
     ``turbulence``: ``None`` (calm), ``"light"``, ``"moderate"`` or ``"severe"`` (JSBSim's
     Milspec model, switched on after trim); then ``rng`` (a ``numpy.random.Generator``) is
     required and draws one JSBSim seed per run.  ``batch``: independent runs stacked (in calm
@@ -651,7 +719,8 @@ def fly_jsbsim(
                          "sign), rudder fcs/rudder-pos-rad, flap fcs/flaperon-mix-rad, thrust "
                          "propulsion/engine/thrust-lbs",
         "commands_note": "pitch-rate and roll-rate commands of the inner loops (rad/s), "
-                         "airspeed command (m/s), bank 0 (no bank loop)",
+                         "airspeed command (m/s), bank command (rad; 0 without a bank "
+                         "command); the bank-hold and altitude-hold terms are not included",
         "diverged_runs": [],
     }
     return Trajectory(time=raws[0]["time"], metadata=meta, **fields_)

@@ -71,15 +71,18 @@ N_AUX = 14
     K_BETA, K_R,  # sideslip suppression and yaw damper on the rudder
     K_V_P, K_V_I,  # airspeed loop on thrust
     K_PHI,  # bank-angle feedback into the roll-rate command (rad/s per rad)
-) = range(9)
-N_GAINS = 9
+    K_H, K_HDOT,  # altitude and vertical-speed feedback into the pitch-rate command
+) = range(11)
+N_GAINS = 11
 
 # command channels
 C_Q, C_P, C_V, C_PHI = range(4)
 N_CMD = 4
-# which loops are active (flags packed in a float array)
-L_PITCH, L_ROLL, L_YAW, L_SPEED, L_BANK = range(5)
-N_LOOPS = 5
+# which loops are active (flags packed in a float array).  The altitude loop needs the pitch
+# loop and a gain vector of N_GAINS entries; older 9-gain vectors or 5-flag loop vectors leave
+# it off, so their results are unchanged.
+L_PITCH, L_ROLL, L_YAW, L_SPEED, L_BANK, L_ALT = range(6)
+N_LOOPS = 6
 
 _T0 = 288.15
 _LAPSE = 0.0065
@@ -273,16 +276,35 @@ def _roll_rate_command(x, cmd, gains, loops):
 
 
 @njit
-def control_law(x, aux, cmd, ff, gains, loops, integ, lo, hi, c):
+def _pitch_rate_command(x, cmd, gains, loops, h_ref):
+    """Pitch-rate command, with altitude-hold terms ``k_h (h_ref - h) - k_hdot h_dot`` when the
+    altitude loop is enabled (``h_ref``: the altitude at the start of the run, m)."""
+    q_cmd = cmd[C_Q]
+    if loops.shape[0] > L_ALT and gains.shape[0] > K_HDOT and loops[L_ALT] > 0.5:
+        q0 = x[6]
+        qx = x[7]
+        qy = x[8]
+        qz = x[9]
+        # vertical speed (up) = -(R(q) V_b)_z
+        h_dot = -(2.0 * (qx * qz - qy * q0) * x[3] + 2.0 * (qy * qz + qx * q0) * x[4]
+                  + (q0 * q0 - qx * qx - qy * qy + qz * qz) * x[5])
+        q_cmd += gains[K_H] * (h_ref + x[2]) - gains[K_HDOT] * h_dot
+    return q_cmd
+
+
+@njit
+def control_law(x, aux, cmd, ff, gains, loops, integ, lo, hi, c, h_ref=0.0):
     """Inner loops on top of feed-forward surface positions; clipped to the position limits.
 
     ``cmd`` = [pitch-rate command, roll-rate command, airspeed command, bank command];
-    ``integ`` = integrator states [pitch, roll, airspeed] (updated by the caller).
+    ``integ`` = integrator states [pitch, roll, airspeed] (updated by the caller);
+    ``h_ref`` = the altitude the altitude loop holds (m).
     """
     for j in range(5):
         c[j] = ff[j]
     if loops[L_PITCH] > 0.5:
-        c[0] += gains[K_Q_P] * (x[11] - cmd[C_Q]) + gains[K_Q_I] * integ[0]
+        q_cmd = _pitch_rate_command(x, cmd, gains, loops, h_ref)
+        c[0] += gains[K_Q_P] * (x[11] - q_cmd) + gains[K_Q_I] * integ[0]
     if loops[L_ROLL] > 0.5:
         p_cmd = _roll_rate_command(x, cmd, gains, loops)
         c[1] += gains[K_P_P] * (x[10] - p_cmd) + gains[K_P_I] * integ[1]
@@ -298,9 +320,9 @@ def control_law(x, aux, cmd, ff, gains, loops, integ, lo, hi, c):
 
 
 @njit
-def _integrator_update(x, aux, cmd, gains, loops, integ, dt):
+def _integrator_update(x, aux, cmd, gains, loops, integ, dt, h_ref):
     if loops[L_PITCH] > 0.5:
-        integ[0] += (x[11] - cmd[C_Q]) * dt
+        integ[0] += (x[11] - _pitch_rate_command(x, cmd, gains, loops, h_ref)) * dt
     if loops[L_ROLL] > 0.5:
         integ[1] += (x[10] - _roll_rate_command(x, cmd, gains, loops)) * dt
     if loops[L_SPEED] > 0.5:
@@ -313,10 +335,11 @@ def simulate_batch(x0, n_steps, dt, gusts, cmds, ffs, gains, loops, phys, aero, 
     """Fixed-step RK4 over ``n_steps`` for every run of the batch.
 
     Shapes: ``x0`` (B, 13); ``gusts`` (B, N+1, 6) sampled on the time grid and linearly
-    interpolated inside a step; ``cmds`` (B, N+1, 4); ``ffs`` (B, N+1, 5); ``gains`` (B, 9);
-    ``loops`` (B, 5).  Outputs are written into ``states`` (B, N+1, 13), ``controls``
-    (B, N+1, 5) and ``auxs`` (B, N+1, 14).  Controls are computed from the state at the start
-    of each step and held over it (a digital flight-control computer at the step rate).
+    interpolated inside a step; ``cmds`` (B, N+1, 4); ``ffs`` (B, N+1, 5); ``gains`` (B, 11);
+    ``loops`` (B, 6); the altitude loop holds the altitude of ``x0``.  Outputs are written into
+    ``states`` (B, N+1, 13), ``controls`` (B, N+1, 5) and ``auxs`` (B, N+1, 14).  Controls
+    are computed from the state at the start of each step and held over it (a digital
+    flight-control computer at the step rate).
     Returns the number of the first non-finite step per run (or -1 if none).
     """
     nb = x0.shape[0]
@@ -339,6 +362,7 @@ def simulate_batch(x0, n_steps, dt, gusts, cmds, ffs, gains, loops, phys, aero, 
         for i in range(13):
             x[i] = x0[b, i]
         integ[:] = 0.0
+        h_ref = -x0[b, 2]
         for k in range(n_steps + 1):
             kk = k if k < n_steps else n_steps - 1
             for i in range(6):
@@ -355,7 +379,8 @@ def simulate_batch(x0, n_steps, dt, gusts, cmds, ffs, gains, loops, phys, aero, 
             for j in range(5):
                 c[j] = ffs[b, k, j]
             derivative(x, c, g0, gd, phys, aero, inertia, inertia_inv, k1, aux)
-            control_law(x, aux, cmds[b, k], ffs[b, k], gains[b], loops[b], integ, lo, hi, c)
+            control_law(x, aux, cmds[b, k], ffs[b, k], gains[b], loops[b], integ, lo, hi, c,
+                        h_ref)
             derivative(x, c, g0, gd, phys, aero, inertia, inertia_inv, k1, aux)
             for i in range(13):
                 states[b, k, i] = x[i]
@@ -377,7 +402,7 @@ def simulate_batch(x0, n_steps, dt, gusts, cmds, ffs, gains, loops, phys, aero, 
                 break
             if k == n_steps:
                 break
-            _integrator_update(x, aux, cmds[b, k], gains[b], loops[b], integ, dt)
+            _integrator_update(x, aux, cmds[b, k], gains[b], loops[b], integ, dt, h_ref)
             h = 0.5 * dt
             for i in range(13):
                 xs[i] = x[i] + h * k1[i]

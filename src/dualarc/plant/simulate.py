@@ -78,10 +78,14 @@ class ControlLaw:
     ``elevator = ff + k_q (q - q_cmd) + k_qi int(q - q_cmd)``;
     ``aileron = ff + k_p (p - p_cmd') + k_pi int(...)`` with
     ``p_cmd' = p_cmd + k_phi (phi_cmd - phi)`` when the bank loop is on;
-    ``rudder = ff - k_beta beta + k_r r``; ``thrust = ff - k_v (V - V_cmd) - k_vi int(...)``.
+    ``rudder = ff - k_beta beta + k_r r``; ``thrust = ff - k_v (V - V_cmd) - k_vi int(...)``;
+    with the altitude loop on (it needs the pitch loop) the pitch-rate command becomes
+    ``q_cmd' = q_cmd + k_h (h_0 - h) - k_hdot h_dot``, holding the altitude ``h_0`` of the
+    initial state (used by the banked turns, where a time-function pitch command alone lets the
+    altitude drift by hundreds of metres).
     Signs follow the published derivatives (C_m_de < 0, C_l_da < 0, C_n_dr < 0).  Units: rad per
     rad/s (k_q, k_p, k_r), rad per rad/s s (integral gains), rad per rad (k_beta),
-    N per m/s (k_v), N per m (k_vi), 1/s (k_phi).
+    N per m/s (k_v), N per m (k_vi), 1/s (k_phi), rad/s per m (k_h), rad/s per m/s (k_hdot).
     """
 
     k_q: float = 1.0
@@ -93,6 +97,8 @@ class ControlLaw:
     k_v: float = 2000.0
     k_vi: float = 200.0
     k_phi: float = 2.0
+    k_h: float = 1.0e-3
+    k_hdot: float = 5.0e-3
 
     def as_array(self) -> np.ndarray:
         return np.array([getattr(self, f.name) for f in fields(self)], dtype=float)
@@ -287,11 +293,11 @@ class Inputs:
 
     def __post_init__(self) -> None:
         for loop in self.loops:
-            choice("loops", loop, ("pitch", "roll", "yaw", "speed", "bank"))
+            choice("loops", loop, ("pitch", "roll", "yaw", "speed", "bank", "altitude"))
 
 
 _LOOP_INDEX = {"pitch": K.L_PITCH, "roll": K.L_ROLL, "yaw": K.L_YAW, "speed": K.L_SPEED,
-               "bank": K.L_BANK}
+               "bank": K.L_BANK, "altitude": K.L_ALT}
 
 
 def simulate(

@@ -166,6 +166,10 @@ class SensorLog:
                 f"{k} (t = {t[k]!r} s) follows t = {t[k - 1]!r} s"
             )
         n = t.size
+        if np.ndim(self.gyro) == 2:
+            # one recording given as (N, 3) arrays (as vqf, imufusion and ahrs take it): add
+            # the batch axis to every per-sample field
+            self._add_batch_axis(n)
         gyro = _field_array("gyro", self.gyro, (None, n, 3), nan=missing_ok)
         b = gyro.shape[0]
         if b < 1:
@@ -239,6 +243,45 @@ class SensorLog:
         set_(self, "metadata", meta)
         if meta.get("unit_check", True):
             self._check_units()
+
+    def _add_batch_axis(self, n: int) -> None:
+        """Single-run form: ``gyro`` (N, 3) etc. become (1, N, 3); truth arrays too."""
+        set_ = object.__setattr__
+        per_sample = {"gyro": 2, "accel": 2, "array": 2, "airspeed": 1, "alpha": 1, "beta": 1,
+                      "gnss_velocity": 2, "reference_quaternion": 2, "saturated": 2}
+        for name, nd in per_sample.items():
+            val = getattr(self, name)
+            if val is None:
+                continue
+            arr = np.asarray(val)
+            if arr.ndim != nd or arr.shape[0] != n:
+                raise ValueError(
+                    f"SensorLog field '{name}': with 'gyro' given as one run (N, 3) every "
+                    f"per-sample field must be one run too, shape ({n}"
+                    + (", ...)" if nd == 2 else ",)") + f"; got {arr.shape}")
+            set_(self, name, arr[None])
+        set_(self, "truth", {k: np.asarray(v)[None] for k, v in dict(self.truth).items()})
+
+    @classmethod
+    def from_arrays(cls, gyro, accel, *, rate_hz: float | None = None, time=None,
+                    **fields: Any) -> SensorLog:
+        """One recording from plain arrays: ``gyro`` (N, 3) rad/s, ``accel`` (N, 3) m/s^2
+        (specific force), and ``time`` (N,) s or ``rate_hz`` (then ``time = k / rate_hz``).
+        Other fields (``gnss_velocity`` (N, 3), ``airspeed`` (N,), ``metadata``, ...) as
+        keywords."""
+        g = np.asarray(gyro)
+        if g.ndim != 2 or g.shape[-1] != 3:
+            raise ValueError(f"argument 'gyro' must have shape (N, 3); got {g.shape}")
+        if (time is None) == (rate_hz is None):
+            raise ValueError("give exactly one of 'time' (N,) s and 'rate_hz' (Hz); got "
+                             f"time={'None' if time is None else 'an array'}, "
+                             f"rate_hz={rate_hz!r}")
+        if time is None:
+            rate = positive("rate_hz", rate_hz, unit="Hz")
+            time = np.arange(g.shape[0], dtype=float) / rate
+        meta = dict(fields.pop("metadata", None) or {})
+        meta.setdefault("source", "arrays (SensorLog.from_arrays)")
+        return cls(time=time, gyro=g, accel=accel, metadata=meta, **fields)
 
     def _check_units(self) -> None:
         norms = np.linalg.norm(self.accel, axis=-1)
@@ -770,6 +813,7 @@ def measure(
         # Flat copies of the noise levels, SI, for estimator tuning.
         "accel_noise_std": spec.accelerometer.noise_std,
         "gyro_noise_std": spec.gyro.noise_std,
+        "gyro_sample": "instantaneous",
         "gnss_velocity_std": gnss_velocity_std,
         "reference": "truth (simulation)" if reference else None,
         "sample_rate_hz": 1.0 / traj.dt if traj.dt > 0 else None,

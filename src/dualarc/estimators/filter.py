@@ -1,0 +1,534 @@
+"""One attitude filter, many measurements: the estimator a user runs.
+
+An error-state (multiplicative) Kalman filter for attitude and gyro bias, with NED velocity and
+accelerometer bias when GNSS velocity is fused, that combines any of the measurement models of
+:mod:`dualarc.estimators.models` in one run::
+
+    from dualarc.estimators.filter import estimate
+    from dualarc.estimators.models import Gravity, ZeroRate, CoordinatedTurn
+
+    est = estimate(log)                                    # every aiding source the log holds
+    est = estimate(log, Gravity(), ZeroRate())             # a chosen set
+    est = estimate_arrays(gyro, accel, rate_hz=285.7)      # one recording as (N, 3) arrays
+
+Frames and units as in ``docs/conventions.md``: SI, radians, body x forward / y right / z down,
+NED, scalar-first Hamilton quaternions rotating body vectors into NED.  The compiled loop is
+:mod:`.filter_kernel`; :class:`AttitudeFilter` is the streaming form (one sample at a time, the
+same compiled step, the same numbers).
+
+What each default model does and why is documented in ``docs/estimators.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+from scipy.stats import chi2
+
+from ..attitude import euler_to_quat, quat_to_euler
+from ..units import DEG, G0
+from ..validation import as_array, choice, positive
+from . import filter_kernel as K
+from .mekf import AttitudeEstimate
+from .models import (
+    AirData,
+    CoordinatedTurn,
+    GnssVelocity,
+    Gravity,
+    KernelInputs,
+    MeasurementModel,
+    ZeroRate,
+)
+
+__all__ = [
+    "GYRO_SAMPLE_CONVENTIONS",
+    "AttitudeFilter",
+    "FilterConfig",
+    "default_models",
+    "estimate",
+    "estimate_arrays",
+    "health_record",
+]
+
+GYRO_SAMPLE_CONVENTIONS = ("instantaneous", "interval-mean")
+
+#: Gyro white noise per sample (rad/s) assumed when a log does not say (a consumer MEMS gyro
+#: at 100-1000 Hz, about 0.29 deg/s).
+DEFAULT_GYRO_NOISE = 0.005
+#: Accelerometer white noise per sample (m/s^2) assumed when a log does not say.
+DEFAULT_ACCEL_NOISE = 0.04
+
+
+@dataclass(frozen=True)
+class FilterConfig:
+    """Tuning of :func:`estimate` (SI units; ``None`` = from the log, then the default).
+
+    ``gyro_noise`` rad/s per sample (white; ``sigma_v = gyro_noise sqrt(dt)``), default
+    ``metadata['gyro_noise_std']`` else :data:`DEFAULT_GYRO_NOISE`; ``bias_walk`` sigma_u
+    (rad/s^1.5); ``bias_sigma`` initial gyro-bias std per axis (rad/s, scalar or 3), also the
+    cap of its variance (the bias is never less certain than at turn-on); ``bias_clip`` (rad/s)
+    bound on the estimate; ``attitude_sigma`` initial std of the attitude error about body x,
+    y, z (rad); ``velocity_sigma`` (m/s), ``accel_noise`` (m/s^2 per sample, default
+    ``metadata['accel_noise_std']``), ``accel_bias_sigma`` (m/s^2), ``accel_bias_walk``
+    (m/s^2.5) for GNSS mode; ``gravity`` (m/s^2, default ``metadata['gravity_m_s2']`` else
+    standard gravity); ``gyro_sample`` ``"instantaneous"`` (a rate at ``t_k``: trapezoidal mean
+    over each step) or ``"interval-mean"`` (the mean rate over ``(t_{k-1}, t_k]``, as
+    integrating IMUs and PX4 deliver), default ``metadata['gyro_sample']`` else instantaneous;
+    ``gate`` chi-square probability of the NIS gate (``None`` off); ``max_rejection_time`` (s)
+    of consecutive rejections of one source before the attitude covariance is re-inflated to
+    ``attitude_sigma`` (re-alignment; 0 never); ``scale_factor`` gyro scale-factor uncertainty
+    (fraction) treated as attitude noise over ``scale_factor_time`` (s).
+    """
+
+    gyro_noise: float | None = None
+    bias_walk: float = 1e-4
+    bias_sigma: float | tuple[float, float, float] = 0.5 * DEG
+    bias_clip: float = 5.0 * DEG
+    attitude_sigma: tuple[float, float, float] = (2.0 * DEG, 2.0 * DEG, 10.0 * DEG)
+    velocity_sigma: float = 1.0
+    accel_noise: float | None = None
+    accel_bias_sigma: float = 0.1
+    accel_bias_walk: float = 1e-4
+    gravity: float | None = None
+    gyro_sample: str | None = None
+    gate: float | None = 0.9999
+    max_rejection_time: float = 2.0
+    scale_factor: float = 0.02
+    scale_factor_time: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.gyro_noise is not None:
+            positive("gyro_noise", self.gyro_noise, unit="rad/s")
+        positive("bias_walk", self.bias_walk, allow_zero=True, unit="rad/s^1.5")
+        for i, s in enumerate(np.broadcast_to(np.asarray(self.bias_sigma, dtype=float), (3,))):
+            positive(f"bias_sigma[{i}]", float(s), unit="rad/s")
+        positive("bias_clip", self.bias_clip, allow_zero=True, unit="rad/s")
+        att = np.asarray(self.attitude_sigma, dtype=float)
+        if att.shape != (3,):
+            raise ValueError("argument 'attitude_sigma' must be 3 angles (rad) about body x, "
+                             f"y, z; got {self.attitude_sigma!r}")
+        for i, s in enumerate(att):
+            positive(f"attitude_sigma[{i}]", float(s), unit="rad")
+        positive("velocity_sigma", self.velocity_sigma, unit="m/s")
+        if self.accel_noise is not None:
+            positive("accel_noise", self.accel_noise, unit="m/s^2")
+        positive("accel_bias_sigma", self.accel_bias_sigma, unit="m/s^2")
+        positive("accel_bias_walk", self.accel_bias_walk, allow_zero=True, unit="m/s^2.5")
+        if self.gravity is not None:
+            g = positive("gravity", self.gravity, unit="m/s^2")
+            if not 9.0 <= g <= 10.5:
+                raise ValueError("argument 'gravity' must be the local gravity magnitude in "
+                                 f"m/s^2 (9.0 to 10.5 anywhere near the Earth); got {g!r}")
+        if self.gyro_sample is not None:
+            choice("gyro_sample", self.gyro_sample, GYRO_SAMPLE_CONVENTIONS)
+        if self.gate is not None and not 0.0 < self.gate < 1.0:
+            raise ValueError(f"argument 'gate' must be a probability in (0, 1) or None; got "
+                             f"{self.gate!r}")
+        positive("max_rejection_time", self.max_rejection_time, allow_zero=True, unit="s")
+        positive("scale_factor", self.scale_factor, allow_zero=True)
+        positive("scale_factor_time", self.scale_factor_time, unit="s")
+
+
+def _meta(log: Any) -> dict[str, Any]:
+    return dict(getattr(log, "metadata", {}) or {})
+
+
+def _gravity(log: Any, config: FilterConfig) -> float:
+    if config.gravity is not None:
+        return float(config.gravity)
+    meta = _meta(log)
+    value = meta.get("gravity_m_s2") or dict(meta.get("trajectory") or {}).get("gravity_m_s2")
+    if value is None:
+        return G0
+    g = float(value)
+    if not (math.isfinite(g) and 9.0 <= g <= 10.5):
+        raise ValueError(f"log metadata 'gravity_m_s2' must be the local gravity magnitude in "
+                         f"m/s^2 (9.0 to 10.5); got {value!r}")
+    return g
+
+
+def _gyro_sample(log: Any, config: FilterConfig) -> str:
+    if config.gyro_sample is not None:
+        return config.gyro_sample
+    value = _meta(log).get("gyro_sample", "interval-mean")
+    return choice("metadata['gyro_sample']", str(value), GYRO_SAMPLE_CONVENTIONS)
+
+
+def default_models(log: Any) -> tuple[MeasurementModel, ...]:
+    """The models :func:`estimate` uses when none are given: every aiding source the log holds.
+
+    * GNSS velocity in the log: :class:`GnssVelocity` + :class:`ZeroRate` (the INS uses every
+      accelerometer sample through the velocity; a separate gravity observation would count
+      the accelerometer twice).
+    * Otherwise air data (airspeed, alpha, beta): :class:`AirData` + :class:`ZeroRate` +
+      :class:`CoordinatedTurn`.
+    * Otherwise (a lone IMU): :class:`Gravity` + :class:`ZeroRate` + :class:`CoordinatedTurn`.
+    """
+    if GnssVelocity().available(log):
+        return (GnssVelocity(), ZeroRate())
+    if AirData().available(log):
+        return (AirData(), ZeroRate(), CoordinatedTurn())
+    return (Gravity(), ZeroRate(), CoordinatedTurn())
+
+
+def _specific_force(log: Any) -> tuple[np.ndarray, float, int]:
+    """Specific force at the CG (B, N, 3), its per-component noise std, and the number of
+    accelerometers behind it: the least-squares combination of every accelerometer when the log
+    carries an array, else the centre triad."""
+    meta = _meta(log)
+    s = float(meta.get("accel_noise_std") or DEFAULT_ACCEL_NOISE)
+    if getattr(log, "array", None) is not None and getattr(log, "geometry", None) is not None:
+        from .mekf import specific_force_lsq
+
+        f, cov = specific_force_lsq(log)
+        m = int(log.geometry.M)
+        std = float(np.sqrt(np.nanmedian(np.trace(cov, axis1=-2, axis2=-1)) / 3.0))
+        return f, std, m
+    return np.asarray(log.accel, dtype=float), s, 3
+
+
+def _config_vector(log: Any, config: FilterConfig, dt: float, g: float) -> np.ndarray:
+    meta = _meta(log)
+    cfg = np.zeros(K.N_CFG)
+    s_g = config.gyro_noise
+    if s_g is None:
+        s_g = float(meta.get("gyro_noise_std") or DEFAULT_GYRO_NOISE)
+    s_a = config.accel_noise
+    if s_a is None:
+        s_a = float(meta.get("accel_noise_std") or DEFAULT_ACCEL_NOISE)
+    bias_sig = np.broadcast_to(np.asarray(config.bias_sigma, dtype=float), (3,))
+    cfg[K.C_SV2] = s_g * s_g * dt
+    cfg[K.C_SU2] = config.bias_walk**2
+    cfg[K.C_SA2] = s_a * s_a * dt
+    cfg[K.C_SBA2] = config.accel_bias_walk**2
+    cfg[K.C_G] = g
+    cfg[K.C_GYRO_MEAN] = 1.0 if _gyro_sample(log, config) == "interval-mean" else 0.0
+    cfg[K.C_GATE] = float(chi2.ppf(config.gate, 3)) if config.gate is not None else 0.0
+    cfg[K.C_REST_R] = s_g * s_g
+    cfg[K.C_P0_BIAS] = float(np.max(bias_sig)) ** 2
+    cfg[K.C_BIAS_CLIP] = config.bias_clip
+    cfg[K.C_MAX_REJ] = float(round(config.max_rejection_time / dt))
+    cfg[K.C_P0_ATT] = float(np.max(config.attitude_sigma)) ** 2
+    cfg[K.C_P0_VEL] = config.velocity_sigma**2
+    cfg[K.C_P0_BA] = config.accel_bias_sigma**2
+    cfg[K.C_SF2] = config.scale_factor**2
+    cfg[K.C_SF_T] = config.scale_factor_time
+    cfg[K.C_ITER] = 1.0
+    # a low-pass that passes everything until the Gravity model sets it
+    cfg[K.C_LP_B0] = 1.0
+    return cfg
+
+
+def _inputs(log: Any, models: tuple[MeasurementModel, ...], config: FilterConfig):
+    t = as_array("log.time", log.time, ndim=1)
+    gyro = np.asarray(log.gyro, dtype=float)
+    b, n_s = gyro.shape[:2]
+    dts = np.diff(t)
+    dt = float(np.median(dts)) if dts.size else 0.01
+    g = _gravity(log, config)
+    f, f_std, m = _specific_force(log)
+    inputs = KernelInputs(b=b, n_samples=n_s, dt=dt, gravity=g, gyro=gyro, f=f,
+                          cfg=_config_vector(log, config, dt, g), f_std=f_std)
+    for model in models:
+        if not isinstance(model, MeasurementModel):
+            raise TypeError("measurement models must be MeasurementModel instances (see "
+                            f"dualarc.estimators.models); got {model!r}")
+        model.prepare(log, inputs)
+    inputs.notes.append(f"specific force from {m} accelerometer(s)")
+    return t, inputs
+
+
+def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, initial_bias):
+    b, n = inputs.b, inputs.n_states
+    x0 = np.zeros((b, K.NX))
+    x0[:, K.X_LP : K.X_LP + 6] = np.nan
+    x0[:, K.X_VLP : K.X_VLP + 6] = np.nan
+    x0[:, K.X_QI] = 1.0
+    heading_from = "none (heading of a 6-axis estimate is arbitrary: 0 at the start)"
+    if initial is None:
+        # level from the mean specific force over the first 0.1 s (at least one sample)
+        k = max(1, min(inputs.n_samples, round(0.1 / inputs.dt)))
+        f0 = np.nanmean(inputs.f[:, :k], axis=1)
+        f0 = np.where(np.isfinite(f0), f0, np.array([0.0, 0.0, -inputs.gravity]))
+        roll = np.arctan2(-f0[:, 1], -f0[:, 2])
+        pitch = np.arctan2(f0[:, 0], np.hypot(f0[:, 1], f0[:, 2]))
+        yaw = np.zeros(b)
+        if inputs.y_vel is not None:
+            yaw, ok = _course(inputs.y_vel)
+            if np.any(ok):
+                heading_from = "GNSS course of the first fix faster than 5 m/s"
+        q0 = euler_to_quat(roll, pitch, yaw)
+    else:
+        q0 = np.broadcast_to(as_array("initial", initial, trailing=(4,)), (b, 4))
+        q0 = q0 / np.linalg.norm(q0, axis=-1, keepdims=True)
+        heading_from = "given"
+    x0[:, K.X_Q : K.X_Q + 4] = q0
+    if initial_bias is not None:
+        x0[:, K.X_B : K.X_B + 3] = np.broadcast_to(
+            as_array("initial_bias", initial_bias, trailing=(3,)), (b, 3))
+    P0 = np.zeros((b, n, n))
+    att = np.asarray(config.attitude_sigma, dtype=float)
+    P0[:, 0:3, 0:3] = np.diag(att**2)
+    P0[:, 3:6, 3:6] = np.diag(np.broadcast_to(np.asarray(config.bias_sigma, float), (3,)) ** 2)
+    if n >= 9:
+        first = np.argmax(np.all(np.isfinite(inputs.y_vel), axis=-1), axis=1)
+        x0[:, K.X_V : K.X_V + 3] = np.nan_to_num(inputs.y_vel[np.arange(b), first])
+        P0[:, 6:9, 6:9] = np.eye(3) * config.velocity_sigma**2
+    if n >= 12:
+        P0[:, 9:12, 9:12] = np.eye(3) * config.accel_bias_sigma**2
+    return x0, P0, heading_from
+
+
+def _course(y_vel: np.ndarray, min_speed: float = 5.0):
+    """Course over ground (rad) of the first GNSS fix faster than ``min_speed`` per run."""
+    vh = np.hypot(y_vel[..., 0], y_vel[..., 1])
+    fast = np.isfinite(vh) & (vh > min_speed)
+    ok = np.any(fast, axis=1)
+    k = np.argmax(fast, axis=1)
+    r = np.arange(y_vel.shape[0])
+    yaw = np.where(ok, np.arctan2(y_vel[r, k, 1], y_vel[r, k, 0]), 0.0)
+    return yaw, ok
+
+
+def _fill_defaults(inputs: KernelInputs) -> dict[str, np.ndarray]:
+    b, n_s = inputs.b, inputs.n_samples
+
+    def z(x, *tr):
+        return np.ascontiguousarray(x if x is not None else np.zeros((b, n_s, *tr)))
+
+    def nan(x, *tr):
+        return np.ascontiguousarray(x if x is not None else np.full((b, n_s, *tr), np.nan))
+
+    return {
+        "air_v": nan(inputs.air_v, 3),
+        "use_grav": z(inputs.use_grav),
+        "rest": z(inputs.rest),
+        "turn": z(inputs.turn),
+        "y_vec": nan(inputs.y_vec, 3),
+        "r_vec": z(inputs.r_vec),
+        "y_vel": nan(inputs.y_vel, 3),
+        "r_vel": np.ascontiguousarray(inputs.r_vel if inputs.r_vel is not None
+                                      else np.zeros((b, 3, 3))),
+    }
+
+
+def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = None,
+             initial=None, initial_bias=None, covariance: str = "diag") -> AttitudeEstimate:
+    """Run the filter over every run of ``log`` (a :class:`~dualarc.sensors.log.SensorLog`).
+
+    ``models``: measurement models (default :func:`default_models`: every aiding source the log
+    holds).  ``config``: :class:`FilterConfig`.  ``initial``: quaternion (4,) or (B, 4) body
+    -> NED; default levelled from the first 0.1 s of specific force, heading from the GNSS
+    course when there is GNSS, else 0.  ``initial_bias`` (3,) or (B, 3) rad/s.
+    ``covariance``: ``"diag"`` keeps the error-state variances (``std``), ``"full"`` the whole
+    covariance at every sample.  The result's ``metadata['health']`` is :func:`health_record`.
+    """
+    config = FilterConfig() if config is None else config
+    if not isinstance(config, FilterConfig):
+        raise TypeError(f"argument 'config' must be a FilterConfig; got {config!r}")
+    covariance = choice("covariance", covariance, ("full", "diag"))
+    if not models:
+        models = default_models(log)
+    t, inputs = _inputs(log, tuple(models), config)
+    x0, P0, heading_from = _initial(log, inputs, config, initial, initial_bias)
+    arrays = _fill_defaults(inputs)
+    b, n_s, n = inputs.b, inputs.n_samples, inputs.n_states
+    dt = np.concatenate([[0.0], np.diff(t)])
+    full = covariance == "full"
+    q_out = np.empty((b, n_s, 4))
+    b_out = np.empty((b, n_s, 3))
+    v_out = np.empty((b, n_s, 3))
+    ba_out = np.empty((b, n_s, 3))
+    P_out = np.empty((b, n_s, n, n if full else 1))
+    innov = np.empty((b, n_s, K.N_INNOV))
+    nis = np.empty((b, n_s, K.N_NIS))
+    flags = np.zeros((b, n_s), dtype=np.int64)
+    status = K.run(x0, np.ascontiguousarray(P0), n, inputs.cfg, dt,
+                   np.ascontiguousarray(inputs.gyro), np.ascontiguousarray(inputs.f),
+                   arrays["air_v"], arrays["use_grav"], arrays["rest"],
+                   arrays["turn"], arrays["y_vec"], arrays["r_vec"],
+                   np.ascontiguousarray(inputs.ref_vec, dtype=float), arrays["y_vel"],
+                   arrays["r_vel"], not full, q_out, b_out, v_out, ba_out, P_out, innov, nis,
+                   flags, K.workspace())
+    if full:
+        cov = P_out
+        std = np.sqrt(np.maximum(np.einsum("bnii->bni", P_out), 0.0))
+    else:
+        cov = None
+        std = np.sqrt(np.maximum(P_out[..., 0], 0.0))
+    label = " + ".join(inputs.labels)
+    if inputs.truth_fed:
+        label = f"{K_TRUTH} {label}"
+    meta: dict[str, Any] = {
+        "estimator": "dualarc.estimators.filter",
+        "models": [type(m).__name__ for m in models],
+        "config": {k: (list(v) if isinstance(v, tuple) else v)
+                   for k, v in config.__dict__.items()},
+        "gravity_m_s2": inputs.gravity,
+        "gyro_sample": _gyro_sample(log, config),
+        "n_states": n,
+        "heading_from": heading_from,
+        "notes": inputs.notes,
+        "failed_runs": [int(i) for i in np.flatnonzero(status >= 0)],
+        "accel_bias": ba_out if n >= 12 else None,
+    }
+    est = AttitudeEstimate(
+        time=t, quaternion=q_out, euler=quat_to_euler(np.nan_to_num(q_out, nan=1.0)),
+        bias=b_out, velocity=v_out if n >= 9 else None, covariance=cov, std=std,
+        innovations=innov, nis=nis, flags=flags, status=status, label=f"filter: {label}",
+        metadata=meta)
+    est.euler[~np.all(np.isfinite(q_out), axis=-1)] = np.nan
+    meta["health"] = health_record(est, inputs.dt)
+    return est
+
+
+K_TRUTH = "TRUTH-FED"
+
+
+def estimate_arrays(gyro, accel, *models: MeasurementModel, rate_hz: float | None = None,
+                    time=None, config: FilterConfig | None = None, initial=None,
+                    initial_bias=None, **log_fields: Any) -> AttitudeEstimate:
+    """:func:`estimate` on one recording given as plain arrays, as ``vqf``, ``imufusion`` and
+    ``ahrs`` take it: ``gyro`` (N, 3) rad/s, ``accel`` (N, 3) m/s^2 (specific force), and
+    either ``rate_hz`` or ``time`` (N,) s.  Other :class:`~dualarc.sensors.log.SensorLog`
+    fields (``gnss_velocity`` (N, 3), ``airspeed`` (N,), ..., ``metadata``) may be given as
+    keywords.  The result is batch first with one run (``est.quaternion[0]`` is (N, 4))."""
+    from ..sensors.log import SensorLog
+
+    log = SensorLog.from_arrays(gyro, accel, rate_hz=rate_hz, time=time, **log_fields)
+    return estimate(log, *models, config=config, initial=initial, initial_bias=initial_bias)
+
+
+def health_record(est: AttitudeEstimate, dt: float) -> dict[str, Any]:
+    """Per-run health of an estimate: fraction of samples at rest, in a detected turn, of each
+    source used and gated, the mean NIS of each source against its chi-square(3) 95 % band for
+    that many samples (a whole-run consistency check; correlated samples widen the real band),
+    re-alignments with the times of the first ones, clipped-bias and missing-input samples,
+    failures, and a ``verdict``: ``ok``, ``degraded`` (a source gated on more than 5 % of its
+    samples, re-alignments, or a clipped bias) or ``failed``."""
+    fl = est.flags
+    b = fl.shape[0]
+    runs = []
+    names = {"gravity": (K.F_GRAV_USED, K.F_GRAV_GATED, 0),
+             "vector": (K.F_VEC_USED, K.F_VEC_GATED, 1),
+             "gnss_velocity": (K.F_VEL_USED, K.F_VEL_GATED, 2)}
+    for i in range(b):
+        f = fl[i]
+        n = f.size
+        rec: dict[str, Any] = {
+            "rest_fraction": float(np.mean((f & K.F_REST) > 0)),
+            "turn_fraction": float(np.mean((f & K.F_TURN) > 0)),
+        }
+        degraded = []
+        for name, (used, gated, slot) in names.items():
+            nu = int(np.sum((f & used) > 0))
+            ng = int(np.sum((f & gated) > 0))
+            if nu + ng == 0:
+                continue
+            vals = est.nis[i, :, slot]
+            vals = vals[np.isfinite(vals) & ((f & used) > 0)]
+            mean = float(np.mean(vals)) if vals.size else None
+            lo, hi = (chi2.ppf([0.025, 0.975], 3 * vals.size) / max(vals.size, 1)
+                      if vals.size else (None, None))
+            rec[name] = {"used": nu, "gated": ng, "gated_fraction": ng / (nu + ng),
+                         "mean_nis": mean,
+                         "nis_band_95": None if lo is None else [float(lo), float(hi)]}
+            if ng / (nu + ng) > 0.05:
+                degraded.append(f"{name} gated on {100 * ng / (nu + ng):.0f} % of its samples")
+        realign = np.flatnonzero((f & K.F_REALIGN) > 0)
+        rec["realignments"] = int(realign.size)
+        rec["realignment_times_s"] = [float(est.time[k]) for k in realign[:10]]
+        if realign.size:
+            degraded.append(f"{realign.size} re-alignment(s)")
+        clipped = int(np.sum((f & K.F_BIAS_CLIPPED) > 0))
+        rec["bias_clipped_samples"] = clipped
+        if clipped:
+            degraded.append("gyro bias estimate clipped")
+        rec["gyro_missing_samples"] = int(np.sum((f & K.F_GYRO_HELD) > 0))
+        rec["accel_missing_samples"] = int(np.sum((f & K.F_ACC_MISSING) > 0))
+        failed = int(est.status[i]) >= 0
+        rec["failed_at_s"] = float(est.time[int(est.status[i])]) if failed else None
+        rec["verdict"] = "failed" if failed else ("degraded" if degraded else "ok")
+        rec["reasons"] = degraded if not failed else ["non-finite state or covariance"]
+        rec["samples"] = n
+        runs.append(rec)
+    worst = ("failed" if any(r["verdict"] == "failed" for r in runs) else
+             "degraded" if any(r["verdict"] == "degraded" for r in runs) else "ok")
+    return {"verdict": worst, "runs": runs}
+
+
+class AttitudeFilter:
+    """Streaming form of :func:`estimate` for one run: ``step`` per sample.
+
+    Built from a log header (``metadata``, the sample interval) and the models; the detectors
+    that need a window of past samples (rest, turn, the air-data derivative) run on the fly in
+    :meth:`step`.  For bit-identical results with :func:`estimate` on a recorded log use
+    :meth:`replay`, which prepares the models on the whole log and then steps through it.
+    """
+
+    def __init__(self, log: Any, *models: MeasurementModel, config: FilterConfig | None = None,
+                 initial=None, initial_bias=None) -> None:
+        self.config = FilterConfig() if config is None else config
+        self.models = tuple(models) if models else default_models(log)
+        if getattr(log, "n_runs", 1) != 1:
+            raise ValueError("AttitudeFilter runs one log at a time; pass log.run(i)")
+        t, inputs = _inputs(log, self.models, self.config)
+        self.time = t
+        self.inputs = inputs
+        self.arrays = _fill_defaults(inputs)
+        x0, P0, _ = _initial(log, inputs, self.config, initial, initial_bias)
+        self.x = x0[0].copy()
+        self.P = np.ascontiguousarray(P0[0])
+        self.n = inputs.n_states
+        self.ws = K.workspace()
+        self.innov = np.empty(K.N_INNOV)
+        self.nis = np.empty(K.N_NIS)
+        self.k = 0
+
+    def step(self) -> int:
+        """Advance one recorded sample; returns its flag bits."""
+        k = self.k
+        if k >= self.time.size:
+            raise IndexError("AttitudeFilter.step: the log has no more samples")
+        a, inp = self.arrays, self.inputs
+        dt = float(self.time[k] - self.time[k - 1]) if k > 0 else 0.0
+        fl = K.step(self.x, self.P, self.n, inp.cfg, inp.gyro[0, k], inp.f[0, k], dt,
+                    a["air_v"][0, k], float(a["use_grav"][0, k]),
+                    float(a["rest"][0, k]), float(a["turn"][0, k]), a["y_vec"][0, k],
+                    float(a["r_vec"][0, k]), np.ascontiguousarray(inp.ref_vec, dtype=float),
+                    a["y_vel"][0, k], a["r_vel"][0], self.ws, self.innov, self.nis)
+        self.k += 1
+        return int(fl)
+
+    def replay(self) -> np.ndarray:
+        """Step through every sample; returns the quaternions (N, 4)."""
+        out = np.empty((self.time.size, 4))
+        while self.k < self.time.size:
+            k = self.k
+            self.step()
+            out[k] = self.quaternion
+        return out
+
+    @property
+    def quaternion(self) -> np.ndarray:
+        """Current attitude, body -> NED (a view)."""
+        return self.x[K.X_Q : K.X_Q + 4]
+
+    @property
+    def bias(self) -> np.ndarray:
+        """Current gyro-bias estimate, rad/s (a view)."""
+        return self.x[K.X_B : K.X_B + 3]
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """Current NED velocity, m/s (GNSS mode; a view)."""
+        return self.x[K.X_V : K.X_V + 3]
+
+
+def with_config(config: FilterConfig | None = None, **changes: Any) -> FilterConfig:
+    """A :class:`FilterConfig` with fields replaced (``with_config(gate=None)``)."""
+    return replace(FilterConfig() if config is None else config, **changes)
+

@@ -1,0 +1,835 @@
+"""Compiled core of :mod:`dualarc.estimators.filter`: one error-state Kalman filter, many
+measurement models, no allocation per sample.
+
+Error state (body-frame attitude error, right-multiplicative as in :mod:`.mekf_kernel`)::
+
+    dx = [dalpha (3, rad, body), dbeta (3, rad/s, gyro bias), dv (3, m/s, NED), dba (3, m/s^2,
+          accelerometer bias, body)]
+
+``n`` = 6 (attitude + gyro bias), 9 (+ velocity) or 12 (+ accelerometer bias).  True attitude
+``q = q_hat (x) [1, dalpha/2]``, ``beta = beta_hat + dbeta``, ``v = v_hat + dv``,
+``ba = ba_hat + dba``; true rate ``w = w_meas - beta``, true specific force ``f = f_meas - ba``.
+
+The packed nominal state ``x`` (:data:`NX` floats) also carries what the measurement models
+need between samples: the gyro-integrated quaternion ``q_I`` and the second-order low-pass
+state of the accelerometer in that quasi-inertial frame (VQF's idea, Laidig & Seel 2023: in a
+frame that only the gyro rotates, back-and-forth motion averages out while gravity stays put),
+the previous gyro and specific-force samples, and the counters of the recovery logic.
+
+Every sample: :func:`propagate` (closed-form ``Phi``, ``Q_k``; the gyro sample convention
+``cfg[C_GYRO_MEAN]``: 0 = instantaneous samples, trapezoidal mean over the step; 1 = interval
+means, the sample at ``t_k`` is the mean rate over ``(t_{k-1}, t_k]``), then the measurement
+updates of :func:`update_sample` in a fixed order, each skipped when its input is absent and
+gated on its NIS.  :func:`run` loops over samples and runs; the streaming filter calls
+:func:`step`, the same code, so batch and streaming agree to the last bit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._jit import njit
+
+# ---------------------------------------------------------------------------------------
+# packed nominal state
+# ---------------------------------------------------------------------------------------
+X_Q = 0  # quaternion body -> NED (4)
+X_B = 4  # gyro bias (3)
+X_V = 7  # NED velocity (3)
+X_BA = 10  # accelerometer bias (3)
+X_QI = 13  # gyro-integrated quaternion (4)
+X_LP = 17  # low-pass state: 2 per axis (6)
+X_LPY = 23  # low-pass output (3)
+X_GP = 26  # previous gyro sample (3)
+X_FP = 29  # previous specific-force sample (3)
+X_NSEEN = 32  # samples seen
+X_REJ = 33  # consecutive rejections: gravity, direct vector, velocity (3)
+X_NREAL = 36  # re-alignments so far
+X_VLP = 37  # low-pass state of the air-relative velocity in the quasi-inertial frame (6)
+X_VLPY = 43  # its low-pass output (3)
+X_VLPP = 46  # the previous output (3)
+NX = 52
+
+# ---------------------------------------------------------------------------------------
+# configuration vector (floats; indices below)
+# ---------------------------------------------------------------------------------------
+C_SV2 = 0  # gyro angle random walk sigma_v^2 (rad^2/s)
+C_SU2 = 1  # gyro bias random walk sigma_u^2 (rad^2/s^3)
+C_SA2 = 2  # velocity random walk (accelerometer white noise) PSD (m^2/s^3)
+C_SBA2 = 3  # accelerometer bias random walk PSD (m^2/s^5)
+C_G = 4  # local gravity (m/s^2)
+C_GYRO_MEAN = 5  # 0 instantaneous, 1 interval mean
+C_LP_B0 = 6  # low-pass coefficients (Butterworth, 2nd order)
+C_LP_B1 = 7
+C_LP_B2 = 8
+C_LP_A1 = 9
+C_LP_A2 = 10
+C_GRAV_R = 11  # base variance of the low-passed gravity observation per sample (m^2/s^4)
+C_GRAV_ADAPT = 12  # variance added per (|s| - g)^2 (dimensionless factor)
+C_GATE = 13  # chi-square(3) gate (0: off)
+C_REST_R = 14  # zero-rate variance per sample ((rad/s)^2)
+C_TURN_R = 15  # turn pseudo-measurement variance per sample (m^2/s^4)
+C_P0_BIAS = 16  # cap of the gyro-bias variance ((rad/s)^2)
+C_BIAS_CLIP = 17  # |beta_hat| clip (rad/s)
+C_MAX_REJ = 18  # consecutive rejections before re-alignment (samples; 0: never)
+C_P0_ATT = 19  # attitude variance restored at a re-alignment (rad^2)
+C_SF2 = 20  # gyro scale-factor uncertainty squared (per unit rate), attitude process noise
+C_SF_T = 21  # its correlation time (s)
+C_ITER = 22  # iterations of the direct-vector update (>= 1)
+C_AIR = 23  # acceleration compensation: 0 none, 1 air data (Vdot + (w - b) x V)
+C_P0_VEL = 24  # velocity variance restored at a re-alignment ((m/s)^2)
+C_P0_BA = 25  # cap of the accelerometer-bias variance ((m/s^2)^2)
+C_GRAV_TOL = 26  # deviation | |s| - g | tolerated before the adaptive term (m/s^2)
+N_CFG = 32
+
+# ---------------------------------------------------------------------------------------
+# per-sample flags (bit field)
+# ---------------------------------------------------------------------------------------
+F_GRAV_USED = 1
+F_GRAV_GATED = 2
+F_VEC_USED = 4
+F_VEC_GATED = 8
+F_VEL_USED = 16
+F_VEL_GATED = 32
+F_REST = 64
+F_TURN = 128
+F_GYRO_HELD = 256
+F_REALIGN = 512
+F_BIAS_CLIPPED = 1024
+F_ACC_MISSING = 2048
+F_FAILED = 4096
+
+FLAG_NAMES = {
+    F_GRAV_USED: "gravity (low-passed accelerometer) used",
+    F_GRAV_GATED: "gravity observation rejected by the NIS gate",
+    F_VEC_USED: "direct vector observation used",
+    F_VEC_GATED: "direct vector observation rejected by the NIS gate",
+    F_VEL_USED: "GNSS velocity used",
+    F_VEL_GATED: "GNSS velocity rejected by the NIS gate",
+    F_REST: "at rest: zero-rate update",
+    F_TURN: "steady coordinated turn: rate-vector pseudo-measurement",
+    F_GYRO_HELD: "gyro sample missing: last one held",
+    F_REALIGN: "re-alignment after consecutive rejections (covariance inflated)",
+    F_BIAS_CLIPPED: "gyro bias estimate clipped",
+    F_ACC_MISSING: "accelerometer sample missing",
+    F_FAILED: "filter failed (non-finite state or covariance)",
+}
+
+# innovation / NIS slots
+I_GRAV = 0
+I_VEC = 3
+I_VEL = 6
+I_REST = 9
+I_TURN = 12
+N_INNOV = 15
+N_NIS = 5
+
+
+# ---------------------------------------------------------------------------------------
+# small helpers (no allocation)
+# ---------------------------------------------------------------------------------------
+@njit
+def dcm(q, R):
+    """Body -> NED matrix ``R(q)`` into ``R`` (3, 3)."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    R[0, 0] = w * w + x * x - y * y - z * z
+    R[0, 1] = 2.0 * (x * y - z * w)
+    R[0, 2] = 2.0 * (x * z + y * w)
+    R[1, 0] = 2.0 * (x * y + z * w)
+    R[1, 1] = w * w - x * x + y * y - z * z
+    R[1, 2] = 2.0 * (y * z - x * w)
+    R[2, 0] = 2.0 * (x * z - y * w)
+    R[2, 1] = 2.0 * (y * z + x * w)
+    R[2, 2] = w * w - x * x - y * y + z * z
+
+
+@njit
+def quat_step(x, i0, ax, ay, az):
+    """``q <- q (x) exp([0, a/2])`` for the quaternion at ``x[i0:i0+4]``, renormalised."""
+    ang = math.sqrt(ax * ax + ay * ay + az * az)
+    half = 0.5 * ang
+    k = 0.5 - ang * ang / 48.0 if ang < 1e-4 else math.sin(half) / ang
+    pw = math.cos(half)
+    px, py, pz = k * ax, k * ay, k * az
+    w, qx, qy, qz = x[i0], x[i0 + 1], x[i0 + 2], x[i0 + 3]
+    nw = w * pw - qx * px - qy * py - qz * pz
+    nx = w * px + qx * pw + qy * pz - qz * py
+    ny = w * py - qx * pz + qy * pw + qz * px
+    nz = w * pz + qx * py - qy * px + qz * pw
+    nq = math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
+    x[i0] = nw / nq
+    x[i0 + 1] = nx / nq
+    x[i0 + 2] = ny / nq
+    x[i0 + 3] = nz / nq
+
+
+@njit
+def _inv3(S, Si):
+    a, b, c = S[0, 0], S[0, 1], S[0, 2]
+    d, e, f = S[1, 0], S[1, 1], S[1, 2]
+    g, h, i = S[2, 0], S[2, 1], S[2, 2]
+    A = e * i - f * h
+    B = -(d * i - f * g)
+    C = d * h - e * g
+    det = a * A + b * B + c * C
+    if not (det > 0.0 or det < 0.0) or not math.isfinite(det):
+        return False
+    Si[0, 0] = A / det
+    Si[1, 0] = B / det
+    Si[2, 0] = C / det
+    Si[0, 1] = -(b * i - c * h) / det
+    Si[1, 1] = (a * i - c * g) / det
+    Si[2, 1] = -(a * h - b * g) / det
+    Si[0, 2] = (b * f - c * e) / det
+    Si[1, 2] = -(a * f - c * d) / det
+    Si[2, 2] = (a * e - b * d) / det
+    return True
+
+
+# ---------------------------------------------------------------------------------------
+# propagation
+# ---------------------------------------------------------------------------------------
+@njit
+def propagate(x, P, n, cfg, gyro, f_meas, dt, ws):
+    """Propagate nominal state and covariance from the previous sample to this one.
+
+    ``gyro`` and ``f_meas`` are this sample's readings (NaN: held / skipped).  ``ws`` is the
+    workspace (:func:`workspace`).  Returns flag bits (``F_GYRO_HELD``)."""
+    flags = 0
+    gyro_ok = math.isfinite(gyro[0]) and math.isfinite(gyro[1]) and math.isfinite(gyro[2])
+    f_ok = math.isfinite(f_meas[0]) and math.isfinite(f_meas[1]) and math.isfinite(f_meas[2])
+    if not gyro_ok:
+        flags |= F_GYRO_HELD
+    mean = cfg[C_GYRO_MEAN] > 0.5
+    w = ws[0, 0, 0:3]
+    fb = ws[0, 1, 0:3]
+    for i in range(3):
+        g_new = gyro[i] if gyro_ok else x[X_GP + i]
+        if mean or x[X_NSEEN] < 0.5:
+            w[i] = g_new
+        else:
+            w[i] = 0.5 * (x[X_GP + i] + g_new)
+        x[X_GP + i] = g_new
+        f_new = f_meas[i] if f_ok else x[X_FP + i]
+        if mean or x[X_NSEEN] < 0.5:
+            fb[i] = f_new
+        else:
+            fb[i] = 0.5 * (x[X_FP + i] + f_new)
+        x[X_FP + i] = f_new
+    if not (dt > 0.0):
+        return flags
+    for i in range(3):
+        w[i] -= x[X_B + i]
+        fb[i] -= x[X_BA + i]
+    R0 = ws[1, 0:3, 0:3]
+    dcm(x[X_Q : X_Q + 4], R0)
+    ax, ay, az = w[0] * dt, w[1] * dt, w[2] * dt
+    quat_step(x, X_Q, ax, ay, az)
+    quat_step(x, X_QI, ax, ay, az)
+    if n >= 9:
+        R1 = ws[1, 3:6, 0:3]
+        dcm(x[X_Q : X_Q + 4], R1)
+        g = cfg[C_G]
+        for i in range(3):
+            acc = g if i == 2 else 0.0
+            for j in range(3):
+                acc += 0.5 * (R0[i, j] + R1[i, j]) * fb[j]
+            x[X_V + i] += acc * dt
+    # ---- Phi (closed form, series for small |w| dt) ----
+    Phi = ws[2, :n, :n]
+    for i in range(n):
+        for j in range(n):
+            Phi[i, j] = 0.0
+        Phi[i, i] = 1.0
+    wn = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+    th = wn * dt
+    if th < 1e-3:
+        t2 = th * th
+        c1 = dt * (1.0 - t2 / 6.0 + t2 * t2 / 120.0)
+        c2 = dt * dt * (0.5 - t2 / 24.0 + t2 * t2 / 720.0)
+        c3 = dt * dt * dt * (1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0)
+    else:
+        c1 = math.sin(th) / wn
+        c2 = (1.0 - math.cos(th)) / (wn * wn)
+        c3 = (th - math.sin(th)) / (wn * wn * wn)
+    W = ws[3, 0:3, 0:3]
+    W[0, 0], W[0, 1], W[0, 2] = 0.0, -w[2], w[1]
+    W[1, 0], W[1, 1], W[1, 2] = w[2], 0.0, -w[0]
+    W[2, 0], W[2, 1], W[2, 2] = -w[1], w[0], 0.0
+    for i in range(3):
+        for j in range(3):
+            w2 = W[i, 0] * W[0, j] + W[i, 1] * W[1, j] + W[i, 2] * W[2, j]
+            eye = 1.0 if i == j else 0.0
+            Phi[i, j] = eye - W[i, j] * c1 + w2 * c2
+            Phi[i, 3 + j] = W[i, j] * c2 - eye * dt - w2 * c3
+    if n >= 9:
+        # dv_dot = -R [f x] dalpha - R dba ; Phi_vb from integrating -[w] ... (first order)
+        F = ws[3, 3:6, 0:3]
+        F[0, 0], F[0, 1], F[0, 2] = 0.0, -fb[2], fb[1]
+        F[1, 0], F[1, 1], F[1, 2] = fb[2], 0.0, -fb[0]
+        F[2, 0], F[2, 1], F[2, 2] = -fb[1], fb[0], 0.0
+        for i in range(3):
+            for j in range(3):
+                rf = R0[i, 0] * F[0, j] + R0[i, 1] * F[1, j] + R0[i, 2] * F[2, j]
+                Phi[6 + i, j] = -rf * dt
+                Phi[6 + i, 3 + j] = rf * dt * dt * 0.5
+                if n >= 12:
+                    Phi[6 + i, 9 + j] = -R0[i, j] * dt
+    # ---- P <- Phi P Phi^T + Q ----
+    T = ws[4, :n, :n]
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for k in range(n):
+                s += Phi[i, k] * P[k, j]
+            T[i, j] = s
+    for i in range(n):
+        for j in range(i, n):
+            s = 0.0
+            for k in range(n):
+                s += T[i, k] * Phi[j, k]
+            P[i, j] = s
+            P[j, i] = s
+    sv2, su2 = cfg[C_SV2], cfg[C_SU2]
+    sf2, sft = cfg[C_SF2], cfg[C_SF_T]
+    cap_b = cfg[C_P0_BIAS]
+    for i in range(3):
+        qa = sv2 * dt + su2 * dt * dt * dt / 3.0
+        if sf2 > 0.0:
+            # gyro scale-factor / misalignment error as attitude noise: (k w_i)^2 over its
+            # correlation time (a systematic error seen as coloured noise)
+            qa += sf2 * (w[i] * w[i]) * sft * dt
+        P[i, i] += qa
+        if P[3 + i, 3 + i] < cap_b:
+            # the bias is never less certain than at turn-on: no growth above the cap
+            P[i, 3 + i] -= su2 * dt * dt / 2.0
+            P[3 + i, i] -= su2 * dt * dt / 2.0
+            P[3 + i, 3 + i] += su2 * dt
+        if n >= 9:
+            P[6 + i, 6 + i] += cfg[C_SA2] * dt
+        if n >= 12 and P[9 + i, 9 + i] < cfg[C_P0_BA]:
+            P[9 + i, 9 + i] += cfg[C_SBA2] * dt
+    return flags
+
+
+# ---------------------------------------------------------------------------------------
+# measurement update (3-dimensional, Joseph form)
+# ---------------------------------------------------------------------------------------
+@njit
+def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply):
+    """Kalman update with a 3-dimensional innovation ``nu`` and model ``H`` (3, n).
+
+    Joseph form ``P = (I - K H) P (I - K H)^T + K R K^T`` (stays symmetric positive definite
+    under round-off).  Gated when ``gate > 0`` and NIS > gate: nothing changes.  With ``apply``
+    the correction ``dx = K nu`` is applied to the nominal state.  Returns True if used."""
+    PHt = ws[5, :n, 0:3]
+    for i in range(n):
+        for j in range(3):
+            s = 0.0
+            for k in range(n):
+                s += P[i, k] * H[j, k]
+            PHt[i, j] = s
+    S = ws[6, 0:3, 0:3]
+    Si = ws[6, 3:6, 0:3]
+    for i in range(3):
+        for j in range(3):
+            s = Rm[i, j]
+            for k in range(n):
+                s += H[i, k] * PHt[k, j]
+            S[i, j] = s
+    for i in range(3):
+        innov[slot + i] = nu[i]
+    if not _inv3(S, Si):
+        nis[nis_slot] = math.nan
+        return False
+    v = 0.0
+    for i in range(3):
+        for j in range(3):
+            v += nu[i] * Si[i, j] * nu[j]
+    nis[nis_slot] = v
+    if gate > 0.0 and not (v <= gate):
+        return False
+    K = ws[7, :n, 0:3]
+    for i in range(n):
+        for j in range(3):
+            K[i, j] = PHt[i, 0] * Si[0, j] + PHt[i, 1] * Si[1, j] + PHt[i, 2] * Si[2, j]
+    A = ws[8, :n, :n]
+    for i in range(n):
+        for j in range(n):
+            A[i, j] = (1.0 if i == j else 0.0) - (K[i, 0] * H[0, j] + K[i, 1] * H[1, j]
+                                                   + K[i, 2] * H[2, j])
+    T = ws[4, :n, :n]
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for k in range(n):
+                s += A[i, k] * P[k, j]
+            T[i, j] = s
+    KR = ws[9, :n, 0:3]
+    for i in range(n):
+        for j in range(3):
+            KR[i, j] = K[i, 0] * Rm[0, j] + K[i, 1] * Rm[1, j] + K[i, 2] * Rm[2, j]
+    for i in range(n):
+        for j in range(i, n):
+            s = 0.0
+            for k in range(n):
+                s += T[i, k] * A[j, k]
+            s += KR[i, 0] * K[j, 0] + KR[i, 1] * K[j, 1] + KR[i, 2] * K[j, 2]
+            P[i, j] = s
+            P[j, i] = s
+    if apply:
+        dx = ws[10, 0, :n]
+        for i in range(n):
+            dx[i] = K[i, 0] * nu[0] + K[i, 1] * nu[1] + K[i, 2] * nu[2]
+        apply_dx(x, dx, n)
+    return True
+
+
+@njit
+def apply_dx(x, dx, n):
+    """Inject the error-state correction into the nominal state (and reset it to zero)."""
+    quat_step(x, X_Q, dx[0], dx[1], dx[2])
+    for i in range(3):
+        x[X_B + i] += dx[3 + i]
+        if n >= 9:
+            x[X_V + i] += dx[6 + i]
+        if n >= 12:
+            x[X_BA + i] += dx[9 + i]
+
+
+@njit
+def _gravity_H(x, n, g, H, h):
+    """``h = A(q_hat) [0, 0, g]`` and ``H = [[h x], 0]`` for a gravity-vector observation."""
+    q = x[X_Q : X_Q + 4]
+    w, qx, qy, qz = q[0], q[1], q[2], q[3]
+    # third column of A = third row of R
+    h[0] = g * 2.0 * (qx * qz - qy * w)
+    h[1] = g * 2.0 * (qy * qz + qx * w)
+    h[2] = g * (w * w - qx * qx - qy * qy + qz * qz)
+    for i in range(3):
+        for j in range(n):
+            H[i, j] = 0.0
+    H[0, 1], H[0, 2] = -h[2], h[1]
+    H[1, 0], H[1, 2] = h[2], -h[0]
+    H[2, 0], H[2, 1] = -h[1], h[0]
+
+
+@njit
+def _lowpass(x, cfg, a, state, out):
+    """Second-order low-pass (transposed direct form II) of the vector ``a`` (3,) in the
+    quasi-inertial frame, filter state at ``x[state:state+6]``, output to ``x[out:out+3]``;
+    initialised at the steady state of the first sample."""
+    b0, b1, b2 = cfg[C_LP_B0], cfg[C_LP_B1], cfg[C_LP_B2]
+    a1, a2 = cfg[C_LP_A1], cfg[C_LP_A2]
+    for i in range(3):
+        s1 = state + 2 * i
+        s2 = s1 + 1
+        if not math.isfinite(x[s1]):
+            # steady state for a constant input a[i]
+            x[s1] = a[i] * (1.0 - b0)
+            x[s2] = a[i] * (b2 - a2)
+        y = b0 * a[i] + x[s1]
+        x[s1] = b1 * a[i] - a1 * y + x[s2]
+        x[s2] = b2 * a[i] - a2 * y
+        x[out + i] = y
+
+
+@njit
+def _direction_only(nu, h, g):
+    """Remove the innovation component along ``h`` (|h| = g): a direction observation says
+    nothing about it (its size is ``g (1 - cos e)`` for an error ``e``: second order, but far
+    larger than the noise of a tight observation when ``e`` is large)."""
+    c = (nu[0] * h[0] + nu[1] * h[1] + nu[2] * h[2]) / (g * g)
+    for i in range(3):
+        nu[i] -= c * h[i]
+
+
+@njit
+def _realign(x, P, n, cfg, which):
+    """After ``cfg[C_MAX_REJ]`` consecutive rejections: inflate the attitude (and velocity)
+    covariance to its initial value, decorrelated, so that the next observation is taken."""
+    for i in range(n):
+        for j in range(3):
+            P[i, j] = 0.0
+            P[j, i] = 0.0
+    for i in range(3):
+        P[i, i] = cfg[C_P0_ATT]
+    if n >= 9 and which == 2:
+        for i in range(n):
+            for j in range(6, 9):
+                P[i, j] = 0.0
+                P[j, i] = 0.0
+        for i in range(6, 9):
+            P[i, i] = cfg[C_P0_VEL]
+    x[X_REJ + which] = 0.0
+    x[X_NREAL] += 1.0
+
+
+@njit
+def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
+                  y_vec, r_vec, ref_vec, y_vel, r_vel, ws, innov, nis):
+    """All measurement updates of one sample, in order: zero rate (rest), low-passed gravity,
+    turn pseudo-measurement, direct vector observation, GNSS velocity.
+
+    * ``air_v`` (3,): body air-relative velocity (used when ``cfg[C_AIR] = 1``): the
+      acceleration subtracted from the low-passed specific force is the derivative of the
+      low-passed ``R(q_I) V_b`` (``dt_k`` is this sample's interval).
+    * ``use_grav``: weight of the gravity observation (0 skips it, 1 nominal; its variance is
+      divided by the weight).
+    * ``rest``: 1 at rest (zero-rate update ``w_meas = beta``).
+    * ``turn``: > 0 in a steady coordinated turn: the bias-corrected rate vector is vertical,
+      the gravity direction is ``s (w_meas - beta_hat) / |w|``; the value scales its variance.
+    * ``y_vec`` (3,) body, ``r_vec`` variance (isotropic), ``ref_vec`` (3,) NED: a direct vector
+      observation ``y = A(q) ref + noise`` (NaN: none).
+    * ``y_vel`` (3,) NED velocity (NaN: none), ``r_vel`` (3, 3).
+    """
+    flags = 0
+    for i in range(N_INNOV):
+        innov[i] = math.nan
+    for i in range(N_NIS):
+        nis[i] = math.nan
+    gate = cfg[C_GATE]
+    g = cfg[C_G]
+    H = ws[11, 0:3, :n]
+    h = ws[12, 0, 0:3]
+    nu = ws[12, 1, 0:3]
+    Rm = ws[12, 2:5, 0:3]
+    # ---- zero-rate update at rest ----
+    if rest > 0.5:
+        gyro_ok = math.isfinite(gyro[0]) and math.isfinite(gyro[1]) and math.isfinite(gyro[2])
+        if gyro_ok:
+            for i in range(3):
+                for j in range(n):
+                    H[i, j] = 0.0
+                H[i, 3 + i] = 1.0
+                nu[i] = gyro[i] - x[X_B + i]
+                for j in range(3):
+                    Rm[i, j] = cfg[C_REST_R] if i == j else 0.0
+            update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_REST, 3, True)
+            flags |= F_REST
+    # ---- gravity from the accelerometer, low-passed in the quasi-inertial frame ----
+    f_ok = math.isfinite(f_meas[0]) and math.isfinite(f_meas[1]) and math.isfinite(f_meas[2])
+    if not f_ok:
+        flags |= F_ACC_MISSING
+    else:
+        a = ws[12, 5, 0:3]
+        for i in range(3):
+            a[i] = f_meas[i] - x[X_BA + i]
+        RI = ws[1, 6:9, 0:3]
+        dcm(x[X_QI : X_QI + 4], RI)
+        ai = ws[12, 6, 0:3]
+        for i in range(3):
+            ai[i] = RI[i, 0] * a[0] + RI[i, 1] * a[1] + RI[i, 2] * a[2]
+        _lowpass(x, cfg, ai, X_LP, X_LPY)
+        air = cfg[C_AIR] > 0.5 and math.isfinite(air_v[0]) and math.isfinite(air_v[1]) \
+            and math.isfinite(air_v[2])
+        if air:
+            # air-data acceleration in the quasi-inertial frame: R (dV_b/dt + w x V_b) is the
+            # derivative of V_I = R(q_I) V_b, so the low-passed acceleration is the derivative
+            # of the low-passed V_I (no differentiated air-data noise, no w x V with raw rates)
+            vi = ws[12, 7, 0:3]
+            for i in range(3):
+                vi[i] = RI[i, 0] * air_v[0] + RI[i, 1] * air_v[1] + RI[i, 2] * air_v[2]
+            first = not math.isfinite(x[X_VLP])
+            for i in range(3):
+                x[X_VLPP + i] = x[X_VLPY + i]
+            _lowpass(x, cfg, vi, X_VLP, X_VLPY)
+            if first or not (dt_k > 0.0):
+                for i in range(3):
+                    x[X_VLPP + i] = x[X_VLPY + i]
+        if use_grav > 0.0:
+            s = ws[12, 8, 0:3]
+            for i in range(3):
+                s[i] = x[X_LPY + i]
+                if air and dt_k > 0.0:
+                    s[i] -= (x[X_VLPY + i] - x[X_VLPP + i]) / dt_k
+            sn = math.sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2])
+            if sn > 0.1 * g:
+                _gravity_H(x, n, g, H, h)
+                if air:
+                    # the compensation used beta_hat in (w - beta_hat) x V: a bias error
+                    # dbeta leaves dbeta x V in the observation, y = g_b - [V x] dbeta
+                    vx, vy, vz = air_v[0], air_v[1], air_v[2]
+                    H[0, 3], H[0, 4], H[0, 5] = 0.0, vz, -vy
+                    H[1, 3], H[1, 4], H[1, 5] = -vz, 0.0, vx
+                    H[2, 3], H[2, 4], H[2, 5] = vy, -vx, 0.0
+                # gravity in body axes: -R(q_I)^T s, scaled to |g|
+                for i in range(3):
+                    yb = -(RI[0, i] * s[0] + RI[1, i] * s[1] + RI[2, i] * s[2]) * g / sn
+                    nu[i] = yb - h[i]
+                _direction_only(nu, h, g)
+                dev = abs(sn - g) - cfg[C_GRAV_TOL]
+                if dev < 0.0:
+                    dev = 0.0
+                r = (cfg[C_GRAV_R] + cfg[C_GRAV_ADAPT] * dev * dev) / use_grav
+                for i in range(3):
+                    for j in range(3):
+                        Rm[i, j] = r if i == j else 0.0
+                if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_GRAV, 0, True):
+                    flags |= F_GRAV_USED
+                    x[X_REJ] = 0.0
+                else:
+                    flags |= F_GRAV_GATED
+                    x[X_REJ] += 1.0
+                    if cfg[C_MAX_REJ] > 0.0 and x[X_REJ] >= cfg[C_MAX_REJ]:
+                        _realign(x, P, n, cfg, 0)
+                        flags |= F_REALIGN
+    # ---- steady coordinated turn: the rate vector is vertical ----
+    if turn > 0.0:
+        wx = gyro[0] - x[X_B + 0]
+        wy = gyro[1] - x[X_B + 1]
+        wz = gyro[2] - x[X_B + 2]
+        wn = math.sqrt(wx * wx + wy * wy + wz * wz)
+        if math.isfinite(wn) and wn > 0.0:
+            _gravity_H(x, n, g, H, h)
+            sgn = 1.0 if (wx * h[0] + wy * h[1] + wz * h[2]) >= 0.0 else -1.0
+            u = ws[12, 7, 0:3]
+            u[0], u[1], u[2] = wx / wn, wy / wn, wz / wn
+            for i in range(3):
+                nu[i] = sgn * g * u[i] - h[i]
+            _direction_only(nu, h, g)
+            for i in range(3):
+                # d(y)/d(dbeta) = g s (I - u u^T) / |w|  (y = g s (w_meas - beta)/|w|)
+                for j in range(3):
+                    H[i, 3 + j] = sgn * g * ((1.0 if i == j else 0.0) - u[i] * u[j]) / wn
+                    Rm[i, j] = cfg[C_TURN_R] * turn if i == j else 0.0
+            if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_TURN, 4, True):
+                flags |= F_TURN
+    # ---- direct vector observation y = A(q) ref ----
+    if math.isfinite(y_vec[0]) and math.isfinite(y_vec[1]) and math.isfinite(y_vec[2]):
+        used = _update_direct(x, P, n, cfg, y_vec, r_vec, ref_vec, ws, innov, nis)
+        if used:
+            flags |= F_VEC_USED
+            x[X_REJ + 1] = 0.0
+        else:
+            flags |= F_VEC_GATED
+            x[X_REJ + 1] += 1.0
+            if cfg[C_MAX_REJ] > 0.0 and x[X_REJ + 1] >= cfg[C_MAX_REJ]:
+                _realign(x, P, n, cfg, 1)
+                flags |= F_REALIGN
+    # ---- GNSS velocity ----
+    if n >= 9 and math.isfinite(y_vel[0]) and math.isfinite(y_vel[1]) and math.isfinite(y_vel[2]):
+        for i in range(3):
+            for j in range(n):
+                H[i, j] = 0.0
+            H[i, 6 + i] = 1.0
+            nu[i] = y_vel[i] - x[X_V + i]
+            for j in range(3):
+                Rm[i, j] = r_vel[i, j]
+        if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_VEL, 2, True):
+            flags |= F_VEL_USED
+            x[X_REJ + 2] = 0.0
+        else:
+            flags |= F_VEL_GATED
+            x[X_REJ + 2] += 1.0
+            if cfg[C_MAX_REJ] > 0.0 and x[X_REJ + 2] >= cfg[C_MAX_REJ]:
+                _realign(x, P, n, cfg, 2)
+                flags |= F_REALIGN
+    # ---- bias clip ----
+    clip = cfg[C_BIAS_CLIP]
+    if clip > 0.0:
+        for i in range(3):
+            if x[X_B + i] > clip:
+                x[X_B + i] = clip
+                flags |= F_BIAS_CLIPPED
+            elif x[X_B + i] < -clip:
+                x[X_B + i] = -clip
+                flags |= F_BIAS_CLIPPED
+    return flags
+
+
+@njit
+def _update_direct(x, P, n, cfg, y, r, ref, ws, innov, nis):
+    """Iterated EKF update (thesis Eqs 2.66-2.68, Gauss-Newton on the manifold) for
+    ``y = A(q) ref``; ``cfg[C_ITER]`` iterations (1: plain EKF).  Gate on the final NIS."""
+    H = ws[11, 0:3, :n]
+    nu = ws[12, 1, 0:3]
+    Rm = ws[12, 2:5, 0:3]
+    h = ws[12, 0, 0:3]
+    prior = ws[13, 0, :]
+    for i in range(NX):
+        prior[i] = x[i]
+    for i in range(3):
+        for j in range(3):
+            Rm[i, j] = r if i == j else 0.0
+    iters = max(1, int(cfg[C_ITER]))
+    R = ws[1, 9:12, 0:3]
+    d = ws[10, 1, :n]
+    P0 = ws[14, :n, :n]
+    for i in range(n):
+        for j in range(n):
+            P0[i, j] = P[i, j]
+    ok = False
+    for it in range(iters):
+        dcm(x[X_Q : X_Q + 4], R)
+        for i in range(3):
+            h[i] = R[0, i] * ref[0] + R[1, i] * ref[1] + R[2, i] * ref[2]
+        for i in range(3):
+            for j in range(n):
+                H[i, j] = 0.0
+        H[0, 1], H[0, 2] = -h[2], h[1]
+        H[1, 0], H[1, 2] = h[2], -h[0]
+        H[2, 0], H[2, 1] = -h[1], h[0]
+        for i in range(3):
+            nu[i] = y[i] - h[i]
+        if it > 0:
+            _rotvec_between(prior, x, d)
+            for i in range(3):
+                d[3 + i] = x[X_B + i] - prior[X_B + i]
+            for i in range(6, n):
+                d[i] = 0.0
+            for i in range(3):
+                for j in range(n):
+                    nu[i] += H[i, j] * d[j]
+            for i in range(n):
+                for j in range(n):
+                    P[i, j] = P0[i, j]
+        for i in range(NX):
+            x[i] = prior[i]
+        ok = update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_VEC, 1, True)
+        if not ok:
+            break
+    gate = cfg[C_GATE]
+    if not ok or (gate > 0.0 and not (nis[1] <= gate)):
+        for i in range(NX):
+            x[i] = prior[i]
+        for i in range(n):
+            for j in range(n):
+                P[i, j] = P0[i, j]
+        return False
+    return True
+
+
+@njit
+def _rotvec_between(xa, xb, out):
+    """Rotation vector of ``qa^-1 (x) qb`` (body frame of ``qa``), quaternions at ``X_Q``."""
+    a0, a1, a2, a3 = xa[X_Q], xa[X_Q + 1], xa[X_Q + 2], xa[X_Q + 3]
+    b0, b1, b2, b3 = xb[X_Q], xb[X_Q + 1], xb[X_Q + 2], xb[X_Q + 3]
+    w = a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3
+    vx = a0 * b1 - a1 * b0 - a2 * b3 + a3 * b2
+    vy = a0 * b2 + a1 * b3 - a2 * b0 - a3 * b1
+    vz = a0 * b3 - a1 * b2 + a2 * b1 - a3 * b0
+    if w < 0.0:
+        w, vx, vy, vz = -w, -vx, -vy, -vz
+    s = math.sqrt(vx * vx + vy * vy + vz * vz)
+    k = 2.0 if s < 1e-12 else 2.0 * math.atan2(s, w) / s
+    out[0] = k * vx
+    out[1] = k * vy
+    out[2] = k * vz
+
+
+@njit
+def healthy(x, P, n):
+    """True while the nominal state is finite and the covariance diagonal positive."""
+    for i in range(X_NSEEN):
+        if i >= X_LP and i < X_LPY:
+            continue  # the low-pass state starts as NaN (uninitialised)
+        if not math.isfinite(x[i]):
+            return False
+    for i in range(n):
+        if not (P[i, i] > 0.0) or not math.isfinite(P[i, i]):
+            return False
+    return True
+
+
+@njit
+def step(x, P, n, cfg, gyro, f_meas, dt, air_v, use_grav, rest, turn, y_vec, r_vec,
+         ref_vec, y_vel, r_vel, ws, innov, nis):
+    """One sample: :func:`propagate` then :func:`update_sample`.  Returns the flag bits."""
+    fl = propagate(x, P, n, cfg, gyro, f_meas, dt, ws)
+    fl |= update_sample(x, P, n, cfg, gyro, f_meas, dt, air_v, use_grav, rest, turn,
+                        y_vec, r_vec, ref_vec, y_vel, r_vel, ws, innov, nis)
+    x[X_NSEEN] += 1.0
+    if not healthy(x, P, n):
+        fl |= F_FAILED
+    return fl
+
+
+def workspace() -> np.ndarray:
+    """Scratch space of :func:`step` (allocated once per run or per streaming filter)."""
+    return np.zeros((16, 12, NX))
+
+
+@njit
+def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
+        y_vec, r_vec, ref_vec, y_vel, r_vel, diag_only, q_out, b_out, v_out, ba_out, P_out,
+        innov_out, nis_out, flags_out, ws):
+    """Run every batch member over every sample.
+
+    Shapes: ``x0`` (B, NX), ``P0`` (B, n, n), ``time_dt`` (N,) with ``dt[0] = 0``, ``gyro``,
+    ``f_meas``, ``air_v``, ``y_vec``, ``y_vel`` (B, N, 3), ``use_grav``, ``rest``,
+    ``turn``, ``r_vec`` (B, N), ``ref_vec`` (3,), ``r_vel`` (B, 3, 3).  Outputs are filled in
+    place; a run that fails has NaN outputs from the failing sample on.  Returns ``status``
+    (B,): -1 healthy, else the first failing sample.
+    """
+    nb, ns = gyro.shape[0], gyro.shape[1]
+    status = np.full(nb, -1, dtype=np.int64)
+    x = np.empty(NX)
+    P = np.empty((n, n))
+    innov = np.empty(N_INNOV)
+    nis = np.empty(N_NIS)
+    for b in range(nb):
+        for i in range(NX):
+            x[i] = x0[b, i]
+        for i in range(n):
+            for j in range(n):
+                P[i, j] = P0[b, i, j]
+        failed = False
+        for k in range(ns):
+            if failed:
+                for i in range(4):
+                    q_out[b, k, i] = math.nan
+                for i in range(3):
+                    b_out[b, k, i] = math.nan
+                    v_out[b, k, i] = math.nan
+                    ba_out[b, k, i] = math.nan
+                for i in range(P_out.shape[2]):
+                    for j in range(P_out.shape[3]):
+                        P_out[b, k, i, j] = math.nan
+                for i in range(N_INNOV):
+                    innov_out[b, k, i] = math.nan
+                for i in range(N_NIS):
+                    nis_out[b, k, i] = math.nan
+                flags_out[b, k] = F_FAILED
+                continue
+            fl = step(x, P, n, cfg, gyro[b, k], f_meas[b, k], time_dt[k], air_v[b, k],
+                      use_grav[b, k], rest[b, k], turn[b, k], y_vec[b, k],
+                      r_vec[b, k], ref_vec, y_vel[b, k], r_vel[b], ws, innov, nis)
+            flags_out[b, k] = fl
+            if fl & F_FAILED:
+                failed = True
+                status[b] = k
+                for i in range(4):
+                    q_out[b, k, i] = math.nan
+                for i in range(3):
+                    b_out[b, k, i] = math.nan
+                    v_out[b, k, i] = math.nan
+                    ba_out[b, k, i] = math.nan
+                for i in range(P_out.shape[2]):
+                    for j in range(P_out.shape[3]):
+                        P_out[b, k, i, j] = math.nan
+                for i in range(N_INNOV):
+                    innov_out[b, k, i] = math.nan
+                for i in range(N_NIS):
+                    nis_out[b, k, i] = math.nan
+                continue
+            for i in range(4):
+                q_out[b, k, i] = x[X_Q + i]
+            for i in range(3):
+                b_out[b, k, i] = x[X_B + i]
+                v_out[b, k, i] = x[X_V + i]
+                ba_out[b, k, i] = x[X_BA + i]
+            if diag_only:
+                for i in range(n):
+                    P_out[b, k, i, 0] = P[i, i]
+            else:
+                for i in range(n):
+                    for j in range(n):
+                        P_out[b, k, i, j] = P[i, j]
+            for i in range(N_INNOV):
+                innov_out[b, k, i] = innov[i]
+            for i in range(N_NIS):
+                nis_out[b, k, i] = nis[i]
+    return status

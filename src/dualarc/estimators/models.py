@@ -1,0 +1,525 @@
+"""Measurement models of the composable filter (:mod:`dualarc.estimators.filter`).
+
+Each model is a small frozen dataclass that carries its own physics, noise and validity: it
+*prepares* dense per-sample arrays before the compiled loop (:mod:`.filter_kernel`), which
+then evaluates the state-dependent parts (``h(x)``, the Jacobian, the gate) sample by sample.
+Combine any of them in one run, each at its own rate (a NaN row means "no observation here").
+
+=============================  ==============================================================
+model                          what it observes
+=============================  ==============================================================
+:class:`Gravity`               gravity from the accelerometer, low-passed over ``tau`` in the
+                               quasi-inertial (gyro-integrated) frame, weighted by how far the
+                               low-passed specific force is from ``g`` (sustained acceleration)
+:class:`AirData`               the same after subtracting the air-data acceleration
+                               ``dV/dt + (w - beta_hat) x V`` (filtered ``V``-dot, bias-corrected
+                               rates), with noise growing with the measured turbulence
+:class:`ZeroRate`              at rest (VQF's rest detector): the gyro reads its bias
+:class:`CoordinatedTurn`       in a steady level turn the body rate vector is vertical: the
+                               gravity direction is ``+-(w - beta_hat)/|w|``
+:class:`GnssVelocity`          NED velocity (INS error states, accelerometer bias states)
+:class:`VectorObservation`     any body-frame vector ``y = A(q) ref`` given per sample
+:class:`ReferenceAcceleration` gravity from ``a - f`` with a given (e.g. true) acceleration
+:class:`ThesisPipeline`        the thesis's array attitude turned into a gravity direction
+=============================  ==============================================================
+
+Models that are fed the simulation truth say so: their ``label`` starts with ``TRUTH-FED``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..units import DEG, G0
+from ..validation import as_array, positive
+from . import filter_kernel as K
+
+__all__ = [
+    "AirData",
+    "CoordinatedTurn",
+    "GnssVelocity",
+    "Gravity",
+    "MeasurementModel",
+    "ReferenceAcceleration",
+    "ThesisPipeline",
+    "VectorObservation",
+    "ZeroRate",
+    "butterworth2",
+    "lowpass",
+    "rest_detection",
+]
+
+TRUTH_LABEL = "TRUTH-FED"
+
+
+# ---------------------------------------------------------------------------------------
+# filters shared by the models
+# ---------------------------------------------------------------------------------------
+def butterworth2(tau: float, dt: float) -> tuple[float, float, float, float, float]:
+    """Second-order Butterworth low-pass ``(b0, b1, b2, a1, a2)`` by the bilinear transform,
+    with the cut-off ``fc = sqrt(2) / (2 pi tau)`` that gives a step response with time
+    constant ``tau`` (the convention of VQF's ``tauAcc``)."""
+    positive("tau", tau, unit="s")
+    positive("dt", dt, unit="s")
+    fc = math.sqrt(2.0) / (2.0 * math.pi * tau)
+    c = math.tan(math.pi * min(fc * dt, 0.499))
+    d = c * c + math.sqrt(2.0) * c + 1.0
+    b0 = c * c / d
+    return b0, 2.0 * b0, b0, 2.0 * (c * c - 1.0) / d, (1.0 - math.sqrt(2.0) * c + c * c) / d
+
+
+def lowpass(x: np.ndarray, tau: float, dt: float) -> np.ndarray:
+    """Causal second-order Butterworth low-pass of ``x`` along axis 1 (time), started at the
+    steady state of the first finite sample; NaN samples hold the previous output."""
+    from scipy.signal import lfilter
+
+    b0, b1, b2, a1, a2 = butterworth2(tau, dt)
+    x = np.asarray(x, dtype=float)
+    xf = _ffill(x)
+    first = xf[:, :1]
+    # transposed direct form II steady state for a constant input u: z1 = u (1 - b0), z2 = u
+    # (b2 - a2) -- the same initial state the compiled filter uses
+    zi = np.stack([first[:, 0] * (1.0 - b0), first[:, 0] * (b2 - a2)], axis=1)
+    return lfilter([b0, b1, b2], [1.0, a1, a2], xf, axis=1, zi=zi)[0]
+
+
+def _ffill(x: np.ndarray) -> np.ndarray:
+    """Forward-fill NaN along axis 1 (leading NaN from the first finite value; 0 if none)."""
+    if np.all(np.isfinite(x)):
+        return x
+    out = np.array(x, dtype=float)
+    bad = ~np.isfinite(out)
+    n = out.shape[1]
+    idx = np.where(~bad, np.arange(n).reshape((1, n) + (1,) * (out.ndim - 2)), 0)
+    idx = np.maximum.accumulate(idx, axis=1)
+    out = np.take_along_axis(out, idx, axis=1)
+    still = ~np.isfinite(out)
+    if np.any(still):
+        firsts = np.nan_to_num(np.nanmean(np.where(np.isfinite(x), x, np.nan), axis=1,
+                                          keepdims=True))
+        out = np.where(still, firsts, out)
+    return out
+
+
+def _held_for(cond: np.ndarray, samples: int) -> np.ndarray:
+    """True where ``cond`` (B, N) has held for at least ``samples`` consecutive samples."""
+    n = cond.shape[1]
+    k = np.arange(n)
+    last_false = np.maximum.accumulate(np.where(~cond, k, -1), axis=1)
+    return (k - last_false) >= samples
+
+
+def _recent(cond: np.ndarray, samples: int) -> np.ndarray:
+    """True where ``cond`` (B, N) was true at any of the last ``samples`` samples."""
+    c = np.cumsum(cond, axis=1)
+    past = np.concatenate([np.zeros((c.shape[0], samples), dtype=c.dtype), c[:, :-samples]],
+                          axis=1)[:, : c.shape[1]]
+    return (c - past) > 0
+
+
+def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
+                   accel_threshold: float = 0.5, min_duration: float = 1.5,
+                   tau: float = 0.5, max_rate: float = 2.0 * DEG) -> np.ndarray:
+    """Rest mask (B, N) as VQF detects rest (Laidig & Seel 2023): the gyro and accelerometer
+    each stay within ``gyro_threshold`` (rad/s) and ``accel_threshold`` (m/s^2) of their own
+    low-pass (``tau`` s) and the low-passed rate within ``max_rate``, for ``min_duration`` s."""
+    g = np.asarray(gyro, dtype=float)
+    a = np.asarray(accel, dtype=float)
+    glp = lowpass(g, tau, dt)
+    alp = lowpass(a, tau, dt)
+    with np.errstate(invalid="ignore"):
+        dg = np.sum((g - glp) ** 2, axis=-1)
+        da = np.sum((a - alp) ** 2, axis=-1)
+        cand = ((dg < gyro_threshold**2) & (da < accel_threshold**2)
+                & (np.max(np.abs(glp), axis=-1) <= max_rate))
+    cand &= np.all(np.isfinite(g), axis=-1) & np.all(np.isfinite(a), axis=-1)
+    return _held_for(cand, max(1, round(min_duration / dt)))
+
+
+# ---------------------------------------------------------------------------------------
+# what the models fill in
+# ---------------------------------------------------------------------------------------
+@dataclass
+class KernelInputs:
+    """Dense per-sample arrays handed to :func:`.filter_kernel.run` (batch first)."""
+
+    b: int
+    n_samples: int
+    dt: float
+    gravity: float
+    gyro: np.ndarray
+    f: np.ndarray
+    cfg: np.ndarray
+    n_states: int = 6
+    air_v: np.ndarray | None = None
+    use_grav: np.ndarray | None = None
+    rest: np.ndarray | None = None
+    turn: np.ndarray | None = None
+    y_vec: np.ndarray | None = None
+    r_vec: np.ndarray | None = None
+    ref_vec: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, G0]))
+    y_vel: np.ndarray | None = None
+    r_vel: np.ndarray | None = None
+    labels: list[str] = field(default_factory=list)
+    truth_fed: bool = False
+    f_std: float = 0.038
+    notes: list[str] = field(default_factory=list)
+
+    def zeros(self, *trailing: int) -> np.ndarray:
+        return np.zeros((self.b, self.n_samples, *trailing))
+
+    def nan(self, *trailing: int) -> np.ndarray:
+        return np.full((self.b, self.n_samples, *trailing), np.nan)
+
+
+class MeasurementModel:
+    """Base of the measurement models: ``prepare(log, inputs)`` fills :class:`KernelInputs`;
+    ``label`` says what the model observes (``TRUTH-FED`` first when the truth feeds it)."""
+
+    label = "measurement"
+    truth_fed = False
+
+    def prepare(self, log: Any, inputs: KernelInputs) -> None:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def available(self, log: Any) -> bool:
+        """Whether ``log`` holds what this model needs."""
+        return True
+
+
+# ---------------------------------------------------------------------------------------
+# gravity from the accelerometer
+# ---------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Gravity(MeasurementModel):
+    """Gravity from the accelerometer, low-passed in the quasi-inertial frame.
+
+    ``tau`` (s): time constant of the second-order low-pass (VQF's default 3 s); motion whose
+    acceleration averages out over ``tau`` in that frame (handheld motion, vibration, gusts)
+    does not tilt the estimate.  ``residual_std`` (m/s^2): the acceleration left after the
+    low-pass; the low-passed value is correlated over ``tau``, so the variance per sample is its
+    white-equivalent ``residual_std^2 * 2 tau / dt`` (the same information per ``tau`` whatever
+    the sample rate).  ``adaptive``: weight of ``(|s| - g)^2`` added to that variance, ``s`` the
+    low-passed specific force: sustained acceleration (a pull-up, a turn, a launch) makes
+    ``|s|`` depart from ``g`` and the observation is then discounted.
+    """
+
+    tau: float = 3.0
+    residual_std: float = 0.001
+    adaptive: float = 1.0
+    tolerance: float = 0.03
+    motion_leakage: float = 0.0
+    use_array: bool = True
+
+    label = "gravity from the accelerometer (low-passed in the quasi-inertial frame)"
+
+    def __post_init__(self) -> None:
+        positive("tau", self.tau, unit="s")
+        positive("residual_std", self.residual_std, unit="m/s^2")
+        positive("adaptive", self.adaptive, allow_zero=True)
+        positive("tolerance", self.tolerance, allow_zero=True)
+
+    def prepare(self, log: Any, inputs: KernelInputs) -> None:
+        cfg = inputs.cfg
+        b0, b1, b2, a1, a2 = butterworth2(self.tau, inputs.dt)
+        cfg[K.C_LP_B0], cfg[K.C_LP_B1], cfg[K.C_LP_B2] = b0, b1, b2
+        cfg[K.C_LP_A1], cfg[K.C_LP_A2] = a1, a2
+        white = 2.0 * self.tau / inputs.dt
+        cfg[K.C_GRAV_R] = self.residual_std**2 * white
+        cfg[K.C_GRAV_ADAPT] = self.adaptive * white
+        cfg[K.C_GRAV_TOL] = self.tolerance * inputs.gravity
+        weight = np.ones((inputs.b, inputs.n_samples))
+        if self.motion_leakage > 0.0:
+            # motion-aware weighting: the part of the vehicle's acceleration that survives the
+            # low-pass grows with the acceleration itself; its rms is at least the rms of
+            # | |f| - g | (rotation-invariant, so a pure rotation does not count as motion)
+            dev = (np.linalg.norm(inputs.f, axis=-1) - inputs.gravity)[..., None]
+            m2 = np.maximum(lowpass(np.nan_to_num(dev) ** 2, self.tau, inputs.dt)[..., 0], 0.0)
+            weight = self.residual_std**2 / (self.residual_std**2 + self.motion_leakage**2 * m2)
+        inputs.use_grav = weight if inputs.use_grav is None else inputs.use_grav * weight
+        inputs.labels.append(self.label)
+
+
+def _air_velocity(log: Any) -> np.ndarray:
+    vt = np.asarray(log.airspeed, dtype=float)
+    al = np.asarray(log.alpha, dtype=float)
+    be = np.asarray(log.beta, dtype=float)
+    return vt[..., None] * np.stack(
+        [np.cos(al) * np.cos(be), np.sin(be), np.sin(al) * np.cos(be)], axis=-1)
+
+
+@dataclass(frozen=True)
+class AirData(Gravity):
+    """Gravity from the accelerometer after subtracting the air-data acceleration.
+
+    ``V_b`` from true airspeed, angle of attack and sideslip (wind ignored: the air-relative
+    velocity stands for the inertial one).  The inertial acceleration in the quasi-inertial
+    frame is ``R(q_I) (dV_b/dt + w x V_b) = d/dt (R(q_I) V_b)``, so the compiled loop low-passes
+    ``V_I = R(q_I) V_b`` with the same filter as the specific force (``tau``) and subtracts the
+    derivative of that low-passed ``V_I``: nothing noisy is differentiated and no raw rate
+    enters ``w x V``; a gyro-bias error (which turns ``q_I``) leaves ``dbeta x V``, which the
+    Jacobian carries, so the bias is learnt from it.  Gusts make the air-relative velocity
+    differ from the inertial one; the part left after the low-pass grows with the turbulence,
+    so the observation variance grows with the measured turbulence: the rms ``sigma_t`` of the
+    high-passed air-data velocity (over ``turbulence_tau``) adds ``(|w| sigma_t)^2 +
+    (sigma_t / tau)^2`` to ``residual_std^2``.
+    """
+
+    turbulence_tau: float = 2.0
+    residual_std: float = 0.02
+
+    label = "gravity from the accelerometer minus the air-data acceleration"
+
+    def available(self, log: Any) -> bool:
+        return all(getattr(log, k, None) is not None for k in ("airspeed", "alpha", "beta"))
+
+    def prepare(self, log: Any, inputs: KernelInputs) -> None:
+        if not self.available(log):
+            raise ValueError("AirData needs log.airspeed, log.alpha and log.beta; the log "
+                             "lacks " + ", ".join(k for k in ("airspeed", "alpha", "beta")
+                                                  if getattr(log, k, None) is None))
+        super().prepare(log, inputs)
+        dt = inputs.dt
+        vb = _ffill(_air_velocity(log))
+        inputs.air_v = vb
+        inputs.cfg[K.C_AIR] = 1.0
+        # turbulence level: rms of the high-passed air-relative velocity
+        hp = vb - lowpass(vb, self.turbulence_tau, dt)
+        var = lowpass(np.sum(hp**2, axis=-1, keepdims=True), self.turbulence_tau, dt)[..., 0]
+        sig_t2 = np.maximum(var, 0.0)
+        wlp = lowpass(np.asarray(inputs.gyro, dtype=float), self.turbulence_tau, dt)
+        w2 = np.sum(wlp**2, axis=-1)
+        extra = sig_t2 * (w2 + 1.0 / self.tau**2)
+        weight = self.residual_std**2 / (self.residual_std**2 + extra)
+        inputs.use_grav = weight if inputs.use_grav is None else inputs.use_grav * weight
+        inputs.labels[-1] = self.label
+
+
+# ---------------------------------------------------------------------------------------
+# rest and turns
+# ---------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ZeroRate(MeasurementModel):
+    """At rest the gyro reads its bias: ``w_meas = beta + noise`` (variance the gyro's white
+    noise per sample).  Rest is detected as VQF does (:func:`rest_detection`), from the raw
+    gyro and accelerometer: thresholds in rad/s and m/s^2, ``min_duration`` s."""
+
+    gyro_threshold: float = 2.0 * DEG
+    accel_threshold: float = 0.5
+    min_duration: float = 1.5
+    tau: float = 0.5
+
+    label = "zero rate at rest"
+
+    def prepare(self, log: Any, inputs: KernelInputs) -> None:
+        inputs.rest = rest_detection(inputs.gyro, inputs.f, inputs.dt,
+                                     gyro_threshold=self.gyro_threshold,
+                                     accel_threshold=self.accel_threshold,
+                                     min_duration=self.min_duration, tau=self.tau).astype(float)
+        inputs.labels.append(self.label)
+
+
+@dataclass(frozen=True)
+class CoordinatedTurn(MeasurementModel):
+    """Flight-regime pseudo-measurement: in a steady, level, coordinated turn the body rate
+    vector is vertical, so ``+-(w_meas - beta_hat) / |w|`` is the gravity direction (bank from
+    the pitch-to-yaw-rate ratio, ``tan(phi) = q / r``, and pitch with it); the accelerometer,
+    which reads "level" in such a turn (its specific force stays on body z), is not used
+    there.
+
+    Detected from the low-passed (``tau``) gyro ``w`` and specific force ``f``: ``|w| >
+    min_rate``; the rate vector steady (changed by less than ``steadiness`` of its size over
+    ``tau``); a sustained acceleration (``|f| > g (1 + min_load)``); and the physics of a level
+    turn, whose acceleration is horizontal: the specific force along the rate axis is ``g``
+    (``| |f . w/|w|| - g | < level_tolerance g``).  The variance per sample is
+    ``(g direction_std)^2`` times the white-equivalent factor ``2 tau / dt``.
+    """
+
+    min_rate: float = 1.5 * DEG
+    min_load: float = 0.02
+    level_tolerance: float = 0.03
+    steadiness: float = 0.1
+    tau: float = 1.0
+    direction_std: float = 0.02
+    discount_manoeuvres: bool = False
+    manoeuvre_tau: float = 3.0
+    holdoff: float = 10.0
+
+    label = "steady coordinated turn (rate vector vertical)"
+
+    def prepare(self, log: Any, inputs: KernelInputs) -> None:
+        dt = inputs.dt
+        g = inputs.gravity
+        w = lowpass(np.asarray(inputs.gyro, dtype=float), self.tau, dt)
+        f = lowpass(np.asarray(inputs.f, dtype=float), self.tau, dt)
+        wn = np.linalg.norm(w, axis=-1)
+        lag = max(1, round(self.tau / dt))
+        w_old = np.concatenate([np.repeat(w[:, :1], lag, axis=1), w[:, :-lag]], axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            along = np.abs(np.sum(f * w, axis=-1)) / wn
+            steady = np.linalg.norm(w - w_old, axis=-1) < self.steadiness * wn
+            cond = ((wn > self.min_rate) & steady
+                    & (np.linalg.norm(f, axis=-1) > g * (1.0 + self.min_load))
+                    & (np.abs(along - g) < self.level_tolerance * g))
+        cond &= np.isfinite(wn)
+        cond = _held_for(cond, lag)
+        inputs.turn = cond.astype(float)
+        inputs.cfg[K.C_TURN_R] = (g * self.direction_std) ** 2 * 2.0 * self.tau / dt
+        off = cond
+        if self.discount_manoeuvres:
+            # aircraft flight regimes: the accelerometer observes gravity only in straight,
+            # unaccelerated flight; while manoeuvring (sustained rotation or load factor off
+            # 1 g) and for `holdoff` s after (the low-pass still holds the manoeuvre's
+            # acceleration), the gyro carries the attitude
+            wm = lowpass(np.asarray(inputs.gyro, dtype=float), self.manoeuvre_tau, dt)
+            fm = lowpass(np.asarray(inputs.f, dtype=float), self.manoeuvre_tau, dt)
+            with np.errstate(invalid="ignore"):
+                man = ((np.linalg.norm(wm, axis=-1) > self.min_rate)
+                       | (np.abs(np.linalg.norm(fm, axis=-1) - g) > self.min_load * g))
+            off = off | _recent(man, max(1, round(self.holdoff / dt)))
+        if inputs.use_grav is not None:
+            inputs.use_grav = np.where(off, 0.0, inputs.use_grav)
+        inputs.labels.append(self.label)
+
+
+# ---------------------------------------------------------------------------------------
+# GNSS and direct vectors
+# ---------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class GnssVelocity(MeasurementModel):
+    """GNSS NED velocity through INS error states (loosely coupled): the specific force drives
+    the velocity, the fixes correct it; attitude and heading become observable through the
+    accelerations.  ``std`` (m/s per component; default the log's
+    ``metadata['gnss_velocity_std']``, else 0.1); ``accel_bias``: carry accelerometer-bias
+    states (n = 12)."""
+
+    std: float | None = None
+    accel_bias: bool = True
+
+    label = "INS with GNSS velocity aiding"
+
+    def available(self, log: Any) -> bool:
+        gv = getattr(log, "gnss_velocity", None)
+        return gv is not None and bool(np.any(np.isfinite(gv)))
+
+    def prepare(self, log: Any, inputs: KernelInputs) -> None:
+        gv = getattr(log, "gnss_velocity", None)
+        if gv is None:
+            raise ValueError("GnssVelocity needs log.gnss_velocity; the log has none")
+        s = self.std
+        if s is None:
+            s = float(dict(log.metadata or {}).get("gnss_velocity_std") or 0.1)
+        positive("GnssVelocity.std", s, unit="m/s")
+        inputs.y_vel = np.asarray(gv, dtype=float)
+        inputs.r_vel = np.broadcast_to(np.eye(3) * s * s, (inputs.b, 3, 3)).copy()
+        inputs.n_states = max(inputs.n_states, 12 if self.accel_bias else 9)
+        inputs.labels.append(self.label)
+
+
+@dataclass(frozen=True)
+class VectorObservation(MeasurementModel):
+    """A body-frame vector observation ``y = A(q) reference + noise`` given per sample
+    (``values`` (B, N, 3) or (N, 3), NaN rows where absent; ``std`` per component, scalar or
+    (B, N)).  ``iterations`` > 1 relinearises the update (iterated EKF, thesis Eqs 2.66-2.68),
+    worth it when the observation is tighter than the prior."""
+
+    values: Any
+    std: Any
+    reference: tuple[float, float, float] | None = None
+    iterations: int = 1
+    name: str = "vector observation"
+    is_truth: bool = False
+
+    @property
+    def label(self) -> str:  # type: ignore[override]
+        return (f"{TRUTH_LABEL} " if self.is_truth else "") + self.name
+
+    @property
+    def truth_fed(self) -> bool:  # type: ignore[override]
+        return self.is_truth
+
+    def prepare(self, log: Any, inputs: KernelInputs) -> None:
+        y = np.asarray(self.values, dtype=float)
+        if y.ndim == 2:
+            y = y[None]
+        if y.shape != (inputs.b, inputs.n_samples, 3):
+            raise ValueError(f"VectorObservation.values must have shape ({inputs.b}, "
+                             f"{inputs.n_samples}, 3) or ({inputs.n_samples}, 3); got "
+                             f"{np.shape(self.values)}")
+        std = np.broadcast_to(np.asarray(self.std, dtype=float), (inputs.b, inputs.n_samples))
+        inputs.y_vec = y
+        inputs.r_vec = np.array(std) ** 2
+        if self.reference is not None:
+            inputs.ref_vec = as_array("VectorObservation.reference", self.reference,
+                                      trailing=(3,), ndim=1)
+        else:
+            inputs.ref_vec = np.array([0.0, 0.0, inputs.gravity])
+        inputs.cfg[K.C_ITER] = max(1, int(self.iterations))
+        inputs.labels.append(self.label)
+        inputs.truth_fed |= self.is_truth
+
+
+@dataclass(frozen=True)
+class ReferenceAcceleration(MeasurementModel):
+    """Gravity from ``a - f`` with a known inertial acceleration ``a`` (body, m/s^2): the bound
+    of what perfect acceleration knowledge allows.  ``acceleration=None`` takes the simulation
+    truth ``log.truth['acceleration_body']`` (label ``TRUTH-FED``).  ``std``: the observation
+    noise (default the least-squares specific-force noise of the log's accelerometers)."""
+
+    acceleration: Any = None
+    std: float | None = None
+    iterations: int = 3
+
+    @property
+    def truth_fed(self) -> bool:  # type: ignore[override]
+        return self.acceleration is None
+
+    @property
+    def label(self) -> str:  # type: ignore[override]
+        return ((f"{TRUTH_LABEL} " if self.truth_fed else "")
+                + "gravity from a - f with " + ("the true inertial acceleration"
+                                                if self.truth_fed else "a given acceleration"))
+
+    def prepare(self, log: Any, inputs: KernelInputs) -> None:
+        a = self.acceleration
+        if a is None:
+            truth = getattr(log, "truth", {}) or {}
+            if "acceleration_body" not in truth:
+                raise ValueError("ReferenceAcceleration() without an acceleration needs "
+                                 "log.truth['acceleration_body'] (a simulated log)")
+            a = truth["acceleration_body"]
+        a = np.asarray(a, dtype=float)
+        if a.ndim == 2:
+            a = a[None]
+        std = inputs.f_std if self.std is None else self.std
+        VectorObservation(a - inputs.f, std, iterations=self.iterations,
+                          name=self.label.replace(f"{TRUTH_LABEL} ", ""),
+                          is_truth=self.truth_fed).prepare(log, inputs)
+
+
+@dataclass(frozen=True)
+class ThesisPipeline(MeasurementModel):
+    """The thesis's pipeline (Table 2.5 with one reference vector): the array algorithm's
+    pitch and roll, fed the **true** attitude as the thesis did, turned into the gravity
+    direction ``g [-sin th, sin ph cos th, cos ph cos th]``.  Always ``TRUTH-FED``: the array
+    attitude is an identity map of its reference (``docs/estimators.md``)."""
+
+    method: str = "signal-differencing"
+    std: float = math.sqrt(0.000015) * G0
+
+    truth_fed = True
+
+    @property
+    def label(self) -> str:  # type: ignore[override]
+        return f"{TRUTH_LABEL} thesis pipeline ({self.method}, reference = true attitude)"
+
+    def prepare(self, log: Any, inputs: KernelInputs) -> None:
+        from .mekf import _thesis_observation
+
+        y, _ = _thesis_observation(log, self.method, inputs.gravity)
+        VectorObservation(y, self.std, name=self.label.replace(f"{TRUTH_LABEL} ", ""),
+                          is_truth=True).prepare(log, inputs)
