@@ -108,18 +108,35 @@ def _parser() -> argparse.ArgumentParser:
     st.add_argument("--no-progress", action="store_true", help="no progress output")
 
     e = sub.add_parser(
-        "estimate", help="run the MEKF on a sensor log (CSV, NPZ, BROAD HDF5, PX4 ULog)",
-        description="Estimate attitude and gyro bias with the MEKF from a sensor log "
-                    "(.csv, .npz, BROAD .hdf5/.h5, PX4 .ulg).  With no array in the log the "
-                    "MEKF runs as a single-IMU filter.  Writes <stem>-estimate.npz, "
-                    "<stem>-metrics.json and <stem>-estimate.png.")
+        "estimate", help="estimate attitude and gyro bias from a sensor log (CSV, NPZ, BROAD "
+                         "HDF5, PX4 ULog)",
+        description="Estimate attitude and gyro bias from a sensor log (.csv, .npz, BROAD "
+                    ".hdf5/.h5, PX4 .ulg) with the composable error-state filter "
+                    "(dualarc.estimators.filter): by default it fuses every aiding source "
+                    "the log holds (GNSS velocity, else air data, else the accelerometer "
+                    "alone, with rest and turn detection).  Writes <stem>-estimate.npz, "
+                    "<stem>-metrics.json (with the filter's health record) and "
+                    "<stem>-estimate.png.")
     e.add_argument("log", type=Path, help="sensor log file")
-    e.add_argument("--mode", default="gravity", choices=("gravity", "gnss"),
-                   help="aiding: gravity from the accelerometers, or GNSS velocity "
-                        "(default: gravity)")
-    e.add_argument("--acceleration", default="none", choices=("none", "air-data"),
-                   help="vehicle-acceleration model subtracted from the specific force in "
-                        "gravity mode (default: none)")
+    e.add_argument("--mode", default="auto", choices=("auto", "gravity", "gnss", "thesis"),
+                   help="aiding: auto (every source the log holds; default), gravity from "
+                        "the accelerometers, GNSS velocity, or the thesis pipeline fed the "
+                        "true attitude (TRUTH-FED, simulated logs only)")
+    e.add_argument("--acceleration", default="none", choices=("none", "air-data",
+                                                                 "reference"),
+                   help="vehicle-acceleration model in gravity mode: none, air-data "
+                        "(airspeed, alpha, beta), or reference (the simulation's true "
+                        "acceleration, TRUTH-FED) (default: none)")
+    e.add_argument("--vehicle", default=None, choices=("generic", "aircraft"),
+                   help="vehicle dynamics for the flight-regime logic (default: the log's "
+                        "metadata 'vehicle', else generic)")
+    e.add_argument("--gravity", type=float, default=None, metavar="M_S2",
+                   help="local gravity magnitude (m/s^2); default: the log's metadata "
+                        "'gravity_m_s2', else 9.80665")
+    e.add_argument("--gyro-sample", default=None, choices=("instantaneous", "interval-mean"),
+                   help="what a gyro sample is: the rate at its time stamp, or the mean rate "
+                        "over the interval ending there (integrating IMUs, PX4); default: "
+                        "the log's metadata 'gyro_sample', else interval-mean")
     e.add_argument("--out", type=Path, default=Path("dualarc-out"),
                    help="output folder (default: ./dualarc-out)")
     e.add_argument("--no-plot", action="store_true", help="do not write the PNG plot")
@@ -128,7 +145,7 @@ def _parser() -> argparse.ArgumentParser:
                         "(BROAD: measured at rest), else 0.29 deg/s")
     e.add_argument("--accel-noise", type=float, default=None, metavar="M_S2",
                    help="accelerometer white noise per sample (m/s^2); default: the log's "
-                        "metadata, else 0.06 m/s^2")
+                        "metadata, else 0.04 m/s^2")
     from .design.cli import add_design_parser
     from .scale.cli import add_sweep_parser
 
@@ -184,34 +201,42 @@ def _estimate_plot(path: Path, est, log, title: str) -> None:
 
 
 def _cmd_estimate(args: argparse.Namespace) -> int:
-    from dataclasses import replace
-
-    from .estimators.mekf import estimate
-    from .readers import attitude_metrics, mekf_parameters, read_log
+    from .estimators.filter import FilterConfig, estimate, models_for
+    from .readers import attitude_metrics, read_log
     from .units import DEG
 
-    for flag, value in (("--gyro-noise", args.gyro_noise), ("--accel-noise", args.accel_noise)):
+    for flag, value in (("--gyro-noise", args.gyro_noise), ("--accel-noise", args.accel_noise),
+                        ("--gravity", args.gravity)):
         if value is not None and not value > 0.0:
             print(f"dualarc: error: {flag} must be positive; got {value}", file=sys.stderr)
             return EXIT_USAGE
+    if args.gravity is not None and not 9.0 <= args.gravity <= 10.5:
+        print(f"dualarc: error: --gravity is the local gravity magnitude in m/s^2 (9.0 to "
+              f"10.5); got {args.gravity}", file=sys.stderr)
+        return EXIT_USAGE
     try:
         log = read_log(args.log)
     except ImportError as exc:
         print(f"dualarc: error: {exc}", file=sys.stderr)
         return EXIT_ERROR
-    if args.accel_noise is not None:
-        log = replace(log, metadata={**log.metadata, "accel_noise_std": args.accel_noise})
-    params = mekf_parameters(log, None if args.gyro_noise is None else args.gyro_noise * DEG)
+    config = FilterConfig(
+        gyro_noise=None if args.gyro_noise is None else args.gyro_noise * DEG,
+        accel_noise=args.accel_noise, gravity=args.gravity, gyro_sample=args.gyro_sample)
+    try:
+        models = models_for(log, args.mode, args.acceleration, args.vehicle)
+    except ValueError as exc:
+        print(f"dualarc: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
     t0 = time.perf_counter()
-    est = estimate(log, source=args.mode, acceleration=args.acceleration, params=params,
-                   gate=0.9999, adaptive=1.0)
+    est = estimate(log, *models, config=config)
     wall = time.perf_counter() - t0
     metrics = attitude_metrics(est, log)
+    health = est.metadata["health"]
     metrics.update({"log": str(args.log), "mode": args.mode, "acceleration": args.acceleration,
-                    "params": {"name": params.name, "sigma_v": params.sigma_v,
-                               "sigma_u": params.sigma_u, "p0_attitude": params.p0_attitude,
-                               "p0_bias": params.p0_bias, "note": params.note},
-                    "gate": 0.9999, "wall_time_s": wall})
+                    "models": est.metadata["models"], "config": est.metadata["config"],
+                    "gravity_m_s2": est.metadata["gravity_m_s2"],
+                    "gyro_sample": est.metadata["gyro_sample"], "health": health,
+                    "wall_time_s": wall})
 
     args.out.mkdir(parents=True, exist_ok=True)
     stem = args.log.stem
@@ -234,8 +259,15 @@ def _cmd_estimate(args: argparse.Namespace) -> int:
           + ", ".join(f"{v:.4g}" for v in to_deg(est.bias[0, -1])))
     if metrics.get("failed_runs"):
         print(f"  {'failed_runs':24s} {metrics['failed_runs']}")
+    for i, run in enumerate(health["runs"]):
+        tag = "health" if len(health["runs"]) == 1 else f"health (run {i})"
+        why = f" ({'; '.join(run['reasons'])})" if run["reasons"] else ""
+        print(f"  {tag:24s} {run['verdict']}{why}")
     print(f"  {'estimate_file':24s} {npz}")
     print(f"  {'metrics_file':24s} {mpath}")
+    if health["verdict"] != "ok":
+        print(f"dualarc: warning: the estimate is {health['verdict']}: see 'health' in "
+              f"{mpath}", file=sys.stderr)
     if not args.no_plot:
         try:
             import matplotlib  # noqa: F401

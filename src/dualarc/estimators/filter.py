@@ -51,6 +51,8 @@ __all__ = [
     "estimate",
     "estimate_arrays",
     "health_record",
+    "models_for",
+    "vehicle_of",
 ]
 
 GYRO_SAMPLE_CONVENTIONS = ("instantaneous", "interval-mean")
@@ -157,7 +159,19 @@ def _gyro_sample(log: Any, config: FilterConfig) -> str:
     return choice("metadata['gyro_sample']", str(value), GYRO_SAMPLE_CONVENTIONS)
 
 
-def default_models(log: Any) -> tuple[MeasurementModel, ...]:
+VEHICLES = ("generic", "aircraft")
+MODES = ("auto", "gravity", "gnss", "thesis")
+ACCELERATIONS = ("none", "air-data", "reference")
+
+
+def vehicle_of(log: Any) -> str:
+    """``metadata['vehicle']`` (``"aircraft"`` for the simulated aircraft logs), else
+    ``"generic"`` (a handheld or unknown IMU)."""
+    v = str(_meta(log).get("vehicle", "generic"))
+    return v if v in VEHICLES else "generic"
+
+
+def default_models(log: Any, vehicle: str | None = None) -> tuple[MeasurementModel, ...]:
     """The models :func:`estimate` uses when none are given: every aiding source the log holds.
 
     * GNSS velocity in the log: :class:`GnssVelocity` + :class:`ZeroRate` (the INS uses every
@@ -166,12 +180,45 @@ def default_models(log: Any) -> tuple[MeasurementModel, ...]:
     * Otherwise air data (airspeed, alpha, beta): :class:`AirData` + :class:`ZeroRate` +
       :class:`CoordinatedTurn`.
     * Otherwise (a lone IMU): :class:`Gravity` + :class:`ZeroRate` + :class:`CoordinatedTurn`.
+
+    ``vehicle`` (default :func:`vehicle_of`): ``"aircraft"`` adds the flight-regime logic of
+    :class:`CoordinatedTurn` (``discount_manoeuvres``): the accelerometer observes gravity in
+    straight unaccelerated flight only.
     """
+    vehicle = vehicle_of(log) if vehicle is None else choice("vehicle", vehicle, VEHICLES)
+    turn = CoordinatedTurn(discount_manoeuvres=vehicle == "aircraft")
     if GnssVelocity().available(log):
         return (GnssVelocity(), ZeroRate())
     if AirData().available(log):
-        return (AirData(), ZeroRate(), CoordinatedTurn())
-    return (Gravity(), ZeroRate(), CoordinatedTurn())
+        return (AirData(), ZeroRate(), turn)
+    return (Gravity(), ZeroRate(), turn)
+
+
+def models_for(log: Any, mode: str = "auto", acceleration: str = "none",
+               vehicle: str | None = None) -> tuple[MeasurementModel, ...]:
+    """Models from the command-line vocabulary (``dualarc estimate --mode --acceleration``):
+    ``mode`` ``auto`` (:func:`default_models`), ``gravity`` (with ``acceleration`` ``none``,
+    ``air-data`` or ``reference``: the simulation's true acceleration, ``TRUTH-FED``),
+    ``gnss``, or ``thesis`` (the thesis pipeline fed the true attitude, ``TRUTH-FED``)."""
+    from .models import ReferenceAcceleration, ThesisPipeline
+
+    mode = choice("mode", mode, MODES)
+    acceleration = choice("acceleration", acceleration, ACCELERATIONS)
+    vehicle = vehicle_of(log) if vehicle is None else choice("vehicle", vehicle, VEHICLES)
+    turn = CoordinatedTurn(discount_manoeuvres=vehicle == "aircraft")
+    if mode == "auto":
+        if acceleration != "none":
+            return models_for(log, "gravity", acceleration, vehicle)
+        return default_models(log, vehicle)
+    if mode == "gnss":
+        return (GnssVelocity(), ZeroRate())
+    if mode == "thesis":
+        return (ThesisPipeline(),)
+    if acceleration == "air-data":
+        return (AirData(), ZeroRate(), turn)
+    if acceleration == "reference":
+        return (ReferenceAcceleration(),)
+    return (Gravity(), ZeroRate(), turn)
 
 
 def _specific_force(log: Any) -> tuple[np.ndarray, float, int]:

@@ -814,6 +814,7 @@ def measure(
         "accel_noise_std": spec.accelerometer.noise_std,
         "gyro_noise_std": spec.gyro.noise_std,
         "gyro_sample": "instantaneous",
+        "vehicle": "aircraft",
         "gnss_velocity_std": gnss_velocity_std,
         "reference": "truth (simulation)" if reference else None,
         "sample_rate_hz": 1.0 / traj.dt if traj.dt > 0 else None,
