@@ -68,43 +68,52 @@ DEFAULT_ACCEL_NOISE = 0.04
 class FilterConfig:
     """Tuning of :func:`estimate` (SI units; ``None`` = from the log, then the default).
 
-    ``gyro_noise`` rad/s per sample (white; ``sigma_v = gyro_noise sqrt(dt)``), default
-    ``metadata['gyro_noise_std']`` else :data:`DEFAULT_GYRO_NOISE`; ``bias_walk`` sigma_u
-    (rad/s^1.5); ``bias_sigma`` initial gyro-bias std per axis (rad/s, scalar or 3), also the
-    cap of its variance (the bias is never less certain than at turn-on); ``bias_clip`` (rad/s)
-    bound on the estimate; ``attitude_sigma`` initial std of the attitude error about body x,
-    y, z (rad); ``velocity_sigma`` (m/s), ``accel_noise`` (m/s^2 per sample, default
-    ``metadata['accel_noise_std']``), ``accel_bias_sigma`` (m/s^2), ``accel_bias_walk``
-    (m/s^2.5) for GNSS mode; ``gravity`` (m/s^2, default ``metadata['gravity_m_s2']`` else
-    standard gravity); ``gyro_sample`` ``"instantaneous"`` (a rate at ``t_k``: trapezoidal mean
-    over each step) or ``"interval-mean"`` (the mean rate over ``(t_{k-1}, t_k]``, as
-    integrating IMUs and PX4 deliver), default ``metadata['gyro_sample']`` else instantaneous;
-    ``gate`` chi-square probability of the NIS gate (``None`` off); ``max_rejection_time`` (s)
-    of consecutive rejections of one source before the attitude covariance is re-inflated to
-    ``attitude_sigma`` (re-alignment; 0 never); ``scale_factor`` gyro scale-factor uncertainty
-    (fraction) treated as attitude noise over ``scale_factor_time`` (s).
+    * ``gyro_noise`` rad/s per sample (white; ``sigma_v = gyro_noise sqrt(dt)``), default
+      ``metadata['gyro_noise_std']``, else :data:`DEFAULT_GYRO_NOISE`.
+    * ``bias_walk`` sigma_u (rad/s^1.5; default from the log's sensor spec, else 1e-4: the
+      thermal drift of a consumer MEMS gyro).
+    * ``bias_sigma`` initial gyro-bias std per axis (rad/s, scalar or 3), also the cap of its
+      variance (the bias is never less certain than at turn-on); ``bias_clip`` (rad/s) bound
+      on the estimate.
+    * ``attitude_sigma`` initial std of the attitude error about body x, y, z (rad).
+    * GNSS mode: ``velocity_sigma`` (m/s), ``accel_noise`` (m/s^2 per sample, default
+      ``metadata['accel_noise_std']``), ``accel_bias_sigma`` (m/s^2; default from the sensor
+      spec, else 0.1), ``accel_bias_walk`` (m/s^2.5).
+    * ``gravity`` (m/s^2, default ``metadata['gravity_m_s2']``, else standard gravity).
+    * ``gyro_sample``: ``"instantaneous"`` (a rate at ``t_k``: trapezoidal mean over each
+      step) or ``"interval-mean"`` (the mean rate over ``(t_{k-1}, t_k]``, as integrating IMUs
+      and PX4 deliver); default ``metadata['gyro_sample']``, else interval-mean.
+    * ``gate`` chi-square probability of the NIS gate (``None`` off); ``max_rejection_time``
+      (s) of consecutive rejections of one source before the attitude covariance is
+      re-inflated to ``attitude_sigma`` (re-alignment; 0 never).
+    * ``scale_factor`` gyro scale-factor and misalignment uncertainty (fraction; default from
+      the sensor spec, else 0.02) treated as attitude noise over ``scale_factor_time`` (s).
+
+    "The sensor spec" is ``metadata['spec_parameters']``, which
+    :func:`~dualarc.sensors.log.measure` records; a recorded log has none.
     """
 
     gyro_noise: float | None = None
-    bias_walk: float = 1e-4
+    bias_walk: float | None = None
     bias_sigma: float | tuple[float, float, float] = 0.5 * DEG
     bias_clip: float = 5.0 * DEG
     attitude_sigma: tuple[float, float, float] = (2.0 * DEG, 2.0 * DEG, 10.0 * DEG)
     velocity_sigma: float = 1.0
     accel_noise: float | None = None
-    accel_bias_sigma: float = 0.1
+    accel_bias_sigma: float | None = None
     accel_bias_walk: float = 1e-4
     gravity: float | None = None
     gyro_sample: str | None = None
     gate: float | None = 0.9999
     max_rejection_time: float = 2.0
-    scale_factor: float = 0.02
+    scale_factor: float | None = None
     scale_factor_time: float = 1.0
 
     def __post_init__(self) -> None:
         if self.gyro_noise is not None:
             positive("gyro_noise", self.gyro_noise, unit="rad/s")
-        positive("bias_walk", self.bias_walk, allow_zero=True, unit="rad/s^1.5")
+        if self.bias_walk is not None:
+            positive("bias_walk", self.bias_walk, allow_zero=True, unit="rad/s^1.5")
         for i, s in enumerate(np.broadcast_to(np.asarray(self.bias_sigma, dtype=float), (3,))):
             positive(f"bias_sigma[{i}]", float(s), unit="rad/s")
         positive("bias_clip", self.bias_clip, allow_zero=True, unit="rad/s")
@@ -117,7 +126,8 @@ class FilterConfig:
         positive("velocity_sigma", self.velocity_sigma, unit="m/s")
         if self.accel_noise is not None:
             positive("accel_noise", self.accel_noise, unit="m/s^2")
-        positive("accel_bias_sigma", self.accel_bias_sigma, unit="m/s^2")
+        if self.accel_bias_sigma is not None:
+            positive("accel_bias_sigma", self.accel_bias_sigma, unit="m/s^2")
         positive("accel_bias_walk", self.accel_bias_walk, allow_zero=True, unit="m/s^2.5")
         if self.gravity is not None:
             g = positive("gravity", self.gravity, unit="m/s^2")
@@ -130,7 +140,8 @@ class FilterConfig:
             raise ValueError(f"argument 'gate' must be a probability in (0, 1) or None; got "
                              f"{self.gate!r}")
         positive("max_rejection_time", self.max_rejection_time, allow_zero=True, unit="s")
-        positive("scale_factor", self.scale_factor, allow_zero=True)
+        if self.scale_factor is not None:
+            positive("scale_factor", self.scale_factor, allow_zero=True)
         positive("scale_factor_time", self.scale_factor_time, unit="s")
 
 
@@ -182,16 +193,15 @@ def default_models(log: Any, vehicle: str | None = None) -> tuple[MeasurementMod
     * Otherwise (a lone IMU): :class:`Gravity` + :class:`ZeroRate` + :class:`CoordinatedTurn`.
 
     ``vehicle`` (default :func:`vehicle_of`): ``"aircraft"`` adds the flight-regime logic of
-    :class:`CoordinatedTurn` (``discount_manoeuvres``): the accelerometer observes gravity in
-    straight unaccelerated flight only.
+    :class:`CoordinatedTurn` (``discount_manoeuvres``) to the lone-IMU case: the accelerometer
+    observes gravity in straight unaccelerated flight only.
     """
     vehicle = vehicle_of(log) if vehicle is None else choice("vehicle", vehicle, VEHICLES)
-    turn = CoordinatedTurn(discount_manoeuvres=vehicle == "aircraft")
     if GnssVelocity().available(log):
         return (GnssVelocity(), ZeroRate())
     if AirData().available(log):
-        return (AirData(), ZeroRate(), turn)
-    return (Gravity(), ZeroRate(), turn)
+        return (AirData(), ZeroRate(), CoordinatedTurn())
+    return (Gravity(), ZeroRate(), CoordinatedTurn(discount_manoeuvres=vehicle == "aircraft"))
 
 
 def models_for(log: Any, mode: str = "auto", acceleration: str = "none",
@@ -215,7 +225,7 @@ def models_for(log: Any, mode: str = "auto", acceleration: str = "none",
     if mode == "thesis":
         return (ThesisPipeline(),)
     if acceleration == "air-data":
-        return (AirData(), ZeroRate(), turn)
+        return (AirData(), ZeroRate(), CoordinatedTurn())
     if acceleration == "reference":
         return (ReferenceAcceleration(),)
     return (Gravity(), ZeroRate(), turn)
@@ -235,6 +245,34 @@ def _specific_force(log: Any) -> tuple[np.ndarray, float, int]:
         std = float(np.sqrt(np.nanmedian(np.trace(cov, axis1=-2, axis2=-1)) / 3.0))
         return f, std, m
     return np.asarray(log.accel, dtype=float), s, 3
+
+
+#: Defaults of the spec-derived fields for a log without a sensor spec.
+_UNSPECIFIED = {"bias_walk": 1e-4, "accel_bias_sigma": 0.1, "scale_factor": 0.02}
+
+
+def resolved(config: FilterConfig, log: Any) -> FilterConfig:
+    """``config`` with its ``None`` fields filled from the log's sensor spec
+    (``metadata['spec_parameters']``) or the defaults of a log without one: the gyro bias
+    random walk (floor 1e-6 rad/s^1.5), the accelerometer bias std (floor 1e-3 m/s^2) and the
+    gyro scale-factor plus misalignment std (floor 1e-4)."""
+    spec = _meta(log).get("spec_parameters")
+    changes: dict[str, Any] = {}
+    if isinstance(spec, dict):
+        gy = dict(spec.get("gyro") or {})
+        ac = dict(spec.get("accelerometer") or {})
+        from_spec = {
+            "bias_walk": max(float(gy.get("rate_random_walk") or 0.0), 1e-6),
+            "accel_bias_sigma": max(float(ac.get("bias_std") or 0.0), 1e-3),
+            "scale_factor": max(math.hypot(float(gy.get("scale_factor_std") or 0.0),
+                                           float(gy.get("misalignment_std") or 0.0)), 1e-4),
+        }
+    else:
+        from_spec = dict(_UNSPECIFIED)
+    for name, value in from_spec.items():
+        if getattr(config, name) is None:
+            changes[name] = value
+    return replace(config, **changes) if changes else config
 
 
 def _config_vector(log: Any, config: FilterConfig, dt: float, g: float) -> np.ndarray:
@@ -269,6 +307,75 @@ def _config_vector(log: Any, config: FilterConfig, dt: float, g: float) -> np.nd
     return cfg
 
 
+#: A sample interval this many times the median is a gap.
+GAP_FACTOR = 5.0
+#: Identical consecutive samples for this long (s) mean a frozen sensor.
+FROZEN_TIME = 0.2
+#: A specific force farther than this from the median of its neighbours (m/s^2, 5 g) is a
+#: spike; so is one beyond 100 g.
+SPIKE_JUMP = 49.0
+SPIKE_LIMIT = 981.0
+
+
+def _long_runs(mask: np.ndarray, samples: int) -> np.ndarray:
+    """(B, N) True inside runs of ``mask`` at least ``samples`` long (whole runs marked)."""
+    out = np.zeros_like(mask)
+    for bi in range(mask.shape[0]):
+        m = np.concatenate([[False], mask[bi], [False]]).astype(np.int8)
+        edges = np.flatnonzero(np.diff(m))
+        for a, e in zip(edges[0::2], edges[1::2], strict=True):
+            if e - a >= samples:
+                out[bi, a:e] = True
+    return out
+
+
+def _repeats(x: np.ndarray, samples: int) -> np.ndarray:
+    """(B, N) True inside runs of at least ``samples`` identical consecutive 3-vectors."""
+    same = np.zeros(x.shape[:2], dtype=bool)
+    same[:, 1:] = np.all(x[:, 1:] == x[:, :-1], axis=-1)
+    # a run of k identical samples is k - 1 "same" flags after its first sample
+    run = _long_runs(same, samples - 1)
+    run[:, :-1] |= run[:, 1:] & ~run[:, :-1]  # and the first sample of each run
+    return run
+
+
+def screen_inputs(time: np.ndarray, gyro: np.ndarray, f: np.ndarray):
+    """Input faults found before the filter runs: frozen or saturated gyro, accelerometer
+    spikes and frozen or dead accelerometer, gaps in time.  Returns ``(gyro, f, flags)``: the
+    faulty gyro samples replaced by NaN (the filter holds the last good rate), the faulty
+    specific-force samples by NaN (skipped), and the flag bits (B, N) of
+    :mod:`.filter_kernel` (``F_GYRO_FROZEN`` ...)."""
+    b, n = gyro.shape[:2]
+    flags = np.zeros((b, n), dtype=np.int64)
+    dts = np.diff(time)
+    dt = float(np.median(dts)) if dts.size else 0.01
+    frozen_n = max(3, round(FROZEN_TIME / dt))
+    gf = _repeats(np.nan_to_num(gyro, nan=np.inf), frozen_n)
+    flags |= np.where(gf, K.F_GYRO_FROZEN, 0)
+    with np.errstate(invalid="ignore"):
+        peak = np.nanmax(np.abs(gyro), axis=(1, 2), keepdims=True)
+        plateau = np.any((np.abs(gyro) >= peak) & (peak > 1.0), axis=-1)
+    sat = np.zeros_like(plateau)
+    sat[:, 1:] = plateau[:, 1:] & plateau[:, :-1]
+    sat[:, :-1] |= sat[:, 1:]
+    flags |= np.where(sat, K.F_GYRO_SATURATED, 0)
+    af = _repeats(np.nan_to_num(f, nan=np.inf), frozen_n)
+    with np.errstate(invalid="ignore"):
+        from scipy.ndimage import median_filter
+
+        norm = np.linalg.norm(f, axis=-1)
+        af |= _long_runs(norm < 0.5, frozen_n)  # dead: reads (about) zero
+        med = median_filter(np.nan_to_num(f), size=(1, 5, 1), mode="mirror")
+        spike = (np.linalg.norm(f - med, axis=-1) > SPIKE_JUMP) | (norm > SPIKE_LIMIT)
+    flags |= np.where(af, K.F_ACC_FROZEN, 0) | np.where(spike, K.F_ACC_OUTLIER, 0)
+    if dts.size:
+        gap = np.concatenate([[False], dts > GAP_FACTOR * dt])
+        flags |= np.where(gap[None, :], K.F_TIME_GAP, 0)
+    gyro = np.where(gf[..., None], np.nan, gyro)
+    f = np.where((af | spike)[..., None], np.nan, f)
+    return gyro, f, flags
+
+
 def _inputs(log: Any, models: tuple[MeasurementModel, ...], config: FilterConfig):
     t = as_array("log.time", log.time, ndim=1)
     gyro = np.asarray(log.gyro, dtype=float)
@@ -277,8 +384,10 @@ def _inputs(log: Any, models: tuple[MeasurementModel, ...], config: FilterConfig
     dt = float(np.median(dts)) if dts.size else 0.01
     g = _gravity(log, config)
     f, f_std, m = _specific_force(log)
+    gyro, f, faults = screen_inputs(t, gyro, f)
     inputs = KernelInputs(b=b, n_samples=n_s, dt=dt, gravity=g, gyro=gyro, f=f,
                           cfg=_config_vector(log, config, dt, g), f_std=f_std)
+    inputs.faults = faults
     for model in models:
         if not isinstance(model, MeasurementModel):
             raise TypeError("measurement models must be MeasurementModel instances (see "
@@ -293,10 +402,11 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
     x0 = np.zeros((b, K.NX))
     x0[:, K.X_LP : K.X_LP + 6] = np.nan
     x0[:, K.X_VLP : K.X_VLP + 6] = np.nan
+    x0[:, K.X_CLP : K.X_CLP + 9] = 0.0
     x0[:, K.X_QI] = 1.0
     heading_from = "none (heading of a 6-axis estimate is arbitrary: 0 at the start)"
     if initial is None:
-        # level from the mean specific force over the first 0.1 s (at least one sample)
+        # level from the median specific force over the first 0.1 s (robust to a spike)
         k = max(1, min(inputs.n_samples, round(0.1 / inputs.dt)))
         f0 = np.nanmean(inputs.f[:, :k], axis=1)
         f0 = np.where(np.isfinite(f0), f0, np.array([0.0, 0.0, -inputs.gravity]))
@@ -320,12 +430,22 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
     att = np.asarray(config.attitude_sigma, dtype=float)
     P0[:, 0:3, 0:3] = np.diag(att**2)
     P0[:, 3:6, 3:6] = np.diag(np.broadcast_to(np.asarray(config.bias_sigma, float), (3,)) ** 2)
-    if n >= 9:
+    if n >= 9 and inputs.y_vel is not None:
         first = np.argmax(np.all(np.isfinite(inputs.y_vel), axis=-1), axis=1)
         x0[:, K.X_V : K.X_V + 3] = np.nan_to_num(inputs.y_vel[np.arange(b), first])
+    elif n >= 9 and inputs.air_v is not None:
+        # no GNSS: the first air-data velocity, rotated with the initial attitude (no wind)
+        from ..attitude import quat_rotate
+
+        x0[:, K.X_V : K.X_V + 3] = quat_rotate(q0, np.nan_to_num(inputs.air_v[:, 0]))
+    if n >= 9:
         P0[:, 6:9, 6:9] = np.eye(3) * config.velocity_sigma**2
     if n >= 12:
-        P0[:, 9:12, 9:12] = np.eye(3) * config.accel_bias_sigma**2
+        if inputs.cfg[K.C_WIND] > 0.5:
+            P0[:, 9:12, 9:12] = np.eye(3) * np.nan_to_num(inputs.wind_s2[:, :1, None])
+            P0[:, 6:9, 6:9] += P0[:, 9:12, 9:12]
+        else:
+            P0[:, 9:12, 9:12] = np.eye(3) * config.accel_bias_sigma**2
     return x0, P0, heading_from
 
 
@@ -359,6 +479,7 @@ def _fill_defaults(inputs: KernelInputs) -> dict[str, np.ndarray]:
         "y_vel": nan(inputs.y_vel, 3),
         "r_vel": np.ascontiguousarray(inputs.r_vel if inputs.r_vel is not None
                                       else np.zeros((b, 3, 3))),
+        "wind_s2": z(inputs.wind_s2),
     }
 
 
@@ -376,6 +497,7 @@ def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = 
     config = FilterConfig() if config is None else config
     if not isinstance(config, FilterConfig):
         raise TypeError(f"argument 'config' must be a FilterConfig; got {config!r}")
+    config = resolved(config, log)
     covariance = choice("covariance", covariance, ("full", "diag"))
     if not models:
         models = default_models(log)
@@ -398,8 +520,9 @@ def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = 
                    arrays["air_v"], arrays["use_grav"], arrays["rest"],
                    arrays["turn"], arrays["y_vec"], arrays["r_vec"],
                    np.ascontiguousarray(inputs.ref_vec, dtype=float), arrays["y_vel"],
-                   arrays["r_vel"], not full, q_out, b_out, v_out, ba_out, P_out, innov, nis,
-                   flags, K.workspace())
+                   arrays["r_vel"], arrays["wind_s2"], not full, q_out, b_out, v_out, ba_out,
+                   P_out, innov, nis, flags, K.workspace())
+    flags |= inputs.faults
     if full:
         cov = P_out
         std = np.sqrt(np.maximum(np.einsum("bnii->bni", P_out), 0.0))
@@ -496,6 +619,18 @@ def health_record(est: AttitudeEstimate, dt: float) -> dict[str, Any]:
             degraded.append("gyro bias estimate clipped")
         rec["gyro_missing_samples"] = int(np.sum((f & K.F_GYRO_HELD) > 0))
         rec["accel_missing_samples"] = int(np.sum((f & K.F_ACC_MISSING) > 0))
+        faults = []
+        for bit in (K.F_GYRO_FROZEN, K.F_GYRO_SATURATED, K.F_ACC_OUTLIER, K.F_ACC_FROZEN,
+                    K.F_TIME_GAP):
+            idx = np.flatnonzero((f & bit) > 0)
+            if idx.size:
+                starts = idx[np.concatenate([[True], np.diff(idx) > 1])]
+                faults.append({"fault": K.FLAG_NAMES[bit], "samples": int(idx.size),
+                               "first_at_s": float(est.time[idx[0]]),
+                               "episodes_start_s": [float(est.time[k]) for k in starts[:10]]})
+                degraded.append(f"{K.FLAG_NAMES[bit].split(':')[0]} at t = "
+                                f"{est.time[idx[0]]:.3f} s")
+        rec["faults"] = faults
         failed = int(est.status[i]) >= 0
         rec["failed_at_s"] = float(est.time[int(est.status[i])]) if failed else None
         rec["verdict"] = "failed" if failed else ("degraded" if degraded else "ok")
@@ -518,7 +653,7 @@ class AttitudeFilter:
 
     def __init__(self, log: Any, *models: MeasurementModel, config: FilterConfig | None = None,
                  initial=None, initial_bias=None) -> None:
-        self.config = FilterConfig() if config is None else config
+        self.config = resolved(FilterConfig() if config is None else config, log)
         self.models = tuple(models) if models else default_models(log)
         if getattr(log, "n_runs", 1) != 1:
             raise ValueError("AttitudeFilter runs one log at a time; pass log.run(i)")
@@ -546,7 +681,8 @@ class AttitudeFilter:
                     a["air_v"][0, k], float(a["use_grav"][0, k]),
                     float(a["rest"][0, k]), float(a["turn"][0, k]), a["y_vec"][0, k],
                     float(a["r_vec"][0, k]), np.ascontiguousarray(inp.ref_vec, dtype=float),
-                    a["y_vel"][0, k], a["r_vel"][0], self.ws, self.innov, self.nis)
+                    a["y_vel"][0, k], a["r_vel"][0], float(a["wind_s2"][0, k]), self.ws,
+                    self.innov, self.nis)
         self.k += 1
         return int(fl)
 

@@ -38,7 +38,7 @@ from .._jit import njit
 X_Q = 0  # quaternion body -> NED (4)
 X_B = 4  # gyro bias (3)
 X_V = 7  # NED velocity (3)
-X_BA = 10  # accelerometer bias (3)
+X_BA = 10  # accelerometer bias (3), or the NED wind when cfg[C_WIND] = 1
 X_QI = 13  # gyro-integrated quaternion (4)
 X_LP = 17  # low-pass state: 2 per axis (6)
 X_LPY = 23  # low-pass output (3)
@@ -50,7 +50,11 @@ X_NREAL = 36  # re-alignments so far
 X_VLP = 37  # low-pass state of the air-relative velocity in the quasi-inertial frame (6)
 X_VLPY = 43  # its low-pass output (3)
 X_VLPP = 46  # the previous output (3)
-NX = 52
+X_CLP = 49  # low-pass state of the bias-change correction of the air-data term (6)
+X_CLPY = 55  # its output (3)
+X_SR = 58  # step response of the low-pass since the air data started (2 states, output at 60)
+X_SRY = 60
+NX = 64
 
 # ---------------------------------------------------------------------------------------
 # configuration vector (floats; indices below)
@@ -82,6 +86,9 @@ C_AIR = 23  # acceleration compensation: 0 none, 1 air data (Vdot + (w - b) x V)
 C_P0_VEL = 24  # velocity variance restored at a re-alignment ((m/s)^2)
 C_P0_BA = 25  # cap of the accelerometer-bias variance ((m/s^2)^2)
 C_GRAV_TOL = 26  # deviation | |s| - g | tolerated before the adaptive term (m/s^2)
+C_WIND = 27  # 1: states 9:12 are the NED wind (Gauss-Markov), not the accelerometer bias
+C_WIND_TAU = 28  # correlation time of the wind (s)
+C_AIRV_R = 29  # variance of each air-relative velocity component ((m/s)^2)
 N_CFG = 32
 
 # ---------------------------------------------------------------------------------------
@@ -100,6 +107,12 @@ F_REALIGN = 512
 F_BIAS_CLIPPED = 1024
 F_ACC_MISSING = 2048
 F_FAILED = 4096
+# input faults, set before the loop by dualarc.estimators.filter (the kernel skips the input)
+F_GYRO_FROZEN = 8192
+F_GYRO_SATURATED = 16384
+F_ACC_OUTLIER = 32768
+F_ACC_FROZEN = 65536
+F_TIME_GAP = 131072
 
 FLAG_NAMES = {
     F_GRAV_USED: "gravity (low-passed accelerometer) used",
@@ -115,6 +128,11 @@ FLAG_NAMES = {
     F_BIAS_CLIPPED: "gyro bias estimate clipped",
     F_ACC_MISSING: "accelerometer sample missing",
     F_FAILED: "filter failed (non-finite state or covariance)",
+    F_GYRO_FROZEN: "gyro frozen (identical samples): the last good rate is held",
+    F_GYRO_SATURATED: "gyro at its full-scale plateau",
+    F_ACC_OUTLIER: "accelerometer outlier (spike): sample skipped",
+    F_ACC_FROZEN: "accelerometer frozen or dead: sample skipped",
+    F_TIME_GAP: "gap in time (more than 5 sample intervals)",
 }
 
 # innovation / NIS slots
@@ -188,15 +206,95 @@ def _inv3(S, Si):
     return True
 
 
+@njit
+def _add_q(P, n, cfg, w, dt, wind_s2, ew):
+    """Add the discrete process noise ``Q_k`` (mekf.md; exact for w = 0)."""
+    wind = cfg[C_WIND] > 0.5
+    sv2, su2 = cfg[C_SV2], cfg[C_SU2]
+    sf2, sft = cfg[C_SF2], cfg[C_SF_T]
+    cap_b = cfg[C_P0_BIAS]
+    for i in range(3):
+        qa = sv2 * dt + su2 * dt * dt * dt / 3.0
+        if sf2 > 0.0:
+            # gyro scale-factor / misalignment error as attitude noise: (k w_i)^2 over its
+            # correlation time (a systematic error seen as coloured noise)
+            qa += sf2 * (w[i] * w[i]) * sft * dt
+        P[i, i] += qa
+        if P[3 + i, 3 + i] < cap_b:
+            # the bias is never less certain than at turn-on: no growth above the cap
+            P[i, 3 + i] -= su2 * dt * dt / 2.0
+            P[3 + i, i] -= su2 * dt * dt / 2.0
+            P[3 + i, 3 + i] += su2 * dt
+        if n >= 9:
+            P[6 + i, 6 + i] += cfg[C_SA2] * dt
+        if n >= 12:
+            if wind:
+                P[9 + i, 9 + i] += wind_s2 * (1.0 - ew * ew)
+            elif P[9 + i, 9 + i] < cfg[C_P0_BA]:
+                P[9 + i, 9 + i] += cfg[C_SBA2] * dt
+
+
+@njit
+def _propagate6(P, Phi, ws):
+    """``P <- Phi P Phi^T`` for n = 6 with ``Phi = [[F, G], [0, I]]``: with ``P = [[A, B],
+    [B^T, C]]``, ``M1 = F A + G B^T`` and ``M2 = F B + G C``: ``P11 = M1 F^T + M2 G^T``,
+    ``P12 = M2``, ``P22 = C`` (about 160 multiplications instead of 430)."""
+    M1 = ws[4, 0:3, 0:3]
+    M2 = ws[4, 3:6, 0:3]
+    for i in range(3):
+        for j in range(3):
+            v1 = 0.0
+            v2 = 0.0
+            for k in range(3):
+                v1 += Phi[i, k] * P[k, j] + Phi[i, 3 + k] * P[j, 3 + k]
+                v2 += Phi[i, k] * P[k, 3 + j] + Phi[i, 3 + k] * P[3 + k, 3 + j]
+            M1[i, j] = v1
+            M2[i, j] = v2
+    for i in range(3):
+        for j in range(i, 3):
+            v = 0.0
+            for k in range(3):
+                v += M1[i, k] * Phi[j, k] + M2[i, k] * Phi[j, 3 + k]
+            P[i, j] = v
+            P[j, i] = v
+        for j in range(3):
+            P[i, 3 + j] = M2[i, j]
+            P[3 + j, i] = M2[i, j]
+
+
+@njit
+def _phi_times(Phi, P, T, n, ew):
+    """``T = Phi P`` for the sparse ``Phi`` of :func:`propagate`."""
+    for i in range(n):
+        if i < 3 or (i >= 6 and i < 9):
+            for j in range(n):
+                v = 0.0
+                for k in range(6):
+                    v += Phi[i, k] * P[k, j]
+                if i >= 6:
+                    v += P[i, j]
+                    if n >= 12:
+                        for k in range(9, 12):
+                            v += Phi[i, k] * P[k, j]
+                T[i, j] = v
+        elif i < 6:
+            for j in range(n):
+                T[i, j] = P[i, j]
+        else:
+            for j in range(n):
+                T[i, j] = ew * P[i, j]
+
+
 # ---------------------------------------------------------------------------------------
 # propagation
 # ---------------------------------------------------------------------------------------
 @njit
-def propagate(x, P, n, cfg, gyro, f_meas, dt, ws):
+def propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws):
     """Propagate nominal state and covariance from the previous sample to this one.
 
-    ``gyro`` and ``f_meas`` are this sample's readings (NaN: held / skipped).  ``ws`` is the
-    workspace (:func:`workspace`).  Returns flag bits (``F_GYRO_HELD``)."""
+    ``gyro`` and ``f_meas`` are this sample's readings (NaN: held / skipped); ``wind_s2`` the
+    wind variance ((m/s)^2, wind mode).  ``ws`` is the workspace (:func:`workspace`).
+    Returns flag bits (``F_GYRO_HELD``)."""
     flags = 0
     gyro_ok = math.isfinite(gyro[0]) and math.isfinite(gyro[1]) and math.isfinite(gyro[2])
     f_ok = math.isfinite(f_meas[0]) and math.isfinite(f_meas[1]) and math.isfinite(f_meas[2])
@@ -220,9 +318,11 @@ def propagate(x, P, n, cfg, gyro, f_meas, dt, ws):
         x[X_FP + i] = f_new
     if not (dt > 0.0):
         return flags
+    wind = cfg[C_WIND] > 0.5
     for i in range(3):
         w[i] -= x[X_B + i]
-        fb[i] -= x[X_BA + i]
+        if not wind:
+            fb[i] -= x[X_BA + i]
     R0 = ws[1, 0:3, 0:3]
     dcm(x[X_Q : X_Q + 4], R0)
     ax, ay, az = w[0] * dt, w[1] * dt, w[2] * dt
@@ -239,10 +339,6 @@ def propagate(x, P, n, cfg, gyro, f_meas, dt, ws):
             x[X_V + i] += acc * dt
     # ---- Phi (closed form, series for small |w| dt) ----
     Phi = ws[2, :n, :n]
-    for i in range(n):
-        for j in range(n):
-            Phi[i, j] = 0.0
-        Phi[i, i] = 1.0
     wn = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
     th = wn * dt
     if th < 1e-3:
@@ -264,6 +360,18 @@ def propagate(x, P, n, cfg, gyro, f_meas, dt, ws):
             eye = 1.0 if i == j else 0.0
             Phi[i, j] = eye - W[i, j] * c1 + w2 * c2
             Phi[i, 3 + j] = W[i, j] * c2 - eye * dt - w2 * c3
+    ew = 1.0
+    if n == 6:
+        _propagate6(P, Phi, ws)
+        _add_q(P, n, cfg, w, dt, wind_s2, ew)
+        return flags
+    for i in range(3, n):
+        for j in range(n):
+            Phi[i, j] = 0.0
+        Phi[i, i] = 1.0
+    for i in range(3):
+        for j in range(6, n):
+            Phi[i, j] = 0.0
     if n >= 9:
         # dv_dot = -R [f x] dalpha - R dba ; Phi_vb from integrating -[w] ... (first order)
         F = ws[3, 3:6, 0:3]
@@ -275,42 +383,39 @@ def propagate(x, P, n, cfg, gyro, f_meas, dt, ws):
                 rf = R0[i, 0] * F[0, j] + R0[i, 1] * F[1, j] + R0[i, 2] * F[2, j]
                 Phi[6 + i, j] = -rf * dt
                 Phi[6 + i, 3 + j] = rf * dt * dt * 0.5
-                if n >= 12:
+                if n >= 12 and not wind:
                     Phi[6 + i, 9 + j] = -R0[i, j] * dt
-    # ---- P <- Phi P Phi^T + Q ----
+    if n >= 12 and wind:
+        # wind: first-order Gauss-Markov, correlation time cfg[C_WIND_TAU]
+        ew = math.exp(-dt / cfg[C_WIND_TAU])
+        for i in range(3):
+            Phi[9 + i, 9 + i] = ew
+            x[X_BA + i] *= ew
+    # ---- P <- Phi P Phi^T + Q, with the structure of Phi: rows 0:3 touch columns 0:6, rows
+    # 3:6 are the identity, rows 6:9 touch 0:6, themselves and 9:12, rows 9:12 are diagonal
     T = ws[4, :n, :n]
-    for i in range(n):
-        for j in range(n):
-            s = 0.0
-            for k in range(n):
-                s += Phi[i, k] * P[k, j]
-            T[i, j] = s
+    _phi_times(Phi, P, T, n, ew)
     for i in range(n):
         for j in range(i, n):
-            s = 0.0
-            for k in range(n):
-                s += T[i, k] * Phi[j, k]
-            P[i, j] = s
-            P[j, i] = s
-    sv2, su2 = cfg[C_SV2], cfg[C_SU2]
-    sf2, sft = cfg[C_SF2], cfg[C_SF_T]
-    cap_b = cfg[C_P0_BIAS]
-    for i in range(3):
-        qa = sv2 * dt + su2 * dt * dt * dt / 3.0
-        if sf2 > 0.0:
-            # gyro scale-factor / misalignment error as attitude noise: (k w_i)^2 over its
-            # correlation time (a systematic error seen as coloured noise)
-            qa += sf2 * (w[i] * w[i]) * sft * dt
-        P[i, i] += qa
-        if P[3 + i, 3 + i] < cap_b:
-            # the bias is never less certain than at turn-on: no growth above the cap
-            P[i, 3 + i] -= su2 * dt * dt / 2.0
-            P[3 + i, i] -= su2 * dt * dt / 2.0
-            P[3 + i, 3 + i] += su2 * dt
-        if n >= 9:
-            P[6 + i, 6 + i] += cfg[C_SA2] * dt
-        if n >= 12 and P[9 + i, 9 + i] < cfg[C_P0_BA]:
-            P[9 + i, 9 + i] += cfg[C_SBA2] * dt
+            # (T Phi^T)[i, j] = (Phi T^T)[j, i]
+            if j < 3:
+                v = 0.0
+                for k in range(6):
+                    v += T[i, k] * Phi[j, k]
+            elif j < 6:
+                v = T[i, j]
+            elif j < 9:
+                v = T[i, j]
+                for k in range(6):
+                    v += T[i, k] * Phi[j, k]
+                if n >= 12:
+                    for k in range(9, 12):
+                        v += T[i, k] * Phi[j, k]
+            else:
+                v = T[i, j] * ew
+            P[i, j] = v
+            P[j, i] = v
+    _add_q(P, n, cfg, w, dt, wind_s2, ew)
     return flags
 
 
@@ -318,67 +423,59 @@ def propagate(x, P, n, cfg, gyro, f_meas, dt, ws):
 # measurement update (3-dimensional, Joseph form)
 # ---------------------------------------------------------------------------------------
 @njit
-def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply):
-    """Kalman update with a 3-dimensional innovation ``nu`` and model ``H`` (3, n).
+def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply, c0=0, c1=-1):
+    """Kalman update with a 3-dimensional innovation ``nu`` and model ``H`` (3, n) whose
+    non-zero columns are ``c0:c1`` (``c1 = -1``: all ``n``).
 
-    Joseph form ``P = (I - K H) P (I - K H)^T + K R K^T`` (stays symmetric positive definite
-    under round-off).  Gated when ``gate > 0`` and NIS > gate: nothing changes.  With ``apply``
-    the correction ``dx = K nu`` is applied to the nominal state.  Returns True if used."""
-    PHt = ws[5, :n, 0:3]
-    for i in range(n):
-        for j in range(3):
-            s = 0.0
-            for k in range(n):
-                s += P[i, k] * H[j, k]
-            PHt[i, j] = s
+    Joseph form ``P = (I - K H) P (I - K H)^T + K R K^T``, expanded as ``P - K U - U^T K^T +
+    K S K^T`` with ``U = H P`` and ``S = H P H^T + R`` (the same sum term by term; it costs
+    ``9 n^2 / 2`` instead of ``2 n^3``; it stays symmetric positive semi-definite for any gain).
+    Gated when ``gate > 0`` and NIS > gate: nothing changes.  With ``apply`` the correction
+    ``dx = K nu`` is applied to the nominal state.  Returns True if used."""
+    if c1 < 0:
+        c1 = n
+    U = ws[5, 0:3, :n]
+    for r in range(3):
+        for j in range(n):
+            v = 0.0
+            for k in range(c0, c1):
+                v += H[r, k] * P[k, j]
+            U[r, j] = v
     S = ws[6, 0:3, 0:3]
     Si = ws[6, 3:6, 0:3]
-    for i in range(3):
-        for j in range(3):
-            s = Rm[i, j]
-            for k in range(n):
-                s += H[i, k] * PHt[k, j]
-            S[i, j] = s
+    for r in range(3):
+        for c in range(3):
+            v = Rm[r, c]
+            for k in range(c0, c1):
+                v += U[r, k] * H[c, k]
+            S[r, c] = v
     for i in range(3):
         innov[slot + i] = nu[i]
     if not _inv3(S, Si):
         nis[nis_slot] = math.nan
         return False
     v = 0.0
-    for i in range(3):
-        for j in range(3):
-            v += nu[i] * Si[i, j] * nu[j]
+    for r in range(3):
+        for c in range(3):
+            v += nu[r] * Si[r, c] * nu[c]
     nis[nis_slot] = v
     if gate > 0.0 and not (v <= gate):
         return False
     K = ws[7, :n, 0:3]
     for i in range(n):
-        for j in range(3):
-            K[i, j] = PHt[i, 0] * Si[0, j] + PHt[i, 1] * Si[1, j] + PHt[i, 2] * Si[2, j]
-    A = ws[8, :n, :n]
+        for c in range(3):
+            K[i, c] = U[0, i] * Si[0, c] + U[1, i] * Si[1, c] + U[2, i] * Si[2, c]
+    KS = ws[9, :n, 0:3]
     for i in range(n):
-        for j in range(n):
-            A[i, j] = (1.0 if i == j else 0.0) - (K[i, 0] * H[0, j] + K[i, 1] * H[1, j]
-                                                   + K[i, 2] * H[2, j])
-    T = ws[4, :n, :n]
-    for i in range(n):
-        for j in range(n):
-            s = 0.0
-            for k in range(n):
-                s += A[i, k] * P[k, j]
-            T[i, j] = s
-    KR = ws[9, :n, 0:3]
-    for i in range(n):
-        for j in range(3):
-            KR[i, j] = K[i, 0] * Rm[0, j] + K[i, 1] * Rm[1, j] + K[i, 2] * Rm[2, j]
+        for c in range(3):
+            KS[i, c] = K[i, 0] * S[0, c] + K[i, 1] * S[1, c] + K[i, 2] * S[2, c]
     for i in range(n):
         for j in range(i, n):
-            s = 0.0
-            for k in range(n):
-                s += T[i, k] * A[j, k]
-            s += KR[i, 0] * K[j, 0] + KR[i, 1] * K[j, 1] + KR[i, 2] * K[j, 2]
-            P[i, j] = s
-            P[j, i] = s
+            v = (P[i, j] - (K[i, 0] * U[0, j] + K[i, 1] * U[1, j] + K[i, 2] * U[2, j])
+                 - (U[0, i] * K[j, 0] + U[1, i] * K[j, 1] + U[2, i] * K[j, 2])
+                 + KS[i, 0] * K[j, 0] + KS[i, 1] * K[j, 1] + KS[i, 2] * K[j, 2])
+            P[i, j] = v
+            P[j, i] = v
     if apply:
         dx = ws[10, 0, :n]
         for i in range(n):
@@ -492,6 +589,9 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
         nis[i] = math.nan
     gate = cfg[C_GATE]
     g = cfg[C_G]
+    b_before = ws[12, 9, 0:3]
+    for i in range(3):
+        b_before[i] = x[X_B + i]
     H = ws[11, 0:3, :n]
     h = ws[12, 0, 0:3]
     nu = ws[12, 1, 0:3]
@@ -507,7 +607,7 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
                 nu[i] = gyro[i] - x[X_B + i]
                 for j in range(3):
                     Rm[i, j] = cfg[C_REST_R] if i == j else 0.0
-            update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_REST, 3, True)
+            update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_REST, 3, True, 3, 6)
             flags |= F_REST
     # ---- gravity from the accelerometer, low-passed in the quasi-inertial frame ----
     f_ok = math.isfinite(f_meas[0]) and math.isfinite(f_meas[1]) and math.isfinite(f_meas[2])
@@ -516,7 +616,7 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
     else:
         a = ws[12, 5, 0:3]
         for i in range(3):
-            a[i] = f_meas[i] - x[X_BA + i]
+            a[i] = f_meas[i] - (0.0 if cfg[C_WIND] > 0.5 else x[X_BA + i])
         RI = ws[1, 6:9, 0:3]
         dcm(x[X_QI : X_QI + 4], RI)
         ai = ws[12, 6, 0:3]
@@ -536,22 +636,44 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
             for i in range(3):
                 x[X_VLPP + i] = x[X_VLPY + i]
             _lowpass(x, cfg, vi, X_VLP, X_VLPY)
+            # the low-pass's step response since the air data started: the share of a
+            # constant bias error's d_beta x V that the low-passed derivative holds by now
+            b0, b1, b2 = cfg[C_LP_B0], cfg[C_LP_B1], cfg[C_LP_B2]
+            a1, a2 = cfg[C_LP_A1], cfg[C_LP_A2]
+            if first:
+                x[X_SR] = 0.0
+                x[X_SR + 1] = 0.0
+            ysr = b0 + x[X_SR]
+            x[X_SR] = b1 - a1 * ysr + x[X_SR + 1]
+            x[X_SR + 1] = b2 - a2 * ysr
+            x[X_SRY] = ysr if not first else 0.0
             if first or not (dt_k > 0.0):
                 for i in range(3):
                     x[X_VLPP + i] = x[X_VLPY + i]
+                    x[X_CLP + 2 * i] = 0.0
+                    x[X_CLP + 2 * i + 1] = 0.0
+                    x[X_CLPY + i] = 0.0
+            else:
+                # the correction for bias changes decays as the low-pass forgets the samples
+                # that were compensated with the old bias (input 0 from now on)
+                zero = ws[12, 10, 0:3]
+                zero[0], zero[1], zero[2] = 0.0, 0.0, 0.0
+                _lowpass(x, cfg, zero, X_CLP, X_CLPY)
         if use_grav > 0.0:
             s = ws[12, 8, 0:3]
             for i in range(3):
                 s[i] = x[X_LPY + i]
                 if air and dt_k > 0.0:
                     s[i] -= (x[X_VLPY + i] - x[X_VLPP + i]) / dt_k
+                    s[i] += x[X_CLPY + i]
             sn = math.sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2])
             if sn > 0.1 * g:
                 _gravity_H(x, n, g, H, h)
                 if air:
                     # the compensation used beta_hat in (w - beta_hat) x V: a bias error
                     # dbeta leaves dbeta x V in the observation, y = g_b - [V x] dbeta
-                    vx, vy, vz = air_v[0], air_v[1], air_v[2]
+                    rho = x[X_SRY]
+                    vx, vy, vz = rho * air_v[0], rho * air_v[1], rho * air_v[2]
                     H[0, 3], H[0, 4], H[0, 5] = 0.0, vz, -vy
                     H[1, 3], H[1, 4], H[1, 5] = -vz, 0.0, vx
                     H[2, 3], H[2, 4], H[2, 5] = vy, -vx, 0.0
@@ -567,7 +689,8 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
                 for i in range(3):
                     for j in range(3):
                         Rm[i, j] = r if i == j else 0.0
-                if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_GRAV, 0, True):
+                if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_GRAV, 0, True, 0,
+                           6 if air else 3):
                     flags |= F_GRAV_USED
                     x[X_REJ] = 0.0
                 else:
@@ -595,7 +718,7 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
                 for j in range(3):
                     H[i, 3 + j] = sgn * g * ((1.0 if i == j else 0.0) - u[i] * u[j]) / wn
                     Rm[i, j] = cfg[C_TURN_R] * turn if i == j else 0.0
-            if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_TURN, 4, True):
+            if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_TURN, 4, True, 0, 6):
                 flags |= F_TURN
     # ---- direct vector observation y = A(q) ref ----
     if math.isfinite(y_vec[0]) and math.isfinite(y_vec[1]) and math.isfinite(y_vec[2]):
@@ -609,6 +732,32 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
             if cfg[C_MAX_REJ] > 0.0 and x[X_REJ + 1] >= cfg[C_MAX_REJ]:
                 _realign(x, P, n, cfg, 1)
                 flags |= F_REALIGN
+    # ---- air-relative velocity (INS with wind states) ----
+    if (n >= 12 and cfg[C_WIND] > 0.5 and math.isfinite(air_v[0]) and math.isfinite(air_v[1])
+            and math.isfinite(air_v[2])):
+        Rq = ws[1, 9:12, 0:3]
+        dcm(x[X_Q : X_Q + 4], Rq)
+        u = ws[12, 7, 0:3]
+        for i in range(3):
+            u[i] = x[X_V + i] - x[X_BA + i]
+        for i in range(3):
+            h[i] = Rq[0, i] * u[0] + Rq[1, i] * u[1] + Rq[2, i] * u[2]
+        for i in range(3):
+            for j in range(n):
+                H[i, j] = 0.0
+        H[0, 1], H[0, 2] = -h[2], h[1]
+        H[1, 0], H[1, 2] = h[2], -h[0]
+        H[2, 0], H[2, 1] = -h[1], h[0]
+        for i in range(3):
+            for j in range(3):
+                H[i, 6 + j] = Rq[j, i]
+                H[i, 9 + j] = -Rq[j, i]
+                Rm[i, j] = cfg[C_AIRV_R] if i == j else 0.0
+            nu[i] = air_v[i] - h[i]
+        if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_VEC, 1, True):
+            flags |= F_VEC_USED
+        else:
+            flags |= F_VEC_GATED
     # ---- GNSS velocity ----
     if n >= 9 and math.isfinite(y_vel[0]) and math.isfinite(y_vel[1]) and math.isfinite(y_vel[2]):
         for i in range(3):
@@ -618,7 +767,7 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
             nu[i] = y_vel[i] - x[X_V + i]
             for j in range(3):
                 Rm[i, j] = r_vel[i, j]
-        if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_VEL, 2, True):
+        if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_VEL, 2, True, 6, 9):
             flags |= F_VEL_USED
             x[X_REJ + 2] = 0.0
         else:
@@ -637,6 +786,26 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
             elif x[X_B + i] < -clip:
                 x[X_B + i] = -clip
                 flags |= F_BIAS_CLIPPED
+    # ---- air data: the low-passed acceleration holds samples compensated with the old bias ----
+    if f_ok and cfg[C_AIR] > 0.5 and math.isfinite(air_v[0]) and math.isfinite(x[X_CLPY]):
+        # had the new bias been used, each past derivative of V_I would differ by
+        # R_I (d_beta x V_b): add that to the correction low-pass as a constant it has been
+        # fed so far (its steady state), to decay as the filter forgets those samples
+        db0 = x[X_B] - b_before[0]
+        db1 = x[X_B + 1] - b_before[1]
+        db2 = x[X_B + 2] - b_before[2]
+        if db0 != 0.0 or db1 != 0.0 or db2 != 0.0:
+            RI = ws[1, 6:9, 0:3]
+            c = ws[12, 10, 0:3]
+            cb0 = db1 * air_v[2] - db2 * air_v[1]
+            cb1 = db2 * air_v[0] - db0 * air_v[2]
+            cb2 = db0 * air_v[1] - db1 * air_v[0]
+            b0, b2, a2 = cfg[C_LP_B0], cfg[C_LP_B2], cfg[C_LP_A2]
+            for i in range(3):
+                c[i] = RI[i, 0] * cb0 + RI[i, 1] * cb1 + RI[i, 2] * cb2
+                x[X_CLP + 2 * i] += c[i] * (1.0 - b0)
+                x[X_CLP + 2 * i + 1] += c[i] * (b2 - a2)
+                x[X_CLPY + i] += c[i]
     return flags
 
 
@@ -688,7 +857,7 @@ def _update_direct(x, P, n, cfg, y, r, ref, ws, innov, nis):
                     P[i, j] = P0[i, j]
         for i in range(NX):
             x[i] = prior[i]
-        ok = update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_VEC, 1, True)
+        ok = update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_VEC, 1, True, 0, 6)
         if not ok:
             break
     gate = cfg[C_GATE]
@@ -736,9 +905,9 @@ def healthy(x, P, n):
 
 @njit
 def step(x, P, n, cfg, gyro, f_meas, dt, air_v, use_grav, rest, turn, y_vec, r_vec,
-         ref_vec, y_vel, r_vel, ws, innov, nis):
+         ref_vec, y_vel, r_vel, wind_s2, ws, innov, nis):
     """One sample: :func:`propagate` then :func:`update_sample`.  Returns the flag bits."""
-    fl = propagate(x, P, n, cfg, gyro, f_meas, dt, ws)
+    fl = propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws)
     fl |= update_sample(x, P, n, cfg, gyro, f_meas, dt, air_v, use_grav, rest, turn,
                         y_vec, r_vec, ref_vec, y_vel, r_vel, ws, innov, nis)
     x[X_NSEEN] += 1.0
@@ -754,15 +923,15 @@ def workspace() -> np.ndarray:
 
 @njit
 def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
-        y_vec, r_vec, ref_vec, y_vel, r_vel, diag_only, q_out, b_out, v_out, ba_out, P_out,
+        y_vec, r_vec, ref_vec, y_vel, r_vel, wind_s2, diag_only, q_out, b_out, v_out, ba_out, P_out,
         innov_out, nis_out, flags_out, ws):
     """Run every batch member over every sample.
 
     Shapes: ``x0`` (B, NX), ``P0`` (B, n, n), ``time_dt`` (N,) with ``dt[0] = 0``, ``gyro``,
     ``f_meas``, ``air_v``, ``y_vec``, ``y_vel`` (B, N, 3), ``use_grav``, ``rest``,
-    ``turn``, ``r_vec`` (B, N), ``ref_vec`` (3,), ``r_vel`` (B, 3, 3).  Outputs are filled in
-    place; a run that fails has NaN outputs from the failing sample on.  Returns ``status``
-    (B,): -1 healthy, else the first failing sample.
+    ``turn``, ``r_vec``, ``wind_s2`` (B, N), ``ref_vec`` (3,), ``r_vel`` (B, 3, 3).
+    Outputs are filled in place; a run that fails has NaN outputs from the failing sample
+    on.  Returns ``status`` (B,): -1 healthy, else the first failing sample.
     """
     nb, ns = gyro.shape[0], gyro.shape[1]
     status = np.full(nb, -1, dtype=np.int64)
@@ -770,6 +939,14 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
     P = np.empty((n, n))
     innov = np.empty(N_INNOV)
     nis = np.empty(N_NIS)
+    g_k = np.empty(3)
+    f_k = np.empty(3)
+    a_k = np.empty(3)
+    yv_k = np.empty(3)
+    yl_k = np.empty(3)
+    rv_k = np.empty((3, 3))
+    p_rows = P_out.shape[2]
+    p_cols = P_out.shape[3]
     for b in range(nb):
         for i in range(NX):
             x[i] = x0[b, i]
@@ -785,8 +962,8 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
                     b_out[b, k, i] = math.nan
                     v_out[b, k, i] = math.nan
                     ba_out[b, k, i] = math.nan
-                for i in range(P_out.shape[2]):
-                    for j in range(P_out.shape[3]):
+                for i in range(p_rows):
+                    for j in range(p_cols):
                         P_out[b, k, i, j] = math.nan
                 for i in range(N_INNOV):
                     innov_out[b, k, i] = math.nan
@@ -794,9 +971,18 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
                     nis_out[b, k, i] = math.nan
                 flags_out[b, k] = F_FAILED
                 continue
-            fl = step(x, P, n, cfg, gyro[b, k], f_meas[b, k], time_dt[k], air_v[b, k],
-                      use_grav[b, k], rest[b, k], turn[b, k], y_vec[b, k],
-                      r_vec[b, k], ref_vec, y_vel[b, k], r_vel[b], ws, innov, nis)
+            # copy this sample's inputs into scratch vectors (no per-sample array views)
+            for i in range(3):
+                g_k[i] = gyro[b, k, i]
+                f_k[i] = f_meas[b, k, i]
+                a_k[i] = air_v[b, k, i]
+                yv_k[i] = y_vec[b, k, i]
+                yl_k[i] = y_vel[b, k, i]
+                for j in range(3):
+                    rv_k[i, j] = r_vel[b, i, j]
+            fl = step(x, P, n, cfg, g_k, f_k, time_dt[k], a_k, use_grav[b, k], rest[b, k],
+                      turn[b, k], yv_k, r_vec[b, k], ref_vec, yl_k, rv_k, wind_s2[b, k], ws,
+                      innov, nis)
             flags_out[b, k] = fl
             if fl & F_FAILED:
                 failed = True
@@ -807,8 +993,8 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
                     b_out[b, k, i] = math.nan
                     v_out[b, k, i] = math.nan
                     ba_out[b, k, i] = math.nan
-                for i in range(P_out.shape[2]):
-                    for j in range(P_out.shape[3]):
+                for i in range(p_rows):
+                    for j in range(p_cols):
                         P_out[b, k, i, j] = math.nan
                 for i in range(N_INNOV):
                     innov_out[b, k, i] = math.nan

@@ -40,6 +40,7 @@ from . import filter_kernel as K
 
 __all__ = [
     "AirData",
+    "AirDataVelocity",
     "CoordinatedTurn",
     "GnssVelocity",
     "Gravity",
@@ -164,9 +165,11 @@ class KernelInputs:
     ref_vec: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, G0]))
     y_vel: np.ndarray | None = None
     r_vel: np.ndarray | None = None
+    wind_s2: np.ndarray | None = None
     labels: list[str] = field(default_factory=list)
     truth_fed: bool = False
     f_std: float = 0.038
+    faults: np.ndarray | None = None
     notes: list[str] = field(default_factory=list)
 
     def zeros(self, *trailing: int) -> np.ndarray:
@@ -299,6 +302,56 @@ class AirData(Gravity):
         inputs.labels[-1] = self.label
 
 
+@dataclass(frozen=True)
+class AirDataVelocity(MeasurementModel):
+    """INS aided by the air-relative velocity, with wind states: the specific force drives an
+    NED velocity, the air data (true airspeed, angle of attack, sideslip) measure that velocity
+    minus the wind in body axes, ``V_b = A(q) (v - w)``; the wind (turbulence) is a first-order
+    Gauss-Markov process with correlation time ``L / V`` (``scale_length``, MIL-F-8785C:
+    2500 ft above 2000 ft) and variance from the measured turbulence: the rms of the
+    high-passed air-relative velocity over ``turbulence_tau`` s, at least ``min_wind_std``.
+    Tilt is observable because a tilt error makes the velocity drift while the wind stays
+    bounded; this is the loosely coupled INS of :class:`GnssVelocity` with gusts as the
+    measurement's coloured error.  ``std``: air-data velocity noise per component (default
+    from the log's ``metadata['air_data_noise']``, else 0.5 m/s)."""
+
+    scale_length: float = 762.0
+    turbulence_tau: float = 2.0
+    min_wind_std: float = 0.3
+    std: float | None = None
+
+    label = "INS with air-data velocity and wind states"
+
+    def available(self, log: Any) -> bool:
+        return all(getattr(log, k, None) is not None for k in ("airspeed", "alpha", "beta"))
+
+    def prepare(self, log: Any, inputs: KernelInputs) -> None:
+        if not self.available(log):
+            raise ValueError("AirDataVelocity needs log.airspeed, log.alpha and log.beta")
+        dt = inputs.dt
+        vb = _ffill(_air_velocity(log))
+        inputs.air_v = np.where(np.isfinite(_air_velocity(log)), vb, np.nan)
+        speed = float(np.nanmedian(np.asarray(log.airspeed, dtype=float)))
+        inputs.cfg[K.C_WIND] = 1.0
+        inputs.cfg[K.C_WIND_TAU] = max(self.scale_length / max(speed, 1.0), 10 * dt)
+        hp = vb - lowpass(vb, self.turbulence_tau, dt)
+        var = lowpass(np.sum(hp**2, axis=-1, keepdims=True) / 3.0, self.turbulence_tau,
+                      dt)[..., 0]
+        # the high-pass keeps the part of the gust spectrum above 1 / turbulence_tau; the
+        # total variance of a process with correlation time L / V is larger by about that ratio
+        ratio = max(inputs.cfg[K.C_WIND_TAU] / self.turbulence_tau, 1.0)
+        inputs.wind_s2 = np.maximum(var * ratio, self.min_wind_std**2)
+        s = self.std
+        if s is None:
+            air = dict(log.metadata or {}).get("air_data_noise") or {}
+            sv = float(air.get("airspeed_std_m_s", 0.5)) if isinstance(air, dict) else 0.5
+            sa = float(air.get("angle_std_rad", 0.2 * DEG)) if isinstance(air, dict) else 0.0
+            s = math.hypot(sv, speed * sa)
+        inputs.cfg[K.C_AIRV_R] = s * s
+        inputs.n_states = max(inputs.n_states, 12)
+        inputs.labels.append(self.label)
+
+
 # ---------------------------------------------------------------------------------------
 # rest and turns
 # ---------------------------------------------------------------------------------------
@@ -348,6 +401,7 @@ class CoordinatedTurn(MeasurementModel):
     discount_manoeuvres: bool = False
     manoeuvre_tau: float = 3.0
     holdoff: float = 10.0
+    max_disturbance: float = 0.05
 
     label = "steady coordinated turn (rate vector vertical)"
 
@@ -367,7 +421,13 @@ class CoordinatedTurn(MeasurementModel):
                     & (np.abs(along - g) < self.level_tolerance * g))
         cond &= np.isfinite(wn)
         cond = _held_for(cond, lag)
-        inputs.turn = cond.astype(float)
+        # disturbance-aware noise: rate fluctuations (turbulence, gyro noise) about the
+        # low-passed rate vector turn its direction by about sigma_hp / |w|
+        g_raw = np.asarray(inputs.gyro, dtype=float)
+        var_hp = lowpass(np.sum((g_raw - w) ** 2, axis=-1, keepdims=True), self.tau, dt)[..., 0]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            scale = 1.0 + np.nan_to_num(var_hp / (wn**2 * self.direction_std**2), nan=1e12)
+        inputs.turn = np.where(cond, scale, 0.0)
         inputs.cfg[K.C_TURN_R] = (g * self.direction_std) ** 2 * 2.0 * self.tau / dt
         off = cond
         if self.discount_manoeuvres:
@@ -376,12 +436,21 @@ class CoordinatedTurn(MeasurementModel):
             # 1 g) and for `holdoff` s after (the low-pass still holds the manoeuvre's
             # acceleration), the gyro carries the attitude
             wm = lowpass(np.asarray(inputs.gyro, dtype=float), self.manoeuvre_tau, dt)
-            fm = lowpass(np.asarray(inputs.f, dtype=float), self.manoeuvre_tau, dt)
+            f_raw = np.asarray(inputs.f, dtype=float)
+            fm = lowpass(f_raw, self.manoeuvre_tau, dt)
+            # turbulence: the specific force fluctuating about its low-pass by more than
+            # `max_disturbance` g rms (gusts tilt the low-passed specific force too)
+            dist = np.sqrt(np.maximum(lowpass(np.sum((f_raw - fm) ** 2, axis=-1,
+                                                     keepdims=True), self.manoeuvre_tau,
+                                              dt)[..., 0], 0.0))
             with np.errstate(invalid="ignore"):
                 man = ((np.linalg.norm(wm, axis=-1) > self.min_rate)
-                       | (np.abs(np.linalg.norm(fm, axis=-1) - g) > self.min_load * g))
+                       | (np.abs(np.linalg.norm(fm, axis=-1) - g) > self.min_load * g)
+                       | (dist > self.max_disturbance * g))
             off = off | _recent(man, max(1, round(self.holdoff / dt)))
-        if inputs.use_grav is not None:
+        # an accelerometer compensated for the vehicle's acceleration (air data) still
+        # observes gravity in a turn; an uncompensated one does not
+        if inputs.use_grav is not None and inputs.cfg[K.C_AIR] < 0.5:
             inputs.use_grav = np.where(off, 0.0, inputs.use_grav)
         inputs.labels.append(self.label)
 
