@@ -28,8 +28,13 @@ field                      shape         meaning
 
 Missing samples: NaN is accepted in ``gnss_velocity`` and ``reference_quaternion`` (whole rows),
 and in ``gyro``, ``accel``, ``array`` and the air data only when ``metadata['allow_missing']``
-is true.  Infinite values are always rejected.  Unit checks catch the two common mistakes
-(accelerometers in g, gyros in deg/s); ``metadata['unit_check'] = False`` switches them off.
+is true.  Infinite values are always rejected.  Unit checks catch the common mistakes
+(accelerometers in g, gyros in deg/s, time in ms / us / ns: :mod:`dualarc.sensors.plausibility`)
+and flag isolated outliers (``metadata['gyro_outliers']``, ``metadata['accel_outliers']`` and a
+line in ``metadata['warnings']``); ``metadata['unit_check'] = False`` switches them off.
+``metadata['gravity_m_s2']``, when given, must be 9.0-10.5 m/s^2 (local gravity on Earth).
+Readers put what they had to change or could not read in ``metadata['warnings']`` (a list of
+sentences) and emit a :class:`SensorLogWarning`.
 """
 
 from __future__ import annotations
@@ -37,6 +42,9 @@ from __future__ import annotations
 import csv
 import json
 import math
+import warnings
+import zipfile
+import zlib
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -49,8 +57,16 @@ from ..units import DEG, G0
 from ..validation import _describe, choice, generator, positive
 from .array import AccelerometerArray, thesis_array
 from .errors import SensorSpec, get_preset, simulate_accelerometers, simulate_gyro
+from .plausibility import (
+    ACCEL_OUTLIER_LIMIT,
+    GYRO_DEG_LIMIT,
+    OUTLIER_FRACTION,
+    gyro_unit_evidence,
+    time_unit_problem,
+)
 
-__all__ = ["CSV_COLUMNS", "UNITS", "SensorLog", "measure"]
+__all__ = ["CSV_COLUMNS", "GRAVITY_RANGE", "UNITS", "SensorLog", "SensorLogWarning",
+           "add_warning", "measure", "read_text"]
 
 #: Units of every field, recorded in the metadata of the logs this module builds.
 UNITS: dict[str, str] = {
@@ -75,10 +91,77 @@ _REF = ("ref_q0", "ref_qx", "ref_qy", "ref_qz")
 #: geometry's sensor names).
 CSV_COLUMNS: tuple[str, ...] = ("time_s", *_GYRO, *_ACCEL, *_AIR.values(), *_GNSS, *_REF)
 
-#: Gyro values above this (rad/s, about 2000 deg/s) are taken for deg/s.
-GYRO_DEG_LIMIT = 35.0
 #: |reference quaternion| must be 1 to this.
 QUAT_NORM_TOL = 1e-5
+#: Accepted ``metadata['gravity_m_s2']`` (m/s^2): local gravity on Earth is 9.76-9.84.
+GRAVITY_RANGE = (9.0, 10.5)
+#: The sentence every unit-check message ends with.
+_OPT_OUT = ("if the values are right as they are, set metadata['unit_check'] = False to skip "
+            "the unit checks")
+
+
+class SensorLogWarning(UserWarning):
+    """Something in a sensor log was changed, dropped or looks wrong (also recorded in the
+    log's ``metadata['warnings']``)."""
+
+
+def add_warning(meta: dict[str, Any], text: str, *, emit: bool = True,
+                stacklevel: int = 3) -> None:
+    """Append ``text`` to ``meta['warnings']`` (a list; once) and emit it as a
+    :class:`SensorLogWarning` the first time."""
+    current = meta.get("warnings")
+    if current is None:
+        current = []
+    elif isinstance(current, str):
+        current = [current]
+    else:
+        current = [str(x) for x in current]
+    if text in current:
+        meta["warnings"] = current
+        return
+    current.append(text)
+    meta["warnings"] = current
+    if emit:
+        warnings.warn(text, SensorLogWarning, stacklevel=stacklevel)
+
+
+def read_text(path: Path, what: str = "file") -> str:
+    """The UTF-8 text of ``path``; a decoding error names the file and where it failed."""
+    data = path.read_bytes()
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(
+            f"{path}: the {what} is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset "
+            f"{exc.start} cannot be decoded); is it the right file? Save it as UTF-8"
+        ) from None
+
+
+def _read_json(path: Path, what: str) -> Any:
+    try:
+        return json.loads(read_text(path, what))
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: the {what} is not valid JSON ({exc})") from None
+
+
+def _check_gravity(meta: Mapping[str, Any]) -> None:
+    lo, hi = GRAVITY_RANGE
+    where = f" (from {meta['file']})" if meta.get("file") else ""
+    for label, holder in (("metadata['gravity_m_s2']", meta),
+                          ("metadata['trajectory']['gravity_m_s2']", meta.get("trajectory"))):
+        if not isinstance(holder, Mapping) or holder.get("gravity_m_s2") is None:
+            continue
+        value = holder["gravity_m_s2"]
+        try:
+            g = float(value)
+        except (TypeError, ValueError):
+            g = math.nan
+        if isinstance(value, bool) or not (math.isfinite(g) and lo <= g <= hi):
+            raise ValueError(
+                f"SensorLog {label}{where} must be the local gravity magnitude in m/s^2, "
+                f"{lo:g} to {hi:g} (9.76-9.84 on Earth's surface); got {value!r}. Give the "
+                "magnitude in m/s^2 (positive), or remove the entry to use 9.80665"
+            )
 
 
 def _field_array(name: str, value: Any, shape: tuple[int | None, ...], *, nan: bool) -> np.ndarray:
@@ -161,10 +244,16 @@ class SensorLog:
         d = np.diff(t)
         if np.any(d <= 0.0):
             k = int(np.flatnonzero(d <= 0.0)[0]) + 1
+            bad = int(np.count_nonzero(d <= 0.0))
             raise ValueError(
                 "SensorLog field 'time' must be strictly increasing; sample "
-                f"{k} (t = {t[k]!r} s) follows t = {t[k - 1]!r} s"
+                f"{k} (t = {float(t[k])!r} s) follows t = {float(t[k - 1])!r} s"
+                + (f" ({bad} such steps in all)" if bad > 1 else "")
             )
+        if meta.get("unit_check", True):
+            problem = time_unit_problem(t)
+            if problem is not None:
+                raise ValueError(f"SensorLog field 'time': {problem}; {_OPT_OUT}")
         n = t.size
         if np.ndim(self.gyro) == 2:
             # one recording given as (N, 3) arrays (as vqf, imufusion and ahrs take it): add
@@ -240,9 +329,10 @@ class SensorLog:
                 )
             truth[key] = arr
         set_(self, "truth", truth)
+        _check_gravity(meta)
         set_(self, "metadata", meta)
         if meta.get("unit_check", True):
-            self._check_units()
+            self._check_units(meta)
 
     def _add_batch_axis(self, n: int) -> None:
         """Single-run form: ``gyro`` (N, 3) etc. become (1, N, 3); truth arrays too."""
@@ -283,30 +373,55 @@ class SensorLog:
         meta.setdefault("source", "arrays (SensorLog.from_arrays)")
         return cls(time=time, gyro=g, accel=accel, metadata=meta, **fields)
 
-    def _check_units(self) -> None:
+    def _check_units(self, meta: dict[str, Any]) -> None:
+        """Unit plausibility (module docstring); flags go into ``meta`` (the log's metadata)."""
         norms = np.linalg.norm(self.accel, axis=-1)
-        norms = norms[np.isfinite(norms)]
-        if norms.size:
-            med = float(np.median(norms))
+        finite = norms[np.isfinite(norms)]
+        if finite.size:
+            med = float(np.median(finite))
             if abs(med - 1.0) <= 0.2:
                 raise ValueError(
                     "SensorLog field 'accel': accel looks like it is in g "
-                    f"(median |f| = {med:.2f}); convert to m/s^2 (multiply by {G0})"
+                    f"(median |f| = {med:.2f}); convert to m/s^2 (multiply by {G0}); "
+                    + _OPT_OUT
                 )
-        g = self.gyro[np.isfinite(self.gyro)]
-        if g.size and float(np.max(np.abs(g))) > GYRO_DEG_LIMIT:
+            if np.any(finite > ACCEL_OUTLIER_LIMIT):
+                self._flag_outliers(meta, "accel", np.where(np.isfinite(norms), norms, 0.0),
+                                    ACCEL_OUTLIER_LIMIT, "m/s^2")
+        gravity = meta.get("gravity_m_s2")
+        spec = meta.get("gyro_noise_std")
+        try:
+            # the noise level of a simulated log's sensor spec (a reader's own estimate from
+            # the same data says nothing about the unit)
+            spec = float(spec) if spec is not None and meta.get("spec") else None
+        except (TypeError, ValueError):
+            spec = None
+        ev = gyro_unit_evidence(self.time, self.gyro, self.accel,
+                                reference=self.reference_quaternion,
+                                gravity=float(gravity) if gravity else G0, noise_spec=spec)
+        if ev.verdict == "deg/s":
             raise ValueError(
-                "SensorLog field 'gyro': gyro looks like deg/s "
-                f"(max |w| = {np.max(np.abs(g)):.1f}, "
-                f"more than {GYRO_DEG_LIMIT:g} rad/s); convert to rad/s (multiply by "
-                f"pi/180 = {DEG:.7f})"
+                "SensorLog field 'gyro': gyro looks like deg/s: " + "; ".join(ev.reasons)
+                + f"; convert to rad/s (multiply by pi/180 = {DEG:.7f}); " + _OPT_OUT
             )
+        if ev.big_samples:
+            if ev.verdict is None and ev.big_fraction > OUTLIER_FRACTION:
+                raise ValueError(
+                    "SensorLog field 'gyro': gyro looks like deg/s "
+                    f"(max |w| = {ev.max_abs:.1f}; {100 * ev.big_fraction:.1f} % of the samples "
+                    f"beyond {GYRO_DEG_LIMIT:g} rad/s, about 2000 deg/s, the largest full scale "
+                    f"of common gyros); convert to rad/s (multiply by pi/180 = {DEG:.7f}); "
+                    + _OPT_OUT
+                )
+            mag = np.max(np.where(np.isfinite(self.gyro), np.abs(self.gyro), 0.0), axis=-1)
+            self._flag_outliers(meta, "gyro", mag, GYRO_DEG_LIMIT, "rad/s",
+                                confirmed=ev.verdict == "rad/s")
         for name in ("alpha", "beta"):
             val = getattr(self, name)
             if val is not None and np.any(np.abs(val[np.isfinite(val)]) > math.pi):
                 raise ValueError(
                     f"SensorLog field '{name}': {name} looks like degrees (values beyond pi); "
-                    f"convert to rad (multiply by {DEG:.7f})"
+                    f"convert to rad (multiply by {DEG:.7f}); " + _OPT_OUT
                 )
         if self.array is not None and self.geometry is not None:
             # Readings predicted from the centre triad alone (rotation terms left out).
@@ -318,8 +433,28 @@ class SensorLog:
                 raise ValueError(
                     "SensorLog field 'array': array looks like it is in g (median |y| = "
                     f"{om:.3g}, about 1/{pm / max(om, 1e-300):.1f} of what 'accel' predicts); "
-                    f"convert to m/s^2 (multiply by {G0})"
+                    f"convert to m/s^2 (multiply by {G0}); " + _OPT_OUT
                 )
+
+    def _flag_outliers(self, meta: dict[str, Any], name: str, mag: np.ndarray, limit: float,
+                       unit: str, confirmed: bool = False) -> None:
+        """Record isolated values beyond ``limit`` in ``meta[name + '_outliers']`` and warn."""
+        bad = mag > limit
+        runs, samples = np.nonzero(bad)
+        b, k = int(runs[0]), int(samples[0])
+        count = int(bad.sum())
+        info = {"count": count, "limit": limit, "unit": unit, "max_abs": float(mag[bad].max()),
+                "first_run": b, "first_sample": k, "first_time_s": float(self.time[k]),
+                "times_s": [float(self.time[j]) for j in samples[:20]]}
+        meta[f"{name}_outliers"] = info
+        why = ("the rest of the log is consistent with rad/s" if confirmed
+               else f"{100 * count / bad.size:.2g} % of the samples")
+        add_warning(meta, (
+            f"{name}: {count} sample(s) beyond {limit:g} {unit} (max {info['max_abs']:.3g} at "
+            f"t = {info['first_time_s']:.6g} s, sample {k}"
+            + (f", run {b}" if self.n_runs > 1 else "")
+            + f"): isolated outliers (corrupted or saturated samples), not a unit error ({why});"
+            f" kept as they are and listed in metadata['{name}_outliers']"), stacklevel=5)
 
     # ------------------------------------------------------------------ basic properties
     @property
@@ -478,7 +613,7 @@ class SensorLog:
         if not path.exists():
             raise FileNotFoundError(f"sensor log file not found: {path}")
         policy = choice("unknown_columns", unknown_columns, ("error", "ignore"))
-        lines = path.read_text().splitlines()
+        lines = read_text(path, "CSV sensor log").splitlines()
         header = [h.strip() for h in next(csv.reader(lines[:1]), [])]
         if not header:
             raise ValueError(f"{path}: empty file (expected a header row of column names)")
@@ -511,7 +646,11 @@ class SensorLog:
 
         side_geo = Path(str(path) + ".geometry.json")
         if geometry is None and side_geo.exists():
-            geometry = AccelerometerArray.from_dict(json.loads(side_geo.read_text()))
+            try:
+                geometry = AccelerometerArray.from_dict(_read_json(side_geo, "geometry sidecar"))
+            except (KeyError, TypeError) as exc:
+                raise ValueError(f"{side_geo}: not a valid array geometry "
+                                 f"({type(exc).__name__}: {exc})") from None
         if geometry is not None and not isinstance(geometry, AccelerometerArray):
             raise TypeError(
                 f"argument 'geometry' must be an AccelerometerArray; got {_describe(geometry)}"
@@ -559,7 +698,11 @@ class SensorLog:
         meta: dict[str, Any] = {}
         side_meta = Path(str(path) + ".metadata.json")
         if side_meta.exists():
-            meta.update(json.loads(side_meta.read_text()))
+            side = _read_json(side_meta, "metadata sidecar")
+            if not isinstance(side, dict):
+                raise ValueError(f"{side_meta}: the metadata sidecar must be a JSON object; got "
+                                 f"{type(side).__name__}")
+            meta.update(side)
         else:
             meta.update({"source": f"csv file {path.name}", "units": dict(UNITS),
                          "reference": "from file" if ref is not None else None})
@@ -567,19 +710,22 @@ class SensorLog:
         if metadata:
             meta.update(metadata)
         if allow_missing:
-            meta["allow_missing"] = True
-        return cls(
-            time=col["time_s"],
-            gyro=np.stack([col[c] for c in _GYRO], axis=-1)[None],
-            accel=np.stack([col[c] for c in _ACCEL], axis=-1)[None],
-            array=array,
-            geometry=geometry,
-            gnss_velocity=gnss,
-            reference_quaternion=ref,
-            saturated=None if saturated is None else saturated != 0.0,
-            metadata=meta,
-            **air,
-        )
+                meta["allow_missing"] = True
+        try:
+            return cls(
+                time=col["time_s"],
+                gyro=np.stack([col[c] for c in _GYRO], axis=-1)[None],
+                accel=np.stack([col[c] for c in _ACCEL], axis=-1)[None],
+                array=array,
+                geometry=geometry,
+                gnss_velocity=gnss,
+                reference_quaternion=ref,
+                saturated=None if saturated is None else saturated != 0.0,
+                metadata=meta,
+                **air,
+            )
+        except (ValueError, TypeError) as exc:
+            raise type(exc)(f"{path}: {exc}") from None
 
     # ------------------------------------------------------------------ npz
     _ARRAYS = ("time", "gyro", "accel", "array", "airspeed", "alpha", "beta", "gnss_velocity",
@@ -604,25 +750,97 @@ class SensorLog:
 
     @classmethod
     def load(cls, path: str | Path) -> SensorLog:
-        """Read a log written by :meth:`save`."""
+        """Read a log written by :meth:`save`.
+
+        Never unpickles anything (``allow_pickle=False``).  A file that is empty, not a zip
+        archive, truncated or corrupted, that lacks an entry (``format``, ``metadata``,
+        ``time``, ``gyro``, ``accel``) or whose metadata is not JSON raises ``ValueError``
+        naming the file."""
         path = Path(path)
         if not path.exists():
             raise FileNotFoundError(f"sensor log file not found: {path}")
-        with np.load(path, allow_pickle=False) as data:
-            if "format" not in data.files or not str(data["format"]).startswith(
-                "dualarc.SensorLog"
-            ):
-                raise ValueError(f"{path} is not a dualarc sensor log (no 'format' entry)")
-            kw: dict[str, Any] = {
-                n: np.array(data[n]) for n in cls._ARRAYS if n in data.files
-            }
-            kw["truth"] = {
-                k[len("truth__"):]: np.array(data[k]) for k in data.files if k.startswith("truth__")
-            }
-            kw["metadata"] = json.loads(str(data["metadata"]))
-            if "geometry" in data.files:
-                kw["geometry"] = AccelerometerArray.from_dict(json.loads(str(data["geometry"])))
-        return cls(**kw)
+        if not path.is_file():
+            raise ValueError(f"sensor log path is not a file: {path}")
+        size = path.stat().st_size
+        if size == 0:
+            raise ValueError(f"{path}: empty file (a dualarc .npz sensor log is a zip archive "
+                             "written by SensorLog.save)")
+        if not zipfile.is_zipfile(path):
+            with open(path, "rb") as fh:
+                head = fh.read(8)
+            raise ValueError(
+                f"{path}: not a dualarc sensor log: an .npz file is a zip archive (written by "
+                f"SensorLog.save), this one starts with {head!r} ({size} bytes); it may be "
+                "truncated or another kind of file"
+            )
+        try:
+            kw = cls._read_npz(path)
+        except (ValueError, TypeError) as exc:
+            if str(exc).startswith(str(path)):
+                raise
+            raise type(exc)(f"{path}: {exc}") from None
+        try:
+            return cls(**kw)
+        except (ValueError, TypeError) as exc:
+            raise type(exc)(f"{path}: {exc}") from None
+
+    @classmethod
+    def _read_npz(cls, path: Path) -> dict[str, Any]:
+        damaged = (OSError, EOFError, KeyError, zipfile.BadZipFile, zlib.error,
+                   NotImplementedError)
+        try:
+            data = np.load(path, allow_pickle=False)
+        except damaged as exc:
+            raise ValueError(f"{path}: damaged .npz archive, truncated or corrupted "
+                             f"({type(exc).__name__}: {exc})") from None
+        with data:
+            files = set(data.files)
+
+            def entry(name: str) -> np.ndarray:
+                try:
+                    return np.array(data[name])
+                except ValueError as exc:
+                    if "allow_pickle" in str(exc) or "pickled" in str(exc):
+                        raise ValueError(
+                            f"{path}: entry '{name}' holds Python objects (pickled); a sensor "
+                            "log holds numbers and strings only, and pickled data are never "
+                            "loaded (they can run code)") from None
+                    raise ValueError(f"{path}: entry '{name}' cannot be read ({exc})") from None
+                except damaged as exc:
+                    raise ValueError(
+                        f"{path}: damaged .npz archive, entry '{name}' cannot be read, "
+                        f"truncated or corrupted ({type(exc).__name__}: {exc})") from None
+
+            fmt = str(entry("format")) if "format" in files else ""
+            if not fmt.startswith("dualarc.SensorLog"):
+                raise ValueError(f"{path} is not a dualarc sensor log (no 'format' entry "
+                                 "'dualarc.SensorLog/1'; entries: "
+                                 f"{sorted(files)[:12]})")
+            missing = [k for k in ("metadata", "time", "gyro", "accel") if k not in files]
+            if missing:
+                raise ValueError(
+                    f"{path}: the archive lacks the entr{'y' if len(missing) == 1 else 'ies'} "
+                    f"{missing} (a dualarc sensor log holds format, metadata, time, gyro, "
+                    "accel and optional fields); it may be incomplete")
+            kw: dict[str, Any] = {n: entry(n) for n in cls._ARRAYS if n in files}
+            kw["truth"] = {k[len("truth__"):]: entry(k) for k in sorted(files)
+                           if k.startswith("truth__")}
+            try:
+                meta = json.loads(str(entry("metadata")))
+            except json.JSONDecodeError as exc:
+                raise ValueError(f"{path}: entry 'metadata' is not valid JSON ({exc})") from None
+            if not isinstance(meta, dict):
+                raise ValueError(f"{path}: entry 'metadata' must be a JSON object; got "
+                                 f"{type(meta).__name__}")
+            kw["metadata"] = meta
+            if "geometry" in files:
+                try:
+                    kw["geometry"] = AccelerometerArray.from_dict(
+                        json.loads(str(entry("geometry"))))
+                except (json.JSONDecodeError, KeyError, TypeError) as exc:
+                    raise ValueError(f"{path}: entry 'geometry' is not a valid array "
+                                     f"geometry ({type(exc).__name__}: {exc})") from None
+        return kw
 
 
 # ----------------------------------------------------------------------------------------

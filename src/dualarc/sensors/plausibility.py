@@ -1,0 +1,405 @@
+"""Plausibility of a sensor log's units and time base, from more than the peak values.
+
+Used by :class:`~dualarc.sensors.log.SensorLog` validation (``metadata['unit_check'] = False``
+switches every check here off).  Everything is vectorised and bounded: at most
+:data:`MAX_WINDOW_SAMPLES` samples per run and :data:`MAX_RUNS` runs are examined, so a check
+costs milliseconds whatever the length of the log.
+
+Time
+    The median step must give a sample rate between :data:`MIN_RATE_HZ` and
+    :data:`MAX_RATE_HZ`; a log outside names the implied rate and the likely unit (time in ms,
+    us or ns gives 1e-3, 1e-6, 1e-9 of the true rate).
+
+Gyro in deg/s instead of rad/s (:func:`gyro_unit_evidence`)
+    *Rotation agreement.*  In windows of :data:`WINDOW_S` where the specific force is about one
+    g (quasi-static: it is then mostly gravity), the direction of the accelerometer reading
+    turns as the gyro says: ``d f/dt = -w x f``.  The gyro's rotation over the window
+    (``sum w dt``) is applied to the direction at the window's start, once reading the gyro as
+    rad/s and once as deg/s, and compared with the direction at its end.  Windows where the
+    accelerometer turned by at least :data:`MIN_TURN_DEG` vote: for deg/s when the deg/s reading
+    explains the turn (misfit under half of it) while the rad/s reading overshoots (misfit
+    over twice the turn, plus :data:`VOTE_MARGIN_DEG`); for rad/s the other way round.  A
+    gyro in deg/s read as rad/s turns 57 times too far, so a flight log peaking at 24 deg/s
+    is caught as surely as one at 500 deg/s.  Thrust-dominated flight (a coordinated turn, a
+    multirotor) turns the gyro while the accelerometer stays along the body's z axis: those
+    windows do not turn the accelerometer, so they do not vote.
+    *Rest.*  Windows where the accelerometer is steady (direction fixed to
+    :data:`REST_TURN_DEG`, magnitude within :data:`REST_G_TOL` of g) are at rest or in
+    uniform motion: the gyro's white noise there (first differences / sqrt 2) above
+    :data:`REST_NOISE_LIMIT` rad/s per sample (about 3 deg/s, 10x the noisiest MEMS gyro), or
+    its rotation of the gravity direction above :data:`REST_RATE_LIMIT` rad/s while the
+    accelerometer says the direction did not move, point to deg/s (bias and noise read 57
+    times too large).  When the spec's noise level is known (``metadata['gyro_noise_std']``),
+    a measured noise 20-200x the spec says the same.
+    *Peak.*  Values beyond :data:`GYRO_DEG_LIMIT` (about 2000 deg/s as rad/s) in more than
+    :data:`OUTLIER_FRACTION` of the samples, with nothing that says rad/s, are deg/s; fewer
+    are isolated outliers (corrupted or saturated samples): kept and flagged, not a unit
+    error.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..units import DEG, G0
+
+__all__ = [
+    "GYRO_DEG_LIMIT",
+    "MAX_RATE_HZ",
+    "MIN_RATE_HZ",
+    "GyroEvidence",
+    "gyro_unit_evidence",
+    "time_unit_problem",
+]
+
+#: Sample rates a log may have (Hz): outside, the time column is in another unit.
+MIN_RATE_HZ = 1.0
+MAX_RATE_HZ = 10_000.0
+#: Gyro values above this (rad/s, about 2000 deg/s: the largest full scale of common MEMS
+#: gyros) cannot be rad/s.
+GYRO_DEG_LIMIT = 35.0
+#: Above this fraction of the samples, values beyond GYRO_DEG_LIMIT are not outliers.
+OUTLIER_FRACTION = 0.01
+#: Specific force beyond this (m/s^2, about 1000 g) is an outlier whatever the unit.
+ACCEL_OUTLIER_LIMIT = 1.0e4
+
+#: Window of the rotation comparison (s) and averaging at its ends (s).
+WINDOW_S = 1.0
+END_AVERAGE_S = 0.05
+#: Samples examined per run at most (windows are spread over the log), and runs at most.
+MAX_WINDOW_SAMPLES = 200_000
+MAX_RUNS = 4
+#: Quasi-static windows: |f| within this fraction of g at both ends.
+QUASI_STATIC_G_TOL = 0.05
+#: A window votes when the accelerometer turned by at least this much (deg).
+MIN_TURN_DEG = 2.0
+VOTE_MARGIN_DEG = 2.0
+#: Verdicts need this many voting windows.
+MIN_VOTES = 3
+#: Rest windows: accelerometer direction fixed to this (deg) and |f| within this of g.
+REST_TURN_DEG = 0.5
+REST_G_TOL = 0.03
+#: Rest: rate perpendicular to gravity (rad/s) above which the gyro looks like deg/s.
+REST_RATE_LIMIT = 0.2
+MIN_REST_WINDOWS = 3
+#: White noise per sample (rad/s, about 3 deg/s) and median |w| of the calmest tenth of the
+#: log (rad/s, about 6 deg/s) above which a gyro looks like deg/s (two weak indications).
+NOISE_LIMIT = 0.05
+CALM_RATE_LIMIT = 0.1
+#: Reference comparison: window (s), least turn of the reference (deg), windows needed.
+REF_WINDOW_S = 0.2
+REF_MIN_TURN_DEG = 1.0
+MIN_REF_WINDOWS = 5
+
+
+def time_unit_problem(time: np.ndarray) -> str | None:
+    """``None`` when the median step of ``time`` gives a rate in 1 Hz - 10 kHz; otherwise
+    the sentence saying what is wrong and the likely unit."""
+    if time.size < 2:
+        return None
+    step = float(np.median(np.diff(time)))
+    if not (math.isfinite(step) and step > 0.0):
+        return None
+    rate = 1.0 / step
+    if MIN_RATE_HZ <= rate <= MAX_RATE_HZ:
+        return None
+    text = (f"the median time step {step:.6g} implies a sample rate of {rate:.6g} Hz, "
+            f"outside {MIN_RATE_HZ:g} Hz - {MAX_RATE_HZ:g} Hz")
+    if rate < MIN_RATE_HZ:
+        for unit, factor, how in (("milliseconds", 1e-3, "divide by 1e3"),
+                                  ("microseconds", 1e-6, "divide by 1e6"),
+                                  ("nanoseconds", 1e-9, "divide by 1e9")):
+            if MIN_RATE_HZ <= rate / factor <= MAX_RATE_HZ:
+                return (f"{text}: time looks like it is in {unit} (that would be "
+                        f"{rate / factor:.6g} Hz); convert to seconds ({how})")
+        return f"{text}: give time in seconds"
+    return (f"{text}: give time in seconds (is it in minutes or hours, or are samples "
+            "repeated?)")
+
+
+@dataclass
+class GyroEvidence:
+    """What the data say about the gyro's unit (see the module docstring)."""
+
+    verdict: str | None = None  # "deg/s", "rad/s" or None (no evidence either way)
+    reasons: list[str] = field(default_factory=list)
+    votes_verdict: str | None = None
+    noise: float | None = None
+    calm_rate: float | None = None
+    reference_ratio: float | None = None
+    reference_windows: int = 0
+    votes_deg: int = 0
+    votes_rad: int = 0
+    voting_windows: int = 0
+    rest_windows: int = 0
+    rest_noise: float | None = None
+    rest_rate: float | None = None
+    big_samples: int = 0
+    big_fraction: float = 0.0
+    max_abs: float = 0.0
+    first_big: tuple[int, int] | None = None  # (run, sample)
+
+    def summary(self) -> dict[str, Any]:
+        return {"verdict": self.verdict, "noise_per_sample": self.noise,
+                "calm_rate": self.calm_rate, "reference_ratio": self.reference_ratio,
+                "reference_windows": self.reference_windows, "votes_deg_s": self.votes_deg,
+                "votes_rad_s": self.votes_rad, "voting_windows": self.voting_windows,
+                "rest_windows": self.rest_windows, "rest_noise": self.rest_noise,
+                "rest_rate": self.rest_rate}
+
+
+def _rotate(v: np.ndarray, rv: np.ndarray) -> np.ndarray:
+    """Rotate vectors ``v`` (K, 3) by rotation vectors ``rv`` (K, 3) (Rodrigues)."""
+    ang = np.linalg.norm(rv, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        k = np.where(ang > 0.0, rv / np.where(ang > 0.0, ang, 1.0), 0.0)
+    c, s = np.cos(ang), np.sin(ang)
+    kv = np.sum(k * v, axis=-1, keepdims=True)
+    return v * c + np.cross(k, v) * s + k * kv * (1.0 - c)
+
+
+def _angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Angle (rad) between unit vectors, well conditioned."""
+    return 2.0 * np.arctan2(np.linalg.norm(a - b, axis=-1), np.linalg.norm(a + b, axis=-1))
+
+
+def _windows(n: int, step: float, time_span: float) -> tuple[np.ndarray, int, int] | None:
+    """Window starts, window length and end-average length in samples; None if the log is
+    too short."""
+    length = round(WINDOW_S / step)
+    if length < 4 or time_span < 2.0 * WINDOW_S:
+        return None
+    m = max(1, round(END_AVERAGE_S / step))
+    m = min(m, length // 4)
+    count = (n - 1) // length
+    if count < 2:
+        return None
+    keep = max(2, min(count, MAX_WINDOW_SAMPLES // length))
+    starts = np.linspace(0, count - 1, keep).round().astype(np.int64) * length
+    return np.unique(starts), length, m
+
+
+def _robust_noise(w: np.ndarray) -> float | None:
+    """White-noise std per sample from first differences, robustly (MAD), mean over axes."""
+    d = np.diff(w, axis=0)
+    d = d[np.all(np.isfinite(d), axis=-1)]
+    if d.shape[0] < 8:
+        return None
+    mad = np.median(np.abs(d - np.median(d, axis=0)), axis=0)
+    return float(np.mean(mad) * 1.4826 / math.sqrt(2.0))
+
+
+def _calm_rate(w: np.ndarray, length: int) -> float | None:
+    """Median |w| of the calmest tenth of the windows of ``length`` samples."""
+    nw = w.shape[0] // length
+    if nw < 2:
+        return None
+    with np.errstate(all="ignore"):
+        mags = np.linalg.norm(w[: nw * length].reshape(nw, length, 3), axis=-1)
+        med = np.nanmedian(mags, axis=1) if np.isnan(mags).any() else np.median(mags, axis=1)
+    med = med[np.isfinite(med)]
+    return float(np.percentile(med, 10)) if med.size >= 2 else None
+
+
+def _reference_ratio(time: np.ndarray, w: np.ndarray, q: np.ndarray) -> tuple[float, int]:
+    """Median ratio of the gyro's rotation angle (read as rad/s) to the reference's, over
+    windows of :data:`REF_WINDOW_S` where the reference turned by more than
+    :data:`REF_MIN_TURN_DEG`; and the number of such windows."""
+    n = time.size
+    step = float(np.median(np.diff(time)))
+    length = max(2, round(REF_WINDOW_S / step))
+    count = (n - 1) // length
+    if count < 1:
+        return math.nan, 0
+    keep = max(1, min(count, MAX_WINDOW_SAMPLES // length))
+    starts = np.unique(np.linspace(0, count - 1, keep).round().astype(np.int64) * length)
+    ends = starts + length
+    dt = np.diff(time)
+    idx = starts[:, None] + np.arange(length)[None, :]
+    with np.errstate(all="ignore"):
+        theta = np.linalg.norm(np.sum(w[idx] * dt[idx][..., None], axis=1), axis=-1)
+        dot = np.abs(np.sum(q[starts] * q[ends], axis=-1))
+        ref = 2.0 * np.arccos(np.clip(dot, 0.0, 1.0))
+        ok = np.isfinite(theta) & np.isfinite(ref) & (ref > REF_MIN_TURN_DEG * DEG)
+        if not np.any(ok):
+            return math.nan, 0
+        return float(np.median(theta[ok] / ref[ok])), int(ok.sum())
+
+
+def gyro_unit_evidence(time: np.ndarray, gyro: np.ndarray, accel: np.ndarray, *,
+                       reference: np.ndarray | None = None, gravity: float = G0,
+                       noise_spec: float | None = None) -> GyroEvidence:
+    """Evidence on the gyro's unit from ``time`` (N,), ``gyro`` (B, N, 3), ``accel``
+    (B, N, 3) and, when given, the reference quaternions (B, N, 4) (NaN allowed; never
+    raises).  See the module docstring for the tests and :class:`GyroEvidence` for the
+    result."""
+    ev = GyroEvidence()
+    finite = np.isfinite(gyro)
+    absg = np.where(finite, np.abs(gyro), 0.0)
+    big_rows = (absg > GYRO_DEG_LIMIT).any(axis=-1)
+    ev.big_samples = int(big_rows.sum())
+    ev.big_fraction = ev.big_samples / max(1, big_rows.size)
+    ev.max_abs = float(absg.max()) if absg.size else 0.0
+    if ev.big_samples:
+        b, k = np.argwhere(big_rows)[0]
+        ev.first_big = (int(b), int(k))
+    n = time.size
+    if n < 8:
+        return ev
+    dt = np.diff(time)
+    step = float(np.median(dt))
+    if not (math.isfinite(step) and step > 0.0):
+        return ev
+    runs = np.unique(np.linspace(0, gyro.shape[0] - 1, min(gyro.shape[0], MAX_RUNS)).round()
+                     .astype(np.int64))
+    # samples examined per run: whole windows spread over the log, a bounded number
+    wlen = max(4, round(WINDOW_S / step))
+    sel = None if n <= MAX_WINDOW_SAMPLES else _spread(n, wlen)
+    noises, calms = [], []
+    for b in runs:
+        w = gyro[b] if sel is None else gyro[b][sel]
+        noise = _robust_noise(w)
+        if noise is not None:
+            noises.append(noise)
+        calm = _calm_rate(w, wlen)
+        if calm is not None:
+            calms.append(calm)
+    win = _windows(n, step, float(time[-1] - time[0]))
+    ev.noise = float(np.median(noises)) if noises else None
+    ev.calm_rate = float(np.median(calms)) if calms else None
+
+    if reference is not None:
+        ratios, counts = [], 0
+        for b in runs:
+            r, c = _reference_ratio(time, gyro[b], reference[b])
+            if c:
+                ratios.append(r)
+                counts += c
+        if counts >= MIN_REF_WINDOWS:
+            ev.reference_ratio = float(np.median(ratios))
+            ev.reference_windows = counts
+
+    if win is not None:
+        _rotation_votes(ev, time, gyro, accel, runs, win, gravity)
+
+    strong_deg, strong_rad = [], False
+    if ev.votes_verdict == "deg/s":
+        strong_deg.append(
+            f"the accelerometer's change of direction in {ev.votes_deg} of "
+            f"{ev.voting_windows} quasi-static {WINDOW_S:g} s windows is what the gyro gives "
+            "read as deg/s, and 57 times less than it gives read as rad/s")
+    elif ev.votes_verdict == "rad/s":
+        strong_rad = True
+    if ev.reference_ratio is not None:
+        if 20.0 < ev.reference_ratio < 200.0:
+            strong_deg.append(
+                f"read as rad/s it turns {ev.reference_ratio:.1f} times as far as the log's "
+                f"reference attitude ({ev.reference_windows} windows of {REF_WINDOW_S:g} s; "
+                "deg/s: 57)")
+        elif 0.5 < ev.reference_ratio < 2.0:
+            strong_rad = True
+    if (noise_spec is not None and noise_spec > 0.0 and ev.noise is not None
+            and ev.noise / noise_spec > 20.0):
+        strong_deg.append(
+            f"its white noise, {ev.noise:.3g} per sample, is {ev.noise / noise_spec:.0f} "
+            f"times the log's gyro_noise_std {noise_spec:.3g} rad/s (deg/s: 57)")
+    weak = []
+    noisy = [x for x in (ev.noise, ev.rest_noise) if x is not None and x > NOISE_LIMIT]
+    if noisy:
+        weak.append(
+            f"its white noise is {max(noisy):.3g} per sample: {max(noisy) / DEG:.0f} deg/s as "
+            f"rad/s, implausible for a gyro (MEMS: 0.01-0.5 deg/s)")
+    calm = []
+    if ev.calm_rate is not None and ev.calm_rate > CALM_RATE_LIMIT:
+        calm.append(f"even its calmest tenth of the log reads a median {ev.calm_rate:.3g} "
+                    f"({ev.calm_rate / DEG:.0f} deg/s as rad/s)")
+    if ev.rest_rate is not None and ev.rest_rate > REST_RATE_LIMIT:
+        calm.append(f"while the accelerometer's direction stays fixed it turns gravity at a "
+                    f"median {ev.rest_rate:.3g} ({ev.rest_rate / DEG:.0f} deg/s as rad/s)")
+    if calm:
+        weak.append(calm[0])
+    if strong_rad:
+        ev.verdict = "rad/s"
+    elif strong_deg:
+        ev.verdict = "deg/s"
+        ev.reasons = strong_deg + weak
+    elif len(weak) >= 2:
+        ev.verdict = "deg/s"
+        ev.reasons = weak
+    return ev
+
+
+def _spread(n: int, length: int) -> np.ndarray:
+    """Indices of whole windows of ``length`` samples spread over ``n`` samples, at most
+    :data:`MAX_WINDOW_SAMPLES` in all."""
+    count = max(1, n // length)
+    keep = max(1, min(count, MAX_WINDOW_SAMPLES // length))
+    starts = np.unique(np.linspace(0, count - 1, keep).round().astype(np.int64) * length)
+    return (starts[:, None] + np.arange(length)[None, :]).ravel()
+
+
+def _rotation_votes(ev: GyroEvidence, time, gyro, accel, runs, win, gravity) -> None:
+    """The rotation-agreement and rest tests (module docstring), into ``ev``."""
+    starts, length, m = win
+    dt = np.diff(time)
+    idx = starts[:, None] + np.arange(length)[None, :]          # (K, L)
+    dts = dt[idx]
+    lo = (m - 1) // 2
+    hi = length - m + 1 + (m - 1) // 2                            # centre of the end average
+    e_rad, e_deg, turn, rest_noise, rest_rate = [], [], [], [], []
+    with np.errstate(all="ignore"):
+        for b in runs:
+            w = gyro[b][idx]                                      # (K, L, 3)
+            f = accel[b]
+            f0 = f[starts[:, None] + np.arange(m)[None, :]].mean(axis=1)
+            f1 = f[(starts + length - m)[:, None] + np.arange(m)[None, :]].mean(axis=1)
+            n0, n1 = np.linalg.norm(f0, axis=-1), np.linalg.norm(f1, axis=-1)
+            theta = np.sum(w[:, lo:hi] * dts[:, lo:hi, None], axis=1)
+            ok = (np.all(np.isfinite(theta), axis=-1) & np.isfinite(n0) & np.isfinite(n1)
+                  & (np.abs(n0 / gravity - 1.0) < QUASI_STATIC_G_TOL)
+                  & (np.abs(n1 / gravity - 1.0) < QUASI_STATIC_G_TOL)
+                  & (np.linalg.norm(theta, axis=-1) < 1e6))
+            if not np.any(ok):
+                continue
+            u0, u1, th = f0[ok] / n0[ok, None], f1[ok] / n1[ok, None], theta[ok]
+            a = _angle(u0, u1)
+            # a direction fixed in the navigation frame turns by -theta in the body frame
+            e_rad.append(_angle(_rotate(u0, -th), u1))
+            e_deg.append(_angle(_rotate(u0, -th * DEG), u1))
+            turn.append(a)
+            fn = np.linalg.norm(f[idx[ok]], axis=-1)
+            steady = ((a < REST_TURN_DEG * DEG)
+                      & (np.abs(n0[ok] / gravity - 1.0) < REST_G_TOL)
+                      & (np.max(np.abs(fn / gravity - 1.0), axis=1) < 5.0 * REST_G_TOL))
+            if np.any(steady):
+                ws = w[ok][steady]
+                d = np.diff(ws, axis=1)
+                rest_noise.append(np.mean(np.std(d, axis=1), axis=-1) / math.sqrt(2.0))
+                perp = np.linalg.norm(np.cross(th[steady], u0[steady]), axis=-1)
+                span = np.sum(dts[ok][steady][:, lo:hi], axis=1)
+                rest_rate.append(perp / span)
+    if turn:
+        e1, e2, a = np.concatenate(e_rad), np.concatenate(e_deg), np.concatenate(turn)
+        voting = a > MIN_TURN_DEG * DEG
+        margin = VOTE_MARGIN_DEG * DEG
+        ev.voting_windows = int(voting.sum())
+        ev.votes_deg = int(np.sum(voting & (e2 < 0.5 * a) & (e1 > 2.0 * a + margin)))
+        ev.votes_rad = int(np.sum(voting & (e1 < 0.5 * a) & (e2 > 0.7 * a)))
+        if ev.voting_windows >= MIN_VOTES:
+            frac_deg = ev.votes_deg / ev.voting_windows
+            frac_rad = ev.votes_rad / ev.voting_windows
+            if frac_deg >= 0.5 and frac_deg > 3.0 * frac_rad:
+                ev.votes_verdict = "deg/s"
+            elif frac_rad >= 0.5 and frac_rad > 3.0 * frac_deg:
+                ev.votes_verdict = "rad/s"
+    if rest_noise:
+        rn, rr = np.concatenate(rest_noise), np.concatenate(rest_rate)
+        rn, rr = rn[np.isfinite(rn)], rr[np.isfinite(rr)]
+        ev.rest_windows = int(rn.size)
+        if rn.size >= MIN_REST_WINDOWS:
+            ev.rest_noise = float(np.median(rn))
+            ev.rest_rate = float(np.median(rr)) if rr.size else None
