@@ -28,7 +28,10 @@ not care, and roll/pitch errors are wrapped.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
+import struct
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -36,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from .attitude import quat_conjugate, quat_multiply, quat_normalize, quat_to_euler
-from .sensors.log import UNITS, SensorLog
+from .sensors.log import UNITS, SensorLog, add_warning
 from .units import to_deg
 
 __all__ = [
@@ -78,6 +81,12 @@ _MIN_REST_S = 2.0
 #: (the myon aktos-t of BROAD measures 0.08-0.13 deg/s and 0.04-0.07 m/s^2 at rest).
 _BROAD_GYRO_NOISE = 0.1 * math.pi / 180.0
 _BROAD_ACCEL_NOISE = 0.06
+#: A reference quaternion whose norm differs from 1 by more than this is renormalised and
+#: flagged (``metadata['reference_renormalised']`` and a warning); by more than
+#: :data:`QUAT_REFUSE_TOL` the file is refused.
+QUAT_RENORM_TOL = 1e-6
+QUAT_REFUSE_TOL = 1e-2
+
 #: Default gyro white noise per sample (rad/s, about 0.29 deg/s) for a log that does not say:
 #: a consumer MEMS gyro at 100-1000 Hz (datasheet noise densities 0.005-0.015 deg/s/sqrt(Hz)).
 DEFAULT_GYRO_NOISE = 0.005
@@ -100,6 +109,44 @@ def _file(path: str | Path) -> Path:
     if not path.is_file():
         raise ValueError(f"sensor log path is not a file: {path}")
     return path
+
+
+def _build(path: Path, **kw: Any) -> SensorLog:
+    """``SensorLog(**kw)``, its errors naming the file."""
+    try:
+        return SensorLog(**kw)
+    except (ValueError, TypeError) as exc:
+        raise type(exc)(f"{path}: {exc}") from None
+
+
+def _unit_quaternions(path: Path, q: np.ndarray, label: str, meta: dict[str, Any]
+                      ) -> np.ndarray:
+    """Finite rows of ``q`` (N, 4) normalised.  Rows off unit length by more than
+    :data:`QUAT_RENORM_TOL` are counted and flagged; beyond :data:`QUAT_REFUSE_TOL` the file is
+    refused (they are not rotations)."""
+    ok = np.all(np.isfinite(q), axis=-1)
+    norm = np.linalg.norm(q, axis=-1)
+    dev = np.where(ok, np.abs(norm - 1.0), 0.0)
+    bad = dev > QUAT_REFUSE_TOL
+    if np.any(bad):
+        rows = np.flatnonzero(bad)
+        raise ValueError(
+            f"{path}: {label} must hold unit quaternions; {rows.size} row(s) have |q| from "
+            f"{norm[bad].min():.6g} to {norm[bad].max():.6g} (more than {QUAT_REFUSE_TOL:g} "
+            f"from 1; first at row {int(rows[0])}): not rotations, so the file is refused "
+            "rather than renormalised"
+        )
+    off = dev > QUAT_RENORM_TOL
+    if np.any(off):
+        meta["reference_renormalised"] = {"samples": int(off.sum()),
+                                          "max_norm_error": float(dev.max())}
+        add_warning(meta, (
+            f"{label}: {int(off.sum())} row(s) not of unit length (|q| off by up to "
+            f"{float(dev.max()):.3g}, at most {QUAT_REFUSE_TOL:g} accepted); renormalised "
+            "(metadata['reference_renormalised'])"), stacklevel=4)
+    out = np.full(q.shape, np.nan)
+    out[ok] = q[ok] / norm[ok, None]
+    return out
 
 
 def _rest_noise(gyro: np.ndarray, accel: np.ndarray, rest: np.ndarray, rate: float):
@@ -152,29 +199,85 @@ def read_broad(path: str | Path) -> SensorLog:
         import h5py
     except ImportError as exc:
         raise _missing_extra("h5py", "BROAD HDF5 files") from exc
-    with h5py.File(path, "r") as fh:
-        missing = [k for k in ("imu_gyr", "imu_acc", "opt_quat", "movement") if k not in fh]
-        if missing or "sampling_rate" not in fh.attrs:
+    meta: dict[str, Any] = {}
+    try:
+        fh = h5py.File(path, "r")
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot be read as an HDF5 file ({exc}); is it a BROAD "
+                         "trial, complete and not corrupted?") from None
+    try:
+        with fh:
+            missing = [k for k in ("imu_gyr", "imu_acc", "opt_quat", "movement") if k not in fh]
+            if missing or "sampling_rate" not in fh.attrs:
+                raise ValueError(
+                    f"{path}: not a BROAD trial (missing {missing or ['attribute sampling_rate']})"
+                )
+            arrays = {k: np.asarray(fh[k][()]) for k in
+                      ("imu_gyr", "imu_acc", "opt_quat", "movement", "opt_pos") if k in fh}
+            rate_attr = np.asarray(fh.attrs["sampling_rate"])
+            info = fh.attrs.get("info", "")
+    except (OSError, KeyError, RuntimeError) as exc:
+        raise ValueError(f"{path}: the HDF5 file cannot be read, truncated or corrupted "
+                         f"({type(exc).__name__}: {exc})") from None
+    shapes = {"imu_gyr": 3, "imu_acc": 3, "opt_quat": 4, "movement": None, "opt_pos": 3}
+    for key, width in shapes.items():
+        if key not in arrays:
+            continue
+        a = arrays[key]
+        want = (None,) if width is None else (None, width)
+        if a.ndim != len(want) or (width is not None and a.shape[1] != width):
+            shape = "(N,)" if width is None else f"(N, {width})"
+            raise ValueError(f"{path}: dataset '{key}' must have shape {shape}; got {a.shape}")
+        if key != "movement" and not np.issubdtype(a.dtype, np.number):
+            raise ValueError(f"{path}: dataset '{key}' must be numeric; got dtype {a.dtype}")
+    try:
+        rate = float(rate_attr.item()) if rate_attr.size == 1 else math.nan
+    except (TypeError, ValueError):
+        rate = math.nan
+    if not (math.isfinite(rate) and rate > 0.0):
+        raise ValueError(f"{path}: attribute 'sampling_rate' must be a finite positive rate in "
+                         f"Hz (BROAD trials: 285.714); got {rate_attr.tolist()!r}")
+    gyro = arrays["imu_gyr"].astype(float)
+    accel = arrays["imu_acc"].astype(float)
+    movement = arrays["movement"].astype(bool)
+    n = gyro.shape[0]
+    lengths = {"imu_gyr": n, "imu_acc": accel.shape[0], "movement": movement.shape[0]}
+    if len(set(lengths.values())) != 1:
+        raise ValueError(f"{path}: datasets of unequal length {lengths}: the IMU samples and "
+                         "the movement mask must have one row per sample")
+    if n < 2:
+        raise ValueError(f"{path}: {n} IMU sample(s); a trial needs at least 2")
+    q_opt = arrays["opt_quat"].astype(float)
+    pos = arrays["opt_pos"].astype(float) if "opt_pos" in arrays else None
+    for key, a in (("opt_quat", q_opt), ("opt_pos", pos)):
+        if a is None or a.shape[0] == n:
+            continue
+        if a.shape[0] > n:
             raise ValueError(
-                f"{path}: not a BROAD trial (missing {missing or ['attribute sampling_rate']})"
-            )
-        gyro = np.asarray(fh["imu_gyr"][()], dtype=float)
-        accel = np.asarray(fh["imu_acc"][()], dtype=float)
-        q_opt = np.asarray(fh["opt_quat"][()], dtype=float)
-        movement = np.asarray(fh["movement"][()], dtype=bool)
-        pos = np.asarray(fh["opt_pos"][()], dtype=float) if "opt_pos" in fh else None
-        rate = float(np.asarray(fh.attrs["sampling_rate"]).item())
-        info = fh.attrs.get("info", "")
+                f"{path}: dataset '{key}' has {a.shape[0]} rows, more than the {n} IMU samples; "
+                "the optical reference cannot be aligned with the IMU")
+        short = n - a.shape[0]
+        meta.setdefault("reference_short_by", {})[key] = short
+        add_warning(meta, (
+            f"{key} has {a.shape[0]} rows for {n} IMU samples: the last {short} sample(s) "
+            f"({short / rate:.3g} s) have no reference (NaN), "
+            "metadata['reference_short_by']"), stacklevel=3)
+        padded = np.full((n, a.shape[1]), np.nan)
+        padded[: a.shape[0]] = a
+        if key == "opt_quat":
+            q_opt = padded
+        else:
+            pos = padded
     if isinstance(info, bytes):
         info = info.decode("utf-8", "replace")
-    n = gyro.shape[0]
     time = np.arange(n, dtype=float) / rate
 
     # IMU->ENU to IMU->NED; occluded (NaN) rows stay NaN
     ok = np.all(np.isfinite(q_opt), axis=-1)
+    q_unit = _unit_quaternions(path, q_opt, "opt_quat", meta)
     q_ref = np.full((n, 4), np.nan)
     if np.any(ok):
-        q_ref[ok] = quat_normalize(quat_multiply(Q_ENU_TO_NED, q_opt[ok]))
+        q_ref[ok] = quat_normalize(quat_multiply(Q_ENU_TO_NED, q_unit[ok]))
 
     rest = ~movement & np.all(np.isfinite(gyro), axis=-1) & np.all(np.isfinite(accel), axis=-1)
     noise = _rest_noise(gyro, accel, rest, rate)
@@ -187,7 +290,7 @@ def read_broad(path: str | Path) -> SensorLog:
                       f"({(b - a) / rate:.1f} s, std of first differences / sqrt 2)")
 
     allow_missing = not (np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel)))
-    meta: dict[str, Any] = {
+    meta.update({
         "source": f"BROAD benchmark trial {path.stem}",
         "file": str(path),
         "trial": path.stem,
@@ -210,14 +313,14 @@ def read_broad(path: str | Path) -> SensorLog:
         "reference_missing_samples": int((~ok).sum()),
         "magnetometer": "imu_mag present in the file, not read",
         "info": str(info),
-    }
+    })
     if allow_missing:
         meta["allow_missing"] = True
     truth: dict[str, np.ndarray] = {"movement": movement[None]}
     if pos is not None:
         truth["position_enu"] = pos[None]
-    return SensorLog(time=time, gyro=gyro[None], accel=accel[None],
-                     reference_quaternion=q_ref[None], truth=truth, metadata=meta)
+    return _build(path, time=time, gyro=gyro[None], accel=accel[None],
+                  reference_quaternion=q_ref[None], truth=truth, metadata=meta)
 
 
 # ----------------------------------------------------------------------------------------
@@ -269,6 +372,40 @@ def _interp_quaternion(t_src: np.ndarray, q_src: np.ndarray, t_dst: np.ndarray,
     return out
 
 
+#: ULog message types (ULog file format, PX4 docs): a header byte outside these is corruption.
+_ULOG_TYPES = frozenset(b"BFIMPQARDLCSO")
+_ULOG_MAGIC = b"ULog\x01\x12\x35"
+
+
+def _ulog_scan(path: Path) -> dict[str, Any]:
+    """Walk the message headers of a ULog file: whether its last message is cut short
+    (``truncated_bytes``: bytes of the partial message, 0 when it ends on a message
+    boundary), and whether an unknown message type was met (``unknown_type_at``)."""
+    data = path.read_bytes()
+    out: dict[str, Any] = {"file_bytes": len(data), "truncated_bytes": 0,
+                           "unknown_type_at": None, "messages": 0}
+    if len(data) < 16 or not data.startswith(_ULOG_MAGIC):
+        out["bad_header"] = True
+        return out
+    unpack = struct.Struct("<HB").unpack_from
+    pos, n, end = 16, 0, len(data)
+    while pos + 3 <= end:
+        size, kind = unpack(data, pos)
+        if kind not in _ULOG_TYPES:
+            out["unknown_type_at"] = pos
+            break
+        if pos + 3 + size > end:
+            out["truncated_bytes"] = end - pos
+            break
+        pos += 3 + size
+        n += 1
+    else:
+        if pos != end:
+            out["truncated_bytes"] = end - pos
+    out["messages"] = n
+    return out
+
+
 def read_px4(path: str | Path) -> SensorLog:
     """Read a PX4 ULog flight log as a single-run :class:`SensorLog`.
 
@@ -284,19 +421,46 @@ def read_px4(path: str | Path) -> SensorLog:
       ``timestamp_sample`` when the message has it.  A log without ``vehicle_attitude`` gives
       a log without reference.
     * The first instance (lowest ``multi_id``) of each topic is used.
+    * A damaged file is read as far as it goes, and says so: ``metadata['file_check']``
+      (``truncated_bytes``: a last message cut short; ``corrupted``: pyulog met bytes it
+      could not parse and skipped them; ``logger_dropouts``: what the logger itself recorded
+      as lost, count and total ms; ``dropped_samples``: samples removed to keep time
+      increasing; ``time_gaps``: steps over 5x the median), and every such finding is a
+      sentence in ``metadata['warnings']`` (also emitted as a ``SensorLogWarning``).  What
+      pyulog prints about the file is kept there too, not printed.
     """
     path = _file(path)
     try:
         from pyulog import ULog
     except ImportError as exc:
         raise _missing_extra("pyulog", "PX4 ULog files") from exc
+    scan = _ulog_scan(path)
+    if scan.get("bad_header"):
+        raise ValueError(
+            f"{path}: not a PX4 ULog file (a ULog file starts with the bytes 'ULog' 01 12 35 "
+            f"and a 16-byte header; this one has {scan['file_bytes']} bytes)")
+    printed = io.StringIO()
     try:
-        ulog = ULog(str(path), ["sensor_combined", "vehicle_attitude"])
+        with contextlib.redirect_stdout(printed):
+            ulog = ULog(str(path), ["sensor_combined", "vehicle_attitude"])
     except Exception as exc:  # pyulog raises bare Exceptions on bad files
-        raise ValueError(f"{path}: cannot be read as a PX4 ULog file ({exc})") from exc
-    sc = _first_instance(ulog, "sensor_combined", path)
+        hint = (f"; the file is cut short ({scan['truncated_bytes']} bytes of a last message)"
+                if scan["truncated_bytes"] else "")
+        raise ValueError(
+            f"{path}: cannot be read as a PX4 ULog file ({type(exc).__name__}: {exc}){hint}"
+        ) from None
+    try:
+        sc = _first_instance(ulog, "sensor_combined", path)
+    except ValueError as exc:
+        if scan["truncated_bytes"] or ulog.file_corruption:
+            raise ValueError(f"{exc}; the file is truncated or corrupted") from None
+        raise
     att = _first_instance(ulog, "vehicle_attitude", path, required=False)
+    meta: dict[str, Any] = {}
+    check = _file_check(ulog, scan, printed.getvalue(), meta)
 
+    if "timestamp" not in sc.data or np.asarray(sc.data["timestamp"]).size == 0:
+        raise ValueError(f"{path}: topic 'sensor_combined' holds no samples")
     t_us = np.asarray(sc.data["timestamp"], dtype=np.int64)
     keep, dropped = _increasing(t_us)
     t_us = t_us[keep]
@@ -315,7 +479,24 @@ def read_px4(path: str | Path) -> SensorLog:
         q_att = _columns(att.data, "q", 4, "vehicle_attitude", path)
         ka, dropped_att = _increasing(ta_us)
         ta_us, q_att = ta_us[ka], q_att[ka]
-        finite = np.all(np.isfinite(q_att), axis=-1) & (np.linalg.norm(q_att, axis=-1) > 0.5)
+        norm_err = np.abs(np.linalg.norm(q_att, axis=-1) - 1.0)
+        finite = np.all(np.isfinite(q_att), axis=-1)
+        not_unit = finite & (norm_err > QUAT_REFUSE_TOL)
+        if np.any(not_unit):
+            add_warning(meta, (
+                f"vehicle_attitude: {int(not_unit.sum())} sample(s) with |q| off unit length by "
+                f"more than {QUAT_REFUSE_TOL:g} (corrupted) left out of the reference"),
+                stacklevel=3)
+        finite &= ~not_unit
+        off = finite & (norm_err > QUAT_RENORM_TOL)
+        if np.any(off):
+            meta["reference_renormalised"] = {"samples": int(off.sum()),
+                                              "max_norm_error": float(norm_err[off].max())}
+            add_warning(meta, (
+                f"vehicle_attitude: {int(off.sum())} sample(s) not of unit length (|q| off by "
+                f"up to {float(norm_err[off].max()):.3g}); renormalised "
+                "(metadata['reference_renormalised'])"), stacklevel=3)
+        check["reference_left_out"] = int(np.count_nonzero(~finite))
         ta = (ta_us[finite] - t0).astype(float) * 1e-6
         if ta.size >= 2:
             q_ref = _interp_quaternion(ta, q_att[finite], time, max_gap=0.2)
@@ -324,7 +505,27 @@ def read_px4(path: str | Path) -> SensorLog:
     rate = 1.0 / float(np.median(np.diff(time))) if time.size > 1 else 0.0
     att_rate = 1.0 / float(np.median(np.diff(ta))) if ta.size > 1 else 0.0
     info = dict(getattr(ulog, "msg_info_dict", {}) or {})
-    meta: dict[str, Any] = {
+    if time.size > 2:
+        steps = np.diff(time)
+        med = float(np.median(steps))
+        gaps = steps > 5.0 * med
+        if np.any(gaps):
+            k = int(np.argmax(steps))
+            check["time_gaps"] = {"count": int(gaps.sum()), "longest_s": float(steps[k]),
+                                  "longest_at_s": float(time[k])}
+            if float(steps[k]) > 0.1:
+                add_warning(meta, (
+                    f"sensor_combined has {int(gaps.sum())} gap(s) in time longer than 5 "
+                    f"sample steps; the longest {float(steps[k]):.3g} s at t = "
+                    f"{float(time[k]):.6g} s (metadata['file_check']['time_gaps'])"),
+                    stacklevel=3)
+    if dropped:
+        check["dropped_samples"] = dropped
+        add_warning(meta, (
+            f"{dropped} sensor_combined sample(s) with a repeated or earlier time stamp "
+            "dropped to keep time strictly increasing (metadata['dropped_samples'])"),
+            stacklevel=3)
+    meta.update({
         "source": f"PX4 ULog {path.name}",
         "file": str(path),
         "reference": PX4_REFERENCE if q_ref is not None else None,
@@ -341,15 +542,46 @@ def read_px4(path: str | Path) -> SensorLog:
         "dropped_samples": dropped,
         "dropped_reference_samples": dropped_att,
         "system": {k: str(info[k]) for k in ("sys_name", "ver_hw", "ver_sw") if k in info},
-    }
+        "file_check": check,
+    })
     if dropped:
         meta["note"] = (f"{dropped} sensor_combined sample(s) with a repeated or earlier time "
                         "stamp dropped to keep time strictly increasing")
     if not gyro_ok:
         meta["allow_missing"] = True
-    return SensorLog(time=time, gyro=gyro[None], accel=accel[None],
-                     reference_quaternion=None if q_ref is None else q_ref[None],
-                     metadata=meta)
+    return _build(path, time=time, gyro=gyro[None], accel=accel[None],
+                  reference_quaternion=None if q_ref is None else q_ref[None], metadata=meta)
+
+
+def _file_check(ulog: Any, scan: Mapping[str, Any], printed: str, meta: dict[str, Any]
+                ) -> dict[str, Any]:
+    """What is known about a ULog file's integrity (read_px4's docstring), with warnings."""
+    drops = list(getattr(ulog, "dropouts", []) or [])
+    check: dict[str, Any] = {
+        "file_bytes": int(scan["file_bytes"]),
+        "truncated_bytes": int(scan["truncated_bytes"]),
+        "corrupted": bool(getattr(ulog, "file_corruption", False))
+        or scan["unknown_type_at"] is not None,
+        "logger_dropouts": {"count": len(drops),
+                            "total_ms": int(sum(int(d.duration) for d in drops))},
+        "dropped_samples": 0,
+    }
+    if scan["truncated_bytes"]:
+        add_warning(meta, (
+            f"the file is truncated: its last message is cut short ({scan['truncated_bytes']} "
+            "bytes); read up to there"), stacklevel=4)
+    if check["corrupted"]:
+        where = (f" (first unknown message type at byte {scan['unknown_type_at']})"
+                 if scan["unknown_type_at"] is not None else "")
+        add_warning(meta, (
+            f"the file is corrupted{where}: pyulog skipped what it could not parse, so "
+            "samples may be missing or wrong"), stacklevel=4)
+    lines = [ln.strip() for ln in printed.splitlines() if ln.strip()]
+    if lines:
+        check["reader_messages"] = lines[:20]
+        if not check["corrupted"]:
+            add_warning(meta, f"pyulog: {lines[0]}", stacklevel=4)
+    return check
 
 
 # ----------------------------------------------------------------------------------------
