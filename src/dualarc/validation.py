@@ -115,3 +115,82 @@ def generator(name: str, value: Any) -> np.random.Generator:
             f"(e.g. numpy.random.default_rng(seed)); got {_describe(value)}"
         )
     return value
+
+
+# ----------------------------------------------------------------------------------------
+# configuration files
+# ----------------------------------------------------------------------------------------
+#: Allowed ranges of the numeric configuration fields (study TOML files, sweep cells, the
+#: manifest of a sweep): ``field: (low, high, unit, low_inclusive)``.  They bound what one
+#: run can ask of the machine (an hour of flight at 100 Hz is 360,000 samples per run) and
+#: reject values no configuration means (a negative bias, 1e308 s).
+CONFIG_RANGES: dict[str, tuple[float, float, str, bool]] = {
+    "runs": (1, 1_000_000, "runs", True),
+    "seed": (0, 2**63 - 1, "", True),
+    "duration": (0.0, 3600.0, "s", False),
+    "gyro_bias_deg_s": (0.0, 100.0, "deg/s", True),
+    "bias_slope_deg_s_hr": (0.0, 10_000.0, "deg/s/hr", True),
+    "gyro_bias": (0.0, 100.0 * np.pi / 180.0, "rad/s", True),
+    "bias_slope": (0.0, 10_000.0 * np.pi / 180.0 / 3600.0, "rad/s^2", True),
+    "cf_tau": (0.0, 1000.0, "s", False),
+    "radius": (0.0, 10.0, "m", False),
+    "n_per_arc": (3, 1001, "sensors per arc", True),
+}
+
+_INTEGER_FIELDS = ("runs", "seed", "n_per_arc")
+
+
+def check_config(values: Any, source: str) -> None:
+    """Check the numeric fields of a configuration mapping against :data:`CONFIG_RANGES`.
+
+    ``source`` names where the values come from (``"config file study.toml"``, ``"sweep
+    'x', cell {...}"``); the error names it, the field, the allowed range and the value."""
+    for name, (lo, hi, unit, lo_incl) in CONFIG_RANGES.items():
+        if name not in values:
+            continue
+        value = values[name]
+        integer = name in _INTEGER_FIELDS
+        ok_type = (isinstance(value, (int, np.integer)) if integer
+                   else isinstance(value, (int, float, np.integer, np.floating)))
+        if isinstance(value, (bool, np.bool_)) or not ok_type:
+            kind = "an integer" if integer else "a number"
+            raise ValueError(f"{source}: field '{name}' must be {kind}; got {_describe(value)}")
+        x = float(value)
+        inside = np.isfinite(x) and (x >= lo if lo_incl else x > lo) and x <= hi
+        if not inside:
+            low = f"{lo:g} <=" if lo_incl else f"{lo:g} <"
+            suffix = f" {unit}" if unit else ""
+            raise ValueError(
+                f"{source}: field '{name}' must be {low} {name} <= {hi:g}{suffix}; got {value!r}"
+            )
+
+
+def load_toml(path: Any, *, table: str | None = None) -> dict[str, Any]:
+    """Parse a TOML configuration file; errors name the file (missing, not UTF-8, not TOML).
+
+    With ``table``, the content of ``[table]`` when the file has it, else the top level.
+    The numeric fields are checked with :func:`check_config`."""
+    import tomllib
+    from pathlib import Path
+
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"config file not found: {path}")
+    if not path.is_file():
+        raise ValueError(f"config path is not a file: {path}")
+    raw = path.read_bytes()
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(
+            f"config file {path}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset "
+            f"{exc.start}); save it as UTF-8"
+        ) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"config file {path}: not valid TOML ({exc})") from None
+    if table is not None and isinstance(data.get(table), dict):
+        data = data[table]
+    check_config(data, f"config file {path}")
+    return data
