@@ -190,7 +190,7 @@ def test_resume_skips_finished_blocks(tmp_path, reference):
     spec = _spec()
     part = run_sweep(spec, tmp_path, executor=SerialExecutor(), block=2, max_blocks=1)
     assert not part.complete and part.results_csv is None and part.blocks_computed == 1
-    first = tmp_path / "blocks" / f"{part.computed_ids[0]}.csv"
+    (first,) = (tmp_path / "blocks").glob(f"{part.computed_ids[0]}.*")  # .parquet or .csv
     stamp = os.stat(first).st_mtime_ns
 
     class Interrupted(Exception):
@@ -210,7 +210,7 @@ def test_resume_skips_finished_blocks(tmp_path, reference):
 
     with pytest.raises(Interrupted):
         run_sweep(spec, tmp_path, executor=Flaky())
-    assert len(list((tmp_path / "blocks").glob("*.csv"))) == 2
+    assert len([p for p in (tmp_path / "blocks").iterdir() if not p.name.startswith(".")]) == 2
     assert not list((tmp_path / "blocks").glob(".*tmp*"))
 
     seen: list[str] = []

@@ -54,7 +54,11 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="sweep seed (default: 0)")
     p.add_argument("--out", type=Path, default=None,
                    help="output folder (default: ./dualarc-sweeps/NAME); an existing sweep "
-                        "there is resumed")
+                        "there is resumed; a non-empty folder that is not a sweep is refused "
+                        "unless --force")
+    p.add_argument("--force", action="store_true",
+                   help="write into a non-empty --out folder that holds no sweep (only the "
+                        "sweep's own files are written; nothing else is deleted)")
     p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                    help="run on the Dask cluster at this scheduler address (extra 'dask'); "
                         "default: local processes")
@@ -115,6 +119,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     """Run the ``sweep`` sub-command; returns the exit code (0 ok, 1 error, 2 usage,
     130 interrupted: rerun the same command to resume)."""
     from .executors import check_scheduler_address, make_executor
+    from .store import check_target
     from .sweep import BUILTIN_SWEEPS, run_sweep
 
     if args.runs is not None and args.runs < 1:
@@ -139,8 +144,17 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         from ..studies.feasibility import CaseConfig
 
         kw["base"] = CaseConfig(plant=args.plant)
-    spec = BUILTIN_SWEEPS[args.name](**kw)
+    try:
+        spec = BUILTIN_SWEEPS[args.name](**kw)
+    except ValueError as exc:
+        return _usage(str(exc))
     out = args.out if args.out is not None else Path("dualarc-sweeps") / args.name
+    force = bool(getattr(args, "force", False))
+    try:
+        check_target(out, force=force)  # before any executor starts or anything runs
+    except ValueError as exc:
+        print(f"dualarc: error: --out: {exc}", file=sys.stderr)
+        return EXIT_ERROR
     progress = Progress(not args.no_progress)
     try:
         executor = make_executor(args.workers, args.scheduler)
@@ -154,7 +168,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     try:
         with executor:
             result = run_sweep(spec, out, executor=executor, progress=progress,
-                               block=args.block, histories=args.histories, format=args.format)
+                               block=args.block, histories=args.histories, format=args.format,
+                               force=force)
     except KeyboardInterrupt:
         progress.done()
         print(f"dualarc: interrupted; finished blocks are kept in {out}: run the same command "
@@ -182,4 +197,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     print(f"  summary: {result.summary_csv}")
     for note in result.notes[:10]:
         print(f"  note: {note}")
+    if len(result.notes) > 10:
+        print(f"  ... and {len(result.notes) - 10} more note(s)")
     return EXIT_OK
