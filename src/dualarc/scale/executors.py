@@ -34,6 +34,9 @@ from __future__ import annotations
 
 import os
 import re
+import sys
+import threading
+import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any
@@ -46,6 +49,7 @@ __all__ = [
     "check_scheduler_address",
     "make_executor",
     "single_threaded_blas",
+    "watch_parent",
 ]
 
 _ADDRESS = re.compile(
@@ -126,6 +130,50 @@ def single_threaded_blas() -> None:
         threadpool_limits(limits=1)
 
 
+#: How often a pool worker checks that the sweep's process is alive (s).
+PARENT_POLL_S = 0.25
+
+
+def _parent_alive(parent: int) -> bool:
+    if os.getppid() == parent:
+        return True
+    if sys.platform == "win32":  # os.kill would terminate it; getppid is all there is
+        return False
+    try:
+        os.kill(parent, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # exists (another user's process: the pid was reused)
+        return False
+    return True
+
+
+def watch_parent(parent: int, interval: float = PARENT_POLL_S) -> threading.Thread:
+    """Start a daemon thread that ends this process (``os._exit``) as soon as the process
+    ``parent`` is gone: a pool worker must not outlive the sweep that started it (a ``kill
+    -9`` of the sweep leaves ``ProcessPoolExecutor`` workers blocked on their task queue
+    forever).  Polls every ``interval`` s; works with every start method (fork, spawn,
+    forkserver: the pid is checked, not only the parent of this process).  A worker inside a
+    compiled kernel that holds the GIL exits when the kernel returns."""
+
+    def run() -> None:
+        while True:
+            time.sleep(interval)
+            if not _parent_alive(parent):
+                os._exit(1)
+
+    t = threading.Thread(target=run, name="dualarc-parent-watchdog", daemon=True)
+    t.start()
+    return t
+
+
+def _worker_init(parent: int, single_threaded: bool) -> None:
+    """Initialiser of the local pool's workers: die with the parent; one BLAS thread."""
+    watch_parent(parent)
+    if single_threaded:
+        single_threaded_blas()
+
+
 def _positive_int(name: str, value: Any) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:
         raise ValueError(f"argument '{name}' must be a positive integer; got {value!r}")
@@ -181,6 +229,9 @@ class LocalExecutor(Executor):
     single_threaded:
         Run each worker with one BLAS thread (default ``True``: the processes are the
         parallelism; see :func:`single_threaded_blas`).
+
+    Every worker watches this process (:func:`watch_parent`) and exits within about
+    :data:`PARENT_POLL_S` s when it is killed, even by ``kill -9``.
     """
 
     def __init__(self, workers: int | None = None, *, window: int | None = None,
@@ -189,14 +240,15 @@ class LocalExecutor(Executor):
                                      else (os.cpu_count() or 1))
         self.window = _positive_int("window", window if window is not None else 2 * self.workers)
         self._mp_context = mp_context
-        self._init = single_threaded_blas if single_threaded else None
+        self._single_threaded = bool(single_threaded)
         self._pool: ProcessPoolExecutor | None = None
 
     def _get_pool(self) -> ProcessPoolExecutor:
         if self._pool is None:
             self._pool = ProcessPoolExecutor(max_workers=self.workers,
                                              mp_context=self._mp_context,
-                                             initializer=self._init)
+                                             initializer=_worker_init,
+                                             initargs=(os.getpid(), self._single_threaded))
         return self._pool
 
     def imap_unordered(self, fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]:
