@@ -125,7 +125,7 @@ def generator(name: str, value: Any) -> np.random.Generator:
 #: run can ask of the machine (an hour of flight at 100 Hz is 360,000 samples per run) and
 #: reject values no configuration means (a negative bias, 1e308 s).
 CONFIG_RANGES: dict[str, tuple[float, float, str, bool]] = {
-    "runs": (1, 1_000_000, "runs", True),
+    "runs": (1, 1_000_000, "", True),
     "seed": (0, 2**63 - 1, "", True),
     "duration": (0.0, 3600.0, "s", False),
     "gyro_bias_deg_s": (0.0, 100.0, "deg/s", True),

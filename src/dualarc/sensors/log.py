@@ -454,7 +454,7 @@ class SensorLog:
             f"t = {info['first_time_s']:.6g} s, sample {k}"
             + (f", run {b}" if self.n_runs > 1 else "")
             + f"): isolated outliers (corrupted or saturated samples), not a unit error ({why});"
-            f" kept as they are and listed in metadata['{name}_outliers']"), stacklevel=5)
+            f" kept as they are and listed in metadata['{name}_outliers']"), stacklevel=6)
 
     # ------------------------------------------------------------------ basic properties
     @property
@@ -647,10 +647,12 @@ class SensorLog:
         side_geo = Path(str(path) + ".geometry.json")
         if geometry is None and side_geo.exists():
             try:
-                geometry = AccelerometerArray.from_dict(_read_json(side_geo, "geometry sidecar"))
-            except (KeyError, TypeError) as exc:
-                raise ValueError(f"{side_geo}: not a valid array geometry "
-                                 f"({type(exc).__name__}: {exc})") from None
+                side_data = _read_json(side_geo, "geometry sidecar")
+                geometry = AccelerometerArray.from_dict(side_data)
+            except (KeyError, TypeError, ValueError) as exc:
+                if str(exc).startswith(str(side_geo)):
+                    raise
+                raise ValueError(f"{side_geo}: not a valid array geometry ({exc})") from None
         if geometry is not None and not isinstance(geometry, AccelerometerArray):
             raise TypeError(
                 f"argument 'geometry' must be an AccelerometerArray; got {_describe(geometry)}"
@@ -837,7 +839,7 @@ class SensorLog:
                 try:
                     kw["geometry"] = AccelerometerArray.from_dict(
                         json.loads(str(entry("geometry"))))
-                except (json.JSONDecodeError, KeyError, TypeError) as exc:
+                except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
                     raise ValueError(f"{path}: entry 'geometry' is not a valid array "
                                      f"geometry ({type(exc).__name__}: {exc})") from None
         return kw
