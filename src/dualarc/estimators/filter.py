@@ -311,6 +311,8 @@ def _config_vector(log: Any, config: FilterConfig, dt: float, g: float) -> np.nd
 GAP_FACTOR = 5.0
 #: Identical consecutive samples for this long (s) mean a frozen sensor.
 FROZEN_TIME = 0.2
+#: Gaps in time up to this long (s) are recorded in the health record without degrading it.
+MAX_TOLERATED_GAP = 0.1
 #: A specific force farther than this from the median of its neighbours (m/s^2, 5 g) is a
 #: spike; so is one beyond 100 g.
 SPIKE_JUMP = 49.0
@@ -412,6 +414,13 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
         f0 = np.where(np.isfinite(f0), f0, np.array([0.0, 0.0, -inputs.gravity]))
         roll = np.arctan2(-f0[:, 1], -f0[:, 2])
         pitch = np.arctan2(f0[:, 0], np.hypot(f0[:, 1], f0[:, 2]))
+        # start the quasi-inertial low-pass at that median too (q_I starts at identity), not
+        # at one noisy (or faulty) first sample
+        cfg = inputs.cfg
+        b0, b2, a2 = cfg[K.C_LP_B0], cfg[K.C_LP_B2], cfg[K.C_LP_A2]
+        for i in range(3):
+            x0[:, K.X_LP + 2 * i] = f0[:, i] * (1.0 - b0)
+            x0[:, K.X_LP + 2 * i + 1] = f0[:, i] * (b2 - a2)
         yaw = np.zeros(b)
         if inputs.y_vel is not None:
             yaw, ok = _course(inputs.y_vel)
@@ -574,17 +583,20 @@ def estimate_arrays(gyro, accel, *models: MeasurementModel, rate_hz: float | Non
 
 def health_record(est: AttitudeEstimate, dt: float) -> dict[str, Any]:
     """Per-run health of an estimate: fraction of samples at rest, in a detected turn, of each
-    source used and gated, the mean NIS of each source against its chi-square(3) 95 % band for
-    that many samples (a whole-run consistency check; correlated samples widen the real band),
+    source used and gated, the mean NIS of each source (against its chi-square(3) 95 % band
+    for that many samples where the source's noise is white: GNSS velocity, direct vectors;
+    the low-passed gravity observation is correlated by design, its variance is the
+    white-equivalent, so its NIS sits far below 3),
     re-alignments with the times of the first ones, clipped-bias and missing-input samples,
     failures, and a ``verdict``: ``ok``, ``degraded`` (a source gated on more than 5 % of its
     samples, re-alignments, or a clipped bias) or ``failed``."""
     fl = est.flags
     b = fl.shape[0]
     runs = []
-    names = {"gravity": (K.F_GRAV_USED, K.F_GRAV_GATED, 0),
-             "vector": (K.F_VEC_USED, K.F_VEC_GATED, 1),
-             "gnss_velocity": (K.F_VEL_USED, K.F_VEL_GATED, 2)}
+    # (used bit, gated bit, NIS slot, white noise: the chi-square band applies)
+    names = {"gravity": (K.F_GRAV_USED, K.F_GRAV_GATED, 0, False),
+             "vector": (K.F_VEC_USED, K.F_VEC_GATED, 1, True),
+             "gnss_velocity": (K.F_VEL_USED, K.F_VEL_GATED, 2, True)}
     for i in range(b):
         f = fl[i]
         n = f.size
@@ -593,7 +605,7 @@ def health_record(est: AttitudeEstimate, dt: float) -> dict[str, Any]:
             "turn_fraction": float(np.mean((f & K.F_TURN) > 0)),
         }
         degraded = []
-        for name, (used, gated, slot) in names.items():
+        for name, (used, gated, slot, white) in names.items():
             nu = int(np.sum((f & used) > 0))
             ng = int(np.sum((f & gated) > 0))
             if nu + ng == 0:
@@ -602,7 +614,7 @@ def health_record(est: AttitudeEstimate, dt: float) -> dict[str, Any]:
             vals = vals[np.isfinite(vals) & ((f & used) > 0)]
             mean = float(np.mean(vals)) if vals.size else None
             lo, hi = (chi2.ppf([0.025, 0.975], 3 * vals.size) / max(vals.size, 1)
-                      if vals.size else (None, None))
+                      if vals.size and white else (None, None))
             rec[name] = {"used": nu, "gated": ng, "gated_fraction": ng / (nu + ng),
                          "mean_nis": mean,
                          "nis_band_95": None if lo is None else [float(lo), float(hi)]}
@@ -625,9 +637,16 @@ def health_record(est: AttitudeEstimate, dt: float) -> dict[str, Any]:
             idx = np.flatnonzero((f & bit) > 0)
             if idx.size:
                 starts = idx[np.concatenate([[True], np.diff(idx) > 1])]
-                faults.append({"fault": K.FLAG_NAMES[bit], "samples": int(idx.size),
-                               "first_at_s": float(est.time[idx[0]]),
-                               "episodes_start_s": [float(est.time[k]) for k in starts[:10]]})
+                rec_f = {"fault": K.FLAG_NAMES[bit], "samples": int(idx.size),
+                         "first_at_s": float(est.time[idx[0]]),
+                         "episodes_start_s": [float(est.time[k]) for k in starts[:10]]}
+                if bit == K.F_TIME_GAP:
+                    longest = float(np.max(est.time[idx] - est.time[idx - 1]))
+                    rec_f["longest_gap_s"] = longest
+                    if longest <= MAX_TOLERATED_GAP:
+                        faults.append(rec_f)  # recorded, but short gaps do not degrade
+                        continue
+                faults.append(rec_f)
                 degraded.append(f"{K.FLAG_NAMES[bit].split(':')[0]} at t = "
                                 f"{est.time[idx[0]]:.3f} s")
         rec["faults"] = faults

@@ -544,6 +544,33 @@ def _direction_only(nu, h, g):
 
 
 @njit
+def _relevel(x, h, nu, g):
+    """Turn the attitude estimate about the body axis ``h x y`` so that the predicted gravity
+    ``h`` points along the observed ``y = h + nu`` (shortest arc; heading kept as far as the
+    tilt allows).  Antipodal vectors turn about body x."""
+    y0, y1, y2 = h[0] + nu[0], h[1] + nu[1], h[2] + nu[2]
+    ny = math.sqrt(y0 * y0 + y1 * y1 + y2 * y2)
+    if not (ny > 0.0):
+        return
+    y0, y1, y2 = y0 / ny, y1 / ny, y2 / ny
+    h0, h1, h2 = h[0] / g, h[1] / g, h[2] / g
+    # the correction dq (body frame, q <- q (x) dq) must map the new body gravity direction:
+    # A(q dq) g_n = dq^-1 h, so dq rotates y onto h
+    ax = y1 * h2 - y2 * h1
+    ay = y2 * h0 - y0 * h2
+    az = y0 * h1 - y1 * h0
+    sn = math.sqrt(ax * ax + ay * ay + az * az)
+    cs = y0 * h0 + y1 * h1 + y2 * h2
+    ang = math.atan2(sn, cs)
+    if sn < 1e-12:
+        if cs > 0.0:
+            return
+        ax, ay, az, sn = 1.0, 0.0, 0.0, 1.0
+    k = ang / sn
+    quat_step(x, X_Q, ax * k, ay * k, az * k)
+
+
+@njit
 def _realign(x, P, n, cfg, which):
     """After ``cfg[C_MAX_REJ]`` consecutive rejections: inflate the attitude (and velocity)
     covariance to its initial value, decorrelated, so that the next observation is taken."""
@@ -681,7 +708,11 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
                 for i in range(3):
                     yb = -(RI[0, i] * s[0] + RI[1, i] * s[1] + RI[2, i] * s[2]) * g / sn
                     nu[i] = yb - h[i]
-                _direction_only(nu, h, g)
+                # a gross attitude error (more than 60 deg between the observed and the
+                # predicted gravity, e.g. a start upside down) is beyond the linearisation:
+                # re-level at once (turn the estimate onto the observed gravity)
+                c = 1.0 + (nu[0] * h[0] + nu[1] * h[1] + nu[2] * h[2]) / (g * g)
+                gross = c < 0.5
                 dev = abs(sn - g) - cfg[C_GRAV_TOL]
                 if dev < 0.0:
                     dev = 0.0
@@ -689,16 +720,23 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
                 for i in range(3):
                     for j in range(3):
                         Rm[i, j] = r if i == j else 0.0
-                if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_GRAV, 0, True, 0,
-                           6 if air else 3):
-                    flags |= F_GRAV_USED
-                    x[X_REJ] = 0.0
+                if gross:
+                    _relevel(x, h, nu, g)
+                    _realign(x, P, n, cfg, 0)
+                    flags |= F_REALIGN | F_GRAV_GATED
                 else:
-                    flags |= F_GRAV_GATED
-                    x[X_REJ] += 1.0
-                    if cfg[C_MAX_REJ] > 0.0 and x[X_REJ] >= cfg[C_MAX_REJ]:
-                        _realign(x, P, n, cfg, 0)
-                        flags |= F_REALIGN
+                    _direction_only(nu, h, g)
+                    if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_GRAV, 0, True, 0,
+                               6 if air else 3):
+                        flags |= F_GRAV_USED
+                        x[X_REJ] = 0.0
+                    else:
+                        flags |= F_GRAV_GATED
+                        x[X_REJ] += 1.0
+                        if cfg[C_MAX_REJ] > 0.0 and x[X_REJ] >= cfg[C_MAX_REJ]:
+                            _relevel(x, h, nu, g)
+                            _realign(x, P, n, cfg, 0)
+                            flags |= F_REALIGN
     # ---- steady coordinated turn: the rate vector is vertical ----
     if turn > 0.0:
         wx = gyro[0] - x[X_B + 0]
