@@ -114,14 +114,6 @@ def _held_for(cond: np.ndarray, samples: int) -> np.ndarray:
     return (k - last_false) >= samples
 
 
-def _recent(cond: np.ndarray, samples: int) -> np.ndarray:
-    """True where ``cond`` (B, N) was true at any of the last ``samples`` samples."""
-    c = np.cumsum(cond, axis=1)
-    past = np.concatenate([np.zeros((c.shape[0], samples), dtype=c.dtype), c[:, :-samples]],
-                          axis=1)[:, : c.shape[1]]
-    return (c - past) > 0
-
-
 def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
                    accel_threshold: float = 0.5, min_duration: float = 1.5,
                    tau: float = 0.5, max_rate: float = 2.0 * DEG) -> np.ndarray:
@@ -432,9 +424,9 @@ class CoordinatedTurn(MeasurementModel):
         off = cond
         if self.discount_manoeuvres:
             # aircraft flight regimes: the accelerometer observes gravity only in straight,
-            # unaccelerated flight; while manoeuvring (sustained rotation or load factor off
-            # 1 g) and for `holdoff` s after (the low-pass still holds the manoeuvre's
-            # acceleration), the gyro carries the attitude
+            # unaccelerated, smooth flight; while manoeuvring (sustained rotation or load
+            # factor off 1 g) or in turbulence, and for `holdoff` s after (the low-pass still
+            # holds the manoeuvre's acceleration), the gyro carries the attitude
             wm = lowpass(np.asarray(inputs.gyro, dtype=float), self.manoeuvre_tau, dt)
             f_raw = np.asarray(inputs.f, dtype=float)
             fm = lowpass(f_raw, self.manoeuvre_tau, dt)
@@ -447,7 +439,9 @@ class CoordinatedTurn(MeasurementModel):
                 man = ((np.linalg.norm(wm, axis=-1) > self.min_rate)
                        | (np.abs(np.linalg.norm(fm, axis=-1) - g) > self.min_load * g)
                        | (dist > self.max_disturbance * g))
-            off = off | _recent(man, max(1, round(self.holdoff / dt)))
+            # straight and unaccelerated for the last `holdoff` s (the first `holdoff` s of a
+            # log included: the detector's own low-passes need that long to settle)
+            off = off | ~_held_for(~man, max(1, round(self.holdoff / dt)))
         # an accelerometer compensated for the vehicle's acceleration (air data) still
         # observes gravity in a turn; an uncompensated one does not
         if inputs.use_grav is not None and inputs.cfg[K.C_AIR] < 0.5:

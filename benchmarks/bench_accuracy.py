@@ -1,0 +1,173 @@
+"""Accuracy of every estimator and peer, side by side, on real and simulated data.
+
+Run on demand::
+
+    python benchmarks/bench_accuracy.py                 # everything available
+    python benchmarks/bench_accuracy.py --no-aircraft   # BROAD / PX4 only
+    python benchmarks/bench_accuracy.py --runs 4 --out accuracy.md
+
+Real data: every BROAD trial under ``../shared/data/broad`` (or ``$DUALARC_SHARED_DATA/broad``):
+inclination RMSE over the benchmark's movement samples (deg).  Aircraft: the 100 s banked turn
+``turn60`` (20 s level, 60 deg bank held 60 s) on the built-in plant and on JSBSim's f16 (when
+installed), calm and severe turbulence, thesis sensors (gyro bias 0.2 deg/s per axis, unknown
+to every filter), each filter started from the true attitude: maximum roll and pitch error after
+20 s (deg), mean over runs.  Rows whose input includes the simulation truth say ``TRUTH-FED``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from dualarc.estimators.filter import estimate, models_for
+from dualarc.estimators.models import (
+    AirData,
+    AirDataVelocity,
+    CoordinatedTurn,
+    GnssVelocity,
+    Gravity,
+    ReferenceAcceleration,
+    ZeroRate,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _data_dir() -> Path:
+    env = os.environ.get("DUALARC_SHARED_DATA")
+    return Path(env) if env else (ROOT / ".." / "shared" / "data").resolve()
+
+
+def _peers():
+    from dualarc.estimators import peers
+
+    return peers, [p for p in ("vqf", "fusion", "madgwick", "mahony", "gyro-only")
+                   if p in peers.available_peers()]
+
+
+def broad_table(out: list[str]) -> None:
+    from dualarc.readers import broad_rmse, read_broad
+
+    files = sorted((_data_dir() / "broad").glob("*.hdf5"))
+    if not files:
+        out.append("No BROAD trials found (set DUALARC_SHARED_DATA).\n")
+        return
+    peers, names = _peers()
+    head = ["trial", "dualarc default", *names]
+    out.append("### BROAD: inclination RMSE over the movement samples (deg)\n")
+    out.append("| " + " | ".join(head) + " |")
+    out.append("|" + "---|" * len(head))
+    ratios = []
+    for f in files:
+        log = read_broad(f)
+        t0 = time.perf_counter()
+        ours = float(np.degrees(broad_rmse(estimate(log), log)))
+        wall = time.perf_counter() - t0
+        row = [f.stem, f"{ours:.3f} ({log.n_samples / wall / 1e3:.0f}k samples/s)"]
+        for p in names:
+            try:
+                r = float(np.degrees(broad_rmse(peers.run_peer(p, log), log)))
+                row.append(f"{r:.3f}")
+                if p == "vqf":
+                    ratios.append(ours / r)
+            except Exception as exc:  # a peer failing is a result, not a crash
+                row.append(f"failed ({type(exc).__name__})")
+        out.append("| " + " | ".join(row) + " |")
+    if ratios:
+        out.append(f"\ndualarc / VQF: mean {np.mean(ratios):.3f}, max {np.max(ratios):.3f} "
+                   f"over {len(ratios)} trial(s)\n")
+
+
+def _aircraft_log(plant: str, turbulent: bool, runs: int, seed: int):
+    from dualarc.sensors.log import measure
+
+    rng = np.random.default_rng(seed)
+    if plant == "builtin":
+        from dualarc.plant.scenarios import run_scenario
+
+        traj = run_scenario("turn60", turbulence=turbulent, rng=rng, batch=runs)
+    else:
+        from dualarc.plant.jsbsim_plant import fly_jsbsim
+
+        traj = fly_jsbsim("turn60", turbulence="severe" if turbulent else None, rng=rng,
+                          batch=runs)
+    return measure(traj, "thesis", rng)
+
+
+def _errors(est, log, window) -> tuple[float, float]:
+    e = np.degrees((est.euler - log.truth["euler"] + np.pi) % (2 * np.pi) - np.pi)
+    e = np.abs(e[:, window])
+    return float(np.mean(e[..., 0].max(axis=1))), float(np.mean(e[..., 1].max(axis=1)))
+
+
+def aircraft_table(out: list[str], runs: int, seed: int) -> None:
+    from dualarc.plant.jsbsim_plant import jsbsim_available
+
+    peers, names = _peers()
+    plants = ["builtin"] + (["jsbsim"] if jsbsim_available() else [])
+    rows = [
+        ("dualarc, no aiding (aircraft regimes)", lambda lg: models_for(lg, "gravity", "none",
+                                                                        "aircraft")),
+        ("dualarc, no aiding (generic IMU)", lambda lg: (Gravity(), ZeroRate(),
+                                                         CoordinatedTurn())),
+        ("dualarc, air data (default without GNSS)", lambda lg: (AirData(), ZeroRate(),
+                                                                 CoordinatedTurn())),
+        ("dualarc, air-data INS with wind states", lambda lg: (AirDataVelocity(), ZeroRate())),
+        ("dualarc, GNSS velocity (default)", lambda lg: (GnssVelocity(), ZeroRate())),
+        ("TRUTH-FED dualarc, true acceleration", lambda lg: (ReferenceAcceleration(),)),
+    ]
+    cases = [(p, t) for p in plants for t in (False, True)]
+    out.append("### Aircraft, 60 deg banked turn held 60 s: max roll / pitch error after 20 s "
+               f"(deg, mean of {runs} runs)\n")
+    head = ["estimator"] + [f"{p} {'severe' if t else 'calm'}" for p, t in cases]
+    out.append("| " + " | ".join(head) + " |")
+    out.append("|" + "---|" * len(head))
+    logs = {c: _aircraft_log(c[0], c[1], runs, seed) for c in cases}
+    table = {}
+    for name, make in rows:
+        for c, log in logs.items():
+            est = estimate(log, *make(log), initial=log.truth["quaternion"][:, 0])
+            table[(name, c)] = _errors(est, log, log.time >= 20.0)
+    for p in names:
+        for c, log in logs.items():
+            try:
+                est = peers.run_peer(p, log, initial=log.truth["quaternion"][:, 0])
+                table[(p, c)] = _errors(est, log, log.time >= 20.0)
+            except Exception:
+                table[(p, c)] = (np.nan, np.nan)
+    for name in [r[0] for r in rows] + names:
+        cells = [f"{table[(name, c)][0]:.2f} / {table[(name, c)][1]:.2f}" for c in cases]
+        out.append("| " + " | ".join([name, *cells]) + " |")
+    out.append("")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--no-broad", action="store_true")
+    ap.add_argument("--no-aircraft", action="store_true")
+    ap.add_argument("--runs", type=int, default=2)
+    ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--out", type=Path, default=None, help="also write the tables here")
+    args = ap.parse_args(argv)
+    out = [f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python "
+           f"{platform.python_version()}; command: python benchmarks/bench_accuracy.py "
+           + " ".join(sys.argv[1:]) + "\n"]
+    if not args.no_broad:
+        broad_table(out)
+    if not args.no_aircraft:
+        aircraft_table(out, args.runs, args.seed)
+    text = "\n".join(out)
+    print(text)
+    if args.out:
+        args.out.write_text(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
