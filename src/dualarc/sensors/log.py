@@ -770,6 +770,11 @@ class SensorLog:
         if not zipfile.is_zipfile(path):
             with open(path, "rb") as fh:
                 head = fh.read(8)
+            if head.startswith(b"PK"):
+                raise ValueError(
+                    f"{path}: damaged .npz archive: it starts as a zip archive but its "
+                    f"directory (at the end) is missing or broken ({size} bytes): truncated or "
+                    "corrupted; write it again (SensorLog.save)")
             raise ValueError(
                 f"{path}: not a dualarc sensor log: an .npz file is a zip archive (written by "
                 f"SensorLog.save), this one starts with {head!r} ({size} bytes); it may be "
