@@ -335,8 +335,9 @@ def test_gyro_spike_is_an_outlier_not_a_unit_error():
     t, g, a, _ = _rest_log(n=600)
     g = g.copy()
     g[250, 1] = 1e30
-    with pytest.warns(SensorLogWarning, match=r"gyro: 1 sample\(s\) beyond 35 rad/s \(max 1e\+30 "
-                                              r"at t = 2\.5 s, sample 250\): isolated outliers"):
+    with pytest.warns(SensorLogWarning, match=r"gyro: 1 sample\(s\) beyond 35 rad/s \(max "
+                                              r"1e\+30; the first at t = 2\.5 s, sample 250\): "
+                                              "isolated outliers"):
         log = _log(t, g, a)
     out = log.metadata["gyro_outliers"]
     assert out["count"] == 1 and out["first_sample"] == 250 and out["first_time_s"] == 2.5

@@ -61,7 +61,10 @@ from .plausibility import (
     ACCEL_OUTLIER_LIMIT,
     GYRO_DEG_LIMIT,
     OUTLIER_FRACTION,
+    Peaks,
     gyro_unit_evidence,
+    peaks,
+    subsample,
     time_unit_problem,
 )
 
@@ -241,10 +244,10 @@ class SensorLog:
         t = _field_array("time", self.time, (None,), nan=False)
         if t.size < 1:
             raise ValueError("SensorLog field 'time' must hold at least one sample")
-        d = np.diff(t)
-        if np.any(d <= 0.0):
-            k = int(np.flatnonzero(d <= 0.0)[0]) + 1
-            bad = int(np.count_nonzero(d <= 0.0))
+        back = t[1:] <= t[:-1]  # (not np.diff: no float copy of a long time base)
+        if np.any(back):
+            k = int(np.flatnonzero(back)[0]) + 1
+            bad = int(np.count_nonzero(back))
             raise ValueError(
                 "SensorLog field 'time' must be strictly increasing; sample "
                 f"{k} (t = {float(t[k])!r} s) follows t = {float(t[k - 1])!r} s"
@@ -375,7 +378,8 @@ class SensorLog:
 
     def _check_units(self, meta: dict[str, Any]) -> None:
         """Unit plausibility (module docstring); flags go into ``meta`` (the log's metadata)."""
-        norms = np.linalg.norm(self.accel, axis=-1)
+        sub = self.accel[:, subsample(self.n_samples)]
+        norms = np.linalg.norm(sub, axis=-1)
         finite = norms[np.isfinite(norms)]
         if finite.size:
             med = float(np.median(finite))
@@ -385,9 +389,9 @@ class SensorLog:
                     f"(median |f| = {med:.2f}); convert to m/s^2 (multiply by {G0}); "
                     + _OPT_OUT
                 )
-            if np.any(finite > ACCEL_OUTLIER_LIMIT):
-                self._flag_outliers(meta, "accel", np.where(np.isfinite(norms), norms, 0.0),
-                                    ACCEL_OUTLIER_LIMIT, "m/s^2")
+        pk = peaks(self.accel, ACCEL_OUTLIER_LIMIT, norm=True)
+        if pk.count:
+            self._flag_outliers(meta, "accel", pk, ACCEL_OUTLIER_LIMIT, "m/s^2")
         gravity = meta.get("gravity_m_s2")
         spec = meta.get("gyro_noise_std")
         try:
@@ -413,9 +417,8 @@ class SensorLog:
                     f"of common gyros); convert to rad/s (multiply by pi/180 = {DEG:.7f}); "
                     + _OPT_OUT
                 )
-            mag = np.max(np.where(np.isfinite(self.gyro), np.abs(self.gyro), 0.0), axis=-1)
-            self._flag_outliers(meta, "gyro", mag, GYRO_DEG_LIMIT, "rad/s",
-                                confirmed=ev.verdict == "rad/s")
+            self._flag_outliers(meta, "gyro", peaks(self.gyro, GYRO_DEG_LIMIT), GYRO_DEG_LIMIT,
+                                "rad/s", confirmed=ev.verdict == "rad/s")
         for name in ("alpha", "beta"):
             val = getattr(self, name)
             if val is not None and np.any(np.abs(val[np.isfinite(val)]) > math.pi):
@@ -436,22 +439,20 @@ class SensorLog:
                     f"convert to m/s^2 (multiply by {G0}); " + _OPT_OUT
                 )
 
-    def _flag_outliers(self, meta: dict[str, Any], name: str, mag: np.ndarray, limit: float,
+    def _flag_outliers(self, meta: dict[str, Any], name: str, pk: Peaks, limit: float,
                        unit: str, confirmed: bool = False) -> None:
         """Record isolated values beyond ``limit`` in ``meta[name + '_outliers']`` and warn."""
-        bad = mag > limit
-        runs, samples = np.nonzero(bad)
-        b, k = int(runs[0]), int(samples[0])
-        count = int(bad.sum())
-        info = {"count": count, "limit": limit, "unit": unit, "max_abs": float(mag[bad].max()),
+        b, k = pk.first
+        info = {"count": pk.count, "limit": limit, "unit": unit, "max_abs": pk.max_abs,
                 "first_run": b, "first_sample": k, "first_time_s": float(self.time[k]),
-                "times_s": [float(self.time[j]) for j in samples[:20]]}
+                "times_s": [float(self.time[j]) for _, j in pk.rows]}
         meta[f"{name}_outliers"] = info
+        total = self.n_runs * self.n_samples
         why = ("the rest of the log is consistent with rad/s" if confirmed
-               else f"{100 * count / bad.size:.2g} % of the samples")
+               else f"{100 * pk.count / total:.2g} % of the samples")
         add_warning(meta, (
-            f"{name}: {count} sample(s) beyond {limit:g} {unit} (max {info['max_abs']:.3g} at "
-            f"t = {info['first_time_s']:.6g} s, sample {k}"
+            f"{name}: {pk.count} sample(s) beyond {limit:g} {unit} (max {pk.max_abs:.3g}; the "
+            f"first at t = {info['first_time_s']:.6g} s, sample {k}"
             + (f", run {b}" if self.n_runs > 1 else "")
             + f"): isolated outliers (corrupted or saturated samples), not a unit error ({why});"
             f" kept as they are and listed in metadata['{name}_outliers']"), stacklevel=6)

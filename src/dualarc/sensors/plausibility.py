@@ -52,7 +52,10 @@ __all__ = [
     "MAX_RATE_HZ",
     "MIN_RATE_HZ",
     "GyroEvidence",
+    "Peaks",
     "gyro_unit_evidence",
+    "peaks",
+    "subsample",
     "time_unit_problem",
 ]
 
@@ -96,12 +99,18 @@ REF_MIN_TURN_DEG = 1.0
 MIN_REF_WINDOWS = 5
 
 
+def median_step(time: np.ndarray, most: int = 1_000_000) -> float:
+    """Median time step, from at most ``most`` steps spread over the log (bounded memory)."""
+    k = max(1, -(-(time.size - 1) // most))
+    return float(np.median(time[1::k] - time[:-1:k]))
+
+
 def time_unit_problem(time: np.ndarray) -> str | None:
     """``None`` when the median step of ``time`` gives a rate in 1 Hz - 10 kHz; otherwise
     the sentence saying what is wrong and the likely unit."""
     if time.size < 2:
         return None
-    step = float(np.median(np.diff(time)))
+    step = median_step(time)
     if not (math.isfinite(step) and step > 0.0):
         return None
     rate = 1.0 / step
@@ -183,6 +192,60 @@ def _windows(n: int, step: float, time_span: float) -> tuple[np.ndarray, int, in
     return np.unique(starts), length, m
 
 
+#: Samples per chunk of the full-length scans (bounded temporaries for long logs).
+CHUNK = 1 << 18
+
+
+@dataclass
+class Peaks:
+    """Rows (run, sample) of ``x`` (B, N, K) whose largest ``|x|`` (or norm) exceeds a
+    limit: how many, the first few, and the largest value (NaN ignored; with ``norm``, the
+    largest norm only where some row exceeds the limit)."""
+
+    count: int = 0
+    max_abs: float = 0.0
+    first: tuple[int, int] | None = None
+    rows: list[tuple[int, int]] = field(default_factory=list)
+    values: list[float] = field(default_factory=list)
+
+
+def peaks(x: np.ndarray, limit: float, *, norm: bool = False, keep: int = 20) -> Peaks:
+    """Scan ``x`` (B, N, K) in chunks of :data:`CHUNK` samples for rows beyond ``limit``
+    (largest component, or the norm with ``norm=True``); memory bounded by the chunk."""
+    out = Peaks()
+    if x.size == 0:
+        return out
+    with np.errstate(invalid="ignore", over="ignore"):
+        for a in range(0, x.shape[1], CHUNK):
+            c = x[:, a : a + CHUNK]
+            top = float(np.max(np.abs(c)))  # fast whole-chunk bound (NaN if any NaN)
+            bound = top * math.sqrt(c.shape[-1]) if norm else top
+            if bound <= limit:  # nothing beyond the limit here (a NaN comparison is False)
+                out.max_abs = max(out.max_abs, top if not norm else out.max_abs)
+                continue
+            m = np.linalg.norm(c, axis=-1) if norm else np.max(np.abs(c), axis=-1)
+            m = np.where(np.isnan(m), 0.0, m)
+            out.max_abs = max(out.max_abs, float(m.max()))
+            big = m > limit
+            if not big.any():
+                continue
+            out.count += int(big.sum())
+            if len(out.rows) < keep:
+                runs, samples = np.nonzero(big)
+                order = np.lexsort((runs, samples))[: keep - len(out.rows)]
+                for i in order:
+                    out.rows.append((int(runs[i]), int(samples[i]) + a))
+                    out.values.append(float(m[runs[i], samples[i]]))
+    if out.rows:
+        out.first = out.rows[0]
+    return out
+
+
+def subsample(n: int, most: int = 1_000_000) -> slice:
+    """A stride that keeps at most ``most`` of ``n`` samples (for medians of long logs)."""
+    return slice(None, None, max(1, -(-n // most)))
+
+
 def _robust_noise(w: np.ndarray) -> float | None:
     """White-noise std per sample from first differences, robustly (MAD), mean over axes."""
     d = np.diff(w, axis=0)
@@ -210,7 +273,7 @@ def _reference_ratio(time: np.ndarray, w: np.ndarray, q: np.ndarray) -> tuple[fl
     windows of :data:`REF_WINDOW_S` where the reference turned by more than
     :data:`REF_MIN_TURN_DEG`; and the number of such windows."""
     n = time.size
-    step = float(np.median(np.diff(time)))
+    step = median_step(time)
     length = max(2, round(REF_WINDOW_S / step))
     count = (n - 1) // length
     if count < 1:
@@ -218,10 +281,10 @@ def _reference_ratio(time: np.ndarray, w: np.ndarray, q: np.ndarray) -> tuple[fl
     keep = max(1, min(count, MAX_WINDOW_SAMPLES // length))
     starts = np.unique(np.linspace(0, count - 1, keep).round().astype(np.int64) * length)
     ends = starts + length
-    dt = np.diff(time)
     idx = starts[:, None] + np.arange(length)[None, :]
     with np.errstate(all="ignore"):
-        theta = np.linalg.norm(np.sum(w[idx] * dt[idx][..., None], axis=1), axis=-1)
+        dts = time[idx + 1] - time[idx]
+        theta = np.linalg.norm(np.sum(w[idx] * dts[..., None], axis=1), axis=-1)
         dot = np.abs(np.sum(q[starts] * q[ends], axis=-1))
         ref = 2.0 * np.arccos(np.clip(dot, 0.0, 1.0))
         ok = np.isfinite(theta) & np.isfinite(ref) & (ref > REF_MIN_TURN_DEG * DEG)
@@ -238,20 +301,13 @@ def gyro_unit_evidence(time: np.ndarray, gyro: np.ndarray, accel: np.ndarray, *,
     raises).  See the module docstring for the tests and :class:`GyroEvidence` for the
     result."""
     ev = GyroEvidence()
-    finite = np.isfinite(gyro)
-    absg = np.where(finite, np.abs(gyro), 0.0)
-    big_rows = (absg > GYRO_DEG_LIMIT).any(axis=-1)
-    ev.big_samples = int(big_rows.sum())
-    ev.big_fraction = ev.big_samples / max(1, big_rows.size)
-    ev.max_abs = float(absg.max()) if absg.size else 0.0
-    if ev.big_samples:
-        b, k = np.argwhere(big_rows)[0]
-        ev.first_big = (int(b), int(k))
+    pk = peaks(gyro, GYRO_DEG_LIMIT)
+    ev.big_samples, ev.max_abs, ev.first_big = pk.count, pk.max_abs, pk.first
+    ev.big_fraction = pk.count / max(1, gyro.shape[0] * gyro.shape[1])
     n = time.size
     if n < 8:
         return ev
-    dt = np.diff(time)
-    step = float(np.median(dt))
+    step = median_step(time)
     if not (math.isfinite(step) and step > 0.0):
         return ev
     runs = np.unique(np.linspace(0, gyro.shape[0] - 1, min(gyro.shape[0], MAX_RUNS)).round()
@@ -345,9 +401,8 @@ def _spread(n: int, length: int) -> np.ndarray:
 def _rotation_votes(ev: GyroEvidence, time, gyro, accel, runs, win, gravity) -> None:
     """The rotation-agreement and rest tests (module docstring), into ``ev``."""
     starts, length, m = win
-    dt = np.diff(time)
     idx = starts[:, None] + np.arange(length)[None, :]          # (K, L)
-    dts = dt[idx]
+    dts = time[idx + 1] - time[idx]                               # step after each sample
     lo = (m - 1) // 2
     hi = length - m + 1 + (m - 1) // 2                            # centre of the end average
     e_rad, e_deg, turn, rest_noise, rest_rate = [], [], [], [], []
