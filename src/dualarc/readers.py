@@ -424,8 +424,10 @@ def read_px4(path: str | Path) -> SensorLog:
     * A damaged file is read as far as it goes, and says so: ``metadata['file_check']``
       (``truncated_bytes``: a last message cut short; ``corrupted``: pyulog met bytes it
       could not parse and skipped them; ``logger_dropouts``: what the logger itself recorded
-      as lost, count and total ms; ``dropped_samples``: samples removed to keep time
-      increasing; ``time_gaps``: steps over 5x the median), and every such finding is a
+      as lost, count and total ms; ``sensor_samples`` / ``reference_samples``: what was
+      read; ``dropped_samples``: samples removed to keep time increasing;
+      ``reference_left_out``: attitude samples not used; ``time_gaps``: steps over 5x the
+      median), and every such finding is a
       sentence in ``metadata['warnings']`` (also emitted as a ``SensorLogWarning``).  What
       pyulog prints about the file is kept there too, not printed.
     """
@@ -519,6 +521,8 @@ def read_px4(path: str | Path) -> SensorLog:
                     f"sample steps; the longest {float(steps[k]):.3g} s at t = "
                     f"{float(time[k]):.6g} s (metadata['file_check']['time_gaps'])"),
                     stacklevel=3)
+    check["sensor_samples"] = int(time.size)
+    check["reference_samples"] = int(ta.size)
     if dropped:
         check["dropped_samples"] = dropped
         add_warning(meta, (
