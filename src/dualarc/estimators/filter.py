@@ -88,6 +88,10 @@ class FilterConfig:
       re-inflated to ``attitude_sigma`` (re-alignment; 0 never).
     * ``scale_factor`` gyro scale-factor and misalignment uncertainty (fraction; default from
       the sensor spec, else 0.02) treated as attitude noise over ``scale_factor_time`` (s).
+    * ``update_rate_hz`` rate of the covariance steps and of the dense observations (gravity,
+      zero rate, turn; default 200 Hz, ``None``: every sample); the nominal attitude is
+      integrated at the sensor rate and event observations (GNSS fixes) update at their own
+      samples.  A log at 200 Hz or slower updates at every sample.
 
     "The sensor spec" is ``metadata['spec_parameters']``, which
     :func:`~dualarc.sensors.log.measure` records; a recorded log has none.
@@ -108,6 +112,7 @@ class FilterConfig:
     max_rejection_time: float = 2.0
     scale_factor: float | None = None
     scale_factor_time: float = 1.0
+    update_rate_hz: float | None = 200.0
 
     def __post_init__(self) -> None:
         if self.gyro_noise is not None:
@@ -143,6 +148,8 @@ class FilterConfig:
         if self.scale_factor is not None:
             positive("scale_factor", self.scale_factor, allow_zero=True)
         positive("scale_factor_time", self.scale_factor_time, unit="s")
+        if self.update_rate_hz is not None:
+            positive("update_rate_hz", self.update_rate_hz, unit="Hz")
 
 
 def _meta(log: Any) -> dict[str, Any]:
@@ -302,6 +309,8 @@ def _config_vector(log: Any, config: FilterConfig, dt: float, g: float) -> np.nd
     cfg[K.C_SF2] = config.scale_factor**2
     cfg[K.C_SF_T] = config.scale_factor_time
     cfg[K.C_ITER] = 1.0
+    cfg[K.C_DT] = dt
+    cfg[K.C_UPD_DT] = 1.0 / config.update_rate_hz if config.update_rate_hz else 0.0
     # a low-pass that passes everything until the Gravity model sets it
     cfg[K.C_LP_B0] = 1.0
     return cfg

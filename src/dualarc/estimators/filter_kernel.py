@@ -54,7 +54,12 @@ X_CLP = 49  # low-pass state of the bias-change correction of the air-data term 
 X_CLPY = 55  # its output (3)
 X_SR = 58  # step response of the low-pass since the air data started (2 states, output at 60)
 X_SRY = 60
-NX = 64
+X_AW = 61  # since the last covariance step: sum of (w - beta_hat) dt (3)
+X_AF = 64  # sum of (f - ba_hat) dt (3)
+X_ADT = 67  # elapsed time
+X_AG = 68  # sum of the raw gyro samples (3), for the zero-rate update
+X_AN = 71  # number of raw gyro samples summed
+NX = 72
 
 # ---------------------------------------------------------------------------------------
 # configuration vector (floats; indices below)
@@ -89,6 +94,8 @@ C_GRAV_TOL = 26  # deviation | |s| - g | tolerated before the adaptive term (m/s
 C_WIND = 27  # 1: states 9:12 are the NED wind (Gauss-Markov), not the accelerometer bias
 C_WIND_TAU = 28  # correlation time of the wind (s)
 C_AIRV_R = 29  # variance of each air-relative velocity component ((m/s)^2)
+C_DT = 30  # nominal sample interval (s): the per-sample variances above are for it
+C_UPD_DT = 31  # interval of the covariance steps and dense updates (s; <= dt: every sample)
 N_CFG = 32
 
 # ---------------------------------------------------------------------------------------
@@ -170,7 +177,12 @@ def quat_step(x, i0, ax, ay, az):
     half = 0.5 * ang
     k = 0.5 - ang * ang / 48.0 if ang < 1e-4 else math.sin(half) / ang
     pw = math.cos(half)
-    px, py, pz = k * ax, k * ay, k * az
+    _quat_mul_inc(x, i0, pw, k * ax, k * ay, k * az)
+
+
+@njit
+def _quat_mul_inc(x, i0, pw, px, py, pz):
+    """``q <- q (x) [pw, px, py, pz]`` at ``x[i0:i0+4]``, renormalised."""
     w, qx, qy, qz = x[i0], x[i0 + 1], x[i0 + 2], x[i0 + 3]
     nw = w * pw - qx * px - qy * py - qz * pz
     nx = w * px + qx * pw + qy * pz - qz * py
@@ -289,8 +301,12 @@ def _phi_times(Phi, P, T, n, ew):
 # propagation
 # ---------------------------------------------------------------------------------------
 @njit
-def propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws):
-    """Propagate nominal state and covariance from the previous sample to this one.
+def propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws, due):
+    """Propagate the nominal state from the previous sample to this one, and, when ``due``,
+    the covariance over the time since its last step (the mean rate and specific force of
+    that interval in the closed-form ``Phi``; with one sample per step this is exact as
+    before).  The error state evolves slowly: at 100 Hz its linearisation is as good as at
+    the sensor rate, and the nominal attitude is still integrated at every sample.
 
     ``gyro`` and ``f_meas`` are this sample's readings (NaN: held / skipped); ``wind_s2`` the
     wind variance ((m/s)^2, wind mode).  ``ws`` is the workspace (:func:`workspace`).
@@ -316,6 +332,10 @@ def propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws):
         else:
             fb[i] = 0.5 * (x[X_FP + i] + f_new)
         x[X_FP + i] = f_new
+        if gyro_ok:
+            x[X_AG + i] += gyro[i]
+    if gyro_ok:
+        x[X_AN] += 1.0
     if not (dt > 0.0):
         return flags
     wind = cfg[C_WIND] > 0.5
@@ -324,10 +344,17 @@ def propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws):
         if not wind:
             fb[i] -= x[X_BA + i]
     R0 = ws[1, 0:3, 0:3]
-    dcm(x[X_Q : X_Q + 4], R0)
-    ax, ay, az = w[0] * dt, w[1] * dt, w[2] * dt
-    quat_step(x, X_Q, ax, ay, az)
-    quat_step(x, X_QI, ax, ay, az)
+    if n >= 9:
+        dcm(x[X_Q : X_Q + 4], R0)
+    # one rotation increment for the estimate and the gyro-integrated frame; its half-angle
+    # sine and cosine also give the closed-form Phi below
+    wn = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+    th = wn * dt
+    sh = math.sin(0.5 * th)
+    ch = math.cos(0.5 * th)
+    k = 0.5 * dt - th * th * dt / 48.0 if th < 1e-4 else sh / wn
+    _quat_mul_inc(x, X_Q, ch, k * w[0], k * w[1], k * w[2])
+    _quat_mul_inc(x, X_QI, ch, k * w[0], k * w[1], k * w[2])
     if n >= 9:
         R1 = ws[1, 3:6, 0:3]
         dcm(x[X_Q : X_Q + 4], R1)
@@ -337,19 +364,50 @@ def propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws):
             for j in range(3):
                 acc += 0.5 * (R0[i, j] + R1[i, j]) * fb[j]
             x[X_V + i] += acc * dt
-    # ---- Phi (closed form, series for small |w| dt) ----
-    Phi = ws[2, :n, :n]
+    for i in range(3):
+        x[X_AW + i] += w[i] * dt
+        x[X_AF + i] += fb[i] * dt
+    x[X_ADT] += dt
+    if due:
+        propagate_cov(x, P, n, cfg, wind_s2, ws)
+    return flags
+
+
+@njit
+def propagate_cov(x, P, n, cfg, wind_s2, ws):
+    """``P <- Phi P Phi^T + Q`` over the interval accumulated since the last call (mean
+    bias-corrected rate and specific force), then reset the accumulators."""
+    dt = x[X_ADT]
+    if not (dt > 0.0):
+        return
+    wind = cfg[C_WIND] > 0.5
+    w = ws[0, 0, 0:3]
+    fb = ws[0, 1, 0:3]
+    for i in range(3):
+        w[i] = x[X_AW + i] / dt
+        fb[i] = x[X_AF + i] / dt
+        x[X_AW + i] = 0.0
+        x[X_AF + i] = 0.0
+    x[X_ADT] = 0.0
+    R0 = ws[1, 0:3, 0:3]
+    if n >= 9:
+        dcm(x[X_Q : X_Q + 4], R0)
     wn = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
     th = wn * dt
+    sh = math.sin(0.5 * th)
+    ch = math.cos(0.5 * th)
+    # ---- Phi (closed form, series for small |w| dt) ----
+    Phi = ws[2, :n, :n]
     if th < 1e-3:
         t2 = th * th
         c1 = dt * (1.0 - t2 / 6.0 + t2 * t2 / 120.0)
         c2 = dt * dt * (0.5 - t2 / 24.0 + t2 * t2 / 720.0)
         c3 = dt * dt * dt * (1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0)
     else:
-        c1 = math.sin(th) / wn
-        c2 = (1.0 - math.cos(th)) / (wn * wn)
-        c3 = (th - math.sin(th)) / (wn * wn * wn)
+        sth = 2.0 * sh * ch  # sin(th); 1 - cos(th) = 2 sin^2(th / 2)
+        c1 = sth / wn
+        c2 = 2.0 * sh * sh / (wn * wn)
+        c3 = (th - sth) / (wn * wn * wn)
     W = ws[3, 0:3, 0:3]
     W[0, 0], W[0, 1], W[0, 2] = 0.0, -w[2], w[1]
     W[1, 0], W[1, 1], W[1, 2] = w[2], 0.0, -w[0]
@@ -364,7 +422,7 @@ def propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws):
     if n == 6:
         _propagate6(P, Phi, ws)
         _add_q(P, n, cfg, w, dt, wind_s2, ew)
-        return flags
+        return
     for i in range(3, n):
         for j in range(n):
             Phi[i, j] = 0.0
@@ -390,7 +448,7 @@ def propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws):
         ew = math.exp(-dt / cfg[C_WIND_TAU])
         for i in range(3):
             Phi[9 + i, 9 + i] = ew
-            x[X_BA + i] *= ew
+            x[X_BA + i] *= ew  # the nominal wind decays with the covariance step
     # ---- P <- Phi P Phi^T + Q, with the structure of Phi: rows 0:3 touch columns 0:6, rows
     # 3:6 are the identity, rows 6:9 touch 0:6, themselves and 9:12, rows 9:12 are diagonal
     T = ws[4, :n, :n]
@@ -416,7 +474,6 @@ def propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws):
             P[i, j] = v
             P[j, i] = v
     _add_q(P, n, cfg, w, dt, wind_s2, ew)
-    return flags
 
 
 # ---------------------------------------------------------------------------------------
@@ -593,9 +650,13 @@ def _realign(x, P, n, cfg, which):
 
 @njit
 def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
-                  y_vec, r_vec, ref_vec, y_vel, r_vel, ws, innov, nis):
+                  y_vec, r_vec, ref_vec, y_vel, r_vel, ws, innov, nis, due, dt_upd):
     """All measurement updates of one sample, in order: zero rate (rest), low-passed gravity,
-    turn pseudo-measurement, direct vector observation, GNSS velocity.
+    turn pseudo-measurement, direct vector observation, GNSS velocity.  The low-passes run at
+    every sample; the dense observations (zero rate, gravity, turn) update only when ``due``
+    (a covariance step over ``dt_upd`` s just happened), their per-sample variances scaled by
+    ``dt / dt_upd`` (the same information per second), the zero rate on the mean gyro since
+    the last update.
 
     * ``air_v`` (3,): body air-relative velocity (used when ``cfg[C_AIR] = 1``): the
       acceleration subtracted from the low-passed specific force is the derivative of the
@@ -623,19 +684,23 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
     h = ws[12, 0, 0:3]
     nu = ws[12, 1, 0:3]
     Rm = ws[12, 2:5, 0:3]
-    # ---- zero-rate update at rest ----
-    if rest > 0.5:
-        gyro_ok = math.isfinite(gyro[0]) and math.isfinite(gyro[1]) and math.isfinite(gyro[2])
-        if gyro_ok:
-            for i in range(3):
-                for j in range(n):
-                    H[i, j] = 0.0
-                H[i, 3 + i] = 1.0
-                nu[i] = gyro[i] - x[X_B + i]
-                for j in range(3):
-                    Rm[i, j] = cfg[C_REST_R] if i == j else 0.0
-            update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_REST, 3, True, 3, 6)
-            flags |= F_REST
+    scale = cfg[C_DT] / dt_upd if dt_upd > 0.0 and cfg[C_DT] > 0.0 else 1.0
+    # ---- zero-rate update at rest (mean gyro since the last update) ----
+    if due and rest > 0.5 and x[X_AN] > 0.5:
+        cnt = x[X_AN]
+        for i in range(3):
+            for j in range(n):
+                H[i, j] = 0.0
+            H[i, 3 + i] = 1.0
+            nu[i] = x[X_AG + i] / cnt - x[X_B + i]
+            for j in range(3):
+                Rm[i, j] = cfg[C_REST_R] / cnt if i == j else 0.0
+        update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_REST, 3, True, 3, 6)
+        flags |= F_REST
+    if due:
+        for i in range(3):
+            x[X_AG + i] = 0.0
+        x[X_AN] = 0.0
     # ---- gravity from the accelerometer, low-passed in the quasi-inertial frame ----
     f_ok = math.isfinite(f_meas[0]) and math.isfinite(f_meas[1]) and math.isfinite(f_meas[2])
     if not f_ok:
@@ -686,7 +751,7 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
                 zero = ws[12, 10, 0:3]
                 zero[0], zero[1], zero[2] = 0.0, 0.0, 0.0
                 _lowpass(x, cfg, zero, X_CLP, X_CLPY)
-        if use_grav > 0.0:
+        if due and use_grav > 0.0:
             s = ws[12, 8, 0:3]
             for i in range(3):
                 s[i] = x[X_LPY + i]
@@ -716,7 +781,7 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
                 dev = abs(sn - g) - cfg[C_GRAV_TOL]
                 if dev < 0.0:
                     dev = 0.0
-                r = (cfg[C_GRAV_R] + cfg[C_GRAV_ADAPT] * dev * dev) / use_grav
+                r = (cfg[C_GRAV_R] + cfg[C_GRAV_ADAPT] * dev * dev) * scale / use_grav
                 for i in range(3):
                     for j in range(3):
                         Rm[i, j] = r if i == j else 0.0
@@ -738,7 +803,7 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
                             _realign(x, P, n, cfg, 0)
                             flags |= F_REALIGN
     # ---- steady coordinated turn: the rate vector is vertical ----
-    if turn > 0.0:
+    if due and turn > 0.0:
         wx = gyro[0] - x[X_B + 0]
         wy = gyro[1] - x[X_B + 1]
         wz = gyro[2] - x[X_B + 2]
@@ -755,7 +820,7 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
                 # d(y)/d(dbeta) = g s (I - u u^T) / |w|  (y = g s (w_meas - beta)/|w|)
                 for j in range(3):
                     H[i, 3 + j] = sgn * g * ((1.0 if i == j else 0.0) - u[i] * u[j]) / wn
-                    Rm[i, j] = cfg[C_TURN_R] * turn if i == j else 0.0
+                    Rm[i, j] = cfg[C_TURN_R] * turn * scale if i == j else 0.0
             if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_TURN, 4, True, 0, 6):
                 flags |= F_TURN
     # ---- direct vector observation y = A(q) ref ----
@@ -855,8 +920,8 @@ def _update_direct(x, P, n, cfg, y, r, ref, ws, innov, nis):
     nu = ws[12, 1, 0:3]
     Rm = ws[12, 2:5, 0:3]
     h = ws[12, 0, 0:3]
-    prior = ws[13, 0, :]
-    for i in range(NX):
+    prior = ws[13, 0, :]  # the update changes only q, beta, v, ba (x[0:13])
+    for i in range(X_QI):
         prior[i] = x[i]
     for i in range(3):
         for j in range(3):
@@ -893,14 +958,14 @@ def _update_direct(x, P, n, cfg, y, r, ref, ws, innov, nis):
             for i in range(n):
                 for j in range(n):
                     P[i, j] = P0[i, j]
-        for i in range(NX):
+        for i in range(X_QI):
             x[i] = prior[i]
         ok = update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_VEC, 1, True, 0, 6)
         if not ok:
             break
     gate = cfg[C_GATE]
     if not ok or (gate > 0.0 and not (nis[1] <= gate)):
-        for i in range(NX):
+        for i in range(X_QI):
             x[i] = prior[i]
         for i in range(n):
             for j in range(n):
@@ -945,9 +1010,15 @@ def healthy(x, P, n):
 def step(x, P, n, cfg, gyro, f_meas, dt, air_v, use_grav, rest, turn, y_vec, r_vec,
          ref_vec, y_vel, r_vel, wind_s2, ws, innov, nis):
     """One sample: :func:`propagate` then :func:`update_sample`.  Returns the flag bits."""
-    fl = propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws)
+    # a covariance step (and the dense updates) when the update interval has elapsed, or at
+    # once for an event observation (a GNSS fix, a direct vector, the air-data INS)
+    event = (math.isfinite(y_vec[0]) or math.isfinite(y_vel[0])
+             or (cfg[C_WIND] > 0.5 and math.isfinite(air_v[0])))
+    dt_upd = x[X_ADT] + (dt if dt > 0.0 else 0.0)
+    due = event or dt_upd >= cfg[C_UPD_DT] * (1.0 - 1e-9) or x[X_NSEEN] < 0.5
+    fl = propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws, due)
     fl |= update_sample(x, P, n, cfg, gyro, f_meas, dt, air_v, use_grav, rest, turn,
-                        y_vec, r_vec, ref_vec, y_vel, r_vel, ws, innov, nis)
+                        y_vec, r_vec, ref_vec, y_vel, r_vel, ws, innov, nis, due, dt_upd)
     x[X_NSEEN] += 1.0
     if not healthy(x, P, n):
         fl |= F_FAILED
@@ -955,8 +1026,9 @@ def step(x, P, n, cfg, gyro, f_meas, dt, air_v, use_grav, rest, turn, y_vec, r_v
 
 
 def workspace() -> np.ndarray:
-    """Scratch space of :func:`step` (allocated once per run or per streaming filter)."""
-    return np.zeros((16, 12, NX))
+    """Scratch space of :func:`step` (allocated once per run or per streaming filter): 18 KB,
+    small enough to stay in the L1 cache."""
+    return np.zeros((16, 12, 12))
 
 
 @njit
