@@ -70,15 +70,16 @@ class MekfParameters:
 
     ``sigma_v``: gyro angle random walk (rad/s^0.5); ``sigma_u``: bias rate random walk
     (rad/s^1.5); ``p0_attitude`` (rad^2, default (1 deg)^2: after a static alignment, heading
-    known to about a degree) and ``p0_bias`` ((rad/s)^2) initial variances per axis;
+    known to about a degree) and ``p0_bias`` ((rad/s)^2) initial variances, one value for all
+    three axes or three (body x, y, z);
     ``p0_velocity`` ((m/s)^2, GNSS mode); ``sigma_accel`` the accelerometer white noise that
     drives the velocity in GNSS mode (m/s^2 per sample; PSD ``sigma_accel^2 dt``).
     """
 
     sigma_v: float
     sigma_u: float
-    p0_attitude: float = (1.0 * DEG) ** 2
-    p0_bias: float = (1.0 * DEG) ** 2
+    p0_attitude: float | tuple[float, float, float] = (1.0 * DEG) ** 2
+    p0_bias: float | tuple[float, float, float] = (1.0 * DEG) ** 2
     p0_velocity: float = 1.0
     sigma_accel: float = 0.05
     name: str = "custom"
@@ -87,8 +88,14 @@ class MekfParameters:
     def __post_init__(self) -> None:
         positive("sigma_v", self.sigma_v, unit="rad/s^0.5")
         positive("sigma_u", self.sigma_u, allow_zero=True, unit="rad/s^1.5")
-        positive("p0_attitude", self.p0_attitude, unit="rad^2")
-        positive("p0_bias", self.p0_bias, unit="(rad/s)^2")
+        for name in ("p0_attitude", "p0_bias"):
+            v = np.asarray(getattr(self, name), dtype=float)
+            if v.shape not in ((), (3,)):
+                raise ValueError(f"argument '{name}' must be one variance or three (body x, y, "
+                                 f"z); got shape {v.shape}")
+            for i, e in enumerate(np.atleast_1d(v)):
+                positive(f"{name}[{i}]" if v.shape else name, float(e),
+                         unit="rad^2" if name == "p0_attitude" else "(rad/s)^2")
         positive("p0_velocity", self.p0_velocity, unit="(m/s)^2")
         positive("sigma_accel", self.sigma_accel, unit="m/s^2")
 
@@ -253,15 +260,23 @@ def _causal_slope(x: np.ndarray, dt: float, window: int) -> np.ndarray:
 
 def gravity_observation(log: Any, *, acceleration: str = "none", reference_acceleration=None,
                         use_array: bool = True, model_std: float | None = None,
-                        adaptive: float = 1.0, slope_window: int = 25,
+                        adaptive: float | None = None, slope_window: int = 25,
                         gravity: float = G0):
     """The gravity vector in body axes, ``y = a - f`` (m/s^2), with its noise.
 
     Returns ``(y (B, N, 3), R_base (B, 3, 3), R_add (B, N), label)``: ``R = R_base + R_add I``
     where ``R_base`` is the mean least-squares covariance of ``f`` and ``R_add`` the model term
-    ``model_std^2 + adaptive * (|y| - g)^2``.
+    ``model_std^2 + adaptive * (|y| - g)^2``; ``adaptive`` default (``None``): 1 with the
+    ``none`` and ``air-data`` models, 0 with ``reference`` (a given acceleration leaves no
+    departure to discount); an explicit value is used as given.  ``slope_window``: samples of
+    the causal least-squares slope that differentiates the air data.
     """
     acceleration = choice("acceleration", acceleration, ACCELERATION_MODELS)
+    if adaptive is not None:
+        positive("adaptive", adaptive, allow_zero=True)
+    if not (isinstance(slope_window, (int, np.integer)) and slope_window >= 2):
+        raise ValueError(f"argument 'slope_window' must be an integer >= 2 (samples); got "
+                         f"{slope_window!r}")
     f, cov = specific_force_lsq(log, use_array=use_array)
     label = f"gravity from specific force, acceleration model '{acceleration}'"
     if acceleration == "none":
@@ -292,12 +307,18 @@ def gravity_observation(log: Any, *, acceleration: str = "none", reference_accel
             label = f"{TRUTH_LABEL} {label} (true inertial acceleration)"
         a = as_array("reference_acceleration", reference_acceleration, trailing=(3,), ndim=3)
         sm = 0.0 if model_std is None else model_std
-        adaptive = 0.0 if adaptive == 1.0 else adaptive
+        adaptive = 0.0 if adaptive is None else adaptive
+    adaptive = 1.0 if adaptive is None else adaptive
     y = a - f
     dev = np.linalg.norm(y, axis=-1) - gravity
     r_add = sm**2 + adaptive * np.where(np.isfinite(dev), dev, 0.0) ** 2
     r_base = np.nanmean(cov, axis=1)
     return y, r_base, r_add, label
+
+
+def _diag3(v) -> np.ndarray:
+    """A per-axis variance (one value or three) as a 3x3 diagonal matrix."""
+    return np.diag(np.broadcast_to(np.asarray(v, dtype=float), (3,)))
 
 
 def _initial_state(log: Any, initial, params: MekfParameters, n: int, f0=None):
@@ -314,8 +335,8 @@ def _initial_state(log: Any, initial, params: MekfParameters, n: int, f0=None):
         q0 = np.broadcast_to(as_array("initial", initial, trailing=(4,)), (b, 4))
     state[:, K.S_Q : K.S_Q + 4] = q0
     P0 = np.zeros((b, n, n))
-    P0[:, 0:3, 0:3] = np.eye(3) * params.p0_attitude
-    P0[:, 3:6, 3:6] = np.eye(3) * params.p0_bias
+    P0[:, 0:3, 0:3] = _diag3(params.p0_attitude)
+    P0[:, 3:6, 3:6] = _diag3(params.p0_bias)
     if n == 9:
         P0[:, 6:9, 6:9] = np.eye(3) * params.p0_velocity
     return state, P0
@@ -336,7 +357,8 @@ def estimate(
     gnss_std: float | None = None,
     use_array: bool = True,
     gate: float | None = 0.9999,
-    adaptive: float = 1.0,
+    adaptive: float | None = None,
+    slope_window: int = 25,
     model_std: float | None = None,
     covariance: str = "full",
     gravity: float | None = None,
@@ -373,7 +395,8 @@ def estimate(
     if source == "gravity":
         y_vec, r_base, r_add, label = gravity_observation(
             log, acceleration=acceleration, reference_acceleration=reference_acceleration,
-            use_array=use_array, model_std=model_std, adaptive=adaptive, gravity=g_loc)
+            use_array=use_array, model_std=model_std, adaptive=adaptive,
+            slope_window=slope_window, gravity=g_loc)
         meta["acceleration"] = acceleration
     elif source == "gnss":
         gv = getattr(log, "gnss_velocity", None)
@@ -500,12 +523,15 @@ class Mekf:
     ``step(gyro, dt, vector=None, velocity=None, specific_force=None, R_vector=None)``
     propagates from the previous sample over ``dt`` and updates with the observations at this
     sample, returning the posterior (quaternion, bias, velocity, P, flags).  Identical
-    arithmetic to :func:`estimate` (same compiled functions).
+    arithmetic to :func:`estimate` (same compiled functions).  ``gravity`` (m/s^2): the local
+    gravity that drives the velocity in GNSS mode (give the value :func:`estimate` takes from
+    the log's metadata, e.g. 9.7615 for JSBSim at 20,000 ft).
     """
 
     def __init__(self, params: MekfParameters, *, initial=None, initial_bias=None,
                  velocity0=None, gnss: bool = False, gate: float | None = 0.9999,
                  vector_reference=(0.0, 0.0, G0), gnss_std: float = 0.1,
+                 gravity: float = G0,
                  dt_nominal: float | None = None) -> None:
         self.params = params
         self.n = 9 if gnss else 6
@@ -518,8 +544,8 @@ class Mekf:
         if velocity0 is not None:
             self.state[K.S_V : K.S_V + 3] = as_array("velocity0", velocity0, trailing=(3,))
         self.P = np.zeros((self.n, self.n))
-        self.P[0:3, 0:3] = np.eye(3) * params.p0_attitude
-        self.P[3:6, 3:6] = np.eye(3) * params.p0_bias
+        self.P[0:3, 0:3] = _diag3(params.p0_attitude)
+        self.P[3:6, 3:6] = _diag3(params.p0_bias)
         if self.n == 9:
             self.P[6:9, 6:9] = np.eye(3) * params.p0_velocity
         self.ref = np.asarray(vector_reference, dtype=float)
@@ -530,7 +556,7 @@ class Mekf:
         self._nis = np.empty(2)
         self._nan3 = np.full(3, np.nan)
         self._zero3 = np.zeros(3)
-        self._g = np.array([0.0, 0.0, G0])
+        self._g = np.array([0.0, 0.0, positive("gravity", gravity, unit="m/s^2")])
         self.dt_nominal = dt_nominal
         self._sv2 = params.sigma_v**2
         self._su2 = params.sigma_u**2
