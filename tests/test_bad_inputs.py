@@ -354,7 +354,8 @@ def test_gyro_spike_is_an_outlier_not_a_unit_error():
         log = _log(t, g * (np.abs(g) < 1.0), spiked)
     assert log.metadata["accel_outliers"]["first_sample"] == 100
     # many values beyond 35 rad/s are not outliers: the old peak rule, with its numbers
-    with pytest.raises(ValueError, match=r"gyro looks like deg/s \(max \|w\| = 40\.0; 100\.0 % "):
+    with pytest.raises(ValueError, match=r"gyro looks like deg/s: max \|w\| = 40\.0; 100\.0 % of "
+                                         r"the samples beyond 35 rad/s"):
         _log(t, g * 0 + 40.0, a)
 
 

@@ -240,6 +240,12 @@ class AccelerometerArray:
 
     __hash__ = None  # type: ignore[assignment]  # holds arrays
 
+    def __reduce__(self):
+        # picklable (process pools, Dask): rebuilt from its fields, exactly
+        return (_rebuild, (np.array(self.positions), np.array(self.axes), tuple(self.names),
+                           {k: tuple(v) for k, v in self.groups.items()},
+                           {k: np.array(v) for k, v in self.arc_angles.items()}, self.radius))
+
     # ------------------------------------------------------------------ measurement
     def point_specific_force(self, specific_force, omega, omega_dot) -> np.ndarray:
         """Specific force vector at every sensor position, body axes, ``(..., M, 3)`` m/s^2.
@@ -401,6 +407,11 @@ class AccelerometerArray:
                         for k, v in data.get("arc_angles", {}).items()},
             radius=data.get("radius"),
         )
+
+
+def _rebuild(positions, axes, names, groups, arc_angles, radius) -> AccelerometerArray:
+    return AccelerometerArray(positions=positions, axes=axes, names=names, groups=groups,
+                              arc_angles=arc_angles, radius=radius)
 
 
 def _inputs(specific_force, omega, omega_dot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

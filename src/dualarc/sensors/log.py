@@ -60,7 +60,6 @@ from .errors import SensorSpec, get_preset, simulate_accelerometers, simulate_gy
 from .plausibility import (
     ACCEL_OUTLIER_LIMIT,
     GYRO_DEG_LIMIT,
-    OUTLIER_FRACTION,
     Peaks,
     gyro_unit_evidence,
     peaks,
@@ -409,14 +408,6 @@ class SensorLog:
                 + f"; convert to rad/s (multiply by pi/180 = {DEG:.7f}); " + _OPT_OUT
             )
         if ev.big_samples:
-            if ev.verdict is None and ev.big_fraction > OUTLIER_FRACTION:
-                raise ValueError(
-                    "SensorLog field 'gyro': gyro looks like deg/s "
-                    f"(max |w| = {ev.max_abs:.1f}; {100 * ev.big_fraction:.1f} % of the samples "
-                    f"beyond {GYRO_DEG_LIMIT:g} rad/s, about 2000 deg/s, the largest full scale "
-                    f"of common gyros); convert to rad/s (multiply by pi/180 = {DEG:.7f}); "
-                    + _OPT_OUT
-                )
             self._flag_outliers(meta, "gyro", peaks(self.gyro, GYRO_DEG_LIMIT), GYRO_DEG_LIMIT,
                                 "rad/s", confirmed=ev.verdict == "rad/s")
         for name in ("alpha", "beta"):

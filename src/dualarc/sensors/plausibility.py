@@ -93,6 +93,9 @@ MIN_REST_WINDOWS = 3
 #: log (rad/s, about 6 deg/s) above which a gyro looks like deg/s (two weak indications).
 NOISE_LIMIT = 0.05
 CALM_RATE_LIMIT = 0.1
+#: A peak above this (rad/s, about 570 deg/s) is a weak sign too (fast only for aerobatic
+#: multirotors and hand-held waving).
+PEAK_WEAK_LIMIT = 10.0
 #: Reference comparison: window (s), least turn of the reference (deg), windows needed.
 REF_WINDOW_S = 0.2
 REF_MIN_TURN_DEG = 1.0
@@ -257,15 +260,17 @@ def _robust_noise(w: np.ndarray) -> float | None:
 
 
 def _calm_rate(w: np.ndarray, length: int) -> float | None:
-    """Median |w| of the calmest tenth of the windows of ``length`` samples."""
+    """``|mean w|`` over windows of ``length`` samples (the mean removes the white noise: a
+    noisy gyro at rest is not turning), at the calmest tenth of the windows."""
     nw = w.shape[0] // length
     if nw < 2:
         return None
     with np.errstate(all="ignore"):
-        mags = np.linalg.norm(w[: nw * length].reshape(nw, length, 3), axis=-1)
-        med = np.nanmedian(mags, axis=1) if np.isnan(mags).any() else np.median(mags, axis=1)
-    med = med[np.isfinite(med)]
-    return float(np.percentile(med, 10)) if med.size >= 2 else None
+        blocks = w[: nw * length].reshape(nw, length, 3)
+        mean = np.nanmean(blocks, axis=1) if np.isnan(blocks).any() else blocks.mean(axis=1)
+        mags = np.linalg.norm(mean, axis=-1)
+    mags = mags[np.isfinite(mags)]
+    return float(np.percentile(mags, 10)) if mags.size >= 2 else None
 
 
 def _reference_ratio(time: np.ndarray, w: np.ndarray, q: np.ndarray) -> tuple[float, int]:
@@ -358,11 +363,19 @@ def gyro_unit_evidence(time: np.ndarray, gyro: np.ndarray, accel: np.ndarray, *,
                 "deg/s: 57)")
         elif 0.5 < ev.reference_ratio < 2.0:
             strong_rad = True
-    if (noise_spec is not None and noise_spec > 0.0 and ev.noise is not None
-            and ev.noise / noise_spec > 20.0):
-        strong_deg.append(
-            f"its white noise, {ev.noise:.3g} per sample, is {ev.noise / noise_spec:.0f} "
-            f"times the log's gyro_noise_std {noise_spec:.3g} rad/s (deg/s: 57)")
+    if noise_spec is not None and noise_spec > 0.0 and ev.noise is not None:
+        ratio = ev.noise / noise_spec
+        if ratio > 20.0:
+            strong_deg.append(
+                f"its white noise, {ev.noise:.3g} per sample, is {ratio:.0f} times the log's "
+                f"gyro_noise_std {noise_spec:.3g} rad/s (deg/s: 57)")
+        elif 0.3 < ratio < 5.0:
+            strong_rad = True  # the noise is the spec's, in rad/s
+    if not strong_rad and ev.big_fraction > OUTLIER_FRACTION:
+        strong_deg.insert(0, (
+            f"max |w| = {ev.max_abs:.1f}; {100 * ev.big_fraction:.1f} % of the samples beyond "
+            f"{GYRO_DEG_LIMIT:g} rad/s (about 2000 deg/s, the largest full scale of common "
+            "gyros)"))
     weak = []
     noisy = [x for x in (ev.noise, ev.rest_noise) if x is not None and x > NOISE_LIMIT]
     if noisy:
@@ -378,12 +391,14 @@ def gyro_unit_evidence(time: np.ndarray, gyro: np.ndarray, accel: np.ndarray, *,
                     f"median {ev.rest_rate:.3g} ({ev.rest_rate / DEG:.0f} deg/s as rad/s)")
     if calm:
         weak.append(calm[0])
+    if ev.max_abs > PEAK_WEAK_LIMIT:
+        weak.append(f"its peak {ev.max_abs:.3g} would be {ev.max_abs / DEG:.0f} deg/s as rad/s")
     if strong_rad:
         ev.verdict = "rad/s"
     elif strong_deg:
         ev.verdict = "deg/s"
         ev.reasons = strong_deg + weak
-    elif len(weak) >= 2:
+    elif len(weak) >= 2:  # two independent weak signs (noise, calm stretch, peak)
         ev.verdict = "deg/s"
         ev.reasons = weak
     return ev
