@@ -502,7 +502,8 @@ def _fill_defaults(inputs: KernelInputs) -> dict[str, np.ndarray]:
 
 
 def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = None,
-             initial=None, initial_bias=None, covariance: str = "diag") -> AttitudeEstimate:
+             initial=None, initial_bias=None, covariance: str = "diag",
+             innovations: bool = False) -> AttitudeEstimate:
     """Run the filter over every run of ``log`` (a :class:`~dualarc.sensors.log.SensorLog`).
 
     ``models``: measurement models (default :func:`default_models`: every aiding source the log
@@ -510,7 +511,9 @@ def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = 
     -> NED; default levelled from the first 0.1 s of specific force, heading from the GNSS
     course when there is GNSS, else 0.  ``initial_bias`` (3,) or (B, 3) rad/s.
     ``covariance``: ``"diag"`` keeps the error-state variances (``std``), ``"full"`` the whole
-    covariance at every sample.  The result's ``metadata['health']`` is :func:`health_record`.
+    covariance at every sample.  ``innovations``: keep every observation's innovation (B, N,
+    15; slots :data:`.filter_kernel.I_GRAV` ...); by default only the NIS (B, N, 5) is kept.
+    The result's ``metadata['health']`` is :func:`health_record`.
     """
     config = FilterConfig() if config is None else config
     if not isinstance(config, FilterConfig):
@@ -530,7 +533,7 @@ def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = 
     v_out = np.empty((b, n_s, 3))
     ba_out = np.empty((b, n_s, 3))
     P_out = np.empty((b, n_s, n, n if full else 1))
-    innov = np.empty((b, n_s, K.N_INNOV))
+    innov = np.empty((b, n_s if innovations else 0, K.N_INNOV))
     nis = np.empty((b, n_s, K.N_NIS))
     flags = np.zeros((b, n_s), dtype=np.int64)
     status = K.run(x0, np.ascontiguousarray(P0), n, inputs.cfg, dt,
@@ -566,7 +569,8 @@ def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = 
     est = AttitudeEstimate(
         time=t, quaternion=q_out, euler=quat_to_euler(np.nan_to_num(q_out, nan=1.0)),
         bias=b_out, velocity=v_out if n >= 9 else None, covariance=cov, std=std,
-        innovations=innov, nis=nis, flags=flags, status=status, label=f"filter: {label}",
+        innovations=innov if innovations else None, nis=nis, flags=flags, status=status,
+        label=f"filter: {label}",
         metadata=meta)
     est.euler[~np.all(np.isfinite(q_out), axis=-1)] = np.nan
     meta["health"] = health_record(est, inputs.dt)

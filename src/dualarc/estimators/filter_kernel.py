@@ -1020,7 +1020,11 @@ def step(x, P, n, cfg, gyro, f_meas, dt, air_v, use_grav, rest, turn, y_vec, r_v
     fl |= update_sample(x, P, n, cfg, gyro, f_meas, dt, air_v, use_grav, rest, turn,
                         y_vec, r_vec, ref_vec, y_vel, r_vel, ws, innov, nis, due, dt_upd)
     x[X_NSEEN] += 1.0
-    if not healthy(x, P, n):
+    if due:
+        if not healthy(x, P, n):
+            fl |= F_FAILED
+    elif not (math.isfinite(x[X_Q]) and math.isfinite(x[X_Q + 1]) and math.isfinite(x[X_Q + 2])
+              and math.isfinite(x[X_Q + 3])):
         fl |= F_FAILED
     return fl
 
@@ -1040,10 +1044,11 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
     Shapes: ``x0`` (B, NX), ``P0`` (B, n, n), ``time_dt`` (N,) with ``dt[0] = 0``, ``gyro``,
     ``f_meas``, ``air_v``, ``y_vec``, ``y_vel`` (B, N, 3), ``use_grav``, ``rest``,
     ``turn``, ``r_vec``, ``wind_s2`` (B, N), ``ref_vec`` (3,), ``r_vel`` (B, 3, 3).
-    Outputs are filled in place; a run that fails has NaN outputs from the failing sample
-    on.  Returns ``status`` (B,): -1 healthy, else the first failing sample.
+    Outputs are filled in place (``innov_out`` only when it has N samples: pass (B, 0, 15)
+    to skip it); a run that fails has NaN outputs from the failing sample on.  Returns ``status`` (B,): -1 healthy, else the first failing sample.
     """
     nb, ns = gyro.shape[0], gyro.shape[1]
+    keep_innov = innov_out.shape[1] == ns
     status = np.full(nb, -1, dtype=np.int64)
     x = np.empty(NX)
     P = np.empty((n, n))
@@ -1075,8 +1080,9 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
                 for i in range(p_rows):
                     for j in range(p_cols):
                         P_out[b, k, i, j] = math.nan
-                for i in range(N_INNOV):
-                    innov_out[b, k, i] = math.nan
+                if keep_innov:
+                    for i in range(N_INNOV):
+                        innov_out[b, k, i] = math.nan
                 for i in range(N_NIS):
                     nis_out[b, k, i] = math.nan
                 flags_out[b, k] = F_FAILED
@@ -1106,8 +1112,9 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
                 for i in range(p_rows):
                     for j in range(p_cols):
                         P_out[b, k, i, j] = math.nan
-                for i in range(N_INNOV):
-                    innov_out[b, k, i] = math.nan
+                if keep_innov:
+                    for i in range(N_INNOV):
+                        innov_out[b, k, i] = math.nan
                 for i in range(N_NIS):
                     nis_out[b, k, i] = math.nan
                 continue
@@ -1124,8 +1131,9 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
                 for i in range(n):
                     for j in range(n):
                         P_out[b, k, i, j] = P[i, j]
-            for i in range(N_INNOV):
-                innov_out[b, k, i] = innov[i]
+            if keep_innov:
+                for i in range(N_INNOV):
+                    innov_out[b, k, i] = innov[i]
             for i in range(N_NIS):
                 nis_out[b, k, i] = nis[i]
     return status
