@@ -23,6 +23,7 @@ from dualarc.estimators.filter import (
 from dualarc.estimators.models import (
     AirData,
     AirDataVelocity,
+    BiasObservation,
     CoordinatedTurn,
     GnssVelocity,
     Gravity,
@@ -405,3 +406,20 @@ def test_models_for_and_defaults(phase3_log):
         models_for(phase3_log, "magic")
     with pytest.raises(TypeError, match="MeasurementModel"):
         estimate(phase3_log, "gravity")
+
+
+def test_bias_observation_converges_and_flags_disagreement(phase3_log):
+    log = phase3_log.run(0)
+    true_b = log.truth["gyro_bias"][0]
+    rng = np.random.default_rng(9)
+    obs = true_b + rng.normal(size=true_b.shape) * 0.05 * DEG
+    est = estimate(log, Gravity(), BiasObservation(obs, 0.05 * DEG))
+    err = np.degrees(np.abs(est.bias[0, -100:] - true_b[-100:]))
+    assert err.max() < 0.02  # 1000 observations of 0.05 deg/s: about 0.002 deg/s
+    bad = obs.copy()
+    bad[500:, 0] += 2.0 * DEG  # the independent rate and the gyro disagree by 2 deg/s
+    est2 = estimate(log, Gravity(), BiasObservation(bad, 0.05 * DEG))
+    rec = est2.metadata["health"]["runs"][0]["bias_observation"]
+    assert rec["gated"] > 400
+    first = int(np.argmax((est2.flags[0] & K.F_BIASOBS_GATED) > 0))
+    assert 500 <= first <= 510  # flagged within 0.1 s

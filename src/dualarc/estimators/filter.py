@@ -498,6 +498,8 @@ def _fill_defaults(inputs: KernelInputs) -> dict[str, np.ndarray]:
         "r_vel": np.ascontiguousarray(inputs.r_vel if inputs.r_vel is not None
                                       else np.zeros((b, 3, 3))),
         "wind_s2": z(inputs.wind_s2),
+        "y_bias": nan(inputs.y_bias, 3),
+        "r_bias": z(inputs.r_bias, 3),
     }
 
 
@@ -541,7 +543,8 @@ def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = 
                    arrays["air_v"], arrays["use_grav"], arrays["rest"],
                    arrays["turn"], arrays["y_vec"], arrays["r_vec"],
                    np.ascontiguousarray(inputs.ref_vec, dtype=float), arrays["y_vel"],
-                   arrays["r_vel"], arrays["wind_s2"], not full, q_out, b_out, v_out, ba_out,
+                   arrays["r_vel"], arrays["y_bias"], arrays["r_bias"], arrays["wind_s2"],
+                   not full, q_out, b_out, v_out, ba_out,
                    P_out, innov, nis, flags, K.workspace())
     flags |= inputs.faults
     if full:
@@ -609,7 +612,8 @@ def health_record(est: AttitudeEstimate, dt: float) -> dict[str, Any]:
     # (used bit, gated bit, NIS slot, white noise: the chi-square band applies)
     names = {"gravity": (K.F_GRAV_USED, K.F_GRAV_GATED, 0, False),
              "vector": (K.F_VEC_USED, K.F_VEC_GATED, 1, True),
-             "gnss_velocity": (K.F_VEL_USED, K.F_VEL_GATED, 2, True)}
+             "gnss_velocity": (K.F_VEL_USED, K.F_VEL_GATED, 2, True),
+             "bias_observation": (K.F_BIASOBS_USED, K.F_BIASOBS_GATED, 5, True)}
     for i in range(b):
         f = fl[i]
         n = f.size
@@ -713,8 +717,8 @@ class AttitudeFilter:
                     a["air_v"][0, k], float(a["use_grav"][0, k]),
                     float(a["rest"][0, k]), float(a["turn"][0, k]), a["y_vec"][0, k],
                     float(a["r_vec"][0, k]), np.ascontiguousarray(inp.ref_vec, dtype=float),
-                    a["y_vel"][0, k], a["r_vel"][0], float(a["wind_s2"][0, k]), self.ws,
-                    self.innov, self.nis)
+                    a["y_vel"][0, k], a["r_vel"][0], a["y_bias"][0, k], a["r_bias"][0, k],
+                    float(a["wind_s2"][0, k]), self.ws, self.innov, self.nis)
         self.k += 1
         return int(fl)
 

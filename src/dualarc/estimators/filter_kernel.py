@@ -120,6 +120,8 @@ F_GYRO_SATURATED = 16384
 F_ACC_OUTLIER = 32768
 F_ACC_FROZEN = 65536
 F_TIME_GAP = 131072
+F_BIASOBS_USED = 262144
+F_BIASOBS_GATED = 524288
 
 FLAG_NAMES = {
     F_GRAV_USED: "gravity (low-passed accelerometer) used",
@@ -140,6 +142,8 @@ FLAG_NAMES = {
     F_ACC_OUTLIER: "accelerometer outlier (spike): sample skipped",
     F_ACC_FROZEN: "accelerometer frozen or dead: sample skipped",
     F_TIME_GAP: "gap in time (more than 5 sample intervals)",
+    F_BIASOBS_USED: "gyro-bias observation (gyro minus an independent rate) used",
+    F_BIASOBS_GATED: "gyro-bias observation rejected by the NIS gate (gyro and rate disagree)",
 }
 
 # innovation / NIS slots
@@ -148,8 +152,9 @@ I_VEC = 3
 I_VEL = 6
 I_REST = 9
 I_TURN = 12
-N_INNOV = 15
-N_NIS = 5
+I_BIAS = 15
+N_INNOV = 18
+N_NIS = 6
 
 
 # ---------------------------------------------------------------------------------------
@@ -650,7 +655,8 @@ def _realign(x, P, n, cfg, which):
 
 @njit
 def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
-                  y_vec, r_vec, ref_vec, y_vel, r_vel, ws, innov, nis, due, dt_upd):
+                  y_vec, r_vec, ref_vec, y_vel, r_vel, y_bias, r_bias, ws, innov, nis, due,
+                  dt_upd):
     """All measurement updates of one sample, in order: zero rate (rest), low-passed gravity,
     turn pseudo-measurement, direct vector observation, GNSS velocity.  The low-passes run at
     every sample; the dense observations (zero rate, gravity, turn) update only when ``due``
@@ -669,6 +675,8 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
     * ``y_vec`` (3,) body, ``r_vec`` variance (isotropic), ``ref_vec`` (3,) NED: a direct vector
       observation ``y = A(q) ref + noise`` (NaN: none).
     * ``y_vel`` (3,) NED velocity (NaN: none), ``r_vel`` (3, 3).
+    * ``y_bias`` (3,) an observation of the gyro bias, ``r_bias`` (3,) its variances (NaN:
+      none): the gyro minus a rate measured independently (the accelerometer array's).
     """
     flags = 0
     for i in range(N_INNOV):
@@ -823,6 +831,19 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
                     Rm[i, j] = cfg[C_TURN_R] * turn * scale if i == j else 0.0
             if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_TURN, 4, True, 0, 6):
                 flags |= F_TURN
+    # ---- gyro-bias observation: the gyro minus an independent rate (e.g. the array's) ----
+    if math.isfinite(y_bias[0]) and math.isfinite(y_bias[1]) and math.isfinite(y_bias[2]):
+        for i in range(3):
+            for j in range(n):
+                H[i, j] = 0.0
+            H[i, 3 + i] = 1.0
+            nu[i] = y_bias[i] - x[X_B + i]
+            for j in range(3):
+                Rm[i, j] = r_bias[i] if i == j else 0.0
+        if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_BIAS, 5, True, 3, 6):
+            flags |= F_BIASOBS_USED
+        else:
+            flags |= F_BIASOBS_GATED
     # ---- direct vector observation y = A(q) ref ----
     if math.isfinite(y_vec[0]) and math.isfinite(y_vec[1]) and math.isfinite(y_vec[2]):
         used = _update_direct(x, P, n, cfg, y_vec, r_vec, ref_vec, ws, innov, nis)
@@ -1008,17 +1029,18 @@ def healthy(x, P, n):
 
 @njit
 def step(x, P, n, cfg, gyro, f_meas, dt, air_v, use_grav, rest, turn, y_vec, r_vec,
-         ref_vec, y_vel, r_vel, wind_s2, ws, innov, nis):
+         ref_vec, y_vel, r_vel, y_bias, r_bias, wind_s2, ws, innov, nis):
     """One sample: :func:`propagate` then :func:`update_sample`.  Returns the flag bits."""
     # a covariance step (and the dense updates) when the update interval has elapsed, or at
     # once for an event observation (a GNSS fix, a direct vector, the air-data INS)
-    event = (math.isfinite(y_vec[0]) or math.isfinite(y_vel[0])
+    event = (math.isfinite(y_vec[0]) or math.isfinite(y_vel[0]) or math.isfinite(y_bias[0])
              or (cfg[C_WIND] > 0.5 and math.isfinite(air_v[0])))
     dt_upd = x[X_ADT] + (dt if dt > 0.0 else 0.0)
     due = event or dt_upd >= cfg[C_UPD_DT] * (1.0 - 1e-9) or x[X_NSEEN] < 0.5
     fl = propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws, due)
     fl |= update_sample(x, P, n, cfg, gyro, f_meas, dt, air_v, use_grav, rest, turn,
-                        y_vec, r_vec, ref_vec, y_vel, r_vel, ws, innov, nis, due, dt_upd)
+                        y_vec, r_vec, ref_vec, y_vel, r_vel, y_bias, r_bias, ws, innov, nis,
+                        due, dt_upd)
     x[X_NSEEN] += 1.0
     if due:
         if not healthy(x, P, n):
@@ -1037,15 +1059,17 @@ def workspace() -> np.ndarray:
 
 @njit
 def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
-        y_vec, r_vec, ref_vec, y_vel, r_vel, wind_s2, diag_only, q_out, b_out, v_out, ba_out, P_out,
-        innov_out, nis_out, flags_out, ws):
+        y_vec, r_vec, ref_vec, y_vel, r_vel, y_bias, r_bias, wind_s2, diag_only, q_out, b_out,
+        v_out, ba_out, P_out, innov_out, nis_out, flags_out, ws):
     """Run every batch member over every sample.
 
     Shapes: ``x0`` (B, NX), ``P0`` (B, n, n), ``time_dt`` (N,) with ``dt[0] = 0``, ``gyro``,
     ``f_meas``, ``air_v``, ``y_vec``, ``y_vel`` (B, N, 3), ``use_grav``, ``rest``,
-    ``turn``, ``r_vec``, ``wind_s2`` (B, N), ``ref_vec`` (3,), ``r_vel`` (B, 3, 3).
-    Outputs are filled in place (``innov_out`` only when it has N samples: pass (B, 0, 15)
-    to skip it); a run that fails has NaN outputs from the failing sample on.  Returns ``status`` (B,): -1 healthy, else the first failing sample.
+    ``turn``, ``r_vec``, ``wind_s2`` (B, N), ``ref_vec`` (3,), ``r_vel`` (B, 3, 3),
+    ``y_bias``, ``r_bias`` (B, N, 3).
+    Outputs are filled in place (``innov_out`` only when it has N samples: pass
+    (B, 0, N_INNOV) to skip it); a run that fails has NaN outputs from the failing sample on.
+    Returns ``status`` (B,): -1 healthy, else the first failing sample.
     """
     nb, ns = gyro.shape[0], gyro.shape[1]
     keep_innov = innov_out.shape[1] == ns
@@ -1060,6 +1084,8 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
     yv_k = np.empty(3)
     yl_k = np.empty(3)
     rv_k = np.empty((3, 3))
+    yb_k = np.empty(3)
+    rb_k = np.empty(3)
     p_rows = P_out.shape[2]
     p_cols = P_out.shape[3]
     for b in range(nb):
@@ -1094,11 +1120,13 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
                 a_k[i] = air_v[b, k, i]
                 yv_k[i] = y_vec[b, k, i]
                 yl_k[i] = y_vel[b, k, i]
+                yb_k[i] = y_bias[b, k, i]
+                rb_k[i] = r_bias[b, k, i]
                 for j in range(3):
                     rv_k[i, j] = r_vel[b, i, j]
             fl = step(x, P, n, cfg, g_k, f_k, time_dt[k], a_k, use_grav[b, k], rest[b, k],
-                      turn[b, k], yv_k, r_vec[b, k], ref_vec, yl_k, rv_k, wind_s2[b, k], ws,
-                      innov, nis)
+                      turn[b, k], yv_k, r_vec[b, k], ref_vec, yl_k, rv_k, yb_k, rb_k,
+                      wind_s2[b, k], ws, innov, nis)
             flags_out[b, k] = fl
             if fl & F_FAILED:
                 failed = True

@@ -137,9 +137,10 @@ class AttitudeEstimate:
     rad/s; ``velocity`` (B, N, 3) m/s NED or None; ``covariance`` (B, N, n, n) full (or None when
     only ``std`` was kept); ``std`` (B, N, n) one-sigma of the error state
     ``[dalpha (rad, body), dbeta (rad/s), dv (m/s)]``; ``innovations`` (B, N, 6), or None where
-    they were not kept; ``nis`` (B, N, 2) vector and velocity NIS; ``flags`` (B, N) bit field (see :mod:`.mekf_kernel`);
-    ``status`` (B,) -1 healthy or the first sample where the filter failed; ``label`` says what
-    fed the filter (``TRUTH-FED`` first when the truth did).
+    they were not kept; ``nis`` (B, N, 2) vector and velocity NIS; ``flags`` (B, N) bit field
+    (see :mod:`.mekf_kernel`); ``status`` (B,) -1 healthy or the first sample where the
+    filter failed; ``label`` says what fed the filter (``TRUTH-FED`` first when the truth
+    did).
     """
 
     time: np.ndarray

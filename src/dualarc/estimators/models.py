@@ -19,6 +19,7 @@ model                          what it observes
                                gravity direction is ``+-(w - beta_hat)/|w|``
 :class:`GnssVelocity`          NED velocity (INS error states, accelerometer bias states)
 :class:`VectorObservation`     any body-frame vector ``y = A(q) ref`` given per sample
+:class:`BiasObservation`       the gyro bias, from the gyro minus an independent rate
 :class:`ReferenceAcceleration` gravity from ``a - f`` with a given (e.g. true) acceleration
 :class:`ThesisPipeline`        the thesis's array attitude turned into a gravity direction
 =============================  ==============================================================
@@ -41,6 +42,7 @@ from . import filter_kernel as K
 __all__ = [
     "AirData",
     "AirDataVelocity",
+    "BiasObservation",
     "CoordinatedTurn",
     "GnssVelocity",
     "Gravity",
@@ -158,6 +160,8 @@ class KernelInputs:
     y_vel: np.ndarray | None = None
     r_vel: np.ndarray | None = None
     wind_s2: np.ndarray | None = None
+    y_bias: np.ndarray | None = None
+    r_bias: np.ndarray | None = None
     labels: list[str] = field(default_factory=list)
     truth_fed: bool = False
     f_std: float = 0.038
@@ -524,6 +528,41 @@ class VectorObservation(MeasurementModel):
         inputs.cfg[K.C_ITER] = max(1, int(self.iterations))
         inputs.labels.append(self.label)
         inputs.truth_fed |= self.is_truth
+
+
+@dataclass(frozen=True)
+class BiasObservation(MeasurementModel):
+    """A direct observation of the gyro bias, ``y = beta + noise`` per sample (rad/s, body;
+    ``values`` (B, N, 3) or (N, 3), NaN rows where absent; ``std`` per component, scalar, (3,)
+    or (B, N, 3)): the gyro minus a rate measured independently, e.g. by an accelerometer
+    array.  A sample whose innovation fails the NIS gate (gyro and the other rate disagree) is
+    flagged, which is what fault detection builds on."""
+
+    values: Any
+    std: Any
+    name: str = "gyro-bias observation"
+
+    @property
+    def label(self) -> str:  # type: ignore[override]
+        return self.name
+
+    def prepare(self, log: Any, inputs: KernelInputs) -> None:
+        y = np.asarray(self.values, dtype=float)
+        if y.ndim == 2:
+            y = y[None]
+        if y.shape != (inputs.b, inputs.n_samples, 3):
+            raise ValueError(f"BiasObservation.values must have shape ({inputs.b}, "
+                             f"{inputs.n_samples}, 3) or ({inputs.n_samples}, 3); got "
+                             f"{np.shape(self.values)}")
+        std = np.asarray(self.std, dtype=float)
+        if std.ndim == 2:
+            std = std[None]
+        std = np.broadcast_to(std, (inputs.b, inputs.n_samples, 3))
+        if np.any(~(std > 0.0)):
+            raise ValueError("BiasObservation.std must be positive (rad/s)")
+        inputs.y_bias = y
+        inputs.r_bias = np.array(std) ** 2
+        inputs.labels.append(self.label)
 
 
 @dataclass(frozen=True)
