@@ -349,11 +349,14 @@ def test_cli_estimate_end_to_end(sim_log, tmp_path, capsys):
         for key in ("time", "quaternion", "euler", "bias", "std", "nis", "flags", "label"):
             assert key in data.files
         assert data["quaternion"].shape == (1, sim_log.n_samples, 4)
-        assert str(data["label"]).startswith("MEKF")
+        assert str(data["label"]).startswith("filter: ")
     assert metrics["reference"] == "truth (simulation)"
-    assert metrics["mode"] == "gravity" and metrics["acceleration"] == "none"
-    # a calm Phase I manoeuvre with the thesis sensors: the single-IMU MEKF stays within degrees
-    assert 0.0 <= metrics["inclination_rmse_deg"] < 5.0
+    assert metrics["mode"] == "auto" and metrics["acceleration"] == "none"
+    # the CSV log has GNSS velocity: by default the filter uses every aiding source it holds
+    assert metrics["models"] == ["GnssVelocity", "ZeroRate"]
+    assert metrics["health"]["verdict"] in ("ok", "degraded")
+    # a calm Phase I manoeuvre with the thesis sensors: the attitude stays within a degree
+    assert 0.0 <= metrics["inclination_rmse_deg"] < 1.0
     try:
         import matplotlib  # noqa: F401
     except ImportError:
@@ -361,12 +364,15 @@ def test_cli_estimate_end_to_end(sim_log, tmp_path, capsys):
     else:
         assert (out / "phase1-estimate.png").stat().st_size > 0
 
-    code = main(["estimate", str(csv), "--out", str(out), "--no-plot", "--mode", "gnss",
-                 "--gyro-noise", "0.4", "--accel-noise", "0.04"])
+    code = main(["estimate", str(csv), "--out", str(out), "--no-plot", "--mode", "gravity",
+                 "--gyro-noise", "0.4", "--accel-noise", "0.04", "--gravity", "9.79",
+                 "--gyro-sample", "instantaneous"])
     assert code == 0
     metrics = json.loads((out / "phase1-metrics.json").read_text())
-    assert metrics["mode"] == "gnss"
-    assert metrics["params"]["sigma_v"] == pytest.approx(0.4 * DEG * np.sqrt(sim_log.dt))
+    assert metrics["mode"] == "gravity"
+    assert metrics["models"][0] == "Gravity"
+    assert metrics["config"]["gyro_noise"] == pytest.approx(0.4 * DEG)
+    assert metrics["gravity_m_s2"] == 9.79 and metrics["gyro_sample"] == "instantaneous"
 
 
 def test_cli_estimate_errors(tmp_path, capsys, monkeypatch):
