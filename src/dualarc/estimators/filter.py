@@ -418,8 +418,11 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
     heading_from = "none (heading of a 6-axis estimate is arbitrary: 0 at the start)"
     if initial is None:
         # level from the median specific force over the first 0.1 s (robust to a spike)
-        k = max(1, min(inputs.n_samples, round(0.1 / inputs.dt)))
-        f0 = np.nanmean(inputs.f[:, :k], axis=1)
+        k = max(3, min(inputs.n_samples, round(0.1 / inputs.dt)))
+        fk = inputs.f[:, :k]
+        ok = np.all(np.isfinite(fk), axis=-1)
+        f0 = np.array([np.median(fk[i][ok[i]], axis=0) if ok[i].any()
+                       else np.full(3, np.nan) for i in range(b)])
         f0 = np.where(np.isfinite(f0), f0, np.array([0.0, 0.0, -inputs.gravity]))
         roll = np.arctan2(-f0[:, 1], -f0[:, 2])
         pitch = np.arctan2(f0[:, 0], np.hypot(f0[:, 1], f0[:, 2]))
