@@ -330,6 +330,9 @@ def test_numbers_match_rows(run, doc):
             for name, key in (("Thesis", "thesis"), ("Ours (mean)", "ours"),
                               ("± spread (std)", "spread")):
                 text = cells[cols[name]]
+                if key == "spread" and r["runs"] <= 1:  # one run: no spread, not 0
+                    assert text == "—"
+                    continue
                 assert text == format_number(r[key])
                 if math.isnan(r[key]):
                     assert text == "—"

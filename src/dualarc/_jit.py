@@ -5,6 +5,14 @@ compile.  When numba is installed (extras ``fast``, ``test`` and ``all``) they a
 first use (and cached on disk); without it the very same functions run as ordinary Python,
 slower but with identical results.  Set the environment variable ``DUALARC_NO_JIT=1`` to force
 the pure-Python path.
+
+Where the cache goes: numba writes it next to the source, in the ``__pycache__`` folder of each
+kernel module, when that folder is writable (an editable install or a clone: the first run of
+a fresh checkout compiles, every later run loads), else in the user's cache folder
+(``~/.cache/numba``; ``NUMBA_CACHE_DIR`` overrides both).  Editing a kernel's source makes its
+cache stale and the next run compiles it again.  :func:`uncached` says which kernels a run
+would have to compile (the study shows a "compiling kernels (first run only)" progress line
+and compiles them in parallel worker processes).
 """
 
 from __future__ import annotations
@@ -13,7 +21,7 @@ import os
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ["HAVE_NUMBA", "njit"]
+__all__ = ["HAVE_NUMBA", "is_cached", "njit", "uncached"]
 
 try:  # pragma: no cover - depends on the environment
     if os.environ.get("DUALARC_NO_JIT", "") not in ("", "0"):
@@ -42,3 +50,35 @@ def njit(*args: Any, **kwargs: Any) -> Callable:
     if args and callable(args[0]):
         return wrap(args[0])
     return wrap
+
+
+def is_cached(kernel: Any) -> bool | None:
+    """Whether a compiled kernel (a numba dispatcher made by :func:`njit`) has a usable entry
+    in numba's on-disk cache: ``True``, ``False`` (the next call compiles), or ``None`` when
+    it cannot tell (numba absent, or its cache internals changed)."""
+    if _numba is None:
+        return None
+    try:
+        index = kernel._cache._cache_file._load_index()
+    except Exception:  # numba's private API: any change means "cannot tell"
+        return None
+    return bool(index)
+
+
+def uncached(kernels: list[tuple[str, str]]) -> list[str]:
+    """The ``module:function`` names among ``kernels`` (pairs of module and function name)
+    that numba would compile on first use (no usable on-disk cache).  Empty without numba or
+    when it cannot tell."""
+    from importlib import import_module
+
+    if _numba is None:
+        return []
+    out = []
+    for module, name in kernels:
+        try:
+            kernel = getattr(import_module(module), name)
+        except (ImportError, AttributeError):
+            continue
+        if is_cached(kernel) is False:
+            out.append(f"{module}:{name}")
+    return out

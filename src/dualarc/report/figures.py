@@ -50,6 +50,7 @@ _STYLE: dict[str, tuple[str, dict[str, Any]]] = {
     "mekf_gnss": ("MEKF/INS, GNSS velocity", {"color": "tab:green", "lw": 1.2}),
     "mekf_reference": ("MEKF, true acceleration [TRUTH-FED]",
                        {"color": "tab:gray", "ls": ":", "lw": 1.4}),
+    "filter_auto": ("dualarc filter, default models", {"color": "tab:purple", "lw": 1.0}),
 }
 _TRUTH_STYLE = {"color": "black", "lw": 2.2, "alpha": 0.55}
 
@@ -96,16 +97,54 @@ def case_title(case) -> str:
 
 def _new_figure(nrows: int, ncols: int, *, width: float = 9.0, height: float = 2.3,
                 sharex: bool = True):
+    """A figure without a layout engine (constrained layout costs more than drawing here):
+    :func:`_layout` places the axes, with room for a legend strip above them."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(width, max(2.6, height * nrows + 0.8)), dpi=DPI, layout="constrained")
+    fig = Figure(figsize=(width, max(2.6, height * nrows + 0.8)), dpi=DPI)
     FigureCanvasAgg(fig)
     axes = fig.subplots(nrows, ncols, sharex=sharex, squeeze=False)
     for ax in axes.flat:
         ax.grid(True, lw=0.4, alpha=0.5)
         ax.tick_params(labelsize=8)
     return fig, axes
+
+
+#: Margins (inches): left for two-line axis labels, bottom for the time axis, the title.
+_LEFT_IN, _RIGHT_IN, _BOTTOM_IN, _TITLE_IN, _LEGEND_ROW_IN = 0.85, 0.2, 0.5, 0.4, 0.19
+
+
+def _legend_entries(axes) -> tuple[list, list[str]]:
+    """Unique (handle, label) pairs of every axes, in drawing order."""
+    handles, labels = [], []
+    for ax in np.ravel(axes):
+        if not ax.get_visible():
+            continue
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            if lab not in labels and not lab.startswith("_"):
+                handles.append(h)
+                labels.append(lab)
+    return handles, labels
+
+
+def _layout(fig, axes, *, ncol: int = 3, right_in: float = _RIGHT_IN,
+            titled_axes: bool = False) -> None:
+    """Place the axes by fixed margins and put one legend for the whole figure in a strip
+    between the title and the axes, so that no legend covers data."""
+    w, h = fig.get_size_inches()
+    handles, labels = _legend_entries(axes)
+    rows = -(-len(labels) // ncol) if labels else 0
+    top_in = _TITLE_IN + rows * _LEGEND_ROW_IN + (0.25 if titled_axes else 0.08)
+    nrows = np.shape(axes)[0]
+    fig.subplots_adjust(left=_LEFT_IN / w, right=1 - right_in / w, bottom=_BOTTOM_IN / h,
+                        top=1 - top_in / h,
+                        hspace=(0.45 if titled_axes else 0.18) * (1 if nrows > 1 else 0),
+                        wspace=0.28)
+    if labels:
+        fig.legend(handles, labels, loc="upper center", ncol=ncol, fontsize=7,
+                   frameon=False, bbox_to_anchor=(0.5, 1 - (_TITLE_IN - 0.05) / h),
+                   handlelength=2.2, columnspacing=1.4)
 
 
 def _save(fig, out_dir: Path, name: str) -> Path:
@@ -122,12 +161,6 @@ def _save(fig, out_dir: Path, name: str) -> Path:
     except (ImportError, AttributeError, ValueError):
         fig.savefig(path, dpi=DPI)
     return path
-
-
-def _legend(ax, **kw) -> None:
-    handles, _ = ax.get_legend_handles_labels()
-    if handles:
-        ax.legend(fontsize=7, loc=kw.pop("loc", "best"), framealpha=0.8, **kw)
 
 
 def _has(data: dict[str, Any], *keys: str) -> bool:
@@ -156,7 +189,8 @@ def _grid_positions(cases: Sequence[Any]) -> tuple[dict[int, tuple[int, int]], i
     return pos, len(scen), len(turb)
 
 
-def _grid_figure(cases, draw: Callable[[Any, Any], None], *, height: float = 2.4):
+def _grid_figure(cases, draw: Callable[[Any, Any], None], *, height: float = 2.4,
+                 ncol: int = 4):
     pos, nrows, ncols = _grid_positions(cases)
     fig, axes = _new_figure(nrows, ncols, width=5.0 * ncols + 1.0, height=height,
                             sharex=False)
@@ -175,6 +209,7 @@ def _grid_figure(cases, draw: Callable[[Any, Any], None], *, height: float = 2.4
                 axes[r, k].set_visible(False)
     for ax in axes[-1, :]:
         ax.set_xlabel("time (s)", fontsize=8)
+    _layout(fig, axes, ncol=ncol, titled_axes=True)
     return fig
 
 
@@ -196,7 +231,7 @@ def attitude_tracking(case, out_dir) -> Path | None:
             ax.plot(t, to_deg(np.asarray(est["euler"])[:, idx]), label=label, **style)
         ax.set_ylabel(f"{name} (deg)", fontsize=8)
     axes[-1, 0].set_xlabel("time (s)", fontsize=8)
-    _legend(axes[0, 0], ncol=2)
+    _layout(fig, axes, ncol=3)
     fig.suptitle(f"Attitude tracking, {case_title(case)} (run 0)", fontsize=10)
     return _save(fig, out_dir, f"attitude_{case_tag(case)}")
 
@@ -217,7 +252,7 @@ def bias_estimation(case, out_dir) -> Path | None:
             ax.plot(t, to_deg(np.asarray(est["bias"])[:, idx]), label=label, **style)
         ax.set_ylabel(f"{name}\n(deg/s)", fontsize=8)
     axes[-1, 0].set_xlabel("time (s)", fontsize=8)
-    _legend(axes[0, 0], ncol=2)
+    _layout(fig, axes, ncol=3)
     fig.suptitle(f"Rate-gyro bias estimation, {case_title(case)} (run 0)", fontsize=10)
     return _save(fig, out_dir, f"bias_{case_tag(case)}")
 
@@ -282,8 +317,7 @@ def error_bounds(case, out_dir, estimators: Sequence[str] = ("ekf", "mekf_gnss")
             ax.fill_between(t, -sig, sig, color="tab:blue", alpha=0.28, label="±1σ", lw=0)
             ax.plot(t, err, color="black", lw=0.9, label="error")
             inside = np.mean(np.abs(err) <= 3 * sig) if np.all(np.isfinite(sig)) else np.nan
-            ax.text(0.99, 0.95, f"{100 * inside:.0f}% inside 3σ", transform=ax.transAxes,
-                    ha="right", va="top", fontsize=7)
+            ax.set_title(f"{100 * inside:.0f}% inside 3σ", loc="right", fontsize=7, pad=2)
             finite = np.abs(err[np.isfinite(err)])
             if finite.size:  # keep the initial transient from flattening the plot
                 lim = max(np.percentile(finite, 99.5), np.nanmedian(3 * sig)) * 1.6
@@ -291,10 +325,10 @@ def error_bounds(case, out_dir, estimators: Sequence[str] = ("ekf", "mekf_gnss")
                     ax.set_ylim(-lim, lim)
             ax.set_ylabel(f"{name}\n({unit})", fontsize=8)
             if r == 0:
-                ax.set_title(_STYLE.get(key, (key,))[0], fontsize=9)
-        _legend(axes[0, k], loc="lower right", ncol=3)
+                ax.set_title(_STYLE.get(key, (key,))[0], fontsize=9, loc="left", pad=2)
     for ax in axes[-1, :]:
         ax.set_xlabel("time (s)", fontsize=8)
+    _layout(fig, axes, ncol=3, titled_axes=True)
     fig.suptitle(f"Estimation error and covariance bounds, {case_title(case)} (run 0)",
                  fontsize=10)
     return _save(fig, out_dir, f"error_bounds_{case_tag(case)}")
@@ -306,22 +340,34 @@ def accelerometer_readings(case, out_dir) -> Path | None:
     if not _has(d, "log_array", "geometry"):
         return None
     groups = getattr(d["geometry"], "groups", {}) or {}
-    names = list(getattr(d["geometry"], "names", ()))
     arcs = [(g, tuple(groups[g])) for g in ("longitudinal", "transverse") if groups.get(g)]
     if not arcs:
         return None
     from matplotlib import colormaps
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
 
     t = _time(case)
     y = np.asarray(d["log_array"], dtype=float) / G0
+    angles = getattr(d["geometry"], "arc_angles", {}) or {}
     fig, axes = _new_figure(len(arcs), 1, height=2.6)
+    _layout(fig, axes, right_in=1.1)
+    cmap = colormaps["viridis"]
     for ax, (group, idx) in zip(axes[:, 0], arcs, strict=True):
-        cmap = colormaps["viridis"]
+        ang = angles.get(group)
+        ang = (np.degrees(np.asarray(ang, dtype=float)) if ang is not None
+               and len(ang) == len(idx) else np.arange(len(idx), dtype=float))
+        norm = Normalize(float(np.min(ang)), float(np.max(ang)) if len(idx) > 1 else 1.0)
         for j, i in enumerate(idx):
-            name = names[i] if i < len(names) else str(i)
-            ax.plot(t, y[:, i], color=cmap(j / max(1, len(idx) - 1)), lw=0.7, label=name)
+            ax.plot(t, y[:, i], color=cmap(norm(ang[j])), lw=0.7)
         ax.set_ylabel(f"{group} arc (g)", fontsize=8)
-        _legend(ax, ncol=7, loc="upper right")
+        # the sensors by colour: a colour bar of their arc angle instead of a legend of 13
+        sym = "θ" if group == "longitudinal" else "φ"
+        what = (f"arc angle {sym}_i (deg)" if group in angles else "sensor index")
+        cb = fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=ax, pad=0.015,
+                          fraction=0.05, aspect=14)
+        cb.set_label(what, fontsize=7)
+        cb.ax.tick_params(labelsize=7)
     axes[-1, 0].set_xlabel("time (s)", fontsize=8)
     fig.suptitle(f"Accelerometer readings of both arcs, {case_title(case)} (run 0)",
                  fontsize=10)
@@ -344,9 +390,8 @@ def imposed_loads(cases, out_dir) -> Path | None:
             if key in loads:
                 ax.plot(t, np.asarray(loads[key], dtype=float), label=key, **style)
         ax.set_ylabel("load (g)", fontsize=8)
-        _legend(ax, ncol=4, loc="upper right")
 
-    fig = _grid_figure(cases, draw)
+    fig = _grid_figure(cases, draw, ncol=4)
     fig.suptitle("Imposed loads from signal differencing (run 0)", fontsize=10)
     return _save(fig, out_dir, "loads")
 
@@ -364,8 +409,8 @@ def turbulence_inputs(cases, out_dir) -> Path | None:
             ax.plot(t, g[:, i], lw=0.8, label=name)
         ax.set_ylabel("gust (ft/s)", fontsize=8)
         ax.set_title(case_title(c), fontsize=9)
-        _legend(ax, ncol=3, loc="upper right")
     axes[-1, 0].set_xlabel("time (s)", fontsize=8)
+    _layout(fig, axes, ncol=3, titled_axes=True)
     fig.suptitle("Turbulence inputs: body-axis gust velocity (run 0)", fontsize=10)
     return _save(fig, out_dir, "turbulence")
 
@@ -397,14 +442,14 @@ def complementary_filter_triggers(case, out_dir) -> Path | None:
                   else to_deg(np.asarray(est)[0, fired]))
             ax.plot(t[fired], yv, "v", color="tab:green", ms=5,
                     label=f"{arc} triggers ({fired.size})")
-            for tt in t[fired][:200]:
-                ax.axvline(tt, color="tab:green", lw=0.4, alpha=0.35)
+            ax.vlines(t[fired][:200], 0.0, 1.0, transform=ax.get_xaxis_transform(),
+                      color="tab:green", lw=0.4, alpha=0.35)
         else:
             ax.text(0.01, 0.05, f"no {arc} trigger fired", transform=ax.transAxes,
                     fontsize=7)
         ax.set_ylabel(f"{name} (deg)", fontsize=8)
-        _legend(ax, ncol=2)
     axes[-1, 0].set_xlabel("time (s)", fontsize=8)
+    _layout(fig, axes, ncol=3)
     fig.suptitle(f"Complementary filter with dynamic triggering [TRUTH-FED array input], "
                  f"{case_title(case)} (run 0)", fontsize=10)
     return _save(fig, out_dir, f"complementary_{case_tag(case)}")
@@ -425,9 +470,8 @@ def dead_reckoning_error(cases, out_dir) -> Path | None:
         for i, name in enumerate(("north (x)", "east (y)", "down (z)")):
             ax.plot(t, err[:, i], lw=0.9, label=name)
         ax.set_ylabel("position error (ft)", fontsize=8)
-        _legend(ax, ncol=3, loc="upper left")
 
-    fig = _grid_figure(cases, draw)
+    fig = _grid_figure(cases, draw, ncol=3)
     fig.suptitle("Dead-reckoning position error with the thesis EKF attitude [TRUTH-FED] "
                  "(run 0)", fontsize=10)
     return _save(fig, out_dir, "dead_reckoning")
@@ -466,34 +510,84 @@ _GRIDS = (
 )
 
 
-def make_figures(cases, out_dir) -> tuple[list[FigureInfo], list[str]]:
+def _attempt(figures, notes, kind, section, title, caption, fn, *args) -> None:
+    try:
+        path = fn(*args)
+    except Exception as exc:  # one broken figure must not lose the report
+        notes.append(f"figure {kind} ({title}) failed: {type(exc).__name__}: {exc}")
+        return
+    if path is not None:
+        figures.append(FigureInfo(Path(path), kind, section, title, caption))
+
+
+def _figure_job(job) -> tuple[list[FigureInfo], list[str]]:
+    """Draw one job of :func:`make_figures`: every per-case figure of one case, or one grid
+    figure of all cases (module level: runs in a worker process)."""
+    import signal
+
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:
+        pass
+    what, payload, out_dir = job
+    figures: list[FigureInfo] = []
+    notes: list[str] = []
+    if what == "case":
+        for kind, fn, title, caption in _PER_CASE:
+            _attempt(figures, notes, kind, title, f"{title}, {case_title(payload)}", caption,
+                     fn, payload, out_dir)
+    else:
+        kind, fn, title, caption = next(g for g in _GRIDS if g[0] == what)
+        _attempt(figures, notes, kind, title, title, caption, fn, payload, out_dir)
+    return figures, notes
+
+
+def figure_jobs(cases, out_dir) -> list[tuple]:
+    """The jobs of :func:`make_figures` (one per case, one per grid figure)."""
+    cases = [c for c in cases if getattr(c, "data", None) and c.data.get("traj") is not None]
+    out_dir = Path(out_dir)
+    return ([("case", c, out_dir) for c in cases]
+            + ([(kind, cases, out_dir) for kind, *_ in _GRIDS] if cases else []))
+
+
+def make_figures(cases, out_dir, *, executor=None, progress=None
+                 ) -> tuple[list[FigureInfo], list[str]]:
     """Draw every figure for the cases that kept their data.
 
     Returns the figures (ordered by kind, then case) and notes about figures that could not be
-    drawn.  Raises ``ImportError`` when matplotlib is missing.
+    drawn.  Raises ``ImportError`` when matplotlib is missing.  With an ``executor``
+    (:mod:`dualarc.scale.executors`) the jobs run in its worker processes; ``progress`` (a
+    :class:`~dualarc.progress.Phase`) is advanced once per job.
     """
     if not matplotlib_available():
         raise ImportError("matplotlib is not installed (optional extra 'plot')")
-    out_dir = Path(out_dir)
-    cases = [c for c in cases if getattr(c, "data", None) and c.data.get("traj") is not None]
+    jobs = figure_jobs(cases, out_dir)
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    results = []
+    if executor is None or getattr(executor, "workers", 1) <= 1:
+        for job in jobs:
+            results.append(_figure_job(job))
+            if progress is not None:
+                progress.advance()
+    else:
+        indexed = list(enumerate(jobs))
+        got = {}
+        for k, res in executor.imap_unordered(_indexed_job, indexed):
+            got[k] = res
+            if progress is not None:
+                progress.advance()
+        results = [got[k] for k in range(len(jobs))]
     figures: list[FigureInfo] = []
     notes: list[str] = []
-
-    def attempt(kind, section, title, caption, fn, *args):
-        try:
-            path = fn(*args, out_dir)
-        except Exception as exc:  # one broken figure must not lose the report
-            notes.append(f"figure {kind} ({title}) failed: {type(exc).__name__}: {exc}")
-            return
-        if path is not None:
-            figures.append(FigureInfo(Path(path), kind, section, title, caption))
-
-    for kind, fn, title, caption in _PER_CASE:
-        for c in cases:
-            attempt(kind, title, f"{title}, {case_title(c)}", caption, fn, c)
-    for kind, fn, title, caption in _GRIDS:
-        attempt(kind, title, title, caption, fn, cases)
+    for f, n in results:
+        figures.extend(f)
+        notes.extend(n)
     order = [k for k, *_ in _PER_CASE[:3]] + ["accelerometers", "loads", "turbulence",
                                               "complementary", "dead_reckoning"]
     figures.sort(key=lambda f: order.index(f.kind) if f.kind in order else len(order))
     return figures, notes
+
+
+def _indexed_job(item):
+    k, job = item
+    return k, _figure_job(job)

@@ -265,10 +265,30 @@ def _table_heading(table: TableData) -> str:
     return f"{table.title} ({tid})"
 
 
-def _long_table(table: TableData, csv_name: str) -> _Table:
+def _spread(value: Any, runs: Any, title: str = "") -> _Cell:
+    """The spread over the runs; with one run there is none (an em dash, not 0)."""
+    try:
+        one = int(runs) <= 1
+    except (TypeError, ValueError):
+        one = False
+    if one:
+        return _Cell("—", "num", "one run: no spread")
+    return _num(value, title)
+
+
+def _spread_text(value: Any, runs: Any) -> str:
+    try:
+        if int(runs) <= 1:
+            return "one run, no spread"
+    except (TypeError, ValueError):
+        pass
+    return f"± {format_number(value)} (std over {format_number(runs)} runs)"
+
+
+def _long_table(table: TableData, csv_name: str, thesis_header: str = "Thesis") -> _Table:
     extra = _extra_keys(table)
     header = ["Phase", "Turbulence", *extra, "Estimator", "Quantity", "Statistic", "Unit",
-              "Thesis", "Ours (mean)", "± spread (std)", "Runs", "Truth-fed?", "Label"]
+              thesis_header, "Ours (mean)", "± spread (std)", "Runs", "Truth-fed?", "Label"]
     rows, cls, keys = [], [], []
     for r in table.rows:
         fed = is_truth_fed(r)
@@ -279,7 +299,8 @@ def _long_table(table: TableData, csv_name: str) -> _Table:
             *[_num(r.get(k)) for k in extra],
             _Cell(str(r.get("estimator", ""))), _Cell(str(r.get("quantity", ""))),
             _Cell(str(r.get("statistic", ""))), _Cell(str(r.get("unit", ""))),
-            _num(r.get("thesis")), _num(r.get("ours"), rng), _num(r.get("spread")),
+            _num(r.get("thesis")), _num(r.get("ours"), rng),
+            _spread(r.get("spread"), r.get("runs")),
             _num(r.get("runs")), _fed_cell(fed), _Cell(str(r.get("label", "")), "label"),
         ])
         cls.append("tf" if fed else "")
@@ -336,8 +357,7 @@ def _pivot_tables(table: TableData) -> list[tuple[str, _Table]]:
                 if r is None:
                     row.append(_num(None))
                     continue
-                tip = (f"± {format_number(r.get('spread'))} (std over "
-                       f"{format_number(r.get('runs'))} runs); min "
+                tip = (f"{_spread_text(r.get('spread'), r.get('runs'))}; min "
                        f"{format_number(r.get('run_min'))}, max {format_number(r.get('run_max'))}")
                 if r.get("thesis") is not None and not _isnan(r.get("thesis")):
                     tip += f"; thesis {format_number(r.get('thesis'))}"
@@ -428,8 +448,7 @@ def _further_tables(run) -> list[tuple[str, _Table]]:
             for c in cols:
                 r = cells.get(c)
                 row.append(_num(None) if r is None else _num(
-                    r.get("value"), f"± {format_number(r.get('spread_std'))} (std over "
-                                    f"{format_number(r.get('runs'))} runs)"))
+                    r.get("value"), _spread_text(r.get("spread_std"), r.get("runs"))))
             trows.append(row)
             cls.append("tf" if fed else "")
             keys.append(est)
@@ -455,6 +474,80 @@ def _kv_table(anchor: str, items: list[tuple[str, Any]], value_header: str = "Va
 # --------------------------------------------------------------------------- document
 
 
+def _summary_table(run, thesis_header: str = "Thesis"):
+    """The report's summary: the honest estimators of the nominal study (pitch and roll mean
+    error, calm and turbulent, in the headline's phase; worst maximum over every case), with
+    the thesis's published truth-fed EKF and our truth-fed reproduction above them."""
+    from ..studies.summary import headline, honest_summary
+
+    honest = honest_summary(run.rows)
+    if not honest:
+        return None
+    h = headline(run)
+    phase = honest[0]["phase"]
+    cols = [("calm_pitch_mean_deg", "calm: pitch"), ("calm_roll_mean_deg", "calm: roll"),
+            ("turbulence_pitch_mean_deg", "turbulence: pitch"),
+            ("turbulence_roll_mean_deg", "turbulence: roll")]
+    header = ["Estimator", "Truth-fed?", *[f"{c} mean (deg)" for _, c in cols],
+              "worst max, any case (deg)", "Runs", "Label"]
+    rows, cls, keys = [], [], []
+
+    def published(turb: bool, q: str) -> Any:
+        from ..studies.reference import published_value
+
+        v = published_value(study="nominal", phase=phase, turbulence=turb, estimator="ekf",
+                            quantity=f"{q}_error", statistic="mean_abs")
+        return None if v is None else v.value
+
+    who = "published" if thesis_header == "Thesis" else "published, the thesis's aircraft"
+    rows.append([_Cell(f"thesis EKF ({who})", "est"),
+                 _fed_cell(True), _num(published(False, "pitch")), _num(published(False, "roll")),
+                 _num(published(True, "pitch")), _num(published(True, "roll")), _num(None),
+                 _num(None), _Cell("the thesis's Tables 4.8-4.21: the EKF fed the true "
+                                   "attitude", "label")])
+    cls.append("tf")
+    keys.append("ekf")  # the thesis's EKF (its published values)
+    for e in honest:
+        rows.append([_Cell(e["estimator"], "est", str(e.get("label", ""))), _fed_cell(False),
+                     *[_num(e.get(k)) for k, _ in cols], _num(e.get("worst_max_deg")),
+                     _num(e.get("runs")), _Cell(str(e.get("label", "")), "label")])
+        cls.append("")
+        keys.append(e["estimator"])
+    text: list[_Inline] = [f"Phase {phase}, mean absolute pitch and roll error over the run "
+                           "(the mean over the Monte Carlo runs), calm and in turbulence, and "
+                           "the largest error of any case; best first. Every estimator below "
+                           "the first row runs without the truth."]
+    if h.get("best_honest"):
+        text += [" Best honest estimator: ", ("b", h["best_honest"]["estimator"]), " — ",
+                 h["best_honest"]["text"], "."]
+    return text, _Table("tbl-summary", header, rows, cls, keys)
+
+
+def _difference_items(run, thesis_header: str) -> list[list[_Inline]]:
+    from ..studies.differences import DIFFERENCES
+
+    items = []
+    index = {(r["estimator"], r["phase"], bool(r["turbulence"]), r["quantity"],
+              r["statistic"]): r for r in run.rows if r.get("study") == "nominal"}
+    for d in DIFFERENCES:
+        item: list[_Inline] = [("b", f"{d['topic']}: "), f"{d['what']}."]
+        cmp_ = d.get("compare")
+        if cmp_:
+            from ..studies.reference import published_value
+
+            r = index.get(tuple(cmp_))
+            pv = published_value(study="nominal", phase=cmp_[1], turbulence=cmp_[2],
+                                 estimator=cmp_[0], quantity=cmp_[3], statistic=cmp_[4])
+            if r is not None and pv is not None:
+                item.append(f" This run, Phase {cmp_[1]} {'turbulence' if cmp_[2] else 'calm'}"
+                            f", {cmp_[3].replace('_', ' ')} {_STAT_SHORT.get(cmp_[4], cmp_[4])}"
+                            f": {format_number(r['value'])} {r['unit']} against "
+                            f"{format_number(pv.value)} ({thesis_header.lower()}).")
+        item += [" Why: ", d["why"], " Shown by: ", d["evidence"], "."]
+        items.append(item)
+    return items
+
+
 def _build(run, table_files: dict[int, str], figures, figure_note: str | None,
            generated: str) -> list[tuple]:
     blocks: list[tuple] = []
@@ -464,16 +557,37 @@ def _build(run, table_files: dict[int, str], figures, figure_note: str | None,
     blocks.append(("p", [f"dualarc {__version__} · study '{run.name}' · {len(run.cases)} "
                          f"case(s) · {runs_text} Monte Carlo run(s) per case · generated "
                          f"{generated} (UTC)"]))
+    quick = bool(getattr(run, "quick", False)) or any("QUICK" in str(n) for n in run.notes)
+    if quick:
+        blocks.append(("box", "quick", "QUICK run: a smoke test, not for conclusions", [[
+            f"This report comes from a quick run ({runs_text} Monte Carlo run(s) per case, "
+            "reduced grids): the means below are too uncertain to conclude from and the "
+            "spreads rest on too few runs. Run ", ("code", "dualarc"), " (the full study, 20 "
+            "runs per case) for numbers to quote."]], "warn"))
+    plant = getattr(run, "plant", "builtin")
+    if plant == "jsbsim":
+        blocks.append(("box", "plant", "Plant: JSBSim's f16, not the thesis's aircraft", [[
+            "The truth in this report was flown by JSBSim's f16 model (its own aerodynamics, "
+            "control system and turbulence) through the thesis's manoeuvres, not by the "
+            "thesis's aircraft. The Thesis column is the value the thesis published for its "
+            "own aircraft: the comparison shows whether the conclusions carry over to another "
+            "plant, not a reproduction. The truth-fed rows stay at round-off on any plant (the "
+            "array returns the attitude fed in whatever the aircraft)."]], "warn"))
     blocks.append(("p", ["Files: ", ("a", "report.md", "report.md"), " · ",
                          ("a", "config.json", "config.json"), " · ",
                          ("a", "tables/metrics.csv", "tables/metrics.csv"),
                          " (every tidy metric row) · one CSV per table (linked under each)."]))
-    contents = [("statement", "Finding: the array attitude returns the reference it is given"),
-                ("reading", "How to read the tables"), ("thesis-tables", "Thesis tables"),
-                ("comparison", "All estimators side by side"),
-                ("further", "Further metrics"), ("figures", "Figures"),
-                ("configuration", "Configuration, seeds, environment and timings"),
-                ("notes", "Notes")]
+    thesis_header = "Thesis (its aircraft)" if plant == "jsbsim" else "Thesis"
+    summary = _summary_table(run, thesis_header)
+    contents = [("statement", "Finding: the array attitude returns the reference it is given")]
+    if summary is not None:
+        contents.append(("summary", "Summary: what each honest estimator achieves"))
+    contents += [("differences", "Why the numbers differ from the thesis"),
+                 ("reading", "How to read the tables"), ("thesis-tables", "Thesis tables"),
+                 ("comparison", "All estimators side by side"),
+                 ("further", "Further metrics"), ("figures", "Figures"),
+                 ("configuration", "Configuration, seeds, environment and timings"),
+                 ("notes", "Notes")]
     blocks.append(("ul", [[("a", t, f"#{a}")] for a, t in contents]))
 
     # -- statement
@@ -492,6 +606,22 @@ def _build(run, table_files: dict[int, str], figures, figure_note: str | None,
     blocks.append(("box", "statement",
                    "Finding: the array attitude returns the reference attitude it is given",
                    paras))
+
+    # -- summary of the honest estimators
+    if summary is not None:
+        text, table = summary
+        blocks.append(("h", 2, "Summary: what each honest estimator achieves", "summary"))
+        blocks.append(("p", text))
+        blocks.append(("table", table))
+
+    # -- why the numbers differ
+    blocks.append(("h", 2, "Why the numbers differ from the thesis", "differences"))
+    blocks.append(("p", ["Each difference between a regenerated table and the published one, "
+                         "why it arises, and the experiment that shows it (a test of the "
+                         "suite, a command, or rows and figures of this report). Equation "
+                         "misprints and what is implemented instead: ",
+                         ("code", "docs/thesis-deviations.md"), "."]))
+    blocks.append(("ul", _difference_items(run, thesis_header)))
 
     # -- how to read
     blocks.append(("h", 2, "How to read the tables", "reading"))
@@ -525,7 +655,7 @@ def _build(run, table_files: dict[int, str], figures, figure_note: str | None,
             continue
         n_thesis += 1
         blocks.append(("h", 3, _table_heading(t), f"h-{_slug(str(t.table))}"))
-        blocks.append(("table", _long_table(t, table_files[i])))
+        blocks.append(("table", _long_table(t, table_files[i], thesis_header)))
     if not_run:
         parts: list[_Inline] = ["Not run in this study (the CSV files hold the published "
                                 "values): "]
@@ -621,9 +751,12 @@ def _build(run, table_files: dict[int, str], figures, figure_note: str | None,
 
     # -- notes
     blocks.append(("h", 2, "Notes", "notes"))
-    notes: list[list[_Inline]] = [[str(n)] for n in run.notes]
-    for t in run.tables:
-        notes += [[f"Table {t.table}: {n}"] for n in t.notes]
+    seen: list[str] = []
+    for n in [str(n) for n in run.notes] + [f"Table {t.table}: {n}" for t in run.tables
+                                            for n in t.notes]:
+        if n not in seen:
+            seen.append(n)
+    notes: list[list[_Inline]] = [[n] for n in seen]
     if figure_note:
         notes.append([f"Figures were skipped: {figure_note}"])
     for n in getattr(figures, "notes", []):
@@ -655,6 +788,9 @@ h4 { margin: 1rem 0 .2rem; font-size: .95rem; }
 .statement { border: 3px solid var(--tf); background: var(--tfbg); border-radius: 6px;
              padding: .8rem 1.2rem; margin: 1.2rem 0; }
 .statement h2 { margin-top: .2rem; border: none; color: var(--tf); font-size: 1.25rem; }
+.warn { border: 3px solid #b26a00; background: #fff8e6; border-radius: 6px;
+        padding: .5rem 1.2rem; margin: 1rem 0; }
+.warn h2 { margin-top: .2rem; border: none; color: #8a5200; font-size: 1.15rem; }
 .wrap { overflow-x: auto; }
 table { border-collapse: collapse; font-size: .82rem; margin: .4rem 0 .3rem; }
 th, td { border: 1px solid var(--line); padding: .18rem .45rem; vertical-align: top; }
@@ -747,9 +883,10 @@ def _render_html(blocks: list[tuple], title: str, images: dict[str, str]) -> str
             items = "".join(f"<li>{_html_inline(i)}</li>" for i in b[1])
             body.append(f"<ul>{items}</ul>")
         elif kind == "box":
-            _, anchor, heading, paras = b
+            _, anchor, heading, paras, *rest = b
+            cls = rest[0] if rest else "statement"
             inner = "".join(f"<p>{_html_inline(p)}</p>" for p in paras)
-            body.append(f'<section class="statement" id="{_e(anchor)}">'
+            body.append(f'<section class="{_e(cls)}" id="{_e(anchor)}">'
                         f"<h2>{_e(heading)}</h2>{inner}</section>")
         elif kind == "table":
             body.append(_html_table(b[1]))
@@ -819,7 +956,7 @@ def _render_md(blocks: list[tuple]) -> str:
         elif kind == "ul":
             out.append("\n".join(f"- {_md_inline(i)}" for i in b[1]))
         elif kind == "box":
-            _, _, heading, paras = b
+            _, _, heading, paras, *_rest = b
             lines = [f"> ### {heading}"]
             for p in paras:
                 lines += [">", f"> {_md_inline(p)}"]
@@ -843,14 +980,24 @@ class _Figures(list):
     notes: list[str]
 
 
-def write_report(run, out_dir) -> Path:
+def write_report(run, out_dir, *, executor=None, progress=None) -> Path:
     """Write the report folder of a :class:`~dualarc.studies.study.StudyRun`.
 
     Creates ``out_dir`` if needed and writes ``index.html``, ``report.md``,
     ``tables/<id>.csv`` (one per table) and ``tables/metrics.csv``, ``figures/*.png`` (when
     matplotlib is installed) and ``config.json``.  Returns the path of ``index.html``.
+    ``executor`` (:mod:`dualarc.scale.executors`): draw the figures in its worker processes;
+    ``progress``: a :class:`~dualarc.progress.Progress` (a "report" phase with the time left).
     """
+    from . import figures as F
+
     out = Path(out_dir)
+    jobs = len(F.figure_jobs(run.cases, out / "figures")) if F.matplotlib_available() else 0
+    phase = None
+    if progress is not None and hasattr(progress, "phase"):
+        workers = max(1, getattr(executor, "workers", 1) if executor is not None else 1)
+        phase = progress.phase("report", jobs + 1, unit="steps",
+                               estimate_s=1.0 + 1.4 * jobs / workers)
     (out / "tables").mkdir(parents=True, exist_ok=True)
     generated = datetime.now(UTC).strftime("%Y-%m-%d %H:%M:%S")
 
@@ -868,8 +1015,6 @@ def write_report(run, out_dir) -> Path:
     _write_metrics(run.rows, out / "tables" / "metrics.csv")
 
     # figures
-    from . import figures as F
-
     figs = _Figures()
     figs.notes = []
     figure_note = None
@@ -878,7 +1023,8 @@ def write_report(run, out_dir) -> Path:
                        "'dualarc[plot]' and write the report again. Tables and text are "
                        "complete.")
     else:
-        made, notes = F.make_figures(run.cases, out / "figures")
+        made, notes = F.make_figures(run.cases, out / "figures", executor=executor,
+                                     progress=phase)
         figs.extend(made)
         figs.notes = notes
     images = {}
@@ -891,4 +1037,7 @@ def write_report(run, out_dir) -> Path:
     (out / "report.md").write_text(_render_md(blocks), encoding="utf-8")
     index = out / "index.html"
     index.write_text(_render_html(blocks, run.title, images), encoding="utf-8")
+    if phase is not None:
+        phase.advance()
+        phase.finish()
     return index

@@ -20,15 +20,25 @@ key                        estimator                                            
 ``mekf_gnss``              MEKF/INS with GNSS velocity aiding                      (new)
 ``mekf_reference``         MEKF given the true acceleration (upper bound)          (new)
 ``dead_reckoning_gnss``    dead reckoning with the ``mekf_gnss`` attitude          (new)
+``filter_auto``            the project's filter (:mod:`dualarc.estimators.filter`)  (new)
+                           with its default models: every aiding source the log
+                           holds (here GNSS velocity), levelled from the log
 peers                      gyro-only, Madgwick, Mahony, ahrs EKF, Fusion, VQF      (new)
 =========================  =====================================================  ===========
 
 Every estimator fed by the truth carries ``truth_fed = True`` and a label starting with
 ``TRUTH-FED``.  Metrics are computed per run and reported as mean and spread over the runs.
+
+A case can be split into parts (:func:`run_part`: some estimators, some runs) that run in
+parallel and join (:func:`merge_parts`) into exactly the rows of the whole case: every part flies
+and senses the whole case from the case's seed, and each estimator's per-run metrics do not
+depend on the other runs (except the pooled NEES of the MEKF modes, which never split by runs).
+:func:`run_cases` runs many cases so, on any executor of :mod:`dualarc.scale.executors`.
 """
 
 from __future__ import annotations
 
+import itertools
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
@@ -62,7 +72,14 @@ TRUTH_FED = {"array_rate_based", "array_signal_differencing", "ekf", "complement
 THESIS_ESTIMATORS = ("array_rate_based", "array_signal_differencing", "array_sd_closed_loop",
                      "ekf", "ekf_closed_loop", "complementary_filter", "dead_reckoning")
 HONEST_ESTIMATORS = ("mekf_none", "mekf_air_data", "mekf_gnss", "mekf_reference",
-                     "dead_reckoning_gnss")
+                     "dead_reckoning_gnss", "filter_auto")
+#: Estimators whose metrics pool every run of a case (the Monte Carlo NEES of the MEKF modes).
+POOLED = frozenset({"mekf_none", "mekf_air_data", "mekf_gnss", "mekf_reference"})
+#: Row order of a case (then the peers).
+ESTIMATOR_ORDER = ("array_rate_based", "array_signal_differencing", "array_sd_closed_loop", "ekf",
+                   "ekf_closed_loop", "complementary_filter", "dead_reckoning", "mekf_none",
+                   "mekf_air_data", "mekf_gnss", "mekf_reference", "dead_reckoning_gnss",
+                   "filter_auto")
 
 
 @dataclass(frozen=True)
@@ -209,18 +226,112 @@ def fly(cfg: CaseConfig, rng: np.random.Generator):
                         rng=rng, batch=cfg.runs)
 
 
+@dataclass
+class CasePart:
+    """Per-run metrics of some of a case's estimators on some of its runs (one task of a
+    parallel study; :func:`merge_parts` joins the parts of a case into a :class:`CaseResult`).
+
+    ``per_run[name]`` holds one metric dict per run of ``runs`` (``start``, ``stop``)."""
+
+    config: CaseConfig
+    runs: tuple[int, int]
+    per_run: dict[str, list[dict[str, float]]]
+    labels: dict[str, str]
+    wall_s: float
+    data: dict[str, Any] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+
+def _slice_runs(obj, start: int, stop: int):
+    """Runs ``start:stop`` of a Trajectory or SensorLog (same class, fewer runs)."""
+    from ..sensors.log import SensorLog
+    from ..trajectory import Trajectory
+
+    sl = slice(start, stop)
+    if isinstance(obj, Trajectory):
+        from ..trajectory import _TRAILING
+
+        return Trajectory(time=obj.time, metadata=dict(obj.metadata),
+                          **{n: getattr(obj, n)[sl] for n in _TRAILING})
+    if isinstance(obj, SensorLog):
+        def cut(x):
+            return None if x is None else x[sl]
+
+        return SensorLog(time=obj.time, gyro=obj.gyro[sl], accel=obj.accel[sl],
+                         array=cut(obj.array), geometry=obj.geometry,
+                         airspeed=cut(obj.airspeed), alpha=cut(obj.alpha), beta=cut(obj.beta),
+                         gnss_velocity=cut(obj.gnss_velocity),
+                         reference_quaternion=cut(obj.reference_quaternion),
+                         saturated=cut(obj.saturated),
+                         truth={k: v[sl] for k, v in obj.truth.items()},
+                         metadata=dict(obj.metadata))
+    raise TypeError(f"cannot slice runs of {type(obj).__name__}")
+
+
+#: The last cases flown and sensed in this process (a worker runs several parts of a case).
+_SENSED: dict[CaseConfig, tuple] = {}
+_SENSED_MAX = 2
+
+
+def _fly_and_sense(cfg: CaseConfig):
+    """Truth and sensor log of a case (every run), from its seed; the last few are kept, so
+    the parts of one case that land on one process fly it once.  The cached objects are
+    never modified (estimators read them; :func:`_slice_runs` makes new ones)."""
+    key = replace(cfg, estimators=(), peers=(), keep_data=False)
+    hit = _SENSED.pop(key, None)
+    if hit is None:
+        rng = np.random.default_rng(cfg.seed_sequence())
+        r_plant, r_sensor = rng.spawn(2)
+        traj = fly(cfg, r_plant)
+        log = measure(traj, _spec(cfg), r_sensor, array=thesis_array(cfg.n_per_arc,
+                                                                     cfg.radius))
+        for obj in (traj, log):  # shared by the parts of the case: read-only
+            for value in vars(obj).values():
+                if isinstance(value, np.ndarray):
+                    value.flags.writeable = False
+            for value in getattr(obj, "truth", {}).values():
+                if isinstance(value, np.ndarray):
+                    value.flags.writeable = False
+        hit = (traj, log)
+    _SENSED[key] = hit
+    while len(_SENSED) > _SENSED_MAX:
+        _SENSED.pop(next(iter(_SENSED)))
+    return hit
+
+
 def run_case(cfg: CaseConfig, *, progress: Callable[[str], None] | None = None) -> CaseResult:
     """Fly, sense and estimate one case; return its metric rows."""
+    return merge_parts(cfg, [run_part(cfg, progress=progress)])
+
+
+def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
+             progress: Callable[[str], None] | None = None) -> CasePart:
+    """Fly and sense the whole case (every run: the draws do not depend on which estimators
+    run), then run ``cfg.estimators`` and ``cfg.peers`` on the runs ``runs = (start, stop)``
+    (default: all).  Estimators whose metrics pool the runs (the MEKF modes' Monte Carlo
+    NEES) must see every run of the case."""
     t0 = time.perf_counter()
-    rng = np.random.default_rng(cfg.seed_sequence())
-    r_plant, r_sensor = rng.spawn(2)
-    traj = fly(cfg, r_plant)
+    traj, log = _fly_and_sense(cfg)
     spec = _spec(cfg)
-    array = thesis_array(cfg.n_per_arc, cfg.radius)
-    log = measure(traj, spec, r_sensor, array=array)
+    # initial attitude of the honest filters: an external alignment good to sqrt(P0) per axis
+    # (the truth perturbed by a draw from P0, seeded); the bias starts at zero
+    dt = float(np.median(np.diff(log.time)))
+    params_spec = MekfParameters.from_spec(spec, dt)
+    r_init = np.random.default_rng([*cfg.seed_sequence(), 1])
+    d_alpha = r_init.standard_normal((traj.n_runs, 3)) * np.sqrt(params_spec.p0_attitude)
+    q_init = quat_multiply(traj.quaternion[:, 0], rotvec_to_quat(-d_alpha))
+    start, stop = (0, traj.n_runs) if runs is None else (int(runs[0]), int(runs[1]))
+    if not 0 <= start < stop <= traj.n_runs:
+        raise ValueError(f"runs {runs} out of range for a case of {traj.n_runs} run(s)")
+    if (start, stop) != (0, traj.n_runs):
+        if set(cfg.estimators) & POOLED:
+            raise ValueError(f"{sorted(set(cfg.estimators) & POOLED)} pool every run of a case "
+                             "and cannot run on a subset of its runs")
+        traj, log, q_init = _slice_runs(traj, start, stop), _slice_runs(log, start, stop), \
+            q_init[start:stop]
     true_e = traj.euler
     true_b = log.truth["gyro_bias"]
-    rows: list[dict[str, Any]] = []
+    per_runs: dict[str, list[dict[str, float]]] = {}
     labels: dict[str, str] = {}
     notes: list[str] = []
     data: dict[str, Any] = {}
@@ -232,13 +343,11 @@ def run_case(cfg: CaseConfig, *, progress: Callable[[str], None] | None = None) 
                      f"sensors per arc, this case has {cfg.n_per_arc}")
         want -= sd_based
     readings = arc_readings_from_log(log)
-    dt = float(np.median(np.diff(log.time)))
-    params_spec = MekfParameters.from_spec(spec, dt)
     params_thesis = MekfParameters.table_4_7(turbulent=cfg.turbulence)
 
     def add(name, per_run, label):
         labels[name] = label
-        rows.extend(_rows_from_runs(cfg, name, per_run, UNITS, label))
+        per_runs[name] = per_run
 
     if progress:
         progress(f"{cfg.study} {cfg.scenario} turbulence={cfg.turbulence}: array algorithms")
@@ -316,11 +425,6 @@ def run_case(cfg: CaseConfig, *, progress: Callable[[str], None] | None = None) 
         "mekf_reference": {"source": "gravity", "acceleration": "reference"},
     }
     mekf_out = {}
-    # initial attitude of the honest filters: an external alignment good to sqrt(P0) per axis
-    # (the truth perturbed by a draw from P0, seeded); the bias starts at zero
-    r_init = np.random.default_rng([*cfg.seed_sequence(), 1])
-    d_alpha = r_init.standard_normal((traj.n_runs, 3)) * np.sqrt(params_spec.p0_attitude)
-    q_init = quat_multiply(traj.quaternion[:, 0], rotvec_to_quat(-d_alpha))
     for name, kw in mekf_modes.items():
         if name not in want and not (name == "mekf_gnss" and "dead_reckoning_gnss" in want):
             continue
@@ -347,6 +451,18 @@ def run_case(cfg: CaseConfig, *, progress: Callable[[str], None] | None = None) 
         dr_rows("dead_reckoning_gnss", mekf_out["mekf_gnss"],
                 f"dead reckoning with the {mekf_out['mekf_gnss'].label}")
 
+    if "filter_auto" in want:
+        from ..estimators.filter import estimate as filter_estimate
+
+        if progress:
+            progress(f"{cfg.study} {cfg.scenario} turbulence={cfg.turbulence}: filter")
+        est = filter_estimate(log)  # its default models: every aiding source the log holds
+        add("filter_auto", _attitude_metrics(est.euler, true_e, est.bias, true_b), est.label)
+        if cfg.keep_data:
+            data["filter_auto"] = _first(est)
+
+    if cfg.peers and progress:
+        progress(f"{cfg.study} {cfg.scenario} turbulence={cfg.turbulence}: peers")
     for peer in cfg.peers:
         try:
             from ..estimators.peers import run_peer
@@ -368,7 +484,39 @@ def run_case(cfg: CaseConfig, *, progress: Callable[[str], None] | None = None) 
                                                        {k: v[0] for k, v in arr_sd.loads.items()}),
                     ekf=None if ekf is None else _first(ekf),
                     **{k: _first(v) for k, v in mekf_out.items()})
-    return CaseResult(cfg, rows, labels, time.perf_counter() - t0, data, notes)
+    return CasePart(cfg, (start, stop), per_runs, labels, time.perf_counter() - t0, data, notes)
+
+
+def _order(cfg: CaseConfig) -> list[str]:
+    """Row order of a case: the estimators in :data:`ESTIMATOR_ORDER`, then the peers."""
+    return [*ESTIMATOR_ORDER, *(f"peer_{p}" for p in cfg.peers)]
+
+
+def merge_parts(cfg: CaseConfig, parts: list[CasePart]) -> CaseResult:
+    """Join the parts of one case (any split by estimator and by runs) into its
+    :class:`CaseResult`: the same rows, in the same order, as running it whole."""
+    parts = sorted(parts, key=lambda p: p.runs[0])
+    per_run: dict[str, list[dict[str, float]]] = {}
+    labels: dict[str, str] = {}
+    data: dict[str, Any] = {}
+    notes: list[str] = []
+    for p in parts:
+        for name, runs in p.per_run.items():
+            per_run.setdefault(name, []).extend(runs)
+        for name, label in p.labels.items():
+            labels.setdefault(name, label)
+        data.update(p.data)
+        notes.extend(n for n in p.notes if n not in notes)
+    order = _order(cfg)
+    names = sorted(per_run, key=lambda n: order.index(n) if n in order else len(order))
+    rows: list[dict[str, Any]] = []
+    for name in names:
+        if len(per_run[name]) != cfg.runs:
+            raise ValueError(f"case {cfg.scenario}: {name} has {len(per_run[name])} of "
+                             f"{cfg.runs} runs")
+        rows.extend(_rows_from_runs(cfg, name, per_run[name], UNITS, labels[name]))
+    return CaseResult(cfg, rows, {n: labels[n] for n in names},
+                      sum(p.wall_s for p in parts), data, notes)
 
 
 def _first(est):
@@ -411,14 +559,223 @@ class StudyConfig:
         return asdict(self)
 
 
-def run_cases(cases: list[CaseConfig], *, progress: Callable[[str], None] | None = None
-              ) -> list[CaseResult]:
-    """Run several cases in order, reporting ``[i/n] ...`` progress messages."""
-    out = []
-    for i, c in enumerate(cases):
-        def tagged(msg: str, i: int = i) -> None:
-            if progress is not None:
-                progress(f"[{i + 1}/{len(cases)}] {msg}")
+#: Cost of one run of 1001 samples (10 s at 100 Hz), in seconds of one core of the 2-core
+#: development machine: for ordering the tasks of a parallel study and estimating its time.
+RUN_COST_S = {"base": 0.007, "array": 0.01, "ekf": 0.01, "ekf_closed_loop": 0.27,
+              "complementary_filter": 0.005, "dead_reckoning": 0.005, "mekf": 0.016,
+              "dead_reckoning_gnss": 0.005, "filter_auto": 0.02, "peer_ahrs-ekf": 0.17,
+              "peer_madgwick": 0.06, "peer_mahony": 0.057, "peer_gyro-only": 0.006,
+              "peer_fusion": 0.01, "peer_vqf": 0.008}
+#: Fixed cost of a task (flying and sensing a case, process overhead), s.
+TASK_COST_S = 0.12
+#: Split a splittable estimator's runs into tasks of about this cost (s).
+CHUNK_COST_S = 1.4
+#: Estimators and peers that run in a task of their own, split by runs when they are slow.
+_SPLIT = ("ekf_closed_loop",)
+_SPLIT_PEERS = ("ahrs-ekf", "madgwick", "mahony")
 
-        out.append(run_case(c, progress=tagged))
-    return out
+
+def _cost_key(name: str) -> str:
+    if name.startswith("mekf_"):
+        return "mekf"
+    if name.startswith("array_"):
+        return "array"
+    return name
+
+
+def _cost(cfg: CaseConfig, estimators, peers, n_runs: int) -> float:
+    scale = cfg.duration / 10.0 * n_runs
+    c = sum(RUN_COST_S.get(_cost_key(e), 0.01) for e in estimators)
+    c += sum(RUN_COST_S.get(f"peer_{p}", 0.02) for p in peers)
+    return TASK_COST_S + (c + RUN_COST_S["base"]) * scale
+
+
+@dataclass(frozen=True)
+class Task:
+    """One unit of a parallel study: ``config`` (some of a case's estimators) on ``runs``."""
+
+    case: int
+    config: CaseConfig
+    runs: tuple[int, int] | None
+    cost: float
+    kind: str  # "estimators" or "peers"
+
+
+def plan_tasks(cases: list[CaseConfig]) -> list[Task]:
+    """Split cases into tasks: per case, one task with the estimators that share data (the
+    thesis pipeline, the MEKF modes, the filter) and the fast peers; the slow estimators and
+    peers in tasks of their own, split by runs into pieces of about :data:`CHUNK_COST_S`.
+    Ordered case by case (the workers then share each case's flight and sensor log, see
+    :func:`_fly_and_sense`), each case's tasks by decreasing cost."""
+    tasks: list[Task] = []
+    for i, cfg in enumerate(cases):
+        split = [e for e in cfg.estimators if e in _SPLIT]
+        rest = tuple(e for e in cfg.estimators if e not in _SPLIT)
+        slow = [p for p in cfg.peers if p in _SPLIT_PEERS]
+        fast = tuple(p for p in cfg.peers if p not in _SPLIT_PEERS)
+        if rest or fast or not (split or slow):
+            tasks.append(Task(i, replace(cfg, estimators=rest, peers=fast), None,
+                              _cost(cfg, rest, fast, cfg.runs), "estimators"))
+        for est, peers, kind in ([((e,), (), "estimators") for e in split]
+                                 + [((), (p,), "peers") for p in slow]):
+            total = _cost(cfg, est, peers, cfg.runs) - TASK_COST_S
+            n = max(1, min(cfg.runs, round(total / CHUNK_COST_S)))
+            edges = np.linspace(0, cfg.runs, n + 1).round().astype(int)
+            sub = replace(cfg, estimators=est, peers=peers, keep_data=False)
+            for a, b in itertools.pairwise(edges):
+                if b > a:
+                    tasks.append(Task(i, sub, (int(a), int(b)) if n > 1 else None,
+                                      _cost(cfg, est, peers, int(b - a)), kind))
+    return sorted(tasks, key=lambda t: (t.case, -t.cost))
+
+
+def _run_task(task: Task) -> tuple[int, CasePart]:
+    """Worker side of a task (module level: picklable by reference)."""
+    import signal
+    import warnings
+
+    try:  # Ctrl-C is the parent's to handle: a worker finishes or is terminated
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread (a threaded executor)
+        pass
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return task.case, run_part(task.config, task.runs)
+
+
+#: The compiled kernels a study calls (module, function), and the seconds each takes to
+#: compile on the 2-core development machine.
+STUDY_KERNELS = {("dualarc.plant.kernel", "simulate_batch"): 3.5,
+                 ("dualarc.estimators.mekf_kernel", "run_batch"): 19.0,
+                 ("dualarc.estimators.mekf_kernel", "stream_step"): 2.5,
+                 ("dualarc.estimators.filter_kernel", "run"): 29.0,
+                 ("dualarc.estimators.peers", "_integrate"): 0.5}
+
+#: Tiny cases that compile every kernel of a study, in groups of about equal compile time
+#: (one per worker process).
+_WARM_GROUPS = ((("ekf", "mekf_none", "mekf_air_data", "mekf_gnss", "mekf_reference",
+                  "ekf_closed_loop"), ("gyro-only",)),
+                (("filter_auto",), ()))
+
+
+def _warm_task(group: int) -> float:
+    """Compile (or load) the kernels of one warm-up group in this process; returns seconds."""
+    import signal
+
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:
+        pass
+    t0 = time.perf_counter()
+    estimators, peers = _WARM_GROUPS[group]
+    for turbulence in (True, False):
+        run_part(CaseConfig(scenario="phase3", turbulence=turbulence, runs=1, duration=1.0,
+                            estimators=estimators, peers=peers))
+    return time.perf_counter() - t0
+
+
+def compile_estimate(kernels: list[str], workers: int = 1) -> float:
+    """Seconds to compile ``kernels`` (``module:function`` names) with ``workers`` processes,
+    from :data:`STUDY_KERNELS` (the development machine's times)."""
+    times = {f"{m}:{f}": t for (m, f), t in STUDY_KERNELS.items()}
+    total = sum(times.get(k, 5.0) for k in kernels)
+    if workers > 1:
+        return max(times.get("dualarc.estimators.filter_kernel:run", 0.0), total / workers)
+    return total
+
+
+def _progress_phase(progress, name, total, estimate_s, total_weight=None, tick=False, unit=""):
+    phase = getattr(progress, "phase", None)
+    if phase is None:
+        return None
+    return phase(name, total, unit=unit, estimate_s=estimate_s, total_weight=total_weight,
+                 tick=tick)
+
+
+def warm_kernels(executor=None, *, progress=None) -> float:
+    """Compile the study's kernels that have no on-disk cache yet, in parallel on the
+    executor's workers (a fresh install's first run); returns the seconds it took (0 when
+    every kernel was cached)."""
+    from .._jit import uncached
+
+    cold = uncached(list(STUDY_KERNELS))
+    if not cold:
+        return 0.0
+    workers = getattr(executor, "workers", 1) if executor is not None else 1
+    est = compile_estimate(cold, workers)
+    ph = _progress_phase(progress, "compiling kernels (first run only)", 0, est, tick=True)
+    if ph is None and progress is not None:
+        progress(f"compiling kernels (first run only, about {est:.0f} s)")
+    t0 = time.perf_counter()
+    groups = list(range(len(_WARM_GROUPS)))
+    try:
+        if executor is None or workers <= 1:
+            for g in groups:
+                _warm_task(g)
+        else:
+            for _ in executor.imap_unordered(_warm_task, groups):
+                pass
+    except BaseException:
+        if ph is not None:
+            ph.stop()
+        raise
+    if ph is not None:
+        ph.finish(detail=f"{len(cold)} kernel(s) now cached for later runs")
+    return time.perf_counter() - t0
+
+
+def run_cases(cases: list[CaseConfig], *, progress: Callable[[str], None] | None = None,
+              executor=None) -> list[CaseResult]:
+    """Run several cases; return their results in the order of ``cases``.
+
+    Without ``executor`` they run one after the other in this process, reporting
+    ``[i/n] ...`` messages to ``progress``.  With an executor of :mod:`dualarc.scale.executors`
+    (e.g. ``LocalExecutor()``: one process per core) the cases are split into tasks
+    (:func:`plan_tasks`) that run in parallel and are joined into the same rows; a
+    :class:`~dualarc.progress.Progress` then shows the compile step (a fresh install's first
+    run), the cases and the peers with the time left.
+    """
+    if executor is None:
+        out = []
+        for i, c in enumerate(cases):
+            def tagged(msg: str, i: int = i) -> None:
+                if progress is not None:
+                    progress(f"[{i + 1}/{len(cases)}] {msg}")
+
+            out.append(run_case(c, progress=tagged))
+        return out
+
+    warm_kernels(executor, progress=progress)
+    tasks = plan_tasks(cases)
+    workers = max(1, getattr(executor, "workers", 1))
+    total_cost = sum(t.cost for t in tasks)
+    n_est = sum(t.kind == "estimators" for t in tasks)
+    n_peer = len(tasks) - n_est
+    name = "cases and peers" if n_peer else "cases"
+    ph = _progress_phase(progress, f"{name} ({len(cases)} cases on {workers} processes)",
+                         len(tasks), total_cost / workers, total_weight=total_cost,
+                         unit="tasks")
+    parts: dict[int, list[CasePart]] = {i: [] for i in range(len(cases))}
+    done_est = done_peer = 0
+    for k, (i, part) in executor.imap_unordered(_run_indexed, list(enumerate(tasks))):
+        parts[i].append(part)
+        t = tasks[k]
+        if t.kind == "estimators":
+            done_est += 1
+        else:
+            done_peer += 1
+        if ph is not None:
+            detail = f"estimators {done_est}/{n_est}" + (
+                f", peers {done_peer}/{n_peer}" if n_peer else "")
+            ph.advance(weight=t.cost, detail=detail)
+        elif progress is not None:
+            progress(f"[{done_est + done_peer}/{len(tasks)}] {t.config.study} "
+                     f"{t.config.scenario} turbulence={t.config.turbulence}")
+    if ph is not None:
+        ph.finish()
+    return [merge_parts(c, parts[i]) for i, c in enumerate(cases)]
+
+
+def _run_indexed(item: tuple[int, Task]) -> tuple[int, tuple[int, CasePart]]:
+    k, task = item
+    return k, _run_task(task)

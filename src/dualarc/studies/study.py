@@ -61,6 +61,13 @@ class StudyRun:
     environment: dict[str, str]
     notes: list[str] = field(default_factory=list)
     statement: str = IDENTITY_STATEMENT
+    quick: bool = False
+
+    @property
+    def plant(self) -> str:
+        """The truth plant of the run: ``builtin`` (the thesis aircraft) or ``jsbsim``."""
+        return str((self.config or {}).get("plant", "builtin")) if isinstance(
+            self.config, dict) else "builtin"
 
 
 def _environment() -> dict[str, str]:
@@ -104,20 +111,27 @@ def load_config(path: str | Path | None, base: StudyConfig | None = None) -> Stu
     return replace(cfg, **data)
 
 
-def _finish(name, title, cfg, cases, t0, extra_tables=(), notes=()):
+PLANT_TITLES = {"builtin": "", "jsbsim": " on JSBSim's f16 (not the thesis's aircraft)"}
+
+
+def _finish(name, title, cfg, cases, t0, extra_tables=(), notes=(), quick=False):
     rows = [r for c in cases for r in c.rows]
     tables = build_tables(rows) + list(extra_tables)
     timings = {"total_s": time.perf_counter() - t0}
     for c in cases:
         key = f"{c.config.study}/{c.config.scenario}/{'turb' if c.config.turbulence else 'calm'}"
         timings[key] = timings.get(key, 0.0) + c.wall_s
-    all_notes = list(notes) + [n for c in cases for n in c.notes]
+    all_notes = list(notes)
+    for n in (n for c in cases for n in c.notes):
+        if n not in all_notes:
+            all_notes.append(n)
+    title += PLANT_TITLES.get(getattr(cfg, "plant", "builtin"), "")
     return StudyRun(name, title, asdict(cfg) if hasattr(cfg, "__dataclass_fields__") else cfg,
-                    rows, tables, cases, timings, _environment(), all_notes)
+                    rows, tables, cases, timings, _environment(), all_notes, quick=quick)
 
 
 def run_nominal(cfg: StudyConfig | None = None, *, quick: bool = False,
-                progress: Callable[[str], None] | None = None) -> StudyRun:
+                progress: Callable[[str], None] | None = None, executor=None) -> StudyRun:
     """Phases I-III with and without turbulence, thesis sensors and bias, every estimator;
     plus the alternative-sensor case of Tables 4.26-4.29 (thesis pipeline only)."""
     cfg = cfg or StudyConfig()
@@ -127,20 +141,22 @@ def run_nominal(cfg: StudyConfig | None = None, *, quick: bool = False,
     cases = cfg.cases("nominal")
     alt = cfg.cases("alt_noise_part1", sensors="table-4.26",
                     estimators=("ekf", "mekf_gnss", "mekf_reference"), peers=())
-    results = run_cases(cases + alt, progress=progress)
+    results = run_cases(cases + alt, progress=progress, executor=executor)
     nominal_rows = [r for c in results for r in c.rows]
     extra = [comparison_table(nominal_rows)]
     notes = [f"{cfg.runs} Monte Carlo run(s) per case; values are means over runs, "
-             "spreads their standard deviation."]
+             + ("spreads their standard deviation." if cfg.runs > 1 else
+                "with one run there is no spread.")]
     if quick:
-        notes.append("QUICK run (smoke test): 2 runs per case; not for conclusions.")
+        notes.append(f"QUICK run (smoke test): {cfg.runs} run(s) per case; not for "
+                     "conclusions.")
     return _finish("study", "Feasibility study (thesis Chapter 4), regenerated", cfg, results,
-                   t0, extra, notes)
+                   t0, extra, notes, quick)
 
 
 def run_sensitivity(cfg: StudyConfig | None = None, *, quick: bool = False,
                     biases_deg_s=(0.2, 1.0, 3.0, 5.0, 10.0), slopes_deg_s_hr=(0.0, 0.5, 1.0),
-                    progress: Callable[[str], None] | None = None) -> StudyRun:
+                    progress: Callable[[str], None] | None = None, executor=None) -> StudyRun:
     """Tables 4.10-4.13, 4.16-4.19, 4.22-4.25: bias magnitude by bias slope (thesis pipeline,
     plus the GNSS-aided MEKF for comparison)."""
     cfg = cfg or StudyConfig()
@@ -153,7 +169,7 @@ def run_sensitivity(cfg: StudyConfig | None = None, *, quick: bool = False,
         for s in slopes_deg_s_hr:
             cases += cfg.cases("sensitivity", gyro_bias=b * DEG, bias_slope=s * DEG / HOUR,
                                estimators=("ekf", "mekf_gnss"), peers=())
-    results = run_cases(cases, progress=progress)
+    results = run_cases(cases, progress=progress, executor=executor)
     rows = [r for c in results for r in c.rows]
     table = TableData("sensitivity", "Sensitivity to gyro bias magnitude and slope", [
         {**{k: r[k] for k in ("phase", "estimator", "quantity", "statistic", "unit", "label",
@@ -166,11 +182,12 @@ def run_sensitivity(cfg: StudyConfig | None = None, *, quick: bool = False,
     table.notes.append("Published values of Tables 4.10-4.25 are in the thesis text; the "
                        "shipped reference file holds the nominal tables only.")
     return _finish("sensitivity", "Sensitivity to gyro bias magnitude and slope", cfg, results,
-                   t0, [table])
+                   t0, [table], _quick_notes(quick, cfg), quick)
 
 
 def run_sensor_studies(cfg: StudyConfig | None = None, *, quick: bool = False,
-                       progress: Callable[[str], None] | None = None) -> StudyRun:
+                       progress: Callable[[str], None] | None = None, executor=None
+                       ) -> StudyRun:
     """Tables 4.26-4.29 (alternative noise) and 4.30-4.36 (ADXRS450/ADXL326 studies A, B, C)."""
     cfg = cfg or StudyConfig()
     if quick:
@@ -181,16 +198,17 @@ def run_sensor_studies(cfg: StudyConfig | None = None, *, quick: bool = False,
                            ("study_b", "adxrs450-adxl326-b"), ("study_c", "adxrs450-adxl326-c")):
         cases += cfg.cases(study, sensors=sensors, estimators=("ekf", "mekf_gnss",
                                                                "mekf_reference"), peers=())
-    results = run_cases(cases, progress=progress)
+    results = run_cases(cases, progress=progress, executor=executor)
     rows = [r for c in results for r in c.rows]
     extra = [comparison_table(rows, study=s) for s in ("study_a", "study_b", "study_c")]
     for t, s in zip(extra, ("A", "B", "C"), strict=True):
         t.table, t.title = f"4.34-4.36 study {s}", f"ADXRS450 / ADXL326 sensors, study {s}"
-    return _finish("sensors", "Sensor studies (Tables 4.26-4.36)", cfg, results, t0, extra)
+    return _finish("sensors", "Sensor studies (Tables 4.26-4.36)", cfg, results, t0, extra,
+                   _quick_notes(quick, cfg), quick)
 
 
 def run_extended(cfg: StudyConfig | None = None, *, quick: bool = False,
-                 progress: Callable[[str], None] | None = None) -> StudyRun:
+                 progress: Callable[[str], None] | None = None, executor=None) -> StudyRun:
     """The 50 s extension of Phase III (Figures 4.69, F.17): does the bias converge?"""
     cfg = cfg or StudyConfig()
     cfg = replace(cfg, duration=20.0 if quick else 50.0, scenarios=("phase3",),
@@ -198,9 +216,16 @@ def run_extended(cfg: StudyConfig | None = None, *, quick: bool = False,
     t0 = time.perf_counter()
     cases = [replace(c, estimators=("ekf", "mekf_gnss", "mekf_reference"), keep_data=True,
                      peers=()) for c in cfg.cases("extended")]
-    results = run_cases(cases, progress=progress)
+    results = run_cases(cases, progress=progress, executor=executor)
     rows = [r for c in results for r in c.rows]
     extra = [comparison_table(rows, study="extended")]
     extra[0].table, extra[0].title = "4.69", f"Phase III extended to {cfg.duration:g} s"
     return _finish("extended", f"Phase III extended to {cfg.duration:g} s", cfg, results, t0,
-                   extra)
+                   extra, _quick_notes(quick, cfg), quick)
+
+
+def _quick_notes(quick: bool, cfg: StudyConfig) -> list[str]:
+    if not quick:
+        return []
+    return [f"QUICK run (smoke test): {cfg.runs} run(s) per case and a reduced grid; not for "
+            "conclusions."]

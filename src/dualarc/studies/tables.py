@@ -127,17 +127,21 @@ def build_tables(rows: list[dict[str, Any]],
 
 
 def _percent_decrease(rows, first: str, second: str) -> list[str]:
-    """The "percent decrease in mean error" column of Tables 4.5/4.6, ours, as notes."""
-    notes = []
+    """The "percent decrease in mean error" column of Tables 4.5/4.6, ours, as one note."""
     mean = {(r["phase"], r["turbulence"], r["estimator"]): r["ours"] for r in rows
             if r["statistic"] == "mean_abs"}
+    dec = []
     for (phase, turb, est), a in mean.items():
         b = mean.get((phase, turb, second))
         if est != first or b is None or not (math.isfinite(a) and math.isfinite(b)) or a == 0:
             continue
-        notes.append(f"Phase {phase}, turbulence {turb}: mean error {100 * (a - b) / a:.4g} % "
-                     f"lower with {second} than with {first} (thesis: about 100 %)")
-    return notes
+        dec.append(100 * (a - b) / a)
+    if not dec:
+        return []
+    lo, hi = min(dec), max(dec)
+    span = f"{lo:.4g} %" if f"{lo:.4g}" == f"{hi:.4g}" else f"{lo:.4g} to {hi:.4g} %"
+    return [f"Mean error {span} lower with {second} than with {first} in each of the "
+            f"{len(dec)} phase and turbulence cases (thesis: about 100 %)."]
 
 
 def _row(spec, index, estimator, phase, turb, quantity, statistic):

@@ -1,0 +1,147 @@
+"""What a study run shows, in a few numbers: the headline (the finding, the thesis's truth-fed
+EKF beside the best honest estimator) and the summary of every honest estimator.
+
+Used by the command line (the last lines of ``dualarc``, ``--json``) and by the report (its
+summary table), so both say the same thing.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from .reference import published_value
+
+__all__ = ["FINDING", "headline", "honest_summary", "reference_case"]
+
+FINDING = ("the thesis's array attitude is an identity map of the attitude fed in, so its "
+           "published errors were obtained with the true attitude")
+
+#: Estimators without attitude rows or whose rows are not an attitude estimate.
+_NOT_ATTITUDE = ("dead_reckoning", "dead_reckoning_gnss")
+
+
+def _value(rows, estimator: str, phase: str, turb: bool, quantity: str, statistic: str
+           ) -> dict[str, Any] | None:
+    for r in rows:
+        if (r["estimator"] == estimator and r["phase"] == phase
+                and bool(r["turbulence"]) == turb and r["quantity"] == quantity
+                and r["statistic"] == statistic):
+            return r
+    return None
+
+
+def reference_case(rows) -> tuple[str, bool] | None:
+    """The case the headline quotes: Phase III in turbulence (the thesis's hardest, Table
+    4.21) when the run has it, else the last phase flown, turbulent if flown so."""
+    cases = {(r["phase"], bool(r["turbulence"])) for r in rows if r.get("study") == "nominal"}
+    if not cases:
+        cases = {(r["phase"], bool(r["turbulence"])) for r in rows}
+    if not cases:
+        return None
+    if ("III", True) in cases:
+        return ("III", True)
+    order = {"I": 1, "II": 2, "III": 3}
+    return max(cases, key=lambda c: (order.get(c[0], 0), c[1]))
+
+
+def _fmt(x: float | None) -> str:
+    if x is None or not math.isfinite(x):
+        return "n/a"
+    return f"{x:.2g}" if abs(x) < 0.1 else f"{x:.3g}" if abs(x) < 10 else f"{x:.0f}"
+
+
+def honest_summary(rows, phase: str | None = None, turb: bool | None = None
+                   ) -> list[dict[str, Any]]:
+    """Per honest (not truth-fed) attitude estimator of the nominal study: pitch and roll mean
+    and maximum absolute error (deg, means over the runs) in the calm and the turbulent
+    ``phase`` (default: the :func:`reference_case`'s phase), and the worst maximum over every
+    case.  Sorted best first (by the larger of pitch and roll mean error in turbulence)."""
+    rows = [r for r in rows if r.get("study", "nominal") == "nominal"]
+    ref = reference_case(rows)
+    if ref is None:
+        return []
+    phase = phase or ref[0]
+    names: list[str] = []
+    for r in rows:
+        if (not r["truth_fed"] and "TRUTH-FED" not in str(r.get("label", ""))
+                and r["quantity"] == "pitch_error" and r["estimator"] not in _NOT_ATTITUDE
+                and r["estimator"] not in names):
+            names.append(r["estimator"])
+    out = []
+    for name in names:
+        entry: dict[str, Any] = {"estimator": name, "phase": phase}
+        for tag, t in (("calm", False), ("turbulence", True)):
+            for q in ("pitch", "roll"):
+                for stat in ("mean_abs", "max_abs"):
+                    r = _value(rows, name, phase, t, f"{q}_error", stat)
+                    entry[f"{tag}_{q}_{stat.split('_')[0]}_deg"] = None if r is None else \
+                        float(r["value"])
+                    if r is not None:
+                        entry["label"] = r["label"]
+                        entry["runs"] = int(r["runs"])
+        worst = [float(r["value"]) for r in rows if r["estimator"] == name
+                 and r["statistic"] == "max_abs" and r["quantity"] in ("pitch_error",
+                                                                        "roll_error")]
+        entry["worst_max_deg"] = max(worst) if worst else None
+        out.append(entry)
+
+    def key(e):
+        vals = [e.get(f"turbulence_{q}_mean_deg") for q in ("pitch", "roll")]
+        if any(v is None for v in vals):
+            vals = [e.get(f"calm_{q}_mean_deg") for q in ("pitch", "roll")]
+        vals = [v for v in vals if v is not None and math.isfinite(v)]
+        return max(vals) if vals else math.inf
+
+    return sorted(out, key=key)
+
+
+def headline(run) -> dict[str, Any]:
+    """The finding and, for the reference case, the thesis's published truth-fed EKF errors
+    beside the best honest estimator of this run (deg; JSON-ready, with ``text`` lines)."""
+    rows = run.rows
+    out: dict[str, Any] = {"finding": FINDING}
+    ref = reference_case(rows)
+    if ref is None:
+        return out
+    phase, turb = ref
+    case = f"Phase {phase}, {'turbulence' if turb else 'calm air'}"
+    out["case"] = {"phase": phase, "turbulence": turb}
+    fed = _value(rows, "array_signal_differencing", phase, turb, "pitch_error", "max_abs")
+    cl = _value(rows, "array_sd_closed_loop", phase, turb, "pitch_error", "max_abs")
+    if fed is not None and cl is not None:
+        out["evidence"] = {"array_truth_fed_max_deg": fed["value"],
+                           "array_closed_loop_max_deg": cl["value"]}
+        out["finding"] = (f"{FINDING} (here, {case}: pitch error {fed['value']:.1e} deg fed "
+                          f"the truth, {cl['value']:.3g} deg fed its own output)")
+    pub = {}
+    for q in ("pitch", "roll"):
+        for stat in ("mean_abs", "max_abs"):
+            v = published_value(study="nominal", phase=phase, turbulence=turb, estimator="ekf",
+                                quantity=f"{q}_error", statistic=stat)
+            pub[f"{q}_{stat.split('_')[0]}_deg"] = None if v is None else v.value
+            if v is not None:
+                pub["table"] = v.table
+    if pub.get("table"):
+        out["thesis"] = {**pub, "text": (
+            f"pitch {_fmt(pub['pitch_mean_deg'])} / roll {_fmt(pub['roll_mean_deg'])} deg mean "
+            f"error, max {_fmt(pub['pitch_max_deg'])} / {_fmt(pub['roll_max_deg'])} (thesis "
+            f"EKF fed the true attitude, Table {pub['table']}, {case})")}
+    honest = honest_summary(rows, phase)
+    if honest:
+        tag = "turbulence" if turb else "calm"
+        b = honest[0]
+        vals = {k: b.get(f"{tag}_{k}") for k in ("pitch_mean_deg", "roll_mean_deg",
+                                                 "pitch_max_deg", "roll_max_deg")}
+        out["best_honest"] = {"estimator": b["estimator"], "label": b.get("label", ""),
+                              "runs": b.get("runs"), **vals, "text": (
+            f"pitch {_fmt(vals['pitch_mean_deg'])} / roll {_fmt(vals['roll_mean_deg'])} deg "
+            f"mean error, max {_fmt(vals['pitch_max_deg'])} / {_fmt(vals['roll_max_deg'])} "
+            f"({b['estimator']}: {_short(b.get('label', ''), 60)}; {case}, {b.get('runs')} "
+            "runs)")}
+    return out
+
+
+def _short(label: str, n: int = 70) -> str:
+    label = str(label)
+    return label if len(label) <= n else label[: n - 3].rstrip() + "..."
