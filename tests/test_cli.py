@@ -1,28 +1,45 @@
-"""The command line: the default job, sub-commands, exit codes."""
+"""The command line: the default job, sub-commands, exit codes, output folders, --json, -q."""
 
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 
+from dualarc import cli
 from dualarc.cli import main
+from dualarc.outputs import MARKER
 from dualarc.trajectory import Trajectory
 
 
-def test_default_job_simulates_phase3_and_writes_trajectory(tmp_path, capsys):
+def _run(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "dualarc", *args], capture_output=True,
+                          text=True, **kw)
+
+
+def test_simulate_writes_a_trajectory_named_by_scenario_turbulence_and_seed(tmp_path, capsys):
     code = main(["simulate", "--out", str(tmp_path), "--seed", "3"])
     out = capsys.readouterr().out
     assert code == 0
     assert "Phase III" in out and "peak_pitch_rate_deg_s" in out
-    traj = Trajectory.load(tmp_path / "phase3.npz")
-    summary = json.loads((tmp_path / "phase3-summary.json").read_text())
+    traj = Trajectory.load(tmp_path / "phase3-severe-seed3.npz")
+    summary = json.loads((tmp_path / "phase3-severe-seed3-summary.json").read_text())
     assert summary["seed"] == 3 and summary["turbulence"] == "severe"
     assert summary["max_load_factor_g"] == np.nanmax(traj.load_factor)
     assert traj.metadata["turbulence"]["model"] == "von_karman"
+    assert (tmp_path / MARKER).exists()
+    # what distinguishes two runs is in the name: no overwriting
+    assert main(["simulate", "--out", str(tmp_path), "--seed", "4", "--turbulence", "none",
+                 "--duration", "1", "-q"]) == 0
+    assert (tmp_path / "phase3-none-seed4-1s.npz").exists()
+    assert (tmp_path / "phase3-severe-seed3.npz").exists()
 
 
 def test_options_without_a_command_run_the_default_study(monkeypatch):
@@ -31,34 +48,255 @@ def test_options_without_a_command_run_the_default_study(monkeypatch):
 
     def fake(args):
         seen["which"], seen["quick"], seen["out"] = args.which, args.quick, args.out
+        seen["quiet"] = args.quiet
         return 0
 
     monkeypatch.setattr("dualarc.cli._cmd_study", fake)
     assert main(["--quick", "--out", "x"]) == 0
-    assert seen == {"which": "nominal", "quick": True, "out": Path("x")}
+    assert seen == {"which": "nominal", "quick": True, "out": Path("x"), "quiet": False}
     seen.clear()
     assert main([]) == 0
     assert seen["which"] == "nominal" and seen["quick"] is False
+    assert main(["-q"]) == 0 and seen["quiet"] is True
+    assert main(["-q", "study", "--quick"]) == 0 and seen["quiet"] and seen["quick"]
 
 
-def test_trim_subcommand(capsys):
+def test_trim_subcommand_text_json_and_messages_in_the_users_units(capsys):
     assert main(["trim", "--density", "thesis"]) == 0
     out = capsys.readouterr().out
     assert "elevator_deg" in out and "19.4" in out
+    assert main(["trim", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["command"] == "trim" and data["airspeed_kt"] == 300.0 and "elevator_deg" in data
+    assert main(["trim", "--airspeed-kt", "-5"]) == 2
+    err = capsys.readouterr().err
+    assert "--airspeed-kt" in err and "-5 kt" in err and "m/s" not in err
+    assert main(["trim", "--altitude-ft", "200000"]) == 2
+    err = capsys.readouterr().err
+    assert "--altitude-ft" in err and "200000 ft" in err and "60960" not in err
+    assert main(["trim", "--airspeed-kt", "2000"]) == 1
+    assert "kt" in capsys.readouterr().err
 
 
 def test_errors_have_shell_exit_codes(tmp_path, capsys):
     assert main(["simulate", "--runs", "0", "--out", str(tmp_path)]) == 2
     assert "--runs" in capsys.readouterr().err
-    assert main(["simulate", "--duration", "-3", "--out", str(tmp_path)]) == 1
-    assert "duration" in capsys.readouterr().err
-    proc = subprocess.run([sys.executable, "-m", "dualarc.cli", "simulate", "--scenario", "x"],
-                          capture_output=True, text=True)
+    assert main(["simulate", "--duration", "-3", "--out", str(tmp_path)]) == 2
+    assert "--duration" in capsys.readouterr().err
+    assert main(["simulate", "--duration", "0.005", "--out", str(tmp_path)]) == 2
+    assert "0.01 s time step" in capsys.readouterr().err
+    assert main(["study", "--seed", "-1", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "--seed" in err and "'seed'" not in err
+    assert main(["study", "--workers", "0", "--out", str(tmp_path)]) == 2
+    assert main(["simulate", "--scenario", "x"]) == 2
+    assert "invalid choice" in capsys.readouterr().err
+    proc = _run("simulate", "--scenario", "x")
     assert proc.returncode == 2 and "invalid choice" in proc.stderr
+    assert "Traceback" not in proc.stderr
 
 
-def test_help_tells_a_newcomer_what_to_run():
-    proc = subprocess.run([sys.executable, "-m", "dualarc.cli", "--help"], capture_output=True,
-                          text=True)
+def test_help_version_and_python_dash_m():
+    proc = _run("--help")
     assert proc.returncode == 0
-    assert "simulate" in proc.stdout and "examples" in proc.stdout
+    for word in ("simulate", "measure", "estimate", "study", "design", "sweep", "examples",
+                 "exit codes"):
+        assert word in proc.stdout, word
+    proc = _run("--version")
+    assert proc.returncode == 0 and proc.stdout.strip() == f"dualarc {cli.__version__}"
+
+
+def test_simulate_help_says_what_the_default_turbulence_is(capsys):
+    with pytest.raises(SystemExit):
+        cli._parser().parse_args(["simulate", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "default: severe" in text and "'none' for calm air" in text
+    assert "turn60" in text and "turn30" in text
+    epilog = cli._parser().epilog
+    assert "--scenario phase1 --turbulence none" in epilog
+
+
+def test_name_lists_agree_with_the_library():
+    from dualarc.plant.scenarios import SCENARIOS
+    from dualarc.sensors.errors import PRESETS
+
+    assert set(cli.SCENARIOS) == set(SCENARIOS)
+    assert set(cli.SENSOR_PRESETS) == set(PRESETS)
+
+
+def test_simulate_measure_estimate_end_to_end(tmp_path, capsys):
+    """The whole pipeline from the command line: truth -> sensor log -> estimate."""
+    out = tmp_path / "run"
+    assert main(["simulate", "--scenario", "phase2", "--duration", "3", "--out", str(out),
+                 "-q"]) == 0
+    traj = out / "phase2-severe-seed0-3s.npz"
+    assert traj.exists()
+    capsys.readouterr()
+    # a trajectory is not a sensor log: the message says what to run
+    assert main(["estimate", str(traj), "--out", str(out), "-q"]) == 1
+    assert "dualarc measure" in capsys.readouterr().err
+    assert main(["measure", str(traj), "--out", str(out), "--json", "-q"]) == 0
+    m = json.loads(capsys.readouterr().out)
+    log = Path(m["log_file"])
+    assert log == out / "phase2-severe-seed0-3s-thesis-seed0-log.npz" and log.exists()
+    assert m["runs"] == 1 and m["samples"] == 301 and m["gnss_velocity"]
+    assert main(["estimate", str(log), "--out", str(out), "--json", "-q", "--no-plot"]) == 0
+    e = json.loads(capsys.readouterr().out)
+    assert e["command"] == "estimate" and e["reference"] == "truth (simulation)"
+    assert e["inclination_rmse_deg"] < 3.0
+    assert Path(e["estimate_file"]).exists() and Path(e["metrics_file"]).exists()
+    # a sensor log is not a trajectory either
+    assert main(["measure", str(log), "--out", str(out)]) == 1
+    assert "dualarc estimate" in capsys.readouterr().err
+
+
+def _tiny_log(tmp_path: Path) -> Path:
+    from dualarc.plant.scenarios import run_scenario
+    from dualarc.sensors.log import measure
+
+    sc = __import__("dualarc.plant.scenarios", fromlist=["get_scenario"]).get_scenario("phase1")
+    traj = run_scenario(sc.with_options(duration=1.0))
+    log = measure(traj, "thesis", np.random.default_rng(0), array=None)
+    return log.to_csv(tmp_path / "flight.csv")
+
+
+def test_estimate_outputs_of_two_logs_with_the_same_stem_do_not_collide(tmp_path, capsys):
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir()
+    b.mkdir()
+    la, lb = _tiny_log(a), _tiny_log(b)
+    out = tmp_path / "out"
+    for log in (la, lb, la):  # the third run rewrites the first log's own outputs
+        assert main(["estimate", str(log), "--out", str(out), "--no-plot", "-q"]) == 0
+    capsys.readouterr()
+    names = sorted(p.name for p in out.iterdir())
+    assert names == sorted([MARKER, "flight-estimate.npz", "flight-metrics.json",
+                            "flight-2-estimate.npz", "flight-2-metrics.json"])
+    assert json.loads((out / "flight-metrics.json").read_text())["log"] == str(la)
+    assert json.loads((out / "flight-2-metrics.json").read_text())["log"] == str(lb)
+
+
+def test_estimate_flags_for_missing_samples_and_unknown_columns(tmp_path, capsys):
+    path = _tiny_log(tmp_path)
+    lines = path.read_text().splitlines()
+    header = lines[0].split(",")
+    row = lines[5].split(",")
+    row[header.index("gyro_x_rad_s")] = ""
+    lines[5] = ",".join(row)
+    lines = [f"{ln},extra" if i == 0 else f"{ln},1" for i, ln in enumerate(lines)]
+    path.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "out"
+    assert main(["estimate", str(path), "--out", str(out), "--no-plot", "-q"]) == 1
+    err = capsys.readouterr().err
+    assert "--ignore-unknown-columns" in err and "unknown_columns=" not in err
+    assert main(["estimate", str(path), "--out", str(out), "--no-plot", "-q",
+                 "--ignore-unknown-columns"]) == 1
+    err = capsys.readouterr().err
+    assert "--allow-missing" in err and "metadata['allow_missing']" not in err
+    assert main(["estimate", str(path), "--out", str(out), "--no-plot", "-q",
+                 "--ignore-unknown-columns", "--allow-missing"]) == 0
+    capsys.readouterr()
+    npz = tmp_path / "x.npz"
+    npz.write_bytes(b"")
+    assert main(["estimate", str(npz), "--allow-missing", "--out", str(out)]) == 2
+    assert "CSV logs only" in capsys.readouterr().err
+
+
+def test_out_folders_are_checked_first_and_never_lose_a_foreign_file(tmp_path, capsys,
+                                                                   monkeypatch):
+    called = []
+    monkeypatch.setattr("dualarc.plant.scenarios.run_scenario",
+                        lambda *a, **k: called.append(1))
+    afile = tmp_path / "afile"
+    afile.write_text("mine")
+    assert main(["simulate", "--out", str(afile)]) == 2
+    assert "existing file" in capsys.readouterr().err
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("keep me")
+    assert main(["simulate", "--out", str(foreign)]) == 2
+    assert "--force" in capsys.readouterr().err
+    for cmd in (["study"], ["estimate", str(afile)], ["measure", str(afile)]):
+        assert main([*cmd, "--out", str(foreign)]) in (1, 2)
+        capsys.readouterr()
+    assert not called  # nothing was computed
+    monkeypatch.undo()
+    assert main(["simulate", "--out", str(foreign), "--force", "--duration", "1", "-q"]) == 0
+    assert (foreign / "notes.txt").read_text() == "keep me"
+    assert (foreign / "phase3-severe-seed0-1s.npz").exists()
+    assert not [p for p in tmp_path.iterdir() if "dualarc-tmp" in p.name]
+
+
+def test_interrupt_exits_130_without_a_partial_file(tmp_path, capsys, monkeypatch):
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("dualarc.plant.scenarios.run_scenario", interrupted)
+    out = tmp_path / "out"
+    assert main(["simulate", "--out", str(out)]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted" in err and "Traceback" not in err
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+def test_ctrl_c_on_the_default_job_exits_130(tmp_path):
+    """A real SIGINT to the whole process group (what Ctrl-C sends) while the study's worker
+    processes run: exit code 130, no traceback, no output folder, no process left."""
+    out = tmp_path / "report"
+    proc = subprocess.Popen([sys.executable, "-m", "dualarc", "study", "--quick", "--out",
+                             str(out), "--workers", "2"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    time.sleep(3.0)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "interrupted" in err
+    assert not out.exists()
+    assert not [p for p in tmp_path.iterdir() if "dualarc-tmp" in p.name]
+
+
+def test_unwrapped_roll_has_no_jumps():
+    t = np.linspace(0.0, 1.0, 200)
+    roll = 179.0 + 3.0 * np.sin(2 * np.pi * t)  # crosses +180 deg
+    wrapped = (roll + 180.0) % 360.0 - 180.0
+    assert np.max(np.abs(np.diff(wrapped))) > 300
+    un = cli._unwrapped_roll(wrapped)
+    assert np.max(np.abs(np.diff(un))) < 1.0
+    assert abs(np.median(un)) <= 180.0
+    with_nan = wrapped.copy()
+    with_nan[50:60] = np.nan
+    un = cli._unwrapped_roll(with_nan)
+    assert np.isnan(un[55]) and np.nanmax(np.abs(np.diff(un))) < 5.0
+
+
+def test_study_json_and_quiet(tmp_path, capsys):
+    cfg = tmp_path / "tiny.toml"
+    cfg.write_text('[study]\nruns = 1\nscenarios = ["phase1"]\nturbulence = [false]\n'
+                   "duration = 2.0\n")
+    out = tmp_path / "report"
+    assert main(["study", "--config", str(cfg), "--no-peers", "--out", str(out), "--json",
+                 "-q", "--workers", "1"]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == ""  # -q: no progress
+    data = json.loads(captured.out)
+    (s,) = data["studies"]
+    assert s["report"] == str(out / "index.html") and Path(s["report"]).exists()
+    assert "identity map" in s["finding"]
+    assert s["best_honest"]["estimator"] and s["thesis"]["table"] == "4.8"
+    # the same folder again: dualarc made it, so it is rewritten without --force
+    assert main(["study", "--config", str(cfg), "--no-peers", "--out", str(out), "-q",
+                 "--workers", "1"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 5
+    assert "identity map" in lines[1] and "truth-fed" in lines[2]
+    assert "best honest" in lines[3] and lines[4].strip().endswith("index.html")
+
+
+def test_sweep_json(tmp_path, capsys):
+    out = tmp_path / "sw"
+    assert main(["sweep", "turbulence_level", "--quick", "--runs", "1", "--workers", "1",
+                 "--out", str(out), "--json", "-q"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["command"] == "sweep" and data["summary"]
+    assert {"estimator", "quantity", "mean"} <= set(data["summary"][0])

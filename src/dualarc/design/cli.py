@@ -44,10 +44,12 @@ THESIS_NOISE_G = math.sqrt(0.000015)
 BIAS_DEG_S = 0.2
 
 
-def add_design_parser(subparsers) -> argparse.ArgumentParser:
-    """Add the ``design`` sub-command to an ``argparse`` sub-parser collection."""
+def add_design_parser(subparsers, parents=()) -> argparse.ArgumentParser:
+    """Add the ``design`` sub-command to an ``argparse`` sub-parser collection (``parents``:
+    parsers whose options it shares, e.g. the CLI's -q / -v / --json)."""
     d = subparsers.add_parser(
         "design", help="observability and Cramer-Rao bounds of an accelerometer array",
+        parents=list(parents),
         description="Analyse the dual-arc accelerometer array: rank of its measurement model, "
                     "observable and unobservable kinematic quantities, Cramer-Rao bounds "
                     "(specific force, rate products, the body rate from the centripetal "
