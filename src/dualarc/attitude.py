@@ -181,7 +181,7 @@ def euler_to_dcm(phi, theta, psi) -> np.ndarray:
     return quat_to_dcm(euler_to_quat(phi, theta, psi))
 
 
-def quat_to_euler(q) -> np.ndarray:
+def quat_to_euler(q, *, unit: bool = False) -> np.ndarray:
     """3-2-1 Euler angles ``[phi, theta, psi]`` (rad) from a unit quaternion, Eqs 2.48-2.49.
 
     Returns shape ``(..., 3)``.  At gimbal lock (``|q0 qy - qx qz| = 1/2``, pitch +/-90 deg)
@@ -194,8 +194,11 @@ def quat_to_euler(q) -> np.ndarray:
     (pitch up) or ``phi = -psi + 2 atan2(qx + qz, q0 - qy)`` (pitch down), both exact
     identities.  Only where ``cos theta < 1e-12`` are ``theta = +/-pi/2`` and ``psi = 0`` imposed
     (which moves the matrix by less than ``4e-12``).
+
+    ``unit=True``: the quaternions are known to be unit (an estimator's output, renormalised at
+    every step), so the normalisation is skipped (NaN rows then give NaN angles).
     """
-    q = quat_normalize(q)
+    q = as_array("q", q, trailing=(4,), finite=False) if unit else quat_normalize(q)
     q0, x, y, z = np.moveaxis(q, -1, 0)
     s = q0 * y - x * z
     theta = np.arcsin(np.clip(2.0 * s, -1.0, 1.0))

@@ -41,6 +41,7 @@ from .models import (
     KernelInputs,
     MeasurementModel,
     ZeroRate,
+    norm3,
 )
 
 __all__ = [
@@ -355,35 +356,44 @@ def screen_inputs(time: np.ndarray, gyro: np.ndarray, f: np.ndarray):
     spikes and frozen or dead accelerometer, gaps in time.  Returns ``(gyro, f, flags)``: the
     faulty gyro samples replaced by NaN (the filter holds the last good rate), the faulty
     specific-force samples by NaN (skipped), and the flag bits (B, N) of
-    :mod:`.filter_kernel` (``F_GYRO_FROZEN`` ...)."""
+    :mod:`.filter_kernel` (``F_GYRO_FROZEN`` ...).  Arrays without a fault are returned as
+    given (no copy)."""
     b, n = gyro.shape[:2]
     flags = np.zeros((b, n), dtype=np.int64)
     dts = np.diff(time)
     dt = float(np.median(dts)) if dts.size else 0.01
     frozen_n = max(3, round(FROZEN_TIME / dt))
-    gf = _repeats(np.nan_to_num(gyro, nan=np.inf), frozen_n)
-    flags |= np.where(gf, K.F_GYRO_FROZEN, 0)
+    gf = _repeats(gyro, frozen_n)
     with np.errstate(invalid="ignore"):
-        peak = np.nanmax(np.abs(gyro), axis=(1, 2), keepdims=True)
-        plateau = np.any((np.abs(gyro) >= peak) & (peak > 1.0), axis=-1)
+        ag = np.abs(gyro)
+        peak = np.nanmax(ag, axis=(1, 2), keepdims=True) if gyro.size else ag
+        plateau = np.any((ag >= peak) & (peak > 1.0), axis=-1)
     sat = np.zeros_like(plateau)
     sat[:, 1:] = plateau[:, 1:] & plateau[:, :-1]
     sat[:, :-1] |= sat[:, 1:]
-    flags |= np.where(sat, K.F_GYRO_SATURATED, 0)
-    af = _repeats(np.nan_to_num(f, nan=np.inf), frozen_n)
+    af = _repeats(f, frozen_n)
     with np.errstate(invalid="ignore"):
-        from scipy.ndimage import median_filter
-
-        norm = np.linalg.norm(f, axis=-1)
+        norm = norm3(f)
         af |= _long_runs(norm < 0.5, frozen_n)  # dead: reads (about) zero
-        med = median_filter(np.nan_to_num(f), size=(1, 5, 1), mode="mirror")
-        spike = (np.linalg.norm(f - med, axis=-1) > SPIKE_JUMP) | (norm > SPIKE_LIMIT)
-    flags |= np.where(af, K.F_ACC_FROZEN, 0) | np.where(spike, K.F_ACC_OUTLIER, 0)
+        # a spike: farther than SPIKE_JUMP from both neighbours (a step or a steep ramp is
+        # close to one of them); the first and last samples are compared with their one
+        # neighbour
+        jump = np.full((b, n + 1), np.inf)
+        if n > 1:
+            jump[:, 1:-1] = norm3(np.diff(f, axis=1))
+        spike = (np.minimum(jump[:, :-1], jump[:, 1:]) > SPIKE_JUMP) | (norm > SPIKE_LIMIT)
+        if n == 1:
+            spike = norm > SPIKE_LIMIT
+    flags |= (np.where(gf, K.F_GYRO_FROZEN, 0) | np.where(sat, K.F_GYRO_SATURATED, 0)
+              | np.where(af, K.F_ACC_FROZEN, 0) | np.where(spike, K.F_ACC_OUTLIER, 0))
     if dts.size:
         gap = np.concatenate([[False], dts > GAP_FACTOR * dt])
         flags |= np.where(gap[None, :], K.F_TIME_GAP, 0)
-    gyro = np.where(gf[..., None], np.nan, gyro)
-    f = np.where((af | spike)[..., None], np.nan, f)
+    if gf.any():
+        gyro = np.where(gf[..., None], np.nan, gyro)
+    bad_f = af | spike
+    if bad_f.any():
+        f = np.where(bad_f[..., None], np.nan, f)
     return gyro, f, flags
 
 
@@ -573,12 +583,11 @@ def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = 
         "accel_bias": ba_out if n >= 12 else None,
     }
     est = AttitudeEstimate(
-        time=t, quaternion=q_out, euler=quat_to_euler(np.nan_to_num(q_out, nan=1.0)),
+        time=t, quaternion=q_out, euler=quat_to_euler(q_out, unit=True),
         bias=b_out, velocity=v_out if n >= 9 else None, covariance=cov, std=std,
         innovations=innov if innovations else None, nis=nis, flags=flags, status=status,
         label=f"filter: {label}",
         metadata=meta)
-    est.euler[~np.all(np.isfinite(q_out), axis=-1)] = np.nan
     meta["health"] = health_record(est, inputs.dt)
     return est
 

@@ -30,7 +30,22 @@ import math
 
 import numpy as np
 
-from .._jit import njit
+from .._jit import njit as _njit
+
+
+def njit(func):
+    """``numba.njit`` for the kernel's per-sample functions: numpy's error model (a float
+    division by zero gives inf or NaN, which the kernel checks itself, instead of an exception
+    check on every division) and no reference counting (``_nrt=False``: these functions never
+    allocate; with it, every array argument and every view of the scratch space cost an
+    indirect incref/decref call per sample, about 20 ns each, more than the arithmetic)."""
+    return _njit(error_model="numpy", _nrt=False)(func)
+
+
+def njit_alloc(func):
+    """``numba.njit`` for the functions that allocate (the batch loop)."""
+    return _njit(error_model="numpy")(func)
+
 
 # ---------------------------------------------------------------------------------------
 # packed nominal state
@@ -1057,7 +1072,7 @@ def workspace() -> np.ndarray:
     return np.zeros((16, 12, 12))
 
 
-@njit
+@njit_alloc
 def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
         y_vec, r_vec, ref_vec, y_vel, r_vel, y_bias, r_bias, wind_s2, diag_only, q_out, b_out,
         v_out, ba_out, P_out, innov_out, nis_out, flags_out, ws):

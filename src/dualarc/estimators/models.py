@@ -90,6 +90,11 @@ def lowpass(x: np.ndarray, tau: float, dt: float) -> np.ndarray:
     return lfilter([b0, b1, b2], [1.0, a1, a2], xf, axis=1, zi=zi)[0]
 
 
+def norm3(v: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis (3); faster than ``np.linalg.norm`` on (B, N, 3)."""
+    return np.sqrt(v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1] + v[..., 2] * v[..., 2])
+
+
 def _ffill(x: np.ndarray) -> np.ndarray:
     """Forward-fill NaN along axis 1 (leading NaN from the first finite value; 0 if none)."""
     if np.all(np.isfinite(x)):
@@ -236,7 +241,7 @@ class Gravity(MeasurementModel):
             # motion-aware weighting: the part of the vehicle's acceleration that survives the
             # low-pass grows with the acceleration itself; its rms is at least the rms of
             # | |f| - g | (rotation-invariant, so a pure rotation does not count as motion)
-            dev = (np.linalg.norm(inputs.f, axis=-1) - inputs.gravity)[..., None]
+            dev = (norm3(inputs.f) - inputs.gravity)[..., None]
             m2 = np.maximum(lowpass(np.nan_to_num(dev) ** 2, self.tau, inputs.dt)[..., 0], 0.0)
             weight = self.residual_std**2 / (self.residual_std**2 + self.motion_leakage**2 * m2)
         inputs.use_grav = weight if inputs.use_grav is None else inputs.use_grav * weight
@@ -406,14 +411,14 @@ class CoordinatedTurn(MeasurementModel):
         g = inputs.gravity
         w = lowpass(np.asarray(inputs.gyro, dtype=float), self.tau, dt)
         f = lowpass(np.asarray(inputs.f, dtype=float), self.tau, dt)
-        wn = np.linalg.norm(w, axis=-1)
+        wn = norm3(w)
         lag = max(1, round(self.tau / dt))
         w_old = np.concatenate([np.repeat(w[:, :1], lag, axis=1), w[:, :-lag]], axis=1)
         with np.errstate(invalid="ignore", divide="ignore"):
             along = np.abs(np.sum(f * w, axis=-1)) / wn
-            steady = np.linalg.norm(w - w_old, axis=-1) < self.steadiness * wn
+            steady = norm3(w - w_old) < self.steadiness * wn
             cond = ((wn > self.min_rate) & steady
-                    & (np.linalg.norm(f, axis=-1) > g * (1.0 + self.min_load))
+                    & (norm3(f) > g * (1.0 + self.min_load))
                     & (np.abs(along - g) < self.level_tolerance * g))
         cond &= np.isfinite(wn)
         cond = _held_for(cond, lag)
@@ -440,8 +445,8 @@ class CoordinatedTurn(MeasurementModel):
                                                      keepdims=True), self.manoeuvre_tau,
                                               dt)[..., 0], 0.0))
             with np.errstate(invalid="ignore"):
-                man = ((np.linalg.norm(wm, axis=-1) > self.min_rate)
-                       | (np.abs(np.linalg.norm(fm, axis=-1) - g) > self.min_load * g)
+                man = ((norm3(wm) > self.min_rate)
+                       | (np.abs(norm3(fm) - g) > self.min_load * g)
                        | (dist > self.max_disturbance * g))
             # straight and unaccelerated for the last `holdoff` s (the first `holdoff` s of a
             # log included: the detector's own low-passes need that long to settle)

@@ -74,7 +74,7 @@ ACCEL_OUTLIER_LIMIT = 1.0e4
 WINDOW_S = 1.0
 END_AVERAGE_S = 0.05
 #: Samples examined per run at most (windows are spread over the log), and runs at most.
-MAX_WINDOW_SAMPLES = 200_000
+MAX_WINDOW_SAMPLES = 50_000
 MAX_RUNS = 4
 #: Quasi-static windows: |f| within this fraction of g at both ends.
 QUASI_STATIC_G_TOL = 0.05
