@@ -310,3 +310,30 @@ def test_design_command_options_and_errors(tmp_path, capsys):
     bad = _parser().parse_args(["design", "--n-per-arc", "1", "--out", str(tmp_path)])
     assert cmd_design(bad) == 2
     assert "--n-per-arc" in capsys.readouterr().err
+
+
+def test_design_refuses_extreme_input_naming_the_flag(tmp_path, capsys):
+    from dualarc.cli import main
+
+    cases = ((["--noise-g", "1e-12"], "--noise-g"), (["--noise-g", "1e-10"], "--noise-g"),
+             (["--rate-hz", "0.5"], "--rate-hz"), (["--duration", "0.001"], "--duration"),
+             (["--radius-in", "nan"], "--radius-in"))
+    for argv, flag in cases:
+        assert main(["design", *argv, "--out", str(tmp_path / "d")]) == 2, argv
+        err = capsys.readouterr().err
+        assert flag in err and "'q'" not in err and "Traceback" not in err, err
+    assert not (tmp_path / "d").exists()
+
+
+def test_design_reports_a_non_finite_bound_as_a_failure(tmp_path, capsys, monkeypatch):
+    from dualarc.design import cli as D
+
+    nan = float("nan")
+    fake = {"pcrb": {"modes": {"reference": {"states": {"dalpha_x": {"bound_rms": nan}},
+                                             "tilt": {"bound_rms_deg": nan}}}}}
+    monkeypatch.setattr(D, "design_report", lambda **kw: fake)
+    args = _parser().parse_args(["design", "--out", str(tmp_path / "d"), "--runs", "2"])
+    assert D.cmd_design(args) == 1
+    err = capsys.readouterr().err
+    assert "not finite" in err and "nan" not in err.lower().split("error:")[0]
+    assert not (tmp_path / "d").exists()

@@ -36,7 +36,8 @@ EXIT_OK = 0
 EXIT_ERROR = 1
 EXIT_USAGE = 2
 
-#: Sustained rates of the body-rate bound table (rad/s), findings.md section 3.
+#: Sustained rates of the body-rate bound table (rad/s; docs/design.md, "Body rate from the
+#: centripetal terms").
 RATE_TABLE = (0.1, 0.5, 1.0)
 RADII_IN = (1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 9.0, 12.0)
 COUNTS = (3, 5, 7, 9, 13, 19, 25, 37, 49)
@@ -76,7 +77,10 @@ def add_design_parser(subparsers, parents=()) -> argparse.ArgumentParser:
                    help="Monte Carlo runs of the MEKF (default: 50)")
     d.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     d.add_argument("--out", type=Path, default=Path("dualarc-design"),
-                   help="output folder (default: ./dualarc-design)")
+                   help="output folder (default: ./dualarc-design); a folder dualarc did not "
+                        "make must be empty, or given with --force")
+    d.add_argument("--force", action="store_true",
+                   help="write into a non-empty --out folder that dualarc did not make")
     d.add_argument("--no-plot", action="store_true", help="do not write the figures")
     return d
 
@@ -403,53 +407,129 @@ def _json_ready(x: Any) -> Any:
     return x
 
 
+#: Valid ranges of the numeric options (the bounds' numerics and the flight simulation):
+#: below about 1e-8 g of noise the posterior bound's matrices are numerically singular (it
+#: returned NaN at 1e-9 g) and the MEKF divides by zero; below about 4 Hz the simulated
+#: aircraft's integration diverges (it did at 3 Hz), so 10 Hz is the floor.
+NOISE_G_RANGE = (1e-6, 1.0)
+RATE_HZ_RANGE = (10.0, 2000.0)
+
+
+def _check_args(args: argparse.Namespace) -> str | None:
+    """The first problem with the options, as a message naming the flag, or None."""
+    def finite(x: float) -> bool:
+        return math.isfinite(x)
+
+    if args.n_per_arc < 2:
+        return f"--n-per-arc must be at least 2; got {args.n_per_arc}"
+    if not (finite(args.radius_in) and args.radius_in > 0):
+        return f"--radius-in must be positive (inches); got {args.radius_in:g}"
+    lo, hi = NOISE_G_RANGE
+    if not (finite(args.noise_g) and lo <= args.noise_g <= hi):
+        return (f"--noise-g must be between {lo:g} and {hi:g} g per sample; got "
+                f"{args.noise_g:g} (below about 1e-8 g the bounds are numerically singular; "
+                f"the thesis's sensors have {THESIS_NOISE_G:.3g} g)")
+    lo, hi = RATE_HZ_RANGE
+    if not (finite(args.rate_hz) and lo <= args.rate_hz <= hi):
+        return (f"--rate-hz must be between {lo:g} and {hi:g} Hz; got {args.rate_hz:g} (the "
+                "flight simulation along which the bound is computed needs at least 10 Hz; "
+                "the thesis samples at 100 Hz)")
+    if not (finite(args.duration) and args.duration > 0):
+        return f"--duration must be positive (seconds); got {args.duration:g}"
+    samples = args.duration * args.rate_hz
+    if abs(samples - round(samples)) > 1e-6 or round(samples) < 2:
+        return (f"--duration must be a whole number of samples at --rate-hz {args.rate_hz:g} "
+                f"(a multiple of {1 / args.rate_hz:g} s, at least 2 samples); got "
+                f"{args.duration:g} s")
+    if args.runs < 2:
+        return f"--runs must be at least 2; got {args.runs}"
+    if args.seed < 0:
+        return f"--seed must be non-negative; got {args.seed}"
+    return None
+
+
+def _non_finite(rep: dict[str, Any]) -> list[str]:
+    """The bounds of the posterior-bound section that came out NaN or infinite."""
+    bad = []
+    for mode, c in rep["pcrb"]["modes"].items():
+        for name, v in [*c["states"].items(), ("tilt", c["tilt"])]:
+            for k, x in v.items():
+                if k.startswith("bound") and isinstance(x, float) and not math.isfinite(x):
+                    bad.append(f"{mode} {name} {k}")
+    return bad
+
+
 def cmd_design(args: argparse.Namespace) -> int:
-    """Run ``dualarc design``; returns the exit code."""
-    checks = (("--n-per-arc", args.n_per_arc >= 2, "at least 2"),
-              ("--radius-in", args.radius_in > 0, "positive"),
-              ("--noise-g", args.noise_g > 0, "positive"),
-              ("--rate-hz", args.rate_hz > 0, "positive"),
-              ("--duration", args.duration > 0, "positive"),
-              ("--runs", args.runs >= 2, "at least 2"))
-    for flag, ok, what in checks:
-        if not ok:
-            value = getattr(args, flag[2:].replace("-", "_"))
-            print(f"dualarc: error: {flag} must be {what}; got {value}", file=sys.stderr)
-            return EXIT_USAGE
+    """Run ``dualarc design``; returns the exit code (0 ok, 1 failed, 2 usage)."""
+    from ..outputs import OutputError, Staging, check_out
+    from ..progress import Progress
+
+    problem = _check_args(args)
+    if problem:
+        print(f"dualarc design: error: {problem}", file=sys.stderr)
+        return EXIT_USAGE
+    try:
+        check_out(args.out, force=getattr(args, "force", False))
+    except OutputError as exc:
+        print(f"dualarc design: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    progress = Progress(not getattr(args, "quiet", False))
     t0 = time.perf_counter()
     try:
-        rep = design_report(n_per_arc=args.n_per_arc, radius=args.radius_in * INCH,
-                            noise=args.noise_g * G0, rate_hz=args.rate_hz,
-                            duration=args.duration, scenario=args.scenario, runs=args.runs,
-                            seed=args.seed, keep=True)
-    except (ValueError, TypeError, RuntimeError) as exc:
-        print(f"dualarc: error: {exc}", file=sys.stderr)
+        with progress.phase(f"design: bounds and {args.runs} MEKF runs per mode",
+                            estimate_s=1.0 + 0.02 * args.runs * args.duration
+                            * args.rate_hz / 100.0, tick=True), np.errstate(all="ignore"):
+            rep = design_report(n_per_arc=args.n_per_arc, radius=args.radius_in * INCH,
+                                noise=args.noise_g * G0, rate_hz=args.rate_hz,
+                                duration=args.duration, scenario=args.scenario,
+                                runs=args.runs, seed=args.seed, keep=True)
+    except (ValueError, TypeError, RuntimeError, ArithmeticError) as exc:
+        print(f"dualarc design: error: the analysis failed for these settings "
+              f"({type(exc).__name__}: {exc})", file=sys.stderr)
+        return EXIT_ERROR
+    bad = _non_finite(rep)
+    if bad:
+        print(f"dualarc design: error: the posterior bound is not finite for these settings "
+              f"({', '.join(bad[:4])}{', ...' if len(bad) > 4 else ''}): its information "
+              "matrices are numerically singular; try a larger --noise-g or a shorter "
+              "--duration", file=sys.stderr)
         return EXIT_ERROR
     out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "design.txt").write_text("\n".join(_lines(rep, md=False)))
-    (out / "design.md").write_text("\n".join(_lines(rep, md=True)))
-    (out / "design.json").write_text(json.dumps(_json_ready(rep), indent=2))
-    figures: list[Path] = []
+    figures: list[str] = []
     note = ""
-    if not args.no_plot:
-        try:
-            import matplotlib  # noqa: F401
-        except ImportError:
-            note = "figures skipped: matplotlib is not installed (pip install dualarc[plot])"
-        else:
-            figures = _plots(rep, out)
+    with Staging(out, command="design") as stage:
+        stage.path("design.txt").write_text("\n".join(_lines(rep, md=False)))
+        stage.path("design.md").write_text("\n".join(_lines(rep, md=True)))
+        stage.path("design.json").write_text(json.dumps(_json_ready(rep), indent=2))
+        if not args.no_plot:
+            try:
+                import matplotlib  # noqa: F401
+            except ImportError:
+                note = "figures skipped: matplotlib is not installed (pip install dualarc[plot])"
+            else:
+                figures = [p.name for p in _plots(rep, stage.folder)]
+                for name in figures:
+                    stage.sources[name] = ""
+        stage.commit()
+    written = [out / n for n in ("design.txt", "design.md", "design.json", *figures)]
     o = rep["observability"]
-    print(f"dualarc design: {rep['array']['sensors']} sensors, rank {o['rank']} of "
-          f"{len(o['unknowns'])}; unobservable: {', '.join(o['unobservable']) or 'none'}")
     row = next(r for r in rep["rate_bounds"]["table"]
                if r["motion"] == "pure pitch" and r["rate_rad_s"] == 0.5)
+    ref = rep["pcrb"]["modes"]["reference"]["tilt"]
+    if getattr(args, "json", False):
+        from ..report.render import _jsonable
+
+        data = {"command": "design", "files": [str(p) for p in written],
+                "wall_s": time.perf_counter() - t0, **_json_ready(rep)}
+        print(json.dumps(_jsonable(data), indent=2, allow_nan=False))
+        return EXIT_OK
+    print(f"dualarc design: {rep['array']['sensors']} sensors, rank {o['rank']} of "
+          f"{len(o['unknowns'])}; unobservable: {', '.join(o['unobservable']) or 'none'}")
     print(f"  CRB on q at 0.5 rad/s: {row['array_per_sample_deg_s']:.3g} deg/s per sample, "
           f"{row['array_after_deg_s']:.3g} deg/s after {args.duration:g} s")
-    ref = rep["pcrb"]["modes"]["reference"]["tilt"]
     print(f"  tilt, {rep['pcrb']['scenario']}: PCRB {ref['bound_rms_deg']:.3g} deg rms, MEKF "
           f"RMSE {ref['rmse_rms_deg']:.3g} deg rms ({args.runs} runs)")
-    for p in [out / "design.txt", out / "design.md", out / "design.json", *figures]:
+    for p in written:
         print(f"  wrote {p}")
     if note:
         print(f"  {note}")
