@@ -137,7 +137,11 @@ def test_study_quick_end_to_end(tmp_path, capsys):
     links and images resolve."""
     out = tmp_path / "report"
     assert main(["study", "--quick", "--out", str(out), "--no-progress"]) == 0
-    assert "report:" in capsys.readouterr().out
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 5 and "QUICK" in lines[0]  # the five lines of the result
+    assert "finding:" in lines[1] and "identity map" in lines[1]
+    assert "truth-fed:" in lines[2] and "Table 4.21" in lines[2]
+    assert "best honest:" in lines[3] and lines[4].endswith(str(out / "index.html"))
     index = out / "index.html"
     assert index.exists() and (out / "report.md").exists() and (out / "config.json").exists()
     tables = sorted((out / "tables").glob("*.csv"))
@@ -179,3 +183,88 @@ def test_study_subcommand_errors(tmp_path, capsys):
     assert "--runs" in capsys.readouterr().err
     assert main(["study", "--config", str(tmp_path / "nope.toml"), "--out", str(tmp_path)]) == 1
     assert "config" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ parallel study
+
+
+def test_parallel_cases_give_exactly_the_serial_rows():
+    from dualarc.scale.executors import LocalExecutor
+    from dualarc.studies.feasibility import run_cases
+
+    cases = [CaseConfig(scenario="phase1", turbulence=True, runs=3, peers=("gyro-only",
+                                                                           "madgwick"),
+                        keep_data=True),
+             CaseConfig(scenario="phase3", turbulence=False, runs=3, duration=4.0)]
+    serial = run_cases(cases)
+    with LocalExecutor(2) as ex:
+        parallel = run_cases(cases, executor=ex)
+    for a, b in zip(serial, parallel, strict=True):
+        assert a.rows == b.rows
+        assert a.labels == b.labels and set(a.data) == set(b.data)
+    np.testing.assert_array_equal(serial[0].data["mekf_gnss"]["euler"],
+                                  parallel[0].data["mekf_gnss"]["euler"])
+
+
+def test_a_case_split_by_runs_joins_into_the_whole_case():
+    from dataclasses import replace
+
+    from dualarc.studies.feasibility import merge_parts, plan_tasks, run_part
+
+    cfg = CaseConfig(scenario="phase2", runs=3, duration=2.0,
+                     estimators=("ekf_closed_loop", "array_rate_based"), peers=("gyro-only",))
+    whole = run_case(cfg)
+    parts = [run_part(cfg, (0, 1)), run_part(cfg, (1, 3))]
+    assert merge_parts(cfg, parts).rows == whole.rows
+    with pytest.raises(ValueError, match="pool every run"):
+        run_part(replace(cfg, estimators=("mekf_gnss",)), (0, 1))
+    # the plan covers every estimator and run of every case exactly once
+    big = CaseConfig(runs=20, peers=("gyro-only", "ahrs-ekf", "madgwick"))
+    tasks = plan_tasks([big, cfg])
+    for i, c in enumerate((big, cfg)):
+        seen = {}
+        for t in (t for t in tasks if t.case == i):
+            a, b = t.runs or (0, c.runs)
+            for name in (*t.config.estimators, *(f"peer_{p}" for p in t.config.peers)):
+                seen.setdefault(name, []).extend(range(a, b))
+        want = (*c.estimators, *(f"peer_{p}" for p in c.peers))
+        assert set(seen) == set(want)
+        assert all(sorted(v) == list(range(c.runs)) for v in seen.values())
+    assert any(t.runs is not None for t in tasks)  # the slow ones are split
+
+
+def test_the_filter_runs_as_an_honest_estimator(small_run):
+    rows = [r for r in small_run.rows if r["estimator"] == "filter_auto"]
+    assert rows and not any(r["truth_fed"] for r in rows)
+    assert all(r["label"].startswith("filter: ") and "TRUTH" not in r["label"] for r in rows)
+    att = [r for r in rows if r["quantity"] == "pitch_error" and r["statistic"] == "mean_abs"]
+    assert all(r["value"] < 2.0 for r in att)  # GNSS-aided: about a degree or better
+
+
+def test_headline_quotes_the_thesis_and_the_best_honest_estimator(small_run):
+    from dualarc.studies.summary import headline, honest_summary
+
+    h = headline(small_run)
+    assert "identity map" in h["finding"]
+    assert h["case"] == {"phase": "III", "turbulence": True} and h["thesis"]["table"] == "4.21"
+    assert h["thesis"]["pitch_mean_deg"] == pytest.approx(0.05023)
+    honest = honest_summary(small_run.rows)
+    assert h["best_honest"]["estimator"] == honest[0]["estimator"]
+    assert not any(e["estimator"] in ("ekf", "mekf_reference") for e in honest)
+
+
+def test_a_cold_kernel_cache_shows_the_compile_step(monkeypatch):
+    import io
+
+    from dualarc.progress import Progress
+    from dualarc.studies import feasibility as F
+
+    monkeypatch.setattr("dualarc._jit.uncached", lambda kernels: ["x:y"])
+    calls = []
+    monkeypatch.setattr(F, "_warm_task", lambda g: calls.append(g) or 0.0)
+    stream = io.StringIO()
+    F.warm_kernels(None, progress=Progress(stream=stream))
+    assert calls == list(range(len(F._WARM_GROUPS)))
+    monkeypatch.setattr("dualarc._jit.uncached", lambda kernels: [])
+    assert F.warm_kernels(None, progress=Progress(stream=stream)) == 0.0
+    assert F.compile_estimate(["dualarc.estimators.filter_kernel:run"], 2) > 0
