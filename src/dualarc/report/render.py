@@ -804,7 +804,8 @@ tr.tf td { background: var(--tfbg); }
          font-size: .7rem; padding: .03rem .35rem; border-radius: 3px; letter-spacing: .03em; }
 .files { font-size: .78rem; color: #555; margin: 0 0 .6rem; }
 figure { margin: 1rem 0 1.6rem; }
-figure img { max-width: 100%; height: auto; border: 1px solid #ddd; }
+figure img { max-width: 100%; height: auto; border: 1px solid #ddd; box-sizing: border-box; }
+main > p, main li, figcaption, .files { overflow-wrap: anywhere; }
 figcaption { font-size: .85rem; color: #333; }
 code, pre { font-family: ui-monospace, Menlo, Consolas, monospace; font-size: .85em; }
 pre { background: #f6f8fa; padding: .7rem; overflow-x: auto; border-radius: 4px; }
