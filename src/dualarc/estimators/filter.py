@@ -492,27 +492,28 @@ def _course(y_vel: np.ndarray, min_speed: float = 5.0):
 
 
 def _fill_defaults(inputs: KernelInputs) -> dict[str, np.ndarray]:
-    b, n_s = inputs.b, inputs.n_samples
+    """The kernel's per-sample inputs; an input no model provides is one NaN (absent) or zero
+    sample per run, which the kernel holds for every sample (no memory per sample)."""
+    b = inputs.b
 
-    def z(x, *tr):
-        return np.ascontiguousarray(x if x is not None else np.zeros((b, n_s, *tr)))
-
-    def nan(x, *tr):
-        return np.ascontiguousarray(x if x is not None else np.full((b, n_s, *tr), np.nan))
+    def given(x, fill, *tr):
+        if x is not None:
+            return np.ascontiguousarray(x, dtype=float)
+        return np.full((b, 1, *tr), fill)
 
     return {
-        "air_v": nan(inputs.air_v, 3),
-        "use_grav": z(inputs.use_grav),
-        "rest": z(inputs.rest),
-        "turn": z(inputs.turn),
-        "y_vec": nan(inputs.y_vec, 3),
-        "r_vec": z(inputs.r_vec),
-        "y_vel": nan(inputs.y_vel, 3),
+        "air_v": given(inputs.air_v, np.nan, 3),
+        "use_grav": given(inputs.use_grav, 0.0),
+        "rest": given(inputs.rest, 0.0),
+        "turn": given(inputs.turn, 0.0),
+        "y_vec": given(inputs.y_vec, np.nan, 3),
+        "r_vec": given(inputs.r_vec, 0.0),
+        "y_vel": given(inputs.y_vel, np.nan, 3),
         "r_vel": np.ascontiguousarray(inputs.r_vel if inputs.r_vel is not None
                                       else np.zeros((b, 3, 3))),
-        "wind_s2": z(inputs.wind_s2),
-        "y_bias": nan(inputs.y_bias, 3),
-        "r_bias": z(inputs.r_bias, 3),
+        "wind_s2": given(inputs.wind_s2, 0.0),
+        "y_bias": given(inputs.y_bias, np.nan, 3),
+        "r_bias": given(inputs.r_bias, 0.0, 3),
     }
 
 
@@ -725,12 +726,16 @@ class AttitudeFilter:
             raise IndexError("AttitudeFilter.step: the log has no more samples")
         a, inp = self.arrays, self.inputs
         dt = float(self.time[k] - self.time[k - 1]) if k > 0 else 0.0
+        def at(name):  # an absent source is one sample, held for every sample
+            v = a[name]
+            return v[0, k if v.shape[1] > 1 else 0]
+
         fl = K.step(self.x, self.P, self.n, inp.cfg, inp.gyro[0, k], inp.f[0, k], dt,
-                    a["air_v"][0, k], float(a["use_grav"][0, k]),
-                    float(a["rest"][0, k]), float(a["turn"][0, k]), a["y_vec"][0, k],
-                    float(a["r_vec"][0, k]), np.ascontiguousarray(inp.ref_vec, dtype=float),
-                    a["y_vel"][0, k], a["r_vel"][0], a["y_bias"][0, k], a["r_bias"][0, k],
-                    float(a["wind_s2"][0, k]), self.ws, self.innov, self.nis)
+                    at("air_v"), float(at("use_grav")), float(at("rest")), float(at("turn")),
+                    at("y_vec"), float(at("r_vec")),
+                    np.ascontiguousarray(inp.ref_vec, dtype=float), at("y_vel"), a["r_vel"][0],
+                    at("y_bias"), at("r_bias"), float(at("wind_s2")), self.ws, self.innov,
+                    self.nis)
         self.k += 1
         return int(fl)
 

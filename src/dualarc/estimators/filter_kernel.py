@@ -1081,13 +1081,23 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
     Shapes: ``x0`` (B, NX), ``P0`` (B, n, n), ``time_dt`` (N,) with ``dt[0] = 0``, ``gyro``,
     ``f_meas``, ``air_v``, ``y_vec``, ``y_vel`` (B, N, 3), ``use_grav``, ``rest``,
     ``turn``, ``r_vec``, ``wind_s2`` (B, N), ``ref_vec`` (3,), ``r_vel`` (B, 3, 3),
-    ``y_bias``, ``r_bias`` (B, N, 3).
+    ``y_bias``, ``r_bias`` (B, N, 3); any per-sample input may have one sample (B, 1, ...)
+    instead, which then holds for every sample (how an absent source is passed).
     Outputs are filled in place (``innov_out`` only when it has N samples: pass
     (B, 0, N_INNOV) to skip it); a run that fails has NaN outputs from the failing sample on.
     Returns ``status`` (B,): -1 healthy, else the first failing sample.
     """
     nb, ns = gyro.shape[0], gyro.shape[1]
     keep_innov = innov_out.shape[1] == ns
+    # an input with one sample (N = 1) holds for every sample (an absent source: NaN)
+    k_air = 1 if air_v.shape[1] == ns else 0
+    k_vec = 1 if y_vec.shape[1] == ns else 0
+    k_vel = 1 if y_vel.shape[1] == ns else 0
+    k_bias = 1 if y_bias.shape[1] == ns else 0
+    k_grav = 1 if use_grav.shape[1] == ns else 0
+    k_rest = 1 if rest.shape[1] == ns else 0
+    k_turn = 1 if turn.shape[1] == ns else 0
+    k_wind = 1 if wind_s2.shape[1] == ns else 0
     status = np.full(nb, -1, dtype=np.int64)
     x = np.empty(NX)
     P = np.empty((n, n))
@@ -1132,16 +1142,16 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
             for i in range(3):
                 g_k[i] = gyro[b, k, i]
                 f_k[i] = f_meas[b, k, i]
-                a_k[i] = air_v[b, k, i]
-                yv_k[i] = y_vec[b, k, i]
-                yl_k[i] = y_vel[b, k, i]
-                yb_k[i] = y_bias[b, k, i]
-                rb_k[i] = r_bias[b, k, i]
+                a_k[i] = air_v[b, k * k_air, i]
+                yv_k[i] = y_vec[b, k * k_vec, i]
+                yl_k[i] = y_vel[b, k * k_vel, i]
+                yb_k[i] = y_bias[b, k * k_bias, i]
+                rb_k[i] = r_bias[b, k * k_bias, i]
                 for j in range(3):
                     rv_k[i, j] = r_vel[b, i, j]
-            fl = step(x, P, n, cfg, g_k, f_k, time_dt[k], a_k, use_grav[b, k], rest[b, k],
-                      turn[b, k], yv_k, r_vec[b, k], ref_vec, yl_k, rv_k, yb_k, rb_k,
-                      wind_s2[b, k], ws, innov, nis)
+            fl = step(x, P, n, cfg, g_k, f_k, time_dt[k], a_k, use_grav[b, k * k_grav],
+                      rest[b, k * k_rest], turn[b, k * k_turn], yv_k, r_vec[b, k * k_vec],
+                      ref_vec, yl_k, rv_k, yb_k, rb_k, wind_s2[b, k * k_wind], ws, innov, nis)
             flags_out[b, k] = fl
             if fl & F_FAILED:
                 failed = True

@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from .._jit import njit
 from ..units import DEG, G0
 from ..validation import as_array, positive
 from . import filter_kernel as K
@@ -76,18 +77,38 @@ def butterworth2(tau: float, dt: float) -> tuple[float, float, float, float, flo
 
 
 def lowpass(x: np.ndarray, tau: float, dt: float) -> np.ndarray:
-    """Causal second-order Butterworth low-pass of ``x`` along axis 1 (time), started at the
-    steady state of the first finite sample; NaN samples hold the previous output."""
-    from scipy.signal import lfilter
-
+    """Causal second-order Butterworth low-pass of ``x`` (B, N[, C]) along axis 1 (time),
+    started at the steady state of the first finite sample (the initial state the compiled
+    filter uses); a NaN sample repeats the previous input (0 before the first finite one)."""
     b0, b1, b2, a1, a2 = butterworth2(tau, dt)
     x = np.asarray(x, dtype=float)
-    xf = _ffill(x)
-    first = xf[:, :1]
-    # transposed direct form II steady state for a constant input u: z1 = u (1 - b0), z2 = u
-    # (b2 - a2) -- the same initial state the compiled filter uses
-    zi = np.stack([first[:, 0] * (1.0 - b0), first[:, 0] * (b2 - a2)], axis=1)
-    return lfilter([b0, b1, b2], [1.0, a1, a2], xf, axis=1, zi=zi)[0]
+    x3 = x.reshape(x.shape[0], x.shape[1], -1)
+    out = np.empty_like(x3)
+    _lowpass_series(np.ascontiguousarray(x3), b0, b1, b2, a1, a2, out)
+    return out.reshape(x.shape)
+
+
+@njit
+def _lowpass_series(x, b0, b1, b2, a1, a2, out):
+    """The loop of :func:`lowpass` (transposed direct form II, per run and channel)."""
+    nb, n, nc = x.shape
+    for b in range(nb):
+        for c in range(nc):
+            u = 0.0
+            for k in range(n):
+                if math.isfinite(x[b, k, c]):
+                    u = x[b, k, c]
+                    break
+            z1 = u * (1.0 - b0)
+            z2 = u * (b2 - a2)
+            for k in range(n):
+                v = x[b, k, c]
+                if math.isfinite(v):
+                    u = v
+                y = b0 * u + z1
+                z1 = b1 * u - a1 * y + z2
+                z2 = b2 * u - a2 * y
+                out[b, k, c] = y
 
 
 def norm3(v: np.ndarray) -> np.ndarray:
@@ -127,17 +148,71 @@ def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
     """Rest mask (B, N) as VQF detects rest (Laidig & Seel 2023): the gyro and accelerometer
     each stay within ``gyro_threshold`` (rad/s) and ``accel_threshold`` (m/s^2) of their own
     low-pass (``tau`` s) and the low-passed rate within ``max_rate``, for ``min_duration`` s."""
-    g = np.asarray(gyro, dtype=float)
-    a = np.asarray(accel, dtype=float)
-    glp = lowpass(g, tau, dt)
-    alp = lowpass(a, tau, dt)
-    with np.errstate(invalid="ignore"):
-        dg = np.sum((g - glp) ** 2, axis=-1)
-        da = np.sum((a - alp) ** 2, axis=-1)
-        cand = ((dg < gyro_threshold**2) & (da < accel_threshold**2)
-                & (np.max(np.abs(glp), axis=-1) <= max_rate))
-    cand &= np.all(np.isfinite(g), axis=-1) & np.all(np.isfinite(a), axis=-1)
-    return _held_for(cand, max(1, round(min_duration / dt)))
+    g = np.ascontiguousarray(gyro, dtype=float)
+    a = np.ascontiguousarray(accel, dtype=float)
+    out = np.zeros(g.shape[:2], dtype=np.bool_)
+    _rest_loop(g, a, *butterworth2(tau, dt), gyro_threshold**2, accel_threshold**2, max_rate,
+               max(1, round(min_duration / dt)), out)
+    return out
+
+
+@njit
+def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, out):
+    """One pass per run: the two low-passes of :func:`lowpass` (same start), the deviations,
+    and the length of the current candidate stretch."""
+    nb, n = g.shape[0], g.shape[1]
+    zg = np.zeros((3, 2))
+    za = np.zeros((3, 2))
+    ug = np.zeros(3)
+    ua = np.zeros(3)
+    for b in range(nb):
+        for c in range(3):
+            ug[c] = 0.0
+            ua[c] = 0.0
+            for k in range(n):
+                if math.isfinite(g[b, k, c]):
+                    ug[c] = g[b, k, c]
+                    break
+            for k in range(n):
+                if math.isfinite(a[b, k, c]):
+                    ua[c] = a[b, k, c]
+                    break
+            zg[c, 0] = ug[c] * (1.0 - b0)
+            zg[c, 1] = ug[c] * (b2 - a2)
+            za[c, 0] = ua[c] * (1.0 - b0)
+            za[c, 1] = ua[c] * (b2 - a2)
+        run = 0
+        for k in range(n):
+            finite = True
+            dg = 0.0
+            da = 0.0
+            big = 0.0
+            for c in range(3):
+                vg = g[b, k, c]
+                va = a[b, k, c]
+                if math.isfinite(vg):
+                    ug[c] = vg
+                else:
+                    finite = False
+                if math.isfinite(va):
+                    ua[c] = va
+                else:
+                    finite = False
+                yg = b0 * ug[c] + zg[c, 0]
+                zg[c, 0] = b1 * ug[c] - a1 * yg + zg[c, 1]
+                zg[c, 1] = b2 * ug[c] - a2 * yg
+                ya = b0 * ua[c] + za[c, 0]
+                za[c, 0] = b1 * ua[c] - a1 * ya + za[c, 1]
+                za[c, 1] = b2 * ua[c] - a2 * ya
+                dg += (vg - yg) * (vg - yg)
+                da += (va - ya) * (va - ya)
+                if abs(yg) > big:
+                    big = abs(yg)
+            if finite and dg < thg2 and da < tha2 and big <= max_rate:
+                run += 1
+            else:
+                run = 0
+            out[b, k] = run >= need
 
 
 # ---------------------------------------------------------------------------------------

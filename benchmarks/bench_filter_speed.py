@@ -1,0 +1,123 @@
+"""Throughput of ``dualarc.estimators.filter`` on one long single-IMU log, beside VQF in the
+same process, and its memory for a long log.
+
+Run on demand::
+
+    python benchmarks/bench_filter_speed.py                  # 200,000 samples, 5 repeats
+    python benchmarks/bench_filter_speed.py --samples 1000000 --repeats 3
+
+The log is BROAD trial 02 (285.7 Hz, real MEMS data) tiled to the requested length when the
+shared data are present, else a synthetic rotating IMU.  Three timings of ours: from plain
+``(N, 3)`` arrays (``estimate_arrays``: the log's unit and plausibility checks included, as a
+user calls it), from a ready ``SensorLog`` (``estimate``), and the compiled loop alone.  VQF:
+``offlineVQF`` (forward-backward) and ``VQF.updateBatch`` (causal).  The best of ``--repeats``
+runs is reported (the machine is shared; the minimum is the least disturbed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from dualarc.estimators import filter_kernel as K
+from dualarc.estimators.filter import (
+    FilterConfig,
+    _fill_defaults,
+    _initial,
+    _inputs,
+    default_models,
+    estimate,
+    estimate_arrays,
+    resolved,
+)
+from dualarc.sensors.log import SensorLog
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _data(samples: int):
+    env = os.environ.get("DUALARC_SHARED_DATA")
+    data = Path(env) if env else (ROOT / ".." / "shared" / "data").resolve()
+    f = data / "broad" / "02_undisturbed_slow_rotation_B.hdf5"
+    if f.exists():
+        from dualarc.readers import read_broad
+
+        log = read_broad(f)
+        reps = -(-samples // log.n_samples)
+        g = np.tile(log.gyro[0], (reps, 1))[:samples]
+        a = np.tile(log.accel[0], (reps, 1))[:samples]
+        return np.ascontiguousarray(g), np.ascontiguousarray(a), log.sample_rate, f.name
+    rng = np.random.default_rng(0)
+    t = np.arange(samples) / 200.0
+    g = 0.5 * np.sin(t[:, None] * np.array([0.7, 1.1, 0.3])) + 0.002 * rng.standard_normal(
+        (samples, 3))
+    a = np.array([0.0, 0.0, -9.80665]) + 0.05 * rng.standard_normal((samples, 3))
+    return g, a, 200.0, "synthetic"
+
+
+def _best(fn, repeats: int) -> float:
+    fn()  # compile / warm caches
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--samples", type=int, default=200_000)
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args(argv)
+    g, a, rate, source = _data(args.samples)
+    n = g.shape[0]
+    log = SensorLog.from_arrays(g, a, rate_hz=rate)
+    cfg = resolved(FilterConfig(), log)
+    t, inp = _inputs(log, default_models(log), cfg)
+    x0, P0, _ = _initial(log, inp, cfg, None, None)
+    arr = _fill_defaults(inp)
+    ns, nst = log.n_samples, inp.n_states
+    outs = [np.empty((1, ns, 4)), np.empty((1, ns, 3)), np.empty((1, ns, 3)),
+            np.empty((1, ns, 3)), np.empty((1, ns, nst, 1)), np.empty((1, 0, K.N_INNOV)),
+            np.empty((1, ns, K.N_NIS)), np.zeros((1, ns), dtype=np.int64)]
+    dts = np.concatenate([[0.0], np.diff(t)])
+
+    def kernel():
+        K.run(x0, P0, nst, inp.cfg, dts, inp.gyro, inp.f, arr["air_v"], arr["use_grav"],
+              arr["rest"], arr["turn"], arr["y_vec"], arr["r_vec"],
+              np.ascontiguousarray(inp.ref_vec), arr["y_vel"], arr["r_vel"], arr["y_bias"],
+              arr["r_bias"], arr["wind_s2"], True, *outs, K.workspace())
+
+    rows = [
+        ("dualarc estimate_arrays(gyro, accel) (checks included)",
+         _best(lambda: estimate_arrays(g, a, rate_hz=rate), args.repeats)),
+        ("dualarc estimate(log) (a ready SensorLog)", _best(lambda: estimate(log), args.repeats)),
+        ("dualarc compiled loop alone", _best(kernel, args.repeats)),
+    ]
+    try:
+        import vqf
+
+        rows.append(("vqf.offlineVQF (forward-backward)",
+                     _best(lambda: vqf.offlineVQF(g, a, None, 1.0 / rate), args.repeats)))
+        rows.append(("vqf.VQF.updateBatch (causal)",
+                     _best(lambda: vqf.VQF(1.0 / rate).updateBatch(g, a), args.repeats)))
+    except ImportError:
+        rows.append(("vqf", float("nan")))
+    print(f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python "
+          f"{platform.python_version()}; log: {source}, {n} samples at {rate:.1f} Hz; best of "
+          f"{args.repeats}\n")
+    print("| call | time (s) | samples/s |")
+    print("|---|---|---|")
+    for name, sec in rows:
+        print(f"| {name} | {sec:.3f} | {n / sec / 1e6:.2f} M |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
