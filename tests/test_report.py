@@ -398,3 +398,21 @@ def test_cases_with_missing_data(run, tmp_path):
     bare = replace(run, cases=[replace(c, data={}) for c in run.cases])
     html = write_report(bare, tmp_path / "bare").read_text(encoding="utf-8")
     assert "<img" not in html and "No figure" in html
+
+
+def test_quick_and_jsbsim_reports_say_so_at_the_top(tmp_path):
+    from dualarc.plant.jsbsim_plant import jsbsim_available
+
+    if not jsbsim_available():
+        pytest.skip("jsbsim is not installed (pip install jsbsim)")
+    run = run_nominal(StudyConfig(plant="jsbsim", runs=1, scenarios=("phase1",),
+                                  turbulence=(False,), duration=2.0), quick=True)
+    assert "JSBSim" in run.title and "regenerated" not in run.title
+    index = write_report(run, tmp_path / "r")
+    doc = Doc(index.read_text())
+    text = _norm(" ".join(doc.text))
+    top = text[: text.index("Finding:")]
+    assert "QUICK run" in top and "JSBSim's f16, not the thesis's aircraft" in top
+    assert "Thesis (its aircraft)" in text
+    md = (tmp_path / "r" / "report.md").read_text()
+    assert md.index("QUICK run") < md.index("### Finding")

@@ -125,7 +125,9 @@ def _finish(name, title, cfg, cases, t0, extra_tables=(), notes=(), quick=False)
     for n in (n for c in cases for n in c.notes):
         if n not in all_notes:
             all_notes.append(n)
-    title += PLANT_TITLES.get(getattr(cfg, "plant", "builtin"), "")
+    plant = getattr(cfg, "plant", "builtin")
+    if PLANT_TITLES.get(plant):
+        title = title.replace(", regenerated", "") + PLANT_TITLES[plant]
     return StudyRun(name, title, asdict(cfg) if hasattr(cfg, "__dataclass_fields__") else cfg,
                     rows, tables, cases, timings, _environment(), all_notes, quick=quick)
 

@@ -126,7 +126,9 @@ def headline(run) -> dict[str, Any]:
         out["thesis"] = {**pub, "text": (
             f"pitch {_fmt(pub['pitch_mean_deg'])} / roll {_fmt(pub['roll_mean_deg'])} deg mean "
             f"error, max {_fmt(pub['pitch_max_deg'])} / {_fmt(pub['roll_max_deg'])} (thesis "
-            f"EKF fed the true attitude, Table {pub['table']}, {case})")}
+            f"EKF fed the true attitude, Table {pub['table']}, {case}"
+            + (", on the thesis's own aircraft" if getattr(run, "plant", "builtin") != "builtin"
+               else "") + ")")}
     honest = honest_summary(rows, phase)
     if honest:
         tag = "turbulence" if turb else "calm"
