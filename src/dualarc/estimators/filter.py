@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from scipy.stats import chi2
 
+from .._jit import njit as _njit
 from ..attitude import euler_to_quat, quat_to_euler
 from ..units import DEG, G0
 from ..validation import as_array, choice, positive
@@ -41,7 +42,6 @@ from .models import (
     KernelInputs,
     MeasurementModel,
     ZeroRate,
-    norm3,
 )
 
 __all__ = [
@@ -329,72 +329,104 @@ SPIKE_JUMP = 49.0
 SPIKE_LIMIT = 981.0
 
 
-def _long_runs(mask: np.ndarray, samples: int) -> np.ndarray:
-    """(B, N) True inside runs of ``mask`` at least ``samples`` long (whole runs marked)."""
-    out = np.zeros_like(mask)
-    for bi in range(mask.shape[0]):
-        m = np.concatenate([[False], mask[bi], [False]]).astype(np.int8)
-        edges = np.flatnonzero(np.diff(m))
-        for a, e in zip(edges[0::2], edges[1::2], strict=True):
-            if e - a >= samples:
-                out[bi, a:e] = True
-    return out
-
-
-def _repeats(x: np.ndarray, samples: int) -> np.ndarray:
-    """(B, N) True inside runs of at least ``samples`` identical consecutive 3-vectors."""
-    same = np.zeros(x.shape[:2], dtype=bool)
-    same[:, 1:] = np.all(x[:, 1:] == x[:, :-1], axis=-1)
-    # a run of k identical samples is k - 1 "same" flags after its first sample
-    run = _long_runs(same, samples - 1)
-    run[:, :-1] |= run[:, 1:] & ~run[:, :-1]  # and the first sample of each run
-    return run
-
-
 def screen_inputs(time: np.ndarray, gyro: np.ndarray, f: np.ndarray):
     """Input faults found before the filter runs: frozen or saturated gyro, accelerometer
     spikes and frozen or dead accelerometer, gaps in time.  Returns ``(gyro, f, flags)``: the
     faulty gyro samples replaced by NaN (the filter holds the last good rate), the faulty
     specific-force samples by NaN (skipped), and the flag bits (B, N) of
     :mod:`.filter_kernel` (``F_GYRO_FROZEN`` ...).  Arrays without a fault are returned as
-    given (no copy)."""
+    given (no copy).
+
+    * frozen: identical consecutive 3-vectors for at least ``FROZEN_TIME`` s (NaN never
+      repeats: a missing stretch is missing, not frozen);
+    * saturated gyro: consecutive samples at the log's largest absolute rate (above 1 rad/s);
+    * dead accelerometer: ``|f| < 0.5 m/s^2`` for at least ``FROZEN_TIME`` s;
+    * spike: farther than ``SPIKE_JUMP`` from both neighbours (a step or a steep ramp is close
+      to one of them), or beyond ``SPIKE_LIMIT``;
+    * gap: an interval longer than ``GAP_FACTOR`` median intervals.
+    """
     b, n = gyro.shape[:2]
-    flags = np.zeros((b, n), dtype=np.int64)
     dts = np.diff(time)
     dt = float(np.median(dts)) if dts.size else 0.01
     frozen_n = max(3, round(FROZEN_TIME / dt))
-    gf = _repeats(gyro, frozen_n)
+    g = np.ascontiguousarray(gyro, dtype=float)
+    fa = np.ascontiguousarray(f, dtype=float)
+    flags = np.zeros((b, n), dtype=np.int64)
     with np.errstate(invalid="ignore"):
-        ag = np.abs(gyro)
-        peak = np.nanmax(ag, axis=(1, 2), keepdims=True) if gyro.size else ag
-        plateau = np.any((ag >= peak) & (peak > 1.0), axis=-1)
-    sat = np.zeros_like(plateau)
-    sat[:, 1:] = plateau[:, 1:] & plateau[:, :-1]
-    sat[:, :-1] |= sat[:, 1:]
-    af = _repeats(f, frozen_n)
-    with np.errstate(invalid="ignore"):
-        norm = norm3(f)
-        af |= _long_runs(norm < 0.5, frozen_n)  # dead: reads (about) zero
-        # a spike: farther than SPIKE_JUMP from both neighbours (a step or a steep ramp is
-        # close to one of them); the first and last samples are compared with their one
-        # neighbour
-        jump = np.full((b, n + 1), np.inf)
-        if n > 1:
-            jump[:, 1:-1] = norm3(np.diff(f, axis=1))
-        spike = (np.minimum(jump[:, :-1], jump[:, 1:]) > SPIKE_JUMP) | (norm > SPIKE_LIMIT)
-        if n == 1:
-            spike = norm > SPIKE_LIMIT
-    flags |= (np.where(gf, K.F_GYRO_FROZEN, 0) | np.where(sat, K.F_GYRO_SATURATED, 0)
-              | np.where(af, K.F_ACC_FROZEN, 0) | np.where(spike, K.F_ACC_OUTLIER, 0))
+        peak = float(np.nanmax(np.abs(g))) if np.any(np.isfinite(g)) else 0.0
+    _screen_loop(g, fa, frozen_n, peak, SPIKE_JUMP, SPIKE_LIMIT, flags)
     if dts.size:
         gap = np.concatenate([[False], dts > GAP_FACTOR * dt])
         flags |= np.where(gap[None, :], K.F_TIME_GAP, 0)
+    gf = (flags & K.F_GYRO_FROZEN) > 0
     if gf.any():
         gyro = np.where(gf[..., None], np.nan, gyro)
-    bad_f = af | spike
+    bad_f = (flags & (K.F_ACC_FROZEN | K.F_ACC_OUTLIER)) > 0
     if bad_f.any():
         f = np.where(bad_f[..., None], np.nan, f)
     return gyro, f, flags
+
+
+@_njit
+def _mark_run(flags, b, start, stop, need, bit):
+    if stop - start >= need:
+        for j in range(start, stop):
+            flags[b, j] |= bit
+
+
+@_njit
+def _screen_loop(g, f, need, peak, jump, limit, flags):
+    """One pass per run for :func:`screen_inputs`."""
+    nb, n = g.shape[0], g.shape[1]
+    for b in range(nb):
+        gs = 0  # start of the current run of identical gyro samples
+        fs = 0
+        ds = -1  # start of the current dead stretch (-1: none)
+        for k in range(n + 1):
+            if k < n:
+                g_same = k > 0 and g[b, k, 0] == g[b, k - 1, 0] and g[b, k, 1] == g[b, k - 1, 1] \
+                    and g[b, k, 2] == g[b, k - 1, 2]
+                f_same = k > 0 and f[b, k, 0] == f[b, k - 1, 0] and f[b, k, 1] == f[b, k - 1, 1] \
+                    and f[b, k, 2] == f[b, k - 1, 2]
+            else:
+                g_same = False
+                f_same = False
+            if not g_same:
+                _mark_run(flags, b, gs, k, need, K.F_GYRO_FROZEN)
+                gs = k
+            if not f_same:
+                _mark_run(flags, b, fs, k, need, K.F_ACC_FROZEN)
+                fs = k
+            if k == n:
+                if ds >= 0:
+                    _mark_run(flags, b, ds, n, need, K.F_ACC_FROZEN)
+                break
+            nf = math.sqrt(f[b, k, 0] ** 2 + f[b, k, 1] ** 2 + f[b, k, 2] ** 2)
+            if nf < 0.5:
+                if ds < 0:
+                    ds = k
+            elif ds >= 0:
+                _mark_run(flags, b, ds, k, need, K.F_ACC_FROZEN)
+                ds = -1
+            # saturation: this and a neighbouring sample at the peak
+            if peak > 1.0:
+                at = (abs(g[b, k, 0]) >= peak or abs(g[b, k, 1]) >= peak
+                      or abs(g[b, k, 2]) >= peak)
+                if at and k > 0 and (abs(g[b, k - 1, 0]) >= peak or abs(g[b, k - 1, 1]) >= peak
+                                     or abs(g[b, k - 1, 2]) >= peak):
+                    flags[b, k] |= K.F_GYRO_SATURATED
+                    flags[b, k - 1] |= K.F_GYRO_SATURATED
+            # spike: far from both neighbours (the ends from their one neighbour)
+            dl = math.inf
+            dr = math.inf
+            if k > 0:
+                dl = math.sqrt((f[b, k, 0] - f[b, k - 1, 0]) ** 2 + (f[b, k, 1] - f[b, k - 1, 1])
+                               ** 2 + (f[b, k, 2] - f[b, k - 1, 2]) ** 2)
+            if k < n - 1:
+                dr = math.sqrt((f[b, k, 0] - f[b, k + 1, 0]) ** 2 + (f[b, k, 1] - f[b, k + 1, 1])
+                               ** 2 + (f[b, k, 2] - f[b, k + 1, 2]) ** 2)
+            if (n > 1 and min(dl, dr) > jump) or nf > limit:
+                flags[b, k] |= K.F_ACC_OUTLIER
 
 
 def _inputs(log: Any, models: tuple[MeasurementModel, ...], config: FilterConfig):

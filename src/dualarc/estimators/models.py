@@ -484,26 +484,14 @@ class CoordinatedTurn(MeasurementModel):
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
         dt = inputs.dt
         g = inputs.gravity
-        w = lowpass(np.asarray(inputs.gyro, dtype=float), self.tau, dt)
-        f = lowpass(np.asarray(inputs.f, dtype=float), self.tau, dt)
-        wn = norm3(w)
         lag = max(1, round(self.tau / dt))
-        w_old = np.concatenate([np.repeat(w[:, :1], lag, axis=1), w[:, :-lag]], axis=1)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            along = np.abs(np.sum(f * w, axis=-1)) / wn
-            steady = norm3(w - w_old) < self.steadiness * wn
-            cond = ((wn > self.min_rate) & steady
-                    & (norm3(f) > g * (1.0 + self.min_load))
-                    & (np.abs(along - g) < self.level_tolerance * g))
-        cond &= np.isfinite(wn)
-        cond = _held_for(cond, lag)
-        # disturbance-aware noise: rate fluctuations (turbulence, gyro noise) about the
-        # low-passed rate vector turn its direction by about sigma_hp / |w|
-        g_raw = np.asarray(inputs.gyro, dtype=float)
-        var_hp = lowpass(np.sum((g_raw - w) ** 2, axis=-1, keepdims=True), self.tau, dt)[..., 0]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            scale = 1.0 + np.nan_to_num(var_hp / (wn**2 * self.direction_std**2), nan=1e12)
-        inputs.turn = np.where(cond, scale, 0.0)
+        turn = np.zeros(inputs.gyro.shape[:2])
+        _turn_loop(np.ascontiguousarray(inputs.gyro, dtype=float),
+                   np.ascontiguousarray(inputs.f, dtype=float), *butterworth2(self.tau, dt),
+                   lag, g, self.min_rate, self.min_load, self.level_tolerance,
+                   self.steadiness, self.direction_std, turn)
+        cond = turn > 0.0
+        inputs.turn = turn
         inputs.cfg[K.C_TURN_R] = (g * self.direction_std) ** 2 * 2.0 * self.tau / dt
         off = cond
         if self.discount_manoeuvres:
@@ -531,6 +519,97 @@ class CoordinatedTurn(MeasurementModel):
         if inputs.use_grav is not None and inputs.cfg[K.C_AIR] < 0.5:
             inputs.use_grav = np.where(off, 0.0, inputs.use_grav)
         inputs.labels.append(self.label)
+
+
+@njit
+def _turn_loop(gyro, f, b0, b1, b2, a1, a2, lag, g, min_rate, min_load, level_tol,
+               steadiness, direction_std, out):
+    """The detector of :class:`CoordinatedTurn` in one pass per run: low-passes (``tau``) of
+    the rate and the specific force (started as :func:`lowpass`), the rate vector ``lag``
+    samples ago (a ring buffer), the level-turn conditions held for ``lag`` samples, and the
+    variance weight ``1 + var_hp / (|w|^2 direction_std^2)`` of the rate fluctuations about
+    the low-passed rate.  ``out`` (B, N): the weight in a detected turn, 0 elsewhere."""
+    nb, n = gyro.shape[0], gyro.shape[1]
+    zw = np.zeros((3, 2))
+    zf = np.zeros((3, 2))
+    uw = np.zeros(3)
+    uf = np.zeros(3)
+    yw = np.zeros(3)
+    yf = np.zeros(3)
+    ring = np.zeros((lag, 3))
+    for b in range(nb):
+        for c in range(3):
+            uw[c] = 0.0
+            uf[c] = 0.0
+            for k in range(n):
+                if math.isfinite(gyro[b, k, c]):
+                    uw[c] = gyro[b, k, c]
+                    break
+            for k in range(n):
+                if math.isfinite(f[b, k, c]):
+                    uf[c] = f[b, k, c]
+                    break
+            zw[c, 0] = uw[c] * (1.0 - b0)
+            zw[c, 1] = uw[c] * (b2 - a2)
+            zf[c, 0] = uf[c] * (1.0 - b0)
+            zf[c, 1] = uf[c] * (b2 - a2)
+        v_u = 0.0
+        v_z1 = 0.0
+        v_z2 = 0.0
+        run = 0
+        for k in range(n):
+            hp = 0.0
+            finite = True
+            for c in range(3):
+                vw = gyro[b, k, c]
+                vf = f[b, k, c]
+                if math.isfinite(vw):
+                    uw[c] = vw
+                else:
+                    finite = False
+                if math.isfinite(vf):
+                    uf[c] = vf
+                yw[c] = b0 * uw[c] + zw[c, 0]
+                zw[c, 0] = b1 * uw[c] - a1 * yw[c] + zw[c, 1]
+                zw[c, 1] = b2 * uw[c] - a2 * yw[c]
+                yf[c] = b0 * uf[c] + zf[c, 0]
+                zf[c, 0] = b1 * uf[c] - a1 * yf[c] + zf[c, 1]
+                zf[c, 1] = b2 * uf[c] - a2 * yf[c]
+                hp += (uw[c] - yw[c]) * (uw[c] - yw[c])
+            # variance of the rate about its low-pass, low-passed the same way
+            if k == 0:
+                v_u = hp
+                v_z1 = hp * (1.0 - b0)
+                v_z2 = hp * (b2 - a2)
+            else:
+                v_u = hp
+            var = b0 * v_u + v_z1
+            v_z1 = b1 * v_u - a1 * var + v_z2
+            v_z2 = b2 * v_u - a2 * var
+            slot = k % lag
+            if k < lag:
+                old0, old1, old2 = ring[0, 0], ring[0, 1], ring[0, 2]
+                if k == 0:
+                    old0, old1, old2 = yw[0], yw[1], yw[2]
+                    for j in range(lag):
+                        ring[j, 0], ring[j, 1], ring[j, 2] = yw[0], yw[1], yw[2]
+            else:
+                old0, old1, old2 = ring[slot, 0], ring[slot, 1], ring[slot, 2]
+            ring[slot, 0], ring[slot, 1], ring[slot, 2] = yw[0], yw[1], yw[2]
+            wn = math.sqrt(yw[0] * yw[0] + yw[1] * yw[1] + yw[2] * yw[2])
+            fn = math.sqrt(yf[0] * yf[0] + yf[1] * yf[1] + yf[2] * yf[2])
+            ok = finite and wn > min_rate
+            if ok:
+                d0, d1, d2 = yw[0] - old0, yw[1] - old1, yw[2] - old2
+                steady = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) < steadiness * wn
+                along = abs(yf[0] * yw[0] + yf[1] * yw[1] + yf[2] * yw[2]) / wn
+                ok = (steady and fn > g * (1.0 + min_load)
+                      and abs(along - g) < level_tol * g)
+            run = run + 1 if ok else 0
+            if run >= lag:
+                out[b, k] = 1.0 + var / (wn * wn * direction_std * direction_std)
+            else:
+                out[b, k] = 0.0
 
 
 # ---------------------------------------------------------------------------------------
