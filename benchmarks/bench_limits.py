@@ -1,0 +1,72 @@
+"""The two limits documented in docs/estimators.md, as experiments.
+
+Run on demand::
+
+    python benchmarks/bench_limits.py
+
+1. Severe turbulence, 60 deg banked turn (built-in plant, seed 3, 4 runs): the roll error with
+   the gyro bias unknown (as every estimator in the accuracy table runs) and given the true
+   bias (TRUTH-FED initialisation), for gyro integration and for the air-data filter at three
+   low-pass time constants.
+2. GNSS quality (calm turn, seed 7, 2 runs): the INS roll and pitch error and the filter's own
+   sigma for 0.1 / 0.01 m/s fixes at 10 / 100 Hz, beside the TRUTH-FED true-acceleration bound.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dualarc.estimators.filter import estimate, with_config
+from dualarc.estimators.models import AirData, GnssVelocity, ReferenceAcceleration, ZeroRate
+from dualarc.plant.scenarios import run_scenario
+from dualarc.sensors.log import measure
+
+
+def _max_err(est, log, window):
+    e = np.abs(np.degrees((est.euler - log.truth["euler"] + np.pi) % (2 * np.pi) - np.pi))
+    e = e[:, window]
+    return e[..., 0].max(axis=1), e[..., 1].max(axis=1)
+
+
+def turbulence() -> None:
+    rng = np.random.default_rng(3)
+    log = measure(run_scenario("turn60", turbulence=True, rng=rng, batch=4), "thesis", rng)
+    init = log.truth["quaternion"][:, 0]
+    tb = log.truth["gyro_bias"][:, 0]
+    w = log.time >= 20.0
+    known = with_config(bias_sigma=1e-6)
+    print("Severe turbulence, turn60, max roll after 20 s per run (deg)")
+    r, _ = _max_err(estimate(log, ZeroRate(), initial=init), log, w)
+    print(f"  gyro integration, bias unknown          {np.round(r, 2)}")
+    r, _ = _max_err(estimate(log, ZeroRate(), initial=init, initial_bias=tb, config=known),
+                    log, w)
+    print(f"  TRUTH-FED bias, gyro integration        {np.round(r, 2)}")
+    for tau in (3.0, 10.0, 30.0):
+        r, _ = _max_err(estimate(log, AirData(tau=tau), ZeroRate(), initial=init), log, w)
+        print(f"  air data tau {tau:4.0f} s, bias unknown       {np.round(r, 2)}")
+        r, _ = _max_err(estimate(log, AirData(tau=tau), ZeroRate(), initial=init,
+                                 initial_bias=tb, config=known), log, w)
+        print(f"  TRUTH-FED bias, air data tau {tau:4.0f} s     {np.round(r, 2)}")
+
+
+def gnss() -> None:
+    print("\nGNSS quality, calm turn60, mean over 2 runs of the max error after 20 s (deg)")
+    log = None
+    for std, rate in ((0.1, 10.0), (0.1, 100.0), (0.01, 10.0), (0.01, 100.0)):
+        rng = np.random.default_rng(7)
+        traj = run_scenario("turn60", turbulence=None, rng=rng, batch=2)
+        log = measure(traj, "thesis", rng, gnss_velocity_std=std, gnss_rate_hz=rate)
+        w = log.time >= 20.0
+        est = estimate(log, GnssVelocity(), ZeroRate(), initial=log.truth["quaternion"][:, 0])
+        r, p = _max_err(est, log, w)
+        sr = np.degrees(est.std[:, w, 0]).mean()
+        print(f"  {std:5.2f} m/s at {rate:5.0f} Hz: roll {r.mean():.3f} (sigma {sr:.3f}), "
+              f"pitch {p.mean():.3f}")
+    est = estimate(log, ReferenceAcceleration(), initial=log.truth["quaternion"][:, 0])
+    r, p = _max_err(est, log, log.time >= 20.0)
+    print(f"  TRUTH-FED true acceleration: roll {r.mean():.3f}, pitch {p.mean():.3f}")
+
+
+if __name__ == "__main__":
+    turbulence()
+    gnss()
