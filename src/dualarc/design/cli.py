@@ -82,6 +82,15 @@ def add_design_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     d.add_argument("--force", action="store_true",
                    help="write into a non-empty --out folder that dualarc did not make")
     d.add_argument("--no-plot", action="store_true", help="do not write the figures")
+    d.add_argument("--array-rates", action="store_true",
+                   help="instead: the array as a rate sensor, gyro-bias accuracy against "
+                        "baseline, sensor grade, rate and duration, the filter beside the "
+                        "Cramer-Rao bound, lever-arm errors (dualarc.design.array_study)")
+    d.add_argument("--array-rates-runs", type=int, default=20,
+                   help="Monte Carlo runs per filter cell of --array-rates (default: 20)")
+    d.add_argument("--array-rates-full", action="store_true",
+                   help="with --array-rates: the full grid (every radius in the filter "
+                        "Monte Carlo; several minutes)")
     return d
 
 
@@ -468,6 +477,10 @@ def cmd_design(args: argparse.Namespace) -> int:
     if problem:
         print(f"dualarc design: error: {problem}", file=sys.stderr)
         return EXIT_USAGE
+    if getattr(args, "array_rates", False):
+        from .array_study import cmd_array_rates
+
+        return cmd_array_rates(args)
     try:
         check_out(args.out, force=getattr(args, "force", False))
     except OutputError as exc:
