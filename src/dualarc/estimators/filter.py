@@ -578,8 +578,8 @@ def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = 
     full = covariance == "full"
     q_out = np.empty((b, n_s, 4))
     b_out = np.empty((b, n_s, 3))
-    v_out = np.empty((b, n_s, 3))
-    ba_out = np.empty((b, n_s, 3))
+    v_out = np.empty((b, n_s if n >= 9 else 0, 3))
+    ba_out = np.empty((b, n_s if n >= 9 else 0, 3))
     P_out = np.empty((b, n_s, n, n if full else 1))
     innov = np.empty((b, n_s if innovations else 0, K.N_INNOV))
     nis = np.empty((b, n_s, K.N_NIS))

@@ -1083,12 +1083,13 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
     ``turn``, ``r_vec``, ``wind_s2`` (B, N), ``ref_vec`` (3,), ``r_vel`` (B, 3, 3),
     ``y_bias``, ``r_bias`` (B, N, 3); any per-sample input may have one sample (B, 1, ...)
     instead, which then holds for every sample (how an absent source is passed).
-    Outputs are filled in place (``innov_out`` only when it has N samples: pass
-    (B, 0, N_INNOV) to skip it); a run that fails has NaN outputs from the failing sample on.
-    Returns ``status`` (B,): -1 healthy, else the first failing sample.
+    Outputs are filled in place (``innov_out``, ``v_out`` and ``ba_out`` only when they have N
+    samples: pass (B, 0, ...) to skip them); a run that fails has NaN outputs from the failing
+    sample on.  Returns ``status`` (B,): -1 healthy, else the first failing sample.
     """
     nb, ns = gyro.shape[0], gyro.shape[1]
     keep_innov = innov_out.shape[1] == ns
+    keep_v = v_out.shape[1] == ns
     # an input with one sample (N = 1) holds for every sample (an absent source: NaN)
     k_air = 1 if air_v.shape[1] == ns else 0
     k_vec = 1 if y_vec.shape[1] == ns else 0
@@ -1126,8 +1127,9 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
                     q_out[b, k, i] = math.nan
                 for i in range(3):
                     b_out[b, k, i] = math.nan
-                    v_out[b, k, i] = math.nan
-                    ba_out[b, k, i] = math.nan
+                    if keep_v:
+                        v_out[b, k, i] = math.nan
+                        ba_out[b, k, i] = math.nan
                 for i in range(p_rows):
                     for j in range(p_cols):
                         P_out[b, k, i, j] = math.nan
@@ -1160,8 +1162,9 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
                     q_out[b, k, i] = math.nan
                 for i in range(3):
                     b_out[b, k, i] = math.nan
-                    v_out[b, k, i] = math.nan
-                    ba_out[b, k, i] = math.nan
+                    if keep_v:
+                        v_out[b, k, i] = math.nan
+                        ba_out[b, k, i] = math.nan
                 for i in range(p_rows):
                     for j in range(p_cols):
                         P_out[b, k, i, j] = math.nan
@@ -1175,8 +1178,9 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
                 q_out[b, k, i] = x[X_Q + i]
             for i in range(3):
                 b_out[b, k, i] = x[X_B + i]
-                v_out[b, k, i] = x[X_V + i]
-                ba_out[b, k, i] = x[X_BA + i]
+                if keep_v:
+                    v_out[b, k, i] = x[X_V + i]
+                    ba_out[b, k, i] = x[X_BA + i]
             if diag_only:
                 for i in range(n):
                     P_out[b, k, i, 0] = P[i, i]
