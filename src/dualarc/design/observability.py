@@ -1,7 +1,7 @@
 r"""What an accelerometer array can observe, and how well: rank, null space, Cramer-Rao bounds.
 
-The measurement model (findings.md section 1, :mod:`dualarc.sensors.array`)
---------------------------------------------------------------------------
+The measurement model (:mod:`dualarc.sensors.array`, docs/thesis-deviations.md)
+----------------------------------------------------------------------------
 A sensor at body position ``r_i`` with unit axis ``u_i`` reads
 ``y_i = u_i . (f + wdot x r_i + w x (w x r_i)) + noise``.  With
 ``w x (w x r) = w (w.r) - r |w|^2`` the reading is *linear* in twelve kinematic unknowns
@@ -30,7 +30,7 @@ What the analyser reports
   rate ``w`` (``wdot = 0``): unknowns ``f`` (optional) and the chosen rate components, Jacobian
   ``H_f`` and ``H_prod d(products)/dw``.  Where that information matrix is singular (for the
   thesis array at ``p = r = 0`` with ``p`` unknown: ``dy/dp`` involves ``pq``, ``pr``, both
-  zero-weighted), it says which direction.  findings.md section 3 (reproduced in
+  zero-weighted), it says which direction.  The bounds of docs/design.md (checked in
   ``tests/test_design.py``): 0.5 rad/s pure pitch, 26 arc + 3 centre: 12.6 deg/s per sample,
   0.40 deg/s after 10 s at 100 Hz; 26 arc only: 14.1 and 0.447 deg/s.
 * :func:`sweep_radius`, :func:`sweep_count`: that bound against the arc radius and the number

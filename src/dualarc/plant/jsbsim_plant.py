@@ -113,7 +113,7 @@ roll-rate PI loop with feed forward on the aileron command, turn coordination an
 the rudder command, airspeed PI on the throttle.  Phase I: pitch-rate pull (20 deg/s, 1.0-2.6 s)
 and push (-8 deg/s, 4.5-6.1 s); Phase II: roll rate right (22 deg/s, 1.0-2.8 s) and back
 (5.0-6.8 s); Phase III: both (19 deg/s pull; roll back at 5.5-7.3 s).  Shaped to the thesis's
-envelope (findings.md section 5).  Measured in calm air (``tests/test_jsbsim_plant.py``
+envelope (docs/plant.md, "Manoeuvres").  Measured in calm air (``tests/test_jsbsim_plant.py``
 prints them): Phase I peak pitch rate 21.3 deg/s, 3.51 g, 0.26 g in the push; Phase II peak
 roll rate 23.0 deg/s, bank 34 deg, sideslip under 0.3 deg; Phase III 20.3 deg/s pitch, 22.5
 deg/s roll, 3.26 g, sideslip up to 3.2 deg (the rudder command is weak, see above).  Severe

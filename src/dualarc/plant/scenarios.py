@@ -1,7 +1,7 @@
 """The thesis's manoeuvres as named, documented configurations (Sections 3.1, 4.1, 4.2).
 
 The control histories of the thesis survive only as lost figures; the text fixes the envelope
-(findings.md section 5): 10 s from trim at 300 kt and 20,000 ft, peak pitch rate about
+(docs/plant.md): 10 s from trim at 300 kt and 20,000 ft, peak pitch rate about
 20 deg/s (largest pitch change per 0.01 s step 0.1985 deg), peak roll rate about 22 deg/s
 (0.2206 deg per step), loads up to about 3.5 g, turbulence peaks of 50-60 ft/s.  The
 scenarios below reach that envelope with simple inner loops (:class:`ControlLaw`) driven by

@@ -73,7 +73,7 @@ class FlightCondition:
 
 @dataclass(frozen=True)
 class ControlLaw:
-    """Gains of the simple inner loops used to shape manoeuvres (findings.md section 5).
+    """Gains of the simple inner loops used to shape manoeuvres (docs/plant.md).
 
     ``elevator = ff + k_q (q - q_cmd) + k_qi int(q - q_cmd)``;
     ``aileron = ff + k_p (p - p_cmd') + k_pi int(...)`` with

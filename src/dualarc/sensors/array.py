@@ -3,7 +3,8 @@ r"""Geometry of rigidly mounted single-axis accelerometers and their exact readi
 Measurement model
 -----------------
 An accelerometer at body position ``r_i`` (m, body axes, relative to the centre of gravity)
-with unit sensing axis ``u_i`` reads (findings.md section 1; thesis Appendix D.3)::
+with unit sensing axis ``u_i`` reads (thesis Appendix D.3, misprints corrected:
+docs/thesis-deviations.md)::
 
     y_i = u_i . ( f_cg + wdot x r_i + w x (w x r_i) )            [m/s^2]
 

@@ -159,8 +159,8 @@ class GyroModel:
         rad/s per sample, white Gaussian noise.  Default ``sqrt(0.15) deg/s`` = 0.3873 deg/s =
         6.760e-3 rad/s (thesis: variance 0.15 (deg/s)^2).  The equivalent angle random walk
         is ``sigma_v = noise_std sqrt(dt)`` (:meth:`angle_random_walk`): 6.76e-4 rad/s^0.5 at
-        dt = 0.01 s, not the 1e-2 of Table 4.7 (findings.md section 4; see the ``"table-4.7"``
-        preset).
+        dt = 0.01 s, not the 1e-2 of Table 4.7 (the two do not fit together; see the
+        ``"table-4.7"`` preset and docs/thesis-deviations.md, Tables).
     rate_random_walk:
         rad/s^(3/2), ``sigma_u`` of the bias random walk ``beta_dot = eta_u``.  Default 0
         (the thesis simulates a deterministic bias; its filter assumes 1e-6 or 1e-5).
@@ -291,7 +291,8 @@ PRESETS: dict[str, SensorSpec] = {
         description=(
             "Gyro noise of the thesis's filter tuning, Table 4.7 (non-turbulent): sigma_v = "
             "1e-2 rad/s^0.5 at dt = 0.01 s (0.1 rad/s = 5.73 deg/s per sample, 15 times the "
-            "simulated 0.387 deg/s; findings.md section 4) and sigma_u = 1e-6 rad/s^1.5; "
+            "simulated 0.387 deg/s; docs/thesis-deviations.md, Tables) and sigma_u = 1e-6 "
+            "rad/s^1.5; "
             "accelerometers and bias as 'thesis'.  The per-sample noise assumes dt = 0.01 s."
         ),
     ),
