@@ -300,3 +300,26 @@ def test_sweep_json(tmp_path, capsys):
     data = json.loads(capsys.readouterr().out)
     assert data["command"] == "sweep" and data["summary"]
     assert {"estimator", "quantity", "mean"} <= set(data["summary"][0])
+
+
+def test_force_never_replaces_a_file_dualarc_did_not_write(tmp_path, capsys):
+    from dualarc.outputs import OutputError, Staging
+
+    folder = tmp_path / "f"
+    folder.mkdir()
+    theirs = folder / "phase3-severe-seed0-1s.npz"
+    theirs.write_text("not ours")
+    assert main(["simulate", "--out", str(folder), "--force", "--duration", "1", "-q"]) == 2
+    assert "did not write" in capsys.readouterr().err
+    assert theirs.read_text() == "not ours"
+    # the last line of defence, at the rename: a foreign file that appeared meanwhile
+    with Staging(folder, command="test") as stage:
+        stage.path("phase3-severe-seed0-1s.npz").write_text("ours")
+        with pytest.raises(OutputError, match="did not write"):
+            stage.commit()
+    assert theirs.read_text() == "not ours"
+    # an estimate's outputs step around a foreign file of the same name
+    with Staging(folder, command="test") as stage:
+        theirs2 = folder / "x-estimate.npz"
+        theirs2.write_text("not ours")
+        assert stage.claim("x", str(tmp_path / "x.csv"), ("-estimate.npz",)) == "x-2"

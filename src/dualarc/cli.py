@@ -561,6 +561,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
                              f"{args.duration:g} s")
     check_out(args.out, force=args.force)
     name = _simulate_name(args, sc.duration)
+    Staging(args.out, command="simulate").check_free([f"{name}.npz", f"{name}-summary.json"])
     if args.duration is not None and args.duration != sc.duration:
         sc = sc.with_options(duration=args.duration)
     turb = None if args.turbulence == "none" else args.turbulence
@@ -705,6 +706,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
     _check_int("--seed", args.seed, 0)
     _check_int("--workers", args.workers, 1)
     check_out(args.out, force=args.force)
+    Staging(args.out, command="study").check_free(["index.html", "report.md", "config.json"])
     cfg = S.load_config(args.config, S.StudyConfig(runs=DEFAULT_RUNS))
     if args.runs is not None:
         cfg = replace(cfg, runs=args.runs)

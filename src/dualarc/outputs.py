@@ -133,10 +133,23 @@ class Staging:
             cand = stem if n == 1 else f"{stem}-{n}"
             owners = {files.get(cand + s) for s in suffixes} - {None, ""}
             taken_by_other = bool(owners - {src})
+            foreign = any((self.out / (cand + s)).exists() and (cand + s) not in files
+                          for s in suffixes)
             staged = any(self.sources.get(cand + s, src) != src for s in suffixes)
-            if not taken_by_other and not staged:
+            if not (taken_by_other or foreign or staged):
                 return cand
             n += 1
+
+    def check_free(self, names) -> None:
+        """Fail (before computing) when ``out`` holds a file of one of these names that
+        dualarc did not write (a folder given with --force keeps its own files)."""
+        if not self.out.is_dir():
+            return
+        files = (_marker(self.out) or {}).get("files", {})
+        taken = [n for n in names if (self.out / n).exists() and n not in files]
+        if taken:
+            raise OutputError(f"{self.out} already holds {', '.join(taken)}, which dualarc did "
+                              "not write; move it or choose another --out")
 
     def commit(self, *, prune: bool = False) -> list[Path]:
         """Move every staged file into ``out`` (creating it), update the marker; returns the
@@ -155,11 +168,18 @@ class Staging:
                     old.unlink()
                 marker["files"].pop(rel, None)
         done = []
-        for src in sorted(p for p in self.tmp.rglob("*") if p.is_file()):
+        staged = sorted(p for p in self.tmp.rglob("*") if p.is_file())
+        for src in staged:  # first check every destination: never replace a foreign file
             rel = src.relative_to(self.tmp).as_posix()
             dst = self.out / rel
             if dst.is_dir():
                 raise OutputError(f"cannot write {dst}: a folder of that name is in the way")
+            if dst.exists() and rel not in marker["files"]:
+                raise OutputError(f"{dst} exists and dualarc did not write it: not replaced "
+                                  "(move it or choose another --out)")
+        for src in staged:
+            rel = src.relative_to(self.tmp).as_posix()
+            dst = self.out / rel
             dst.parent.mkdir(parents=True, exist_ok=True)
             os.replace(src, dst)
             marker["files"][rel] = self.sources.get(rel, "")
