@@ -423,3 +423,21 @@ def test_bias_observation_converges_and_flags_disagreement(phase3_log):
     assert rec["gated"] > 400
     first = int(np.argmax((est2.flags[0] & K.F_BIASOBS_GATED) > 0))
     assert 500 <= first <= 510  # flagged within 0.1 s
+
+
+def test_long_log_to_disk_in_chunks_equals_one_run(tmp_path):
+    log = _level_log(n=5000)
+    g = log.gyro.copy()
+    g[0, :, 0] += 0.3 * np.sin(np.arange(5000) * 0.01)
+    log = dataclasses.replace(log, gyro=g)
+    est = estimate(log)
+    from dualarc.estimators.filter import estimate_to_disk
+
+    meta = estimate_to_disk(log, tmp_path / "est", chunk=1234)
+    q = np.load(tmp_path / "est" / "quaternion.npy", mmap_mode="r")
+    np.testing.assert_array_equal(q, est.quaternion)
+    np.testing.assert_array_equal(np.load(tmp_path / "est" / "flags.npy"), est.flags)
+    np.testing.assert_allclose(np.load(tmp_path / "est" / "std.npy"), est.std, rtol=1e-6)
+    assert meta["health"]["verdict"] == est.metadata["health"]["verdict"]
+    with pytest.raises(FileExistsError, match="folder"):
+        estimate_to_disk(log, tmp_path / "est")

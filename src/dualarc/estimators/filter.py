@@ -51,6 +51,7 @@ __all__ = [
     "default_models",
     "estimate",
     "estimate_arrays",
+    "estimate_to_disk",
     "health_record",
     "models_for",
     "vehicle_of",
@@ -628,6 +629,117 @@ def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = 
 K_TRUTH = "TRUTH-FED"
 
 
+#: Samples per chunk of :func:`estimate_to_disk`.
+CHUNK = 1_000_000
+
+
+def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
+                     config: FilterConfig | None = None, initial=None, initial_bias=None,
+                     chunk: int = CHUNK) -> dict[str, Any]:
+    """:func:`estimate` for a log too long to keep every output in memory: the filter runs
+    ``chunk`` samples at a time (its state carried across: the same numbers as one run) and
+    appends ``quaternion`` (B, N, 4), ``euler`` (B, N, 3, rad), ``bias`` (B, N, 3), ``std``
+    (B, N, n, float32), ``nis`` (B, N, 6, float32) and ``flags`` (B, N, int32) to ``.npy``
+    files in ``folder`` (created; one that holds them already is refused).  Memory beyond the
+    log itself: the per-sample model inputs and one chunk of outputs (10 million samples:
+    see ``docs/estimators.md``).  Returns the metadata :func:`estimate` puts on its result
+    (label, models, health, ...); the arrays open with ``numpy.load(path, mmap_mode='r')``."""
+    from pathlib import Path
+
+    folder = Path(folder)
+    specs = {"quaternion": (np.float64, 4), "euler": (np.float64, 3),
+             "bias": (np.float64, 3), "std": (np.float32, None), "nis": (np.float32, K.N_NIS),
+             "flags": (np.int32, 0)}
+    if any((folder / f"{k}.npy").exists() for k in specs):
+        raise FileExistsError(f"argument 'folder': {folder} already holds estimate files; "
+                              "choose an empty folder")
+    if isinstance(chunk, bool) or not (isinstance(chunk, (int, np.integer)) and chunk >= 1):
+        raise ValueError(f"argument 'chunk' must be a positive integer; got {chunk!r}")
+    config = resolved(FilterConfig() if config is None else config, log)
+    if not models:
+        models = default_models(log)
+    t, inputs = _inputs(log, tuple(models), config)
+    x0, P0, heading_from = _initial(log, inputs, config, initial, initial_bias)
+    arrays = _fill_defaults(inputs)
+    b, n_s, n = inputs.b, inputs.n_samples, inputs.n_states
+    folder.mkdir(parents=True, exist_ok=True)
+    handles = {}
+    for name, (dtype, width) in specs.items():
+        shape = (b, n_s) if width == 0 else (b, n_s, n if width is None else width)
+        fh = open(folder / f"{name}.npy", "wb")  # closed in the finally below
+        np.lib.format.write_array_header_1_0(fh, {"descr": np.lib.format.dtype_to_descr(
+            np.dtype(dtype)), "fortran_order": False, "shape": shape})
+        handles[name] = (fh, dtype)
+    dt_all = np.concatenate([[0.0], np.diff(t)])
+    status = np.full(b, -1, dtype=np.int64)
+    flags_all = np.zeros((b, n_s), dtype=np.int64)
+    nis_sum: dict[tuple[int, int], tuple[float, int]] = {}
+    ws = K.workspace()
+    try:
+        for r in range(b):  # run by run: each run's samples are contiguous in the files
+            x = np.ascontiguousarray(x0[r : r + 1])
+            P = np.ascontiguousarray(P0[r : r + 1])
+            for s0 in range(0, n_s, chunk):
+                s1 = min(n_s, s0 + chunk)
+                m = s1 - s0
+
+                def part(a, s0=s0, s1=s1, r=r):
+                    a = a[r : r + 1]
+                    return np.ascontiguousarray(a if a.shape[1] == 1 else a[:, s0:s1])
+
+                q_out = np.empty((1, m, 4))
+                b_out = np.empty((1, m, 3))
+                v_out = np.empty((1, m if n >= 9 else 0, 3))
+                P_out = np.empty((1, m, n, 1))
+                nis = np.empty((1, m, K.N_NIS))
+                fl = np.zeros((1, m), dtype=np.int64)
+                st = K.run(x, P, n, inputs.cfg, dt_all[s0:s1], part(inputs.gyro),
+                           part(inputs.f), part(arrays["air_v"]), part(arrays["use_grav"]),
+                           part(arrays["rest"]), part(arrays["turn"]), part(arrays["y_vec"]),
+                           part(arrays["r_vec"]),
+                           np.ascontiguousarray(inputs.ref_vec, dtype=float),
+                           part(arrays["y_vel"]), arrays["r_vel"][r : r + 1],
+                           part(arrays["y_bias"]), part(arrays["r_bias"]),
+                           part(arrays["wind_s2"]), True, q_out, b_out, v_out,
+                           np.empty_like(v_out), P_out, np.empty((1, 0, K.N_INNOV)), nis, fl,
+                           ws)
+                if status[r] < 0 and st[0] >= 0:
+                    status[r] = st[0] + s0
+                fl |= inputs.faults[r : r + 1, s0:s1]
+                flags_all[r, s0:s1] = fl[0]
+                for _, (used, _g, slot, _w) in _HEALTH_SOURCES.items():
+                    v = nis[0, :, slot]
+                    sel = np.isfinite(v) & ((fl[0] & used) > 0)
+                    s_, c_ = nis_sum.get((r, slot), (0.0, 0))
+                    nis_sum[(r, slot)] = (s_ + float(v[sel].sum()), c_ + int(sel.sum()))
+                for name, arr in (("quaternion", q_out),
+                                  ("euler", quat_to_euler(q_out, unit=True)),
+                                  ("bias", b_out),
+                                  ("std", np.sqrt(np.maximum(P_out[..., 0], 0.0))),
+                                  ("nis", nis), ("flags", fl)):
+                    fh, dtype = handles[name]
+                    fh.write(np.ascontiguousarray(arr, dtype=dtype).tobytes())
+    finally:
+        for fh, _ in handles.values():
+            fh.close()
+    label = " + ".join(inputs.labels)
+    if inputs.truth_fed:
+        label = f"{K_TRUTH} {label}"
+    proxy = AttitudeEstimate(
+        time=t, quaternion=np.empty((b, 0, 4)), euler=np.empty((b, 0, 3)),
+        bias=np.empty((b, 0, 3)), velocity=None, covariance=None, std=np.empty((b, 0, n)),
+        innovations=None, nis=np.empty((b, 0, K.N_NIS)), flags=flags_all, status=status,
+        label=f"filter: {label}", metadata={})
+    return {
+        "estimator": "dualarc.estimators.filter (chunked, to disk)",
+        "label": proxy.label, "folder": str(folder), "files": [f"{k}.npy" for k in specs],
+        "models": [type(m).__name__ for m in models], "gravity_m_s2": inputs.gravity,
+        "gyro_sample": _gyro_sample(log, config), "n_states": n, "heading_from": heading_from,
+        "chunk": int(chunk), "failed_runs": [int(i) for i in np.flatnonzero(status >= 0)],
+        "health": health_record(proxy, inputs.dt, nis_sums=nis_sum),
+    }
+
+
 def estimate_arrays(gyro, accel, *models: MeasurementModel, rate_hz: float | None = None,
                     time=None, config: FilterConfig | None = None, initial=None,
                     initial_bias=None, **log_fields: Any) -> AttitudeEstimate:
@@ -642,7 +754,17 @@ def estimate_arrays(gyro, accel, *models: MeasurementModel, rate_hz: float | Non
     return estimate(log, *models, config=config, initial=initial, initial_bias=initial_bias)
 
 
-def health_record(est: AttitudeEstimate, dt: float) -> dict[str, Any]:
+#: Sources in the health record: (used bit, gated bit, NIS slot, white noise: the chi-square
+#: band applies).
+_HEALTH_SOURCES = {"gravity": (K.F_GRAV_USED, K.F_GRAV_GATED, 0, False),
+                   "vector": (K.F_VEC_USED, K.F_VEC_GATED, 1, True),
+                   "gnss_velocity": (K.F_VEL_USED, K.F_VEL_GATED, 2, True),
+                   "bias_observation": (K.F_BIASOBS_USED, K.F_BIASOBS_GATED, 5, True)}
+
+
+def health_record(est: AttitudeEstimate, dt: float,
+                  nis_sums: dict[tuple[int, int], tuple[float, int]] | None = None
+                  ) -> dict[str, Any]:
     """Per-run health of an estimate: fraction of samples at rest, in a detected turn, of each
     source used and gated, the mean NIS of each source (against its chi-square(3) 95 % band
     for that many samples where the source's noise is white: GNSS velocity, direct vectors;
@@ -654,11 +776,7 @@ def health_record(est: AttitudeEstimate, dt: float) -> dict[str, Any]:
     fl = est.flags
     b = fl.shape[0]
     runs = []
-    # (used bit, gated bit, NIS slot, white noise: the chi-square band applies)
-    names = {"gravity": (K.F_GRAV_USED, K.F_GRAV_GATED, 0, False),
-             "vector": (K.F_VEC_USED, K.F_VEC_GATED, 1, True),
-             "gnss_velocity": (K.F_VEL_USED, K.F_VEL_GATED, 2, True),
-             "bias_observation": (K.F_BIASOBS_USED, K.F_BIASOBS_GATED, 5, True)}
+    names = _HEALTH_SOURCES
     for i in range(b):
         f = fl[i]
         n = f.size
@@ -672,11 +790,15 @@ def health_record(est: AttitudeEstimate, dt: float) -> dict[str, Any]:
             ng = int(np.sum((f & gated) > 0))
             if nu + ng == 0:
                 continue
-            vals = est.nis[i, :, slot]
-            vals = vals[np.isfinite(vals) & ((f & used) > 0)]
-            mean = float(np.mean(vals)) if vals.size else None
-            lo, hi = (chi2.ppf([0.025, 0.975], 3 * vals.size) / max(vals.size, 1)
-                      if vals.size and white else (None, None))
+            if nis_sums is not None:
+                total, count = nis_sums.get((i, slot), (0.0, 0))
+            else:
+                vals = est.nis[i, :, slot]
+                vals = vals[np.isfinite(vals) & ((f & used) > 0)]
+                total, count = float(np.sum(vals)), int(vals.size)
+            mean = total / count if count else None
+            lo, hi = (chi2.ppf([0.025, 0.975], 3 * count) / max(count, 1)
+                      if count and white else (None, None))
             rec[name] = {"used": nu, "gated": ng, "gated_fraction": ng / (nu + ng),
                          "mean_nis": mean,
                          "nis_band_95": None if lo is None else [float(lo), float(hi)]}

@@ -1085,7 +1085,9 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
     instead, which then holds for every sample (how an absent source is passed).
     Outputs are filled in place (``innov_out``, ``v_out`` and ``ba_out`` only when they have N
     samples: pass (B, 0, ...) to skip them); a run that fails has NaN outputs from the failing
-    sample on.  Returns ``status`` (B,): -1 healthy, else the first failing sample.
+    sample on.  The final state and covariance are written back into ``x0`` and ``P0`` (NaN
+    for a failed run), so that a long log can run chunk by chunk.  Returns ``status`` (B,):
+    -1 healthy, else the first failing sample.
     """
     nb, ns = gyro.shape[0], gyro.shape[1]
     keep_innov = innov_out.shape[1] == ns
@@ -1193,4 +1195,10 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
                     innov_out[b, k, i] = innov[i]
             for i in range(N_NIS):
                 nis_out[b, k, i] = nis[i]
+        # the final state goes back into x0 / P0: a long log runs chunk by chunk
+        for i in range(NX):
+            x0[b, i] = math.nan if failed else x[i]
+        for i in range(n):
+            for j in range(n):
+                P0[b, i, j] = math.nan if failed else P[i, j]
     return status
