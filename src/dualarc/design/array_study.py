@@ -41,6 +41,7 @@ What is computed
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import time as _time
@@ -86,8 +87,10 @@ FIN = 0.375
 MC_PRIOR = 2.0 * DEG
 
 
+@functools.lru_cache(maxsize=64)
 def study_geometry(family: str, length: float) -> AccelerometerArray:
-    """The geometry ``family`` (:data:`FAMILIES`) scaled by ``length`` (m)."""
+    """The geometry ``family`` (:data:`FAMILIES`) scaled by ``length`` (m; cached: the
+    arrays are immutable)."""
     from . import observability as O
 
     if family == "arc":
@@ -150,13 +153,14 @@ def rate_manoeuvre(rate: float, duration: float, *, dt: float = 0.01, batch: int
 
 
 def perturbed_geometry(geometry: AccelerometerArray, lever_arm_std: float,
-                       rng: np.random.Generator, misalignment_std: float = 0.0
-                       ) -> AccelerometerArray:
+                       rng: np.random.Generator, misalignment_std: float = 0.0,
+                       scale: float = 0.0) -> AccelerometerArray:
     """``geometry`` as an estimator with imperfect knowledge believes it: every position off
-    by ``N(0, lever_arm_std^2)`` (m) per component, every axis tilted by ``N(0,
-    misalignment_std^2)`` (rad) about two perpendicular directions; sensors at the CG (the
-    centre triad: the reference point itself) keep their position."""
-    pos = np.array(geometry.positions)
+    by ``N(0, lever_arm_std^2)`` (m) per component and scaled by ``1 + scale`` (a systematic
+    error, e.g. a wrong radius), every axis tilted by ``N(0, misalignment_std^2)`` (rad)
+    about two perpendicular directions; sensors at the CG (the centre triad: the reference
+    point itself) keep their position."""
+    pos = np.array(geometry.positions) * (1.0 + scale)
     at_cg = np.linalg.norm(pos, axis=1) <= 1e-12
     pos = pos + np.where(at_cg[:, None], 0.0, rng.standard_normal(pos.shape) * lever_arm_std)
     ax = np.array(geometry.axes)
@@ -200,13 +204,14 @@ def _noise_vector(geometry, sp, extra):
 
 def filter_monte_carlo(traj: Trajectory, geometry: AccelerometerArray, grade: str, *,
                        runs: int, rng: np.random.Generator, lever_arm_std: float = 0.0,
-                       misalignment_std: float = 0.0, prior_std: float = MC_PRIOR
-                       ) -> dict[str, Any]:
+                       misalignment_std: float = 0.0, lever_arm_scale: float = 0.0,
+                       prior_std: float = MC_PRIOR) -> dict[str, Any]:
     """RMSE of the filter's bias (aided only by :class:`~.estimators.array_rates.ArrayRates`;
     initial attitude levelled from the log, nothing taken from the truth but the scoring)
     over ``runs`` logs of run 0 of ``traj``.  Each run draws its sensor noise, its initial
     bias error from ``N(0, prior_std^2)`` and (``lever_arm_std`` > 0) the geometry the filter
-    believes (:func:`perturbed_geometry`); the log uses the true one.  Returns ``rmse`` (N, 3)
+    believes (:func:`perturbed_geometry`, also ``lever_arm_scale``); the log uses the true
+    one.  Returns ``rmse`` (N, 3)
     rad/s, ``final`` (3,) the RMSE at the end, ``final_se`` its standard error,
     ``filter_std`` (3,) the filter's own final std (rms over runs) and ``wall_s``."""
     from ..estimators.array_rates import ArrayRates
@@ -223,12 +228,14 @@ def filter_monte_carlo(traj: Trajectory, geometry: AccelerometerArray, grade: st
     tb = log.truth["gyro_bias"]
     b0 = tb[:, 0] + s_init.standard_normal((runs, 3)) * prior_std
     cfg = FilterConfig(bias_sigma=prior_std, bias_clip=max(50 * DEG, 20 * prior_std))
-    if lever_arm_std > 0 or misalignment_std > 0:
+    perturbed = lever_arm_std > 0 or misalignment_std > 0 or lever_arm_scale != 0
+    if perturbed:
         errs = np.empty((runs, traj.n_samples, 3))
         fstd = np.empty((runs, 3))
         gens = s_geo.spawn(runs)
         for i in range(runs):
-            believed = perturbed_geometry(geometry, lever_arm_std, gens[i], misalignment_std)
+            believed = perturbed_geometry(geometry, lever_arm_std, gens[i], misalignment_std,
+                                          lever_arm_scale)
             one = log.run(i)
             est = estimate(one, ArrayRates(geometry=believed), config=cfg, initial_bias=b0[i])
             errs[i] = est.bias[0] - one.truth["gyro_bias"][0]
@@ -241,7 +248,7 @@ def filter_monte_carlo(traj: Trajectory, geometry: AccelerometerArray, grade: st
     final = rmse[-1]
     out = {"rmse": rmse, "final": final, "final_se": final / math.sqrt(2 * runs),
            "filter_std": np.sqrt(np.mean(fstd**2, axis=0)), "runs": runs}
-    if lever_arm_std == 0 and misalignment_std == 0:
+    if not perturbed:
         # the same observations combined with their full 3 x 3 covariance (what the filter
         # would do with a full-covariance bias-observation slot): the batch GLS estimate
         from ..estimators.array_rates import array_rates
@@ -262,12 +269,35 @@ def filter_monte_carlo(traj: Trajectory, geometry: AccelerometerArray, grade: st
 def breakeven_radius(family: str, grade: str, traj: Trajectory, factor: float = math.sqrt(2),
                      axis: int = 0, lo: float = 0.01, hi: float = 1000.0) -> float:
     """The length ``L`` at which the array's bound on bias axis ``axis`` at the end of
-    ``traj`` is ``factor`` times the gyro-at-rest bound over the same samples (bisection in
-    ``log L``; ``inf`` beyond ``hi``).  ``factor = sqrt(2)``: the array's rate noise equals
-    the gyro's.  The bound falls towards the rest bound as ``L`` grows and never below it."""
+    ``traj`` is ``factor`` times the gyro-at-rest bound over the same samples (``inf`` beyond
+    ``hi``).  ``factor = sqrt(2)``: the array's rate noise equals the gyro's.  The bound falls
+    towards the rest bound as ``L`` grows and never below it.
+
+    Every family scales exactly: positions are proportional to ``L``, so the product columns
+    and the angular-acceleration columns of the design matrix are, the elimination of ``f``
+    and ``wdot`` does not change, and the products' information is ``L^2`` times that at
+    ``L = 1``; the bisection (in ``log L``) works on that."""
+    from ..estimators.array_rates import (
+        product_information,
+        rate_product_jacobians,
+        true_sensor_geometry,
+    )
+
+    sp = _spec(grade)
+    geo = true_sensor_geometry(study_geometry(family, 1.0))
+    Lam, _, _, _ = product_information(geo, sp.accelerometer.noise_std)
+    G = rate_product_jacobians(traj.omega[0])
+    J1 = np.swapaxes(G, -1, -2) @ Lam @ G
+    sg2 = sp.gyro.noise_std**2
+    S_ = np.eye(3) / sg2
+    n = traj.n_samples
+    rest = math.sqrt(sg2 / n)
+
     def ratio(L: float) -> float:
-        b = crb_for(traj, study_geometry(family, L), grade)
-        return float(b.std[-1, axis] / b.rest_std[-1])
+        Ja = J1 * L * L
+        per = S_ - S_ @ np.linalg.solve(Ja + S_, np.broadcast_to(S_, Ja.shape))
+        info = per.sum(axis=0)
+        return float(math.sqrt(np.linalg.inv(info)[axis, axis]) / rest)
 
     if ratio(hi) > factor:
         return math.inf
@@ -414,6 +444,7 @@ def bias_study(*, radii: Sequence[float] = RADII_M, grades: Sequence[str] = GRAD
                mc_radii: Sequence[float] | None = None, mc_grades: Sequence[str] | None = None,
                mc_rate: float = 0.3, lever_arm_mm: Sequence[float] = (0.0, 1.0, 3.0, 10.0, 30.0),
                lever_arm_radii: Sequence[float] = (0.3, 1.0, 4.0),
+               lever_arm_scale_pct: Sequence[float] = (0.3, 1.0, 3.0),
                progress=None) -> dict[str, Any]:
     """Every number of the study (SI inside; see the module docstring).
 
@@ -422,7 +453,9 @@ def bias_study(*, radii: Sequence[float] = RADII_M, grades: Sequence[str] = GRAD
     ``filter``: the filter's Monte Carlo RMSE beside the bound (``arc`` family, ``mc_radii``
     x ``mc_grades`` at ``mc_rate`` for the first duration, and Phase III); ``breakeven``:
     :func:`breakeven_radius` per family, grade and rate; ``lever_arm``: the filter with a
-    believed geometry off by ``lever_arm_mm`` (mm, per component) at ``lever_arm_radii``.
+    believed geometry off by ``lever_arm_mm`` (mm, per component) at ``lever_arm_radii``;
+    ``lever_arm_scale``: every position scaled by ``1 + lever_arm_scale_pct / 100`` (a
+    systematic error); ``flex``: the bound with white vibration at the wing tips.
     """
     def say(msg: str) -> None:
         if progress is not None:
@@ -516,6 +549,20 @@ def bias_study(*, radii: Sequence[float] = RADII_M, grades: Sequence[str] = GRAD
                          "rmse_deg_s": (mc["final"] / DEG).tolist(),
                          "rmse_se_deg_s": (mc["final_se"] / DEG).tolist(), "runs": runs})
     out["lever_arm"] = rows
+    rows = []
+    for L in lever_arm_radii:
+        geo = study_geometry("arc", L)
+        b = crb_for(mc_traj, geo, g, prior_std=MC_PRIOR)
+        for pc in lever_arm_scale_pct:
+            say(f"lever-arm scale error {pc:g} % at L = {L:g} m")
+            mc = filter_monte_carlo(mc_traj, geo, g, runs=runs, rng=rng,
+                                    lever_arm_scale=pc / 100.0)
+            rows.append({"family": "arc", "grade": g, "radius_m": L, "scale_pct": pc,
+                         "rate_rad_s": mc_rate, "duration_s": T0,
+                         "crb_deg_s": (b.std[-1] / DEG).tolist(),
+                         "rmse_deg_s": (mc["final"] / DEG).tolist(),
+                         "rmse_se_deg_s": (mc["final_se"] / DEG).tolist(), "runs": runs})
+    out["lever_arm_scale"] = rows
     # structural vibration at the wing tips (white approximation), airframe family
     rows = []
     for L in (1.0, 4.0):
@@ -575,6 +622,9 @@ def plot_bias_study(study: dict[str, Any], path: str | Path) -> Path:
             a.errorbar([r["radius_m"] for r in mc], [r["rmse_deg_s"][0] for r in mc],
                        yerr=[r["rmse_se_deg_s"][0] for r in mc], fmt="o", color=colors[g],
                        ms=4, label=f"{short[g]}: filter RMSE")
+            if all("full_cov_deg_s" in r for r in mc):
+                a.plot([r["radius_m"] for r in mc], [r["full_cov_deg_s"][0] for r in mc], "x",
+                       color=colors[g], ms=6, label=f"{short[g]}: full-covariance combination")
     a.axvline(3 * INCH, color="k", lw=0.6)
     a.text(3 * INCH, a.get_ylim()[0] * 1.3, " thesis 3 in", fontsize=7)
     a.set_xlabel("arc radius / lever arm L (m)")
@@ -590,7 +640,7 @@ def plot_bias_study(study: dict[str, Any], path: str | Path) -> Path:
             rows = sorted(_crb_rows(study, family="arc", grade=g, radius_m=L, duration_s=T0),
                           key=lambda r: r["rate_rad_s"])
             a.loglog([r["rate_rad_s"] for r in rows], [r["crb_deg_s"][0] for r in rows],
-                     ["-", "--", ":"][i], color=colors[g],
+                     ["o-", "s--", "^:"][i], color=colors[g], ms=4,
                      label=f"{short[g]}, L = {L:.3g} m")
     a.set_xlabel("sustained rate (rad/s)")
     a.set_ylabel(f"bias x after {T0:g} s (deg/s)")
@@ -604,7 +654,7 @@ def plot_bias_study(study: dict[str, Any], path: str | Path) -> Path:
         rows = sorted(_crb_rows(study, family="arc", grade=g, radius_m=L, rate_rad_s=w0),
                       key=lambda r: r["duration_s"])
         a.loglog([r["duration_s"] for r in rows], [r["crb_deg_s"][0] for r in rows],
-                 ["-", "--", ":"][i], color=f"C{i}", label=f"L = {L:.3g} m, CRB")
+                 ["o-", "s--", "^:"][i], color=f"C{i}", ms=4, label=f"L = {L:.3g} m, CRB")
         if rows:
             Ts = np.array([r["duration_s"] for r in rows])
             a.loglog(Ts, rows[0]["rest_deg_s"] * np.sqrt(Ts[0] / Ts), color="0.5", lw=0.8)
@@ -718,6 +768,12 @@ def render_markdown(study: dict[str, Any], figure: str | None = None) -> str:
     for r in study["lever_arm"]:
         L.append(f"| {r['radius_m']:g} | {r['lever_arm_mm']:g} | {_f(r['crb_deg_s'][0])} | "
                  + " / ".join(_f(x) for x in r["rmse_deg_s"]) + " |")
+    L += ["", "## Systematic lever-arm error (every position scaled by 1 + e)", ""]
+    L.append("| L (m) | e (%) | CRB (true geometry) | filter RMSE x / y / z |")
+    L.append("|---|---|---|---|")
+    for r in study.get("lever_arm_scale", []):
+        L.append(f"| {r['radius_m']:g} | {r['scale_pct']:g} | {_f(r['crb_deg_s'][0])} | "
+                 + " / ".join(_f(x) for x in r["rmse_deg_s"]) + " |")
     L += ["", "## Structural vibration at the wing tips (airframe, Table 4.32 A, Phase III)",
           ""]
     L.append("| L (m) | tip vibration (g rms, white) | CRB x / y / z |")
@@ -774,6 +830,7 @@ def quick_study(runs: int = 10, seed: int = 0, progress=None) -> dict[str, Any]:
     """A smaller grid (about a minute): radii 3 in, 1 m, 4 m for the filter."""
     return bias_study(runs=runs, seed=seed, mc_radii=(3 * INCH, 1.0, 4.0),
                       lever_arm_mm=(0.0, 3.0, 30.0), lever_arm_radii=(1.0,),
+                      lever_arm_scale_pct=(1.0,),
                       durations=(10.0, 60.0), progress=progress)
 
 
