@@ -441,3 +441,14 @@ def test_long_log_to_disk_in_chunks_equals_one_run(tmp_path):
     assert meta["health"]["verdict"] == est.metadata["health"]["verdict"]
     with pytest.raises(FileExistsError, match="folder"):
         estimate_to_disk(log, tmp_path / "est")
+
+
+def test_batch_on_every_core_gives_the_serial_numbers(phase3_log, monkeypatch):
+    import dualarc.estimators.filter as F
+
+    serial = estimate(phase3_log, GnssVelocity(), ZeroRate())
+    monkeypatch.setattr(F, "THREAD_MIN_SAMPLES", 0)
+    monkeypatch.setattr(F.os, "cpu_count", lambda: 2)
+    threaded = estimate(phase3_log, GnssVelocity(), ZeroRate())
+    np.testing.assert_array_equal(threaded.quaternion, serial.quaternion)
+    np.testing.assert_array_equal(threaded.flags, serial.flags)

@@ -22,6 +22,7 @@ What each default model does and why is documented in ``docs/estimators.md``.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -585,14 +586,10 @@ def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = 
     innov = np.empty((b, n_s if innovations else 0, K.N_INNOV))
     nis = np.empty((b, n_s, K.N_NIS))
     flags = np.zeros((b, n_s), dtype=np.int64)
-    status = K.run(x0, np.ascontiguousarray(P0), n, inputs.cfg, dt,
-                   np.ascontiguousarray(inputs.gyro), np.ascontiguousarray(inputs.f),
-                   arrays["air_v"], arrays["use_grav"], arrays["rest"],
-                   arrays["turn"], arrays["y_vec"], arrays["r_vec"],
-                   np.ascontiguousarray(inputs.ref_vec, dtype=float), arrays["y_vel"],
-                   arrays["r_vel"], arrays["y_bias"], arrays["r_bias"], arrays["wind_s2"],
-                   not full, q_out, b_out, v_out, ba_out,
-                   P_out, innov, nis, flags, K.workspace())
+    status = _run_threads(
+        x0, np.ascontiguousarray(P0), n, inputs.cfg, dt, np.ascontiguousarray(inputs.gyro),
+        np.ascontiguousarray(inputs.f), arrays, np.ascontiguousarray(inputs.ref_vec, dtype=float),
+        not full, (q_out, b_out, v_out, ba_out, P_out, innov, nis, flags))
     flags |= inputs.faults
     if full:
         cov = P_out
@@ -627,6 +624,35 @@ def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = 
 
 
 K_TRUTH = "TRUTH-FED"
+
+
+#: A batch with fewer samples in all runs together runs in one thread.
+THREAD_MIN_SAMPLES = 200_000
+
+
+def _run_threads(x0, P0, n, cfg, dt, gyro, f, arrays, ref_vec, diag_only, outs) -> np.ndarray:
+    """:func:`.filter_kernel.run` over the batch, the runs split into one contiguous slice per
+    core and run in threads (the compiled loop releases the GIL); each run is independent, so
+    the numbers do not depend on the split."""
+    b = gyro.shape[0]
+    names = ("air_v", "use_grav", "rest", "turn", "y_vec", "r_vec", "y_vel", "r_vel",
+             "y_bias", "r_bias", "wind_s2")
+
+    def call(lo: int, hi: int) -> np.ndarray:
+        sl = slice(lo, hi)
+        per = [arrays[k][sl] for k in names]
+        return K.run(x0[sl], P0[sl], n, cfg, dt, gyro[sl], f[sl], *per[:6], ref_vec,
+                     *per[6:], diag_only, *(o[sl] for o in outs), K.workspace())
+
+    workers = min(b, os.cpu_count() or 1)
+    if workers <= 1 or b * gyro.shape[1] < THREAD_MIN_SAMPLES:
+        return call(0, b)
+    edges = np.linspace(0, b, workers + 1).round().astype(int)
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        parts = list(pool.map(call, edges[:-1], edges[1:]))
+    return np.concatenate(parts)
 
 
 #: Samples per chunk of :func:`estimate_to_disk`.

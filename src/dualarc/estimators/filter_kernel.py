@@ -43,8 +43,9 @@ def njit(func):
 
 
 def njit_alloc(func):
-    """``numba.njit`` for the functions that allocate (the batch loop)."""
-    return _njit(error_model="numpy")(func)
+    """``numba.njit`` for the functions that allocate (the batch loop); without the GIL, so
+    that threads run slices of a batch on every core."""
+    return _njit(error_model="numpy", nogil=True)(func)
 
 
 # ---------------------------------------------------------------------------------------
