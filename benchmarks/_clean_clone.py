@@ -94,8 +94,8 @@ def timed_run(cmd: list[str], *, cwd: Path, env: dict[str, str], timeout: float 
         hz = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
         busy = sum(d.get(k, 0) for k in ("user", "nice", "system", "irq", "softirq")) / hz
         others = max(0.0, busy - user - system)
-    return Timed(wall, user, system, steal, idle, proc.returncode, proc.stdout, proc.stderr,
-                 others_cpu_s=others)
+    return Timed(wall, user, system, steal, idle, proc.returncode, others_cpu_s=others,
+                 stdout=proc.stdout, stderr=proc.stderr)
 
 
 def wait_quiet(max_wait_s: float, threshold: float = 0.3, sample_s: float = 5.0) -> float:
