@@ -323,3 +323,11 @@ def test_force_never_replaces_a_file_dualarc_did_not_write(tmp_path, capsys):
         theirs2 = folder / "x-estimate.npz"
         theirs2.write_text("not ours")
         assert stage.claim("x", str(tmp_path / "x.csv"), ("-estimate.npz",)) == "x-2"
+
+
+def test_a_bad_config_value_names_the_file_and_its_key(tmp_path, capsys):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text("[study]\nruns = 0\n")
+    assert main(["study", "--config", str(cfg), "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert str(cfg) in err and "key 'runs'" in err and "--runs" not in err

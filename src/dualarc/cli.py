@@ -56,6 +56,10 @@ class UsageError(Exception):
     """A bad option or value: exit code 2."""
 
 
+class ConfigError(UsageError):
+    """A bad value in a --config file (its message names the file's key, not a flag)."""
+
+
 # --------------------------------------------------------------------------- parser
 
 
@@ -720,6 +724,11 @@ def _cmd_study(args: argparse.Namespace) -> int:
         if not jsbsim_available():
             raise ImportError("--plant jsbsim needs the optional package jsbsim: pip install "
                               "jsbsim (or dualarc[jsbsim])")
+    try:  # a bad value of a --config file fails now, naming the file and its key
+        cfg.cases("nominal")
+    except (ValueError, TypeError) as exc:
+        where = f"--config {args.config}: " if args.config else ""
+        raise ConfigError(f"{where}{exc}".replace("argument '", "key '")) from None
     if not args.no_peers and not cfg.peers:
         from .estimators.peers import available_peers
 
@@ -864,6 +873,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("\ndualarc: interrupted (no output file was left half-written)", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except ConfigError as exc:
+        print(f"dualarc {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
     except (UsageError, OutputError) as exc:
         print(f"dualarc {args.command}: error: {_flagify(exc)}", file=sys.stderr)
         return EXIT_USAGE
