@@ -49,8 +49,9 @@ Gauss-Newton step from the gyro lands on the branch nearest to it, and since the
 accurate to its bias and noise (``|e|`` well under ``|w|`` wherever the array is informative)
 the step is unbiased to second order, ``y = gyro - w_array = beta + n_g - K e + K pi(e)``
 (``K pi(e)`` of order ``|beta + n_g|^2 / (2 |w|)``, 0.004 deg/s for the thesis's gyro at
-0.4 rad/s).  Gyro-free (:func:`array_rate_estimate`, all six products observable: a rank-12
-geometry) the global sign is resolved by the measured angular acceleration: the recursion
+0.4 rad/s; its mean, dominated by the gyro noise, is subtracted: :func:`array_rates`).
+Gyro-free (:func:`array_rate_estimate`, all six products observable: a rank-12 geometry) the
+global sign is resolved by the measured angular acceleration: the recursion
 ``w_k = w_{k-1} + wdot dt`` carries the sign through zero crossings, and of the two global
 signs only one makes the rate's change agree with the measured ``wdot``; a rate that never
 changes (``wdot = 0`` throughout) leaves the global sign undetermined (reported).

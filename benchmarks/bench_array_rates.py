@@ -1,0 +1,98 @@
+"""The experiments behind docs/array-rates.md that are not tests or `dualarc design --array-rates`.
+
+Run on demand::
+
+    python benchmarks/bench_array_rates.py            # both, about 4 minutes
+    python benchmarks/bench_array_rates.py fdi        # gyro fault detection only
+    python benchmarks/bench_array_rates.py gyro-free  # gyro-free rates only
+
+1. Gyro fault detection (seeds 21-23) on the thesis device and the chosen geometry (airframe
+   triads at 4 m, Table 4.32 study A): false alarms over 2 h of Phases I-III (calm and severe
+   turbulence, 120 runs of 10 s per cell) and 1.1 h of the banked turns; a stuck axis (output
+   frozen, or frozen with its noise on) from a random onset in 1-8 s on a random axis, 40
+   runs per cell, with the innovations alone and with the frozen-output check; bias jumps of
+   1 and 5 deg/s and a 0.5 deg/s/s drift in Phase III.
+2. Gyro-free rates on Phase III (calm, thesis sensors, 10 runs): rank-12 dual arcs at 3 in,
+   0.3 m, 1 m and the airframe triads at 4 m.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from dualarc.design import array_study as S
+from dualarc.design.pcrb import _repeat
+from dualarc.estimators import array_rates as AR
+from dualarc.plant.scenarios import run_scenario
+from dualarc.sensors.array import thesis_array
+from dualarc.sensors.log import measure
+from dualarc.units import DEG
+
+CHOSEN = (S.study_geometry("airframe", 4.0), "adxrs450-adxl326-a")
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.0f} %"
+
+
+def fdi() -> None:
+    for name, (geo, grade) in (("thesis device", (thesis_array(), "thesis")),
+                               ("chosen geometry", CHOSEN)):
+        print(f"== {name} ({geo.M} sensors, {grade})")
+        r = S.fdi_monte_carlo(geo, grade, runs=40, false_alarm_runs=120, seed=21,
+                              kinds=("stuck", "stuck-noisy"))
+        t = S.fdi_monte_carlo(geo, grade, runs=0, false_alarm_runs=10, seed=22, kinds=(),
+                              scenarios=("turn60", "turn30"))
+        print(f"  false alarms: {r['false_alarms']} in {r['flight_h']:.2f} h of Phases I-III, "
+              f"{t['false_alarms']} in {t['flight_h']:.2f} h of banked turns")
+        for c in r["cells"]:
+            if c["fault"] is None:
+                continue
+            inn, frz = c["innovations"], c["with_frozen_check"]
+            moved = np.array(c["rate_moved_within_1s_deg_s"])
+            d = np.array(inn["delay_s"])
+            cond = np.mean(d[moved > 2.0] <= 1.0) if np.any(moved > 2.0) else float("nan")
+            print(f"  {c['scenario']} turbulence={c['turbulence']!s:5} {c['fault']:11s} "
+                  f"innovations within 1 s {_pct(inn['within_1s'])}, where the rate moved "
+                  f"> 2 deg/s {_pct(cond)}; with the frozen check {_pct(frz['within_1s'])} "
+                  f"(isolated {_pct(frz['isolated'])}, max {np.max(frz['delay_s']):.2f} s)")
+        for kind, mag in (("jump", 1.0 * DEG), ("jump", 5.0 * DEG), ("drift", 0.5 * DEG)):
+            j = S.fdi_monte_carlo(geo, grade, runs=40, false_alarm_runs=0, seed=23,
+                                  kinds=(kind,), magnitude=mag, scenarios=("phase3",),
+                                  onset_window=(2.0, 4.0))
+            for c in j["cells"]:
+                if c["fault"] is None:
+                    continue
+                d = np.array(c["innovations"]["delay_s"])
+                print(f"  {kind} {mag / DEG:g} deg/s{'/s' if kind == 'drift' else ''}, "
+                      f"turbulence={c['turbulence']!s:5}: within 1 s {_pct(np.mean(d <= 1))}, "
+                      f"3 s {_pct(np.mean(d <= 3))}, median {np.median(d):.2f} s, isolated "
+                      f"{_pct(c['innovations']['isolated'])}")
+
+
+def gyro_free() -> None:
+    tr = _repeat(run_scenario("phase3"), 10)
+    print("== gyro-free rates, Phase III calm, thesis sensors, 10 runs")
+    for fam, L in (("arc12", 0.0762), ("arc12", 0.3), ("arc12", 1.0), ("airframe", 4.0)):
+        log = measure(tr, "thesis", np.random.default_rng(2), array=S.study_geometry(fam, L))
+        g = AR.array_rate_estimate(log)
+        w = log.truth["omega"]
+        e = g.rates - w
+        live = np.isfinite(e).all(axis=-1)
+        rms = np.sqrt(np.mean(e[live] ** 2, axis=0)) / DEG
+        claim = np.sqrt(np.mean(g.std[live] ** 2, axis=0)) / DEG
+        big = live & (np.linalg.norm(w, axis=-1) > 0.1)
+        wrong = np.mean(np.einsum("...i,...i->...", g.rates, w)[big] < 0)
+        print(f"  {fam} L = {L:g} m: error rms {np.round(rms, 2)} deg/s, the filter's std "
+              f"{np.round(claim, 2)}, sign decided {_pct(g.sign_determined.mean())}, wrong-sign "
+              f"samples {100 * wrong:.1f} %")
+
+
+if __name__ == "__main__":
+    what = sys.argv[1] if len(sys.argv) > 1 else "all"
+    if what in ("all", "fdi"):
+        fdi()
+    if what in ("all", "gyro-free"):
+        gyro_free()
