@@ -144,20 +144,25 @@ def _held_for(cond: np.ndarray, samples: int) -> np.ndarray:
 
 def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
                    accel_threshold: float = 0.5, min_duration: float = 1.5,
-                   tau: float = 0.5, max_rate: float = 2.0 * DEG) -> np.ndarray:
+                   tau: float = 0.5, max_rate: float = 2.0 * DEG,
+                   gravity: float = G0, load_tolerance: float = 0.02) -> np.ndarray:
     """Rest mask (B, N) as VQF detects rest (Laidig & Seel 2023): the gyro and accelerometer
     each stay within ``gyro_threshold`` (rad/s) and ``accel_threshold`` (m/s^2) of their own
-    low-pass (``tau`` s) and the low-passed rate within ``max_rate``, for ``min_duration`` s."""
+    low-pass (``tau`` s) and the low-passed rate within ``max_rate``, for ``min_duration`` s;
+    and (added here) the low-passed specific force within ``load_tolerance`` of ``gravity``:
+    a slow steady turn (a vehicle turning at under 2 deg/s) is steady too, but its
+    centripetal acceleration shows in the load factor, and taking it for rest would put the
+    turn rate into the gyro bias."""
     g = np.ascontiguousarray(gyro, dtype=float)
     a = np.ascontiguousarray(accel, dtype=float)
     out = np.zeros(g.shape[:2], dtype=np.bool_)
     _rest_loop(g, a, *butterworth2(tau, dt), gyro_threshold**2, accel_threshold**2, max_rate,
-               max(1, round(min_duration / dt)), out)
+               max(1, round(min_duration / dt)), gravity, load_tolerance * gravity, out)
     return out
 
 
 @njit
-def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, out):
+def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_tol, out):
     """One pass per run: the two low-passes of :func:`lowpass` (same start), the deviations,
     and the length of the current candidate stretch."""
     nb, n = g.shape[0], g.shape[1]
@@ -187,6 +192,7 @@ def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, out):
             dg = 0.0
             da = 0.0
             big = 0.0
+            fa2 = 0.0
             for c in range(3):
                 vg = g[b, k, c]
                 va = a[b, k, c]
@@ -206,9 +212,11 @@ def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, out):
                 za[c, 1] = b2 * ua[c] - a2 * ya
                 dg += (vg - yg) * (vg - yg)
                 da += (va - ya) * (va - ya)
+                fa2 += ya * ya
                 if abs(yg) > big:
                     big = abs(yg)
-            if finite and dg < thg2 and da < tha2 and big <= max_rate:
+            if (finite and dg < thg2 and da < tha2 and big <= max_rate
+                    and abs(math.sqrt(fa2) - grav) < load_tol):
                 run += 1
             else:
                 run = 0
@@ -435,12 +443,14 @@ class AirDataVelocity(MeasurementModel):
 class ZeroRate(MeasurementModel):
     """At rest the gyro reads its bias: ``w_meas = beta + noise`` (variance the gyro's white
     noise per sample).  Rest is detected as VQF does (:func:`rest_detection`), from the raw
-    gyro and accelerometer: thresholds in rad/s and m/s^2, ``min_duration`` s."""
+    gyro and accelerometer: thresholds in rad/s and m/s^2, ``min_duration`` s, plus a load
+    factor within ``load_tolerance`` of 1 g."""
 
     gyro_threshold: float = 2.0 * DEG
     accel_threshold: float = 0.5
     min_duration: float = 1.5
     tau: float = 0.5
+    load_tolerance: float = 0.02
 
     label = "zero rate at rest"
 
@@ -448,7 +458,9 @@ class ZeroRate(MeasurementModel):
         inputs.rest = rest_detection(inputs.gyro, inputs.f, inputs.dt,
                                      gyro_threshold=self.gyro_threshold,
                                      accel_threshold=self.accel_threshold,
-                                     min_duration=self.min_duration, tau=self.tau).astype(float)
+                                     min_duration=self.min_duration, tau=self.tau,
+                                     gravity=inputs.gravity,
+                                     load_tolerance=self.load_tolerance).astype(float)
         inputs.labels.append(self.label)
 
 
@@ -476,6 +488,7 @@ class CoordinatedTurn(MeasurementModel):
     direction_std: float = 0.02
     discount_manoeuvres: bool = False
     manoeuvre_tau: float = 3.0
+    onset_tau: float = 0.3
     holdoff: float = 10.0
     max_disturbance: float = 0.05
 
@@ -499,12 +512,16 @@ class CoordinatedTurn(MeasurementModel):
             # unaccelerated, smooth flight; while manoeuvring (sustained rotation or load
             # factor off 1 g) or in turbulence, and for `holdoff` s after (the low-pass still
             # holds the manoeuvre's acceleration), the gyro carries the attitude
-            wm = lowpass(np.asarray(inputs.gyro, dtype=float), self.manoeuvre_tau, dt)
+            # the onset of a manoeuvre on a short low-pass (a roll-in must stop the gravity
+            # observation before its centripetal acceleration builds up), turbulence on the
+            # longer one
+            wm = lowpass(np.asarray(inputs.gyro, dtype=float), self.onset_tau, dt)
             f_raw = np.asarray(inputs.f, dtype=float)
-            fm = lowpass(f_raw, self.manoeuvre_tau, dt)
+            fm = lowpass(f_raw, self.onset_tau, dt)
+            fd = lowpass(f_raw, self.manoeuvre_tau, dt)
             # turbulence: the specific force fluctuating about its low-pass by more than
             # `max_disturbance` g rms (gusts tilt the low-passed specific force too)
-            dist = np.sqrt(np.maximum(lowpass(np.sum((f_raw - fm) ** 2, axis=-1,
+            dist = np.sqrt(np.maximum(lowpass(np.sum((f_raw - fd) ** 2, axis=-1,
                                                      keepdims=True), self.manoeuvre_tau,
                                               dt)[..., 0], 0.0))
             with np.errstate(invalid="ignore"):
