@@ -336,3 +336,34 @@ def test_airframe_geometry_is_rank_12():
     assert isinstance(geo, AccelerometerArray) and geo.M == 18
     assert O.analyse(geo, 0.04).rank == 12
     assert O.analyse(S.study_geometry("arc12", 0.0762), 0.04).rank == 12
+
+
+def test_design_cli_array_rates(tmp_path, monkeypatch, capsys):
+    """``dualarc design --array-rates`` runs the study and writes its files (a tiny grid here:
+    the full command takes about a minute)."""
+    from dualarc.cli import main
+
+    def tiny(runs=20, seed=0, progress=None):
+        return S.bias_study(radii=(0.0762, 1.0), grades=("thesis",), rates=(0.3,),
+                            durations=(10.0,), families=("arc",), runs=runs, seed=seed,
+                            mc_radii=(1.0,), mc_grades=("thesis",), lever_arm_mm=(0.0,),
+                            lever_arm_radii=(1.0,), lever_arm_scale_pct=(1.0,))
+
+    monkeypatch.setattr(S, "quick_study", tiny)
+    out = tmp_path / "design"
+    assert main(["design", "--array-rates", "--array-rates-runs", "2", "--no-plot",
+                 "--out", str(out)]) == 0
+    assert (out / "array_rates.md").is_file() and (out / "array_rates_crb.csv").is_file()
+    assert "Phase III" in capsys.readouterr().out
+    assert main(["design", "--array-rates", "--array-rates-runs", "1", "--out",
+                 str(tmp_path / "x")]) == 2
+
+
+def test_report_section_markdown_and_figure(tmp_path):
+    from dualarc.studies.array_section import array_rate_section, section_numbers
+
+    nums = section_numbers(runs=6, fdi_runs=4, grades=("thesis",))
+    md, figs = array_rate_section(tmp_path, numbers=nums)
+    assert md.startswith("## The array as a rate sensor")
+    assert "TRUTH-FED" in md and "honest" in md
+    assert all(p.is_file() for p in figs) and figs[0].suffix == ".png"

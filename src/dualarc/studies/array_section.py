@@ -45,8 +45,10 @@ def _thesis_claim() -> dict[str, float]:
     return out
 
 
-def section_numbers(*, runs: int = 50, seed: int = 0, fdi_runs: int = 20) -> dict[str, Any]:
-    """The numbers of the section (deg/s unless named otherwise)."""
+def section_numbers(*, runs: int = 50, seed: int = 0, fdi_runs: int = 20,
+                    grades: tuple[str, ...] | None = None) -> dict[str, Any]:
+    """The numbers of the section (deg/s unless named otherwise); ``grades`` of the baseline
+    rows (default every grade of the study)."""
     from ..design import array_study as S
     from ..design.pcrb import _repeat
     from ..estimators.array_rates import ArrayRates, bias_crb
@@ -87,7 +89,8 @@ def section_numbers(*, runs: int = 50, seed: int = 0, fdi_runs: int = 20) -> dic
     radii = (3 * INCH, 0.3, 1.0, 2.0, 4.0)
     con = S.rate_manoeuvre(0.3, 10.0)
     rows = []
-    for g in S.GRADES:
+    grades = S.GRADES if grades is None else tuple(grades)
+    for g in grades:
         for r in radii:
             geo_r = S.study_geometry("arc", r)
             rows.append({"grade": g, "radius_m": r,
@@ -95,7 +98,7 @@ def section_numbers(*, runs: int = 50, seed: int = 0, fdi_runs: int = 20) -> dic
                          "coning": (S.crb_for(con, geo_r, g).std[-1] / DEG).tolist(),
                          "rest": float(S.crb_for(p3, geo_r, g).rest_std[-1] / DEG)})
     out["baseline"] = rows
-    out["breakeven_m"] = {g: S.breakeven_radius("arc", g, con) for g in S.GRADES}
+    out["breakeven_m"] = {g: S.breakeven_radius("arc", g, con) for g in grades}
     # fault detection: a stuck axis, Phase III in turbulence, thesis device and chosen
     fdi = {}
     for name, geo_f, g in (("thesis device", thesis_array(), "thesis"),
