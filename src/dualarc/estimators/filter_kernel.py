@@ -1126,41 +1126,28 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
         failed = False
         for k in range(ns):
             if failed:
-                for i in range(4):
-                    q_out[b, k, i] = math.nan
+                fl = F_FAILED
+            else:
+                # copy this sample's inputs into scratch vectors (no per-sample array views)
                 for i in range(3):
-                    b_out[b, k, i] = math.nan
-                    if keep_v:
-                        v_out[b, k, i] = math.nan
-                        ba_out[b, k, i] = math.nan
-                for i in range(p_rows):
-                    for j in range(p_cols):
-                        P_out[b, k, i, j] = math.nan
-                if keep_innov:
-                    for i in range(N_INNOV):
-                        innov_out[b, k, i] = math.nan
-                for i in range(N_NIS):
-                    nis_out[b, k, i] = math.nan
-                flags_out[b, k] = F_FAILED
-                continue
-            # copy this sample's inputs into scratch vectors (no per-sample array views)
-            for i in range(3):
-                g_k[i] = gyro[b, k, i]
-                f_k[i] = f_meas[b, k, i]
-                a_k[i] = air_v[b, k * k_air, i]
-                yv_k[i] = y_vec[b, k * k_vec, i]
-                yl_k[i] = y_vel[b, k * k_vel, i]
-                yb_k[i] = y_bias[b, k * k_bias, i]
-                rb_k[i] = r_bias[b, k * k_bias, i]
-                for j in range(3):
-                    rv_k[i, j] = r_vel[b, i, j]
-            fl = step(x, P, n, cfg, g_k, f_k, time_dt[k], a_k, use_grav[b, k * k_grav],
-                      rest[b, k * k_rest], turn[b, k * k_turn], yv_k, r_vec[b, k * k_vec],
-                      ref_vec, yl_k, rv_k, yb_k, rb_k, wind_s2[b, k * k_wind], ws, innov, nis)
+                    g_k[i] = gyro[b, k, i]
+                    f_k[i] = f_meas[b, k, i]
+                    a_k[i] = air_v[b, k * k_air, i]
+                    yv_k[i] = y_vec[b, k * k_vec, i]
+                    yl_k[i] = y_vel[b, k * k_vel, i]
+                    yb_k[i] = y_bias[b, k * k_bias, i]
+                    rb_k[i] = r_bias[b, k * k_bias, i]
+                    for j in range(3):
+                        rv_k[i, j] = r_vel[b, i, j]
+                fl = step(x, P, n, cfg, g_k, f_k, time_dt[k], a_k, use_grav[b, k * k_grav],
+                          rest[b, k * k_rest], turn[b, k * k_turn], yv_k, r_vec[b, k * k_vec],
+                          ref_vec, yl_k, rv_k, yb_k, rb_k, wind_s2[b, k * k_wind], ws, innov, nis)
+                if fl & F_FAILED:
+                    failed = True
+                    status[b] = k
             flags_out[b, k] = fl
-            if fl & F_FAILED:
-                failed = True
-                status[b] = k
+            if failed:
+                # a failed run reports NaN from its failure on, never a stale state
                 for i in range(4):
                     q_out[b, k, i] = math.nan
                 for i in range(3):

@@ -21,6 +21,7 @@ import math
 import numpy as np
 
 from .._jit import njit
+from .filter_kernel import dcm as _dcm_body_to_ned
 
 # flags (bit field per sample)
 F_VEC_USED = 1
@@ -55,20 +56,6 @@ def _skew(v, out, r0, c0):
     out[r0 + 2, c0 + 0] = -v[1]
     out[r0 + 2, c0 + 1] = v[0]
     out[r0 + 2, c0 + 2] = 0.0
-
-
-@njit
-def _dcm_body_to_ned(q, R):
-    w, x, y, z = q[0], q[1], q[2], q[3]
-    R[0, 0] = w * w + x * x - y * y - z * z
-    R[0, 1] = 2.0 * (x * y - z * w)
-    R[0, 2] = 2.0 * (x * z + y * w)
-    R[1, 0] = 2.0 * (x * y + z * w)
-    R[1, 1] = w * w - x * x + y * y - z * z
-    R[1, 2] = 2.0 * (y * z - x * w)
-    R[2, 0] = 2.0 * (x * z - y * w)
-    R[2, 1] = 2.0 * (y * z + x * w)
-    R[2, 2] = w * w - x * x - y * y + z * z
 
 
 @njit

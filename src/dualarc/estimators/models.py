@@ -162,6 +162,19 @@ def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
 
 
 @njit
+def _lp_start(x, b, z, u, b0, b2, a2):
+    """Start a low-pass ``z`` of run ``b`` of ``x`` at rest on its first finite sample ``u``."""
+    for c in range(3):
+        u[c] = 0.0
+        for k in range(x.shape[1]):
+            if math.isfinite(x[b, k, c]):
+                u[c] = x[b, k, c]
+                break
+        z[c, 0] = u[c] * (1.0 - b0)
+        z[c, 1] = u[c] * (b2 - a2)
+
+
+@njit
 def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_tol, out):
     """One pass per run: the two low-passes of :func:`lowpass` (same start), the deviations,
     and the length of the current candidate stretch."""
@@ -171,21 +184,8 @@ def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_
     ug = np.zeros(3)
     ua = np.zeros(3)
     for b in range(nb):
-        for c in range(3):
-            ug[c] = 0.0
-            ua[c] = 0.0
-            for k in range(n):
-                if math.isfinite(g[b, k, c]):
-                    ug[c] = g[b, k, c]
-                    break
-            for k in range(n):
-                if math.isfinite(a[b, k, c]):
-                    ua[c] = a[b, k, c]
-                    break
-            zg[c, 0] = ug[c] * (1.0 - b0)
-            zg[c, 1] = ug[c] * (b2 - a2)
-            za[c, 0] = ua[c] * (1.0 - b0)
-            za[c, 1] = ua[c] * (b2 - a2)
+        _lp_start(g, b, zg, ug, b0, b2, a2)
+        _lp_start(a, b, za, ua, b0, b2, a2)
         run = 0
         for k in range(n):
             finite = True
@@ -555,21 +555,8 @@ def _turn_loop(gyro, f, b0, b1, b2, a1, a2, lag, g, min_rate, min_load, level_to
     yf = np.zeros(3)
     ring = np.zeros((lag, 3))
     for b in range(nb):
-        for c in range(3):
-            uw[c] = 0.0
-            uf[c] = 0.0
-            for k in range(n):
-                if math.isfinite(gyro[b, k, c]):
-                    uw[c] = gyro[b, k, c]
-                    break
-            for k in range(n):
-                if math.isfinite(f[b, k, c]):
-                    uf[c] = f[b, k, c]
-                    break
-            zw[c, 0] = uw[c] * (1.0 - b0)
-            zw[c, 1] = uw[c] * (b2 - a2)
-            zf[c, 0] = uf[c] * (1.0 - b0)
-            zf[c, 1] = uf[c] * (b2 - a2)
+        _lp_start(gyro, b, zw, uw, b0, b2, a2)
+        _lp_start(f, b, zf, uf, b0, b2, a2)
         v_u = 0.0
         v_z1 = 0.0
         v_z2 = 0.0
@@ -663,6 +650,17 @@ class GnssVelocity(MeasurementModel):
         inputs.labels.append(self.label)
 
 
+def _per_sample_vectors(name: str, values: Any, inputs: KernelInputs) -> np.ndarray:
+    """``values`` as (B, N, 3): given as (B, N, 3) or, for a single run, (N, 3)."""
+    y = np.asarray(values, dtype=float)
+    if y.ndim == 2:
+        y = y[None]
+    if y.shape != (inputs.b, inputs.n_samples, 3):
+        raise ValueError(f"{name} must have shape ({inputs.b}, {inputs.n_samples}, 3) or "
+                         f"({inputs.n_samples}, 3); got {np.shape(values)}")
+    return y
+
+
 @dataclass(frozen=True)
 class VectorObservation(MeasurementModel):
     """A body-frame vector observation ``y = A(q) reference + noise`` given per sample
@@ -686,13 +684,7 @@ class VectorObservation(MeasurementModel):
         return self.is_truth
 
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
-        y = np.asarray(self.values, dtype=float)
-        if y.ndim == 2:
-            y = y[None]
-        if y.shape != (inputs.b, inputs.n_samples, 3):
-            raise ValueError(f"VectorObservation.values must have shape ({inputs.b}, "
-                             f"{inputs.n_samples}, 3) or ({inputs.n_samples}, 3); got "
-                             f"{np.shape(self.values)}")
+        y = _per_sample_vectors("VectorObservation.values", self.values, inputs)
         std = np.broadcast_to(np.asarray(self.std, dtype=float), (inputs.b, inputs.n_samples))
         inputs.y_vec = y
         inputs.r_vec = np.array(std) ** 2
@@ -723,13 +715,7 @@ class BiasObservation(MeasurementModel):
         return self.name
 
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
-        y = np.asarray(self.values, dtype=float)
-        if y.ndim == 2:
-            y = y[None]
-        if y.shape != (inputs.b, inputs.n_samples, 3):
-            raise ValueError(f"BiasObservation.values must have shape ({inputs.b}, "
-                             f"{inputs.n_samples}, 3) or ({inputs.n_samples}, 3); got "
-                             f"{np.shape(self.values)}")
+        y = _per_sample_vectors("BiasObservation.values", self.values, inputs)
         std = np.asarray(self.std, dtype=float)
         if std.ndim == 2:
             std = std[None]
