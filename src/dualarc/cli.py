@@ -754,6 +754,11 @@ def _cmd_study(args: argparse.Namespace) -> int:
                               "cases": len(run.cases), "runs": cfg.runs,
                               "quick": bool(args.quick), "wall_s": wall,
                               **headline(run)})
+            if args.verbose:  # -v: where the time went
+                for key, sec in run.timings.items():
+                    print(f"  {name} {key}: {sec:.1f} s (summed over processes)"
+                          if key != "total_s" else f"  {name} cases: {sec:.1f} s wall",
+                          file=sys.stderr)
             if name == "nominal":
                 lines += _study_lines(run, index, cfg, args.quick, wall, executor.workers)
             else:
