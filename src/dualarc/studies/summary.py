@@ -145,5 +145,8 @@ def headline(run) -> dict[str, Any]:
 
 
 def _short(label: str, n: int = 70) -> str:
-    label = str(label)
-    return label if len(label) <= n else label[: n - 3].rstrip() + "..."
+    """A label without its parenthesised details, cut at a word boundary."""
+    label = str(label).split(" (", 1)[0].strip()
+    if len(label) <= n:
+        return label
+    return label[: n - 3].rsplit(" ", 1)[0].rstrip(",;:") + "..."
