@@ -381,7 +381,7 @@ def _estimate_plot(path: Path, est, log, title: str) -> None:
         both = np.isfinite(er[:, 0]) & np.isfinite(e[:, 0])
         if both.any():  # the same branch as the estimate
             er[:, 0] -= 360.0 * np.round(np.nanmedian(er[both, 0] - e[both, 0]) / 360.0)
-        label = str(log.metadata.get("reference") or "reference")
+        label = str(log.metadata.get("reference") or "reference").split(" (")[0][:30]
         ax[0].plot(t, er[:, 0], "k", lw=0.8, label=label)
         ax[1].plot(t, er[:, 1], "k", lw=0.8, label=label)
     ax[0].plot(t, e[:, 0], "C0", lw=0.8, label="estimate")
@@ -396,8 +396,12 @@ def _estimate_plot(path: Path, est, log, title: str) -> None:
     for a in ax:  # legends beside the axes, never over the data
         a.grid(True, lw=0.4, alpha=0.5)
         a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
-    fig.suptitle(title, fontsize=9)
-    fig.subplots_adjust(left=0.09, right=0.8, top=0.94, bottom=0.07, hspace=0.12)
+    import textwrap
+
+    lines = textwrap.wrap(title, 110)
+    fig.suptitle("\n".join(lines), fontsize=9)
+    fig.subplots_adjust(left=0.09, right=0.78, top=0.95 - 0.015 * (len(lines) - 1),
+                        bottom=0.07, hspace=0.12)
     fig.savefig(path, dpi=110)
 
 
