@@ -394,8 +394,9 @@ def test_cases_with_missing_data(run, tmp_path):
     kinds = {f.kind for f in figs}
     assert {"attitude", "bias", "accelerometers", "turbulence"} <= kinds
     assert not kinds & {"complementary", "loads", "dead_reckoning", "error_bounds"}
-    # no case data at all: the report says so and has no image
-    bare = replace(run, cases=[replace(c, data={}) for c in run.cases])
+    # no case data at all (and no array section, which has its own figure): the report says
+    # so and has no image
+    bare = replace(run, cases=[replace(c, data={}) for c in run.cases], array_rates=None)
     html = write_report(bare, tmp_path / "bare").read_text(encoding="utf-8")
     assert "<img" not in html and "No figure" in html
 
@@ -416,3 +417,22 @@ def test_quick_and_jsbsim_reports_say_so_at_the_top(tmp_path):
     assert "Thesis (its aircraft)" in text
     md = (tmp_path / "r" / "report.md").read_text()
     assert md.index("QUICK run") < md.index("### Finding")
+
+
+def test_array_rate_section(run, report, doc):
+    """The nominal study carries the section "the array as a rate sensor" (issue 14): its
+    numbers are the study's own, beside the thesis's claim, each row labelled."""
+    nums = run.array_rates
+    assert nums is not None and nums["runs"] == run.config["runs"]
+    md = (report[0] / "report.md").read_text(encoding="utf-8")
+    assert "## The array as a rate sensor" in md and "(#array-rates)" in md
+    section = md.split("## The array as a rate sensor", 1)[1].split("\n## ", 1)[0]
+    bound = " / ".join(format(x, ".3g") for x in nums["thesis_device"]["crb"])
+    assert f"Cramer-Rao bound (1 sigma) | honest | {bound} |" in section
+    assert "| TRUTH-FED (published) |" in section  # the thesis's claim, labelled
+    rows = [r for r in section.splitlines() if r.startswith("| ") and "---" not in r][1:]
+    assert rows and all(("| honest |" in r) or ("TRUTH-FED" in r) for r in rows)
+    assert _norm("The array as a rate sensor") in _norm(" ".join(doc.text))
+    if HAVE_MPL:
+        assert (report[0] / "figures" / "array_rates_section.png").is_file()
+        assert "](figures/array_rates_section.png)" in section

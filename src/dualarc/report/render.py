@@ -549,7 +549,7 @@ def _difference_items(run, thesis_header: str) -> list[list[_Inline]]:
 
 
 def _build(run, table_files: dict[int, str], figures, figure_note: str | None,
-           generated: str) -> list[tuple]:
+           generated: str, array_blocks: list[tuple] = ()) -> list[tuple]:
     blocks: list[tuple] = []
     n_runs = sorted({int(r["runs"]) for r in run.rows if r.get("runs")})
     runs_text = ", ".join(str(n) for n in n_runs) or "?"
@@ -582,8 +582,10 @@ def _build(run, table_files: dict[int, str], figures, figure_note: str | None,
     contents = [("statement", "Finding: the array attitude returns the reference it is given")]
     if summary is not None:
         contents.append(("summary", "Summary: what each honest estimator achieves"))
-    contents += [("differences", "Why the numbers differ from the thesis"),
-                 ("reading", "How to read the tables"), ("thesis-tables", "Thesis tables"),
+    contents.append(("differences", "Why the numbers differ from the thesis"))
+    if array_blocks:
+        contents.append(("array-rates", "The array as a rate sensor"))
+    contents += [("reading", "How to read the tables"), ("thesis-tables", "Thesis tables"),
                  ("comparison", "All estimators side by side"),
                  ("further", "Further metrics"), ("figures", "Figures"),
                  ("configuration", "Configuration, seeds, environment and timings"),
@@ -622,6 +624,9 @@ def _build(run, table_files: dict[int, str], figures, figure_note: str | None,
                          "misprints and what is implemented instead: ",
                          ("code", "docs/thesis-deviations.md"), "."]))
     blocks.append(("ul", _difference_items(run, thesis_header)))
+
+    # -- the array as a rate sensor
+    blocks.extend(array_blocks)
 
     # -- how to read
     blocks.append(("h", 2, "How to read the tables", "reading"))
@@ -972,6 +977,45 @@ def _render_md(blocks: list[tuple]) -> str:
     return "\n\n".join(out) + "\n"
 
 
+@dataclass
+class _SectionFigure:
+    title: str
+
+
+def _inline_code(text: str) -> list[_Inline]:
+    """A paragraph's text with its `code` spans."""
+    parts: list[_Inline] = []
+    for i, piece in enumerate(text.split("`")):
+        if piece:
+            parts.append(("code", piece) if i % 2 else piece)
+    return parts
+
+
+def _markdown_blocks(md: str, anchor: str) -> list[tuple]:
+    """The document blocks of a section given as simple markdown (its ``##`` heading gets
+    ``anchor``; ``###`` headings, pipe tables, ``![title](file)`` figures, paragraphs)."""
+    blocks: list[tuple] = []
+    for chunk in (c.strip() for c in md.split("\n\n")):
+        if not chunk:
+            continue
+        lines = chunk.splitlines()
+        if chunk.startswith("## "):
+            blocks.append(("h", 2, chunk[3:].strip(), anchor))
+        elif chunk.startswith("### "):
+            blocks.append(("h", 3, chunk[4:].strip(), f"{anchor}-{_slug(chunk[4:])}"))
+        elif all(line.startswith("|") for line in lines) and len(lines) >= 2:
+            cells = [[c.strip() for c in line.strip().strip("|").split("|")] for line in lines]
+            body = [r for r in cells[1:] if not all(set(c) <= set("-: ") for c in r)]
+            blocks.append(("table", _Table(f"tbl-{anchor}-{len(blocks)}", cells[0],
+                                           [[_Cell(c) for c in r] for r in body])))
+        elif chunk.startswith("![") and "](" in chunk and chunk.endswith(")"):
+            title, name = chunk[2:-1].split("](", 1)
+            blocks.append(("figure", _SectionFigure(title), f"figures/{Path(name).name}"))
+        else:
+            blocks.append(("p", _inline_code(" ".join(lines))))
+    return blocks
+
+
 # --------------------------------------------------------------------------- entry point
 
 
@@ -1033,8 +1077,18 @@ def write_report(run, out_dir, *, executor=None, progress=None) -> Path:
         data = base64.b64encode(Path(f.path).read_bytes()).decode("ascii")
         images[f"figures/{f.path.name}"] = f"data:image/png;base64,{data}"
 
+    array_blocks: list[tuple] = []
+    if getattr(run, "array_rates", None) is not None:
+        from ..studies.array_section import array_rate_section
+
+        md, made = array_rate_section(out / "figures", numbers=run.array_rates)
+        array_blocks = _markdown_blocks(md, "array-rates")
+        for path in made:
+            data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
+            images[f"figures/{Path(path).name}"] = f"data:image/png;base64,{data}"
+
     _write_config(run, out / "config.json", generated)
-    blocks = _build(run, table_files, figs, figure_note, generated)
+    blocks = _build(run, table_files, figs, figure_note, generated, array_blocks)
     (out / "report.md").write_text(_render_md(blocks), encoding="utf-8")
     index = out / "index.html"
     index.write_text(_render_html(blocks, run.title, images), encoding="utf-8")

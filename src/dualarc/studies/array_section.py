@@ -191,10 +191,14 @@ def array_rate_section(out_dir: str | Path, *, runs: int = 50, seed: int = 0,
     L.append(f"| {ch['geometry']}, {ch['grade']}: filter RMSE, default tuning | honest | "
              f"{trip(ch['rmse'])} |")
     L.append("")
-    L.append("On the thesis device the bound after the 10 s of Phase III is 1-1.7 deg/s, five "
-             "to nine times the 0.2 deg/s bias it is meant to resolve, and the filter attains "
-             "it: the array does not estimate the bias of the thesis's gyro; the published "
-             "bias errors come from a pipeline fed the true attitude. The bound falls as "
+    crb = np.asarray(td["crb"], dtype=float)
+    ratio = np.asarray(td["rmse"], dtype=float) / crb
+    L.append(f"On the thesis device the bound after the 10 s of Phase III is "
+             f"{crb.min():.2g}-{crb.max():.2g} deg/s, {crb.min() / 0.2:.0f} to "
+             f"{crb.max() / 0.2:.0f} times the 0.2 deg/s bias it is meant to resolve; the "
+             f"filter's error over {n['runs']} run(s) is {ratio.min():.2f}-{ratio.max():.2f} "
+             "times the bound: the array does not estimate the bias of the thesis's gyro; the "
+             "published bias errors come from a pipeline fed the true attitude. The bound falls as "
              "1 / radius (the centripetal signal is r |w|^2) until the gyro's own noise "
              "dominates; at a sustained 0.3 rad/s the array's rate noise equals the gyro's at "
              "a lever arm of "

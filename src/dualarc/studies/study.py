@@ -62,6 +62,9 @@ class StudyRun:
     notes: list[str] = field(default_factory=list)
     statement: str = IDENTITY_STATEMENT
     quick: bool = False
+    #: the numbers of the report's section "the array as a rate sensor"
+    #: (:func:`dualarc.studies.array_section.section_numbers`), or None
+    array_rates: dict[str, Any] | None = None
 
     @property
     def plant(self) -> str:
@@ -152,8 +155,18 @@ def run_nominal(cfg: StudyConfig | None = None, *, quick: bool = False,
     if quick:
         notes.append(f"QUICK run (smoke test): {cfg.runs} run(s) per case; not for "
                      "conclusions.")
-    return _finish("study", "Feasibility study (thesis Chapter 4), regenerated", cfg, results,
-                   t0, extra, notes, quick)
+    run = _finish("study", "Feasibility study (thesis Chapter 4), regenerated", cfg, results,
+                  t0, extra, notes, quick)
+    if getattr(cfg, "plant", "builtin") == "builtin":
+        from .array_section import section_numbers
+
+        t1 = time.perf_counter()
+        # the built-in plant's Phase III: the array used as a rate sensor against the gyro
+        run.array_rates = section_numbers(runs=cfg.runs, seed=cfg.seed,
+                                          fdi_runs=6 if quick else 10)
+        run.timings["array_rate_section_s"] = time.perf_counter() - t1
+        run.timings["total_s"] = time.perf_counter() - t0
+    return run
 
 
 def run_sensitivity(cfg: StudyConfig | None = None, *, quick: bool = False,
