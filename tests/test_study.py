@@ -268,3 +268,14 @@ def test_a_cold_kernel_cache_shows_the_compile_step(monkeypatch):
     monkeypatch.setattr("dualarc._jit.uncached", lambda kernels: [])
     assert F.warm_kernels(None, progress=Progress(stream=stream)) == 0.0
     assert F.compile_estimate(["dualarc.estimators.filter_kernel:run"], 2) > 0
+
+
+def test_toml_config_bad_file_and_value_named(tmp_path):
+    """A config that is not TOML, or holds a value out of range, fails naming the file."""
+    p = tmp_path / "study.toml"
+    p.write_text("[study\nruns = 3\n")
+    with pytest.raises(ValueError, match=r"study\.toml: not valid TOML"):
+        load_config(p)
+    p.write_text("[study]\nruns = -2\n")
+    with pytest.raises(ValueError, match=r"study\.toml: field 'runs'"):
+        load_config(p)

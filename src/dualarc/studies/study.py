@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import platform
 import time
-import tomllib
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
@@ -18,6 +17,7 @@ import numpy as np
 
 from .. import __version__
 from ..units import DEG, HOUR
+from ..validation import load_toml
 from .feasibility import CaseResult, StudyConfig, run_cases
 from .tables import TableData, build_tables, comparison_table
 
@@ -98,10 +98,7 @@ def load_config(path: str | Path | None, base: StudyConfig | None = None) -> Stu
     if path is None:
         return cfg
     path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"config file not found: {path}")
-    data = tomllib.loads(path.read_text())
-    data = data.get("study", data)
+    data = dict(load_toml(path, table="study"))  # names the file: missing, not UTF-8, not TOML
     names = {f.name for f in fields(StudyConfig)}
     unknown = sorted(set(data) - names)
     if unknown:
