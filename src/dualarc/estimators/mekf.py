@@ -639,24 +639,24 @@ def _thesis_closed_loop(log, params, initial, initial_bias, method, sigma, covar
         else as_array("initial", initial, trailing=(4,)), (b, 4))
     b_init = None if initial_bias is None else np.broadcast_to(
         as_array("initial_bias", initial_bias, trailing=(3,)), (b, 3))
-    for i in range(b):
-        flt = Mekf(params, initial=q_init[i], gate=None,
-                   initial_bias=None if b_init is None else b_init[i])
-        for k in range(n_s):
-            e = quat_to_euler(flt.state[K.S_Q : K.S_Q + 4])
-            sel = (slice(i, i + 1), slice(k, k + 1))
-            sub = ArcReadings(readings.lon[sel], readings.lat[sel], readings.cg[sel],
-                              readings.theta_i,
-                              readings.phi_i, readings.radius, readings.g)
-            loads = imposed_loading(sub, e[1], e[0], method=method,
-                                    rates=gyro[i : i + 1, k : k + 1])
-            p_arr, r_arr = _present_angles(sub, loads, e[0], "atan")
-            pitch, roll = p_arr[0, 0], r_arr[0, 0]
-            y = G0 * np.array([-np.sin(pitch), np.sin(roll) * np.cos(pitch),
-                               np.cos(roll) * np.cos(pitch)])
-            # the array's reference attitude is the filter's previous estimate (Section 4.2.1)
-            dt = t[k] - t[k - 1] if k > 0 else 0.0
-            out = flt.step(gyro[i, k], dt, vector=y, R_vector=Rv)
+    filters = [Mekf(params, initial=q_init[i], gate=None,
+                    initial_bias=None if b_init is None else b_init[i]) for i in range(b)]
+    for k in range(n_s):
+        # the array's reference attitude is the filter's previous estimate (Section 4.2.1);
+        # the arcs of every run at once, then each run's filter step
+        e = quat_to_euler(np.stack([f.state[K.S_Q : K.S_Q + 4] for f in filters]))[:, None]
+        sel = (slice(None), slice(k, k + 1))
+        sub = ArcReadings(readings.lon[sel], readings.lat[sel], readings.cg[sel],
+                          readings.theta_i, readings.phi_i, readings.radius, readings.g)
+        loads = imposed_loading(sub, e[..., 1], e[..., 0], method=method,
+                                rates=gyro[:, k : k + 1])
+        p_arr, r_arr = _present_angles(sub, loads, e[..., 0], "atan")
+        pitch, roll = p_arr[:, 0], r_arr[:, 0]
+        y_all = G0 * np.stack([-np.sin(pitch), np.sin(roll) * np.cos(pitch),
+                               np.cos(roll) * np.cos(pitch)], axis=-1)
+        dt = t[k] - t[k - 1] if k > 0 else 0.0
+        for i, flt in enumerate(filters):
+            out = flt.step(gyro[i, k], dt, vector=y_all[i], R_vector=Rv)
             q_out[i, k], b_out[i, k] = out["quaternion"], out["bias"]
             std[i, k] = np.sqrt(np.maximum(np.diag(out["P"]), 0.0))
             if cov is not None:

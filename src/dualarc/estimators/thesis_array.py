@@ -166,6 +166,15 @@ def _sd_bracket(readings, first_coef, second_coef, cg_first, cg_second):
     return rb
 
 
+def _mean_last(a: np.ndarray) -> np.ndarray:
+    """Mean over the last axis, summed in sensor order: the same bits for a run whatever the
+    batch around it (numpy's reduction order depends on the array's shape)."""
+    total = a[..., 0].copy()
+    for j in range(1, a.shape[-1]):
+        total += a[..., j]
+    return total / a.shape[-1]
+
+
 def imposed_loading(
     readings: ArcReadings,
     theta_ref,
@@ -234,16 +243,16 @@ def imposed_loading(
     g_z = np.cos(th) * np.cos(ph)
     # Eq 4.5: A_z,imp/g = [A_z,i - A_x,cg sin th_i - R_i]/cos th_i - cos th cos ph
     z_lon = (lon - ax[..., None] * st - r_lon)[..., inner_lon] / ct[inner_lon]
-    z_lon = z_lon.mean(axis=-1) - g_z
+    z_lon = _mean_last(z_lon) - g_z
     # Eq 4.6: A_x,imp/g = [A_z,i - A_z,cg cos th_i - R_i]/sin th_i + sin th
     x_lon = (lon - az[..., None] * ct - r_lon)[..., not_centre_lon] / st[not_centre_lon]
-    x_lon = x_lon.mean(axis=-1) - g_x
+    x_lon = _mean_last(x_lon) - g_x
     # Eq 4.15: A_y,imp/g = [A_y,i - A_z,cg sin ph_i - R_i]/cos ph_i - cos th sin ph
     y_lat = (lat - az[..., None] * sp - r_lat)[..., not_centre_lat] / cp[not_centre_lat]
-    y_lat = y_lat.mean(axis=-1) - g_y
+    y_lat = _mean_last(y_lat) - g_y
     # Eq 4.16: A_z,imp/g = [A_y,i - A_y,cg cos ph_i - R_i]/sin ph_i - cos th cos ph
     z_lat = (lat - ay[..., None] * cp - r_lat)[..., inner_lat] / sp[inner_lat]
-    z_lat = z_lat.mean(axis=-1) - g_z
+    z_lat = _mean_last(z_lat) - g_z
     return {"x": x_lon, "z": z_lon, "y": y_lat, "z_t": z_lat}
 
 
