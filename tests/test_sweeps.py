@@ -95,7 +95,7 @@ def test_builtin_sweeps():
     from dualarc.scale.cli import SWEEP_NAMES_HELP
 
     assert set(BUILTIN_SWEEPS) == {"arc_count", "arc_radius", "sensor_grade",
-                                   "turbulence_level", "estimator_mode"}
+                                   "turbulence_level", "estimator_mode", "array_rate_sensor"}
     assert list(SWEEP_NAMES_HELP) == list(BUILTIN_SWEEPS)
     a = arc_count()
     assert [c.params["n_per_arc"] for c in a.cells()] == list(range(3, 26, 2)) and a.runs == 20
@@ -471,3 +471,24 @@ def test_cli_plant_option_reaches_the_sweep(monkeypatch, tmp_path):
                          "--out", str(tmp_path / "s"), "--no-progress"])
     assert scli.cmd_sweep(args) == 130
     assert seen["plant"] == "jsbsim"
+
+
+def test_array_rate_sensor_sweep_cells_and_what_the_array_adds():
+    """The sweep of the array as a rate sensor (issue 14): radius 3 in to 4 m by grade, calm
+    Phase III, the filter with and without the array; on a 4 m baseline the array's rates
+    must lower the bias error the filter reaches from its default models alone."""
+    from dualarc.scale.builtins import array_rate_sensor
+    from dualarc.studies.feasibility import run_case
+
+    s = array_rate_sensor()
+    cells = [(c.config.radius, c.config.sensors) for c in s.cells()]
+    assert len(cells) == 12 and {r for r, _ in cells} >= {3 * INCH, 4.0}
+    assert all(not c.config.turbulence for c in s.cells())
+    assert set(s.base.estimators) == {"filter_auto", "filter_array_rates"}
+    big = [c.config for c in s.cells() if c.config.radius == 4.0
+           and c.config.sensors == "adxrs450-adxl326-a"][0]
+    res = run_case(replace(big, runs=3))
+    err = {(r["estimator"], r["quantity"]): r["value"] for r in res.rows
+           if r["statistic"] == "mean_abs" and r["quantity"].endswith("rate_bias_error")}
+    for q in ("roll_rate_bias_error", "pitch_rate_bias_error"):
+        assert err[("filter_array_rates", q)] < 0.6 * err[("filter_auto", q)], (q, err)

@@ -12,7 +12,8 @@ from ..units import INCH
 from .grid import Sweep
 
 __all__ = ["ARRAY_ESTIMATORS", "BUILTIN_SWEEPS", "DEFAULT_RUNS", "THESIS_PIPELINE", "arc_count",
-           "arc_radius", "estimator_mode", "sensor_grade", "turbulence_level"]
+           "arc_radius", "array_rate_sensor", "estimator_mode", "sensor_grade",
+           "turbulence_level"]
 
 #: The estimators whose input is the least-squares specific force from every accelerometer
 #: (centre triad and both arcs): the honest MEKF modes.
@@ -99,6 +100,23 @@ def estimator_mode(runs: int | None = None, seed: int = 0, *, quick: bool = Fals
                  description="estimator modes on Phases I-III, calm and severe turbulence")
 
 
+def array_rate_sensor(runs: int | None = None, seed: int = 0, *, quick: bool = False,
+                      base: CaseConfig | None = None) -> Sweep:
+    """The array as a rate sensor (``docs/array-rates.md``): arc radius from the thesis's 3 in
+    to fuselage-size baselines of 0.5-4 m, by sensor grade (the thesis's and Table 4.32's
+    study A), Phase III in calm air; the filter with its default models beside the same plus
+    :class:`~dualarc.estimators.array_rates.ArrayRates` (the bias rows show what the array
+    adds)."""
+    radii = (3 * INCH, 4.0) if quick else (3 * INCH, 12 * INCH, 0.5, 1.0, 2.0, 4.0)
+    grades = ("thesis",) if quick else ("thesis", "adxrs450-adxl326-a")
+    return Sweep("array_rate_sensor",
+                 _base("array_rate_sensor", base, turbulence=False,
+                       estimators=("filter_auto", "filter_array_rates")),
+                 axes={"radius": list(radii), "sensors": grades}, runs=_runs(runs, quick),
+                 seed=seed, description="the array as a rate sensor: arc radius 3 in to 4 m "
+                 "by sensor grade (Phase III, calm)")
+
+
 #: Built-in sweeps by name: ``f(runs=None, seed=0, *, quick=False, base=None) -> Sweep``
 #: (``runs`` default 20, or 2 with ``quick``; ``quick`` also trims the cells; ``base``
 #: replaces the default base configuration: Phase III, severe turbulence).
@@ -108,5 +126,6 @@ BUILTIN_SWEEPS: dict[str, Callable[..., Sweep]] = {
     "sensor_grade": sensor_grade,
     "turbulence_level": turbulence_level,
     "estimator_mode": estimator_mode,
+    "array_rate_sensor": array_rate_sensor,
 }
 

@@ -29,6 +29,8 @@ SWEEP_NAMES_HELP = {
     "sensor_grade": "every sensor preset (Phase III, severe turbulence)",
     "turbulence_level": "calm, light, moderate, severe turbulence (Phase III)",
     "estimator_mode": "thesis pipeline and MEKF modes on Phases I-III, calm and severe",
+    "array_rate_sensor": "the array as a rate sensor: radius 3 in to 4 m by sensor grade "
+                         "(Phase III, calm)",
 }
 
 

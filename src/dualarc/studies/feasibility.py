@@ -23,6 +23,9 @@ key                        estimator                                            
 ``filter_auto``            the project's filter (:mod:`dualarc.estimators.filter`)  (new)
                            with its default models: every aiding source the log
                            holds (here GNSS velocity), levelled from the log
+``filter_array_rates``     the same plus the array as a rate sensor              (new)
+                           (:class:`~dualarc.estimators.array_rates.ArrayRates`:
+                           the gyro minus the array's rates observes the bias)
 peers                      gyro-only, Madgwick, Mahony, ahrs EKF, Fusion, VQF      (new)
 =========================  =====================================================  ===========
 
@@ -79,7 +82,7 @@ POOLED = frozenset({"mekf_none", "mekf_air_data", "mekf_gnss", "mekf_reference"}
 ESTIMATOR_ORDER = ("array_rate_based", "array_signal_differencing", "array_sd_closed_loop", "ekf",
                    "ekf_closed_loop", "complementary_filter", "dead_reckoning", "mekf_none",
                    "mekf_air_data", "mekf_gnss", "mekf_reference", "dead_reckoning_gnss",
-                   "filter_auto")
+                   "filter_auto", "filter_array_rates")
 
 
 @dataclass(frozen=True)
@@ -460,6 +463,16 @@ def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
         add("filter_auto", _attitude_metrics(est.euler, true_e, est.bias, true_b), est.label)
         if cfg.keep_data:
             data["filter_auto"] = _first(est)
+    if "filter_array_rates" in want:
+        from ..estimators.array_rates import ArrayRates
+        from ..estimators.filter import default_models
+        from ..estimators.filter import estimate as filter_estimate
+
+        if progress:
+            progress(f"{cfg.study} {cfg.scenario} turbulence={cfg.turbulence}: filter + array")
+        est = filter_estimate(log, *default_models(log), ArrayRates())
+        add("filter_array_rates", _attitude_metrics(est.euler, true_e, est.bias, true_b),
+            est.label)
 
     if cfg.peers and progress:
         progress(f"{cfg.study} {cfg.scenario} turbulence={cfg.turbulence}: peers")
@@ -563,7 +576,8 @@ class StudyConfig:
 #: development machine: for ordering the tasks of a parallel study and estimating its time.
 RUN_COST_S = {"base": 0.007, "array": 0.01, "ekf": 0.01, "ekf_closed_loop": 0.27,
               "complementary_filter": 0.005, "dead_reckoning": 0.005, "mekf": 0.016,
-              "dead_reckoning_gnss": 0.005, "filter_auto": 0.02, "peer_ahrs-ekf": 0.17,
+              "dead_reckoning_gnss": 0.005, "filter_auto": 0.02, "filter_array_rates": 0.03,
+              "peer_ahrs-ekf": 0.17,
               "peer_madgwick": 0.06, "peer_mahony": 0.057, "peer_gyro-only": 0.006,
               "peer_fusion": 0.01, "peer_vqf": 0.008}
 #: Fixed cost of a task (flying and sensing a case, process overhead), s.
