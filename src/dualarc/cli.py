@@ -715,7 +715,10 @@ def _cmd_study(args: argparse.Namespace) -> int:
     _check_int("--workers", args.workers, 1)
     check_out(args.out, force=args.force)
     Staging(args.out, command="study").check_free(["index.html", "report.md", "config.json"])
-    cfg = S.load_config(args.config, S.StudyConfig(runs=DEFAULT_RUNS))
+    try:  # the file named, and the key: a usage error before anything is computed
+        cfg = S.load_config(args.config, S.StudyConfig(runs=DEFAULT_RUNS))
+    except ValueError as exc:
+        raise ConfigError(str(exc).replace("field '", "key '")) from None
     if args.runs is not None:
         cfg = replace(cfg, runs=args.runs)
     if args.seed is not None:
