@@ -485,8 +485,8 @@ def test_array_rate_sensor_sweep_cells_and_what_the_array_adds():
     assert len(cells) == 12 and {r for r, _ in cells} >= {3 * INCH, 4.0}
     assert all(not c.config.turbulence for c in s.cells())
     assert set(s.base.estimators) == {"filter_auto", "filter_array_rates"}
-    big = [c.config for c in s.cells() if c.config.radius == 4.0
-           and c.config.sensors == "adxrs450-adxl326-a"][0]
+    big = next(c.config for c in s.cells() if c.config.radius == 4.0
+               and c.config.sensors == "adxrs450-adxl326-a")
     res = run_case(replace(big, runs=3))
     err = {(r["estimator"], r["quantity"]): r["value"] for r in res.rows
            if r["statistic"] == "mean_abs" and r["quantity"].endswith("rate_bias_error")}
