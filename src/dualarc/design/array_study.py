@@ -54,6 +54,7 @@ import numpy as np
 from ..sensors.array import AccelerometerArray, thesis_array
 from ..trajectory import Trajectory
 from ..units import DEG, G0, INCH
+from .cli import _json_ready
 
 __all__ = [
     "FAMILIES",
@@ -783,18 +784,6 @@ def render_markdown(study: dict[str, Any], figure: str | None = None) -> str:
                  + " / ".join(_f(x) for x in r["crb_deg_s"]) + " |")
     L += ["", f"Wall time {study['wall_s']:.0f} s.", ""]
     return "\n".join(L)
-
-
-def _json_ready(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {k: _json_ready(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_json_ready(v) for v in x]
-    if isinstance(x, np.generic):
-        return x.item()
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
 
 
 def write_study(study: dict[str, Any], out: Path, *, plot: bool = True) -> list[Path]:

@@ -21,6 +21,7 @@ import math
 import numpy as np
 
 from .._jit import njit
+from .filter_kernel import _inv3 as _inv3_into
 from .filter_kernel import dcm as _dcm_body_to_ned
 
 # flags (bit field per sample)
@@ -156,24 +157,10 @@ def _apply(state, dx, n):
 
 @njit
 def _inv3(S):
-    """Inverse of a 3x3 matrix by cofactors (no LAPACK call in the inner loop)."""
-    a, b, c = S[0, 0], S[0, 1], S[0, 2]
-    d, e, f = S[1, 0], S[1, 1], S[1, 2]
-    g, h, i = S[2, 0], S[2, 1], S[2, 2]
-    A = e * i - f * h
-    B = -(d * i - f * g)
-    C = d * h - e * g
-    det = a * A + b * B + c * C
+    """Inverse of a 3x3 matrix by cofactors (the filter kernel's; NaN when singular)."""
     out = np.empty((3, 3))
-    out[0, 0] = A / det
-    out[1, 0] = B / det
-    out[2, 0] = C / det
-    out[0, 1] = -(b * i - c * h) / det
-    out[1, 1] = (a * i - c * g) / det
-    out[2, 1] = -(a * h - b * g) / det
-    out[0, 2] = (b * f - c * e) / det
-    out[1, 2] = -(a * f - c * d) / det
-    out[2, 2] = (a * e - b * d) / det
+    if not _inv3_into(S, out):
+        out[:] = np.nan
     return out
 
 
