@@ -288,8 +288,20 @@ def test_gnss_gravity_from_metadata_and_argument(phase3_log):
     with pytest.raises(ValueError, match="gravity_m_s2"):
         estimate(dataclasses.replace(phase3_log, metadata={**phase3_log.metadata,
                                                            "gravity_m_s2": -9.81}))
-    with pytest.raises(ValueError, match="gravity"):
+    with pytest.raises(ValueError, match=r"argument 'gravity'.*got 1000000\.0"):
         FilterConfig(gravity=1e6)
+    with pytest.raises(ValueError, match=r"gravity_m_s2.*got 'nine'"):
+        estimate(dataclasses.replace(phase3_log, metadata={**phase3_log.metadata,
+                                                           "gravity_m_s2": "nine"}))
+
+
+def test_unknown_vehicle_metadata_is_an_error_not_generic(phase3_log):
+    from dualarc.estimators.filter import vehicle_of
+
+    assert vehicle_of(phase3_log) == "aircraft"
+    lg = dataclasses.replace(phase3_log, metadata={**phase3_log.metadata, "vehicle": "plane"})
+    with pytest.raises(ValueError, match=r"vehicle.*plane"):
+        estimate(lg)
 
 
 def test_gyro_sample_convention(phase3_log):

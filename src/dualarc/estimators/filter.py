@@ -138,10 +138,7 @@ class FilterConfig:
             positive("accel_bias_sigma", self.accel_bias_sigma, unit="m/s^2")
         positive("accel_bias_walk", self.accel_bias_walk, allow_zero=True, unit="m/s^2.5")
         if self.gravity is not None:
-            g = positive("gravity", self.gravity, unit="m/s^2")
-            if not 9.0 <= g <= 10.5:
-                raise ValueError("argument 'gravity' must be the local gravity magnitude in "
-                                 f"m/s^2 (9.0 to 10.5 anywhere near the Earth); got {g!r}")
+            _local_gravity("argument 'gravity'", self.gravity)
         if self.gyro_sample is not None:
             choice("gyro_sample", self.gyro_sample, GYRO_SAMPLE_CONVENTIONS)
         if self.gate is not None and not 0.0 < self.gate < 1.0:
@@ -155,6 +152,18 @@ class FilterConfig:
             positive("update_rate_hz", self.update_rate_hz, unit="Hz")
 
 
+def _local_gravity(what: str, value: Any) -> float:
+    """``value`` as a local gravity magnitude (m/s^2), or an error naming ``what``."""
+    try:
+        g = float(value)
+    except (TypeError, ValueError):
+        g = math.nan
+    if not (math.isfinite(g) and 9.0 <= g <= 10.5):
+        raise ValueError(f"{what} must be the local gravity magnitude in m/s^2 (9.0 to 10.5 "
+                         f"anywhere near the Earth); got {value!r}")
+    return g
+
+
 def _meta(log: Any) -> dict[str, Any]:
     return dict(getattr(log, "metadata", {}) or {})
 
@@ -166,11 +175,7 @@ def _gravity(log: Any, config: FilterConfig) -> float:
     value = meta.get("gravity_m_s2") or dict(meta.get("trajectory") or {}).get("gravity_m_s2")
     if value is None:
         return G0
-    g = float(value)
-    if not (math.isfinite(g) and 9.0 <= g <= 10.5):
-        raise ValueError(f"log metadata 'gravity_m_s2' must be the local gravity magnitude in "
-                         f"m/s^2 (9.0 to 10.5); got {value!r}")
-    return g
+    return _local_gravity("log metadata 'gravity_m_s2'", value)
 
 
 def _gyro_sample(log: Any, config: FilterConfig) -> str:
@@ -188,8 +193,7 @@ ACCELERATIONS = ("none", "air-data", "reference")
 def vehicle_of(log: Any) -> str:
     """``metadata['vehicle']`` (``"aircraft"`` for the simulated aircraft logs), else
     ``"generic"`` (a handheld or unknown IMU)."""
-    v = str(_meta(log).get("vehicle", "generic"))
-    return v if v in VEHICLES else "generic"
+    return choice("metadata['vehicle']", str(_meta(log).get("vehicle", "generic")), VEHICLES)
 
 
 def default_models(log: Any, vehicle: str | None = None) -> tuple[MeasurementModel, ...]:
