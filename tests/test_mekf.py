@@ -16,7 +16,7 @@ from dualarc.estimators.mekf import (
     gravity_observation,
     specific_force_lsq,
 )
-from dualarc.estimators.metrics import chi2_bounds, consistency, nees, sigma_fractions
+from dualarc.estimators.metrics import chi2_bounds, consistency, nees
 from dualarc.plant.scenarios import Scenario, get_scenario, run_scenario
 from dualarc.plant.simulate import Inputs
 from dualarc.sensors.errors import get_preset
@@ -109,37 +109,112 @@ def mc50():
     return _mc_logs(50, seed=2026)
 
 
-@pytest.mark.parametrize(
-    "mode",
-    [
-        {"source": "gravity", "acceleration": "reference"},
-        {"source": "gnss"},
-    ],
-    ids=["gravity-with-reference-acceleration", "gnss-velocity"],
-)
-def test_nees_consistency_over_50_monte_carlo_runs(mc50, mode):
-    """Phase III with severe turbulence, thesis sensors, initial errors drawn from P0: the
-    run-averaged NEES (6 states) stays inside the two-sided 95 % chi-square bounds for at
-    least 90 % of the samples, and its time mean is within 10 % of the 6 degrees of freedom.
+NEES_MODES = {
+    "gravity-with-reference-acceleration": {"source": "gravity", "acceleration": "reference"},
+    "gnss-velocity": {"source": "gnss"},
+}
+NEES_SEEDS = (2026, 3, 1, 7)  # 3: the seed on which the former 90 %-inside assertion failed
+NEES_ALPHA = 0.01  # false-alarm probability of each check below for a consistent filter
 
-    Across other seeds (docs/estimators.md) the mean stays within 7 % of 6 while the fraction
-    inside the narrow 50-run bounds varies from 0.83 to 1.00: the average NEES is strongly
-    correlated in time, so the fraction is a noisy statistic; the seed here was fixed before
-    the filter was tuned."""
-    traj, log = mc50
-    q0, b0 = _initial_errors(traj, log, PARAMS, np.random.default_rng(9))
-    est = estimate(log, params=PARAMS, initial=q0, initial_bias=b0, **mode)
-    stat, err = _nees(est, traj, log)
-    res = consistency(stat, dof=6)
-    fr = sigma_fractions(err, est.std[..., :6])
-    print(f"{est.label}: NEES mean {res['mean']:.2f}, bounds {res['bounds'][0]:.2f}-"
-          f"{res['bounds'][1]:.2f}, inside {100 * res['fraction_inside']:.1f} %, "
-          f"within 1 sigma {100 * fr['within_1sigma'].mean():.1f} %, "
-          f"3 sigma {100 * fr['within_3sigma'].mean():.1f} %")
-    assert res["bounds"] == pytest.approx((5.08, 7.00), abs=0.01)
-    assert res["fraction_inside"] >= 0.90
-    assert 5.4 <= res["mean"] <= 6.6
-    assert "TRUTH" not in est.label or mode.get("acceleration") == "reference"
+
+def _nees_statistics(stat: np.ndarray, dof: int, alpha: float = NEES_ALPHA) -> dict:
+    """The two checks of :func:`test_nees_consistency_over_monte_carlo_runs` on ``stat``
+    (M runs, N samples): the Bonferroni band of the run-averaged NEES and the Student-t
+    interval of the time-averaged NEES (derivation there)."""
+    from scipy import stats
+
+    m, n = stat.shape
+    avg = stat.mean(axis=0)
+    a = alpha / n
+    lo, hi = stats.chi2.ppf([a / 2, 1 - a / 2], m * dof) / m
+    per_run = stat.mean(axis=1)
+    half = stats.t.ppf(1 - alpha / 2, m - 1) * per_run.std(ddof=1) / np.sqrt(m)
+    lo95, hi95 = chi2_bounds(dof, m)
+    return {"band": (float(lo), float(hi)), "avg_min": float(avg.min()),
+            "avg_max": float(avg.max()), "time_mean": float(per_run.mean()),
+            "half": float(half),
+            "inside_95": float(np.mean((avg >= lo95) & (avg <= hi95)))}
+
+
+def _nees_inside(res: dict, dof: int) -> tuple[bool, bool]:
+    band = res["band"][0] <= res["avg_min"] and res["avg_max"] <= res["band"][1]
+    mean = abs(res["time_mean"] - dof) <= res["half"]
+    return band, mean
+
+
+@pytest.fixture(scope="module")
+def nees_by_seed(mc50):
+    """NEES (runs, samples) of 50 Monte Carlo runs per seed and mode, initial errors from P0."""
+    out = {}
+    for seed in NEES_SEEDS:
+        traj, log = mc50 if seed == 2026 else _mc_logs(50, seed=seed)
+        q0, b0 = _initial_errors(traj, log, PARAMS, np.random.default_rng([seed, 9]))
+        for mode_id, mode in NEES_MODES.items():
+            est = estimate(log, params=PARAMS, initial=q0, initial_bias=b0, **mode)
+            assert "TRUTH" not in est.label or mode.get("acceleration") == "reference"
+            out[seed, mode_id] = _nees(est, traj, log)[0]
+    return out
+
+
+@pytest.mark.parametrize("mode_id", list(NEES_MODES))
+@pytest.mark.parametrize("seed", NEES_SEEDS)
+def test_nees_consistency_over_monte_carlo_runs(nees_by_seed, seed, mode_id):
+    r"""Phase III with severe turbulence, thesis sensors, initial errors drawn from P0, M = 50
+    runs per seed, n = 6 states, N = 1001 samples; each check has false-alarm probability
+    alpha = 0.01 for a consistent filter, whatever the correlation in time.
+
+    Derivation.  For a consistent filter with Gaussian errors the NEES of run i at sample k,
+    eps_ik = e^T P^-1 e, is chi-square(n), and the runs are independent (own noise, own
+    turbulence, own initial error), so the run average eps_k = (1/M) sum_i eps_ik is
+    chi-square(M n)/M at every sample.
+
+    1. Every sample inside a family-wise band.  The former test counted the fraction of
+       samples inside the 95 % bounds chi2(Mn)/M and asked for 90 %.  That fraction is not
+       binomial(N, 0.95): the NEES is correlated over the whole 10 s (the bias error decays
+       slowly).  Measured here, the integrated autocorrelation time of eps_ik is 360-620
+       samples, so N_eff = N / tau ~ 2 independent looks: the fraction is close to a
+       Bernoulli variable, and 0.84-0.86 (seed 3, GNSS) is as likely as 1.00 under consistency;
+       no lower bound on it above ~0.5 can be defended.  Instead, by the union (Bonferroni)
+       bound, which holds under any dependence between samples,
+       P(some eps_k outside [chi2_{a/2}(Mn), chi2_{1-a/2}(Mn)]/M) <= N a = alpha for
+       a = alpha / N: with M = 50, n = 6 the band is 4.08-8.42.
+    2. Time-averaged NEES.  T_i = (1/N) sum_k eps_ik has mean n exactly, whatever the
+       correlation in time, and the T_i are independent and identically distributed over
+       the runs.  So (mean(T) - n) / (s_T / sqrt(M)) is Student t with M - 1 degrees of
+       freedom (central limit theorem; s_T the sample standard deviation of T over runs,
+       which carries the time correlation), and |mean(T) - n| <= t_{1-alpha/2}(M-1)
+       s_T / sqrt(M) (about +/- 0.8 here, s_T ~ 2.4: a time average of ~2 independent
+       chi-square(6) values).
+
+    The fraction inside the 95 % bounds is printed, not asserted.  The pooled test below
+    checks the time average over all seeds together, and that it detects a covariance off
+    by 25 %."""
+    stat = nees_by_seed[seed, mode_id]
+    res = _nees_statistics(stat, 6)
+    print(f"seed {seed} {mode_id}: run-averaged NEES {res['avg_min']:.2f}-{res['avg_max']:.2f}"
+          f" in band {res['band'][0]:.2f}-{res['band'][1]:.2f}; time mean "
+          f"{res['time_mean']:.3f} +/- {res['half']:.3f}; inside the 95 % bounds "
+          f"{100 * res['inside_95']:.1f} % (not asserted)")
+    assert res["band"] == pytest.approx((4.08, 8.42), abs=0.01)
+    band, mean = _nees_inside(res, 6)
+    assert band, res
+    assert mean, res
+
+
+@pytest.mark.parametrize("mode_id", list(NEES_MODES))
+def test_pooled_nees_is_consistent_and_the_test_has_power(nees_by_seed, mode_id):
+    """All seeds pooled (M = 200 independent runs): the time-averaged NEES within its Student-t
+    interval (derivation above, about +/- 0.4), and the same check rejects the filter's
+    covariance scaled by 1.25 or 1/1.25 (NEES / 1.25, NEES * 1.25): the test can see a 25 %
+    covariance error."""
+    stat = np.concatenate([nees_by_seed[s, mode_id] for s in NEES_SEEDS])
+    res = _nees_statistics(stat, 6)
+    print(f"pooled {mode_id} over {stat.shape[0]} runs: time mean {res['time_mean']:.3f} "
+          f"+/- {res['half']:.3f}")
+    assert res["half"] < 0.5
+    assert all(_nees_inside(res, 6))
+    for scale in (1.25, 1 / 1.25):
+        assert not _nees_inside(_nees_statistics(stat / scale, 6), 6)[1], scale
 
 
 def test_nis_of_the_gravity_observation_is_consistent(mc50):
