@@ -36,12 +36,18 @@ def test_published_values_are_shipped_with_the_package():
 
 
 def test_truth_fed_pipeline_reproduces_tables_4_3_and_4_4_at_round_off(small_run):
+    """Fed the true attitude, signal differencing returns it up to floating-point round-off:
+    every computed error is above zero (the attitude went through the algebra, not copied) and
+    below 64 ulp of a 1 rad angle, 64 * 2.2e-16 rad = 8.1e-13 deg (measured: 2.5e-14 deg max,
+    about 2 ulp; the thesis printed 5.8e-15 .. 3.9e-14)."""
+    round_off_deg = 64 * np.finfo(float).eps * 180.0 / np.pi
     for tid in ("4.3", "4.4"):
         rows = [r for r in _table(small_run, tid).rows if np.isfinite(r["ours"])]
         assert len(rows) == 8, tid  # 2 phases x 2 turbulence x max/mean
         for r in rows:
-            assert r["ours"] < 1e-12  # deg: round-off, like the thesis's 5.8e-15 .. 3.9e-14
-            assert r["thesis"] < 1e-12
+            assert 0.0 < r["ours"] <= round_off_deg, r
+            assert r["run_max"] <= round_off_deg, r
+            assert np.isfinite(r["thesis"]), r  # paired with its published row
             assert r["truth_fed"] and r["label"].startswith("TRUTH-FED")
 
 
