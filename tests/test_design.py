@@ -210,42 +210,204 @@ def test_specific_force_covariance_counts_the_centre_triad_once():
     np.testing.assert_allclose(P.specific_force_covariance(None, SIGMA), SIGMA**2 * np.eye(3))
 
 
-def _check_bound_below_rmse(bound, mc, tol_hi=1.5):
-    c = P.compare(bound, mc)
-    low = 1.0 - 3.0 / np.sqrt(2.0 * mc.runs)  # 3 sigma of a root-mean-square over the runs
-    for name, v in c["states"].items():
-        print(f"  {name}: bound {v['bound_rms']:.4g}, MEKF RMSE {v['rmse_rms']:.4g}, "
-              f"ratio {v['ratio']:.3f}")
-        assert low < v["ratio"] < tol_hi, name
-    assert low < c["tilt"]["ratio"] < tol_hi
-    return c
+def _independent_pcrb(traj, *, mode="reference", p0_attitude, p0_bias, p0_velocity=0.0,
+                      gnss_std=0.1, gnss_rate_hz=10.0):
+    """The posterior CRB along the true path, computed without the filter's code.
+
+    Information form, J_{k+1} = (Q_k + F_k J_k^-1 F_k^T)^-1 + H_{k+1}^T R^-1 H_{k+1},
+    J_0 = P_0^-1 + H_0^T R^-1 H_0, with
+
+    * the state: attitude deviation theta (rotation vector, q = q_true (x) exp(theta)), gyro
+      bias deviation, and in GNSS mode the NED velocity deviation;
+    * F_k: the central-difference Jacobian of one step of the TRUE kinematics (q' = q (x)
+      exp((w_m - b) dt), the true rate the mean of the step's two samples; v' = v + dt (R(q) f
+      + g)) evaluated on the true trajectory;
+    * Q_k = G sigma_g^2 G^T + (velocity) dt^2 R Sf R^T: G the Jacobian of the step with respect
+      to the rate (the gyro's per-sample white noise, thesis spec sigma_g; its rate random walk
+      is 0, so no bias process noise: the bias is a constant of the prior P_0), Sf = sigma_a^2
+      (U^T U)^-1 the least-squares specific-force noise of the 29 accelerometers (U their axes);
+    * reference mode: z = A(q) g + v with R^-1 = U^T U / sigma_a^2 (the true acceleration known:
+      every accelerometer reading is the body gravity plus noise once it is removed), H the
+      central-difference Jacobian of A(q (x) exp(theta)) g; GNSS mode: H = [0 0 I] at the fix
+      samples (every 1/rate s from the first sample), R = gnss_std^2 I.
+    """
+    from dualarc.attitude import quat_multiply, quat_to_dcm, quat_to_rotvec, rotvec_to_quat
+    from dualarc.sensors.errors import get_preset
+    from dualarc.units import G0
+
+    spec = get_preset("thesis")
+    sig_g, sig_a = spec.gyro.noise_std, spec.accelerometer.noise_std
+    q = traj.quaternion[0]
+    w = traj.omega[0]
+    f = traj.specific_force[0]
+    t = traj.time
+    n = 6 if mode == "reference" else 9
+    U = thesis_array().axes
+    info_f = U.T @ U / sig_a**2
+    Sf = np.linalg.inv(info_f)
+    g_n = np.array([0.0, 0.0, G0])
+    eps = 1e-6
+
+    def perturb(qk, x):
+        return quat_multiply(qk, rotvec_to_quat(x[..., 0:3]))
+
+    def step(k, x):  # x (m, n) deviations at sample k -> deviations at k + 1
+        dt = t[k + 1] - t[k]
+        wm = 0.5 * (w[k] + w[k + 1])
+        fm = 0.5 * (f[k] + f[k + 1])
+        qx = perturb(q[k], x)
+        q1 = quat_multiply(qx, rotvec_to_quat((wm - x[..., 3:6]) * dt))
+        q_nom = quat_multiply(q[k], rotvec_to_quat(wm * dt))
+        out = [quat_to_rotvec(quat_multiply(q_nom * np.array([1.0, -1, -1, -1]), q1)),
+               x[..., 3:6]]
+        if n == 9:
+            out.append(x[..., 6:9] + dt * (np.einsum("mij,j->mi", quat_to_dcm(qx), fm)
+                                           - quat_to_dcm(q[k]) @ fm))
+        return np.concatenate(out, axis=-1)
+
+    def jac(fun, m):
+        d = np.eye(m) * eps
+        return ((fun(d) - fun(-d)) / (2 * eps)).T
+
+    def h_info(k):
+        if mode == "reference":
+            def h(x):
+                return np.einsum("mji,j->mi", quat_to_dcm(perturb(q[k], x)), g_n)
+            H = np.zeros((3, n))
+            H[:, 0:3] = jac(lambda x: h(np.pad(x, ((0, 0), (0, n - 3)))), 3)
+            return H.T @ info_f @ H
+        J = np.zeros((n, n))
+        if k % round(1.0 / (gnss_rate_hz * (t[1] - t[0]))) == 0:
+            J[6:9, 6:9] = np.eye(3) / gnss_std**2
+        return J
+
+    p0 = [p0_attitude] * 3 + [p0_bias] * 3 + [p0_velocity] * (n - 6)
+    J = np.diag(1.0 / np.asarray(p0)) + h_info(0)
+    std = np.empty((t.size, n))
+    cov = np.empty((t.size, n, n))
+    cov[0] = np.linalg.inv(J)
+    for k in range(t.size - 1):
+        F = jac(lambda x, k=k: step(k, x), n)
+        G = F[:, 3:6].copy()  # the rate noise enters the kinematics as the bias does ...
+        G[3:6] = 0.0  # ... but does not move the bias
+        Q = sig_g**2 * G @ G.T
+        if n == 9:
+            R = quat_to_dcm(q[k])
+            dt = t[k + 1] - t[k]
+            Q[6:9, 6:9] += dt**2 * R @ Sf @ R.T
+        Pm = Q + F @ cov[k] @ F.T
+        J = np.linalg.inv(0.5 * (Pm + Pm.T)) + h_info(k + 1)
+        cov[k + 1] = np.linalg.inv(J)
+        cov[k + 1] = 0.5 * (cov[k + 1] + cov[k + 1].T)
+    std = np.sqrt(np.einsum("nii->ni", cov))
+    R_b2n = quat_to_dcm(q)
+    tilt = np.sqrt(np.einsum("nij,njk,nik->n", R_b2n[:, 0:2], cov[:, 0:3, 0:3], R_b2n[:, 0:2]))
+    return std, tilt
 
 
-def test_pcrb_is_below_the_mekf_rmse_and_of_the_same_order(phase3):
-    """Reference mode (true acceleration) along Phase III: RMSE over 96 runs against the bound."""
+def _efficiency(errors, bound_std, alpha):
+    r"""Efficiency checks of Monte Carlo errors (M runs, N samples, n) against a bound (N, n).
+
+    Derivation.  If the estimator is efficient its error at sample k is zero-mean Gaussian
+    with variance B_k^2 (the bound), independent over the M runs, so
+    M RMSE_k^2 / B_k^2 ~ chi-square(M): at one sample, with probability 1 - alpha,
+    chi2_{alpha/2}(M)/M <= RMSE^2/B^2 <= chi2_{1-alpha/2}(M)/M.  Checked at the last sample for
+    each state, Bonferroni over the states (valid under any correlation between them).  Over
+    time: per run, T_i = mean_k e_ik^2 / B_k^2 has expectation exactly 1 whatever the time
+    correlation, and the T_i are iid over runs, so |mean(T) - 1| <= t_{1-alpha/2}(M-1)
+    s_T/sqrt(M) (Student t, CLT), again per state with Bonferroni.
+    """
+    from scipy import stats
+
+    M, _, n = errors.shape
+    a = alpha / n
+    lo, hi = stats.chi2.ppf([a / 2, 1 - a / 2], M) / M
+    final = np.mean(errors[:, -1] ** 2, axis=0) / bound_std[-1] ** 2
+    T = np.mean(errors**2 / bound_std[None] ** 2, axis=1)  # (M, n)
+    half = stats.t.ppf(1 - a / 2, M - 1) * T.std(axis=0, ddof=1) / np.sqrt(M)
+    return {"final": final, "final_band": (float(lo), float(hi)), "time": T.mean(axis=0),
+            "time_half": half}
+
+
+def _report(labels, res):
+    for j, name in enumerate(labels):
+        print(f"  {name}: RMSE^2/bound^2 at the end {res['final'][j]:.3f} (band "
+              f"{res['final_band'][0]:.3f}-{res['final_band'][1]:.3f}); time mean "
+              f"{res['time'][j]:.3f} +/- {res['time_half'][j]:.3f}")
+
+
+ALPHA = 0.01  # false-alarm probability of each efficiency check for an efficient filter
+
+
+def test_pcrb_is_below_the_mekf_rmse_and_the_mekf_is_efficient(phase3):
+    """Reference mode (true acceleration) along Phase III: the bound computed independently of
+    the filter's code (:func:`_independent_pcrb`) equals the module's, and the MEKF's RMSE over
+    M = 96 runs matches it within the sampling bounds derived for M (:func:`_efficiency`):
+    at 10 s, RMSE^2 / bound^2 within chi2(96) / 96 at 99 % (Bonferroni over the 6 states:
+    0.61-1.52), and the time mean of the normalised squared error within its Student-t
+    interval."""
+    from dualarc.estimators.mekf import MekfParameters
+    from dualarc.sensors.errors import get_preset
+
     bound = P.attitude_pcrb(phase3, mode="reference")
     assert bound.std.shape == (phase3.n_samples, 6) and np.all(np.isfinite(bound.std))
-    assert bound.std[0, 0] < np.sqrt(bound.params["p0_attitude"])  # the first measurement
-    assert bound.std[-1, 3] < 0.05 * DEG  # the bias is learnt in 10 s of manoeuvre
+    prior = MekfParameters.from_spec(get_preset("thesis"), phase3.dt)
+    std, tilt = _independent_pcrb(phase3, p0_attitude=prior.p0_attitude,
+                                  p0_bias=prior.p0_bias)
+    rel = np.abs(std / bound.std - 1).max(axis=0)
+    print("independent / module bound, max relative difference per state:", rel.round(5))
+    assert np.all(rel < 0.01)
+    assert np.abs(tilt / bound.tilt - 1).max() < 0.01
+    assert std[0, 0] < np.sqrt(prior.p0_attitude)  # the first measurement
+    assert std[-1, 3] < 0.05 * DEG  # the bias is learnt in 10 s of manoeuvre
+    # the tilt (gravity direction) is known far better than the body x/y attitude, which
+    # carries the unobserved heading once the body is banked
+    print(f"  at 10 s: tilt {tilt[-1] / DEG:.4f} deg, body x/y {bound.body_xy[-1] / DEG:.4f} deg")
+    assert tilt[-1] < 0.03 * DEG and bound.body_xy[-1] > 4 * tilt[-1]
+
     mc = P.mekf_monte_carlo(phase3, runs=96, rng=np.random.default_rng(5), mode="reference")
     assert mc.runs == 96 and not mc.failed_runs
-    print("reference aiding, Phase III:")
-    c = _check_bound_below_rmse(bound, mc)
-    print(f"  tilt: bound {c['tilt']['bound_rms_deg']:.3f} deg, RMSE "
-          f"{c['tilt']['rmse_rms_deg']:.3f} deg")
+    print("reference aiding, Phase III, 96 runs:")
+    res = _efficiency(mc.errors, std, ALPHA)
+    _report(mc.labels, res)
+    lo, hi = res["final_band"]
+    assert np.all((lo <= res["final"]) & (res["final"] <= hi))
+    assert np.all(np.abs(res["time"] - 1) <= res["time_half"])
+    c = P.compare(bound, mc)
+    print(f"  tilt: bound {c['tilt']['bound_rms_deg']:.4f} deg, RMSE "
+          f"{c['tilt']['rmse_rms_deg']:.4f} deg (time rms); body x/y: bound "
+          f"{c['body_xy']['bound_rms_deg']:.3f} deg, RMSE {c['body_xy']['rmse_rms_deg']:.3f}")
+    assert lo <= (mc.tilt[-1] / tilt[-1]) ** 2 <= hi  # the tilt error at 10 s, same band
     # the filter's own covariance follows the bound (it is the same linearised model)
     np.testing.assert_allclose(np.median(mc.filter_std / bound.std, axis=0), 1.0, atol=0.05)
 
 
 def test_pcrb_with_gnss_aiding(phase3):
+    """GNSS velocity aiding, 6 s of Phase III, 64 runs: the independent bound equals the
+    module's, and the MEKF's RMSE is not below it: at 6 s, RMSE^2 / bound^2 above the lower
+    chi2(64)/64 quantile (Bonferroni over the 9 states), the time mean above its Student-t
+    interval; the upper side is tested the same way."""
+    from dualarc.estimators.mekf import MekfParameters
     from dualarc.plant.scenarios import get_scenario, run_scenario
+    from dualarc.sensors.errors import get_preset
 
     short = run_scenario(get_scenario("phase3").with_options(duration=6.0))
     bound = P.attitude_pcrb(short, mode="gnss")
     assert bound.std.shape == (short.n_samples, 9) and bound.labels[6] == "dv_n"
+    prior = MekfParameters.from_spec(get_preset("thesis"), short.dt)
+    std, tilt = _independent_pcrb(short, mode="gnss", p0_attitude=prior.p0_attitude,
+                                  p0_bias=prior.p0_bias, p0_velocity=prior.p0_velocity)
+    rel = np.abs(std / bound.std - 1).max(axis=0)
+    print("independent / module bound, max relative difference per state:", rel.round(5))
+    assert np.all(rel < 0.01)
+    assert np.abs(tilt / bound.tilt - 1).max() < 0.01
     mc = P.mekf_monte_carlo(short, runs=64, rng=np.random.default_rng(6), mode="gnss")
-    print("GNSS aiding, Phase III (6 s):")
-    _check_bound_below_rmse(bound, mc)
+    print("GNSS aiding, Phase III (6 s), 64 runs:")
+    res = _efficiency(mc.errors, std, ALPHA)
+    _report(mc.labels, res)
+    lo, hi = res["final_band"]
+    assert np.all((lo <= res["final"]) & (res["final"] <= hi))
+    assert np.all(np.abs(res["time"] - 1) <= res["time_half"])
 
 
 def test_plot_pcrb_writes_a_png(tmp_path, phase3):

@@ -351,10 +351,14 @@ def _lines(rep: dict[str, Any], md: bool) -> list[str]:
             rows.append([name, unit, f"{v['bound_rms'] * k:.4g}", f"{v['rmse_rms'] * k:.4g}",
                          f"{v['ratio']:.3f}", f"{v['bound_final'] * k:.4g}",
                          f"{v['rmse_final'] * k:.4g}"])
-        t = c["tilt"]
-        rows.append(["tilt", "deg", f"{t['bound_rms_deg']:.4g}", f"{t['rmse_rms_deg']:.4g}",
-                     f"{t['ratio']:.3f}", f"{t['bound_final_deg']:.4g}",
-                     f"{t['rmse_final_deg']:.4g}"])
+        for key, name in (("tilt", "tilt (gravity direction, heading excluded)"),
+                          ("body_xy", "body x/y attitude (not roll/pitch: carries heading)")):
+            if key not in c:
+                continue
+            t = c[key]
+            rows.append([name, "deg", f"{t['bound_rms_deg']:.4g}", f"{t['rmse_rms_deg']:.4g}",
+                         f"{t['ratio']:.3f}", f"{t['bound_final_deg']:.4g}",
+                         f"{t['rmse_final_deg']:.4g}"])
         table(["state", "unit", "bound (rms)", "MEKF RMSE (rms)", "ratio", "bound at end",
                "RMSE at end"], rows)
     L.append("")
@@ -461,7 +465,8 @@ def _non_finite(rep: dict[str, Any]) -> list[str]:
     """The bounds of the posterior-bound section that came out NaN or infinite."""
     bad = []
     for mode, c in rep["pcrb"]["modes"].items():
-        for name, v in [*c["states"].items(), ("tilt", c["tilt"])]:
+        for name, v in [*c["states"].items(),
+                        *((k, c[k]) for k in ("tilt", "body_xy") if k in c)]:
             for k, x in v.items():
                 if k.startswith("bound") and isinstance(x, float) and not math.isfinite(x):
                     bad.append(f"{mode} {name} {k}")

@@ -58,6 +58,7 @@ __all__ = [
     "Pcrb",
     "attitude_pcrb",
     "compare",
+    "horizontal_projection",
     "mekf_monte_carlo",
     "plot_pcrb",
     "specific_force_covariance",
@@ -121,12 +122,28 @@ def linear_gaussian_terms(F: np.ndarray, Q: np.ndarray, H: np.ndarray | None,
     return F.T @ Qi @ F, -F.T @ Qi, D22
 
 
+def horizontal_projection(body_to_ned: np.ndarray) -> np.ndarray:
+    """``(N, 2, 3)``: the rows of ``R`` (body to NED) for north and east.  ``T @ dalpha`` is
+    the part of a body-frame attitude error that tilts the gravity direction; the part about
+    the NED vertical (heading) drops out.  ``|T dalpha|`` is the tilt error angle to first
+    order, whatever the heading and bank."""
+    R = np.asarray(body_to_ned, dtype=float)
+    return R[..., 0:2, :]
+
+
 @dataclass(frozen=True)
 class Pcrb:
     """The bound along a trajectory: ``std`` (N, n) one-sigma of the error state
     ``[dalpha (rad), dbeta (rad/s), dv (m/s)]`` (``labels``), ``covariance`` (N, n, n) =
-    ``J^-1``; ``tilt`` (N,) the bound on the tilt error ``sqrt(P_xx + P_yy)`` (body x and y
-    attitude errors, roll and pitch to first order)."""
+    ``J^-1``; ``body_to_ned`` (N, 3, 3) the true attitude the bound was computed along.
+
+    ``tilt`` (N,): the bound on the tilt error, the error of the gravity direction,
+    ``sqrt(trace(T P_aa T^T))`` with ``T`` the north and east rows of the body-to-NED matrix
+    (:func:`horizontal_projection`): the rotation about the NED vertical (heading, unobservable
+    from gravity) is excluded.  ``body_xy`` (N,): ``sqrt(P_xx + P_yy)`` of the body-frame
+    attitude error about body x and y; NOT roll and pitch: when the body is banked or pitched
+    these axes are not horizontal and carry part of the heading uncertainty (Phase III,
+    reference aiding, 10 s: tilt 0.025 deg, body x/y 0.17 deg)."""
 
     time: np.ndarray
     std: np.ndarray
@@ -134,10 +151,20 @@ class Pcrb:
     mode: str
     labels: tuple[str, ...]
     params: dict[str, Any] = field(default_factory=dict)
+    body_to_ned: np.ndarray | None = None
+
+    @property
+    def body_xy(self) -> np.ndarray:
+        return np.sqrt(self.covariance[:, 0, 0] + self.covariance[:, 1, 1])
 
     @property
     def tilt(self) -> np.ndarray:
-        return np.sqrt(self.covariance[:, 0, 0] + self.covariance[:, 1, 1])
+        if self.body_to_ned is None:
+            raise ValueError("the tilt needs the true attitude (body_to_ned); this bound has "
+                             "none: use body_xy for the body-frame x/y error")
+        T = horizontal_projection(self.body_to_ned)
+        Paa = self.covariance[:, 0:3, 0:3]
+        return np.sqrt(np.maximum(np.einsum("nij,njk,nik->n", T, Paa, T), 0.0))
 
 
 def _gnss_fix_indices(time: np.ndarray, rate_hz: float) -> np.ndarray:
@@ -250,7 +277,8 @@ def attitude_pcrb(
                         "specific_force_cov": Sf.tolist(),
                         "gnss_std": gnss_std if mode == "gnss" else None,
                         "gnss_rate_hz": gnss_rate_hz if mode == "gnss" else None,
-                        "sensors": None if arr is None else arr.M})
+                        "sensors": None if arr is None else arr.M},
+                body_to_ned=Rq)
 
 
 # ----------------------------------------------------------------------------------------
@@ -261,8 +289,10 @@ class MonteCarlo:
     """MEKF errors over ``runs`` logs of one trajectory: ``rmse`` (N, n) of the error state
     (``labels``; the MEKF's attitude error ``2 vec(q_hat^-1 q_true)`` and ``b_true - b_hat``,
     plus the velocity error in GNSS mode), ``rmse_se`` (N, n) its standard error, ``tilt`` (N,)
-    the RMS tilt error, ``filter_std`` (N, n) the root-mean filter variance (its own claim),
-    ``errors`` (runs, N, n)."""
+    the RMS tilt error (the north and east components of the attitude error rotated to NED:
+    the error of the gravity direction, heading excluded; see :class:`Pcrb`), ``body_xy`` (N,)
+    the RMS of the body x and y attitude errors (not roll and pitch), ``filter_std`` (N, n)
+    the root-mean filter variance (its own claim), ``errors`` (runs, N, n)."""
 
     time: np.ndarray
     rmse: np.ndarray
@@ -275,6 +305,7 @@ class MonteCarlo:
     labels: tuple[str, ...]
     label: str
     failed_runs: tuple[int, ...] = ()
+    body_xy: np.ndarray | None = None
 
 
 def _repeat(traj: Trajectory, runs: int, run: int = 0) -> Trajectory:
@@ -355,11 +386,15 @@ def mekf_monte_carlo(
     rmse = np.sqrt(mse)
     se_mse = np.std(e**2, axis=0, ddof=1) / np.sqrt(e.shape[0])
     rmse_se = se_mse / np.maximum(2.0 * rmse, 1e-300)
-    tilt = np.sqrt(np.mean(e[..., 0] ** 2 + e[..., 1] ** 2, axis=0))
+    body_xy = np.sqrt(np.mean(e[..., 0] ** 2 + e[..., 1] ** 2, axis=0))
+    e_h = np.einsum("bnij,bnj->bni", horizontal_projection(quat_to_dcm(q_true[ok])),
+                    e[..., 0:3])
+    tilt = np.sqrt(np.mean(np.sum(e_h**2, axis=-1), axis=0))
     fstd = np.sqrt(np.mean(est.std[ok] ** 2, axis=0))
     return MonteCarlo(time=np.asarray(traj.time, dtype=float), rmse=rmse, rmse_se=rmse_se,
                       tilt=tilt, filter_std=fstd, errors=err, runs=int(e.shape[0]), mode=mode,
-                      labels=STATE_LABELS[:err.shape[-1]], label=est.label, failed_runs=failed)
+                      labels=STATE_LABELS[:err.shape[-1]], label=est.label, failed_runs=failed,
+                      body_xy=body_xy)
 
 
 def compare(bound: Pcrb, mc: MonteCarlo, *, skip: float = 0.0) -> dict[str, Any]:
@@ -374,11 +409,15 @@ def compare(bound: Pcrb, mc: MonteCarlo, *, skip: float = 0.0) -> dict[str, Any]
         out["states"][name] = {"bound_rms": b, "rmse_rms": r, "ratio": r / b,
                                "bound_final": float(bound.std[-1, j]),
                                "rmse_final": float(mc.rmse[-1, j])}
-    bt = float(np.sqrt(np.mean(bound.tilt[sel] ** 2)))
-    rt = float(np.sqrt(np.mean(mc.tilt[sel] ** 2)))
-    out["tilt"] = {"bound_rms_deg": bt / DEG, "rmse_rms_deg": rt / DEG, "ratio": rt / bt,
-                   "bound_final_deg": float(bound.tilt[-1]) / DEG,
-                   "rmse_final_deg": float(mc.tilt[-1]) / DEG}
+    for key, b_arr, r_arr in (("tilt", bound.tilt, mc.tilt),
+                              ("body_xy", bound.body_xy, mc.body_xy)):
+        if r_arr is None:
+            continue
+        bt = float(np.sqrt(np.mean(b_arr[sel] ** 2)))
+        rt = float(np.sqrt(np.mean(r_arr[sel] ** 2)))
+        out[key] = {"bound_rms_deg": bt / DEG, "rmse_rms_deg": rt / DEG, "ratio": rt / bt,
+                    "bound_final_deg": float(b_arr[-1]) / DEG,
+                    "rmse_final_deg": float(r_arr[-1]) / DEG}
     return out
 
 
