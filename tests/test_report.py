@@ -202,6 +202,20 @@ def test_figure_files(run, report):
         assert (figs / name).read_bytes()[:8] == PNG
 
 
+def test_loads_figure_is_labelled_truth_fed(report):
+    """The imposed loads come from the signal-differencing array given the true attitude: the
+    figure's title (the image's alt text and figcaption) and caption say TRUTH-FED."""
+    if not HAVE_MPL:
+        pytest.skip("matplotlib not installed")
+    _, _, title, caption = next(g for g in F._GRIDS if g[0] == "loads")
+    assert "TRUTH-FED" in title and "TRUTH-FED" in caption
+    html = report[1].read_text(encoding="utf-8")
+    alts = re.findall(r'alt="(Imposed loads[^"]*)"', html)
+    assert alts and all("TRUTH-FED" in a for a in alts), alts
+    caps = re.findall(r"<figcaption>(Imposed loads[^<]*)", html)
+    assert caps and all("TRUTH-FED" in c for c in caps), caps
+
+
 # --------------------------------------------------------------------------- HTML
 
 

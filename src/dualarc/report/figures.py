@@ -375,7 +375,10 @@ def accelerometer_readings(case, out_dir) -> Path | None:
 
 
 def imposed_loads(cases, out_dir) -> Path | None:
-    """Imposed loads of the signal-differencing array (x, z, y, z_t, in g), one panel a case."""
+    """Imposed loads of the signal-differencing array (x, z, y, z_t, in g), one panel a case.
+
+    TRUTH-FED: the loads are computed given the reference attitude, and the study's
+    signal-differencing array is fed the true attitude (``reference="truth"``)."""
     cases = [c for c in cases if c.data.get("arr_sd") is not None
              and len(c.data["arr_sd"]) > 2 and c.data["arr_sd"][2]]
     if not cases:
@@ -392,7 +395,8 @@ def imposed_loads(cases, out_dir) -> Path | None:
         ax.set_ylabel("load (g)", fontsize=8)
 
     fig = _grid_figure(cases, draw, ncol=4)
-    fig.suptitle("Imposed loads from signal differencing (run 0)", fontsize=10)
+    fig.suptitle("Imposed loads from signal differencing [TRUTH-FED: reference attitude = "
+                 "truth] (run 0)", fontsize=10)
     return _save(fig, out_dir, "loads")
 
 
@@ -499,9 +503,10 @@ _PER_CASE = (
      "dynamic-trigger events marked (triangles at the attitude each trigger implied)."),
 )
 _GRIDS = (
-    ("loads", imposed_loads, "Imposed loads",
-     "Imposed loads x, z (longitudinal arc) and y, z_t (transverse arc) from signal "
-     "differencing, in g."),
+    ("loads", imposed_loads, "Imposed loads (TRUTH-FED)",
+     "TRUTH-FED: imposed loads x, z (longitudinal arc) and y, z_t (transverse arc) from signal "
+     "differencing, in g, computed given the true attitude as the reference (the thesis's "
+     "array pipeline); a flight computer would not have it."),
     ("turbulence", turbulence_inputs, "Turbulence inputs",
      "Body-axis gust velocities u, v, w (ft/s) of the turbulent cases (MIL-F-8785C)."),
     ("dead_reckoning", dead_reckoning_error, "Inertial position error",
