@@ -176,10 +176,25 @@ def _parser() -> argparse.ArgumentParser:
                "  sensors      alternative noise and ADXRS450/ADXL326 studies A-C "
                "(Tables 4.26-4.36)\n"
                "  extended     Phase III extended to 50 s (Figure 4.69)\n"
-               "  all          every study above\n")
+               "  all          every study above\n"
+               "  as-published-search  which ThesisHypotheses configuration comes closest "
+               "to each\n"
+               "               published table (--save: store them for --as-published)\n"
+               "--as-published runs each published table under its stored closest "
+               "configuration\n(docs/study.md, 'Chapter 4 as the thesis ran it').\n")
     st.add_argument("which", nargs="?", default="nominal",
-                    choices=("nominal", "sensitivity", "sensors", "extended", "all"),
+                    choices=("nominal", "sensitivity", "sensors", "extended", "all",
+                             "as-published-search"),
                     help="which study (default: nominal)")
+    st.add_argument("--as-published", action="store_true",
+                    help="run each published table under the configuration found closest "
+                         "to it (dualarc/data/as_published.json), not the corrected study")
+    st.add_argument("--tables", default=None, metavar="4.8,4.43",
+                    help="--as-published / as-published-search: only these published tables "
+                         "(comma-separated ids of thesis_results.csv; default: all)")
+    st.add_argument("--save", action="store_true",
+                    help="as-published-search: rewrite the shipped as_published.json with "
+                         "the configurations found")
     st.add_argument("--runs", type=int, default=None,
                     help=f"Monte Carlo runs per case (default: {DEFAULT_RUNS})")
     st.add_argument("--seed", type=int, default=None, help="random seed (default: 0)")
@@ -741,6 +756,8 @@ def _cmd_study(args: argparse.Namespace) -> int:
 
         cfg = replace(cfg, peers=tuple(available_peers()))
     progress = _progress(args)
+    if args.which == "as-published-search" or args.as_published:
+        return _cmd_as_published(args, cfg, progress)
     which = ("nominal", "sensitivity", "sensors", "extended") if args.which == "all" else (
         args.which,)
     runners = {"nominal": S.run_nominal, "sensitivity": S.run_sensitivity,
@@ -780,6 +797,73 @@ def _cmd_study(args: argparse.Namespace) -> int:
         for line in lines:
             print(line)
     return EXIT_OK
+
+
+def _cmd_as_published(args: argparse.Namespace, cfg, progress) -> int:
+    """``study as-published-search`` (the search) and ``study --as-published`` (the stored
+    configurations run): Markdown, CSV and JSON in ``--out``."""
+    from .studies import as_published as A
+
+    if args.as_published and args.which not in ("nominal", "as-published-search"):
+        raise ConfigError("--as-published runs the published tables; give no study name "
+                          f"(got {args.which!r})")
+    if args.save and args.which != "as-published-search":
+        raise ConfigError("--save belongs to 'study as-published-search'")
+    tables = None
+    if args.tables:
+        from .studies.published_search import searchable_tables
+
+        tables = [t.strip() for t in args.tables.split(",") if t.strip()]
+        bad = sorted(set(tables) - set(searchable_tables()))
+        if bad:
+            raise ConfigError(f"--tables: unknown table(s) {bad}; known: "
+                              f"{', '.join(searchable_tables())}")
+    t0 = time.perf_counter()
+    with Staging(args.out, command="study") as stage:
+        if args.which == "as-published-search":
+            base = replace_runs(cfg, 1 if args.quick else min(cfg.runs, 5))
+            results = A.run_search(base, tables, quick=args.quick, progress=progress)
+            progress.done()
+            report = A.write_search(results, stage.folder)
+            saved = A.save_found(results, base) if args.save else None
+            summary = [{"table": r.table, "configuration": r.best.configuration,
+                        "distance": r.best.distance, "max_ratio": r.best.max_ratio,
+                        "within_1_5": r.best.within, "tried": len(r.ranking)}
+                       for r in results]
+        else:
+            run = A.run_as_published(cfg, tables=tables, quick=args.quick, progress=progress)
+            progress.done()
+            report = A.write_as_published(run, stage.folder)
+            saved = None
+            summary = run.summary()
+        stage.commit(prune=True)
+    wall = time.perf_counter() - t0
+    path = args.out / report.name
+    if args.json:
+        _emit_json({"command": "study", "version": __version__, "which": (
+            args.which if args.which == "as-published-search" else "as-published"),
+            "total_wall_s": wall, "report": str(path), "saved": str(saved) if saved else None,
+            "tables": summary})
+        return EXIT_OK
+    what = ("search: closest configuration per published table"
+            if args.which == "as-published-search" else "Chapter 4 as published")
+    print(f"dualarc {__version__}: {what}, {len(summary)} tables in {wall:.0f} s"
+          + ("; QUICK smoke test, not for conclusions" if args.quick else ""))
+    for t in summary:
+        print(f"  {t['table']:>6}: max factor {t['max_ratio']:.3g}, distance "
+              f"{t['distance']:.3g}{'' if t['within_1_5'] else '  (misses 1.5)'}: "
+              f"{t['configuration']}")
+    if saved is not None:
+        print(f"  saved:  {saved}")
+    print(f"  report: {path}")
+    return EXIT_OK
+
+
+def replace_runs(cfg, runs: int):
+    """``cfg`` with ``runs`` Monte Carlo runs per case."""
+    from dataclasses import replace
+
+    return replace(cfg, runs=runs)
 
 
 # --------------------------------------------------------------------------- trim

@@ -15,7 +15,9 @@ Yaw is not estimated by the thesis's filters: :func:`dead_reckon` takes it as an
 integrates the gyro's Euler-rate (Eq 2.22) from an initial heading.
 
 Integration: Heun's method (trapezoidal) on the samples, with the inputs linear between
-samples; second order in the sample interval.
+samples; second order in the sample interval.  ``integrator="euler"`` (forward Euler for the
+velocity, the position and the integrated yaw; first order) is offered for the search of how
+the thesis ran (``ThesisHypotheses.dr_integrator``).
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ import numpy as np
 
 from ..attitude import euler_to_dcm
 from ..units import G0
-from ..validation import as_array
+from ..validation import as_array, choice
 
 __all__ = ["DeadReckoning", "dead_reckon"]
 
@@ -73,14 +75,17 @@ def dead_reckon(
     yaw0=0.0,
     g: float = G0,
     label: str = "dead reckoning",
+    integrator: str = "heun",
 ) -> DeadReckoning:
     """Integrate Eqs 4.42-4.44 and 3.57.
 
     ``specific_force`` and ``omega`` (B, N, 3) in SI; ``roll``, ``pitch`` (B, N) rad from an
     estimator; ``velocity0`` (B, 3) or (3,) initial body velocity (m/s); ``position0`` initial
     NED position (default zero); ``yaw`` (B, N) rad, or None to integrate the Euler yaw rate of
-    the given ``omega`` from ``yaw0``.
+    the given ``omega`` from ``yaw0``.  ``integrator``: ``"heun"`` (default) or ``"euler"``.
     """
+    integrator = choice("integrator", integrator, ("heun", "euler"))
+    euler = integrator == "euler"
     t = as_array("time", time, ndim=1)
     f = as_array("specific_force", specific_force, trailing=(3,), ndim=3)
     w = as_array("omega", omega, trailing=(3,), ndim=3)
@@ -101,7 +106,8 @@ def dead_reckon(
         psi = np.empty((b, n))
         psi[:, :1] = y0
         psi_dot = (w[..., 1] * np.sin(ph) + w[..., 2] * np.cos(ph)) / np.cos(th)
-        psi[:, 1:] = y0 + np.cumsum(0.5 * (psi_dot[:, 1:] + psi_dot[:, :-1]) * dt, axis=1)
+        step = psi_dot[:, :-1] if euler else 0.5 * (psi_dot[:, 1:] + psi_dot[:, :-1])
+        psi[:, 1:] = y0 + np.cumsum(step * dt, axis=1)
     else:
         psi = np.broadcast_to(as_array("yaw", yaw, ndim=2), (b, n))
     vb = np.empty((b, n, 3))
@@ -109,12 +115,16 @@ def dead_reckon(
     for k in range(n - 1):
         a0 = _body_accel(vb[:, k], f[:, k], w[:, k], ph[:, k], th[:, k], g)
         pred = vb[:, k] + dt[k] * a0
+        if euler:
+            vb[:, k + 1] = pred
+            continue
         a1 = _body_accel(pred, f[:, k + 1], w[:, k + 1], ph[:, k + 1], th[:, k + 1], g)
         vb[:, k + 1] = vb[:, k] + 0.5 * dt[k] * (a0 + a1)
     rot = euler_to_dcm(ph, th, psi)
     vn = np.einsum("bnij,bnj->bni", rot, vb)
     pos = np.empty((b, n, 3))
     pos[:, 0] = p0
-    pos[:, 1:] = p0[:, None, :] + np.cumsum(0.5 * (vn[:, 1:] + vn[:, :-1]) * dt[None, :, None],
-                                            axis=1)
-    return DeadReckoning(t, vb, vn, pos, psi, label, {"integrator": "Heun (trapezoidal)"})
+    v_step = vn[:, :-1] if euler else 0.5 * (vn[:, 1:] + vn[:, :-1])
+    pos[:, 1:] = p0[:, None, :] + np.cumsum(v_step * dt[None, :, None], axis=1)
+    return DeadReckoning(t, vb, vn, pos, psi, label,
+                         {"integrator": "forward Euler" if euler else "Heun (trapezoidal)"})

@@ -65,6 +65,8 @@ from ..sensors.errors import PRESETS, get_preset
 from ..sensors.log import measure
 from ..units import DEG, HOUR, INCH, to_deg, to_ft
 from ..validation import choice, positive
+from .hypotheses import DEFAULT as DEFAULT_HYPOTHESES
+from .hypotheses import ThesisHypotheses, delayed
 
 __all__ = ["CaseConfig", "CaseResult", "StudyConfig", "run_case", "run_cases"]
 
@@ -106,8 +108,13 @@ class CaseConfig:
     turbulence_level: str = "severe"
     n_per_arc: int = 13
     radius: float = 3.0 * INCH
+    #: how the thesis may have run (:mod:`dualarc.studies.hypotheses`); default: corrected
+    hypotheses: ThesisHypotheses = DEFAULT_HYPOTHESES
 
     def __post_init__(self) -> None:
+        if not isinstance(self.hypotheses, ThesisHypotheses):
+            raise ValueError("argument 'hypotheses' must be a ThesisHypotheses; got "
+                             f"{type(self.hypotheses).__name__}")
         choice("scenario", self.scenario, tuple(PHASES))
         choice("plant", self.plant, PLANTS)
         choice("turbulence_level", self.turbulence_level, ("light", "moderate", "severe"))
@@ -154,6 +161,17 @@ class CaseResult:
 def _spec(cfg: CaseConfig):
     spec = get_preset(cfg.sensors)
     gyro = replace(spec.gyro, bias=(cfg.gyro_bias,) * 3, bias_slope=(cfg.bias_slope,) * 3)
+    h = cfg.hypotheses
+    accel = spec.accelerometer
+    if h.accel_noise_as_psd or h.gyro_noise_as_psd:
+        # a noise variance entered as the power of a Simulink Band-Limited White Noise block:
+        # its samples have variance power / dt
+        boost = 1.0 / np.sqrt(h.dt)
+        if h.accel_noise_as_psd:
+            accel = replace(accel, noise_std=accel.noise_std * boost)
+        if h.gyro_noise_as_psd:
+            gyro = replace(gyro, noise_std=gyro.noise_std * boost)
+        return replace(spec, gyro=gyro, accelerometer=accel)
     return replace(spec, gyro=gyro)
 
 
@@ -225,6 +243,11 @@ def fly(cfg: CaseConfig, rng: np.random.Generator):
     sc = get_scenario(cfg.scenario)
     if cfg.duration != sc.duration:
         sc = sc.with_options(duration=cfg.duration)
+    h = cfg.hypotheses
+    if h.density != sc.condition.density:
+        sc = sc.with_options(condition=replace(sc.condition, density=h.density))
+    if h.sample_rate_hz != DEFAULT_HYPOTHESES.sample_rate_hz:
+        sc = sc.with_options(dt=h.dt)
     return run_scenario(sc, turbulence=cfg.turbulence_level if cfg.turbulence else None,
                         rng=rng, batch=cfg.runs)
 
@@ -280,7 +303,13 @@ def _fly_and_sense(cfg: CaseConfig):
     """Truth and sensor log of a case (every run), from its seed; the last few are kept, so
     the parts of one case that land on one process fly it once.  The cached objects are
     never modified (estimators read them; :func:`_slice_runs` makes new ones)."""
-    key = replace(cfg, estimators=(), peers=(), keep_data=False)
+    # the flight and the sensor draws depend on these hypotheses only (the others change the
+    # estimators), so cases that differ in the others share one flight
+    h = cfg.hypotheses
+    flight = ThesisHypotheses(density=h.density, sample_rate_hz=h.sample_rate_hz,
+                              accel_noise_as_psd=h.accel_noise_as_psd,
+                              gyro_noise_as_psd=h.gyro_noise_as_psd)
+    key = replace(cfg, estimators=(), peers=(), keep_data=False, hypotheses=flight)
     hit = _SENSED.pop(key, None)
     if hit is None:
         rng = np.random.default_rng(cfg.seed_sequence())
@@ -347,6 +376,12 @@ def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
         want -= sd_based
     readings = arc_readings_from_log(log)
     params_thesis = MekfParameters.table_4_7(turbulent=cfg.turbulence)
+    hyp = cfg.hypotheses
+    # the TRUTH-FED reference attitude of the array algorithms, possibly late (a unit delay)
+    ref_e = delayed(true_e, hyp.reference_delay)
+    if hyp.ekf_noise == "matched":
+        params_thesis = replace(params_thesis, sigma_v=params_spec.sigma_v,
+                                name=params_thesis.name + "-sigma-v-matched")
 
     def add(name, per_run, label):
         labels[name] = label
@@ -355,14 +390,20 @@ def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
     if progress:
         progress(f"{cfg.study} {cfg.scenario} turbulence={cfg.turbulence}: array algorithms")
     arr_rate = arr_sd = None
-    if want & {"array_rate_based"}:
+    if want & {"array_rate_based"} and hyp.rate_gyro_printed:
+        from ..estimators.thesis_printed import printed_rate_gyro_attitude
+
+        arr_rate = printed_rate_gyro_attitude(readings, ref_e[..., 1], ref_e[..., 0], log.gyro)
+        est_e = np.stack([arr_rate.roll, arr_rate.pitch, true_e[..., 2]], axis=-1)
+        add("array_rate_based", _attitude_metrics(est_e, true_e), arr_rate.label)
+    elif want & {"array_rate_based"}:
         arr_rate = array_attitude(readings, method="rate-gyro", reference="truth",
-                                  true_euler=true_e, rates=log.gyro)
+                                  true_euler=ref_e, rates=log.gyro)
         est_e = np.stack([arr_rate.roll, arr_rate.pitch, true_e[..., 2]], axis=-1)
         add("array_rate_based", _attitude_metrics(est_e, true_e), arr_rate.label)
     if want & {"array_signal_differencing", "complementary_filter"}:
         arr_sd = array_attitude(readings, method="signal-differencing", reference="truth",
-                                true_euler=true_e)
+                                true_euler=ref_e)
         est_e = np.stack([arr_sd.roll, arr_sd.pitch, true_e[..., 2]], axis=-1)
         if "array_signal_differencing" in want:
             add("array_signal_differencing", _attitude_metrics(est_e, true_e), arr_sd.label)
@@ -375,7 +416,7 @@ def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
     if want & {"ekf", "dead_reckoning"}:
         if progress:
             progress(f"{cfg.study} {cfg.scenario} turbulence={cfg.turbulence}: thesis EKF")
-        ekf = estimate(log, source="thesis", params=params_thesis)
+        ekf = _thesis_ekf(log, ref_e, params_thesis, hyp)
         if "ekf" in want:
             add("ekf", _attitude_metrics(ekf.euler, true_e, ekf.bias, true_b), ekf.label)
     if "ekf_closed_loop" in want:
@@ -385,7 +426,9 @@ def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
     if "complementary_filter" in want:
         pr_lon, pr_lat = pure_rotation_readings(readings, arr_sd.loads)
         cf = complementary_filter(log.time, log.gyro, arr_sd.pitch, arr_sd.roll, pr_lon, pr_lat,
-                                  readings.theta_i, readings.phi_i, tau=cfg.cf_tau,
+                                  readings.theta_i, readings.phi_i,
+                                  tau=cfg.cf_tau if hyp.cf_tau is None else hyp.cf_tau,
+                                  **_cf_triggers(hyp),
                                   label=f"complementary filter on the {arr_sd.label}")
         est_e = np.stack([cf.roll, cf.pitch, true_e[..., 2]], axis=-1)
         per_run = _attitude_metrics(est_e, true_e)
@@ -397,13 +440,22 @@ def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
             data["complementary_filter"] = cf
 
     def dr_rows(name, est, label):
-        label += " (bias-corrected gyro; initial position, velocity and heading from the truth)"
-        e = est.euler
-        # body rates corrected with the filter's own bias estimate
-        dr = dead_reckon(log.time, log.accel, log.gyro - est.bias, e[..., 0], e[..., 1],
-                         velocity0=traj.velocity_body[:, 0], position0=traj.position_ned[:, 0],
-                         yaw0=true_e[:, 0, 2], label=label)
-        err = np.abs(to_ft(dr.position_ned - traj.position_ned))
+        h = hyp if name == "dead_reckoning" else DEFAULT_HYPOTHESES
+        if h.is_default:
+            label += (" (bias-corrected gyro; initial position, velocity and heading from the "
+                      "truth)")
+        else:
+            label = ("TRUTH-FED " if h.dr_attitude == "truth" or h.dr_bias == "truth" else "") \
+                + label + f" (hypotheses: {_describe(h)})"
+        e = true_e if h.dr_attitude == "truth" else est.euler
+        # body rates corrected with the filter's own bias estimate (or as the hypothesis says)
+        bias = {"ekf": est.bias, "none": 0.0, "truth": true_b}[h.dr_bias]
+        v0 = traj.velocity_body[:, 0] if h.dr_velocity0 == "truth" else np.stack(
+            [traj.airspeed[:, 0], np.zeros(traj.n_runs), np.zeros(traj.n_runs)], axis=-1)
+        dr = dead_reckon(log.time, log.accel, log.gyro - bias, e[..., 0], e[..., 1],
+                         velocity0=v0, position0=traj.position_ned[:, 0],
+                         yaw0=true_e[:, 0, 2], label=label, integrator=h.dr_integrator)
+        err = np.abs(to_ft(dr.position_ned - _reference_position(traj, h)))
         per_run = []
         for b in range(traj.n_runs):
             r = {}
@@ -500,6 +552,65 @@ def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
     return CasePart(cfg, (start, stop), per_runs, labels, time.perf_counter() - t0, data, notes)
 
 
+def _cf_triggers(h: ThesisHypotheses) -> dict[str, Any]:
+    """Keyword arguments of the complementary filter's triggering under the hypotheses (none
+    for the default: the filter's own thresholds)."""
+    if h.cf_trigger == "g":
+        return {}
+    if h.cf_trigger == "off":
+        return {"reinitialise": False}
+    ft_per_g = 1.0 / (0.3048 / 9.80665)  # the printed numbers applied to readings in ft/s^2
+    return {"threshold_lon": 0.0003 / ft_per_g, "threshold_lat": 0.0005 / ft_per_g}
+
+
+def _describe(h: ThesisHypotheses) -> str:
+    from .hypotheses import describe
+
+    return describe(h)
+
+
+def _thesis_ekf(log, ref_e: np.ndarray, params: MekfParameters, hyp: ThesisHypotheses):
+    """The thesis pipeline's EKF (TRUTH-FED) under the hypotheses: the reference attitude
+    ``ref_e`` (possibly late), the measurement noise scaled, the bias estimate started where
+    the hypothesis says.  With the default hypotheses exactly the study's call."""
+    if hyp.is_default:
+        return estimate(log, source="thesis", params=params)
+    if hyp.reference_delay:
+        log = replace(log, truth={**log.truth, "euler": ref_e})
+    b0 = hyp.ekf_bias_initial_deg_s
+    if hyp.ekf_model == "euler-axes":
+        from ..estimators.thesis_euler_filter import euler_axes_filter
+
+        att = array_attitude(arc_readings_from_log(log), method="signal-differencing",
+                             reference="truth", true_euler=ref_e)
+        return euler_axes_filter(log.time, log.gyro, att.roll, att.pitch, params,
+                                 sigma_angle=float(np.sqrt(0.000015)) * hyp.ekf_r_scale,
+                                 yaw=log.truth["euler"][..., 2], initial_bias=np.full(3, b0 * DEG),
+                                 label=f"TRUTH-FED per-axis Euler filter on the {att.label} "
+                                       f"(hypotheses: {_describe(hyp)})")
+    est = estimate(log, source="thesis", params=params,
+                   thesis_sigma=float(np.sqrt(0.000015)) * hyp.ekf_r_scale,
+                   initial_bias=None if b0 == 0 else np.full(3, b0 * DEG))
+    return replace(est, label=f"{est.label} (hypotheses: {_describe(hyp)})")
+
+
+def _reference_position(traj, h: ThesisHypotheses) -> np.ndarray:
+    """The position dead reckoning is compared against: the inertial one, or (hypothesis
+    ``dr_truth = "air-relative"``) the integral of the air-relative velocity."""
+    if h.dr_truth == "inertial":
+        return traj.position_ned
+    from ..attitude import euler_to_dcm
+
+    e = traj.euler
+    rot = euler_to_dcm(e[..., 0], e[..., 1], e[..., 2])
+    v_air = np.einsum("bnij,bnj->bni", rot, traj.velocity_body - traj.gust_velocity)
+    dt = np.diff(traj.time)[None, :, None]
+    pos = np.empty_like(v_air)
+    pos[:, 0] = traj.position_ned[:, 0]
+    pos[:, 1:] = pos[:, :1] + np.cumsum(0.5 * (v_air[:, 1:] + v_air[:, :-1]) * dt, axis=1)
+    return pos
+
+
 def _order(cfg: CaseConfig) -> list[str]:
     """Row order of a case: the estimators in :data:`ESTIMATOR_ORDER`, then the peers."""
     return [*ESTIMATOR_ORDER, *(f"peer_{p}" for p in cfg.peers)]
@@ -556,6 +667,8 @@ class StudyConfig:
     peers: tuple[str, ...] = ()
     cf_tau: float = 1.0
     plant: str = "builtin"
+    #: how the thesis may have run (:mod:`dualarc.studies.hypotheses`); default: corrected
+    hypotheses: ThesisHypotheses = DEFAULT_HYPOTHESES
 
     def cases(self, study: str = "nominal", **over: Any) -> list[CaseConfig]:
         base = {
@@ -563,6 +676,7 @@ class StudyConfig:
             "gyro_bias": self.gyro_bias_deg_s * DEG,
             "bias_slope": self.bias_slope_deg_s_hr * DEG / HOUR, "duration": self.duration,
             "study": study, "peers": self.peers, "cf_tau": self.cf_tau, "plant": self.plant,
+            "hypotheses": self.hypotheses,
         }
         base.update(over)
         return [CaseConfig(scenario=s, turbulence=t, keep_data=(study == "nominal"), **base)

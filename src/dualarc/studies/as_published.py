@@ -1,0 +1,264 @@
+"""``dualarc study --as-published``: each published table under the configuration found
+closest to it, every row with thesis value, ours, ratio and that configuration.
+
+The configurations come from the shipped file ``dualarc/data/as_published.json``, written by
+``dualarc study as-published-search --save`` (:mod:`.published_search`); this command does
+not search.  The default study (``dualarc study``) is not affected: it stays the corrected
+one.
+
+Where a table's configuration does not bring every row within a factor 1.5 of the thesis,
+the run shows why with numbers computed in the run: it tries the table's whole grid again
+(on fewer runs) and reports, per row, the smallest and largest value any configuration gave
+(``tried_min``, ``tried_max``); a thesis value outside that range is produced by no tested
+configuration.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+from collections.abc import Callable
+from contextlib import contextmanager
+from dataclasses import replace
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from .feasibility import StudyConfig
+from .hypotheses import ThesisHypotheses, describe
+from .published_search import (
+    SearchResult,
+    TableMatch,
+    evaluate,
+    search_table,
+    searchable_tables,
+)
+
+__all__ = ["DATA_FILE", "AsPublishedRun", "load_found", "run_as_published", "run_search",
+           "save_found", "write_as_published", "write_search"]
+
+DATA_FILE = "data/as_published.json"
+ROW_COLUMNS = ("table", "study", "phase", "turbulence", "estimator", "quantity", "statistic",
+               "unit", "thesis", "ours", "ratio", "runs", "configuration", "truth_fed", "note")
+ENVELOPE_COLUMNS = ("table", "study", "phase", "turbulence", "estimator", "quantity",
+                    "statistic", "unit", "thesis", "tried_min", "tried_max", "configurations",
+                    "thesis_inside")
+DISTANCE_TEXT = ("distance = mean over the table's rows of |ln(ours/thesis)| (exp(distance) is "
+                 "the geometric-mean factor); max factor = the largest of ours/thesis and "
+                 "thesis/ours over the rows; target: max factor <= 1.5")
+
+
+@contextmanager
+def _keep_flights(n: int = 16):
+    """Keep the last ``n`` flown and sensed cases (the search runs the same few cases under
+    many configurations; the study keeps two)."""
+    from . import feasibility
+
+    old = feasibility._SENSED_MAX
+    feasibility._SENSED_MAX = max(old, n)
+    try:
+        yield
+    finally:
+        feasibility._SENSED_MAX = old
+        while len(feasibility._SENSED) > old:
+            feasibility._SENSED.pop(next(iter(feasibility._SENSED)))
+
+
+def run_search(base: StudyConfig, tables: list[str] | None = None, *, quick: bool = False,
+               progress: Callable[[str], None] | None = None) -> list[SearchResult]:
+    """Search every table (default: all the package can run), sharing the runs between
+    tables of the same estimator."""
+    cache: dict = {}
+    with _keep_flights():
+        return [search_table(t, base, quick=quick, cache=cache, progress=progress)
+                for t in (tables or searchable_tables())]
+
+
+def save_found(results: list[SearchResult], base: StudyConfig,
+               path: str | Path | None = None) -> Path:
+    """Write the best configuration of each table (and the search's numbers) as JSON;
+    default path: the shipped ``dualarc/data/as_published.json``."""
+    target = Path(path) if path is not None else Path(
+        str(resources.files("dualarc").joinpath(DATA_FILE)))
+    doc = {
+        "description": "Per published table of thesis_results.csv, the ThesisHypotheses "
+                       "configuration closest to it (dualarc.studies.published_search). "
+                       "Written by 'dualarc study as-published-search --save'; read by "
+                       "'dualarc study --as-published'.",
+        "distance": DISTANCE_TEXT,
+        "search": {"runs": base.runs, "seed": base.seed},
+        "tables": {r.table: {
+            "hypotheses": r.best.hypotheses.changes(),
+            "configuration": r.best.configuration,
+            "distance": r.best.distance, "max_ratio": r.best.max_ratio,
+            "rows_compared": r.best.used, "within_1_5": r.best.within,
+            "configurations_tried": len(r.ranking),
+            "default_distance": r.default.distance, "default_max_ratio": r.default.max_ratio,
+        } for r in results},
+    }
+    target.write_text(json.dumps(doc, indent=1, allow_nan=True) + "\n")
+    return target
+
+
+def load_found(path: str | Path | None = None) -> dict[str, dict[str, Any]]:
+    """The stored configurations: ``{table: {"hypotheses": ThesisHypotheses, ...}}``."""
+    text = (Path(path).read_text() if path is not None
+            else resources.files("dualarc").joinpath(DATA_FILE).read_text())
+    doc = json.loads(text)
+    out = {}
+    for table, entry in doc["tables"].items():
+        out[table] = {**entry, "hypotheses": ThesisHypotheses.from_dict(entry["hypotheses"])}
+    return out
+
+
+class AsPublishedRun:
+    """The as-published tables: per table the match under its stored configuration, and
+    (where it misses the target) the envelope over the table's grid."""
+
+    def __init__(self, base: StudyConfig, matches: list[TableMatch],
+                 envelopes: dict[str, list[dict[str, Any]]], wall_s: float, quick: bool):
+        self.base, self.matches, self.envelopes = base, matches, envelopes
+        self.wall_s, self.quick = wall_s, quick
+
+    @property
+    def rows(self) -> list[dict[str, Any]]:
+        return [r for m in self.matches for r in m.rows]
+
+    def summary(self) -> list[dict[str, Any]]:
+        return [{"table": m.table, "configuration": m.configuration, "distance": m.distance,
+                 "max_ratio": m.max_ratio, "rows": m.used, "within_1_5": m.within}
+                for m in self.matches]
+
+
+def run_as_published(base: StudyConfig, *, tables: list[str] | None = None,
+                     quick: bool = False, found: dict[str, dict[str, Any]] | None = None,
+                     progress: Callable[[str], None] | None = None) -> AsPublishedRun:
+    """Run each table under its stored configuration (``base`` gives runs and seed); for the
+    tables that miss the factor 1.5, try the table's grid on ``min(runs, 5)`` runs and keep
+    the row envelope."""
+    t0 = time.perf_counter()
+    if quick:
+        base = replace(base, runs=min(base.runs, 2))
+    found = load_found() if found is None else found
+    with _keep_flights():
+        return _run_as_published(base, tables, quick, found, progress, t0)
+
+
+def _run_as_published(base, tables, quick, found, progress, t0) -> AsPublishedRun:
+    cache: dict = {}
+    matches = []
+    for table in tables or list(found):
+        if table not in found:
+            raise ValueError(f"no stored configuration for table {table!r}; stored: "
+                             f"{sorted(found)}")
+        if progress is not None:
+            progress(f"table {table}: {describe(found[table]['hypotheses'])}")
+        matches.append(evaluate(table, found[table]["hypotheses"], base, cache))
+    envelopes = {}
+    small = replace(base, runs=min(base.runs, 5))
+    for m in matches:
+        if not m.within:
+            res = search_table(m.table, small, quick=quick, progress=progress)
+            envelopes[m.table] = res.envelope
+    return AsPublishedRun(base, matches, envelopes, time.perf_counter() - t0, quick)
+
+
+def _fmt(x: float) -> str:
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, float):
+        if not math.isfinite(x):
+            return "n/a"
+        return f"{x:.4g}"
+    return str(x)
+
+
+def _md_table(rows: list[dict[str, Any]], columns: tuple[str, ...]) -> list[str]:
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    for r in rows:
+        lines.append("| " + " | ".join(_fmt(r.get(c, "")) for c in columns) + " |")
+    return lines
+
+
+def _write_csv(rows: list[dict[str, Any]], columns: tuple[str, ...], path: Path) -> None:
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=columns, extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow({c: r.get(c, "") for c in columns})
+
+
+def write_as_published(run: AsPublishedRun, folder: str | Path) -> Path:
+    """``as_published.md`` (summary, every row, the envelopes), ``as_published.csv``,
+    ``as_published_envelope.csv`` and ``as_published.json`` in ``folder``."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    lines = ["# Chapter 4 as published: each table under its closest configuration", ""]
+    if run.quick:
+        lines += ["**QUICK run (smoke test): not for conclusions.**", ""]
+    lines += [f"{run.base.runs} Monte Carlo run(s) per case, seed {run.base.seed}; "
+              f"{run.wall_s:.0f} s. Configurations from dualarc/data/as_published.json "
+              "(dualarc study as-published-search --save). Every value computed with the "
+              "truth fed in is TRUTH-FED, as the thesis computed it. " + DISTANCE_TEXT + ".",
+              "", "## Summary", ""]
+    lines += _md_table(run.summary(), ("table", "configuration", "distance", "max_ratio",
+                                       "rows", "within_1_5"))
+    lines += ["", "## Every row", ""]
+    lines += _md_table(run.rows, ("table", "phase", "turbulence", "quantity", "statistic",
+                                  "unit", "thesis", "ours", "ratio", "configuration"))
+    if run.envelopes:
+        lines += ["", "## Why a table misses the factor 1.5: every tried configuration", "",
+                  "Per row, the smallest and largest value over every configuration of the "
+                  "table's grid (computed in this run); where the thesis's value is outside "
+                  "that range, no tested configuration produces it.", ""]
+        for table, env in run.envelopes.items():
+            out = [e for e in env if not e["thesis_inside"]]
+            lines += [f"### Table {table}: {len(out)} of {len(env)} rows outside every tried "
+                      f"configuration ({env[0]['configurations'] if env else 0} tried)", ""]
+            lines += _md_table(env, ("phase", "turbulence", "quantity", "statistic", "unit",
+                                     "thesis", "tried_min", "tried_max", "thesis_inside"))
+            lines.append("")
+    path = folder / "as_published.md"
+    path.write_text("\n".join(lines) + "\n")
+    _write_csv(run.rows, ROW_COLUMNS, folder / "as_published.csv")
+    env_rows = [e for env in run.envelopes.values() for e in env]
+    _write_csv(env_rows, ENVELOPE_COLUMNS, folder / "as_published_envelope.csv")
+    (folder / "as_published.json").write_text(json.dumps(
+        {"runs": run.base.runs, "seed": run.base.seed, "quick": run.quick,
+         "summary": run.summary(), "rows": run.rows, "envelopes": run.envelopes},
+        indent=1, default=str) + "\n")
+    return path
+
+
+def write_search(results: list[SearchResult], folder: str | Path, *, top: int = 5) -> Path:
+    """``search.md`` (per table: the best ``top`` configurations, the default's distance, the
+    envelope) and ``search.csv`` (every configuration's distance) in ``folder``."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    lines = ["# Which configuration comes closest to each published table", "",
+             DISTANCE_TEXT + ".", ""]
+    flat = []
+    for r in results:
+        lines += [f"## Table {r.table} ({len(r.ranking)} configurations)", ""]
+        ranked = [{"rank": i + 1, "configuration": m.configuration, "distance": m.distance,
+                   "max_ratio": m.max_ratio, "within_1_5": m.within}
+                  for i, m in enumerate(r.ranking)]
+        flat += [{"table": r.table, **x} for x in ranked]
+        lines += _md_table(ranked[:top], ("rank", "configuration", "distance", "max_ratio",
+                                          "within_1_5"))
+        d = r.default
+        lines += ["", f"Corrected default: distance {_fmt(d.distance)}, max factor "
+                      f"{_fmt(d.max_ratio)}.", ""]
+        lines += _md_table(r.best.rows, ("phase", "turbulence", "quantity", "statistic",
+                                         "thesis", "ours", "ratio"))
+        lines += ["", "Envelope over every configuration:", ""]
+        lines += _md_table(r.envelope, ("phase", "turbulence", "quantity", "statistic",
+                                        "thesis", "tried_min", "tried_max", "thesis_inside"))
+        lines.append("")
+    path = folder / "search.md"
+    path.write_text("\n".join(lines) + "\n")
+    _write_csv(flat, ("table", "rank", "configuration", "distance", "max_ratio",
+                      "within_1_5"), folder / "search.csv")
+    return path
