@@ -343,6 +343,52 @@ def _parser():
     return p
 
 
+def _check_truth_fed_marks(out: str, folder) -> None:
+    """Every console row of an estimator whose summary rows are truth-fed carries
+    [TRUTH-FED], and no other row does."""
+    from dualarc.scale.store import read_table
+    from dualarc.scale.summary import TRUTH_FED_MARK, is_truth_fed
+
+    t = read_table(folder / "summary.csv")
+    rows = [dict(zip(t, v, strict=True)) for v in zip(*t.values(), strict=True)]
+    fed = {r["estimator"] for r in rows if is_truth_fed(r)}
+    honest = {r["estimator"] for r in rows if not is_truth_fed(r)}
+    assert fed and honest and not fed & honest
+    seen = set()
+    for line in out.splitlines():
+        words = line.split()
+        for est in fed | honest:
+            if est in words:
+                seen.add(est)
+                assert (TRUTH_FED_MARK in line) == (est in fed), line
+    assert fed & seen and honest & seen
+    assert "[TRUTH-FED]: the estimator is fed the true" in out
+
+
+def test_trend_table_marks_truth_fed_rows():
+    from dualarc.scale.store import SUMMARY_COLUMNS
+    from dualarc.scale.summary import summarise_arc_count
+
+    base = {n: None for n, _ in SUMMARY_COLUMNS}
+    rows = []
+    for n_arc in (5, 9, 13):
+        for est, fed, label in (("honest", False, "MEKF: INS"),
+                                ("fed_flag", True, "x"),
+                                ("fed_label", "False", "TRUTH-FED array attitude")):
+            for q in ("pitch_error", "roll_error"):
+                rows.append({**base, "estimator": est, "truth_fed": fed, "label": label,
+                             "quantity": q, "statistic": "rmse", "n_per_arc": n_arc,
+                             "radius_m": 3 * INCH, "n": 10, "mean": 0.1 / n_arc, "std": 0.0,
+                             "ci95_low": 0.1, "ci95_high": 0.1})
+    text = summarise_arc_count(rows).format()
+    for line in text.splitlines():
+        if "honest" in line:
+            assert "[TRUTH-FED]" not in line, line
+        if "fed_flag" in line or "fed_label" in line:
+            assert "[TRUTH-FED]" in line, line
+    assert "[TRUTH-FED]: the estimator is fed the true" in text
+
+
 def test_cli_sweep(tmp_path, capsys):
     from dualarc.scale.cli import cmd_sweep
 
@@ -352,6 +398,7 @@ def test_cli_sweep(tmp_path, capsys):
     assert cmd_sweep(p.parse_args(argv)) == 0
     out = capsys.readouterr().out
     assert "sweep turbulence_level: 3 cell(s) x 2 run(s)" in out and "mekf_gnss" in out
+    _check_truth_fed_marks(out, tmp_path)
     assert (tmp_path / "results.csv").exists() and (tmp_path / "summary.csv").exists()
     assert cmd_sweep(p.parse_args(argv)) == 0
     assert "0 block(s) computed, 3 resumed" in capsys.readouterr().out
@@ -374,6 +421,7 @@ def test_cli_arc_count_quick(tmp_path, capsys):
     assert cmd_sweep(args) == 0
     out = capsys.readouterr().out
     assert "power-law fits" in out and "mekf_reference" in out
+    _check_truth_fed_marks(out, tmp_path)
     assert (tmp_path / "results.parquet").exists() or "pyarrow" in out
 
 

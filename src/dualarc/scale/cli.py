@@ -88,6 +88,7 @@ def _usage(msg: str) -> int:
 
 
 def _print_summary(name: str, result) -> None:
+    from .summary import TRUTH_FED_NOTE, is_truth_fed, marked_estimator
     from .sweep import summarise_arc_count, summarise_arc_radius
 
     if name == "arc_count":
@@ -100,9 +101,10 @@ def _print_summary(name: str, result) -> None:
             and r["quantity"] in ("pitch_error", "roll_error")]
     keyed: dict[tuple, dict] = {}
     for r in rows:
-        k = (r["scenario"], r["turbulence_level"], r["sensors"], r["estimator"])
+        k = (r["scenario"], r["turbulence_level"], r["sensors"], marked_estimator(r))
         keyed.setdefault(k, {})[r["quantity"]] = r
-    head = (f"{'scenario':8s} {'turbulence':10s} {'sensors':20s} {'estimator':18s} "
+    w = max([18, *(len(k[3]) for k in keyed)])
+    head = (f"{'scenario':8s} {'turbulence':10s} {'sensors':20s} {'estimator':{w}s} "
             f"{'pitch rmse (deg)':>20s} {'roll rmse (deg)':>20s} {'n':>4s}")
     print(head)
     print("-" * len(head))
@@ -113,8 +115,10 @@ def _print_summary(name: str, result) -> None:
             half = r["ci95_high"] - r["mean"]
             return f"{r['mean']:.4g} +/- {half:.2g}".rjust(20)
         n = min(int(r["n"]) for r in q.values())
-        print(f"{sc:8s} {tl:10s} {se:20s} {est:18s} {fmt(q.get('pitch_error'))} "
+        print(f"{sc:8s} {tl:10s} {se:20s} {est:{w}s} {fmt(q.get('pitch_error'))} "
               f"{fmt(q.get('roll_error'))} {n:4d}")
+    if any(is_truth_fed(r) for r in rows):
+        print(TRUTH_FED_NOTE)
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:

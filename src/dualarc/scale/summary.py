@@ -16,8 +16,14 @@ import numpy as np
 from ..units import INCH
 from .store import GROUP_FIELDS, ROW_NAMES, SUMMARY_COLUMNS, read_table
 
-__all__ = ["TrendTable", "summarise", "summarise_arc_count", "summarise_arc_radius",
-           "summarise_trend"]
+__all__ = ["TRUTH_FED_MARK", "TrendTable", "is_truth_fed", "marked_estimator", "summarise",
+           "summarise_arc_count", "summarise_arc_radius", "summarise_trend"]
+
+#: Appended to the estimator name in the console tables for rows whose estimator is fed the
+#: truth (the report's TRUTH-FED badge; ``truth_fed`` true or the label says TRUTH-FED).
+TRUTH_FED_MARK = "[TRUTH-FED]"
+TRUTH_FED_NOTE = ("[TRUTH-FED]: the estimator is fed the true attitude or acceleration (the "
+                  "thesis pipeline, an upper bound), not a flight estimate")
 
 _ROW_NAMES = ROW_NAMES
 _GROUP_FIELDS = GROUP_FIELDS
@@ -54,6 +60,21 @@ class _Acc:
         half = float(student_t.ppf(0.975, n - 1)) * sem if n > 1 else nan
         return (*self.static, n, self.nonfinite, mean, std, sem, mean - half, mean + half,
                 self.min if n else nan, self.max if n else nan, self.label)
+
+
+def is_truth_fed(row: Mapping[str, Any]) -> bool:
+    """Whether a tidy or summary row (or trend row) comes from an estimator fed the truth:
+    its ``truth_fed`` field is true (a bool, or ``"true"``/``"1"`` as read back from CSV) or
+    its ``label`` says ``TRUTH-FED``."""
+    v = row.get("truth_fed")
+    fed = v.strip().lower() in ("true", "1", "yes") if isinstance(v, str) else bool(v)
+    return fed or "TRUTH-FED" in str(row.get("label") or "")
+
+
+def marked_estimator(row: Mapping[str, Any]) -> str:
+    """The row's estimator name, with :data:`TRUTH_FED_MARK` appended when truth-fed."""
+    name = str(row["estimator"])
+    return f"{name} {TRUTH_FED_MARK}" if is_truth_fed(row) else name
 
 
 def summarise(rows: Iterable[Sequence[Any] | Mapping[str, Any]]) -> list[dict[str, Any]]:
@@ -95,7 +116,8 @@ class TrendTable:
         """A plain-text table: mean of the per-run RMS errors +/- the 95 % half-interval (deg;
         radius in inches), then the fits."""
         lines = []
-        head = (f"{'estimator':26s} {self.x_name:>9s} {'M':>3s} {'pitch rmse (deg)':>22s} "
+        w = max([26, *(len(marked_estimator(r)) for r in self.rows)])
+        head = (f"{'estimator':{w}s} {self.x_name:>9s} {'M':>3s} {'pitch rmse (deg)':>22s} "
                 f"{'roll rmse (deg)':>22s} {'n':>4s}")
         lines += [head, "-" * len(head)]
         for r in self.rows:
@@ -105,14 +127,19 @@ class TrendTable:
                     return f"{'nan':>22s}"
                 half = f"{hi - m:.2g}" if math.isfinite(hi) else "?"
                 return f"{m:.4g} +/- {half}".rjust(22)
-            lines.append(f"{r['estimator']:26s} {r[self.x_name]:9.4g} {r['accelerometers']:3d} "
-                         f"{cell('pitch_error')} {cell('roll_error')} {r['n']:4d}")
+            lines.append(f"{marked_estimator(r):{w}s} {r[self.x_name]:9.4g} "
+                         f"{r['accelerometers']:3d} {cell('pitch_error')} {cell('roll_error')} "
+                         f"{r['n']:4d}")
+        if any(is_truth_fed(r) for r in self.rows):
+            lines.append(TRUTH_FED_NOTE)
+        fed = {r["estimator"] for r in self.rows if is_truth_fed(r)}
         lines += ["", f"power-law fits: error ~ {self.fit_x}^k, k with its 95 % interval"]
         for f in self.fits:
             k = f["exponent"]
             txt = (f"k = {k:+.3f} [{f['exponent_ci95_low']:+.3f}, {f['exponent_ci95_high']:+.3f}]"
                    f" ({f['points']} points)" if math.isfinite(k) else f["note"])
-            lines.append(f"  {f['estimator']:26s} {f['quantity']:12s} {txt}")
+            name = f"{f['estimator']} {TRUTH_FED_MARK}" if f["estimator"] in fed else f["estimator"]
+            lines.append(f"  {name:{w}s} {f['quantity']:12s} {txt}")
         return "\n".join(lines)
 
 
@@ -168,7 +195,7 @@ def summarise_trend(results: Any, param: str = "n_per_arc", *, statistic: str = 
         for x in xs:
             at = {r["quantity"]: r for r in mine if float(r[param]) == x}
             n_arc = int(next(iter(at.values()))["n_per_arc"])
-            row = {"estimator": est, "truth_fed": bool(next(iter(at.values()))["truth_fed"]),
+            row = {"estimator": est, "truth_fed": is_truth_fed(next(iter(at.values()))),
                    x_name: float(x / INCH) if param == "radius_m" else int(x),
                    "accelerometers": 2 * n_arc + 3}
             for q in ("pitch_error", "roll_error"):
