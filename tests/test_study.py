@@ -28,7 +28,9 @@ def _table(run, table_id):
 
 def test_published_values_are_shipped_with_the_package():
     vals = published()
-    assert len(vals) == 204
+    # 204 rows of the nominal, alternative-noise, complementary-filter and dead-reckoning
+    # tables, and 1584 transcribed from Tables 4.10-4.13, 4.16-4.19, 4.22-4.25, 4.34-4.36
+    assert len(vals) == 204 + 1584
     v = published_value(study="nominal", phase="I", turbulence=False,
                         estimator="array_signal_differencing", quantity="pitch_error",
                         statistic="max_abs")

@@ -37,7 +37,9 @@ __all__ = ["GRIDS", "SearchResult", "TableMatch", "distance", "evaluate", "grid"
            "search_table", "searchable_tables"]
 
 #: the sensor preset of each study of the reference file
-STUDY_SENSORS = {"nominal": "thesis", "alt_noise_part1": "table-4.26"}
+STUDY_SENSORS = {"nominal": "thesis", "alt_noise_part1": "table-4.26",
+                 "study_a": "adxrs450-adxl326-a", "study_b": "adxrs450-adxl326-b",
+                 "study_c": "adxrs450-adxl326-c"}
 SCENARIO = {"I": "phase1", "II": "phase2", "III": "phase3"}
 #: the best-matching EKF configurations of Tables 4.8-4.21 (from a search), tried by dead
 #: reckoning, which integrates the EKF's attitude and bias
@@ -59,7 +61,7 @@ GRIDS: dict[str, dict[str, tuple[Any, ...]]] = {
             "ekf_r_scale": (1.0, 10.0), "gyro_noise_as_psd": (False, True),
             "density": ("isa", "thesis")},
     "complementary_filter": {"reference_delay": (0, 1), "cf_trigger": ("g", "ft/s^2", "off"),
-                             "cf_tau": (0.1, 0.3, 1.0, 3.0, 10.0),
+                             "cf_tau": (None, 0.1, 0.3, 3.0, 10.0),
                              "accel_noise_as_psd": (False, True),
                              "density": ("isa", "thesis")},
     "dead_reckoning": {"_ekf": _EKF_VARIANTS, "dr_attitude": ("ekf", "truth"),
@@ -71,12 +73,12 @@ GRIDS: dict[str, dict[str, tuple[Any, ...]]] = {
 
 
 def grid(estimator: str, *, quick: bool = False) -> list[ThesisHypotheses]:
-    """Every configuration of the estimator's grid (``quick``: the first two values of each
-    field), the corrected default first."""
+    """The corrected default, then every other configuration of the estimator's grid
+    (``quick``: the first two values of each field)."""
     fields_ = GRIDS[estimator]
     names = list(fields_)
     values = [v[:2] if quick else v for v in fields_.values()]
-    out: list[ThesisHypotheses] = []
+    out: list[ThesisHypotheses] = [DEFAULT]  # always tried: the corrected study
     for combo in itertools.product(*values):
         kw: dict[str, Any] = {}
         for name, value in zip(names, combo, strict=True):
@@ -87,7 +89,6 @@ def grid(estimator: str, *, quick: bool = False) -> list[ThesisHypotheses]:
         h = replace(DEFAULT, **kw)
         if h not in out:
             out.append(h)
-    out.sort(key=lambda h: not h.is_default)
     return out
 
 
@@ -102,7 +103,7 @@ def searchable_tables() -> list[str]:
 
 def table_values(table: str) -> list[PublishedValue]:
     """The published rows of one table."""
-    rows = [r for r in published() if r.table == table]
+    rows = [r for r in published() if r.table == table and r.study in STUDY_SENSORS]
     if not rows:
         raise ValueError(f"no published table {table!r}; tables: {searchable_tables()}")
     return rows

@@ -108,6 +108,13 @@ def load_config(path: str | Path | None, base: StudyConfig | None = None) -> Stu
     for key in ("scenarios", "turbulence", "peers"):
         if key in data:
             data[key] = tuple(data[key])
+    if "hypotheses" in data:  # a [study.hypotheses] table: ThesisHypotheses fields
+        from .hypotheses import ThesisHypotheses
+
+        try:
+            data["hypotheses"] = ThesisHypotheses.from_dict(dict(data["hypotheses"]))
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"config file {path}: [study.hypotheses]: {exc}") from None
     return replace(cfg, **data)
 
 
@@ -152,6 +159,11 @@ def run_nominal(cfg: StudyConfig | None = None, *, quick: bool = False,
     if quick:
         notes.append(f"QUICK run (smoke test): {cfg.runs} run(s) per case; not for "
                      "conclusions.")
+    if not cfg.hypotheses.is_default:
+        from .hypotheses import describe
+
+        notes.append("Thesis hypotheses switched on (this is not the corrected study): "
+                     f"{describe(cfg.hypotheses)}.")
     run = _finish("study", "Feasibility study (thesis Chapter 4), regenerated", cfg, results,
                   t0, extra, notes, quick)
     if getattr(cfg, "plant", "builtin") == "builtin":
@@ -187,14 +199,28 @@ def run_sensitivity(cfg: StudyConfig | None = None, *, quick: bool = False,
         {**{k: r[k] for k in ("phase", "estimator", "quantity", "statistic", "unit", "label",
                               "runs", "truth_fed")},
          "table": "4.10-4.25", "turbulence": "yes" if r["turbulence"] else "no",
-         "thesis": float("nan"), "ours": r["value"], "spread": r["spread_std"],
+         "thesis": _sensitivity_published(r), "ours": r["value"], "spread": r["spread_std"],
          "run_min": r["run_min"], "run_max": r["run_max"],
          "bias_deg_s": r["gyro_bias_deg_s"], "slope_deg_s_hr": r["bias_slope_deg_s_hr"]}
         for r in rows if r["statistic"] in ("max_abs", "mean_abs")])
-    table.notes.append("Published values of Tables 4.10-4.25 are in the thesis text; the "
-                       "shipped reference file holds the nominal tables only.")
+    table.notes.append("Published values: Tables 4.10-4.13, 4.16-4.19, 4.22-4.25 as "
+                       "transcribed into the shipped reference file (study "
+                       "'sensitivity:bias=B:slope=S'); the thesis's EKF only.")
     return _finish("sensitivity", "Sensitivity to gyro bias magnitude and slope", cfg, results,
                    t0, [table], _quick_notes(quick, cfg), quick)
+
+
+def _sensitivity_published(row: dict[str, Any]) -> float:
+    """The thesis's value of a sensitivity row (its bias and slope cell), or NaN."""
+    from .reference import published_value
+
+    if row["estimator"] != "ekf":
+        return float("nan")
+    pv = published_value(study=f"sensitivity:bias={row['gyro_bias_deg_s']:g}:slope="
+                               f"{row['bias_slope_deg_s_hr']:g}", phase=row["phase"],
+                         turbulence=bool(row["turbulence"]), estimator="ekf",
+                         quantity=row["quantity"], statistic=row["statistic"])
+    return float("nan") if pv is None else pv.value
 
 
 def run_sensor_studies(cfg: StudyConfig | None = None, *, quick: bool = False,
