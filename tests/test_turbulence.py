@@ -23,6 +23,7 @@ from dualarc.plant.turbulence import (
     forming_filters,
     generate_gusts,
     scale_lengths,
+    smooth_gusts,
     turbulence_intensities,
 )
 from dualarc.units import FT, KT
@@ -426,3 +427,90 @@ def test_run_b_does_not_depend_on_the_batch_size():
     np.testing.assert_allclose(one.velocity[0], four.velocity[0], rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(one.rates[0], four.rates[0], rtol=1e-12, atol=1e-14)
     assert np.abs(four.velocity[1] - four.velocity[0]).max() > 0.1
+
+
+# --------------------------------------------------------------------------- smoothing option
+def _jump_rms(smoothing_time: float, rng_seed: int = 4):
+    from dualarc.plant.scenarios import THESIS_SCALE_LENGTH, get_scenario, run_scenario
+    from dualarc.plant.simulate import specific_force_jumps
+
+    cfg = TurbulenceConfig(model="von_karman", level="severe", scale_length=THESIS_SCALE_LENGTH,
+                           smoothing_time=smoothing_time)
+    sc = get_scenario("phase3").with_options(duration=3.0)
+    tr = run_scenario(sc, turbulence=cfg, rng=np.random.default_rng(rng_seed), batch=4)
+    jumps = np.linalg.norm(specific_force_jumps(tr), axis=-1)[:, 1:-1]
+    return tr, float(np.sqrt(np.mean(jumps**2))), float(jumps.max())
+
+
+def test_gust_smoothing_shrinks_the_specific_force_jump_at_each_sample():
+    """The gust slope changes at every sample and enters alpha_dot: the specific force jumps
+    (rms 0.30 m/s^2, up to 1.2 m/s^2, severe, dt = 0.01 s; docs/plant.md).  A 0.05 s
+    first-order low-pass (smoothing_time) makes the slope continuous in time: the jump falls
+    by about T/dt (measured 11 times on 20 runs of Phase III); asserted here: at least 5 times
+    smaller, rms and maximum."""
+    raw = _jump_rms(0.0)
+    smooth = _jump_rms(0.05)
+    print(f"specific-force jump at the samples: rms {raw[1]:.4f} -> {smooth[1]:.4f}, max "
+          f"{raw[2]:.3f} -> {smooth[2]:.3f} m/s^2")
+    assert raw[1] > 0.1
+    assert smooth[1] < raw[1] / 5 and smooth[2] < raw[2] / 5
+    from dualarc.plant.scenarios import get_scenario, run_scenario
+    from dualarc.plant.simulate import specific_force_jumps
+
+    calm = run_scenario(get_scenario("phase3").with_options(duration=1.0))
+    assert not np.any(specific_force_jumps(calm))  # calm air: no gust slope, no jump
+    with pytest.raises(TypeError, match="Trajectory"):
+        specific_force_jumps(calm.specific_force)
+
+
+def test_gust_smoothing_attenuates_the_intensity_as_its_transfer_function_says():
+    """The low-pass keeps sqrt(int Phi / (1 + (omega T)^2) / int Phi) of each gust's standard
+    deviation (0.992 for u, 0.988 for v and w at T = 0.05 s, thesis condition): measured on
+    16 records of 60 s within 0.005."""
+    from dualarc.plant.scenarios import THESIS_SCALE_LENGTH, get_scenario
+
+    cond = get_scenario("phase3").condition
+    cfg = TurbulenceConfig(model="von_karman", level="severe", scale_length=THESIS_SCALE_LENGTH)
+    T, span = 0.05, 9.144
+    rec = generate_gusts(cfg, airspeed=cond.airspeed, altitude=cond.altitude, wingspan=span,
+                         duration=60.0, dt=0.01, rng=np.random.default_rng(1), batch=16)
+    measured = smooth_gusts(rec.velocity, 0.01, T).std(axis=(0, 1)) / rec.velocity.std(
+        axis=(0, 1))
+    for j, c in enumerate("uvw"):
+        def psd(w, c=c):
+            return analytic_psd(c, np.array([w]), cfg, cond.airspeed, cond.altitude, span)[0]
+        total = integrate.quad(psd, 0, np.inf, limit=400)[0]
+        kept = integrate.quad(lambda w, psd=psd: psd(w) / (1 + (w * T) ** 2), 0, np.inf,
+                              limit=400)[0]
+        expected = math.sqrt(kept / total)
+        print(f"{c}: std ratio measured {measured[j]:.4f}, expected {expected:.4f}")
+        assert abs(measured[j] - expected) < 0.005, c
+
+
+def test_gust_smoothing_is_off_by_default_and_leaves_the_draws_alone():
+    kw = {"airspeed": 150.0, "altitude": 6000.0, "wingspan": 9.0, "duration": 2.0, "dt": 0.01,
+          "batch": 3}
+    base = generate_gusts(TurbulenceConfig(), rng=np.random.default_rng(8), **kw)
+    assert TurbulenceConfig().smoothing_time == 0.0
+    zero = generate_gusts(TurbulenceConfig(smoothing_time=0.0), rng=np.random.default_rng(8),
+                          **kw)
+    np.testing.assert_array_equal(base.velocity, zero.velocity)
+    np.testing.assert_array_equal(base.rates, zero.rates)
+    on = generate_gusts(TurbulenceConfig(smoothing_time=0.03), rng=np.random.default_rng(8),
+                        **kw)
+    both = np.concatenate([base.velocity, base.rates], axis=-1)
+    np.testing.assert_array_equal(np.concatenate([on.velocity, on.rates], axis=-1),
+                                  smooth_gusts(both, 0.01, 0.03))
+    with pytest.raises(ValueError, match="smoothing_time"):
+        TurbulenceConfig(smoothing_time=-0.1)
+
+
+def test_smooth_gusts_is_exact_for_the_piecewise_linear_gust():
+    """y' = (g - y)/T with g = c t from y(0) = 0: y = c (t - T + T exp(-t/T)), exactly at the
+    samples whatever dt."""
+    t = np.arange(50) * 0.02
+    g = (1.7 * t)[None, :, None]
+    y = smooth_gusts(g, 0.02, 0.1)
+    np.testing.assert_allclose(y[0, :, 0], 1.7 * (t - 0.1 + 0.1 * np.exp(-t / 0.1)),
+                               rtol=0, atol=1e-13)
+    np.testing.assert_array_equal(smooth_gusts(g, 0.02, 0.0), g)

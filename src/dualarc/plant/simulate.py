@@ -35,6 +35,7 @@ __all__ = [
     "TrimResult",
     "derivative",
     "simulate",
+    "specific_force_jumps",
     "trim",
 ]
 
@@ -450,3 +451,51 @@ def simulate(
         commands=cmds,
         metadata=meta,
     )
+
+
+def specific_force_jumps(
+    traj: Trajectory,
+    *,
+    aircraft: AircraftParameters = THESIS_AIRCRAFT,
+    condition: FlightCondition | None = None,
+) -> np.ndarray:
+    """The jump of the specific force at each interior sample (m/s^2), ``(B, N, 3)``.
+
+    Inside step ``k`` the gust is linear, so its slope ``(g_{k+1} - g_k) / dt`` is constant
+    over the step and changes at every sample; the slope enters ``alpha_dot``
+    (:func:`derivative`), hence the specific force.  The jump at sample ``k`` is the
+    difference of the specific force at the recorded state, controls and gust of sample ``k``
+    evaluated with the slope of the step after it (what the record holds) and with the slope
+    of the step before it: ``f(x_k, g_k, s_k) - f(x_k, g_k, s_{k-1})``.  Zero at the first and
+    last samples and in calm air.  ``condition``: the trajectory's own (its metadata) by
+    default.
+    """
+    if not isinstance(traj, Trajectory):
+        raise TypeError(f"argument 'traj' must be a Trajectory; got {type(traj).__name__}")
+    if condition is None:
+        meta = traj.metadata.get("condition")
+        condition = FlightCondition(**meta) if isinstance(meta, dict) else FlightCondition()
+    dt = float(traj.time[1] - traj.time[0])
+    phys, aero, inertia, inv, _, _ = _pack(aircraft, condition)
+    gv = np.asarray(traj.gust_velocity, dtype=float)
+    gust = np.concatenate([gv, np.asarray(traj.gust_rates, dtype=float)], axis=-1)
+    slope = np.diff(gv, axis=1) / dt  # (B, N-1, 3): step k -> k+1
+    x = np.concatenate([traj.position_ned, traj.velocity_body, traj.quaternion, traj.omega],
+                       axis=-1)
+    out = np.zeros(gv.shape)
+    xdot = np.empty(13)
+    aux = np.empty(K.N_AUX)
+    for b in range(gv.shape[0]):
+        for k in range(1, gv.shape[1] - 1):
+            if not np.any(slope[b, k] != slope[b, k - 1]):
+                continue
+            xk = np.ascontiguousarray(x[b, k])
+            ck = np.ascontiguousarray(traj.controls[b, k])
+            gk = np.ascontiguousarray(gust[b, k])
+            K.derivative(xk, ck, gk, np.ascontiguousarray(slope[b, k]), phys, aero, inertia,
+                         inv, xdot, aux)
+            after = aux[K.A_FX : K.A_FZ + 1].copy()
+            K.derivative(xk, ck, gk, np.ascontiguousarray(slope[b, k - 1]), phys, aero,
+                         inertia, inv, xdot, aux)
+            out[b, k] = after - aux[K.A_FX : K.A_FZ + 1]
+    return out

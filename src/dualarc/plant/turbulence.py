@@ -126,6 +126,7 @@ __all__ = [
     "forming_filters",
     "generate_gusts",
     "scale_lengths",
+    "smooth_gusts",
     "turbulence_intensities",
 ]
 
@@ -240,6 +241,19 @@ class TurbulenceConfig:
     include_rates:
         If ``False`` the angular gust rates of :func:`generate_gusts` are returned as zeros (the
         velocities are the same numbers either way for the same generator).  Default ``True``.
+    smoothing_time:
+        s.  Time constant ``T`` of an optional first-order low-pass ``1 / (1 + T s)`` applied
+        to the generated gust velocities and rates (:func:`smooth_gusts`).  Default ``0``: off,
+        the record is the forming filters' output unchanged (bit-identical to before the
+        option existed).  Why: the von Karman and Dryden forms have relative degree 1, so the
+        gust velocity is not differentiable; the plant interpolates it linearly between samples
+        and its slope, which enters ``alpha_dot``, changes at every sample, so the specific
+        force jumps there (``docs/plant.md``: up to 1.2 m/s^2 at dt = 0.01 s, severe).  With
+        ``T > 0`` the gust has relative degree 2 and its slope is continuous in time; the
+        per-sample jump falls by about ``T / dt`` (``tests/test_turbulence.py``).  It also
+        attenuates the gust spectrum by ``1 / (1 + (omega T)^2)`` (3 dB at ``1 / (2 pi T)``
+        Hz); a physical reading is the aircraft's finite size averaging the gust field
+        (``T`` of the order of the chord over the airspeed).
     """
 
     model: str = "von_karman"
@@ -247,6 +261,7 @@ class TurbulenceConfig:
     sigma: float | None = None
     scale_length: float | None = None
     include_rates: bool = True
+    smoothing_time: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "model", choice("model", self.model, _MODELS))
@@ -271,6 +286,10 @@ class TurbulenceConfig:
                 f"({type(self.include_rates).__name__})"
             )
         object.__setattr__(self, "include_rates", bool(self.include_rates))
+        object.__setattr__(
+            self, "smoothing_time",
+            positive("smoothing_time", self.smoothing_time, allow_zero=True, unit="s"),
+        )
 
 
 def _check_config(config: object) -> TurbulenceConfig:
@@ -699,6 +718,25 @@ def _discrete_system(
     )
 
 
+def smooth_gusts(values: np.ndarray, dt: float, smoothing_time: float) -> np.ndarray:
+    """First-order low-pass ``y' = (g - y) / T`` of a record sampled every ``dt`` s along
+    axis 1 (``(B, N, ...)``), exact for the piecewise-linear gust the plant integrates
+    (first-order hold): with ``a = exp(-dt / T)`` and the step's slope ``s = (g_{k+1} - g_k)
+    / dt``, ``y_{k+1} = g_{k+1} - s T + a (y_k - g_k + s T)``; ``y_0 = g_0``.  Returns a new
+    array; ``T = 0`` returns a copy unchanged."""
+    g = np.asarray(values, dtype=float)
+    dt = positive("dt", dt, unit="s")
+    smoothing_time = positive("smoothing_time", smoothing_time, allow_zero=True, unit="s")
+    y = g.copy()
+    if smoothing_time == 0.0 or g.shape[1] < 2:
+        return y
+    a = math.exp(-dt / smoothing_time)
+    for k in range(g.shape[1] - 1):
+        st = (g[:, k + 1] - g[:, k]) * (smoothing_time / dt)
+        y[:, k + 1] = g[:, k + 1] - st + a * (y[:, k] - g[:, k] + st)
+    return y
+
+
 def generate_gusts(
     config: TurbulenceConfig,
     *,
@@ -797,6 +835,8 @@ def generate_gusts(
         k0 = k1
 
     out = np.ascontiguousarray(out.transpose(1, 0, 2))
+    if config.smoothing_time > 0.0:
+        out = smooth_gusts(out, dt, config.smoothing_time)
     velocity = out[..., :3].copy()
     rates = out[..., 3:].copy() if config.include_rates else np.zeros_like(velocity)
     return GustRecord(
