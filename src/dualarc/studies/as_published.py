@@ -165,6 +165,22 @@ def _run_as_published(base, tables, quick, found, progress, t0) -> AsPublishedRu
     return AsPublishedRun(base, matches, envelopes, time.perf_counter() - t0, quick)
 
 
+def shape_rows(match: TableMatch) -> list[dict[str, Any]]:
+    """Per phase, turbulence and quantity of a table: max / mean of the thesis and of ours."""
+    cells: dict[tuple, dict[str, dict[str, float]]] = {}
+    for r in match.rows:
+        key = (r["phase"], r["turbulence"], r["quantity"])
+        cells.setdefault(key, {})[r["statistic"]] = {"thesis": r["thesis"], "ours": r["ours"]}
+    out = []
+    for (phase, turb, quantity), c in cells.items():
+        if "max_abs" in c and "mean_abs" in c and c["mean_abs"]["thesis"] > 0:
+            out.append({"phase": phase, "turbulence": turb, "quantity": quantity,
+                        "thesis_max_mean": c["max_abs"]["thesis"] / c["mean_abs"]["thesis"],
+                        "ours_max_mean": c["max_abs"]["ours"] / c["mean_abs"]["ours"]
+                        if c["mean_abs"]["ours"] > 0 else math.nan})
+    return out
+
+
 def _fmt(x: float) -> str:
     if isinstance(x, bool):
         return "yes" if x else "no"
@@ -219,6 +235,14 @@ def write_as_published(run: AsPublishedRun, folder: str | Path) -> Path:
                       f"configuration ({env[0]['configurations'] if env else 0} tried)", ""]
             lines += _md_table(env, ("phase", "turbulence", "quantity", "statistic", "unit",
                                      "thesis", "tried_min", "tried_max", "thesis_inside"))
+            shape = shape_rows(next(m for m in run.matches if m.table == table))
+            if shape:
+                lines += ["", "The shape of the error: maximum / mean over the record, thesis "
+                              "and ours (for white Gaussian noise over 1001 samples about 4; "
+                              "for a uniform error 2; for a one-step lag of a smooth "
+                              "manoeuvre about 4-5).", ""]
+                lines += _md_table(shape, ("phase", "turbulence", "quantity", "thesis_max_mean",
+                                           "ours_max_mean"))
             lines.append("")
     path = folder / "as_published.md"
     path.write_text("\n".join(lines) + "\n")

@@ -445,14 +445,17 @@ def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
             label += (" (bias-corrected gyro; initial position, velocity and heading from the "
                       "truth)")
         else:
-            label = ("TRUTH-FED " if h.dr_attitude == "truth" or h.dr_bias == "truth" else "") \
+            fed = "truth" in (h.dr_attitude, h.dr_bias, h.dr_inputs)
+            label = ("TRUTH-FED " if fed and not label.startswith("TRUTH") else "") \
                 + label + f" (hypotheses: {_describe(h)})"
         e = true_e if h.dr_attitude == "truth" else est.euler
         # body rates corrected with the filter's own bias estimate (or as the hypothesis says)
         bias = {"ekf": est.bias, "none": 0.0, "truth": true_b}[h.dr_bias]
         v0 = traj.velocity_body[:, 0] if h.dr_velocity0 == "truth" else np.stack(
             [traj.airspeed[:, 0], np.zeros(traj.n_runs), np.zeros(traj.n_runs)], axis=-1)
-        dr = dead_reckon(log.time, log.accel, log.gyro - bias, e[..., 0], e[..., 1],
+        f_in, w_in = (log.accel, log.gyro - bias) if h.dr_inputs == "sensors" else (
+            traj.specific_force, traj.omega)
+        dr = dead_reckon(log.time, f_in, w_in, e[..., 0], e[..., 1],
                          velocity0=v0, position0=traj.position_ned[:, 0],
                          yaw0=true_e[:, 0, 2], label=label, integrator=h.dr_integrator)
         err = np.abs(to_ft(dr.position_ned - _reference_position(traj, h)))

@@ -31,6 +31,7 @@ EKF_MODELS = ("table-2.5", "euler-axes")
 CF_TRIGGERS = ("g", "ft/s^2", "off")
 DR_ATTITUDE = ("ekf", "truth")
 DR_BIAS = ("ekf", "none", "truth")
+DR_INPUTS = ("sensors", "truth")
 DR_VELOCITY0 = ("truth", "airspeed")
 DR_TRUTH = ("inertial", "air-relative")
 INTEGRATORS = ("heun", "euler")
@@ -101,6 +102,10 @@ class ThesisHypotheses:
         ``dr_bias``: the gyro correction, ``"ekf"`` (default: the EKF's bias estimate),
         ``"none"`` (the raw gyro) or ``"truth"`` (the true bias, TRUTH-FED).
 
+        ``dr_inputs``: what it integrates, ``"sensors"`` (default: the centre accelerometers
+        and the rate gyro) or ``"truth"`` (the simulator's noise-free specific force and body
+        rates, TRUTH-FED; the bias correction is then not applied).
+
         ``dr_velocity0``: the initial body velocity, ``"truth"`` (default) or ``"airspeed"``
         (``(V, 0, 0)`` from the trim airspeed, as a Simulink integrator would be initialised).
 
@@ -127,6 +132,7 @@ class ThesisHypotheses:
     cf_trigger: str = "g"
     dr_attitude: str = "ekf"
     dr_bias: str = "ekf"
+    dr_inputs: str = "sensors"
     dr_velocity0: str = "truth"
     dr_truth: str = "inertial"
     dr_integrator: str = "heun"
@@ -147,6 +153,7 @@ class ThesisHypotheses:
         choice("cf_trigger", self.cf_trigger, CF_TRIGGERS)
         choice("dr_attitude", self.dr_attitude, DR_ATTITUDE)
         choice("dr_bias", self.dr_bias, DR_BIAS)
+        choice("dr_inputs", self.dr_inputs, DR_INPUTS)
         choice("dr_velocity0", self.dr_velocity0, DR_VELOCITY0)
         choice("dr_truth", self.dr_truth, DR_TRUTH)
         choice("dr_integrator", self.dr_integrator, INTEGRATORS)
@@ -197,6 +204,7 @@ HYPOTHESIS_DOCS = {
     "cf_trigger": "trigger thresholds read in g, in ft/s^2, or no triggers",
     "dr_attitude": "attitude used by dead reckoning",
     "dr_bias": "gyro bias correction used by dead reckoning",
+    "dr_inputs": "what dead reckoning integrates: the sensors, or the noise-free truth",
     "dr_velocity0": "initial velocity of dead reckoning",
     "dr_truth": "position dead reckoning is compared against",
     "dr_integrator": "dead-reckoning integrator",

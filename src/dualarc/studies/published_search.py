@@ -8,9 +8,10 @@ other fields at their corrected defaults), and ranks the configurations by the d
     d = mean over the table's rows of |ln(ours / thesis)|
 
 (rows where the thesis prints a positive value and ours is finite and positive; ``exp(d)`` is
-the geometric-mean factor between ours and the thesis), with the largest factor
-``max_ratio = max over rows of max(ours/thesis, thesis/ours)`` as the tie-break and the
-target (``max_ratio <= 1.5``: every row within a factor 1.5).
+the geometric-mean factor between ours and the thesis) and the largest factor
+``max_ratio = max over rows of max(ours/thesis, thesis/ours)``.  The target is
+``max_ratio <= 1.5`` (every row within a factor 1.5): the configurations that meet it rank
+first, each group by ``d``, then by ``max_ratio``.
 
 ``dualarc study as-published-search`` runs it and writes the ranking; with ``--save`` it
 rewrites the shipped file ``dualarc/data/as_published.json`` that ``dualarc study
@@ -61,11 +62,11 @@ GRIDS: dict[str, dict[str, tuple[Any, ...]]] = {
             "ekf_r_scale": (1.0, 10.0), "gyro_noise_as_psd": (False, True),
             "density": ("isa", "thesis")},
     "complementary_filter": {"reference_delay": (0, 1), "cf_trigger": ("g", "ft/s^2", "off"),
-                             "cf_tau": (None, 0.1, 0.3, 3.0, 10.0),
+                             "cf_tau": (None, 0.02, 0.05, 0.1, 0.3, 3.0, 10.0),
                              "accel_noise_as_psd": (False, True),
                              "density": ("isa", "thesis")},
     "dead_reckoning": {"_ekf": _EKF_VARIANTS, "dr_attitude": ("ekf", "truth"),
-                       "dr_bias": ("ekf", "none", "truth"),
+                       "dr_bias": ("ekf", "none", "truth"), "dr_inputs": ("sensors", "truth"),
                        "dr_velocity0": ("truth", "airspeed"),
                        "dr_truth": ("inertial", "air-relative"),
                        "dr_integrator": ("heun", "euler")},
@@ -233,5 +234,5 @@ def search_table(table: str, base: StudyConfig, *, quick: bool = False,
         if progress is not None:
             progress(f"table {table}: configuration {i + 1}/{len(configs)}: {describe(hyp)}")
         matches.append(evaluate(table, hyp, base, cache))
-    ranking = sorted(matches, key=lambda m: (m.distance, m.max_ratio))
+    ranking = sorted(matches, key=lambda m: (not m.within, m.distance, m.max_ratio))
     return SearchResult(table, ranking, _envelope(matches))
