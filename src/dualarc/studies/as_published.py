@@ -158,11 +158,24 @@ def _run_as_published(base, tables, quick, found, progress, t0) -> AsPublishedRu
         matches.append(evaluate(table, found[table]["hypotheses"], base, cache))
     envelopes = {}
     small = replace(base, runs=min(base.runs, 5))
+    small_cache: dict = {}
     for m in matches:
         if not m.within:
-            res = search_table(m.table, small, quick=quick, progress=progress)
+            res = search_table(m.table, small, quick=quick, cache=small_cache,
+                               progress=progress)
             envelopes[m.table] = res.envelope
     return AsPublishedRun(base, matches, envelopes, time.perf_counter() - t0, quick)
+
+
+ULP = 2.0**-52
+
+
+def roundoff_rows(match: TableMatch) -> list[dict[str, Any]]:
+    """The rows of a table at round-off (thesis value below 1e-10), in units of 2^-52."""
+    return [{"phase": r["phase"], "turbulence": r["turbulence"], "quantity": r["quantity"],
+             "statistic": r["statistic"], "thesis_ulps": r["thesis"] / ULP,
+             "ours_ulps": r["ours"] / ULP}
+            for r in match.rows if 0 < r["thesis"] < 1e-10]
 
 
 def shape_rows(match: TableMatch) -> list[dict[str, Any]]:
@@ -235,8 +248,18 @@ def write_as_published(run: AsPublishedRun, folder: str | Path) -> Path:
                       f"configuration ({env[0]['configurations'] if env else 0} tried)", ""]
             lines += _md_table(env, ("phase", "turbulence", "quantity", "statistic", "unit",
                                      "thesis", "tried_min", "tried_max", "thesis_inside"))
-            shape = shape_rows(next(m for m in run.matches if m.table == table))
-            if shape:
+            match = next(m for m in run.matches if m.table == table)
+            tiny = roundoff_rows(match)
+            if tiny:
+                lines += ["", "Round-off: the values in units of the double-precision spacing "
+                              "at 1 (2^-52 = 2.2e-16, here of an angle in degrees). Both the "
+                              "thesis's and ours are a few to a few hundred units: the "
+                              "arithmetic's last bits, whose ratio says nothing about the "
+                              "method.", ""]
+                lines += _md_table(tiny, ("phase", "turbulence", "quantity", "statistic",
+                                          "thesis_ulps", "ours_ulps"))
+            shape = shape_rows(match)
+            if shape and not tiny:
                 lines += ["", "The shape of the error: maximum / mean over the record, thesis "
                               "and ours (for white Gaussian noise over 1001 samples about 4; "
                               "for a uniform error 2; for a one-step lag of a smooth "

@@ -225,10 +225,11 @@ def _envelope(matches: list[TableMatch]) -> list[dict[str, Any]]:
 def search_table(table: str, base: StudyConfig, *, quick: bool = False,
                  cache: Cache | None = None,
                  progress: Callable[[str], None] | None = None) -> SearchResult:
-    """Try every configuration of the table's grid; rank by distance, then largest factor."""
+    """Try every configuration of the table's grid (``quick``: the default and three others,
+    a smoke test); rank as the module says."""
     estimator = table_values(table)[0].estimator
     cache = {} if cache is None else cache
-    configs = grid(estimator, quick=quick)
+    configs = grid(estimator, quick=quick)[: 4 if quick else None]
     matches = []
     for i, hyp in enumerate(configs):
         if progress is not None:

@@ -1,0 +1,183 @@
+"""The thesis hypotheses as switches, the search for the closest configuration per published
+table, and ``dualarc study --as-published``."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+from importlib import resources
+
+import numpy as np
+import pytest
+
+from dualarc.estimators.mekf import MekfParameters
+from dualarc.estimators.thesis_euler_filter import euler_axes_filter
+from dualarc.studies import published_search as PS
+from dualarc.studies.as_published import load_found
+from dualarc.studies.feasibility import CaseConfig, StudyConfig, run_case
+from dualarc.studies.hypotheses import DEFAULT, ThesisHypotheses, delayed, describe
+from dualarc.studies.reference import published_value
+from dualarc.units import DEG
+
+THESIS_EST = ("array_rate_based", "array_signal_differencing", "ekf", "complementary_filter",
+              "dead_reckoning")
+
+
+def _rows(cfg: CaseConfig) -> dict[tuple[str, str, str], tuple[float, float]]:
+    return {(r["estimator"], r["quantity"], r["statistic"]): (r["value"], r["spread_std"])
+            for r in run_case(cfg).rows}
+
+
+def _value(cfg: CaseConfig, estimator: str, quantity: str, statistic: str = "max_abs"):
+    return _rows(cfg)[(estimator, quantity, statistic)][0]
+
+
+@pytest.fixture(scope="module")
+def phase1_default():
+    return _rows(CaseConfig(scenario="phase1", runs=2, estimators=THESIS_EST))
+
+
+def test_default_hypotheses_are_the_corrected_study():
+    assert DEFAULT.is_default and DEFAULT.changes() == {}
+    assert describe(DEFAULT) == "corrected (defaults)"
+    # every switch that reproduces a defect is off
+    assert DEFAULT.reference_delay == 0 and not DEFAULT.rate_gyro_printed
+    assert DEFAULT.density == "isa" and DEFAULT.ekf_model == "table-2.5"
+    assert DEFAULT.dr_truth == "inertial" and DEFAULT.ekf_bias_initial_deg_s == 0.0
+    assert StudyConfig().hypotheses == DEFAULT and CaseConfig().hypotheses == DEFAULT
+    with pytest.raises(ValueError, match="unknown hypothesis"):
+        ThesisHypotheses.from_dict({"reference_delays": 1})
+    with pytest.raises(ValueError, match="dr_truth"):
+        ThesisHypotheses(dr_truth="gnss")
+
+
+def test_a_switch_leaves_every_estimator_it_does_not_concern_bit_for_bit(phase1_default):
+    # the DR integrator concerns dead reckoning only; cf_tau=1.0 given explicitly is the
+    # study's value through the non-default code path
+    h = ThesisHypotheses(dr_integrator="euler", cf_tau=1.0)
+    rows = _rows(CaseConfig(scenario="phase1", runs=2, estimators=THESIS_EST, hypotheses=h))
+    for key, value in phase1_default.items():
+        if key[0] != "dead_reckoning":
+            assert rows[key] == value, key  # exact: same bits
+    assert rows[("dead_reckoning", "position_z_error", "max_abs")] != phase1_default[
+        ("dead_reckoning", "position_z_error", "max_abs")]
+
+
+def test_unit_delay_moves_phase1_pitch_max_to_the_published_value(phase1_default):
+    thesis = published_value(study="nominal", phase="I", turbulence=False, estimator="ekf",
+                             quantity="pitch_error", statistic="max_abs").value
+    ours0 = phase1_default[("ekf", "pitch_error", "max_abs")][0]
+    late = _value(CaseConfig(scenario="phase1", runs=2, estimators=("ekf",),
+                             hypotheses=ThesisHypotheses(reference_delay=1)),
+                  "ekf", "pitch_error")
+    assert ours0 < 0.2 * thesis  # the corrected study: far below the published 0.206 deg
+    assert abs(math.log(late / thesis)) < math.log(1.2)  # one sample late: within 20 %
+    # the signal-differencing array returns exactly the late reference
+    sd = _value(CaseConfig(scenario="phase1", runs=2, estimators=("array_signal_differencing",),
+                           hypotheses=ThesisHypotheses(reference_delay=1)),
+                "array_signal_differencing", "pitch_error")
+    assert 0.15 < sd < 0.25  # deg: the largest pitch change in one 0.01 s step
+
+
+def test_bias_estimate_started_at_0_1_gives_the_thesis_pattern_bias_minus_0_1():
+    # Tables 4.10-4.13 print a maximum bias error of exactly (bias - 0.1) deg/s
+    for bias in (1.0, 3.0):
+        cfg = CaseConfig(scenario="phase1", runs=1, estimators=("ekf",), gyro_bias=bias * DEG,
+                         hypotheses=ThesisHypotheses(ekf_bias_initial_deg_s=0.1))
+        err = _value(cfg, "ekf", "pitch_rate_bias_error")
+        assert err == pytest.approx(bias - 0.1, abs=1e-3)
+
+
+def test_euler_axes_filter_tracks_a_constant_bias_and_absorbs_coupling():
+    rng = np.random.default_rng(0)
+    n, dt = 2001, 0.01
+    t = np.arange(n) * dt
+    q_true = 0.1 * np.sin(t)[None, :]  # rad/s
+    theta = np.cumsum(np.concatenate([[0.0], q_true[0, :-1] * dt]))[None, :]
+    gyro = np.zeros((1, n, 3))
+    gyro[..., 1] = q_true + 0.01  # 0.01 rad/s bias on q
+    meas = theta + 1e-4 * rng.standard_normal((1, n))
+    params = MekfParameters(sigma_v=1e-3, sigma_u=1e-6, p0_attitude=1.0, p0_bias=1e-2)
+    est = euler_axes_filter(t, gyro, np.zeros((1, n)), meas, params, sigma_angle=1e-4)
+    assert est.bias[0, -1, 1] == pytest.approx(0.01, abs=5e-4)
+    assert np.abs(est.euler[0, -500:, 1] - theta[0, -500:]).max() < 1e-3
+
+
+def test_printed_rate_gyro_forms_matter_only_once_the_aircraft_rolls():
+    def maxima(scenario, printed):
+        cfg = CaseConfig(scenario=scenario, runs=1, estimators=("array_rate_based",),
+                         hypotheses=ThesisHypotheses(rate_gyro_printed=printed))
+        rows = _rows(cfg)
+        return [rows[("array_rate_based", q, "max_abs")][0] for q in ("pitch_error",
+                                                                       "roll_error")]
+
+    ours1, printed1 = maxima("phase1", False), maxima("phase1", True)
+    ours3, printed3 = maxima("phase3", False), maxima("phase3", True)
+    # wings level (Phase I): the printed sign of the rate bracket and Eq 4.5's A_z,cg change
+    # the angles by a fraction of a degree
+    assert all(a != b and abs(a - b) < 0.3 for a, b in zip(ours1, printed1, strict=True))
+    # rolled (Phase III): Eq 4.9's atan(tan th / cos ph) adds degrees of pitch error
+    assert printed3[0] > ours3[0] + 2.0
+
+
+def test_air_relative_truth_adds_the_integrated_gust_in_turbulence_only():
+    base = CaseConfig(scenario="phase1", runs=1, estimators=("dead_reckoning",))
+    h = ThesisHypotheses(dr_truth="air-relative")
+    calm = _value(base, "dead_reckoning", "position_x_error")
+    calm_air = _value(replace(base, hypotheses=h), "dead_reckoning", "position_x_error")
+    turb = replace(base, turbulence=True)
+    turb_air = _value(replace(turb, hypotheses=h), "dead_reckoning", "position_x_error")
+    # no gust: the same truth, up to the trapezoidal integration of the velocity against the
+    # plant's RK4 position (0.03 ft in 4 ft here)
+    assert calm_air == pytest.approx(calm, rel=1e-4)
+    assert turb_air > 10 * _value(turb, "dead_reckoning", "position_x_error")
+
+
+def test_delayed_holds_the_first_sample():
+    x = np.arange(5.0)[None, :, None]
+    assert delayed(x, 0) is x
+    np.testing.assert_array_equal(delayed(x, 1)[0, :, 0], [0, 0, 1, 2, 3])
+
+
+def test_distance_is_the_mean_absolute_log_ratio():
+    d, m, n = PS.distance([(1.0, 2.0), (2.0, 1.0), (0.0, 1.0), (1.0, float("nan"))])
+    assert (d, m, n) == (pytest.approx(math.log(2)), pytest.approx(2.0), 2)
+
+
+def test_search_picks_the_known_best_on_a_tiny_grid(monkeypatch):
+    monkeypatch.setitem(PS.GRIDS, "ekf", {"reference_delay": (0, 1)})
+    res = PS.search_table("4.8", StudyConfig(runs=1))
+    assert [m.hypotheses.reference_delay for m in res.ranking] == [1, 0]
+    assert res.best.distance < res.default.distance
+    assert len(res.envelope) == len(res.best.rows) == 8
+    for row in res.best.rows:
+        assert row["ratio"] == pytest.approx(row["ours"] / row["thesis"])
+        assert row["configuration"] == "reference_delay=1"
+
+
+def test_the_shipped_configurations_reproduce_their_stored_distance():
+    found = load_found()
+    assert set(found) == set(PS.searchable_tables())
+    doc = json.loads((resources.files("dualarc") / "data/as_published.json").read_text())
+    m = PS.evaluate("4.8", found["4.8"]["hypotheses"],
+                    StudyConfig(runs=doc["search"]["runs"], seed=doc["search"]["seed"]))
+    # the stored search must describe the code: a change of the plant, the sensors or the
+    # estimators that moves it calls for `dualarc study as-published-search --save`
+    stale = "stale dualarc/data/as_published.json: rerun dualarc study as-published-search --save"
+    assert m.max_ratio == pytest.approx(found["4.8"]["max_ratio"], rel=1e-12), stale
+    assert m.distance == pytest.approx(found["4.8"]["distance"], rel=1e-12), stale
+
+
+def test_cli_as_published_quick(tmp_path, capsys):
+    from dualarc.cli import main
+
+    out = tmp_path / "r"
+    assert main(["study", "--as-published", "--quick", "--tables", "4.8,4.1", "--out",
+                 str(out), "-q"]) == 0
+    text = (out / "as_published.md").read_text()
+    assert "QUICK" in text and "| 4.8 |" in text and "ratio" in text
+    rows = (out / "as_published.csv").read_text().splitlines()
+    assert rows[0].startswith("table,study,phase") and len(rows) == 1 + 8 + 12
+    printed = capsys.readouterr().out
+    assert "4.8" in printed and "max factor" in printed
