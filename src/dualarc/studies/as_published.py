@@ -41,7 +41,8 @@ __all__ = ["DATA_FILE", "AsPublishedRun", "load_found", "run_as_published", "run
 
 DATA_FILE = "data/as_published.json"
 ROW_COLUMNS = ("table", "study", "phase", "turbulence", "estimator", "quantity", "statistic",
-               "unit", "thesis", "ours", "ratio", "runs", "configuration", "truth_fed", "note")
+               "unit", "thesis", "ours", "spread", "ratio", "runs", "configuration",
+               "truth_fed", "note")
 ENVELOPE_COLUMNS = ("table", "study", "phase", "turbulence", "estimator", "quantity",
                     "statistic", "unit", "thesis", "tried_min", "tried_max", "configurations",
                     "thesis_inside")
@@ -235,8 +236,11 @@ def write_as_published(run: AsPublishedRun, folder: str | Path) -> Path:
     lines += _md_table(run.summary(), ("table", "configuration", "distance", "max_ratio",
                                        "rows", "within_1_5"))
     lines += ["", "## Every row", ""]
+    lines += ["ours: the mean over the runs; spread: their standard deviation (one run of "
+              "another gust or noise draw differs from the mean by about that).", ""]
     lines += _md_table(run.rows, ("table", "phase", "turbulence", "quantity", "statistic",
-                                  "unit", "thesis", "ours", "ratio", "configuration"))
+                                  "unit", "thesis", "ours", "spread", "ratio",
+                                  "configuration"))
     if run.envelopes:
         lines += ["", "## Why a table misses the factor 1.5: every tried configuration", "",
                   "Per row, the smallest and largest value over every configuration of the "

@@ -27,18 +27,31 @@ DIFFERENCES: tuple[dict, ...] = (
     {"topic": "Tables 4.8-4.36 (thesis EKF)",
      "what": "our truth-fed EKF errors are smaller than the published ones",
      "compare": ("ekf", "I", False, "pitch_error", "max_abs"),
-     "why": "with a perfect attitude measurement the error is set by the measurement noise R, "
-            "which the thesis never states; ours uses one accelerometer's noise (0.00387 g) "
-            "for the gravity direction.",
-     "evidence": "MekfParameters.table_4_7 in dualarc.estimators.mekf (the R used); the ekf "
-                 "rows of Tables 4.8-4.21 here"},
+     "why": "the thesis's attitude errors are those of a reference attitude that reaches the "
+            "array one sample late (a Simulink unit delay between the attitude and the array "
+            "block): fed so, the filter's pitch error in Phase I is the largest pitch change "
+            "in one 0.01 s step (0.20 deg, published 0.206), on the manoeuvre axis only. No "
+            "measurement noise R gives that pattern (R x1 and x10 are in the search; an "
+            "independent review scaled it x1 to x1e6). Here the reference is the current "
+            "sample, so the truth-fed EKF errors are far smaller.",
+     "evidence": "dualarc study --as-published (Table 4.8 under reference_delay=1, "
+                 "ekf_bias_initial_deg_s=0.1: every row within a factor 1.5) and dualarc "
+                 "study as-published-search; tests/test_as_published.py::"
+                 "test_unit_delay_moves_phase1_pitch_max_to_the_published_value"},
     {"topic": "Tables 4.8-4.21, q- and p-bias maxima",
      "what": "our bias-error maxima equal the initial bias (0.2 deg/s) where the thesis prints "
              "smaller ones",
      "compare": ("ekf", "I", False, "pitch_rate_bias_error", "max_abs"),
      "why": "the filter's bias estimate starts at zero, so the maximum bias error is the "
-            "initial error; the thesis does not say how its bias estimate started.",
-     "evidence": "the bias figures (bias estimate against the true 0.2 deg/s from t = 0)"},
+            "initial error. The thesis's started at 0.1 deg/s: Tables 4.10-4.13 print a "
+            "maximum bias error of exactly (bias - 0.1) deg/s at every bias from 1 to 10 "
+            "deg/s, which that start reproduces. Its Phase II/III bias errors of 1.8-2.8 "
+            "deg/s come closest (a factor 2 to 4.5 instead of 33 to 50) with pitch and roll "
+            "filtered as independent axes, whose bias states absorb the kinematic coupling "
+            "of Eq 2.22; no tested configuration gets them within a factor 1.5.",
+     "evidence": "tests/test_as_published.py::test_bias_estimate_started_at_0_1_gives_the_"
+                 "thesis_pattern_bias_minus_0_1; dualarc study --as-published (the envelope "
+                 "of every tried configuration per row); the bias figures"},
     {"topic": "every manoeuvre (Phases I-III)",
      "what": "time histories differ in detail from the thesis's figures",
      "why": "the control histories of the thesis are lost; ours are shaped by simple inner "
@@ -50,18 +63,27 @@ DIFFERENCES: tuple[dict, ...] = (
     {"topic": "Tables 4.1-4.2 (rate-gyro imposed loading)",
      "what": "our errors are smaller than published",
      "compare": ("array_rate_based", "I", False, "pitch_error", "max_abs"),
-     "why": "we implement the consistent form of Eqs 4.5-4.10 averaged over all listed "
-            "sensors; the printed forms carry a wrong sign on the rate bracket and Eq 4.9 "
-            "returns atan(tan theta / cos phi), which is not theta once the aircraft rolls.",
-     "evidence": "tests/test_thesis_array.py::test_rate_gyro_variant_is_exact_with_perfect_"
-                 "data; docs/thesis-deviations.md (Eqs 4.5-4.10)"},
+     "why": "not the printed equation forms: wings level they change the angles by less than "
+            "0.3 deg, and rolled, Eq 4.9's atan(tan theta / cos phi) adds pitch error in "
+            "Phase III only, while the published errors are about the same in every phase "
+            "and axis, noise-like. Entering the noise variances as the power of Simulink "
+            "noise blocks (standard deviation x 10) gives the published means (within about "
+            "1.3) but maxima about twice the published: the thesis's maximum / mean is about "
+            "2 in every row, a white Gaussian error's about 4. No tested configuration gets "
+            "within a factor 1.5 (the closest: 2.0).",
+     "evidence": "tests/test_as_published.py::test_printed_rate_gyro_forms_matter_only_once_"
+                 "the_aircraft_rolls; dualarc study --as-published (Tables 4.1/4.2 with the "
+                 "max/mean shape); docs/thesis-deviations.md (Eqs 4.5-4.10)"},
     {"topic": "Tables 4.37-4.42 (complementary filter)",
      "what": "our errors are larger than published",
      "compare": ("complementary_filter", "I", False, "pitch_error", "max_abs"),
      "why": "the trigger threshold (0.0003 g) is a tenth of one sensor's noise (0.00387 g): two "
             "noisy neighbours agree within it anywhere within a degree or more of the true "
             "bisection, so each re-initialisation resets the filter to an attitude off by "
-            "about 0.5 deg in the median and up to a few degrees.",
+            "about 0.5 deg in the median and up to a few degrees. Fed a reference one sample "
+            "late, with the thresholds applied to readings in ft/s^2 (the triggers then almost "
+            "never fire), Tables 4.39 and 4.41 come within a factor 1.5; Table 4.37's "
+            "0.0008 deg of roll is below anything the filter gives with the gyro noise.",
      "evidence": "tests/test_thesis_array.py::test_triggers_fire_where_gravity_bisects_"
                  "neighbouring_sensors; the complementary-filter figures (trigger events "
                  "marked) and the trigger counts under Further metrics"},
@@ -69,8 +91,12 @@ DIFFERENCES: tuple[dict, ...] = (
      "what": "our position errors are larger than published",
      "compare": ("dead_reckoning", "I", False, "position_z_error", "max_abs"),
      "why": "dead reckoning integrates the gyro corrected by the EKF's bias estimate; ours "
-            "starts at zero (an initial error of 0.2 deg/s), and the thesis's smaller published "
-            "bias errors imply a better start that it does not describe.",
+            "starts at zero (an initial error of 0.2 deg/s). The published sizes follow from "
+            "integrating the simulator's noise-free specific force and rates with the "
+            "one-sample-late attitude (calm rows) and from measuring the error against the "
+            "air-relative path, which in turbulence differs from the inertial one by the "
+            "integrated gust (turbulent rows, 50-180 ft): the largest factor falls from 233 "
+            "to about 10.",
      "evidence": "tests/test_thesis_array.py::test_dead_reckoning_with_perfect_inputs_"
                  "reproduces_the_truth (exact with perfect inputs); the bias figures"},
     {"topic": "trim and every flight condition",
