@@ -84,6 +84,48 @@ def broad_table(out: list[str]) -> None:
                    f"over {len(ratios)} trial(s)\n")
 
 
+def broad_heading_table(out: list[str]) -> None:
+    """Heading RMSE (constant offset removed) on the BROAD trials: the 6-axis default, the
+    default with the magnetometer, VQF's 6D and 9D (``updateBatch`` with ``imu_mag``)."""
+    from dualarc.attitude import quat_multiply
+    from dualarc.estimators.filter import default_models
+    from dualarc.readers import Q_ENU_TO_NED, broad_rmse, heading_rmse, read_broad
+
+    files = sorted((_data_dir() / "broad").glob("*.hdf5"))
+    if not files:
+        return
+    try:
+        import vqf
+    except ImportError:
+        vqf = None
+    out.append("### BROAD: heading RMSE, constant offset removed (deg); inclination RMSE of "
+               "the 9-axis runs in brackets
+")
+    out.append("| trial | dualarc 6-axis | dualarc with magnetometer (default) | VQF 6D | "
+               "VQF 9D |")
+    out.append("|---|---|---|---|---|")
+    for f in files:
+        log = read_broad(f)
+        if log.magnetometer is None:
+            continue
+        six = estimate(log, *default_models(log, magnetometer=False))
+        nine = estimate(log)
+        row = [f.stem, f"{np.degrees(heading_rmse(six, log)[0]):.3f}",
+               f"{np.degrees(heading_rmse(nine, log)[0]):.3f} "
+               f"({np.degrees(broad_rmse(nine, log)):.3f})"]
+        if vqf is not None:
+            res = vqf.VQF(log.dt).updateBatch(np.ascontiguousarray(log.gyro[0]),
+                                              np.ascontiguousarray(log.accel[0]),
+                                              np.ascontiguousarray(log.magnetometer[0]))
+            for key in ("quat6D", "quat9D"):
+                q = quat_multiply(Q_ENU_TO_NED, res[key])[None]
+                row.append(f"{np.degrees(heading_rmse(q, log)[0]):.3f}")
+        else:
+            row += ["(vqf not installed)"] * 2
+        out.append("| " + " | ".join(row) + " |")
+    out.append("")
+
+
 def _aircraft_log(plant: str, turbulent: bool, runs: int, seed: int):
     from dualarc.sensors.log import measure
 
@@ -160,6 +202,7 @@ def main(argv=None) -> int:
            + " ".join(sys.argv[1:]) + "\n"]
     if not args.no_broad:
         broad_table(out)
+        broad_heading_table(out)
     if not args.no_aircraft:
         aircraft_table(out, args.runs, args.seed)
     text = "\n".join(out)

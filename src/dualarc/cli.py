@@ -236,6 +236,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="vehicle-acceleration model in gravity mode: none, air-data "
                         "(airspeed, alpha, beta), or reference (the simulation's true "
                         "acceleration, TRUTH-FED) (default: none)")
+    e.add_argument("--no-magnetometer", action="store_true",
+                   help="do not use the log's magnetometer (by default a log with one gets "
+                        "a heading from it, with magnetic disturbance rejection)")
     e.add_argument("--vehicle", default=None, choices=("generic", "aircraft"),
                    help="vehicle dynamics for the flight-regime logic (default: the log's "
                         "metadata 'vehicle', else generic)")
@@ -488,7 +491,8 @@ def _cmd_estimate(args: argparse.Namespace) -> int:
         gyro_noise=None if args.gyro_noise is None else args.gyro_noise * DEG,
         accel_noise=args.accel_noise, gravity=args.gravity, gyro_sample=args.gyro_sample)
     try:
-        models = models_for(log, args.mode, args.acceleration, args.vehicle)
+        models = models_for(log, args.mode, args.acceleration, args.vehicle,
+                            magnetometer=not args.no_magnetometer)
     except ValueError as exc:
         raise UsageError(_flagify(exc)) from None
     t0 = time.perf_counter()

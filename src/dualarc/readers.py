@@ -48,6 +48,8 @@ __all__ = [
     "SUPPORTED_FORMATS",
     "attitude_metrics",
     "broad_rmse",
+    "heading_error",
+    "heading_rmse",
     "inclination_error",
     "mekf_parameters",
     "read_broad",
@@ -191,8 +193,9 @@ def read_broad(path: str | Path) -> SensorLog:
     * ``metadata``: ``source``, ``file``, ``trial``, ``licence``, ``citation``, ``reference``,
       ``sample_rate_hz``, ``frames``, and ``gyro_noise_std`` / ``accel_noise_std`` (per sample,
       SI) estimated from the longest rest stretch outside the movement phase, from which the
-      estimators take their default tuning.  The magnetometer is not read (the project's
-      filters are 6D).
+      estimators take their default tuning.
+    * ``magnetometer`` = ``imu_mag`` (uT, IMU frame) when the file has it; the default models
+      then include :class:`~dualarc.estimators.models.Magnetometer` (heading).
     """
     path = _file(path)
     try:
@@ -213,13 +216,15 @@ def read_broad(path: str | Path) -> SensorLog:
                     f"{path}: not a BROAD trial (missing {missing or ['attribute sampling_rate']})"
                 )
             arrays = {k: np.asarray(fh[k][()]) for k in
-                      ("imu_gyr", "imu_acc", "opt_quat", "movement", "opt_pos") if k in fh}
+                      ("imu_gyr", "imu_acc", "opt_quat", "movement", "opt_pos", "imu_mag")
+                      if k in fh}
             rate_attr = np.asarray(fh.attrs["sampling_rate"])
             info = fh.attrs.get("info", "")
     except (OSError, KeyError, RuntimeError) as exc:
         raise ValueError(f"{path}: the HDF5 file cannot be read, truncated or corrupted "
                          f"({type(exc).__name__}: {exc})") from None
-    shapes = {"imu_gyr": 3, "imu_acc": 3, "opt_quat": 4, "movement": None, "opt_pos": 3}
+    shapes = {"imu_gyr": 3, "imu_acc": 3, "opt_quat": 4, "movement": None, "opt_pos": 3,
+              "imu_mag": 3}
     for key, width in shapes.items():
         if key not in arrays:
             continue
@@ -242,6 +247,8 @@ def read_broad(path: str | Path) -> SensorLog:
     movement = arrays["movement"].astype(bool)
     n = gyro.shape[0]
     lengths = {"imu_gyr": n, "imu_acc": accel.shape[0], "movement": movement.shape[0]}
+    if "imu_mag" in arrays:
+        lengths["imu_mag"] = arrays["imu_mag"].shape[0]
     if len(set(lengths.values())) != 1:
         raise ValueError(f"{path}: datasets of unequal length {lengths}: the IMU samples and "
                          "the movement mask must have one row per sample")
@@ -311,7 +318,8 @@ def read_broad(path: str | Path) -> SensorLog:
         "noise_estimate": noise_note,
         "movement_samples": int(movement.sum()),
         "reference_missing_samples": int((~ok).sum()),
-        "magnetometer": "imu_mag present in the file, not read",
+        "magnetometer": ("imu_mag, uT, IMU sensor frame" if "imu_mag" in arrays
+                         else "none in the file"),
         "info": str(info),
     })
     if allow_missing:
@@ -319,8 +327,10 @@ def read_broad(path: str | Path) -> SensorLog:
     truth: dict[str, np.ndarray] = {"movement": movement[None]}
     if pos is not None:
         truth["position_enu"] = pos[None]
+    mag = arrays["imu_mag"].astype(float)[None] if "imu_mag" in arrays else None
     return _build(path, time=time, gyro=gyro[None], accel=accel[None],
-                  reference_quaternion=q_ref[None], truth=truth, metadata=meta)
+                  reference_quaternion=q_ref[None], magnetometer=mag, truth=truth,
+                  metadata=meta)
 
 
 # ----------------------------------------------------------------------------------------
@@ -420,6 +430,9 @@ def read_px4(path: str | Path) -> SensorLog:
       than 0.2 s), labelled ``PX4's own estimate, not ground truth``.  Uses
       ``timestamp_sample`` when the message has it.  A log without ``vehicle_attitude`` gives
       a log without reference.
+    * ``magnetometer`` = ``sensor_combined.magnetometer_ga`` (gauss, FRD) when the log has it:
+      PX4 holds the last magnetometer sample between its updates; all-zero rows (no sample
+      yet) are NaN.
     * The first instance (lowest ``multi_id``) of each topic is used.
     * A damaged file is read as far as it goes, and says so: ``metadata['file_check']``
       (``truncated_bytes``: a last message cut short; ``corrupted``: pyulog met bytes it
@@ -468,6 +481,12 @@ def read_px4(path: str | Path) -> SensorLog:
     t_us = t_us[keep]
     gyro = _columns(sc.data, "gyro_rad", 3, "sensor_combined", path)[keep]
     accel = _columns(sc.data, "accelerometer_m_s2", 3, "sensor_combined", path)[keep]
+    mag = None
+    if "magnetometer_ga[0]" in sc.data:
+        mag = _columns(sc.data, "magnetometer_ga", 3, "sensor_combined", path)[keep]
+        mag[np.all(mag == 0.0, axis=-1)] = np.nan
+        if not np.any(np.isfinite(mag)):
+            mag = None
     t0 = int(t_us[0])
     time = (t_us - t0).astype(float) * 1e-6
 
@@ -538,6 +557,8 @@ def read_px4(path: str | Path) -> SensorLog:
         "reference_rate_hz": att_rate,
         "units": dict(UNITS),
         "frames": "body = PX4 FRD (as the project's body axes); navigation NED",
+        "magnetometer": ("sensor_combined.magnetometer_ga, gauss, FRD (held between samples)"
+                         if mag is not None else "none in the log"),
         "topics": {"sensor": f"sensor_combined (multi_id {sc.multi_id})",
                    "reference": None if q_ref is None else
                    f"vehicle_attitude (multi_id {att.multi_id}, time from {a_field}), "
@@ -554,7 +575,8 @@ def read_px4(path: str | Path) -> SensorLog:
     if not gyro_ok:
         meta["allow_missing"] = True
     return _build(path, time=time, gyro=gyro[None], accel=accel[None],
-                  reference_quaternion=None if q_ref is None else q_ref[None], metadata=meta)
+                  reference_quaternion=None if q_ref is None else q_ref[None],
+                  magnetometer=None if mag is None else mag[None], metadata=meta)
 
 
 def _file_check(ulog: Any, scan: Mapping[str, Any], printed: str, meta: dict[str, Any]
@@ -726,6 +748,43 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
 
 
+def heading_error(q_est, q_ref) -> np.ndarray:
+    """Heading part of the error rotation ``d = q_est (x) q_ref^-1`` (navigation frame), rad,
+    in (-pi, pi]: ``2 atan2(d_z, d_w)``, the rotation about the vertical of the swing-twist
+    split whose tilt part :func:`inclination_error` measures.  NaN where either is NaN."""
+    qe = _quaternions(q_est)
+    qr = _quaternions(q_ref)
+    shape = np.broadcast_shapes(qe.shape, qr.shape)
+    bad = ~(np.all(np.isfinite(qe), axis=-1) & np.all(np.isfinite(qr), axis=-1))
+    d = quat_multiply(_fill(qe), quat_conjugate(_fill(qr)))
+    psi = np.broadcast_to(_wrap(2.0 * np.arctan2(d[..., 3], d[..., 0])), shape[:-1]).copy()
+    psi[np.broadcast_to(bad, shape[:-1])] = np.nan
+    return psi
+
+
+def heading_rmse(estimate: Any, log: SensorLog):
+    """RMSE (rad) of :func:`heading_error` over the samples :func:`broad_rmse` scores, after
+    removing its circular mean per run: the constant angle between the reference's
+    navigation frame and the estimate's (magnetic north against an optical system's axes, or
+    an arbitrary 6-axis start) is not an error.  Returns ``(rmse, offset)``, floats for a
+    single run, arrays (B,) otherwise."""
+    if log.reference_quaternion is None:
+        raise ValueError("heading_rmse needs log.reference_quaternion; the log has no "
+                         "reference")
+    psi = heading_error(_quaternions(estimate), log.reference_quaternion)
+    mask = _score_mask(log, psi)
+    z = np.where(mask, np.exp(1j * np.nan_to_num(psi)), 0.0)
+    offset = np.angle(z.sum(axis=-1))
+    e = np.where(mask, _wrap(psi - offset[..., None]), 0.0)
+    cnt = mask.sum(axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rmse = np.where(cnt > 0, np.sqrt((e * e).sum(axis=-1) / cnt), np.nan)
+    offset = np.where(cnt > 0, offset, np.nan)
+    if rmse.shape == (1,):
+        return float(rmse[0]), float(offset[0])
+    return rmse, offset
+
+
 def attitude_metrics(est: Any, log: SensorLog) -> dict[str, Any]:
     """Summary of an estimate against the log's reference, degrees (a reporting edge).
 
@@ -735,8 +794,10 @@ def attitude_metrics(est: Any, log: SensorLog) -> dict[str, Any]:
     ``truth['movement']``, in the movement phase), pooled over the runs:
     ``inclination_rmse_deg``, ``inclination_max_deg``, ``inclination_mean_deg``,
     ``roll_rmse_deg``, ``pitch_rmse_deg`` (3-2-1 Euler angles, heading-free, differences
-    wrapped; they degrade near pitch +/-90 deg, where inclination does not), ``scored_samples``
-    and ``scored_on``.
+    wrapped; they degrade near pitch +/-90 deg, where inclination does not),
+    ``heading_rmse_deg`` and ``heading_offset_deg`` (:func:`heading_rmse`: the heading error
+    after removing its mean, which a 6-axis estimate or a magnetometer's north cannot know),
+    ``scored_samples`` and ``scored_on``.
     """
     q = _quaternions(est)
     out: dict[str, Any] = {
@@ -762,18 +823,25 @@ def attitude_metrics(est: Any, log: SensorLog) -> dict[str, Any]:
     out["scored_samples"] = int(mask.sum())
     if not np.any(mask):
         out.update(inclination_rmse_deg=None, inclination_max_deg=None,
-                   inclination_mean_deg=None, roll_rmse_deg=None, pitch_rmse_deg=None)
+                   inclination_mean_deg=None, roll_rmse_deg=None, pitch_rmse_deg=None,
+                   heading_rmse_deg=None, heading_offset_deg=None)
         return out
     e_est = quat_to_euler(_fill(q))
     e_ref = quat_to_euler(_fill(ref))
     d_roll = _wrap(e_est[..., 0] - e_ref[..., 0])[mask]
     d_pitch = (e_est[..., 1] - e_ref[..., 1])[mask]
     i = inc[mask]
+    psi = heading_error(q, ref)
+    z = np.exp(1j * psi[mask])
+    offset = float(np.angle(z.sum()))
+    d_head = _wrap(psi[mask] - offset)
     out.update(
         inclination_rmse_deg=float(to_deg(np.sqrt(np.mean(i * i)))),
         inclination_max_deg=float(to_deg(np.max(i))),
         inclination_mean_deg=float(to_deg(np.mean(i))),
         roll_rmse_deg=float(to_deg(np.sqrt(np.mean(d_roll**2)))),
         pitch_rmse_deg=float(to_deg(np.sqrt(np.mean(d_pitch**2)))),
+        heading_rmse_deg=float(to_deg(np.sqrt(np.mean(d_head**2)))),
+        heading_offset_deg=float(to_deg(offset)),
     )
     return out

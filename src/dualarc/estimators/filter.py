@@ -41,6 +41,7 @@ from .models import (
     GnssVelocity,
     Gravity,
     KernelInputs,
+    Magnetometer,
     MeasurementModel,
     ZeroRate,
 )
@@ -78,7 +79,12 @@ class FilterConfig:
     * ``bias_sigma`` initial gyro-bias std per axis (rad/s, scalar or 3), also the cap of its
       variance (the bias is never less certain than at turn-on); ``bias_clip`` (rad/s) bound
       on the estimate.
-    * ``attitude_sigma`` initial std of the attitude error about body x, y, z (rad).
+    * ``attitude_sigma`` initial std of the attitude error about the navigation axes north,
+      east and down (rad): the two tilt errors of the initial levelling and the heading
+      error.  The covariance is set in the navigation frame and rotated into the body error
+      state, so that the heading uncertainty lies about the vertical whatever the initial
+      attitude (set about the body z axis, a sensor started tilted or upside down would leak
+      heading uncertainty into tilt, and every tilt correction would turn the heading).
     * GNSS mode: ``velocity_sigma`` (m/s), ``accel_noise`` (m/s^2 per sample, default
       ``metadata['accel_noise_std']``), ``accel_bias_sigma`` (m/s^2; default from the sensor
       spec, else 0.1), ``accel_bias_walk`` (m/s^2.5).
@@ -95,6 +101,11 @@ class FilterConfig:
       zero rate, turn; default 200 Hz, ``None``: every sample); the nominal attitude is
       integrated at the sensor rate and event observations (GNSS fixes) update at their own
       samples.  A log at 200 Hz or slower updates at every sample.
+    * ``decouple_heading`` (default True): gravity and turn observations never correct the
+      heading (VQF's decoupling of inclination and heading): they carry no heading, but with
+      the plain EKF gain (False) the linearisation leaks tilt corrections into it wherever
+      the heading is far less certain than the tilt (every 6-axis run): a still sensor's
+      heading then wanders by degrees (``tests/test_magnetometer.py``).
 
     "The sensor spec" is ``metadata['spec_parameters']``, which
     :func:`~dualarc.sensors.log.measure` records; a recorded log has none.
@@ -116,6 +127,7 @@ class FilterConfig:
     scale_factor: float | None = None
     scale_factor_time: float = 1.0
     update_rate_hz: float | None = 200.0
+    decouple_heading: bool = True
 
     def __post_init__(self) -> None:
         if self.gyro_noise is not None:
@@ -127,8 +139,8 @@ class FilterConfig:
         positive("bias_clip", self.bias_clip, allow_zero=True, unit="rad/s")
         att = np.asarray(self.attitude_sigma, dtype=float)
         if att.shape != (3,):
-            raise ValueError("argument 'attitude_sigma' must be 3 angles (rad) about body x, "
-                             f"y, z; got {self.attitude_sigma!r}")
+            raise ValueError("argument 'attitude_sigma' must be 3 angles (rad) about north, "
+                             f"east, down; got {self.attitude_sigma!r}")
         for i, s in enumerate(att):
             positive(f"attitude_sigma[{i}]", float(s), unit="rad")
         positive("velocity_sigma", self.velocity_sigma, unit="m/s")
@@ -196,7 +208,8 @@ def vehicle_of(log: Any) -> str:
     return choice("metadata['vehicle']", str(_meta(log).get("vehicle", "generic")), VEHICLES)
 
 
-def default_models(log: Any, vehicle: str | None = None) -> tuple[MeasurementModel, ...]:
+def default_models(log: Any, vehicle: str | None = None, magnetometer: bool = True
+                   ) -> tuple[MeasurementModel, ...]:
     """The models :func:`estimate` uses when none are given: every aiding source the log holds.
 
     * GNSS velocity in the log: :class:`GnssVelocity` + :class:`ZeroRate` (the INS uses every
@@ -206,24 +219,32 @@ def default_models(log: Any, vehicle: str | None = None) -> tuple[MeasurementMod
       :class:`CoordinatedTurn`.
     * Otherwise (a lone IMU): :class:`Gravity` + :class:`ZeroRate` + :class:`CoordinatedTurn`.
 
+    * A magnetometer in the log (``log.magnetometer``) adds :class:`Magnetometer` (heading,
+      with magnetic disturbance rejection) to any of these, unless ``magnetometer=False``.
+
     ``vehicle`` (default :func:`vehicle_of`): ``"aircraft"`` adds the flight-regime logic of
     :class:`CoordinatedTurn` (``discount_manoeuvres``) to the lone-IMU case: the accelerometer
     observes gravity in straight unaccelerated flight only.
     """
     vehicle = vehicle_of(log) if vehicle is None else choice("vehicle", vehicle, VEHICLES)
+    mag = (Magnetometer(),) if magnetometer and Magnetometer().available(log) else ()
     if GnssVelocity().available(log):
-        return (GnssVelocity(), ZeroRate())
+        return (GnssVelocity(), ZeroRate(), *mag)
     if AirData().available(log):
-        return (AirData(), ZeroRate(), CoordinatedTurn())
-    return (Gravity(), ZeroRate(), CoordinatedTurn(discount_manoeuvres=vehicle == "aircraft"))
+        return (AirData(), ZeroRate(), CoordinatedTurn(), *mag)
+    return (Gravity(), ZeroRate(), CoordinatedTurn(discount_manoeuvres=vehicle == "aircraft"),
+            *mag)
 
 
 def models_for(log: Any, mode: str = "auto", acceleration: str = "none",
-               vehicle: str | None = None) -> tuple[MeasurementModel, ...]:
-    """Models from the command-line vocabulary (``dualarc estimate --mode --acceleration``):
-    ``mode`` ``auto`` (:func:`default_models`), ``gravity`` (with ``acceleration`` ``none``,
-    ``air-data`` or ``reference``: the simulation's true acceleration, ``TRUTH-FED``),
-    ``gnss``, or ``thesis`` (the thesis pipeline fed the true attitude, ``TRUTH-FED``)."""
+               vehicle: str | None = None, magnetometer: bool = True
+               ) -> tuple[MeasurementModel, ...]:
+    """Models from the command-line vocabulary (``dualarc estimate --mode --acceleration
+    --no-magnetometer``): ``mode`` ``auto`` (:func:`default_models`), ``gravity`` (with
+    ``acceleration`` ``none``, ``air-data`` or ``reference``: the simulation's true
+    acceleration, ``TRUTH-FED``), ``gnss``, or ``thesis`` (the thesis pipeline fed the true
+    attitude, ``TRUTH-FED``).  ``magnetometer``: add :class:`Magnetometer` when the log has
+    one (not to the two TRUTH-FED modes, which reproduce fixed experiments)."""
     from .models import ReferenceAcceleration, ThesisPipeline
 
     mode = choice("mode", mode, MODES)
@@ -232,17 +253,18 @@ def models_for(log: Any, mode: str = "auto", acceleration: str = "none",
     turn = CoordinatedTurn(discount_manoeuvres=vehicle == "aircraft")
     if mode == "auto":
         if acceleration != "none":
-            return models_for(log, "gravity", acceleration, vehicle)
-        return default_models(log, vehicle)
-    if mode == "gnss":
-        return (GnssVelocity(), ZeroRate())
+            return models_for(log, "gravity", acceleration, vehicle, magnetometer)
+        return default_models(log, vehicle, magnetometer)
     if mode == "thesis":
         return (ThesisPipeline(),)
-    if acceleration == "air-data":
-        return (AirData(), ZeroRate(), CoordinatedTurn())
-    if acceleration == "reference":
+    if acceleration == "reference" and mode == "gravity":
         return (ReferenceAcceleration(),)
-    return (Gravity(), ZeroRate(), turn)
+    mag = (Magnetometer(),) if magnetometer and Magnetometer().available(log) else ()
+    if mode == "gnss":
+        return (GnssVelocity(), ZeroRate(), *mag)
+    if acceleration == "air-data":
+        return (AirData(), ZeroRate(), CoordinatedTurn(), *mag)
+    return (Gravity(), ZeroRate(), turn, *mag)
 
 
 def _specific_force(log: Any) -> tuple[np.ndarray, float, int]:
@@ -318,6 +340,7 @@ def _config_vector(log: Any, config: FilterConfig, dt: float, g: float) -> np.nd
     cfg[K.C_ITER] = 1.0
     cfg[K.C_DT] = dt
     cfg[K.C_UPD_DT] = 1.0 / config.update_rate_hz if config.update_rate_hz else 0.0
+    cfg[K.C_TILT_ONLY] = 1.0 if config.decouple_heading else 0.0
     # a low-pass that passes everything until the Gravity model sets it
     cfg[K.C_LP_B0] = 1.0
     return cfg
@@ -463,6 +486,11 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
     x0[:, K.X_VLP : K.X_VLP + 6] = np.nan
     x0[:, K.X_CLP : K.X_CLP + 9] = 0.0
     x0[:, K.X_QI] = 1.0
+    # magnetic disturbance detector: no field seen, no reference, disturbed until one exists
+    x0[:, K.X_MAG : K.X_MAG + 2] = np.nan
+    x0[:, K.X_MAG + 4] = -1.0
+    x0[:, K.X_MAG + 8] = -1.0
+    x0[:, K.X_MAG + 9] = 1.0
     heading_from = "none (heading of a 6-axis estimate is arbitrary: 0 at the start)"
     if initial is None:
         # level from the median specific force over the first 0.1 s (robust to a spike)
@@ -486,6 +514,11 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
             yaw, ok = _course(inputs.y_vel)
             if np.any(ok):
                 heading_from = "GNSS course of the first fix faster than 5 m/s"
+        elif inputs.y_mag is not None:
+            yaw, ok = _magnetic_heading(inputs.y_mag[:, :k], roll, pitch,
+                                        inputs.cfg[K.C_MAG_DECL])
+            if np.any(ok):
+                heading_from = "magnetometer over the first 0.1 s"
         q0 = euler_to_quat(roll, pitch, yaw)
     else:
         q0 = np.broadcast_to(as_array("initial", initial, trailing=(4,)), (b, 4))
@@ -497,7 +530,11 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
             as_array("initial_bias", initial_bias, trailing=(3,)), (b, 3))
     P0 = np.zeros((b, n, n))
     att = np.asarray(config.attitude_sigma, dtype=float)
-    P0[:, 0:3, 0:3] = np.diag(att**2)
+    # navigation-frame covariance into the body error state: P_b = R^T diag(att^2) R
+    from ..attitude import quat_to_dcm
+
+    Rb = quat_to_dcm(q0)
+    P0[:, 0:3, 0:3] = np.einsum("bji,j,bjk->bik", Rb, att**2, Rb)
     P0[:, 3:6, 3:6] = np.diag(np.broadcast_to(np.asarray(config.bias_sigma, float), (3,)) ** 2)
     if n >= 9 and inputs.y_vel is not None:
         first = np.argmax(np.all(np.isfinite(inputs.y_vel), axis=-1), axis=1)
@@ -516,6 +553,27 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
         else:
             P0[:, 9:12, 9:12] = np.eye(3) * config.accel_bias_sigma**2
     return x0, P0, heading_from
+
+
+def _magnetic_heading(mag: np.ndarray, roll: np.ndarray, pitch: np.ndarray, declination: float):
+    """Heading (rad) per run from the median field of ``mag`` (B, k, 3) and the initial
+    roll and pitch: the field levelled with them points ``declination - heading`` away from
+    north.  Returns ``(yaw, ok)``; 0 where no finite sample."""
+    b = mag.shape[0]
+    yaw = np.zeros(b)
+    ok = np.zeros(b, dtype=bool)
+    level = euler_to_quat(roll, pitch, np.zeros(b))
+    from ..attitude import quat_rotate
+
+    for i in range(b):
+        good = np.all(np.isfinite(mag[i]), axis=-1) & (np.abs(mag[i]).sum(axis=-1) > 0.0)
+        if not good.any():
+            continue
+        me = quat_rotate(level[i], np.median(mag[i][good], axis=0))
+        if np.hypot(me[0], me[1]) > 0.05 * np.linalg.norm(me):
+            yaw[i] = declination - math.atan2(me[1], me[0])
+            ok[i] = True
+    return yaw, ok
 
 
 def _course(y_vel: np.ndarray, min_speed: float = 5.0):
@@ -552,6 +610,7 @@ def _fill_defaults(inputs: KernelInputs) -> dict[str, np.ndarray]:
         "wind_s2": given(inputs.wind_s2, 0.0),
         "y_bias": given(inputs.y_bias, np.nan, 3),
         "r_bias": given(inputs.r_bias, 0.0, 3),
+        "y_mag": given(inputs.y_mag, np.nan, 3),
     }
 
 
@@ -640,7 +699,7 @@ def _run_threads(x0, P0, n, cfg, dt, gyro, f, arrays, ref_vec, diag_only, outs) 
     the numbers do not depend on the split."""
     b = gyro.shape[0]
     names = ("air_v", "use_grav", "rest", "turn", "y_vec", "r_vec", "y_vel", "r_vel",
-             "y_bias", "r_bias", "wind_s2")
+             "y_bias", "r_bias", "y_mag", "wind_s2")
 
     def call(lo: int, hi: int) -> np.ndarray:
         sl = slice(lo, hi)
@@ -730,7 +789,8 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                            np.ascontiguousarray(inputs.ref_vec, dtype=float),
                            part(arrays["y_vel"]), arrays["r_vel"][r : r + 1],
                            part(arrays["y_bias"]), part(arrays["r_bias"]),
-                           part(arrays["wind_s2"]), True, q_out, b_out, v_out,
+                           part(arrays["y_mag"]), part(arrays["wind_s2"]), True, q_out, b_out,
+                           v_out,
                            np.empty_like(v_out), P_out, np.empty((1, 0, K.N_INNOV)), nis, fl,
                            ws)
                 if status[r] < 0 and st[0] >= 0:
@@ -789,7 +849,8 @@ def estimate_arrays(gyro, accel, *models: MeasurementModel, rate_hz: float | Non
 _HEALTH_SOURCES = {"gravity": (K.F_GRAV_USED, K.F_GRAV_GATED, 0, False),
                    "vector": (K.F_VEC_USED, K.F_VEC_GATED, 1, True),
                    "gnss_velocity": (K.F_VEL_USED, K.F_VEL_GATED, 2, True),
-                   "bias_observation": (K.F_BIASOBS_USED, K.F_BIASOBS_GATED, 5, True)}
+                   "bias_observation": (K.F_BIASOBS_USED, K.F_BIASOBS_GATED, 5, True),
+                   "magnetometer": (K.F_MAG_USED, K.F_MAG_GATED, 6, False)}
 
 
 def health_record(est: AttitudeEstimate, dt: float,
@@ -918,7 +979,8 @@ class AttitudeFilter:
                     at("air_v"), float(at("use_grav")), float(at("rest")), float(at("turn")),
                     at("y_vec"), float(at("r_vec")),
                     np.ascontiguousarray(inp.ref_vec, dtype=float), at("y_vel"), a["r_vel"][0],
-                    at("y_bias"), at("r_bias"), float(at("wind_s2")), self.ws, self.innov,
+                    at("y_bias"), at("r_bias"), at("y_mag"), float(at("wind_s2")), self.ws,
+                    self.innov,
                     self.nis)
         self.k += 1
         return int(fl)

@@ -75,7 +75,14 @@ X_AF = 64  # sum of (f - ba_hat) dt (3)
 X_ADT = 67  # elapsed time
 X_AG = 68  # sum of the raw gyro samples (3), for the zero-rate update
 X_AN = 71  # number of raw gyro samples summed
-NX = 72
+X_MAG = 72  # magnetometer disturbance detector (10): low-passed field norm and dip (2, NaN
+#: until the first sample), reference norm and dip (2; norm 0: none yet), candidate norm and
+#: dip (2; norm -1: none), candidate time, undisturbed time, rejection time (s), disturbed (1/0)
+X_MREJ = 82  # consecutive heading rejections by the NIS gate
+X_NLAG = 83  # lag of the gravity low-pass: N = C - LP[C], C = integral of R(q_I) dt (9, row
+#: major), and its filter states (18): :func:`_lag_step`
+X_NLS = 92
+NX = 110
 
 # ---------------------------------------------------------------------------------------
 # configuration vector (floats; indices below)
@@ -112,7 +119,24 @@ C_WIND_TAU = 28  # correlation time of the wind (s)
 C_AIRV_R = 29  # variance of each air-relative velocity component ((m/s)^2)
 C_DT = 30  # nominal sample interval (s): the per-sample variances above are for it
 C_UPD_DT = 31  # interval of the covariance steps and dense updates (s; <= dt: every sample)
-N_CFG = 32
+C_MAG_R = 32  # heading variance per sample of the magnetometer (rad^2), for dt = C_DT
+C_MAG_GATE = 33  # chi-square(1) gate of the heading innovation (0: off)
+C_MAG_NORM_TH = 34  # field-norm deviation, fraction of the reference, that means disturbed
+C_MAG_DIP_TH = 35  # dip-angle deviation (rad) that means disturbed
+C_MAG_CUR_TAU = 36  # low-pass time constant of the norm and dip (s)
+C_MAG_REF_TAU = 37  # time constant with which the reference follows the field (s)
+C_MAG_NEW_TIME = 38  # rotating time (s) after which a stable new field becomes the reference
+C_MAG_NEW_FIRST = 39  # the same for the first reference (s)
+C_MAG_NEW_MIN_GYR = 40  # rotation rate (rad/s) above which that time counts
+C_MAG_MIN_UNDIST = 41  # undisturbed time (s) before the field counts as undisturbed again
+C_MAG_MAX_REJ_T = 42  # longest rejection (s); after it the heading is used, discounted
+C_MAG_REJ_FACTOR = 43  # standard deviation factor of that discount
+C_MAG_DECL = 44  # heading of the horizontal field in the navigation frame (rad; declination)
+C_MAG_REJECT = 45  # 1: disturbance rejection on
+C_TILT_ONLY = 46  # 1: gravity, turn and zero-rate updates never correct the heading (the projection
+#: of their gain onto the body vertical is removed; VQF's decoupling of tilt and heading)
+C_GRAV_LAG = 47  # 1: the gravity observation's Jacobian holds the low-pass lag per bias error
+N_CFG = 48
 
 # ---------------------------------------------------------------------------------------
 # per-sample flags (bit field)
@@ -138,6 +162,9 @@ F_ACC_FROZEN = 65536
 F_TIME_GAP = 131072
 F_BIASOBS_USED = 262144
 F_BIASOBS_GATED = 524288
+F_MAG_USED = 1048576
+F_MAG_GATED = 2097152
+F_MAG_DISTURBED = 4194304
 
 FLAG_NAMES = {
     F_GRAV_USED: "gravity (low-passed accelerometer) used",
@@ -160,6 +187,9 @@ FLAG_NAMES = {
     F_TIME_GAP: "gap in time (more than 5 sample intervals)",
     F_BIASOBS_USED: "gyro-bias observation (gyro minus an independent rate) used",
     F_BIASOBS_GATED: "gyro-bias observation rejected by the NIS gate (gyro and rate disagree)",
+    F_MAG_USED: "magnetometer heading used",
+    F_MAG_GATED: "magnetometer heading rejected by the NIS gate",
+    F_MAG_DISTURBED: "magnetic disturbance detected (field norm or dip off its reference)",
 }
 
 # innovation / NIS slots
@@ -169,8 +199,9 @@ I_VEL = 6
 I_REST = 9
 I_TURN = 12
 I_BIAS = 15
-N_INNOV = 18
-N_NIS = 6
+I_MAG = 18  # one value: the heading innovation (rad)
+N_INNOV = 19
+N_NIS = 7  # gravity, vector, velocity, rest, turn, bias observation, magnetometer heading
 
 
 # ---------------------------------------------------------------------------------------
@@ -501,7 +532,8 @@ def propagate_cov(x, P, n, cfg, wind_s2, ws):
 # measurement update (3-dimensional, Joseph form)
 # ---------------------------------------------------------------------------------------
 @njit
-def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply, c0=0, c1=-1):
+def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply, c0=0, c1=-1,
+            proj=0):
     """Kalman update with a 3-dimensional innovation ``nu`` and model ``H`` (3, n) whose
     non-zero columns are ``c0:c1`` (``c1 = -1``: all ``n``).
 
@@ -543,6 +575,8 @@ def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply, c0=
     for i in range(n):
         for c in range(3):
             K[i, c] = U[0, i] * Si[0, c] + U[1, i] * Si[1, c] + U[2, i] * Si[2, c]
+    if proj > 0:
+        _tilt_only(K, ws[15, 0, 0:3], proj)
     KS = ws[9, :n, 0:3]
     for i in range(n):
         for c in range(3):
@@ -560,6 +594,20 @@ def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply, c0=
             dx[i] = K[i, 0] * nu[0] + K[i, 1] * nu[1] + K[i, 2] * nu[2]
         apply_dx(x, dx, n)
     return True
+
+
+@njit
+def _tilt_only(K, v, proj):
+    """Remove from the gain the correction along the body vertical ``v`` (unit): of the
+    attitude rows (``proj >= 1``: the observation cannot turn the heading) and of the bias
+    rows (``proj >= 2``; not used: it also removes what past rotations tell about that bias
+    component, and a tumbling sensor then learns its bias far too slowly)."""
+    for blk in range(2 if proj >= 2 else 1):
+        r0 = 3 * blk
+        for c in range(3):
+            d = v[0] * K[r0, c] + v[1] * K[r0 + 1, c] + v[2] * K[r0 + 2, c]
+            for i in range(3):
+                K[r0 + i, c] -= d * v[i]
 
 
 @njit
@@ -609,6 +657,38 @@ def _lowpass(x, cfg, a, state, out):
         x[s1] = b1 * a[i] - a1 * y + x[s2]
         x[s2] = b2 * a[i] - a2 * y
         x[out + i] = y
+
+
+@njit
+def _lag_step(x, cfg, RI, dt_k):
+    """Advance ``N = C - LP[C]`` with ``C`` the running integral of ``R(q_I)`` (the
+    quasi-inertial frame's attitude) and LP the gravity low-pass: a constant gyro-bias error
+    ``dbeta`` turns that frame by ``R(q_I) dbeta`` per second, and the low-passed gravity then
+    lags the current one by ``N dbeta`` (rad, in that frame), which :func:`_gravity_lag_H`
+    puts into the observation's Jacobian.  The states are taken relative to ``C``'s steady
+    state, so only the increments ``R(q_I) dt`` enter (no growing sum); they start at zero (no
+    lag before the first sample)."""
+    if not (dt_k > 0.0):
+        return
+    b0, b2, a1, a2 = cfg[C_LP_B0], cfg[C_LP_B2], cfg[C_LP_A1], cfg[C_LP_A2]
+    for i in range(3):
+        for j in range(3):
+            e = 3 * i + j
+            dc = RI[i, j] * dt_k
+            nv = (1.0 - b0) * dc - x[X_NLS + 2 * e]
+            x[X_NLS + 2 * e] = a1 * nv + x[X_NLS + 2 * e + 1] - (b2 - a2) * dc
+            x[X_NLS + 2 * e + 1] = a2 * nv
+            x[X_NLAG + e] = nv
+
+
+@njit
+def _lag_matrix(x, RI, M):
+    """``M = R(q_I)^T N`` (s): in body axes, the lag of the low-passed gravity per unit bias
+    error (``T_g I``, the low-pass's group delay, while the sensor turns slowly)."""
+    for i in range(3):
+        for j in range(3):
+            M[i, j] = (RI[0, i] * x[X_NLAG + j] + RI[1, i] * x[X_NLAG + 3 + j]
+                       + RI[2, i] * x[X_NLAG + 6 + j])
 
 
 @njit
@@ -671,8 +751,8 @@ def _realign(x, P, n, cfg, which):
 
 @njit
 def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
-                  y_vec, r_vec, ref_vec, y_vel, r_vel, y_bias, r_bias, ws, innov, nis, due,
-                  dt_upd):
+                  y_vec, r_vec, ref_vec, y_vel, r_vel, y_bias, r_bias, y_mag, ws, innov, nis,
+                  due, dt_upd):
     """All measurement updates of one sample, in order: zero rate (rest), low-passed gravity,
     turn pseudo-measurement, direct vector observation, GNSS velocity.  The low-passes run at
     every sample; the dense observations (zero rate, gravity, turn) update only when ``due``
@@ -693,6 +773,8 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
     * ``y_vel`` (3,) NED velocity (NaN: none), ``r_vel`` (3, 3).
     * ``y_bias`` (3,) an observation of the gyro bias, ``r_bias`` (3,) its variances (NaN:
       none): the gyro minus a rate measured independently (the accelerometer array's).
+    * ``y_mag`` (3,) the magnetometer, body axes, any unit (NaN: none): heading only
+      (:func:`_update_heading`), after the gravity and turn updates.
     """
     flags = 0
     for i in range(N_INNOV):
@@ -719,7 +801,17 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
             nu[i] = x[X_AG + i] / cnt - x[X_B + i]
             for j in range(3):
                 Rm[i, j] = cfg[C_REST_R] / cnt if i == j else 0.0
-        update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_REST, 3, True, 3, 6)
+        proj = 0
+        if cfg[C_TILT_ONLY] > 0.5:
+            _gravity_H(x, n, cfg[C_G], ws[11, 3:6, :n], h)
+            vz = ws[15, 0, 0:3]
+            for i in range(3):
+                vz[i] = h[i] / cfg[C_G]
+            proj = 1
+        for i in range(3):
+            for j in range(n):
+                H[i, j] = 1.0 if j == 3 + i else 0.0
+        update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_REST, 3, True, 3, 6, proj)
         flags |= F_REST
     if due:
         for i in range(3):
@@ -739,6 +831,7 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
         for i in range(3):
             ai[i] = RI[i, 0] * a[0] + RI[i, 1] * a[1] + RI[i, 2] * a[2]
         _lowpass(x, cfg, ai, X_LP, X_LPY)
+        _lag_step(x, cfg, RI, dt_k)
         air = cfg[C_AIR] > 0.5 and math.isfinite(air_v[0]) and math.isfinite(air_v[1]) \
             and math.isfinite(air_v[2])
         if air:
@@ -793,6 +886,14 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
                     H[0, 3], H[0, 4], H[0, 5] = 0.0, vz, -vy
                     H[1, 3], H[1, 4], H[1, 5] = -vz, 0.0, vx
                     H[2, 3], H[2, 4], H[2, 5] = vy, -vx, 0.0
+                if cfg[C_GRAV_LAG] > 0.5:
+                    # the low-pass lags by M dbeta: y = g_b + [h x] (dalpha + M dbeta)
+                    M = ws[15, 1:4, 0:3]
+                    _lag_matrix(x, RI, M)
+                    for i in range(3):
+                        for j in range(3):
+                            H[i, 3 + j] += (H[i, 0] * M[0, j] + H[i, 1] * M[1, j]
+                                            + H[i, 2] * M[2, j])
                 # gravity in body axes: -R(q_I)^T s, scaled to |g|
                 for i in range(3):
                     yb = -(RI[0, i] * s[0] + RI[1, i] * s[1] + RI[2, i] * s[2]) * g / sn
@@ -815,8 +916,12 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
                     flags |= F_REALIGN | F_GRAV_GATED
                 else:
                     _direction_only(nu, h, g)
+                    vz = ws[15, 0, 0:3]
+                    for i in range(3):
+                        vz[i] = h[i] / g
                     if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_GRAV, 0, True, 0,
-                               6 if air else 3):
+                               6 if (air or cfg[C_GRAV_LAG] > 0.5) else 3,
+                               1 if cfg[C_TILT_ONLY] > 0.5 else 0):
                         flags |= F_GRAV_USED
                         x[X_REJ] = 0.0
                     else:
@@ -845,8 +950,15 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
                 for j in range(3):
                     H[i, 3 + j] = sgn * g * ((1.0 if i == j else 0.0) - u[i] * u[j]) / wn
                     Rm[i, j] = cfg[C_TURN_R] * turn * scale if i == j else 0.0
-            if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_TURN, 4, True, 0, 6):
+            vz = ws[15, 0, 0:3]
+            for i in range(3):
+                vz[i] = h[i] / g
+            if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_TURN, 4, True, 0, 6,
+                       1 if cfg[C_TILT_ONLY] > 0.5 else 0):
                 flags |= F_TURN
+    # ---- magnetometer: heading only ----
+    if math.isfinite(y_mag[0]) and math.isfinite(y_mag[1]) and math.isfinite(y_mag[2]):
+        flags |= _update_heading(x, P, n, cfg, gyro, y_mag, dt_k, due, scale, ws, innov, nis)
     # ---- gyro-bias observation: the gyro minus an independent rate (e.g. the array's) ----
     if math.isfinite(y_bias[0]) and math.isfinite(y_bias[1]) and math.isfinite(y_bias[2]):
         for i in range(3):
@@ -926,6 +1038,32 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
             elif x[X_B + i] < -clip:
                 x[X_B + i] = -clip
                 flags |= F_BIAS_CLIPPED
+    # ---- gravity: the low-passed specific force was rotated with the old bias ----
+    if f_ok and cfg[C_GRAV_LAG] > 0.5 and math.isfinite(x[X_LPY]):
+        db0 = x[X_B] - b_before[0]
+        db1 = x[X_B + 1] - b_before[1]
+        db2 = x[X_B + 2] - b_before[2]
+        if db0 != 0.0 or db1 != 0.0 or db2 != 0.0:
+            # had the new bias been used, the observation would hold M dbeta less: shift the
+            # low-pass as by a constant input (it decays as the low-pass forgets)
+            RI = ws[1, 6:9, 0:3]
+            M = ws[15, 1:4, 0:3]
+            _lag_matrix(x, RI, M)
+            u = ws[15, 4, 0:3]
+            for i in range(3):
+                u[i] = M[i, 0] * db0 + M[i, 1] * db1 + M[i, 2] * db2
+            # body-frame change of the observed gravity: -[h x] u with h = A(q) g, i.e.
+            # y_b = -R_I^T s changes by -(h x u), so s changes by R_I (h x u)
+            _gravity_H(x, n, cfg[C_G], ws[11, 3:6, :n], h)
+            c0 = h[1] * u[2] - h[2] * u[1]
+            c1 = h[2] * u[0] - h[0] * u[2]
+            c2 = h[0] * u[1] - h[1] * u[0]
+            b0, b2, a2 = cfg[C_LP_B0], cfg[C_LP_B2], cfg[C_LP_A2]
+            for i in range(3):
+                c = RI[i, 0] * c0 + RI[i, 1] * c1 + RI[i, 2] * c2
+                x[X_LP + 2 * i] += c * (1.0 - b0)
+                x[X_LP + 2 * i + 1] += c * (b2 - a2)
+                x[X_LPY + i] += c
     # ---- air data: the low-passed acceleration holds samples compensated with the old bias ----
     if f_ok and cfg[C_AIR] > 0.5 and math.isfinite(air_v[0]) and math.isfinite(x[X_CLPY]):
         # had the new bias been used, each past derivative of V_I would differ by
@@ -1012,6 +1150,140 @@ def _update_direct(x, P, n, cfg, y, r, ref, ws, innov, nis):
 
 
 @njit
+def _mag_disturbance(x, cfg, nrm, dip, rate, dt_k):
+    """VQF's magnetic disturbance detector (Laidig & Seel 2023, Sec. 2.4): the field's norm and
+    dip angle, low-passed, against a reference that follows them while undisturbed; a new,
+    stable field becomes the reference after ``C_MAG_NEW_TIME`` s of rotation (the first one
+    after ``C_MAG_NEW_FIRST``).  Updates the detector state at ``x[X_MAG:]``; returns True
+    while disturbed."""
+    m = X_MAG
+    if not math.isfinite(x[m]):
+        x[m], x[m + 1] = nrm, dip
+    else:
+        tau = cfg[C_MAG_CUR_TAU]
+        c = 1.0 - math.exp(-dt_k / tau) if tau > 0.0 else 1.0
+        x[m] += c * (nrm - x[m])
+        x[m + 1] += c * (dip - x[m + 1])
+    cn, cd = x[m], x[m + 1]
+    tau_ref = cfg[C_MAG_REF_TAU]
+    kref = 1.0 - math.exp(-dt_k / tau_ref) if tau_ref > 0.0 else 1.0
+    th, dip_th = cfg[C_MAG_NORM_TH], cfg[C_MAG_DIP_TH]
+    if abs(cn - x[m + 2]) < th * x[m + 2] and abs(cd - x[m + 3]) < dip_th:
+        x[m + 7] += dt_k
+        if x[m + 7] >= cfg[C_MAG_MIN_UNDIST]:
+            x[m + 9] = 0.0
+            x[m + 2] += kref * (cn - x[m + 2])
+            x[m + 3] += kref * (cd - x[m + 3])
+    else:
+        x[m + 7] = 0.0
+        x[m + 9] = 1.0
+    if abs(cn - x[m + 4]) < th * x[m + 4] and abs(cd - x[m + 5]) < dip_th:
+        if rate >= cfg[C_MAG_NEW_MIN_GYR]:
+            x[m + 6] += dt_k
+        x[m + 4] += kref * (cn - x[m + 4])
+        x[m + 5] += kref * (cd - x[m + 5])
+        if x[m + 9] > 0.5 and (x[m + 6] >= cfg[C_MAG_NEW_TIME] or (
+                x[m + 2] == 0.0 and x[m + 6] >= cfg[C_MAG_NEW_FIRST])):
+            x[m + 2], x[m + 3] = x[m + 4], x[m + 5]
+            x[m + 9] = 0.0
+            x[m + 7] = cfg[C_MAG_MIN_UNDIST]
+    else:
+        x[m + 6] = 0.0
+        x[m + 4], x[m + 5] = cn, cd
+    return x[m + 9] > 0.5
+
+
+@njit
+def _update_heading(x, P, n, cfg, gyro, mag, dt_k, due, scale, ws, innov, nis):
+    """Heading from the magnetometer, VQF-style: the field is brought into the navigation frame
+    with the current attitude and only its horizontal direction is used, so that a magnetic
+    disturbance can turn the heading but never tilt the estimate.  The observation is the
+    heading error ``e3^T R(q) dalpha`` (a rotation about the navigation vertical; its
+    correlation with the gyro bias makes the body-z bias observable).  Returns flag bits."""
+    R = ws[1, 9:12, 0:3]
+    dcm(x[X_Q : X_Q + 4], R)
+    me0 = R[0, 0] * mag[0] + R[0, 1] * mag[1] + R[0, 2] * mag[2]
+    me1 = R[1, 0] * mag[0] + R[1, 1] * mag[1] + R[1, 2] * mag[2]
+    me2 = R[2, 0] * mag[0] + R[2, 1] * mag[1] + R[2, 2] * mag[2]
+    nrm = math.sqrt(me0 * me0 + me1 * me1 + me2 * me2)
+    if not (nrm > 0.0) or not math.isfinite(nrm):
+        return 0
+    flags = 0
+    disturbed = False
+    dtp = dt_k if dt_k > 0.0 else 0.0
+    if cfg[C_MAG_REJECT] > 0.5:
+        wx = gyro[0] - x[X_B]
+        wy = gyro[1] - x[X_B + 1]
+        wz = gyro[2] - x[X_B + 2]
+        rate = math.sqrt(wx * wx + wy * wy + wz * wz)
+        s = me2 / nrm
+        s = 1.0 if s > 1.0 else (-1.0 if s < -1.0 else s)
+        disturbed = _mag_disturbance(x, cfg, nrm, math.asin(s), rate, dtp)
+    r = cfg[C_MAG_R] * scale
+    if disturbed:
+        flags |= F_MAG_DISTURBED
+        if x[X_MAG + 8] <= cfg[C_MAG_MAX_REJ_T]:
+            x[X_MAG + 8] += dtp
+            return flags
+        r *= cfg[C_MAG_REJ_FACTOR] * cfg[C_MAG_REJ_FACTOR]
+    else:
+        x[X_MAG + 8] = max(x[X_MAG + 8] - cfg[C_MAG_REJ_FACTOR] * dtp, 0.0)
+    if not due:
+        return flags
+    hz = math.hypot(me0, me1)
+    if not (hz > 0.05 * nrm):
+        return flags  # the field is nearly vertical: no heading in it
+    nu = cfg[C_MAG_DECL] - math.atan2(me1, me0)
+    nu = math.atan2(math.sin(nu), math.cos(nu))
+    # H = e3^T R (the body components of the navigation vertical), on the attitude columns
+    H = ws[12, 11, 0:3]
+    for i in range(3):
+        H[i] = R[2, i]
+    U = ws[5, 3, :n]
+    for j in range(n):
+        U[j] = H[0] * P[0, j] + H[1] * P[1, j] + H[2] * P[2, j]
+    S = U[0] * H[0] + U[1] * H[1] + U[2] * H[2] + r
+    innov[I_MAG] = nu
+    if not (S > 0.0):
+        nis[6] = math.nan
+        return flags
+    v = nu * nu / S
+    nis[6] = v
+    gate = cfg[C_MAG_GATE]
+    if gate > 0.0 and not (v <= gate):
+        flags |= F_MAG_GATED
+        x[X_MREJ] += 1.0
+        if cfg[C_MAX_REJ] > 0.0 and x[X_MREJ] >= cfg[C_MAX_REJ]:
+            # re-align the heading on the magnetometer (a turn about the vertical)
+            quat_step(x, X_Q, nu * H[0], nu * H[1], nu * H[2])
+            x[X_MREJ] = 0.0
+            x[X_NREAL] += 1.0
+            flags |= F_REALIGN
+        return flags
+    x[X_MREJ] = 0.0
+    # gain K = U / S, its attitude and bias rows kept along the vertical only (the heading
+    # never tilts the estimate, nor corrects the bias it cannot see); Joseph form for that
+    # gain: P - K U^T - U K^T + K S K^T
+    Kg = ws[10, 2, :n]
+    for i in range(n):
+        Kg[i] = U[i] / S
+    for blk in range(2):
+        d = H[0] * Kg[3 * blk] + H[1] * Kg[3 * blk + 1] + H[2] * Kg[3 * blk + 2]
+        for i in range(3):
+            Kg[3 * blk + i] = d * H[i]
+    for i in range(n):
+        for j in range(i, n):
+            w = P[i, j] - Kg[i] * U[j] - U[i] * Kg[j] + Kg[i] * S * Kg[j]
+            P[i, j] = w
+            P[j, i] = w
+    dx = ws[10, 0, :n]
+    for i in range(n):
+        dx[i] = Kg[i] * nu
+    apply_dx(x, dx, n)
+    return flags | F_MAG_USED
+
+
+@njit
 def _rotvec_between(xa, xb, out):
     """Rotation vector of ``qa^-1 (x) qb`` (body frame of ``qa``), quaternions at ``X_Q``."""
     a0, a1, a2, a3 = xa[X_Q], xa[X_Q + 1], xa[X_Q + 2], xa[X_Q + 3]
@@ -1045,7 +1317,7 @@ def healthy(x, P, n):
 
 @njit
 def step(x, P, n, cfg, gyro, f_meas, dt, air_v, use_grav, rest, turn, y_vec, r_vec,
-         ref_vec, y_vel, r_vel, y_bias, r_bias, wind_s2, ws, innov, nis):
+         ref_vec, y_vel, r_vel, y_bias, r_bias, y_mag, wind_s2, ws, innov, nis):
     """One sample: :func:`propagate` then :func:`update_sample`.  Returns the flag bits."""
     # a covariance step (and the dense updates) when the update interval has elapsed, or at
     # once for an event observation (a GNSS fix, a direct vector, the air-data INS)
@@ -1055,8 +1327,8 @@ def step(x, P, n, cfg, gyro, f_meas, dt, air_v, use_grav, rest, turn, y_vec, r_v
     due = event or dt_upd >= cfg[C_UPD_DT] * (1.0 - 1e-9) or x[X_NSEEN] < 0.5
     fl = propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws, due)
     fl |= update_sample(x, P, n, cfg, gyro, f_meas, dt, air_v, use_grav, rest, turn,
-                        y_vec, r_vec, ref_vec, y_vel, r_vel, y_bias, r_bias, ws, innov, nis,
-                        due, dt_upd)
+                        y_vec, r_vec, ref_vec, y_vel, r_vel, y_bias, r_bias, y_mag, ws, innov,
+                        nis, due, dt_upd)
     x[X_NSEEN] += 1.0
     if due:
         if not healthy(x, P, n):
@@ -1075,14 +1347,16 @@ def workspace() -> np.ndarray:
 
 @njit_alloc
 def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
-        y_vec, r_vec, ref_vec, y_vel, r_vel, y_bias, r_bias, wind_s2, diag_only, q_out, b_out,
+        y_vec, r_vec, ref_vec, y_vel, r_vel, y_bias, r_bias, y_mag, wind_s2, diag_only, q_out,
+        b_out,
         v_out, ba_out, P_out, innov_out, nis_out, flags_out, ws):
     """Run every batch member over every sample.
 
     Shapes: ``x0`` (B, NX), ``P0`` (B, n, n), ``time_dt`` (N,) with ``dt[0] = 0``, ``gyro``,
     ``f_meas``, ``air_v``, ``y_vec``, ``y_vel`` (B, N, 3), ``use_grav``, ``rest``,
     ``turn``, ``r_vec``, ``wind_s2`` (B, N), ``ref_vec`` (3,), ``r_vel`` (B, 3, 3),
-    ``y_bias``, ``r_bias`` (B, N, 3); any per-sample input may have one sample (B, 1, ...)
+    ``y_bias``, ``r_bias``, ``y_mag`` (B, N, 3); any per-sample input may have one sample
+    (B, 1, ...)
     instead, which then holds for every sample (how an absent source is passed).
     Outputs are filled in place (``innov_out``, ``v_out`` and ``ba_out`` only when they have N
     samples: pass (B, 0, ...) to skip them); a run that fails has NaN outputs from the failing
@@ -1098,6 +1372,7 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
     k_vec = 1 if y_vec.shape[1] == ns else 0
     k_vel = 1 if y_vel.shape[1] == ns else 0
     k_bias = 1 if y_bias.shape[1] == ns else 0
+    k_mag = 1 if y_mag.shape[1] == ns else 0
     k_grav = 1 if use_grav.shape[1] == ns else 0
     k_rest = 1 if rest.shape[1] == ns else 0
     k_turn = 1 if turn.shape[1] == ns else 0
@@ -1115,6 +1390,7 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
     rv_k = np.empty((3, 3))
     yb_k = np.empty(3)
     rb_k = np.empty(3)
+    ym_k = np.empty(3)
     p_rows = P_out.shape[2]
     p_cols = P_out.shape[3]
     for b in range(nb):
@@ -1137,11 +1413,13 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
                     yl_k[i] = y_vel[b, k * k_vel, i]
                     yb_k[i] = y_bias[b, k * k_bias, i]
                     rb_k[i] = r_bias[b, k * k_bias, i]
+                    ym_k[i] = y_mag[b, k * k_mag, i]
                     for j in range(3):
                         rv_k[i, j] = r_vel[b, i, j]
                 fl = step(x, P, n, cfg, g_k, f_k, time_dt[k], a_k, use_grav[b, k * k_grav],
                           rest[b, k * k_rest], turn[b, k * k_turn], yv_k, r_vec[b, k * k_vec],
-                          ref_vec, yl_k, rv_k, yb_k, rb_k, wind_s2[b, k * k_wind], ws, innov, nis)
+                          ref_vec, yl_k, rv_k, yb_k, rb_k, ym_k, wind_s2[b, k * k_wind], ws, innov,
+                          nis)
                 if fl & F_FAILED:
                     failed = True
                     status[b] = k

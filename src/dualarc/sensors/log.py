@@ -22,11 +22,15 @@ field                      shape         meaning
 ``reference_quaternion``   (B, N, 4)     body->NED reference attitude (``metadata
                                          ['reference']`` says what it is); NaN rows allowed
 ``saturated``              (B, N, M)     bool, array samples clipped at full scale
+``magnetometer``           (B, N, 3)     magnetic field, body axes, any unit (calibrated; only
+                                         its direction and relative norm are used); NaN rows
+                                         where there is no sample
 ``truth``                  dict          simulation only, batch-first arrays for scoring
 ``metadata``               dict          units, source, spec, seeds, sample rate, ...
 =========================  ============  ===================================================
 
-Missing samples: NaN is accepted in ``gnss_velocity`` and ``reference_quaternion`` (whole rows),
+Missing samples: NaN is accepted in ``gnss_velocity``, ``magnetometer`` and
+``reference_quaternion`` (whole rows),
 and in ``gyro``, ``accel``, ``array`` and the air data only when ``metadata['allow_missing']``
 is true.  Infinite values are always rejected.  Unit checks catch the common mistakes
 (accelerometers in g, gyros in deg/s, time in ms / us / ns: :mod:`dualarc.sensors.plausibility`)
@@ -80,6 +84,7 @@ UNITS: dict[str, str] = {
     "alpha": "rad",
     "beta": "rad",
     "gnss_velocity": "m/s, NED",
+    "magnetometer": "any unit (e.g. uT), body axes; direction and relative norm used",
     "reference_quaternion": "scalar first, rotates body vectors into NED",
 }
 
@@ -88,10 +93,12 @@ _ACCEL = ("accel_x_m_s2", "accel_y_m_s2", "accel_z_m_s2")
 _AIR = {"airspeed": "airspeed_m_s", "alpha": "alpha_rad", "beta": "beta_rad"}
 _GNSS = ("gnss_vn_m_s", "gnss_ve_m_s", "gnss_vd_m_s")
 _REF = ("ref_q0", "ref_qx", "ref_qy", "ref_qz")
+_MAG = ("mag_x", "mag_y", "mag_z")
 
 #: Fixed CSV columns (array columns ``<name>_m_s2`` and ``<name>_saturated`` come from the
 #: geometry's sensor names).
-CSV_COLUMNS: tuple[str, ...] = ("time_s", *_GYRO, *_ACCEL, *_AIR.values(), *_GNSS, *_REF)
+CSV_COLUMNS: tuple[str, ...] = ("time_s", *_GYRO, *_ACCEL, *_AIR.values(), *_GNSS, *_REF,
+                                 *_MAG)
 
 #: |reference quaternion| must be 1 to this.
 QUAT_NORM_TOL = 1e-5
@@ -227,6 +234,7 @@ class SensorLog:
     gnss_velocity: np.ndarray | None = None
     reference_quaternion: np.ndarray | None = None
     saturated: np.ndarray | None = None
+    magnetometer: np.ndarray | None = None
     truth: Mapping[str, np.ndarray] = field(default_factory=dict)
     metadata: Mapping[str, Any] = field(default_factory=dict)
 
@@ -289,6 +297,10 @@ class SensorLog:
             g = _field_array("gnss_velocity", self.gnss_velocity, (b, n, 3), nan=True)
             _nan_rows("gnss_velocity", g)
             set_(self, "gnss_velocity", g)
+        if self.magnetometer is not None:
+            mag = _field_array("magnetometer", self.magnetometer, (b, n, 3), nan=True)
+            _nan_rows("magnetometer", mag)
+            set_(self, "magnetometer", mag)
         if self.reference_quaternion is not None:
             q = _field_array("reference_quaternion", self.reference_quaternion, (b, n, 4),
                              nan=True)
@@ -340,7 +352,8 @@ class SensorLog:
         """Single-run form: ``gyro`` (N, 3) etc. become (1, N, 3); truth arrays too."""
         set_ = object.__setattr__
         per_sample = {"gyro": 2, "accel": 2, "array": 2, "airspeed": 1, "alpha": 1, "beta": 1,
-                      "gnss_velocity": 2, "reference_quaternion": 2, "saturated": 2}
+                      "gnss_velocity": 2, "reference_quaternion": 2, "saturated": 2,
+                      "magnetometer": 2}
         for name, nd in per_sample.items():
             val = getattr(self, name)
             if val is None:
@@ -472,7 +485,8 @@ class SensorLog:
 
     def __repr__(self) -> str:
         opt = [n for n in ("array", "airspeed", "alpha", "beta", "gnss_velocity",
-                           "reference_quaternion", "saturated") if getattr(self, n) is not None]
+                           "reference_quaternion", "saturated", "magnetometer")
+               if getattr(self, n) is not None]
         return (f"SensorLog(B={self.n_runs}, N={self.n_samples}, dt={self.dt:g} s, "
                 f"optional={opt}, truth={sorted(self.truth)})")
 
@@ -502,6 +516,7 @@ class SensorLog:
             gnss_velocity=cut(self.gnss_velocity),
             reference_quaternion=cut(self.reference_quaternion),
             saturated=cut(self.saturated),
+            magnetometer=cut(self.magnetometer),
             truth={k: v[sl] for k, v in self.truth.items()},
             metadata=meta,
         )
@@ -527,6 +542,9 @@ class SensorLog:
         if self.reference_quaternion is not None:
             names += list(_REF)
             cols += list(self.reference_quaternion[b].T)
+        if self.magnetometer is not None:
+            names += list(_MAG)
+            cols += list(self.magnetometer[b].T)
         if self.saturated is not None and self.geometry is not None:
             names += [f"{nm}_saturated" for nm in self.geometry.names]
             cols += [c.astype(float) for c in self.saturated[b].T]
@@ -678,6 +696,7 @@ class SensorLog:
                 used.add(c)
         gnss = group(_GNSS, "GNSS velocity")
         ref = group(_REF, "reference quaternion")
+        mag = group(_MAG, "magnetometer")
         unknown = [h for h in header if h not in used]
         if unknown and policy == "error":
             hint = ""
@@ -715,6 +734,7 @@ class SensorLog:
                 gnss_velocity=gnss,
                 reference_quaternion=ref,
                 saturated=None if saturated is None else saturated != 0.0,
+                magnetometer=mag,
                 metadata=meta,
                 **air,
             )
@@ -723,7 +743,7 @@ class SensorLog:
 
     # ------------------------------------------------------------------ npz
     _ARRAYS = ("time", "gyro", "accel", "array", "airspeed", "alpha", "beta", "gnss_velocity",
-               "reference_quaternion", "saturated")
+               "reference_quaternion", "saturated", "magnetometer")
 
     def save(self, path: str | Path) -> Path:
         """Write every field to ``path`` (``.npz``, compressed; metadata and geometry as JSON
