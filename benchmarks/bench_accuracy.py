@@ -99,8 +99,7 @@ def broad_heading_table(out: list[str]) -> None:
     except ImportError:
         vqf = None
     out.append("### BROAD: heading RMSE, constant offset removed (deg); inclination RMSE of "
-               "the 9-axis runs in brackets
-")
+               "the 9-axis runs in brackets\n")
     out.append("| trial | dualarc 6-axis | dualarc with magnetometer (default) | VQF 6D | "
                "VQF 9D |")
     out.append("|---|---|---|---|---|")

@@ -92,7 +92,7 @@ def main(argv=None) -> int:
         K.run(x0, P0, nst, inp.cfg, dts, inp.gyro, inp.f, arr["air_v"], arr["use_grav"],
               arr["rest"], arr["turn"], arr["y_vec"], arr["r_vec"],
               np.ascontiguousarray(inp.ref_vec), arr["y_vel"], arr["r_vel"], arr["y_bias"],
-              arr["r_bias"], arr["wind_s2"], True, *outs, K.workspace())
+              arr["r_bias"], arr["y_mag"], arr["wind_s2"], True, *outs, K.workspace())
 
     rows = [
         ("dualarc estimate_arrays(gyro, accel) (checks included)",

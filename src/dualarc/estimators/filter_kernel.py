@@ -623,6 +623,15 @@ def apply_dx(x, dx, n):
 
 
 @njit
+def _gravity_h(x, g, h):
+    """``h = A(q_hat) [0, 0, g]``, the predicted gravity in body axes (no Jacobian)."""
+    w, qx, qy, qz = x[X_Q], x[X_Q + 1], x[X_Q + 2], x[X_Q + 3]
+    h[0] = g * 2.0 * (qx * qz - qy * w)
+    h[1] = g * 2.0 * (qy * qz + qx * w)
+    h[2] = g * (w * w - qx * qx - qy * qy + qz * qz)
+
+
+@njit
 def _gravity_H(x, n, g, H, h):
     """``h = A(q_hat) [0, 0, g]`` and ``H = [[h x], 0]`` for a gravity-vector observation."""
     q = x[X_Q : X_Q + 4]
@@ -791,6 +800,8 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
     nu = ws[12, 1, 0:3]
     Rm = ws[12, 2:5, 0:3]
     scale = cfg[C_DT] / dt_upd if dt_upd > 0.0 and cfg[C_DT] > 0.0 else 1.0
+    M = ws[15, 1:4, 0:3]  # the gravity low-pass's lag matrix, once computed this sample
+    have_m = False
     # ---- zero-rate update at rest (mean gyro since the last update) ----
     if due and rest > 0.5 and x[X_AN] > 0.5:
         cnt = x[X_AN]
@@ -803,7 +814,7 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
                 Rm[i, j] = cfg[C_REST_R] / cnt if i == j else 0.0
         proj = 0
         if cfg[C_TILT_ONLY] > 0.5:
-            _gravity_H(x, n, cfg[C_G], ws[11, 3:6, :n], h)
+            _gravity_h(x, cfg[C_G], h)
             vz = ws[15, 0, 0:3]
             for i in range(3):
                 vz[i] = h[i] / cfg[C_G]
@@ -888,8 +899,8 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
                     H[2, 3], H[2, 4], H[2, 5] = vy, -vx, 0.0
                 if cfg[C_GRAV_LAG] > 0.5:
                     # the low-pass lags by M dbeta: y = g_b + [h x] (dalpha + M dbeta)
-                    M = ws[15, 1:4, 0:3]
                     _lag_matrix(x, RI, M)
+                    have_m = True
                     for i in range(3):
                         for j in range(3):
                             H[i, 3 + j] += (H[i, 0] * M[0, j] + H[i, 1] * M[1, j]
@@ -1047,14 +1058,14 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
             # had the new bias been used, the observation would hold M dbeta less: shift the
             # low-pass as by a constant input (it decays as the low-pass forgets)
             RI = ws[1, 6:9, 0:3]
-            M = ws[15, 1:4, 0:3]
-            _lag_matrix(x, RI, M)
+            if not have_m:
+                _lag_matrix(x, RI, M)
             u = ws[15, 4, 0:3]
             for i in range(3):
                 u[i] = M[i, 0] * db0 + M[i, 1] * db1 + M[i, 2] * db2
             # body-frame change of the observed gravity: -[h x] u with h = A(q) g, i.e.
             # y_b = -R_I^T s changes by -(h x u), so s changes by R_I (h x u)
-            _gravity_H(x, n, cfg[C_G], ws[11, 3:6, :n], h)
+            _gravity_h(x, cfg[C_G], h)
             c0 = h[1] * u[2] - h[2] * u[1]
             c1 = h[2] * u[0] - h[0] * u[2]
             c2 = h[0] * u[1] - h[1] * u[0]
