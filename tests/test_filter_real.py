@@ -46,12 +46,13 @@ def _block_se(ours_sq: np.ndarray, peer_sq: np.ndarray, time: np.ndarray,
 
 
 def test_default_estimate_on_broad_matches_or_beats_vqf():
-    """The benchmark's summary, the mean inclination RMSE over the trials, is at or below
-    VQF's; on each trial the difference of the mean squared errors is below two standard
-    errors of its own sampling noise (block means of 10 s): "not worse", as far as one
-    recording can tell.  Measured: 0.4288 / 0.4223 deg against VQF's 0.4288 / 0.4705; on
-    trial 02 the difference of mean squares is 1.0e-5 deg^2 against a standard error of
-    3.1e-3 deg^2 (equal within the noise of one recording, not a lead)."""
+    """At or below VQF's published RMSE on each trial (0.429 / 0.470 deg, three digits), and,
+    against VQF run here to full precision, the benchmark's summary, the mean inclination RMSE
+    over the trials, at or below VQF's; on each trial the difference of the mean squared
+    errors below two standard errors of its own sampling noise (block means of 10 s): "not
+    worse", as far as one recording can tell.  Measured: 0.4288 / 0.4223 deg against VQF's
+    0.4288 / 0.4705; on trial 02 the difference of mean squares is 1.0e-5 deg^2 against a
+    standard error of 3.1e-3 deg^2 (equal within the noise of one recording, not a lead)."""
     from dualarc.readers import inclination_error
 
     ours_all, peer_all = [], []
@@ -67,8 +68,9 @@ def test_default_estimate_on_broad_matches_or_beats_vqf():
             np.degrees(broad_rmse(vq["quat6D"], log)))
         ours_all.append(ours)
         peer_all.append(peer)
+        # the issue's target: at or below VQF's published RMSE (0.429 / 0.470 deg)
+        assert ours <= VQF_PUBLISHED[key], f"BROAD {key}: dualarc {ours:.4f} deg"
         if vq is None:
-            assert ours <= peer, f"BROAD {key}: dualarc {ours:.4f} deg, VQF {peer:.4f} deg"
             continue
         e_o = inclination_error(est.quaternion, log.reference_quaternion)[0]
         e_p = inclination_error(vq["quat6D"], log.reference_quaternion)[0]
