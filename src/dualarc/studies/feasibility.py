@@ -673,6 +673,12 @@ class StudyConfig:
     #: how the thesis may have run (:mod:`dualarc.studies.hypotheses`); default: corrected
     hypotheses: ThesisHypotheses = DEFAULT_HYPOTHESES
 
+    def __post_init__(self) -> None:
+        # a mapping of ThesisHypotheses fields (a config.json's "hypotheses", a TOML table)
+        if isinstance(self.hypotheses, dict):
+            object.__setattr__(self, "hypotheses",
+                               ThesisHypotheses.from_dict(self.hypotheses))
+
     def cases(self, study: str = "nominal", **over: Any) -> list[CaseConfig]:
         base = {
             "runs": self.runs, "seed": self.seed, "sensors": self.sensors,
