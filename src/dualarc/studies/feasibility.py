@@ -112,6 +112,8 @@ class CaseConfig:
     hypotheses: ThesisHypotheses = DEFAULT_HYPOTHESES
 
     def __post_init__(self) -> None:
+        if isinstance(self.hypotheses, dict):  # from asdict (a sweep cell, a config.json)
+            object.__setattr__(self, "hypotheses", ThesisHypotheses.from_dict(self.hypotheses))
         if not isinstance(self.hypotheses, ThesisHypotheses):
             raise ValueError("argument 'hypotheses' must be a ThesisHypotheses; got "
                              f"{type(self.hypotheses).__name__}")
