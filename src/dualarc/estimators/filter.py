@@ -267,10 +267,11 @@ def models_for(log: Any, mode: str = "auto", acceleration: str = "none",
     return (Gravity(), ZeroRate(), turn, *mag)
 
 
-def _specific_force(log: Any) -> tuple[np.ndarray, float, int]:
+def _specific_force(log: Any, convert: bool = True) -> tuple[np.ndarray, float, int]:
     """Specific force at the CG (B, N, 3), its per-component noise std, and the number of
     accelerometers behind it: the least-squares combination of every accelerometer when the log
-    carries an array, else the centre triad."""
+    carries an array, else the centre triad (``convert=False``: the log's own array, whatever
+    its float type, converted slice by slice by the caller)."""
     meta = _meta(log)
     s = float(meta.get("accel_noise_std") or DEFAULT_ACCEL_NOISE)
     if getattr(log, "array", None) is not None and getattr(log, "geometry", None) is not None:
@@ -280,7 +281,7 @@ def _specific_force(log: Any) -> tuple[np.ndarray, float, int]:
         m = int(log.geometry.M)
         std = float(np.sqrt(np.nanmedian(np.trace(cov, axis1=-2, axis2=-1)) / 3.0))
         return f, std, m
-    return np.asarray(log.accel, dtype=float), s, 3
+    return (np.asarray(log.accel, dtype=float) if convert else np.asarray(log.accel)), s, 3
 
 
 #: Defaults of the spec-derived fields for a log without a sensor spec.
@@ -387,6 +388,11 @@ def screen_inputs(time: np.ndarray, gyro: np.ndarray, f: np.ndarray):
     if dts.size:
         gap = np.concatenate([[False], dts > GAP_FACTOR * dt])
         flags |= np.where(gap[None, :], K.F_TIME_GAP, 0)
+    return _screened(gyro, f, flags)
+
+
+def _screened(gyro: np.ndarray, f: np.ndarray, flags: np.ndarray):
+    """``(gyro, f, flags)`` with the faulty samples of :func:`screen_inputs` set to NaN."""
     gf = (flags & K.F_GYRO_FROZEN) > 0
     if gf.any():
         gyro = np.where(gf[..., None], np.nan, gyro)
@@ -479,7 +485,10 @@ def _inputs(log: Any, models: tuple[MeasurementModel, ...], config: FilterConfig
     return t, inputs
 
 
-def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, initial_bias):
+def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, initial_bias,
+             y_vel: np.ndarray | None = None):
+    """``(x0, P0, heading_from)``.  ``inputs``: the whole log's, or (a long log) its first
+    samples, with ``y_vel`` the whole log's GNSS velocity for the initial course."""
     b, n = inputs.b, inputs.n_states
     x0 = np.zeros((b, K.NX))
     x0[:, K.X_LP : K.X_LP + 6] = np.nan
@@ -511,7 +520,7 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
             x0[:, K.X_LP + 2 * i + 1] = f0[:, i] * (b2 - a2)
         yaw = np.zeros(b)
         if inputs.y_vel is not None:
-            yaw, ok = _course(inputs.y_vel)
+            yaw, ok = _course(inputs.y_vel if y_vel is None else y_vel)
             if np.any(ok):
                 heading_from = "GNSS course of the first fix faster than 5 m/s"
         elif inputs.y_mag is not None:
@@ -537,8 +546,8 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
     P0[:, 0:3, 0:3] = np.einsum("bji,j,bjk->bik", Rb, att**2, Rb)
     P0[:, 3:6, 3:6] = np.diag(np.broadcast_to(np.asarray(config.bias_sigma, float), (3,)) ** 2)
     if n >= 9 and inputs.y_vel is not None:
-        first = np.argmax(np.all(np.isfinite(inputs.y_vel), axis=-1), axis=1)
-        x0[:, K.X_V : K.X_V + 3] = np.nan_to_num(inputs.y_vel[np.arange(b), first])
+        x0[:, K.X_V : K.X_V + 3] = np.nan_to_num(
+            _first_fix(inputs.y_vel if y_vel is None else y_vel))
     elif n >= 9 and inputs.air_v is not None:
         # no GNSS: the first air-data velocity, rotated with the initial attitude (no wind)
         from ..attitude import quat_rotate
@@ -553,6 +562,26 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
         else:
             P0[:, 9:12, 9:12] = np.eye(3) * config.accel_bias_sigma**2
     return x0, P0, heading_from
+
+
+def _first_fix(y_vel: np.ndarray) -> np.ndarray:
+    """The first complete row of ``y_vel`` (B, N, 3) per run (the first row where none is),
+    scanned in blocks."""
+    from .models import BLOCK
+
+    out = np.array(y_vel[:, 0], dtype=float)
+    found = np.zeros(y_vel.shape[0], dtype=bool)
+    for s0 in range(0, y_vel.shape[1], BLOCK):
+        c = y_vel[:, s0 : s0 + BLOCK]
+        full = np.all(np.isfinite(c), axis=-1) & ~found[:, None]
+        new = np.any(full, axis=1)
+        if np.any(new):
+            r = np.flatnonzero(new)
+            out[r] = c[r, np.argmax(full[r], axis=1)]
+            found |= new
+        if found.all():
+            break
+    return out
 
 
 def _magnetic_heading(mag: np.ndarray, roll: np.ndarray, pitch: np.ndarray, declination: float):
@@ -577,13 +606,25 @@ def _magnetic_heading(mag: np.ndarray, roll: np.ndarray, pitch: np.ndarray, decl
 
 
 def _course(y_vel: np.ndarray, min_speed: float = 5.0):
-    """Course over ground (rad) of the first GNSS fix faster than ``min_speed`` per run."""
-    vh = np.hypot(y_vel[..., 0], y_vel[..., 1])
-    fast = np.isfinite(vh) & (vh > min_speed)
-    ok = np.any(fast, axis=1)
-    k = np.argmax(fast, axis=1)
-    r = np.arange(y_vel.shape[0])
-    yaw = np.where(ok, np.arctan2(y_vel[r, k, 1], y_vel[r, k, 0]), 0.0)
+    """Course over ground (rad) of the first GNSS fix faster than ``min_speed`` per run (the
+    fixes scanned in blocks: a long log's are never copied whole)."""
+    from .models import BLOCK
+
+    nb = y_vel.shape[0]
+    yaw = np.zeros(nb)
+    ok = np.zeros(nb, dtype=bool)
+    for s0 in range(0, y_vel.shape[1], BLOCK):
+        c = np.asarray(y_vel[:, s0 : s0 + BLOCK], dtype=float)
+        vh = np.hypot(c[..., 0], c[..., 1])
+        fast = np.isfinite(vh) & (vh > min_speed) & ~ok[:, None]
+        new = np.any(fast, axis=1)
+        if np.any(new):
+            r = np.flatnonzero(new)
+            k = np.argmax(fast[r], axis=1)
+            yaw[r] = np.arctan2(c[r, k, 1], c[r, k, 0])
+            ok |= new
+        if ok.all():
+            break
     return yaw, ok
 
 
@@ -719,20 +760,113 @@ def _run_threads(x0, P0, n, cfg, dt, gyro, f, arrays, ref_vec, diag_only, outs) 
 
 
 #: Samples per chunk of :func:`estimate_to_disk`.
-CHUNK = 1_000_000
+CHUNK = 1 << 18
+
+
+class _Slicer:
+    """A long log's model inputs slice by slice for :func:`estimate_to_disk`: the statistics
+    of the whole log first (median interval, peak rate: one pass in blocks), then per slice
+    the screened gyro and specific force and every model's arrays, each model's causal state
+    carried from the previous slice of the same run (``carries``), so that the slices hold
+    exactly the numbers of the one-shot :func:`_inputs`."""
+
+    def __init__(self, log: Any, models: tuple[MeasurementModel, ...], config: FilterConfig):
+        from .models import BLOCK
+
+        for model in models:
+            if not isinstance(model, MeasurementModel):
+                raise TypeError("measurement models must be MeasurementModel instances (see "
+                                f"dualarc.estimators.filter); got {model!r}")
+        self.log, self.models, self.config = log, models, config
+        self.t = as_array("log.time", log.time, ndim=1)
+        self.gyro = np.asarray(log.gyro)
+        self.b, self.n = self.gyro.shape[:2]
+        if self.n > 1:
+            d = np.diff(self.t)
+            self.dt = float(np.median(d, overwrite_input=True))
+            del d
+        else:
+            self.dt = 0.01
+        self.need = max(3, round(FROZEN_TIME / self.dt))
+        peak = -math.inf
+        for s0 in range(0, self.n, BLOCK):
+            c = np.abs(np.asarray(self.gyro[:, s0 : s0 + BLOCK], dtype=float))
+            if np.any(np.isfinite(c)):
+                peak = max(peak, float(np.nanmax(c)))
+        self.peak = peak if math.isfinite(peak) else 0.0
+        self.g = _gravity(log, config)
+        self.f, self.f_std, self.m = _specific_force(log, convert=False)
+
+    def fresh(self) -> list[dict[str, Any]]:
+        """Empty carried states, one per model (the start of a run)."""
+        return [{} for _ in self.models]
+
+    def screen(self, r: int, s0: int, s1: int):
+        """Screened gyro, specific force and fault flags of run ``r``, samples ``s0:s1``:
+        :func:`screen_inputs` on the slice with ``need`` samples of context on each side
+        (a frozen or dead stretch is decided within that many samples, a spike or a
+        saturated pair by its neighbours), so the flags are those of the whole log."""
+        w0, w1 = max(0, s0 - self.need), min(self.n, s1 + self.need)
+        g = np.ascontiguousarray(self.gyro[r : r + 1, w0:w1], dtype=float)
+        fa = np.ascontiguousarray(self.f[r : r + 1, w0:w1], dtype=float)
+        flags = np.zeros((1, w1 - w0), dtype=np.int64)
+        _screen_loop(g, fa, self.need, self.peak, SPIKE_JUMP, SPIKE_LIMIT, flags)
+        lo, hi = s0 - w0, s1 - w0
+        g, fa, flags = g[:, lo:hi], fa[:, lo:hi], np.ascontiguousarray(flags[:, lo:hi])
+        if self.n > 1:
+            d = np.diff(self.t[max(0, s0 - 1) : s1])
+            gap = d > GAP_FACTOR * self.dt
+            flags[0, (1 if s0 == 0 else 0):] |= np.where(gap, K.F_TIME_GAP, 0)
+        return _screened(g, fa, flags)
+
+    def inputs(self, runs: range, s0: int, s1: int,
+               carries: list[list[dict[str, Any]]]) -> KernelInputs:
+        """Model inputs of runs ``runs`` (contiguous), samples ``s0:s1``; ``carries[i][j]``:
+        model ``j``'s state for the ``i``-th of those runs (updated)."""
+        parts = [self.screen(r, s0, s1) for r in runs]
+        gyro = parts[0][0] if len(parts) == 1 else np.concatenate([p[0] for p in parts])
+        f = parts[0][1] if len(parts) == 1 else np.concatenate([p[1] for p in parts])
+        faults = parts[0][2] if len(parts) == 1 else np.concatenate([p[2] for p in parts])
+        inputs = KernelInputs(b=len(runs), n_samples=s1 - s0, dt=self.dt, gravity=self.g,
+                              gyro=gyro, f=f, cfg=_config_vector(self.log, self.config,
+                                                                 self.dt, self.g),
+                              f_std=self.f_std, start=s0,
+                              runs=slice(runs.start, runs.stop), log_shape=(self.b, self.n))
+        inputs.faults = faults
+        for j, model in enumerate(self.models):
+            if len(runs) == 1:
+                inputs.carry = carries[0][j]
+            else:  # several runs (the head of the log only): a fresh state each
+                inputs.carry = {}
+            model.prepare(self.log, inputs)
+        inputs.carry = {}
+        inputs.notes.append(f"specific force from {self.m} accelerometer(s)")
+        return inputs
 
 
 def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                      config: FilterConfig | None = None, initial=None, initial_bias=None,
                      chunk: int = CHUNK) -> dict[str, Any]:
-    """:func:`estimate` for a log too long to keep every output in memory: the filter runs
-    ``chunk`` samples at a time (its state carried across: the same numbers as one run) and
-    appends ``quaternion`` (B, N, 4), ``euler`` (B, N, 3, rad), ``bias`` (B, N, 3), ``std``
-    (B, N, n, float32), ``nis`` (B, N, 6, float32) and ``flags`` (B, N, int32) to ``.npy``
-    files in ``folder`` (created; one that holds them already is refused).  Memory beyond the
-    log itself: the per-sample model inputs and one chunk of outputs (10 million samples:
-    see ``docs/estimators.md``).  Returns the metadata :func:`estimate` puts on its result
-    (label, models, health, ...); the arrays open with ``numpy.load(path, mmap_mode='r')``."""
+    """:func:`estimate` for a log too long to keep in memory whole: the models prepare their
+    per-sample inputs and the filter runs ``chunk`` samples at a time, run by run, every causal
+    state carried across (the models' low-passes and detectors, the filter's state: the same
+    numbers as one run), and the outputs are appended to ``.npy`` files in ``folder``
+    (created; one that holds them already is refused): ``quaternion`` (B, N, 4), ``euler``
+    (B, N, 3, rad), ``bias`` (B, N, 3), ``std`` (B, N, n, float32), ``nis`` (B, N, 7,
+    float32) and ``flags`` (B, N, int32).  No covariance history is kept (``std`` only).
+
+    Memory beyond the log itself: one chunk of inputs and outputs (about 300 bytes per
+    sample of ``chunk``: 80 MB at the default), the flags (4 bytes per sample) and, before the
+    loop, one float per sample for the median interval; a log of an accelerometer array
+    combines its accelerometers for the whole log at once.  Measured on 10 million samples of
+    one IMU (gyro + accel, the default models): a peak of 885 MiB, the log's 534 MiB included,
+    at the speed of :func:`estimate` (``docs/reliability.md``, "Long logs";
+    ``benchmarks/bench_long_log.py``).  Statistics of the whole log (the median interval, the
+    peak rate, the first GNSS fix) are taken in a first pass; the models' causal states
+    (``KernelInputs.carry``) cross the chunks.
+
+    Returns the metadata :func:`estimate` puts on its result (label, models, health, ...); the
+    arrays open with ``numpy.load(path, mmap_mode='r')``."""
     from pathlib import Path
 
     folder = Path(folder)
@@ -744,13 +878,22 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                               "choose an empty folder")
     if isinstance(chunk, bool) or not (isinstance(chunk, (int, np.integer)) and chunk >= 1):
         raise ValueError(f"argument 'chunk' must be a positive integer; got {chunk!r}")
-    config = resolved(FilterConfig() if config is None else config, log)
+    chunk = int(chunk)
+    config = FilterConfig() if config is None else config
+    if not isinstance(config, FilterConfig):
+        raise TypeError(f"argument 'config' must be a FilterConfig; got {config!r}")
+    config = resolved(config, log)
     if not models:
         models = default_models(log)
-    t, inputs = _inputs(log, tuple(models), config)
-    x0, P0, heading_from = _initial(log, inputs, config, initial, initial_bias)
-    arrays = _fill_defaults(inputs)
-    b, n_s, n = inputs.b, inputs.n_samples, inputs.n_states
+    sl = _Slicer(log, tuple(models), config)
+    b, n_s, t = sl.b, sl.n, sl.t
+    # the initial state from the first samples (0.1 s) of every run, as estimate() takes it
+    head = sl.inputs(range(b), 0, min(n_s, max(3, min(n_s, round(0.1 / sl.dt)))),
+                     [sl.fresh() for _ in range(b)])
+    x0, P0, heading_from = _initial(log, head, config, initial, initial_bias,
+                                    y_vel=(None if head.y_vel is None else
+                                           np.asarray(log.gnss_velocity)))
+    n = head.n_states
     folder.mkdir(parents=True, exist_ok=True)
     handles = {}
     for name, (dtype, width) in specs.items():
@@ -759,43 +902,48 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
         np.lib.format.write_array_header_1_0(fh, {"descr": np.lib.format.dtype_to_descr(
             np.dtype(dtype)), "fortran_order": False, "shape": shape})
         handles[name] = (fh, dtype)
-    dt_all = np.concatenate([[0.0], np.diff(t)])
     status = np.full(b, -1, dtype=np.int64)
-    flags_all = np.zeros((b, n_s), dtype=np.int64)
+    flags_all = np.zeros((b, n_s), dtype=np.int32)
     nis_sum: dict[tuple[int, int], tuple[float, int]] = {}
     ws = K.workspace()
+    c = min(chunk, n_s)
+    q_buf, b_buf = np.empty((1, c, 4)), np.empty((1, c, 3))
+    v_buf = np.empty((1, c if n >= 9 else 0, 3))
+    ba_buf = np.empty_like(v_buf)
+    P_buf, nis_buf = np.empty((1, c, n, 1)), np.empty((1, c, K.N_NIS))
+    fl_buf = np.empty((1, c), dtype=np.int64)
+    no_innov = np.empty((1, 0, K.N_INNOV))
     try:
         for r in range(b):  # run by run: each run's samples are contiguous in the files
             x = np.ascontiguousarray(x0[r : r + 1])
             P = np.ascontiguousarray(P0[r : r + 1])
+            carries = [sl.fresh()]
             for s0 in range(0, n_s, chunk):
                 s1 = min(n_s, s0 + chunk)
                 m = s1 - s0
-
-                def part(a, s0=s0, s1=s1, r=r):
-                    a = a[r : r + 1]
-                    return np.ascontiguousarray(a if a.shape[1] == 1 else a[:, s0:s1])
-
-                q_out = np.empty((1, m, 4))
-                b_out = np.empty((1, m, 3))
-                v_out = np.empty((1, m if n >= 9 else 0, 3))
-                P_out = np.empty((1, m, n, 1))
-                nis = np.empty((1, m, K.N_NIS))
-                fl = np.zeros((1, m), dtype=np.int64)
-                st = K.run(x, P, n, inputs.cfg, dt_all[s0:s1], part(inputs.gyro),
-                           part(inputs.f), part(arrays["air_v"]), part(arrays["use_grav"]),
-                           part(arrays["rest"]), part(arrays["turn"]), part(arrays["y_vec"]),
-                           part(arrays["r_vec"]),
+                inputs = sl.inputs(range(r, r + 1), s0, s1, carries)
+                if inputs.n_states != n:
+                    raise RuntimeError("the models changed the number of states between "
+                                       "chunks")
+                arrays = _fill_defaults(inputs)
+                dt = np.diff(t[max(0, s0 - 1) : s1])
+                if s0 == 0:
+                    dt = np.concatenate([[0.0], dt])
+                q_out, b_out, P_out = q_buf[:, :m], b_buf[:, :m], P_buf[:, :m]
+                v_out = v_buf[:, :m]
+                nis, fl = nis_buf[:, :m], fl_buf[:, :m]
+                fl[...] = 0
+                st = K.run(x, P, n, inputs.cfg, dt, np.ascontiguousarray(inputs.gyro),
+                           np.ascontiguousarray(inputs.f), arrays["air_v"],
+                           arrays["use_grav"], arrays["rest"], arrays["turn"],
+                           arrays["y_vec"], arrays["r_vec"],
                            np.ascontiguousarray(inputs.ref_vec, dtype=float),
-                           part(arrays["y_vel"]), arrays["r_vel"][r : r + 1],
-                           part(arrays["y_bias"]), part(arrays["r_bias"]),
-                           part(arrays["y_mag"]), part(arrays["wind_s2"]), True, q_out, b_out,
-                           v_out,
-                           np.empty_like(v_out), P_out, np.empty((1, 0, K.N_INNOV)), nis, fl,
-                           ws)
+                           arrays["y_vel"], arrays["r_vel"], arrays["y_bias"],
+                           arrays["r_bias"], arrays["y_mag"], arrays["wind_s2"], True, q_out,
+                           b_out, v_out, ba_buf[:, :m], P_out, no_innov, nis, fl, ws)
                 if status[r] < 0 and st[0] >= 0:
                     status[r] = st[0] + s0
-                fl |= inputs.faults[r : r + 1, s0:s1]
+                fl |= inputs.faults
                 flags_all[r, s0:s1] = fl[0]
                 for _, (used, _g, slot, _w) in _HEALTH_SOURCES.items():
                     v = nis[0, :, slot]
@@ -809,11 +957,12 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                                   ("nis", nis), ("flags", fl)):
                     fh, dtype = handles[name]
                     fh.write(np.ascontiguousarray(arr, dtype=dtype).tobytes())
+                del inputs, arrays
     finally:
         for fh, _ in handles.values():
             fh.close()
-    label = " + ".join(inputs.labels)
-    if inputs.truth_fed:
+    label = " + ".join(head.labels)
+    if head.truth_fed:
         label = f"{K_TRUTH} {label}"
     proxy = AttitudeEstimate(
         time=t, quaternion=np.empty((b, 0, 4)), euler=np.empty((b, 0, 3)),
@@ -823,10 +972,11 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     return {
         "estimator": "dualarc.estimators.filter (chunked, to disk)",
         "label": proxy.label, "folder": str(folder), "files": [f"{k}.npy" for k in specs],
-        "models": [type(m).__name__ for m in models], "gravity_m_s2": inputs.gravity,
+        "models": [type(m).__name__ for m in models], "gravity_m_s2": sl.g,
         "gyro_sample": _gyro_sample(log, config), "n_states": n, "heading_from": heading_from,
-        "chunk": int(chunk), "failed_runs": [int(i) for i in np.flatnonzero(status >= 0)],
-        "health": health_record(proxy, inputs.dt, nis_sums=nis_sum),
+        "notes": head.notes, "chunk": chunk,
+        "failed_runs": [int(i) for i in np.flatnonzero(status >= 0)],
+        "health": health_record(proxy, sl.dt, nis_sums=nis_sum),
     }
 
 

@@ -80,31 +80,53 @@ def butterworth2(tau: float, dt: float) -> tuple[float, float, float, float, flo
     return b0, 2.0 * b0, b0, 2.0 * (c * c - 1.0) / d, (1.0 - math.sqrt(2.0) * c + c * c) / d
 
 
-def lowpass(x: np.ndarray, tau: float, dt: float) -> np.ndarray:
+def lowpass(x: np.ndarray, tau: float, dt: float, state: np.ndarray | None = None
+            ) -> np.ndarray:
     """Causal second-order Butterworth low-pass of ``x`` (B, N[, C]) along axis 1 (time),
     started at the steady state of the first finite sample (the initial state the compiled
-    filter uses); a NaN sample repeats the previous input (0 before the first finite one)."""
+    filter uses); a NaN sample repeats the previous input (0 before the first finite one).
+
+    ``state``: (B, C, 3) float array (held input, two filter states per run and channel),
+    updated in place, so that a long series filtered slice by slice with the same ``state``
+    gives the numbers of one call on the whole series; all NaN (:func:`lowpass_state`) starts
+    the filter as above, on the first finite sample of the slice."""
     b0, b1, b2, a1, a2 = butterworth2(tau, dt)
     x = np.asarray(x, dtype=float)
     x3 = x.reshape(x.shape[0], x.shape[1], -1)
+    if state is None:
+        state = lowpass_state(x3.shape[0], x3.shape[2])
+    elif state.shape != (x3.shape[0], x3.shape[2], 3):
+        raise ValueError(f"argument 'state' must have shape ({x3.shape[0]}, {x3.shape[2]}, 3); "
+                         f"got {state.shape}")
     out = np.empty_like(x3)
-    _lowpass_series(np.ascontiguousarray(x3), b0, b1, b2, a1, a2, out)
+    _lowpass_series(np.ascontiguousarray(x3), b0, b1, b2, a1, a2, out, state)
     return out.reshape(x.shape)
 
 
+def lowpass_state(b: int, channels: int = 1) -> np.ndarray:
+    """A fresh state for :func:`lowpass` (B runs, ``channels`` channels): not started."""
+    return np.full((b, channels, 3), np.nan)
+
+
 @njit
-def _lowpass_series(x, b0, b1, b2, a1, a2, out):
-    """The loop of :func:`lowpass` (transposed direct form II, per run and channel)."""
+def _lowpass_series(x, b0, b1, b2, a1, a2, out, state):
+    """The loop of :func:`lowpass` (transposed direct form II, per run and channel); ``state``
+    (B, C, 3): held input ``u``, ``z1``, ``z2`` (NaN ``u``: start on the first finite sample)."""
     nb, n, nc = x.shape
     for b in range(nb):
         for c in range(nc):
-            u = 0.0
-            for k in range(n):
-                if math.isfinite(x[b, k, c]):
-                    u = x[b, k, c]
-                    break
-            z1 = u * (1.0 - b0)
-            z2 = u * (b2 - a2)
+            u = state[b, c, 0]
+            if math.isnan(u):
+                u = 0.0
+                for k in range(n):
+                    if math.isfinite(x[b, k, c]):
+                        u = x[b, k, c]
+                        break
+                z1 = u * (1.0 - b0)
+                z2 = u * (b2 - a2)
+            else:
+                z1 = state[b, c, 1]
+                z2 = state[b, c, 2]
             for k in range(n):
                 v = x[b, k, c]
                 if math.isfinite(v):
@@ -113,6 +135,9 @@ def _lowpass_series(x, b0, b1, b2, a1, a2, out):
                 z1 = b1 * u - a1 * y + z2
                 z2 = b2 * u - a2 * y
                 out[b, k, c] = y
+            state[b, c, 0] = u
+            state[b, c, 1] = z1
+            state[b, c, 2] = z2
 
 
 def norm3(v: np.ndarray) -> np.ndarray:
@@ -120,9 +145,16 @@ def norm3(v: np.ndarray) -> np.ndarray:
     return np.sqrt(v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1] + v[..., 2] * v[..., 2])
 
 
-def _ffill(x: np.ndarray) -> np.ndarray:
-    """Forward-fill NaN along axis 1 (leading NaN from the first finite value; 0 if none)."""
+def _ffill(x: np.ndarray, last: np.ndarray | None = None,
+           fill: np.ndarray | None = None) -> np.ndarray:
+    """Forward-fill NaN along axis 1 (leading NaN from the mean of the finite values; 0 if
+    none).  For a slice of a longer series: ``last`` (B, C), updated in place, the last
+    filled value before the slice (NaN: none yet), and ``fill`` (B, C) the value of leading
+    NaN (the mean over the whole series)."""
+    started = last is not None and bool(np.all(np.isfinite(last)))
     if np.all(np.isfinite(x)):
+        if last is not None and x.shape[1]:
+            last[:] = x[:, -1]
         return x
     out = np.array(x, dtype=float)
     bad = ~np.isfinite(out)
@@ -132,37 +164,71 @@ def _ffill(x: np.ndarray) -> np.ndarray:
     out = np.take_along_axis(out, idx, axis=1)
     still = ~np.isfinite(out)
     if np.any(still):
-        firsts = np.nan_to_num(np.nanmean(np.where(np.isfinite(x), x, np.nan), axis=1,
-                                          keepdims=True))
+        if started:
+            firsts = last[:, None]
+        elif fill is not None:
+            firsts = fill[:, None]
+        else:
+            firsts = np.nan_to_num(np.nanmean(np.where(np.isfinite(x), x, np.nan), axis=1,
+                                              keepdims=True))
         out = np.where(still, firsts, out)
+    if last is not None and n:
+        last[:] = out[:, -1]
     return out
 
 
-def _held_for(cond: np.ndarray, samples: int) -> np.ndarray:
-    """True where ``cond`` (B, N) has held for at least ``samples`` consecutive samples."""
+def _held_for(cond: np.ndarray, samples: int, carry: np.ndarray | None = None) -> np.ndarray:
+    """True where ``cond`` (B, N) has held for at least ``samples`` consecutive samples.
+    ``carry`` (B,) int64, updated in place: how long ``cond`` had held before this slice (0 at
+    the start of a log)."""
     n = cond.shape[1]
     k = np.arange(n)
     last_false = np.maximum.accumulate(np.where(~cond, k, -1), axis=1)
-    return (k - last_false) >= samples
+    before = 0 if carry is None else carry[:, None]
+    length = np.where(last_false >= 0, k - last_false, k + 1 + before)
+    if carry is not None and n:
+        carry[:] = length[:, -1]
+    return length >= samples
 
 
 def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
                    accel_threshold: float = 0.5, min_duration: float = 1.5,
                    tau: float = 0.5, max_rate: float = 2.0 * DEG,
-                   gravity: float = G0, load_tolerance: float = 0.02) -> np.ndarray:
+                   gravity: float = G0, load_tolerance: float = 0.02,
+                   state: np.ndarray | None = None) -> np.ndarray:
     """Rest mask (B, N) as VQF detects rest (Laidig & Seel 2023): the gyro and accelerometer
     each stay within ``gyro_threshold`` (rad/s) and ``accel_threshold`` (m/s^2) of their own
     low-pass (``tau`` s) and the low-passed rate within ``max_rate``, for ``min_duration`` s;
     and (added here) the low-passed specific force within ``load_tolerance`` of ``gravity``:
     a slow steady turn (a vehicle turning at under 2 deg/s) is steady too, but its
     centripetal acceleration shows in the load factor, and taking it for rest would put the
-    turn rate into the gyro bias."""
+    turn rate into the gyro bias.
+
+    ``state``: (B, :data:`REST_STATE`) float array from :func:`rest_state`, updated in place:
+    the detector's low-passes and its counter, so that a log detected slice by slice with
+    the same ``state`` gives the mask of one call on the whole log."""
     g = np.ascontiguousarray(gyro, dtype=float)
     a = np.ascontiguousarray(accel, dtype=float)
+    if state is None:
+        state = rest_state(g.shape[0])
+    elif state.shape != (g.shape[0], REST_STATE):
+        raise ValueError(f"argument 'state' must have shape ({g.shape[0]}, {REST_STATE}); got "
+                         f"{state.shape}")
     out = np.zeros(g.shape[:2], dtype=np.bool_)
     _rest_loop(g, a, *butterworth2(tau, dt), gyro_threshold**2, accel_threshold**2, max_rate,
-               max(1, round(min_duration / dt)), gravity, load_tolerance * gravity, out)
+               max(1, round(min_duration / dt)), gravity, load_tolerance * gravity, out, state)
     return out
+
+
+#: Length of a run's state in :func:`rest_detection`: the gyro and specific-force low-passes
+#: (2 x 3 x 2), their held inputs (2 x 3) and the length of the candidate stretch (NaN: not
+#: started).
+REST_STATE = 19
+
+
+def rest_state(b: int) -> np.ndarray:
+    """A fresh state for :func:`rest_detection` (``b`` runs): not started."""
+    return np.full((b, REST_STATE), np.nan)
 
 
 @njit
@@ -179,18 +245,42 @@ def _lp_start(x, b, z, u, b0, b2, a2):
 
 
 @njit
-def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_tol, out):
+def _lp_load(state, b, at, z, u):
+    """Low-pass ``z`` (3, 2) and held input ``u`` (3) from ``state[b, at : at + 9]``."""
+    for c in range(3):
+        z[c, 0] = state[b, at + 2 * c]
+        z[c, 1] = state[b, at + 2 * c + 1]
+        u[c] = state[b, at + 6 + c]
+
+
+@njit
+def _lp_save(state, b, at, z, u):
+    for c in range(3):
+        state[b, at + 2 * c] = z[c, 0]
+        state[b, at + 2 * c + 1] = z[c, 1]
+        state[b, at + 6 + c] = u[c]
+
+
+@njit
+def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_tol, out,
+               state):
     """One pass per run: the two low-passes of :func:`lowpass` (same start), the deviations,
-    and the length of the current candidate stretch."""
+    and the length of the current candidate stretch; ``state`` (B, 19) carries them between
+    slices (NaN in its last slot: start on this slice)."""
     nb, n = g.shape[0], g.shape[1]
     zg = np.zeros((3, 2))
     za = np.zeros((3, 2))
     ug = np.zeros(3)
     ua = np.zeros(3)
     for b in range(nb):
-        _lp_start(g, b, zg, ug, b0, b2, a2)
-        _lp_start(a, b, za, ua, b0, b2, a2)
-        run = 0
+        if math.isnan(state[b, 18]):
+            _lp_start(g, b, zg, ug, b0, b2, a2)
+            _lp_start(a, b, za, ua, b0, b2, a2)
+            run = 0
+        else:
+            _lp_load(state, b, 0, zg, ug)
+            _lp_load(state, b, 9, za, ua)
+            run = int(state[b, 18])
         for k in range(n):
             finite = True
             dg = 0.0
@@ -225,6 +315,9 @@ def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_
             else:
                 run = 0
             out[b, k] = run >= need
+        _lp_save(state, b, 0, zg, ug)
+        _lp_save(state, b, 9, za, ua)
+        state[b, 18] = min(run, need)
 
 
 # ---------------------------------------------------------------------------------------
@@ -260,6 +353,30 @@ class KernelInputs:
     f_std: float = 0.038
     faults: np.ndarray | None = None
     notes: list[str] = field(default_factory=list)
+    #: A slice of a longer log (:func:`.filter.estimate_to_disk`): the first sample of these
+    #: inputs in the log's runs, which runs, and the log's (B, N); ``None``: the whole log.
+    start: int = 0
+    runs: slice = field(default_factory=lambda: slice(None))
+    log_shape: tuple[int, int] | None = None
+    #: The preparing model's state carried from the previous slice (its low-passes, detector
+    #: counters, hold-offs, statistics of the whole log): empty on the first slice.
+    carry: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def b_log(self) -> int:
+        """Runs of the whole log."""
+        return self.b if self.log_shape is None else self.log_shape[0]
+
+    @property
+    def n_log(self) -> int:
+        """Samples per run of the whole log."""
+        return self.n_samples if self.log_shape is None else self.log_shape[1]
+
+    def part(self, x: np.ndarray) -> np.ndarray:
+        """These inputs' slice of a per-sample array of the whole log (B, N, ...) (a view)."""
+        if self.log_shape is None:
+            return x
+        return x[self.runs, self.start : self.start + self.n_samples]
 
     def zeros(self, *trailing: int) -> np.ndarray:
         return np.zeros((self.b, self.n_samples, *trailing))
@@ -270,7 +387,12 @@ class KernelInputs:
 
 class MeasurementModel:
     """Base of the measurement models: ``prepare(log, inputs)`` fills :class:`KernelInputs`;
-    ``label`` says what the model observes (``TRUTH-FED`` first when the truth feeds it)."""
+    ``label`` says what the model observes (``TRUTH-FED`` first when the truth feeds it).
+
+    ``inputs`` may be a slice of the log (``inputs.start``, ``inputs.runs``,
+    ``inputs.part(x)``): a model then fills the slice only and keeps whatever its causal
+    filters need for the next slice in ``inputs.carry``, so that a log prepared slice by
+    slice gives the arrays of one call on the whole log."""
 
     label = "measurement"
     truth_fed = False
@@ -335,22 +457,52 @@ class Gravity(MeasurementModel):
         cfg[K.C_GRAV_LAG] = 1.0 if self.bias_lag else 0.0
         weight = np.ones((inputs.b, inputs.n_samples))
         if self.motion_leakage > 0.0:
+            lp = inputs.carry.setdefault("motion", lowpass_state(inputs.b))
             # motion-aware weighting: the part of the vehicle's acceleration that survives the
             # low-pass grows with the acceleration itself; its rms is at least the rms of
             # | |f| - g | (rotation-invariant, so a pure rotation does not count as motion)
             dev = (norm3(inputs.f) - inputs.gravity)[..., None]
-            m2 = np.maximum(lowpass(np.nan_to_num(dev) ** 2, self.tau, inputs.dt)[..., 0], 0.0)
+            m2 = np.maximum(lowpass(np.nan_to_num(dev) ** 2, self.tau, inputs.dt,
+                                    state=lp)[..., 0], 0.0)
             weight = self.residual_std**2 / (self.residual_std**2 + self.motion_leakage**2 * m2)
         inputs.use_grav = weight if inputs.use_grav is None else inputs.use_grav * weight
         inputs.labels.append(self.label)
 
 
-def _air_velocity(log: Any) -> np.ndarray:
-    vt = np.asarray(log.airspeed, dtype=float)
-    al = np.asarray(log.alpha, dtype=float)
-    be = np.asarray(log.beta, dtype=float)
+def _air_velocity(log: Any, inputs: KernelInputs | None = None) -> np.ndarray:
+    """Air-relative velocity in body axes (B, N, 3) of the log, or of ``inputs``' slice."""
+    def get(name: str) -> np.ndarray:
+        x = np.asarray(getattr(log, name))
+        return np.asarray(x if inputs is None else inputs.part(x), dtype=float)
+
+    vt, al, be = get("airspeed"), get("alpha"), get("beta")
     return vt[..., None] * np.stack(
         [np.cos(al) * np.cos(be), np.sin(be), np.sin(al) * np.cos(be)], axis=-1)
+
+
+#: Samples per block of the passes over a whole log (a log's statistics in bounded memory).
+BLOCK = 1 << 18
+
+
+def _air_fill(log: Any, inputs: KernelInputs) -> np.ndarray | None:
+    """The value :func:`_ffill` gives a leading NaN of the air-data velocity, for a slice
+    of a log (the mean over the whole run, in blocks); ``None`` for the whole log."""
+    if inputs.log_shape is None:
+        return None
+    n = inputs.n_log
+    total = np.zeros((inputs.b, 3))
+    count = np.zeros((inputs.b, 3))
+    for s0 in range(0, n, BLOCK):
+        part = KernelInputs(b=inputs.b, n_samples=min(BLOCK, n - s0), dt=inputs.dt,
+                            gravity=inputs.gravity, gyro=inputs.gyro, f=inputs.f,
+                            cfg=inputs.cfg, start=s0, runs=inputs.runs,
+                            log_shape=inputs.log_shape)
+        v = _air_velocity(log, part)
+        ok = np.isfinite(v)
+        total += np.where(ok, v, 0.0).sum(axis=1)
+        count += ok.sum(axis=1)
+    with np.errstate(invalid="ignore"):
+        return np.nan_to_num(total / count)
 
 
 @dataclass(frozen=True)
@@ -385,14 +537,22 @@ class AirData(Gravity):
                                                   if getattr(log, k, None) is None))
         super().prepare(log, inputs)
         dt = inputs.dt
-        vb = _ffill(_air_velocity(log))
+        c = inputs.carry
+        if "air_fill" not in c:
+            c["air_fill"] = _air_fill(log, inputs)
+            c["air_last"] = np.full((inputs.b, 3), np.nan)
+            for name, width in (("air_lp", 3), ("air_var", 1), ("air_w", 3)):
+                c[name] = lowpass_state(inputs.b, width)
+        vb = _ffill(_air_velocity(log, inputs), c["air_last"], c["air_fill"])
         inputs.air_v = vb
         inputs.cfg[K.C_AIR] = 1.0
         # turbulence level: rms of the high-passed air-relative velocity
-        hp = vb - lowpass(vb, self.turbulence_tau, dt)
-        var = lowpass(np.sum(hp**2, axis=-1, keepdims=True), self.turbulence_tau, dt)[..., 0]
+        hp = vb - lowpass(vb, self.turbulence_tau, dt, state=c["air_lp"])
+        var = lowpass(np.sum(hp**2, axis=-1, keepdims=True), self.turbulence_tau, dt,
+                      state=c["air_var"])[..., 0]
         sig_t2 = np.maximum(var, 0.0)
-        wlp = lowpass(np.asarray(inputs.gyro, dtype=float), self.turbulence_tau, dt)
+        wlp = lowpass(np.asarray(inputs.gyro, dtype=float), self.turbulence_tau, dt,
+                      state=c["air_w"])
         w2 = np.sum(wlp**2, axis=-1)
         extra = sig_t2 * (w2 + 1.0 / self.tau**2)
         weight = self.residual_std**2 / (self.residual_std**2 + extra)
@@ -427,14 +587,22 @@ class AirDataVelocity(MeasurementModel):
         if not self.available(log):
             raise ValueError("AirDataVelocity needs log.airspeed, log.alpha and log.beta")
         dt = inputs.dt
-        vb = _ffill(_air_velocity(log))
-        inputs.air_v = np.where(np.isfinite(_air_velocity(log)), vb, np.nan)
-        speed = float(np.nanmedian(np.asarray(log.airspeed, dtype=float)))
+        c = inputs.carry
+        if "speed" not in c:  # statistics of the whole log, then the causal filters' states
+            c["speed"] = float(np.nanmedian(np.asarray(log.airspeed, dtype=float)))
+            c["air_fill"] = _air_fill(log, inputs)
+            c["air_last"] = np.full((inputs.b, 3), np.nan)
+            c["air_lp"] = lowpass_state(inputs.b, 3)
+            c["air_var"] = lowpass_state(inputs.b, 1)
+        speed = c["speed"]
+        raw = _air_velocity(log, inputs)
+        vb = _ffill(raw, c["air_last"], c["air_fill"])
+        inputs.air_v = np.where(np.isfinite(raw), vb, np.nan)
         inputs.cfg[K.C_WIND] = 1.0
         inputs.cfg[K.C_WIND_TAU] = max(self.scale_length / max(speed, 1.0), 10 * dt)
-        hp = vb - lowpass(vb, self.turbulence_tau, dt)
+        hp = vb - lowpass(vb, self.turbulence_tau, dt, state=c["air_lp"])
         var = lowpass(np.sum(hp**2, axis=-1, keepdims=True) / 3.0, self.turbulence_tau,
-                      dt)[..., 0]
+                      dt, state=c["air_var"])[..., 0]
         # the high-pass keeps the part of the gust spectrum above 1 / turbulence_tau; the
         # total variance of a process with correlation time L / V is larger by about that ratio
         ratio = max(inputs.cfg[K.C_WIND_TAU] / self.turbulence_tau, 1.0)
@@ -474,7 +642,9 @@ class ZeroRate(MeasurementModel):
                                      accel_threshold=self.accel_threshold,
                                      min_duration=self.min_duration, tau=self.tau,
                                      gravity=inputs.gravity,
-                                     load_tolerance=self.load_tolerance).astype(float)
+                                     load_tolerance=self.load_tolerance,
+                                     state=inputs.carry.setdefault("rest", rest_state(inputs.b))
+                                     ).astype(float)
         inputs.labels.append(self.label)
 
 
@@ -512,11 +682,18 @@ class CoordinatedTurn(MeasurementModel):
         dt = inputs.dt
         g = inputs.gravity
         lag = max(1, round(self.tau / dt))
+        c = inputs.carry
+        if "turn" not in c:
+            c["turn"] = np.full((inputs.b, TURN_STATE), np.nan)
+            c["ring"] = np.zeros((inputs.b, lag, 3))
+            for name, width in (("wm", 3), ("fm", 3), ("fd", 3), ("dist", 1)):
+                c[name] = lowpass_state(inputs.b, width)
+            c["held"] = np.zeros(inputs.b, dtype=np.int64)
         turn = np.zeros(inputs.gyro.shape[:2])
         _turn_loop(np.ascontiguousarray(inputs.gyro, dtype=float),
                    np.ascontiguousarray(inputs.f, dtype=float), *butterworth2(self.tau, dt),
                    lag, g, self.min_rate, self.min_load, self.level_tolerance,
-                   self.steadiness, self.direction_std, turn)
+                   self.steadiness, self.direction_std, turn, c["turn"], c["ring"])
         cond = turn > 0.0
         inputs.turn = turn
         inputs.cfg[K.C_TURN_R] = (g * self.direction_std) ** 2 * 2.0 * self.tau / dt
@@ -529,22 +706,23 @@ class CoordinatedTurn(MeasurementModel):
             # the onset of a manoeuvre on a short low-pass (a roll-in must stop the gravity
             # observation before its centripetal acceleration builds up), turbulence on the
             # longer one
-            wm = lowpass(np.asarray(inputs.gyro, dtype=float), self.onset_tau, dt)
+            wm = lowpass(np.asarray(inputs.gyro, dtype=float), self.onset_tau, dt,
+                         state=c["wm"])
             f_raw = np.asarray(inputs.f, dtype=float)
-            fm = lowpass(f_raw, self.onset_tau, dt)
-            fd = lowpass(f_raw, self.manoeuvre_tau, dt)
+            fm = lowpass(f_raw, self.onset_tau, dt, state=c["fm"])
+            fd = lowpass(f_raw, self.manoeuvre_tau, dt, state=c["fd"])
             # turbulence: the specific force fluctuating about its low-pass by more than
             # `max_disturbance` g rms (gusts tilt the low-passed specific force too)
             dist = np.sqrt(np.maximum(lowpass(np.sum((f_raw - fd) ** 2, axis=-1,
                                                      keepdims=True), self.manoeuvre_tau,
-                                              dt)[..., 0], 0.0))
+                                              dt, state=c["dist"])[..., 0], 0.0))
             with np.errstate(invalid="ignore"):
                 man = ((norm3(wm) > self.min_rate)
                        | (np.abs(norm3(fm) - g) > self.min_load * g)
                        | (dist > self.max_disturbance * g))
             # straight and unaccelerated for the last `holdoff` s (the first `holdoff` s of a
             # log included: the detector's own low-passes need that long to settle)
-            off = off | ~_held_for(~man, max(1, round(self.holdoff / dt)))
+            off = off | ~_held_for(~man, max(1, round(self.holdoff / dt)), c["held"])
         # an accelerometer compensated for the vehicle's acceleration (air data) still
         # observes gravity in a turn; an uncompensated one does not
         if inputs.use_grav is not None and inputs.cfg[K.C_AIR] < 0.5:
@@ -552,14 +730,22 @@ class CoordinatedTurn(MeasurementModel):
         inputs.labels.append(self.label)
 
 
+#: Length of a run's state in :func:`_turn_loop` (besides its ring buffer): the rate and
+#: specific-force low-passes with their held inputs (2 x 9), the variance low-pass (3), the
+#: length of the candidate stretch and the samples seen (NaN: not started).
+TURN_STATE = 23
+
+
 @njit
 def _turn_loop(gyro, f, b0, b1, b2, a1, a2, lag, g, min_rate, min_load, level_tol,
-               steadiness, direction_std, out):
+               steadiness, direction_std, out, state, ring):
     """The detector of :class:`CoordinatedTurn` in one pass per run: low-passes (``tau``) of
     the rate and the specific force (started as :func:`lowpass`), the rate vector ``lag``
     samples ago (a ring buffer), the level-turn conditions held for ``lag`` samples, and the
     variance weight ``1 + var_hp / (|w|^2 direction_std^2)`` of the rate fluctuations about
-    the low-passed rate.  ``out`` (B, N): the weight in a detected turn, 0 elsewhere."""
+    the low-passed rate.  ``out`` (B, N): the weight in a detected turn, 0 elsewhere.
+    ``state`` (B, 23) and ``ring`` (B, lag, 3) carry the detector between slices of a log
+    (NaN in the last slot of ``state``: start on this slice)."""
     nb, n = gyro.shape[0], gyro.shape[1]
     zw = np.zeros((3, 2))
     zf = np.zeros((3, 2))
@@ -567,20 +753,30 @@ def _turn_loop(gyro, f, b0, b1, b2, a1, a2, lag, g, min_rate, min_load, level_to
     uf = np.zeros(3)
     yw = np.zeros(3)
     yf = np.zeros(3)
-    ring = np.zeros((lag, 3))
     for b in range(nb):
-        _lp_start(gyro, b, zw, uw, b0, b2, a2)
-        _lp_start(f, b, zf, uf, b0, b2, a2)
-        v_u = 0.0
-        v_z1 = 0.0
-        v_z2 = 0.0
-        run = 0
-        for k in range(n):
+        if math.isnan(state[b, 22]):
+            _lp_start(gyro, b, zw, uw, b0, b2, a2)
+            _lp_start(f, b, zf, uf, b0, b2, a2)
+            v_u = 0.0
+            v_z1 = 0.0
+            v_z2 = 0.0
+            run = 0
+            k0 = 0
+        else:
+            _lp_load(state, b, 0, zw, uw)
+            _lp_load(state, b, 9, zf, uf)
+            v_u = state[b, 18]
+            v_z1 = state[b, 19]
+            v_z2 = state[b, 20]
+            run = int(state[b, 21])
+            k0 = int(state[b, 22])
+        for kk in range(n):
+            k = k0 + kk  # the sample's index in the run
             hp = 0.0
             finite = True
             for c in range(3):
-                vw = gyro[b, k, c]
-                vf = f[b, k, c]
+                vw = gyro[b, kk, c]
+                vf = f[b, kk, c]
                 if math.isfinite(vw):
                     uw[c] = vw
                 else:
@@ -606,14 +802,14 @@ def _turn_loop(gyro, f, b0, b1, b2, a1, a2, lag, g, min_rate, min_load, level_to
             v_z2 = b2 * v_u - a2 * var
             slot = k % lag
             if k < lag:
-                old0, old1, old2 = ring[0, 0], ring[0, 1], ring[0, 2]
+                old0, old1, old2 = ring[b, 0, 0], ring[b, 0, 1], ring[b, 0, 2]
                 if k == 0:
                     old0, old1, old2 = yw[0], yw[1], yw[2]
                     for j in range(lag):
-                        ring[j, 0], ring[j, 1], ring[j, 2] = yw[0], yw[1], yw[2]
+                        ring[b, j, 0], ring[b, j, 1], ring[b, j, 2] = yw[0], yw[1], yw[2]
             else:
-                old0, old1, old2 = ring[slot, 0], ring[slot, 1], ring[slot, 2]
-            ring[slot, 0], ring[slot, 1], ring[slot, 2] = yw[0], yw[1], yw[2]
+                old0, old1, old2 = ring[b, slot, 0], ring[b, slot, 1], ring[b, slot, 2]
+            ring[b, slot, 0], ring[b, slot, 1], ring[b, slot, 2] = yw[0], yw[1], yw[2]
             wn = math.sqrt(yw[0] * yw[0] + yw[1] * yw[1] + yw[2] * yw[2])
             fn = math.sqrt(yf[0] * yf[0] + yf[1] * yf[1] + yf[2] * yf[2])
             ok = finite and wn > min_rate
@@ -625,9 +821,16 @@ def _turn_loop(gyro, f, b0, b1, b2, a1, a2, lag, g, min_rate, min_load, level_to
                       and abs(along - g) < level_tol * g)
             run = run + 1 if ok else 0
             if run >= lag:
-                out[b, k] = 1.0 + var / (wn * wn * direction_std * direction_std)
+                out[b, kk] = 1.0 + var / (wn * wn * direction_std * direction_std)
             else:
-                out[b, k] = 0.0
+                out[b, kk] = 0.0
+        _lp_save(state, b, 0, zw, uw)
+        _lp_save(state, b, 9, zf, uf)
+        state[b, 18] = v_u
+        state[b, 19] = v_z1
+        state[b, 20] = v_z2
+        state[b, 21] = min(run, lag)
+        state[b, 22] = k0 + n
 
 
 # ---------------------------------------------------------------------------------------
@@ -648,7 +851,7 @@ class GnssVelocity(MeasurementModel):
 
     def available(self, log: Any) -> bool:
         gv = getattr(log, "gnss_velocity", None)
-        return gv is not None and bool(np.any(np.isfinite(gv)))
+        return gv is not None and _any_finite(gv)
 
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
         gv = getattr(log, "gnss_velocity", None)
@@ -658,7 +861,7 @@ class GnssVelocity(MeasurementModel):
         if s is None:
             s = float(dict(log.metadata or {}).get("gnss_velocity_std") or 0.1)
         positive("GnssVelocity.std", s, unit="m/s")
-        inputs.y_vel = np.asarray(gv, dtype=float)
+        inputs.y_vel = inputs.part(np.asarray(gv, dtype=float))
         inputs.r_vel = np.broadcast_to(np.eye(3) * s * s, (inputs.b, 3, 3)).copy()
         inputs.n_states = max(inputs.n_states, 12 if self.accel_bias else 9)
         inputs.labels.append(self.label)
@@ -747,17 +950,19 @@ class Magnetometer(MeasurementModel):
 
     def available(self, log: Any) -> bool:
         m = getattr(log, "magnetometer", None)
-        return m is not None and bool(np.any(np.isfinite(m)))
+        return m is not None and _any_finite(m)
 
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
         m = self.values if self.values is not None else getattr(log, "magnetometer", None)
         if m is None:
             raise ValueError("Magnetometer needs log.magnetometer or values=(N, 3) field "
                              "readings; the log has none")
-        y = _per_sample_vectors("Magnetometer.values", m, inputs)
-        if not np.any(np.all(np.isfinite(y), axis=-1) & (np.abs(y).sum(axis=-1) > 0.0)):
-            raise ValueError("Magnetometer.values: no finite, non-zero field sample")
-        inputs.y_mag = y
+        y = _per_sample_vectors("Magnetometer.values", m, inputs, whole=True)
+        if not inputs.carry.get("checked"):
+            if not _any_field(y):
+                raise ValueError("Magnetometer.values: no finite, non-zero field sample")
+            inputs.carry["checked"] = True
+        inputs.y_mag = inputs.part(y)
         cfg = inputs.cfg
         cfg[K.C_MAG_R] = self.heading_std**2 * 2.0 * self.tau / inputs.dt
         gate3 = cfg[K.C_GATE]
@@ -782,15 +987,44 @@ class Magnetometer(MeasurementModel):
         inputs.labels.append(self.label if rej is not None else "magnetometer heading")
 
 
-def _per_sample_vectors(name: str, values: Any, inputs: KernelInputs) -> np.ndarray:
-    """``values`` as (B, N, 3): given as (B, N, 3) or, for a single run, (N, 3)."""
+def _per_sample_vectors(name: str, values: Any, inputs: KernelInputs,
+                        whole: bool = False) -> np.ndarray:
+    """``values`` as (B, N, 3): given as (B, N, 3) or, for a single run, (N, 3), for the whole
+    log; returns ``inputs``' slice of it (``whole``: all of it).  Values already of the
+    slice's shape (a model handing its slice on to another) are taken as they are."""
     y = np.asarray(values, dtype=float)
     if y.ndim == 2:
         y = y[None]
-    if y.shape != (inputs.b, inputs.n_samples, 3):
-        raise ValueError(f"{name} must have shape ({inputs.b}, {inputs.n_samples}, 3) or "
-                         f"({inputs.n_samples}, 3); got {np.shape(values)}")
-    return y
+    if inputs.log_shape is not None and y.shape == (inputs.b, inputs.n_samples, 3):
+        return y
+    if y.shape != (inputs.b_log, inputs.n_log, 3):
+        raise ValueError(f"{name} must have shape ({inputs.b_log}, {inputs.n_log}, 3) or "
+                         f"({inputs.n_log}, 3); got {np.shape(values)}")
+    return y if whole else inputs.part(y)
+
+
+def _any_finite(x: np.ndarray) -> bool:
+    """Whether ``x`` (B, N, ...) holds a finite value (scanned in blocks)."""
+    return any(bool(np.any(np.isfinite(x[:, s0 : s0 + BLOCK])))
+               for s0 in range(0, x.shape[1], BLOCK))
+
+
+def _any_field(y: np.ndarray) -> bool:
+    """Whether ``y`` (B, N, 3) holds a finite, non-zero row (scanned in blocks)."""
+    for s0 in range(0, y.shape[1], BLOCK):
+        c = y[:, s0 : s0 + BLOCK]
+        if np.any(np.all(np.isfinite(c), axis=-1) & (np.abs(c).sum(axis=-1) > 0.0)):
+            return True
+    return False
+
+
+def _per_sample_std(std: np.ndarray, inputs: KernelInputs, *trailing: int) -> np.ndarray:
+    """A noise std that broadcasts to the whole log (B, N, *trailing), as ``inputs``' slice
+    (a view)."""
+    if inputs.log_shape is not None and np.ndim(std) >= 2 \
+            and np.shape(std)[:2] == (inputs.b, inputs.n_samples):
+        return np.broadcast_to(std, (inputs.b, inputs.n_samples, *trailing))
+    return inputs.part(np.broadcast_to(std, (inputs.b_log, inputs.n_log, *trailing)))
 
 
 @dataclass(frozen=True)
@@ -817,7 +1051,7 @@ class VectorObservation(MeasurementModel):
 
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
         y = _per_sample_vectors("VectorObservation.values", self.values, inputs)
-        std = np.broadcast_to(np.asarray(self.std, dtype=float), (inputs.b, inputs.n_samples))
+        std = _per_sample_std(np.asarray(self.std, dtype=float), inputs)
         inputs.y_vec = y
         inputs.r_vec = np.array(std) ** 2
         if self.reference is not None:
@@ -851,7 +1085,7 @@ class BiasObservation(MeasurementModel):
         std = np.asarray(self.std, dtype=float)
         if std.ndim == 2:
             std = std[None]
-        std = np.broadcast_to(std, (inputs.b, inputs.n_samples, 3))
+        std = _per_sample_std(std, inputs, 3)
         if np.any(~(std > 0.0)):
             raise ValueError("BiasObservation.std must be positive (rad/s)")
         inputs.y_bias = y
@@ -891,6 +1125,8 @@ class ReferenceAcceleration(MeasurementModel):
         a = np.asarray(a, dtype=float)
         if a.ndim == 2:
             a = a[None]
+        if a.shape[:2] == (inputs.b_log, inputs.n_log):
+            a = inputs.part(a)
         std = inputs.f_std if self.std is None else self.std
         VectorObservation(a - inputs.f, std, iterations=self.iterations,
                           name=self.label.replace(f"{TRUTH_LABEL} ", ""),
@@ -916,6 +1152,8 @@ class ThesisPipeline(MeasurementModel):
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
         from .mekf import _thesis_observation
 
-        y, _ = _thesis_observation(log, self.method, inputs.gravity)
+        if "y" not in inputs.carry:  # the whole log's, once (not bounded in memory)
+            inputs.carry["y"] = _thesis_observation(log, self.method, inputs.gravity)[0]
+        y = inputs.carry["y"]
         VectorObservation(y, self.std, name=self.label.replace(f"{TRUTH_LABEL} ", ""),
                           is_truth=True).prepare(log, inputs)
