@@ -158,3 +158,18 @@ def test_float32_arrays_still_log_in_chunks_equals_one_run(tmp_path):
     q = np.load(tmp_path / "f" / "quaternion.npy", mmap_mode="r")
     np.testing.assert_array_equal(q, estimate(log).quaternion)
     assert meta["health"]["runs"][0]["rest_fraction"] > 0.5
+
+
+def test_leading_gap_longer_than_a_chunk(long_log, tmp_path):
+    """Inputs missing for longer than the first chunk: the first chunk grows until every
+    low-pass can start where the one-shot run starts it."""
+    g, a = np.array(long_log.gyro[0, :3000]), np.array(long_log.accel[0, :3000])
+    a[:500] = np.nan
+    g[:700, 2] = np.nan
+    # (unit_check off: the plausibility statistics warn on a log that starts with a gap)
+    log = SensorLog.from_arrays(g, a, rate_hz=RATE, metadata={
+        "allow_missing": True, "vehicle": "aircraft", "unit_check": False})
+    models = (Gravity(motion_leakage=0.5), ZeroRate(), CoordinatedTurn(discount_manoeuvres=True))
+    est = estimate(log, *models)
+    meta = estimate_to_disk(log, tmp_path / "gap", *models, chunk=200)
+    _same(est, tmp_path / "gap", meta)

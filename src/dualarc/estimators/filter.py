@@ -844,6 +844,14 @@ class _Slicer:
         return inputs
 
 
+def _can_start(inputs: KernelInputs) -> bool:
+    """Whether a run's first slice holds a finite value of every gyro and specific-force
+    channel and a complete specific-force row: where the models' low-passes start."""
+    g, f = inputs.gyro, inputs.f
+    return bool(np.all(np.any(np.isfinite(g), axis=1)) and np.all(np.any(np.isfinite(f), axis=1))
+                and np.all(np.any(np.all(np.isfinite(f), axis=-1), axis=1)))
+
+
 def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                      config: FilterConfig | None = None, initial=None, initial_bias=None,
                      chunk: int = CHUNK) -> dict[str, Any]:
@@ -863,7 +871,9 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     at the speed of :func:`estimate` (``docs/reliability.md``, "Long logs";
     ``benchmarks/bench_long_log.py``).  Statistics of the whole log (the median interval, the
     peak rate, the first GNSS fix) are taken in a first pass; the models' causal states
-    (``KernelInputs.carry``) cross the chunks.
+    (``KernelInputs.carry``) cross the chunks; a run whose inputs are missing for longer than
+    a chunk at its start gets a longer first chunk (the low-passes start on the first finite
+    sample, as in one run).
 
     Returns the metadata :func:`estimate` puts on its result (label, models, health, ...); the
     arrays open with ``numpy.load(path, mmap_mode='r')``."""
@@ -918,10 +928,23 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
             x = np.ascontiguousarray(x0[r : r + 1])
             P = np.ascontiguousarray(P0[r : r + 1])
             carries = [sl.fresh()]
-            for s0 in range(0, n_s, chunk):
+            s0 = 0
+            while s0 < n_s:
                 s1 = min(n_s, s0 + chunk)
-                m = s1 - s0
                 inputs = sl.inputs(range(r, r + 1), s0, s1, carries)
+                while s0 == 0 and s1 < n_s and not _can_start(inputs):
+                    # inputs missing for longer than a chunk: a longer first chunk, so that
+                    # every low-pass starts on its first finite sample as in one run
+                    s1 = min(n_s, 2 * s1)
+                    carries = [sl.fresh()]
+                    inputs = sl.inputs(range(r, r + 1), s0, s1, carries)
+                m = s1 - s0
+                if m > q_buf.shape[1]:
+                    q_buf, b_buf = np.empty((1, m, 4)), np.empty((1, m, 3))
+                    v_buf = np.empty((1, m if n >= 9 else 0, 3))
+                    ba_buf = np.empty_like(v_buf)
+                    P_buf, nis_buf = np.empty((1, m, n, 1)), np.empty((1, m, K.N_NIS))
+                    fl_buf = np.empty((1, m), dtype=np.int64)
                 if inputs.n_states != n:
                     raise RuntimeError("the models changed the number of states between "
                                        "chunks")
@@ -958,6 +981,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                     fh, dtype = handles[name]
                     fh.write(np.ascontiguousarray(arr, dtype=dtype).tobytes())
                 del inputs, arrays
+                s0 = s1
     finally:
         for fh, _ in handles.values():
             fh.close()
