@@ -58,7 +58,9 @@ __all__ = [
     "ZeroRate",
     "butterworth2",
     "lowpass",
+    "lowpass_state",
     "rest_detection",
+    "rest_state",
 ]
 
 TRUTH_LABEL = "TRUTH-FED"
