@@ -825,7 +825,8 @@ def _cmd_as_published(args: argparse.Namespace, cfg, progress) -> int:
     t0 = time.perf_counter()
     with Staging(args.out, command="study") as stage:
         if args.which == "as-published-search":
-            base = replace_runs(cfg, 1 if args.quick else min(cfg.runs, 5))
+            base = replace_runs(cfg, 1 if args.quick else (
+                args.runs if args.runs is not None else A.SEARCH_RUNS))
             results = A.run_search(base, tables, quick=args.quick, progress=progress)
             progress.done()
             report = A.write_search(results, stage.folder)

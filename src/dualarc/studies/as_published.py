@@ -36,10 +36,12 @@ from .published_search import (
     searchable_tables,
 )
 
-__all__ = ["DATA_FILE", "AsPublishedRun", "load_found", "run_as_published", "run_search",
-           "save_found", "write_as_published", "write_search"]
+__all__ = ["DATA_FILE", "SEARCH_RUNS", "AsPublishedRun", "load_found", "run_as_published",
+           "run_search", "save_found", "write_as_published", "write_search"]
 
 DATA_FILE = "data/as_published.json"
+#: Monte Carlo runs per case of ``dualarc study as-published-search`` (the shipped file's)
+SEARCH_RUNS = 10
 ROW_COLUMNS = ("table", "study", "phase", "turbulence", "estimator", "quantity", "statistic",
                "unit", "thesis", "ours", "spread", "ratio", "runs", "configuration",
                "truth_fed", "note")
