@@ -176,6 +176,35 @@ def test_estimate_outputs_of_two_logs_with_the_same_stem_do_not_collide(tmp_path
     assert json.loads((out / "flight-2-metrics.json").read_text())["log"] == str(lb)
 
 
+def test_estimate_runs_a_long_log_in_chunks(tmp_path, capsys, monkeypatch):
+    """Above LONG_LOG_SAMPLES the command writes the estimate chunk by chunk as .npy files
+    (estimate_to_disk) and computes the metrics on every k-th sample; on a log short enough
+    for k = 1 its numbers are those of the one-shot run."""
+    path = _tiny_log(tmp_path)
+    assert main(["estimate", str(path), "--out", str(tmp_path / "one"), "--json", "-q",
+                 "--no-plot"]) == 0
+    one = json.loads(capsys.readouterr().out)
+    monkeypatch.setattr(cli, "LONG_LOG_SAMPLES", 50)
+    out = tmp_path / "long"
+    assert main(["estimate", str(path), "--out", str(out), "--json", "-q"]) == 0
+    long = json.loads(capsys.readouterr().out)
+    assert long["chunked"] and long["metrics_on"] == "every sample"
+    folder = Path(long["estimate_folder"])
+    assert sorted(p.name for p in folder.iterdir()) == sorted(long["estimate_files"])
+    q = np.load(folder / "quaternion.npy", mmap_mode="r")
+    assert q.shape == (1, one["samples"], 4)
+    assert long["inclination_rmse_deg"] == pytest.approx(one["inclination_rmse_deg"],
+                                                         rel=1e-12)
+    assert long["health"]["verdict"] == one["health"]["verdict"]
+    # every k-th sample when the log is longer than LONG_LOG_METRIC_SAMPLES, and it says so
+    monkeypatch.setattr(cli, "LONG_LOG_METRIC_SAMPLES", 30)
+    assert main(["estimate", str(path), "--out", str(tmp_path / "dec"), "--json", "-q"]) == 0
+    dec = json.loads(capsys.readouterr().out)
+    k = int(np.ceil(one["samples"] / 30))
+    assert dec["metrics_on"] == f"every {k} sample(s)"
+    assert dec["scored_samples"] == len(range(0, one["samples"], k))
+
+
 def test_estimate_flags_for_missing_samples_and_unknown_columns(tmp_path, capsys):
     path = _tiny_log(tmp_path)
     lines = path.read_text().splitlines()

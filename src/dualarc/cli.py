@@ -222,10 +222,14 @@ def _parser() -> argparse.ArgumentParser:
                     ".hdf5/.h5, PX4 .ulg) with the composable error-state filter "
                     "(dualarc.estimators.filter): by default it fuses every aiding source "
                     "the log holds (GNSS velocity, else air data, else the accelerometer "
-                    "alone, with rest and turn detection).  Writes <stem>-estimate.npz, "
+                    "alone, with rest and turn detection; the magnetometer's heading when "
+                    "there is one).  Writes <stem>-estimate.npz, "
                     "<stem>-metrics.json (with the filter's health record) and "
                     "<stem>-estimate.png (<stem>-2-... when another log of the same stem "
-                    "already wrote there).")
+                    "already wrote there).  A log of more than 2,000,000 samples runs in "
+                    "chunks, in bounded memory, into <stem>-estimate/ (.npy files that open "
+                    "memory-mapped), its metrics on at most 1,000,000 samples per run, no "
+                    "plot.")
     e.add_argument("log", type=Path, help="sensor log file")
     e.add_argument("--mode", default="auto", choices=("auto", "gravity", "gnss", "thesis"),
                    help="aiding: auto (every source the log holds; default), gravity from "
@@ -466,6 +470,85 @@ def _is_sensor_log(path: Path) -> bool:
         return False
 
 
+#: Above this many samples (all runs together) `dualarc estimate` runs the filter chunk by
+#: chunk into .npy files (bounded memory: estimate_to_disk) instead of one .npz.
+LONG_LOG_SAMPLES = 2_000_000
+#: The reference metrics of a long log are computed on at most this many samples per run.
+LONG_LOG_METRIC_SAMPLES = 1_000_000
+
+
+def _estimate_long(args: argparse.Namespace, log: Any, models, config, progress) -> int:
+    """`dualarc estimate` on a long log: :func:`~dualarc.estimators.filter.estimate_to_disk`
+    into ``<stem>-estimate/`` (quaternion, euler, bias, std, nis, flags as .npy), the metrics
+    against the reference on every k-th sample (said in the metrics), no plot."""
+    from types import SimpleNamespace
+
+    from .estimators.filter import estimate_to_disk
+    from .readers import attitude_metrics
+
+    files = ("quaternion", "euler", "bias", "std", "nis", "flags")
+    t0 = time.perf_counter()
+    with Staging(args.out, command="estimate") as stage:
+        stem = stage.claim(args.log.stem, str(args.log),
+                           ("-estimate/quaternion.npy", "-metrics.json"))
+        for name in files:
+            stage.path(f"{stem}-estimate/{name}.npy", str(args.log))
+        folder = stage.folder / f"{stem}-estimate"
+        with progress.phase(f"estimating in chunks ({log.n_runs} run(s) x {log.n_samples} "
+                            "samples)", estimate_s=2e-6 * log.n_runs * log.n_samples + 0.5,
+                            tick=True):
+            meta = estimate_to_disk(log, folder, *models, config=config)
+        wall = time.perf_counter() - t0
+        k = max(1, math.ceil(log.n_samples / LONG_LOG_METRIC_SAMPLES))
+        q = np.load(folder / "quaternion.npy", mmap_mode="r")
+        status = np.full(log.n_runs, -1)
+        status[meta["failed_runs"]] = 0
+        est = SimpleNamespace(quaternion=np.array(q[:, ::k]), label=meta["label"],
+                              status=status)
+        ref = log.reference_quaternion
+        truth = {"movement": log.truth["movement"][:, ::k]} if "movement" in (log.truth or {}) \
+            else {}
+        view = SimpleNamespace(reference_quaternion=None if ref is None else ref[:, ::k],
+                               truth=truth, metadata=log.metadata, n_runs=log.n_runs,
+                               n_samples=log.n_samples, time=log.time,
+                               sample_rate=log.sample_rate)
+        metrics = attitude_metrics(est, view)
+        final_bias = np.array(np.load(folder / "bias.npy", mmap_mode="r")[0, -1])
+        health = meta["health"]
+        final = {"estimate_folder": args.out / f"{stem}-estimate",
+                 "metrics_file": args.out / f"{stem}-metrics.json"}
+        metrics.update({"log": str(args.log), "mode": args.mode,
+                        "acceleration": args.acceleration, "models": meta["models"],
+                        "gravity_m_s2": meta["gravity_m_s2"], "gyro_sample": meta["gyro_sample"],
+                        "health": health, "wall_time_s": wall, "chunked": True,
+                        "metrics_on": f"every {k} sample(s)" if k > 1 else "every sample",
+                        "estimate_files": [f"{name}.npy" for name in files],
+                        **{key: str(v) for key, v in final.items()}})
+        stage.path(f"{stem}-metrics.json", str(args.log)).write_text(
+            json.dumps(metrics, indent=2))
+        stage.commit()
+    if args.json:
+        _emit_json({"command": "estimate", "version": __version__, **metrics})
+    else:
+        print(f"dualarc {__version__}: {meta['label']} (chunked: {log.n_samples} samples)")
+        for key in ("inclination_rmse_deg", "inclination_max_deg", "roll_rmse_deg",
+                    "pitch_rmse_deg", "heading_rmse_deg"):
+            if metrics.get(key) is not None:
+                print(f"  {key:24s} {metrics[key]:.4g} ({metrics['metrics_on']})")
+        print(f"  {'final_bias_deg_s':24s} " + ", ".join(f"{v:.4g}" for v in to_deg(final_bias)))
+        for i, run in enumerate(health["runs"]):
+            tag = "health" if len(health["runs"]) == 1 else f"health (run {i})"
+            why = f" ({'; '.join(run['reasons'])})" if run["reasons"] else ""
+            print(f"  {tag:24s} {run['verdict']}{why}")
+        for key, path in final.items():
+            print(f"  {key:24s} {path}")
+        print("  plot skipped: long log (the arrays open with numpy.load(path, mmap_mode='r'))")
+    if health["verdict"] != "ok":
+        print(f"dualarc: warning: the estimate is {health['verdict']}: see 'health' in "
+              f"{final['metrics_file']}", file=sys.stderr)
+    return EXIT_OK
+
+
 def _cmd_estimate(args: argparse.Namespace) -> int:
     from .estimators.filter import FilterConfig, estimate, models_for
     from .readers import attitude_metrics
@@ -495,6 +578,8 @@ def _cmd_estimate(args: argparse.Namespace) -> int:
                             magnetometer=not args.no_magnetometer)
     except ValueError as exc:
         raise UsageError(_flagify(exc)) from None
+    if log.n_runs * log.n_samples > LONG_LOG_SAMPLES:
+        return _estimate_long(args, log, models, config, progress)
     t0 = time.perf_counter()
     with progress.phase(f"estimating ({log.n_runs} run(s) x {log.n_samples} samples)",
                         estimate_s=2e-6 * log.n_runs * log.n_samples + 0.5, tick=True):
@@ -541,7 +626,7 @@ def _cmd_estimate(args: argparse.Namespace) -> int:
               f"{metrics['duration_s']:.4g} s, {metrics['sample_rate_hz']:.4g} Hz)")
         print(f"  {'reference':24s} {metrics['reference']}")
         for key in ("inclination_rmse_deg", "inclination_max_deg", "roll_rmse_deg",
-                    "pitch_rmse_deg"):
+                    "pitch_rmse_deg", "heading_rmse_deg"):
             if metrics.get(key) is not None:
                 print(f"  {key:24s} {metrics[key]:.4g}")
         print(f"  {'final_bias_deg_s':24s} "
