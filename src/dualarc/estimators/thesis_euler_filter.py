@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..validation import as_array, positive
 from .mekf import MekfParameters
@@ -49,8 +50,9 @@ def _first(value: float | tuple[float, float, float], axis: int) -> float:
     return float(v[axis] if v.size == 3 else v[0])
 
 
-def euler_axes_filter(time, gyro, roll_meas, pitch_meas, params: MekfParameters, *,
-                      sigma_angle: float, yaw=None, initial_bias=None,
+def euler_axes_filter(time: ArrayLike, gyro: ArrayLike, roll_meas: ArrayLike,
+                      pitch_meas: ArrayLike, params: MekfParameters, *, sigma_angle: float,
+                      yaw: ArrayLike | None = None, initial_bias: ArrayLike | None = None,
                       label: str = "per-axis Euler-angle filter") -> EulerAxesEstimate:
     """Run the two independent axis filters over a record.
 

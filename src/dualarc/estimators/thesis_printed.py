@@ -25,6 +25,7 @@ reference attitude is the truth (the outputs are labelled ``TRUTH-FED``).
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .thesis_array import TRUTH_LABEL, ArcReadings, ArrayAttitude, _mean_last
 
@@ -38,8 +39,8 @@ def _printed_bracket(rates: np.ndarray, ph: np.ndarray, rd: float, g: float) -> 
     return rd / g * (2.0 * p * r * c * s - q * q * s * s - r * r * c * c - p * p)
 
 
-def printed_rate_gyro_attitude(readings: ArcReadings, theta_ref, phi_ref,
-                               rates: np.ndarray) -> ArrayAttitude:
+def printed_rate_gyro_attitude(readings: ArcReadings, theta_ref: ArrayLike, phi_ref: ArrayLike,
+                               rates: ArrayLike) -> ArrayAttitude:
     """Pitch and roll (rad, (B, N)) from Eqs 4.5-4.6, 4.9, 4.15-4.16, 4.20 as printed,
     given the reference attitude (B, N) and the gyro ``rates`` (B, N, 3) rad/s."""
     lon, lat, cg = readings.lon, readings.lat, readings.cg
