@@ -151,6 +151,8 @@ def test_disturbance_is_detected_at_once_and_rejected():
     assert _heading_dev(naive, q)[during].max() > 3.0
     # the field is back: it is the reference again within the undisturbed time (0.5 s)
     assert not flagged[t > 81.0].any()
+    share = guarded.metadata["health"]["runs"][0]["magnetic_disturbance_fraction"]
+    assert share == pytest.approx(float(np.mean(flagged)))
 
 
 def test_magnetometer_never_tilts_the_estimate():

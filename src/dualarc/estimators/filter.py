@@ -1049,6 +1049,9 @@ def health_record(est: AttitudeEstimate, dt: float,
             "rest_fraction": float(np.mean((f & K.F_REST) > 0)),
             "turn_fraction": float(np.mean((f & K.F_TURN) > 0)),
         }
+        disturbed = (f & K.F_MAG_DISTURBED) > 0
+        if disturbed.any() or ((f & (K.F_MAG_USED | K.F_MAG_GATED)) > 0).any():
+            rec["magnetic_disturbance_fraction"] = float(np.mean(disturbed))
         degraded = []
         for name, (used, gated, slot, white) in names.items():
             nu = int(np.sum((f & used) > 0))
