@@ -70,7 +70,7 @@ DIFFERENCES: tuple[dict, ...] = (
             "noise blocks (standard deviation x 10) gives the published means (within about "
             "1.3) but maxima about twice the published: the thesis's maximum / mean is about "
             "2 in every row, a white Gaussian error's about 4. No tested configuration gets "
-            "within a factor 1.5 (the closest: 2.0).",
+            "within a factor 1.5 (the closest: 1.9 to 2.0).",
      "evidence": "tests/test_as_published.py::test_printed_rate_gyro_forms_matter_only_once_"
                  "the_aircraft_rolls; dualarc study --as-published (Tables 4.1/4.2 with the "
                  "max/mean shape); docs/thesis-deviations.md (Eqs 4.5-4.10)"},
@@ -81,9 +81,10 @@ DIFFERENCES: tuple[dict, ...] = (
             "noisy neighbours agree within it anywhere within a degree or more of the true "
             "bisection, so each re-initialisation resets the filter to an attitude off by "
             "about 0.5 deg in the median and up to a few degrees. Fed a reference one sample "
-            "late, with the thresholds applied to readings in ft/s^2 (the triggers then almost "
-            "never fire), Tables 4.39 and 4.41 come within a factor 1.5; Table 4.37's "
-            "0.0008 deg of roll is below anything the filter gives with the gyro noise.",
+            "late and with triggers that (almost) never fire, Table 4.41 comes to a factor "
+            "1.3-1.5 and Table 4.39 to 2.2; a trigger that fires at all resets the filter by up "
+            "to degrees, so these rows hinge on rare events. Table 4.37's 0.0008 deg of roll "
+            "is below anything the filter gives with the gyro noise.",
      "evidence": "tests/test_thesis_array.py::test_triggers_fire_where_gravity_bisects_"
                  "neighbouring_sensors; the complementary-filter figures (trigger events "
                  "marked) and the trigger counts under Further metrics"},
@@ -95,8 +96,8 @@ DIFFERENCES: tuple[dict, ...] = (
             "integrating the simulator's noise-free specific force and rates with the "
             "one-sample-late attitude (calm rows) and from measuring the error against the "
             "air-relative path, which in turbulence differs from the inertial one by the "
-            "integrated gust (turbulent rows, 50-180 ft): the largest factor falls from 233 "
-            "to about 10.",
+            "integrated gust (turbulent rows, 50-180 ft): the largest factor over the table "
+            "falls from about 170 to about 9 (the calm Phase I y row, 0.0095 ft published).",
      "evidence": "tests/test_thesis_array.py::test_dead_reckoning_with_perfect_inputs_"
                  "reproduces_the_truth (exact with perfect inputs); the bias figures"},
     {"topic": "trim and every flight condition",
