@@ -527,22 +527,40 @@ def _estimate_long(args: argparse.Namespace, log: Any, models, config, progress)
         stage.path(f"{stem}-metrics.json", str(args.log)).write_text(
             json.dumps(metrics, indent=2))
         stage.commit()
+    return _emit_estimate(args, log, metrics, f"{meta['label']} (chunked)", final_bias, final,
+                          ["plot skipped: long log (the arrays open with numpy.load(path, "
+                           "mmap_mode='r'))"])
+
+
+def _emit_estimate(args: argparse.Namespace, log: Any, metrics: dict[str, Any], label: str,
+                   final_bias: np.ndarray, final: dict[str, Path], notes: list[str]) -> int:
+    """The result of `dualarc estimate`: JSON or the summary lines, and a warning on stderr
+    when the health record is not ``ok``."""
+    health = metrics["health"]
     if args.json:
         _emit_json({"command": "estimate", "version": __version__, **metrics})
     else:
-        print(f"dualarc {__version__}: {meta['label']} (chunked: {log.n_samples} samples)")
+        on = f" ({metrics['metrics_on']})" if metrics.get("metrics_on", "every sample") \
+            != "every sample" else ""
+        print(f"dualarc {__version__}: {label}")
+        print(f"  {'log':24s} {args.log} ({log.n_samples} samples, "
+              f"{metrics['duration_s']:.4g} s, {metrics['sample_rate_hz']:.4g} Hz)")
+        print(f"  {'reference':24s} {metrics['reference']}")
         for key in ("inclination_rmse_deg", "inclination_max_deg", "roll_rmse_deg",
                     "pitch_rmse_deg", "heading_rmse_deg"):
             if metrics.get(key) is not None:
-                print(f"  {key:24s} {metrics[key]:.4g} ({metrics['metrics_on']})")
+                print(f"  {key:24s} {metrics[key]:.4g}{on}")
         print(f"  {'final_bias_deg_s':24s} " + ", ".join(f"{v:.4g}" for v in to_deg(final_bias)))
+        if metrics.get("failed_runs"):
+            print(f"  {'failed_runs':24s} {metrics['failed_runs']}")
         for i, run in enumerate(health["runs"]):
             tag = "health" if len(health["runs"]) == 1 else f"health (run {i})"
             why = f" ({'; '.join(run['reasons'])})" if run["reasons"] else ""
             print(f"  {tag:24s} {run['verdict']}{why}")
         for key, path in final.items():
             print(f"  {key:24s} {path}")
-        print("  plot skipped: long log (the arrays open with numpy.load(path, mmap_mode='r'))")
+        for note in notes:
+            print(f"  {note}")
     if health["verdict"] != "ok":
         print(f"dualarc: warning: the estimate is {health['verdict']}: see 'health' in "
               f"{final['metrics_file']}", file=sys.stderr)
@@ -618,33 +636,8 @@ def _cmd_estimate(args: argparse.Namespace) -> int:
         stage.path(f"{stem}-metrics.json", str(args.log)).write_text(
             json.dumps(metrics, indent=2))
         stage.commit()
-    if args.json:
-        _emit_json({"command": "estimate", "version": __version__, **metrics})
-    else:
-        print(f"dualarc {__version__}: {est.label}")
-        print(f"  {'log':24s} {args.log} ({log.n_samples} samples, "
-              f"{metrics['duration_s']:.4g} s, {metrics['sample_rate_hz']:.4g} Hz)")
-        print(f"  {'reference':24s} {metrics['reference']}")
-        for key in ("inclination_rmse_deg", "inclination_max_deg", "roll_rmse_deg",
-                    "pitch_rmse_deg", "heading_rmse_deg"):
-            if metrics.get(key) is not None:
-                print(f"  {key:24s} {metrics[key]:.4g}")
-        print(f"  {'final_bias_deg_s':24s} "
-              + ", ".join(f"{v:.4g}" for v in to_deg(est.bias[0, -1])))
-        if metrics.get("failed_runs"):
-            print(f"  {'failed_runs':24s} {metrics['failed_runs']}")
-        for i, run in enumerate(health["runs"]):
-            tag = "health" if len(health["runs"]) == 1 else f"health (run {i})"
-            why = f" ({'; '.join(run['reasons'])})" if run["reasons"] else ""
-            print(f"  {tag:24s} {run['verdict']}{why}")
-        for key, path in final.items():
-            print(f"  {key:24s} {path}")
-        if plot_note:
-            print(f"  {plot_note}")
-    if health["verdict"] != "ok":
-        print(f"dualarc: warning: the estimate is {health['verdict']}: see 'health' in "
-              f"{final['metrics_file']}", file=sys.stderr)
-    return EXIT_OK
+    return _emit_estimate(args, log, metrics, est.label, est.bias[0, -1], final,
+                          [plot_note] if plot_note else [])
 
 
 # --------------------------------------------------------------------------- simulate
