@@ -155,6 +155,27 @@ def test_disturbance_is_detected_at_once_and_rejected():
     assert share == pytest.approx(float(np.mean(flagged)))
 
 
+def test_magnet_attached_to_the_sensor():
+    """A magnet fixed to the sensor from 40 s on (BROAD's hardest disturbance): the field's
+    norm and dip then change as the sensor turns, so it is flagged on most samples and never
+    becomes the reference; where its norm and dip happen to match the Earth's for half a
+    second it slips through.  Measured at seed 0: flagged on 96 % of the samples of its first
+    60 s, heading error 3.1 deg against 9.9 deg unguarded; after the 60 s of rejection
+    the field is used with twice its standard deviation (VQF's rule) and the error grows."""
+    def attached(t, q):
+        return np.where((t >= 40.0)[:, None], np.array([15.0, -10.0, 8.0]), 0.0)
+
+    t, g, a, m, q = _recording(120.0, _wander, magnet=attached)
+    guarded = estimate_arrays(g, a, Gravity(), ZeroRate(), Magnetometer(), rate_hz=RATE,
+                              magnetometer=m, config=CONFIG)
+    naive = estimate_arrays(g, a, Gravity(), ZeroRate(), Magnetometer(rejection=None),
+                            rate_hz=RATE, magnetometer=m, config=CONFIG)
+    flagged = (guarded.flags[0] & K.F_MAG_DISTURBED) > 0
+    first = (t >= 40.0) & (t < 100.0)
+    assert flagged[first].mean() > 0.85
+    assert _heading_dev(guarded, q)[first].max() < 0.5 * _heading_dev(naive, q)[first].max()
+
+
 def test_magnetometer_never_tilts_the_estimate():
     """A magnet that turns the field by tens of degrees, unrejected: the heading suffers; the
     heading updates correct the attitude and the bias along the vertical only, so the
