@@ -26,7 +26,7 @@ from dualarc.estimators.models import (
     Magnetometer,
     ZeroRate,
 )
-from dualarc.readers import heading_error, heading_rmse, inclination_error
+from dualarc.readers import attitude_metrics, heading_error, heading_rmse, inclination_error
 from dualarc.sensors.log import SensorLog
 
 DEG = np.pi / 180.0
@@ -264,3 +264,12 @@ def test_heading_rmse_removes_the_constant_offset():
     rmse, offset = heading_rmse(est_q, log)
     assert rmse < 1e-9
     assert np.degrees(offset) == pytest.approx(25.0, abs=1e-9)
+    # two runs turned by different angles (two 6-axis starts): each run's offset is removed
+    other = quat_multiply(np.stack([euler_to_quat(0.0, 0.0, -70.0 * DEG)] * t.size), q)
+    two = SensorLog.from_arrays(g, a, rate_hz=RATE, reference_quaternion=q)
+    batch = SensorLog(time=two.time, gyro=np.repeat(two.gyro, 2, axis=0),
+                      accel=np.repeat(two.accel, 2, axis=0),
+                      reference_quaternion=np.repeat(two.reference_quaternion, 2, axis=0))
+    m = attitude_metrics(np.stack([est_q[0], other]), batch)
+    assert m["heading_rmse_deg"] < 1e-7
+    assert m["heading_offset_deg"] == pytest.approx([25.0, -70.0], abs=1e-7)

@@ -762,6 +762,14 @@ def heading_error(q_est, q_ref) -> np.ndarray:
     return psi
 
 
+def _heading_residual(psi: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The heading errors ``psi`` (B, N) less their circular mean over the ``mask``-ed
+    samples of each run, wrapped (0 outside the mask), and those means (B,)."""
+    z = np.where(mask, np.exp(1j * np.nan_to_num(psi)), 0.0)
+    offset = np.angle(z.sum(axis=-1))
+    return np.where(mask, _wrap(psi - offset[..., None]), 0.0), offset
+
+
 def heading_rmse(estimate: Any, log: SensorLog):
     """RMSE (rad) of :func:`heading_error` over the samples :func:`broad_rmse` scores, after
     removing its circular mean per run: the constant angle between the reference's
@@ -773,9 +781,7 @@ def heading_rmse(estimate: Any, log: SensorLog):
                          "reference")
     psi = heading_error(_quaternions(estimate), log.reference_quaternion)
     mask = _score_mask(log, psi)
-    z = np.where(mask, np.exp(1j * np.nan_to_num(psi)), 0.0)
-    offset = np.angle(z.sum(axis=-1))
-    e = np.where(mask, _wrap(psi - offset[..., None]), 0.0)
+    e, offset = _heading_residual(psi, mask)
     cnt = mask.sum(axis=-1)
     with np.errstate(invalid="ignore", divide="ignore"):
         rmse = np.where(cnt > 0, np.sqrt((e * e).sum(axis=-1) / cnt), np.nan)
@@ -796,7 +802,8 @@ def attitude_metrics(est: Any, log: SensorLog) -> dict[str, Any]:
     ``roll_rmse_deg``, ``pitch_rmse_deg`` (3-2-1 Euler angles, heading-free, differences
     wrapped; they degrade near pitch +/-90 deg, where inclination does not),
     ``heading_rmse_deg`` and ``heading_offset_deg`` (:func:`heading_rmse`: the heading error
-    after removing its mean, which a 6-axis estimate or a magnetometer's north cannot know),
+    after removing its mean per run, which a 6-axis estimate or a magnetometer's north cannot
+    know; the offsets a list for more than one run),
     ``scored_samples`` and ``scored_on``.
     """
     q = _quaternions(est)
@@ -831,10 +838,10 @@ def attitude_metrics(est: Any, log: SensorLog) -> dict[str, Any]:
     d_roll = _wrap(e_est[..., 0] - e_ref[..., 0])[mask]
     d_pitch = (e_est[..., 1] - e_ref[..., 1])[mask]
     i = inc[mask]
-    psi = heading_error(q, ref)
-    z = np.exp(1j * psi[mask])
-    offset = float(np.angle(z.sum()))
-    d_head = _wrap(psi[mask] - offset)
+    e_head, offset = _heading_residual(heading_error(q, ref), mask)
+    d_head = e_head[mask]
+    has_run = mask.any(axis=-1)
+    offsets = [float(to_deg(o)) if ok else None for o, ok in zip(offset, has_run, strict=True)]
     out.update(
         inclination_rmse_deg=float(to_deg(np.sqrt(np.mean(i * i)))),
         inclination_max_deg=float(to_deg(np.max(i))),
@@ -842,6 +849,6 @@ def attitude_metrics(est: Any, log: SensorLog) -> dict[str, Any]:
         roll_rmse_deg=float(to_deg(np.sqrt(np.mean(d_roll**2)))),
         pitch_rmse_deg=float(to_deg(np.sqrt(np.mean(d_pitch**2)))),
         heading_rmse_deg=float(to_deg(np.sqrt(np.mean(d_head**2)))),
-        heading_offset_deg=float(to_deg(offset)),
+        heading_offset_deg=offsets[0] if len(offsets) == 1 else offsets,
     )
     return out

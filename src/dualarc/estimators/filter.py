@@ -30,7 +30,7 @@ import numpy as np
 from scipy.stats import chi2
 
 from .._jit import njit as _njit
-from ..attitude import euler_to_quat, quat_to_euler
+from ..attitude import euler_to_quat, quat_rotate, quat_to_dcm, quat_to_euler
 from ..units import DEG, G0
 from ..validation import as_array, choice, positive
 from . import filter_kernel as K
@@ -540,8 +540,6 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
     P0 = np.zeros((b, n, n))
     att = np.asarray(config.attitude_sigma, dtype=float)
     # navigation-frame covariance into the body error state: P_b = R^T diag(att^2) R
-    from ..attitude import quat_to_dcm
-
     Rb = quat_to_dcm(q0)
     P0[:, 0:3, 0:3] = np.einsum("bji,j,bjk->bik", Rb, att**2, Rb)
     P0[:, 3:6, 3:6] = np.diag(np.broadcast_to(np.asarray(config.bias_sigma, float), (3,)) ** 2)
@@ -550,8 +548,6 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
             _first_fix(inputs.y_vel if y_vel is None else y_vel))
     elif n >= 9 and inputs.air_v is not None:
         # no GNSS: the first air-data velocity, rotated with the initial attitude (no wind)
-        from ..attitude import quat_rotate
-
         x0[:, K.X_V : K.X_V + 3] = quat_rotate(q0, np.nan_to_num(inputs.air_v[:, 0]))
     if n >= 9:
         P0[:, 6:9, 6:9] = np.eye(3) * config.velocity_sigma**2
@@ -592,8 +588,6 @@ def _magnetic_heading(mag: np.ndarray, roll: np.ndarray, pitch: np.ndarray, decl
     yaw = np.zeros(b)
     ok = np.zeros(b, dtype=bool)
     level = euler_to_quat(roll, pitch, np.zeros(b))
-    from ..attitude import quat_rotate
-
     for i in range(b):
         good = np.all(np.isfinite(mag[i]), axis=-1) & (np.abs(mag[i]).sum(axis=-1) > 0.0)
         if not good.any():

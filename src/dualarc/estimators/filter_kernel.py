@@ -533,7 +533,7 @@ def propagate_cov(x, P, n, cfg, wind_s2, ws):
 # ---------------------------------------------------------------------------------------
 @njit
 def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply, c0=0, c1=-1,
-            proj=0):
+            tilt_only=False):
     """Kalman update with a 3-dimensional innovation ``nu`` and model ``H`` (3, n) whose
     non-zero columns are ``c0:c1`` (``c1 = -1``: all ``n``).
 
@@ -575,8 +575,8 @@ def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply, c0=
     for i in range(n):
         for c in range(3):
             K[i, c] = U[0, i] * Si[0, c] + U[1, i] * Si[1, c] + U[2, i] * Si[2, c]
-    if proj > 0:
-        _tilt_only(K, ws[15, 0, 0:3], proj)
+    if tilt_only:
+        _tilt_only(K, x)
     KS = ws[9, :n, 0:3]
     for i in range(n):
         for c in range(3):
@@ -597,17 +597,20 @@ def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply, c0=
 
 
 @njit
-def _tilt_only(K, v, proj):
-    """Remove from the gain the correction along the body vertical ``v`` (unit): of the
-    attitude rows (``proj >= 1``: the observation cannot turn the heading) and of the bias
-    rows (``proj >= 2``; not used: it also removes what past rotations tell about that bias
-    component, and a tumbling sensor then learns its bias far too slowly)."""
-    for blk in range(2 if proj >= 2 else 1):
-        r0 = 3 * blk
-        for c in range(3):
-            d = v[0] * K[r0, c] + v[1] * K[r0 + 1, c] + v[2] * K[r0 + 2, c]
-            for i in range(3):
-                K[r0 + i, c] -= d * v[i]
+def _tilt_only(K, x):
+    """Remove from the attitude rows of the gain the correction along the body vertical (the
+    third row of ``R(q_hat)``): the observation cannot turn the heading.  The bias rows keep
+    theirs: past rotations tell about the bias along today's vertical, and without that a
+    tumbling sensor learns its bias far too slowly."""
+    w, qx, qy, qz = x[X_Q], x[X_Q + 1], x[X_Q + 2], x[X_Q + 3]
+    v0 = 2.0 * (qx * qz - qy * w)
+    v1 = 2.0 * (qy * qz + qx * w)
+    v2 = w * w - qx * qx - qy * qy + qz * qz
+    for c in range(3):
+        d = v0 * K[0, c] + v1 * K[1, c] + v2 * K[2, c]
+        K[0, c] -= d * v0
+        K[1, c] -= d * v1
+        K[2, c] -= d * v2
 
 
 @njit
@@ -632,20 +635,21 @@ def _gravity_h(x, g, h):
 
 
 @njit
-def _gravity_H(x, n, g, H, h):
-    """``h = A(q_hat) [0, 0, g]`` and ``H = [[h x], 0]`` for a gravity-vector observation."""
-    q = x[X_Q : X_Q + 4]
-    w, qx, qy, qz = q[0], q[1], q[2], q[3]
-    # third column of A = third row of R
-    h[0] = g * 2.0 * (qx * qz - qy * w)
-    h[1] = g * 2.0 * (qy * qz + qx * w)
-    h[2] = g * (w * w - qx * qx - qy * qy + qz * qz)
+def _skew_H(H, n, h):
+    """``H = [[h x], 0]`` (3, n): the attitude Jacobian of a body vector ``h = A(q) r``."""
     for i in range(3):
         for j in range(n):
             H[i, j] = 0.0
     H[0, 1], H[0, 2] = -h[2], h[1]
     H[1, 0], H[1, 2] = h[2], -h[0]
     H[2, 0], H[2, 1] = -h[1], h[0]
+
+
+@njit
+def _gravity_H(x, n, g, H, h):
+    """``h = A(q_hat) [0, 0, g]`` and ``H = [[h x], 0]`` for a gravity-vector observation."""
+    _gravity_h(x, g, h)
+    _skew_H(H, n, h)
 
 
 @njit
@@ -812,17 +816,8 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
             nu[i] = x[X_AG + i] / cnt - x[X_B + i]
             for j in range(3):
                 Rm[i, j] = cfg[C_REST_R] / cnt if i == j else 0.0
-        proj = 0
-        if cfg[C_TILT_ONLY] > 0.5:
-            _gravity_h(x, cfg[C_G], h)
-            vz = ws[15, 0, 0:3]
-            for i in range(3):
-                vz[i] = h[i] / cfg[C_G]
-            proj = 1
-        for i in range(3):
-            for j in range(n):
-                H[i, j] = 1.0 if j == 3 + i else 0.0
-        update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_REST, 3, True, 3, 6, proj)
+        update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_REST, 3, True, 3, 6,
+                cfg[C_TILT_ONLY] > 0.5)
         flags |= F_REST
     if due:
         for i in range(3):
@@ -927,12 +922,9 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
                     flags |= F_REALIGN | F_GRAV_GATED
                 else:
                     _direction_only(nu, h, g)
-                    vz = ws[15, 0, 0:3]
-                    for i in range(3):
-                        vz[i] = h[i] / g
                     if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_GRAV, 0, True, 0,
                                6 if (air or cfg[C_GRAV_LAG] > 0.5) else 3,
-                               1 if cfg[C_TILT_ONLY] > 0.5 else 0):
+                               cfg[C_TILT_ONLY] > 0.5):
                         flags |= F_GRAV_USED
                         x[X_REJ] = 0.0
                     else:
@@ -961,11 +953,8 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
                 for j in range(3):
                     H[i, 3 + j] = sgn * g * ((1.0 if i == j else 0.0) - u[i] * u[j]) / wn
                     Rm[i, j] = cfg[C_TURN_R] * turn * scale if i == j else 0.0
-            vz = ws[15, 0, 0:3]
-            for i in range(3):
-                vz[i] = h[i] / g
             if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_TURN, 4, True, 0, 6,
-                       1 if cfg[C_TILT_ONLY] > 0.5 else 0):
+                       cfg[C_TILT_ONLY] > 0.5):
                 flags |= F_TURN
     # ---- magnetometer: heading only ----
     if math.isfinite(y_mag[0]) and math.isfinite(y_mag[1]) and math.isfinite(y_mag[2]):
@@ -1005,12 +994,7 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
             u[i] = x[X_V + i] - x[X_BA + i]
         for i in range(3):
             h[i] = Rq[0, i] * u[0] + Rq[1, i] * u[1] + Rq[2, i] * u[2]
-        for i in range(3):
-            for j in range(n):
-                H[i, j] = 0.0
-        H[0, 1], H[0, 2] = -h[2], h[1]
-        H[1, 0], H[1, 2] = h[2], -h[0]
-        H[2, 0], H[2, 1] = -h[1], h[0]
+        _skew_H(H, n, h)
         for i in range(3):
             for j in range(3):
                 H[i, 6 + j] = Rq[j, i]
@@ -1124,12 +1108,7 @@ def _update_direct(x, P, n, cfg, y, r, ref, ws, innov, nis):
         dcm(x[X_Q : X_Q + 4], R)
         for i in range(3):
             h[i] = R[0, i] * ref[0] + R[1, i] * ref[1] + R[2, i] * ref[2]
-        for i in range(3):
-            for j in range(n):
-                H[i, j] = 0.0
-        H[0, 1], H[0, 2] = -h[2], h[1]
-        H[1, 0], H[1, 2] = h[2], -h[0]
-        H[2, 0], H[2, 1] = -h[1], h[0]
+        _skew_H(H, n, h)
         for i in range(3):
             nu[i] = y[i] - h[i]
         if it > 0:
