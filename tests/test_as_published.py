@@ -181,3 +181,94 @@ def test_cli_as_published_quick(tmp_path, capsys):
     assert rows[0].startswith("table,study,phase") and len(rows) == 1 + 8 + 12
     printed = capsys.readouterr().out
     assert "4.8" in printed and "max factor" in printed
+
+
+def test_a_sensitivity_cell_runs_the_thesis_sensors_at_its_bias_and_slope():
+    base = StudyConfig(runs=1)
+    assert PS.study_case("sensitivity:bias=3:slope=0.5", base) == ("thesis", 3.0, 0.5)
+    assert PS.study_case("nominal", base) == ("thesis", base.gyro_bias_deg_s,
+                                              base.bias_slope_deg_s_hr)
+    assert PS.study_case("sensitivity:bias=x", base) is None
+    cases = PS.table_cases("4.10", DEFAULT, base)
+    # 5 biases x 3 slopes, calm and turbulent, all Phase I, the EKF only
+    assert len(cases) == 30 and {c.scenario for c in cases} == {"phase1"}
+    assert {round(c.gyro_bias / DEG, 6) for c in cases} == {0.2, 1.0, 3.0, 5.0, 10.0}
+    assert {c.turbulence for c in cases} == {False, True}
+    assert PS.grid_name("4.10") == PS.grid_name("4.16") == "ekf_sensitivity"
+    assert PS.grid_name("4.8") == "ekf"
+    assert {"4.10", "4.13", "4.19", "4.25"} <= set(PS.searchable_tables())
+
+
+def test_the_search_flies_each_case_once_per_flight_and_matches_a_direct_evaluation(
+        monkeypatch):
+    from dualarc.studies import feasibility
+
+    flown = []
+    real_fly = feasibility.fly
+    monkeypatch.setattr(feasibility, "fly", lambda cfg, rng: flown.append(cfg) or real_fly(
+        cfg, rng))
+    base = StudyConfig(runs=1)
+    res = PS.search_table("4.10", base, quick=True)
+    configs = [m.hypotheses for m in res.ranking]
+    flights = {feasibility.flight_hypotheses(h) for h in configs}
+    assert len(configs) == 4 and len(flights) == 2
+    assert len(flown) == 30 * len(flights)  # not 30 x 4: cases share their flight
+    direct = PS.evaluate("4.10", configs[-1], base)  # no cache: case by case
+    assert [r["ours"] for r in direct.rows] == [r["ours"] for r in res.ranking[-1].rows]
+
+
+def _match(name: str, thesis: list[float], ours: list[float]) -> PS.TableMatch:
+    rows = [{"study": "nominal", "phase": "I", "turbulence": False, "quantity": f"q{i}",
+             "statistic": "max_abs", "thesis": t, "ours": o} for i, (t, o) in
+            enumerate(zip(thesis, ours, strict=True))]
+    d, m, n = PS.distance(zip(thesis, ours, strict=True))
+    return PS.TableMatch("x", ThesisHypotheses(reference_delay=int(name)), rows, d, m, n)
+
+
+def test_coverage_tells_unreachable_rows_from_rows_that_ask_for_different_configurations():
+    thesis = [1.0, 1.0, 1.0]
+    a = _match("0", thesis, [1.1, 3.0, 10.0])  # row 0 only
+    b = _match("1", thesis, [3.0, 1.2, 10.0])  # row 1 only; row 2 is never reached
+    cov = PS.coverage([a, b])
+    assert (cov["rows"], cov["unreachable"], cov["joint"]) == (3, 1, 1)
+    assert cov["unreachable_rows"] == ["Phase I calm q2 max_abs"]
+    text = PS.why_text(cov)
+    assert "1 of 3 rows within 1.5 under none of the 2" in text
+    assert "at most 1 of 3 rows within 1.5 at once" in text
+    both = _match("1", thesis, [1.1, 1.2, 1.4])
+    assert PS.why_text(PS.coverage([a, both])).startswith("every row within 1.5 under "
+                                                          "reference_delay=1")
+
+
+def test_saving_a_search_of_some_tables_keeps_the_others_of_the_same_search(tmp_path,
+                                                                            monkeypatch):
+    from dualarc.studies.as_published import save_found
+
+    monkeypatch.setitem(PS.GRIDS, "ekf", {"reference_delay": (0, 1)})
+    path = tmp_path / "found.json"
+    one = StudyConfig(runs=1)
+    save_found([PS.search_table("4.8", one)], one, path)
+    save_found([PS.search_table("4.14", one)], one, path)
+    assert set(load_found(path)) == {"4.8", "4.14"}
+    assert "why" in load_found(path)["4.8"]
+    two = StudyConfig(runs=2)
+    save_found([PS.search_table("4.14", two)], two, path)  # another search: only its table
+    assert set(load_found(path)) == {"4.14"}
+
+
+def test_turbulence_ratios_flag_a_pattern_no_configuration_gives():
+    def match(thesis, ours):
+        rows = [{"study": "nominal", "phase": "I", "turbulence": turb, "quantity": "b",
+                 "statistic": "mean_abs", "thesis": t, "ours": o}
+                for turb, t, o in zip((False, True), thesis, ours, strict=True)]
+        return PS.TableMatch("x", DEFAULT, rows, 0.0, 1.0, 2)
+
+    # the thesis: turbulence makes the error five times smaller; the configurations: 0.9-1.1
+    ratios = PS.turbulence_ratios([match((2.4, 0.48), (2.0, 1.8)), match((2.4, 0.48),
+                                                                         (1.0, 1.1))])
+    assert len(ratios) == 1
+    r = ratios[0]
+    assert r["thesis_ratio"] == pytest.approx(0.2)
+    assert (r["tried_min"], r["tried_max"]) == (pytest.approx(0.9), pytest.approx(1.1))
+    assert not r["reached"]  # 0.2 < 0.9 / 1.5
+    assert PS.turbulence_ratios([match((2.4, 1.8), (1.0, 1.0))])[0]["reached"]  # 0.75 vs 1

@@ -885,6 +885,7 @@ def _cmd_as_published(args: argparse.Namespace, cfg, progress) -> int:
     """``study as-published-search`` (the search) and ``study --as-published`` (the stored
     configurations run): Markdown, CSV and JSON in ``--out``."""
     from .studies import as_published as A
+    from .studies.published_search import why_text
 
     if args.as_published and args.which not in ("nominal", "as-published-search"):
         raise ConfigError("--as-published runs the published tables; give no study name "
@@ -911,7 +912,8 @@ def _cmd_as_published(args: argparse.Namespace, cfg, progress) -> int:
             saved = A.save_found(results, base) if args.save else None
             summary = [{"table": r.table, "configuration": r.best.configuration,
                         "distance": r.best.distance, "max_ratio": r.best.max_ratio,
-                        "within_1_5": r.best.within, "tried": len(r.ranking)}
+                        "within_1_5": r.best.within, "tried": len(r.ranking),
+                        "why": "" if r.best.within else why_text(r.coverage)}
                        for r in results]
         else:
             run = A.run_as_published(cfg, tables=tables, quick=args.quick, progress=progress)
@@ -936,6 +938,8 @@ def _cmd_as_published(args: argparse.Namespace, cfg, progress) -> int:
         print(f"  {t['table']:>6}: max factor {t['max_ratio']:.3g}, distance "
               f"{t['distance']:.3g}{'' if t['within_1_5'] else '  (misses 1.5)'}: "
               f"{t['configuration']}")
+        if t.get("why"):
+            print(f"          why: {t['why']}")
     if saved is not None:
         print(f"  saved:  {saved}")
     print(f"  report: {path}")

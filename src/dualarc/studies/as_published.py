@@ -34,6 +34,7 @@ from .published_search import (
     evaluate,
     search_table,
     searchable_tables,
+    why_text,
 )
 
 __all__ = ["DATA_FILE", "SEARCH_RUNS", "AsPublishedRun", "load_found", "run_as_published",
@@ -47,7 +48,11 @@ ROW_COLUMNS = ("table", "study", "phase", "turbulence", "estimator", "quantity",
                "truth_fed", "note")
 ENVELOPE_COLUMNS = ("table", "study", "phase", "turbulence", "estimator", "quantity",
                     "statistic", "unit", "thesis", "tried_min", "tried_max", "configurations",
-                    "thesis_inside")
+                    "thesis_inside", "within_1_5", "closest", "closest_factor",
+                    "closest_configuration")
+ENVELOPE_MD = ("study", "phase", "turbulence", "quantity", "statistic", "unit", "thesis",
+               "tried_min", "tried_max", "thesis_inside", "within_1_5", "closest",
+               "closest_factor", "closest_configuration")
 DISTANCE_TEXT = ("distance = mean over the table's rows of |ln(ours/thesis)| (exp(distance) is "
                  "the geometric-mean factor); max factor = the largest of ours/thesis and "
                  "thesis/ours over the rows; target: max factor <= 1.5")
@@ -82,24 +87,39 @@ def run_search(base: StudyConfig, tables: list[str] | None = None, *, quick: boo
 def save_found(results: list[SearchResult], base: StudyConfig,
                path: str | Path | None = None) -> Path:
     """Write the best configuration of each table (and the search's numbers) as JSON;
-    default path: the shipped ``dualarc/data/as_published.json``."""
+    default path: the shipped ``dualarc/data/as_published.json``.  The tables of an existing
+    file that ``results`` does not cover are kept if it was searched with the same runs and
+    seed (a search of some tables updates theirs), and dropped otherwise."""
     target = Path(path) if path is not None else Path(
         str(resources.files("dualarc").joinpath(DATA_FILE)))
-    doc = {
-        "description": "Per published table of thesis_results.csv, the ThesisHypotheses "
-                       "configuration closest to it (dualarc.studies.published_search). "
-                       "Written by 'dualarc study as-published-search --save'; read by "
-                       "'dualarc study --as-published'.",
-        "distance": DISTANCE_TEXT,
-        "search": {"runs": base.runs, "seed": base.seed},
-        "tables": {r.table: {
+    search = {"runs": base.runs, "seed": base.seed}
+    tables: dict[str, Any] = {}
+    if target.exists():
+        old = json.loads(target.read_text())
+        if old.get("search") == search:
+            tables = dict(old["tables"])
+    for r in results:
+        tables[r.table] = {
             "hypotheses": r.best.hypotheses.changes(),
             "configuration": r.best.configuration,
             "distance": r.best.distance, "max_ratio": r.best.max_ratio,
             "rows_compared": r.best.used, "within_1_5": r.best.within,
             "configurations_tried": len(r.ranking),
             "default_distance": r.default.distance, "default_max_ratio": r.default.max_ratio,
-        } for r in results},
+            "why": why_text(r.coverage),
+            "unreachable_rows": r.coverage["unreachable"],
+            "joint_rows_within_1_5": r.coverage["joint"],
+        }
+    order = searchable_tables()
+    doc = {
+        "description": "Per published table of thesis_results.csv, the ThesisHypotheses "
+                       "configuration closest to it (dualarc.studies.published_search). "
+                       "Written by 'dualarc study as-published-search --save'; read by "
+                       "'dualarc study --as-published'.",
+        "distance": DISTANCE_TEXT,
+        "search": search,
+        "tables": dict(sorted(tables.items(), key=lambda kv: order.index(kv[0])
+                              if kv[0] in order else len(order))),
     }
     target.write_text(json.dumps(doc, indent=1, allow_nan=True) + "\n")
     return target
@@ -121,9 +141,14 @@ class AsPublishedRun:
     (where it misses the target) the envelope over the table's grid."""
 
     def __init__(self, base: StudyConfig, matches: list[TableMatch],
-                 envelopes: dict[str, list[dict[str, Any]]], wall_s: float, quick: bool):
-        self.base, self.matches, self.envelopes = base, matches, envelopes
+                 searches: dict[str, SearchResult], wall_s: float, quick: bool):
+        self.base, self.matches, self.searches = base, matches, searches
         self.wall_s, self.quick = wall_s, quick
+
+    @property
+    def envelopes(self) -> dict[str, list[dict[str, Any]]]:
+        """Per table that misses the factor 1.5: the row envelope over its grid."""
+        return {t: r.envelope for t, r in self.searches.items()}
 
     @property
     def rows(self) -> list[dict[str, Any]]:
@@ -131,7 +156,9 @@ class AsPublishedRun:
 
     def summary(self) -> list[dict[str, Any]]:
         return [{"table": m.table, "configuration": m.configuration, "distance": m.distance,
-                 "max_ratio": m.max_ratio, "rows": m.used, "within_1_5": m.within}
+                 "max_ratio": m.max_ratio, "rows": m.used, "within_1_5": m.within,
+                 "why": "" if m.table not in self.searches
+                 else why_text(self.searches[m.table].coverage)}
                 for m in self.matches]
 
 
@@ -159,15 +186,14 @@ def _run_as_published(base, tables, quick, found, progress, t0) -> AsPublishedRu
         if progress is not None:
             progress(f"table {table}: {describe(found[table]['hypotheses'])}")
         matches.append(evaluate(table, found[table]["hypotheses"], base, cache))
-    envelopes = {}
+    searches = {}
     small = replace(base, runs=min(base.runs, 5))
     small_cache: dict = {}
     for m in matches:
         if not m.within:
-            res = search_table(m.table, small, quick=quick, cache=small_cache,
-                               progress=progress)
-            envelopes[m.table] = res.envelope
-    return AsPublishedRun(base, matches, envelopes, time.perf_counter() - t0, quick)
+            searches[m.table] = search_table(m.table, small, quick=quick, cache=small_cache,
+                                             progress=progress)
+    return AsPublishedRun(base, matches, searches, time.perf_counter() - t0, quick)
 
 
 ULP = 2.0**-52
@@ -182,15 +208,17 @@ def roundoff_rows(match: TableMatch) -> list[dict[str, Any]]:
 
 
 def shape_rows(match: TableMatch) -> list[dict[str, Any]]:
-    """Per phase, turbulence and quantity of a table: max / mean of the thesis and of ours."""
+    """Per study, phase, turbulence and quantity of a table: max / mean of the thesis and of
+    ours."""
     cells: dict[tuple, dict[str, dict[str, float]]] = {}
     for r in match.rows:
-        key = (r["phase"], r["turbulence"], r["quantity"])
+        key = (r["study"], r["phase"], r["turbulence"], r["quantity"])
         cells.setdefault(key, {})[r["statistic"]] = {"thesis": r["thesis"], "ours": r["ours"]}
     out = []
-    for (phase, turb, quantity), c in cells.items():
+    for (study, phase, turb, quantity), c in cells.items():
         if "max_abs" in c and "mean_abs" in c and c["mean_abs"]["thesis"] > 0:
-            out.append({"phase": phase, "turbulence": turb, "quantity": quantity,
+            out.append({"study": study, "phase": phase, "turbulence": turb,
+                        "quantity": quantity,
                         "thesis_max_mean": c["max_abs"]["thesis"] / c["mean_abs"]["thesis"],
                         "ours_max_mean": c["max_abs"]["ours"] / c["mean_abs"]["ours"]
                         if c["mean_abs"]["ours"] > 0 else math.nan})
@@ -222,6 +250,21 @@ def _write_csv(rows: list[dict[str, Any]], columns: tuple[str, ...], path: Path)
             w.writerow({c: r.get(c, "") for c in columns})
 
 
+def _turbulence_lines(ratios: list[dict[str, Any]]) -> list[str]:
+    """The rows whose turbulent / calm ratio no tried configuration gives (and how many)."""
+    if not ratios:
+        return []
+    out = [r for r in ratios if not r["reached"]]
+    lines = ["", f"Turbulent / calm: for {len(out)} of {len(ratios)} rows no tried "
+                 "configuration comes within a factor 1.5 of the thesis's ratio of the "
+                 "turbulent to the calm value (a pattern no configuration produces, whatever "
+                 "the level)" + (":" if out else "."), ""]
+    if out:
+        lines += _md_table(out, ("study", "phase", "quantity", "statistic", "thesis_ratio",
+                                 "tried_min", "tried_max"))
+    return lines
+
+
 def write_as_published(run: AsPublishedRun, folder: str | Path) -> Path:
     """``as_published.md`` (summary, every row, the envelopes), ``as_published.csv``,
     ``as_published_envelope.csv`` and ``as_published.json`` in ``folder``."""
@@ -235,25 +278,35 @@ def write_as_published(run: AsPublishedRun, folder: str | Path) -> Path:
               "(dualarc study as-published-search --save). Every value computed with the "
               "truth fed in is TRUTH-FED, as the thesis computed it. " + DISTANCE_TEXT + ".",
               "", "## Summary", ""]
+    lines += ["why: for a table that misses the factor 1.5, what every configuration of its "
+              "grid tried in this run (at most 5 runs per case) shows: the rows no "
+              "configuration brings within 1.5, and the most rows one configuration brings "
+              "within 1.5 at once.", ""]
     lines += _md_table(run.summary(), ("table", "configuration", "distance", "max_ratio",
-                                       "rows", "within_1_5"))
+                                       "rows", "within_1_5", "why"))
     lines += ["", "## Every row", ""]
     lines += ["ours: the mean over the runs; spread: their standard deviation (one run of "
               "another gust or noise draw differs from the mean by about that).", ""]
-    lines += _md_table(run.rows, ("table", "phase", "turbulence", "quantity", "statistic",
-                                  "unit", "thesis", "ours", "spread", "ratio",
+    lines += _md_table(run.rows, ("table", "study", "phase", "turbulence", "quantity",
+                                  "statistic", "unit", "thesis", "ours", "spread", "ratio",
                                   "configuration"))
     if run.envelopes:
         lines += ["", "## Why a table misses the factor 1.5: every tried configuration", "",
                   "Per row, the smallest and largest value over every configuration of the "
                   "table's grid (computed in this run); where the thesis's value is outside "
-                  "that range, no tested configuration produces it.", ""]
-        for table, env in run.envelopes.items():
+                  "that range, no tested configuration produces it. within_1_5: how many "
+                  "configurations bring the row within the factor 1.5; closest: the value "
+                  "nearest the thesis's, its factor and its configuration. A table whose "
+                  "every row some configuration reaches, but no one configuration all, asks "
+                  "for incompatible configurations.", ""]
+        for table, res in run.searches.items():
+            env = res.envelope
             out = [e for e in env if not e["thesis_inside"]]
-            lines += [f"### Table {table}: {len(out)} of {len(env)} rows outside every tried "
-                      f"configuration ({env[0]['configurations'] if env else 0} tried)", ""]
-            lines += _md_table(env, ("phase", "turbulence", "quantity", "statistic", "unit",
-                                     "thesis", "tried_min", "tried_max", "thesis_inside"))
+            lines += [f"### Table {table}: {why_text(res.coverage)}", "",
+                      f"{len(out)} of {len(env)} rows lie outside the range of every tried "
+                      f"configuration ({res.coverage['configurations']} tried).", ""]
+            lines += _md_table(env, ENVELOPE_MD)
+            lines += _turbulence_lines(res.turbulence)
             match = next(m for m in run.matches if m.table == table)
             tiny = roundoff_rows(match)
             if tiny:
@@ -270,8 +323,8 @@ def write_as_published(run: AsPublishedRun, folder: str | Path) -> Path:
                               "and ours (for white Gaussian noise over 1001 samples about 4; "
                               "for a uniform error 2; for a one-step lag of a smooth "
                               "manoeuvre about 4-5).", ""]
-                lines += _md_table(shape, ("phase", "turbulence", "quantity", "thesis_max_mean",
-                                           "ours_max_mean"))
+                lines += _md_table(shape, ("study", "phase", "turbulence", "quantity",
+                                           "thesis_max_mean", "ours_max_mean"))
             lines.append("")
     path = folder / "as_published.md"
     path.write_text("\n".join(lines) + "\n")
@@ -280,7 +333,8 @@ def write_as_published(run: AsPublishedRun, folder: str | Path) -> Path:
     _write_csv(env_rows, ENVELOPE_COLUMNS, folder / "as_published_envelope.csv")
     (folder / "as_published.json").write_text(json.dumps(
         {"runs": run.base.runs, "seed": run.base.seed, "quick": run.quick,
-         "summary": run.summary(), "rows": run.rows, "envelopes": run.envelopes},
+         "summary": run.summary(), "rows": run.rows, "envelopes": run.envelopes,
+         "turbulence_ratios": {t: r.turbulence for t, r in run.searches.items()}},
         indent=1, default=str) + "\n")
     return path
 
@@ -303,12 +357,15 @@ def write_search(results: list[SearchResult], folder: str | Path, *, top: int = 
                                           "within_1_5"))
         d = r.default
         lines += ["", f"Corrected default: distance {_fmt(d.distance)}, max factor "
-                      f"{_fmt(d.max_ratio)}.", ""]
-        lines += _md_table(r.best.rows, ("phase", "turbulence", "quantity", "statistic",
-                                         "thesis", "ours", "ratio"))
-        lines += ["", "Envelope over every configuration:", ""]
-        lines += _md_table(r.envelope, ("phase", "turbulence", "quantity", "statistic",
-                                        "thesis", "tried_min", "tried_max", "thesis_inside"))
+                      f"{_fmt(d.max_ratio)}. Over every configuration: "
+                      f"{why_text(r.coverage)}.", ""]
+        lines += _md_table(r.best.rows, ("study", "phase", "turbulence", "quantity",
+                                         "statistic", "thesis", "ours", "ratio"))
+        lines += _turbulence_lines(r.turbulence)
+        lines += ["", "Envelope over every configuration (within_1_5: how many configurations "
+                      "bring the row within the factor 1.5; closest: the value nearest the "
+                      "thesis's, and its configuration):", ""]
+        lines += _md_table(r.envelope, ENVELOPE_MD)
         lines.append("")
     path = folder / "search.md"
     path.write_text("\n".join(lines) + "\n")

@@ -68,7 +68,8 @@ from ..validation import choice, positive
 from .hypotheses import DEFAULT as DEFAULT_HYPOTHESES
 from .hypotheses import ThesisHypotheses, delayed
 
-__all__ = ["CaseConfig", "CaseResult", "StudyConfig", "run_case", "run_cases"]
+__all__ = ["CaseConfig", "CaseResult", "StudyConfig", "flight_hypotheses", "run_case",
+           "run_cases"]
 
 PHASES = {"phase1": "I", "phase2": "II", "phase3": "III"}
 PLANTS = ("builtin", "jsbsim")
@@ -301,17 +302,20 @@ _SENSED: dict[CaseConfig, tuple] = {}
 _SENSED_MAX = 2
 
 
+def flight_hypotheses(h: ThesisHypotheses) -> ThesisHypotheses:
+    """The part of ``h`` the flight and the sensor draws depend on (the other fields change
+    the estimators only): cases whose hypotheses agree here share one flown and sensed log."""
+    return ThesisHypotheses(density=h.density, sample_rate_hz=h.sample_rate_hz,
+                            accel_noise_as_psd=h.accel_noise_as_psd,
+                            gyro_noise_as_psd=h.gyro_noise_as_psd)
+
+
 def _fly_and_sense(cfg: CaseConfig):
     """Truth and sensor log of a case (every run), from its seed; the last few are kept, so
     the parts of one case that land on one process fly it once.  The cached objects are
     never modified (estimators read them; :func:`_slice_runs` makes new ones)."""
-    # the flight and the sensor draws depend on these hypotheses only (the others change the
-    # estimators), so cases that differ in the others share one flight
-    h = cfg.hypotheses
-    flight = ThesisHypotheses(density=h.density, sample_rate_hz=h.sample_rate_hz,
-                              accel_noise_as_psd=h.accel_noise_as_psd,
-                              gyro_noise_as_psd=h.gyro_noise_as_psd)
-    key = replace(cfg, estimators=(), peers=(), keep_data=False, hypotheses=flight)
+    key = replace(cfg, estimators=(), peers=(), keep_data=False,
+                  hypotheses=flight_hypotheses(cfg.hypotheses))
     hit = _SENSED.pop(key, None)
     if hit is None:
         rng = np.random.default_rng(cfg.seed_sequence())
