@@ -376,6 +376,52 @@ def test_allow_missing_first_accelerometer_row_nan_is_accepted():
     assert np.isnan(log.accel[0, 0]).all() and np.isfinite(log.accel[0, 1:]).all()
 
 
+
+def _banked_log(missing: int, n: int = 1500, roll_deg: float = 30.0) -> SensorLog:
+    """A log at rest banked ``roll_deg`` (two runs), its accelerometer missing for its first
+    ``missing`` samples in run 0 only."""
+    from dualarc.attitude import euler_to_quat, quat_to_dcm_ned_to_body
+
+    rng = np.random.default_rng(7)
+    t = np.arange(n) / 100.0
+    f_body = quat_to_dcm_ned_to_body(euler_to_quat(roll_deg * DEG, 0.0, 0.0)) @ [0, 0, -G0]
+    accel = f_body + 0.03 * rng.standard_normal((2, n, 3))
+    accel[0, :missing] = np.nan
+    gyro = 0.002 * rng.standard_normal((2, n, 3))
+    return SensorLog(time=t, gyro=gyro, accel=accel, metadata={"allow_missing": True})
+
+
+def test_an_accelerometer_that_starts_late_levels_from_its_first_valid_samples(tmp_path):
+    from dualarc.estimators.filter import estimate, estimate_to_disk
+
+    log = _banked_log(missing=50)  # 0.5 s: the first 0.1 s holds no specific force
+    est = estimate(log)
+    roll0 = est.euler[:, 0, 0] / DEG
+    # both runs start at the 30 deg bank (the late one from its first valid 0.1 s), not level
+    np.testing.assert_allclose(roll0, 30.0, atol=0.3)
+    run0 = est.metadata["health"]["runs"][0]
+    assert run0["realignments"] == 0 and run0["faults"] == []  # missing is not a spike
+    assert run0["accel_missing_samples"] == 50 and run0["verdict"] == "ok"  # 3 %: tolerated
+    assert any("run(s) [0]: no valid specific force at the start" in n_
+               for n_ in est.metadata["notes"])
+    # the chunked path, its chunks shorter than the gap, finds the same start
+    meta = estimate_to_disk(log, tmp_path / "chunks", chunk=16)
+    np.testing.assert_array_equal(np.load(tmp_path / "chunks" / "quaternion.npy"),
+                                  est.quaternion)
+    assert meta["notes"] == est.metadata["notes"]
+
+
+def test_a_log_without_accelerometer_data_is_degraded_and_says_it_started_level():
+    from dualarc.estimators.filter import estimate
+
+    est = estimate(_banked_log(missing=1500))
+    run0, run1 = est.metadata["health"]["runs"]
+    assert run0["verdict"] == "degraded"
+    assert "accelerometer missing on 100 % of the samples" in run0["reasons"]
+    assert any("run(s) [0]: no valid specific force in the whole log; started level" in n_
+               for n_ in est.metadata["notes"])
+    assert run1["verdict"] == "ok" and abs(est.euler[1, -1, 0] / DEG - 30.0) < 0.3
+
 # ------------------------------------------------------------------------------------------
 # BROAD (HDF5)
 # ------------------------------------------------------------------------------------------

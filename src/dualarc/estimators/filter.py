@@ -451,16 +451,25 @@ def _screen_loop(g, f, need, peak, jump, limit, flags):
                                      or abs(g[b, k - 1, 2]) >= peak):
                     flags[b, k] |= K.F_GYRO_SATURATED
                     flags[b, k - 1] |= K.F_GYRO_SATURATED
-            # spike: far from both neighbours (the ends from their one neighbour)
+            # spike: far from both neighbours (the ends, and a sample beside a missing one,
+            # from their one neighbour); a missing sample is missing, not a spike, and a lone
+            # sample between missing ones has no neighbour to be far from
+            if not math.isfinite(nf):
+                continue
             dl = math.inf
             dr = math.inf
             if k > 0:
                 dl = math.sqrt((f[b, k, 0] - f[b, k - 1, 0]) ** 2 + (f[b, k, 1] - f[b, k - 1, 1])
                                ** 2 + (f[b, k, 2] - f[b, k - 1, 2]) ** 2)
+                if not math.isfinite(dl):
+                    dl = math.inf
             if k < n - 1:
                 dr = math.sqrt((f[b, k, 0] - f[b, k + 1, 0]) ** 2 + (f[b, k, 1] - f[b, k + 1, 1])
                                ** 2 + (f[b, k, 2] - f[b, k + 1, 2]) ** 2)
-            if (n > 1 and min(dl, dr) > jump) or nf > limit:
+                if not math.isfinite(dr):
+                    dr = math.inf
+            near = min(dl, dr)
+            if (math.isfinite(near) and near > jump) or nf > limit:
                 flags[b, k] |= K.F_ACC_OUTLIER
 
 
@@ -485,10 +494,41 @@ def _inputs(log: Any, models: tuple[MeasurementModel, ...], config: FilterConfig
     return t, inputs
 
 
+def level_samples(inputs: KernelInputs) -> int:
+    """Samples the initial levelling takes (0.1 s, at least 3)."""
+    return max(3, min(inputs.n_samples, round(0.1 / inputs.dt)))
+
+
+def _level_window(f: np.ndarray, k: int, offset: np.ndarray | None = None
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Per run of ``f`` (B, N, 3): the median over the valid samples of the ``k`` beginning
+    at its first valid one, and that sample's index (plus ``offset``; -1: none valid, the
+    median NaN)."""
+    b = f.shape[0]
+    ok = np.all(np.isfinite(f), axis=-1)
+    first = np.where(ok.any(axis=1), ok.argmax(axis=1), -1)
+    f0 = np.full((b, 3), np.nan)
+    for i in range(b):
+        if first[i] >= 0:
+            w = slice(first[i], first[i] + k)
+            f0[i] = np.median(f[i, w][ok[i, w]], axis=0)
+    if offset is not None:
+        first = np.where(first >= 0, first + offset, -1)
+    return f0, first
+
+
+def _runs_text(runs: np.ndarray) -> str:
+    """``[0, 3, 4]``, or its first ten and a count."""
+    shown = ", ".join(str(int(r)) for r in runs[:10])
+    return f"[{shown}]" if runs.size <= 10 else f"[{shown}, ...] ({runs.size} runs)"
+
+
 def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, initial_bias,
-             y_vel: np.ndarray | None = None):
+             y_vel: np.ndarray | None = None,
+             level: tuple[np.ndarray, np.ndarray] | None = None):
     """``(x0, P0, heading_from)``.  ``inputs``: the whole log's, or (a long log) its first
-    samples, with ``y_vel`` the whole log's GNSS velocity for the initial course."""
+    samples, with ``y_vel`` the whole log's GNSS velocity for the initial course and
+    ``level`` the levelling window of :func:`_level_window` (default: from ``inputs``)."""
     b, n = inputs.b, inputs.n_states
     x0 = np.zeros((b, K.NX))
     x0[:, K.X_LP : K.X_LP + 6] = np.nan
@@ -502,12 +542,22 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
     x0[:, K.X_MAG + 9] = 1.0
     heading_from = "none (heading of a 6-axis estimate is arbitrary: 0 at the start)"
     if initial is None:
-        # level from the median specific force over the first 0.1 s (robust to a spike)
-        k = max(3, min(inputs.n_samples, round(0.1 / inputs.dt)))
-        fk = inputs.f[:, :k]
-        ok = np.all(np.isfinite(fk), axis=-1)
-        f0 = np.array([np.median(fk[i][ok[i]], axis=0) if ok[i].any()
-                       else np.full(3, np.nan) for i in range(b)])
+        # level from the median specific force over the first 0.1 s of valid samples (robust
+        # to a spike), taken where the log's specific force begins when it begins late
+        k = level_samples(inputs)
+        if level is None:
+            level = _level_window(inputs.f, k)
+        f0, start = level
+        late = np.flatnonzero(start > 0)
+        if late.size:
+            inputs.notes.append(
+                f"run(s) {_runs_text(late)}: no valid specific force at the start; levelled "
+                f"from the first valid 0.1 s (from t = {float(start[late[0]]) * inputs.dt:.3g} "
+                "s in the first of them)")
+        none = np.flatnonzero(start < 0)
+        if none.size:
+            inputs.notes.append(f"run(s) {_runs_text(none)}: no valid specific force in the "
+                                "whole log; started level")
         f0 = np.where(np.isfinite(f0), f0, np.array([0.0, 0.0, -inputs.gravity]))
         roll = np.arctan2(-f0[:, 1], -f0[:, 2])
         pitch = np.arctan2(f0[:, 0], np.hypot(f0[:, 1], f0[:, 2]))
@@ -813,6 +863,23 @@ class _Slicer:
             flags[0, (1 if s0 == 0 else 0):] |= np.where(gap, K.F_TIME_GAP, 0)
         return _screened(g, fa, flags)
 
+    def level(self, k: int, block: int) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`_level_window` of the whole log, screened ``block`` samples at a time (a
+        run whose specific force begins late is searched on until it begins)."""
+        f0 = np.full((self.b, 3), np.nan)
+        start = np.full(self.b, -1)
+        for r in range(self.b):
+            s0 = 0
+            while s0 < self.n:
+                s1 = min(self.n, s0 + max(block, k))
+                w = self.screen(r, s0, min(self.n, s1 + k))[1]
+                fr, first = _level_window(w, k)
+                if 0 <= first[0] < s1 - s0:  # its whole window lies in w
+                    f0[r], start[r] = fr[0], first[0] + s0
+                    break
+                s0 = s1
+        return f0, start
+
     def inputs(self, runs: range, s0: int, s1: int,
                carries: list[list[dict[str, Any]]]) -> KernelInputs:
         """Model inputs of runs ``runs`` (contiguous), samples ``s0:s1``; ``carries[i][j]``:
@@ -896,7 +963,8 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                      [sl.fresh() for _ in range(b)])
     x0, P0, heading_from = _initial(log, head, config, initial, initial_bias,
                                     y_vel=(None if head.y_vel is None else
-                                           np.asarray(log.gnss_velocity)))
+                                           np.asarray(log.gnss_velocity)),
+                                    level=sl.level(level_samples(head), chunk))
     n = head.n_states
     folder.mkdir(parents=True, exist_ok=True)
     handles = {}
@@ -1021,6 +1089,10 @@ _HEALTH_SOURCES = {"gravity": (K.F_GRAV_USED, K.F_GRAV_GATED, 0, False),
                    "magnetometer": (K.F_MAG_USED, K.F_MAG_GATED, 6, False)}
 
 
+#: Fraction of missing gyro or accelerometer samples above which a run is ``degraded``.
+MISSING_DEGRADES = 0.05
+
+
 def health_record(est: AttitudeEstimate, dt: float,
                   nis_sums: dict[tuple[int, int], tuple[float, int]] | None = None
                   ) -> dict[str, Any]:
@@ -1031,7 +1103,8 @@ def health_record(est: AttitudeEstimate, dt: float,
     white-equivalent, so its NIS sits far below 3),
     re-alignments with the times of the first ones, clipped-bias and missing-input samples,
     failures, and a ``verdict``: ``ok``, ``degraded`` (a source gated on more than 5 % of its
-    samples, re-alignments, or a clipped bias) or ``failed``."""
+    samples, the gyro or the accelerometer missing on more than ``MISSING_DEGRADES`` of them,
+    re-alignments, a clipped bias, or a fault) or ``failed``."""
     fl = est.flags
     b = fl.shape[0]
     runs = []
@@ -1077,6 +1150,10 @@ def health_record(est: AttitudeEstimate, dt: float,
             degraded.append("gyro bias estimate clipped")
         rec["gyro_missing_samples"] = int(np.sum((f & K.F_GYRO_HELD) > 0))
         rec["accel_missing_samples"] = int(np.sum((f & K.F_ACC_MISSING) > 0))
+        for what, key in (("gyro", "gyro_missing_samples"),
+                          ("accelerometer", "accel_missing_samples")):
+            if rec[key] > MISSING_DEGRADES * n:
+                degraded.append(f"{what} missing on {100 * rec[key] / n:.0f} % of the samples")
         faults = []
         for bit in (K.F_GYRO_FROZEN, K.F_GYRO_SATURATED, K.F_ACC_OUTLIER, K.F_ACC_FROZEN,
                     K.F_TIME_GAP):
