@@ -40,6 +40,7 @@ Gyro in deg/s instead of rad/s (:func:`gyro_unit_evidence`)
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -265,8 +266,10 @@ def _calm_rate(w: np.ndarray, length: int) -> float | None:
     nw = w.shape[0] // length
     if nw < 2:
         return None
-    with np.errstate(all="ignore"):
-        blocks = w[: nw * length].reshape(nw, length, 3)
+    blocks = w[: nw * length].reshape(nw, length, 3)
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        # a window with no finite sample has no mean (NaN, dropped below): not worth a warning
+        warnings.simplefilter("ignore", RuntimeWarning)
         mean = np.nanmean(blocks, axis=1) if np.isnan(blocks).any() else blocks.mean(axis=1)
         mags = np.linalg.norm(mean, axis=-1)
     mags = mags[np.isfinite(mags)]
