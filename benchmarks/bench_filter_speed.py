@@ -19,11 +19,11 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import time
 from pathlib import Path
 
 import numpy as np
 
+from _timing import best_of
 from dualarc.estimators import filter_kernel as K
 from dualarc.estimators.filter import (
     FilterConfig,
@@ -60,15 +60,6 @@ def _data(samples: int):
     return g, a, 200.0, "synthetic"
 
 
-def _best(fn, repeats: int) -> float:
-    fn()  # compile / warm caches
-    best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
-
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -96,17 +87,17 @@ def main(argv=None) -> int:
 
     rows = [
         ("dualarc estimate_arrays(gyro, accel) (checks included)",
-         _best(lambda: estimate_arrays(g, a, rate_hz=rate), args.repeats)),
-        ("dualarc estimate(log) (a ready SensorLog)", _best(lambda: estimate(log), args.repeats)),
-        ("dualarc compiled loop alone", _best(kernel, args.repeats)),
+         best_of(lambda: estimate_arrays(g, a, rate_hz=rate), args.repeats)),
+        ("dualarc estimate(log) (a ready SensorLog)", best_of(lambda: estimate(log), args.repeats)),
+        ("dualarc compiled loop alone", best_of(kernel, args.repeats)),
     ]
     try:
         import vqf
 
         rows.append(("vqf.offlineVQF (forward-backward)",
-                     _best(lambda: vqf.offlineVQF(g, a, None, 1.0 / rate), args.repeats)))
+                     best_of(lambda: vqf.offlineVQF(g, a, None, 1.0 / rate), args.repeats)))
         rows.append(("vqf.VQF.updateBatch (causal)",
-                     _best(lambda: vqf.VQF(1.0 / rate).updateBatch(g, a), args.repeats)))
+                     best_of(lambda: vqf.VQF(1.0 / rate).updateBatch(g, a), args.repeats)))
     except ImportError:
         rows.append(("vqf", float("nan")))
     print(f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python "

@@ -38,18 +38,11 @@ from importlib import metadata
 
 import numpy as np
 
+from _timing import best_of
+
 DT = 0.01
 TARGET = 100_000.0
 
-
-def _best(fn: Callable[[], object], repeats: int) -> float:
-    fn()  # warm-up (compilation, caches)
-    best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def _machine() -> dict:
@@ -124,7 +117,7 @@ def bench_mekf(log, spec, repeats: int) -> tuple[list[dict], dict]:
         for k in range(1, n):
             m.step(g[k], DT, vector=y[k], R_vector=R)
 
-    t_stream = _best(stream, repeats)
+    t_stream = best_of(stream, repeats)
 
     def stream_lean():
         m = Mekf(params, initial=q0)
@@ -132,7 +125,7 @@ def bench_mekf(log, spec, repeats: int) -> tuple[list[dict], dict]:
         for k in range(1, n):
             m.advance(g[k], DT, vector=y[k], R_vector=R)
 
-    t_lean = _best(stream_lean, repeats)
+    t_lean = best_of(stream_lean, repeats)
     m = Mekf(params, initial=q0)
     used = sum(bool(m.step(g[k], DT if k else 0.0, vector=y[k], R_vector=R)["flags"]
                     & F_VEC_USED) for k in range(n))
@@ -141,11 +134,11 @@ def bench_mekf(log, spec, repeats: int) -> tuple[list[dict], dict]:
             _row("dualarc MEKF", "streaming Mekf.advance (lean)", n - 1, t_lean,
                  "same arithmetic; posterior read from views")]
     one = log.run(0)
-    t1 = _best(lambda: estimate(one, source="gravity", params=params, use_array=False,
+    t1 = best_of(lambda: estimate(one, source="gravity", params=params, use_array=False,
                                 covariance="diag"), repeats)
     rows.append(_row("dualarc MEKF", "batch estimate, B=1, diag", n, t1))
     for cov in ("diag", "full"):
-        tb = _best(lambda cov=cov: estimate(log, source="gravity", params=params,
+        tb = best_of(lambda cov=cov: estimate(log, source="gravity", params=params,
                                             use_array=False, covariance=cov),
                    max(1, repeats // 2))
         rows.append(_row("dualarc MEKF", f"batch estimate, B={log.n_runs}, {cov}",
@@ -210,7 +203,7 @@ def profile_stream(ctx: dict, repeats: int) -> dict:
             P[:] = P00
             for k in range(1, n):
                 body(k)
-        return 1e6 * _best(run, repeats) / (n - 1)
+        return 1e6 * best_of(run, repeats) / (n - 1)
 
     out["step_total_us"] = per_step(lambda k: m.step(g[k], DT, vector=y[k], R_vector=R))
     out["propagate_held_us"] = per_step(lambda k: K.propagate_held(st, P, g[k], z3, DT, sv2, su2,
@@ -242,7 +235,7 @@ def profile_stream(ctx: dict, repeats: int) -> dict:
     out["python_in_step_us"] = out["step_total_us"] - kernels
     # cross-check: the same arithmetic with no Python per sample (run_batch over one run)
     args = _kernel_args(ctx, 1)
-    out["run_batch_per_step_us"] = 1e6 * _best(lambda: K.run_batch(*args), repeats) / n
+    out["run_batch_per_step_us"] = 1e6 * best_of(lambda: K.run_batch(*args), repeats) / n
 
     def lean(k):
         K.propagate_held(st, P, g[k], z3, DT, sv2, su2, 0.0, gn, 6)
@@ -346,11 +339,11 @@ def profile_batch(log, ctx: dict, repeats: int) -> dict:
 
     b, n = log.n_runs, log.n_samples
     r = max(1, repeats // 2)
-    t_total = _best(lambda: estimate(log, source="gravity", params=ctx["params"],
+    t_total = best_of(lambda: estimate(log, source="gravity", params=ctx["params"],
                                      use_array=False, covariance="diag"), r)
-    t_obs = _best(lambda: gravity_observation(log, use_array=False), r)
+    t_obs = best_of(lambda: gravity_observation(log, use_array=False), r)
     args = _kernel_args(ctx, b)
-    t_kernel = _best(lambda: K.run_batch(*args), r)
+    t_kernel = best_of(lambda: K.run_batch(*args), r)
     steps = b * n
     return {"total_us": 1e6 * t_total / steps, "observation_us": 1e6 * t_obs / steps,
             "run_batch_us": 1e6 * t_kernel / steps,
@@ -436,13 +429,13 @@ def bench_peers(log, q_true, repeats: int) -> tuple[list[dict], list[str]]:
                          "(pip install 'dualarc[peers]')")
             continue
         mode, fn, steps = _peer_direct(name, log, q_true)
-        rows.append(_row(name, mode, steps, _best(fn, 1 if name in slow else repeats),
+        rows.append(_row(name, mode, steps, best_of(fn, 1 if name in slow else repeats),
                          "library called directly"))
     one = log.run(0)
     for name in ("gyro-only", "madgwick", "mahony", "ahrs-ekf", "fusion", "vqf"):
         if name not in avail:
             continue
-        t = _best(lambda name=name: run_peer(name, one, initial=q_true[0]),
+        t = best_of(lambda name=name: run_peer(name, one, initial=q_true[0]),
                   1 if name in slow else repeats)
         rows.append(_row(name, "dualarc adapter (run_peer)", one.n_samples, t,
                          "units, frames, packaging included"))
