@@ -499,11 +499,9 @@ def level_samples(inputs: KernelInputs) -> int:
     return max(3, min(inputs.n_samples, round(0.1 / inputs.dt)))
 
 
-def _level_window(f: np.ndarray, k: int, offset: np.ndarray | None = None
-                  ) -> tuple[np.ndarray, np.ndarray]:
+def _level_window(f: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
     """Per run of ``f`` (B, N, 3): the median over the valid samples of the ``k`` beginning
-    at its first valid one, and that sample's index (plus ``offset``; -1: none valid, the
-    median NaN)."""
+    at its first valid one, and that sample's index (-1: none valid, the median NaN)."""
     b = f.shape[0]
     ok = np.all(np.isfinite(f), axis=-1)
     first = np.where(ok.any(axis=1), ok.argmax(axis=1), -1)
@@ -512,8 +510,6 @@ def _level_window(f: np.ndarray, k: int, offset: np.ndarray | None = None
         if first[i] >= 0:
             w = slice(first[i], first[i] + k)
             f0[i] = np.median(f[i, w][ok[i, w]], axis=0)
-    if offset is not None:
-        first = np.where(first >= 0, first + offset, -1)
     return f0, first
 
 
@@ -864,14 +860,14 @@ class _Slicer:
         return _screened(g, fa, flags)
 
     def level(self, k: int, block: int) -> tuple[np.ndarray, np.ndarray]:
-        """:func:`_level_window` of the whole log, screened ``block`` samples at a time (a
-        run whose specific force begins late is searched on until it begins)."""
+        """:func:`_level_window` of the whole log: the first ``k`` samples, then (a run whose
+        specific force begins later) ``block`` samples at a time until it begins."""
         f0 = np.full((self.b, 3), np.nan)
         start = np.full(self.b, -1)
         for r in range(self.b):
             s0 = 0
             while s0 < self.n:
-                s1 = min(self.n, s0 + max(block, k))
+                s1 = min(self.n, s0 + (k if s0 == 0 else max(block, k)))
                 w = self.screen(r, s0, min(self.n, s1 + k))[1]
                 fr, first = _level_window(w, k)
                 if 0 <= first[0] < s1 - s0:  # its whole window lies in w
@@ -964,7 +960,8 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     x0, P0, heading_from = _initial(log, head, config, initial, initial_bias,
                                     y_vel=(None if head.y_vel is None else
                                            np.asarray(log.gnss_velocity)),
-                                    level=sl.level(level_samples(head), chunk))
+                                    level=None if initial is not None
+                                    else sl.level(level_samples(head), chunk))
     n = head.n_states
     folder.mkdir(parents=True, exist_ok=True)
     handles = {}

@@ -13,12 +13,21 @@ the geometric-mean factor between ours and the thesis) and the largest factor
 ``max_ratio <= 1.5`` (every row within a factor 1.5): the configurations that meet it rank
 first, each group by ``d``, then by ``max_ratio``.
 
+A sensitivity table (4.10-4.13, 4.16-4.19, 4.22-4.25: study ``sensitivity:bias=B:slope=S``
+of the reference file) runs the thesis's sensors at each bias and slope, 30 cases, on the
+smaller grid ``ekf_sensitivity``.  Each case is flown and sensed once per flight
+(:func:`~.feasibility.flight_hypotheses`): the configurations that share it run one after
+the other.
+
 ``dualarc study as-published-search`` runs it and writes the ranking; with ``--save`` it
 rewrites the shipped file ``dualarc/data/as_published.json`` that ``dualarc study
 --as-published`` reads (:mod:`dualarc.studies.as_published`), so that command need not search.
-The search also records, per row, the smallest and largest value any tried configuration gave
-(the *envelope*): where the thesis's value lies outside it, no tested configuration produces
-it.
+Why a table misses the target, from every configuration tried: per row the smallest and
+largest value (the *envelope*: a thesis value outside it is produced by no tested
+configuration), how many configurations bring the row within 1.5 and which comes closest;
+the rows no configuration reaches and the most rows one configuration reaches at once
+(:func:`coverage`); and the turbulent / calm ratios no configuration gives
+(:func:`turbulence_ratios`).
 """
 
 from __future__ import annotations
@@ -119,7 +128,8 @@ def study_case(study: str, base: StudyConfig) -> tuple[str, float, float] | None
 
 
 def _runnable(r: PublishedValue) -> bool:
-    return study_case(r.study, StudyConfig()) is not None and r.estimator in GRIDS
+    return ((r.study in STUDY_SENSORS or SENSITIVITY.fullmatch(r.study) is not None)
+            and r.estimator in GRIDS)
 
 
 def searchable_tables() -> list[str]:
