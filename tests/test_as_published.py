@@ -181,6 +181,13 @@ def test_cli_as_published_quick(tmp_path, capsys):
     assert rows[0].startswith("table,study,phase") and len(rows) == 1 + 8 + 12
     printed = capsys.readouterr().out
     assert "4.8" in printed and "max factor" in printed
+    # a table that misses the factor 1.5 carries the experiment behind it, computed in the run
+    doc = json.loads((out / "as_published.json").read_text())
+    missed = [t for t in doc["summary"] if not t["within_1_5"]]
+    assert missed and all("rows within 1.5 at once" in t["why"] for t in missed)
+    assert "why:" in printed and "## Why a table misses the factor 1.5" in text
+    env = (out / "as_published_envelope.csv").read_text().splitlines()
+    assert env[0].endswith("within_1_5,closest,closest_factor,closest_configuration")
 
 
 def test_a_sensitivity_cell_runs_the_thesis_sensors_at_its_bias_and_slope():
