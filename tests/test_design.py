@@ -329,11 +329,18 @@ def _efficiency(errors, bound_std, alpha):
             "time_half": half}
 
 
-def _report(labels, res):
-    for j, name in enumerate(labels):
+def _assert_efficient(mc, bound_std) -> tuple[float, float]:
+    """:func:`_efficiency` of a Monte Carlo run against ``bound_std``, printed per state and
+    asserted (at the last sample and over time); the last sample's band."""
+    res = _efficiency(mc.errors, bound_std, ALPHA)
+    for j, name in enumerate(mc.labels):
         print(f"  {name}: RMSE^2/bound^2 at the end {res['final'][j]:.3f} (band "
               f"{res['final_band'][0]:.3f}-{res['final_band'][1]:.3f}); time mean "
               f"{res['time'][j]:.3f} +/- {res['time_half'][j]:.3f}")
+    lo, hi = res["final_band"]
+    assert np.all((lo <= res["final"]) & (res["final"] <= hi))
+    assert np.all(np.abs(res["time"] - 1) <= res["time_half"])
+    return lo, hi
 
 
 ALPHA = 0.01  # false-alarm probability of each efficiency check for an efficient filter
@@ -368,11 +375,7 @@ def test_pcrb_is_below_the_mekf_rmse_and_the_mekf_is_efficient(phase3):
     mc = P.mekf_monte_carlo(phase3, runs=96, rng=np.random.default_rng(5), mode="reference")
     assert mc.runs == 96 and not mc.failed_runs
     print("reference aiding, Phase III, 96 runs:")
-    res = _efficiency(mc.errors, std, ALPHA)
-    _report(mc.labels, res)
-    lo, hi = res["final_band"]
-    assert np.all((lo <= res["final"]) & (res["final"] <= hi))
-    assert np.all(np.abs(res["time"] - 1) <= res["time_half"])
+    lo, hi = _assert_efficient(mc, std)
     c = P.compare(bound, mc)
     print(f"  tilt: bound {c['tilt']['bound_rms_deg']:.4f} deg, RMSE "
           f"{c['tilt']['rmse_rms_deg']:.4f} deg (time rms); body x/y: bound "
@@ -403,11 +406,7 @@ def test_pcrb_with_gnss_aiding(phase3):
     assert np.abs(tilt / bound.tilt - 1).max() < 0.01
     mc = P.mekf_monte_carlo(short, runs=64, rng=np.random.default_rng(6), mode="gnss")
     print("GNSS aiding, Phase III (6 s), 64 runs:")
-    res = _efficiency(mc.errors, std, ALPHA)
-    _report(mc.labels, res)
-    lo, hi = res["final_band"]
-    assert np.all((lo <= res["final"]) & (res["final"] <= hi))
-    assert np.all(np.abs(res["time"] - 1) <= res["time_half"])
+    _assert_efficient(mc, std)
 
 
 def test_plot_pcrb_writes_a_png(tmp_path, phase3):

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import math
 import re
@@ -904,7 +905,7 @@ def _cmd_as_published(args: argparse.Namespace, cfg, progress) -> int:
     t0 = time.perf_counter()
     with Staging(args.out, command="study") as stage:
         if args.which == "as-published-search":
-            base = replace_runs(cfg, 1 if args.quick else (
+            base = dataclasses.replace(cfg, runs=1 if args.quick else (
                 args.runs if args.runs is not None else A.SEARCH_RUNS))
             results = A.run_search(base, tables, quick=args.quick, progress=progress)
             progress.done()
@@ -944,13 +945,6 @@ def _cmd_as_published(args: argparse.Namespace, cfg, progress) -> int:
         print(f"  saved:  {saved}")
     print(f"  report: {path}")
     return EXIT_OK
-
-
-def replace_runs(cfg, runs: int):
-    """``cfg`` with ``runs`` Monte Carlo runs per case."""
-    from dataclasses import replace
-
-    return replace(cfg, runs=runs)
 
 
 # --------------------------------------------------------------------------- trim

@@ -63,10 +63,10 @@ from ..plant.scenarios import get_scenario, run_scenario
 from ..sensors.array import thesis_array
 from ..sensors.errors import PRESETS, get_preset
 from ..sensors.log import measure
-from ..units import DEG, HOUR, INCH, to_deg, to_ft
+from ..units import DEG, FT, G0, HOUR, INCH, to_deg, to_ft
 from ..validation import choice, positive
 from .hypotheses import DEFAULT as DEFAULT_HYPOTHESES
-from .hypotheses import ThesisHypotheses, delayed
+from .hypotheses import ThesisHypotheses, delayed, describe
 
 __all__ = ["CaseConfig", "CaseResult", "StudyConfig", "flight_hypotheses", "run_case",
            "run_cases"]
@@ -453,7 +453,7 @@ def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
         else:
             fed = "truth" in (h.dr_attitude, h.dr_bias, h.dr_inputs)
             label = ("TRUTH-FED " if fed and not label.startswith("TRUTH") else "") \
-                + label + f" (hypotheses: {_describe(h)})"
+                + label + f" (hypotheses: {describe(h)})"
         e = true_e if h.dr_attitude == "truth" else est.euler
         # body rates corrected with the filter's own bias estimate (or as the hypothesis says)
         bias = {"ekf": est.bias, "none": 0.0, "truth": true_b}[h.dr_bias]
@@ -568,14 +568,8 @@ def _cf_triggers(h: ThesisHypotheses) -> dict[str, Any]:
         return {}
     if h.cf_trigger == "off":
         return {"reinitialise": False}
-    ft_per_g = 1.0 / (0.3048 / 9.80665)  # the printed numbers applied to readings in ft/s^2
+    ft_per_g = G0 / FT  # the printed numbers applied to readings in ft/s^2
     return {"threshold_lon": 0.0003 / ft_per_g, "threshold_lat": 0.0005 / ft_per_g}
-
-
-def _describe(h: ThesisHypotheses) -> str:
-    from .hypotheses import describe
-
-    return describe(h)
 
 
 def _thesis_ekf(log, ref_e: np.ndarray, params: MekfParameters, hyp: ThesisHypotheses):
@@ -587,20 +581,24 @@ def _thesis_ekf(log, ref_e: np.ndarray, params: MekfParameters, hyp: ThesisHypot
     if hyp.reference_delay:
         log = replace(log, truth={**log.truth, "euler": ref_e})
     b0 = hyp.ekf_bias_initial_deg_s
+    # one accelerometer's noise in g (Section 4.1: variance 0.000015 g^2), scaled; the
+    # per-axis filter takes the same number as its angle's noise in rad (the tilt error of
+    # that specific-force error at 1 g)
+    sigma_g = float(np.sqrt(0.000015)) * hyp.ekf_r_scale
     if hyp.ekf_model == "euler-axes":
         from ..estimators.thesis_euler_filter import euler_axes_filter
 
         att = array_attitude(arc_readings_from_log(log), method="signal-differencing",
                              reference="truth", true_euler=ref_e)
         return euler_axes_filter(log.time, log.gyro, att.roll, att.pitch, params,
-                                 sigma_angle=float(np.sqrt(0.000015)) * hyp.ekf_r_scale,
+                                 sigma_angle=sigma_g,
                                  yaw=log.truth["euler"][..., 2], initial_bias=np.full(3, b0 * DEG),
                                  label=f"TRUTH-FED per-axis Euler filter on the {att.label} "
-                                       f"(hypotheses: {_describe(hyp)})")
+                                       f"(hypotheses: {describe(hyp)})")
     est = estimate(log, source="thesis", params=params,
-                   thesis_sigma=float(np.sqrt(0.000015)) * hyp.ekf_r_scale,
+                   thesis_sigma=sigma_g,
                    initial_bias=None if b0 == 0 else np.full(3, b0 * DEG))
-    return replace(est, label=f"{est.label} (hypotheses: {_describe(hyp)})")
+    return replace(est, label=f"{est.label} (hypotheses: {describe(hyp)})")
 
 
 def _reference_position(traj, h: ThesisHypotheses) -> np.ndarray:
