@@ -9,6 +9,7 @@ from html.parser import HTMLParser
 import numpy as np
 import pytest
 
+import golden_cases as G
 from dualarc.cli import main
 from dualarc.studies.feasibility import CaseConfig, StudyConfig, run_case
 from dualarc.studies.reference import published, published_value
@@ -154,6 +155,9 @@ def test_study_quick_end_to_end(tmp_path, capsys):
     assert index.exists() and (out / "report.md").exists() and (out / "config.json").exists()
     tables = sorted((out / "tables").glob("*.csv"))
     assert len(tables) >= 14
+    # the study's numbers kept to the last bit (issue 19; tests/golden_cases.py)
+    problems = G.compare("study_quick", G.study_record(out), {})
+    assert not problems, "\n".join(problems)
     with tables[0].open() as fh:
         assert next(csv.reader(fh))
     figures = sorted((out / "figures").glob("*.png"))
