@@ -24,16 +24,12 @@ from pathlib import Path
 import numpy as np
 
 from _timing import best_of
-from dualarc.estimators import filter_kernel as K
 from dualarc.estimators.filter import (
-    FilterConfig,
-    _fill_defaults,
-    _initial,
-    _inputs,
-    default_models,
     estimate,
     estimate_arrays,
-    resolved,
+    loop_outputs,
+    prepare,
+    run_loop,
 )
 from dualarc.sensors.log import SensorLog
 
@@ -69,21 +65,11 @@ def main(argv=None) -> int:
     g, a, rate, source = _data(args.samples)
     n = g.shape[0]
     log = SensorLog.from_arrays(g, a, rate_hz=rate)
-    cfg = resolved(FilterConfig(), log)
-    t, inp = _inputs(log, default_models(log), cfg)
-    x0, P0, _ = _initial(log, inp, cfg, None, None)
-    arr = _fill_defaults(inp)
-    ns, nst = log.n_samples, inp.n_states
-    outs = [np.empty((1, ns, 4)), np.empty((1, ns, 3)), np.empty((1, ns, 3)),
-            np.empty((1, ns, 3)), np.empty((1, ns, nst, 1)), np.empty((1, 0, K.N_INNOV)),
-            np.empty((1, ns, K.N_NIS)), np.zeros((1, ns), dtype=np.int64)]
-    dts = np.concatenate([[0.0], np.diff(t)])
+    plan = prepare(log)  # the default models, as estimate(log) runs them
+    outs = loop_outputs(plan)
 
     def kernel():
-        K.run(x0, P0, nst, inp.cfg, dts, inp.gyro, inp.f, arr["air_v"], arr["use_grav"],
-              arr["rest"], arr["turn"], arr["y_vec"], arr["r_vec"],
-              np.ascontiguousarray(inp.ref_vec), arr["y_vel"], arr["r_vel"], arr["y_bias"],
-              arr["r_bias"], arr["y_mag"], arr["wind_s2"], True, *outs, K.workspace())
+        run_loop(plan, outs)
 
     rows = [
         ("dualarc estimate_arrays(gyro, accel) (checks included)",

@@ -17,6 +17,8 @@ from dualarc.estimators.filter import (
     estimate,
     estimate_arrays,
     models_for,
+    prepare,
+    run,
     screen_inputs,
     with_config,
 )
@@ -29,6 +31,7 @@ from dualarc.estimators.models import (
     Gravity,
     ReferenceAcceleration,
     ThesisPipeline,
+    VectorObservation,
     ZeroRate,
     butterworth2,
     lowpass,
@@ -195,9 +198,12 @@ def test_single_run_arrays_give_the_batch_result(phase3_log):
 
 def test_dataframe_and_labels(phase3_log):
     est = estimate(phase3_log, ReferenceAcceleration())
-    assert est.label.startswith("filter: TRUTH-FED")
+    assert est.label.startswith("filter: TRUTH-FED") and est.truth_fed
     est2 = estimate(phase3_log, ThesisPipeline())
-    assert "TRUTH-FED" in est2.label
+    assert "TRUTH-FED" in est2.label and est2.truth_fed
+    honest = estimate(phase3_log, ReferenceAcceleration(acceleration=np.zeros(
+        phase3_log.gyro.shape)))
+    assert not honest.truth_fed and "TRUTH-FED" not in honest.label
     est3 = estimate(phase3_log, Gravity())
     assert "TRUTH-FED" not in est3.label
     pd = pytest.importorskip("pandas")
@@ -464,3 +470,49 @@ def test_batch_on_every_core_gives_the_serial_numbers(phase3_log, monkeypatch):
     threaded = estimate(phase3_log, GnssVelocity(), ZeroRate())
     np.testing.assert_array_equal(threaded.quaternion, serial.quaternion)
     np.testing.assert_array_equal(threaded.flags, serial.flags)
+
+
+def test_prepare_then_run_is_estimate_and_a_plan_runs_twice_alike(phase3_log):
+    """The public seam: ``run(prepare(log, ...))`` is ``estimate``, to the last bit, and a
+    plan is not consumed by a run (the initial state is copied)."""
+    models = (GnssVelocity(), ZeroRate())
+    plan = prepare(phase3_log, *models)
+    x0 = plan.x0.copy()
+    a, b = run(plan), run(plan, covariance="full")
+    ref = estimate(phase3_log, *models)
+    np.testing.assert_array_equal(plan.x0, x0)
+    for est in (a, b):
+        np.testing.assert_array_equal(est.quaternion, ref.quaternion)
+        np.testing.assert_array_equal(est.flags, ref.flags)
+        np.testing.assert_array_equal(est.std, ref.std)
+    assert tuple(plan.channels) == K.CHANNELS and plan.n_states == 12
+
+
+@pytest.mark.parametrize("pair, what", [
+    ("vectors", "direct vector observation"),
+    ("air", "air-relative velocity"),
+    ("states", "error states 9:12"),
+    ("gravity", "gravity observation"),
+])
+def test_two_models_that_fill_the_same_channel_are_refused(phase3_log, pair, what):
+    """Two models of one kind would overwrite each other (only the last was fused while both
+    were reported as used): refused, naming both and what they share."""
+    y = np.zeros(phase3_log.gyro.shape)
+    models = {
+        "vectors": (VectorObservation(y, 0.1), VectorObservation(y + 1.0, 0.1)),
+        "air": (AirData(), AirDataVelocity()),
+        "states": (GnssVelocity(), AirDataVelocity()),
+        "gravity": (Gravity(), AirData()),
+    }[pair]
+    with pytest.raises(ValueError, match=what) as err:
+        estimate(phase3_log, *models)
+    assert type(models[0]).__name__ in str(err.value)
+    assert type(models[1]).__name__ in str(err.value)
+    # the same refusal in the long-log path
+    with pytest.raises(ValueError, match=what):
+        from dualarc.estimators.filter import estimate_to_disk
+
+        estimate_to_disk(phase3_log.run(0), "/nonexistent/never-written", *models)
+    # one of each kind is fine; GNSS without accelerometer-bias states leaves 9:12 free
+    assert estimate(phase3_log.run(0), GnssVelocity(accel_bias=False),
+                    AirDataVelocity()).status[0] == -1

@@ -730,7 +730,7 @@ def _score_mask(log: SensorLog, inc: np.ndarray) -> np.ndarray:
 def broad_rmse(estimate: Any, log: SensorLog):
     """RMSE (rad) of :func:`inclination_error` over the movement samples
     (``log.truth['movement']``, all samples when absent) where the reference exists.
-    ``estimate``: an :class:`~dualarc.estimators.mekf.AttitudeEstimate` or quaternions
+    ``estimate``: an :class:`~dualarc.estimators.attitude_estimate.AttitudeEstimate` or quaternions
     (B, N, 4).  A float for a single run, an array (B,) otherwise."""
     if log.reference_quaternion is None:
         raise ValueError("broad_rmse needs log.reference_quaternion; the log has no reference")

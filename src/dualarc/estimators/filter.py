@@ -34,7 +34,7 @@ from ..attitude import euler_to_quat, quat_rotate, quat_to_dcm, quat_to_euler
 from ..units import DEG, G0
 from ..validation import as_array, choice, positive
 from . import filter_kernel as K
-from .mekf import AttitudeEstimate
+from .attitude_estimate import AttitudeEstimate
 from .models import (
     AirData,
     CoordinatedTurn,
@@ -44,18 +44,26 @@ from .models import (
     Magnetometer,
     MeasurementModel,
     ZeroRate,
+    check_claims,
 )
 
 __all__ = [
     "GYRO_SAMPLE_CONVENTIONS",
     "AttitudeFilter",
     "FilterConfig",
+    "FilterPlan",
+    "LoopOutputs",
     "default_models",
     "estimate",
     "estimate_arrays",
     "estimate_to_disk",
     "health_record",
+    "kernel_channels",
+    "loop_outputs",
     "models_for",
+    "prepare",
+    "run",
+    "run_loop",
     "vehicle_of",
 ]
 
@@ -485,10 +493,8 @@ def _inputs(log: Any, models: tuple[MeasurementModel, ...], config: FilterConfig
     inputs = KernelInputs(b=b, n_samples=n_s, dt=dt, gravity=g, gyro=gyro, f=f,
                           cfg=_config_vector(log, config, dt, g), f_std=f_std)
     inputs.faults = faults
+    check_claims(models)
     for model in models:
-        if not isinstance(model, MeasurementModel):
-            raise TypeError("measurement models must be MeasurementModel instances (see "
-                            f"dualarc.estimators.models); got {model!r}")
         model.prepare(log, inputs)
     inputs.notes.append(f"specific force from {m} accelerometer(s)")
     return t, inputs
@@ -668,9 +674,10 @@ def _course(y_vel: np.ndarray, min_speed: float = 5.0):
     return yaw, ok
 
 
-def _fill_defaults(inputs: KernelInputs) -> dict[str, np.ndarray]:
-    """The kernel's per-sample inputs; an input no model provides is one NaN (absent) or zero
-    sample per run, which the kernel holds for every sample (no memory per sample)."""
+def kernel_channels(inputs: KernelInputs) -> dict[str, np.ndarray]:
+    """The kernel's per-sample inputs (:data:`.filter_kernel.CHANNELS`, in that order) from
+    what the models prepared; an input no model provides is one NaN (absent) or zero sample
+    per run, which the kernel holds for every sample (no memory per sample)."""
     b = inputs.b
 
     def given(x, fill, *tr):
@@ -678,21 +685,128 @@ def _fill_defaults(inputs: KernelInputs) -> dict[str, np.ndarray]:
             return np.ascontiguousarray(x, dtype=float)
         return np.full((b, 1, *tr), fill)
 
-    return {
+    out = {
         "air_v": given(inputs.air_v, np.nan, 3),
         "use_grav": given(inputs.use_grav, 0.0),
         "rest": given(inputs.rest, 0.0),
         "turn": given(inputs.turn, 0.0),
         "y_vec": given(inputs.y_vec, np.nan, 3),
         "r_vec": given(inputs.r_vec, 0.0),
+        "ref_vec": np.ascontiguousarray(inputs.ref_vec, dtype=float),
         "y_vel": given(inputs.y_vel, np.nan, 3),
         "r_vel": np.ascontiguousarray(inputs.r_vel if inputs.r_vel is not None
                                       else np.zeros((b, 3, 3))),
-        "wind_s2": given(inputs.wind_s2, 0.0),
         "y_bias": given(inputs.y_bias, np.nan, 3),
         "r_bias": given(inputs.r_bias, 0.0, 3),
         "y_mag": given(inputs.y_mag, np.nan, 3),
+        "wind_s2": given(inputs.wind_s2, 0.0),
     }
+    return {k: out[k] for k in K.CHANNELS}
+
+
+@dataclass
+class FilterPlan:
+    """A log prepared for the compiled loop: the public seam between the measurement models
+    and the filter (``plan = prepare(log, *models)``, then :func:`run`; the benchmarks time
+    :func:`run_loop` alone).
+
+    ``time`` (N,) s and ``dt`` (N,) its intervals (``dt[0] = 0``); ``inputs`` what the models
+    prepared (screened gyro and specific force, configuration vector, labels, notes);
+    ``channels`` the kernel's per-sample inputs (:func:`kernel_channels`); ``x0`` (B, NX) and
+    ``P0`` (B, n, n) the initial state and covariance (never changed by a run: each run starts
+    from copies); ``heading_from`` where the initial heading came from; ``config`` the
+    resolved :class:`FilterConfig`."""
+
+    log: Any
+    models: tuple[MeasurementModel, ...]
+    config: FilterConfig
+    time: np.ndarray
+    dt: np.ndarray
+    inputs: KernelInputs
+    channels: dict[str, np.ndarray]
+    x0: np.ndarray
+    P0: np.ndarray
+    heading_from: str
+
+    @property
+    def n_states(self) -> int:
+        """Error states (6, 9 or 12)."""
+        return self.inputs.n_states
+
+    @property
+    def runs(self) -> int:
+        return self.inputs.b
+
+    @property
+    def samples(self) -> int:
+        return self.inputs.n_samples
+
+
+def _checked_config(config: FilterConfig | None, log: Any) -> FilterConfig:
+    config = FilterConfig() if config is None else config
+    if not isinstance(config, FilterConfig):
+        raise TypeError(f"argument 'config' must be a FilterConfig; got {config!r}")
+    return resolved(config, log)
+
+
+def prepare(log: Any, *models: MeasurementModel, config: FilterConfig | None = None,
+            initial=None, initial_bias=None) -> FilterPlan:
+    """Prepare ``log`` for the filter: the models' per-sample inputs, the input screening and
+    the initial state (arguments as :func:`estimate`, which is ``run(prepare(...))``)."""
+    config = _checked_config(config, log)
+    if not models:
+        models = default_models(log)
+    t, inputs = _inputs(log, tuple(models), config)
+    x0, P0, heading_from = _initial(log, inputs, config, initial, initial_bias)
+    return FilterPlan(log=log, models=tuple(models), config=config, time=t,
+                      dt=np.concatenate([[0.0], np.diff(t)]), inputs=inputs,
+                      channels=kernel_channels(inputs), x0=x0,
+                      P0=np.ascontiguousarray(P0), heading_from=heading_from)
+
+
+@dataclass
+class LoopOutputs:
+    """The compiled loop's output buffers for a plan (:func:`loop_outputs`)."""
+
+    quaternion: np.ndarray
+    bias: np.ndarray
+    velocity: np.ndarray
+    accel_bias: np.ndarray
+    covariance: np.ndarray
+    innovations: np.ndarray
+    nis: np.ndarray
+    flags: np.ndarray
+
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """In the kernel's argument order."""
+        return (self.quaternion, self.bias, self.velocity, self.accel_bias, self.covariance,
+                self.innovations, self.nis, self.flags)
+
+
+def loop_outputs(plan: FilterPlan, covariance: str = "diag",
+                 innovations: bool = False) -> LoopOutputs:
+    """Output buffers for :func:`run_loop`: ``covariance`` ``"diag"`` (the variances) or
+    ``"full"``; ``innovations`` keeps every observation's innovation."""
+    covariance = choice("covariance", covariance, ("full", "diag"))
+    b, n_s, n = plan.runs, plan.samples, plan.n_states
+    full = covariance == "full"
+    return LoopOutputs(
+        quaternion=np.empty((b, n_s, 4)), bias=np.empty((b, n_s, 3)),
+        velocity=np.empty((b, n_s if n >= 9 else 0, 3)),
+        accel_bias=np.empty((b, n_s if n >= 9 else 0, 3)),
+        covariance=np.empty((b, n_s, n, n if full else 1)),
+        innovations=np.empty((b, n_s if innovations else 0, K.N_INNOV)),
+        nis=np.empty((b, n_s, K.N_NIS)), flags=np.zeros((b, n_s), dtype=np.int64))
+
+
+def run_loop(plan: FilterPlan, outputs: LoopOutputs) -> np.ndarray:
+    """The compiled loop over every run of ``plan`` into ``outputs`` (the runs split over the
+    cores); returns ``status`` (B,): -1 healthy, else the first failing sample."""
+    inputs = plan.inputs
+    return _run_threads(np.array(plan.x0), np.array(plan.P0), plan.n_states, inputs.cfg,
+                        plan.dt, np.ascontiguousarray(inputs.gyro),
+                        np.ascontiguousarray(inputs.f), plan.channels,
+                        outputs.covariance.shape[-1] == 1, outputs.arrays())
 
 
 def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = None,
@@ -709,60 +823,49 @@ def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = 
     15; slots :data:`.filter_kernel.I_GRAV` ...); by default only the NIS (B, N, 5) is kept.
     The result's ``metadata['health']`` is :func:`health_record`.
     """
-    config = FilterConfig() if config is None else config
-    if not isinstance(config, FilterConfig):
-        raise TypeError(f"argument 'config' must be a FilterConfig; got {config!r}")
-    config = resolved(config, log)
     covariance = choice("covariance", covariance, ("full", "diag"))
-    if not models:
-        models = default_models(log)
-    t, inputs = _inputs(log, tuple(models), config)
-    x0, P0, heading_from = _initial(log, inputs, config, initial, initial_bias)
-    arrays = _fill_defaults(inputs)
-    b, n_s, n = inputs.b, inputs.n_samples, inputs.n_states
-    dt = np.concatenate([[0.0], np.diff(t)])
-    full = covariance == "full"
-    q_out = np.empty((b, n_s, 4))
-    b_out = np.empty((b, n_s, 3))
-    v_out = np.empty((b, n_s if n >= 9 else 0, 3))
-    ba_out = np.empty((b, n_s if n >= 9 else 0, 3))
-    P_out = np.empty((b, n_s, n, n if full else 1))
-    innov = np.empty((b, n_s if innovations else 0, K.N_INNOV))
-    nis = np.empty((b, n_s, K.N_NIS))
-    flags = np.zeros((b, n_s), dtype=np.int64)
-    status = _run_threads(
-        x0, np.ascontiguousarray(P0), n, inputs.cfg, dt, np.ascontiguousarray(inputs.gyro),
-        np.ascontiguousarray(inputs.f), arrays, np.ascontiguousarray(inputs.ref_vec, dtype=float),
-        not full, (q_out, b_out, v_out, ba_out, P_out, innov, nis, flags))
+    plan = prepare(log, *models, config=config, initial=initial, initial_bias=initial_bias)
+    return run(plan, covariance=covariance, innovations=innovations)
+
+
+def run(plan: FilterPlan, *, covariance: str = "diag",
+        innovations: bool = False) -> AttitudeEstimate:
+    """Run the filter over a prepared log (:func:`prepare`); ``covariance`` and
+    ``innovations`` as in :func:`estimate`.  A plan may be run any number of times, with the
+    same result."""
+    outs = loop_outputs(plan, covariance, innovations)
+    status = run_loop(plan, outs)
+    inputs, config, n = plan.inputs, plan.config, plan.n_states
+    flags = outs.flags
     flags |= inputs.faults
-    if full:
-        cov = P_out
-        std = np.sqrt(np.maximum(np.einsum("bnii->bni", P_out), 0.0))
+    if covariance == "full":
+        cov = outs.covariance
+        std = np.sqrt(np.maximum(np.einsum("bnii->bni", cov), 0.0))
     else:
         cov = None
-        std = np.sqrt(np.maximum(P_out[..., 0], 0.0))
+        std = np.sqrt(np.maximum(outs.covariance[..., 0], 0.0))
     label = " + ".join(inputs.labels)
     if inputs.truth_fed:
         label = f"{K_TRUTH} {label}"
     meta: dict[str, Any] = {
         "estimator": "dualarc.estimators.filter",
-        "models": [type(m).__name__ for m in models],
+        "models": [type(m).__name__ for m in plan.models],
         "config": {k: (list(v) if isinstance(v, tuple) else v)
                    for k, v in config.__dict__.items()},
         "gravity_m_s2": inputs.gravity,
-        "gyro_sample": _gyro_sample(log, config),
+        "gyro_sample": _gyro_sample(plan.log, config),
         "n_states": n,
-        "heading_from": heading_from,
+        "heading_from": plan.heading_from,
         "notes": inputs.notes,
         "failed_runs": [int(i) for i in np.flatnonzero(status >= 0)],
-        "accel_bias": ba_out if n >= 12 else None,
+        "accel_bias": outs.accel_bias if n >= 12 else None,
     }
+    q_out = outs.quaternion
     est = AttitudeEstimate(
-        time=t, quaternion=q_out, euler=quat_to_euler(q_out, unit=True),
-        bias=b_out, velocity=v_out if n >= 9 else None, covariance=cov, std=std,
-        innovations=innov if innovations else None, nis=nis, flags=flags, status=status,
-        label=f"filter: {label}",
-        metadata=meta)
+        time=plan.time, quaternion=q_out, euler=quat_to_euler(q_out, unit=True),
+        bias=outs.bias, velocity=outs.velocity if n >= 9 else None, covariance=cov, std=std,
+        innovations=outs.innovations if innovations else None, nis=outs.nis, flags=flags,
+        status=status, label=f"filter: {label}", metadata=meta, truth_fed=inputs.truth_fed)
     meta["health"] = health_record(est, inputs.dt)
     return est
 
@@ -774,19 +877,17 @@ K_TRUTH = "TRUTH-FED"
 THREAD_MIN_SAMPLES = 200_000
 
 
-def _run_threads(x0, P0, n, cfg, dt, gyro, f, arrays, ref_vec, diag_only, outs) -> np.ndarray:
+def _run_threads(x0, P0, n, cfg, dt, gyro, f, channels, diag_only, outs) -> np.ndarray:
     """:func:`.filter_kernel.run` over the batch, the runs split into one contiguous slice per
     core and run in threads (the compiled loop releases the GIL); each run is independent, so
     the numbers do not depend on the split."""
     b = gyro.shape[0]
-    names = ("air_v", "use_grav", "rest", "turn", "y_vec", "r_vec", "y_vel", "r_vel",
-             "y_bias", "r_bias", "y_mag", "wind_s2")
 
     def call(lo: int, hi: int) -> np.ndarray:
         sl = slice(lo, hi)
-        per = [arrays[k][sl] for k in names]
-        return K.run(x0[sl], P0[sl], n, cfg, dt, gyro[sl], f[sl], *per[:6], ref_vec,
-                     *per[6:], diag_only, *(o[sl] for o in outs), K.workspace())
+        per = [v if k in K.SHARED_CHANNELS else v[sl] for k, v in channels.items()]
+        return K.run(x0[sl], P0[sl], n, cfg, dt, gyro[sl], f[sl], *per, diag_only,
+                     *(o[sl] for o in outs), K.workspace())
 
     workers = min(b, os.cpu_count() or 1)
     if workers <= 1 or b * gyro.shape[1] < THREAD_MIN_SAMPLES:
@@ -813,10 +914,7 @@ class _Slicer:
     def __init__(self, log: Any, models: tuple[MeasurementModel, ...], config: FilterConfig):
         from .models import BLOCK
 
-        for model in models:
-            if not isinstance(model, MeasurementModel):
-                raise TypeError("measurement models must be MeasurementModel instances (see "
-                                f"dualarc.estimators.filter); got {model!r}")
+        check_claims(models)
         self.log, self.models, self.config = log, models, config
         self.t = as_array("log.time", log.time, ndim=1)
         self.gyro = np.asarray(log.gyro)
@@ -946,10 +1044,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     if isinstance(chunk, bool) or not (isinstance(chunk, (int, np.integer)) and chunk >= 1):
         raise ValueError(f"argument 'chunk' must be a positive integer; got {chunk!r}")
     chunk = int(chunk)
-    config = FilterConfig() if config is None else config
-    if not isinstance(config, FilterConfig):
-        raise TypeError(f"argument 'config' must be a FilterConfig; got {config!r}")
-    config = resolved(config, log)
+    config = _checked_config(config, log)
     if not models:
         models = default_models(log)
     sl = _Slicer(log, tuple(models), config)
@@ -1007,7 +1102,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                 if inputs.n_states != n:
                     raise RuntimeError("the models changed the number of states between "
                                        "chunks")
-                arrays = _fill_defaults(inputs)
+                channels = kernel_channels(inputs)
                 dt = np.diff(t[max(0, s0 - 1) : s1])
                 if s0 == 0:
                     dt = np.concatenate([[0.0], dt])
@@ -1016,12 +1111,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                 nis, fl = nis_buf[:, :m], fl_buf[:, :m]
                 fl[...] = 0
                 st = K.run(x, P, n, inputs.cfg, dt, np.ascontiguousarray(inputs.gyro),
-                           np.ascontiguousarray(inputs.f), arrays["air_v"],
-                           arrays["use_grav"], arrays["rest"], arrays["turn"],
-                           arrays["y_vec"], arrays["r_vec"],
-                           np.ascontiguousarray(inputs.ref_vec, dtype=float),
-                           arrays["y_vel"], arrays["r_vel"], arrays["y_bias"],
-                           arrays["r_bias"], arrays["y_mag"], arrays["wind_s2"], True, q_out,
+                           np.ascontiguousarray(inputs.f), *channels.values(), True, q_out,
                            b_out, v_out, ba_buf[:, :m], P_out, no_innov, nis, fl, ws)
                 if status[r] < 0 and st[0] >= 0:
                     status[r] = st[0] + s0
@@ -1039,7 +1129,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                                   ("nis", nis), ("flags", fl)):
                     fh, dtype = handles[name]
                     fh.write(np.ascontiguousarray(arr, dtype=dtype).tobytes())
-                del inputs, arrays
+                del inputs, channels
                 s0 = s1
     finally:
         for fh, _ in handles.values():
@@ -1192,41 +1282,43 @@ class AttitudeFilter:
 
     def __init__(self, log: Any, *models: MeasurementModel, config: FilterConfig | None = None,
                  initial=None, initial_bias=None) -> None:
-        self.config = resolved(FilterConfig() if config is None else config, log)
-        self.models = tuple(models) if models else default_models(log)
         if getattr(log, "n_runs", 1) != 1:
             raise ValueError("AttitudeFilter runs one log at a time; pass log.run(i)")
-        t, inputs = _inputs(log, self.models, self.config)
-        self.time = t
-        self.inputs = inputs
-        self.arrays = _fill_defaults(inputs)
-        x0, P0, _ = _initial(log, inputs, self.config, initial, initial_bias)
-        self.x = x0[0].copy()
-        self.P = np.ascontiguousarray(P0[0])
-        self.n = inputs.n_states
+        self.plan = prepare(log, *models, config=config, initial=initial,
+                            initial_bias=initial_bias)
+        self.config = self.plan.config
+        self.models = self.plan.models
+        self.time = self.plan.time
+        self.inputs = self.plan.inputs
+        self.x = self.plan.x0[0].copy()
+        self.P = np.array(self.plan.P0[0])
+        self.n = self.plan.n_states
         self.ws = K.workspace()
         self.innov = np.empty(K.N_INNOV)
         self.nis = np.empty(K.N_NIS)
         self.k = 0
+
+    def _channels_at(self, k: int) -> list[Any]:
+        """The kernel's channels at sample ``k`` (an absent source: its one sample)."""
+        out: list[Any] = []
+        for name, v in self.plan.channels.items():
+            if name in K.SHARED_CHANNELS:
+                out.append(v)
+            elif name in K.PER_RUN_CHANNELS:
+                out.append(v[0])
+            else:
+                out.append(v[0, k if v.shape[1] > 1 else 0])
+        return out
 
     def step(self) -> int:
         """Advance one recorded sample; returns its flag bits."""
         k = self.k
         if k >= self.time.size:
             raise IndexError("AttitudeFilter.step: the log has no more samples")
-        a, inp = self.arrays, self.inputs
+        inp = self.inputs
         dt = float(self.time[k] - self.time[k - 1]) if k > 0 else 0.0
-        def at(name):  # an absent source is one sample, held for every sample
-            v = a[name]
-            return v[0, k if v.shape[1] > 1 else 0]
-
         fl = K.step(self.x, self.P, self.n, inp.cfg, inp.gyro[0, k], inp.f[0, k], dt,
-                    at("air_v"), float(at("use_grav")), float(at("rest")), float(at("turn")),
-                    at("y_vec"), float(at("r_vec")),
-                    np.ascontiguousarray(inp.ref_vec, dtype=float), at("y_vel"), a["r_vel"][0],
-                    at("y_bias"), at("r_bias"), at("y_mag"), float(at("wind_s2")), self.ws,
-                    self.innov,
-                    self.nis)
+                    *self._channels_at(k), self.ws, self.innov, self.nis)
         self.k += 1
         return int(fl)
 

@@ -204,6 +204,19 @@ N_INNOV = 19
 N_NIS = 7  # gravity, vector, velocity, rest, turn, bias observation, magnetometer heading
 
 
+#: The per-sample inputs of :func:`run` and :func:`step`, in their argument order (after
+#: ``gyro`` and ``f_meas``), as :func:`dualarc.estimators.filter.kernel_channels` builds them
+#: from what the measurement models prepared.  ``ref_vec`` (3,) is shared by every run and
+#: ``r_vel`` (B, 3, 3) is per run; every other channel is per sample, (B, N, ...) or one sample
+#: (B, 1, ...) that holds for every sample (an absent source).
+CHANNELS = ("air_v", "use_grav", "rest", "turn", "y_vec", "r_vec", "ref_vec", "y_vel", "r_vel",
+            "y_bias", "r_bias", "y_mag", "wind_s2")
+#: Channels shared by every run of a batch (not sliced by run).
+SHARED_CHANNELS = ("ref_vec",)
+#: Channels given once per run (not per sample).
+PER_RUN_CHANNELS = ("r_vel",)
+
+
 # ---------------------------------------------------------------------------------------
 # small helpers (no allocation)
 # ---------------------------------------------------------------------------------------

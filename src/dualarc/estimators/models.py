@@ -57,6 +57,7 @@ __all__ = [
     "VectorObservation",
     "ZeroRate",
     "butterworth2",
+    "check_claims",
     "lowpass",
     "lowpass_state",
     "rest_detection",
@@ -398,6 +399,10 @@ class MeasurementModel:
 
     label = "measurement"
     truth_fed = False
+    #: What of the filter this model fills, one owner each (:func:`check_claims`): the
+    #: kernel carries one channel per kind of observation, so two models that fill the same
+    #: one would overwrite each other.
+    claims: tuple[str, ...] = ()
 
     def prepare(self, log: Any, inputs: KernelInputs) -> None:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -405,6 +410,28 @@ class MeasurementModel:
     def available(self, log: Any) -> bool:
         """Whether ``log`` holds what this model needs."""
         return True
+
+
+def check_claims(models: tuple[MeasurementModel, ...]) -> None:
+    """Refuse models that are not :class:`MeasurementModel` instances, and two models that
+    fill the same part of the filter (:attr:`MeasurementModel.claims`), which would silently
+    overwrite each other: ``VectorObservation(A)`` and ``VectorObservation(B)`` (one direct
+    vector per run: stack them into one observation or run two estimates), ``AirData`` and
+    ``AirDataVelocity`` (one air-relative velocity, two meanings), ``GnssVelocity`` with
+    accelerometer-bias states and ``AirDataVelocity`` (error states 9:12 are one or the
+    other)."""
+    owner: dict[str, MeasurementModel] = {}
+    for model in models:
+        if not isinstance(model, MeasurementModel):
+            raise TypeError("measurement models must be MeasurementModel instances (see "
+                            f"dualarc.estimators.models); got {model!r}")
+        for what in model.claims:
+            if what in owner:
+                raise ValueError(
+                    f"models {type(owner[what]).__name__} and {type(model).__name__} both "
+                    f"fill the filter's {what}; one run fuses one of each (combine them into "
+                    f"one model, or estimate twice); got {owner[what]!r} and {model!r}")
+            owner[what] = model
 
 
 # ---------------------------------------------------------------------------------------
@@ -440,6 +467,7 @@ class Gravity(MeasurementModel):
     bias_lag: bool = True
 
     label = "gravity from the accelerometer (low-passed in the quasi-inertial frame)"
+    claims = ("gravity observation",)
 
     def __post_init__(self) -> None:
         positive("tau", self.tau, unit="s")
@@ -528,6 +556,7 @@ class AirData(Gravity):
     residual_std: float = 0.02
 
     label = "gravity from the accelerometer minus the air-data acceleration"
+    claims = ("gravity observation", "air-relative velocity")
 
     def available(self, log: Any) -> bool:
         return all(getattr(log, k, None) is not None for k in ("airspeed", "alpha", "beta"))
@@ -581,6 +610,7 @@ class AirDataVelocity(MeasurementModel):
     std: float | None = None
 
     label = "INS with air-data velocity and wind states"
+    claims = ("air-relative velocity", "error states 9:12")
 
     def available(self, log: Any) -> bool:
         return all(getattr(log, k, None) is not None for k in ("airspeed", "alpha", "beta"))
@@ -637,6 +667,7 @@ class ZeroRate(MeasurementModel):
     load_tolerance: float = 0.02
 
     label = "zero rate at rest"
+    claims = ("rest detection",)
 
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
         inputs.rest = rest_detection(inputs.gyro, inputs.f, inputs.dt,
@@ -679,6 +710,7 @@ class CoordinatedTurn(MeasurementModel):
     max_disturbance: float = 0.05
 
     label = "steady coordinated turn (rate vector vertical)"
+    claims = ("turn detection",)
 
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
         dt = inputs.dt
@@ -851,6 +883,10 @@ class GnssVelocity(MeasurementModel):
 
     label = "INS with GNSS velocity aiding"
 
+    @property
+    def claims(self) -> tuple[str, ...]:  # type: ignore[override]
+        return ("GNSS velocity", "error states 9:12") if self.accel_bias else ("GNSS velocity",)
+
     def available(self, log: Any) -> bool:
         gv = getattr(log, "gnss_velocity", None)
         return gv is not None and _any_finite(gv)
@@ -938,6 +974,7 @@ class Magnetometer(MeasurementModel):
     rejection: MagneticRejection | None = MagneticRejection()
 
     label = "magnetometer heading (disturbance rejection)"
+    claims = ("magnetometer heading",)
 
     def __post_init__(self) -> None:
         positive("Magnetometer.heading_std", self.heading_std, unit="rad")
@@ -1043,6 +1080,8 @@ class VectorObservation(MeasurementModel):
     name: str = "vector observation"
     is_truth: bool = False
 
+    claims = ("direct vector observation",)
+
     @property
     def label(self) -> str:  # type: ignore[override]
         return (f"{TRUTH_LABEL} " if self.is_truth else "") + self.name
@@ -1078,6 +1117,8 @@ class BiasObservation(MeasurementModel):
     std: Any
     name: str = "gyro-bias observation"
 
+    claims = ("gyro-bias observation",)
+
     @property
     def label(self) -> str:  # type: ignore[override]
         return self.name
@@ -1105,6 +1146,8 @@ class ReferenceAcceleration(MeasurementModel):
     acceleration: Any = None
     std: float | None = None
     iterations: int = 3
+
+    claims = ("direct vector observation",)
 
     @property
     def truth_fed(self) -> bool:  # type: ignore[override]
@@ -1146,6 +1189,7 @@ class ThesisPipeline(MeasurementModel):
     std: float = math.sqrt(0.000015) * G0
 
     truth_fed = True
+    claims = ("direct vector observation",)
 
     @property
     def label(self) -> str:  # type: ignore[override]

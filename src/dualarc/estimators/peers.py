@@ -2,7 +2,7 @@ r"""Peer attitude filters behind one interface, in the project's conventions.
 
 Each adapter takes a :class:`~dualarc.sensors.log.SensorLog` (gyro and centre accelerometer
 triad, SI, body axes x forward / y right / z down) and returns an
-:class:`~dualarc.estimators.mekf.AttitudeEstimate` whose quaternion rotates body vectors into
+:class:`~dualarc.estimators.attitude_estimate.AttitudeEstimate` whose quaternion rotates body vectors into
 NED, scalar first (``docs/conventions.md``), with 3-2-1 Euler angles.  The peers are single-run
 filters: a batch log is processed run by run, each run with a fresh filter.
 
@@ -84,7 +84,7 @@ from .._jit import njit
 from ..attitude import euler_to_quat, quat_conjugate, quat_multiply, quat_normalize, quat_to_euler
 from ..units import DEG, G0
 from ..validation import as_array
-from .mekf import AttitudeEstimate
+from .attitude_estimate import AttitudeEstimate
 from .mekf_kernel import F_GYRO_HELD
 
 __all__ = [
