@@ -14,7 +14,8 @@ from html.parser import HTMLParser
 import pytest
 
 from dualarc.report import figures as F
-from dualarc.report.render import format_number, is_truth_fed, table_file_name, write_report
+from dualarc.report.document import format_number, is_truth_fed
+from dualarc.report.render import table_file_name, write_report
 from dualarc.studies.feasibility import StudyConfig
 from dualarc.studies.study import run_nominal
 from dualarc.studies.tables import COLUMNS
