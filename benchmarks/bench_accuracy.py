@@ -126,7 +126,7 @@ def broad_heading_table(out: list[str]) -> None:
 
 
 def _aircraft_log(plant: str, turbulent: bool, runs: int, seed: int):
-    from dualarc.sensors.log import measure
+    from dualarc.sensors.simulate import measure
 
     rng = np.random.default_rng(seed)
     if plant == "builtin":

@@ -27,7 +27,7 @@ from dualarc.design.pcrb import _repeat
 from dualarc.estimators import array_rates as AR
 from dualarc.plant.scenarios import run_scenario
 from dualarc.sensors.array import thesis_array
-from dualarc.sensors.log import measure
+from dualarc.sensors.simulate import measure
 from dualarc.units import DEG
 
 CHOSEN = (S.study_geometry("airframe", 4.0), "adxrs450-adxl326-a")

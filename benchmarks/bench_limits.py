@@ -19,7 +19,7 @@ import numpy as np
 from dualarc.estimators.filter import estimate, with_config
 from dualarc.estimators.models import AirData, GnssVelocity, ReferenceAcceleration, ZeroRate
 from dualarc.plant.scenarios import run_scenario
-from dualarc.sensors.log import measure
+from dualarc.sensors.simulate import measure
 
 
 def _max_err(est, log, window):

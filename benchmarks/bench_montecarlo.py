@@ -8,7 +8,7 @@ Run on demand (not part of the test suite)::
 
 Each run flies the thesis aircraft through Phase III in severe MIL-F-8785C turbulence (10 s at
 100 Hz, :func:`~dualarc.plant.scenarios.run_scenario`), simulates the thesis sensors with the
-dual-arc array (:func:`~dualarc.sensors.log.measure`, 29 accelerometers and the gyro, air data,
+dual-arc array (:func:`~dualarc.sensors.simulate.measure`, 29 accelerometers and the gyro, air data,
 GNSS) and runs two MEKF modes (:func:`~dualarc.estimators.mekf.estimate`: gravity with the true
 acceleration, and GNSS-aided), then reduces each run to its metrics (pitch and roll RMS and
 maximum errors), which are streamed to a CSV file chunk by chunk.  The runs go through in
@@ -77,7 +77,7 @@ def run_chunk(args: tuple[int, int, int]) -> tuple[np.ndarray, dict[str, float]]
     from dualarc.plant.scenarios import get_scenario, run_scenario
     from dualarc.sensors.array import thesis_array
     from dualarc.sensors.errors import get_preset
-    from dualarc.sensors.log import measure
+    from dualarc.sensors.simulate import measure
 
     seed, index, runs = args
     r_plant, r_sensor = np.random.default_rng([seed, index]).spawn(2)

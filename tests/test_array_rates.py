@@ -17,7 +17,7 @@ from dualarc.estimators.filter import FilterConfig, estimate
 from dualarc.plant.scenarios import run_scenario
 from dualarc.sensors.array import AccelerometerArray, thesis_array
 from dualarc.sensors.errors import get_preset
-from dualarc.sensors.log import measure
+from dualarc.sensors.simulate import measure
 from dualarc.units import DEG
 
 #: The geometry chosen from the study for the Phase III target: sensor triads at the nose and

@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 
 from dualarc.readers import read_broad, read_log, read_px4
-from dualarc.sensors.log import SensorLog, SensorLogWarning, measure
+from dualarc.sensors.log import SensorLog, SensorLogWarning
+from dualarc.sensors.simulate import measure
 from dualarc.units import DEG, G0
 from dualarc.validation import load_toml
 

@@ -152,7 +152,7 @@ def test_simulate_measure_estimate_end_to_end(tmp_path, capsys):
 
 def _tiny_log(tmp_path: Path) -> Path:
     from dualarc.plant.scenarios import run_scenario
-    from dualarc.sensors.log import measure
+    from dualarc.sensors.simulate import measure
 
     sc = __import__("dualarc.plant.scenarios", fromlist=["get_scenario"]).get_scenario("phase1")
     traj = run_scenario(sc.with_options(duration=1.0))

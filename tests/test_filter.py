@@ -35,7 +35,8 @@ from dualarc.estimators.models import (
     rest_detection,
 )
 from dualarc.plant.scenarios import run_scenario
-from dualarc.sensors.log import SensorLog, measure
+from dualarc.sensors.log import SensorLog
+from dualarc.sensors.simulate import measure
 from dualarc.units import DEG
 
 RNG_SEED = 20261216

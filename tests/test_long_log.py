@@ -25,7 +25,8 @@ from dualarc.estimators.models import (
     rest_state,
 )
 from dualarc.plant.scenarios import run_scenario
-from dualarc.sensors.log import SensorLog, measure
+from dualarc.sensors.log import SensorLog
+from dualarc.sensors.simulate import measure
 
 RATE = 100.0
 REST = 400  # samples of rest before the turn scenario

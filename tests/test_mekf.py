@@ -20,7 +20,8 @@ from dualarc.estimators.metrics import chi2_bounds, consistency, nees
 from dualarc.plant.scenarios import Scenario, get_scenario, run_scenario
 from dualarc.plant.simulate import Inputs
 from dualarc.sensors.errors import get_preset
-from dualarc.sensors.log import SensorLog, measure
+from dualarc.sensors.log import SensorLog
+from dualarc.sensors.simulate import measure
 from dualarc.units import DEG, G0, to_deg
 
 DT = 0.01

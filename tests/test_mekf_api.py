@@ -10,7 +10,7 @@ import pytest
 from dualarc.estimators.mekf import Mekf, MekfParameters, estimate, gravity_observation
 from dualarc.plant.scenarios import run_scenario
 from dualarc.sensors.errors import get_preset
-from dualarc.sensors.log import measure
+from dualarc.sensors.simulate import measure
 from dualarc.units import DEG
 
 

@@ -13,7 +13,8 @@ from dualarc.attitude import euler_to_quat, quat_propagate, quat_to_dcm
 from dualarc.estimators import peers as P
 from dualarc.estimators.mekf_kernel import F_GYRO_HELD
 from dualarc.plant.scenarios import run_scenario
-from dualarc.sensors.log import SensorLog, measure
+from dualarc.sensors.log import SensorLog
+from dualarc.sensors.simulate import measure
 from dualarc.units import DEG, G0
 
 DT = 0.01

@@ -280,7 +280,7 @@ def test_px4_mekf_follows_px4_roll_pitch(px4_log):
 @pytest.fixture(scope="module")
 def sim_log() -> SensorLog:
     from dualarc.plant.scenarios import get_scenario, run_scenario
-    from dualarc.sensors.log import measure
+    from dualarc.sensors.simulate import measure
 
     sc = get_scenario("phase1").with_options(duration=4.0)
     traj = run_scenario(sc)

@@ -1,4 +1,4 @@
-"""Tests of the sensor log and of ``measure`` (dualarc.sensors.log)."""
+"""Tests of the sensor log (dualarc.sensors.log) and of ``measure`` (dualarc.sensors.simulate)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,8 @@ from numpy.testing import assert_allclose, assert_array_equal
 
 from dualarc.sensors.array import thesis_array
 from dualarc.sensors.errors import PRESETS, AccelerometerModel, GyroModel, SensorSpec
-from dualarc.sensors.log import CSV_COLUMNS, SensorLog, measure
+from dualarc.sensors.log import CSV_COLUMNS, SensorLog
+from dualarc.sensors.simulate import measure
 from dualarc.units import DEG, G0
 
 

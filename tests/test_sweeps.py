@@ -459,7 +459,7 @@ def three_runs():
 
 def test_sensors_batch_equals_single_runs(three_runs):
     from dualarc.sensors.errors import AccelerometerModel, GyroModel, SensorSpec
-    from dualarc.sensors.log import measure
+    from dualarc.sensors.simulate import measure
 
     # the deterministic sensor model (everything but the draws), run by run
     clean = SensorSpec("clean", AccelerometerModel(noise_std=0.0), GyroModel(noise_std=0.0))
@@ -487,7 +487,7 @@ def test_sensors_batch_equals_single_runs(three_runs):
 
 def test_mekf_batch_equals_single_runs(three_runs):
     from dualarc.estimators.mekf import estimate
-    from dualarc.sensors.log import measure
+    from dualarc.sensors.simulate import measure
 
     log = measure(three_runs, "thesis", np.random.default_rng(4))
     for kw in ({"source": "gravity", "acceleration": "reference"}, {"source": "gnss"},

@@ -736,7 +736,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _cmd_measure(args: argparse.Namespace) -> int:
-    from .sensors.log import measure
+    from .sensors.simulate import measure
     from .trajectory import Trajectory
 
     _check_int("--seed", args.seed, 0)

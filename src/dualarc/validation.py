@@ -13,13 +13,19 @@ from typing import Any
 import numpy as np
 
 
-def _describe(value: Any) -> str:
+def describe(value: Any) -> str:
+    """A short description of a value given, for error messages: its repr (cut at 80
+    characters) and type, or an array's shape and dtype."""
     if isinstance(value, np.ndarray):
         return f"an array of shape {value.shape} and dtype {value.dtype}"
     text = repr(value)
     if len(text) > 80:
         text = text[:77] + "..."
     return f"{text} ({type(value).__name__})"
+
+
+#: The former private name of :func:`describe`, still imported by modules not yet moved.
+_describe = describe
 
 
 def as_array(

@@ -24,7 +24,7 @@ What is computed
   independent of the filter (no recursion, no tuning).
 * **The filter** (:func:`filter_monte_carlo`): the composable filter with
   :class:`~dualarc.estimators.array_rates.ArrayRates` as its only aiding, on Monte Carlo logs
-  (:func:`dualarc.sensors.log.measure`), each run's initial bias drawn from the filter's prior
+  (:func:`dualarc.sensors.simulate.measure`), each run's initial bias drawn from the filter's prior
   (as the Bayesian bound assumes; the bound includes that prior).
 * **The gyro at rest**: ``sigma_g / sqrt(fs T)``.  The array in flight can approach it but
   never beat it over the same time: the bias is observed as ``gyro - w_array``, whose noise
@@ -217,7 +217,7 @@ def filter_monte_carlo(traj: Trajectory, geometry: AccelerometerArray, grade: st
     ``filter_std`` (3,) the filter's own final std (rms over runs) and ``wall_s``."""
     from ..estimators.array_rates import ArrayRates
     from ..estimators.filter import FilterConfig, estimate
-    from ..sensors.log import measure
+    from ..sensors.simulate import measure
     from .pcrb import _repeat
 
     t0 = _time.perf_counter()
@@ -361,7 +361,7 @@ def fdi_monte_carlo(geometry: AccelerometerArray, grade: str, *,
 
     from ..estimators.array_rates import array_rates, detect_gyro_faults
     from ..plant.scenarios import get_scenario, run_scenario
-    from ..sensors.log import measure
+    from ..sensors.simulate import measure
 
     sp = _spec(grade)
     rng = np.random.default_rng(seed)

@@ -34,8 +34,8 @@ square error *averaged over the prior* ``N(0, P_0)``: :func:`mekf_monte_carlo` t
 each run's initial attitude and bias errors from ``P_0``.
 
 :func:`mekf_monte_carlo` simulates ``runs`` sensor logs of the same trajectory
-(:func:`dualarc.sensors.measure`) and runs :func:`dualarc.estimators.mekf.estimate` on them;
-:func:`compare` and :func:`plot_pcrb` put its RMSE beside the bound.
+(:func:`dualarc.sensors.simulate.measure`) and runs :func:`dualarc.estimators.mekf.estimate` on
+them; :func:`compare` and :func:`plot_pcrb` put its RMSE beside the bound.
 """
 
 from __future__ import annotations
@@ -333,7 +333,7 @@ def mekf_monte_carlo(
 ) -> MonteCarlo:
     """Run the MEKF on ``runs`` simulated logs of run ``run`` of ``traj``; return its RMSE.
 
-    Each log gets its own sensor noise (``dualarc.sensors.measure`` with ``spec`` and
+    Each log gets its own sensor noise (``dualarc.sensors.simulate.measure`` with ``spec`` and
     ``array``), and each filter its own initial errors drawn from the prior ``P_0`` of
     ``params`` (attitude ``q_hat = q_true (x) exp(-e/2)``, ``e ~ N(0, p0_attitude I)``; bias
     ``b_hat = b_true + N(0, p0_bias I)``), as the PCRB assumes.  ``mode="reference"``: gravity
@@ -342,7 +342,7 @@ def mekf_monte_carlo(
     ``sigma_accel`` set to the least-squares specific-force noise of the array.  No NIS gate.
     """
     from ..estimators.mekf import estimate
-    from ..sensors.log import measure
+    from ..sensors.simulate import measure
 
     if not isinstance(traj, Trajectory):
         raise TypeError(f"argument 'traj' must be a Trajectory; got {_describe(traj)}")

@@ -533,7 +533,7 @@ class BiasBound:
 
 
 def true_sensor_geometry(geometry: AccelerometerArray) -> AccelerometerArray:
-    """The geometry :func:`~dualarc.sensors.log.measure` simulates: ``geometry`` plus a
+    """The geometry :func:`~dualarc.sensors.simulate.measure` simulates: ``geometry`` plus a
     separate centre triad when it has none."""
     if geometry.centre_triad() is not None:
         return geometry

@@ -108,7 +108,7 @@ class FilterConfig:
       heading then wanders by degrees (``tests/test_magnetometer.py``).
 
     "The sensor spec" is ``metadata['spec_parameters']``, which
-    :func:`~dualarc.sensors.log.measure` records; a recorded log has none.
+    :func:`~dualarc.sensors.simulate.measure` records; a recorded log has none.
     """
 
     gyro_noise: float | None = None

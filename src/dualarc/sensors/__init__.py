@@ -10,8 +10,8 @@ Submodules are imported where used, so ``import dualarc.sensors`` stays light:
   bias slope, rate random walk, scale factor, misalignment, saturation, quantisation) and the
   named presets of the thesis (Sections 4.1, 4.4: Tables 4.7, 4.26, 4.30-4.32).
 * :mod:`dualarc.sensors.log`: :class:`~dualarc.sensors.log.SensorLog`, the validated record of
-  sensor outputs (simulated or real, CSV and ``.npz`` input/output, ``docs/sensor-log.md``), and
-  :func:`~dualarc.sensors.log.measure`, which turns a
+  sensor outputs (simulated or real, CSV and ``.npz`` input/output, ``docs/sensor-log.md``).
+* :mod:`dualarc.sensors.simulate`: :func:`~dualarc.sensors.simulate.measure`, which turns a
   :class:`~dualarc.trajectory.Trajectory` into a sensor log.
 
 Units are SI inside (m/s^2, rad/s, rad); g and deg appear only in docstrings and in presets,

@@ -1,10 +1,10 @@
-"""The sensor log (what the instruments deliver) and :func:`measure` (truth -> sensor log).
+"""The sensor log: what the instruments deliver, in one validated format.
 
 A :class:`SensorLog` holds ``B`` runs of ``N`` samples on one time grid, batch first, SI units,
 body axes x forward / y right / z down, NED for navigation quantities, scalar-first quaternions
 rotating body vectors into NED (``docs/conventions.md``).  It is the one input format of the
-estimators, whether the data are simulated (:func:`measure`) or recorded
-(:meth:`SensorLog.from_csv`, columns in ``docs/sensor-log.md``).
+estimators, whether the data are simulated (:func:`dualarc.sensors.simulate.measure`) or
+recorded (:meth:`SensorLog.from_csv`, columns in ``docs/sensor-log.md``).
 
 =========================  ============  ===================================================
 field                      shape         meaning
@@ -50,17 +50,15 @@ import warnings
 import zipfile
 import zlib
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..trajectory import Trajectory
 from ..units import DEG, G0
-from ..validation import _describe, choice, generator, positive
-from .array import AccelerometerArray, thesis_array
-from .errors import SensorSpec, get_preset, simulate_accelerometers, simulate_gyro
+from ..validation import choice, describe, positive
+from .array import AccelerometerArray
 from .plausibility import (
     ACCEL_OUTLIER_LIMIT,
     GYRO_DEG_LIMIT,
@@ -72,7 +70,7 @@ from .plausibility import (
 )
 
 __all__ = ["CSV_COLUMNS", "GRAVITY_RANGE", "UNITS", "SensorLog", "SensorLogWarning",
-           "add_warning", "measure", "read_text"]
+           "add_warning", "read_text"]
 
 #: Units of every field, recorded in the metadata of the logs this module builds.
 UNITS: dict[str, str] = {
@@ -179,7 +177,7 @@ def _field_array(name: str, value: Any, shape: tuple[int | None, ...], *, nan: b
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
         raise TypeError(
-            f"SensorLog field '{name}' must be numeric; got {_describe(value)}"
+            f"SensorLog field '{name}' must be numeric; got {describe(value)}"
         ) from exc
     ok = arr.ndim == len(shape) and all(s is None or s == d for s, d in zip(shape, arr.shape,
                                                                              strict=False))
@@ -242,7 +240,7 @@ class SensorLog:
     def __post_init__(self) -> None:
         if not isinstance(self.metadata, Mapping):
             raise TypeError(
-                f"SensorLog field 'metadata' must be a mapping; got {_describe(self.metadata)}"
+                f"SensorLog field 'metadata' must be a mapping; got {describe(self.metadata)}"
             )
         meta = dict(self.metadata)
         missing_ok = bool(meta.get("allow_missing", False))
@@ -282,7 +280,7 @@ class SensorLog:
             if not isinstance(self.geometry, AccelerometerArray):
                 raise ValueError(
                     "SensorLog field 'array' needs 'geometry' (an AccelerometerArray describing "
-                    f"the sensors); got geometry={_describe(self.geometry)}"
+                    f"the sensors); got geometry={describe(self.geometry)}"
                 )
             arr = _field_array("array", self.array, (b, n, self.geometry.M), nan=missing_ok)
             set_(self, "array", arr)
@@ -331,7 +329,7 @@ class SensorLog:
 
         if not isinstance(self.truth, Mapping):
             raise TypeError(
-                f"SensorLog field 'truth' must be a mapping; got {_describe(self.truth)}"
+                f"SensorLog field 'truth' must be a mapping; got {describe(self.truth)}"
             )
         truth: dict[str, np.ndarray] = {}
         for key, val in self.truth.items():
@@ -493,7 +491,7 @@ class SensorLog:
     def run(self, index: int) -> SensorLog:
         """The single run ``index`` as a SensorLog with ``B = 1``."""
         if isinstance(index, bool) or not isinstance(index, (int, np.integer)):
-            raise TypeError(f"argument 'index' must be an integer; got {_describe(index)}")
+            raise TypeError(f"argument 'index' must be an integer; got {describe(index)}")
         if not -self.n_runs <= index < self.n_runs:
             raise IndexError(f"run index {index} out of range for {self.n_runs} run(s)")
         i = int(index) % self.n_runs
@@ -568,7 +566,7 @@ class SensorLog:
                 )
             run = 0
         if isinstance(run, bool) or not isinstance(run, (int, np.integer)):
-            raise TypeError(f"argument 'run' must be an integer; got {_describe(run)}")
+            raise TypeError(f"argument 'run' must be an integer; got {describe(run)}")
         if not -self.n_runs <= run < self.n_runs:
             raise IndexError(f"run index {run} out of range for {self.n_runs} run(s)")
         b = int(run) % self.n_runs
@@ -665,7 +663,7 @@ class SensorLog:
                 raise ValueError(f"{side_geo}: not a valid array geometry ({exc})") from None
         if geometry is not None and not isinstance(geometry, AccelerometerArray):
             raise TypeError(
-                f"argument 'geometry' must be an AccelerometerArray; got {_describe(geometry)}"
+                f"argument 'geometry' must be an AccelerometerArray; got {describe(geometry)}"
             )
         used = set(required)
 
@@ -860,225 +858,3 @@ class SensorLog:
                     raise ValueError(f"{path}: entry 'geometry' is not a valid array "
                                      f"geometry ({type(exc).__name__}: {exc})") from None
         return kw
-
-
-# ----------------------------------------------------------------------------------------
-# measure
-# ----------------------------------------------------------------------------------------
-def _gnss_indices(time: np.ndarray, rate_hz: float) -> np.ndarray:
-    """First sample at or after each fix time ``t_0 + j / rate``."""
-    t0, t_end = float(time[0]), float(time[-1])
-    dt = float(np.median(np.diff(time))) if time.size > 1 else 1.0
-    n_fix = math.floor((t_end - t0) * rate_hz + 1e-9) + 1
-    fix_times = t0 + np.arange(n_fix) / rate_hz
-    idx = np.searchsorted(time, fix_times - 1e-6 * dt, side="left")
-    return np.unique(idx[idx < time.size])
-
-
-def measure(
-    traj: Trajectory,
-    spec: str | SensorSpec = "thesis",
-    rng: np.random.Generator | None = None,
-    *,
-    array: AccelerometerArray | str | None = "thesis",
-    air_data_noise: tuple[float, float] | None = (0.5, 0.2 * DEG),
-    gnss_velocity_std: float | None = 0.1,
-    gnss_rate_hz: float = 10.0,
-    reference: bool = True,
-) -> SensorLog:
-    """Simulate the sensors along a truth record; each run of the batch gets its own noise.
-
-    Parameters
-    ----------
-    traj:
-        :class:`~dualarc.trajectory.Trajectory` (``B`` runs, ``N`` samples).
-    spec:
-        Preset name (:data:`~dualarc.sensors.errors.PRESETS`, default ``"thesis"``) or a
-        :class:`~dualarc.sensors.errors.SensorSpec`.
-    rng:
-        ``numpy.random.Generator`` (required).  Split with ``rng.spawn(5)`` into
-        [gyro, array accelerometers, separate centre triad, air data, GNSS], each split further
-        as in :mod:`dualarc.sensors.errors`: the same seed gives the same log, and switching a
-        sensor group off leaves the others' draws unchanged.
-    array:
-        ``"thesis"`` (default: :func:`~dualarc.sensors.array.thesis_array`), any
-        :class:`~dualarc.sensors.array.AccelerometerArray`, or ``None`` (no array).  When the
-        array holds a centre triad (sensors at the origin along +x, +y, +z) the log's ``accel``
-        is those sensors' readings; otherwise a separate triad with the same error model is
-        simulated from its own stream.
-    air_data_noise:
-        ``(airspeed_std m/s, angle_std rad)`` white noise on true airspeed and on alpha and
-        beta; default ``(0.5 m/s, 0.2 deg)``.  ``None``: no air data in the log.
-    gnss_velocity_std:
-        m/s, white noise on each NED velocity component (default 0.1); ``None``: no GNSS.
-    gnss_rate_hz:
-        GNSS fix rate (default 10 Hz): a fix at the first sample at or after each
-        ``t_0 + j / rate``; rows between fixes are NaN.
-    reference:
-        Put the true attitude in ``reference_quaternion`` (``metadata['reference'] =
-        'truth (simulation)'``).  ``False``: no reference.
-
-    Returns a :class:`SensorLog` whose ``truth`` holds, batch first: ``gyro_bias`` (B, N, 3)
-    rad/s (true total bias at the sample times), ``gyro_scale_factor`` (B, 3),
-    ``gyro_saturated`` (B, N, 3); ``array_ideal`` (B, N, M) noise-free readings,
-    ``array_bias`` (B, M), ``array_scale_factor`` (B, M), ``array_axes`` (B, M, 3) actual
-    sensing axes; ``accel_bias``, ``accel_scale_factor``, ``accel_axes``, ``accel_saturated``
-    for the centre triad; and the trajectory's ``omega``, ``omega_dot``, ``specific_force``,
-    ``quaternion``, ``euler``, ``velocity_ned``, ``velocity_body``, ``position_ned``,
-    ``acceleration_body``, ``airspeed``, ``alpha``, ``beta``, ``gust_velocity``,
-    ``gust_rates``.  ``metadata``: ``source``, ``units``, ``spec``, ``spec_parameters``,
-    ``accel_noise_std`` / ``gyro_noise_std`` / ``gnss_velocity_std`` (SI), ``reference``,
-    ``sample_rate_hz``, ``dt``, ``accel_source``, ``air_data_noise``, ``gnss``, ``rng``
-    (entropy and spawn key of the seed), ``streams`` and the trajectory's own ``trajectory``.
-
-    Note: with the thesis array, ``accel`` and the array's ``cx, cy, cz`` columns are the same
-    readings (same noise); an estimator combining all accelerometers must count them once.
-    """
-    if not isinstance(traj, Trajectory):
-        raise TypeError(f"argument 'traj' must be a Trajectory; got {_describe(traj)}")
-    if isinstance(spec, str):
-        spec = get_preset(spec)
-    elif not isinstance(spec, SensorSpec):
-        raise TypeError(
-            f"argument 'spec' must be a preset name or a SensorSpec; got {_describe(spec)}"
-        )
-    if rng is None:
-        raise TypeError(
-            "argument 'rng' must be a numpy.random.Generator (e.g. numpy.random.default_rng(seed))"
-            "; got None"
-        )
-    generator("rng", rng)
-    if isinstance(array, str):
-        choice("array", array, ("thesis",))
-        array = thesis_array()
-    elif array is not None and not isinstance(array, AccelerometerArray):
-        raise TypeError(
-            "argument 'array' must be 'thesis', an AccelerometerArray or None; "
-            f"got {_describe(array)}"
-        )
-    if air_data_noise is not None:
-        if isinstance(air_data_noise, str) or len(tuple(air_data_noise)) != 2:
-            raise ValueError(
-                "argument 'air_data_noise' must be (airspeed_std m/s, angle_std rad) or None; "
-                f"got {air_data_noise!r}"
-            )
-        sd_v = positive("air_data_noise[0]", air_data_noise[0], allow_zero=True, unit="m/s")
-        sd_a = positive("air_data_noise[1]", air_data_noise[1], allow_zero=True, unit="rad")
-    if gnss_velocity_std is not None:
-        gnss_velocity_std = positive("gnss_velocity_std", gnss_velocity_std, allow_zero=True,
-                                     unit="m/s")
-    gnss_rate_hz = positive("gnss_rate_hz", gnss_rate_hz, unit="Hz")
-    if not isinstance(reference, bool):
-        raise TypeError(f"argument 'reference' must be True or False; got {_describe(reference)}")
-
-    fields_needed = ("specific_force", "omega", "omega_dot", "quaternion", "velocity_ned",
-                     "airspeed", "alpha", "beta")
-    bad_runs = sorted({int(b) for name in fields_needed
-                       for b in np.flatnonzero(~np.all(np.isfinite(
-                           getattr(traj, name).reshape(traj.n_runs, -1)), axis=1))})
-    if bad_runs:
-        raise ValueError(
-            f"argument 'traj' has non-finite values in run(s) {bad_runs} (diverged?); measure "
-            "the finite runs only, e.g. traj.run(i)"
-        )
-
-    s_gyro, s_array, s_triad, s_air, s_gnss = rng.spawn(5)
-    time = np.asarray(traj.time, dtype=float)
-    f, w, wd = traj.specific_force, traj.omega, traj.omega_dot
-    nb, n = traj.n_runs, traj.n_samples
-
-    gy = simulate_gyro(time, w, spec.gyro, s_gyro)
-    truth: dict[str, np.ndarray] = {
-        "gyro_bias": gy.bias,
-        "gyro_scale_factor": gy.scale_factor,
-        "gyro_saturated": gy.saturated,
-    }
-    for name in ("omega", "omega_dot", "specific_force", "quaternion", "euler", "velocity_ned",
-                 "velocity_body", "position_ned", "acceleration_body", "airspeed", "alpha",
-                 "beta", "gust_velocity", "gust_rates"):
-        truth[name] = np.array(getattr(traj, name), dtype=float)
-
-    arr_readings = saturated = None
-    triad = array.centre_triad() if array is not None else None
-    if array is not None:
-        acc = simulate_accelerometers(array, f, w, wd, spec.accelerometer, s_array)
-        arr_readings, saturated = acc.readings, acc.saturated
-        truth.update(array_ideal=acc.ideal, array_bias=acc.bias,
-                     array_scale_factor=acc.scale_factor, array_axes=acc.axes)
-    if triad is not None:
-        sel = list(triad)
-        accel = arr_readings[..., sel]
-        truth.update(accel_bias=acc.bias[:, sel], accel_scale_factor=acc.scale_factor[:, sel],
-                     accel_axes=acc.axes[:, sel], accel_saturated=acc.saturated[..., sel])
-        accel_source = (f"array centre sensors {', '.join(array.names[i] for i in sel)} "
-                        "(same readings as the corresponding array columns)")
-    else:
-        centre = thesis_array(longitudinal=False, transverse=False, centre=True)
-        tri = simulate_accelerometers(centre, f, w, wd, spec.accelerometer, s_triad)
-        accel = tri.readings
-        truth.update(accel_bias=tri.bias, accel_scale_factor=tri.scale_factor,
-                     accel_axes=tri.axes, accel_saturated=tri.saturated)
-        accel_source = "separate centre triad (own random stream)"
-
-    air: dict[str, np.ndarray | None] = {"airspeed": None, "alpha": None, "beta": None}
-    if air_data_noise is not None:
-        g_v, g_a, g_b = s_air.spawn(3)
-        air["airspeed"] = traj.airspeed + sd_v * g_v.standard_normal((nb, n))
-        air["alpha"] = traj.alpha + sd_a * g_a.standard_normal((nb, n))
-        air["beta"] = traj.beta + sd_a * g_b.standard_normal((nb, n))
-
-    gnss = None
-    fix_idx = np.zeros(0, dtype=int)
-    if gnss_velocity_std is not None:
-        fix_idx = _gnss_indices(time, gnss_rate_hz)
-        comps = s_gnss.spawn(3)
-        noise = np.stack([g.standard_normal((nb, fix_idx.size)) for g in comps], axis=-1)
-        gnss = np.full((nb, n, 3), np.nan)
-        gnss[:, fix_idx, :] = traj.velocity_ned[:, fix_idx, :] + gnss_velocity_std * noise
-
-    seed_seq = getattr(rng.bit_generator, "seed_seq", None)
-    rng_info = None
-    if seed_seq is not None:
-        rng_info = {"bit_generator": type(rng.bit_generator).__name__,
-                    "entropy": getattr(seed_seq, "entropy", None),
-                    "spawn_key": list(getattr(seed_seq, "spawn_key", ()))}
-    meta: dict[str, Any] = {
-        "source": "simulation (dualarc.sensors.measure)",
-        "units": dict(UNITS),
-        "spec": spec.name,
-        "spec_parameters": asdict(spec),
-        # Flat copies of the noise levels, SI, for estimator tuning.
-        "accel_noise_std": spec.accelerometer.noise_std,
-        "gyro_noise_std": spec.gyro.noise_std,
-        "gyro_sample": "instantaneous",
-        "vehicle": "aircraft",
-        "gnss_velocity_std": gnss_velocity_std,
-        "reference": "truth (simulation)" if reference else None,
-        "sample_rate_hz": 1.0 / traj.dt if traj.dt > 0 else None,
-        "dt": traj.dt,
-        "accel_source": accel_source,
-        "air_data_noise": None if air_data_noise is None
-        else {"airspeed_std_m_s": sd_v, "angle_std_rad": sd_a},
-        "gnss": None if gnss_velocity_std is None
-        else {"velocity_std_m_s": gnss_velocity_std, "rate_hz": gnss_rate_hz,
-              "n_fixes": int(fix_idx.size)},
-        "rng": rng_info,
-        "streams": "rng.spawn(5) = [gyro, array accelerometers, separate centre triad, "
-                   "air data, GNSS]",
-        "trajectory": dict(traj.metadata),
-    }
-    return SensorLog(
-        time=time,
-        gyro=gy.readings,
-        accel=accel,
-        array=arr_readings,
-        geometry=array,
-        airspeed=air["airspeed"],
-        alpha=air["alpha"],
-        beta=air["beta"],
-        gnss_velocity=gnss,
-        reference_quaternion=np.array(traj.quaternion, dtype=float) if reference else None,
-        saturated=saturated,
-        truth=truth,
-        metadata=meta,
-    )

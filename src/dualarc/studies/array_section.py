@@ -56,7 +56,7 @@ def section_numbers(*, runs: int = 50, seed: int = 0, fdi_runs: int = 20,
     from ..plant.scenarios import run_scenario
     from ..sensors.array import thesis_array
     from ..sensors.errors import get_preset
-    from ..sensors.log import measure
+    from ..sensors.simulate import measure
 
     rng = np.random.default_rng(seed)
     p3 = run_scenario("phase3")

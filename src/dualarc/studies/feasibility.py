@@ -62,7 +62,7 @@ from ..estimators.thesis_array import (
 from ..plant.scenarios import get_scenario, run_scenario
 from ..sensors.array import thesis_array
 from ..sensors.errors import PRESETS, get_preset
-from ..sensors.log import measure
+from ..sensors.simulate import measure
 from ..units import DEG, FT, G0, HOUR, INCH, to_deg, to_ft
 from ..validation import choice, positive
 from .hypotheses import DEFAULT as DEFAULT_HYPOTHESES
