@@ -115,7 +115,7 @@ def estimate_record(est: Any) -> tuple[dict[str, str], dict[str, np.ndarray]]:
 # --------------------------------------------------------------------------------------
 def _sim_log(scenario: str, turbulence: Any, batch: int, seed: int = 0):
     from dualarc.plant.scenarios import run_scenario
-    from dualarc.sensors.log import measure
+    from dualarc.sensors.simulate import measure
 
     rng = np.random.default_rng(seed)
     traj = run_scenario(scenario, turbulence=turbulence, rng=rng, batch=batch)

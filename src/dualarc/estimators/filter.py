@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -365,6 +366,44 @@ MAX_TOLERATED_GAP = 0.1
 #: spike; so is one beyond 100 g.
 SPIKE_JUMP = 49.0
 SPIKE_LIMIT = 981.0
+#: A gyro sample farther than this from both its neighbours (rad/s, about 170 deg/s in one
+#: sample) is a spike: no rigid body turns that fast and back within two sample intervals
+#: (the largest such jump on the shared real logs is 1.16 rad/s, BROAD trial 15 at 286 Hz).
+GYRO_SPIKE_JUMP = 3.0
+
+
+def clip_level(blocks: Callable[[], Iterable[np.ndarray]]) -> float:
+    """The gyro's full-scale plateau (rad/s) when the log shows one, else 0.
+
+    ``blocks()`` yields the gyro (any shape, rad/s) block by block; it is called twice (the
+    peak, then the samples near it).  The log's largest absolute rate is a plateau when more
+    than one sample sits exactly at it and either it is above 1 rad/s (a rate only a
+    full-scale range stops at), or the samples exactly at it outnumber twice those just below
+    it (within 1 % of it or two quantisation steps): a clipped signal piles up at its limit,
+    a smooth one passes its maximum once."""
+    peak = 0.0
+    for c in blocks():
+        a = np.abs(np.asarray(c, dtype=float))
+        if np.any(np.isfinite(a)):
+            peak = max(peak, float(np.nanmax(a)))
+    if not peak > 0.0:
+        return 0.0
+    exact = 0
+    near: list[np.ndarray] = []
+    for c in blocks():
+        a = np.abs(np.asarray(c, dtype=float))
+        exact += int(np.sum(a == peak))
+        near.append(a[(a >= 0.95 * peak) & (a < peak)])
+    if exact < 2:
+        return 0.0
+    if peak > 1.0:
+        return peak
+    below = np.concatenate(near) if near else np.empty(0)
+    levels = np.unique(np.append(below, peak))
+    lsb = float(np.min(np.diff(levels))) if levels.size > 1 else 0.0
+    width = max(0.01 * peak, 2.0 * lsb)
+    band = int(np.sum(below >= peak - width))
+    return peak if exact >= 5 and exact > 2 * band else 0.0
 
 
 def screen_inputs(time: np.ndarray, gyro: np.ndarray, f: np.ndarray):
@@ -377,10 +416,13 @@ def screen_inputs(time: np.ndarray, gyro: np.ndarray, f: np.ndarray):
 
     * frozen: identical consecutive 3-vectors for at least ``FROZEN_TIME`` s (NaN never
       repeats: a missing stretch is missing, not frozen);
-    * saturated gyro: consecutive samples at the log's largest absolute rate (above 1 rad/s);
+    * saturated gyro: consecutive samples at the log's full-scale plateau
+      (:func:`clip_level`);
+    * gyro spike: a rate farther than ``GYRO_SPIKE_JUMP`` from both neighbours (the filter
+      holds the last good rate over it);
     * dead accelerometer: ``|f| < 0.5 m/s^2`` for at least ``FROZEN_TIME`` s;
-    * spike: farther than ``SPIKE_JUMP`` from both neighbours (a step or a steep ramp is close
-      to one of them), or beyond ``SPIKE_LIMIT``;
+    * accelerometer spike: farther than ``SPIKE_JUMP`` from both neighbours (a step or a steep
+      ramp is close to one of them), or beyond ``SPIKE_LIMIT``;
     * gap: an interval longer than ``GAP_FACTOR`` median intervals.
     """
     b, n = gyro.shape[:2]
@@ -390,9 +432,8 @@ def screen_inputs(time: np.ndarray, gyro: np.ndarray, f: np.ndarray):
     g = np.ascontiguousarray(gyro, dtype=float)
     fa = np.ascontiguousarray(f, dtype=float)
     flags = np.zeros((b, n), dtype=np.int64)
-    with np.errstate(invalid="ignore"):
-        peak = float(np.nanmax(np.abs(g))) if np.any(np.isfinite(g)) else 0.0
-    _screen_loop(g, fa, frozen_n, peak, SPIKE_JUMP, SPIKE_LIMIT, flags)
+    clip = clip_level(lambda: (g,))
+    _screen_loop(g, fa, frozen_n, clip, SPIKE_JUMP, SPIKE_LIMIT, GYRO_SPIKE_JUMP, flags)
     if dts.size:
         gap = np.concatenate([[False], dts > GAP_FACTOR * dt])
         flags |= np.where(gap[None, :], K.F_TIME_GAP, 0)
@@ -401,7 +442,7 @@ def screen_inputs(time: np.ndarray, gyro: np.ndarray, f: np.ndarray):
 
 def _screened(gyro: np.ndarray, f: np.ndarray, flags: np.ndarray):
     """``(gyro, f, flags)`` with the faulty samples of :func:`screen_inputs` set to NaN."""
-    gf = (flags & K.F_GYRO_FROZEN) > 0
+    gf = (flags & (K.F_GYRO_FROZEN | K.F_GYRO_SPIKE)) > 0
     if gf.any():
         gyro = np.where(gf[..., None], np.nan, gyro)
     bad_f = (flags & (K.F_ACC_FROZEN | K.F_ACC_OUTLIER)) > 0
@@ -418,8 +459,9 @@ def _mark_run(flags, b, start, stop, need, bit):
 
 
 @_njit
-def _screen_loop(g, f, need, peak, jump, limit, flags):
-    """One pass per run for :func:`screen_inputs`."""
+def _screen_loop(g, f, need, clip, jump, limit, gyro_jump, flags):
+    """One pass per run for :func:`screen_inputs` (``clip``: the gyro's full-scale plateau,
+    0: none)."""
     nb, n = g.shape[0], g.shape[1]
     for b in range(nb):
         gs = 0  # start of the current run of identical gyro samples
@@ -451,14 +493,32 @@ def _screen_loop(g, f, need, peak, jump, limit, flags):
             elif ds >= 0:
                 _mark_run(flags, b, ds, k, need, K.F_ACC_FROZEN)
                 ds = -1
-            # saturation: this and a neighbouring sample at the peak
-            if peak > 1.0:
-                at = (abs(g[b, k, 0]) >= peak or abs(g[b, k, 1]) >= peak
-                      or abs(g[b, k, 2]) >= peak)
-                if at and k > 0 and (abs(g[b, k - 1, 0]) >= peak or abs(g[b, k - 1, 1]) >= peak
-                                     or abs(g[b, k - 1, 2]) >= peak):
+            # saturation: this and a neighbouring sample at the plateau
+            if clip > 0.0:
+                at = (abs(g[b, k, 0]) >= clip or abs(g[b, k, 1]) >= clip
+                      or abs(g[b, k, 2]) >= clip)
+                if at and k > 0 and (abs(g[b, k - 1, 0]) >= clip or abs(g[b, k - 1, 1]) >= clip
+                                     or abs(g[b, k - 1, 2]) >= clip):
                     flags[b, k] |= K.F_GYRO_SATURATED
                     flags[b, k - 1] |= K.F_GYRO_SATURATED
+            # gyro spike: far from both neighbours (a finite sample beside a missing one is
+            # judged by its other neighbour alone; at the ends by the one it has)
+            if n > 1:
+                gl = math.inf
+                gr = math.inf
+                if k > 0:
+                    gl = math.sqrt((g[b, k, 0] - g[b, k - 1, 0]) ** 2 + (g[b, k, 1]
+                                   - g[b, k - 1, 1]) ** 2 + (g[b, k, 2] - g[b, k - 1, 2]) ** 2)
+                    if not math.isfinite(gl):
+                        gl = math.inf
+                if k < n - 1:
+                    gr = math.sqrt((g[b, k, 0] - g[b, k + 1, 0]) ** 2 + (g[b, k, 1]
+                                   - g[b, k + 1, 1]) ** 2 + (g[b, k, 2] - g[b, k + 1, 2]) ** 2)
+                    if not math.isfinite(gr):
+                        gr = math.inf
+                gnear = min(gl, gr)
+                if math.isfinite(gnear) and gnear > gyro_jump:
+                    flags[b, k] |= K.F_GYRO_SPIKE
             # spike: far from both neighbours (the ends, and a sample beside a missing one,
             # from their one neighbour); a missing sample is missing, not a spike, and a lone
             # sample between missing ones has no neighbour to be far from
@@ -561,6 +621,7 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
             inputs.notes.append(f"run(s) {_runs_text(none)}: no valid specific force in the "
                                 "whole log; started level")
         f0 = np.where(np.isfinite(f0), f0, np.array([0.0, 0.0, -inputs.gravity]))
+        _upside_down_warning(f0, inputs)
         roll = np.arctan2(-f0[:, 1], -f0[:, 2])
         pitch = np.arctan2(f0[:, 0], np.hypot(f0[:, 1], f0[:, 2]))
         # start the quasi-inertial low-pass at that median too (q_I starts at identity), not
@@ -610,6 +671,77 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
         else:
             P0[:, 9:12, 9:12] = np.eye(3) * config.accel_bias_sigma**2
     return x0, P0, heading_from
+
+
+#: The specific force on body z at the start above this fraction of gravity (pointing up)
+#: means a sensor upside down, or axes z-up, or an accelerometer of the other sign.
+UPSIDE_DOWN = 0.5
+
+
+def _upside_down_warning(f0: np.ndarray, inputs: KernelInputs) -> None:
+    """Warn when the initial specific force (B, 3) reads +g on body z: a sensor at rest reads
+    ``-g`` on z in body axes x forward, y right, z down."""
+    up = np.flatnonzero(f0[:, 2] > UPSIDE_DOWN * inputs.gravity)
+    if up.size:
+        inputs.warnings.append(
+            f"run(s) {_runs_text(up)}: the accelerometer reads +{f0[up[0], 2]:.2f} m/s^2 on "
+            "body z at the start (at rest, z down, it reads -g): the sensor starts upside "
+            "down, or its axes are z-up (FLU, ENU-style) or its sign is the load-factor "
+            "convention (+g up); dualarc takes body x forward, y right, z down and the "
+            "specific force (docs/conventions.md): convert the axes (y and z negated for "
+            "FLU) or the sign before estimating, unless the sensor really is upside down")
+
+
+#: A median tilt difference to the log's own reference attitude above this (rad) means a
+#: frame or sign error, not an estimation error.
+REFERENCE_DISAGREES = math.pi / 2.0
+
+
+def reference_disagreement(quaternion: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """Per run, the median tilt difference (rad) between an estimate and a reference attitude
+    (B, N, 4 each, body -> NED): the angle between the two vertical directions in body axes,
+    heading-free; NaN where no sample of both is finite."""
+    q = np.asarray(quaternion, dtype=float)
+    r = np.asarray(reference, dtype=float)
+    out = np.full(q.shape[0], np.nan)
+    for i in range(q.shape[0]):
+        ok = np.all(np.isfinite(q[i]), axis=-1) & np.all(np.isfinite(r[i]), axis=-1)
+        if not ok.any():
+            continue
+        # the third row of R(q): the navigation vertical in body axes
+        up_q = quat_to_dcm(q[i][ok])[:, 2, :]
+        up_r = quat_to_dcm(r[i][ok] / np.linalg.norm(r[i][ok], axis=-1, keepdims=True))[:, 2, :]
+        c = np.clip(np.sum(up_q * up_r, axis=-1), -1.0, 1.0)
+        out[i] = float(np.median(np.arccos(c)))
+    return out
+
+
+def _reference_warnings(quaternion: np.ndarray, reference: Any) -> list[str]:
+    """A warning per run whose estimate (B, N, 4) disagrees with the log's own reference
+    attitude (``log.reference_quaternion``, the same shape, or None) by more than
+    :data:`REFERENCE_DISAGREES`."""
+    if reference is None or np.shape(reference) != np.shape(quaternion):
+        return []
+    d = reference_disagreement(quaternion, reference)
+    bad = np.flatnonzero(d > REFERENCE_DISAGREES)
+    if not bad.size:
+        return []
+    return [f"run(s) {_runs_text(bad)}: the estimate's tilt disagrees with the log's own "
+            f"reference attitude by {np.degrees(d[bad[0]]):.0f} deg (median over the log): "
+            "a frame or sign error is likely (z-up axes, a flipped accelerometer sign, or a "
+            "reference in another frame); dualarc takes body x forward, y right, z down and "
+            "a reference body -> NED (docs/conventions.md)"]
+
+
+def _reference_warnings_on_disk(folder: Any, log: Any, n_s: int) -> list[str]:
+    """:func:`_reference_warnings` for an estimate written by :func:`estimate_to_disk`, on
+    every k-th sample (at most 200,000 per run: a median needs no more)."""
+    ref = getattr(log, "reference_quaternion", None)
+    if ref is None:
+        return []
+    step = max(1, n_s // 200_000)
+    q = np.load(folder / "quaternion.npy", mmap_mode="r")
+    return _reference_warnings(np.asarray(q[:, ::step]), np.asarray(ref)[:, ::step])
 
 
 def _first_fix(y_vel: np.ndarray) -> np.ndarray:
@@ -866,7 +998,9 @@ def run(plan: FilterPlan, *, covariance: str = "diag",
         bias=outs.bias, velocity=outs.velocity if n >= 9 else None, covariance=cov, std=std,
         innovations=outs.innovations if innovations else None, nis=outs.nis, flags=flags,
         status=status, label=f"filter: {label}", metadata=meta, truth_fed=inputs.truth_fed)
-    meta["health"] = health_record(est, inputs.dt)
+    meta["health"] = health_record(est, inputs.dt, warnings=inputs.warnings,
+                                   disagreeing=_reference_warnings(
+                                       q_out, getattr(plan.log, "reference_quaternion", None)))
     return est
 
 
@@ -926,12 +1060,8 @@ class _Slicer:
         else:
             self.dt = 0.01
         self.need = max(3, round(FROZEN_TIME / self.dt))
-        peak = -math.inf
-        for s0 in range(0, self.n, BLOCK):
-            c = np.abs(np.asarray(self.gyro[:, s0 : s0 + BLOCK], dtype=float))
-            if np.any(np.isfinite(c)):
-                peak = max(peak, float(np.nanmax(c)))
-        self.peak = peak if math.isfinite(peak) else 0.0
+        self.clip = clip_level(lambda: (self.gyro[:, s0 : s0 + BLOCK]
+                                        for s0 in range(0, self.n, BLOCK)))
         self.g = _gravity(log, config)
         self.f, self.f_std, self.m = _specific_force(log, convert=False)
 
@@ -948,7 +1078,8 @@ class _Slicer:
         g = np.ascontiguousarray(self.gyro[r : r + 1, w0:w1], dtype=float)
         fa = np.ascontiguousarray(self.f[r : r + 1, w0:w1], dtype=float)
         flags = np.zeros((1, w1 - w0), dtype=np.int64)
-        _screen_loop(g, fa, self.need, self.peak, SPIKE_JUMP, SPIKE_LIMIT, flags)
+        _screen_loop(g, fa, self.need, self.clip, SPIKE_JUMP, SPIKE_LIMIT, GYRO_SPIKE_JUMP,
+                     flags)
         lo, hi = s0 - w0, s1 - w0
         g, fa, flags = g[:, lo:hi], fa[:, lo:hi], np.ascontiguousarray(flags[:, lo:hi])
         if self.n > 1:
@@ -1149,7 +1280,8 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
         "gyro_sample": _gyro_sample(log, config), "n_states": n, "heading_from": heading_from,
         "notes": head.notes, "chunk": chunk,
         "failed_runs": [int(i) for i in np.flatnonzero(status >= 0)],
-        "health": health_record(proxy, sl.dt, nis_sums=nis_sum),
+        "health": health_record(proxy, sl.dt, nis_sums=nis_sum, warnings=head.warnings,
+                                disagreeing=_reference_warnings_on_disk(folder, log, n_s)),
     }
 
 
@@ -1181,8 +1313,9 @@ MISSING_DEGRADES = 0.05
 
 
 def health_record(est: AttitudeEstimate, dt: float,
-                  nis_sums: dict[tuple[int, int], tuple[float, int]] | None = None
-                  ) -> dict[str, Any]:
+                  nis_sums: dict[tuple[int, int], tuple[float, int]] | None = None,
+                  warnings: list[str] | None = None,
+                  disagreeing: list[str] | None = None) -> dict[str, Any]:
     """Per-run health of an estimate: fraction of samples at rest, in a detected turn, of each
     source used and gated, the mean NIS of each source (against its chi-square(3) 95 % band
     for that many samples where the source's noise is white: GNSS velocity, direct vectors;
@@ -1191,7 +1324,10 @@ def health_record(est: AttitudeEstimate, dt: float,
     re-alignments with the times of the first ones, clipped-bias and missing-input samples,
     failures, and a ``verdict``: ``ok``, ``degraded`` (a source gated on more than 5 % of its
     samples, the gyro or the accelerometer missing on more than ``MISSING_DEGRADES`` of them,
-    re-alignments, a clipped bias, or a fault) or ``failed``."""
+    re-alignments, a clipped bias, or a fault) or ``failed``.  ``warnings``: what the user
+    must see (a likely frame or sign error at the start), kept in the record's ``warnings``;
+    ``disagreeing``: warnings that the estimate disagrees with the log's own reference
+    attitude, which also make the verdict ``degraded``."""
     fl = est.flags
     b = fl.shape[0]
     runs = []
@@ -1242,8 +1378,8 @@ def health_record(est: AttitudeEstimate, dt: float,
             if rec[key] > MISSING_DEGRADES * n:
                 degraded.append(f"{what} missing on {100 * rec[key] / n:.0f} % of the samples")
         faults = []
-        for bit in (K.F_GYRO_FROZEN, K.F_GYRO_SATURATED, K.F_ACC_OUTLIER, K.F_ACC_FROZEN,
-                    K.F_TIME_GAP):
+        for bit in (K.F_GYRO_FROZEN, K.F_GYRO_SATURATED, K.F_GYRO_SPIKE, K.F_ACC_OUTLIER,
+                    K.F_ACC_FROZEN, K.F_TIME_GAP):
             idx = np.flatnonzero((f & bit) > 0)
             if idx.size:
                 starts = idx[np.concatenate([[True], np.diff(idx) > 1])]
@@ -1267,8 +1403,12 @@ def health_record(est: AttitudeEstimate, dt: float,
         rec["samples"] = n
         runs.append(rec)
     worst = ("failed" if any(r["verdict"] == "failed" for r in runs) else
-             "degraded" if any(r["verdict"] == "degraded" for r in runs) else "ok")
-    return {"verdict": worst, "runs": runs}
+             "degraded" if any(r["verdict"] == "degraded" for r in runs) or disagreeing
+             else "ok")
+    record: dict[str, Any] = {"verdict": worst, "runs": runs}
+    if warnings or disagreeing:
+        record["warnings"] = [*(warnings or []), *(disagreeing or [])]
+    return record
 
 
 class AttitudeFilter:

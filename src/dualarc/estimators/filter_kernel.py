@@ -165,6 +165,7 @@ F_BIASOBS_GATED = 524288
 F_MAG_USED = 1048576
 F_MAG_GATED = 2097152
 F_MAG_DISTURBED = 4194304
+F_GYRO_SPIKE = 8388608
 
 FLAG_NAMES = {
     F_GRAV_USED: "gravity (low-passed accelerometer) used",
@@ -190,6 +191,7 @@ FLAG_NAMES = {
     F_MAG_USED: "magnetometer heading used",
     F_MAG_GATED: "magnetometer heading rejected by the NIS gate",
     F_MAG_DISTURBED: "magnetic disturbance detected (field norm or dip off its reference)",
+    F_GYRO_SPIKE: "gyro spike (far from both neighbours): the last good rate is held",
 }
 
 # innovation / NIS slots

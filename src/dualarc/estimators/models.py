@@ -356,6 +356,9 @@ class KernelInputs:
     f_std: float = 0.038
     faults: np.ndarray | None = None
     notes: list[str] = field(default_factory=list)
+    #: What the user must see (the health record's ``warnings``, printed by the CLI): a
+    #: likely frame or sign error, ...
+    warnings: list[str] = field(default_factory=list)
     #: A slice of a longer log (:func:`.filter.estimate_to_disk`): the first sample of these
     #: inputs in the log's runs, which runs, and the log's (B, N); ``None``: the whole log.
     start: int = 0

@@ -2,9 +2,9 @@ r"""Peer attitude filters behind one interface, in the project's conventions.
 
 Each adapter takes a :class:`~dualarc.sensors.log.SensorLog` (gyro and centre accelerometer
 triad, SI, body axes x forward / y right / z down) and returns an
-:class:`~dualarc.estimators.attitude_estimate.AttitudeEstimate` whose quaternion rotates body vectors into
-NED, scalar first (``docs/conventions.md``), with 3-2-1 Euler angles.  The peers are single-run
-filters: a batch log is processed run by run, each run with a fresh filter.
+:class:`~dualarc.estimators.attitude_estimate.AttitudeEstimate` whose quaternion rotates body
+vectors into NED, scalar first (``docs/conventions.md``), with 3-2-1 Euler angles.  The peers
+are single-run filters: a batch log is processed run by run, each run with a fresh filter.
 
 =================  ==========  ==========================  ==============================
 name               package     algorithm                   bias estimate
