@@ -104,3 +104,42 @@ def test_an_accelerometer_reading_plus_g_on_z_is_named_a_likely_frame_or_sign_er
     assert health["verdict"] == "degraded"
     (d,) = [x for x in health["warnings"] if "disagrees with the log's own reference" in x]
     assert int(d.split(" by ")[1].split(" deg")[0]) > 90 and "frame or sign error" in d
+
+
+def test_an_aircraft_log_is_recognised_or_the_user_is_told():
+    """A log with air data is an aircraft's; a generic lone-IMU log that turns like one (the
+    built-in 60 deg turn, its vehicle metadata, air data and GNSS removed) gets a warning
+    naming --vehicle aircraft, which then silences it; a PX4 log says which MAV_TYPE decided
+    its vehicle."""
+    import dataclasses
+
+    from dualarc.estimators.filter import models_for, vehicle_of
+    from dualarc.plant.scenarios import run_scenario
+    from dualarc.sensors.simulate import measure
+
+    rng = np.random.default_rng(5)
+    log = measure(run_scenario("turn60", turbulence=None, rng=rng), "thesis", rng)
+    meta = {k: v for k, v in log.metadata.items() if k != "vehicle"}
+    assert vehicle_of(dataclasses.replace(log, metadata=meta)) == "aircraft"  # air data
+    lone = dataclasses.replace(log, metadata=meta, airspeed=None, alpha=None, beta=None,
+                               gnss_velocity=None)
+    assert vehicle_of(lone) == "generic"
+    est = estimate(lone)
+    (w,) = [x for x in est.metadata["health"]["warnings"] if "coordinated turns" in x]
+    assert "--vehicle aircraft" in w
+    told = estimate(lone, *models_for(lone, vehicle="aircraft"))
+    assert not any("coordinated turns" in x
+                   for x in told.metadata["health"].get("warnings", []))
+
+
+def test_px4_vehicle_from_mav_type():
+    from golden_cases import PX4, data_dir
+
+    path = data_dir() / PX4
+    if not path.exists():
+        pytest.skip(f"real data not found: {path} (set DUALARC_SHARED_DATA to the folder that "
+                    "holds broad/ and px4/)")
+    from dualarc.readers import read_px4
+
+    meta = read_px4(path).metadata
+    assert meta["vehicle"] == "generic" and meta["vehicle_from"] == "PX4 parameter MAV_TYPE = 2"

@@ -416,12 +416,29 @@ def _ulog_scan(path: Path) -> dict[str, Any]:
     return out
 
 
+#: MAVLink MAV_TYPE of a fixed-wing aircraft (PX4 parameter ``MAV_TYPE``).
+MAV_TYPE_FIXED_WING = 1
+
+
+def _px4_vehicle(ulog: Any) -> dict[str, Any]:
+    """``vehicle`` from the log's ``MAV_TYPE`` parameter: ``"aircraft"`` for a fixed wing
+    (MAV_TYPE 1), else ``"generic"`` (multicopters, VTOLs, rovers: no sustained flight on
+    the wing to discount); nothing when the parameter is absent."""
+    mav = (getattr(ulog, "initial_parameters", None) or {}).get("MAV_TYPE")
+    if mav is None:
+        return {}
+    vehicle = "aircraft" if int(mav) == MAV_TYPE_FIXED_WING else "generic"
+    return {"vehicle": vehicle, "vehicle_from": f"PX4 parameter MAV_TYPE = {int(mav)}"}
+
+
 def read_px4(path: str | Path) -> SensorLog:
     """Read a PX4 ULog flight log as a single-run :class:`SensorLog`.
 
     * ``gyro`` = ``sensor_combined.gyro_rad`` (rad/s), ``accel`` =
       ``sensor_combined.accelerometer_m_s2`` (m/s^2, specific force; about -9.8 on z at rest):
       PX4's body frame is FRD, the project's body frame, so nothing is rotated.
+    * ``metadata['vehicle']``: ``"aircraft"`` for a fixed wing (parameter ``MAV_TYPE`` = 1),
+      else ``"generic"`` (``metadata['vehicle_from']`` says which value decided).
     * ``time`` (s) from 0 at the first sensor sample (``timestamp``, microseconds); repeated or
       out-of-order samples are dropped (``metadata['dropped_samples']``).
     * ``reference_quaternion``: ``vehicle_attitude.q`` (Hamilton, scalar first, rotation from
@@ -568,6 +585,7 @@ def read_px4(path: str | Path) -> SensorLog:
         "dropped_reference_samples": dropped_att,
         "system": {k: str(info[k]) for k in ("sys_name", "ver_hw", "ver_sw") if k in info},
         "file_check": check,
+        **_px4_vehicle(ulog),
     })
     if dropped:
         meta["note"] = (f"{dropped} sensor_combined sample(s) with a repeated or earlier time "

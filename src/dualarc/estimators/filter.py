@@ -212,9 +212,43 @@ ACCELERATIONS = ("none", "air-data", "reference")
 
 
 def vehicle_of(log: Any) -> str:
-    """``metadata['vehicle']`` (``"aircraft"`` for the simulated aircraft logs), else
-    ``"generic"`` (a handheld or unknown IMU)."""
-    return choice("metadata['vehicle']", str(_meta(log).get("vehicle", "generic")), VEHICLES)
+    """``metadata['vehicle']`` (``"aircraft"`` for the simulated aircraft logs and a PX4
+    fixed-wing log), else ``"aircraft"`` when the log carries air data (airspeed, angle of
+    attack and sideslip), else ``"generic"`` (a handheld or unknown IMU)."""
+    value = _meta(log).get("vehicle")
+    if value is None:
+        air = all(getattr(log, k, None) is not None for k in ("airspeed", "alpha", "beta"))
+        return "aircraft" if air else "generic"
+    return choice("metadata['vehicle']", str(value), VEHICLES)
+
+
+#: A generic log whose coordinated-turn detector fires on more than this fraction of the
+#: samples, and for longer than :data:`TURNS_SUGGEST_S` s, is likely an aircraft's.
+TURNS_SUGGEST_FRACTION = 0.05
+TURNS_SUGGEST_S = 10.0
+
+
+def _aircraft_suggestion(models: tuple[MeasurementModel, ...], flags: np.ndarray,
+                         dt: float) -> list[str]:
+    """A warning when a lone IMU run as a generic vehicle (gravity without acceleration
+    compensation, turns not discounted) shows sustained coordinated turns: in an aircraft the
+    accelerometer then reads load factor, not gravity, and ``--vehicle aircraft`` (or air
+    data, or GNSS) is what keeps the attitude."""
+    lone = any(type(m) is Gravity for m in models) and any(
+        isinstance(m, CoordinatedTurn) and not m.discount_manoeuvres for m in models)
+    if not lone:
+        return []
+    turning = (flags & K.F_TURN) > 0
+    frac = turning.mean(axis=1) if turning.size else np.zeros(0)
+    runs = np.flatnonzero((frac > TURNS_SUGGEST_FRACTION)
+                          & (turning.sum(axis=1) * dt > TURNS_SUGGEST_S))
+    if not runs.size:
+        return []
+    return [f"run(s) {_runs_text(runs)}: sustained coordinated turns on "
+            f"{100 * frac[runs[0]]:.0f} % of the samples, as an aircraft flies them; the "
+            "log is estimated as a generic IMU (accelerometer = gravity outside the detected "
+            "turns): if it is an aircraft's, pass --vehicle aircraft (API: "
+            "models_for(log, vehicle='aircraft')), or give it air data or GNSS velocity"]
 
 
 def default_models(log: Any, vehicle: str | None = None, magnetometer: bool = True
@@ -998,7 +1032,8 @@ def run(plan: FilterPlan, *, covariance: str = "diag",
         bias=outs.bias, velocity=outs.velocity if n >= 9 else None, covariance=cov, std=std,
         innovations=outs.innovations if innovations else None, nis=outs.nis, flags=flags,
         status=status, label=f"filter: {label}", metadata=meta, truth_fed=inputs.truth_fed)
-    meta["health"] = health_record(est, inputs.dt, warnings=inputs.warnings,
+    warnings = [*inputs.warnings, *_aircraft_suggestion(plan.models, flags, inputs.dt)]
+    meta["health"] = health_record(est, inputs.dt, warnings=warnings,
                                    disagreeing=_reference_warnings(
                                        q_out, getattr(plan.log, "reference_quaternion", None)))
     return est
