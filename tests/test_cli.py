@@ -15,6 +15,9 @@ import pytest
 
 from dualarc import cli
 from dualarc.cli import main
+from dualarc.commands import estimate as estimate_cmd
+from dualarc.commands import measure as measure_cmd
+from dualarc.commands import simulate as simulate_cmd
 from dualarc.outputs import MARKER
 from dualarc.trajectory import Trajectory
 
@@ -51,7 +54,7 @@ def test_options_without_a_command_run_the_default_study(monkeypatch):
         seen["quiet"] = args.quiet
         return 0
 
-    monkeypatch.setattr("dualarc.cli._cmd_study", fake)
+    monkeypatch.setattr("dualarc.commands.study.run", fake)
     assert main(["--quick", "--out", "x"]) == 0
     assert seen == {"which": "nominal", "quick": True, "out": Path("x"), "quiet": False}
     seen.clear()
@@ -120,8 +123,8 @@ def test_name_lists_agree_with_the_library():
     from dualarc.plant.scenarios import SCENARIOS
     from dualarc.sensors.errors import PRESETS
 
-    assert set(cli.SCENARIOS) == set(SCENARIOS)
-    assert set(cli.SENSOR_PRESETS) == set(PRESETS)
+    assert set(simulate_cmd.SCENARIOS) == set(SCENARIOS)
+    assert set(measure_cmd.SENSOR_PRESETS) == set(PRESETS)
 
 
 def test_simulate_measure_estimate_end_to_end(tmp_path, capsys):
@@ -184,7 +187,7 @@ def test_estimate_runs_a_long_log_in_chunks(tmp_path, capsys, monkeypatch):
     assert main(["estimate", str(path), "--out", str(tmp_path / "one"), "--json", "-q",
                  "--no-plot"]) == 0
     one = json.loads(capsys.readouterr().out)
-    monkeypatch.setattr(cli, "LONG_LOG_SAMPLES", 50)
+    monkeypatch.setattr(estimate_cmd, "LONG_LOG_SAMPLES", 50)
     out = tmp_path / "long"
     assert main(["estimate", str(path), "--out", str(out), "--json", "-q"]) == 0
     long = json.loads(capsys.readouterr().out)
@@ -197,7 +200,7 @@ def test_estimate_runs_a_long_log_in_chunks(tmp_path, capsys, monkeypatch):
                                                          rel=1e-12)
     assert long["health"]["verdict"] == one["health"]["verdict"]
     # every k-th sample when the log is longer than LONG_LOG_METRIC_SAMPLES, and it says so
-    monkeypatch.setattr(cli, "LONG_LOG_METRIC_SAMPLES", 30)
+    monkeypatch.setattr(estimate_cmd, "LONG_LOG_METRIC_SAMPLES", 30)
     assert main(["estimate", str(path), "--out", str(tmp_path / "dec"), "--json", "-q"]) == 0
     dec = json.loads(capsys.readouterr().out)
     k = int(np.ceil(one["samples"] / 30))
@@ -290,12 +293,12 @@ def test_unwrapped_roll_has_no_jumps():
     roll = 179.0 + 3.0 * np.sin(2 * np.pi * t)  # crosses +180 deg
     wrapped = (roll + 180.0) % 360.0 - 180.0
     assert np.max(np.abs(np.diff(wrapped))) > 300
-    un = cli._unwrapped_roll(wrapped)
+    un = estimate_cmd.unwrapped_roll(wrapped)
     assert np.max(np.abs(np.diff(un))) < 1.0
     assert abs(np.median(un)) <= 180.0
     with_nan = wrapped.copy()
     with_nan[50:60] = np.nan
-    un = cli._unwrapped_roll(with_nan)
+    un = estimate_cmd.unwrapped_roll(with_nan)
     assert np.isnan(un[55]) and np.nanmax(np.abs(np.diff(un))) < 5.0
 
 

@@ -1,0 +1,414 @@
+"""``dualarc estimate``: estimate attitude and gyro bias from a sensor log (.csv, .npz, BROAD
+.hdf5/.h5, PX4 .ulg) with the composable error-state filter (:mod:`dualarc.estimators.filter`),
+fusing by default every aiding source the log holds.  It writes ``<stem>-estimate.npz``,
+``<stem>-metrics.json`` (with the filter's health record) and the plot ``<stem>-estimate.png``.
+
+A log of more than :data:`LONG_LOG_SAMPLES` samples runs in chunks, in bounded memory, into
+``<stem>-estimate/`` (.npy files that open memory-mapped), its metrics on at most
+:data:`LONG_LOG_METRIC_SAMPLES` samples per run, no plot.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import textwrap
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from ..outputs import Staging, check_out
+from ..progress import Progress
+from ..units import to_deg
+from .common import (
+    EXIT_OK,
+    UsageError,
+    add_out_args,
+    check_float,
+    emit_json,
+    flagify,
+    make_progress,
+)
+
+__all__ = ["LONG_LOG_METRIC_SAMPLES", "LONG_LOG_SAMPLES", "add_parser", "estimate_plot", "run",
+           "unwrapped_roll"]
+
+#: Above this many samples (all runs together) `dualarc estimate` runs the filter chunk by
+#: chunk into .npy files (bounded memory: estimate_to_disk) instead of one .npz.
+LONG_LOG_SAMPLES = 2_000_000
+#: The reference metrics of a long log are computed on at most this many samples per run.
+LONG_LOG_METRIC_SAMPLES = 1_000_000
+
+
+def add_parser(subparsers: argparse._SubParsersAction,
+               common: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Add the ``estimate`` sub-command (with the ``common`` options) to ``subparsers``."""
+    e = subparsers.add_parser(
+        "estimate", parents=[common],
+        help="estimate attitude and gyro bias from a sensor log (CSV, NPZ, BROAD HDF5, PX4 "
+             "ULog)",
+        description="Estimate attitude and gyro bias from a sensor log (.csv, .npz, BROAD "
+                    ".hdf5/.h5, PX4 .ulg) with the composable error-state filter "
+                    "(dualarc.estimators.filter): by default it fuses every aiding source "
+                    "the log holds (GNSS velocity, else air data, else the accelerometer "
+                    "alone, with rest and turn detection; the magnetometer's heading when "
+                    "there is one).  Writes <stem>-estimate.npz, "
+                    "<stem>-metrics.json (with the filter's health record) and "
+                    "<stem>-estimate.png (<stem>-2-... when another log of the same stem "
+                    "already wrote there).  A log of more than 2,000,000 samples runs in "
+                    "chunks, in bounded memory, into <stem>-estimate/ (.npy files that open "
+                    "memory-mapped), its metrics on at most 1,000,000 samples per run, no "
+                    "plot.")
+    e.add_argument("log", type=Path, help="sensor log file")
+    e.add_argument("--mode", default="auto", choices=("auto", "gravity", "gnss", "thesis"),
+                   help="aiding: auto (every source the log holds; default), gravity from "
+                        "the accelerometers, GNSS velocity, or the thesis pipeline fed the "
+                        "true attitude (TRUTH-FED, simulated logs only)")
+    e.add_argument("--acceleration", default="none", choices=("none", "air-data",
+                                                                 "reference"),
+                   help="vehicle-acceleration model in gravity mode: none, air-data "
+                        "(airspeed, alpha, beta), or reference (the simulation's true "
+                        "acceleration, TRUTH-FED) (default: none)")
+    e.add_argument("--no-magnetometer", action="store_true",
+                   help="do not use the log's magnetometer (by default a log with one gets "
+                        "a heading from it, with magnetic disturbance rejection)")
+    e.add_argument("--vehicle", default=None, choices=("generic", "aircraft"),
+                   help="vehicle dynamics for the flight-regime logic (default: the log's "
+                        "metadata 'vehicle', else generic)")
+    e.add_argument("--gravity", type=float, default=None, metavar="M_S2",
+                   help="local gravity magnitude (m/s^2, 9.0 to 10.5); default: the log's "
+                        "metadata 'gravity_m_s2', else 9.80665")
+    e.add_argument("--gyro-sample", default=None, choices=("instantaneous", "interval-mean"),
+                   help="what a gyro sample is: the rate at its time stamp, or the mean rate "
+                        "over the interval ending there (integrating IMUs, PX4); default: "
+                        "the log's metadata 'gyro_sample', else interval-mean")
+    e.add_argument("--allow-missing", action="store_true",
+                   help="CSV logs: accept empty or nan cells in the gyro, accelerometer, "
+                        "array and air-data columns (missing samples)")
+    e.add_argument("--ignore-unknown-columns", action="store_true",
+                   help="CSV logs: ignore columns the sensor-log format does not define "
+                        "(docs/sensor-log.md) instead of refusing the file")
+    add_out_args(e, "dualarc-out", "output folder")
+    e.add_argument("--no-plot", action="store_true", help="do not write the PNG plot")
+    e.add_argument("--gyro-noise", type=float, default=None, metavar="DEG_S",
+                   help="gyro white noise per sample (deg/s); default: the log's metadata "
+                        "(BROAD: measured at rest), else 0.29 deg/s")
+    e.add_argument("--accel-noise", type=float, default=None, metavar="M_S2",
+                   help="accelerometer white noise per sample (m/s^2); default: the log's "
+                        "metadata, else 0.04 m/s^2")
+    return e
+
+
+# --------------------------------------------------------------------------- the plot
+
+
+def unwrapped_roll(e_deg: np.ndarray) -> np.ndarray:
+    """Roll (deg) made continuous (no +-180 deg jumps), NaN kept, shifted by a multiple of
+    360 deg so that its median lies within +-180 deg."""
+    out = np.array(e_deg, dtype=float)
+    ok = np.isfinite(out)
+    if ok.sum() > 1:
+        out[ok] = np.degrees(np.unwrap(np.radians(out[ok])))
+        out[ok] -= 360.0 * np.round(np.nanmedian(out[ok]) / 360.0)
+    return out
+
+
+def _reference_euler_deg(log: Any, e: np.ndarray, n: int) -> np.ndarray:
+    """The log's reference attitude (first run, ``n`` samples) as Euler angles in degrees, its
+    roll unwrapped onto the same 360 deg branch as the estimate's roll ``e[:, 0]``."""
+    from ..attitude import quat_to_euler
+
+    r = log.reference_quaternion[0]
+    ok = np.all(np.isfinite(r), axis=-1)
+    er = np.full((n, 3), np.nan)
+    er[ok] = to_deg(quat_to_euler(r[ok]))
+    er[:, 0] = unwrapped_roll(er[:, 0])
+    both = np.isfinite(er[:, 0]) & np.isfinite(e[:, 0])
+    if both.any():  # the same branch as the estimate
+        er[:, 0] -= 360.0 * np.round(np.nanmedian(er[both, 0] - e[both, 0]) / 360.0)
+    return er
+
+
+def estimate_plot(path: Path, est: Any, log: Any, title: str) -> None:
+    """Write the PNG of an estimate (first run): roll and pitch beside the log's reference when
+    it has one, and the gyro bias."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    t = est.time
+    e = to_deg(est.euler[0])
+    # roll unwrapped: an upside-down sensor frame (BROAD: the IMU's z points up, roll near
+    # 180 deg) draws a continuous line, not +-180 deg jumps
+    e[:, 0] = unwrapped_roll(e[:, 0])
+    fig = Figure(figsize=(9, 8))
+    FigureCanvasAgg(fig)
+    ax = fig.subplots(3, 1, sharex=True)
+    if log.reference_quaternion is not None:
+        er = _reference_euler_deg(log, e, t.size)
+        label = str(log.metadata.get("reference") or "reference").split(" (")[0][:30]
+        ax[0].plot(t, er[:, 0], "k", lw=0.8, label=label)
+        ax[1].plot(t, er[:, 1], "k", lw=0.8, label=label)
+    ax[0].plot(t, e[:, 0], "C0", lw=0.8, label="estimate")
+    ax[1].plot(t, e[:, 1], "C0", lw=0.8, label="estimate")
+    ax[0].set_ylabel("roll (deg, unwrapped)")
+    ax[1].set_ylabel("pitch (deg)")
+    b = to_deg(est.bias[0])
+    for i, name in enumerate("xyz"):
+        ax[2].plot(t, b[:, i], f"C{i}", lw=0.8, label=f"b_{name}")
+    ax[2].set_ylabel("gyro bias (deg/s)")
+    ax[2].set_xlabel("time (s)")
+    for a in ax:  # legends beside the axes, never over the data
+        a.grid(True, lw=0.4, alpha=0.5)
+        a.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    lines = textwrap.wrap(title, 110)
+    fig.suptitle("\n".join(lines), fontsize=9)
+    fig.subplots_adjust(left=0.09, right=0.78, top=0.95 - 0.015 * (len(lines) - 1),
+                        bottom=0.07, hspace=0.12)
+    fig.savefig(path, dpi=110)
+
+
+# --------------------------------------------------------------------------- reading the log
+
+
+def _check_inputs(args: argparse.Namespace) -> None:
+    """The option values, the log file's existence and format, and an --out that is a file:
+    all before the log is read."""
+    from ..readers import SUPPORTED_FORMATS
+
+    for flag, value in (("--gyro-noise", args.gyro_noise), ("--accel-noise", args.accel_noise)):
+        check_float(flag, value)
+    check_float("--gravity", args.gravity, low=9.0, high=10.5, unit="m/s^2")
+    if not args.log.exists():
+        raise FileNotFoundError(f"sensor log file not found: {args.log}")
+    if args.log.suffix.lower() not in SUPPORTED_FORMATS:
+        listing = "; ".join(f"{k} ({v})" for k, v in SUPPORTED_FORMATS.items())
+        raise ValueError(f"unknown sensor log format '{args.log.suffix or args.log.name}' "
+                         f"({args.log}); supported: {listing}")
+    if args.out.exists() and not args.out.is_dir():
+        check_out(args.out, force=args.force)  # an existing file: fails at once
+
+
+def _read_log(args: argparse.Namespace) -> Any:
+    from ..readers import read_log
+
+    kw: dict[str, Any] = {}
+    ext = args.log.suffix.lower()
+    if args.allow_missing or args.ignore_unknown_columns:
+        if ext != ".csv":
+            flags = " and ".join(f for f, on in (("--allow-missing", args.allow_missing),
+                                                 ("--ignore-unknown-columns",
+                                                  args.ignore_unknown_columns)) if on)
+            verb = "apply" if " and " in flags else "applies"
+            raise UsageError(f"{flags} {verb} to CSV logs only; {args.log} is a {ext} file")
+        if args.allow_missing:
+            kw["allow_missing"] = True
+        if args.ignore_unknown_columns:
+            kw["unknown_columns"] = "ignore"
+    try:
+        return read_log(args.log, **kw)
+    except ValueError as exc:
+        if ext == ".npz" and "not a dualarc sensor log" in str(exc) and _is_trajectory(args.log):
+            raise ValueError(
+                f"{args.log} is a trajectory (the truth, from `dualarc simulate`), not a "
+                f"sensor log: simulate its sensors first with `dualarc measure {args.log}`, "
+                "then estimate from the log it writes") from None
+        raise
+
+
+def _is_trajectory(path: Path) -> bool:
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return "quaternion" in data.files and "specific_force" in data.files
+    except (OSError, ValueError):
+        return False
+
+
+# --------------------------------------------------------------------------- the command
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``dualarc estimate`` (in chunks on a long log); returns the exit code."""
+    from ..estimators.filter import FilterConfig, models_for
+    from ..units import DEG
+
+    _check_inputs(args)
+    log = _read_log(args)  # an unreadable log fails (exit 1) before the folder is judged
+    check_out(args.out, force=args.force)
+    progress = make_progress(args)
+    config = FilterConfig(
+        gyro_noise=None if args.gyro_noise is None else args.gyro_noise * DEG,
+        accel_noise=args.accel_noise, gravity=args.gravity, gyro_sample=args.gyro_sample)
+    try:
+        models = models_for(log, args.mode, args.acceleration, args.vehicle,
+                            magnetometer=not args.no_magnetometer)
+    except ValueError as exc:
+        raise UsageError(flagify(exc)) from None
+    if log.n_runs * log.n_samples > LONG_LOG_SAMPLES:
+        return _estimate_long(args, log, models, config, progress)
+    return _estimate_once(args, log, models, config, progress)
+
+
+def _plot_wanted(args: argparse.Namespace) -> tuple[bool, str]:
+    """Whether to write the plot, and the note when matplotlib is missing."""
+    if args.no_plot:
+        return False, ""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        return False, "plot skipped: matplotlib is not installed (pip install dualarc[plot])"
+    return True, ""
+
+
+def _estimate_once(args: argparse.Namespace, log: Any, models: Any, config: Any,
+                   progress: Progress) -> int:
+    """`dualarc estimate` on a log that fits in memory: one .npz, the metrics, the plot."""
+    from ..estimators.filter import estimate
+    from ..readers import attitude_metrics
+
+    t0 = time.perf_counter()
+    with progress.phase(f"estimating ({log.n_runs} run(s) x {log.n_samples} samples)",
+                        estimate_s=2e-6 * log.n_runs * log.n_samples + 0.5, tick=True):
+        est = estimate(log, *models, config=config)
+    wall = time.perf_counter() - t0
+    metrics = attitude_metrics(est, log)
+    health = est.metadata["health"]
+    metrics.update({"log": str(args.log), "mode": args.mode, "acceleration": args.acceleration,
+                    "models": est.metadata["models"], "config": est.metadata["config"],
+                    "gravity_m_s2": est.metadata["gravity_m_s2"],
+                    "gyro_sample": est.metadata["gyro_sample"], "health": health,
+                    "wall_time_s": wall})
+    plot, plot_note = _plot_wanted(args)
+    suffixes = ("-estimate.npz", "-metrics.json", "-estimate.png")
+    with Staging(args.out, command="estimate") as stage:
+        stem = stage.claim(args.log.stem, str(args.log), suffixes)
+        npz = stage.path(f"{stem}-estimate.npz", str(args.log))
+        with npz.open("wb") as fh:
+            np.savez_compressed(fh, time=est.time, quaternion=est.quaternion, euler=est.euler,
+                                bias=est.bias, std=est.std, nis=est.nis, flags=est.flags,
+                                status=est.status, label=np.array(est.label))
+        final = {"estimate_file": args.out / f"{stem}-estimate.npz",
+                 "metrics_file": args.out / f"{stem}-metrics.json"}
+        if plot:
+            final["plot_file"] = args.out / f"{stem}-estimate.png"
+            estimate_plot(stage.path(f"{stem}-estimate.png", str(args.log)), est, log,
+                          f"{args.log.name}: {est.label}")
+        metrics.update({k: str(v) for k, v in final.items()})
+        stage.path(f"{stem}-metrics.json", str(args.log)).write_text(
+            json.dumps(metrics, indent=2))
+        stage.commit()
+    return _emit_estimate(args, log, metrics, est.label, est.bias[0, -1], final,
+                          [plot_note] if plot_note else [])
+
+
+# --------------------------------------------------------------------------- long logs
+
+
+def _long_metrics(log: Any, folder: Path, meta: dict[str, Any], k: int) -> dict[str, Any]:
+    """The reference metrics of a chunked estimate (in ``folder``) on every k-th sample."""
+    from types import SimpleNamespace
+
+    from ..readers import attitude_metrics
+
+    q = np.load(folder / "quaternion.npy", mmap_mode="r")
+    status = np.full(log.n_runs, -1)
+    status[meta["failed_runs"]] = 0
+    est = SimpleNamespace(quaternion=np.array(q[:, ::k]), label=meta["label"],
+                          status=status)
+    ref = log.reference_quaternion
+    truth = {"movement": log.truth["movement"][:, ::k]} if "movement" in (log.truth or {}) \
+        else {}
+    view = SimpleNamespace(reference_quaternion=None if ref is None else ref[:, ::k],
+                           truth=truth, metadata=log.metadata, n_runs=log.n_runs,
+                           n_samples=log.n_samples, time=log.time,
+                           sample_rate=log.sample_rate)
+    return attitude_metrics(est, view)
+
+
+def _estimate_long(args: argparse.Namespace, log: Any, models: Any, config: Any,
+                   progress: Progress) -> int:
+    """`dualarc estimate` on a long log: :func:`~dualarc.estimators.filter.estimate_to_disk`
+    into ``<stem>-estimate/`` (quaternion, euler, bias, std, nis, flags as .npy), the metrics
+    against the reference on every k-th sample (said in the metrics), no plot."""
+    from ..estimators.filter import estimate_to_disk
+
+    files = ("quaternion", "euler", "bias", "std", "nis", "flags")
+    t0 = time.perf_counter()
+    with Staging(args.out, command="estimate") as stage:
+        stem = stage.claim(args.log.stem, str(args.log),
+                           ("-estimate/quaternion.npy", "-metrics.json"))
+        for name in files:
+            stage.path(f"{stem}-estimate/{name}.npy", str(args.log))
+        folder = stage.folder / f"{stem}-estimate"
+        with progress.phase(f"estimating in chunks ({log.n_runs} run(s) x {log.n_samples} "
+                            "samples)", estimate_s=2e-6 * log.n_runs * log.n_samples + 0.5,
+                            tick=True):
+            meta = estimate_to_disk(log, folder, *models, config=config)
+        wall = time.perf_counter() - t0
+        k = max(1, math.ceil(log.n_samples / LONG_LOG_METRIC_SAMPLES))
+        metrics = _long_metrics(log, folder, meta, k)
+        final_bias = np.array(np.load(folder / "bias.npy", mmap_mode="r")[0, -1])
+        health = meta["health"]
+        final = {"estimate_folder": args.out / f"{stem}-estimate",
+                 "metrics_file": args.out / f"{stem}-metrics.json"}
+        metrics.update({"log": str(args.log), "mode": args.mode,
+                        "acceleration": args.acceleration, "models": meta["models"],
+                        "gravity_m_s2": meta["gravity_m_s2"], "gyro_sample": meta["gyro_sample"],
+                        "health": health, "wall_time_s": wall, "chunked": True,
+                        "metrics_on": f"every {k} sample(s)" if k > 1 else "every sample",
+                        "estimate_files": [f"{name}.npy" for name in files],
+                        **{key: str(v) for key, v in final.items()}})
+        stage.path(f"{stem}-metrics.json", str(args.log)).write_text(
+            json.dumps(metrics, indent=2))
+        stage.commit()
+    return _emit_estimate(args, log, metrics, f"{meta['label']} (chunked)", final_bias, final,
+                          ["plot skipped: long log (the arrays open with numpy.load(path, "
+                           "mmap_mode='r'))"])
+
+
+# --------------------------------------------------------------------------- the result
+
+
+def _emit_estimate(args: argparse.Namespace, log: Any, metrics: dict[str, Any], label: str,
+                   final_bias: np.ndarray, final: dict[str, Path], notes: list[str]) -> int:
+    """The result of `dualarc estimate`: JSON or the summary lines, and a warning on stderr
+    when the health record is not ``ok``."""
+    health = metrics["health"]
+    if args.json:
+        emit_json({"command": "estimate", "version": __version__, **metrics})
+    else:
+        _print_estimate(args, log, metrics, label, final_bias, final, notes)
+    if health["verdict"] != "ok":
+        print(f"dualarc: warning: the estimate is {health['verdict']}: see 'health' in "
+              f"{final['metrics_file']}", file=sys.stderr)
+    return EXIT_OK
+
+
+def _print_estimate(args: argparse.Namespace, log: Any, metrics: dict[str, Any], label: str,
+                    final_bias: np.ndarray, final: dict[str, Path], notes: list[str]) -> None:
+    health = metrics["health"]
+    on = f" ({metrics['metrics_on']})" if metrics.get("metrics_on", "every sample") \
+        != "every sample" else ""
+    print(f"dualarc {__version__}: {label}")
+    print(f"  {'log':24s} {args.log} ({log.n_samples} samples, "
+          f"{metrics['duration_s']:.4g} s, {metrics['sample_rate_hz']:.4g} Hz)")
+    print(f"  {'reference':24s} {metrics['reference']}")
+    for key in ("inclination_rmse_deg", "inclination_max_deg", "roll_rmse_deg",
+                "pitch_rmse_deg", "heading_rmse_deg"):
+        if metrics.get(key) is not None:
+            print(f"  {key:24s} {metrics[key]:.4g}{on}")
+    print(f"  {'final_bias_deg_s':24s} " + ", ".join(f"{v:.4g}" for v in to_deg(final_bias)))
+    if metrics.get("failed_runs"):
+        print(f"  {'failed_runs':24s} {metrics['failed_runs']}")
+    for i, run_health in enumerate(health["runs"]):
+        tag = "health" if len(health["runs"]) == 1 else f"health (run {i})"
+        why = f" ({'; '.join(run_health['reasons'])})" if run_health["reasons"] else ""
+        print(f"  {tag:24s} {run_health['verdict']}{why}")
+    for key, path in final.items():
+        print(f"  {key:24s} {path}")
+    for note in notes:
+        print(f"  {note}")
