@@ -363,3 +363,25 @@ def test_a_bad_config_value_names_the_file_and_its_key(tmp_path, capsys):
     assert main(["study", "--config", str(cfg), "--out", str(tmp_path / "r")]) == 2
     err = capsys.readouterr().err
     assert str(cfg) in err and "key 'runs'" in err and "--runs" not in err
+
+
+def test_estimate_prints_a_likely_frame_error_loudly(tmp_path, capsys):
+    """An accelerometer of the other sign (+g on z at rest): `dualarc estimate` names the
+    likely causes on stderr, in the summary's warnings and in the metrics file."""
+    from dualarc.plant.scenarios import run_scenario
+    from dualarc.sensors.simulate import measure
+
+    sc = __import__("dualarc.plant.scenarios", fromlist=["get_scenario"]).get_scenario("phase1")
+    log = measure(run_scenario(sc.with_options(duration=2.0)), "thesis",
+                  np.random.default_rng(0), array=None)
+    import dataclasses
+
+    flipped = dataclasses.replace(log, accel=-log.accel, gnss_velocity=None, airspeed=None,
+                                  alpha=None, beta=None)
+    path = flipped.to_csv(tmp_path / "flipped.csv")
+    out = tmp_path / "out"
+    assert main(["estimate", str(path), "--out", str(out), "--no-plot", "-q"]) == 0
+    err = capsys.readouterr().err
+    assert "WARNING" in err and "upside down" in err and "z-up" in err
+    metrics = json.loads(next(out.glob("*-metrics.json")).read_text())
+    assert any("upside down" in w for w in metrics["health"]["warnings"])

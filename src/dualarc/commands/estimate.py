@@ -382,6 +382,8 @@ def _emit_estimate(args: argparse.Namespace, log: Any, metrics: dict[str, Any], 
         emit_json({"command": "estimate", "version": __version__, **metrics})
     else:
         _print_estimate(args, log, metrics, label, final_bias, final, notes)
+    for warning in health.get("warnings", []):
+        print(f"dualarc: WARNING: {warning}", file=sys.stderr)
     if health["verdict"] != "ok":
         print(f"dualarc: warning: the estimate is {health['verdict']}: see 'health' in "
               f"{final['metrics_file']}", file=sys.stderr)

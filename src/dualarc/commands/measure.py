@@ -53,7 +53,7 @@ def _is_sensor_log(path: Path) -> bool:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``dualarc measure``; returns the exit code."""
-    from ..sensors.log import measure
+    from ..sensors.simulate import measure
     from ..trajectory import Trajectory
 
     check_int("--seed", args.seed, 0)
