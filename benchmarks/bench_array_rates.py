@@ -23,7 +23,6 @@ import sys
 import numpy as np
 
 from dualarc.design import array_study as S
-from dualarc.design.pcrb import _repeat
 from dualarc.estimators import array_rates as AR
 from dualarc.plant.scenarios import run_scenario
 from dualarc.sensors.array import thesis_array
@@ -73,7 +72,7 @@ def fdi() -> None:
 
 
 def gyro_free() -> None:
-    tr = _repeat(run_scenario("phase3"), 10)
+    tr = run_scenario("phase3").repeat_run(10)
     print("== gyro-free rates, Phase III calm, thesis sensors, 10 runs")
     for fam, L in (("arc12", 0.0762), ("arc12", 0.3), ("arc12", 1.0), ("airframe", 4.0)):
         log = measure(tr, "thesis", np.random.default_rng(2), array=S.study_geometry(fam, L))

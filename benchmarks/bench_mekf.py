@@ -352,7 +352,7 @@ def profile_batch(log, ctx: dict, repeats: int) -> dict:
 
 def _peer_direct(name: str, log, q_true) -> tuple[str, Callable[[], object], int] | None:
     """Raw library calls on run 0 (no dualarc adapter)."""
-    from dualarc.estimators.peers import Q_NWU_TO_NED, _to_peer
+    from dualarc.estimators.peers import Q_NWU_TO_NED, to_peer
     from dualarc.units import DEG, G0
 
     g = np.ascontiguousarray(log.gyro[0])
@@ -362,7 +362,7 @@ def _peer_direct(name: str, log, q_true) -> tuple[str, Callable[[], object], int
     if name in ("madgwick", "mahony", "ahrs-ekf"):
         import ahrs
 
-        qp0 = _to_peer(q0, Q_NWU_TO_NED)
+        qp0 = to_peer(q0, Q_NWU_TO_NED)
         if name == "madgwick":
             flt, call = ahrs.filters.Madgwick(frequency=1 / DT), "updateIMU"
         elif name == "mahony":

@@ -70,14 +70,14 @@ def jsbsim_available() -> bool:
 
 
 # the banner-silencing context manager lives with the plant adapter
-from dualarc.plant.jsbsim_plant import _quiet_jsbsim  # noqa: E402
+from dualarc.plant.jsbsim_plant import quiet_jsbsim  # noqa: E402
 
 
 def _trimmed_f16(dt: float, vt_kts: float, altitude_ft: float):
     """Load the f16, set the initial condition, start the engine and trim straight and level."""
     import jsbsim
 
-    with _quiet_jsbsim():
+    with quiet_jsbsim():
         fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
     fdm.set_debug_level(0)
     if not fdm.load_model("f16"):

@@ -32,9 +32,7 @@ def phase3():
 
 
 def _repeat(traj, runs):
-    from dualarc.design.pcrb import _repeat as rep
-
-    return rep(traj, runs)
+    return traj.repeat_run(runs)
 
 
 # ---------------------------------------------------------------------------------------

@@ -330,7 +330,7 @@ def _check_float(flag: str, value: float | None, *, positive: bool = True, low=N
 
 
 def _emit_json(data: dict[str, Any]) -> None:
-    from .report.render import _jsonable
+    from .outputs import json_ready as _jsonable
 
     print(json.dumps(_jsonable(data), indent=2, allow_nan=False))
 

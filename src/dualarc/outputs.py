@@ -15,25 +15,62 @@ to.  The rules (``dualarc study``, ``estimate``, ``simulate``, ``measure``, ``de
   new one, never a partial file; the temporary files are removed.
 * :meth:`Staging.claim` gives each input its own output names: two logs with the same stem
   (``a/flight.csv`` and ``b/flight.csv``) get ``flight-...`` and ``flight-2-...``.
+
+:func:`json_ready` turns what a command writes as JSON (reports, ``--json`` output, the
+configuration of a study) into plain JSON data.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
+from dataclasses import asdict, is_dataclass
 from pathlib import Path
 from typing import Any
 
 from . import __version__
 
-__all__ = ["MARKER", "OutputError", "Staging", "check_out"]
+__all__ = ["MARKER", "OutputError", "Staging", "check_out", "json_ready"]
 
 MARKER = ".dualarc-output.json"
 
 
 class OutputError(ValueError):
     """An output path that cannot be used (a usage error: exit code 2)."""
+
+
+def json_ready(obj: Any, *, drop_private: bool = False) -> Any:
+    """``obj`` as plain JSON data, for ``json.dumps(..., allow_nan=False)``.
+
+    Recursively: a dataclass instance becomes the dict of its fields
+    (:func:`dataclasses.asdict`); a dict a dict with ``str`` keys; a list, tuple, set or
+    frozenset a list; a :class:`~pathlib.Path` its string; numpy scalars and arrays Python
+    numbers and lists (``tolist()``); NaN and infinities ``None`` (JSON has no NaN); ``bool``,
+    ``str``, ``int``, finite ``float`` and ``None`` stay; anything else becomes its ``str``.
+
+    ``drop_private``: leave out, at every level, the dict entries whose key starts with ``_``
+    (the design report keeps the objects of its figures under ``"_objects"``).
+    """
+    if is_dataclass(obj) and not isinstance(obj, type):
+        return json_ready(asdict(obj), drop_private=drop_private)
+    if isinstance(obj, dict):
+        return {str(k): json_ready(v, drop_private=drop_private) for k, v in obj.items()
+                if not (drop_private and str(k).startswith("_"))}
+    if isinstance(obj, list | tuple | set | frozenset):
+        return [json_ready(v, drop_private=drop_private) for v in obj]
+    if isinstance(obj, Path):
+        return str(obj)
+    if isinstance(obj, bool | str) or obj is None:
+        return obj
+    if hasattr(obj, "tolist"):  # numpy scalars and arrays
+        return json_ready(obj.tolist(), drop_private=drop_private)
+    if isinstance(obj, int):
+        return obj
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    return str(obj)
 
 
 def _marker(folder: Path) -> dict[str, Any] | None:

@@ -43,11 +43,13 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["CONTROL_NAMES", "Trajectory"]
+__all__ = ["BATCH_FIELDS", "CONTROL_NAMES", "Trajectory"]
 
 CONTROL_NAMES = ("elevator", "aileron", "rudder", "flap", "thrust")
 
-_TRAILING: dict[str, tuple[int, ...]] = {
+#: The batch-first array fields of a :class:`Trajectory` (all but ``time`` and ``metadata``)
+#: and their trailing shapes after ``(B, N)``.
+BATCH_FIELDS: dict[str, tuple[int, ...]] = {
     "position_ned": (3,),
     "velocity_ned": (3,),
     "velocity_body": (3,),
@@ -100,7 +102,7 @@ class Trajectory:
             raise ValueError("Trajectory 'time' must be strictly increasing")
         n = t.size
         b = None
-        for name, trail in _TRAILING.items():
+        for name, trail in BATCH_FIELDS.items():
             arr = np.asarray(getattr(self, name))
             want_nd = 2 + len(trail)
             if arr.ndim != want_nd or arr.shape[1] != n or tuple(arr.shape[2:]) != trail:
@@ -143,8 +145,15 @@ class Trajectory:
         if not -self.n_runs <= index < self.n_runs:
             raise IndexError(f"run index {index} out of range for {self.n_runs} run(s)")
         sl = slice(index, index + 1 if index != -1 else None)
-        kw = {name: getattr(self, name)[sl] for name in _TRAILING}
+        kw = {name: getattr(self, name)[sl] for name in BATCH_FIELDS}
         return Trajectory(time=self.time, metadata=dict(self.metadata), **kw)
+
+    def repeat_run(self, runs: int, run: int = 0) -> Trajectory:
+        """The run ``run`` repeated ``runs`` times (``B = runs``): one flight for a Monte Carlo
+        over the sensors' noise."""
+        one = self.run(run)
+        kw = {name: np.repeat(getattr(one, name), runs, axis=0) for name in BATCH_FIELDS}
+        return Trajectory(time=one.time, metadata=dict(one.metadata), **kw)
 
     def save(self, path: str | Path) -> Path:
         """Write the record to ``path`` (``.npz``, compressed).  Returns the path written."""

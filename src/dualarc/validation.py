@@ -13,7 +13,9 @@ from typing import Any
 import numpy as np
 
 
-def _describe(value: Any) -> str:
+def describe(value: Any) -> str:
+    """``value`` as error messages show it: an array's shape and dtype, else its ``repr``
+    (cut to 80 characters) and its type name."""
     if isinstance(value, np.ndarray):
         return f"an array of shape {value.shape} and dtype {value.dtype}"
     text = repr(value)
@@ -48,7 +50,7 @@ def as_array(
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"argument '{name}' must be numeric; got {_describe(value)}") from exc
+        raise TypeError(f"argument '{name}' must be numeric; got {describe(value)}") from exc
     if ndim is not None:
         allowed = (ndim,) if isinstance(ndim, int) else tuple(ndim)
         if arr.ndim not in allowed:
@@ -75,7 +77,7 @@ def positive(name: str, value: Any, *, allow_zero: bool = False, unit: str = "")
     try:
         x = float(value)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"argument '{name}' must be a number; got {_describe(value)}") from exc
+        raise TypeError(f"argument '{name}' must be a number; got {describe(value)}") from exc
     ok = np.isfinite(x) and (x >= 0.0 if allow_zero else x > 0.0)
     if not ok:
         kind = "non-negative" if allow_zero else "positive"
@@ -89,7 +91,7 @@ def finite_scalar(name: str, value: Any, *, unit: str = "") -> float:
     try:
         x = float(value)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"argument '{name}' must be a number; got {_describe(value)}") from exc
+        raise TypeError(f"argument '{name}' must be a number; got {describe(value)}") from exc
     if not np.isfinite(x):
         suffix = f" ({unit})" if unit else ""
         raise ValueError(f"argument '{name}' must be a finite number{suffix}; got {value!r}")
@@ -112,7 +114,7 @@ def generator(name: str, value: Any) -> np.random.Generator:
     if not isinstance(value, np.random.Generator):
         raise TypeError(
             f"argument '{name}' must be a numpy.random.Generator "
-            f"(e.g. numpy.random.default_rng(seed)); got {_describe(value)}"
+            f"(e.g. numpy.random.default_rng(seed)); got {describe(value)}"
         )
     return value
 
@@ -154,7 +156,7 @@ def check_config(values: Any, source: str) -> None:
                    else isinstance(value, (int, float, np.integer, np.floating)))
         if isinstance(value, (bool, np.bool_)) or not ok_type:
             kind = "an integer" if integer else "a number"
-            raise ValueError(f"{source}: field '{name}' must be {kind}; got {_describe(value)}")
+            raise ValueError(f"{source}: field '{name}' must be {kind}; got {describe(value)}")
         x = float(value)
         inside = np.isfinite(x) and (x >= lo if lo_incl else x > lo) and x <= hi
         if not inside:

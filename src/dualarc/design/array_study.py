@@ -51,10 +51,10 @@ from typing import Any
 
 import numpy as np
 
+from ..outputs import json_ready
 from ..sensors.array import AccelerometerArray, thesis_array
 from ..trajectory import Trajectory
 from ..units import DEG, G0, INCH
-from .cli import _json_ready
 
 __all__ = [
     "FAMILIES",
@@ -218,10 +218,9 @@ def filter_monte_carlo(traj: Trajectory, geometry: AccelerometerArray, grade: st
     from ..estimators.array_rates import ArrayRates
     from ..estimators.filter import FilterConfig, estimate
     from ..sensors.log import measure
-    from .pcrb import _repeat
 
     t0 = _time.perf_counter()
-    rep = _repeat(traj, runs)
+    rep = traj.repeat_run(runs)
     s_log, s_init, s_geo = rng.spawn(3)
     sp = _spec(grade)
     log = measure(rep, sp, s_log, array=geometry, air_data_noise=None, gnss_velocity_std=None,
@@ -278,11 +277,8 @@ def breakeven_radius(family: str, grade: str, traj: Trajectory, factor: float = 
     and the angular-acceleration columns of the design matrix are, the elimination of ``f``
     and ``wdot`` does not change, and the products' information is ``L^2`` times that at
     ``L = 1``; the bisection (in ``log L``) works on that."""
-    from ..estimators.array_rates import (
-        product_information,
-        rate_product_jacobians,
-        true_sensor_geometry,
-    )
+    from ..estimators.array_rates import product_information
+    from ..sensors.geometry import rate_product_jacobians, true_sensor_geometry
 
     sp = _spec(grade)
     geo = true_sensor_geometry(study_geometry(family, 1.0))
@@ -803,7 +799,7 @@ def write_study(study: dict[str, Any], out: Path, *, plot: bool = True) -> list[
     md = out / "array_rates.md"
     md.write_text(render_markdown(study, fig.name if fig else None))
     js = out / "array_rates.json"
-    js.write_text(json.dumps(_json_ready(study), indent=1))
+    js.write_text(json.dumps(json_ready(study, drop_private=True), indent=1))
     csv = out / "array_rates_crb.csv"
     lines = ["family,grade,rate_rad_s,duration_s,radius_m,sensors,crb_x_deg_s,crb_y_deg_s,"
              "crb_z_deg_s,rest_deg_s"]
@@ -859,7 +855,8 @@ def cmd_array_rates(args: Any) -> int:
     if getattr(args, "json", False):
         print(json.dumps({"command": "design --array-rates",
                           "files": [str(p) for p in written],
-                          "wall_s": _time.perf_counter() - t0, **_json_ready(study)}, indent=1))
+                          "wall_s": _time.perf_counter() - t0,
+                          **json_ready(study, drop_private=True)}, indent=1))
         return 0
     print(f"dualarc design --array-rates: {len(study['crb'])} bound cells, "
           f"{len(study['filter'])} filter cells ({runs} runs)")

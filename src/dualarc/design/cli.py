@@ -408,18 +408,6 @@ def _plots(rep: dict[str, Any], out: Path) -> list[Path]:
     return paths
 
 
-def _json_ready(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {k: _json_ready(v) for k, v in x.items() if not k.startswith("_")}
-    if isinstance(x, (list, tuple)):
-        return [_json_ready(v) for v in x]
-    if isinstance(x, np.generic):
-        return x.item()
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
-
-
 #: Valid ranges of the numeric options (the bounds' numerics and the flight simulation):
 #: below about 1e-8 g of noise the posterior bound's matrices are numerically singular (it
 #: returned NaN at 1e-9 g) and the MEKF divides by zero; below about 4 Hz the simulated
@@ -475,7 +463,7 @@ def _non_finite(rep: dict[str, Any]) -> list[str]:
 
 def cmd_design(args: argparse.Namespace) -> int:
     """Run ``dualarc design``; returns the exit code (0 ok, 1 failed, 2 usage)."""
-    from ..outputs import OutputError, Staging, check_out
+    from ..outputs import OutputError, Staging, check_out, json_ready
     from ..progress import Progress
 
     problem = _check_args(args)
@@ -518,7 +506,8 @@ def cmd_design(args: argparse.Namespace) -> int:
     with Staging(out, command="design") as stage:
         stage.path("design.txt").write_text("\n".join(_lines(rep, md=False)))
         stage.path("design.md").write_text("\n".join(_lines(rep, md=True)))
-        stage.path("design.json").write_text(json.dumps(_json_ready(rep), indent=2))
+        stage.path("design.json").write_text(
+            json.dumps(json_ready(rep, drop_private=True), indent=2))
         if not args.no_plot:
             try:
                 import matplotlib  # noqa: F401
@@ -535,11 +524,9 @@ def cmd_design(args: argparse.Namespace) -> int:
                if r["motion"] == "pure pitch" and r["rate_rad_s"] == 0.5)
     ref = rep["pcrb"]["modes"]["reference"]["tilt"]
     if getattr(args, "json", False):
-        from ..report.render import _jsonable
-
         data = {"command": "design", "files": [str(p) for p in written],
-                "wall_s": time.perf_counter() - t0, **_json_ready(rep)}
-        print(json.dumps(_jsonable(data), indent=2, allow_nan=False))
+                "wall_s": time.perf_counter() - t0, **rep}
+        print(json.dumps(json_ready(data, drop_private=True), indent=2, allow_nan=False))
         return EXIT_OK
     print(f"dualarc design: {rep['array']['sensors']} sensors, rank {o['rank']} of "
           f"{len(o['unknowns'])}; unobservable: {', '.join(o['unobservable']) or 'none'}")

@@ -1,7 +1,7 @@
 r"""What an accelerometer array can observe, and how well: rank, null space, Cramer-Rao bounds.
 
-The measurement model (:mod:`dualarc.sensors.array`, docs/thesis-deviations.md)
-----------------------------------------------------------------------------
+The measurement model (:mod:`dualarc.sensors.geometry`, docs/thesis-deviations.md)
+-------------------------------------------------------------------------------
 A sensor at body position ``r_i`` with unit axis ``u_i`` reads
 ``y_i = u_i . (f + wdot x r_i + w x (w x r_i)) + noise``.  With
 ``w x (w x r) = w (w.r) - r |w|^2`` the reading is *linear* in twelve kinematic unknowns
@@ -12,6 +12,11 @@ A sensor at body position ``r_i`` with unit axis ``u_i`` reads
 
     h_i = [u_i, r_i x u_i, r_x u_x - r.u, r_y u_y - r.u, r_z u_z - r.u,
            r_x u_y + r_y u_x, r_x u_z + r_z u_x, r_y u_z + r_z u_y].
+
+:data:`QUANTITIES`, :data:`UNITS`, :data:`RATE_NAMES`, :func:`design_matrix` and
+:func:`rate_product_jacobian` come from :mod:`dualarc.sensors.geometry` (the array's rate
+estimator uses them too) and are imported here; :func:`rate_products` checks its argument and
+calls the geometry's.
 
 Treating the six rate products as free unknowns is exact for the linear problem; the products
 of one rate vector satisfy extra (nonlinear) constraints, which :func:`rate_crb` uses by
@@ -50,12 +55,22 @@ import numpy as np
 
 from ..sensors.array import AccelerometerArray, thesis_array
 from ..sensors.errors import THESIS_ACCEL_NOISE_STD
+from ..sensors.geometry import (
+    QUANTITIES,
+    RATE_NAMES,
+    UNITS,
+    design_matrix,
+    rate_product_jacobian,
+    resolve_array,
+)
+from ..sensors.geometry import rate_products as rate_products_of
 from ..units import INCH
-from ..validation import _describe, as_array, positive
+from ..validation import as_array, positive
 
 __all__ = [
     "QUANTITIES",
     "RATE_NAMES",
+    "UNITS",
     "ObservabilityReport",
     "RateBound",
     "Suggestion",
@@ -77,51 +92,14 @@ __all__ = [
     "verify_suggestion",
 ]
 
-#: The twelve kinematic unknowns, in the column order of :func:`design_matrix`.
-QUANTITIES: tuple[str, ...] = ("f_x", "f_y", "f_z", "pdot", "qdot", "rdot",
-                               "p^2", "q^2", "r^2", "pq", "pr", "qr")
-#: Units of the quantities (for reports).
-UNITS: tuple[str, ...] = ("m/s^2",) * 3 + ("rad/s^2",) * 3 + ("rad^2/s^2",) * 6
-RATE_NAMES: tuple[str, ...] = ("p", "q", "r")
 #: Relative singular-value threshold for rank and null space.
 RANK_TOL = 1e-9
 
 
-def _array(array: AccelerometerArray | str | None) -> AccelerometerArray:
-    if array is None or (isinstance(array, str) and array == "thesis"):
-        return thesis_array()
-    if not isinstance(array, AccelerometerArray):
-        raise TypeError(
-            f"argument 'array' must be an AccelerometerArray or 'thesis'; got {_describe(array)}"
-        )
-    return array
-
-
-def design_matrix(array: AccelerometerArray | str = "thesis") -> np.ndarray:
-    """The ``(M, 12)`` design matrix ``H`` with ``y = H theta`` (columns :data:`QUANTITIES`)."""
-    a = _array(array)
-    r, u = a.positions, a.axes
-    ru = np.einsum("mk,mk->m", r, u)
-    cx = np.cross(r, u)
-    cols = [u[:, 0], u[:, 1], u[:, 2], cx[:, 0], cx[:, 1], cx[:, 2],
-            r[:, 0] * u[:, 0] - ru, r[:, 1] * u[:, 1] - ru, r[:, 2] * u[:, 2] - ru,
-            r[:, 0] * u[:, 1] + r[:, 1] * u[:, 0], r[:, 0] * u[:, 2] + r[:, 2] * u[:, 0],
-            r[:, 1] * u[:, 2] + r[:, 2] * u[:, 1]]
-    return np.stack(cols, axis=1)
-
-
-def rate_products(omega) -> np.ndarray:
-    """``(..., 6)`` products ``[p^2, q^2, r^2, pq, pr, qr]`` of body rates ``(..., 3)``."""
-    w = as_array("omega", omega, trailing=(3,))
-    p, q, r = w[..., 0], w[..., 1], w[..., 2]
-    return np.stack([p * p, q * q, r * r, p * q, p * r, q * r], axis=-1)
-
-
-def rate_product_jacobian(omega) -> np.ndarray:
-    """``(6, 3)`` derivative of :func:`rate_products` with respect to ``(p, q, r)``."""
-    p, q, r = as_array("omega", omega, trailing=(3,), ndim=1)
-    return np.array([[2 * p, 0, 0], [0, 2 * q, 0], [0, 0, 2 * r],
-                     [q, p, 0], [r, 0, p], [0, r, q]], dtype=float)
+def rate_products(omega: Any) -> np.ndarray:
+    """``(..., 6)`` products ``[p^2, q^2, r^2, pq, pr, qr]`` of body rates ``(..., 3)``:
+    :func:`dualarc.sensors.geometry.rate_products` of checked (finite) rates."""
+    return rate_products_of(as_array("omega", omega, trailing=(3,)))
 
 
 def _noise_vector(sigma, m: int) -> np.ndarray:
@@ -263,7 +241,7 @@ def analyse(array: AccelerometerArray | str = "thesis", sigma=THESIS_ACCEL_NOISE
             rate_hz: float = 100.0, duration: float = 10.0,
             tol: float = RANK_TOL) -> ObservabilityReport:
     """Rank, observable and unobservable quantities and their Cramer-Rao bounds."""
-    a = _array(array)
+    a = resolve_array(array)
     H = design_matrix(a)
     _noise_vector(sigma, a.M)
     rank, rows, N = _null_space(H, tol)
@@ -292,7 +270,7 @@ def least_squares(array: AccelerometerArray | str, readings, sigma=THESIS_ACCEL_
     observable subspace (``J^+ H^T R^-1 y``), NaN in the columns of unobservable quantities, and
     its covariance ``J^+`` (the Cramer-Rao bound is attained: the model is linear-Gaussian).
     """
-    a = _array(array)
+    a = resolve_array(array)
     H = design_matrix(a)
     y = as_array("readings", readings, trailing=(a.M,))
     w = 1.0 / _noise_vector(sigma, a.M) ** 2
@@ -339,7 +317,7 @@ def rate_crb(array: AccelerometerArray | str = "thesis", sigma=THESIS_ACCEL_NOIS
     ``G^T R^-1 G`` with ``G = [H_f, H_prod dprod/dw]`` restricted to the unknowns; after ``T`` s
     at ``fs`` it is ``fs T`` times that (the rate and ``f`` held constant).
     """
-    a = _array(array)
+    a = resolve_array(array)
     w = as_array("omega", omega, trailing=(3,), ndim=1)
     unknown = tuple(unknown)
     for u in unknown:
@@ -547,7 +525,7 @@ def suggestions(array: AccelerometerArray | str = "thesis", *,
     arc and both pairs).  Arrays without arc groups get the pairs and a ring of six sensors at
     ``radius`` (or 3 in).
     """
-    a = _array(array)
+    a = resolve_array(array)
     rd = a.radius or 3 * INCH
     cands: list[tuple[str, AccelerometerArray]] = []
     arcs = [g for g in ("longitudinal", "transverse") if g in a.groups]

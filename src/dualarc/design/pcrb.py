@@ -50,7 +50,7 @@ from ..attitude import quat_conjugate, quat_multiply, quat_to_dcm, rotvec_to_qua
 from ..sensors.array import AccelerometerArray, thesis_array
 from ..trajectory import Trajectory
 from ..units import DEG, G0
-from ..validation import _describe, choice, generator, positive
+from ..validation import choice, describe, generator, positive
 
 __all__ = [
     "MODES",
@@ -77,7 +77,7 @@ def _spec(spec: Any):
         return get_preset(spec)
     if not isinstance(spec, SensorSpec):
         raise TypeError(f"argument 'spec' must be a preset name or a SensorSpec; got "
-                        f"{_describe(spec)}")
+                        f"{describe(spec)}")
     return spec
 
 
@@ -87,7 +87,7 @@ def _array(array: AccelerometerArray | str | None) -> AccelerometerArray | None:
         return thesis_array()
     if array is not None and not isinstance(array, AccelerometerArray):
         raise TypeError(f"argument 'array' must be 'thesis', an AccelerometerArray or None; "
-                        f"got {_describe(array)}")
+                        f"got {describe(array)}")
     return array
 
 
@@ -203,7 +203,7 @@ def attitude_pcrb(
     from ..estimators import mekf_kernel as K
 
     if not isinstance(traj, Trajectory):
-        raise TypeError(f"argument 'traj' must be a Trajectory; got {_describe(traj)}")
+        raise TypeError(f"argument 'traj' must be a Trajectory; got {describe(traj)}")
     mode = choice("mode", mode, MODES)
     spec = _spec(spec)
     arr = _array(array)
@@ -308,16 +308,6 @@ class MonteCarlo:
     body_xy: np.ndarray | None = None
 
 
-def _repeat(traj: Trajectory, runs: int, run: int = 0) -> Trajectory:
-    one = traj.run(run)
-    kw = {name: np.repeat(getattr(one, name), runs, axis=0)
-          for name in ("position_ned", "velocity_ned", "velocity_body", "quaternion", "euler",
-                       "omega", "omega_dot", "specific_force", "acceleration_body", "airspeed",
-                       "alpha", "beta", "alpha_dot", "gust_velocity", "gust_rates", "controls",
-                       "commands")}
-    return Trajectory(time=one.time, metadata=dict(one.metadata), **kw)
-
-
 def mekf_monte_carlo(
     traj: Trajectory,
     *,
@@ -345,7 +335,7 @@ def mekf_monte_carlo(
     from ..sensors.log import measure
 
     if not isinstance(traj, Trajectory):
-        raise TypeError(f"argument 'traj' must be a Trajectory; got {_describe(traj)}")
+        raise TypeError(f"argument 'traj' must be a Trajectory; got {describe(traj)}")
     generator("rng", rng)
     mode = choice("mode", mode, MODES)
     if isinstance(runs, bool) or not isinstance(runs, (int, np.integer)) or runs < 2:
@@ -355,7 +345,7 @@ def mekf_monte_carlo(
     arr = _array(array)
     dt = traj.dt if traj.dt > 0 else 0.01
     params = params if params is not None else _default_params(spec, dt)
-    rep = _repeat(traj, runs, run)
+    rep = traj.repeat_run(runs, run)
     s_log, s_init = rng.spawn(2)
     log = measure(rep, spec, s_log, array=arr, air_data_noise=None,
                   gnss_velocity_std=gnss_std if mode == "gnss" else None,

@@ -1,15 +1,15 @@
 r"""The accelerometer array as a rate sensor: body rates from the rotational terms, the gyro
 bias from the gyro minus those rates, a gyro-free mode and gyro fault detection.
 
-The measurement (:mod:`dualarc.sensors.array`, :mod:`dualarc.design.observability`)
-----------------------------------------------------------------------------------
+The measurement (:mod:`dualarc.sensors.array`, :mod:`dualarc.sensors.geometry`)
+------------------------------------------------------------------------------
 Every single-axis sensor reads ``y_i = u_i . (f + wdot x r_i + w x (w x r_i)) + n_i``.  Relative
 to the centre triad (``f_c = f + n_c``)
 
     d_i = y_i - u_i . f_c = u_i . (wdot x r_i + w x (w x r_i)) + n_i - u_i . n_c,
 
 linear in ``wdot`` and in the six rate products ``pi(w) = [p^2, q^2, r^2, pq, pr, qr]``
-(columns 3-12 of :func:`~dualarc.design.observability.design_matrix`); for the thesis's radial
+(columns 3-12 of :func:`~dualarc.sensors.geometry.design_matrix`); for the thesis's radial
 arc sensors ``wdot x r_i`` is perpendicular to ``u_i`` and the ``wdot`` term vanishes.  The
 differences share the centre triad's noise, ``Cov(d) = diag(sigma_i^2) + U Sigma_c U^T``.
 
@@ -87,8 +87,14 @@ from typing import Any
 import numpy as np
 
 from ..sensors.array import AccelerometerArray
+from ..sensors.geometry import (
+    design_matrix,
+    rate_product_jacobians,
+    rate_products,
+    true_sensor_geometry,
+)
 from ..units import DEG
-from ..validation import _describe, positive
+from ..validation import describe, positive
 from .models import BiasObservation, KernelInputs, MeasurementModel
 
 __all__ = [
@@ -122,25 +128,6 @@ DEFAULT_ACCEL_NOISE = 0.04
 DEFAULT_GYRO_NOISE = 0.005
 #: Relative eigenvalue threshold of the rank decisions.
 RANK_TOL = 1e-9
-
-
-# ---------------------------------------------------------------------------------------
-# rate products
-# ---------------------------------------------------------------------------------------
-def rate_products(w: np.ndarray) -> np.ndarray:
-    """``(..., 6)`` products ``[p^2, q^2, r^2, pq, pr, qr]`` of rates ``(..., 3)``."""
-    w = np.asarray(w, dtype=float)
-    p, q, r = w[..., 0], w[..., 1], w[..., 2]
-    return np.stack([p * p, q * q, r * r, p * q, p * r, q * r], axis=-1)
-
-
-def rate_product_jacobians(w: np.ndarray) -> np.ndarray:
-    """``(..., 6, 3)`` exact Jacobians ``d pi / d w`` of :func:`rate_products`."""
-    w = np.asarray(w, dtype=float)
-    p, q, r = w[..., 0], w[..., 1], w[..., 2]
-    z = np.zeros_like(p)
-    rows = [[2 * p, z, z], [z, 2 * q, z], [z, z, 2 * r], [q, p, z], [r, z, p], [z, r, q]]
-    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
 
 
 # ---------------------------------------------------------------------------------------
@@ -203,7 +190,7 @@ def sensor_set(log: Any, geometry: AccelerometerArray | None = None,
     geo = geometry if geometry is not None else getattr(log, "geometry", None)
     if not isinstance(geo, AccelerometerArray):
         raise TypeError("the array rates need the array geometry (log.geometry or "
-                        f"geometry=AccelerometerArray); got {_describe(geo)}")
+                        f"geometry=AccelerometerArray); got {describe(geo)}")
     y = np.array(arr, dtype=float)
     if y.ndim == 2:
         y = y[None]
@@ -250,8 +237,6 @@ def product_information(geometry: AccelerometerArray, sigma, mask=None
     unknowns ``[f, wdot, pi]`` (minimum norm; NaN rows where unobservable) and ``theta_cov``
     its covariance ``J^+``.
     """
-    from ..design.observability import design_matrix
-
     H = design_matrix(geometry)
     m = geometry.M
     sig = np.broadcast_to(np.asarray(sigma, dtype=float), (m,))
@@ -530,17 +515,6 @@ class BiasBound:
     rest_std: np.ndarray
     rate_std: np.ndarray
     params: dict[str, Any] = field(default_factory=dict)
-
-
-def true_sensor_geometry(geometry: AccelerometerArray) -> AccelerometerArray:
-    """The geometry :func:`~dualarc.sensors.log.measure` simulates: ``geometry`` plus a
-    separate centre triad when it has none."""
-    if geometry.centre_triad() is not None:
-        return geometry
-    return AccelerometerArray(positions=np.concatenate([geometry.positions, np.zeros((3, 3))]),
-                              axes=np.concatenate([geometry.axes, np.eye(3)]),
-                              names=(*geometry.names, "cx_sep", "cy_sep", "cz_sep"),
-                              radius=geometry.radius)
 
 
 def bias_crb(omega, *, geometry: AccelerometerArray, accel_noise: float, gyro_noise: float,

@@ -100,6 +100,8 @@ __all__ = [
     "mahony",
     "run_peer",
     "static_alignment",
+    "to_ned",
+    "to_peer",
     "vqf",
 ]
 
@@ -185,12 +187,13 @@ def _initial(initial, acc: np.ndarray) -> tuple[np.ndarray, str]:
     return quat_normalize(np.broadcast_to(q0, (b, 4)).copy()), "given"
 
 
-def _to_peer(q_ned: np.ndarray, q_p2n: np.ndarray) -> np.ndarray:
-    """Body->NED to body->peer frame: ``q_{P->NED}^* (x) q``."""
+def to_peer(q_ned: np.ndarray, q_p2n: np.ndarray) -> np.ndarray:
+    """Body->NED to body->peer frame: ``q_{P->NED}^* (x) q``, with ``q_p2n`` the peer's frame
+    to NED (:data:`Q_NWU_TO_NED`, :data:`Q_ENU_TO_NED`)."""
     return quat_multiply(quat_conjugate(q_p2n), q_ned)
 
 
-def _to_ned(q_peer: np.ndarray, q_p2n: np.ndarray) -> np.ndarray:
+def to_ned(q_peer: np.ndarray, q_p2n: np.ndarray) -> np.ndarray:
     """Body->peer frame to body->NED: ``q_{P->NED} (x) q_P``, normalised, ``q0 >= 0``."""
     q = quat_multiply(q_p2n, q_peer)
     n = np.linalg.norm(q, axis=-1, keepdims=True)
@@ -284,7 +287,7 @@ def _ahrs_loop(peer: str, log: Any, initial, make, q_p2n, *, label: str, nav: st
     mod = _require(peer)
     t, gyro, acc = _inputs(log, peer)
     q0, how = _initial(initial, acc)
-    qp0 = _to_peer(q0, q_p2n)
+    qp0 = to_peer(q0, q_p2n)
     dts, dt_med, _ = _dt_info(t)
     nb, ns = gyro.shape[:2]
     qp = np.empty((nb, ns, 4))
@@ -300,7 +303,7 @@ def _ahrs_loop(peer: str, log: Any, initial, make, q_p2n, *, label: str, nav: st
             q = step(flt, q, g[k], a[k], float(dts[k - 1]))
             qp[i, k] = q
             after(flt, q, i, k, bias, std)
-    return _package(peer, label, t, _to_ned(qp, q_p2n), bias, std,
+    return _package(peer, label, t, to_ned(qp, q_p2n), bias, std,
                     {"package": "ahrs", "version": _version(mod), "nav_frame": nav,
                      "q_peer_to_ned": q_p2n.tolist(), "initial": how, "params": dict(kw),
                      "inputs": "gyro rad/s and specific force m/s^2, body FRD, unchanged"})
@@ -414,7 +417,7 @@ def fusion(log: Any, initial=None, *, gain: float = 0.5, gyroscope_range: float 
             upd(gi[k], ai[k])
             q[i, k] = get()
     return _package("fusion", "Fusion (imufusion), gyro + accelerometer", t,
-                    _to_ned(q, Q_IDENTITY), np.full((nb, ns, 3), np.nan),
+                    to_ned(q, Q_IDENTITY), np.full((nb, ns, 3), np.nan),
                     np.full((nb, ns, 6), np.nan),
                     {"package": "imufusion", "version": _version(mod), "nav_frame": "NED",
                      "q_peer_to_ned": Q_IDENTITY.tolist(), "initial": how,
@@ -434,7 +437,7 @@ def vqf(log: Any, initial=None, **kw) -> AttitudeEstimate:
     mod = _require("vqf")
     t, gyro, acc = _inputs(log, "vqf")
     q0, how = _initial(initial, acc)
-    qp0 = _to_peer(q0, Q_ENU_TO_NED)
+    qp0 = to_peer(q0, Q_ENU_TO_NED)
     _, dt_med, uniform = _dt_info(t)
     if not uniform:
         warnings.warn(f"vqf: the log's time grid is not uniform; VQF runs at its median step "
@@ -457,7 +460,7 @@ def vqf(log: Any, initial=None, **kw) -> AttitudeEstimate:
             qp[i, 1:] = out["quat6D"]
             bias[i, 1:] = out["bias"]
             std[i, 1:, 3:6] = np.asarray(out["biasSigma"])[:, None]
-    return _package("vqf", "VQF (vqf), gyro + accelerometer", t, _to_ned(qp, Q_ENU_TO_NED),
+    return _package("vqf", "VQF (vqf), gyro + accelerometer", t, to_ned(qp, Q_ENU_TO_NED),
                     bias, std,
                     {"package": "vqf", "version": _version(mod), "nav_frame": "ENU",
                      "q_peer_to_ned": Q_ENU_TO_NED.tolist(), "initial": how,

@@ -45,6 +45,7 @@ from typing import Any
 
 import numpy as np
 
+from ..provenance import TRUTH_FED
 from ..units import G0
 from ..validation import as_array, choice, positive
 
@@ -55,13 +56,14 @@ __all__ = [
     "arc_readings_from_log",
     "array_attitude",
     "imposed_loading",
+    "mean_last",
+    "present_angles",
     "pure_rotation_readings",
     "static_attitude",
 ]
 
 REFERENCES = ("truth", "truth-previous", "estimate")
 METHODS = ("signal-differencing", "rate-gyro", "pure-rotation")
-TRUTH_LABEL = "TRUTH-FED"
 
 
 @dataclass(frozen=True)
@@ -166,9 +168,9 @@ def _sd_bracket(readings, first_coef, second_coef, cg_first, cg_second):
     return rb
 
 
-def _mean_last(a: np.ndarray) -> np.ndarray:
-    """Mean over the last axis, summed in sensor order: the same bits for a run whatever the
-    batch around it (numpy's reduction order depends on the array's shape)."""
+def mean_last(a: np.ndarray) -> np.ndarray:
+    """Mean over the last axis (the sensors), summed in sensor order: the same bits for a run
+    whatever the batch around it (numpy's reduction order depends on the array's shape)."""
     total = a[..., 0].copy()
     for j in range(1, a.shape[-1]):
         total += a[..., j]
@@ -243,20 +245,24 @@ def imposed_loading(
     g_z = np.cos(th) * np.cos(ph)
     # Eq 4.5: A_z,imp/g = [A_z,i - A_x,cg sin th_i - R_i]/cos th_i - cos th cos ph
     z_lon = (lon - ax[..., None] * st - r_lon)[..., inner_lon] / ct[inner_lon]
-    z_lon = _mean_last(z_lon) - g_z
+    z_lon = mean_last(z_lon) - g_z
     # Eq 4.6: A_x,imp/g = [A_z,i - A_z,cg cos th_i - R_i]/sin th_i + sin th
     x_lon = (lon - az[..., None] * ct - r_lon)[..., not_centre_lon] / st[not_centre_lon]
-    x_lon = _mean_last(x_lon) - g_x
+    x_lon = mean_last(x_lon) - g_x
     # Eq 4.15: A_y,imp/g = [A_y,i - A_z,cg sin ph_i - R_i]/cos ph_i - cos th sin ph
     y_lat = (lat - az[..., None] * sp - r_lat)[..., not_centre_lat] / cp[not_centre_lat]
-    y_lat = _mean_last(y_lat) - g_y
+    y_lat = mean_last(y_lat) - g_y
     # Eq 4.16: A_z,imp/g = [A_y,i - A_y,cg cos ph_i - R_i]/sin ph_i - cos th cos ph
     z_lat = (lat - ay[..., None] * cp - r_lat)[..., inner_lat] / sp[inner_lat]
-    z_lat = _mean_last(z_lat) - g_z
+    z_lat = mean_last(z_lat) - g_z
     return {"x": x_lon, "z": z_lon, "y": y_lat, "z_t": z_lat}
 
 
-def _present_angles(readings: ArcReadings, loads, phi_ref, pitch_formula: str):
+def present_angles(readings: ArcReadings, loads: dict[str, np.ndarray], phi_ref: Any,
+                   pitch_formula: str) -> tuple[np.ndarray, np.ndarray]:
+    """Pitch and roll (rad) from the centre readings less the imposed ``loads``
+    (:func:`imposed_loading`): pitch by Eq 4.9 in consistent form (``pitch_formula="atan"``,
+    with the reference roll ``phi_ref``) or Eq 4.10 (``"asin"``), roll by Eq 4.20."""
     ax, ay, az = readings.cg[..., 0], readings.cg[..., 1], readings.cg[..., 2]
     gx = ax - loads["x"]  # = -sin th
     if pitch_formula == "asin":
@@ -269,6 +275,11 @@ def _present_angles(readings: ArcReadings, loads, phi_ref, pitch_formula: str):
     # Eq 4.20: phi = atan2(A_y,cg - A_y,imp, A_z,cg - A_z,imp)
     roll = np.arctan2(ay - loads["y"], az - loads["z_t"])
     return pitch, roll
+
+
+#: The earlier private name, kept while ``estimators/mekf.py`` still imports it (issue 19:
+#: the filter refactoring switches it to :func:`present_angles`).
+_present_angles = present_angles
 
 
 @dataclass(frozen=True)
@@ -321,8 +332,8 @@ def array_attitude(
             th_ref = np.concatenate([th_ref[:, :1], th_ref[:, :-1]], axis=1)
             ph_ref = np.concatenate([ph_ref[:, :1], ph_ref[:, :-1]], axis=1)
         loads = imposed_loading(readings, th_ref, ph_ref, method=method, rates=rates)
-        pitch, roll = _present_angles(readings, loads, ph_ref, pitch_formula)
-        label = f"{TRUTH_LABEL} array attitude ({method}, reference = {reference})"
+        pitch, roll = present_angles(readings, loads, ph_ref, pitch_formula)
+        label = f"{TRUTH_FED} array attitude ({method}, reference = {reference})"
     else:
         init = as_array("initial", initial, trailing=(2,))
         b, n = shape
@@ -338,7 +349,7 @@ def array_attitude(
                               readings.radius, readings.g)
             lk = imposed_loading(sub, th_ref[:, None], ph_ref[:, None], method=method,
                                  rates=None if w is None else w[:, k : k + 1])
-            pk, rk = _present_angles(sub, lk, ph_ref[:, None], pitch_formula)
+            pk, rk = present_angles(sub, lk, ph_ref[:, None], pitch_formula)
             pitch[:, k], roll[:, k] = pk[:, 0], rk[:, 0]
             for key in loads:
                 loads[key][:, k] = lk[key][:, 0]

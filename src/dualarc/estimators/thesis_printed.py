@@ -27,7 +27,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .thesis_array import TRUTH_LABEL, ArcReadings, ArrayAttitude, _mean_last
+from ..provenance import TRUTH_FED
+from .thesis_array import ArcReadings, ArrayAttitude, mean_last
 
 __all__ = ["printed_rate_gyro_attitude"]
 
@@ -72,12 +73,12 @@ def printed_rate_gyro_attitude(readings: ArcReadings, theta_ref: ArrayLike, phi_
              - t_lat)[..., not_c_lat] / np.cos(ph_i[not_c_lat])
     z_lat = (lat - ay[..., None] * np.cos(ph_i) - np.cos(th) * np.cos(ph) * np.sin(ph_i)
              - t_lat)[..., inner_lat] / np.sin(ph_i[inner_lat])
-    loads = {"x": _mean_last(x_lon), "z": _mean_last(z_lon), "y": _mean_last(y_lat),
-             "z_t": _mean_last(z_lat)}
+    loads = {"x": mean_last(x_lon), "z": mean_last(z_lon), "y": mean_last(y_lat),
+             "z_t": mean_last(z_lat)}
     # Eq 4.9 and Eq 4.20 with atan (not atan2), as printed
     pitch = np.arctan(-(ax - loads["x"]) / (az - loads["z"]))
     roll = np.arctan((ay - loads["y"]) / (az - loads["z_t"]))
-    label = (f"{TRUTH_LABEL} array attitude (rate-gyro, Eqs 4.5-4.10 as printed, "
+    label = (f"{TRUTH_FED} array attitude (rate-gyro, Eqs 4.5-4.10 as printed, "
              "reference = truth)")
     return ArrayAttitude(pitch, roll, loads, "rate-gyro-printed", "truth", label,
                          {"pitch_formula": "Eq 4.9 as printed"})

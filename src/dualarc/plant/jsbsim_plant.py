@@ -136,7 +136,7 @@ roll-in of ``turn60``, where the rudder command saturates).
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -146,7 +146,7 @@ import numpy as np
 from ..trajectory import Trajectory
 from ..units import DEG, FT, G0, KT, LBF, SLUG
 from ..validation import choice, generator, positive
-from .scenarios import TURN_DURATION, TURN_HOLD, TURN_RAMP, TURN_START, _Turn, pulse
+from .scenarios import TURN_DURATION, TURN_HOLD, TURN_RAMP, TURN_START, TurnProfile, pulse
 
 __all__ = [
     "MANOEUVRES",
@@ -156,6 +156,7 @@ __all__ = [
     "fly_jsbsim",
     "fly_jsbsim_raw",
     "jsbsim_available",
+    "quiet_jsbsim",
 ]
 
 #: Thesis flight condition.
@@ -282,7 +283,7 @@ def _import_jsbsim():
 
 
 @contextmanager
-def _quiet_jsbsim():
+def quiet_jsbsim() -> Iterator[None]:
     """``JSBSIM_DEBUG=0`` while an ``FGFDMExec`` is constructed (silences its banner)."""
     old = os.environ.get("JSBSIM_DEBUG")
     os.environ["JSBSIM_DEBUG"] = "0"
@@ -349,7 +350,7 @@ F16_ALPHA_PER_G = 5.6 * DEG
 def _turn_manoeuvre(bank_deg: float) -> JsbsimManoeuvre:
     """The level coordinated turn of :data:`dualarc.plant.scenarios.SCENARIOS` ``turn60`` /
     ``turn30`` on the f16: the same bank, roll-rate and pitch-rate command profiles."""
-    turn = _Turn(bank_deg * DEG, VT_KTS * KT, 0.0, F16_ALPHA_PER_G, 0.0, 0.0)
+    turn = TurnProfile(bank_deg * DEG, VT_KTS * KT, 0.0, F16_ALPHA_PER_G, 0.0, 0.0)
     return JsbsimManoeuvre(
         f"turn{bank_deg:g}",
         f"Level coordinated turn at {bank_deg:g} deg of bank on JSBSim's f16: {TURN_START:g} s "
@@ -415,7 +416,7 @@ class JsbsimLoops:
 # one run
 # ----------------------------------------------------------------------------------------
 def _trimmed(jsbsim, model: str, dt: float):
-    with _quiet_jsbsim():
+    with quiet_jsbsim():
         fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
     fdm.set_debug_level(0)
     if not fdm.load_model(model):

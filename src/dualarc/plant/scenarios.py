@@ -64,7 +64,7 @@ from ..validation import choice, generator, positive
 from .aircraft import THESIS_AIRCRAFT, AircraftParameters
 from .simulate import ControlLaw, FlightCondition, Inputs, TrimResult, simulate, trim
 
-__all__ = ["SCENARIOS", "Scenario", "get_scenario", "pulse", "run_scenario"]
+__all__ = ["SCENARIOS", "Scenario", "TurnProfile", "get_scenario", "pulse", "run_scenario"]
 
 #: Default turbulence scale length of the thesis (Table 3.3), m.
 THESIS_SCALE_LENGTH = 2500.0 * FT
@@ -137,7 +137,7 @@ def _pulse_rate(t: np.ndarray, start: float, end: float, ramp: float = 0.3) -> n
 
 
 @dataclass(frozen=True)
-class _Turn:
+class TurnProfile:
     """Command and feed-forward profiles of a level coordinated turn at ``bank`` (rad).
 
     ``v``: airspeed (m/s); ``k_r``: the yaw-damper gain to cancel; ``alpha_per_g``,
@@ -157,19 +157,19 @@ class _Turn:
     def _end(self) -> float:
         return TURN_START + 2.0 * TURN_RAMP + TURN_HOLD
 
-    def phi(self, t):
+    def phi(self, t: np.ndarray | float) -> np.ndarray:
         """Bank command: raised-cosine ramps over TURN_RAMP s."""
         return self.bank * pulse(t, TURN_START, self._end, ramp=TURN_RAMP)
 
-    def p(self, t):
+    def p(self, t: np.ndarray | float) -> np.ndarray:
         """Roll-rate feed forward: the rate of the bank command."""
         return self.bank * _pulse_rate(t, TURN_START, self._end, ramp=TURN_RAMP)
 
-    def extra_g(self, t):
+    def extra_g(self, t: np.ndarray | float) -> np.ndarray:
         """Load factor of the level turn less 1: ``1 / cos(phi) - 1``."""
         return 1.0 / np.cos(self.phi(t)) - 1.0
 
-    def q(self, t):
+    def q(self, t: np.ndarray | float) -> np.ndarray:
         """Pitch-rate command: ``q = (g / V) sin(phi) tan(phi)`` of the steady level turn
         (``psi_dot sin(phi) cos(theta)`` with ``psi_dot = g tan(phi) / V``, ``cos(theta)``
         taken as 1) plus the rate of the angle of attack the growing load factor needs."""
@@ -177,13 +177,15 @@ class _Turn:
         n_dot = np.sin(phi) / np.cos(phi) ** 2 * self.p(t)
         return G0 / self.v * np.sin(phi) * np.tan(phi) + self.alpha_per_g * n_dot
 
-    def elevator(self, t):
+    def elevator(self, t: np.ndarray | float) -> np.ndarray:
+        """Elevator feed forward (rad): the steady elevator of the turn's extra load factor."""
         return self.elevator_per_g * self.extra_g(t)
 
-    def thrust(self, t):
+    def thrust(self, t: np.ndarray | float) -> np.ndarray:
+        """Thrust feed forward (N): the drag of the turn's extra load factor."""
         return self.drag_per_g * self.extra_g(t)
 
-    def rudder(self, t):
+    def rudder(self, t: np.ndarray | float) -> np.ndarray:
         """Cancels the yaw damper's ``k_r r`` on the turn's yaw rate ``(g / V) sin(phi)``."""
         return -self.k_r * G0 / self.v * np.sin(self.phi(t))
 
@@ -203,7 +205,7 @@ def _per_g(aircraft: AircraftParameters, cond: FlightCondition) -> tuple[float, 
 
 def _turn_scenario(bank_deg: float) -> Scenario:
     cond = FlightCondition()
-    turn = _Turn(bank_deg * DEG, cond.airspeed, _GAINS.k_r, *_per_g(THESIS_AIRCRAFT, cond))
+    turn = TurnProfile(bank_deg * DEG, cond.airspeed, _GAINS.k_r, *_per_g(THESIS_AIRCRAFT, cond))
     return Scenario(
         f"turn{bank_deg:g}",
         f"Level coordinated turn at {bank_deg:g} deg of bank: {TURN_START:g} s straight and "

@@ -29,17 +29,18 @@ import html
 import json
 import math
 import re
-from dataclasses import asdict, dataclass, field, is_dataclass
+from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
 from .. import __version__
+from ..outputs import json_ready
+from ..provenance import TRUTH_FED
 from ..studies.tables import COLUMNS, TableData, write_csv
 
 __all__ = ["format_number", "is_truth_fed", "table_file_name", "write_report"]
 
-TRUTH_FED = "TRUTH-FED"
 NOT_TRUTH_FED = "no"
 
 #: Order and display of the tidy metric row keys (``tables/metrics.csv``).
@@ -166,26 +167,6 @@ def _write_metrics(rows: list[dict[str, Any]], path: Path) -> Path:
     return path
 
 
-def _jsonable(obj: Any) -> Any:
-    if is_dataclass(obj) and not isinstance(obj, type):
-        return _jsonable(asdict(obj))
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple | set | frozenset):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, Path):
-        return str(obj)
-    if isinstance(obj, bool | str) or obj is None:
-        return obj
-    if hasattr(obj, "tolist"):  # numpy scalars and arrays
-        return _jsonable(obj.tolist())
-    if isinstance(obj, int):
-        return obj
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    return str(obj)
-
-
 def _seed_sequence(case) -> list[int] | None:
     try:
         return [int(v) for v in case.config.seed_sequence()]
@@ -212,16 +193,16 @@ def _reproduce_snippet(run) -> str:
 def _write_config(run, path: Path, generated: str) -> Path:
     cases = []
     for c in run.cases:
-        entry = _jsonable(c.config)
+        entry = json_ready(c.config)
         cases.append(entry)
     data = {
         "name": run.name,
         "title": run.title,
         "dualarc_version": __version__,
         "generated_utc": generated,
-        "config": _jsonable(run.config),
+        "config": json_ready(run.config),
         "seeds": {
-            "study_seed": _jsonable(run.config.get("seed") if isinstance(run.config, dict)
+            "study_seed": json_ready(run.config.get("seed") if isinstance(run.config, dict)
                                     else None),
             "cases": [{"study": c.config.study, "scenario": c.config.scenario,
                        "turbulence": bool(c.config.turbulence), "seed": int(c.config.seed),
@@ -230,9 +211,9 @@ def _write_config(run, path: Path, generated: str) -> Path:
                     "and sensor streams are spawned from it",
         },
         "cases": cases,
-        "environment": _jsonable(run.environment),
-        "timings": _jsonable(run.timings),
-        "notes": _jsonable(run.notes),
+        "environment": json_ready(run.environment),
+        "timings": json_ready(run.timings),
+        "notes": json_ready(run.notes),
         "statement": run.statement,
         "reproduce": _reproduce_snippet(run),
     }

@@ -13,17 +13,18 @@ from typing import Any
 
 import numpy as np
 
+from ..provenance import TRUTH_FED
 from ..units import INCH
-from .store import GROUP_FIELDS, ROW_NAMES, SUMMARY_COLUMNS, read_table
+from .schema import GROUP_FIELDS, ROW_NAMES, SUMMARY_COLUMNS, read_table
 
 __all__ = ["TRUTH_FED_MARK", "TrendTable", "is_truth_fed", "marked_estimator", "summarise",
            "summarise_arc_count", "summarise_arc_radius", "summarise_trend"]
 
 #: Appended to the estimator name in the console tables for rows whose estimator is fed the
 #: truth (the report's TRUTH-FED badge; ``truth_fed`` true or the label says TRUTH-FED).
-TRUTH_FED_MARK = "[TRUTH-FED]"
-TRUTH_FED_NOTE = ("[TRUTH-FED]: the estimator is fed the true attitude or acceleration (the "
-                  "thesis pipeline, an upper bound), not a flight estimate")
+TRUTH_FED_MARK = f"[{TRUTH_FED}]"
+TRUTH_FED_NOTE = (f"{TRUTH_FED_MARK}: the estimator is fed the true attitude or acceleration "
+                  "(the thesis pipeline, an upper bound), not a flight estimate")
 
 _ROW_NAMES = ROW_NAMES
 _GROUP_FIELDS = GROUP_FIELDS
@@ -68,7 +69,7 @@ def is_truth_fed(row: Mapping[str, Any]) -> bool:
     its ``label`` says ``TRUTH-FED``."""
     v = row.get("truth_fed")
     fed = v.strip().lower() in ("true", "1", "yes") if isinstance(v, str) else bool(v)
-    return fed or "TRUTH-FED" in str(row.get("label") or "")
+    return fed or TRUTH_FED in str(row.get("label") or "")
 
 
 def marked_estimator(row: Mapping[str, Any]) -> str:

@@ -82,16 +82,12 @@ from .builtins import (
 )
 from .executors import Executor, LocalExecutor
 from .grid import SWEEPABLE, Block, Cell, Sweep, cell_key, run_seed
+from .schema import ROW_COLUMNS, ROW_NAMES, SUMMARY_COLUMNS, read_rows, read_table
 from .store import (
     DEFAULT_BLOCK,
     MANIFEST_FORMAT,
-    ROW_COLUMNS,
-    ROW_NAMES,
-    SUMMARY_COLUMNS,
     Store,
     load_sweep,
-    read_rows,
-    read_table,
     require_pyarrow,
 )
 from .summary import (

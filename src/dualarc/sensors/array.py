@@ -69,7 +69,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..units import DEG, INCH
-from ..validation import _describe, as_array, positive
+from ..validation import as_array, describe, positive
 
 if TYPE_CHECKING:  # pragma: no cover
     from ..trajectory import Trajectory
@@ -140,7 +140,7 @@ class AccelerometerArray:
             )
         if isinstance(self.names, str) or not isinstance(self.names, Iterable):
             raise TypeError(
-                f"argument 'names' must be a sequence of {m} strings; got {_describe(self.names)}"
+                f"argument 'names' must be a sequence of {m} strings; got {describe(self.names)}"
             )
         names = tuple(self.names)
         if len(names) != m:
@@ -158,7 +158,7 @@ class AccelerometerArray:
             raise ValueError(f"argument 'names' must be unique; repeated: {dup}")
 
         if not isinstance(self.groups, Mapping):
-            raise TypeError(f"argument 'groups' must be a mapping; got {_describe(self.groups)}")
+            raise TypeError(f"argument 'groups' must be a mapping; got {describe(self.groups)}")
         groups: dict[str, tuple[int, ...]] = {}
         for gname, idx in self.groups.items():
             if not isinstance(gname, str) or not gname:
@@ -170,7 +170,7 @@ class AccelerometerArray:
             except (TypeError, ValueError) as exc:
                 raise TypeError(
                     f"argument 'groups[{gname!r}]' must be a sequence of sensor indices; "
-                    f"got {_describe(idx)}"
+                    f"got {describe(idx)}"
                 ) from exc
             if any(i < 0 or i >= m for i in tup) or len(set(tup)) != len(tup):
                 raise ValueError(
@@ -181,7 +181,7 @@ class AccelerometerArray:
 
         if not isinstance(self.arc_angles, Mapping):
             raise TypeError(
-                f"argument 'arc_angles' must be a mapping; got {_describe(self.arc_angles)}"
+                f"argument 'arc_angles' must be a mapping; got {describe(self.arc_angles)}"
             )
         angles: dict[str, np.ndarray] = {}
         for gname, ang in self.arc_angles.items():
@@ -304,7 +304,7 @@ class AccelerometerArray:
         else:
             raise TypeError(
                 "argument 'group_or_indices' must be a group name, a sensor name, an index or a "
-                f"sequence of them; got {_describe(selector)}"
+                f"sequence of them; got {describe(selector)}"
             )
         out: list[int] = []
         for it in items:
@@ -325,7 +325,7 @@ class AccelerometerArray:
             else:
                 raise TypeError(
                     "argument 'group_or_indices' must hold sensor indices or names; "
-                    f"got {_describe(it)}"
+                    f"got {describe(it)}"
                 )
         if not out:
             raise ValueError("argument 'group_or_indices' selects no sensor")
@@ -395,7 +395,7 @@ class AccelerometerArray:
     def from_dict(cls, data: Mapping[str, Any]) -> AccelerometerArray:
         """Inverse of :meth:`to_dict`."""
         if not isinstance(data, Mapping):
-            raise TypeError(f"argument 'data' must be a mapping; got {_describe(data)}")
+            raise TypeError(f"argument 'data' must be a mapping; got {describe(data)}")
         missing = [k for k in ("names", "positions", "axes") if k not in data]
         if missing:
             raise ValueError(f"argument 'data' is not an accelerometer array: missing {missing}")
@@ -428,29 +428,10 @@ def _inputs(specific_force, omega, omega_dot) -> tuple[np.ndarray, np.ndarray, n
         ) from exc
 
 
-def _project_runs(
-    positions: np.ndarray,
-    axes: np.ndarray,
-    specific_force: np.ndarray,
-    omega: np.ndarray,
-    omega_dot: np.ndarray,
-) -> np.ndarray:
-    """Readings with per-run sensing axes: ``axes`` (B, M, 3), inputs (B, N, 3) -> (B, N, M)."""
-    cross = np.cross(positions[None, :, :], axes)  # (B, M, 3)
-    dot = np.einsum("mk,bmk->bm", positions, axes)
-    w = omega
-    return (
-        np.einsum("bnk,bmk->bnm", specific_force, axes)
-        + np.einsum("bnk,bmk->bnm", omega_dot, cross)
-        + np.einsum("bnk,mk->bnm", w, positions) * np.einsum("bnk,bmk->bnm", w, axes)
-        - np.einsum("bnk,bnk->bn", w, w)[..., None] * dot[:, None, :]
-    )
-
-
 def _count(name: str, value: Any, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise TypeError(
-            f"argument '{name}' must be an integer >= {minimum}; got {_describe(value)}"
+            f"argument '{name}' must be an integer >= {minimum}; got {describe(value)}"
         )
     if value < minimum:
         raise ValueError(f"argument '{name}' must be an integer >= {minimum}; got {value}")
@@ -551,5 +532,5 @@ def array_readings(array: AccelerometerArray, traj: Trajectory) -> np.ndarray:
     ``omega_dot`` (body axes, at the sample times).
     """
     if not isinstance(array, AccelerometerArray):
-        raise TypeError(f"argument 'array' must be an AccelerometerArray; got {_describe(array)}")
+        raise TypeError(f"argument 'array' must be an AccelerometerArray; got {describe(array)}")
     return array.readings(traj.specific_force, traj.omega, traj.omega_dot)

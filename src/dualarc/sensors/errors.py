@@ -55,8 +55,8 @@ from typing import Any
 import numpy as np
 
 from ..units import DEG, G0, HOUR
-from ..validation import _describe, as_array, choice, generator, positive
-from .array import AccelerometerArray, _project_runs
+from ..validation import as_array, choice, describe, generator, positive
+from .array import AccelerometerArray
 
 __all__ = [
     "PRESETS",
@@ -93,7 +93,7 @@ def _triple(name: str, value: Any, unit: str) -> tuple[float, float, float]:
     if arr is None or arr.shape not in ((), (3,)) or not np.all(np.isfinite(arr)):
         raise ValueError(
             f"argument '{name}' must be a finite number or three numbers (x, y, z) in {unit}; "
-            f"got {_describe(value)}"
+            f"got {describe(value)}"
         )
     arr = np.broadcast_to(arr, (3,))
     return (float(arr[0]), float(arr[1]), float(arr[2]))
@@ -233,10 +233,10 @@ class SensorSpec:
         if not isinstance(self.accelerometer, AccelerometerModel):
             raise TypeError(
                 "argument 'accelerometer' must be an AccelerometerModel; "
-                f"got {_describe(self.accelerometer)}"
+                f"got {describe(self.accelerometer)}"
             )
         if not isinstance(self.gyro, GyroModel):
-            raise TypeError(f"argument 'gyro' must be a GyroModel; got {_describe(self.gyro)}")
+            raise TypeError(f"argument 'gyro' must be a GyroModel; got {describe(self.gyro)}")
 
 
 def _adx(study: str, sigma_gyro_deg_s: float, sigma_acc_g: float, note: str) -> SensorSpec:
@@ -380,6 +380,26 @@ def _batch3(name: str, value: Any) -> np.ndarray:
     return arr[None] if arr.ndim == 2 else arr
 
 
+def _project_runs(
+    positions: np.ndarray,
+    axes: np.ndarray,
+    specific_force: np.ndarray,
+    omega: np.ndarray,
+    omega_dot: np.ndarray,
+) -> np.ndarray:
+    """Readings with per-run sensing axes (the misaligned sensors of
+    :func:`simulate_accelerometers`): ``axes`` (B, M, 3), inputs (B, N, 3) -> (B, N, M)."""
+    cross = np.cross(positions[None, :, :], axes)  # (B, M, 3)
+    dot = np.einsum("mk,bmk->bm", positions, axes)
+    w = omega
+    return (
+        np.einsum("bnk,bmk->bnm", specific_force, axes)
+        + np.einsum("bnk,bmk->bnm", omega_dot, cross)
+        + np.einsum("bnk,mk->bnm", w, positions) * np.einsum("bnk,bmk->bnm", w, axes)
+        - np.einsum("bnk,bnk->bn", w, w)[..., None] * dot[:, None, :]
+    )
+
+
 def simulate_accelerometers(
     geometry: AccelerometerArray,
     specific_force,
@@ -404,10 +424,10 @@ def simulate_accelerometers(
     """
     if not isinstance(geometry, AccelerometerArray):
         raise TypeError(
-            f"argument 'geometry' must be an AccelerometerArray; got {_describe(geometry)}"
+            f"argument 'geometry' must be an AccelerometerArray; got {describe(geometry)}"
         )
     if not isinstance(model, AccelerometerModel):
-        raise TypeError(f"argument 'model' must be an AccelerometerModel; got {_describe(model)}")
+        raise TypeError(f"argument 'model' must be an AccelerometerModel; got {describe(model)}")
     generator("rng", rng)
     f = _batch3("specific_force", specific_force)
     w = _batch3("omega", omega)
@@ -464,7 +484,7 @@ def simulate_gyro(time, omega, model: GyroModel, rng: np.random.Generator) -> Gy
     applied from the first sample.  See the module docstring for the model and draw order.
     """
     if not isinstance(model, GyroModel):
-        raise TypeError(f"argument 'model' must be a GyroModel; got {_describe(model)}")
+        raise TypeError(f"argument 'model' must be a GyroModel; got {describe(model)}")
     generator("rng", rng)
     t = as_array("time", time, ndim=1)
     w = _batch3("omega", omega)

@@ -58,7 +58,7 @@ import numpy as np
 
 from ..trajectory import Trajectory
 from ..units import DEG, G0
-from ..validation import _describe, choice, generator, positive
+from ..validation import choice, describe, generator, positive
 from .array import AccelerometerArray, thesis_array
 from .errors import SensorSpec, get_preset, simulate_accelerometers, simulate_gyro
 from .plausibility import (
@@ -179,7 +179,7 @@ def _field_array(name: str, value: Any, shape: tuple[int | None, ...], *, nan: b
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
         raise TypeError(
-            f"SensorLog field '{name}' must be numeric; got {_describe(value)}"
+            f"SensorLog field '{name}' must be numeric; got {describe(value)}"
         ) from exc
     ok = arr.ndim == len(shape) and all(s is None or s == d for s, d in zip(shape, arr.shape,
                                                                              strict=False))
@@ -242,7 +242,7 @@ class SensorLog:
     def __post_init__(self) -> None:
         if not isinstance(self.metadata, Mapping):
             raise TypeError(
-                f"SensorLog field 'metadata' must be a mapping; got {_describe(self.metadata)}"
+                f"SensorLog field 'metadata' must be a mapping; got {describe(self.metadata)}"
             )
         meta = dict(self.metadata)
         missing_ok = bool(meta.get("allow_missing", False))
@@ -282,7 +282,7 @@ class SensorLog:
             if not isinstance(self.geometry, AccelerometerArray):
                 raise ValueError(
                     "SensorLog field 'array' needs 'geometry' (an AccelerometerArray describing "
-                    f"the sensors); got geometry={_describe(self.geometry)}"
+                    f"the sensors); got geometry={describe(self.geometry)}"
                 )
             arr = _field_array("array", self.array, (b, n, self.geometry.M), nan=missing_ok)
             set_(self, "array", arr)
@@ -331,7 +331,7 @@ class SensorLog:
 
         if not isinstance(self.truth, Mapping):
             raise TypeError(
-                f"SensorLog field 'truth' must be a mapping; got {_describe(self.truth)}"
+                f"SensorLog field 'truth' must be a mapping; got {describe(self.truth)}"
             )
         truth: dict[str, np.ndarray] = {}
         for key, val in self.truth.items():
@@ -493,7 +493,7 @@ class SensorLog:
     def run(self, index: int) -> SensorLog:
         """The single run ``index`` as a SensorLog with ``B = 1``."""
         if isinstance(index, bool) or not isinstance(index, (int, np.integer)):
-            raise TypeError(f"argument 'index' must be an integer; got {_describe(index)}")
+            raise TypeError(f"argument 'index' must be an integer; got {describe(index)}")
         if not -self.n_runs <= index < self.n_runs:
             raise IndexError(f"run index {index} out of range for {self.n_runs} run(s)")
         i = int(index) % self.n_runs
@@ -568,7 +568,7 @@ class SensorLog:
                 )
             run = 0
         if isinstance(run, bool) or not isinstance(run, (int, np.integer)):
-            raise TypeError(f"argument 'run' must be an integer; got {_describe(run)}")
+            raise TypeError(f"argument 'run' must be an integer; got {describe(run)}")
         if not -self.n_runs <= run < self.n_runs:
             raise IndexError(f"run index {run} out of range for {self.n_runs} run(s)")
         b = int(run) % self.n_runs
@@ -665,7 +665,7 @@ class SensorLog:
                 raise ValueError(f"{side_geo}: not a valid array geometry ({exc})") from None
         if geometry is not None and not isinstance(geometry, AccelerometerArray):
             raise TypeError(
-                f"argument 'geometry' must be an AccelerometerArray; got {_describe(geometry)}"
+                f"argument 'geometry' must be an AccelerometerArray; got {describe(geometry)}"
             )
         used = set(required)
 
@@ -935,12 +935,12 @@ def measure(
     readings (same noise); an estimator combining all accelerometers must count them once.
     """
     if not isinstance(traj, Trajectory):
-        raise TypeError(f"argument 'traj' must be a Trajectory; got {_describe(traj)}")
+        raise TypeError(f"argument 'traj' must be a Trajectory; got {describe(traj)}")
     if isinstance(spec, str):
         spec = get_preset(spec)
     elif not isinstance(spec, SensorSpec):
         raise TypeError(
-            f"argument 'spec' must be a preset name or a SensorSpec; got {_describe(spec)}"
+            f"argument 'spec' must be a preset name or a SensorSpec; got {describe(spec)}"
         )
     if rng is None:
         raise TypeError(
@@ -954,7 +954,7 @@ def measure(
     elif array is not None and not isinstance(array, AccelerometerArray):
         raise TypeError(
             "argument 'array' must be 'thesis', an AccelerometerArray or None; "
-            f"got {_describe(array)}"
+            f"got {describe(array)}"
         )
     if air_data_noise is not None:
         if isinstance(air_data_noise, str) or len(tuple(air_data_noise)) != 2:
@@ -969,7 +969,7 @@ def measure(
                                      unit="m/s")
     gnss_rate_hz = positive("gnss_rate_hz", gnss_rate_hz, unit="Hz")
     if not isinstance(reference, bool):
-        raise TypeError(f"argument 'reference' must be True or False; got {_describe(reference)}")
+        raise TypeError(f"argument 'reference' must be True or False; got {describe(reference)}")
 
     fields_needed = ("specific_force", "omega", "omega_dot", "quaternion", "velocity_ned",
                      "airspeed", "alpha", "beta")

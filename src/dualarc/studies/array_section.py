@@ -50,7 +50,6 @@ def section_numbers(*, runs: int = 50, seed: int = 0, fdi_runs: int = 20,
     """The numbers of the section (deg/s unless named otherwise); ``grades`` of the baseline
     rows (default every grade of the study)."""
     from ..design import array_study as S
-    from ..design.pcrb import _repeat
     from ..estimators.array_rates import ArrayRates, bias_crb
     from ..estimators.filter import FilterConfig, estimate
     from ..plant.scenarios import run_scenario
@@ -63,7 +62,7 @@ def section_numbers(*, runs: int = 50, seed: int = 0, fdi_runs: int = 20,
     out: dict[str, Any] = {"runs": runs, "seed": seed}
     # the thesis device, Phase III, filter vs bound (initial bias drawn from a 5 deg/s prior)
     sp = get_preset("thesis")
-    log = measure(_repeat(p3, runs), sp, rng, air_data_noise=None, gnss_velocity_std=None,
+    log = measure(p3.repeat_run(runs), sp, rng, air_data_noise=None, gnss_velocity_std=None,
                   reference=False)
     p0 = 5 * DEG
     b0 = log.truth["gyro_bias"][:, 0] + rng.standard_normal((runs, 3)) * p0
@@ -77,7 +76,7 @@ def section_numbers(*, runs: int = 50, seed: int = 0, fdi_runs: int = 20,
     # the chosen geometry, default filter, nothing from the truth
     fam, L, grade = CHOSEN
     geo = S.study_geometry(fam, L)
-    log = measure(_repeat(p3, runs), grade, rng, array=geo, reference=False)
+    log = measure(p3.repeat_run(runs), grade, rng, array=geo, reference=False)
     est = estimate(log, ArrayRates())
     rmse = np.sqrt(np.mean((est.bias[:, -1] - log.truth["gyro_bias"][:, -1]) ** 2, axis=0))
     spg = get_preset(grade)

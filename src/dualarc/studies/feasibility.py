@@ -60,6 +60,7 @@ from ..estimators.thesis_array import (
     pure_rotation_readings,
 )
 from ..plant.scenarios import get_scenario, run_scenario
+from ..provenance import TRUTH_FED
 from ..sensors.array import thesis_array
 from ..sensors.errors import PRESETS, get_preset
 from ..sensors.log import measure
@@ -73,8 +74,9 @@ __all__ = ["CaseConfig", "CaseResult", "StudyConfig", "flight_hypotheses", "run_
 
 PHASES = {"phase1": "I", "phase2": "II", "phase3": "III"}
 PLANTS = ("builtin", "jsbsim")
-TRUTH_FED = {"array_rate_based", "array_signal_differencing", "ekf", "complementary_filter",
-             "dead_reckoning", "mekf_reference"}
+#: The estimators fed the truth (their rows' ``truth_fed``).
+TRUTH_FED_ESTIMATORS = {"array_rate_based", "array_signal_differencing", "ekf",
+                        "complementary_filter", "dead_reckoning", "mekf_reference"}
 THESIS_ESTIMATORS = ("array_rate_based", "array_signal_differencing", "array_sd_closed_loop",
                      "ekf", "ekf_closed_loop", "complementary_filter", "dead_reckoning")
 HONEST_ESTIMATORS = ("mekf_none", "mekf_air_data", "mekf_gnss", "mekf_reference",
@@ -195,8 +197,8 @@ def _rows_from_runs(cfg: CaseConfig, estimator: str, per_run: list[dict[str, flo
             "turbulence": cfg.turbulence, "sensors": cfg.sensors,
             "gyro_bias_deg_s": round(cfg.gyro_bias / DEG, 6),
             "bias_slope_deg_s_hr": round(cfg.bias_slope / (DEG / HOUR), 6),
-            "estimator": estimator, "truth_fed": estimator in TRUTH_FED or label.startswith(
-                "TRUTH") or "TRUTH-FED" in label,
+            "estimator": estimator, "truth_fed": estimator in TRUTH_FED_ESTIMATORS
+            or label.startswith("TRUTH") or TRUTH_FED in label,
             "quantity": quantity, "statistic": statistic, "unit": units.get(quantity, ""),
             "value": st["mean"], "spread_std": st["std"], "run_min": st["min"],
             "run_max": st["max"], "runs": len(per_run), "label": label,
@@ -278,10 +280,10 @@ def _slice_runs(obj, start: int, stop: int):
 
     sl = slice(start, stop)
     if isinstance(obj, Trajectory):
-        from ..trajectory import _TRAILING
+        from ..trajectory import BATCH_FIELDS
 
         return Trajectory(time=obj.time, metadata=dict(obj.metadata),
-                          **{n: getattr(obj, n)[sl] for n in _TRAILING})
+                          **{n: getattr(obj, n)[sl] for n in BATCH_FIELDS})
     if isinstance(obj, SensorLog):
         def cut(x):
             return None if x is None else x[sl]
@@ -452,7 +454,7 @@ def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
                       "truth)")
         else:
             fed = "truth" in (h.dr_attitude, h.dr_bias, h.dr_inputs)
-            label = ("TRUTH-FED " if fed and not label.startswith("TRUTH") else "") \
+            label = (f"{TRUTH_FED} " if fed and not label.startswith("TRUTH") else "") \
                 + label + f" (hypotheses: {describe(h)})"
         e = true_e if h.dr_attitude == "truth" else est.euler
         # body rates corrected with the filter's own bias estimate (or as the hypothesis says)
@@ -593,7 +595,7 @@ def _thesis_ekf(log, ref_e: np.ndarray, params: MekfParameters, hyp: ThesisHypot
         return euler_axes_filter(log.time, log.gyro, att.roll, att.pitch, params,
                                  sigma_angle=sigma_g,
                                  yaw=log.truth["euler"][..., 2], initial_bias=np.full(3, b0 * DEG),
-                                 label=f"TRUTH-FED per-axis Euler filter on the {att.label} "
+                                 label=f"{TRUTH_FED} per-axis Euler filter on the {att.label} "
                                        f"(hypotheses: {describe(hyp)})")
     est = estimate(log, source="thesis", params=params,
                    thesis_sigma=sigma_g,

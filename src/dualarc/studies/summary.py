@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from ..provenance import TRUTH_FED
 from .reference import published_value
 
 __all__ = ["FINDING", "headline", "honest_summary", "reference_case"]
@@ -64,7 +65,7 @@ def honest_summary(rows, phase: str | None = None, turb: bool | None = None
     phase = phase or ref[0]
     names: list[str] = []
     for r in rows:
-        if (not r["truth_fed"] and "TRUTH-FED" not in str(r.get("label", ""))
+        if (not r["truth_fed"] and TRUTH_FED not in str(r.get("label", ""))
                 and r["quantity"] == "pitch_error" and r["estimator"] not in _NOT_ATTITUDE
                 and r["estimator"] not in names):
             names.append(r["estimator"])
