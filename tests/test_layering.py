@@ -1,0 +1,241 @@
+"""The import layering of ``dualarc``, checked from the source with :mod:`ast` (nothing is
+imported or run).
+
+Every ``import`` and ``from ... import`` counts: at module level, inside functions, under
+``if TYPE_CHECKING:``; relative imports are resolved.  The checks:
+
+(a) no import cycle among the modules of ``src/dualarc`` (the test names the cycle);
+(b) no private name (``_name``, not a dunder) imported from another module, in ``src/dualarc``
+    and ``benchmarks/``, except from or into the modules of :data:`PRIVATE_IMPORTS_ALLOWED`;
+(c) the layers: a module imports only modules of its own layer or of a lower one.
+
+The layers, lowest first:
+
+0. the foundation (these import only one another):
+   ``dualarc`` itself (``__init__``: ``__version__``), ``units``, ``validation`` (input checks),
+   ``attitude`` (quaternions, DCMs, Euler angles), ``_jit`` (numba or plain Python),
+   ``provenance`` (``TRUTH_FED``), ``progress`` (the console progress line), ``outputs`` (the
+   command line's output folders and :func:`~dualarc.outputs.json_ready`) and ``trajectory``
+   (the truth record the plant writes and the sensors read);
+1. ``plant/``: the simulated aircraft (truth);
+2. ``sensors/``: sensor models, the array's geometry, the sensor log;
+3. ``estimators/``: filters and the array algorithms;
+4. ``readers``: recorded logs (BROAD HDF5, PX4 ULog, CSV) read into a
+   :class:`~dualarc.sensors.log.SensorLog`, and attitude metrics against their reference; it
+   takes the MEKF's parameters from ``estimators`` (so it sits above them), and only the
+   command line (and the benchmarks) import it;
+5. ``studies/``, ``design/``, ``scale/``: the analyses (they import one another; (a) keeps that
+   free of cycles); their ``cli.py`` modules (``dualarc design``, ``dualarc sweep``) belong to
+   their package's layer;
+6. ``report/``: the HTML report of the studies;
+7. ``cli``, ``__main__``: the command line.
+
+A module added at the top level must be given a layer in :data:`TOP_LEVEL`.
+"""
+
+from __future__ import annotations
+
+import ast
+import itertools
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SRC = ROOT / "src"
+PACKAGE = SRC / "dualarc"
+BENCHMARKS = ROOT / "benchmarks"
+
+FOUNDATION, PLANT, SENSORS, ESTIMATORS, READERS, ANALYSES, REPORT, CLI = range(8)
+LAYER_NAMES = ("foundation", "plant", "sensors", "estimators", "readers",
+               "studies/design/scale", "report", "cli")
+#: Layer of each subpackage.
+SUBPACKAGES = {"plant": PLANT, "sensors": SENSORS, "estimators": ESTIMATORS,
+               "studies": ANALYSES, "design": ANALYSES, "scale": ANALYSES, "report": REPORT}
+#: Layer of each top-level module (``""``: the package's ``__init__``).
+TOP_LEVEL = {"": FOUNDATION, "units": FOUNDATION, "validation": FOUNDATION,
+             "attitude": FOUNDATION, "_jit": FOUNDATION, "provenance": FOUNDATION,
+             "progress": FOUNDATION, "outputs": FOUNDATION, "trajectory": FOUNDATION,
+             "readers": READERS, "cli": CLI, "__main__": CLI}
+
+#: Temporary (issue 19): the filter and the MEKF are being refactored; until then these
+#: modules may import private names of other modules and others may import theirs.
+PRIVATE_IMPORTS_ALLOWED = frozenset({
+    "dualarc.estimators.filter",
+    "dualarc.estimators.filter_kernel",
+    "dualarc.estimators.mekf",
+    "dualarc.estimators.mekf_kernel",
+    "dualarc.estimators.models",
+})
+
+#: Imports against the layer order that are accepted for now: ``(importer, imported)`` ->
+#: the reason.  Empty: keep it so.
+LAYER_EXCEPTIONS: dict[tuple[str, str], str] = {}
+
+
+@dataclass(frozen=True)
+class Import:
+    """One imported name: ``source`` the module it comes from, ``name`` the name taken from
+    it (``None`` for ``import x.y`` or when the name is itself a submodule)."""
+
+    importer: str
+    source: str
+    name: str | None
+    path: Path
+    line: int
+
+    def where(self) -> str:
+        return f"{self.path.relative_to(ROOT)}:{self.line}"
+
+
+def _module_name(path: Path, base: Path) -> str:
+    parts = list(path.relative_to(base).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts = parts[:-1]
+    return ".".join(parts)
+
+
+def _modules(base: Path, folder: Path) -> dict[str, Path]:
+    return {_module_name(p, base): p for p in sorted(folder.rglob("*.py"))}
+
+
+MODULES = _modules(SRC, PACKAGE)
+BENCH_MODULES = _modules(BENCHMARKS, BENCHMARKS)
+
+
+def _imports(module: str, path: Path, known: dict[str, Path]) -> list[Import]:
+    """Every import of ``path`` whose source is one of the ``known`` modules."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    out: list[Import] = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                name = alias.name
+                while name and name not in known:
+                    name = name.rpartition(".")[0]
+                if name:
+                    out.append(Import(module, name, None, path, node.lineno))
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".") if package else []
+                base = base[: len(base) - (node.level - 1)]
+                source = ".".join([*base, *([node.module] if node.module else [])])
+            else:
+                source = node.module or ""
+            for alias in node.names:
+                sub = f"{source}.{alias.name}" if source else alias.name
+                if sub in known:
+                    out.append(Import(module, sub, None, path, node.lineno))
+                elif source in known:
+                    out.append(Import(module, source, alias.name, path, node.lineno))
+    return out
+
+
+def _src_imports() -> list[Import]:
+    return [i for m, p in MODULES.items() for i in _imports(m, p, MODULES)]
+
+
+def _layer(module: str) -> int:
+    parts = module.split(".")
+    assert parts[0] == "dualarc", module
+    if len(parts) > 2 or (len(parts) == 2 and parts[1] in SUBPACKAGES):
+        return SUBPACKAGES[parts[1]]
+    return TOP_LEVEL[parts[1] if len(parts) == 2 else ""]
+
+
+def _find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """One cycle of ``graph`` as a closed path ``[a, b, ..., a]``, or ``None``."""
+    state: dict[str, int] = {}  # 1: on the current path, 2: done
+    path: list[str] = []
+
+    def visit(v: str) -> list[str] | None:
+        state[v] = 1
+        path.append(v)
+        for w in sorted(graph.get(v, ())):
+            if state.get(w) == 1:
+                return [*path[path.index(w):], w]
+            if w not in state:
+                found = visit(w)
+                if found:
+                    return found
+        path.pop()
+        state[v] = 2
+        return None
+
+    for v in sorted(graph):
+        if v not in state:
+            found = visit(v)
+            if found:
+                return found
+    return None
+
+
+# ------------------------------------------------------------------------------- tests
+def test_every_module_has_a_layer():
+    missing = []
+    for m in MODULES:
+        try:
+            _layer(m)
+        except KeyError:
+            missing.append(m)
+    assert not missing, (f"modules without a layer: {missing}; add them to TOP_LEVEL or "
+                         "SUBPACKAGES of tests/test_layering.py (and to its docstring)")
+
+
+def test_the_import_graph_is_found():
+    # guards the parser: a few edges that exist, relative and absolute, module and function
+    # level, and a submodule imported by name (``from . import observability as O``)
+    edges = {(i.importer, i.source) for i in _src_imports()}
+    for edge in [("dualarc.attitude", "dualarc.validation"),
+                 ("dualarc.outputs", "dualarc"),
+                 ("dualarc.design.cli", "dualarc.design.observability"),
+                 ("dualarc.cli", "dualarc.readers"),
+                 ("dualarc.estimators.array_rates", "dualarc.sensors.geometry")]:
+        assert edge in edges, edge
+
+
+def test_no_import_cycles():
+    graph: dict[str, set[str]] = {}
+    lines: dict[tuple[str, str], str] = {}
+    for i in _src_imports():
+        if i.source != i.importer:
+            graph.setdefault(i.importer, set()).add(i.source)
+            lines.setdefault((i.importer, i.source), i.where())
+    cycle = _find_cycle(graph)
+    assert cycle is None, "import cycle: " + " -> ".join(cycle) + "\n" + "\n".join(
+        f"  {a} -> {b} at {lines[a, b]}" for a, b in itertools.pairwise(cycle))
+
+
+def _is_private(name: str | None) -> bool:
+    return bool(name) and name.startswith("_") and not (name.startswith("__")
+                                                        and name.endswith("__"))
+
+
+def test_no_private_names_imported_across_modules():
+    assert PRIVATE_IMPORTS_ALLOWED <= MODULES.keys(), "PRIVATE_IMPORTS_ALLOWED names no module"
+    found = [i for i in _src_imports() if _is_private(i.name)]
+    for m, p in BENCH_MODULES.items():
+        found += [i for i in _imports(m, p, MODULES) if _is_private(i.name)]
+        found += [i for i in _imports(m, p, BENCH_MODULES) if _is_private(i.name)]
+    bad = [f"{i.where()}: {i.name} from {i.source}" for i in found
+           if i.importer not in PRIVATE_IMPORTS_ALLOWED
+           and i.source not in PRIVATE_IMPORTS_ALLOWED]
+    assert not bad, ("private names imported from another module (make them public, with a "
+                     "docstring and type hints, or move them where they are used):\n  "
+                     + "\n  ".join(bad))
+
+
+def test_the_layers():
+    bad = []
+    for i in _src_imports():
+        low, high = _layer(i.importer), _layer(i.source)
+        if high > low and (i.importer, i.source) not in LAYER_EXCEPTIONS:
+            bad.append(f"{i.where()}: {i.importer} ({LAYER_NAMES[low]}) imports "
+                       f"{i.source} ({LAYER_NAMES[high]})")
+    assert not bad, "imports against the layer order:\n  " + "\n  ".join(bad)
+
+
+def test_the_layer_exceptions_are_still_needed():
+    edges = {(i.importer, i.source) for i in _src_imports()}
+    stale = [e for e in LAYER_EXCEPTIONS if e not in edges]
+    assert not stale, f"LAYER_EXCEPTIONS lists imports that are gone: {stale}"
