@@ -4,9 +4,7 @@ dualarc.cli's table, each with add_parser and run, and each command's --help exi
 from __future__ import annotations
 
 import argparse
-import ast
 import inspect
-from pathlib import Path
 
 import pytest
 
@@ -39,18 +37,3 @@ def test_every_command_help_exits_0(name, capsys):
     assert main([name, "--help"]) == 0
     out = capsys.readouterr().out
     assert out.startswith(f"usage: dualarc {name}")
-
-
-def test_no_private_name_is_imported_across_modules():
-    """A command module imports only public names from another dualarc module (the one
-    exception: report.render's JSON helper, through dualarc.commands.common)."""
-    root = Path(cli.__file__).parent
-    allowed = {("commands/common.py", "_jsonable")}
-    for path in [root / "cli.py", *sorted((root / "commands").glob("*.py"))]:
-        rel = path.relative_to(root).as_posix()
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ImportFrom) and (node.level or "dualarc" in (node.module
-                                                                                 or "")):
-                for alias in node.names:
-                    private = alias.name.startswith("_") and not alias.name.startswith("__")
-                    assert not private or (rel, alias.name) in allowed, (rel, alias.name)

@@ -136,9 +136,9 @@ def check_float(flag: str, value: float | None, *, positive: bool = True,
 
 def emit_json(data: dict[str, Any]) -> None:
     """Print ``data`` as the command's JSON summary on stdout (NaN and infinities refused)."""
-    from ..report.render import _jsonable
+    from ..outputs import json_ready
 
-    print(json.dumps(_jsonable(data), indent=2, allow_nan=False))
+    print(json.dumps(json_ready(data), indent=2, allow_nan=False))
 
 
 def say(args: argparse.Namespace, *lines: str) -> None:

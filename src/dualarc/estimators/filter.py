@@ -32,6 +32,7 @@ from scipy.stats import chi2
 
 from .._jit import njit as _njit
 from ..attitude import euler_to_quat, quat_rotate, quat_to_dcm, quat_to_euler
+from ..provenance import TRUTH_FED
 from ..units import DEG, G0
 from ..validation import as_array, choice, positive
 from . import filter_kernel as K
@@ -1012,7 +1013,7 @@ def run(plan: FilterPlan, *, covariance: str = "diag",
         std = np.sqrt(np.maximum(outs.covariance[..., 0], 0.0))
     label = " + ".join(inputs.labels)
     if inputs.truth_fed:
-        label = f"{K_TRUTH} {label}"
+        label = f"{TRUTH_FED} {label}"
     meta: dict[str, Any] = {
         "estimator": "dualarc.estimators.filter",
         "models": [type(m).__name__ for m in plan.models],
@@ -1039,7 +1040,6 @@ def run(plan: FilterPlan, *, covariance: str = "diag",
     return est
 
 
-K_TRUTH = "TRUTH-FED"
 
 
 #: A batch with fewer samples in all runs together runs in one thread.
@@ -1302,7 +1302,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
             fh.close()
     label = " + ".join(head.labels)
     if head.truth_fed:
-        label = f"{K_TRUTH} {label}"
+        label = f"{TRUTH_FED} {label}"
     proxy = AttitudeEstimate(
         time=t, quaternion=np.empty((b, 0, 4)), euler=np.empty((b, 0, 3)),
         bias=np.empty((b, 0, 3)), velocity=None, covariance=None, std=np.empty((b, 0, n)),

@@ -45,6 +45,7 @@ import numpy as np
 from scipy.stats import chi2
 
 from ..attitude import euler_to_quat, quat_to_euler
+from ..provenance import TRUTH_FED
 from ..units import DEG, G0
 from ..validation import as_array, choice, positive
 from . import mekf_kernel as K
@@ -61,7 +62,6 @@ __all__ = [
 SOURCES = ("thesis", "gravity", "gnss")
 ACCELERATION_MODELS = ("none", "air-data", "reference")
 THESIS_REFERENCES = ("truth", "filter")
-TRUTH_LABEL = "TRUTH-FED"
 
 
 @dataclass(frozen=True)
@@ -239,7 +239,7 @@ def gravity_observation(log: Any, *, acceleration: str = "none", reference_accel
                     "log.truth['acceleration_body']"
                 )
             reference_acceleration = truth["acceleration_body"]
-            label = f"{TRUTH_LABEL} {label} (true inertial acceleration)"
+            label = f"{TRUTH_FED} {label} (true inertial acceleration)"
         a = as_array("reference_acceleration", reference_acceleration, trailing=(3,), ndim=3)
         sm = 0.0 if model_std is None else model_std
         adaptive = 0.0 if adaptive is None else adaptive
@@ -454,7 +454,7 @@ def _thesis_observation(log: Any, method: str, gravity: float = G0):
                          rates=np.asarray(log.gyro, dtype=float))
     y = gravity * np.stack([-np.sin(att.pitch), np.sin(att.roll) * np.cos(att.pitch),
                             np.cos(att.roll) * np.cos(att.pitch)], axis=-1)
-    return y, f"{TRUTH_LABEL} thesis pipeline: {att.label}"
+    return y, f"{TRUTH_FED} thesis pipeline: {att.label}"
 
 
 class Mekf:
@@ -559,7 +559,7 @@ class Mekf:
 
 def _thesis_closed_loop(log, params, initial, initial_bias, method, sigma, covariance):
     """Thesis pipeline with the array's reference attitude taken from the filter itself."""
-    from .thesis_array import ArcReadings, _present_angles, arc_readings_from_log, imposed_loading
+    from .thesis_array import ArcReadings, arc_readings_from_log, imposed_loading, present_angles
 
     readings = arc_readings_from_log(log)
     t = np.asarray(log.time, dtype=float)
@@ -589,7 +589,7 @@ def _thesis_closed_loop(log, params, initial, initial_bias, method, sigma, covar
                           readings.theta_i, readings.phi_i, readings.radius, readings.g)
         loads = imposed_loading(sub, e[..., 1], e[..., 0], method=method,
                                 rates=gyro[:, k : k + 1])
-        p_arr, r_arr = _present_angles(sub, loads, e[..., 0], "atan")
+        p_arr, r_arr = present_angles(sub, loads, e[..., 0], "atan")
         pitch, roll = p_arr[:, 0], r_arr[:, 0]
         y_all = G0 * np.stack([-np.sin(pitch), np.sin(roll) * np.cos(pitch),
                                np.cos(roll) * np.cos(pitch)], axis=-1)

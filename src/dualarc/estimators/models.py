@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from .._jit import njit
+from ..provenance import TRUTH_FED
 from ..units import DEG, G0
 from ..validation import as_array, positive
 from . import filter_kernel as K
@@ -64,7 +65,6 @@ __all__ = [
     "rest_state",
 ]
 
-TRUTH_LABEL = "TRUTH-FED"
 
 
 # ---------------------------------------------------------------------------------------
@@ -1087,7 +1087,7 @@ class VectorObservation(MeasurementModel):
 
     @property
     def label(self) -> str:  # type: ignore[override]
-        return (f"{TRUTH_LABEL} " if self.is_truth else "") + self.name
+        return (f"{TRUTH_FED} " if self.is_truth else "") + self.name
 
     @property
     def truth_fed(self) -> bool:  # type: ignore[override]
@@ -1158,7 +1158,7 @@ class ReferenceAcceleration(MeasurementModel):
 
     @property
     def label(self) -> str:  # type: ignore[override]
-        return ((f"{TRUTH_LABEL} " if self.truth_fed else "")
+        return ((f"{TRUTH_FED} " if self.truth_fed else "")
                 + "gravity from a - f with " + ("the true inertial acceleration"
                                                 if self.truth_fed else "a given acceleration"))
 
@@ -1177,7 +1177,7 @@ class ReferenceAcceleration(MeasurementModel):
             a = inputs.part(a)
         std = inputs.f_std if self.std is None else self.std
         VectorObservation(a - inputs.f, std, iterations=self.iterations,
-                          name=self.label.replace(f"{TRUTH_LABEL} ", ""),
+                          name=self.label.replace(f"{TRUTH_FED} ", ""),
                           is_truth=self.truth_fed).prepare(log, inputs)
 
 
@@ -1196,7 +1196,7 @@ class ThesisPipeline(MeasurementModel):
 
     @property
     def label(self) -> str:  # type: ignore[override]
-        return f"{TRUTH_LABEL} thesis pipeline ({self.method}, reference = true attitude)"
+        return f"{TRUTH_FED} thesis pipeline ({self.method}, reference = true attitude)"
 
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
         from .mekf import _thesis_observation
@@ -1204,5 +1204,5 @@ class ThesisPipeline(MeasurementModel):
         if "y" not in inputs.carry:  # the whole log's, once (not bounded in memory)
             inputs.carry["y"] = _thesis_observation(log, self.method, inputs.gravity)[0]
         y = inputs.carry["y"]
-        VectorObservation(y, self.std, name=self.label.replace(f"{TRUTH_LABEL} ", ""),
+        VectorObservation(y, self.std, name=self.label.replace(f"{TRUTH_FED} ", ""),
                           is_truth=True).prepare(log, inputs)

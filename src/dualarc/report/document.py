@@ -31,10 +31,11 @@ import re
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..provenance import TRUTH_FED
+
 __all__ = ["NOT_TRUTH_FED", "STAT_SHORT", "TRUTH_FED", "Cell", "Inline", "SectionFigure",
            "Table", "fed_cell", "format_number", "is_truth_fed", "num_cell", "slug", "yes_no"]
 
-TRUTH_FED = "TRUTH-FED"
 NOT_TRUTH_FED = "no"
 
 #: Short display names of the statistics.

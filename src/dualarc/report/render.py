@@ -28,14 +28,13 @@ import base64
 import csv
 import html
 import json
-import math
 import re
-from dataclasses import asdict, is_dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from .. import __version__
+from ..outputs import json_ready
 from ..studies.tables import COLUMNS, TableData, write_csv
 from .document import Cell, Inline, Table
 from .sections import build_document, case_seed_sequence, markdown_blocks, reproduce_snippet
@@ -84,39 +83,19 @@ def _write_metrics(rows: list[dict[str, Any]], path: Path) -> Path:
     return path
 
 
-def _jsonable(obj: Any) -> Any:
-    if is_dataclass(obj) and not isinstance(obj, type):
-        return _jsonable(asdict(obj))
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple | set | frozenset):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, Path):
-        return str(obj)
-    if isinstance(obj, bool | str) or obj is None:
-        return obj
-    if hasattr(obj, "tolist"):  # numpy scalars and arrays
-        return _jsonable(obj.tolist())
-    if isinstance(obj, int):
-        return obj
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    return str(obj)
-
-
 def _write_config(run, path: Path, generated: str) -> Path:
     cases = []
     for c in run.cases:
-        entry = _jsonable(c.config)
+        entry = json_ready(c.config)
         cases.append(entry)
     data = {
         "name": run.name,
         "title": run.title,
         "dualarc_version": __version__,
         "generated_utc": generated,
-        "config": _jsonable(run.config),
+        "config": json_ready(run.config),
         "seeds": {
-            "study_seed": _jsonable(run.config.get("seed") if isinstance(run.config, dict)
+            "study_seed": json_ready(run.config.get("seed") if isinstance(run.config, dict)
                                     else None),
             "cases": [{"study": c.config.study, "scenario": c.config.scenario,
                        "turbulence": bool(c.config.turbulence), "seed": int(c.config.seed),
@@ -125,9 +104,9 @@ def _write_config(run, path: Path, generated: str) -> Path:
                     "and sensor streams are spawned from it",
         },
         "cases": cases,
-        "environment": _jsonable(run.environment),
-        "timings": _jsonable(run.timings),
-        "notes": _jsonable(run.notes),
+        "environment": json_ready(run.environment),
+        "timings": json_ready(run.timings),
+        "notes": json_ready(run.notes),
         "statement": run.statement,
         "reproduce": reproduce_snippet(run),
     }
