@@ -28,7 +28,7 @@ The layers, lowest first:
    free of cycles); their ``cli.py`` modules (``dualarc design``, ``dualarc sweep``) belong to
    their package's layer;
 6. ``report/``: the HTML report of the studies;
-7. ``cli``, ``__main__``: the command line.
+7. ``cli``, ``__main__``, ``commands/``: the command line (one module per command).
 
 A module added at the top level must be given a layer in :data:`TOP_LEVEL`.
 """
@@ -50,7 +50,8 @@ LAYER_NAMES = ("foundation", "plant", "sensors", "estimators", "readers",
                "studies/design/scale", "report", "cli")
 #: Layer of each subpackage.
 SUBPACKAGES = {"plant": PLANT, "sensors": SENSORS, "estimators": ESTIMATORS,
-               "studies": ANALYSES, "design": ANALYSES, "scale": ANALYSES, "report": REPORT}
+               "studies": ANALYSES, "design": ANALYSES, "scale": ANALYSES, "report": REPORT,
+               "commands": CLI}
 #: Layer of each top-level module (``""``: the package's ``__init__``).
 TOP_LEVEL = {"": FOUNDATION, "units": FOUNDATION, "validation": FOUNDATION,
              "attitude": FOUNDATION, "_jit": FOUNDATION, "provenance": FOUNDATION,
@@ -189,7 +190,7 @@ def test_the_import_graph_is_found():
     for edge in [("dualarc.attitude", "dualarc.validation"),
                  ("dualarc.outputs", "dualarc"),
                  ("dualarc.design.cli", "dualarc.design.observability"),
-                 ("dualarc.cli", "dualarc.readers"),
+                 ("dualarc.commands.estimate", "dualarc.readers"),
                  ("dualarc.estimators.array_rates", "dualarc.sensors.geometry")]:
         assert edge in edges, edge
 
