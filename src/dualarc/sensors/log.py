@@ -195,6 +195,46 @@ def _field_array(name: str, value: Any, shape: tuple[int | None, ...], *, nan: b
     return arr
 
 
+def _csv_values(path: Path, lines: list[str], header: list[str]) -> np.ndarray:
+    """The data rows of a CSV sensor log (``lines[1:]``) as an ``(N, len(header))`` float
+    array.  Standard CSV quoting (``"0.01"``); ``#`` starts a comment; blank lines are
+    skipped; an empty cell is a missing sample (NaN).  Text that is not a number, or a row
+    whose length differs from the header's, raises ``ValueError`` naming the file, the line
+    and (for a cell) the column and the text."""
+    numbered = []
+    for k, ln in enumerate(lines[1:], start=2):
+        if "#" in ln:
+            ln = ln.split("#", 1)[0]
+        if ln.strip():
+            numbered.append((k, ln))
+    if not numbered:
+        raise ValueError(f"{path}: no data rows after the header")
+    width = len(header)
+    nan = math.nan
+    values: list[list[float]] = []
+    for line_no, ln in numbered:
+        cells = next(csv.reader([ln]))
+        if len(cells) != width:
+            raise ValueError(
+                f"{path}: rows have {len(cells)} values but the header names {width} "
+                f"columns (line {line_no})"
+            )
+        try:
+            values.append([float(c) if c.strip() else nan for c in cells])
+        except ValueError:
+            for name, c in zip(header, cells, strict=True):
+                try:
+                    float(c) if c.strip() else nan
+                except ValueError:
+                    raise ValueError(
+                        f"{path}: line {line_no}, column '{name}': {c.strip()!r} is not a "
+                        "number (expected a decimal number, e.g. 0.01, or an empty cell for a "
+                        "missing sample)"
+                    ) from None
+            raise
+    return np.array(values, dtype=float).reshape(len(values), width)
+
+
 def _nan_rows(name: str, arr: np.ndarray) -> None:
     nan = np.isnan(arr)
     partial = nan.any(axis=-1) & ~nan.all(axis=-1)
@@ -605,7 +645,9 @@ class SensorLog:
         path:
             The file.  Required columns: ``time_s``, ``gyro_{x,y,z}_rad_s``,
             ``accel_{x,y,z}_m_s2``; optional groups may be absent.  Empty cells and ``nan``
-            read as NaN.
+            read as NaN; other text in a cell is an error naming the line, the column and the
+            text.  Standard CSV quoting (``"0.01"``) and a leading UTF-8 byte-order mark
+            (Excel's "CSV UTF-8") are accepted.
         geometry:
             The array's geometry when the file has array columns ``<name>_m_s2``; by default
             read from the sidecar ``<path>.geometry.json`` when it exists.
@@ -621,25 +663,17 @@ class SensorLog:
         if not path.exists():
             raise FileNotFoundError(f"sensor log file not found: {path}")
         policy = choice("unknown_columns", unknown_columns, ("error", "ignore"))
-        lines = read_text(path, "CSV sensor log").splitlines()
+        text = read_text(path, "CSV sensor log")
+        if text.startswith("\ufeff"):  # the byte-order mark of Excel's "CSV UTF-8"
+            text = text[1:]
+        lines = text.splitlines()
         header = [h.strip() for h in next(csv.reader(lines[:1]), [])]
         if not header:
             raise ValueError(f"{path}: empty file (expected a header row of column names)")
         if len(set(header)) != len(header):
             dup = sorted({h for h in header if header.count(h) > 1})
             raise ValueError(f"{path}: repeated column(s) {dup}")
-        rows = [ln for ln in lines[1:] if ln.strip()]
-        if not rows:
-            raise ValueError(f"{path}: no data rows after the header")
-        try:
-            data = np.genfromtxt(rows, delimiter=",", dtype=float, ndmin=2)
-        except ValueError as exc:  # rows of different lengths
-            raise ValueError(f"{path}: malformed rows ({exc})") from exc
-        if data.shape[1] != len(header):
-            raise ValueError(
-                f"{path}: rows have {data.shape[1]} values but the header names "
-                f"{len(header)} columns"
-            )
+        data = _csv_values(path, lines, header)
         col = {h: data[:, k] for k, h in enumerate(header)}
 
         required = ["time_s", *_GYRO, *_ACCEL]
