@@ -87,3 +87,25 @@ def test_csv_values_match_the_written_log(tmp_path):
     back = SensorLog.from_csv(log.to_csv(tmp_path / "w.csv"))
     assert np.array_equal(back.time, t) and np.array_equal(back.gyro, g)
     assert np.array_equal(back.accel, a)
+
+
+# ---------------------------------------------------------------- 3. too few samples
+@pytest.mark.parametrize("n", [1, 2])
+def test_filter_refuses_fewer_than_three_samples(tmp_path, n):
+    from dualarc.estimators.filter import estimate, prepare
+
+    p = _write(tmp_path, [HEADER, *_rows(n)])
+    log = SensorLog.from_csv(p)
+    for fn in (prepare, estimate):
+        with pytest.raises(ValueError, match=rf"\({p}\) holds {n} sample\(s\); the filter "
+                                             r"needs at least 3"):
+            fn(log)
+
+
+def test_filter_accepts_three_samples():
+    from dualarc.estimators.filter import estimate
+
+    t = np.arange(3) * 0.01
+    log = SensorLog(time=t, gyro=np.zeros((1, 3, 3)),
+                    accel=np.tile([0.0, 0.0, -9.80665], (1, 3, 1)))
+    assert estimate(log).quaternion.shape == (1, 3, 4)

@@ -919,7 +919,20 @@ def _checked_config(config: FilterConfig | None, log: Any) -> FilterConfig:
 def prepare(log: Any, *models: MeasurementModel, config: FilterConfig | None = None,
             initial=None, initial_bias=None) -> FilterPlan:
     """Prepare ``log`` for the filter: the models' per-sample inputs, the input screening and
-    the initial state (arguments as :func:`estimate`, which is ``run(prepare(...))``)."""
+    the initial state (arguments as :func:`estimate`, which is ``run(prepare(...))``).
+
+    A log of fewer than 3 samples is refused: the initial levelling takes the median specific
+    force of the first 0.1 s and at least 3 samples (:func:`level_samples`), and fewer give no
+    estimate worth a health record."""
+    n_time = int(np.size(getattr(log, "time", ())))
+    if hasattr(log, "time") and n_time < 3:
+        meta = getattr(log, "metadata", None) or {}
+        where = f" ({meta['file']})" if isinstance(meta, dict) and meta.get("file") else ""
+        raise ValueError(
+            f"argument 'log'{where} holds {n_time} sample(s); the filter needs at least 3 "
+            "(it levels the initial attitude from the median specific force of the first "
+            "0.1 s, at least 3 samples); give a longer log"
+        )
     config = _checked_config(config, log)
     if not models:
         models = default_models(log)
