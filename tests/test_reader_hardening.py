@@ -109,3 +109,33 @@ def test_filter_accepts_three_samples():
     log = SensorLog(time=t, gyro=np.zeros((1, 3, 3)),
                     accel=np.tile([0.0, 0.0, -9.80665], (1, 3, 1)))
     assert estimate(log).quaternion.shape == (1, 3, 4)
+
+
+# ---------------------------------------------------------------- 4. deeply nested JSON
+DEEP = "[" * 100_000 + "]" * 100_000
+
+
+@pytest.mark.parametrize("sidecar", ["metadata", "geometry"])
+def test_deeply_nested_sidecar_is_a_clear_error(tmp_path, sidecar):
+    p = _write(tmp_path, [HEADER, *_rows()])
+    side = tmp_path / f"log.csv.{sidecar}.json"
+    side.write_text(DEEP)
+    with pytest.raises(ValueError, match="nested too deep") as err:
+        SensorLog.from_csv(p)
+    assert str(side) in str(err.value)
+
+
+def test_deeply_nested_npz_metadata_is_a_clear_error(tmp_path):
+    t = np.arange(10) * 0.01
+    log = SensorLog(time=t, gyro=np.zeros((1, 10, 3)),
+                    accel=np.tile([0.0, 0.0, -9.80665], (1, 10, 1)))
+    p = log.save(tmp_path / "log.npz")
+    with np.load(p) as data:
+        entries = {k: data[k] for k in data.files}
+    entries["metadata"] = np.array(DEEP)
+    np.savez_compressed(p, **entries)
+    from dualarc.readers import read_log
+
+    with pytest.raises(ValueError, match=r"entry 'metadata' is nested too deep") as err:
+        read_log(p)
+    assert str(p) in str(err.value)

@@ -46,6 +46,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import sys
 import warnings
 import zipfile
 import zlib
@@ -144,11 +145,21 @@ def read_text(path: Path, what: str = "file") -> str:
         ) from None
 
 
+def _too_deep(where: str) -> ValueError:
+    return ValueError(
+        f"{where} is nested too deep (Python's recursion limit, "
+        f"{sys.getrecursionlimit()}, was reached while reading it): expected "
+        "plain JSON of a few levels; is it the right file?"
+    )
+
+
 def _read_json(path: Path, what: str) -> Any:
     try:
         return json.loads(read_text(path, what))
     except json.JSONDecodeError as exc:
         raise ValueError(f"{path}: the {what} is not valid JSON ({exc})") from None
+    except RecursionError:
+        raise _too_deep(f"{path}: the {what}") from None
 
 
 def _check_gravity(meta: Mapping[str, Any]) -> None:
@@ -880,6 +891,8 @@ class SensorLog:
                 meta = json.loads(str(entry("metadata")))
             except json.JSONDecodeError as exc:
                 raise ValueError(f"{path}: entry 'metadata' is not valid JSON ({exc})") from None
+            except RecursionError:
+                raise _too_deep(f"{path}: entry 'metadata'") from None
             if not isinstance(meta, dict):
                 raise ValueError(f"{path}: entry 'metadata' must be a JSON object; got "
                                  f"{type(meta).__name__}")
@@ -891,4 +904,6 @@ class SensorLog:
                 except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
                     raise ValueError(f"{path}: entry 'geometry' is not a valid array "
                                      f"geometry ({type(exc).__name__}: {exc})") from None
+                except RecursionError:
+                    raise _too_deep(f"{path}: entry 'geometry'") from None
         return kw
