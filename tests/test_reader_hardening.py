@@ -139,3 +139,35 @@ def test_deeply_nested_npz_metadata_is_a_clear_error(tmp_path):
     with pytest.raises(ValueError, match=r"entry 'metadata' is nested too deep") as err:
         read_log(p)
     assert str(p) in str(err.value)
+
+
+# ---------------------------------------------------------------- 5. TOML types
+@pytest.mark.parametrize(("line", "pattern"), [
+    ('scenarios = "phase1"', r"field 'scenarios' must be an array of strings.*got 'phase1'"),
+    ("scenarios = [1]", r"field 'scenarios' must be an array of strings.*element 1 is int"),
+    ("turbulence = [1, 2]", r"field 'turbulence' must be an array of booleans \(true/false\)"
+                            r".*got \[1, 2\]"),
+    ("turbulence = true", r"field 'turbulence' must be an array of booleans.*got True"),
+    ('peers = "madgwick"', r"field 'peers' must be an array of strings.*got 'madgwick'"),
+    ("sensors = 3", r"field 'sensors' must be a string.*got 3"),
+    ("plant = [\"builtin\"]", r"field 'plant' must be a string"),
+])
+def test_toml_type_errors_name_key_type_and_value(tmp_path, line, pattern):
+    from dualarc.studies.study import load_config
+
+    p = tmp_path / "study.toml"
+    p.write_text(f"[study]\n{line}\n")
+    with pytest.raises(ValueError, match=pattern) as err:
+        load_config(p)
+    assert str(p) in str(err.value)
+
+
+def test_toml_well_typed_lists_are_accepted(tmp_path):
+    from dualarc.studies.study import load_config
+
+    p = tmp_path / "study.toml"
+    p.write_text('[study]\nscenarios = ["phase1"]\nturbulence = [false, true]\n'
+                 'peers = []\nsensors = "thesis"\nplant = "builtin"\n')
+    cfg = load_config(p)
+    assert cfg.scenarios == ("phase1",) and cfg.turbulence == (False, True)
+    assert cfg.peers == () and cfg.sensors == "thesis"

@@ -17,7 +17,7 @@ import numpy as np
 
 from .. import __version__
 from ..units import DEG, HOUR
-from ..validation import load_toml
+from ..validation import describe, load_toml
 from .feasibility import CaseResult, StudyConfig, run_cases
 from .tables import TableData, build_tables, comparison_table
 
@@ -89,6 +89,39 @@ def _environment() -> dict[str, str]:
     return env
 
 
+#: TOML types of the non-numeric :class:`StudyConfig` fields (the numeric ones are checked by
+#: :func:`~dualarc.validation.check_config`): ``field: (element type, what, example)``; a
+#: tuple field is a TOML array of that element type, the others a single value.
+_TOML_LISTS = {"scenarios": (str, "an array of strings", '["phase1", "phase2"]'),
+               "turbulence": (bool, "an array of booleans (true/false)", "[false, true]"),
+               "peers": (str, "an array of strings", '["madgwick"]')}
+_TOML_STRINGS = {"sensors": '"thesis"', "plant": '"builtin"'}
+
+
+def _check_toml_types(data: dict[str, Any], source: str) -> None:
+    """Type errors for the list and string fields of a study config, naming ``source``, the
+    key, the expected type and the value (``scenarios = "phase1"`` is not split into
+    characters, ``turbulence = [1, 2]`` is not read as booleans)."""
+    for key, (kind, what, example) in _TOML_LISTS.items():
+        if key not in data:
+            continue
+        value = data[key]
+        bad = None
+        if not isinstance(value, (list, tuple)):
+            bad = describe(value)
+        else:
+            wrong = [v for v in value if not isinstance(v, kind)]
+            if wrong:
+                bad = f"{value!r} (element {wrong[0]!r} is {type(wrong[0]).__name__})"
+        if bad is not None:
+            raise ValueError(f"{source}: field '{key}' must be {what}, e.g. {key} = {example}; "
+                             f"got {bad}")
+    for key, example in _TOML_STRINGS.items():
+        if key in data and not isinstance(data[key], str):
+            raise ValueError(f"{source}: field '{key}' must be a string, e.g. {key} = "
+                             f"{example}; got {describe(data[key])}")
+
+
 def load_config(path: str | Path | None, base: StudyConfig | None = None) -> StudyConfig:
     """Override :class:`StudyConfig` fields from a TOML file (``[study]`` table or top level).
 
@@ -105,6 +138,7 @@ def load_config(path: str | Path | None, base: StudyConfig | None = None) -> Stu
         raise ValueError(
             f"config file {path}: unknown key(s) {unknown}; accepted: {sorted(names)}"
         )
+    _check_toml_types(data, f"config file {path}")
     for key in ("scenarios", "turbulence", "peers"):
         if key in data:
             data[key] = tuple(data[key])
