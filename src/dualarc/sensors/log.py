@@ -46,6 +46,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import sys
 import warnings
 import zipfile
 import zlib
@@ -144,11 +145,21 @@ def read_text(path: Path, what: str = "file") -> str:
         ) from None
 
 
+def _too_deep(where: str) -> ValueError:
+    return ValueError(
+        f"{where} is nested too deep (Python's recursion limit, "
+        f"{sys.getrecursionlimit()}, was reached while reading it): expected "
+        "plain JSON of a few levels; is it the right file?"
+    )
+
+
 def _read_json(path: Path, what: str) -> Any:
     try:
         return json.loads(read_text(path, what))
     except json.JSONDecodeError as exc:
         raise ValueError(f"{path}: the {what} is not valid JSON ({exc})") from None
+    except RecursionError:
+        raise _too_deep(f"{path}: the {what}") from None
 
 
 def _check_gravity(meta: Mapping[str, Any]) -> None:
@@ -193,6 +204,46 @@ def _field_array(name: str, value: Any, shape: tuple[int | None, ...], *, nan: b
             "only with metadata['allow_missing'] = True"
         )
     return arr
+
+
+def _csv_values(path: Path, lines: list[str], header: list[str]) -> np.ndarray:
+    """The data rows of a CSV sensor log (``lines[1:]``) as an ``(N, len(header))`` float
+    array.  Standard CSV quoting (``"0.01"``); ``#`` starts a comment; blank lines are
+    skipped; an empty cell is a missing sample (NaN).  Text that is not a number, or a row
+    whose length differs from the header's, raises ``ValueError`` naming the file, the line
+    and (for a cell) the column and the text."""
+    numbered = []
+    for k, ln in enumerate(lines[1:], start=2):
+        if "#" in ln:
+            ln = ln.split("#", 1)[0]
+        if ln.strip():
+            numbered.append((k, ln))
+    if not numbered:
+        raise ValueError(f"{path}: no data rows after the header")
+    width = len(header)
+    nan = math.nan
+    values: list[list[float]] = []
+    for line_no, ln in numbered:
+        cells = next(csv.reader([ln]))
+        if len(cells) != width:
+            raise ValueError(
+                f"{path}: rows have {len(cells)} values but the header names {width} "
+                f"columns (line {line_no})"
+            )
+        try:
+            values.append([float(c) if c.strip() else nan for c in cells])
+        except ValueError:
+            for name, c in zip(header, cells, strict=True):
+                try:
+                    float(c) if c.strip() else nan
+                except ValueError:
+                    raise ValueError(
+                        f"{path}: line {line_no}, column '{name}': {c.strip()!r} is not a "
+                        "number (expected a decimal number, e.g. 0.01, or an empty cell for a "
+                        "missing sample)"
+                    ) from None
+            raise
+    return np.array(values, dtype=float).reshape(len(values), width)
 
 
 def _nan_rows(name: str, arr: np.ndarray) -> None:
@@ -605,7 +656,9 @@ class SensorLog:
         path:
             The file.  Required columns: ``time_s``, ``gyro_{x,y,z}_rad_s``,
             ``accel_{x,y,z}_m_s2``; optional groups may be absent.  Empty cells and ``nan``
-            read as NaN.
+            read as NaN; other text in a cell is an error naming the line, the column and the
+            text.  Standard CSV quoting (``"0.01"``) and a leading UTF-8 byte-order mark
+            (Excel's "CSV UTF-8") are accepted.
         geometry:
             The array's geometry when the file has array columns ``<name>_m_s2``; by default
             read from the sidecar ``<path>.geometry.json`` when it exists.
@@ -621,25 +674,17 @@ class SensorLog:
         if not path.exists():
             raise FileNotFoundError(f"sensor log file not found: {path}")
         policy = choice("unknown_columns", unknown_columns, ("error", "ignore"))
-        lines = read_text(path, "CSV sensor log").splitlines()
+        text = read_text(path, "CSV sensor log")
+        if text.startswith("\ufeff"):  # the byte-order mark of Excel's "CSV UTF-8"
+            text = text[1:]
+        lines = text.splitlines()
         header = [h.strip() for h in next(csv.reader(lines[:1]), [])]
         if not header:
             raise ValueError(f"{path}: empty file (expected a header row of column names)")
         if len(set(header)) != len(header):
             dup = sorted({h for h in header if header.count(h) > 1})
             raise ValueError(f"{path}: repeated column(s) {dup}")
-        rows = [ln for ln in lines[1:] if ln.strip()]
-        if not rows:
-            raise ValueError(f"{path}: no data rows after the header")
-        try:
-            data = np.genfromtxt(rows, delimiter=",", dtype=float, ndmin=2)
-        except ValueError as exc:  # rows of different lengths
-            raise ValueError(f"{path}: malformed rows ({exc})") from exc
-        if data.shape[1] != len(header):
-            raise ValueError(
-                f"{path}: rows have {data.shape[1]} values but the header names "
-                f"{len(header)} columns"
-            )
+        data = _csv_values(path, lines, header)
         col = {h: data[:, k] for k, h in enumerate(header)}
 
         required = ["time_s", *_GYRO, *_ACCEL]
@@ -846,6 +891,8 @@ class SensorLog:
                 meta = json.loads(str(entry("metadata")))
             except json.JSONDecodeError as exc:
                 raise ValueError(f"{path}: entry 'metadata' is not valid JSON ({exc})") from None
+            except RecursionError:
+                raise _too_deep(f"{path}: entry 'metadata'") from None
             if not isinstance(meta, dict):
                 raise ValueError(f"{path}: entry 'metadata' must be a JSON object; got "
                                  f"{type(meta).__name__}")
@@ -857,4 +904,6 @@ class SensorLog:
                 except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
                     raise ValueError(f"{path}: entry 'geometry' is not a valid array "
                                      f"geometry ({type(exc).__name__}: {exc})") from None
+                except RecursionError:
+                    raise _too_deep(f"{path}: entry 'geometry'") from None
         return kw
