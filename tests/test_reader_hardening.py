@@ -96,10 +96,16 @@ def test_filter_refuses_fewer_than_three_samples(tmp_path, n):
 
     p = _write(tmp_path, [HEADER, *_rows(n)])
     log = SensorLog.from_csv(p)
-    for fn in (prepare, estimate):
+    from dualarc.estimators.filter import estimate_to_disk
+
+    def to_disk(lg):
+        return estimate_to_disk(lg, tmp_path / "never-written")
+
+    for fn in (prepare, estimate, to_disk):
         with pytest.raises(ValueError, match=rf"\({p}\) holds {n} sample\(s\); the filter "
                                              r"needs at least 3"):
             fn(log)
+    assert not (tmp_path / "never-written").exists()
 
 
 def test_filter_accepts_three_samples():

@@ -916,6 +916,22 @@ def _checked_config(config: FilterConfig | None, log: Any) -> FilterConfig:
     return resolved(config, log)
 
 
+#: The fewest samples the filter runs on (:func:`level_samples`).
+MIN_SAMPLES = 3
+
+
+def _check_length(log: Any) -> None:
+    """Refuse a log of fewer than :data:`MIN_SAMPLES` samples, naming its file if it has one."""
+    n_time = int(np.size(getattr(log, "time", ())))
+    if hasattr(log, "time") and n_time < MIN_SAMPLES:
+        meta = getattr(log, "metadata", None) or {}
+        where = f" ({meta['file']})" if isinstance(meta, dict) and meta.get("file") else ""
+        raise ValueError(
+            f"argument 'log'{where} holds {n_time} sample(s); the filter needs at least "
+            f"{MIN_SAMPLES} (it levels the initial attitude from the median specific force of "
+            f"the first 0.1 s, at least {MIN_SAMPLES} samples); give a longer log")
+
+
 def prepare(log: Any, *models: MeasurementModel, config: FilterConfig | None = None,
             initial=None, initial_bias=None) -> FilterPlan:
     """Prepare ``log`` for the filter: the models' per-sample inputs, the input screening and
@@ -924,15 +940,7 @@ def prepare(log: Any, *models: MeasurementModel, config: FilterConfig | None = N
     A log of fewer than 3 samples is refused: the initial levelling takes the median specific
     force of the first 0.1 s and at least 3 samples (:func:`level_samples`), and fewer give no
     estimate worth a health record."""
-    n_time = int(np.size(getattr(log, "time", ())))
-    if hasattr(log, "time") and n_time < 3:
-        meta = getattr(log, "metadata", None) or {}
-        where = f" ({meta['file']})" if isinstance(meta, dict) and meta.get("file") else ""
-        raise ValueError(
-            f"argument 'log'{where} holds {n_time} sample(s); the filter needs at least 3 "
-            "(it levels the initial attitude from the median specific force of the first "
-            "0.1 s, at least 3 samples); give a longer log"
-        )
+    _check_length(log)
     config = _checked_config(config, log)
     if not models:
         models = default_models(log)
@@ -1223,6 +1231,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     if isinstance(chunk, bool) or not (isinstance(chunk, (int, np.integer)) and chunk >= 1):
         raise ValueError(f"argument 'chunk' must be a positive integer; got {chunk!r}")
     chunk = int(chunk)
+    _check_length(log)
     config = _checked_config(config, log)
     if not models:
         models = default_models(log)
