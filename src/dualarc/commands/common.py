@@ -23,6 +23,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..scale.executors import Executor
 
 __all__ = [
+    "EXIT_BROKEN_PIPE",
     "EXIT_ERROR",
     "EXIT_INTERRUPTED",
     "EXIT_OK",
@@ -36,6 +37,7 @@ __all__ = [
     "common_parser",
     "emit_json",
     "flagify",
+    "json_emitted",
     "local_executor",
     "make_progress",
     "say",
@@ -45,6 +47,9 @@ EXIT_OK = 0
 EXIT_ERROR = 1
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+#: stdout closed early (``dualarc ... | head``): 128 + SIGPIPE, what the shell reports for a
+#: Unix tool that the closed pipe stopped.
+EXIT_BROKEN_PIPE = 141
 
 
 class UsageError(Exception):
@@ -134,11 +139,22 @@ def check_float(flag: str, value: float | None, *, positive: bool = True,
 # --------------------------------------------------------------------------- output
 
 
+_EMITTED = [0]  # JSON objects printed by emit_json in this process
+
+
 def emit_json(data: dict[str, Any]) -> None:
     """Print ``data`` as the command's JSON summary on stdout (NaN and infinities refused)."""
     from ..outputs import json_ready
 
-    print(json.dumps(json_ready(data), indent=2, allow_nan=False))
+    text = json.dumps(json_ready(data), indent=2, allow_nan=False)
+    _EMITTED[0] += 1
+    print(text)
+
+
+def json_emitted() -> int:
+    """How many JSON objects :func:`emit_json` has printed in this process (the command line
+    prints its ``--json`` error object only when the failed command printed none)."""
+    return _EMITTED[0]
 
 
 def say(args: argparse.Namespace, *lines: str) -> None:
