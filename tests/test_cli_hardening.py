@@ -77,3 +77,15 @@ def test_json_run_failure_is_a_json_object_on_stdout(tmp_path, capsys):
 def test_without_json_an_error_prints_nothing_on_stdout(capsys):
     assert main(["trim", "--airspeed-kt", "-5"]) == 2
     assert capsys.readouterr().out == ""
+
+
+def test_simulate_refuses_a_duration_above_the_config_files_limit(tmp_path, capsys):
+    from dualarc.validation import CONFIG_RANGES
+
+    high = CONFIG_RANGES["duration"][1]
+    for value in ("1e9", f"{high + 0.01:g}"):
+        assert main(["simulate", "--duration", value, "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err
+        assert "--duration" in err and f"{high:g} s" in err and f"got {float(value):g} s" in err
+        assert "Traceback" not in err
+    assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())

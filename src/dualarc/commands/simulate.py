@@ -54,8 +54,8 @@ def add_parser(subparsers: argparse._SubParsersAction,
     s.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     s.add_argument("--runs", type=int, default=1, help="Monte Carlo runs (default: 1)")
     s.add_argument("--duration", type=float, default=None,
-                   help="seconds, a multiple of the 0.01 s step (default: the scenario's: "
-                        "10 s, turns 100 s)")
+                   help="seconds, a multiple of the 0.01 s step, within the limit of config files "
+                        "(default: the scenario's: 10 s, turns 100 s)")
     add_out_args(s, "dualarc-out", "output folder")
     return s
 
@@ -70,7 +70,15 @@ def _simulate_name(args: argparse.Namespace, default_duration: float) -> str:
 
 
 def _check_duration(args: argparse.Namespace, sc: Any) -> None:
-    check_float("--duration", args.duration, unit="s")
+    """--duration: positive, at most the limit of the config files
+    (:data:`dualarc.validation.CONFIG_RANGES`), and a whole number of time steps."""
+    from ..validation import CONFIG_RANGES
+
+    low, high, unit, _ = CONFIG_RANGES["duration"]
+    check_float("--duration", args.duration, unit=unit)
+    if args.duration is not None and not low < args.duration <= high:
+        raise UsageError(f"--duration must be more than {low:g} and at most {high:g} {unit} "
+                         f"(the limit of config files); got {args.duration:g} {unit}")
     if args.duration is not None:
         steps = args.duration / sc.dt
         if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
