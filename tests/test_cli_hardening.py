@@ -10,6 +10,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from dualarc.cli import main
 
 SRC = str(Path(__file__).resolve().parents[1] / "src")
@@ -89,3 +91,25 @@ def test_simulate_refuses_a_duration_above_the_config_files_limit(tmp_path, caps
         assert "--duration" in err and f"{high:g} s" in err and f"got {float(value):g} s" in err
         assert "Traceback" not in err
     assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
+
+
+@pytest.mark.parametrize("flag,value,expect", [
+    ("--gyro-noise", "1e9", "57.3 deg/s"), ("--gyro-noise", "0", "57.3 deg/s"),
+    ("--gyro-noise", "60", "1 rad/s"), ("--accel-noise", "1e9", "10 m/s^2"),
+    ("--accel-noise", "-1", "10 m/s^2")])
+def test_estimate_noise_options_have_a_plausible_range(tmp_path, capsys, flag, value, expect):
+    log = tmp_path / "log.npz"
+    log.write_bytes(b"")  # never read: the options are checked first
+    assert main(["estimate", str(log), flag, value, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert flag in err and expect in err and f"got {float(value):g}" in err
+
+
+@pytest.mark.parametrize("value", ["1e9", "0.05", "394"])
+def test_design_radius_has_a_plausible_range(tmp_path, capsys, value):
+    from dualarc.validation import CONFIG_RANGES
+
+    assert main(["design", "--radius-in", value, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "--radius-in" in err and f"got {float(value):g}" in err
+    assert "0.1" in err and f"{CONFIG_RANGES['radius'][1]:g} m" in err

@@ -38,6 +38,12 @@ from .common import (
 __all__ = ["LONG_LOG_METRIC_SAMPLES", "LONG_LOG_SAMPLES", "add_parser", "estimate_plot", "run",
            "unwrapped_roll"]
 
+#: The largest per-sample white noise --gyro-noise (rad/s; the flag is in deg/s) and
+#: --accel-noise (m/s^2) accept: a plausibility bound, far above the defaults (0.29 deg/s,
+#: 0.04 m/s^2); a value beyond it is taken for a unit mistake.
+GYRO_NOISE_MAX = 1.0
+ACCEL_NOISE_MAX = 10.0
+
 #: Above this many samples (all runs together) `dualarc estimate` runs the filter chunk by
 #: chunk into .npy files (bounded memory: estimate_to_disk) instead of one .npz.
 LONG_LOG_SAMPLES = 2_000_000
@@ -180,8 +186,17 @@ def _check_inputs(args: argparse.Namespace) -> None:
     all before the log is read."""
     from ..readers import SUPPORTED_FORMATS
 
-    for flag, value in (("--gyro-noise", args.gyro_noise), ("--accel-noise", args.accel_noise)):
-        check_float(flag, value)
+    gyro_max_deg_s = to_deg(GYRO_NOISE_MAX)
+    if args.gyro_noise is not None and not (math.isfinite(args.gyro_noise)
+                                            and 0.0 < args.gyro_noise <= gyro_max_deg_s):
+        raise UsageError(f"--gyro-noise must be a per-sample white noise of more than 0 and at "
+                         f"most {gyro_max_deg_s:.4g} deg/s ({GYRO_NOISE_MAX:g} rad/s; without "
+                         f"one from the log: 0.29 deg/s); got {args.gyro_noise:g} deg/s")
+    if args.accel_noise is not None and not (math.isfinite(args.accel_noise)
+                                             and 0.0 < args.accel_noise <= ACCEL_NOISE_MAX):
+        raise UsageError(f"--accel-noise must be a per-sample white noise of more than 0 and "
+                         f"at most {ACCEL_NOISE_MAX:g} m/s^2 (without one from the log: "
+                         f"0.04 m/s^2); got {args.accel_noise:g} m/s^2")
     check_float("--gravity", args.gravity, low=9.0, high=10.5, unit="m/s^2")
     if not args.log.exists():
         raise FileNotFoundError(f"sensor log file not found: {args.log}")

@@ -413,7 +413,18 @@ def _plots(rep: dict[str, Any], out: Path) -> list[Path]:
 #: returned NaN at 1e-9 g) and the MEKF divides by zero; below about 4 Hz the simulated
 #: aircraft's integration diverges (it did at 3 Hz), so 10 Hz is the floor.
 NOISE_G_RANGE = (1e-6, 1.0)
+#: The smallest arc radius --radius-in accepts (inches); the largest is the radius limit of
+#: config files, :data:`dualarc.validation.CONFIG_RANGES` ``radius`` (m).
+RADIUS_IN_MIN = 0.1
 RATE_HZ_RANGE = (10.0, 2000.0)
+
+
+def radius_in_range() -> tuple[float, float]:
+    """The arc radii --radius-in accepts, in inches: :data:`RADIUS_IN_MIN` to the radius limit
+    of config files."""
+    from ..validation import CONFIG_RANGES
+
+    return RADIUS_IN_MIN, CONFIG_RANGES["radius"][1] / INCH
 
 
 def _check_args(args: argparse.Namespace) -> str | None:
@@ -423,8 +434,10 @@ def _check_args(args: argparse.Namespace) -> str | None:
 
     if args.n_per_arc < 2:
         return f"--n-per-arc must be at least 2; got {args.n_per_arc}"
-    if not (finite(args.radius_in) and args.radius_in > 0):
-        return f"--radius-in must be positive (inches); got {args.radius_in:g}"
+    lo, hi = radius_in_range()
+    if not (finite(args.radius_in) and lo <= args.radius_in <= hi):
+        return (f"--radius-in must be between {lo:g} and {hi:.4g} inches ({lo:g} in to "
+                f"{hi * INCH:g} m, the radius limit of config files); got {args.radius_in:g}")
     lo, hi = NOISE_G_RANGE
     if not (finite(args.noise_g) and lo <= args.noise_g <= hi):
         return (f"--noise-g must be between {lo:g} and {hi:g} g per sample; got "
