@@ -113,3 +113,14 @@ def test_design_radius_has_a_plausible_range(tmp_path, capsys, value):
     err = capsys.readouterr().err
     assert "--radius-in" in err and f"got {float(value):g}" in err
     assert "0.1" in err and f"{CONFIG_RANGES['radius'][1]:g} m" in err
+
+
+def test_study_json_gives_the_runs_actually_used(tmp_path, capsys):
+    cfg = tmp_path / "tiny.toml"
+    cfg.write_text('[study]\nruns = 3\nscenarios = ["phase1"]\nturbulence = [false]\n'
+                   "duration = 2.0\n")
+    out = tmp_path / "report"
+    assert main(["study", "sensors", "--quick", "--config", str(cfg), "--no-peers", "--out",
+                 str(out), "--json", "-q", "--workers", "1"]) == 0
+    (s,) = json.loads(capsys.readouterr().out)["studies"]
+    assert s["study"] == "sensors" and s["runs"] == 1  # --quick: 1 run per case, not 3

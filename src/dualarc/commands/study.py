@@ -148,13 +148,19 @@ def _study_config(args: argparse.Namespace) -> Any:
     return cfg
 
 
+def _runs_used(study_run: Any, cfg: Any) -> int:
+    """The Monte Carlo runs per case a study actually used (``--quick`` may use fewer than
+    ``cfg.runs``; the largest, where cases differ)."""
+    return max((int(c.config.runs) for c in study_run.cases), default=int(cfg.runs))
+
+
 def _study_lines(study_run: Any, index: Path, cfg: Any, quick: bool, wall: float,
                  workers: int) -> list[str]:
     from ..studies.summary import headline
 
     h = headline(study_run)
     cases = len(study_run.cases)
-    runs = max((int(c.config.runs) for c in study_run.cases), default=cfg.runs)
+    runs = _runs_used(study_run, cfg)
     lines = [f"dualarc {__version__}: {study_run.title}: {cases} cases x {runs} runs in "
              f"{wall:.0f} s on {workers} process(es)"
              + ("; QUICK smoke test, not for conclusions" if quick else "")]
@@ -198,7 +204,8 @@ def _run_studies(args: argparse.Namespace, cfg: Any, progress: Progress) -> int:
             index = args.out / rel / "index.html"
             wall = time.perf_counter() - t0
             summaries.append({"study": name, "title": study_run.title, "report": str(index),
-                              "cases": len(study_run.cases), "runs": cfg.runs,
+                              "cases": len(study_run.cases),
+                              "runs": _runs_used(study_run, cfg),
                               "quick": bool(args.quick), "wall_s": wall,
                               **headline(study_run)})
             if args.verbose:  # -v: where the time went
