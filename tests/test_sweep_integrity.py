@@ -320,7 +320,11 @@ def _alive(pid: int) -> bool:
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="SIGKILL")
-def test_pool_workers_die_with_the_killed_sweep(tmp_path):
+@pytest.mark.parametrize("reaped", [True, False])
+def test_pool_workers_die_with_the_killed_sweep(tmp_path, reaped):
+    """``kill -9`` of a sweep run by a script: its workers end within seconds, whether the
+    script reaps the killed process or leaves it a zombie (a ``Popen`` never waited for
+    still answers ``os.kill(pid, 0)``)."""
     script = tmp_path / "child.py"
     script.write_text(_CHILD)
     proc = subprocess.Popen([sys.executable, str(script), str(tmp_path / "store")],
@@ -336,7 +340,8 @@ def test_pool_workers_die_with_the_killed_sweep(tmp_path):
                 break
         assert len(pids) == 2 and all(_alive(p) for p in pids)
         os.kill(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=10)
+        if reaped:
+            proc.wait(timeout=10)
         t0 = time.monotonic()
         while any(_alive(p) for p in pids) and time.monotonic() - t0 < 5.0:
             time.sleep(0.05)
@@ -361,3 +366,16 @@ def test_csv_blocks_without_pyarrow(tmp_path, monkeypatch, reference):
     assert _bytes(res.results_csv) == _bytes(ref.results_csv)
     with pytest.raises(ImportError, match="needs pyarrow"):
         run_sweep(_spec(), tmp_path / "np2", executor=SerialExecutor(), format="parquet")
+
+
+def _sigint_handler(_task):
+    return signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+
+
+def test_pool_workers_leave_ctrl_c_to_the_parent():
+    """A Ctrl-C reaches the whole process group; the workers ignore it (the parent stops
+    them), so that none dies at a random point, in the middle of sending a result."""
+    from dualarc.scale import LocalExecutor
+
+    with LocalExecutor(workers=2) as ex:
+        assert all(ex.imap_unordered(_sigint_handler, range(4)))

@@ -22,6 +22,7 @@ is SI.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import sys
 import traceback
@@ -160,6 +161,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         os.close(devnull)
         return EXIT_BROKEN_PIPE
     return code
+
+
+def console_main() -> None:
+    """The ``dualarc`` console script and ``python -m dualarc``: :func:`main`, then the exit.
+
+    After Ctrl-C (exit code 130) the process ends at once (``os._exit``, the output streams
+    flushed), once every ``with`` block has cleaned up: a process pool whose worker was
+    stopped in the middle of sending a result can leave the pool's management thread waiting
+    for the rest of it, and the interpreter joins that thread at exit (a Ctrl-C that never
+    ends the command)."""
+    code = main()
+    if code == EXIT_INTERRUPTED:
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        os._exit(code)
+    sys.exit(code)
 
 
 def _emit_error(command: str | None, message: str, code: int) -> None:

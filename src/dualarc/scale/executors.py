@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import os
 import re
+import signal
 import sys
 import threading
 import time
@@ -135,6 +136,20 @@ PARENT_POLL_S = 0.25
 
 
 def _parent_alive(parent: int) -> bool:
+    """Whether the process ``parent`` still runs: it exists and is not a zombie (a process
+    killed but not yet reaped by its own parent, a script's ``Popen`` that never waits, still
+    answers ``os.kill(pid, 0)``: on Linux its state in ``/proc/<pid>/stat`` says ``Z``)."""
+    stat = f"/proc/{parent}/stat"
+    if os.path.exists("/proc/self/stat"):
+        try:
+            with open(stat, encoding="ascii", errors="replace") as fh:
+                text = fh.read()
+        except (FileNotFoundError, ProcessLookupError):
+            return False
+        except OSError:
+            return True
+        state = text[text.rindex(")") + 2 :][:1]
+        return state not in ("Z", "X")
     if os.getppid() == parent:
         return True
     if sys.platform == "win32":  # os.kill would terminate it; getppid is all there is
@@ -168,7 +183,10 @@ def watch_parent(parent: int, interval: float = PARENT_POLL_S) -> threading.Thre
 
 
 def _worker_init(parent: int, single_threaded: bool) -> None:
-    """Initialiser of the local pool's workers: die with the parent; one BLAS thread."""
+    """Initialiser of the local pool's workers: Ctrl-C is the parent's to handle (a worker
+    interrupted at a random point, in the middle of sending a result, can leave the pool
+    waiting for the rest of it); die with the parent; one BLAS thread."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     watch_parent(parent)
     if single_threaded:
         single_threaded_blas()
