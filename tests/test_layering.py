@@ -65,7 +65,6 @@ PRIVATE_IMPORTS_ALLOWED = frozenset({
     "dualarc.estimators.filter_kernel",
     "dualarc.estimators.mekf",
     "dualarc.estimators.mekf_kernel",
-    "dualarc.estimators.models",
 })
 
 #: Imports against the layer order that are accepted for now: ``(importer, imported)`` ->

@@ -348,7 +348,7 @@ def estimate(
         if thesis_reference == "filter":
             return _thesis_closed_loop(log, params, initial, initial_bias, thesis_method,
                                        thesis_sigma, covariance)
-        y_vec, label = _thesis_observation(log, thesis_method, g_loc)
+        y_vec, label = thesis_observation(log, thesis_method, g_loc)
         r_base = np.broadcast_to(np.eye(3) * (thesis_sigma * G0) ** 2, (b, 3, 3)).copy()
         meta["thesis_method"] = thesis_method
     gate_vec = chi2.ppf(gate, 3) if gate is not None and source != "thesis" else 0.0
@@ -438,7 +438,9 @@ def _run(t, gyro, f_body, y_vec, r_base, r_add, y_vel, r_vel, params, ref, gate_
         metadata=meta)
 
 
-def _thesis_observation(log: Any, method: str, gravity: float = G0):
+def thesis_observation(log: Any, method: str, gravity: float = G0):
+    """The thesis pipeline's observation: the array attitude fed the true attitude (as the
+    thesis ran it), as the gravity direction in body axes (B, N, 3), with its label."""
     from .thesis_array import arc_readings_from_log, array_attitude
 
     readings = arc_readings_from_log(log)

@@ -1,0 +1,74 @@
+"""The air-data INS: the air-relative velocity observes the velocity minus the wind states."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ...units import DEG
+from .. import filter_kernel as K
+from .base import KernelInputs, MeasurementModel
+from .gravity import air_fill, air_velocity_body
+from .signals import ffill, lowpass, lowpass_state
+
+
+@dataclass(frozen=True)
+class AirDataVelocity(MeasurementModel):
+    """INS aided by the air-relative velocity, with wind states: the specific force drives an
+    NED velocity, the air data (true airspeed, angle of attack, sideslip) measure that velocity
+    minus the wind in body axes, ``V_b = A(q) (v - w)``; the wind (turbulence) is a first-order
+    Gauss-Markov process with correlation time ``L / V`` (``scale_length``, MIL-F-8785C:
+    2500 ft above 2000 ft) and variance from the measured turbulence: the rms of the
+    high-passed air-relative velocity over ``turbulence_tau`` s, at least ``min_wind_std``.
+    Tilt is observable because a tilt error makes the velocity drift while the wind stays
+    bounded; this is the loosely coupled INS of :class:`GnssVelocity` with gusts as the
+    measurement's coloured error.  ``std``: air-data velocity noise per component (default
+    from the log's ``metadata['air_data_noise']``, else 0.5 m/s)."""
+
+    scale_length: float = 762.0
+    turbulence_tau: float = 2.0
+    min_wind_std: float = 0.3
+    std: float | None = None
+
+    label = "INS with air-data velocity and wind states"
+    claims = ("air-relative velocity", "error states 9:12")
+
+    def available(self, log: Any) -> bool:
+        return all(getattr(log, k, None) is not None for k in ("airspeed", "alpha", "beta"))
+
+    def prepare(self, log: Any, inputs: KernelInputs) -> None:
+        if not self.available(log):
+            raise ValueError("AirDataVelocity needs log.airspeed, log.alpha and log.beta")
+        dt = inputs.dt
+        c = inputs.carry
+        if "speed" not in c:  # statistics of the whole log, then the causal filters' states
+            c["speed"] = float(np.nanmedian(np.asarray(log.airspeed, dtype=float)))
+            c["air_fill"] = air_fill(log, inputs)
+            c["air_last"] = np.full((inputs.b, 3), np.nan)
+            c["air_lp"] = lowpass_state(inputs.b, 3)
+            c["air_var"] = lowpass_state(inputs.b, 1)
+        speed = c["speed"]
+        raw = air_velocity_body(log, inputs)
+        vb = ffill(raw, c["air_last"], c["air_fill"])
+        inputs.air_v = np.where(np.isfinite(raw), vb, np.nan)
+        inputs.cfg[K.C_WIND] = 1.0
+        inputs.cfg[K.C_WIND_TAU] = max(self.scale_length / max(speed, 1.0), 10 * dt)
+        hp = vb - lowpass(vb, self.turbulence_tau, dt, state=c["air_lp"])
+        var = lowpass(np.sum(hp**2, axis=-1, keepdims=True) / 3.0, self.turbulence_tau,
+                      dt, state=c["air_var"])[..., 0]
+        # the high-pass keeps the part of the gust spectrum above 1 / turbulence_tau; the
+        # total variance of a process with correlation time L / V is larger by about that ratio
+        ratio = max(inputs.cfg[K.C_WIND_TAU] / self.turbulence_tau, 1.0)
+        inputs.wind_s2 = np.maximum(var * ratio, self.min_wind_std**2)
+        s = self.std
+        if s is None:
+            air = dict(log.metadata or {}).get("air_data_noise") or {}
+            sv = float(air.get("airspeed_std_m_s", 0.5)) if isinstance(air, dict) else 0.5
+            sa = float(air.get("angle_std_rad", 0.2 * DEG)) if isinstance(air, dict) else 0.0
+            s = math.hypot(sv, speed * sa)
+        inputs.cfg[K.C_AIRV_R] = s * s
+        inputs.n_states = max(inputs.n_states, 12)
+        inputs.labels.append(self.label)

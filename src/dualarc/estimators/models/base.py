@@ -1,0 +1,167 @@
+"""What every measurement model shares: :class:`KernelInputs` (what the models fill in for
+the compiled loop), the :class:`MeasurementModel` base with its ``claims``, and the helpers
+that turn a user's per-sample values into the inputs' slice."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ...units import G0
+
+
+@dataclass
+class KernelInputs:
+    """Dense per-sample arrays handed to :func:`.filter_kernel.run` (batch first)."""
+
+    b: int
+    n_samples: int
+    dt: float
+    gravity: float
+    gyro: np.ndarray
+    f: np.ndarray
+    cfg: np.ndarray
+    n_states: int = 6
+    air_v: np.ndarray | None = None
+    use_grav: np.ndarray | None = None
+    rest: np.ndarray | None = None
+    turn: np.ndarray | None = None
+    y_vec: np.ndarray | None = None
+    r_vec: np.ndarray | None = None
+    ref_vec: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, G0]))
+    y_vel: np.ndarray | None = None
+    r_vel: np.ndarray | None = None
+    wind_s2: np.ndarray | None = None
+    y_bias: np.ndarray | None = None
+    r_bias: np.ndarray | None = None
+    y_mag: np.ndarray | None = None
+    labels: list[str] = field(default_factory=list)
+    truth_fed: bool = False
+    f_std: float = 0.038
+    faults: np.ndarray | None = None
+    notes: list[str] = field(default_factory=list)
+    #: What the user must see (the health record's ``warnings``, printed by the CLI): a
+    #: likely frame or sign error, ...
+    warnings: list[str] = field(default_factory=list)
+    #: A slice of a longer log (:func:`.filter.estimate_to_disk`): the first sample of these
+    #: inputs in the log's runs, which runs, and the log's (B, N); ``None``: the whole log.
+    start: int = 0
+    runs: slice = field(default_factory=lambda: slice(None))
+    log_shape: tuple[int, int] | None = None
+    #: The preparing model's state carried from the previous slice (its low-passes, detector
+    #: counters, hold-offs, statistics of the whole log): empty on the first slice.
+    carry: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def b_log(self) -> int:
+        """Runs of the whole log."""
+        return self.b if self.log_shape is None else self.log_shape[0]
+
+    @property
+    def n_log(self) -> int:
+        """Samples per run of the whole log."""
+        return self.n_samples if self.log_shape is None else self.log_shape[1]
+
+    def part(self, x: np.ndarray) -> np.ndarray:
+        """These inputs' slice of a per-sample array of the whole log (B, N, ...) (a view)."""
+        if self.log_shape is None:
+            return x
+        return x[self.runs, self.start : self.start + self.n_samples]
+
+    def zeros(self, *trailing: int) -> np.ndarray:
+        return np.zeros((self.b, self.n_samples, *trailing))
+
+    def nan(self, *trailing: int) -> np.ndarray:
+        return np.full((self.b, self.n_samples, *trailing), np.nan)
+
+
+class MeasurementModel:
+    """Base of the measurement models: ``prepare(log, inputs)`` fills :class:`KernelInputs`;
+    ``label`` says what the model observes (``TRUTH-FED`` first when the truth feeds it).
+
+    ``inputs`` may be a slice of the log (``inputs.start``, ``inputs.runs``,
+    ``inputs.part(x)``): a model then fills the slice only and keeps whatever its causal
+    filters need for the next slice in ``inputs.carry``, so that a log prepared slice by
+    slice gives the arrays of one call on the whole log."""
+
+    label = "measurement"
+    truth_fed = False
+    #: What of the filter this model fills, one owner each (:func:`check_claims`): the
+    #: kernel carries one channel per kind of observation, so two models that fill the same
+    #: one would overwrite each other.
+    claims: tuple[str, ...] = ()
+
+    def prepare(self, log: Any, inputs: KernelInputs) -> None:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def available(self, log: Any) -> bool:
+        """Whether ``log`` holds what this model needs."""
+        return True
+
+
+def check_claims(models: tuple[MeasurementModel, ...]) -> None:
+    """Refuse models that are not :class:`MeasurementModel` instances, and two models that
+    fill the same part of the filter (:attr:`MeasurementModel.claims`), which would silently
+    overwrite each other: ``VectorObservation(A)`` and ``VectorObservation(B)`` (one direct
+    vector per run: stack them into one observation or run two estimates), ``AirData`` and
+    ``AirDataVelocity`` (one air-relative velocity, two meanings), ``GnssVelocity`` with
+    accelerometer-bias states and ``AirDataVelocity`` (error states 9:12 are one or the
+    other)."""
+    owner: dict[str, MeasurementModel] = {}
+    for model in models:
+        if not isinstance(model, MeasurementModel):
+            raise TypeError("measurement models must be MeasurementModel instances (see "
+                            f"dualarc.estimators.models); got {model!r}")
+        for what in model.claims:
+            if what in owner:
+                raise ValueError(
+                    f"models {type(owner[what]).__name__} and {type(model).__name__} both "
+                    f"fill the filter's {what}; one run fuses one of each (combine them into "
+                    f"one model, or estimate twice); got {owner[what]!r} and {model!r}")
+            owner[what] = model
+
+
+#: Samples per block of the passes over a whole log (a log's statistics in bounded memory).
+BLOCK = 1 << 18
+
+
+def per_sample_vectors(name: str, values: Any, inputs: KernelInputs,
+                        whole: bool = False) -> np.ndarray:
+    """``values`` as (B, N, 3): given as (B, N, 3) or, for a single run, (N, 3), for the whole
+    log; returns ``inputs``' slice of it (``whole``: all of it).  Values already of the
+    slice's shape (a model handing its slice on to another) are taken as they are."""
+    y = np.asarray(values, dtype=float)
+    if y.ndim == 2:
+        y = y[None]
+    if inputs.log_shape is not None and y.shape == (inputs.b, inputs.n_samples, 3):
+        return y
+    if y.shape != (inputs.b_log, inputs.n_log, 3):
+        raise ValueError(f"{name} must have shape ({inputs.b_log}, {inputs.n_log}, 3) or "
+                         f"({inputs.n_log}, 3); got {np.shape(values)}")
+    return y if whole else inputs.part(y)
+
+
+def any_finite(x: np.ndarray) -> bool:
+    """Whether ``x`` (B, N, ...) holds a finite value (scanned in blocks)."""
+    return any(bool(np.any(np.isfinite(x[:, s0 : s0 + BLOCK])))
+               for s0 in range(0, x.shape[1], BLOCK))
+
+
+def any_field(y: np.ndarray) -> bool:
+    """Whether ``y`` (B, N, 3) holds a finite, non-zero row (scanned in blocks)."""
+    for s0 in range(0, y.shape[1], BLOCK):
+        c = y[:, s0 : s0 + BLOCK]
+        if np.any(np.all(np.isfinite(c), axis=-1) & (np.abs(c).sum(axis=-1) > 0.0)):
+            return True
+    return False
+
+
+def per_sample_std(std: np.ndarray, inputs: KernelInputs, *trailing: int) -> np.ndarray:
+    """A noise std that broadcasts to the whole log (B, N, *trailing), as ``inputs``' slice
+    (a view)."""
+    if inputs.log_shape is not None and np.ndim(std) >= 2 \
+            and np.shape(std)[:2] == (inputs.b, inputs.n_samples):
+        return np.broadcast_to(std, (inputs.b, inputs.n_samples, *trailing))
+    return inputs.part(np.broadcast_to(std, (inputs.b_log, inputs.n_log, *trailing)))

@@ -1,0 +1,165 @@
+"""Causal filters and array helpers the measurement models share: the second-order
+Butterworth low-pass (VQF's), forward fill, hold-for-a-duration."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..._jit import njit
+from ...validation import positive
+
+
+def butterworth2(tau: float, dt: float) -> tuple[float, float, float, float, float]:
+    """Second-order Butterworth low-pass ``(b0, b1, b2, a1, a2)`` by the bilinear transform,
+    with the cut-off ``fc = sqrt(2) / (2 pi tau)`` that gives a step response with time
+    constant ``tau`` (the convention of VQF's ``tauAcc``)."""
+    positive("tau", tau, unit="s")
+    positive("dt", dt, unit="s")
+    fc = math.sqrt(2.0) / (2.0 * math.pi * tau)
+    c = math.tan(math.pi * min(fc * dt, 0.499))
+    d = c * c + math.sqrt(2.0) * c + 1.0
+    b0 = c * c / d
+    return b0, 2.0 * b0, b0, 2.0 * (c * c - 1.0) / d, (1.0 - math.sqrt(2.0) * c + c * c) / d
+
+
+def lowpass(x: np.ndarray, tau: float, dt: float, state: np.ndarray | None = None
+            ) -> np.ndarray:
+    """Causal second-order Butterworth low-pass of ``x`` (B, N[, C]) along axis 1 (time),
+    started at the steady state of the first finite sample (the initial state the compiled
+    filter uses); a NaN sample repeats the previous input (0 before the first finite one).
+
+    ``state``: (B, C, 3) float array (held input, two filter states per run and channel),
+    updated in place, so that a long series filtered slice by slice with the same ``state``
+    gives the numbers of one call on the whole series; all NaN (:func:`lowpass_state`) starts
+    the filter as above, on the first finite sample of the slice."""
+    b0, b1, b2, a1, a2 = butterworth2(tau, dt)
+    x = np.asarray(x, dtype=float)
+    x3 = x.reshape(x.shape[0], x.shape[1], -1)
+    if state is None:
+        state = lowpass_state(x3.shape[0], x3.shape[2])
+    elif state.shape != (x3.shape[0], x3.shape[2], 3):
+        raise ValueError(f"argument 'state' must have shape ({x3.shape[0]}, {x3.shape[2]}, 3); "
+                         f"got {state.shape}")
+    out = np.empty_like(x3)
+    lowpass_series(np.ascontiguousarray(x3), b0, b1, b2, a1, a2, out, state)
+    return out.reshape(x.shape)
+
+
+def lowpass_state(b: int, channels: int = 1) -> np.ndarray:
+    """A fresh state for :func:`lowpass` (B runs, ``channels`` channels): not started."""
+    return np.full((b, channels, 3), np.nan)
+
+
+@njit
+def lowpass_series(x, b0, b1, b2, a1, a2, out, state):
+    """The loop of :func:`lowpass` (transposed direct form II, per run and channel); ``state``
+    (B, C, 3): held input ``u``, ``z1``, ``z2`` (NaN ``u``: start on the first finite sample)."""
+    nb, n, nc = x.shape
+    for b in range(nb):
+        for c in range(nc):
+            u = state[b, c, 0]
+            if math.isnan(u):
+                u = 0.0
+                for k in range(n):
+                    if math.isfinite(x[b, k, c]):
+                        u = x[b, k, c]
+                        break
+                z1 = u * (1.0 - b0)
+                z2 = u * (b2 - a2)
+            else:
+                z1 = state[b, c, 1]
+                z2 = state[b, c, 2]
+            for k in range(n):
+                v = x[b, k, c]
+                if math.isfinite(v):
+                    u = v
+                y = b0 * u + z1
+                z1 = b1 * u - a1 * y + z2
+                z2 = b2 * u - a2 * y
+                out[b, k, c] = y
+            state[b, c, 0] = u
+            state[b, c, 1] = z1
+            state[b, c, 2] = z2
+
+
+def norm3(v: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis (3); faster than ``np.linalg.norm`` on (B, N, 3)."""
+    return np.sqrt(v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1] + v[..., 2] * v[..., 2])
+
+
+def ffill(x: np.ndarray, last: np.ndarray | None = None,
+           fill: np.ndarray | None = None) -> np.ndarray:
+    """Forward-fill NaN along axis 1 (leading NaN from the mean of the finite values; 0 if
+    none).  For a slice of a longer series: ``last`` (B, C), updated in place, the last
+    filled value before the slice (NaN: none yet), and ``fill`` (B, C) the value of leading
+    NaN (the mean over the whole series)."""
+    started = last is not None and bool(np.all(np.isfinite(last)))
+    if np.all(np.isfinite(x)):
+        if last is not None and x.shape[1]:
+            last[:] = x[:, -1]
+        return x
+    out = np.array(x, dtype=float)
+    bad = ~np.isfinite(out)
+    n = out.shape[1]
+    idx = np.where(~bad, np.arange(n).reshape((1, n) + (1,) * (out.ndim - 2)), 0)
+    idx = np.maximum.accumulate(idx, axis=1)
+    out = np.take_along_axis(out, idx, axis=1)
+    still = ~np.isfinite(out)
+    if np.any(still):
+        if started:
+            firsts = last[:, None]
+        elif fill is not None:
+            firsts = fill[:, None]
+        else:
+            firsts = np.nan_to_num(np.nanmean(np.where(np.isfinite(x), x, np.nan), axis=1,
+                                              keepdims=True))
+        out = np.where(still, firsts, out)
+    if last is not None and n:
+        last[:] = out[:, -1]
+    return out
+
+
+def held_for(cond: np.ndarray, samples: int, carry: np.ndarray | None = None) -> np.ndarray:
+    """True where ``cond`` (B, N) has held for at least ``samples`` consecutive samples.
+    ``carry`` (B,) int64, updated in place: how long ``cond`` had held before this slice (0 at
+    the start of a log)."""
+    n = cond.shape[1]
+    k = np.arange(n)
+    last_false = np.maximum.accumulate(np.where(~cond, k, -1), axis=1)
+    before = 0 if carry is None else carry[:, None]
+    length = np.where(last_false >= 0, k - last_false, k + 1 + before)
+    if carry is not None and n:
+        carry[:] = length[:, -1]
+    return length >= samples
+
+
+@njit
+def lp_start(x, b, z, u, b0, b2, a2):
+    """Start a low-pass ``z`` of run ``b`` of ``x`` at rest on its first finite sample ``u``."""
+    for c in range(3):
+        u[c] = 0.0
+        for k in range(x.shape[1]):
+            if math.isfinite(x[b, k, c]):
+                u[c] = x[b, k, c]
+                break
+        z[c, 0] = u[c] * (1.0 - b0)
+        z[c, 1] = u[c] * (b2 - a2)
+
+
+@njit
+def lp_load(state, b, at, z, u):
+    """Low-pass ``z`` (3, 2) and held input ``u`` (3) from ``state[b, at : at + 9]``."""
+    for c in range(3):
+        z[c, 0] = state[b, at + 2 * c]
+        z[c, 1] = state[b, at + 2 * c + 1]
+        u[c] = state[b, at + 6 + c]
+
+
+@njit
+def lp_save(state, b, at, z, u):
+    for c in range(3):
+        state[b, at + 2 * c] = z[c, 0]
+        state[b, at + 2 * c + 1] = z[c, 1]
+        state[b, at + 6 + c] = u[c]
