@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from dualarc.attitude import euler_to_quat, quat_to_dcm, quat_to_euler
-from dualarc.estimators import filter_kernel as K
+from dualarc.estimators import filter_core as L
 from dualarc.estimators.filter import clip_level, estimate
 from dualarc.sensors.log import SensorLog
 from dualarc.units import DEG, G0
@@ -48,9 +48,9 @@ def test_gyro_spikes_are_screened_held_over_and_named():
     g = gyro.copy()
     g[at] += 5.0 * rng.choice([-1.0, 1.0], (20, 3)) / np.sqrt(3.0)
     est = estimate(SensorLog.from_arrays(g, f, time=t, metadata=meta))
-    spikes = np.flatnonzero(est.flags[0] & K.F_GYRO_SPIKE)
+    spikes = np.flatnonzero(est.flags[0] & L.F_GYRO_SPIKE)
     np.testing.assert_array_equal(spikes, at)
-    assert not (clean.flags[0] & K.F_GYRO_SPIKE).any()
+    assert not (clean.flags[0] & L.F_GYRO_SPIKE).any()
     assert _roll_error_deg(est, roll).max() < _roll_error_deg(clean, roll).max() + 0.1
     run = est.metadata["health"]["runs"][0]
     assert run["verdict"] == "degraded"
@@ -64,7 +64,7 @@ def test_a_gyro_clipped_at_20_deg_s_is_named_saturated():
     clipped = np.clip(gyro, -20.0 * DEG, 20.0 * DEG)
     assert clip_level(lambda: (clipped,)) == pytest.approx(20.0 * DEG)
     est = estimate(SensorLog.from_arrays(clipped, f, time=t, metadata=meta))
-    sat = (est.flags[0] & K.F_GYRO_SATURATED) > 0
+    sat = (est.flags[0] & L.F_GYRO_SATURATED) > 0
     at_limit = np.any(np.abs(clipped) >= 20.0 * DEG, axis=-1)
     assert sat.sum() >= 0.9 * at_limit.sum() > 0
     run = est.metadata["health"]["runs"][0]
@@ -80,7 +80,7 @@ def test_a_smooth_peak_is_not_a_plateau(quantum):
     g = np.round(gyro / quantum) * quantum if quantum else gyro
     assert clip_level(lambda: (g,)) == 0.0
     est = estimate(SensorLog.from_arrays(g, f, time=t, metadata=meta))
-    assert not (est.flags[0] & K.F_GYRO_SATURATED).any()
+    assert not (est.flags[0] & L.F_GYRO_SATURATED).any()
 
 
 def test_an_accelerometer_reading_plus_g_on_z_is_named_a_likely_frame_or_sign_error():

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from dualarc.attitude import euler_to_quat, quat_multiply, quat_rotate, quat_to_euler
+from dualarc.estimators import filter_core as L
 from dualarc.estimators import filter_kernel as K
 from dualarc.estimators.filter import (
     AttitudeFilter,
@@ -68,8 +69,8 @@ def phase3_log():
 # measurement Jacobians against finite differences
 # ---------------------------------------------------------------------------------------
 def _state(q):
-    x = np.zeros(K.NX)
-    x[K.X_Q : K.X_Q + 4] = q
+    x = np.zeros(L.NX)
+    x[L.X_Q : L.X_Q + 4] = q
     return x
 
 
@@ -78,14 +79,14 @@ def test_gravity_jacobian_matches_finite_difference():
     q = euler_to_quat(0.4, -0.3, 1.1)
     H = np.zeros((3, 6))
     h = np.zeros(3)
-    K._gravity_H(_state(q), 6, 9.81, H, h)
+    L.gravity_H(_state(q), 6, 9.81, H, h)
     for _ in range(5):
         d = rng.normal(size=3) * 1e-6
         x2 = _state(q)
-        K.quat_step(x2, K.X_Q, d[0], d[1], d[2])
+        L.quat_step(x2, L.X_Q, d[0], d[1], d[2])
         H2 = np.zeros((3, 6))
         h2 = np.zeros(3)
-        K._gravity_H(x2, 6, 9.81, H2, h2)
+        L.gravity_H(x2, 6, 9.81, H2, h2)
         np.testing.assert_allclose(h2 - h, H[:, :3] @ d, rtol=1e-5, atol=1e-12)
     np.testing.assert_allclose(h, 9.81 * np.asarray(quat_rotate(
         np.array([1.0, -1, -1, -1]) * q, np.array([0.0, 0.0, 1.0]))), atol=1e-12)
@@ -123,7 +124,7 @@ def test_air_velocity_jacobian_matches_finite_difference():
     Hh = np.array([[0, -h0[2], h0[1]], [h0[2], 0, -h0[0]], [-h0[1], h0[0], 0]])
     d = rng.normal(size=3) * 1e-6
     x2 = _state(q)
-    K.quat_step(x2, K.X_Q, *d)
+    L.quat_step(x2, L.X_Q, *d)
     np.testing.assert_allclose(h(x2[:4], v, wnd) - h0, Hh @ d, rtol=1e-4, atol=1e-9)
     dv = rng.normal(size=3) * 1e-3
     np.testing.assert_allclose(h(q, v + dv, wnd) - h0, A @ dv, rtol=1e-9, atol=1e-12)
@@ -140,11 +141,11 @@ def test_joseph_update_equals_textbook_form():
     R = np.diag([0.3, 0.2, 0.4])
     nu = rng.normal(size=3)
     ws = K.workspace()
-    innov = np.zeros(K.N_INNOV)
-    nis = np.zeros(K.N_NIS)
+    innov = np.zeros(L.N_INNOV)
+    nis = np.zeros(L.N_NIS)
     P1 = P.copy()
     x = _state(np.array([1.0, 0, 0, 0]))
-    assert K.update3(x, P1, n, H, nu, R, 0.0, ws, innov, nis, 0, 0, False, 0, 3)
+    assert L.update3(x, P1, n, H, nu, R, 0.0, ws, innov, nis, 0, 0, False, 0, 3)
     S = H @ P @ H.T + R
     Kg = P @ H.T @ np.linalg.inv(S)
     IKH = np.eye(n) - Kg @ H
@@ -157,14 +158,14 @@ def test_lowpass_matches_its_compiled_twin_and_has_unit_gain():
     assert b0 + b1 + b2 == pytest.approx(1.0 + a1 + a2)
     x = np.random.default_rng(4).normal(size=(1, 500, 3)) + 5.0
     y = lowpass(x, 3.0, 0.01)
-    st = np.zeros(K.NX)
-    st[K.X_LP : K.X_LP + 6] = np.nan
-    cfg = np.zeros(K.N_CFG)
-    cfg[K.C_LP_B0 : K.C_LP_A2 + 1] = (b0, b1, b2, a1, a2)
+    st = np.zeros(L.NX)
+    st[L.X_LP : L.X_LP + 6] = np.nan
+    cfg = np.zeros(L.N_CFG)
+    cfg[L.C_LP_B0 : L.C_LP_A2 + 1] = (b0, b1, b2, a1, a2)
     out = np.empty((500, 3))
     for k in range(500):
-        K._lowpass(st, cfg, x[0, k], K.X_LP, K.X_LPY)
-        out[k] = st[K.X_LPY : K.X_LPY + 3]
+        L.lowpass3(st, cfg, x[0, k], L.X_LP, L.X_LPY)
+        out[k] = st[L.X_LPY : L.X_LPY + 3]
     np.testing.assert_allclose(out, y[0], rtol=1e-12, atol=1e-12)
 
 
@@ -347,11 +348,11 @@ def test_screen_flags_frozen_gyro_spikes_dead_accelerometer_and_gaps():
     f[0, 2000:2100] = 0.0  # dead accelerometer
     t[2500:] += 1.0  # a 1 s gap
     _, f2, flags = screen_inputs(t, g, f)
-    assert (flags[0, 1000:1100] & K.F_GYRO_FROZEN).all()
-    assert flags[0, 0] & K.F_ACC_OUTLIER and np.isnan(f2[0, 0]).all()
-    assert (flags[0, 2000:2100] & K.F_ACC_FROZEN).all()
-    assert flags[0, 2500] & K.F_TIME_GAP
-    assert not (flags[0, 100:900] & (K.F_GYRO_FROZEN | K.F_ACC_OUTLIER | K.F_ACC_FROZEN)).any()
+    assert (flags[0, 1000:1100] & L.F_GYRO_FROZEN).all()
+    assert flags[0, 0] & L.F_ACC_OUTLIER and np.isnan(f2[0, 0]).all()
+    assert (flags[0, 2000:2100] & L.F_ACC_FROZEN).all()
+    assert flags[0, 2500] & L.F_TIME_GAP
+    assert not (flags[0, 100:900] & (L.F_GYRO_FROZEN | L.F_ACC_OUTLIER | L.F_ACC_FROZEN)).any()
 
 
 def test_filter_recovers_from_a_spike_on_the_first_sample_and_says_so():
@@ -440,7 +441,7 @@ def test_bias_observation_converges_and_flags_disagreement(phase3_log):
     est2 = estimate(log, Gravity(), BiasObservation(bad, 0.05 * DEG))
     rec = est2.metadata["health"]["runs"][0]["bias_observation"]
     assert rec["gated"] > 400
-    first = int(np.argmax((est2.flags[0] & K.F_BIASOBS_GATED) > 0))
+    first = int(np.argmax((est2.flags[0] & L.F_BIASOBS_GATED) > 0))
     assert 500 <= first <= 510  # flagged within 0.1 s
 
 
@@ -486,7 +487,7 @@ def test_prepare_then_run_is_estimate_and_a_plan_runs_twice_alike(phase3_log):
         np.testing.assert_array_equal(est.quaternion, ref.quaternion)
         np.testing.assert_array_equal(est.flags, ref.flags)
         np.testing.assert_array_equal(est.std, ref.std)
-    assert tuple(plan.channels) == K.CHANNELS and plan.n_states == 12
+    assert tuple(plan.channels) == L.CHANNELS and plan.n_states == 12
 
 
 @pytest.mark.parametrize("pair, what", [

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from dualarc.attitude import quat_rotate
-from dualarc.estimators import filter_kernel as K
+from dualarc.estimators import filter_core as L
 from dualarc.estimators.filter import estimate, estimate_to_disk
 from dualarc.estimators.models import (
     AirData,
@@ -108,9 +108,9 @@ def test_gravity_rest_turn_magnetometer_in_chunks_equal_one_run(long_log, tmp_pa
     est = estimate(long_log, *models)
     meta = estimate_to_disk(long_log, tmp_path / "a", *models, chunk=CHUNK)
     fl = _same(est, tmp_path / "a", meta)
-    assert _split(fl, K.F_REST) >= 1 and _split(fl, K.F_TURN) >= 3
-    assert np.any(fl & K.F_GYRO_FROZEN) and np.any(fl & K.F_ACC_OUTLIER)
-    assert np.any(fl & K.F_MAG_USED)
+    assert _split(fl, L.F_REST) >= 1 and _split(fl, L.F_TURN) >= 3
+    assert np.any(fl & L.F_GYRO_FROZEN) and np.any(fl & L.F_ACC_OUTLIER)
+    assert np.any(fl & L.F_MAG_USED)
 
 
 def test_gnss_mode_in_chunks_equals_one_run(long_log, tmp_path):
@@ -118,7 +118,7 @@ def test_gnss_mode_in_chunks_equals_one_run(long_log, tmp_path):
     est = estimate(long_log, *models)
     meta = estimate_to_disk(long_log, tmp_path / "g", *models, chunk=CHUNK)
     fl = _same(est, tmp_path / "g", meta)
-    assert est.quaternion.shape[1] > CHUNK and np.any(fl & K.F_VEL_USED)
+    assert est.quaternion.shape[1] > CHUNK and np.any(fl & L.F_VEL_USED)
     assert meta["n_states"] == 12
 
 

@@ -17,11 +17,13 @@ and compiles them in parallel worker processes).
 
 from __future__ import annotations
 
+import hashlib
 import os
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
-__all__ = ["HAVE_NUMBA", "is_cached", "njit", "uncached"]
+__all__ = ["HAVE_NUMBA", "drop_stale_caches", "is_cached", "njit", "uncached"]
 
 try:  # pragma: no cover - depends on the environment
     if os.environ.get("DUALARC_NO_JIT", "") not in ("", "0"):
@@ -50,6 +52,37 @@ def njit(*args: Any, **kwargs: Any) -> Callable:
     if args and callable(args[0]):
         return wrap(args[0])
     return wrap
+
+
+def drop_stale_caches(group: str, sources: list[Path]) -> bool:
+    """Delete numba's on-disk cache of every module in ``sources`` when any of them changed.
+
+    numba checks a cached function against its own source file only, but a compiled function
+    that calls one from another module holds that callee's machine code too: after an edit to
+    the callee's module it would load the old code.  The modules of one compiled family (the
+    filter's core, its loop and its measurement models) are therefore stamped together (a
+    SHA-256 of their sources in ``__pycache__/<group>.sources`` beside the first of them) and
+    their caches dropped together when the stamp changes.  Returns whether caches were
+    dropped.  Does nothing without numba, or where the folder is not writable (numba then
+    caches elsewhere, ``NUMBA_CACHE_DIR``)."""
+    if _numba is None or os.environ.get("NUMBA_CACHE_DIR"):
+        return False
+    digest = hashlib.sha256()
+    for path in sorted(sources):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    stamp = sources[0].parent / "__pycache__" / f"{group}.sources"
+    try:
+        if stamp.exists() and stamp.read_text() == digest.hexdigest():
+            return False
+        for path in sources:
+            cache = path.parent / "__pycache__"
+            for f in cache.glob(f"{path.stem}.*.nb[ic]"):
+                f.unlink(missing_ok=True)
+        stamp.parent.mkdir(exist_ok=True)
+        stamp.write_text(digest.hexdigest())
+    except OSError:
+        return False
+    return True
 
 
 def is_cached(kernel: Any) -> bool | None:

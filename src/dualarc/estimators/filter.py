@@ -35,6 +35,7 @@ from ..attitude import euler_to_quat, quat_rotate, quat_to_dcm, quat_to_euler
 from ..provenance import TRUTH_FED
 from ..units import DEG, G0
 from ..validation import as_array, choice, positive
+from . import filter_core as L
 from . import filter_kernel as K
 from .attitude_estimate import AttitudeEstimate
 from .models import (
@@ -239,7 +240,7 @@ def _aircraft_suggestion(models: tuple[MeasurementModel, ...], flags: np.ndarray
         isinstance(m, CoordinatedTurn) and not m.discount_manoeuvres for m in models)
     if not lone:
         return []
-    turning = (flags & K.F_TURN) > 0
+    turning = (flags & L.F_TURN) > 0
     frac = turning.mean(axis=1) if turning.size else np.zeros(0)
     runs = np.flatnonzero((frac > TURNS_SUGGEST_FRACTION)
                           & (turning.sum(axis=1) * dt > TURNS_SUGGEST_S))
@@ -358,7 +359,7 @@ def resolved(config: FilterConfig, log: Any) -> FilterConfig:
 
 def _config_vector(log: Any, config: FilterConfig, dt: float, g: float) -> np.ndarray:
     meta = _meta(log)
-    cfg = np.zeros(K.N_CFG)
+    cfg = np.zeros(L.N_CFG)
     s_g = config.gyro_noise
     if s_g is None:
         s_g = float(meta.get("gyro_noise_std") or DEFAULT_GYRO_NOISE)
@@ -366,28 +367,28 @@ def _config_vector(log: Any, config: FilterConfig, dt: float, g: float) -> np.nd
     if s_a is None:
         s_a = float(meta.get("accel_noise_std") or DEFAULT_ACCEL_NOISE)
     bias_sig = np.broadcast_to(np.asarray(config.bias_sigma, dtype=float), (3,))
-    cfg[K.C_SV2] = s_g * s_g * dt
-    cfg[K.C_SU2] = config.bias_walk**2
-    cfg[K.C_SA2] = s_a * s_a * dt
-    cfg[K.C_SBA2] = config.accel_bias_walk**2
-    cfg[K.C_G] = g
-    cfg[K.C_GYRO_MEAN] = 1.0 if _gyro_sample(log, config) == "interval-mean" else 0.0
-    cfg[K.C_GATE] = float(chi2.ppf(config.gate, 3)) if config.gate is not None else 0.0
-    cfg[K.C_REST_R] = s_g * s_g
-    cfg[K.C_P0_BIAS] = float(np.max(bias_sig)) ** 2
-    cfg[K.C_BIAS_CLIP] = config.bias_clip
-    cfg[K.C_MAX_REJ] = float(round(config.max_rejection_time / dt))
-    cfg[K.C_P0_ATT] = float(np.max(config.attitude_sigma)) ** 2
-    cfg[K.C_P0_VEL] = config.velocity_sigma**2
-    cfg[K.C_P0_BA] = config.accel_bias_sigma**2
-    cfg[K.C_SF2] = config.scale_factor**2
-    cfg[K.C_SF_T] = config.scale_factor_time
-    cfg[K.C_ITER] = 1.0
-    cfg[K.C_DT] = dt
-    cfg[K.C_UPD_DT] = 1.0 / config.update_rate_hz if config.update_rate_hz else 0.0
-    cfg[K.C_TILT_ONLY] = 1.0 if config.decouple_heading else 0.0
+    cfg[L.C_SV2] = s_g * s_g * dt
+    cfg[L.C_SU2] = config.bias_walk**2
+    cfg[L.C_SA2] = s_a * s_a * dt
+    cfg[L.C_SBA2] = config.accel_bias_walk**2
+    cfg[L.C_G] = g
+    cfg[L.C_GYRO_MEAN] = 1.0 if _gyro_sample(log, config) == "interval-mean" else 0.0
+    cfg[L.C_GATE] = float(chi2.ppf(config.gate, 3)) if config.gate is not None else 0.0
+    cfg[L.C_REST_R] = s_g * s_g
+    cfg[L.C_P0_BIAS] = float(np.max(bias_sig)) ** 2
+    cfg[L.C_BIAS_CLIP] = config.bias_clip
+    cfg[L.C_MAX_REJ] = float(round(config.max_rejection_time / dt))
+    cfg[L.C_P0_ATT] = float(np.max(config.attitude_sigma)) ** 2
+    cfg[L.C_P0_VEL] = config.velocity_sigma**2
+    cfg[L.C_P0_BA] = config.accel_bias_sigma**2
+    cfg[L.C_SF2] = config.scale_factor**2
+    cfg[L.C_SF_T] = config.scale_factor_time
+    cfg[L.C_ITER] = 1.0
+    cfg[L.C_DT] = dt
+    cfg[L.C_UPD_DT] = 1.0 / config.update_rate_hz if config.update_rate_hz else 0.0
+    cfg[L.C_TILT_ONLY] = 1.0 if config.decouple_heading else 0.0
     # a low-pass that passes everything until the Gravity model sets it
-    cfg[K.C_LP_B0] = 1.0
+    cfg[L.C_LP_B0] = 1.0
     return cfg
 
 
@@ -471,16 +472,16 @@ def screen_inputs(time: np.ndarray, gyro: np.ndarray, f: np.ndarray):
     _screen_loop(g, fa, frozen_n, clip, SPIKE_JUMP, SPIKE_LIMIT, GYRO_SPIKE_JUMP, flags)
     if dts.size:
         gap = np.concatenate([[False], dts > GAP_FACTOR * dt])
-        flags |= np.where(gap[None, :], K.F_TIME_GAP, 0)
+        flags |= np.where(gap[None, :], L.F_TIME_GAP, 0)
     return _screened(gyro, f, flags)
 
 
 def _screened(gyro: np.ndarray, f: np.ndarray, flags: np.ndarray):
     """``(gyro, f, flags)`` with the faulty samples of :func:`screen_inputs` set to NaN."""
-    gf = (flags & (K.F_GYRO_FROZEN | K.F_GYRO_SPIKE)) > 0
+    gf = (flags & (L.F_GYRO_FROZEN | L.F_GYRO_SPIKE)) > 0
     if gf.any():
         gyro = np.where(gf[..., None], np.nan, gyro)
-    bad_f = (flags & (K.F_ACC_FROZEN | K.F_ACC_OUTLIER)) > 0
+    bad_f = (flags & (L.F_ACC_FROZEN | L.F_ACC_OUTLIER)) > 0
     if bad_f.any():
         f = np.where(bad_f[..., None], np.nan, f)
     return gyro, f, flags
@@ -512,21 +513,21 @@ def _screen_loop(g, f, need, clip, jump, limit, gyro_jump, flags):
                 g_same = False
                 f_same = False
             if not g_same:
-                _mark_run(flags, b, gs, k, need, K.F_GYRO_FROZEN)
+                _mark_run(flags, b, gs, k, need, L.F_GYRO_FROZEN)
                 gs = k
             if not f_same:
-                _mark_run(flags, b, fs, k, need, K.F_ACC_FROZEN)
+                _mark_run(flags, b, fs, k, need, L.F_ACC_FROZEN)
                 fs = k
             if k == n:
                 if ds >= 0:
-                    _mark_run(flags, b, ds, n, need, K.F_ACC_FROZEN)
+                    _mark_run(flags, b, ds, n, need, L.F_ACC_FROZEN)
                 break
             nf = math.sqrt(f[b, k, 0] ** 2 + f[b, k, 1] ** 2 + f[b, k, 2] ** 2)
             if nf < 0.5:
                 if ds < 0:
                     ds = k
             elif ds >= 0:
-                _mark_run(flags, b, ds, k, need, K.F_ACC_FROZEN)
+                _mark_run(flags, b, ds, k, need, L.F_ACC_FROZEN)
                 ds = -1
             # saturation: this and a neighbouring sample at the plateau
             if clip > 0.0:
@@ -534,8 +535,8 @@ def _screen_loop(g, f, need, clip, jump, limit, gyro_jump, flags):
                       or abs(g[b, k, 2]) >= clip)
                 if at and k > 0 and (abs(g[b, k - 1, 0]) >= clip or abs(g[b, k - 1, 1]) >= clip
                                      or abs(g[b, k - 1, 2]) >= clip):
-                    flags[b, k] |= K.F_GYRO_SATURATED
-                    flags[b, k - 1] |= K.F_GYRO_SATURATED
+                    flags[b, k] |= L.F_GYRO_SATURATED
+                    flags[b, k - 1] |= L.F_GYRO_SATURATED
             # gyro spike: far from both neighbours (a finite sample beside a missing one is
             # judged by its other neighbour alone; at the ends by the one it has)
             if n > 1:
@@ -553,7 +554,7 @@ def _screen_loop(g, f, need, clip, jump, limit, gyro_jump, flags):
                         gr = math.inf
                 gnear = min(gl, gr)
                 if math.isfinite(gnear) and gnear > gyro_jump:
-                    flags[b, k] |= K.F_GYRO_SPIKE
+                    flags[b, k] |= L.F_GYRO_SPIKE
             # spike: far from both neighbours (the ends, and a sample beside a missing one,
             # from their one neighbour); a missing sample is missing, not a spike, and a lone
             # sample between missing ones has no neighbour to be far from
@@ -573,7 +574,7 @@ def _screen_loop(g, f, need, clip, jump, limit, gyro_jump, flags):
                     dr = math.inf
             near = min(dl, dr)
             if (math.isfinite(near) and near > jump) or nf > limit:
-                flags[b, k] |= K.F_ACC_OUTLIER
+                flags[b, k] |= L.F_ACC_OUTLIER
 
 
 def _inputs(log: Any, models: tuple[MeasurementModel, ...], config: FilterConfig):
@@ -627,16 +628,16 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
     samples, with ``y_vel`` the whole log's GNSS velocity for the initial course and
     ``level`` the levelling window of :func:`_level_window` (default: from ``inputs``)."""
     b, n = inputs.b, inputs.n_states
-    x0 = np.zeros((b, K.NX))
-    x0[:, K.X_LP : K.X_LP + 6] = np.nan
-    x0[:, K.X_VLP : K.X_VLP + 6] = np.nan
-    x0[:, K.X_CLP : K.X_CLP + 9] = 0.0
-    x0[:, K.X_QI] = 1.0
+    x0 = np.zeros((b, L.NX))
+    x0[:, L.X_LP : L.X_LP + 6] = np.nan
+    x0[:, L.X_VLP : L.X_VLP + 6] = np.nan
+    x0[:, L.X_CLP : L.X_CLP + 9] = 0.0
+    x0[:, L.X_QI] = 1.0
     # magnetic disturbance detector: no field seen, no reference, disturbed until one exists
-    x0[:, K.X_MAG : K.X_MAG + 2] = np.nan
-    x0[:, K.X_MAG + 4] = -1.0
-    x0[:, K.X_MAG + 8] = -1.0
-    x0[:, K.X_MAG + 9] = 1.0
+    x0[:, L.X_MAG : L.X_MAG + 2] = np.nan
+    x0[:, L.X_MAG + 4] = -1.0
+    x0[:, L.X_MAG + 8] = -1.0
+    x0[:, L.X_MAG + 9] = 1.0
     heading_from = "none (heading of a 6-axis estimate is arbitrary: 0 at the start)"
     if initial is None:
         # level from the median specific force over the first 0.1 s of valid samples (robust
@@ -662,10 +663,10 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
         # start the quasi-inertial low-pass at that median too (q_I starts at identity), not
         # at one noisy (or faulty) first sample
         cfg = inputs.cfg
-        b0, b2, a2 = cfg[K.C_LP_B0], cfg[K.C_LP_B2], cfg[K.C_LP_A2]
+        b0, b2, a2 = cfg[L.C_LP_B0], cfg[L.C_LP_B2], cfg[L.C_LP_A2]
         for i in range(3):
-            x0[:, K.X_LP + 2 * i] = f0[:, i] * (1.0 - b0)
-            x0[:, K.X_LP + 2 * i + 1] = f0[:, i] * (b2 - a2)
+            x0[:, L.X_LP + 2 * i] = f0[:, i] * (1.0 - b0)
+            x0[:, L.X_LP + 2 * i + 1] = f0[:, i] * (b2 - a2)
         yaw = np.zeros(b)
         if inputs.y_vel is not None:
             yaw, ok = _course(inputs.y_vel if y_vel is None else y_vel)
@@ -673,7 +674,7 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
                 heading_from = "GNSS course of the first fix faster than 5 m/s"
         elif inputs.y_mag is not None:
             yaw, ok = _magnetic_heading(inputs.y_mag[:, :k], roll, pitch,
-                                        inputs.cfg[K.C_MAG_DECL])
+                                        inputs.cfg[L.C_MAG_DECL])
             if np.any(ok):
                 heading_from = "magnetometer over the first 0.1 s"
         q0 = euler_to_quat(roll, pitch, yaw)
@@ -681,9 +682,9 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
         q0 = np.broadcast_to(as_array("initial", initial, trailing=(4,)), (b, 4))
         q0 = q0 / np.linalg.norm(q0, axis=-1, keepdims=True)
         heading_from = "given"
-    x0[:, K.X_Q : K.X_Q + 4] = q0
+    x0[:, L.X_Q : L.X_Q + 4] = q0
     if initial_bias is not None:
-        x0[:, K.X_B : K.X_B + 3] = np.broadcast_to(
+        x0[:, L.X_B : L.X_B + 3] = np.broadcast_to(
             as_array("initial_bias", initial_bias, trailing=(3,)), (b, 3))
     P0 = np.zeros((b, n, n))
     att = np.asarray(config.attitude_sigma, dtype=float)
@@ -692,15 +693,15 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
     P0[:, 0:3, 0:3] = np.einsum("bji,j,bjk->bik", Rb, att**2, Rb)
     P0[:, 3:6, 3:6] = np.diag(np.broadcast_to(np.asarray(config.bias_sigma, float), (3,)) ** 2)
     if n >= 9 and inputs.y_vel is not None:
-        x0[:, K.X_V : K.X_V + 3] = np.nan_to_num(
+        x0[:, L.X_V : L.X_V + 3] = np.nan_to_num(
             _first_fix(inputs.y_vel if y_vel is None else y_vel))
     elif n >= 9 and inputs.air_v is not None:
         # no GNSS: the first air-data velocity, rotated with the initial attitude (no wind)
-        x0[:, K.X_V : K.X_V + 3] = quat_rotate(q0, np.nan_to_num(inputs.air_v[:, 0]))
+        x0[:, L.X_V : L.X_V + 3] = quat_rotate(q0, np.nan_to_num(inputs.air_v[:, 0]))
     if n >= 9:
         P0[:, 6:9, 6:9] = np.eye(3) * config.velocity_sigma**2
     if n >= 12:
-        if inputs.cfg[K.C_WIND] > 0.5:
+        if inputs.cfg[L.C_WIND] > 0.5:
             P0[:, 9:12, 9:12] = np.eye(3) * np.nan_to_num(inputs.wind_s2[:, :1, None])
             P0[:, 6:9, 6:9] += P0[:, 9:12, 9:12]
         else:
@@ -842,7 +843,7 @@ def _course(y_vel: np.ndarray, min_speed: float = 5.0):
 
 
 def kernel_channels(inputs: KernelInputs) -> dict[str, np.ndarray]:
-    """The kernel's per-sample inputs (:data:`.filter_kernel.CHANNELS`, in that order) from
+    """The kernel's per-sample inputs (:data:`.filter_core.CHANNELS`, in that order) from
     what the models prepared; an input no model provides is one NaN (absent) or zero sample
     per run, which the kernel holds for every sample (no memory per sample)."""
     b = inputs.b
@@ -868,7 +869,7 @@ def kernel_channels(inputs: KernelInputs) -> dict[str, np.ndarray]:
         "y_mag": given(inputs.y_mag, np.nan, 3),
         "wind_s2": given(inputs.wind_s2, 0.0),
     }
-    return {k: out[k] for k in K.CHANNELS}
+    return {k: out[k] for k in L.CHANNELS}
 
 
 @dataclass
@@ -983,8 +984,8 @@ def loop_outputs(plan: FilterPlan, covariance: str = "diag",
         velocity=np.empty((b, n_s if n >= 9 else 0, 3)),
         accel_bias=np.empty((b, n_s if n >= 9 else 0, 3)),
         covariance=np.empty((b, n_s, n, n if full else 1)),
-        innovations=np.empty((b, n_s if innovations else 0, K.N_INNOV)),
-        nis=np.empty((b, n_s, K.N_NIS)), flags=np.zeros((b, n_s), dtype=np.int64))
+        innovations=np.empty((b, n_s if innovations else 0, L.N_INNOV)),
+        nis=np.empty((b, n_s, L.N_NIS)), flags=np.zeros((b, n_s), dtype=np.int64))
 
 
 def run_loop(plan: FilterPlan, outputs: LoopOutputs) -> np.ndarray:
@@ -1008,7 +1009,7 @@ def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = 
     course when there is GNSS, else 0.  ``initial_bias`` (3,) or (B, 3) rad/s.
     ``covariance``: ``"diag"`` keeps the error-state variances (``std``), ``"full"`` the whole
     covariance at every sample.  ``innovations``: keep every observation's innovation (B, N,
-    15; slots :data:`.filter_kernel.I_GRAV` ...); by default only the NIS (B, N, 5) is kept.
+    15; slots :data:`.filter_core.I_GRAV` ...); by default only the NIS (B, N, 5) is kept.
     The result's ``metadata['health']`` is :func:`health_record`.
     """
     covariance = choice("covariance", covariance, ("full", "diag"))
@@ -1075,7 +1076,7 @@ def _run_threads(x0, P0, n, cfg, dt, gyro, f, channels, diag_only, outs) -> np.n
 
     def call(lo: int, hi: int) -> np.ndarray:
         sl = slice(lo, hi)
-        per = [v if k in K.SHARED_CHANNELS else v[sl] for k, v in channels.items()]
+        per = [v if k in L.SHARED_CHANNELS else v[sl] for k, v in channels.items()]
         return K.run(x0[sl], P0[sl], n, cfg, dt, gyro[sl], f[sl], *per, diag_only,
                      *(o[sl] for o in outs), K.workspace())
 
@@ -1141,7 +1142,7 @@ class _Slicer:
         if self.n > 1:
             d = np.diff(self.t[max(0, s0 - 1) : s1])
             gap = d > GAP_FACTOR * self.dt
-            flags[0, (1 if s0 == 0 else 0):] |= np.where(gap, K.F_TIME_GAP, 0)
+            flags[0, (1 if s0 == 0 else 0):] |= np.where(gap, L.F_TIME_GAP, 0)
         return _screened(g, fa, flags)
 
     def level(self, k: int, block: int) -> tuple[np.ndarray, np.ndarray]:
@@ -1223,7 +1224,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
 
     folder = Path(folder)
     specs = {"quaternion": (np.float64, 4), "euler": (np.float64, 3),
-             "bias": (np.float64, 3), "std": (np.float32, None), "nis": (np.float32, K.N_NIS),
+             "bias": (np.float64, 3), "std": (np.float32, None), "nis": (np.float32, L.N_NIS),
              "flags": (np.int32, 0)}
     if any((folder / f"{k}.npy").exists() for k in specs):
         raise FileExistsError(f"argument 'folder': {folder} already holds estimate files; "
@@ -1262,9 +1263,9 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     q_buf, b_buf = np.empty((1, c, 4)), np.empty((1, c, 3))
     v_buf = np.empty((1, c if n >= 9 else 0, 3))
     ba_buf = np.empty_like(v_buf)
-    P_buf, nis_buf = np.empty((1, c, n, 1)), np.empty((1, c, K.N_NIS))
+    P_buf, nis_buf = np.empty((1, c, n, 1)), np.empty((1, c, L.N_NIS))
     fl_buf = np.empty((1, c), dtype=np.int64)
-    no_innov = np.empty((1, 0, K.N_INNOV))
+    no_innov = np.empty((1, 0, L.N_INNOV))
     try:
         for r in range(b):  # run by run: each run's samples are contiguous in the files
             x = np.ascontiguousarray(x0[r : r + 1])
@@ -1285,7 +1286,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                     q_buf, b_buf = np.empty((1, m, 4)), np.empty((1, m, 3))
                     v_buf = np.empty((1, m if n >= 9 else 0, 3))
                     ba_buf = np.empty_like(v_buf)
-                    P_buf, nis_buf = np.empty((1, m, n, 1)), np.empty((1, m, K.N_NIS))
+                    P_buf, nis_buf = np.empty((1, m, n, 1)), np.empty((1, m, L.N_NIS))
                     fl_buf = np.empty((1, m), dtype=np.int64)
                 if inputs.n_states != n:
                     raise RuntimeError("the models changed the number of states between "
@@ -1328,7 +1329,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     proxy = AttitudeEstimate(
         time=t, quaternion=np.empty((b, 0, 4)), euler=np.empty((b, 0, 3)),
         bias=np.empty((b, 0, 3)), velocity=None, covariance=None, std=np.empty((b, 0, n)),
-        innovations=None, nis=np.empty((b, 0, K.N_NIS)), flags=flags_all, status=status,
+        innovations=None, nis=np.empty((b, 0, L.N_NIS)), flags=flags_all, status=status,
         label=f"filter: {label}", metadata={})
     return {
         "estimator": "dualarc.estimators.filter (chunked, to disk)",
@@ -1358,11 +1359,11 @@ def estimate_arrays(gyro, accel, *models: MeasurementModel, rate_hz: float | Non
 
 #: Sources in the health record: (used bit, gated bit, NIS slot, white noise: the chi-square
 #: band applies).
-_HEALTH_SOURCES = {"gravity": (K.F_GRAV_USED, K.F_GRAV_GATED, 0, False),
-                   "vector": (K.F_VEC_USED, K.F_VEC_GATED, 1, True),
-                   "gnss_velocity": (K.F_VEL_USED, K.F_VEL_GATED, 2, True),
-                   "bias_observation": (K.F_BIASOBS_USED, K.F_BIASOBS_GATED, 5, True),
-                   "magnetometer": (K.F_MAG_USED, K.F_MAG_GATED, 6, False)}
+_HEALTH_SOURCES = {"gravity": (L.F_GRAV_USED, L.F_GRAV_GATED, 0, False),
+                   "vector": (L.F_VEC_USED, L.F_VEC_GATED, 1, True),
+                   "gnss_velocity": (L.F_VEL_USED, L.F_VEL_GATED, 2, True),
+                   "bias_observation": (L.F_BIASOBS_USED, L.F_BIASOBS_GATED, 5, True),
+                   "magnetometer": (L.F_MAG_USED, L.F_MAG_GATED, 6, False)}
 
 
 #: Fraction of missing gyro or accelerometer samples above which a run is ``degraded``.
@@ -1393,11 +1394,11 @@ def health_record(est: AttitudeEstimate, dt: float,
         f = fl[i]
         n = f.size
         rec: dict[str, Any] = {
-            "rest_fraction": float(np.mean((f & K.F_REST) > 0)),
-            "turn_fraction": float(np.mean((f & K.F_TURN) > 0)),
+            "rest_fraction": float(np.mean((f & L.F_REST) > 0)),
+            "turn_fraction": float(np.mean((f & L.F_TURN) > 0)),
         }
-        disturbed = (f & K.F_MAG_DISTURBED) > 0
-        if disturbed.any() or ((f & (K.F_MAG_USED | K.F_MAG_GATED)) > 0).any():
+        disturbed = (f & L.F_MAG_DISTURBED) > 0
+        if disturbed.any() or ((f & (L.F_MAG_USED | L.F_MAG_GATED)) > 0).any():
             rec["magnetic_disturbance_fraction"] = float(np.mean(disturbed))
         degraded = []
         for name, (used, gated, slot, white) in names.items():
@@ -1419,38 +1420,38 @@ def health_record(est: AttitudeEstimate, dt: float,
                          "nis_band_95": None if lo is None else [float(lo), float(hi)]}
             if ng / (nu + ng) > 0.05:
                 degraded.append(f"{name} gated on {100 * ng / (nu + ng):.0f} % of its samples")
-        realign = np.flatnonzero((f & K.F_REALIGN) > 0)
+        realign = np.flatnonzero((f & L.F_REALIGN) > 0)
         rec["realignments"] = int(realign.size)
         rec["realignment_times_s"] = [float(est.time[k]) for k in realign[:10]]
         if realign.size:
             degraded.append(f"{realign.size} re-alignment(s)")
-        clipped = int(np.sum((f & K.F_BIAS_CLIPPED) > 0))
+        clipped = int(np.sum((f & L.F_BIAS_CLIPPED) > 0))
         rec["bias_clipped_samples"] = clipped
         if clipped:
             degraded.append("gyro bias estimate clipped")
-        rec["gyro_missing_samples"] = int(np.sum((f & K.F_GYRO_HELD) > 0))
-        rec["accel_missing_samples"] = int(np.sum((f & K.F_ACC_MISSING) > 0))
+        rec["gyro_missing_samples"] = int(np.sum((f & L.F_GYRO_HELD) > 0))
+        rec["accel_missing_samples"] = int(np.sum((f & L.F_ACC_MISSING) > 0))
         for what, key in (("gyro", "gyro_missing_samples"),
                           ("accelerometer", "accel_missing_samples")):
             if rec[key] > MISSING_DEGRADES * n:
                 degraded.append(f"{what} missing on {100 * rec[key] / n:.0f} % of the samples")
         faults = []
-        for bit in (K.F_GYRO_FROZEN, K.F_GYRO_SATURATED, K.F_GYRO_SPIKE, K.F_ACC_OUTLIER,
-                    K.F_ACC_FROZEN, K.F_TIME_GAP):
+        for bit in (L.F_GYRO_FROZEN, L.F_GYRO_SATURATED, L.F_GYRO_SPIKE, L.F_ACC_OUTLIER,
+                    L.F_ACC_FROZEN, L.F_TIME_GAP):
             idx = np.flatnonzero((f & bit) > 0)
             if idx.size:
                 starts = idx[np.concatenate([[True], np.diff(idx) > 1])]
-                rec_f = {"fault": K.FLAG_NAMES[bit], "samples": int(idx.size),
+                rec_f = {"fault": L.FLAG_NAMES[bit], "samples": int(idx.size),
                          "first_at_s": float(est.time[idx[0]]),
                          "episodes_start_s": [float(est.time[k]) for k in starts[:10]]}
-                if bit == K.F_TIME_GAP:
+                if bit == L.F_TIME_GAP:
                     longest = float(np.max(est.time[idx] - est.time[idx - 1]))
                     rec_f["longest_gap_s"] = longest
                     if longest <= MAX_TOLERATED_GAP:
                         faults.append(rec_f)  # recorded, but short gaps do not degrade
                         continue
                 faults.append(rec_f)
-                degraded.append(f"{K.FLAG_NAMES[bit].split(':')[0]} at t = "
+                degraded.append(f"{L.FLAG_NAMES[bit].split(':')[0]} at t = "
                                 f"{est.time[idx[0]]:.3f} s")
         rec["faults"] = faults
         failed = int(est.status[i]) >= 0
@@ -1491,17 +1492,17 @@ class AttitudeFilter:
         self.P = np.array(self.plan.P0[0])
         self.n = self.plan.n_states
         self.ws = K.workspace()
-        self.innov = np.empty(K.N_INNOV)
-        self.nis = np.empty(K.N_NIS)
+        self.innov = np.empty(L.N_INNOV)
+        self.nis = np.empty(L.N_NIS)
         self.k = 0
 
     def _channels_at(self, k: int) -> list[Any]:
         """The kernel's channels at sample ``k`` (an absent source: its one sample)."""
         out: list[Any] = []
         for name, v in self.plan.channels.items():
-            if name in K.SHARED_CHANNELS:
+            if name in L.SHARED_CHANNELS:
                 out.append(v)
-            elif name in K.PER_RUN_CHANNELS:
+            elif name in L.PER_RUN_CHANNELS:
                 out.append(v[0])
             else:
                 out.append(v[0, k if v.shape[1] > 1 else 0])
@@ -1531,17 +1532,17 @@ class AttitudeFilter:
     @property
     def quaternion(self) -> np.ndarray:
         """Current attitude, body -> NED (a view)."""
-        return self.x[K.X_Q : K.X_Q + 4]
+        return self.x[L.X_Q : L.X_Q + 4]
 
     @property
     def bias(self) -> np.ndarray:
         """Current gyro-bias estimate, rad/s (a view)."""
-        return self.x[K.X_B : K.X_B + 3]
+        return self.x[L.X_B : L.X_B + 3]
 
     @property
     def velocity(self) -> np.ndarray:
         """Current NED velocity, m/s (GNSS mode; a view)."""
-        return self.x[K.X_V : K.X_V + 3]
+        return self.x[L.X_V : L.X_V + 3]
 
 
 def with_config(config: FilterConfig | None = None, **changes: Any) -> FilterConfig:

@@ -21,8 +21,8 @@ import math
 import numpy as np
 
 from .._jit import njit
-from .filter_kernel import _inv3 as _inv3_into
-from .filter_kernel import dcm as _dcm_body_to_ned
+from .filter_core import dcm as _dcm_body_to_ned
+from .filter_core import inv3 as _inv3_into
 
 # flags (bit field per sample)
 F_VEC_USED = 1

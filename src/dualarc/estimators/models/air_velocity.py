@@ -9,7 +9,21 @@ from typing import Any
 import numpy as np
 
 from ...units import DEG
-from .. import filter_kernel as K
+from .. import filter_core as K
+from ..filter_core import (
+    C_AIRV_R,
+    C_GATE,
+    C_WIND,
+    F_VEC_GATED,
+    F_VEC_USED,
+    I_VEC,
+    X_BA,
+    X_Q,
+    X_V,
+    dcm,
+    skew_H,
+    update3,
+)
 from .base import KernelInputs, MeasurementModel
 from .gravity import air_fill, air_velocity_body
 from .signals import ffill, lowpass, lowpass_state
@@ -72,3 +86,36 @@ class AirDataVelocity(MeasurementModel):
         inputs.cfg[K.C_AIRV_R] = s * s
         inputs.n_states = max(inputs.n_states, 12)
         inputs.labels.append(self.label)
+
+
+# ---------------------------------------------------------------------------------------
+# compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
+# ---------------------------------------------------------------------------------------
+@K.njit
+def update_air_velocity(x, P, n, cfg, air_v, H, h, nu, Rm, ws, innov, nis):
+    """The air-relative velocity observes ``A(q) (v - w)`` (INS with wind states).  Returns flag
+    bits."""
+    flags = 0
+    gate = cfg[C_GATE]
+    # ---- air-relative velocity (INS with wind states) ----
+    if (n >= 12 and cfg[C_WIND] > 0.5 and math.isfinite(air_v[0]) and math.isfinite(air_v[1])
+            and math.isfinite(air_v[2])):
+        Rq = ws[1, 9:12, 0:3]
+        dcm(x[X_Q : X_Q + 4], Rq)
+        u = ws[12, 7, 0:3]
+        for i in range(3):
+            u[i] = x[X_V + i] - x[X_BA + i]
+        for i in range(3):
+            h[i] = Rq[0, i] * u[0] + Rq[1, i] * u[1] + Rq[2, i] * u[2]
+        skew_H(H, n, h)
+        for i in range(3):
+            for j in range(3):
+                H[i, 6 + j] = Rq[j, i]
+                H[i, 9 + j] = -Rq[j, i]
+                Rm[i, j] = cfg[C_AIRV_R] if i == j else 0.0
+            nu[i] = air_v[i] - h[i]
+        if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_VEC, 1, True):
+            flags |= F_VEC_USED
+        else:
+            flags |= F_VEC_GATED
+    return flags

@@ -2,11 +2,21 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from .. import filter_core as K
+from ..filter_core import (
+    C_GATE,
+    F_BIASOBS_GATED,
+    F_BIASOBS_USED,
+    I_BIAS,
+    X_B,
+    update3,
+)
 from .base import KernelInputs, MeasurementModel, per_sample_std, per_sample_vectors
 
 
@@ -39,3 +49,27 @@ class BiasObservation(MeasurementModel):
         inputs.y_bias = y
         inputs.r_bias = np.array(std) ** 2
         inputs.labels.append(self.label)
+
+
+# ---------------------------------------------------------------------------------------
+# compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
+# ---------------------------------------------------------------------------------------
+@K.njit
+def update_bias(x, P, n, cfg, y_bias, r_bias, H, nu, Rm, ws, innov, nis):
+    """The gyro-bias observation (the gyro minus an independent rate).  Returns flag bits."""
+    flags = 0
+    gate = cfg[C_GATE]
+    # ---- gyro-bias observation: the gyro minus an independent rate (e.g. the array's) ----
+    if math.isfinite(y_bias[0]) and math.isfinite(y_bias[1]) and math.isfinite(y_bias[2]):
+        for i in range(3):
+            for j in range(n):
+                H[i, j] = 0.0
+            H[i, 3 + i] = 1.0
+            nu[i] = y_bias[i] - x[X_B + i]
+            for j in range(3):
+                Rm[i, j] = r_bias[i] if i == j else 0.0
+        if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_BIAS, 5, True, 3, 6):
+            flags |= F_BIASOBS_USED
+        else:
+            flags |= F_BIASOBS_GATED
+    return flags

@@ -2,12 +2,26 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from ...validation import positive
+from .. import filter_core as K
+from ..filter_core import (
+    C_GATE,
+    C_MAX_REJ,
+    F_REALIGN,
+    F_VEL_GATED,
+    F_VEL_USED,
+    I_VEL,
+    X_REJ,
+    X_V,
+    realign,
+    update3,
+)
 from .base import KernelInputs, MeasurementModel, any_finite
 
 
@@ -44,3 +58,32 @@ class GnssVelocity(MeasurementModel):
         inputs.r_vel = np.broadcast_to(np.eye(3) * s * s, (inputs.b, 3, 3)).copy()
         inputs.n_states = max(inputs.n_states, 12 if self.accel_bias else 9)
         inputs.labels.append(self.label)
+
+
+# ---------------------------------------------------------------------------------------
+# compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
+# ---------------------------------------------------------------------------------------
+@K.njit
+def update_gnss_velocity(x, P, n, cfg, y_vel, r_vel, H, nu, Rm, ws, innov, nis):
+    """GNSS NED velocity, with re-alignment after consecutive rejections.  Returns flag bits."""
+    flags = 0
+    gate = cfg[C_GATE]
+    # ---- GNSS velocity ----
+    if n >= 9 and math.isfinite(y_vel[0]) and math.isfinite(y_vel[1]) and math.isfinite(y_vel[2]):
+        for i in range(3):
+            for j in range(n):
+                H[i, j] = 0.0
+            H[i, 6 + i] = 1.0
+            nu[i] = y_vel[i] - x[X_V + i]
+            for j in range(3):
+                Rm[i, j] = r_vel[i, j]
+        if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_VEL, 2, True, 6, 9):
+            flags |= F_VEL_USED
+            x[X_REJ + 2] = 0.0
+        else:
+            flags |= F_VEL_GATED
+            x[X_REJ + 2] += 1.0
+            if cfg[C_MAX_REJ] > 0.0 and x[X_REJ + 2] >= cfg[C_MAX_REJ]:
+                realign(x, P, n, cfg, 2)
+                flags |= F_REALIGN
+    return flags

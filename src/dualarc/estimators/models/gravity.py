@@ -3,13 +3,58 @@ air-data acceleration subtracted."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from ...validation import positive
-from .. import filter_kernel as K
+from .. import filter_core as K
+from ..filter_core import (
+    C_AIR,
+    C_G,
+    C_GATE,
+    C_GRAV_ADAPT,
+    C_GRAV_LAG,
+    C_GRAV_R,
+    C_GRAV_TOL,
+    C_LP_A1,
+    C_LP_A2,
+    C_LP_B0,
+    C_LP_B1,
+    C_LP_B2,
+    C_MAX_REJ,
+    C_TILT_ONLY,
+    C_WIND,
+    F_GRAV_GATED,
+    F_GRAV_USED,
+    F_REALIGN,
+    I_GRAV,
+    X_B,
+    X_BA,
+    X_CLP,
+    X_CLPY,
+    X_LP,
+    X_LPY,
+    X_NLAG,
+    X_NLS,
+    X_QI,
+    X_REJ,
+    X_SR,
+    X_SRY,
+    X_VLP,
+    X_VLPP,
+    X_VLPY,
+    dcm,
+    direction_only,
+    gravity_H,
+    gravity_h,
+    lowpass3,
+    realign,
+    relevel,
+    update3,
+)
 from .base import BLOCK, KernelInputs, MeasurementModel
 from .signals import butterworth2, ffill, lowpass, lowpass_state, norm3
 
@@ -162,3 +207,216 @@ class AirData(Gravity):
         weight = self.residual_std**2 / (self.residual_std**2 + extra)
         inputs.use_grav = weight if inputs.use_grav is None else inputs.use_grav * weight
         inputs.labels[-1] = self.label
+
+
+# ---------------------------------------------------------------------------------------
+# compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
+# ---------------------------------------------------------------------------------------
+@K.njit
+def lag_step(x, cfg, RI, dt_k):
+    """Advance ``N = C - LP[C]`` with ``C`` the running integral of ``R(q_I)`` (the
+    quasi-inertial frame's attitude) and LP the gravity low-pass: a constant gyro-bias error
+    ``dbeta`` turns that frame by ``R(q_I) dbeta`` per second, and the low-passed gravity then
+    lags the current one by ``N dbeta`` (rad, in that frame), which :func:`_gravity_lag_H`
+    puts into the observation's Jacobian.  The states are taken relative to ``C``'s steady
+    state, so only the increments ``R(q_I) dt`` enter (no growing sum); they start at zero (no
+    lag before the first sample)."""
+    if not (dt_k > 0.0):
+        return
+    b0, b2, a1, a2 = cfg[C_LP_B0], cfg[C_LP_B2], cfg[C_LP_A1], cfg[C_LP_A2]
+    for i in range(3):
+        for j in range(3):
+            e = 3 * i + j
+            dc = RI[i, j] * dt_k
+            nv = (1.0 - b0) * dc - x[X_NLS + 2 * e]
+            x[X_NLS + 2 * e] = a1 * nv + x[X_NLS + 2 * e + 1] - (b2 - a2) * dc
+            x[X_NLS + 2 * e + 1] = a2 * nv
+            x[X_NLAG + e] = nv
+
+
+@K.njit
+def lag_matrix(x, RI, M):
+    """``M = R(q_I)^T N`` (s): in body axes, the lag of the low-passed gravity per unit bias
+    error (``T_g I``, the low-pass's group delay, while the sensor turns slowly)."""
+    for i in range(3):
+        for j in range(3):
+            M[i, j] = (RI[0, i] * x[X_NLAG + j] + RI[1, i] * x[X_NLAG + 3 + j]
+                       + RI[2, i] * x[X_NLAG + 6 + j])
+
+
+@K.njit
+def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h, nu, Rm, M, ws,
+                   innov, nis):
+    """Gravity from the low-passed specific force (a finite sample ``f_meas``): the low-passes
+    step at every sample, the observation updates when ``due``.  With air data
+    (``cfg[C_AIR]``) the derivative of the low-passed ``R(q_I) V_b`` is subtracted.  Returns
+    ``(flags, have_m)``: whether the lag matrix ``M`` was computed this sample."""
+    flags = 0
+    gate = cfg[C_GATE]
+    g = cfg[C_G]
+    have_m = False
+    a = ws[12, 5, 0:3]
+    for i in range(3):
+        a[i] = f_meas[i] - (0.0 if cfg[C_WIND] > 0.5 else x[X_BA + i])
+    RI = ws[1, 6:9, 0:3]
+    dcm(x[X_QI : X_QI + 4], RI)
+    ai = ws[12, 6, 0:3]
+    for i in range(3):
+        ai[i] = RI[i, 0] * a[0] + RI[i, 1] * a[1] + RI[i, 2] * a[2]
+    lowpass3(x, cfg, ai, X_LP, X_LPY)
+    lag_step(x, cfg, RI, dt_k)
+    air = cfg[C_AIR] > 0.5 and math.isfinite(air_v[0]) and math.isfinite(air_v[1]) \
+        and math.isfinite(air_v[2])
+    if air:
+        # air-data acceleration in the quasi-inertial frame: R (dV_b/dt + w x V_b) is the
+        # derivative of V_I = R(q_I) V_b, so the low-passed acceleration is the derivative
+        # of the low-passed V_I (no differentiated air-data noise, no w x V with raw rates)
+        vi = ws[12, 7, 0:3]
+        for i in range(3):
+            vi[i] = RI[i, 0] * air_v[0] + RI[i, 1] * air_v[1] + RI[i, 2] * air_v[2]
+        first = not math.isfinite(x[X_VLP])
+        for i in range(3):
+            x[X_VLPP + i] = x[X_VLPY + i]
+        lowpass3(x, cfg, vi, X_VLP, X_VLPY)
+        # the low-pass's step response since the air data started: the share of a
+        # constant bias error's d_beta x V that the low-passed derivative holds by now
+        b0, b1, b2 = cfg[C_LP_B0], cfg[C_LP_B1], cfg[C_LP_B2]
+        a1, a2 = cfg[C_LP_A1], cfg[C_LP_A2]
+        if first:
+            x[X_SR] = 0.0
+            x[X_SR + 1] = 0.0
+        ysr = b0 + x[X_SR]
+        x[X_SR] = b1 - a1 * ysr + x[X_SR + 1]
+        x[X_SR + 1] = b2 - a2 * ysr
+        x[X_SRY] = ysr if not first else 0.0
+        if first or not (dt_k > 0.0):
+            for i in range(3):
+                x[X_VLPP + i] = x[X_VLPY + i]
+                x[X_CLP + 2 * i] = 0.0
+                x[X_CLP + 2 * i + 1] = 0.0
+                x[X_CLPY + i] = 0.0
+        else:
+            # the correction for bias changes decays as the low-pass forgets the samples
+            # that were compensated with the old bias (input 0 from now on)
+            zero = ws[12, 10, 0:3]
+            zero[0], zero[1], zero[2] = 0.0, 0.0, 0.0
+            lowpass3(x, cfg, zero, X_CLP, X_CLPY)
+    if due and use_grav > 0.0:
+        s = ws[12, 8, 0:3]
+        for i in range(3):
+            s[i] = x[X_LPY + i]
+            if air and dt_k > 0.0:
+                s[i] -= (x[X_VLPY + i] - x[X_VLPP + i]) / dt_k
+                s[i] += x[X_CLPY + i]
+        sn = math.sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2])
+        if sn > 0.1 * g:
+            gravity_H(x, n, g, H, h)
+            if air:
+                # the compensation used beta_hat in (w - beta_hat) x V: a bias error
+                # dbeta leaves dbeta x V in the observation, y = g_b - [V x] dbeta
+                rho = x[X_SRY]
+                vx, vy, vz = rho * air_v[0], rho * air_v[1], rho * air_v[2]
+                H[0, 3], H[0, 4], H[0, 5] = 0.0, vz, -vy
+                H[1, 3], H[1, 4], H[1, 5] = -vz, 0.0, vx
+                H[2, 3], H[2, 4], H[2, 5] = vy, -vx, 0.0
+            if cfg[C_GRAV_LAG] > 0.5:
+                # the low-pass lags by M dbeta: y = g_b + [h x] (dalpha + M dbeta)
+                lag_matrix(x, RI, M)
+                have_m = True
+                for i in range(3):
+                    for j in range(3):
+                        H[i, 3 + j] += (H[i, 0] * M[0, j] + H[i, 1] * M[1, j]
+                                        + H[i, 2] * M[2, j])
+            # gravity in body axes: -R(q_I)^T s, scaled to |g|
+            for i in range(3):
+                yb = -(RI[0, i] * s[0] + RI[1, i] * s[1] + RI[2, i] * s[2]) * g / sn
+                nu[i] = yb - h[i]
+            # a gross attitude error (more than 60 deg between the observed and the
+            # predicted gravity, e.g. a start upside down) is beyond the linearisation:
+            # re-level at once (turn the estimate onto the observed gravity)
+            c = 1.0 + (nu[0] * h[0] + nu[1] * h[1] + nu[2] * h[2]) / (g * g)
+            gross = c < 0.5
+            dev = abs(sn - g) - cfg[C_GRAV_TOL]
+            if dev < 0.0:
+                dev = 0.0
+            r = (cfg[C_GRAV_R] + cfg[C_GRAV_ADAPT] * dev * dev) * scale / use_grav
+            for i in range(3):
+                for j in range(3):
+                    Rm[i, j] = r if i == j else 0.0
+            if gross:
+                relevel(x, h, nu, g)
+                realign(x, P, n, cfg, 0)
+                flags |= F_REALIGN | F_GRAV_GATED
+            else:
+                direction_only(nu, h, g)
+                if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_GRAV, 0, True, 0,
+                           6 if (air or cfg[C_GRAV_LAG] > 0.5) else 3,
+                           cfg[C_TILT_ONLY] > 0.5):
+                    flags |= F_GRAV_USED
+                    x[X_REJ] = 0.0
+                else:
+                    flags |= F_GRAV_GATED
+                    x[X_REJ] += 1.0
+                    if cfg[C_MAX_REJ] > 0.0 and x[X_REJ] >= cfg[C_MAX_REJ]:
+                        relevel(x, h, nu, g)
+                        realign(x, P, n, cfg, 0)
+                        flags |= F_REALIGN
+    return flags, have_m
+
+
+@K.njit
+def shift_lowpass_for_bias_change(x, cfg, f_ok, b_before, M, have_m, h, ws):
+    """After the updates: the low-passed specific force was rotated with the old bias; shift it
+    as if the new one had been used."""
+    # ---- gravity: the low-passed specific force was rotated with the old bias ----
+    if f_ok and cfg[C_GRAV_LAG] > 0.5 and math.isfinite(x[X_LPY]):
+        db0 = x[X_B] - b_before[0]
+        db1 = x[X_B + 1] - b_before[1]
+        db2 = x[X_B + 2] - b_before[2]
+        if db0 != 0.0 or db1 != 0.0 or db2 != 0.0:
+            # had the new bias been used, the observation would hold M dbeta less: shift the
+            # low-pass as by a constant input (it decays as the low-pass forgets)
+            RI = ws[1, 6:9, 0:3]
+            if not have_m:
+                lag_matrix(x, RI, M)
+            u = ws[15, 4, 0:3]
+            for i in range(3):
+                u[i] = M[i, 0] * db0 + M[i, 1] * db1 + M[i, 2] * db2
+            # body-frame change of the observed gravity: -[h x] u with h = A(q) g, i.e.
+            # y_b = -R_I^T s changes by -(h x u), so s changes by R_I (h x u)
+            gravity_h(x, cfg[C_G], h)
+            c0 = h[1] * u[2] - h[2] * u[1]
+            c1 = h[2] * u[0] - h[0] * u[2]
+            c2 = h[0] * u[1] - h[1] * u[0]
+            b0, b2, a2 = cfg[C_LP_B0], cfg[C_LP_B2], cfg[C_LP_A2]
+            for i in range(3):
+                c = RI[i, 0] * c0 + RI[i, 1] * c1 + RI[i, 2] * c2
+                x[X_LP + 2 * i] += c * (1.0 - b0)
+                x[X_LP + 2 * i + 1] += c * (b2 - a2)
+                x[X_LPY + i] += c
+
+
+@K.njit
+def shift_air_lowpass_for_bias_change(x, cfg, f_ok, air_v, b_before, ws):
+    """After the updates: the low-passed air-data acceleration holds samples compensated with the
+    old bias; correct it."""
+    # ---- air data: the low-passed acceleration holds samples compensated with the old bias ----
+    if f_ok and cfg[C_AIR] > 0.5 and math.isfinite(air_v[0]) and math.isfinite(x[X_CLPY]):
+        # had the new bias been used, each past derivative of V_I would differ by
+        # R_I (d_beta x V_b): add that to the correction low-pass as a constant it has been
+        # fed so far (its steady state), to decay as the filter forgets those samples
+        db0 = x[X_B] - b_before[0]
+        db1 = x[X_B + 1] - b_before[1]
+        db2 = x[X_B + 2] - b_before[2]
+        if db0 != 0.0 or db1 != 0.0 or db2 != 0.0:
+            RI = ws[1, 6:9, 0:3]
+            c = ws[12, 10, 0:3]
+            cb0 = db1 * air_v[2] - db2 * air_v[1]
+            cb1 = db2 * air_v[0] - db0 * air_v[2]
+            cb2 = db0 * air_v[1] - db1 * air_v[0]
+            b0, b2, a2 = cfg[C_LP_B0], cfg[C_LP_B2], cfg[C_LP_A2]
+            for i in range(3):
+                c[i] = RI[i, 0] * cb0 + RI[i, 1] * cb1 + RI[i, 2] * cb2
+                x[X_CLP + 2 * i] += c[i] * (1.0 - b0)
+                x[X_CLP + 2 * i + 1] += c[i] * (b2 - a2)
+                x[X_CLPY + i] += c[i]

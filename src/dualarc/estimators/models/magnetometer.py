@@ -8,7 +8,37 @@ from typing import Any
 
 from ...units import DEG
 from ...validation import positive
-from .. import filter_kernel as K
+from .. import filter_core as K
+from ..filter_core import (
+    C_MAG_CUR_TAU,
+    C_MAG_DECL,
+    C_MAG_DIP_TH,
+    C_MAG_GATE,
+    C_MAG_MAX_REJ_T,
+    C_MAG_MIN_UNDIST,
+    C_MAG_NEW_FIRST,
+    C_MAG_NEW_MIN_GYR,
+    C_MAG_NEW_TIME,
+    C_MAG_NORM_TH,
+    C_MAG_R,
+    C_MAG_REF_TAU,
+    C_MAG_REJ_FACTOR,
+    C_MAG_REJECT,
+    C_MAX_REJ,
+    F_MAG_DISTURBED,
+    F_MAG_GATED,
+    F_MAG_USED,
+    F_REALIGN,
+    I_MAG,
+    X_B,
+    X_MAG,
+    X_MREJ,
+    X_NREAL,
+    X_Q,
+    apply_dx,
+    dcm,
+    quat_step,
+)
 from .base import KernelInputs, MeasurementModel, any_field, any_finite, per_sample_vectors
 
 
@@ -61,7 +91,7 @@ class Magnetometer(MeasurementModel):
     with the current attitude; the angle of its horizontal part against ``declination`` (rad,
     the heading of the horizontal field: 0 for magnetic north, the local declination for true
     north) is the heading innovation, observed as a rotation about the navigation vertical
-    (:func:`.filter_kernel._update_heading`).  Through the covariance it also makes the gyro
+    (:func:`update_heading`).  Through the covariance it also makes the gyro
     bias about the vertical observable.  ``values``: (B, N, 3) or (N, 3), NaN rows where
     absent; default ``log.magnetometer``.  ``heading_std`` (rad): the heading error of the
     magnetometer (residual calibration, local field distortion), correlated over ``tau`` s;
@@ -128,3 +158,140 @@ class Magnetometer(MeasurementModel):
             cfg[K.C_MAG_MAX_REJ_T] = rej.max_rejection_time
             cfg[K.C_MAG_REJ_FACTOR] = rej.rejection_factor
         inputs.labels.append(self.label if rej is not None else "magnetometer heading")
+
+
+# ---------------------------------------------------------------------------------------
+# compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
+# ---------------------------------------------------------------------------------------
+@K.njit
+def mag_disturbance(x, cfg, nrm, dip, rate, dt_k):
+    """VQF's magnetic disturbance detector (Laidig & Seel 2023, Sec. 2.4): the field's norm and
+    dip angle, low-passed, against a reference that follows them while undisturbed; a new,
+    stable field becomes the reference after ``C_MAG_NEW_TIME`` s of rotation (the first one
+    after ``C_MAG_NEW_FIRST``).  Updates the detector state at ``x[X_MAG:]``; returns True
+    while disturbed."""
+    m = X_MAG
+    if not math.isfinite(x[m]):
+        x[m], x[m + 1] = nrm, dip
+    else:
+        tau = cfg[C_MAG_CUR_TAU]
+        c = 1.0 - math.exp(-dt_k / tau) if tau > 0.0 else 1.0
+        x[m] += c * (nrm - x[m])
+        x[m + 1] += c * (dip - x[m + 1])
+    cn, cd = x[m], x[m + 1]
+    tau_ref = cfg[C_MAG_REF_TAU]
+    kref = 1.0 - math.exp(-dt_k / tau_ref) if tau_ref > 0.0 else 1.0
+    th, dip_th = cfg[C_MAG_NORM_TH], cfg[C_MAG_DIP_TH]
+    if abs(cn - x[m + 2]) < th * x[m + 2] and abs(cd - x[m + 3]) < dip_th:
+        x[m + 7] += dt_k
+        if x[m + 7] >= cfg[C_MAG_MIN_UNDIST]:
+            x[m + 9] = 0.0
+            x[m + 2] += kref * (cn - x[m + 2])
+            x[m + 3] += kref * (cd - x[m + 3])
+    else:
+        x[m + 7] = 0.0
+        x[m + 9] = 1.0
+    if abs(cn - x[m + 4]) < th * x[m + 4] and abs(cd - x[m + 5]) < dip_th:
+        if rate >= cfg[C_MAG_NEW_MIN_GYR]:
+            x[m + 6] += dt_k
+        x[m + 4] += kref * (cn - x[m + 4])
+        x[m + 5] += kref * (cd - x[m + 5])
+        if x[m + 9] > 0.5 and (x[m + 6] >= cfg[C_MAG_NEW_TIME] or (
+                x[m + 2] == 0.0 and x[m + 6] >= cfg[C_MAG_NEW_FIRST])):
+            x[m + 2], x[m + 3] = x[m + 4], x[m + 5]
+            x[m + 9] = 0.0
+            x[m + 7] = cfg[C_MAG_MIN_UNDIST]
+    else:
+        x[m + 6] = 0.0
+        x[m + 4], x[m + 5] = cn, cd
+    return x[m + 9] > 0.5
+
+
+@K.njit
+def update_heading(x, P, n, cfg, gyro, mag, dt_k, due, scale, ws, innov, nis):
+    """Heading from the magnetometer, VQF-style: the field is brought into the navigation frame
+    with the current attitude and only its horizontal direction is used, so that a magnetic
+    disturbance can turn the heading but never tilt the estimate.  The observation is the
+    heading error ``e3^T R(q) dalpha`` (a rotation about the navigation vertical; its
+    correlation with the gyro bias makes the body-z bias observable).  Returns flag bits."""
+    R = ws[1, 9:12, 0:3]
+    dcm(x[X_Q : X_Q + 4], R)
+    me0 = R[0, 0] * mag[0] + R[0, 1] * mag[1] + R[0, 2] * mag[2]
+    me1 = R[1, 0] * mag[0] + R[1, 1] * mag[1] + R[1, 2] * mag[2]
+    me2 = R[2, 0] * mag[0] + R[2, 1] * mag[1] + R[2, 2] * mag[2]
+    nrm = math.sqrt(me0 * me0 + me1 * me1 + me2 * me2)
+    if not (nrm > 0.0) or not math.isfinite(nrm):
+        return 0
+    flags = 0
+    disturbed = False
+    dtp = dt_k if dt_k > 0.0 else 0.0
+    if cfg[C_MAG_REJECT] > 0.5:
+        wx = gyro[0] - x[X_B]
+        wy = gyro[1] - x[X_B + 1]
+        wz = gyro[2] - x[X_B + 2]
+        rate = math.sqrt(wx * wx + wy * wy + wz * wz)
+        s = me2 / nrm
+        s = 1.0 if s > 1.0 else (-1.0 if s < -1.0 else s)
+        disturbed = mag_disturbance(x, cfg, nrm, math.asin(s), rate, dtp)
+    r = cfg[C_MAG_R] * scale
+    if disturbed:
+        flags |= F_MAG_DISTURBED
+        if x[X_MAG + 8] <= cfg[C_MAG_MAX_REJ_T]:
+            x[X_MAG + 8] += dtp
+            return flags
+        r *= cfg[C_MAG_REJ_FACTOR] * cfg[C_MAG_REJ_FACTOR]
+    else:
+        x[X_MAG + 8] = max(x[X_MAG + 8] - cfg[C_MAG_REJ_FACTOR] * dtp, 0.0)
+    if not due:
+        return flags
+    hz = math.hypot(me0, me1)
+    if not (hz > 0.05 * nrm):
+        return flags  # the field is nearly vertical: no heading in it
+    nu = cfg[C_MAG_DECL] - math.atan2(me1, me0)
+    nu = math.atan2(math.sin(nu), math.cos(nu))
+    # H = e3^T R (the body components of the navigation vertical), on the attitude columns
+    H = ws[12, 11, 0:3]
+    for i in range(3):
+        H[i] = R[2, i]
+    U = ws[5, 3, :n]
+    for j in range(n):
+        U[j] = H[0] * P[0, j] + H[1] * P[1, j] + H[2] * P[2, j]
+    S = U[0] * H[0] + U[1] * H[1] + U[2] * H[2] + r
+    innov[I_MAG] = nu
+    if not (S > 0.0):
+        nis[6] = math.nan
+        return flags
+    v = nu * nu / S
+    nis[6] = v
+    gate = cfg[C_MAG_GATE]
+    if gate > 0.0 and not (v <= gate):
+        flags |= F_MAG_GATED
+        x[X_MREJ] += 1.0
+        if cfg[C_MAX_REJ] > 0.0 and x[X_MREJ] >= cfg[C_MAX_REJ]:
+            # re-align the heading on the magnetometer (a turn about the vertical)
+            quat_step(x, X_Q, nu * H[0], nu * H[1], nu * H[2])
+            x[X_MREJ] = 0.0
+            x[X_NREAL] += 1.0
+            flags |= F_REALIGN
+        return flags
+    x[X_MREJ] = 0.0
+    # gain K = U / S, its attitude and bias rows kept along the vertical only (the heading
+    # never tilts the estimate, nor corrects the bias it cannot see); Joseph form for that
+    # gain: P - K U^T - U K^T + K S K^T
+    Kg = ws[10, 2, :n]
+    for i in range(n):
+        Kg[i] = U[i] / S
+    for blk in range(2):
+        d = H[0] * Kg[3 * blk] + H[1] * Kg[3 * blk + 1] + H[2] * Kg[3 * blk + 2]
+        for i in range(3):
+            Kg[3 * blk + i] = d * H[i]
+    for i in range(n):
+        for j in range(i, n):
+            w = P[i, j] - Kg[i] * U[j] - U[i] * Kg[j] + Kg[i] * S * Kg[j]
+            P[i, j] = w
+            P[j, i] = w
+    dx = ws[10, 0, :n]
+    for i in range(n):
+        dx[i] = Kg[i] * nu
+    apply_dx(x, dx, n)
+    return flags | F_MAG_USED

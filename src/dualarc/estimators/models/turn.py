@@ -10,7 +10,19 @@ import numpy as np
 
 from ..._jit import njit
 from ...units import DEG
-from .. import filter_kernel as K
+from .. import filter_core as K
+from ..filter_core import (
+    C_G,
+    C_GATE,
+    C_TILT_ONLY,
+    C_TURN_R,
+    F_TURN,
+    I_TURN,
+    X_B,
+    direction_only,
+    gravity_H,
+    update3,
+)
 from .base import KernelInputs, MeasurementModel
 from .signals import (
     butterworth2,
@@ -208,3 +220,38 @@ def _turn_loop(gyro, f, b0, b1, b2, a1, a2, lag, g, min_rate, min_load, level_to
         state[b, 20] = v_z2
         state[b, 21] = min(run, lag)
         state[b, 22] = k0 + n
+
+
+# ---------------------------------------------------------------------------------------
+# compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
+# ---------------------------------------------------------------------------------------
+@K.njit
+def update_turn(x, P, n, cfg, gyro, turn, due, scale, H, h, nu, Rm, ws, innov, nis):
+    """The steady coordinated turn: the bias-corrected rate vector is vertical.  Returns flag
+    bits."""
+    flags = 0
+    gate = cfg[C_GATE]
+    g = cfg[C_G]
+    # ---- steady coordinated turn: the rate vector is vertical ----
+    if due and turn > 0.0:
+        wx = gyro[0] - x[X_B + 0]
+        wy = gyro[1] - x[X_B + 1]
+        wz = gyro[2] - x[X_B + 2]
+        wn = math.sqrt(wx * wx + wy * wy + wz * wz)
+        if math.isfinite(wn) and wn > 0.0:
+            gravity_H(x, n, g, H, h)
+            sgn = 1.0 if (wx * h[0] + wy * h[1] + wz * h[2]) >= 0.0 else -1.0
+            u = ws[12, 7, 0:3]
+            u[0], u[1], u[2] = wx / wn, wy / wn, wz / wn
+            for i in range(3):
+                nu[i] = sgn * g * u[i] - h[i]
+            direction_only(nu, h, g)
+            for i in range(3):
+                # d(y)/d(dbeta) = g s (I - u u^T) / |w|  (y = g s (w_meas - beta)/|w|)
+                for j in range(3):
+                    H[i, 3 + j] = sgn * g * ((1.0 if i == j else 0.0) - u[i] * u[j]) / wn
+                    Rm[i, j] = cfg[C_TURN_R] * turn * scale if i == j else 0.0
+            if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_TURN, 4, True, 0, 6,
+                       cfg[C_TILT_ONLY] > 0.5):
+                flags |= F_TURN
+    return flags

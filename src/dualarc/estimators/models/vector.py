@@ -12,7 +12,25 @@ import numpy as np
 from ...provenance import TRUTH_FED
 from ...units import G0
 from ...validation import as_array
-from .. import filter_kernel as K
+from .. import filter_core as K
+from ..filter_core import (
+    C_GATE,
+    C_ITER,
+    C_MAX_REJ,
+    F_REALIGN,
+    F_VEC_GATED,
+    F_VEC_USED,
+    I_VEC,
+    X_B,
+    X_Q,
+    X_QI,
+    X_REJ,
+    dcm,
+    realign,
+    rotvec_between,
+    skew_H,
+    update3,
+)
 from .base import KernelInputs, MeasurementModel, per_sample_std, per_sample_vectors
 
 
@@ -122,3 +140,83 @@ class ThesisPipeline(MeasurementModel):
         y = inputs.carry["y"]
         VectorObservation(y, self.std, name=self.label.replace(f"{TRUTH_FED} ", ""),
                           is_truth=True).prepare(log, inputs)
+
+
+# ---------------------------------------------------------------------------------------
+# compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
+# ---------------------------------------------------------------------------------------
+@K.njit
+def update_direct(x, P, n, cfg, y, r, ref, ws, innov, nis):
+    """Iterated EKF update (thesis Eqs 2.66-2.68, Gauss-Newton on the manifold) for
+    ``y = A(q) ref``; ``cfg[C_ITER]`` iterations (1: plain EKF).  Gate on the final NIS."""
+    H = ws[11, 0:3, :n]
+    nu = ws[12, 1, 0:3]
+    Rm = ws[12, 2:5, 0:3]
+    h = ws[12, 0, 0:3]
+    prior = ws[13, 0, :]  # the update changes only q, beta, v, ba (x[0:13])
+    for i in range(X_QI):
+        prior[i] = x[i]
+    for i in range(3):
+        for j in range(3):
+            Rm[i, j] = r if i == j else 0.0
+    iters = max(1, int(cfg[C_ITER]))
+    R = ws[1, 9:12, 0:3]
+    d = ws[10, 1, :n]
+    P0 = ws[14, :n, :n]
+    for i in range(n):
+        for j in range(n):
+            P0[i, j] = P[i, j]
+    ok = False
+    for it in range(iters):
+        dcm(x[X_Q : X_Q + 4], R)
+        for i in range(3):
+            h[i] = R[0, i] * ref[0] + R[1, i] * ref[1] + R[2, i] * ref[2]
+        skew_H(H, n, h)
+        for i in range(3):
+            nu[i] = y[i] - h[i]
+        if it > 0:
+            rotvec_between(prior, x, d)
+            for i in range(3):
+                d[3 + i] = x[X_B + i] - prior[X_B + i]
+            for i in range(6, n):
+                d[i] = 0.0
+            for i in range(3):
+                for j in range(n):
+                    nu[i] += H[i, j] * d[j]
+            for i in range(n):
+                for j in range(n):
+                    P[i, j] = P0[i, j]
+        for i in range(X_QI):
+            x[i] = prior[i]
+        ok = update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_VEC, 1, True, 0, 6)
+        if not ok:
+            break
+    gate = cfg[C_GATE]
+    if not ok or (gate > 0.0 and not (nis[1] <= gate)):
+        for i in range(X_QI):
+            x[i] = prior[i]
+        for i in range(n):
+            for j in range(n):
+                P[i, j] = P0[i, j]
+        return False
+    return True
+
+
+@K.njit
+def update_vector(x, P, n, cfg, y_vec, r_vec, ref_vec, ws, innov, nis):
+    """The direct vector observation ``y = A(q) ref``, with re-alignment after consecutive
+    rejections.  Returns flag bits."""
+    flags = 0
+    # ---- direct vector observation y = A(q) ref ----
+    if math.isfinite(y_vec[0]) and math.isfinite(y_vec[1]) and math.isfinite(y_vec[2]):
+        used = update_direct(x, P, n, cfg, y_vec, r_vec, ref_vec, ws, innov, nis)
+        if used:
+            flags |= F_VEC_USED
+            x[X_REJ + 1] = 0.0
+        else:
+            flags |= F_VEC_GATED
+            x[X_REJ + 1] += 1.0
+            if cfg[C_MAX_REJ] > 0.0 and x[X_REJ + 1] >= cfg[C_MAX_REJ]:
+                realign(x, P, n, cfg, 1)
+                flags |= F_REALIGN
+    return flags

@@ -10,6 +10,17 @@ import numpy as np
 
 from ..._jit import njit
 from ...units import DEG, G0
+from .. import filter_core as K
+from ..filter_core import (
+    C_REST_R,
+    C_TILT_ONLY,
+    F_REST,
+    I_REST,
+    X_AG,
+    X_AN,
+    X_B,
+    update3,
+)
 from .base import KernelInputs, MeasurementModel
 from .signals import butterworth2, lp_load, lp_save, lp_start
 
@@ -139,3 +150,27 @@ class ZeroRate(MeasurementModel):
                                      state=inputs.carry.setdefault("rest", rest_state(inputs.b))
                                      ).astype(float)
         inputs.labels.append(self.label)
+
+
+# ---------------------------------------------------------------------------------------
+# compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
+# ---------------------------------------------------------------------------------------
+@K.njit
+def update_zero_rate(x, P, n, cfg, rest, due, H, nu, Rm, ws, innov, nis):
+    """The zero-rate update at rest: the mean gyro since the last update reads the bias.
+    Returns flag bits."""
+    flags = 0
+    # ---- zero-rate update at rest (mean gyro since the last update) ----
+    if due and rest > 0.5 and x[X_AN] > 0.5:
+        cnt = x[X_AN]
+        for i in range(3):
+            for j in range(n):
+                H[i, j] = 0.0
+            H[i, 3 + i] = 1.0
+            nu[i] = x[X_AG + i] / cnt - x[X_B + i]
+            for j in range(3):
+                Rm[i, j] = cfg[C_REST_R] / cnt if i == j else 0.0
+        update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_REST, 3, True, 3, 6,
+                cfg[C_TILT_ONLY] > 0.5)
+        flags |= F_REST
+    return flags
