@@ -16,7 +16,8 @@ The layers, lowest first:
    ``attitude`` (quaternions, DCMs, Euler angles), ``_jit`` (numba or plain Python),
    ``provenance`` (``TRUTH_FED``), ``progress`` (the console progress line), ``outputs`` (the
    command line's output folders and :func:`~dualarc.outputs.json_ready`) and ``trajectory``
-   (the truth record the plant writes and the sensors read);
+   (the truth record the plant writes and the sensors read), ``frames`` (sensor axes and
+   navigation frames at the edges: FRD/FLU/mounting matrices, NED/ENU);
 1. ``plant/``: the simulated aircraft (truth);
 2. ``sensors/``: sensor models, the array's geometry, the sensor log;
 3. ``estimators/``: filters and the array algorithms;
@@ -56,6 +57,7 @@ SUBPACKAGES = {"plant": PLANT, "sensors": SENSORS, "estimators": ESTIMATORS,
 TOP_LEVEL = {"": FOUNDATION, "units": FOUNDATION, "validation": FOUNDATION,
              "attitude": FOUNDATION, "_jit": FOUNDATION, "provenance": FOUNDATION,
              "progress": FOUNDATION, "outputs": FOUNDATION, "trajectory": FOUNDATION,
+             "frames": FOUNDATION,
              "readers": READERS, "cli": CLI, "__main__": CLI}
 
 #: Temporary (issue 19): the filter and the MEKF are being refactored; until then these
