@@ -21,10 +21,13 @@ The layers, lowest first:
 1. ``plant/``: the simulated aircraft (truth);
 2. ``sensors/``: sensor models, the array's geometry, the sensor log;
 3. ``estimators/``: filters and the array algorithms;
-4. ``readers``: recorded logs (BROAD HDF5, PX4 ULog, CSV) read into a
+4. ``readers``, ``api``: recorded logs (BROAD HDF5, PX4 ULog, CSV) read into a
    :class:`~dualarc.sensors.log.SensorLog`, and attitude metrics against their reference; it
    takes the MEKF's parameters from ``estimators`` (so it sits above them), and only the
-   command line (and the benchmarks) import it;
+   command line, ``api`` (and the benchmarks) import it; ``api`` (``dualarc.estimate``,
+   ``dualarc.read_log``) wraps the filter and the readers; the package's ``__getattr__``
+   loads it by name on first use (``importlib``, no import statement: ``import dualarc``
+   stays light);
 5. ``studies/``, ``design/``, ``scale/``: the analyses (they import one another; (a) keeps that
    free of cycles); their ``cli.py`` modules (``dualarc design``, ``dualarc sweep``) belong to
    their package's layer;
@@ -58,7 +61,7 @@ TOP_LEVEL = {"": FOUNDATION, "units": FOUNDATION, "validation": FOUNDATION,
              "attitude": FOUNDATION, "_jit": FOUNDATION, "provenance": FOUNDATION,
              "progress": FOUNDATION, "outputs": FOUNDATION, "trajectory": FOUNDATION,
              "frames": FOUNDATION,
-             "readers": READERS, "cli": CLI, "__main__": CLI}
+             "readers": READERS, "api": READERS, "cli": CLI, "__main__": CLI}
 
 #: Temporary (issue 19): the filter and the MEKF are being refactored; until then these
 #: modules may import private names of other modules and others may import theirs.
