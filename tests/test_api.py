@@ -187,3 +187,89 @@ def test_read_log_reads_every_format(tmp_path):
         np.testing.assert_allclose(back.gyro, log.gyro)
     with pytest.raises(ValueError, match="unknown sensor log format"):
         da.read_log(tmp_path / "run.txt")
+
+
+# ------------------------------------------------------------------------- the command line
+
+
+def _cli_estimate(tmp_path, csv, out: str, *extra: str) -> tuple[np.ndarray, dict]:
+    import json
+
+    from dualarc.cli import main
+
+    folder = tmp_path / out
+    assert main(["estimate", str(csv), "--out", str(folder), "--no-plot", "-q",
+                 *extra]) == 0
+    with np.load(folder / f"{csv.stem}-estimate.npz") as data:
+        q = data["quaternion"]
+    return q, json.loads((folder / f"{csv.stem}-metrics.json").read_text())
+
+
+def test_cli_frame_output_frame_and_order(tmp_path):
+    gyr, acc, mag = _static_frd(n=400)
+    frd = SensorLog.from_arrays(gyr, acc, rate_hz=RATE, magnetometer=mag).to_csv(
+        tmp_path / "frd.csv")
+    flu = SensorLog.from_arrays(*(F.vectors_from_body(v, "FLU") for v in (gyr, acc)),
+                                rate_hz=RATE, magnetometer=F.vectors_from_body(mag, "FLU")
+                                ).to_csv(tmp_path / "flu.csv")
+    q_frd, m_frd = _cli_estimate(tmp_path, frd, "a")
+    # the default output is the filter's, unchanged
+    ref = filter_estimate(SensorLog.from_csv(frd))
+    np.testing.assert_array_equal(q_frd, ref.quaternion)
+    assert (m_frd["frame"], m_frd["output_frame"], m_frd["quaternion_order"]) == \
+        ("FRD", "NED", "wxyz")
+    q, m = _cli_estimate(tmp_path, flu, "b", "--frame", "FLU", "--output-frame", "ENU",
+                         "--quaternion-order", "xyzw")
+    np.testing.assert_allclose(q, F.quaternion_to_frames(ref.quaternion, "FLU", "ENU", "xyzw"),
+                               atol=1e-9)
+    assert m["quaternion"] == "rotates FLU sensor vectors into ENU, scalar last (x, y, z, w)"
+    assert not m["health"].get("warnings")
+    # the same FLU log without --frame: upside down, and the health record says so
+    _, m_bad = _cli_estimate(tmp_path, flu, "c")
+    assert any("FLU" in w for w in m_bad["health"].get("warnings", []))
+
+
+def test_cli_honours_the_sidecar_frame(tmp_path, capsys):
+    import json
+
+    from dualarc.cli import main
+
+    gyr, acc, _ = _static_frd(n=400)
+    log = SensorLog.from_arrays(*(F.vectors_from_body(v, "FLU") for v in (gyr, acc)),
+                                rate_hz=RATE, metadata={"frame": "FLU"})
+    csv = log.to_csv(tmp_path / "tagged.csv")
+    side = json.loads((tmp_path / "tagged.csv.metadata.json").read_text())
+    assert side["frame"] == "FLU"
+    ref = filter_estimate(SensorLog.from_arrays(gyr, acc, rate_hz=RATE))
+    q, m = _cli_estimate(tmp_path, csv, "a")
+    np.testing.assert_allclose(q, F.quaternion_to_frames(ref.quaternion, "FLU"), atol=1e-9)
+    assert m["frame"] == "FLU" and not m["health"].get("warnings")
+    # --frame overrides it
+    _, m2 = _cli_estimate(tmp_path, csv, "b", "--frame", "FRD")
+    assert m2["frame"] == "FRD" and any("FLU" in w for w in m2["health"]["warnings"])
+    # a bad frame: a usage error (exit 2) for the option, a failed run (exit 1) for the file
+    assert main(["estimate", str(csv), "--out", str(tmp_path / "c"), "-q",
+                 "--frame", "ENU"]) == 2
+    assert "--frame" in capsys.readouterr().err
+    side["frame"] = "up"
+    (tmp_path / "tagged.csv.metadata.json").write_text(json.dumps(side))
+    assert main(["estimate", str(csv), "--out", str(tmp_path / "d"), "-q"]) == 1
+    err = capsys.readouterr().err
+    assert "metadata 'frame'" in err and "'up'" in err, err
+
+
+def test_cli_chunked_estimate_writes_the_asked_frame(tmp_path, monkeypatch):
+    import dualarc.commands.estimate as cmd
+    from dualarc.cli import main
+
+    gyr, acc, _ = _static_frd(n=400)
+    flu = SensorLog.from_arrays(*(F.vectors_from_body(v, "FLU") for v in (gyr, acc)),
+                                rate_hz=RATE).to_csv(tmp_path / "flu.csv")
+    ref = filter_estimate(SensorLog.from_arrays(gyr, acc, rate_hz=RATE))
+    monkeypatch.setattr(cmd, "LONG_LOG_SAMPLES", 100)
+    out = tmp_path / "long"
+    assert main(["estimate", str(flu), "--out", str(out), "-q", "--frame", "FLU",
+                 "--output-frame", "ENU", "--quaternion-order", "xyzw"]) == 0
+    q = np.load(out / "flu-estimate" / "quaternion.npy")
+    np.testing.assert_allclose(q, F.quaternion_to_frames(ref.quaternion, "FLU", "ENU", "xyzw"),
+                               atol=1e-6)

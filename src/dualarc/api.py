@@ -26,7 +26,8 @@ from .estimators.filter import estimate as filter_estimate
 from .sensors.log import CSV_COLUMNS, SensorLog
 from .validation import as_array, choice, describe
 
-__all__ = ["DATAFRAME_COLUMNS", "Estimate", "estimate", "read_log"]
+__all__ = ["DATAFRAME_COLUMNS", "Estimate", "estimate", "log_in_body", "quaternion_sentence",
+           "read_log"]
 
 #: The ``pandas.DataFrame`` columns :func:`estimate` reads (``docs/sensor-log.md``), by
 #: :class:`~dualarc.sensors.log.SensorLog` field.  Each group is all-or-nothing.
@@ -139,9 +140,10 @@ def _log_from_dataframe(df: Any, rate_hz: float | None, metadata: Any) -> Sensor
                                  time=fields.pop("time", None), metadata=meta, **fields)
 
 
-def _in_body(log: SensorLog, frame: Any) -> SensorLog:
+def log_in_body(log: SensorLog, frame: Any) -> SensorLog:
     """``log`` with its sensor-axis fields (gyro, accelerometer, magnetometer, the body axes
-    of the reference quaternion) turned from ``frame`` into body FRD."""
+    of the reference quaternion) turned from ``frame`` into body FRD (``log`` itself for
+    ``"FRD"``); the new log's metadata records ``input_frame``."""
     R = F.sensor_to_body(frame)
     meta = dict(log.metadata)
     label = F.frame_label(frame)
@@ -166,7 +168,8 @@ def _in_body(log: SensorLog, frame: Any) -> SensorLog:
     return dataclasses.replace(log, **changes)
 
 
-def _quaternion_sentence(label: Any, output_frame: str, order: str) -> str:
+def quaternion_sentence(label: Any, output_frame: str, order: str) -> str:
+    """What an output quaternion rotates, in words (``metadata['quaternion']``)."""
     axes = label if isinstance(label, str) else "sensor (mounting matrix)"
     comp = "scalar first (w, x, y, z)" if order == "wxyz" else "scalar last (x, y, z, w)"
     return f"rotates {axes} sensor vectors into {output_frame}, {comp}"
@@ -237,12 +240,12 @@ def estimate(gyr: Any, acc: Any = None, *, rate_hz: float | None = None, frame: 
     label = F.frame_label(frame)
     output_frame = choice("output_frame", output_frame, tuple(F.NAV_FRAMES))
     order = choice("quaternion_order", quaternion_order, F.QUATERNION_ORDERS)
-    body_log = _in_body(log, frame)
+    body_log = log_in_body(log, frame)
     est = filter_estimate(body_log, *models, config=config)
     q = F.quaternion_to_frames(est.quaternion, frame, output_frame, order)
     meta = {**est.metadata, "frame": label, "output_frame": output_frame,
             "quaternion_order": order,
-            "quaternion": _quaternion_sentence(label, output_frame, order)}
+            "quaternion": quaternion_sentence(label, output_frame, order)}
     base = {f.name: getattr(est, f.name) for f in dataclasses.fields(AttitudeEstimate)}
     base.update(quaternion=q, metadata=meta)
     return Estimate(**base, body_quaternion=est.quaternion, frame=frame,

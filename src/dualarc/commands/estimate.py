@@ -99,6 +99,18 @@ def add_parser(subparsers: argparse._SubParsersAction,
     e.add_argument("--ignore-unknown-columns", action="store_true",
                    help="CSV logs: ignore columns the sensor-log format does not define "
                         "(docs/sensor-log.md) instead of refusing the file")
+    e.add_argument("--frame", default=None, metavar="AXES",
+                   help="the log's sensor axes: FRD (x forward, y right, z down), FLU (x "
+                        "forward, y left, z up: z-up data as for vqf/ahrs/imufusion) or RFU "
+                        "(x right, y forward, z up); default: the log's metadata 'frame' (a "
+                        "CSV's <log>.metadata.json), else FRD")
+    e.add_argument("--output-frame", default="NED", type=str.upper, choices=("NED", "ENU"),
+                   help="navigation frame of the written quaternions: they rotate the "
+                        "sensor axes (--frame) into it (default: NED)")
+    e.add_argument("--quaternion-order", default="wxyz", type=str.lower,
+                   choices=("wxyz", "xyzw"),
+                   help="component order of the written quaternions: scalar first or last "
+                        "(default: wxyz)")
     add_out_args(e, "dualarc-out", "output folder")
     e.add_argument("--no-plot", action="store_true", help="do not write the PNG plot")
     e.add_argument("--gyro-noise", type=float, default=None, metavar="DEG_S",
@@ -235,6 +247,54 @@ def _read_log(args: argparse.Namespace) -> Any:
         raise
 
 
+def _in_body_frame(args: argparse.Namespace, log: Any) -> Any:
+    """The log in body FRD axes: ``--frame``, else the log's ``metadata['frame']`` (a CSV's
+    sidecar), else FRD; sets ``args.frame_used`` (the frame's label) for the outputs."""
+    from ..api import log_in_body
+    from ..frames import frame_label, sensor_to_body
+
+    if args.frame is not None:
+        try:
+            sensor_to_body(args.frame, "--frame")
+        except ValueError as exc:
+            raise UsageError(str(exc).replace("argument '--frame'", "--frame").replace(
+                "'output_frame'", "--output-frame").replace(
+                "R_sensor_to_body;", "R_sensor_to_body (a matrix: as 'frame' in the log's "
+                "<log>.metadata.json);")) from None
+        frame: Any = args.frame
+    else:
+        frame = log.metadata.get("frame", "FRD")
+        try:
+            sensor_to_body(frame, "metadata['frame']")
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{args.log}: the log's {exc}".replace(
+                "argument 'metadata['frame']'", "metadata 'frame' (e.g. in its "
+                "<log>.metadata.json)")) from None
+    args.frame_used = frame_label(frame)
+    args.frame_value = frame
+    try:
+        return log_in_body(log, frame)
+    except ValueError as exc:
+        raise UsageError(flagify(exc)) from None
+
+
+def _output_quaternion(args: argparse.Namespace, q: np.ndarray) -> np.ndarray:
+    """The filter's body FRD -> NED quaternions as written: ``--frame`` sensor axes into
+    ``--output-frame``, in ``--quaternion-order`` (unchanged with the defaults)."""
+    from ..frames import quaternion_to_frames
+
+    return quaternion_to_frames(q, args.frame_value, args.output_frame, args.quaternion_order)
+
+
+def _frame_record(args: argparse.Namespace) -> dict[str, Any]:
+    from ..api import quaternion_sentence
+
+    return {"frame": args.frame_used, "output_frame": args.output_frame,
+            "quaternion_order": args.quaternion_order,
+            "quaternion": quaternion_sentence(args.frame_used, args.output_frame,
+                                              args.quaternion_order)}
+
+
 def _is_trajectory(path: Path) -> bool:
     try:
         with np.load(path, allow_pickle=False) as data:
@@ -253,6 +313,7 @@ def run(args: argparse.Namespace) -> int:
 
     _check_inputs(args)
     log = _read_log(args)  # an unreadable log fails (exit 1) before the folder is judged
+    log = _in_body_frame(args, log)
     check_out(args.out, force=args.force)
     progress = make_progress(args)
     config = FilterConfig(
@@ -296,14 +357,16 @@ def _estimate_once(args: argparse.Namespace, log: Any, models: Any, config: Any,
                     "models": est.metadata["models"], "config": est.metadata["config"],
                     "gravity_m_s2": est.metadata["gravity_m_s2"],
                     "gyro_sample": est.metadata["gyro_sample"], "health": health,
-                    "wall_time_s": wall})
+                    "wall_time_s": wall, **_frame_record(args)})
     plot, plot_note = _plot_wanted(args)
     suffixes = ("-estimate.npz", "-metrics.json", "-estimate.png")
     with Staging(args.out, command="estimate") as stage:
         stem = stage.claim(args.log.stem, str(args.log), suffixes)
         npz = stage.path(f"{stem}-estimate.npz", str(args.log))
         with npz.open("wb") as fh:
-            np.savez_compressed(fh, time=est.time, quaternion=est.quaternion, euler=est.euler,
+            np.savez_compressed(fh, time=est.time,
+                                quaternion=_output_quaternion(args, est.quaternion),
+                                euler=est.euler,
                                 bias=est.bias, std=est.std, nis=est.nis, flags=est.flags,
                                 status=est.status, label=np.array(est.label))
         final = {"estimate_file": args.out / f"{stem}-estimate.npz",
@@ -344,6 +407,20 @@ def _long_metrics(log: Any, folder: Path, meta: dict[str, Any], k: int) -> dict[
     return attitude_metrics(est, view)
 
 
+def _convert_on_disk(args: argparse.Namespace, path: Path, block: int = 1_000_000) -> None:
+    """The chunked estimate's quaternion.npy turned in place, block by block, into the
+    written frames and order (nothing to do with the defaults)."""
+    if args.frame_used == "FRD" and args.output_frame == "NED" and \
+            args.quaternion_order == "wxyz":
+        return
+    q = np.load(path, mmap_mode="r+")
+    for r in range(q.shape[0]):
+        for s0 in range(0, q.shape[1], block):
+            q[r, s0:s0 + block] = _output_quaternion(args, np.asarray(q[r, s0:s0 + block]))
+    q.flush()
+    del q
+
+
 def _estimate_long(args: argparse.Namespace, log: Any, models: Any, config: Any,
                    progress: Progress) -> int:
     """`dualarc estimate` on a long log: :func:`~dualarc.estimators.filter.estimate_to_disk`
@@ -366,6 +443,7 @@ def _estimate_long(args: argparse.Namespace, log: Any, models: Any, config: Any,
         wall = time.perf_counter() - t0
         k = max(1, math.ceil(log.n_samples / LONG_LOG_METRIC_SAMPLES))
         metrics = _long_metrics(log, folder, meta, k)
+        _convert_on_disk(args, folder / "quaternion.npy")
         final_bias = np.array(np.load(folder / "bias.npy", mmap_mode="r")[0, -1])
         health = meta["health"]
         final = {"estimate_folder": args.out / f"{stem}-estimate",
@@ -376,6 +454,7 @@ def _estimate_long(args: argparse.Namespace, log: Any, models: Any, config: Any,
                         "health": health, "wall_time_s": wall, "chunked": True,
                         "metrics_on": f"every {k} sample(s)" if k > 1 else "every sample",
                         "estimate_files": [f"{name}.npy" for name in files],
+                        **_frame_record(args),
                         **{key: str(v) for key, v in final.items()}})
         stage.path(f"{stem}-metrics.json", str(args.log)).write_text(
             json.dumps(metrics, indent=2))
