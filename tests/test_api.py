@@ -273,3 +273,32 @@ def test_cli_chunked_estimate_writes_the_asked_frame(tmp_path, monkeypatch):
     q = np.load(out / "flu-estimate" / "quaternion.npy")
     np.testing.assert_allclose(q, F.quaternion_to_frames(ref.quaternion, "FLU", "ENU", "xyzw"),
                                atol=1e-6)
+
+
+def test_the_readme_example_runs():
+    """README's five-line example, on the BROAD trial when the shared data are present."""
+    import os
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    text = (root / "README.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    first = next(b for b in blocks if "da.read_log" in b)
+    assert text.index(first) < text.index("## Set-up")  # early in the README
+    assert any('da.estimate(gyr, acc, rate_hz=100, frame="FLU")' in b for b in blocks)
+    shared = Path(os.environ.get("DUALARC_SHARED_DATA", root.parent / "shared" / "data"))
+    trial = shared / "broad" / "02_undisturbed_slow_rotation_B.hdf5"
+    if not trial.exists():
+        pytest.skip(f"BROAD trial not found at {trial} (set DUALARC_SHARED_DATA)")
+    pytest.importorskip("h5py")
+    pytest.importorskip("pandas")
+    code = first.replace("../shared/data", str(shared))
+    scope: dict = {}
+    exec(compile(code, "README.md", "exec"), scope)
+    assert scope["est"].metadata["health"]["verdict"] == "ok"
+    gyr, acc, _ = _static_frd()
+    scope.update(gyr=F.vectors_from_body(gyr, "FLU"), acc=F.vectors_from_body(acc, "FLU"))
+    arrays = next(b for b in blocks if 'frame="FLU"' in b)
+    exec(compile(arrays, "README.md", "exec"), scope)
+    assert scope["est"].metadata["quaternion_order"] == "xyzw"
