@@ -16,14 +16,18 @@ The layers, lowest first:
    ``attitude`` (quaternions, DCMs, Euler angles), ``_jit`` (numba or plain Python),
    ``provenance`` (``TRUTH_FED``), ``progress`` (the console progress line), ``outputs`` (the
    command line's output folders and :func:`~dualarc.outputs.json_ready`) and ``trajectory``
-   (the truth record the plant writes and the sensors read);
+   (the truth record the plant writes and the sensors read), ``frames`` (sensor axes and
+   navigation frames at the edges: FRD/FLU/mounting matrices, NED/ENU);
 1. ``plant/``: the simulated aircraft (truth);
 2. ``sensors/``: sensor models, the array's geometry, the sensor log;
 3. ``estimators/``: filters and the array algorithms;
-4. ``readers``: recorded logs (BROAD HDF5, PX4 ULog, CSV) read into a
+4. ``readers``, ``api``: recorded logs (BROAD HDF5, PX4 ULog, CSV) read into a
    :class:`~dualarc.sensors.log.SensorLog`, and attitude metrics against their reference; it
    takes the MEKF's parameters from ``estimators`` (so it sits above them), and only the
-   command line (and the benchmarks) import it;
+   command line, ``api`` (and the benchmarks) import it; ``api`` (``dualarc.estimate``,
+   ``dualarc.read_log``) wraps the filter and the readers; the package's ``__getattr__``
+   loads it by name on first use (``importlib``, no import statement: ``import dualarc``
+   stays light);
 5. ``studies/``, ``design/``, ``scale/``: the analyses (they import one another; (a) keeps that
    free of cycles); their ``cli.py`` modules (``dualarc design``, ``dualarc sweep``) belong to
    their package's layer;
@@ -56,7 +60,8 @@ SUBPACKAGES = {"plant": PLANT, "sensors": SENSORS, "estimators": ESTIMATORS,
 TOP_LEVEL = {"": FOUNDATION, "units": FOUNDATION, "validation": FOUNDATION,
              "attitude": FOUNDATION, "_jit": FOUNDATION, "provenance": FOUNDATION,
              "progress": FOUNDATION, "outputs": FOUNDATION, "trajectory": FOUNDATION,
-             "readers": READERS, "cli": CLI, "__main__": CLI}
+             "frames": FOUNDATION,
+             "readers": READERS, "api": READERS, "cli": CLI, "__main__": CLI}
 
 #: Temporary (issue 19): the filter and the MEKF are being refactored; until then these
 #: modules may import private names of other modules and others may import theirs.
