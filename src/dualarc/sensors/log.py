@@ -108,6 +108,75 @@ _OPT_OUT = ("if the values are right as they are, set metadata['unit_check'] = F
             "the unit checks")
 
 
+#: Most elements one ``.npz`` entry may declare (2**31: 16 GiB of float64, about 70 times the
+#: gyro of a 10-million-sample log).  Checked on the entry's ``.npy`` header, before reading.
+NPZ_MAX_ELEMENTS = 2**31
+def _npz_header(fp: Any) -> tuple[tuple[int, ...], np.dtype, int] | None:
+    """``(shape, dtype, header bytes)`` of the ``.npy`` stream ``fp`` (at its start), or
+    ``None`` when it does not start with the ``.npy`` magic.  Reads the header only."""
+    head = fp.read(len(np.lib.format.MAGIC_PREFIX))
+    if head != np.lib.format.MAGIC_PREFIX:
+        return None
+    major = fp.read(2)
+    if len(major) != 2:
+        raise ValueError("its .npy header is truncated")
+    version = (major[0], major[1])
+    if version == (1, 0):
+        shape, _fortran, dtype = np.lib.format.read_array_header_1_0(fp)
+        size_field = 2
+    elif version in ((2, 0), (3, 0)):
+        # 3.0 differs from 2.0 only in the header's text encoding (UTF-8, for field names)
+        shape, _fortran, dtype = np.lib.format.read_array_header_2_0(fp)
+        size_field = 4
+    else:
+        raise ValueError(f"unknown .npy format version {version[0]}.{version[1]} (1.0, 2.0 and "
+                         "3.0 are read)")
+    try:
+        start = int(fp.tell())
+    except (AttributeError, OSError, ValueError):
+        start = 0
+    return tuple(int(d) for d in shape), dtype, max(start, 8 + size_field)
+
+
+def _check_npz_sizes(path: Path, zf: zipfile.ZipFile) -> None:
+    """Refuse, before anything is inflated, an archive whose entries declare more than a log
+    can hold (``docs/reliability.md``, "Sizes in an .npz"): each entry's ``.npy`` header is
+    read first (a few hundred bytes), and its declared size checked against
+    :data:`NPZ_MAX_ELEMENTS` and the member's uncompressed size.  Memory used: one header."""
+    infos = [i for i in zf.infolist() if not i.is_dir()]
+    declared: dict[str, tuple[tuple[int, ...], np.dtype] | None] = {}
+    for info in infos:
+        name = info.filename[:-4] if info.filename.endswith(".npy") else info.filename
+        with zf.open(info) as fp:
+            try:
+                head = _npz_header(fp)
+            except (ValueError, SyntaxError, TypeError, OverflowError) as exc:
+                raise ValueError(f"{path}: entry '{name}' has a damaged .npy header ({exc})"
+                                 ) from None
+        if head is None:
+            declared[name] = None
+            continue
+        shape, dtype, header_bytes = head
+        if any(d < 0 for d in shape):
+            raise ValueError(f"{path}: entry '{name}' declares the negative shape {shape}; the "
+                             ".npy header is damaged")
+        elements = math.prod(shape)
+        if elements > NPZ_MAX_ELEMENTS:
+            raise ValueError(
+                f"{path}: entry '{name}' declares shape {shape} ({elements:,} elements of "
+                f"{dtype}, {elements * dtype.itemsize:,} bytes): more than the "
+                f"{NPZ_MAX_ELEMENTS:,} (2**31) elements an entry of a sensor log may hold; "
+                "refused before reading it (a damaged or crafted file?)")
+        data_bytes = elements * dtype.itemsize
+        if not dtype.hasobject and header_bytes + data_bytes > info.file_size:
+            raise ValueError(
+                f"{path}: entry '{name}' declares shape {shape} of {dtype} ({data_bytes:,} "
+                f"bytes) but the archive member holds {info.file_size:,} bytes: its header is "
+                "damaged or the member truncated")
+        declared[name] = (shape, dtype)
+
+
+
 class SensorLogWarning(UserWarning):
     """Something in a sensor log was changed, dropped or looks wrong (also recorded in the
     log's ``metadata['warnings']``)."""
@@ -851,6 +920,8 @@ class SensorLog:
         damaged = (OSError, EOFError, KeyError, zipfile.BadZipFile, zlib.error,
                    NotImplementedError)
         try:
+            with zipfile.ZipFile(path) as zf:
+                _check_npz_sizes(path, zf)
             data = np.load(path, allow_pickle=False)
         except damaged as exc:
             raise ValueError(f"{path}: damaged .npz archive, truncated or corrupted "
