@@ -100,3 +100,46 @@ def test_header_larger_than_its_member_is_refused(tmp_path):
     p = _write(tmp_path / "lie.npz", _members(gyro=_header((1, N, 3)) + bytes(64)))
     _refused(p, r"lie\.npz: entry 'gyro' declares shape \(1, 400, 3\) of float64 \(9,600 "
                 r"bytes\) but the archive member holds 192 bytes")
+
+
+def test_zip_bomb_inconsistent_with_the_log_is_refused_before_inflating(tmp_path):
+    """A member of compressed zeros declaring 3 GB (its uncompressed size patched, as a
+    crafted archive's would be) in a 400-sample log: was 3 GB allocated (2.4 GB resident for
+    a real bomb), then refused."""
+    shape = (1, 125_000_000, 3)
+    body = _header(shape) + bytes(4 * 2**20)
+    declared = len(_header(shape)) + 3_000_000_000
+    p = _write(tmp_path / "bomb.npz", _members(gyro=body), declare={"gyro": declared})
+    assert p.stat().st_size < 100_000
+    _refused(p, r"bomb\.npz: entry 'gyro' declares shape \(1, 125000000, 3\) of float64 and "
+                r"inflates to 3,000,000,128 bytes, more than a log of 400 sample\(s\) and 1 "
+                r"run\(s\) \(as its 'time' and 'gyro' entries declare\) can hold")
+
+
+def test_zip_bomb_consistent_with_itself_is_refused_by_its_ratio(tmp_path):
+    """Every entry agrees on 125 million samples (so the log's length does not bound them):
+    the compression ratio does."""
+    m = 125_000_000
+    members = _members(time=_header((m,)) + bytes(2**20))
+    declared = len(_header((m,))) + 8 * m
+    p = _write(tmp_path / "ratio.npz", members, declare={"time": declared})
+    _refused(p, r"ratio\.npz: entry 'time' declares shape \(125000000,\) of float64 and "
+                r"inflates to 1,000,000,128 bytes from [\d,]+ stored bytes, a compression "
+                r"ratio of [\d,]+:1 \(at most 200:1")
+
+
+def test_a_large_all_false_mask_is_not_a_bomb(tmp_path):
+    """Boolean masks of constant value compress about 1000:1 and are legitimate: a 70 MB
+    all-False ``saturated`` (over the 64 MiB below which no ratio is looked at) in a log whose
+    ``time`` declares 70 million samples stored at under 200:1 passes the checks."""
+    from dualarc.sensors.log import _check_npz_sizes
+
+    n = 70_000_000
+    noise = np.random.default_rng(1).bytes(3 * 2**20)  # incompressible: about 187:1 declared
+    members = _members(time=_header((n,)) + noise,
+                       saturated=_header((1, n, 1), "|b1") + bytes(64))
+    p = _write(tmp_path / "mask.npz", members,
+               declare={"time": len(_header((n,))) + 8 * n,
+                        "saturated": len(_header((1, n, 1), "|b1")) + n})
+    with zipfile.ZipFile(p) as zf:
+        _check_npz_sizes(p, zf)  # no error

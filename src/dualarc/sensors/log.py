@@ -46,6 +46,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 import sys
 import warnings
 import zipfile
@@ -111,6 +112,34 @@ _OPT_OUT = ("if the values are right as they are, set metadata['unit_check'] = F
 #: Most elements one ``.npz`` entry may declare (2**31: 16 GiB of float64, about 70 times the
 #: gyro of a 10-million-sample log).  Checked on the entry's ``.npy`` header, before reading.
 NPZ_MAX_ELEMENTS = 2**31
+#: An entry may inflate to at most this many bytes per sample and run of the log (``time``'s
+#: declared length times ``gyro``'s declared runs; 8 KiB = 1024 float64 values per sample),
+#: or to :data:`NPZ_FREE_BYTES`, whichever is more.
+NPZ_BYTES_PER_SAMPLE = 8192
+#: Bytes any entry may inflate to whatever the log's length (metadata, small logs).
+NPZ_FREE_BYTES = 2**26
+#: Compression ratio (inflated / stored) above which an entry larger than
+#: :data:`NPZ_FREE_BYTES` is refused (boolean masks excepted): deflate reaches about 1030:1 on
+#: constant data; recorded float data compress less than 10:1.
+NPZ_MAX_RATIO = 200.0
+
+
+def _available_memory() -> int | None:
+    """Bytes of memory available to a new allocation (Linux ``MemAvailable``; else the free
+    physical pages), or ``None`` when not known."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, OSError, ValueError):
+        return None
+
+
 def _npz_header(fp: Any) -> tuple[tuple[int, ...], np.dtype, int] | None:
     """``(shape, dtype, header bytes)`` of the ``.npy`` stream ``fp`` (at its start), or
     ``None`` when it does not start with the ``.npy`` magic.  Reads the header only."""
@@ -141,8 +170,10 @@ def _npz_header(fp: Any) -> tuple[tuple[int, ...], np.dtype, int] | None:
 def _check_npz_sizes(path: Path, zf: zipfile.ZipFile) -> None:
     """Refuse, before anything is inflated, an archive whose entries declare more than a log
     can hold (``docs/reliability.md``, "Sizes in an .npz"): each entry's ``.npy`` header is
-    read first (a few hundred bytes), and its declared size checked against
-    :data:`NPZ_MAX_ELEMENTS` and the member's uncompressed size.  Memory used: one header."""
+    read first (a few hundred bytes), and its declared size and the member's uncompressed size
+    (``ZipInfo.file_size``) are checked against :data:`NPZ_MAX_ELEMENTS`, the length the log's
+    ``time`` and ``gyro`` entries declare (:data:`NPZ_BYTES_PER_SAMPLE`), the compression
+    ratio (:data:`NPZ_MAX_RATIO`) and the memory available.  Memory used: one header."""
     infos = [i for i in zf.infolist() if not i.is_dir()]
     declared: dict[str, tuple[tuple[int, ...], np.dtype] | None] = {}
     for info in infos:
@@ -175,6 +206,38 @@ def _check_npz_sizes(path: Path, zf: zipfile.ZipFile) -> None:
                 "damaged or the member truncated")
         declared[name] = (shape, dtype)
 
+    time_decl, gyro_decl = declared.get("time"), declared.get("gyro")
+    n = time_decl[0][0] if time_decl is not None and len(time_decl[0]) == 1 else 1
+    b = gyro_decl[0][0] if gyro_decl is not None and len(gyro_decl[0]) == 3 else 1
+    n, b = max(n, 1), max(b, 1)
+    allowed = max(NPZ_BYTES_PER_SAMPLE * n * b, NPZ_FREE_BYTES)
+    total = 0
+    for info in infos:
+        name = info.filename[:-4] if info.filename.endswith(".npy") else info.filename
+        size = int(info.file_size)
+        total += size
+        got = declared.get(name)
+        what = (f"declares shape {got[0]} of {got[1]} and inflates to {size:,} bytes"
+                if got is not None else f"inflates to {size:,} bytes")
+        if size > allowed:
+            raise ValueError(
+                f"{path}: entry '{name}' {what}, more than a log of {n:,} sample(s) and {b} "
+                f"run(s) (as its 'time' and 'gyro' entries declare) can hold: at most "
+                f"{allowed:,} bytes ({NPZ_BYTES_PER_SAMPLE} per sample and run, at least "
+                f"{NPZ_FREE_BYTES:,}); refused before inflating it (a damaged or crafted file?)")
+        ratio = size / max(int(info.compress_size), 1)
+        boolean = got is not None and got[1] == np.dtype(bool)
+        if size > NPZ_FREE_BYTES and ratio > NPZ_MAX_RATIO and not boolean:
+            raise ValueError(
+                f"{path}: entry '{name}' {what} from {info.compress_size:,} stored bytes, a "
+                f"compression ratio of {ratio:,.0f}:1 (at most {NPZ_MAX_RATIO:g}:1 for an entry "
+                f"over {NPZ_FREE_BYTES:,} bytes; recorded data compress less than 10:1): "
+                "refused before inflating it (a zip bomb?)")
+    avail = _available_memory()
+    if avail is not None and total > avail:
+        raise ValueError(
+            f"{path}: the archive's entries inflate to {total:,} bytes, more than the "
+            f"{avail:,} bytes of memory available; refused before reading them")
 
 
 class SensorLogWarning(UserWarning):
