@@ -30,6 +30,17 @@ PX4 = DATA / "px4" / "sample.ulg"
 BROAD02 = DATA / "broad" / "02_undisturbed_slow_rotation_B.hdf5"
 
 
+def _data_reason(path: Path) -> str:
+    return (f"real data not found: {path}; set DUALARC_SHARED_DATA to the folder that holds "
+            "broad/ and px4/ (default: ../shared/data beside the project)")
+
+
+# skip marks, evaluated per test, so that pytest reports each skip at its own test (a skip
+# raised inside a fixture or helper is reported at the helper's line)
+needs_broad02 = pytest.mark.skipif(not BROAD02.exists(), reason=_data_reason(BROAD02))
+needs_px4 = pytest.mark.skipif(not PX4.exists(), reason=_data_reason(PX4))
+
+
 def _rest_log(n=400, rate=100.0, **meta):
     """A log at rest: gyro bias + noise in rad/s, accelerometer -g on z."""
     rng = np.random.default_rng(5)
@@ -515,10 +526,9 @@ def test_broad_garbage_and_truncated_files(tmp_path):
         read_broad(t)
 
 
+@needs_broad02
 def test_broad_real_trial_in_deg_s_is_caught():
     pytest.importorskip("h5py")
-    if not BROAD02.exists():
-        pytest.skip(f"real data not found: {BROAD02}")
     log = read_broad(BROAD02)
     with pytest.raises(ValueError, match="gyro looks like deg/s"):
         SensorLog(time=log.time, gyro=log.gyro / DEG, accel=log.accel)
@@ -533,11 +543,12 @@ def test_broad_real_trial_in_deg_s_is_caught():
 @pytest.fixture(scope="module")
 def px4_bytes():
     pytest.importorskip("pyulog")
-    if not PX4.exists():
-        pytest.skip(f"real data not found: {PX4}")
+    if not PX4.exists():  # the tests carry needs_px4; this guards a new one that forgets it
+        pytest.skip(_data_reason(PX4))
     return PX4.read_bytes()
 
 
+@needs_px4
 def test_ulog_truncated_is_read_in_part_and_says_so(tmp_path, px4_bytes):
     p = tmp_path / "cut.ulg"
     p.write_bytes(px4_bytes[: len(px4_bytes) // 4 + 7])
@@ -549,6 +560,7 @@ def test_ulog_truncated_is_read_in_part_and_says_so(tmp_path, px4_bytes):
     assert log.n_samples > 1000
 
 
+@needs_px4
 def test_ulog_corrupted_is_flagged(tmp_path, px4_bytes, capsys):
     raw = bytearray(px4_bytes[: len(px4_bytes) // 3])
     rng = np.random.default_rng(0)
@@ -566,6 +578,7 @@ def test_ulog_corrupted_is_flagged(tmp_path, px4_bytes, capsys):
     assert capsys.readouterr().out == ""  # pyulog's prints are captured, not shown
 
 
+@needs_px4
 def test_ulog_empty_garbage_and_header_only(tmp_path, px4_bytes):
     for name, data in (("empty.ulg", b""), ("noise.ulg", os.urandom(3000)),
                        ("head.ulg", px4_bytes[:16]), ("defs.ulg", px4_bytes[:3000])):
@@ -576,6 +589,7 @@ def test_ulog_empty_garbage_and_header_only(tmp_path, px4_bytes):
         assert "Traceback" not in str(info.value)
 
 
+@needs_px4
 def test_px4_real_log_in_deg_s_is_caught(px4_bytes, tmp_path):
     log = read_px4(PX4)
     assert "warnings" not in log.metadata  # the intact sample has nothing to report
