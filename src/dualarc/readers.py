@@ -179,6 +179,44 @@ def _rest_noise(gyro: np.ndarray, accel: np.ndarray, rest: np.ndarray, rate: flo
 # ----------------------------------------------------------------------------------------
 # BROAD
 # ----------------------------------------------------------------------------------------
+_BROAD_DATASETS = ("imu_gyr", "imu_acc", "opt_quat", "movement", "opt_pos", "imu_mag")
+
+
+def _refuse_foreign_links(path: Path, fh: Any, h5py: Any) -> None:
+    """Refuse, before any dataset is read, a BROAD file whose datasets would be read from
+    elsewhere: an external link (another file), a soft link that does not lead to a dataset
+    stored in this file, a virtual dataset or one with external raw storage."""
+    for name in _BROAD_DATASETS:
+        link = fh.get(name, getlink=True)
+        if link is None:
+            continue
+        seen = [name]
+        while isinstance(link, h5py.SoftLink):
+            target = str(link.path)
+            if target in seen or len(seen) > 8:
+                raise ValueError(f"{path}: dataset '{name}' is a soft link in a loop "
+                                 f"({' -> '.join([*seen, target])}); refused")
+            seen.append(target)
+            link = fh.get(target, getlink=True)
+            if link is None:
+                raise ValueError(f"{path}: dataset '{name}' is a soft link to '{target}', "
+                                 "which is not in the file; refused")
+        if isinstance(link, h5py.ExternalLink):
+            raise ValueError(
+                f"{path}: dataset '{' -> '.join(seen)}' is an external link to "
+                f"'{link.path}' in the file '{link.filename}'; a BROAD trial holds its data "
+                "itself, and links to other files are not followed (refused before reading)")
+        obj = fh.get(seen[-1])
+        if not isinstance(obj, h5py.Dataset):
+            continue  # a group or other object: the shape checks name it
+        if obj.is_virtual:
+            raise ValueError(f"{path}: dataset '{name}' is a virtual dataset (its data come "
+                             "from other files); refused before reading")
+        if obj.id.get_create_plist().get_external_count() > 0:
+            raise ValueError(f"{path}: dataset '{name}' stores its data in external files; "
+                             "refused before reading")
+
+
 def read_broad(path: str | Path) -> SensorLog:
     """Read one BROAD trial (HDF5) as a single-run :class:`SensorLog`.
 
@@ -210,6 +248,7 @@ def read_broad(path: str | Path) -> SensorLog:
                          "trial, complete and not corrupted?") from None
     try:
         with fh:
+            _refuse_foreign_links(path, fh, h5py)
             missing = [k for k in ("imu_gyr", "imu_acc", "opt_quat", "movement") if k not in fh]
             if missing or "sampling_rate" not in fh.attrs:
                 raise ValueError(
