@@ -174,6 +174,7 @@ def _check_npz_sizes(path: Path, zf: zipfile.ZipFile) -> None:
     (``ZipInfo.file_size``) are checked against :data:`NPZ_MAX_ELEMENTS`, the length the log's
     ``time`` and ``gyro`` entries declare (:data:`NPZ_BYTES_PER_SAMPLE`), the compression
     ratio (:data:`NPZ_MAX_RATIO`) and the memory available.  Memory used: one header."""
+    damaged = (OSError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError)
     infos = [i for i in zf.infolist() if not i.is_dir()]
     declared: dict[str, tuple[tuple[int, ...], np.dtype] | None] = {}
     for info in infos:
@@ -181,9 +182,13 @@ def _check_npz_sizes(path: Path, zf: zipfile.ZipFile) -> None:
         with zf.open(info) as fp:
             try:
                 head = _npz_header(fp)
-            except (ValueError, SyntaxError, TypeError, OverflowError) as exc:
-                raise ValueError(f"{path}: entry '{name}' has a damaged .npy header ({exc})"
-                                 ) from None
+            except damaged:
+                raise
+            except Exception as exc:  # numpy parses the header with ast and
+                # tokenize: SyntaxError, tokenize.TokenError, RecursionError, ... all mean
+                # a damaged header
+                raise ValueError(f"{path}: entry '{name}' has a damaged .npy header "
+                                 f"({type(exc).__name__}: {exc})") from None
         if head is None:
             declared[name] = None
             continue
