@@ -46,6 +46,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 import sys
 import warnings
 import zipfile
@@ -106,6 +107,142 @@ GRAVITY_RANGE = (9.0, 10.5)
 #: The sentence every unit-check message ends with.
 _OPT_OUT = ("if the values are right as they are, set metadata['unit_check'] = False to skip "
             "the unit checks")
+
+
+#: Most elements one ``.npz`` entry may declare (2**31: 16 GiB of float64, about 70 times the
+#: gyro of a 10-million-sample log).  Checked on the entry's ``.npy`` header, before reading.
+NPZ_MAX_ELEMENTS = 2**31
+#: An entry may inflate to at most this many bytes per sample and run of the log (``time``'s
+#: declared length times ``gyro``'s declared runs; 8 KiB = 1024 float64 values per sample),
+#: or to :data:`NPZ_FREE_BYTES`, whichever is more.
+NPZ_BYTES_PER_SAMPLE = 8192
+#: Bytes any entry may inflate to whatever the log's length (metadata, small logs).
+NPZ_FREE_BYTES = 2**26
+#: Compression ratio (inflated / stored) above which an entry larger than
+#: :data:`NPZ_FREE_BYTES` is refused (boolean masks excepted): deflate reaches about 1030:1 on
+#: constant data; recorded float data compress less than 10:1.
+NPZ_MAX_RATIO = 200.0
+
+
+def _available_memory() -> int | None:
+    """Bytes of memory available to a new allocation (Linux ``MemAvailable``; else the free
+    physical pages), or ``None`` when not known."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, OSError, ValueError):
+        return None
+
+
+def _npz_header(fp: Any) -> tuple[tuple[int, ...], np.dtype, int] | None:
+    """``(shape, dtype, header bytes)`` of the ``.npy`` stream ``fp`` (at its start), or
+    ``None`` when it does not start with the ``.npy`` magic.  Reads the header only."""
+    head = fp.read(len(np.lib.format.MAGIC_PREFIX))
+    if head != np.lib.format.MAGIC_PREFIX:
+        return None
+    major = fp.read(2)
+    if len(major) != 2:
+        raise ValueError("its .npy header is truncated")
+    version = (major[0], major[1])
+    if version == (1, 0):
+        shape, _fortran, dtype = np.lib.format.read_array_header_1_0(fp)
+        size_field = 2
+    elif version in ((2, 0), (3, 0)):
+        # 3.0 differs from 2.0 only in the header's text encoding (UTF-8, for field names)
+        shape, _fortran, dtype = np.lib.format.read_array_header_2_0(fp)
+        size_field = 4
+    else:
+        raise ValueError(f"unknown .npy format version {version[0]}.{version[1]} (1.0, 2.0 and "
+                         "3.0 are read)")
+    try:
+        start = int(fp.tell())
+    except (AttributeError, OSError, ValueError):
+        start = 0
+    return tuple(int(d) for d in shape), dtype, max(start, 8 + size_field)
+
+
+def _check_npz_sizes(path: Path, zf: zipfile.ZipFile) -> None:
+    """Refuse, before anything is inflated, an archive whose entries declare more than a log
+    can hold (``docs/reliability.md``, "Sizes in an .npz"): each entry's ``.npy`` header is
+    read first (a few hundred bytes), and its declared size and the member's uncompressed size
+    (``ZipInfo.file_size``) are checked against :data:`NPZ_MAX_ELEMENTS`, the length the log's
+    ``time`` and ``gyro`` entries declare (:data:`NPZ_BYTES_PER_SAMPLE`), the compression
+    ratio (:data:`NPZ_MAX_RATIO`) and the memory available.  Memory used: one header."""
+    damaged = (OSError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError)
+    infos = [i for i in zf.infolist() if not i.is_dir()]
+    declared: dict[str, tuple[tuple[int, ...], np.dtype] | None] = {}
+    for info in infos:
+        name = info.filename[:-4] if info.filename.endswith(".npy") else info.filename
+        with zf.open(info) as fp:
+            try:
+                head = _npz_header(fp)
+            except damaged:
+                raise
+            except Exception as exc:  # numpy parses the header with ast and
+                # tokenize: SyntaxError, tokenize.TokenError, RecursionError, ... all mean
+                # a damaged header
+                raise ValueError(f"{path}: entry '{name}' has a damaged .npy header "
+                                 f"({type(exc).__name__}: {exc})") from None
+        if head is None:
+            declared[name] = None
+            continue
+        shape, dtype, header_bytes = head
+        if any(d < 0 for d in shape):
+            raise ValueError(f"{path}: entry '{name}' declares the negative shape {shape}; the "
+                             ".npy header is damaged")
+        elements = math.prod(shape)
+        if elements > NPZ_MAX_ELEMENTS:
+            raise ValueError(
+                f"{path}: entry '{name}' declares shape {shape} ({elements:,} elements of "
+                f"{dtype}, {elements * dtype.itemsize:,} bytes): more than the "
+                f"{NPZ_MAX_ELEMENTS:,} (2**31) elements an entry of a sensor log may hold; "
+                "refused before reading it (a damaged or crafted file?)")
+        data_bytes = elements * dtype.itemsize
+        if not dtype.hasobject and header_bytes + data_bytes > info.file_size:
+            raise ValueError(
+                f"{path}: entry '{name}' declares shape {shape} of {dtype} ({data_bytes:,} "
+                f"bytes) but the archive member holds {info.file_size:,} bytes: its header is "
+                "damaged or the member truncated")
+        declared[name] = (shape, dtype)
+
+    time_decl, gyro_decl = declared.get("time"), declared.get("gyro")
+    n = time_decl[0][0] if time_decl is not None and len(time_decl[0]) == 1 else 1
+    b = gyro_decl[0][0] if gyro_decl is not None and len(gyro_decl[0]) == 3 else 1
+    n, b = max(n, 1), max(b, 1)
+    allowed = max(NPZ_BYTES_PER_SAMPLE * n * b, NPZ_FREE_BYTES)
+    total = 0
+    for info in infos:
+        name = info.filename[:-4] if info.filename.endswith(".npy") else info.filename
+        size = int(info.file_size)
+        total += size
+        got = declared.get(name)
+        what = (f"declares shape {got[0]} of {got[1]} and inflates to {size:,} bytes"
+                if got is not None else f"inflates to {size:,} bytes")
+        if size > allowed:
+            raise ValueError(
+                f"{path}: entry '{name}' {what}, more than a log of {n:,} sample(s) and {b} "
+                f"run(s) (as its 'time' and 'gyro' entries declare) can hold: at most "
+                f"{allowed:,} bytes ({NPZ_BYTES_PER_SAMPLE} per sample and run, at least "
+                f"{NPZ_FREE_BYTES:,}); refused before inflating it (a damaged or crafted file?)")
+        ratio = size / max(int(info.compress_size), 1)
+        boolean = got is not None and got[1] == np.dtype(bool)
+        if size > NPZ_FREE_BYTES and ratio > NPZ_MAX_RATIO and not boolean:
+            raise ValueError(
+                f"{path}: entry '{name}' {what} from {info.compress_size:,} stored bytes, a "
+                f"compression ratio of {ratio:,.0f}:1 (at most {NPZ_MAX_RATIO:g}:1 for an entry "
+                f"over {NPZ_FREE_BYTES:,} bytes; recorded data compress less than 10:1): "
+                "refused before inflating it (a zip bomb?)")
+    avail = _available_memory()
+    if avail is not None and total > avail:
+        raise ValueError(
+            f"{path}: the archive's entries inflate to {total:,} bytes, more than the "
+            f"{avail:,} bytes of memory available; refused before reading them")
 
 
 class SensorLogWarning(UserWarning):
@@ -851,6 +988,8 @@ class SensorLog:
         damaged = (OSError, EOFError, KeyError, zipfile.BadZipFile, zlib.error,
                    NotImplementedError)
         try:
+            with zipfile.ZipFile(path) as zf:
+                _check_npz_sizes(path, zf)
             data = np.load(path, allow_pickle=False)
         except damaged as exc:
             raise ValueError(f"{path}: damaged .npz archive, truncated or corrupted "
