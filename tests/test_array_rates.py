@@ -12,8 +12,8 @@ import pytest
 
 from dualarc.design import array_study as S
 from dualarc.estimators import array_rates as AR
-from dualarc.estimators import filter_core as FC
 from dualarc.estimators.filter import FilterConfig, estimate
+from dualarc.estimators.models.bias import F_BIASOBS_GATED
 from dualarc.plant.scenarios import run_scenario
 from dualarc.sensors.array import AccelerometerArray, thesis_array
 from dualarc.sensors.errors import get_preset
@@ -305,7 +305,7 @@ def test_bias_observation_gated_when_the_gyro_fails(phase3):
     g = S.inject_gyro_fault(log.gyro, log.time, "jump", np.array([1]), np.array([4.0]),
                             3.0 * DEG, np.random.default_rng(0))
     est = estimate(dataclasses.replace(log, gyro=g), AR.ArrayRates())
-    gated = (est.flags[0] & FC.F_BIASOBS_GATED) > 0
+    gated = (est.flags[0] & F_BIASOBS_GATED) > 0
     assert gated[:400].mean() < 0.01 and gated[400:].mean() > 0.1
 
 

@@ -38,6 +38,7 @@ from dualarc.estimators.models import (
     lowpass,
     rest_detection,
 )
+from dualarc.estimators.models.bias import F_BIASOBS_GATED
 from dualarc.plant.scenarios import run_scenario
 from dualarc.sensors.log import SensorLog
 from dualarc.sensors.simulate import measure
@@ -69,7 +70,7 @@ def phase3_log():
 # measurement Jacobians against finite differences
 # ---------------------------------------------------------------------------------------
 def _state(q):
-    x = np.zeros(L.NX)
+    x = np.zeros(K.NX)
     x[L.X_Q : L.X_Q + 4] = q
     return x
 
@@ -158,9 +159,9 @@ def test_lowpass_matches_its_compiled_twin_and_has_unit_gain():
     assert b0 + b1 + b2 == pytest.approx(1.0 + a1 + a2)
     x = np.random.default_rng(4).normal(size=(1, 500, 3)) + 5.0
     y = lowpass(x, 3.0, 0.01)
-    st = np.zeros(L.NX)
+    st = np.zeros(K.NX)
     st[L.X_LP : L.X_LP + 6] = np.nan
-    cfg = np.zeros(L.N_CFG)
+    cfg = np.zeros(K.N_CFG)
     cfg[L.C_LP_B0 : L.C_LP_A2 + 1] = (b0, b1, b2, a1, a2)
     out = np.empty((500, 3))
     for k in range(500):
@@ -441,7 +442,7 @@ def test_bias_observation_converges_and_flags_disagreement(phase3_log):
     est2 = estimate(log, Gravity(), BiasObservation(bad, 0.05 * DEG))
     rec = est2.metadata["health"]["runs"][0]["bias_observation"]
     assert rec["gated"] > 400
-    first = int(np.argmax((est2.flags[0] & L.F_BIASOBS_GATED) > 0))
+    first = int(np.argmax((est2.flags[0] & F_BIASOBS_GATED) > 0))
     assert 500 <= first <= 510  # flagged within 0.1 s
 
 

@@ -24,6 +24,10 @@ from dualarc.estimators.models import (
     rest_detection,
     rest_state,
 )
+from dualarc.estimators.models.gnss import F_VEL_USED
+from dualarc.estimators.models.magnetometer import F_MAG_USED
+from dualarc.estimators.models.turn import F_TURN
+from dualarc.estimators.models.zero_rate import F_REST
 from dualarc.plant.scenarios import run_scenario
 from dualarc.sensors.log import SensorLog
 from dualarc.sensors.simulate import measure
@@ -108,9 +112,9 @@ def test_gravity_rest_turn_magnetometer_in_chunks_equal_one_run(long_log, tmp_pa
     est = estimate(long_log, *models)
     meta = estimate_to_disk(long_log, tmp_path / "a", *models, chunk=CHUNK)
     fl = _same(est, tmp_path / "a", meta)
-    assert _split(fl, L.F_REST) >= 1 and _split(fl, L.F_TURN) >= 3
+    assert _split(fl, F_REST) >= 1 and _split(fl, F_TURN) >= 3
     assert np.any(fl & L.F_GYRO_FROZEN) and np.any(fl & L.F_ACC_OUTLIER)
-    assert np.any(fl & L.F_MAG_USED)
+    assert np.any(fl & F_MAG_USED)
 
 
 def test_gnss_mode_in_chunks_equals_one_run(long_log, tmp_path):
@@ -118,7 +122,7 @@ def test_gnss_mode_in_chunks_equals_one_run(long_log, tmp_path):
     est = estimate(long_log, *models)
     meta = estimate_to_disk(long_log, tmp_path / "g", *models, chunk=CHUNK)
     fl = _same(est, tmp_path / "g", meta)
-    assert est.quaternion.shape[1] > CHUNK and np.any(fl & L.F_VEL_USED)
+    assert est.quaternion.shape[1] > CHUNK and np.any(fl & F_VEL_USED)
     assert meta["n_states"] == 12
 
 

@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 
 from dualarc.attitude import euler_to_quat, quat_conjugate, quat_propagate, quat_rotate
-from dualarc.estimators import filter_core as L
 from dualarc.estimators.filter import (
     AttitudeFilter,
     FilterConfig,
@@ -26,6 +25,7 @@ from dualarc.estimators.models import (
     Magnetometer,
     ZeroRate,
 )
+from dualarc.estimators.models.magnetometer import F_MAG_DISTURBED, F_MAG_USED
 from dualarc.readers import attitude_metrics, heading_error, heading_rmse, inclination_error
 from dualarc.sensors.log import SensorLog
 
@@ -116,8 +116,8 @@ def test_initial_heading_and_declination():
     assert abs(np.degrees(heading_error(told.quaternion[0, 0], q[0]))) < 1.0
     # still from the start, the field is never confirmed as the Earth's (VQF's rule: 5 s of
     # turning): the heading is the alignment's and the gyro's, the field flagged disturbed
-    assert np.all((told.flags[0] & L.F_MAG_DISTURBED) > 0)
-    assert not np.any((told.flags[0] & L.F_MAG_USED) > 0)
+    assert np.all((told.flags[0] & F_MAG_DISTURBED) > 0)
+    assert not np.any((told.flags[0] & F_MAG_USED) > 0)
 
 
 def _magnet_from(t0, t1, strength=30.0):
@@ -137,7 +137,7 @@ def test_disturbance_is_detected_at_once_and_rejected():
     naive = estimate_arrays(g, a, Gravity(), ZeroRate(), Magnetometer(rejection=None),
                             rate_hz=RATE, magnetometer=m,
                             config=CONFIG)
-    flagged = (guarded.flags[0] & L.F_MAG_DISTURBED) > 0
+    flagged = (guarded.flags[0] & F_MAG_DISTURBED) > 0
     # the first reference needs 5 s of turning faster than 20 deg/s: this tumble turns at
     # about 30 deg/s, so the field is a reference well before the magnet arrives
     assert not flagged[(t > 30.0) & (t < 70.0)].any()
@@ -170,7 +170,7 @@ def test_magnet_attached_to_the_sensor():
                               magnetometer=m, config=CONFIG)
     naive = estimate_arrays(g, a, Gravity(), ZeroRate(), Magnetometer(rejection=None),
                             rate_hz=RATE, magnetometer=m, config=CONFIG)
-    flagged = (guarded.flags[0] & L.F_MAG_DISTURBED) > 0
+    flagged = (guarded.flags[0] & F_MAG_DISTURBED) > 0
     first = (t >= 40.0) & (t < 100.0)
     assert flagged[first].mean() > 0.85
     assert _heading_dev(guarded, q)[first].max() < 0.5 * _heading_dev(naive, q)[first].max()

@@ -49,6 +49,8 @@ from .models import (
     ZeroRate,
     check_claims,
 )
+from .models.magnetometer import C_MAG_DECL
+from .models.turn import F_TURN
 
 __all__ = [
     "GYRO_SAMPLE_CONVENTIONS",
@@ -240,7 +242,7 @@ def _aircraft_suggestion(models: tuple[MeasurementModel, ...], flags: np.ndarray
         isinstance(m, CoordinatedTurn) and not m.discount_manoeuvres for m in models)
     if not lone:
         return []
-    turning = (flags & L.F_TURN) > 0
+    turning = (flags & F_TURN) > 0
     frac = turning.mean(axis=1) if turning.size else np.zeros(0)
     runs = np.flatnonzero((frac > TURNS_SUGGEST_FRACTION)
                           & (turning.sum(axis=1) * dt > TURNS_SUGGEST_S))
@@ -359,7 +361,7 @@ def resolved(config: FilterConfig, log: Any) -> FilterConfig:
 
 def _config_vector(log: Any, config: FilterConfig, dt: float, g: float) -> np.ndarray:
     meta = _meta(log)
-    cfg = np.zeros(L.N_CFG)
+    cfg = L.CONFIG.vector()  # every block's declared defaults
     s_g = config.gyro_noise
     if s_g is None:
         s_g = float(meta.get("gyro_noise_std") or DEFAULT_GYRO_NOISE)
@@ -383,12 +385,9 @@ def _config_vector(log: Any, config: FilterConfig, dt: float, g: float) -> np.nd
     cfg[L.C_P0_BA] = config.accel_bias_sigma**2
     cfg[L.C_SF2] = config.scale_factor**2
     cfg[L.C_SF_T] = config.scale_factor_time
-    cfg[L.C_ITER] = 1.0
     cfg[L.C_DT] = dt
     cfg[L.C_UPD_DT] = 1.0 / config.update_rate_hz if config.update_rate_hz else 0.0
     cfg[L.C_TILT_ONLY] = 1.0 if config.decouple_heading else 0.0
-    # a low-pass that passes everything until the Gravity model sets it
-    cfg[L.C_LP_B0] = 1.0
     return cfg
 
 
@@ -621,23 +620,19 @@ def _runs_text(runs: np.ndarray) -> str:
     return f"[{shown}]" if runs.size <= 10 else f"[{shown}, ...] ({runs.size} runs)"
 
 
-def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, initial_bias,
+def _initial(log: Any, inputs: KernelInputs, config: FilterConfig,
+             models: tuple[MeasurementModel, ...], initial, initial_bias,
              y_vel: np.ndarray | None = None,
              level: tuple[np.ndarray, np.ndarray] | None = None):
     """``(x0, P0, heading_from)``.  ``inputs``: the whole log's, or (a long log) its first
     samples, with ``y_vel`` the whole log's GNSS velocity for the initial course and
     ``level`` the levelling window of :func:`_level_window` (default: from ``inputs``)."""
     b, n = inputs.b, inputs.n_states
-    x0 = np.zeros((b, L.NX))
+    x0 = np.zeros((b, K.NX))
     x0[:, L.X_LP : L.X_LP + 6] = np.nan
-    x0[:, L.X_VLP : L.X_VLP + 6] = np.nan
-    x0[:, L.X_CLP : L.X_CLP + 9] = 0.0
     x0[:, L.X_QI] = 1.0
-    # magnetic disturbance detector: no field seen, no reference, disturbed until one exists
-    x0[:, L.X_MAG : L.X_MAG + 2] = np.nan
-    x0[:, L.X_MAG + 4] = -1.0
-    x0[:, L.X_MAG + 8] = -1.0
-    x0[:, L.X_MAG + 9] = 1.0
+    for model in models:  # each model's own state block
+        model.initial_state(x0)
     heading_from = "none (heading of a 6-axis estimate is arbitrary: 0 at the start)"
     if initial is None:
         # level from the median specific force over the first 0.1 s of valid samples (robust
@@ -674,7 +669,7 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig, initial, init
                 heading_from = "GNSS course of the first fix faster than 5 m/s"
         elif inputs.y_mag is not None:
             yaw, ok = _magnetic_heading(inputs.y_mag[:, :k], roll, pitch,
-                                        inputs.cfg[L.C_MAG_DECL])
+                                        inputs.cfg[C_MAG_DECL])
             if np.any(ok):
                 heading_from = "magnetometer over the first 0.1 s"
         q0 = euler_to_quat(roll, pitch, yaw)
@@ -946,7 +941,7 @@ def prepare(log: Any, *models: MeasurementModel, config: FilterConfig | None = N
     if not models:
         models = default_models(log)
     t, inputs = _inputs(log, tuple(models), config)
-    x0, P0, heading_from = _initial(log, inputs, config, initial, initial_bias)
+    x0, P0, heading_from = _initial(log, inputs, config, tuple(models), initial, initial_bias)
     return FilterPlan(log=log, models=tuple(models), config=config, time=t,
                       dt=np.concatenate([[0.0], np.diff(t)]), inputs=inputs,
                       channels=kernel_channels(inputs), x0=x0,
@@ -1241,7 +1236,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     # the initial state from the first samples (0.1 s) of every run, as estimate() takes it
     head = sl.inputs(range(b), 0, min(n_s, max(3, min(n_s, round(0.1 / sl.dt)))),
                      [sl.fresh() for _ in range(b)])
-    x0, P0, heading_from = _initial(log, head, config, initial, initial_bias,
+    x0, P0, heading_from = _initial(log, head, config, tuple(models), initial, initial_bias,
                                     y_vel=(None if head.y_vel is None else
                                            np.asarray(log.gnss_velocity)),
                                     level=None if initial is not None
@@ -1306,7 +1301,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                     status[r] = st[0] + s0
                 fl |= inputs.faults
                 flags_all[r, s0:s1] = fl[0]
-                for _, (used, _g, slot, _w) in _HEALTH_SOURCES.items():
+                for _, (used, _g, slot, _w) in L.SLOTS.health_sources().items():
                     v = nis[0, :, slot]
                     sel = np.isfinite(v) & ((fl[0] & used) > 0)
                     s_, c_ = nis_sum.get((r, slot), (0.0, 0))
@@ -1357,15 +1352,6 @@ def estimate_arrays(gyro, accel, *models: MeasurementModel, rate_hz: float | Non
     return estimate(log, *models, config=config, initial=initial, initial_bias=initial_bias)
 
 
-#: Sources in the health record: (used bit, gated bit, NIS slot, white noise: the chi-square
-#: band applies).
-_HEALTH_SOURCES = {"gravity": (L.F_GRAV_USED, L.F_GRAV_GATED, 0, False),
-                   "vector": (L.F_VEC_USED, L.F_VEC_GATED, 1, True),
-                   "gnss_velocity": (L.F_VEL_USED, L.F_VEL_GATED, 2, True),
-                   "bias_observation": (L.F_BIASOBS_USED, L.F_BIASOBS_GATED, 5, True),
-                   "magnetometer": (L.F_MAG_USED, L.F_MAG_GATED, 6, False)}
-
-
 #: Fraction of missing gyro or accelerometer samples above which a run is ``degraded``.
 MISSING_DEGRADES = 0.05
 
@@ -1389,17 +1375,14 @@ def health_record(est: AttitudeEstimate, dt: float,
     fl = est.flags
     b = fl.shape[0]
     runs = []
-    names = _HEALTH_SOURCES
+    names = L.SLOTS.health_sources()  # each model's, as it declares them
     for i in range(b):
         f = fl[i]
         n = f.size
-        rec: dict[str, Any] = {
-            "rest_fraction": float(np.mean((f & L.F_REST) > 0)),
-            "turn_fraction": float(np.mean((f & L.F_TURN) > 0)),
-        }
-        disturbed = (f & L.F_MAG_DISTURBED) > 0
-        if disturbed.any() or ((f & (L.F_MAG_USED | L.F_MAG_GATED)) > 0).any():
-            rec["magnetic_disturbance_fraction"] = float(np.mean(disturbed))
+        rec: dict[str, Any] = {}
+        for key, (bit, when) in L.SLOTS.fractions.items():
+            if when == 0 or ((f & when) > 0).any():
+                rec[key] = float(np.mean((f & bit) > 0))
         degraded = []
         for name, (used, gated, slot, white) in names.items():
             nu = int(np.sum((f & used) > 0))

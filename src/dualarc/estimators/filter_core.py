@@ -19,6 +19,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
+
 from .._jit import drop_stale_caches
 from .._jit import njit as _njit
 
@@ -46,161 +48,197 @@ def njit_alloc(func):
 
 
 # ---------------------------------------------------------------------------------------
-# packed nominal state
+# layouts: the packed state and configuration vectors are built block by block, each block
+# declared by its owner (the core here, each measurement model in its own module); the flags
+# and the innovation / NIS slots are the output format, declared by their owners with their
+# documented values and checked here
 # ---------------------------------------------------------------------------------------
-X_Q = 0  # quaternion body -> NED (4)
-X_B = 4  # gyro bias (3)
-X_V = 7  # NED velocity (3)
-X_BA = 10  # accelerometer bias (3), or the NED wind when cfg[C_WIND] = 1
-X_QI = 13  # gyro-integrated quaternion (4)
-X_LP = 17  # low-pass state: 2 per axis (6)
-X_LPY = 23  # low-pass output (3)
-X_GP = 26  # previous gyro sample (3)
-X_FP = 29  # previous specific-force sample (3)
-X_NSEEN = 32  # samples seen
-X_REJ = 33  # consecutive rejections: gravity, direct vector, velocity (3)
-X_NREAL = 36  # re-alignments so far
-X_VLP = 37  # low-pass state of the air-relative velocity in the quasi-inertial frame (6)
-X_VLPY = 43  # its low-pass output (3)
-X_VLPP = 46  # the previous output (3)
-X_CLP = 49  # low-pass state of the bias-change correction of the air-data term (6)
-X_CLPY = 55  # its output (3)
-X_SR = 58  # step response of the low-pass since the air data started (2 states, output at 60)
-X_SRY = 60
-X_AW = 61  # since the last covariance step: sum of (w - beta_hat) dt (3)
-X_AF = 64  # sum of (f - ba_hat) dt (3)
-X_ADT = 67  # elapsed time
-X_AG = 68  # sum of the raw gyro samples (3), for the zero-rate update
-X_AN = 71  # number of raw gyro samples summed
-X_MAG = 72  # magnetometer disturbance detector (10): low-passed field norm and dip (2, NaN
-#: until the first sample), reference norm and dip (2; norm 0: none yet), candidate norm and
-#: dip (2; norm -1: none), candidate time, undisturbed time, rejection time (s), disturbed (1/0)
-X_MREJ = 82  # consecutive heading rejections by the NIS gate
-X_NLAG = 83  # lag of the gravity low-pass: N = C - LP[C], C = integral of R(q_I) dt (9, row
-#: major), and its filter states (18): :func:`lag_step`
-X_NLS = 92
-NX = 110
+class Layout:
+    """Offsets in one packed float vector, given out block by block as owners declare them.
 
-# ---------------------------------------------------------------------------------------
-# configuration vector (floats; indices below)
-# ---------------------------------------------------------------------------------------
-C_SV2 = 0  # gyro angle random walk sigma_v^2 (rad^2/s)
-C_SU2 = 1  # gyro bias random walk sigma_u^2 (rad^2/s^3)
-C_SA2 = 2  # velocity random walk (accelerometer white noise) PSD (m^2/s^3)
-C_SBA2 = 3  # accelerometer bias random walk PSD (m^2/s^5)
-C_G = 4  # local gravity (m/s^2)
-C_GYRO_MEAN = 5  # 0 instantaneous, 1 interval mean
-C_LP_B0 = 6  # low-pass coefficients (Butterworth, 2nd order)
-C_LP_B1 = 7
-C_LP_B2 = 8
-C_LP_A1 = 9
-C_LP_A2 = 10
-C_GRAV_R = 11  # base variance of the low-passed gravity observation per sample (m^2/s^4)
-C_GRAV_ADAPT = 12  # variance added per (|s| - g)^2 (dimensionless factor)
-C_GATE = 13  # chi-square(3) gate (0: off)
-C_REST_R = 14  # zero-rate variance per sample ((rad/s)^2)
-C_TURN_R = 15  # turn pseudo-measurement variance per sample (m^2/s^4)
-C_P0_BIAS = 16  # cap of the gyro-bias variance ((rad/s)^2)
-C_BIAS_CLIP = 17  # |beta_hat| clip (rad/s)
-C_MAX_REJ = 18  # consecutive rejections before re-alignment (samples; 0: never)
-C_P0_ATT = 19  # attitude variance restored at a re-alignment (rad^2)
-C_SF2 = 20  # gyro scale-factor uncertainty squared (per unit rate), attitude process noise
-C_SF_T = 21  # its correlation time (s)
-C_ITER = 22  # iterations of the direct-vector update (>= 1)
-C_AIR = 23  # acceleration compensation: 0 none, 1 air data (Vdot + (w - b) x V)
-C_P0_VEL = 24  # velocity variance restored at a re-alignment ((m/s)^2)
-C_P0_BA = 25  # cap of the accelerometer-bias variance ((m/s^2)^2)
-C_GRAV_TOL = 26  # deviation | |s| - g | tolerated before the adaptive term (m/s^2)
-C_WIND = 27  # 1: states 9:12 are the NED wind (Gauss-Markov), not the accelerometer bias
-C_WIND_TAU = 28  # correlation time of the wind (s)
-C_AIRV_R = 29  # variance of each air-relative velocity component ((m/s)^2)
-C_DT = 30  # nominal sample interval (s): the per-sample variances above are for it
-C_UPD_DT = 31  # interval of the covariance steps and dense updates (s; <= dt: every sample)
-C_MAG_R = 32  # heading variance per sample of the magnetometer (rad^2), for dt = C_DT
-C_MAG_GATE = 33  # chi-square(1) gate of the heading innovation (0: off)
-C_MAG_NORM_TH = 34  # field-norm deviation, fraction of the reference, that means disturbed
-C_MAG_DIP_TH = 35  # dip-angle deviation (rad) that means disturbed
-C_MAG_CUR_TAU = 36  # low-pass time constant of the norm and dip (s)
-C_MAG_REF_TAU = 37  # time constant with which the reference follows the field (s)
-C_MAG_NEW_TIME = 38  # rotating time (s) after which a stable new field becomes the reference
-C_MAG_NEW_FIRST = 39  # the same for the first reference (s)
-C_MAG_NEW_MIN_GYR = 40  # rotation rate (rad/s) above which that time counts
-C_MAG_MIN_UNDIST = 41  # undisturbed time (s) before the field counts as undisturbed again
-C_MAG_MAX_REJ_T = 42  # longest rejection (s); after it the heading is used, discounted
-C_MAG_REJ_FACTOR = 43  # standard deviation factor of that discount
-C_MAG_DECL = 44  # heading of the horizontal field in the navigation frame (rad; declination)
-C_MAG_REJECT = 45  # 1: disturbance rejection on
-C_TILT_ONLY = 46  # 1: gravity, turn and zero-rate updates never correct the heading (the projection
-#: of their gain onto the body vertical is removed; VQF's decoupling of tilt and heading)
-C_GRAV_LAG = 47  # 1: the gravity observation's Jacobian holds the low-pass lag per bias error
-N_CFG = 48
+    ``block(owner, "q:4 b:3 nseen")`` returns the offsets of its fields in order (a field
+    ``name:k`` takes ``k`` slots, a bare name one) and records their defaults; once the
+    compiled loop is built (:mod:`.filter_kernel`) the layout is frozen and :attr:`size` is
+    the vector's length."""
 
-# ---------------------------------------------------------------------------------------
-# per-sample flags (bit field)
-# ---------------------------------------------------------------------------------------
-F_GRAV_USED = 1
-F_GRAV_GATED = 2
-F_VEC_USED = 4
-F_VEC_GATED = 8
-F_VEL_USED = 16
-F_VEL_GATED = 32
-F_REST = 64
-F_TURN = 128
-F_GYRO_HELD = 256
-F_REALIGN = 512
-F_BIAS_CLIPPED = 1024
-F_ACC_MISSING = 2048
-F_FAILED = 4096
-# input faults, set before the loop by dualarc.estimators.filter (the kernel skips the input)
-F_GYRO_FROZEN = 8192
-F_GYRO_SATURATED = 16384
-F_ACC_OUTLIER = 32768
-F_ACC_FROZEN = 65536
-F_TIME_GAP = 131072
-F_BIASOBS_USED = 262144
-F_BIASOBS_GATED = 524288
-F_MAG_USED = 1048576
-F_MAG_GATED = 2097152
-F_MAG_DISTURBED = 4194304
-F_GYRO_SPIKE = 8388608
+    def __init__(self, what: str) -> None:
+        self.what = what
+        self.size = 0
+        self.fields: dict[str, tuple[int, int]] = {}
+        self.defaults: dict[int, float] = {}
+        self.frozen = False
 
-FLAG_NAMES = {
-    F_GRAV_USED: "gravity (low-passed accelerometer) used",
-    F_GRAV_GATED: "gravity observation rejected by the NIS gate",
-    F_VEC_USED: "direct vector observation used",
-    F_VEC_GATED: "direct vector observation rejected by the NIS gate",
-    F_VEL_USED: "GNSS velocity used",
-    F_VEL_GATED: "GNSS velocity rejected by the NIS gate",
-    F_REST: "at rest: zero-rate update",
-    F_TURN: "steady coordinated turn: rate-vector pseudo-measurement",
-    F_GYRO_HELD: "gyro sample missing: last one held",
-    F_REALIGN: "re-alignment after consecutive rejections (covariance inflated)",
-    F_BIAS_CLIPPED: "gyro bias estimate clipped",
-    F_ACC_MISSING: "accelerometer sample missing",
-    F_FAILED: "filter failed (non-finite state or covariance)",
-    F_GYRO_FROZEN: "gyro frozen (identical samples): the last good rate is held",
-    F_GYRO_SATURATED: "gyro at its full-scale plateau",
-    F_ACC_OUTLIER: "accelerometer outlier (spike): sample skipped",
-    F_ACC_FROZEN: "accelerometer frozen or dead: sample skipped",
-    F_TIME_GAP: "gap in time (more than 5 sample intervals)",
-    F_BIASOBS_USED: "gyro-bias observation (gyro minus an independent rate) used",
-    F_BIASOBS_GATED: "gyro-bias observation rejected by the NIS gate (gyro and rate disagree)",
-    F_MAG_USED: "magnetometer heading used",
-    F_MAG_GATED: "magnetometer heading rejected by the NIS gate",
-    F_MAG_DISTURBED: "magnetic disturbance detected (field norm or dip off its reference)",
-    F_GYRO_SPIKE: "gyro spike (far from both neighbours): the last good rate is held",
-}
+    def block(self, owner: str, fields: str, defaults: dict[str, float] | None = None
+              ) -> tuple[int, ...]:
+        if self.frozen:
+            raise RuntimeError(f"the {self.what} is frozen (the compiled loop is built): "
+                               f"{owner!r} must declare its block when its module is imported")
+        out = []
+        for item in fields.split():
+            name, _, k = item.partition(":")
+            key = f"{owner}.{name}"
+            if key in self.fields:
+                raise ValueError(f"{self.what}: {key} declared twice")
+            width = int(k) if k else 1
+            self.fields[key] = (self.size, width)
+            out.append(self.size)
+            self.size += width
+        for name, value in (defaults or {}).items():
+            self.defaults[self.fields[f"{owner}.{name}"][0]] = float(value)
+        return tuple(out)
 
-# innovation / NIS slots
-I_GRAV = 0
-I_VEC = 3
-I_VEL = 6
-I_REST = 9
-I_TURN = 12
-I_BIAS = 15
-I_MAG = 18  # one value: the heading innovation (rad)
+    def freeze(self) -> int:
+        self.frozen = True
+        return self.size
+
+    def vector(self) -> np.ndarray:
+        """A vector of this layout holding the declared defaults (else 0)."""
+        v = np.zeros(self.size)
+        for i, value in self.defaults.items():
+            v[i] = value
+        return v
+
+
+class FlagTable:
+    """The per-sample flag bits: each owner declares its bits with their documented values
+    (an output format: ``est.flags``); a bit given twice is an error."""
+
+    def __init__(self) -> None:
+        self.names: dict[int, str] = {}
+        self.owners: dict[int, str] = {}
+
+    def bit(self, owner: str, value: int, text: str) -> int:
+        if value <= 0 or value & (value - 1):
+            raise ValueError(f"flag {text!r} of {owner}: {value} is not a single bit")
+        if value in self.names:
+            raise ValueError(f"flag bit {value} of {owner} ({text!r}) is already "
+                             f"{self.owners[value]}'s ({self.names[value]!r})")
+        self.names[value] = text
+        self.owners[value] = owner
+        return value
+
+
+class SlotTable:
+    """The innovation and NIS slots of each observation (an output format: ``est.nis``,
+    ``est.innovations``), declared by their owners, checked to fit and not to overlap, and
+    the health record's sources (which flag bits and NIS slot tell of each observation)."""
+
+    def __init__(self, n_innov: int, n_nis: int) -> None:
+        self.n_innov, self.n_nis = n_innov, n_nis
+        self.innov: dict[str, tuple[int, int]] = {}
+        self.nis: dict[str, int] = {}
+        self.health: dict[str, tuple[int, int, int, bool]] = {}
+        self.fractions: dict[str, tuple[int, int]] = {}
+
+    def declare(self, owner: str, innov: int, width: int, nis: int) -> tuple[int, int]:
+        """Innovation slots ``innov:innov + width`` and NIS slot ``nis`` of ``owner``."""
+        if not (0 <= innov and innov + width <= self.n_innov and 0 <= nis < self.n_nis):
+            raise ValueError(f"{owner}: innovation {innov}:{innov + width} or NIS slot {nis} "
+                             f"outside {self.n_innov} / {self.n_nis}")
+        for other, (i0, w) in self.innov.items():
+            if innov < i0 + w and i0 < innov + width:
+                raise ValueError(f"{owner}'s innovation slots overlap {other}'s")
+        if nis in self.nis.values():
+            raise ValueError(f"{owner}'s NIS slot {nis} is taken")
+        self.innov[owner], self.nis[owner] = (innov, width), nis
+        return innov, nis
+
+    def health_source(self, name: str, used: int, gated: int, nis: int, white: bool) -> None:
+        """A source of the health record: its used and gated flag bits, its NIS slot, and
+        whether its noise is white (the chi-square band applies to its mean NIS)."""
+        self.health[name] = (used, gated, nis, white)
+
+    def health_fraction(self, key: str, bit: int, when: int = 0) -> None:
+        """A per-run fraction of the health record: the share of samples with ``bit``,
+        recorded when a sample has any of the bits ``when`` (0: always)."""
+        self.fractions[key] = (bit, when)
+
+    def health_sources(self) -> dict[str, tuple[int, int, int, bool]]:
+        """The health record's sources in the order of their NIS slots."""
+        return dict(sorted(self.health.items(), key=lambda kv: kv[1][2]))
+
+
+STATE = Layout("packed nominal state")
+CONFIG = Layout("configuration vector")
+FLAGS = FlagTable()
+#: Innovation slots (B, N, 19) and NIS slots (B, N, 7) of the observations.
 N_INNOV = 19
-N_NIS = 7  # gravity, vector, velocity, rest, turn, bias observation, magnetometer heading
+N_NIS = 7
+SLOTS = SlotTable(N_INNOV, N_NIS)
+
+# ---- the core's state: the nominal estimate, the gyro-integrated frame and its low-pass of
+# the specific force (which runs whatever the models: a pass-through until Gravity sets its
+# coefficients), the previous samples, the covariance step's accumulators ----
+(X_Q,  # quaternion body -> NED (4)
+ X_B,  # gyro bias (3)
+ X_V,  # NED velocity (3)
+ X_BA,  # accelerometer bias (3), or the NED wind when cfg[C_WIND] = 1
+ X_QI,  # gyro-integrated quaternion (4)
+ X_LP,  # low-pass state of the specific force in that frame: 2 per axis (6)
+ X_LPY,  # its output (3)
+ X_GP,  # previous gyro sample (3)
+ X_FP,  # previous specific-force sample (3)
+ X_NSEEN,  # samples seen
+ X_REJ,  # consecutive rejections: gravity, direct vector, velocity (3)
+ X_NREAL,  # re-alignments so far
+ X_AW,  # since the last covariance step: sum of (w - beta_hat) dt (3)
+ X_AF,  # sum of (f - ba_hat) dt (3)
+ X_ADT,  # elapsed time
+ X_AG,  # sum of the raw gyro samples (3), for the zero-rate update
+ X_AN,  # number of raw gyro samples summed
+ ) = STATE.block("core", "q:4 b:3 v:3 ba:3 qi:4 lp:6 lpy:3 gp:3 fp:3 nseen rej:3 nreal aw:3 "
+                         "af:3 adt ag:3 an")
+
+# ---- the core's configuration ----
+(C_SV2,  # gyro angle random walk sigma_v^2 (rad^2/s)
+ C_SU2,  # gyro bias random walk sigma_u^2 (rad^2/s^3)
+ C_SA2,  # velocity random walk (accelerometer white noise) PSD (m^2/s^3)
+ C_SBA2,  # accelerometer bias random walk PSD (m^2/s^5)
+ C_G,  # local gravity (m/s^2)
+ C_GYRO_MEAN,  # 0 instantaneous, 1 interval mean
+ C_LP_B0,  # low-pass coefficients (Butterworth, 2nd order; a pass-through by default)
+ C_LP_B1,
+ C_LP_B2,
+ C_LP_A1,
+ C_LP_A2,
+ C_GATE,  # chi-square(3) gate (0: off)
+ C_REST_R,  # the gyro's white-noise variance per sample ((rad/s)^2; the zero-rate update's)
+ C_P0_BIAS,  # cap of the gyro-bias variance ((rad/s)^2)
+ C_BIAS_CLIP,  # |beta_hat| clip (rad/s)
+ C_MAX_REJ,  # consecutive rejections before re-alignment (samples; 0: never)
+ C_P0_ATT,  # attitude variance restored at a re-alignment (rad^2)
+ C_SF2,  # gyro scale-factor uncertainty squared (per unit rate), attitude process noise
+ C_SF_T,  # its correlation time (s)
+ C_P0_VEL,  # velocity variance restored at a re-alignment ((m/s)^2)
+ C_P0_BA,  # cap of the accelerometer-bias variance ((m/s^2)^2)
+ C_WIND,  # 1: states 9:12 are the NED wind (Gauss-Markov), not the accelerometer bias
+ C_WIND_TAU,  # correlation time of the wind (s)
+ C_DT,  # nominal sample interval (s): the per-sample variances are for it
+ C_UPD_DT,  # interval of the covariance steps and dense updates (s; <= dt: every sample)
+ C_TILT_ONLY,  # 1: gravity, turn and zero-rate updates never correct the heading (VQF's
+ #: decoupling of tilt and heading: their gain's projection on the body vertical removed)
+ ) = CONFIG.block("core", "sv2 su2 sa2 sba2 g gyro_mean lp_b0 lp_b1 lp_b2 lp_a1 lp_a2 gate "
+                          "rest_r p0_bias bias_clip max_rej p0_att sf2 sf_t p0_vel p0_ba wind "
+                          "wind_tau dt upd_dt tilt_only", defaults={"lp_b0": 1.0})
+
+# ---- the core's flags (the models declare theirs in their own modules) ----
+F_GYRO_HELD = FLAGS.bit("core", 256, "gyro sample missing: last one held")
+F_REALIGN = FLAGS.bit("core", 512,
+                      "re-alignment after consecutive rejections (covariance inflated)")
+F_BIAS_CLIPPED = FLAGS.bit("core", 1024, "gyro bias estimate clipped")
+F_ACC_MISSING = FLAGS.bit("core", 2048, "accelerometer sample missing")
+F_FAILED = FLAGS.bit("core", 4096, "filter failed (non-finite state or covariance)")
+# input faults, set before the loop by dualarc.estimators.filter (the kernel skips the input)
+F_GYRO_FROZEN = FLAGS.bit("core", 8192,
+                          "gyro frozen (identical samples): the last good rate is held")
+F_GYRO_SATURATED = FLAGS.bit("core", 16384, "gyro at its full-scale plateau")
+F_ACC_OUTLIER = FLAGS.bit("core", 32768, "accelerometer outlier (spike): sample skipped")
+F_ACC_FROZEN = FLAGS.bit("core", 65536, "accelerometer frozen or dead: sample skipped")
+F_TIME_GAP = FLAGS.bit("core", 131072, "gap in time (more than 5 sample intervals)")
+F_GYRO_SPIKE = FLAGS.bit("core", 8388608,
+                         "gyro spike (far from both neighbours): the last good rate is held")
+#: Every flag bit's meaning (the core's and the models', once the models are imported).
+FLAG_NAMES = FLAGS.names
 
 
 #: The per-sample inputs of :func:`run` and :func:`step`, in their argument order (after

@@ -39,13 +39,14 @@ from .filter_core import (
     C_UPD_DT,
     C_WIND,
     C_WIND_TAU,
+    CONFIG,
     F_ACC_MISSING,
     F_BIAS_CLIPPED,
     F_FAILED,
     F_GYRO_HELD,
     N_INNOV,
     N_NIS,
-    NX,
+    STATE,
     X_ADT,
     X_AF,
     X_AG,
@@ -78,6 +79,11 @@ from .models.magnetometer import update_heading
 from .models.turn import update_turn
 from .models.vector import update_vector
 from .models.zero_rate import update_zero_rate
+
+#: The layouts are complete once every model module has declared its blocks (the imports
+#: above): freeze them, so that a block declared later fails loudly.
+NX = STATE.freeze()
+N_CFG = CONFIG.freeze()
 
 
 @njit

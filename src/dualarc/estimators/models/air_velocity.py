@@ -11,12 +11,9 @@ import numpy as np
 from ...units import DEG
 from .. import filter_core as K
 from ..filter_core import (
-    C_AIRV_R,
     C_GATE,
     C_WIND,
-    F_VEC_GATED,
-    F_VEC_USED,
-    I_VEC,
+    CONFIG,
     X_BA,
     X_Q,
     X_V,
@@ -27,6 +24,12 @@ from ..filter_core import (
 from .base import KernelInputs, MeasurementModel
 from .gravity import air_fill, air_velocity_body
 from .signals import ffill, lowpass, lowpass_state
+from .vector import F_VEC_GATED, F_VEC_USED, I_VEC, NIS_VEC
+
+# ---- what the air-data INS owns of the filter (it reports through the direct vector's
+# flags and slots: the two cannot run together, ``claims``) ----
+(C_AIRV_R,  # variance of each air-relative velocity component ((m/s)^2)
+ ) = CONFIG.block("air velocity", "r")
 
 
 @dataclass(frozen=True)
@@ -48,7 +51,8 @@ class AirDataVelocity(MeasurementModel):
     std: float | None = None
 
     label = "INS with air-data velocity and wind states"
-    claims = ("air-relative velocity", "error states 9:12")
+    # it reports through the direct vector observation's flags and NIS slot
+    claims = ("air-relative velocity", "error states 9:12", "direct vector observation")
 
     def available(self, log: Any) -> bool:
         return all(getattr(log, k, None) is not None for k in ("airspeed", "alpha", "beta"))
@@ -83,7 +87,7 @@ class AirDataVelocity(MeasurementModel):
             sv = float(air.get("airspeed_std_m_s", 0.5)) if isinstance(air, dict) else 0.5
             sa = float(air.get("angle_std_rad", 0.2 * DEG)) if isinstance(air, dict) else 0.0
             s = math.hypot(sv, speed * sa)
-        inputs.cfg[K.C_AIRV_R] = s * s
+        inputs.cfg[C_AIRV_R] = s * s
         inputs.n_states = max(inputs.n_states, 12)
         inputs.labels.append(self.label)
 
@@ -114,7 +118,7 @@ def update_air_velocity(x, P, n, cfg, air_v, H, h, nu, Rm, ws, innov, nis):
                 H[i, 9 + j] = -Rq[j, i]
                 Rm[i, j] = cfg[C_AIRV_R] if i == j else 0.0
             nu[i] = air_v[i] - h[i]
-        if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_VEC, 1, True):
+        if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_VEC, NIS_VEC, True):
             flags |= F_VEC_USED
         else:
             flags |= F_VEC_GATED

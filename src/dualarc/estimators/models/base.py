@@ -100,6 +100,10 @@ class MeasurementModel:
         """Whether ``log`` holds what this model needs."""
         return True
 
+    def initial_state(self, x0: np.ndarray) -> None:
+        """Set this model's block of the packed initial state ``x0`` (B, NX) (it starts as
+        zeros; a model with detector state that must start otherwise says so here)."""
+
 
 def check_claims(models: tuple[MeasurementModel, ...]) -> None:
     """Refuse models that are not :class:`MeasurementModel` instances, and two models that

@@ -11,13 +11,22 @@ import numpy as np
 from .. import filter_core as K
 from ..filter_core import (
     C_GATE,
-    F_BIASOBS_GATED,
-    F_BIASOBS_USED,
-    I_BIAS,
+    FLAGS,
+    SLOTS,
     X_B,
     update3,
 )
 from .base import KernelInputs, MeasurementModel, per_sample_std, per_sample_vectors
+
+# ---- what the gyro-bias observation owns of the filter ----
+F_BIASOBS_USED = FLAGS.bit("bias", 262144,
+                           "gyro-bias observation (gyro minus an independent rate) used")
+F_BIASOBS_GATED = FLAGS.bit(
+    "bias", 524288,
+    "gyro-bias observation rejected by the NIS gate (gyro and rate disagree)")
+I_BIAS, NIS_BIAS = SLOTS.declare("bias", 15, 3, 5)
+SLOTS.health_source("bias_observation", F_BIASOBS_USED, F_BIASOBS_GATED, NIS_BIAS,
+                    white=True)
 
 
 @dataclass(frozen=True)
@@ -68,7 +77,7 @@ def update_bias(x, P, n, cfg, y_bias, r_bias, H, nu, Rm, ws, innov, nis):
             nu[i] = y_bias[i] - x[X_B + i]
             for j in range(3):
                 Rm[i, j] = r_bias[i] if i == j else 0.0
-        if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_BIAS, 5, True, 3, 6):
+        if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_BIAS, NIS_BIAS, True, 3, 6):
             flags |= F_BIASOBS_USED
         else:
             flags |= F_BIASOBS_GATED

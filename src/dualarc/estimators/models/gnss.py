@@ -14,15 +14,20 @@ from ..filter_core import (
     C_GATE,
     C_MAX_REJ,
     F_REALIGN,
-    F_VEL_GATED,
-    F_VEL_USED,
-    I_VEL,
+    FLAGS,
+    SLOTS,
     X_REJ,
     X_V,
     realign,
     update3,
 )
 from .base import KernelInputs, MeasurementModel, any_finite
+
+# ---- what GNSS velocity owns of the filter ----
+F_VEL_USED = FLAGS.bit("gnss", 16, "GNSS velocity used")
+F_VEL_GATED = FLAGS.bit("gnss", 32, "GNSS velocity rejected by the NIS gate")
+I_VEL, NIS_VEL = SLOTS.declare("gnss", 6, 3, 2)
+SLOTS.health_source("gnss_velocity", F_VEL_USED, F_VEL_GATED, NIS_VEL, white=True)
 
 
 @dataclass(frozen=True)
@@ -77,7 +82,7 @@ def update_gnss_velocity(x, P, n, cfg, y_vel, r_vel, H, nu, Rm, ws, innov, nis):
             nu[i] = y_vel[i] - x[X_V + i]
             for j in range(3):
                 Rm[i, j] = r_vel[i, j]
-        if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_VEL, 2, True, 6, 9):
+        if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_VEL, NIS_VEL, True, 6, 9):
             flags |= F_VEL_USED
             x[X_REJ + 2] = 0.0
         else:

@@ -12,13 +12,8 @@ import numpy as np
 from ...validation import positive
 from .. import filter_core as K
 from ..filter_core import (
-    C_AIR,
     C_G,
     C_GATE,
-    C_GRAV_ADAPT,
-    C_GRAV_LAG,
-    C_GRAV_R,
-    C_GRAV_TOL,
     C_LP_A1,
     C_LP_A2,
     C_LP_B0,
@@ -27,25 +22,17 @@ from ..filter_core import (
     C_MAX_REJ,
     C_TILT_ONLY,
     C_WIND,
-    F_GRAV_GATED,
-    F_GRAV_USED,
+    CONFIG,
     F_REALIGN,
-    I_GRAV,
+    FLAGS,
+    SLOTS,
+    STATE,
     X_B,
     X_BA,
-    X_CLP,
-    X_CLPY,
     X_LP,
     X_LPY,
-    X_NLAG,
-    X_NLS,
     X_QI,
     X_REJ,
-    X_SR,
-    X_SRY,
-    X_VLP,
-    X_VLPP,
-    X_VLPY,
     dcm,
     direction_only,
     gravity_H,
@@ -57,6 +44,30 @@ from ..filter_core import (
 )
 from .base import BLOCK, KernelInputs, MeasurementModel
 from .signals import butterworth2, ffill, lowpass, lowpass_state, norm3
+
+# ---- what gravity (and the air-data acceleration) owns of the filter ----
+(C_GRAV_R,  # base variance of the low-passed gravity observation per sample (m^2/s^4)
+ C_GRAV_ADAPT,  # variance added per (|s| - g)^2 (dimensionless factor)
+ C_GRAV_TOL,  # deviation | |s| - g | tolerated before the adaptive term (m/s^2)
+ C_GRAV_LAG,  # 1: the observation's Jacobian holds the low-pass lag per bias error
+ C_AIR,  # acceleration compensation: 0 none, 1 air data (Vdot + (w - b) x V)
+ ) = CONFIG.block("gravity", "r adapt tol lag air")
+(X_NLAG,  # lag of the gravity low-pass: N = C - LP[C], C = integral of R(q_I) dt (9, row
+ #: major), and its filter states (18): lag_step
+ X_NLS,
+ X_VLP,  # low-pass state of the air-relative velocity in the quasi-inertial frame (6)
+ X_VLPY,  # its low-pass output (3)
+ X_VLPP,  # the previous output (3)
+ X_CLP,  # low-pass state of the bias-change correction of the air-data term (6)
+ X_CLPY,  # its output (3)
+ X_SR,  # step response of the low-pass since the air data started (2 states)
+ X_SRY,  # its output
+ ) = STATE.block("gravity", "nlag:9 nls:18 vlp:6 vlpy:3 vlpp:3 clp:6 clpy:3 sr:2 sry")
+F_GRAV_USED = FLAGS.bit("gravity", 1, "gravity (low-passed accelerometer) used")
+F_GRAV_GATED = FLAGS.bit("gravity", 2, "gravity observation rejected by the NIS gate")
+I_GRAV, NIS_GRAV = SLOTS.declare("gravity", 0, 3, 0)
+# the low-passed observation is correlated by design: its NIS is not chi-square
+SLOTS.health_source("gravity", F_GRAV_USED, F_GRAV_GATED, NIS_GRAV, white=False)
 
 
 @dataclass(frozen=True)
@@ -103,10 +114,10 @@ class Gravity(MeasurementModel):
         cfg[K.C_LP_B0], cfg[K.C_LP_B1], cfg[K.C_LP_B2] = b0, b1, b2
         cfg[K.C_LP_A1], cfg[K.C_LP_A2] = a1, a2
         white = 2.0 * self.tau / inputs.dt
-        cfg[K.C_GRAV_R] = self.residual_std**2 * white
-        cfg[K.C_GRAV_ADAPT] = self.adaptive * white
-        cfg[K.C_GRAV_TOL] = self.tolerance * inputs.gravity
-        cfg[K.C_GRAV_LAG] = 1.0 if self.bias_lag else 0.0
+        cfg[C_GRAV_R] = self.residual_std**2 * white
+        cfg[C_GRAV_ADAPT] = self.adaptive * white
+        cfg[C_GRAV_TOL] = self.tolerance * inputs.gravity
+        cfg[C_GRAV_LAG] = 1.0 if self.bias_lag else 0.0
         weight = np.ones((inputs.b, inputs.n_samples))
         if self.motion_leakage > 0.0:
             lp = inputs.carry.setdefault("motion", lowpass_state(inputs.b))
@@ -176,6 +187,11 @@ class AirData(Gravity):
     label = "gravity from the accelerometer minus the air-data acceleration"
     claims = ("gravity observation", "air-relative velocity")
 
+    def initial_state(self, x0: np.ndarray) -> None:
+        # the air-relative velocity's low-pass starts on its first sample; no correction yet
+        x0[:, X_VLP : X_VLP + 6] = np.nan
+        x0[:, X_CLP : X_CLP + 9] = 0.0
+
     def available(self, log: Any) -> bool:
         return all(getattr(log, k, None) is not None for k in ("airspeed", "alpha", "beta"))
 
@@ -194,7 +210,7 @@ class AirData(Gravity):
                 c[name] = lowpass_state(inputs.b, width)
         vb = ffill(air_velocity_body(log, inputs), c["air_last"], c["air_fill"])
         inputs.air_v = vb
-        inputs.cfg[K.C_AIR] = 1.0
+        inputs.cfg[C_AIR] = 1.0
         # turbulence level: rms of the high-passed air-relative velocity
         hp = vb - lowpass(vb, self.turbulence_tau, dt, state=c["air_lp"])
         var = lowpass(np.sum(hp**2, axis=-1, keepdims=True), self.turbulence_tau, dt,
@@ -349,7 +365,7 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
                 flags |= F_REALIGN | F_GRAV_GATED
             else:
                 direction_only(nu, h, g)
-                if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_GRAV, 0, True, 0,
+                if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_GRAV, NIS_GRAV, True, 0,
                            6 if (air or cfg[C_GRAV_LAG] > 0.5) else 3,
                            cfg[C_TILT_ONLY] > 0.5):
                     flags |= F_GRAV_USED

@@ -6,33 +6,19 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from ...units import DEG
 from ...validation import positive
 from .. import filter_core as K
 from ..filter_core import (
-    C_MAG_CUR_TAU,
-    C_MAG_DECL,
-    C_MAG_DIP_TH,
-    C_MAG_GATE,
-    C_MAG_MAX_REJ_T,
-    C_MAG_MIN_UNDIST,
-    C_MAG_NEW_FIRST,
-    C_MAG_NEW_MIN_GYR,
-    C_MAG_NEW_TIME,
-    C_MAG_NORM_TH,
-    C_MAG_R,
-    C_MAG_REF_TAU,
-    C_MAG_REJ_FACTOR,
-    C_MAG_REJECT,
     C_MAX_REJ,
-    F_MAG_DISTURBED,
-    F_MAG_GATED,
-    F_MAG_USED,
+    CONFIG,
     F_REALIGN,
-    I_MAG,
+    FLAGS,
+    SLOTS,
+    STATE,
     X_B,
-    X_MAG,
-    X_MREJ,
     X_NREAL,
     X_Q,
     apply_dx,
@@ -40,6 +26,40 @@ from ..filter_core import (
     quat_step,
 )
 from .base import KernelInputs, MeasurementModel, any_field, any_finite, per_sample_vectors
+
+# ---- what the magnetometer owns of the filter ----
+(C_MAG_R,  # heading variance per sample of the magnetometer (rad^2), for dt = C_DT
+ C_MAG_GATE,  # chi-square(1) gate of the heading innovation (0: off)
+ C_MAG_NORM_TH,  # field-norm deviation, fraction of the reference, that means disturbed
+ C_MAG_DIP_TH,  # dip-angle deviation (rad) that means disturbed
+ C_MAG_CUR_TAU,  # low-pass time constant of the norm and dip (s)
+ C_MAG_REF_TAU,  # time constant with which the reference follows the field (s)
+ C_MAG_NEW_TIME,  # rotating time (s) after which a stable new field becomes the reference
+ C_MAG_NEW_FIRST,  # the same for the first reference (s)
+ C_MAG_NEW_MIN_GYR,  # rotation rate (rad/s) above which that time counts
+ C_MAG_MIN_UNDIST,  # undisturbed time (s) before the field counts as undisturbed again
+ C_MAG_MAX_REJ_T,  # longest rejection (s); after it the heading is used, discounted
+ C_MAG_REJ_FACTOR,  # standard deviation factor of that discount
+ C_MAG_DECL,  # heading of the horizontal field in the navigation frame (rad; declination)
+ C_MAG_REJECT,  # 1: disturbance rejection on
+ ) = CONFIG.block("magnetometer", "r gate norm_th dip_th cur_tau ref_tau new_time new_first "
+                                  "new_min_gyr min_undist max_rej_t rej_factor decl reject")
+(X_MAG,  # disturbance detector (10): low-passed field norm and dip (2, NaN until the first
+ #: sample), reference norm and dip (2; norm 0: none yet), candidate norm and dip (2; norm -1:
+ #: none), candidate time, undisturbed time, rejection time (s), disturbed (1/0)
+ X_MREJ,  # consecutive heading rejections by the NIS gate
+ ) = STATE.block("magnetometer", "mag:10 mrej")
+F_MAG_USED = FLAGS.bit("magnetometer", 1048576, "magnetometer heading used")
+F_MAG_GATED = FLAGS.bit("magnetometer", 2097152,
+                        "magnetometer heading rejected by the NIS gate")
+F_MAG_DISTURBED = FLAGS.bit(
+    "magnetometer", 4194304,
+    "magnetic disturbance detected (field norm or dip off its reference)")
+I_MAG, NIS_MAG = SLOTS.declare("magnetometer", 18, 1, 6)  # the heading innovation (rad)
+# the heading is low-passed like gravity: its NIS is not chi-square
+SLOTS.health_source("magnetometer", F_MAG_USED, F_MAG_GATED, NIS_MAG, white=False)
+SLOTS.health_fraction("magnetic_disturbance_fraction", F_MAG_DISTURBED,
+                      when=F_MAG_DISTURBED | F_MAG_USED | F_MAG_GATED)
 
 
 @dataclass(frozen=True)
@@ -121,6 +141,13 @@ class Magnetometer(MeasurementModel):
             raise TypeError("Magnetometer.rejection must be a MagneticRejection or None; got "
                             f"{self.rejection!r}")
 
+    def initial_state(self, x0: np.ndarray) -> None:
+        # the disturbance detector: no field seen, no reference, disturbed until one exists
+        x0[:, X_MAG : X_MAG + 2] = np.nan
+        x0[:, X_MAG + 4] = -1.0
+        x0[:, X_MAG + 8] = -1.0
+        x0[:, X_MAG + 9] = 1.0
+
     def available(self, log: Any) -> bool:
         m = getattr(log, "magnetometer", None)
         return m is not None and any_finite(m)
@@ -137,26 +164,26 @@ class Magnetometer(MeasurementModel):
             inputs.carry["checked"] = True
         inputs.y_mag = inputs.part(y)
         cfg = inputs.cfg
-        cfg[K.C_MAG_R] = self.heading_std**2 * 2.0 * self.tau / inputs.dt
+        cfg[C_MAG_R] = self.heading_std**2 * 2.0 * self.tau / inputs.dt
         gate3 = cfg[K.C_GATE]
         if gate3 > 0.0:
             from scipy.stats import chi2
 
-            cfg[K.C_MAG_GATE] = float(chi2.ppf(chi2.cdf(gate3, 3), 1))
-        cfg[K.C_MAG_DECL] = float(self.declination)
+            cfg[C_MAG_GATE] = float(chi2.ppf(chi2.cdf(gate3, 3), 1))
+        cfg[C_MAG_DECL] = float(self.declination)
         rej = self.rejection
-        cfg[K.C_MAG_REJECT] = 0.0 if rej is None else 1.0
+        cfg[C_MAG_REJECT] = 0.0 if rej is None else 1.0
         if rej is not None:
-            cfg[K.C_MAG_NORM_TH] = rej.norm_tolerance
-            cfg[K.C_MAG_DIP_TH] = rej.dip_tolerance
-            cfg[K.C_MAG_CUR_TAU] = rej.current_tau
-            cfg[K.C_MAG_REF_TAU] = rej.reference_tau
-            cfg[K.C_MAG_NEW_TIME] = rej.new_field_time
-            cfg[K.C_MAG_NEW_FIRST] = rej.first_field_time
-            cfg[K.C_MAG_NEW_MIN_GYR] = rej.new_field_min_rate
-            cfg[K.C_MAG_MIN_UNDIST] = rej.min_undisturbed_time
-            cfg[K.C_MAG_MAX_REJ_T] = rej.max_rejection_time
-            cfg[K.C_MAG_REJ_FACTOR] = rej.rejection_factor
+            cfg[C_MAG_NORM_TH] = rej.norm_tolerance
+            cfg[C_MAG_DIP_TH] = rej.dip_tolerance
+            cfg[C_MAG_CUR_TAU] = rej.current_tau
+            cfg[C_MAG_REF_TAU] = rej.reference_tau
+            cfg[C_MAG_NEW_TIME] = rej.new_field_time
+            cfg[C_MAG_NEW_FIRST] = rej.first_field_time
+            cfg[C_MAG_NEW_MIN_GYR] = rej.new_field_min_rate
+            cfg[C_MAG_MIN_UNDIST] = rej.min_undisturbed_time
+            cfg[C_MAG_MAX_REJ_T] = rej.max_rejection_time
+            cfg[C_MAG_REJ_FACTOR] = rej.rejection_factor
         inputs.labels.append(self.label if rej is not None else "magnetometer heading")
 
 
@@ -259,10 +286,10 @@ def update_heading(x, P, n, cfg, gyro, mag, dt_k, due, scale, ws, innov, nis):
     S = U[0] * H[0] + U[1] * H[1] + U[2] * H[2] + r
     innov[I_MAG] = nu
     if not (S > 0.0):
-        nis[6] = math.nan
+        nis[NIS_MAG] = math.nan
         return flags
     v = nu * nu / S
-    nis[6] = v
+    nis[NIS_MAG] = v
     gate = cfg[C_MAG_GATE]
     if gate > 0.0 and not (v <= gate):
         flags |= F_MAG_GATED

@@ -15,15 +15,16 @@ from ..filter_core import (
     C_G,
     C_GATE,
     C_TILT_ONLY,
-    C_TURN_R,
-    F_TURN,
-    I_TURN,
+    CONFIG,
+    FLAGS,
+    SLOTS,
     X_B,
     direction_only,
     gravity_H,
     update3,
 )
 from .base import KernelInputs, MeasurementModel
+from .gravity import C_AIR
 from .signals import (
     butterworth2,
     held_for,
@@ -34,6 +35,13 @@ from .signals import (
     lp_start,
     norm3,
 )
+
+# ---- what the turn pseudo-measurement owns of the filter ----
+(C_TURN_R,  # turn pseudo-measurement variance per sample (m^2/s^4)
+ ) = CONFIG.block("turn", "r")
+F_TURN = FLAGS.bit("turn", 128, "steady coordinated turn: rate-vector pseudo-measurement")
+I_TURN, NIS_TURN = SLOTS.declare("turn", 12, 3, 4)
+SLOTS.health_fraction("turn_fraction", F_TURN)
 
 
 @dataclass(frozen=True)
@@ -85,7 +93,7 @@ class CoordinatedTurn(MeasurementModel):
                    self.steadiness, self.direction_std, turn, c["turn"], c["ring"])
         cond = turn > 0.0
         inputs.turn = turn
-        inputs.cfg[K.C_TURN_R] = (g * self.direction_std) ** 2 * 2.0 * self.tau / dt
+        inputs.cfg[C_TURN_R] = (g * self.direction_std) ** 2 * 2.0 * self.tau / dt
         off = cond
         if self.discount_manoeuvres:
             # aircraft flight regimes: the accelerometer observes gravity only in straight,
@@ -114,7 +122,7 @@ class CoordinatedTurn(MeasurementModel):
             off = off | ~held_for(~man, max(1, round(self.holdoff / dt)), c["held"])
         # an accelerometer compensated for the vehicle's acceleration (air data) still
         # observes gravity in a turn; an uncompensated one does not
-        if inputs.use_grav is not None and inputs.cfg[K.C_AIR] < 0.5:
+        if inputs.use_grav is not None and inputs.cfg[C_AIR] < 0.5:
             inputs.use_grav = np.where(off, 0.0, inputs.use_grav)
         inputs.labels.append(self.label)
 
@@ -251,7 +259,7 @@ def update_turn(x, P, n, cfg, gyro, turn, due, scale, H, h, nu, Rm, ws, innov, n
                 for j in range(3):
                     H[i, 3 + j] = sgn * g * ((1.0 if i == j else 0.0) - u[i] * u[j]) / wn
                     Rm[i, j] = cfg[C_TURN_R] * turn * scale if i == j else 0.0
-            if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_TURN, 4, True, 0, 6,
+            if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_TURN, NIS_TURN, True, 0, 6,
                        cfg[C_TILT_ONLY] > 0.5):
                 flags |= F_TURN
     return flags

@@ -15,12 +15,11 @@ from ...validation import as_array
 from .. import filter_core as K
 from ..filter_core import (
     C_GATE,
-    C_ITER,
     C_MAX_REJ,
+    CONFIG,
     F_REALIGN,
-    F_VEC_GATED,
-    F_VEC_USED,
-    I_VEC,
+    FLAGS,
+    SLOTS,
     X_B,
     X_Q,
     X_QI,
@@ -32,6 +31,14 @@ from ..filter_core import (
     update3,
 )
 from .base import KernelInputs, MeasurementModel, per_sample_std, per_sample_vectors
+
+# ---- what the direct vector observation owns of the filter ----
+(C_ITER,  # iterations of the direct-vector update (>= 1)
+ ) = CONFIG.block("vector", "iter", defaults={"iter": 1.0})
+F_VEC_USED = FLAGS.bit("vector", 4, "direct vector observation used")
+F_VEC_GATED = FLAGS.bit("vector", 8, "direct vector observation rejected by the NIS gate")
+I_VEC, NIS_VEC = SLOTS.declare("vector", 3, 3, 1)
+SLOTS.health_source("vector", F_VEC_USED, F_VEC_GATED, NIS_VEC, white=True)
 
 
 @dataclass(frozen=True)
@@ -68,7 +75,7 @@ class VectorObservation(MeasurementModel):
                                       trailing=(3,), ndim=1)
         else:
             inputs.ref_vec = np.array([0.0, 0.0, inputs.gravity])
-        inputs.cfg[K.C_ITER] = max(1, int(self.iterations))
+        inputs.cfg[C_ITER] = max(1, int(self.iterations))
         inputs.labels.append(self.label)
         inputs.truth_fed |= self.is_truth
 
@@ -188,11 +195,11 @@ def update_direct(x, P, n, cfg, y, r, ref, ws, innov, nis):
                     P[i, j] = P0[i, j]
         for i in range(X_QI):
             x[i] = prior[i]
-        ok = update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_VEC, 1, True, 0, 6)
+        ok = update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_VEC, NIS_VEC, True, 0, 6)
         if not ok:
             break
     gate = cfg[C_GATE]
-    if not ok or (gate > 0.0 and not (nis[1] <= gate)):
+    if not ok or (gate > 0.0 and not (nis[NIS_VEC] <= gate)):
         for i in range(X_QI):
             x[i] = prior[i]
         for i in range(n):

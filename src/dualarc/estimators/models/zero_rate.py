@@ -14,8 +14,8 @@ from .. import filter_core as K
 from ..filter_core import (
     C_REST_R,
     C_TILT_ONLY,
-    F_REST,
-    I_REST,
+    FLAGS,
+    SLOTS,
     X_AG,
     X_AN,
     X_B,
@@ -23,6 +23,11 @@ from ..filter_core import (
 )
 from .base import KernelInputs, MeasurementModel
 from .signals import butterworth2, lp_load, lp_save, lp_start
+
+# ---- what the zero-rate update owns of the filter ----
+F_REST = FLAGS.bit("zero rate", 64, "at rest: zero-rate update")
+I_REST, NIS_REST = SLOTS.declare("zero rate", 9, 3, 3)
+SLOTS.health_fraction("rest_fraction", F_REST)
 
 
 def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
@@ -170,7 +175,7 @@ def update_zero_rate(x, P, n, cfg, rest, due, H, nu, Rm, ws, innov, nis):
             nu[i] = x[X_AG + i] / cnt - x[X_B + i]
             for j in range(3):
                 Rm[i, j] = cfg[C_REST_R] / cnt if i == j else 0.0
-        update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_REST, 3, True, 3, 6,
+        update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_REST, NIS_REST, True, 3, 6,
                 cfg[C_TILT_ONLY] > 0.5)
         flags |= F_REST
     return flags
