@@ -488,7 +488,14 @@ def test_prepare_then_run_is_estimate_and_a_plan_runs_twice_alike(phase3_log):
         np.testing.assert_array_equal(est.quaternion, ref.quaternion)
         np.testing.assert_array_equal(est.flags, ref.flags)
         np.testing.assert_array_equal(est.std, ref.std)
-    assert tuple(plan.channels) == L.CHANNELS and plan.n_states == 12
+    assert plan.n_states == 12
+    # GNSS fixes and the rest flags travel per sample, the GNSS covariance once per run
+    from dualarc.estimators.models.gnss import COL_VEL_R, COL_VEL_Y
+    from dualarc.estimators.models.zero_rate import COL_REST
+
+    at = set(plan.columns.dense_at.tolist())
+    assert {COL_VEL_Y, COL_REST} <= at and COL_VEL_R not in at
+    assert plan.columns.held.shape == (phase3_log.n_runs, L.COLUMNS.size)
 
 
 @pytest.mark.parametrize("pair, what", [

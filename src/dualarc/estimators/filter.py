@@ -49,7 +49,9 @@ from .models import (
     ZeroRate,
     check_claims,
 )
-from .models.magnetometer import C_MAG_DECL
+from .models.air_velocity import COL_AIRV, COL_WIND_S2
+from .models.gnss import COL_VEL_Y
+from .models.magnetometer import C_MAG_DECL, COL_MAG
 from .models.turn import F_TURN
 
 __all__ = [
@@ -63,7 +65,7 @@ __all__ = [
     "estimate_arrays",
     "estimate_to_disk",
     "health_record",
-    "kernel_channels",
+    "kernel_columns",
     "loop_outputs",
     "models_for",
     "prepare",
@@ -663,12 +665,12 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig,
             x0[:, L.X_LP + 2 * i] = f0[:, i] * (1.0 - b0)
             x0[:, L.X_LP + 2 * i + 1] = f0[:, i] * (b2 - a2)
         yaw = np.zeros(b)
-        if inputs.y_vel is not None:
-            yaw, ok = _course(inputs.y_vel if y_vel is None else y_vel)
+        if inputs.get(COL_VEL_Y) is not None:
+            yaw, ok = _course(inputs.get(COL_VEL_Y) if y_vel is None else y_vel)
             if np.any(ok):
                 heading_from = "GNSS course of the first fix faster than 5 m/s"
-        elif inputs.y_mag is not None:
-            yaw, ok = _magnetic_heading(inputs.y_mag[:, :k], roll, pitch,
+        elif inputs.get(COL_MAG) is not None:
+            yaw, ok = _magnetic_heading(inputs.get(COL_MAG)[:, :k], roll, pitch,
                                         inputs.cfg[C_MAG_DECL])
             if np.any(ok):
                 heading_from = "magnetometer over the first 0.1 s"
@@ -687,17 +689,17 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig,
     Rb = quat_to_dcm(q0)
     P0[:, 0:3, 0:3] = np.einsum("bji,j,bjk->bik", Rb, att**2, Rb)
     P0[:, 3:6, 3:6] = np.diag(np.broadcast_to(np.asarray(config.bias_sigma, float), (3,)) ** 2)
-    if n >= 9 and inputs.y_vel is not None:
+    if n >= 9 and inputs.get(COL_VEL_Y) is not None:
         x0[:, L.X_V : L.X_V + 3] = np.nan_to_num(
-            _first_fix(inputs.y_vel if y_vel is None else y_vel))
-    elif n >= 9 and inputs.air_v is not None:
+            _first_fix(inputs.get(COL_VEL_Y) if y_vel is None else y_vel))
+    elif n >= 9 and inputs.get(COL_AIRV) is not None:
         # no GNSS: the first air-data velocity, rotated with the initial attitude (no wind)
-        x0[:, L.X_V : L.X_V + 3] = quat_rotate(q0, np.nan_to_num(inputs.air_v[:, 0]))
+        x0[:, L.X_V : L.X_V + 3] = quat_rotate(q0, np.nan_to_num(inputs.get(COL_AIRV)[:, 0]))
     if n >= 9:
         P0[:, 6:9, 6:9] = np.eye(3) * config.velocity_sigma**2
     if n >= 12:
         if inputs.cfg[L.C_WIND] > 0.5:
-            P0[:, 9:12, 9:12] = np.eye(3) * np.nan_to_num(inputs.wind_s2[:, :1, None])
+            P0[:, 9:12, 9:12] = np.eye(3) * np.nan_to_num(inputs.get(COL_WIND_S2)[:, :1, None])
             P0[:, 6:9, 6:9] += P0[:, 9:12, 9:12]
         else:
             P0[:, 9:12, 9:12] = np.eye(3) * config.accel_bias_sigma**2
@@ -837,34 +839,44 @@ def _course(y_vel: np.ndarray, min_speed: float = 5.0):
     return yaw, ok
 
 
-def kernel_channels(inputs: KernelInputs) -> dict[str, np.ndarray]:
-    """The kernel's per-sample inputs (:data:`.filter_core.CHANNELS`, in that order) from
-    what the models prepared; an input no model provides is one NaN (absent) or zero sample
-    per run, which the kernel holds for every sample (no memory per sample)."""
-    b = inputs.b
+@dataclass(frozen=True)
+class KernelColumns:
+    """The models' input columns as the compiled loop takes them (:func:`kernel_columns`):
+    ``held`` (B, C) every column's value for a whole run (its fill where no model gave it),
+    ``dense`` (B, N, k) the columns given per sample, at the row offsets ``dense_at`` (k,)."""
 
-    def given(x, fill, *tr):
-        if x is not None:
-            return np.ascontiguousarray(x, dtype=float)
-        return np.full((b, 1, *tr), fill)
+    held: np.ndarray
+    dense: np.ndarray
+    dense_at: np.ndarray
 
-    out = {
-        "air_v": given(inputs.air_v, np.nan, 3),
-        "use_grav": given(inputs.use_grav, 0.0),
-        "rest": given(inputs.rest, 0.0),
-        "turn": given(inputs.turn, 0.0),
-        "y_vec": given(inputs.y_vec, np.nan, 3),
-        "r_vec": given(inputs.r_vec, 0.0),
-        "ref_vec": np.ascontiguousarray(inputs.ref_vec, dtype=float),
-        "y_vel": given(inputs.y_vel, np.nan, 3),
-        "r_vel": np.ascontiguousarray(inputs.r_vel if inputs.r_vel is not None
-                                      else np.zeros((b, 3, 3))),
-        "y_bias": given(inputs.y_bias, np.nan, 3),
-        "r_bias": given(inputs.r_bias, 0.0, 3),
-        "y_mag": given(inputs.y_mag, np.nan, 3),
-        "wind_s2": given(inputs.wind_s2, 0.0),
-    }
-    return {k: out[k] for k in L.CHANNELS}
+    def runs(self, sl: slice) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(dense, dense_at, held)`` of the runs ``sl``, in the loop's argument order."""
+        return self.dense[sl], self.dense_at, self.held[sl]
+
+    def row(self, run: int, k: int) -> np.ndarray:
+        """Sample ``k``'s row of run ``run`` (what the loop hands to each step)."""
+        o = self.held[run].copy()
+        o[self.dense_at] = self.dense[run, k]
+        return o
+
+
+def kernel_columns(inputs: KernelInputs) -> KernelColumns:
+    """The kernel's inputs from what the models put in their columns
+    (:data:`.filter_core.COLUMNS`): per-run values into ``held``, per-sample ones packed into
+    ``dense`` (no memory for a column no model gave)."""
+    b, n = inputs.b, inputs.n_samples
+    held = np.array(np.broadcast_to(L.COLUMNS.held_row(), (b, L.COLUMNS.size)))
+    parts, at = [], []
+    for col in sorted(inputs.columns):
+        v = inputs.columns[col]
+        if col in inputs.per_run:
+            held[:, col : col + v.shape[-1]] = v
+        else:
+            parts.append(v)
+            at.extend(range(col, col + v.shape[-1]))
+    dense = (np.concatenate(parts, axis=-1) if len(parts) > 1 else
+             np.ascontiguousarray(parts[0], dtype=float) if parts else np.empty((b, n, 0)))
+    return KernelColumns(held=held, dense=dense, dense_at=np.array(at, dtype=np.int64))
 
 
 @dataclass
@@ -875,7 +887,7 @@ class FilterPlan:
 
     ``time`` (N,) s and ``dt`` (N,) its intervals (``dt[0] = 0``); ``inputs`` what the models
     prepared (screened gyro and specific force, configuration vector, labels, notes);
-    ``channels`` the kernel's per-sample inputs (:func:`kernel_channels`); ``x0`` (B, NX) and
+    ``columns`` the models' input columns (:func:`kernel_columns`); ``x0`` (B, NX) and
     ``P0`` (B, n, n) the initial state and covariance (never changed by a run: each run starts
     from copies); ``heading_from`` where the initial heading came from; ``config`` the
     resolved :class:`FilterConfig`."""
@@ -886,7 +898,7 @@ class FilterPlan:
     time: np.ndarray
     dt: np.ndarray
     inputs: KernelInputs
-    channels: dict[str, np.ndarray]
+    columns: KernelColumns
     x0: np.ndarray
     P0: np.ndarray
     heading_from: str
@@ -944,7 +956,7 @@ def prepare(log: Any, *models: MeasurementModel, config: FilterConfig | None = N
     x0, P0, heading_from = _initial(log, inputs, config, tuple(models), initial, initial_bias)
     return FilterPlan(log=log, models=tuple(models), config=config, time=t,
                       dt=np.concatenate([[0.0], np.diff(t)]), inputs=inputs,
-                      channels=kernel_channels(inputs), x0=x0,
+                      columns=kernel_columns(inputs), x0=x0,
                       P0=np.ascontiguousarray(P0), heading_from=heading_from)
 
 
@@ -989,7 +1001,7 @@ def run_loop(plan: FilterPlan, outputs: LoopOutputs) -> np.ndarray:
     inputs = plan.inputs
     return _run_threads(np.array(plan.x0), np.array(plan.P0), plan.n_states, inputs.cfg,
                         plan.dt, np.ascontiguousarray(inputs.gyro),
-                        np.ascontiguousarray(inputs.f), plan.channels,
+                        np.ascontiguousarray(inputs.f), plan.columns,
                         outputs.covariance.shape[-1] == 1, outputs.arrays())
 
 
@@ -1063,7 +1075,7 @@ def run(plan: FilterPlan, *, covariance: str = "diag",
 THREAD_MIN_SAMPLES = 200_000
 
 
-def _run_threads(x0, P0, n, cfg, dt, gyro, f, channels, diag_only, outs) -> np.ndarray:
+def _run_threads(x0, P0, n, cfg, dt, gyro, f, columns, diag_only, outs) -> np.ndarray:
     """:func:`.filter_kernel.run` over the batch, the runs split into one contiguous slice per
     core and run in threads (the compiled loop releases the GIL); each run is independent, so
     the numbers do not depend on the split."""
@@ -1071,8 +1083,7 @@ def _run_threads(x0, P0, n, cfg, dt, gyro, f, channels, diag_only, outs) -> np.n
 
     def call(lo: int, hi: int) -> np.ndarray:
         sl = slice(lo, hi)
-        per = [v if k in L.SHARED_CHANNELS else v[sl] for k, v in channels.items()]
-        return K.run(x0[sl], P0[sl], n, cfg, dt, gyro[sl], f[sl], *per, diag_only,
+        return K.run(x0[sl], P0[sl], n, cfg, dt, gyro[sl], f[sl], *columns.runs(sl), diag_only,
                      *(o[sl] for o in outs), K.workspace())
 
     workers = min(b, os.cpu_count() or 1)
@@ -1237,7 +1248,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     head = sl.inputs(range(b), 0, min(n_s, max(3, min(n_s, round(0.1 / sl.dt)))),
                      [sl.fresh() for _ in range(b)])
     x0, P0, heading_from = _initial(log, head, config, tuple(models), initial, initial_bias,
-                                    y_vel=(None if head.y_vel is None else
+                                    y_vel=(None if head.get(COL_VEL_Y) is None else
                                            np.asarray(log.gnss_velocity)),
                                     level=None if initial is not None
                                     else sl.level(level_samples(head), chunk))
@@ -1286,7 +1297,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                 if inputs.n_states != n:
                     raise RuntimeError("the models changed the number of states between "
                                        "chunks")
-                channels = kernel_channels(inputs)
+                columns = kernel_columns(inputs)
                 dt = np.diff(t[max(0, s0 - 1) : s1])
                 if s0 == 0:
                     dt = np.concatenate([[0.0], dt])
@@ -1295,7 +1306,8 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                 nis, fl = nis_buf[:, :m], fl_buf[:, :m]
                 fl[...] = 0
                 st = K.run(x, P, n, inputs.cfg, dt, np.ascontiguousarray(inputs.gyro),
-                           np.ascontiguousarray(inputs.f), *channels.values(), True, q_out,
+                           np.ascontiguousarray(inputs.f), *columns.runs(slice(None)), True,
+                           q_out,
                            b_out, v_out, ba_buf[:, :m], P_out, no_innov, nis, fl, ws)
                 if status[r] < 0 and st[0] >= 0:
                     status[r] = st[0] + s0
@@ -1313,7 +1325,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                                   ("nis", nis), ("flags", fl)):
                     fh, dtype = handles[name]
                     fh.write(np.ascontiguousarray(arr, dtype=dtype).tobytes())
-                del inputs, channels
+                del inputs, columns
                 s0 = s1
     finally:
         for fh, _ in handles.values():
@@ -1479,18 +1491,6 @@ class AttitudeFilter:
         self.nis = np.empty(L.N_NIS)
         self.k = 0
 
-    def _channels_at(self, k: int) -> list[Any]:
-        """The kernel's channels at sample ``k`` (an absent source: its one sample)."""
-        out: list[Any] = []
-        for name, v in self.plan.channels.items():
-            if name in L.SHARED_CHANNELS:
-                out.append(v)
-            elif name in L.PER_RUN_CHANNELS:
-                out.append(v[0])
-            else:
-                out.append(v[0, k if v.shape[1] > 1 else 0])
-        return out
-
     def step(self) -> int:
         """Advance one recorded sample; returns its flag bits."""
         k = self.k
@@ -1499,7 +1499,7 @@ class AttitudeFilter:
         inp = self.inputs
         dt = float(self.time[k] - self.time[k - 1]) if k > 0 else 0.0
         fl = K.step(self.x, self.P, self.n, inp.cfg, inp.gyro[0, k], inp.f[0, k], dt,
-                    *self._channels_at(k), self.ws, self.innov, self.nis)
+                    self.plan.columns.row(0, k), self.ws, self.innov, self.nis)
         self.k += 1
         return int(fl)
 

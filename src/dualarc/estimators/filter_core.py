@@ -241,17 +241,54 @@ F_GYRO_SPIKE = FLAGS.bit("core", 8388608,
 FLAG_NAMES = FLAGS.names
 
 
-#: The per-sample inputs of :func:`run` and :func:`step`, in their argument order (after
-#: ``gyro`` and ``f_meas``), as :func:`dualarc.estimators.filter.kernel_channels` builds them
-#: from what the measurement models prepared.  ``ref_vec`` (3,) is shared by every run and
-#: ``r_vel`` (B, 3, 3) is per run; every other channel is per sample, (B, N, ...) or one sample
-#: (B, 1, ...) that holds for every sample (an absent source).
-CHANNELS = ("air_v", "use_grav", "rest", "turn", "y_vec", "r_vec", "ref_vec", "y_vel", "r_vel",
-            "y_bias", "r_bias", "y_mag", "wind_s2")
-#: Channels shared by every run of a batch (not sliced by run).
-SHARED_CHANNELS = ("ref_vec",)
-#: Channels given once per run (not per sample).
-PER_RUN_CHANNELS = ("r_vel",)
+class ColumnTable:
+    """The per-sample inputs of the measurement models: one row ``o`` per sample, each model's
+    columns at the offsets it declares (``column(owner, name, width, fill)``), filled by the
+    model's ``prepare`` (:meth:`~.models.base.KernelInputs.put`) and read by its compiled
+    update.  A column no model fills holds its ``fill`` (NaN: no observation).  Columns that
+    vary per sample travel as one dense (B, N, k) array; the others once per run (B, C).  An
+    ``event`` column's observation is due at its own samples (a GNSS fix): a finite value
+    there triggers a covariance step at once."""
+
+    def __init__(self) -> None:
+        self.size = 0
+        self.columns: dict[str, tuple[int, int]] = {}
+        self.fills: list[float] = []
+        self.events: list[int] = []
+        self.frozen = False
+
+    def column(self, owner: str, name: str, width: int = 1, fill: float = math.nan,
+               event: bool = False) -> int:
+        if self.frozen:
+            raise RuntimeError(f"the input columns are frozen: {owner!r} must declare its "
+                               "columns when its module is imported")
+        key = f"{owner}.{name}"
+        if key in self.columns:
+            raise ValueError(f"input column {key} declared twice")
+        at = self.size
+        self.columns[key] = (at, width)
+        self.fills += [float(fill)] * width
+        if event:
+            self.events.append(at)
+        self.size += width
+        return at
+
+    def width(self, at: int) -> int:
+        for start, width in self.columns.values():
+            if start == at:
+                return width
+        raise KeyError(f"no input column starts at {at}")
+
+    def freeze(self) -> int:
+        self.frozen = True
+        return self.size
+
+    def held_row(self) -> np.ndarray:
+        """Every column at its fill value."""
+        return np.array(self.fills, dtype=float)
+
+
+COLUMNS = ColumnTable()
 
 
 

@@ -39,6 +39,7 @@ from .filter_core import (
     C_UPD_DT,
     C_WIND,
     C_WIND_TAU,
+    COLUMNS,
     CONFIG,
     F_ACC_MISSING,
     F_BIAS_CLIPPED,
@@ -67,23 +68,28 @@ from .filter_core import (
     njit_alloc,
     quat_mul_inc,
 )
-from .models.air_velocity import update_air_velocity
-from .models.bias import update_bias
-from .models.gnss import update_gnss_velocity
+from .models.air_velocity import COL_AIRV, COL_WIND_S2, update_air_velocity
+from .models.bias import COL_BIAS_R, COL_BIAS_Y, update_bias
+from .models.gnss import COL_VEL_R, COL_VEL_Y, update_gnss_velocity
 from .models.gravity import (
+    COL_AIR_V,
+    COL_WEIGHT,
     shift_air_lowpass_for_bias_change,
     shift_lowpass_for_bias_change,
     update_gravity,
 )
-from .models.magnetometer import update_heading
-from .models.turn import update_turn
-from .models.vector import update_vector
-from .models.zero_rate import update_zero_rate
+from .models.magnetometer import COL_MAG, update_heading
+from .models.turn import COL_TURN, update_turn
+from .models.vector import COL_VEC_R, COL_VEC_REF, COL_VEC_Y, update_vector
+from .models.zero_rate import COL_REST, update_zero_rate
 
 #: The layouts are complete once every model module has declared its blocks (the imports
 #: above): freeze them, so that a block declared later fails loudly.
 NX = STATE.freeze()
 N_CFG = CONFIG.freeze()
+N_COLUMNS = COLUMNS.freeze()
+#: The columns whose finite value is an event observation (a covariance step at once).
+EVENT_COLUMNS = np.array(COLUMNS.events, dtype=np.int64)
 
 
 @njit
@@ -356,19 +362,19 @@ def healthy(x, P, n):
 
 
 @njit
-def step(x, P, n, cfg, gyro, f_meas, dt, air_v, use_grav, rest, turn, y_vec, r_vec,
-         ref_vec, y_vel, r_vel, y_bias, r_bias, y_mag, wind_s2, ws, innov, nis):
-    """One sample: :func:`propagate` then :func:`update_sample`.  Returns the flag bits."""
+def step(x, P, n, cfg, gyro, f_meas, dt, o, ws, innov, nis):
+    """One sample: :func:`propagate` then :func:`update_sample`; ``o`` is the sample's row of
+    input columns (:data:`~.filter_core.COLUMNS`).  Returns the flag bits."""
     # a covariance step (and the dense updates) when the update interval has elapsed, or at
     # once for an event observation (a GNSS fix, a direct vector, the air-data INS)
-    event = (math.isfinite(y_vec[0]) or math.isfinite(y_vel[0]) or math.isfinite(y_bias[0])
-             or (cfg[C_WIND] > 0.5 and math.isfinite(air_v[0])))
+    event = False
+    for c in EVENT_COLUMNS:
+        if math.isfinite(o[c]):
+            event = True
     dt_upd = x[X_ADT] + (dt if dt > 0.0 else 0.0)
     due = event or dt_upd >= cfg[C_UPD_DT] * (1.0 - 1e-9) or x[X_NSEEN] < 0.5
-    fl = propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws, due)
-    fl |= update_sample(x, P, n, cfg, gyro, f_meas, dt, air_v, use_grav, rest, turn,
-                        y_vec, r_vec, ref_vec, y_vel, r_vel, y_bias, r_bias, y_mag, ws, innov,
-                        nis, due, dt_upd)
+    fl = propagate(x, P, n, cfg, gyro, f_meas, dt, o[COL_WIND_S2], ws, due)
+    fl |= update_sample(x, P, n, cfg, gyro, f_meas, dt, o, ws, innov, nis, due, dt_upd)
     x[X_NSEEN] += 1.0
     if due:
         if not healthy(x, P, n):
@@ -386,18 +392,15 @@ def workspace() -> np.ndarray:
 
 
 @njit_alloc
-def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
-        y_vec, r_vec, ref_vec, y_vel, r_vel, y_bias, r_bias, y_mag, wind_s2, diag_only, q_out,
-        b_out,
+def run(x0, P0, n, cfg, time_dt, gyro, f_meas, dense, dense_at, held, diag_only, q_out, b_out,
         v_out, ba_out, P_out, innov_out, nis_out, flags_out, ws):
     """Run every batch member over every sample.
 
     Shapes: ``x0`` (B, NX), ``P0`` (B, n, n), ``time_dt`` (N,) with ``dt[0] = 0``, ``gyro``,
-    ``f_meas``, ``air_v``, ``y_vec``, ``y_vel`` (B, N, 3), ``use_grav``, ``rest``,
-    ``turn``, ``r_vec``, ``wind_s2`` (B, N), ``ref_vec`` (3,), ``r_vel`` (B, 3, 3),
-    ``y_bias``, ``r_bias``, ``y_mag`` (B, N, 3); any per-sample input may have one sample
-    (B, 1, ...)
-    instead, which then holds for every sample (how an absent source is passed).
+    ``f_meas`` (B, N, 3); the models' input columns (:data:`~.filter_core.COLUMNS`) as
+    ``held`` (B, C): every column's value for the whole run (its fill where no model gave
+    it), and ``dense`` (B, N, k): the columns given per sample, at the row offsets
+    ``dense_at`` (k,).
     Outputs are filled in place (``innov_out``, ``v_out`` and ``ba_out`` only when they have N
     samples: pass (B, 0, ...) to skip them); a run that fails has NaN outputs from the failing
     sample on.  The final state and covariance are written back into ``x0`` and ``P0`` (NaN
@@ -407,16 +410,7 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
     nb, ns = gyro.shape[0], gyro.shape[1]
     keep_innov = innov_out.shape[1] == ns
     keep_v = v_out.shape[1] == ns
-    # an input with one sample (N = 1) holds for every sample (an absent source: NaN)
-    k_air = 1 if air_v.shape[1] == ns else 0
-    k_vec = 1 if y_vec.shape[1] == ns else 0
-    k_vel = 1 if y_vel.shape[1] == ns else 0
-    k_bias = 1 if y_bias.shape[1] == ns else 0
-    k_mag = 1 if y_mag.shape[1] == ns else 0
-    k_grav = 1 if use_grav.shape[1] == ns else 0
-    k_rest = 1 if rest.shape[1] == ns else 0
-    k_turn = 1 if turn.shape[1] == ns else 0
-    k_wind = 1 if wind_s2.shape[1] == ns else 0
+    n_dense = dense_at.shape[0]
     status = np.full(nb, -1, dtype=np.int64)
     x = np.empty(NX)
     P = np.empty((n, n))
@@ -424,16 +418,12 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
     nis = np.empty(N_NIS)
     g_k = np.empty(3)
     f_k = np.empty(3)
-    a_k = np.empty(3)
-    yv_k = np.empty(3)
-    yl_k = np.empty(3)
-    rv_k = np.empty((3, 3))
-    yb_k = np.empty(3)
-    rb_k = np.empty(3)
-    ym_k = np.empty(3)
+    o = np.empty(held.shape[1])
     p_rows = P_out.shape[2]
     p_cols = P_out.shape[3]
     for b in range(nb):
+        for i in range(held.shape[1]):
+            o[i] = held[b, i]
         for i in range(NX):
             x[i] = x0[b, i]
         for i in range(n):
@@ -448,18 +438,9 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
                 for i in range(3):
                     g_k[i] = gyro[b, k, i]
                     f_k[i] = f_meas[b, k, i]
-                    a_k[i] = air_v[b, k * k_air, i]
-                    yv_k[i] = y_vec[b, k * k_vec, i]
-                    yl_k[i] = y_vel[b, k * k_vel, i]
-                    yb_k[i] = y_bias[b, k * k_bias, i]
-                    rb_k[i] = r_bias[b, k * k_bias, i]
-                    ym_k[i] = y_mag[b, k * k_mag, i]
-                    for j in range(3):
-                        rv_k[i, j] = r_vel[b, i, j]
-                fl = step(x, P, n, cfg, g_k, f_k, time_dt[k], a_k, use_grav[b, k * k_grav],
-                          rest[b, k * k_rest], turn[b, k * k_turn], yv_k, r_vec[b, k * k_vec],
-                          ref_vec, yl_k, rv_k, yb_k, rb_k, ym_k, wind_s2[b, k * k_wind], ws, innov,
-                          nis)
+                for j in range(n_dense):
+                    o[dense_at[j]] = dense[b, k, j]
+                fl = step(x, P, n, cfg, g_k, f_k, time_dt[k], o, ws, innov, nis)
                 if fl & F_FAILED:
                     failed = True
                     status[b] = k
@@ -511,31 +492,16 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, air_v, use_grav, rest, turn,
 
 
 @njit
-def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
-                  y_vec, r_vec, ref_vec, y_vel, r_vel, y_bias, r_bias, y_mag, ws, innov, nis,
-                  due, dt_upd):
-    """All measurement updates of one sample, in order: zero rate (rest), low-passed gravity,
-    turn pseudo-measurement, direct vector observation, GNSS velocity.  The low-passes run at
-    every sample; the dense observations (zero rate, gravity, turn) update only when ``due``
-    (a covariance step over ``dt_upd`` s just happened), their per-sample variances scaled by
-    ``dt / dt_upd`` (the same information per second), the zero rate on the mean gyro since
-    the last update.
-
-    * ``air_v`` (3,): body air-relative velocity (used when ``cfg[C_AIR] = 1``): the
-      acceleration subtracted from the low-passed specific force is the derivative of the
-      low-passed ``R(q_I) V_b`` (``dt_k`` is this sample's interval).
-    * ``use_grav``: weight of the gravity observation (0 skips it, 1 nominal; its variance is
-      divided by the weight).
-    * ``rest``: 1 at rest (zero-rate update ``w_meas = beta``).
-    * ``turn``: > 0 in a steady coordinated turn: the bias-corrected rate vector is vertical,
-      the gravity direction is ``s (w_meas - beta_hat) / |w|``; the value scales its variance.
-    * ``y_vec`` (3,) body, ``r_vec`` variance (isotropic), ``ref_vec`` (3,) NED: a direct vector
-      observation ``y = A(q) ref + noise`` (NaN: none).
-    * ``y_vel`` (3,) NED velocity (NaN: none), ``r_vel`` (3, 3).
-    * ``y_bias`` (3,) an observation of the gyro bias, ``r_bias`` (3,) its variances (NaN:
-      none): the gyro minus a rate measured independently (the accelerometer array's).
-    * ``y_mag`` (3,) the magnetometer, body axes, any unit (NaN: none): heading only
-      (:func:`update_heading`), after the gravity and turn updates.
+def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_upd):
+    """All measurement updates of one sample, each model's compiled update in a fixed order:
+    zero rate (rest), low-passed gravity, turn pseudo-measurement, magnetometer heading, gyro-bias
+    observation, direct vector, air-data velocity, GNSS velocity; then the bias clip and the
+    low-passes' shift for the bias change.  ``o`` is the sample's row of input columns, each
+    model's at the offsets it declares.  The low-passes run at every sample; the dense
+    observations (zero rate, gravity, turn) update only when ``due`` (a covariance step over
+    ``dt_upd`` s just happened), their per-sample variances scaled by ``dt / dt_upd`` (the same
+    information per second), the zero rate on the mean gyro since the last update.  A new
+    model adds its call here (and its import above).
     """
     flags = 0
     for i in range(N_INNOV):
@@ -551,8 +517,9 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
     Rm = ws[12, 2:5, 0:3]
     scale = cfg[C_DT] / dt_upd if dt_upd > 0.0 and cfg[C_DT] > 0.0 else 1.0
     M = ws[15, 1:4, 0:3]  # the gravity low-pass's lag matrix, once computed this sample
+    air_v = o[COL_AIR_V : COL_AIR_V + 3]  # the air data's, for AirData's compensation
     # ---- zero-rate update at rest (mean gyro since the last update) ----
-    flags |= update_zero_rate(x, P, n, cfg, rest, due, H, nu, Rm, ws, innov, nis)
+    flags |= update_zero_rate(x, P, n, cfg, o[COL_REST], due, H, nu, Rm, ws, innov, nis)
     if due:
         for i in range(3):
             x[X_AG + i] = 0.0
@@ -563,22 +530,28 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, air_v, use_grav, rest, turn,
     if not f_ok:
         flags |= F_ACC_MISSING
     else:
-        fl, have_m = update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale,
-                                    H, h, nu, Rm, M, ws, innov, nis)
+        fl, have_m = update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, o[COL_WEIGHT], due,
+                                    scale, H, h, nu, Rm, M, ws, innov, nis)
         flags |= fl
     # ---- steady coordinated turn: the rate vector is vertical ----
-    flags |= update_turn(x, P, n, cfg, gyro, turn, due, scale, H, h, nu, Rm, ws, innov, nis)
+    flags |= update_turn(x, P, n, cfg, gyro, o[COL_TURN], due, scale, H, h, nu, Rm, ws, innov,
+                         nis)
     # ---- magnetometer: heading only ----
+    y_mag = o[COL_MAG : COL_MAG + 3]
     if math.isfinite(y_mag[0]) and math.isfinite(y_mag[1]) and math.isfinite(y_mag[2]):
         flags |= update_heading(x, P, n, cfg, gyro, y_mag, dt_k, due, scale, ws, innov, nis)
     # ---- gyro-bias observation: the gyro minus an independent rate (e.g. the array's) ----
-    flags |= update_bias(x, P, n, cfg, y_bias, r_bias, H, nu, Rm, ws, innov, nis)
+    flags |= update_bias(x, P, n, cfg, o[COL_BIAS_Y : COL_BIAS_Y + 3],
+                         o[COL_BIAS_R : COL_BIAS_R + 3], H, nu, Rm, ws, innov, nis)
     # ---- direct vector observation y = A(q) ref ----
-    flags |= update_vector(x, P, n, cfg, y_vec, r_vec, ref_vec, ws, innov, nis)
+    flags |= update_vector(x, P, n, cfg, o[COL_VEC_Y : COL_VEC_Y + 3], o[COL_VEC_R],
+                           o[COL_VEC_REF : COL_VEC_REF + 3], ws, innov, nis)
     # ---- air-relative velocity (INS with wind states) ----
-    flags |= update_air_velocity(x, P, n, cfg, air_v, H, h, nu, Rm, ws, innov, nis)
+    flags |= update_air_velocity(x, P, n, cfg, o[COL_AIRV : COL_AIRV + 3], H, h, nu, Rm, ws,
+                                 innov, nis)
     # ---- GNSS velocity ----
-    flags |= update_gnss_velocity(x, P, n, cfg, y_vel, r_vel, H, nu, Rm, ws, innov, nis)
+    flags |= update_gnss_velocity(x, P, n, cfg, o[COL_VEL_Y : COL_VEL_Y + 3],
+                                  o[COL_VEL_R : COL_VEL_R + 9], H, nu, Rm, ws, innov, nis)
     # ---- bias clip ----
     clip = cfg[C_BIAS_CLIP]
     if clip > 0.0:

@@ -13,6 +13,7 @@ from .. import filter_core as K
 from ..filter_core import (
     C_GATE,
     C_WIND,
+    COLUMNS,
     CONFIG,
     X_BA,
     X_Q,
@@ -30,6 +31,10 @@ from .vector import F_VEC_GATED, F_VEC_USED, I_VEC, NIS_VEC
 # flags and slots: the two cannot run together, ``claims``) ----
 (C_AIRV_R,  # variance of each air-relative velocity component ((m/s)^2)
  ) = CONFIG.block("air velocity", "r")
+#: Input columns: the air-relative velocity in body axes (an event: NaN where absent) and the
+#: wind variance per component ((m/s)^2, its process noise).
+COL_AIRV = COLUMNS.column("air velocity", "velocity", 3, event=True)
+COL_WIND_S2 = COLUMNS.column("air velocity", "wind variance", 1, fill=0.0)
 
 
 @dataclass(frozen=True)
@@ -71,7 +76,7 @@ class AirDataVelocity(MeasurementModel):
         speed = c["speed"]
         raw = air_velocity_body(log, inputs)
         vb = ffill(raw, c["air_last"], c["air_fill"])
-        inputs.air_v = np.where(np.isfinite(raw), vb, np.nan)
+        inputs.put(COL_AIRV, np.where(np.isfinite(raw), vb, np.nan))
         inputs.cfg[K.C_WIND] = 1.0
         inputs.cfg[K.C_WIND_TAU] = max(self.scale_length / max(speed, 1.0), 10 * dt)
         hp = vb - lowpass(vb, self.turbulence_tau, dt, state=c["air_lp"])
@@ -80,7 +85,7 @@ class AirDataVelocity(MeasurementModel):
         # the high-pass keeps the part of the gust spectrum above 1 / turbulence_tau; the
         # total variance of a process with correlation time L / V is larger by about that ratio
         ratio = max(inputs.cfg[K.C_WIND_TAU] / self.turbulence_tau, 1.0)
-        inputs.wind_s2 = np.maximum(var * ratio, self.min_wind_std**2)
+        inputs.put(COL_WIND_S2, np.maximum(var * ratio, self.min_wind_std**2))
         s = self.std
         if s is None:
             air = dict(log.metadata or {}).get("air_data_noise") or {}

@@ -9,12 +9,15 @@ from typing import Any
 
 import numpy as np
 
-from ...units import G0
+from ..filter_core import COLUMNS
 
 
 @dataclass
 class KernelInputs:
-    """Dense per-sample arrays handed to :func:`.filter_kernel.run` (batch first)."""
+    """What the models prepare for :func:`.filter_kernel.run` (batch first): the screened
+    gyro and specific force, the configuration vector, and each model's input columns
+    (:meth:`put`; the columns are declared by the models in their own modules,
+    :data:`.filter_core.COLUMNS`)."""
 
     b: int
     n_samples: int
@@ -24,19 +27,9 @@ class KernelInputs:
     f: np.ndarray
     cfg: np.ndarray
     n_states: int = 6
-    air_v: np.ndarray | None = None
-    use_grav: np.ndarray | None = None
-    rest: np.ndarray | None = None
-    turn: np.ndarray | None = None
-    y_vec: np.ndarray | None = None
-    r_vec: np.ndarray | None = None
-    ref_vec: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, G0]))
-    y_vel: np.ndarray | None = None
-    r_vel: np.ndarray | None = None
-    wind_s2: np.ndarray | None = None
-    y_bias: np.ndarray | None = None
-    r_bias: np.ndarray | None = None
-    y_mag: np.ndarray | None = None
+    #: column offset -> values: (B, N, width) per sample, or (B, width) per run
+    columns: dict[int, np.ndarray] = field(default_factory=dict)
+    per_run: set[int] = field(default_factory=set)
     labels: list[str] = field(default_factory=list)
     truth_fed: bool = False
     f_std: float = 0.038
@@ -69,6 +62,33 @@ class KernelInputs:
         if self.log_shape is None:
             return x
         return x[self.runs, self.start : self.start + self.n_samples]
+
+    def put(self, column: int, values: Any, per_run: bool = False) -> None:
+        """Fill the input column starting at ``column`` (its declared width ``w``): per
+        sample (B, N, w), or (B, N) for one wide; with ``per_run`` once per run, (B, w) or
+        (w,) for every run."""
+        w = COLUMNS.width(column)
+        v = np.asarray(values, dtype=float)
+        if per_run:
+            v = v.reshape(v.shape[0], w) if v.ndim > 1 else v.reshape(1, w)
+            v = np.ascontiguousarray(np.broadcast_to(v, (self.b, w)))
+            self.per_run.add(column)
+        else:
+            if v.ndim == 2 and w == 1:
+                v = v[..., None]
+            if v.shape != (self.b, self.n_samples, w):
+                raise ValueError(f"input column at {column} must have shape "
+                                 f"{(self.b, self.n_samples, w)}; got {v.shape}")
+            self.per_run.discard(column)
+        self.columns[column] = v
+
+    def get(self, column: int) -> np.ndarray | None:
+        """The values put in ``column`` (per sample (B, N, w), or per run (B, w)), or None;
+        one wide per-sample columns as (B, N)."""
+        v = self.columns.get(column)
+        if v is not None and column not in self.per_run and v.shape[-1] == 1:
+            return v[..., 0]
+        return v
 
     def zeros(self, *trailing: int) -> np.ndarray:
         return np.zeros((self.b, self.n_samples, *trailing))

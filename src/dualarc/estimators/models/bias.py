@@ -11,6 +11,7 @@ import numpy as np
 from .. import filter_core as K
 from ..filter_core import (
     C_GATE,
+    COLUMNS,
     FLAGS,
     SLOTS,
     X_B,
@@ -27,6 +28,9 @@ F_BIASOBS_GATED = FLAGS.bit(
 I_BIAS, NIS_BIAS = SLOTS.declare("bias", 15, 3, 5)
 SLOTS.health_source("bias_observation", F_BIASOBS_USED, F_BIASOBS_GATED, NIS_BIAS,
                     white=True)
+#: Input columns: the observed bias (an event: NaN where absent) and its variances.
+COL_BIAS_Y = COLUMNS.column("bias", "y", 3, event=True)
+COL_BIAS_R = COLUMNS.column("bias", "variance", 3, fill=0.0)
 
 
 @dataclass(frozen=True)
@@ -55,8 +59,8 @@ class BiasObservation(MeasurementModel):
         std = per_sample_std(std, inputs, 3)
         if np.any(~(std > 0.0)):
             raise ValueError("BiasObservation.std must be positive (rad/s)")
-        inputs.y_bias = y
-        inputs.r_bias = np.array(std) ** 2
+        inputs.put(COL_BIAS_Y, y)
+        inputs.put(COL_BIAS_R, np.array(std) ** 2)
         inputs.labels.append(self.label)
 
 

@@ -13,6 +13,7 @@ from .. import filter_core as K
 from ..filter_core import (
     C_GATE,
     C_MAX_REJ,
+    COLUMNS,
     F_REALIGN,
     FLAGS,
     SLOTS,
@@ -28,6 +29,10 @@ F_VEL_USED = FLAGS.bit("gnss", 16, "GNSS velocity used")
 F_VEL_GATED = FLAGS.bit("gnss", 32, "GNSS velocity rejected by the NIS gate")
 I_VEL, NIS_VEL = SLOTS.declare("gnss", 6, 3, 2)
 SLOTS.health_source("gnss_velocity", F_VEL_USED, F_VEL_GATED, NIS_VEL, white=True)
+#: Input columns: the NED velocity fix (an event: NaN between fixes) and its covariance
+#: (3 x 3, row major, per run).
+COL_VEL_Y = COLUMNS.column("gnss", "velocity", 3, event=True)
+COL_VEL_R = COLUMNS.column("gnss", "covariance", 9, fill=0.0)
 
 
 @dataclass(frozen=True)
@@ -59,8 +64,8 @@ class GnssVelocity(MeasurementModel):
         if s is None:
             s = float(dict(log.metadata or {}).get("gnss_velocity_std") or 0.1)
         positive("GnssVelocity.std", s, unit="m/s")
-        inputs.y_vel = inputs.part(np.asarray(gv, dtype=float))
-        inputs.r_vel = np.broadcast_to(np.eye(3) * s * s, (inputs.b, 3, 3)).copy()
+        inputs.put(COL_VEL_Y, inputs.part(np.asarray(gv, dtype=float)))
+        inputs.put(COL_VEL_R, np.broadcast_to(np.eye(3) * s * s, (inputs.b, 3, 3)), per_run=True)
         inputs.n_states = max(inputs.n_states, 12 if self.accel_bias else 9)
         inputs.labels.append(self.label)
 
@@ -81,7 +86,7 @@ def update_gnss_velocity(x, P, n, cfg, y_vel, r_vel, H, nu, Rm, ws, innov, nis):
             H[i, 6 + i] = 1.0
             nu[i] = y_vel[i] - x[X_V + i]
             for j in range(3):
-                Rm[i, j] = r_vel[i, j]
+                Rm[i, j] = r_vel[3 * i + j]
         if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_VEL, NIS_VEL, True, 6, 9):
             flags |= F_VEL_USED
             x[X_REJ + 2] = 0.0

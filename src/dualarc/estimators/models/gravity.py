@@ -22,6 +22,7 @@ from ..filter_core import (
     C_MAX_REJ,
     C_TILT_ONLY,
     C_WIND,
+    COLUMNS,
     CONFIG,
     F_REALIGN,
     FLAGS,
@@ -68,6 +69,11 @@ F_GRAV_GATED = FLAGS.bit("gravity", 2, "gravity observation rejected by the NIS 
 I_GRAV, NIS_GRAV = SLOTS.declare("gravity", 0, 3, 0)
 # the low-passed observation is correlated by design: its NIS is not chi-square
 SLOTS.health_source("gravity", F_GRAV_USED, F_GRAV_GATED, NIS_GRAV, white=False)
+#: Input columns: the gravity observation's weight per sample (0 skips it, 1 nominal; its
+#: variance is divided by the weight: the turn model may set it to 0), and the air-relative
+#: velocity in body axes whose acceleration AirData subtracts.
+COL_WEIGHT = COLUMNS.column("gravity", "weight", 1, fill=0.0)
+COL_AIR_V = COLUMNS.column("air data", "velocity", 3)
 
 
 @dataclass(frozen=True)
@@ -128,7 +134,8 @@ class Gravity(MeasurementModel):
             m2 = np.maximum(lowpass(np.nan_to_num(dev) ** 2, self.tau, inputs.dt,
                                     state=lp)[..., 0], 0.0)
             weight = self.residual_std**2 / (self.residual_std**2 + self.motion_leakage**2 * m2)
-        inputs.use_grav = weight if inputs.use_grav is None else inputs.use_grav * weight
+        prev = inputs.get(COL_WEIGHT)
+        inputs.put(COL_WEIGHT, weight if prev is None else prev * weight)
         inputs.labels.append(self.label)
 
 
@@ -209,7 +216,7 @@ class AirData(Gravity):
             for name, width in (("air_lp", 3), ("air_var", 1), ("air_w", 3)):
                 c[name] = lowpass_state(inputs.b, width)
         vb = ffill(air_velocity_body(log, inputs), c["air_last"], c["air_fill"])
-        inputs.air_v = vb
+        inputs.put(COL_AIR_V, vb)
         inputs.cfg[C_AIR] = 1.0
         # turbulence level: rms of the high-passed air-relative velocity
         hp = vb - lowpass(vb, self.turbulence_tau, dt, state=c["air_lp"])
@@ -221,7 +228,8 @@ class AirData(Gravity):
         w2 = np.sum(wlp**2, axis=-1)
         extra = sig_t2 * (w2 + 1.0 / self.tau**2)
         weight = self.residual_std**2 / (self.residual_std**2 + extra)
-        inputs.use_grav = weight if inputs.use_grav is None else inputs.use_grav * weight
+        prev = inputs.get(COL_WEIGHT)
+        inputs.put(COL_WEIGHT, weight if prev is None else prev * weight)
         inputs.labels[-1] = self.label
 
 

@@ -13,6 +13,7 @@ from ...validation import positive
 from .. import filter_core as K
 from ..filter_core import (
     C_MAX_REJ,
+    COLUMNS,
     CONFIG,
     F_REALIGN,
     FLAGS,
@@ -60,6 +61,8 @@ I_MAG, NIS_MAG = SLOTS.declare("magnetometer", 18, 1, 6)  # the heading innovati
 SLOTS.health_source("magnetometer", F_MAG_USED, F_MAG_GATED, NIS_MAG, white=False)
 SLOTS.health_fraction("magnetic_disturbance_fraction", F_MAG_DISTURBED,
                       when=F_MAG_DISTURBED | F_MAG_USED | F_MAG_GATED)
+#: Input column: the magnetic field in body axes (any unit; NaN where absent).
+COL_MAG = COLUMNS.column("magnetometer", "field", 3)
 
 
 @dataclass(frozen=True)
@@ -162,7 +165,7 @@ class Magnetometer(MeasurementModel):
             if not any_field(y):
                 raise ValueError("Magnetometer.values: no finite, non-zero field sample")
             inputs.carry["checked"] = True
-        inputs.y_mag = inputs.part(y)
+        inputs.put(COL_MAG, inputs.part(y))
         cfg = inputs.cfg
         cfg[C_MAG_R] = self.heading_std**2 * 2.0 * self.tau / inputs.dt
         gate3 = cfg[K.C_GATE]

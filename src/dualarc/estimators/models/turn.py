@@ -15,6 +15,7 @@ from ..filter_core import (
     C_G,
     C_GATE,
     C_TILT_ONLY,
+    COLUMNS,
     CONFIG,
     FLAGS,
     SLOTS,
@@ -24,7 +25,7 @@ from ..filter_core import (
     update3,
 )
 from .base import KernelInputs, MeasurementModel
-from .gravity import C_AIR
+from .gravity import C_AIR, COL_WEIGHT
 from .signals import (
     butterworth2,
     held_for,
@@ -42,6 +43,8 @@ from .signals import (
 F_TURN = FLAGS.bit("turn", 128, "steady coordinated turn: rate-vector pseudo-measurement")
 I_TURN, NIS_TURN = SLOTS.declare("turn", 12, 3, 4)
 SLOTS.health_fraction("turn_fraction", F_TURN)
+#: Input column: > 0 in a steady coordinated turn (the value scales the variance).
+COL_TURN = COLUMNS.column("turn", "weight", 1, fill=0.0)
 
 
 @dataclass(frozen=True)
@@ -92,7 +95,7 @@ class CoordinatedTurn(MeasurementModel):
                    lag, g, self.min_rate, self.min_load, self.level_tolerance,
                    self.steadiness, self.direction_std, turn, c["turn"], c["ring"])
         cond = turn > 0.0
-        inputs.turn = turn
+        inputs.put(COL_TURN, turn)
         inputs.cfg[C_TURN_R] = (g * self.direction_std) ** 2 * 2.0 * self.tau / dt
         off = cond
         if self.discount_manoeuvres:
@@ -122,8 +125,9 @@ class CoordinatedTurn(MeasurementModel):
             off = off | ~held_for(~man, max(1, round(self.holdoff / dt)), c["held"])
         # an accelerometer compensated for the vehicle's acceleration (air data) still
         # observes gravity in a turn; an uncompensated one does not
-        if inputs.use_grav is not None and inputs.cfg[C_AIR] < 0.5:
-            inputs.use_grav = np.where(off, 0.0, inputs.use_grav)
+        weight = inputs.get(COL_WEIGHT)
+        if weight is not None and inputs.cfg[C_AIR] < 0.5:
+            inputs.put(COL_WEIGHT, np.where(off, 0.0, weight))
         inputs.labels.append(self.label)
 
 

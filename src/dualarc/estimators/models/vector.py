@@ -16,6 +16,7 @@ from .. import filter_core as K
 from ..filter_core import (
     C_GATE,
     C_MAX_REJ,
+    COLUMNS,
     CONFIG,
     F_REALIGN,
     FLAGS,
@@ -39,6 +40,11 @@ F_VEC_USED = FLAGS.bit("vector", 4, "direct vector observation used")
 F_VEC_GATED = FLAGS.bit("vector", 8, "direct vector observation rejected by the NIS gate")
 I_VEC, NIS_VEC = SLOTS.declare("vector", 3, 3, 1)
 SLOTS.health_source("vector", F_VEC_USED, F_VEC_GATED, NIS_VEC, white=True)
+#: Input columns: the body vector (an event: NaN where absent), its variance per component,
+#: and the reference vector in NED (per run).
+COL_VEC_Y = COLUMNS.column("vector", "y", 3, event=True)
+COL_VEC_R = COLUMNS.column("vector", "variance", 1, fill=0.0)
+COL_VEC_REF = COLUMNS.column("vector", "reference", 3)
 
 
 @dataclass(frozen=True)
@@ -68,13 +74,14 @@ class VectorObservation(MeasurementModel):
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
         y = per_sample_vectors("VectorObservation.values", self.values, inputs)
         std = per_sample_std(np.asarray(self.std, dtype=float), inputs)
-        inputs.y_vec = y
-        inputs.r_vec = np.array(std) ** 2
+        inputs.put(COL_VEC_Y, y)
+        inputs.put(COL_VEC_R, np.array(std) ** 2)
         if self.reference is not None:
-            inputs.ref_vec = as_array("VectorObservation.reference", self.reference,
+            ref = as_array("VectorObservation.reference", self.reference,
                                       trailing=(3,), ndim=1)
         else:
-            inputs.ref_vec = np.array([0.0, 0.0, inputs.gravity])
+            ref = np.array([0.0, 0.0, inputs.gravity])
+        inputs.put(COL_VEC_REF, ref, per_run=True)
         inputs.cfg[C_ITER] = max(1, int(self.iterations))
         inputs.labels.append(self.label)
         inputs.truth_fed |= self.is_truth

@@ -14,6 +14,7 @@ from .. import filter_core as K
 from ..filter_core import (
     C_REST_R,
     C_TILT_ONLY,
+    COLUMNS,
     FLAGS,
     SLOTS,
     X_AG,
@@ -28,6 +29,8 @@ from .signals import butterworth2, lp_load, lp_save, lp_start
 F_REST = FLAGS.bit("zero rate", 64, "at rest: zero-rate update")
 I_REST, NIS_REST = SLOTS.declare("zero rate", 9, 3, 3)
 SLOTS.health_fraction("rest_fraction", F_REST)
+#: Input column: 1 at rest.
+COL_REST = COLUMNS.column("zero rate", "at rest", 1, fill=0.0)
 
 
 def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
@@ -146,14 +149,13 @@ class ZeroRate(MeasurementModel):
     claims = ("rest detection",)
 
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
-        inputs.rest = rest_detection(inputs.gyro, inputs.f, inputs.dt,
-                                     gyro_threshold=self.gyro_threshold,
-                                     accel_threshold=self.accel_threshold,
-                                     min_duration=self.min_duration, tau=self.tau,
-                                     gravity=inputs.gravity,
-                                     load_tolerance=self.load_tolerance,
-                                     state=inputs.carry.setdefault("rest", rest_state(inputs.b))
-                                     ).astype(float)
+        rest = rest_detection(inputs.gyro, inputs.f, inputs.dt,
+                              gyro_threshold=self.gyro_threshold,
+                              accel_threshold=self.accel_threshold,
+                              min_duration=self.min_duration, tau=self.tau,
+                              gravity=inputs.gravity, load_tolerance=self.load_tolerance,
+                              state=inputs.carry.setdefault("rest", rest_state(inputs.b)))
+        inputs.put(COL_REST, rest.astype(float))
         inputs.labels.append(self.label)
 
 
