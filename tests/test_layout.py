@@ -56,7 +56,7 @@ def test_flag_bits_and_slots_are_checked():
         table.bit("b", 4, "two")
     with pytest.raises(ValueError, match="single bit"):
         table.bit("b", 6, "two")
-    slots = L.SlotTable(6, 2)
+    slots = L.SlotTable()
     slots.declare("a", 0, 3, 0)
     with pytest.raises(ValueError, match="overlap"):
         slots.declare("b", 2, 3, 1)
@@ -74,7 +74,7 @@ def test_every_flag_has_a_name_and_one_owner():
 def test_the_health_sources_come_from_the_models():
     src = L.SLOTS.health_sources()
     assert list(src) == ["gravity", "vector", "gnss_velocity", "bias_observation",
-                         "magnetometer"]
+                         "magnetometer", "gnss_heading"]
     used, gated, slot, white = src["magnetometer"]
     assert (used, gated, slot, white) == (magnetometer.F_MAG_USED, magnetometer.F_MAG_GATED,
                                           magnetometer.NIS_MAG, False)

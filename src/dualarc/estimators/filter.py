@@ -991,8 +991,8 @@ def loop_outputs(plan: FilterPlan, covariance: str = "diag",
         velocity=np.empty((b, n_s if n >= 9 else 0, 3)),
         accel_bias=np.empty((b, n_s if n >= 9 else 0, 3)),
         covariance=np.empty((b, n_s, n, n if full else 1)),
-        innovations=np.empty((b, n_s if innovations else 0, L.N_INNOV)),
-        nis=np.empty((b, n_s, L.N_NIS)), flags=np.zeros((b, n_s), dtype=np.int64))
+        innovations=np.empty((b, n_s if innovations else 0, K.N_INNOV)),
+        nis=np.empty((b, n_s, K.N_NIS)), flags=np.zeros((b, n_s), dtype=np.int64))
 
 
 def run_loop(plan: FilterPlan, outputs: LoopOutputs) -> np.ndarray:
@@ -1230,7 +1230,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
 
     folder = Path(folder)
     specs = {"quaternion": (np.float64, 4), "euler": (np.float64, 3),
-             "bias": (np.float64, 3), "std": (np.float32, None), "nis": (np.float32, L.N_NIS),
+             "bias": (np.float64, 3), "std": (np.float32, None), "nis": (np.float32, K.N_NIS),
              "flags": (np.int32, 0)}
     if any((folder / f"{k}.npy").exists() for k in specs):
         raise FileExistsError(f"argument 'folder': {folder} already holds estimate files; "
@@ -1269,9 +1269,9 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     q_buf, b_buf = np.empty((1, c, 4)), np.empty((1, c, 3))
     v_buf = np.empty((1, c if n >= 9 else 0, 3))
     ba_buf = np.empty_like(v_buf)
-    P_buf, nis_buf = np.empty((1, c, n, 1)), np.empty((1, c, L.N_NIS))
+    P_buf, nis_buf = np.empty((1, c, n, 1)), np.empty((1, c, K.N_NIS))
     fl_buf = np.empty((1, c), dtype=np.int64)
-    no_innov = np.empty((1, 0, L.N_INNOV))
+    no_innov = np.empty((1, 0, K.N_INNOV))
     try:
         for r in range(b):  # run by run: each run's samples are contiguous in the files
             x = np.ascontiguousarray(x0[r : r + 1])
@@ -1292,7 +1292,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                     q_buf, b_buf = np.empty((1, m, 4)), np.empty((1, m, 3))
                     v_buf = np.empty((1, m if n >= 9 else 0, 3))
                     ba_buf = np.empty_like(v_buf)
-                    P_buf, nis_buf = np.empty((1, m, n, 1)), np.empty((1, m, L.N_NIS))
+                    P_buf, nis_buf = np.empty((1, m, n, 1)), np.empty((1, m, K.N_NIS))
                     fl_buf = np.empty((1, m), dtype=np.int64)
                 if inputs.n_states != n:
                     raise RuntimeError("the models changed the number of states between "
@@ -1336,7 +1336,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     proxy = AttitudeEstimate(
         time=t, quaternion=np.empty((b, 0, 4)), euler=np.empty((b, 0, 3)),
         bias=np.empty((b, 0, 3)), velocity=None, covariance=None, std=np.empty((b, 0, n)),
-        innovations=None, nis=np.empty((b, 0, L.N_NIS)), flags=flags_all, status=status,
+        innovations=None, nis=np.empty((b, 0, K.N_NIS)), flags=flags_all, status=status,
         label=f"filter: {label}", metadata={})
     return {
         "estimator": "dualarc.estimators.filter (chunked, to disk)",
@@ -1487,8 +1487,8 @@ class AttitudeFilter:
         self.P = np.array(self.plan.P0[0])
         self.n = self.plan.n_states
         self.ws = K.workspace()
-        self.innov = np.empty(L.N_INNOV)
-        self.nis = np.empty(L.N_NIS)
+        self.innov = np.empty(K.N_INNOV)
+        self.nis = np.empty(K.N_NIS)
         self.k = 0
 
     def step(self) -> int:

@@ -123,18 +123,23 @@ class SlotTable:
     ``est.innovations``), declared by their owners, checked to fit and not to overlap, and
     the health record's sources (which flag bits and NIS slot tell of each observation)."""
 
-    def __init__(self, n_innov: int, n_nis: int) -> None:
-        self.n_innov, self.n_nis = n_innov, n_nis
+    def __init__(self) -> None:
         self.innov: dict[str, tuple[int, int]] = {}
         self.nis: dict[str, int] = {}
         self.health: dict[str, tuple[int, int, int, bool]] = {}
         self.fractions: dict[str, tuple[int, int]] = {}
+        self.frozen = False
 
     def declare(self, owner: str, innov: int, width: int, nis: int) -> tuple[int, int]:
-        """Innovation slots ``innov:innov + width`` and NIS slot ``nis`` of ``owner``."""
-        if not (0 <= innov and innov + width <= self.n_innov and 0 <= nis < self.n_nis):
+        """Innovation slots ``innov:innov + width`` and NIS slot ``nis`` of ``owner`` (the
+        documented positions in ``est.innovations`` and ``est.nis``; a new observation takes
+        the next free ones)."""
+        if self.frozen:
+            raise RuntimeError(f"the innovation slots are frozen: {owner!r} must declare its "
+                               "slots when its module is imported")
+        if innov < 0 or width < 1 or nis < 0:
             raise ValueError(f"{owner}: innovation {innov}:{innov + width} or NIS slot {nis} "
-                             f"outside {self.n_innov} / {self.n_nis}")
+                             "invalid")
         for other, (i0, w) in self.innov.items():
             if innov < i0 + w and i0 < innov + width:
                 raise ValueError(f"{owner}'s innovation slots overlap {other}'s")
@@ -142,6 +147,21 @@ class SlotTable:
             raise ValueError(f"{owner}'s NIS slot {nis} is taken")
         self.innov[owner], self.nis[owner] = (innov, width), nis
         return innov, nis
+
+    def freeze(self) -> tuple[int, int]:
+        """``(N_INNOV, N_NIS)``: the slots every observation declared, checked contiguous."""
+        self.frozen = True
+        n_innov = max((i + w for i, w in self.innov.values()), default=0)
+        n_nis = max(self.nis.values(), default=-1) + 1
+        covered = sorted(self.innov.values())
+        at = 0
+        for i, w in covered:
+            if i != at:
+                raise ValueError(f"innovation slots {at}:{i} are declared by no observation")
+            at = i + w
+        if sorted(self.nis.values()) != list(range(n_nis)):
+            raise ValueError(f"NIS slots {sorted(self.nis.values())} leave a gap")
+        return n_innov, n_nis
 
     def health_source(self, name: str, used: int, gated: int, nis: int, white: bool) -> None:
         """A source of the health record: its used and gated flag bits, its NIS slot, and
@@ -161,10 +181,9 @@ class SlotTable:
 STATE = Layout("packed nominal state")
 CONFIG = Layout("configuration vector")
 FLAGS = FlagTable()
-#: Innovation slots (B, N, 19) and NIS slots (B, N, 7) of the observations.
-N_INNOV = 19
-N_NIS = 7
-SLOTS = SlotTable(N_INNOV, N_NIS)
+#: The observations' innovation and NIS slots (their totals, ``N_INNOV`` and ``N_NIS``, are
+#: known once every model has declared its own: :mod:`.filter_kernel`).
+SLOTS = SlotTable()
 
 # ---- the core's state: the nominal estimate, the gyro-integrated frame and its low-pass of
 # the specific force (which runs whatever the models: a pass-through until Gravity sets its
@@ -417,6 +436,45 @@ def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply, c0=
         for i in range(n):
             dx[i] = K[i, 0] * nu[0] + K[i, 1] * nu[1] + K[i, 2] * nu[2]
         apply_dx(x, dx, n)
+    return True
+
+
+@njit
+def update1(x, P, n, H, nu, r, gate, ws, innov, nis, slot, nis_slot):
+    """Kalman update with a scalar innovation ``nu``, model row ``H`` (n,) and variance ``r``
+    (the scalar twin of :func:`update3`): Joseph form ``P - K U - U^T K^T + K S K^T`` with
+    ``U = H P``, ``S = H P H^T + r``, ``K = U^T / S``; gated when ``gate > 0`` and
+    ``nu^2 / S > gate``; the correction ``K nu`` is applied to the nominal state.  Returns
+    True if used."""
+    U = ws[5, 4, :n]
+    for j in range(n):
+        v = 0.0
+        for k in range(n):
+            v += H[k] * P[k, j]
+        U[j] = v
+    S = r
+    for k in range(n):
+        S += U[k] * H[k]
+    innov[slot] = nu
+    if not (S > 0.0) or not math.isfinite(S):
+        nis[nis_slot] = math.nan
+        return False
+    v = nu * nu / S
+    nis[nis_slot] = v
+    if gate > 0.0 and not (v <= gate):
+        return False
+    Kg = ws[10, 3, :n]
+    for i in range(n):
+        Kg[i] = U[i] / S
+    for i in range(n):
+        for j in range(i, n):
+            w = P[i, j] - Kg[i] * U[j] - U[i] * Kg[j] + Kg[i] * S * Kg[j]
+            P[i, j] = w
+            P[j, i] = w
+    dx = ws[10, 0, :n]
+    for i in range(n):
+        dx[i] = Kg[i] * nu
+    apply_dx(x, dx, n)
     return True
 
 

@@ -45,8 +45,7 @@ from .filter_core import (
     F_BIAS_CLIPPED,
     F_FAILED,
     F_GYRO_HELD,
-    N_INNOV,
-    N_NIS,
+    SLOTS,
     STATE,
     X_ADT,
     X_AF,
@@ -71,6 +70,7 @@ from .filter_core import (
 from .models.air_velocity import COL_AIRV, COL_WIND_S2, update_air_velocity
 from .models.bias import COL_BIAS_R, COL_BIAS_Y, update_bias
 from .models.gnss import COL_VEL_R, COL_VEL_Y, update_gnss_velocity
+from .models.gnss_heading import COL_HDG, COL_HDG_R, update_gnss_heading
 from .models.gravity import (
     COL_AIR_V,
     COL_WEIGHT,
@@ -88,6 +88,7 @@ from .models.zero_rate import COL_REST, update_zero_rate
 NX = STATE.freeze()
 N_CFG = CONFIG.freeze()
 N_COLUMNS = COLUMNS.freeze()
+N_INNOV, N_NIS = SLOTS.freeze()
 #: The columns whose finite value is an event observation (a covariance step at once).
 EVENT_COLUMNS = np.array(COLUMNS.events, dtype=np.int64)
 
@@ -552,6 +553,8 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_u
     # ---- GNSS velocity ----
     flags |= update_gnss_velocity(x, P, n, cfg, o[COL_VEL_Y : COL_VEL_Y + 3],
                                   o[COL_VEL_R : COL_VEL_R + 9], H, nu, Rm, ws, innov, nis)
+    # ---- GNSS heading (the worked example of docs/architecture.md) ----
+    flags |= update_gnss_heading(x, P, n, cfg, o[COL_HDG], o[COL_HDG_R], ws, innov, nis)
     # ---- bias clip ----
     clip = cfg[C_BIAS_CLIP]
     if clip > 0.0:

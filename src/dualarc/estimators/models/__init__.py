@@ -18,6 +18,7 @@ model                          what it observes
 :class:`CoordinatedTurn`       in a steady level turn the body rate vector is vertical: the
                                gravity direction is ``+-(w - beta_hat)/|w|``
 :class:`GnssVelocity`          NED velocity (INS error states, accelerometer bias states)
+:class:`GnssHeading`           the heading of a GNSS compass (dual-antenna) baseline
 :class:`VectorObservation`     any body-frame vector ``y = A(q) ref`` given per sample
 :class:`BiasObservation`       the gyro bias, from the gyro minus an independent rate
 :class:`Magnetometer`          heading only, from the horizontal direction of the magnetic
@@ -35,6 +36,7 @@ from .air_velocity import AirDataVelocity
 from .base import BLOCK, KernelInputs, MeasurementModel, check_claims
 from .bias import BiasObservation
 from .gnss import GnssVelocity
+from .gnss_heading import GnssHeading
 from .gravity import AirData, Gravity
 from .magnetometer import MagneticRejection, Magnetometer
 from .signals import butterworth2, lowpass, lowpass_state
@@ -48,6 +50,7 @@ __all__ = [
     "AirDataVelocity",
     "BiasObservation",
     "CoordinatedTurn",
+    "GnssHeading",
     "GnssVelocity",
     "Gravity",
     "KernelInputs",

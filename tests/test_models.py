@@ -1,0 +1,113 @@
+"""Measurement models checked through the models themselves (navlie-style): each compiled
+observation's Jacobian against finite differences of its own prediction, and the worked
+example of a new model (:mod:`dualarc.estimators.models.gnss_heading`) end to end."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dualarc.attitude import euler_to_quat, quat_to_euler
+from dualarc.estimators import filter_core as L
+from dualarc.estimators import filter_kernel as K
+from dualarc.estimators.filter import default_models, estimate
+from dualarc.estimators.models import GnssHeading
+from dualarc.estimators.models.gnss_heading import F_HDG_USED, NIS_HDG, heading_observation
+from dualarc.sensors.log import SensorLog
+
+
+def _state(q):
+    x = np.zeros(K.NX)
+    x[L.X_Q : L.X_Q + 4] = q
+    return x
+
+
+def _fd_jacobian(observe, q, eps=1e-6):
+    """Columns d h / d dalpha_i by central differences, the attitude error applied on the
+    right as the kernel applies it (``quat_step``)."""
+    cols = []
+    for i in range(3):
+        d = np.zeros(3)
+        d[i] = eps
+        xp, xm = _state(q), _state(q)
+        L.quat_step(xp, L.X_Q, *d)
+        L.quat_step(xm, L.X_Q, *(-d))
+        cols.append((observe(xp) - observe(xm)) / (2 * eps))
+    return np.stack(cols, axis=-1)
+
+
+def _gravity(x):
+    H, h = np.zeros((3, 6)), np.zeros(3)
+    L.gravity_H(x, 6, 9.81, H, h)
+    return h, H[:, :3]
+
+
+def _heading(x):
+    H = np.zeros(6)
+    psi = heading_observation(x, 6, np.zeros((3, 3)), H)
+    return np.array([psi]), H[None, :3]
+
+
+@pytest.mark.parametrize("observe", [_gravity, _heading], ids=["gravity", "gnss_heading"])
+@pytest.mark.parametrize("euler", [(0.4, -0.3, 1.1), (-1.2, 0.7, -2.9), (0.05, 0.02, 3.1)])
+def test_observation_jacobians_match_finite_differences(observe, euler):
+    q = euler_to_quat(*euler)
+    h0, H = observe(_state(q))
+    J = _fd_jacobian(lambda x: observe(x)[0], q)
+    np.testing.assert_allclose(J, H, rtol=1e-5, atol=1e-8)
+    if observe is _heading:
+        assert h0[0] == pytest.approx(euler[2])
+
+
+def _turning_6axis(n=6000, rate=100.0, seed=4):
+    """A sensor tilted (roll 0.1, pitch -0.05 rad) turning about the vertical at 5 deg/s, its
+    gyro z biased by 0.3 deg/s (unobservable from gravity while it turns): the truth's yaw,
+    and the log."""
+    from dualarc.attitude import quat_to_dcm
+
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / rate
+    yaw = np.radians(5.0) * t
+    q = euler_to_quat(np.full(n, 0.1), np.full(n, -0.05), yaw)
+    R = quat_to_dcm(q)
+    w_body = np.einsum("nji,j->ni", R, np.array([0.0, 0.0, np.radians(5.0)]))
+    f = np.einsum("nji,j->ni", R, np.array([0.0, 0.0, -9.80665]))
+    gyro = w_body + np.radians([0.0, 0.0, 0.3]) + 0.002 * rng.standard_normal((n, 3))
+    acc = f + 0.03 * rng.standard_normal((n, 3))
+    log = SensorLog.from_arrays(gyro, acc, rate_hz=rate, metadata={
+        "gyro_noise_std": 0.002, "accel_noise_std": 0.03})
+    return log, yaw, rng
+
+
+def _yaw_error_deg(est, yaw):
+    e = quat_to_euler(est.quaternion)[0, :, 2] - yaw
+    return np.degrees(np.arctan2(np.sin(e), np.cos(e)))
+
+
+def test_the_worked_example_model_fixes_the_heading_and_reports_itself():
+    """A tilted sensor turning at 5 deg/s whose gyro z drifts 0.3 deg/s: without aiding its
+    6-axis heading drifts (6.3 deg in 60 s, the tilt making the bias partly observable); a
+    GNSS compass at 10 Hz (0.5 deg) holds it
+    and learns the z bias, is flagged as used, has its own NIS slot (chi-square(1): mean
+    about 1) and health entry, and its label is in the run's."""
+    log, yaw, rng = _turning_6axis()
+    n = log.n_samples
+    psi = np.full(n, np.nan)
+    psi[::10] = yaw[::10] + np.radians(0.5) * rng.standard_normal(psi[::10].shape)
+    models = default_models(log)
+    free = estimate(log, *models, initial=euler_to_quat(0.1, -0.05, 0.0))
+    est = estimate(log, *models, GnssHeading(psi, np.radians(0.5)),
+                   initial=euler_to_quat(0.1, -0.05, 0.0))
+    assert abs(_yaw_error_deg(free, yaw)[-1]) > 5.0
+    assert np.max(np.abs(_yaw_error_deg(est, yaw)[1000:])) < 1.0
+    assert abs(np.degrees(est.bias[0, -1, 2]) - 0.3) < 0.05
+    used = (est.flags[0] & F_HDG_USED) > 0
+    assert used.sum() == pytest.approx(n / 10, rel=0.02)
+    nis = est.nis[0, used, NIS_HDG]
+    assert 0.5 < float(np.mean(nis[100:])) < 2.0
+    assert "gnss_heading" in est.metadata["health"]["runs"][0]
+    assert "GNSS heading" in est.label
+    with pytest.raises(ValueError, match=r"GnssHeading\.values"):
+        estimate(log, GnssHeading(psi[:10], 0.01))
+    with pytest.raises(ValueError, match="GNSS heading"):
+        estimate(log, GnssHeading(psi, 0.01), GnssHeading(psi, 0.01))
