@@ -18,7 +18,7 @@ from dualarc.report.document import format_number, is_truth_fed
 from dualarc.report.render import table_file_name, write_report
 from dualarc.studies.feasibility import StudyConfig
 from dualarc.studies.study import run_nominal
-from dualarc.studies.tables import COLUMNS
+from dualarc.studies.tables import COLUMNS, RATIO_COLUMN, ratio, row_match
 
 HAVE_MPL = F.matplotlib_available()
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -168,6 +168,7 @@ def test_files_written(run, report):
             rows = list(csv.DictReader(fh))
         assert len(rows) == len(t.rows), t.table
         assert tuple(rows[0])[: len(COLUMNS)] == COLUMNS
+        assert tuple(rows[0])[-1] == RATIO_COLUMN  # added after every other column
     with (out / "tables" / "metrics.csv").open() as fh:
         metrics = list(csv.DictReader(fh))
     assert len(metrics) == len(run.rows)
@@ -365,7 +366,77 @@ def test_numbers_match_rows(run, doc):
     rows = {row["attrs"]["data-estimator"]: row["cells"][k]["text"] for row in pivot["rows"]}
     assert rows.keys() == values.keys()
     for name, v in values.items():
-        assert rows[name] == format_number(v)
+        assert rows[name].split()[0] == format_number(v)  # then the ratio tag, if any
+
+
+# --------------------------------------------------------------------------- ratios
+
+
+def test_ratio_and_row_match():
+    assert ratio(3.0, 2.0) == 1.5 and math.isnan(ratio(1.0, math.nan))
+    assert math.isnan(ratio(1.0, 0.0)) and math.isnan(ratio(None, 1.0))
+    assert row_match(3.0, 2.0) == "within" and row_match(2.0, 3.0) == "within"
+    assert row_match(3.01, 2.0) == "outside" and row_match(1.0, 1.6) == "outside"
+    assert row_match(1e-13, 2.8e-14) == "round-off"  # Tables 4.3/4.4: zero error both
+    assert row_match(1e-3, 2.8e-14) == "outside"
+    assert row_match(1.0, math.nan) is None and row_match(math.nan, 1.0) is None
+
+
+def test_ratio_column_in_every_table_csv(run, report):
+    """Every table's CSV ends with ``ratio`` = ours / thesis; the other columns are as
+    before (the columns of COLUMNS, then a table's extra keys)."""
+    checked = 0
+    for t in run.tables:
+        path = report[0] / "tables" / f"{table_file_name(t.table)}.csv"
+        with path.open() as fh:
+            rows = list(csv.DictReader(fh))
+        for got, r in zip(rows, t.rows, strict=True):
+            want = ratio(r["ours"], r["thesis"])
+            if math.isnan(want):
+                assert got[RATIO_COLUMN] == "nan"
+            else:
+                assert float(got[RATIO_COLUMN]) == want
+                assert float(got["ours"]) / float(got["thesis"]) == pytest.approx(want)
+                checked += 1
+    assert checked > 20
+
+
+def test_ratio_cell_in_every_thesis_table(run, doc, report):
+    md = (report[0] / "report.md").read_text()
+    seen = set()
+    for t, html_t in _thesis_tables(run, doc):
+        k = _col(html_t, "Ours / thesis")
+        for row, r in zip(html_t["rows"], t.rows, strict=True):
+            text = row["cells"][k]["text"].split()
+            assert text[0] == format_number(ratio(r["ours"], r["thesis"]))
+            match = row_match(r["ours"], r["thesis"])
+            badge = {"within": "within 1.5", "outside": "outside 1.5",
+                     "round-off": "round-off", None: ""}[match]
+            assert " ".join(text[1:]) == badge
+            seen.add(match)
+    assert {"within", "outside", "round-off"} <= seen  # 4.3/4.4 at round-off
+    # Markdown: the ratio and its badge beside ours
+    t = next(t for t in run.tables if t.table == "4.8")
+    r = t.rows[0]
+    q = format_number(ratio(r["ours"], r["thesis"]))
+    side = "within" if row_match(r["ours"], r["thesis"]) == "within" else "outside"
+    assert any(line.startswith(f"| {r['phase']} | {r['turbulence']} | ekf | {r['quantity']} ")
+               and f"| {q} *({side} 1.5)* |" in line for line in md.splitlines())
+
+
+def test_ratio_tag_in_comparison_pivot(run, doc):
+    """The pivot's values with a thesis value carry their ratio as a tag (ekf); the others
+    (the honest estimators: the thesis has none) carry none."""
+    est = next(t for t in run.tables if t.table == "estimators")
+    pivot = doc.tables["tbl-estimators-i-calm"]
+    k = _col(pivot, "pitch error max (deg)")
+    cells = {row["attrs"]["data-estimator"]: row["cells"][k]["text"] for row in pivot["rows"]}
+    r = next(r for r in est.rows if (r["estimator"], r["phase"], r["turbulence"], r["quantity"],
+                                     r["statistic"]) == ("ekf", "I", "no", "pitch_error",
+                                                         "max_abs"))
+    assert cells["ekf"] == (f"{format_number(r['ours'])} "
+                            f"{format_number(ratio(r['ours'], r['thesis']))}× thesis")
+    assert cells["mekf_gnss"].split() == [cells["mekf_gnss"].strip()]
 
 
 def test_markdown_tables(run, report):

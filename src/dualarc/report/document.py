@@ -21,7 +21,9 @@ carry the same content.  A block is a tuple whose first item names its kind:
 
 Numbers are printed by :func:`format_number` (4 significant digits, scientific for tiny or
 huge values).  Every row fed by the truth (``truth_fed`` or a label containing
-``TRUTH-FED``) carries a TRUTH-FED badge.
+``TRUTH-FED``) carries a TRUTH-FED badge.  Every value with a thesis value beside it carries
+its ratio ours / thesis (:func:`ratio_cell`, :func:`ratio_tag`) with a small badge: within a
+factor 1.5 of 1, outside it, or both values at round-off.
 """
 
 from __future__ import annotations
@@ -32,9 +34,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..provenance import TRUTH_FED
+from ..studies.tables import FACTOR, ratio, row_match
 
-__all__ = ["NOT_TRUTH_FED", "STAT_SHORT", "TRUTH_FED", "Cell", "Inline", "SectionFigure",
-           "Table", "fed_cell", "format_number", "is_truth_fed", "num_cell", "slug", "yes_no"]
+__all__ = ["MATCH_TEXT", "NOT_TRUTH_FED", "STAT_SHORT", "TRUTH_FED", "Cell", "Inline",
+           "SectionFigure", "Table", "fed_cell", "format_number", "is_truth_fed", "num_cell",
+           "ratio_cell", "ratio_tag", "slug", "yes_no"]
 
 NOT_TRUTH_FED = "no"
 
@@ -86,12 +90,17 @@ def slug(text: str) -> str:
 
 @dataclass
 class Cell:
-    """A table cell: its text, CSS class, tooltip, and whether it shows as a badge."""
+    """A table cell: its text, CSS class, tooltip, whether it shows as a badge, and a small
+    tag after the text (``tag``, styled by ``tag_cls``: e.g. a ratio's "within 1.5") and a
+    link target (``href``)."""
 
     text: str
     cls: str = ""
     title: str = ""
     badge: bool = False
+    tag: str = ""
+    tag_cls: str = ""
+    href: str = ""  # the text as a link (e.g. ``#h-4-8``)
 
 
 @dataclass
@@ -124,6 +133,34 @@ Inline = str | tuple[str, str] | tuple[str, str, str]
 def num_cell(x: Any, title: str = "") -> Cell:
     """A numeric cell (right-aligned), printed by :func:`format_number`."""
     return Cell(format_number(x), "num", title)
+
+
+#: The badge of a row's :func:`~dualarc.studies.tables.row_match`.
+MATCH_TEXT = {"within": f"within {FACTOR:g}", "outside": f"outside {FACTOR:g}",
+              "round-off": "round-off"}
+_MATCH_TITLE = {"within": f"ours / thesis within a factor {FACTOR:g} of 1",
+                "outside": f"ours / thesis more than a factor {FACTOR:g} from 1",
+                "round-off": "both values at round-off (exactly zero error): they agree "
+                             "whatever their ratio"}
+
+
+def ratio_cell(ours: Any, thesis: Any) -> Cell:
+    """The Ours / thesis cell: the ratio (an em dash where there is none) and its badge."""
+    match = row_match(ours, thesis)
+    cell = num_cell(ratio(ours, thesis))
+    if match is not None:
+        cell.tag, cell.tag_cls, cell.title = MATCH_TEXT[match], f"m-{match}", _MATCH_TITLE[match]
+    return cell
+
+
+def ratio_tag(cell: Cell, ours: Any, thesis: Any) -> Cell:
+    """``cell`` (a value of ours) with its ratio to the thesis as a tag (e.g. ``0.95×
+    thesis``), where the thesis has a value; ``cell`` unchanged otherwise."""
+    match = row_match(ours, thesis)
+    if match is not None:
+        cell.tag = f"{format_number(ratio(ours, thesis))}× thesis"
+        cell.tag_cls = f"m-{match}"
+    return cell
 
 
 def fed_cell(fed: bool) -> Cell:

@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING, Any
 
 from .. import __version__
 from ..outputs import json_ready
-from ..studies.tables import COLUMNS, TableData, write_csv
+from ..studies.tables import TableData, write_csv
 from .document import Cell, Inline, Table
 from .sections import build_document, case_seed_sequence, markdown_blocks, reproduce_snippet
 from .table_views import extra_keys
@@ -61,16 +61,9 @@ def table_file_name(table_id: str) -> str:
 
 
 def _write_table_csv(table: TableData, path: Path) -> Path:
-    extra = extra_keys(table)
-    if not extra:
-        return write_csv(table, path)
-    # rows with keys beyond COLUMNS (e.g. the sensitivity grid's bias and slope) keep them
-    with path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=[*COLUMNS, *extra])
-        w.writeheader()
-        for r in table.rows:
-            w.writerow({k: r.get(k, "") for k in (*COLUMNS, *extra)})
-    return path
+    # rows with keys beyond COLUMNS (e.g. the sensitivity grid's bias and slope) keep them,
+    # before the ratio column
+    return write_csv(table, path, extra_keys(table))
 
 
 def _write_metrics(rows: list[dict[str, Any]], path: Path) -> Path:
@@ -143,6 +136,10 @@ td.est { white-space: nowrap; font-family: ui-monospace, Menlo, Consolas, monosp
 tr.tf td { background: var(--tfbg); }
 .badge { display: inline-block; background: var(--tf); color: #fff; font-weight: 700;
          font-size: .7rem; padding: .03rem .35rem; border-radius: 3px; letter-spacing: .03em; }
+.tag { display: inline-block; font-size: .66rem; padding: 0 .3rem; border-radius: 3px;
+       border: 1px solid; white-space: nowrap; }
+.tag.m-within, .tag.m-round-off { color: #1e6b2a; background: #eaf6ec; border-color: #9ccfa5; }
+.tag.m-outside { color: #8a5200; background: #fff4e0; border-color: #e2b36b; }
 .files { font-size: .78rem; color: #555; margin: 0 0 .6rem; }
 figure { margin: 1rem 0 1.6rem; }
 figure img { max-width: 100%; height: auto; border: 1px solid #ddd; box-sizing: border-box; }
@@ -177,6 +174,10 @@ def _html_cell(c: Cell) -> str:
     if c.title:
         attrs += f' title="{_e(c.title)}"'
     body = f'<span class="badge">{_e(c.text)}</span>' if c.badge else _e(c.text)
+    if c.href:
+        body = f'<a href="{_e(c.href)}">{body}</a>'
+    if c.tag:
+        body += f' <span class="tag {_e(c.tag_cls)}">{_e(c.tag)}</span>'
     return f"<td{attrs}>{body}</td>"
 
 
@@ -269,7 +270,10 @@ def _md_inline(parts: list[Inline]) -> str:
 
 
 def _md_cell(c: Cell) -> str:
-    return f"**{c.text}**" if c.badge else _md_text(c.text)
+    text = f"**{c.text}**" if c.badge else _md_text(c.text)
+    if c.href:
+        text = f"[{text}]({c.href})"
+    return f"{text} *({_md_text(c.tag)})*" if c.tag else text
 
 
 def _md_table(t: Table) -> str:

@@ -300,6 +300,11 @@ def _reading(run: StudyRun) -> list[tuple]:
          ("b", "Ours"), f" is the mean over the Monte Carlo runs ({runs_text} per case) and ",
          ("b", "± spread"), " their standard deviation. Minimum and maximum over the runs are in "
          "the CSV files (and in the tooltip of each value)."],
+        [("b", "Ours / thesis"), " is their ratio (the ", ("code", "ratio"), " column of the "
+         "CSV files), with a badge: ", ("b", "within 1.5"), " (the ratio within a factor 1.5 "
+         "of 1), ", ("b", "outside 1.5"), ", or ", ("b", "round-off"), " (both values below "
+         "1e-10: both exactly zero error, whatever their ratio). In the side-by-side tables a "
+         "value with a thesis value carries its ratio as a tag (e.g. 0.95× thesis)."],
         ["Each thesis table keeps the thesis's rows: phase, turbulence, quantity, statistic "
          "(max_abs = maximum absolute error over the run, mean_abs = mean absolute error, rmse), "
          "unit, then the thesis value next to ours."],

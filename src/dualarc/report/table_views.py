@@ -27,6 +27,8 @@ from .document import (
     format_number,
     is_truth_fed,
     num_cell,
+    ratio_cell,
+    ratio_tag,
     slug,
     yes_no,
 )
@@ -93,7 +95,8 @@ def long_table(table: TableData, csv_name: str, thesis_header: str = "Thesis") -
     ``tables/<csv_name>.csv``."""
     extra = extra_keys(table)
     header = ["Phase", "Turbulence", *extra, "Estimator", "Quantity", "Statistic", "Unit",
-              thesis_header, "Ours (mean)", "± spread (std)", "Runs", "Truth-fed?", "Label"]
+              thesis_header, "Ours (mean)", "± spread (std)", "Ours / thesis", "Runs",
+              "Truth-fed?", "Label"]
     rows, cls, keys = [], [], []
     for r in table.rows:
         fed = is_truth_fed(r)
@@ -105,7 +108,7 @@ def long_table(table: TableData, csv_name: str, thesis_header: str = "Thesis") -
             Cell(str(r.get("estimator", ""))), Cell(str(r.get("quantity", ""))),
             Cell(str(r.get("statistic", ""))), Cell(str(r.get("unit", ""))),
             num_cell(r.get("thesis")), num_cell(r.get("ours"), rng),
-            _spread(r.get("spread"), r.get("runs")),
+            _spread(r.get("spread"), r.get("runs")), ratio_cell(r.get("ours"), r.get("thesis")),
             num_cell(r.get("runs")), fed_cell(fed), Cell(str(r.get("label", "")), "label"),
         ])
         cls.append("tf" if fed else "")
@@ -166,7 +169,8 @@ def pivot_tables(table: TableData) -> list[tuple[str, Table]]:
                        f"{format_number(r.get('run_min'))}, max {format_number(r.get('run_max'))}")
                 if r.get("thesis") is not None and not _isnan(r.get("thesis")):
                     tip += f"; thesis {format_number(r.get('thesis'))}"
-                row.append(num_cell(r.get("ours"), tip))
+                row.append(ratio_tag(num_cell(r.get("ours"), tip), r.get("ours"),
+                                     r.get("thesis")))
             trows.append(row)
             cls.append("tf" if fed else "")
             keys.append(est)

@@ -3,7 +3,9 @@
 A table is a list of row dicts (``TableData.rows``) with the keys of :data:`COLUMNS`, written to
 CSV and rendered in the report.  ``thesis`` is the published value (NaN where the thesis did
 not print one); ``ours`` the mean over the Monte Carlo runs, ``spread`` their standard
-deviation, ``run_min``/``run_max`` the extremes.
+deviation, ``run_min``/``run_max`` the extremes.  The CSV files add ``ratio`` (ours / thesis,
+:func:`ratio`) after every other column, so the columns of :data:`COLUMNS` keep their places
+and values.
 """
 
 from __future__ import annotations
@@ -16,10 +18,52 @@ from typing import Any
 
 from .reference import published_value
 
-__all__ = ["COLUMNS", "THESIS_TABLES", "TableData", "TableSpec", "build_tables", "write_csv"]
+__all__ = ["COLUMNS", "FACTOR", "RATIO_COLUMN", "ROUNDOFF", "THESIS_TABLES", "TableData",
+           "TableSpec", "build_tables", "ratio", "row_match", "write_csv"]
 
 COLUMNS = ("table", "phase", "turbulence", "estimator", "quantity", "statistic", "unit",
            "thesis", "ours", "spread", "run_min", "run_max", "runs", "truth_fed", "label")
+
+#: The column the CSV files add after every other one: ours / thesis (:func:`ratio`).
+RATIO_COLUMN = "ratio"
+#: A row agrees with the thesis when ours / thesis lies within this factor of 1.
+FACTOR = 1.5
+#: Below this (in the row's unit) a value is round-off: the thesis's Tables 4.3/4.4 print
+#: errors of 1e-15 to 4e-14 deg, i.e. exactly zero error (also :func:`.as_published.roundoff_rows`).
+ROUNDOFF = 1e-10
+
+
+def _finite(x: Any) -> float | None:
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
+
+
+def ratio(ours: Any, thesis: Any) -> float:
+    """Ours / thesis; NaN where either is missing or the thesis value is not positive (the
+    same rule as the as-published search's ``ratio``)."""
+    o, t = _finite(ours), _finite(thesis)
+    if o is None or t is None or t <= 0:
+        return math.nan
+    return o / t
+
+
+def row_match(ours: Any, thesis: Any) -> str | None:
+    """How one row compares with the thesis: ``"round-off"`` (both values below
+    :data:`ROUNDOFF`: both exactly zero error, whatever their ratio), ``"within"`` (ours /
+    thesis within a factor :data:`FACTOR` of 1), ``"outside"``, or ``None`` (nothing to
+    compare: no thesis value or no value of ours)."""
+    o, t = _finite(ours), _finite(thesis)
+    if o is None or t is None:
+        return None
+    if abs(o) < ROUNDOFF and abs(t) < ROUNDOFF:
+        return "round-off"
+    q = ratio(o, t)
+    if math.isnan(q):
+        return None
+    return "within" if 1 / FACTOR <= q <= FACTOR else "outside"
 
 
 @dataclass(frozen=True)
@@ -188,12 +232,17 @@ def comparison_table(rows: list[dict[str, Any]], *, study: str = "nominal",
                      kind="comparison")
 
 
-def write_csv(table: TableData, path: str | Path) -> Path:
-    """Write a table to CSV (columns :data:`COLUMNS`)."""
+def write_csv(table: TableData, path: str | Path, extra: tuple[str, ...] | list[str] = ()
+              ) -> Path:
+    """Write a table to CSV: the columns :data:`COLUMNS`, then ``extra`` (row keys beyond
+    them, e.g. the sensitivity grid's bias and slope), then :data:`RATIO_COLUMN` (ours /
+    thesis, :func:`ratio`; ``nan`` where there is none)."""
     path = Path(path)
+    keys = (*COLUMNS, *extra)
     with path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=COLUMNS)
+        w = csv.DictWriter(fh, fieldnames=[*keys, RATIO_COLUMN])
         w.writeheader()
         for r in table.rows:
-            w.writerow({k: r.get(k, "") for k in COLUMNS})
+            w.writerow({**{k: r.get(k, "") for k in keys},
+                        RATIO_COLUMN: ratio(r.get("ours"), r.get("thesis"))})
     return path
