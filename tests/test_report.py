@@ -275,6 +275,86 @@ def test_statement_boxed(run, doc, report):
     assert _norm(run.statement) in _norm(doc.statement)
     assert "tests/test_thesis_array.py" in doc.statement
     assert _norm(run.statement) in _norm((report[0] / "report.md").read_text())
+    # said once: the statement and one line of the tables it concerns, nothing repeated
+    assert doc.statement.count("test_thesis_array.py") == 1
+    assert doc.statement.count("TRUTH-FED") == run.statement.count("TRUTH-FED")
+    html = report[1].read_text(encoding="utf-8")
+    box = html.split('<section class="statement"', 1)[1].split("</section>", 1)[0]
+    assert box.count("<p>") == 2
+
+
+def test_scorecard_verdicts():
+    from dualarc.studies.summary import (
+        NOT_REPRODUCED,
+        REPRODUCED,
+        UNDER_HYPOTHESIS,
+        scorecard,
+    )
+    from dualarc.studies.tables import TableData
+
+    def t(tid, pairs):
+        return TableData(tid, f"T{tid}", [{"thesis": th, "ours": o, "runs": 2,
+                                           "quantity": f"{th}:{o}"} for th, o in pairs])
+
+    found = {"4.8": {"within_1_5": True, "configuration": "reference_delay=1",
+                     "max_ratio": 1.26},
+             "4.41": {"within_1_5": True, "configuration": "cf_tau=3.0", "max_ratio": 1.29},
+             "4.42": {"within_1_5": False, "configuration": "x", "max_ratio": 2.4},
+             "4.9": {"within_1_5": False, "configuration": "y", "max_ratio": 2.6}}
+    cards = scorecard([t("4.3", [(2.8e-14, 2.5e-14), (5e-15, 4e-14)]),  # round-off
+                       t("4.1", [(1.0, 1.2), (2.0, 1.5)]),
+                       t("4.8", [(1.0, 0.05), (1.0, 1.0)]),
+                       t("4.9", [(1.0, 4.0), (1.0, 0.5)]),
+                       t("4.41-4.42", [(1.0, 3.0)]),
+                       t("4.20", [(math.nan, 1.0)]),  # nothing to compare: left out
+                       t("4.5", [(2.8e-14, 2.5e-14), (1.0, 1.2)])], found)  # repeats
+    by = {c["table"]: c for c in cards}
+    assert list(by) == ["4.3", "4.1", "4.8", "4.9", "4.41-4.42", "4.5"]
+    assert by["4.5"]["verdict"] is None and by["4.5"]["repeats"] == ["4.1", "4.3"]
+    assert by["4.3"]["verdict"] == REPRODUCED and by["4.3"]["worst_ratio"] is None
+    assert by["4.3"]["round_off"] == 2  # 8x apart, both exactly zero error
+    assert by["4.1"]["verdict"] == REPRODUCED and by["4.1"]["worst_ratio"] == 0.75
+    assert by["4.8"]["verdict"] == UNDER_HYPOTHESIS
+    assert by["4.8"]["hypothesis"] == "reference_delay=1" and by["4.8"]["worst_ratio"] == 0.05
+    assert by["4.8"]["agree"] == 1 and by["4.8"]["rows"] == 2
+    assert by["4.9"]["verdict"] == NOT_REPRODUCED and by["4.9"]["worst_ratio"] == 4.0
+    assert by["4.41-4.42"]["verdict"] == NOT_REPRODUCED  # 4.42 misses under any
+    assert "Table 4.41 alone" in by["4.41-4.42"]["hypothesis_note"]
+
+
+def test_scorecard_at_the_top(run, doc, report):
+    """The scorecard comes before the finding and every section; one row per compared
+    thesis table, each linked down to its table, with its verdict and worst ratio."""
+    html = report[1].read_text(encoding="utf-8")
+    assert html.index('id="scorecard"') < html.index('class="statement"')
+    assert html.index('id="scorecard"') < html.index('id="summary"')
+    card = doc.tables["tbl-scorecard"]
+    rows = {row["attrs"]["data-estimator"]: [c["text"] for c in row["cells"]]
+            for row in card["rows"]}
+    compared = [t.table for t, _ in _thesis_tables(run, doc)
+                if any(row_match(r["ours"], r["thesis"]) for r in t.rows)]
+    # Tables 4.5/4.6 repeat the rows of 4.1-4.4 (the README: not compared): not scored
+    assert list(rows) == [t for t in compared if t not in ("4.5", "4.6")]
+    assert "Table 4.5 (4.1, 4.3)" in html and "Table 4.6 (4.2, 4.4)" in html
+    verdict = _col(card, "Verdict")
+    # Tables 4.3/4.4 reproduced (at round-off, as the README says); 4.8 only under the
+    # configuration the as-published search found
+    assert rows["4.3"][verdict] == rows["4.4"][verdict] == "reproduced"
+    assert rows["4.8"][verdict] == "within 1.5 under a named hypothesis"
+    assert "reference_delay=1" in rows["4.8"][_col(card, "Under the named hypothesis "
+                                                         "(as-published search)")]
+    assert rows["4.3"][_col(card, "Worst ours / thesis")] == "round-off"
+    worst = rows["4.1"][_col(card, "Worst ours / thesis")].split()
+    t41 = next(t for t in run.tables if t.table == "4.1")
+    ratios = [ratio(r["ours"], r["thesis"]) for r in t41.rows]
+    assert float(worst[0]) == pytest.approx(max(ratios, key=lambda q: abs(math.log(q))),
+                                            rel=1e-3)
+    assert " ".join(worst[1:]) in ("within 1.5", "outside 1.5")
+    for tid in rows:  # each links down to its table
+        assert f"#h-{re.sub(r'[^a-z0-9]+', '-', tid.lower()).strip('-')}" in doc.hrefs
+    md = (report[0] / "report.md").read_text()
+    assert md.index("## Scorecard") < md.index("### Finding")
+    assert "| [Table 4.3](#h-4-3) |" in md
 
 
 def _col(table: dict, name: str) -> int:

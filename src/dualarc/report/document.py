@@ -18,6 +18,8 @@ carry the same content.  A block is a tuple whose first item names its kind:
     a figure (anything with a ``title``) and the relative path of its PNG file.
 ``("pre", text)``
     a code block.
+``("open", anchor, cls)`` ... ``("close",)``
+    a framed group of the blocks between them (HTML only; e.g. the scorecard).
 
 Numbers are printed by :func:`format_number` (4 significant digits, scientific for tiny or
 huge values).  Every row fed by the truth (``truth_fed`` or a label containing

@@ -119,6 +119,12 @@ h2 { margin-top: 2.2rem; border-bottom: 2px solid #e3e5ea; padding-bottom: .2rem
 h3 { margin-top: 1.6rem; }
 h4 { margin: 1rem 0 .2rem; font-size: .95rem; }
 .meta { color: #555; font-size: .9rem; }
+.scorecard { border: 2px solid #4a5568; border-radius: 6px; padding: .4rem 1.2rem .8rem;
+             margin: 1.2rem 0; }
+.scorecard h2 { margin-top: .3rem; border: none; font-size: 1.25rem; }
+td.v-reproduced { background: #eaf6ec; font-weight: 600; color: #1e6b2a; }
+td.v-hypothesis { background: #fff8e6; font-weight: 600; color: #8a5200; }
+td.v-not { background: #fdecea; font-weight: 600; color: #b3261e; }
 .statement { border: 3px solid var(--tf); background: var(--tfbg); border-radius: 6px;
              padding: .8rem 1.2rem; margin: 1.2rem 0; }
 .statement h2 { margin-top: .2rem; border: none; color: var(--tf); font-size: 1.25rem; }
@@ -241,6 +247,10 @@ def _render_html(blocks: list[tuple], title: str, images: dict[str, str]) -> str
                         f'<a href="{_e(rel)}">{_e(rel)}</a></figcaption></figure>')
         elif kind == "pre":
             body.append(f"<pre>{_e(b[1])}</pre>")
+        elif kind == "open":
+            body.append(f'<section class="{_e(b[2])}" id="{_e(b[1])}">')
+        elif kind == "close":
+            body.append("</section>")
     return ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
             '<meta name="viewport" content="width=device-width, initial-scale=1">\n'
             f"<title>{_e(title)}</title>\n<style>{_CSS}</style>\n</head>\n<body>\n<main>\n"
@@ -314,6 +324,7 @@ def _render_md(blocks: list[tuple]) -> str:
             out.append(f"![{fig.title}]({rel})\n\n*{fig.title}* ([{rel}]({rel}))")
         elif kind == "pre":
             out.append("```python\n" + b[1].rstrip("\n") + "\n```")
+        # "open" and "close" (a framed group of blocks) have no Markdown of their own
     return "\n\n".join(out) + "\n"
 
 

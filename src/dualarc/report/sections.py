@@ -1,7 +1,8 @@
 """The sections of the report, in order, as document blocks (:mod:`dualarc.report.document`).
 
 :func:`build_document` puts them together: the title (with the QUICK and plant warnings),
-the contents, the finding box, the summary of the honest estimators, why the numbers differ
+the scorecard (every compared thesis table, its verdict and worst ratio), the contents, the
+finding box, the summary of the honest estimators, why the numbers differ
 from the thesis, the array as a rate sensor (given as markdown, :func:`markdown_blocks`), how
 to read the tables, the thesis tables, all estimators side by side, further metrics, the
 figures, the configuration (seeds, environment, timings) and the notes.
@@ -14,6 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from .. import __version__
+from ..studies.summary import NOT_REPRODUCED, REPRODUCED, UNDER_HYPOTHESIS, scorecard
 from .document import (
     NOT_TRUTH_FED,
     STAT_SHORT,
@@ -25,6 +27,7 @@ from .document import (
     fed_cell,
     format_number,
     num_cell,
+    ratio_cell,
     slug,
     yes_no,
 )
@@ -62,6 +65,7 @@ def build_document(run: StudyRun, table_files: dict[int, str], figures: Sequence
     thesis_header = _thesis_header(run)
     summary = _summary_table(run, thesis_header)
     blocks = _title(run, generated)
+    blocks += _scorecard(run)
     blocks += _contents(summary is not None, bool(array_blocks))
     blocks += _finding(run)
     blocks += _summary(summary)
@@ -152,7 +156,8 @@ def _title(run: StudyRun, generated: str) -> list[tuple]:
 
 def _contents(has_summary: bool, has_array_rates: bool) -> list[tuple]:
     """The list of links to the sections."""
-    contents = [("statement", "Finding: the array attitude returns the reference it is given")]
+    contents = [("scorecard", "Scorecard: every compared thesis table"),
+                ("statement", "Finding: the array attitude returns the reference it is given")]
     if has_summary:
         contents.append(("summary", "Summary: what each honest estimator achieves"))
     contents.append(("differences", "Why the numbers differ from the thesis"))
@@ -170,20 +175,76 @@ def _contents(has_summary: bool, has_array_rates: bool) -> list[tuple]:
 
 
 def _finding(run: StudyRun) -> list[tuple]:
-    """The finding box: the array attitude returns the reference it is given."""
+    """The finding box: the statement (once), then the published tables it concerns."""
     paras: list[list[Inline]] = [[run.statement]]
-    paras.append([("b", "What it means for the thesis's numbers: "),
-                  "every published value that uses the array attitude (the array tables 4.1-4.6, "
-                  "the EKF tables 4.8-4.36, the complementary filter 4.37-4.42 and dead "
-                  "reckoning 4.43) was computed with the true attitude as the measurement. Such "
-                  "a value measures the filter's response to a perfect attitude sensor, not what "
-                  "the accelerometer array can deliver; here it is reproduced and carries the ",
-                  ("b", TRUTH_FED), " badge. Rows without it (the closed-loop array and EKF, the "
-                  "MEKF modes without a truth input) show what the sensors deliver honestly."])
-    paras.append([("b", "Proof: "), "the property test ", ("code", "tests/test_thesis_array.py"),
-                  " (hypothesis, arbitrary readings) checks that the output equals the reference "
-                  "input; run it with ", ("code", "pytest tests/test_thesis_array.py"), "."])
+    paras.append([("b", "Published tables computed this way: "), "the array 4.1-4.6, the EKF "
+                  "4.8-4.36, the complementary filter 4.37-4.42 and dead reckoning 4.43."])
     return [("box", "statement", _FINDING, paras)]
+
+
+# --------------------------------------------------------------------------- the scorecard
+
+
+_VERDICT_CLS = {REPRODUCED: "v-reproduced", UNDER_HYPOTHESIS: "v-hypothesis",
+                NOT_REPRODUCED: "v-not"}
+
+
+def _scorecard_table(entries: list[dict[str, Any]], thesis_tables: dict[str, str]) -> Table:
+    header = ["Table", "Title", "Verdict", "Rows within 1.5", "Worst ours / thesis",
+              "Under the named hypothesis (as-published search)"]
+    rows = []
+    for e in entries:
+        if e["worst_ratio"] is None:
+            worst = Cell("round-off", "num", "every compared row at round-off on both sides")
+        else:  # the ratio against 1: its badge says within or outside 1.5
+            worst = ratio_cell(e["worst_ratio"], 1.0)
+        agree = f"{e['agree']} of {e['rows']}"
+        if e["round_off"]:
+            agree += f" ({e['round_off']} at round-off)"
+        if e["hypothesis"]:
+            hyp = (f"{e['hypothesis']} (worst factor "
+                   f"{format_number(e['hypothesis_max_ratio'])} in the search, 10 runs; "
+                   "dualarc study --as-published)")
+        else:
+            hyp = e["hypothesis_note"] or "—"
+        rows.append([Cell(f"Table {e['table']}", "est", href=f"#{thesis_tables[e['table']]}"),
+                     Cell(e["title"], "label"),
+                     Cell(e["verdict"], _VERDICT_CLS[e["verdict"]]), Cell(agree, "num"),
+                     worst, Cell(hyp, "label")])
+    return Table("tbl-scorecard", header, rows, row_key=[e["table"] for e in entries])
+
+
+def _scorecard(run: StudyRun) -> list[tuple]:
+    """The scorecard: every thesis table this run compared, its verdict (reproduced, within
+    1.5 under a named hypothesis, not reproduced), its rows within 1.5 and its worst ratio,
+    each linked down to its table (none when the run compared no thesis table)."""
+    from ..studies.as_published import load_found
+
+    try:
+        found = load_found()
+    except (OSError, ValueError, KeyError, TypeError):  # the shipped file unreadable
+        found = {}
+    cards = scorecard([t for t in run.tables if not is_comparison(t)], found)
+    entries = [e for e in cards if e["verdict"] is not None]
+    if not entries:
+        return []
+    repeats = [e for e in cards if e["verdict"] is None]
+    anchors = {str(t.table): f"h-{slug(str(t.table))}" for t in run.tables}
+    n_ok = sum(e["verdict"] == REPRODUCED for e in entries)
+    n_hyp = sum(e["verdict"] == UNDER_HYPOTHESIS for e in entries)
+    text: list[Inline] = [
+        f"{len(entries)} thesis table(s) compared: ", ("b", f"{n_ok} reproduced"),
+        " (every row within a factor 1.5 of the thesis, or both at round-off as Tables 4.3/4.4"
+        f"), {n_hyp} within 1.5 only under a named hypothesis of the as-published search "
+        f"(not this run's configuration), {len(entries) - n_ok - n_hyp} not reproduced. "
+        "Worst ours / thesis: the row farthest from 1. Each table name links to its rows."]
+    if repeats:
+        text.append(" Not scored (they repeat the rows of the tables above): " + ", ".join(
+            f"Table {e['table']} ({', '.join(e['repeats'])})" for e in repeats) + ".")
+    return [("open", "scorecard-box", "scorecard"),
+            ("h", 2, "Scorecard: every compared thesis table", "scorecard"),
+            ("p", text), ("table", _scorecard_table(entries, anchors)),
+            ("close",)]
 
 
 # --------------------------------------------------------------------------- the summary

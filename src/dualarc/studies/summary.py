@@ -2,7 +2,7 @@
 EKF beside the best honest estimator) and the summary of every honest estimator.
 
 Used by the command line (the last lines of ``dualarc``, ``--json``) and by the report (its
-summary table), so both say the same thing.
+summary table and its scorecard, :func:`scorecard`), so both say the same thing.
 """
 
 from __future__ import annotations
@@ -12,8 +12,15 @@ from typing import Any
 
 from ..provenance import TRUTH_FED
 from .reference import published_value
+from .tables import FACTOR, TableData, ratio, row_match
 
-__all__ = ["FINDING", "headline", "honest_summary", "reference_case"]
+__all__ = ["FINDING", "NOT_REPRODUCED", "REPRODUCED", "UNDER_HYPOTHESIS", "headline",
+           "honest_summary", "reference_case", "scorecard"]
+
+#: The verdicts of :func:`scorecard`.
+REPRODUCED = "reproduced"
+UNDER_HYPOTHESIS = f"within {FACTOR:g} under a named hypothesis"
+NOT_REPRODUCED = "not reproduced"
 
 FINDING = ("the thesis's array attitude is an identity map of the attitude fed in, so its "
            "published errors were obtained with the true attitude")
@@ -151,3 +158,104 @@ def _short(label: str, n: int = 70) -> str:
     if len(label) <= n:
         return label
     return label[: n - 3].rsplit(" ", 1)[0].rstrip(",;:") + "..."
+
+
+def _table_numbers(table_id: str) -> tuple[float, float] | None:
+    """The range of thesis table numbers an id covers: ``4.8`` -> (4.8, 4.8), ``4.37-4.42``
+    -> (4.37, 4.42) (compared as chapter and table number); ``None`` for other ids."""
+    parts = str(table_id).split(" ", 1)[0].split("-")
+    try:
+        nums = [tuple(int(x) for x in p.split(".")) for p in parts]
+    except ValueError:
+        return None
+    if not nums or any(len(n) != 2 for n in nums):
+        return None
+    return nums[0], nums[-1]  # type: ignore[return-value]
+
+
+def _covered_entries(table_id: str, found: dict[str, dict[str, Any]]) -> list[str]:
+    """The keys of ``found`` (as-published search results by table) that ``table_id``
+    covers: itself, or each table of a range such as ``4.37-4.42``."""
+    if table_id in found:
+        return [table_id]
+    span = _table_numbers(table_id)
+    if span is None:
+        return []
+    out = []
+    for k in found:
+        n = _table_numbers(k)
+        if n is not None and n[0] == n[1] and span[0] <= n[0] <= span[1]:
+            out.append(k)
+    return sorted(out, key=lambda k: _table_numbers(k) or (0, 0))
+
+
+def _row_key(r: dict[str, Any]) -> tuple:
+    """What makes a row the same row in two tables: its keys and both values (Table 4.28
+    has the keys of 4.8, from another study)."""
+    return (str(r.get("phase")), str(r.get("turbulence")), str(r.get("estimator")),
+            str(r.get("quantity")), str(r.get("statistic")), repr(r.get("thesis")),
+            repr(r.get("ours")))
+
+
+def scorecard(tables: list[TableData], found: dict[str, dict[str, Any]] | None = None
+              ) -> list[dict[str, Any]]:
+    """One entry per thesis table of ``tables`` that compares rows (a thesis value and ours):
+    how many rows, how many agree (:func:`~.tables.row_match`: within a factor 1.5, or both
+    at round-off), the worst row's ours / thesis (the farthest from 1; ``None`` when every
+    compared row is at round-off) and the verdict.
+
+    ``verdict``: :data:`REPRODUCED` when every compared row agrees (Tables 4.3/4.4: at
+    round-off, as the README says); else :data:`UNDER_HYPOTHESIS` when the as-published
+    search (``found``: :func:`~.as_published.load_found`'s entries, with ``within_1_5``,
+    ``max_ratio`` and ``configuration``) brought every row of the table (each table of a
+    range) within 1.5 under one configuration, named in ``hypothesis``; else
+    :data:`NOT_REPRODUCED` (``hypothesis_note`` names the tables of a range that the search
+    brought within 1.5 on their own).  A table whose every compared row repeats a row of an
+    earlier one (Tables 4.5/4.6: the rows of 4.1-4.4 side by side) is not scored: its entry
+    has ``verdict`` ``None`` and ``repeats``, the tables it repeats."""
+    found = found or {}
+    out = []
+    seen: dict[tuple, str] = {}  # the key of each compared row: the first table with it
+    for t in tables:
+        if getattr(t, "kind", "thesis") != "thesis" or not any(r.get("runs") for r in t.rows):
+            continue
+        matches = [(r, row_match(r.get("ours"), r.get("thesis"))) for r in t.rows]
+        compared = [(r, m) for r, m in matches if m is not None]
+        if not compared:
+            continue
+        keys_of = [_row_key(r) for r, _ in compared]
+        if all(k in seen for k in keys_of):  # Tables 4.5/4.6 repeat the rows of 4.1-4.4
+            out.append({"table": str(t.table), "title": t.title, "rows": len(compared),
+                        "verdict": None,
+                        "repeats": sorted({seen[k] for k in keys_of},
+                                          key=lambda x: _table_numbers(x) or (0, 0))})
+            continue
+        for k in keys_of:
+            seen.setdefault(k, str(t.table))
+        agree = [m for _, m in compared if m in ("within", "round-off")]
+        rated = [ratio(r.get("ours"), r.get("thesis")) for r, m in compared if m != "round-off"]
+        worst = max(rated, key=lambda q: abs(math.log(q)) if q > 0 else math.inf,
+                    default=None)
+        entry: dict[str, Any] = {
+            "table": str(t.table), "title": t.title, "rows": len(compared),
+            "agree": len(agree), "round_off": sum(m == "round-off" for _, m in compared),
+            "worst_ratio": worst, "verdict": NOT_REPRODUCED, "hypothesis": None,
+            "hypothesis_max_ratio": None, "hypothesis_note": None}
+        keys = _covered_entries(str(t.table), found)
+        named = [k for k in keys if found[k].get("within_1_5")]
+        if len(agree) == len(compared):
+            entry["verdict"] = REPRODUCED
+        elif named and len(named) == len(keys):
+            entry["verdict"] = UNDER_HYPOTHESIS
+            entry["hypothesis"] = "; ".join(
+                (f"Table {k}: " if len(keys) > 1 else "") + str(found[k].get("configuration"))
+                for k in named)
+            entry["hypothesis_max_ratio"] = max(float(found[k].get("max_ratio", math.nan))
+                                                for k in named)
+        elif named:
+            entry["hypothesis_note"] = "; ".join(
+                f"Table {k} alone within {FACTOR:g} under {found[k].get('configuration')} "
+                f"(search, worst factor {float(found[k].get('max_ratio', math.nan)):.3g})"
+                for k in named)
+        out.append(entry)
+    return out
