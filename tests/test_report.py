@@ -11,6 +11,7 @@ import sys
 from dataclasses import replace
 from html.parser import HTMLParser
 
+import numpy as np
 import pytest
 
 from dualarc.report import figures as F
@@ -602,3 +603,54 @@ def test_array_rate_section(run, report, doc):
     if HAVE_MPL:
         assert (report[0] / "figures" / "array_rates_section.png").is_file()
         assert "](figures/array_rates_section.png)" in section
+
+
+# --------------------------------------------------------------------------- figures
+
+
+def _png_size(path) -> tuple[int, int]:
+    head = path.read_bytes()[:24]
+    assert head[:8] == PNG
+    return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+
+
+def test_figures_are_large(report):
+    """Every figure at least 1000 px wide (shown at about its size in the HTML, main is
+    1250 px), so that its fonts (9 to 13 pt at 110 dpi) read without zooming."""
+    if not HAVE_MPL:
+        pytest.skip("matplotlib not installed")
+    sizes = {p.name: _png_size(p) for p in (report[0] / "figures").glob("*.png")}
+    assert sizes and all(w >= 1000 for w, _ in sizes.values()), sizes
+    assert F.DPI >= 100
+
+
+def test_unwrapped_angles():
+    """A roll through +-180 deg is drawn as one line, not as jumps between +180 and -180."""
+    roll = np.radians(np.array([170.0, 179.0, -179.0, -170.0, math.nan, -160.0]))
+    got = F.unwrapped_deg(roll)
+    assert got[:4] == pytest.approx([170.0, 179.0, 181.0, 190.0])
+    assert math.isnan(got[4]) and got[5] == pytest.approx(200.0)
+    assert np.all(np.abs(np.diff(got[:4])) < 20)
+
+
+def test_truth_fed_traces_drawn_on_top_of_the_truth():
+    """The truth is a light band drawn first; the TRUTH-FED estimates (which follow it) are
+    dashed or dash-dotted and drawn above every other line."""
+    STYLE, TRUTH_STYLE = F.STYLE, F.TRUTH_STYLE
+    fed = [k for k, (label, _) in STYLE.items() if "TRUTH-FED" in label]
+    assert set(fed) == {"ekf", "mekf_reference"}
+    top = min(STYLE[k][1]["zorder"] for k in fed)
+    assert all(st["zorder"] < top for k, (_, st) in STYLE.items() if k not in fed)
+    assert all(STYLE[k][1].get("ls") not in (None, "-") for k in fed)
+    assert TRUTH_STYLE["zorder"] < min(st["zorder"] for _, st in STYLE.values())
+
+
+def test_attitude_figure_shows_errors(run, tmp_path):
+    """The attitude figure has an error panel (estimate minus truth) under each angle."""
+    if not HAVE_MPL:
+        pytest.skip("matplotlib not installed")
+    case = next(c for c in run.cases if c.data)
+    path = F.attitude_tracking(case, tmp_path)
+    w, h = _png_size(path)
+    assert w >= 1000 and h > w * 0.8  # four panels: pitch, its error, roll, its error
+

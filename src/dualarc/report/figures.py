@@ -23,6 +23,8 @@ import numpy as np
 from ..units import G0, to_deg, to_ft
 
 __all__ = [
+    "STYLE",
+    "TRUTH_STYLE",
     "FigureInfo",
     "accelerometer_readings",
     "attitude_tracking",
@@ -36,23 +38,47 @@ __all__ = [
     "make_figures",
     "matplotlib_available",
     "turbulence_inputs",
+    "unwrapped_deg",
 ]
 
-DPI = 90
+#: 110 dpi: the figures are 1100 to 1650 px wide, shown at (nearly) their size in the HTML
+DPI = 110
 _SCENARIO_ORDER = ("phase1", "phase2", "phase3")
 _PHASE = {"phase1": "I", "phase2": "II", "phase3": "III"}
 
-#: How the estimates appear in the figures: key -> (legend name, line style).
-_STYLE: dict[str, tuple[str, dict[str, Any]]] = {
-    "ekf": ("thesis EKF [TRUTH-FED]", {"color": "tab:red", "ls": "--", "lw": 1.4}),
-    "mekf_none": ("MEKF, no acceleration model", {"color": "tab:blue", "lw": 1.0}),
-    "mekf_air_data": ("MEKF, air-data acceleration", {"color": "tab:orange", "lw": 1.0}),
-    "mekf_gnss": ("MEKF/INS, GNSS velocity", {"color": "tab:green", "lw": 1.2}),
+#: How the estimates appear in the figures: key -> (legend name, line style).  The truth is
+#: a wide light-grey band drawn first; the TRUTH-FED estimates (which follow it closely) are
+#: drawn last, dashed or dash-dotted in strong colours, so that they show on top of it.
+STYLE: dict[str, tuple[str, dict[str, Any]]] = {
+    "ekf": ("thesis EKF [TRUTH-FED]", {"color": "tab:red", "ls": "--", "lw": 1.6, "zorder": 5}),
+    "mekf_none": ("MEKF, no acceleration model", {"color": "tab:blue", "lw": 1.1, "zorder": 3}),
+    "mekf_air_data": ("MEKF, air-data acceleration",
+                      {"color": "tab:orange", "lw": 1.1, "zorder": 3}),
+    "mekf_gnss": ("MEKF/INS, GNSS velocity", {"color": "tab:green", "lw": 1.3, "zorder": 3}),
     "mekf_reference": ("MEKF, true acceleration [TRUTH-FED]",
-                       {"color": "tab:gray", "ls": ":", "lw": 1.4}),
-    "filter_auto": ("dualarc filter, default models", {"color": "tab:purple", "lw": 1.0}),
+                       {"color": "tab:brown", "ls": "-.", "lw": 1.6, "zorder": 5}),
+    "filter_auto": ("dualarc filter, default models",
+                    {"color": "tab:purple", "lw": 1.1, "zorder": 3}),
 }
-_TRUTH_STYLE = {"color": "black", "lw": 2.2, "alpha": 0.55}
+TRUTH_STYLE = {"color": "0.55", "lw": 4.0, "alpha": 0.45, "zorder": 1,
+                "solid_capstyle": "butt"}
+
+
+def unwrapped_deg(angle_rad: Any) -> np.ndarray:
+    """An angle history in degrees without the jumps of 360 deg where it wraps (a roll near
+    +-180 deg is drawn as one line, not as a comb between +180 and -180)."""
+    a = np.asarray(angle_rad, dtype=float)
+    out = np.full(a.shape, np.nan)
+    ok = np.isfinite(a)
+    if ok.any():
+        out[ok] = np.unwrap(a[ok], axis=0)
+    return to_deg(out)
+
+
+def _wrapped_error_deg(est_rad: Any, true_rad: Any) -> np.ndarray:
+    """Estimate minus truth (deg), wrapped to [-180, 180)."""
+    d = np.asarray(est_rad, dtype=float) - np.asarray(true_rad, dtype=float)
+    return to_deg(np.angle(np.exp(1j * d)))
 
 
 @dataclass(frozen=True)
@@ -95,7 +121,7 @@ def case_title(case) -> str:
     return name
 
 
-def _new_figure(nrows: int, ncols: int, *, width: float = 9.0, height: float = 2.3,
+def _new_figure(nrows: int, ncols: int, *, width: float = 10.0, height: float = 2.6,
                 sharex: bool = True):
     """A figure without a layout engine (constrained layout costs more than drawing here):
     :func:`_layout` places the axes, with room for a legend strip above them."""
@@ -107,12 +133,12 @@ def _new_figure(nrows: int, ncols: int, *, width: float = 9.0, height: float = 2
     axes = fig.subplots(nrows, ncols, sharex=sharex, squeeze=False)
     for ax in axes.flat:
         ax.grid(True, lw=0.4, alpha=0.5)
-        ax.tick_params(labelsize=8)
+        ax.tick_params(labelsize=10)
     return fig, axes
 
 
 #: Margins (inches): left for two-line axis labels, bottom for the time axis, the title.
-_LEFT_IN, _RIGHT_IN, _BOTTOM_IN, _TITLE_IN, _LEGEND_ROW_IN = 0.85, 0.2, 0.5, 0.4, 0.19
+_LEFT_IN, _RIGHT_IN, _BOTTOM_IN, _TITLE_IN, _LEGEND_ROW_IN = 1.05, 0.25, 0.6, 0.5, 0.25
 
 
 def _legend_entries(axes) -> tuple[list, list[str]]:
@@ -135,14 +161,14 @@ def _layout(fig, axes, *, ncol: int = 3, right_in: float = _RIGHT_IN,
     w, h = fig.get_size_inches()
     handles, labels = _legend_entries(axes)
     rows = -(-len(labels) // ncol) if labels else 0
-    top_in = _TITLE_IN + rows * _LEGEND_ROW_IN + (0.25 if titled_axes else 0.08)
+    top_in = _TITLE_IN + rows * _LEGEND_ROW_IN + (0.32 if titled_axes else 0.1)
     nrows = np.shape(axes)[0]
     fig.subplots_adjust(left=_LEFT_IN / w, right=1 - right_in / w, bottom=_BOTTOM_IN / h,
                         top=1 - top_in / h,
                         hspace=(0.45 if titled_axes else 0.18) * (1 if nrows > 1 else 0),
                         wspace=0.28)
     if labels:
-        fig.legend(handles, labels, loc="upper center", ncol=ncol, fontsize=7,
+        fig.legend(handles, labels, loc="upper center", ncol=ncol, fontsize=9,
                    frameon=False, bbox_to_anchor=(0.5, 1 - (_TITLE_IN - 0.05) / h),
                    handlelength=2.2, columnspacing=1.4)
 
@@ -175,7 +201,7 @@ def _time(case) -> np.ndarray:
 
 
 def _estimates(data: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
-    return [(k, data[k]) for k in _STYLE if isinstance(data.get(k), dict)]
+    return [(k, data[k]) for k in STYLE if isinstance(data.get(k), dict)]
 
 
 def _grid_positions(cases: Sequence[Any]) -> tuple[dict[int, tuple[int, int]], int, int]:
@@ -192,7 +218,7 @@ def _grid_positions(cases: Sequence[Any]) -> tuple[dict[int, tuple[int, int]], i
 def _grid_figure(cases, draw: Callable[[Any, Any], None], *, height: float = 2.4,
                  ncol: int = 4):
     pos, nrows, ncols = _grid_positions(cases)
-    fig, axes = _new_figure(nrows, ncols, width=5.0 * ncols + 1.0, height=height,
+    fig, axes = _new_figure(nrows, ncols, width=max(10.0, 5.0 * ncols + 1.0), height=height,
                             sharex=False)
     used = set()
     for i, c in enumerate(cases):
@@ -202,13 +228,13 @@ def _grid_figure(cases, draw: Callable[[Any, Any], None], *, height: float = 2.4
         used.add((r, k))
         ax = axes[r, k]
         draw(c, ax)
-        ax.set_title(case_title(c), fontsize=9)
+        ax.set_title(case_title(c), fontsize=11)
     for r in range(nrows):
         for k in range(ncols):
             if (r, k) not in used:
                 axes[r, k].set_visible(False)
     for ax in axes[-1, :]:
-        ax.set_xlabel("time (s)", fontsize=8)
+        ax.set_xlabel("time (s)", fontsize=10)
     _layout(fig, axes, ncol=ncol, titled_axes=True)
     return fig
 
@@ -217,23 +243,44 @@ def _grid_figure(cases, draw: Callable[[Any, Any], None], *, height: float = 2.4
 
 
 def attitude_tracking(case, out_dir) -> Path | None:
-    """True pitch and roll against the thesis EKF (TRUTH-FED) and the honest MEKF modes."""
+    """True pitch and roll against the thesis EKF (TRUTH-FED) and the honest MEKF modes: each
+    angle (unwrapped, :func:`unwrapped_deg`), and below it the error, estimate minus truth,
+    where the estimates that follow the truth (the TRUTH-FED ones) stay visible."""
     d = case.data
     if not _has(d, "traj"):
         return None
     t = _time(case)
-    true_e = to_deg(np.asarray(d["traj"].euler[0]))
-    fig, axes = _new_figure(2, 1)
-    for ax, idx, name in ((axes[0, 0], 1, "pitch"), (axes[1, 0], 0, "roll")):
-        ax.plot(t, true_e[:, idx], label="truth", **_TRUTH_STYLE)
+    true_e = np.asarray(d["traj"].euler[0], dtype=float)
+    fig, axes = _new_figure(4, 1, height=2.2)
+    panels = ((axes[0, 0], axes[1, 0], 1, "pitch"), (axes[2, 0], axes[3, 0], 0, "roll"))
+    for ax, ax_err, idx, name in panels:
+        truth = unwrapped_deg(true_e[:, idx])
+        ax.plot(t, truth, label="truth", **TRUTH_STYLE)
+        ax_err.axhline(0.0, **{**TRUTH_STYLE, "lw": 2.0})
+        errs = []
         for key, est in _estimates(d):
-            label, style = _STYLE[key]
-            ax.plot(t, to_deg(np.asarray(est["euler"])[:, idx]), label=label, **style)
-        ax.set_ylabel(f"{name} (deg)", fontsize=8)
-    axes[-1, 0].set_xlabel("time (s)", fontsize=8)
+            label, style = STYLE[key]
+            err = _wrapped_error_deg(np.asarray(est["euler"], dtype=float)[:, idx],
+                                     true_e[:, idx])
+            ax.plot(t, truth + err, label=label, **style)  # on the truth's branch of 360 deg
+            ax_err.plot(t, err, **style)
+            errs.append(err)
+        _error_limits(ax_err, errs)
+        ax.set_ylabel(f"{name} (deg)", fontsize=10)
+        ax_err.set_ylabel(f"{name} error\n(deg)", fontsize=10)
+    axes[-1, 0].set_xlabel("time (s)", fontsize=10)
     _layout(fig, axes, ncol=3)
-    fig.suptitle(f"Attitude tracking, {case_title(case)} (run 0)", fontsize=10)
+    fig.suptitle(f"Attitude tracking, {case_title(case)} (run 0)", fontsize=13)
     return _save(fig, out_dir, f"attitude_{case_tag(case)}")
+
+
+def _error_limits(ax, errs: list[np.ndarray]) -> None:
+    """Symmetric limits of an error panel that an initial transient does not flatten."""
+    finite = np.concatenate([np.abs(e[np.isfinite(e)]) for e in errs]) if errs else np.array([])
+    if finite.size:
+        lim = float(np.percentile(finite, 99.5)) * 1.15
+        if np.isfinite(lim) and lim > 0:
+            ax.set_ylim(-lim, lim)
 
 
 def bias_estimation(case, out_dir) -> Path | None:
@@ -246,14 +293,14 @@ def bias_estimation(case, out_dir) -> Path | None:
     fig, axes = _new_figure(2, 1)
     for ax, idx, name in ((axes[0, 0], 0, "p (roll-rate) bias"),
                           (axes[1, 0], 1, "q (pitch-rate) bias")):
-        ax.plot(t, tb[:, idx], label="truth", **_TRUTH_STYLE)
+        ax.plot(t, tb[:, idx], label="truth", **TRUTH_STYLE)
         for key, est in _estimates(d):
-            label, style = _STYLE[key]
+            label, style = STYLE[key]
             ax.plot(t, to_deg(np.asarray(est["bias"])[:, idx]), label=label, **style)
-        ax.set_ylabel(f"{name}\n(deg/s)", fontsize=8)
-    axes[-1, 0].set_xlabel("time (s)", fontsize=8)
+        ax.set_ylabel(f"{name}\n(deg/s)", fontsize=10)
+    axes[-1, 0].set_xlabel("time (s)", fontsize=10)
     _layout(fig, axes, ncol=3)
-    fig.suptitle(f"Rate-gyro bias estimation, {case_title(case)} (run 0)", fontsize=10)
+    fig.suptitle(f"Rate-gyro bias estimation, {case_title(case)} (run 0)", fontsize=13)
     return _save(fig, out_dir, f"bias_{case_tag(case)}")
 
 
@@ -299,7 +346,8 @@ def error_bounds(case, out_dir, estimators: Sequence[str] = ("ekf", "mekf_gnss")
     t = _time(case)
     true_e = np.asarray(d["traj"].euler[0], dtype=float)
     tb = np.asarray(d["true_bias"], dtype=float)
-    fig, axes = _new_figure(4, len(keys), width=5.2 * len(keys) + 0.6, height=1.9)
+    fig, axes = _new_figure(4, len(keys), width=max(10.0, 5.2 * len(keys) + 0.6),
+                            height=2.2)
     rows = (("roll error", "deg", 0, False), ("pitch error", "deg", 1, False),
             ("p bias error", "deg/s", 0, True), ("q bias error", "deg/s", 1, True))
     for k, key in enumerate(keys):
@@ -317,20 +365,20 @@ def error_bounds(case, out_dir, estimators: Sequence[str] = ("ekf", "mekf_gnss")
             ax.fill_between(t, -sig, sig, color="tab:blue", alpha=0.28, label="±1σ", lw=0)
             ax.plot(t, err, color="black", lw=0.9, label="error")
             inside = np.mean(np.abs(err) <= 3 * sig) if np.all(np.isfinite(sig)) else np.nan
-            ax.set_title(f"{100 * inside:.0f}% inside 3σ", loc="right", fontsize=7, pad=2)
+            ax.set_title(f"{100 * inside:.0f}% inside 3σ", loc="right", fontsize=9, pad=2)
             finite = np.abs(err[np.isfinite(err)])
             if finite.size:  # keep the initial transient from flattening the plot
                 lim = max(np.percentile(finite, 99.5), np.nanmedian(3 * sig)) * 1.6
                 if np.isfinite(lim) and lim > 0:
                     ax.set_ylim(-lim, lim)
-            ax.set_ylabel(f"{name}\n({unit})", fontsize=8)
+            ax.set_ylabel(f"{name}\n({unit})", fontsize=10)
             if r == 0:
-                ax.set_title(_STYLE.get(key, (key,))[0], fontsize=9, loc="left", pad=2)
+                ax.set_title(STYLE.get(key, (key,))[0], fontsize=11, loc="left", pad=2)
     for ax in axes[-1, :]:
-        ax.set_xlabel("time (s)", fontsize=8)
+        ax.set_xlabel("time (s)", fontsize=10)
     _layout(fig, axes, ncol=3, titled_axes=True)
     fig.suptitle(f"Estimation error and covariance bounds, {case_title(case)} (run 0)",
-                 fontsize=10)
+                 fontsize=13)
     return _save(fig, out_dir, f"error_bounds_{case_tag(case)}")
 
 
@@ -360,17 +408,17 @@ def accelerometer_readings(case, out_dir) -> Path | None:
         norm = Normalize(float(np.min(ang)), float(np.max(ang)) if len(idx) > 1 else 1.0)
         for j, i in enumerate(idx):
             ax.plot(t, y[:, i], color=cmap(norm(ang[j])), lw=0.7)
-        ax.set_ylabel(f"{group} arc (g)", fontsize=8)
+        ax.set_ylabel(f"{group} arc (g)", fontsize=10)
         # the sensors by colour: a colour bar of their arc angle instead of a legend of 13
         sym = "θ" if group == "longitudinal" else "φ"
         what = (f"arc angle {sym}_i (deg)" if group in angles else "sensor index")
         cb = fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=ax, pad=0.015,
                           fraction=0.05, aspect=14)
-        cb.set_label(what, fontsize=7)
-        cb.ax.tick_params(labelsize=7)
-    axes[-1, 0].set_xlabel("time (s)", fontsize=8)
+        cb.set_label(what, fontsize=9)
+        cb.ax.tick_params(labelsize=9)
+    axes[-1, 0].set_xlabel("time (s)", fontsize=10)
     fig.suptitle(f"Accelerometer readings of both arcs, {case_title(case)} (run 0)",
-                 fontsize=10)
+                 fontsize=13)
     return _save(fig, out_dir, f"accelerometers_{case_tag(case)}")
 
 
@@ -392,11 +440,11 @@ def imposed_loads(cases, out_dir) -> Path | None:
         for key, style in styles.items():
             if key in loads:
                 ax.plot(t, np.asarray(loads[key], dtype=float), label=key, **style)
-        ax.set_ylabel("load (g)", fontsize=8)
+        ax.set_ylabel("load (g)", fontsize=10)
 
     fig = _grid_figure(cases, draw, ncol=4)
     fig.suptitle("Imposed loads from signal differencing [TRUTH-FED: reference attitude = "
-                 "truth] (run 0)", fontsize=10)
+                 "truth] (run 0)", fontsize=13)
     return _save(fig, out_dir, "loads")
 
 
@@ -405,17 +453,17 @@ def turbulence_inputs(cases, out_dir) -> Path | None:
     cases = [c for c in cases if c.config.turbulence and _has(c.data, "traj")]
     if not cases:
         return None
-    fig, axes = _new_figure(len(cases), 1, height=2.0)
+    fig, axes = _new_figure(len(cases), 1, height=2.4)
     for ax, c in zip(axes[:, 0], cases, strict=True):
         t = _time(c)
         g = to_ft(np.asarray(c.data["traj"].gust_velocity[0], dtype=float))
         for i, name in enumerate(("u_g", "v_g", "w_g")):
             ax.plot(t, g[:, i], lw=0.8, label=name)
-        ax.set_ylabel("gust (ft/s)", fontsize=8)
-        ax.set_title(case_title(c), fontsize=9)
-    axes[-1, 0].set_xlabel("time (s)", fontsize=8)
+        ax.set_ylabel("gust (ft/s)", fontsize=10)
+        ax.set_title(case_title(c), fontsize=11)
+    axes[-1, 0].set_xlabel("time (s)", fontsize=10)
     _layout(fig, axes, ncol=3, titled_axes=True)
-    fig.suptitle("Turbulence inputs: body-axis gust velocity (run 0)", fontsize=10)
+    fig.suptitle("Turbulence inputs: body-axis gust velocity (run 0)", fontsize=13)
     return _save(fig, out_dir, "turbulence")
 
 
@@ -426,36 +474,37 @@ def complementary_filter_triggers(case, out_dir) -> Path | None:
     if cf is None or not _has(d, "traj"):
         return None
     t = np.asarray(getattr(cf, "time", _time(case)), dtype=float)
-    true_e = to_deg(np.asarray(d["traj"].euler[0]))
+    true_e = np.asarray(d["traj"].euler[0], dtype=float)
     fig, axes = _new_figure(2, 1)
     arr = d.get("arr_sd")
     panels = ((axes[0, 0], "pitch", 1, cf.pitch, cf.trigger_lon, "trigger_pitch",
                "longitudinal", 0),
               (axes[1, 0], "roll", 0, cf.roll, cf.trigger_lat, "trigger_roll", "transverse", 1))
     for ax, name, idx, est, trig, trig_value, arc, arr_idx in panels:
-        ax.plot(t, true_e[:, idx], label="truth", **_TRUTH_STYLE)
-        if arr is not None:
-            ax.plot(t, to_deg(np.asarray(arr[arr_idx], dtype=float)), color="tab:purple",
-                    lw=0.6, alpha=0.6, label="array (signal differencing) [TRUTH-FED]")
-        ax.plot(t, to_deg(np.asarray(est)[0]), color="tab:red", lw=1.1,
+        ax.plot(t, unwrapped_deg(true_e[:, idx]), label="truth", **TRUTH_STYLE)
+        if arr is not None:  # equal to the truth (the identity map): dashed, on top of it
+            ax.plot(t, unwrapped_deg(np.asarray(arr[arr_idx], dtype=float)),
+                    color="tab:purple", lw=1.3, ls=(0, (4, 3)), zorder=5,
+                    label="array (signal differencing) [TRUTH-FED]")
+        ax.plot(t, unwrapped_deg(np.asarray(est)[0]), color="tab:red", lw=1.2, zorder=4,
                 label="complementary filter")
         fired = np.flatnonzero(np.asarray(trig)[0] >= 0)
         if fired.size:
             values = getattr(cf, trig_value, None)
-            yv = (to_deg(np.asarray(values)[0, fired]) if values is not None
-                  else to_deg(np.asarray(est)[0, fired]))
-            ax.plot(t[fired], yv, "v", color="tab:green", ms=5,
+            yv = (unwrapped_deg(np.asarray(values)[0])[fired] if values is not None
+                  else unwrapped_deg(np.asarray(est)[0])[fired])
+            ax.plot(t[fired], yv, "v", color="tab:green", ms=6, zorder=6,
                     label=f"{arc} triggers ({fired.size})")
             ax.vlines(t[fired][:200], 0.0, 1.0, transform=ax.get_xaxis_transform(),
                       color="tab:green", lw=0.4, alpha=0.35)
         else:
             ax.text(0.01, 0.05, f"no {arc} trigger fired", transform=ax.transAxes,
-                    fontsize=7)
-        ax.set_ylabel(f"{name} (deg)", fontsize=8)
-    axes[-1, 0].set_xlabel("time (s)", fontsize=8)
+                    fontsize=9)
+        ax.set_ylabel(f"{name} (deg)", fontsize=10)
+    axes[-1, 0].set_xlabel("time (s)", fontsize=10)
     _layout(fig, axes, ncol=3)
     fig.suptitle(f"Complementary filter with dynamic triggering [TRUTH-FED array input], "
-                 f"{case_title(case)} (run 0)", fontsize=10)
+                 f"{case_title(case)} (run 0)", fontsize=13)
     return _save(fig, out_dir, f"complementary_{case_tag(case)}")
 
 
@@ -473,11 +522,11 @@ def dead_reckoning_error(cases, out_dir) -> Path | None:
         err = to_ft(est - np.asarray(c.data["traj"].position_ned[0], dtype=float))
         for i, name in enumerate(("north (x)", "east (y)", "down (z)")):
             ax.plot(t, err[:, i], lw=0.9, label=name)
-        ax.set_ylabel("position error (ft)", fontsize=8)
+        ax.set_ylabel("position error (ft)", fontsize=10)
 
     fig = _grid_figure(cases, draw, ncol=3)
     fig.suptitle("Dead-reckoning position error with the thesis EKF attitude [TRUTH-FED] "
-                 "(run 0)", fontsize=10)
+                 "(run 0)", fontsize=13)
     return _save(fig, out_dir, "dead_reckoning")
 
 
@@ -486,9 +535,11 @@ def dead_reckoning_error(cases, out_dir) -> Path | None:
 
 _PER_CASE = (
     ("attitude", attitude_tracking, "Attitude tracking",
-     "True pitch and roll (thick grey) against the thesis EKF (red dashed, TRUTH-FED: its "
-     "array measurement is the true attitude) and the MEKF modes; the MEKF given the true "
-     "acceleration (dotted) is TRUTH-FED too, an upper bound."),
+     "True pitch and roll (wide grey band, unwrapped: no jump of 360 deg near ±180) against "
+     "the thesis EKF (red dashed, TRUTH-FED: its array measurement is the true attitude) and "
+     "the MEKF modes; the MEKF given the true acceleration (brown dash-dot) is TRUTH-FED too, "
+     "an upper bound. Below each angle its error, estimate minus truth, where the estimates "
+     "that follow the truth closely stay visible."),
     ("bias", bias_estimation, "Bias estimation",
      "True rate-gyro bias on the p and q axes against each filter's bias estimate."),
     ("error_bounds", error_bounds, "Estimation error and covariance bounds",
@@ -500,7 +551,8 @@ _PER_CASE = (
      "device), in g, noise and errors included."),
     ("complementary", complementary_filter_triggers, "Complementary filter",
      "Complementary filter (Eq 4.41) on the TRUTH-FED signal-differencing array, with the "
-     "dynamic-trigger events marked (triangles at the attitude each trigger implied)."),
+     "dynamic-trigger events marked (triangles at the attitude each trigger implied); the "
+     "array's output equals the truth, drawn dashed on top of the grey truth band."),
 )
 _GRIDS = (
     ("loads", imposed_loads, "Imposed loads (TRUTH-FED)",
