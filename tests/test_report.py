@@ -605,7 +605,7 @@ def test_array_rate_section(run, report, doc):
         assert "](figures/array_rates_section.png)" in section
 
 
-# --------------------------------------------------------------------------- figures
+# --------------------------------------------------------------------------- figures, config
 
 
 def _png_size(path) -> tuple[int, int]:
@@ -653,4 +653,24 @@ def test_attitude_figure_shows_errors(run, tmp_path):
     path = F.attitude_tracking(case, tmp_path)
     w, h = _png_size(path)
     assert w >= 1000 and h > w * 0.8  # four panels: pitch, its error, roll, its error
+
+
+def test_config_table_key_value(run, doc, report):
+    """The study configuration: each value in the cell beside its key (left-aligned), the
+    hypotheses one row per setting, no Python dict repr."""
+    t = doc.tables["tbl-config"]
+    rows = {r["cells"][0]["text"]: r["cells"][1] for r in t["rows"]}
+    assert rows["runs"]["text"] == "1" and rows["seed"]["text"] == "0"
+    assert all("num" not in (c["attrs"].get("class") or "") for c in rows.values())
+    hyp = run.config["hypotheses"]
+    assert isinstance(hyp, dict) and hyp
+    assert rows["hypotheses"]["text"] == f"{len(hyp)} settings:"
+    for k, v in hyp.items():
+        cell = rows[f"hypotheses: {k}"]["text"]
+        assert cell == ("(none)" if v is None else format_number(v) if isinstance(v, float)
+                        else str(v)), k
+    assert not any("{" in c["text"] for c in rows.values())
+    md = (report[0] / "report.md").read_text()
+    section = md.split("### Study configuration", 1)[1].split("###", 1)[0]
+    assert "{'" not in section and "| hypotheses: reference_delay |" in section
 

@@ -138,6 +138,10 @@ th { background: #f1f3f7; text-align: left; }
 th.grp { text-align: center; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
 td.label { font-size: .74rem; color: #444; min-width: 16rem; }
+td.key { white-space: nowrap; font-family: ui-monospace, Menlo, Consolas, monospace; }
+td.key.sub { padding-left: 1.6rem; }
+td.val { text-align: left; font-variant-numeric: tabular-nums; }
+tr.kv-group td { background: #f6f8fa; font-weight: 600; }
 td.est { white-space: nowrap; font-family: ui-monospace, Menlo, Consolas, monospace; }
 tr.tf td { background: var(--tfbg); }
 .badge { display: inline-block; background: var(--tf); color: #fff; font-weight: 700;

@@ -268,16 +268,31 @@ def further_tables(run: StudyRun) -> list[tuple[str, Table]]:
     return out
 
 
+def _kv_value(v: Any) -> Cell:
+    """A value of a key / value table, left-aligned next to its key."""
+    if isinstance(v, float):
+        return Cell(format_number(v), "val")
+    if isinstance(v, list | tuple):
+        return Cell(", ".join(str(x) for x in v) or "(none)", "val")
+    if v is None:
+        return Cell("(none)", "val")
+    return Cell(str(v), "val")
+
+
 def kv_table(anchor: str, items: list[tuple[str, Any]], value_header: str = "Value"
               ) -> Table:
-    """Key / value rows (floats as numbers, lists joined by commas)."""
-    rows = []
+    """Key / value rows (floats as numbers, lists joined by commas), each value beside its
+    key; a dict value (e.g. the study's ``hypotheses``) as one row per entry, named
+    ``key: entry``, under a row that says how many there are."""
+    rows, cls = [], []
     for k, v in items:
-        if isinstance(v, float):
-            rows.append([Cell(str(k)), num_cell(v)])
-        elif isinstance(v, list | tuple):
-            rows.append([Cell(str(k)), Cell(", ".join(str(x) for x in v) or "(none)")])
+        if isinstance(v, dict):
+            rows.append([Cell(str(k), "key"), Cell(f"{len(v)} settings:", "val")])
+            cls.append("kv-group")
+            for sub, sv in v.items():
+                rows.append([Cell(f"{k}: {sub}", "key sub"), _kv_value(sv)])
+                cls.append("")
         else:
-            rows.append([Cell(str(k)), Cell(str(v))])
-    return Table(anchor, ["Key", value_header], rows)
-
+            rows.append([Cell(str(k), "key"), _kv_value(v)])
+            cls.append("")
+    return Table(anchor, ["Key", value_header], rows, cls)
