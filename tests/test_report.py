@@ -674,3 +674,15 @@ def test_config_table_key_value(run, doc, report):
     section = md.split("### Study configuration", 1)[1].split("###", 1)[0]
     assert "{'" not in section and "| hypotheses: reference_delay |" in section
 
+
+def test_gitignore_lists_the_default_output_folders():
+    """Every default output folder of the command line (``dualarc-*``) is ignored by git."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    names = set()
+    for p in (root / "src" / "dualarc" / "commands").glob("*.py"):
+        names |= set(re.findall(r'"(dualarc-[a-z]+)"', p.read_text()))
+    assert {"dualarc-out", "dualarc-report", "dualarc-sweeps"} <= names
+    ignored = set((root / ".gitignore").read_text().split())
+    assert {f"{n}/" for n in names} <= ignored
