@@ -1,5 +1,7 @@
 """The HTML report in a real browser: headless Chromium opens ``index.html``, every figure
-loads, every in-page link finds its target, every file link names a file of the report.
+loads (at least 1000 px wide), every in-page link finds its target, every file link names a
+file of the report, and the scorecard is on the first screen (in the DOM and on a
+screenshot).
 
 Skipped (with the reason) when no Chromium or Chrome is installed; on Debian/Ubuntu
 ``apt-get install chromium`` provides one.
@@ -32,7 +34,11 @@ pytestmark = [
 
 FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
          "--disable-component-update", "--disable-sync", "--no-first-run",
-         "--disable-extensions", "--virtual-time-budget=20000")
+         "--disable-extensions", "--virtual-time-budget=20000", "--hide-scrollbars")
+#: The first screen: a laptop window.
+WINDOW = (1280, 900)
+#: The scorecard's verdict cells (render.py's CSS): "not reproduced" and "reproduced".
+VERDICT_RGB = {"not": (0xFD, 0xEC, 0xEA), "reproduced": (0xEA, 0xF6, 0xEC)}
 
 #: Appended to a copy of index.html: after the page (and its images) loaded, record what the
 #: browser sees in a <pre> that --dump-dom prints.
@@ -46,11 +52,22 @@ window.addEventListener("load", () => {
     title: document.title,
     images: imgs.length,
     broken: imgs.filter((i) => !(i.complete && i.naturalWidth > 0)).map((i) => i.alt),
-    narrow: imgs.filter((i) => i.naturalWidth < 200).map((i) => i.alt),
+    narrow: imgs.filter((i) => i.naturalWidth < 1000).map((i) => i.alt),
     anchors_missing: links.filter((h) => h.startsWith("#") && !ids.has(h.slice(1))),
     files: links.filter((h) => !h.startsWith("#")),
     tables: document.querySelectorAll("table").length,
     statement: !!document.querySelector("section.statement"),
+    scorecard_top: (() => {
+      const e = document.getElementById("tbl-scorecard");
+      return e ? e.getBoundingClientRect().top + window.scrollY : null;
+    })(),
+    scorecard_rows: document.querySelectorAll("#tbl-scorecard tbody tr").length,
+    scorecard_links: Array.from(document.querySelectorAll("#tbl-scorecard a[href]"),
+                                (a) => a.getAttribute("href")),
+    first_section: (() => {
+      const s = document.querySelector("main section, main h2");
+      return s ? (s.id || s.querySelector("h2")?.id || "") : "";
+    })(),
     page_width: document.documentElement.scrollWidth,
     viewport: window.innerWidth,
   };
@@ -75,8 +92,8 @@ def _browser_view(index: Path, tmp_path: Path) -> dict:
     page.write_text(index.read_text().replace("</body>", CHECK + "</body>"))
     try:
         proc = subprocess.run([BROWSER, *FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
-                               "--dump-dom", page.as_uri()], capture_output=True, text=True,
-                              timeout=120)
+                               f"--window-size={WINDOW[0]},{WINDOW[1]}", "--dump-dom",
+                               page.as_uri()], capture_output=True, text=True, timeout=120)
     finally:
         page.unlink()
     assert proc.returncode == 0, proc.stderr[-2000:]
@@ -91,13 +108,38 @@ def test_report_renders_in_a_real_browser(report, tmp_path):
     assert view["statement"] and view["tables"] > 10
     assert view["images"] >= 5
     assert view["broken"] == [], view["broken"]  # every figure decoded and loaded
-    assert view["narrow"] == []
+    assert view["narrow"] == [], view["narrow"]  # every figure at least 1000 px wide
     assert view["anchors_missing"] == [], view["anchors_missing"]
     root = report.parent
     missing = [h for h in view["files"] if not (root / h).is_file()]
     assert view["files"] and missing == []  # every file link resolves
     # the page itself fits the window: wide tables scroll inside their own box
     assert view["page_width"] <= view["viewport"] + 1
+    # the scorecard: the first framed section, its table on the first screen, every table
+    # name a link to a table of the page
+    assert view["first_section"] == "scorecard-box", view["first_section"]
+    assert view["scorecard_top"] is not None and view["scorecard_top"] < WINDOW[1]
+    assert view["scorecard_rows"] >= 6
+    assert len(view["scorecard_links"]) == view["scorecard_rows"]
+    assert not set(view["scorecard_links"]) & set(view["anchors_missing"])
+
+
+def test_scorecard_on_the_first_screen(report, tmp_path):
+    """A screenshot of the first screen (1280 x 900) shows the scorecard: its verdict cells'
+    colours, red for "not reproduced" and green for "reproduced" (Tables 4.3/4.4)."""
+    shot = tmp_path / "top.png"
+    proc = subprocess.run([BROWSER, *FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
+                           f"--window-size={WINDOW[0]},{WINDOW[1]}", f"--screenshot={shot}",
+                           report.as_uri()], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0 and shot.exists(), proc.stderr[-2000:]
+    from PIL import Image
+
+    with Image.open(shot) as im:
+        rgb = im.convert("RGB")
+        assert rgb.size == WINDOW
+        counts = {c: n for n, c in rgb.getcolors(maxcolors=1 << 22)}
+    for name, colour in VERDICT_RGB.items():
+        assert counts.get(colour, 0) > 500, (name, colour, counts.get(colour, 0))
 
 
 def test_report_screenshot_is_not_blank(report, tmp_path):
