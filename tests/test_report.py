@@ -11,6 +11,7 @@ import sys
 from dataclasses import replace
 from html.parser import HTMLParser
 
+import numpy as np
 import pytest
 
 from dualarc.report import figures as F
@@ -18,7 +19,7 @@ from dualarc.report.document import format_number, is_truth_fed
 from dualarc.report.render import table_file_name, write_report
 from dualarc.studies.feasibility import StudyConfig
 from dualarc.studies.study import run_nominal
-from dualarc.studies.tables import COLUMNS
+from dualarc.studies.tables import COLUMNS, RATIO_COLUMN, ratio, row_match
 
 HAVE_MPL = F.matplotlib_available()
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -168,6 +169,7 @@ def test_files_written(run, report):
             rows = list(csv.DictReader(fh))
         assert len(rows) == len(t.rows), t.table
         assert tuple(rows[0])[: len(COLUMNS)] == COLUMNS
+        assert tuple(rows[0])[-1] == RATIO_COLUMN  # added after every other column
     with (out / "tables" / "metrics.csv").open() as fh:
         metrics = list(csv.DictReader(fh))
     assert len(metrics) == len(run.rows)
@@ -274,6 +276,86 @@ def test_statement_boxed(run, doc, report):
     assert _norm(run.statement) in _norm(doc.statement)
     assert "tests/test_thesis_array.py" in doc.statement
     assert _norm(run.statement) in _norm((report[0] / "report.md").read_text())
+    # said once: the statement and one line of the tables it concerns, nothing repeated
+    assert doc.statement.count("test_thesis_array.py") == 1
+    assert doc.statement.count("TRUTH-FED") == run.statement.count("TRUTH-FED")
+    html = report[1].read_text(encoding="utf-8")
+    box = html.split('<section class="statement"', 1)[1].split("</section>", 1)[0]
+    assert box.count("<p>") == 2
+
+
+def test_scorecard_verdicts():
+    from dualarc.studies.summary import (
+        NOT_REPRODUCED,
+        REPRODUCED,
+        UNDER_HYPOTHESIS,
+        scorecard,
+    )
+    from dualarc.studies.tables import TableData
+
+    def t(tid, pairs):
+        return TableData(tid, f"T{tid}", [{"thesis": th, "ours": o, "runs": 2,
+                                           "quantity": f"{th}:{o}"} for th, o in pairs])
+
+    found = {"4.8": {"within_1_5": True, "configuration": "reference_delay=1",
+                     "max_ratio": 1.26},
+             "4.41": {"within_1_5": True, "configuration": "cf_tau=3.0", "max_ratio": 1.29},
+             "4.42": {"within_1_5": False, "configuration": "x", "max_ratio": 2.4},
+             "4.9": {"within_1_5": False, "configuration": "y", "max_ratio": 2.6}}
+    cards = scorecard([t("4.3", [(2.8e-14, 2.5e-14), (5e-15, 4e-14)]),  # round-off
+                       t("4.1", [(1.0, 1.2), (2.0, 1.5)]),
+                       t("4.8", [(1.0, 0.05), (1.0, 1.0)]),
+                       t("4.9", [(1.0, 4.0), (1.0, 0.5)]),
+                       t("4.41-4.42", [(1.0, 3.0)]),
+                       t("4.20", [(math.nan, 1.0)]),  # nothing to compare: left out
+                       t("4.5", [(2.8e-14, 2.5e-14), (1.0, 1.2)])], found)  # repeats
+    by = {c["table"]: c for c in cards}
+    assert list(by) == ["4.3", "4.1", "4.8", "4.9", "4.41-4.42", "4.5"]
+    assert by["4.5"]["verdict"] is None and by["4.5"]["repeats"] == ["4.1", "4.3"]
+    assert by["4.3"]["verdict"] == REPRODUCED and by["4.3"]["worst_ratio"] is None
+    assert by["4.3"]["round_off"] == 2  # 8x apart, both exactly zero error
+    assert by["4.1"]["verdict"] == REPRODUCED and by["4.1"]["worst_ratio"] == 0.75
+    assert by["4.8"]["verdict"] == UNDER_HYPOTHESIS
+    assert by["4.8"]["hypothesis"] == "reference_delay=1" and by["4.8"]["worst_ratio"] == 0.05
+    assert by["4.8"]["agree"] == 1 and by["4.8"]["rows"] == 2
+    assert by["4.9"]["verdict"] == NOT_REPRODUCED and by["4.9"]["worst_ratio"] == 4.0
+    assert by["4.41-4.42"]["verdict"] == NOT_REPRODUCED  # 4.42 misses under any
+    assert "Table 4.41 alone" in by["4.41-4.42"]["hypothesis_note"]
+
+
+def test_scorecard_at_the_top(run, doc, report):
+    """The scorecard comes before the finding and every section; one row per compared
+    thesis table, each linked down to its table, with its verdict and worst ratio."""
+    html = report[1].read_text(encoding="utf-8")
+    assert html.index('id="scorecard"') < html.index('class="statement"')
+    assert html.index('id="scorecard"') < html.index('id="summary"')
+    card = doc.tables["tbl-scorecard"]
+    rows = {row["attrs"]["data-estimator"]: [c["text"] for c in row["cells"]]
+            for row in card["rows"]}
+    compared = [t.table for t, _ in _thesis_tables(run, doc)
+                if any(row_match(r["ours"], r["thesis"]) for r in t.rows)]
+    # Tables 4.5/4.6 repeat the rows of 4.1-4.4 (the README: not compared): not scored
+    assert list(rows) == [t for t in compared if t not in ("4.5", "4.6")]
+    assert "Table 4.5 (4.1, 4.3)" in html and "Table 4.6 (4.2, 4.4)" in html
+    verdict = _col(card, "Verdict")
+    # Tables 4.3/4.4 reproduced (at round-off, as the README says); 4.8 only under the
+    # configuration the as-published search found
+    assert rows["4.3"][verdict] == rows["4.4"][verdict] == "reproduced"
+    assert rows["4.8"][verdict] == "within 1.5 under a named hypothesis"
+    assert "reference_delay=1" in rows["4.8"][_col(card, "Under the named hypothesis "
+                                                         "(as-published search)")]
+    assert rows["4.3"][_col(card, "Worst ours / thesis")] == "round-off"
+    worst = rows["4.1"][_col(card, "Worst ours / thesis")].split()
+    t41 = next(t for t in run.tables if t.table == "4.1")
+    ratios = [ratio(r["ours"], r["thesis"]) for r in t41.rows]
+    assert float(worst[0]) == pytest.approx(max(ratios, key=lambda q: abs(math.log(q))),
+                                            rel=1e-3)
+    assert " ".join(worst[1:]) in ("within 1.5", "outside 1.5")
+    for tid in rows:  # each links down to its table
+        assert f"#h-{re.sub(r'[^a-z0-9]+', '-', tid.lower()).strip('-')}" in doc.hrefs
+    md = (report[0] / "report.md").read_text()
+    assert md.index("## Scorecard") < md.index("### Finding")
+    assert "| [Table 4.3](#h-4-3) |" in md
 
 
 def _col(table: dict, name: str) -> int:
@@ -365,7 +447,77 @@ def test_numbers_match_rows(run, doc):
     rows = {row["attrs"]["data-estimator"]: row["cells"][k]["text"] for row in pivot["rows"]}
     assert rows.keys() == values.keys()
     for name, v in values.items():
-        assert rows[name] == format_number(v)
+        assert rows[name].split()[0] == format_number(v)  # then the ratio tag, if any
+
+
+# --------------------------------------------------------------------------- ratios
+
+
+def test_ratio_and_row_match():
+    assert ratio(3.0, 2.0) == 1.5 and math.isnan(ratio(1.0, math.nan))
+    assert math.isnan(ratio(1.0, 0.0)) and math.isnan(ratio(None, 1.0))
+    assert row_match(3.0, 2.0) == "within" and row_match(2.0, 3.0) == "within"
+    assert row_match(3.01, 2.0) == "outside" and row_match(1.0, 1.6) == "outside"
+    assert row_match(1e-13, 2.8e-14) == "round-off"  # Tables 4.3/4.4: zero error both
+    assert row_match(1e-3, 2.8e-14) == "outside"
+    assert row_match(1.0, math.nan) is None and row_match(math.nan, 1.0) is None
+
+
+def test_ratio_column_in_every_table_csv(run, report):
+    """Every table's CSV ends with ``ratio`` = ours / thesis; the other columns are as
+    before (the columns of COLUMNS, then a table's extra keys)."""
+    checked = 0
+    for t in run.tables:
+        path = report[0] / "tables" / f"{table_file_name(t.table)}.csv"
+        with path.open() as fh:
+            rows = list(csv.DictReader(fh))
+        for got, r in zip(rows, t.rows, strict=True):
+            want = ratio(r["ours"], r["thesis"])
+            if math.isnan(want):
+                assert got[RATIO_COLUMN] == "nan"
+            else:
+                assert float(got[RATIO_COLUMN]) == want
+                assert float(got["ours"]) / float(got["thesis"]) == pytest.approx(want)
+                checked += 1
+    assert checked > 20
+
+
+def test_ratio_cell_in_every_thesis_table(run, doc, report):
+    md = (report[0] / "report.md").read_text()
+    seen = set()
+    for t, html_t in _thesis_tables(run, doc):
+        k = _col(html_t, "Ours / thesis")
+        for row, r in zip(html_t["rows"], t.rows, strict=True):
+            text = row["cells"][k]["text"].split()
+            assert text[0] == format_number(ratio(r["ours"], r["thesis"]))
+            match = row_match(r["ours"], r["thesis"])
+            badge = {"within": "within 1.5", "outside": "outside 1.5",
+                     "round-off": "round-off", None: ""}[match]
+            assert " ".join(text[1:]) == badge
+            seen.add(match)
+    assert {"within", "outside", "round-off"} <= seen  # 4.3/4.4 at round-off
+    # Markdown: the ratio and its badge beside ours
+    t = next(t for t in run.tables if t.table == "4.8")
+    r = t.rows[0]
+    q = format_number(ratio(r["ours"], r["thesis"]))
+    side = "within" if row_match(r["ours"], r["thesis"]) == "within" else "outside"
+    assert any(line.startswith(f"| {r['phase']} | {r['turbulence']} | ekf | {r['quantity']} ")
+               and f"| {q} *({side} 1.5)* |" in line for line in md.splitlines())
+
+
+def test_ratio_tag_in_comparison_pivot(run, doc):
+    """The pivot's values with a thesis value carry their ratio as a tag (ekf); the others
+    (the honest estimators: the thesis has none) carry none."""
+    est = next(t for t in run.tables if t.table == "estimators")
+    pivot = doc.tables["tbl-estimators-i-calm"]
+    k = _col(pivot, "pitch error max (deg)")
+    cells = {row["attrs"]["data-estimator"]: row["cells"][k]["text"] for row in pivot["rows"]}
+    r = next(r for r in est.rows if (r["estimator"], r["phase"], r["turbulence"], r["quantity"],
+                                     r["statistic"]) == ("ekf", "I", "no", "pitch_error",
+                                                         "max_abs"))
+    assert cells["ekf"] == (f"{format_number(r['ours'])} "
+                            f"{format_number(ratio(r['ours'], r['thesis']))}× thesis")
+    assert cells["mekf_gnss"].split() == [cells["mekf_gnss"].strip()]
 
 
 def test_markdown_tables(run, report):
@@ -451,3 +603,86 @@ def test_array_rate_section(run, report, doc):
     if HAVE_MPL:
         assert (report[0] / "figures" / "array_rates_section.png").is_file()
         assert "](figures/array_rates_section.png)" in section
+
+
+# --------------------------------------------------------------------------- figures, config
+
+
+def _png_size(path) -> tuple[int, int]:
+    head = path.read_bytes()[:24]
+    assert head[:8] == PNG
+    return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+
+
+def test_figures_are_large(report):
+    """Every figure at least 1000 px wide (shown at about its size in the HTML, main is
+    1250 px), so that its fonts (9 to 13 pt at 110 dpi) read without zooming."""
+    if not HAVE_MPL:
+        pytest.skip("matplotlib not installed")
+    sizes = {p.name: _png_size(p) for p in (report[0] / "figures").glob("*.png")}
+    assert sizes and all(w >= 1000 for w, _ in sizes.values()), sizes
+    assert F.DPI >= 100
+
+
+def test_unwrapped_angles():
+    """A roll through +-180 deg is drawn as one line, not as jumps between +180 and -180."""
+    roll = np.radians(np.array([170.0, 179.0, -179.0, -170.0, math.nan, -160.0]))
+    got = F.unwrapped_deg(roll)
+    assert got[:4] == pytest.approx([170.0, 179.0, 181.0, 190.0])
+    assert math.isnan(got[4]) and got[5] == pytest.approx(200.0)
+    assert np.all(np.abs(np.diff(got[:4])) < 20)
+
+
+def test_truth_fed_traces_drawn_on_top_of_the_truth():
+    """The truth is a light band drawn first; the TRUTH-FED estimates (which follow it) are
+    dashed or dash-dotted and drawn above every other line."""
+    STYLE, TRUTH_STYLE = F.STYLE, F.TRUTH_STYLE
+    fed = [k for k, (label, _) in STYLE.items() if "TRUTH-FED" in label]
+    assert set(fed) == {"ekf", "mekf_reference"}
+    top = min(STYLE[k][1]["zorder"] for k in fed)
+    assert all(st["zorder"] < top for k, (_, st) in STYLE.items() if k not in fed)
+    assert all(STYLE[k][1].get("ls") not in (None, "-") for k in fed)
+    assert TRUTH_STYLE["zorder"] < min(st["zorder"] for _, st in STYLE.values())
+
+
+def test_attitude_figure_shows_errors(run, tmp_path):
+    """The attitude figure has an error panel (estimate minus truth) under each angle."""
+    if not HAVE_MPL:
+        pytest.skip("matplotlib not installed")
+    case = next(c for c in run.cases if c.data)
+    path = F.attitude_tracking(case, tmp_path)
+    w, h = _png_size(path)
+    assert w >= 1000 and h > w * 0.8  # four panels: pitch, its error, roll, its error
+
+
+def test_config_table_key_value(run, doc, report):
+    """The study configuration: each value in the cell beside its key (left-aligned), the
+    hypotheses one row per setting, no Python dict repr."""
+    t = doc.tables["tbl-config"]
+    rows = {r["cells"][0]["text"]: r["cells"][1] for r in t["rows"]}
+    assert rows["runs"]["text"] == "1" and rows["seed"]["text"] == "0"
+    assert all("num" not in (c["attrs"].get("class") or "") for c in rows.values())
+    hyp = run.config["hypotheses"]
+    assert isinstance(hyp, dict) and hyp
+    assert rows["hypotheses"]["text"] == f"{len(hyp)} settings:"
+    for k, v in hyp.items():
+        cell = rows[f"hypotheses: {k}"]["text"]
+        assert cell == ("(none)" if v is None else format_number(v) if isinstance(v, float)
+                        else str(v)), k
+    assert not any("{" in c["text"] for c in rows.values())
+    md = (report[0] / "report.md").read_text()
+    section = md.split("### Study configuration", 1)[1].split("###", 1)[0]
+    assert "{'" not in section and "| hypotheses: reference_delay |" in section
+
+
+def test_gitignore_lists_the_default_output_folders():
+    """Every default output folder of the command line (``dualarc-*``) is ignored by git."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    names = set()
+    for p in (root / "src" / "dualarc" / "commands").glob("*.py"):
+        names |= set(re.findall(r'"(dualarc-[a-z]+)"', p.read_text()))
+    assert {"dualarc-out", "dualarc-report", "dualarc-sweeps"} <= names
+    ignored = set((root / ".gitignore").read_text().split())
+    assert {f"{n}/" for n in names} <= ignored

@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING, Any
 
 from .. import __version__
 from ..outputs import json_ready
-from ..studies.tables import COLUMNS, TableData, write_csv
+from ..studies.tables import TableData, write_csv
 from .document import Cell, Inline, Table
 from .sections import build_document, case_seed_sequence, markdown_blocks, reproduce_snippet
 from .table_views import extra_keys
@@ -61,16 +61,9 @@ def table_file_name(table_id: str) -> str:
 
 
 def _write_table_csv(table: TableData, path: Path) -> Path:
-    extra = extra_keys(table)
-    if not extra:
-        return write_csv(table, path)
-    # rows with keys beyond COLUMNS (e.g. the sensitivity grid's bias and slope) keep them
-    with path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=[*COLUMNS, *extra])
-        w.writeheader()
-        for r in table.rows:
-            w.writerow({k: r.get(k, "") for k in (*COLUMNS, *extra)})
-    return path
+    # rows with keys beyond COLUMNS (e.g. the sensitivity grid's bias and slope) keep them,
+    # before the ratio column
+    return write_csv(table, path, extra_keys(table))
 
 
 def _write_metrics(rows: list[dict[str, Any]], path: Path) -> Path:
@@ -126,6 +119,12 @@ h2 { margin-top: 2.2rem; border-bottom: 2px solid #e3e5ea; padding-bottom: .2rem
 h3 { margin-top: 1.6rem; }
 h4 { margin: 1rem 0 .2rem; font-size: .95rem; }
 .meta { color: #555; font-size: .9rem; }
+.scorecard { border: 2px solid #4a5568; border-radius: 6px; padding: .4rem 1.2rem .8rem;
+             margin: 1.2rem 0; }
+.scorecard h2 { margin-top: .3rem; border: none; font-size: 1.25rem; }
+td.v-reproduced { background: #eaf6ec; font-weight: 600; color: #1e6b2a; }
+td.v-hypothesis { background: #fff8e6; font-weight: 600; color: #8a5200; }
+td.v-not { background: #fdecea; font-weight: 600; color: #b3261e; }
 .statement { border: 3px solid var(--tf); background: var(--tfbg); border-radius: 6px;
              padding: .8rem 1.2rem; margin: 1.2rem 0; }
 .statement h2 { margin-top: .2rem; border: none; color: var(--tf); font-size: 1.25rem; }
@@ -139,10 +138,18 @@ th { background: #f1f3f7; text-align: left; }
 th.grp { text-align: center; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
 td.label { font-size: .74rem; color: #444; min-width: 16rem; }
+td.key { white-space: nowrap; font-family: ui-monospace, Menlo, Consolas, monospace; }
+td.key.sub { padding-left: 1.6rem; }
+td.val { text-align: left; font-variant-numeric: tabular-nums; }
+tr.kv-group td { background: #f6f8fa; font-weight: 600; }
 td.est { white-space: nowrap; font-family: ui-monospace, Menlo, Consolas, monospace; }
 tr.tf td { background: var(--tfbg); }
 .badge { display: inline-block; background: var(--tf); color: #fff; font-weight: 700;
          font-size: .7rem; padding: .03rem .35rem; border-radius: 3px; letter-spacing: .03em; }
+.tag { display: inline-block; font-size: .66rem; padding: 0 .3rem; border-radius: 3px;
+       border: 1px solid; white-space: nowrap; }
+.tag.m-within, .tag.m-round-off { color: #1e6b2a; background: #eaf6ec; border-color: #9ccfa5; }
+.tag.m-outside { color: #8a5200; background: #fff4e0; border-color: #e2b36b; }
 .files { font-size: .78rem; color: #555; margin: 0 0 .6rem; }
 figure { margin: 1rem 0 1.6rem; }
 figure img { max-width: 100%; height: auto; border: 1px solid #ddd; box-sizing: border-box; }
@@ -177,6 +184,10 @@ def _html_cell(c: Cell) -> str:
     if c.title:
         attrs += f' title="{_e(c.title)}"'
     body = f'<span class="badge">{_e(c.text)}</span>' if c.badge else _e(c.text)
+    if c.href:
+        body = f'<a href="{_e(c.href)}">{body}</a>'
+    if c.tag:
+        body += f' <span class="tag {_e(c.tag_cls)}">{_e(c.tag)}</span>'
     return f"<td{attrs}>{body}</td>"
 
 
@@ -240,6 +251,10 @@ def _render_html(blocks: list[tuple], title: str, images: dict[str, str]) -> str
                         f'<a href="{_e(rel)}">{_e(rel)}</a></figcaption></figure>')
         elif kind == "pre":
             body.append(f"<pre>{_e(b[1])}</pre>")
+        elif kind == "open":
+            body.append(f'<section class="{_e(b[2])}" id="{_e(b[1])}">')
+        elif kind == "close":
+            body.append("</section>")
     return ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
             '<meta name="viewport" content="width=device-width, initial-scale=1">\n'
             f"<title>{_e(title)}</title>\n<style>{_CSS}</style>\n</head>\n<body>\n<main>\n"
@@ -269,7 +284,10 @@ def _md_inline(parts: list[Inline]) -> str:
 
 
 def _md_cell(c: Cell) -> str:
-    return f"**{c.text}**" if c.badge else _md_text(c.text)
+    text = f"**{c.text}**" if c.badge else _md_text(c.text)
+    if c.href:
+        text = f"[{text}]({c.href})"
+    return f"{text} *({_md_text(c.tag)})*" if c.tag else text
 
 
 def _md_table(t: Table) -> str:
@@ -310,6 +328,7 @@ def _render_md(blocks: list[tuple]) -> str:
             out.append(f"![{fig.title}]({rel})\n\n*{fig.title}* ([{rel}]({rel}))")
         elif kind == "pre":
             out.append("```python\n" + b[1].rstrip("\n") + "\n```")
+        # "open" and "close" (a framed group of blocks) have no Markdown of their own
     return "\n\n".join(out) + "\n"
 
 

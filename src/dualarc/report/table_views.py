@@ -27,6 +27,8 @@ from .document import (
     format_number,
     is_truth_fed,
     num_cell,
+    ratio_cell,
+    ratio_tag,
     slug,
     yes_no,
 )
@@ -93,7 +95,8 @@ def long_table(table: TableData, csv_name: str, thesis_header: str = "Thesis") -
     ``tables/<csv_name>.csv``."""
     extra = extra_keys(table)
     header = ["Phase", "Turbulence", *extra, "Estimator", "Quantity", "Statistic", "Unit",
-              thesis_header, "Ours (mean)", "± spread (std)", "Runs", "Truth-fed?", "Label"]
+              thesis_header, "Ours (mean)", "± spread (std)", "Ours / thesis", "Runs",
+              "Truth-fed?", "Label"]
     rows, cls, keys = [], [], []
     for r in table.rows:
         fed = is_truth_fed(r)
@@ -105,7 +108,7 @@ def long_table(table: TableData, csv_name: str, thesis_header: str = "Thesis") -
             Cell(str(r.get("estimator", ""))), Cell(str(r.get("quantity", ""))),
             Cell(str(r.get("statistic", ""))), Cell(str(r.get("unit", ""))),
             num_cell(r.get("thesis")), num_cell(r.get("ours"), rng),
-            _spread(r.get("spread"), r.get("runs")),
+            _spread(r.get("spread"), r.get("runs")), ratio_cell(r.get("ours"), r.get("thesis")),
             num_cell(r.get("runs")), fed_cell(fed), Cell(str(r.get("label", "")), "label"),
         ])
         cls.append("tf" if fed else "")
@@ -166,7 +169,8 @@ def pivot_tables(table: TableData) -> list[tuple[str, Table]]:
                        f"{format_number(r.get('run_min'))}, max {format_number(r.get('run_max'))}")
                 if r.get("thesis") is not None and not _isnan(r.get("thesis")):
                     tip += f"; thesis {format_number(r.get('thesis'))}"
-                row.append(num_cell(r.get("ours"), tip))
+                row.append(ratio_tag(num_cell(r.get("ours"), tip), r.get("ours"),
+                                     r.get("thesis")))
             trows.append(row)
             cls.append("tf" if fed else "")
             keys.append(est)
@@ -264,16 +268,31 @@ def further_tables(run: StudyRun) -> list[tuple[str, Table]]:
     return out
 
 
+def _kv_value(v: Any) -> Cell:
+    """A value of a key / value table, left-aligned next to its key."""
+    if isinstance(v, float):
+        return Cell(format_number(v), "val")
+    if isinstance(v, list | tuple):
+        return Cell(", ".join(str(x) for x in v) or "(none)", "val")
+    if v is None:
+        return Cell("(none)", "val")
+    return Cell(str(v), "val")
+
+
 def kv_table(anchor: str, items: list[tuple[str, Any]], value_header: str = "Value"
               ) -> Table:
-    """Key / value rows (floats as numbers, lists joined by commas)."""
-    rows = []
+    """Key / value rows (floats as numbers, lists joined by commas), each value beside its
+    key; a dict value (e.g. the study's ``hypotheses``) as one row per entry, named
+    ``key: entry``, under a row that says how many there are."""
+    rows, cls = [], []
     for k, v in items:
-        if isinstance(v, float):
-            rows.append([Cell(str(k)), num_cell(v)])
-        elif isinstance(v, list | tuple):
-            rows.append([Cell(str(k)), Cell(", ".join(str(x) for x in v) or "(none)")])
+        if isinstance(v, dict):
+            rows.append([Cell(str(k), "key"), Cell(f"{len(v)} settings:", "val")])
+            cls.append("kv-group")
+            for sub, sv in v.items():
+                rows.append([Cell(f"{k}: {sub}", "key sub"), _kv_value(sv)])
+                cls.append("")
         else:
-            rows.append([Cell(str(k)), Cell(str(v))])
-    return Table(anchor, ["Key", value_header], rows)
-
+            rows.append([Cell(str(k), "key"), _kv_value(v)])
+            cls.append("")
+    return Table(anchor, ["Key", value_header], rows, cls)
