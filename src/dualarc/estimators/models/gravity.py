@@ -77,7 +77,14 @@ class Gravity(MeasurementModel):
     observation's Jacobian holds that term, and a bias correction shifts the low-pass as if
     the new bias had been used (VQF low-pass-filters the rotation matrix for the same reason).
     Without it (False) a sensor turning steadily learns a wrong bias (in a 23 deg/s turn:
-    0.5 deg/s off, ``tests/test_filter_rotation.py``).
+    0.5 deg/s off, ``tests/test_filter_rotation.py``).  ``sensor_noise``: the variance is
+    :func:`gravity_variance`, which adds to the un-modelled acceleration the white-equivalents
+    of the accelerometer's white noise and of the gyro's angle random walk over the low-pass
+    window (both from the sensor, none tuned); without them (the default, False) the tilt
+    NEES of calm level flight is 7.0 against the 99 % band 1.12-3.18 of 25 runs, with them
+    2.0 (``dualarc.estimators.consistency``).  Off by default: it lowers the gravity gain
+    about a hundredfold for a low-noise gyro, and the tumble of
+    ``tests/test_filter_rotation.py`` then reaches 0.150 deg rms (bound 0.15, 0.08 without).
     """
 
     tau: float = 3.0
@@ -87,6 +94,7 @@ class Gravity(MeasurementModel):
     motion_leakage: float = 0.0
     use_array: bool = True
     bias_lag: bool = True
+    sensor_noise: bool = False
 
     label = "gravity from the accelerometer (low-passed in the quasi-inertial frame)"
     claims = ("gravity observation",)
@@ -103,7 +111,8 @@ class Gravity(MeasurementModel):
         cfg[K.C_LP_B0], cfg[K.C_LP_B1], cfg[K.C_LP_B2] = b0, b1, b2
         cfg[K.C_LP_A1], cfg[K.C_LP_A2] = a1, a2
         white = 2.0 * self.tau / inputs.dt
-        cfg[K.C_GRAV_R] = self.residual_std**2 * white
+        cfg[K.C_GRAV_R] = (gravity_variance(self.residual_std, self.tau, inputs)
+                           if self.sensor_noise else self.residual_std**2 * white)
         cfg[K.C_GRAV_ADAPT] = self.adaptive * white
         cfg[K.C_GRAV_TOL] = self.tolerance * inputs.gravity
         cfg[K.C_GRAV_LAG] = 1.0 if self.bias_lag else 0.0
@@ -119,6 +128,35 @@ class Gravity(MeasurementModel):
             weight = self.residual_std**2 / (self.residual_std**2 + self.motion_leakage**2 * m2)
         inputs.use_grav = weight if inputs.use_grav is None else inputs.use_grav * weight
         inputs.labels.append(self.label)
+
+
+def group_delay(tau: float, dt: float) -> float:
+    """Group delay at zero frequency (s) of :func:`.signals.butterworth2` (``tau`` for the
+    continuous filter): ``sum k b_k / sum b_k - sum k a_k / sum a_k`` samples."""
+    b0, b1, b2, a1, a2 = butterworth2(tau, dt)
+    return dt * ((b1 + 2.0 * b2) / (b0 + b1 + b2) - (a1 + 2.0 * a2) / (1.0 + a1 + a2))
+
+
+def gravity_variance(residual_std: float, tau: float, inputs: KernelInputs) -> float:
+    """Variance per sample ((m/s^2)^2) of the low-passed gravity observation, the sum of the
+    white-equivalents of its three errors (each the zero-frequency spectral density over
+    ``dt``, which is what a white observation of the same information per second has):
+
+    * the un-modelled acceleration left after the low-pass, ``residual_std`` correlated over
+      ``tau``: ``residual_std^2 2 tau / dt``;
+    * the accelerometer's white noise (``inputs.f_std`` per sample): the low-pass has unit
+      gain at zero frequency, so its white-equivalent is the raw per-sample variance;
+    * the gyro's angle random walk inside the low-pass window: the quasi-inertial frame is
+      integrated with the measured rate, so the low-passed gravity is the gravity of the
+      attitude about ``T_g`` (the group delay) ago, turned by the noise integrated since:
+      that error, ``phi(t) - LP[phi](t)`` of a random walk of density ``sigma_v^2``, has the
+      zero-frequency density ``sigma_v^2 T_g^2`` (rad^2 s), ``g^2 sigma_v^2 T_g^2 / dt`` per
+      sample.  It is correlated with the attitude's own process noise; counted as white it
+      makes the filter's time constant about ``T_g`` (the information the window holds)."""
+    dt = inputs.dt
+    tg = group_delay(tau, dt)
+    arw = inputs.gravity**2 * inputs.cfg[K.C_SV2] * tg * tg / dt
+    return residual_std**2 * 2.0 * tau / dt + inputs.f_std**2 + arw
 
 
 def air_velocity_body(log: Any, inputs: KernelInputs | None = None) -> np.ndarray:

@@ -1,0 +1,87 @@
+"""Consistency of the filter's covariance (issue 20): the time-averaged NEES of tilt (2 dof),
+heading (1) and gyro bias (3) over Monte Carlo runs whose initial attitude and bias errors are
+drawn from the filter's own prior, inside the 99 % band of the run average,
+``chi2(dof R) / R`` (:mod:`dualarc.estimators.consistency`).  The bands are never widened; a
+case that is not consistent is asserted outside its band, with the reason."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dualarc.estimators import consistency as C
+
+RUNS = 12
+SEEDS = (1, 2)
+
+
+def test_band_is_the_chi_square_interval_of_the_run_average():
+    lo, hi = C.band(2, 25)
+    assert (lo, hi) == pytest.approx((1.12, 3.18), abs=0.01)
+    assert C.band(3, 25) == pytest.approx((1.89, 4.41), abs=0.01)
+    assert C.band(1, 1, 0.99)[1] == pytest.approx(7.88, abs=0.01)
+
+
+def test_nees_of_the_truth_is_zero_and_draws_follow_the_prior():
+    """The prior draw has the prior's spread (tilt and bias NEES of the draw itself ~ dof)."""
+    rng = np.random.default_rng(0)
+    q0 = np.tile([1.0, 0.0, 0.0, 0.0], (4000, 1))
+    cfg = C.FilterConfig()
+    q, b = C.draw_initial(q0, np.zeros((4000, 3)), cfg, rng)
+    e = 2.0 * q[:, 1:] / q[:, :1]
+    sig = np.asarray(cfg.attitude_sigma)
+    assert np.mean(np.sum((e[:, :2] / sig[:2]) ** 2, axis=1)) == pytest.approx(2.0, rel=0.05)
+    assert np.mean(np.sum((b / cfg.bias_sigma) ** 2, axis=1)) == pytest.approx(3.0, rel=0.05)
+
+
+def _case(name: str, models: str, seed: int, seconds: float = 30.0) -> C.NeesResult:
+    rng = np.random.default_rng(seed)
+    if name == "level-calm":
+        return C.monte_carlo(C.level_scenario(seconds), runs=RUNS, rng=rng, models=models)
+    if name == "level-light":
+        return C.monte_carlo(C.level_scenario(seconds), runs=RUNS, rng=rng, models=models,
+                             turbulence="light")
+    if name == "phase3-severe":
+        return C.monte_carlo("phase3", runs=RUNS, rng=rng, models=models, turbulence="severe")
+    raise KeyError(name)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("name, models, what", [
+    ("level-calm", "none+noise", ("tilt", "bias")),
+    ("level-calm", "gnss", ("tilt",)),
+    ("phase3-severe", "none", ("tilt", "bias")),
+    ("phase3-severe", "gnss", ("tilt", "bias")),
+])
+def test_time_averaged_nees_inside_the_99_percent_band(name, models, what, seed):
+    """Each case's time-averaged NEES inside ``chi2(dof R)/R`` (99 %), R = 12 runs."""
+    res = _case(name, models, seed)
+    s = res.summary()
+    for w in what:
+        assert s[w]["inside"], (name, models, seed, w, s[w])
+
+
+def test_calm_level_flight_without_sensor_noise_is_overconfident_in_tilt():
+    """Calm level flight, no aiding, the default gravity variance (``residual_std`` only):
+    the tilt NEES is far above its band (measured 7.0 over 25 runs, seed 1, against
+    1.12-3.18; here 12 runs, 60 s: it grows with time).  Why: the quasi-inertial frame is integrated with the
+    noisy gyro, so the low-passed gravity carries the angle random walk of the last ~3 s
+    (``g sigma_v T_g``), which the default variance does not hold; the filter then believes
+    the tilt to 0.027 deg where its error is 0.06 deg.  ``Gravity(sensor_noise=True)`` holds
+    it (the parametrised test above)."""
+    res = _case("level-calm", "none", 1, 60.0)
+    assert res.time_average("tilt") > C.band(2, RUNS)[1]
+
+
+def test_zero_rate_update_in_light_turbulence_corrupts_the_bias():
+    """Light turbulence, level flight, no aiding: the rest detector fires in flight (its
+    thresholds admit true rates up to 2 deg/s; the true rate is 0.34 deg/s median), and the
+    zero-rate update reads those rates as bias, with the gyro's white-noise variance only:
+    the bias NEES is far outside its band (measured 52 over 25 runs, seed 1, against
+    1.89-4.41).  Not fixed here: without the zero-rate update in flight
+    (``vehicle == "aircraft"``), ``test_banked_turn_with_air_data_holds_roll`` (test_filter.py)
+    fails (roll error 6.9 deg against 2: the bias is then learnt from nothing in the first
+    20 s), and inflating the update's variance by the admitted rates removes the bias
+    learning at rest that the BROAD trials rely on."""
+    res = _case("level-light", "none", 1)
+    assert res.time_average("bias") > C.band(3, RUNS)[1]
