@@ -64,7 +64,8 @@ def test_time_averaged_nees_inside_the_99_percent_band(name, models, what, seed)
 def test_calm_level_flight_without_sensor_noise_is_overconfident_in_tilt():
     """Calm level flight, no aiding, the default gravity variance (``residual_std`` only):
     the tilt NEES is far above its band (measured 7.0 over 25 runs, seed 1, against
-    1.12-3.18; here 12 runs, 60 s: it grows with time).  Why: the quasi-inertial frame is integrated with the
+    1.12-3.18; here 12 runs, 60 s: it grows with time).  Why: the quasi-inertial frame is
+    integrated with the
     noisy gyro, so the low-passed gravity carries the angle random walk of the last ~3 s
     (``g sigma_v T_g``), which the default variance does not hold; the filter then believes
     the tilt to 0.027 deg where its error is 0.06 deg.  ``Gravity(sensor_noise=True)`` holds
