@@ -1,0 +1,592 @@
+"""The best offline answer: a two-filter (forward-backward) smoother over the attitude filter.
+
+A recorded log is offline data: the attitude at sample ``k`` may use the samples after ``k``
+too.  :func:`smooth` runs the filter of :mod:`dualarc.estimators.filter` forward, and once more
+on the time-reversed log (a *backward filter*), and fuses the two per sample in information form
+on the filter's own error state::
+
+    from dualarc.estimators.smoother import smooth
+    est = smooth(log)                     # the same models, config and shapes as estimate(log)
+
+Why two filters and not Rauch-Tung-Striebel
+-------------------------------------------
+An error-state RTS pass needs, per covariance step, the prior and posterior covariances and the
+transition ``Phi`` the filter used.  The public seam (:func:`~.filter.run`) outputs the posterior
+only; ``Phi`` and ``Q`` would have to be rebuilt outside the kernel from the gyro, the bias
+estimate and the update schedule (the 200 Hz covariance steps, the mean rate over each step,
+the gyro sample convention), and also the parts of the kernel that are not a linear-Gaussian
+step: the bias-variance cap of ``Q``, the scale-factor noise, re-alignments and the low-pass
+shifts after a bias correction.  Any mismatch makes ``P[k+1|k]^-1`` wrong and RTS amplifies it.
+The two-filter form needs nothing but :func:`~.filter.prepare` and :func:`~.filter.run`: each
+pass is the filter itself, with its own ``Phi``, ``Q``, gates and Joseph updates, so the
+smoother stays right when another engineer refactors the kernel.  Its costs: the sample ``k``'s
+own observation enters both passes (the low-passed gravity of the forward pass uses the samples
+up to ``k``, the backward one those from ``k``: they share one sample of a 3 s low-pass, a
+negligible double count; an event observation at ``k`` would be counted twice at that sample
+only), and both filters are linearised about their own estimates.
+
+The backward pass
+-----------------
+* Time reversed: ``t' = t[-1] - t[::-1]``; the gyro negated and reversed.  With interval-mean
+  gyro samples (the mean rate over ``(t[k-1], t[k]]``, the default) the reversed interval
+  ``(t'[j-1], t'[j]]`` is the original ``(t[N-1-j], t[N-j]]``, whose mean rate is ``gyro[N-j]``:
+  the reversed gyro is shifted by one sample (``-gyro[N-j]``); instantaneous samples are not.
+  The accelerometer (and the accelerometer array) and the magnetometer are unchanged, reversed.
+  The attitude (body -> NED) is the same state in both directions; the backward filter's gyro
+  bias is ``-bias``, its bias error ``-dbeta`` (signs flipped before the fusion).
+* Only models that reverse correctly run backward: :class:`~.models.Gravity`,
+  :class:`~.models.ZeroRate`, :class:`~.models.CoordinatedTurn`, :class:`~.models.Magnetometer`
+  (a lone IMU's physics is the same backward in time).  GNSS velocity, air data and the
+  truth-fed or per-sample vector models are left out of the backward pass (and named in
+  ``metadata['smoother']['dropped_backward']``): their reversal needs more than a sign (the
+  air-data model takes an airspeed magnitude, the INS states' initial alignment a course, a
+  given vector a reference time base).  A log with such sources is still smoothed, by the
+  lone-IMU information of the future samples; the INS states (velocity, accelerometer bias or
+  wind) are the forward filter's.  When no model of the forward pass reverses, the backward
+  pass uses ``Gravity`` + ``ZeroRate``.
+* Its prior: the tilt levelled from the last 0.1 s (data, not a prior shared with the forward
+  pass), the bias prior ``N(-b0, bias_sigma^2)`` (``b0`` = ``initial_bias`` or 0).  Without a
+  heading source backward (a 6-axis log), the heading of either pass is arbitrary: the backward
+  heading starts with a diffuse standard deviation (:data:`DIFFUSE_HEADING`, rad) and its
+  estimate is turned about the vertical onto the forward one at the last sample (a change of
+  navigation frame, which leaves the body-frame error state and its covariance unchanged), so
+  that the smoothed heading is the forward one where the backward pass knows nothing of it.
+
+The fusion
+----------
+Per sample, with the forward estimate ``(q_f, b_f, P_f)`` and the backward one ``(q_b, b_b,
+P_b)`` (bias sign and covariance rows already flipped), the backward error expressed about the
+forward estimate (body frame, right-multiplicative as in the kernel: ``q = q_f (x) exp(da)``):
+``d = [log(q_f^-1 (x) q_b), b_b - b_f]``, its covariance ``A P_b A^T`` with ``A = diag(J_r^-1(d_a),
+I)`` (the right Jacobian of SO(3)).  The bias prior ``N(b0, bias_sigma^2)`` is in both passes
+(the filter caps the bias variance at it: it is the prior at every sample), so its information
+``Y_0 = diag(0, bias_sigma^-2)`` is counted once::
+
+    Y_s = P_f^-1 + P_b^-1 - Y_0,    P_s = Y_s^-1
+    dx  = P_s (P_b^-1 d - Y_0 [0, b0 - b_f])
+    q_s = q_f (x) exp(dx_a),  b_s = b_f + dx_b
+
+Where ``Y_s`` is not positive definite (a bias variance pinned at the cap in both passes with
+cross terms that do not cancel), the prior is not subtracted there; where either pass is not
+finite (a failed run), the forward estimate is kept.  Both counts are in
+``metadata['smoother']``.  The two passes run concurrently in two threads (the compiled loop
+releases the GIL).
+
+Memory: both passes keep their full 6x6 (or n x n) covariance at every sample (about 300 bytes
+a sample each); a log of tens of millions of samples needs a chunked form that this module does
+not provide.
+"""
+
+from __future__ import annotations
+
+import math
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from .._jit import njit
+from ..attitude import (
+    quat_conjugate,
+    quat_multiply,
+    quat_to_euler,
+)
+from ..validation import as_array, choice
+from .attitude_estimate import AttitudeEstimate
+from .filter import FilterConfig, FilterPlan, prepare, run
+from .models import CoordinatedTurn, Gravity, Magnetometer, MeasurementModel, ZeroRate
+
+__all__ = ["FUSIONS", "REVERSIBLE_MODELS", "reversed_log", "smooth"]
+
+#: Model types whose observation is the same physics backward in time (exact types: a
+#: subclass such as ``AirData`` does not reverse with a sign).
+REVERSIBLE_MODELS: tuple[type, ...] = (Gravity, ZeroRate, CoordinatedTurn, Magnetometer)
+
+#: How the backward pass is fused (:func:`smooth`'s ``fusion``; the module docstring).
+FUSIONS = ("attitude", "joint")
+
+#: Error states the smoother fuses: attitude (3) and gyro bias (3).
+N_FUSED = 6
+
+
+def _flip(x: np.ndarray | None) -> np.ndarray | None:
+    return None if x is None else np.ascontiguousarray(np.flip(np.asarray(x), axis=1))
+
+
+def reversed_log(log: Any, gyro_sample: str) -> Any:
+    """The time-reversed lone-IMU part of ``log`` (a :class:`~dualarc.sensors.log.SensorLog`):
+    time ``t[-1] - t[::-1]``, the gyro negated and reversed (shifted by one sample for
+    ``gyro_sample == "interval-mean"``, see the module docstring), the accelerometer (and the
+    array), the magnetometer reversed; GNSS, air data, reference and truth left out."""
+    from ..sensors.log import SensorLog
+
+    if gyro_sample not in ("instantaneous", "interval-mean"):
+        raise ValueError(f"argument 'gyro_sample' must be 'instantaneous' or 'interval-mean'; "
+                         f"got {gyro_sample!r}")
+    t = np.asarray(log.time, dtype=float)
+    gyro = np.asarray(log.gyro, dtype=float)
+    g_rev = -np.flip(gyro, axis=1)
+    if gyro_sample == "interval-mean":
+        # reversed sample j >= 1 is the mean over original (t[N-1-j], t[N-j]]: gyro[N-j]
+        g_rev = np.concatenate([g_rev[:, :1], -np.flip(gyro[:, 1:], axis=1)], axis=1)
+    meta = dict(getattr(log, "metadata", {}) or {})
+    meta["time_reversed"] = True
+    return SensorLog(time=t[-1] - t[::-1], gyro=np.ascontiguousarray(g_rev),
+                     accel=_flip(log.accel), array=_flip(getattr(log, "array", None)),
+                     geometry=getattr(log, "geometry", None),
+                     saturated=_flip(getattr(log, "saturated", None)),
+                     magnetometer=_flip(getattr(log, "magnetometer", None)), metadata=meta)
+
+
+def _backward_models(models: tuple[MeasurementModel, ...], log_b: Any
+                     ) -> tuple[tuple[MeasurementModel, ...], list[str]]:
+    keep = tuple(m for m in models if type(m) in REVERSIBLE_MODELS and m.available(log_b))
+    dropped = [type(m).__name__ for m in models if m not in keep]
+    if not any(type(m) in (Gravity, CoordinatedTurn) for m in keep):
+        keep = (Gravity(), *(m for m in keep if type(m) is not Gravity))
+    if not any(type(m) is ZeroRate for m in keep):
+        keep = (*keep, ZeroRate())
+    return keep, dropped
+
+
+@njit
+def _chol_inv(A, m, out, L) -> bool:
+    """``out[:m, :m] = A[:m, :m]^-1`` for a symmetric positive-definite ``A`` (Cholesky, ``L``
+    scratch); False (``out`` undefined) when ``A`` is not positive definite."""
+    for j in range(m):
+        s = A[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not (s > 0.0):
+            return False
+        L[j, j] = math.sqrt(s)
+        for i in range(j + 1, m):
+            s = A[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / L[j, j]
+    # L^-1 (lower), then out = L^-T L^-1
+    for i in range(m):
+        for j in range(m):
+            out[i, j] = 0.0
+    for j in range(m):
+        out[j, j] = 1.0 / L[j, j]
+        for i in range(j + 1, m):
+            s = 0.0
+            for k in range(j, i):
+                s -= L[i, k] * out[k, j]
+            out[i, j] = s / L[i, i]
+    for i in range(m):
+        for j in range(i + 1):
+            s = 0.0
+            for k in range(i, m):
+                s += out[k, i] * out[k, j]
+            L[i, j] = s
+    for i in range(m):
+        for j in range(i + 1):
+            out[i, j] = L[i, j]
+            out[j, i] = L[i, j]
+    return True
+
+
+@njit
+def _chol(A, m, L) -> bool:
+    """Lower Cholesky factor of ``A[:m, :m]`` into ``L`` (upper part zeroed)."""
+    for i in range(m):
+        for j in range(m):
+            L[i, j] = 0.0
+    for j in range(m):
+        s = A[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not (s > 0.0):
+            return False
+        L[j, j] = math.sqrt(s)
+        for i in range(j + 1, m):
+            s = A[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / L[j, j]
+    return True
+
+
+@njit
+def _fuse_run(qf, bf, Pf, qb, bb, Pb, b0, y0, heading, joint, q_s, b_s, P_s):
+    """One run (the module docstring): fills ``q_s`` (N, 4), ``b_s`` (N, 3), ``P_s`` (N, 6, 6);
+    returns ``(samples where the bias prior stayed counted twice, forward-only samples)``.
+
+    ``qf, bf, Pf`` the forward estimate; ``qb, bb, Pb`` the backward one in forward time, its
+    bias and bias covariance rows already of the forward sign; ``b0`` (3,) and ``y0`` (3,) the
+    bias prior's mean and information; ``heading``: the backward pass has a heading source
+    (else its heading is marginalised out of its information); ``joint``: fuse the backward
+    pass's attitude and bias information jointly (else its attitude information, and the bias
+    marginals separately)."""
+    n_s = qf.shape[0]
+    twice = 0
+    fwd_only = 0
+    d = np.empty(6)
+    Pbp = np.empty((6, 6))
+    J = np.empty((3, 3))
+    S = np.empty((3, 3))
+    E = np.zeros((6, 6))
+    M = np.empty((6, 6))
+    Mi = np.empty((6, 6))
+    Yb = np.empty((6, 6))
+    Ys = np.empty((6, 6))
+    Ps = np.empty((6, 6))
+    Lw = np.empty((6, 6))
+    y = np.empty(6)
+    dx = np.empty(6)
+    A3 = np.empty((3, 3))
+    Yfb = np.empty((3, 3))
+    Ybb = np.empty((3, 3))
+    Lo = np.empty((3, 3))
+    Ln = np.empty((3, 3))
+    T3 = np.empty((3, 3))
+    yb = np.empty(3)
+    m_att = 3 if heading else 2
+    m = m_att + (3 if joint else 0)
+    for k in range(n_s):
+        ok = True
+        for i in range(4):
+            ok = ok and math.isfinite(qf[k, i]) and math.isfinite(qb[k, i])
+        for i in range(3):
+            ok = ok and math.isfinite(bf[k, i]) and math.isfinite(bb[k, i])
+        for i in range(6):
+            for j in range(6):
+                ok = ok and math.isfinite(Pf[k, i, j]) and math.isfinite(Pb[k, i, j])
+        for i in range(4):
+            q_s[k, i] = qf[k, i]
+        for i in range(3):
+            b_s[k, i] = bf[k, i]
+        for i in range(6):
+            for j in range(6):
+                P_s[k, i, j] = Pf[k, i, j]
+        if not ok:
+            fwd_only += 1
+            continue
+        # ---- the backward estimate as an error about the forward one ----
+        w0, x0, y0_, z0 = qf[k, 0], -qf[k, 1], -qf[k, 2], -qf[k, 3]
+        w1, x1, y1, z1 = qb[k, 0], qb[k, 1], qb[k, 2], qb[k, 3]
+        ew = w0 * w1 - x0 * x1 - y0_ * y1 - z0 * z1
+        ex = w0 * x1 + x0 * w1 + y0_ * z1 - z0 * y1
+        ey = w0 * y1 - x0 * z1 + y0_ * w1 + z0 * x1
+        ez = w0 * z1 + x0 * y1 - y0_ * x1 + z0 * w1
+        if ew < 0.0:
+            ew, ex, ey, ez = -ew, -ex, -ey, -ez
+        sv = math.sqrt(ex * ex + ey * ey + ez * ez)
+        ang = 2.0 * math.atan2(sv, ew)
+        kk = ang / sv if sv > 1e-12 else 2.0 / ew
+        d[0], d[1], d[2] = kk * ex, kk * ey, kk * ez
+        for i in range(3):
+            d[3 + i] = bb[k, i] - bf[k, i]
+        # J_r^-1(d_a) = I + S/2 + c S^2
+        a = ang
+        c = (1.0 / 12.0 if a < 1e-4 else
+             1.0 / (a * a) - (1.0 + math.cos(a)) / (2.0 * a * math.sin(a)))
+        S[0, 0], S[0, 1], S[0, 2] = 0.0, -d[2], d[1]
+        S[1, 0], S[1, 1], S[1, 2] = d[2], 0.0, -d[0]
+        S[2, 0], S[2, 1], S[2, 2] = -d[1], d[0], 0.0
+        for i in range(3):
+            for j in range(3):
+                s2 = S[i, 0] * S[0, j] + S[i, 1] * S[1, j] + S[i, 2] * S[2, j]
+                J[i, j] = (1.0 if i == j else 0.0) + 0.5 * S[i, j] + c * s2
+        # Pb' = A Pb A^T, A = diag(J, I)
+        for i in range(6):
+            for j in range(6):
+                Pbp[i, j] = Pb[k, i, j]
+        for i in range(3):
+            for j in range(6):
+                v = 0.0
+                for u in range(3):
+                    v += J[i, u] * Pb[k, u, j]
+                M[i, j] = v
+        for i in range(3, 6):
+            for j in range(6):
+                M[i, j] = Pb[k, i, j]
+        for i in range(6):
+            for j in range(3):
+                v = 0.0
+                for u in range(3):
+                    v += M[i, u] * J[j, u]
+                Pbp[i, j] = v
+            for j in range(3, 6):
+                Pbp[i, j] = M[i, j]
+        # ---- the fused directions E (m x 6): tilt axes, the heading axis, the bias ----
+        # up: the navigation vertical in body axes (third row of R(q_f))
+        qw, qx, qy, qz = qf[k, 0], qf[k, 1], qf[k, 2], qf[k, 3]
+        ux = 2.0 * (qx * qz - qw * qy)
+        uy = 2.0 * (qy * qz + qw * qx)
+        uz = qw * qw - qx * qx - qy * qy + qz * qz
+        nu = math.sqrt(ux * ux + uy * uy + uz * uz)
+        ux, uy, uz = ux / nu, uy / nu, uz / nu
+        if abs(ux) < 0.9:
+            ax, ay, az = 1.0, 0.0, 0.0
+        else:
+            ax, ay, az = 0.0, 1.0, 0.0
+        t1x, t1y, t1z = uy * az - uz * ay, uz * ax - ux * az, ux * ay - uy * ax
+        nt = math.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
+        t1x, t1y, t1z = t1x / nt, t1y / nt, t1z / nt
+        t2x, t2y, t2z = uy * t1z - uz * t1y, uz * t1x - ux * t1z, ux * t1y - uy * t1x
+        for i in range(6):
+            for j in range(6):
+                E[i, j] = 0.0
+        E[0, 0], E[0, 1], E[0, 2] = t1x, t1y, t1z
+        E[1, 0], E[1, 1], E[1, 2] = t2x, t2y, t2z
+        if heading:
+            E[2, 0], E[2, 1], E[2, 2] = ux, uy, uz
+        if joint:
+            for i in range(3):
+                E[m_att + i, 3 + i] = 1.0
+        # M = E Pb' E^T, Yb = E^T M^-1 E
+        for i in range(m):
+            for j in range(m):
+                v = 0.0
+                for u in range(6):
+                    for r in range(6):
+                        v += E[i, u] * Pbp[u, r] * E[j, r]
+                M[i, j] = v
+        if not _chol_inv(M, m, Mi, Lw):
+            fwd_only += 1
+            continue
+        for i in range(6):
+            for j in range(6):
+                v = 0.0
+                for u in range(m):
+                    for r in range(m):
+                        v += E[u, i] * Mi[u, r] * E[r, j]
+                Yb[i, j] = v
+        # Ys = Pf^-1 + Yb, y = Yb d
+        for i in range(6):
+            for j in range(6):
+                M[i, j] = Pf[k, i, j]
+        if not _chol_inv(M, 6, Ys, Lw):
+            fwd_only += 1
+            continue
+        for i in range(6):
+            v = 0.0
+            for j in range(6):
+                Ys[i, j] += Yb[i, j]
+                v += Yb[i, j] * d[j]
+            y[i] = v
+        counted = False
+        if joint:
+            # the bias prior is in both passes: count it once where that stays positive
+            for i in range(6):
+                for j in range(6):
+                    M[i, j] = Ys[i, j]
+            for i in range(3):
+                M[3 + i, 3 + i] -= y0[i]
+            if _chol_inv(M, 6, Ps, Lw):
+                counted = True
+                for i in range(3):
+                    y[3 + i] -= y0[i] * (b0[i] - bf[k, i])
+            else:
+                twice += 1
+        if not counted:
+            if not _chol_inv(Ys, 6, Ps, Lw):
+                fwd_only += 1
+                continue
+        for i in range(6):
+            v = 0.0
+            for j in range(6):
+                v += Ps[i, j] * y[j]
+            dx[i] = v
+        # q_s = q_f (x) exp(dx_a)
+        th = math.sqrt(dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2])
+        ch = math.cos(0.5 * th)
+        sk = 0.5 - th * th / 48.0 if th < 1e-6 else math.sin(0.5 * th) / th
+        rw, rx, ry, rz = ch, sk * dx[0], sk * dx[1], sk * dx[2]
+        nw = qw * rw - qx * rx - qy * ry - qz * rz
+        nx = qw * rx + qx * rw + qy * rz - qz * ry
+        ny = qw * ry - qx * rz + qy * rw + qz * rx
+        nz = qw * rz + qx * ry - qy * rx + qz * rw
+        nn = math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
+        q_s[k, 0], q_s[k, 1], q_s[k, 2], q_s[k, 3] = nw / nn, nx / nn, ny / nn, nz / nn
+        if joint:
+            for i in range(3):
+                b_s[k, i] = bf[k, i] + dx[3 + i]
+            for i in range(6):
+                for j in range(6):
+                    P_s[k, i, j] = 0.5 * (Ps[i, j] + Ps[j, i])
+            continue
+        # ---- the bias: the two passes' marginals fused, the prior counted once ----
+        for i in range(3):
+            for j in range(3):
+                A3[i, j] = Pf[k, 3 + i, 3 + j]
+        ok_b = _chol_inv(A3, 3, Yfb, Lw)
+        for i in range(3):
+            for j in range(3):
+                A3[i, j] = Pbp[3 + i, 3 + j]
+        ok_b = ok_b and _chol_inv(A3, 3, Ybb, Lw)
+        if ok_b:
+            for i in range(3):
+                for j in range(3):
+                    A3[i, j] = Yfb[i, j] + Ybb[i, j]
+                A3[i, i] -= y0[i]
+            sub = _chol_inv(A3, 3, T3, Lw)
+            if not sub:
+                twice += 1
+                for i in range(3):
+                    A3[i, i] += y0[i]
+                ok_b = _chol_inv(A3, 3, T3, Lw)
+        if ok_b:
+            for i in range(3):
+                v = 0.0
+                for j in range(3):
+                    v += Yfb[i, j] * bf[k, j] + Ybb[i, j] * bb[k, j]
+                yb[i] = v - (y0[i] * b0[i] if sub else 0.0)
+            for i in range(3):
+                v = 0.0
+                for j in range(3):
+                    v += T3[i, j] * yb[j]
+                b_s[k, i] = v
+            # its covariance T3 into the bias block by a congruence (positive definite kept):
+            # the bias rows of Ps times chol(T3) chol(Ps_bb)^-1
+            for i in range(3):
+                for j in range(3):
+                    A3[i, j] = Ps[3 + i, 3 + j]
+            if _chol(A3, 3, Lo) and _chol(T3, 3, Ln):
+                # G = Ln Lo^-1 (Lo lower triangular: solve G Lo = Ln column by column from
+                # the right)
+                for i in range(3):
+                    for j in range(2, -1, -1):
+                        v = Ln[i, j]
+                        for u in range(j + 1, 3):
+                            v -= T3[i, u] * Lo[u, j]
+                        T3[i, j] = v / Lo[j, j]
+                # rows 3:6 of G Ps and the bias block G Ps_bb G^T
+                for i in range(6):
+                    for j in range(6):
+                        M[i, j] = Ps[i, j]
+                for i in range(3):
+                    for j in range(6):
+                        v = 0.0
+                        for u in range(3):
+                            v += T3[i, u] * Ps[3 + u, j]
+                        M[3 + i, j] = v
+                for i in range(6):
+                    for j in range(3):
+                        v = 0.0
+                        for u in range(3):
+                            v += M[i, 3 + u] * T3[j, u]
+                        Mi[i, j] = v
+                for i in range(6):
+                    for j in range(3):
+                        M[i, 3 + j] = Mi[i, j]
+                for i in range(6):
+                    for j in range(6):
+                        Ps[i, j] = M[i, j]
+        else:
+            for i in range(3):
+                b_s[k, i] = bf[k, i] + dx[3 + i]
+        for i in range(6):
+            for j in range(6):
+                P_s[k, i, j] = 0.5 * (Ps[i, j] + Ps[j, i])
+    return twice, fwd_only
+
+
+def _yaw_quat(psi: float) -> np.ndarray:
+    """A rotation by ``psi`` (rad) about the navigation vertical."""
+    return np.array([math.cos(0.5 * psi), 0.0, 0.0, math.sin(0.5 * psi)])
+
+
+def _has_heading_source(models: tuple[MeasurementModel, ...], log: Any) -> bool:
+    return any(type(m) is Magnetometer and m.available(log) for m in models)
+
+
+def smooth(log: Any, *models: MeasurementModel, config: FilterConfig | None = None,
+           initial=None, initial_bias=None, fusion: str = "attitude") -> AttitudeEstimate:
+    """The smoothed attitude and gyro bias of every run of ``log``: the forward filter
+    (:func:`~.filter.estimate` with the same ``models``, ``config``, ``initial`` and
+    ``initial_bias``) fused per sample with a filter run backward over the time-reversed log
+    (method and its limits: the module docstring).
+
+    Returns an :class:`~.attitude_estimate.AttitudeEstimate` of the forward one's shapes and
+    conventions: ``quaternion``, ``euler``, ``bias`` and ``std`` (and ``covariance`` for a
+    6-state filter) smoothed (the INS states of a 9- or 12-state filter are the forward
+    pass's); ``nis``, ``flags``, ``status`` and ``metadata['health']`` are the forward pass's;
+    ``label`` starts with ``smoothed``; ``metadata['smoother']`` says how it was made."""
+    fusion = choice("fusion", fusion, FUSIONS)
+    if config is not None and not isinstance(config, FilterConfig):
+        raise TypeError(f"argument 'config' must be a FilterConfig or None; got {config!r}")
+    plan_f = prepare(log, *models, config=config, initial=initial, initial_bias=initial_bias)
+    models = plan_f.models
+    cfg_f = plan_f.config
+    est_meta_sample = (cfg_f.gyro_sample if cfg_f.gyro_sample is not None else
+                       str(dict(getattr(log, "metadata", {}) or {}).get("gyro_sample",
+                                                                        "interval-mean")))
+    log_b = reversed_log(log, est_meta_sample)
+    models_b, dropped = _backward_models(models, log_b)
+    heading_b = _has_heading_source(models_b, log_b)
+    cfg_b = replace(cfg_f, gyro_sample=est_meta_sample)
+    b = plan_f.runs
+    b0 = (np.zeros((b, 3)) if initial_bias is None else
+          np.broadcast_to(as_array("initial_bias", initial_bias, trailing=(3,)), (b, 3)))
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        fut = pool.submit(run, plan_f, covariance="full")
+        try:
+            plan_b: FilterPlan = prepare(log_b, *models_b, config=cfg_b, initial_bias=-b0)
+            est_b = run(plan_b, covariance="full")
+        finally:
+            est_f = fut.result()
+    n = plan_f.n_states
+    sig_b = np.broadcast_to(np.asarray(cfg_f.bias_sigma, dtype=float), (3,))
+    y0 = 1.0 / sig_b**2
+    sign = np.array([1.0, 1.0, 1.0, -1.0, -1.0, -1.0])
+    q_out = np.empty_like(est_f.quaternion)
+    b_out = np.empty_like(est_f.bias)
+    P6 = np.empty((*est_f.quaternion.shape[:2], N_FUSED, N_FUSED))
+    kept = forward_only = 0
+    psis = []
+    assert est_f.covariance is not None and est_b.covariance is not None
+    for r in range(b):
+        qb = np.flip(est_b.quaternion[r], axis=0)
+        if not heading_b:
+            # the backward heading onto the forward one at the last sample (navigation frame
+            # turned about the vertical: the body-frame error state is unchanged)
+            dq = quat_multiply(est_f.quaternion[r, -1], quat_conjugate(qb[-1]))
+            psi = float(2.0 * np.arctan2(dq[3], dq[0])) if np.all(np.isfinite(dq)) else 0.0
+            qb = quat_multiply(_yaw_quat(psi), qb)
+            psis.append(float(psi))
+        bb = -np.flip(est_b.bias[r], axis=0)
+        Pb = np.flip(est_b.covariance[r, :, :N_FUSED, :N_FUSED], axis=0) * np.outer(sign, sign)
+        k_, f_ = _fuse_run(np.ascontiguousarray(est_f.quaternion[r]),
+                           np.ascontiguousarray(est_f.bias[r]),
+                           np.ascontiguousarray(est_f.covariance[r, :, :N_FUSED, :N_FUSED]),
+                           np.ascontiguousarray(qb), np.ascontiguousarray(bb),
+                           np.ascontiguousarray(Pb), np.ascontiguousarray(b0[r]), y0,
+                           heading_b, fusion == "joint", q_out[r], b_out[r], P6[r])
+        kept += k_
+        forward_only += f_
+    std = np.array(est_f.std)
+    std[..., :N_FUSED] = np.sqrt(np.maximum(np.einsum("bnii->bni", P6), 0.0))
+    meta = dict(est_f.metadata)
+    meta["estimator"] = "dualarc.estimators.smoother"
+    meta["forward_label"] = est_f.label
+    meta["smoother"] = {
+        "method": "two-filter: forward filter + backward filter on the time-reversed log, "
+                  "fused per sample in information form on the body-frame error state "
+                  "[dalpha, dbeta], the bias prior counted once",
+        "fused_states": N_FUSED,
+        "backward_models": [type(m).__name__ for m in models_b],
+        "dropped_backward": dropped,
+        "gyro_sample": est_meta_sample,
+        "backward_heading": ("own (magnetometer): fused" if heading_b else
+                             "none: aligned to the forward heading at the last sample and "
+                             "marginalised out of the backward information"),
+        "heading_alignment_rad": psis,
+        "fusion": fusion,
+        "prior_twice_samples": kept,
+        "forward_only_samples": forward_only,
+        "backward_status": [int(s) for s in est_b.status],
+        "backward_health": est_b.metadata.get("health"),
+        "states_not_smoothed": list(range(N_FUSED, n)),
+    }
+    return AttitudeEstimate(
+        time=est_f.time, quaternion=q_out, euler=quat_to_euler(q_out, unit=True), bias=b_out,
+        velocity=est_f.velocity, covariance=P6 if n == N_FUSED else None, std=std,
+        innovations=None, nis=est_f.nis, flags=est_f.flags, status=est_f.status,
+        label=f"smoothed (two-filter) {est_f.label}", metadata=meta,
+        truth_fed=est_f.truth_fed)
