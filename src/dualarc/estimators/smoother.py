@@ -106,6 +106,13 @@ REVERSIBLE_MODELS: tuple[type, ...] = (Gravity, ZeroRate, CoordinatedTurn, Magne
 #: How the backward pass is fused (:func:`smooth`'s ``fusion``; the module docstring).
 FUSIONS = ("attitude", "joint")
 
+#: Fuse the backward pass's heading where it has a heading source (its magnetometer).  Off:
+#: on the synthetic 9-axis tumble of ``tests/test_magnetometer.py`` the fused heading was worse
+#: than the forward one (0.41 -> 0.48 and 0.47 -> 0.64 deg RMS, seeds 0 and 1), the
+#: magnetometer heading's covariance not honest enough to fuse; the smoothed heading is the
+#: forward pass's, the tilt and the bias are smoothed.
+FUSE_HEADING = False
+
 #: Error states the smoother fuses: attitude (3) and gyro bias (3).
 N_FUSED = 6
 
@@ -143,10 +150,8 @@ def _backward_models(models: tuple[MeasurementModel, ...], log_b: Any
                      ) -> tuple[tuple[MeasurementModel, ...], list[str]]:
     keep = tuple(m for m in models if type(m) in REVERSIBLE_MODELS and m.available(log_b))
     dropped = [type(m).__name__ for m in models if m not in keep]
-    if not any(type(m) in (Gravity, CoordinatedTurn) for m in keep):
-        keep = (Gravity(), *(m for m in keep if type(m) is not Gravity))
-    if not any(type(m) is ZeroRate for m in keep):
-        keep = (*keep, ZeroRate())
+    if not keep:
+        keep = (ZeroRate(),)
     return keep, dropped
 
 
@@ -212,6 +217,59 @@ def _chol(A, m, L) -> bool:
 
 
 @njit
+def _sub(P, idx, m, out) -> None:
+    """``out[:m, :m] = P[idx, idx]`` (a principal submatrix)."""
+    for i in range(m):
+        for j in range(m):
+            out[i, j] = P[idx[i], idx[j]]
+
+
+@njit
+def _fuse_block(Pf, Pb, d, idx, m, prior, y0, mu0, joint_out, dx, Pn, W) -> int:
+    """Two-filter fusion of the block ``idx`` (m states) of the rotated error state: the
+    forward marginal (mean 0, ``Pf[idx, idx]``) and the backward one (mean ``d[idx]``,
+    ``Pb[idx, idx]``), the prior (information ``y0``, mean ``mu0`` in the same coordinates;
+    ``prior`` False: none) counted once where that stays positive definite.  Writes the
+    correction ``dx[idx]`` and the fused covariance ``Pn[:m, :m]``; returns 0, 1 (the prior
+    left counted twice), or -1 (a marginal not positive definite: nothing written)."""
+    Yf, Yb, Ys, L = W[0], W[1], W[2], W[3]
+    _sub(Pf, idx, m, Pn)
+    if not _chol_inv(Pn, m, Yf, L):
+        return -1
+    _sub(Pb, idx, m, Pn)
+    if not _chol_inv(Pn, m, Yb, L):
+        return -1
+    twice = 0
+    for i in range(m):
+        for j in range(m):
+            Ys[i, j] = Yf[i, j] + Yb[i, j]
+        if prior:
+            Ys[i, i] -= y0[i]
+    if not _chol_inv(Ys, m, Pn, L):
+        if not prior:
+            return -1
+        twice = 1
+        prior = False
+        for i in range(m):
+            Ys[i, i] += y0[i]
+        if not _chol_inv(Ys, m, Pn, L):
+            return -1
+    for i in range(m):
+        v = 0.0
+        for j in range(m):
+            v += Yb[i, j] * d[idx[j]]
+        if prior:
+            v -= y0[i] * mu0[i]
+        joint_out[i] = v
+    for i in range(m):
+        v = 0.0
+        for j in range(m):
+            v += Pn[i, j] * joint_out[j]
+        dx[idx[i]] = v
+    return twice
+
+
+@njit
 def _fuse_run(qf, bf, Pf, qb, bb, Pb, b0, y0, heading, joint, q_s, b_s, P_s):
     """One run (the module docstring): fills ``q_s`` (N, 4), ``b_s`` (N, 3), ``P_s`` (N, 6, 6);
     returns ``(samples where the bias prior stayed counted twice, forward-only samples)``.
@@ -219,34 +277,33 @@ def _fuse_run(qf, bf, Pf, qb, bb, Pb, b0, y0, heading, joint, q_s, b_s, P_s):
     ``qf, bf, Pf`` the forward estimate; ``qb, bb, Pb`` the backward one in forward time, its
     bias and bias covariance rows already of the forward sign; ``b0`` (3,) and ``y0`` (3,) the
     bias prior's mean and information; ``heading``: the backward pass has a heading source
-    (else its heading is marginalised out of its information); ``joint``: fuse the backward
-    pass's attitude and bias information jointly (else its attitude information, and the bias
-    marginals separately)."""
+    (else its heading is marginalised out); ``joint``: fuse the tilt, heading and bias jointly
+    (else block by block: tilt, heading, bias)."""
     n_s = qf.shape[0]
     twice = 0
     fwd_only = 0
     d = np.empty(6)
-    Pbp = np.empty((6, 6))
+    dx = np.zeros(6)
+    tmp = np.empty(6)
     J = np.empty((3, 3))
     S = np.empty((3, 3))
-    E = np.zeros((6, 6))
+    G = np.zeros((6, 6))   # body error -> rotated error [tilt1, tilt2, heading, bias]
+    Pfr = np.empty((6, 6))
+    Pbr = np.empty((6, 6))
     M = np.empty((6, 6))
-    Mi = np.empty((6, 6))
-    Yb = np.empty((6, 6))
-    Ys = np.empty((6, 6))
-    Ps = np.empty((6, 6))
-    Lw = np.empty((6, 6))
-    y = np.empty(6)
-    dx = np.empty(6)
-    A3 = np.empty((3, 3))
-    Yfb = np.empty((3, 3))
-    Ybb = np.empty((3, 3))
-    Lo = np.empty((3, 3))
-    Ln = np.empty((3, 3))
-    T3 = np.empty((3, 3))
-    yb = np.empty(3)
+    Pn = np.empty((6, 6))
+    T = np.zeros((6, 6))
+    Lf = np.empty((6, 6))
+    Ln = np.empty((6, 6))
+    W = np.empty((4, 6, 6))
+    mu0 = np.empty(6)
+    y0v = np.empty(6)
     m_att = 3 if heading else 2
-    m = m_att + (3 if joint else 0)
+    all_idx = np.array([0, 1, 2, 3, 4, 5]) if heading else np.array([0, 1, 3, 4, 5, 2])
+    m_all = m_att + 3
+    tilt_idx = np.array([0, 1])
+    head_idx = np.array([2])
+    bias_idx = np.array([3, 4, 5])
     for k in range(n_s):
         ok = True
         for i in range(4):
@@ -266,7 +323,7 @@ def _fuse_run(qf, bf, Pf, qb, bb, Pb, b0, y0, heading, joint, q_s, b_s, P_s):
         if not ok:
             fwd_only += 1
             continue
-        # ---- the backward estimate as an error about the forward one ----
+        # ---- the backward estimate as an error about the forward one (body frame) ----
         w0, x0, y0_, z0 = qf[k, 0], -qf[k, 1], -qf[k, 2], -qf[k, 3]
         w1, x1, y1, z1 = qb[k, 0], qb[k, 1], qb[k, 2], qb[k, 3]
         ew = w0 * w1 - x0 * x1 - y0_ * y1 - z0 * z1
@@ -278,43 +335,21 @@ def _fuse_run(qf, bf, Pf, qb, bb, Pb, b0, y0, heading, joint, q_s, b_s, P_s):
         sv = math.sqrt(ex * ex + ey * ey + ez * ez)
         ang = 2.0 * math.atan2(sv, ew)
         kk = ang / sv if sv > 1e-12 else 2.0 / ew
-        d[0], d[1], d[2] = kk * ex, kk * ey, kk * ez
+        tmp[0], tmp[1], tmp[2] = kk * ex, kk * ey, kk * ez
         for i in range(3):
-            d[3 + i] = bb[k, i] - bf[k, i]
-        # J_r^-1(d_a) = I + S/2 + c S^2
-        a = ang
-        c = (1.0 / 12.0 if a < 1e-4 else
-             1.0 / (a * a) - (1.0 + math.cos(a)) / (2.0 * a * math.sin(a)))
-        S[0, 0], S[0, 1], S[0, 2] = 0.0, -d[2], d[1]
-        S[1, 0], S[1, 1], S[1, 2] = d[2], 0.0, -d[0]
-        S[2, 0], S[2, 1], S[2, 2] = -d[1], d[0], 0.0
+            tmp[3 + i] = bb[k, i] - bf[k, i]
+        # J_r^-1(d_a) = I + S/2 + c S^2: the backward error covariance about q_f
+        c = (1.0 / 12.0 if ang < 1e-4 else
+             1.0 / (ang * ang) - (1.0 + math.cos(ang)) / (2.0 * ang * math.sin(ang)))
+        S[0, 0], S[0, 1], S[0, 2] = 0.0, -tmp[2], tmp[1]
+        S[1, 0], S[1, 1], S[1, 2] = tmp[2], 0.0, -tmp[0]
+        S[2, 0], S[2, 1], S[2, 2] = -tmp[1], tmp[0], 0.0
         for i in range(3):
             for j in range(3):
                 s2 = S[i, 0] * S[0, j] + S[i, 1] * S[1, j] + S[i, 2] * S[2, j]
                 J[i, j] = (1.0 if i == j else 0.0) + 0.5 * S[i, j] + c * s2
-        # Pb' = A Pb A^T, A = diag(J, I)
-        for i in range(6):
-            for j in range(6):
-                Pbp[i, j] = Pb[k, i, j]
-        for i in range(3):
-            for j in range(6):
-                v = 0.0
-                for u in range(3):
-                    v += J[i, u] * Pb[k, u, j]
-                M[i, j] = v
-        for i in range(3, 6):
-            for j in range(6):
-                M[i, j] = Pb[k, i, j]
-        for i in range(6):
-            for j in range(3):
-                v = 0.0
-                for u in range(3):
-                    v += M[i, u] * J[j, u]
-                Pbp[i, j] = v
-            for j in range(3, 6):
-                Pbp[i, j] = M[i, j]
-        # ---- the fused directions E (m x 6): tilt axes, the heading axis, the bias ----
-        # up: the navigation vertical in body axes (third row of R(q_f))
+        # ---- rotated basis: two tilt axes and the heading axis (the navigation vertical in
+        # body axes, the third row of R(q_f)), then the bias ----
         qw, qx, qy, qz = qf[k, 0], qf[k, 1], qf[k, 2], qf[k, 3]
         ux = 2.0 * (qx * qz - qw * qy)
         uy = 2.0 * (qy * qz + qw * qx)
@@ -329,162 +364,156 @@ def _fuse_run(qf, bf, Pf, qb, bb, Pb, b0, y0, heading, joint, q_s, b_s, P_s):
         nt = math.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
         t1x, t1y, t1z = t1x / nt, t1y / nt, t1z / nt
         t2x, t2y, t2z = uy * t1z - uz * t1y, uz * t1x - ux * t1z, ux * t1y - uy * t1x
-        for i in range(6):
-            for j in range(6):
-                E[i, j] = 0.0
-        E[0, 0], E[0, 1], E[0, 2] = t1x, t1y, t1z
-        E[1, 0], E[1, 1], E[1, 2] = t2x, t2y, t2z
-        if heading:
-            E[2, 0], E[2, 1], E[2, 2] = ux, uy, uz
-        if joint:
-            for i in range(3):
-                E[m_att + i, 3 + i] = 1.0
-        # M = E Pb' E^T, Yb = E^T M^-1 E
-        for i in range(m):
-            for j in range(m):
-                v = 0.0
-                for u in range(6):
-                    for r in range(6):
-                        v += E[i, u] * Pbp[u, r] * E[j, r]
-                M[i, j] = v
-        if not _chol_inv(M, m, Mi, Lw):
-            fwd_only += 1
-            continue
-        for i in range(6):
-            for j in range(6):
-                v = 0.0
-                for u in range(m):
-                    for r in range(m):
-                        v += E[u, i] * Mi[u, r] * E[r, j]
-                Yb[i, j] = v
-        # Ys = Pf^-1 + Yb, y = Yb d
-        for i in range(6):
-            for j in range(6):
-                M[i, j] = Pf[k, i, j]
-        if not _chol_inv(M, 6, Ys, Lw):
-            fwd_only += 1
-            continue
+        G[0, 0], G[0, 1], G[0, 2] = t1x, t1y, t1z
+        G[1, 0], G[1, 1], G[1, 2] = t2x, t2y, t2z
+        G[2, 0], G[2, 1], G[2, 2] = ux, uy, uz
+        for i in range(3):
+            G[3 + i, 3 + i] = 1.0
+        # forward: G Pf G^T; backward: (G A) Pb (G A)^T with A = diag(J, I); d = G tmp
         for i in range(6):
             v = 0.0
             for j in range(6):
-                Ys[i, j] += Yb[i, j]
-                v += Yb[i, j] * d[j]
-            y[i] = v
-        counted = False
+                v += G[i, j] * tmp[j]
+            d[i] = v
+        for i in range(6):
+            for j in range(6):
+                M[i, j] = 0.0
+        for i in range(3):
+            for j in range(3):
+                v = 0.0
+                for u in range(3):
+                    v += G[i, u] * J[u, j]
+                M[i, j] = v
+            M[3 + i, 3 + i] = 1.0
+        for i in range(6):
+            for j in range(6):
+                v = 0.0
+                w = 0.0
+                for u in range(6):
+                    v += G[i, u] * Pf[k, u, j]
+                    w += M[i, u] * Pb[k, u, j]
+                Ln[i, j] = v
+                Lf[i, j] = w
+        for i in range(6):
+            for j in range(6):
+                v = 0.0
+                w = 0.0
+                for u in range(6):
+                    v += Ln[i, u] * G[j, u]
+                    w += Lf[i, u] * M[j, u]
+                Pfr[i, j] = v
+                Pbr[i, j] = w
+        for i in range(6):
+            dx[i] = 0.0
+        for i in range(3):
+            y0v[i] = y0[i]
+            mu0[i] = b0[i] - bf[k, i]
+        bad = False
         if joint:
-            # the bias prior is in both passes: count it once where that stays positive
+            # the prior on the bias rows of the joint block (tilt, [heading,] bias)
+            for i in range(m_all):
+                y0v[i] = y0[all_idx[i] - 3] if all_idx[i] >= 3 else 0.0
+                mu0[i] = (b0[all_idx[i] - 3] - bf[k, all_idx[i] - 3]) if all_idx[i] >= 3 else 0.0
+            r = _fuse_block(Pfr, Pbr, d, all_idx, m_all, True, y0v, mu0, tmp, dx, Pn, W)
+            bad = r < 0
+            if not bad:
+                twice += r
+                # the fused covariance of the fused rows; a row left out (heading) keeps
+                # its forward variance and its correlations scaled with the congruence below
+                _sub(Pfr, all_idx, m_all, M)
+                bad = not (_chol(M, m_all, Lf) and _chol(Pn, m_all, Ln))
+                if not bad:
+                    for i in range(6):
+                        for j in range(6):
+                            T[i, j] = 0.0
+                        T[i, i] = 1.0
+                    _congruence_rows(T, Lf, Ln, all_idx, m_all)
+        else:
+            r = _fuse_block(Pfr, Pbr, d, tilt_idx, 2, False, y0v, mu0, tmp, dx, Pn, W)
+            bad = r < 0
             for i in range(6):
                 for j in range(6):
-                    M[i, j] = Ys[i, j]
-            for i in range(3):
-                M[3 + i, 3 + i] -= y0[i]
-            if _chol_inv(M, 6, Ps, Lw):
-                counted = True
-                for i in range(3):
-                    y[3 + i] -= y0[i] * (b0[i] - bf[k, i])
-            else:
-                twice += 1
-        if not counted:
-            if not _chol_inv(Ys, 6, Ps, Lw):
-                fwd_only += 1
-                continue
+                    T[i, j] = 0.0
+                T[i, i] = 1.0
+            if not bad:
+                _sub(Pfr, tilt_idx, 2, M)
+                bad = not (_chol(M, 2, Lf) and _chol(Pn, 2, Ln))
+                if not bad:
+                    _congruence_rows(T, Lf, Ln, tilt_idx, 2)
+            if not bad and heading:
+                r = _fuse_block(Pfr, Pbr, d, head_idx, 1, False, y0v, mu0, tmp, dx, Pn, W)
+                bad = r < 0
+                if not bad:
+                    T[2, 2] = math.sqrt(Pn[0, 0] / Pfr[2, 2])
+            if not bad:
+                r = _fuse_block(Pfr, Pbr, d, bias_idx, 3, True, y0v, mu0, tmp, dx, Pn, W)
+                bad = r < 0
+                if not bad:
+                    twice += r
+                    _sub(Pfr, bias_idx, 3, M)
+                    bad = not (_chol(M, 3, Lf) and _chol(Pn, 3, Ln))
+                    if not bad:
+                        _congruence_rows(T, Lf, Ln, bias_idx, 3)
+        if bad:
+            fwd_only += 1
+            continue
+        # P_s = G^T T (G Pf G^T) T^T G: each block's fused covariance, the forward
+        # correlations between the blocks kept (a congruence: positive definite)
         for i in range(6):
-            v = 0.0
             for j in range(6):
-                v += Ps[i, j] * y[j]
-            dx[i] = v
-        # q_s = q_f (x) exp(dx_a)
-        th = math.sqrt(dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2])
+                v = 0.0
+                for u in range(6):
+                    v += T[i, u] * Pfr[u, j]
+                M[i, j] = v
+        for i in range(6):
+            for j in range(6):
+                v = 0.0
+                for u in range(6):
+                    v += M[i, u] * T[j, u]
+                Pn[i, j] = v
+        for i in range(6):
+            for j in range(6):
+                v = 0.0
+                for u in range(6):
+                    v += G[u, i] * Pn[u, j]
+                M[i, j] = v
+        for i in range(6):
+            for j in range(6):
+                v = 0.0
+                for u in range(6):
+                    v += M[i, u] * G[u, j]
+                Pn[i, j] = v
+        for i in range(6):
+            for j in range(6):
+                P_s[k, i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
+        # the correction back into the body frame: da = G_att^T dx_att
+        for i in range(3):
+            tmp[i] = G[0, i] * dx[0] + G[1, i] * dx[1] + G[2, i] * dx[2]
+        th = math.sqrt(tmp[0] * tmp[0] + tmp[1] * tmp[1] + tmp[2] * tmp[2])
         ch = math.cos(0.5 * th)
         sk = 0.5 - th * th / 48.0 if th < 1e-6 else math.sin(0.5 * th) / th
-        rw, rx, ry, rz = ch, sk * dx[0], sk * dx[1], sk * dx[2]
+        rw, rx, ry, rz = ch, sk * tmp[0], sk * tmp[1], sk * tmp[2]
         nw = qw * rw - qx * rx - qy * ry - qz * rz
         nx = qw * rx + qx * rw + qy * rz - qz * ry
         ny = qw * ry - qx * rz + qy * rw + qz * rx
         nz = qw * rz + qx * ry - qy * rx + qz * rw
         nn = math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
         q_s[k, 0], q_s[k, 1], q_s[k, 2], q_s[k, 3] = nw / nn, nx / nn, ny / nn, nz / nn
-        if joint:
-            for i in range(3):
-                b_s[k, i] = bf[k, i] + dx[3 + i]
-            for i in range(6):
-                for j in range(6):
-                    P_s[k, i, j] = 0.5 * (Ps[i, j] + Ps[j, i])
-            continue
-        # ---- the bias: the two passes' marginals fused, the prior counted once ----
         for i in range(3):
-            for j in range(3):
-                A3[i, j] = Pf[k, 3 + i, 3 + j]
-        ok_b = _chol_inv(A3, 3, Yfb, Lw)
-        for i in range(3):
-            for j in range(3):
-                A3[i, j] = Pbp[3 + i, 3 + j]
-        ok_b = ok_b and _chol_inv(A3, 3, Ybb, Lw)
-        if ok_b:
-            for i in range(3):
-                for j in range(3):
-                    A3[i, j] = Yfb[i, j] + Ybb[i, j]
-                A3[i, i] -= y0[i]
-            sub = _chol_inv(A3, 3, T3, Lw)
-            if not sub:
-                twice += 1
-                for i in range(3):
-                    A3[i, i] += y0[i]
-                ok_b = _chol_inv(A3, 3, T3, Lw)
-        if ok_b:
-            for i in range(3):
-                v = 0.0
-                for j in range(3):
-                    v += Yfb[i, j] * bf[k, j] + Ybb[i, j] * bb[k, j]
-                yb[i] = v - (y0[i] * b0[i] if sub else 0.0)
-            for i in range(3):
-                v = 0.0
-                for j in range(3):
-                    v += T3[i, j] * yb[j]
-                b_s[k, i] = v
-            # its covariance T3 into the bias block by a congruence (positive definite kept):
-            # the bias rows of Ps times chol(T3) chol(Ps_bb)^-1
-            for i in range(3):
-                for j in range(3):
-                    A3[i, j] = Ps[3 + i, 3 + j]
-            if _chol(A3, 3, Lo) and _chol(T3, 3, Ln):
-                # G = Ln Lo^-1 (Lo lower triangular: solve G Lo = Ln column by column from
-                # the right)
-                for i in range(3):
-                    for j in range(2, -1, -1):
-                        v = Ln[i, j]
-                        for u in range(j + 1, 3):
-                            v -= T3[i, u] * Lo[u, j]
-                        T3[i, j] = v / Lo[j, j]
-                # rows 3:6 of G Ps and the bias block G Ps_bb G^T
-                for i in range(6):
-                    for j in range(6):
-                        M[i, j] = Ps[i, j]
-                for i in range(3):
-                    for j in range(6):
-                        v = 0.0
-                        for u in range(3):
-                            v += T3[i, u] * Ps[3 + u, j]
-                        M[3 + i, j] = v
-                for i in range(6):
-                    for j in range(3):
-                        v = 0.0
-                        for u in range(3):
-                            v += M[i, 3 + u] * T3[j, u]
-                        Mi[i, j] = v
-                for i in range(6):
-                    for j in range(3):
-                        M[i, 3 + j] = Mi[i, j]
-                for i in range(6):
-                    for j in range(6):
-                        Ps[i, j] = M[i, j]
-        else:
-            for i in range(3):
-                b_s[k, i] = bf[k, i] + dx[3 + i]
-        for i in range(6):
-            for j in range(6):
-                P_s[k, i, j] = 0.5 * (Ps[i, j] + Ps[j, i])
+            b_s[k, i] = bf[k, i] + dx[3 + i]
     return twice, fwd_only
+
+
+@njit
+def _congruence_rows(T, Lf, Ln, idx, m) -> None:
+    """``T[idx, idx] = Ln Lf^-1`` (``Lf``, ``Ln`` lower Cholesky factors of the forward and
+    the fused covariance of the block): ``T Pf T^T`` then has the fused block."""
+    for i in range(m):
+        for j in range(m - 1, -1, -1):
+            v = Ln[i, j]
+            for u in range(j + 1, m):
+                v -= T[idx[i], idx[u]] * Lf[u, j]
+            T[idx[i], idx[j]] = v / Lf[j, j]
 
 
 def _yaw_quat(psi: float) -> np.ndarray:
@@ -519,7 +548,7 @@ def smooth(log: Any, *models: MeasurementModel, config: FilterConfig | None = No
                                                                         "interval-mean")))
     log_b = reversed_log(log, est_meta_sample)
     models_b, dropped = _backward_models(models, log_b)
-    heading_b = _has_heading_source(models_b, log_b)
+    heading_b = FUSE_HEADING and _has_heading_source(models_b, log_b)
     cfg_b = replace(cfg_f, gyro_sample=est_meta_sample)
     b = plan_f.runs
     b0 = (np.zeros((b, 3)) if initial_bias is None else
@@ -574,8 +603,10 @@ def smooth(log: Any, *models: MeasurementModel, config: FilterConfig | None = No
         "dropped_backward": dropped,
         "gyro_sample": est_meta_sample,
         "backward_heading": ("own (magnetometer): fused" if heading_b else
-                             "none: aligned to the forward heading at the last sample and "
-                             "marginalised out of the backward information"),
+                             "not fused: the backward estimate turned about the vertical onto "
+                             "the forward heading at the last sample, its heading "
+                             "marginalised out (the smoothed heading is the forward one, "
+                             "corrected only through the tilt)"),
         "heading_alignment_rad": psis,
         "fusion": fusion,
         "prior_twice_samples": kept,
