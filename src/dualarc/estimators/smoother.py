@@ -14,16 +14,17 @@ An error-state RTS pass needs, per covariance step, the prior and posterior cova
 transition ``Phi`` the filter used.  The public seam (:func:`~.filter.run`) outputs the posterior
 only; ``Phi`` and ``Q`` would have to be rebuilt outside the kernel from the gyro, the bias
 estimate and the update schedule (the 200 Hz covariance steps, the mean rate over each step,
-the gyro sample convention), and also the parts of the kernel that are not a linear-Gaussian
-step: the bias-variance cap of ``Q``, the scale-factor noise, re-alignments and the low-pass
-shifts after a bias correction.  Any mismatch makes ``P[k+1|k]^-1`` wrong and RTS amplifies it.
-The two-filter form needs nothing but :func:`~.filter.prepare` and :func:`~.filter.run`: each
-pass is the filter itself, with its own ``Phi``, ``Q``, gates and Joseph updates, so the
-smoother stays right when another engineer refactors the kernel.  Its costs: the sample ``k``'s
-own observation enters both passes (the low-passed gravity of the forward pass uses the samples
-up to ``k``, the backward one those from ``k``: they share one sample of a 3 s low-pass, a
-negligible double count; an event observation at ``k`` would be counted twice at that sample
-only), and both filters are linearised about their own estimates.
+the gyro sample convention), and so would the parts of the kernel that are not a plain
+linear-Gaussian step: the bias-variance cap in ``Q``, the scale-factor noise, re-alignments,
+the low-pass shifts after a bias correction.  Any mismatch makes ``P[k+1|k]^-1`` wrong and RTS
+amplifies it; a refactoring of the kernel would silently break it.  The two-filter form needs
+nothing but :func:`~.filter.prepare` and :func:`~.filter.run`: each pass is the filter itself,
+with its own ``Phi``, ``Q``, gates and Joseph updates, and the two passes run concurrently (two
+threads; the compiled loop releases the GIL).  Its costs: the sample ``k``'s own observation
+enters both passes (the forward low-passed gravity uses the samples up to ``k``, the backward
+one those from ``k``: one shared sample of a 3 s low-pass, a negligible double count; an event
+observation at ``k`` would count twice at that sample only), and each pass is linearised about
+its own estimate.
 
 The backward pass
 -----------------
@@ -31,50 +32,61 @@ The backward pass
   gyro samples (the mean rate over ``(t[k-1], t[k]]``, the default) the reversed interval
   ``(t'[j-1], t'[j]]`` is the original ``(t[N-1-j], t[N-j]]``, whose mean rate is ``gyro[N-j]``:
   the reversed gyro is shifted by one sample (``-gyro[N-j]``); instantaneous samples are not.
-  The accelerometer (and the accelerometer array) and the magnetometer are unchanged, reversed.
-  The attitude (body -> NED) is the same state in both directions; the backward filter's gyro
-  bias is ``-bias``, its bias error ``-dbeta`` (signs flipped before the fusion).
-* Only models that reverse correctly run backward: :class:`~.models.Gravity`,
-  :class:`~.models.ZeroRate`, :class:`~.models.CoordinatedTurn`, :class:`~.models.Magnetometer`
-  (a lone IMU's physics is the same backward in time).  GNSS velocity, air data and the
-  truth-fed or per-sample vector models are left out of the backward pass (and named in
-  ``metadata['smoother']['dropped_backward']``): their reversal needs more than a sign (the
-  air-data model takes an airspeed magnitude, the INS states' initial alignment a course, a
-  given vector a reference time base).  A log with such sources is still smoothed, by the
-  lone-IMU information of the future samples; the INS states (velocity, accelerometer bias or
-  wind) are the forward filter's.  When no model of the forward pass reverses, the backward
-  pass uses ``Gravity`` + ``ZeroRate``.
+  The accelerometer (and the accelerometer array) and the magnetometer are reversed, unchanged.
+  The attitude (body -> NED) is the same state in both directions; the backward gyro bias is
+  ``-bias``, its bias error ``-dbeta`` (signs flipped before the fusion).
+* Only models that reverse correctly run backward (:data:`REVERSIBLE_MODELS`):
+  :class:`~.models.Gravity`, :class:`~.models.ZeroRate`, :class:`~.models.CoordinatedTurn`,
+  :class:`~.models.Magnetometer` (a lone IMU's physics is the same backward in time).  GNSS
+  velocity, air data and the truth-fed or given-vector models are left out of the backward pass
+  (named in ``metadata['smoother']['dropped_backward']``): their reversal needs more than a sign
+  (the air-data model takes an airspeed magnitude, the INS its initial alignment from a course,
+  a given vector its own time base).  A log with such sources is smoothed by what reverses of
+  its models (``ZeroRate`` alone when nothing else: the backward pass then adds the rest
+  detections, the final levelling and the gyro); the INS states (velocity, accelerometer bias
+  or wind) are the forward filter's.
 * Its prior: the tilt levelled from the last 0.1 s (data, not a prior shared with the forward
-  pass), the bias prior ``N(-b0, bias_sigma^2)`` (``b0`` = ``initial_bias`` or 0).  Without a
-  heading source backward (a 6-axis log), the heading of either pass is arbitrary: the backward
-  heading starts with a diffuse standard deviation (:data:`DIFFUSE_HEADING`, rad) and its
-  estimate is turned about the vertical onto the forward one at the last sample (a change of
-  navigation frame, which leaves the body-frame error state and its covariance unchanged), so
-  that the smoothed heading is the forward one where the backward pass knows nothing of it.
+  pass), the heading arbitrary (turned about the vertical onto the forward estimate at the last
+  sample, a change of navigation frame that leaves the body-frame error state and its
+  covariance unchanged), the bias prior ``N(-b0, bias_sigma^2)`` (``b0`` = ``initial_bias`` or 0).
 
-The fusion
-----------
-Per sample, with the forward estimate ``(q_f, b_f, P_f)`` and the backward one ``(q_b, b_b,
-P_b)`` (bias sign and covariance rows already flipped), the backward error expressed about the
-forward estimate (body frame, right-multiplicative as in the kernel: ``q = q_f (x) exp(da)``):
-``d = [log(q_f^-1 (x) q_b), b_b - b_f]``, its covariance ``A P_b A^T`` with ``A = diag(J_r^-1(d_a),
-I)`` (the right Jacobian of SO(3)).  The bias prior ``N(b0, bias_sigma^2)`` is in both passes
-(the filter caps the bias variance at it: it is the prior at every sample), so its information
-``Y_0 = diag(0, bias_sigma^-2)`` is counted once::
+The fusion (``fusion="attitude"``, the default)
+-----------------------------------------------
+Per sample, the backward estimate is expressed as an error about the forward one (body frame,
+right-multiplicative as in the kernel: ``q = q_f (x) exp(da)``): ``d = [log(q_f^-1 (x) q_b),
+b_b - b_f]``, its covariance ``A P_b A^T`` with ``A = diag(J_r^-1(d_a), I)`` (SO(3)'s right
+Jacobian), both passes' attitude errors rotated onto two tilt axes and the heading axis (the
+navigation vertical in body axes).  Then, block by block, the two-filter fusion of the marginals:
 
-    Y_s = P_f^-1 + P_b^-1 - Y_0,    P_s = Y_s^-1
-    dx  = P_s (P_b^-1 d - Y_0 [0, b0 - b_f])
-    q_s = q_f (x) exp(dx_a),  b_s = b_f + dx_b
+* tilt (2): ``P_s = (P_f^-1 + P_b^-1)^-1``, ``dx = P_s P_b^-1 d`` (no prior to remove: each
+  pass's tilt prior is its own levelling, from different samples);
+* bias (3): the prior ``N(b0, bias_sigma^2)`` is in both passes (the filter caps the bias
+  variance at it: it is the prior at every sample), so its information ``Y_0 = bias_sigma^-2
+  I`` is counted once: ``P_s = (P_f^-1 + P_b^-1 - Y_0)^-1``, ``dx = P_s (P_b^-1 d - Y_0 (b0 -
+  b_f))`` (where that is not positive definite the prior stays counted twice; the count is in
+  ``metadata['smoother']['prior_twice_samples']``);
+* heading: not fused (:data:`FUSE_HEADING`): a 6-axis log has none, and with a magnetometer
+  the fused heading measured worse than the forward one; the smoothed heading is the forward
+  pass's (turned only by the tilt correction's rotation).
 
-Where ``Y_s`` is not positive definite (a bias variance pinned at the cap in both passes with
-cross terms that do not cancel), the prior is not subtracted there; where either pass is not
-finite (a failed run), the forward estimate is kept.  Both counts are in
-``metadata['smoother']``.  The two passes run concurrently in two threads (the compiled loop
-releases the GIL).
+``q_s = q_f (x) exp(dx_a)``, ``b_s = b_f + dx_b``.  The smoothed covariance: each block's fused
+covariance, the forward pass's correlations between the blocks kept (a congruence ``T P_f
+T^T`` with ``T`` block-diagonal, ``T_i = chol(P_s,i) chol(P_f,i)^-1``: positive definite).
 
-Memory: both passes keep their full 6x6 (or n x n) covariance at every sample (about 300 bytes
-a sample each); a log of tens of millions of samples needs a chunked form that this module does
-not provide.
+Why block by block and not jointly (``fusion="joint"``, kept for comparison): the joint form
+(tilt and bias together, ``Y_s = P_f^-1 + P_b^-1 - Y_0``) is the exact two-filter smoother for a
+linear-Gaussian filter, but it trusts each pass's tilt-bias cross-covariance, and the filter's is
+not honest while it converges (its first 20 s on a tumble: a joint tilt + bias NEES over 100 for
+5 dof while the tilt and bias marginals have 14 and 11).  Measured on the tumble of
+``tests/test_smoother.py`` (4 seeds): joint fusion tilt RMS 0.24 deg with a NEES of 65, block
+fusion 0.13 deg with 4.7 (forward 0.56 deg, 9.4).  The block form uses less than all the
+information (it ignores the cross-correlations between the passes' blocks), never more.
+
+Where either pass is not finite (a failed run) the forward estimate is kept
+(``metadata['smoother']['forward_only_samples']``).
+
+Memory: both passes keep their full covariance at every sample (n x n floats each); a log of
+tens of millions of samples needs a chunked form that this module does not provide.
 """
 
 from __future__ import annotations
