@@ -92,6 +92,7 @@ tens of millions of samples needs a chunked form that this module does not provi
 from __future__ import annotations
 
 import math
+import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 from typing import Any
@@ -237,14 +238,13 @@ def _sub(P, idx, m, out) -> None:
 
 
 @njit
-def _fuse_block(Pf, Pb, d, idx, m, prior, y0, mu0, joint_out, dx, Pn, W) -> int:
+def _fuse_block(Pf, Pb, d, idx, m, prior, y0, mu0, joint_out, dx, Pn, Yf, Yb, Ys, L) -> int:
     """Two-filter fusion of the block ``idx`` (m states) of the rotated error state: the
     forward marginal (mean 0, ``Pf[idx, idx]``) and the backward one (mean ``d[idx]``,
     ``Pb[idx, idx]``), the prior (information ``y0``, mean ``mu0`` in the same coordinates;
     ``prior`` False: none) counted once where that stays positive definite.  Writes the
     correction ``dx[idx]`` and the fused covariance ``Pn[:m, :m]``; returns 0, 1 (the prior
     left counted twice), or -1 (a marginal not positive definite: nothing written)."""
-    Yf, Yb, Ys, L = W[0], W[1], W[2], W[3]
     _sub(Pf, idx, m, Pn)
     if not _chol_inv(Pn, m, Yf, L):
         return -1
@@ -281,7 +281,7 @@ def _fuse_block(Pf, Pb, d, idx, m, prior, y0, mu0, joint_out, dx, Pn, W) -> int:
     return twice
 
 
-@njit
+@njit(nogil=True)
 def _fuse_run(qf, bf, Pf, qb, bb, Pb, b0, y0, heading, joint, q_s, b_s, P_s):
     """One run (the module docstring): fills ``q_s`` (N, 4), ``b_s`` (N, 3), ``P_s`` (N, 6, 6);
     returns ``(samples where the bias prior stayed counted twice, forward-only samples)``.
@@ -307,7 +307,10 @@ def _fuse_run(qf, bf, Pf, qb, bb, Pb, b0, y0, heading, joint, q_s, b_s, P_s):
     T = np.zeros((6, 6))
     Lf = np.empty((6, 6))
     Ln = np.empty((6, 6))
-    W = np.empty((4, 6, 6))
+    W0 = np.empty((6, 6))
+    W1 = np.empty((6, 6))
+    W2 = np.empty((6, 6))
+    W3 = np.empty((6, 6))
     mu0 = np.empty(6)
     y0v = np.empty(6)
     m_att = 3 if heading else 2
@@ -317,14 +320,15 @@ def _fuse_run(qf, bf, Pf, qb, bb, Pb, b0, y0, heading, joint, q_s, b_s, P_s):
     head_idx = np.array([2])
     bias_idx = np.array([3, 4, 5])
     for k in range(n_s):
-        ok = True
+        acc = 0.0  # NaN or inf anywhere makes the sum non-finite
         for i in range(4):
-            ok = ok and math.isfinite(qf[k, i]) and math.isfinite(qb[k, i])
+            acc += qf[k, i] + qb[k, i]
         for i in range(3):
-            ok = ok and math.isfinite(bf[k, i]) and math.isfinite(bb[k, i])
+            acc += bf[k, i] + bb[k, i]
         for i in range(6):
             for j in range(6):
-                ok = ok and math.isfinite(Pf[k, i, j]) and math.isfinite(Pb[k, i, j])
+                acc += Pf[k, i, j] * 0.0 + Pb[k, i, j] * 0.0
+        ok = math.isfinite(acc)
         for i in range(4):
             q_s[k, i] = qf[k, i]
         for i in range(3):
@@ -397,24 +401,8 @@ def _fuse_run(qf, bf, Pf, qb, bb, Pb, b0, y0, heading, joint, q_s, b_s, P_s):
                     v += G[i, u] * J[u, j]
                 M[i, j] = v
             M[3 + i, 3 + i] = 1.0
-        for i in range(6):
-            for j in range(6):
-                v = 0.0
-                w = 0.0
-                for u in range(6):
-                    v += G[i, u] * Pf[k, u, j]
-                    w += M[i, u] * Pb[k, u, j]
-                Ln[i, j] = v
-                Lf[i, j] = w
-        for i in range(6):
-            for j in range(6):
-                v = 0.0
-                w = 0.0
-                for u in range(6):
-                    v += Ln[i, u] * G[j, u]
-                    w += Lf[i, u] * M[j, u]
-                Pfr[i, j] = v
-                Pbr[i, j] = w
+        _abat(G, Pf[k], Ln, Pfr)
+        _abat(M, Pb[k], Ln, Pbr)
         for i in range(6):
             dx[i] = 0.0
         for i in range(3):
@@ -426,7 +414,8 @@ def _fuse_run(qf, bf, Pf, qb, bb, Pb, b0, y0, heading, joint, q_s, b_s, P_s):
             for i in range(m_all):
                 y0v[i] = y0[all_idx[i] - 3] if all_idx[i] >= 3 else 0.0
                 mu0[i] = (b0[all_idx[i] - 3] - bf[k, all_idx[i] - 3]) if all_idx[i] >= 3 else 0.0
-            r = _fuse_block(Pfr, Pbr, d, all_idx, m_all, True, y0v, mu0, tmp, dx, Pn, W)
+            r = _fuse_block(Pfr, Pbr, d, all_idx, m_all, True, y0v, mu0, tmp, dx, Pn,
+                            W0, W1, W2, W3)
             bad = r < 0
             if not bad:
                 twice += r
@@ -441,7 +430,8 @@ def _fuse_run(qf, bf, Pf, qb, bb, Pb, b0, y0, heading, joint, q_s, b_s, P_s):
                         T[i, i] = 1.0
                     _congruence_rows(T, Lf, Ln, all_idx, m_all)
         else:
-            r = _fuse_block(Pfr, Pbr, d, tilt_idx, 2, False, y0v, mu0, tmp, dx, Pn, W)
+            r = _fuse_block(Pfr, Pbr, d, tilt_idx, 2, False, y0v, mu0, tmp, dx, Pn,
+                            W0, W1, W2, W3)
             bad = r < 0
             for i in range(6):
                 for j in range(6):
@@ -453,12 +443,14 @@ def _fuse_run(qf, bf, Pf, qb, bb, Pb, b0, y0, heading, joint, q_s, b_s, P_s):
                 if not bad:
                     _congruence_rows(T, Lf, Ln, tilt_idx, 2)
             if not bad and heading:
-                r = _fuse_block(Pfr, Pbr, d, head_idx, 1, False, y0v, mu0, tmp, dx, Pn, W)
+                r = _fuse_block(Pfr, Pbr, d, head_idx, 1, False, y0v, mu0, tmp, dx, Pn,
+                            W0, W1, W2, W3)
                 bad = r < 0
                 if not bad:
                     T[2, 2] = math.sqrt(Pn[0, 0] / Pfr[2, 2])
             if not bad:
-                r = _fuse_block(Pfr, Pbr, d, bias_idx, 3, True, y0v, mu0, tmp, dx, Pn, W)
+                r = _fuse_block(Pfr, Pbr, d, bias_idx, 3, True, y0v, mu0, tmp, dx, Pn,
+                            W0, W1, W2, W3)
                 bad = r < 0
                 if not bad:
                     twice += r
@@ -471,30 +463,14 @@ def _fuse_run(qf, bf, Pf, qb, bb, Pb, b0, y0, heading, joint, q_s, b_s, P_s):
             continue
         # P_s = G^T T (G Pf G^T) T^T G: each block's fused covariance, the forward
         # correlations between the blocks kept (a congruence: positive definite)
+        _abat(T, Pfr, Ln, Pn)
         for i in range(6):
             for j in range(6):
-                v = 0.0
-                for u in range(6):
-                    v += T[i, u] * Pfr[u, j]
-                M[i, j] = v
+                Lf[i, j] = G[j, i]
+        _abat(Lf, Pn, Ln, M)
         for i in range(6):
             for j in range(6):
-                v = 0.0
-                for u in range(6):
-                    v += M[i, u] * T[j, u]
-                Pn[i, j] = v
-        for i in range(6):
-            for j in range(6):
-                v = 0.0
-                for u in range(6):
-                    v += G[u, i] * Pn[u, j]
-                M[i, j] = v
-        for i in range(6):
-            for j in range(6):
-                v = 0.0
-                for u in range(6):
-                    v += M[i, u] * G[u, j]
-                Pn[i, j] = v
+                Pn[i, j] = M[i, j]
         for i in range(6):
             for j in range(6):
                 P_s[k, i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
@@ -517,6 +493,28 @@ def _fuse_run(qf, bf, Pf, qb, bb, Pb, b0, y0, heading, joint, q_s, b_s, P_s):
 
 
 @njit
+def _abat(A, P, W, out) -> None:
+    """``out = A P A^T`` (6 x 6; the zeros of ``A`` skipped; ``W`` scratch)."""
+    for i in range(6):
+        for j in range(6):
+            W[i, j] = 0.0
+        for u in range(6):
+            a = A[i, u]
+            if a != 0.0:
+                for j in range(6):
+                    W[i, j] += a * P[u, j]
+    for i in range(6):
+        for j in range(6):
+            out[i, j] = 0.0
+    for j in range(6):
+        for u in range(6):
+            a = A[j, u]
+            if a != 0.0:
+                for i in range(6):
+                    out[i, j] += W[i, u] * a
+
+
+@njit
 def _congruence_rows(T, Lf, Ln, idx, m) -> None:
     """``T[idx, idx] = Ln Lf^-1`` (``Lf``, ``Ln`` lower Cholesky factors of the forward and
     the fused covariance of the block): ``T Pf T^T`` then has the fused block."""
@@ -526,6 +524,28 @@ def _congruence_rows(T, Lf, Ln, idx, m) -> None:
             for u in range(j + 1, m):
                 v -= T[idx[i], idx[u]] * Lf[u, j]
             T[idx[i], idx[j]] = v / Lf[j, j]
+
+
+#: Samples per thread of the fusion below which it runs in one thread.
+FUSE_THREAD_MIN = 50_000
+
+
+def _fuse_threads(ins, b0, y0, heading: bool, joint: bool, outs) -> tuple[int, int]:
+    """:func:`_fuse_run` over contiguous slices of the samples in threads (each sample is
+    independent; the compiled loop releases the GIL)."""
+    n_s = ins[0].shape[0]
+    workers = max(1, min(os.cpu_count() or 1, n_s // FUSE_THREAD_MIN))
+    edges = np.linspace(0, n_s, workers + 1).round().astype(int)
+
+    def call(lo: int, hi: int) -> tuple[int, int]:
+        return _fuse_run(*(a[lo:hi] for a in ins), b0, y0, heading, joint,
+                         *(o[lo:hi] for o in outs))
+
+    if workers == 1:
+        return call(0, n_s)
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        parts = list(pool.map(call, edges[:-1], edges[1:]))
+    return sum(p[0] for p in parts), sum(p[1] for p in parts)
 
 
 def _yaw_quat(psi: float) -> np.ndarray:
@@ -593,12 +613,12 @@ def smooth(log: Any, *models: MeasurementModel, config: FilterConfig | None = No
             psis.append(float(psi))
         bb = -np.flip(est_b.bias[r], axis=0)
         Pb = np.flip(est_b.covariance[r, :, :N_FUSED, :N_FUSED], axis=0) * np.outer(sign, sign)
-        k_, f_ = _fuse_run(np.ascontiguousarray(est_f.quaternion[r]),
-                           np.ascontiguousarray(est_f.bias[r]),
-                           np.ascontiguousarray(est_f.covariance[r, :, :N_FUSED, :N_FUSED]),
-                           np.ascontiguousarray(qb), np.ascontiguousarray(bb),
-                           np.ascontiguousarray(Pb), np.ascontiguousarray(b0[r]), y0,
-                           heading_b, fusion == "joint", q_out[r], b_out[r], P6[r])
+        k_, f_ = _fuse_threads(
+            (np.ascontiguousarray(est_f.quaternion[r]), np.ascontiguousarray(est_f.bias[r]),
+             np.ascontiguousarray(est_f.covariance[r, :, :N_FUSED, :N_FUSED]),
+             np.ascontiguousarray(qb), np.ascontiguousarray(bb), np.ascontiguousarray(Pb)),
+            np.ascontiguousarray(b0[r]), y0, heading_b, fusion == "joint",
+            (q_out[r], b_out[r], P6[r]))
         kept += k_
         forward_only += f_
     std = np.array(est_f.std)
