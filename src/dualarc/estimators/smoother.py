@@ -1,0 +1,655 @@
+"""The best offline answer: a two-filter (forward-backward) smoother over the attitude filter.
+
+A recorded log is offline data: the attitude at sample ``k`` may use the samples after ``k``
+too.  :func:`smooth` runs the filter of :mod:`dualarc.estimators.filter` forward, and once more
+on the time-reversed log (a *backward filter*), and fuses the two per sample in information form
+on the filter's own error state::
+
+    from dualarc.estimators.smoother import smooth
+    est = smooth(log)                     # the same models, config and shapes as estimate(log)
+
+Why two filters and not Rauch-Tung-Striebel
+-------------------------------------------
+An error-state RTS pass needs, per covariance step, the prior and posterior covariances and the
+transition ``Phi`` the filter used.  The public seam (:func:`~.filter.run`) outputs the posterior
+only; ``Phi`` and ``Q`` would have to be rebuilt outside the kernel from the gyro, the bias
+estimate and the update schedule (the 200 Hz covariance steps, the mean rate over each step,
+the gyro sample convention), and so would the parts of the kernel that are not a plain
+linear-Gaussian step: the bias-variance cap in ``Q``, the scale-factor noise, re-alignments,
+the low-pass shifts after a bias correction.  Any mismatch makes ``P[k+1|k]^-1`` wrong and RTS
+amplifies it; a refactoring of the kernel would silently break it.  The two-filter form needs
+nothing but :func:`~.filter.prepare` and :func:`~.filter.run`: each pass is the filter itself,
+with its own ``Phi``, ``Q``, gates and Joseph updates, and the two passes run concurrently (two
+threads; the compiled loop releases the GIL).  Its costs: the sample ``k``'s own observation
+enters both passes (the forward low-passed gravity uses the samples up to ``k``, the backward
+one those from ``k``: one shared sample of a 3 s low-pass, a negligible double count; an event
+observation at ``k`` would count twice at that sample only), and each pass is linearised about
+its own estimate.
+
+The backward pass
+-----------------
+* Time reversed: ``t' = t[-1] - t[::-1]``; the gyro negated and reversed.  With interval-mean
+  gyro samples (the mean rate over ``(t[k-1], t[k]]``, the default) the reversed interval
+  ``(t'[j-1], t'[j]]`` is the original ``(t[N-1-j], t[N-j]]``, whose mean rate is ``gyro[N-j]``:
+  the reversed gyro is shifted by one sample (``-gyro[N-j]``); instantaneous samples are not.
+  The accelerometer (and the accelerometer array) and the magnetometer are reversed, unchanged.
+  The attitude (body -> NED) is the same state in both directions; the backward gyro bias is
+  ``-bias``, its bias error ``-dbeta`` (signs flipped before the fusion).
+* Only models that reverse correctly run backward (:data:`REVERSIBLE_MODELS`):
+  :class:`~.models.Gravity`, :class:`~.models.ZeroRate`, :class:`~.models.CoordinatedTurn`,
+  :class:`~.models.Magnetometer` (a lone IMU's physics is the same backward in time).  GNSS
+  velocity, air data and the truth-fed or given-vector models are left out of the backward pass
+  (named in ``metadata['smoother']['dropped_backward']``): their reversal needs more than a sign
+  (the air-data model takes an airspeed magnitude, the INS its initial alignment from a course,
+  a given vector its own time base).  A log with such sources is smoothed by what reverses of
+  its models (``ZeroRate`` alone when nothing else: the backward pass then adds the rest
+  detections, the final levelling and the gyro); the INS states (velocity, accelerometer bias
+  or wind) are the forward filter's.
+* Its prior: the tilt levelled from the last 0.1 s (data, not a prior shared with the forward
+  pass), the heading arbitrary (turned about the vertical onto the forward estimate at the last
+  sample, a change of navigation frame that leaves the body-frame error state and its
+  covariance unchanged), the bias prior ``N(-b0, bias_sigma^2)`` (``b0`` = ``initial_bias`` or 0).
+
+The fusion (``fusion="attitude"``, the default)
+-----------------------------------------------
+Per sample, the backward estimate is expressed as an error about the forward one (body frame,
+right-multiplicative as in the kernel: ``q = q_f (x) exp(da)``): ``d = [log(q_f^-1 (x) q_b),
+b_b - b_f]``, its covariance ``A P_b A^T`` with ``A = diag(J_r^-1(d_a), I)`` (SO(3)'s right
+Jacobian), both passes' attitude errors rotated onto two tilt axes and the heading axis (the
+navigation vertical in body axes).  Then, block by block, the two-filter fusion of the marginals:
+
+* tilt (2): ``P_s = (P_f^-1 + P_b^-1)^-1``, ``dx = P_s P_b^-1 d`` (no prior to remove: each
+  pass's tilt prior is its own levelling, from different samples);
+* bias (3): the prior ``N(b0, bias_sigma^2)`` is in both passes (the filter caps the bias
+  variance at it: it is the prior at every sample), so its information ``Y_0 = bias_sigma^-2
+  I`` is counted once: ``P_s = (P_f^-1 + P_b^-1 - Y_0)^-1``, ``dx = P_s (P_b^-1 d - Y_0 (b0 -
+  b_f))`` (where that is not positive definite the prior stays counted twice; the count is in
+  ``metadata['smoother']['prior_twice_samples']``);
+* heading: not fused (:data:`FUSE_HEADING`): a 6-axis log has none, and with a magnetometer
+  the fused heading measured worse than the forward one; the smoothed heading is the forward
+  pass's (turned only by the tilt correction's rotation).
+
+``q_s = q_f (x) exp(dx_a)``, ``b_s = b_f + dx_b``.  The smoothed covariance: each block's fused
+covariance, the forward pass's correlations between the blocks kept (a congruence ``T P_f
+T^T`` with ``T`` block-diagonal, ``T_i = chol(P_s,i) chol(P_f,i)^-1``: positive definite).
+
+Why block by block and not jointly (``fusion="joint"``, kept for comparison): the joint form
+(tilt and bias together, ``Y_s = P_f^-1 + P_b^-1 - Y_0``) is the exact two-filter smoother for a
+linear-Gaussian filter, but it trusts each pass's tilt-bias cross-covariance, and the filter's is
+not honest while it converges (its first 20 s on a tumble: a joint tilt + bias NEES over 100 for
+5 dof while the tilt and bias marginals have 14 and 11).  Measured on the tumble of
+``tests/test_smoother.py`` (4 seeds): joint fusion tilt RMS 0.24 deg with a NEES of 65, block
+fusion 0.13 deg with 4.7 (forward 0.56 deg, 9.4).  The block form uses less than all the
+information (it ignores the cross-correlations between the passes' blocks), never more.
+
+Where either pass is not finite (a failed run) the forward estimate is kept
+(``metadata['smoother']['forward_only_samples']``).
+
+Memory: both passes keep their full covariance at every sample (n x n floats each); a log of
+tens of millions of samples needs a chunked form that this module does not provide.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from .._jit import njit
+from ..attitude import (
+    quat_conjugate,
+    quat_multiply,
+    quat_to_euler,
+)
+from ..validation import as_array, choice
+from .attitude_estimate import AttitudeEstimate
+from .filter import FilterConfig, FilterPlan, prepare, run
+from .models import CoordinatedTurn, Gravity, Magnetometer, MeasurementModel, ZeroRate
+
+__all__ = ["FUSIONS", "REVERSIBLE_MODELS", "reversed_log", "smooth"]
+
+#: Model types whose observation is the same physics backward in time (exact types: a
+#: subclass such as ``AirData`` does not reverse with a sign).
+REVERSIBLE_MODELS: tuple[type, ...] = (Gravity, ZeroRate, CoordinatedTurn, Magnetometer)
+
+#: How the backward pass is fused (:func:`smooth`'s ``fusion``; the module docstring).
+FUSIONS = ("attitude", "joint")
+
+#: Fuse the backward pass's heading where it has a heading source (its magnetometer).  Off:
+#: on the synthetic 9-axis tumble of ``tests/test_magnetometer.py`` the fused heading was worse
+#: than the forward one (0.41 -> 0.48 and 0.47 -> 0.64 deg RMS, seeds 0 and 1), the
+#: magnetometer heading's covariance not honest enough to fuse; the smoothed heading is the
+#: forward pass's, the tilt and the bias are smoothed.
+FUSE_HEADING = False
+
+#: Error states the smoother fuses: attitude (3) and gyro bias (3).
+N_FUSED = 6
+
+
+def _flip(x: np.ndarray | None) -> np.ndarray | None:
+    return None if x is None else np.ascontiguousarray(np.flip(np.asarray(x), axis=1))
+
+
+def reversed_log(log: Any, gyro_sample: str) -> Any:
+    """The time-reversed lone-IMU part of ``log`` (a :class:`~dualarc.sensors.log.SensorLog`):
+    time ``t[-1] - t[::-1]``, the gyro negated and reversed (shifted by one sample for
+    ``gyro_sample == "interval-mean"``, see the module docstring), the accelerometer (and the
+    array), the magnetometer reversed; GNSS, air data, reference and truth left out."""
+    from ..sensors.log import SensorLog
+
+    if gyro_sample not in ("instantaneous", "interval-mean"):
+        raise ValueError(f"argument 'gyro_sample' must be 'instantaneous' or 'interval-mean'; "
+                         f"got {gyro_sample!r}")
+    t = np.asarray(log.time, dtype=float)
+    gyro = np.asarray(log.gyro, dtype=float)
+    g_rev = -np.flip(gyro, axis=1)
+    if gyro_sample == "interval-mean":
+        # reversed sample j >= 1 is the mean over original (t[N-1-j], t[N-j]]: gyro[N-j]
+        g_rev = np.concatenate([g_rev[:, :1], -np.flip(gyro[:, 1:], axis=1)], axis=1)
+    meta = dict(getattr(log, "metadata", {}) or {})
+    meta["time_reversed"] = True
+    return SensorLog(time=t[-1] - t[::-1], gyro=np.ascontiguousarray(g_rev),
+                     accel=_flip(log.accel), array=_flip(getattr(log, "array", None)),
+                     geometry=getattr(log, "geometry", None),
+                     saturated=_flip(getattr(log, "saturated", None)),
+                     magnetometer=_flip(getattr(log, "magnetometer", None)), metadata=meta)
+
+
+def _backward_models(models: tuple[MeasurementModel, ...], log_b: Any
+                     ) -> tuple[tuple[MeasurementModel, ...], list[str]]:
+    keep = tuple(m for m in models if type(m) in REVERSIBLE_MODELS and m.available(log_b))
+    dropped = [type(m).__name__ for m in models if m not in keep]
+    if not keep:
+        keep = (ZeroRate(),)
+    return keep, dropped
+
+
+@njit
+def _chol_inv(A, m, out, L) -> bool:
+    """``out[:m, :m] = A[:m, :m]^-1`` for a symmetric positive-definite ``A`` (Cholesky, ``L``
+    scratch); False (``out`` undefined) when ``A`` is not positive definite."""
+    for j in range(m):
+        s = A[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not (s > 0.0):
+            return False
+        L[j, j] = math.sqrt(s)
+        for i in range(j + 1, m):
+            s = A[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / L[j, j]
+    # L^-1 (lower), then out = L^-T L^-1
+    for i in range(m):
+        for j in range(m):
+            out[i, j] = 0.0
+    for j in range(m):
+        out[j, j] = 1.0 / L[j, j]
+        for i in range(j + 1, m):
+            s = 0.0
+            for k in range(j, i):
+                s -= L[i, k] * out[k, j]
+            out[i, j] = s / L[i, i]
+    for i in range(m):
+        for j in range(i + 1):
+            s = 0.0
+            for k in range(i, m):
+                s += out[k, i] * out[k, j]
+            L[i, j] = s
+    for i in range(m):
+        for j in range(i + 1):
+            out[i, j] = L[i, j]
+            out[j, i] = L[i, j]
+    return True
+
+
+@njit
+def _chol(A, m, L) -> bool:
+    """Lower Cholesky factor of ``A[:m, :m]`` into ``L`` (upper part zeroed)."""
+    for i in range(m):
+        for j in range(m):
+            L[i, j] = 0.0
+    for j in range(m):
+        s = A[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not (s > 0.0):
+            return False
+        L[j, j] = math.sqrt(s)
+        for i in range(j + 1, m):
+            s = A[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / L[j, j]
+    return True
+
+
+@njit
+def _sub(P, idx, m, out) -> None:
+    """``out[:m, :m] = P[idx, idx]`` (a principal submatrix)."""
+    for i in range(m):
+        for j in range(m):
+            out[i, j] = P[idx[i], idx[j]]
+
+
+@njit
+def _fuse_block(Pf, Pb, d, idx, m, prior, y0, mu0, joint_out, dx, Pn, Yf, Yb, Ys, L) -> int:
+    """Two-filter fusion of the block ``idx`` (m states) of the rotated error state: the
+    forward marginal (mean 0, ``Pf[idx, idx]``) and the backward one (mean ``d[idx]``,
+    ``Pb[idx, idx]``), the prior (information ``y0``, mean ``mu0`` in the same coordinates;
+    ``prior`` False: none) counted once where that stays positive definite.  Writes the
+    correction ``dx[idx]`` and the fused covariance ``Pn[:m, :m]``; returns 0, 1 (the prior
+    left counted twice), or -1 (a marginal not positive definite: nothing written)."""
+    _sub(Pf, idx, m, Pn)
+    if not _chol_inv(Pn, m, Yf, L):
+        return -1
+    _sub(Pb, idx, m, Pn)
+    if not _chol_inv(Pn, m, Yb, L):
+        return -1
+    twice = 0
+    for i in range(m):
+        for j in range(m):
+            Ys[i, j] = Yf[i, j] + Yb[i, j]
+        if prior:
+            Ys[i, i] -= y0[i]
+    if not _chol_inv(Ys, m, Pn, L):
+        if not prior:
+            return -1
+        twice = 1
+        prior = False
+        for i in range(m):
+            Ys[i, i] += y0[i]
+        if not _chol_inv(Ys, m, Pn, L):
+            return -1
+    for i in range(m):
+        v = 0.0
+        for j in range(m):
+            v += Yb[i, j] * d[idx[j]]
+        if prior:
+            v -= y0[i] * mu0[i]
+        joint_out[i] = v
+    for i in range(m):
+        v = 0.0
+        for j in range(m):
+            v += Pn[i, j] * joint_out[j]
+        dx[idx[i]] = v
+    return twice
+
+
+@njit(nogil=True)
+def _fuse_run(qf, bf, Pf, qb, bb, Pb, b0, y0, heading, joint, q_s, b_s, P_s):
+    """One run (the module docstring): fills ``q_s`` (N, 4), ``b_s`` (N, 3), ``P_s`` (N, 6, 6);
+    returns ``(samples where the bias prior stayed counted twice, forward-only samples)``.
+
+    ``qf, bf, Pf`` the forward estimate; ``qb, bb, Pb`` the backward one in forward time, its
+    bias and bias covariance rows already of the forward sign; ``b0`` (3,) and ``y0`` (3,) the
+    bias prior's mean and information; ``heading``: the backward pass has a heading source
+    (else its heading is marginalised out); ``joint``: fuse the tilt, heading and bias jointly
+    (else block by block: tilt, heading, bias)."""
+    n_s = qf.shape[0]
+    twice = 0
+    fwd_only = 0
+    d = np.empty(6)
+    dx = np.zeros(6)
+    tmp = np.empty(6)
+    J = np.empty((3, 3))
+    S = np.empty((3, 3))
+    G = np.zeros((6, 6))   # body error -> rotated error [tilt1, tilt2, heading, bias]
+    Pfr = np.empty((6, 6))
+    Pbr = np.empty((6, 6))
+    M = np.empty((6, 6))
+    Pn = np.empty((6, 6))
+    T = np.zeros((6, 6))
+    Lf = np.empty((6, 6))
+    Ln = np.empty((6, 6))
+    W0 = np.empty((6, 6))
+    W1 = np.empty((6, 6))
+    W2 = np.empty((6, 6))
+    W3 = np.empty((6, 6))
+    mu0 = np.empty(6)
+    y0v = np.empty(6)
+    m_att = 3 if heading else 2
+    all_idx = np.array([0, 1, 2, 3, 4, 5]) if heading else np.array([0, 1, 3, 4, 5, 2])
+    m_all = m_att + 3
+    tilt_idx = np.array([0, 1])
+    head_idx = np.array([2])
+    bias_idx = np.array([3, 4, 5])
+    for k in range(n_s):
+        acc = 0.0  # NaN or inf anywhere makes the sum non-finite
+        for i in range(4):
+            acc += qf[k, i] + qb[k, i]
+        for i in range(3):
+            acc += bf[k, i] + bb[k, i]
+        for i in range(6):
+            for j in range(6):
+                acc += Pf[k, i, j] * 0.0 + Pb[k, i, j] * 0.0
+        ok = math.isfinite(acc)
+        for i in range(4):
+            q_s[k, i] = qf[k, i]
+        for i in range(3):
+            b_s[k, i] = bf[k, i]
+        for i in range(6):
+            for j in range(6):
+                P_s[k, i, j] = Pf[k, i, j]
+        if not ok:
+            fwd_only += 1
+            continue
+        # ---- the backward estimate as an error about the forward one (body frame) ----
+        w0, x0, y0_, z0 = qf[k, 0], -qf[k, 1], -qf[k, 2], -qf[k, 3]
+        w1, x1, y1, z1 = qb[k, 0], qb[k, 1], qb[k, 2], qb[k, 3]
+        ew = w0 * w1 - x0 * x1 - y0_ * y1 - z0 * z1
+        ex = w0 * x1 + x0 * w1 + y0_ * z1 - z0 * y1
+        ey = w0 * y1 - x0 * z1 + y0_ * w1 + z0 * x1
+        ez = w0 * z1 + x0 * y1 - y0_ * x1 + z0 * w1
+        if ew < 0.0:
+            ew, ex, ey, ez = -ew, -ex, -ey, -ez
+        sv = math.sqrt(ex * ex + ey * ey + ez * ez)
+        ang = 2.0 * math.atan2(sv, ew)
+        kk = ang / sv if sv > 1e-12 else 2.0 / ew
+        tmp[0], tmp[1], tmp[2] = kk * ex, kk * ey, kk * ez
+        for i in range(3):
+            tmp[3 + i] = bb[k, i] - bf[k, i]
+        # J_r^-1(d_a) = I + S/2 + c S^2: the backward error covariance about q_f
+        c = (1.0 / 12.0 if ang < 1e-4 else
+             1.0 / (ang * ang) - (1.0 + math.cos(ang)) / (2.0 * ang * math.sin(ang)))
+        S[0, 0], S[0, 1], S[0, 2] = 0.0, -tmp[2], tmp[1]
+        S[1, 0], S[1, 1], S[1, 2] = tmp[2], 0.0, -tmp[0]
+        S[2, 0], S[2, 1], S[2, 2] = -tmp[1], tmp[0], 0.0
+        for i in range(3):
+            for j in range(3):
+                s2 = S[i, 0] * S[0, j] + S[i, 1] * S[1, j] + S[i, 2] * S[2, j]
+                J[i, j] = (1.0 if i == j else 0.0) + 0.5 * S[i, j] + c * s2
+        # ---- rotated basis: two tilt axes and the heading axis (the navigation vertical in
+        # body axes, the third row of R(q_f)), then the bias ----
+        qw, qx, qy, qz = qf[k, 0], qf[k, 1], qf[k, 2], qf[k, 3]
+        ux = 2.0 * (qx * qz - qw * qy)
+        uy = 2.0 * (qy * qz + qw * qx)
+        uz = qw * qw - qx * qx - qy * qy + qz * qz
+        nu = math.sqrt(ux * ux + uy * uy + uz * uz)
+        ux, uy, uz = ux / nu, uy / nu, uz / nu
+        if abs(ux) < 0.9:
+            ax, ay, az = 1.0, 0.0, 0.0
+        else:
+            ax, ay, az = 0.0, 1.0, 0.0
+        t1x, t1y, t1z = uy * az - uz * ay, uz * ax - ux * az, ux * ay - uy * ax
+        nt = math.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
+        t1x, t1y, t1z = t1x / nt, t1y / nt, t1z / nt
+        t2x, t2y, t2z = uy * t1z - uz * t1y, uz * t1x - ux * t1z, ux * t1y - uy * t1x
+        G[0, 0], G[0, 1], G[0, 2] = t1x, t1y, t1z
+        G[1, 0], G[1, 1], G[1, 2] = t2x, t2y, t2z
+        G[2, 0], G[2, 1], G[2, 2] = ux, uy, uz
+        for i in range(3):
+            G[3 + i, 3 + i] = 1.0
+        # forward: G Pf G^T; backward: (G A) Pb (G A)^T with A = diag(J, I); d = G tmp
+        for i in range(6):
+            v = 0.0
+            for j in range(6):
+                v += G[i, j] * tmp[j]
+            d[i] = v
+        for i in range(6):
+            for j in range(6):
+                M[i, j] = 0.0
+        for i in range(3):
+            for j in range(3):
+                v = 0.0
+                for u in range(3):
+                    v += G[i, u] * J[u, j]
+                M[i, j] = v
+            M[3 + i, 3 + i] = 1.0
+        _abat(G, Pf[k], Ln, Pfr)
+        _abat(M, Pb[k], Ln, Pbr)
+        for i in range(6):
+            dx[i] = 0.0
+        for i in range(3):
+            y0v[i] = y0[i]
+            mu0[i] = b0[i] - bf[k, i]
+        bad = False
+        if joint:
+            # the prior on the bias rows of the joint block (tilt, [heading,] bias)
+            for i in range(m_all):
+                y0v[i] = y0[all_idx[i] - 3] if all_idx[i] >= 3 else 0.0
+                mu0[i] = (b0[all_idx[i] - 3] - bf[k, all_idx[i] - 3]) if all_idx[i] >= 3 else 0.0
+            r = _fuse_block(Pfr, Pbr, d, all_idx, m_all, True, y0v, mu0, tmp, dx, Pn,
+                            W0, W1, W2, W3)
+            bad = r < 0
+            if not bad:
+                twice += r
+                # the fused covariance of the fused rows; a row left out (heading) keeps
+                # its forward variance and its correlations scaled with the congruence below
+                _sub(Pfr, all_idx, m_all, M)
+                bad = not (_chol(M, m_all, Lf) and _chol(Pn, m_all, Ln))
+                if not bad:
+                    for i in range(6):
+                        for j in range(6):
+                            T[i, j] = 0.0
+                        T[i, i] = 1.0
+                    _congruence_rows(T, Lf, Ln, all_idx, m_all)
+        else:
+            r = _fuse_block(Pfr, Pbr, d, tilt_idx, 2, False, y0v, mu0, tmp, dx, Pn,
+                            W0, W1, W2, W3)
+            bad = r < 0
+            for i in range(6):
+                for j in range(6):
+                    T[i, j] = 0.0
+                T[i, i] = 1.0
+            if not bad:
+                _sub(Pfr, tilt_idx, 2, M)
+                bad = not (_chol(M, 2, Lf) and _chol(Pn, 2, Ln))
+                if not bad:
+                    _congruence_rows(T, Lf, Ln, tilt_idx, 2)
+            if not bad and heading:
+                r = _fuse_block(Pfr, Pbr, d, head_idx, 1, False, y0v, mu0, tmp, dx, Pn,
+                            W0, W1, W2, W3)
+                bad = r < 0
+                if not bad:
+                    T[2, 2] = math.sqrt(Pn[0, 0] / Pfr[2, 2])
+            if not bad:
+                r = _fuse_block(Pfr, Pbr, d, bias_idx, 3, True, y0v, mu0, tmp, dx, Pn,
+                            W0, W1, W2, W3)
+                bad = r < 0
+                if not bad:
+                    twice += r
+                    _sub(Pfr, bias_idx, 3, M)
+                    bad = not (_chol(M, 3, Lf) and _chol(Pn, 3, Ln))
+                    if not bad:
+                        _congruence_rows(T, Lf, Ln, bias_idx, 3)
+        if bad:
+            fwd_only += 1
+            continue
+        # P_s = G^T T (G Pf G^T) T^T G: each block's fused covariance, the forward
+        # correlations between the blocks kept (a congruence: positive definite)
+        _abat(T, Pfr, Ln, Pn)
+        for i in range(6):
+            for j in range(6):
+                Lf[i, j] = G[j, i]
+        _abat(Lf, Pn, Ln, M)
+        for i in range(6):
+            for j in range(6):
+                Pn[i, j] = M[i, j]
+        for i in range(6):
+            for j in range(6):
+                P_s[k, i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
+        # the correction back into the body frame: da = G_att^T dx_att
+        for i in range(3):
+            tmp[i] = G[0, i] * dx[0] + G[1, i] * dx[1] + G[2, i] * dx[2]
+        th = math.sqrt(tmp[0] * tmp[0] + tmp[1] * tmp[1] + tmp[2] * tmp[2])
+        ch = math.cos(0.5 * th)
+        sk = 0.5 - th * th / 48.0 if th < 1e-6 else math.sin(0.5 * th) / th
+        rw, rx, ry, rz = ch, sk * tmp[0], sk * tmp[1], sk * tmp[2]
+        nw = qw * rw - qx * rx - qy * ry - qz * rz
+        nx = qw * rx + qx * rw + qy * rz - qz * ry
+        ny = qw * ry - qx * rz + qy * rw + qz * rx
+        nz = qw * rz + qx * ry - qy * rx + qz * rw
+        nn = math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
+        q_s[k, 0], q_s[k, 1], q_s[k, 2], q_s[k, 3] = nw / nn, nx / nn, ny / nn, nz / nn
+        for i in range(3):
+            b_s[k, i] = bf[k, i] + dx[3 + i]
+    return twice, fwd_only
+
+
+@njit
+def _abat(A, P, W, out) -> None:
+    """``out = A P A^T`` (6 x 6; the zeros of ``A`` skipped; ``W`` scratch)."""
+    for i in range(6):
+        for j in range(6):
+            W[i, j] = 0.0
+        for u in range(6):
+            a = A[i, u]
+            if a != 0.0:
+                for j in range(6):
+                    W[i, j] += a * P[u, j]
+    for i in range(6):
+        for j in range(6):
+            out[i, j] = 0.0
+    for j in range(6):
+        for u in range(6):
+            a = A[j, u]
+            if a != 0.0:
+                for i in range(6):
+                    out[i, j] += W[i, u] * a
+
+
+@njit
+def _congruence_rows(T, Lf, Ln, idx, m) -> None:
+    """``T[idx, idx] = Ln Lf^-1`` (``Lf``, ``Ln`` lower Cholesky factors of the forward and
+    the fused covariance of the block): ``T Pf T^T`` then has the fused block."""
+    for i in range(m):
+        for j in range(m - 1, -1, -1):
+            v = Ln[i, j]
+            for u in range(j + 1, m):
+                v -= T[idx[i], idx[u]] * Lf[u, j]
+            T[idx[i], idx[j]] = v / Lf[j, j]
+
+
+#: Samples per thread of the fusion below which it runs in one thread.
+FUSE_THREAD_MIN = 50_000
+
+
+def _fuse_threads(ins, b0, y0, heading: bool, joint: bool, outs) -> tuple[int, int]:
+    """:func:`_fuse_run` over contiguous slices of the samples in threads (each sample is
+    independent; the compiled loop releases the GIL)."""
+    n_s = ins[0].shape[0]
+    workers = max(1, min(os.cpu_count() or 1, n_s // FUSE_THREAD_MIN))
+    edges = np.linspace(0, n_s, workers + 1).round().astype(int)
+
+    def call(lo: int, hi: int) -> tuple[int, int]:
+        return _fuse_run(*(a[lo:hi] for a in ins), b0, y0, heading, joint,
+                         *(o[lo:hi] for o in outs))
+
+    if workers == 1:
+        return call(0, n_s)
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        parts = list(pool.map(call, edges[:-1], edges[1:]))
+    return sum(p[0] for p in parts), sum(p[1] for p in parts)
+
+
+def _yaw_quat(psi: float) -> np.ndarray:
+    """A rotation by ``psi`` (rad) about the navigation vertical."""
+    return np.array([math.cos(0.5 * psi), 0.0, 0.0, math.sin(0.5 * psi)])
+
+
+def _has_heading_source(models: tuple[MeasurementModel, ...], log: Any) -> bool:
+    return any(type(m) is Magnetometer and m.available(log) for m in models)
+
+
+def smooth(log: Any, *models: MeasurementModel, config: FilterConfig | None = None,
+           initial=None, initial_bias=None, fusion: str = "attitude") -> AttitudeEstimate:
+    """The smoothed attitude and gyro bias of every run of ``log``: the forward filter
+    (:func:`~.filter.estimate` with the same ``models``, ``config``, ``initial`` and
+    ``initial_bias``) fused per sample with a filter run backward over the time-reversed log
+    (method and its limits: the module docstring).
+
+    Returns an :class:`~.attitude_estimate.AttitudeEstimate` of the forward one's shapes and
+    conventions: ``quaternion``, ``euler``, ``bias`` and ``std`` (and ``covariance`` for a
+    6-state filter) smoothed (the INS states of a 9- or 12-state filter are the forward
+    pass's); ``nis``, ``flags``, ``status`` and ``metadata['health']`` are the forward pass's;
+    ``label`` starts with ``smoothed``; ``metadata['smoother']`` says how it was made."""
+    fusion = choice("fusion", fusion, FUSIONS)
+    if config is not None and not isinstance(config, FilterConfig):
+        raise TypeError(f"argument 'config' must be a FilterConfig or None; got {config!r}")
+    plan_f = prepare(log, *models, config=config, initial=initial, initial_bias=initial_bias)
+    models = plan_f.models
+    cfg_f = plan_f.config
+    est_meta_sample = (cfg_f.gyro_sample if cfg_f.gyro_sample is not None else
+                       str(dict(getattr(log, "metadata", {}) or {}).get("gyro_sample",
+                                                                        "interval-mean")))
+    log_b = reversed_log(log, est_meta_sample)
+    models_b, dropped = _backward_models(models, log_b)
+    heading_b = FUSE_HEADING and _has_heading_source(models_b, log_b)
+    cfg_b = replace(cfg_f, gyro_sample=est_meta_sample)
+    b = plan_f.runs
+    b0 = (np.zeros((b, 3)) if initial_bias is None else
+          np.broadcast_to(as_array("initial_bias", initial_bias, trailing=(3,)), (b, 3)))
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        fut = pool.submit(run, plan_f, covariance="full")
+        try:
+            plan_b: FilterPlan = prepare(log_b, *models_b, config=cfg_b, initial_bias=-b0)
+            est_b = run(plan_b, covariance="full")
+        finally:
+            est_f = fut.result()
+    n = plan_f.n_states
+    sig_b = np.broadcast_to(np.asarray(cfg_f.bias_sigma, dtype=float), (3,))
+    y0 = 1.0 / sig_b**2
+    sign = np.array([1.0, 1.0, 1.0, -1.0, -1.0, -1.0])
+    q_out = np.empty_like(est_f.quaternion)
+    b_out = np.empty_like(est_f.bias)
+    P6 = np.empty((*est_f.quaternion.shape[:2], N_FUSED, N_FUSED))
+    kept = forward_only = 0
+    psis = []
+    assert est_f.covariance is not None and est_b.covariance is not None
+    for r in range(b):
+        qb = np.flip(est_b.quaternion[r], axis=0)
+        if not heading_b:
+            # the backward heading onto the forward one at the last sample (navigation frame
+            # turned about the vertical: the body-frame error state is unchanged)
+            dq = quat_multiply(est_f.quaternion[r, -1], quat_conjugate(qb[-1]))
+            psi = float(2.0 * np.arctan2(dq[3], dq[0])) if np.all(np.isfinite(dq)) else 0.0
+            qb = quat_multiply(_yaw_quat(psi), qb)
+            psis.append(float(psi))
+        bb = -np.flip(est_b.bias[r], axis=0)
+        Pb = np.flip(est_b.covariance[r, :, :N_FUSED, :N_FUSED], axis=0) * np.outer(sign, sign)
+        k_, f_ = _fuse_threads(
+            (np.ascontiguousarray(est_f.quaternion[r]), np.ascontiguousarray(est_f.bias[r]),
+             np.ascontiguousarray(est_f.covariance[r, :, :N_FUSED, :N_FUSED]),
+             np.ascontiguousarray(qb), np.ascontiguousarray(bb), np.ascontiguousarray(Pb)),
+            np.ascontiguousarray(b0[r]), y0, heading_b, fusion == "joint",
+            (q_out[r], b_out[r], P6[r]))
+        kept += k_
+        forward_only += f_
+    std = np.array(est_f.std)
+    std[..., :N_FUSED] = np.sqrt(np.maximum(np.einsum("bnii->bni", P6), 0.0))
+    meta = dict(est_f.metadata)
+    meta["estimator"] = "dualarc.estimators.smoother"
+    meta["forward_label"] = est_f.label
+    meta["smoother"] = {
+        "method": "two-filter: forward filter + backward filter on the time-reversed log, "
+                  "fused per sample in information form on the body-frame error state "
+                  "[dalpha, dbeta], the bias prior counted once",
+        "fused_states": N_FUSED,
+        "backward_models": [type(m).__name__ for m in models_b],
+        "dropped_backward": dropped,
+        "gyro_sample": est_meta_sample,
+        "backward_heading": ("own (magnetometer): fused" if heading_b else
+                             "not fused: the backward estimate turned about the vertical onto "
+                             "the forward heading at the last sample, its heading "
+                             "marginalised out (the smoothed heading is the forward one, "
+                             "corrected only through the tilt)"),
+        "heading_alignment_rad": psis,
+        "fusion": fusion,
+        "prior_twice_samples": kept,
+        "forward_only_samples": forward_only,
+        "backward_status": [int(s) for s in est_b.status],
+        "backward_health": est_b.metadata.get("health"),
+        "states_not_smoothed": list(range(N_FUSED, n)),
+    }
+    return AttitudeEstimate(
+        time=est_f.time, quaternion=q_out, euler=quat_to_euler(q_out, unit=True), bias=b_out,
+        velocity=est_f.velocity, covariance=P6 if n == N_FUSED else None, std=std,
+        innovations=None, nis=est_f.nis, flags=est_f.flags, status=est_f.status,
+        label=f"smoothed (two-filter) {est_f.label}", metadata=meta,
+        truth_fed=est_f.truth_fed)
