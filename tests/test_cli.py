@@ -385,3 +385,23 @@ def test_estimate_prints_a_likely_frame_error_loudly(tmp_path, capsys):
     assert "WARNING" in err and "upside down" in err and "z-up" in err
     metrics = json.loads(next(out.glob("*-metrics.json")).read_text())
     assert any("upside down" in w for w in metrics["health"]["warnings"])
+
+
+def test_estimate_smooth_on_a_recorded_trial(tmp_path, capsys):
+    """`dualarc estimate --smooth`: the forward-backward estimate of a recorded log, labelled
+    so, with a lower inclination RMSE than the causal one on BROAD trial 02 (0.367 against
+    0.429 deg, measured by benchmarks/bench_smoother.py)."""
+    from golden_cases import BROAD, data_dir
+
+    path = data_dir() / BROAD["02"]
+    if not path.exists():
+        pytest.skip(f"real data not found: {path} (set DUALARC_SHARED_DATA to the folder that "
+                    "holds broad/ and px4/)")
+    runs = {}
+    for flag in ([], ["--smooth"]):
+        out = tmp_path / ("smooth" if flag else "causal")
+        assert main(["estimate", str(path), "--out", str(out), "--json", "-q", "--no-plot",
+                     *flag]) == 0
+        runs[bool(flag)] = json.loads(capsys.readouterr().out)
+    assert "smoothed" in runs[True]["estimator"] and "smoothed" not in runs[False]["estimator"]
+    assert runs[True]["inclination_rmse_deg"] < runs[False]["inclination_rmse_deg"] - 0.03

@@ -83,6 +83,10 @@ def add_parser(subparsers: argparse._SubParsersAction,
     e.add_argument("--no-magnetometer", action="store_true",
                    help="do not use the log's magnetometer (by default a log with one gets "
                         "a heading from it, with magnetic disturbance rejection)")
+    e.add_argument("--smooth", action="store_true",
+                   help="the smoothed estimate: the filter run forward and backward over "
+                        "the recorded log and fused per sample (attitude and gyro bias; "
+                        "dualarc.estimators.smoother; logs that fit in memory)")
     e.add_argument("--vehicle", default=None, choices=("generic", "aircraft"),
                    help="vehicle dynamics for the flight-regime logic (default: the log's "
                         "metadata 'vehicle', else generic)")
@@ -325,6 +329,10 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise UsageError(flagify(exc)) from None
     if log.n_runs * log.n_samples > LONG_LOG_SAMPLES:
+        if getattr(args, "smooth", False):
+            raise UsageError(f"--smooth: the log has {log.n_runs * log.n_samples} samples, "
+                             f"more than the {LONG_LOG_SAMPLES} that are estimated in memory; "
+                             "the chunked estimate of a long log is causal only")
         return _estimate_long(args, log, models, config, progress)
     return _estimate_once(args, log, models, config, progress)
 
@@ -349,7 +357,12 @@ def _estimate_once(args: argparse.Namespace, log: Any, models: Any, config: Any,
     t0 = time.perf_counter()
     with progress.phase(f"estimating ({log.n_runs} run(s) x {log.n_samples} samples)",
                         estimate_s=2e-6 * log.n_runs * log.n_samples + 0.5, tick=True):
-        est = estimate(log, *models, config=config)
+        if getattr(args, "smooth", False):
+            from ..estimators.smoother import smooth
+
+            est = smooth(log, *models, config=config)
+        else:
+            est = estimate(log, *models, config=config)
     wall = time.perf_counter() - t0
     metrics = attitude_metrics(est, log)
     health = est.metadata["health"]
