@@ -143,3 +143,26 @@ def test_px4_vehicle_from_mav_type():
 
     meta = read_px4(path).metadata
     assert meta["vehicle"] == "generic" and meta["vehicle_from"] == "PX4 parameter MAV_TYPE = 2"
+
+
+def test_a_gyro_bias_step_at_rest_is_relearnt_after_a_realignment():
+    """A still sensor whose x gyro bias steps by 5 deg/s at t = 30 s: the gravity rejections
+    that follow end in a re-alignment that makes the horizontal bias as uncertain as at
+    turn-on (the vertical part, which gravity cannot see, is left alone), so the bias is
+    relearnt: the tilt is within 1 deg 30 s after the step and the vertical bias unchanged
+    (before: 16 re-alignments and 18 deg of tilt 30 s after, 26 deg in the issue's case),
+    the run degraded naming the re-alignment."""
+    rng = np.random.default_rng(0)
+    n = 12000
+    g = 0.002 * rng.standard_normal((n, 3))
+    a = np.array([0.0, 0.0, -G0]) + 0.03 * rng.standard_normal((n, 3))
+    g[3000:, 0] += 5.0 * DEG
+    est = estimate(SensorLog.from_arrays(g, a, rate_hz=RATE, metadata={
+        "gyro_noise_std": 0.002, "accel_noise_std": 0.03}))
+    e = quat_to_euler(est.quaternion)[0]
+    tilt = np.degrees(np.hypot(e[:, 0], e[:, 1]))
+    assert tilt[6000:].max() < 1.0
+    assert abs(np.degrees(est.bias[0, -1, 0]) - 5.0) < 0.1
+    assert abs(np.degrees(est.bias[0, -1, 2])) < 0.1
+    run = est.metadata["health"]["runs"][0]
+    assert run["verdict"] == "degraded" and 1 <= run["realignments"] <= 3

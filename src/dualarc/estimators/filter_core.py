@@ -601,6 +601,24 @@ def realign(x, P, n, cfg, which):
             P[j, i] = 0.0
     for i in range(3):
         P[i, i] = cfg[C_P0_ATT]
+    if which == 0:
+        # gravity rejected for seconds on end: a gyro-bias step or ramp that the bias random
+        # walk cannot follow is the likely cause; the bias about the two horizontal axes
+        # (those gravity observes) is as uncertain as at turn-on again, decorrelated (the part
+        # along the vertical, which gravity cannot see, keeps its variance)
+        w, qx, qy, qz = x[X_Q], x[X_Q + 1], x[X_Q + 2], x[X_Q + 3]
+        v0 = 2.0 * (qx * qz - qy * w)
+        v1 = 2.0 * (qy * qz + qx * w)
+        v2 = w * w - qx * qx - qy * qy + qz * qz
+        for i in range(n):
+            for j in range(3, 6):
+                if i < 3 or i >= 6:
+                    P[i, j] = 0.0
+                    P[j, i] = 0.0
+        vz = (v0, v1, v2)
+        for i in range(3):
+            for j in range(3):
+                P[3 + i, 3 + j] += cfg[C_P0_BIAS] * ((1.0 if i == j else 0.0) - vz[i] * vz[j])
     if n >= 9 and which == 2:
         for i in range(n):
             for j in range(6, 9):
