@@ -8,7 +8,8 @@ Conventions (SI, radians, body x-forward/y-right/z-down, NED, scalar-first Hamil
 quaternion rotating body vectors into NED, Euler 3-2-1) are documented in
 ``docs/conventions.md``.
 
-The top-level API, ``dualarc.estimate``, ``dualarc.read_log`` and ``dualarc.Estimate``
+The top-level API, ``dualarc.estimate``, ``dualarc.read_log``, ``dualarc.Estimate`` and the
+streaming ``dualarc.Filter``
 (:mod:`dualarc.api`), is loaded on first use by the module ``__getattr__`` below, so that
 ``import dualarc`` imports nothing more.
 """
@@ -18,7 +19,7 @@ from typing import Any
 __version__ = "0.1.0"
 
 #: Names re-exported from :mod:`dualarc.api` on first access.
-API_NAMES = ("Estimate", "estimate", "read_log")
+API_NAMES = ("Estimate", "Filter", "estimate", "read_log")
 
 
 def __getattr__(name: str) -> Any:

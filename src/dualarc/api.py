@@ -1,6 +1,6 @@
-"""The top-level API (issue 22): ``import dualarc as da``; ``da.estimate(gyr, acc, ...)`` and
-``da.read_log(path)``, re-exported lazily by ``dualarc/__init__.py`` (``import dualarc`` itself
-stays light).
+"""The top-level API (issue 22): ``import dualarc as da``; ``da.estimate(gyr, acc, ...)``,
+``da.read_log(path)`` and the streaming ``da.Filter(rate_hz=...)``, re-exported lazily by
+``dualarc/__init__.py`` (``import dualarc`` itself stays light).
 
 ``estimate`` takes plain ``(N, 3)`` arrays (as ``vqf``, ``ahrs`` and ``imufusion`` do), a
 :class:`~dualarc.sensors.log.SensorLog` or a ``pandas.DataFrame`` with the CSV column names of
@@ -23,11 +23,19 @@ from . import readers
 from .attitude import quat_conjugate, quat_multiply, quat_to_rotvec
 from .estimators.attitude_estimate import AttitudeEstimate
 from .estimators.filter import estimate as filter_estimate
+from .estimators.streaming import StreamingFilter
 from .sensors.log import CSV_COLUMNS, SensorLog
 from .validation import as_array, choice, describe
 
-__all__ = ["DATAFRAME_COLUMNS", "Estimate", "estimate", "log_in_body", "quaternion_sentence",
-           "read_log"]
+__all__ = ["DATAFRAME_COLUMNS", "Estimate", "Filter", "estimate", "log_in_body",
+           "quaternion_sentence", "read_log"]
+
+#: The streaming filter, ``da.Filter(rate_hz=..., frame="FRD", models=None, config=None,
+#: **metadata)``: ``update(gyr, acc, mag=None)`` per sample, ``update_batch`` per chunk, the
+#: numbers of :func:`estimate` on the whole recording
+#: (:class:`~dualarc.estimators.streaming.StreamingFilter`; its rules: a latency of 0.2 s for
+#: the input screening's look-ahead, a buffered start, the lone-IMU models).
+Filter = StreamingFilter
 
 #: The ``pandas.DataFrame`` columns :func:`estimate` reads (``docs/sensor-log.md``), by
 #: :class:`~dualarc.sensors.log.SensorLog` field.  Each group is all-or-nothing.

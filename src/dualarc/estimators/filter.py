@@ -195,7 +195,7 @@ def _meta(log: Any) -> dict[str, Any]:
     return dict(getattr(log, "metadata", {}) or {})
 
 
-def _gravity(log: Any, config: FilterConfig) -> float:
+def gravity_of(log: Any, config: FilterConfig) -> float:
     if config.gravity is not None:
         return float(config.gravity)
     meta = _meta(log)
@@ -234,7 +234,7 @@ TURNS_SUGGEST_FRACTION = 0.05
 TURNS_SUGGEST_S = 10.0
 
 
-def _aircraft_suggestion(models: tuple[MeasurementModel, ...], flags: np.ndarray,
+def aircraft_suggestion(models: tuple[MeasurementModel, ...], flags: np.ndarray,
                          dt: float) -> list[str]:
     """A warning when a lone IMU run as a generic vehicle (gravity without acceleration
     compensation, turns not discounted) shows sustained coordinated turns: in an aircraft the
@@ -361,7 +361,7 @@ def resolved(config: FilterConfig, log: Any) -> FilterConfig:
     return replace(config, **changes) if changes else config
 
 
-def _config_vector(log: Any, config: FilterConfig, dt: float, g: float) -> np.ndarray:
+def config_vector(log: Any, config: FilterConfig, dt: float, g: float) -> np.ndarray:
     meta = _meta(log)
     cfg = L.CONFIG.vector()  # every block's declared defaults
     s_g = config.gyro_noise
@@ -477,6 +477,17 @@ def screen_inputs(time: np.ndarray, gyro: np.ndarray, f: np.ndarray):
     return _screened(gyro, f, flags)
 
 
+def screen_block(gyro: np.ndarray, f: np.ndarray, need: int, clip: float):
+    """:func:`screen_inputs` on a block of samples (B, n, 3) without the gap check:
+    ``need`` samples make a frozen or dead stretch, ``clip`` is the gyro's full-scale plateau
+    (0: none).  Returns ``(gyro, f, flags)`` as :func:`screen_inputs` does."""
+    g = np.ascontiguousarray(gyro, dtype=float)
+    fa = np.ascontiguousarray(f, dtype=float)
+    flags = np.zeros(g.shape[:2], dtype=np.int64)
+    _screen_loop(g, fa, need, clip, SPIKE_JUMP, SPIKE_LIMIT, GYRO_SPIKE_JUMP, flags)
+    return _screened(g, fa, flags)
+
+
 def _screened(gyro: np.ndarray, f: np.ndarray, flags: np.ndarray):
     """``(gyro, f, flags)`` with the faulty samples of :func:`screen_inputs` set to NaN."""
     gf = (flags & (L.F_GYRO_FROZEN | L.F_GYRO_SPIKE)) > 0
@@ -584,11 +595,11 @@ def _inputs(log: Any, models: tuple[MeasurementModel, ...], config: FilterConfig
     b, n_s = gyro.shape[:2]
     dts = np.diff(t)
     dt = float(np.median(dts)) if dts.size else 0.01
-    g = _gravity(log, config)
+    g = gravity_of(log, config)
     f, f_std, m = _specific_force(log)
     gyro, f, faults = screen_inputs(t, gyro, f)
     inputs = KernelInputs(b=b, n_samples=n_s, dt=dt, gravity=g, gyro=gyro, f=f,
-                          cfg=_config_vector(log, config, dt, g), f_std=f_std)
+                          cfg=config_vector(log, config, dt, g), f_std=f_std)
     inputs.faults = faults
     check_claims(models)
     for model in models:
@@ -602,7 +613,7 @@ def level_samples(inputs: KernelInputs) -> int:
     return max(3, min(inputs.n_samples, round(0.1 / inputs.dt)))
 
 
-def _level_window(f: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+def level_window(f: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
     """Per run of ``f`` (B, N, 3): the median over the valid samples of the ``k`` beginning
     at its first valid one, and that sample's index (-1: none valid, the median NaN)."""
     b = f.shape[0]
@@ -622,13 +633,13 @@ def _runs_text(runs: np.ndarray) -> str:
     return f"[{shown}]" if runs.size <= 10 else f"[{shown}, ...] ({runs.size} runs)"
 
 
-def _initial(log: Any, inputs: KernelInputs, config: FilterConfig,
+def initial_conditions(log: Any, inputs: KernelInputs, config: FilterConfig,
              models: tuple[MeasurementModel, ...], initial, initial_bias,
              y_vel: np.ndarray | None = None,
              level: tuple[np.ndarray, np.ndarray] | None = None):
     """``(x0, P0, heading_from)``.  ``inputs``: the whole log's, or (a long log) its first
     samples, with ``y_vel`` the whole log's GNSS velocity for the initial course and
-    ``level`` the levelling window of :func:`_level_window` (default: from ``inputs``)."""
+    ``level`` the levelling window of :func:`level_window` (default: from ``inputs``)."""
     b, n = inputs.b, inputs.n_states
     x0 = np.zeros((b, K.NX))
     x0[:, L.X_LP : L.X_LP + 6] = np.nan
@@ -641,7 +652,7 @@ def _initial(log: Any, inputs: KernelInputs, config: FilterConfig,
         # to a spike), taken where the log's specific force begins when it begins late
         k = level_samples(inputs)
         if level is None:
-            level = _level_window(inputs.f, k)
+            level = level_window(inputs.f, k)
         f0, start = level
         late = np.flatnonzero(start > 0)
         if late.size:
@@ -917,7 +928,7 @@ class FilterPlan:
         return self.inputs.n_samples
 
 
-def _checked_config(config: FilterConfig | None, log: Any) -> FilterConfig:
+def checked_config(config: FilterConfig | None, log: Any) -> FilterConfig:
     config = FilterConfig() if config is None else config
     if not isinstance(config, FilterConfig):
         raise TypeError(f"argument 'config' must be a FilterConfig; got {config!r}")
@@ -949,11 +960,12 @@ def prepare(log: Any, *models: MeasurementModel, config: FilterConfig | None = N
     force of the first 0.1 s and at least 3 samples (:func:`level_samples`), and fewer give no
     estimate worth a health record."""
     _check_length(log)
-    config = _checked_config(config, log)
+    config = checked_config(config, log)
     if not models:
         models = default_models(log)
     t, inputs = _inputs(log, tuple(models), config)
-    x0, P0, heading_from = _initial(log, inputs, config, tuple(models), initial, initial_bias)
+    x0, P0, heading_from = initial_conditions(log, inputs, config, tuple(models), initial,
+                                              initial_bias)
     return FilterPlan(log=log, models=tuple(models), config=config, time=t,
                       dt=np.concatenate([[0.0], np.diff(t)]), inputs=inputs,
                       columns=kernel_columns(inputs), x0=x0,
@@ -1062,7 +1074,7 @@ def run(plan: FilterPlan, *, covariance: str = "diag",
         bias=outs.bias, velocity=outs.velocity if n >= 9 else None, covariance=cov, std=std,
         innovations=outs.innovations if innovations else None, nis=outs.nis, flags=flags,
         status=status, label=f"filter: {label}", metadata=meta, truth_fed=inputs.truth_fed)
-    warnings = [*inputs.warnings, *_aircraft_suggestion(plan.models, flags, inputs.dt)]
+    warnings = [*inputs.warnings, *aircraft_suggestion(plan.models, flags, inputs.dt)]
     meta["health"] = health_record(est, inputs.dt, warnings=warnings,
                                    disagreeing=_reference_warnings(
                                        q_out, getattr(plan.log, "reference_quaternion", None)))
@@ -1125,7 +1137,7 @@ class _Slicer:
         self.need = max(3, round(FROZEN_TIME / self.dt))
         self.clip = clip_level(lambda: (self.gyro[:, s0 : s0 + BLOCK]
                                         for s0 in range(0, self.n, BLOCK)))
-        self.g = _gravity(log, config)
+        self.g = gravity_of(log, config)
         self.f, self.f_std, self.m = _specific_force(log, convert=False)
 
     def fresh(self) -> list[dict[str, Any]]:
@@ -1152,7 +1164,7 @@ class _Slicer:
         return _screened(g, fa, flags)
 
     def level(self, k: int, block: int) -> tuple[np.ndarray, np.ndarray]:
-        """:func:`_level_window` of the whole log: the first ``k`` samples, then (a run whose
+        """:func:`level_window` of the whole log: the first ``k`` samples, then (a run whose
         specific force begins later) ``block`` samples at a time until it begins."""
         f0 = np.full((self.b, 3), np.nan)
         start = np.full(self.b, -1)
@@ -1161,7 +1173,7 @@ class _Slicer:
             while s0 < self.n:
                 s1 = min(self.n, s0 + (k if s0 == 0 else max(block, k)))
                 w = self.screen(r, s0, min(self.n, s1 + k))[1]
-                fr, first = _level_window(w, k)
+                fr, first = level_window(w, k)
                 if 0 <= first[0] < s1 - s0:  # its whole window lies in w
                     f0[r], start[r] = fr[0], first[0] + s0
                     break
@@ -1177,7 +1189,7 @@ class _Slicer:
         f = parts[0][1] if len(parts) == 1 else np.concatenate([p[1] for p in parts])
         faults = parts[0][2] if len(parts) == 1 else np.concatenate([p[2] for p in parts])
         inputs = KernelInputs(b=len(runs), n_samples=s1 - s0, dt=self.dt, gravity=self.g,
-                              gyro=gyro, f=f, cfg=_config_vector(self.log, self.config,
+                              gyro=gyro, f=f, cfg=config_vector(self.log, self.config,
                                                                  self.dt, self.g),
                               f_std=self.f_std, start=s0,
                               runs=slice(runs.start, runs.stop), log_shape=(self.b, self.n))
@@ -1193,7 +1205,7 @@ class _Slicer:
         return inputs
 
 
-def _can_start(inputs: KernelInputs) -> bool:
+def can_start(inputs: KernelInputs) -> bool:
     """Whether a run's first slice holds a finite value of every gyro and specific-force
     channel and a complete specific-force row: where the models' low-passes start."""
     g, f = inputs.gyro, inputs.f
@@ -1239,7 +1251,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
         raise ValueError(f"argument 'chunk' must be a positive integer; got {chunk!r}")
     chunk = int(chunk)
     _check_length(log)
-    config = _checked_config(config, log)
+    config = checked_config(config, log)
     if not models:
         models = default_models(log)
     sl = _Slicer(log, tuple(models), config)
@@ -1247,11 +1259,10 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     # the initial state from the first samples (0.1 s) of every run, as estimate() takes it
     head = sl.inputs(range(b), 0, min(n_s, max(3, min(n_s, round(0.1 / sl.dt)))),
                      [sl.fresh() for _ in range(b)])
-    x0, P0, heading_from = _initial(log, head, config, tuple(models), initial, initial_bias,
-                                    y_vel=(None if head.get(COL_VEL_Y) is None else
-                                           np.asarray(log.gnss_velocity)),
-                                    level=None if initial is not None
-                                    else sl.level(level_samples(head), chunk))
+    y_vel = None if head.get(COL_VEL_Y) is None else np.asarray(log.gnss_velocity)
+    x0, P0, heading_from = initial_conditions(
+        log, head, config, tuple(models), initial, initial_bias, y_vel=y_vel,
+        level=None if initial is not None else sl.level(level_samples(head), chunk))
     n = head.n_states
     folder.mkdir(parents=True, exist_ok=True)
     handles = {}
@@ -1281,7 +1292,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
             while s0 < n_s:
                 s1 = min(n_s, s0 + chunk)
                 inputs = sl.inputs(range(r, r + 1), s0, s1, carries)
-                while s0 == 0 and s1 < n_s and not _can_start(inputs):
+                while s0 == 0 and s1 < n_s and not can_start(inputs):
                     # inputs missing for longer than a chunk: a longer first chunk, so that
                     # every low-pass starts on its first finite sample as in one run
                     s1 = min(n_s, 2 * s1)
