@@ -8,7 +8,8 @@ body vectors into NED.
 * :func:`read_px4` - a PX4 flight log (ULog; needs ``pyulog``).
 * :func:`read_log` - dispatch on the file extension (``.csv``, ``.npz``, ``.hdf5``/``.h5``,
   ``.ulg``).
-* :func:`inclination_error`, :func:`broad_rmse` - the BROAD benchmark's heading-free error.
+* :func:`inclination_error`, :func:`broad_rmse` - the BROAD benchmark's heading-free error
+  (radians; :func:`broad_rmse_deg` in degrees, as the command line prints it).
 * :func:`attitude_metrics` - a summary of an estimate against the log's reference (a dict, in
   degrees: this is a reporting edge).
 
@@ -48,8 +49,10 @@ __all__ = [
     "SUPPORTED_FORMATS",
     "attitude_metrics",
     "broad_rmse",
+    "broad_rmse_deg",
     "heading_error",
     "heading_rmse",
+    "heading_rmse_deg",
     "inclination_error",
     "mekf_parameters",
     "read_broad",
@@ -785,8 +788,9 @@ def _score_mask(log: SensorLog, inc: np.ndarray) -> np.ndarray:
 
 
 def broad_rmse(estimate: Any, log: SensorLog):
-    """RMSE (rad) of :func:`inclination_error` over the movement samples
-    (``log.truth['movement']``, all samples when absent) where the reference exists.
+    """RMSE in **radians** (:func:`broad_rmse_deg`: degrees) of :func:`inclination_error`
+    over the movement samples (``log.truth['movement']``, all samples when absent) where the
+    reference exists.
     ``estimate``: an :class:`~dualarc.estimators.attitude_estimate.AttitudeEstimate` or quaternions
     (B, N, 4).  A float for a single run, an array (B,) otherwise."""
     if log.reference_quaternion is None:
@@ -799,6 +803,12 @@ def broad_rmse(estimate: Any, log: SensorLog):
         out = np.sqrt(sq.sum(axis=-1) / cnt)
     out = np.where(cnt > 0, out, np.nan)
     return float(out[0]) if out.shape == (1,) else out
+
+
+def broad_rmse_deg(estimate: Any, log: SensorLog):
+    """:func:`broad_rmse` in **degrees** (the unit the command line and the BROAD papers
+    print): a float for a single run, an array (B,) otherwise."""
+    return to_deg(broad_rmse(estimate, log))
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -828,11 +838,11 @@ def _heading_residual(psi: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np
 
 
 def heading_rmse(estimate: Any, log: SensorLog):
-    """RMSE (rad) of :func:`heading_error` over the samples :func:`broad_rmse` scores, after
-    removing its circular mean per run: the constant angle between the reference's
-    navigation frame and the estimate's (magnetic north against an optical system's axes, or
-    an arbitrary 6-axis start) is not an error.  Returns ``(rmse, offset)``, floats for a
-    single run, arrays (B,) otherwise."""
+    """RMSE in **radians** (:func:`heading_rmse_deg`: degrees) of :func:`heading_error` over
+    the samples :func:`broad_rmse` scores, after removing its circular mean per run: the
+    constant angle between the reference's navigation frame and the estimate's (magnetic
+    north against an optical system's axes, or an arbitrary 6-axis start) is not an error.
+    Returns ``(rmse, offset)`` (rad), floats for a single run, arrays (B,) otherwise."""
     if log.reference_quaternion is None:
         raise ValueError("heading_rmse needs log.reference_quaternion; the log has no "
                          "reference")
@@ -846,6 +856,12 @@ def heading_rmse(estimate: Any, log: SensorLog):
     if rmse.shape == (1,):
         return float(rmse[0]), float(offset[0])
     return rmse, offset
+
+
+def heading_rmse_deg(estimate: Any, log: SensorLog):
+    """:func:`heading_rmse` in **degrees**: ``(rmse_deg, offset_deg)``."""
+    rmse, offset = heading_rmse(estimate, log)
+    return to_deg(rmse), to_deg(offset)
 
 
 def attitude_metrics(est: Any, log: SensorLog) -> dict[str, Any]:

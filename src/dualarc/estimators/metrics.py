@@ -33,14 +33,16 @@ def wrap(angle) -> np.ndarray:
 
 
 def rmse(error, axis=None) -> np.ndarray:
-    """Root mean square, ignoring NaN."""
+    """Root mean square, ignoring NaN, in the unit of ``error`` (radians for the angle
+    errors of this package, which are SI inside)."""
     e = np.asarray(error, dtype=float)
     return np.sqrt(np.nanmean(e * e, axis=axis))
 
 
 def time_to_converge(time, error, threshold) -> np.ndarray:
-    """First time after which ``|error|`` stays at or below ``threshold`` (per run, (B,));
-    ``inf`` if it never settles.  ``error`` (B, N)."""
+    """First time (in the unit of ``time``, s) after which ``|error|`` stays at or below
+    ``threshold`` (in the unit of ``error``: radians for an angle) per run, (B,); ``inf`` if
+    it never settles.  ``error`` (B, N)."""
     t = as_array("time", time, ndim=1)
     e = np.abs(as_array("error", error, ndim=2, finite=False))
     bad = ~(e <= threshold)
