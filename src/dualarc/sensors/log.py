@@ -95,6 +95,19 @@ _GNSS = ("gnss_vn_m_s", "gnss_ve_m_s", "gnss_vd_m_s")
 _REF = ("ref_q0", "ref_qx", "ref_qy", "ref_qz")
 _MAG = ("mag_x", "mag_y", "mag_z")
 
+def _column_unit(name: str) -> str:
+    """The unit of a CSV column (``docs/sensor-log.md``)."""
+    for suffix, unit in (("_rad_s", "rad/s"), ("_m_s2", "m/s^2"), ("_m_s", "m/s"),
+                         ("_rad", "rad"), ("_s", "s"), ("_saturated", "1 = saturated")):
+        if name.endswith(suffix):
+            return unit
+    if name.startswith("ref_q"):
+        return "quaternion (scalar first, body -> NED)"
+    if name.startswith("mag_"):
+        return UNITS["magnetometer"]
+    return ""
+
+
 #: Fixed CSV columns (array columns ``<name>_m_s2`` and ``<name>_saturated`` come from the
 #: geometry's sensor names).
 CSV_COLUMNS: tuple[str, ...] = ("time_s", *_GYRO, *_ACCEL, *_AIR.values(), *_GNSS, *_REF,
@@ -735,6 +748,42 @@ class SensorLog:
             names += [f"{nm}_saturated" for nm in self.geometry.names]
             cols += [c.astype(float) for c in self.saturated[b].T]
         return names, cols
+
+    def to_dataframe(self, run: int | None = None):
+        """One run as one time-aligned ``pandas.DataFrame`` (needs pandas): ``time_s``, the
+        gyro and accelerometer (and an array's accelerometers), then whichever of air data,
+        GNSS velocity (NED), the reference quaternion and the magnetometer the log holds, under
+        the CSV column names and units of ``docs/sensor-log.md`` (what :meth:`to_csv` writes
+        and ``da.estimate(df)`` reads back).
+
+        The alignment rule: the log's own time base.  Every field of a SensorLog is already
+        per sample of ``time`` (a reader puts a slower source on the IMU's samples, NaN
+        between its fixes), so the rows are the samples and nothing is resampled or
+        interpolated; NaN marks a value absent at that sample.  ``run`` selects the run when
+        ``B > 1``.  ``df.attrs`` holds ``metadata`` (the log's) and ``units`` (by column)."""
+        try:
+            import pandas as pd
+        except ImportError as exc:
+            raise ImportError("SensorLog.to_dataframe needs pandas, which is not installed "
+                              "(pip install pandas); SensorLog.to_csv writes the same table "
+                              "without it") from exc
+        if run is None:
+            if self.n_runs != 1:
+                raise ValueError(f"argument 'run' is required: the log holds {self.n_runs} "
+                                 "runs and a table holds one")
+            run = 0
+        if isinstance(run, bool) or not isinstance(run, (int, np.integer)):
+            raise TypeError(f"argument 'run' must be an integer; got {describe(run)}")
+        if not -self.n_runs <= run < self.n_runs:
+            raise IndexError(f"argument 'run': index {run} out of range for {self.n_runs} "
+                             "run(s)")
+        names, cols = self._columns(int(run) % self.n_runs)
+        df = pd.DataFrame({n: np.asarray(c) for n, c in zip(names, cols, strict=True)})
+        df.attrs["metadata"] = dict(self.metadata)
+        df.attrs["units"] = {n: _column_unit(n) for n in names}
+        df.attrs["alignment"] = ("the log's own time base: every field per sample of time_s, "
+                                 "NaN where a source has no value; nothing resampled")
+        return df
 
     def to_csv(self, path: str | Path, *, run: int | None = None) -> Path:
         """Write one run to a CSV file (columns and units in ``docs/sensor-log.md``).
