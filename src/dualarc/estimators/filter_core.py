@@ -466,6 +466,15 @@ def update1(x, P, n, H, nu, r, gate, ws, innov, nis, slot, nis_slot):
     Kg = ws[10, 3, :n]
     for i in range(n):
         Kg[i] = U[i] / S
+    apply_scalar_gain(x, P, n, Kg, U, S, nu, ws)
+    return True
+
+
+@njit
+def apply_scalar_gain(x, P, n, Kg, U, S, nu, ws):
+    """A scalar observation's update with the gain ``Kg`` (n,): Joseph form ``P - K U^T -
+    U K^T + K S K^T`` (``U = H P``, ``S`` its innovation variance; right for any gain, so a
+    model may restrict its gain first), and the correction ``Kg nu`` applied to the state."""
     for i in range(n):
         for j in range(i, n):
             w = P[i, j] - Kg[i] * U[j] - U[i] * Kg[j] + Kg[i] * S * Kg[j]
@@ -475,7 +484,6 @@ def update1(x, P, n, H, nu, r, gate, ws, innov, nis, slot, nis_slot):
     for i in range(n):
         dx[i] = Kg[i] * nu
     apply_dx(x, dx, n)
-    return True
 
 
 @njit

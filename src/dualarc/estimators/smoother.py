@@ -172,18 +172,8 @@ def _backward_models(models: tuple[MeasurementModel, ...], log_b: Any
 def _chol_inv(A, m, out, L) -> bool:
     """``out[:m, :m] = A[:m, :m]^-1`` for a symmetric positive-definite ``A`` (Cholesky, ``L``
     scratch); False (``out`` undefined) when ``A`` is not positive definite."""
-    for j in range(m):
-        s = A[j, j]
-        for k in range(j):
-            s -= L[j, k] * L[j, k]
-        if not (s > 0.0):
-            return False
-        L[j, j] = math.sqrt(s)
-        for i in range(j + 1, m):
-            s = A[i, j]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            L[i, j] = s / L[j, j]
+    if not _chol(A, m, L):
+        return False
     # L^-1 (lower), then out = L^-T L^-1
     for i in range(m):
         for j in range(m):

@@ -22,7 +22,7 @@ from ..filter_core import (
     X_B,
     X_NREAL,
     X_Q,
-    apply_dx,
+    apply_scalar_gain,
     dcm,
     quat_step,
 )
@@ -315,13 +315,5 @@ def update_heading(x, P, n, cfg, gyro, mag, dt_k, due, scale, ws, innov, nis):
         d = H[0] * Kg[3 * blk] + H[1] * Kg[3 * blk + 1] + H[2] * Kg[3 * blk + 2]
         for i in range(3):
             Kg[3 * blk + i] = d * H[i]
-    for i in range(n):
-        for j in range(i, n):
-            w = P[i, j] - Kg[i] * U[j] - U[i] * Kg[j] + Kg[i] * S * Kg[j]
-            P[i, j] = w
-            P[j, i] = w
-    dx = ws[10, 0, :n]
-    for i in range(n):
-        dx[i] = Kg[i] * nu
-    apply_dx(x, dx, n)
+    apply_scalar_gain(x, P, n, Kg, U, S, nu, ws)
     return flags | F_MAG_USED
