@@ -399,24 +399,27 @@ def _estimate_once(args: argparse.Namespace, log: Any, models: Any, config: Any,
 # --------------------------------------------------------------------------- long logs
 
 
-def _long_metrics(log: Any, folder: Path, meta: dict[str, Any], k: int) -> dict[str, Any]:
-    """The reference metrics of a chunked estimate (in ``folder``) on every k-th sample."""
+def _long_metrics(log: Any, folder: Path, meta: dict[str, Any], k: int,
+                  sample_rate: float) -> dict[str, Any]:
+    """The reference metrics of a chunked estimate (in ``folder``) on every k-th sample
+    (``sample_rate``: ``log.sample_rate``, taken before the filter ran: its median interval
+    needs a float per sample)."""
     from types import SimpleNamespace
 
+    from ..estimators.filter import load_every_kth
     from ..readers import attitude_metrics
 
-    q = np.load(folder / "quaternion.npy", mmap_mode="r")
     status = np.full(log.n_runs, -1)
     status[meta["failed_runs"]] = 0
-    est = SimpleNamespace(quaternion=np.array(q[:, ::k]), label=meta["label"],
-                          status=status)
+    est = SimpleNamespace(quaternion=load_every_kth(folder / "quaternion.npy", k),
+                          label=meta["label"], status=status)
     ref = log.reference_quaternion
     truth = {"movement": log.truth["movement"][:, ::k]} if "movement" in (log.truth or {}) \
         else {}
     view = SimpleNamespace(reference_quaternion=None if ref is None else ref[:, ::k],
                            truth=truth, metadata=log.metadata, n_runs=log.n_runs,
                            n_samples=log.n_samples, time=log.time,
-                           sample_rate=log.sample_rate)
+                           sample_rate=sample_rate)
     return attitude_metrics(est, view)
 
 
@@ -426,12 +429,19 @@ def _convert_on_disk(args: argparse.Namespace, path: Path, block: int = 1_000_00
     if args.frame_used == "FRD" and args.output_frame == "NED" and \
             args.quaternion_order == "wxyz":
         return
-    q = np.load(path, mmap_mode="r+")
-    for r in range(q.shape[0]):
-        for s0 in range(0, q.shape[1], block):
-            q[r, s0:s0 + block] = _output_quaternion(args, np.asarray(q[r, s0:s0 + block]))
-    q.flush()
-    del q
+    m = np.load(path, mmap_mode="r")  # the header only: the samples by plain reads and
+    b, n, offset = m.shape[0], m.shape[1], int(m.offset)  # writes (a page written through a
+    del m  # memory map stays resident)
+    with open(path, "r+b") as fh:
+        for r in range(b):
+            for s0 in range(0, n, block):
+                s1 = min(n, s0 + block)
+                at = offset + (r * n + s0) * 4 * 8
+                fh.seek(at)
+                q = np.fromfile(fh, dtype=np.float64, count=(s1 - s0) * 4).reshape(1, -1, 4)
+                fh.seek(at)
+                fh.write(np.ascontiguousarray(_output_quaternion(args, q[0]),
+                                              dtype=np.float64).tobytes())
 
 
 def _estimate_long(args: argparse.Namespace, log: Any, models: Any, config: Any,
@@ -449,13 +459,14 @@ def _estimate_long(args: argparse.Namespace, log: Any, models: Any, config: Any,
         for name in files:
             stage.path(f"{stem}-estimate/{name}.npy", str(args.log))
         folder = stage.folder / f"{stem}-estimate"
+        sample_rate = log.sample_rate  # now, while the filter's buffers do not exist yet
         with progress.phase(f"estimating in chunks ({log.n_runs} run(s) x {log.n_samples} "
                             "samples)", estimate_s=2e-6 * log.n_runs * log.n_samples + 0.5,
                             tick=True):
             meta = estimate_to_disk(log, folder, *models, config=config)
         wall = time.perf_counter() - t0
         k = max(1, math.ceil(log.n_samples / LONG_LOG_METRIC_SAMPLES))
-        metrics = _long_metrics(log, folder, meta, k)
+        metrics = _long_metrics(log, folder, meta, k, sample_rate)
         _convert_on_disk(args, folder / "quaternion.npy")
         final_bias = np.array(np.load(folder / "bias.npy", mmap_mode="r")[0, -1])
         health = meta["health"]

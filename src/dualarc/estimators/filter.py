@@ -66,6 +66,7 @@ __all__ = [
     "estimate_to_disk",
     "health_record",
     "kernel_columns",
+    "load_every_kth",
     "loop_outputs",
     "models_for",
     "prepare",
@@ -773,8 +774,35 @@ def _reference_warnings_on_disk(folder: Any, log: Any, n_s: int) -> list[str]:
     if ref is None:
         return []
     step = max(1, n_s // 200_000)
-    q = np.load(folder / "quaternion.npy", mmap_mode="r")
-    return _reference_warnings(np.asarray(q[:, ::step]), np.asarray(ref)[:, ::step])
+    q = load_every_kth(folder / "quaternion.npy", step)
+    return _reference_warnings(q, np.asarray(ref)[:, ::step])
+
+
+def load_every_kth(path: Any, k: int, *, block: int = 262_144) -> np.ndarray:
+    """Every ``k``-th sample (axis 1) of a (B, N, ...) ``.npy`` file, as ``estimate_to_disk``
+    writes them: ``numpy.load(path)[:, ::k]``, read ``block`` samples at a time with plain
+    reads.  Not through a memory map: every page read through one stays resident until it is
+    unmapped (a strided read of a 10-million-sample quaternion file: 320 MB)."""
+    m = np.load(path, mmap_mode="r")
+    if not (isinstance(m, np.memmap) and m.flags.c_contiguous and m.ndim >= 2):
+        return np.array(m[:, ::k])
+    shape, dtype, offset = m.shape, m.dtype, int(m.offset)
+    del m
+    b, n, tail = shape[0], shape[1], shape[2:]
+    width = math.prod(tail)
+    out = np.empty((b, len(range(0, n, k)), *tail), dtype=dtype)
+    step = max(k, block // k * k)  # a multiple of k: every block starts on a kept sample
+    with open(path, "rb") as fh:
+        for r in range(b):
+            j = 0
+            for s0 in range(0, n, step):
+                s1 = min(n, s0 + step)
+                fh.seek(offset + (r * n + s0) * width * dtype.itemsize)
+                a = np.fromfile(fh, dtype=dtype, count=(s1 - s0) * width)
+                a = a.reshape(s1 - s0, *tail)[::k]
+                out[r, j : j + a.shape[0]] = a
+                j += a.shape[0]
+    return out
 
 
 def _first_fix(y_vel: np.ndarray) -> np.ndarray:

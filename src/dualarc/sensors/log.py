@@ -43,6 +43,7 @@ sentences) and emit a :class:`SensorLogWarning`.
 
 from __future__ import annotations
 
+import codecs
 import csv
 import json
 import math
@@ -51,7 +52,7 @@ import sys
 import warnings
 import zipfile
 import zlib
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -343,25 +344,69 @@ def _field_array(name: str, value: Any, shape: tuple[int | None, ...], *, nan: b
     return arr
 
 
-def _csv_values(path: Path, lines: list[str], header: list[str]) -> np.ndarray:
-    """The data rows of a CSV sensor log (``lines[1:]``) as an ``(N, len(header))`` float
-    array.  Standard CSV quoting (``"0.01"``); ``#`` starts a comment; blank lines are
-    skipped; an empty cell is a missing sample (NaN).  Text that is not a number, or a row
-    whose length differs from the header's, raises ``ValueError`` naming the file, the line
-    and (for a cell) the column and the text."""
-    numbered = []
-    for k, ln in enumerate(lines[1:], start=2):
-        if "#" in ln:
-            ln = ln.split("#", 1)[0]
-        if ln.strip():
-            numbered.append((k, ln))
-    if not numbered:
-        raise ValueError(f"{path}: no data rows after the header")
+#: Characters of text decoded and split into lines at a time by the CSV reader.
+CSV_BLOCK = 1 << 22
+#: Data rows parsed into one float block at a time by the CSV reader.
+CSV_ROWS = 1 << 16
+
+
+def _csv_lines(path: Path, what: str) -> Iterator[str]:
+    """The lines of a UTF-8 text file as ``read_text(path).splitlines()`` gives them (a
+    leading byte-order mark removed), read block by block.  The whole file is checked to be
+    UTF-8 before the first line: a decoding error is :func:`read_text`'s, naming the file and
+    the offset."""
+    decoder = codecs.getincrementaldecoder("utf-8")()
+    with path.open("rb") as fh:
+        try:
+            while raw := fh.read(CSV_BLOCK):
+                decoder.decode(raw)
+            decoder.decode(b"", final=True)
+        except UnicodeDecodeError:
+            read_text(path, what)  # raises the message naming the offset
+            raise
+    decoder = codecs.getincrementaldecoder("utf-8")()
+    rest = ""
+    first = True
+    with path.open("rb") as fh:
+        while True:
+            raw = fh.read(CSV_BLOCK)
+            text = decoder.decode(raw, final=not raw)
+            if first and text:
+                first = False
+                if text.startswith("\ufeff"):  # the byte-order mark of Excel's "CSV UTF-8"
+                    text = text[1:]
+            text = rest + text
+            if not raw:
+                yield from text.splitlines()
+                return
+            parts = text.splitlines(keepends=True)
+            # the last line may be cut (no line break yet, or a \r whose \n follows): it
+            # waits for the next block
+            rest = parts.pop() if parts else ""
+            if parts:
+                yield from "".join(parts).splitlines()
+
+
+def _csv_values(path: Path, lines: Iterator[str], header: list[str]) -> np.ndarray:
+    """The data rows of a CSV sensor log (``lines``: the lines after the header) as an
+    ``(N, len(header))`` float array, parsed block by block.  Standard CSV quoting
+    (``"0.01"``); ``#`` starts a comment; blank lines are skipped; an empty cell is a missing
+    sample (NaN).  Text that is not a number, or a row whose length differs from the
+    header's, raises ``ValueError`` naming the file, the line and (for a cell) the column and
+    the text."""
     width = len(header)
     nan = math.nan
+    blocks: list[np.ndarray] = []
     values: list[list[float]] = []
-    for line_no, ln in numbered:
-        cells = next(csv.reader([ln]))
+    for line_no, ln in enumerate(lines, start=2):
+        if "#" in ln:
+            ln = ln.split("#", 1)[0]
+        if not ln.strip():
+            continue
+        if '"' in ln or "\0" in ln:
+            cells = next(csv.reader([ln]))
+        else:  # what csv.reader makes of a line without quotes or NUL
+            cells = ln.split(",")
         if len(cells) != width:
             raise ValueError(
                 f"{path}: rows have {len(cells)} values but the header names {width} "
@@ -380,7 +425,22 @@ def _csv_values(path: Path, lines: list[str], header: list[str]) -> np.ndarray:
                         "missing sample)"
                     ) from None
             raise
-    return np.array(values, dtype=float).reshape(len(values), width)
+        if len(values) == CSV_ROWS:
+            blocks.append(np.array(values, dtype=float).reshape(len(values), width))
+            values = []
+    if values:
+        blocks.append(np.array(values, dtype=float).reshape(len(values), width))
+    del values
+    if not blocks:
+        raise ValueError(f"{path}: no data rows after the header")
+    out = np.empty((sum(b.shape[0] for b in blocks), width))
+    k = 0
+    blocks.reverse()
+    while blocks:  # each block freed once copied
+        b = blocks.pop()
+        out[k : k + b.shape[0]] = b
+        k += b.shape[0]
+    return out
 
 
 def _nan_rows(name: str, arr: np.ndarray) -> None:
@@ -661,7 +721,10 @@ class SensorLog:
     @property
     def dt(self) -> float:
         """Median sample interval (s); 0 for a single sample."""
-        return float(np.median(np.diff(self.time))) if self.time.size > 1 else 0.0
+        if self.time.size < 2:
+            return 0.0
+        # the median sorts the differences in place (no second copy of a long time base)
+        return float(np.median(np.diff(self.time), overwrite_input=True))
 
     @property
     def sample_rate(self) -> float:
@@ -811,17 +874,16 @@ class SensorLog:
         if not path.exists():
             raise FileNotFoundError(f"sensor log file not found: {path}")
         policy = choice("unknown_columns", unknown_columns, ("error", "ignore"))
-        text = read_text(path, "CSV sensor log")
-        if text.startswith("\ufeff"):  # the byte-order mark of Excel's "CSV UTF-8"
-            text = text[1:]
-        lines = text.splitlines()
-        header = [h.strip() for h in next(csv.reader(lines[:1]), [])]
+        lines = _csv_lines(path, "CSV sensor log")
+        first = next(lines, None)
+        header = [] if first is None else [h.strip() for h in next(csv.reader([first]), [])]
         if not header:
             raise ValueError(f"{path}: empty file (expected a header row of column names)")
         if len(set(header)) != len(header):
             dup = sorted({h for h in header if header.count(h) > 1})
             raise ValueError(f"{path}: repeated column(s) {dup}")
         data = _csv_values(path, lines, header)
+        del lines
         col = {h: data[:, k] for k, h in enumerate(header)}
 
         required = ["time_s", *_GYRO, *_ACCEL]
@@ -999,7 +1061,7 @@ class SensorLog:
 
             def entry(name: str) -> np.ndarray:
                 try:
-                    return np.array(data[name])
+                    return data[name]  # a fresh array of its own (no copy needed)
                 except ValueError as exc:
                     if "allow_pickle" in str(exc) or "pickled" in str(exc):
                         raise ValueError(
