@@ -281,8 +281,9 @@ def read_broad(path: str | Path) -> SensorLog:
     if not (math.isfinite(rate) and rate > 0.0):
         raise ValueError(f"{path}: attribute 'sampling_rate' must be a finite positive rate in "
                          f"Hz (BROAD trials: 285.714); got {rate_attr.tolist()!r}")
-    gyro = arrays["imu_gyr"].astype(float)
-    accel = arrays["imu_acc"].astype(float)
+    # float64 datasets are taken as they are (no copy: a long trial's arrays are large)
+    gyro = np.asarray(arrays["imu_gyr"], dtype=float)
+    accel = np.asarray(arrays["imu_acc"], dtype=float)
     movement = arrays["movement"].astype(bool)
     n = gyro.shape[0]
     lengths = {"imu_gyr": n, "imu_acc": accel.shape[0], "movement": movement.shape[0]}
@@ -293,8 +294,8 @@ def read_broad(path: str | Path) -> SensorLog:
                          "the movement mask must have one row per sample")
     if n < 2:
         raise ValueError(f"{path}: {n} IMU sample(s); a trial needs at least 2")
-    q_opt = arrays["opt_quat"].astype(float)
-    pos = arrays["opt_pos"].astype(float) if "opt_pos" in arrays else None
+    q_opt = np.asarray(arrays.pop("opt_quat"), dtype=float)
+    pos = np.asarray(arrays.pop("opt_pos"), dtype=float) if "opt_pos" in arrays else None
     for key, a in (("opt_quat", q_opt), ("opt_pos", pos)):
         if a is None or a.shape[0] == n:
             continue
@@ -320,10 +321,12 @@ def read_broad(path: str | Path) -> SensorLog:
 
     # IMU->ENU to IMU->NED; occluded (NaN) rows stay NaN
     ok = np.all(np.isfinite(q_opt), axis=-1)
-    q_unit = _unit_quaternions(path, q_opt, "opt_quat", meta)
-    q_ref = np.full((n, 4), np.nan)
-    if np.any(ok):
-        q_ref[ok] = quat_normalize(quat_multiply(Q_ENU_TO_NED, q_unit[ok]))
+    q_ref = _unit_quaternions(path, q_opt, "opt_quat", meta)
+    del q_opt
+    for s0 in range(0, n, 1 << 20):  # row by row: block by block, in place
+        blk, ok_b = q_ref[s0 : s0 + (1 << 20)], ok[s0 : s0 + (1 << 20)]
+        if np.any(ok_b):
+            blk[ok_b] = quat_normalize(quat_multiply(Q_ENU_TO_NED, blk[ok_b]))
 
     rest = ~movement & np.all(np.isfinite(gyro), axis=-1) & np.all(np.isfinite(accel), axis=-1)
     noise = _rest_noise(gyro, accel, rest, rate)
@@ -366,7 +369,7 @@ def read_broad(path: str | Path) -> SensorLog:
     truth: dict[str, np.ndarray] = {"movement": movement[None]}
     if pos is not None:
         truth["position_enu"] = pos[None]
-    mag = arrays["imu_mag"].astype(float)[None] if "imu_mag" in arrays else None
+    mag = np.asarray(arrays["imu_mag"], dtype=float)[None] if "imu_mag" in arrays else None
     return _build(path, time=time, gyro=gyro[None], accel=accel[None],
                   reference_quaternion=q_ref[None], magnetometer=mag, truth=truth,
                   metadata=meta)
