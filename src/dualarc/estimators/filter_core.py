@@ -41,6 +41,14 @@ def njit(func):
     return _njit(error_model="numpy", _nrt=False)(func)
 
 
+def njit_inline(func):
+    """:func:`njit` for a measurement model's per-sample update, inlined into the loop at
+    numba's IR level (``inline="always"``): called as a separate function from another module
+    it costs its arguments (every scratch view) and the optimiser's view across the updates
+    (about 30 % of the loop's time, measured on 200,000 samples)."""
+    return _njit(error_model="numpy", _nrt=False, inline="always")(func)
+
+
 def njit_alloc(func):
     """``numba.njit`` for the functions that allocate (the batch loop); without the GIL, so
     that threads run slices of a batch on every core."""

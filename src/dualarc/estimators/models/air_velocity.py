@@ -100,7 +100,7 @@ class AirDataVelocity(MeasurementModel):
 # ---------------------------------------------------------------------------------------
 # compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
 # ---------------------------------------------------------------------------------------
-@K.njit
+@K.njit_inline
 def update_air_velocity(x, P, n, cfg, air_v, H, h, nu, Rm, ws, innov, nis):
     """The air-relative velocity observes ``A(q) (v - w)`` (INS with wind states).  Returns flag
     bits."""

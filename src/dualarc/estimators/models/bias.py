@@ -67,7 +67,7 @@ class BiasObservation(MeasurementModel):
 # ---------------------------------------------------------------------------------------
 # compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
 # ---------------------------------------------------------------------------------------
-@K.njit
+@K.njit_inline
 def update_bias(x, P, n, cfg, y_bias, r_bias, H, nu, Rm, ws, innov, nis):
     """The gyro-bias observation (the gyro minus an independent rate).  Returns flag bits."""
     flags = 0

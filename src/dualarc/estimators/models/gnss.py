@@ -73,7 +73,7 @@ class GnssVelocity(MeasurementModel):
 # ---------------------------------------------------------------------------------------
 # compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
 # ---------------------------------------------------------------------------------------
-@K.njit
+@K.njit_inline
 def update_gnss_velocity(x, P, n, cfg, y_vel, r_vel, H, nu, Rm, ws, innov, nis):
     """GNSS NED velocity, with re-alignment after consecutive rejections.  Returns flag bits."""
     flags = 0

@@ -102,7 +102,7 @@ def heading_observation(x, n, R, H):
     return math.atan2(R[1, 0], R[0, 0])
 
 
-@K.njit
+@K.njit_inline
 def update_gnss_heading(x, P, n, cfg, y, r, ws, innov, nis):
     """The GNSS heading fix ``y`` (rad) with variance ``r``.  Returns flag bits."""
     if not math.isfinite(y):

@@ -306,7 +306,7 @@ def lag_matrix(x, RI, M):
                        + RI[2, i] * x[X_NLAG + 6 + j])
 
 
-@K.njit
+@K.njit_inline
 def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h, nu, Rm, M, ws,
                    innov, nis):
     """Gravity from the low-passed specific force (a finite sample ``f_meas``): the low-passes
@@ -426,7 +426,7 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
     return flags, have_m
 
 
-@K.njit
+@K.njit_inline
 def shift_lowpass_for_bias_change(x, cfg, f_ok, b_before, M, have_m, h, ws):
     """After the updates: the low-passed specific force was rotated with the old bias; shift it
     as if the new one had been used."""
@@ -458,7 +458,7 @@ def shift_lowpass_for_bias_change(x, cfg, f_ok, b_before, M, have_m, h, ws):
                 x[X_LPY + i] += c
 
 
-@K.njit
+@K.njit_inline
 def shift_air_lowpass_for_bias_change(x, cfg, f_ok, air_v, b_before, ws):
     """After the updates: the low-passed air-data acceleration holds samples compensated with the
     old bias; correct it."""

@@ -237,7 +237,7 @@ def mag_disturbance(x, cfg, nrm, dip, rate, dt_k):
     return x[m + 9] > 0.5
 
 
-@K.njit
+@K.njit_inline
 def update_heading(x, P, n, cfg, gyro, mag, dt_k, due, scale, ws, innov, nis):
     """Heading from the magnetometer, VQF-style: the field is brought into the navigation frame
     with the current attitude and only its horizontal direction is used, so that a magnetic

@@ -237,7 +237,7 @@ def _turn_loop(gyro, f, b0, b1, b2, a1, a2, lag, g, min_rate, min_load, level_to
 # ---------------------------------------------------------------------------------------
 # compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
 # ---------------------------------------------------------------------------------------
-@K.njit
+@K.njit_inline
 def update_turn(x, P, n, cfg, gyro, turn, due, scale, H, h, nu, Rm, ws, innov, nis):
     """The steady coordinated turn: the bias-corrected rate vector is vertical.  Returns flag
     bits."""

@@ -159,7 +159,7 @@ class ThesisPipeline(MeasurementModel):
 # ---------------------------------------------------------------------------------------
 # compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
 # ---------------------------------------------------------------------------------------
-@K.njit
+@K.njit_inline
 def update_direct(x, P, n, cfg, y, r, ref, ws, innov, nis):
     """Iterated EKF update (thesis Eqs 2.66-2.68, Gauss-Newton on the manifold) for
     ``y = A(q) ref``; ``cfg[C_ITER]`` iterations (1: plain EKF).  Gate on the final NIS."""
@@ -216,7 +216,7 @@ def update_direct(x, P, n, cfg, y, r, ref, ws, innov, nis):
     return True
 
 
-@K.njit
+@K.njit_inline
 def update_vector(x, P, n, cfg, y_vec, r_vec, ref_vec, ws, innov, nis):
     """The direct vector observation ``y = A(q) ref``, with re-alignment after consecutive
     rejections.  Returns flag bits."""

@@ -162,7 +162,7 @@ class ZeroRate(MeasurementModel):
 # ---------------------------------------------------------------------------------------
 # compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
 # ---------------------------------------------------------------------------------------
-@K.njit
+@K.njit_inline
 def update_zero_rate(x, P, n, cfg, rest, due, H, nu, Rm, ws, innov, nis):
     """The zero-rate update at rest: the mean gyro since the last update reads the bias.
     Returns flag bits."""
