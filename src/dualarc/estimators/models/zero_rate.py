@@ -37,6 +37,7 @@ def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
                    accel_threshold: float = 0.5, min_duration: float = 1.5,
                    tau: float = 0.5, max_rate: float = 2.0 * DEG,
                    gravity: float = G0, load_tolerance: float = 0.02,
+                   steady_rate: float = 0.5 * DEG,
                    state: np.ndarray | None = None) -> np.ndarray:
     """Rest mask (B, N) as VQF detects rest (Laidig & Seel 2023): the gyro and accelerometer
     each stay within ``gyro_threshold`` (rad/s) and ``accel_threshold`` (m/s^2) of their own
@@ -44,7 +45,11 @@ def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
     and (added here) the low-passed specific force within ``load_tolerance`` of ``gravity``:
     a slow steady turn (a vehicle turning at under 2 deg/s) is steady too, but its
     centripetal acceleration shows in the load factor, and taking it for rest would put the
-    turn rate into the gyro bias.
+    turn rate into the gyro bias; and (added here too) the low-passed rate steady, within a
+    range of ``steady_rate`` over the stretch: at rest it reads the bias, while a motion passing
+    through zero rate (the turning point of an oscillation, slower than ``max_rate`` there for
+    seconds) sweeps it by its angular acceleration times the stretch, and taking that for rest
+    would put the passing rate into the gyro bias.
 
     ``state``: (B, :data:`REST_STATE`) float array from :func:`rest_state`, updated in place:
     the detector's low-passes and its counter, so that a log detected slice by slice with
@@ -58,14 +63,15 @@ def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
                          f"{state.shape}")
     out = np.zeros(g.shape[:2], dtype=np.bool_)
     _rest_loop(g, a, *butterworth2(tau, dt), gyro_threshold**2, accel_threshold**2, max_rate,
-               max(1, round(min_duration / dt)), gravity, load_tolerance * gravity, out, state)
+               max(1, round(min_duration / dt)), gravity, load_tolerance * gravity,
+               steady_rate, out, state)
     return out
 
 
 #: Length of a run's state in :func:`rest_detection`: the gyro and specific-force low-passes
-#: (2 x 3 x 2), their held inputs (2 x 3) and the length of the candidate stretch (NaN: not
-#: started).
-REST_STATE = 19
+#: (2 x 3 x 2), their held inputs (2 x 3), the length of the candidate stretch (NaN: not
+#: started) and the low-passed rate's range over it (3 minima, 3 maxima).
+REST_STATE = 25
 
 
 def rest_state(b: int) -> np.ndarray:
@@ -74,8 +80,8 @@ def rest_state(b: int) -> np.ndarray:
 
 
 @njit
-def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_tol, out,
-               state):
+def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_tol,
+               steady, out, state):
     """One pass per run: the two low-passes of :func:`lowpass` (same start), the deviations,
     and the length of the current candidate stretch; ``state`` (B, 19) carries them between
     slices (NaN in its last slot: start on this slice)."""
@@ -84,6 +90,8 @@ def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_
     za = np.zeros((3, 2))
     ug = np.zeros(3)
     ua = np.zeros(3)
+    lo = np.zeros(3)
+    hi = np.zeros(3)
     for b in range(nb):
         if math.isnan(state[b, 18]):
             lp_start(g, b, zg, ug, b0, b2, a2)
@@ -93,6 +101,9 @@ def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_
             lp_load(state, b, 0, zg, ug)
             lp_load(state, b, 9, za, ua)
             run = int(state[b, 18])
+        for c in range(3):
+            lo[c] = state[b, 19 + c]
+            hi[c] = state[b, 22 + c]
         for k in range(n):
             finite = True
             dg = 0.0
@@ -121,8 +132,23 @@ def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_
                 fa2 += ya * ya
                 if abs(yg) > big:
                     big = abs(yg)
+                # the low-passed rate's range over the candidate stretch
+                if run == 0 or not (yg >= lo[c]):
+                    lo[c] = yg if run == 0 or not math.isfinite(lo[c]) else min(lo[c], yg)
+                if run == 0 or not (yg <= hi[c]):
+                    hi[c] = yg if run == 0 or not math.isfinite(hi[c]) else max(hi[c], yg)
+                if hi[c] - lo[c] > steady:
+                    steady_now = False
+                    lo[c] = yg
+                    hi[c] = yg
+                else:
+                    steady_now = True
+                if c == 0:
+                    steady_all = steady_now
+                else:
+                    steady_all = steady_all and steady_now
             if (finite and dg < thg2 and da < tha2 and big <= max_rate
-                    and abs(math.sqrt(fa2) - grav) < load_tol):
+                    and abs(math.sqrt(fa2) - grav) < load_tol and steady_all):
                 run += 1
             else:
                 run = 0
@@ -130,6 +156,9 @@ def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_
         lp_save(state, b, 0, zg, ug)
         lp_save(state, b, 9, za, ua)
         state[b, 18] = min(run, need)
+        for c in range(3):
+            state[b, 19 + c] = lo[c]
+            state[b, 22 + c] = hi[c]
 
 
 @dataclass(frozen=True)
@@ -137,13 +166,15 @@ class ZeroRate(MeasurementModel):
     """At rest the gyro reads its bias: ``w_meas = beta + noise`` (variance the gyro's white
     noise per sample).  Rest is detected as VQF does (:func:`rest_detection`), from the raw
     gyro and accelerometer: thresholds in rad/s and m/s^2, ``min_duration`` s, plus a load
-    factor within ``load_tolerance`` of 1 g."""
+    factor within ``load_tolerance`` of 1 g and a steady low-passed rate (within
+    ``steady_rate`` over the stretch: not the turning point of a motion)."""
 
     gyro_threshold: float = 2.0 * DEG
     accel_threshold: float = 0.5
     min_duration: float = 1.5
     tau: float = 0.5
     load_tolerance: float = 0.02
+    steady_rate: float = 0.5 * DEG
 
     label = "zero rate at rest"
     claims = ("rest detection",)
@@ -154,6 +185,7 @@ class ZeroRate(MeasurementModel):
                               accel_threshold=self.accel_threshold,
                               min_duration=self.min_duration, tau=self.tau,
                               gravity=inputs.gravity, load_tolerance=self.load_tolerance,
+                              steady_rate=self.steady_rate,
                               state=inputs.carry.setdefault("rest", rest_state(inputs.b)))
         inputs.put(COL_REST, rest.astype(float))
         inputs.labels.append(self.label)
