@@ -35,6 +35,7 @@ __all__ = [
     "quat_to_rotvec",
     "rotvec_to_quat",
     "skew",
+    "tilt_angle",
 ]
 
 #: Below this rotation angle (rad) the series forms of sin(x)/x are used.
@@ -304,3 +305,27 @@ def quat_error_angle(q_est, q_ref) -> np.ndarray:
     q_ref = as_array("q_ref", q_ref, trailing=(4,))
     d = quat_multiply(quat_conjugate(q_ref), q_est)
     return 2.0 * np.arctan2(np.linalg.norm(d[..., 1:], axis=-1), np.abs(d[..., 0]))
+
+
+def tilt_angle(q_a, q_b) -> np.ndarray:
+    """Heading-free (inclination) angle, rad, between two attitudes that rotate body vectors
+    into the same navigation frame with its vertical on z (NED, or ENU), shape
+    ``q.shape[:-1]``: of the error rotation ``d = q_a (x) q_b^-1`` split into a rotation about
+    the vertical (heading) and one about a horizontal axis, the latter's angle, ``2 acos(sqrt(
+    d_w^2 + d_z^2))`` computed as the well-conditioned ``2 atan2(sqrt(d_x^2 + d_y^2),
+    sqrt(d_w^2 + d_z^2))``; the same as the angle between the two verticals seen in body
+    axes, whatever the headings.  Neither needs to be of unit length.  NaN where either is
+    NaN."""
+    qa = np.asarray(q_a, dtype=float)
+    qb = np.asarray(q_b, dtype=float)
+    shape = np.broadcast_shapes(qa.shape, qb.shape)
+    bad = ~(np.all(np.isfinite(qa), axis=-1) & np.all(np.isfinite(qb), axis=-1))
+    one = np.array([1.0, 0.0, 0.0, 0.0])
+    qa = np.where(np.all(np.isfinite(qa), axis=-1, keepdims=True), qa, one)
+    qb = np.where(np.all(np.isfinite(qb), axis=-1, keepdims=True), qb, one)
+    d = quat_multiply(qa, quat_conjugate(qb))
+    c = np.hypot(d[..., 0], d[..., 3])
+    s = np.hypot(d[..., 1], d[..., 2])
+    inc = np.broadcast_to(2.0 * np.arctan2(s, c), shape[:-1]).copy()
+    inc[np.broadcast_to(bad, shape[:-1])] = np.nan
+    return inc

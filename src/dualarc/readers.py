@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from .attitude import quat_conjugate, quat_multiply, quat_normalize, quat_to_euler
+from .attitude import quat_conjugate, quat_multiply, quat_normalize, quat_to_euler, tilt_angle
 from .sensors.log import UNITS, SensorLog, add_warning
 from .units import to_deg
 
@@ -770,16 +770,7 @@ def inclination_error(q_est, q_ref) -> np.ndarray:
     heading rotation of either estimate (``q_yaw (x) q_est``) leaves it unchanged.  NaN where
     either quaternion is NaN.
     """
-    qe = _quaternions(q_est)
-    qr = _quaternions(q_ref)
-    shape = np.broadcast_shapes(qe.shape, qr.shape)
-    bad = ~(np.all(np.isfinite(qe), axis=-1) & np.all(np.isfinite(qr), axis=-1))
-    d = quat_multiply(_fill(qe), quat_conjugate(_fill(qr)))
-    c = np.hypot(d[..., 0], d[..., 3])
-    s = np.hypot(d[..., 1], d[..., 2])
-    inc = np.broadcast_to(2.0 * np.arctan2(s, c), shape[:-1]).copy()
-    inc[np.broadcast_to(bad, shape[:-1])] = np.nan
-    return inc
+    return tilt_angle(_quaternions(q_est), _quaternions(q_ref))
 
 
 def _score_mask(log: SensorLog, inc: np.ndarray) -> np.ndarray:

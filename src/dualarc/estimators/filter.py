@@ -31,7 +31,7 @@ import numpy as np
 from scipy.stats import chi2
 
 from .._jit import njit as _njit
-from ..attitude import euler_to_quat, quat_rotate, quat_to_dcm, quat_to_euler
+from ..attitude import euler_to_quat, quat_rotate, quat_to_dcm, quat_to_euler, tilt_angle
 from ..provenance import TRUTH_FED
 from ..units import DEG, G0
 from ..validation import as_array, choice, positive
@@ -463,19 +463,15 @@ def screen_inputs(time: np.ndarray, gyro: np.ndarray, f: np.ndarray):
       ramp is close to one of them), or beyond ``SPIKE_LIMIT``;
     * gap: an interval longer than ``GAP_FACTOR`` median intervals.
     """
-    b, n = gyro.shape[:2]
     dts = np.diff(time)
     dt = float(np.median(dts)) if dts.size else 0.01
     frozen_n = max(3, round(FROZEN_TIME / dt))
-    g = np.ascontiguousarray(gyro, dtype=float)
-    fa = np.ascontiguousarray(f, dtype=float)
-    flags = np.zeros((b, n), dtype=np.int64)
-    clip = clip_level(lambda: (g,))
-    _screen_loop(g, fa, frozen_n, clip, SPIKE_JUMP, SPIKE_LIMIT, GYRO_SPIKE_JUMP, flags)
+    clip = clip_level(lambda: (gyro,))
+    gyro, f, flags = screen_block(gyro, f, frozen_n, clip)
     if dts.size:
         gap = np.concatenate([[False], dts > GAP_FACTOR * dt])
         flags |= np.where(gap[None, :], L.F_TIME_GAP, 0)
-    return _screened(gyro, f, flags)
+    return gyro, f, flags
 
 
 def screen_block(gyro: np.ndarray, f: np.ndarray, need: int, clip: float):
@@ -744,20 +740,14 @@ REFERENCE_DISAGREES = math.pi / 2.0
 
 def reference_disagreement(quaternion: np.ndarray, reference: np.ndarray) -> np.ndarray:
     """Per run, the median tilt difference (rad) between an estimate and a reference attitude
-    (B, N, 4 each, body -> NED): the angle between the two vertical directions in body axes,
-    heading-free; NaN where no sample of both is finite."""
-    q = np.asarray(quaternion, dtype=float)
-    r = np.asarray(reference, dtype=float)
-    out = np.full(q.shape[0], np.nan)
-    for i in range(q.shape[0]):
-        ok = np.all(np.isfinite(q[i]), axis=-1) & np.all(np.isfinite(r[i]), axis=-1)
-        if not ok.any():
-            continue
-        # the third row of R(q): the navigation vertical in body axes
-        up_q = quat_to_dcm(q[i][ok])[:, 2, :]
-        up_r = quat_to_dcm(r[i][ok] / np.linalg.norm(r[i][ok], axis=-1, keepdims=True))[:, 2, :]
-        c = np.clip(np.sum(up_q * up_r, axis=-1), -1.0, 1.0)
-        out[i] = float(np.median(np.arccos(c)))
+    (B, N, 4 each, body -> NED; :func:`~dualarc.attitude.tilt_angle`, heading-free) over the
+    samples where both are finite; NaN where there are none."""
+    inc = tilt_angle(quaternion, reference)
+    out = np.full(inc.shape[0], np.nan)
+    for i in range(inc.shape[0]):
+        ok = np.isfinite(inc[i])
+        if ok.any():
+            out[i] = float(np.median(inc[i][ok]))
     return out
 
 
@@ -1056,7 +1046,8 @@ def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = 
     course when there is GNSS, else 0.  ``initial_bias`` (3,) or (B, 3) rad/s.
     ``covariance``: ``"diag"`` keeps the error-state variances (``std``), ``"full"`` the whole
     covariance at every sample.  ``innovations``: keep every observation's innovation (B, N,
-    15; slots :data:`.filter_core.I_GRAV` ...); by default only the NIS (B, N, 5) is kept.
+    :data:`.filter_kernel.N_INNOV`; each model's slots, e.g. ``models.gravity.I_GRAV``); by
+    default only the NIS (B, N, :data:`.filter_kernel.N_NIS`) is kept.
     The result's ``metadata['health']`` is :func:`health_record`.
     """
     covariance = choice("covariance", covariance, ("full", "diag"))
@@ -1107,8 +1098,6 @@ def run(plan: FilterPlan, *, covariance: str = "diag",
                                    disagreeing=_reference_warnings(
                                        q_out, getattr(plan.log, "reference_quaternion", None)))
     return est
-
-
 
 
 #: A batch with fewer samples in all runs together runs in one thread.

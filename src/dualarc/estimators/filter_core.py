@@ -206,14 +206,13 @@ SLOTS = SlotTable()
  X_GP,  # previous gyro sample (3)
  X_FP,  # previous specific-force sample (3)
  X_NSEEN,  # samples seen
- X_REJ,  # consecutive rejections: gravity, direct vector, velocity (3)
  X_NREAL,  # re-alignments so far
  X_AW,  # since the last covariance step: sum of (w - beta_hat) dt (3)
  X_AF,  # sum of (f - ba_hat) dt (3)
  X_ADT,  # elapsed time
  X_AG,  # sum of the raw gyro samples (3), for the zero-rate update
  X_AN,  # number of raw gyro samples summed
- ) = STATE.block("core", "q:4 b:3 v:3 ba:3 qi:4 lp:6 lpy:3 gp:3 fp:3 nseen rej:3 nreal aw:3 "
+ ) = STATE.block("core", "q:4 b:3 v:3 ba:3 qi:4 lp:6 lpy:3 gp:3 fp:3 nseen nreal aw:3 "
                          "af:3 adt ag:3 an")
 
 # ---- the core's configuration ----
@@ -608,41 +607,35 @@ def relevel(x, h, nu, g):
 
 
 @njit
-def realign(x, P, n, cfg, which):
-    """After ``cfg[C_MAX_REJ]`` consecutive rejections: inflate the attitude (and velocity)
-    covariance to its initial value, decorrelated, so that the next observation is taken."""
+def reset_block(P, n, i0, i1, var):
+    """The error states ``i0:i1`` as uncertain as ``var`` each, uncorrelated with everything
+    (their rows and columns zeroed, the diagonal set)."""
     for i in range(n):
-        for j in range(3):
+        for j in range(i0, i1):
             P[i, j] = 0.0
             P[j, i] = 0.0
-    for i in range(3):
-        P[i, i] = cfg[C_P0_ATT]
-    if which == 0:
-        # gravity rejected for seconds on end: a gyro-bias step or ramp that the bias random
-        # walk cannot follow is the likely cause; the bias about the two horizontal axes
-        # (those gravity observes) is as uncertain as at turn-on again, decorrelated (the part
-        # along the vertical, which gravity cannot see, keeps its variance)
-        w, qx, qy, qz = x[X_Q], x[X_Q + 1], x[X_Q + 2], x[X_Q + 3]
-        v0 = 2.0 * (qx * qz - qy * w)
-        v1 = 2.0 * (qy * qz + qx * w)
-        v2 = w * w - qx * qx - qy * qy + qz * qz
-        for i in range(n):
-            for j in range(3, 6):
-                if i < 3 or i >= 6:
-                    P[i, j] = 0.0
-                    P[j, i] = 0.0
-        vz = (v0, v1, v2)
-        for i in range(3):
-            for j in range(3):
-                P[3 + i, 3 + j] += cfg[C_P0_BIAS] * ((1.0 if i == j else 0.0) - vz[i] * vz[j])
-    if n >= 9 and which == 2:
-        for i in range(n):
-            for j in range(6, 9):
-                P[i, j] = 0.0
-                P[j, i] = 0.0
-        for i in range(6, 9):
-            P[i, i] = cfg[C_P0_VEL]
-    x[X_REJ + which] = 0.0
+    for i in range(i0, i1):
+        P[i, i] = var
+
+
+@njit
+def rejected(x, cfg, counter):
+    """One more consecutive rejection of an observation, counted in ``x[counter]``: True when
+    they reach ``cfg[C_MAX_REJ]`` (the count then starts again), time to re-align."""
+    x[counter] += 1.0
+    if cfg[C_MAX_REJ] > 0.0 and x[counter] >= cfg[C_MAX_REJ]:
+        x[counter] = 0.0
+        return True
+    return False
+
+
+@njit
+def realign(x, P, n, cfg):
+    """After consecutive rejections (:func:`rejected`): the attitude covariance back to its
+    initial value, decorrelated, so that the next observation is taken; counted.  A model
+    re-inflates what else its rejections point at (GNSS: the velocity; gravity: the
+    horizontal gyro bias)."""
+    reset_block(P, n, 0, 3, cfg[C_P0_ATT])
     x[X_NREAL] += 1.0
 
 

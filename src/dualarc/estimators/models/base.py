@@ -4,6 +4,7 @@ that turn a user's per-sample values into the inputs' slice."""
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -189,3 +190,15 @@ def per_sample_std(std: np.ndarray, inputs: KernelInputs, *trailing: int) -> np.
             and np.shape(std)[:2] == (inputs.b, inputs.n_samples):
         return np.broadcast_to(std, (inputs.b, inputs.n_samples, *trailing))
     return inputs.part(np.broadcast_to(std, (inputs.b_log, inputs.n_log, *trailing)))
+
+
+@functools.lru_cache(maxsize=64)
+def scalar_gate(gate3: float) -> float:
+    """The chi-square(1) gate of a scalar innovation with the probability of the filter's
+    chi-square(3) gate ``gate3`` (``cfg[C_GATE]``; 0: off).  Cached: a long log's chunks and
+    the streaming filter's updates ask for the same one each time."""
+    if not gate3 > 0.0:
+        return 0.0
+    from scipy.stats import chi2
+
+    return float(chi2.ppf(chi2.cdf(gate3, 3), 1))

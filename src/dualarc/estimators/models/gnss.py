@@ -12,14 +12,16 @@ from ...validation import positive
 from .. import filter_core as K
 from ..filter_core import (
     C_GATE,
-    C_MAX_REJ,
+    C_P0_VEL,
     COLUMNS,
     F_REALIGN,
     FLAGS,
     SLOTS,
-    X_REJ,
+    STATE,
     X_V,
     realign,
+    rejected,
+    reset_block,
     update3,
 )
 from .base import KernelInputs, MeasurementModel, any_finite
@@ -29,6 +31,8 @@ F_VEL_USED = FLAGS.bit("gnss", 16, "GNSS velocity used")
 F_VEL_GATED = FLAGS.bit("gnss", 32, "GNSS velocity rejected by the NIS gate")
 I_VEL, NIS_VEL = SLOTS.declare("gnss", 6, 3, 2)
 SLOTS.health_source("gnss_velocity", F_VEL_USED, F_VEL_GATED, NIS_VEL, white=True)
+(X_VEL_REJ,  # consecutive rejections of the velocity fixes
+ ) = STATE.block("gnss", "rej")
 #: Input columns: the NED velocity fix (an event: NaN between fixes) and its covariance
 #: (3 x 3, row major, per run).
 COL_VEL_Y = COLUMNS.column("gnss", "velocity", 3, event=True)
@@ -89,11 +93,12 @@ def update_gnss_velocity(x, P, n, cfg, y_vel, r_vel, H, nu, Rm, ws, innov, nis):
                 Rm[i, j] = r_vel[3 * i + j]
         if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_VEL, NIS_VEL, True, 6, 9):
             flags |= F_VEL_USED
-            x[X_REJ + 2] = 0.0
+            x[X_VEL_REJ] = 0.0
         else:
             flags |= F_VEL_GATED
-            x[X_REJ + 2] += 1.0
-            if cfg[C_MAX_REJ] > 0.0 and x[X_REJ + 2] >= cfg[C_MAX_REJ]:
-                realign(x, P, n, cfg, 2)
+            if rejected(x, cfg, X_VEL_REJ):
+                # the fixes rejected for seconds on end: the velocity is off, and the attitude
+                realign(x, P, n, cfg)
+                reset_block(P, n, 6, 9, cfg[C_P0_VEL])
                 flags |= F_REALIGN
     return flags

@@ -24,7 +24,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.stats import chi2
 
 from .. import filter_core as K
 from ..filter_core import (
@@ -37,7 +36,7 @@ from ..filter_core import (
     dcm,
     update1,
 )
-from .base import KernelInputs, MeasurementModel, per_sample_std
+from .base import KernelInputs, MeasurementModel, per_sample_std, scalar_gate
 
 # ---- what the GNSS heading owns of the filter ----
 (C_HDG_GATE,  # chi-square(1) gate of the heading innovation (0: off)
@@ -76,8 +75,7 @@ class GnssHeading(MeasurementModel):
             raise ValueError("GnssHeading.std must be positive (rad)")
         inputs.put(COL_HDG, y)
         inputs.put(COL_HDG_R, np.array(std) ** 2)
-        gate3 = inputs.cfg[C_GATE]
-        inputs.cfg[C_HDG_GATE] = float(chi2.ppf(chi2.cdf(gate3, 3), 1)) if gate3 > 0 else 0.0
+        inputs.cfg[C_HDG_GATE] = scalar_gate(float(inputs.cfg[C_GATE]))
         inputs.labels.append(self.label)
 
 

@@ -19,7 +19,7 @@ from ..filter_core import (
     C_LP_B0,
     C_LP_B1,
     C_LP_B2,
-    C_MAX_REJ,
+    C_P0_BIAS,
     C_TILT_ONLY,
     C_WIND,
     COLUMNS,
@@ -32,14 +32,15 @@ from ..filter_core import (
     X_BA,
     X_LP,
     X_LPY,
+    X_Q,
     X_QI,
-    X_REJ,
     dcm,
     direction_only,
     gravity_H,
     gravity_h,
     lowpass3,
     realign,
+    rejected,
     relevel,
     update3,
 )
@@ -63,7 +64,8 @@ from .signals import butterworth2, ffill, lowpass, lowpass_state, norm3
  X_CLPY,  # its output (3)
  X_SR,  # step response of the low-pass since the air data started (2 states)
  X_SRY,  # its output
- ) = STATE.block("gravity", "nlag:9 nls:18 vlp:6 vlpy:3 vlpp:3 clp:6 clpy:3 sr:2 sry")
+ X_GRAV_REJ,  # consecutive rejections of the gravity observation
+ ) = STATE.block("gravity", "nlag:9 nls:18 vlp:6 vlpy:3 vlpp:3 clp:6 clpy:3 sr:2 sry rej")
 F_GRAV_USED = FLAGS.bit("gravity", 1, "gravity (low-passed accelerometer) used")
 F_GRAV_GATED = FLAGS.bit("gravity", 2, "gravity observation rejected by the NIS gate")
 I_GRAV, NIS_GRAV = SLOTS.declare("gravity", 0, 3, 0)
@@ -306,6 +308,28 @@ def lag_matrix(x, RI, M):
                        + RI[2, i] * x[X_NLAG + 6 + j])
 
 
+@K.njit
+def release_horizontal_bias(x, P, n, cfg):
+    """At a re-alignment on gravity: gravity rejected for seconds on end (or a gross error),
+    a gyro-bias step or ramp that the bias random walk cannot follow is the likely cause; the
+    bias about the two horizontal axes (those gravity observes) is as uncertain as at turn-on
+    again, decorrelated from the other states (the part along the vertical, which gravity
+    cannot see, keeps its variance)."""
+    w, qx, qy, qz = x[X_Q], x[X_Q + 1], x[X_Q + 2], x[X_Q + 3]
+    v0 = 2.0 * (qx * qz - qy * w)
+    v1 = 2.0 * (qy * qz + qx * w)
+    v2 = w * w - qx * qx - qy * qy + qz * qz
+    for i in range(n):
+        for j in range(3, 6):
+            if i < 3 or i >= 6:
+                P[i, j] = 0.0
+                P[j, i] = 0.0
+    vz = (v0, v1, v2)
+    for i in range(3):
+        for j in range(3):
+            P[3 + i, 3 + j] += cfg[C_P0_BIAS] * ((1.0 if i == j else 0.0) - vz[i] * vz[j])
+
+
 @K.njit_inline
 def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h, nu, Rm, M, ws,
                    innov, nis):
@@ -407,7 +431,9 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
                     Rm[i, j] = r if i == j else 0.0
             if gross:
                 relevel(x, h, nu, g)
-                realign(x, P, n, cfg, 0)
+                realign(x, P, n, cfg)
+                release_horizontal_bias(x, P, n, cfg)
+                x[X_GRAV_REJ] = 0.0
                 flags |= F_REALIGN | F_GRAV_GATED
             else:
                 direction_only(nu, h, g)
@@ -415,13 +441,13 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
                            6 if (air or cfg[C_GRAV_LAG] > 0.5) else 3,
                            cfg[C_TILT_ONLY] > 0.5):
                     flags |= F_GRAV_USED
-                    x[X_REJ] = 0.0
+                    x[X_GRAV_REJ] = 0.0
                 else:
                     flags |= F_GRAV_GATED
-                    x[X_REJ] += 1.0
-                    if cfg[C_MAX_REJ] > 0.0 and x[X_REJ] >= cfg[C_MAX_REJ]:
+                    if rejected(x, cfg, X_GRAV_REJ):
                         relevel(x, h, nu, g)
-                        realign(x, P, n, cfg, 0)
+                        realign(x, P, n, cfg)
+                        release_horizontal_bias(x, P, n, cfg)
                         flags |= F_REALIGN
     return flags, have_m
 

@@ -12,7 +12,6 @@ from ...units import DEG
 from ...validation import positive
 from .. import filter_core as K
 from ..filter_core import (
-    C_MAX_REJ,
     COLUMNS,
     CONFIG,
     F_REALIGN,
@@ -25,8 +24,16 @@ from ..filter_core import (
     apply_scalar_gain,
     dcm,
     quat_step,
+    rejected,
 )
-from .base import KernelInputs, MeasurementModel, any_field, any_finite, per_sample_vectors
+from .base import (
+    KernelInputs,
+    MeasurementModel,
+    any_field,
+    any_finite,
+    per_sample_vectors,
+    scalar_gate,
+)
 
 # ---- what the magnetometer owns of the filter ----
 (C_MAG_R,  # heading variance per sample of the magnetometer (rad^2), for dt = C_DT
@@ -168,11 +175,8 @@ class Magnetometer(MeasurementModel):
         inputs.put(COL_MAG, inputs.part(y))
         cfg = inputs.cfg
         cfg[C_MAG_R] = self.heading_std**2 * 2.0 * self.tau / inputs.dt
-        gate3 = cfg[K.C_GATE]
-        if gate3 > 0.0:
-            from scipy.stats import chi2
-
-            cfg[C_MAG_GATE] = float(chi2.ppf(chi2.cdf(gate3, 3), 1))
+        if cfg[K.C_GATE] > 0.0:
+            cfg[C_MAG_GATE] = scalar_gate(float(cfg[K.C_GATE]))
         cfg[C_MAG_DECL] = float(self.declination)
         rej = self.rejection
         cfg[C_MAG_REJECT] = 0.0 if rej is None else 1.0
@@ -296,11 +300,9 @@ def update_heading(x, P, n, cfg, gyro, mag, dt_k, due, scale, ws, innov, nis):
     gate = cfg[C_MAG_GATE]
     if gate > 0.0 and not (v <= gate):
         flags |= F_MAG_GATED
-        x[X_MREJ] += 1.0
-        if cfg[C_MAX_REJ] > 0.0 and x[X_MREJ] >= cfg[C_MAX_REJ]:
+        if rejected(x, cfg, X_MREJ):
             # re-align the heading on the magnetometer (a turn about the vertical)
             quat_step(x, X_Q, nu * H[0], nu * H[1], nu * H[2])
-            x[X_MREJ] = 0.0
             x[X_NREAL] += 1.0
             flags |= F_REALIGN
         return flags

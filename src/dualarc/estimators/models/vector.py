@@ -15,18 +15,18 @@ from ...validation import as_array
 from .. import filter_core as K
 from ..filter_core import (
     C_GATE,
-    C_MAX_REJ,
     COLUMNS,
     CONFIG,
     F_REALIGN,
     FLAGS,
     SLOTS,
+    STATE,
     X_B,
     X_Q,
     X_QI,
-    X_REJ,
     dcm,
     realign,
+    rejected,
     rotvec_between,
     skew_H,
     update3,
@@ -40,6 +40,8 @@ F_VEC_USED = FLAGS.bit("vector", 4, "direct vector observation used")
 F_VEC_GATED = FLAGS.bit("vector", 8, "direct vector observation rejected by the NIS gate")
 I_VEC, NIS_VEC = SLOTS.declare("vector", 3, 3, 1)
 SLOTS.health_source("vector", F_VEC_USED, F_VEC_GATED, NIS_VEC, white=True)
+(X_VEC_REJ,  # consecutive rejections of the direct vector
+ ) = STATE.block("vector", "rej")
 #: Input columns: the body vector (an event: NaN where absent), its variance per component,
 #: and the reference vector in NED (per run).
 COL_VEC_Y = COLUMNS.column("vector", "y", 3, event=True)
@@ -226,11 +228,10 @@ def update_vector(x, P, n, cfg, y_vec, r_vec, ref_vec, ws, innov, nis):
         used = update_direct(x, P, n, cfg, y_vec, r_vec, ref_vec, ws, innov, nis)
         if used:
             flags |= F_VEC_USED
-            x[X_REJ + 1] = 0.0
+            x[X_VEC_REJ] = 0.0
         else:
             flags |= F_VEC_GATED
-            x[X_REJ + 1] += 1.0
-            if cfg[C_MAX_REJ] > 0.0 and x[X_REJ + 1] >= cfg[C_MAX_REJ]:
-                realign(x, P, n, cfg, 1)
+            if rejected(x, cfg, X_VEC_REJ):
+                realign(x, P, n, cfg)
                 flags |= F_REALIGN
     return flags
