@@ -325,7 +325,7 @@ def _specific_force(log: Any, convert: bool = True) -> tuple[np.ndarray, float, 
     meta = _meta(log)
     s = float(meta.get("accel_noise_std") or DEFAULT_ACCEL_NOISE)
     if getattr(log, "array", None) is not None and getattr(log, "geometry", None) is not None:
-        from .mekf import specific_force_lsq
+        from .specific_force import specific_force_lsq
 
         f, cov = specific_force_lsq(log)
         m = int(log.geometry.M)

@@ -1,0 +1,67 @@
+"""The specific force at the centre of gravity from every accelerometer of a log, by weighted
+least squares (the centre triad and the arc sensors; centripetal terms removed with the gyro).
+
+Used by the filter's default specific force (:func:`.filter._specific_force`) and the thesis
+MEKF's pipeline; a measurement of the sensors, so it lives beside no one filter."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..units import G0
+
+__all__ = ["specific_force_lsq"]
+
+
+def specific_force_lsq(log: Any, *, accel_noise: float | None = None,
+                       array_noise: float | None = None, use_array: bool = True):
+    """Weighted least-squares specific force at the CG from all accelerometers.
+
+    Each arc sensor reads ``u_i . (f + w x (w x r_i))`` (the ``wdot x r`` term vanishes for
+    radial sensors and is neglected otherwise); the centripetal term is removed with the gyro.
+    Saturated sensors (``log.saturated``) and NaN readings are excluded.  Returns ``f``
+    (B, N, 3) m/s^2 and its covariance (B, N, 3, 3).
+    """
+    acc = np.asarray(log.accel, dtype=float)
+    meta = dict(getattr(log, "metadata", {}) or {})
+    s_c = float(accel_noise if accel_noise is not None
+                else meta.get("accel_noise_std", np.sqrt(0.000015) * G0))
+    s_a = float(array_noise if array_noise is not None else s_c)
+    geom = getattr(log, "geometry", None)
+    arr = getattr(log, "array", None)
+    with_array = use_array and geom is not None and arr is not None
+    axes, ys, sig = [], [], []
+    # the log's centre triad may be the array's own centre sensors: count them once
+    if not (with_array and geom.centre_triad() is not None):
+        axes.append(np.eye(3))
+        ys.append(acc)
+        sig.append(np.full(3, s_c))
+    if with_array:
+        pos = np.asarray(geom.positions, dtype=float)
+        u = np.asarray(geom.axes, dtype=float)
+        w = np.asarray(log.gyro, dtype=float)
+        wr = np.cross(w[..., None, :], pos)
+        cen = np.cross(w[..., None, :], wr)
+        y = np.asarray(arr, dtype=float) - np.einsum("bnmi,mi->bnm", cen, u)
+        sat = getattr(log, "saturated", None)
+        if sat is not None:
+            y = np.where(np.asarray(sat, dtype=bool), np.nan, y)
+        axes.append(u)
+        ys.append(y)
+        sig.append(np.full(u.shape[0], s_a))
+    U = np.concatenate(axes, axis=0)  # (M, 3)
+    Y = np.concatenate(ys, axis=-1)  # (B, N, M)
+    wgt = 1.0 / np.concatenate(sig) ** 2  # (M,)
+    valid = np.isfinite(Y)
+    Wv = np.where(valid, wgt, 0.0)  # (B, N, M)
+    info = np.einsum("bnm,mi,mj->bnij", Wv, U, U)
+    rhs = np.einsum("bnm,mi,bnm->bni", Wv, U, np.where(valid, Y, 0.0))
+    # samples whose valid sensors do not span all three axes give NaN (the update is skipped)
+    scale = np.maximum(np.trace(info, axis1=-2, axis2=-1) / 3.0, 1e-300)
+    ok = np.linalg.det(info / scale[..., None, None]) > 1e-9
+    cov = np.full(info.shape, np.nan)
+    cov[ok] = np.linalg.inv(info[ok])
+    f = np.einsum("bnij,bnj->bni", cov, rhs)
+    return f, cov
