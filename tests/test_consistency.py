@@ -52,6 +52,9 @@ def _case(name: str, models: str, seed: int, seconds: float = 30.0) -> C.NeesRes
     ("level-calm", "gnss", ("tilt",)),
     ("phase3-severe", "none", ("tilt", "bias")),
     ("phase3-severe", "gnss", ("tilt", "bias")),
+    # the true acceleration (TRUTH-FED, the bound of perfect acceleration knowledge): tilt
+    # and bias consistent (heading is not: 3.4-6.0 against 1, outside 0.26-2.36 on seeds 1-3)
+    ("phase3-severe", "reference", ("tilt", "bias")),
 ])
 def test_time_averaged_nees_inside_the_99_percent_band(name, models, what, seed):
     """Each case's time-averaged NEES inside ``chi2(dof R)/R`` (99 %), R = 12 runs."""
@@ -86,3 +89,29 @@ def test_zero_rate_update_in_light_turbulence_corrupts_the_bias():
     learning at rest that the BROAD trials rely on."""
     res = _case("level-light", "none", 1)
     assert res.time_average("bias") > C.band(3, RUNS)[1]
+
+
+def test_gnss_aided_bias_converges_on_a_level_then_manoeuvre_flight():
+    """20 s of straight and level flight, then Phase III's pull and roll, thesis sensors, the
+    one filter with GNSS velocity (``models_for(log, "gnss")``), started from the true
+    attitude: the final x and y gyro-bias errors are inside 3 sigma of the filter's own
+    covariance, and 3 sigma itself is below 0.05 deg/s (a quarter of the 0.2 deg/s bias).
+    Measured (seed 77, 4 runs): errors up to 0.0086 deg/s, 3 sigma 0.018 deg/s."""
+    from dualarc.estimators import filter as F
+    from dualarc.plant.scenarios import Scenario, get_scenario, run_scenario
+    from dualarc.plant.simulate import Inputs
+    from dualarc.sensors.simulate import measure
+    from dualarc.units import DEG
+
+    q = get_scenario("phase3").inputs
+    inputs = Inputs(pitch_rate=lambda t: q.pitch_rate(t - 20.0) * (t > 20.0),
+                    roll_rate=lambda t: q.roll_rate(t - 20.0) * (t > 20.0), loops=q.loops)
+    sc = Scenario("level-then-phase3", "20 s level, then Phase III", inputs, duration=30.0,
+                  law=get_scenario("phase3").law)
+    traj = run_scenario(sc, batch=4)
+    log = measure(traj, "thesis", np.random.default_rng(77))
+    est = F.estimate(log, *F.models_for(log, "gnss"), initial=traj.quaternion[:, 0])
+    err = log.truth["gyro_bias"][:, -1] - est.bias[:, -1]
+    sig = est.std[:, -1, 3:6]
+    assert np.all(np.abs(err[:, :2]) <= 3 * sig[:, :2])
+    assert np.all(3 * sig[:, :2] < 0.05 * DEG)

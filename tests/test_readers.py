@@ -171,41 +171,39 @@ def test_inclination_error_is_heading_free_and_nan_aware():
     assert broad_rmse(tilted, log) == pytest.approx(3.0 * DEG, abs=1e-9)
 
 
-# Inclination-RMSE bounds over the movement phase (deg) and why:
-#   02 (slow rotation, no translation): peers VQF 0.43, Fusion 0.71.  The bound is Fusion's
-#      value: the MEKF must be in the peers' league.  Measured 0.58.
-#   15 (fast translation): peers VQF 0.47, Fusion 14.5 (it follows the translational
-#      accelerations).  With acceleration model 'none' the MEKF has no model of hand-held
-#      translation and only its adaptive R and NIS gate protect it; without the gate it reaches
-#      28 deg.  Measured 2.03; the bound 2.5 keeps the same ~20 % margin as trial 02 (the run is
-#      deterministic; the margin covers compiled-vs-Python rounding and small changes of the
-#      estimator's defaults) and sits 6x below Fusion's failure.
-BROAD_BOUND_DEG = {"02": 0.71, "15": 2.5}
+# Inclination-RMSE bounds over the movement phase (deg) and why (peers: causal
+# ``vqf.VQF.updateBatch``, and Fusion):
+#   02 (slow rotation, no translation): VQF 0.43, Fusion 0.71.  The bound is Fusion's value:
+#      the 6-axis filter must be in the peers' league.  Measured 0.429.
+#   15 (fast translation): VQF 0.47, Fusion 14.5 (it follows the translational
+#      accelerations).  The bound is VQF's value: the quasi-inertial low-pass of the gravity
+#      model must survive translations as VQF's does.  Measured 0.422.
+BROAD_BOUND_DEG = {"02": 0.71, "15": 0.47}
 
 
 @pytest.mark.parametrize("key", ["02", "15"])
-def test_broad_single_imu_mekf_inclination(key):
-    """Single-IMU MEKF (gravity, acceleration model 'none', default tuning from the gyro noise
-    the reader measured at rest, adaptive R, NIS gate 0.9999) on the BROAD trials, scored with
-    the benchmark's inclination RMSE over the movement samples.
+def test_broad_single_imu_filter_inclination(key):
+    """The one filter on the IMU alone (``models_for(log, "gravity", "none",
+    magnetometer=False)``: gravity, zero rate, coordinated turn; tuning from the gyro noise the
+    reader measured at rest) on the BROAD trials, scored with the benchmark's inclination RMSE
+    over the movement samples.
 
-    Bounds (``BROAD_BOUND_DEG``): trial 02 no worse than the weaker peer (Fusion, 0.71 deg; VQF
-    gets 0.43, the MEKF 0.58); trial 15 must survive the fast translations where Fusion fails
-    (14.5 deg): 2.5 deg, about 20 % above the measured 2.03 deg (VQF, which low-passes the
-    accelerations in an inertial frame, gets 0.47).  At rest, before the movement, the estimate
-    must match the optical reference to 1 deg (measured 0.25 deg: accelerometer bias and the
-    residual IMU-to-marker alignment), which checks frames and the sign of gravity.
+    Bounds (``BROAD_BOUND_DEG``): trial 02 no worse than the weaker peer (Fusion, 0.71 deg);
+    trial 15, with its fast translations where Fusion fails (14.5 deg), no worse than causal
+    VQF (0.47 deg).  At rest, before the movement, the estimate must match the optical
+    reference to 1 deg (measured 0.47 deg: accelerometer bias and the residual IMU-to-marker
+    alignment), which checks frames and the sign of gravity.
     """
-    from dualarc.estimators.mekf import estimate
+    from dualarc.estimators import filter as F
 
     log = _broad(key)
-    est = estimate(log, source="gravity", acceleration="none")
+    est = F.estimate(log, *F.models_for(log, "gravity", "none", magnetometer=False))
     assert np.all(est.status == -1)
     rmse = broad_rmse(est, log)
     inc = inclination_error(est, log.reference_quaternion)[0]
     rest = _rest(log)
     m = attitude_metrics(est, log)
-    print(f"BROAD trial {key}: MEKF inclination RMSE {to_deg(rmse):.3f} deg "
+    print(f"BROAD trial {key}: filter inclination RMSE {to_deg(rmse):.3f} deg "
           f"(bound {BROAD_BOUND_DEG[key]} deg), max {m['inclination_max_deg']:.2f} deg, "
           f"rest {to_deg(np.nanmedian(inc[rest])):.2f} deg")
     assert m["inclination_rmse_deg"] == pytest.approx(to_deg(rmse))
@@ -250,21 +248,22 @@ def test_px4_reader(px4_log):
     assert np.median(to_deg(np.arccos(np.clip(cosang, -1, 1)))) < 1.0
 
 
-def test_px4_mekf_follows_px4_roll_pitch(px4_log):
-    """The single-IMU MEKF against PX4's own estimate (not truth) on the same IMU data.
+def test_px4_filter_follows_px4_roll_pitch(px4_log):
+    """The one filter on the IMU alone against PX4's own estimate (not truth) on the same IMU
+    data.
 
-    Measured: inclination RMSE 0.13 deg (max 1.0 deg, during the 2-5 s of handling at up to
-    46 deg/s), roll/pitch RMSE 0.10 / 0.08 deg.  Both filters read the same accelerometer, so at
-    rest they can differ only by what EKF2 models and the MEKF does not (its accelerometer bias
+    Measured: inclination RMSE 0.14 deg (max 1.2 deg, during the 2-5 s of handling at up to
+    46 deg/s), roll/pitch RMSE 0.12 / 0.08 deg.  Both filters read the same accelerometer, so at
+    rest they can differ only by what EKF2 models and this filter does not (its accelerometer bias
     estimate: 0.05 m/s^2 tilts by 0.3 deg; magnetometer and baro fusion) plus the interpolation
     of the 83 Hz reference.  Bounds: RMSE 0.5 deg (that 0.3 deg plus margin); max 3 deg, 3x the
     measured handling transient and far below what a frame or sign error gives (tens of deg).
     """
-    from dualarc.estimators.mekf import estimate
+    from dualarc.estimators import filter as F
 
-    est = estimate(px4_log, source="gravity", acceleration="none")
+    est = F.estimate(px4_log, *F.models_for(px4_log, "gravity", "none", magnetometer=False))
     m = attitude_metrics(est, px4_log)
-    print(f"PX4 sample.ulg: MEKF vs PX4 inclination RMSE {m['inclination_rmse_deg']:.3f} deg, "
+    print(f"PX4 sample.ulg: filter vs PX4 inclination RMSE {m['inclination_rmse_deg']:.3f} deg, "
           f"max {m['inclination_max_deg']:.2f} deg, roll {m['roll_rmse_deg']:.3f} deg, "
           f"pitch {m['pitch_rmse_deg']:.3f} deg")
     assert m["reference"].startswith("PX4 vehicle_attitude")
@@ -325,7 +324,7 @@ def test_read_log_errors(tmp_path, monkeypatch):
 def test_attitude_metrics_without_reference(sim_log):
     from dataclasses import replace
 
-    from dualarc.estimators.mekf import estimate
+    from dualarc.estimators.filter import estimate
 
     log = replace(sim_log, reference_quaternion=None)
     m = attitude_metrics(estimate(log), log)

@@ -485,16 +485,17 @@ def test_sensors_batch_equals_single_runs(three_runs):
     assert_allclose(one.array[0], noisy.array[0], rtol=0, atol=1e-12)
 
 
-def test_mekf_batch_equals_single_runs(three_runs):
-    from dualarc.estimators.mekf import estimate
+def test_filter_batch_equals_single_runs(three_runs):
+    """The study's honest rows (the one filter in each aiding mode): a batch of runs gives each
+    run's numbers alone."""
+    from dualarc.estimators.filter import estimate, models_for
     from dualarc.sensors.simulate import measure
 
     log = measure(three_runs, "thesis", np.random.default_rng(4))
-    for kw in ({"source": "gravity", "acceleration": "reference"}, {"source": "gnss"},
-               {"source": "gravity", "acceleration": "none"}):
-        batch = estimate(log, **kw)
+    for mode in (("gravity", "reference"), ("gnss", "none"), ("gravity", "none")):
+        batch = estimate(log, *models_for(log, *mode))
         for b in range(3):
-            one = estimate(log.run(b), **kw)
+            one = estimate(log.run(b), *models_for(log.run(b), *mode))
             assert_allclose(one.quaternion[0], batch.quaternion[b], rtol=0, atol=1e-12)
             assert_allclose(one.bias[0], batch.bias[b], rtol=0, atol=1e-12)
             assert_allclose(one.std[0], batch.std[b], rtol=0, atol=1e-12)

@@ -205,8 +205,10 @@ def with_sensor_noise(models: Sequence[MeasurementModel]) -> tuple[MeasurementMo
     return tuple(replace(m, sensor_noise=True) if isinstance(m, Gravity) else m
                  for m in models)
 
-#: The model sets of the measurement: no aiding, air data, GNSS.
+#: The model sets of the measurement: no aiding, air data, GNSS, and the true acceleration
+#: (``reference``, TRUTH-FED: the bound of perfect acceleration knowledge).
 MODEL_SETS: dict[str, ModelSet] = {
+    "reference": lambda log: models_for(log, "gravity", "reference"),
     "none": lambda log: models_for(log, "gravity", "none", magnetometer=False),
     "air-data": lambda log: models_for(log, "gravity", "air-data", magnetometer=False),
     "gnss": lambda log: models_for(log, "gnss", magnetometer=False),

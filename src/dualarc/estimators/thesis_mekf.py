@@ -193,8 +193,9 @@ class ThesisMekf:
             y, label = thesis_observation(log, self.method, g)
             model = VectorObservation(y, std, iterations=ITERATIONS,
                                       name=label.replace(f"{TRUTH_FED} ", ""), is_truth=True)
-            est = F.estimate(log, model, config=config, initial=initial,
-                             initial_bias=self.initial_bias, covariance=self.covariance)
+            plan = _table_2_5(F.prepare(log, model, config=config, initial=initial,
+                                        initial_bias=self.initial_bias))
+            est = F.run(plan, covariance=self.covariance)
             label = f"MEKF: {label}"
         else:
             est = self._closed_loop(log, config, initial, std, g)
@@ -227,8 +228,8 @@ class ThesisMekf:
         placeholder = VectorObservation(np.full((b, n_s, 3), np.nan), std,
                                         iterations=ITERATIONS, name="thesis pipeline, closed "
                                         "loop")
-        plan = F.prepare(log, placeholder, config=config, initial=initial,
-                         initial_bias=self.initial_bias)
+        plan = _table_2_5(F.prepare(log, placeholder, config=config, initial=initial,
+                                    initial_bias=self.initial_bias))
         n = plan.n_states
         x = np.array(plan.x0)
         P = np.array(plan.P0)
@@ -281,3 +282,12 @@ class ThesisMekf:
             velocity=None, covariance=cov, std=std, innovations=None, nis=nis,
             flags=flags, status=status, label="", metadata={"models": ["VectorObservation"]},
             truth_fed=False)
+
+
+def _table_2_5(plan: Any) -> Any:
+    """The plan without the one filter's cap on the gyro-bias variance (the bias never less
+    certain than at turn-on): Table 2.5 grows it by ``sigma_u^2 dt`` per step, always."""
+    from . import filter_core as L
+
+    plan.inputs.cfg[L.C_P0_BIAS] = np.inf
+    return plan

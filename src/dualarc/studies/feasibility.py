@@ -50,15 +50,16 @@ from typing import Any
 import numpy as np
 
 from ..attitude import quat_multiply, rotvec_to_quat
+from ..estimators import filter as one_filter
 from ..estimators.complementary import complementary_filter
 from ..estimators.dead_reckoning import dead_reckon
-from ..estimators.mekf import MekfParameters, estimate
 from ..estimators.metrics import consistency, nees, rmse, thesis_table_row, wrap
 from ..estimators.thesis_array import (
     arc_readings_from_log,
     array_attitude,
     pure_rotation_readings,
 )
+from ..estimators.thesis_mekf import MekfParameters, ThesisMekf
 from ..plant.scenarios import get_scenario, run_scenario
 from ..provenance import TRUTH_FED
 from ..sensors.array import thesis_array
@@ -428,7 +429,7 @@ def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
         if "ekf" in want:
             add("ekf", _attitude_metrics(ekf.euler, true_e, ekf.bias, true_b), ekf.label)
     if "ekf_closed_loop" in want:
-        ekf_cl = estimate(log, source="thesis", thesis_reference="filter", params=params_spec)
+        ekf_cl = ThesisMekf(params_spec, reference="filter").run(log)
         add("ekf_closed_loop", _attitude_metrics(ekf_cl.euler, true_e, ekf_cl.bias, true_b),
             ekf_cl.label)
     if "complementary_filter" in want:
@@ -484,17 +485,22 @@ def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
 
     if progress:
         progress(f"{cfg.study} {cfg.scenario} turbulence={cfg.turbulence}: MEKF modes")
+    # the honest rows: the one filter with the models of each aiding (the command line's
+    # vocabulary, filter.models_for), started from the drawn alignment with its P0
     mekf_modes = {
-        "mekf_none": {"source": "gravity", "acceleration": "none"},
-        "mekf_air_data": {"source": "gravity", "acceleration": "air-data"},
-        "mekf_gnss": {"source": "gnss"},
-        "mekf_reference": {"source": "gravity", "acceleration": "reference"},
+        "mekf_none": ("gravity", "none"),
+        "mekf_air_data": ("gravity", "air-data"),
+        "mekf_gnss": ("gnss", "none"),
+        "mekf_reference": ("gravity", "reference"),
     }
+    honest_config = one_filter.FilterConfig(
+        attitude_sigma=(float(np.sqrt(params_spec.p0_attitude)),) * 3)
     mekf_out = {}
-    for name, kw in mekf_modes.items():
+    for name, (mode, acceleration) in mekf_modes.items():
         if name not in want and not (name == "mekf_gnss" and "dead_reckoning_gnss" in want):
             continue
-        est = estimate(log, params=params_spec, initial=q_init, **kw)
+        est = one_filter.estimate(log, *one_filter.models_for(log, mode, acceleration),
+                                  config=honest_config, initial=q_init, covariance="full")
         p0_deg = float(to_deg(np.sqrt(params_spec.p0_attitude)))
         est = replace(est, label=f"{est.label} (started from the true attitude with an "
                                  f"alignment error drawn from P0 = ({p0_deg:g} deg)^2 per axis)")
@@ -579,7 +585,7 @@ def _thesis_ekf(log, ref_e: np.ndarray, params: MekfParameters, hyp: ThesisHypot
     ``ref_e`` (possibly late), the measurement noise scaled, the bias estimate started where
     the hypothesis says.  With the default hypotheses exactly the study's call."""
     if hyp.is_default:
-        return estimate(log, source="thesis", params=params)
+        return ThesisMekf(params).run(log)
     if hyp.reference_delay:
         log = replace(log, truth={**log.truth, "euler": ref_e})
     b0 = hyp.ekf_bias_initial_deg_s
@@ -597,9 +603,8 @@ def _thesis_ekf(log, ref_e: np.ndarray, params: MekfParameters, hyp: ThesisHypot
                                  yaw=log.truth["euler"][..., 2], initial_bias=np.full(3, b0 * DEG),
                                  label=f"{TRUTH_FED} per-axis Euler filter on the {att.label} "
                                        f"(hypotheses: {describe(hyp)})")
-    est = estimate(log, source="thesis", params=params,
-                   thesis_sigma=sigma_g,
-                   initial_bias=None if b0 == 0 else np.full(3, b0 * DEG))
+    est = ThesisMekf(params, sigma_g=sigma_g,
+                     initial_bias=None if b0 == 0 else np.full(3, b0 * DEG)).run(log)
     return replace(est, label=f"{est.label} (hypotheses: {describe(hyp)})")
 
 
@@ -789,16 +794,14 @@ def _run_task(task: Task) -> tuple[int, CasePart]:
 #: The compiled kernels a study calls (module, function), and the seconds each takes to
 #: compile on the 2-core development machine.
 STUDY_KERNELS = {("dualarc.plant.kernel", "simulate_batch"): 3.5,
-                 ("dualarc.estimators.mekf_kernel", "run_batch"): 19.0,
-                 ("dualarc.estimators.mekf_kernel", "stream_step"): 2.5,
-                 ("dualarc.estimators.filter_kernel", "run"): 29.0,
+                 ("dualarc.estimators.filter_kernel", "run"): 44.0,
                  ("dualarc.estimators.peers", "_integrate"): 0.5}
 
 #: Tiny cases that compile every kernel of a study, in groups of about equal compile time
-#: (one per worker process).
+#: (one per worker process): every estimator of the study runs on the one filter's loop
+#: (:mod:`dualarc.estimators.filter_kernel`), so one group compiles it once.
 _WARM_GROUPS = ((("ekf", "mekf_none", "mekf_air_data", "mekf_gnss", "mekf_reference",
-                  "ekf_closed_loop"), ("gyro-only",)),
-                (("filter_auto",), ()))
+                  "ekf_closed_loop", "filter_auto"), ("gyro-only",)),)
 
 
 def _warm_task(group: int) -> float:
