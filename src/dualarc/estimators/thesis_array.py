@@ -277,10 +277,6 @@ def present_angles(readings: ArcReadings, loads: dict[str, np.ndarray], phi_ref:
     return pitch, roll
 
 
-#: The earlier private name, kept while ``estimators/mekf.py`` still imports it (issue 19:
-#: the filter refactoring switches it to :func:`present_angles`).
-
-
 @dataclass(frozen=True)
 class ArrayAttitude:
     """Pitch and roll from the array (rad, (B, N)) with the imposed loads that produced them.

@@ -2,7 +2,7 @@
 pitch and roll as independent axes, ``theta_dot = q - b_q`` and ``phi_dot = p - b_p``.
 
 This is the hypothesis ``ThesisHypotheses.ekf_model = "euler-axes"``
-(:mod:`dualarc.studies.hypotheses`), not the Table 2.5 filter (:mod:`.mekf`, the default).  It
+(:mod:`dualarc.studies.hypotheses`), not the Table 2.5 filter (:mod:`.thesis_mekf`, the default).  It
 drops the kinematic coupling of Eq 2.22 (``theta_dot = q cos phi - r sin phi``, ``phi_dot = p +
 (q sin phi + r cos phi) tan theta``), so in a banked or pitched manoeuvre the bias states absorb
 the coupling terms and the "bias error" grows with the manoeuvre, not with the gyro.
