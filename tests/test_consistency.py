@@ -48,7 +48,7 @@ def _case(name: str, models: str, seed: int, seconds: float = 30.0) -> C.NeesRes
 
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("name, models, what", [
-    ("level-calm", "none+noise", ("tilt", "bias")),
+    ("level-calm", "none", ("tilt", "bias")),
     ("level-calm", "gnss", ("tilt",)),
     ("phase3-severe", "none", ("tilt", "bias")),
     ("phase3-severe", "gnss", ("tilt", "bias")),
@@ -64,16 +64,17 @@ def test_time_averaged_nees_inside_the_99_percent_band(name, models, what, seed)
         assert s[w]["inside"], (name, models, seed, w, s[w])
 
 
-def test_calm_level_flight_without_sensor_noise_is_overconfident_in_tilt():
-    """Calm level flight, no aiding, the default gravity variance (``residual_std`` only):
-    the tilt NEES is far above its band (measured 7.0 over 25 runs, seed 1, against
-    1.12-3.18; here 12 runs, 60 s: it grows with time).  Why: the quasi-inertial frame is
-    integrated with the
-    noisy gyro, so the low-passed gravity carries the angle random walk of the last ~3 s
-    (``g sigma_v T_g``), which the default variance does not hold; the filter then believes
-    the tilt to 0.027 deg where its error is 0.06 deg.  ``Gravity(sensor_noise=True)`` holds
-    it (the parametrised test above)."""
-    res = _case("level-calm", "none", 1, 60.0)
+def test_calm_level_flight_with_the_fixed_gravity_variance_is_overconfident_in_tilt():
+    """Calm level flight, no aiding, the gravity variance fixed at ``residual_std`` (the
+    default before issue 20, ``Gravity(sensor_noise=False)``): the tilt NEES is far above its
+    band (measured 7.0 over 25 runs, seed 1, against 1.12-3.18; here 12 runs, 60 s: it grows
+    with time).  Why: the quasi-inertial frame is integrated with the noisy gyro, so the
+    low-passed gravity carries the angle random walk of the last ~3 s (``g sigma_v T_g``),
+    which that variance does not hold; the filter then believes the tilt to 0.027 deg where
+    its error is 0.06 deg.  The default (``sensor_noise=True``) holds it (the parametrised
+    test above); without its random-walk term (accelerometer noise only) the NEES stays at
+    6.2-6.4 (seeds 1, 2): the random walk is the missing term."""
+    res = _case("level-calm", "none-fixed", 1, 60.0)
     assert res.time_average("tilt") > C.band(2, RUNS)[1]
 
 

@@ -205,7 +205,9 @@ def test_gravity_updates_do_not_turn_a_still_sensor(roll):
     _t, g, a, _, _q = _recording(30.0, _still, q0=q0, bias=bias)
     turn = {}
     for decouple in (True, False):
-        est = estimate_arrays(g, a, Gravity(), rate_hz=RATE, initial_bias=bias * DEG,
+        # the fixed gravity variance (a higher gain) shows the leak the option removes
+        est = estimate_arrays(g, a, Gravity(sensor_noise=False), rate_hz=RATE,
+                              initial_bias=bias * DEG,
                               config=FilterConfig(decouple_heading=decouple))
         turn[decouple] = np.degrees(np.abs(heading_error(est.quaternion[0],
                                                           est.quaternion[0, :1]))).max()

@@ -177,7 +177,7 @@ def test_thesis_preset_is_the_table_2_5_filter(phase3):
     and any two implementations then differ by rounding (measured 0.007 deg in the first
     samples between this filter and the former private MEKF kernel, which agreed to 1e-11 deg
     at 1e4 rad^2 and below): a property of the thesis's P0, ``docs/thesis-deviations.md``."""
-    traj, log = phase3
+    _, log = phase3
     from dualarc.estimators.thesis_mekf import thesis_observation
 
     params = replace(MekfParameters.table_4_7(turbulent=True), p0_attitude=0.1)

@@ -25,9 +25,9 @@ class AttitudeEstimate:
     only ``std`` was kept); ``std`` (B, N, n) one-sigma of the error state
     ``[dalpha (rad, body), dbeta (rad/s), dv (m/s)]``; ``innovations`` (B, N, k), or None where
     they were not kept; ``nis`` (B, N, m) each observation's NIS (the slots of
-    :data:`.filter_core.SLOTS`); ``flags`` (B, N) bit field (:data:`.filter_core.FLAGS`); ``status`` (B,) -1 healthy or the first sample where the
-    filter failed; ``label`` says what fed the filter (``TRUTH-FED`` first when the truth
-    did).
+    :data:`.filter_core.SLOTS`); ``flags`` (B, N) bit field (:data:`.filter_core.FLAGS`);
+    ``status`` (B,) -1 healthy or the first sample where the filter failed; ``label`` says
+    what fed the filter (``TRUTH-FED`` first when the truth did).
     """
 
     time: np.ndarray

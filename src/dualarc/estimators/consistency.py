@@ -198,11 +198,13 @@ def handheld_log(runs: int, rng: np.random.Generator, *, seconds: float = 60.0,
 ModelSet = Callable[[Any], Sequence[MeasurementModel]]
 
 
-def with_sensor_noise(models: Sequence[MeasurementModel]) -> tuple[MeasurementModel, ...]:
+def with_sensor_noise(models: Sequence[MeasurementModel], on: bool = True
+                      ) -> tuple[MeasurementModel, ...]:
     """``models`` with every :class:`~dualarc.estimators.models.Gravity` (and ``AirData``)
-    given ``sensor_noise=True`` (its variance from the sensor's noise, :func:`~dualarc.
-    estimators.models.gravity.gravity_variance`)."""
-    return tuple(replace(m, sensor_noise=True) if isinstance(m, Gravity) else m
+    given ``sensor_noise=on``: its variance from the sensor's noise (the default,
+    :func:`~dualarc.estimators.models.gravity.gravity_variance`) or the fixed
+    ``residual_std`` one (``on=False``)."""
+    return tuple(replace(m, sensor_noise=on) if isinstance(m, Gravity) else m
                  for m in models)
 
 #: The model sets of the measurement: no aiding, air data, GNSS, and the true acceleration
@@ -212,10 +214,8 @@ MODEL_SETS: dict[str, ModelSet] = {
     "none": lambda log: models_for(log, "gravity", "none", magnetometer=False),
     "air-data": lambda log: models_for(log, "gravity", "air-data", magnetometer=False),
     "gnss": lambda log: models_for(log, "gnss", magnetometer=False),
-    "none+noise": lambda log: with_sensor_noise(
-        models_for(log, "gravity", "none", magnetometer=False)),
-    "air-data+noise": lambda log: with_sensor_noise(
-        models_for(log, "gravity", "air-data", magnetometer=False)),
+    "none-fixed": lambda log: with_sensor_noise(
+        models_for(log, "gravity", "none", magnetometer=False), on=False),
 }
 
 

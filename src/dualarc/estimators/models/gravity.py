@@ -95,15 +95,16 @@ class Gravity(MeasurementModel):
     attitude, about its group delay times the identity while the sensor turns slowly); the
     observation's Jacobian holds that term, and a bias correction shifts the low-pass as if
     the new bias had been used (VQF low-pass-filters the rotation matrix for the same reason).
-    Without it (False) a sensor turning steadily learns a wrong bias (in a 23 deg/s turn:
-    0.5 deg/s off, ``tests/test_filter_rotation.py``).  ``sensor_noise``: the variance is
-    :func:`gravity_variance`, which adds to the un-modelled acceleration the white-equivalents
-    of the accelerometer's white noise and of the gyro's angle random walk over the low-pass
-    window (both from the sensor, none tuned); without them (the default, False) the tilt
-    NEES of calm level flight is 7.0 against the 99 % band 1.12-3.18 of 25 runs, with them
-    2.0 (``dualarc.estimators.consistency``).  Off by default: it lowers the gravity gain
-    about a hundredfold for a low-noise gyro, and the tumble of
-    ``tests/test_filter_rotation.py`` then reaches 0.150 deg rms (bound 0.15, 0.08 without).
+    Without it (False) a sensor turning steadily learns a wrong bias (in a 23 deg/s turn: 0.5
+    deg/s off, ``tests/test_filter_rotation.py``). ``sensor_noise`` (default True): the variance
+    is :func:`gravity_variance`, which adds to the un-modelled acceleration the white-
+    equivalents of the accelerometer's white noise and of the gyro's angle random walk over the
+    low-pass window (both from the sensor, none tuned); without them (False: ``residual_std``
+    alone, the default before issue 20) the tilt NEES of calm level flight is 7.02 against the
+    99 % band 1.12-3.18 of 25 runs, with them 1.96 (``dualarc.estimators.consistency``). The
+    price: a gravity gain about a hundredfold lower for a low-noise gyro (the BROAD trials'
+    inclination RMSE 0.4288 -> 0.4326 deg on 02, 0.4222 -> 0.4317 on 15; the tumble of
+    ``tests/test_filter_rotation.py`` 0.08 -> 0.150 deg rms).
     """
 
     tau: float = 3.0
@@ -113,7 +114,7 @@ class Gravity(MeasurementModel):
     motion_leakage: float = 0.0
     use_array: bool = True
     bias_lag: bool = True
-    sensor_noise: bool = False
+    sensor_noise: bool = True
 
     label = "gravity from the accelerometer (low-passed in the quasi-inertial frame)"
     claims = ("gravity observation",)
