@@ -78,18 +78,23 @@ def test_calm_level_flight_with_the_fixed_gravity_variance_is_overconfident_in_t
     assert res.time_average("tilt") > C.band(2, RUNS)[1]
 
 
-def test_zero_rate_update_in_light_turbulence_corrupts_the_bias():
+def test_zero_rate_update_in_light_turbulence_is_near_its_band():
     """Light turbulence, level flight, no aiding: the rest detector fires in flight (its
-    thresholds admit true rates up to 2 deg/s; the true rate is 0.34 deg/s median), and the
-    zero-rate update reads those rates as bias, with the gyro's white-noise variance only:
-    the bias NEES is far outside its band (measured 52 over 25 runs, seed 1, against
-    1.89-4.41).  Not fixed here: without the zero-rate update in flight
-    (``vehicle == "aircraft"``), ``test_banked_turn_with_air_data_holds_roll`` (test_filter.py)
-    fails (roll error 6.9 deg against 2: the bias is then learnt from nothing in the first
-    20 s), and inflating the update's variance by the admitted rates removes the bias
-    learning at rest that the BROAD trials rely on."""
+    thresholds admit true rates up to 2 deg/s; the true rate is 0.34 deg/s median).  The
+    zero-rate variance now holds the true rate it admits, measured on each stretch (the
+    gyro's scatter about its low-pass beyond its white noise, taken as one unknown offset
+    over the stretch, :func:`~dualarc.estimators.models.zero_rate.rest_detection`): the bias
+    NEES fell from 24.3 / 20.8 to 6.1 / 5.1 (seeds 1 / 2, 12 runs of 30 s; band 1.49-5.13;
+    with GNSS 21.0 / 17.2 -> 4.6 / 5.6), still above the band on seed 1.  What is left: a
+    true-rate offset too small to stand out of the noise on a short stretch (under three
+    standard errors of the gyro's scatter) is still read as bias.  Not fixed by leaving the
+    update out in flight: then calm level flight, where the true rate is zero and the update
+    right, loses it and the gravity-only bias estimate is over-confident (tilt NEES 18, bias
+    21), and ``test_banked_turn_with_air_data_holds_roll`` (test_filter.py) fails."""
     res = _case("level-light", "none", 1)
-    assert res.time_average("bias") > C.band(3, RUNS)[1]
+    _lo, hi = C.band(3, RUNS)
+    assert hi < res.time_average("bias") < 1.5 * hi
+    assert _case("level-light", "none", 2).inside("bias")
 
 
 def test_gnss_aided_bias_converges_on_a_level_then_manoeuvre_flight():

@@ -50,14 +50,12 @@ def test_default_estimate_on_broad_matches_causal_vqf():
     the difference of the mean squared inclination errors below two standard errors of its
     own sampling noise (block means of 10 s): "not worse", as far as one recording can tell;
     and the benchmark's summary, the mean inclination RMSE over the trials, at or below
-    VQF's.  Measured: 0.4326 / 0.4317 deg against VQF's 0.4288 / 0.4705 (published 0.429 /
-    0.470).  With the gravity variance fixed at ``residual_std`` (before issue 20) the default
-    gave 0.4288 / 0.4223, at or below VQF's published value on each trial; the variance from
-    the sensor (``Gravity.sensor_noise``, on by default: the angle random walk of the
-    quasi-inertial window counted) makes the covariance consistent (tilt NEES of calm level
-    flight 2.0 against 7.0, tests/test_consistency.py) at the price of a lower gain: +0.9 % on
-    trial 02, which is 1.1 standard errors of that recording's sampling noise, not a
-    measurable loss."""
+    VQF's.  Measured: 0.4272 / 0.4591 deg against VQF's 0.4288 / 0.4705 (published 0.429 /
+    0.470).  Before issue 20's honest covariance the default gave 0.4288 / 0.4223: the
+    gravity variance from the sensor (``Gravity.sensor_noise``, a lower gain) and the
+    zero-rate variance holding the true rate its detector admits (trial 15's handling
+    stretches teach the bias less) cost trial 15 0.037 deg and leave trial 02 where it was;
+    the covariance is then consistent (tests/test_consistency.py)."""
     from dualarc.readers import inclination_error
 
     ours_all, peer_all = [], []

@@ -174,10 +174,10 @@ def test_inclination_error_is_heading_free_and_nan_aware():
 # Inclination-RMSE bounds over the movement phase (deg) and why (peers: causal
 # ``vqf.VQF.updateBatch``, and Fusion):
 #   02 (slow rotation, no translation): VQF 0.43, Fusion 0.71.  The bound is Fusion's value:
-#      the 6-axis filter must be in the peers' league.  Measured 0.429.
+#      the 6-axis filter must be in the peers' league.  Measured 0.428.
 #   15 (fast translation): VQF 0.47, Fusion 14.5 (it follows the translational
 #      accelerations).  The bound is VQF's value: the quasi-inertial low-pass of the gravity
-#      model must survive translations as VQF's does.  Measured 0.422.
+#      model must survive translations as VQF's does.  Measured 0.461.
 BROAD_BOUND_DEG = {"02": 0.71, "15": 0.47}
 
 
@@ -191,7 +191,7 @@ def test_broad_single_imu_filter_inclination(key):
     Bounds (``BROAD_BOUND_DEG``): trial 02 no worse than the weaker peer (Fusion, 0.71 deg);
     trial 15, with its fast translations where Fusion fails (14.5 deg), no worse than causal
     VQF (0.47 deg).  At rest, before the movement, the estimate must match the optical
-    reference to 1 deg (measured 0.47 deg: accelerometer bias and the residual IMU-to-marker
+    reference to 1 deg (measured 0.43 deg: accelerometer bias and the residual IMU-to-marker
     alignment), which checks frames and the sign of gravity.
     """
     from dualarc.estimators import filter as F
@@ -253,7 +253,7 @@ def test_px4_filter_follows_px4_roll_pitch(px4_log):
     data.
 
     Measured: inclination RMSE 0.14 deg (max 1.2 deg, during the 2-5 s of handling at up to
-    46 deg/s), roll/pitch RMSE 0.12 / 0.08 deg.  Both filters read the same accelerometer, so at
+    46 deg/s), roll/pitch RMSE 0.12 / 0.09 deg.  Both filters read the same accelerometer, so at
     rest they can differ only by what EKF2 models and this filter does not (its accelerometer bias
     estimate: 0.05 m/s^2 tilts by 0.3 deg; magnetometer and baro fusion) plus the interpolation
     of the 83 Hz reference.  Bounds: RMSE 0.5 deg (that 0.3 deg plus margin); max 3 deg, 3x the

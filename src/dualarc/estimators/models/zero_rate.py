@@ -29,7 +29,7 @@ from .signals import butterworth2, lp_load, lp_save, lp_start
 F_REST = FLAGS.bit("zero rate", 64, "at rest: zero-rate update")
 I_REST, NIS_REST = SLOTS.declare("zero rate", 9, 3, 3)
 SLOTS.health_fraction("rest_fraction", F_REST)
-#: Input column: 1 at rest.
+#: Input column: at rest, the observation's variance per sample ((rad/s)^2); 0 elsewhere.
 COL_REST = COLUMNS.column("zero rate", "at rest", 1, fill=0.0)
 
 
@@ -38,7 +38,9 @@ def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
                    tau: float = 0.5, max_rate: float = 2.0 * DEG,
                    gravity: float = G0, load_tolerance: float = 0.02,
                    steady_rate: float = 0.5 * DEG,
-                   state: np.ndarray | None = None) -> np.ndarray:
+                   state: np.ndarray | None = None,
+                   excess: np.ndarray | None = None,
+                   gyro_noise: float = 0.0) -> np.ndarray:
     """Rest mask (B, N) as VQF detects rest (Laidig & Seel 2023): the gyro and accelerometer
     each stay within ``gyro_threshold`` (rad/s) and ``accel_threshold`` (m/s^2) of their own
     low-pass (``tau`` s) and the low-passed rate within ``max_rate``, for ``min_duration`` s;
@@ -53,7 +55,18 @@ def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
 
     ``state``: (B, :data:`REST_STATE`) float array from :func:`rest_state`, updated in place:
     the detector's low-passes and its counter, so that a log detected slice by slice with
-    the same ``state`` gives the mask of one call on the whole log."""
+    the same ``state`` gives the mask of one call on the whole log.
+
+    ``excess`` (B, N), filled in place when given: at each rest sample, the white-equivalent
+    variance per sample ((rad/s)^2) of the true rate the detector admitted.  Its variance
+    ``s^2`` per axis is measured over the stretch so far: the mean square of the gyro about
+    its low-pass, less what the white noise of std ``gyro_noise`` (rad/s per sample) puts
+    there (the fraction :func:`highpass_gain` of its variance), counted only where it exceeds
+    that by three standard errors of the mean square (so a still sensor reads 0 but for a
+    0.1 % false alarm).  Nothing in the data says how long such a rate stays one way, so it
+    is taken as one unknown offset over the whole stretch: correlated over the ``m`` samples
+    of the stretch so far, its white-equivalent is ``2 m s^2`` per sample (the whole stretch
+    then tells the bias to about ``s``, not to ``s / sqrt(m)``).  0 elsewhere."""
     g = np.ascontiguousarray(gyro, dtype=float)
     a = np.ascontiguousarray(accel, dtype=float)
     if state is None:
@@ -62,16 +75,37 @@ def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
         raise ValueError(f"argument 'state' must have shape ({g.shape[0]}, {REST_STATE}); got "
                          f"{state.shape}")
     out = np.zeros(g.shape[:2], dtype=np.bool_)
-    _rest_loop(g, a, *butterworth2(tau, dt), gyro_threshold**2, accel_threshold**2, max_rate,
+    ex = np.zeros(g.shape[:2]) if excess is None else excess
+    if ex.shape != g.shape[:2]:
+        raise ValueError(f"argument 'excess' must have shape {g.shape[:2]}; got {ex.shape}")
+    lp = butterworth2(tau, dt)
+    _rest_loop(g, a, *lp, gyro_threshold**2, accel_threshold**2, max_rate,
                max(1, round(min_duration / dt)), gravity, load_tolerance * gravity,
-               steady_rate, out, state)
+               steady_rate, highpass_gain(*lp) * gyro_noise**2, out, state, ex)
     return out
+
+
+def highpass_gain(b0: float, b1: float, b2: float, a1: float, a2: float) -> float:
+    """The fraction of a white input's variance in ``x - LP(x)`` for the low-pass ``LP``
+    with these coefficients: the sum of squares of the impulse response of ``1 - LP``."""
+    h = np.zeros(4096)
+    z1 = z2 = 0.0
+    for k in range(h.size):
+        u = 1.0 if k == 0 else 0.0
+        y = b0 * u + z1
+        z1 = b1 * u - a1 * y + z2
+        z2 = b2 * u - a2 * y
+        h[k] = y
+    h = -h
+    h[0] += 1.0
+    return float(np.sum(h * h))
 
 
 #: Length of a run's state in :func:`rest_detection`: the gyro and specific-force low-passes
 #: (2 x 3 x 2), their held inputs (2 x 3), the length of the candidate stretch (NaN: not
-#: started) and the low-passed rate's range over it (3 minima, 3 maxima).
-REST_STATE = 25
+#: started), the low-passed rate's range over it (3 minima, 3 maxima) and the sum over it of
+#: the squared gyro deviations from the low-pass.
+REST_STATE = 26
 
 
 def rest_state(b: int) -> np.ndarray:
@@ -81,7 +115,7 @@ def rest_state(b: int) -> np.ndarray:
 
 @njit
 def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_tol,
-               steady, out, state):
+               steady, noise_hp, out, state, excess):
     """One pass per run: the two low-passes of :func:`lowpass` (same start), the deviations,
     and the length of the current candidate stretch; ``state`` (B, 19) carries them between
     slices (NaN in its last slot: start on this slice)."""
@@ -101,6 +135,7 @@ def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_
             lp_load(state, b, 0, zg, ug)
             lp_load(state, b, 9, za, ua)
             run = int(state[b, 18])
+        sum_dg = state[b, 25] if run > 0 and math.isfinite(state[b, 25]) else 0.0
         for c in range(3):
             lo[c] = state[b, 19 + c]
             hi[c] = state[b, 22 + c]
@@ -150,12 +185,23 @@ def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_
             if (finite and dg < thg2 and da < tha2 and big <= max_rate
                     and abs(math.sqrt(fa2) - grav) < load_tol and steady_all):
                 run += 1
+                sum_dg += dg
             else:
                 run = 0
+                sum_dg = 0.0
             out[b, k] = run >= need
+            excess[b, k] = 0.0
+            if run >= need and noise_hp > 0.0:
+                # 3 run squared deviations, each of mean noise_hp for white noise alone;
+                # the standard error of their mean: sqrt(2 / (3 run)) of it
+                m = sum_dg / (3.0 * run)
+                floor = noise_hp * (1.0 + 3.0 * math.sqrt(2.0 / (3.0 * run)))
+                if m > floor:
+                    excess[b, k] = 2.0 * run * (m - noise_hp)
         lp_save(state, b, 0, zg, ug)
         lp_save(state, b, 9, za, ua)
-        state[b, 18] = min(run, need)
+        state[b, 18] = run
+        state[b, 25] = sum_dg
         for c in range(3):
             state[b, 19 + c] = lo[c]
             state[b, 22 + c] = hi[c]
@@ -163,11 +209,20 @@ def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_
 
 @dataclass(frozen=True)
 class ZeroRate(MeasurementModel):
-    """At rest the gyro reads its bias: ``w_meas = beta + noise`` (variance the gyro's white
-    noise per sample).  Rest is detected as VQF does (:func:`rest_detection`), from the raw
-    gyro and accelerometer: thresholds in rad/s and m/s^2, ``min_duration`` s, plus a load
-    factor within ``load_tolerance`` of 1 g and a steady low-passed rate (within
-    ``steady_rate`` over the stretch: not the turning point of a motion)."""
+    """At rest the gyro reads its bias: ``w_meas = beta + noise + w_true``.  Rest is detected
+    as VQF does (:func:`rest_detection`), from the raw gyro and accelerometer: thresholds in
+    rad/s and m/s^2, ``min_duration`` s, plus a load factor within ``load_tolerance`` of 1 g
+    and a steady low-passed rate (within ``steady_rate`` over the stretch: not the turning
+    point of a motion).
+
+    The variance of the observation is the gyro's white noise per sample plus that of the true
+    rate the detector admitted, measured on the stretch (``excess`` of :func:`rest_detection`:
+    the gyro's scatter about its low-pass beyond its white noise, taken as one unknown offset
+    over the stretch): still, it is the noise alone and the bias is learnt at the full rate; "at
+    rest" in turbulence (an aircraft in level flight, a hand holding a sensor) the true rates
+    make it larger and the update does not read them as bias with the confidence of a still
+    sensor
+    (``tests/test_consistency.py``)."""
 
     gyro_threshold: float = 2.0 * DEG
     accel_threshold: float = 0.5
@@ -180,14 +235,19 @@ class ZeroRate(MeasurementModel):
     claims = ("rest detection",)
 
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
+        noise2 = float(inputs.cfg[C_REST_R])  # the gyro's white noise per sample, squared
+        excess = np.zeros((inputs.b, inputs.n_samples))
         rest = rest_detection(inputs.gyro, inputs.f, inputs.dt,
                               gyro_threshold=self.gyro_threshold,
                               accel_threshold=self.accel_threshold,
                               min_duration=self.min_duration, tau=self.tau,
                               gravity=inputs.gravity, load_tolerance=self.load_tolerance,
                               steady_rate=self.steady_rate,
-                              state=inputs.carry.setdefault("rest", rest_state(inputs.b)))
-        inputs.put(COL_REST, rest.astype(float))
+                              state=inputs.carry.setdefault("rest", rest_state(inputs.b)),
+                              excess=excess, gyro_noise=math.sqrt(noise2))
+        # the observation's variance per sample at rest (0: not at rest)
+        var = noise2 + excess
+        inputs.put(COL_REST, np.where(rest, var, 0.0))
         inputs.labels.append(self.label)
 
 
@@ -200,7 +260,7 @@ def update_zero_rate(x, P, n, cfg, rest, due, H, nu, Rm, ws, innov, nis):
     Returns flag bits."""
     flags = 0
     # ---- zero-rate update at rest (mean gyro since the last update) ----
-    if due and rest > 0.5 and x[X_AN] > 0.5:
+    if due and rest > 0.0 and x[X_AN] > 0.5:
         cnt = x[X_AN]
         for i in range(3):
             for j in range(n):
@@ -208,7 +268,7 @@ def update_zero_rate(x, P, n, cfg, rest, due, H, nu, Rm, ws, innov, nis):
             H[i, 3 + i] = 1.0
             nu[i] = x[X_AG + i] / cnt - x[X_B + i]
             for j in range(3):
-                Rm[i, j] = cfg[C_REST_R] / cnt if i == j else 0.0
+                Rm[i, j] = rest / cnt if i == j else 0.0
         update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_REST, NIS_REST, True, 3, 6,
                 cfg[C_TILT_ONLY] > 0.5)
         flags |= F_REST
