@@ -1,28 +1,35 @@
-"""MEKF and peer filters: streaming updates per second and batch run-steps per second.
+"""The thesis's MEKF (the one filter's thesis preset) and the peer filters: run-steps per second.
 
 Run on demand (not part of the test suite)::
 
-    python benchmarks/bench_mekf.py               # table + profile of the streaming MEKF
-    python benchmarks/bench_mekf.py --json        # machine-readable
+    python benchmarks/bench_mekf.py                  # table, Phase III, batch of 20 runs
+    python benchmarks/bench_mekf.py --batch 100 --turbulence severe
+    python benchmarks/bench_mekf.py --json           # machine-readable
 
-Input, the same for every filter: a 100 Hz gyro + 3-axis accelerometer log (``--seconds``, 60 s
-by default) of a body rotating about its centre of gravity on all three axes (rates up to
-20 deg/s), thesis sensor errors (gyro bias 0.2 deg/s, gyro noise 0.387 deg/s, accelerometer
-noise 0.038 m/s^2); the batch has ``--batch`` runs (100) of the same motion with independent
-noise.  Reported, each the fastest of ``--repeats`` after a warm-up (numba compilation):
+What it times, each the fastest of ``--repeats`` after a warm-up (numba compilation):
 
-* the project's streaming MEKF, ``Mekf(params).step(gyro, dt, vector=a - f, R_vector=R)`` per
-  sample (a = 0 here: ``vector = -f``), and its batch ``estimate(...)`` over the batch
-  (run-steps/s, ``covariance='diag'`` and ``'full'``);
+* :class:`dualarc.estimators.thesis_mekf.ThesisMekf` ``(MekfParameters.table_4_7()).run(log)``
+  over the batch: the thesis pipeline fed the true attitude (``reference="truth"``, the
+  thesis's run; ``covariance="full"``, its default, and ``"diag"``), split into the array
+  algorithm's observation (:func:`~dualarc.estimators.thesis_mekf.thesis_observation`, numpy)
+  and the one filter's compiled loop (:func:`dualarc.estimators.filter.run_loop` with the
+  preset's :class:`~dualarc.estimators.models.VectorObservation`), and the closed loop
+  (``reference="filter"``: the array's reference is the filter's own previous estimate, one
+  call of the compiled loop per sample);
 * the peers, each on one run: ahrs Madgwick / Mahony ``updateIMU`` and EKF ``update``, VQF
   ``update`` (+ ``getQuat6D``) and ``updateBatch``, Fusion ``update_no_magnetometer``
   (+ ``get_quaternion``), called directly, and through the adapters of
   :mod:`dualarc.estimators.peers` (unit and frame conversion included).  Peers whose package
   is missing are skipped with a note.
 
-The streaming target is 100,000 updates/s for the gyro + 3-axis accelerometer case; the
-profile section splits one streaming step into its compiled arithmetic, numba's per-call
-dispatch, and the Python around it.
+Input: Phase III of the built-in plant (10 s at 100 Hz; ``--turbulence`` none or a MIL-F-8785C
+level) flown ``--batch`` times, the thesis sensors with the dual-arc array
+(:func:`dualarc.sensors.simulate.measure`: 29 accelerometers and the gyro).
+
+This benchmark timed the earlier MEKF kernel (``estimators/mekf_kernel.py``, its streaming
+``Mekf.step`` and a profile of one step) until issue 19 retired it; the one filter's
+streaming cost is ``benchmarks/bench_streaming.py``, its batch throughput
+``benchmarks/bench_filter_speed.py``.
 """
 
 from __future__ import annotations
@@ -32,17 +39,12 @@ import json
 import os
 import platform
 import sys
-import time
 from collections.abc import Callable
 from importlib import metadata
 
 import numpy as np
 
 from _timing import best_of
-
-DT = 0.01
-TARGET = 100_000.0
-
 
 
 def _machine() -> dict:
@@ -65,32 +67,15 @@ def _machine() -> dict:
             "python": platform.python_version(), "versions": vers}
 
 
-def make_log(seconds: float, batch: int, seed: int = 0):
-    """Rotation about the CG on all axes; the accelerometer sees gravity only."""
-    from dualarc.attitude import euler_to_quat, quat_to_dcm
-    from dualarc.estimators.peers import gyro_only
-    from dualarc.sensors.errors import get_preset
-    from dualarc.sensors.log import SensorLog
-    from dualarc.units import DEG, G0
+def make_log(batch: int, turbulence: str | None = None, seed: int = 0):
+    """Phase III flown ``batch`` times, sensed by the thesis sensors and array."""
+    from dualarc.plant.scenarios import run_scenario
+    from dualarc.sensors.array import thesis_array
+    from dualarc.sensors.simulate import measure
 
-    spec = get_preset("thesis")
-    n = round(seconds / DT) + 1
-    t = np.arange(n) * DT
-    w = DEG * np.stack([20.0 * np.sin(2 * np.pi * t / 8.0), 10.0 * np.sin(2 * np.pi * t / 5.0),
-                        15.0 * np.cos(2 * np.pi * t / 7.0)], axis=-1)
-    q0 = euler_to_quat(5 * DEG, 3 * DEG, 0.0)
-    ideal = SensorLog(time=t, gyro=w[None], accel=np.tile([0.0, 0.0, -G0], (1, n, 1)))
-    q = gyro_only(ideal, initial=q0).quaternion[0]  # truth (trapezoid, exact enough here)
-    f = np.einsum("nji,j->ni", quat_to_dcm(q), np.array([0.0, 0.0, -G0]))
-    rng = np.random.default_rng(seed)
-    bias = np.asarray(spec.gyro.bias)
-    gyro = w + bias + spec.gyro.noise_std * rng.standard_normal((batch, n, 3))
-    acc = f + spec.accelerometer.noise_std * rng.standard_normal((batch, n, 3))
-    meta = {"accel_noise_std": spec.accelerometer.noise_std,
-            "gyro_noise_std": spec.gyro.noise_std}
-    ref = np.ascontiguousarray(np.broadcast_to(q, (batch, n, 4)))
-    return (SensorLog(time=t, gyro=gyro, accel=acc, reference_quaternion=ref, metadata=meta), q,
-            spec)
+    r_plant, r_sensor = np.random.default_rng(seed).spawn(2)
+    traj = run_scenario("phase3", turbulence=turbulence, rng=r_plant, batch=batch)
+    return measure(traj, "thesis", r_sensor, array=thesis_array())
 
 
 def _row(name: str, mode: str, steps: int, seconds: float, note: str = "") -> dict:
@@ -98,256 +83,47 @@ def _row(name: str, mode: str, steps: int, seconds: float, note: str = "") -> di
             "per_s": steps / seconds, "us_per_step": 1e6 * seconds / steps, "note": note}
 
 
-def bench_mekf(log, spec, repeats: int) -> tuple[list[dict], dict]:
-    from dualarc.estimators.mekf import Mekf, MekfParameters, estimate
-    from dualarc.estimators.mekf_kernel import F_VEC_USED
-
-    params = MekfParameters.from_spec(spec, DT)
-    g = np.ascontiguousarray(log.gyro[0])
-    y = np.ascontiguousarray(-log.accel[0])  # a - f with a = 0
-    n = g.shape[0]
-    s_a = spec.accelerometer.noise_std
-    R = np.eye(3) * (s_a**2 + 0.05**2)
-
-    q0 = log.reference_quaternion[0, 0]
-
-    def stream():
-        m = Mekf(params, initial=q0)
-        m.step(g[0], 0.0, vector=y[0], R_vector=R)
-        for k in range(1, n):
-            m.step(g[k], DT, vector=y[k], R_vector=R)
-
-    t_stream = best_of(stream, repeats)
-
-    def stream_lean():
-        m = Mekf(params, initial=q0)
-        m.advance(g[0], 0.0, vector=y[0], R_vector=R)
-        for k in range(1, n):
-            m.advance(g[k], DT, vector=y[k], R_vector=R)
-
-    t_lean = best_of(stream_lean, repeats)
-    m = Mekf(params, initial=q0)
-    used = sum(bool(m.step(g[k], DT if k else 0.0, vector=y[k], R_vector=R)["flags"]
-                    & F_VEC_USED) for k in range(n))
-    rows = [_row("dualarc MEKF", "streaming Mekf.step", n - 1, t_stream,
-                 f"one run; accel update used at {100 * used / n:.0f} % of samples"),
-            _row("dualarc MEKF", "streaming Mekf.advance (lean)", n - 1, t_lean,
-                 "same arithmetic; posterior read from views")]
-    one = log.run(0)
-    t1 = best_of(lambda: estimate(one, source="gravity", params=params, use_array=False,
-                                covariance="diag"), repeats)
-    rows.append(_row("dualarc MEKF", "batch estimate, B=1, diag", n, t1))
-    for cov in ("diag", "full"):
-        tb = best_of(lambda cov=cov: estimate(log, source="gravity", params=params,
-                                            use_array=False, covariance=cov),
-                   max(1, repeats // 2))
-        rows.append(_row("dualarc MEKF", f"batch estimate, B={log.n_runs}, {cov}",
-                         log.n_runs * n, tb, "run-steps/s"))
-    return rows, {"params": params, "g": g, "y": y, "R": R, "q0": q0}
-
-
-def _kernel_args(ctx: dict, b: int) -> tuple:
-    """Arguments of ``mekf_kernel.run_batch`` for ``b`` copies of run 0 (diagonal P out)."""
-    from dualarc.estimators import mekf_kernel as K
+def bench_thesis(log, repeats: int) -> tuple[list[dict], dict]:
+    """The preset over the batch (open and closed loop) and its split."""
+    from dualarc.estimators import filter as F
+    from dualarc.estimators.models import VectorObservation
+    from dualarc.estimators.thesis_mekf import (
+        ITERATIONS,
+        THESIS_SIGMA_G,
+        MekfParameters,
+        ThesisMekf,
+        thesis_config,
+        thesis_observation,
+    )
     from dualarc.units import G0
 
-    params, g, y, R = ctx["params"], ctx["g"], ctx["y"], ctx["R"]
-    n = g.shape[0]
-    gn = np.array([0.0, 0.0, G0])
-    state0 = np.zeros((b, K.N_STATE))
-    state0[:, 0:4] = ctx["q0"]
-    state0[:, K.S_G : K.S_G + 3] = g[0]
-    P0 = np.tile(np.diag([ctx["params"].p0_attitude] * 3 + [ctx["params"].p0_bias] * 3),
-                 (b, 1, 1))
-    return (np.ascontiguousarray(np.broadcast_to(g, (b, n, 3))), np.zeros((b, n, 3)),
-            np.ascontiguousarray(np.broadcast_to(y, (b, n, 3))), np.tile(R, (b, 1, 1)),
-            np.zeros((b, n)), np.full((b, n, 3), np.nan), np.tile(np.eye(3) * 0.01, (b, 1, 1)),
-            np.full(n - 1, DT), np.full(b, params.sigma_v**2), np.full(b, params.sigma_u**2),
-            np.zeros(b), gn, gn, 16.27, 16.27, state0, P0, 6, False,
-            np.empty((b, n, 4)), np.empty((b, n, 3)), np.empty((b, n, 3)),
-            np.empty((b, n, 6, 1)), np.empty((b, n, 6)), np.empty((b, n, 2)),
-            np.zeros((b, n), dtype=np.int64))
-
-
-def profile_stream(ctx: dict, repeats: int) -> dict:
-    """Split one streaming step into compiled work, numba dispatch and the Python around it.
-
-    Besides timing the pieces, two leaner step functions written here (not in the package)
-    show what the suggested changes would give: ``lean`` = the same three kernel calls
-    without ``Mekf.step``'s input conversion and output dict; ``fused`` = one njit function
-    doing propagate + update + health check (one dispatch per sample)."""
-    from dualarc._jit import njit
-    from dualarc.estimators import mekf_kernel as K
-    from dualarc.estimators.mekf import Mekf
-    from dualarc.units import G0
-
-    params, g, y, R = ctx["params"], ctx["g"], ctx["y"], ctx["R"]
-    n = g.shape[0]
-    m = Mekf(params, initial=ctx["q0"])
-    m.step(g[0], 0.0, vector=y[0], R_vector=R)
-    st, P = m.state, m.P
-    st0, P00 = st.copy(), P.copy()
-    inn, nis = np.empty(6), np.empty(2)
-    z3, nan3 = np.zeros(3), np.full(3, np.nan)
-    gn = np.array([0.0, 0.0, G0])
-    rvel = np.eye(3) * 0.01
-    sv2, su2 = params.sigma_v**2, params.sigma_u**2
-    gate = m.gate_vec
-    out: dict[str, float] = {}
-
-    def per_step(body) -> float:
-        def run():
-            # every repeat restarts from sample 0's posterior: replaying the data from a
-            # state at the end of the run would gate (skip) every update
-            st[:] = st0
-            P[:] = P00
-            for k in range(1, n):
-                body(k)
-        return 1e6 * best_of(run, repeats) / (n - 1)
-
-    out["step_total_us"] = per_step(lambda k: m.step(g[k], DT, vector=y[k], R_vector=R))
-    out["propagate_held_us"] = per_step(lambda k: K.propagate_held(st, P, g[k], z3, DT, sv2, su2,
-                                                                   0.0, gn, 6))
-    out["update_all_us"] = per_step(lambda k: K.update_all(st, P, y[k], R, nan3, rvel, gn, gate,
-                                                           gate, 6, inn, nis))
-    out["healthy_us"] = per_step(lambda k: K.healthy(st, P, 6))
-
-    # numba's per-call cost (argument unboxing) with the kernels' own signatures
-    @njit(cache=False)
-    def nop_prop(a, b, c, d, e, f, g_, h, i, j):
-        return 0
-
-    @njit(cache=False)
-    def nop_upd(a, b, c, d, e, f, g_, h, i, j, k_, m_):
-        return 0
-
-    @njit(cache=False)
-    def nop_healthy(a, b, c):
-        return True
-
-    d1 = per_step(lambda k: nop_prop(st, P, g[k], z3, DT, sv2, su2, 0.0, gn, 6))
-    d2 = per_step(lambda k: nop_upd(st, P, y[k], R, nan3, rvel, gn, gate, gate, 6, inn, nis))
-    d3 = per_step(lambda k: nop_healthy(st, P, 6))
-    out["dispatch_us"] = d1 + d2 + d3
-    kernels = out["propagate_held_us"] + out["update_all_us"] + out["healthy_us"]
-    out["kernels_from_python_us"] = kernels
-    out["compiled_us"] = kernels - out["dispatch_us"]
-    out["python_in_step_us"] = out["step_total_us"] - kernels
-    # cross-check: the same arithmetic with no Python per sample (run_batch over one run)
-    args = _kernel_args(ctx, 1)
-    out["run_batch_per_step_us"] = 1e6 * best_of(lambda: K.run_batch(*args), repeats) / n
-
-    def lean(k):
-        K.propagate_held(st, P, g[k], z3, DT, sv2, su2, 0.0, gn, 6)
-        K.update_all(st, P, y[k], R, nan3, rvel, gn, gate, gate, 6, inn, nis)
-        K.healthy(st, P, 6)
-
-    out["lean_step_us"] = per_step(lean)
-
-    @njit(cache=False)
-    def fused(state, P_, gyro, f_body, dt, sv2_, su2_, sa2, g_ned, y_vec, R_vec, y_vel, R_vel,
-              ref, gate_vec, gate_vel, n_, innov, nis_):
-        fl = K.propagate_held(state, P_, gyro, f_body, dt, sv2_, su2_, sa2, g_ned, n_)
-        fl |= K.update_all(state, P_, y_vec, R_vec, y_vel, R_vel, ref, gate_vec, gate_vel, n_,
-                           innov, nis_)
-        return fl, K.healthy(state, P_, n_)
-
-    out.update(_small_matrix_costs())
-    out["fused_step_us"] = per_step(lambda k: fused(st, P, g[k], z3, DT, sv2, su2, 0.0, gn, y[k],
-                                                    R, nan3, rvel, gn, gate, gate, 6, inn, nis))
-    return out
-
-
-def _small_matrix_costs(reps: int = 200_000) -> dict:
-    """What the kernels' building blocks cost inside numba (ns per operation)."""
-    from dualarc._jit import njit
-
-    @njit(cache=False)
-    def mm_blas(A, B, reps):
-        s = 0.0
-        for _ in range(reps):
-            C = A @ B
-            s += C[0, 0]
-        return s
-
-    @njit(cache=False)
-    def mm_loops(A, B, reps):
-        s = 0.0
-        C = np.empty((6, 6))
-        for _ in range(reps):
-            for i in range(6):
-                for j in range(6):
-                    acc = 0.0
-                    for k in range(6):
-                        acc += A[i, k] * B[k, j]
-                    C[i, j] = acc
-            s += C[0, 0]
-            A[0, 0] += 1e-300
-        return s
-
-    @njit(cache=False)
-    def inv_lapack(S, reps):
-        s = 0.0
-        for _ in range(reps):
-            s += np.linalg.inv(S)[0, 0]
-        return s
-
-    @njit(cache=False)
-    def inv_cofactor(S, reps):
-        s = 0.0
-        for _ in range(reps):
-            a, b, c = S[0, 0], S[0, 1], S[0, 2]
-            d, e, f = S[1, 0], S[1, 1], S[1, 2]
-            g, h, i = S[2, 0], S[2, 1], S[2, 2]
-            c00, c01, c02 = e * i - f * h, c * h - b * i, b * f - c * e
-            c10, c11, c12 = f * g - d * i, a * i - c * g, c * d - a * f
-            c20, c21, c22 = d * h - e * g, b * g - a * h, a * e - b * d
-            r = 1.0 / (a * c00 + b * c10 + c * c20)
-            s += r * (c00 + c01 + c02 + c10 + c11 + c12 + c20 + c21 + c22)
-            S[0, 0] += 1e-300
-        return s
-
-    @njit(cache=False)
-    def alloc(reps):
-        s = 0.0
-        for r in range(reps):
-            X = np.empty((6, 6))
-            X[0, 0] = r
-            s += X[0, 0]
-        return s
-
-    A, B = np.random.default_rng(0).random((2, 6, 6))
-    S = np.eye(3) * 2.0 + 0.1
-    out = {}
-    for key, fn, args in (("matmul_6x6_blas_ns", mm_blas, (A, B)),
-                          ("matmul_6x6_loops_ns", mm_loops, (A, B)),
-                          ("inv_3x3_lapack_ns", inv_lapack, (S,)),
-                          ("inv_3x3_cofactor_ns", inv_cofactor, (S,)),
-                          ("alloc_6x6_ns", alloc, ())):
-        fn(*args, 10)
-        t0 = time.perf_counter()
-        fn(*args, reps)
-        out[key] = 1e9 * (time.perf_counter() - t0) / reps
-    return out
-
-
-def profile_batch(log, ctx: dict, repeats: int) -> dict:
-    """Where ``estimate`` spends its time on the batch: observation building (numpy), the
-    compiled loop, and the packaging (Euler angles, std)."""
-    from dualarc.estimators import mekf_kernel as K
-    from dualarc.estimators.mekf import estimate, gravity_observation
-
+    params = MekfParameters.table_4_7()
     b, n = log.n_runs, log.n_samples
-    r = max(1, repeats // 2)
-    t_total = best_of(lambda: estimate(log, source="gravity", params=ctx["params"],
-                                     use_array=False, covariance="diag"), r)
-    t_obs = best_of(lambda: gravity_observation(log, use_array=False), r)
-    args = _kernel_args(ctx, b)
-    t_kernel = best_of(lambda: K.run_batch(*args), r)
     steps = b * n
-    return {"total_us": 1e6 * t_total / steps, "observation_us": 1e6 * t_obs / steps,
-            "run_batch_us": 1e6 * t_kernel / steps,
-            "rest_us": 1e6 * (t_total - t_obs - t_kernel) / steps}
+    rows = []
+    for cov in ("full", "diag"):
+        t = best_of(lambda cov=cov: ThesisMekf(params, covariance=cov).run(log), repeats)
+        rows.append(_row("thesis MEKF", f"ThesisMekf.run, truth-fed, B={b}, {cov}", steps, t,
+                         "run-steps/s"))
+    # the split of the open loop: the array's observation, then the one filter
+    t_obs = best_of(lambda: thesis_observation(log, "signal-differencing"), repeats)
+    y, _ = thesis_observation(log, "signal-differencing")
+    dt = float(np.median(np.diff(log.time)))
+    model = VectorObservation(y, THESIS_SIGMA_G * G0, iterations=ITERATIONS, is_truth=True)
+    plan = F.prepare(log, model, config=thesis_config(params, dt),
+                     initial=np.array([1.0, 0.0, 0.0, 0.0]))
+    outs = F.loop_outputs(plan, "full")
+    t_loop = best_of(lambda: F.run_loop(plan, outs), repeats)
+    t_prep = best_of(lambda: F.prepare(log, model, config=thesis_config(params, dt),
+                                       initial=np.array([1.0, 0.0, 0.0, 0.0])), repeats)
+    closed = ThesisMekf(params, reference="filter", covariance="diag")
+    t_closed = best_of(lambda: closed.run(log), max(1, repeats // 2))
+    rows.append(_row("thesis MEKF", f"ThesisMekf.run, closed loop, B={b}, diag", steps,
+                     t_closed, "one compiled-loop call per sample"))
+    split = {"observation_us": 1e6 * t_obs / steps, "prepare_us": 1e6 * t_prep / steps,
+             "loop_us": 1e6 * t_loop / steps,
+             "total_full_us": rows[0]["us_per_step"]}
+    return rows, split
 
 
 def _peer_direct(name: str, log, q_true) -> tuple[str, Callable[[], object], int] | None:
@@ -355,6 +131,7 @@ def _peer_direct(name: str, log, q_true) -> tuple[str, Callable[[], object], int
     from dualarc.estimators.peers import Q_NWU_TO_NED, to_peer
     from dualarc.units import DEG, G0
 
+    dt = float(np.median(np.diff(log.time)))
     g = np.ascontiguousarray(log.gyro[0])
     a = np.ascontiguousarray(log.accel[0])
     n = g.shape[0]
@@ -364,11 +141,11 @@ def _peer_direct(name: str, log, q_true) -> tuple[str, Callable[[], object], int
 
         qp0 = to_peer(q0, Q_NWU_TO_NED)
         if name == "madgwick":
-            flt, call = ahrs.filters.Madgwick(frequency=1 / DT), "updateIMU"
+            flt, call = ahrs.filters.Madgwick(frequency=1 / dt), "updateIMU"
         elif name == "mahony":
-            flt, call = ahrs.filters.Mahony(frequency=1 / DT), "updateIMU"
+            flt, call = ahrs.filters.Mahony(frequency=1 / dt), "updateIMU"
         else:
-            flt, call = ahrs.filters.EKF(frequency=1 / DT, frame="NED"), "update"
+            flt, call = ahrs.filters.EKF(frequency=1 / dt, frame="NED"), "update"
         fn = getattr(flt, call)
 
         def run():
@@ -381,7 +158,7 @@ def _peer_direct(name: str, log, q_true) -> tuple[str, Callable[[], object], int
 
         gd, ag = np.ascontiguousarray(g / DEG), np.ascontiguousarray(a / G0)
         st = imufusion.AhrsSettings()
-        st.sample_rate, st.convention, st.gain = 1 / DT, imufusion.CONVENTION_NED, 0.5
+        st.sample_rate, st.convention, st.gain = 1 / dt, imufusion.CONVENTION_NED, 0.5
         st.gyroscope_range, st.acceleration_rejection, st.rejection_timeout = 2000.0, 10.0, 5.0
 
         def run():
@@ -396,7 +173,7 @@ def _peer_direct(name: str, log, q_true) -> tuple[str, Callable[[], object], int
         import vqf
 
         def run():
-            f = vqf.VQF(DT)
+            f = vqf.VQF(dt)
             upd, get = f.update, f.getQuat6D
             for k in range(1, n):
                 upd(g[k], a[k])
@@ -406,7 +183,7 @@ def _peer_direct(name: str, log, q_true) -> tuple[str, Callable[[], object], int
         import vqf
 
         def run():
-            vqf.VQF(DT).updateBatch(g, a)
+            vqf.VQF(dt).updateBatch(g, a)
         return "updateBatch (one run)", run, n
     return None
 
@@ -415,9 +192,10 @@ PEER_MODULES = {"madgwick": "ahrs", "mahony": "ahrs", "ahrs-ekf": "ahrs", "fusio
                 "vqf-stream": "vqf", "vqf-batch": "vqf"}
 
 
-def bench_peers(log, q_true, repeats: int) -> tuple[list[dict], list[str]]:
+def bench_peers(log, repeats: int) -> tuple[list[dict], list[str]]:
     from dualarc.estimators.peers import available_peers, run_peer
 
+    q_true = np.asarray(log.truth["quaternion"][0], dtype=float)
     rows, notes = [], []
     avail = set(available_peers())
     slow = {"madgwick", "mahony", "ahrs-ekf"}
@@ -442,26 +220,20 @@ def bench_peers(log, q_true, repeats: int) -> tuple[list[dict], list[str]]:
     return rows, notes
 
 
-def run(seconds: float = 60.0, batch: int = 100, repeats: int = 3, profile: bool = True,
+def run(batch: int = 20, turbulence: str | None = None, repeats: int = 3,
         peers: bool = True) -> dict:
     from dualarc._jit import HAVE_NUMBA
 
-    log, q_true, spec = make_log(seconds, batch)
-    rows, ctx = bench_mekf(log, spec, repeats)
+    log = make_log(batch, turbulence)
+    rows, split = bench_thesis(log, repeats)
     notes: list[str] = []
     if peers:
-        prow, notes = bench_peers(log, q_true, repeats)
+        prow, notes = bench_peers(log, repeats)
         rows += prow
-    # the streaming figure is the lean API (Mekf.advance); Mekf.step adds copies into a dict
-    stream = rows[1]["per_s"]
-    res = {"machine": _machine(), "numba": HAVE_NUMBA, "seconds_of_data": seconds,
-           "rate_hz": 1 / DT, "batch": batch, "rows": rows, "notes": notes,
-           "target_streaming_per_s": TARGET, "streaming_per_s": stream,
-           "target_met": bool(stream >= TARGET)}
-    if profile:
-        res["profile_us"] = profile_stream(ctx, repeats)
-        res["profile_batch_us"] = profile_batch(log, ctx, repeats)
-    return res
+    return {"machine": _machine(), "numba": HAVE_NUMBA, "scenario": "phase3",
+            "turbulence": turbulence, "samples": log.n_samples,
+            "rate_hz": 1.0 / float(np.median(np.diff(log.time))), "batch": batch,
+            "rows": rows, "notes": notes, "thesis_split_us": split}
 
 
 def _print(res: dict) -> None:
@@ -469,54 +241,34 @@ def _print(res: dict) -> None:
     v = ", ".join(f"{k} {x}" for k, x in m["versions"].items() if x)
     print(f"machine: {m['cpu']}, {m['cores']} cores, {m['system']}, python {m['python']}; {v}; "
           f"numba {'on' if res['numba'] else 'OFF'}")
-    print(f"input: {res['seconds_of_data']:g} s at {res['rate_hz']:g} Hz, gyro + 3-axis accel; "
-          f"batch of {res['batch']} runs\n")
-    print(f"{'estimator':14s} {'mode':40s} {'updates/s':>12s} {'us/update':>10s}  note")
+    print(f"input: Phase III ({res['turbulence'] or 'calm'}), {res['samples']} samples at "
+          f"{res['rate_hz']:g} Hz, thesis sensors and array; batch of {res['batch']} runs\n")
+    print(f"{'estimator':14s} {'mode':44s} {'steps/s':>12s} {'us/step':>10s}  note")
     for r in res["rows"]:
-        print(f"{r['estimator']:14s} {r['mode']:40s} {r['per_s']:12,.0f} "
+        print(f"{r['estimator']:14s} {r['mode']:44s} {r['per_s']:12,.0f} "
               f"{r['us_per_step']:10.2f}  {r['note']}")
     for note in res["notes"]:
         print("note:", note)
-    verdict = "MET" if res["target_met"] else "NOT MET"
-    print(f"\nstreaming MEKF: {res['streaming_per_s']:,.0f} updates/s; target "
-          f"{res['target_streaming_per_s']:,.0f}: {verdict}")
-    p = res.get("profile_us")
-    if p:
-        print("\nprofile of one streaming step (us per update):")
-        print(f"  Mekf.step total                          {p['step_total_us']:6.2f}")
-        print(f"  3 kernels called from Python             {p['kernels_from_python_us']:6.2f}"
-              f"  (propagate_held {p['propagate_held_us']:.2f}, update_all "
-              f"{p['update_all_us']:.2f}, healthy {p['healthy_us']:.2f})")
-        print(f"    numba dispatch of the 3 calls          {p['dispatch_us']:6.2f}"
-              "  (no-op njit functions with the same arguments)")
-        print(f"    compiled arithmetic                    {p['compiled_us']:6.2f}"
-              f"  (cross-check: run_batch over one run {p['run_batch_per_step_us']:.2f})")
-        print(f"  Python in Mekf.step (asarray, dict, 6 copies) {p['python_in_step_us']:5.2f}")
-        print(f"  prototype 'lean' step (3 calls, no dict)  {p['lean_step_us']:6.2f}"
-              f"  -> {1e6 / p['lean_step_us']:,.0f} updates/s")
-        print(f"  prototype 'fused' step (1 njit call)      {p['fused_step_us']:6.2f}"
-              f"  -> {1e6 / p['fused_step_us']:,.0f} updates/s")
-        print("  inside the kernels (ns per operation, numba): 6x6 matmul via BLAS "
-              f"{p['matmul_6x6_blas_ns']:.0f} vs loops {p['matmul_6x6_loops_ns']:.0f}; 3x3 "
-              f"np.linalg.inv {p['inv_3x3_lapack_ns']:.0f} vs cofactors "
-              f"{p['inv_3x3_cofactor_ns']:.0f}; np.empty((6, 6)) {p['alloc_6x6_ns']:.0f}")
-    q = res.get("profile_batch_us")
-    if q:
-        print(f"\nprofile of batch estimate (us per run-step, B={res['batch']}, diag): "
-              f"total {q['total_us']:.2f} = gravity_observation {q['observation_us']:.2f} + "
-              f"run_batch {q['run_batch_us']:.2f} + packaging {q['rest_us']:.2f}")
+    q = res["thesis_split_us"]
+    rest = q["total_full_us"] - q["observation_us"] - q["prepare_us"] - q["loop_us"]
+    print(f"\nthesis MEKF, truth-fed, full covariance (us per run-step): total "
+          f"{q['total_full_us']:.2f} = array observation {q['observation_us']:.2f} + the "
+          f"filter's prepare {q['prepare_us']:.2f} + its compiled loop {q['loop_us']:.2f} + "
+          f"packaging and health record {rest:.2f}")
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seconds", type=float, default=60.0)
-    ap.add_argument("--batch", type=int, default=100)
+    ap.add_argument("--batch", type=int, default=20, help="runs (default 20)")
+    ap.add_argument("--turbulence", default=None, choices=("light", "moderate", "severe"),
+                    help="MIL-F-8785C turbulence (default: calm air)")
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--no-profile", action="store_true")
     ap.add_argument("--no-peers", action="store_true")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
-    res = run(args.seconds, args.batch, args.repeats, not args.no_profile, not args.no_peers)
+    if args.batch < 1:
+        ap.error("--batch must be at least 1")
+    res = run(args.batch, args.turbulence, args.repeats, not args.no_peers)
     if args.json:
         print(json.dumps(res, indent=2, default=str))
     else:

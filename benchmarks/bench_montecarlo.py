@@ -1,30 +1,38 @@
-"""Monte Carlo benchmark: 1000 runs of Phase III in severe turbulence (plant, array, MEKF).
+"""Monte Carlo benchmark: runs of Phase III in severe turbulence (plant, array, the one filter).
 
 Run on demand (not part of the test suite)::
 
     python benchmarks/bench_montecarlo.py               # 1000 runs, prints the figures
+    python benchmarks/bench_montecarlo.py --runs 10000 --single 0 --no-sweep
     python benchmarks/bench_montecarlo.py --runs 200    # shorter
     python benchmarks/bench_montecarlo.py --json        # machine-readable
 
 Each run flies the thesis aircraft through Phase III in severe MIL-F-8785C turbulence (10 s at
 100 Hz, :func:`~dualarc.plant.scenarios.run_scenario`), simulates the thesis sensors with the
 dual-arc array (:func:`~dualarc.sensors.simulate.measure`, 29 accelerometers and the gyro, air data,
-GNSS) and runs two MEKF modes (:func:`~dualarc.estimators.mekf.estimate`: gravity with the true
-acceleration, and GNSS-aided), then reduces each run to its metrics (pitch and roll RMS and
-maximum errors), which are streamed to a CSV file chunk by chunk.  The runs go through in
-batches (``--chunk`` runs at a time, default 100), which bounds the memory: only one chunk's
-time histories exist at any moment.
+GNSS) and runs two modes of the one filter (:func:`dualarc.estimators.filter.estimate` on the
+chunk's batch, its default configuration, ``covariance="diag"``: ``models_for(log, "gravity",
+"reference")``, gravity with the true acceleration, and ``models_for(log, "gnss")``, GNSS
+velocity with the 12-state INS and the zero-rate update), then reduces each run to its metrics
+(pitch and roll RMS and maximum errors), which are streamed to a CSV file chunk by chunk.  The
+runs go through in batches (``--chunk`` runs at a time, default 100), which bounds the memory:
+only one chunk's time histories exist at any moment.
 
 Reported, each beside its target or its comparison, in the same run:
 
-* serial wall time for all runs, runs per second, the split plant / sensors / MEKF, and the
-  peak resident memory of the process (target: under 60 s on a 2-core machine, under 2 GB);
+* serial wall time for all runs, runs per second, the split plant / sensors / filter, and the
+  peak resident memory of the process (target, issue 19: 10,000 runs under 60 s on a 2-core
+  machine, 6 ms a run; under 2 GB);
 * the same chunks on a process pool (``--workers``, default: every core): wall time, speed-up
   over serial, peak memory of the largest worker, and whether the per-run metrics are
   identical to the serial ones (they must be: same chunks, same seeds);
 * the cost of a run flown one at a time (batch of 1) against its share of a batch;
 * the sweep engine (:func:`dualarc.scale.run_sweep`, every run its own seeded one-run case on
-  the process pool, the same two MEKF modes; ``--no-sweep`` skips it).
+  the process pool, the study's estimators ``mekf_reference`` and ``mekf_gnss``: whatever
+  filter :mod:`dualarc.studies.feasibility` runs for them, the earlier MEKF until the study
+  moves to the one filter; ``--no-sweep`` skips it).
+
+Measured figures: ``docs/scale.md`` ("Speed: batched runs and the Monte Carlo benchmark").
 """
 
 from __future__ import annotations
@@ -44,6 +52,8 @@ from pathlib import Path
 
 import numpy as np
 
+#: The issue's target: 10,000 runs in under 60 s on 2 cores.
+TARGET_RUNS = 10_000
 TARGET_WALL_S = 60.0
 TARGET_RSS_GB = 2.0
 METRIC_NAMES = ("ref_pitch_rmse_deg", "ref_roll_rmse_deg", "ref_max_deg",
@@ -73,7 +83,7 @@ def run_chunk(args: tuple[int, int, int]) -> tuple[np.ndarray, dict[str, float]]
     ``args = (seed, chunk index, runs)``; the chunk's generator is
     ``default_rng([seed, chunk index])`` split into plant and sensor streams.
     """
-    from dualarc.estimators.mekf import MekfParameters, estimate
+    from dualarc.estimators.filter import estimate, models_for
     from dualarc.plant.scenarios import get_scenario, run_scenario
     from dualarc.sensors.array import thesis_array
     from dualarc.sensors.errors import get_preset
@@ -88,12 +98,10 @@ def run_chunk(args: tuple[int, int, int]) -> tuple[np.ndarray, dict[str, float]]
     t1 = time.perf_counter()
     log = measure(traj, spec, r_sensor, array=thesis_array())
     t2 = time.perf_counter()
-    params = MekfParameters.from_spec(spec, sc.dt)
-    ref = estimate(log, source="gravity", acceleration="reference", params=params,
-                   covariance="diag")
+    ref = estimate(log, *models_for(log, "gravity", "reference"), covariance="diag")
     m_ref = _metrics(ref, traj)
     del ref
-    gnss = estimate(log, source="gnss", params=params, covariance="diag")
+    gnss = estimate(log, *models_for(log, "gnss"), covariance="diag")
     m_gnss = _metrics(gnss, traj)
     t3 = time.perf_counter()
     held = sum(getattr(traj, f).nbytes for f in ("position_ned", "velocity_ned", "quaternion",
@@ -102,7 +110,7 @@ def run_chunk(args: tuple[int, int, int]) -> tuple[np.ndarray, dict[str, float]]
                                                       if isinstance(v, np.ndarray))
     del traj, log, gnss
     return np.column_stack([m_ref, m_gnss]), {"plant_s": t1 - t0, "sensors_s": t2 - t1,
-                                              "mekf_s": t3 - t2, "bytes_per_run": held / runs}
+                                              "filter_s": t3 - t2, "bytes_per_run": held / runs}
 
 
 def _chunks(runs: int, chunk: int, seed: int) -> list[tuple[int, int, int]]:
@@ -115,7 +123,7 @@ def _stream(path: Path, first_run: int, m: np.ndarray, writer) -> None:
 
 
 def serial(runs: int, chunk: int, seed: int, out: Path) -> dict:
-    t_split = {"plant_s": 0.0, "sensors_s": 0.0, "mekf_s": 0.0}
+    t_split = {"plant_s": 0.0, "sensors_s": 0.0, "filter_s": 0.0}
     per_run_bytes = 0.0
     all_m = []
     t0 = time.perf_counter()
@@ -196,7 +204,7 @@ def run(runs: int = 1000, chunk: int = 100, workers: int | None = None, seed: in
                    f"{os.cpu_count()} cores, python {platform.python_version()}",
         "numba": HAVE_NUMBA, "runs": runs, "chunk": chunk, "workers": workers,
         "serial_wall_s": s["wall_s"], "serial_runs_per_s": s["runs_per_s"],
-        "plant_s": s["plant_s"], "sensors_s": s["sensors_s"], "mekf_s": s["mekf_s"],
+        "plant_s": s["plant_s"], "sensors_s": s["sensors_s"], "filter_s": s["filter_s"],
         "serial_peak_rss_gb": s["peak_rss_gb"],
         "pool_wall_s": p["wall_s"], "pool_runs_per_s": p["runs_per_s"],
         "pool_speedup": s["wall_s"] / p["wall_s"],
@@ -218,17 +226,21 @@ def _print(r: dict) -> None:
         return "meets target" if ok else "MISSES target"
 
     print(f"Monte Carlo benchmark: {r['runs']} runs of Phase III, severe turbulence "
-          f"(plant + 29-sensor array + 2 MEKF modes), chunks of {r['chunk']}")
+          f"(plant + 29-sensor array + 2 modes of the one filter), chunks of {r['chunk']}")
     print(f"  machine: {r['machine']}; numba: {r['numba']}")
     best = min(r["serial_wall_s"], r["pool_wall_s"])
     print(f"  serial:        {r['serial_wall_s']:7.1f} s wall, {r['serial_runs_per_s']:6.1f} "
-          f"runs/s  (plant {r['plant_s']:.1f} s, sensors {r['sensors_s']:.1f} s, MEKF "
-          f"{r['mekf_s']:.1f} s)")
+          f"runs/s  (plant {r['plant_s']:.1f} s, sensors {r['sensors_s']:.1f} s, filter "
+          f"{r['filter_s']:.1f} s)")
     print(f"  process pool:  {r['pool_wall_s']:7.1f} s wall, {r['pool_runs_per_s']:6.1f} runs/s "
           f"on {r['workers']} workers: {r['pool_speedup']:.2f}x serial; per-run metrics "
           f"identical to serial: {'yes' if r['pool_identical_to_serial'] else 'NO'}")
-    print(f"  best wall {best:.1f} s against the target {TARGET_WALL_S:.0f} s on 2 cores: "
-          f"{verdict(best < TARGET_WALL_S)}")
+    per_run = best / r["runs"]
+    at_target = per_run * TARGET_RUNS
+    how = "measured" if r["runs"] == TARGET_RUNS else f"projected from {r['runs']} runs"
+    print(f"  best wall {best:.1f} s, {1e3 * per_run:.2f} ms a run: {TARGET_RUNS} runs "
+          f"{at_target:.0f} s ({how}) against the target {TARGET_WALL_S:.0f} s on 2 cores: "
+          f"{verdict(at_target < TARGET_WALL_S)}")
     print(f"  peak memory:   {r['serial_peak_rss_gb']:.2f} GB (serial process), "
           f"{r['pool_worker_peak_rss_gb']:.2f} GB (largest pool worker) against the target "
           f"{TARGET_RSS_GB:.0f} GB: {verdict(r['serial_peak_rss_gb'] < TARGET_RSS_GB)}")
@@ -242,9 +254,11 @@ def _print(r: dict) -> None:
     if r["sweep_engine_wall_s"] is not None:
         print(f"  sweep engine:  {r['sweep_engine_wall_s']:7.1f} s wall, "
               f"{r['sweep_engine_runs_per_s']:6.1f} runs/s ({r['runs']} one-run seeded cases "
-              f"on {r['workers']} processes, {r['sweep_engine_rows']} tidy rows)")
-    print(f"  median pitch RMS error: {r['median_ref_pitch_rmse_deg']:.4f} deg (MEKF, true "
-          f"acceleration), {r['median_gnss_pitch_rmse_deg']:.4f} deg (MEKF, GNSS)")
+              f"on {r['workers']} processes, {r['sweep_engine_rows']} tidy rows; the study's "
+              "mekf_reference / mekf_gnss estimators, not the one filter until the study "
+              "moves)")
+    print(f"  median pitch RMS error: {r['median_ref_pitch_rmse_deg']:.4f} deg (filter, true "
+          f"acceleration), {r['median_gnss_pitch_rmse_deg']:.4f} deg (filter, GNSS)")
     print(f"  per-run metrics streamed to {r['metrics_file']}")
 
 

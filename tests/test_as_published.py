@@ -11,8 +11,8 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from dualarc.estimators.mekf import MekfParameters
 from dualarc.estimators.thesis_euler_filter import euler_axes_filter
+from dualarc.estimators.thesis_mekf import MekfParameters
 from dualarc.studies import published_search as PS
 from dualarc.studies.as_published import load_found
 from dualarc.studies.feasibility import CaseConfig, StudyConfig, run_case

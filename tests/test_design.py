@@ -1,4 +1,5 @@
-"""Array design: observability, Cramer-Rao bounds, the posterior bound beside the MEKF, the CLI."""
+"""Array design: observability, Cramer-Rao bounds, the posterior bound beside the one filter
+(the MEKF of the design tools), the CLI."""
 
 from __future__ import annotations
 
@@ -211,17 +212,19 @@ def test_specific_force_covariance_counts_the_centre_triad_once():
 
 
 def _independent_pcrb(traj, *, mode="reference", p0_attitude, p0_bias, p0_velocity=0.0,
-                      gnss_std=0.1, gnss_rate_hz=10.0):
+                      p0_accel_bias=0.0, gnss_std=0.1, gnss_rate_hz=10.0):
     """The posterior CRB along the true path, computed without the filter's code.
 
     Information form, J_{k+1} = (Q_k + F_k J_k^-1 F_k^T)^-1 + H_{k+1}^T R^-1 H_{k+1},
     J_0 = P_0^-1 + H_0^T R^-1 H_0, with
 
     * the state: attitude deviation theta (rotation vector, q = q_true (x) exp(theta)), gyro
-      bias deviation, and in GNSS mode the NED velocity deviation;
+      bias deviation, and in GNSS mode the NED velocity deviation and the accelerometer-bias
+      deviation (body; a constant, prior variance p0_accel_bias: the filter's GNSS mode
+      carries it);
     * F_k: the central-difference Jacobian of one step of the TRUE kinematics (q' = q (x)
-      exp((w_m - b) dt), the true rate the mean of the step's two samples; v' = v + dt (R(q) f
-      + g)) evaluated on the true trajectory;
+      exp((w_m - b) dt), the true rate the mean of the step's two samples; v' = v + dt (R(q)
+      (f - b_a) + g)) evaluated on the true trajectory;
     * Q_k = G sigma_g^2 G^T + (velocity) dt^2 R Sf R^T: G the Jacobian of the step with respect
       to the rate (the gyro's per-sample white noise, thesis spec sigma_g; its rate random walk
       is 0, so no bias process noise: the bias is a constant of the prior P_0), Sf = sigma_a^2
@@ -241,7 +244,7 @@ def _independent_pcrb(traj, *, mode="reference", p0_attitude, p0_bias, p0_veloci
     w = traj.omega[0]
     f = traj.specific_force[0]
     t = traj.time
-    n = 6 if mode == "reference" else 9
+    n = 6 if mode == "reference" else 12
     U = thesis_array().axes
     info_f = U.T @ U / sig_a**2
     Sf = np.linalg.inv(info_f)
@@ -260,9 +263,11 @@ def _independent_pcrb(traj, *, mode="reference", p0_attitude, p0_bias, p0_veloci
         q_nom = quat_multiply(q[k], rotvec_to_quat(wm * dt))
         out = [quat_to_rotvec(quat_multiply(q_nom * np.array([1.0, -1, -1, -1]), q1)),
                x[..., 3:6]]
-        if n == 9:
-            out.append(x[..., 6:9] + dt * (np.einsum("mij,j->mi", quat_to_dcm(qx), fm)
+        if n == 12:
+            out.append(x[..., 6:9] + dt * (np.einsum("mij,mj->mi", quat_to_dcm(qx),
+                                                     fm - x[..., 9:12])
                                            - quat_to_dcm(q[k]) @ fm))
+            out.append(x[..., 9:12])
         return np.concatenate(out, axis=-1)
 
     def jac(fun, m):
@@ -281,7 +286,8 @@ def _independent_pcrb(traj, *, mode="reference", p0_attitude, p0_bias, p0_veloci
             J[6:9, 6:9] = np.eye(3) / gnss_std**2
         return J
 
-    p0 = [p0_attitude] * 3 + [p0_bias] * 3 + [p0_velocity] * (n - 6)
+    p0 = [p0_attitude] * 3 + [p0_bias] * 3 + ([p0_velocity] * 3 + [p0_accel_bias] * 3
+                                              if n == 12 else [])
     J = np.diag(1.0 / np.asarray(p0)) + h_info(0)
     std = np.empty((t.size, n))
     cov = np.empty((t.size, n, n))
@@ -291,7 +297,7 @@ def _independent_pcrb(traj, *, mode="reference", p0_attitude, p0_bias, p0_veloci
         G = F[:, 3:6].copy()  # the rate noise enters the kinematics as the bias does ...
         G[3:6] = 0.0  # ... but does not move the bias
         Q = sig_g**2 * G @ G.T
-        if n == 9:
+        if n == 12:
             R = quat_to_dcm(q[k])
             dt = t[k + 1] - t[k]
             Q[6:9, 6:9] += dt**2 * R @ Sf @ R.T
@@ -348,12 +354,13 @@ ALPHA = 0.01  # false-alarm probability of each efficiency check for an efficien
 
 def test_pcrb_is_below_the_mekf_rmse_and_the_mekf_is_efficient(phase3):
     """Reference mode (true acceleration) along Phase III: the bound computed independently of
-    the filter's code (:func:`_independent_pcrb`) equals the module's, and the MEKF's RMSE over
+    the filter's code (:func:`_independent_pcrb`) equals the module's, and the one filter's
+    RMSE over
     M = 96 runs matches it within the sampling bounds derived for M (:func:`_efficiency`):
     at 10 s, RMSE^2 / bound^2 within chi2(96) / 96 at 99 % (Bonferroni over the 6 states:
     0.61-1.52), and the time mean of the normalised squared error within its Student-t
     interval."""
-    from dualarc.estimators.mekf import MekfParameters
+    from dualarc.estimators.thesis_mekf import MekfParameters
     from dualarc.sensors.errors import get_preset
 
     bound = P.attitude_pcrb(phase3, mode="reference")
@@ -374,6 +381,7 @@ def test_pcrb_is_below_the_mekf_rmse_and_the_mekf_is_efficient(phase3):
 
     mc = P.mekf_monte_carlo(phase3, runs=96, rng=np.random.default_rng(5), mode="reference")
     assert mc.runs == 96 and not mc.failed_runs
+    assert mc.label.startswith("filter: ") and "TRUTH-FED" in mc.label
     print("reference aiding, Phase III, 96 runs:")
     lo, hi = _assert_efficient(mc, std)
     c = P.compare(bound, mc)
@@ -386,25 +394,34 @@ def test_pcrb_is_below_the_mekf_rmse_and_the_mekf_is_efficient(phase3):
 
 
 def test_pcrb_with_gnss_aiding(phase3):
-    """GNSS velocity aiding, 6 s of Phase III, 64 runs: the independent bound equals the
-    module's, and the MEKF's RMSE is not below it: at 6 s, RMSE^2 / bound^2 above the lower
-    chi2(64)/64 quantile (Bonferroni over the 9 states), the time mean above its Student-t
-    interval; the upper side is tested the same way."""
-    from dualarc.estimators.mekf import MekfParameters
+    """GNSS velocity aiding, 6 s of Phase III, 64 runs, the filter's GNSS mode with its 12
+    error states (accelerometer bias included): the independent bound equals the module's,
+    and the one filter's RMSE is not below it: at 6 s, RMSE^2 / bound^2 above the lower
+    chi2(64)/64 quantile (Bonferroni over the 12 states), the time mean above its Student-t
+    interval; the upper side is tested the same way.  The zero-rate update of the GNSS mode
+    never fires in flight (the bound has none)."""
+    from dualarc.estimators.thesis_mekf import MekfParameters
     from dualarc.plant.scenarios import get_scenario, run_scenario
     from dualarc.sensors.errors import get_preset
 
     short = run_scenario(get_scenario("phase3").with_options(duration=6.0))
     bound = P.attitude_pcrb(short, mode="gnss")
-    assert bound.std.shape == (short.n_samples, 9) and bound.labels[6] == "dv_n"
+    assert bound.std.shape == (short.n_samples, 12) and bound.labels[6] == "dv_n"
+    assert bound.labels[9:] == ("dba_x", "dba_y", "dba_z")
     prior = MekfParameters.from_spec(get_preset("thesis"), short.dt)
+    # the accelerometer-bias prior: the filter's default for the thesis sensors (0.1 mg)
+    s_ba = P.design_config(prior, "thesis", short.dt).accel_bias_sigma
+    assert s_ba == pytest.approx(1e-3)
     std, tilt = _independent_pcrb(short, mode="gnss", p0_attitude=prior.p0_attitude,
-                                  p0_bias=prior.p0_bias, p0_velocity=prior.p0_velocity)
+                                  p0_bias=prior.p0_bias, p0_velocity=prior.p0_velocity,
+                                  p0_accel_bias=s_ba**2)
     rel = np.abs(std / bound.std - 1).max(axis=0)
     print("independent / module bound, max relative difference per state:", rel.round(5))
     assert np.all(rel < 0.01)
     assert np.abs(tilt / bound.tilt - 1).max() < 0.01
     mc = P.mekf_monte_carlo(short, runs=64, rng=np.random.default_rng(6), mode="gnss")
+    assert mc.errors.shape == (64, short.n_samples, 12) and not mc.failed_runs
+    assert mc.rest_samples == 0
     print("GNSS aiding, Phase III (6 s), 64 runs:")
     _assert_efficient(mc, std)
 

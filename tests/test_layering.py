@@ -23,8 +23,8 @@ The layers, lowest first:
 3. ``estimators/``: filters and the array algorithms;
 4. ``readers``, ``api``: recorded logs (BROAD HDF5, PX4 ULog, CSV) read into a
    :class:`~dualarc.sensors.log.SensorLog`, and attitude metrics against their reference; it
-   takes the MEKF's parameters from ``estimators`` (so it sits above them), and only the
-   command line, ``api`` (and the benchmarks) import it; ``api`` (``dualarc.estimate``,
+   sits above ``estimators`` (its metrics take their estimates), and only the command line,
+   ``api`` (and the benchmarks) import it; ``api`` (``dualarc.estimate``,
    ``dualarc.read_log``) wraps the filter and the readers; the package's ``__getattr__``
    loads it by name on first use (``importlib``, no import statement: ``import dualarc``
    stays light);

@@ -11,7 +11,7 @@ import pytest
 
 from dualarc.attitude import euler_to_quat, quat_propagate, quat_to_dcm
 from dualarc.estimators import peers as P
-from dualarc.estimators.mekf_kernel import F_GYRO_HELD
+from dualarc.estimators.filter_core import F_GYRO_HELD
 from dualarc.plant.scenarios import run_scenario
 from dualarc.sensors.log import SensorLog
 from dualarc.sensors.simulate import measure

@@ -54,7 +54,6 @@ __all__ = [
     "heading_rmse",
     "heading_rmse_deg",
     "inclination_error",
-    "mekf_parameters",
     "read_broad",
     "read_log",
     "read_px4",
@@ -91,13 +90,6 @@ _BROAD_ACCEL_NOISE = 0.06
 #: :data:`QUAT_REFUSE_TOL` the file is refused.
 QUAT_RENORM_TOL = 1e-6
 QUAT_REFUSE_TOL = 1e-2
-
-#: Default gyro white noise per sample (rad/s, about 0.29 deg/s) for a log that does not say:
-#: a consumer MEMS gyro at 100-1000 Hz (datasheet noise densities 0.005-0.015 deg/s/sqrt(Hz)).
-DEFAULT_GYRO_NOISE = 0.005
-#: Bias rate random walk (rad/s^1.5) for MEMS gyros: 1e-5 lets the bias wander about
-#: 0.03 deg/s in a minute, the order of the in-run bias instability of such parts.
-DEFAULT_BIAS_WALK = 1e-5
 
 
 def _missing_extra(package: str, what: str) -> ImportError:
@@ -671,49 +663,6 @@ def _file_check(ulog: Any, scan: Mapping[str, Any], printed: str, meta: dict[str
         if not check["corrupted"]:
             add_warning(meta, f"pyulog: {lines[0]}", stacklevel=4)
     return check
-
-
-# ----------------------------------------------------------------------------------------
-# tuning
-# ----------------------------------------------------------------------------------------
-def mekf_parameters(log: SensorLog, gyro_noise_std: float | None = None):
-    """:class:`~dualarc.estimators.mekf.MekfParameters` for a log (what ``dualarc estimate``
-    uses).
-
-    * ``gyro_noise_std`` (rad/s per sample) given: ``sigma_v = gyro_noise_std sqrt(dt)``.
-    * A simulated log (``metadata['spec']`` names a preset) without it:
-      :meth:`MekfParameters.from_spec` (the estimator's own default).
-    * Otherwise ``metadata['gyro_noise_std']`` (the BROAD reader measures it at rest), else
-      :data:`DEFAULT_GYRO_NOISE`; ``sigma_u`` = :data:`DEFAULT_BIAS_WALK`; initial variances
-      the defaults ((10 deg)^2 attitude, (1 deg/s)^2 bias: MEMS turn-on biases are a fraction of
-      a deg/s, 0.1-0.45 deg/s in the BROAD trials); ``sigma_accel`` (GNSS mode) from
-      ``metadata['accel_noise_std']`` when present.
-    """
-    from .estimators.mekf import MekfParameters
-
-    meta = dict(log.metadata or {})
-    dt = log.dt if log.dt > 0.0 else 0.01
-    spec = meta.get("sensor_spec") or meta.get("spec")
-    if spec and gyro_noise_std is None:
-        try:
-            from .sensors.errors import get_preset
-
-            return MekfParameters.from_spec(get_preset(str(spec)), dt)
-        except (ImportError, ValueError):
-            pass
-    if gyro_noise_std is not None:
-        s, where = float(gyro_noise_std), "given"
-    elif meta.get("gyro_noise_std") is not None:
-        s, where = float(meta["gyro_noise_std"]), "log metadata"
-    else:
-        s, where = DEFAULT_GYRO_NOISE, "default"
-    extra = {}
-    if meta.get("accel_noise_std") is not None:
-        extra["sigma_accel"] = float(meta["accel_noise_std"])
-    return MekfParameters(
-        sigma_v=s * math.sqrt(dt), sigma_u=DEFAULT_BIAS_WALK, name=f"gyro noise {where}",
-        note=f"gyro noise {s:.4g} rad/s per sample ({where}) at dt = {dt:.4g} s; "
-             f"sigma_u {DEFAULT_BIAS_WALK:g} rad/s^1.5", **extra)
 
 
 # ----------------------------------------------------------------------------------------

@@ -9,9 +9,11 @@ Register it in the main parser with::
 
 It writes into ``--out``: ``design.txt`` and ``design.md`` (the same report: rank, observable
 and unobservable quantities, Cramer-Rao bounds, the body-rate bounds, the radius and sensor-count
-scaling, the verified suggestions, the posterior bound along a manoeuvre beside the MEKF's
-Monte Carlo RMSE), ``design.json`` (the numbers), and the figures ``pcrb_vs_mekf.png`` and
-``crb_scaling.png`` (matplotlib; skipped with a note when it is absent or with ``--no-plot``).
+scaling, the verified suggestions, the posterior bound along a manoeuvre beside the Monte Carlo
+RMSE of the one filter, :mod:`dualarc.estimators.filter`, a multiplicative EKF: the "MEKF" of
+the file names), ``design.json`` (the numbers), and the figures ``pcrb_vs_mekf.png``,
+``pcrb_vs_mekf_gnss.png`` and ``crb_scaling.png`` (matplotlib; skipped with a note when it is
+absent or with ``--no-plot``).
 Degrees, inches and g appear only here, at the edge.
 """
 
@@ -56,7 +58,7 @@ def add_design_parser(subparsers, parents=()) -> argparse.ArgumentParser:
                     "(specific force, rate products, the body rate from the centripetal "
                     "terms), scaling with radius and sensor count, verified suggestions, and "
                     "the posterior Cramer-Rao bound of attitude and gyro bias along a "
-                    "manoeuvre beside the MEKF's Monte Carlo RMSE.  Writes design.txt, "
+                    "manoeuvre beside the filter's Monte Carlo RMSE.  Writes design.txt, "
                     "design.md, design.json and figures into --out.",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     d.add_argument("--n-per-arc", type=int, default=13,
@@ -74,7 +76,7 @@ def add_design_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     d.add_argument("--scenario", default="phase3", choices=("phase1", "phase2", "phase3"),
                    help="manoeuvre for the posterior bound (default: phase3, calm air)")
     d.add_argument("--runs", type=int, default=50,
-                   help="Monte Carlo runs of the MEKF (default: 50)")
+                   help="Monte Carlo runs of the filter per aiding mode (default: 50)")
     d.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     d.add_argument("--out", type=Path, default=Path("dualarc-design"),
                    help="output folder (default: ./dualarc-design); a folder dualarc did not "
@@ -184,7 +186,7 @@ def design_report(*, n_per_arc: int = 13, radius: float = 3 * INCH,
          "crb_per_sample": {k: _inf(v) for k, v in s.crb_per_sample.items()},
          "crb_after": {k: _inf(v) for k, v in s.crb_after.items()}} for s in sugg]
 
-    # posterior bound along a manoeuvre, and the MEKF beside it
+    # posterior bound along a manoeuvre, and the one filter beside it
     spec = get_preset("thesis")
     spec = replace(spec, accelerometer=replace(spec.accelerometer, noise_std=noise),
                    name=f"thesis, accelerometer noise {noise / G0:.5g} g")
@@ -199,7 +201,13 @@ def design_report(*, n_per_arc: int = 13, radius: float = 3 * INCH,
         mc = P.mekf_monte_carlo(traj, runs=runs, rng=rng, array=arr, spec=spec, mode=mode)
         pc["modes"][mode] = P.compare(bound, mc, skip=0.0)
         pc["modes"][mode]["label"] = mc.label
+        pc["modes"][mode]["rest_samples"] = mc.rest_samples
         objects[mode] = (bound, mc)
+    prm = objects["gnss"][0].params
+    pc["prior"] = {"attitude_deg": float(np.sqrt(np.max(prm["p0_attitude"]))) / DEG,
+                   "gyro_bias_deg_s": float(np.sqrt(np.max(prm["p0_bias"]))) / DEG,
+                   "velocity_m_s": float(np.sqrt(prm["p0_velocity"])),
+                   "accel_bias_m_s2": prm["accel_bias_sigma"]}
     out["pcrb"] = pc
     if keep:
         out["_objects"] = objects
@@ -333,11 +341,15 @@ def _lines(rep: dict[str, Any], md: bool) -> list[str]:
            "still unobservable"], rows)
 
     pc = rep["pcrb"]
-    h("Posterior Cramer-Rao bound along a manoeuvre, beside the MEKF")
+    h("Posterior Cramer-Rao bound along a manoeuvre, beside the filter")
+    pr = pc["prior"]
     L.append(f"{pc['description']} ({pc['scenario']}, calm air, built-in plant), "
-             f"{rep['duration_s']:g} s. MEKF over {pc['runs']} Monte Carlo logs (seed "
-             f"{pc['seed']}), each filter started with errors drawn from its prior (1 deg, "
-             "1 deg/s), as the bound assumes. Time-RMS of the bound and of the RMSE over the "
+             f"{rep['duration_s']:g} s. The one filter (dualarc.estimators.filter) over "
+             f"{pc['runs']} Monte Carlo logs (seed {pc['seed']}), each run started with errors "
+             f"drawn from its prior ({pr['attitude_deg']:.3g} deg, "
+             f"{pr['gyro_bias_deg_s']:.3g} deg/s; GNSS mode also {pr['velocity_m_s']:.3g} m/s "
+             f"and {pr['accel_bias_m_s2']:.3g} m/s^2 of accelerometer bias, its 12 error "
+             "states), as the bound assumes. Time-RMS of the bound and of the RMSE over the "
              "runs; ratio = RMSE / bound (1 = efficient; sampling error about "
              f"{1 / math.sqrt(2 * max(pc['runs'], 1)):.0%}).")
     for mode, c in pc["modes"].items():
@@ -347,7 +359,8 @@ def _lines(rep: dict[str, Any], md: bool) -> list[str]:
         rows = []
         for name, v in c["states"].items():
             unit, k = ("deg/s", 1 / DEG) if "beta" in name else (
-                ("m/s", 1.0) if name.startswith("dv") else ("deg", 1 / DEG))
+                ("m/s", 1.0) if name.startswith("dv") else
+                ("m/s^2", 1.0) if name.startswith("dba") else ("deg", 1 / DEG))
             rows.append([name, unit, f"{v['bound_rms'] * k:.4g}", f"{v['rmse_rms'] * k:.4g}",
                          f"{v['ratio']:.3f}", f"{v['bound_final'] * k:.4g}",
                          f"{v['rmse_final'] * k:.4g}"])
@@ -359,7 +372,7 @@ def _lines(rep: dict[str, Any], md: bool) -> list[str]:
             rows.append([name, "deg", f"{t['bound_rms_deg']:.4g}", f"{t['rmse_rms_deg']:.4g}",
                          f"{t['ratio']:.3f}", f"{t['bound_final_deg']:.4g}",
                          f"{t['rmse_final_deg']:.4g}"])
-        table(["state", "unit", "bound (rms)", "MEKF RMSE (rms)", "ratio", "bound at end",
+        table(["state", "unit", "bound (rms)", "filter RMSE (rms)", "ratio", "bound at end",
                "RMSE at end"], rows)
     L.append("")
     return L
@@ -377,11 +390,11 @@ def _plots(rep: dict[str, Any], out: Path) -> list[Path]:
     paths = []
     bound, mc = obj["reference"]
     paths.append(plot_pcrb(bound, mc, out / "pcrb_vs_mekf.png",
-                           title=f"PCRB vs MEKF RMSE, {rep['pcrb']['scenario']}, reference "
+                           title=f"PCRB vs filter RMSE, {rep['pcrb']['scenario']}, reference "
                                  f"acceleration, {mc.runs} runs"))
     bound, mc = obj["gnss"]
     paths.append(plot_pcrb(bound, mc, out / "pcrb_vs_mekf_gnss.png",
-                           title=f"PCRB vs MEKF RMSE, {rep['pcrb']['scenario']}, GNSS velocity "
+                           title=f"PCRB vs filter RMSE, {rep['pcrb']['scenario']}, GNSS velocity "
                                  f"aiding, {mc.runs} runs"))
     sc = rep["scaling"]
     fig, ax = plt.subplots(1, 2, figsize=(10, 4))
@@ -410,7 +423,7 @@ def _plots(rep: dict[str, Any], out: Path) -> list[Path]:
 
 #: Valid ranges of the numeric options (the bounds' numerics and the flight simulation):
 #: below about 1e-8 g of noise the posterior bound's matrices are numerically singular (it
-#: returned NaN at 1e-9 g) and the MEKF divides by zero; below about 4 Hz the simulated
+#: returned NaN at 1e-9 g) and the filter divides by zero; below about 4 Hz the simulated
 #: aircraft's integration diverges (it did at 3 Hz), so 10 Hz is the floor.
 NOISE_G_RANGE = (1e-6, 1.0)
 #: The smallest arc radius --radius-in accepts (inches); the largest is the radius limit of
@@ -495,7 +508,7 @@ def cmd_design(args: argparse.Namespace) -> int:
     progress = Progress(not getattr(args, "quiet", False))
     t0 = time.perf_counter()
     try:
-        with progress.phase(f"design: bounds and {args.runs} MEKF runs per mode",
+        with progress.phase(f"design: bounds and {args.runs} filter runs per mode",
                             estimate_s=1.0 + 0.02 * args.runs * args.duration
                             * args.rate_hz / 100.0, tick=True), np.errstate(all="ignore"):
             rep = design_report(n_per_arc=args.n_per_arc, radius=args.radius_in * INCH,
@@ -545,7 +558,7 @@ def cmd_design(args: argparse.Namespace) -> int:
           f"{len(o['unknowns'])}; unobservable: {', '.join(o['unobservable']) or 'none'}")
     print(f"  CRB on q at 0.5 rad/s: {row['array_per_sample_deg_s']:.3g} deg/s per sample, "
           f"{row['array_after_deg_s']:.3g} deg/s after {args.duration:g} s")
-    print(f"  tilt, {rep['pcrb']['scenario']}: PCRB {ref['bound_rms_deg']:.3g} deg rms, MEKF "
+    print(f"  tilt, {rep['pcrb']['scenario']}: PCRB {ref['bound_rms_deg']:.3g} deg rms, filter "
           f"RMSE {ref['rmse_rms_deg']:.3g} deg rms ({args.runs} runs)")
     for p in written:
         print(f"  wrote {p}")

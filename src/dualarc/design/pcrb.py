@@ -1,4 +1,5 @@
-r"""Posterior Cramer-Rao bound of attitude and gyro bias along a trajectory, the MEKF beside it.
+r"""Posterior Cramer-Rao bound of attitude and gyro bias along a trajectory, the one filter
+beside it.
 
 The bound (Tichavsky, Muravchik and Nehorai, IEEE Trans. Signal Processing 46(5), 1998)
 --------------------------------------------------------------------------------------
@@ -9,39 +10,60 @@ state obeys
 
     D11 = E[F^T Q^-1 F],  D12 = D21^T = -E[F^T] Q^-1,  D22 = Q^-1 + E[H^T R^-1 H],
 
-with ``F``, ``H`` the Jacobians.  Here the models are the MEKF's (:mod:`dualarc.estimators.
-mekf_kernel`), error state ``x = [dalpha (3, body, rad), dbeta (3, rad/s)]`` (plus ``dv``, NED
-m/s, for GNSS aiding), linearised along the TRUE trajectory: ``F`` is the MEKF's closed-form
-transition at the true rate (trapezoidal mean of the two samples of a step, as the filter
-uses), ``Q`` its process noise (gyro angle random walk ``sigma_v``, bias random walk
-``sigma_u``), and
+with ``F``, ``H`` the Jacobians.  Here the models are those of the one filter
+(:mod:`dualarc.estimators.filter`, an error-state multiplicative EKF: the "MEKF" of this
+module's names), error state ``x = [dalpha (3, body, rad), dbeta (3, rad/s)]``, plus for GNSS
+aiding ``dv`` (3, NED, m/s) and ``dba`` (3, body, m/s^2: the accelerometer bias, which the
+filter's GNSS mode carries), linearised along the TRUE trajectory: ``F`` is the filter's own
+closed-form transition (:func:`dualarc.estimators.filter_kernel.transition`, the code of its
+covariance step) at the true rate and specific force (trapezoidal mean of the two samples of
+a step, as the filter takes them with instantaneous gyro samples), ``Q`` its own process noise
+(:func:`~dualarc.estimators.filter_kernel.add_process_noise`: gyro angle random walk
+``sigma_v``, bias random walk ``sigma_u``, the accelerometer-bias walk; the bias variances
+capped at their turn-on values as in the filter), and
 
-* ``mode="reference"`` (the MEKF's gravity source with the acceleration known,
-  ``acceleration="reference"``): ``z = A(q) g + v``, ``H = [[A(q) g x], 0]`` at every sample,
-  ``R`` the least-squares covariance of the specific force from all accelerometers,
-  ``sigma^2 (U^T U)^-1`` (:func:`specific_force_covariance`);
-* ``mode="gnss"``: NED velocity fixes, ``H = [0, 0, I]`` at the fix samples, ``R =
-  sigma_gnss^2 I``; the velocity is driven by the specific force, whose noise (the same
-  least-squares covariance, rotated to NED) is the velocity process noise.
+* ``mode="reference"`` (gravity from the true acceleration, ``models_for(log, "gravity",
+  "reference")``): ``z = A(q) g + v``, ``H = [[A(q) g x], 0]`` at every sample, ``R`` the
+  least-squares covariance of the specific force from all accelerometers, ``sigma^2 (U^T
+  U)^-1`` (:func:`specific_force_covariance`);
+* ``mode="gnss"`` (``models_for(log, "gnss")``: GNSS velocity, 12 error states): NED velocity
+  fixes, ``H = [0, 0, I, 0]`` at the fix samples, ``R = sigma_gnss^2 I``; the velocity is
+  driven by the specific force, whose noise (the same least-squares covariance, rotated to
+  NED) is the velocity process noise.
+
+Where the bound and the filter differ: the bound takes the true noise of the least-squares
+specific force, ``Sf`` (per axis: 1/8, 1/8 and 1/13 of one sensor's variance for the thesis
+array), for the observation noise (reference mode) and the velocity process noise (GNSS mode);
+the filter takes one variance for all three axes, the mean ``trace(Sf) / 3`` (its vector
+observation and its velocity random walk are isotropic), and is therefore not quite the
+optimal filter of the simulation.  The filter linearises at its estimate, the bound at the
+truth, and the filter's gravity update is iterated (Gauss-Newton, three iterations).  Its
+GNSS mode also runs the zero-rate update, which the bound does not have; it fires only at rest
+(none in the thesis manoeuvres: the Monte Carlo counts its updates,
+``MonteCarlo.rest_samples``).  Everything else (gate off, no re-alignment, no
+bias clip, no scale-factor noise, a covariance step at every sample) is set to match the
+bound (:func:`design_config`).
 
 The expectations are trivial (Jacobians evaluated on the known true path), so this is the
 information filter of the linearised model; it is computed in the equivalent covariance form
 ``P^- = F P F^T + Q``, ``J = (P^-)^-1 + H^T R^-1 H`` because ``Q^-1`` is of order ``1e14`` for
 the bias and the D-form loses every digit to cancellation (:func:`tichavsky_step` is the D-form;
 ``tests/test_design.py`` checks the two agree on a well-conditioned model).  ``J_0 = P_0^-1``
-plus the first measurement, as the MEKF.  The bound ``sqrt(diag(J^-1))`` holds for the mean
+plus the first measurement, as the filter.  The bound ``sqrt(diag(J^-1))`` holds for the mean
 square error *averaged over the prior* ``N(0, P_0)``: :func:`mekf_monte_carlo` therefore draws
-each run's initial attitude and bias errors from ``P_0``.
+each run's initial errors of every state from ``P_0`` (:func:`prior_covariance`).
 
 :func:`mekf_monte_carlo` simulates ``runs`` sensor logs of the same trajectory
-(:func:`dualarc.sensors.simulate.measure`) and runs :func:`dualarc.estimators.mekf.estimate` on
-them; :func:`compare` and :func:`plot_pcrb` put its RMSE beside the bound.
+(:func:`dualarc.sensors.simulate.measure`) and runs the one filter
+(:func:`dualarc.estimators.filter.run` on the batch) on them; :func:`compare` and
+:func:`plot_pcrb` put its RMSE beside the bound.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -58,16 +80,20 @@ __all__ = [
     "Pcrb",
     "attitude_pcrb",
     "compare",
+    "design_config",
     "horizontal_projection",
     "mekf_monte_carlo",
     "plot_pcrb",
+    "prior_covariance",
     "specific_force_covariance",
     "tichavsky_step",
 ]
 
 MODES = ("reference", "gnss")
 STATE_LABELS = ("dalpha_x", "dalpha_y", "dalpha_z", "dbeta_x", "dbeta_y", "dbeta_z",
-                "dv_n", "dv_e", "dv_d")
+                "dv_n", "dv_e", "dv_d", "dba_x", "dba_y", "dba_z")
+#: Error states of each mode: the one filter's (GNSS: with the accelerometer bias).
+N_STATES = {"reference": 6, "gnss": 12}
 
 
 def _spec(spec: Any):
@@ -94,9 +120,9 @@ def _array(array: AccelerometerArray | str | None) -> AccelerometerArray | None:
 def specific_force_covariance(array: AccelerometerArray | str | None = "thesis",
                               sigma: float = np.sqrt(0.000015) * G0) -> np.ndarray:
     """Covariance (3 x 3, (m/s^2)^2) of the weighted least-squares specific force from all
-    accelerometers, ``sigma^2 (U^T U)^-1``, counted as :func:`~dualarc.estimators.mekf.
-    specific_force_lsq` does (the array's own centre triad, or a separate one when it has
-    none; ``None``: the triad alone)."""
+    accelerometers, ``sigma^2 (U^T U)^-1``, counted as :func:`~dualarc.estimators.
+    specific_force.specific_force_lsq` does (the array's own centre triad, or a separate one
+    when it has none; ``None``: the triad alone)."""
     arr = _array(array)
     sigma = positive("sigma", sigma, unit="m/s^2")
     axes = [np.eye(3)] if arr is None or arr.centre_triad() is None else []
@@ -177,9 +203,57 @@ def _gnss_fix_indices(time: np.ndarray, rate_hz: float) -> np.ndarray:
 
 
 def _default_params(spec, dt: float):
-    from ..estimators.mekf import MekfParameters
+    from ..estimators.thesis_mekf import MekfParameters
 
     return MekfParameters.from_spec(spec, dt)
+
+
+def _gravity(traj: Trajectory) -> float:
+    """The trajectory's local gravity (m/s^2), as the filter reads it from a log of it."""
+    meta = dict(traj.metadata or {})
+    return float(meta.get("gravity_m_s2") or G0)
+
+
+def design_config(params: Any, spec: Any, dt: float, *,
+                  array: AccelerometerArray | str | None = "thesis",
+                  accel_bias_sigma: float | None = None, accel_bias_walk: float = 0.0):
+    """The one filter's :class:`~dualarc.estimators.filter.FilterConfig` that the bound and the
+    Monte Carlo share: the thesis MEKF's tuning (:func:`~dualarc.estimators.thesis_mekf.
+    thesis_config`: ``params``' noise and initial variances, gate off, no re-alignment, no
+    bias clip, no scale-factor noise, a covariance step at every sample, instantaneous gyro
+    samples, heading not decoupled) with, for GNSS aiding, the velocity prior
+    ``sqrt(p0_velocity)``, the velocity random walk of the least-squares specific force of
+    ``array`` (``sqrt(trace(Sf) / 3)`` per axis), the accelerometer-bias prior
+    ``accel_bias_sigma`` (m/s^2; default the filter's for a log of ``spec``:
+    :func:`~dualarc.estimators.filter.resolved`) and its random walk ``accel_bias_walk``
+    (m/s^2.5; default 0: the simulated accelerometers' bias is constant)."""
+    from ..estimators.filter import resolved
+    from ..estimators.thesis_mekf import thesis_config
+
+    spec = _spec(spec)
+    Sf = specific_force_covariance(_array(array), spec.accelerometer.noise_std)
+    if accel_bias_sigma is not None:
+        accel_bias_sigma = positive("accel_bias_sigma", accel_bias_sigma, unit="m/s^2")
+    config = replace(thesis_config(params, dt), velocity_sigma=float(np.sqrt(params.p0_velocity)),
+                     accel_noise=float(np.sqrt(np.trace(Sf) / 3.0)),
+                     accel_bias_sigma=accel_bias_sigma,
+                     accel_bias_walk=positive("accel_bias_walk", accel_bias_walk,
+                                              allow_zero=True, unit="m/s^2.5"))
+    # the filter's defaults for a log of this sensor set (only its metadata is read)
+    return resolved(config, SimpleNamespace(metadata={"spec_parameters": asdict(spec)}))
+
+
+def prior_covariance(params: Any, config: Any, n: int) -> np.ndarray:
+    """``P_0`` (n, n) of the bound and of every Monte Carlo filter: ``p0_attitude`` (body x,
+    y, z), ``p0_bias``, ``p0_velocity`` and the accelerometer-bias variance of ``config``
+    (:func:`design_config`), uncorrelated."""
+    var = [*np.broadcast_to(np.asarray(params.p0_attitude, dtype=float), (3,)),
+           *np.broadcast_to(np.asarray(params.p0_bias, dtype=float), (3,))]
+    if n >= 9:
+        var += [float(params.p0_velocity)] * 3
+    if n >= 12:
+        var += [float(config.accel_bias_sigma) ** 2] * 3
+    return np.diag(np.asarray(var, dtype=float))
 
 
 def attitude_pcrb(
@@ -192,15 +266,22 @@ def attitude_pcrb(
     gnss_std: float = 0.1,
     gnss_rate_hz: float = 10.0,
     run: int = 0,
+    accel_bias_sigma: float | None = None,
+    accel_bias_walk: float = 0.0,
 ) -> Pcrb:
-    """PCRB of the MEKF's error state along run ``run`` of ``traj`` (see the module docstring).
+    """PCRB of the one filter's error state along run ``run`` of ``traj`` (see the module
+    docstring): 6 states with reference aiding, 12 with GNSS velocity.
 
     ``spec``: the sensor set (preset name or :class:`~dualarc.sensors.errors.SensorSpec`);
     its accelerometer noise and the array geometry give ``R`` (reference mode) or the velocity
-    process noise (GNSS mode).  ``params``: the MEKF's :class:`~dualarc.estimators.mekf.
-    MekfParameters` (``P_0``, ``sigma_v``, ``sigma_u``); default ``from_spec``.
+    process noise (GNSS mode).  ``params``: the filter's tuning, a :class:`~dualarc.estimators.
+    thesis_mekf.MekfParameters` (``P_0``, ``sigma_v``, ``sigma_u``); default ``from_spec``.
+    ``accel_bias_sigma``, ``accel_bias_walk``: the accelerometer-bias prior and random walk of
+    the GNSS mode (:func:`design_config`).
     """
-    from ..estimators import mekf_kernel as K
+    from ..estimators import filter_kernel as K
+    from ..estimators.filter import config_vector
+    from ..estimators.filter_core import C_SA2
 
     if not isinstance(traj, Trajectory):
         raise TypeError(f"argument 'traj' must be a Trajectory; got {describe(traj)}")
@@ -211,21 +292,22 @@ def attitude_pcrb(
     dts = np.diff(t)
     dt_med = float(np.median(dts)) if dts.size else 0.01
     params = params if params is not None else _default_params(spec, dt_med)
+    config = design_config(params, spec, dt_med, array=arr, accel_bias_sigma=accel_bias_sigma,
+                           accel_bias_walk=accel_bias_walk)
+    g = _gravity(traj)
+    # the filter's configuration vector; the velocity random walk is the true one, below
+    cfg = config_vector(None, config, dt_med, g)
+    cfg[C_SA2] = 0.0
     tr = traj.run(run)
     q = tr.quaternion[0]
     w = tr.omega[0]
     f = tr.specific_force[0]
-    Rq = quat_to_dcm(q)  # body to NED
+    Rq = np.ascontiguousarray(quat_to_dcm(q))  # body to NED
     Sf = specific_force_covariance(arr, spec.accelerometer.noise_std)
-    n = 6 if mode == "reference" else 9
+    n = N_STATES[mode]
     ns = t.size
-    P = np.zeros((n, n))
-    P[0:3, 0:3] = np.eye(3) * params.p0_attitude
-    P[3:6, 3:6] = np.eye(3) * params.p0_bias
-    if n == 9:
-        P[6:9, 6:9] = np.eye(3) * params.p0_velocity
-    g_ned = np.array([0.0, 0.0, G0])
-    sv2, su2 = params.sigma_v**2, params.sigma_u**2
+    P = prior_covariance(params, config, n)
+    g_ned = np.array([0.0, 0.0, g])
     fixes = np.zeros(ns, dtype=bool)
     if mode == "gnss":
         gnss_std = positive("gnss_std", gnss_std, unit="m/s")
@@ -234,10 +316,10 @@ def attitude_pcrb(
         Rg_inv = np.eye(3) / gnss_std**2
     Rv_inv = np.linalg.inv(Sf)
     H_vel = np.zeros((3, n))
-    if n == 9:
+    if n >= 9:
         H_vel[:, 6:9] = np.eye(3)
-    Phi = np.empty((n, n))
-    Q = np.empty((n, n))
+    Phi = np.eye(n)  # transition() leaves the bias rows of a 6-state Phi as they are
+    scratch = np.zeros((6, 3))
     out = np.empty((ns, n, n))
 
     def info_of_measurement(k: int) -> np.ndarray:
@@ -258,12 +340,13 @@ def attitude_pcrb(
         dt = float(dts[k - 1])
         wm = np.ascontiguousarray(0.5 * (w[k - 1] + w[k]))
         fm = np.ascontiguousarray(0.5 * (f[k - 1] + f[k]))
-        K.transition(wm, dt, n, fm, np.ascontiguousarray(Rq[k - 1]), Phi)
-        K.process_noise(dt, n, sv2, su2, 0.0, Q)
-        if n == 9:
+        # the filter's own covariance step: Phi P Phi^T + Q
+        ew = K.transition(wm, fm, Rq[k - 1], dt, n, cfg, Phi, scratch)
+        Pm = np.ascontiguousarray(Phi @ P @ Phi.T)
+        K.add_process_noise(Pm, n, cfg, wm, dt, 0.0, ew)
+        if n >= 9:
             Rm = 0.5 * (Rq[k - 1] + Rq[k])
-            Q[6:9, 6:9] = Rm @ Sf @ Rm.T * dt * dt
-        Pm = Phi @ P @ Phi.T + Q
+            Pm[6:9, 6:9] += Rm @ Sf @ Rm.T * dt * dt
         J = np.linalg.inv(0.5 * (Pm + Pm.T)) + info_of_measurement(k)
         P = np.linalg.inv(J)
         P = 0.5 * (P + P.T)
@@ -273,6 +356,8 @@ def attitude_pcrb(
                 params={"sigma_v": params.sigma_v, "sigma_u": params.sigma_u,
                         "p0_attitude": params.p0_attitude, "p0_bias": params.p0_bias,
                         "p0_velocity": params.p0_velocity,
+                        "accel_bias_sigma": config.accel_bias_sigma if n >= 12 else None,
+                        "accel_bias_walk": config.accel_bias_walk if n >= 12 else None,
                         "accel_noise_std": spec.accelerometer.noise_std,
                         "specific_force_cov": Sf.tolist(),
                         "gnss_std": gnss_std if mode == "gnss" else None,
@@ -282,17 +367,19 @@ def attitude_pcrb(
 
 
 # ----------------------------------------------------------------------------------------
-# the MEKF on Monte Carlo logs
+# the one filter on Monte Carlo logs
 # ----------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class MonteCarlo:
-    """MEKF errors over ``runs`` logs of one trajectory: ``rmse`` (N, n) of the error state
-    (``labels``; the MEKF's attitude error ``2 vec(q_hat^-1 q_true)`` and ``b_true - b_hat``,
-    plus the velocity error in GNSS mode), ``rmse_se`` (N, n) its standard error, ``tilt`` (N,)
-    the RMS tilt error (the north and east components of the attitude error rotated to NED:
-    the error of the gravity direction, heading excluded; see :class:`Pcrb`), ``body_xy`` (N,)
-    the RMS of the body x and y attitude errors (not roll and pitch), ``filter_std`` (N, n)
-    the root-mean filter variance (its own claim), ``errors`` (runs, N, n)."""
+    """The filter's errors over ``runs`` logs of one trajectory: ``rmse`` (N, n) of the error
+    state (``labels``; the attitude error ``2 vec(q_hat^-1 q_true)`` and ``b_true - b_hat``,
+    plus in GNSS mode the velocity error and the accelerometer-bias error ``ba_true -
+    ba_hat``), ``rmse_se`` (N, n) its standard error, ``tilt`` (N,) the RMS tilt error (the
+    north and east components of the attitude error rotated to NED: the error of the gravity
+    direction, heading excluded; see :class:`Pcrb`), ``body_xy`` (N,) the RMS of the body x
+    and y attitude errors (not roll and pitch), ``filter_std`` (N, n) the root-mean filter
+    variance (its own claim), ``errors`` (runs, N, n); ``rest_samples`` the samples (all runs
+    together) where the filter's zero-rate update fired (GNSS mode; the bound has none)."""
 
     time: np.ndarray
     rmse: np.ndarray
@@ -306,6 +393,23 @@ class MonteCarlo:
     label: str
     failed_runs: tuple[int, ...] = ()
     body_xy: np.ndarray | None = None
+    rest_samples: int = 0
+
+
+def _cg_accel_bias(log: Any, arr: AccelerometerArray | None) -> np.ndarray:
+    """The bias (B, 3) of the least-squares specific force the filter is given, from the
+    simulated sensors' biases (equal noise: ``(U^T U)^-1 U^T b``, the centre triad counted
+    once as :func:`specific_force_covariance` does)."""
+    truth = log.truth
+    axes, biases = [], []
+    if arr is None or arr.centre_triad() is None:
+        axes.append(np.eye(3))
+        biases.append(np.asarray(truth["accel_bias"], dtype=float))
+    if arr is not None:
+        axes.append(arr.axes)
+        biases.append(np.asarray(truth["array_bias"], dtype=float))
+    U = np.concatenate(axes, axis=0)
+    return np.concatenate(biases, axis=-1) @ np.linalg.pinv(U).T
 
 
 def mekf_monte_carlo(
@@ -320,18 +424,27 @@ def mekf_monte_carlo(
     gnss_std: float = 0.1,
     gnss_rate_hz: float = 10.0,
     run: int = 0,
+    accel_bias_sigma: float | None = None,
+    accel_bias_walk: float = 0.0,
 ) -> MonteCarlo:
-    """Run the MEKF on ``runs`` simulated logs of run ``run`` of ``traj``; return its RMSE.
+    """Run the one filter on ``runs`` simulated logs of run ``run`` of ``traj``; return its
+    RMSE.
 
     Each log gets its own sensor noise (``dualarc.sensors.simulate.measure`` with ``spec`` and
-    ``array``), and each filter its own initial errors drawn from the prior ``P_0`` of
-    ``params`` (attitude ``q_hat = q_true (x) exp(-e/2)``, ``e ~ N(0, p0_attitude I)``; bias
-    ``b_hat = b_true + N(0, p0_bias I)``), as the PCRB assumes.  ``mode="reference"``: gravity
-    source with the true acceleration (``TRUTH-FED`` acceleration: the information bound of
-    perfect acceleration knowledge); ``mode="gnss"``: GNSS velocity aiding, with the filter's
-    ``sigma_accel`` set to the least-squares specific-force noise of the array.  No NIS gate.
+    ``array``), and each filter its own initial errors drawn from the prior ``P_0`` of the
+    bound (:func:`prior_covariance`; the filter's ``P_0`` is set to it): attitude ``q_hat =
+    q_true (x) exp(-e/2)``, ``e ~ N(0, p0_attitude)`` in body axes; bias ``b_hat = b_true +
+    N(0, p0_bias)``; in GNSS mode also the velocity ``v_hat = v_true + N(0, p0_velocity)`` and
+    the accelerometer bias ``ba_hat = ba_true + N(0, accel_bias_sigma^2)``.  The filter
+    (:func:`dualarc.estimators.filter.run`, all runs in one batch) runs with the models of
+    ``models_for(log, "gravity", "reference")`` (``mode="reference"``: gravity from the true
+    acceleration, ``TRUTH-FED``: the information bound of perfect acceleration knowledge) or
+    ``models_for(log, "gnss")`` (GNSS velocity, with accelerometer-bias states, and the
+    zero-rate update), no magnetometer, and :func:`design_config`.  No NIS gate.
     """
-    from ..estimators.mekf import estimate
+    from ..estimators import filter as F
+    from ..estimators.filter_core import X_BA, X_V
+    from ..estimators.models.zero_rate import F_REST
     from ..sensors.simulate import measure
 
     if not isinstance(traj, Trajectory):
@@ -343,31 +456,48 @@ def mekf_monte_carlo(
     runs = int(runs)
     spec = _spec(spec)
     arr = _array(array)
-    dt = traj.dt if traj.dt > 0 else 0.01
+    t = np.asarray(traj.time, dtype=float)
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.01
     params = params if params is not None else _default_params(spec, dt)
+    config = design_config(params, spec, dt, array=arr, accel_bias_sigma=accel_bias_sigma,
+                           accel_bias_walk=accel_bias_walk)
     rep = traj.repeat_run(runs, run)
     s_log, s_init = rng.spawn(2)
     log = measure(rep, spec, s_log, array=arr, air_data_noise=None,
                   gnss_velocity_std=gnss_std if mode == "gnss" else None,
                   gnss_rate_hz=gnss_rate_hz, reference=True)
+    n = N_STATES[mode]
+    P0 = prior_covariance(params, config, n)
+    sd0 = np.sqrt(np.diag(P0))
     q_true = log.truth["quaternion"]
     b_true = log.truth["gyro_bias"]
-    e0 = s_init.standard_normal((runs, 3)) * np.sqrt(params.p0_attitude)
+    e0 = s_init.standard_normal((runs, 3)) * sd0[0:3]
     q0 = quat_multiply(q_true[:, 0], quat_conjugate(rotvec_to_quat(e0)))
-    b0 = b_true[:, 0] + s_init.standard_normal((runs, 3)) * np.sqrt(params.p0_bias)
+    b0 = b_true[:, 0] + s_init.standard_normal((runs, 3)) * sd0[3:6]
     if mode == "reference":
-        est = estimate(log, source="gravity", acceleration="reference", params=params,
-                       initial=q0, initial_bias=b0, gate=None, covariance="diag")
+        models = F.models_for(log, "gravity", "reference")
     else:
-        Sf = specific_force_covariance(arr, spec.accelerometer.noise_std)
-        p_gnss = replace(params, sigma_accel=float(np.sqrt(np.trace(Sf) / 3.0)))
-        est = estimate(log, source="gnss", params=p_gnss, initial=q0, initial_bias=b0,
-                       gnss_std=gnss_std, gate=None, covariance="diag")
+        models = F.models_for(log, "gnss", magnetometer=False)
+    plan = F.prepare(log, *models, config=config, initial=q0, initial_bias=b0)
+    if plan.n_states != n:
+        raise RuntimeError(f"the filter has {plan.n_states} error states, the bound {n}")
+    plan.P0[:] = P0
+    ba_true = np.zeros((runs, 3))
+    if n >= 9:
+        v0 = rep.velocity_ned[:, 0] + s_init.standard_normal((runs, 3)) * sd0[6:9]
+        plan.x0[:, X_V : X_V + 3] = v0
+    if n >= 12:
+        ba_true = _cg_accel_bias(log, arr)
+        plan.x0[:, X_BA : X_BA + 3] = (ba_true
+                                       + s_init.standard_normal((runs, 3)) * sd0[9:12])
+    est = F.run(plan, covariance="diag")
     err_att = est.attitude_error(q_true)
     err_b = b_true - est.bias
     parts = [err_att, err_b]
-    if mode == "gnss":
+    if n >= 9:
         parts.append(rep.velocity_ned - est.velocity)
+    if n >= 12:
+        parts.append(ba_true[:, None, :] - est.metadata["accel_bias"])
     err = np.concatenate(parts, axis=-1)
     failed = tuple(int(i) for i in np.flatnonzero(est.status >= 0))
     ok = np.setdiff1d(np.arange(runs), failed)
@@ -381,15 +511,16 @@ def mekf_monte_carlo(
                     e[..., 0:3])
     tilt = np.sqrt(np.mean(np.sum(e_h**2, axis=-1), axis=0))
     fstd = np.sqrt(np.mean(est.std[ok] ** 2, axis=0))
-    return MonteCarlo(time=np.asarray(traj.time, dtype=float), rmse=rmse, rmse_se=rmse_se,
+    return MonteCarlo(time=t, rmse=rmse, rmse_se=rmse_se,
                       tilt=tilt, filter_std=fstd, errors=err, runs=int(e.shape[0]), mode=mode,
                       labels=STATE_LABELS[:err.shape[-1]], label=est.label, failed_runs=failed,
-                      body_xy=body_xy)
+                      body_xy=body_xy, rest_samples=int(np.count_nonzero(est.flags & F_REST)))
 
 
 def compare(bound: Pcrb, mc: MonteCarlo, *, skip: float = 0.0) -> dict[str, Any]:
-    """Summary of MEKF RMSE against the bound (SI; ``_deg`` keys in degrees): time means of the
-    bound and the RMSE per state after ``skip`` s, their ratio, and the final values."""
+    """Summary of the filter's RMSE against the bound (SI; ``_deg`` keys in degrees): time
+    means of the bound and the RMSE per state after ``skip`` s, their ratio, and the final
+    values."""
     sel = bound.time >= bound.time[0] + skip
     out: dict[str, Any] = {"mode": bound.mode, "runs": mc.runs, "skip_s": skip,
                            "labels": list(bound.labels), "states": {}}
@@ -413,7 +544,7 @@ def compare(bound: Pcrb, mc: MonteCarlo, *, skip: float = 0.0) -> dict[str, Any]
 
 def plot_pcrb(bound: Pcrb, mc: MonteCarlo | None, path: str | Path, *,
               title: str = "") -> Path:
-    """Bound and MEKF RMSE against time: attitude (deg) and bias (deg/s) per body axis.
+    """Bound and the filter's RMSE against time: attitude (deg) and bias (deg/s) per body axis.
     Needs matplotlib (Agg backend)."""
     import matplotlib
 
@@ -430,16 +561,16 @@ def plot_pcrb(bound: Pcrb, mc: MonteCarlo | None, path: str | Path, *,
                        label=f"PCRB {bound.labels[3 + j]}")
         if mc is not None:
             ax[0].semilogy(t, mc.rmse[:, j] / DEG, f"C{j}--", lw=0.8,
-                           label=f"MEKF RMSE {mc.labels[j]}")
+                           label=f"filter RMSE {mc.labels[j]}")
             ax[1].semilogy(t, mc.rmse[:, 3 + j] / DEG, f"C{j}--", lw=0.8,
-                           label=f"MEKF RMSE {mc.labels[3 + j]}")
+                           label=f"filter RMSE {mc.labels[3 + j]}")
     ax[0].set_ylabel("attitude error (deg)")
     ax[1].set_ylabel("gyro bias error (deg/s)")
     ax[1].set_xlabel("time (s)")
     for a in ax:
         a.grid(True, which="both", alpha=0.3)
         a.legend(fontsize=7, ncol=2, loc="upper right")
-    runs = f", MEKF over {mc.runs} runs" if mc is not None else ""
+    runs = f", filter over {mc.runs} runs" if mc is not None else ""
     fig.suptitle(title or f"posterior Cramer-Rao bound ({bound.mode} aiding){runs}", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -23,9 +23,11 @@ class AttitudeEstimate:
     ``quaternion`` (B, N, 4) body to NED; ``euler`` (B, N, 3) rad 3-2-1; ``bias`` (B, N, 3)
     rad/s; ``velocity`` (B, N, 3) m/s NED or None; ``covariance`` (B, N, n, n) full (or None when
     only ``std`` was kept); ``std`` (B, N, n) one-sigma of the error state
-    ``[dalpha (rad, body), dbeta (rad/s), dv (m/s)]``; ``innovations`` (B, N, 6), or None where
-    they were not kept; ``nis`` (B, N, 2) vector and velocity NIS; ``flags`` (B, N) bit field
-    (see :mod:`.mekf_kernel`); ``status`` (B,) -1 healthy or the first sample where the
+    ``[dalpha (rad, body), dbeta (rad/s), dv (m/s), dba (m/s^2, body)]`` (as many as the
+    estimator carries); ``innovations`` (B, N, k), or None where they were not kept; ``nis``
+    (B, N, m) per observation (the one filter's slots: :data:`.filter_core.SLOTS`); ``flags``
+    (B, N) bit field (the one filter's bits: :data:`.filter_core.FLAG_NAMES`); ``status`` (B,)
+    -1 healthy or the first sample where the
     filter failed; ``label`` says what fed the filter (``TRUTH-FED`` first when the truth
     did).
     """

@@ -65,6 +65,7 @@ from .filter_core import (
     dcm,
     njit,
     njit_alloc,
+    njit_inline,
     quat_mul_inc,
 )
 from .models.air_velocity import COL_AIRV, COL_WIND_S2, update_air_velocity
@@ -94,8 +95,15 @@ EVENT_COLUMNS = np.array(COLUMNS.events, dtype=np.int64)
 
 
 @njit
-def _add_q(P, n, cfg, w, dt, wind_s2, ew):
-    """Add the discrete process noise ``Q_k`` (mekf.md; exact for w = 0)."""
+def add_process_noise(P, n, cfg, w, dt, wind_s2, ew):
+    """``P <- P + Q_k``, the discrete process noise over ``dt`` (exact for ``w = 0``): gyro
+    angle random walk ``cfg[C_SV2]`` and bias random walk ``cfg[C_SU2]`` (with their
+    attitude-bias cross term), the gyro scale-factor noise at the rate ``w``, the velocity
+    random walk ``cfg[C_SA2]`` (n >= 9) and the accelerometer-bias walk, or the wind's
+    Gauss-Markov noise (``wind_s2``, ``ew`` its decay over ``dt``; n = 12).  A bias variance
+    at or above its turn-on value (``cfg[C_P0_BIAS]``, ``cfg[C_P0_BA]``) does not grow.  The
+    filter's covariance step (:func:`propagate_cov`) and the design tools' posterior bound
+    (:mod:`dualarc.design.pcrb`) add it."""
     wind = cfg[C_WIND] > 0.5
     sv2, su2 = cfg[C_SV2], cfg[C_SU2]
     sf2, sft = cfg[C_SF2], cfg[C_SF_T]
@@ -245,10 +253,87 @@ def propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws, due):
     return flags
 
 
+@njit_inline
+def transition(w, fb, R0, dt, n, cfg, Phi, S):
+    """The error-state transition ``Phi`` (n x n) over ``dt``, in closed form (a series for
+    small ``|w| dt``), at the mean bias-corrected rate ``w`` (3,) and specific force ``fb``
+    (3, body axes) of the interval, ``R0`` (3, 3) body to NED at its start (n >= 9):
+
+    * attitude: ``exp(-[w x] dt)`` and its integral against the bias error;
+    * velocity (n >= 9): ``-R0 [fb x] dt`` on the attitude, ``R0 [fb x] dt^2 / 2`` on the
+      bias, ``-R0 dt`` on the accelerometer bias (n = 12, ``cfg[C_WIND]`` = 0);
+    * the wind (n = 12, ``cfg[C_WIND]`` = 1): first-order Gauss-Markov, correlation time
+      ``cfg[C_WIND_TAU]``;
+    * the rest the identity.
+
+    For n = 6 the bias rows 3:6 (``[0, I]``) are not written (the 6-state covariance step
+    never reads them, and it is the hot path): give ``Phi`` those rows already, e.g. start
+    it at the identity.  ``S``: scratch, at least (6, 3).  Returns the wind's decay ``ew``
+    over ``dt`` (1 without wind).  The filter's covariance step (:func:`propagate_cov`) and
+    the design tools' posterior bound (:mod:`dualarc.design.pcrb`) both build ``Phi`` here
+    (inlined into the loop at numba's IR level, as the measurement models' updates)."""
+    wn = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+    th = wn * dt
+    sh = math.sin(0.5 * th)
+    ch = math.cos(0.5 * th)
+    if th < 1e-3:
+        t2 = th * th
+        c1 = dt * (1.0 - t2 / 6.0 + t2 * t2 / 120.0)
+        c2 = dt * dt * (0.5 - t2 / 24.0 + t2 * t2 / 720.0)
+        c3 = dt * dt * dt * (1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0)
+    else:
+        sth = 2.0 * sh * ch  # sin(th); 1 - cos(th) = 2 sin^2(th / 2)
+        c1 = sth / wn
+        c2 = 2.0 * sh * sh / (wn * wn)
+        c3 = (th - sth) / (wn * wn * wn)
+    W = S[0:3, 0:3]
+    W[0, 0], W[0, 1], W[0, 2] = 0.0, -w[2], w[1]
+    W[1, 0], W[1, 1], W[1, 2] = w[2], 0.0, -w[0]
+    W[2, 0], W[2, 1], W[2, 2] = -w[1], w[0], 0.0
+    for i in range(3):
+        for j in range(3):
+            w2 = W[i, 0] * W[0, j] + W[i, 1] * W[1, j] + W[i, 2] * W[2, j]
+            eye = 1.0 if i == j else 0.0
+            Phi[i, j] = eye - W[i, j] * c1 + w2 * c2
+            Phi[i, 3 + j] = W[i, j] * c2 - eye * dt - w2 * c3
+    if n == 6:
+        return 1.0
+    for i in range(3, n):
+        for j in range(n):
+            Phi[i, j] = 0.0
+        Phi[i, i] = 1.0
+    for i in range(3):
+        for j in range(6, n):
+            Phi[i, j] = 0.0
+    wind = cfg[C_WIND] > 0.5
+    if n >= 9:
+        # dv_dot = -R [f x] dalpha - R dba ; Phi_vb from integrating -[w] ... (first order)
+        F = S[3:6, 0:3]
+        F[0, 0], F[0, 1], F[0, 2] = 0.0, -fb[2], fb[1]
+        F[1, 0], F[1, 1], F[1, 2] = fb[2], 0.0, -fb[0]
+        F[2, 0], F[2, 1], F[2, 2] = -fb[1], fb[0], 0.0
+        for i in range(3):
+            for j in range(3):
+                rf = R0[i, 0] * F[0, j] + R0[i, 1] * F[1, j] + R0[i, 2] * F[2, j]
+                Phi[6 + i, j] = -rf * dt
+                Phi[6 + i, 3 + j] = rf * dt * dt * 0.5
+                if n >= 12 and not wind:
+                    Phi[6 + i, 9 + j] = -R0[i, j] * dt
+    ew = 1.0
+    if n >= 12 and wind:
+        # wind: first-order Gauss-Markov, correlation time cfg[C_WIND_TAU]
+        ew = math.exp(-dt / cfg[C_WIND_TAU])
+        for i in range(3):
+            Phi[9 + i, 9 + i] = ew
+    return ew
+
+
 @njit
 def propagate_cov(x, P, n, cfg, wind_s2, ws):
     """``P <- Phi P Phi^T + Q`` over the interval accumulated since the last call (mean
-    bias-corrected rate and specific force), then reset the accumulators."""
+    bias-corrected rate and specific force), then reset the accumulators.  ``Phi`` is
+    :func:`transition`'s, ``Q`` :func:`add_process_noise`'s; the product uses the structure
+    of ``Phi``."""
     dt = x[X_ADT]
     if not (dt > 0.0):
         return
@@ -264,62 +349,14 @@ def propagate_cov(x, P, n, cfg, wind_s2, ws):
     R0 = ws[1, 0:3, 0:3]
     if n >= 9:
         dcm(x[X_Q : X_Q + 4], R0)
-    wn = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
-    th = wn * dt
-    sh = math.sin(0.5 * th)
-    ch = math.cos(0.5 * th)
-    # ---- Phi (closed form, series for small |w| dt) ----
     Phi = ws[2, :n, :n]
-    if th < 1e-3:
-        t2 = th * th
-        c1 = dt * (1.0 - t2 / 6.0 + t2 * t2 / 120.0)
-        c2 = dt * dt * (0.5 - t2 / 24.0 + t2 * t2 / 720.0)
-        c3 = dt * dt * dt * (1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0)
-    else:
-        sth = 2.0 * sh * ch  # sin(th); 1 - cos(th) = 2 sin^2(th / 2)
-        c1 = sth / wn
-        c2 = 2.0 * sh * sh / (wn * wn)
-        c3 = (th - sth) / (wn * wn * wn)
-    W = ws[3, 0:3, 0:3]
-    W[0, 0], W[0, 1], W[0, 2] = 0.0, -w[2], w[1]
-    W[1, 0], W[1, 1], W[1, 2] = w[2], 0.0, -w[0]
-    W[2, 0], W[2, 1], W[2, 2] = -w[1], w[0], 0.0
-    for i in range(3):
-        for j in range(3):
-            w2 = W[i, 0] * W[0, j] + W[i, 1] * W[1, j] + W[i, 2] * W[2, j]
-            eye = 1.0 if i == j else 0.0
-            Phi[i, j] = eye - W[i, j] * c1 + w2 * c2
-            Phi[i, 3 + j] = W[i, j] * c2 - eye * dt - w2 * c3
-    ew = 1.0
+    ew = transition(w, fb, R0, dt, n, cfg, Phi, ws[3])
     if n == 6:
         _propagate6(P, Phi, ws)
-        _add_q(P, n, cfg, w, dt, wind_s2, ew)
+        add_process_noise(P, n, cfg, w, dt, wind_s2, ew)
         return
-    for i in range(3, n):
-        for j in range(n):
-            Phi[i, j] = 0.0
-        Phi[i, i] = 1.0
-    for i in range(3):
-        for j in range(6, n):
-            Phi[i, j] = 0.0
-    if n >= 9:
-        # dv_dot = -R [f x] dalpha - R dba ; Phi_vb from integrating -[w] ... (first order)
-        F = ws[3, 3:6, 0:3]
-        F[0, 0], F[0, 1], F[0, 2] = 0.0, -fb[2], fb[1]
-        F[1, 0], F[1, 1], F[1, 2] = fb[2], 0.0, -fb[0]
-        F[2, 0], F[2, 1], F[2, 2] = -fb[1], fb[0], 0.0
-        for i in range(3):
-            for j in range(3):
-                rf = R0[i, 0] * F[0, j] + R0[i, 1] * F[1, j] + R0[i, 2] * F[2, j]
-                Phi[6 + i, j] = -rf * dt
-                Phi[6 + i, 3 + j] = rf * dt * dt * 0.5
-                if n >= 12 and not wind:
-                    Phi[6 + i, 9 + j] = -R0[i, j] * dt
     if n >= 12 and wind:
-        # wind: first-order Gauss-Markov, correlation time cfg[C_WIND_TAU]
-        ew = math.exp(-dt / cfg[C_WIND_TAU])
         for i in range(3):
-            Phi[9 + i, 9 + i] = ew
             x[X_BA + i] *= ew  # the nominal wind decays with the covariance step
     # ---- P <- Phi P Phi^T + Q, with the structure of Phi: rows 0:3 touch columns 0:6, rows
     # 3:6 are the identity, rows 6:9 touch 0:6, themselves and 9:12, rows 9:12 are diagonal
@@ -345,7 +382,7 @@ def propagate_cov(x, P, n, cfg, wind_s2, ws):
                 v = T[i, j] * ew
             P[i, j] = v
             P[j, i] = v
-    _add_q(P, n, cfg, w, dt, wind_s2, ew)
+    add_process_noise(P, n, cfg, w, dt, wind_s2, ew)
 
 
 @njit

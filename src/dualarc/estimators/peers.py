@@ -53,20 +53,23 @@ Initialisation
 --------------
 All adapters start from the same attitude: ``initial`` (quaternion body->NED, (4,) or (B, 4))
 or, by default, the static alignment of the first accelerometer sample (roll
-``atan2(-f_y, -f_z)``, pitch ``atan2(f_x, hypot(f_y, f_z))``, yaw 0), the same alignment as
-:func:`~dualarc.estimators.mekf.estimate`.  The ``ahrs`` filters take it as the prior ``q`` of
-the first update; Fusion through ``set_quaternion`` after ``skip_startup`` (its start-up gain
-ramp would otherwise override it within about 3 s; ``skip_startup=False`` keeps Fusion's own
-start); VQF through its state (``gyrQuat`` = the initial attitude in ENU, ``accQuat`` =
-identity).  Every adapter accepts one; sample 0 of every output is that initial attitude, and
-sample ``k >= 1`` is the peer's estimate after the readings at ``t_1 .. t_k``.
+``atan2(-f_y, -f_z)``, pitch ``atan2(f_x, hypot(f_y, f_z))``, yaw 0; the one filter,
+:func:`~dualarc.estimators.filter.estimate`, levels from the median of the first 0.1 s).  The
+``ahrs`` filters take it as the prior ``q`` of the first update; Fusion through
+``set_quaternion`` after ``skip_startup`` (its start-up gain ramp would otherwise override it
+within about 3 s; ``skip_startup=False`` keeps Fusion's own start); VQF through its state
+(``gyrQuat`` = the initial attitude in ENU, ``accQuat`` = identity).  Every adapter accepts
+one; sample 0 of every output is that initial attitude, and sample ``k >= 1`` is the peer's
+estimate after the readings at ``t_1 .. t_k``.
 
 Outputs: ``bias`` (body axes, rad/s, ``gyro = omega + bias``) where the peer estimates one,
 NaN otherwise; ``std`` (B, N, 6) NaN except VQF's ``biasSigma`` in ``std[..., 3:6]`` (one
 scalar sigma, repeated on the three axes) and the ahrs EKF's attitude sigma in ``std[..., 0:3]``
 (its 4x4 quaternion covariance mapped to the body-frame attitude error); ``innovations`` (B, N,
 6) and ``nis`` (B, N, 2) NaN; ``flags`` zeros (gyro-only: ``F_GYRO_HELD`` where a NaN gyro
-sample was replaced by the last finite one); ``status`` -1, or the first sample with a
+sample was replaced by the last finite one: the one filter's bit of that meaning,
+:data:`~dualarc.estimators.filter_core.F_GYRO_HELD`, so that its health record reads it);
+``status`` -1, or the first sample with a
 non-finite quaternion.
 """
 
@@ -85,7 +88,7 @@ from ..attitude import euler_to_quat, quat_conjugate, quat_multiply, quat_normal
 from ..units import DEG, G0
 from ..validation import as_array
 from .attitude_estimate import AttitudeEstimate
-from .mekf_kernel import F_GYRO_HELD
+from .filter_core import F_GYRO_HELD
 
 __all__ = [
     "PEERS",

@@ -45,6 +45,7 @@ from typing import Any
 
 import numpy as np
 
+from ..attitude import quat_to_euler
 from ..provenance import TRUTH_FED
 from ..units import G0
 from ..validation import as_array, choice, positive
@@ -60,6 +61,7 @@ __all__ = [
     "present_angles",
     "pure_rotation_readings",
     "static_attitude",
+    "thesis_observation",
 ]
 
 REFERENCES = ("truth", "truth-previous", "estimate")
@@ -356,6 +358,27 @@ def array_attitude(
         label = f"array attitude ({method}, closed loop: reference = own previous estimate)"
     return ArrayAttitude(pitch, roll, loads, method, reference, label,
                          {"pitch_formula": pitch_formula})
+
+
+def thesis_observation(log: Any, method: str, gravity: float = G0):
+    """The thesis pipeline's observation for its MEKF: the array attitude fed the true attitude
+    (as the thesis ran it), as the gravity direction in body axes (B, N, 3), with its label.
+    What :class:`~dualarc.estimators.models.ThesisPipeline` feeds the one filter (here, below
+    the filter, so that the models can import it)."""
+    readings = arc_readings_from_log(log)
+    truth = getattr(log, "truth", {}) or {}
+    if "euler" in truth:
+        euler = np.asarray(truth["euler"], dtype=float)
+    elif getattr(log, "reference_quaternion", None) is not None:
+        euler = quat_to_euler(log.reference_quaternion)
+    else:
+        raise ValueError("the thesis pipeline with thesis_reference='truth' needs the true "
+                         "attitude (log.truth['euler'] or log.reference_quaternion)")
+    att = array_attitude(readings, method=method, reference="truth", true_euler=euler,
+                         rates=np.asarray(log.gyro, dtype=float))
+    y = gravity * np.stack([-np.sin(att.pitch), np.sin(att.roll) * np.cos(att.pitch),
+                            np.cos(att.roll) * np.cos(att.pitch)], axis=-1)
+    return y, f"{TRUTH_FED} thesis pipeline: {att.label}"
 
 
 def pure_rotation_readings(readings: ArcReadings, loads: dict[str, np.ndarray]):

@@ -2,10 +2,11 @@
 pitch and roll as independent axes, ``theta_dot = q - b_q`` and ``phi_dot = p - b_p``.
 
 This is the hypothesis ``ThesisHypotheses.ekf_model = "euler-axes"``
-(:mod:`dualarc.studies.hypotheses`), not the Table 2.5 filter (:mod:`.mekf`, the default).  It
-drops the kinematic coupling of Eq 2.22 (``theta_dot = q cos phi - r sin phi``, ``phi_dot = p +
-(q sin phi + r cos phi) tan theta``), so in a banked or pitched manoeuvre the bias states absorb
-the coupling terms and the "bias error" grows with the manoeuvre, not with the gyro.
+(:mod:`dualarc.studies.hypotheses`), not the Table 2.5 filter (:mod:`.thesis_mekf`, the
+default).  It drops the kinematic coupling of Eq 2.22 (``theta_dot = q cos phi - r sin phi``,
+``phi_dot = p + (q sin phi + r cos phi) tan theta``), so in a banked or pitched manoeuvre the
+bias states absorb the coupling terms and the "bias error" grows with the manoeuvre, not with
+the gyro.
 
 Per axis, state ``[angle, bias]``, sampled at the log's interval::
 
@@ -13,8 +14,8 @@ Per axis, state ``[angle, bias]``, sampled at the log's interval::
     Q = [[sv^2 dt + su^2 dt^3/3, -su^2 dt^2/2], [-su^2 dt^2/2, su^2 dt]],
 
 the measurement the array's angle with standard deviation ``sigma_angle`` (rad), P0 from the
-:class:`~.mekf.MekfParameters` (attitude, bias).  The measurement is fed by the truth where the
-array's reference is (labels ``TRUTH-FED``).
+:class:`~.thesis_mekf.MekfParameters` (attitude, bias).  The measurement is fed by the truth
+where the array's reference is (labels ``TRUTH-FED``).
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..validation import as_array, positive
-from .mekf import MekfParameters
+from .thesis_mekf import MekfParameters
 
 __all__ = ["EulerAxesEstimate", "euler_axes_filter"]
 

@@ -149,7 +149,7 @@ class ThesisPipeline(MeasurementModel):
         return f"{TRUTH_FED} thesis pipeline ({self.method}, reference = true attitude)"
 
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
-        from ..mekf import thesis_observation
+        from ..thesis_array import thesis_observation
 
         if "y" not in inputs.carry:  # the whole log's, once (not bounded in memory)
             inputs.carry["y"] = thesis_observation(log, self.method, inputs.gravity)[0]
