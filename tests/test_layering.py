@@ -23,8 +23,8 @@ The layers, lowest first:
 3. ``estimators/``: filters and the array algorithms;
 4. ``readers``, ``api``: recorded logs (BROAD HDF5, PX4 ULog, CSV) read into a
    :class:`~dualarc.sensors.log.SensorLog`, and attitude metrics against their reference; it
-   takes the MEKF's parameters from ``estimators`` (so it sits above them), and only the
-   command line, ``api`` (and the benchmarks) import it; ``api`` (``dualarc.estimate``,
+   sits above ``estimators`` (its metrics take their estimates), and only the command line,
+   ``api`` (and the benchmarks) import it; ``api`` (``dualarc.estimate``,
    ``dualarc.read_log``) wraps the filter and the readers; the package's ``__getattr__``
    loads it by name on first use (``importlib``, no import statement: ``import dualarc``
    stays light);
@@ -63,14 +63,9 @@ TOP_LEVEL = {"": FOUNDATION, "units": FOUNDATION, "validation": FOUNDATION,
              "frames": FOUNDATION,
              "readers": READERS, "api": READERS, "cli": CLI, "__main__": CLI}
 
-#: Temporary (issue 19): the filter and the MEKF are being refactored; until then these
-#: modules may import private names of other modules and others may import theirs.
-PRIVATE_IMPORTS_ALLOWED = frozenset({
-    "dualarc.estimators.filter",
-    "dualarc.estimators.filter_kernel",
-    "dualarc.estimators.mekf",
-    "dualarc.estimators.mekf_kernel",
-})
+#: Modules that may import private names of other modules, or whose private names others
+#: may import.  Empty: keep it so.
+PRIVATE_IMPORTS_ALLOWED: frozenset[str] = frozenset()
 
 #: Imports against the layer order that are accepted for now: ``(importer, imported)`` ->
 #: the reason.  Empty: keep it so.

@@ -28,7 +28,7 @@ _HERE = Path(__file__).resolve().parent
 #: The compiled family whose functions call one another across modules: their numba caches
 #: are kept or dropped together (:func:`dualarc._jit.drop_stale_caches`).
 KERNEL_SOURCES = [_HERE / "filter_core.py", _HERE / "filter_kernel.py",
-                  _HERE / "mekf_kernel.py", *sorted((_HERE / "models").glob("*.py"))]
+                  *sorted((_HERE / "models").glob("*.py"))]
 drop_stale_caches("filter-kernels", KERNEL_SOURCES)
 
 

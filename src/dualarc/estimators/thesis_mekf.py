@@ -33,6 +33,7 @@ from ..provenance import TRUTH_FED
 from ..units import DEG, G0
 from ..validation import choice, positive
 from .attitude_estimate import AttitudeEstimate
+from .thesis_array import thesis_observation
 
 __all__ = [
     "THESIS_REFERENCES",
@@ -113,27 +114,6 @@ class MekfParameters:
         params = cls(sigma_v=sv, sigma_u=su, sigma_accel=float(spec.accelerometer.noise_std),
                      name=f"from-spec:{spec.name}")
         return replace(params, **changes) if changes else params
-
-
-def thesis_observation(log: Any, method: str, gravity: float = G0):
-    """The thesis pipeline's observation: the array attitude fed the true attitude (as the
-    thesis ran it), as the gravity direction in body axes (B, N, 3), with its label."""
-    from .thesis_array import arc_readings_from_log, array_attitude
-
-    readings = arc_readings_from_log(log)
-    truth = getattr(log, "truth", {}) or {}
-    if "euler" in truth:
-        euler = np.asarray(truth["euler"], dtype=float)
-    elif getattr(log, "reference_quaternion", None) is not None:
-        euler = quat_to_euler(log.reference_quaternion)
-    else:
-        raise ValueError("the thesis pipeline with thesis_reference='truth' needs the true "
-                         "attitude (log.truth['euler'] or log.reference_quaternion)")
-    att = array_attitude(readings, method=method, reference="truth", true_euler=euler,
-                         rates=np.asarray(log.gyro, dtype=float))
-    y = gravity * np.stack([-np.sin(att.pitch), np.sin(att.roll) * np.cos(att.pitch),
-                            np.cos(att.roll) * np.cos(att.pitch)], axis=-1)
-    return y, f"{TRUTH_FED} thesis pipeline: {att.label}"
 
 
 def thesis_config(params: MekfParameters, dt: float) -> Any:
