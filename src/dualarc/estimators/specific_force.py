@@ -22,7 +22,9 @@ def specific_force_lsq(log: Any, *, accel_noise: float | None = None,
     Each arc sensor reads ``u_i . (f + w x (w x r_i))`` (the ``wdot x r`` term vanishes for
     radial sensors and is neglected otherwise); the centripetal term is removed with the gyro.
     Saturated sensors (``log.saturated``) and NaN readings are excluded.  Returns ``f``
-    (B, N, 3) m/s^2 and its covariance (B, N, 3, 3).
+    (B, N, 3) m/s^2 and its covariance (B, N, 3, 3).  Where every sensor is valid (the usual
+    case) the information matrix is the same at every sample: one gain matrix serves them all;
+    the other samples are solved one by one with their valid sensors.
     """
     acc = np.asarray(log.accel, dtype=float)
     meta = dict(getattr(log, "metadata", {}) or {})
@@ -42,9 +44,10 @@ def specific_force_lsq(log: Any, *, accel_noise: float | None = None,
         pos = np.asarray(geom.positions, dtype=float)
         u = np.asarray(geom.axes, dtype=float)
         w = np.asarray(log.gyro, dtype=float)
-        wr = np.cross(w[..., None, :], pos)
-        cen = np.cross(w[..., None, :], wr)
-        y = np.asarray(arr, dtype=float) - np.einsum("bnmi,mi->bnm", cen, u)
+        # u . (w x (w x r)) = (u . w)(w . r) - (u . r)|w|^2, for every sensor at once
+        cen = (w @ u.T) * (w @ pos.T) - np.sum(u * pos, axis=1) * np.sum(w * w, axis=-1,
+                                                                        keepdims=True)
+        y = np.asarray(arr, dtype=float) - cen
         sat = getattr(log, "saturated", None)
         if sat is not None:
             y = np.where(np.asarray(sat, dtype=bool), np.nan, y)
@@ -55,13 +58,27 @@ def specific_force_lsq(log: Any, *, accel_noise: float | None = None,
     Y = np.concatenate(ys, axis=-1)  # (B, N, M)
     wgt = 1.0 / np.concatenate(sig) ** 2  # (M,)
     valid = np.isfinite(Y)
-    Wv = np.where(valid, wgt, 0.0)  # (B, N, M)
-    info = np.einsum("bnm,mi,mj->bnij", Wv, U, U)
-    rhs = np.einsum("bnm,mi,bnm->bni", Wv, U, np.where(valid, Y, 0.0))
-    # samples whose valid sensors do not span all three axes give NaN (the update is skipped)
-    scale = np.maximum(np.trace(info, axis1=-2, axis2=-1) / 3.0, 1e-300)
-    ok = np.linalg.det(info / scale[..., None, None]) > 1e-9
-    cov = np.full(info.shape, np.nan)
-    cov[ok] = np.linalg.inv(info[ok])
-    f = np.einsum("bnij,bnj->bni", cov, rhs)
+    full = np.all(valid, axis=-1)  # (B, N): every sensor valid, the usual case
+    # every sensor valid: one information matrix, one gain (3, M) for all those samples
+    info0 = (U * wgt[:, None]).T @ U
+    cov0 = np.linalg.inv(info0)
+    gain = cov0 @ (U * wgt[:, None]).T
+    f = np.full((*Y.shape[:-1], 3), np.nan)
+    cov = np.full((*Y.shape[:-1], 3, 3), np.nan)
+    f[full] = Y[full] @ gain.T
+    cov[full] = cov0
+    part = ~full
+    if np.any(part):
+        Yp = Y[part]  # (K, M)
+        Vp = valid[part]
+        Wv = np.where(Vp, wgt, 0.0)
+        info = np.einsum("km,mi,mj->kij", Wv, U, U)
+        rhs = np.einsum("km,mi,km->ki", Wv, U, np.where(Vp, Yp, 0.0))
+        # samples whose valid sensors do not span all three axes give NaN (update skipped)
+        scale = np.maximum(np.trace(info, axis1=-2, axis2=-1) / 3.0, 1e-300)
+        ok = np.linalg.det(info / scale[..., None, None]) > 1e-9
+        cp = np.full(info.shape, np.nan)
+        cp[ok] = np.linalg.inv(info[ok])
+        f[part] = np.einsum("kij,kj->ki", cp, rhs)
+        cov[part] = cp
     return f, cov
