@@ -1071,7 +1071,8 @@ def run(plan: FilterPlan, *, covariance: str = "diag",
     else:
         cov = None
         std = np.sqrt(np.maximum(outs.covariance[..., 0], 0.0))
-    label = " + ".join(inputs.labels)
+    # one TRUTH-FED mark, first, however many of the models say it in their own labels
+    label = " + ".join(lb.replace(f"{TRUTH_FED} ", "") for lb in inputs.labels)
     if inputs.truth_fed:
         label = f"{TRUTH_FED} {label}"
     meta: dict[str, Any] = {

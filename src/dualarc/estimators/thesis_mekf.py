@@ -176,7 +176,7 @@ class ThesisMekf:
             plan = _table_2_5(F.prepare(log, model, config=config, initial=initial,
                                         initial_bias=self.initial_bias))
             est = F.run(plan, covariance=self.covariance)
-            label = f"MEKF: {label}"
+            label = f"MEKF: {TRUTH_FED} " + label.replace(f"{TRUTH_FED} ", "")
         else:
             est = self._closed_loop(log, config, initial, std, g)
             label = ("MEKF: thesis pipeline, closed loop (array reference = the filter's own "
