@@ -1,12 +1,16 @@
-"""Input faults the screening must name (issue 20's fault table): gyro spikes and a gyro
-clipped at a small full scale, on a clean roll oscillation whose truth is known."""
+"""Input faults the screening must name and the filter must survive or own up to (issue 20's
+fault table, "Health that tells the truth"): gyro spikes, clipping, frozen and missing
+stretches, bias steps and ramps, a sign or frame error, a magnetic disturbance that keeps the
+field's norm and dip; each on a synthetic log whose truth is known (``tests/fault_cases.py``),
+and over the whole suite the claim that a verdict "ok" means the attitude within its sigma."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from dualarc.attitude import euler_to_quat, quat_to_dcm, quat_to_euler
+import fault_cases
+from dualarc.attitude import euler_to_quat, quat_to_euler
 from dualarc.estimators import filter_core as L
 from dualarc.estimators.filter import clip_level, estimate
 from dualarc.sensors.log import SensorLog
@@ -15,22 +19,7 @@ from dualarc.units import DEG, G0
 RATE = 100.0
 
 
-def _oscillation(seconds=120.0, amplitude=20.0 * DEG, period=30.0, bias=(0.0, 0.0, 0.0),
-                 seed=3):
-    """A sensor rolling +-amplitude about body x (rotation about the sensor, so the
-    accelerometer sees gravity only): gyro and accelerometer with white noise, the true roll."""
-    rng = np.random.default_rng(seed)
-    t = np.arange(round(seconds * RATE) + 1) / RATE
-    w = 2.0 * np.pi / period
-    roll = amplitude * np.sin(w * t)
-    q = euler_to_quat(roll, np.zeros_like(t), np.zeros_like(t))
-    gyro = np.zeros((t.size, 3))
-    gyro[:, 0] = amplitude * w * np.cos(w * t)
-    gyro += np.asarray(bias) + 0.003 * rng.standard_normal(gyro.shape)
-    f = np.einsum("nji,j->ni", quat_to_dcm(q), np.array([0.0, 0.0, -G0]))
-    f += 0.03 * rng.standard_normal(f.shape)
-    meta = {"gyro_noise_std": 0.003, "accel_noise_std": 0.03}
-    return t, gyro, f, roll, meta
+_oscillation = fault_cases.oscillation
 
 
 def _roll_error_deg(est, roll):
@@ -145,13 +134,16 @@ def test_px4_vehicle_from_mav_type():
     assert meta["vehicle"] == "generic" and meta["vehicle_from"] == "PX4 parameter MAV_TYPE = 2"
 
 
-def test_a_gyro_bias_step_at_rest_is_relearnt_after_a_realignment():
-    """A still sensor whose x gyro bias steps by 5 deg/s at t = 30 s: the gravity rejections
-    that follow end in a re-alignment that makes the horizontal bias as uncertain as at
-    turn-on (the vertical part, which gravity cannot see, is left alone), so the bias is
-    relearnt: the tilt is within 1 deg 30 s after the step and the vertical bias unchanged
-    (before: 16 re-alignments and 18 deg of tilt 30 s after, 26 deg in the issue's case),
-    the run degraded naming the re-alignment."""
+def test_a_gyro_bias_step_at_rest_is_relearnt():
+    """A still sensor whose x gyro bias steps by 5 deg/s at t = 30 s: the gravity
+    innovations stay on one side beyond their covariance, and 2.1 s after the step the
+    persistence test (``Gravity.persistence_window``) makes the attitude and the horizontal
+    bias as uncertain as at turn-on (the vertical part, which gravity cannot see, is left
+    alone), so the bias is relearnt: the tilt is within 1 deg 30 s after the step and the
+    vertical bias unchanged; the run degraded naming it.  Before the persistence test the
+    gravity rejections ended in a re-alignment 8 s after the step (tilt 25.6 deg at most,
+    9.5 deg now; before the re-alignment released the bias: 16 re-alignments and 18 deg
+    of tilt 30 s after)."""
     rng = np.random.default_rng(0)
     n = 12000
     g = 0.002 * rng.standard_normal((n, 3))
@@ -165,7 +157,9 @@ def test_a_gyro_bias_step_at_rest_is_relearnt_after_a_realignment():
     assert abs(np.degrees(est.bias[0, -1, 0]) - 5.0) < 0.1
     assert abs(np.degrees(est.bias[0, -1, 2])) < 0.1
     run = est.metadata["health"]["runs"][0]
-    assert run["verdict"] == "degraded" and 1 <= run["realignments"] <= 3
+    assert run["verdict"] == "degraded" and run["realignments"] == 0
+    assert 30.0 < run["persistent_gravity_innovation"]["first_at_s"] < 33.0
+    assert any(r.startswith("gravity innovations persistent") for r in run["reasons"])
 
 
 def test_no_rest_at_the_turning_points_of_an_oscillation():
@@ -183,3 +177,218 @@ def test_no_rest_at_the_turning_points_of_an_oscillation():
     err, err_alone = _roll_error_deg(est, roll)[1000:], _roll_error_deg(alone, roll)[1000:]
     assert err.max() <= err_alone.max() + 0.05 and err.max() < 0.2
     assert abs(np.degrees(est.bias[0, -1, 0]) - 0.2) < 0.02
+
+
+# ---------------------------------------------------------------------------------------
+# the whole suite: a verdict "ok" means the attitude within its stated sigma
+# ---------------------------------------------------------------------------------------
+#: The claim's bound, in the filter's own tilt sigma.  For a consistent filter the tilt
+#: error is a 2-dimensional Gaussian: beyond 3 times its larger standard deviation it lies
+#: with probability at most exp(-9/2) = 1.1 % at a sample, and the error is correlated over
+#: the gravity low-pass (seconds), so a run holds a few tens of independent samples; the
+#: clean runs here stay under 1.9 sigma after SETTLE (their tilt NEES averages 0.5 in motion
+#: and 0.1 at rest against 2: the default residual of 1 mg is conservative for these
+#: simulations), while an unmodelled fault reaches 10 to 400 sigma: 3 separates them with
+#: margin on both sides.
+K_SIGMA = 3.0
+#: The claim is checked after the gravity low-pass has forgotten its start (2 tau, 6 s): it
+#: starts at the median specific force of the first 0.1 s, which the initial attitude is
+#: also taken from, so at first the observation and the estimate share one error that the
+#: filter counts twice (a start in motion: 0.19 deg, 3.0 sigma, at 0.07 s on the clean
+#: oscillation; 0.65 deg, 8.8 sigma, at 0.05 s for the tumble that turns at 17 deg/s).
+SETTLE = 6.0
+
+
+@pytest.fixture(scope="module")
+def suite_runs():
+    """Every case of the suite with the default models and its errors against the truth."""
+    out = {}
+    for case in fault_cases.suite():
+        models = case.models(case.log) if case.models else ()
+        est = estimate(case.log, *models, covariance="full")
+        out[case.name] = (case, est, fault_cases.errors(est, case.q_true))
+    return out
+
+
+def _after_settle(est) -> np.ndarray:
+    return est.time >= est.time[0] + SETTLE
+
+
+def _named(est) -> list[str]:
+    """What the health record says is wrong: every run's reasons and the warnings that
+    degrade the verdict (the disagreement with the log's own reference)."""
+    h = est.metadata["health"]
+    return [*(r for run in h["runs"] for r in run["reasons"]),
+            *(w for w in h.get("warnings", []) if "disagrees with the log's own reference" in w)]
+
+
+@pytest.mark.slow
+def test_a_verdict_ok_means_the_tilt_within_its_sigma(suite_runs):
+    """Wherever the verdict is "ok" the tilt error stays within ``K_SIGMA`` of the filter's
+    own tilt sigma (the larger std of its north-east attitude covariance) after ``SETTLE``;
+    the clean runs are "ok", and so is the accelerometer of the other sign, whose readings
+    are exactly those of a sensor upside down (the truth its data support; the warning names
+    the likely sign error)."""
+    oks = []
+    for name, (case, est, e) in suite_runs.items():
+        if case.expect == "recovered":
+            assert est.metadata["health"]["verdict"] == "ok", (name, _named(est))
+        if est.metadata["health"]["verdict"] != "ok":
+            continue
+        oks.append(name)
+        k = _after_settle(est)
+        worst = float(np.max(e["tilt"][k] / e["tilt_sigma"][k]))
+        assert worst <= K_SIGMA, (f"{name}: verdict ok, tilt {np.degrees(e['tilt'][k]).max():.2f}"
+                                  f" deg, {worst:.1f} sigma")
+    assert {"clean_motion", "clean_rest", "accel_flipped"} <= set(oks)
+
+
+#: The fault cases of the suite that the filter must flag, with a word each reason must hold.
+FLAGGED = {
+    "gyro_spikes": "gyro spike", "gyro_clipped": "full-scale",
+    "flu_with_reference": "frame or sign error", "bias_step_5_rest": "persistent",
+    "bias_step_motion": "persistent", "bias_step_rest": "persistent",
+    "bias_ramp_motion": "persistent", "bias_ramp_rest": "persistent",
+    "gyro_nan_block": "gyro missing for", "gyro_stuck": "gyro frozen",
+    "mag_turned": "magnetometer heading inconsistent",
+}
+
+
+@pytest.mark.slow
+def test_every_fault_is_recovered_or_flagged(suite_runs):
+    """Every fault case either stays within its sigma (recovered) or is degraded with its
+    reason named; the ones the table expects flagged name the fault.  Before issue 20's
+    health work the 2 deg/s bias step (in motion 5.9 deg, at rest 5.6 deg), the 0 -> 3 deg/s
+    ramp at rest (1.0 deg, 17 sigma), the 1 s gyro gap (7.2 deg, 55 sigma) and the magnetic
+    field turned by 20 deg (heading 17.3 deg) were all "ok"."""
+    for name, (case, est, e) in suite_runs.items():
+        if case.expect == "recovered":
+            continue
+        k = _after_settle(est)
+        worst = float(np.max(e["tilt"][k] / e["tilt_sigma"][k]))
+        if case.heading:
+            worst = max(worst, float(np.max(e["heading"][k] / e["heading_sigma"][k])))
+        reasons = _named(est)
+        flagged = est.metadata["health"]["verdict"] == "degraded" and bool(reasons)
+        assert flagged or worst <= K_SIGMA, (name, worst, reasons)
+        if name in FLAGGED:
+            assert flagged and any(FLAGGED[name] in r for r in reasons), (name, reasons)
+
+
+@pytest.mark.slow
+def test_a_held_gyro_grows_the_attitude_sigma_and_gravity_relevels_after_it(suite_runs):
+    """A 1 s gyro gap at a turning point of a +-40 deg roll every 10 s (the held rate 0 while
+    the sensor speeds up): the attitude sigma grows over the gap with the gyro's recent
+    spread (``FilterConfig.held_rate_time``), so the error stays within it (2.0 sigma at
+    most; before 7.2 deg at 55 sigma with verdict "ok"), and the verdict names the gap.  A
+    gyro frozen for 3 s at a turning point (52 deg of error at its end): gravity, skipped
+    while the gyro is held, starts its low-pass again after it and re-levels at once
+    (0.47 deg 5 s after the freeze; before 42.8 deg, after one re-alignment)."""
+    for name, after in (("gyro_nan_block", 0.5), ("gyro_stuck", 1.0)):
+        case, est, e = suite_runs[name]
+        k = _after_settle(est)
+        assert np.max(e["tilt"][k] / e["tilt_sigma"][k]) < K_SIGMA, name
+        k_after = int(np.searchsorted(est.time, case.extra["after_s"]))
+        assert np.degrees(e["tilt"][k_after]) < after, name
+    run = suite_runs["gyro_nan_block"][1].metadata["health"]["runs"][0]
+    assert run["gyro_held"]["longest_s"] == pytest.approx(1.01)
+    assert run["gyro_held"]["longest_at_s"] == pytest.approx(10.0)
+
+
+@pytest.mark.slow
+def test_a_bias_step_in_motion_is_flagged_and_relearnt(suite_runs):
+    """A 2 deg/s x bias step at t = 30 s on the roll oscillation: the persistence test
+    fires 3.2 s after it, the bias is relearnt (within 0.05 deg/s at the end) and the tilt
+    is back within 0.5 deg 30 s after the step.  In motion the filter relearnt it before too
+    (0.19 deg after 60 s), but through a 5.9 deg excursion (5.0 now) it called "ok"."""
+    _case, est, e = suite_runs["bias_step_motion"]
+    run = est.metadata["health"]["runs"][0]
+    ev = run["persistent_gravity_innovation"]
+    assert 30.0 < ev["first_at_s"] < 34.0
+    assert abs(np.degrees(est.bias[0, -1, 0]) - 2.0) < 0.05
+    assert np.degrees(e["tilt"][est.time >= 60.0]).max() < 0.5
+
+
+@pytest.mark.slow
+def test_a_field_turned_at_once_is_flagged_and_the_heading_held(suite_runs):
+    """The field turned 20 deg about the vertical at t = 60 s (norm and dip kept: the norm
+    and dip test cannot see it): the heading innovations stay on one side beyond their
+    variance, the magnetometer is found inconsistent with the gyro 10 s later and no longer
+    used, so the heading error stays at what it was then (5.9 deg; before: 17.3 deg with
+    verdict "ok")."""
+    from dualarc.estimators.models.magnetometer import F_MAG_INCONSISTENT
+
+    _case, est, e = suite_runs["mag_turned"]
+    flagged = np.flatnonzero(est.flags[0] & F_MAG_INCONSISTENT)
+    assert 60.0 < est.time[flagged[0]] < 72.0
+    assert np.degrees(e["heading"]).max() < 7.0
+    assert not np.any(est.flags[0, est.time < 60.0] & F_MAG_INCONSISTENT)
+
+
+def test_a_field_turning_like_a_gyro_bias_cannot_be_told_from_one():
+    """Not detectable from the data: a level sensor turning about the vertical whose field
+    turns about the vertical at rho = 0.1 deg/s from t = 30 s (norm and dip kept) reads, to
+    the last bit, what a sensor in an undisturbed field reads whose z gyro bias stepped by
+    rho at t = 30 s (it turned rho slower than it seemed).  Both are physical; the filter
+    takes the second (within the bias prior, the bias random walk allows it), so against the
+    first truth its heading is off by rho t (15 deg after 150 s) while "ok": no test on
+    these readings can tell the two apart, the magnetometer's disturbance detection
+    included."""
+    from dualarc.attitude import quat_conjugate, quat_rotate
+    from dualarc.readers import heading_error
+
+    rng = np.random.default_rng(7)
+    n = 18001
+    t = np.arange(n) / RATE
+    omega, rho, t0 = 30.0 * DEG, 0.1 * DEG, 30.0
+    turned = rho * np.clip(t - t0, 0.0, None)
+    zero = np.zeros(n)
+    q_a = euler_to_quat(zero, zero, omega * t)  # truth A: field turning
+    q_b = euler_to_quat(zero, zero, omega * t - turned)  # truth B: bias step
+    bias = np.array([0.1, -0.1, 0.2]) * DEG
+    noise_g = 0.003 * rng.standard_normal((n, 3))
+    noise_a = 0.02 * rng.standard_normal((n, 3))
+    noise_m = 0.3 * rng.standard_normal((n, 3))
+    field = fault_cases.FIELD
+    g_ned = np.array([0.0, 0.0, -G0])
+    # A: true rate omega, a constant bias, the field turned by `turned` about down
+    c, s_ = np.cos(turned), np.sin(turned)
+    field_a = np.stack([c * field[0] - s_ * field[1], s_ * field[0] + c * field[1],
+                        np.full(n, field[2])], axis=-1)
+    gyro_a = np.stack([zero, zero, omega + zero], axis=-1) + bias + noise_g
+    mag_a = quat_rotate(quat_conjugate(q_a), field_a) + noise_m
+    acc_a = quat_rotate(quat_conjugate(q_a), g_ned) + noise_a
+    # B: true rate omega - rho after t0, the bias rho larger, the field undisturbed
+    step = np.where(t > t0, rho, 0.0)
+    gyro_b = (np.stack([zero, zero, omega - step], axis=-1) + bias
+              + np.stack([zero, zero, step], axis=-1) + noise_g)
+    mag_b = quat_rotate(quat_conjugate(q_b), np.broadcast_to(field, (n, 3))) + noise_m
+    acc_b = quat_rotate(quat_conjugate(q_b), g_ned) + noise_a
+    np.testing.assert_allclose(gyro_a, gyro_b, atol=1e-12)
+    np.testing.assert_allclose(mag_a, mag_b, atol=1e-9)
+    np.testing.assert_allclose(acc_a, acc_b, atol=1e-9)
+    meta = {"gyro_noise_std": 0.003, "accel_noise_std": 0.02}
+    est = estimate(SensorLog.from_arrays(gyro_a, acc_a, time=t, magnetometer=mag_a,
+                                         metadata=meta))
+    assert est.metadata["health"]["verdict"] == "ok"
+    hdg_a = np.degrees(np.abs(heading_error(est.quaternion[0], q_a)))
+    hdg_b = np.degrees(np.abs(heading_error(est.quaternion[0], q_b)))
+    assert hdg_a[-1] > 10.0 and hdg_b[t > 60.0].max() < 2.0
+
+
+def test_the_cli_summary_names_the_fault(tmp_path, capsys):
+    """``dualarc estimate`` prints the health verdict with its reasons: the 1 s gyro gap and
+    the 2 deg/s bias step at rest are named there (and a warning on stderr)."""
+    from dualarc.cli import main
+
+    for case, words in ((fault_cases.gyro_nan_block(), "gyro missing for 1.01 s"),
+                        (fault_cases.bias_change("step", "rest", 2.0 * DEG),
+                         "gravity innovations persistent")):
+        path = tmp_path / f"{case.name}.npz"
+        case.log.save(path)
+        assert main(["estimate", str(path), "--no-plot", "--out",
+                     str(tmp_path / f"{case.name}-out")]) == 0
+        out, err = capsys.readouterr()
+        (line,) = [x for x in out.splitlines() if x.strip().startswith("health")]
+        assert "degraded" in line and words in line, line
+        assert "the estimate is degraded" in err

@@ -122,6 +122,11 @@ class FilterConfig:
       the plain EKF gain (False) the linearisation leaks tilt corrections into it wherever
       the heading is far less certain than the tilt (every 6-axis run): a still sensor's
       heading then wanders by degrees (``tests/test_magnetometer.py``).
+    * ``held_rate_time`` (s, default 2): where the gyro is held (missing, frozen, a spike:
+      the last good rate stands in), the true rate differs from the held one by about the
+      gyro's recent spread, its variance about its mean over this time; the attitude
+      variance grows by that variance times the time held squared (a constant error of the
+      held rate; :func:`.filter_kernel.hold_rate`).  0: by the angle random walk only.
 
     "The sensor spec" is ``metadata['spec_parameters']``, which
     :func:`~dualarc.sensors.simulate.measure` records; a recorded log has none.
@@ -144,6 +149,7 @@ class FilterConfig:
     scale_factor_time: float = 1.0
     update_rate_hz: float | None = 200.0
     decouple_heading: bool = True
+    held_rate_time: float = 2.0
 
     def __post_init__(self) -> None:
         if self.gyro_noise is not None:
@@ -178,6 +184,7 @@ class FilterConfig:
         positive("scale_factor_time", self.scale_factor_time, unit="s")
         if self.update_rate_hz is not None:
             positive("update_rate_hz", self.update_rate_hz, unit="Hz")
+        positive("held_rate_time", self.held_rate_time, allow_zero=True, unit="s")
 
 
 def _local_gravity(what: str, value: Any) -> float:
@@ -391,6 +398,8 @@ def config_vector(log: Any, config: FilterConfig, dt: float, g: float) -> np.nda
     cfg[L.C_DT] = dt
     cfg[L.C_UPD_DT] = 1.0 / config.update_rate_hz if config.update_rate_hz else 0.0
     cfg[L.C_TILT_ONLY] = 1.0 if config.decouple_heading else 0.0
+    cfg[L.C_HOLD_A] = (1.0 - math.exp(-dt / config.held_rate_time)
+                       if config.held_rate_time > 0.0 else 0.0)
     return cfg
 
 
@@ -586,6 +595,16 @@ def _screen_loop(g, f, need, clip, jump, limit, gyro_jump, flags):
                 flags[b, k] |= L.F_ACC_OUTLIER
 
 
+def put_faults(inputs: KernelInputs, faults: np.ndarray) -> None:
+    """The screening's flags (B, N) into ``inputs``: kept for the output (``faults``), and
+    the saturated gyro samples as the core's input column (the filter treats their rate as
+    held for its uncertainty; filled only where there are some)."""
+    inputs.faults = faults
+    sat = (faults & L.F_GYRO_SATURATED) > 0
+    if sat.any():
+        inputs.put(L.COL_GYRO_SAT, sat.astype(float))
+
+
 def _inputs(log: Any, models: tuple[MeasurementModel, ...], config: FilterConfig):
     t = as_array("log.time", log.time, ndim=1)
     gyro = np.asarray(log.gyro, dtype=float)
@@ -597,7 +616,7 @@ def _inputs(log: Any, models: tuple[MeasurementModel, ...], config: FilterConfig
     gyro, f, faults = screen_inputs(t, gyro, f)
     inputs = KernelInputs(b=b, n_samples=n_s, dt=dt, gravity=g, gyro=gyro, f=f,
                           cfg=config_vector(log, config, dt, g), f_std=f_std)
-    inputs.faults = faults
+    put_faults(inputs, faults)
     check_claims(models)
     for model in models:
         model.prepare(log, inputs)
@@ -1210,7 +1229,7 @@ class _Slicer:
                                                                  self.dt, self.g),
                               f_std=self.f_std, start=s0,
                               runs=slice(runs.start, runs.stop), log_shape=(self.b, self.n))
-        inputs.faults = faults
+        put_faults(inputs, faults)
         for j, model in enumerate(self.models):
             if len(runs) == 1:
                 inputs.carry = carries[0][j]
@@ -1396,6 +1415,26 @@ def estimate_arrays(gyro, accel, *models: MeasurementModel, rate_hz: float | Non
 MISSING_DEGRADES = 0.05
 
 
+def _held_gyro(f: np.ndarray, time: np.ndarray) -> dict[str, Any] | None:
+    """The stretches of one run's flags ``f`` where the gyro was missing (NaN: held by the
+    filter), the frozen and spike samples left out (they are faults of their own): their
+    number, the longest (s, the time from its last reading to the next, over which the rate
+    was held) and when it began; ``None`` where there is none."""
+    held = ((f & L.F_GYRO_HELD) > 0) & ((f & (L.F_GYRO_FROZEN | L.F_GYRO_SPIKE)) == 0)
+    idx = np.flatnonzero(held)
+    if not idx.size:
+        return None
+    cut = np.flatnonzero(np.diff(idx) > 1)
+    first = idx[np.concatenate([[0], cut + 1])]
+    last = idx[np.concatenate([cut, [idx.size - 1]])]
+    # held from the reading before the stretch to the one after it
+    t0 = time[np.maximum(first - 1, 0)]
+    t1 = time[np.minimum(last + 1, time.size - 1)]
+    k = int(np.argmax(t1 - t0))
+    return {"stretches": int(first.size), "longest_s": float(t1[k] - t0[k]),
+            "longest_at_s": float(time[first[k]])}
+
+
 def health_record(est: AttitudeEstimate, dt: float,
                   nis_sums: dict[tuple[int, int], tuple[float, int]] | None = None,
                   warnings: list[str] | None = None,
@@ -1458,6 +1497,22 @@ def health_record(est: AttitudeEstimate, dt: float,
                           ("accelerometer", "accel_missing_samples")):
             if rec[key] > MISSING_DEGRADES * n:
                 degraded.append(f"{what} missing on {100 * rec[key] / n:.0f} % of the samples")
+        held = _held_gyro(f, est.time)
+        if held is not None:
+            rec["gyro_held"] = held
+            if held["longest_s"] > MAX_TOLERATED_GAP and not any(
+                    r.startswith("gyro missing on") for r in degraded):
+                degraded.append(f"gyro missing for {held['longest_s']:.2f} s at t = "
+                                f"{held['longest_at_s']:.3f} s (the last rate held: the "
+                                "attitude is uncertain)")
+        for key, (bit, reason) in L.SLOTS.events.items():
+            idx = np.flatnonzero((f & bit) > 0)
+            if idx.size:
+                starts = idx[np.concatenate([[True], np.diff(idx) > 1])]
+                rec[key] = {"samples": int(idx.size), "episodes": int(starts.size),
+                            "first_at_s": float(est.time[idx[0]]),
+                            "episodes_start_s": [float(est.time[k]) for k in starts[:10]]}
+                degraded.append(f"{reason} at t = {est.time[idx[0]]:.3f} s")
         faults = []
         for bit in (L.F_GYRO_FROZEN, L.F_GYRO_SATURATED, L.F_GYRO_SPIKE, L.F_ACC_OUTLIER,
                     L.F_ACC_FROZEN, L.F_TIME_GAP):

@@ -136,6 +136,7 @@ class SlotTable:
         self.nis: dict[str, int] = {}
         self.health: dict[str, tuple[int, int, int, bool]] = {}
         self.fractions: dict[str, tuple[int, int]] = {}
+        self.events: dict[str, tuple[int, str]] = {}
         self.frozen = False
 
     def declare(self, owner: str, innov: int, width: int, nis: int) -> tuple[int, int]:
@@ -181,6 +182,12 @@ class SlotTable:
         recorded when a sample has any of the bits ``when`` (0: always)."""
         self.fractions[key] = (bit, when)
 
+    def health_event(self, key: str, bit: int, reason: str) -> None:
+        """A per-run event of the health record: the samples with ``bit`` are counted, the
+        times of the first sample and of each episode's start recorded under ``key``, and the
+        verdict degraded with ``reason`` (and the time of the first sample)."""
+        self.events[key] = (bit, reason)
+
     def health_sources(self) -> dict[str, tuple[int, int, int, bool]]:
         """The health record's sources in the order of their NIS slots."""
         return dict(sorted(self.health.items(), key=lambda kv: kv[1][2]))
@@ -212,8 +219,12 @@ SLOTS = SlotTable()
  X_ADT,  # elapsed time
  X_AG,  # sum of the raw gyro samples (3), for the zero-rate update
  X_AN,  # number of raw gyro samples summed
+ X_WM,  # the gyro's recent mean rate (3, rad/s; exponential, over cfg[C_HOLD_TAU])
+ X_WV,  # and its recent variance about it (3, (rad/s)^2; 0: not started)
+ X_HOLD,  # time the gyro has been held so far (s; 0 while it reads)
+ X_HOLDQ,  # attitude variance that holding added since the last covariance step (3, rad^2)
  ) = STATE.block("core", "q:4 b:3 v:3 ba:3 qi:4 lp:6 lpy:3 gp:3 fp:3 nseen nreal aw:3 "
-                         "af:3 adt ag:3 an")
+                         "af:3 adt ag:3 an wm:3 wv:3 hold holdq:3")
 
 # ---- the core's configuration ----
 (C_SV2,  # gyro angle random walk sigma_v^2 (rad^2/s)
@@ -243,9 +254,11 @@ SLOTS = SlotTable()
  C_UPD_DT,  # interval of the covariance steps and dense updates (s; <= dt: every sample)
  C_TILT_ONLY,  # 1: gravity, turn and zero-rate updates never correct the heading (VQF's
  #: decoupling of tilt and heading: their gain's projection on the body vertical removed)
+ C_HOLD_A,  # weight of a new gyro sample in the recent mean and variance of the rate
+ #: (1 - exp(-dt / held_rate_time); 0: a held rate adds no attitude variance)
  ) = CONFIG.block("core", "sv2 su2 sa2 sba2 g gyro_mean lp_b0 lp_b1 lp_b2 lp_a1 lp_a2 gate "
                           "rest_r p0_bias bias_clip max_rej p0_att sf2 sf_t p0_vel p0_ba wind "
-                          "wind_tau dt upd_dt tilt_only", defaults={"lp_b0": 1.0})
+                          "wind_tau dt upd_dt tilt_only hold_a", defaults={"lp_b0": 1.0})
 
 # ---- the core's flags (the models declare theirs in their own modules) ----
 F_GYRO_HELD = FLAGS.bit("core", 256, "gyro sample missing: last one held")
@@ -315,6 +328,10 @@ class ColumnTable:
 
 
 COLUMNS = ColumnTable()
+#: The core's input column: 1 where the screening found the gyro at its full-scale plateau
+#: (the reading is kept, but the true rate may lie beyond it: the filter treats the rate as
+#: held for its uncertainty, filter_kernel.hold_rate).
+COL_GYRO_SAT = COLUMNS.column("core", "gyro saturated", 1, fill=0.0)
 
 
 
@@ -475,6 +492,76 @@ def update1(x, P, n, H, nu, r, gate, ws, innov, nis, slot, nis_slot):
         Kg[i] = U[i] / S
     apply_scalar_gain(x, P, n, Kg, U, S, nu, ws)
     return True
+
+
+# ---------------------------------------------------------------------------------------
+# persistence of an observation's innovations: the test behind the bias adaptation of the
+# gravity model and the inconsistent-heading check of the magnetometer
+# ---------------------------------------------------------------------------------------
+@njit
+def persistence_weight(dt_upd, window):
+    """Weight ``a`` of a new innovation in the exponential mean of :func:`persistence3`
+    over ``window`` s (``1 - exp(-dt_upd / window)``)."""
+    return 1.0 - math.exp(-dt_upd / window)
+
+
+@njit
+def persistence3(x, i0, nu, S, a, nis_k, cap, C, Ci):
+    """The persistence statistic of a 3-dimensional innovation ``nu`` (covariance ``S``, the
+    filter's own; NIS ``nis_k``): ``m = (1 - a) m + a nu`` is the exponential mean of the
+    innovations over ``1 / a`` updates and ``C = (1 - a)^2 C + a^2 S`` its covariance, exact
+    when the innovations are independent with covariances ``S`` (what a consistent filter's
+    are); the statistic ``d = m^T C^-1 m`` is then chi-square with the innovation's degrees
+    of freedom at every update, whatever ``S`` did over the window.  A consistent filter's
+    innovations average out; a source of error the filter does not model (a bias step the
+    bias random walk cannot follow) keeps them on one side and ``d`` grows as the window
+    fills.  The state ``x[i0:i0+12]`` (mean, then ``C`` row-major) starts (``x[i0]`` NaN) at
+    zero mean and the steady covariance ``a / (2 - a) S``: the past counts as having averaged
+    out.  An innovation beyond ``cap`` (the NIS gate) enters at the gate's size, so that no
+    single outlier makes a persistent direction.  ``C``, ``Ci``: 3 x 3 scratch.  Returns ``d``
+    (0 where ``C`` cannot be inverted)."""
+    w = 1.0
+    if cap > 0.0 and nis_k > cap:
+        w = math.sqrt(cap / nis_k)
+    if not math.isfinite(x[i0]):
+        c0 = a / (2.0 - a)
+        for i in range(3):
+            x[i0 + i] = 0.0
+            for j in range(3):
+                x[i0 + 3 + 3 * i + j] = c0 * S[i, j]
+    b = 1.0 - a
+    for i in range(3):
+        x[i0 + i] = b * x[i0 + i] + a * w * nu[i]
+        for j in range(3):
+            v = b * b * x[i0 + 3 + 3 * i + j] + a * a * S[i, j]
+            x[i0 + 3 + 3 * i + j] = v
+            C[i, j] = v
+    if not inv3(C, Ci):
+        return 0.0
+    d = 0.0
+    for i in range(3):
+        for j in range(3):
+            d += x[i0 + i] * Ci[i, j] * x[i0 + j]
+    return d
+
+
+@njit
+def persistence1(x, i0, nu, S, a, cap):
+    """:func:`persistence3` for a scalar innovation ``nu`` of variance ``S``: the state
+    ``x[i0:i0+2]`` (mean, its variance); returns ``m^2 / C`` (chi-square(1))."""
+    w = 1.0
+    v = nu * nu / S
+    if cap > 0.0 and v > cap:
+        w = math.sqrt(cap / v)
+    if not math.isfinite(x[i0]):
+        x[i0] = 0.0
+        x[i0 + 1] = a / (2.0 - a) * S
+    b = 1.0 - a
+    x[i0] = b * x[i0] + a * w * nu
+    x[i0 + 1] = b * b * x[i0 + 1] + a * a * S
+    if not (x[i0 + 1] > 0.0):
+        return 0.0
+    return x[i0] * x[i0] / x[i0 + 1]
 
 
 @njit

@@ -28,8 +28,10 @@ from .filter_core import (
     C_DT,
     C_G,
     C_GYRO_MEAN,
+    C_HOLD_A,
     C_P0_BA,
     C_P0_BIAS,
+    C_REST_R,
     C_SA2,
     C_SBA2,
     C_SF2,
@@ -39,6 +41,7 @@ from .filter_core import (
     C_UPD_DT,
     C_WIND,
     C_WIND_TAU,
+    COL_GYRO_SAT,
     COLUMNS,
     CONFIG,
     F_ACC_MISSING,
@@ -56,12 +59,16 @@ from .filter_core import (
     X_BA,
     X_FP,
     X_GP,
+    X_HOLD,
+    X_HOLDQ,
     X_LP,
     X_LPY,
     X_NSEEN,
     X_Q,
     X_QI,
     X_V,
+    X_WM,
+    X_WV,
     dcm,
     njit,
     njit_alloc,
@@ -173,7 +180,7 @@ def _phi_times(Phi, P, T, n, ew):
 
 
 @njit
-def propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws, due):
+def propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws, due, saturated=False):
     """Propagate the nominal state from the previous sample to this one, and, when ``due``,
     the covariance over the time since its last step (the mean rate and specific force of
     that interval in the closed-form ``Phi``; with one sample per step this is exact as
@@ -182,6 +189,8 @@ def propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws, due):
 
     ``gyro`` and ``f_meas`` are this sample's readings (NaN: held / skipped); ``wind_s2`` the
     wind variance ((m/s)^2, wind mode).  ``ws`` is the workspace (:func:`workspace`).
+    ``saturated``: the gyro reads its full-scale plateau (the reading is used; its
+    uncertainty is that of a held rate, :func:`hold_rate`).
     Returns flag bits (``F_GYRO_HELD``)."""
     flags = 0
     gyro_ok = math.isfinite(gyro[0]) and math.isfinite(gyro[1]) and math.isfinite(gyro[2])
@@ -208,6 +217,7 @@ def propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws, due):
             x[X_AG + i] += gyro[i]
     if gyro_ok:
         x[X_AN] += 1.0
+    hold_rate(x, cfg, gyro, gyro_ok and not saturated, dt)
     if not (dt > 0.0):
         return flags
     wind = cfg[C_WIND] > 0.5
@@ -243,6 +253,52 @@ def propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws, due):
     if due:
         propagate_cov(x, P, n, cfg, wind_s2, ws)
     return flags
+
+
+@njit
+def hold_rate(x, cfg, gyro, gyro_ok, dt):
+    """The uncertainty of a held gyro rate.  While the gyro reads, its recent mean and
+    variance per axis (exponential, weight ``cfg[C_HOLD_A]`` per sample: over the filter's
+    ``held_rate_time``) follow it; while it is held (missing, frozen or a spike: the last
+    good rate stands in), the true rate differs from the held one by about that spread, a
+    constant error ``e`` over the hold whose attitude error ``e t`` has the variance
+    ``var(w) t^2``: each held sample adds ``var(w) ((t + dt)^2 - t^2)`` to the attitude
+    variance (accumulated in ``x[X_HOLDQ]`` for the next covariance step), ``t`` the time
+    held so far.  A saturated reading (``gyro_ok`` False for a finite ``gyro``) counts as
+    held: the true rate lies beyond the full scale by an unknown amount.  The angle random
+    walk alone (``sigma_v^2 t``) would have the attitude as certain after a second without
+    gyro as with it.  (The gravity model skips its observation while the gyro is held and
+    starts its low-pass again after a long hold: ``models.gravity.hold_watch``.)"""
+    ha = cfg[C_HOLD_A]
+    if not (ha > 0.0):
+        return
+    if gyro_ok:
+        x[X_HOLD] = 0.0
+        if not (x[X_WV] > 0.0):
+            # the first reading: the spread starts at the gyro's white noise
+            for i in range(3):
+                x[X_WM + i] = gyro[i]
+                x[X_WV + i] = cfg[C_REST_R]
+        else:
+            for i in range(3):
+                d = gyro[i] - x[X_WM + i]
+                x[X_WM + i] += ha * d
+                x[X_WV + i] = (1.0 - ha) * (x[X_WV + i] + ha * d * d)
+    elif dt > 0.0:
+        t0 = x[X_HOLD]
+        t1 = t0 + dt
+        for i in range(3):
+            x[X_HOLDQ + i] += x[X_WV + i] * (t1 * t1 - t0 * t0)
+        x[X_HOLD] = t1
+
+
+@njit
+def _add_hold(x, P):
+    """Add the attitude variance of the held gyro rate (:func:`hold_rate`) since the last
+    covariance step."""
+    for i in range(3):
+        P[i, i] += x[X_HOLDQ + i]
+        x[X_HOLDQ + i] = 0.0
 
 
 @njit
@@ -294,6 +350,7 @@ def propagate_cov(x, P, n, cfg, wind_s2, ws):
     if n == 6:
         _propagate6(P, Phi, ws)
         _add_q(P, n, cfg, w, dt, wind_s2, ew)
+        _add_hold(x, P)
         return
     for i in range(3, n):
         for j in range(n):
@@ -346,6 +403,7 @@ def propagate_cov(x, P, n, cfg, wind_s2, ws):
             P[i, j] = v
             P[j, i] = v
     _add_q(P, n, cfg, w, dt, wind_s2, ew)
+    _add_hold(x, P)
 
 
 @njit
@@ -374,7 +432,8 @@ def step(x, P, n, cfg, gyro, f_meas, dt, o, ws, innov, nis):
             event = True
     dt_upd = x[X_ADT] + (dt if dt > 0.0 else 0.0)
     due = event or dt_upd >= cfg[C_UPD_DT] * (1.0 - 1e-9) or x[X_NSEEN] < 0.5
-    fl = propagate(x, P, n, cfg, gyro, f_meas, dt, o[COL_WIND_S2], ws, due)
+    fl = propagate(x, P, n, cfg, gyro, f_meas, dt, o[COL_WIND_S2], ws, due,
+                   o[COL_GYRO_SAT] > 0.5)
     fl |= update_sample(x, P, n, cfg, gyro, f_meas, dt, o, ws, innov, nis, due, dt_upd)
     x[X_NSEEN] += 1.0
     if due:
@@ -520,7 +579,8 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_u
     M = ws[15, 1:4, 0:3]  # the gravity low-pass's lag matrix, once computed this sample
     air_v = o[COL_AIR_V : COL_AIR_V + 3]  # the air data's, for AirData's compensation
     # ---- zero-rate update at rest (mean gyro since the last update) ----
-    flags |= update_zero_rate(x, P, n, cfg, o[COL_REST], due, H, nu, Rm, ws, innov, nis)
+    rest = update_zero_rate(x, P, n, cfg, o[COL_REST], due, H, nu, Rm, ws, innov, nis)
+    flags |= rest
     if due:
         for i in range(3):
             x[X_AG + i] = 0.0
@@ -532,7 +592,8 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_u
         flags |= F_ACC_MISSING
     else:
         fl, have_m = update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, o[COL_WEIGHT], due,
-                                    scale, H, h, nu, Rm, M, ws, innov, nis)
+                                    scale, H, h, nu, Rm, M, ws, innov, nis, dt_upd,
+                                    rest != 0)
         flags |= fl
     # ---- steady coordinated turn: the rate vector is vertical ----
     flags |= update_turn(x, P, n, cfg, gyro, o[COL_TURN], due, scale, H, h, nu, Rm, ws, innov,
@@ -540,7 +601,8 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_u
     # ---- magnetometer: heading only ----
     y_mag = o[COL_MAG : COL_MAG + 3]
     if math.isfinite(y_mag[0]) and math.isfinite(y_mag[1]) and math.isfinite(y_mag[2]):
-        flags |= update_heading(x, P, n, cfg, gyro, y_mag, dt_k, due, scale, ws, innov, nis)
+        flags |= update_heading(x, P, n, cfg, gyro, y_mag, dt_k, due, scale, ws, innov, nis,
+                                dt_upd)
     # ---- gyro-bias observation: the gyro minus an independent rate (e.g. the array's) ----
     flags |= update_bias(x, P, n, cfg, o[COL_BIAS_Y : COL_BIAS_Y + 3],
                          o[COL_BIAS_R : COL_BIAS_R + 3], H, nu, Rm, ws, innov, nis)

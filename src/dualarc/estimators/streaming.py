@@ -85,6 +85,7 @@ from .filter import (
     initial_conditions,
     kernel_columns,
     level_window,
+    put_faults,
     screen_block,
 )
 from .models import (
@@ -321,7 +322,7 @@ class StreamingFilter:
         inputs = KernelInputs(b=1, n_samples=s1 - s0, dt=self.dt, gravity=self.gravity,
                               gyro=gyro[:, lo:hi], f=f[:, lo:hi], cfg=self._cfg0.copy(),
                               f_std=self._f_std)
-        inputs.faults = np.ascontiguousarray(faults[:, lo:hi])
+        put_faults(inputs, np.ascontiguousarray(faults[:, lo:hi]))
         mag = self._m[None, r0 + lo : r0 + hi] if self._has_mag else None
         chunk = _Chunk(self.metadata, mag)
         for j, model in enumerate(models):

@@ -202,3 +202,13 @@ def scalar_gate(gate3: float) -> float:
     from scipy.stats import chi2
 
     return float(chi2.ppf(chi2.cdf(gate3, 3), 1))
+
+
+@functools.lru_cache(maxsize=64)
+def persistence_threshold(false_alarm: float, dof: int) -> float:
+    """The chi-square(``dof``) quantile that a consistent filter's persistence statistic
+    (:func:`~dualarc.estimators.filter_core.persistence3`) exceeds with probability
+    ``false_alarm`` at a given update.  Cached, as :func:`scalar_gate`."""
+    from scipy.stats import chi2
+
+    return float(chi2.isf(false_alarm, dof))

@@ -30,21 +30,25 @@ from ..filter_core import (
     STATE,
     X_B,
     X_BA,
+    X_HOLD,
     X_LP,
     X_LPY,
     X_Q,
     X_QI,
+    X_WV,
     dcm,
     direction_only,
     gravity_H,
     gravity_h,
     lowpass3,
+    persistence3,
+    persistence_weight,
     realign,
     rejected,
     relevel,
     update3,
 )
-from .base import BLOCK, KernelInputs, MeasurementModel
+from .base import BLOCK, KernelInputs, MeasurementModel, persistence_threshold
 from .signals import butterworth2, ffill, lowpass, lowpass_state, norm3
 
 # ---- what gravity (and the air-data acceleration) owns of the filter ----
@@ -53,7 +57,10 @@ from .signals import butterworth2, ffill, lowpass, lowpass_state, norm3
  C_GRAV_TOL,  # deviation | |s| - g | tolerated before the adaptive term (m/s^2)
  C_GRAV_LAG,  # 1: the observation's Jacobian holds the low-pass lag per bias error
  C_AIR,  # acceleration compensation: 0 none, 1 air data (Vdot + (w - b) x V)
- ) = CONFIG.block("gravity", "r adapt tol lag air")
+ C_GRAV_PW,  # window of the innovations' persistence test (s; 0: off)
+ C_GRAV_PTH,  # its threshold (chi-square(2) at the test's probability)
+ C_GRAV_HOLD_TH,  # attitude std (rad) a gyro hold must add to restart the low-pass after it
+ ) = CONFIG.block("gravity", "r adapt tol lag air pw pth hold_th")
 (X_NLAG,  # lag of the gravity low-pass: N = C - LP[C], C = integral of R(q_I) dt (9, row
  #: major), and its filter states (18): lag_step
  X_NLS,
@@ -65,10 +72,21 @@ from .signals import butterworth2, ffill, lowpass, lowpass_state, norm3
  X_SR,  # step response of the low-pass since the air data started (2 states)
  X_SRY,  # its output
  X_GRAV_REJ,  # consecutive rejections of the gravity observation
- ) = STATE.block("gravity", "nlag:9 nls:18 vlp:6 vlpy:3 vlpp:3 clp:6 clpy:3 sr:2 sry rej")
+ X_GRAV_PERS,  # the innovations' persistence test (12): their exponential mean (3) and its
+ #: covariance (9), NaN until the first innovation (filter_core.persistence3)
+ X_GRAV_HELD,  # attitude std (rad) the current gyro hold has added so far (0: none)
+ ) = STATE.block("gravity", "nlag:9 nls:18 vlp:6 vlpy:3 vlpp:3 clp:6 clpy:3 sr:2 sry rej "
+                            "pers:12 held")
 F_GRAV_USED = FLAGS.bit("gravity", 1, "gravity (low-passed accelerometer) used")
 F_GRAV_GATED = FLAGS.bit("gravity", 2, "gravity observation rejected by the NIS gate")
+F_GRAV_PERSISTENT = FLAGS.bit(
+    "gravity", 67108864,
+    "gravity innovations persistent in one direction beyond their covariance: attitude and "
+    "horizontal gyro bias re-inflated (the bias relearnt)")
 I_GRAV, NIS_GRAV = SLOTS.declare("gravity", 0, 3, 0)
+SLOTS.health_event("persistent_gravity_innovation", F_GRAV_PERSISTENT,
+                   "gravity innovations persistent beyond their covariance (a gyro-bias jump "
+                   "or drift, or a tilt error beyond its sigma): bias relearnt")
 # the low-passed observation is correlated by design: its NIS is not chi-square
 SLOTS.health_source("gravity", F_GRAV_USED, F_GRAV_GATED, NIS_GRAV, white=False)
 #: Input columns: the gravity observation's weight per sample (0 skips it, 1 nominal; its
@@ -104,6 +122,34 @@ class Gravity(MeasurementModel):
     2.0 (``dualarc.estimators.consistency``).  Off by default: it lowers the gravity gain
     about a hundredfold for a low-noise gyro, and the tumble of
     ``tests/test_filter_rotation.py`` then reaches 0.150 deg rms (bound 0.15, 0.08 without).
+
+    ``persistence_window`` (s) and ``persistence_false_alarm``: the bias adaptation.  A
+    consistent filter's innovations are independent with the covariances ``S`` it computes;
+    their exponential mean over ``persistence_window`` then has a covariance the filter knows
+    (:func:`~dualarc.estimators.filter_core.persistence3`) and the normalised mean is
+    chi-square(2) (the observation is a direction: two degrees of freedom).  A gyro-bias step
+    or ramp that the bias random walk cannot follow keeps the tilt innovations on one side
+    (in body axes, where a bias error acts) without ever failing the NIS gate (a 2 deg/s
+    step at rest: 5.6 deg of tilt, every innovation inside the gate).  Where the statistic
+    exceeds its chi-square(2) quantile for ``persistence_false_alarm`` (a consistent filter
+    passes it with that probability at a given update), the attitude and the horizontal gyro
+    bias are as uncertain as at turn-on again (the bias gets that much process noise at once,
+    decorrelated, as at a re-alignment; its vertical part, which gravity cannot see, is left
+    alone), the test starts again, and the sample is flagged (``F_GRAV_PERSISTENT``; the
+    health record counts and names it).  The attitude must be re-inflated with the bias: with
+    its variance still small the filter puts the whole innovation into the bias through the
+    low-pass lag of ``bias_lag``, which a fresh step does not have yet, and the bias runs the
+    wrong way (measured: a 5 deg/s step at rest went to -5 deg/s and 75 deg of tilt; with
+    process noise added while the test fires, ``bias_sigma^2 / persistence_window`` per
+    second, it swung between -2.4 and +4.2 deg/s, 18 deg of tilt after a 2 deg/s step).  The
+    default window is twice ``tau``: over it the white-equivalent variance describes the
+    low-passed observation, and at any window its correlated noise holds no more power than
+    its white equivalent, so the test errs on the side of silence.  It does not run at rest
+    (a zero-rate update observes the bias directly; on BROAD trial 02 the statistic reached
+    27.6, its threshold, in a stretch taken for rest where the hand-held sensor is not quite
+    still; outside rest it stays under 0.5 there and 6.0 on trial 15) and starts again after
+    a gyro hold.
+    ``persistence_window = 0``: off.
     """
 
     tau: float = 3.0
@@ -114,6 +160,8 @@ class Gravity(MeasurementModel):
     use_array: bool = True
     bias_lag: bool = True
     sensor_noise: bool = False
+    persistence_window: float = 6.0
+    persistence_false_alarm: float = 1e-6
 
     label = "gravity from the accelerometer (low-passed in the quasi-inertial frame)"
     claims = ("gravity observation",)
@@ -123,9 +171,21 @@ class Gravity(MeasurementModel):
         positive("residual_std", self.residual_std, unit="m/s^2")
         positive("adaptive", self.adaptive, allow_zero=True)
         positive("tolerance", self.tolerance, allow_zero=True)
+        positive("persistence_window", self.persistence_window, allow_zero=True, unit="s")
+        if not 0.0 < self.persistence_false_alarm < 1.0:
+            raise ValueError("argument 'persistence_false_alarm' must be a probability in "
+                             f"(0, 1); got {self.persistence_false_alarm!r}")
+
+    def initial_state(self, x0: np.ndarray) -> None:
+        # the persistence test starts on the first innovation
+        x0[:, X_GRAV_PERS : X_GRAV_PERS + 12] = np.nan
 
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
         cfg = inputs.cfg
+        cfg[C_GRAV_PW] = self.persistence_window
+        cfg[C_GRAV_PTH] = persistence_threshold(self.persistence_false_alarm, 2)
+        # a fresh low-pass starts on one sample, as wrong as the accelerometer's noise
+        cfg[C_GRAV_HOLD_TH] = max(self.residual_std, inputs.f_std) / inputs.gravity
         b0, b1, b2, a1, a2 = butterworth2(self.tau, inputs.dt)
         cfg[K.C_LP_B0], cfg[K.C_LP_B1], cfg[K.C_LP_B2] = b0, b1, b2
         cfg[K.C_LP_A1], cfg[K.C_LP_A2] = a1, a2
@@ -235,6 +295,7 @@ class AirData(Gravity):
     claims = ("gravity observation", "air-relative velocity")
 
     def initial_state(self, x0: np.ndarray) -> None:
+        super().initial_state(x0)
         # the air-relative velocity's low-pass starts on its first sample; no correction yet
         x0[:, X_VLP : X_VLP + 6] = np.nan
         x0[:, X_CLP : X_CLP + 9] = 0.0
@@ -330,17 +391,52 @@ def release_horizontal_bias(x, P, n, cfg):
             P[3 + i, 3 + j] += cfg[C_P0_BIAS] * ((1.0 if i == j else 0.0) - vz[i] * vz[j])
 
 
+@K.njit
+def hold_watch(x, cfg):
+    """The gravity observation while the gyro is held (``x[X_HOLD] > 0``: missing, frozen, a
+    spike; :func:`~dualarc.estimators.filter_kernel.hold_rate`).  The quasi-inertial frame is
+    integrated with the held rate, so the low-passed specific force in it turns with the
+    estimate's own error and agrees with it: used, it would shrink the attitude variance that
+    the hold is growing.  It is skipped while the gyro is held (True: skip), and where the
+    hold added more attitude std than a fresh start would cost (``cfg[C_GRAV_HOLD_TH]``: one
+    sample's error, the accelerometer's noise over ``g``) the low-pass starts again on the
+    first sample after it (with its lag states and the persistence test), so that the next
+    observations are of the current gravity and the grown variance takes them."""
+    if x[X_HOLD] > 0.0:
+        v = max(x[X_WV], max(x[X_WV + 1], x[X_WV + 2]))
+        sd = x[X_HOLD] * math.sqrt(v) if v > 0.0 else 0.0
+        if sd > x[X_GRAV_HELD]:
+            x[X_GRAV_HELD] = sd
+        return True
+    if x[X_GRAV_HELD] > 0.0:
+        if x[X_GRAV_HELD] > cfg[C_GRAV_HOLD_TH]:
+            for i in range(6):
+                x[X_LP + i] = math.nan
+                x[X_VLP + i] = math.nan  # the air-data low-pass too (from its next sample)
+            for i in range(18):
+                x[X_NLS + i] = 0.0
+            for i in range(9):
+                x[X_NLAG + i] = 0.0
+            x[X_GRAV_PERS] = math.nan
+        x[X_GRAV_HELD] = 0.0
+    return False
+
+
 @K.njit_inline
 def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h, nu, Rm, M, ws,
-                   innov, nis):
+                   innov, nis, dt_upd, at_rest):
     """Gravity from the low-passed specific force (a finite sample ``f_meas``): the low-passes
     step at every sample, the observation updates when ``due``.  With air data
-    (``cfg[C_AIR]``) the derivative of the low-passed ``R(q_I) V_b`` is subtracted.  Returns
-    ``(flags, have_m)``: whether the lag matrix ``M`` was computed this sample."""
+    (``cfg[C_AIR]``) the derivative of the low-passed ``R(q_I) V_b`` is subtracted.  The
+    persistence test of the innovations (:func:`~.filter_core.persistence3`) runs outside
+    rest (``at_rest``: a zero-rate update this sample): at rest the bias is observed
+    directly, and the test starts again after it.  Returns ``(flags, have_m)``: whether the
+    lag matrix ``M`` was computed this sample."""
     flags = 0
     gate = cfg[C_GATE]
     g = cfg[C_G]
     have_m = False
+    held = hold_watch(x, cfg)
     a = ws[12, 5, 0:3]
     for i in range(3):
         a[i] = f_meas[i] - (0.0 if cfg[C_WIND] > 0.5 else x[X_BA + i])
@@ -387,7 +483,7 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
             zero = ws[12, 10, 0:3]
             zero[0], zero[1], zero[2] = 0.0, 0.0, 0.0
             lowpass3(x, cfg, zero, X_CLP, X_CLPY)
-    if due and use_grav > 0.0:
+    if due and use_grav > 0.0 and not held:
         s = ws[12, 8, 0:3]
         for i in range(3):
             s[i] = x[X_LPY + i]
@@ -435,8 +531,10 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
                 release_horizontal_bias(x, P, n, cfg)
                 x[X_GRAV_REJ] = 0.0
                 flags |= F_REALIGN | F_GRAV_GATED
+                x[X_GRAV_PERS] = math.nan  # the test starts again
             else:
                 direction_only(nu, h, g)
+                realigned = False
                 if update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, I_GRAV, NIS_GRAV, True, 0,
                            6 if (air or cfg[C_GRAV_LAG] > 0.5) else 3,
                            cfg[C_TILT_ONLY] > 0.5):
@@ -449,6 +547,21 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
                         realign(x, P, n, cfg)
                         release_horizontal_bias(x, P, n, cfg)
                         flags |= F_REALIGN
+                        realigned = True
+                if cfg[C_GRAV_PW] > 0.0:
+                    if realigned or at_rest:
+                        x[X_GRAV_PERS] = math.nan
+                    elif math.isfinite(nis[NIS_GRAV]) and dt_upd > 0.0:
+                        # the innovation and its covariance S as update3 left them (ws[6])
+                        wa = persistence_weight(dt_upd, cfg[C_GRAV_PW])
+                        d = persistence3(x, X_GRAV_PERS, nu, ws[6, 0:3, 0:3], wa,
+                                         nis[NIS_GRAV], gate, ws[15, 5:8, 0:3],
+                                         ws[15, 8:11, 0:3])
+                        if d > cfg[C_GRAV_PTH]:
+                            flags |= F_GRAV_PERSISTENT
+                            K.reset_block(P, n, 0, 3, cfg[K.C_P0_ATT])
+                            release_horizontal_bias(x, P, n, cfg)
+                            x[X_GRAV_PERS] = math.nan
     return flags, have_m
 
 

@@ -23,6 +23,8 @@ from ..filter_core import (
     X_Q,
     apply_scalar_gain,
     dcm,
+    persistence1,
+    persistence_weight,
     quat_step,
     rejected,
 )
@@ -32,6 +34,7 @@ from .base import (
     any_field,
     any_finite,
     per_sample_vectors,
+    persistence_threshold,
     scalar_gate,
 )
 
@@ -50,20 +53,33 @@ from .base import (
  C_MAG_REJ_FACTOR,  # standard deviation factor of that discount
  C_MAG_DECL,  # heading of the horizontal field in the navigation frame (rad; declination)
  C_MAG_REJECT,  # 1: disturbance rejection on
+ C_MAG_PW,  # window of the heading innovations' persistence test (s; 0: off)
+ C_MAG_PTH,  # its threshold (chi-square(1) at the test's probability)
  ) = CONFIG.block("magnetometer", "r gate norm_th dip_th cur_tau ref_tau new_time new_first "
-                                  "new_min_gyr min_undist max_rej_t rej_factor decl reject")
+                                  "new_min_gyr min_undist max_rej_t rej_factor decl reject "
+                                  "pw pth")
 (X_MAG,  # disturbance detector (10): low-passed field norm and dip (2, NaN until the first
  #: sample), reference norm and dip (2; norm 0: none yet), candidate norm and dip (2; norm -1:
  #: none), candidate time, undisturbed time, rejection time (s), disturbed (1/0)
  X_MREJ,  # consecutive heading rejections by the NIS gate
- ) = STATE.block("magnetometer", "mag:10 mrej")
+ X_MPERS,  # the heading innovations' persistence test (2): their exponential mean and its
+ #: variance, NaN until the first innovation (filter_core.persistence1)
+ X_MINC,  # 1 while that test finds the heading inconsistent with the gyro
+ ) = STATE.block("magnetometer", "mag:10 mrej mpers:2 minc")
 F_MAG_USED = FLAGS.bit("magnetometer", 1048576, "magnetometer heading used")
 F_MAG_GATED = FLAGS.bit("magnetometer", 2097152,
                         "magnetometer heading rejected by the NIS gate")
 F_MAG_DISTURBED = FLAGS.bit(
     "magnetometer", 4194304,
     "magnetic disturbance detected (field norm or dip off its reference)")
+F_MAG_INCONSISTENT = FLAGS.bit(
+    "magnetometer", 134217728,
+    "magnetometer heading inconsistent with the gyro (heading innovations persistent beyond "
+    "their variance; the field turned, its norm and dip kept): heading update skipped")
 I_MAG, NIS_MAG = SLOTS.declare("magnetometer", 18, 1, 6)  # the heading innovation (rad)
+SLOTS.health_event("magnetic_heading_inconsistent", F_MAG_INCONSISTENT,
+                   "magnetometer heading inconsistent with the gyro (a disturbance that keeps "
+                   "the field's norm and dip)")
 # the heading is low-passed like gravity: its NIS is not chi-square
 SLOTS.health_source("magnetometer", F_MAG_USED, F_MAG_GATED, NIS_MAG, white=False)
 SLOTS.health_fraction("magnetic_disturbance_fraction", F_MAG_DISTURBED,
@@ -89,7 +105,19 @@ class MagneticRejection:
     the tolerances.  Until the first reference exists the field counts as disturbed: a run
     that starts at rest holds the heading of the initial alignment (the magnetometer over the
     first 0.1 s) and the gyro, and uses the magnetometer, discounted, after
-    ``max_rejection_time``, as VQF does."""
+    ``max_rejection_time``, as VQF does.
+
+    A disturbance that keeps the norm and the dip (a steel structure that bends the
+    horizontal field: the field turns about the vertical) passes that test; it shows as
+    heading innovations that stay on one side beyond the variance the filter gives them (the
+    gyro says the sensor did not turn where the field did).  Their exponential mean over
+    ``heading_window`` s, normalised by its own variance
+    (:func:`~dualarc.estimators.filter_core.persistence1`), is chi-square(1) for a consistent
+    filter; above its quantile for ``heading_false_alarm`` the heading is inconsistent:
+    flagged (``F_MAG_INCONSISTENT``; the health record names it) and not used, for at most
+    ``max_rejection_time`` s as a disturbance.  A field that turns no faster than a gyro
+    bias could drift within its variance is not seen: it cannot be told from the data.
+    ``heading_window = 0``: off."""
 
     norm_tolerance: float = 0.1
     dip_tolerance: float = 10.0 * DEG
@@ -101,14 +129,19 @@ class MagneticRejection:
     min_undisturbed_time: float = 0.5
     max_rejection_time: float = 60.0
     rejection_factor: float = 2.0
+    heading_window: float = 10.0
+    heading_false_alarm: float = 1e-6
 
     def __post_init__(self) -> None:
         for name in ("norm_tolerance", "dip_tolerance", "new_field_time", "first_field_time",
                      "rejection_factor"):
             positive(f"MagneticRejection.{name}", getattr(self, name))
         for name in ("current_tau", "reference_tau", "new_field_min_rate",
-                     "min_undisturbed_time", "max_rejection_time"):
+                     "min_undisturbed_time", "max_rejection_time", "heading_window"):
             positive(f"MagneticRejection.{name}", getattr(self, name), allow_zero=True)
+        if not 0.0 < self.heading_false_alarm < 1.0:
+            raise ValueError("argument 'MagneticRejection.heading_false_alarm' must be a "
+                             f"probability in (0, 1); got {self.heading_false_alarm!r}")
 
 
 @dataclass(frozen=True)
@@ -157,6 +190,8 @@ class Magnetometer(MeasurementModel):
         x0[:, X_MAG + 4] = -1.0
         x0[:, X_MAG + 8] = -1.0
         x0[:, X_MAG + 9] = 1.0
+        x0[:, X_MPERS : X_MPERS + 2] = np.nan
+        x0[:, X_MINC] = 0.0
 
     def available(self, log: Any) -> bool:
         m = getattr(log, "magnetometer", None)
@@ -191,6 +226,8 @@ class Magnetometer(MeasurementModel):
             cfg[C_MAG_MIN_UNDIST] = rej.min_undisturbed_time
             cfg[C_MAG_MAX_REJ_T] = rej.max_rejection_time
             cfg[C_MAG_REJ_FACTOR] = rej.rejection_factor
+            cfg[C_MAG_PW] = rej.heading_window
+            cfg[C_MAG_PTH] = persistence_threshold(rej.heading_false_alarm, 1)
         inputs.labels.append(self.label if rej is not None else "magnetometer heading")
 
 
@@ -242,7 +279,7 @@ def mag_disturbance(x, cfg, nrm, dip, rate, dt_k):
 
 
 @K.njit_inline
-def update_heading(x, P, n, cfg, gyro, mag, dt_k, due, scale, ws, innov, nis):
+def update_heading(x, P, n, cfg, gyro, mag, dt_k, due, scale, ws, innov, nis, dt_upd):
     """Heading from the magnetometer, VQF-style: the field is brought into the navigation frame
     with the current attitude and only its horizontal direction is used, so that a magnetic
     disturbance can turn the heading but never tilt the estimate.  The observation is the
@@ -268,12 +305,23 @@ def update_heading(x, P, n, cfg, gyro, mag, dt_k, due, scale, ws, innov, nis):
         s = 1.0 if s > 1.0 else (-1.0 if s < -1.0 else s)
         disturbed = mag_disturbance(x, cfg, nrm, math.asin(s), rate, dtp)
     r = cfg[C_MAG_R] * scale
+    inconsistent = x[X_MINC] > 0.5
+    skip = False
     if disturbed:
         flags |= F_MAG_DISTURBED
         if x[X_MAG + 8] <= cfg[C_MAG_MAX_REJ_T]:
             x[X_MAG + 8] += dtp
             return flags
         r *= cfg[C_MAG_REJ_FACTOR] * cfg[C_MAG_REJ_FACTOR]
+    elif inconsistent:
+        # the heading disagrees with the gyro beyond its variance: a disturbance too (its
+        # innovation is still computed, to see when it ends)
+        flags |= F_MAG_INCONSISTENT
+        if x[X_MAG + 8] <= cfg[C_MAG_MAX_REJ_T]:
+            x[X_MAG + 8] += dtp
+            skip = True
+        else:
+            r *= cfg[C_MAG_REJ_FACTOR] * cfg[C_MAG_REJ_FACTOR]
     else:
         x[X_MAG + 8] = max(x[X_MAG + 8] - cfg[C_MAG_REJ_FACTOR] * dtp, 0.0)
     if not due:
@@ -298,6 +346,15 @@ def update_heading(x, P, n, cfg, gyro, mag, dt_k, due, scale, ws, innov, nis):
     v = nu * nu / S
     nis[NIS_MAG] = v
     gate = cfg[C_MAG_GATE]
+    if cfg[C_MAG_PW] > 0.0 and cfg[C_MAG_REJECT] > 0.5 and dt_upd > 0.0 and not disturbed:
+        d = persistence1(x, X_MPERS, nu, S, persistence_weight(dt_upd, cfg[C_MAG_PW]), gate)
+        now = d > cfg[C_MAG_PTH]
+        x[X_MINC] = 1.0 if now else 0.0
+        if now and not inconsistent:
+            flags |= F_MAG_INCONSISTENT
+            skip = x[X_MAG + 8] <= cfg[C_MAG_MAX_REJ_T]
+    if skip:
+        return flags
     if gate > 0.0 and not (v <= gate):
         flags |= F_MAG_GATED
         if rejected(x, cfg, X_MREJ):
