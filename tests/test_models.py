@@ -111,3 +111,37 @@ def test_the_worked_example_model_fixes_the_heading_and_reports_itself():
         estimate(log, GnssHeading(psi[:10], 0.01))
     with pytest.raises(ValueError, match="GNSS heading"):
         estimate(log, GnssHeading(psi, 0.01), GnssHeading(psi, 0.01))
+
+
+def test_the_persistence_statistic_is_chi_square_for_consistent_innovations():
+    """The persistence test of the gravity and magnetometer models
+    (:func:`~dualarc.estimators.filter_core.persistence3`, ``persistence1``) on innovations
+    that are what a consistent filter's are, independent with the covariances ``S`` given
+    (here changing tenfold along the run and correlated between axes): the statistic is
+    chi-square(3) (scalar: chi-square(1)) at every update, whatever ``S`` did over the window,
+    so its mean is 3 (1) and it exceeds its 1 % quantile 1 % of the time; a persistent offset
+    of one sigma per update passes its 1e-6 quantile within a window."""
+    from scipy.stats import chi2
+
+    rng = np.random.default_rng(1)
+    n, a = 200_000, 0.02  # a window of 50 updates
+    x = np.zeros(16)
+    x[:] = np.nan
+    C, Ci = np.empty((3, 3)), np.empty((3, 3))
+    d3, d1 = np.empty(n), np.empty(n)
+    A = np.array([[1.0, 0.0, 0.0], [0.5, 1.0, 0.0], [0.2, -0.3, 0.6]])
+    for k in range(n):
+        scale = 1.0 + 9.0 * (0.5 + 0.5 * np.sin(2.0 * np.pi * k / 5000.0))
+        S = scale * A @ A.T
+        nu = np.linalg.cholesky(S) @ rng.standard_normal(3)
+        d3[k] = L.persistence3(x, 0, nu, S, a, float(nu @ np.linalg.solve(S, nu)), 0.0, C, Ci)
+        d1[k] = L.persistence1(x, 12, nu[0], S[0, 0], a, 0.0)
+    for d, dof in ((d3, 3), (d1, 1)):
+        assert np.mean(d) == pytest.approx(dof, rel=0.05)
+        assert np.mean(d > chi2.isf(0.01, dof)) == pytest.approx(0.01, abs=0.003)
+    # a persistent offset of one sigma per update on the scalar: past the 1e-6 quantile
+    x[12:14] = np.nan
+    d = np.array([L.persistence1(x, 12, 1.0 + rng.standard_normal(), 1.0, a, 0.0)
+                  for _ in range(200)])
+    past = d > chi2.isf(1e-6, 1)
+    assert past.any() and np.argmax(past) < 1.0 / a
