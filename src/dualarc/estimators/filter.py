@@ -1445,9 +1445,13 @@ def health_record(est: AttitudeEstimate, dt: float,
     the low-passed gravity observation is correlated by design, its variance is the
     white-equivalent, so its NIS sits far below 3),
     re-alignments with the times of the first ones, clipped-bias and missing-input samples,
-    failures, and a ``verdict``: ``ok``, ``degraded`` (a source gated on more than 5 % of its
+    failures, the gyro's missing stretches (``gyro_held``: the rate held over them), each
+    model's events (``SLOTS.health_event``: the gravity model's persistent innovations, the
+    magnetometer's heading inconsistent with the gyro; their samples, episodes and first
+    times), and a ``verdict``: ``ok``, ``degraded`` (a source gated on more than 5 % of its
     samples, the gyro or the accelerometer missing on more than ``MISSING_DEGRADES`` of them,
-    re-alignments, a clipped bias, or a fault) or ``failed``.  ``warnings``: what the user
+    the gyro missing for longer than ``MAX_TOLERATED_GAP`` at a stretch, re-alignments, a
+    clipped bias, an event, or a fault) or ``failed``.  ``warnings``: what the user
     must see (a likely frame or sign error at the start), kept in the record's ``warnings``;
     ``disagreeing``: warnings that the estimate disagrees with the log's own reference
     attitude, which also make the verdict ``degraded``."""

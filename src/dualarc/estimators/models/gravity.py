@@ -75,8 +75,10 @@ from .signals import butterworth2, ffill, lowpass, lowpass_state, norm3
  X_GRAV_PERS,  # the innovations' persistence test (12): their exponential mean (3) and its
  #: covariance (9), NaN until the first innovation (filter_core.persistence3)
  X_GRAV_HELD,  # attitude std (rad) the current gyro hold has added so far (0: none)
+ X_GRAV_PLOG,  # the log of the horizontal gyro-bias variance, exponentially averaged over
+ #: the persistence window (NaN until the first update): is the bias still being learnt?
  ) = STATE.block("gravity", "nlag:9 nls:18 vlp:6 vlpy:3 vlpp:3 clp:6 clpy:3 sr:2 sry rej "
-                            "pers:12 held")
+                            "pers:12 held plog")
 F_GRAV_USED = FLAGS.bit("gravity", 1, "gravity (low-passed accelerometer) used")
 F_GRAV_GATED = FLAGS.bit("gravity", 2, "gravity observation rejected by the NIS gate")
 F_GRAV_PERSISTENT = FLAGS.bit(
@@ -147,7 +149,8 @@ class Gravity(MeasurementModel):
     its white equivalent, so the test errs on the side of silence.  It does not run at rest
     (a zero-rate update observes the bias directly; on BROAD trial 02 the statistic reached
     27.6, its threshold, in a stretch taken for rest where the hand-held sensor is not quite
-    still; outside rest it stays under 0.5 there and 6.0 on trial 15) and starts again after
+    still; outside rest it stays under 0.5 there and 6.0 on trial 15), nor while the bias
+    is still being learnt from its prior (:func:`bias_being_learnt`), and starts again after
     a gyro hold.
     ``persistence_window = 0``: off.
     """
@@ -179,6 +182,7 @@ class Gravity(MeasurementModel):
     def initial_state(self, x0: np.ndarray) -> None:
         # the persistence test starts on the first innovation
         x0[:, X_GRAV_PERS : X_GRAV_PERS + 12] = np.nan
+        x0[:, X_GRAV_PLOG] = np.nan
 
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
         cfg = inputs.cfg
@@ -422,6 +426,36 @@ def hold_watch(x, cfg):
     return False
 
 
+@K.njit
+def bias_being_learnt(x, P, wa):
+    """True while the filter is still learning the horizontal gyro bias from its prior (at
+    the start, or after a re-inflation): the bias variance about the two horizontal axes
+    has fallen by more than half against its exponential average over the persistence window
+    (weight ``wa`` per update; the average of its logarithm, kept in ``x[X_GRAV_PLOG]``).
+    Converging, the filter's innovations lean towards its initial errors (the low-pass lag
+    of a bias it is learning is modelled as that of a constant bias error): in a tumble the
+    statistic passes its threshold 7 to 11 s after the start, where the bias std is still
+    falling from 0.5 to 0.05 deg/s.  A bias the filter is still learning cannot be told from
+    one that changes; the test waits for its variance to settle."""
+    w, qx, qy, qz = x[X_Q], x[X_Q + 1], x[X_Q + 2], x[X_Q + 3]
+    v0 = 2.0 * (qx * qz - qy * w)
+    v1 = 2.0 * (qy * qz + qx * w)
+    v2 = w * w - qx * qx - qy * qy + qz * qz
+    vz = (v0, v1, v2)
+    ph = P[3, 3] + P[4, 4] + P[5, 5]
+    for i in range(3):
+        for j in range(3):
+            ph -= vz[i] * P[3 + i, 3 + j] * vz[j]
+    if not (ph > 0.0):
+        return False
+    lp = math.log(ph)
+    if not math.isfinite(x[X_GRAV_PLOG]):
+        x[X_GRAV_PLOG] = lp
+    learning = x[X_GRAV_PLOG] - lp > math.log(2.0)
+    x[X_GRAV_PLOG] += wa * (lp - x[X_GRAV_PLOG])
+    return learning
+
+
 @K.njit_inline
 def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h, nu, Rm, M, ws,
                    innov, nis, dt_upd, at_rest):
@@ -548,16 +582,17 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
                         release_horizontal_bias(x, P, n, cfg)
                         flags |= F_REALIGN
                         realigned = True
-                if cfg[C_GRAV_PW] > 0.0:
+                if cfg[C_GRAV_PW] > 0.0 and dt_upd > 0.0:
+                    wa = persistence_weight(dt_upd, cfg[C_GRAV_PW])
+                    learning = bias_being_learnt(x, P, wa)
                     if realigned or at_rest:
                         x[X_GRAV_PERS] = math.nan
-                    elif math.isfinite(nis[NIS_GRAV]) and dt_upd > 0.0:
+                    elif math.isfinite(nis[NIS_GRAV]):
                         # the innovation and its covariance S as update3 left them (ws[6])
-                        wa = persistence_weight(dt_upd, cfg[C_GRAV_PW])
                         d = persistence3(x, X_GRAV_PERS, nu, ws[6, 0:3, 0:3], wa,
                                          nis[NIS_GRAV], gate, ws[15, 5:8, 0:3],
                                          ws[15, 8:11, 0:3])
-                        if d > cfg[C_GRAV_PTH]:
+                        if d > cfg[C_GRAV_PTH] and not learning:
                             flags |= F_GRAV_PERSISTENT
                             K.reset_block(P, n, 0, 3, cfg[K.C_P0_ATT])
                             release_horizontal_bias(x, P, n, cfg)
