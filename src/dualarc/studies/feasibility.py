@@ -45,7 +45,7 @@ import itertools
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -428,10 +428,6 @@ def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
         ekf = _thesis_ekf(log, ref_e, params_thesis, hyp)
         if "ekf" in want:
             add("ekf", _attitude_metrics(ekf.euler, true_e, ekf.bias, true_b), ekf.label)
-    if "ekf_closed_loop" in want:
-        ekf_cl = ThesisMekf(params_spec, reference="filter").run(log)
-        add("ekf_closed_loop", _attitude_metrics(ekf_cl.euler, true_e, ekf_cl.bias, true_b),
-            ekf_cl.label)
     if "complementary_filter" in want:
         pr_lon, pr_lat = pure_rotation_readings(readings, arr_sd.loads)
         cf = complementary_filter(log.time, log.gyro, arr_sd.pitch, arr_sd.roll, pr_lon, pr_lat,
@@ -483,65 +479,33 @@ def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
         if cfg.keep_data:
             data["dead_reckoning"] = dr
 
-    if progress:
-        progress(f"{cfg.study} {cfg.scenario} turbulence={cfg.turbulence}: MEKF modes")
-    # the honest rows: the one filter with the models of each aiding (the command line's
-    # vocabulary, filter.models_for), started from the drawn alignment with its P0
-    mekf_modes = {
-        "mekf_none": ("gravity", "none"),
-        "mekf_air_data": ("gravity", "air-data"),
-        "mekf_gnss": ("gnss", "none"),
-        "mekf_reference": ("gravity", "reference"),
-    }
-    honest_config = one_filter.FilterConfig(
-        attitude_sigma=(float(np.sqrt(params_spec.p0_attitude)),) * 3)
-    mekf_out = {}
-    for name, (mode, acceleration) in mekf_modes.items():
+    # the estimators that take a log and return an AttitudeEstimate: one loop over the table
+    table = estimator_table(params_spec, q_init)
+    honest_out = {}
+    for name, estimator in table.items():
         if name not in want and not (name == "mekf_gnss" and "dead_reckoning_gnss" in want):
             continue
-        est = one_filter.estimate(log, *one_filter.models_for(log, mode, acceleration),
-                                  config=honest_config, initial=q_init, covariance="full")
-        p0_deg = float(to_deg(np.sqrt(params_spec.p0_attitude)))
-        est = replace(est, label=f"{est.label} (started from the true attitude with an "
-                                 f"alignment error drawn from P0 = ({p0_deg:g} deg)^2 per axis)")
-        mekf_out[name] = est
+        if progress:
+            progress(f"{cfg.study} {cfg.scenario} turbulence={cfg.turbulence}: {name}")
+        est = estimator.run(log)
+        if name in POOLED:
+            p0_deg = float(to_deg(np.sqrt(params_spec.p0_attitude)))
+            est = replace(est, label=f"{est.label} (started from the true attitude with an "
+                                     f"alignment error drawn from P0 = ({p0_deg:g} deg)^2 per "
+                                     "axis)")
+        honest_out[name] = est
         if name not in want:
             continue
         per_run = _attitude_metrics(est.euler, true_e, est.bias, true_b)
-        err = np.concatenate([est.attitude_error(traj.quaternion), true_b - est.bias], axis=-1)
-        if est.covariance is not None:
-            stat = nees(err, est.covariance[..., :6, :6])
-            for b, r in enumerate(per_run):
-                r["nees_mean:mean"] = float(np.nanmean(stat[b]))
-                r["within_3sigma:attitude"] = float(np.mean(
-                    np.abs(err[b, :, :2]) <= 3 * est.std[b, :, :2]))
-            cons = consistency(stat, dof=6)
-            for r in per_run:
-                r["nees_inside_95:monte_carlo"] = cons["fraction_inside"]
+        if name in POOLED:
+            _nees_metrics(per_run, est, traj.quaternion, true_b)
         add(name, per_run, est.label)
-    if "dead_reckoning_gnss" in want and "mekf_gnss" in mekf_out:
-        dr_rows("dead_reckoning_gnss", mekf_out["mekf_gnss"],
-                f"dead reckoning with the {mekf_out['mekf_gnss'].label}")
-
-    if "filter_auto" in want:
-        from ..estimators.filter import estimate as filter_estimate
-
-        if progress:
-            progress(f"{cfg.study} {cfg.scenario} turbulence={cfg.turbulence}: filter")
-        est = filter_estimate(log)  # its default models: every aiding source the log holds
-        add("filter_auto", _attitude_metrics(est.euler, true_e, est.bias, true_b), est.label)
-        if cfg.keep_data:
-            data["filter_auto"] = _first(est)
-    if "filter_array_rates" in want:
-        from ..estimators.array_rates import ArrayRates
-        from ..estimators.filter import default_models
-        from ..estimators.filter import estimate as filter_estimate
-
-        if progress:
-            progress(f"{cfg.study} {cfg.scenario} turbulence={cfg.turbulence}: filter + array")
-        est = filter_estimate(log, *default_models(log), ArrayRates())
-        add("filter_array_rates", _attitude_metrics(est.euler, true_e, est.bias, true_b),
-            est.label)
+    if "dead_reckoning_gnss" in want and "mekf_gnss" in honest_out:
+        dr_rows("dead_reckoning_gnss", honest_out["mekf_gnss"],
+                f"dead reckoning with the {honest_out['mekf_gnss'].label}")
+    mekf_out = {k: v for k, v in honest_out.items() if k in POOLED}
+    if cfg.keep_data and "filter_auto" in honest_out:
+        data["filter_auto"] = _first(honest_out["filter_auto"])
 
     if cfg.peers and progress:
         progress(f"{cfg.study} {cfg.scenario} turbulence={cfg.turbulence}: peers")
@@ -567,6 +531,75 @@ def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
                     ekf=None if ekf is None else _first(ekf),
                     **{k: _first(v) for k, v in mekf_out.items()})
     return CasePart(cfg, (start, stop), per_runs, labels, time.perf_counter() - t0, data, notes)
+
+
+class Estimator(Protocol):
+    """What the study's table holds: an estimator that takes a log, whole."""
+
+    def run(self, log: Any) -> Any:  # -> AttitudeEstimate
+        ...
+
+
+@dataclass(frozen=True)
+class OneFilter:
+    """The one filter (:func:`dualarc.estimators.filter.estimate`) with the models of the
+    command line's vocabulary (``filter.models_for(log, mode, acceleration)``; ``mode="auto"``
+    with no ``extra``: the filter's defaults), plus ``extra`` models."""
+
+    mode: str = "auto"
+    acceleration: str = "none"
+    config: Any = None
+    initial: Any = None
+    extra: tuple[Any, ...] = ()
+    covariance: str = "diag"
+
+    def run(self, log: Any) -> Any:
+        if self.mode == "auto" and self.acceleration == "none" and not self.extra:
+            models: tuple[Any, ...] = ()
+        else:
+            models = (*one_filter.models_for(log, self.mode, self.acceleration), *self.extra)
+        return one_filter.estimate(log, *models, config=self.config, initial=self.initial,
+                                   covariance=self.covariance)
+
+
+def estimator_table(params_spec: MekfParameters, q_init: np.ndarray) -> dict[str, Estimator]:
+    """Name -> estimator of every study row that is an estimator run on the log (the others
+    are stages of the thesis pipeline, which feed one another).  ``params_spec``: the tuning
+    from the sensor spec; ``q_init``: the initial attitudes of the honest filters (the truth
+    perturbed by a draw from ``params_spec.p0_attitude``)."""
+    from ..estimators.array_rates import ArrayRates
+
+    honest = one_filter.FilterConfig(
+        attitude_sigma=(float(np.sqrt(params_spec.p0_attitude)),) * 3)
+
+    def aided(mode: str, acceleration: str = "none") -> OneFilter:
+        return OneFilter(mode, acceleration, honest, q_init, covariance="full")
+
+    return {
+        "ekf_closed_loop": ThesisMekf(params_spec, reference="filter"),
+        "mekf_none": aided("gravity"),
+        "mekf_air_data": aided("gravity", "air-data"),
+        "mekf_gnss": aided("gnss"),
+        "mekf_reference": aided("gravity", "reference"),
+        "filter_auto": OneFilter(),
+        "filter_array_rates": OneFilter(extra=(ArrayRates(),)),
+    }
+
+
+def _nees_metrics(per_run: list[dict[str, float]], est: Any, q_true: np.ndarray,
+                  b_true: np.ndarray) -> None:
+    """The Monte Carlo consistency metrics of a pooled row (attitude and bias NEES, 6 dof)."""
+    err = np.concatenate([est.attitude_error(q_true), b_true - est.bias], axis=-1)
+    if est.covariance is None:
+        return
+    stat = nees(err, est.covariance[..., :6, :6])
+    for b, r in enumerate(per_run):
+        r["nees_mean:mean"] = float(np.nanmean(stat[b]))
+        r["within_3sigma:attitude"] = float(np.mean(
+            np.abs(err[b, :, :2]) <= 3 * est.std[b, :, :2]))
+    cons = consistency(stat, dof=6)
+    for r in per_run:
+        r["nees_inside_95:monte_carlo"] = cons["fraction_inside"]
 
 
 def _cf_triggers(h: ThesisHypotheses) -> dict[str, Any]:
