@@ -59,7 +59,9 @@ def broad_table(out: list[str]) -> None:
         out.append("No BROAD trials found (set DUALARC_SHARED_DATA).\n")
         return
     peers, names = _peers()
-    head = ["trial", "dualarc default", *names]
+    # VQF here is the causal filter (VQF.updateBatch); vqf.offlineVQF is in bench_smoother.py
+    head = ["trial", "dualarc default",
+            *("causal vqf (updateBatch)" if p == "vqf" else p for p in names)]
     out.append("### BROAD: inclination RMSE over the movement samples (deg)\n")
     out.append("| " + " | ".join(head) + " |")
     out.append("|" + "---|" * len(head))
@@ -80,7 +82,7 @@ def broad_table(out: list[str]) -> None:
                 row.append(f"failed ({type(exc).__name__})")
         out.append("| " + " | ".join(row) + " |")
     if ratios:
-        out.append(f"\ndualarc / VQF: mean {np.mean(ratios):.3f}, max {np.max(ratios):.3f} "
+        out.append(f"\ndualarc / causal VQF: mean {np.mean(ratios):.3f}, max {np.max(ratios):.3f} "
                    f"over {len(ratios)} trial(s)\n")
 
 
@@ -100,8 +102,8 @@ def broad_heading_table(out: list[str]) -> None:
         vqf = None
     out.append("### BROAD: heading RMSE, constant offset removed (deg); inclination RMSE of "
                "the 9-axis runs in brackets\n")
-    out.append("| trial | dualarc 6-axis | dualarc with magnetometer (default) | VQF 6D | "
-               "VQF 9D |")
+    out.append("| trial | dualarc 6-axis | dualarc with magnetometer (default) | causal VQF 6D | "
+               "causal VQF 9D |")
     out.append("|---|---|---|---|---|")
     for f in files:
         log = read_broad(f)
