@@ -43,15 +43,28 @@ def _case(name: str, models: str, seed: int, seconds: float = 30.0) -> C.NeesRes
                              turbulence="light")
     if name == "phase3-severe":
         return C.monte_carlo("phase3", runs=RUNS, rng=rng, models=models, turbulence="severe")
+    if name == "turn60-calm":
+        return C.monte_carlo("turn60", runs=RUNS, rng=rng, models=models)
+    if name == "handheld":
+        r_log, r_est = rng.spawn(2)
+        return C.monte_carlo(runs=RUNS, rng=r_est, models=models,
+                             log=C.handheld_log(RUNS, r_log))
     raise KeyError(name)
 
 
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("name, models, what", [
-    ("level-calm", "none", ("tilt", "bias")),
-    ("level-calm", "gnss", ("tilt",)),
-    ("phase3-severe", "none", ("tilt", "bias")),
-    ("phase3-severe", "gnss", ("tilt", "bias")),
+    ("level-calm", "none", ("tilt", "heading", "bias")),
+    ("level-calm", "gnss", ("tilt", "heading")),  # bias 3.58 / 5.51: above the band on seed 2
+    ("level-light", "none", ("tilt", "heading")),  # bias: test_zero_rate_update_in_light_...
+    ("level-light", "air-data", ("tilt", "heading")),  # bias 5.71 / 4.94
+    ("level-light", "gnss", ("tilt", "heading")),  # bias 4.62 / 5.62
+    ("turn60-calm", "none", ("tilt", "heading", "bias")),
+    ("turn60-calm", "air-data", ("tilt", "heading")),  # bias 3.23 / 5.16 (band to 5.13)
+    ("turn60-calm", "gnss", ("tilt", "heading", "bias")),
+    ("phase3-severe", "none", ("tilt", "heading", "bias")),
+    ("phase3-severe", "air-data", ("heading", "bias")),  # tilt 3.92 / 3.67 (band to 3.80)
+    ("phase3-severe", "gnss", ("tilt", "heading", "bias")),
     # the true acceleration (TRUTH-FED, the bound of perfect acceleration knowledge): tilt
     # and bias consistent (heading is not: 3.4-6.0 against 1, outside 0.26-2.36 on seeds 1-3)
     ("phase3-severe", "reference", ("tilt", "bias")),
@@ -62,6 +75,23 @@ def test_time_averaged_nees_inside_the_99_percent_band(name, models, what, seed)
     s = res.summary()
     for w in what:
         assert s[w]["inside"], (name, models, seed, w, s[w])
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_conservative_cases_are_below_their_band(seed):
+    """Where the covariance errs, it errs on the safe side here: the time-averaged NEES below
+    its band (measured, 12 runs, seeds 1 / 2).  Calm level flight with air data, tilt 0.43 /
+    0.27 (band 0.82-3.80): ``AirData``'s model error of the differentiated air data (0.02
+    m/s^2 white-equivalent over its low-pass) is what turbulence and manoeuvres need, and
+    pessimistic in calm straight flight.  The handheld tumble, bias 1.33 / 1.35 (band
+    1.49-5.13; tilt 0.87 / 0.75, at the band's edge): the gyro's angle random walk over the
+    low-pass window counted as white noise in the gravity variance
+    (:func:`~dualarc.estimators.models.gravity.gravity_variance`) is an upper bound of its
+    effect."""
+    lo_t, _ = C.band(2, RUNS)
+    lo_b, _ = C.band(3, RUNS)
+    assert _case("level-calm", "air-data", seed).time_average("tilt") < lo_t
+    assert _case("handheld", "none", seed).time_average("bias") < lo_b
 
 
 def test_calm_level_flight_with_the_fixed_gravity_variance_is_overconfident_in_tilt():
