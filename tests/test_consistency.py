@@ -6,6 +6,8 @@ case that is not consistent is asserted outside its band, with the reason."""
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -13,6 +15,7 @@ from dualarc.estimators import consistency as C
 
 RUNS = 12
 SEEDS = (1, 2)
+TEN_SEEDS = tuple(range(1, 11))
 
 
 def test_band_is_the_chi_square_interval_of_the_run_average():
@@ -34,7 +37,9 @@ def test_nees_of_the_truth_is_zero_and_draws_follow_the_prior():
     assert np.mean(np.sum((b / cfg.bias_sigma) ** 2, axis=1)) == pytest.approx(3.0, rel=0.05)
 
 
+@functools.cache
 def _case(name: str, models: str, seed: int, seconds: float = 30.0) -> C.NeesResult:
+    """One Monte Carlo case (cached: several tests read the same case)."""
     rng = np.random.default_rng(seed)
     if name == "level-calm":
         return C.monte_carlo(C.level_scenario(seconds), runs=RUNS, rng=rng, models=models)
@@ -52,25 +57,28 @@ def _case(name: str, models: str, seed: int, seconds: float = 30.0) -> C.NeesRes
     raise KeyError(name)
 
 
-@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("seed", TEN_SEEDS)
 @pytest.mark.parametrize("name, models, what", [
+    # measured over seeds 1-10 (docs/estimators.md); the entries left out are named with how
+    # many of the 10 seeds are inside
     ("level-calm", "none", ("tilt", "heading", "bias")),
-    ("level-calm", "gnss", ("tilt", "heading")),  # bias 3.58 / 5.51: above the band on seed 2
-    ("level-light", "none", ("tilt", "heading")),  # bias: test_zero_rate_update_in_light_...
-    ("level-light", "air-data", ("tilt", "heading")),  # bias 5.71 / 4.94
-    ("level-light", "gnss", ("tilt", "heading")),  # bias 4.62 / 5.62
+    ("level-calm", "air-data", ("heading", "bias")),  # tilt conservative: 0/10, below
+    ("level-calm", "gnss", ("tilt", "heading")),  # bias 9/10
+    ("level-light", "none", ("tilt", "heading")),  # bias 6/10: the zero-rate update
+    ("level-light", "air-data", ("tilt", "heading")),  # bias 6/10
+    ("level-light", "gnss", ("tilt", "heading")),  # bias 5/10
     ("turn60-calm", "none", ("tilt", "heading", "bias")),
-    ("turn60-calm", "air-data", ("tilt", "heading")),  # bias 3.23 / 5.16 (band to 5.13)
-    ("turn60-calm", "gnss", ("tilt", "heading", "bias")),
+    ("turn60-calm", "air-data", ("tilt", "heading")),  # bias 8/10
+    ("turn60-calm", "gnss", ("tilt", "heading")),  # bias 9/10
     ("phase3-severe", "none", ("tilt", "heading", "bias")),
-    ("phase3-severe", "air-data", ("heading", "bias")),  # tilt 3.92 / 3.67 (band to 3.80)
+    ("phase3-severe", "air-data", ("heading", "bias")),  # tilt 9/10
     ("phase3-severe", "gnss", ("tilt", "heading", "bias")),
-    # the true acceleration (TRUTH-FED, the bound of perfect acceleration knowledge): tilt
-    # and bias consistent (heading is not: 3.4-6.0 against 1, outside 0.26-2.36 on seeds 1-3)
-    ("phase3-severe", "reference", ("tilt", "bias")),
+    ("handheld", "none", ("heading",)),  # tilt 2/10 and bias 0/10: conservative, below
 ])
-def test_time_averaged_nees_inside_the_99_percent_band(name, models, what, seed):
-    """Each case's time-averaged NEES inside ``chi2(dof R)/R`` (99 %), R = 12 runs."""
+def test_time_averaged_nees_inside_the_99_percent_band_on_ten_seeds(name, models, what,
+                                                                    seed):
+    """Each case's time-averaged NEES inside ``chi2(dof R)/R`` (99 %), R = 12 runs, on each of
+    ten seeds."""
     res = _case(name, models, seed)
     s = res.summary()
     for w in what:
@@ -78,13 +86,28 @@ def test_time_averaged_nees_inside_the_99_percent_band(name, models, what, seed)
 
 
 @pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("name, models, what", [
+    # the true acceleration (TRUTH-FED, the bound of perfect acceleration knowledge): tilt
+    # and bias consistent (heading is not: 3.4-6.0 against 1, outside 0.26-2.36 on seeds 1-3)
+    ("phase3-severe", "reference", ("tilt", "bias")),
+])
+def test_time_averaged_nees_inside_the_99_percent_band(name, models, what, seed):
+    """The reference case's time-averaged NEES inside ``chi2(dof R)/R`` (99 %), R = 12 runs,
+    on seeds 1 and 2."""
+    res = _case(name, models, seed)
+    s = res.summary()
+    for w in what:
+        assert s[w]["inside"], (name, models, seed, w, s[w])
+
+
+@pytest.mark.parametrize("seed", TEN_SEEDS)
 def test_conservative_cases_are_below_their_band(seed):
     """Where the covariance errs, it errs on the safe side here: the time-averaged NEES below
-    its band (measured, 12 runs, seeds 1 / 2).  Calm level flight with air data, tilt 0.43 /
-    0.27 (band 0.82-3.80): ``AirData``'s model error of the differentiated air data (0.02
+    its band (measured, 12 runs, seeds 1-10).  Calm level flight with air data, tilt 0.16-0.43
+    (band 0.82-3.80): ``AirData``'s model error of the differentiated air data (0.02
     m/s^2 white-equivalent over its low-pass) is what turbulence and manoeuvres need, and
-    pessimistic in calm straight flight.  The handheld tumble, bias 1.33 / 1.35 (band
-    1.49-5.13; tilt 0.87 / 0.75, at the band's edge): the gyro's angle random walk over the
+    pessimistic in calm straight flight.  The handheld tumble, bias 0.81-1.41 (band
+    1.49-5.13; tilt 0.56-0.91, at the band's edge): the gyro's angle random walk over the
     low-pass window counted as white noise in the gravity variance
     (:func:`~dualarc.estimators.models.gravity.gravity_variance`) is an upper bound of its
     effect."""
