@@ -189,7 +189,8 @@ class ThesisMekf:
     def _closed_loop(self, log: Any, config: Any, initial: Any, std: float,
                      g: float) -> AttitudeEstimate:
         """The array's reference attitude is the filter's previous estimate (Section 4.2.1):
-        the arcs of every run at once, then each run's step of the one filter's loop."""
+        per sample, the arcs of every run at once, then one call of the one filter's compiled
+        loop over that sample of every run (it writes the state back)."""
         from . import filter as F
         from . import filter_core as L
         from . import filter_kernel as K

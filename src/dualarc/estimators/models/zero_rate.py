@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -85,6 +86,7 @@ def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
     return out
 
 
+@functools.lru_cache(maxsize=32)
 def highpass_gain(b0: float, b1: float, b2: float, a1: float, a2: float) -> float:
     """The fraction of a white input's variance in ``x - LP(x)`` for the low-pass ``LP``
     with these coefficients: the sum of squares of the impulse response of ``1 - LP``."""
