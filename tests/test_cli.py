@@ -7,7 +7,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -274,14 +273,31 @@ def test_interrupt_exits_130_without_a_partial_file(tmp_path, capsys, monkeypatc
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 def test_ctrl_c_on_the_default_job_exits_130(tmp_path):
     """A real SIGINT to the whole process group (what Ctrl-C sends) while the study's worker
-    processes run: exit code 130, no traceback, no output folder, no process left."""
+    processes run (sent once the progress shows the cases' phase, not after a fixed sleep,
+    whose phase depends on the machine's speed and on what is compiled): exit code 130, no
+    traceback, no output folder, no process left."""
+    import threading
+
     out = tmp_path / "report"
     proc = subprocess.Popen([sys.executable, "-m", "dualarc", "study", "--quick", "--out",
-                             str(out), "--workers", "2"], stdout=subprocess.PIPE,
+                             str(out), "--workers", "2"], stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
-    time.sleep(3.0)
+    lines: list[str] = []
+    running = threading.Event()
+
+    def read() -> None:
+        for line in proc.stderr:
+            lines.append(line)
+            if line.startswith("cases and peers") or line.startswith("cases ("):
+                running.set()  # the cases' phase: the worker processes run the estimators
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    assert running.wait(timeout=120), "".join(lines)
     os.killpg(proc.pid, signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    proc.wait(timeout=60)
+    reader.join(timeout=10)
+    err = "".join(lines)
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "interrupted" in err
     assert not out.exists()
