@@ -279,9 +279,13 @@ def test_ctrl_c_on_the_default_job_exits_130(tmp_path):
     import threading
 
     out = tmp_path / "report"
+    # SIGINT at its default, as in a terminal: a test runner started in the background of a
+    # non-interactive shell ignores it, and a child inherits an ignored signal across exec
+    # (Python then installs no KeyboardInterrupt handler; `dualarc &` is rightly deaf to it)
     proc = subprocess.Popen([sys.executable, "-m", "dualarc", "study", "--quick", "--out",
                              str(out), "--workers", "2"], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     lines: list[str] = []
     running = threading.Event()
 
