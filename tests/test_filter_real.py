@@ -72,8 +72,8 @@ def test_default_estimate_on_broad_matches_causal_vqf():
         ours_all.append(ours)
         peer_all.append(peer)
         if vq is None:
-            # no VQF here: its published value, with the recording's noise unknown
-            assert ours <= 1.01 * VQF_PUBLISHED[key], f"BROAD {key}: dualarc {ours:.4f} deg"
+            # no VQF here: at or below its published value
+            assert ours <= VQF_PUBLISHED[key], f"BROAD {key}: dualarc {ours:.4f} deg"
             continue
         e_o = inclination_error(est.quaternion, log.reference_quaternion)[0]
         e_p = inclination_error(vq["quat6D"], log.reference_quaternion)[0]

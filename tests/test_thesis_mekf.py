@@ -13,7 +13,12 @@ from scipy.linalg import expm
 from dualarc.attitude import quat_multiply, quat_to_dcm, rotvec_to_quat, skew
 from dualarc.estimators import filter as F
 from dualarc.estimators.models import VectorObservation
-from dualarc.estimators.thesis_mekf import MekfParameters, ThesisMekf, thesis_config
+from dualarc.estimators.thesis_mekf import (
+    MekfParameters,
+    ThesisMekf,
+    thesis_config,
+    without_bias_cap,
+)
 from dualarc.plant.scenarios import run_scenario
 from dualarc.sensors.errors import get_preset
 from dualarc.sensors.log import SensorLog
@@ -80,12 +85,9 @@ def test_one_step_covariance_is_the_exact_discretisation(w):
     tol = 1e-12 if not np.any(w) else 1e-7 * np.abs(q_vl).max() + 1e-15
     assert np.abs(got - expected).max() < tol + 1e-12 * np.abs(expected).max()
     # the preset (Table 2.5): no cap, every axis grows
-    thesis = ThesisMekf(params, reference="filter", initial=q0)
-    plan = F.prepare(log, none, config=cfg, initial=q0)
-    plan.inputs.cfg[F.L.C_P0_BIAS] = np.inf
+    plan = without_bias_cap(F.prepare(log, none, config=cfg, initial=q0))
     free = F.run(plan, covariance="full").covariance[0, 1]
     assert np.abs(free - (phi @ P0 @ phi.T + q_vl)).max() < tol + 1e-12 * np.abs(P0).max()
-    assert thesis.reference == "filter"
 
 
 def test_quaternion_stays_unit_over_one_hour_at_100_hz():
@@ -195,16 +197,13 @@ def test_thesis_preset_is_the_table_2_5_filter(phase3):
 
 
 def test_closed_loop_is_not_truth_fed_and_batch_equals_single_runs(phase3):
-    traj, log = phase3
+    _, log = phase3
     params = MekfParameters.from_spec(SPEC, DT)
     est = ThesisMekf(params, reference="filter").run(log)
     assert not est.truth_fed and "TRUTH" not in est.label and "closed loop" in est.label
     assert np.all(est.status == -1) and np.all(np.isfinite(est.quaternion))
     one = ThesisMekf(params, reference="filter").run(log.run(1))
     np.testing.assert_allclose(one.quaternion[0], est.quaternion[1], rtol=0, atol=1e-12)
-    # the array fed the filter's own attitude follows the truth loosely in this manoeuvre
-    err = np.abs(est.euler[..., :2] - traj.euler[..., :2])
-    assert np.isfinite(err).all()
 
 
 def test_initial_conditions_and_per_axis_variances(phase3):

@@ -41,6 +41,7 @@ __all__ = [
     "ThesisMekf",
     "thesis_config",
     "thesis_observation",
+    "without_bias_cap",
 ]
 
 #: Where the array algorithm of the thesis pipeline takes its reference attitude.
@@ -173,7 +174,7 @@ class ThesisMekf:
             y, label = thesis_observation(log, self.method, g)
             model = VectorObservation(y, std, iterations=ITERATIONS,
                                       name=label.replace(f"{TRUTH_FED} ", ""), is_truth=True)
-            plan = _table_2_5(F.prepare(log, model, config=config, initial=initial,
+            plan = without_bias_cap(F.prepare(log, model, config=config, initial=initial,
                                         initial_bias=self.initial_bias))
             est = F.run(plan, covariance=self.covariance)
             label = f"MEKF: {TRUTH_FED} " + label.replace(f"{TRUTH_FED} ", "")
@@ -209,7 +210,7 @@ class ThesisMekf:
         placeholder = VectorObservation(np.full((b, n_s, 3), np.nan), std,
                                         iterations=ITERATIONS, name="thesis pipeline, closed "
                                         "loop")
-        plan = _table_2_5(F.prepare(log, placeholder, config=config, initial=initial,
+        plan = without_bias_cap(F.prepare(log, placeholder, config=config, initial=initial,
                                     initial_bias=self.initial_bias))
         n = plan.n_states
         x = np.array(plan.x0)
@@ -265,7 +266,7 @@ class ThesisMekf:
             truth_fed=False)
 
 
-def _table_2_5(plan: Any) -> Any:
+def without_bias_cap(plan: Any) -> Any:
     """The plan without the one filter's cap on the gyro-bias variance (the bias never less
     certain than at turn-on): Table 2.5 grows it by ``sigma_u^2 dt`` per step, always."""
     from . import filter_core as L

@@ -59,7 +59,7 @@ from ..estimators.thesis_array import (
     array_attitude,
     pure_rotation_readings,
 )
-from ..estimators.thesis_mekf import MekfParameters, ThesisMekf
+from ..estimators.thesis_mekf import THESIS_SIGMA_G, MekfParameters, ThesisMekf
 from ..plant.scenarios import get_scenario, run_scenario
 from ..provenance import TRUTH_FED
 from ..sensors.array import thesis_array
@@ -554,10 +554,7 @@ class OneFilter:
     covariance: str = "diag"
 
     def run(self, log: Any) -> Any:
-        if self.mode == "auto" and self.acceleration == "none" and not self.extra:
-            models: tuple[Any, ...] = ()
-        else:
-            models = (*one_filter.models_for(log, self.mode, self.acceleration), *self.extra)
+        models = (*one_filter.models_for(log, self.mode, self.acceleration), *self.extra)
         return one_filter.estimate(log, *models, config=self.config, initial=self.initial,
                                    covariance=self.covariance)
 
@@ -625,7 +622,7 @@ def _thesis_ekf(log, ref_e: np.ndarray, params: MekfParameters, hyp: ThesisHypot
     # one accelerometer's noise in g (Section 4.1: variance 0.000015 g^2), scaled; the
     # per-axis filter takes the same number as its angle's noise in rad (the tilt error of
     # that specific-force error at 1 g)
-    sigma_g = float(np.sqrt(0.000015)) * hyp.ekf_r_scale
+    sigma_g = THESIS_SIGMA_G * hyp.ekf_r_scale
     if hyp.ekf_model == "euler-axes":
         from ..estimators.thesis_euler_filter import euler_axes_filter
 

@@ -119,8 +119,9 @@ def rest_state(b: int) -> np.ndarray:
 def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_tol,
                steady, noise_hp, out, state, excess):
     """One pass per run: the two low-passes of :func:`lowpass` (same start), the deviations,
-    and the length of the current candidate stretch; ``state`` (B, 19) carries them between
-    slices (NaN in its last slot: start on this slice)."""
+    the length of the current candidate stretch and the sum of the squared deviations over it;
+    ``state`` (B, :data:`REST_STATE`) carries them between slices (NaN in slot 18: start on
+    this slice)."""
     nb, n = g.shape[0], g.shape[1]
     zg = np.zeros((3, 2))
     za = np.zeros((3, 2))
