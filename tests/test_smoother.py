@@ -143,9 +143,58 @@ def test_magnetometer_and_gnss_logs():
     gnss = SensorLog.from_arrays(g_log.gyro[0], g_log.accel[0], rate_hz=RATE, gnss_velocity=v)
     est = smooth(gnss, config=CFG)
     meta = est.metadata["smoother"]
-    assert meta["dropped_backward"] == ["GnssVelocity"]
+    assert meta["dropped_backward"] == []
+    assert "GnssVelocity" in meta["backward_models"]
     assert meta["states_not_smoothed"] == list(range(6, est.n_states))
-    assert est.covariance is None and est.std.shape[-1] == est.n_states
+    n = est.n_states
+    assert est.covariance.shape == (1, g_log.time.size, n, n)
+    assert est.std.shape[-1] == n
+    # the fused block is the smoothed one, the whole matrix positive semi-definite
+    np.testing.assert_allclose(np.sqrt(np.einsum("bnii->bni", est.covariance[..., :6, :6])),
+                               est.std[..., :6], rtol=1e-9)
+    assert np.linalg.eigvalsh(est.covariance[0, ::50]).min() > -1e-12
+
+
+def test_reversed_log_flies_backwards():
+    """GNSS velocity and the air-relative velocity change sign under time reversal (so that
+    the inertial acceleration, the specific force and the gyro-compensated kinematics of the
+    INS and of the air-data model are those of the forward log)."""
+    from dualarc.estimators.models.gravity import air_velocity_body
+
+    log = _log(2.0)[0]
+    n = log.time.size
+    rng = np.random.default_rng(3)
+    v = rng.normal(size=(n, 3))
+    air = dict(airspeed=150.0 + rng.normal(size=n), alpha=0.05 + 0.01 * rng.normal(size=n),
+               beta=0.01 * rng.normal(size=n))
+    flying = SensorLog.from_arrays(log.gyro[0], log.accel[0], rate_hz=RATE, gnss_velocity=v,
+                                   **air)
+    rev = reversed_log(flying, "instantaneous")
+    np.testing.assert_array_equal(rev.gnss_velocity[0], -v[::-1])
+    np.testing.assert_allclose(air_velocity_body(rev)[0], -air_velocity_body(flying)[0, ::-1],
+                               rtol=1e-15, atol=0.0)
+
+
+def test_gnss_aided_aircraft_smoothed_beats_the_forward_filter():
+    """An aircraft log with GNSS velocity: the backward pass is the INS too (started at the
+    forward's final attitude), and the smoothed attitude's largest error over a 10 s pull-up
+    in severe turbulence is below the forward filter's on every run (seed 5, not the seed 11
+    the backward start was chosen on; measured, roll / pitch max, mean of 3 runs: forward
+    1.49 / 1.38 deg, smoothed 0.33 / 0.72)."""
+    from dualarc.estimators.filter import models_for
+    from dualarc.plant.scenarios import run_scenario
+    from dualarc.sensors.simulate import measure
+
+    rng = np.random.default_rng(5)
+    log = measure(run_scenario("phase3", turbulence="severe", rng=rng, batch=3), "thesis", rng)
+    models = models_for(log, "gnss", magnetometer=False)
+    q0 = log.truth["quaternion"][:, 0]
+    err = []
+    for est in (estimate(log, *models, initial=q0), smooth(log, *models, initial=q0)):
+        e = (est.euler - log.truth["euler"] + np.pi) % (2 * np.pi) - np.pi
+        err.append(np.abs(e[..., :2]).max(axis=1))
+    assert np.all(err[1] < err[0])
+    assert np.degrees(err[1].mean()) < 0.6 * np.degrees(err[0].mean())
 
 
 @pytest.mark.parametrize("convention", ["instantaneous", "interval-mean"])

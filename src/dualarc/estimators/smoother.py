@@ -19,9 +19,8 @@ linear-Gaussian step: the bias-variance cap in ``Q``, the scale-factor noise, re
 the low-pass shifts after a bias correction.  Any mismatch makes ``P[k+1|k]^-1`` wrong and RTS
 amplifies it; a refactoring of the kernel would silently break it.  The two-filter form needs
 nothing but :func:`~.filter.prepare` and :func:`~.filter.run`: each pass is the filter itself,
-with its own ``Phi``, ``Q``, gates and Joseph updates, and the two passes run concurrently (two
-threads; the compiled loop releases the GIL).  Its costs: the sample ``k``'s own observation
-enters both passes (the forward low-passed gravity uses the samples up to ``k``, the backward
+with its own ``Phi``, ``Q``, gates and Joseph updates.  Its costs: the sample ``k``'s own
+observation enters both passes (the forward low-passed gravity uses the samples up to ``k``, the backward
 one those from ``k``: one shared sample of a 3 s low-pass, a negligible double count; an event
 observation at ``k`` would count twice at that sample only), and each pass is linearised about
 its own estimate.
@@ -37,18 +36,23 @@ The backward pass
   ``-bias``, its bias error ``-dbeta`` (signs flipped before the fusion).
 * Only models that reverse correctly run backward (:data:`REVERSIBLE_MODELS`):
   :class:`~.models.Gravity`, :class:`~.models.ZeroRate`, :class:`~.models.CoordinatedTurn`,
-  :class:`~.models.Magnetometer` (a lone IMU's physics is the same backward in time).  GNSS
-  velocity, air data and the truth-fed or given-vector models are left out of the backward pass
-  (named in ``metadata['smoother']['dropped_backward']``): their reversal needs more than a sign
-  (the air-data model takes an airspeed magnitude, the INS its initial alignment from a course,
-  a given vector its own time base).  A log with such sources is smoothed by what reverses of
-  its models (``ZeroRate`` alone when nothing else: the backward pass then adds the rest
-  detections, the final levelling and the gyro); the INS states (velocity, accelerometer bias
-  or wind) are the forward filter's.
-* Its prior: the tilt levelled from the last 0.1 s (data, not a prior shared with the forward
-  pass), the heading arbitrary (turned about the vertical onto the forward estimate at the last
-  sample, a change of navigation frame that leaves the body-frame error state and its
-  covariance unchanged), the bias prior ``N(-b0, bias_sigma^2)`` (``b0`` = ``initial_bias`` or 0).
+  :class:`~.models.Magnetometer` (a lone IMU's physics is the same backward in time),
+  :class:`~.models.GnssVelocity` and :class:`~.models.AirData`: a log flown backwards has its
+  velocity negated (``dv/dt' = dv/dt`` and ``w' x v' = w x v``: the INS's specific-force
+  kinematics and the air-data acceleration ``dV_b/dt + w x V_b`` are the forward ones), so
+  the reversed log carries ``-v`` as GNSS velocity and ``metadata['time_reversed']``, which
+  turns the air-relative velocity round (:func:`~.models.gravity.air_velocity_body`).  The
+  truth-fed or given-vector models and the air-data INS are left out of the backward pass
+  (named in ``metadata['smoother']['dropped_backward']``; ``ZeroRate`` alone when nothing
+  else reverses); the INS states (velocity, accelerometer bias or wind) are the forward
+  pass's.
+* Its start: the forward estimate's attitude at the last sample (the linearisation point a
+  backward pass started in a turn or a pull could not find by levelling: the accelerometer
+  there reads load factor), with the turn-on prior's covariance plus the forward's final
+  attitude covariance (it inherits the forward's error there; the start's information, less
+  than either, is counted twice in the fusion only until the backward pass's own
+  observations outweigh it); the bias prior ``N(-b0, bias_sigma^2)`` (``b0`` =
+  ``initial_bias`` or 0).  The backward pass therefore runs after the forward one.
 
 The fusion (``fusion="attitude"``, the default)
 -----------------------------------------------
@@ -58,8 +62,8 @@ b_b - b_f]``, its covariance ``A P_b A^T`` with ``A = diag(J_r^-1(d_a), I)`` (SO
 Jacobian), both passes' attitude errors rotated onto two tilt axes and the heading axis (the
 navigation vertical in body axes).  Then, block by block, the two-filter fusion of the marginals:
 
-* tilt (2): ``P_s = (P_f^-1 + P_b^-1)^-1``, ``dx = P_s P_b^-1 d`` (no prior to remove: each
-  pass's tilt prior is its own levelling, from different samples);
+* tilt (2): ``P_s = (P_f^-1 + P_b^-1)^-1``, ``dx = P_s P_b^-1 d`` (the backward start's
+  tilt prior is not removed: see its start above);
 * bias (3): the prior ``N(b0, bias_sigma^2)`` is in both passes (the filter caps the bias
   variance at it: it is the prior at every sample), so its information ``Y_0 = bias_sigma^-2
   I`` is counted once: ``P_s = (P_f^-1 + P_b^-1 - Y_0)^-1``, ``dx = P_s (P_b^-1 d - Y_0 (b0 -
@@ -85,6 +89,10 @@ information (it ignores the cross-correlations between the passes' blocks), neve
 Where either pass is not finite (a failed run) the forward estimate is kept
 (``metadata['smoother']['forward_only_samples']``).
 
+The smoothed covariance of a 9- or 12-state filter is the forward one with its first 6 x 6
+block replaced by the fused one and the cross-covariances carried by the same congruence
+(:func:`_with_ins_states`).
+
 Memory: both passes keep their full covariance at every sample (n x n floats each); a log of
 tens of millions of samples needs a chunked form that this module does not provide.
 """
@@ -108,13 +116,22 @@ from ..attitude import (
 from ..validation import as_array, choice
 from .attitude_estimate import AttitudeEstimate
 from .filter import FilterConfig, FilterPlan, prepare, run
-from .models import CoordinatedTurn, Gravity, Magnetometer, MeasurementModel, ZeroRate
+from .models import (
+    AirData,
+    CoordinatedTurn,
+    GnssVelocity,
+    Gravity,
+    Magnetometer,
+    MeasurementModel,
+    ZeroRate,
+)
 
 __all__ = ["FUSIONS", "REVERSIBLE_MODELS", "reversed_log", "smooth"]
 
 #: Model types whose observation is the same physics backward in time (exact types: a
 #: subclass such as ``AirData`` does not reverse with a sign).
-REVERSIBLE_MODELS: tuple[type, ...] = (Gravity, ZeroRate, CoordinatedTurn, Magnetometer)
+REVERSIBLE_MODELS: tuple[type, ...] = (Gravity, ZeroRate, CoordinatedTurn, Magnetometer,
+                                       GnssVelocity, AirData)
 
 #: How the backward pass is fused (:func:`smooth`'s ``fusion``; the module docstring).
 FUSIONS = ("attitude", "joint")
@@ -132,6 +149,11 @@ N_FUSED = 6
 
 def _flip(x: np.ndarray | None) -> np.ndarray | None:
     return None if x is None else np.ascontiguousarray(np.flip(np.asarray(x), axis=1))
+
+
+def _flip1(x: np.ndarray | None) -> np.ndarray | None:
+    """A per-sample (B, N) or (N,) series reversed in time."""
+    return None if x is None else np.ascontiguousarray(np.flip(np.asarray(x), axis=-1))
 
 
 def reversed_log(log: Any, gyro_sample: str) -> Any:
@@ -152,7 +174,11 @@ def reversed_log(log: Any, gyro_sample: str) -> Any:
         g_rev = np.concatenate([g_rev[:, :1], -np.flip(gyro[:, 1:], axis=1)], axis=1)
     meta = dict(getattr(log, "metadata", {}) or {})
     meta["time_reversed"] = True
+    gv = getattr(log, "gnss_velocity", None)
+    gv_rev = None if gv is None else -_flip(gv)
+    air = {k: _flip1(getattr(log, k, None)) for k in ("airspeed", "alpha", "beta")}
     return SensorLog(time=t[-1] - t[::-1], gyro=np.ascontiguousarray(g_rev),
+                     gnss_velocity=gv_rev, **air,
                      accel=_flip(log.accel), array=_flip(getattr(log, "array", None)),
                      geometry=getattr(log, "geometry", None),
                      saturated=_flip(getattr(log, "saturated", None)),
@@ -543,6 +569,51 @@ def _yaw_quat(psi: float) -> np.ndarray:
     return np.array([math.cos(0.5 * psi), 0.0, 0.0, math.sin(0.5 * psi)])
 
 
+def _with_ins_states(P_f: np.ndarray, P6: np.ndarray) -> np.ndarray:
+    """The full smoothed covariance of a 9- or 12-state filter: ``T P_f T^T`` with ``T =
+    diag(T6, I)``, ``T6 = chol(P6) chol(P_f[:6, :6])^-1`` (so its first block is the fused
+    ``P6``, the INS states keep the forward covariance, their correlations with attitude and
+    bias carried through ``T6``: positive semi-definite).  Samples where either factor fails
+    (a failed run) keep the forward covariance."""
+    out = np.array(P_f, dtype=float)
+    m = N_FUSED
+    Pf6 = P_f[..., :m, :m]
+    with np.errstate(invalid="ignore"):
+        ok = np.all(np.isfinite(Pf6), axis=(-2, -1)) & np.all(np.isfinite(P6), axis=(-2, -1))
+        ok &= (np.linalg.eigvalsh(np.where(ok[..., None, None], Pf6, np.eye(m))).min(-1) > 0)
+        ok &= (np.linalg.eigvalsh(np.where(ok[..., None, None], P6, np.eye(m))).min(-1) > 0)
+    Lf = np.linalg.cholesky(np.where(ok[..., None, None], Pf6, np.eye(m)))
+    Ls = np.linalg.cholesky(np.where(ok[..., None, None], P6, np.eye(m)))
+    # T6 = Ls Lf^-1:  T6^T = solve(Lf^T, Ls^T)
+    T6 = np.swapaxes(np.linalg.solve(np.swapaxes(Lf, -1, -2), np.swapaxes(Ls, -1, -2)), -1, -2)
+    cross = T6 @ P_f[..., :m, m:]
+    out[..., :m, :m] = np.where(ok[..., None, None], P6, Pf6)
+    out[..., :m, m:] = np.where(ok[..., None, None], cross, P_f[..., :m, m:])
+    out[..., m:, :m] = np.swapaxes(out[..., :m, m:], -1, -2)
+    return out
+
+
+def _backward_prior(P0: np.ndarray, P_end: np.ndarray) -> np.ndarray:
+    """The backward pass's initial covariance: its own turn-on prior ``P0`` (B, n, n) with the
+    forward pass's final attitude covariance added (the backward pass starts at the forward's
+    final attitude, and so inherits its error): the start's information is less than either,
+    and counted twice in the fusion only until the backward pass's own observations outweigh
+    it."""
+    P = np.array(P0, dtype=float)
+    add = np.nan_to_num(np.asarray(P_end, dtype=float)[:, :3, :3])
+    P[:, :3, :3] += 0.5 * (add + np.swapaxes(add, -1, -2))
+    return np.ascontiguousarray(P)
+
+
+def _backward_start(q_end: np.ndarray) -> np.ndarray:
+    """The backward pass's initial attitude: the forward estimate at the last sample (B, 4),
+    or level with heading 0 where it is not finite."""
+    q = np.array(q_end, dtype=float)
+    bad = ~np.all(np.isfinite(q), axis=-1)
+    q[bad] = [1.0, 0.0, 0.0, 0.0]
+    return q
+
+
 def _has_heading_source(models: tuple[MeasurementModel, ...], log: Any) -> bool:
     return any(type(m) is Magnetometer and m.available(log) for m in models)
 
@@ -575,13 +646,12 @@ def smooth(log: Any, *models: MeasurementModel, config: FilterConfig | None = No
     b = plan_f.runs
     b0 = (np.zeros((b, 3)) if initial_bias is None else
           np.broadcast_to(as_array("initial_bias", initial_bias, trailing=(3,)), (b, 3)))
-    with ThreadPoolExecutor(max_workers=1) as pool:
-        fut = pool.submit(run, plan_f, covariance="full")
-        try:
-            plan_b: FilterPlan = prepare(log_b, *models_b, config=cfg_b, initial_bias=-b0)
-            est_b = run(plan_b, covariance="full")
-        finally:
-            est_f = fut.result()
+    est_f = run(plan_f, covariance="full")
+    plan_b: FilterPlan = prepare(log_b, *models_b, config=cfg_b,
+                                 initial=_backward_start(est_f.quaternion[:, -1]),
+                                 initial_bias=-b0)
+    plan_b = replace(plan_b, P0=_backward_prior(plan_b.P0, est_f.covariance[:, -1]))
+    est_b = run(plan_b, covariance="full")
     n = plan_f.n_states
     sig_b = np.broadcast_to(np.asarray(cfg_f.bias_sigma, dtype=float), (3,))
     y0 = 1.0 / sig_b**2
@@ -613,6 +683,7 @@ def smooth(log: Any, *models: MeasurementModel, config: FilterConfig | None = No
         forward_only += f_
     std = np.array(est_f.std)
     std[..., :N_FUSED] = np.sqrt(np.maximum(np.einsum("bnii->bni", P6), 0.0))
+    cov = P6 if n == N_FUSED else _with_ins_states(est_f.covariance, P6)
     meta = dict(est_f.metadata)
     meta["estimator"] = "dualarc.estimators.smoother"
     meta["forward_label"] = est_f.label
@@ -624,6 +695,8 @@ def smooth(log: Any, *models: MeasurementModel, config: FilterConfig | None = No
         "backward_models": [type(m).__name__ for m in models_b],
         "dropped_backward": dropped,
         "gyro_sample": est_meta_sample,
+        "backward_start": "the forward estimate's final attitude, its covariance added to the "
+                          "turn-on prior's",
         "backward_heading": ("own (magnetometer): fused" if heading_b else
                              "not fused: the backward estimate turned about the vertical onto "
                              "the forward heading at the last sample, its heading "
@@ -639,7 +712,7 @@ def smooth(log: Any, *models: MeasurementModel, config: FilterConfig | None = No
     }
     return AttitudeEstimate(
         time=est_f.time, quaternion=q_out, euler=quat_to_euler(q_out, unit=True), bias=b_out,
-        velocity=est_f.velocity, covariance=P6 if n == N_FUSED else None, std=std,
+        velocity=est_f.velocity, covariance=cov, std=std,
         innovations=None, nis=est_f.nis, flags=est_f.flags, status=est_f.status,
         label=f"smoothed (two-filter) {est_f.label}", metadata=meta,
         truth_fed=est_f.truth_fed)

@@ -35,6 +35,7 @@ from ..filter_core import (
     X_LPY,
     X_Q,
     X_QI,
+    X_WM,
     X_WV,
     dcm,
     direction_only,
@@ -50,6 +51,10 @@ from ..filter_core import (
 )
 from .base import BLOCK, KernelInputs, MeasurementModel, persistence_threshold
 from .signals import butterworth2, ffill, lowpass, lowpass_state, norm3
+
+#: A gross re-levelling (more than 60 deg between the observed and the predicted gravity)
+#: takes an observation within this fraction of ``g`` of gravity's magnitude only.
+GROSS_NORM_TOL = 0.2
 
 # ---- what gravity (and the air-data acceleration) owns of the filter ----
 (C_GRAV_R,  # base variance of the low-passed gravity observation per sample (m^2/s^4)
@@ -251,7 +256,10 @@ def air_velocity_body(log: Any, inputs: KernelInputs | None = None) -> np.ndarra
         return np.asarray(x if inputs is None else inputs.part(x), dtype=float)
 
     vt, al, be = get("airspeed"), get("alpha"), get("beta")
-    return vt[..., None] * np.stack(
+    # a time-reversed log (the smoother's backward pass) flies backwards: v -> -v, so that
+    # the inertial acceleration dv/dt + w x v (w negated too) is the forward one
+    sign = -1.0 if dict(getattr(log, "metadata", None) or {}).get("time_reversed") else 1.0
+    return (sign * vt)[..., None] * np.stack(
         [np.cos(al) * np.cos(be), np.sin(be), np.sin(al) * np.cos(be)], axis=-1)
 
 
@@ -457,6 +465,30 @@ def bias_being_learnt(x, P, wa):
     return learning
 
 
+@K.njit
+def unprimed_air_variance(x, air_v):
+    """The variance of the air-data compensation's start-up error: its low-pass begins at the
+    first air-data sample as if the acceleration had been zero before, so until it has
+    settled (its step response ``rho = x[X_SRY]`` -> 1) it lacks the share ``1 - rho`` of the
+    acceleration the low-passed specific force holds, of which ``(w - beta) x V_b`` (the
+    recent mean rate, bias corrected) is the size; that share squared, per axis ((m/s^2)^2).
+    Zero once settled, and in straight flight; what it prevents: a filter started in a pull
+    or a turn (the smoother's backward pass starts at the log's end) taking the first seconds'
+    uncompensated load factor for gravity."""
+    miss = 1.0 - x[X_SRY]
+    if not (miss > 0.0):
+        return 0.0
+    w0 = x[X_WM] - x[X_B]
+    w1 = x[X_WM + 1] - x[X_B + 1]
+    w2 = x[X_WM + 2] - x[X_B + 2]
+    if not (math.isfinite(w0) and math.isfinite(w1) and math.isfinite(w2)):
+        return 0.0
+    c0 = w1 * air_v[2] - w2 * air_v[1]
+    c1 = w2 * air_v[0] - w0 * air_v[2]
+    c2 = w0 * air_v[1] - w1 * air_v[0]
+    return miss * miss * (c0 * c0 + c1 * c1 + c2 * c2)
+
+
 @K.njit_inline
 def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h, nu, Rm, M, ws,
                    innov, nis, dt_upd, at_rest):
@@ -550,13 +582,18 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
                 nu[i] = yb - h[i]
             # a gross attitude error (more than 60 deg between the observed and the
             # predicted gravity, e.g. a start upside down) is beyond the linearisation:
-            # re-level at once (turn the estimate onto the observed gravity)
+            # re-level at once (turn the estimate onto the observed gravity), but only onto
+            # an observation of about gravity's size: far from it the accelerometer reads an
+            # acceleration (a gust, a pull), whose direction a 60-deg disagreement is no
+            # evidence against the estimate (then it is an ordinary, gated, observation)
             c = 1.0 + (nu[0] * h[0] + nu[1] * h[1] + nu[2] * h[2]) / (g * g)
-            gross = c < 0.5
+            gross = c < 0.5 and abs(sn - g) < GROSS_NORM_TOL * g
             dev = abs(sn - g) - cfg[C_GRAV_TOL]
             if dev < 0.0:
                 dev = 0.0
             r = (cfg[C_GRAV_R] + cfg[C_GRAV_ADAPT] * dev * dev) * scale / use_grav
+            if air:
+                r += unprimed_air_variance(x, air_v)
             for i in range(3):
                 for j in range(3):
                     Rm[i, j] = r if i == j else 0.0
