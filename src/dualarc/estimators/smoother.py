@@ -19,11 +19,11 @@ linear-Gaussian step: the bias-variance cap in ``Q``, the scale-factor noise, re
 the low-pass shifts after a bias correction.  Any mismatch makes ``P[k+1|k]^-1`` wrong and RTS
 amplifies it; a refactoring of the kernel would silently break it.  The two-filter form needs
 nothing but :func:`~.filter.prepare` and :func:`~.filter.run`: each pass is the filter itself,
-with its own ``Phi``, ``Q``, gates and Joseph updates.  Its costs: the sample ``k``'s own
+with its own ``Phi``, ``Q``, gates and Joseph updates. Its costs: the sample ``k``'s own
 observation enters both passes (the forward low-passed gravity uses the samples up to ``k``,
-the backward one those from ``k``: one shared sample of a 3 s low-pass, a negligible double count; an event
-observation at ``k`` would count twice at that sample only), and each pass is linearised about
-its own estimate.
+the backward one those from ``k``: one shared sample of a 3 s low-pass, a negligible double
+count; an event observation at ``k`` would count twice at that sample only), and each pass is
+linearised about its own estimate.
 
 The backward pass
 -----------------
