@@ -13,6 +13,7 @@ from scipy.spatial.transform import Rotation
 import dualarc as da
 from dualarc import frames as F
 from dualarc.estimators.filter import estimate as filter_estimate
+from dualarc.estimators.smoother import smooth
 from dualarc.sensors.log import CSV_COLUMNS, SensorLog
 
 G = 9.80665
@@ -49,10 +50,18 @@ def test_the_dataframe_columns_are_the_csv_columns():
     assert {c for cols in DATAFRAME_COLUMNS.values() for c in cols} == set(CSV_COLUMNS)
 
 
-def test_default_frame_gives_the_filters_numbers_unchanged():
+def test_default_frame_gives_the_smoothers_numbers_unchanged():
+    """By default ``da.estimate`` smooths (a recorded log is offline data): the smoother's
+    numbers unchanged; ``smoother=False`` gives the causal filter's."""
     gyr, acc, mag = _static_frd()
     est = da.estimate(gyr, acc, rate_hz=RATE, mag=mag)
-    ref = filter_estimate(SensorLog.from_arrays(gyr, acc, rate_hz=RATE, magnetometer=mag))
+    log = SensorLog.from_arrays(gyr, acc, rate_hz=RATE, magnetometer=mag)
+    ref = smooth(log)
+    causal = da.estimate(gyr, acc, rate_hz=RATE, mag=mag, smoother=False)
+    np.testing.assert_array_equal(causal.quaternion, filter_estimate(log).quaternion)
+    assert est.label.startswith("smoothed") and not causal.label.startswith("smoothed")
+    with pytest.raises(TypeError, match="smoother"):
+        da.estimate(gyr, acc, rate_hz=RATE, smoother="yes")
     assert isinstance(est, da.Estimate)
     np.testing.assert_array_equal(est.quaternion, ref.quaternion)
     np.testing.assert_array_equal(est.euler, ref.euler)
@@ -214,7 +223,7 @@ def test_cli_frame_output_frame_and_order(tmp_path):
                                 ).to_csv(tmp_path / "flu.csv")
     q_frd, m_frd = _cli_estimate(tmp_path, frd, "a")
     # the default output is the filter's, unchanged
-    ref = filter_estimate(SensorLog.from_csv(frd))
+    ref = smooth(SensorLog.from_csv(frd))
     np.testing.assert_array_equal(q_frd, ref.quaternion)
     assert (m_frd["frame"], m_frd["output_frame"], m_frd["quaternion_order"]) == \
         ("FRD", "NED", "wxyz")
@@ -240,7 +249,7 @@ def test_cli_honours_the_sidecar_frame(tmp_path, capsys):
     csv = log.to_csv(tmp_path / "tagged.csv")
     side = json.loads((tmp_path / "tagged.csv.metadata.json").read_text())
     assert side["frame"] == "FLU"
-    ref = filter_estimate(SensorLog.from_arrays(gyr, acc, rate_hz=RATE))
+    ref = smooth(SensorLog.from_arrays(gyr, acc, rate_hz=RATE))
     q, m = _cli_estimate(tmp_path, csv, "a")
     np.testing.assert_allclose(q, F.quaternion_to_frames(ref.quaternion, "FLU"), atol=1e-9)
     assert m["frame"] == "FLU" and not m["health"].get("warnings")

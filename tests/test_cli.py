@@ -184,7 +184,7 @@ def test_estimate_runs_a_long_log_in_chunks(tmp_path, capsys, monkeypatch):
     for k = 1 its numbers are those of the one-shot run."""
     path = _tiny_log(tmp_path)
     assert main(["estimate", str(path), "--out", str(tmp_path / "one"), "--json", "-q",
-                 "--no-plot"]) == 0
+                 "--no-plot", "--causal"]) == 0
     one = json.loads(capsys.readouterr().out)
     monkeypatch.setattr(estimate_cmd, "LONG_LOG_SAMPLES", 50)
     out = tmp_path / "long"
@@ -407,10 +407,10 @@ def test_estimate_prints_a_likely_frame_error_loudly(tmp_path, capsys):
     assert any("upside down" in w for w in metrics["health"]["warnings"])
 
 
-def test_estimate_smooth_on_a_recorded_trial(tmp_path, capsys):
-    """`dualarc estimate --smooth`: the forward-backward estimate of a recorded log, labelled
-    so, with a lower inclination RMSE than the causal one on BROAD trial 02 (0.367 against
-    0.429 deg, measured by benchmarks/bench_smoother.py)."""
+def test_estimate_smooths_a_recorded_trial_by_default(tmp_path, capsys):
+    """`dualarc estimate` (and `--smooth`): the forward-backward estimate of a recorded log,
+    labelled so, with a lower inclination RMSE than the causal one (`--causal`) on BROAD trial
+    02 (0.364 against 0.427 deg, measured by benchmarks/bench_smoother.py)."""
     from golden_cases import BROAD, data_dir
 
     path = data_dir() / BROAD["02"]
@@ -418,10 +418,31 @@ def test_estimate_smooth_on_a_recorded_trial(tmp_path, capsys):
         pytest.skip(f"real data not found: {path} (set DUALARC_SHARED_DATA to the folder that "
                     "holds broad/ and px4/)")
     runs = {}
-    for flag in ([], ["--smooth"]):
-        out = tmp_path / ("smooth" if flag else "causal")
+    for name, flag in (("causal", ["--causal"]), ("default", []), ("smooth", ["--smooth"])):
+        out = tmp_path / name
         assert main(["estimate", str(path), "--out", str(out), "--json", "-q", "--no-plot",
                      *flag]) == 0
-        runs[bool(flag)] = json.loads(capsys.readouterr().out)
-    assert "smoothed" in runs[True]["estimator"] and "smoothed" not in runs[False]["estimator"]
-    assert runs[True]["inclination_rmse_deg"] < runs[False]["inclination_rmse_deg"] - 0.03
+        runs[name] = json.loads(capsys.readouterr().out)
+    assert "smoothed" in runs["default"]["estimator"]
+    assert "smoothed" not in runs["causal"]["estimator"]
+    assert runs["smooth"]["inclination_rmse_deg"] == runs["default"]["inclination_rmse_deg"]
+    assert (runs["default"]["inclination_rmse_deg"]
+            < runs["causal"]["inclination_rmse_deg"] - 0.03)
+
+
+def test_estimate_too_long_to_smooth_is_causal_and_says_so(tmp_path, capsys, monkeypatch):
+    """A log longer than SMOOTH_MAX_SAMPLES is estimated causally with a note; `--smooth`
+    on it is refused, naming the limit and `--causal`; `--smooth --causal` is refused."""
+    path = _tiny_log(tmp_path)
+    monkeypatch.setattr(estimate_cmd, "SMOOTH_MAX_SAMPLES", 50)
+    assert main(["estimate", str(path), "--out", str(tmp_path / "a"), "--json", "-q",
+                 "--no-plot"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert "smoothed" not in out["estimator"]
+    assert any("causal estimate" in n and "50" in n for n in out["notes"])
+    assert main(["estimate", str(path), "--out", str(tmp_path / "b"), "-q", "--no-plot",
+                 "--smooth"]) == 2
+    err = capsys.readouterr().err
+    assert "--smooth" in err and "50" in err and "--causal" in err
+    assert main(["estimate", str(path), "--smooth", "--causal"]) == 2
+    assert "not allowed with" in capsys.readouterr().err

@@ -23,6 +23,7 @@ from . import readers
 from .attitude import quat_conjugate, quat_multiply, quat_to_rotvec
 from .estimators.attitude_estimate import AttitudeEstimate
 from .estimators.filter import estimate as filter_estimate
+from .estimators.smoother import SMOOTH_MAX_SAMPLES, smooth
 from .estimators.streaming import StreamingFilter
 from .sensors.log import CSV_COLUMNS, SensorLog
 from .validation import as_array, choice, describe
@@ -183,10 +184,28 @@ def quaternion_sentence(label: Any, output_frame: str, order: str) -> str:
     return f"rotates {axes} sensor vectors into {output_frame}, {comp}"
 
 
+def _estimated(log: SensorLog, models: tuple[Any, ...], config: Any, smoother: bool
+               ) -> AttitudeEstimate:
+    """The smoothed estimate of ``log`` (or the causal one: ``smoother=False``, or a log too
+    long to smooth in memory, noted)."""
+    if not isinstance(smoother, bool):
+        raise TypeError(f"da.estimate: argument 'smoother' must be True or False; got "
+                        f"{smoother!r}")
+    total = log.n_runs * log.n_samples
+    if smoother and total <= SMOOTH_MAX_SAMPLES:
+        return smooth(log, *models, config=config)
+    est = filter_estimate(log, *models, config=config)
+    if smoother:
+        est.metadata.setdefault("notes", []).append(
+            f"causal estimate: the log has {total} samples, more than the "
+            f"{SMOOTH_MAX_SAMPLES} that are smoothed in memory")
+    return est
+
+
 def estimate(gyr: Any, acc: Any = None, *, rate_hz: float | None = None, frame: Any = None,
              mag: Any = None, time: Any = None, output_frame: str = "NED",
              quaternion_order: str = "wxyz", models: tuple[Any, ...] = (),
-             config: Any = None, **log_fields: Any) -> Estimate:
+             config: Any = None, smoother: bool = True, **log_fields: Any) -> Estimate:
     """Estimate attitude and gyro bias with the composable filter
     (:func:`dualarc.estimators.filter.estimate`).
 
@@ -216,6 +235,13 @@ def estimate(gyr: Any, acc: Any = None, *, rate_hz: float | None = None, frame: 
     ``output_frame`` (``vqf``'s convention with ``output_frame="ENU"``); the defaults give the
     filter's body FRD -> NED quaternion unchanged.  ``models`` and ``config``: as
     :func:`dualarc.estimators.filter.estimate` (default: every aiding source the log holds).
+
+    ``smoother`` (default True): a recorded log is offline data, so the estimate is smoothed
+    (:func:`dualarc.estimators.smoother.smooth`: the filter forward and backward, fused per
+    sample, with the smoothed covariance; the health record is the forward pass's), for a log
+    of up to :data:`~dualarc.estimators.smoother.SMOOTH_MAX_SAMPLES` samples (a longer one is
+    estimated causally, and ``est.metadata['notes']`` says so); ``smoother=False``: the
+    forward (causal) filter alone.
 
     Returns an :class:`Estimate` (batch first: ``est.quaternion[0]`` is (N, 4)), with
     ``est.to_dataframe()`` and ``est.quaternion_in(frame, order)``.
@@ -249,7 +275,7 @@ def estimate(gyr: Any, acc: Any = None, *, rate_hz: float | None = None, frame: 
     output_frame = choice("output_frame", output_frame, tuple(F.NAV_FRAMES))
     order = choice("quaternion_order", quaternion_order, F.QUATERNION_ORDERS)
     body_log = log_in_body(log, frame)
-    est = filter_estimate(body_log, *models, config=config)
+    est = _estimated(body_log, models, config, smoother)
     q = F.quaternion_to_frames(est.quaternion, frame, output_frame, order)
     meta = {**est.metadata, "frame": label, "output_frame": output_frame,
             "quaternion_order": order,

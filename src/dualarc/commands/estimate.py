@@ -3,6 +3,11 @@
 fusing by default every aiding source the log holds.  It writes ``<stem>-estimate.npz``,
 ``<stem>-metrics.json`` (with the filter's health record) and the plot ``<stem>-estimate.png``.
 
+A recorded log is offline data: by default (a log of up to :data:`SMOOTH_MAX_SAMPLES`
+samples) the estimate is smoothed, the filter run forward and backward and fused per sample
+(:mod:`dualarc.estimators.smoother`; the health record is the forward pass's); ``--causal``
+gives the forward filter alone.
+
 A log of more than :data:`LONG_LOG_SAMPLES` samples runs in chunks, in bounded memory, into
 ``<stem>-estimate/`` (.npy files that open memory-mapped), its metrics on at most
 :data:`LONG_LOG_METRIC_SAMPLES` samples per run, no plot.
@@ -22,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from ..estimators.smoother import SMOOTH_MAX_SAMPLES
 from ..outputs import Staging, check_out
 from ..progress import Progress
 from ..units import to_deg
@@ -83,10 +89,16 @@ def add_parser(subparsers: argparse._SubParsersAction,
     e.add_argument("--no-magnetometer", action="store_true",
                    help="do not use the log's magnetometer (by default a log with one gets "
                         "a heading from it, with magnetic disturbance rejection)")
-    e.add_argument("--smooth", action="store_true",
-                   help="the smoothed estimate: the filter run forward and backward over "
-                        "the recorded log and fused per sample (attitude and gyro bias; "
-                        "dualarc.estimators.smoother; logs that fit in memory)")
+    timing = e.add_mutually_exclusive_group()
+    timing.add_argument("--smooth", action="store_true",
+                        help="the smoothed estimate (the default for a log of up to "
+                             f"{SMOOTH_MAX_SAMPLES:,} samples): the filter run forward and "
+                             "backward over the recorded log and fused per sample (attitude "
+                             "and gyro bias; dualarc.estimators.smoother); given, a longer "
+                             "log is refused instead of estimated causally")
+    timing.add_argument("--causal", action="store_true",
+                        help="the forward (causal) filter alone, each sample from the samples "
+                             "up to it, as it would run on board")
     e.add_argument("--vehicle", default=None, choices=("generic", "aircraft"),
                    help="vehicle dynamics for the flight-regime logic (default: the log's "
                         "metadata 'vehicle', else generic)")
@@ -328,13 +340,25 @@ def run(args: argparse.Namespace) -> int:
                             magnetometer=not args.no_magnetometer)
     except ValueError as exc:
         raise UsageError(flagify(exc)) from None
-    if log.n_runs * log.n_samples > LONG_LOG_SAMPLES:
-        if getattr(args, "smooth", False):
-            raise UsageError(f"--smooth: the log has {log.n_runs * log.n_samples} samples, "
-                             f"more than the {LONG_LOG_SAMPLES} that are estimated in memory; "
-                             "the chunked estimate of a long log is causal only")
+    total = log.n_runs * log.n_samples
+    if getattr(args, "smooth", False) and total > SMOOTH_MAX_SAMPLES:
+        raise UsageError(f"--smooth: the log has {total} samples, more than the "
+                         f"{SMOOTH_MAX_SAMPLES} that are smoothed in memory; leave out "
+                         "--smooth (or pass --causal) for the causal estimate")
+    if total > LONG_LOG_SAMPLES:
         return _estimate_long(args, log, models, config, progress)
     return _estimate_once(args, log, models, config, progress)
+
+
+def _smoothing(args: argparse.Namespace, log: Any) -> tuple[bool, str]:
+    """Whether `dualarc estimate` smooths this log, and the note when it does not by size."""
+    if getattr(args, "causal", False):
+        return False, ""
+    total = log.n_runs * log.n_samples
+    if total > SMOOTH_MAX_SAMPLES:
+        return False, (f"causal estimate: the log has {total} samples, more than the "
+                       f"{SMOOTH_MAX_SAMPLES} that are smoothed in memory")
+    return True, ""
 
 
 def _plot_wanted(args: argparse.Namespace) -> tuple[bool, str]:
@@ -355,9 +379,12 @@ def _estimate_once(args: argparse.Namespace, log: Any, models: Any, config: Any,
     from ..readers import attitude_metrics
 
     t0 = time.perf_counter()
-    with progress.phase(f"estimating ({log.n_runs} run(s) x {log.n_samples} samples)",
-                        estimate_s=2e-6 * log.n_runs * log.n_samples + 0.5, tick=True):
-        if getattr(args, "smooth", False):
+    smoothed, size_note = _smoothing(args, log)
+    what = "smoothing" if smoothed else "estimating"
+    with progress.phase(f"{what} ({log.n_runs} run(s) x {log.n_samples} samples)",
+                        estimate_s=(8e-6 if smoothed else 2e-6) * log.n_runs * log.n_samples
+                        + 0.5, tick=True):
+        if smoothed:
             from ..estimators.smoother import smooth
 
             est = smooth(log, *models, config=config)
@@ -371,6 +398,8 @@ def _estimate_once(args: argparse.Namespace, log: Any, models: Any, config: Any,
                     "gravity_m_s2": est.metadata["gravity_m_s2"],
                     "gyro_sample": est.metadata["gyro_sample"], "health": health,
                     "wall_time_s": wall, **_frame_record(args)})
+    if size_note:
+        metrics["notes"] = [*metrics.get("notes", []), size_note]
     plot, plot_note = _plot_wanted(args)
     suffixes = ("-estimate.npz", "-metrics.json", "-estimate.png")
     with Staging(args.out, command="estimate") as stage:
@@ -393,7 +422,7 @@ def _estimate_once(args: argparse.Namespace, log: Any, models: Any, config: Any,
             json.dumps(metrics, indent=2))
         stage.commit()
     return _emit_estimate(args, log, metrics, est.label, est.bias[0, -1], final,
-                          [plot_note] if plot_note else [])
+                          [n for n in (plot_note, size_note) if n])
 
 
 # --------------------------------------------------------------------------- long logs

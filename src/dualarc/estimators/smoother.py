@@ -126,7 +126,12 @@ from .models import (
     ZeroRate,
 )
 
-__all__ = ["FUSIONS", "REVERSIBLE_MODELS", "reversed_log", "smooth"]
+__all__ = ["FUSIONS", "REVERSIBLE_MODELS", "SMOOTH_MAX_SAMPLES", "reversed_log", "smooth"]
+
+#: Samples (runs x samples) up to which ``dualarc estimate`` and ``dualarc.estimate`` smooth
+#: by default (both passes keep their full covariance at every sample); a longer log is
+#: estimated causally, with a note saying so.
+SMOOTH_MAX_SAMPLES = 1_000_000
 
 #: Model types whose observation is the same physics backward in time (exact types: a
 #: subclass such as ``AirData`` does not reverse with a sign).
