@@ -225,3 +225,28 @@ def test_bad_arguments():
         smooth(short)
     with pytest.raises(ValueError, match="initial_bias"):
         smooth(log, config=CFG, initial_bias=[0.0, 0.0])
+
+
+@pytest.mark.parametrize("scenario", ["phase1", "phase2", "phase3"])
+@pytest.mark.parametrize("turbulence", [None, "severe"])
+def test_gnss_never_hurts_the_smoothed_attitude(scenario, turbulence):
+    """With GNSS velocity the smoothed pitch and roll are no worse than the smoothed estimate
+    without it (gravity with the aircraft's flight-regime logic), each run's largest error,
+    averaged over 3 runs of the built-in plant, each thesis manoeuvre calm and in severe
+    turbulence (seed 21, never used to choose anything; on it the same holds on JSBSim's f16,
+    and for the 100 s turn: `benchmarks/bench_accuracy.py` style runs, docs/estimators.md)."""
+    from dualarc.estimators.filter import models_for
+    from dualarc.plant.scenarios import run_scenario
+    from dualarc.sensors.simulate import measure
+
+    rng = np.random.default_rng(21)
+    log = measure(run_scenario(scenario, turbulence=turbulence, rng=rng, batch=3), "thesis",
+                  rng)
+    q0 = log.truth["quaternion"][:, 0]
+    worst = {}
+    for mode in ("gravity", "gnss"):
+        est = smooth(log, *models_for(log, mode, vehicle="aircraft", magnetometer=False),
+                     initial=q0)
+        e = (est.euler - log.truth["euler"] + np.pi) % (2 * np.pi) - np.pi
+        worst[mode] = np.abs(e[..., :2]).max(axis=1).mean(axis=0)
+    assert np.all(worst["gnss"] <= worst["gravity"])
