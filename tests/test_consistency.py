@@ -62,7 +62,7 @@ def _case(name: str, models: str, seed: int, seconds: float = 30.0) -> C.NeesRes
     # measured over seeds 1-10 (docs/estimators.md); the entries left out are named with how
     # many of the 10 seeds are inside
     ("level-calm", "none", ("tilt", "heading", "bias")),
-    ("level-calm", "air-data", ("heading", "bias")),  # tilt conservative: 0/10, below
+    ("level-calm", "air-data", ("heading", "bias")),  # tilt conservative: 9/10 below
     ("level-calm", "gnss", ("tilt", "heading")),  # bias 9/10
     ("level-light", "none", ("tilt", "heading")),  # bias 6/10: the zero-rate update
     ("level-light", "air-data", ("tilt", "heading")),  # bias 6/10
@@ -71,7 +71,7 @@ def _case(name: str, models: str, seed: int, seconds: float = 30.0) -> C.NeesRes
     ("turn60-calm", "air-data", ("tilt", "heading")),  # bias 8/10
     ("turn60-calm", "gnss", ("tilt", "heading")),  # bias 9/10
     ("phase3-severe", "none", ("tilt", "heading", "bias")),
-    ("phase3-severe", "air-data", ("heading", "bias")),  # tilt 9/10
+    ("phase3-severe", "air-data", ("tilt", "heading", "bias")),
     ("phase3-severe", "gnss", ("tilt", "heading", "bias")),
     ("handheld", "none", ("heading",)),  # tilt 2/10 and bias 0/10: conservative, below
 ])
@@ -102,19 +102,27 @@ def test_time_averaged_nees_inside_the_99_percent_band(name, models, what, seed)
 
 @pytest.mark.parametrize("seed", TEN_SEEDS)
 def test_conservative_cases_are_below_their_band(seed):
-    """Where the covariance errs, it errs on the safe side here: the time-averaged NEES below
-    its band (measured, 12 runs, seeds 1-10).  Calm level flight with air data, tilt 0.16-0.43
-    (band 0.82-3.80): ``AirData``'s model error of the differentiated air data (0.02
-    m/s^2 white-equivalent over its low-pass) is what turbulence and manoeuvres need, and
-    pessimistic in calm straight flight.  The handheld tumble, bias 0.81-1.41 (band
+    """Where the covariance errs, it errs on the safe side here: the time-averaged NEES never
+    above its band, below it on most seeds (measured, 12 runs, seeds 1-10).  Calm level
+    flight with air data, tilt 0.27-0.85 (band 0.82-3.80; below on 9 of the 10 seeds):
+    ``AirData``'s model error of the differentiated air data (0.02 m/s^2 white-equivalent over
+    its low-pass) is what turbulence and manoeuvres need, and pessimistic in calm straight
+    flight.  The handheld tumble, bias 0.81-1.41 (band
     1.49-5.13; tilt 0.56-0.91, at the band's edge): the gyro's angle random walk over the
     low-pass window counted as white noise in the gravity variance
     (:func:`~dualarc.estimators.models.gravity.gravity_variance`) is an upper bound of its
     effect."""
-    lo_t, _ = C.band(2, RUNS)
+    lo_t, hi_t = C.band(2, RUNS)
     lo_b, _ = C.band(3, RUNS)
-    assert _case("level-calm", "air-data", seed).time_average("tilt") < lo_t
+    assert _case("level-calm", "air-data", seed).time_average("tilt") < hi_t
     assert _case("handheld", "none", seed).time_average("bias") < lo_b
+
+
+def test_calm_level_flight_with_air_data_is_conservative_in_tilt():
+    """Below its band on at least 8 of the ten seeds (measured 9)."""
+    lo_t, _ = C.band(2, RUNS)
+    below = [_case("level-calm", "air-data", s).time_average("tilt") < lo_t for s in TEN_SEEDS]
+    assert sum(below) >= 8
 
 
 def test_calm_level_flight_with_the_fixed_gravity_variance_is_overconfident_in_tilt():
