@@ -89,9 +89,9 @@ def broad_table(out: list[str]) -> None:
 def broad_heading_table(out: list[str]) -> None:
     """Heading RMSE (constant offset removed) on the BROAD trials: the 6-axis default, the
     default with the magnetometer, VQF's 6D and 9D (``updateBatch`` with ``imu_mag``)."""
-    from dualarc.attitude import quat_multiply
     from dualarc.estimators.filter import default_models
-    from dualarc.readers import Q_ENU_TO_NED, broad_rmse, heading_rmse, read_broad
+    from dualarc.frames import quaternion_from_frames, vectors_from_body
+    from dualarc.readers import broad_rmse, heading_rmse, read_broad
 
     files = sorted((_data_dir() / "broad").glob("*.hdf5"))
     if not files:
@@ -115,11 +115,12 @@ def broad_heading_table(out: list[str]) -> None:
                f"{np.degrees(heading_rmse(nine, log)[0]):.3f} "
                f"({np.degrees(broad_rmse(nine, log)):.3f})"]
         if vqf is not None:
-            res = vqf.VQF(log.dt).updateBatch(np.ascontiguousarray(log.gyro[0]),
-                                              np.ascontiguousarray(log.accel[0]),
-                                              np.ascontiguousarray(log.magnetometer[0]))
+            # VQF on the IMU's own z-up axes (FLU); its ENU quaternion into body FRD -> NED
+            res = vqf.VQF(log.dt).updateBatch(
+                *(np.ascontiguousarray(vectors_from_body(x[0], "FLU"))
+                  for x in (log.gyro, log.accel, log.magnetometer)))
             for key in ("quat6D", "quat9D"):
-                q = quat_multiply(Q_ENU_TO_NED, res[key])[None]
+                q = quaternion_from_frames(res[key], "FLU", "ENU")[None]
                 row.append(f"{np.degrees(heading_rmse(q, log)[0]):.3f}")
         else:
             row += ["(vqf not installed)"] * 2

@@ -90,10 +90,11 @@ def write_csv(npy: Path, out: Path, rows: int) -> None:
 
 
 def write_hdf5(npy: Path, out: Path) -> None:
-    """A BROAD-style trial: the synthetic IMU as ``imu_gyr`` / ``imu_acc`` (float64), the
-    attitude of a level sensor at rest as ``opt_quat`` (ENU, the same on every row: the
-    reference is not the synthetic truth, only its memory matters here), ``movement`` (False
-    in the first 10 s of every minute) and ``sampling_rate``."""
+    """A BROAD-style trial: the synthetic IMU as ``imu_gyr`` / ``imu_acc`` (float64) in
+    BROAD's z-up IMU axes (the synthetic FRD readings with y and z negated, which the reader
+    negates back), the attitude of a level sensor at rest as ``opt_quat`` (ENU, the same on
+    every row: the reference is not the synthetic truth, only its memory matters here),
+    ``movement`` (False in the first 10 s of every minute) and ``sampling_rate``."""
     import h5py
 
     g = np.load(npy / "gyro.npy", mmap_mode="r")
@@ -105,12 +106,13 @@ def write_hdf5(npy: Path, out: Path) -> None:
         da = fh.create_dataset("imu_acc", (n, 3), dtype="f8")
         dq = fh.create_dataset("opt_quat", (n, 4), dtype="f8")
         dm = fh.create_dataset("movement", (n,), dtype="u1")
-        # IMU->ENU of an IMU whose z axis points down (BROAD's IMU lies z up; ours is FRD)
-        q = np.array([0.0, 1 / np.sqrt(2), 1 / np.sqrt(2), 0.0])
+        # IMU->ENU of a level IMU lying z up (BROAD's IMU frame)
+        q = np.array([1.0, 0.0, 0.0, 0.0])
+        z_up = np.array([1.0, -1.0, -1.0])  # FRD -> the IMU's z-up axes
         for s0 in range(0, n, BLOCK):
             s1 = min(n, s0 + BLOCK)
-            dg[s0:s1] = g[s0:s1]
-            da[s0:s1] = a[s0:s1]
+            dg[s0:s1] = g[s0:s1] * z_up
+            da[s0:s1] = a[s0:s1] * z_up
             dq[s0:s1] = q
             dm[s0:s1] = (np.arange(s0, s1) / RATE) % 60.0 >= 10.0
 

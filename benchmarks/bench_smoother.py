@@ -25,10 +25,9 @@ from pathlib import Path
 import numpy as np
 
 from _timing import best_of
-from dualarc.attitude import quat_multiply
 from dualarc.estimators.filter import estimate
-from dualarc.estimators.peers import Q_ENU_TO_NED
 from dualarc.estimators.smoother import smooth
+from dualarc.frames import quaternion_from_frames, vectors_from_body
 from dualarc.readers import broad_rmse, read_broad
 from dualarc.sensors.log import SensorLog
 
@@ -48,13 +47,14 @@ def table(files: list[Path]) -> list[str]:
            "`vqf.offlineVQF` | smooth / offlineVQF |", "|---|---|---|---|---|---|"]
     for f in files:
         log = read_broad(f)
-        g = np.ascontiguousarray(log.gyro[0])
-        a = np.ascontiguousarray(log.accel[0])
+        # VQF on the IMU's own z-up axes (FLU), its ENU quaternion back into body FRD -> NED
+        g = np.ascontiguousarray(vectors_from_body(log.gyro[0], "FLU"))
+        a = np.ascontiguousarray(vectors_from_body(log.accel[0], "FLU"))
         causal = vqf.VQF(log.dt).updateBatch(g, a)["quat6D"]
         offline = vqf.offlineVQF(g, a, None, log.dt)["quat6D"]
         r = [broad_rmse(estimate(log), log), broad_rmse(smooth(log), log),
-             broad_rmse(quat_multiply(Q_ENU_TO_NED, causal)[None], log),
-             broad_rmse(quat_multiply(Q_ENU_TO_NED, offline)[None], log)]
+             broad_rmse(quaternion_from_frames(causal, "FLU", "ENU")[None], log),
+             broad_rmse(quaternion_from_frames(offline, "FLU", "ENU")[None], log)]
         deg = [f"{np.degrees(v):.3f}" for v in r]
         out.append(f"| {f.stem} | " + " | ".join(deg) + f" | {r[1] / r[3]:.3f} |")
     return out

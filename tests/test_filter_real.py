@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from dualarc.estimators.filter import default_models, estimate
-from dualarc.readers import Q_ENU_TO_NED, attitude_metrics, broad_rmse, read_px4
+from dualarc.readers import attitude_metrics, broad_rmse, read_px4
 from test_readers import BROAD, PX4, _broad, _need
 
 #: VQF 2.1 6D inclination RMSE (deg) on these trials, measured with the `peers` extra
@@ -21,17 +21,20 @@ VQF_HEADING = {"02": 0.709, "15": 1.143}
 
 
 def _vqf(key: str, log):
-    """VQF's online 9D estimate (quaternions body -> NED, (1, N, 4)), or None without vqf."""
+    """VQF's online 9D estimate (quaternions body -> NED, (1, N, 4)), or None without vqf.
+    VQF is given the IMU's own z-up axes (FLU: the reader's body y and z negated back, as
+    BROAD recorded them; VQF starts at the identity of its ENU frame, so this is the data it
+    was published on) and its quaternion is turned into body FRD -> NED."""
     try:
         import vqf
     except ImportError:
         return None
-    from dualarc.attitude import quat_multiply
+    from dualarc.frames import quaternion_from_frames, vectors_from_body
 
-    out = vqf.VQF(log.dt).updateBatch(np.ascontiguousarray(log.gyro[0]),
-                                     np.ascontiguousarray(log.accel[0]),
-                                     np.ascontiguousarray(log.magnetometer[0]))
-    return {k: quat_multiply(Q_ENU_TO_NED, out[k])[None] for k in ("quat6D", "quat9D")}
+    g, a, m = (np.ascontiguousarray(vectors_from_body(x[0], "FLU"))
+               for x in (log.gyro, log.accel, log.magnetometer))
+    out = vqf.VQF(log.dt).updateBatch(g, a, m)
+    return {k: quaternion_from_frames(out[k], "FLU", "ENU")[None] for k in ("quat6D", "quat9D")}
 
 
 def _block_se(ours_sq: np.ndarray, peer_sq: np.ndarray, time: np.ndarray,

@@ -16,7 +16,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dualarc.attitude import euler_to_quat, quat_multiply, quat_to_dcm_ned_to_body
+from dualarc.attitude import (
+    euler_to_quat,
+    quat_multiply,
+    quat_to_dcm_ned_to_body,
+    quat_to_euler,
+)
 from dualarc.cli import main
 from dualarc.readers import (
     Q_ENU_TO_NED,
@@ -119,9 +124,12 @@ def test_broad_reader_shapes_units_and_frames(key):
 
     rest = _rest(log) & ~nan_rows
     f = log.accel[0, rest]
-    # specific force at rest: |f| ~ g, pointing up, and the IMU lies flat with z up
+    # specific force at rest: |f| ~ g, pointing up; the IMU lies flat with its z up, which the
+    # reader turns into body z down: -g on z, as FRD reads at rest
     assert np.median(np.linalg.norm(f, axis=-1)) == pytest.approx(G0, rel=0.02)
-    assert np.median(f[:, 2]) > 9.5
+    assert np.median(f[:, 2]) < -9.5
+    assert "180 deg about its x axis" in meta["frames"]
+    assert meta["frame_conversion"]["body_from_imu"] == [[1, 0, 0], [0, -1, 0], [0, 0, -1]]
     # the reference predicts the accelerometer: f = A(q_ref) (0, 0, -g) within a few degrees
     pred = np.einsum("nij,j->ni", quat_to_dcm_ned_to_body(ref[rest]), [0.0, 0.0, -G0])
     cosang = np.sum(f * pred, axis=-1) / (np.linalg.norm(f, axis=-1) * G0)
@@ -171,6 +179,50 @@ def test_inclination_error_is_heading_free_and_nan_aware():
     assert broad_rmse(tilted, log) == pytest.approx(3.0 * DEG, abs=1e-9)
 
 
+def test_broad_style_file_of_a_known_attitude(tmp_path):
+    """A BROAD-style file (z-up IMU, ENU optical reference) of an IMU at rest at a known
+    attitude (body FRD -> NED: roll 20, pitch -10, yaw 30 deg), its datasets built with
+    scipy's rotations (independently of the reader): the reader returns that attitude as the
+    reference (to 1e-12), the specific force as body FRD reads it (``A(q) (0, 0, -g)``), the
+    magnetometer in the same axes, and the estimate finds roll and pitch without a frame
+    warning."""
+    h5py = pytest.importorskip("h5py")
+    from scipy.spatial.transform import Rotation
+
+    from dualarc.estimators.filter import estimate
+
+    n, rate = 3000, 285.714
+    R_bn = Rotation.from_euler("ZYX", [30.0, -10.0, 20.0], degrees=True).as_matrix()
+    M = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])  # v_ned = M v_enu
+    C = np.diag([1.0, -1.0, -1.0])                                     # v_body = C v_imu
+    R_opt = M.T @ R_bn @ C                                             # IMU -> ENU
+    x, y, z, w = Rotation.from_matrix(R_opt).as_quat()
+    rng = np.random.default_rng(3)
+    f_imu = R_opt.T @ np.array([0.0, 0.0, G0])       # at rest the specific force points up
+    m_enu = np.array([0.0, 20.0, -40.0])              # uT: north, down (northern hemisphere)
+    data = {"imu_gyr": 0.001 * rng.standard_normal((n, 3)),
+            "imu_acc": f_imu + 0.02 * rng.standard_normal((n, 3)),
+            "imu_mag": np.tile(R_opt.T @ m_enu, (n, 1)),
+            "opt_quat": np.tile([w, x, y, z], (n, 1)), "movement": np.zeros(n, bool)}
+    path = tmp_path / "known.hdf5"
+    with h5py.File(path, "w") as fh:
+        for k, v in data.items():
+            fh[k] = v
+        fh.attrs["sampling_rate"] = rate
+    log = read_broad(path)
+    q_bn = Rotation.from_matrix(R_bn).as_quat()[[3, 0, 1, 2]]
+    np.testing.assert_allclose(log.reference_quaternion[0], np.tile(q_bn, (n, 1)), atol=1e-12)
+    np.testing.assert_array_equal(log.accel[0], data["imu_acc"] @ C)
+    np.testing.assert_array_equal(log.gyro[0], data["imu_gyr"] @ C)
+    np.testing.assert_allclose(np.mean(log.accel[0], axis=0), R_bn.T @ [0.0, 0.0, -G0],
+                               atol=0.01)
+    np.testing.assert_allclose(log.magnetometer[0, 0], R_bn.T @ (M @ m_enu), atol=1e-12)
+    est = estimate(log)
+    assert "warnings" not in est.metadata["health"]
+    np.testing.assert_allclose(to_deg(est.euler[0, -1, :2]), [20.0, -10.0], atol=0.5)
+    assert to_deg(np.nanmax(inclination_error(est, log.reference_quaternion))) < 0.5
+
+
 # Inclination-RMSE bounds over the movement phase (deg) and why (peers: causal
 # ``vqf.VQF.updateBatch``, and Fusion):
 #   02 (slow rotation, no translation): VQF 0.43, Fusion 0.71.  The bound is Fusion's value:
@@ -213,14 +265,53 @@ def test_broad_single_imu_filter_inclination(key):
 
 
 def test_broad_metric_reproduces_vqf_published_here():
-    """Cross-check of frames and metric with an independent filter: VQF's ENU quaternion,
-    turned into NED by ``Q_ENU_TO_NED``, scores 0.429 deg on trial 02 (shared/notes/peers.md)."""
+    """Cross-check of frames and metric with an independent filter: VQF given the IMU's z-up
+    axes (FLU: the body's y and z negated back, as BROAD recorded them), its ENU quaternion
+    turned into body FRD -> NED, scores 0.429 deg on trial 02 (shared/notes/peers.md)."""
     vqf = pytest.importorskip("vqf", reason="vqf is not installed (optional cross-check)")
+    from dualarc.frames import quaternion_from_frames, vectors_from_body
+
     log = _broad("02")
-    out = vqf.VQF(log.dt).updateBatch(np.ascontiguousarray(log.gyro[0]),
-                                      np.ascontiguousarray(log.accel[0]))
-    q = quat_multiply(Q_ENU_TO_NED, out["quat6D"])[None]
+    out = vqf.VQF(log.dt).updateBatch(
+        np.ascontiguousarray(vectors_from_body(log.gyro[0], "FLU")),
+        np.ascontiguousarray(vectors_from_body(log.accel[0], "FLU")))
+    q = quaternion_from_frames(out["quat6D"], "FLU", "ENU")[None]
     assert to_deg(broad_rmse(q, log)) == pytest.approx(0.429, abs=0.01)
+
+
+@pytest.mark.parametrize("key", ["02", "15"])
+def test_broad_reader_converts_the_imu_frame(key):
+    """The reader's conversion against the file itself: gyro, accelerometer and magnetometer
+    are ``diag(1, -1, -1)`` times the datasets, exactly; the reference is the optical
+    quaternion with its ENU turned into NED and its body turned half a turn about x, checked
+    as rotation matrices (``R_ref = M_enu->ned R(opt_quat) C``); the estimate starts level
+    (no frame warning) and its roll at rest is near 0, not near 180 deg."""
+    h5py = pytest.importorskip("h5py")
+    from dualarc.attitude import quat_to_dcm
+    from dualarc.estimators.filter import estimate
+
+    log = _broad(key)
+    with h5py.File(BROAD[key], "r") as fh:
+        raw = {k: np.asarray(fh[k][()], dtype=float) for k in ("imu_gyr", "imu_acc", "imu_mag",
+                                                               "opt_quat")}
+    C = np.diag([1.0, -1.0, -1.0])
+    for name, field in (("imu_gyr", log.gyro), ("imu_acc", log.accel),
+                        ("imu_mag", log.magnetometer)):
+        np.testing.assert_array_equal(field[0], raw[name] @ C.T)
+    ok = np.all(np.isfinite(raw["opt_quat"]), axis=-1)
+    q_opt = raw["opt_quat"][ok] / np.linalg.norm(raw["opt_quat"][ok], axis=-1, keepdims=True)
+    M = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])  # v_ned = M v_enu
+    want = M @ quat_to_dcm(q_opt) @ C
+    np.testing.assert_allclose(quat_to_dcm(log.reference_quaternion[0, ok]), want, atol=1e-12)
+    assert np.all(np.isnan(log.reference_quaternion[0, ~ok]))
+    est = estimate(log)
+    assert not any("upside down" in w for w in est.metadata["health"].get("warnings", []))
+    rest = _rest(log) & ok
+    roll_est = to_deg(est.euler[0, rest, 0])
+    roll_ref = to_deg(quat_to_euler(log.reference_quaternion[0, rest])[:, 0])
+    print(f"trial {key}: roll at rest, estimate {np.median(roll_est):.2f} deg, reference "
+          f"{np.median(roll_ref):.2f} deg")
+    assert np.max(np.abs(roll_est)) < 10.0 and np.max(np.abs(roll_ref)) < 10.0
 
 
 # ----------------------------------------------------------------------------------------

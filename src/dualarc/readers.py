@@ -15,16 +15,25 @@ body vectors into NED.
 
 Frames of BROAD
 ---------------
-BROAD's IMU is not mounted in an aircraft: there is no "forward" axis.  The reader takes the
-**IMU sensor frame itself as the body frame** (gyro and accelerometer are passed through
-unrotated), and the **navigation frame is NED obtained from BROAD's ENU** by
-``x_NED = y_ENU, y_NED = x_ENU, z_NED = -z_ENU``.  That change of axes is a proper rotation
-(180 deg about ``(1, 1, 0)/sqrt 2``), :data:`Q_ENU_TO_NED`, so the reference is
-``q_ref = Q_ENU_TO_NED (x) q_opt`` (body->NED, as every estimator in the project).  BROAD's
-accelerometer gives specific force: lying flat (IMU z up) it reads about ``(0, 0, +9.81)``,
-which is ``A(q_ref) (0, 0, -g)`` because the IMU's z axis then points up, i.e. along NED -z.
-A level IMU therefore has roll about 180 deg in this frame; the BROAD metric (inclination) does
-not care, and roll/pitch errors are wrapped.
+BROAD's IMU is not mounted in an aircraft: there is no "forward" axis, and its z axis points
+up when it lies flat (its accelerometer then reads about ``(0, 0, +9.81)``).  The reader turns
+it into the project's frames (``docs/conventions.md``), so that a level IMU is level (roll and
+pitch near 0) and no frame warning fires:
+
+* **body** = the IMU sensor frame turned half a turn about its x axis, ``v_body = C v_imu``
+  with ``C = diag(1, -1, -1)`` (x kept, y and z negated: the FLU -> FRD change of
+  :data:`dualarc.frames.SENSOR_FRAMES`), applied to gyro, accelerometer and magnetometer;
+  lying flat the accelerometer then reads ``(0, 0, -9.81)``;
+* **navigation** = NED from BROAD's ENU, ``x_NED = y_ENU, y_NED = x_ENU, z_NED = -z_ENU``, a
+  proper rotation (180 deg about ``(1, 1, 0)/sqrt 2``), :data:`Q_ENU_TO_NED`;
+* so the reference (body->NED, as every estimator in the project) is
+  ``q_ref = Q_ENU_TO_NED (x) opt_quat (x) Q_BODY_TO_IMU``, with ``Q_BODY_TO_IMU = [0, 1, 0, 0]``
+  the same half turn (``R = C``; ``C^-1 = C``).
+
+Both halves are rotations of whole frames: a change of the body frame multiplies estimate and
+reference by the same quaternion on the right, so the BROAD metric (inclination, heading:
+``q_est (x) q_ref^-1``) is unchanged by it; only the Euler angles read differently (roll near
+0 instead of near 180 deg at rest).  ``truth['position_enu']`` stays in BROAD's ENU.
 """
 
 from __future__ import annotations
@@ -45,6 +54,7 @@ from .units import to_deg
 
 __all__ = [
     "BROAD_CITATION",
+    "Q_BODY_TO_IMU",
     "Q_ENU_TO_NED",
     "SUPPORTED_FORMATS",
     "attitude_metrics",
@@ -62,6 +72,9 @@ __all__ = [
 #: Rotation taking ENU coordinates to NED coordinates (``v_ned = R(Q) v_enu``): 180 deg about
 #: ``(1, 1, 0) / sqrt 2``, scalar first.
 Q_ENU_TO_NED = np.array([0.0, math.sqrt(0.5), math.sqrt(0.5), 0.0])
+#: BROAD's body frame (FRD-like) -> its IMU sensor frame (z up at rest): half a turn about x,
+#: ``v_imu = R(Q) v_body = diag(1, -1, -1) v_body`` (scalar first).
+Q_BODY_TO_IMU = np.array([0.0, 1.0, 0.0, 0.0])
 
 BROAD_CITATION = (
     "D. Laidig, M. Caruso, A. Cereatti, T. Seel, 'BROAD - A Benchmark for Robust Inertial "
@@ -215,11 +228,13 @@ def _refuse_foreign_links(path: Path, fh: Any, h5py: Any) -> None:
 def read_broad(path: str | Path) -> SensorLog:
     """Read one BROAD trial (HDF5) as a single-run :class:`SensorLog`.
 
-    * ``gyro`` = ``imu_gyr`` (rad/s), ``accel`` = ``imu_acc`` (m/s^2, specific force), both in
-      the IMU sensor frame, which is taken as the body frame (module docstring).
+    * ``gyro`` = ``C imu_gyr`` (rad/s), ``accel`` = ``C imu_acc`` (m/s^2, specific force;
+      about ``(0, 0, -9.81)`` lying flat), ``C = diag(1, -1, -1)``: the IMU sensor frame
+      (z up) turned half a turn about x into the project's z-down body frame (module
+      docstring; ``metadata['frames']`` says so).
     * ``time`` = ``k / sampling_rate`` (285.714 Hz; the file has no time stamps).
-    * ``reference_quaternion`` = ``Q_ENU_TO_NED (x) opt_quat`` (IMU->NED), renormalised,
-      ``q0 >= 0``; rows where the markers were occluded stay NaN.
+    * ``reference_quaternion`` = ``Q_ENU_TO_NED (x) opt_quat (x) Q_BODY_TO_IMU`` (body->NED),
+      renormalised, ``q0 >= 0``; rows where the markers were occluded stay NaN.
     * ``truth['movement']`` (1, N) bool: the benchmark's movement mask, the samples that count
       in its errors (:func:`broad_rmse`, :func:`attitude_metrics`).  ``truth['position_enu']``
       (1, N, 3) m: the optical position (``opt_pos``), unrotated.
@@ -227,7 +242,7 @@ def read_broad(path: str | Path) -> SensorLog:
       ``sample_rate_hz``, ``frames``, and ``gyro_noise_std`` / ``accel_noise_std`` (per sample,
       SI) estimated from the longest rest stretch outside the movement phase, from which the
       estimators take their default tuning.
-    * ``magnetometer`` = ``imu_mag`` (uT, IMU frame) when the file has it; the default models
+    * ``magnetometer`` = ``C imu_mag`` (uT, body frame) when the file has it; the default models
       then include :class:`~dualarc.estimators.models.Magnetometer` (heading).
     """
     path = _file(path)
@@ -314,14 +329,18 @@ def read_broad(path: str | Path) -> SensorLog:
         info = info.decode("utf-8", "replace")
     time = np.arange(n, dtype=float) / rate
 
-    # IMU->ENU to IMU->NED; occluded (NaN) rows stay NaN
+    # IMU (z up) -> body (z down): y and z negated, in place (exact: sign changes only)
+    for a in (gyro, accel):
+        a[:, 1:] *= -1.0
+    # IMU->ENU to body->NED; occluded (NaN) rows stay NaN
     ok = np.all(np.isfinite(q_opt), axis=-1)
     q_ref = _unit_quaternions(path, q_opt, "opt_quat", meta)
     del q_opt
     for s0 in range(0, n, 1 << 20):  # row by row: block by block, in place
         blk, ok_b = q_ref[s0 : s0 + (1 << 20)], ok[s0 : s0 + (1 << 20)]
         if np.any(ok_b):
-            blk[ok_b] = quat_normalize(quat_multiply(Q_ENU_TO_NED, blk[ok_b]))
+            blk[ok_b] = quat_normalize(quat_multiply(quat_multiply(Q_ENU_TO_NED, blk[ok_b]),
+                                                     Q_BODY_TO_IMU))
 
     rest = ~movement & np.all(np.isfinite(gyro), axis=-1) & np.all(np.isfinite(accel), axis=-1)
     noise = _rest_noise(gyro, accel, rest, rate)
@@ -343,19 +362,27 @@ def read_broad(path: str | Path) -> SensorLog:
         "reference": BROAD_REFERENCE,
         "sample_rate_hz": rate,
         "dt": 1.0 / rate,
-        "units": dict(UNITS, gyro="rad/s, IMU sensor frame (= body here)",
-                      accel="m/s^2, specific force, IMU sensor frame (lying flat: (0, 0, +9.81))"),
+        "units": dict(UNITS, gyro="rad/s, body frame (C imu_gyr)",
+                      accel="m/s^2, specific force, body frame (C imu_acc; lying flat: "
+                            "(0, 0, -9.81))"),
         "frames": (
-            "body = the IMU sensor frame (not an aircraft frame); navigation = NED from BROAD's "
-            "ENU (x_NED = y_ENU, y_NED = x_ENU, z_NED = -z_ENU); reference_quaternion = "
-            "Q_ENU_TO_NED (x) opt_quat, IMU->NED"
+            "converted by the reader: body = BROAD's IMU sensor frame (z up at rest; not an "
+            "aircraft frame) turned 180 deg about its x axis, v_body = diag(1, -1, -1) v_imu "
+            "for gyro, accelerometer and magnetometer (z down, as FRD); navigation = NED from "
+            "BROAD's ENU (x_NED = y_ENU, y_NED = x_ENU, z_NED = -z_ENU); "
+            "reference_quaternion = Q_ENU_TO_NED (x) opt_quat (x) Q_BODY_TO_IMU, body->NED "
+            "(Q_BODY_TO_IMU = [0, 1, 0, 0]); truth['position_enu'] stays ENU"
         ),
+        "frame_conversion": {"body_from_imu": [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0],
+                                               [0.0, 0.0, -1.0]],
+                             "q_body_to_imu": Q_BODY_TO_IMU.tolist(),
+                             "q_enu_to_ned": Q_ENU_TO_NED.tolist()},
         "gyro_noise_std": s_g,
         "accel_noise_std": s_f,
         "noise_estimate": noise_note,
         "movement_samples": int(movement.sum()),
         "reference_missing_samples": int((~ok).sum()),
-        "magnetometer": ("imu_mag, uT, IMU sensor frame" if "imu_mag" in arrays
+        "magnetometer": ("C imu_mag, uT, body frame" if "imu_mag" in arrays
                          else "none in the file"),
         "info": str(info),
     })
@@ -364,7 +391,11 @@ def read_broad(path: str | Path) -> SensorLog:
     truth: dict[str, np.ndarray] = {"movement": movement[None]}
     if pos is not None:
         truth["position_enu"] = pos[None]
-    mag = np.asarray(arrays["imu_mag"], dtype=float)[None] if "imu_mag" in arrays else None
+    mag = None
+    if "imu_mag" in arrays:
+        mag = np.array(arrays["imu_mag"], dtype=float)
+        mag[:, 1:] *= -1.0
+        mag = mag[None]
     return _build(path, time=time, gyro=gyro[None], accel=accel[None],
                   reference_quaternion=q_ref[None], magnetometer=mag, truth=truth,
                   metadata=meta)

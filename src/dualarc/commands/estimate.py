@@ -164,8 +164,8 @@ def estimate_plot(path: Path, est: Any, log: Any, title: str) -> None:
 
     t = est.time
     e = to_deg(est.euler[0])
-    # roll unwrapped: an upside-down sensor frame (BROAD: the IMU's z points up, roll near
-    # 180 deg) draws a continuous line, not +-180 deg jumps
+    # roll unwrapped: a sensor upside down (roll near 180 deg) draws a continuous line, not
+    # +-180 deg jumps
     e[:, 0] = unwrapped_roll(e[:, 0])
     fig = Figure(figsize=(9, 8))
     FigureCanvasAgg(fig)
