@@ -6,8 +6,10 @@ body vectors into NED.
 
 * :func:`read_broad` - a trial of the BROAD benchmark (HDF5; needs ``h5py``).
 * :func:`read_px4` - a PX4 flight log (ULog; needs ``pyulog``).
+* :func:`~dualarc.readers_ardupilot.read_ardupilot` - an ArduPilot DataFlash log (``.bin``;
+  needs ``pymavlink``).
 * :func:`read_log` - dispatch on the file extension (``.csv``, ``.npz``, ``.hdf5``/``.h5``,
-  ``.ulg``).
+  ``.ulg``, ``.bin``; :func:`log_format`).
 * :func:`inclination_error`, :func:`broad_rmse` - the BROAD benchmark's heading-free error
   (radians; :func:`broad_rmse_deg` in degrees, as the command line prints it).
 * :func:`attitude_metrics` - a summary of an estimate against the log's reference (a dict, in
@@ -49,6 +51,17 @@ from typing import Any
 import numpy as np
 
 from .attitude import quat_conjugate, quat_multiply, quat_normalize, quat_to_euler, tilt_angle
+from .readers_ardupilot import read_ardupilot
+from .readers_base import (
+    QUAT_REFUSE_TOL,
+    QUAT_RENORM_TOL,
+    build_log,
+    increasing_order,
+    interp_quaternion,
+    missing_extra,
+    require_file,
+    unit_quaternions,
+)
 from .sensors.log import UNITS, SensorLog, add_warning
 from .units import to_deg
 
@@ -64,6 +77,8 @@ __all__ = [
     "heading_rmse",
     "heading_rmse_deg",
     "inclination_error",
+    "log_format",
+    "read_ardupilot",
     "read_broad",
     "read_log",
     "read_px4",
@@ -90,6 +105,7 @@ SUPPORTED_FORMATS: dict[str, str] = {
     ".hdf5": "BROAD benchmark trial (read_broad, needs h5py)",
     ".h5": "BROAD benchmark trial (read_broad, needs h5py)",
     ".ulg": "PX4 ULog flight log (read_px4, needs pyulog)",
+    ".bin": "ArduPilot DataFlash log (read_ardupilot, needs pymavlink)",
 }
 
 #: Shortest stretch of rest (s) from which the reader estimates the sensor noise.
@@ -98,67 +114,6 @@ _MIN_REST_S = 2.0
 #: (the myon aktos-t of BROAD measures 0.08-0.13 deg/s and 0.04-0.07 m/s^2 at rest).
 _BROAD_GYRO_NOISE = 0.1 * math.pi / 180.0
 _BROAD_ACCEL_NOISE = 0.06
-#: A reference quaternion whose norm differs from 1 by more than this is renormalised and
-#: flagged (``metadata['reference_renormalised']`` and a warning); by more than
-#: :data:`QUAT_REFUSE_TOL` the file is refused.
-QUAT_RENORM_TOL = 1e-6
-QUAT_REFUSE_TOL = 1e-2
-
-
-def _missing_extra(package: str, what: str) -> ImportError:
-    return ImportError(
-        f"reading {what} needs the optional package '{package}', which is not installed; "
-        f"install it with `pip install {package}` (or `pip install dualarc[logs]`)"
-    )
-
-
-def _file(path: str | Path) -> Path:
-    path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"sensor log file not found: {path}")
-    if not path.is_file():
-        raise ValueError(f"sensor log path is not a file: {path}")
-    return path
-
-
-def _build(path: Path, **kw: Any) -> SensorLog:
-    """``SensorLog(**kw)``, its errors naming the file."""
-    try:
-        return SensorLog(**kw)
-    except (ValueError, TypeError) as exc:
-        raise type(exc)(f"{path}: {exc}") from None
-
-
-def _unit_quaternions(path: Path, q: np.ndarray, label: str, meta: dict[str, Any]
-                      ) -> np.ndarray:
-    """Finite rows of ``q`` (N, 4) normalised.  Rows off unit length by more than
-    :data:`QUAT_RENORM_TOL` are counted and flagged; beyond :data:`QUAT_REFUSE_TOL` the file is
-    refused (they are not rotations)."""
-    ok = np.all(np.isfinite(q), axis=-1)
-    norm = np.linalg.norm(q, axis=-1)
-    dev = np.where(ok, np.abs(norm - 1.0), 0.0)
-    bad = dev > QUAT_REFUSE_TOL
-    if np.any(bad):
-        rows = np.flatnonzero(bad)
-        raise ValueError(
-            f"{path}: {label} must hold unit quaternions; {rows.size} row(s) have |q| from "
-            f"{norm[bad].min():.6g} to {norm[bad].max():.6g} (more than {QUAT_REFUSE_TOL:g} "
-            f"from 1; first at row {int(rows[0])}): not rotations, so the file is refused "
-            "rather than renormalised"
-        )
-    off = dev > QUAT_RENORM_TOL
-    if np.any(off):
-        meta["reference_renormalised"] = {"samples": int(off.sum()),
-                                          "max_norm_error": float(dev.max())}
-        add_warning(meta, (
-            f"{label}: {int(off.sum())} row(s) not of unit length (|q| off by up to "
-            f"{float(dev.max()):.3g}, at most {QUAT_REFUSE_TOL:g} accepted); renormalised "
-            "(metadata['reference_renormalised'])"), stacklevel=4)
-    out = np.full(q.shape, np.nan)
-    out[ok] = q[ok] / norm[ok, None]
-    return out
-
-
 def _rest_noise(gyro: np.ndarray, accel: np.ndarray, rest: np.ndarray, rate: float):
     """Per-axis-mean white-noise std of gyro and accelerometer over the longest rest stretch
     (``rest`` mask), from first differences (``std(diff) / sqrt 2``: insensitive to a constant
@@ -245,11 +200,11 @@ def read_broad(path: str | Path) -> SensorLog:
     * ``magnetometer`` = ``C imu_mag`` (uT, body frame) when the file has it; the default models
       then include :class:`~dualarc.estimators.models.Magnetometer` (heading).
     """
-    path = _file(path)
+    path = require_file(path)
     try:
         import h5py
     except ImportError as exc:
-        raise _missing_extra("h5py", "BROAD HDF5 files") from exc
+        raise missing_extra("h5py", "BROAD HDF5 files") from exc
     meta: dict[str, Any] = {}
     try:
         fh = h5py.File(path, "r")
@@ -334,7 +289,7 @@ def read_broad(path: str | Path) -> SensorLog:
         a[:, 1:] *= -1.0
     # IMU->ENU to body->NED; occluded (NaN) rows stay NaN
     ok = np.all(np.isfinite(q_opt), axis=-1)
-    q_ref = _unit_quaternions(path, q_opt, "opt_quat", meta)
+    q_ref = unit_quaternions(path, q_opt, "opt_quat", meta)
     del q_opt
     for s0 in range(0, n, 1 << 20):  # row by row: block by block, in place
         blk, ok_b = q_ref[s0 : s0 + (1 << 20)], ok[s0 : s0 + (1 << 20)]
@@ -396,7 +351,7 @@ def read_broad(path: str | Path) -> SensorLog:
         mag = np.array(arrays["imu_mag"], dtype=float)
         mag[:, 1:] *= -1.0
         mag = mag[None]
-    return _build(path, time=time, gyro=gyro[None], accel=accel[None],
+    return build_log(path, time=time, gyro=gyro[None], accel=accel[None],
                   reference_quaternion=q_ref[None], magnetometer=mag, truth=truth,
                   metadata=meta)
 
@@ -420,34 +375,6 @@ def _columns(data: Mapping[str, np.ndarray], stem: str, n: int, topic: str, path
     if missing:
         raise ValueError(f"{path}: topic '{topic}' lacks field(s) {missing}")
     return np.stack([np.asarray(data[k], dtype=float) for k in keys], axis=-1)
-
-
-def _increasing(t_us: np.ndarray) -> tuple[np.ndarray, int]:
-    """Indices that sort ``t_us`` and keep the first of repeated time stamps; and how many
-    samples were dropped."""
-    order = np.argsort(t_us, kind="stable")
-    ts = t_us[order]
-    keep = np.concatenate([[True], np.diff(ts) > 0])
-    return order[keep], int((~keep).sum())
-
-
-def _interp_quaternion(t_src: np.ndarray, q_src: np.ndarray, t_dst: np.ndarray,
-                       max_gap: float) -> np.ndarray:
-    """Normalised linear interpolation (hemisphere-continuous) of unit quaternions; NaN rows
-    outside ``t_src`` and inside gaps longer than ``max_gap`` (same unit as the times)."""
-    q = np.array(q_src, dtype=float)
-    # make consecutive quaternions lie in the same hemisphere (q and -q are one attitude)
-    flip = np.concatenate([[False], np.sum(q[1:] * q[:-1], axis=-1) < 0.0])
-    sign = np.where(np.logical_xor.accumulate(flip), -1.0, 1.0)
-    q *= sign[:, None]
-    out = np.stack([np.interp(t_dst, t_src, q[:, i]) for i in range(4)], axis=-1)
-    out /= np.linalg.norm(out, axis=-1, keepdims=True)
-    out = np.where(out[:, :1] < 0.0, -out, out)
-    j = np.clip(np.searchsorted(t_src, t_dst), 1, t_src.size - 1)
-    gap = t_src[j] - t_src[j - 1]
-    bad = (t_dst < t_src[0]) | (t_dst > t_src[-1]) | (gap > max_gap)
-    out[bad] = np.nan
-    return out
 
 
 #: ULog message types (ULog file format, PX4 docs): a header byte outside these is corruption.
@@ -529,11 +456,11 @@ def read_px4(path: str | Path) -> SensorLog:
       sentence in ``metadata['warnings']`` (also emitted as a ``SensorLogWarning``).  What
       pyulog prints about the file is kept there too, not printed.
     """
-    path = _file(path)
+    path = require_file(path)
     try:
         from pyulog import ULog
     except ImportError as exc:
-        raise _missing_extra("pyulog", "PX4 ULog files") from exc
+        raise missing_extra("pyulog", "PX4 ULog files") from exc
     scan = _ulog_scan(path)
     if scan.get("bad_header"):
         raise ValueError(
@@ -562,7 +489,7 @@ def read_px4(path: str | Path) -> SensorLog:
     if "timestamp" not in sc.data or np.asarray(sc.data["timestamp"]).size == 0:
         raise ValueError(f"{path}: topic 'sensor_combined' holds no samples")
     t_us = np.asarray(sc.data["timestamp"], dtype=np.int64)
-    keep, dropped = _increasing(t_us)
+    keep, dropped = increasing_order(t_us)
     t_us = t_us[keep]
     gyro = _columns(sc.data, "gyro_rad", 3, "sensor_combined", path)[keep]
     accel = _columns(sc.data, "accelerometer_m_s2", 3, "sensor_combined", path)[keep]
@@ -583,7 +510,7 @@ def read_px4(path: str | Path) -> SensorLog:
         a_field = "timestamp_sample" if "timestamp_sample" in att.data else "timestamp"
         ta_us = np.asarray(att.data[a_field], dtype=np.int64)
         q_att = _columns(att.data, "q", 4, "vehicle_attitude", path)
-        ka, dropped_att = _increasing(ta_us)
+        ka, dropped_att = increasing_order(ta_us)
         ta_us, q_att = ta_us[ka], q_att[ka]
         norm_err = np.abs(np.linalg.norm(q_att, axis=-1) - 1.0)
         finite = np.all(np.isfinite(q_att), axis=-1)
@@ -605,7 +532,7 @@ def read_px4(path: str | Path) -> SensorLog:
         check["reference_left_out"] = int(np.count_nonzero(~finite))
         ta = (ta_us[finite] - t0).astype(float) * 1e-6
         if ta.size >= 2:
-            q_ref = _interp_quaternion(ta, q_att[finite], time, max_gap=0.2)
+            q_ref = interp_quaternion(ta, q_att[finite], time, max_gap=0.2)
 
     gyro_ok = np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel))
     rate = 1.0 / float(np.median(np.diff(time))) if time.size > 1 else 0.0
@@ -660,7 +587,7 @@ def read_px4(path: str | Path) -> SensorLog:
                         "stamp dropped to keep time strictly increasing")
     if not gyro_ok:
         meta["allow_missing"] = True
-    return _build(path, time=time, gyro=gyro[None], accel=accel[None],
+    return build_log(path, time=time, gyro=gyro[None], accel=accel[None],
                   reference_quaternion=None if q_ref is None else q_ref[None],
                   magnetometer=None if mag is None else mag[None], metadata=meta)
 
@@ -699,12 +626,9 @@ def _file_check(ulog: Any, scan: Mapping[str, Any], printed: str, meta: dict[str
 # ----------------------------------------------------------------------------------------
 # dispatch
 # ----------------------------------------------------------------------------------------
-def read_log(path: str | Path, **kwargs: Any) -> SensorLog:
-    """Read a sensor log, choosing the reader by extension (:data:`SUPPORTED_FORMATS`):
-    ``.csv`` -> :meth:`SensorLog.from_csv` (``kwargs`` passed on), ``.npz`` ->
-    :meth:`SensorLog.load`, ``.hdf5`` / ``.h5`` -> :func:`read_broad`, ``.ulg`` ->
-    :func:`read_px4`.  Unknown extensions raise ``ValueError``; a missing file
-    ``FileNotFoundError``; a missing optional package ``ImportError``."""
+def log_format(path: str | Path) -> str:
+    """The key of :data:`SUPPORTED_FORMATS` that reads ``path`` (its extension, lower case);
+    ``ValueError`` listing the formats for any other."""
     path = Path(path)
     ext = path.suffix.lower()
     if ext not in SUPPORTED_FORMATS:
@@ -712,7 +636,19 @@ def read_log(path: str | Path, **kwargs: Any) -> SensorLog:
         raise ValueError(
             f"unknown sensor log format '{ext or path.name}' ({path}); supported: {listing}"
         )
-    _file(path)
+    return ext
+
+
+def read_log(path: str | Path, **kwargs: Any) -> SensorLog:
+    """Read a sensor log, choosing the reader by :func:`log_format` (:data:`SUPPORTED_FORMATS`):
+    ``.csv`` -> :meth:`SensorLog.from_csv` (``kwargs`` passed on), ``.npz`` ->
+    :meth:`SensorLog.load`, ``.hdf5`` / ``.h5`` -> :func:`read_broad`, ``.ulg`` ->
+    :func:`read_px4`, ``.bin`` -> :func:`read_ardupilot`.  Unknown extensions raise
+    ``ValueError``; a missing file ``FileNotFoundError``; a missing optional package
+    ``ImportError``."""
+    path = Path(path)
+    ext = log_format(path)
+    require_file(path)
     if ext == ".csv":
         return SensorLog.from_csv(path, **kwargs)
     if kwargs:
@@ -721,6 +657,8 @@ def read_log(path: str | Path, **kwargs: Any) -> SensorLog:
         return SensorLog.load(path)
     if ext in (".hdf5", ".h5"):
         return read_broad(path)
+    if ext == ".bin":
+        return read_ardupilot(path)
     return read_px4(path)
 
 

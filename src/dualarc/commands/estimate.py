@@ -200,7 +200,7 @@ def estimate_plot(path: Path, est: Any, log: Any, title: str) -> None:
 def _check_inputs(args: argparse.Namespace) -> None:
     """The option values, the log file's existence and format, and an --out that is a file:
     all before the log is read."""
-    from ..readers import SUPPORTED_FORMATS
+    from ..readers import log_format
 
     gyro_max_deg_s = to_deg(GYRO_NOISE_MAX)
     if args.gyro_noise is not None and not (math.isfinite(args.gyro_noise)
@@ -216,10 +216,7 @@ def _check_inputs(args: argparse.Namespace) -> None:
     check_float("--gravity", args.gravity, low=9.0, high=10.5, unit="m/s^2")
     if not args.log.exists():
         raise FileNotFoundError(f"sensor log file not found: {args.log}")
-    if args.log.suffix.lower() not in SUPPORTED_FORMATS:
-        listing = "; ".join(f"{k} ({v})" for k, v in SUPPORTED_FORMATS.items())
-        raise ValueError(f"unknown sensor log format '{args.log.suffix or args.log.name}' "
-                         f"({args.log}); supported: {listing}")
+    log_format(args.log)  # a format read_log knows, or the error listing them
     if args.out.exists() and not args.out.is_dir():
         check_out(args.out, force=args.force)  # an existing file: fails at once
 

@@ -820,9 +820,10 @@ class SensorLog:
         and ``da.estimate(df)`` reads back).
 
         The alignment rule: the log's own time base.  Every field of a SensorLog is already
-        per sample of ``time`` (a reader puts a slower source on the IMU's samples, NaN
-        between its fixes), so the rows are the samples and nothing is resampled or
-        interpolated; NaN marks a value absent at that sample.  ``run`` selects the run when
+        per sample of ``time`` (a reader puts a slower source on the IMU's samples by the
+        rule it states in ``metadata['time_alignment']``, ``docs/sensor-log.md``), so the
+        rows are the samples and nothing is resampled or interpolated here; NaN marks a
+        value absent at that sample.  ``run`` selects the run when
         ``B > 1``.  ``df.attrs`` holds ``metadata`` (the log's) and ``units`` (by column)."""
         try:
             import pandas as pd
@@ -846,6 +847,9 @@ class SensorLog:
         df.attrs["units"] = {n: _column_unit(n) for n in names}
         df.attrs["alignment"] = ("the log's own time base: every field per sample of time_s, "
                                  "NaN where a source has no value; nothing resampled")
+        rule = self.metadata.get("time_alignment")
+        if rule:
+            df.attrs["alignment"] += f"; the reader put its streams on it so: {rule}"
         return df
 
     def to_csv(self, path: str | Path, *, run: int | None = None) -> Path:

@@ -1,0 +1,151 @@
+"""What the readers of recorded logs share: file and package checks, the construction of a
+:class:`~dualarc.sensors.log.SensorLog` whose errors name the file, and the alignment of
+streams recorded at their own rates onto one time grid.
+
+The alignment rules (``docs/sensor-log.md``, "Time alignment"), applied by every reader of a
+log with several streams (PX4 ULog, ArduPilot DataFlash, ROS 2 bags):
+
+* the **IMU's samples are the time grid** (gyro and accelerometer come in one message);
+* an **attitude reference** is interpolated onto it (:func:`interp_quaternion`: normalised
+  linear interpolation, NaN outside its record and across its gaps);
+* a **slowly sampled signal** that the filter reads at every sample (airspeed, the
+  magnetometer) is held (:func:`hold_last`: the latest sample at or before each grid time, NaN
+  before the first and once the latest is older than a maximum age);
+* an **event** (a GNSS velocity fix) goes to the first grid sample at or after its time stamp
+  (:func:`place_events`), NaN elsewhere: nothing is used before it was measured, and a fix
+  counts once.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .sensors.log import SensorLog, add_warning
+
+__all__ = ["QUAT_REFUSE_TOL", "QUAT_RENORM_TOL", "build_log", "hold_last", "increasing_order",
+           "interp_quaternion", "missing_extra", "place_events", "require_file",
+           "unit_quaternions"]
+
+#: A reference quaternion whose norm differs from 1 by more than this is renormalised and
+#: flagged (``metadata['reference_renormalised']`` and a warning); by more than
+#: :data:`QUAT_REFUSE_TOL` the file is refused.
+QUAT_RENORM_TOL = 1e-6
+QUAT_REFUSE_TOL = 1e-2
+
+
+def missing_extra(package: str, what: str, extra: str = "logs") -> ImportError:
+    """The error for a missing optional package: which, what for, and how to install it."""
+    return ImportError(
+        f"reading {what} needs the optional package '{package}', which is not installed; "
+        f"install it with `pip install {package}` (or `pip install dualarc[{extra}]`)"
+    )
+
+
+def require_file(path: str | Path) -> Path:
+    """``path`` as a :class:`~pathlib.Path`, checked to be an existing file."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"sensor log file not found: {path}")
+    if not path.is_file():
+        raise ValueError(f"sensor log path is not a file: {path}")
+    return path
+
+
+def build_log(path: Path, **kw: Any) -> SensorLog:
+    """``SensorLog(**kw)``, its errors naming the file."""
+    try:
+        return SensorLog(**kw)
+    except (ValueError, TypeError) as exc:
+        raise type(exc)(f"{path}: {exc}") from None
+
+
+def unit_quaternions(path: Path, q: np.ndarray, label: str, meta: dict[str, Any]
+                     ) -> np.ndarray:
+    """Finite rows of ``q`` (N, 4) normalised.  Rows off unit length by more than
+    :data:`QUAT_RENORM_TOL` are counted and flagged; beyond :data:`QUAT_REFUSE_TOL` the file is
+    refused (they are not rotations)."""
+    ok = np.all(np.isfinite(q), axis=-1)
+    norm = np.linalg.norm(q, axis=-1)
+    dev = np.where(ok, np.abs(norm - 1.0), 0.0)
+    bad = dev > QUAT_REFUSE_TOL
+    if np.any(bad):
+        rows = np.flatnonzero(bad)
+        raise ValueError(
+            f"{path}: {label} must hold unit quaternions; {rows.size} row(s) have |q| from "
+            f"{norm[bad].min():.6g} to {norm[bad].max():.6g} (more than {QUAT_REFUSE_TOL:g} "
+            f"from 1; first at row {int(rows[0])}): not rotations, so the file is refused "
+            "rather than renormalised"
+        )
+    off = dev > QUAT_RENORM_TOL
+    if np.any(off):
+        meta["reference_renormalised"] = {"samples": int(off.sum()),
+                                          "max_norm_error": float(dev.max())}
+        add_warning(meta, (
+            f"{label}: {int(off.sum())} row(s) not of unit length (|q| off by up to "
+            f"{float(dev.max()):.3g}, at most {QUAT_REFUSE_TOL:g} accepted); renormalised "
+            "(metadata['reference_renormalised'])"), stacklevel=4)
+    out = np.full(q.shape, np.nan)
+    out[ok] = q[ok] / norm[ok, None]
+    return out
+
+
+def increasing_order(t: np.ndarray) -> tuple[np.ndarray, int]:
+    """Indices that sort the time stamps ``t`` and keep the first of repeated ones; and how
+    many samples were dropped."""
+    order = np.argsort(t, kind="stable")
+    ts = t[order]
+    keep = np.concatenate([[True], np.diff(ts) > 0])
+    return order[keep], int((~keep).sum())
+
+
+def interp_quaternion(t_src: np.ndarray, q_src: np.ndarray, t_dst: np.ndarray,
+                      max_gap: float) -> np.ndarray:
+    """Normalised linear interpolation (hemisphere-continuous) of unit quaternions; NaN rows
+    outside ``t_src`` and inside gaps longer than ``max_gap`` (same unit as the times)."""
+    q = np.array(q_src, dtype=float)
+    # make consecutive quaternions lie in the same hemisphere (q and -q are one attitude)
+    flip = np.concatenate([[False], np.sum(q[1:] * q[:-1], axis=-1) < 0.0])
+    sign = np.where(np.logical_xor.accumulate(flip), -1.0, 1.0)
+    q *= sign[:, None]
+    out = np.stack([np.interp(t_dst, t_src, q[:, i]) for i in range(4)], axis=-1)
+    out /= np.linalg.norm(out, axis=-1, keepdims=True)
+    out = np.where(out[:, :1] < 0.0, -out, out)
+    j = np.clip(np.searchsorted(t_src, t_dst), 1, t_src.size - 1)
+    gap = t_src[j] - t_src[j - 1]
+    bad = (t_dst < t_src[0]) | (t_dst > t_src[-1]) | (gap > max_gap)
+    out[bad] = np.nan
+    return out
+
+
+def hold_last(t_src: np.ndarray, values: np.ndarray, t_dst: np.ndarray,
+              max_age: float) -> np.ndarray:
+    """Zero-order hold: at each ``t_dst`` the latest row of ``values`` whose time ``t_src``
+    (increasing) is at or before it; NaN before the first and where that row is older than
+    ``max_age`` (same unit as the times).  ``values`` (M,) or (M, k)."""
+    v = np.asarray(values, dtype=float)
+    out = np.full((t_dst.size, *v.shape[1:]), np.nan)
+    if t_src.size == 0:
+        return out
+    j = np.searchsorted(t_src, t_dst, side="right") - 1
+    ok = j >= 0
+    ok[ok] &= (t_dst[ok] - t_src[j[ok]]) <= max_age
+    out[ok] = v[j[ok]]
+    return out
+
+
+def place_events(t_src: np.ndarray, values: np.ndarray, t_dst: np.ndarray
+                 ) -> tuple[np.ndarray, int]:
+    """Each row of ``values`` (time ``t_src``, increasing) at the first ``t_dst`` sample at or
+    after its time, NaN elsewhere; of rows that land on one sample the latest is kept.
+    Returns the (N, ...) array and how many rows were not placed (after the last sample, or
+    superseded on the same sample)."""
+    v = np.asarray(values, dtype=float)
+    out = np.full((t_dst.size, *v.shape[1:]), np.nan)
+    k = np.searchsorted(t_dst, t_src, side="left")
+    # the last row of each run of equal k (k does not decrease), and only inside the grid
+    last = np.concatenate([k[1:] != k[:-1], [True]]) & (k < t_dst.size)
+    out[k[last]] = v[last]
+    return out, int(t_src.size - np.count_nonzero(last))
