@@ -97,10 +97,13 @@ class Estimate(AttitudeEstimate):
 
 
 def read_log(path: str | Path, **kwargs: Any) -> SensorLog:
-    """Read a sensor log of any supported format (.csv, .npz, BROAD .hdf5/.h5, PX4 .ulg):
-    :func:`dualarc.readers.read_log` (``kwargs`` go to the CSV reader: ``allow_missing``,
-    ``unknown_columns``, ``metadata``, ``geometry``).  A CSV sidecar's ``"frame"`` key (e.g.
-    ``"FLU"``) is kept in ``log.metadata`` and honoured by :func:`estimate`."""
+    """Read a sensor log of any supported format (.csv, .npz, BROAD .hdf5/.h5, PX4 .ulg,
+    ArduPilot .bin, a ROS 2 bag's folder or its .db3/.mcap): :func:`dualarc.readers.read_log`
+    (``kwargs`` go to the CSV reader: ``allow_missing``, ``unknown_columns``, ``metadata``,
+    ``geometry``; or to the bag reader: ``topic``, ``velocity_topic``,
+    ``magnetometer_topic``).  A CSV sidecar's ``"frame"`` key (e.g. ``"FLU"``) is kept in
+    ``log.metadata`` and honoured by :func:`estimate`; the readers of BROAD, PX4, ArduPilot
+    and ROS logs return body FRD / NED themselves (``log.metadata['frames']``)."""
     return readers.read_log(path, **kwargs)
 
 

@@ -8,8 +8,10 @@ body vectors into NED.
 * :func:`read_px4` - a PX4 flight log (ULog; needs ``pyulog``).
 * :func:`~dualarc.readers_ardupilot.read_ardupilot` - an ArduPilot DataFlash log (``.bin``;
   needs ``pymavlink``).
+* :func:`~dualarc.readers_ros.read_rosbag` - a ROS 2 bag (a folder with ``metadata.yaml``,
+  or its ``.db3`` / ``.mcap`` file; needs ``rosbags``).
 * :func:`read_log` - dispatch on the file extension (``.csv``, ``.npz``, ``.hdf5``/``.h5``,
-  ``.ulg``, ``.bin``; :func:`log_format`).
+  ``.ulg``, ``.bin``, ``.db3``, ``.mcap``) or a bag's folder (:func:`log_format`).
 * :func:`inclination_error`, :func:`broad_rmse` - the BROAD benchmark's heading-free error
   (radians; :func:`broad_rmse_deg` in degrees, as the command line prints it).
 * :func:`attitude_metrics` - a summary of an estimate against the log's reference (a dict, in
@@ -62,6 +64,7 @@ from .readers_base import (
     require_file,
     unit_quaternions,
 )
+from .readers_ros import read_rosbag
 from .sensors.log import UNITS, SensorLog, add_warning
 from .units import to_deg
 
@@ -82,6 +85,7 @@ __all__ = [
     "read_broad",
     "read_log",
     "read_px4",
+    "read_rosbag",
 ]
 
 #: Rotation taking ENU coordinates to NED coordinates (``v_ned = R(Q) v_enu``): 180 deg about
@@ -98,7 +102,9 @@ BROAD_CITATION = (
 BROAD_REFERENCE = "optical motion capture (BROAD opt_quat)"
 PX4_REFERENCE = "PX4 vehicle_attitude (PX4's own estimate, not ground truth)"
 
-#: Extension -> what reads it.
+#: The key of :data:`SUPPORTED_FORMATS` for a folder (a ROS 2 bag).
+BAG_FOLDER = "(folder with metadata.yaml)"
+#: Extension (or :data:`BAG_FOLDER`) -> what reads it.
 SUPPORTED_FORMATS: dict[str, str] = {
     ".csv": "CSV sensor log (SensorLog.from_csv, docs/sensor-log.md)",
     ".npz": "binary sensor log (SensorLog.load)",
@@ -106,7 +112,12 @@ SUPPORTED_FORMATS: dict[str, str] = {
     ".h5": "BROAD benchmark trial (read_broad, needs h5py)",
     ".ulg": "PX4 ULog flight log (read_px4, needs pyulog)",
     ".bin": "ArduPilot DataFlash log (read_ardupilot, needs pymavlink)",
+    ".db3": "ROS 2 bag, sqlite3 storage (read_rosbag, needs rosbags)",
+    ".mcap": "ROS 2 bag, MCAP storage (read_rosbag, needs rosbags)",
+    BAG_FOLDER: "ROS 2 bag: the folder holding its metadata.yaml (read_rosbag, needs rosbags)",
 }
+#: Options :func:`read_log` passes on, by format (CSV: all of them, to SensorLog.from_csv).
+ROSBAG_OPTIONS = ("topic", "velocity_topic", "magnetometer_topic")
 
 #: Shortest stretch of rest (s) from which the reader estimates the sensor noise.
 _MIN_REST_S = 2.0
@@ -627,9 +638,16 @@ def _file_check(ulog: Any, scan: Mapping[str, Any], printed: str, meta: dict[str
 # dispatch
 # ----------------------------------------------------------------------------------------
 def log_format(path: str | Path) -> str:
-    """The key of :data:`SUPPORTED_FORMATS` that reads ``path`` (its extension, lower case);
-    ``ValueError`` listing the formats for any other."""
+    """The key of :data:`SUPPORTED_FORMATS` that reads ``path``: its extension (lower case),
+    or :data:`BAG_FOLDER` for a folder holding ``metadata.yaml``; ``ValueError`` listing the
+    formats for any other."""
     path = Path(path)
+    if path.is_dir():
+        if (path / "metadata.yaml").is_file():
+            return BAG_FOLDER
+        raise ValueError(f"sensor log path is a folder without metadata.yaml: {path}; a ROS 2 "
+                         "bag's folder holds metadata.yaml beside its .db3 or .mcap file, and "
+                         "every other format is a file")
     ext = path.suffix.lower()
     if ext not in SUPPORTED_FORMATS:
         listing = "; ".join(f"{k} ({v})" for k, v in SUPPORTED_FORMATS.items())
@@ -639,20 +657,34 @@ def log_format(path: str | Path) -> str:
     return ext
 
 
+def _options(kwargs: dict[str, Any], allowed: tuple[str, ...], what: str) -> dict[str, Any]:
+    """``kwargs`` checked against the options a format takes."""
+    extra = sorted(set(kwargs) - set(allowed))
+    if extra:
+        takes = f"it takes {list(allowed)}" if allowed else "it takes none"
+        raise TypeError(f"read_log: options {extra} do not apply to {what} ({takes}; the CSV "
+                        "reader's apply to CSV files only)")
+    return kwargs
+
+
 def read_log(path: str | Path, **kwargs: Any) -> SensorLog:
     """Read a sensor log, choosing the reader by :func:`log_format` (:data:`SUPPORTED_FORMATS`):
     ``.csv`` -> :meth:`SensorLog.from_csv` (``kwargs`` passed on), ``.npz`` ->
     :meth:`SensorLog.load`, ``.hdf5`` / ``.h5`` -> :func:`read_broad`, ``.ulg`` ->
-    :func:`read_px4`, ``.bin`` -> :func:`read_ardupilot`.  Unknown extensions raise
-    ``ValueError``; a missing file ``FileNotFoundError``; a missing optional package
-    ``ImportError``."""
+    :func:`read_px4`, ``.bin`` -> :func:`read_ardupilot`, a bag's folder, ``.db3`` or
+    ``.mcap`` -> :func:`read_rosbag` (``kwargs``: :data:`ROSBAG_OPTIONS`, e.g. ``topic=``).
+    Unknown extensions raise ``ValueError``; a missing file ``FileNotFoundError``; a missing
+    optional package ``ImportError``."""
     path = Path(path)
     ext = log_format(path)
+    if ext == BAG_FOLDER:
+        return read_rosbag(path, **_options(kwargs, ROSBAG_OPTIONS, "ROS 2 bags"))
     require_file(path)
     if ext == ".csv":
         return SensorLog.from_csv(path, **kwargs)
-    if kwargs:
-        raise TypeError(f"read_log: options {sorted(kwargs)} apply to CSV files only")
+    if ext in (".db3", ".mcap"):
+        return read_rosbag(path, **_options(kwargs, ROSBAG_OPTIONS, "ROS 2 bags"))
+    _options(kwargs, (), "this format")
     if ext == ".npz":
         return SensorLog.load(path)
     if ext in (".hdf5", ".h5"):
