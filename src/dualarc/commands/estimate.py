@@ -1,5 +1,6 @@
 """``dualarc estimate``: estimate attitude and gyro bias from a sensor log (.csv, .npz, BROAD
-.hdf5/.h5, PX4 .ulg) with the composable error-state filter (:mod:`dualarc.estimators.filter`),
+.hdf5/.h5, PX4 .ulg, ArduPilot .bin, a ROS 2 bag's folder or .db3/.mcap) with the composable
+error-state filter (:mod:`dualarc.estimators.filter`),
 fusing by default every aiding source the log holds.  It writes ``<stem>-estimate.npz``,
 ``<stem>-metrics.json`` (with the filter's health record) and the plot ``<stem>-estimate.png``.
 
@@ -57,9 +58,10 @@ def add_parser(subparsers: argparse._SubParsersAction,
     e = subparsers.add_parser(
         "estimate", parents=[common],
         help="estimate attitude and gyro bias from a sensor log (CSV, NPZ, BROAD HDF5, PX4 "
-             "ULog)",
+             "ULog, ArduPilot DataFlash, ROS 2 bag)",
         description="Estimate attitude and gyro bias from a sensor log (.csv, .npz, BROAD "
-                    ".hdf5/.h5, PX4 .ulg) with the composable error-state filter "
+                    ".hdf5/.h5, PX4 .ulg, ArduPilot .bin, a ROS 2 bag's folder or its "
+                    ".db3/.mcap) with the composable error-state filter "
                     "(dualarc.estimators.filter): by default it fuses every aiding source "
                     "the log holds (GNSS velocity, else air data, else the accelerometer "
                     "alone, with rest and turn detection; the magnetometer's heading when "
@@ -70,7 +72,7 @@ def add_parser(subparsers: argparse._SubParsersAction,
                     "chunks, in bounded memory, into <stem>-estimate/ (.npy files that open "
                     "memory-mapped), its metrics on at most 1,000,000 samples per run, no "
                     "plot.")
-    e.add_argument("log", type=Path, help="sensor log file")
+    e.add_argument("log", type=Path, help="sensor log file (or a ROS 2 bag's folder)")
     e.add_argument("--mode", default="auto", choices=("auto", "gravity", "gnss", "thesis"),
                    help="aiding: auto (every source the log holds; default), gravity from "
                         "the accelerometers, GNSS velocity, or the thesis pipeline fed the "
