@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import mmap
 import re
 from pathlib import Path
 from typing import Any
@@ -78,14 +79,14 @@ _FIRMWARE = re.compile(r"^(ArduPlane|ArduCopter|ArduRover|Rover|ArduSub|AntennaT
                        r"|ArduHeli)\b")
 
 
-def dataflash_scan(data: bytes) -> dict[str, Any]:
+def dataflash_scan(data: bytes | mmap.mmap) -> dict[str, Any]:
     """Walk the messages of a DataFlash log (lengths from its FMT messages): how many,
     whether the last is cut short (``truncated_bytes``), bytes that are no message
     (``bad_bytes``, first at ``bad_at``; zero or 0xFF padding after the last message is
     ``padding_bytes``)."""
     out: dict[str, Any] = {"file_bytes": len(data), "messages": 0, "truncated_bytes": 0,
                            "bad_bytes": 0, "bad_at": None, "padding_bytes": 0}
-    if not data.startswith(DATAFLASH_HEAD + bytes([FMT_ID])):
+    if data[:3] != DATAFLASH_HEAD + bytes([FMT_ID]):
         out["bad_header"] = True
         return out
     lengths = {FMT_ID: FMT_LENGTH}
@@ -95,7 +96,7 @@ def dataflash_scan(data: bytes) -> dict[str, Any]:
         if data[pos : pos + 2] != DATAFLASH_HEAD or kind not in lengths:
             nxt = data.find(DATAFLASH_HEAD, pos + 1)
             stop = end if nxt < 0 else nxt
-            if nxt < 0 and not data[pos:].strip(b"\x00\xff"):
+            if nxt < 0 and not bytes(data[pos:]).strip(b"\x00\xff"):
                 out["padding_bytes"] = end - pos
             else:
                 out["bad_at"] = pos if out["bad_at"] is None else out["bad_at"]
@@ -115,6 +116,15 @@ def dataflash_scan(data: bytes) -> dict[str, Any]:
         out["truncated_bytes"] = end - pos
     out["messages"] = n
     return out
+
+
+def _scan_file(path: Path) -> dict[str, Any]:
+    """:func:`dataflash_scan` of the file, memory-mapped (not read into memory)."""
+    with path.open("rb") as fh:
+        if path.stat().st_size == 0:
+            return dataflash_scan(b"")
+        with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as data:
+            return dataflash_scan(data)
 
 
 def _collect(path: Path, damaged: bool) -> tuple[dict[str, list[dict[str, Any]]], list[str],
@@ -338,7 +348,7 @@ def read_ardupilot(path: str | Path) -> SensorLog:
       as a DataFlash log, or has no IMU message, is refused naming the file.
     """
     path = require_file(path)
-    scan = dataflash_scan(path.read_bytes())
+    scan = _scan_file(path)
     if scan.get("bad_header"):
         raise ValueError(
             f"{path}: not an ArduPilot DataFlash log (a DataFlash .bin log starts with the "
