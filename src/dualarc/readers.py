@@ -6,8 +6,12 @@ body vectors into NED.
 
 * :func:`read_broad` - a trial of the BROAD benchmark (HDF5; needs ``h5py``).
 * :func:`read_px4` - a PX4 flight log (ULog; needs ``pyulog``).
+* :func:`~dualarc.readers_ardupilot.read_ardupilot` - an ArduPilot DataFlash log (``.bin``;
+  needs ``pymavlink``).
+* :func:`~dualarc.readers_ros.read_rosbag` - a ROS 2 bag (a folder with ``metadata.yaml``,
+  or its ``.db3`` / ``.mcap`` file; needs ``rosbags``).
 * :func:`read_log` - dispatch on the file extension (``.csv``, ``.npz``, ``.hdf5``/``.h5``,
-  ``.ulg``).
+  ``.ulg``, ``.bin``, ``.db3``, ``.mcap``) or a bag's folder (:func:`log_format`).
 * :func:`inclination_error`, :func:`broad_rmse` - the BROAD benchmark's heading-free error
   (radians; :func:`broad_rmse_deg` in degrees, as the command line prints it).
 * :func:`attitude_metrics` - a summary of an estimate against the log's reference (a dict, in
@@ -15,16 +19,25 @@ body vectors into NED.
 
 Frames of BROAD
 ---------------
-BROAD's IMU is not mounted in an aircraft: there is no "forward" axis.  The reader takes the
-**IMU sensor frame itself as the body frame** (gyro and accelerometer are passed through
-unrotated), and the **navigation frame is NED obtained from BROAD's ENU** by
-``x_NED = y_ENU, y_NED = x_ENU, z_NED = -z_ENU``.  That change of axes is a proper rotation
-(180 deg about ``(1, 1, 0)/sqrt 2``), :data:`Q_ENU_TO_NED`, so the reference is
-``q_ref = Q_ENU_TO_NED (x) q_opt`` (body->NED, as every estimator in the project).  BROAD's
-accelerometer gives specific force: lying flat (IMU z up) it reads about ``(0, 0, +9.81)``,
-which is ``A(q_ref) (0, 0, -g)`` because the IMU's z axis then points up, i.e. along NED -z.
-A level IMU therefore has roll about 180 deg in this frame; the BROAD metric (inclination) does
-not care, and roll/pitch errors are wrapped.
+BROAD's IMU is not mounted in an aircraft: there is no "forward" axis, and its z axis points
+up when it lies flat (its accelerometer then reads about ``(0, 0, +9.81)``).  The reader turns
+it into the project's frames (``docs/conventions.md``), so that a level IMU is level (roll and
+pitch near 0) and no frame warning fires:
+
+* **body** = the IMU sensor frame turned half a turn about its x axis, ``v_body = C v_imu``
+  with ``C = diag(1, -1, -1)`` (x kept, y and z negated: the FLU -> FRD change of
+  :data:`dualarc.frames.SENSOR_FRAMES`), applied to gyro, accelerometer and magnetometer;
+  lying flat the accelerometer then reads ``(0, 0, -9.81)``;
+* **navigation** = NED from BROAD's ENU, ``x_NED = y_ENU, y_NED = x_ENU, z_NED = -z_ENU``, a
+  proper rotation (180 deg about ``(1, 1, 0)/sqrt 2``), :data:`Q_ENU_TO_NED`;
+* so the reference (body->NED, as every estimator in the project) is
+  ``q_ref = Q_ENU_TO_NED (x) opt_quat (x) Q_BODY_TO_IMU``, with ``Q_BODY_TO_IMU = [0, 1, 0, 0]``
+  the same half turn (``R = C``; ``C^-1 = C``).
+
+Both halves are rotations of whole frames: a change of the body frame multiplies estimate and
+reference by the same quaternion on the right, so the BROAD metric (inclination, heading:
+``q_est (x) q_ref^-1``) is unchanged by it; only the Euler angles read differently (roll near
+0 instead of near 180 deg at rest).  ``truth['position_enu']`` stays in BROAD's ENU.
 """
 
 from __future__ import annotations
@@ -40,11 +53,24 @@ from typing import Any
 import numpy as np
 
 from .attitude import quat_conjugate, quat_multiply, quat_normalize, quat_to_euler, tilt_angle
+from .readers_ardupilot import read_ardupilot
+from .readers_base import (
+    QUAT_REFUSE_TOL,
+    QUAT_RENORM_TOL,
+    build_log,
+    increasing_order,
+    interp_quaternion,
+    missing_extra,
+    require_file,
+    unit_quaternions,
+)
+from .readers_ros import read_rosbag
 from .sensors.log import UNITS, SensorLog, add_warning
 from .units import to_deg
 
 __all__ = [
     "BROAD_CITATION",
+    "Q_BODY_TO_IMU",
     "Q_ENU_TO_NED",
     "SUPPORTED_FORMATS",
     "attitude_metrics",
@@ -54,14 +80,20 @@ __all__ = [
     "heading_rmse",
     "heading_rmse_deg",
     "inclination_error",
+    "log_format",
+    "read_ardupilot",
     "read_broad",
     "read_log",
     "read_px4",
+    "read_rosbag",
 ]
 
 #: Rotation taking ENU coordinates to NED coordinates (``v_ned = R(Q) v_enu``): 180 deg about
 #: ``(1, 1, 0) / sqrt 2``, scalar first.
 Q_ENU_TO_NED = np.array([0.0, math.sqrt(0.5), math.sqrt(0.5), 0.0])
+#: BROAD's body frame (FRD-like) -> its IMU sensor frame (z up at rest): half a turn about x,
+#: ``v_imu = R(Q) v_body = diag(1, -1, -1) v_body`` (scalar first).
+Q_BODY_TO_IMU = np.array([0.0, 1.0, 0.0, 0.0])
 
 BROAD_CITATION = (
     "D. Laidig, M. Caruso, A. Cereatti, T. Seel, 'BROAD - A Benchmark for Robust Inertial "
@@ -70,14 +102,22 @@ BROAD_CITATION = (
 BROAD_REFERENCE = "optical motion capture (BROAD opt_quat)"
 PX4_REFERENCE = "PX4 vehicle_attitude (PX4's own estimate, not ground truth)"
 
-#: Extension -> what reads it.
+#: The key of :data:`SUPPORTED_FORMATS` for a folder (a ROS 2 bag).
+BAG_FOLDER = "(folder with metadata.yaml)"
+#: Extension (or :data:`BAG_FOLDER`) -> what reads it.
 SUPPORTED_FORMATS: dict[str, str] = {
     ".csv": "CSV sensor log (SensorLog.from_csv, docs/sensor-log.md)",
     ".npz": "binary sensor log (SensorLog.load)",
     ".hdf5": "BROAD benchmark trial (read_broad, needs h5py)",
     ".h5": "BROAD benchmark trial (read_broad, needs h5py)",
     ".ulg": "PX4 ULog flight log (read_px4, needs pyulog)",
+    ".bin": "ArduPilot DataFlash log (read_ardupilot, needs pymavlink)",
+    ".db3": "ROS 2 bag, sqlite3 storage (read_rosbag, needs rosbags)",
+    ".mcap": "ROS 2 bag, MCAP storage (read_rosbag, needs rosbags)",
+    BAG_FOLDER: "ROS 2 bag: the folder holding its metadata.yaml (read_rosbag, needs rosbags)",
 }
+#: Options :func:`read_log` passes on, by format (CSV: all of them, to SensorLog.from_csv).
+ROSBAG_OPTIONS = ("topic", "velocity_topic", "magnetometer_topic")
 
 #: Shortest stretch of rest (s) from which the reader estimates the sensor noise.
 _MIN_REST_S = 2.0
@@ -85,67 +125,6 @@ _MIN_REST_S = 2.0
 #: (the myon aktos-t of BROAD measures 0.08-0.13 deg/s and 0.04-0.07 m/s^2 at rest).
 _BROAD_GYRO_NOISE = 0.1 * math.pi / 180.0
 _BROAD_ACCEL_NOISE = 0.06
-#: A reference quaternion whose norm differs from 1 by more than this is renormalised and
-#: flagged (``metadata['reference_renormalised']`` and a warning); by more than
-#: :data:`QUAT_REFUSE_TOL` the file is refused.
-QUAT_RENORM_TOL = 1e-6
-QUAT_REFUSE_TOL = 1e-2
-
-
-def _missing_extra(package: str, what: str) -> ImportError:
-    return ImportError(
-        f"reading {what} needs the optional package '{package}', which is not installed; "
-        f"install it with `pip install {package}` (or `pip install dualarc[logs]`)"
-    )
-
-
-def _file(path: str | Path) -> Path:
-    path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"sensor log file not found: {path}")
-    if not path.is_file():
-        raise ValueError(f"sensor log path is not a file: {path}")
-    return path
-
-
-def _build(path: Path, **kw: Any) -> SensorLog:
-    """``SensorLog(**kw)``, its errors naming the file."""
-    try:
-        return SensorLog(**kw)
-    except (ValueError, TypeError) as exc:
-        raise type(exc)(f"{path}: {exc}") from None
-
-
-def _unit_quaternions(path: Path, q: np.ndarray, label: str, meta: dict[str, Any]
-                      ) -> np.ndarray:
-    """Finite rows of ``q`` (N, 4) normalised.  Rows off unit length by more than
-    :data:`QUAT_RENORM_TOL` are counted and flagged; beyond :data:`QUAT_REFUSE_TOL` the file is
-    refused (they are not rotations)."""
-    ok = np.all(np.isfinite(q), axis=-1)
-    norm = np.linalg.norm(q, axis=-1)
-    dev = np.where(ok, np.abs(norm - 1.0), 0.0)
-    bad = dev > QUAT_REFUSE_TOL
-    if np.any(bad):
-        rows = np.flatnonzero(bad)
-        raise ValueError(
-            f"{path}: {label} must hold unit quaternions; {rows.size} row(s) have |q| from "
-            f"{norm[bad].min():.6g} to {norm[bad].max():.6g} (more than {QUAT_REFUSE_TOL:g} "
-            f"from 1; first at row {int(rows[0])}): not rotations, so the file is refused "
-            "rather than renormalised"
-        )
-    off = dev > QUAT_RENORM_TOL
-    if np.any(off):
-        meta["reference_renormalised"] = {"samples": int(off.sum()),
-                                          "max_norm_error": float(dev.max())}
-        add_warning(meta, (
-            f"{label}: {int(off.sum())} row(s) not of unit length (|q| off by up to "
-            f"{float(dev.max()):.3g}, at most {QUAT_REFUSE_TOL:g} accepted); renormalised "
-            "(metadata['reference_renormalised'])"), stacklevel=4)
-    out = np.full(q.shape, np.nan)
-    out[ok] = q[ok] / norm[ok, None]
-    return out
-
-
 def _rest_noise(gyro: np.ndarray, accel: np.ndarray, rest: np.ndarray, rate: float):
     """Per-axis-mean white-noise std of gyro and accelerometer over the longest rest stretch
     (``rest`` mask), from first differences (``std(diff) / sqrt 2``: insensitive to a constant
@@ -215,11 +194,13 @@ def _refuse_foreign_links(path: Path, fh: Any, h5py: Any) -> None:
 def read_broad(path: str | Path) -> SensorLog:
     """Read one BROAD trial (HDF5) as a single-run :class:`SensorLog`.
 
-    * ``gyro`` = ``imu_gyr`` (rad/s), ``accel`` = ``imu_acc`` (m/s^2, specific force), both in
-      the IMU sensor frame, which is taken as the body frame (module docstring).
+    * ``gyro`` = ``C imu_gyr`` (rad/s), ``accel`` = ``C imu_acc`` (m/s^2, specific force;
+      about ``(0, 0, -9.81)`` lying flat), ``C = diag(1, -1, -1)``: the IMU sensor frame
+      (z up) turned half a turn about x into the project's z-down body frame (module
+      docstring; ``metadata['frames']`` says so).
     * ``time`` = ``k / sampling_rate`` (285.714 Hz; the file has no time stamps).
-    * ``reference_quaternion`` = ``Q_ENU_TO_NED (x) opt_quat`` (IMU->NED), renormalised,
-      ``q0 >= 0``; rows where the markers were occluded stay NaN.
+    * ``reference_quaternion`` = ``Q_ENU_TO_NED (x) opt_quat (x) Q_BODY_TO_IMU`` (body->NED),
+      renormalised, ``q0 >= 0``; rows where the markers were occluded stay NaN.
     * ``truth['movement']`` (1, N) bool: the benchmark's movement mask, the samples that count
       in its errors (:func:`broad_rmse`, :func:`attitude_metrics`).  ``truth['position_enu']``
       (1, N, 3) m: the optical position (``opt_pos``), unrotated.
@@ -227,14 +208,14 @@ def read_broad(path: str | Path) -> SensorLog:
       ``sample_rate_hz``, ``frames``, and ``gyro_noise_std`` / ``accel_noise_std`` (per sample,
       SI) estimated from the longest rest stretch outside the movement phase, from which the
       estimators take their default tuning.
-    * ``magnetometer`` = ``imu_mag`` (uT, IMU frame) when the file has it; the default models
+    * ``magnetometer`` = ``C imu_mag`` (uT, body frame) when the file has it; the default models
       then include :class:`~dualarc.estimators.models.Magnetometer` (heading).
     """
-    path = _file(path)
+    path = require_file(path)
     try:
         import h5py
     except ImportError as exc:
-        raise _missing_extra("h5py", "BROAD HDF5 files") from exc
+        raise missing_extra("h5py", "BROAD HDF5 files") from exc
     meta: dict[str, Any] = {}
     try:
         fh = h5py.File(path, "r")
@@ -314,14 +295,18 @@ def read_broad(path: str | Path) -> SensorLog:
         info = info.decode("utf-8", "replace")
     time = np.arange(n, dtype=float) / rate
 
-    # IMU->ENU to IMU->NED; occluded (NaN) rows stay NaN
+    # IMU (z up) -> body (z down): y and z negated, in place (exact: sign changes only)
+    for a in (gyro, accel):
+        a[:, 1:] *= -1.0
+    # IMU->ENU to body->NED; occluded (NaN) rows stay NaN
     ok = np.all(np.isfinite(q_opt), axis=-1)
-    q_ref = _unit_quaternions(path, q_opt, "opt_quat", meta)
+    q_ref = unit_quaternions(path, q_opt, "opt_quat", meta)
     del q_opt
     for s0 in range(0, n, 1 << 20):  # row by row: block by block, in place
         blk, ok_b = q_ref[s0 : s0 + (1 << 20)], ok[s0 : s0 + (1 << 20)]
         if np.any(ok_b):
-            blk[ok_b] = quat_normalize(quat_multiply(Q_ENU_TO_NED, blk[ok_b]))
+            blk[ok_b] = quat_normalize(quat_multiply(quat_multiply(Q_ENU_TO_NED, blk[ok_b]),
+                                                     Q_BODY_TO_IMU))
 
     rest = ~movement & np.all(np.isfinite(gyro), axis=-1) & np.all(np.isfinite(accel), axis=-1)
     noise = _rest_noise(gyro, accel, rest, rate)
@@ -343,19 +328,27 @@ def read_broad(path: str | Path) -> SensorLog:
         "reference": BROAD_REFERENCE,
         "sample_rate_hz": rate,
         "dt": 1.0 / rate,
-        "units": dict(UNITS, gyro="rad/s, IMU sensor frame (= body here)",
-                      accel="m/s^2, specific force, IMU sensor frame (lying flat: (0, 0, +9.81))"),
+        "units": dict(UNITS, gyro="rad/s, body frame (C imu_gyr)",
+                      accel="m/s^2, specific force, body frame (C imu_acc; lying flat: "
+                            "(0, 0, -9.81))"),
         "frames": (
-            "body = the IMU sensor frame (not an aircraft frame); navigation = NED from BROAD's "
-            "ENU (x_NED = y_ENU, y_NED = x_ENU, z_NED = -z_ENU); reference_quaternion = "
-            "Q_ENU_TO_NED (x) opt_quat, IMU->NED"
+            "converted by the reader: body = BROAD's IMU sensor frame (z up at rest; not an "
+            "aircraft frame) turned 180 deg about its x axis, v_body = diag(1, -1, -1) v_imu "
+            "for gyro, accelerometer and magnetometer (z down, as FRD); navigation = NED from "
+            "BROAD's ENU (x_NED = y_ENU, y_NED = x_ENU, z_NED = -z_ENU); "
+            "reference_quaternion = Q_ENU_TO_NED (x) opt_quat (x) Q_BODY_TO_IMU, body->NED "
+            "(Q_BODY_TO_IMU = [0, 1, 0, 0]); truth['position_enu'] stays ENU"
         ),
+        "frame_conversion": {"body_from_imu": [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0],
+                                               [0.0, 0.0, -1.0]],
+                             "q_body_to_imu": Q_BODY_TO_IMU.tolist(),
+                             "q_enu_to_ned": Q_ENU_TO_NED.tolist()},
         "gyro_noise_std": s_g,
         "accel_noise_std": s_f,
         "noise_estimate": noise_note,
         "movement_samples": int(movement.sum()),
         "reference_missing_samples": int((~ok).sum()),
-        "magnetometer": ("imu_mag, uT, IMU sensor frame" if "imu_mag" in arrays
+        "magnetometer": ("C imu_mag, uT, body frame" if "imu_mag" in arrays
                          else "none in the file"),
         "info": str(info),
     })
@@ -364,8 +357,12 @@ def read_broad(path: str | Path) -> SensorLog:
     truth: dict[str, np.ndarray] = {"movement": movement[None]}
     if pos is not None:
         truth["position_enu"] = pos[None]
-    mag = np.asarray(arrays["imu_mag"], dtype=float)[None] if "imu_mag" in arrays else None
-    return _build(path, time=time, gyro=gyro[None], accel=accel[None],
+    mag = None
+    if "imu_mag" in arrays:
+        mag = np.array(arrays["imu_mag"], dtype=float)
+        mag[:, 1:] *= -1.0
+        mag = mag[None]
+    return build_log(path, time=time, gyro=gyro[None], accel=accel[None],
                   reference_quaternion=q_ref[None], magnetometer=mag, truth=truth,
                   metadata=meta)
 
@@ -389,34 +386,6 @@ def _columns(data: Mapping[str, np.ndarray], stem: str, n: int, topic: str, path
     if missing:
         raise ValueError(f"{path}: topic '{topic}' lacks field(s) {missing}")
     return np.stack([np.asarray(data[k], dtype=float) for k in keys], axis=-1)
-
-
-def _increasing(t_us: np.ndarray) -> tuple[np.ndarray, int]:
-    """Indices that sort ``t_us`` and keep the first of repeated time stamps; and how many
-    samples were dropped."""
-    order = np.argsort(t_us, kind="stable")
-    ts = t_us[order]
-    keep = np.concatenate([[True], np.diff(ts) > 0])
-    return order[keep], int((~keep).sum())
-
-
-def _interp_quaternion(t_src: np.ndarray, q_src: np.ndarray, t_dst: np.ndarray,
-                       max_gap: float) -> np.ndarray:
-    """Normalised linear interpolation (hemisphere-continuous) of unit quaternions; NaN rows
-    outside ``t_src`` and inside gaps longer than ``max_gap`` (same unit as the times)."""
-    q = np.array(q_src, dtype=float)
-    # make consecutive quaternions lie in the same hemisphere (q and -q are one attitude)
-    flip = np.concatenate([[False], np.sum(q[1:] * q[:-1], axis=-1) < 0.0])
-    sign = np.where(np.logical_xor.accumulate(flip), -1.0, 1.0)
-    q *= sign[:, None]
-    out = np.stack([np.interp(t_dst, t_src, q[:, i]) for i in range(4)], axis=-1)
-    out /= np.linalg.norm(out, axis=-1, keepdims=True)
-    out = np.where(out[:, :1] < 0.0, -out, out)
-    j = np.clip(np.searchsorted(t_src, t_dst), 1, t_src.size - 1)
-    gap = t_src[j] - t_src[j - 1]
-    bad = (t_dst < t_src[0]) | (t_dst > t_src[-1]) | (gap > max_gap)
-    out[bad] = np.nan
-    return out
 
 
 #: ULog message types (ULog file format, PX4 docs): a header byte outside these is corruption.
@@ -498,11 +467,11 @@ def read_px4(path: str | Path) -> SensorLog:
       sentence in ``metadata['warnings']`` (also emitted as a ``SensorLogWarning``).  What
       pyulog prints about the file is kept there too, not printed.
     """
-    path = _file(path)
+    path = require_file(path)
     try:
         from pyulog import ULog
     except ImportError as exc:
-        raise _missing_extra("pyulog", "PX4 ULog files") from exc
+        raise missing_extra("pyulog", "PX4 ULog files") from exc
     scan = _ulog_scan(path)
     if scan.get("bad_header"):
         raise ValueError(
@@ -531,7 +500,7 @@ def read_px4(path: str | Path) -> SensorLog:
     if "timestamp" not in sc.data or np.asarray(sc.data["timestamp"]).size == 0:
         raise ValueError(f"{path}: topic 'sensor_combined' holds no samples")
     t_us = np.asarray(sc.data["timestamp"], dtype=np.int64)
-    keep, dropped = _increasing(t_us)
+    keep, dropped = increasing_order(t_us)
     t_us = t_us[keep]
     gyro = _columns(sc.data, "gyro_rad", 3, "sensor_combined", path)[keep]
     accel = _columns(sc.data, "accelerometer_m_s2", 3, "sensor_combined", path)[keep]
@@ -552,7 +521,7 @@ def read_px4(path: str | Path) -> SensorLog:
         a_field = "timestamp_sample" if "timestamp_sample" in att.data else "timestamp"
         ta_us = np.asarray(att.data[a_field], dtype=np.int64)
         q_att = _columns(att.data, "q", 4, "vehicle_attitude", path)
-        ka, dropped_att = _increasing(ta_us)
+        ka, dropped_att = increasing_order(ta_us)
         ta_us, q_att = ta_us[ka], q_att[ka]
         norm_err = np.abs(np.linalg.norm(q_att, axis=-1) - 1.0)
         finite = np.all(np.isfinite(q_att), axis=-1)
@@ -574,7 +543,7 @@ def read_px4(path: str | Path) -> SensorLog:
         check["reference_left_out"] = int(np.count_nonzero(~finite))
         ta = (ta_us[finite] - t0).astype(float) * 1e-6
         if ta.size >= 2:
-            q_ref = _interp_quaternion(ta, q_att[finite], time, max_gap=0.2)
+            q_ref = interp_quaternion(ta, q_att[finite], time, max_gap=0.2)
 
     gyro_ok = np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel))
     rate = 1.0 / float(np.median(np.diff(time))) if time.size > 1 else 0.0
@@ -629,7 +598,7 @@ def read_px4(path: str | Path) -> SensorLog:
                         "stamp dropped to keep time strictly increasing")
     if not gyro_ok:
         meta["allow_missing"] = True
-    return _build(path, time=time, gyro=gyro[None], accel=accel[None],
+    return build_log(path, time=time, gyro=gyro[None], accel=accel[None],
                   reference_quaternion=None if q_ref is None else q_ref[None],
                   magnetometer=None if mag is None else mag[None], metadata=meta)
 
@@ -668,28 +637,60 @@ def _file_check(ulog: Any, scan: Mapping[str, Any], printed: str, meta: dict[str
 # ----------------------------------------------------------------------------------------
 # dispatch
 # ----------------------------------------------------------------------------------------
-def read_log(path: str | Path, **kwargs: Any) -> SensorLog:
-    """Read a sensor log, choosing the reader by extension (:data:`SUPPORTED_FORMATS`):
-    ``.csv`` -> :meth:`SensorLog.from_csv` (``kwargs`` passed on), ``.npz`` ->
-    :meth:`SensorLog.load`, ``.hdf5`` / ``.h5`` -> :func:`read_broad`, ``.ulg`` ->
-    :func:`read_px4`.  Unknown extensions raise ``ValueError``; a missing file
-    ``FileNotFoundError``; a missing optional package ``ImportError``."""
+def log_format(path: str | Path) -> str:
+    """The key of :data:`SUPPORTED_FORMATS` that reads ``path``: its extension (lower case),
+    or :data:`BAG_FOLDER` for a folder holding ``metadata.yaml``; ``ValueError`` listing the
+    formats for any other."""
     path = Path(path)
+    if path.is_dir():
+        if (path / "metadata.yaml").is_file():
+            return BAG_FOLDER
+        raise ValueError(f"sensor log path is a folder without metadata.yaml: {path}; a ROS 2 "
+                         "bag's folder holds metadata.yaml beside its .db3 or .mcap file, and "
+                         "every other format is a file")
     ext = path.suffix.lower()
     if ext not in SUPPORTED_FORMATS:
         listing = "; ".join(f"{k} ({v})" for k, v in SUPPORTED_FORMATS.items())
         raise ValueError(
             f"unknown sensor log format '{ext or path.name}' ({path}); supported: {listing}"
         )
-    _file(path)
+    return ext
+
+
+def _options(kwargs: dict[str, Any], allowed: tuple[str, ...], what: str) -> dict[str, Any]:
+    """``kwargs`` checked against the options a format takes."""
+    extra = sorted(set(kwargs) - set(allowed))
+    if extra:
+        takes = f"it takes {list(allowed)}" if allowed else "it takes none"
+        raise TypeError(f"read_log: options {extra} do not apply to {what} ({takes}; the CSV "
+                        "reader's apply to CSV files only)")
+    return kwargs
+
+
+def read_log(path: str | Path, **kwargs: Any) -> SensorLog:
+    """Read a sensor log, choosing the reader by :func:`log_format` (:data:`SUPPORTED_FORMATS`):
+    ``.csv`` -> :meth:`SensorLog.from_csv` (``kwargs`` passed on), ``.npz`` ->
+    :meth:`SensorLog.load`, ``.hdf5`` / ``.h5`` -> :func:`read_broad`, ``.ulg`` ->
+    :func:`read_px4`, ``.bin`` -> :func:`read_ardupilot`, a bag's folder, ``.db3`` or
+    ``.mcap`` -> :func:`read_rosbag` (``kwargs``: :data:`ROSBAG_OPTIONS`, e.g. ``topic=``).
+    Unknown extensions raise ``ValueError``; a missing file ``FileNotFoundError``; a missing
+    optional package ``ImportError``."""
+    path = Path(path)
+    ext = log_format(path)
+    if ext == BAG_FOLDER:
+        return read_rosbag(path, **_options(kwargs, ROSBAG_OPTIONS, "ROS 2 bags"))
+    require_file(path)
     if ext == ".csv":
         return SensorLog.from_csv(path, **kwargs)
-    if kwargs:
-        raise TypeError(f"read_log: options {sorted(kwargs)} apply to CSV files only")
+    if ext in (".db3", ".mcap"):
+        return read_rosbag(path, **_options(kwargs, ROSBAG_OPTIONS, "ROS 2 bags"))
+    _options(kwargs, (), "this format")
     if ext == ".npz":
         return SensorLog.load(path)
     if ext in (".hdf5", ".h5"):
         return read_broad(path)
+    if ext == ".bin":
+        return read_ardupilot(path)
     return read_px4(path)
 
 

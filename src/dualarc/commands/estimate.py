@@ -1,5 +1,6 @@
 """``dualarc estimate``: estimate attitude and gyro bias from a sensor log (.csv, .npz, BROAD
-.hdf5/.h5, PX4 .ulg) with the composable error-state filter (:mod:`dualarc.estimators.filter`),
+.hdf5/.h5, PX4 .ulg, ArduPilot .bin, a ROS 2 bag's folder or .db3/.mcap) with the composable
+error-state filter (:mod:`dualarc.estimators.filter`),
 fusing by default every aiding source the log holds.  It writes ``<stem>-estimate.npz``,
 ``<stem>-metrics.json`` (with the filter's health record) and the plot ``<stem>-estimate.png``.
 
@@ -63,9 +64,10 @@ def add_parser(subparsers: argparse._SubParsersAction,
     e = subparsers.add_parser(
         "estimate", parents=[common],
         help="estimate attitude and gyro bias from a sensor log (CSV, NPZ, BROAD HDF5, PX4 "
-             "ULog)",
+             "ULog, ArduPilot DataFlash, ROS 2 bag)",
         description="Estimate attitude and gyro bias from a sensor log (.csv, .npz, BROAD "
-                    ".hdf5/.h5, PX4 .ulg) with the composable error-state filter "
+                    ".hdf5/.h5, PX4 .ulg, ArduPilot .bin, a ROS 2 bag's folder or its "
+                    ".db3/.mcap) with the composable error-state filter "
                     "(dualarc.estimators.filter): by default it fuses every aiding source "
                     "the log holds (GNSS velocity, else air data, else the accelerometer "
                     "alone, with rest and turn detection; the magnetometer's heading when "
@@ -76,7 +78,7 @@ def add_parser(subparsers: argparse._SubParsersAction,
                     "chunks, in bounded memory, into <stem>-estimate/ (.npy files that open "
                     "memory-mapped), its metrics on at most 1,000,000 samples per run, no "
                     "plot.")
-    e.add_argument("log", type=Path, help="sensor log file")
+    e.add_argument("log", type=Path, help="sensor log file (or a ROS 2 bag's folder)")
     e.add_argument("--mode", default="auto", choices=("auto", "gravity", "gnss", "thesis"),
                    help="aiding: auto (every source the log holds; default), gravity from "
                         "the accelerometers, GNSS velocity, or the thesis pipeline fed the "
@@ -176,8 +178,8 @@ def estimate_plot(path: Path, est: Any, log: Any, title: str) -> None:
 
     t = est.time
     e = to_deg(est.euler[0])
-    # roll unwrapped: an upside-down sensor frame (BROAD: the IMU's z points up, roll near
-    # 180 deg) draws a continuous line, not +-180 deg jumps
+    # roll unwrapped: a sensor upside down (roll near 180 deg) draws a continuous line, not
+    # +-180 deg jumps
     e[:, 0] = unwrapped_roll(e[:, 0])
     fig = Figure(figsize=(9, 8))
     FigureCanvasAgg(fig)
@@ -212,7 +214,7 @@ def estimate_plot(path: Path, est: Any, log: Any, title: str) -> None:
 def _check_inputs(args: argparse.Namespace) -> None:
     """The option values, the log file's existence and format, and an --out that is a file:
     all before the log is read."""
-    from ..readers import SUPPORTED_FORMATS
+    from ..readers import log_format
 
     gyro_max_deg_s = to_deg(GYRO_NOISE_MAX)
     if args.gyro_noise is not None and not (math.isfinite(args.gyro_noise)
@@ -228,10 +230,7 @@ def _check_inputs(args: argparse.Namespace) -> None:
     check_float("--gravity", args.gravity, low=9.0, high=10.5, unit="m/s^2")
     if not args.log.exists():
         raise FileNotFoundError(f"sensor log file not found: {args.log}")
-    if args.log.suffix.lower() not in SUPPORTED_FORMATS:
-        listing = "; ".join(f"{k} ({v})" for k, v in SUPPORTED_FORMATS.items())
-        raise ValueError(f"unknown sensor log format '{args.log.suffix or args.log.name}' "
-                         f"({args.log}); supported: {listing}")
+    log_format(args.log)  # a format read_log knows, or the error listing them
     if args.out.exists() and not args.out.is_dir():
         check_out(args.out, force=args.force)  # an existing file: fails at once
 
