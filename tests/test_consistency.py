@@ -112,7 +112,7 @@ def test_conservative_cases_are_below_their_band(seed):
     low-pass window counted as white noise in the gravity variance
     (:func:`~dualarc.estimators.models.gravity.gravity_variance`) is an upper bound of its
     effect."""
-    lo_t, hi_t = C.band(2, RUNS)
+    _, hi_t = C.band(2, RUNS)
     lo_b, _ = C.band(3, RUNS)
     assert _case("level-calm", "air-data", seed).time_average("tilt") < hi_t
     assert _case("handheld", "none", seed).time_average("bias") < lo_b
