@@ -65,7 +65,8 @@ GROSS_NORM_TOL = 0.2
  C_GRAV_PW,  # window of the innovations' persistence test (s; 0: off)
  C_GRAV_PTH,  # its threshold (chi-square(2) at the test's probability)
  C_GRAV_HOLD_TH,  # attitude std (rad) a gyro hold must add to restart the low-pass after it
- ) = CONFIG.block("gravity", "r adapt tol lag air pw pth hold_th")
+ C_GRAV_TAU,  # the low-pass's time constant (s)
+ ) = CONFIG.block("gravity", "r adapt tol lag air pw pth hold_th tau")
 (X_NLAG,  # lag of the gravity low-pass: N = C - LP[C], C = integral of R(q_I) dt (9, row
  #: major), and its filter states (18): lag_step
  X_NLS,
@@ -82,8 +83,10 @@ GROSS_NORM_TOL = 0.2
  X_GRAV_HELD,  # attitude std (rad) the current gyro hold has added so far (0: none)
  X_GRAV_PLOG,  # the log of the horizontal gyro-bias variance, exponentially averaged over
  #: the persistence window (NaN until the first update): is the bias still being learnt?
+ X_GRAV_AGE,  # time since the low-pass started again after a gyro hold (s; settled at the
+ #: start: the initial levelling or the given attitude)
  ) = STATE.block("gravity", "nlag:9 nls:18 vlp:6 vlpy:3 vlpp:3 clp:6 clpy:3 sr:2 sry rej "
-                            "pers:12 held plog")
+                            "pers:12 held plog age", defaults={"age": 1e300})
 F_GRAV_USED = FLAGS.bit("gravity", 1, "gravity (low-passed accelerometer) used")
 F_GRAV_GATED = FLAGS.bit("gravity", 2, "gravity observation rejected by the NIS gate")
 F_GRAV_PERSISTENT = FLAGS.bit(
@@ -193,6 +196,7 @@ class Gravity(MeasurementModel):
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
         cfg = inputs.cfg
         cfg[C_GRAV_PW] = self.persistence_window
+        cfg[C_GRAV_TAU] = self.tau
         cfg[C_GRAV_PTH] = persistence_threshold(self.persistence_false_alarm, 2)
         # a fresh low-pass starts on one sample, as wrong as the accelerometer's noise
         cfg[C_GRAV_HOLD_TH] = max(self.residual_std, inputs.f_std) / inputs.gravity
@@ -431,8 +435,30 @@ def hold_watch(x, cfg):
             for i in range(9):
                 x[X_NLAG + i] = 0.0
             x[X_GRAV_PERS] = math.nan
+            x[X_GRAV_AGE] = 0.0
         x[X_GRAV_HELD] = 0.0
     return False
+
+
+@K.njit
+def youth_factor(x, cfg, dt_k):
+    """Advance the age of a low-pass started again after a gyro hold; the factor (>= 1) on
+    the observation's variance while it is younger than ``tau``.  A restarted low-pass holds
+    ``age`` seconds of specific force, not the ``tau`` its variance is for: the acceleration
+    it has not averaged out is larger by about ``tau / age`` in standard deviation (the first
+    sample's share decays with the step response, and that sample may hold any acceleration:
+    a single sample after a hold, a tap on a hand-held sensor, can point anywhere), so the
+    factor is ``(tau / age)^2``.  Measured on BROAD trial 24 (tapping): one such sample
+    re-levelled the estimate 73 deg off.  While young it never re-levels the estimate, nor
+    feeds the persistence test (its innovations lean towards that first sample)."""
+    if dt_k > 0.0 and x[X_GRAV_AGE] < 1e299:
+        x[X_GRAV_AGE] += dt_k
+    age = x[X_GRAV_AGE]
+    tau = cfg[C_GRAV_TAU]
+    if age >= tau:
+        return 1.0
+    r = tau / max(age, 1e-9)
+    return r * r
 
 
 @K.njit
@@ -504,6 +530,7 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
     g = cfg[C_G]
     have_m = False
     held = hold_watch(x, cfg)
+    youth = youth_factor(x, cfg, dt_k)
     a = ws[12, 5, 0:3]
     for i in range(3):
         a[i] = f_meas[i] - (0.0 if cfg[C_WIND] > 0.5 else x[X_BA + i])
@@ -594,6 +621,9 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
             r = (cfg[C_GRAV_R] + cfg[C_GRAV_ADAPT] * dev * dev) * scale / use_grav
             if air:
                 r += unprimed_air_variance(x, air_v)
+            r *= youth
+            settled = youth == 1.0
+            gross = gross and settled
             for i in range(3):
                 for j in range(3):
                     Rm[i, j] = r if i == j else 0.0
@@ -614,7 +644,7 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
                     x[X_GRAV_REJ] = 0.0
                 else:
                     flags |= F_GRAV_GATED
-                    if rejected(x, cfg, X_GRAV_REJ):
+                    if rejected(x, cfg, X_GRAV_REJ) and settled:
                         relevel(x, h, nu, g)
                         realign(x, P, n, cfg)
                         release_horizontal_bias(x, P, n, cfg)
@@ -623,7 +653,7 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
                 if cfg[C_GRAV_PW] > 0.0 and dt_upd > 0.0:
                     wa = persistence_weight(dt_upd, cfg[C_GRAV_PW])
                     learning = bias_being_learnt(x, P, wa)
-                    if realigned or at_rest:
+                    if realigned or at_rest or not settled:
                         x[X_GRAV_PERS] = math.nan
                     elif math.isfinite(nis[NIS_GRAV]):
                         # the innovation and its covariance S as update3 left them (ws[6])
