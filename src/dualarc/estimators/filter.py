@@ -414,9 +414,14 @@ MAX_TOLERATED_GAP = 0.1
 SPIKE_JUMP = 49.0
 SPIKE_LIMIT = 981.0
 #: A gyro sample farther than this from both its neighbours (rad/s, about 170 deg/s in one
-#: sample) is a spike: no rigid body turns that fast and back within two sample intervals
-#: (the largest such jump on the shared real logs is 1.16 rad/s, BROAD trial 15 at 286 Hz).
+#: sample), and farther than :data:`GYRO_SPIKE_CONTRAST` times their distance from each
+#: other, is a spike: a lone corrupted sample between two that agree.  No rigid body turns
+#: that fast and back within two sample intervals (the largest such jump on the shared real
+#: logs is 1.16 rad/s, BROAD trial 15 at 286 Hz); a sensor tapped or shaken that hard, whose
+#: rate changes as fast between the neighbours too, is measuring its motion (BROAD trial 24,
+#: tapping: 3.05 rad/s jumps with neighbours 1.9 rad/s apart; holding them cost 1.5 deg).
 GYRO_SPIKE_JUMP = 3.0
+GYRO_SPIKE_CONTRAST = 2.0
 
 
 def clip_level(blocks: Callable[[], Iterable[np.ndarray]]) -> float:
@@ -572,7 +577,15 @@ def _screen_loop(g, f, need, clip, jump, limit, gyro_jump, flags):
                         gr = math.inf
                 gnear = min(gl, gr)
                 if math.isfinite(gnear) and gnear > gyro_jump:
-                    flags[b, k] |= L.F_GYRO_SPIKE
+                    across = 0.0  # the neighbours' distance from each other (0 at the ends)
+                    if 0 < k < n - 1:
+                        across = math.sqrt((g[b, k - 1, 0] - g[b, k + 1, 0]) ** 2
+                                           + (g[b, k - 1, 1] - g[b, k + 1, 1]) ** 2
+                                           + (g[b, k - 1, 2] - g[b, k + 1, 2]) ** 2)
+                        if not math.isfinite(across):
+                            across = 0.0
+                    if gnear > GYRO_SPIKE_CONTRAST * across:
+                        flags[b, k] |= L.F_GYRO_SPIKE
             # spike: far from both neighbours (the ends, and a sample beside a missing one,
             # from their one neighbour); a missing sample is missing, not a spike, and a lone
             # sample between missing ones has no neighbour to be far from
