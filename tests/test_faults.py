@@ -395,3 +395,40 @@ def test_the_cli_summary_names_the_fault(tmp_path, capsys):
         (line,) = [x for x in out.splitlines() if x.strip().startswith("health")]
         assert "degraded" in line and words in line, line
         assert "the estimate is degraded" in err
+
+
+def test_a_tapped_sensor_is_measuring_its_motion_not_spiking():
+    """A sample far from both neighbours is a spike only where the neighbours agree with each
+    other: a lone 5 rad/s glitch on a smooth rate is flagged; the same jump in a rate that
+    changes as fast between the neighbours (a tapped or shaken sensor: BROAD trial 24) is
+    motion, and integrated."""
+    t, gyro, f, _, meta = _oscillation(seconds=20.0)
+    k = 1000
+    glitch = gyro.copy()
+    glitch[k, 0] += 5.0
+    tap = gyro.copy()
+    tap[k - 1 : k + 2, 0] += [-2.0, 3.2, 1.0]  # rate swinging -2 -> +3.2 -> +1 rad/s
+    flags = [estimate(SensorLog.from_arrays(g, f, time=t, metadata=meta)).flags[0]
+             for g in (glitch, tap)]
+    assert flags[0][k] & L.F_GYRO_SPIKE
+    assert not (flags[1] & L.F_GYRO_SPIKE).any()
+
+
+def test_no_re_levelling_onto_a_low_pass_restarted_after_a_hold():
+    """After a gyro hold the gravity low-pass starts again, on the samples after it; one of
+    them may hold any acceleration (a tap): a sample of gravity's size pointing 70 deg away
+    right after a 1.5 s dropout must not turn the estimate onto itself (it re-levelled it there
+    before: 73 deg off on BROAD trial 24), and the young low-pass's variance keeps the next
+    samples' pull small."""
+    t, gyro, f, roll, meta = fault_cases.still(seconds=30.0)
+    meta["allow_missing"] = True
+    g = gyro.copy()
+    k0, k1 = int(10.0 * RATE), int(11.5 * RATE)
+    g[k0:k1] = np.nan  # 1.5 s without the gyro: held, the low-pass restarts after it
+    fa = f.copy()
+    c, s = np.cos(70.0 * DEG), np.sin(70.0 * DEG)
+    fa[k1] = G0 * np.array([0.0, s, -c])  # |f| = g, 70 deg off the vertical
+    est = estimate(SensorLog.from_arrays(g, fa, time=t, metadata=meta))
+    err = _roll_error_deg(est, roll)
+    assert not (est.flags[0, k1:] & L.F_REALIGN).any()
+    assert err[k1:].max() < 1.0

@@ -85,8 +85,10 @@ GROSS_NORM_TOL = 0.2
  #: the persistence window (NaN until the first update): is the bias still being learnt?
  X_GRAV_AGE,  # time since the low-pass started again after a gyro hold (s; settled at the
  #: start: the initial levelling or the given attitude)
+ X_GRAV_D0,  # the squared acceleration ((m/s^2)^2) of the sample it started on (NaN: not
+ #: yet seen)
  ) = STATE.block("gravity", "nlag:9 nls:18 vlp:6 vlpy:3 vlpp:3 clp:6 clpy:3 sr:2 sry rej "
-                            "pers:12 held plog age", defaults={"age": 1e300})
+                            "pers:12 held plog age d0", defaults={"age": 1e300})
 F_GRAV_USED = FLAGS.bit("gravity", 1, "gravity (low-passed accelerometer) used")
 F_GRAV_GATED = FLAGS.bit("gravity", 2, "gravity observation rejected by the NIS gate")
 F_GRAV_PERSISTENT = FLAGS.bit(
@@ -436,29 +438,54 @@ def hold_watch(x, cfg):
                 x[X_NLAG + i] = 0.0
             x[X_GRAV_PERS] = math.nan
             x[X_GRAV_AGE] = 0.0
+            x[X_GRAV_D0] = math.nan
         x[X_GRAV_HELD] = 0.0
     return False
 
 
 @K.njit
-def youth_factor(x, cfg, dt_k):
-    """Advance the age of a low-pass started again after a gyro hold; the factor (>= 1) on
-    the observation's variance while it is younger than ``tau``.  A restarted low-pass holds
-    ``age`` seconds of specific force, not the ``tau`` its variance is for: the acceleration
-    it has not averaged out is larger by about ``tau / age`` in standard deviation (the first
-    sample's share decays with the step response, and that sample may hold any acceleration:
-    a single sample after a hold, a tap on a hand-held sensor, can point anywhere), so the
-    factor is ``(tau / age)^2``.  Measured on BROAD trial 24 (tapping): one such sample
-    re-levelled the estimate 73 deg off.  While young it never re-levels the estimate, nor
-    feeds the persistence test (its innovations lean towards that first sample)."""
-    if dt_k > 0.0 and x[X_GRAV_AGE] < 1e299:
-        x[X_GRAV_AGE] += dt_k
+def restart_variance(x, P, cfg, dt_k, a):
+    """The variance ((m/s^2)^2 per axis) that a low-pass started again after a gyro hold
+    still owes its first sample, and whether it has settled.  The low-pass starts as if that
+    sample had been read for ever: its output keeps the share ``e^(-t/tau) (cos(t/tau) +
+    sin(t/tau))`` of it (the initial-condition response of the second-order Butterworth of
+    time constant ``tau``: 51 % after ``tau``, 7 % after ``2 tau``), and that sample may hold
+    any acceleration: a single sample after a hold (a tap on a hand-held sensor) can point
+    anywhere, with gravity's size.  Its acceleration is measured on it, as its distance from
+    the specific force the estimate predicts (``a`` (3,) the body specific force) beyond what
+    the attitude's uncertainty explains (``P``; 3 sigma); the share
+    of it squared, as the white-equivalent of an error the whole window shares, is added.
+    While the share is above 5 % (and that sample held an acceleration) the observation never
+    re-levels the estimate, nor feeds the persistence test (its innovations lean towards that
+    sample).
+    Measured on BROAD trial 24 (tapping): one such sample re-levelled the estimate 73 deg
+    off."""
     age = x[X_GRAV_AGE]
+    if age >= 1e299:
+        return 0.0, True
+    if not math.isfinite(x[X_GRAV_D0]):
+        # the first sample: its distance from the predicted specific force A(q) [0, 0, -g]
+        w, qx, qy, qz = x[X_Q], x[X_Q + 1], x[X_Q + 2], x[X_Q + 3]
+        g = cfg[C_G]
+        p0 = -g * 2.0 * (qx * qz - qy * w)
+        p1 = -g * 2.0 * (qy * qz + qx * w)
+        p2 = -g * (w * w - qx * qx - qy * qy + qz * qz)
+        d2 = (a[0] - p0) ** 2 + (a[1] - p1) ** 2 + (a[2] - p2) ** 2
+        # the part of it the attitude's own uncertainty explains (3 sigma: after a hold the
+        # estimate is that far off, and that is what the restarted low-pass is to correct)
+        x[X_GRAV_D0] = max(0.0, d2 - 9.0 * g * g * (P[0, 0] + P[1, 1] + P[2, 2]))
+    if dt_k > 0.0:
+        x[X_GRAV_AGE] += dt_k
     tau = cfg[C_GRAV_TAU]
-    if age >= tau:
-        return 1.0
-    r = tau / max(age, 1e-9)
-    return r * r
+    u = x[X_GRAV_AGE] / tau
+    if u > 7.0:
+        x[X_GRAV_AGE] = 1e300  # settled: the share is below 1e-3 from 7 tau on
+        return 0.0, True
+    share = math.exp(-u) * (math.cos(u) + math.sin(u))
+    # one error shared by the low-pass's whole window: its white-equivalent, as for the
+    # un-modelled acceleration (Gravity's residual_std), is 2 tau / dt times its variance
+    d0 = x[X_GRAV_D0]
+    return share * share * d0 * 2.0 * tau / cfg[K.C_DT], abs(share) < 0.05 or d0 == 0.0
 
 
 @K.njit
@@ -530,7 +557,6 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
     g = cfg[C_G]
     have_m = False
     held = hold_watch(x, cfg)
-    youth = youth_factor(x, cfg, dt_k)
     a = ws[12, 5, 0:3]
     for i in range(3):
         a[i] = f_meas[i] - (0.0 if cfg[C_WIND] > 0.5 else x[X_BA + i])
@@ -540,6 +566,7 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
     for i in range(3):
         ai[i] = RI[i, 0] * a[0] + RI[i, 1] * a[1] + RI[i, 2] * a[2]
     lowpass3(x, cfg, ai, X_LP, X_LPY)
+    young, settled = restart_variance(x, P, cfg, dt_k, a)
     lag_step(x, cfg, RI, dt_k)
     air = cfg[C_AIR] > 0.5 and math.isfinite(air_v[0]) and math.isfinite(air_v[1]) \
         and math.isfinite(air_v[2])
@@ -621,8 +648,7 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
             r = (cfg[C_GRAV_R] + cfg[C_GRAV_ADAPT] * dev * dev) * scale / use_grav
             if air:
                 r += unprimed_air_variance(x, air_v)
-            r *= youth
-            settled = youth == 1.0
+            r += young
             gross = gross and settled
             for i in range(3):
                 for j in range(3):
