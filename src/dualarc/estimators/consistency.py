@@ -21,7 +21,6 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-from scipy.stats import chi2
 
 from ..attitude import (
     euler_to_quat,
@@ -34,6 +33,7 @@ from ..attitude import (
     rotvec_to_quat,
 )
 from .attitude_estimate import AttitudeEstimate
+from .chi2 import chi2
 from .filter import FilterConfig, estimate, models_for
 from .models.base import MeasurementModel
 from .models.gravity import Gravity

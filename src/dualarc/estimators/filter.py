@@ -28,7 +28,6 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-from scipy.stats import chi2
 
 from .._jit import njit as _njit
 from ..attitude import euler_to_quat, quat_rotate, quat_to_dcm, quat_to_euler, tilt_angle
@@ -38,6 +37,8 @@ from ..validation import as_array, choice, positive
 from . import filter_core as L
 from . import filter_kernel as K
 from .attitude_estimate import AttitudeEstimate
+from .chi2 import chi2
+from .metrics import by_sample_blocks
 from .models import (
     AirData,
     CoordinatedTurn,
@@ -761,7 +762,7 @@ def reference_disagreement(quaternion: np.ndarray, reference: np.ndarray) -> np.
     """Per run, the median tilt difference (rad) between an estimate and a reference attitude
     (B, N, 4 each, body -> NED; :func:`~dualarc.attitude.tilt_angle`, heading-free) over the
     samples where both are finite; NaN where there are none."""
-    inc = tilt_angle(quaternion, reference)
+    inc = by_sample_blocks(tilt_angle, quaternion, reference)
     out = np.full(inc.shape[0], np.nan)
     for i in range(inc.shape[0]):
         ok = np.isfinite(inc[i])
@@ -1071,7 +1072,15 @@ def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = 
     """
     covariance = choice("covariance", covariance, ("full", "diag"))
     plan = prepare(log, *models, config=config, initial=initial, initial_bias=initial_bias)
-    return run(plan, covariance=covariance, innovations=innovations)
+    outs = loop_outputs(plan, covariance, innovations)
+    status = run_loop(plan, outs)
+    # the plan is this call's own: its per-sample inputs (screened gyro and specific force,
+    # the models' columns, the intervals: some 64 bytes a sample) go before the result is
+    # packaged, which needs their faults and labels only
+    plan = replace(plan, dt=np.empty(0), columns=None,
+                   inputs=replace(plan.inputs, gyro=np.empty((0, 0, 3)),
+                                  f=np.empty((0, 0, 3)), columns={}))
+    return estimate_of(plan, outs, status, covariance, innovations)
 
 
 def run(plan: FilterPlan, *, covariance: str = "diag",
@@ -1079,8 +1088,16 @@ def run(plan: FilterPlan, *, covariance: str = "diag",
     """Run the filter over a prepared log (:func:`prepare`); ``covariance`` and
     ``innovations`` as in :func:`estimate`.  A plan may be run any number of times, with the
     same result."""
+    covariance = choice("covariance", covariance, ("full", "diag"))
     outs = loop_outputs(plan, covariance, innovations)
     status = run_loop(plan, outs)
+    return estimate_of(plan, outs, status, covariance, innovations)
+
+
+def estimate_of(plan: FilterPlan, outs: LoopOutputs, status: np.ndarray, covariance: str,
+                innovations: bool) -> AttitudeEstimate:
+    """The :class:`AttitudeEstimate` of a plan's loop outputs (:func:`run_loop`), with its
+    metadata and health record; the variances in ``outs`` become the sigmas in place."""
     inputs, config, n = plan.inputs, plan.config, plan.n_states
     flags = outs.flags
     flags |= inputs.faults
@@ -1089,7 +1106,8 @@ def run(plan: FilterPlan, *, covariance: str = "diag",
         std = np.sqrt(np.maximum(np.einsum("bnii->bni", cov), 0.0))
     else:
         cov = None
-        std = np.sqrt(np.maximum(outs.covariance[..., 0], 0.0))
+        std = outs.covariance[..., 0]  # the variances turned into sigmas in place
+        np.sqrt(np.maximum(std, 0.0, out=std), out=std)
     # one TRUTH-FED mark, first, however many of the models say it in their own labels
     label = " + ".join(lb.replace(f"{TRUTH_FED} ", "") for lb in inputs.labels)
     if inputs.truth_fed:
@@ -1109,7 +1127,7 @@ def run(plan: FilterPlan, *, covariance: str = "diag",
     }
     q_out = outs.quaternion
     est = AttitudeEstimate(
-        time=plan.time, quaternion=q_out, euler=quat_to_euler(q_out, unit=True),
+        time=plan.time, quaternion=q_out, euler=euler_of(q_out),
         bias=outs.bias, velocity=outs.velocity if n >= 9 else None, covariance=cov, std=std,
         innovations=outs.innovations if innovations else None, nis=outs.nis, flags=flags,
         status=status, label=f"filter: {label}", metadata=meta, truth_fed=inputs.truth_fed)
@@ -1118,6 +1136,16 @@ def run(plan: FilterPlan, *, covariance: str = "diag",
                                    disagreeing=_reference_warnings(
                                        q_out, getattr(plan.log, "reference_quaternion", None)))
     return est
+
+
+def euler_of(q: np.ndarray, block: int = 1 << 16) -> np.ndarray:
+    """:func:`~dualarc.attitude.quat_to_euler` (``unit=True``) of an estimate's quaternions
+    (B, N, 4), ``block`` samples at a time into one (B, N, 3) array: the same angles (each
+    row its own), without the full-length temporaries (about 57 bytes per sample at once)."""
+    out = np.empty((*q.shape[:-1], 3))
+    for s0 in range(0, q.shape[1], block):
+        out[:, s0 : s0 + block] = quat_to_euler(q[:, s0 : s0 + block], unit=True)
+    return out
 
 
 #: A batch with fewer samples in all runs together runs in one thread.

@@ -9,12 +9,13 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.stats import chi2
 
 from ..units import to_deg
 from ..validation import as_array
+from .chi2 import chi2
 
 __all__ = [
+    "by_sample_blocks",
     "chi2_bounds",
     "consistency",
     "nees",
@@ -24,6 +25,20 @@ __all__ = [
     "time_to_converge",
     "wrap",
 ]
+
+
+def by_sample_blocks(fn: Any, *arrays: np.ndarray, block: int = 1 << 16) -> np.ndarray:
+    """``fn(*arrays)`` for a function that maps every sample on its own (the arrays
+    (B, N, ...), the result (B, N, ...)), evaluated ``block`` samples at a time into one
+    result: the same values, without ``fn``'s full-length temporaries (a quaternion product
+    holds several arrays of the whole log at once)."""
+    n = arrays[0].shape[1]
+    first = np.asarray(fn(*(a[:, :block] for a in arrays)))
+    out = np.empty((first.shape[0], n, *first.shape[2:]), dtype=first.dtype)
+    out[:, : first.shape[1]] = first
+    for s0 in range(block, n, block):
+        out[:, s0 : s0 + block] = fn(*(a[:, s0 : s0 + block] for a in arrays))
+    return out
 
 
 def wrap(angle) -> np.ndarray:

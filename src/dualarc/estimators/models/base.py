@@ -199,7 +199,7 @@ def scalar_gate(gate3: float) -> float:
     the streaming filter's updates ask for the same one each time."""
     if not gate3 > 0.0:
         return 0.0
-    from scipy.stats import chi2
+    from ..chi2 import chi2
 
     return float(chi2.ppf(chi2.cdf(gate3, 3), 1))
 
@@ -209,6 +209,6 @@ def persistence_threshold(false_alarm: float, dof: int) -> float:
     """The chi-square(``dof``) quantile that a consistent filter's persistence statistic
     (:func:`~dualarc.estimators.filter_core.persistence3`) exceeds with probability
     ``false_alarm`` at a given update.  Cached, as :func:`scalar_gate`."""
-    from scipy.stats import chi2
+    from ..chi2 import chi2
 
     return float(chi2.isf(false_alarm, dof))
