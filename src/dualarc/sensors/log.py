@@ -333,6 +333,22 @@ def _check_gravity(meta: Mapping[str, Any]) -> None:
             )
 
 
+#: Samples per block of the sensor log's checks over a whole field (bounded temporaries).
+CHECK_BLOCK = 1 << 18
+
+
+def _sample_blocks(arr: np.ndarray) -> Iterator[np.ndarray]:
+    """Views of ``arr`` (N,) or (B, N, ...) of :data:`CHECK_BLOCK` samples each, along its
+    sample axis (the first of a 1-D array, else the second)."""
+    if arr.ndim < 2:
+        n = arr.shape[0] if arr.ndim else 1
+        for s0 in range(0, max(n, 1), CHECK_BLOCK):
+            yield arr[s0 : s0 + CHECK_BLOCK] if arr.ndim else arr
+        return
+    for s0 in range(0, max(arr.shape[1], 1), CHECK_BLOCK):
+        yield arr[:, s0 : s0 + CHECK_BLOCK]
+
+
 def _field_array(name: str, value: Any, shape: tuple[int | None, ...], *, nan: bool) -> np.ndarray:
     """Float array of the given shape (None: free) with a message naming the SensorLog field."""
     try:
@@ -346,10 +362,10 @@ def _field_array(name: str, value: Any, shape: tuple[int | None, ...], *, nan: b
     if not ok:
         want = "(" + ", ".join("?" if s is None else str(s) for s in shape) + ")"
         raise ValueError(f"SensorLog field '{name}' must have shape {want}; got {arr.shape}")
-    if np.any(np.isinf(arr)):
+    if any(np.any(np.isinf(b)) for b in _sample_blocks(arr)):
         raise ValueError(f"SensorLog field '{name}' must not hold infinite values")
-    if not nan and np.any(np.isnan(arr)):
-        bad = int(np.count_nonzero(np.isnan(arr)))
+    if not nan and any(np.any(np.isnan(b)) for b in _sample_blocks(arr)):
+        bad = sum(int(np.count_nonzero(np.isnan(b))) for b in _sample_blocks(arr))
         raise ValueError(
             f"SensorLog field '{name}' holds {bad} NaN value(s); missing samples are accepted "
             "only with metadata['allow_missing'] = True"
@@ -357,26 +373,40 @@ def _field_array(name: str, value: Any, shape: tuple[int | None, ...], *, nan: b
     return arr
 
 
-#: Characters of text decoded and split into lines at a time by the CSV reader.
+#: Bytes of text decoded and split into lines at a time by the CSV reader.
 CSV_BLOCK = 1 << 22
 #: Data rows parsed into one float block at a time by the CSV reader.
 CSV_ROWS = 1 << 16
 
+#: The bytes that end a line for ``str.splitlines`` in UTF-8 text (U+0085, U+2028 and
+#: U+2029 by their last byte), as a ``bytes.translate`` table that maps them to 1: their
+#: count bounds the lines of a file before it is parsed.
+_BREAKS = bytes(1 if i in (0x0A, 0x0D, 0x0B, 0x0C, 0x1C, 0x1D, 0x1E, 0x85, 0xA8, 0xA9) else 0
+                for i in range(256))
 
-def _csv_lines(path: Path, what: str) -> Iterator[str]:
-    """The lines of a UTF-8 text file as ``read_text(path).splitlines()`` gives them (a
-    leading byte-order mark removed), read block by block.  The whole file is checked to be
-    UTF-8 before the first line: a decoding error is :func:`read_text`'s, naming the file and
-    the offset."""
+
+def _utf8_lines_bound(path: Path, what: str) -> int:
+    """Check that the whole file is UTF-8 (else :func:`read_text`'s error, naming the file
+    and the offset) and return an upper bound of its lines, in one pass of
+    :data:`CSV_BLOCK` bytes at a time (a ``\\r\\n`` counts twice: a bound, not the count)."""
     decoder = codecs.getincrementaldecoder("utf-8")()
+    breaks = 0
     with path.open("rb") as fh:
         try:
             while raw := fh.read(CSV_BLOCK):
                 decoder.decode(raw)
+                breaks += raw.translate(_BREAKS).count(1)
             decoder.decode(b"", final=True)
         except UnicodeDecodeError:
             read_text(path, what)  # raises the message naming the offset
             raise
+    return breaks + 1
+
+
+def _csv_lines(path: Path) -> Iterator[str]:
+    """The lines of a UTF-8 text file as ``read_text(path).splitlines()`` gives them (a
+    leading byte-order mark removed), read block by block (checked to be UTF-8 first:
+    :func:`_utf8_lines_bound`)."""
     decoder = codecs.getincrementaldecoder("utf-8")()
     rest = ""
     first = True
@@ -400,69 +430,128 @@ def _csv_lines(path: Path, what: str) -> Iterator[str]:
                 yield from "".join(parts).splitlines()
 
 
-def _csv_values(path: Path, lines: Iterator[str], header: list[str]) -> np.ndarray:
-    """The data rows of a CSV sensor log (``lines``: the lines after the header) as an
-    ``(N, len(header))`` float array, parsed block by block.  Standard CSV quoting
-    (``"0.01"``); ``#`` starts a comment; blank lines are skipped; an empty cell is a missing
-    sample (NaN).  Text that is not a number, or a row whose length differs from the
-    header's, raises ``ValueError`` naming the file, the line and (for a cell) the column and
-    the text."""
-    width = len(header)
+def _parsed_row(path: Path, line_no: int, ln: str, header: list[str]) -> list[float] | None:
+    """One line of a CSV sensor log as floats (None: blank or a comment)."""
+    if "#" in ln:
+        ln = ln.split("#", 1)[0]
+    if not ln.strip():
+        return None
+    if '"' in ln or "\0" in ln:
+        cells = next(csv.reader([ln]))
+    else:  # what csv.reader makes of a line without quotes or NUL
+        cells = ln.split(",")
+    if len(cells) != len(header):
+        raise ValueError(
+            f"{path}: rows have {len(cells)} values but the header names {len(header)} "
+            f"columns (line {line_no})"
+        )
     nan = math.nan
-    blocks: list[np.ndarray] = []
+    try:
+        return [float(c) if c.strip() else nan for c in cells]
+    except ValueError:
+        for name, c in zip(header, cells, strict=True):
+            try:
+                float(c) if c.strip() else nan
+            except ValueError:
+                raise ValueError(
+                    f"{path}: line {line_no}, column '{name}': {c.strip()!r} is not a "
+                    "number (expected a decimal number, e.g. 0.01, or an empty cell for a "
+                    "missing sample)"
+                ) from None
+        raise
+
+
+def _csv_values(path: Path, lines: Iterator[str], header: list[str],
+                bound: int) -> list[np.ndarray]:
+    """The data rows of a CSV sensor log (``lines``: the lines after the header; ``bound``:
+    at least their number) as one float array (N,) per column, parsed :data:`CSV_ROWS` rows
+    at a time into arrays of ``bound`` rows made once (their pages untouched beyond the
+    rows, so never resident) and cut to N in place: the file's values held once, not in
+    blocks and then again whole.  Standard CSV quoting (``"0.01"``); ``#`` starts a comment;
+    blank lines are skipped; an empty cell is a missing sample (NaN).  Text that is not a
+    number, or a row whose length differs from the header's, raises ``ValueError`` naming
+    the file, the line and (for a cell) the column and the text."""
+    width = len(header)
+    cols = [np.empty(max(bound, 1)) for _ in range(width)]
+    n = 0
     values: list[list[float]] = []
+
+    def flush() -> None:
+        nonlocal n
+        block = np.array(values, dtype=float).reshape(len(values), width)
+        if n + block.shape[0] > cols[0].shape[0]:  # it grew after its lines were counted
+            raise ValueError(f"{path}: the file changed while it was read; read it again")
+        for j, c in enumerate(cols):
+            c[n : n + block.shape[0]] = block[:, j]
+        n += block.shape[0]
+        values.clear()
+
     for line_no, ln in enumerate(lines, start=2):
-        if "#" in ln:
-            ln = ln.split("#", 1)[0]
-        if not ln.strip():
+        row = _parsed_row(path, line_no, ln, header)
+        if row is None:
             continue
-        if '"' in ln or "\0" in ln:
-            cells = next(csv.reader([ln]))
-        else:  # what csv.reader makes of a line without quotes or NUL
-            cells = ln.split(",")
-        if len(cells) != width:
-            raise ValueError(
-                f"{path}: rows have {len(cells)} values but the header names {width} "
-                f"columns (line {line_no})"
-            )
-        try:
-            values.append([float(c) if c.strip() else nan for c in cells])
-        except ValueError:
-            for name, c in zip(header, cells, strict=True):
-                try:
-                    float(c) if c.strip() else nan
-                except ValueError:
-                    raise ValueError(
-                        f"{path}: line {line_no}, column '{name}': {c.strip()!r} is not a "
-                        "number (expected a decimal number, e.g. 0.01, or an empty cell for a "
-                        "missing sample)"
-                    ) from None
-            raise
+        values.append(row)
         if len(values) == CSV_ROWS:
-            blocks.append(np.array(values, dtype=float).reshape(len(values), width))
-            values = []
+            flush()
     if values:
-        blocks.append(np.array(values, dtype=float).reshape(len(values), width))
-    del values
-    if not blocks:
+        flush()
+    if not n:
         raise ValueError(f"{path}: no data rows after the header")
-    out = np.empty((sum(b.shape[0] for b in blocks), width))
-    k = 0
-    blocks.reverse()
-    while blocks:  # each block freed once copied
-        b = blocks.pop()
-        out[k : k + b.shape[0]] = b
-        k += b.shape[0]
+    for c in cols:  # nothing else refers to them yet
+        c.resize(n, refcheck=False)
+    return cols
+
+
+def _stacked(col: dict[str, np.ndarray],
+             groups: dict[str, list[str] | None]) -> dict[str, np.ndarray | None]:
+    """Each group's columns of ``col`` as one (1, N, k) array, filled column by column; a
+    column leaves ``col`` after the last group that takes it, so a long file's values are
+    held about once (plus one column), not twice."""
+    left: dict[str, int] = {}
+    for names in groups.values():
+        for c in names or ():
+            left[c] = left.get(c, 0) + 1
+    out: dict[str, np.ndarray | None] = {}
+    for key, names in groups.items():
+        if not names:
+            out[key] = None
+            continue
+        a = np.empty((1, col[names[0]].shape[0], len(names)))
+        for j, c in enumerate(names):
+            a[0, :, j] = col[c]
+            left[c] -= 1
+            if not left[c]:
+                del col[c]
+        out[key] = a
     return out
 
 
 def _nan_rows(name: str, arr: np.ndarray) -> None:
-    nan = np.isnan(arr)
-    partial = nan.any(axis=-1) & ~nan.all(axis=-1)
-    if np.any(partial):
+    partly = 0
+    for blk in _sample_blocks(arr):
+        nan = np.isnan(blk)
+        partly += int(np.count_nonzero(nan.any(axis=-1) & ~nan.all(axis=-1)))
+    if partly:
         raise ValueError(
-            f"SensorLog field '{name}' has {int(partial.sum())} row(s) partly NaN; a row is "
+            f"SensorLog field '{name}' has {partly} row(s) partly NaN; a row is "
             "either complete or all NaN (no fix / no reference)"
+        )
+
+
+def _unit_rows(q: np.ndarray) -> None:
+    """Refuse a reference quaternion (B, N, 4) whose finite rows are not of unit length."""
+    count, lo, hi = 0, math.inf, -math.inf
+    for blk in _sample_blocks(q):
+        norm = np.linalg.norm(blk, axis=-1)
+        bad = np.isfinite(norm) & (np.abs(norm - 1.0) > QUAT_NORM_TOL)
+        if np.any(bad):
+            count += int(bad.sum())
+            lo, hi = min(lo, float(norm[bad].min())), max(hi, float(norm[bad].max()))
+    if count:
+        raise ValueError(
+            "SensorLog field 'reference_quaternion' must hold unit quaternions (scalar "
+            f"first, |q| = 1 to {QUAT_NORM_TOL:g}); {count} row(s) have |q| "
+            f"from {lo:.6g} to {hi:.6g}"
         )
 
 
@@ -564,14 +653,7 @@ class SensorLog:
             q = _field_array("reference_quaternion", self.reference_quaternion, (b, n, 4),
                              nan=True)
             _nan_rows("reference_quaternion", q)
-            norm = np.linalg.norm(q, axis=-1)
-            bad = np.isfinite(norm) & (np.abs(norm - 1.0) > QUAT_NORM_TOL)
-            if np.any(bad):
-                raise ValueError(
-                    "SensorLog field 'reference_quaternion' must hold unit quaternions (scalar "
-                    f"first, |q| = 1 to {QUAT_NORM_TOL:g}); {int(bad.sum())} row(s) have |q| "
-                    f"from {norm[bad].min():.6g} to {norm[bad].max():.6g}"
-                )
+            _unit_rows(q)
             set_(self, "reference_quaternion", q)
         if self.saturated is not None:
             if self.array is None:
@@ -923,7 +1005,8 @@ class SensorLog:
         if not path.exists():
             raise FileNotFoundError(f"sensor log file not found: {path}")
         policy = choice("unknown_columns", unknown_columns, ("error", "ignore"))
-        lines = _csv_lines(path, "CSV sensor log")
+        bound = _utf8_lines_bound(path, "CSV sensor log")
+        lines = _csv_lines(path)
         first = next(lines, None)
         header = [] if first is None else [h.strip() for h in next(csv.reader([first]), [])]
         if not header:
@@ -931,9 +1014,8 @@ class SensorLog:
         if len(set(header)) != len(header):
             dup = sorted({h for h in header if header.count(h) > 1})
             raise ValueError(f"{path}: repeated column(s) {dup}")
-        data = _csv_values(path, lines, header)
+        col = dict(zip(header, _csv_values(path, lines, header, bound - 1), strict=True))
         del lines
-        col = {h: data[:, k] for k, h in enumerate(header)}
 
         required = ["time_s", *_GYRO, *_ACCEL]
         missing = [c for c in required if c not in col]
@@ -960,7 +1042,7 @@ class SensorLog:
             )
         used = set(required)
 
-        def group(names: tuple[str, ...] | list[str], label: str) -> np.ndarray | None:
+        def group(names: tuple[str, ...] | list[str], label: str) -> list[str] | None:
             present = [c for c in names if c in col]
             if not present:
                 return None
@@ -968,7 +1050,7 @@ class SensorLog:
                 absent = [c for c in names if c not in col]
                 raise ValueError(f"{path}: {label} columns incomplete, missing {absent}")
             used.update(names)
-            return np.stack([col[c] for c in names], axis=-1)[None]
+            return list(names)
 
         array = saturated = None
         if geometry is not None:
@@ -998,6 +1080,8 @@ class SensorLog:
                 f"{path}: unrecognised column(s) {unknown}{hint}; see docs/sensor-log.md "
                 "(or pass unknown_columns='ignore')"
             )
+        for h in unknown:  # ignored: not held
+            del col[h]
 
         meta: dict[str, Any] = {}
         side_meta = Path(str(path) + ".metadata.json")
@@ -1015,17 +1099,19 @@ class SensorLog:
             meta.update(metadata)
         if allow_missing:
                 meta["allow_missing"] = True
+        g = _stacked(col, {"gyro": list(_GYRO), "accel": list(_ACCEL), "array": array,
+                           "saturated": saturated, "gnss": gnss, "ref": ref, "mag": mag})
         try:
             return cls(
                 time=col["time_s"],
-                gyro=np.stack([col[c] for c in _GYRO], axis=-1)[None],
-                accel=np.stack([col[c] for c in _ACCEL], axis=-1)[None],
-                array=array,
+                gyro=g["gyro"],
+                accel=g["accel"],
+                array=g["array"],
                 geometry=geometry,
-                gnss_velocity=gnss,
-                reference_quaternion=ref,
-                saturated=None if saturated is None else saturated != 0.0,
-                magnetometer=mag,
+                gnss_velocity=g["gnss"],
+                reference_quaternion=g["ref"],
+                saturated=None if saturated is None else g.pop("saturated") != 0.0,
+                magnetometer=g["mag"],
                 metadata=meta,
                 **air,
             )
