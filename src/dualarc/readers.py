@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from .attitude import quat_conjugate, quat_multiply, quat_normalize, quat_to_euler, tilt_angle
+from .estimators.metrics import by_sample_blocks
 from .sensors.log import UNITS, SensorLog, add_warning
 from .units import to_deg
 
@@ -116,34 +117,50 @@ def _build(path: Path, **kw: Any) -> SensorLog:
         raise type(exc)(f"{path}: {exc}") from None
 
 
+#: Rows of a long array taken at a time by the readers' row-wise passes (bounded
+#: temporaries; the values as one pass over the whole array).
+ROW_BLOCK = 1 << 16
+
+
 def _unit_quaternions(path: Path, q: np.ndarray, label: str, meta: dict[str, Any]
                       ) -> np.ndarray:
-    """Finite rows of ``q`` (N, 4) normalised.  Rows off unit length by more than
-    :data:`QUAT_RENORM_TOL` are counted and flagged; beyond :data:`QUAT_REFUSE_TOL` the file is
-    refused (they are not rotations)."""
-    ok = np.all(np.isfinite(q), axis=-1)
-    norm = np.linalg.norm(q, axis=-1)
-    dev = np.where(ok, np.abs(norm - 1.0), 0.0)
-    bad = dev > QUAT_REFUSE_TOL
-    if np.any(bad):
-        rows = np.flatnonzero(bad)
+    """Finite rows of ``q`` (N, 4, float64, the reader's own: changed in place and returned)
+    normalised, the others NaN.  Rows off unit length by more than :data:`QUAT_RENORM_TOL`
+    are counted and flagged; beyond :data:`QUAT_REFUSE_TOL` the file is refused (they are not
+    rotations).  :data:`ROW_BLOCK` rows at a time: no temporary of the whole array."""
+    n_bad = n_off = 0
+    first_bad, lo, hi, dev_max = -1, math.inf, -math.inf, 0.0
+    for s0 in range(0, q.shape[0], ROW_BLOCK):
+        blk = q[s0 : s0 + ROW_BLOCK]
+        ok = np.all(np.isfinite(blk), axis=-1)
+        norm = np.linalg.norm(blk, axis=-1)
+        dev = np.where(ok, np.abs(norm - 1.0), 0.0)
+        bad = dev > QUAT_REFUSE_TOL
+        if np.any(bad):
+            first_bad = first_bad if n_bad else s0 + int(np.flatnonzero(bad)[0])
+            n_bad += int(bad.sum())
+            lo, hi = min(lo, float(norm[bad].min())), max(hi, float(norm[bad].max()))
+        n_off += int(np.count_nonzero(dev > QUAT_RENORM_TOL))
+        dev_max = max(dev_max, float(dev.max(initial=0.0)))
+    if n_bad:
         raise ValueError(
-            f"{path}: {label} must hold unit quaternions; {rows.size} row(s) have |q| from "
-            f"{norm[bad].min():.6g} to {norm[bad].max():.6g} (more than {QUAT_REFUSE_TOL:g} "
-            f"from 1; first at row {int(rows[0])}): not rotations, so the file is refused "
-            "rather than renormalised"
+            f"{path}: {label} must hold unit quaternions; {n_bad} row(s) have |q| from "
+            f"{lo:.6g} to {hi:.6g} (more than {QUAT_REFUSE_TOL:g} from 1; first at row "
+            f"{first_bad}): not rotations, so the file is refused rather than renormalised"
         )
-    off = dev > QUAT_RENORM_TOL
-    if np.any(off):
-        meta["reference_renormalised"] = {"samples": int(off.sum()),
-                                          "max_norm_error": float(dev.max())}
+    if n_off:
+        meta["reference_renormalised"] = {"samples": n_off, "max_norm_error": dev_max}
         add_warning(meta, (
-            f"{label}: {int(off.sum())} row(s) not of unit length (|q| off by up to "
-            f"{float(dev.max()):.3g}, at most {QUAT_REFUSE_TOL:g} accepted); renormalised "
+            f"{label}: {n_off} row(s) not of unit length (|q| off by up to "
+            f"{dev_max:.3g}, at most {QUAT_REFUSE_TOL:g} accepted); renormalised "
             "(metadata['reference_renormalised'])"), stacklevel=4)
-    out = np.full(q.shape, np.nan)
-    out[ok] = q[ok] / norm[ok, None]
-    return out
+    for s0 in range(0, q.shape[0], ROW_BLOCK):
+        blk = q[s0 : s0 + ROW_BLOCK]
+        ok = np.all(np.isfinite(blk), axis=-1)
+        norm = np.linalg.norm(blk, axis=-1)
+        blk[ok] = blk[ok] / norm[ok, None]
+        blk[~ok] = np.nan
+    return q
 
 
 def _rest_noise(gyro: np.ndarray, accel: np.ndarray, rest: np.ndarray, rate: float):
@@ -318,8 +335,8 @@ def read_broad(path: str | Path) -> SensorLog:
     ok = np.all(np.isfinite(q_opt), axis=-1)
     q_ref = _unit_quaternions(path, q_opt, "opt_quat", meta)
     del q_opt
-    for s0 in range(0, n, 1 << 20):  # row by row: block by block, in place
-        blk, ok_b = q_ref[s0 : s0 + (1 << 20)], ok[s0 : s0 + (1 << 20)]
+    for s0 in range(0, n, ROW_BLOCK):  # row by row: block by block, in place
+        blk, ok_b = q_ref[s0 : s0 + ROW_BLOCK], ok[s0 : s0 + ROW_BLOCK]
         if np.any(ok_b):
             blk[ok_b] = quat_normalize(quat_multiply(Q_ENU_TO_NED, blk[ok_b]))
 
@@ -383,17 +400,27 @@ def _first_instance(ulog: Any, topic: str, path: Path, required: bool = True):
     return min(found, key=lambda d: d.multi_id)
 
 
-def _columns(data: Mapping[str, np.ndarray], stem: str, n: int, topic: str, path: Path):
+def _columns(data: Mapping[str, np.ndarray], stem: str, n: int, topic: str, path: Path,
+             keep: np.ndarray | slice = slice(None)) -> np.ndarray:
+    """The fields ``stem[0]`` .. ``stem[n-1]`` of a topic, rows ``keep``, as one (N, n)
+    float64 array filled field by field (no float64 copy of a field besides it)."""
     keys = [f"{stem}[{i}]" for i in range(n)]
     missing = [k for k in keys if k not in data]
     if missing:
         raise ValueError(f"{path}: topic '{topic}' lacks field(s) {missing}")
-    return np.stack([np.asarray(data[k], dtype=float) for k in keys], axis=-1)
+    first = np.asarray(data[keys[0]])[keep]
+    out = np.empty((first.shape[0], n))
+    for i, k in enumerate(keys):
+        out[:, i] = first if i == 0 else np.asarray(data[k])[keep]
+    return out
 
 
-def _increasing(t_us: np.ndarray) -> tuple[np.ndarray, int]:
-    """Indices that sort ``t_us`` and keep the first of repeated time stamps; and how many
-    samples were dropped."""
+def _increasing(t_us: np.ndarray) -> tuple[np.ndarray | slice, int]:
+    """Indices that sort ``t_us`` and keep the first of repeated time stamps (``slice(None)``
+    when it is strictly increasing already, the usual case: no copies); and how many samples
+    were dropped."""
+    if t_us.size < 2 or np.all(t_us[1:] > t_us[:-1]):
+        return slice(None), 0
     order = np.argsort(t_us, kind="stable")
     ts = t_us[order]
     keep = np.concatenate([[True], np.diff(ts) > 0])
@@ -409,13 +436,19 @@ def _interp_quaternion(t_src: np.ndarray, q_src: np.ndarray, t_dst: np.ndarray,
     flip = np.concatenate([[False], np.sum(q[1:] * q[:-1], axis=-1) < 0.0])
     sign = np.where(np.logical_xor.accumulate(flip), -1.0, 1.0)
     q *= sign[:, None]
-    out = np.stack([np.interp(t_dst, t_src, q[:, i]) for i in range(4)], axis=-1)
-    out /= np.linalg.norm(out, axis=-1, keepdims=True)
-    out = np.where(out[:, :1] < 0.0, -out, out)
-    j = np.clip(np.searchsorted(t_src, t_dst), 1, t_src.size - 1)
-    gap = t_src[j] - t_src[j - 1]
-    bad = (t_dst < t_src[0]) | (t_dst > t_src[-1]) | (gap > max_gap)
-    out[bad] = np.nan
+    del flip, sign
+    comps = [np.ascontiguousarray(q[:, i]) for i in range(4)]
+    del q
+    out = np.empty((t_dst.shape[0], 4))
+    for s0 in range(0, t_dst.shape[0], ROW_BLOCK):  # each row its own: block by block
+        td = t_dst[s0 : s0 + ROW_BLOCK]
+        o = np.stack([np.interp(td, t_src, c) for c in comps], axis=-1)
+        o /= np.linalg.norm(o, axis=-1, keepdims=True)
+        o = np.where(o[:, :1] < 0.0, -o, o)
+        j = np.clip(np.searchsorted(t_src, td), 1, t_src.size - 1)
+        gap = t_src[j] - t_src[j - 1]
+        o[(td < t_src[0]) | (td > t_src[-1]) | (gap > max_gap)] = np.nan
+        out[s0 : s0 + ROW_BLOCK] = o
     return out
 
 
@@ -424,31 +457,42 @@ _ULOG_TYPES = frozenset(b"BFIMPQARDLCSO")
 _ULOG_MAGIC = b"ULog\x01\x12\x35"
 
 
+#: Bytes of a ULog file walked at a time by :func:`_ulog_scan`.
+ULOG_SCAN_BLOCK = 1 << 22
+
+
 def _ulog_scan(path: Path) -> dict[str, Any]:
     """Walk the message headers of a ULog file: whether its last message is cut short
     (``truncated_bytes``: bytes of the partial message, 0 when it ends on a message
-    boundary), and whether an unknown message type was met (``unknown_type_at``)."""
-    data = path.read_bytes()
-    out: dict[str, Any] = {"file_bytes": len(data), "truncated_bytes": 0,
+    boundary), and whether an unknown message type was met (``unknown_type_at``).  Read
+    :data:`ULOG_SCAN_BLOCK` bytes at a time (a long log is not held whole)."""
+    size = path.stat().st_size
+    out: dict[str, Any] = {"file_bytes": size, "truncated_bytes": 0,
                            "unknown_type_at": None, "messages": 0}
-    if len(data) < 16 or not data.startswith(_ULOG_MAGIC):
-        out["bad_header"] = True
-        return out
-    unpack = struct.Struct("<HB").unpack_from
-    pos, n, end = 16, 0, len(data)
-    while pos + 3 <= end:
-        size, kind = unpack(data, pos)
-        if kind not in _ULOG_TYPES:
-            out["unknown_type_at"] = pos
-            break
-        if pos + 3 + size > end:
-            out["truncated_bytes"] = end - pos
-            break
-        pos += 3 + size
-        n += 1
-    else:
-        if pos != end:
-            out["truncated_bytes"] = end - pos
+    with path.open("rb") as fh:
+        data = fh.read(max(16, ULOG_SCAN_BLOCK))
+        if len(data) < 16 or not data.startswith(_ULOG_MAGIC):
+            out["bad_header"] = True
+            return out
+        unpack = struct.Struct("<HB").unpack_from
+        base, pos, n, eof = 0, 16, 0, False
+        while True:
+            end = len(data)
+            if pos + 3 <= end:
+                length, kind = unpack(data, pos)
+                if kind not in _ULOG_TYPES:
+                    out["unknown_type_at"] = base + pos
+                    break
+                if pos + 3 + length <= end:
+                    pos += 3 + length
+                    n += 1
+                    continue
+            if eof:  # what is left is a cut message (or nothing)
+                out["truncated_bytes"] = end - pos
+                break
+            more = fh.read(ULOG_SCAN_BLOCK)
+            eof = not more
+            data, base, pos = data[pos:] + more, base + pos, 0
     out["messages"] = n
     return out
 
@@ -533,16 +577,20 @@ def read_px4(path: str | Path) -> SensorLog:
     t_us = np.asarray(sc.data["timestamp"], dtype=np.int64)
     keep, dropped = _increasing(t_us)
     t_us = t_us[keep]
-    gyro = _columns(sc.data, "gyro_rad", 3, "sensor_combined", path)[keep]
-    accel = _columns(sc.data, "accelerometer_m_s2", 3, "sensor_combined", path)[keep]
+    gyro = _columns(sc.data, "gyro_rad", 3, "sensor_combined", path, keep)
+    accel = _columns(sc.data, "accelerometer_m_s2", 3, "sensor_combined", path, keep)
     mag = None
     if "magnetometer_ga[0]" in sc.data:
-        mag = _columns(sc.data, "magnetometer_ga", 3, "sensor_combined", path)[keep]
+        mag = _columns(sc.data, "magnetometer_ga", 3, "sensor_combined", path, keep)
         mag[np.all(mag == 0.0, axis=-1)] = np.nan
         if not np.any(np.isfinite(mag)):
             mag = None
+    sc.data = {}  # pyulog's copy of the topic goes (a long log's largest buffer)
     t0 = int(t_us[0])
-    time = (t_us - t0).astype(float) * 1e-6
+    t_us -= t0  # our own int64 copy
+    time = t_us.astype(float)
+    del t_us
+    time *= 1e-6
 
     q_ref = None
     ta = np.zeros(0)
@@ -551,9 +599,10 @@ def read_px4(path: str | Path) -> SensorLog:
     if att is not None:
         a_field = "timestamp_sample" if "timestamp_sample" in att.data else "timestamp"
         ta_us = np.asarray(att.data[a_field], dtype=np.int64)
-        q_att = _columns(att.data, "q", 4, "vehicle_attitude", path)
         ka, dropped_att = _increasing(ta_us)
-        ta_us, q_att = ta_us[ka], q_att[ka]
+        ta_us = ta_us[ka]
+        q_att = _columns(att.data, "q", 4, "vehicle_attitude", path, ka)
+        att.data = {}
         norm_err = np.abs(np.linalg.norm(q_att, axis=-1) - 1.0)
         finite = np.all(np.isfinite(q_att), axis=-1)
         not_unit = finite & (norm_err > QUAT_REFUSE_TOL)
@@ -807,6 +856,15 @@ def heading_rmse_deg(estimate: Any, log: SensorLog):
     return to_deg(rmse), to_deg(offset)
 
 
+def _roll_pitch_differences(q: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """Roll (wrapped) and pitch of ``q`` less those of ``ref`` (..., 2), rad (3-2-1 Euler
+    angles; non-finite rows as the identity)."""
+    e_est = quat_to_euler(_fill(q))
+    e_ref = quat_to_euler(_fill(ref))
+    return np.stack([_wrap(e_est[..., 0] - e_ref[..., 0]), e_est[..., 1] - e_ref[..., 1]],
+                    axis=-1)
+
+
 def attitude_metrics(est: Any, log: SensorLog) -> dict[str, Any]:
     """Summary of an estimate against the log's reference, degrees (a reporting edge).
 
@@ -837,8 +895,10 @@ def attitude_metrics(est: Any, log: SensorLog) -> dict[str, Any]:
         out["failed_runs"] = [int(i) for i in np.flatnonzero(np.asarray(status) >= 0)]
     if log.reference_quaternion is None:
         return out
-    ref = log.reference_quaternion
-    inc = inclination_error(q, ref)
+    ref = np.asarray(log.reference_quaternion, dtype=float)
+    if q.ndim == ref.ndim - 1:  # one run's quaternions (N, 4)
+        q = q[None]
+    inc = by_sample_blocks(inclination_error, q, ref)
     mask = _score_mask(log, inc)
     has_mv = "movement" in (log.truth or {})
     out["scored_on"] = ("movement samples with a reference" if has_mv
@@ -849,12 +909,11 @@ def attitude_metrics(est: Any, log: SensorLog) -> dict[str, Any]:
                    inclination_mean_deg=None, roll_rmse_deg=None, pitch_rmse_deg=None,
                    heading_rmse_deg=None, heading_offset_deg=None)
         return out
-    e_est = quat_to_euler(_fill(q))
-    e_ref = quat_to_euler(_fill(ref))
-    d_roll = _wrap(e_est[..., 0] - e_ref[..., 0])[mask]
-    d_pitch = (e_est[..., 1] - e_ref[..., 1])[mask]
+    d = by_sample_blocks(_roll_pitch_differences, q, ref)
+    d_roll, d_pitch = d[..., 0][mask], d[..., 1][mask]
+    del d
     i = inc[mask]
-    e_head, offset = _heading_residual(heading_error(q, ref), mask)
+    e_head, offset = _heading_residual(by_sample_blocks(heading_error, q, ref), mask)
     d_head = e_head[mask]
     has_run = mask.any(axis=-1)
     offsets = [float(to_deg(o)) if ok else None for o, ok in zip(offset, has_run, strict=True)]
