@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -108,3 +109,74 @@ def test_load_every_kth_is_the_strided_load(tmp_path, shape, k):
         got = load_every_kth(tmp_path / "a.npy", k, block=block)
         np.testing.assert_array_equal(got, a[:, ::k])
         assert got.dtype == a.dtype
+
+
+def test_cli_chunked_path_writes_the_in_memory_numbers(tmp_path, monkeypatch, capsys):
+    """``dualarc estimate`` on a CSV log with a reference, read 7 rows and 1000 bytes at a
+    time and estimated in chunks of 333 samples (the long-log path), writes every array of
+    the in-memory run to the last bit (``std`` and ``nis`` as float32 of its values, ``flags``
+    as int32) and the same metrics."""
+    import json
+
+    from dualarc.cli import main
+    from dualarc.commands import estimate as cmd
+    from dualarc.plant.scenarios import get_scenario, run_scenario
+    from dualarc.sensors.simulate import measure
+
+    traj = run_scenario(get_scenario("phase1").with_options(duration=12.0))
+    log = measure(traj, "thesis", np.random.default_rng(5), array=None)
+    path = log.to_csv(tmp_path / "flight.csv")
+    assert main(["estimate", str(path), "--out", str(tmp_path / "one"), "--json", "-q",
+                 "--no-plot"]) == 0
+    one = json.loads(capsys.readouterr().out)
+    monkeypatch.setattr(log_module, "CSV_BLOCK", 1000)
+    monkeypatch.setattr(log_module, "CSV_ROWS", 7)
+    monkeypatch.setattr(cmd, "LONG_LOG_SAMPLES", 100)
+    monkeypatch.setattr(cmd, "LONG_LOG_CHUNK", 333)
+    assert main(["estimate", str(path), "--out", str(tmp_path / "long"), "--json", "-q"]) == 0
+    long = json.loads(capsys.readouterr().out)
+    assert long["chunked"] and one["samples"] > 3 * 333
+    assert one["inclination_rmse_deg"] is not None  # the reference is scored
+    ref = np.load(one["estimate_file"])
+    folder = Path(long["estimate_folder"])
+    for name, dtype in (("quaternion", np.float64), ("euler", np.float64),
+                        ("bias", np.float64), ("std", np.float32), ("nis", np.float32),
+                        ("flags", np.int32)):
+        got = np.load(folder / f"{name}.npy")
+        assert got.dtype == dtype
+        np.testing.assert_array_equal(got, ref[name].astype(dtype), err_msg=name)
+    for key in ("inclination_rmse_deg", "inclination_max_deg", "roll_rmse_deg",
+                "pitch_rmse_deg", "heading_rmse_deg", "scored_samples", "sample_rate_hz"):
+        assert long[key] == one[key], key
+    assert long["health"]["verdict"] == one["health"]["verdict"]
+
+
+def test_csv_log_is_held_once(tmp_path, monkeypatch):
+    """A CSV log's values are held once: with the log alive, what the read allocated and
+    kept is the log's own arrays (within 5 %), and its peak beyond that of building the same
+    SensorLog from ready arrays (its checks) is at most 1.25 times the log plus 1 MiB (one
+    block of text and one of parsed rows).  Before, the whole table stayed alive behind the
+    time column: 1.86 times the log kept, and as much beyond the checks' peak."""
+    import tracemalloc
+
+    path = tmp_path / "log.csv"
+    _write(path, 60_000)
+    monkeypatch.setattr(log_module, "CSV_ROWS", 2048)
+    monkeypatch.setattr(log_module, "CSV_BLOCK", 1 << 16)
+    SensorLog.from_csv(path)  # imports and caches out of the count
+    tracemalloc.start()
+    try:
+        before = tracemalloc.get_traced_memory()[0]
+        log = SensorLog.from_csv(path)
+        kept, peak = tracemalloc.get_traced_memory()
+        arrays = (log.time.copy(), log.gyro.copy(), log.accel.copy())
+        meta = {k: v for k, v in log.metadata.items() if k != "warnings"}
+        start = tracemalloc.get_traced_memory()[0]
+        tracemalloc.reset_peak()
+        SensorLog(time=arrays[0], gyro=arrays[1], accel=arrays[2], metadata=meta)
+        checks = tracemalloc.get_traced_memory()[1] - start
+    finally:
+        tracemalloc.stop()
+    size = sum(a.nbytes for a in arrays)
+    assert kept - before <= 1.05 * size, (kept - before, size)
+    assert peak - before - checks <= 1.25 * size + (1 << 20), (peak - before, checks, size)

@@ -49,6 +49,8 @@ ACCEL_NOISE_MAX = 10.0
 LONG_LOG_SAMPLES = 2_000_000
 #: The reference metrics of a long log are computed on at most this many samples per run.
 LONG_LOG_METRIC_SAMPLES = 1_000_000
+#: Samples per chunk of a long log's estimate (None: estimate_to_disk's default, CHUNK).
+LONG_LOG_CHUNK: int | None = None
 
 
 def add_parser(subparsers: argparse._SubParsersAction,
@@ -463,7 +465,8 @@ def _estimate_long(args: argparse.Namespace, log: Any, models: Any, config: Any,
         with progress.phase(f"estimating in chunks ({log.n_runs} run(s) x {log.n_samples} "
                             "samples)", estimate_s=2e-6 * log.n_runs * log.n_samples + 0.5,
                             tick=True):
-            meta = estimate_to_disk(log, folder, *models, config=config)
+            chunk = {} if LONG_LOG_CHUNK is None else {"chunk": LONG_LOG_CHUNK}
+            meta = estimate_to_disk(log, folder, *models, config=config, **chunk)
         wall = time.perf_counter() - t0
         k = max(1, math.ceil(log.n_samples / LONG_LOG_METRIC_SAMPLES))
         metrics = _long_metrics(log, folder, meta, k, sample_rate)

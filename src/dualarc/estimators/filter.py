@@ -1174,8 +1174,9 @@ def _run_threads(x0, P0, n, cfg, dt, gyro, f, columns, diag_only, outs) -> np.nd
     return np.concatenate(parts)
 
 
-#: Samples per chunk of :func:`estimate_to_disk`.
-CHUNK = 1 << 18
+#: Samples per chunk of :func:`estimate_to_disk` (65,536: some 30 MB of inputs and outputs
+#: per chunk, as fast as 262,144, which held 105 MB; ``docs/reliability.md``).
+CHUNK = 1 << 16
 
 
 class _Slicer:
@@ -1289,12 +1290,11 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     (B, N, 3, rad), ``bias`` (B, N, 3), ``std`` (B, N, n, float32), ``nis`` (B, N, 7,
     float32) and ``flags`` (B, N, int32).  No covariance history is kept (``std`` only).
 
-    Memory beyond the log itself: one chunk of inputs and outputs (about 300 bytes per
-    sample of ``chunk``: 80 MB at the default), the flags (4 bytes per sample) and, before the
+    Memory beyond the log itself: one chunk of inputs and outputs (about 450 bytes per
+    sample of ``chunk``: 30 MB at the default), the flags (4 bytes per sample) and, before the
     loop, one float per sample for the median interval; a log of an accelerometer array
-    combines its accelerometers for the whole log at once.  Measured on 10 million samples of
-    one IMU (gyro + accel, the default models): a peak of 885 MiB, the log's 534 MiB included,
-    at the speed of :func:`estimate` (``docs/reliability.md``, "Long logs";
+    combines its accelerometers for the whole log at once.  Measured per path on 10 million
+    samples in ``docs/reliability.md`` ("Long logs"; ``benchmarks/bench_memory.py``,
     ``benchmarks/bench_long_log.py``).  Statistics of the whole log (the median interval, the
     peak rate, the first GNSS fix) are taken in a first pass; the models' causal states
     (``KernelInputs.carry``) cross the chunks; a run whose inputs are missing for longer than
