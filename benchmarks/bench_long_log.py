@@ -41,6 +41,20 @@ SEED = 20261216
 BLOCK = 1 << 20
 
 
+def motion(t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The synthetic log's attitude at times ``t`` (s): roll, its rate, heading, its rate
+    (rad, rad/s; pitch level).  Every minute: 10 s at rest, then 50 s of rolling (3 cycles,
+    0.3 rad) while the heading swings (2 cycles, rate 0.2 rad/s); each starts and ends
+    level."""
+    tau = np.maximum((t % 60.0) - 10.0, 0.0)
+    w1, w2 = 2 * np.pi * 3 / 50, 2 * np.pi * 2 / 50
+    roll = 0.3 * np.sin(w1 * tau)
+    roll_dot = np.where(tau > 0.0, 0.3 * w1 * np.cos(w1 * tau), 0.0)
+    yaw_dot = 0.2 * np.sin(w2 * tau)
+    yaw = 0.2 / w2 * (1.0 - np.cos(w2 * tau))
+    return roll, roll_dot, yaw, yaw_dot
+
+
 def write_log(folder: Path, n: int, magnetometer: bool) -> None:
     """The synthetic log as ``time.npy``, ``gyro.npy``, ``accel.npy`` (and ``mag.npy``), each
     (N,) or (N, 3) float64, written block by block."""
@@ -56,14 +70,7 @@ def write_log(folder: Path, n: int, magnetometer: bool) -> None:
         s1 = min(n, s0 + BLOCK)
         t = np.arange(s0, s1) / RATE
         out["time"][s0:s1] = t
-        # every minute: 10 s at rest, then 50 s of rolling (3 cycles, 0.3 rad) while the
-        # heading swings (2 cycles, rate 0.2 rad/s), level pitch; each starts and ends level
-        tau = np.maximum((t % 60.0) - 10.0, 0.0)
-        w1, w2 = 2 * np.pi * 3 / 50, 2 * np.pi * 2 / 50
-        roll = 0.3 * np.sin(w1 * tau)
-        roll_dot = np.where(tau > 0.0, 0.3 * w1 * np.cos(w1 * tau), 0.0)
-        yaw_dot = 0.2 * np.sin(w2 * tau)
-        yaw = 0.2 / w2 * (1.0 - np.cos(w2 * tau))
+        roll, roll_dot, yaw, yaw_dot = motion(t)
         w = np.stack([roll_dot, yaw_dot * np.sin(roll), yaw_dot * np.cos(roll)], axis=-1)
         out["gyro"][s0:s1] = w + bias + 0.003 * rng.standard_normal((s1 - s0, 3))
         f = np.stack([np.zeros_like(t), -g * np.sin(roll), -g * np.cos(roll)], axis=-1)

@@ -1,26 +1,27 @@
-"""Peak resident memory of a long log per path (issue 21): ``dualarc estimate`` on a
-10-million-sample NPZ, on a 2-million-row CSV, on a tiled BROAD HDF5 file, and the API
-``estimate_to_disk`` on 10 million samples, each in a fresh process.
+"""Peak resident memory of a long log per path (issue 21): ``dualarc estimate`` on an NPZ,
+a CSV, a BROAD-style HDF5 file and a PX4 ULog file, and the API (``estimate_to_disk``, and the
+one-shot ``estimate`` whose result is held in memory), 10 million samples each by default,
+each in a fresh process.
 
-Run on demand (not a unit test; a few minutes per case, one process at a time)::
+Run on demand (not a unit test; minutes per case, one process at a time)::
 
-    python benchmarks/bench_memory.py                        # every path
+    python benchmarks/bench_memory.py                        # every path, 10 M samples
     python benchmarks/bench_memory.py --paths cli-npz api    # some
-    python benchmarks/bench_memory.py --samples 2000000 --csv-rows 1000000
+    python benchmarks/bench_memory.py --samples 2000000 --plot
 
 The log is the synthetic single IMU of ``bench_long_log.py`` (100 Hz, seeded, rests 10 s of
 every minute, rolls and swings its heading in between), written block by block into a
 temporary folder (deleted at the end): an uncompressed ``.npz`` (``SensorLog.save``'s
-entries, stored), a ``.csv`` (17 significant digits, as ``SensorLog.to_csv``) and a BROAD-style
-``.hdf5`` (``imu_gyr``, ``imu_acc``, ``opt_quat``, ``movement``, ``sampling_rate``; float64
-datasets, written with h5py).  Each case runs in its own process (``python -m dualarc
-estimate ... --no-plot`` for the CLI) and its peak resident memory is
-``ru_maxrss`` of that process alone (``os.wait4``), which is what ``/usr/bin/time -v``
-reports as "Maximum resident set size" (Linux keeps it across ``exec``: at least this
-process's size when it starts the case, some 30 MiB).
-
-ULog is not measured: pyulog reads a ``.ulg`` but writes none, and dualarc has no ULog writer
-(``docs/reliability.md``, "Long logs").
+entries, stored), a ``.csv`` (17 significant digits, as ``SensorLog.to_csv``), a BROAD-style
+``.hdf5`` (``imu_gyr``, ``imu_acc``, ``opt_quat`` on every row, ``movement``,
+``sampling_rate``; float64 datasets, written with h5py) and a PX4 ``.ulg``
+(``sensor_combined`` at every sample, float32 as PX4 logs it, and ``vehicle_attitude``, the
+synthetic attitude, at every second sample: :func:`write_ulog`, the ULog format written
+directly, since pyulog reads ULog files but writes none).  Each case runs in its own process
+(``python -m dualarc estimate ... --no-plot --json`` for the CLI, ``--plot`` to keep the
+plot) and its peak resident memory is ``ru_maxrss`` of that process alone (``os.wait4``),
+which is what ``/usr/bin/time -v`` reports as "Maximum resident set size" (Linux keeps it
+across ``exec``: at least this process's size when it starts the case, some 30 MiB).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ import io
 import json
 import os
 import platform
+import struct
 import subprocess
 import sys
 import tempfile
@@ -45,7 +47,7 @@ sys.path.insert(0, str(HERE))
 from bench_long_log import BLOCK, RATE  # noqa: E402
 
 META = {"gyro_noise_std": 0.003, "accel_noise_std": 0.03, "source": "bench_memory"}
-PATHS = ("cli-npz", "cli-csv", "cli-hdf5", "api")
+PATHS = ("cli-npz", "cli-csv", "cli-hdf5", "cli-ulog", "api", "api-estimate")
 
 
 def _npy_header(dtype: np.dtype, shape: tuple[int, ...]) -> bytes:
@@ -111,8 +113,69 @@ def write_hdf5(npy: Path, out: Path) -> None:
             s1 = min(n, s0 + BLOCK)
             dg[s0:s1] = g[s0:s1]
             da[s0:s1] = a[s0:s1]
-            dq[s0:s1] = q
-            dm[s0:s1] = (np.arange(s0, s1) / RATE) % 60.0 >= 10.0
+            dq[s0:s1] = np.ascontiguousarray(np.broadcast_to(q, (s1 - s0, 4)))
+            dm[s0:s1] = ((np.arange(s0, s1) / RATE) % 60.0 >= 10.0).astype(np.uint8)
+
+
+#: The ULog topics :func:`write_ulog` writes (PX4's field names and types; the payload
+#: packed, as PX4 writes it).
+ULOG_SENSOR = ("sensor_combined:uint64_t timestamp;float[3] gyro_rad;float gyro_integral_dt;"
+               "int32_t accelerometer_timestamp_relative;float[3] accelerometer_m_s2;"
+               "float accelerometer_integral_dt;")
+ULOG_ATTITUDE = "vehicle_attitude:uint64_t timestamp;uint64_t timestamp_sample;float[4] q;"
+
+
+def _ulog_message(kind: bytes, payload: bytes) -> bytes:
+    return struct.pack("<HB", len(payload), kind[0]) + payload
+
+
+def _ulog_records() -> tuple[np.dtype, np.dtype]:
+    """The packed data messages ('D') of the two topics as numpy record types."""
+    head = [("size", "<u2"), ("kind", "u1"), ("msg_id", "<u2")]
+    sensor = np.dtype([*head, ("timestamp", "<u8"), ("gyro", "<f4", (3,)), ("gdt", "<f4"),
+                       ("arel", "<i4"), ("accel", "<f4", (3,)), ("adt", "<f4")])
+    att = np.dtype([*head, ("timestamp", "<u8"), ("sample", "<u8"), ("q", "<f4", (4,))])
+    return sensor, att
+
+
+def write_ulog(npy: Path, out: Path) -> None:
+    """A PX4 ULog file of the synthetic log: ``sensor_combined`` (gyro and accelerometer as
+    float32, every sample) and ``vehicle_attitude`` (the synthetic attitude, every second
+    sample, after the sensor sample it follows), written with the ULog format's messages
+    (header, formats 'F', info 'I', subscriptions 'A', data 'D'), block by block; pyulog reads
+    it, and so ``dualarc.readers.read_px4``."""
+    from bench_long_log import motion
+    from dualarc.attitude import euler_to_quat
+
+    g = np.load(npy / "gyro.npy", mmap_mode="r")
+    a = np.load(npy / "accel.npy", mmap_mode="r")
+    n = g.shape[0] - g.shape[0] % 2
+    sensor, att = _ulog_records()
+    pair = np.dtype([("s0", sensor), ("s1", sensor), ("a", att)])
+    with out.open("wb") as fh:
+        fh.write(b"ULog\x01\x12\x35\x01" + struct.pack("<Q", 0))
+        for fmt in (ULOG_SENSOR, ULOG_ATTITUDE):
+            fh.write(_ulog_message(b"F", fmt.encode()))
+        key = b"char[7] sys_name"
+        fh.write(_ulog_message(b"I", bytes([len(key)]) + key + b"dualarc"))
+        for msg_id, name in enumerate((b"sensor_combined", b"vehicle_attitude")):
+            fh.write(_ulog_message(b"A", struct.pack("<BH", 0, msg_id) + name))
+        for s0 in range(0, n, BLOCK):
+            s1 = min(n, s0 + BLOCK)
+            k = np.arange(s0, s1)
+            rec = np.zeros((s1 - s0) // 2, dtype=pair)
+            for name, rows in (("s0", slice(0, None, 2)), ("s1", slice(1, None, 2))):
+                r = rec[name]
+                r["size"], r["kind"], r["msg_id"] = sensor.itemsize - 3, ord("D"), 0
+                r["timestamp"] = k[rows] * round(1e6 / RATE)
+                r["gyro"], r["accel"] = g[s0:s1][rows], a[s0:s1][rows]
+                r["gdt"], r["adt"] = 1.0 / RATE, 1.0 / RATE
+            r = rec["a"]
+            r["size"], r["kind"], r["msg_id"] = att.itemsize - 3, ord("D"), 1
+            r["timestamp"] = r["sample"] = rec["s0"]["timestamp"]
+            roll, _, yaw, _ = motion(k[::2] / RATE)
+            r["q"] = euler_to_quat(roll, np.zeros_like(roll), yaw)
+            fh.write(rec.tobytes())
 
 
 def _status_mb(field: str) -> float:
@@ -122,23 +185,33 @@ def _status_mb(field: str) -> float:
     return float("nan")
 
 
-def api_child(npy: Path, out: Path) -> dict:
+def api_child(npy: Path, out: Path, mode: str) -> dict:
     """The API path in this (fresh) process: load the ``.npy`` log into memory, build the
-    ``SensorLog``, ``estimate_to_disk`` with the default models."""
-    from dualarc.estimators.filter import estimate_to_disk
+    ``SensorLog``, then ``estimate_to_disk`` (``mode`` "disk") or the one-shot ``estimate``
+    ("memory": the whole result in memory) with the default models."""
+    from dualarc.estimators.filter import estimate, estimate_to_disk
     from dualarc.sensors.log import SensorLog
 
     log = SensorLog(time=np.load(npy / "time.npy"), gyro=np.load(npy / "gyro.npy")[None],
                     accel=np.load(npy / "accel.npy")[None], metadata=dict(META))
     t0 = time.perf_counter()
-    meta = estimate_to_disk(log, out)
-    return {"samples": log.n_samples, "wall_s": round(time.perf_counter() - t0, 1),
-            "verdict": meta["health"]["verdict"], "vm_hwm_mb": round(_status_mb("VmHWM"), 1)}
+    if mode == "disk":
+        verdict = estimate_to_disk(log, out)["health"]["verdict"]
+    else:
+        est = estimate(log)
+        verdict = est.metadata["health"]["verdict"]
+        result = sum(a.nbytes for a in (est.quaternion, est.euler, est.bias, est.std, est.nis,
+                                        est.flags))
+    row = {"samples": log.n_samples, "wall_s": round(time.perf_counter() - t0, 1),
+           "verdict": verdict, "vm_hwm_mb": round(_status_mb("VmHWM"), 1)}
+    if mode != "disk":
+        row["result_mib"] = round(result / 2**20)
+    return row
 
 
 def measure(cmd: list[str], env: dict[str, str], log: Path) -> tuple[float, float, str]:
     """Run ``cmd`` in a process of its own; its peak RSS (MiB: ``ru_maxrss`` of that child
-    alone, from ``os.wait4``), wall time and the last line of its output."""
+    alone, from ``os.wait4``), wall time and its output."""
     t0 = time.perf_counter()
     err = log.with_suffix(".err")
     with log.open("w") as fh, err.open("w") as fe:
@@ -150,23 +223,57 @@ def measure(cmd: list[str], env: dict[str, str], log: Path) -> tuple[float, floa
     if p.returncode != 0:
         raise RuntimeError(f"{cmd} failed ({p.returncode}):\n{text[-2000:]}\n"
                            f"{err.read_text()[-4000:]}")
-    lines = text.strip().splitlines() or [""]
-    return usage.ru_maxrss / 1024.0, wall, lines[-1]
+    return usage.ru_maxrss / 1024.0, wall, text
+
+
+#: Each CLI path: the file it reads and how it is written from the ``.npy`` log.
+WRITERS = {"cli-npz": ("npz", write_npz), "cli-hdf5": ("hdf5", write_hdf5),
+           "cli-ulog": ("ulg", write_ulog)}
+
+
+def case(path: str, a: argparse.Namespace, root: Path, npy: Path
+         ) -> tuple[list[str], str, int, Path | None]:
+    """The command of one path, what it is, its samples and the file it reads (written)."""
+    out = root / f"out-{path}"
+    if path in ("api", "api-estimate"):
+        mode = "disk" if path == "api" else "memory"
+        what = ("API estimate_to_disk" if mode == "disk" else "API estimate (in memory)")
+        return ([sys.executable, __file__, "--api-child", str(npy), str(out), mode],
+                f"{what}, the .npy log loaded into memory", a.samples, None)
+    t0 = time.perf_counter()
+    if path == "cli-csv":
+        f, n = root / "log.csv", a.csv_rows
+        write_csv(npy, f, n)
+    else:
+        ext, write = WRITERS[path]
+        f, n = root / f"log.{ext}", a.samples
+        write(npy, f)
+    print(f"{f.name}: {f.stat().st_size / 2**20:,.0f} MiB ({time.perf_counter() - t0:.0f} s)",
+          flush=True)
+    plot = [] if a.plot else ["--no-plot"]
+    return ([sys.executable, "-m", "dualarc", "estimate", str(f), "--out", str(out),
+             "--json", *plot], f"dualarc estimate log.{f.suffix[1:]} {' '.join(plot)}".strip(),
+            n, f)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--samples", type=int, default=10_000_000)
-    ap.add_argument("--csv-rows", type=int, default=2_000_000)
+    ap.add_argument("--csv-rows", type=int, default=None,
+                    help="rows of the CSV case (default: --samples)")
     ap.add_argument("--paths", nargs="+", choices=PATHS, default=list(PATHS))
+    ap.add_argument("--plot", action="store_true",
+                    help="the CLI cases with their plot (default: --no-plot)")
     ap.add_argument("--src", type=Path, default=HERE.parent / "src",
                     help="the dualarc source tree to measure (default: this checkout's; "
                          "another's to compare: its src folder)")
-    ap.add_argument("--api-child", nargs=2, type=Path, help=argparse.SUPPRESS)
+    ap.add_argument("--api-child", nargs=3, help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.api_child:
-        print(json.dumps(api_child(*a.api_child)))
+        print(json.dumps(api_child(Path(a.api_child[0]), Path(a.api_child[1]),
+                                   a.api_child[2])))
         return
+    a.csv_rows = a.samples if a.csv_rows is None else a.csv_rows
     env = dict(os.environ)
     src = str(a.src.resolve())
     env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
@@ -178,42 +285,22 @@ def main() -> None:
         npy = root / "npy"
         npy.mkdir()
         t0 = time.perf_counter()
+        total = max(a.samples, a.csv_rows)
         subprocess.run([sys.executable, str(HERE / "bench_long_log.py"), "--write", str(npy),
-                        "--samples", str(max(a.samples, a.csv_rows))], check=True, env=env)
-        print(f"synthetic log: {max(a.samples, a.csv_rows):,} samples "
-              f"({time.perf_counter() - t0:.0f} s)")
+                        "--samples", str(total)], check=True, env=env)
+        print(f"synthetic log: {total:,} samples ({time.perf_counter() - t0:.0f} s)")
         for path in a.paths:
-            out = root / f"out-{path}"
-            if path == "api":
-                cmd = [sys.executable, __file__, "--api-child", str(npy), str(out)]
-                what, n = "API estimate_to_disk (.npy log loaded into memory)", a.samples
-            else:
-                ext = {"cli-npz": "npz", "cli-csv": "csv", "cli-hdf5": "hdf5"}[path]
-                f = root / f"log.{ext}"
-                t0 = time.perf_counter()
-                if ext == "npz":
-                    write_npz(npy, f)
-                    n = a.samples
-                elif ext == "csv":
-                    write_csv(npy, f, a.csv_rows)
-                    n = a.csv_rows
-                else:
-                    write_hdf5(npy, f)
-                    n = a.samples
-                print(f"{f.name}: {f.stat().st_size / 2**20:,.0f} MiB "
-                      f"({time.perf_counter() - t0:.0f} s)")
-                cmd = [sys.executable, "-m", "dualarc", "estimate", str(f), "--out", str(out),
-                       "--no-plot", "--json"]
-                what = f"dualarc estimate log.{ext} --no-plot"
+            cmd, what, n, f = case(path, a, root, npy)
             peak, wall, last = measure(cmd, env, root / f"{path}.log")
             row = {"path": path, "samples": n, "peak_rss_mib": round(peak), "wall_s":
                    round(wall, 1), "command": what}
-            if path == "api":
-                row.update(json.loads(last))
+            if f is None:
+                row.update(json.loads(last.strip().splitlines()[-1]))
+            else:
+                row["verdict"] = json.loads(last)["health"]["verdict"]
+                f.unlink()
             rows.append(row)
             print(json.dumps(row), flush=True)
-            if path != "api":
-                f.unlink()
     print("\n| path | samples | peak RSS (MiB) | wall (s) |\n|---|---|---|---|")
     for r in rows:
         print(f"| {r['command']} | {r['samples']:,} | {r['peak_rss_mib']:,} | {r['wall_s']} |")
