@@ -168,7 +168,11 @@ def _rest_noise(gyro: np.ndarray, accel: np.ndarray, rest: np.ndarray, rate: flo
     (``rest`` mask), from first differences (``std(diff) / sqrt 2``: insensitive to a constant
     bias and to slow drift).  Returns ``(gyro_std, accel_std, (start, stop))`` or ``None`` when
     no stretch is long enough."""
-    idx = np.flatnonzero(np.diff(np.concatenate([[0], rest.astype(np.int8), [0]])))
+    edge = np.zeros(rest.shape[0] + 1, dtype=bool)  # where the mask changes (no int copies)
+    edge[0], edge[-1] = rest[0], rest[-1]
+    np.not_equal(rest[1:], rest[:-1], out=edge[1:-1])
+    idx = np.flatnonzero(edge)
+    del edge
     if idx.size == 0:
         return None
     starts, stops = idx[0::2], idx[1::2]
@@ -340,8 +344,13 @@ def read_broad(path: str | Path) -> SensorLog:
         if np.any(ok_b):
             blk[ok_b] = quat_normalize(quat_multiply(Q_ENU_TO_NED, blk[ok_b]))
 
-    rest = ~movement & np.all(np.isfinite(gyro), axis=-1) & np.all(np.isfinite(accel), axis=-1)
+    rest = ~movement
+    for s0 in range(0, n, ROW_BLOCK):  # and both sensors finite, block by block
+        s1 = s0 + ROW_BLOCK
+        rest[s0:s1] &= (np.all(np.isfinite(gyro[s0:s1]), axis=-1)
+                        & np.all(np.isfinite(accel[s0:s1]), axis=-1))
     noise = _rest_noise(gyro, accel, rest, rate)
+    del rest
     if noise is None:
         s_g, s_f = _BROAD_GYRO_NOISE, _BROAD_ACCEL_NOISE
         noise_note = "no rest stretch of 2 s: documented defaults for the myon aktos-t"
@@ -350,7 +359,8 @@ def read_broad(path: str | Path) -> SensorLog:
         noise_note = (f"estimated from the rest samples {a}..{b - 1} "
                       f"({(b - a) / rate:.1f} s, std of first differences / sqrt 2)")
 
-    allow_missing = not (np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel)))
+    allow_missing = not all(np.all(np.isfinite(x[s0 : s0 + ROW_BLOCK]))
+                            for x in (gyro, accel) for s0 in range(0, n, ROW_BLOCK))
     meta.update({
         "source": f"BROAD benchmark trial {path.stem}",
         "file": str(path),
@@ -431,14 +441,17 @@ def _interp_quaternion(t_src: np.ndarray, q_src: np.ndarray, t_dst: np.ndarray,
                        max_gap: float) -> np.ndarray:
     """Normalised linear interpolation (hemisphere-continuous) of unit quaternions; NaN rows
     outside ``t_src`` and inside gaps longer than ``max_gap`` (same unit as the times)."""
-    q = np.array(q_src, dtype=float)
+    q_src = np.asarray(q_src, dtype=float)
+    m = q_src.shape[0]
     # make consecutive quaternions lie in the same hemisphere (q and -q are one attitude)
-    flip = np.concatenate([[False], np.sum(q[1:] * q[:-1], axis=-1) < 0.0])
+    flip = np.zeros(m, dtype=bool)
+    for s0 in range(1, m, ROW_BLOCK):
+        s1 = min(m, s0 + ROW_BLOCK)
+        flip[s0:s1] = np.sum(q_src[s0:s1] * q_src[s0 - 1 : s1 - 1], axis=-1) < 0.0
     sign = np.where(np.logical_xor.accumulate(flip), -1.0, 1.0)
-    q *= sign[:, None]
-    del flip, sign
-    comps = [np.ascontiguousarray(q[:, i]) for i in range(4)]
-    del q
+    del flip
+    comps = [q_src[:, i] * sign for i in range(4)]  # contiguous, for np.interp
+    del sign
     out = np.empty((t_dst.shape[0], 4))
     for s0 in range(0, t_dst.shape[0], ROW_BLOCK):  # each row its own: block by block
         td = t_dst[s0 : s0 + ROW_BLOCK]
@@ -623,7 +636,10 @@ def read_px4(path: str | Path) -> SensorLog:
         check["reference_left_out"] = int(np.count_nonzero(~finite))
         ta = (ta_us[finite] - t0).astype(float) * 1e-6
         if ta.size >= 2:
-            q_ref = _interp_quaternion(ta, q_att[finite], time, max_gap=0.2)
+            q_fin = q_att if np.all(finite) else q_att[finite]
+            del q_att
+            q_ref = _interp_quaternion(ta, q_fin, time, max_gap=0.2)
+            del q_fin
 
     gyro_ok = np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel))
     rate = 1.0 / float(np.median(np.diff(time))) if time.size > 1 else 0.0
