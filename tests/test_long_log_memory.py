@@ -113,9 +113,9 @@ def test_load_every_kth_is_the_strided_load(tmp_path, shape, k):
 
 def test_cli_chunked_path_writes_the_in_memory_numbers(tmp_path, monkeypatch, capsys):
     """``dualarc estimate`` on a CSV log with a reference, read 7 rows and 1000 bytes at a
-    time and estimated in chunks of 333 samples (the long-log path), writes every array of
-    the in-memory run to the last bit (``std`` and ``nis`` as float32 of its values, ``flags``
-    as int32) and the same metrics."""
+    time and estimated in chunks of 333 samples (the long-log path, causal), writes every
+    array of the in-memory causal run (``--causal``) to the last bit (``std`` and ``nis`` as
+    float32 of its values, ``flags`` as int32) and the same metrics."""
     import json
 
     from dualarc.cli import main
@@ -127,7 +127,7 @@ def test_cli_chunked_path_writes_the_in_memory_numbers(tmp_path, monkeypatch, ca
     log = measure(traj, "thesis", np.random.default_rng(5), array=None)
     path = log.to_csv(tmp_path / "flight.csv")
     assert main(["estimate", str(path), "--out", str(tmp_path / "one"), "--json", "-q",
-                 "--no-plot"]) == 0
+                 "--no-plot", "--causal"]) == 0
     one = json.loads(capsys.readouterr().out)
     monkeypatch.setattr(log_module, "CSV_BLOCK", 1000)
     monkeypatch.setattr(log_module, "CSV_ROWS", 7)

@@ -1,7 +1,13 @@
 """``dualarc estimate``: estimate attitude and gyro bias from a sensor log (.csv, .npz, BROAD
-.hdf5/.h5, PX4 .ulg) with the composable error-state filter (:mod:`dualarc.estimators.filter`),
+.hdf5/.h5, PX4 .ulg, ArduPilot .bin, a ROS 2 bag's folder or .db3/.mcap) with the composable
+error-state filter (:mod:`dualarc.estimators.filter`),
 fusing by default every aiding source the log holds.  It writes ``<stem>-estimate.npz``,
 ``<stem>-metrics.json`` (with the filter's health record) and the plot ``<stem>-estimate.png``.
+
+A recorded log is offline data: by default (a log of up to :data:`SMOOTH_MAX_SAMPLES`
+samples) the estimate is smoothed, the filter run forward and backward and fused per sample
+(:mod:`dualarc.estimators.smoother`; the health record is the forward pass's); ``--causal``
+gives the forward filter alone.
 
 A log of more than :data:`LONG_LOG_SAMPLES` samples runs in chunks, in bounded memory, into
 ``<stem>-estimate/`` (.npy files that open memory-mapped), its metrics on at most
@@ -22,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from ..estimators.smoother import SMOOTH_MAX_SAMPLES
 from ..outputs import Staging, check_out
 from ..progress import Progress
 from ..units import to_deg
@@ -59,9 +66,10 @@ def add_parser(subparsers: argparse._SubParsersAction,
     e = subparsers.add_parser(
         "estimate", parents=[common],
         help="estimate attitude and gyro bias from a sensor log (CSV, NPZ, BROAD HDF5, PX4 "
-             "ULog)",
+             "ULog, ArduPilot DataFlash, ROS 2 bag)",
         description="Estimate attitude and gyro bias from a sensor log (.csv, .npz, BROAD "
-                    ".hdf5/.h5, PX4 .ulg) with the composable error-state filter "
+                    ".hdf5/.h5, PX4 .ulg, ArduPilot .bin, a ROS 2 bag's folder or its "
+                    ".db3/.mcap) with the composable error-state filter "
                     "(dualarc.estimators.filter): by default it fuses every aiding source "
                     "the log holds (GNSS velocity, else air data, else the accelerometer "
                     "alone, with rest and turn detection; the magnetometer's heading when "
@@ -72,7 +80,7 @@ def add_parser(subparsers: argparse._SubParsersAction,
                     "chunks, in bounded memory, into <stem>-estimate/ (.npy files that open "
                     "memory-mapped), its metrics on at most 1,000,000 samples per run, no "
                     "plot.")
-    e.add_argument("log", type=Path, help="sensor log file")
+    e.add_argument("log", type=Path, help="sensor log file (or a ROS 2 bag's folder)")
     e.add_argument("--mode", default="auto", choices=("auto", "gravity", "gnss", "thesis"),
                    help="aiding: auto (every source the log holds; default), gravity from "
                         "the accelerometers, GNSS velocity, or the thesis pipeline fed the "
@@ -85,10 +93,16 @@ def add_parser(subparsers: argparse._SubParsersAction,
     e.add_argument("--no-magnetometer", action="store_true",
                    help="do not use the log's magnetometer (by default a log with one gets "
                         "a heading from it, with magnetic disturbance rejection)")
-    e.add_argument("--smooth", action="store_true",
-                   help="the smoothed estimate: the filter run forward and backward over "
-                        "the recorded log and fused per sample (attitude and gyro bias; "
-                        "dualarc.estimators.smoother; logs that fit in memory)")
+    timing = e.add_mutually_exclusive_group()
+    timing.add_argument("--smooth", action="store_true",
+                        help="the smoothed estimate (the default for a log of up to "
+                             f"{SMOOTH_MAX_SAMPLES:,} samples): the filter run forward and "
+                             "backward over the recorded log and fused per sample (attitude "
+                             "and gyro bias; dualarc.estimators.smoother); given, a longer "
+                             "log is refused instead of estimated causally")
+    timing.add_argument("--causal", action="store_true",
+                        help="the forward (causal) filter alone, each sample from the samples "
+                             "up to it, as it would run on board")
     e.add_argument("--vehicle", default=None, choices=("generic", "aircraft"),
                    help="vehicle dynamics for the flight-regime logic (default: the log's "
                         "metadata 'vehicle', else generic)")
@@ -166,8 +180,8 @@ def estimate_plot(path: Path, est: Any, log: Any, title: str) -> None:
 
     t = est.time
     e = to_deg(est.euler[0])
-    # roll unwrapped: an upside-down sensor frame (BROAD: the IMU's z points up, roll near
-    # 180 deg) draws a continuous line, not +-180 deg jumps
+    # roll unwrapped: a sensor upside down (roll near 180 deg) draws a continuous line, not
+    # +-180 deg jumps
     e[:, 0] = unwrapped_roll(e[:, 0])
     fig = Figure(figsize=(9, 8))
     FigureCanvasAgg(fig)
@@ -202,7 +216,7 @@ def estimate_plot(path: Path, est: Any, log: Any, title: str) -> None:
 def _check_inputs(args: argparse.Namespace) -> None:
     """The option values, the log file's existence and format, and an --out that is a file:
     all before the log is read."""
-    from ..readers import SUPPORTED_FORMATS
+    from ..readers import log_format
 
     gyro_max_deg_s = to_deg(GYRO_NOISE_MAX)
     if args.gyro_noise is not None and not (math.isfinite(args.gyro_noise)
@@ -218,10 +232,7 @@ def _check_inputs(args: argparse.Namespace) -> None:
     check_float("--gravity", args.gravity, low=9.0, high=10.5, unit="m/s^2")
     if not args.log.exists():
         raise FileNotFoundError(f"sensor log file not found: {args.log}")
-    if args.log.suffix.lower() not in SUPPORTED_FORMATS:
-        listing = "; ".join(f"{k} ({v})" for k, v in SUPPORTED_FORMATS.items())
-        raise ValueError(f"unknown sensor log format '{args.log.suffix or args.log.name}' "
-                         f"({args.log}); supported: {listing}")
+    log_format(args.log)  # a format read_log knows, or the error listing them
     if args.out.exists() and not args.out.is_dir():
         check_out(args.out, force=args.force)  # an existing file: fails at once
 
@@ -330,13 +341,25 @@ def run(args: argparse.Namespace) -> int:
                             magnetometer=not args.no_magnetometer)
     except ValueError as exc:
         raise UsageError(flagify(exc)) from None
-    if log.n_runs * log.n_samples > LONG_LOG_SAMPLES:
-        if getattr(args, "smooth", False):
-            raise UsageError(f"--smooth: the log has {log.n_runs * log.n_samples} samples, "
-                             f"more than the {LONG_LOG_SAMPLES} that are estimated in memory; "
-                             "the chunked estimate of a long log is causal only")
+    total = log.n_runs * log.n_samples
+    if getattr(args, "smooth", False) and total > SMOOTH_MAX_SAMPLES:
+        raise UsageError(f"--smooth: the log has {total} samples, more than the "
+                         f"{SMOOTH_MAX_SAMPLES} that are smoothed in memory; leave out "
+                         "--smooth (or pass --causal) for the causal estimate")
+    if total > LONG_LOG_SAMPLES:
         return _estimate_long(args, log, models, config, progress)
     return _estimate_once(args, log, models, config, progress)
+
+
+def _smoothing(args: argparse.Namespace, log: Any) -> tuple[bool, str]:
+    """Whether `dualarc estimate` smooths this log, and the note when it does not by size."""
+    if getattr(args, "causal", False):
+        return False, ""
+    total = log.n_runs * log.n_samples
+    if total > SMOOTH_MAX_SAMPLES:
+        return False, (f"causal estimate: the log has {total} samples, more than the "
+                       f"{SMOOTH_MAX_SAMPLES} that are smoothed in memory")
+    return True, ""
 
 
 def _plot_wanted(args: argparse.Namespace) -> tuple[bool, str]:
@@ -357,9 +380,12 @@ def _estimate_once(args: argparse.Namespace, log: Any, models: Any, config: Any,
     from ..readers import attitude_metrics
 
     t0 = time.perf_counter()
-    with progress.phase(f"estimating ({log.n_runs} run(s) x {log.n_samples} samples)",
-                        estimate_s=2e-6 * log.n_runs * log.n_samples + 0.5, tick=True):
-        if getattr(args, "smooth", False):
+    smoothed, size_note = _smoothing(args, log)
+    what = "smoothing" if smoothed else "estimating"
+    with progress.phase(f"{what} ({log.n_runs} run(s) x {log.n_samples} samples)",
+                        estimate_s=(8e-6 if smoothed else 2e-6) * log.n_runs * log.n_samples
+                        + 0.5, tick=True):
+        if smoothed:
             from ..estimators.smoother import smooth
 
             est = smooth(log, *models, config=config)
@@ -373,6 +399,8 @@ def _estimate_once(args: argparse.Namespace, log: Any, models: Any, config: Any,
                     "gravity_m_s2": est.metadata["gravity_m_s2"],
                     "gyro_sample": est.metadata["gyro_sample"], "health": health,
                     "wall_time_s": wall, **_frame_record(args)})
+    if size_note:
+        metrics["notes"] = [*metrics.get("notes", []), size_note]
     plot, plot_note = _plot_wanted(args)
     suffixes = ("-estimate.npz", "-metrics.json", "-estimate.png")
     with Staging(args.out, command="estimate") as stage:
@@ -395,7 +423,7 @@ def _estimate_once(args: argparse.Namespace, log: Any, models: Any, config: Any,
             json.dumps(metrics, indent=2))
         stage.commit()
     return _emit_estimate(args, log, metrics, est.label, est.bias[0, -1], final,
-                          [plot_note] if plot_note else [])
+                          [n for n in (plot_note, size_note) if n])
 
 
 # --------------------------------------------------------------------------- long logs
