@@ -60,8 +60,9 @@ from .readers_base import (
     QUAT_RENORM_TOL,
     ROW_BLOCK,
     build_log,
+    hemisphere_components,
     increasing_order,
-    interp_quaternion,
+    interp_components,
     missing_extra,
     require_file,
     unit_quaternions,
@@ -587,10 +588,11 @@ def read_px4(path: str | Path) -> SensorLog:
         check["reference_left_out"] = int(np.count_nonzero(~finite))
         ta = (ta_us[finite] - t0).astype(float) * 1e-6
         if ta.size >= 2:
-            q_fin = q_att if np.all(finite) else q_att[finite]
-            del q_att
-            q_ref = interp_quaternion(ta, q_fin, time, max_gap=0.2)
-            del q_fin
+            # the attitude's copies go before the sensor-rate reference is made
+            comps = hemisphere_components(q_att if np.all(finite) else q_att[finite])
+            del q_att, norm_err, not_unit, off
+            q_ref = interp_components(ta, comps, time, max_gap=0.2)
+            del comps
 
     gyro_ok = np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel))
     rate = 1.0 / float(np.median(np.diff(time))) if time.size > 1 else 0.0

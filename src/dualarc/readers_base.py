@@ -26,9 +26,21 @@ import numpy as np
 
 from .sensors.log import SensorLog, add_warning
 
-__all__ = ["QUAT_REFUSE_TOL", "QUAT_RENORM_TOL", "ROW_BLOCK", "build_log", "hold_last",
-           "increasing_order", "interp_quaternion", "missing_extra", "place_events",
-           "require_file", "unit_quaternions"]
+__all__ = [
+    "QUAT_REFUSE_TOL",
+    "QUAT_RENORM_TOL",
+    "ROW_BLOCK",
+    "build_log",
+    "hemisphere_components",
+    "hold_last",
+    "increasing_order",
+    "interp_components",
+    "interp_quaternion",
+    "missing_extra",
+    "place_events",
+    "require_file",
+    "unit_quaternions",
+]
 
 #: A reference quaternion whose norm differs from 1 by more than this is renormalised and
 #: flagged (``metadata['reference_renormalised']`` and a warning); by more than
@@ -118,23 +130,26 @@ def increasing_order(t: np.ndarray) -> tuple[np.ndarray, int]:
     return order[keep], int((~keep).sum())
 
 
-def interp_quaternion(t_src: np.ndarray, q_src: np.ndarray, t_dst: np.ndarray,
-                      max_gap: float) -> np.ndarray:
-    """Normalised linear interpolation (hemisphere-continuous) of unit quaternions; NaN rows
-    outside ``t_src`` and inside gaps longer than ``max_gap`` (same unit as the times).
-    ``q_src`` is not changed; the output is made :data:`ROW_BLOCK` rows at a time (each row
-    its own: no temporaries of the whole output)."""
+def hemisphere_components(q_src: np.ndarray) -> list[np.ndarray]:
+    """The four components (contiguous, float64) of unit quaternions ``q_src`` (M, 4), their
+    signs flipped so that consecutive ones lie in the same hemisphere (q and -q are one
+    attitude): what :func:`interp_components` interpolates.  ``q_src`` is not changed."""
     q_src = np.asarray(q_src, dtype=float)
     m = q_src.shape[0]
-    # make consecutive quaternions lie in the same hemisphere (q and -q are one attitude)
     flip = np.zeros(m, dtype=bool)
     for s0 in range(1, m, ROW_BLOCK):
         s1 = min(m, s0 + ROW_BLOCK)
         flip[s0:s1] = np.sum(q_src[s0:s1] * q_src[s0 - 1 : s1 - 1], axis=-1) < 0.0
     sign = np.where(np.logical_xor.accumulate(flip), -1.0, 1.0)
     del flip
-    comps = [q_src[:, i] * sign for i in range(4)]  # contiguous, for np.interp
-    del sign
+    return [q_src[:, i] * sign for i in range(4)]
+
+
+def interp_components(t_src: np.ndarray, comps: list[np.ndarray], t_dst: np.ndarray,
+                      max_gap: float) -> np.ndarray:
+    """:func:`interp_quaternion` of the components :func:`hemisphere_components` gives, made
+    :data:`ROW_BLOCK` rows at a time (each row its own: no temporaries of the whole
+    output)."""
     out = np.empty((t_dst.shape[0], 4))
     for s0 in range(0, t_dst.shape[0], ROW_BLOCK):
         td = t_dst[s0 : s0 + ROW_BLOCK]
@@ -146,6 +161,15 @@ def interp_quaternion(t_src: np.ndarray, q_src: np.ndarray, t_dst: np.ndarray,
         o[(td < t_src[0]) | (td > t_src[-1]) | (gap > max_gap)] = np.nan
         out[s0 : s0 + ROW_BLOCK] = o
     return out
+
+
+def interp_quaternion(t_src: np.ndarray, q_src: np.ndarray, t_dst: np.ndarray,
+                      max_gap: float) -> np.ndarray:
+    """Normalised linear interpolation (hemisphere-continuous) of unit quaternions; NaN rows
+    outside ``t_src`` and inside gaps longer than ``max_gap`` (same unit as the times).
+    ``q_src`` is not changed (:func:`hemisphere_components`, :func:`interp_components`: a
+    caller that can drop its quaternions before the output is made calls the two)."""
+    return interp_components(t_src, hemisphere_components(q_src), t_dst, max_gap)
 
 
 def hold_last(t_src: np.ndarray, values: np.ndarray, t_dst: np.ndarray,
