@@ -1,7 +1,8 @@
 """Peak resident memory of a long log per path (issue 21): ``dualarc estimate`` on an NPZ,
-a CSV, a BROAD-style HDF5 file and a PX4 ULog file, and the API (``estimate_to_disk``, and the
-one-shot ``estimate`` whose result is held in memory), 10 million samples each by default,
-each in a fresh process.
+a CSV, a BROAD-style HDF5 file and a PX4 ULog file, and the API (``estimate_to_disk``, the
+one-shot ``estimate`` whose result is held in memory, and ``dualarc.estimate`` on arrays with
+its default, smoothed up to ``SMOOTH_MAX_SAMPLES``), 10 million samples each by default, each
+in a fresh process.
 
 Run on demand (not a unit test; minutes per case, one process at a time)::
 
@@ -47,7 +48,7 @@ sys.path.insert(0, str(HERE))
 from bench_long_log import BLOCK, RATE  # noqa: E402
 
 META = {"gyro_noise_std": 0.003, "accel_noise_std": 0.03, "source": "bench_memory"}
-PATHS = ("cli-npz", "cli-csv", "cli-hdf5", "cli-ulog", "api", "api-estimate")
+PATHS = ("cli-npz", "cli-csv", "cli-hdf5", "cli-ulog", "api", "api-estimate", "api-top")
 
 
 def _npy_header(dtype: np.dtype, shape: tuple[int, ...]) -> bytes:
@@ -190,10 +191,20 @@ def _status_mb(field: str) -> float:
 def api_child(npy: Path, out: Path, mode: str) -> dict:
     """The API path in this (fresh) process: load the ``.npy`` log into memory, build the
     ``SensorLog``, then ``estimate_to_disk`` (``mode`` "disk") or the one-shot ``estimate``
-    ("memory": the whole result in memory) with the default models."""
+    ("memory": the whole result in memory) with the default models; or ("top") hand the
+    arrays to ``dualarc.estimate`` with its defaults."""
     from dualarc.estimators.filter import estimate, estimate_to_disk
     from dualarc.sensors.log import SensorLog
 
+    if mode == "top":  # dualarc.estimate(gyr, acc, rate_hz=...): arrays in, the default
+        import dualarc  # (smoothed up to SMOOTH_MAX_SAMPLES samples, else causal)
+
+        g, a = np.load(npy / "gyro.npy"), np.load(npy / "accel.npy")
+        t0 = time.perf_counter()
+        est = dualarc.estimate(g, a, rate_hz=RATE, metadata=dict(META))
+        return {"samples": g.shape[0], "wall_s": round(time.perf_counter() - t0, 1),
+                "verdict": est.metadata["health"]["verdict"], "label": est.label,
+                "vm_hwm_mb": round(_status_mb("VmHWM"), 1)}
     log = SensorLog(time=np.load(npy / "time.npy"), gyro=np.load(npy / "gyro.npy")[None],
                     accel=np.load(npy / "accel.npy")[None], metadata=dict(META))
     t0 = time.perf_counter()
@@ -228,6 +239,10 @@ def measure(cmd: list[str], env: dict[str, str], log: Path) -> tuple[float, floa
     return usage.ru_maxrss / 1024.0, wall, text
 
 
+#: Each API path: its mode in :func:`api_child` and what it is.
+API_MODES = {"api": ("disk", "API filter.estimate_to_disk"),
+             "api-estimate": ("memory", "API filter.estimate (the result in memory)"),
+             "api-top": ("top", "API dualarc.estimate(gyr, acc, rate_hz=100), its default")}
 #: Each CLI path: the file it reads and how it is written from the ``.npy`` log.
 WRITERS = {"cli-npz": ("npz", write_npz), "cli-hdf5": ("hdf5", write_hdf5),
            "cli-ulog": ("ulg", write_ulog)}
@@ -237,11 +252,10 @@ def case(path: str, a: argparse.Namespace, root: Path, npy: Path
          ) -> tuple[list[str], str, int, Path | None]:
     """The command of one path, what it is, its samples and the file it reads (written)."""
     out = root / f"out-{path}"
-    if path in ("api", "api-estimate"):
-        mode = "disk" if path == "api" else "memory"
-        what = ("API estimate_to_disk" if mode == "disk" else "API estimate (in memory)")
+    if path in API_MODES:
+        mode, what = API_MODES[path]
         return ([sys.executable, __file__, "--api-child", str(npy), str(out), mode],
-                f"{what}, the .npy log loaded into memory", a.samples, None)
+                f"{what}, the .npy arrays loaded into memory", a.samples, None)
     t0 = time.perf_counter()
     if path == "cli-csv":
         f, n = root / "log.csv", a.csv_rows

@@ -446,3 +446,28 @@ def test_estimate_too_long_to_smooth_is_causal_and_says_so(tmp_path, capsys, mon
     assert "--smooth" in err and "50" in err and "--causal" in err
     assert main(["estimate", str(path), "--smooth", "--causal"]) == 2
     assert "not allowed with" in capsys.readouterr().err
+
+
+def test_plot_envelope_keeps_every_extreme_in_few_points():
+    """A long line is drawn as its per-bucket envelope: at most 2 points a bucket, in time
+    order, each bucket's smallest and largest value kept (so the drawn band is the line's),
+    a bucket with no finite value a gap; a short line unchanged."""
+    rng = np.random.default_rng(4)
+    n = 1_000_003
+    t = np.arange(n) / 100.0
+    y = np.cumsum(rng.standard_normal(n))
+    y[500_000:503_000] = np.nan  # a gap of 3 buckets
+    tt, yy = estimate_cmd.plot_envelope(t, y, buckets=1000)
+    assert tt.size <= 2000 and np.all(np.diff(tt) >= 0)
+    assert np.nanmax(yy) == np.nanmax(y) and np.nanmin(yy) == np.nanmin(y)
+    edges = np.linspace(0, n, 1001).round().astype(int)
+    for a, b in zip(edges[:-1:97], edges[1::97], strict=True):  # every 97th bucket
+        inside = (tt >= t[a]) & (tt <= t[b - 1])
+        seg = y[a:b]
+        if np.any(np.isfinite(seg)):
+            assert np.nanmax(yy[inside]) == np.nanmax(seg)
+            assert np.nanmin(yy[inside]) == np.nanmin(seg)
+    assert np.isnan(yy[(tt >= t[500_000]) & (tt < t[503_000])]).any()
+    ts, ys = t[:5000], y[:5000]
+    out = estimate_cmd.plot_envelope(ts, ys)
+    assert out[0] is ts and out[1] is ys  # drawn as they are

@@ -17,6 +17,7 @@ A log of more than :data:`LONG_LOG_SAMPLES` samples runs in chunks, in bounded m
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import math
 import sys
@@ -42,8 +43,8 @@ from .common import (
     make_progress,
 )
 
-__all__ = ["LONG_LOG_METRIC_SAMPLES", "LONG_LOG_SAMPLES", "add_parser", "estimate_plot", "run",
-           "unwrapped_roll"]
+__all__ = ["LONG_LOG_METRIC_SAMPLES", "LONG_LOG_SAMPLES", "add_parser", "estimate_plot",
+           "plot_envelope", "run", "unwrapped_roll"]
 
 #: The largest per-sample white noise --gyro-noise (rad/s; the flag is in deg/s) and
 #: --accel-noise (m/s^2) accept: a plausibility bound, far above the defaults (0.29 deg/s,
@@ -172,6 +173,40 @@ def _reference_euler_deg(log: Any, e: np.ndarray, n: int) -> np.ndarray:
     return er
 
 
+#: Samples of a plotted line above which the plot draws its envelope instead (every sample of
+#: 2 million on 7 lines held matplotlib's copies and paths: 420 MiB); buckets of the envelope.
+PLOT_POINTS = 20_000
+PLOT_BUCKETS = 4_000
+
+
+def plot_envelope(t: np.ndarray, y: np.ndarray, buckets: int = PLOT_BUCKETS
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """``(t, y)`` as drawn: unchanged up to :data:`PLOT_POINTS` samples, else per bucket of
+    samples its smallest and largest finite value in time order (NaN for a bucket without
+    one: a gap), so that the line covers the same band in every pixel column of the figure
+    (some 700 across) with at most ``2 * buckets`` points."""
+    n = t.size
+    if n <= PLOT_POINTS:
+        return t, y
+    edges = np.linspace(0, n, buckets + 1).round().astype(int)
+    idx: list[int] = []
+    gaps: list[int] = []
+    for a, b in itertools.pairwise(edges):
+        if b <= a:
+            continue
+        seg = y[a:b]
+        if not np.any(np.isfinite(seg)):
+            gaps.append(len(idx))
+            idx.append(a)
+            continue
+        lo, hi = a + int(np.nanargmin(seg)), a + int(np.nanargmax(seg))
+        idx.extend((lo, hi) if lo <= hi else (hi, lo))
+    keep = np.array(idx)
+    yy = np.array(y[keep], dtype=float)
+    yy[gaps] = np.nan
+    return t[keep], yy
+
+
 def estimate_plot(path: Path, est: Any, log: Any, title: str) -> None:
     """Write the PNG of an estimate (first run): roll and pitch beside the log's reference when
     it has one, and the gyro bias."""
@@ -189,15 +224,15 @@ def estimate_plot(path: Path, est: Any, log: Any, title: str) -> None:
     if log.reference_quaternion is not None:
         er = _reference_euler_deg(log, e, t.size)
         label = str(log.metadata.get("reference") or "reference").split(" (")[0][:30]
-        ax[0].plot(t, er[:, 0], "k", lw=0.8, label=label)
-        ax[1].plot(t, er[:, 1], "k", lw=0.8, label=label)
-    ax[0].plot(t, e[:, 0], "C0", lw=0.8, label="estimate")
-    ax[1].plot(t, e[:, 1], "C0", lw=0.8, label="estimate")
+        ax[0].plot(*plot_envelope(t, er[:, 0]), "k", lw=0.8, label=label)
+        ax[1].plot(*plot_envelope(t, er[:, 1]), "k", lw=0.8, label=label)
+    ax[0].plot(*plot_envelope(t, e[:, 0]), "C0", lw=0.8, label="estimate")
+    ax[1].plot(*plot_envelope(t, e[:, 1]), "C0", lw=0.8, label="estimate")
     ax[0].set_ylabel("roll (deg, unwrapped)")
     ax[1].set_ylabel("pitch (deg)")
     b = to_deg(est.bias[0])
     for i, name in enumerate("xyz"):
-        ax[2].plot(t, b[:, i], f"C{i}", lw=0.8, label=f"b_{name}")
+        ax[2].plot(*plot_envelope(t, b[:, i]), f"C{i}", lw=0.8, label=f"b_{name}")
     ax[2].set_ylabel("gyro bias (deg/s)")
     ax[2].set_xlabel("time (s)")
     for a in ax:  # legends beside the axes, never over the data
