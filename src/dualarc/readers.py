@@ -53,13 +53,16 @@ from typing import Any
 import numpy as np
 
 from .attitude import quat_conjugate, quat_multiply, quat_normalize, quat_to_euler, tilt_angle
+from .estimators.metrics import by_sample_blocks
 from .readers_ardupilot import read_ardupilot
 from .readers_base import (
     QUAT_REFUSE_TOL,
     QUAT_RENORM_TOL,
+    ROW_BLOCK,
     build_log,
+    hemisphere_components,
     increasing_order,
-    interp_quaternion,
+    interp_components,
     missing_extra,
     require_file,
     unit_quaternions,
@@ -130,7 +133,11 @@ def _rest_noise(gyro: np.ndarray, accel: np.ndarray, rest: np.ndarray, rate: flo
     (``rest`` mask), from first differences (``std(diff) / sqrt 2``: insensitive to a constant
     bias and to slow drift).  Returns ``(gyro_std, accel_std, (start, stop))`` or ``None`` when
     no stretch is long enough."""
-    idx = np.flatnonzero(np.diff(np.concatenate([[0], rest.astype(np.int8), [0]])))
+    edge = np.zeros(rest.shape[0] + 1, dtype=bool)  # where the mask changes (no int copies)
+    edge[0], edge[-1] = rest[0], rest[-1]
+    np.not_equal(rest[1:], rest[:-1], out=edge[1:-1])
+    idx = np.flatnonzero(edge)
+    del edge
     if idx.size == 0:
         return None
     starts, stops = idx[0::2], idx[1::2]
@@ -302,14 +309,19 @@ def read_broad(path: str | Path) -> SensorLog:
     ok = np.all(np.isfinite(q_opt), axis=-1)
     q_ref = unit_quaternions(path, q_opt, "opt_quat", meta)
     del q_opt
-    for s0 in range(0, n, 1 << 20):  # row by row: block by block, in place
-        blk, ok_b = q_ref[s0 : s0 + (1 << 20)], ok[s0 : s0 + (1 << 20)]
+    for s0 in range(0, n, ROW_BLOCK):  # row by row: block by block, in place
+        blk, ok_b = q_ref[s0 : s0 + ROW_BLOCK], ok[s0 : s0 + ROW_BLOCK]
         if np.any(ok_b):
             blk[ok_b] = quat_normalize(quat_multiply(quat_multiply(Q_ENU_TO_NED, blk[ok_b]),
                                                      Q_BODY_TO_IMU))
 
-    rest = ~movement & np.all(np.isfinite(gyro), axis=-1) & np.all(np.isfinite(accel), axis=-1)
+    rest = ~movement
+    for s0 in range(0, n, ROW_BLOCK):  # and both sensors finite, block by block
+        s1 = s0 + ROW_BLOCK
+        rest[s0:s1] &= (np.all(np.isfinite(gyro[s0:s1]), axis=-1)
+                        & np.all(np.isfinite(accel[s0:s1]), axis=-1))
     noise = _rest_noise(gyro, accel, rest, rate)
+    del rest
     if noise is None:
         s_g, s_f = _BROAD_GYRO_NOISE, _BROAD_ACCEL_NOISE
         noise_note = "no rest stretch of 2 s: documented defaults for the myon aktos-t"
@@ -318,7 +330,8 @@ def read_broad(path: str | Path) -> SensorLog:
         noise_note = (f"estimated from the rest samples {a}..{b - 1} "
                       f"({(b - a) / rate:.1f} s, std of first differences / sqrt 2)")
 
-    allow_missing = not (np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel)))
+    allow_missing = not all(np.all(np.isfinite(x[s0 : s0 + ROW_BLOCK]))
+                            for x in (gyro, accel) for s0 in range(0, n, ROW_BLOCK))
     meta.update({
         "source": f"BROAD benchmark trial {path.stem}",
         "file": str(path),
@@ -380,12 +393,28 @@ def _first_instance(ulog: Any, topic: str, path: Path, required: bool = True):
     return min(found, key=lambda d: d.multi_id)
 
 
-def _columns(data: Mapping[str, np.ndarray], stem: str, n: int, topic: str, path: Path):
+def _columns(data: Mapping[str, np.ndarray], stem: str, n: int, topic: str, path: Path,
+             keep: np.ndarray | slice = slice(None)) -> np.ndarray:
+    """The fields ``stem[0]`` .. ``stem[n-1]`` of a topic, rows ``keep``, as one (N, n)
+    float64 array filled field by field (no float64 copy of a field besides it)."""
     keys = [f"{stem}[{i}]" for i in range(n)]
     missing = [k for k in keys if k not in data]
     if missing:
         raise ValueError(f"{path}: topic '{topic}' lacks field(s) {missing}")
-    return np.stack([np.asarray(data[k], dtype=float) for k in keys], axis=-1)
+    first = np.asarray(data[keys[0]])[keep]
+    out = np.empty((first.shape[0], n))
+    for i, k in enumerate(keys):
+        out[:, i] = first if i == 0 else np.asarray(data[k])[keep]
+    return out
+
+
+def _kept_rows(t: np.ndarray) -> tuple[np.ndarray | slice, int]:
+    """:func:`~dualarc.readers_base.increasing_order`, or ``slice(None)`` when the time stamps
+    already increase strictly (the usual case: the topic's fields are then taken without an
+    index copy)."""
+    if t.size < 2 or np.all(t[1:] > t[:-1]):
+        return slice(None), 0
+    return increasing_order(t)
 
 
 #: ULog message types (ULog file format, PX4 docs): a header byte outside these is corruption.
@@ -393,31 +422,42 @@ _ULOG_TYPES = frozenset(b"BFIMPQARDLCSO")
 _ULOG_MAGIC = b"ULog\x01\x12\x35"
 
 
+#: Bytes of a ULog file walked at a time by :func:`_ulog_scan`.
+ULOG_SCAN_BLOCK = 1 << 22
+
+
 def _ulog_scan(path: Path) -> dict[str, Any]:
     """Walk the message headers of a ULog file: whether its last message is cut short
     (``truncated_bytes``: bytes of the partial message, 0 when it ends on a message
-    boundary), and whether an unknown message type was met (``unknown_type_at``)."""
-    data = path.read_bytes()
-    out: dict[str, Any] = {"file_bytes": len(data), "truncated_bytes": 0,
+    boundary), and whether an unknown message type was met (``unknown_type_at``).  Read
+    :data:`ULOG_SCAN_BLOCK` bytes at a time (a long log is not held whole)."""
+    size = path.stat().st_size
+    out: dict[str, Any] = {"file_bytes": size, "truncated_bytes": 0,
                            "unknown_type_at": None, "messages": 0}
-    if len(data) < 16 or not data.startswith(_ULOG_MAGIC):
-        out["bad_header"] = True
-        return out
-    unpack = struct.Struct("<HB").unpack_from
-    pos, n, end = 16, 0, len(data)
-    while pos + 3 <= end:
-        size, kind = unpack(data, pos)
-        if kind not in _ULOG_TYPES:
-            out["unknown_type_at"] = pos
-            break
-        if pos + 3 + size > end:
-            out["truncated_bytes"] = end - pos
-            break
-        pos += 3 + size
-        n += 1
-    else:
-        if pos != end:
-            out["truncated_bytes"] = end - pos
+    with path.open("rb") as fh:
+        data = fh.read(max(16, ULOG_SCAN_BLOCK))
+        if len(data) < 16 or not data.startswith(_ULOG_MAGIC):
+            out["bad_header"] = True
+            return out
+        unpack = struct.Struct("<HB").unpack_from
+        base, pos, n, eof = 0, 16, 0, False
+        while True:
+            end = len(data)
+            if pos + 3 <= end:
+                length, kind = unpack(data, pos)
+                if kind not in _ULOG_TYPES:
+                    out["unknown_type_at"] = base + pos
+                    break
+                if pos + 3 + length <= end:
+                    pos += 3 + length
+                    n += 1
+                    continue
+            if eof:  # what is left is a cut message (or nothing)
+                out["truncated_bytes"] = end - pos
+                break
+            more = fh.read(ULOG_SCAN_BLOCK)
+            eof = not more
+            data, base, pos = data[pos:] + more, base + pos, 0
     out["messages"] = n
     return out
 
@@ -499,19 +539,23 @@ def read_px4(path: str | Path) -> SensorLog:
 
     if "timestamp" not in sc.data or np.asarray(sc.data["timestamp"]).size == 0:
         raise ValueError(f"{path}: topic 'sensor_combined' holds no samples")
-    t_us = np.asarray(sc.data["timestamp"], dtype=np.int64)
-    keep, dropped = increasing_order(t_us)
+    t_us = np.array(sc.data["timestamp"], dtype=np.int64)  # a copy of our own
+    keep, dropped = _kept_rows(t_us)
     t_us = t_us[keep]
-    gyro = _columns(sc.data, "gyro_rad", 3, "sensor_combined", path)[keep]
-    accel = _columns(sc.data, "accelerometer_m_s2", 3, "sensor_combined", path)[keep]
+    gyro = _columns(sc.data, "gyro_rad", 3, "sensor_combined", path, keep)
+    accel = _columns(sc.data, "accelerometer_m_s2", 3, "sensor_combined", path, keep)
     mag = None
     if "magnetometer_ga[0]" in sc.data:
-        mag = _columns(sc.data, "magnetometer_ga", 3, "sensor_combined", path)[keep]
+        mag = _columns(sc.data, "magnetometer_ga", 3, "sensor_combined", path, keep)
         mag[np.all(mag == 0.0, axis=-1)] = np.nan
         if not np.any(np.isfinite(mag)):
             mag = None
+    sc.data = {}  # pyulog's copy of the topic goes (a long log's largest buffer)
     t0 = int(t_us[0])
-    time = (t_us - t0).astype(float) * 1e-6
+    t_us -= t0
+    time = t_us.astype(float)
+    del t_us
+    time *= 1e-6
 
     q_ref = None
     ta = np.zeros(0)
@@ -520,9 +564,10 @@ def read_px4(path: str | Path) -> SensorLog:
     if att is not None:
         a_field = "timestamp_sample" if "timestamp_sample" in att.data else "timestamp"
         ta_us = np.asarray(att.data[a_field], dtype=np.int64)
-        q_att = _columns(att.data, "q", 4, "vehicle_attitude", path)
-        ka, dropped_att = increasing_order(ta_us)
-        ta_us, q_att = ta_us[ka], q_att[ka]
+        ka, dropped_att = _kept_rows(ta_us)
+        ta_us = ta_us[ka]
+        q_att = _columns(att.data, "q", 4, "vehicle_attitude", path, ka)
+        att.data = {}
         norm_err = np.abs(np.linalg.norm(q_att, axis=-1) - 1.0)
         finite = np.all(np.isfinite(q_att), axis=-1)
         not_unit = finite & (norm_err > QUAT_REFUSE_TOL)
@@ -543,7 +588,11 @@ def read_px4(path: str | Path) -> SensorLog:
         check["reference_left_out"] = int(np.count_nonzero(~finite))
         ta = (ta_us[finite] - t0).astype(float) * 1e-6
         if ta.size >= 2:
-            q_ref = interp_quaternion(ta, q_att[finite], time, max_gap=0.2)
+            # the attitude's copies go before the sensor-rate reference is made
+            comps = hemisphere_components(q_att if np.all(finite) else q_att[finite])
+            del q_att, norm_err, not_unit, off
+            q_ref = interp_components(ta, comps, time, max_gap=0.2)
+            del comps
 
     gyro_ok = np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel))
     rate = 1.0 / float(np.median(np.diff(time))) if time.size > 1 else 0.0
@@ -808,6 +857,15 @@ def heading_rmse_deg(estimate: Any, log: SensorLog):
     return to_deg(rmse), to_deg(offset)
 
 
+def _roll_pitch_differences(q: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """Roll (wrapped) and pitch of ``q`` less those of ``ref`` (..., 2), rad (3-2-1 Euler
+    angles; non-finite rows as the identity)."""
+    e_est = quat_to_euler(_fill(q))
+    e_ref = quat_to_euler(_fill(ref))
+    return np.stack([_wrap(e_est[..., 0] - e_ref[..., 0]), e_est[..., 1] - e_ref[..., 1]],
+                    axis=-1)
+
+
 def attitude_metrics(est: Any, log: SensorLog) -> dict[str, Any]:
     """Summary of an estimate against the log's reference, degrees (a reporting edge).
 
@@ -838,8 +896,10 @@ def attitude_metrics(est: Any, log: SensorLog) -> dict[str, Any]:
         out["failed_runs"] = [int(i) for i in np.flatnonzero(np.asarray(status) >= 0)]
     if log.reference_quaternion is None:
         return out
-    ref = log.reference_quaternion
-    inc = inclination_error(q, ref)
+    ref = np.asarray(log.reference_quaternion, dtype=float)
+    if q.ndim == ref.ndim - 1:  # one run's quaternions (N, 4)
+        q = q[None]
+    inc = by_sample_blocks(inclination_error, q, ref)
     mask = _score_mask(log, inc)
     has_mv = "movement" in (log.truth or {})
     out["scored_on"] = ("movement samples with a reference" if has_mv
@@ -850,12 +910,11 @@ def attitude_metrics(est: Any, log: SensorLog) -> dict[str, Any]:
                    inclination_mean_deg=None, roll_rmse_deg=None, pitch_rmse_deg=None,
                    heading_rmse_deg=None, heading_offset_deg=None)
         return out
-    e_est = quat_to_euler(_fill(q))
-    e_ref = quat_to_euler(_fill(ref))
-    d_roll = _wrap(e_est[..., 0] - e_ref[..., 0])[mask]
-    d_pitch = (e_est[..., 1] - e_ref[..., 1])[mask]
+    d = by_sample_blocks(_roll_pitch_differences, q, ref)
+    d_roll, d_pitch = d[..., 0][mask], d[..., 1][mask]
+    del d
     i = inc[mask]
-    e_head, offset = _heading_residual(heading_error(q, ref), mask)
+    e_head, offset = _heading_residual(by_sample_blocks(heading_error, q, ref), mask)
     d_head = e_head[mask]
     has_run = mask.any(axis=-1)
     offsets = [float(to_deg(o)) if ok else None for o, ok in zip(offset, has_run, strict=True)]

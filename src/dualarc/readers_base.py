@@ -18,6 +18,7 @@ log with several streams (PX4 ULog, ArduPilot DataFlash, ROS 2 bags):
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -25,9 +26,21 @@ import numpy as np
 
 from .sensors.log import SensorLog, add_warning
 
-__all__ = ["QUAT_REFUSE_TOL", "QUAT_RENORM_TOL", "build_log", "hold_last", "increasing_order",
-           "interp_quaternion", "missing_extra", "place_events", "require_file",
-           "unit_quaternions"]
+__all__ = [
+    "QUAT_REFUSE_TOL",
+    "QUAT_RENORM_TOL",
+    "ROW_BLOCK",
+    "build_log",
+    "hemisphere_components",
+    "hold_last",
+    "increasing_order",
+    "interp_components",
+    "interp_quaternion",
+    "missing_extra",
+    "place_events",
+    "require_file",
+    "unit_quaternions",
+]
 
 #: A reference quaternion whose norm differs from 1 by more than this is renormalised and
 #: flagged (``metadata['reference_renormalised']`` and a warning); by more than
@@ -62,34 +75,50 @@ def build_log(path: Path, **kw: Any) -> SensorLog:
         raise type(exc)(f"{path}: {exc}") from None
 
 
+#: Rows of a long array taken at a time by the readers' row-wise passes (bounded
+#: temporaries; the values as one pass over the whole array).
+ROW_BLOCK = 1 << 16
+
+
 def unit_quaternions(path: Path, q: np.ndarray, label: str, meta: dict[str, Any]
                      ) -> np.ndarray:
-    """Finite rows of ``q`` (N, 4) normalised.  Rows off unit length by more than
-    :data:`QUAT_RENORM_TOL` are counted and flagged; beyond :data:`QUAT_REFUSE_TOL` the file is
-    refused (they are not rotations)."""
-    ok = np.all(np.isfinite(q), axis=-1)
-    norm = np.linalg.norm(q, axis=-1)
-    dev = np.where(ok, np.abs(norm - 1.0), 0.0)
-    bad = dev > QUAT_REFUSE_TOL
-    if np.any(bad):
-        rows = np.flatnonzero(bad)
+    """Finite rows of ``q`` (N, 4, float64, the reader's own: changed in place and returned)
+    normalised, the others NaN.  Rows off unit length by more than :data:`QUAT_RENORM_TOL`
+    are counted and flagged; beyond :data:`QUAT_REFUSE_TOL` the file is refused (they are not
+    rotations).  :data:`ROW_BLOCK` rows at a time: no temporary of the whole array."""
+    n_bad = n_off = 0
+    first_bad, lo, hi, dev_max = -1, math.inf, -math.inf, 0.0
+    for s0 in range(0, q.shape[0], ROW_BLOCK):
+        blk = q[s0 : s0 + ROW_BLOCK]
+        ok = np.all(np.isfinite(blk), axis=-1)
+        norm = np.linalg.norm(blk, axis=-1)
+        dev = np.where(ok, np.abs(norm - 1.0), 0.0)
+        bad = dev > QUAT_REFUSE_TOL
+        if np.any(bad):
+            first_bad = first_bad if n_bad else s0 + int(np.flatnonzero(bad)[0])
+            n_bad += int(bad.sum())
+            lo, hi = min(lo, float(norm[bad].min())), max(hi, float(norm[bad].max()))
+        n_off += int(np.count_nonzero(dev > QUAT_RENORM_TOL))
+        dev_max = max(dev_max, float(dev.max(initial=0.0)))
+    if n_bad:
         raise ValueError(
-            f"{path}: {label} must hold unit quaternions; {rows.size} row(s) have |q| from "
-            f"{norm[bad].min():.6g} to {norm[bad].max():.6g} (more than {QUAT_REFUSE_TOL:g} "
-            f"from 1; first at row {int(rows[0])}): not rotations, so the file is refused "
-            "rather than renormalised"
+            f"{path}: {label} must hold unit quaternions; {n_bad} row(s) have |q| from "
+            f"{lo:.6g} to {hi:.6g} (more than {QUAT_REFUSE_TOL:g} from 1; first at row "
+            f"{first_bad}): not rotations, so the file is refused rather than renormalised"
         )
-    off = dev > QUAT_RENORM_TOL
-    if np.any(off):
-        meta["reference_renormalised"] = {"samples": int(off.sum()),
-                                          "max_norm_error": float(dev.max())}
+    if n_off:
+        meta["reference_renormalised"] = {"samples": n_off, "max_norm_error": dev_max}
         add_warning(meta, (
-            f"{label}: {int(off.sum())} row(s) not of unit length (|q| off by up to "
-            f"{float(dev.max()):.3g}, at most {QUAT_REFUSE_TOL:g} accepted); renormalised "
+            f"{label}: {n_off} row(s) not of unit length (|q| off by up to "
+            f"{dev_max:.3g}, at most {QUAT_REFUSE_TOL:g} accepted); renormalised "
             "(metadata['reference_renormalised'])"), stacklevel=4)
-    out = np.full(q.shape, np.nan)
-    out[ok] = q[ok] / norm[ok, None]
-    return out
+    for s0 in range(0, q.shape[0], ROW_BLOCK):
+        blk = q[s0 : s0 + ROW_BLOCK]
+        ok = np.all(np.isfinite(blk), axis=-1)
+        norm = np.linalg.norm(blk, axis=-1)
+        blk[ok] = blk[ok] / norm[ok, None]
+        blk[~ok] = np.nan
+    return q
 
 
 def increasing_order(t: np.ndarray) -> tuple[np.ndarray, int]:
@@ -101,23 +130,46 @@ def increasing_order(t: np.ndarray) -> tuple[np.ndarray, int]:
     return order[keep], int((~keep).sum())
 
 
+def hemisphere_components(q_src: np.ndarray) -> list[np.ndarray]:
+    """The four components (contiguous, float64) of unit quaternions ``q_src`` (M, 4), their
+    signs flipped so that consecutive ones lie in the same hemisphere (q and -q are one
+    attitude): what :func:`interp_components` interpolates.  ``q_src`` is not changed."""
+    q_src = np.asarray(q_src, dtype=float)
+    m = q_src.shape[0]
+    flip = np.zeros(m, dtype=bool)
+    for s0 in range(1, m, ROW_BLOCK):
+        s1 = min(m, s0 + ROW_BLOCK)
+        flip[s0:s1] = np.sum(q_src[s0:s1] * q_src[s0 - 1 : s1 - 1], axis=-1) < 0.0
+    sign = np.where(np.logical_xor.accumulate(flip), -1.0, 1.0)
+    del flip
+    return [q_src[:, i] * sign for i in range(4)]
+
+
+def interp_components(t_src: np.ndarray, comps: list[np.ndarray], t_dst: np.ndarray,
+                      max_gap: float) -> np.ndarray:
+    """:func:`interp_quaternion` of the components :func:`hemisphere_components` gives, made
+    :data:`ROW_BLOCK` rows at a time (each row its own: no temporaries of the whole
+    output)."""
+    out = np.empty((t_dst.shape[0], 4))
+    for s0 in range(0, t_dst.shape[0], ROW_BLOCK):
+        td = t_dst[s0 : s0 + ROW_BLOCK]
+        o = np.stack([np.interp(td, t_src, c) for c in comps], axis=-1)
+        o /= np.linalg.norm(o, axis=-1, keepdims=True)
+        o = np.where(o[:, :1] < 0.0, -o, o)
+        j = np.clip(np.searchsorted(t_src, td), 1, t_src.size - 1)
+        gap = t_src[j] - t_src[j - 1]
+        o[(td < t_src[0]) | (td > t_src[-1]) | (gap > max_gap)] = np.nan
+        out[s0 : s0 + ROW_BLOCK] = o
+    return out
+
+
 def interp_quaternion(t_src: np.ndarray, q_src: np.ndarray, t_dst: np.ndarray,
                       max_gap: float) -> np.ndarray:
     """Normalised linear interpolation (hemisphere-continuous) of unit quaternions; NaN rows
-    outside ``t_src`` and inside gaps longer than ``max_gap`` (same unit as the times)."""
-    q = np.array(q_src, dtype=float)
-    # make consecutive quaternions lie in the same hemisphere (q and -q are one attitude)
-    flip = np.concatenate([[False], np.sum(q[1:] * q[:-1], axis=-1) < 0.0])
-    sign = np.where(np.logical_xor.accumulate(flip), -1.0, 1.0)
-    q *= sign[:, None]
-    out = np.stack([np.interp(t_dst, t_src, q[:, i]) for i in range(4)], axis=-1)
-    out /= np.linalg.norm(out, axis=-1, keepdims=True)
-    out = np.where(out[:, :1] < 0.0, -out, out)
-    j = np.clip(np.searchsorted(t_src, t_dst), 1, t_src.size - 1)
-    gap = t_src[j] - t_src[j - 1]
-    bad = (t_dst < t_src[0]) | (t_dst > t_src[-1]) | (gap > max_gap)
-    out[bad] = np.nan
-    return out
+    outside ``t_src`` and inside gaps longer than ``max_gap`` (same unit as the times).
+    ``q_src`` is not changed (:func:`hemisphere_components`, :func:`interp_components`: a
+    caller that can drop its quaternions before the output is made calls the two)."""
+    return interp_components(t_src, hemisphere_components(q_src), t_dst, max_gap)
 
 
 def hold_last(t_src: np.ndarray, values: np.ndarray, t_dst: np.ndarray,
