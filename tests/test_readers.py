@@ -439,7 +439,8 @@ def test_cli_estimate_end_to_end(sim_log, tmp_path, capsys):
         for key in ("time", "quaternion", "euler", "bias", "std", "nis", "flags", "label"):
             assert key in data.files
         assert data["quaternion"].shape == (1, sim_log.n_samples, 4)
-        assert str(data["label"]).startswith("filter: ")
+        # a recorded log is smoothed by default (the forward filter fused with a backward one)
+        assert str(data["label"]).startswith("smoothed (two-filter) filter: ")
     assert metrics["reference"] == "truth (simulation)"
     assert metrics["mode"] == "auto" and metrics["acceleration"] == "none"
     # the CSV log has GNSS velocity: by default the filter uses every aiding source it holds
