@@ -129,8 +129,9 @@ def test_frames_and_output_order_as_da_estimate(imu):
     g, f, _ = imu
     flu = np.array([1.0, -1.0, -1.0])
     g, f = g[:1500] * flu, f[:1500] * flu
+    # the streaming filter is causal: compare with the causal batch estimate
     est = da.estimate(g, f, rate_hz=RATE, frame="FLU", output_frame="ENU",
-                      quaternion_order="xyzw")
+                      quaternion_order="xyzw", smoother=False)
     sf = da.Filter(rate_hz=RATE, frame="FLU", output_frame="ENU", quaternion_order="xyzw")
     sf.update_batch(g[:900], f[:900])
     sf.update_batch(g[900:], f[900:])
