@@ -64,9 +64,9 @@ def _case(name: str, models: str, seed: int, seconds: float = 30.0) -> C.NeesRes
     ("level-calm", "none", ("tilt", "heading", "bias")),
     ("level-calm", "air-data", ("heading", "bias")),  # tilt conservative: 9/10 below
     ("level-calm", "gnss", ("tilt", "heading")),  # bias 9/10
-    ("level-light", "none", ("tilt", "heading")),  # bias 6/10: the zero-rate update
-    ("level-light", "air-data", ("tilt", "heading")),  # bias 6/10
-    ("level-light", "gnss", ("tilt", "heading")),  # bias 5/10
+    ("level-light", "none", ("tilt", "heading", "bias")),
+    ("level-light", "air-data", ("tilt", "heading", "bias")),
+    ("level-light", "gnss", ("tilt", "heading", "bias")),
     ("turn60-calm", "none", ("tilt", "heading", "bias")),
     ("turn60-calm", "air-data", ("tilt", "heading")),  # bias 8/10
     ("turn60-calm", "gnss", ("tilt", "heading")),  # bias 9/10
@@ -139,23 +139,17 @@ def test_calm_level_flight_with_the_fixed_gravity_variance_is_overconfident_in_t
     assert res.time_average("tilt") > C.band(2, RUNS)[1]
 
 
-def test_zero_rate_update_in_light_turbulence_is_near_its_band():
-    """Light turbulence, level flight, no aiding: the rest detector fires in flight (its
-    thresholds admit true rates up to 2 deg/s; the true rate is 0.34 deg/s median).  The
-    zero-rate variance now holds the true rate it admits, measured on each stretch (the
-    gyro's scatter about its low-pass beyond its white noise, taken as one unknown offset
-    over the stretch, :func:`~dualarc.estimators.models.zero_rate.rest_detection`): the bias
-    NEES fell from 24.3 / 20.8 to 6.1 / 5.1 (seeds 1 / 2, 12 runs of 30 s; band 1.49-5.13;
-    with GNSS 21.0 / 17.2 -> 4.6 / 5.6), still above the band on seed 1.  What is left: a
-    true-rate offset too small to stand out of the noise on a short stretch (under three
-    standard errors of the gyro's scatter) is still read as bias.  Not fixed by leaving the
-    update out in flight: then calm level flight, where the true rate is zero and the update
-    right, loses it and the gravity-only bias estimate is over-confident (tilt NEES 18, bias
-    21), and ``test_banked_turn_with_air_data_holds_roll`` (test_filter.py) fails."""
-    res = _case("level-light", "none", 1)
-    _lo, hi = C.band(3, RUNS)
-    assert hi < res.time_average("bias") < 1.5 * hi
-    assert _case("level-light", "none", 2).inside("bias")
+def test_rest_is_not_detected_in_light_turbulence():
+    """Light turbulence, level flight: the rest detector's rate thresholds admit the true
+    rates (0.34 deg/s median), and before the steady-specific-force test it fired in flight,
+    putting them into the bias (bias NEES 24.3 / 20.8 on seeds 1 / 2, 6.1 / 5.1 once the
+    zero-rate variance held the admitted rate, inside its band on 6 of 10 seeds).  The
+    accelerometer of an aircraft in turbulence is not steady, so no sample of these flights
+    is taken for rest, and the bias NEES is inside its band on all ten seeds (asserted
+    above)."""
+    for seed in (1, 2):
+        res = _case("level-light", "none", seed)
+        assert res.info["rest_fraction"] == 0.0
 
 
 def test_gnss_aided_bias_converges_on_a_level_then_manoeuvre_flight():

@@ -225,6 +225,27 @@ def test_rest_detection_finds_level_calm_flight_and_not_the_turn(turn_logs):
     assert not rest[:, (t > 30) & (t < 85)].any()  # 6 deg/s of turn rate
 
 
+def test_rest_detection_needs_a_steady_accelerometer():
+    """A sensor turning at 3 deg/s about a horizontal axis whose gyro bias cancels that rate
+    (a bias ramp caught at the peak of a motion) reads a steady near-zero rate: the rate tests
+    take it for rest; its accelerometer sweeps by g w per second, and the steady-specific-
+    force test does not (the fault table's bias ramp in motion: 25.5 -> 1.65 deg of tilt)."""
+    from dualarc.attitude import euler_to_quat, quat_to_dcm
+
+    dt = 0.01
+    t = np.arange(1000) * dt
+    w = np.radians(3.0)
+    rng = np.random.default_rng(4)
+    q = euler_to_quat(w * t, np.zeros_like(t), np.zeros_like(t))
+    f = np.einsum("nji,j->ni", quat_to_dcm(q), np.array([0.0, 0.0, -9.81]))
+    f = (f + 0.02 * rng.standard_normal(f.shape))[None]
+    gyro = 0.003 * rng.standard_normal((1, t.size, 3))  # true rate + bias = 0
+    assert not rest_detection(gyro, f, dt).any()
+    assert rest_detection(gyro, f, dt, steady_tilt=np.radians(90.0))[:, 200:].all()
+    still = np.array([0.0, 0.0, -9.81]) + 0.02 * rng.standard_normal((1, t.size, 3))
+    assert rest_detection(gyro, still, dt)[:, 200:].all()
+
+
 def test_banked_turn_without_aiding_holds_roll(turn_logs):
     """60 deg banked turn held 60 s, no aiding at all: the accelerometer reads 'level' in the
     turn, the flight-regime logic and the rate-vector pseudo-measurement keep the roll.  The

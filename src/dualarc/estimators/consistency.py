@@ -37,6 +37,7 @@ from .chi2 import chi2
 from .filter import FilterConfig, estimate, models_for
 from .models.base import MeasurementModel
 from .models.gravity import Gravity
+from .models.zero_rate import F_REST
 
 __all__ = [
     "NeesResult",
@@ -249,5 +250,6 @@ def monte_carlo(scenario: Any = "phase3", *, runs: int = 25, rng: np.random.Gene
     est = estimate(slog, *model_set, config=config, initial=initial, initial_bias=initial_bias,
                    covariance="full")
     res = nees(est, q_true, b_true, skip=skip, stride=stride)
-    res.info.update(models=[type(m).__name__ for m in model_set], runs=runs)
+    res.info.update(models=[type(m).__name__ for m in model_set], runs=runs,
+                    rest_fraction=float(np.mean((est.flags & F_REST) > 0)))
     return res

@@ -39,6 +39,7 @@ def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
                    tau: float = 0.5, max_rate: float = 2.0 * DEG,
                    gravity: float = G0, load_tolerance: float = 0.02,
                    steady_rate: float = 0.5 * DEG,
+                   steady_tilt: float = 0.5 * DEG,
                    state: np.ndarray | None = None,
                    excess: np.ndarray | None = None,
                    gyro_noise: float = 0.0) -> np.ndarray:
@@ -52,7 +53,12 @@ def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
     range of ``steady_rate`` over the stretch: at rest it reads the bias, while a motion passing
     through zero rate (the turning point of an oscillation, slower than ``max_rate`` there for
     seconds) sweeps it by its angular acceleration times the stretch, and taking that for rest
-    would put the passing rate into the gyro bias.
+    would put the passing rate into the gyro bias; and (added here too) the low-passed
+    specific force steady, within ``gravity sin(steady_tilt)`` per axis over the stretch: the
+    accelerometer of a sensor at rest does not turn, while one turning at ``w`` about a
+    horizontal axis sweeps its reading by about ``g w`` per second (a sensor whose gyro bias
+    has grown to cancel its true rate reads a steady near-zero rate at the peaks of a motion:
+    the rate test alone takes that for rest).
 
     ``state``: (B, :data:`REST_STATE`) float array from :func:`rest_state`, updated in place:
     the detector's low-passes and its counter, so that a log detected slice by slice with
@@ -82,7 +88,8 @@ def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
     lp = butterworth2(tau, dt)
     _rest_loop(g, a, *lp, gyro_threshold**2, accel_threshold**2, max_rate,
                max(1, round(min_duration / dt)), gravity, load_tolerance * gravity,
-               steady_rate, highpass_gain(*lp) * gyro_noise**2, out, state, ex)
+               steady_rate, gravity * math.sin(steady_tilt),
+               highpass_gain(*lp) * gyro_noise**2, out, state, ex)
     return out
 
 
@@ -105,9 +112,10 @@ def highpass_gain(b0: float, b1: float, b2: float, a1: float, a2: float) -> floa
 
 #: Length of a run's state in :func:`rest_detection`: the gyro and specific-force low-passes
 #: (2 x 3 x 2), their held inputs (2 x 3), the length of the candidate stretch (NaN: not
-#: started), the low-passed rate's range over it (3 minima, 3 maxima) and the sum over it of
-#: the squared gyro deviations from the low-pass.
-REST_STATE = 26
+#: started), the low-passed rate's range over it (3 minima, 3 maxima), the sum over it of
+#: the squared gyro deviations from the low-pass, and the low-passed specific force's range
+#: over it (3 minima, 3 maxima).
+REST_STATE = 32
 
 
 def rest_state(b: int) -> np.ndarray:
@@ -117,7 +125,7 @@ def rest_state(b: int) -> np.ndarray:
 
 @njit
 def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_tol,
-               steady, noise_hp, out, state, excess):
+               steady, steady_f, noise_hp, out, state, excess):
     """One pass per run: the two low-passes of :func:`lowpass` (same start), the deviations,
     the length of the current candidate stretch and the sum of the squared deviations over it;
     ``state`` (B, :data:`REST_STATE`) carries them between slices (NaN in slot 18: start on
@@ -129,6 +137,8 @@ def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_
     ua = np.zeros(3)
     lo = np.zeros(3)
     hi = np.zeros(3)
+    flo = np.zeros(3)
+    fhi = np.zeros(3)
     for b in range(nb):
         if math.isnan(state[b, 18]):
             lp_start(g, b, zg, ug, b0, b2, a2)
@@ -142,6 +152,8 @@ def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_
         for c in range(3):
             lo[c] = state[b, 19 + c]
             hi[c] = state[b, 22 + c]
+            flo[c] = state[b, 26 + c]
+            fhi[c] = state[b, 29 + c]
         for k in range(n):
             finite = True
             dg = 0.0
@@ -181,6 +193,15 @@ def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_
                     hi[c] = yg
                 else:
                     steady_now = True
+                # and the low-passed specific force's
+                if run == 0 or not (ya >= flo[c]):
+                    flo[c] = ya if run == 0 or not math.isfinite(flo[c]) else min(flo[c], ya)
+                if run == 0 or not (ya <= fhi[c]):
+                    fhi[c] = ya if run == 0 or not math.isfinite(fhi[c]) else max(fhi[c], ya)
+                if fhi[c] - flo[c] > steady_f:
+                    steady_now = False
+                    flo[c] = ya
+                    fhi[c] = ya
                 if c == 0:
                     steady_all = steady_now
                 else:
@@ -208,6 +229,8 @@ def _rest_loop(g, a, b0, b1, b2, a1, a2, thg2, tha2, max_rate, need, grav, load_
         for c in range(3):
             state[b, 19 + c] = lo[c]
             state[b, 22 + c] = hi[c]
+            state[b, 26 + c] = flo[c]
+            state[b, 29 + c] = fhi[c]
 
 
 @dataclass(frozen=True)
@@ -216,7 +239,7 @@ class ZeroRate(MeasurementModel):
     as VQF does (:func:`rest_detection`), from the raw gyro and accelerometer: thresholds in
     rad/s and m/s^2, ``min_duration`` s, plus a load factor within ``load_tolerance`` of 1 g
     and a steady low-passed rate (within ``steady_rate`` over the stretch: not the turning
-    point of a motion).
+    point of a motion) and specific force (within ``g sin(steady_tilt)``: not turning).
 
     The variance of the observation is the gyro's white noise per sample plus that of the true
     rate the detector admitted, measured on the stretch (``excess`` of :func:`rest_detection`:
@@ -233,6 +256,7 @@ class ZeroRate(MeasurementModel):
     tau: float = 0.5
     load_tolerance: float = 0.02
     steady_rate: float = 0.5 * DEG
+    steady_tilt: float = 0.5 * DEG
 
     label = "zero rate at rest"
     claims = ("rest detection",)
@@ -245,7 +269,7 @@ class ZeroRate(MeasurementModel):
                               accel_threshold=self.accel_threshold,
                               min_duration=self.min_duration, tau=self.tau,
                               gravity=inputs.gravity, load_tolerance=self.load_tolerance,
-                              steady_rate=self.steady_rate,
+                              steady_rate=self.steady_rate, steady_tilt=self.steady_tilt,
                               state=inputs.carry.setdefault("rest", rest_state(inputs.b)),
                               excess=excess, gyro_noise=math.sqrt(noise2))
         # the observation's variance per sample at rest (0: not at rest)
