@@ -279,3 +279,118 @@ def test_turbulence_ratios_flag_a_pattern_no_configuration_gives():
     assert (r["tried_min"], r["tried_max"]) == (pytest.approx(0.9), pytest.approx(1.1))
     assert not r["reached"]  # 0.2 < 0.9 / 1.5
     assert PS.turbulence_ratios([match((2.4, 1.8), (1.0, 1.0))])[0]["reached"]  # 0.75 vs 1
+
+
+# ------------------------------------------------------------ the out-of-sample confirmation
+
+
+def _stream_states(root: np.random.SeedSequence, width: int, depth: int) -> set[tuple]:
+    """The first words of every SeedSequence a case can spawn from ``root``: ``width``
+    children per node, ``depth`` levels (the study spawns plant / sensor, then the error
+    sources, then the streams of each)."""
+    out, level = set(), [root]
+    for _ in range(depth + 1):
+        out |= {tuple(ss.generate_state(4)) for ss in level}
+        level = [c for ss in level for c in ss.spawn(width)]
+    return out
+
+
+def _all_states(cases: list[CaseConfig]) -> set[tuple]:
+    seen: dict[tuple, set[tuple]] = {}
+    for c in cases:
+        key = (tuple(c.seed_sequence()), c.seed_stream)
+        if key not in seen:
+            seen[key] = (_stream_states(c.seed_root(), 6, 2)
+                         | _stream_states(c.init_seed(), 6, 1))
+    return set().union(*seen.values())
+
+
+def test_the_confirmation_draws_from_seeds_the_search_never_drew():
+    """Every seed the as-published confirmation (20 runs) derives, for every published table,
+    differs from every seed the search (10 runs, seed 0) derived: the case roots, the plant
+    and sensor streams and their children, and the initial-attitude draws.  Without the
+    seed stream the confirmation's cases had the search's roots (the run count is not part
+    of a case's seed), so its first 10 runs were the search's."""
+    from dualarc.studies.as_published import SEARCH_RUNS
+    from dualarc.studies.feasibility import CONFIRMATION_STREAM, stream_key
+
+    search = StudyConfig(runs=SEARCH_RUNS, seed=0)
+    confirm = replace(search, runs=20, seed_stream=CONFIRMATION_STREAM)
+    s_cases = [c for t in PS.searchable_tables() for c in PS.table_cases(t, DEFAULT, search)]
+    c_cases = [c for t in PS.searchable_tables() for c in PS.table_cases(t, DEFAULT, confirm)]
+    assert {c.seed_stream for c in c_cases} == {CONFIRMATION_STREAM}
+    assert not _all_states(s_cases) & _all_states(c_cases)
+    assert stream_key(CONFIRMATION_STREAM) >= 2**31  # beyond any spawn index of a study
+    # the study's own stream is what it was: the default outputs do not move
+    c = s_cases[0]
+    assert c.seed_root().entropy == c.seed_sequence() and c.seed_root().spawn_key == ()
+    assert c.init_seed().entropy == [*c.seed_sequence(), 1]
+
+
+def test_a_confirmation_run_shares_no_noise_with_the_search_runs():
+    """Flown and sensed, the confirmation's runs of a calm case are none of the search's
+    (the search's own stream at more runs repeats its first runs: what the stream avoids)."""
+    from dualarc.studies import feasibility as F
+
+    case = CaseConfig(scenario="phase1", runs=2, duration=1.0, estimators=())
+    gyro = F._fly_and_sense(case)[1].gyro
+    more = F._fly_and_sense(replace(case, runs=4))[1].gyro
+    np.testing.assert_array_equal(more[:2], gyro)  # the run count is not in the seed
+    fresh = F._fly_and_sense(replace(case, runs=4, seed_stream=F.CONFIRMATION_STREAM))[1].gyro
+    for run in fresh:
+        assert not any(np.allclose(run, g) for g in gyro)
+
+
+def test_a_seed_stream_is_a_checked_name():
+    with pytest.raises(ValueError, match="argument 'seed_stream' must be a name"):
+        CaseConfig(seed_stream="no spaces")
+    with pytest.raises(ValueError, match="argument 'seed_stream'"):
+        StudyConfig(seed_stream=3)
+    # a study on its own stream writes the config it wrote before the field existed
+    assert "seed_stream" not in StudyConfig().to_dict()
+    assert StudyConfig(seed_stream="confirmation").to_dict()["seed_stream"] == "confirmation"
+
+
+def test_save_confirmation_stores_per_table_and_keeps_the_search(tmp_path):
+    from dualarc.studies.as_published import AsPublishedRun, save_confirmation
+    from dualarc.studies.feasibility import CONFIRMATION_STREAM
+
+    shipped = resources.files("dualarc") / "data/as_published.json"
+    path = tmp_path / "as_published.json"
+    doc = json.loads(shipped.read_text())
+    doc.pop("confirmation", None)
+    path.write_text(json.dumps(doc))
+    rows = [{"thesis": 1.0, "ours": 1.2}, {"thesis": 2.0, "ours": 1.0}]
+    match = PS.TableMatch("4.8", DEFAULT, rows, 0.4, 2.0, 2)
+    base = StudyConfig(runs=20, seed=0, seed_stream=CONFIRMATION_STREAM)
+    save_confirmation(AsPublishedRun(base, [match], {}, 1.0, False), path)
+    saved = json.loads(path.read_text())
+    assert saved["tables"] == doc["tables"] and saved["search"] == doc["search"]
+    assert saved["confirmation"]["seed_stream"] == CONFIRMATION_STREAM
+    assert saved["confirmation"]["tables"]["4.8"] == {
+        "configuration": "corrected (defaults)", "max_ratio": 2.0, "distance": 0.4,
+        "rows_compared": 2, "within_1_5": False}
+    found = load_found(path)
+    assert found["4.8"]["confirmation"]["runs"] == 20
+    assert found["4.8"]["search"] == doc["search"] and "confirmation" not in found["4.14"]
+    with pytest.raises(ValueError, match="smoke test"):
+        save_confirmation(AsPublishedRun(base, [match], {}, 1.0, True), path)
+    with pytest.raises(ValueError, match="seed stream of its own"):
+        save_confirmation(AsPublishedRun(replace(base, seed_stream=""), [match], {}, 1.0,
+                                         False), path)
+
+
+def test_the_shipped_confirmation_is_out_of_sample_and_covers_every_search_claim():
+    """Every table the stored search brings within 1.5 has an out-of-sample confirmation
+    (more runs, a seed stream of its own); the verdict needs both (a table within 1.5 in
+    the search only is not reproduced)."""
+    from dualarc.studies.summary import confirmed
+
+    found = load_found()
+    in_search = [t for t, e in found.items() if e["within_1_5"]]
+    assert in_search
+    for t in in_search:
+        conf = found[t]["confirmation"]
+        assert conf["runs"] > found[t]["search"]["runs"] and conf["seed_stream"]
+        assert conf["configuration"] == found[t]["configuration"]
+        assert confirmed(found[t]) == (conf["max_ratio"] <= PS.TARGET)

@@ -297,9 +297,21 @@ def test_scorecard_verdicts():
         return TableData(tid, f"T{tid}", [{"thesis": th, "ours": o, "runs": 2,
                                            "quantity": f"{th}:{o}"} for th, o in pairs])
 
+    def conf(ratio):
+        return {"runs": 20, "seed": 0, "seed_stream": "confirmation", "max_ratio": ratio,
+                "within_1_5": ratio <= 1.5}
+
+    search = {"runs": 10, "seed": 0}
     found = {"4.8": {"within_1_5": True, "configuration": "reference_delay=1",
-                     "max_ratio": 1.26},
-             "4.41": {"within_1_5": True, "configuration": "cf_tau=3.0", "max_ratio": 1.29},
+                     "hypotheses": {"reference_delay": 1}, "max_ratio": 1.26,
+                     "rows_compared": 8, "configurations_tried": 128, "search": search,
+                     "confirmation": conf(1.34)},
+             "4.14": {"within_1_5": True, "configuration": "a=1, b=2", "max_ratio": 1.27,
+                      "rows_compared": 4, "configurations_tried": 128, "search": search},
+             "4.15": {"within_1_5": True, "configuration": "c=3", "max_ratio": 1.3,
+                      "search": search, "confirmation": conf(1.2)},
+             "4.41": {"within_1_5": True, "configuration": "cf_tau=3.0", "max_ratio": 1.29,
+                      "search": search, "confirmation": conf(2.56)},
              "4.42": {"within_1_5": False, "configuration": "x", "max_ratio": 2.4},
              "4.9": {"within_1_5": False, "configuration": "y", "max_ratio": 2.6}}
     cards = scorecard([t("4.3", [(2.8e-14, 2.5e-14), (5e-15, 4e-14)]),  # round-off
@@ -307,20 +319,35 @@ def test_scorecard_verdicts():
                        t("4.8", [(1.0, 0.05), (1.0, 1.0)]),
                        t("4.9", [(1.0, 4.0), (1.0, 0.5)]),
                        t("4.41-4.42", [(1.0, 3.0)]),
+                       t("4.14", [(1.0, 3.1)]),  # within 1.5 in the search, no confirmation
+                       t("4.15", [(1.0, 3.2)]),
                        t("4.20", [(math.nan, 1.0)]),  # nothing to compare: left out
                        t("4.5", [(2.8e-14, 2.5e-14), (1.0, 1.2)])], found)  # repeats
     by = {c["table"]: c for c in cards}
-    assert list(by) == ["4.3", "4.1", "4.8", "4.9", "4.41-4.42", "4.5"]
+    assert list(by) == ["4.3", "4.1", "4.8", "4.9", "4.41-4.42", "4.14", "4.15", "4.5"]
     assert by["4.5"]["verdict"] is None and by["4.5"]["repeats"] == ["4.1", "4.3"]
     assert by["4.3"]["verdict"] == REPRODUCED and by["4.3"]["worst_ratio"] is None
     assert by["4.3"]["round_off"] == 2  # 8x apart, both exactly zero error
     assert by["4.1"]["verdict"] == REPRODUCED and by["4.1"]["worst_ratio"] == 0.75
-    assert by["4.8"]["verdict"] == UNDER_HYPOTHESIS
-    assert by["4.8"]["hypothesis"] == "reference_delay=1" and by["4.8"]["worst_ratio"] == 0.05
+    assert by["4.8"]["verdict"] == UNDER_HYPOTHESIS and by["4.8"]["worst_ratio"] == 0.05
+    # the claim names its rows compared, its switches, the configurations searched and the
+    # out-of-sample factor
+    assert by["4.8"]["hypothesis"] == (
+        "reference_delay=1 (1 switch chosen from 128 configurations searched, 8 rows "
+        "compared; worst factor 1.26 in the search, 10 runs, seed 0; 1.34 out of sample, 20 "
+        "runs on the seed stream 'confirmation' the search never drew)")
+    assert by["4.8"]["hypothesis_max_ratio"] == 1.34
+    assert by["4.15"]["verdict"] == UNDER_HYPOTHESIS
+    # within 1.5 in the search only: not reproduced, and said so
+    assert by["4.14"]["verdict"] == NOT_REPRODUCED
+    assert "in the search only, not reproduced on a fresh seed" in by["4.14"][
+        "hypothesis_note"] and "not confirmed out of sample" in by["4.14"]["hypothesis_note"]
+    assert "2 switches" in by["4.14"]["hypothesis_note"]
     assert by["4.8"]["agree"] == 1 and by["4.8"]["rows"] == 2
     assert by["4.9"]["verdict"] == NOT_REPRODUCED and by["4.9"]["worst_ratio"] == 4.0
     assert by["4.41-4.42"]["verdict"] == NOT_REPRODUCED  # 4.42 misses under any
-    assert "Table 4.41 alone" in by["4.41-4.42"]["hypothesis_note"]
+    assert "Table 4.41 within 1.5 in the search only" in by["4.41-4.42"]["hypothesis_note"]
+    assert "2.56 out of sample" in by["4.41-4.42"]["hypothesis_note"]
 
 
 def test_scorecard_at_the_top(run, doc, report):

@@ -74,7 +74,8 @@ def add_parser(subparsers: argparse._SubParsersAction,
                          "(comma-separated ids of thesis_results.csv; default: all)")
     st.add_argument("--save", action="store_true",
                     help="as-published-search: rewrite the shipped as_published.json with "
-                         "the configurations found")
+                         "the configurations found; --as-published: store the run as their "
+                         "out-of-sample confirmation (its 'confirmation' block)")
     st.add_argument("--runs", type=int, default=None,
                     help=f"Monte Carlo runs per case (default: {DEFAULT_RUNS})")
     st.add_argument("--seed", type=int, default=None, help="random seed (default: 0)")
@@ -234,8 +235,12 @@ def _as_published_tables(args: argparse.Namespace) -> list[str] | None:
     if args.as_published and args.which not in ("nominal", "as-published-search"):
         raise ConfigError("--as-published runs the published tables; give no study name "
                           f"(got {args.which!r})")
-    if args.save and args.which != "as-published-search":
-        raise ConfigError("--save belongs to 'study as-published-search'")
+    if args.save and not (args.which == "as-published-search" or args.as_published):
+        raise ConfigError("--save belongs to 'study as-published-search' and "
+                          "'study --as-published'")
+    if args.save and args.quick:
+        raise ConfigError("--save stores the shipped configurations or their confirmation: "
+                          "not from a --quick smoke test")
     if not args.tables:
         return None
     from ..studies.published_search import searchable_tables
@@ -301,7 +306,7 @@ def _run_as_published(args: argparse.Namespace, cfg: Any, progress: Progress) ->
                                            progress=progress)
             progress.done()
             report = A.write_as_published(published, stage.folder)
-            saved = None
+            saved = A.save_confirmation(published) if args.save else None
             summary = published.summary()
         stage.commit(prune=True)
     wall = time.perf_counter() - t0

@@ -202,9 +202,7 @@ def _scorecard_table(entries: list[dict[str, Any]], thesis_tables: dict[str, str
         if e["round_off"]:
             agree += f" ({e['round_off']} at round-off)"
         if e["hypothesis"]:
-            hyp = (f"{e['hypothesis']} (worst factor "
-                   f"{format_number(e['hypothesis_max_ratio'])} in the search, 10 runs; "
-                   "dualarc study --as-published)")
+            hyp = f"{e['hypothesis']}; dualarc study --as-published"
         else:
             hyp = e["hypothesis_note"] or "—"
         rows.append([Cell(f"Table {e['table']}", "est", href=f"#{thesis_tables[e['table']]}"),
@@ -236,7 +234,9 @@ def _scorecard(run: StudyRun) -> list[tuple]:
         f"{len(entries)} thesis table(s) compared: ", ("b", f"{n_ok} reproduced"),
         " (every row within a factor 1.5 of the thesis, or both at round-off as Tables 4.3/4.4"
         f"), {n_hyp} within 1.5 only under a named hypothesis of the as-published search "
-        f"(not this run's configuration), {len(entries) - n_ok - n_hyp} not reproduced. "
+        "(not this run's configuration; confirmed on runs the search never drew), "
+        f"{len(entries) - n_ok - n_hyp} not reproduced (a table within 1.5 in the search but "
+        "not on a fresh seed among them). "
         "Worst ours / thesis: the row farthest from 1. Each table name links to its rows."]
     if repeats:
         text.append(" Not scored (they repeat the rows of the tables above): " + ", ".join(

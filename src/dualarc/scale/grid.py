@@ -25,9 +25,10 @@ __all__ = ["SWEEPABLE", "Block", "Cell", "Sweep", "cell_key", "run_seed"]
 
 _FIELD_DEFAULTS = {f.name: f.default for f in fields(CaseConfig)}
 #: CaseConfig fields a sweep may vary (``runs`` and ``seed`` belong to the sweep itself;
-#: ``keep_data`` is the ``histories`` option).
+#: ``keep_data`` is the ``histories`` option; ``seed_stream`` is the as-published
+#: confirmation's: a sweep's runs have seeds of their own, :func:`run_seed`).
 SWEEPABLE: tuple[str, ...] = tuple(n for n in _FIELD_DEFAULTS
-                                   if n not in ("runs", "seed", "keep_data"))
+                                   if n not in ("runs", "seed", "keep_data", "seed_stream"))
 
 #: Columns of the tidy table (one row per run and metric) and their types.
 def _normalise(name: str, value: Any) -> Any:
@@ -40,7 +41,8 @@ def _normalise(name: str, value: Any) -> Any:
     if name not in SWEEPABLE:
         raise ValueError(
             f"parameter {name!r} cannot be swept: 'runs' and 'seed' are the sweep's own "
-            "(Sweep.runs, Sweep.seed) and 'keep_data' is the 'histories' option"
+            "(Sweep.runs, Sweep.seed; each run has its own seed, so 'seed_stream' is fixed) "
+            "and 'keep_data' is the 'histories' option"
         )
     kind = type(_FIELD_DEFAULTS[name])
     if kind is tuple:
@@ -63,6 +65,8 @@ def _canonical(obj: Any) -> str:
 
 def _config_dict(cfg: CaseConfig) -> dict[str, Any]:
     d = asdict(cfg)
+    if not d["seed_stream"]:  # the study's own stream: keys and fingerprints as before it
+        del d["seed_stream"]
     for k in ("estimators", "peers"):
         d[k] = list(d[k])
     return d

@@ -26,7 +26,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from .feasibility import StudyConfig
+from .feasibility import CONFIRMATION_STREAM, StudyConfig
 from .hypotheses import ThesisHypotheses, describe
 from .published_search import (
     SearchResult,
@@ -38,7 +38,8 @@ from .published_search import (
 )
 
 __all__ = ["DATA_FILE", "SEARCH_RUNS", "AsPublishedRun", "load_found", "run_as_published",
-           "run_search", "save_found", "write_as_published", "write_search"]
+           "run_search", "save_confirmation", "save_found", "write_as_published",
+           "write_search"]
 
 DATA_FILE = "data/as_published.json"
 #: Monte Carlo runs per case of ``dualarc study as-published-search`` (the shipped file's)
@@ -90,14 +91,15 @@ def save_found(results: list[SearchResult], base: StudyConfig,
     default path: the shipped ``dualarc/data/as_published.json``.  The tables of an existing
     file that ``results`` does not cover are kept if it was searched with the same runs and
     seed (a search of some tables updates theirs), and dropped otherwise."""
-    target = Path(path) if path is not None else Path(
-        str(resources.files("dualarc").joinpath(DATA_FILE)))
+    target = _data_path(path)
     search = {"runs": base.runs, "seed": base.seed}
     tables: dict[str, Any] = {}
+    confirmation = None
     if target.exists():
         old = json.loads(target.read_text())
         if old.get("search") == search:
             tables = dict(old["tables"])
+            confirmation = old.get("confirmation")
     for r in results:
         tables[r.table] = {
             "hypotheses": r.best.hypotheses.changes(),
@@ -121,19 +123,72 @@ def save_found(results: list[SearchResult], base: StudyConfig,
         "tables": dict(sorted(tables.items(), key=lambda kv: order.index(kv[0])
                               if kv[0] in order else len(order))),
     }
+    if confirmation is not None:  # its tables' configurations may have changed: dropped
+        kept = {t: c for t, c in confirmation.get("tables", {}).items()
+                if t in tables and tables[t]["configuration"] == c.get("configuration")}
+        doc["confirmation"] = {**confirmation, "tables": kept}
     target.write_text(json.dumps(doc, indent=1, allow_nan=True) + "\n")
     return target
 
 
+def _data_path(path: str | Path | None) -> Path:
+    return Path(path) if path is not None else Path(
+        str(resources.files("dualarc").joinpath(DATA_FILE)))
+
+
 def load_found(path: str | Path | None = None) -> dict[str, dict[str, Any]]:
-    """The stored configurations: ``{table: {"hypotheses": ThesisHypotheses, ...}}``."""
+    """The stored configurations: ``{table: {"hypotheses": ThesisHypotheses, ...}}``, each
+    with the search's ``runs`` and ``seed`` (``search``) and, where the file holds one, its
+    out-of-sample confirmation (``confirmation``: ``runs``, ``seed``, ``seed_stream``,
+    ``max_ratio``, ``within_1_5``, ...; see :func:`save_confirmation`)."""
     text = (Path(path).read_text() if path is not None
             else resources.files("dualarc").joinpath(DATA_FILE).read_text())
     doc = json.loads(text)
+    conf = doc.get("confirmation") or {}
+    stream = {k: conf.get(k) for k in ("runs", "seed", "seed_stream")}
     out = {}
     for table, entry in doc["tables"].items():
-        out[table] = {**entry, "hypotheses": ThesisHypotheses.from_dict(entry["hypotheses"])}
+        out[table] = {**entry, "hypotheses": ThesisHypotheses.from_dict(entry["hypotheses"]),
+                      "search": dict(doc.get("search") or {})}
+        if table in conf.get("tables", {}):
+            out[table]["confirmation"] = {**stream, **conf["tables"][table]}
     return out
+
+
+def save_confirmation(run: AsPublishedRun, path: str | Path | None = None) -> Path:
+    """Store the out-of-sample confirmation (``dualarc study --as-published --save``: each
+    table under its stored configuration, on a seed stream the search never drew) in the
+    ``confirmation`` block of the shipped ``as_published.json`` (or ``path``): per table its
+    largest factor, distance, rows compared and whether every row is within 1.5.  The tables
+    of an existing block that ``run`` does not cover are kept if it has the same runs, seed
+    and stream, and dropped otherwise.  A quick run or one on the search's own stream is
+    refused: it would not confirm anything."""
+    if run.quick:
+        raise ValueError("a --quick as-published run is a smoke test: not stored as the "
+                         "confirmation")
+    if not run.base.seed_stream:
+        raise ValueError("the confirmation must draw from a seed stream of its own "
+                         f"(seed_stream {CONFIRMATION_STREAM!r}); got the study's own stream")
+    target = _data_path(path)
+    doc = json.loads(target.read_text())
+    key = {"runs": run.base.runs, "seed": run.base.seed, "seed_stream": run.base.seed_stream}
+    old = doc.get("confirmation") or {}
+    tables = dict(old.get("tables", {})) if all(old.get(k) == v for k, v in key.items()) else {}
+    for m in run.matches:
+        tables[m.table] = {"configuration": m.configuration, "max_ratio": m.max_ratio,
+                           "distance": m.distance, "rows_compared": m.used,
+                           "within_1_5": m.within}
+    order = list(doc["tables"])
+    doc["confirmation"] = {
+        "description": "Each table under its stored configuration on runs the search never "
+                       "drew: the cases' seed_root() with the named seed_stream (a spawn key "
+                       "of 2**31 or more). Written by 'dualarc study --as-published --save'.",
+        **key,
+        "tables": dict(sorted(tables.items(), key=lambda kv: order.index(kv[0])
+                              if kv[0] in order else len(order))),
+    }
+    target.write_text(json.dumps(doc, indent=1, allow_nan=True) + "\n")
+    return target
 
 
 class AsPublishedRun:
@@ -167,8 +222,12 @@ def run_as_published(base: StudyConfig, *, tables: list[str] | None = None,
                      progress: Callable[[str], None] | None = None) -> AsPublishedRun:
     """Run each table under its stored configuration (``base`` gives runs and seed); for the
     tables that miss the factor 1.5, try the table's grid on ``min(runs, 5)`` runs and keep
-    the row envelope."""
+    the row envelope.  The cases draw from ``base.seed_stream``, by default
+    :data:`~.feasibility.CONFIRMATION_STREAM`: runs the search (the study's own stream)
+    never drew, so a table within 1.5 here is confirmed out of sample."""
     t0 = time.perf_counter()
+    if not base.seed_stream:
+        base = replace(base, seed_stream=CONFIRMATION_STREAM)
     if quick:
         base = replace(base, runs=min(base.runs, 2))
     found = load_found() if found is None else found
@@ -273,7 +332,9 @@ def write_as_published(run: AsPublishedRun, folder: str | Path) -> Path:
     lines = ["# Chapter 4 as published: each table under its closest configuration", ""]
     if run.quick:
         lines += ["**QUICK run (smoke test): not for conclusions.**", ""]
-    lines += [f"{run.base.runs} Monte Carlo run(s) per case, seed {run.base.seed}; "
+    stream = (f"seed stream '{run.base.seed_stream}' (runs the search never drew)"
+              if run.base.seed_stream else "the study's own seed stream (the search's)")
+    lines += [f"{run.base.runs} Monte Carlo run(s) per case, seed {run.base.seed}, {stream}; "
               f"{run.wall_s:.0f} s. Configurations from dualarc/data/as_published.json "
               "(dualarc study as-published-search --save). Every value computed with the "
               "truth fed in is TRUTH-FED, as the thesis computed it. " + DISTANCE_TEXT + ".",
@@ -332,7 +393,8 @@ def write_as_published(run: AsPublishedRun, folder: str | Path) -> Path:
     env_rows = [e for env in run.envelopes.values() for e in env]
     _write_csv(env_rows, ENVELOPE_COLUMNS, folder / "as_published_envelope.csv")
     (folder / "as_published.json").write_text(json.dumps(
-        {"runs": run.base.runs, "seed": run.base.seed, "quick": run.quick,
+        {"runs": run.base.runs, "seed": run.base.seed, "seed_stream": run.base.seed_stream,
+         "quick": run.quick,
          "summary": run.summary(), "rows": run.rows, "envelopes": run.envelopes,
          "turbulence_ratios": {t: r.turbulence for t, r in run.searches.items()}},
         indent=1, default=str) + "\n")

@@ -70,8 +70,8 @@ from ..validation import choice, positive
 from .hypotheses import DEFAULT as DEFAULT_HYPOTHESES
 from .hypotheses import ThesisHypotheses, delayed, describe
 
-__all__ = ["CaseConfig", "CaseResult", "StudyConfig", "flight_hypotheses", "run_case",
-           "run_cases"]
+__all__ = ["CONFIRMATION_STREAM", "CaseConfig", "CaseResult", "StudyConfig",
+           "flight_hypotheses", "run_case", "run_cases", "stream_key"]
 
 PHASES = {"phase1": "I", "phase2": "II", "phase3": "III"}
 PLANTS = ("builtin", "jsbsim")
@@ -89,6 +89,31 @@ ESTIMATOR_ORDER = ("array_rate_based", "array_signal_differencing", "array_sd_cl
                    "ekf_closed_loop", "complementary_filter", "dead_reckoning", "mekf_none",
                    "mekf_air_data", "mekf_gnss", "mekf_reference", "dead_reckoning_gnss",
                    "filter_auto", "filter_array_rates")
+
+
+#: The seed stream of the as-published confirmation (``dualarc study --as-published``): runs
+#: that the as-published search (the study's own stream) never drew.
+CONFIRMATION_STREAM = "confirmation"
+#: The spawn key, under a named stream, of the initial-attitude draw (the plant and sensor
+#: streams take 0 and 1).
+_INIT_SPAWN = 2
+
+
+def stream_key(name: str) -> int:
+    """The 32-bit spawn key of a named seed stream: the first four bytes of the SHA-256 of
+    its name, with the top bit set (2**31 or more: beyond any spawn index of a study)."""
+    import hashlib
+
+    check_stream(name)
+    word = int.from_bytes(hashlib.sha256(name.encode()).digest()[:4], "big")
+    return word | 0x8000_0000
+
+
+def check_stream(name: Any) -> None:
+    """A seed stream is a string of letters, digits, '-' and '_' ("" the study's own)."""
+    if not isinstance(name, str) or not all(c.isalnum() or c in "-_" for c in name):
+        raise ValueError("argument 'seed_stream' must be a name of letters, digits, '-' and "
+                         f"'_' (\"\": the study's own stream); got {name!r}")
 
 
 @dataclass(frozen=True)
@@ -114,8 +139,11 @@ class CaseConfig:
     radius: float = 3.0 * INCH
     #: how the thesis may have run (:mod:`dualarc.studies.hypotheses`); default: corrected
     hypotheses: ThesisHypotheses = DEFAULT_HYPOTHESES
+    #: the named seed stream the case draws from ("": the study's own, see :meth:`seed_root`)
+    seed_stream: str = ""
 
     def __post_init__(self) -> None:
+        check_stream(self.seed_stream)
         if isinstance(self.hypotheses, dict):  # from asdict (a sweep cell, a config.json)
             object.__setattr__(self, "hypotheses", ThesisHypotheses.from_dict(self.hypotheses))
         if not isinstance(self.hypotheses, ThesisHypotheses):
@@ -149,6 +177,25 @@ class CaseConfig:
                 sum(map(ord, self.sensors)), round(self.duration * 100),
                 sum(map(ord, self.plant + self.turbulence_level)), self.n_per_arc,
                 round(self.radius / INCH * 1000)]
+
+    def seed_root(self) -> np.random.SeedSequence:
+        """The root of every draw of the case (its plant and sensor streams are spawned from
+        it).  The study's own stream (``seed_stream`` empty) is
+        ``SeedSequence(seed_sequence())``; a named stream is
+        ``SeedSequence(seed_sequence(), spawn_key=(stream_key(name),))``, a key of 2**31 or
+        more that no spawn of the study's own stream reaches (its spawn keys count runs and
+        error sources), so a named stream shares no draw with the study's."""
+        if not self.seed_stream:
+            return np.random.SeedSequence(self.seed_sequence())
+        return np.random.SeedSequence(self.seed_sequence(),
+                                      spawn_key=(stream_key(self.seed_stream),))
+
+    def init_seed(self) -> np.random.SeedSequence:
+        """The seed of the honest filters' initial attitude draw (:func:`run_part`)."""
+        if not self.seed_stream:
+            return np.random.SeedSequence([*self.seed_sequence(), 1])
+        return np.random.SeedSequence(self.seed_sequence(),
+                                      spawn_key=(stream_key(self.seed_stream), _INIT_SPAWN))
 
 
 @dataclass
@@ -321,7 +368,7 @@ def _fly_and_sense(cfg: CaseConfig):
                   hypotheses=flight_hypotheses(cfg.hypotheses))
     hit = _SENSED.pop(key, None)
     if hit is None:
-        rng = np.random.default_rng(cfg.seed_sequence())
+        rng = np.random.default_rng(cfg.seed_root())
         r_plant, r_sensor = rng.spawn(2)
         traj = fly(cfg, r_plant)
         log = measure(traj, _spec(cfg), r_sensor, array=thesis_array(cfg.n_per_arc,
@@ -358,7 +405,7 @@ def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
     # (the truth perturbed by a draw from P0, seeded); the bias starts at zero
     dt = float(np.median(np.diff(log.time)))
     params_spec = MekfParameters.from_spec(spec, dt)
-    r_init = np.random.default_rng([*cfg.seed_sequence(), 1])
+    r_init = np.random.default_rng(cfg.init_seed())
     d_alpha = r_init.standard_normal((traj.n_runs, 3)) * np.sqrt(params_spec.p0_attitude)
     q_init = quat_multiply(traj.quaternion[:, 0], rotvec_to_quat(-d_alpha))
     start, stop = (0, traj.n_runs) if runs is None else (int(runs[0]), int(runs[1]))
@@ -713,8 +760,11 @@ class StudyConfig:
     plant: str = "builtin"
     #: how the thesis may have run (:mod:`dualarc.studies.hypotheses`); default: corrected
     hypotheses: ThesisHypotheses = DEFAULT_HYPOTHESES
+    #: the cases' seed stream (:meth:`CaseConfig.seed_root`; "": the study's own)
+    seed_stream: str = ""
 
     def __post_init__(self) -> None:
+        check_stream(self.seed_stream)
         # a mapping of ThesisHypotheses fields (a config.json's "hypotheses", a TOML table)
         if isinstance(self.hypotheses, dict):
             object.__setattr__(self, "hypotheses",
@@ -726,14 +776,19 @@ class StudyConfig:
             "gyro_bias": self.gyro_bias_deg_s * DEG,
             "bias_slope": self.bias_slope_deg_s_hr * DEG / HOUR, "duration": self.duration,
             "study": study, "peers": self.peers, "cf_tau": self.cf_tau, "plant": self.plant,
-            "hypotheses": self.hypotheses,
+            "hypotheses": self.hypotheses, "seed_stream": self.seed_stream,
         }
         base.update(over)
         return [CaseConfig(scenario=s, turbulence=t, keep_data=(study == "nominal"), **base)
                 for s in self.scenarios for t in self.turbulence]
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        """The fields as a dict; ``seed_stream`` only when it names one (a study on its own
+        stream writes the same config.json as before the field existed)."""
+        d = asdict(self)
+        if not d["seed_stream"]:
+            del d["seed_stream"]
+        return d
 
 
 #: Cost of one run of 1001 samples (10 s at 100 Hz), in seconds of one core of the 2-core

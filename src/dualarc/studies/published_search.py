@@ -164,7 +164,8 @@ def table_cases(table: str, hyp: ThesisHypotheses, base: StudyConfig) -> list[Ca
     for study, phase, turb, est in table_values_keys(table):
         sensors, bias, slope = study_case(study, base)  # type: ignore[misc]
         cases.append(CaseConfig(scenario=SCENARIO[phase], turbulence=turb, runs=base.runs,
-                                seed=base.seed, sensors=sensors, gyro_bias=bias * DEG,
+                                seed=base.seed, seed_stream=base.seed_stream,
+                                sensors=sensors, gyro_bias=bias * DEG,
                                 bias_slope=slope * DEG / HOUR, duration=base.duration,
                                 study=study, estimators=(est,), cf_tau=base.cf_tau,
                                 hypotheses=hyp))

@@ -95,7 +95,7 @@ def _environment() -> dict[str, str]:
 _TOML_LISTS = {"scenarios": (str, "an array of strings", '["phase1", "phase2"]'),
                "turbulence": (bool, "an array of booleans (true/false)", "[false, true]"),
                "peers": (str, "an array of strings", '["madgwick"]')}
-_TOML_STRINGS = {"sensors": '"thesis"', "plant": '"builtin"'}
+_TOML_STRINGS = {"sensors": '"thesis"', "plant": '"builtin"', "seed_stream": '"confirmation"'}
 
 
 def _check_toml_types(data: dict[str, Any], source: str) -> None:
@@ -169,7 +169,9 @@ def _finish(name, title, cfg, cases, t0, extra_tables=(), notes=(), quick=False)
     plant = getattr(cfg, "plant", "builtin")
     if PLANT_TITLES.get(plant):
         title = title.replace(", regenerated", "") + PLANT_TITLES[plant]
-    return StudyRun(name, title, asdict(cfg) if hasattr(cfg, "__dataclass_fields__") else cfg,
+    config = cfg.to_dict() if hasattr(cfg, "to_dict") else (
+        asdict(cfg) if hasattr(cfg, "__dataclass_fields__") else cfg)
+    return StudyRun(name, title, config,
                     rows, tables, cases, timings, _environment(), all_notes, quick=quick)
 
 

@@ -14,8 +14,8 @@ from ..provenance import TRUTH_FED
 from .reference import published_value
 from .tables import FACTOR, TableData, ratio, row_match
 
-__all__ = ["FINDING", "NOT_REPRODUCED", "REPRODUCED", "UNDER_HYPOTHESIS", "headline",
-           "honest_summary", "reference_case", "scorecard"]
+__all__ = ["FINDING", "NOT_REPRODUCED", "REPRODUCED", "UNDER_HYPOTHESIS", "claim_text",
+           "confirmed", "headline", "honest_summary", "reference_case", "scorecard"]
 
 #: The verdicts of :func:`scorecard`.
 REPRODUCED = "reproduced"
@@ -197,6 +197,43 @@ def _row_key(r: dict[str, Any]) -> tuple:
             repr(r.get("ours")))
 
 
+def confirmed(entry: dict[str, Any]) -> bool:
+    """Whether a stored as-published table (:func:`~.as_published.load_found`'s entry) is
+    within 1.5 in the search and again out of sample (its ``confirmation``, on runs the
+    search never drew)."""
+    conf = entry.get("confirmation") or {}
+    return bool(entry.get("within_1_5")) and bool(conf.get("within_1_5"))
+
+
+def _switches(entry: dict[str, Any]) -> int:
+    h = entry.get("hypotheses")
+    if hasattr(h, "changes"):
+        return len(h.changes())
+    if isinstance(h, dict):
+        return len(h)
+    text = str(entry.get("configuration", ""))
+    return 0 if not text or text.startswith("corrected") else text.count(",") + 1
+
+
+def claim_text(entry: dict[str, Any]) -> str:
+    """What a stored as-published table's "within 1.5" rests on, in one sentence part: its
+    configuration, how many switches from how many configurations searched, the rows
+    compared, the search's worst factor and the out-of-sample one."""
+    search = entry.get("search") or {}
+    conf = entry.get("confirmation") or {}
+    n = _switches(entry)
+    text = (f"{entry.get('configuration')} ({n} switch{'es' if n != 1 else ''} chosen from "
+            f"{entry.get('configurations_tried', '?')} configurations searched, "
+            f"{entry.get('rows_compared', '?')} rows compared; worst factor "
+            f"{float(entry.get('max_ratio', math.nan)):.3g} in the search, "
+            f"{search.get('runs', '?')} runs, seed {search.get('seed', '?')}")
+    if not conf:
+        return text + "; not confirmed out of sample)"
+    return text + (f"; {float(conf.get('max_ratio', math.nan)):.3g} out of sample, "
+                   f"{conf.get('runs', '?')} runs on the seed stream "
+                   f"'{conf.get('seed_stream', '?')}' the search never drew)")
+
+
 def scorecard(tables: list[TableData], found: dict[str, dict[str, Any]] | None = None
               ) -> list[dict[str, Any]]:
     """One entry per thesis table of ``tables`` that compares rows (a thesis value and ours):
@@ -207,10 +244,12 @@ def scorecard(tables: list[TableData], found: dict[str, dict[str, Any]] | None =
     ``verdict``: :data:`REPRODUCED` when every compared row agrees (Tables 4.3/4.4: at
     round-off, as the README says); else :data:`UNDER_HYPOTHESIS` when the as-published
     search (``found``: :func:`~.as_published.load_found`'s entries, with ``within_1_5``,
-    ``max_ratio`` and ``configuration``) brought every row of the table (each table of a
-    range) within 1.5 under one configuration, named in ``hypothesis``; else
-    :data:`NOT_REPRODUCED` (``hypothesis_note`` names the tables of a range that the search
-    brought within 1.5 on their own).  A table whose every compared row repeats a row of an
+    ``max_ratio``, ``configuration`` and ``confirmation``) brought every row of the table
+    (each table of a range) within 1.5 under one configuration and its out-of-sample
+    confirmation did too (:func:`confirmed`), named in ``hypothesis`` with what it rests on
+    (:func:`claim_text`); else :data:`NOT_REPRODUCED` (``hypothesis_note`` names the tables
+    of a range confirmed within 1.5 on their own, and those within 1.5 in the search only:
+    not reproduced out of sample).  A table whose every compared row repeats a row of an
     earlier one (Tables 4.5/4.6: the rows of 4.1-4.4 side by side) is not scored: its entry
     has ``verdict`` ``None`` and ``repeats``, the tables it repeats."""
     found = found or {}
@@ -241,21 +280,29 @@ def scorecard(tables: list[TableData], found: dict[str, dict[str, Any]] | None =
             "agree": len(agree), "round_off": sum(m == "round-off" for _, m in compared),
             "worst_ratio": worst, "verdict": NOT_REPRODUCED, "hypothesis": None,
             "hypothesis_max_ratio": None, "hypothesis_note": None}
-        keys = _covered_entries(str(t.table), found)
-        named = [k for k in keys if found[k].get("within_1_5")]
-        if len(agree) == len(compared):
-            entry["verdict"] = REPRODUCED
-        elif named and len(named) == len(keys):
-            entry["verdict"] = UNDER_HYPOTHESIS
-            entry["hypothesis"] = "; ".join(
-                (f"Table {k}: " if len(keys) > 1 else "") + str(found[k].get("configuration"))
-                for k in named)
-            entry["hypothesis_max_ratio"] = max(float(found[k].get("max_ratio", math.nan))
-                                                for k in named)
-        elif named:
-            entry["hypothesis_note"] = "; ".join(
-                f"Table {k} alone within {FACTOR:g} under {found[k].get('configuration')} "
-                f"(search, worst factor {float(found[k].get('max_ratio', math.nan)):.3g})"
-                for k in named)
+        _verdict(entry, _covered_entries(str(t.table), found), found,
+                  len(agree) == len(compared))
         out.append(entry)
     return out
+
+
+def _verdict(entry: dict[str, Any], keys: list[str], found: dict[str, dict[str, Any]],
+             all_agree: bool) -> None:
+    """Fill a scorecard entry's verdict and hypothesis fields (see :func:`scorecard`)."""
+    named = [k for k in keys if confirmed(found[k])]
+    in_sample = [k for k in keys if found[k].get("within_1_5") and k not in named]
+    if all_agree:
+        entry["verdict"] = REPRODUCED
+    elif named and len(named) == len(keys):
+        entry["verdict"] = UNDER_HYPOTHESIS
+        entry["hypothesis"] = "; ".join(
+            (f"Table {k}: " if len(keys) > 1 else "") + claim_text(found[k]) for k in named)
+        entry["hypothesis_max_ratio"] = max(
+            float(found[k]["confirmation"].get("max_ratio", math.nan)) for k in named)
+        return
+    notes = [f"Table {k} alone within {FACTOR:g} under {claim_text(found[k])}"
+             for k in named if len(keys) > 1]
+    notes += [f"Table {k} within {FACTOR:g} in the search only, not reproduced on a fresh "
+              f"seed: {claim_text(found[k])}" for k in in_sample]
+    if notes and not all_agree:
+        entry["hypothesis_note"] = "; ".join(notes)
