@@ -61,8 +61,10 @@ def main(argv: list[str] | None = None) -> int:
             if t.returncode != 0:
                 print(t.stderr[-3000:], file=sys.stderr)
                 return 1
-            compiled = "compiling kernels" in t.stderr
-            m = re.search(r"compiling kernels \(first run only\): ([^\n]*?)elapsed", t.stderr)
+            compiled = "numba kernel(s), first run only" in t.stderr
+            # the final line of each kernel's compile (dualarc.kernels.compile_progress)
+            lines = re.findall(r"^compiling .* \d+/\d+ \(first run only\): .*, done .*$",
+                               t.stderr, flags=re.M)
             results.append({
                 "run": kind, "wall_s": round(t.wall_s, 1),
                 "cpu_s": round(t.user_s + t.sys_s, 1),
@@ -71,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
                 "load_average_before": load, "compiled": compiled,
                 "others_cpu_s": None if t.others_cpu_s is None else round(t.others_cpu_s, 1),
                 "others_cores_before": None if quiet is None else round(quiet, 2),
-                "compile_line": m.group(0) if m else None,
+                "compile_lines": lines,
                 "target_s": TARGET_COLD_S if kind == "cold" else TARGET_WARM_S,
                 "result_lines": t.stdout.strip().splitlines(),
             })

@@ -17,7 +17,8 @@ The layers, lowest first:
    ``provenance`` (``TRUTH_FED``), ``progress`` (the console progress line), ``outputs`` (the
    command line's output folders and :func:`~dualarc.outputs.json_ready`) and ``trajectory``
    (the truth record the plant writes and the sensors read), ``frames`` (sensor axes and
-   navigation frames at the edges: FRD/FLU/mounting matrices, NED/ENU);
+   navigation frames at the edges: FRD/FLU/mounting matrices, NED/ENU), ``kernels`` (which
+   compiled kernels a job calls, by name, and the progress line while they compile);
 1. ``plant/``: the simulated aircraft (truth);
 2. ``sensors/``: sensor models, the array's geometry, the sensor log;
 3. ``estimators/``: filters and the array algorithms;
@@ -60,7 +61,7 @@ SUBPACKAGES = {"plant": PLANT, "sensors": SENSORS, "estimators": ESTIMATORS,
 TOP_LEVEL = {"": FOUNDATION, "units": FOUNDATION, "validation": FOUNDATION,
              "attitude": FOUNDATION, "_jit": FOUNDATION, "provenance": FOUNDATION,
              "progress": FOUNDATION, "outputs": FOUNDATION, "trajectory": FOUNDATION,
-             "frames": FOUNDATION,
+             "frames": FOUNDATION, "kernels": FOUNDATION,
              "readers": READERS, "api": READERS, "cli": CLI, "__main__": CLI}
 
 #: Modules that may import private names of other modules, or whose private names others

@@ -265,21 +265,22 @@ def test_headline_quotes_the_thesis_and_the_best_honest_estimator(small_run):
     assert not any(e["estimator"] in ("ekf", "mekf_reference") for e in honest)
 
 
-def test_a_cold_kernel_cache_shows_the_compile_step(monkeypatch):
+def test_a_cold_kernel_cache_warms_the_study_up_in_this_process(monkeypatch):
     import io
 
     from dualarc.progress import Progress
     from dualarc.studies import feasibility as F
 
-    monkeypatch.setattr("dualarc._jit.uncached", lambda kernels: ["x:y"])
+    monkeypatch.setattr("dualarc.kernels.cold_kernels", lambda names: list(names)[:2])
     calls = []
-    monkeypatch.setattr(F, "_warm_task", lambda g: calls.append(g) or 0.0)
+    monkeypatch.setattr(F, "warm_up", lambda: calls.append("warm"))
     stream = io.StringIO()
     F.warm_kernels(None, progress=Progress(stream=stream))
-    assert calls == list(range(len(F._WARM_GROUPS)))
-    monkeypatch.setattr("dualarc._jit.uncached", lambda kernels: [])
+    assert calls == ["warm"]
+    assert "compiling 2 numba kernel(s), first run only" in stream.getvalue()
+    monkeypatch.setattr("dualarc.kernels.cold_kernels", lambda names: [])
     assert F.warm_kernels(None, progress=Progress(stream=stream)) == 0.0
-    assert F.compile_estimate(["dualarc.estimators.filter_kernel:run"], 2) > 0
+    assert calls == ["warm"]
 
 
 def test_toml_config_bad_file_and_value_named(tmp_path):

@@ -11,19 +11,25 @@ kernel module, when that folder is writable (an editable install or a clone: the
 a fresh checkout compiles, every later run loads), else in the user's cache folder
 (``~/.cache/numba``; ``NUMBA_CACHE_DIR`` overrides both).  Editing a kernel's source makes its
 cache stale and the next run compiles it again.  :func:`uncached` says which kernels a run
-would have to compile (the study shows a "compiling kernels (first run only)" progress line
-and compiles them in parallel worker processes).
+would have to compile; :func:`watch_compiles` reports each compile as it starts and ends
+(:func:`dualarc.kernels.compile_progress` turns that into a progress line per kernel).
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
-from collections.abc import Callable
+import threading
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-__all__ = ["HAVE_NUMBA", "drop_stale_caches", "is_cached", "njit", "uncached"]
+import numpy as np
+
+__all__ = ["HAVE_NUMBA", "cache_folder", "drop_stale_caches", "is_cached", "kernel_input",
+           "njit", "uncached", "watch_compiles"]
 
 try:  # pragma: no cover - depends on the environment
     if os.environ.get("DUALARC_NO_JIT", "") not in ("", "0"):
@@ -52,6 +58,21 @@ def njit(*args: Any, **kwargs: Any) -> Callable:
     if args and callable(args[0]):
         return wrap(args[0])
     return wrap
+
+
+def kernel_input(a: Any, dtype: Any = float) -> np.ndarray:
+    """A kernel's read-only input as one numba type whatever the caller holds: a C-contiguous
+    read-only view of ``a`` (a copy only where ``a`` is not C-contiguous or not of
+    ``dtype``).  numba compiles one specialisation per argument type, and "read-only" and
+    the memory layout are part of the type: the study's shared logs are read-only, a slice of
+    one run is not, a single run's column slice is contiguous where several runs' is not.
+    Passing every pure input through here compiles each kernel once per job (and lets the
+    warm-up of :func:`dualarc.kernels.compile_progress` compile what the job runs)."""
+    out = np.ascontiguousarray(a, dtype=dtype)
+    if out.flags.writeable:
+        out = out.view()
+        out.flags.writeable = False
+    return out
 
 
 def drop_stale_caches(group: str, sources: list[Path]) -> bool:
@@ -115,3 +136,67 @@ def uncached(kernels: list[tuple[str, str]]) -> list[str]:
         if is_cached(kernel) is False:
             out.append(f"{module}:{name}")
     return out
+
+
+def cache_folder(kernel: Any) -> Path | None:
+    """The folder of a compiled kernel's on-disk cache (``None`` without numba, or when numba's
+    cache internals changed)."""
+    if _numba is None:
+        return None
+    try:
+        return Path(kernel._cache._cache_path)
+    except Exception:  # numba's private API: any change means "unknown"
+        return None
+
+
+@contextmanager
+def watch_compiles(on_start: Callable[[str], None],
+                   on_end: Callable[[str, float, list[str]], None]) -> Iterator[None]:
+    """Within the block, ``on_start(name)`` when numba starts compiling a function (a type
+    signature it has neither in memory nor in its on-disk cache) and ``on_end(name, seconds,
+    callees)`` when it is done; ``name`` is ``module:function``, ``callees`` the functions
+    compiled inside it.  Only outermost compiles are reported (a callee compiled while its
+    caller is typed is part of the caller's time), in whichever thread compiles.  Does
+    nothing without numba."""
+    if _numba is None:
+        yield
+        return
+    from numba.core import event
+
+    local = threading.local()
+
+    def report(call: Callable[..., None], *args: Any) -> None:
+        try:
+            call(*args)
+        except Exception:  # a display's failure must not fail a compile
+            pass
+
+    class _Listener(event.Listener):
+        def on_start(self, ev: Any) -> None:
+            stack = local.__dict__.setdefault("stack", [])
+            name = _function_name(ev.data["dispatcher"])
+            if not stack:
+                report(on_start, name)
+            stack.append((name, time.perf_counter(), []))
+
+        def on_end(self, ev: Any) -> None:
+            stack = local.__dict__.setdefault("stack", [])
+            if not stack:
+                return
+            name, t0, callees = stack.pop()
+            if stack:
+                stack[-1][2].extend([name, *callees])
+            else:
+                report(on_end, name, time.perf_counter() - t0, callees)
+
+    listener = _Listener()
+    event.register("numba:compile", listener)
+    try:
+        yield
+    finally:
+        event.unregister("numba:compile", listener)
+
+
+def _function_name(dispatcher: Any) -> str:
+    func = getattr(dispatcher, "py_func", None)
+    return f"{getattr(func, '__module__', '?')}:{getattr(func, '__name__', '?')}"

@@ -11,7 +11,9 @@ count, the elapsed time and an estimate of the time left::
     ph.finish()
 
 The estimate is the elapsed time scaled by the weight still to do (``estimate_s`` until the
-first item is done).  ``Progress(enabled=False)`` (``-q``) prints nothing.
+first item is done).  A phase that outlasts its ``estimate_s`` with no item done says so
+("longer than its 44 s estimate"), never "about 0 s left".  ``Progress(enabled=False)``
+(``-q``) prints nothing.
 """
 
 from __future__ import annotations
@@ -49,6 +51,7 @@ class Progress:
         self.t0 = time.perf_counter()
         self._open = False  # an unterminated line on the terminal
         self._lock = threading.Lock()
+        self._phases: list[Phase] = []  # the phases started and not yet ended
 
     def _write(self, line: str, *, final: bool = False) -> None:
         if not self.enabled:
@@ -69,12 +72,29 @@ class Progress:
         self._write(f"{time.perf_counter() - self.t0:7.1f} s  {message}", final=True)
 
     def phase(self, name: str, total: int = 0, *, unit: str = "", estimate_s: float | None = None,
-              total_weight: float | None = None, tick: bool = False) -> Phase:
+              total_weight: float | None = None, tick: bool = False,
+              announce: bool = False, detail: str = "") -> Phase:
         """Start a phase of ``total`` items (``total_weight``: their summed weights, default
         ``total``).  ``tick``: on a terminal, redraw the line every second (for phases that
-        block without items, such as compiling)."""
+        block without items, such as compiling).  ``announce``: in a log file too, a line at
+        once (a phase that may be short but should not pass unseen).  ``detail``: the text
+        after the counts (:meth:`Phase.advance` may change it)."""
         return Phase(self, name, total, unit=unit, estimate_s=estimate_s,
-                     total_weight=total_weight, tick=tick)
+                     total_weight=total_weight, tick=tick, announce=announce, detail=detail)
+
+    def suspend(self) -> list[Phase]:
+        """Hold every open phase (no line of theirs) while something else shows its own, such
+        as a kernel compiling inside an "estimating" phase; returns them for :meth:`resume`."""
+        held = [p for p in self._phases if not p._finished]
+        for p in held:
+            p.hold()
+        return held
+
+    def resume(self, held: list[Phase]) -> None:
+        """Show the phases of :meth:`suspend` again (their estimates moved on by the time they
+        were held: it was not their work)."""
+        for p in held:
+            p.release()
 
     def done(self) -> None:
         """End an open terminal line."""
@@ -89,7 +109,7 @@ class Phase:
 
     def __init__(self, progress: Progress, name: str, total: int, *, unit: str = "",
                  estimate_s: float | None = None, total_weight: float | None = None,
-                 tick: bool = False) -> None:
+                 tick: bool = False, announce: bool = False, detail: str = "") -> None:
         self.progress = progress
         self.name = name
         self.total = int(total)
@@ -98,13 +118,15 @@ class Phase:
         self.total_weight = float(total_weight if total_weight is not None else total)
         self.done_count = 0
         self.done_weight = 0.0
-        self.detail = ""
+        self.detail = detail
         self.t0 = time.perf_counter()
         self._last_plain = -1e9
         self._printed = False
         self._finished = False
+        self._held_at: float | None = None
         self._stop = threading.Event()
-        self._show()
+        progress._phases.append(self)
+        self._show(force=announce)
         self._thread = None
         if tick and progress.enabled:
             self._thread = threading.Thread(target=self._ticker, daemon=True)
@@ -133,19 +155,45 @@ class Phase:
         if self._thread is not None and self._thread is not threading.current_thread():
             self._thread.join(timeout=2.0)
         self._finished = True
+        self._forget()
         self.progress.done()
+
+    def _forget(self) -> None:
+        try:
+            self.progress._phases.remove(self)
+        except ValueError:
+            pass
+
+    def hold(self) -> None:
+        """Show nothing until :meth:`release` (see :meth:`Progress.suspend`)."""
+        if self._held_at is None:
+            self._held_at = time.perf_counter()
+
+    def release(self) -> None:
+        """Show again; an ``estimate_s`` moves on by the time held."""
+        if self._held_at is None:
+            return
+        if self.estimate_s is not None:
+            self.estimate_s += time.perf_counter() - self._held_at
+        self._held_at = None
 
     def elapsed(self) -> float:
         return time.perf_counter() - self.t0
 
     def left(self) -> float | None:
-        """Estimated seconds left (None when unknown)."""
+        """Estimated seconds left (None when unknown, or when the phase has outlasted its
+        ``estimate_s`` with no item done: :meth:`line` then says so)."""
         el = self.elapsed()
         if self.done_weight > 0 and self.total_weight > 0:
             return el * max(self.total_weight - self.done_weight, 0.0) / self.done_weight
-        if self.estimate_s is not None:
-            return max(self.estimate_s - el, 0.0)
+        if self.estimate_s is not None and el < self.estimate_s:
+            return self.estimate_s - el
         return None
+
+    def overdue(self) -> bool:
+        """Whether the phase has outlasted its ``estimate_s`` with no item done."""
+        return (self.done_weight <= 0 and self.estimate_s is not None
+                and self.elapsed() >= self.estimate_s)
 
     def line(self) -> str:
         parts = [self.name]
@@ -154,14 +202,17 @@ class Phase:
         parts.append(f"{format_duration(self.elapsed())} elapsed")
         left = self.left()
         if left is not None and not self._finished:
-            parts.append(f"about {format_duration(left)} left")
+            parts.append(f"about {format_duration(left)} left" if left >= 0.5
+                         else "under 1 s left")
+        elif not self._finished and self.overdue():
+            parts.append(f"longer than its {format_duration(self.estimate_s or 0.0)} estimate")
         if self.detail:
             parts.append(self.detail)
         return ": ".join(parts[:1]) + ": " + ", ".join(parts[1:])
 
     def _show(self, force: bool = False) -> None:
         p = self.progress
-        if not p.enabled:
+        if not p.enabled or self._held_at is not None:
             return
         if p.tty:
             p._write(self.line())
@@ -189,6 +240,8 @@ class Phase:
         if self._finished:
             return self.elapsed()
         self._finished = True
+        self._forget()
+        self.release()
         if detail:
             self.detail = detail
         el = self.elapsed()

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from ..kernels import JOBS, compile_progress
 from ..outputs import Staging, check_out
 from ..progress import Progress
 from ..units import to_deg
@@ -355,8 +356,10 @@ def _estimate_once(args: argparse.Namespace, log: Any, models: Any, config: Any,
     from ..readers import attitude_metrics
 
     t0 = time.perf_counter()
-    with progress.phase(f"estimating ({log.n_runs} run(s) x {log.n_samples} samples)",
-                        estimate_s=2e-6 * log.n_runs * log.n_samples + 0.5, tick=True):
+    job = "smooth" if getattr(args, "smooth", False) else "estimate"
+    with compile_progress(progress, JOBS[job]), progress.phase(
+            f"estimating ({log.n_runs} run(s) x {log.n_samples} samples)",
+            estimate_s=2e-6 * log.n_runs * log.n_samples + 0.5, tick=True):
         if getattr(args, "smooth", False):
             from ..estimators.smoother import smooth
 
@@ -460,9 +463,9 @@ def _estimate_long(args: argparse.Namespace, log: Any, models: Any, config: Any,
             stage.path(f"{stem}-estimate/{name}.npy", str(args.log))
         folder = stage.folder / f"{stem}-estimate"
         sample_rate = log.sample_rate  # now, while the filter's buffers do not exist yet
-        with progress.phase(f"estimating in chunks ({log.n_runs} run(s) x {log.n_samples} "
-                            "samples)", estimate_s=2e-6 * log.n_runs * log.n_samples + 0.5,
-                            tick=True):
+        with compile_progress(progress, JOBS["estimate"]), progress.phase(
+                f"estimating in chunks ({log.n_runs} run(s) x {log.n_samples} samples)",
+                estimate_s=2e-6 * log.n_runs * log.n_samples + 0.5, tick=True):
             meta = estimate_to_disk(log, folder, *models, config=config)
         wall = time.perf_counter() - t0
         k = max(1, math.ceil(log.n_samples / LONG_LOG_METRIC_SAMPLES))

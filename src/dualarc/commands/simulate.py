@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from ..kernels import JOBS, compile_progress
 from ..outputs import Staging, check_out
 from ..units import G0, to_deg, to_ft, to_kt
 from .common import (
@@ -152,8 +153,9 @@ def run(args: argparse.Namespace) -> int:
     rng = np.random.default_rng(args.seed)
     progress = make_progress(args)
     t0 = time.perf_counter()
-    with progress.phase(f"flying {sc.name}, {sc.duration:g} s x {args.runs} run(s)",
-                        estimate_s=0.5 + 0.004 * sc.duration * args.runs, tick=True):
+    with compile_progress(progress, JOBS["simulate"]), progress.phase(
+            f"flying {sc.name}, {sc.duration:g} s x {args.runs} run(s)",
+            estimate_s=0.5 + 0.004 * sc.duration * args.runs, tick=True):
         traj = run_scenario(sc, turbulence=turb, rng=rng, batch=args.runs)
     wall = time.perf_counter() - t0
     traj.metadata.update({"seed": args.seed, "runs": args.runs, "version": __version__,

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from scipy.stats import chi2
 
+from .._jit import kernel_input
 from .._jit import njit as _njit
 from ..attitude import euler_to_quat, quat_rotate, quat_to_dcm, quat_to_euler, tilt_angle
 from ..provenance import TRUTH_FED
@@ -490,7 +491,8 @@ def screen_block(gyro: np.ndarray, f: np.ndarray, need: int, clip: float):
     g = np.ascontiguousarray(gyro, dtype=float)
     fa = np.ascontiguousarray(f, dtype=float)
     flags = np.zeros(g.shape[:2], dtype=np.int64)
-    _screen_loop(g, fa, need, clip, SPIKE_JUMP, SPIKE_LIMIT, GYRO_SPIKE_JUMP, flags)
+    _screen_loop(kernel_input(g), kernel_input(fa), need, clip, SPIKE_JUMP, SPIKE_LIMIT,
+                 GYRO_SPIKE_JUMP, flags)
     return _screened(g, fa, flags)
 
 
@@ -1132,7 +1134,8 @@ def _run_threads(x0, P0, n, cfg, dt, gyro, f, columns, diag_only, outs) -> np.nd
 
     def call(lo: int, hi: int) -> np.ndarray:
         sl = slice(lo, hi)
-        return K.run(x0[sl], P0[sl], n, cfg, dt, gyro[sl], f[sl], *columns.runs(sl), diag_only,
+        return K.run_batch(x0[sl], P0[sl], n, cfg, dt, gyro[sl], f[sl], *columns.runs(sl),
+                           diag_only,
                      *(o[sl] for o in outs), K.workspace())
 
     workers = min(b, os.cpu_count() or 1)
@@ -1190,8 +1193,8 @@ class _Slicer:
         g = np.ascontiguousarray(self.gyro[r : r + 1, w0:w1], dtype=float)
         fa = np.ascontiguousarray(self.f[r : r + 1, w0:w1], dtype=float)
         flags = np.zeros((1, w1 - w0), dtype=np.int64)
-        _screen_loop(g, fa, self.need, self.clip, SPIKE_JUMP, SPIKE_LIMIT, GYRO_SPIKE_JUMP,
-                     flags)
+        _screen_loop(kernel_input(g), kernel_input(fa), self.need, self.clip, SPIKE_JUMP,
+                     SPIKE_LIMIT, GYRO_SPIKE_JUMP, flags)
         lo, hi = s0 - w0, s1 - w0
         g, fa, flags = g[:, lo:hi], fa[:, lo:hi], np.ascontiguousarray(flags[:, lo:hi])
         if self.n > 1:
@@ -1353,8 +1356,8 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                 v_out = v_buf[:, :m]
                 nis, fl = nis_buf[:, :m], fl_buf[:, :m]
                 fl[...] = 0
-                st = K.run(x, P, n, inputs.cfg, dt, np.ascontiguousarray(inputs.gyro),
-                           np.ascontiguousarray(inputs.f), *columns.runs(slice(None)), True,
+                st = K.run_batch(x, P, n, inputs.cfg, dt, inputs.gyro, inputs.f,
+                                 *columns.runs(slice(None)), True,
                            q_out,
                            b_out, v_out, ba_buf[:, :m], P_out, no_innov, nis, fl, ws)
                 if status[r] < 0 and st[0] >= 0:

@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 
+from .._jit import kernel_input
 from .filter_core import (
     C_BIAS_CLIP,
     C_DT,
@@ -486,6 +487,16 @@ def workspace() -> np.ndarray:
     """Scratch space of :func:`step` (allocated once per run or per streaming filter): 18 KB,
     small enough to stay in the L1 cache."""
     return np.zeros((16, 12, 12))
+
+
+def run_batch(x0, P0, n, cfg, time_dt, gyro, f_meas, dense, dense_at, held, *rest):
+    """:func:`run` with its read-only inputs (``time_dt``, ``gyro``, ``f_meas``, ``dense``,
+    ``dense_at``, ``held``) passed as :func:`~dualarc._jit.kernel_input`: one compiled
+    specialisation whatever the caller holds (the study's read-only logs, one run's slice, a
+    copy).  Every caller of the loop goes through here."""
+    return run(x0, P0, n, cfg, kernel_input(time_dt), kernel_input(gyro), kernel_input(f_meas),
+               kernel_input(dense), kernel_input(dense_at, np.int64), kernel_input(held),
+               *rest)
 
 
 @njit_alloc

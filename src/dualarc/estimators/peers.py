@@ -83,7 +83,7 @@ from typing import Any
 
 import numpy as np
 
-from .._jit import njit
+from .._jit import kernel_input, njit
 from ..attitude import euler_to_quat, quat_conjugate, quat_multiply, quat_normalize, quat_to_euler
 from ..units import DEG, G0
 from ..validation import as_array
@@ -275,7 +275,7 @@ def gyro_only(log: Any, initial=None, *, bias=None) -> AttitudeEstimate:
         as_array("bias", bias, trailing=(3,), ndim=(1, 2)), (nb, 3)).copy()
     q = np.empty((nb, ns, 4))
     flags = np.zeros((nb, ns), dtype=np.int64)
-    _integrate(np.ascontiguousarray(q0), np.ascontiguousarray(gyro), np.diff(t), b, F_GYRO_HELD,
+    _integrate(kernel_input(q0), kernel_input(gyro), kernel_input(np.diff(t)), b, F_GYRO_HELD,
                q, flags)
     q = np.where(q[..., :1] < 0.0, -q, q)
     return _package("gyro-only", "gyro integration only", t, q,

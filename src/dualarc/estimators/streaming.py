@@ -409,8 +409,8 @@ class StreamingFilter:
         ba_out = np.empty_like(v_out)
         P_out, nis = np.empty((1, m, n, 1)), np.empty((1, m, K.N_NIS))
         fl = np.zeros((1, m), dtype=np.int64)
-        st = K.run(self._x, self._P, n, inputs.cfg, dt, np.ascontiguousarray(inputs.gyro),
-                   np.ascontiguousarray(inputs.f), *columns.runs(slice(None)), True, q_out,
+        st = K.run_batch(self._x, self._P, n, inputs.cfg, dt, inputs.gyro, inputs.f,
+                         *columns.runs(slice(None)), True, q_out,
                    b_out, v_out, ba_out, P_out, np.empty((1, 0, K.N_INNOV)), nis, fl,
                    self._ws)
         if self._status < 0 and st[0] >= 0:

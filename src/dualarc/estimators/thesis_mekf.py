@@ -247,10 +247,9 @@ class ThesisMekf:
             dense[:, 0, at : at + 3] = g * np.stack(
                 [-np.sin(pitch), np.sin(roll) * np.cos(pitch), np.cos(roll) * np.cos(pitch)],
                 axis=-1)
-            st = K.run(x, P, n, inp.cfg, plan.dt[k : k + 1],
-                       np.ascontiguousarray(inp.gyro[:, k : k + 1]),
-                       np.ascontiguousarray(inp.f[:, k : k + 1]), dense, cols.dense_at,
-                       cols.held, not full, *one.arrays(), K.workspace())
+            st = K.run_batch(x, P, n, inp.cfg, plan.dt[k : k + 1], inp.gyro[:, k : k + 1],
+                             inp.f[:, k : k + 1], dense, cols.dense_at, cols.held, not full,
+                             *one.arrays(), K.workspace())
             status = np.where((status < 0) & (st >= 0), k, status)
             q_out[:, k], b_out[:, k] = one.quaternion[:, 0], one.bias[:, 0]
             p_out[:, k], nis[:, k], flags[:, k] = one.covariance[:, 0], one.nis[:, 0], \

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import least_squares
 
+from .._jit import kernel_input
 from ..attitude import euler_to_quat, quat_rotate, quat_to_euler
 from ..trajectory import Trajectory
 from ..units import DEG, FT, G0, KT, to_deg, to_ft, to_kt
@@ -411,8 +412,12 @@ def simulate(
     states = np.empty((nb, n_steps + 1, 13))
     controls = np.empty((nb, n_steps + 1, 5))
     auxs = np.empty((nb, n_steps + 1, K.N_AUX))
-    status = K.simulate_batch(x0, n_steps, dt, gust_arr, cmds, ffs, gains, loops, phys, aero,
-                              inertia, inv, lo, hi, states, controls, auxs)
+    # the initial states and gusts may be read-only (a study's shared flight) or not; the
+    # aircraft's arrays are always the writable ones _pack makes (as the trim passes them to
+    # K.derivative: one specialisation of it)
+    status = K.simulate_batch(kernel_input(x0), n_steps, dt, kernel_input(gust_arr), cmds, ffs,
+                              gains, loops, phys, aero, inertia, inv, lo, hi, states, controls,
+                              auxs)
     diverged = [int(b) for b in np.flatnonzero(status >= 0)]
 
     quat = states[:, :, 6:10]

@@ -876,43 +876,37 @@ def _run_task(task: Task) -> tuple[int, CasePart]:
         return task.case, run_part(task.config, task.runs)
 
 
-#: The compiled kernels a study calls (module, function), and the seconds each takes to
-#: compile on the 2-core development machine.
-STUDY_KERNELS = {("dualarc.plant.kernel", "simulate_batch"): 3.5,
-                 ("dualarc.estimators.filter_kernel", "run"): 44.0,
-                 ("dualarc.estimators.peers", "_integrate"): 0.5}
-
-#: Tiny cases that compile every kernel of a study, in groups of about equal compile time
-#: (one per worker process): every estimator of the study runs on the one filter's loop
-#: (:mod:`dualarc.estimators.filter_kernel`), so one group compiles it once.
-_WARM_GROUPS = ((("ekf", "mekf_none", "mekf_air_data", "mekf_gnss", "mekf_reference",
-                  "ekf_closed_loop", "filter_auto"), ("gyro-only",)),)
+#: The warm-up of a study's kernels: tiny cases that call every kernel a study calls (every
+#: estimator of the study runs on the one filter's loop, :mod:`dualarc.estimators.filter_kernel`,
+#: so one warm-up compiles it once), with the same argument types as the study's cases
+#: (:func:`dualarc._jit.kernel_input`).
+_WARM_ESTIMATORS = ("ekf", "mekf_none", "mekf_air_data", "mekf_gnss", "mekf_reference",
+                    "ekf_closed_loop", "filter_auto")
+_WARM_PEERS = ("gyro-only",)
 
 
-def _warm_task(group: int) -> float:
-    """Compile (or load) the kernels of one warm-up group in this process; returns seconds."""
-    import signal
-
-    try:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-    except ValueError:
-        pass
-    t0 = time.perf_counter()
-    estimators, peers = _WARM_GROUPS[group]
+def warm_up() -> None:
+    """Run the warm-up cases in this process (compiling or loading every study kernel)."""
     for turbulence in (True, False):
         run_part(CaseConfig(scenario="phase3", turbulence=turbulence, runs=1, duration=1.0,
-                            estimators=estimators, peers=peers))
+                            estimators=_WARM_ESTIMATORS, peers=_WARM_PEERS))
+
+
+def warm_kernels(executor=None, *, progress=None) -> float:
+    """Compile the study's kernels that have no on-disk cache yet (a fresh install's first
+    run), in this process, before the cases start: a progress line per kernel with its
+    estimate (:func:`dualarc.kernels.compile_progress`); the executor's workers then load
+    them from the cache.  Returns the seconds it took (0 when every kernel was cached).
+    ``executor`` is accepted for the callers' symmetry; the compile does not use it (on 2
+    cores one kernel, the filter's, takes most of the time, and compiles in one process)."""
+    from ..kernels import JOBS, cold_kernels, compile_progress
+
+    if not cold_kernels(JOBS["study"]):
+        return 0.0
+    t0 = time.perf_counter()
+    with compile_progress(progress, JOBS["study"]):
+        warm_up()
     return time.perf_counter() - t0
-
-
-def compile_estimate(kernels: list[str], workers: int = 1) -> float:
-    """Seconds to compile ``kernels`` (``module:function`` names) with ``workers`` processes,
-    from :data:`STUDY_KERNELS` (the development machine's times)."""
-    times = {f"{m}:{f}": t for (m, f), t in STUDY_KERNELS.items()}
-    total = sum(times.get(k, 5.0) for k in kernels)
-    if workers > 1:
-        return max(times.get("dualarc.estimators.filter_kernel:run", 0.0), total / workers)
-    return total
 
 
 def _progress_phase(progress, name, total, estimate_s, total_weight=None, tick=False, unit=""):
@@ -921,38 +915,6 @@ def _progress_phase(progress, name, total, estimate_s, total_weight=None, tick=F
         return None
     return phase(name, total, unit=unit, estimate_s=estimate_s, total_weight=total_weight,
                  tick=tick)
-
-
-def warm_kernels(executor=None, *, progress=None) -> float:
-    """Compile the study's kernels that have no on-disk cache yet, in parallel on the
-    executor's workers (a fresh install's first run); returns the seconds it took (0 when
-    every kernel was cached)."""
-    from .._jit import uncached
-
-    cold = uncached(list(STUDY_KERNELS))
-    if not cold:
-        return 0.0
-    workers = getattr(executor, "workers", 1) if executor is not None else 1
-    est = compile_estimate(cold, workers)
-    ph = _progress_phase(progress, "compiling kernels (first run only)", 0, est, tick=True)
-    if ph is None and progress is not None:
-        progress(f"compiling kernels (first run only, about {est:.0f} s)")
-    t0 = time.perf_counter()
-    groups = list(range(len(_WARM_GROUPS)))
-    try:
-        if executor is None or workers <= 1:
-            for g in groups:
-                _warm_task(g)
-        else:
-            for _ in executor.imap_unordered(_warm_task, groups):
-                pass
-    except BaseException:
-        if ph is not None:
-            ph.stop()
-        raise
-    if ph is not None:
-        ph.finish(detail=f"{len(cold)} kernel(s) now cached for later runs")
-    return time.perf_counter() - t0
 
 
 def run_cases(cases: list[CaseConfig], *, progress: Callable[[str], None] | None = None,
@@ -967,6 +929,7 @@ def run_cases(cases: list[CaseConfig], *, progress: Callable[[str], None] | None
     run), the cases and the peers with the time left.
     """
     if executor is None:
+        warm_kernels(None, progress=progress)
         out = []
         for i, c in enumerate(cases):
             def tagged(msg: str, i: int = i) -> None:

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from ..._jit import njit
+from ..._jit import kernel_input, njit
 from ...validation import positive
 
 
@@ -43,7 +43,7 @@ def lowpass(x: np.ndarray, tau: float, dt: float, state: np.ndarray | None = Non
         raise ValueError(f"argument 'state' must have shape ({x3.shape[0]}, {x3.shape[2]}, 3); "
                          f"got {state.shape}")
     out = np.empty_like(x3)
-    lowpass_series(np.ascontiguousarray(x3), b0, b1, b2, a1, a2, out, state)
+    lowpass_series(kernel_input(x3), b0, b1, b2, a1, a2, out, state)
     return out.reshape(x.shape)
 
 

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ..._jit import njit
+from ..._jit import kernel_input, njit
 from ...units import DEG
 from .. import filter_core as K
 from ..filter_core import (
@@ -90,8 +90,7 @@ class CoordinatedTurn(MeasurementModel):
                 c[name] = lowpass_state(inputs.b, width)
             c["held"] = np.zeros(inputs.b, dtype=np.int64)
         turn = np.zeros(inputs.gyro.shape[:2])
-        _turn_loop(np.ascontiguousarray(inputs.gyro, dtype=float),
-                   np.ascontiguousarray(inputs.f, dtype=float), *butterworth2(self.tau, dt),
+        _turn_loop(kernel_input(inputs.gyro), kernel_input(inputs.f), *butterworth2(self.tau, dt),
                    lag, g, self.min_rate, self.min_load, self.level_tolerance,
                    self.steadiness, self.direction_std, turn, c["turn"], c["ring"])
         cond = turn > 0.0

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ..._jit import njit
+from ..._jit import kernel_input, njit
 from ...units import DEG, G0
 from .. import filter_core as K
 from ..filter_core import (
@@ -80,8 +80,8 @@ def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
     if ex.shape != g.shape[:2]:
         raise ValueError(f"argument 'excess' must have shape {g.shape[:2]}; got {ex.shape}")
     lp = butterworth2(tau, dt)
-    _rest_loop(g, a, *lp, gyro_threshold**2, accel_threshold**2, max_rate,
-               max(1, round(min_duration / dt)), gravity, load_tolerance * gravity,
+    _rest_loop(kernel_input(g), kernel_input(a), *lp, gyro_threshold**2, accel_threshold**2,
+               max_rate, max(1, round(min_duration / dt)), gravity, load_tolerance * gravity,
                steady_rate, highpass_gain(*lp) * gyro_noise**2, out, state, ex)
     return out
 
