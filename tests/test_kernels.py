@@ -63,9 +63,11 @@ def test_the_compile_lines_count_the_kernels_and_estimate_each(monkeypatch, tmp_
     mon.start(plant)
     mon.end(plant, 2 * kernels.KERNELS[plant].default_s, [])
     # this machine compiled the plant twice as slowly as the development machine: the
-    # filter's estimate doubles
-    assert mon.speed() == pytest.approx(2.0)
-    assert mon.estimate(run) == pytest.approx(2 * kernels.KERNELS[run].default_s)
+    # filter's estimate grows, weighted toward 1 while only 2.2 s of defaults are measured
+    d = kernels.KERNELS[plant].default_s
+    speed = (2 * d + kernels._SPEED_PRIOR_S) / (d + kernels._SPEED_PRIOR_S)
+    assert 1.0 < speed < 2.0 and mon.speed() == pytest.approx(speed)
+    assert mon.estimate(run) == pytest.approx(speed * kernels.KERNELS[run].default_s)
     mon.start(run)
     mon._phase.t0 -= 1.5
     mon.end(run, 1.5, [])

@@ -12,8 +12,10 @@ compile (:func:`dualarc._jit.watch_compiles`) and shows one line per kernel::
 Its estimate is the kernel's own compile time on this machine, as last measured (every
 compile is timed and stored beside numba's cache, ``dualarc-compile-times.json``), else its
 time on the 2-core development machine (:data:`KERNELS`, cold compiles of commit
-``616176f`` in a fresh ``NUMBA_CACHE_DIR``, Python 3.11.7, numba 0.68.1), scaled by how much
-slower or faster the kernels compiled so far in the run took against theirs.  A kernel that
+``616176f`` in a fresh ``NUMBA_CACHE_DIR``, the smoother's of ``e94f47a``, Python 3.11.7,
+numba 0.68.1, other jobs running), scaled by how much
+slower or faster the kernels compiled so far in the run took against theirs (weighted
+toward 1 while few seconds of them are measured).  A kernel that
 outlasts its estimate says so ("longer than its 48 s estimate"), never "about 0 s left".
 """
 
@@ -69,7 +71,7 @@ KERNELS: dict[str, Kernel] = _kernels(
     ("dualarc.estimators.models.turn:_turn_loop", "turn detector", 1.5),
     ("dualarc.estimators.models.signals:lowpass_series", "low-pass filter", 0.5),
     ("dualarc.estimators.peers:_integrate", "gyro integration (peer)", 1.2),
-    ("dualarc.estimators.smoother:_fuse_run", "smoother fusion", 6.0),
+    ("dualarc.estimators.smoother:_fuse_run", "smoother fusion", 18.7),
 )
 
 _PLANT = ("dualarc.plant.kernel:derivative", "dualarc.plant.kernel:simulate_batch")
@@ -92,6 +94,12 @@ JOBS: dict[str, tuple[str, ...]] = {
 STORE_NAME = "dualarc-compile-times.json"
 #: Bounds of the factor by which this run's compiles are slower than the defaults'.
 _SPEED_RANGE = (0.3, 5.0)
+#: The speed factor's prior weight (s of default compile time counted as taken at the
+#: development machine's speed): a few small kernels, whose first also pays numba's own
+#: start-up, do not scale the filter kernel's 48 s (a cold default job on the busy 2-core
+#: machine: the plant and screening took 7 s against 4.4, the filter kernel 51 s against
+#: 48.5; the unweighted factor 1.6 had estimated it at 76 s).
+_SPEED_PRIOR_S = 10.0
 
 
 def cold_kernels(names: Iterable[str]) -> list[str]:
@@ -165,11 +173,11 @@ class CompileMonitor:
         self._estimate_s = 0.0  # the estimate of the kernel compiling now
 
     def speed(self) -> float:
-        """This run's compile times over the development machine's, so far (1 at first)."""
-        if self._defaults <= 0:
-            return 1.0
+        """This run's compile times over the development machine's, so far, weighted toward
+        1 by :data:`_SPEED_PRIOR_S` (1 at first)."""
         lo, hi = _SPEED_RANGE
-        return min(hi, max(lo, self._measured / self._defaults))
+        ratio = (self._measured + _SPEED_PRIOR_S) / (self._defaults + _SPEED_PRIOR_S)
+        return min(hi, max(lo, ratio))
 
     def estimate(self, name: str) -> float:
         """Seconds kernel ``name`` should take to compile here."""
@@ -212,7 +220,7 @@ class CompileMonitor:
         title = f"compiling {label} {i}/{len(self.cold)} (first run only)"
         more, more_s = self.left_after(name)
         detail = (f"{more} more after it, about {format_duration(more_s)}" if more else
-                  "the last one")
+                  "the last to compile")
         phase = getattr(self.progress, "phase", None)
         if phase is None:
             self._say(f"{title}: about {format_duration(self.estimate(name))}; {detail}")
