@@ -35,8 +35,10 @@ DIFFERENCES: tuple[dict, ...] = (
             "independent review scaled it x1 to x1e6). Here the reference is the current "
             "sample, so the truth-fed EKF errors are far smaller.",
      "evidence": "dualarc study --as-published (Table 4.8 under reference_delay=1, "
-                 "ekf_bias_initial_deg_s=0.1: every row within a factor 1.5) and dualarc "
-                 "study as-published-search; tests/test_as_published.py::"
+                 "density=thesis, ekf_bias_initial_deg_s=0.1, 3 switches chosen from 128 "
+                 "configurations searched: its 8 rows within a factor 1.5 in the search and "
+                 "on a fresh seed) and dualarc study as-published-search; "
+                 "tests/test_as_published.py::"
                  "test_unit_delay_moves_phase1_pitch_max_to_the_published_value"},
     {"topic": "Tables 4.8-4.21, q- and p-bias maxima",
      "what": "our bias-error maxima equal the initial bias (0.2 deg/s) where the thesis prints "
