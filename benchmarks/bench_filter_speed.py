@@ -57,12 +57,10 @@ def _data(samples: int):
 
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--samples", type=int, default=200_000)
-    ap.add_argument("--repeats", type=int, default=5)
-    args = ap.parse_args(argv)
-    g, a, rate, source = _data(args.samples)
+def timings(samples: int, repeats: int) -> tuple[list[tuple[str, str, float]], int, float,
+                                                 str]:
+    """``([(key, call, best seconds)], samples, rate, source)`` of every timed call."""
+    g, a, rate, source = _data(samples)
     n = g.shape[0]
     log = SensorLog.from_arrays(g, a, rate_hz=rate)
     plan = prepare(log)  # the default models, as estimate(log) runs them
@@ -72,26 +70,43 @@ def main(argv=None) -> int:
         run_loop(plan, outs)
 
     rows = [
-        ("dualarc estimate_arrays(gyro, accel) (checks included)",
-         best_of(lambda: estimate_arrays(g, a, rate_hz=rate), args.repeats)),
-        ("dualarc estimate(log) (a ready SensorLog)", best_of(lambda: estimate(log), args.repeats)),
-        ("dualarc compiled loop alone", best_of(kernel, args.repeats)),
+        ("estimate_arrays", "dualarc estimate_arrays(gyro, accel) (checks included)",
+         best_of(lambda: estimate_arrays(g, a, rate_hz=rate), repeats)),
+        ("estimate", "dualarc estimate(log) (a ready SensorLog)",
+         best_of(lambda: estimate(log), repeats)),
+        ("loop", "dualarc compiled loop alone", best_of(kernel, repeats)),
     ]
     try:
         import vqf
 
-        rows.append(("vqf.offlineVQF (forward-backward)",
-                     best_of(lambda: vqf.offlineVQF(g, a, None, 1.0 / rate), args.repeats)))
-        rows.append(("vqf.VQF.updateBatch (causal)",
-                     best_of(lambda: vqf.VQF(1.0 / rate).updateBatch(g, a), args.repeats)))
+        rows.append(("vqf_offline", "vqf.offlineVQF (forward-backward)",
+                     best_of(lambda: vqf.offlineVQF(g, a, None, 1.0 / rate), repeats)))
+        rows.append(("vqf_batch", "vqf.VQF.updateBatch (causal)",
+                     best_of(lambda: vqf.VQF(1.0 / rate).updateBatch(g, a), repeats)))
     except ImportError:
-        rows.append(("vqf", float("nan")))
+        rows.append(("vqf", "vqf", float("nan")))
+    return rows, n, rate, source
+
+
+def throughputs(samples: int = 200_000, repeats: int = 5) -> dict[str, float]:
+    """Samples per second of every timed call, by key (``estimate``, ``estimate_arrays``,
+    ``loop``, ``vqf_offline``, ``vqf_batch``): the figures of docs/estimators.md."""
+    rows, n, _, _ = timings(samples, repeats)
+    return {key: n / sec for key, _, sec in rows}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--samples", type=int, default=200_000)
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args(argv)
+    rows, n, rate, source = timings(args.samples, args.repeats)
     print(f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python "
           f"{platform.python_version()}; log: {source}, {n} samples at {rate:.1f} Hz; best of "
           f"{args.repeats}\n")
     print("| call | time (s) | samples/s |")
     print("|---|---|---|")
-    for name, sec in rows:
+    for _, name, sec in rows:
         print(f"| {name} | {sec:.3f} | {n / sec / 1e6:.2f} M |")
     return 0
 
