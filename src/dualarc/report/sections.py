@@ -230,14 +230,16 @@ def _scorecard(run: StudyRun) -> list[tuple]:
     anchors = {str(t.table): f"h-{slug(str(t.table))}" for t in run.tables}
     n_ok = sum(e["verdict"] == REPRODUCED for e in entries)
     n_hyp = sum(e["verdict"] == UNDER_HYPOTHESIS for e in entries)
+    n_fresh = sum("in the search only" in (e["hypothesis_note"] or "") for e in entries)
     text: list[Inline] = [
         f"{len(entries)} thesis table(s) compared: ", ("b", f"{n_ok} reproduced"),
         " (every row within a factor 1.5 of the thesis, or both at round-off as Tables 4.3/4.4"
         f"), {n_hyp} within 1.5 only under a named hypothesis of the as-published search "
         "(not this run's configuration; confirmed on runs the search never drew), "
-        f"{len(entries) - n_ok - n_hyp} not reproduced (a table within 1.5 in the search but "
-        "not on a fresh seed among them). "
-        "Worst ours / thesis: the row farthest from 1. Each table name links to its rows."]
+        f"{len(entries) - n_ok - n_hyp} not reproduced"
+        + (f" ({n_fresh} of them within 1.5 in the search but not on a fresh seed). "
+           if n_fresh else ". ")
+        + "Worst ours / thesis: the row farthest from 1. Each table name links to its rows."]
     if repeats:
         text.append(" Not scored (they repeat the rows of the tables above): " + ", ".join(
             f"Table {e['table']} ({', '.join(e['repeats'])})" for e in repeats) + ".")
