@@ -70,8 +70,8 @@ from ..validation import choice, positive
 from .hypotheses import DEFAULT as DEFAULT_HYPOTHESES
 from .hypotheses import ThesisHypotheses, delayed, describe
 
-__all__ = ["CaseConfig", "CaseResult", "StudyConfig", "flight_hypotheses", "run_case",
-           "run_cases"]
+__all__ = ["CONFIRMATION_STREAM", "CaseConfig", "CaseResult", "StudyConfig",
+           "flight_hypotheses", "run_case", "run_cases", "stream_key"]
 
 PHASES = {"phase1": "I", "phase2": "II", "phase3": "III"}
 PLANTS = ("builtin", "jsbsim")
@@ -89,6 +89,31 @@ ESTIMATOR_ORDER = ("array_rate_based", "array_signal_differencing", "array_sd_cl
                    "ekf_closed_loop", "complementary_filter", "dead_reckoning", "mekf_none",
                    "mekf_air_data", "mekf_gnss", "mekf_reference", "dead_reckoning_gnss",
                    "filter_auto", "filter_array_rates")
+
+
+#: The seed stream of the as-published confirmation (``dualarc study --as-published``): runs
+#: that the as-published search (the study's own stream) never drew.
+CONFIRMATION_STREAM = "confirmation"
+#: The spawn key, under a named stream, of the initial-attitude draw (the plant and sensor
+#: streams take 0 and 1).
+_INIT_SPAWN = 2
+
+
+def stream_key(name: str) -> int:
+    """The 32-bit spawn key of a named seed stream: the first four bytes of the SHA-256 of
+    its name, with the top bit set (2**31 or more: beyond any spawn index of a study)."""
+    import hashlib
+
+    check_stream(name)
+    word = int.from_bytes(hashlib.sha256(name.encode()).digest()[:4], "big")
+    return word | 0x8000_0000
+
+
+def check_stream(name: Any) -> None:
+    """A seed stream is a string of letters, digits, '-' and '_' ("" the study's own)."""
+    if not isinstance(name, str) or not all(c.isalnum() or c in "-_" for c in name):
+        raise ValueError("argument 'seed_stream' must be a name of letters, digits, '-' and "
+                         f"'_' (\"\": the study's own stream); got {name!r}")
 
 
 @dataclass(frozen=True)
@@ -114,8 +139,11 @@ class CaseConfig:
     radius: float = 3.0 * INCH
     #: how the thesis may have run (:mod:`dualarc.studies.hypotheses`); default: corrected
     hypotheses: ThesisHypotheses = DEFAULT_HYPOTHESES
+    #: the named seed stream the case draws from ("": the study's own, see :meth:`seed_root`)
+    seed_stream: str = ""
 
     def __post_init__(self) -> None:
+        check_stream(self.seed_stream)
         if isinstance(self.hypotheses, dict):  # from asdict (a sweep cell, a config.json)
             object.__setattr__(self, "hypotheses", ThesisHypotheses.from_dict(self.hypotheses))
         if not isinstance(self.hypotheses, ThesisHypotheses):
@@ -149,6 +177,25 @@ class CaseConfig:
                 sum(map(ord, self.sensors)), round(self.duration * 100),
                 sum(map(ord, self.plant + self.turbulence_level)), self.n_per_arc,
                 round(self.radius / INCH * 1000)]
+
+    def seed_root(self) -> np.random.SeedSequence:
+        """The root of every draw of the case (its plant and sensor streams are spawned from
+        it).  The study's own stream (``seed_stream`` empty) is
+        ``SeedSequence(seed_sequence())``; a named stream is
+        ``SeedSequence(seed_sequence(), spawn_key=(stream_key(name),))``, a key of 2**31 or
+        more that no spawn of the study's own stream reaches (its spawn keys count runs and
+        error sources), so a named stream shares no draw with the study's."""
+        if not self.seed_stream:
+            return np.random.SeedSequence(self.seed_sequence())
+        return np.random.SeedSequence(self.seed_sequence(),
+                                      spawn_key=(stream_key(self.seed_stream),))
+
+    def init_seed(self) -> np.random.SeedSequence:
+        """The seed of the honest filters' initial attitude draw (:func:`run_part`)."""
+        if not self.seed_stream:
+            return np.random.SeedSequence([*self.seed_sequence(), 1])
+        return np.random.SeedSequence(self.seed_sequence(),
+                                      spawn_key=(stream_key(self.seed_stream), _INIT_SPAWN))
 
 
 @dataclass
@@ -321,7 +368,7 @@ def _fly_and_sense(cfg: CaseConfig):
                   hypotheses=flight_hypotheses(cfg.hypotheses))
     hit = _SENSED.pop(key, None)
     if hit is None:
-        rng = np.random.default_rng(cfg.seed_sequence())
+        rng = np.random.default_rng(cfg.seed_root())
         r_plant, r_sensor = rng.spawn(2)
         traj = fly(cfg, r_plant)
         log = measure(traj, _spec(cfg), r_sensor, array=thesis_array(cfg.n_per_arc,
@@ -358,7 +405,7 @@ def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
     # (the truth perturbed by a draw from P0, seeded); the bias starts at zero
     dt = float(np.median(np.diff(log.time)))
     params_spec = MekfParameters.from_spec(spec, dt)
-    r_init = np.random.default_rng([*cfg.seed_sequence(), 1])
+    r_init = np.random.default_rng(cfg.init_seed())
     d_alpha = r_init.standard_normal((traj.n_runs, 3)) * np.sqrt(params_spec.p0_attitude)
     q_init = quat_multiply(traj.quaternion[:, 0], rotvec_to_quat(-d_alpha))
     start, stop = (0, traj.n_runs) if runs is None else (int(runs[0]), int(runs[1]))
@@ -713,8 +760,11 @@ class StudyConfig:
     plant: str = "builtin"
     #: how the thesis may have run (:mod:`dualarc.studies.hypotheses`); default: corrected
     hypotheses: ThesisHypotheses = DEFAULT_HYPOTHESES
+    #: the cases' seed stream (:meth:`CaseConfig.seed_root`; "": the study's own)
+    seed_stream: str = ""
 
     def __post_init__(self) -> None:
+        check_stream(self.seed_stream)
         # a mapping of ThesisHypotheses fields (a config.json's "hypotheses", a TOML table)
         if isinstance(self.hypotheses, dict):
             object.__setattr__(self, "hypotheses",
@@ -726,14 +776,19 @@ class StudyConfig:
             "gyro_bias": self.gyro_bias_deg_s * DEG,
             "bias_slope": self.bias_slope_deg_s_hr * DEG / HOUR, "duration": self.duration,
             "study": study, "peers": self.peers, "cf_tau": self.cf_tau, "plant": self.plant,
-            "hypotheses": self.hypotheses,
+            "hypotheses": self.hypotheses, "seed_stream": self.seed_stream,
         }
         base.update(over)
         return [CaseConfig(scenario=s, turbulence=t, keep_data=(study == "nominal"), **base)
                 for s in self.scenarios for t in self.turbulence]
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        """The fields as a dict; ``seed_stream`` only when it names one (a study on its own
+        stream writes the same config.json as before the field existed)."""
+        d = asdict(self)
+        if not d["seed_stream"]:
+            del d["seed_stream"]
+        return d
 
 
 #: Cost of one run of 1001 samples (10 s at 100 Hz), in seconds of one core of the 2-core
@@ -821,43 +876,37 @@ def _run_task(task: Task) -> tuple[int, CasePart]:
         return task.case, run_part(task.config, task.runs)
 
 
-#: The compiled kernels a study calls (module, function), and the seconds each takes to
-#: compile on the 2-core development machine.
-STUDY_KERNELS = {("dualarc.plant.kernel", "simulate_batch"): 3.5,
-                 ("dualarc.estimators.filter_kernel", "run"): 44.0,
-                 ("dualarc.estimators.peers", "_integrate"): 0.5}
-
-#: Tiny cases that compile every kernel of a study, in groups of about equal compile time
-#: (one per worker process): every estimator of the study runs on the one filter's loop
-#: (:mod:`dualarc.estimators.filter_kernel`), so one group compiles it once.
-_WARM_GROUPS = ((("ekf", "mekf_none", "mekf_air_data", "mekf_gnss", "mekf_reference",
-                  "ekf_closed_loop", "filter_auto"), ("gyro-only",)),)
+#: The warm-up of a study's kernels: tiny cases that call every kernel a study calls (every
+#: estimator of the study runs on the one filter's loop, :mod:`dualarc.estimators.filter_kernel`,
+#: so one warm-up compiles it once), with the same argument types as the study's cases
+#: (:func:`dualarc._jit.kernel_input`).
+_WARM_ESTIMATORS = ("ekf", "mekf_none", "mekf_air_data", "mekf_gnss", "mekf_reference",
+                    "ekf_closed_loop", "filter_auto")
+_WARM_PEERS = ("gyro-only",)
 
 
-def _warm_task(group: int) -> float:
-    """Compile (or load) the kernels of one warm-up group in this process; returns seconds."""
-    import signal
-
-    try:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-    except ValueError:
-        pass
-    t0 = time.perf_counter()
-    estimators, peers = _WARM_GROUPS[group]
+def warm_up() -> None:
+    """Run the warm-up cases in this process (compiling or loading every study kernel)."""
     for turbulence in (True, False):
         run_part(CaseConfig(scenario="phase3", turbulence=turbulence, runs=1, duration=1.0,
-                            estimators=estimators, peers=peers))
+                            estimators=_WARM_ESTIMATORS, peers=_WARM_PEERS))
+
+
+def warm_kernels(executor=None, *, progress=None) -> float:
+    """Compile the study's kernels that have no on-disk cache yet (a fresh install's first
+    run), in this process, before the cases start: a progress line per kernel with its
+    estimate (:func:`dualarc.kernels.compile_progress`); the executor's workers then load
+    them from the cache.  Returns the seconds it took (0 when every kernel was cached).
+    ``executor`` is accepted for the callers' symmetry; the compile does not use it (on 2
+    cores one kernel, the filter's, takes most of the time, and compiles in one process)."""
+    from ..kernels import JOBS, cold_kernels, compile_progress
+
+    if not cold_kernels(JOBS["study"]):
+        return 0.0
+    t0 = time.perf_counter()
+    with compile_progress(progress, JOBS["study"]):
+        warm_up()
     return time.perf_counter() - t0
-
-
-def compile_estimate(kernels: list[str], workers: int = 1) -> float:
-    """Seconds to compile ``kernels`` (``module:function`` names) with ``workers`` processes,
-    from :data:`STUDY_KERNELS` (the development machine's times)."""
-    times = {f"{m}:{f}": t for (m, f), t in STUDY_KERNELS.items()}
-    total = sum(times.get(k, 5.0) for k in kernels)
-    if workers > 1:
-        return max(times.get("dualarc.estimators.filter_kernel:run", 0.0), total / workers)
-    return total
 
 
 def _progress_phase(progress, name, total, estimate_s, total_weight=None, tick=False, unit=""):
@@ -866,38 +915,6 @@ def _progress_phase(progress, name, total, estimate_s, total_weight=None, tick=F
         return None
     return phase(name, total, unit=unit, estimate_s=estimate_s, total_weight=total_weight,
                  tick=tick)
-
-
-def warm_kernels(executor=None, *, progress=None) -> float:
-    """Compile the study's kernels that have no on-disk cache yet, in parallel on the
-    executor's workers (a fresh install's first run); returns the seconds it took (0 when
-    every kernel was cached)."""
-    from .._jit import uncached
-
-    cold = uncached(list(STUDY_KERNELS))
-    if not cold:
-        return 0.0
-    workers = getattr(executor, "workers", 1) if executor is not None else 1
-    est = compile_estimate(cold, workers)
-    ph = _progress_phase(progress, "compiling kernels (first run only)", 0, est, tick=True)
-    if ph is None and progress is not None:
-        progress(f"compiling kernels (first run only, about {est:.0f} s)")
-    t0 = time.perf_counter()
-    groups = list(range(len(_WARM_GROUPS)))
-    try:
-        if executor is None or workers <= 1:
-            for g in groups:
-                _warm_task(g)
-        else:
-            for _ in executor.imap_unordered(_warm_task, groups):
-                pass
-    except BaseException:
-        if ph is not None:
-            ph.stop()
-        raise
-    if ph is not None:
-        ph.finish(detail=f"{len(cold)} kernel(s) now cached for later runs")
-    return time.perf_counter() - t0
 
 
 def run_cases(cases: list[CaseConfig], *, progress: Callable[[str], None] | None = None,
@@ -912,6 +929,7 @@ def run_cases(cases: list[CaseConfig], *, progress: Callable[[str], None] | None
     run), the cases and the peers with the time left.
     """
     if executor is None:
+        warm_kernels(None, progress=progress)
         out = []
         for i, c in enumerate(cases):
             def tagged(msg: str, i: int = i) -> None:
