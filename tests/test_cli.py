@@ -410,7 +410,7 @@ def test_estimate_prints_a_likely_frame_error_loudly(tmp_path, capsys):
 def test_estimate_smooths_a_recorded_trial_by_default(tmp_path, capsys):
     """`dualarc estimate` (and `--smooth`): the forward-backward estimate of a recorded log,
     labelled so, with a lower inclination RMSE than the causal one (`--causal`) on BROAD trial
-    02 (0.364 against 0.427 deg, measured by benchmarks/bench_smoother.py)."""
+    02 (0.361 against 0.427 deg, measured by benchmarks/bench_smoother.py)."""
     from golden_cases import BROAD, data_dir
 
     path = data_dir() / BROAD["02"]
