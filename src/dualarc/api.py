@@ -22,8 +22,9 @@ from . import frames as F
 from . import readers
 from .attitude import quat_conjugate, quat_multiply, quat_to_rotvec
 from .estimators.attitude_estimate import AttitudeEstimate
+from .estimators.filter import default_models
 from .estimators.filter import estimate as filter_estimate
-from .estimators.smoother import SMOOTH_MAX_SAMPLES, smooth
+from .estimators.smoother import smooth, smooth_limit
 from .estimators.streaming import StreamingFilter
 from .sensors.log import CSV_COLUMNS, SensorLog
 from .validation import as_array, choice, describe
@@ -195,13 +196,14 @@ def _estimated(log: SensorLog, models: tuple[Any, ...], config: Any, smoother: b
         raise TypeError(f"da.estimate: argument 'smoother' must be True or False; got "
                         f"{smoother!r}")
     total = log.n_runs * log.n_samples
-    if smoother and total <= SMOOTH_MAX_SAMPLES:
+    limit = smooth_limit(tuple(models) or default_models(log))
+    if smoother and total <= limit:
         return smooth(log, *models, config=config)
     est = filter_estimate(log, *models, config=config)
     if smoother:
         est.metadata.setdefault("notes", []).append(
-            f"causal estimate: the log has {total} samples, more than the "
-            f"{SMOOTH_MAX_SAMPLES} that are smoothed in memory")
+            f"causal estimate: the log has {total} samples, more than the {limit} that are "
+            "smoothed in memory with these models")
     return est
 
 
@@ -242,7 +244,8 @@ def estimate(gyr: Any, acc: Any = None, *, rate_hz: float | None = None, frame: 
     ``smoother`` (default True): a recorded log is offline data, so the estimate is smoothed
     (:func:`dualarc.estimators.smoother.smooth`: the filter forward and backward, fused per
     sample, with the smoothed covariance; the health record is the forward pass's), for a log
-    of up to :data:`~dualarc.estimators.smoother.SMOOTH_MAX_SAMPLES` samples (a longer one is
+    of up to :func:`~dualarc.estimators.smoother.smooth_limit` samples (300,000 for a 6-state
+    filter, fewer for the INS: about 1 GB; a longer one is
     estimated causally, and ``est.metadata['notes']`` says so); ``smoother=False``: the
     forward (causal) filter alone.
 

@@ -5,7 +5,8 @@ fusing by default every aiding source the log holds.  It writes ``<stem>-estimat
 ``<stem>-metrics.json`` (with the filter's health record) and the plot ``<stem>-estimate.png``.
 
 A recorded log is offline data: by default (a log of up to :data:`SMOOTH_MAX_SAMPLES`
-samples) the estimate is smoothed, the filter run forward and backward and fused per sample
+samples for a 6-state filter, :func:`~dualarc.estimators.smoother.smooth_limit`) the estimate
+is smoothed, the filter run forward and backward and fused per sample
 (:mod:`dualarc.estimators.smoother`; the health record is the forward pass's); ``--causal``
 gives the forward filter alone.
 
@@ -29,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
-from ..estimators.smoother import SMOOTH_MAX_SAMPLES
+from ..estimators.smoother import SMOOTH_MAX_SAMPLES, smooth_limit
 from ..kernels import JOBS, compile_progress
 from ..outputs import Staging, check_out
 from ..progress import Progress
@@ -98,7 +99,8 @@ def add_parser(subparsers: argparse._SubParsersAction,
     timing = e.add_mutually_exclusive_group()
     timing.add_argument("--smooth", action="store_true",
                         help="the smoothed estimate (the default for a log of up to "
-                             f"{SMOOTH_MAX_SAMPLES:,} samples): the filter run forward and "
+                             f"{SMOOTH_MAX_SAMPLES:,} samples, fewer with the INS's 9 or 12 "
+                             "states): the filter run forward and "
                              "backward over the recorded log and fused per sample (attitude "
                              "and gyro bias; dualarc.estimators.smoother); given, a longer "
                              "log is refused instead of estimated causally")
@@ -378,23 +380,25 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise UsageError(flagify(exc)) from None
     total = log.n_runs * log.n_samples
-    if getattr(args, "smooth", False) and total > SMOOTH_MAX_SAMPLES:
-        raise UsageError(f"--smooth: the log has {total} samples, more than the "
-                         f"{SMOOTH_MAX_SAMPLES} that are smoothed in memory; leave out "
-                         "--smooth (or pass --causal) for the causal estimate")
+    limit = smooth_limit(models, SMOOTH_MAX_SAMPLES)
+    if getattr(args, "smooth", False) and total > limit:
+        raise UsageError(f"--smooth: the log has {total} samples, more than the {limit} that "
+                         "are smoothed in memory with these models; leave out --smooth (or "
+                         "pass --causal) for the causal estimate")
     if total > LONG_LOG_SAMPLES:
         return _estimate_long(args, log, models, config, progress)
     return _estimate_once(args, log, models, config, progress)
 
 
-def _smoothing(args: argparse.Namespace, log: Any) -> tuple[bool, str]:
+def _smoothing(args: argparse.Namespace, log: Any, models: Any) -> tuple[bool, str]:
     """Whether `dualarc estimate` smooths this log, and the note when it does not by size."""
     if getattr(args, "causal", False):
         return False, ""
     total = log.n_runs * log.n_samples
-    if total > SMOOTH_MAX_SAMPLES:
-        return False, (f"causal estimate: the log has {total} samples, more than the "
-                       f"{SMOOTH_MAX_SAMPLES} that are smoothed in memory")
+    limit = smooth_limit(models, SMOOTH_MAX_SAMPLES)
+    if total > limit:
+        return False, (f"causal estimate: the log has {total} samples, more than the {limit} "
+                       "that are smoothed in memory with these models")
     return True, ""
 
 
@@ -416,7 +420,7 @@ def _estimate_once(args: argparse.Namespace, log: Any, models: Any, config: Any,
     from ..readers import attitude_metrics
 
     t0 = time.perf_counter()
-    smoothed, size_note = _smoothing(args, log)
+    smoothed, size_note = _smoothing(args, log, models)
     what = "smoothing" if smoothed else "estimating"
     with compile_progress(progress, JOBS["smooth" if smoothed else "estimate"]), progress.phase(
             f"{what} ({log.n_runs} run(s) x {log.n_samples} samples)",

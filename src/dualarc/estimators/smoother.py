@@ -126,12 +126,28 @@ from .models import (
     ZeroRate,
 )
 
-__all__ = ["FUSIONS", "REVERSIBLE_MODELS", "SMOOTH_MAX_SAMPLES", "reversed_log", "smooth"]
+__all__ = ["FUSIONS", "REVERSIBLE_MODELS", "SMOOTH_MAX_SAMPLES", "reversed_log", "smooth",
+           "smooth_limit"]
 
-#: Samples (runs x samples) up to which ``dualarc estimate`` and ``dualarc.estimate`` smooth
-#: by default (both passes keep their full covariance at every sample); a longer log is
-#: estimated causally, with a note saying so.
-SMOOTH_MAX_SAMPLES = 1_000_000
+#: Samples (runs x samples) of a 6-state filter up to which ``dualarc estimate`` and
+#: ``dualarc.estimate`` smooth by default; a longer log is estimated causally, with a note
+#: saying so.  Both passes and the fusion keep per-sample covariances and estimates (about
+#: 2.2 KiB per sample for the 6-state default with a magnetometer: 980-1,005 MiB peak at
+#: 400,000 samples, ``benchmarks/bench_memory.py``), so this keeps the default under 1 GB;
+#: :func:`smooth_limit` scales it for the INS's 9 or 12 states.
+SMOOTH_MAX_SAMPLES = 300_000
+
+
+def smooth_limit(models: tuple[MeasurementModel, ...], base: int = SMOOTH_MAX_SAMPLES) -> int:
+    """The most samples the default smooths with these ``models``: ``base`` for a 6-state
+    filter, times ``(6 / n)^2`` for ``n`` error states (the covariances grow as ``n^2``)."""
+    n = 6
+    for m in models:
+        if isinstance(m, GnssVelocity):
+            n = max(n, 12 if m.accel_bias else 9)
+        elif "error states 9:12" in m.claims:
+            n = 12
+    return int(base * (6.0 / n) ** 2)
 
 #: Model types whose observation is the same physics backward in time (exact types: a
 #: subclass such as ``AirData`` does not reverse with a sign).
