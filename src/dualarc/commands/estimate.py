@@ -157,15 +157,22 @@ def unwrapped_roll(e_deg: np.ndarray) -> np.ndarray:
     return out
 
 
+def _euler_deg_rows(r: np.ndarray) -> np.ndarray:
+    """Euler angles (deg) of the finite quaternion rows of ``r`` (..., 4), NaN elsewhere."""
+    from ..attitude import quat_to_euler
+
+    ok = np.all(np.isfinite(r), axis=-1)
+    er = np.full((*r.shape[:-1], 3), np.nan)
+    er[ok] = to_deg(quat_to_euler(r[ok]))
+    return er
+
+
 def _reference_euler_deg(log: Any, e: np.ndarray, n: int) -> np.ndarray:
     """The log's reference attitude (first run, ``n`` samples) as Euler angles in degrees, its
     roll unwrapped onto the same 360 deg branch as the estimate's roll ``e[:, 0]``."""
-    from ..attitude import quat_to_euler
+    from ..estimators.metrics import by_sample_blocks
 
-    r = log.reference_quaternion[0]
-    ok = np.all(np.isfinite(r), axis=-1)
-    er = np.full((n, 3), np.nan)
-    er[ok] = to_deg(quat_to_euler(r[ok]))
+    er = by_sample_blocks(_euler_deg_rows, log.reference_quaternion[:1])[0]  # (n, 3)
     er[:, 0] = unwrapped_roll(er[:, 0])
     both = np.isfinite(er[:, 0]) & np.isfinite(e[:, 0])
     if both.any():  # the same branch as the estimate
