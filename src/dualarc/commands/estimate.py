@@ -30,6 +30,7 @@ import numpy as np
 
 from .. import __version__
 from ..estimators.smoother import SMOOTH_MAX_SAMPLES
+from ..kernels import JOBS, compile_progress
 from ..outputs import Staging, check_out
 from ..progress import Progress
 from ..units import to_deg
@@ -424,9 +425,10 @@ def _estimate_once(args: argparse.Namespace, log: Any, models: Any, config: Any,
     t0 = time.perf_counter()
     smoothed, size_note = _smoothing(args, log)
     what = "smoothing" if smoothed else "estimating"
-    with progress.phase(f"{what} ({log.n_runs} run(s) x {log.n_samples} samples)",
-                        estimate_s=(8e-6 if smoothed else 2e-6) * log.n_runs * log.n_samples
-                        + 0.5, tick=True):
+    with compile_progress(progress, JOBS["smooth" if smoothed else "estimate"]), progress.phase(
+            f"{what} ({log.n_runs} run(s) x {log.n_samples} samples)",
+            estimate_s=(8e-6 if smoothed else 2e-6) * log.n_runs * log.n_samples + 0.5,
+            tick=True):
         if smoothed:
             from ..estimators.smoother import smooth
 
@@ -532,9 +534,9 @@ def _estimate_long(args: argparse.Namespace, log: Any, models: Any, config: Any,
             stage.path(f"{stem}-estimate/{name}.npy", str(args.log))
         folder = stage.folder / f"{stem}-estimate"
         sample_rate = log.sample_rate  # now, while the filter's buffers do not exist yet
-        with progress.phase(f"estimating in chunks ({log.n_runs} run(s) x {log.n_samples} "
-                            "samples)", estimate_s=2e-6 * log.n_runs * log.n_samples + 0.5,
-                            tick=True):
+        with compile_progress(progress, JOBS["estimate"]), progress.phase(
+                f"estimating in chunks ({log.n_runs} run(s) x {log.n_samples} samples)",
+                estimate_s=2e-6 * log.n_runs * log.n_samples + 0.5, tick=True):
             chunk = {} if LONG_LOG_CHUNK is None else {"chunk": LONG_LOG_CHUNK}
             meta = estimate_to_disk(log, folder, *models, config=config, **chunk)
         wall = time.perf_counter() - t0

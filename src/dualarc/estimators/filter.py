@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from .._jit import kernel_input
 from .._jit import njit as _njit
 from ..attitude import euler_to_quat, quat_rotate, quat_to_dcm, quat_to_euler, tilt_angle
 from ..provenance import TRUTH_FED
@@ -415,9 +416,14 @@ MAX_TOLERATED_GAP = 0.1
 SPIKE_JUMP = 49.0
 SPIKE_LIMIT = 981.0
 #: A gyro sample farther than this from both its neighbours (rad/s, about 170 deg/s in one
-#: sample) is a spike: no rigid body turns that fast and back within two sample intervals
-#: (the largest such jump on the shared real logs is 1.16 rad/s, BROAD trial 15 at 286 Hz).
+#: sample), and farther than :data:`GYRO_SPIKE_CONTRAST` times their distance from each
+#: other, is a spike: a lone corrupted sample between two that agree.  No rigid body turns
+#: that fast and back within two sample intervals (the largest such jump on the shared real
+#: logs is 1.16 rad/s, BROAD trial 15 at 286 Hz); a sensor tapped or shaken that hard, whose
+#: rate changes as fast between the neighbours too, is measuring its motion (BROAD trial 24,
+#: tapping: 3.05 rad/s jumps with neighbours 1.9 rad/s apart; holding them cost 1.5 deg).
 GYRO_SPIKE_JUMP = 3.0
+GYRO_SPIKE_CONTRAST = 2.0
 
 
 def clip_level(blocks: Callable[[], Iterable[np.ndarray]]) -> float:
@@ -491,7 +497,8 @@ def screen_block(gyro: np.ndarray, f: np.ndarray, need: int, clip: float):
     g = np.ascontiguousarray(gyro, dtype=float)
     fa = np.ascontiguousarray(f, dtype=float)
     flags = np.zeros(g.shape[:2], dtype=np.int64)
-    _screen_loop(g, fa, need, clip, SPIKE_JUMP, SPIKE_LIMIT, GYRO_SPIKE_JUMP, flags)
+    _screen_loop(kernel_input(g), kernel_input(fa), need, clip, SPIKE_JUMP, SPIKE_LIMIT,
+                 GYRO_SPIKE_JUMP, flags)
     return _screened(g, fa, flags)
 
 
@@ -573,7 +580,15 @@ def _screen_loop(g, f, need, clip, jump, limit, gyro_jump, flags):
                         gr = math.inf
                 gnear = min(gl, gr)
                 if math.isfinite(gnear) and gnear > gyro_jump:
-                    flags[b, k] |= L.F_GYRO_SPIKE
+                    across = 0.0  # the neighbours' distance from each other (0 at the ends)
+                    if 0 < k < n - 1:
+                        across = math.sqrt((g[b, k - 1, 0] - g[b, k + 1, 0]) ** 2
+                                           + (g[b, k - 1, 1] - g[b, k + 1, 1]) ** 2
+                                           + (g[b, k - 1, 2] - g[b, k + 1, 2]) ** 2)
+                        if not math.isfinite(across):
+                            across = 0.0
+                    if gnear > GYRO_SPIKE_CONTRAST * across:
+                        flags[b, k] |= L.F_GYRO_SPIKE
             # spike: far from both neighbours (the ends, and a sample beside a missing one,
             # from their one neighbour); a missing sample is missing, not a spike, and a lone
             # sample between missing ones has no neighbour to be far from
@@ -1162,7 +1177,8 @@ def _run_threads(x0, P0, n, cfg, dt, gyro, f, columns, diag_only, outs) -> np.nd
 
     def call(lo: int, hi: int) -> np.ndarray:
         sl = slice(lo, hi)
-        return K.run(x0[sl], P0[sl], n, cfg, dt, gyro[sl], f[sl], *columns.runs(sl), diag_only,
+        return K.run_batch(x0[sl], P0[sl], n, cfg, dt, gyro[sl], f[sl], *columns.runs(sl),
+                           diag_only,
                      *(o[sl] for o in outs), K.workspace())
 
     workers = min(b, os.cpu_count() or 1)
@@ -1221,8 +1237,8 @@ class _Slicer:
         g = np.ascontiguousarray(self.gyro[r : r + 1, w0:w1], dtype=float)
         fa = np.ascontiguousarray(self.f[r : r + 1, w0:w1], dtype=float)
         flags = np.zeros((1, w1 - w0), dtype=np.int64)
-        _screen_loop(g, fa, self.need, self.clip, SPIKE_JUMP, SPIKE_LIMIT, GYRO_SPIKE_JUMP,
-                     flags)
+        _screen_loop(kernel_input(g), kernel_input(fa), self.need, self.clip, SPIKE_JUMP,
+                     SPIKE_LIMIT, GYRO_SPIKE_JUMP, flags)
         lo, hi = s0 - w0, s1 - w0
         g, fa, flags = g[:, lo:hi], fa[:, lo:hi], np.ascontiguousarray(flags[:, lo:hi])
         if self.n > 1:
@@ -1383,8 +1399,8 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                 v_out = v_buf[:, :m]
                 nis, fl = nis_buf[:, :m], fl_buf[:, :m]
                 fl[...] = 0
-                st = K.run(x, P, n, inputs.cfg, dt, np.ascontiguousarray(inputs.gyro),
-                           np.ascontiguousarray(inputs.f), *columns.runs(slice(None)), True,
+                st = K.run_batch(x, P, n, inputs.cfg, dt, inputs.gyro, inputs.f,
+                                 *columns.runs(slice(None)), True,
                            q_out,
                            b_out, v_out, ba_buf[:, :m], P_out, no_innov, nis, fl, ws)
                 if status[r] < 0 and st[0] >= 0:
