@@ -521,24 +521,29 @@ def test_prepare_then_run_is_estimate_and_a_plan_runs_twice_alike(phase3_log):
 
 @pytest.mark.parametrize("pair, what", [
     ("vectors", "direct vector observation"),
+    ("vector-air", "direct vector observation"),
     ("air", "air-relative velocity"),
     ("states", "error states 9:12"),
     ("gravity", "gravity observation"),
 ])
 def test_two_models_that_fill_the_same_channel_are_refused(phase3_log, pair, what):
-    """Two models of one kind would overwrite each other (only the last was fused while both
-    were reported as used): refused, naming both and what they share."""
+    """More models of one kind than the filter has column sets for would overwrite each
+    other (only the last was fused while both were reported as used): refused, naming two of
+    them and what they share (a third direct vector; the air-data INS, which reports through
+    the first direct vector's slots, beside one)."""
     y = np.zeros(phase3_log.gyro.shape)
     models = {
-        "vectors": (VectorObservation(y, 0.1), VectorObservation(y + 1.0, 0.1)),
+        "vectors": (VectorObservation(y, 0.1), VectorObservation(y + 1.0, 0.1),
+                    VectorObservation(y + 2.0, 0.1)),
+        "vector-air": (AirDataVelocity(), VectorObservation(y, 0.1)),
         "air": (AirData(), AirDataVelocity()),
         "states": (GnssVelocity(), AirDataVelocity()),
         "gravity": (Gravity(), AirData()),
     }[pair]
     with pytest.raises(ValueError, match=what) as err:
         estimate(phase3_log, *models)
-    assert type(models[0]).__name__ in str(err.value)
-    assert type(models[1]).__name__ in str(err.value)
+    assert type(models[-2]).__name__ in str(err.value)
+    assert type(models[-1]).__name__ in str(err.value)
     # the same refusal in the long-log path
     with pytest.raises(ValueError, match=what):
         from dualarc.estimators.filter import estimate_to_disk
@@ -547,3 +552,54 @@ def test_two_models_that_fill_the_same_channel_are_refused(phase3_log, pair, wha
     # one of each kind is fine; GNSS without accelerometer-bias states leaves 9:12 free
     assert estimate(phase3_log.run(0), GnssVelocity(accel_bias=False),
                     AirDataVelocity()).status[0] == -1
+
+
+def test_two_direct_vectors_are_both_fused(tmp_path):
+    """Two ``VectorObservation``s in one run get a column set each (issue 19: before, the
+    second silently replaced the first): gravity alone cannot see a 20 deg initial heading
+    error (it wanders, 14 deg at the end); gravity plus a second reference vector with a
+    horizontal part (a magnetic field of 60 deg dip) removes it.  Each instance reports its own flag bits and NIS slot, the
+    order of the two changes the estimate only at the linearisation's level, and the long-log
+    path gives each slice the same instances."""
+    from dualarc.estimators.filter import estimate_to_disk
+    from dualarc.estimators.models.vector import (
+        F_VEC2_USED,
+        F_VEC_USED,
+        NIS_VEC,
+        NIS_VEC2,
+    )
+
+    rng = np.random.default_rng(8)
+    n, rate = 3000, 100.0
+    q = euler_to_quat(0.1, -0.05, 0.7)
+    g_ned = np.array([0.0, 0.0, 9.81])
+    m_ned = np.array([np.cos(np.radians(60.0)), 0.0, np.sin(np.radians(60.0))])
+    body = lambda v: quat_rotate(np.array([q[0], -q[1], -q[2], -q[3]]), v)  # noqa: E731
+    gyro = 0.002 * rng.standard_normal((n, 3))
+    accel = np.tile(-body(g_ned), (n, 1)) + 0.02 * rng.standard_normal((n, 3))
+    log = SensorLog.from_arrays(gyro, accel, rate_hz=rate)
+    y_g = np.tile(body(g_ned), (n, 1)) + 0.02 * rng.standard_normal((n, 3))
+    y_m = np.tile(body(m_ned), (n, 1)) + 0.01 * rng.standard_normal((n, 3))
+    start = quat_multiply(euler_to_quat(0.0, 0.0, np.radians(20.0)), q)
+    grav = VectorObservation(y_g, 0.02, reference=tuple(g_ned))
+    mag = VectorObservation(y_m, 0.01, reference=tuple(m_ned))
+    cfg = FilterConfig(gyro_noise=0.002, gyro_sample="instantaneous")
+    yaw_true = quat_to_euler(q[None])[0, 2]
+
+    def heading_error(est):
+        return abs((est.euler[0, -1, 2] - yaw_true + np.pi) % (2 * np.pi) - np.pi)
+
+    alone = estimate(log, grav, config=cfg, initial=start)
+    both = estimate(log, grav, mag, config=cfg, initial=start)
+    swapped = estimate(log, mag, grav, config=cfg, initial=start)
+    assert heading_error(alone) > np.radians(5.0)
+    assert heading_error(both) < np.radians(0.5)
+    assert np.all(both.flags[0] & F_VEC_USED) and np.all(both.flags[0] & F_VEC2_USED)
+    assert not (alone.flags[0] & F_VEC2_USED).any()
+    assert np.isfinite(both.nis[0, :, NIS_VEC]).all() and np.isfinite(both.nis[0, :, NIS_VEC2]).all()
+    np.testing.assert_allclose(swapped.quaternion[0, -1], both.quaternion[0, -1], atol=1e-6)
+    meta = estimate_to_disk(log, tmp_path / "long", grav, mag, config=cfg, initial=start,
+                            chunk=700)
+    q_disk = np.load(tmp_path / "long" / "quaternion.npy")
+    np.testing.assert_array_equal(q_disk, both.quaternion)
+    assert meta["models"] == ["VectorObservation", "VectorObservation"]

@@ -89,7 +89,7 @@ from .models.gravity import (
 )
 from .models.magnetometer import COL_MAG, update_heading
 from .models.turn import COL_TURN, update_turn
-from .models.vector import COL_VEC_R, COL_VEC_REF, COL_VEC_Y, update_vector
+from .models.vector import update_vector
 from .models.zero_rate import COL_REST, update_zero_rate
 
 #: The layouts are complete once every model module has declared its blocks (the imports
@@ -655,8 +655,7 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_u
     flags |= update_bias(x, P, n, cfg, o[COL_BIAS_Y : COL_BIAS_Y + 3],
                          o[COL_BIAS_R : COL_BIAS_R + 3], H, nu, Rm, ws, innov, nis)
     # ---- direct vector observation y = A(q) ref ----
-    flags |= update_vector(x, P, n, cfg, o[COL_VEC_Y : COL_VEC_Y + 3], o[COL_VEC_R],
-                           o[COL_VEC_REF : COL_VEC_REF + 3], ws, innov, nis)
+    flags |= update_vector(x, P, n, cfg, o, ws, innov, nis)
     # ---- air-relative velocity (INS with wind states) ----
     flags |= update_air_velocity(x, P, n, cfg, o[COL_AIRV : COL_AIRV + 3], H, h, nu, Rm, ws,
                                  innov, nis)

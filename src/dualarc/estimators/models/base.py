@@ -47,6 +47,19 @@ class KernelInputs:
     #: The preparing model's state carried from the previous slice (its low-passes, detector
     #: counters, hold-offs, statistics of the whole log): empty on the first slice.
     carry: dict[str, Any] = field(default_factory=dict)
+    #: Instances of each kind of observation given out so far (:meth:`instance`).
+    instances: dict[str, int] = field(default_factory=dict)
+
+    def instance(self, kind: str, limit: int) -> int:
+        """The next instance (0, 1, ...) of an observation of ``kind`` that has ``limit``
+        column sets (the models prepare in their order: a slice of a long log gives each the
+        same instance)."""
+        k = self.instances.get(kind, 0)
+        if k >= limit:
+            raise ValueError(f"more than {limit} observations of kind {kind!r} in one run: "
+                             f"the filter has {limit} column set(s) for it")
+        self.instances[kind] = k + 1
+        return k
 
     @property
     def b_log(self) -> int:
@@ -113,6 +126,9 @@ class MeasurementModel:
     #: kernel carries one channel per kind of observation, so two models that fill the same
     #: one would overwrite each other.
     claims: tuple[str, ...] = ()
+    #: How many models may hold each of these claims in one run (a model kind with that
+    #: many column sets: the direct vector observation has two).
+    max_instances: int = 1
 
     def prepare(self, log: Any, inputs: KernelInputs) -> None:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -127,25 +143,29 @@ class MeasurementModel:
 
 
 def check_claims(models: tuple[MeasurementModel, ...]) -> None:
-    """Refuse models that are not :class:`MeasurementModel` instances, and two models that
-    fill the same part of the filter (:attr:`MeasurementModel.claims`), which would silently
-    overwrite each other: ``VectorObservation(A)`` and ``VectorObservation(B)`` (one direct
-    vector per run: stack them into one observation or run two estimates), ``AirData`` and
-    ``AirDataVelocity`` (one air-relative velocity, two meanings), ``GnssVelocity`` with
-    accelerometer-bias states and ``AirDataVelocity`` (error states 9:12 are one or the
-    other)."""
-    owner: dict[str, MeasurementModel] = {}
+    """Refuse models that are not :class:`MeasurementModel` instances, and more models
+    filling one part of the filter (:attr:`MeasurementModel.claims`) than it has column sets
+    for (:attr:`MeasurementModel.max_instances`, the least of the claimants'), which would
+    silently overwrite each other: a third ``VectorObservation`` (two direct vectors per run,
+    each its own columns, slots and flags), ``AirDataVelocity`` with any direct vector (it
+    reports through the first one's slots), ``AirData`` and ``AirDataVelocity`` (one
+    air-relative velocity, two meanings), ``GnssVelocity`` with accelerometer-bias states and
+    ``AirDataVelocity`` (error states 9:12 are one or the other)."""
+    owners: dict[str, list[MeasurementModel]] = {}
     for model in models:
         if not isinstance(model, MeasurementModel):
             raise TypeError("measurement models must be MeasurementModel instances (see "
                             f"dualarc.estimators.models); got {model!r}")
         for what in model.claims:
-            if what in owner:
+            held = owners.setdefault(what, [])
+            limit = min(m.max_instances for m in (*held, model))
+            if len(held) >= limit:
+                other = held[-1]
                 raise ValueError(
-                    f"models {type(owner[what]).__name__} and {type(model).__name__} both "
-                    f"fill the filter's {what}; one run fuses one of each (combine them into "
-                    f"one model, or estimate twice); got {owner[what]!r} and {model!r}")
-            owner[what] = model
+                    f"models {type(other).__name__} and {type(model).__name__} both fill the "
+                    f"filter's {what}; one run fuses {limit} of it (combine them into one "
+                    f"model, or estimate twice); got {other!r} and {model!r}")
+            held.append(model)
 
 
 #: Samples per block of the passes over a whole log (a log's statistics in bounded memory).

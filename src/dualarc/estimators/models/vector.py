@@ -33,20 +33,37 @@ from ..filter_core import (
 )
 from .base import KernelInputs, MeasurementModel, per_sample_std, per_sample_vectors
 
-# ---- what the direct vector observation owns of the filter ----
-(C_ITER,  # iterations of the direct-vector update (>= 1)
- ) = CONFIG.block("vector", "iter", defaults={"iter": 1.0})
+# ---- what the direct vector observation owns of the filter: two instances, each with its
+# own configuration, state, flags, innovation and NIS slots and input columns (the second for
+# a second reference vector in the same run: gravity and the magnetic field, say) ----
+#: Direct vector observations one run fuses (each a column set of its own).
+MAX_VECTORS = 2
+(C_ITER,  # iterations of the first direct-vector update (>= 1)
+ C_ITER2,  # of the second
+ ) = CONFIG.block("vector", "iter iter2", defaults={"iter": 1.0, "iter2": 1.0})
 F_VEC_USED = FLAGS.bit("vector", 4, "direct vector observation used")
 F_VEC_GATED = FLAGS.bit("vector", 8, "direct vector observation rejected by the NIS gate")
+F_VEC2_USED = FLAGS.bit("vector", 268435456, "second direct vector observation used")
+F_VEC2_GATED = FLAGS.bit("vector", 536870912,
+                         "second direct vector observation rejected by the NIS gate")
 I_VEC, NIS_VEC = SLOTS.declare("vector", 3, 3, 1)
+I_VEC2, NIS_VEC2 = SLOTS.declare("vector #2", 20, 3, 8)
 SLOTS.health_source("vector", F_VEC_USED, F_VEC_GATED, NIS_VEC, white=True)
-(X_VEC_REJ,  # consecutive rejections of the direct vector
- ) = STATE.block("vector", "rej")
-#: Input columns: the body vector (an event: NaN where absent), its variance per component,
-#: and the reference vector in NED (per run).
+SLOTS.health_source("vector #2", F_VEC2_USED, F_VEC2_GATED, NIS_VEC2, white=True)
+(X_VEC_REJ,  # consecutive rejections of the first direct vector
+ X_VEC2_REJ,  # of the second
+ ) = STATE.block("vector", "rej rej2")
+#: Input columns of each instance: the body vector (an event: NaN where absent), its variance
+#: per component, and the reference vector in NED (per run).
 COL_VEC_Y = COLUMNS.column("vector", "y", 3, event=True)
 COL_VEC_R = COLUMNS.column("vector", "variance", 1, fill=0.0)
 COL_VEC_REF = COLUMNS.column("vector", "reference", 3)
+COL_VEC2_Y = COLUMNS.column("vector #2", "y", 3, event=True)
+COL_VEC2_R = COLUMNS.column("vector #2", "variance", 1, fill=0.0)
+COL_VEC2_REF = COLUMNS.column("vector #2", "reference", 3)
+#: Per instance: (columns y, variance, reference; iterations slot).
+VECTOR_COLUMNS = ((COL_VEC_Y, COL_VEC_R, COL_VEC_REF, C_ITER),
+                  (COL_VEC2_Y, COL_VEC2_R, COL_VEC2_REF, C_ITER2))
 
 
 @dataclass(frozen=True)
@@ -64,6 +81,7 @@ class VectorObservation(MeasurementModel):
     is_truth: bool = False
 
     claims = ("direct vector observation",)
+    max_instances = MAX_VECTORS
 
     @property
     def label(self) -> str:  # type: ignore[override]
@@ -74,17 +92,18 @@ class VectorObservation(MeasurementModel):
         return self.is_truth
 
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
+        col_y, col_r, col_ref, c_iter = VECTOR_COLUMNS[inputs.instance("vector", MAX_VECTORS)]
         y = per_sample_vectors("VectorObservation.values", self.values, inputs)
         std = per_sample_std(np.asarray(self.std, dtype=float), inputs)
-        inputs.put(COL_VEC_Y, y)
-        inputs.put(COL_VEC_R, np.array(std) ** 2)
+        inputs.put(col_y, y)
+        inputs.put(col_r, np.array(std) ** 2)
         if self.reference is not None:
             ref = as_array("VectorObservation.reference", self.reference,
                                       trailing=(3,), ndim=1)
         else:
             ref = np.array([0.0, 0.0, inputs.gravity])
-        inputs.put(COL_VEC_REF, ref, per_run=True)
-        inputs.cfg[C_ITER] = max(1, int(self.iterations))
+        inputs.put(col_ref, ref, per_run=True)
+        inputs.cfg[c_iter] = max(1, int(self.iterations))
         inputs.labels.append(self.label)
         inputs.truth_fed |= self.is_truth
 
@@ -101,6 +120,7 @@ class ReferenceAcceleration(MeasurementModel):
     iterations: int = 3
 
     claims = ("direct vector observation",)
+    max_instances = MAX_VECTORS
 
     @property
     def truth_fed(self) -> bool:  # type: ignore[override]
@@ -143,6 +163,7 @@ class ThesisPipeline(MeasurementModel):
 
     truth_fed = True
     claims = ("direct vector observation",)
+    max_instances = MAX_VECTORS
 
     @property
     def label(self) -> str:  # type: ignore[override]
@@ -162,9 +183,10 @@ class ThesisPipeline(MeasurementModel):
 # compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
 # ---------------------------------------------------------------------------------------
 @K.njit_inline
-def update_direct(x, P, n, cfg, y, r, ref, ws, innov, nis):
+def update_direct(x, P, n, cfg, y, r, ref, ws, innov, nis, c_iter, i_slot, nis_slot):
     """Iterated EKF update (thesis Eqs 2.66-2.68, Gauss-Newton on the manifold) for
-    ``y = A(q) ref``; ``cfg[C_ITER]`` iterations (1: plain EKF).  Gate on the final NIS."""
+    ``y = A(q) ref``; ``cfg[c_iter]`` iterations (1: plain EKF), its innovation and NIS at
+    ``i_slot``, ``nis_slot``.  Gate on the final NIS."""
     H = ws[11, 0:3, :n]
     nu = ws[12, 1, 0:3]
     Rm = ws[12, 2:5, 0:3]
@@ -175,7 +197,7 @@ def update_direct(x, P, n, cfg, y, r, ref, ws, innov, nis):
     for i in range(3):
         for j in range(3):
             Rm[i, j] = r if i == j else 0.0
-    iters = max(1, int(cfg[C_ITER]))
+    iters = max(1, int(cfg[c_iter]))
     R = ws[1, 9:12, 0:3]
     d = ws[10, 1, :n]
     P0 = ws[14, :n, :n]
@@ -204,11 +226,11 @@ def update_direct(x, P, n, cfg, y, r, ref, ws, innov, nis):
                     P[i, j] = P0[i, j]
         for i in range(X_QI):
             x[i] = prior[i]
-        ok = update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_VEC, NIS_VEC, True, 0, 6)
+        ok = update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, i_slot, nis_slot, True, 0, 6)
         if not ok:
             break
     gate = cfg[C_GATE]
-    if not ok or (gate > 0.0 and not (nis[NIS_VEC] <= gate)):
+    if not ok or (gate > 0.0 and not (nis[nis_slot] <= gate)):
         for i in range(X_QI):
             x[i] = prior[i]
         for i in range(n):
@@ -219,19 +241,31 @@ def update_direct(x, P, n, cfg, y, r, ref, ws, innov, nis):
 
 
 @K.njit_inline
-def update_vector(x, P, n, cfg, y_vec, r_vec, ref_vec, ws, innov, nis):
-    """The direct vector observation ``y = A(q) ref``, with re-alignment after consecutive
-    rejections.  Returns flag bits."""
+def update_vector(x, P, n, cfg, o, ws, innov, nis):
+    """Each direct vector observation ``y = A(q) ref`` of the input row ``o`` (the first
+    instance, then the second), with re-alignment after consecutive rejections.  Returns flag
+    bits."""
     flags = 0
-    # ---- direct vector observation y = A(q) ref ----
-    if math.isfinite(y_vec[0]) and math.isfinite(y_vec[1]) and math.isfinite(y_vec[2]):
-        used = update_direct(x, P, n, cfg, y_vec, r_vec, ref_vec, ws, innov, nis)
-        if used:
-            flags |= F_VEC_USED
-            x[X_VEC_REJ] = 0.0
+    for k in range(MAX_VECTORS):
+        if k == 0:
+            cy, cr, cref, c_iter = COL_VEC_Y, COL_VEC_R, COL_VEC_REF, C_ITER
+            i_slot, nis_slot, x_rej = I_VEC, NIS_VEC, X_VEC_REJ
+            f_used, f_gated = F_VEC_USED, F_VEC_GATED
         else:
-            flags |= F_VEC_GATED
-            if rejected(x, cfg, X_VEC_REJ):
+            cy, cr, cref, c_iter = COL_VEC2_Y, COL_VEC2_R, COL_VEC2_REF, C_ITER2
+            i_slot, nis_slot, x_rej = I_VEC2, NIS_VEC2, X_VEC2_REJ
+            f_used, f_gated = F_VEC2_USED, F_VEC2_GATED
+        if not (math.isfinite(o[cy]) and math.isfinite(o[cy + 1])
+                and math.isfinite(o[cy + 2])):
+            continue
+        used = update_direct(x, P, n, cfg, o[cy : cy + 3], o[cr], o[cref : cref + 3], ws,
+                             innov, nis, c_iter, i_slot, nis_slot)
+        if used:
+            flags |= f_used
+            x[x_rej] = 0.0
+        else:
+            flags |= f_gated
+            if rejected(x, cfg, x_rej):
                 realign(x, P, n, cfg)
                 flags |= F_REALIGN
     return flags
