@@ -558,9 +558,9 @@ def test_two_direct_vectors_are_both_fused(tmp_path):
     """Two ``VectorObservation``s in one run get a column set each (issue 19: before, the
     second silently replaced the first): gravity alone cannot see a 20 deg initial heading
     error (it wanders, 14 deg at the end); gravity plus a second reference vector with a
-    horizontal part (a magnetic field of 60 deg dip) removes it.  Each instance reports its own flag bits and NIS slot, the
-    order of the two changes the estimate only at the linearisation's level, and the long-log
-    path gives each slice the same instances."""
+    horizontal part (a magnetic field of 60 deg dip) removes it.  Each instance reports its
+    own flag bits and NIS slot, the order of the two changes the estimate only at the
+    linearisation's level, and the long-log path gives each slice the same instances."""
     from dualarc.estimators.filter import estimate_to_disk
     from dualarc.estimators.models.vector import (
         F_VEC2_USED,
@@ -596,7 +596,8 @@ def test_two_direct_vectors_are_both_fused(tmp_path):
     assert heading_error(both) < np.radians(0.5)
     assert np.all(both.flags[0] & F_VEC_USED) and np.all(both.flags[0] & F_VEC2_USED)
     assert not (alone.flags[0] & F_VEC2_USED).any()
-    assert np.isfinite(both.nis[0, :, NIS_VEC]).all() and np.isfinite(both.nis[0, :, NIS_VEC2]).all()
+    assert np.isfinite(both.nis[0, :, NIS_VEC]).all()
+    assert np.isfinite(both.nis[0, :, NIS_VEC2]).all()
     np.testing.assert_allclose(swapped.quaternion[0, -1], both.quaternion[0, -1], atol=1e-6)
     meta = estimate_to_disk(log, tmp_path / "long", grav, mag, config=cfg, initial=start,
                             chunk=700)
