@@ -431,19 +431,21 @@ def test_estimate_smooths_a_recorded_trial_by_default(tmp_path, capsys):
 
 
 def test_estimate_too_long_to_smooth_is_causal_and_says_so(tmp_path, capsys, monkeypatch):
-    """A log longer than SMOOTH_MAX_SAMPLES is estimated causally with a note; `--smooth`
-    on it is refused, naming the limit and `--causal`; `--smooth --causal` is refused."""
+    """A log longer than the smoothing limit is estimated causally with a note; `--smooth`
+    on it is refused, naming the limit and `--causal`; `--smooth --causal` is refused.  The
+    limit is SMOOTH_MAX_SAMPLES for a 6-state filter, times (6/n)^2: this log has GNSS
+    velocity (the INS's 12 states), so 50 becomes 12."""
     path = _tiny_log(tmp_path)
     monkeypatch.setattr(estimate_cmd, "SMOOTH_MAX_SAMPLES", 50)
     assert main(["estimate", str(path), "--out", str(tmp_path / "a"), "--json", "-q",
                  "--no-plot"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert "smoothed" not in out["estimator"]
-    assert any("causal estimate" in n and "50" in n for n in out["notes"])
+    assert any("causal estimate" in n and "than the 12 that" in n for n in out["notes"])
     assert main(["estimate", str(path), "--out", str(tmp_path / "b"), "-q", "--no-plot",
                  "--smooth"]) == 2
     err = capsys.readouterr().err
-    assert "--smooth" in err and "50" in err and "--causal" in err
+    assert "--smooth" in err and "the 12 that" in err and "--causal" in err
     assert main(["estimate", str(path), "--smooth", "--causal"]) == 2
     assert "not allowed with" in capsys.readouterr().err
 

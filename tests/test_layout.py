@@ -40,8 +40,8 @@ def test_each_model_owns_its_own_block():
 def test_declared_defaults_fill_the_configuration_vector():
     cfg = L.CONFIG.vector()
     assert cfg[L.C_LP_B0] == 1.0  # the low-pass passes everything until Gravity sets it
-    assert cfg[vector.C_ITER] == 1.0
-    assert np.count_nonzero(cfg) == 2
+    assert cfg[vector.C_ITER] == 1.0 and cfg[vector.C_ITER2] == 1.0  # each direct vector's
+    assert np.count_nonzero(cfg) == 3
 
 
 def test_a_late_block_is_refused():
@@ -74,7 +74,7 @@ def test_every_flag_has_a_name_and_one_owner():
 def test_the_health_sources_come_from_the_models():
     src = L.SLOTS.health_sources()
     assert list(src) == ["gravity", "vector", "gnss_velocity", "bias_observation",
-                         "magnetometer", "gnss_heading"]
+                         "magnetometer", "gnss_heading", "vector #2"]
     used, gated, slot, white = src["magnetometer"]
     assert (used, gated, slot, white) == (magnetometer.F_MAG_USED, magnetometer.F_MAG_GATED,
                                           magnetometer.NIS_MAG, False)

@@ -250,3 +250,21 @@ def test_gnss_never_hurts_the_smoothed_attitude(scenario, turbulence):
         e = (est.euler - log.truth["euler"] + np.pi) % (2 * np.pi) - np.pi
         worst[mode] = np.abs(e[..., :2]).max(axis=1).mean(axis=0)
     assert np.all(worst["gnss"] <= worst["gravity"])
+
+
+def test_the_default_smooths_up_to_a_size_that_scales_with_the_states():
+    """``smooth_limit``: SMOOTH_MAX_SAMPLES for a 6-state filter (the covariances of both
+    passes are kept per sample: 868 MiB peak at 300,000 samples, docs/reliability.md), times
+    (6/n)^2 for the INS's 9 or 12 states (the CLI's fallback and its note:
+    ``tests/test_cli.py``)."""
+    import dualarc as da
+    from dualarc.estimators.models import AirDataVelocity, GnssVelocity, Gravity, ZeroRate
+    from dualarc.estimators.smoother import SMOOTH_MAX_SAMPLES, smooth_limit
+
+    assert smooth_limit((Gravity(), ZeroRate())) == SMOOTH_MAX_SAMPLES == 300_000
+    assert smooth_limit((GnssVelocity(), ZeroRate())) == 75_000
+    assert smooth_limit((GnssVelocity(accel_bias=False),)) == 133_333
+    assert smooth_limit((AirDataVelocity(),)) == 75_000
+    log = _log(2.0)[0]
+    est = da.estimate(log, models=(Gravity(), ZeroRate()))
+    assert est.label.startswith("smoothed")
