@@ -176,3 +176,36 @@ def test_gnss_aided_bias_converges_on_a_level_then_manoeuvre_flight():
     sig = est.std[:, -1, 3:6]
     assert np.all(np.abs(err[:, :2]) <= 3 * sig[:, :2])
     assert np.all(3 * sig[:, :2] < 0.05 * DEG)
+
+
+@functools.cache
+def _smoothed_case(name: str, models: str, seed: int) -> C.NeesResult:
+    """:func:`_case`'s flights and initial draws, estimated by the smoother."""
+    rng = np.random.default_rng(seed)
+    kw = dict(runs=RUNS, rng=rng, models=models, smoothed=True)
+    if name == "level-light":
+        return C.monte_carlo(C.level_scenario(30.0), turbulence="light", **kw)
+    if name == "phase3-severe":
+        return C.monte_carlo("phase3", turbulence="severe", **kw)
+    if name == "turn60-calm":
+        return C.monte_carlo("turn60", **kw)
+    raise KeyError(name)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", TEN_SEEDS)
+@pytest.mark.parametrize("name, models, what", [
+    # measured over seeds 1-10 (docs/estimators.md); the smoother's matrix there has the rest
+    ("level-light", "gnss", ("tilt",)),  # bias 8/10
+    ("turn60-calm", "gnss", ("tilt", "bias")),
+    ("phase3-severe", "gnss", ("tilt", "bias")),
+    ("phase3-severe", "air-data", ("tilt", "bias")),
+])
+def test_smoothed_nees_inside_the_99_percent_band_on_ten_seeds(name, models, what, seed):
+    """The smoothed estimate's covariance (issue 20: "the smoothed covariance as consistent as
+    the forward one"): its time-averaged NEES inside ``chi2(dof R)/R`` (99 %) on each of ten
+    seeds, for the aircraft cases with GNSS and air data, whose backward pass runs the same
+    models (the INS and the air-data model reversed)."""
+    s = _smoothed_case(name, models, seed).summary()
+    for w in what:
+        assert s[w]["inside"], (name, models, seed, w, s[w])

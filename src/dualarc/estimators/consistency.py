@@ -224,14 +224,17 @@ def monte_carlo(scenario: Any = "phase3", *, runs: int = 25, rng: np.random.Gene
                 models: str | ModelSet = "none", sensors: str = "thesis",
                 turbulence: Any = None, config: FilterConfig | None = None,
                 skip: float = 0.0, stride: int = 5,
-                log: tuple[Any, np.ndarray, np.ndarray] | None = None) -> NeesResult:
+                log: tuple[Any, np.ndarray, np.ndarray] | None = None,
+                smoothed: bool = False) -> NeesResult:
     """NEES over ``runs`` Monte Carlo runs of ``scenario`` (a name or
     :class:`~dualarc.plant.scenarios.Scenario`) flown by the built-in plant with
     ``turbulence``, sensed with the ``sensors`` preset, estimated with the ``models`` set
     (a key of :data:`MODEL_SETS`, or a function of the log), the initial attitude and bias
     drawn from ``config``'s prior (:func:`draw_initial`).  ``rng`` is split for the plant,
     the sensors and the initial errors.  ``log``: ``(log, q_true, bias_true)`` to use instead
-    of flying the scenario (e.g. :func:`handheld_log`)."""
+    of flying the scenario (e.g. :func:`handheld_log`).  ``smoothed``: the NEES of the
+    smoother's estimate and covariance (:func:`~.smoother.smooth`) instead of the forward
+    filter's."""
     from ..plant.scenarios import run_scenario
     from ..sensors.simulate import measure
 
@@ -247,8 +250,14 @@ def monte_carlo(scenario: Any = "phase3", *, runs: int = 25, rng: np.random.Gene
     b_true = np.broadcast_to(b_true, (*q_true.shape[:-1], 3))
     model_set = MODEL_SETS[models](slog) if isinstance(models, str) else models(slog)
     initial, initial_bias = draw_initial(q_true[:, 0], b_true[:, 0], config, r_init)
-    est = estimate(slog, *model_set, config=config, initial=initial, initial_bias=initial_bias,
-                   covariance="full")
+    if smoothed:
+        from .smoother import smooth
+
+        est = smooth(slog, *model_set, config=config, initial=initial,
+                     initial_bias=initial_bias)
+    else:
+        est = estimate(slog, *model_set, config=config, initial=initial,
+                       initial_bias=initial_bias, covariance="full")
     res = nees(est, q_true, b_true, skip=skip, stride=stride)
     res.info.update(models=[type(m).__name__ for m in model_set], runs=runs,
                     rest_fraction=float(np.mean((est.flags & F_REST) > 0)))
