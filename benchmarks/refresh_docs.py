@@ -483,6 +483,12 @@ CLAIMS: list[Claim] = [
     Claim("readme_default_warm_cpu", "README.md",
           r"`fd2fdc5` \(one compile per kernel\) \|[^|]*\| [\d.]+ s / ([\d.]+) s",
           "default_job", "warm_cpu_s", tolerance=0.25, slow=True),
+    Claim("readme_default_cold_wall", "README.md",
+          r"--warm 1 --wait-quiet 30` \| ([\d.]+) s \| under 120 s", "default_job",
+          "cold_wall_s", tolerance=0.3, slow=True),
+    Claim("readme_default_warm_wall", "README.md",
+          r"the same benchmark's second run \| ([\d.]+) s \| under 45 s", "default_job",
+          "warm_wall_s", tolerance=0.3, slow=True),
 ]
 
 
