@@ -38,22 +38,23 @@ def test_nees_of_the_truth_is_zero_and_draws_follow_the_prior():
 
 
 @functools.cache
-def _case(name: str, models: str, seed: int, seconds: float = 30.0) -> C.NeesResult:
-    """One Monte Carlo case (cached: several tests read the same case)."""
+def _case(name: str, models: str, seed: int, seconds: float = 30.0,
+          smoothed: bool = False) -> C.NeesResult:
+    """One Monte Carlo case (cached: several tests read the same case); ``smoothed``: the
+    same flights and initial draws, estimated by the smoother."""
     rng = np.random.default_rng(seed)
+    kw = dict(runs=RUNS, models=models, smoothed=smoothed)
     if name == "level-calm":
-        return C.monte_carlo(C.level_scenario(seconds), runs=RUNS, rng=rng, models=models)
+        return C.monte_carlo(C.level_scenario(seconds), rng=rng, **kw)
     if name == "level-light":
-        return C.monte_carlo(C.level_scenario(seconds), runs=RUNS, rng=rng, models=models,
-                             turbulence="light")
+        return C.monte_carlo(C.level_scenario(seconds), rng=rng, turbulence="light", **kw)
     if name == "phase3-severe":
-        return C.monte_carlo("phase3", runs=RUNS, rng=rng, models=models, turbulence="severe")
+        return C.monte_carlo("phase3", rng=rng, turbulence="severe", **kw)
     if name == "turn60-calm":
-        return C.monte_carlo("turn60", runs=RUNS, rng=rng, models=models)
+        return C.monte_carlo("turn60", rng=rng, **kw)
     if name == "handheld":
         r_log, r_est = rng.spawn(2)
-        return C.monte_carlo(runs=RUNS, rng=r_est, models=models,
-                             log=C.handheld_log(RUNS, r_log))
+        return C.monte_carlo(rng=r_est, log=C.handheld_log(RUNS, r_log), **kw)
     raise KeyError(name)
 
 
@@ -178,19 +179,6 @@ def test_gnss_aided_bias_converges_on_a_level_then_manoeuvre_flight():
     assert np.all(3 * sig[:, :2] < 0.05 * DEG)
 
 
-@functools.cache
-def _smoothed_case(name: str, models: str, seed: int) -> C.NeesResult:
-    """:func:`_case`'s flights and initial draws, estimated by the smoother."""
-    rng = np.random.default_rng(seed)
-    kw = dict(runs=RUNS, rng=rng, models=models, smoothed=True)
-    if name == "level-light":
-        return C.monte_carlo(C.level_scenario(30.0), turbulence="light", **kw)
-    if name == "phase3-severe":
-        return C.monte_carlo("phase3", turbulence="severe", **kw)
-    if name == "turn60-calm":
-        return C.monte_carlo("turn60", **kw)
-    raise KeyError(name)
-
 
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", TEN_SEEDS)
@@ -206,6 +194,6 @@ def test_smoothed_nees_inside_the_99_percent_band_on_ten_seeds(name, models, wha
     the forward one"): its time-averaged NEES inside ``chi2(dof R)/R`` (99 %) on each of ten
     seeds, for the aircraft cases with GNSS and air data, whose backward pass runs the same
     models (the INS and the air-data model reversed)."""
-    s = _smoothed_case(name, models, seed).summary()
+    s = _case(name, models, seed, smoothed=True).summary()
     for w in what:
         assert s[w]["inside"], (name, models, seed, w, s[w])

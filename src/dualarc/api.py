@@ -24,7 +24,7 @@ from .attitude import quat_conjugate, quat_multiply, quat_to_rotvec
 from .estimators.attitude_estimate import AttitudeEstimate
 from .estimators.filter import default_models
 from .estimators.filter import estimate as filter_estimate
-from .estimators.smoother import smooth, smooth_limit
+from .estimators.smoother import causal_note, smooth, smooth_limit
 from .estimators.streaming import StreamingFilter
 from .sensors.log import CSV_COLUMNS, SensorLog
 from .validation import as_array, choice, describe
@@ -196,14 +196,13 @@ def _estimated(log: SensorLog, models: tuple[Any, ...], config: Any, smoother: b
         raise TypeError(f"da.estimate: argument 'smoother' must be True or False; got "
                         f"{smoother!r}")
     total = log.n_runs * log.n_samples
-    limit = smooth_limit(tuple(models) or default_models(log))
+    models = tuple(models) or default_models(log)
+    limit = smooth_limit(models)
     if smoother and total <= limit:
         return smooth(log, *models, config=config)
     est = filter_estimate(log, *models, config=config)
     if smoother:
-        est.metadata.setdefault("notes", []).append(
-            f"causal estimate: the log has {total} samples, more than the {limit} that are "
-            "smoothed in memory with these models")
+        est.metadata.setdefault("notes", []).append(causal_note(total, limit))
     return est
 
 

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
-from ..estimators.smoother import SMOOTH_MAX_SAMPLES, smooth_limit
+from ..estimators.smoother import SMOOTH_MAX_SAMPLES, causal_note, smooth_limit
 from ..kernels import JOBS, compile_progress
 from ..outputs import Staging, check_out
 from ..progress import Progress
@@ -404,8 +404,7 @@ def _smoothing(args: argparse.Namespace, log: Any, models: Any) -> tuple[bool, s
     total = log.n_runs * log.n_samples
     limit = smooth_limit(models, SMOOTH_MAX_SAMPLES)
     if total > limit:
-        return False, (f"causal estimate: the log has {total} samples, more than the {limit} "
-                       "that are smoothed in memory with these models")
+        return False, causal_note(total, limit)
     return True, ""
 
 

@@ -710,8 +710,6 @@ def initial_conditions(log: Any, inputs: KernelInputs, config: FilterConfig,
         yaw = np.zeros(b)
         if inputs.get(COL_VEL_Y) is not None:
             yaw, ok = _course(inputs.get(COL_VEL_Y) if y_vel is None else y_vel)
-            if _meta(log).get("time_reversed"):
-                yaw = yaw + math.pi
             if np.any(ok):
                 heading_from = "GNSS course of the first fix faster than 5 m/s"
         elif inputs.get(COL_MAG) is not None:

@@ -126,8 +126,8 @@ from .models import (
     ZeroRate,
 )
 
-__all__ = ["FUSIONS", "REVERSIBLE_MODELS", "SMOOTH_MAX_SAMPLES", "reversed_log", "smooth",
-           "smooth_limit"]
+__all__ = ["FUSIONS", "REVERSIBLE_MODELS", "SMOOTH_MAX_SAMPLES", "causal_note", "reversed_log",
+           "smooth", "smooth_limit"]
 
 #: Samples (runs x samples) of a 6-state filter up to which ``dualarc estimate`` and
 #: ``dualarc.estimate`` smooth by default; a longer log is estimated causally, with a note
@@ -148,6 +148,12 @@ def smooth_limit(models: tuple[MeasurementModel, ...], base: int = SMOOTH_MAX_SA
         elif "error states 9:12" in m.claims:
             n = 12
     return int(base * (6.0 / n) ** 2)
+
+
+def causal_note(samples: int, limit: int) -> str:
+    """What a log too long to smooth (``samples`` > ``limit``) is told."""
+    return (f"causal estimate: the log has {samples} samples, more than the {limit} that are "
+            "smoothed in memory with these models")
 
 #: Model types whose observation is the same physics backward in time (exact types: a
 #: subclass such as ``AirData`` does not reverse with a sign).
