@@ -55,13 +55,14 @@ import zlib
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from ..units import DEG, G0
 from ..validation import choice, describe, positive
 from .array import AccelerometerArray
+from .blocks import BlockArray
 from .plausibility import (
     ACCEL_OUTLIER_LIMIT,
     GYRO_DEG_LIMIT,
@@ -72,8 +73,8 @@ from .plausibility import (
     time_unit_problem,
 )
 
-__all__ = ["CSV_COLUMNS", "GRAVITY_RANGE", "UNITS", "SensorLog", "SensorLogWarning",
-           "add_warning", "read_text"]
+__all__ = ["CSV_COLUMNS", "GRAVITY_RANGE", "UNITS", "BlockSensorLog", "SensorLog",
+           "SensorLogWarning", "add_warning", "read_text"]
 
 #: Units of every field, recorded in the metadata of the logs this module builds.
 UNITS: dict[str, str] = {
@@ -349,28 +350,73 @@ def _sample_blocks(arr: np.ndarray) -> Iterator[np.ndarray]:
         yield arr[:, s0 : s0 + CHECK_BLOCK]
 
 
-def _field_array(name: str, value: Any, shape: tuple[int | None, ...], *, nan: bool) -> np.ndarray:
-    """Float array of the given shape (None: free) with a message naming the SensorLog field."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(
-            f"SensorLog field '{name}' must be numeric; got {describe(value)}"
-        ) from exc
+def _field_array(name: str, value: Any, shape: tuple[int | None, ...], *, nan: bool,
+                 blocks: bool = False, rows: bool = False, unit: bool = False) -> Any:
+    """Float array of the given shape (None: free) with a message naming the SensorLog field,
+    checked in one pass over its blocks: no infinite value, no NaN unless ``nan``, with
+    ``rows`` no row partly NaN, with ``unit`` finite rows of unit length (quaternions).  With
+    ``blocks`` a :class:`~dualarc.sensors.blocks.BlockArray` is taken as it is (read block by
+    block for the checks)."""
+    if isinstance(value, BlockArray):
+        if not blocks:
+            raise TypeError(f"SensorLog field '{name}' is {value!r}, a field read block by "
+                            "block: a BlockSensorLog holds such fields (gyro, accel, "
+                            "magnetometer, reference_quaternion, truth), a SensorLog arrays")
+        arr = value
+    else:
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise TypeError(
+                f"SensorLog field '{name}' must be numeric; got {describe(value)}"
+            ) from exc
     ok = arr.ndim == len(shape) and all(s is None or s == d for s, d in zip(shape, arr.shape,
                                                                              strict=False))
     if not ok:
         want = "(" + ", ".join("?" if s is None else str(s) for s in shape) + ")"
         raise ValueError(f"SensorLog field '{name}' must have shape {want}; got {arr.shape}")
-    if any(np.any(np.isinf(b)) for b in _sample_blocks(arr)):
+    found = _scan(arr, rows=rows, unit=unit)
+    if found["inf"]:
         raise ValueError(f"SensorLog field '{name}' must not hold infinite values")
-    if not nan and any(np.any(np.isnan(b)) for b in _sample_blocks(arr)):
-        bad = sum(int(np.count_nonzero(np.isnan(b))) for b in _sample_blocks(arr))
+    if not nan and found["nan"]:
         raise ValueError(
-            f"SensorLog field '{name}' holds {bad} NaN value(s); missing samples are accepted "
-            "only with metadata['allow_missing'] = True"
+            f"SensorLog field '{name}' holds {found['nan']} NaN value(s); missing samples are "
+            "accepted only with metadata['allow_missing'] = True"
+        )
+    if found["partly"]:
+        raise ValueError(
+            f"SensorLog field '{name}' has {found['partly']} row(s) partly NaN; a row is "
+            "either complete or all NaN (no fix / no reference)"
+        )
+    if found["off_unit"]:
+        raise ValueError(
+            f"SensorLog field '{name}' must hold unit quaternions (scalar "
+            f"first, |q| = 1 to {QUAT_NORM_TOL:g}); {found['off_unit']} row(s) have |q| "
+            f"from {found['lo']:.6g} to {found['hi']:.6g}"
         )
     return arr
+
+
+def _scan(arr: Any, *, rows: bool, unit: bool) -> dict[str, Any]:
+    """One pass over the blocks of ``arr``: whether it holds an infinite value, its NaN
+    values, (``rows``) its rows partly NaN, (``unit``) its finite rows off unit length by
+    more than :data:`QUAT_NORM_TOL` and their least and largest norms."""
+    out: dict[str, Any] = {"inf": False, "nan": 0, "partly": 0, "off_unit": 0,
+                           "lo": math.inf, "hi": -math.inf}
+    for blk in _sample_blocks(arr):
+        out["inf"] = out["inf"] or bool(np.any(np.isinf(blk)))
+        nan = np.isnan(blk)
+        out["nan"] += int(np.count_nonzero(nan))
+        if rows and out["nan"]:
+            out["partly"] += int(np.count_nonzero(nan.any(axis=-1) & ~nan.all(axis=-1)))
+        if unit:
+            norm = np.linalg.norm(blk, axis=-1)
+            bad = np.isfinite(norm) & (np.abs(norm - 1.0) > QUAT_NORM_TOL)
+            if np.any(bad):
+                out["off_unit"] += int(bad.sum())
+                out["lo"] = min(out["lo"], float(norm[bad].min()))
+                out["hi"] = max(out["hi"], float(norm[bad].max()))
+    return out
 
 
 #: Bytes of text decoded and split into lines at a time by the CSV reader.
@@ -526,35 +572,6 @@ def _stacked(col: dict[str, np.ndarray],
     return out
 
 
-def _nan_rows(name: str, arr: np.ndarray) -> None:
-    partly = 0
-    for blk in _sample_blocks(arr):
-        nan = np.isnan(blk)
-        partly += int(np.count_nonzero(nan.any(axis=-1) & ~nan.all(axis=-1)))
-    if partly:
-        raise ValueError(
-            f"SensorLog field '{name}' has {partly} row(s) partly NaN; a row is "
-            "either complete or all NaN (no fix / no reference)"
-        )
-
-
-def _unit_rows(q: np.ndarray) -> None:
-    """Refuse a reference quaternion (B, N, 4) whose finite rows are not of unit length."""
-    count, lo, hi = 0, math.inf, -math.inf
-    for blk in _sample_blocks(q):
-        norm = np.linalg.norm(blk, axis=-1)
-        bad = np.isfinite(norm) & (np.abs(norm - 1.0) > QUAT_NORM_TOL)
-        if np.any(bad):
-            count += int(bad.sum())
-            lo, hi = min(lo, float(norm[bad].min())), max(hi, float(norm[bad].max()))
-    if count:
-        raise ValueError(
-            "SensorLog field 'reference_quaternion' must hold unit quaternions (scalar "
-            f"first, |q| = 1 to {QUAT_NORM_TOL:g}); {count} row(s) have |q| "
-            f"from {lo:.6g} to {hi:.6g}"
-        )
-
-
 def _json_default(obj: Any) -> Any:
     if isinstance(obj, np.ndarray):
         return obj.tolist()
@@ -585,6 +602,8 @@ class SensorLog:
     magnetometer: np.ndarray | None = None
     truth: Mapping[str, np.ndarray] = field(default_factory=dict)
     metadata: Mapping[str, Any] = field(default_factory=dict)
+    #: Whether the fields may be read block by block (:class:`BlockSensorLog`).
+    block_fields: ClassVar[bool] = False
 
     # ------------------------------------------------------------------ validation
     def __post_init__(self) -> None:
@@ -617,11 +636,12 @@ class SensorLog:
             # one recording given as (N, 3) arrays (as vqf, imufusion and ahrs take it): add
             # the batch axis to every per-sample field
             self._add_batch_axis(n)
-        gyro = _field_array("gyro", self.gyro, (None, n, 3), nan=missing_ok)
+        blocks = self.block_fields
+        gyro = _field_array("gyro", self.gyro, (None, n, 3), nan=missing_ok, blocks=blocks)
         b = gyro.shape[0]
         if b < 1:
             raise ValueError("SensorLog field 'gyro' must hold at least one run (B >= 1)")
-        accel = _field_array("accel", self.accel, (b, n, 3), nan=missing_ok)
+        accel = _field_array("accel", self.accel, (b, n, 3), nan=missing_ok, blocks=blocks)
         set_(self, "time", t)
         set_(self, "gyro", gyro)
         set_(self, "accel", accel)
@@ -642,18 +662,16 @@ class SensorLog:
             if val is not None:
                 set_(self, name, _field_array(name, val, (b, n), nan=missing_ok))
         if self.gnss_velocity is not None:
-            g = _field_array("gnss_velocity", self.gnss_velocity, (b, n, 3), nan=True)
-            _nan_rows("gnss_velocity", g)
+            g = _field_array("gnss_velocity", self.gnss_velocity, (b, n, 3), nan=True,
+                             rows=True)
             set_(self, "gnss_velocity", g)
         if self.magnetometer is not None:
-            mag = _field_array("magnetometer", self.magnetometer, (b, n, 3), nan=True)
-            _nan_rows("magnetometer", mag)
+            mag = _field_array("magnetometer", self.magnetometer, (b, n, 3), nan=True,
+                               blocks=blocks, rows=True)
             set_(self, "magnetometer", mag)
         if self.reference_quaternion is not None:
             q = _field_array("reference_quaternion", self.reference_quaternion, (b, n, 4),
-                             nan=True)
-            _nan_rows("reference_quaternion", q)
-            _unit_rows(q)
+                             nan=True, blocks=blocks, rows=True, unit=True)
             set_(self, "reference_quaternion", q)
         if self.saturated is not None:
             if self.array is None:
@@ -676,7 +694,7 @@ class SensorLog:
             )
         truth: dict[str, np.ndarray] = {}
         for key, val in self.truth.items():
-            arr = np.asarray(val)
+            arr = val if blocks and isinstance(val, BlockArray) else np.asarray(val)
             if not isinstance(key, str) or arr.ndim < 1 or arr.shape[0] != b:
                 raise ValueError(
                     f"SensorLog field 'truth[{key!r}]' must be a batch-first array with B={b} "
@@ -831,7 +849,7 @@ class SensorLog:
         opt = [n for n in ("array", "airspeed", "alpha", "beta", "gnss_velocity",
                            "reference_quaternion", "saturated", "magnetometer")
                if getattr(self, n) is not None]
-        return (f"SensorLog(B={self.n_runs}, N={self.n_samples}, dt={self.dt:g} s, "
+        return (f"{type(self).__name__}(B={self.n_runs}, N={self.n_samples}, dt={self.dt:g} s, "
                 f"optional={opt}, truth={sorted(self.truth)})")
 
     def run(self, index: int) -> SensorLog:
@@ -1247,3 +1265,37 @@ class SensorLog:
                 except RecursionError:
                     raise _too_deep(f"{path}: entry 'geometry'") from None
         return kw
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class BlockSensorLog(SensorLog):
+    """A :class:`SensorLog` of one run whose per-sample fields are read from their file block
+    by block (:class:`~dualarc.sensors.blocks.BlockArray`: ``gyro``, ``accel``,
+    ``magnetometer``, ``reference_quaternion`` and ``truth`` entries; ``time`` and the
+    other fields are arrays), for a log too long to hold in memory
+    (``dualarc.readers.read_log_in_blocks``).  It is checked as a SensorLog is (every check,
+    block by block: infinite and NaN values, partly NaN rows, unit reference quaternions, the
+    units and plausibility), and read by what reads a log slice by slice
+    (``dualarc.estimators.filter.estimate_to_disk``, the metrics of a chunked estimate).
+    What needs its fields whole refuses it with a ``TypeError``: the one-shot ``estimate``
+    and the smoother (``np.asarray`` of a field), and :meth:`run`, :meth:`save`,
+    :meth:`to_csv`, :meth:`to_dataframe` here."""
+
+    block_fields: ClassVar[bool] = True
+
+    def _whole(self, what: str) -> TypeError:
+        return TypeError(f"BlockSensorLog.{what}: the log ({self.n_samples} samples) is read "
+                         "from its file block by block and not held in memory; read it with "
+                         "dualarc.read_log for that")
+
+    def run(self, index: int) -> SensorLog:
+        raise self._whole("run")
+
+    def save(self, path: str | Path) -> Path:
+        raise self._whole("save")
+
+    def to_csv(self, path: str | Path, *, run: int | None = None) -> Path:
+        raise self._whole("to_csv")
+
+    def to_dataframe(self, run: int | None = None):
+        raise self._whole("to_dataframe")

@@ -325,7 +325,7 @@ def gyro_unit_evidence(time: np.ndarray, gyro: np.ndarray, accel: np.ndarray, *,
     sel = None if n <= MAX_WINDOW_SAMPLES else _spread(n, wlen)
     noises, calms = [], []
     for b in runs:
-        w = gyro[b] if sel is None else gyro[b][sel]
+        w = gyro[b][:] if sel is None else gyro[b][sel]  # an array (of a block-read log too)
         noise = _robust_noise(w)
         if noise is not None:
             noises.append(noise)
