@@ -33,6 +33,7 @@ from .._jit import kernel_input
 from .._jit import njit as _njit
 from ..attitude import euler_to_quat, quat_rotate, quat_to_dcm, quat_to_euler, tilt_angle
 from ..provenance import TRUTH_FED
+from ..sensors.blocks import sliceable
 from ..units import DEG, G0
 from ..validation import as_array, choice, positive
 from . import filter_core as L
@@ -330,7 +331,7 @@ def _specific_force(log: Any, convert: bool = True) -> tuple[np.ndarray, float, 
     """Specific force at the CG (B, N, 3), its per-component noise std, and the number of
     accelerometers behind it: the least-squares combination of every accelerometer when the log
     carries an array, else the centre triad (``convert=False``: the log's own array, whatever
-    its float type, converted slice by slice by the caller)."""
+    its float type, or its block-read field, converted slice by slice by the caller)."""
     meta = _meta(log)
     s = float(meta.get("accel_noise_std") or DEFAULT_ACCEL_NOISE)
     if getattr(log, "array", None) is not None and getattr(log, "geometry", None) is not None:
@@ -340,7 +341,7 @@ def _specific_force(log: Any, convert: bool = True) -> tuple[np.ndarray, float, 
         m = int(log.geometry.M)
         std = float(np.sqrt(np.nanmedian(np.trace(cov, axis1=-2, axis2=-1)) / 3.0))
         return f, std, m
-    return (np.asarray(log.accel, dtype=float) if convert else np.asarray(log.accel)), s, 3
+    return (np.asarray(log.accel, dtype=float) if convert else sliceable(log.accel)), s, 3
 
 
 #: Defaults of the spec-derived fields for a log without a sensor spec.
@@ -811,7 +812,7 @@ def _reference_warnings_on_disk(folder: Any, log: Any, n_s: int) -> list[str]:
         return []
     step = max(1, n_s // 200_000)
     q = load_every_kth(folder / "quaternion.npy", step)
-    return _reference_warnings(q, np.asarray(ref)[:, ::step])
+    return _reference_warnings(q, sliceable(ref)[:, ::step])
 
 
 def load_every_kth(path: Any, k: int, *, block: int = 262_144) -> np.ndarray:
@@ -1208,7 +1209,7 @@ class _Slicer:
         check_claims(models)
         self.log, self.models, self.config = log, models, config
         self.t = as_array("log.time", log.time, ndim=1)
-        self.gyro = np.asarray(log.gyro)
+        self.gyro = sliceable(log.gyro)  # an array, or a field read block by block
         self.b, self.n = self.gyro.shape[:2]
         if self.n > 1:
             d = np.diff(self.t)
@@ -1340,7 +1341,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     # the initial state from the first samples (0.1 s) of every run, as estimate() takes it
     head = sl.inputs(range(b), 0, min(n_s, max(3, min(n_s, round(0.1 / sl.dt)))),
                      [sl.fresh() for _ in range(b)])
-    y_vel = None if head.get(COL_VEL_Y) is None else np.asarray(log.gnss_velocity)
+    y_vel = None if head.get(COL_VEL_Y) is None else sliceable(log.gnss_velocity)
     x0, P0, heading_from = initial_conditions(
         log, head, config, tuple(models), initial, initial_bias, y_vel=y_vel,
         level=None if initial is not None else sl.level(level_samples(head), chunk))

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from ...sensors.blocks import BlockArray
 from ..filter_core import COLUMNS
 
 
@@ -176,8 +177,10 @@ def per_sample_vectors(name: str, values: Any, inputs: KernelInputs,
                         whole: bool = False) -> np.ndarray:
     """``values`` as (B, N, 3): given as (B, N, 3) or, for a single run, (N, 3), for the whole
     log; returns ``inputs``' slice of it (``whole``: all of it).  Values already of the
-    slice's shape (a model handing its slice on to another) are taken as they are."""
-    y = np.asarray(values, dtype=float)
+    slice's shape (a model handing its slice on to another) are taken as they are; a log's
+    field read block by block (:class:`~dualarc.sensors.blocks.BlockArray`) stays one (its
+    slices are read when taken)."""
+    y = values if isinstance(values, BlockArray) else np.asarray(values, dtype=float)
     if y.ndim == 2:
         y = y[None]
     if inputs.log_shape is not None and y.shape == (inputs.b, inputs.n_samples, 3):
