@@ -26,6 +26,7 @@ from .estimators.filter import default_models
 from .estimators.filter import estimate as filter_estimate
 from .estimators.smoother import causal_note, smooth, smooth_limit
 from .estimators.streaming import StreamingFilter
+from .sensors.blocks import BlockArray
 from .sensors.log import CSV_COLUMNS, SensorLog
 from .validation import as_array, choice, describe
 
@@ -156,7 +157,8 @@ def _log_from_dataframe(df: Any, rate_hz: float | None, metadata: Any) -> Sensor
 def log_in_body(log: SensorLog, frame: Any) -> SensorLog:
     """``log`` with its sensor-axis fields (gyro, accelerometer, magnetometer, the body axes
     of the reference quaternion) turned from ``frame`` into body FRD (``log`` itself for
-    ``"FRD"``); the new log's metadata records ``input_frame``."""
+    ``"FRD"``; a log read block by block turned block by block as it is read); the new
+    log's metadata records ``input_frame``."""
     R = F.sensor_to_body(frame)
     meta = dict(log.metadata)
     label = F.frame_label(frame)
@@ -168,16 +170,24 @@ def log_in_body(log: SensorLog, frame: Any) -> SensorLog:
                          "the triad's axes into body FRD first (dualarc.frames.vectors_to_body)")
     meta["input_frame"] = label
     meta["frame"] = "FRD"
+    def turned(x: Any, fn: Any) -> Any:
+        # a field read block by block is turned block by block, as it is read
+        if isinstance(x, BlockArray):
+            return x.map(lambda blk: np.asarray(fn(blk), dtype=float))
+        return fn(x)
+
     changes: dict[str, Any] = {
-        "gyro": F.vectors_to_body(log.gyro, frame, "gyro"),
-        "accel": F.vectors_to_body(log.accel, frame, "accel"),
+        "gyro": turned(log.gyro, lambda v: F.vectors_to_body(v, frame, "gyro")),
+        "accel": turned(log.accel, lambda v: F.vectors_to_body(v, frame, "accel")),
         "metadata": meta,
     }
     if log.magnetometer is not None:
-        changes["magnetometer"] = F.vectors_to_body(log.magnetometer, frame, "mag")
+        changes["magnetometer"] = turned(log.magnetometer,
+                                         lambda v: F.vectors_to_body(v, frame, "mag"))
     if log.reference_quaternion is not None:
-        changes["reference_quaternion"] = F.quaternion_from_frames(
-            log.reference_quaternion, frame, "NED", "wxyz")
+        changes["reference_quaternion"] = turned(
+            log.reference_quaternion,
+            lambda q: F.quaternion_from_frames(q, frame, "NED", "wxyz"))
     return dataclasses.replace(log, **changes)
 
 

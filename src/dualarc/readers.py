@@ -45,8 +45,7 @@ from __future__ import annotations
 import contextlib
 import io
 import math
-import struct
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -60,19 +59,26 @@ from .readers_base import (
     QUAT_RENORM_TOL,
     ROW_BLOCK,
     build_log,
+    check_unit_quaternions,
     hemisphere_components,
     increasing_order,
     interp_components,
     missing_extra,
+    normalise_rows,
     require_file,
     unit_quaternions,
 )
+from .readers_blocks import H5Rows, UlogRecords, record_dtype, walk_ulog
 from .readers_ros import read_rosbag
-from .sensors.log import UNITS, SensorLog, add_warning
+from .sensors.blocks import BLOCK, BlockArray
+from .sensors.log import UNITS, BlockSensorLog, SensorLog, add_warning
 from .units import to_deg
 
 __all__ = [
+    "BLOCK_FORMATS",
     "BROAD_CITATION",
+    "H5_MAX_CHUNK_ROWS",
+    "PX4_TOPICS",
     "Q_BODY_TO_IMU",
     "Q_ENU_TO_NED",
     "SUPPORTED_FORMATS",
@@ -86,8 +92,11 @@ __all__ = [
     "log_format",
     "read_ardupilot",
     "read_broad",
+    "read_broad_blocks",
     "read_log",
+    "read_log_in_blocks",
     "read_px4",
+    "read_px4_blocks",
     "read_rosbag",
 ]
 
@@ -217,89 +226,32 @@ def read_broad(path: str | Path) -> SensorLog:
       estimators take their default tuning.
     * ``magnetometer`` = ``C imu_mag`` (uT, body frame) when the file has it; the default models
       then include :class:`~dualarc.estimators.models.Magnetometer` (heading).
+
+    :func:`read_broad_blocks` reads the same trial block by block (a long one).
     """
     path = require_file(path)
-    try:
-        import h5py
-    except ImportError as exc:
-        raise missing_extra("h5py", "BROAD HDF5 files") from exc
-    meta: dict[str, Any] = {}
-    try:
-        fh = h5py.File(path, "r")
-    except OSError as exc:
-        raise ValueError(f"{path}: cannot be read as an HDF5 file ({exc}); is it a BROAD "
-                         "trial, complete and not corrupted?") from None
+    fh, h5py = _broad_open(path)
     try:
         with fh:
-            _refuse_foreign_links(path, fh, h5py)
-            missing = [k for k in ("imu_gyr", "imu_acc", "opt_quat", "movement") if k not in fh]
-            if missing or "sampling_rate" not in fh.attrs:
-                raise ValueError(
-                    f"{path}: not a BROAD trial (missing {missing or ['attribute sampling_rate']})"
-                )
-            arrays = {k: np.asarray(fh[k][()]) for k in
-                      ("imu_gyr", "imu_acc", "opt_quat", "movement", "opt_pos", "imu_mag")
-                      if k in fh}
-            rate_attr = np.asarray(fh.attrs["sampling_rate"])
-            info = fh.attrs.get("info", "")
+            rate_attr, info = _broad_layout(path, fh, h5py)
+            arrays = {k: np.asarray(fh[k][()]) for k in _BROAD_DATASETS if k in fh}
     except (OSError, KeyError, RuntimeError) as exc:
         raise ValueError(f"{path}: the HDF5 file cannot be read, truncated or corrupted "
                          f"({type(exc).__name__}: {exc})") from None
-    shapes = {"imu_gyr": 3, "imu_acc": 3, "opt_quat": 4, "movement": None, "opt_pos": 3,
-              "imu_mag": 3}
-    for key, width in shapes.items():
-        if key not in arrays:
-            continue
-        a = arrays[key]
-        want = (None,) if width is None else (None, width)
-        if a.ndim != len(want) or (width is not None and a.shape[1] != width):
-            shape = "(N,)" if width is None else f"(N, {width})"
-            raise ValueError(f"{path}: dataset '{key}' must have shape {shape}; got {a.shape}")
-        if key != "movement" and not np.issubdtype(a.dtype, np.number):
-            raise ValueError(f"{path}: dataset '{key}' must be numeric; got dtype {a.dtype}")
-    try:
-        rate = float(rate_attr.item()) if rate_attr.size == 1 else math.nan
-    except (TypeError, ValueError):
-        rate = math.nan
-    if not (math.isfinite(rate) and rate > 0.0):
-        raise ValueError(f"{path}: attribute 'sampling_rate' must be a finite positive rate in "
-                         f"Hz (BROAD trials: 285.714); got {rate_attr.tolist()!r}")
+    _broad_shapes(path, arrays)
+    rate = _broad_rate(path, rate_attr)
     # float64 datasets are taken as they are (no copy: a long trial's arrays are large)
     gyro = np.asarray(arrays["imu_gyr"], dtype=float)
     accel = np.asarray(arrays["imu_acc"], dtype=float)
     movement = arrays["movement"].astype(bool)
-    n = gyro.shape[0]
-    lengths = {"imu_gyr": n, "imu_acc": accel.shape[0], "movement": movement.shape[0]}
-    if "imu_mag" in arrays:
-        lengths["imu_mag"] = arrays["imu_mag"].shape[0]
-    if len(set(lengths.values())) != 1:
-        raise ValueError(f"{path}: datasets of unequal length {lengths}: the IMU samples and "
-                         "the movement mask must have one row per sample")
-    if n < 2:
-        raise ValueError(f"{path}: {n} IMU sample(s); a trial needs at least 2")
+    n = _broad_length(path, {k: arrays[k].shape[0] for k in _BROAD_PER_SAMPLE if k in arrays})
+    meta: dict[str, Any] = {}
     q_opt = np.asarray(arrays.pop("opt_quat"), dtype=float)
     pos = np.asarray(arrays.pop("opt_pos"), dtype=float) if "opt_pos" in arrays else None
-    for key, a in (("opt_quat", q_opt), ("opt_pos", pos)):
-        if a is None or a.shape[0] == n:
-            continue
-        if a.shape[0] > n:
-            raise ValueError(
-                f"{path}: dataset '{key}' has {a.shape[0]} rows, more than the {n} IMU samples; "
-                "the optical reference cannot be aligned with the IMU")
-        short = n - a.shape[0]
-        meta.setdefault("reference_short_by", {})[key] = short
-        add_warning(meta, (
-            f"{key} has {a.shape[0]} rows for {n} IMU samples: the last {short} sample(s) "
-            f"({short / rate:.3g} s) have no reference (NaN), "
-            "metadata['reference_short_by']"), stacklevel=3)
-        padded = np.full((n, a.shape[1]), np.nan)
-        padded[: a.shape[0]] = a
-        if key == "opt_quat":
-            q_opt = padded
-        else:
-            pos = padded
-    if isinstance(info, bytes):
-        info = info.decode("utf-8", "replace")
+    if _broad_short(path, "opt_quat", q_opt.shape[0], n, rate, meta):
+        q_opt = _padded(q_opt, n)
+    if pos is not None and _broad_short(path, "opt_pos", pos.shape[0], n, rate, meta):
+        pos = _padded(pos, n)
     time = np.arange(n, dtype=float) / rate
 
     # IMU (z up) -> body (z down): y and z negated, in place (exact: sign changes only)
@@ -310,10 +262,7 @@ def read_broad(path: str | Path) -> SensorLog:
     q_ref = unit_quaternions(path, q_opt, "opt_quat", meta)
     del q_opt
     for s0 in range(0, n, ROW_BLOCK):  # row by row: block by block, in place
-        blk, ok_b = q_ref[s0 : s0 + ROW_BLOCK], ok[s0 : s0 + ROW_BLOCK]
-        if np.any(ok_b):
-            blk[ok_b] = quat_normalize(quat_multiply(quat_multiply(Q_ENU_TO_NED, blk[ok_b]),
-                                                     Q_BODY_TO_IMU))
+        _broad_reference(q_ref[s0 : s0 + ROW_BLOCK], ok[s0 : s0 + ROW_BLOCK])
 
     rest = ~movement
     for s0 in range(0, n, ROW_BLOCK):  # and both sensors finite, block by block
@@ -322,6 +271,133 @@ def read_broad(path: str | Path) -> SensorLog:
                         & np.all(np.isfinite(accel[s0:s1]), axis=-1))
     noise = _rest_noise(gyro, accel, rest, rate)
     del rest
+    allow_missing = not all(np.all(np.isfinite(x[s0 : s0 + ROW_BLOCK]))
+                            for x in (gyro, accel) for s0 in range(0, n, ROW_BLOCK))
+    _broad_meta(path, meta, rate, noise, {
+        "movement_samples": int(movement.sum()), "reference_missing_samples": int((~ok).sum()),
+        "has_mag": "imu_mag" in arrays, "info": info, "allow_missing": allow_missing})
+    truth: dict[str, np.ndarray] = {"movement": movement[None]}
+    if pos is not None:
+        truth["position_enu"] = pos[None]
+    mag = None
+    if "imu_mag" in arrays:
+        mag = np.array(arrays["imu_mag"], dtype=float)
+        mag[:, 1:] *= -1.0
+        mag = mag[None]
+    return build_log(path, time=time, gyro=gyro[None], accel=accel[None],
+                  reference_quaternion=q_ref[None], magnetometer=mag, truth=truth,
+                  metadata=meta)
+
+
+#: The per-sample datasets of a BROAD trial whose lengths must agree.
+_BROAD_PER_SAMPLE = ("imu_gyr", "imu_acc", "movement", "imu_mag")
+#: Widths of the datasets (None: a vector).
+_BROAD_WIDTHS = {"imu_gyr": 3, "imu_acc": 3, "opt_quat": 4, "movement": None, "opt_pos": 3,
+                 "imu_mag": 3}
+
+
+def _broad_open(path: Path) -> tuple[Any, Any]:
+    """The HDF5 file (open) and the h5py module, or the errors of :func:`read_broad`."""
+    try:
+        import h5py
+    except ImportError as exc:
+        raise missing_extra("h5py", "BROAD HDF5 files") from exc
+    try:
+        return h5py.File(path, "r"), h5py
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot be read as an HDF5 file ({exc}); is it a BROAD "
+                         "trial, complete and not corrupted?") from None
+
+
+def _broad_layout(path: Path, fh: Any, h5py: Any) -> tuple[np.ndarray, Any]:
+    """Refuse a file that is not a BROAD trial (foreign links, missing datasets or the
+    sampling rate); its ``sampling_rate`` attribute and ``info``."""
+    _refuse_foreign_links(path, fh, h5py)
+    missing = [k for k in ("imu_gyr", "imu_acc", "opt_quat", "movement") if k not in fh]
+    if missing or "sampling_rate" not in fh.attrs:
+        raise ValueError(
+            f"{path}: not a BROAD trial (missing {missing or ['attribute sampling_rate']})"
+        )
+    return np.asarray(fh.attrs["sampling_rate"]), fh.attrs.get("info", "")
+
+
+def _broad_shapes(path: Path, data: Mapping[str, Any]) -> None:
+    """Each dataset's shape and type (``data``: arrays or h5py datasets, by name)."""
+    for key, width in _BROAD_WIDTHS.items():
+        if key not in data:
+            continue
+        a = data[key]
+        shape = a.shape if a.shape is not None else ()  # an empty dataspace: no shape
+        want = (None,) if width is None else (None, width)
+        if len(shape) != len(want) or (width is not None and shape[1] != width):
+            text = "(N,)" if width is None else f"(N, {width})"
+            raise ValueError(f"{path}: dataset '{key}' must have shape {text}; got {shape}")
+        if key != "movement" and not np.issubdtype(a.dtype, np.number):
+            raise ValueError(f"{path}: dataset '{key}' must be numeric; got dtype {a.dtype}")
+
+
+def _broad_rate(path: Path, rate_attr: np.ndarray) -> float:
+    try:
+        rate = float(rate_attr.item()) if rate_attr.size == 1 else math.nan
+    except (TypeError, ValueError):
+        rate = math.nan
+    if not (math.isfinite(rate) and rate > 0.0):
+        raise ValueError(f"{path}: attribute 'sampling_rate' must be a finite positive rate in "
+                         f"Hz (BROAD trials: 285.714); got {rate_attr.tolist()!r}")
+    return rate
+
+
+def _broad_length(path: Path, lengths: dict[str, int]) -> int:
+    """The samples of a trial: its per-sample datasets' common length (at least 2)."""
+    if len(set(lengths.values())) != 1:
+        raise ValueError(f"{path}: datasets of unequal length {lengths}: the IMU samples and "
+                         "the movement mask must have one row per sample")
+    n = lengths["imu_gyr"]
+    if n < 2:
+        raise ValueError(f"{path}: {n} IMU sample(s); a trial needs at least 2")
+    return n
+
+
+def _broad_short(path: Path, key: str, rows: int, n: int, rate: float,
+                 meta: dict[str, Any]) -> bool:
+    """Whether the optical dataset ``key`` (``rows`` rows) is shorter than the ``n`` IMU
+    samples (then flagged in ``meta``: its last samples have no reference); a longer one
+    is refused."""
+    if rows > n:
+        raise ValueError(
+            f"{path}: dataset '{key}' has {rows} rows, more than the {n} IMU samples; "
+            "the optical reference cannot be aligned with the IMU")
+    if rows == n:
+        return False
+    short = n - rows
+    meta.setdefault("reference_short_by", {})[key] = short
+    add_warning(meta, (
+        f"{key} has {rows} rows for {n} IMU samples: the last {short} sample(s) "
+        f"({short / rate:.3g} s) have no reference (NaN), "
+        "metadata['reference_short_by']"), stacklevel=4)
+    return True
+
+
+def _padded(a: np.ndarray, n: int) -> np.ndarray:
+    out = np.full((n, a.shape[1]), np.nan)
+    out[: a.shape[0]] = a
+    return out
+
+
+def _broad_reference(blk: np.ndarray, ok: np.ndarray) -> np.ndarray:
+    """Normalised ``opt_quat`` rows ``blk`` (IMU->ENU; ``ok``: the finite ones) as body->NED,
+    in place: ``Q_ENU_TO_NED (x) q (x) Q_BODY_TO_IMU``, renormalised; returned."""
+    if np.any(ok):
+        blk[ok] = quat_normalize(quat_multiply(quat_multiply(Q_ENU_TO_NED, blk[ok]),
+                                               Q_BODY_TO_IMU))
+    return blk
+
+
+def _broad_meta(path: Path, meta: dict[str, Any], rate: float, noise: Any,
+                found: Mapping[str, Any]) -> None:
+    """A trial's metadata into ``meta``: ``noise`` from :func:`_rest_noise`; ``found``: the
+    movement and missing-reference counts, whether it has a magnetometer, its ``info``, and
+    whether samples are missing (``allow_missing``)."""
     if noise is None:
         s_g, s_f = _BROAD_GYRO_NOISE, _BROAD_ACCEL_NOISE
         noise_note = "no rest stretch of 2 s: documented defaults for the myon aktos-t"
@@ -329,9 +405,9 @@ def read_broad(path: str | Path) -> SensorLog:
         s_g, s_f, (a, b) = noise
         noise_note = (f"estimated from the rest samples {a}..{b - 1} "
                       f"({(b - a) / rate:.1f} s, std of first differences / sqrt 2)")
-
-    allow_missing = not all(np.all(np.isfinite(x[s0 : s0 + ROW_BLOCK]))
-                            for x in (gyro, accel) for s0 in range(0, n, ROW_BLOCK))
+    info = found["info"]
+    if isinstance(info, bytes):
+        info = info.decode("utf-8", "replace")
     meta.update({
         "source": f"BROAD benchmark trial {path.stem}",
         "file": str(path),
@@ -359,25 +435,120 @@ def read_broad(path: str | Path) -> SensorLog:
         "gyro_noise_std": s_g,
         "accel_noise_std": s_f,
         "noise_estimate": noise_note,
-        "movement_samples": int(movement.sum()),
-        "reference_missing_samples": int((~ok).sum()),
-        "magnetometer": ("C imu_mag, uT, body frame" if "imu_mag" in arrays
+        "movement_samples": found["movement_samples"],
+        "reference_missing_samples": found["reference_missing_samples"],
+        "magnetometer": ("C imu_mag, uT, body frame" if found["has_mag"]
                          else "none in the file"),
         "info": str(info),
     })
-    if allow_missing:
+    if found["allow_missing"]:
         meta["allow_missing"] = True
-    truth: dict[str, np.ndarray] = {"movement": movement[None]}
-    if pos is not None:
-        truth["position_enu"] = pos[None]
-    mag = None
-    if "imu_mag" in arrays:
-        mag = np.array(arrays["imu_mag"], dtype=float)
-        mag[:, 1:] *= -1.0
-        mag = mag[None]
-    return build_log(path, time=time, gyro=gyro[None], accel=accel[None],
-                  reference_quaternion=q_ref[None], magnetometer=mag, truth=truth,
-                  metadata=meta)
+
+
+#: An HDF5 dataset stored in chunks of more rows than this is read whole (each block read
+#: would inflate a whole chunk again).
+H5_MAX_CHUNK_ROWS = 1 << 20
+
+
+def _z_up_to_body(blk: np.ndarray) -> np.ndarray:
+    """Vectors of BROAD's IMU frame (z up) in the body frame (y and z negated), in place."""
+    blk[:, 1:] *= -1.0
+    return blk
+
+
+def read_broad_blocks(path: str | Path, *, more_than: int = 0,
+                      block: int = BLOCK) -> tuple[BlockSensorLog | None, str]:
+    """:func:`read_broad` block by block, for a trial of more than ``more_than`` samples:
+    ``(log, "")``, the log a :class:`~dualarc.sensors.log.BlockSensorLog` whose gyro,
+    accelerometer, magnetometer, reference and optical position are read from the file
+    ``block`` rows at a time (the time base and the movement mask are held: 9 bytes a
+    sample), with the same values, metadata and checks as :func:`read_broad`'s (the
+    reference's unit check, the rest noise, missing samples: block by block; the rest
+    stretch the noise is measured on is read whole).  ``(None, "")`` for a shorter trial,
+    ``(None, why)`` for one whose datasets are stored in chunks of more than
+    :data:`H5_MAX_CHUNK_ROWS` rows: read those with :func:`read_broad`."""
+    path = require_file(path)
+    fh, h5py = _broad_open(path)
+    try:
+        rate_attr, info = _broad_layout(path, fh, h5py)
+        ds = {k: fh[k] for k in _BROAD_DATASETS if k in fh}
+        _broad_shapes(path, ds)
+        n = int(ds["imu_gyr"].shape[0])
+        chunked = {k: d.chunks[0] for k, d in ds.items() if d.chunks is not None
+                   and d.chunks[0] > H5_MAX_CHUNK_ROWS}
+        if n <= more_than or chunked:
+            fh.close()
+            return None, "" if n <= more_than else (
+                f"{path.name}: its datasets are stored in chunks of {max(chunked.values()):,} "
+                f"rows ({sorted(chunked)}), more than the {H5_MAX_CHUNK_ROWS:,} read block by "
+                "block: read whole")
+        return _broad_blocks(path, ds, rate_attr, info, block), ""  # the file stays open
+    except (OSError, KeyError, RuntimeError) as exc:
+        fh.close()
+        raise ValueError(f"{path}: the HDF5 file cannot be read, truncated or corrupted "
+                         f"({type(exc).__name__}: {exc})") from None
+    except BaseException:
+        fh.close()
+        raise
+
+
+def _broad_blocks(path: Path, ds: Mapping[str, Any], rate_attr: np.ndarray, info: Any,
+                  block: int) -> BlockSensorLog:
+    """The :class:`BlockSensorLog` of :func:`read_broad_blocks` (``ds``: its datasets)."""
+    rate = _broad_rate(path, rate_attr)
+    n = _broad_length(path, {k: int(ds[k].shape[0]) for k in _BROAD_PER_SAMPLE if k in ds})
+    meta: dict[str, Any] = {}
+    _broad_short(path, "opt_quat", int(ds["opt_quat"].shape[0]), n, rate, meta)
+    if "opt_pos" in ds:
+        _broad_short(path, "opt_pos", int(ds["opt_pos"].shape[0]), n, rate, meta)
+
+    def field(key: str, width: int, what: str, fn: Any = None) -> BlockArray:
+        rows = H5Rows(path, ds[key], width)
+        read = rows.read if fn is None else (lambda s0, s1, k: fn(rows.read(s0, s1, k)))
+        return BlockArray(n, (width,), read, what=f"{path.name}: {what}", block=block)
+
+    gyro = field("imu_gyr", 3, "gyro", _z_up_to_body)
+    accel = field("imu_acc", 3, "accel", _z_up_to_body)
+    raw_q = H5Rows(path, ds["opt_quat"], 4)
+    movement = np.empty(n, dtype=bool)
+    missing = [0]
+
+    def first_pass() -> Iterator[tuple[int, np.ndarray]]:  # the movement mask, the reference
+        for s0 in range(0, n, block):
+            s1 = min(n, s0 + block)
+            movement[s0:s1] = np.asarray(ds["movement"][s0:s1]).astype(bool)
+            q = raw_q.read(s0, s1)
+            missing[0] += int(np.count_nonzero(~np.all(np.isfinite(q), axis=-1)))
+            yield s0, q
+
+    check_unit_quaternions(path, first_pass(), "opt_quat", meta)
+
+    def reference(s0: int, s1: int, step: int) -> np.ndarray:
+        q = raw_q.read(s0, s1, step)
+        ok = np.all(np.isfinite(q), axis=-1)
+        return _broad_reference(normalise_rows(q), ok)
+
+    q_ref = BlockArray(n, (4,), reference, what=f"{path.name}: reference", block=block)
+    rest = ~movement
+    allow_missing = False
+    for s0 in range(0, n, block):  # and both sensors finite, block by block
+        s1 = min(n, s0 + block)
+        fin = (np.all(np.isfinite(gyro[0, s0:s1]), axis=-1)
+               & np.all(np.isfinite(accel[0, s0:s1]), axis=-1))
+        rest[s0:s1] &= fin
+        allow_missing |= not bool(np.all(fin))
+    noise = _rest_noise(gyro.run(), accel.run(), rest, rate)
+    del rest
+    _broad_meta(path, meta, rate, noise, {
+        "movement_samples": int(movement.sum()), "reference_missing_samples": missing[0],
+        "has_mag": "imu_mag" in ds, "info": info, "allow_missing": allow_missing})
+    truth: dict[str, Any] = {"movement": movement[None]}
+    if "opt_pos" in ds:
+        truth["position_enu"] = field("opt_pos", 3, "truth['position_enu']")
+    mag = field("imu_mag", 3, "magnetometer", _z_up_to_body) if "imu_mag" in ds else None
+    return build_log(path, BlockSensorLog, time=np.arange(n, dtype=float) / rate, gyro=gyro,
+                     accel=accel, reference_quaternion=q_ref, magnetometer=mag, truth=truth,
+                     metadata=meta)
 
 
 # ----------------------------------------------------------------------------------------
@@ -415,51 +586,6 @@ def _kept_rows(t: np.ndarray) -> tuple[np.ndarray | slice, int]:
     if t.size < 2 or np.all(t[1:] > t[:-1]):
         return slice(None), 0
     return increasing_order(t)
-
-
-#: ULog message types (ULog file format, PX4 docs): a header byte outside these is corruption.
-_ULOG_TYPES = frozenset(b"BFIMPQARDLCSO")
-_ULOG_MAGIC = b"ULog\x01\x12\x35"
-
-
-#: Bytes of a ULog file walked at a time by :func:`_ulog_scan`.
-ULOG_SCAN_BLOCK = 1 << 22
-
-
-def _ulog_scan(path: Path) -> dict[str, Any]:
-    """Walk the message headers of a ULog file: whether its last message is cut short
-    (``truncated_bytes``: bytes of the partial message, 0 when it ends on a message
-    boundary), and whether an unknown message type was met (``unknown_type_at``).  Read
-    :data:`ULOG_SCAN_BLOCK` bytes at a time (a long log is not held whole)."""
-    size = path.stat().st_size
-    out: dict[str, Any] = {"file_bytes": size, "truncated_bytes": 0,
-                           "unknown_type_at": None, "messages": 0}
-    with path.open("rb") as fh:
-        data = fh.read(max(16, ULOG_SCAN_BLOCK))
-        if len(data) < 16 or not data.startswith(_ULOG_MAGIC):
-            out["bad_header"] = True
-            return out
-        unpack = struct.Struct("<HB").unpack_from
-        base, pos, n, eof = 0, 16, 0, False
-        while True:
-            end = len(data)
-            if pos + 3 <= end:
-                length, kind = unpack(data, pos)
-                if kind not in _ULOG_TYPES:
-                    out["unknown_type_at"] = base + pos
-                    break
-                if pos + 3 + length <= end:
-                    pos += 3 + length
-                    n += 1
-                    continue
-            if eof:  # what is left is a cut message (or nothing)
-                out["truncated_bytes"] = end - pos
-                break
-            more = fh.read(ULOG_SCAN_BLOCK)
-            eof = not more
-            data, base, pos = data[pos:] + more, base + pos, 0
-    out["messages"] = n
-    return out
 
 
 #: MAVLink MAV_TYPE of a fixed-wing aircraft (PX4 parameter ``MAV_TYPE``).
@@ -506,13 +632,12 @@ def read_px4(path: str | Path) -> SensorLog:
       median), and every such finding is a
       sentence in ``metadata['warnings']`` (also emitted as a ``SensorLogWarning``).  What
       pyulog prints about the file is kept there too, not printed.
+
+    :func:`read_px4_blocks` reads the same log block by block (a long one).
     """
     path = require_file(path)
-    try:
-        from pyulog import ULog
-    except ImportError as exc:
-        raise missing_extra("pyulog", "PX4 ULog files") from exc
-    scan = _ulog_scan(path)
+    ULog = _pyulog()
+    scan = walk_ulog(path)
     if scan.get("bad_header"):
         raise ValueError(
             f"{path}: not a PX4 ULog file (a ULog file starts with the bytes 'ULog' 01 12 35 "
@@ -546,55 +671,104 @@ def read_px4(path: str | Path) -> SensorLog:
     accel = _columns(sc.data, "accelerometer_m_s2", 3, "sensor_combined", path, keep)
     mag = None
     if "magnetometer_ga[0]" in sc.data:
-        mag = _columns(sc.data, "magnetometer_ga", 3, "sensor_combined", path, keep)
-        mag[np.all(mag == 0.0, axis=-1)] = np.nan
+        mag = _no_field_as_nan(_columns(sc.data, "magnetometer_ga", 3, "sensor_combined", path,
+                                        keep))
         if not np.any(np.isfinite(mag)):
             mag = None
     sc.data = {}  # pyulog's copy of the topic goes (a long log's largest buffer)
+    time, t0 = _px4_time(t_us)
+    del t_us
+
+    ref = None
+    found = {"sensor": sc.multi_id, "attitude": None, "a_field": "timestamp", "t0": t0,
+             "dropped": dropped, "dropped_att": 0}
+    if att is not None:
+        found["attitude"] = att.multi_id
+        a_field = found["a_field"] = ("timestamp_sample" if "timestamp_sample" in att.data
+                                      else "timestamp")
+        ta_us = np.asarray(att.data[a_field], dtype=np.int64)
+        ka, found["dropped_att"] = _kept_rows(ta_us)
+        q_att = _columns(att.data, "q", 4, "vehicle_attitude", path, ka)
+        att.data = {}
+        ref = _px4_attitude(path, ta_us[ka], q_att, t0, meta, check)
+        del q_att
+    q_ref = None if ref is None or ref[1] is None else interp_components(
+        ref[0], ref[1], time, max_gap=0.2)
+    gyro_ok = np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel))
+    _px4_meta(path, ulog, meta, check, time, (np.zeros(0) if ref is None else ref[0]),
+              q_ref is not None, mag is not None, bool(gyro_ok), found)
+    return build_log(path, time=time, gyro=gyro[None], accel=accel[None],
+                  reference_quaternion=None if q_ref is None else q_ref[None],
+                  magnetometer=None if mag is None else mag[None], metadata=meta)
+
+
+def _pyulog() -> Any:
+    """pyulog's ``ULog``, or the error naming the optional package."""
+    try:
+        from pyulog import ULog
+    except ImportError as exc:
+        raise missing_extra("pyulog", "PX4 ULog files") from exc
+    return ULog
+
+
+def _no_field_as_nan(mag: np.ndarray) -> np.ndarray:
+    """All-zero magnetometer rows (PX4: no sample yet) as NaN, in place."""
+    mag[np.all(mag == 0.0, axis=-1)] = np.nan
+    return mag
+
+
+def _px4_time(t_us: np.ndarray) -> tuple[np.ndarray, int]:
+    """The sensor time stamps (us, int64; shifted in place) as seconds from the first one,
+    and that first one."""
     t0 = int(t_us[0])
     t_us -= t0
     time = t_us.astype(float)
-    del t_us
     time *= 1e-6
+    return time, t0
 
-    q_ref = None
-    ta = np.zeros(0)
-    dropped_att = 0
-    a_field = "timestamp"
-    if att is not None:
-        a_field = "timestamp_sample" if "timestamp_sample" in att.data else "timestamp"
-        ta_us = np.asarray(att.data[a_field], dtype=np.int64)
-        ka, dropped_att = _kept_rows(ta_us)
-        ta_us = ta_us[ka]
-        q_att = _columns(att.data, "q", 4, "vehicle_attitude", path, ka)
-        att.data = {}
-        norm_err = np.abs(np.linalg.norm(q_att, axis=-1) - 1.0)
-        finite = np.all(np.isfinite(q_att), axis=-1)
-        not_unit = finite & (norm_err > QUAT_REFUSE_TOL)
-        if np.any(not_unit):
-            add_warning(meta, (
-                f"vehicle_attitude: {int(not_unit.sum())} sample(s) with |q| off unit length by "
-                f"more than {QUAT_REFUSE_TOL:g} (corrupted) left out of the reference"),
-                stacklevel=3)
-        finite &= ~not_unit
-        off = finite & (norm_err > QUAT_RENORM_TOL)
-        if np.any(off):
-            meta["reference_renormalised"] = {"samples": int(off.sum()),
-                                              "max_norm_error": float(norm_err[off].max())}
-            add_warning(meta, (
-                f"vehicle_attitude: {int(off.sum())} sample(s) not of unit length (|q| off by "
-                f"up to {float(norm_err[off].max()):.3g}); renormalised "
-                "(metadata['reference_renormalised'])"), stacklevel=3)
-        check["reference_left_out"] = int(np.count_nonzero(~finite))
-        ta = (ta_us[finite] - t0).astype(float) * 1e-6
-        if ta.size >= 2:
-            # the attitude's copies go before the sensor-rate reference is made
-            comps = hemisphere_components(q_att if np.all(finite) else q_att[finite])
-            del q_att, norm_err, not_unit, off
-            q_ref = interp_components(ta, comps, time, max_gap=0.2)
-            del comps
 
-    gyro_ok = np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel))
+def _px4_attitude(path: Path, ta_us: np.ndarray, q_att: np.ndarray, t0: int,
+                  meta: dict[str, Any], check: dict[str, Any]
+                  ) -> tuple[np.ndarray, list[np.ndarray] | None]:
+    """The attitude record (``ta_us``, us, and the quaternions ``q_att`` (M, 4) float64):
+    the times (s from ``t0``) of the samples used, and their hemisphere components
+    (:func:`~dualarc.readers_base.hemisphere_components`; None for fewer than 2); samples
+    off unit length flagged in ``meta`` and left out, or renormalised."""
+    norm_err = np.empty(q_att.shape[0])  # row by row, a block at a time (no whole temporaries)
+    for s0 in range(0, q_att.shape[0], ROW_BLOCK):
+        norm_err[s0 : s0 + ROW_BLOCK] = np.abs(np.linalg.norm(q_att[s0 : s0 + ROW_BLOCK],
+                                                              axis=-1) - 1.0)
+    finite = np.all(np.isfinite(q_att), axis=-1)
+    not_unit = finite & (norm_err > QUAT_REFUSE_TOL)
+    if np.any(not_unit):
+        add_warning(meta, (
+            f"vehicle_attitude: {int(not_unit.sum())} sample(s) with |q| off unit length by "
+            f"more than {QUAT_REFUSE_TOL:g} (corrupted) left out of the reference"),
+            stacklevel=4)
+    finite &= ~not_unit
+    off = finite & (norm_err > QUAT_RENORM_TOL)
+    if np.any(off):
+        meta["reference_renormalised"] = {"samples": int(off.sum()),
+                                          "max_norm_error": float(norm_err[off].max())}
+        add_warning(meta, (
+            f"vehicle_attitude: {int(off.sum())} sample(s) not of unit length (|q| off by "
+            f"up to {float(norm_err[off].max()):.3g}); renormalised "
+            "(metadata['reference_renormalised'])"), stacklevel=4)
+    check["reference_left_out"] = int(np.count_nonzero(~finite))
+    ta = (ta_us[finite] - t0).astype(float) * 1e-6
+    if ta.size < 2:
+        return ta, None
+    return ta, hemisphere_components(q_att if np.all(finite) else q_att[finite])
+
+
+def _px4_meta(path: Path, ulog: Any, meta: dict[str, Any], check: dict[str, Any],
+              time: np.ndarray, ta: np.ndarray, has_ref: bool, has_mag: bool, gyro_ok: bool,
+              found: Mapping[str, Any]) -> None:
+    """A PX4 log's metadata into ``meta`` (``check``: its ``file_check``): the rates, the
+    time gaps and dropped samples with their warnings; ``found``: the topics' instances
+    (``sensor``, ``attitude``), the attitude's time field (``a_field``) and the samples
+    dropped to keep time increasing (``dropped``, ``dropped_att``)."""
+    dropped = found["dropped"]
     rate = 1.0 / float(np.median(np.diff(time))) if time.size > 1 else 0.0
     att_rate = 1.0 / float(np.median(np.diff(ta))) if ta.size > 1 else 0.0
     info = dict(getattr(ulog, "msg_info_dict", {}) or {})
@@ -611,7 +785,8 @@ def read_px4(path: str | Path) -> SensorLog:
                     f"sensor_combined has {int(gaps.sum())} gap(s) in time longer than 5 "
                     f"sample steps; the longest {float(steps[k]):.3g} s at t = "
                     f"{float(time[k]):.6g} s (metadata['file_check']['time_gaps'])"),
-                    stacklevel=3)
+                    stacklevel=4)
+        del steps, gaps
     check["sensor_samples"] = int(time.size)
     check["reference_samples"] = int(ta.size)
     if dropped:
@@ -619,25 +794,25 @@ def read_px4(path: str | Path) -> SensorLog:
         add_warning(meta, (
             f"{dropped} sensor_combined sample(s) with a repeated or earlier time stamp "
             "dropped to keep time strictly increasing (metadata['dropped_samples'])"),
-            stacklevel=3)
+            stacklevel=4)
     meta.update({
         "source": f"PX4 ULog {path.name}",
         "file": str(path),
-        "reference": PX4_REFERENCE if q_ref is not None else None,
+        "reference": PX4_REFERENCE if has_ref else None,
         "sample_rate_hz": rate,
         "dt": 1.0 / rate if rate else None,
         "reference_rate_hz": att_rate,
         "units": dict(UNITS),
         "frames": "body = PX4 FRD (as the project's body axes); navigation NED",
         "magnetometer": ("sensor_combined.magnetometer_ga, gauss, FRD (held between samples)"
-                         if mag is not None else "none in the log"),
-        "topics": {"sensor": f"sensor_combined (multi_id {sc.multi_id})",
-                   "reference": None if q_ref is None else
-                   f"vehicle_attitude (multi_id {att.multi_id}, time from {a_field}), "
-                   "normalised linear interpolation"},
-        "start_timestamp_us": t0,
+                         if has_mag else "none in the log"),
+        "topics": {"sensor": f"sensor_combined (multi_id {found['sensor']})",
+                   "reference": None if not has_ref else
+                   f"vehicle_attitude (multi_id {found['attitude']}, time from "
+                   f"{found['a_field']}), normalised linear interpolation"},
+        "start_timestamp_us": found["t0"],
         "dropped_samples": dropped,
-        "dropped_reference_samples": dropped_att,
+        "dropped_reference_samples": found["dropped_att"],
         "system": {k: str(info[k]) for k in ("sys_name", "ver_hw", "ver_sw") if k in info},
         "file_check": check,
         **_px4_vehicle(ulog),
@@ -647,9 +822,146 @@ def read_px4(path: str | Path) -> SensorLog:
                         "stamp dropped to keep time strictly increasing")
     if not gyro_ok:
         meta["allow_missing"] = True
-    return build_log(path, time=time, gyro=gyro[None], accel=accel[None],
-                  reference_quaternion=None if q_ref is None else q_ref[None],
-                  magnetometer=None if mag is None else mag[None], metadata=meta)
+
+
+#: The ULog topics read.
+PX4_TOPICS = ("sensor_combined", "vehicle_attitude")
+
+
+def read_px4_blocks(path: str | Path, *, more_than: int = 0,
+                    block: int = BLOCK) -> tuple[BlockSensorLog | None, str]:
+    """:func:`read_px4` block by block, for a log of more than ``more_than`` sensor samples:
+    ``(log, "")``, the log a :class:`~dualarc.sensors.log.BlockSensorLog` with the values,
+    metadata and checks of :func:`read_px4`'s.  pyulog reads the file's definitions,
+    parameters, information and dropouts with no topic loaded
+    (``ULog(path, [])``); the data messages of ``sensor_combined`` and ``vehicle_attitude``
+    are found by a walk over the file that keeps their offsets
+    (:func:`~dualarc.readers_blocks.walk_ulog`) and read back ``block`` samples at a time
+    (gyro, accelerometer, magnetometer: 8 bytes a sample held for their offsets, 8 for the
+    time base); the attitude record is held (40 bytes per attitude sample) and interpolated
+    onto the sensor times block by block.  ``(None, "")`` for a shorter log or one pyulog
+    would refuse (:func:`read_px4` says why), ``(None, why)`` for a file the walk does not
+    read as pyulog does (corrupted, data appended, ...: read it with :func:`read_px4`)."""
+    path = require_file(path)
+    ULog = _pyulog()
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):
+            head = ULog(str(path), [], parse_header_only=True)
+        types = {t: record_dtype(head.message_formats, t) for t in PX4_TOPICS
+                 if t in head.message_formats}
+    except Exception:  # pyulog raises bare Exceptions; read_px4 names them
+        return None, ""
+    if "sensor_combined" not in types or path.stat().st_size // (
+            types["sensor_combined"].itemsize + 5) <= more_than:
+        return None, ""
+    if head.has_data_appended:
+        return None, f"{path.name}: data appended to the log (ULog flag bits): read whole"
+    scan = walk_ulog(path, types)
+    if scan["irregular"]:
+        return None, f"{path.name}: {scan['irregular']}: read whole"
+    topics = {t: min((v for v in scan["topics"].values() if v.name == t and v.count),
+                     key=lambda v: v.multi_id, default=None) for t in PX4_TOPICS}
+    sc = topics["sensor_combined"]
+    if sc is None or sc.count <= more_than:
+        return None, ""
+    printed = io.StringIO()
+    try:
+        with contextlib.redirect_stdout(printed):
+            ulog = ULog(str(path), [])
+    except Exception:
+        return None, ""
+    if ulog.file_corruption:
+        return None, f"{path.name}: pyulog finds the file corrupted: read whole"
+    meta: dict[str, Any] = {}
+    check = _file_check(ulog, scan, printed.getvalue(), meta)
+    return _px4_blocks(path, ulog, meta, check, (sc, topics["vehicle_attitude"], types),
+                       block), ""
+
+
+def _topic_fields(path: Path, dtype: np.dtype, stem: str, n: int, topic: str) -> list[str]:
+    keys = [f"{stem}[{i}]" for i in range(n)]
+    missing = [k for k in keys if k not in (dtype.names or ())]
+    if missing:
+        raise ValueError(f"{path}: topic '{topic}' lacks field(s) {missing}")
+    return keys
+
+
+def _px4_blocks(path: Path, ulog: Any, meta: dict[str, Any], check: dict[str, Any],
+                found_topics: tuple[Any, Any, dict[str, np.dtype]], block: int
+                ) -> BlockSensorLog:
+    """The :class:`BlockSensorLog` of :func:`read_px4_blocks` (its topics found by the
+    walk)."""
+    sc, att, types = found_topics
+    dtype = types["sensor_combined"]
+    if "timestamp" not in (dtype.names or ()):
+        raise ValueError(f"{path}: topic 'sensor_combined' holds no samples")
+    records = UlogRecords(path, sc.offsets[: sc.count], dtype)
+    t_us = records.field("timestamp", np.int64, block)
+    keep, dropped = _kept_rows(t_us)
+    t_us = t_us[keep]
+    if not isinstance(keep, slice):
+        records = UlogRecords(path, records.offsets[keep], dtype)
+    n = len(records)
+
+    def field(stem: str, what: str, fn: Any = None) -> BlockArray:
+        keys = _topic_fields(path, dtype, stem, 3, "sensor_combined")
+
+        def read(s0: int, s1: int, step: int) -> np.ndarray:
+            rec = records.read(s0, s1, step, fields=tuple(keys))
+            out = np.empty((rec.shape[0], 3))
+            for i, k in enumerate(keys):
+                out[:, i] = rec[k]
+            return out if fn is None else fn(out)
+        return BlockArray(n, (3,), read, what=f"{path.name}: {what}", block=block)
+
+    gyro, accel = field("gyro_rad", "gyro"), field("accelerometer_m_s2", "accel")
+    mag = None
+    if "magnetometer_ga[0]" in (dtype.names or ()):
+        mag = field("magnetometer_ga", "magnetometer", _no_field_as_nan)
+        if not any(np.any(np.isfinite(mag[0, s0 : s0 + block])) for s0 in range(0, n, block)):
+            mag = None
+    time, t0 = _px4_time(t_us)
+    del t_us
+    found = {"sensor": sc.multi_id, "attitude": None, "a_field": "timestamp", "t0": t0,
+             "dropped": dropped, "dropped_att": 0}
+    ref = None
+    if att is not None:
+        adt = types["vehicle_attitude"]
+        found["attitude"] = att.multi_id
+        a_field = found["a_field"] = ("timestamp_sample" if "timestamp_sample" in adt.names
+                                      else "timestamp")
+        arec = UlogRecords(path, att.offsets[: att.count], adt)
+        ta_us = arec.field(a_field, np.int64, block)
+        ka, found["dropped_att"] = _kept_rows(ta_us)
+        q_att = _record_columns(UlogRecords(path, arec.offsets[ka], adt), path,
+                                _topic_fields(path, adt, "q", 4, "vehicle_attitude"), block)
+        ref = _px4_attitude(path, ta_us[ka], q_att, t0, meta, check)
+        del q_att, ta_us
+    q_ref = None
+    if ref is not None and ref[1] is not None:
+        ta, comps = ref
+        q_ref = BlockArray(n, (4,), lambda s0, s1, k: interp_components(
+            ta, comps, time[s0:s1:k], max_gap=0.2), what=f"{path.name}: reference",
+            block=block)
+    gyro_ok = all(np.all(np.isfinite(x[0, s0 : s0 + block]))
+                  for x in (gyro, accel) for s0 in range(0, n, block))
+    _px4_meta(path, ulog, meta, check, time, (np.zeros(0) if ref is None else ref[0]),
+              q_ref is not None, mag is not None, gyro_ok, found)
+    return build_log(path, BlockSensorLog, time=time, gyro=gyro, accel=accel,
+                     reference_quaternion=q_ref, magnetometer=mag, metadata=meta)
+
+
+def _record_columns(records: UlogRecords, path: Path, keys: list[str], block: int
+                    ) -> np.ndarray:
+    """The fields ``keys`` of every record as one (M, k) float64 array, ``block`` records
+    at a time (as :func:`_columns` takes them from pyulog's arrays)."""
+    out = np.empty((len(records), len(keys)))
+    for s0 in range(0, len(records), block):
+        s1 = min(len(records), s0 + block)
+        rec = records.read(s0, s1, fields=tuple(keys))
+        for i, k in enumerate(keys):
+            out[s0:s1, i] = rec[k]
+    return out
 
 
 def _file_check(ulog: Any, scan: Mapping[str, Any], printed: str, meta: dict[str, Any]
@@ -741,6 +1053,25 @@ def read_log(path: str | Path, **kwargs: Any) -> SensorLog:
     if ext == ".bin":
         return read_ardupilot(path)
     return read_px4(path)
+
+
+#: The formats :func:`read_log_in_blocks` reads block by block.
+BLOCK_FORMATS = (".hdf5", ".h5", ".ulg")
+
+
+def read_log_in_blocks(path: str | Path, *, more_than: int = 0, block: int = BLOCK
+                       ) -> tuple[BlockSensorLog | None, str]:
+    """A long BROAD trial (``.hdf5`` / ``.h5``) or PX4 log (``.ulg``) of more than
+    ``more_than`` samples, read block by block (:func:`read_broad_blocks`,
+    :func:`read_px4_blocks`): ``(log, "")``.  ``(None, "")`` for a shorter log or another
+    format (read it with :func:`read_log`); ``(None, why)`` for a file that is not read
+    block by block (read it with :func:`read_log`, whole, and say why)."""
+    ext = Path(path).suffix.lower()
+    if ext in (".hdf5", ".h5"):
+        return read_broad_blocks(path, more_than=more_than, block=block)
+    if ext == ".ulg":
+        return read_px4_blocks(path, more_than=more_than, block=block)
+    return None, ""
 
 
 # ----------------------------------------------------------------------------------------

@@ -19,6 +19,7 @@ log with several streams (PX4 ULog, ArduPilot DataFlash, ROS 2 bags):
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -31,12 +32,14 @@ __all__ = [
     "QUAT_RENORM_TOL",
     "ROW_BLOCK",
     "build_log",
+    "check_unit_quaternions",
     "hemisphere_components",
     "hold_last",
     "increasing_order",
     "interp_components",
     "interp_quaternion",
     "missing_extra",
+    "normalise_rows",
     "place_events",
     "require_file",
     "unit_quaternions",
@@ -67,10 +70,11 @@ def require_file(path: str | Path) -> Path:
     return path
 
 
-def build_log(path: Path, **kw: Any) -> SensorLog:
-    """``SensorLog(**kw)``, its errors naming the file."""
+def build_log(path: Path, log_class: type[SensorLog] = SensorLog, **kw: Any) -> SensorLog:
+    """``log_class(**kw)`` (a :class:`SensorLog`, or a
+    :class:`~dualarc.sensors.log.BlockSensorLog`), its errors naming the file."""
     try:
-        return SensorLog(**kw)
+        return log_class(**kw)
     except (ValueError, TypeError) as exc:
         raise type(exc)(f"{path}: {exc}") from None
 
@@ -86,10 +90,31 @@ def unit_quaternions(path: Path, q: np.ndarray, label: str, meta: dict[str, Any]
     normalised, the others NaN.  Rows off unit length by more than :data:`QUAT_RENORM_TOL`
     are counted and flagged; beyond :data:`QUAT_REFUSE_TOL` the file is refused (they are not
     rotations).  :data:`ROW_BLOCK` rows at a time: no temporary of the whole array."""
+    check_unit_quaternions(path, ((s0, q[s0 : s0 + ROW_BLOCK])
+                                  for s0 in range(0, q.shape[0], ROW_BLOCK)), label, meta)
+    for s0 in range(0, q.shape[0], ROW_BLOCK):
+        normalise_rows(q[s0 : s0 + ROW_BLOCK])
+    return q
+
+
+def normalise_rows(blk: np.ndarray) -> np.ndarray:
+    """The finite rows of the quaternions ``blk`` (n, 4) normalised, the others NaN, in place
+    (row by row: a block gives the rows of the whole array); returned."""
+    ok = np.all(np.isfinite(blk), axis=-1)
+    norm = np.linalg.norm(blk, axis=-1)
+    blk[ok] = blk[ok] / norm[ok, None]
+    blk[~ok] = np.nan
+    return blk
+
+
+def check_unit_quaternions(path: Path, blocks: Iterable[tuple[int, np.ndarray]], label: str,
+                           meta: dict[str, Any]) -> None:
+    """The checks of :func:`unit_quaternions` over ``blocks`` (the first row's index and the
+    rows, in order): refuse rows off unit length by more than :data:`QUAT_REFUSE_TOL`, count
+    and flag those off by more than :data:`QUAT_RENORM_TOL` (``meta``, a warning)."""
     n_bad = n_off = 0
     first_bad, lo, hi, dev_max = -1, math.inf, -math.inf, 0.0
-    for s0 in range(0, q.shape[0], ROW_BLOCK):
-        blk = q[s0 : s0 + ROW_BLOCK]
+    for s0, blk in blocks:
         ok = np.all(np.isfinite(blk), axis=-1)
         norm = np.linalg.norm(blk, axis=-1)
         dev = np.where(ok, np.abs(norm - 1.0), 0.0)
@@ -111,14 +136,7 @@ def unit_quaternions(path: Path, q: np.ndarray, label: str, meta: dict[str, Any]
         add_warning(meta, (
             f"{label}: {n_off} row(s) not of unit length (|q| off by up to "
             f"{dev_max:.3g}, at most {QUAT_REFUSE_TOL:g} accepted); renormalised "
-            "(metadata['reference_renormalised'])"), stacklevel=4)
-    for s0 in range(0, q.shape[0], ROW_BLOCK):
-        blk = q[s0 : s0 + ROW_BLOCK]
-        ok = np.all(np.isfinite(blk), axis=-1)
-        norm = np.linalg.norm(blk, axis=-1)
-        blk[ok] = blk[ok] / norm[ok, None]
-        blk[~ok] = np.nan
-    return q
+            "(metadata['reference_renormalised'])"), stacklevel=5)
 
 
 def increasing_order(t: np.ndarray) -> tuple[np.ndarray, int]:
