@@ -12,7 +12,9 @@ gives the forward filter alone.
 
 A log of more than :data:`LONG_LOG_SAMPLES` samples runs in chunks, in bounded memory, into
 ``<stem>-estimate/`` (.npy files that open memory-mapped), its metrics on at most
-:data:`LONG_LOG_METRIC_SAMPLES` samples per run, no plot.
+:data:`LONG_LOG_METRIC_SAMPLES` samples per run, no plot; a long BROAD trial or PX4 log is
+read from its file block by block as the filter and the metrics need it
+(``readers.read_log_in_blocks``), not held in memory.
 """
 
 from __future__ import annotations
@@ -61,6 +63,8 @@ LONG_LOG_SAMPLES = 2_000_000
 LONG_LOG_METRIC_SAMPLES = 1_000_000
 #: Samples per chunk of a long log's estimate (None: estimate_to_disk's default, CHUNK).
 LONG_LOG_CHUNK: int | None = None
+#: Samples per read of a long log read block by block (None: the readers' default, BLOCK).
+LONG_LOG_BLOCK: int | None = None
 
 
 def add_parser(subparsers: argparse._SubParsersAction,
@@ -82,7 +86,8 @@ def add_parser(subparsers: argparse._SubParsersAction,
                     "already wrote there).  A log of more than 2,000,000 samples runs in "
                     "chunks, in bounded memory, into <stem>-estimate/ (.npy files that open "
                     "memory-mapped), its metrics on at most 1,000,000 samples per run, no "
-                    "plot.")
+                    "plot; a long BROAD .hdf5 or PX4 .ulg log is read from its file block by "
+                    "block.")
     e.add_argument("log", type=Path, help="sensor log file (or a ROS 2 bag's folder)")
     e.add_argument("--mode", default="auto", choices=("auto", "gravity", "gnss", "thesis"),
                    help="aiding: auto (every source the log holds; default), gravity from "
@@ -283,10 +288,14 @@ def _check_inputs(args: argparse.Namespace) -> None:
 
 
 def _read_log(args: argparse.Namespace) -> Any:
-    from ..readers import read_log
+    """The log: a long BROAD trial or PX4 log (more than :data:`LONG_LOG_SAMPLES` samples)
+    read block by block (``readers.read_log_in_blocks``; ``args.read_note`` says why when one
+    is read whole instead), any other read whole (``readers.read_log``)."""
+    from ..readers import BLOCK_FORMATS, read_log, read_log_in_blocks
 
     kw: dict[str, Any] = {}
     ext = args.log.suffix.lower()
+    args.read_note = ""
     if args.allow_missing or args.ignore_unknown_columns:
         if ext != ".csv":
             flags = " and ".join(f for f, on in (("--allow-missing", args.allow_missing),
@@ -298,6 +307,12 @@ def _read_log(args: argparse.Namespace) -> Any:
             kw["allow_missing"] = True
         if args.ignore_unknown_columns:
             kw["unknown_columns"] = "ignore"
+    if ext in BLOCK_FORMATS and args.log.is_file():
+        block = {} if LONG_LOG_BLOCK is None else {"block": LONG_LOG_BLOCK}
+        log, why = read_log_in_blocks(args.log, more_than=LONG_LOG_SAMPLES, **block)
+        if log is not None:
+            return log
+        args.read_note = why
     try:
         return read_log(args.log, **kw)
     except ValueError as exc:
@@ -525,8 +540,11 @@ def _estimate_long(args: argparse.Namespace, log: Any, models: Any, config: Any,
                    progress: Progress) -> int:
     """`dualarc estimate` on a long log: :func:`~dualarc.estimators.filter.estimate_to_disk`
     into ``<stem>-estimate/`` (quaternion, euler, bias, std, nis, flags as .npy), the metrics
-    against the reference on every k-th sample (said in the metrics), no plot."""
+    against the reference on every k-th sample (said in the metrics), no plot.  ``log`` may
+    be read block by block (a :class:`~dualarc.sensors.log.BlockSensorLog`: the filter and
+    the metrics read its slices)."""
     from ..estimators.filter import estimate_to_disk
+    from ..sensors.log import BlockSensorLog
 
     files = ("quaternion", "euler", "bias", "std", "nis", "flags")
     t0 = time.perf_counter()
@@ -554,16 +572,20 @@ def _estimate_long(args: argparse.Namespace, log: Any, models: Any, config: Any,
                         "acceleration": args.acceleration, "models": meta["models"],
                         "gravity_m_s2": meta["gravity_m_s2"], "gyro_sample": meta["gyro_sample"],
                         "health": health, "wall_time_s": wall, "chunked": True,
+                        "log_read_in_blocks": isinstance(log, BlockSensorLog),
                         "metrics_on": f"every {k} sample(s)" if k > 1 else "every sample",
                         "estimate_files": [f"{name}.npy" for name in files],
                         **_frame_record(args),
                         **{key: str(v) for key, v in final.items()}})
+        notes = [n for n in (getattr(args, "read_note", ""),) if n]
+        if notes:
+            metrics["notes"] = notes
         stage.path(f"{stem}-metrics.json", str(args.log)).write_text(
             json.dumps(metrics, indent=2))
         stage.commit()
     return _emit_estimate(args, log, metrics, f"{meta['label']} (chunked)", final_bias, final,
-                          ["plot skipped: long log (the arrays open with numpy.load(path, "
-                           "mmap_mode='r'))"])
+                          [*notes, "plot skipped: long log (the arrays open with "
+                           "numpy.load(path, mmap_mode='r'))"])
 
 
 # --------------------------------------------------------------------------- the result
