@@ -1,0 +1,434 @@
+"""Long BROAD-style HDF5 and PX4 ULog logs read block by block (issue 21): the readers'
+block-read logs (``readers.read_log_in_blocks``: a ``BlockSensorLog`` whose fields are
+``BlockArray``s) hold the values, metadata and warnings of the in-memory readers, refuse what
+those refuse, and ``dualarc estimate`` on them writes the numbers of the in-memory long-log
+path to the last bit; their sources are never asked for more than a block, no field is ever
+converted whole, and pyulog loads no topic.  The files are written here (small, synthetic);
+a few checks also use the shared PX4 log (skipped without ``DUALARC_SHARED_DATA``)."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import os
+import struct
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import dualarc.readers as readers
+import dualarc.readers_blocks as rb
+from dualarc.attitude import euler_to_quat, quat_conjugate, quat_multiply, quat_rotate
+from dualarc.cli import main
+from dualarc.commands import estimate as cmd
+from dualarc.estimators.filter import estimate
+from dualarc.sensors.blocks import BlockArray
+from dualarc.sensors.log import BlockSensorLog, SensorLog
+
+RATE = 100.0
+N = 4000  # 40 s: a 4 s rest, then rolling while the heading swings
+ESTIMATE_FILES = (("quaternion", np.float64), ("euler", np.float64), ("bias", np.float64),
+                  ("std", np.float32), ("nis", np.float32), ("flags", np.int32))
+METRICS = ("inclination_rmse_deg", "inclination_max_deg", "inclination_mean_deg",
+           "roll_rmse_deg", "pitch_rmse_deg", "heading_rmse_deg", "heading_offset_deg",
+           "scored_samples", "scored_on", "sample_rate_hz", "samples", "duration_s",
+           "reference", "estimator", "models", "gravity_m_s2", "gyro_sample", "health",
+           "metrics_on", "failed_runs")
+
+
+def _motion(n: int, rng: np.random.Generator):
+    """Time, gyro, specific force, magnetometer (body FRD) and the body->NED attitude of a
+    sensor at rest for 4 s that then rolls (0.3 rad, 0.5 Hz) while its heading swings."""
+    t = np.arange(n) / RATE
+    tau = np.maximum(t - 4.0, 0.0)
+    w1, w2 = 2 * np.pi * 0.5, 2 * np.pi * 0.05
+    roll = 0.3 * np.sin(w1 * tau)
+    roll_dot = np.where(tau > 0, 0.3 * w1 * np.cos(w1 * tau), 0.0)
+    yaw = 0.4 * (1.0 - np.cos(w2 * tau))
+    yaw_dot = 0.4 * w2 * np.sin(w2 * tau)
+    q = euler_to_quat(roll, np.zeros(n), yaw)
+    gyro = np.stack([roll_dot, yaw_dot * np.sin(roll), yaw_dot * np.cos(roll)], axis=-1)
+    gyro += np.array([0.004, -0.003, 0.002]) + 0.003 * rng.standard_normal((n, 3))
+    accel = np.stack([np.zeros(n), -9.80665 * np.sin(roll), -9.80665 * np.cos(roll)], axis=-1)
+    accel += 0.03 * rng.standard_normal((n, 3))
+    mag = quat_rotate(quat_conjugate(q), np.array([20.0, 1.0, 45.0]))
+    mag += 0.3 * rng.standard_normal((n, 3))
+    return t, gyro, accel, mag, q
+
+
+# --------------------------------------------------------------------------- BROAD HDF5
+def write_broad(path: Path, seed: int = 1, *, occluded: bool = False, short: int = 0,
+                off_unit: float = 0.0, chunks: int | None = None, mag: bool = True,
+                gyro_scale: float = 1.0) -> Path:
+    """A BROAD-style trial of the synthetic motion: the IMU's z-up axes (y and z negated),
+    ``opt_quat`` IMU->ENU (the reader's conversion undone), ``movement``, ``opt_pos`` and
+    ``imu_mag``; optionally occluded reference rows (NaN), rows off unit length, ``short``
+    rows missing at the end of the optical data, datasets in gzip chunks."""
+    h5py = pytest.importorskip("h5py")
+    rng = np.random.default_rng(seed)
+    t, gyro, accel, m, q = _motion(N, rng)
+    z_up = np.array([1.0, -1.0, -1.0])
+    q_opt = quat_multiply(quat_multiply(quat_conjugate(readers.Q_ENU_TO_NED), q),
+                          quat_conjugate(readers.Q_BODY_TO_IMU))
+    if occluded:
+        q_opt[1500:1530] = np.nan
+        q_opt[2222] = np.nan
+    if off_unit:
+        q_opt[[700, 2900]] *= 1.0 + off_unit
+    rows = N - short
+    kw = {} if chunks is None else {"chunks": True, "compression": "gzip"}
+    with h5py.File(path, "w") as fh:
+        fh.attrs["sampling_rate"] = RATE
+        fh.attrs["info"] = "synthetic trial"
+        for name, value in (("imu_gyr", gyro * z_up * gyro_scale), ("imu_acc", accel * z_up),
+                            ("opt_quat", q_opt[:rows]), ("opt_pos", 0.1 * np.cumsum(
+                                rng.standard_normal((rows, 3)), axis=0)),
+                            *((("imu_mag", m * z_up),) if mag else ())):
+            c = {} if chunks is None else {"chunks": (chunks, value.shape[1])}
+            fh.create_dataset(name, data=value, **{**kw, **c})
+        c = {} if chunks is None else {"chunks": (chunks,)}
+        fh.create_dataset("movement", data=t >= 4.0, **{**kw, **c})
+    return path
+
+
+# --------------------------------------------------------------------------- PX4 ULog
+SC_FORMAT = ("sensor_combined:uint64_t timestamp;float[3] gyro_rad;float gyro_integral_dt;"
+             "int32_t accelerometer_timestamp_relative;float[3] accelerometer_m_s2;"
+             "float accelerometer_integral_dt;float[3] magnetometer_ga;uint8_t[4] _padding0;")
+ATT_FORMAT = ("vehicle_attitude:uint64_t timestamp;uint64_t timestamp_sample;float[4] q;"
+              "float[4] delta_q_reset;uint8_t quat_reset_counter;uint8_t[7] _padding0;")
+STATUS_FORMAT = "vehicle_status:uint64_t timestamp;uint8_t arming_state;"
+
+
+def _msg(kind: str, payload: bytes) -> bytes:
+    return struct.pack("<HB", len(payload), ord(kind)) + payload
+
+
+def write_ulog(path: Path, seed: int = 2, *, stamps: np.ndarray | None = None,
+               bad_size_at: int | None = None, mag_from: int = 0) -> Path:
+    """A PX4 log of the synthetic motion as PX4 writes one: flag bits, formats (with
+    trailing padding, not logged), info and a parameter; then subscriptions, and per sample
+    ``sensor_combined`` (float32, the magnetometer zero before ``mag_from``), every second
+    sample ``vehicle_attitude``, now and then ``vehicle_status``, a dropout and a logged
+    message.  ``stamps``: the sensor time stamps (us; default 10 ms apart);
+    ``bad_size_at``: one ``sensor_combined`` message there two bytes short."""
+    rng = np.random.default_rng(seed)
+    _, gyro, accel, m, q = _motion(N, rng)
+    m[:mag_from] = 0.0
+    ts = (np.arange(N) * 10_000 + 1_000_000) if stamps is None else stamps
+    out = bytearray(b"ULog\x01\x12\x35\x01" + struct.pack("<Q", 1_000_000))
+    out += _msg("B", bytes(40))
+    for fmt in (SC_FORMAT, ATT_FORMAT, STATUS_FORMAT):
+        out += _msg("F", fmt.encode())
+    for key, value in ((b"char[7] sys_name", b"dualarc"), (b"char[4] ver_hw", b"SITL")):
+        out += _msg("I", bytes([len(key)]) + key + value)
+    key = b"int32_t MAV_TYPE"
+    out += _msg("P", bytes([len(key)]) + key + struct.pack("<i", 2))
+    for msg_id, name in enumerate((b"sensor_combined", b"vehicle_attitude", b"vehicle_status")):
+        out += _msg("A", struct.pack("<BH", 0, msg_id) + name)
+    for k in range(N):
+        rec = struct.pack("<Q3ffi3ff3f", int(ts[k]), *gyro[k], 0.01, 0, *accel[k], 0.01, *m[k])
+        out += _msg("D", struct.pack("<H", 0) + (rec[:-2] if k == bad_size_at else rec))
+        if k % 2 == 1:
+            out += _msg("D", struct.pack("<H", 1) + struct.pack(
+                "<QQ4f4fB", int(ts[k]) + 300, int(ts[k]), *q[k], 0, 0, 0, 0, 0))
+        if k % 500 == 7:
+            out += _msg("D", struct.pack("<H", 2) + struct.pack("<QB", int(ts[k]), 1))
+        if k == N // 2:
+            out += _msg("O", struct.pack("<H", 35))
+        if k == 10:
+            out += _msg("L", struct.pack("<BQ", 54, int(ts[k])) + b"ready")
+    path.write_bytes(bytes(out))
+    return path
+
+
+# --------------------------------------------------------------------------- helpers
+def _whole(x):
+    return x[:] if isinstance(x, BlockArray) else x
+
+
+def assert_same_log(a: SensorLog, b: BlockSensorLog) -> None:
+    """Every field, truth entry and the metadata of a block-read log equal the in-memory
+    reader's (NaN where it has NaN)."""
+    assert isinstance(b, BlockSensorLog) and not isinstance(a, BlockSensorLog)
+    for name in ("time", "gyro", "accel", "reference_quaternion", "magnetometer"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert (x is None) == (y is None), name
+        if x is not None:
+            assert isinstance(y, BlockArray) or name == "time"
+            np.testing.assert_array_equal(_whole(y), x, err_msg=name)
+    assert sorted(a.truth) == sorted(b.truth)
+    for key in a.truth:
+        np.testing.assert_array_equal(_whole(b.truth[key]), a.truth[key], err_msg=key)
+    assert dict(b.metadata) == dict(a.metadata)
+
+
+def _read_both(path: Path, reader, block_reader, block: int):
+    with warnings.catch_warnings(record=True) as wa:
+        warnings.simplefilter("always")
+        a = reader(path)
+    with warnings.catch_warnings(record=True) as wb:
+        warnings.simplefilter("always")
+        b, why = block_reader(path, block=block)
+    assert why == "" and b is not None
+    assert [str(w.message) for w in wb] == [str(w.message) for w in wa]
+    return a, b
+
+
+def _estimate(path: Path, out: Path, *extra: str) -> dict:
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert main(["estimate", str(path), "--out", str(out), "--json", "-q", *extra]) == 0
+    return json.loads(buf.getvalue())
+
+
+@pytest.fixture
+def long_paths(monkeypatch):
+    """``dualarc estimate`` takes the long-log path above 1,000 samples, chunks of 333
+    samples, reads of 97 samples."""
+    monkeypatch.setattr(cmd, "LONG_LOG_SAMPLES", 1000)
+    monkeypatch.setattr(cmd, "LONG_LOG_CHUNK", 333)
+    monkeypatch.setattr(cmd, "LONG_LOG_BLOCK", 97)
+
+
+def _chunked_vs_in_memory(path: Path, tmp_path: Path, monkeypatch, *extra: str):
+    """The long-log path on ``path`` read block by block, then read whole (the readers'
+    in-memory log, as before): its metrics of both, after checking that every written array
+    is the same to the last bit."""
+    blocks = _estimate(path, tmp_path / "blocks", *extra)
+    with monkeypatch.context() as m:
+        m.setattr(readers, "read_log_in_blocks", lambda *a, **k: (None, ""))
+        whole = _estimate(path, tmp_path / "whole", *extra)
+    assert blocks["chunked"] and whole["chunked"]
+    assert blocks["log_read_in_blocks"] and not whole["log_read_in_blocks"]
+    for name, dtype in ESTIMATE_FILES:
+        got = np.load(Path(blocks["estimate_folder"]) / f"{name}.npy")
+        want = np.load(Path(whole["estimate_folder"]) / f"{name}.npy")
+        assert got.dtype == dtype and got.shape[1] == N
+        np.testing.assert_array_equal(got, want, err_msg=name)
+    for key in METRICS:
+        assert blocks.get(key) == whole.get(key), key
+    return blocks, whole
+
+
+# --------------------------------------------------------------------------- BlockArray
+@pytest.mark.parametrize("block", [1, 7, 64, 5000])
+def test_block_array_indexes_as_the_array_and_asks_for_a_block_at_most(block):
+    rng = np.random.default_rng(0)
+    for n, trailing in ((1000, (3,)), (777, (4,))):
+        a = rng.standard_normal((n, *trailing))
+        asked = []
+
+        def read(s0, s1, k, a=a, asked=asked):
+            asked.append(len(range(s0, s1, k)))
+            return a[s0:s1:k].copy()
+
+        x = BlockArray(n, trailing, read, what="gyro", block=block)
+        keys = [(slice(None), slice(3, 500)), (slice(None), slice(None, None, 3)),
+                (slice(None), slice(5, None, 70)), (slice(0, 1), slice(0, 10), 0),
+                (0, slice(2, 9)), (0, np.array([[5, 3], [n - 1, 0]])), (-1, 4),
+                (slice(None), slice(None, None, 2000)), (slice(1, 2), slice(0, 5))]
+        for key in keys:
+            np.testing.assert_array_equal(x[key], a[None][key], err_msg=str(key))
+        np.testing.assert_array_equal(x[0][np.arange(0, n, 13)], a[::13])
+        assert x.shape == (1, n, *trailing) and x.ndim == 3 and x.size == a.size
+        assert asked and max(asked) <= block
+        with pytest.raises(TypeError, match=r"gyro of a log read block by block .* not "
+                                            r"converted whole"):
+            np.asarray(x)
+
+
+def test_a_sensor_log_refuses_block_fields_and_a_block_log_refuses_whole_use():
+    n = 500
+    rng = np.random.default_rng(3)
+    g = 0.01 * rng.standard_normal((n, 3))
+    f = np.array([0.0, 0.0, -9.81]) + 0.05 * rng.standard_normal((n, 3))
+    gyro = BlockArray(n, (3,), lambda s0, s1, k: g[s0:s1:k].copy(), what="gyro", block=64)
+    accel = BlockArray(n, (3,), lambda s0, s1, k: f[s0:s1:k].copy(), what="accel", block=64)
+    t = np.arange(n) / RATE
+    with pytest.raises(TypeError, match=r"SensorLog field 'gyro' is BlockArray.*a "
+                                        r"BlockSensorLog holds such fields"):
+        SensorLog(time=t, gyro=gyro, accel=accel)
+    log = BlockSensorLog(time=t, gyro=gyro, accel=accel)
+    with pytest.raises(TypeError, match="read block by block"):
+        estimate(log)  # the one-shot filter needs the log whole
+    for call in (lambda: log.save("x.npz"), lambda: log.to_csv("x.csv"), lambda: log.run(0)):
+        with pytest.raises(TypeError, match="not held in memory"):
+            call()
+    bad = g.copy()
+    bad[123, 1] = np.inf
+    with pytest.raises(ValueError, match="'gyro' must not hold infinite values"):
+        BlockSensorLog(time=t, gyro=BlockArray(n, (3,), lambda s0, s1, k: bad[s0:s1:k].copy(),
+                                               what="gyro", block=64), accel=accel)
+
+
+# --------------------------------------------------------------------------- readers
+@pytest.mark.parametrize("variant", ["plain", "damaged reference", "gzip chunks", "no mag"])
+def test_broad_read_in_blocks_holds_read_broads_log(tmp_path, variant):
+    kw = {"damaged reference": {"occluded": True, "short": 37, "off_unit": 3e-4},
+          "gzip chunks": {"chunks": 500}, "no mag": {"mag": False}}.get(variant, {})
+    path = write_broad(tmp_path / "trial.hdf5", **kw)
+    a, b = _read_both(path, readers.read_broad, readers.read_broad_blocks, block=97)
+    assert_same_log(a, b)
+    if variant == "damaged reference":
+        assert a.metadata["reference_short_by"] == {"opt_quat": 37, "opt_pos": 37}
+        assert a.metadata["reference_renormalised"]["samples"] == 2
+        assert a.metadata["reference_missing_samples"] == 37 + 31
+
+
+@pytest.mark.parametrize("variant", ["plain", "stamps out of order", "magnetometer late"])
+def test_px4_read_in_blocks_holds_read_px4s_log(tmp_path, monkeypatch, variant):
+    pytest.importorskip("pyulog")
+    stamps = None
+    if variant == "stamps out of order":
+        stamps = np.arange(N) * 10_000 + 1_000_000
+        stamps[[100, 101]] = stamps[[101, 100]]
+        stamps[2000] = stamps[1999]
+    path = write_ulog(tmp_path / "flight.ulg", stamps=stamps,
+                      mag_from=300 if variant == "magnetometer late" else 0)
+    # walk and read back in small pieces: messages cut across the walk's blocks
+    monkeypatch.setattr(rb, "ULOG_WALK_BLOCK", 1000)
+    monkeypatch.setattr(rb, "ULOG_SPAN", 3000)
+    a, b = _read_both(path, readers.read_px4, readers.read_px4_blocks, block=97)
+    assert_same_log(a, b)
+    assert a.metadata["file_check"]["logger_dropouts"] == {"count": 1, "total_ms": 35}
+    assert a.metadata["system"] == {"sys_name": "dualarc", "ver_hw": "SITL"}
+    if variant == "stamps out of order":
+        assert a.metadata["dropped_samples"] == 1 and a.n_samples == N - 1
+    if variant == "magnetometer late":
+        assert np.isnan(a.magnetometer[0, :300]).all()
+
+
+def _shared_data() -> Path:
+    env = os.environ.get("DUALARC_SHARED_DATA")
+    return Path(env) if env else (Path(__file__).resolve().parents[1] / ".." / "shared"
+                                  / "data").resolve()
+
+
+def test_px4_real_log_and_its_truncated_copy_in_blocks(tmp_path):
+    pytest.importorskip("pyulog")
+    px4 = _shared_data() / "px4" / "sample.ulg"
+    if not px4.exists():
+        pytest.skip(f"real data not found: {px4} (set DUALARC_SHARED_DATA to the folder that "
+                    "holds broad/ and px4/)")
+    cut = tmp_path / "cut.ulg"
+    cut.write_bytes(px4.read_bytes()[: px4.stat().st_size // 2 + 11])
+    for path in (px4, cut):
+        a, b = _read_both(path, readers.read_px4, readers.read_px4_blocks, block=1000)
+        assert_same_log(a, b)
+    assert b.metadata["file_check"]["truncated_bytes"] > 0
+
+
+@pytest.mark.parametrize("damage", ["not unit", "infinite gyro", "deg/s"])
+def test_block_readers_refuse_what_the_readers_refuse(tmp_path, damage):
+    path = tmp_path / "bad.hdf5"
+    write_broad(path, off_unit=0.1 if damage == "not unit" else 0.0,
+                gyro_scale=1.0 / np.deg2rad(1.0) if damage == "deg/s" else 1.0)
+    if damage == "infinite gyro":
+        import h5py
+
+        with h5py.File(path, "r+") as fh:
+            fh["imu_gyr"][1234, 2] = np.inf
+    with pytest.raises(ValueError) as whole:
+        readers.read_broad(path)
+    with pytest.raises(ValueError) as blocks:
+        readers.read_broad_blocks(path, block=97)
+    assert str(blocks.value) == str(whole.value)
+    assert {"not unit": "must hold unit quaternions", "infinite gyro": "infinite values",
+            "deg/s": "gyro looks like deg/s"}[damage] in str(whole.value)
+
+
+def test_irregular_files_are_read_whole_and_say_why(tmp_path, monkeypatch, long_paths):
+    pytest.importorskip("pyulog")
+    path = write_ulog(tmp_path / "odd.ulg", bad_size_at=1500)
+    log, why = readers.read_px4_blocks(path)
+    assert log is None and "a sensor_combined message of 54 bytes" in why
+    assert "its format has 56" in why
+    assert "read whole" in why
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        out = _estimate(path, tmp_path / "out")
+    assert out["chunked"] and not out["log_read_in_blocks"]
+    assert out["notes"] == [why]
+    h5 = write_broad(tmp_path / "chunked.hdf5", chunks=2000)
+    monkeypatch.setattr(readers, "H5_MAX_CHUNK_ROWS", 1000)
+    log, why = readers.read_broad_blocks(h5)
+    assert log is None and "stored in chunks of 2,000 rows" in why
+    assert readers.read_log_in_blocks(h5, more_than=N) == (None, "")  # a short log
+
+
+# --------------------------------------------------------------------------- the command
+@pytest.mark.parametrize("fmt", ["hdf5", "ulg"])
+def test_cli_long_log_read_in_blocks_writes_the_in_memory_numbers(tmp_path, monkeypatch,
+                                                                  long_paths, fmt):
+    """``dualarc estimate`` on a long BROAD trial (occluded reference rows, a magnetometer)
+    and PX4 log read block by block (reads of 97 samples, chunks of 333) writes every array
+    of the same long-log path on the log read whole, and the same metrics and health."""
+    if fmt == "ulg":
+        pytest.importorskip("pyulog")
+        path = write_ulog(tmp_path / "flight.ulg")
+    else:
+        path = write_broad(tmp_path / "trial.hdf5", occluded=True)
+    blocks, _ = _chunked_vs_in_memory(path, tmp_path, monkeypatch)
+    assert blocks["models"][-1] == "Magnetometer"
+    assert blocks["inclination_rmse_deg"] is not None and blocks["scored_samples"] > 3000
+
+
+def test_cli_frame_of_a_block_read_log_is_turned_block_by_block(tmp_path, monkeypatch,
+                                                                long_paths):
+    path = write_broad(tmp_path / "trial.hdf5")
+    blocks, _ = _chunked_vs_in_memory(path, tmp_path, monkeypatch, "--frame", "RFU",
+                                      "--output-frame", "ENU", "--quaternion-order", "xyzw")
+    assert blocks["frame"] == "RFU"
+
+
+def test_hdf5_datasets_are_read_a_block_at_a_time(tmp_path, monkeypatch, long_paths):
+    """Through the whole command (reading, checks, filter, metrics) every read of a
+    per-sample dataset asks for 97 rows at most."""
+    import h5py
+
+    path = write_broad(tmp_path / "trial.hdf5", occluded=True)
+    asked: dict[str, list[int]] = {}
+    get = h5py.Dataset.__getitem__
+
+    def recording(self, key):
+        key_0 = key[0] if isinstance(key, tuple) else key
+        rows = (len(range(*key_0.indices(self.shape[0]))) if isinstance(key_0, slice)
+                else self.shape[0])
+        asked.setdefault(self.name.strip("/"), []).append(rows)
+        return get(self, key)
+
+    monkeypatch.setattr(h5py.Dataset, "__getitem__", recording)
+    out = _estimate(path, tmp_path / "out")
+    assert out["log_read_in_blocks"]
+    # the optical position is carried (truth['position_enu']), never needed whole or read
+    assert set(asked) == {"imu_gyr", "imu_acc", "imu_mag", "opt_quat", "movement"}
+    assert max(max(v) for v in asked.values()) <= 97
+    assert sum(asked["imu_gyr"]) >= 3 * N  # read more than once, never whole
+
+
+def test_ulog_is_read_a_block_at_a_time_and_pyulog_loads_no_topic(tmp_path, monkeypatch,
+                                                                  long_paths):
+    pyulog = pytest.importorskip("pyulog")
+    path = write_ulog(tmp_path / "flight.ulg")
+    asked, filters = [], []
+    read = rb.UlogRecords.read
+
+    def recording(self, s0, s1, step=1, fields=None):
+        asked.append(len(range(s0, s1, step)))
+        return read(self, s0, s1, step, fields)
+
+    class Recorded(pyulog.ULog):
+        def __init__(self, path, names=None, *a, **k):
+            filters.append(names)
+            super().__init__(path, names, *a, **k)
+
+    monkeypatch.setattr(rb.UlogRecords, "read", recording)
+    monkeypatch.setattr(pyulog, "ULog", Recorded)
+    out = _estimate(path, tmp_path / "out")
+    assert out["log_read_in_blocks"] and out["health"]["verdict"] == "ok"
+    assert filters == [[], []]  # the definitions, then the metadata: no topic's data
+    assert asked and max(asked) <= 97 and sum(asked) >= 3 * N
