@@ -60,7 +60,7 @@ from .readers_base import (
     ROW_BLOCK,
     build_log,
     check_unit_quaternions,
-    hemisphere_components,
+    hemisphere_columns,
     increasing_order,
     interp_components,
     missing_extra,
@@ -565,17 +565,22 @@ def _first_instance(ulog: Any, topic: str, path: Path, required: bool = True):
 
 
 def _columns(data: Mapping[str, np.ndarray], stem: str, n: int, topic: str, path: Path,
-             keep: np.ndarray | slice = slice(None)) -> np.ndarray:
+             keep: np.ndarray | slice = slice(None), by_rows: bool = True) -> np.ndarray:
     """The fields ``stem[0]`` .. ``stem[n-1]`` of a topic, rows ``keep``, as one (N, n)
-    float64 array filled field by field (no float64 copy of a field besides it)."""
+    float64 array (``by_rows=False``: its transpose, (n, N), a field per row) filled field
+    by field (no float64 copy of a field besides it)."""
     keys = [f"{stem}[{i}]" for i in range(n)]
     missing = [k for k in keys if k not in data]
     if missing:
         raise ValueError(f"{path}: topic '{topic}' lacks field(s) {missing}")
     first = np.asarray(data[keys[0]])[keep]
-    out = np.empty((first.shape[0], n))
+    out = np.empty((first.shape[0], n) if by_rows else (n, first.shape[0]))
     for i, k in enumerate(keys):
-        out[:, i] = first if i == 0 else np.asarray(data[k])[keep]
+        column = first if i == 0 else np.asarray(data[k])[keep]
+        if by_rows:
+            out[:, i] = column
+        else:
+            out[i] = column
     return out
 
 
@@ -688,10 +693,10 @@ def read_px4(path: str | Path) -> SensorLog:
                                       else "timestamp")
         ta_us = np.asarray(att.data[a_field], dtype=np.int64)
         ka, found["dropped_att"] = _kept_rows(ta_us)
-        q_att = _columns(att.data, "q", 4, "vehicle_attitude", path, ka)
+        q_cols = _columns(att.data, "q", 4, "vehicle_attitude", path, ka, by_rows=False)
         att.data = {}
-        ref = _px4_attitude(path, ta_us[ka], q_att, t0, meta, check)
-        del q_att
+        ref = _px4_attitude(path, ta_us[ka], q_cols, t0, meta, check)
+        del q_cols
     q_ref = None if ref is None or ref[1] is None else interp_components(
         ref[0], ref[1], time, max_gap=0.2)
     gyro_ok = np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel))
@@ -727,18 +732,21 @@ def _px4_time(t_us: np.ndarray) -> tuple[np.ndarray, int]:
     return time, t0
 
 
-def _px4_attitude(path: Path, ta_us: np.ndarray, q_att: np.ndarray, t0: int,
+def _px4_attitude(path: Path, ta_us: np.ndarray, cols: np.ndarray, t0: int,
                   meta: dict[str, Any], check: dict[str, Any]
                   ) -> tuple[np.ndarray, list[np.ndarray] | None]:
-    """The attitude record (``ta_us``, us, and the quaternions ``q_att`` (M, 4) float64):
-    the times (s from ``t0``) of the samples used, and their hemisphere components
-    (:func:`~dualarc.readers_base.hemisphere_components`; None for fewer than 2); samples
-    off unit length flagged in ``meta`` and left out, or renormalised."""
-    norm_err = np.empty(q_att.shape[0])  # row by row, a block at a time (no whole temporaries)
-    for s0 in range(0, q_att.shape[0], ROW_BLOCK):
-        norm_err[s0 : s0 + ROW_BLOCK] = np.abs(np.linalg.norm(q_att[s0 : s0 + ROW_BLOCK],
-                                                              axis=-1) - 1.0)
-    finite = np.all(np.isfinite(q_att), axis=-1)
+    """The attitude record (``ta_us``, us, and the quaternions' components ``cols`` (4, M)
+    float64, turned into the components in place): the times (s from ``t0``) of the
+    samples used, and their hemisphere components
+    (:func:`~dualarc.readers_base.hemisphere_columns`; None for fewer than 2); samples off
+    unit length flagged in ``meta`` and left out, or renormalised."""
+    m = cols.shape[1]
+    norm_err = np.empty(m)  # row by row, a block at a time (no whole temporaries)
+    finite = np.empty(m, dtype=bool)
+    for s0 in range(0, m, ROW_BLOCK):
+        q = np.ascontiguousarray(cols[:, s0 : s0 + ROW_BLOCK].T)  # rows (k, 4)
+        norm_err[s0 : s0 + ROW_BLOCK] = np.abs(np.linalg.norm(q, axis=-1) - 1.0)
+        finite[s0 : s0 + ROW_BLOCK] = np.all(np.isfinite(q), axis=-1)
     not_unit = finite & (norm_err > QUAT_REFUSE_TOL)
     if np.any(not_unit):
         add_warning(meta, (
@@ -756,9 +764,10 @@ def _px4_attitude(path: Path, ta_us: np.ndarray, q_att: np.ndarray, t0: int,
             "(metadata['reference_renormalised'])"), stacklevel=4)
     check["reference_left_out"] = int(np.count_nonzero(~finite))
     ta = (ta_us[finite] - t0).astype(float) * 1e-6
+    del norm_err, not_unit, off
     if ta.size < 2:
         return ta, None
-    return ta, hemisphere_components(q_att if np.all(finite) else q_att[finite])
+    return ta, hemisphere_columns(cols if np.all(finite) else cols[:, finite])
 
 
 def _px4_meta(path: Path, ulog: Any, meta: dict[str, Any], check: dict[str, Any],
@@ -933,10 +942,10 @@ def _px4_blocks(path: Path, ulog: Any, meta: dict[str, Any], check: dict[str, An
         arec = UlogRecords(path, att.offsets[: att.count], adt)
         ta_us = arec.field(a_field, np.int64, block)
         ka, found["dropped_att"] = _kept_rows(ta_us)
-        q_att = _record_columns(UlogRecords(path, arec.offsets[ka], adt), path,
-                                _topic_fields(path, adt, "q", 4, "vehicle_attitude"), block)
-        ref = _px4_attitude(path, ta_us[ka], q_att, t0, meta, check)
-        del q_att, ta_us
+        q_cols = _record_columns(UlogRecords(path, arec.offsets[ka], adt), path,
+                                 _topic_fields(path, adt, "q", 4, "vehicle_attitude"), block)
+        ref = _px4_attitude(path, ta_us[ka], q_cols, t0, meta, check)
+        del q_cols, ta_us
     q_ref = None
     if ref is not None and ref[1] is not None:
         ta, comps = ref
@@ -953,14 +962,14 @@ def _px4_blocks(path: Path, ulog: Any, meta: dict[str, Any], check: dict[str, An
 
 def _record_columns(records: UlogRecords, path: Path, keys: list[str], block: int
                     ) -> np.ndarray:
-    """The fields ``keys`` of every record as one (M, k) float64 array, ``block`` records
-    at a time (as :func:`_columns` takes them from pyulog's arrays)."""
-    out = np.empty((len(records), len(keys)))
+    """The fields ``keys`` of every record as the rows of one (k, M) float64 array,
+    ``block`` records at a time (as :func:`_columns` takes them from pyulog's arrays)."""
+    out = np.empty((len(keys), len(records)))
     for s0 in range(0, len(records), block):
         s1 = min(len(records), s0 + block)
         rec = records.read(s0, s1, fields=tuple(keys))
         for i, k in enumerate(keys):
-            out[s0:s1, i] = rec[k]
+            out[i, s0:s1] = rec[k]
     return out
 
 

@@ -33,6 +33,7 @@ __all__ = [
     "ROW_BLOCK",
     "build_log",
     "check_unit_quaternions",
+    "hemisphere_columns",
     "hemisphere_components",
     "hold_last",
     "increasing_order",
@@ -161,6 +162,25 @@ def hemisphere_components(q_src: np.ndarray) -> list[np.ndarray]:
     sign = np.where(np.logical_xor.accumulate(flip), -1.0, 1.0)
     del flip
     return [q_src[:, i] * sign for i in range(4)]
+
+
+def hemisphere_columns(cols: np.ndarray) -> list[np.ndarray]:
+    """:func:`hemisphere_components` of the unit quaternions whose components are the rows
+    of ``cols`` (4, M, float64, the caller's own), made in place: ``cols``' rows become the
+    components (returned as its rows), the same numbers without a second copy of the
+    quaternions."""
+    m = cols.shape[1]
+    flip = np.zeros(m, dtype=bool)
+    for s0 in range(1, m, ROW_BLOCK):
+        s1 = min(m, s0 + ROW_BLOCK)
+        a = np.ascontiguousarray(cols[:, s0:s1].T)  # rows (k, 4), as hemisphere_components
+        b = np.ascontiguousarray(cols[:, s0 - 1 : s1 - 1].T)
+        flip[s0:s1] = np.sum(a * b, axis=-1) < 0.0
+    sign = np.where(np.logical_xor.accumulate(flip), -1.0, 1.0)
+    del flip
+    for i in range(4):
+        cols[i] *= sign
+    return [cols[i] for i in range(4)]
 
 
 def interp_components(t_src: np.ndarray, comps: list[np.ndarray], t_dst: np.ndarray,
