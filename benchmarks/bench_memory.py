@@ -19,10 +19,14 @@ entries, stored), a ``.csv`` (17 significant digits, as ``SensorLog.to_csv``), a
 (``sensor_combined`` at every sample, float32 as PX4 logs it, and ``vehicle_attitude``, the
 synthetic attitude, at every second sample: :func:`write_ulog`, the ULog format written
 directly, since pyulog reads ULog files but writes none).  Each case runs in its own process
-(``python -m dualarc estimate ... --no-plot --json`` for the CLI, ``--plot`` to keep the
-plot) and its peak resident memory is ``ru_maxrss`` of that process alone (``os.wait4``),
-which is what ``/usr/bin/time -v`` reports as "Maximum resident set size" (Linux keeps it
-across ``exec``: at least this process's size when it starts the case, some 30 MiB).
+(``dualarc estimate ... --no-plot --json`` for the CLI, run by :data:`CLI_CHILD`, ``--plot``
+to keep the plot) and two peaks are reported: ``ru_maxrss`` of that process (``os.wait4``,
+what ``/usr/bin/time -v`` reports as "Maximum resident set size"), and its own ``VmHWM``
+(``/proc/self/status``, read by the process as it exits).  They differ where the case's
+own peak is below this process's: Linux carries the parent's high-water mark into the child
+(``fork`` copies it, ``exec`` keeps it in ``ru_maxrss``), and writing the 10 M sample files
+takes this process to some 535 MiB (HDF5) and 660 MiB (ULog); ``VmHWM`` counts the case's
+process alone.
 """
 
 from __future__ import annotations
@@ -222,9 +226,11 @@ def api_child(npy: Path, out: Path, mode: str) -> dict:
     return row
 
 
-def measure(cmd: list[str], env: dict[str, str], log: Path) -> tuple[float, float, str]:
-    """Run ``cmd`` in a process of its own; its peak RSS (MiB: ``ru_maxrss`` of that child
-    alone, from ``os.wait4``), wall time and its output."""
+def measure(cmd: list[str], env: dict[str, str], log: Path
+            ) -> tuple[float, float, str, str]:
+    """Run ``cmd`` in a process of its own; its peak RSS (MiB: ``ru_maxrss`` of that child,
+    from ``os.wait4``: at least this process's own high-water mark, module docstring), wall
+    time, its output and its error output."""
     t0 = time.perf_counter()
     err = log.with_suffix(".err")
     with log.open("w") as fh, err.open("w") as fe:
@@ -236,13 +242,24 @@ def measure(cmd: list[str], env: dict[str, str], log: Path) -> tuple[float, floa
     if p.returncode != 0:
         raise RuntimeError(f"{cmd} failed ({p.returncode}):\n{text[-2000:]}\n"
                            f"{err.read_text()[-4000:]}")
-    return usage.ru_maxrss / 1024.0, wall, text
+    return usage.ru_maxrss / 1024.0, wall, text, err.read_text()
 
 
 #: Each API path: its mode in :func:`api_child` and what it is.
 API_MODES = {"api": ("disk", "API filter.estimate_to_disk"),
              "api-estimate": ("memory", "API filter.estimate (the result in memory)"),
              "api-top": ("top", "API dualarc.estimate(gyr, acc, rate_hz=100), its default")}
+#: The CLI cases' process: ``dualarc`` with its arguments, then its own peak (``VmHWM``,
+#: MiB) as a JSON line on stderr when it exits.
+CLI_CHILD = ("import atexit, json, sys\n"
+             "def _hwm():\n"
+             "    kb = [ln.split()[1] for ln in open('/proc/self/status')\n"
+             "          if ln.startswith('VmHWM')]\n"
+             "    print(json.dumps({'vm_hwm_mib': int(kb[0]) / 1024}), file=sys.stderr)\n"
+             "atexit.register(_hwm)\n"
+             "from dualarc.cli import console_main\n"
+             "sys.argv[0] = 'dualarc'\n"
+             "console_main()\n")
 #: Each CLI path: the file it reads and how it is written from the ``.npy`` log.
 WRITERS = {"cli-npz": ("npz", write_npz), "cli-hdf5": ("hdf5", write_hdf5),
            "cli-ulog": ("ulg", write_ulog)}
@@ -267,7 +284,7 @@ def case(path: str, a: argparse.Namespace, root: Path, npy: Path
     print(f"{f.name}: {f.stat().st_size / 2**20:,.0f} MiB ({time.perf_counter() - t0:.0f} s)",
           flush=True)
     plot = [] if a.plot else ["--no-plot"]
-    return ([sys.executable, "-m", "dualarc", "estimate", str(f), "--out", str(out),
+    return ([sys.executable, "-c", CLI_CHILD, "estimate", str(f), "--out", str(out),
              "--json", *plot], f"dualarc estimate log.{f.suffix[1:]} {' '.join(plot)}".strip(),
             n, f)
 
@@ -307,19 +324,23 @@ def main() -> None:
         print(f"synthetic log: {total:,} samples ({time.perf_counter() - t0:.0f} s)")
         for path in a.paths:
             cmd, what, n, f = case(path, a, root, npy)
-            peak, wall, last = measure(cmd, env, root / f"{path}.log")
+            peak, wall, last, err = measure(cmd, env, root / f"{path}.log")
             row = {"path": path, "samples": n, "peak_rss_mib": round(peak), "wall_s":
                    round(wall, 1), "command": what}
             if f is None:
                 row.update(json.loads(last.strip().splitlines()[-1]))
             else:
                 row["verdict"] = json.loads(last)["health"]["verdict"]
+                row["vm_hwm_mb"] = round(json.loads(err.strip().splitlines()[-1])["vm_hwm_mib"],
+                                         1)
                 f.unlink()
             rows.append(row)
             print(json.dumps(row), flush=True)
-    print("\n| path | samples | peak RSS (MiB) | wall (s) |\n|---|---|---|---|")
+    print("\n| path | samples | peak RSS: ru_maxrss / own VmHWM (MiB) | wall (s) |\n"
+          "|---|---|---|---|")
     for r in rows:
-        print(f"| {r['command']} | {r['samples']:,} | {r['peak_rss_mib']:,} | {r['wall_s']} |")
+        print(f"| {r['command']} | {r['samples']:,} | {r['peak_rss_mib']:,} / "
+              f"{round(r['vm_hwm_mb']):,} | {r['wall_s']} |")
 
 
 if __name__ == "__main__":
