@@ -399,6 +399,88 @@ def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
     (default: all).  Estimators whose metrics pool the runs (the MEKF modes' Monte Carlo
     NEES) must see every run of the case."""
     t0 = time.perf_counter()
+    c = _part_inputs(cfg, runs, progress)
+    rows = _PartRows()
+    want = _runnable(cfg, rows.notes)
+    c.say("array algorithms")
+    arr_rate, arr_sd = _array_rows(c, want, rows)
+    ekf = None
+    if want & {"ekf", "dead_reckoning"}:
+        c.say("thesis EKF")
+        ekf = _thesis_ekf(c.log, c.ref_e, c.params_thesis, cfg.hypotheses)
+        if "ekf" in want:
+            rows.add("ekf", _attitude_metrics(ekf.euler, c.true_e, ekf.bias, c.true_b),
+                     ekf.label)
+    if "complementary_filter" in want:
+        _cf_rows(c, arr_sd, rows)
+    if "dead_reckoning" in want and ekf is not None:
+        dr = _dr_rows(c, "dead_reckoning", ekf, f"dead reckoning with the {ekf.label}", rows)
+        if cfg.keep_data:
+            rows.data["dead_reckoning"] = dr
+    honest_out = _table_rows(c, want, rows)
+    if "dead_reckoning_gnss" in want and "mekf_gnss" in honest_out:
+        _dr_rows(c, "dead_reckoning_gnss", honest_out["mekf_gnss"],
+                 f"dead reckoning with the {honest_out['mekf_gnss'].label}", rows)
+    if cfg.keep_data and "filter_auto" in honest_out:
+        rows.data["filter_auto"] = _first(honest_out["filter_auto"])
+    _peer_rows(c, rows)
+    if cfg.keep_data:
+        _keep_figure_data(c, rows.data, arr_rate, arr_sd, ekf,
+                          {k: v for k, v in honest_out.items() if k in POOLED})
+    return CasePart(cfg, c.runs, rows.per_runs, rows.labels, time.perf_counter() - t0,
+                    rows.data, rows.notes)
+
+
+@dataclass
+class _PartRows:
+    """What :func:`run_part` collects: per estimator its per-run metrics and label (in the
+    order they are added), the notes, and (``keep_data``) the data behind the figures."""
+
+    per_runs: dict[str, list[dict[str, float]]] = field(default_factory=dict)
+    labels: dict[str, str] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+    data: dict[str, Any] = field(default_factory=dict)
+
+    def add(self, name: str, per_run: list[dict[str, float]], label: str) -> None:
+        self.labels[name] = label
+        self.per_runs[name] = per_run
+
+
+@dataclass(frozen=True)
+class _PartInputs:
+    """The flown and sensed runs of a part and what every estimator group of
+    :func:`run_part` reads from them."""
+
+    cfg: CaseConfig
+    runs: tuple[int, int]
+    traj: Any
+    log: Any
+    q_init: np.ndarray
+    params_spec: MekfParameters
+    params_thesis: MekfParameters
+    #: the TRUTH-FED reference attitude of the array algorithms, possibly late (a unit delay)
+    ref_e: np.ndarray
+    readings: Any
+    progress: Callable[[str], None] | None
+
+    @property
+    def true_e(self) -> np.ndarray:
+        return self.traj.euler
+
+    @property
+    def true_b(self) -> np.ndarray:
+        return self.log.truth["gyro_bias"]
+
+    def say(self, what: str) -> None:
+        if self.progress:
+            cfg = self.cfg
+            self.progress(f"{cfg.study} {cfg.scenario} turbulence={cfg.turbulence}: {what}")
+
+
+def _part_inputs(cfg: CaseConfig, runs: tuple[int, int] | None,
+                 progress: Callable[[str], None] | None) -> _PartInputs:
+    """Fly and sense the case, draw the honest filters' initial attitudes, and keep the runs
+    ``runs`` (checked) of it."""
     traj, log = _fly_and_sense(cfg)
     spec = _spec(cfg)
     # initial attitude of the honest filters: an external alignment good to sqrt(P0) per axis
@@ -417,124 +499,131 @@ def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
                              "and cannot run on a subset of its runs")
         traj, log, q_init = _slice_runs(traj, start, stop), _slice_runs(log, start, stop), \
             q_init[start:stop]
-    true_e = traj.euler
-    true_b = log.truth["gyro_bias"]
-    per_runs: dict[str, list[dict[str, float]]] = {}
-    labels: dict[str, str] = {}
-    notes: list[str] = []
-    data: dict[str, Any] = {}
-    want = set(cfg.estimators)
-    sd_based = {"array_signal_differencing", "array_sd_closed_loop", "ekf", "ekf_closed_loop",
-                "complementary_filter", "dead_reckoning"}
-    if cfg.n_per_arc < 5 and want & sd_based:
-        notes.append(f"{sorted(want & sd_based)} skipped: signal differencing needs at least 5 "
-                     f"sensors per arc, this case has {cfg.n_per_arc}")
-        want -= sd_based
-    readings = arc_readings_from_log(log)
     params_thesis = MekfParameters.table_4_7(turbulent=cfg.turbulence)
     hyp = cfg.hypotheses
-    # the TRUTH-FED reference attitude of the array algorithms, possibly late (a unit delay)
-    ref_e = delayed(true_e, hyp.reference_delay)
     if hyp.ekf_noise == "matched":
         params_thesis = replace(params_thesis, sigma_v=params_spec.sigma_v,
                                 name=params_thesis.name + "-sigma-v-matched")
+    return _PartInputs(cfg, (start, stop), traj, log, q_init, params_spec, params_thesis,
+                       delayed(traj.euler, hyp.reference_delay), arc_readings_from_log(log),
+                       progress)
 
-    def add(name, per_run, label):
-        labels[name] = label
-        per_runs[name] = per_run
 
-    if progress:
-        progress(f"{cfg.study} {cfg.scenario} turbulence={cfg.turbulence}: array algorithms")
+#: The estimators built on the array's signal differencing (5 sensors per arc at least).
+_SD_BASED = frozenset({"array_signal_differencing", "array_sd_closed_loop", "ekf",
+                       "ekf_closed_loop", "complementary_filter", "dead_reckoning"})
+
+
+def _runnable(cfg: CaseConfig, notes: list[str]) -> set[str]:
+    """The estimators of ``cfg`` that can run on its array (a note in ``notes`` for the
+    others)."""
+    want = set(cfg.estimators)
+    if cfg.n_per_arc < 5 and want & _SD_BASED:
+        notes.append(f"{sorted(want & _SD_BASED)} skipped: signal differencing needs at least 5 "
+                     f"sensors per arc, this case has {cfg.n_per_arc}")
+        want -= _SD_BASED
+    return want
+
+
+def _array_rows(c: _PartInputs, want: set[str], rows: _PartRows) -> tuple[Any, Any]:
+    """The array algorithms' rows (roll and pitch; heading from the truth); returns the
+    rate-based and the signal-differencing attitudes (``None`` where not run)."""
+    true_e, readings, ref_e = c.true_e, c.readings, c.ref_e
+
+    def add(name: str, att: Any) -> None:
+        est_e = np.stack([att.roll, att.pitch, true_e[..., 2]], axis=-1)
+        rows.add(name, _attitude_metrics(est_e, true_e), att.label)
+
     arr_rate = arr_sd = None
-    if want & {"array_rate_based"} and hyp.rate_gyro_printed:
+    if want & {"array_rate_based"} and c.cfg.hypotheses.rate_gyro_printed:
         from ..estimators.thesis_printed import printed_rate_gyro_attitude
 
-        arr_rate = printed_rate_gyro_attitude(readings, ref_e[..., 1], ref_e[..., 0], log.gyro)
-        est_e = np.stack([arr_rate.roll, arr_rate.pitch, true_e[..., 2]], axis=-1)
-        add("array_rate_based", _attitude_metrics(est_e, true_e), arr_rate.label)
+        arr_rate = printed_rate_gyro_attitude(readings, ref_e[..., 1], ref_e[..., 0],
+                                              c.log.gyro)
+        add("array_rate_based", arr_rate)
     elif want & {"array_rate_based"}:
         arr_rate = array_attitude(readings, method="rate-gyro", reference="truth",
-                                  true_euler=ref_e, rates=log.gyro)
-        est_e = np.stack([arr_rate.roll, arr_rate.pitch, true_e[..., 2]], axis=-1)
-        add("array_rate_based", _attitude_metrics(est_e, true_e), arr_rate.label)
+                                  true_euler=ref_e, rates=c.log.gyro)
+        add("array_rate_based", arr_rate)
     if want & {"array_signal_differencing", "complementary_filter"}:
         arr_sd = array_attitude(readings, method="signal-differencing", reference="truth",
                                 true_euler=ref_e)
-        est_e = np.stack([arr_sd.roll, arr_sd.pitch, true_e[..., 2]], axis=-1)
         if "array_signal_differencing" in want:
-            add("array_signal_differencing", _attitude_metrics(est_e, true_e), arr_sd.label)
+            add("array_signal_differencing", arr_sd)
     if "array_sd_closed_loop" in want:
-        cl = array_attitude(readings, method="signal-differencing", reference="estimate")
-        est_e = np.stack([cl.roll, cl.pitch, true_e[..., 2]], axis=-1)
-        add("array_sd_closed_loop", _attitude_metrics(est_e, true_e), cl.label)
+        add("array_sd_closed_loop", array_attitude(readings, method="signal-differencing",
+                                                   reference="estimate"))
+    return arr_rate, arr_sd
 
-    ekf = None
-    if want & {"ekf", "dead_reckoning"}:
-        if progress:
-            progress(f"{cfg.study} {cfg.scenario} turbulence={cfg.turbulence}: thesis EKF")
-        ekf = _thesis_ekf(log, ref_e, params_thesis, hyp)
-        if "ekf" in want:
-            add("ekf", _attitude_metrics(ekf.euler, true_e, ekf.bias, true_b), ekf.label)
-    if "complementary_filter" in want:
-        pr_lon, pr_lat = pure_rotation_readings(readings, arr_sd.loads)
-        cf = complementary_filter(log.time, log.gyro, arr_sd.pitch, arr_sd.roll, pr_lon, pr_lat,
-                                  readings.theta_i, readings.phi_i,
-                                  tau=cfg.cf_tau if hyp.cf_tau is None else hyp.cf_tau,
-                                  **_cf_triggers(hyp),
-                                  label=f"complementary filter on the {arr_sd.label}")
-        est_e = np.stack([cf.roll, cf.pitch, true_e[..., 2]], axis=-1)
-        per_run = _attitude_metrics(est_e, true_e)
-        for b, r in enumerate(per_run):
-            r["triggers:longitudinal"] = float(np.sum(cf.trigger_lon[b] >= 0))
-            r["triggers:transverse"] = float(np.sum(cf.trigger_lat[b] >= 0))
-        add("complementary_filter", per_run, cf.label)
-        if cfg.keep_data:
-            data["complementary_filter"] = cf
 
-    def dr_rows(name, est, label):
-        h = hyp if name == "dead_reckoning" else DEFAULT_HYPOTHESES
-        if h.is_default:
-            label += (" (bias-corrected gyro; initial position, velocity and heading from the "
-                      "truth)")
-        else:
-            fed = "truth" in (h.dr_attitude, h.dr_bias, h.dr_inputs)
-            label = (f"{TRUTH_FED} " if fed and not label.startswith("TRUTH") else "") \
-                + label + f" (hypotheses: {describe(h)})"
-        e = true_e if h.dr_attitude == "truth" else est.euler
-        # body rates corrected with the filter's own bias estimate (or as the hypothesis says)
-        bias = {"ekf": est.bias, "none": 0.0, "truth": true_b}[h.dr_bias]
-        v0 = traj.velocity_body[:, 0] if h.dr_velocity0 == "truth" else np.stack(
-            [traj.airspeed[:, 0], np.zeros(traj.n_runs), np.zeros(traj.n_runs)], axis=-1)
-        f_in, w_in = (log.accel, log.gyro - bias) if h.dr_inputs == "sensors" else (
-            traj.specific_force, traj.omega)
-        dr = dead_reckon(log.time, f_in, w_in, e[..., 0], e[..., 1],
-                         velocity0=v0, position0=traj.position_ned[:, 0],
-                         yaw0=true_e[:, 0, 2], label=label, integrator=h.dr_integrator)
-        err = np.abs(to_ft(dr.position_ned - _reference_position(traj, h)))
-        per_run = []
-        for b in range(traj.n_runs):
-            r = {}
-            for i, ax in enumerate("xyz"):
-                r[f"position_{ax}_error:max_abs"] = float(err[b, :, i].max())
-                r[f"position_{ax}_error:mean_abs"] = float(err[b, :, i].mean())
-            per_run.append(r)
-        add(name, per_run, label)
-        return dr
+def _cf_rows(c: _PartInputs, arr_sd: Any, rows: _PartRows) -> None:
+    """The complementary filter on the signal-differencing array, with its trigger counts."""
+    hyp, true_e = c.cfg.hypotheses, c.true_e
+    pr_lon, pr_lat = pure_rotation_readings(c.readings, arr_sd.loads)
+    cf = complementary_filter(c.log.time, c.log.gyro, arr_sd.pitch, arr_sd.roll, pr_lon, pr_lat,
+                              c.readings.theta_i, c.readings.phi_i,
+                              tau=c.cfg.cf_tau if hyp.cf_tau is None else hyp.cf_tau,
+                              **_cf_triggers(hyp),
+                              label=f"complementary filter on the {arr_sd.label}")
+    est_e = np.stack([cf.roll, cf.pitch, true_e[..., 2]], axis=-1)
+    per_run = _attitude_metrics(est_e, true_e)
+    for b, r in enumerate(per_run):
+        r["triggers:longitudinal"] = float(np.sum(cf.trigger_lon[b] >= 0))
+        r["triggers:transverse"] = float(np.sum(cf.trigger_lat[b] >= 0))
+    rows.add("complementary_filter", per_run, cf.label)
+    if c.cfg.keep_data:
+        rows.data["complementary_filter"] = cf
 
-    if "dead_reckoning" in want and ekf is not None:
-        dr = dr_rows("dead_reckoning", ekf, f"dead reckoning with the {ekf.label}")
-        if cfg.keep_data:
-            data["dead_reckoning"] = dr
 
-    # the estimators that take a log and return an AttitudeEstimate: one loop over the table
-    table = estimator_table(params_spec, q_init)
+def _dr_label(h: ThesisHypotheses, label: str) -> str:
+    """The label of a dead-reckoning row under the hypotheses ``h``."""
+    if h.is_default:
+        return label + (" (bias-corrected gyro; initial position, velocity and heading from "
+                        "the truth)")
+    fed = "truth" in (h.dr_attitude, h.dr_bias, h.dr_inputs)
+    return (f"{TRUTH_FED} " if fed and not label.startswith("TRUTH") else "") \
+        + label + f" (hypotheses: {describe(h)})"
+
+
+def _dr_rows(c: _PartInputs, name: str, est: Any, label: str, rows: _PartRows) -> Any:
+    """Dead reckoning with the attitude and bias of ``est`` (or as the hypotheses say: only
+    the row ``dead_reckoning`` takes them), its position errors as the row ``name``."""
+    traj, log, true_e = c.traj, c.log, c.true_e
+    h = c.cfg.hypotheses if name == "dead_reckoning" else DEFAULT_HYPOTHESES
+    label = _dr_label(h, label)
+    e = true_e if h.dr_attitude == "truth" else est.euler
+    # body rates corrected with the filter's own bias estimate (or as the hypothesis says)
+    bias = {"ekf": est.bias, "none": 0.0, "truth": c.true_b}[h.dr_bias]
+    v0 = traj.velocity_body[:, 0] if h.dr_velocity0 == "truth" else np.stack(
+        [traj.airspeed[:, 0], np.zeros(traj.n_runs), np.zeros(traj.n_runs)], axis=-1)
+    f_in, w_in = (log.accel, log.gyro - bias) if h.dr_inputs == "sensors" else (
+        traj.specific_force, traj.omega)
+    dr = dead_reckon(log.time, f_in, w_in, e[..., 0], e[..., 1],
+                     velocity0=v0, position0=traj.position_ned[:, 0],
+                     yaw0=true_e[:, 0, 2], label=label, integrator=h.dr_integrator)
+    err = np.abs(to_ft(dr.position_ned - _reference_position(traj, h)))
+    per_run = []
+    for b in range(traj.n_runs):
+        r = {}
+        for i, ax in enumerate("xyz"):
+            r[f"position_{ax}_error:max_abs"] = float(err[b, :, i].max())
+            r[f"position_{ax}_error:mean_abs"] = float(err[b, :, i].mean())
+        per_run.append(r)
+    rows.add(name, per_run, label)
+    return dr
+
+
+def _table_rows(c: _PartInputs, want: set[str], rows: _PartRows) -> dict[str, Any]:
+    """The estimators that take a log and return an AttitudeEstimate: one loop over the
+    table (:func:`estimator_table`).  Returns their estimates (``mekf_gnss`` also when only
+    ``dead_reckoning_gnss`` wants it)."""
+    params_spec = c.params_spec
     honest_out = {}
-    for name, estimator in table.items():
+    for name, estimator in estimator_table(params_spec, c.q_init).items():
         if name not in want and not (name == "mekf_gnss" and "dead_reckoning_gnss" in want):
             continue
-        if progress:
-            progress(f"{cfg.study} {cfg.scenario} turbulence={cfg.turbulence}: {name}")
-        est = estimator.run(log)
+        c.say(name)
+        est = estimator.run(c.log)
         if name in POOLED:
             p0_deg = float(to_deg(np.sqrt(params_spec.p0_attitude)))
             est = replace(est, label=f"{est.label} (started from the true attitude with an "
@@ -543,41 +632,43 @@ def run_part(cfg: CaseConfig, runs: tuple[int, int] | None = None, *,
         honest_out[name] = est
         if name not in want:
             continue
-        per_run = _attitude_metrics(est.euler, true_e, est.bias, true_b)
+        per_run = _attitude_metrics(est.euler, c.true_e, est.bias, c.true_b)
         if name in POOLED:
-            _nees_metrics(per_run, est, traj.quaternion, true_b)
-        add(name, per_run, est.label)
-    if "dead_reckoning_gnss" in want and "mekf_gnss" in honest_out:
-        dr_rows("dead_reckoning_gnss", honest_out["mekf_gnss"],
-                f"dead reckoning with the {honest_out['mekf_gnss'].label}")
-    mekf_out = {k: v for k, v in honest_out.items() if k in POOLED}
-    if cfg.keep_data and "filter_auto" in honest_out:
-        data["filter_auto"] = _first(honest_out["filter_auto"])
+            _nees_metrics(per_run, est, c.traj.quaternion, c.true_b)
+        rows.add(name, per_run, est.label)
+    return honest_out
 
-    if cfg.peers and progress:
-        progress(f"{cfg.study} {cfg.scenario} turbulence={cfg.turbulence}: peers")
-    for peer in cfg.peers:
+
+def _peer_rows(c: _PartInputs, rows: _PartRows) -> None:
+    """The peers' rows (a note for each peer whose package is not installed)."""
+    if c.cfg.peers:
+        c.say("peers")
+    for peer in c.cfg.peers:
         try:
             from ..estimators.peers import run_peer
 
-            est = run_peer(peer, log)
+            est = run_peer(peer, c.log)
         except ImportError as exc:
-            notes.append(f"peer {peer} skipped: {exc}")
+            rows.notes.append(f"peer {peer} skipped: {exc}")
             continue
-        add(f"peer_{peer}", _attitude_metrics(est.euler, true_e,
-                                              None if np.all(np.isnan(est.bias)) else est.bias,
-                                              None if np.all(np.isnan(est.bias)) else true_b),
-            est.label)
+        no_bias = bool(np.all(np.isnan(est.bias)))
+        rows.add(f"peer_{peer}", _attitude_metrics(est.euler, c.true_e,
+                                                   None if no_bias else est.bias,
+                                                   None if no_bias else c.true_b),
+                 est.label)
 
-    if cfg.keep_data:
-        data.update(traj=traj.run(0), time=log.time, log_array=log.array[0],
-                    geometry=log.geometry, gyro=log.gyro[0], true_bias=true_b[0],
-                    arr_rate=None if arr_rate is None else (arr_rate.pitch[0], arr_rate.roll[0]),
-                    arr_sd=None if arr_sd is None else (arr_sd.pitch[0], arr_sd.roll[0],
-                                                       {k: v[0] for k, v in arr_sd.loads.items()}),
-                    ekf=None if ekf is None else _first(ekf),
-                    **{k: _first(v) for k, v in mekf_out.items()})
-    return CasePart(cfg, (start, stop), per_runs, labels, time.perf_counter() - t0, data, notes)
+
+def _keep_figure_data(c: _PartInputs, data: dict[str, Any], arr_rate: Any, arr_sd: Any,
+                      ekf: Any, mekf_out: dict[str, Any]) -> None:
+    """The data behind the figures (run 0 of the part) into ``data``."""
+    log = c.log
+    data.update(traj=c.traj.run(0), time=log.time, log_array=log.array[0],
+                geometry=log.geometry, gyro=log.gyro[0], true_bias=c.true_b[0],
+                arr_rate=None if arr_rate is None else (arr_rate.pitch[0], arr_rate.roll[0]),
+                arr_sd=None if arr_sd is None else (arr_sd.pitch[0], arr_sd.roll[0],
+                                                   {k: v[0] for k, v in arr_sd.loads.items()}),
+                ekf=None if ekf is None else _first(ekf),
+                **{k: _first(v) for k, v in mekf_out.items()})
 
 
 class Estimator(Protocol):
