@@ -106,14 +106,10 @@ def design_report(*, n_per_arc: int = 13, radius: float = 3 * INCH,
                   seed: int = 0, keep: bool = False) -> dict[str, Any]:
     """Every number of the report (SI inside; ``*_deg*`` entries in degrees).  With ``keep``
     the result also holds the objects needed for the figures under ``"_objects"``."""
-    from ..plant.scenarios import get_scenario, run_scenario
     from ..sensors.array import thesis_array
-    from ..sensors.errors import get_preset
     from . import observability as O
-    from . import pcrb as P
 
     arr = thesis_array(n_per_arc, radius)
-    arcs = arr.subset(list(arr.groups["longitudinal"]) + list(arr.groups["transverse"]))
     rep = O.analyse(arr, noise, rate_hz=rate_hz, duration=duration)
     out: dict[str, Any] = {
         "array": {**O.describe_array(arr), "n_per_arc": n_per_arc},
@@ -128,6 +124,22 @@ def design_report(*, n_per_arc: int = 13, radius: float = 3 * INCH,
             "units": dict(zip(O.QUANTITIES, O.UNITS, strict=True)),
         },
     }
+    out["rate_bounds"] = _rate_bounds(arr, noise, rate_hz, duration)
+    out["scaling"], sr, sc = _scaling(n_per_arc, radius, noise, rate_hz, duration)
+    out["suggestions"] = _suggestions(arr, noise, rate_hz, duration)
+    objects: dict[str, Any] = {"array": arr, "sweep_radius": sr, "sweep_count": sc}
+    out["pcrb"] = _pcrb_section(arr, noise, rate_hz, duration, scenario, runs, seed, objects)
+    if keep:
+        out["_objects"] = objects
+    return out
+
+
+def _rate_bounds(arr: Any, noise: float, rate_hz: float, duration: float) -> dict[str, Any]:
+    """The body-rate bounds from the centripetal terms: sustained pure pitch and roll, the
+    whole array and its arcs alone, and pure pitch with several rate components unknown."""
+    from . import observability as O
+
+    arcs = arr.subset(list(arr.groups["longitudinal"]) + list(arr.groups["transverse"]))
     rows = []
     for axis, name in ((1, "pitch"), (0, "roll")):
         for w in RATE_TABLE:
@@ -148,7 +160,7 @@ def design_report(*, n_per_arc: int = 13, radius: float = 3 * INCH,
                       duration=duration)
     qr = O.rate_crb(arr, noise, (0.0, 0.5, 0.0), unknown=("q", "r"), rate_hz=rate_hz,
                     duration=duration)
-    out["rate_bounds"] = {
+    return {
         "note": "sustained rate, wdot = 0, f unknown, the other rate components known",
         "table": rows,
         "all_unknown_at_pure_pitch": {
@@ -159,12 +171,20 @@ def design_report(*, n_per_arc: int = 13, radius: float = 3 * INCH,
             "per_sample_deg_s": {k: _inf(v / DEG) for k, v in qr.per_sample.items()},
             "after_deg_s": {k: _inf(v / DEG) for k, v in qr.after.items()}},
     }
+
+
+def _scaling(n_per_arc: int, radius: float, noise: float, rate_hz: float,
+             duration: float) -> tuple[dict[str, Any], Any, Any]:
+    """The bound on q against the radius and the sensor count: the report's entry and the
+    two sweeps (for the figure)."""
+    from . import observability as O
+
     sr = O.sweep_radius([r * INCH for r in RADII_IN], n_per_arc=n_per_arc, sigma=noise,
                         rate_hz=rate_hz, duration=duration)
     sc = O.sweep_count(COUNTS, radius=radius, sigma=noise, rate_hz=rate_hz, duration=duration)
     slope_r = float(np.polyfit(np.log(sr["radius"]), np.log(sr["after"]), 1)[0])
     slope_n = float(np.polyfit(np.log(sc["sensors"] - 3), np.log(sc["after"]), 1)[0])
-    out["scaling"] = {
+    scaling = {
         "rate_rad_s": 0.5, "motion": "pure pitch",
         "radius_in": list(RADII_IN), "radius_after_deg_s": (sr["after"] / DEG).tolist(),
         "radius_per_sample_deg_s": (sr["per_sample"] / DEG).tolist(),
@@ -176,8 +196,16 @@ def design_report(*, n_per_arc: int = 13, radius: float = 3 * INCH,
             np.log(sc["after"][-1] / sc["after"][-2])
             / np.log((sc["sensors"][-1] - 3) / (sc["sensors"][-2] - 3))),
     }
+    return scaling, sr, sc
+
+
+def _suggestions(arr: Any, noise: float, rate_hz: float,
+                 duration: float) -> list[dict[str, Any]]:
+    """The verified suggestions (:func:`~dualarc.design.observability.suggestions`)."""
+    from . import observability as O
+
     sugg = O.suggestions(arr, sigma=noise, rate_hz=rate_hz, duration=duration)
-    out["suggestions"] = [
+    return [
         {"label": s.label, "sensors_added": s.added, "rank_before": s.rank_before,
          "rank_after": s.rank_after, "verified": s.verified,
          "newly_observable": list(s.newly_observable),
@@ -186,7 +214,15 @@ def design_report(*, n_per_arc: int = 13, radius: float = 3 * INCH,
          "crb_per_sample": {k: _inf(v) for k, v in s.crb_per_sample.items()},
          "crb_after": {k: _inf(v) for k, v in s.crb_after.items()}} for s in sugg]
 
-    # posterior bound along a manoeuvre, and the one filter beside it
+
+def _pcrb_section(arr: Any, noise: float, rate_hz: float, duration: float, scenario: str,
+                  runs: int, seed: int, objects: dict[str, Any]) -> dict[str, Any]:
+    """The posterior bound along the manoeuvre ``scenario`` and the one filter beside it, per
+    aiding mode; each mode's ``(bound, Monte Carlo)`` goes into ``objects``."""
+    from ..plant.scenarios import get_scenario, run_scenario
+    from ..sensors.errors import get_preset
+    from . import pcrb as P
+
     spec = get_preset("thesis")
     spec = replace(spec, accelerometer=replace(spec.accelerometer, noise_std=noise),
                    name=f"thesis, accelerometer noise {noise / G0:.5g} g")
@@ -195,7 +231,6 @@ def design_report(*, n_per_arc: int = 13, radius: float = 3 * INCH,
     rng = np.random.default_rng(seed)
     pc: dict[str, Any] = {"scenario": sce.name, "description": sce.description,
                           "turbulence": None, "runs": runs, "seed": seed, "modes": {}}
-    objects: dict[str, Any] = {"array": arr, "sweep_radius": sr, "sweep_count": sc}
     for mode in P.MODES:
         bound = P.attitude_pcrb(traj, array=arr, spec=spec, mode=mode)
         mc = P.mekf_monte_carlo(traj, runs=runs, rng=rng, array=arr, spec=spec, mode=mode)
@@ -208,10 +243,7 @@ def design_report(*, n_per_arc: int = 13, radius: float = 3 * INCH,
                    "gyro_bias_deg_s": float(np.sqrt(np.max(prm["p0_bias"]))) / DEG,
                    "velocity_m_s": float(np.sqrt(prm["p0_velocity"])),
                    "accel_bias_m_s2": prm["accel_bias_sigma"]}
-    out["pcrb"] = pc
-    if keep:
-        out["_objects"] = objects
-    return out
+    return pc
 
 
 # ----------------------------------------------------------------------------------------
@@ -221,22 +253,26 @@ def _fmt(x: float | None, spec: str = ".4g") -> str:
     return "unobservable" if x is None else format(x, spec)
 
 
-def _lines(rep: dict[str, Any], md: bool) -> list[str]:
-    o = rep["observability"]
-    a = rep["array"]
-    L: list[str] = []
+class _Doc:
+    """The lines of a report, as plain text or markdown (``md``): headings and tables."""
 
-    def h(text: str, level: int = 2) -> None:
+    def __init__(self, md: bool) -> None:
+        self.md = md
+        self.L: list[str] = []
+
+    def h(self, text: str, level: int = 2) -> None:
+        L = self.L
         L.append("")
-        if md:
+        if self.md:
             L.append("#" * level + " " + text)
         else:
             L.append(text)
             L.append(("=" if level == 1 else "-") * len(text))
         L.append("")
 
-    def table(head: list[str], rows: list[list[str]]) -> None:
-        if md:
+    def table(self, head: list[str], rows: list[list[str]]) -> None:
+        L = self.L
+        if self.md:
             L.append("| " + " | ".join(head) + " |")
             L.append("|" + "|".join("---" for _ in head) + "|")
             L.extend("| " + " | ".join(r) + " |" for r in rows)
@@ -246,8 +282,24 @@ def _lines(rep: dict[str, Any], md: bool) -> list[str]:
             L.append("  ".join("-" * w for w in wid))
             L.extend("  ".join(r[i].ljust(wid[i]) for i in range(len(head))) for r in rows)
 
+
+def _lines(rep: dict[str, Any], md: bool) -> list[str]:
+    """The report (:func:`design_report`) as lines of text or (``md``) markdown."""
+    doc = _Doc(md)
+    _title_lines(doc, rep)
+    _observability_lines(doc, rep)
+    _rate_bound_lines(doc, rep)
+    _scaling_lines(doc, rep)
+    _suggestion_lines(doc, rep)
+    _pcrb_lines(doc, rep)
+    doc.L.append("")
+    return doc.L
+
+
+def _title_lines(doc: _Doc, rep: dict[str, Any]) -> None:
+    a, L = rep["array"], doc.L
     title = "Accelerometer array design report"
-    if md:
+    if doc.md:
         L.append(f"# {title}")
     else:
         L += [title, "=" * len(title)]
@@ -258,7 +310,10 @@ def _lines(rep: dict[str, Any], md: bool) -> list[str]:
              f"Noise {rep['noise_g']:.5g} g = {rep['noise_m_s2']:.4g} m/s^2 per sample at "
              f"{rep['rate_hz']:g} Hz; bounds 'after' average {rep['duration_s']:g} s.")
 
-    h("Observability")
+
+def _observability_lines(doc: _Doc, rep: dict[str, Any]) -> None:
+    o, L = rep["observability"], doc.L
+    doc.h("Observability")
     L.append(f"Rank {o['rank']} of {len(o['unknowns'])} unknowns "
              f"[{', '.join(o['unknowns'])}].")
     L.append(f"Observable: {', '.join(o['observable']) or 'none'}.")
@@ -277,11 +332,13 @@ def _lines(rep: dict[str, Any], md: bool) -> list[str]:
     rows = []
     for k in o["unknowns"]:
         rows.append([k, o["units"][k], _fmt(o["crb_per_sample"][k]), _fmt(o["crb_after"][k])])
-    table(["quantity", "unit", "CRB per sample (1 sigma)", f"after {rep['duration_s']:g} s"],
-          rows)
+    doc.table(["quantity", "unit", "CRB per sample (1 sigma)",
+               f"after {rep['duration_s']:g} s"], rows)
 
-    rb = rep["rate_bounds"]
-    h("Body rate from the centripetal terms")
+
+def _rate_bound_lines(doc: _Doc, rep: dict[str, Any]) -> None:
+    rb, L = rep["rate_bounds"], doc.L
+    doc.h("Body rate from the centripetal terms")
     L.append(f"Cramer-Rao bound on the rate ({rb['note']}), deg/s; 'time to 0.2 deg/s' is "
              "how long the array must average to resolve the thesis's gyro bias.")
     L.append("")
@@ -289,9 +346,9 @@ def _lines(rep: dict[str, Any], md: bool) -> list[str]:
              _fmt(r["array_after_deg_s"], ".3g"), _fmt(r["arcs_only_per_sample_deg_s"], ".3g"),
              _fmt(r["arcs_only_after_deg_s"], ".3g"), _fmt(r["time_to_resolve_bias_s"], ".3g")]
             for r in rb["table"]]
-    table(["motion", "rate (rad/s)", "array: per sample", f"after {rep['duration_s']:g} s",
-           "arcs only: per sample", f"after {rep['duration_s']:g} s",
-           "time to 0.2 deg/s (s)"], rows)
+    doc.table(["motion", "rate (rad/s)", "array: per sample", f"after {rep['duration_s']:g} s",
+               "arcs only: per sample", f"after {rep['duration_s']:g} s",
+               "time to 0.2 deg/s (s)"], rows)
     s = rb["all_unknown_at_pure_pitch"]
     L.append("")
     if s["singular"]:
@@ -303,8 +360,10 @@ def _lines(rep: dict[str, Any], md: bool) -> list[str]:
              f"{_fmt(qr['per_sample_deg_s']['q'], '.3g')} deg/s, r "
              f"{_fmt(qr['per_sample_deg_s']['r'], '.3g')} deg/s per sample (r through qr).")
 
-    sc = rep["scaling"]
-    h("Scaling with radius and sensor count")
+
+def _scaling_lines(doc: _Doc, rep: dict[str, Any]) -> None:
+    sc, L = rep["scaling"], doc.L
+    doc.h("Scaling with radius and sensor count")
     L.append(f"Bound on q after {rep['duration_s']:g} s at 0.5 rad/s pure pitch. It falls as "
              f"radius^{sc['exponent_radius']:.2f} (the centripetal signal is r_d |w|^2) and, "
              f"fitted over {sc['n_per_arc'][0]}..{sc['n_per_arc'][-1]} per arc, as (arc "
@@ -315,19 +374,22 @@ def _lines(rep: dict[str, Any], md: bool) -> list[str]:
              "the mean of cos th_i; over a full half-circle only 1 - (2/pi)^2/(1/2) = 19% of the "
              "longitudinal arc's q^2 information survives the estimate of f_z).")
     L.append("")
-    table(["radius (in)", "per sample (deg/s)", f"after {rep['duration_s']:g} s (deg/s)"],
-          [[f"{r:g}", f"{p:.3g}", f"{x:.3g}"] for r, p, x in
-           zip(sc["radius_in"], sc["radius_per_sample_deg_s"], sc["radius_after_deg_s"],
-               strict=True)])
+    doc.table(["radius (in)", "per sample (deg/s)", f"after {rep['duration_s']:g} s (deg/s)"],
+              [[f"{r:g}", f"{p:.3g}", f"{x:.3g}"] for r, p, x in
+               zip(sc["radius_in"], sc["radius_per_sample_deg_s"], sc["radius_after_deg_s"],
+                   strict=True)])
     L.append("")
-    table(["per arc", "sensors", "per sample (deg/s)", f"after {rep['duration_s']:g} s (deg/s)"],
-          [[str(n), str(m), f"{p:.3g}", f"{x:.3g}"] for n, m, p, x in
-           zip(sc["n_per_arc"], sc["sensors"], sc["count_per_sample_deg_s"],
-               sc["count_after_deg_s"], strict=True)])
+    doc.table(["per arc", "sensors", "per sample (deg/s)",
+               f"after {rep['duration_s']:g} s (deg/s)"],
+              [[str(n), str(m), f"{p:.3g}", f"{x:.3g}"] for n, m, p, x in
+               zip(sc["n_per_arc"], sc["sensors"], sc["count_per_sample_deg_s"],
+                   sc["count_after_deg_s"], strict=True)])
 
-    h("Suggestions, verified")
-    L.append("Each candidate was appended to the array and the design rebuilt.")
-    L.append("")
+
+def _suggestion_lines(doc: _Doc, rep: dict[str, Any]) -> None:
+    doc.h("Suggestions, verified")
+    doc.L.append("Each candidate was appended to the array and the design rebuilt.")
+    doc.L.append("")
     rows = []
     for s in rep["suggestions"]:
         new = ", ".join(s["newly_observable"]) or (
@@ -337,11 +399,13 @@ def _lines(rep: dict[str, Any], md: bool) -> list[str]:
         rows.append([s["label"], str(s["sensors_added"]),
                      f"{s['rank_before']} -> {s['rank_after']}", new, crb,
                      ", ".join(s["still_unobservable"]) or "none"])
-    table(["suggestion", "added", "rank", "newly observable", "CRB per sample (SI)",
-           "still unobservable"], rows)
+    doc.table(["suggestion", "added", "rank", "newly observable", "CRB per sample (SI)",
+               "still unobservable"], rows)
 
-    pc = rep["pcrb"]
-    h("Posterior Cramer-Rao bound along a manoeuvre, beside the filter")
+
+def _pcrb_lines(doc: _Doc, rep: dict[str, Any]) -> None:
+    pc, L = rep["pcrb"], doc.L
+    doc.h("Posterior Cramer-Rao bound along a manoeuvre, beside the filter")
     pr = pc["prior"]
     L.append(f"{pc['description']} ({pc['scenario']}, calm air, built-in plant), "
              f"{rep['duration_s']:g} s. The one filter (dualarc.estimators.filter) over "
@@ -356,26 +420,29 @@ def _lines(rep: dict[str, Any], md: bool) -> list[str]:
         L.append("")
         L.append(f"{mode} aiding: {c['label']}")
         L.append("")
-        rows = []
-        for name, v in c["states"].items():
-            unit, k = ("deg/s", 1 / DEG) if "beta" in name else (
-                ("m/s", 1.0) if name.startswith("dv") else
-                ("m/s^2", 1.0) if name.startswith("dba") else ("deg", 1 / DEG))
-            rows.append([name, unit, f"{v['bound_rms'] * k:.4g}", f"{v['rmse_rms'] * k:.4g}",
-                         f"{v['ratio']:.3f}", f"{v['bound_final'] * k:.4g}",
-                         f"{v['rmse_final'] * k:.4g}"])
-        for key, name in (("tilt", "tilt (gravity direction, heading excluded)"),
-                          ("body_xy", "body x/y attitude (not roll/pitch: carries heading)")):
-            if key not in c:
-                continue
-            t = c[key]
-            rows.append([name, "deg", f"{t['bound_rms_deg']:.4g}", f"{t['rmse_rms_deg']:.4g}",
-                         f"{t['ratio']:.3f}", f"{t['bound_final_deg']:.4g}",
-                         f"{t['rmse_final_deg']:.4g}"])
-        table(["state", "unit", "bound (rms)", "filter RMSE (rms)", "ratio", "bound at end",
-               "RMSE at end"], rows)
-    L.append("")
-    return L
+        doc.table(["state", "unit", "bound (rms)", "filter RMSE (rms)", "ratio", "bound at end",
+                   "RMSE at end"], _pcrb_rows(c))
+
+
+def _pcrb_rows(c: dict[str, Any]) -> list[list[str]]:
+    """The rows of one aiding mode's table of the bound beside the filter."""
+    rows = []
+    for name, v in c["states"].items():
+        unit, k = ("deg/s", 1 / DEG) if "beta" in name else (
+            ("m/s", 1.0) if name.startswith("dv") else
+            ("m/s^2", 1.0) if name.startswith("dba") else ("deg", 1 / DEG))
+        rows.append([name, unit, f"{v['bound_rms'] * k:.4g}", f"{v['rmse_rms'] * k:.4g}",
+                     f"{v['ratio']:.3f}", f"{v['bound_final'] * k:.4g}",
+                     f"{v['rmse_final'] * k:.4g}"])
+    for key, name in (("tilt", "tilt (gravity direction, heading excluded)"),
+                      ("body_xy", "body x/y attitude (not roll/pitch: carries heading)")):
+        if key not in c:
+            continue
+        t = c[key]
+        rows.append([name, "deg", f"{t['bound_rms_deg']:.4g}", f"{t['rmse_rms_deg']:.4g}",
+                     f"{t['ratio']:.3f}", f"{t['bound_final_deg']:.4g}",
+                     f"{t['rmse_final_deg']:.4g}"])
+    return rows
 
 
 def _plots(rep: dict[str, Any], out: Path) -> list[Path]:
@@ -489,8 +556,7 @@ def _non_finite(rep: dict[str, Any]) -> list[str]:
 
 def cmd_design(args: argparse.Namespace) -> int:
     """Run ``dualarc design``; returns the exit code (0 ok, 1 failed, 2 usage)."""
-    from ..outputs import OutputError, Staging, check_out, json_ready
-    from ..progress import Progress
+    from ..outputs import OutputError, check_out, json_ready
 
     problem = _check_args(args)
     if problem:
@@ -505,8 +571,26 @@ def cmd_design(args: argparse.Namespace) -> int:
     except OutputError as exc:
         print(f"dualarc design: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    progress = Progress(not getattr(args, "quiet", False))
     t0 = time.perf_counter()
+    rep = _analysed(args)
+    if isinstance(rep, int):
+        return rep
+    written, note = _write_design(rep, args)
+    if getattr(args, "json", False):
+        data = {"command": "design", "files": [str(p) for p in written],
+                "wall_s": time.perf_counter() - t0, **rep}
+        print(json.dumps(json_ready(data, drop_private=True), indent=2, allow_nan=False))
+        return EXIT_OK
+    _print_summary(rep, args, written, note, t0)
+    return EXIT_OK
+
+
+def _analysed(args: argparse.Namespace) -> dict[str, Any] | int:
+    """The report of the options (with its figures' objects), or the exit code when the
+    analysis fails or its posterior bound is not finite (the error printed)."""
+    from ..progress import Progress
+
+    progress = Progress(not getattr(args, "quiet", False))
     try:
         with progress.phase(f"design: bounds and {args.runs} filter runs per mode",
                             estimate_s=1.0 + 0.02 * args.runs * args.duration
@@ -526,6 +610,14 @@ def cmd_design(args: argparse.Namespace) -> int:
               "matrices are numerically singular; try a larger --noise-g or a shorter "
               "--duration", file=sys.stderr)
         return EXIT_ERROR
+    return rep
+
+
+def _write_design(rep: dict[str, Any], args: argparse.Namespace) -> tuple[list[Path], str]:
+    """Write the report and (unless ``--no-plot``) its figures into ``--out``; returns the
+    paths written and a note (why the figures were skipped, or "")."""
+    from ..outputs import Staging, json_ready
+
     out: Path = args.out
     figures: list[str] = []
     note = ""
@@ -544,16 +636,17 @@ def cmd_design(args: argparse.Namespace) -> int:
                 for name in figures:
                     stage.sources[name] = ""
         stage.commit()
-    written = [out / n for n in ("design.txt", "design.md", "design.json", *figures)]
+    return [out / n for n in ("design.txt", "design.md", "design.json", *figures)], note
+
+
+def _print_summary(rep: dict[str, Any], args: argparse.Namespace, written: list[Path],
+                   note: str, t0: float) -> None:
+    """The command's summary on stdout: rank, the rate bound, the tilt bound beside the
+    filter, the files written."""
     o = rep["observability"]
     row = next(r for r in rep["rate_bounds"]["table"]
                if r["motion"] == "pure pitch" and r["rate_rad_s"] == 0.5)
     ref = rep["pcrb"]["modes"]["reference"]["tilt"]
-    if getattr(args, "json", False):
-        data = {"command": "design", "files": [str(p) for p in written],
-                "wall_s": time.perf_counter() - t0, **rep}
-        print(json.dumps(json_ready(data, drop_private=True), indent=2, allow_nan=False))
-        return EXIT_OK
     print(f"dualarc design: {rep['array']['sensors']} sensors, rank {o['rank']} of "
           f"{len(o['unknowns'])}; unobservable: {', '.join(o['unobservable']) or 'none'}")
     print(f"  CRB on q at 0.5 rad/s: {row['array_per_sample_deg_s']:.3g} deg/s per sample, "
@@ -565,4 +658,3 @@ def cmd_design(args: argparse.Namespace) -> int:
     if note:
         print(f"  {note}")
     print(f"  wall time {time.perf_counter() - t0:.1f} s")
-    return EXIT_OK
