@@ -46,6 +46,7 @@ import json
 import math
 import time as _time
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -249,21 +250,26 @@ def filter_monte_carlo(traj: Trajectory, geometry: AccelerometerArray, grade: st
     out = {"rmse": rmse, "final": final, "final_se": final / math.sqrt(2 * runs),
            "filter_std": np.sqrt(np.mean(fstd**2, axis=0)), "runs": runs}
     if not perturbed:
-        # the same observations combined with their full 3 x 3 covariance (what the filter
-        # would do with a full-covariance bias-observation slot): the batch GLS estimate
-        from ..estimators.array_rates import array_rates
-
-        res = array_rates(log)
-        cov = res.covariance + np.eye(3) * res.gyro_noise**2
-        ok = np.all(res.bias_std <= ArrayRates().max_std, axis=-1)
-        info = np.where(ok[..., None, None], np.linalg.inv(cov), 0.0)
-        iy = np.einsum("bnij,bnj->bi", info, np.nan_to_num(res.bias_obs))
-        J = info.sum(axis=1) + np.eye(3) / prior_std**2
-        bg = np.linalg.solve(J, (iy + b0 / prior_std**2)[..., None])[..., 0]
-        e = bg - tb[:, -1]
-        out["full_cov_final"] = np.sqrt(np.mean(e**2, axis=0))
+        out["full_cov_final"] = _full_cov_final(log, b0, prior_std)
     out["wall_s"] = _time.perf_counter() - t0
     return out
+
+
+def _full_cov_final(log: Any, b0: np.ndarray, prior_std: float) -> np.ndarray:
+    """RMSE (3,) at the end of the array's bias observations of ``log`` combined with their
+    full 3 x 3 covariance (what the filter would do with a full-covariance bias-observation
+    slot): the batch GLS estimate with the prior ``N(b0, prior_std^2)``."""
+    from ..estimators.array_rates import ArrayRates, array_rates
+
+    res = array_rates(log)
+    cov = res.covariance + np.eye(3) * res.gyro_noise**2
+    ok = np.all(res.bias_std <= ArrayRates().max_std, axis=-1)
+    info = np.where(ok[..., None, None], np.linalg.inv(cov), 0.0)
+    iy = np.einsum("bnij,bnj->bi", info, np.nan_to_num(res.bias_obs))
+    J = info.sum(axis=1) + np.eye(3) / prior_std**2
+    bg = np.linalg.solve(J, (iy + b0 / prior_std**2)[..., None])[..., 0]
+    e = bg - log.truth["gyro_bias"][:, -1]
+    return np.sqrt(np.mean(e**2, axis=0))
 
 
 def breakeven_radius(family: str, grade: str, traj: Trajectory, factor: float = math.sqrt(2),
@@ -353,14 +359,9 @@ def fdi_monte_carlo(geometry: AccelerometerArray, grade: str, *,
     first alarm on the faulty axis at or after the onset (``inf``: none before the end), with
     and without the frozen-output check (``innovations`` only: ``frozen_time=None``).
     Returns ``cells`` (rows), ``flight_h`` (fault-free hours) and ``false_alarms``."""
-    from dataclasses import replace as dc_replace
+    from ..plant.scenarios import get_scenario
 
-    from ..estimators.array_rates import array_rates, detect_gyro_faults
-    from ..plant.scenarios import get_scenario, run_scenario
-    from ..sensors.simulate import measure
-
-    sp = _spec(grade)
-    rng = np.random.default_rng(seed)
+    fdi = _Fdi(geometry, _spec(grade), np.random.default_rng(seed), frozen_time, detect_kw)
     cells = []
     total_s = 0.0
     total_fa = {"innovations": 0, "with_frozen_check": 0}
@@ -368,65 +369,116 @@ def fdi_monte_carlo(geometry: AccelerometerArray, grade: str, *,
     for sc in scenarios:
         dur = get_scenario(sc).duration
         for turb in turbulence:
-            fa = {"innovations": 0, "with_frozen_check": 0}
-            flown = 0.0
-            done = 0
-            while done < fa_runs:
-                nb = min(batch, fa_runs - done)
-                tr = run_scenario(sc, batch=nb, turbulence=turb, rng=rng)
-                log = measure(tr, sp, rng, array=geometry, air_data_noise=None,
-                              gnss_velocity_std=None, reference=False)
-                res = array_rates(log)
-                for label, ft in (("innovations", None), ("with_frozen_check", frozen_time)):
-                    rep = detect_gyro_faults(log, rates=res, frozen_time=ft, **detect_kw)
-                    fa[label] += sum(len(a) for a in rep.alarms)
-                flown += nb * float(tr.time[-1] - tr.time[0])
-                done += nb
-            total_s += flown
+            cell = fdi.false_alarm_cell(sc, turb, fa_runs, batch)
+            total_s += cell["flight_s"]
             for k in total_fa:
-                total_fa[k] += fa[k]
-            cells.append({"scenario": sc, "turbulence": turb, "fault": None,
-                          "flight_s": flown, "false_alarms": fa})
+                total_fa[k] += cell["false_alarms"][k]
+            cells.append(cell)
             for kind in kinds:
-                tr = run_scenario(sc, batch=runs, turbulence=turb, rng=rng)
-                log = measure(tr, sp, rng, array=geometry, air_data_noise=None,
-                              gnss_velocity_std=None, reference=False)
-                axis = rng.integers(0, 3, runs)
                 lo, hi = onset_window
-                onset = rng.uniform(lo, min(hi, dur - 1.0), runs)
-                g = inject_gyro_fault(log.gyro, log.time, kind, axis, onset, magnitude, rng,
-                                      sp.gyro.noise_std)
-                flog = dc_replace(log, gyro=g)
-                res = array_rates(flog)
-                row = {"scenario": sc, "turbulence": turb, "fault": kind, "runs": runs,
-                       "magnitude": magnitude}
-                for label, ft in (("innovations", None), ("with_frozen_check", frozen_time)):
-                    rep = detect_gyro_faults(flog, rates=res, frozen_time=ft, **detect_kw)
-                    delay = np.full(runs, np.inf)
-                    iso = np.zeros(runs, bool)
-                    for b in range(runs):
-                        t_on = float(log.time[np.searchsorted(log.time, onset[b])])
-                        after = [a for a in rep.alarms[b] if a["time_s"] >= t_on - 1e-9]
-                        hit = [a for a in after if a["axis"] == "xyz"[axis[b]]]
-                        if hit:
-                            delay[b] = hit[0]["time_s"] - t_on
-                        iso[b] = bool(after) and after[0]["axis"] == "xyz"[axis[b]]
-                    row[label] = {"delay_s": delay.tolist(),
-                                  "within_1s": float(np.mean(delay <= 1.0)),
-                                  "median_delay_s": float(np.median(delay)),
-                                  "isolated": float(np.mean(iso))}
-                # how far the true rate moved from the stuck value within 1 s of the onset
-                if kind.startswith("stuck"):
-                    w = log.truth["omega"] + log.truth["gyro_bias"]
-                    k0 = np.searchsorted(log.time, onset)
-                    k1 = np.minimum(k0 + round(1.0 / log.dt), log.time.size - 1)
-                    moved = np.array([np.max(np.abs(w[b, k0[b]:k1[b] + 1, axis[b]]
-                                                    - w[b, k0[b], axis[b]]))
-                                      for b in range(runs)])
-                    row["rate_moved_within_1s_deg_s"] = (moved / DEG).tolist()
-                cells.append(row)
+                cells.append(fdi.fault_cell(sc, turb, kind, runs, magnitude,
+                                            (lo, min(hi, dur - 1.0))))
     return {"cells": cells, "flight_h": total_s / 3600.0, "false_alarms": total_fa,
             "grade": grade, "sensors": geometry.M}
+
+
+#: The two detectors of :func:`fdi_monte_carlo`: the innovations alone, and with the
+#: frozen-output check.
+_DETECTORS = ("innovations", "with_frozen_check")
+
+
+@dataclass(frozen=True)
+class _Fdi:
+    """The sensors, the generator and the detector settings of :func:`fdi_monte_carlo`."""
+
+    geometry: AccelerometerArray
+    sp: Any
+    rng: np.random.Generator
+    frozen_time: float | None
+    detect_kw: dict[str, Any]
+
+    def fly(self, sc: str, n: int, turb: bool) -> tuple[Any, Any]:
+        """``n`` runs of the scenario ``sc`` and their log (the array only)."""
+        from ..plant.scenarios import run_scenario
+        from ..sensors.simulate import measure
+
+        tr = run_scenario(sc, batch=n, turbulence=turb, rng=self.rng)
+        return tr, measure(tr, self.sp, self.rng, array=self.geometry, air_data_noise=None,
+                           gnss_velocity_std=None, reference=False)
+
+    def detect(self, log: Any) -> dict[str, Any]:
+        """Each detector's report on ``log``."""
+        from ..estimators.array_rates import array_rates, detect_gyro_faults
+
+        res = array_rates(log)
+        return {label: detect_gyro_faults(log, rates=res, frozen_time=ft, **self.detect_kw)
+                for label, ft in zip(_DETECTORS, (None, self.frozen_time), strict=True)}
+
+    def false_alarm_cell(self, sc: str, turb: bool, fa_runs: int, batch: int
+                         ) -> dict[str, Any]:
+        """The alarms of each detector on ``fa_runs`` fault-free runs (flown ``batch`` at a
+        time)."""
+        fa = dict.fromkeys(_DETECTORS, 0)
+        flown = 0.0
+        done = 0
+        while done < fa_runs:
+            nb = min(batch, fa_runs - done)
+            tr, log = self.fly(sc, nb, turb)
+            for label, rep in self.detect(log).items():
+                fa[label] += sum(len(a) for a in rep.alarms)
+            flown += nb * float(tr.time[-1] - tr.time[0])
+            done += nb
+        return {"scenario": sc, "turbulence": turb, "fault": None, "flight_s": flown,
+                "false_alarms": fa}
+
+    def fault_cell(self, sc: str, turb: bool, kind: str, runs: int, magnitude: float,
+                   window: tuple[float, float]) -> dict[str, Any]:
+        """``runs`` runs with the fault ``kind`` on a random axis from a random onset in
+        ``window``: each detector's delay and isolation."""
+        from dataclasses import replace as dc_replace
+
+        _, log = self.fly(sc, runs, turb)
+        axis = self.rng.integers(0, 3, runs)
+        onset = self.rng.uniform(window[0], window[1], runs)
+        g = inject_gyro_fault(log.gyro, log.time, kind, axis, onset, magnitude, self.rng,
+                              self.sp.gyro.noise_std)
+        row = {"scenario": sc, "turbulence": turb, "fault": kind, "runs": runs,
+               "magnitude": magnitude}
+        for label, rep in self.detect(dc_replace(log, gyro=g)).items():
+            row[label] = _detection(rep, log.time, onset, axis)
+        # how far the true rate moved from the stuck value within 1 s of the onset
+        if kind.startswith("stuck"):
+            row["rate_moved_within_1s_deg_s"] = _rate_moved(log, onset, axis)
+        return row
+
+
+def _detection(rep: Any, time: np.ndarray, onset: np.ndarray,
+               axis: np.ndarray) -> dict[str, Any]:
+    """Per run the delay of the first alarm on the faulty ``axis`` at or after the onset
+    (``inf``: none) and whether the first alarm after it isolates that axis."""
+    runs = onset.size
+    delay = np.full(runs, np.inf)
+    iso = np.zeros(runs, bool)
+    for b in range(runs):
+        t_on = float(time[np.searchsorted(time, onset[b])])
+        after = [a for a in rep.alarms[b] if a["time_s"] >= t_on - 1e-9]
+        hit = [a for a in after if a["axis"] == "xyz"[axis[b]]]
+        if hit:
+            delay[b] = hit[0]["time_s"] - t_on
+        iso[b] = bool(after) and after[0]["axis"] == "xyz"[axis[b]]
+    return {"delay_s": delay.tolist(), "within_1s": float(np.mean(delay <= 1.0)),
+            "median_delay_s": float(np.median(delay)), "isolated": float(np.mean(iso))}
+
+
+def _rate_moved(log: Any, onset: np.ndarray, axis: np.ndarray) -> list[float]:
+    """Per run how far (deg/s) the true rate of the faulty axis moved from its value at the
+    onset within 1 s."""
+    w = log.truth["omega"] + log.truth["gyro_bias"]
+    k0 = np.searchsorted(log.time, onset)
+    k1 = np.minimum(k0 + round(1.0 / log.dt), log.time.size - 1)
+    moved = np.array([np.max(np.abs(w[b, k0[b]:k1[b] + 1, axis[b]] - w[b, k0[b], axis[b]]))
+                      for b in range(onset.size)])
+    return (moved / DEG).tolist()
 
 
 def _phase3(batch: int = 1) -> Trajectory:
@@ -468,10 +520,32 @@ def bias_study(*, radii: Sequence[float] = RADII_M, grades: Sequence[str] = GRAD
                                       "mc_rate": mc_rate, "mc_prior_deg_s": MC_PRIOR / DEG,
                                       "manoeuvre": "coning 0.25 Hz, rate vector 30 deg out of "
                                                    "the x-y plane, rate table"}}
-    rows = []
     trajs = {(w, T): rate_manoeuvre(w, T) for w in rates for T in durations}
     say(f"bounds: {len(families) * len(grades) * len(rates) * len(durations) * len(radii)} "
         "cells")
+    out["crb"] = _crb_rows_of(families, radii, grades, trajs)
+    p3 = _phase3()
+    out["phase3"] = _phase3_crb_rows(families, radii, grades, p3)
+    say("break-even radii")
+    T0 = durations[0]
+    out["breakeven"] = _breakeven_rows(families, grades, rates, trajs, T0, p3)
+    mc_traj = rate_manoeuvre(mc_rate, T0)
+    out["filter"] = _filter_rows(mc_grades, mc_radii, mc_traj, p3, mc_rate, runs, rng, say)
+    base = {"rate_rad_s": mc_rate, "duration_s": T0}
+    out["lever_arm"] = _lever_arm_rows("lever_arm_mm", lever_arm_radii, lever_arm_mm,
+                                       mc_traj, base, runs, rng, say)
+    out["lever_arm_scale"] = _lever_arm_rows("scale_pct", lever_arm_radii, lever_arm_scale_pct,
+                                             mc_traj, base, runs, rng, say)
+    out["flex"] = _flex_rows(p3)
+    out["wall_s"] = _time.perf_counter() - t_start
+    return out
+
+
+def _crb_rows_of(families: Sequence[str], radii: Sequence[float], grades: Sequence[str],
+                 trajs: dict[tuple[float, float], Trajectory]) -> list[dict[str, Any]]:
+    """The bound of every family, radius, grade and rate manoeuvre ``trajs[(rate,
+    duration)]``."""
+    rows = []
     for fam in families:
         for L in radii:
             geo = study_geometry(fam, L)
@@ -482,8 +556,12 @@ def bias_study(*, radii: Sequence[float] = RADII_M, grades: Sequence[str] = GRAD
                                  "radius_m": L, "sensors": geo.M,
                                  "crb_deg_s": (b.std[-1] / DEG).tolist(),
                                  "rest_deg_s": float(b.rest_std[-1] / DEG)})
-    out["crb"] = rows
-    p3 = _phase3()
+    return rows
+
+
+def _phase3_crb_rows(families: Sequence[str], radii: Sequence[float], grades: Sequence[str],
+                     p3: Trajectory) -> list[dict[str, Any]]:
+    """The bound of every family, radius and grade on Phase III."""
     rows = []
     for fam in families:
         for L in radii:
@@ -493,10 +571,15 @@ def bias_study(*, radii: Sequence[float] = RADII_M, grades: Sequence[str] = GRAD
                 rows.append({"family": fam, "grade": g, "radius_m": L, "sensors": geo.M,
                              "crb_deg_s": (b.std[-1] / DEG).tolist(),
                              "rest_deg_s": float(b.rest_std[-1] / DEG)})
-    out["phase3"] = rows
-    say("break-even radii")
+    return rows
+
+
+def _breakeven_rows(families: Sequence[str], grades: Sequence[str], rates: Sequence[float],
+                    trajs: dict[tuple[float, float], Trajectory], T0: float,
+                    p3: Trajectory) -> list[dict[str, Any]]:
+    """:func:`breakeven_radius` (sqrt(2) and 1.1 times rest, every axis) per family, grade
+    and rate at the duration ``T0``, then on Phase III."""
     rows = []
-    T0 = durations[0]
     for fam in families:
         for g in grades:
             for w in rates:
@@ -511,9 +594,15 @@ def bias_study(*, radii: Sequence[float] = RADII_M, grades: Sequence[str] = GRAD
                          "sqrt2_m": [breakeven_radius(fam, g, p3, axis=a) for a in range(3)],
                          "ten_percent_m": [breakeven_radius(fam, g, p3, 1.1, axis=a)
                                            for a in range(3)]})
-    out["breakeven"] = rows
+    return rows
+
+
+def _filter_rows(mc_grades: tuple[str, ...], mc_radii: tuple[float, ...], mc_traj: Trajectory,
+                 p3: Trajectory, mc_rate: float, runs: int, rng: np.random.Generator,
+                 say: Any) -> list[dict[str, Any]]:
+    """The filter's Monte Carlo beside the bound (``arc`` family), on the coning ``mc_traj``
+    and on Phase III, per grade and radius."""
     rows = []
-    mc_traj = rate_manoeuvre(mc_rate, T0)
     cells = [(g, L, "coning", mc_traj) for g in mc_grades for L in mc_radii] + \
             [(g, L, "phase3", p3) for g in mc_grades for L in mc_radii]
     for i, (g, L, what, tr) in enumerate(cells):
@@ -530,37 +619,45 @@ def bias_study(*, radii: Sequence[float] = RADII_M, grades: Sequence[str] = GRAD
                      "filter_std_deg_s": (mc["filter_std"] / DEG).tolist(),
                      "full_cov_deg_s": (mc["full_cov_final"] / DEG).tolist(),
                      "ratio": (mc["final"] / b.std[-1]).tolist(), "runs": runs})
-    out["filter"] = rows
+    return rows
+
+
+#: The lever-arm rows of :func:`bias_study`: the row's key -> the keywords of
+#: :func:`filter_monte_carlo` for a value of it, and the progress message.
+_LEVER_ARM_ERRORS: dict[str, tuple[Any, str]] = {
+    "lever_arm_mm": (lambda mm: {"lever_arm_std": mm * 1e-3},
+                     "lever-arm error {v:g} mm at L = {L:g} m"),
+    "scale_pct": (lambda pc: {"lever_arm_scale": pc / 100.0},
+                  "lever-arm scale error {v:g} % at L = {L:g} m"),
+}
+
+
+def _lever_arm_rows(key: str, radii: Sequence[float], values: Sequence[float],
+                    traj: Trajectory, base: dict[str, Any], runs: int,
+                    rng: np.random.Generator, say: Any) -> list[dict[str, Any]]:
+    """The filter believing a wrong geometry (``arc`` family, Table 4.32 A): per radius and
+    per value of ``values`` (the row's ``key`` of :data:`_LEVER_ARM_ERRORS`), the Monte Carlo
+    on ``traj`` beside the bound of the true geometry; ``base``: the rate and duration of
+    ``traj`` for the rows."""
+    error_of, message = _LEVER_ARM_ERRORS[key]
     rows = []
     g = "adxrs450-adxl326-a"
-    for L in lever_arm_radii:
+    for L in radii:
         geo = study_geometry("arc", L)
-        b = crb_for(mc_traj, geo, g, prior_std=MC_PRIOR)
-        for mm in lever_arm_mm:
-            say(f"lever-arm error {mm:g} mm at L = {L:g} m")
-            mc = filter_monte_carlo(mc_traj, geo, g, runs=runs, rng=rng,
-                                    lever_arm_std=mm * 1e-3)
-            rows.append({"family": "arc", "grade": g, "radius_m": L, "lever_arm_mm": mm,
-                         "rate_rad_s": mc_rate, "duration_s": T0,
+        b = crb_for(traj, geo, g, prior_std=MC_PRIOR)
+        for v in values:
+            say(message.format(v=v, L=L))
+            mc = filter_monte_carlo(traj, geo, g, runs=runs, rng=rng, **error_of(v))
+            rows.append({"family": "arc", "grade": g, "radius_m": L, key: v, **base,
                          "crb_deg_s": (b.std[-1] / DEG).tolist(),
                          "rmse_deg_s": (mc["final"] / DEG).tolist(),
                          "rmse_se_deg_s": (mc["final_se"] / DEG).tolist(), "runs": runs})
-    out["lever_arm"] = rows
-    rows = []
-    for L in lever_arm_radii:
-        geo = study_geometry("arc", L)
-        b = crb_for(mc_traj, geo, g, prior_std=MC_PRIOR)
-        for pc in lever_arm_scale_pct:
-            say(f"lever-arm scale error {pc:g} % at L = {L:g} m")
-            mc = filter_monte_carlo(mc_traj, geo, g, runs=runs, rng=rng,
-                                    lever_arm_scale=pc / 100.0)
-            rows.append({"family": "arc", "grade": g, "radius_m": L, "scale_pct": pc,
-                         "rate_rad_s": mc_rate, "duration_s": T0,
-                         "crb_deg_s": (b.std[-1] / DEG).tolist(),
-                         "rmse_deg_s": (mc["final"] / DEG).tolist(),
-                         "rmse_se_deg_s": (mc["final_se"] / DEG).tolist(), "runs": runs})
-    out["lever_arm_scale"] = rows
-    # structural vibration at the wing tips (white approximation), airframe family
+    return rows
+
+
+def _flex_rows(p3: Trajectory) -> list[dict[str, Any]]:
+    """Structural vibration at the wing tips (white approximation), airframe family, on
+    Phase III."""
     rows = []
     for L in (1.0, 4.0):
         geo = study_geometry("airframe", L)
@@ -571,9 +668,7 @@ def bias_study(*, radii: Sequence[float] = RADII_M, grades: Sequence[str] = GRAD
             rows.append({"family": "airframe", "grade": "adxrs450-adxl326-a", "radius_m": L,
                          "tip_vibration_g": vib_g, "scenario": "phase3",
                          "crb_deg_s": (b.std[-1] / DEG).tolist()})
-    out["flex"] = rows
-    out["wall_s"] = _time.perf_counter() - t_start
-    return out
+    return rows
 
 
 # ---------------------------------------------------------------------------------------
@@ -594,12 +689,43 @@ def plot_bias_study(study: dict[str, Any], path: str | Path) -> Path:
 
     p = study["params"]
     fig, ax = plt.subplots(2, 2, figsize=(11, 8.5))
-    T0 = p["durations_s"][0]
-    w0 = p["mc_rate"] if p["mc_rate"] in p["rates_rad_s"] else p["rates_rad_s"][0]
-    colors = {g: f"C{i}" for i, g in enumerate(p["grades"])}
-    short = {g: g.replace("adxrs450-adxl326-", "Table 4.32 ").replace("thesis", "thesis")
-             for g in p["grades"]}
-    a = ax[0, 0]
+    s = _PlotSetup(
+        study=study, p=p, T0=p["durations_s"][0],
+        w0=p["mc_rate"] if p["mc_rate"] in p["rates_rad_s"] else p["rates_rad_s"][0],
+        colors={g: f"C{i}" for i, g in enumerate(p["grades"])},
+        short={g: g.replace("adxrs450-adxl326-", "Table 4.32 ").replace("thesis", "thesis")
+               for g in p["grades"]})
+    _plot_baseline(ax[0, 0], s)
+    _plot_rate(ax[0, 1], s)
+    _plot_duration(ax[1, 0], s)
+    _plot_lever_arm(ax[1, 1], s)
+    for a in ax.flat:
+        a.grid(True, which="both", alpha=0.3)
+    fig.suptitle("Gyro-bias estimation from the accelerometer array's rates: Cramer-Rao bound "
+                 "(lines) and the filter (markers)", fontsize=10)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+@dataclass(frozen=True)
+class _PlotSetup:
+    """What the panels of :func:`plot_bias_study` share: the study, its parameters, the first
+    duration ``T0``, the rate ``w0`` of the panels, and per grade a colour and a short name."""
+
+    study: dict[str, Any]
+    p: dict[str, Any]
+    T0: float
+    w0: float
+    colors: dict[str, str]
+    short: dict[str, str]
+
+
+def _plot_baseline(a: Any, s: _PlotSetup) -> None:
+    """(a) the bound against the baseline per grade, the filter's RMSE as markers."""
+    study, p, T0, w0, colors, short = s.study, s.p, s.T0, s.w0, s.colors, s.short
     for g in p["grades"]:
         rows = sorted(_crb_rows(study, family="arc", grade=g, rate_rad_s=w0, duration_s=T0),
                       key=lambda r: r["radius_m"])
@@ -629,26 +755,34 @@ def plot_bias_study(study: dict[str, Any], path: str | Path) -> Path:
     a.set_title(f"(a) baseline, sustained {w0:g} rad/s (dashed: gyro at rest; dotted: rank 12)",
                 fontsize=8)
     a.legend(fontsize=6, ncol=2)
-    a = ax[0, 1]
+
+
+def _plot_rate(a: Any, s: _PlotSetup) -> None:
+    """(b) the bound against the manoeuvre rate, three baselines, two grades."""
+    p = s.p
     for i, L in enumerate((3 * INCH, 1.0, 4.0)):
         for g in ("thesis", "adxrs450-adxl326-a"):
             if g not in p["grades"] or L not in p["radii_m"]:
                 continue
-            rows = sorted(_crb_rows(study, family="arc", grade=g, radius_m=L, duration_s=T0),
-                          key=lambda r: r["rate_rad_s"])
+            rows = sorted(_crb_rows(s.study, family="arc", grade=g, radius_m=L,
+                                    duration_s=s.T0), key=lambda r: r["rate_rad_s"])
             a.loglog([r["rate_rad_s"] for r in rows], [r["crb_deg_s"][0] for r in rows],
-                     ["o-", "s--", "^:"][i], color=colors[g], ms=4,
-                     label=f"{short[g]}, L = {L:.3g} m")
+                     ["o-", "s--", "^:"][i], color=s.colors[g], ms=4,
+                     label=f"{s.short[g]}, L = {L:.3g} m")
     a.set_xlabel("sustained rate (rad/s)")
-    a.set_ylabel(f"bias x after {T0:g} s (deg/s)")
+    a.set_ylabel(f"bias x after {s.T0:g} s (deg/s)")
     a.set_title("(b) manoeuvre rate", fontsize=8)
     a.legend(fontsize=6)
-    a = ax[1, 0]
+
+
+def _plot_duration(a: Any, s: _PlotSetup) -> None:
+    """(c) the bound against the duration, three baselines, the gyro at rest in grey."""
+    p = s.p
+    g = "adxrs450-adxl326-a" if "adxrs450-adxl326-a" in p["grades"] else p["grades"][0]
     for i, L in enumerate((3 * INCH, 1.0, 4.0)):
-        g = "adxrs450-adxl326-a" if "adxrs450-adxl326-a" in p["grades"] else p["grades"][0]
         if L not in p["radii_m"]:
             continue
-        rows = sorted(_crb_rows(study, family="arc", grade=g, radius_m=L, rate_rad_s=w0),
+        rows = sorted(_crb_rows(s.study, family="arc", grade=g, radius_m=L, rate_rad_s=s.w0),
                       key=lambda r: r["duration_s"])
         a.loglog([r["duration_s"] for r in rows], [r["crb_deg_s"][0] for r in rows],
                  ["o-", "s--", "^:"][i], color=f"C{i}", ms=4, label=f"L = {L:.3g} m, CRB")
@@ -657,10 +791,14 @@ def plot_bias_study(study: dict[str, Any], path: str | Path) -> Path:
             a.loglog(Ts, rows[0]["rest_deg_s"] * np.sqrt(Ts[0] / Ts), color="0.5", lw=0.8)
     a.set_xlabel("duration (s)")
     a.set_ylabel("bias x (deg/s)")
-    a.set_title(f"(c) duration, {w0:g} rad/s, {short.get(g, g)} (grey: gyro at rest)",
+    a.set_title(f"(c) duration, {s.w0:g} rad/s, {s.short.get(g, g)} (grey: gyro at rest)",
                 fontsize=8)
     a.legend(fontsize=6)
-    a = ax[1, 1]
+
+
+def _plot_lever_arm(a: Any, s: _PlotSetup) -> None:
+    """(d) the filter's RMSE against the lever-arm error, the bound dashed."""
+    study = s.study
     for i, L in enumerate(sorted({r["radius_m"] for r in study["lever_arm"]})):
         rows = sorted([r for r in study["lever_arm"] if r["radius_m"] == L],
                       key=lambda r: r["lever_arm_mm"])
@@ -672,19 +810,10 @@ def plot_bias_study(study: dict[str, Any], path: str | Path) -> Path:
     a.set_xscale("log")
     a.set_yscale("log")
     a.set_xlabel("lever-arm error, 1 sigma per component (mm; 0 plotted at 0.3)")
-    a.set_ylabel(f"bias x after {T0:g} s (deg/s)")
-    a.set_title(f"(d) lever-arm knowledge, {w0:g} rad/s, Table 4.32 A (dashed: CRB, "
+    a.set_ylabel(f"bias x after {s.T0:g} s (deg/s)")
+    a.set_title(f"(d) lever-arm knowledge, {s.w0:g} rad/s, Table 4.32 A (dashed: CRB, "
                 "true geometry)", fontsize=8)
     a.legend(fontsize=6)
-    for a in ax.flat:
-        a.grid(True, which="both", alpha=0.3)
-    fig.suptitle("Gyro-bias estimation from the accelerometer array's rates: Cramer-Rao bound "
-                 "(lines) and the filter (markers)", fontsize=10)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
 
 
 def _f(x: float | None, spec: str = ".3g") -> str:
@@ -703,35 +832,60 @@ def render_markdown(study: dict[str, Any], figure: str | None = None) -> str:
              f"{p['mc_prior_deg_s']:g} deg/s drawn per run (the bound includes it).")
     if figure:
         L += ["", f"![bias accuracy]({figure})"]
-    L += ["", "## Bound against baseline (bias x)", ""]
+    L += _md_bounds(study)
+    L += _md_phase3(study)
+    L += _md_filter(study)
+    L += _md_breakeven(study)
+    L += _md_lever_arm_and_flex(study)
+    L += ["", f"Wall time {study['wall_s']:.0f} s.", ""]
+    return "\n".join(L)
+
+
+def _md_row(cells: list[str]) -> str:
+    return "| " + " | ".join(cells) + " |"
+
+
+def _md_bounds(study: dict[str, Any]) -> list[str]:
+    """The bound against the baseline, one table per rate (bias x)."""
+    p = study["params"]
+    L = ["", "## Bound against baseline (bias x)", ""]
     T0 = p["durations_s"][0]
     for w in p["rates_rad_s"]:
         head = ["family", "grade"] + [f"{r:.3g} m" for r in p["radii_m"]] + ["rest"]
         L.append(f"Sustained {w:g} rad/s, {T0:g} s:")
         L.append("")
-        L.append("| " + " | ".join(head) + " |")
+        L.append(_md_row(head))
         L.append("|" + "---|" * len(head))
         for fam in p["families"]:
             for g in p["grades"]:
                 rows = sorted(_crb_rows(study, family=fam, grade=g, rate_rad_s=w,
                                         duration_s=T0), key=lambda r: r["radius_m"])
                 if rows:
-                    L.append("| " + " | ".join([fam, g] + [_f(r["crb_deg_s"][0])
-                                                           for r in rows]
-                                               + [_f(rows[0]["rest_deg_s"])]) + " |")
+                    L.append(_md_row([fam, g] + [_f(r["crb_deg_s"][0]) for r in rows]
+                                     + [_f(rows[0]["rest_deg_s"])]))
         L.append("")
-    L += ["## Phase III (10 s), bound on bias x / y / z", ""]
+    return L
+
+
+def _md_phase3(study: dict[str, Any]) -> list[str]:
+    """The bound on Phase III, every axis."""
+    p = study["params"]
+    L = ["## Phase III (10 s), bound on bias x / y / z", ""]
     head = ["family", "grade"] + [f"{r:.3g} m" for r in p["radii_m"]]
-    L.append("| " + " | ".join(head) + " |")
+    L.append(_md_row(head))
     L.append("|" + "---|" * len(head))
     for fam in p["families"]:
         for g in p["grades"]:
             rows = sorted([r for r in study["phase3"] if r["family"] == fam
                            and r["grade"] == g], key=lambda r: r["radius_m"])
-            L.append("| " + " | ".join([fam, g] + [" / ".join(_f(x, ".2g")
-                                                               for x in r["crb_deg_s"])
-                                                    for r in rows]) + " |")
-    L += ["", "## The filter beside the bound (arc family, bias x / y / z at the end)", ""]
+            L.append(_md_row([fam, g] + [" / ".join(_f(x, ".2g") for x in r["crb_deg_s"])
+                                         for r in rows]))
+    return L
+
+
+def _md_filter(study: dict[str, Any]) -> list[str]:
+    """The filter beside the bound."""
+    L = ["", "## The filter beside the bound (arc family, bias x / y / z at the end)", ""]
     L.append("'full cov.': the same observations combined with their full 3 x 3 covariance "
              "(batch least squares, what a full-covariance bias slot would give).")
     L.append("")
@@ -745,11 +899,16 @@ def render_markdown(study: dict[str, Any], figure: str | None = None) -> str:
                  + " / ".join(_f(x) for x in r["rmse_deg_s"]) + " | "
                  + " / ".join(_f(x, ".2f") for x in r["ratio"]) + " | "
                  + " / ".join(_f(x) for x in r["full_cov_deg_s"]) + f" | {r['runs']} |")
-    L += ["", "## Break-even baseline", "",
-          "The array cannot beat the gyro at rest over the same time (the bias is seen as "
-          "gyro minus the array's rate: the gyro's noise is in it). Baseline L (m) at which "
-          "the array's rate noise equals the gyro's (bound = sqrt(2) x rest) and at which the "
-          "bound is within 10 % of rest, axes x / y / z:", ""]
+    return L
+
+
+def _md_breakeven(study: dict[str, Any]) -> list[str]:
+    """The break-even baselines."""
+    L = ["", "## Break-even baseline", "",
+         "The array cannot beat the gyro at rest over the same time (the bias is seen as "
+         "gyro minus the array's rate: the gyro's noise is in it). Baseline L (m) at which "
+         "the array's rate noise equals the gyro's (bound = sqrt(2) x rest) and at which the "
+         "bound is within 10 % of rest, axes x / y / z:", ""]
     L.append("| family | grade | manoeuvre | sqrt(2) x rest | 1.1 x rest |")
     L.append("|---|---|---|---|---|")
     for r in study["breakeven"]:
@@ -758,8 +917,13 @@ def render_markdown(study: dict[str, Any], figure: str | None = None) -> str:
         L.append(f"| {r['family']} | {r['grade']} | {what} | "
                  + " / ".join(_f(x) for x in r["sqrt2_m"]) + " | "
                  + " / ".join(_f(x) for x in r["ten_percent_m"]) + " |")
-    L += ["", "## Lever-arm knowledge (filter believes positions off by N(0, s^2) per "
-          "component)", ""]
+    return L
+
+
+def _md_lever_arm_and_flex(study: dict[str, Any]) -> list[str]:
+    """The lever-arm knowledge (random and systematic) and the wing tips' vibration."""
+    L = ["", "## Lever-arm knowledge (filter believes positions off by N(0, s^2) per "
+         "component)", ""]
     L.append("| L (m) | s (mm) | CRB (true geometry) | filter RMSE x / y / z |")
     L.append("|---|---|---|---|")
     for r in study["lever_arm"]:
@@ -778,8 +942,7 @@ def render_markdown(study: dict[str, Any], figure: str | None = None) -> str:
     for r in study["flex"]:
         L.append(f"| {r['radius_m']:g} | {r['tip_vibration_g']:g} | "
                  + " / ".join(_f(x) for x in r["crb_deg_s"]) + " |")
-    L += ["", f"Wall time {study['wall_s']:.0f} s.", ""]
-    return "\n".join(L)
+    return L
 
 
 def write_study(study: dict[str, Any], out: Path, *, plot: bool = True) -> list[Path]:
