@@ -256,6 +256,34 @@ def prior_covariance(params: Any, config: Any, n: int) -> np.ndarray:
     return np.diag(np.asarray(var, dtype=float))
 
 
+@dataclass(frozen=True)
+class _Tuning:
+    """What the bound and the Monte Carlo share: the sensors (``spec``, ``arr``), the
+    trajectory's time and median step, the filter's tuning ``params`` and its
+    :func:`design_config`."""
+
+    spec: Any
+    arr: AccelerometerArray | None
+    t: np.ndarray
+    dt: float
+    params: Any
+    config: Any
+
+
+def _tuning(traj: Trajectory, spec: Any, array: AccelerometerArray | str | None, params: Any,
+            accel_bias_sigma: float | None, accel_bias_walk: float) -> _Tuning:
+    """The sensors and the filter's tuning along ``traj`` (``params`` default: ``from_spec``
+    at the trajectory's median step)."""
+    spec = _spec(spec)
+    arr = _array(array)
+    t = np.asarray(traj.time, dtype=float)
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.01
+    params = params if params is not None else _default_params(spec, dt)
+    config = design_config(params, spec, dt, array=arr, accel_bias_sigma=accel_bias_sigma,
+                           accel_bias_walk=accel_bias_walk)
+    return _Tuning(spec, arr, t, dt, params, config)
+
+
 def attitude_pcrb(
     traj: Trajectory,
     *,
@@ -279,48 +307,65 @@ def attitude_pcrb(
     ``accel_bias_sigma``, ``accel_bias_walk``: the accelerometer-bias prior and random walk of
     the GNSS mode (:func:`design_config`).
     """
-    from ..estimators import filter_kernel as K
     from ..estimators.filter import config_vector
     from ..estimators.filter_core import C_SA2
 
     if not isinstance(traj, Trajectory):
         raise TypeError(f"argument 'traj' must be a Trajectory; got {describe(traj)}")
     mode = choice("mode", mode, MODES)
-    spec = _spec(spec)
-    arr = _array(array)
-    t = np.asarray(traj.time, dtype=float)
-    dts = np.diff(t)
-    dt_med = float(np.median(dts)) if dts.size else 0.01
-    params = params if params is not None else _default_params(spec, dt_med)
-    config = design_config(params, spec, dt_med, array=arr, accel_bias_sigma=accel_bias_sigma,
-                           accel_bias_walk=accel_bias_walk)
+    tu = _tuning(traj, spec, array, params, accel_bias_sigma, accel_bias_walk)
+    t = tu.t
     g = _gravity(traj)
     # the filter's configuration vector; the velocity random walk is the true one, below
-    cfg = config_vector(None, config, dt_med, g)
+    cfg = config_vector(None, tu.config, tu.dt, g)
     cfg[C_SA2] = 0.0
     tr = traj.run(run)
-    q = tr.quaternion[0]
-    w = tr.omega[0]
-    f = tr.specific_force[0]
-    Rq = np.ascontiguousarray(quat_to_dcm(q))  # body to NED
-    Sf = specific_force_covariance(arr, spec.accelerometer.noise_std)
+    Rq = np.ascontiguousarray(quat_to_dcm(tr.quaternion[0]))  # body to NED
+    Sf = specific_force_covariance(tu.arr, tu.spec.accelerometer.noise_std)
     n = N_STATES[mode]
-    ns = t.size
-    P = prior_covariance(params, config, n)
-    g_ned = np.array([0.0, 0.0, g])
-    fixes = np.zeros(ns, dtype=bool)
+    P = prior_covariance(tu.params, tu.config, n)
+    fixes = np.zeros(t.size, dtype=bool)
     if mode == "gnss":
         gnss_std = positive("gnss_std", gnss_std, unit="m/s")
         gnss_rate_hz = positive("gnss_rate_hz", gnss_rate_hz, unit="Hz")
         fixes[_gnss_fix_indices(t, gnss_rate_hz)] = True
+    info = _measurement_information(mode, n, Rq, g, Sf, fixes, gnss_std)
+    out = _pcrb_recursion(P, tr, np.diff(t), cfg, Rq, Sf, info)
+    std = np.sqrt(np.maximum(np.einsum("nii->ni", out), 0.0))
+    gnss = (gnss_std, gnss_rate_hz) if mode == "gnss" else (None, None)
+    return Pcrb(time=t, std=std, covariance=out, mode=mode, labels=STATE_LABELS[:n],
+                params=_bound_params(tu, Sf, n, *gnss), body_to_ned=Rq)
+
+
+def _bound_params(tu: _Tuning, Sf: np.ndarray, n: int, gnss_std: float | None,
+                  gnss_rate_hz: float | None) -> dict[str, Any]:
+    """The parameters a bound of ``n`` error states was computed with (:attr:`Pcrb.params`):
+    the filter's tuning, the specific force's covariance ``Sf``, the GNSS fixes (``None``
+    without)."""
+    params, config, arr = tu.params, tu.config, tu.arr
+    return {"sigma_v": params.sigma_v, "sigma_u": params.sigma_u,
+            "p0_attitude": params.p0_attitude, "p0_bias": params.p0_bias,
+            "p0_velocity": params.p0_velocity,
+            "accel_bias_sigma": config.accel_bias_sigma if n >= 12 else None,
+            "accel_bias_walk": config.accel_bias_walk if n >= 12 else None,
+            "accel_noise_std": tu.spec.accelerometer.noise_std,
+            "specific_force_cov": Sf.tolist(),
+            "gnss_std": gnss_std, "gnss_rate_hz": gnss_rate_hz,
+            "sensors": None if arr is None else arr.M}
+
+
+def _measurement_information(mode: str, n: int, Rq: np.ndarray, g: float, Sf: np.ndarray,
+                             fixes: np.ndarray, gnss_std: float) -> Any:
+    """The information ``H^T R^-1 H`` (n, n) of the measurement at sample ``k``, as a
+    function of ``k``: gravity (reference mode, every sample, ``R = Sf``) or the GNSS
+    velocity (at the ``fixes``, ``R = gnss_std^2 I``)."""
+    g_ned = np.array([0.0, 0.0, g])
+    if mode == "gnss":
         Rg_inv = np.eye(3) / gnss_std**2
     Rv_inv = np.linalg.inv(Sf)
     H_vel = np.zeros((3, n))
     if n >= 9:
         H_vel[:, 6:9] = np.eye(3)
-    Phi = np.eye(n)  # transition() leaves the bias rows of a 6-state Phi as they are
-    scratch = np.zeros((6, 3))
-    out = np.empty((ns, n, n))
 
     def info_of_measurement(k: int) -> np.ndarray:
         Jm = np.zeros((n, n))
@@ -333,10 +378,26 @@ def attitude_pcrb(
             Jm += H_vel.T @ Rg_inv @ H_vel
         return Jm
 
-    J = np.linalg.inv(P) + info_of_measurement(0)
+    return info_of_measurement
+
+
+def _pcrb_recursion(P: np.ndarray, tr: Trajectory, dts: np.ndarray, cfg: np.ndarray,
+                    Rq: np.ndarray, Sf: np.ndarray, info: Any) -> np.ndarray:
+    """The bound's covariance ``J^-1`` (N, n, n) at every sample from the prior ``P``: the
+    filter's own covariance step along the true rate and specific force of the one run
+    ``tr``, then the information of each sample's measurement (``info(k)``)."""
+    from ..estimators import filter_kernel as K
+
+    n = P.shape[0]
+    w = tr.omega[0]
+    f = tr.specific_force[0]
+    Phi = np.eye(n)  # transition() leaves the bias rows of a 6-state Phi as they are
+    scratch = np.zeros((6, 3))
+    out = np.empty((dts.size + 1, n, n))
+    J = np.linalg.inv(P) + info(0)
     P = np.linalg.inv(J)
     out[0] = P
-    for k in range(1, ns):
+    for k in range(1, dts.size + 1):
         dt = float(dts[k - 1])
         wm = np.ascontiguousarray(0.5 * (w[k - 1] + w[k]))
         fm = np.ascontiguousarray(0.5 * (f[k - 1] + f[k]))
@@ -347,23 +408,11 @@ def attitude_pcrb(
         if n >= 9:
             Rm = 0.5 * (Rq[k - 1] + Rq[k])
             Pm[6:9, 6:9] += Rm @ Sf @ Rm.T * dt * dt
-        J = np.linalg.inv(0.5 * (Pm + Pm.T)) + info_of_measurement(k)
+        J = np.linalg.inv(0.5 * (Pm + Pm.T)) + info(k)
         P = np.linalg.inv(J)
         P = 0.5 * (P + P.T)
         out[k] = P
-    std = np.sqrt(np.maximum(np.einsum("nii->ni", out), 0.0))
-    return Pcrb(time=t, std=std, covariance=out, mode=mode, labels=STATE_LABELS[:n],
-                params={"sigma_v": params.sigma_v, "sigma_u": params.sigma_u,
-                        "p0_attitude": params.p0_attitude, "p0_bias": params.p0_bias,
-                        "p0_velocity": params.p0_velocity,
-                        "accel_bias_sigma": config.accel_bias_sigma if n >= 12 else None,
-                        "accel_bias_walk": config.accel_bias_walk if n >= 12 else None,
-                        "accel_noise_std": spec.accelerometer.noise_std,
-                        "specific_force_cov": Sf.tolist(),
-                        "gnss_std": gnss_std if mode == "gnss" else None,
-                        "gnss_rate_hz": gnss_rate_hz if mode == "gnss" else None,
-                        "sensors": None if arr is None else arr.M},
-                body_to_ned=Rq)
+    return out
 
 
 # ----------------------------------------------------------------------------------------
@@ -443,8 +492,6 @@ def mekf_monte_carlo(
     zero-rate update), no magnetometer, and :func:`design_config`.  No NIS gate.
     """
     from ..estimators import filter as F
-    from ..estimators.filter_core import X_BA, X_V
-    from ..estimators.models.zero_rate import F_REST
     from ..sensors.simulate import measure
 
     if not isinstance(traj, Trajectory):
@@ -454,34 +501,49 @@ def mekf_monte_carlo(
     if isinstance(runs, bool) or not isinstance(runs, (int, np.integer)) or runs < 2:
         raise ValueError(f"argument 'runs' must be an integer >= 2; got {runs!r}")
     runs = int(runs)
-    spec = _spec(spec)
-    arr = _array(array)
-    t = np.asarray(traj.time, dtype=float)
-    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.01
-    params = params if params is not None else _default_params(spec, dt)
-    config = design_config(params, spec, dt, array=arr, accel_bias_sigma=accel_bias_sigma,
-                           accel_bias_walk=accel_bias_walk)
+    tu = _tuning(traj, spec, array, params, accel_bias_sigma, accel_bias_walk)
     rep = traj.repeat_run(runs, run)
     s_log, s_init = rng.spawn(2)
-    log = measure(rep, spec, s_log, array=arr, air_data_noise=None,
+    log = measure(rep, tu.spec, s_log, array=tu.arr, air_data_noise=None,
                   gnss_velocity_std=gnss_std if mode == "gnss" else None,
                   gnss_rate_hz=gnss_rate_hz, reference=True)
     n = N_STATES[mode]
-    P0 = prior_covariance(params, config, n)
+    P0 = prior_covariance(tu.params, tu.config, n)
     sd0 = np.sqrt(np.diag(P0))
-    q_true = log.truth["quaternion"]
-    b_true = log.truth["gyro_bias"]
-    e0 = s_init.standard_normal((runs, 3)) * sd0[0:3]
-    q0 = quat_multiply(q_true[:, 0], quat_conjugate(rotvec_to_quat(e0)))
-    b0 = b_true[:, 0] + s_init.standard_normal((runs, 3)) * sd0[3:6]
-    if mode == "reference":
-        models = F.models_for(log, "gravity", "reference")
-    else:
-        models = F.models_for(log, "gnss", magnetometer=False)
-    plan = F.prepare(log, *models, config=config, initial=q0, initial_bias=b0)
+    q0, b0 = _initial_attitude_and_bias(log, sd0, s_init)
+    models = (F.models_for(log, "gravity", "reference") if mode == "reference"
+              else F.models_for(log, "gnss", magnetometer=False))
+    plan = F.prepare(log, *models, config=tu.config, initial=q0, initial_bias=b0)
     if plan.n_states != n:
         raise RuntimeError(f"the filter has {plan.n_states} error states, the bound {n}")
     plan.P0[:] = P0
+    ba_true = _initial_ins_states(plan, log, rep, tu.arr, sd0, s_init)
+    est = F.run(plan, covariance="diag")
+    err = _filter_errors(est, log, rep, ba_true, n)
+    return _monte_carlo(est, err, log.truth["quaternion"], tu.t, mode)
+
+
+def _initial_attitude_and_bias(log: Any, sd0: np.ndarray, s_init: np.random.Generator
+                               ) -> tuple[np.ndarray, np.ndarray]:
+    """The runs' initial attitude (B, 4) and gyro bias (B, 3), the truth perturbed by draws
+    from the prior (``sd0``): ``q_true (x) exp(-e/2)``, ``b_true + db``."""
+    q_true = log.truth["quaternion"]
+    runs = q_true.shape[0]
+    e0 = s_init.standard_normal((runs, 3)) * sd0[0:3]
+    q0 = quat_multiply(q_true[:, 0], quat_conjugate(rotvec_to_quat(e0)))
+    b0 = log.truth["gyro_bias"][:, 0] + s_init.standard_normal((runs, 3)) * sd0[3:6]
+    return q0, b0
+
+
+def _initial_ins_states(plan: Any, log: Any, rep: Trajectory, arr: AccelerometerArray | None,
+                        sd0: np.ndarray, s_init: np.random.Generator) -> np.ndarray:
+    """Draw the initial velocity (9 error states or more) and accelerometer bias (12) of the
+    plan's runs from their prior (``sd0``) about the truth; returns the true accelerometer
+    bias (B, 3) of the specific force the filter is given (zeros without that state)."""
+    from ..estimators.filter_core import X_BA, X_V
+
+    n = sd0.size
+    runs = rep.n_runs
     ba_true = np.zeros((runs, 3))
     if n >= 9:
         v0 = rep.velocity_ned[:, 0] + s_init.standard_normal((runs, 3)) * sd0[6:9]
@@ -490,15 +552,27 @@ def mekf_monte_carlo(
         ba_true = _cg_accel_bias(log, arr)
         plan.x0[:, X_BA : X_BA + 3] = (ba_true
                                        + s_init.standard_normal((runs, 3)) * sd0[9:12])
-    est = F.run(plan, covariance="diag")
-    err_att = est.attitude_error(q_true)
-    err_b = b_true - est.bias
-    parts = [err_att, err_b]
+    return ba_true
+
+
+def _filter_errors(est: Any, log: Any, rep: Trajectory, ba_true: np.ndarray,
+                   n: int) -> np.ndarray:
+    """The filter's error state (B, N, n): attitude, gyro bias, then (9 states or more) the
+    velocity and (12) the accelerometer bias, truth minus estimate."""
+    parts = [est.attitude_error(log.truth["quaternion"]), log.truth["gyro_bias"] - est.bias]
     if n >= 9:
         parts.append(rep.velocity_ned - est.velocity)
     if n >= 12:
         parts.append(ba_true[:, None, :] - est.metadata["accel_bias"])
-    err = np.concatenate(parts, axis=-1)
+    return np.concatenate(parts, axis=-1)
+
+
+def _monte_carlo(est: Any, err: np.ndarray, q_true: np.ndarray, t: np.ndarray,
+                 mode: str) -> MonteCarlo:
+    """The statistics of the errors ``err`` over the runs that did not fail."""
+    from ..estimators.models.zero_rate import F_REST
+
+    runs = err.shape[0]
     failed = tuple(int(i) for i in np.flatnonzero(est.status >= 0))
     ok = np.setdiff1d(np.arange(runs), failed)
     e = err[ok]
