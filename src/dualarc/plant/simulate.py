@@ -335,6 +335,80 @@ def simulate(
         The control positions (5,) that the surface inputs are increments on: by default the
         trim's controls, or zeros when ``initial`` is an explicit state.
     """
+    duration, dt, n_steps = _steps(duration, dt)
+    cond = condition or FlightCondition()
+    inputs = inputs or Inputs()
+    law = law or ControlLaw()
+    t = np.arange(n_steps + 1) * dt
+    x0, trim_result = _initial_states(initial, aircraft, cond)
+    gust_arr = _gust_samples(gusts, dt, n_steps)
+    nb = _batch_size(x0, gust_arr, batch)
+    x0, gust_arr = _batched(x0, gust_arr, nb, n_steps)
+    trim_c = _base_controls(base_controls, trim_result)
+    trim_v = trim_result.condition.airspeed if trim_result is not None else cond.airspeed
+    schedules = _schedules(inputs, trim_c, trim_v, t, nb)
+    gains = np.broadcast_to(law.as_array(), (nb, K.N_GAINS)).copy()
+    states, controls, auxs, status = _fly(x0, gust_arr, schedules, gains, aircraft, cond, dt)
+    meta = {
+        "dt": dt,
+        "duration": duration,
+        "condition": asdict(cond),
+        "trim": trim_result.summary() if trim_result is not None else None,
+        "control_law": asdict(law),
+        "loops": list(inputs.loops),
+        "diverged_runs": [int(b) for b in np.flatnonzero(status >= 0)],
+        "gravity_m_s2": cond.gravity,
+        "integrator": "RK4 fixed step, controls zero-order held, gusts linearly interpolated",
+        **(metadata or {}),
+    }
+    return _trajectory(t, states, controls, auxs, gust_arr, schedules[1], meta)
+
+
+def _batched(x0: np.ndarray, gust_arr: np.ndarray | None, nb: int,
+             n_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """The initial states (B, 13) and the gusts (B, n_steps + 1, 6; zeros in calm air) of
+    the ``nb`` runs, contiguous."""
+    x0 = np.ascontiguousarray(np.broadcast_to(x0, (nb, 13)))
+    gust_arr = (
+        np.zeros((nb, n_steps + 1, 6))
+        if gust_arr is None
+        else np.ascontiguousarray(np.broadcast_to(gust_arr, (nb, n_steps + 1, 6)))
+    )
+    return x0, gust_arr
+
+
+def _fly(x0: np.ndarray, gust_arr: np.ndarray,
+         schedules: tuple[np.ndarray, np.ndarray, np.ndarray], gains: np.ndarray,
+         aircraft: AircraftParameters, cond: FlightCondition,
+         dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Run the compiled plant (:func:`~dualarc.plant.kernel.simulate_batch`) over the gusts'
+    grid: the states (B, N, 13), controls (B, N, 5), auxiliary outputs (B, N, N_AUX) and each
+    run's status (the first diverged step, or -1)."""
+    ffs, cmds, loops = schedules
+    nb, n = gust_arr.shape[:2]
+    phys, aero, inertia, inv, lo, hi = _pack(aircraft, cond)
+    states = np.empty((nb, n, 13))
+    controls = np.empty((nb, n, 5))
+    auxs = np.empty((nb, n, K.N_AUX))
+    # the initial states and gusts may be read-only (a study's shared flight) or not; the
+    # aircraft's arrays are always the writable ones _pack makes (as the trim passes them to
+    # K.derivative: one specialisation of it)
+    status = K.simulate_batch(kernel_input(x0), n - 1, dt, kernel_input(gust_arr), cmds, ffs,
+                              gains, loops, phys, aero, inertia, inv, lo, hi, states, controls,
+                              auxs)
+    return states, controls, auxs, status
+
+
+def _base_controls(base_controls: Any, trim_result: TrimResult | None) -> np.ndarray:
+    """The control positions (5,) the surface inputs are increments on: ``base_controls``
+    (checked), else the trim's, else zeros."""
+    if base_controls is not None:
+        return as_array("base_controls", base_controls, trailing=(5,), ndim=1)
+    return trim_result.controls if trim_result is not None else np.zeros(5)
+
+
+def _steps(duration: float, dt: float) -> tuple[float, float, int]:
+    """``(duration, dt, steps)`` checked: ``duration`` a positive multiple of ``dt``."""
     duration = positive("duration", duration, unit="s")
     dt = positive("dt", dt, unit="s")
     n_steps = round(duration / dt)
@@ -342,37 +416,46 @@ def simulate(
         raise ValueError(
             f"argument 'duration' ({duration} s) must be a positive multiple of 'dt' ({dt} s)"
         )
-    cond = condition or FlightCondition()
-    inputs = inputs or Inputs()
-    law = law or ControlLaw()
-    t = np.arange(n_steps + 1) * dt
+    return duration, dt, n_steps
 
-    trim_result = None
+
+def _initial_states(initial: TrimResult | np.ndarray | None, aircraft: AircraftParameters,
+                    cond: FlightCondition) -> tuple[np.ndarray, TrimResult | None]:
+    """The initial states (B or 1, 13) and the trim they come from (``None`` for an explicit
+    state)."""
     if initial is None:
         trim_result = trim(aircraft, cond) if cond.aerodynamics else None
         if trim_result is None:
             raise ValueError("argument 'initial' is required when aerodynamics are off")
-        x0 = trim_result.state[None, :]
-    elif isinstance(initial, TrimResult):
-        trim_result = initial
-        x0 = initial.state[None, :]
-    else:
-        x0 = as_array("initial", initial, trailing=(13,), ndim=(1, 2))
-        x0 = x0[None, :] if x0.ndim == 1 else x0
-        if np.any(np.abs(np.linalg.norm(x0[:, 6:10], axis=1) - 1.0) > 1e-6):
-            raise ValueError("argument 'initial' must hold a unit quaternion in elements 6:10")
+        return trim_result.state[None, :], trim_result
+    if isinstance(initial, TrimResult):
+        return initial.state[None, :], initial
+    x0 = as_array("initial", initial, trailing=(13,), ndim=(1, 2))
+    x0 = x0[None, :] if x0.ndim == 1 else x0
+    if np.any(np.abs(np.linalg.norm(x0[:, 6:10], axis=1) - 1.0) > 1e-6):
+        raise ValueError("argument 'initial' must hold a unit quaternion in elements 6:10")
+    return x0, None
 
-    gust_arr = None
-    if gusts is not None:
-        gv = np.asarray(gusts.velocity, dtype=float)
-        gr = np.asarray(gusts.rates, dtype=float)
-        gt = np.asarray(gusts.time, dtype=float)
-        if gt.size < n_steps + 1 or abs((gt[1] - gt[0]) - dt) > 1e-12:
-            raise ValueError(
-                f"argument 'gusts' must be sampled at dt={dt} s over at least {n_steps + 1} "
-                f"samples; got dt={gt[1] - gt[0]:.6g} s and {gt.size} samples"
-            )
-        gust_arr = np.concatenate([gv, gr], axis=-1)[:, : n_steps + 1, :]
+
+def _gust_samples(gusts: Any, dt: float, n_steps: int) -> np.ndarray | None:
+    """The gust velocity and rates (B, n_steps + 1, 6) of a gust record on the grid, checked
+    (``None`` in calm air)."""
+    if gusts is None:
+        return None
+    gv = np.asarray(gusts.velocity, dtype=float)
+    gr = np.asarray(gusts.rates, dtype=float)
+    gt = np.asarray(gusts.time, dtype=float)
+    if gt.size < n_steps + 1 or abs((gt[1] - gt[0]) - dt) > 1e-12:
+        raise ValueError(
+            f"argument 'gusts' must be sampled at dt={dt} s over at least {n_steps + 1} "
+            f"samples; got dt={gt[1] - gt[0]:.6g} s and {gt.size} samples"
+        )
+    return np.concatenate([gv, gr], axis=-1)[:, : n_steps + 1, :]
+
+
+def _batch_size(x0: np.ndarray, gust_arr: np.ndarray | None, batch: int | None) -> int:
+    """The runs ``B``: the initial states', the gusts' or ``batch`` (those that are not 1
+    must agree)."""
     sizes = {x0.shape[0], 1 if gust_arr is None else gust_arr.shape[0], batch or 1}
     sizes.discard(1)
     if len(sizes) > 1:
@@ -383,22 +466,17 @@ def simulate(
     nb = sizes.pop() if sizes else 1
     if batch is not None and batch < 1:
         raise ValueError(f"argument 'batch' must be a positive integer; got {batch!r}")
-    x0 = np.ascontiguousarray(np.broadcast_to(x0, (nb, 13)))
-    gust_arr = (
-        np.zeros((nb, n_steps + 1, 6))
-        if gust_arr is None
-        else np.ascontiguousarray(np.broadcast_to(gust_arr, (nb, n_steps + 1, 6)))
-    )
+    return nb
 
-    if base_controls is not None:
-        trim_c = as_array("base_controls", base_controls, trailing=(5,), ndim=1)
-    else:
-        trim_c = trim_result.controls if trim_result is not None else np.zeros(5)
-    trim_v = trim_result.condition.airspeed if trim_result is not None else cond.airspeed
-    ffs = np.empty((nb, n_steps + 1, 5))
+
+def _schedules(inputs: Inputs, trim_c: np.ndarray, trim_v: float, t: np.ndarray,
+               nb: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The feed-forward controls (B, N, 5), the inner loops' commands (B, N, N_CMD) and the
+    loops switched on (B, N_LOOPS), sampled on the grid ``t``."""
+    ffs = np.empty((nb, t.size, 5))
     for j, name in enumerate(("elevator", "aileron", "rudder", "flap", "thrust")):
         ffs[:, :, j] = trim_c[j] + _sample(name, getattr(inputs, name), t, nb)
-    cmds = np.empty((nb, n_steps + 1, K.N_CMD))
+    cmds = np.empty((nb, t.size, K.N_CMD))
     cmds[:, :, K.C_Q] = _sample("pitch_rate", inputs.pitch_rate, t, nb)
     cmds[:, :, K.C_P] = _sample("roll_rate", inputs.roll_rate, t, nb)
     cmds[:, :, K.C_V] = trim_v + _sample("airspeed", inputs.airspeed, t, nb)
@@ -406,34 +484,13 @@ def simulate(
     loops = np.zeros((nb, K.N_LOOPS))
     for name in inputs.loops:
         loops[:, _LOOP_INDEX[name]] = 1.0
-    gains = np.broadcast_to(law.as_array(), (nb, K.N_GAINS)).copy()
+    return ffs, cmds, loops
 
-    phys, aero, inertia, inv, lo, hi = _pack(aircraft, cond)
-    states = np.empty((nb, n_steps + 1, 13))
-    controls = np.empty((nb, n_steps + 1, 5))
-    auxs = np.empty((nb, n_steps + 1, K.N_AUX))
-    # the initial states and gusts may be read-only (a study's shared flight) or not; the
-    # aircraft's arrays are always the writable ones _pack makes (as the trim passes them to
-    # K.derivative: one specialisation of it)
-    status = K.simulate_batch(kernel_input(x0), n_steps, dt, kernel_input(gust_arr), cmds, ffs,
-                              gains, loops, phys, aero, inertia, inv, lo, hi, states, controls,
-                              auxs)
-    diverged = [int(b) for b in np.flatnonzero(status >= 0)]
 
+def _trajectory(t: np.ndarray, states: np.ndarray, controls: np.ndarray, auxs: np.ndarray,
+                gust_arr: np.ndarray, cmds: np.ndarray, meta: dict[str, Any]) -> Trajectory:
+    """The truth record of the flown states and the kernel's auxiliary outputs."""
     quat = states[:, :, 6:10]
-    meta = {
-        "dt": dt,
-        "duration": duration,
-        "condition": asdict(cond),
-        "trim": trim_result.summary() if trim_result is not None else None,
-        "control_law": asdict(law),
-        "loops": list(inputs.loops),
-        "diverged_runs": diverged,
-        "gravity_m_s2": cond.gravity,
-        "integrator": "RK4 fixed step, controls zero-order held, gusts linearly interpolated",
-    }
-    if metadata:
-        meta.update(metadata)
     return Trajectory(
         time=t,
         position_ned=states[:, :, 0:3],
