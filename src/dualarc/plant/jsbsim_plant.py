@@ -487,88 +487,17 @@ def fly_jsbsim_raw(
     fdm, has_fbw = _trimmed(jsbsim, model, dt)
     props = _resolve_properties(fdm)
     engines = props.pop("_engines")
-    trim = {
-        "alpha_deg": fdm["aero/alpha-deg"],
-        "theta_deg": fdm["attitude/theta-deg"],
-        "elevator_deg": fdm["fcs/elevator-pos-deg"],
-        "pitch_trim_cmd_norm": fdm["fcs/pitch-trim-cmd-norm"],
-        "throttle_cmd_norm": fdm["fcs/throttle-cmd-norm"],
-        "thrust_n": sum(fdm[e] for e in engines) * LBF,
-        "nz": fdm["accelerations/Nz"],
-        "airspeed_kt": fdm["velocities/vt-fps"] / KTS_TO_FPS,
-        "altitude_ft": fdm["position/h-sl-ft"],
-        "flap_scheduled_tef_deg": fdm["fcs/tef-pos-rad"] / DEG if has_fbw else None,
-    }
+    trim = _trim_values(fdm, engines, has_fbw)
     if turbulence is not None:
         if seed is None:
             raise ValueError("argument 'seed' is required with turbulence")
-        fdm["atmosphere/randomseed"] = int(seed)
-        fdm["atmosphere/turb-type"] = 3  # Milspec (MIL-F-8785C)
-        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = (
-            W20_KTS[turbulence] * KTS_TO_FPS)
-        fdm["atmosphere/turbulence/milspec/severity"] = SEVERITY[turbulence]
-
+        _switch_turbulence_on(fdm, turbulence, int(seed))
     t = np.arange(n) * dt
-    q_cmd = np.asarray(man.pitch_rate(t), dtype=float) * np.ones(n)
-    p_cmd = np.asarray(man.roll_rate(t), dtype=float) * np.ones(n)
-    v_trim = fdm["velocities/vt-fps"] * FT
-    v_cmd = v_trim + np.asarray(man.airspeed(t), dtype=float) * np.ones(n)
-    phi_cmd = (np.zeros(n) if man.bank is None
-               else np.asarray(man.bank(t), dtype=float) * np.ones(n))
-    cmd = np.stack([q_cmd, p_cmd, v_cmd, phi_cmd], axis=-1)
-
+    cmd = _commands(man, t, fdm["velocities/vt-fps"] * FT)
     keys = list(props)
-    names = [props[k] for k in keys]
-    rec = np.empty((n + 1, len(names)))
-    thrust = np.empty(n + 1)
-    stick = np.empty((n, 4))
-    get = fdm.get_property_value
-    thr0 = fdm["fcs/throttle-cmd-norm"]
-    i_q = i_p = i_v = i_b = 0.0
-    i_q_ix, i_p_ix, i_vt = keys.index("q"), keys.index("p"), keys.index("vt")
-    i_beta, i_phi, i_theta = keys.index("beta"), keys.index("phi"), keys.index("theta")
-    i_alpha = keys.index("alpha")
-    i_h, i_vd = keys.index("h_ft"), keys.index("vd")
-    bank_hold = man.bank is not None
-    h0 = fdm["position/h-sl-ft"] * FT
-    for k in range(n + 1):
-        if k > 0:
-            fdm.run()
-        row = rec[k]
-        for j, name in enumerate(names):
-            row[j] = get(name)
-        thrust[k] = sum(get(e) for e in engines)
-        if k == n:
-            break  # the extra step only supplies the lagged load factors of the last sample
-        # inner loops at t_k, held over the next step
-        q_c = q_cmd[k]
-        if man.altitude_hold:  # altitude hold: h_dot = -v_down
-            q_c += loops.k_h * (h0 - row[i_h] * FT) + loops.k_hdot * row[i_vd] * FT
-        p_c = p_cmd[k]
-        if bank_hold:
-            p_c += loops.k_phi * (phi_cmd[k] - row[i_phi])
-        e_q = q_c - row[i_q_ix]
-        e_p = p_c - row[i_p_ix]
-        e_v = v_cmd[k] - row[i_vt] * FT
-        i_q += e_q * dt
-        i_p += e_p * dt
-        i_v += e_v * dt
-        elev = float(np.clip(-(loops.k_q * e_q + loops.k_qi * i_q), -1.0, 1.0))
-        ail = float(np.clip(loops.k_pff * p_c + loops.k_p * e_p + loops.k_pi * i_p,
-                            -1.0, 1.0))
-        i_b += row[i_beta] * dt
-        # turn coordination: cancel the f16 yaw damper's response to the yaw rate of a
-        # coordinated turn and of a roll about the velocity vector,
-        # r_c = g sin(phi) cos(theta) / V + p tan(alpha)
-        r_c = (G0 * np.sin(row[i_phi]) * np.cos(row[i_theta]) / max(row[i_vt] * FT, 1.0)
-               + row[i_p_ix] * np.tan(row[i_alpha]))
-        rud = float(np.clip(-(loops.k_rff * r_c + loops.k_beta * row[i_beta]
-                              + loops.k_betai * i_b), -loops.rudder_limit, loops.rudder_limit))
-        thr = float(np.clip(thr0 + loops.k_v * e_v + loops.k_vi * i_v, 0.0, 1.0))
-        stick[k] = (elev, ail, rud, thr)
-        for prop, value in zip(STICK_COMMANDS, stick[k], strict=True):
-            fdm[prop] = value
-
+    ctl = _InnerLoops(man, loops, keys, cmd, dt, fdm["fcs/throttle-cmd-norm"],
+                      fdm["position/h-sl-ft"] * FT)
+    rec, thrust, stick = _fly_steps(fdm, [props[k] for k in keys], engines, ctl, n)
     raw: dict[str, Any] = {key: rec[:n, j].copy() for j, key in enumerate(keys)}
     raw["thrust_lbs"] = thrust[:n].copy()
     for key in ("nx", "ny", "nz"):
@@ -586,6 +515,114 @@ def fly_jsbsim_raw(
         },
     )
     return raw
+
+
+def _trim_values(fdm: Any, engines: list[str], has_fbw: bool) -> dict[str, Any]:
+    """The trimmed state's angles, commands, thrust, load factor, airspeed and altitude."""
+    return {
+        "alpha_deg": fdm["aero/alpha-deg"],
+        "theta_deg": fdm["attitude/theta-deg"],
+        "elevator_deg": fdm["fcs/elevator-pos-deg"],
+        "pitch_trim_cmd_norm": fdm["fcs/pitch-trim-cmd-norm"],
+        "throttle_cmd_norm": fdm["fcs/throttle-cmd-norm"],
+        "thrust_n": sum(fdm[e] for e in engines) * LBF,
+        "nz": fdm["accelerations/Nz"],
+        "airspeed_kt": fdm["velocities/vt-fps"] / KTS_TO_FPS,
+        "altitude_ft": fdm["position/h-sl-ft"],
+        "flap_scheduled_tef_deg": fdm["fcs/tef-pos-rad"] / DEG if has_fbw else None,
+    }
+
+
+def _switch_turbulence_on(fdm: Any, turbulence: str, seed: int) -> None:
+    """JSBSim's Milspec (MIL-F-8785C) turbulence at the level ``turbulence``, seeded."""
+    fdm["atmosphere/randomseed"] = seed
+    fdm["atmosphere/turb-type"] = 3  # Milspec (MIL-F-8785C)
+    fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = (
+        W20_KTS[turbulence] * KTS_TO_FPS)
+    fdm["atmosphere/turbulence/milspec/severity"] = SEVERITY[turbulence]
+
+
+def _commands(man: JsbsimManoeuvre, t: np.ndarray, v_trim: float) -> np.ndarray:
+    """The inner loops' commands (N, 4) on the grid ``t``: pitch rate, roll rate, airspeed
+    (the trim airspeed ``v_trim`` plus the manoeuvre's increment) and bank (0 without)."""
+    n = t.size
+    q_cmd = np.asarray(man.pitch_rate(t), dtype=float) * np.ones(n)
+    p_cmd = np.asarray(man.roll_rate(t), dtype=float) * np.ones(n)
+    v_cmd = v_trim + np.asarray(man.airspeed(t), dtype=float) * np.ones(n)
+    phi_cmd = (np.zeros(n) if man.bank is None
+               else np.asarray(man.bank(t), dtype=float) * np.ones(n))
+    return np.stack([q_cmd, p_cmd, v_cmd, phi_cmd], axis=-1)
+
+
+class _InnerLoops:
+    """The inner loops of :class:`JsbsimLoops` on JSBSim's normalised commands, with their
+    integrators; ``keys``: the record's columns (the short names of ``_PROPS``)."""
+
+    def __init__(self, man: JsbsimManoeuvre, loops: JsbsimLoops, keys: list[str],
+                 cmd: np.ndarray, dt: float, thr0: float, h0: float) -> None:
+        self.man, self.loops, self.dt, self.thr0, self.h0 = man, loops, dt, thr0, h0
+        self.q_cmd, self.p_cmd, self.v_cmd, self.phi_cmd = (cmd[:, j] for j in range(4))
+        self.i_q = self.i_p = self.i_v = self.i_b = 0.0
+        self.i_q_ix, self.i_p_ix, self.i_vt = keys.index("q"), keys.index("p"), keys.index("vt")
+        self.i_beta, self.i_phi = keys.index("beta"), keys.index("phi")
+        self.i_theta, self.i_alpha = keys.index("theta"), keys.index("alpha")
+        self.i_h, self.i_vd = keys.index("h_ft"), keys.index("vd")
+
+    def stick(self, k: int, row: np.ndarray) -> tuple[float, float, float, float]:
+        """Elevator, aileron, rudder and throttle commands at ``t_k`` from the record's row
+        ``row`` (held over the next step)."""
+        loops, dt = self.loops, self.dt
+        q_c = self.q_cmd[k]
+        if self.man.altitude_hold:  # altitude hold: h_dot = -v_down
+            q_c += loops.k_h * (self.h0 - row[self.i_h] * FT) + loops.k_hdot * row[self.i_vd] * FT
+        p_c = self.p_cmd[k]
+        if self.man.bank is not None:
+            p_c += loops.k_phi * (self.phi_cmd[k] - row[self.i_phi])
+        e_q = q_c - row[self.i_q_ix]
+        e_p = p_c - row[self.i_p_ix]
+        e_v = self.v_cmd[k] - row[self.i_vt] * FT
+        self.i_q += e_q * dt
+        self.i_p += e_p * dt
+        self.i_v += e_v * dt
+        elev = float(np.clip(-(loops.k_q * e_q + loops.k_qi * self.i_q), -1.0, 1.0))
+        ail = float(np.clip(loops.k_pff * p_c + loops.k_p * e_p + loops.k_pi * self.i_p,
+                            -1.0, 1.0))
+        self.i_b += row[self.i_beta] * dt
+        # turn coordination: cancel the f16 yaw damper's response to the yaw rate of a
+        # coordinated turn and of a roll about the velocity vector,
+        # r_c = g sin(phi) cos(theta) / V + p tan(alpha)
+        r_c = (G0 * np.sin(row[self.i_phi]) * np.cos(row[self.i_theta])
+               / max(row[self.i_vt] * FT, 1.0) + row[self.i_p_ix] * np.tan(row[self.i_alpha]))
+        rud = float(np.clip(-(loops.k_rff * r_c + loops.k_beta * row[self.i_beta]
+                              + loops.k_betai * self.i_b), -loops.rudder_limit,
+                            loops.rudder_limit))
+        thr = float(np.clip(self.thr0 + loops.k_v * e_v + loops.k_vi * self.i_v, 0.0, 1.0))
+        return elev, ail, rud, thr
+
+
+def _fly_steps(fdm: Any, names: list[str], engines: list[str], ctl: _InnerLoops,
+               n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Step JSBSim ``n`` times from the trim, the inner loops ``ctl`` closed at every sample:
+    the properties ``names`` (n + 1, len(names)) read at every sample (one more than ``n``:
+    it supplies the lagged load factors of the last), the engines' thrust (n + 1,) and the
+    stick commands (n, 4)."""
+    rec = np.empty((n + 1, len(names)))
+    thrust = np.empty(n + 1)
+    stick = np.empty((n, 4))
+    get = fdm.get_property_value
+    for k in range(n + 1):
+        if k > 0:
+            fdm.run()
+        row = rec[k]
+        for j, name in enumerate(names):
+            row[j] = get(name)
+        thrust[k] = sum(get(e) for e in engines)
+        if k == n:
+            break  # the extra step only supplies the lagged load factors of the last sample
+        stick[k] = ctl.stick(k, row)
+        for prop, value in zip(STICK_COMMANDS, stick[k], strict=True):
+            fdm[prop] = value
+    return rec, thrust, stick
 
 
 # ----------------------------------------------------------------------------------------
@@ -661,21 +698,7 @@ def fly_jsbsim(
     if isinstance(batch, bool) or not isinstance(batch, (int, np.integer)) or batch < 1:
         raise ValueError(f"argument 'batch' must be an integer >= 1; got {batch!r}")
     batch = int(batch)
-    if turbulence is False:
-        turbulence = None
-    if turbulence is True:
-        turbulence = "severe"
-    if turbulence is not None:
-        choice("turbulence", turbulence, tuple(SEVERITY))
-        if rng is None:
-            raise ValueError(
-                "argument 'rng' must be a numpy.random.Generator when turbulence is on "
-                "(e.g. numpy.random.default_rng(seed))"
-            )
-        generator("rng", rng)
-        seeds: list[int | None] = [int(s) for s in rng.integers(1, 2**31 - 1, size=batch)]
-    else:
-        seeds = [None]
+    turbulence, seeds = _run_seeds(turbulence, rng, batch)
     loops = JsbsimLoops()
     raws = [fly_jsbsim_raw(man, turbulence=turbulence, seed=s, duration=duration, dt=dt,
                            model=model, loops=loops) for s in seeds]
@@ -683,13 +706,45 @@ def fly_jsbsim(
     if turbulence is None and batch > 1:
         recs = recs * batch
     fields_ = {k: np.stack([r[k] for r in recs]) for k in recs[0]}
+    meta = _metadata(man, model, dt, raws, turbulence, seeds, batch, loops)
+    meta["gravity_m_s2"] = float(np.mean(np.linalg.norm(
+        fields_["acceleration_body"] - fields_["specific_force"], axis=-1)))
+    meta.update(_NOTES, diverged_runs=[])
+    return Trajectory(time=raws[0]["time"], metadata=meta, **fields_)
+
+
+def _run_seeds(turbulence: Any, rng: np.random.Generator | None,
+               batch: int) -> tuple[str | None, list[int | None]]:
+    """The turbulence level (``True``: severe, ``False``: calm) and one JSBSim seed per run
+    drawn from ``rng`` (``[None]`` in calm air: one run flown)."""
+    if turbulence is False:
+        turbulence = None
+    if turbulence is True:
+        turbulence = "severe"
+    if turbulence is None:
+        return None, [None]
+    choice("turbulence", turbulence, tuple(SEVERITY))
+    if rng is None:
+        raise ValueError(
+            "argument 'rng' must be a numpy.random.Generator when turbulence is on "
+            "(e.g. numpy.random.default_rng(seed))"
+        )
+    generator("rng", rng)
+    return turbulence, [int(s) for s in rng.integers(1, 2**31 - 1, size=batch)]
+
+
+def _metadata(man: JsbsimManoeuvre, model: str, dt: float, raws: list[dict[str, Any]],
+              turbulence: str | None, seeds: list[int | None], batch: int,
+              loops: JsbsimLoops) -> dict[str, Any]:
+    """The trajectory's metadata (the notes and the gravity aside) from the runs' raw
+    records."""
     stick = np.stack([r["stick"] for r in raws] * (batch if turbulence is None else 1))
     check = max(
         float(np.max(np.abs(_record(r)["specific_force"]
                             - G0 * np.stack([r["nx_next"], r["ny_next"], -r["nz_next"]], -1))))
         for r in raws)
     info = raws[0]["info"]
-    meta: dict[str, Any] = {
+    return {
         "plant": "jsbsim",
         "scenario": man.name,
         "description": man.description,
@@ -710,19 +765,19 @@ def fly_jsbsim(
         "stick_commands": stick,
         "stick_command_names": list(STICK_COMMANDS),
         "load_factor_check_m_s2": check,
-        "gravity_m_s2": float(np.mean(np.linalg.norm(
-            fields_["acceleration_body"] - fields_["specific_force"], axis=-1))),
-        "earth": "JSBSim models a rotating WGS84 Earth (J2 gravity, Coriolis, centrifugal); "
-                 "the record maps it onto the project's flat Earth: positions from the start, "
-                 "Earth-relative rates and velocities, acceleration_body = f + local plumb-bob "
-                 "gravity (Coriolis, <= 0.023 m/s^2, omitted)",
-        "controls_note": "elevator fcs/elevator-pos-rad, aileron -fcs/aileron-pos-rad (project "
-                         "sign), rudder fcs/rudder-pos-rad, flap fcs/flaperon-mix-rad, thrust "
-                         "propulsion/engine/thrust-lbs",
-        "commands_note": "pitch-rate and roll-rate commands of the inner loops (rad/s), "
-                         "airspeed command (m/s), bank command (rad; 0 without a bank "
-                         "command); the bank-hold and altitude-hold terms are not included",
-        "diverged_runs": [],
     }
-    return Trajectory(time=raws[0]["time"], metadata=meta, **fields_)
 
+
+#: The notes of a JSBSim trajectory's metadata: how its record maps onto the project's.
+_NOTES = {
+    "earth": "JSBSim models a rotating WGS84 Earth (J2 gravity, Coriolis, centrifugal); "
+             "the record maps it onto the project's flat Earth: positions from the start, "
+             "Earth-relative rates and velocities, acceleration_body = f + local plumb-bob "
+             "gravity (Coriolis, <= 0.023 m/s^2, omitted)",
+    "controls_note": "elevator fcs/elevator-pos-rad, aileron -fcs/aileron-pos-rad (project "
+                     "sign), rudder fcs/rudder-pos-rad, flap fcs/flaperon-mix-rad, thrust "
+                     "propulsion/engine/thrust-lbs",
+    "commands_note": "pitch-rate and roll-rate commands of the inner loops (rad/s), "
+                     "airspeed command (m/s), bank command (rad; 0 without a bank "
+                     "command); the bank-hold and altitude-hold terms are not included",
+}
