@@ -87,6 +87,18 @@ method.  The initial state is drawn from the stationary covariance ``P = Phi P P
 (discrete Lyapunov equation), so every sample of the record, ``t = 0`` included, has the stationary
 distribution.  (Drawing ``N(0, pi / dt)`` per zero-order-hold step and Euler-stepping the filters
 approximates the same thing; with ``N(0, 1 / dt)`` the output comes out ``sqrt(pi)`` too small.)
+Each group is stepped as ``x_{k+1} = Phi x_k + S n_k`` with ``S S^T = Qd`` (Cholesky), from
+``x_0 = L0 n_0`` with ``L0 L0^T`` the stationary covariance; the groups are independent.
+
+Draw order (fixed): ``rng.spawn(B)`` gives one child generator per run; run ``b`` draws its
+standard normals from child ``b`` in time order, ``[k, j]`` for sample ``k = 0 .. N-1`` and
+state ``j``, with the states stacked as ``[u filter | v filter, r lag | w filter, q lag | p
+filter]`` (von Karman: 2 + 4 + 4 + 1 = 11 states; Dryden: 1 + 3 + 3 + 1 = 8).  Sample
+``k = 0`` sets the initial state, sample ``k >= 1`` the noise of the step ``k-1 -> k``.  They
+are drawn in chunks of whole time steps, which does not change the stream.  Hence the same
+generator state gives the same record, run ``b`` of a batch is the same whatever the batch
+size (member 0 of a batch of 4 equals a batch of 1 from the same generator state), and
+``include_rates`` does not change the velocities.
 
 Thesis misprints (the dual-arc accelerometer array thesis, Section 3.3)
 -----------------------------------------------------------------------
@@ -516,6 +528,24 @@ def analytic_psd(
     return np.abs(np.polyval(num, jw) / np.polyval(den, jw)) ** 2
 
 
+def _phi_u(su: float, lu: float, big_omega: np.ndarray, von_karman: bool) -> np.ndarray:
+    """The exact longitudinal spectrum in ``Omega`` (one-sided, per rad/m)."""
+    if von_karman:
+        x = (1.339 * lu * big_omega) ** 2
+        return su**2 * (2.0 * lu / math.pi) / (1.0 + x) ** (5.0 / 6.0)
+    return su**2 * (2.0 * lu / math.pi) / (1.0 + (lu * big_omega) ** 2)
+
+
+def _phi_lateral(s: float, length: float, big_omega: np.ndarray,
+                 von_karman: bool) -> np.ndarray:
+    """The exact lateral or vertical spectrum in ``Omega`` (one-sided, per rad/m)."""
+    if von_karman:
+        x = (1.339 * length * big_omega) ** 2
+        return s**2 * (length / math.pi) * (1.0 + (8.0 / 3.0) * x) / (1.0 + x) ** (11.0 / 6.0)
+    x = (length * big_omega) ** 2
+    return s**2 * (length / math.pi) * (1.0 + 3.0 * x) / (1.0 + x) ** 2
+
+
 def exact_spectrum(
     component: str,
     omega: np.ndarray,
@@ -545,26 +575,12 @@ def exact_spectrum(
     (su, sv, sw), (lu, lv, lw), v, b = _resolve(config, airspeed, altitude, wingspan)
     big_omega = np.abs(w) / v  # rad/m
     von_karman = config.model == "von_karman"
-
-    def phi_u() -> np.ndarray:
-        if von_karman:
-            x = (1.339 * lu * big_omega) ** 2
-            return su**2 * (2.0 * lu / math.pi) / (1.0 + x) ** (5.0 / 6.0)
-        return su**2 * (2.0 * lu / math.pi) / (1.0 + (lu * big_omega) ** 2)
-
-    def phi_lateral(s: float, length: float) -> np.ndarray:
-        if von_karman:
-            x = (1.339 * length * big_omega) ** 2
-            return s**2 * (length / math.pi) * (1.0 + (8.0 / 3.0) * x) / (1.0 + x) ** (11.0 / 6.0)
-        x = (length * big_omega) ** 2
-        return s**2 * (length / math.pi) * (1.0 + 3.0 * x) / (1.0 + x) ** 2
-
     if comp == "u":
-        phi = phi_u()
+        phi = _phi_u(su, lu, big_omega, von_karman)
     elif comp == "v":
-        phi = phi_lateral(sv, lv)
+        phi = _phi_lateral(sv, lv, big_omega, von_karman)
     elif comp == "w":
-        phi = phi_lateral(sw, lw)
+        phi = _phi_lateral(sw, lw, big_omega, von_karman)
     elif comp == "p":
         phi = (
             (sw**2 / lw)
@@ -573,9 +589,11 @@ def exact_spectrum(
             / (1.0 + (4.0 * b * big_omega / math.pi) ** 2)
         )
     elif comp == "q":
-        phi = big_omega**2 / (1.0 + (4.0 * b * big_omega / math.pi) ** 2) * phi_lateral(sw, lw)
+        phi = (big_omega**2 / (1.0 + (4.0 * b * big_omega / math.pi) ** 2)
+               * _phi_lateral(sw, lw, big_omega, von_karman))
     else:
-        phi = big_omega**2 / (1.0 + (3.0 * b * big_omega / math.pi) ** 2) * phi_lateral(sv, lv)
+        phi = (big_omega**2 / (1.0 + (3.0 * b * big_omega / math.pi) ** 2)
+               * _phi_lateral(sv, lv, big_omega, von_karman))
     return phi / v
 
 
@@ -737,83 +755,28 @@ def smooth_gusts(values: np.ndarray, dt: float, smoothing_time: float) -> np.nda
     return y
 
 
-def generate_gusts(
-    config: TurbulenceConfig,
-    *,
-    airspeed: float,
-    altitude: float,
-    wingspan: float,
-    duration: float,
-    dt: float,
-    rng: np.random.Generator,
-    batch: int | None = None,
-) -> GustRecord:
-    """Generate stationary MIL-F-8785C gust records by exact discretisation.
-
-    Parameters
-    ----------
-    config:
-        The :class:`TurbulenceConfig`.
-    airspeed:
-        True airspeed ``V``, m/s (frozen field: constant over the record).
-    altitude:
-        Altitude, m.
-    wingspan:
-        Wingspan ``b``, m.
-    duration:
-        Record length, s (> 0).  The record has ``N = floor(duration / dt) + 1`` samples.
-    dt:
-        Sample interval, s (> 0).  Exact discretisation: any ``dt`` gives samples of the continuous
-        process (its spectrum aliased about ``pi / dt``).
-    rng:
-        :class:`numpy.random.Generator`, the only source of randomness.
-    batch:
-        Number of independent records ``B`` (``None`` means 1; the arrays keep their batch axis).
-
-    Returns
-    -------
-    GustRecord
-
-    Notes
-    -----
-    Each noise group (``u``; ``v`` with the ``r`` lag; ``w`` with the ``q`` lag; ``p``) is a
-    continuous system with white noise of two-sided PSD ``pi``, discretised exactly
-    (``Phi = expm(A dt)``, ``Qd`` by Van Loan) and stepped as ``x_{k+1} = Phi x_k + S n_k`` with
-    ``S S^T = Qd`` (Cholesky).  ``x_0 = L0 n_0`` with ``L0 L0^T`` the stationary covariance
-    (discrete Lyapunov equation).  The groups are independent.
-
-    Draw order (fixed): ``rng.spawn(B)`` gives one child generator per run; run ``b`` draws its
-    standard normals from child ``b`` in time order, ``[k, j]`` for sample ``k = 0 .. N-1`` and
-    state ``j``, with the states stacked as ``[u filter | v filter, r lag | w filter, q lag | p
-    filter]`` (von Karman: 2 + 4 + 4 + 1 = 11 states; Dryden: 1 + 3 + 3 + 1 = 8).  Sample
-    ``k = 0`` sets the initial state, sample ``k >= 1`` the noise of the step ``k-1 -> k``.  They
-    are drawn in chunks of whole time steps, which does not change the stream.  Hence the same
-    generator state gives the same record, run ``b`` of a batch is the same whatever the batch
-    size (member 0 of a batch of 4 equals a batch of 1 from the same generator state), and
-    ``include_rates`` does not change the velocities.
-    """
-    config = _check_config(config)
-    duration = positive("duration", duration, unit="s")
-    dt = positive("dt", dt, unit="s")
-    rng = generator("rng", rng)
+def _batch_count(batch: object) -> int:
+    """The number of records of ``batch`` (``None``: 1), checked."""
     if batch is None:
-        n_batch = 1
-    elif isinstance(batch, bool) or not isinstance(batch, numbers.Integral):
+        return 1
+    if isinstance(batch, bool) or not isinstance(batch, numbers.Integral):
         raise TypeError(f"argument 'batch' must be None or a positive int; got {batch!r}")
-    elif batch < 1:
+    if batch < 1:
         raise ValueError(f"argument 'batch' must be None or a positive int; got {batch!r}")
-    else:
-        n_batch = int(batch)
-    n_steps = math.floor(duration / dt * (1.0 + 1e-12)) + 1
+    return int(batch)
 
-    phi, s_mat, l0, c_out, sig, lengths = _discrete_system(config, airspeed, altitude, wingspan, dt)
+
+def _stepped(phi: np.ndarray, s_mat: np.ndarray, l0: np.ndarray, c_out: np.ndarray,
+             n_steps: int, streams: list[np.random.Generator]) -> np.ndarray:
+    """The outputs (n_steps, B, 6) of the discrete system ``(phi, s_mat, l0, c_out)`` driven
+    by the standard normals of ``streams`` (one per run; the draw order of the module
+    docstring), drawn in chunks of whole time steps."""
+    n_batch = len(streams)
     n_x = phi.shape[0]
     phi_t, s_t, l0_t, c_t = phi.T.copy(), s_mat.T.copy(), l0.T.copy(), c_out.T.copy()
-
     out = np.empty((n_steps, n_batch, 6))
     chunk = max(1, min(n_steps, (1 << 20) // (n_batch * n_x)))
     x = np.zeros((n_batch, n_x))
-    streams = rng.spawn(n_batch)  # one child generator per run: run b ignores the batch size
     k0 = 0
     while k0 < n_steps:
         k1 = min(n_steps, k0 + chunk)
@@ -833,16 +796,63 @@ def generate_gusts(
             states[start + i] = x
         out[k0:k1] = states @ c_t
         k0 = k1
+    return out
 
+
+def generate_gusts(
+    config: TurbulenceConfig,
+    *,
+    airspeed: float,
+    altitude: float,
+    wingspan: float,
+    duration: float,
+    dt: float,
+    rng: np.random.Generator,
+    batch: int | None = None,
+) -> GustRecord:
+    """Generate stationary MIL-F-8785C gust records by exact discretisation.
+
+    Parameters
+    ----------
+    config:
+        The :class:`TurbulenceConfig`.
+    airspeed, altitude, wingspan:
+        True airspeed ``V``, m/s (frozen field: constant over the record); altitude, m;
+        wingspan ``b``, m.
+    duration:
+        Record length, s (> 0).  The record has ``N = floor(duration / dt) + 1`` samples.
+    dt:
+        Sample interval, s (> 0).  Exact discretisation: any ``dt`` gives samples of the continuous
+        process (its spectrum aliased about ``pi / dt``).
+    rng:
+        :class:`numpy.random.Generator`, the only source of randomness.
+    batch:
+        Number of independent records ``B`` (``None`` means 1; the arrays keep their batch axis).
+
+    Returns a :class:`GustRecord`.
+
+    Notes
+    -----
+    Each noise group (``u``; ``v`` with the ``r`` lag; ``w`` with the ``q`` lag; ``p``) is a
+    continuous system with white noise of two-sided PSD ``pi``, discretised exactly
+    (``Phi = expm(A dt)``, ``Qd`` by Van Loan), started from its stationary distribution.  The
+    draw order is fixed (the module docstring, "Driving noise and discretisation"): run ``b``
+    of a batch is the same whatever the batch size, and ``include_rates`` does not change the
+    velocities.
+    """
+    config = _check_config(config)
+    duration = positive("duration", duration, unit="s")
+    dt = positive("dt", dt, unit="s")
+    rng = generator("rng", rng)
+    n_batch = _batch_count(batch)
+    n_steps = math.floor(duration / dt * (1.0 + 1e-12)) + 1
+    phi, s_mat, l0, c_out, sig, lengths = _discrete_system(config, airspeed, altitude, wingspan, dt)
+    out = _stepped(phi, s_mat, l0, c_out, n_steps, rng.spawn(n_batch))
     out = np.ascontiguousarray(out.transpose(1, 0, 2))
     if config.smoothing_time > 0.0:
         out = smooth_gusts(out, dt, config.smoothing_time)
     velocity = out[..., :3].copy()
     rates = out[..., 3:].copy() if config.include_rates else np.zeros_like(velocity)
-    return GustRecord(
-        time=np.arange(n_steps) * dt,
-        velocity=velocity,
-        rates=rates,
-        sigma=tuple(float(s) for s in sig),  # type: ignore[arg-type]
-        scale_length=tuple(float(x) for x in lengths),  # type: ignore[arg-type]
-    )
+    return GustRecord(time=np.arange(n_steps) * dt, velocity=velocity, rates=rates,
+                      sigma=tuple(float(s) for s in sig),  # type: ignore[arg-type]
+                      scale_length=tuple(float(x) for x in lengths))  # type: ignore[arg-type]
