@@ -274,6 +274,22 @@ def _turbulence_config(turbulence: Any):
     )
 
 
+def _gusts(sc: Scenario, cfg: Any, rng: np.random.Generator | None, batch: int | None,
+           aircraft: AircraftParameters) -> Any:
+    """The gust records of the scenario's flight in the turbulence ``cfg`` (one per run)."""
+    from .turbulence import generate_gusts
+
+    if rng is None:
+        raise ValueError(
+            "argument 'rng' must be a numpy.random.Generator when turbulence is on "
+            "(e.g. numpy.random.default_rng(seed))"
+        )
+    generator("rng", rng)
+    return generate_gusts(cfg, airspeed=sc.condition.airspeed, altitude=sc.condition.altitude,
+                          wingspan=aircraft.wingspan, duration=sc.duration, dt=sc.dt, rng=rng,
+                          batch=batch)
+
+
 def run_scenario(
     scenario: str | Scenario = "phase3",
     *,
@@ -292,35 +308,12 @@ def run_scenario(
     """
     sc = get_scenario(scenario)
     cfg = _turbulence_config(turbulence)
-    gusts = None
-    meta: dict[str, Any] = {"scenario": sc.name, "description": sc.description}
-    if cfg is not None:
-        from .turbulence import generate_gusts
-
-        if rng is None:
-            raise ValueError(
-                "argument 'rng' must be a numpy.random.Generator when turbulence is on "
-                "(e.g. numpy.random.default_rng(seed))"
-            )
-        generator("rng", rng)
-        gusts = generate_gusts(
-            cfg,
-            airspeed=sc.condition.airspeed,
-            altitude=sc.condition.altitude,
-            wingspan=aircraft.wingspan,
-            duration=sc.duration,
-            dt=sc.dt,
-            rng=rng,
-            batch=batch,
-        )
-        meta["turbulence"] = {
-            "model": cfg.model,
-            "level": cfg.level,
-            "sigma_m_s": list(gusts.sigma),
-            "scale_length_m": list(gusts.scale_length),
-        }
-    else:
-        meta["turbulence"] = None
+    gusts = None if cfg is None else _gusts(sc, cfg, rng, batch, aircraft)
+    meta: dict[str, Any] = {"scenario": sc.name, "description": sc.description,
+                            "turbulence": None if gusts is None else {
+                                "model": cfg.model, "level": cfg.level,
+                                "sigma_m_s": list(gusts.sigma),
+                                "scale_length_m": list(gusts.scale_length)}}
     if progress is not None:
         progress(f"flying {sc.name} for {sc.duration:g} s")
     tr = trim_result or trim(aircraft, sc.condition)
