@@ -320,6 +320,30 @@ def gyro_unit_evidence(time: np.ndarray, gyro: np.ndarray, accel: np.ndarray, *,
         return ev
     runs = np.unique(np.linspace(0, gyro.shape[0] - 1, min(gyro.shape[0], MAX_RUNS)).round()
                      .astype(np.int64))
+    _noise_evidence(ev, gyro, runs, step)
+    win = _windows(n, step, float(time[-1] - time[0]))
+    if reference is not None:
+        _reference_evidence(ev, time, gyro, reference, runs)
+    if win is not None:
+        _rotation_votes(ev, time, gyro, accel, runs, win, gravity)
+    strong_deg, strong_rad = _strong_evidence(ev, noise_spec)
+    weak = _weak_evidence(ev)
+    if strong_rad:
+        ev.verdict = "rad/s"
+    elif strong_deg:
+        ev.verdict = "deg/s"
+        ev.reasons = strong_deg + weak
+    elif len(weak) >= 2:  # two independent weak signs (noise, calm stretch, peak)
+        ev.verdict = "deg/s"
+        ev.reasons = weak
+    return ev
+
+
+def _noise_evidence(ev: GyroEvidence, gyro: np.ndarray, runs: np.ndarray,
+                    step: float) -> None:
+    """The gyro's white noise and its calmest rate (medians over ``runs``) into ``ev``, from
+    whole windows spread over the log."""
+    n = gyro.shape[1]
     # samples examined per run: whole windows spread over the log, a bounded number
     wlen = max(4, round(WINDOW_S / step))
     sel = None if n <= MAX_WINDOW_SAMPLES else _spread(n, wlen)
@@ -332,24 +356,28 @@ def gyro_unit_evidence(time: np.ndarray, gyro: np.ndarray, accel: np.ndarray, *,
         calm = _calm_rate(w, wlen)
         if calm is not None:
             calms.append(calm)
-    win = _windows(n, step, float(time[-1] - time[0]))
     ev.noise = float(np.median(noises)) if noises else None
     ev.calm_rate = float(np.median(calms)) if calms else None
 
-    if reference is not None:
-        ratios, counts = [], 0
-        for b in runs:
-            r, c = _reference_ratio(time, gyro[b], reference[b])
-            if c:
-                ratios.append(r)
-                counts += c
-        if counts >= MIN_REF_WINDOWS:
-            ev.reference_ratio = float(np.median(ratios))
-            ev.reference_windows = counts
 
-    if win is not None:
-        _rotation_votes(ev, time, gyro, accel, runs, win, gravity)
+def _reference_evidence(ev: GyroEvidence, time: np.ndarray, gyro: np.ndarray,
+                        reference: np.ndarray, runs: np.ndarray) -> None:
+    """How far the gyro read as rad/s turns against the reference attitude (the median
+    ratio over ``runs``, with enough windows) into ``ev``."""
+    ratios, counts = [], 0
+    for b in runs:
+        r, c = _reference_ratio(time, gyro[b], reference[b])
+        if c:
+            ratios.append(r)
+            counts += c
+    if counts >= MIN_REF_WINDOWS:
+        ev.reference_ratio = float(np.median(ratios))
+        ev.reference_windows = counts
 
+
+def _strong_evidence(ev: GyroEvidence, noise_spec: float | None) -> tuple[list[str], bool]:
+    """The strong signs of deg/s (their sentences) and whether any strong sign says rad/s:
+    the rotation votes, the reference attitude, the spec's noise, the peaks."""
     strong_deg, strong_rad = [], False
     if ev.votes_verdict == "deg/s":
         strong_deg.append(
@@ -379,6 +407,12 @@ def gyro_unit_evidence(time: np.ndarray, gyro: np.ndarray, accel: np.ndarray, *,
             f"max |w| = {ev.max_abs:.1f}; {100 * ev.big_fraction:.1f} % of the samples beyond "
             f"{GYRO_DEG_LIMIT:g} rad/s (about 2000 deg/s, the largest full scale of common "
             "gyros)"))
+    return strong_deg, strong_rad
+
+
+def _weak_evidence(ev: GyroEvidence) -> list[str]:
+    """The weak signs of deg/s (their sentences): the noise, a calm stretch that still
+    turns, the peak."""
     weak = []
     noisy = [x for x in (ev.noise, ev.rest_noise) if x is not None and x > NOISE_LIMIT]
     if noisy:
@@ -396,15 +430,7 @@ def gyro_unit_evidence(time: np.ndarray, gyro: np.ndarray, accel: np.ndarray, *,
         weak.append(calm[0])
     if ev.max_abs > PEAK_WEAK_LIMIT:
         weak.append(f"its peak {ev.max_abs:.3g} would be {ev.max_abs / DEG:.0f} deg/s as rad/s")
-    if strong_rad:
-        ev.verdict = "rad/s"
-    elif strong_deg:
-        ev.verdict = "deg/s"
-        ev.reasons = strong_deg + weak
-    elif len(weak) >= 2:  # two independent weak signs (noise, calm stretch, peak)
-        ev.verdict = "deg/s"
-        ev.reasons = weak
-    return ev
+    return weak
 
 
 def _spread(n: int, length: int) -> np.ndarray:
