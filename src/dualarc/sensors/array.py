@@ -88,6 +88,97 @@ def _frozen(arr: np.ndarray) -> np.ndarray:
     return out
 
 
+def _checked_axes(axes: Any, m: int, shape: tuple[int, ...]) -> np.ndarray:
+    """The sensing axes (M, 3), checked: the shape of the positions, unit norm."""
+    ax = as_array("axes", axes, trailing=(3,), ndim=2)
+    if ax.shape != shape:
+        raise ValueError(
+            f"argument 'axes' must have the shape of 'positions' ({m}, 3); got {ax.shape}"
+        )
+    norms = np.linalg.norm(ax, axis=1)
+    bad = np.flatnonzero(np.abs(norms - 1.0) > AXIS_NORM_TOL)
+    if bad.size:
+        raise ValueError(
+            f"argument 'axes' must hold unit vectors (norm 1 to {AXIS_NORM_TOL:g}); "
+            f"sensor(s) {bad.tolist()[:8]} have norm(s) {norms[bad][:8].tolist()}"
+        )
+    return ax
+
+
+def _checked_names(names: Any, m: int) -> tuple[str, ...]:
+    """The ``m`` sensor names, checked: identifiers, unique."""
+    if isinstance(names, str) or not isinstance(names, Iterable):
+        raise TypeError(
+            f"argument 'names' must be a sequence of {m} strings; got {describe(names)}"
+        )
+    names = tuple(names)
+    if len(names) != m:
+        raise ValueError(
+            f"argument 'names' must hold {m} names (one per sensor); got {len(names)}"
+        )
+    for nm in names:
+        if not isinstance(nm, str) or not _NAME_RE.match(nm):
+            raise ValueError(
+                "argument 'names' must hold identifiers (a letter, then letters, digits or "
+                f"underscores); got {nm!r}"
+            )
+    if len(set(names)) != m:
+        dup = sorted({nm for nm in names if names.count(nm) > 1})
+        raise ValueError(f"argument 'names' must be unique; repeated: {dup}")
+    return names
+
+
+def _checked_groups(groups: Any, m: int) -> dict[str, tuple[int, ...]]:
+    """The named index groups, checked: non-empty names, distinct indices in ``0..m-1``."""
+    if not isinstance(groups, Mapping):
+        raise TypeError(f"argument 'groups' must be a mapping; got {describe(groups)}")
+    out: dict[str, tuple[int, ...]] = {}
+    for gname, idx in groups.items():
+        if not isinstance(gname, str) or not gname:
+            raise ValueError(f"argument 'groups' keys must be non-empty strings; got {gname!r}")
+        try:
+            tup = tuple(int(i) for i in idx)
+            if any(int(i) != i for i in idx):
+                raise ValueError
+        except (TypeError, ValueError) as exc:
+            raise TypeError(
+                f"argument 'groups[{gname!r}]' must be a sequence of sensor indices; "
+                f"got {describe(idx)}"
+            ) from exc
+        if any(i < 0 or i >= m for i in tup) or len(set(tup)) != len(tup):
+            raise ValueError(
+                f"argument 'groups[{gname!r}]' must hold distinct indices in 0..{m - 1}; "
+                f"got {tup}"
+            )
+        out[gname] = tup
+    return out
+
+
+def _checked_arc_angles(arc_angles: Any,
+                        groups: dict[str, tuple[int, ...]]) -> dict[str, np.ndarray]:
+    """The arc angles (read-only), checked: each names a group and holds one angle per
+    sensor of it."""
+    if not isinstance(arc_angles, Mapping):
+        raise TypeError(
+            f"argument 'arc_angles' must be a mapping; got {describe(arc_angles)}"
+        )
+    angles: dict[str, np.ndarray] = {}
+    for gname, ang in arc_angles.items():
+        if gname not in groups:
+            raise ValueError(
+                f"argument 'arc_angles' key {gname!r} must name a group "
+                f"(groups: {sorted(groups)})"
+            )
+        a = as_array(f"arc_angles[{gname!r}]", ang, ndim=1)
+        if a.size != len(groups[gname]):
+            raise ValueError(
+                f"argument 'arc_angles[{gname!r}]' must hold {len(groups[gname])} angles "
+                f"(one per sensor of the group); got {a.size}"
+            )
+        angles[gname] = _frozen(a)
+    return angles
+
+
 @dataclass(frozen=True, eq=False)
 class AccelerometerArray:
     """Any number ``M`` of single-axis accelerometers rigidly mounted on the body.
@@ -126,78 +217,10 @@ class AccelerometerArray:
         m = pos.shape[0]
         if m < 1:
             raise ValueError("argument 'positions' must hold at least one sensor; got shape (0, 3)")
-        ax = as_array("axes", self.axes, trailing=(3,), ndim=2)
-        if ax.shape != pos.shape:
-            raise ValueError(
-                f"argument 'axes' must have the shape of 'positions' ({m}, 3); got {ax.shape}"
-            )
-        norms = np.linalg.norm(ax, axis=1)
-        bad = np.flatnonzero(np.abs(norms - 1.0) > AXIS_NORM_TOL)
-        if bad.size:
-            raise ValueError(
-                f"argument 'axes' must hold unit vectors (norm 1 to {AXIS_NORM_TOL:g}); "
-                f"sensor(s) {bad.tolist()[:8]} have norm(s) {norms[bad][:8].tolist()}"
-            )
-        if isinstance(self.names, str) or not isinstance(self.names, Iterable):
-            raise TypeError(
-                f"argument 'names' must be a sequence of {m} strings; got {describe(self.names)}"
-            )
-        names = tuple(self.names)
-        if len(names) != m:
-            raise ValueError(
-                f"argument 'names' must hold {m} names (one per sensor); got {len(names)}"
-            )
-        for nm in names:
-            if not isinstance(nm, str) or not _NAME_RE.match(nm):
-                raise ValueError(
-                    "argument 'names' must hold identifiers (a letter, then letters, digits or "
-                    f"underscores); got {nm!r}"
-                )
-        if len(set(names)) != m:
-            dup = sorted({nm for nm in names if names.count(nm) > 1})
-            raise ValueError(f"argument 'names' must be unique; repeated: {dup}")
-
-        if not isinstance(self.groups, Mapping):
-            raise TypeError(f"argument 'groups' must be a mapping; got {describe(self.groups)}")
-        groups: dict[str, tuple[int, ...]] = {}
-        for gname, idx in self.groups.items():
-            if not isinstance(gname, str) or not gname:
-                raise ValueError(f"argument 'groups' keys must be non-empty strings; got {gname!r}")
-            try:
-                tup = tuple(int(i) for i in idx)
-                if any(int(i) != i for i in idx):
-                    raise ValueError
-            except (TypeError, ValueError) as exc:
-                raise TypeError(
-                    f"argument 'groups[{gname!r}]' must be a sequence of sensor indices; "
-                    f"got {describe(idx)}"
-                ) from exc
-            if any(i < 0 or i >= m for i in tup) or len(set(tup)) != len(tup):
-                raise ValueError(
-                    f"argument 'groups[{gname!r}]' must hold distinct indices in 0..{m - 1}; "
-                    f"got {tup}"
-                )
-            groups[gname] = tup
-
-        if not isinstance(self.arc_angles, Mapping):
-            raise TypeError(
-                f"argument 'arc_angles' must be a mapping; got {describe(self.arc_angles)}"
-            )
-        angles: dict[str, np.ndarray] = {}
-        for gname, ang in self.arc_angles.items():
-            if gname not in groups:
-                raise ValueError(
-                    f"argument 'arc_angles' key {gname!r} must name a group "
-                    f"(groups: {sorted(groups)})"
-                )
-            a = as_array(f"arc_angles[{gname!r}]", ang, ndim=1)
-            if a.size != len(groups[gname]):
-                raise ValueError(
-                    f"argument 'arc_angles[{gname!r}]' must hold {len(groups[gname])} angles "
-                    f"(one per sensor of the group); got {a.size}"
-                )
-            angles[gname] = _frozen(a)
-
+        ax = _checked_axes(self.axes, m, pos.shape)
+        names = _checked_names(self.names, m)
+        groups = _checked_groups(self.groups, m)
+        angles = _checked_arc_angles(self.arc_angles, groups)
         radius = None if self.radius is None else positive("radius", self.radius, unit="m")
 
         pos, ax = _frozen(pos), _frozen(ax)
@@ -471,41 +494,51 @@ def thesis_array(
     """
     n = _count("n_per_arc", n_per_arc, 2)
     rd = positive("radius", radius, unit="m")
-    az = float(plane_azimuth)
-    if not np.isfinite(az):
-        raise ValueError(f"argument 'plane_azimuth' must be finite (rad); got {plane_azimuth!r}")
-    c_az, s_az = np.cos(az), np.sin(az)
-    rot = np.array([[c_az, -s_az, 0.0], [s_az, c_az, 0.0], [0.0, 0.0, 1.0]])
+    rot = _azimuth_rotation(plane_azimuth)
     if not (longitudinal or transverse or centre):
         raise ValueError(
             "arguments 'longitudinal', 'transverse' and 'centre' must not all be False; "
             "the array would be empty"
         )
-    width = max(2, len(str(n)))
+    parts = []
+    if longitudinal:
+        th = np.linspace(-90.0, 90.0, n) * DEG
+        parts.append(("longitudinal", "lon", np.stack([np.sin(th), np.zeros(n), np.cos(th)],
+                                                      axis=1), th))
+    if transverse:
+        ph = np.linspace(0.0, 180.0, n) * DEG
+        parts.append(("transverse", "lat", np.stack([np.zeros(n), np.cos(ph), np.sin(ph)],
+                                                    axis=1), ph))
+    return _dual_arc(parts, rd, rot, centre, width=max(2, len(str(n))))
+
+
+def _azimuth_rotation(plane_azimuth: float) -> np.ndarray:
+    """The rotation (3, 3) about body z by ``plane_azimuth`` (rad, checked finite)."""
+    az = float(plane_azimuth)
+    if not np.isfinite(az):
+        raise ValueError(f"argument 'plane_azimuth' must be finite (rad); got {plane_azimuth!r}")
+    c_az, s_az = np.cos(az), np.sin(az)
+    return np.array([[c_az, -s_az, 0.0], [s_az, c_az, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _dual_arc(arcs: list[tuple[str, str, np.ndarray, np.ndarray]], rd: float, rot: np.ndarray,
+              centre: bool, width: int) -> AccelerometerArray:
+    """The array of the ``arcs`` (group, name prefix, outward radial unit vectors (n, 3) in
+    the thesis's planes, angles), rotated by ``rot``, at radius ``rd``, sensing radially
+    inward, and (``centre``) the centre triad; names numbered with ``width`` digits."""
     pos: list[np.ndarray] = []
     ax: list[np.ndarray] = []
     names: list[str] = []
     groups: dict[str, tuple[int, ...]] = {}
     angles: dict[str, np.ndarray] = {}
-
-    def add(group: str, prefix: str, e: np.ndarray, ang: np.ndarray | None) -> None:
+    for group, prefix, e, ang in arcs:
         e = e @ rot.T
         start = len(names)
         pos.append(rd * e)
         ax.append(-e)  # radially inward
         names.extend(f"{prefix}{k + 1:0{width}d}" for k in range(e.shape[0]))
         groups[group] = tuple(range(start, start + e.shape[0]))
-        if ang is not None:
-            angles[group] = ang
-
-    if longitudinal:
-        th = np.linspace(-90.0, 90.0, n) * DEG
-        e = np.stack([np.sin(th), np.zeros(n), np.cos(th)], axis=1)
-        add("longitudinal", "lon", e, th)
-    if transverse:
-        ph = np.linspace(0.0, 180.0, n) * DEG
-        e = np.stack([np.zeros(n), np.cos(ph), np.sin(ph)], axis=1)
-        add("transverse", "lat", e, ph)
+        angles[group] = ang
     if centre:
         start = len(names)
         pos.append(np.zeros((3, 3)))
@@ -521,7 +554,7 @@ def thesis_array(
         names=tuple(names),
         groups=groups,
         arc_angles=angles,
-        radius=rd if (longitudinal or transverse) else None,
+        radius=rd if arcs else None,
     )
 
 
