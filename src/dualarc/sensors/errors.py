@@ -400,6 +400,33 @@ def _project_runs(
     )
 
 
+def _misaligned_axes(axes: np.ndarray, nb: int, std: float,
+                     stream: np.random.Generator) -> np.ndarray:
+    """Each run's actual sensing axes (B, M, 3): the nominal ``axes`` (M, 3) tilted by a
+    random small rotation perpendicular to each axis, ``N(0, std^2)`` per component (one
+    child stream per sensor; the nominal axes when ``std`` is 0)."""
+    m = axes.shape[0]
+    if not std > 0.0:
+        return np.broadcast_to(axes, (nb, m, 3)).copy()
+    rot = _per_stream(stream.spawn(m), (nb, 3))  # (B, 3, M)
+    rot = np.moveaxis(rot, -1, 1) * std  # (B, M, 3)
+    u = axes[None]
+    rot = rot - np.einsum("bmk,bmk->bm", rot, u)[..., None] * u  # perpendicular part
+    angle = np.linalg.norm(rot, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        k = np.where(angle > 0.0, rot / angle, 0.0)
+    # Rodrigues with k perpendicular to u: u' = u cos(a) + (k x u) sin(a)
+    out = u * np.cos(angle) + np.cross(k, u) * np.sin(angle)
+    out /= np.linalg.norm(out, axis=-1, keepdims=True)
+    return out
+
+
+def _per_sensor_draws(stream: np.random.Generator, nb: int, m: int, std: float) -> np.ndarray:
+    """One ``N(0, std^2)`` draw per run and sensor (B, M), one child stream per sensor
+    (zeros, nothing drawn, when ``std`` is 0)."""
+    return _per_stream(stream.spawn(m), (nb,)) * std if std > 0.0 else np.zeros((nb, m))
+
+
 def simulate_accelerometers(
     geometry: AccelerometerArray,
     specific_force,
@@ -441,33 +468,13 @@ def simulate_accelerometers(
     m = geometry.M
     s_noise, s_bias, s_scale, s_mis = rng.spawn(4)
 
-    axes = np.broadcast_to(geometry.axes, (nb, m, 3)).copy()
-    if model.misalignment_std > 0.0:
-        rot = _per_stream(s_mis.spawn(m), (nb, 3))  # (B, 3, M)
-        rot = np.moveaxis(rot, -1, 1) * model.misalignment_std  # (B, M, 3)
-        u = geometry.axes[None]
-        rot = rot - np.einsum("bmk,bmk->bm", rot, u)[..., None] * u  # perpendicular part
-        angle = np.linalg.norm(rot, axis=-1, keepdims=True)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            k = np.where(angle > 0.0, rot / angle, 0.0)
-        # Rodrigues with k perpendicular to u: u' = u cos(a) + (k x u) sin(a)
-        axes = u * np.cos(angle) + np.cross(k, u) * np.sin(angle)
-        axes /= np.linalg.norm(axes, axis=-1, keepdims=True)
-
+    axes = _misaligned_axes(geometry.axes, nb, model.misalignment_std, s_mis)
     ideal = geometry.readings(f, w, wd)
     true = ideal if model.misalignment_std == 0.0 else _project_runs(
         geometry.positions, axes, f, w, wd
     )
-    scale = (
-        _per_stream(s_scale.spawn(m), (nb,)) * model.scale_factor_std
-        if model.scale_factor_std > 0.0
-        else np.zeros((nb, m))
-    )
-    bias = (
-        _per_stream(s_bias.spawn(m), (nb,)) * model.bias_std
-        if model.bias_std > 0.0
-        else np.zeros((nb, m))
-    )
+    scale = _per_sensor_draws(s_scale, nb, m, model.scale_factor_std)
+    bias = _per_sensor_draws(s_bias, nb, m, model.bias_std)
     y = (1.0 + scale[:, None, :]) * true + bias[:, None, :]
     if model.noise_std > 0.0:
         y = y + model.noise_std * _per_stream(s_noise.spawn(m), (nb, n))
