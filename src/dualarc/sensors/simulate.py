@@ -5,6 +5,30 @@ accelerometer array (or a separate centre triad), the air data and GNSS velocity
 error models of :mod:`dualarc.sensors.errors`, and returns a
 :class:`~dualarc.sensors.log.SensorLog` (the log format, :mod:`dualarc.sensors.log`) whose
 ``truth`` holds what the scoring needs.
+
+Random streams
+--------------
+``rng`` is split with ``rng.spawn(5)`` into [gyro, array accelerometers, separate centre
+triad, air data, GNSS], each split further as in :mod:`dualarc.sensors.errors`: the same seed
+gives the same log, and switching a sensor group off leaves the others' draws unchanged.
+
+What the log holds
+------------------
+``truth``, batch first: ``gyro_bias`` (B, N, 3) rad/s (true total bias at the sample times),
+``gyro_scale_factor`` (B, 3), ``gyro_saturated`` (B, N, 3); ``array_ideal`` (B, N, M)
+noise-free readings, ``array_bias`` (B, M), ``array_scale_factor`` (B, M), ``array_axes``
+(B, M, 3) actual sensing axes; ``accel_bias``, ``accel_scale_factor``, ``accel_axes``,
+``accel_saturated`` for the centre triad; and the trajectory's ``omega``, ``omega_dot``,
+``specific_force``, ``quaternion``, ``euler``, ``velocity_ned``, ``velocity_body``,
+``position_ned``, ``acceleration_body``, ``airspeed``, ``alpha``, ``beta``,
+``gust_velocity``, ``gust_rates``.  ``metadata``: ``source``, ``units``, ``spec``,
+``spec_parameters``, ``accel_noise_std`` / ``gyro_noise_std`` / ``gnss_velocity_std`` (SI),
+``reference``, ``sample_rate_hz``, ``dt``, ``accel_source``, ``air_data_noise``, ``gnss``,
+``rng`` (entropy and spawn key of the seed), ``streams`` and the trajectory's own
+``trajectory``.
+
+With the thesis array, ``accel`` and the array's ``cx, cy, cz`` columns are the same readings
+(same noise); an estimator combining all accelerometers must count them once.
 """
 
 from __future__ import annotations
@@ -57,43 +81,25 @@ def measure(
         Preset name (:data:`~dualarc.sensors.errors.PRESETS`, default ``"thesis"``) or a
         :class:`~dualarc.sensors.errors.SensorSpec`.
     rng:
-        ``numpy.random.Generator`` (required).  Split with ``rng.spawn(5)`` into
-        [gyro, array accelerometers, separate centre triad, air data, GNSS], each split further
-        as in :mod:`dualarc.sensors.errors`: the same seed gives the same log, and switching a
-        sensor group off leaves the others' draws unchanged.
+        ``numpy.random.Generator`` (required; its streams: the module docstring).
     array:
         ``"thesis"`` (default: :func:`~dualarc.sensors.array.thesis_array`), any
-        :class:`~dualarc.sensors.array.AccelerometerArray`, or ``None`` (no array).  When the
-        array holds a centre triad (sensors at the origin along +x, +y, +z) the log's ``accel``
-        is those sensors' readings; otherwise a separate triad with the same error model is
-        simulated from its own stream.
+        :class:`~dualarc.sensors.array.AccelerometerArray`, or ``None`` (no array).  The log's
+        ``accel`` is the array's centre triad (sensors at the origin along +x, +y, +z) where it
+        has one, else a separate triad with the same error model, from its own stream.
     air_data_noise:
         ``(airspeed_std m/s, angle_std rad)`` white noise on true airspeed and on alpha and
         beta; default ``(0.5 m/s, 0.2 deg)``.  ``None``: no air data in the log.
-    gnss_velocity_std:
-        m/s, white noise on each NED velocity component (default 0.1); ``None``: no GNSS.
-    gnss_rate_hz:
-        GNSS fix rate (default 10 Hz): a fix at the first sample at or after each
+    gnss_velocity_std, gnss_rate_hz:
+        m/s, white noise on each NED velocity component (default 0.1; ``None``: no GNSS), and
+        the fix rate (default 10 Hz): a fix at the first sample at or after each
         ``t_0 + j / rate``; rows between fixes are NaN.
     reference:
         Put the true attitude in ``reference_quaternion`` (``metadata['reference'] =
         'truth (simulation)'``).  ``False``: no reference.
 
-    Returns a :class:`~dualarc.sensors.log.SensorLog` whose ``truth`` holds, batch first:
-    ``gyro_bias`` (B, N, 3) rad/s (true total bias at the sample times), ``gyro_scale_factor``
-    (B, 3), ``gyro_saturated`` (B, N, 3); ``array_ideal`` (B, N, M) noise-free readings,
-    ``array_bias`` (B, M), ``array_scale_factor`` (B, M), ``array_axes`` (B, M, 3) actual
-    sensing axes; ``accel_bias``, ``accel_scale_factor``, ``accel_axes``, ``accel_saturated``
-    for the centre triad; and the trajectory's ``omega``, ``omega_dot``, ``specific_force``,
-    ``quaternion``, ``euler``, ``velocity_ned``, ``velocity_body``, ``position_ned``,
-    ``acceleration_body``, ``airspeed``, ``alpha``, ``beta``, ``gust_velocity``,
-    ``gust_rates``.  ``metadata``: ``source``, ``units``, ``spec``, ``spec_parameters``,
-    ``accel_noise_std`` / ``gyro_noise_std`` / ``gnss_velocity_std`` (SI), ``reference``,
-    ``sample_rate_hz``, ``dt``, ``accel_source``, ``air_data_noise``, ``gnss``, ``rng``
-    (entropy and spawn key of the seed), ``streams`` and the trajectory's own ``trajectory``.
-
-    Note: with the thesis array, ``accel`` and the array's ``cx, cy, cz`` columns are the same
-    readings (same noise); an estimator combining all accelerometers must count them once.
+    Returns a :class:`~dualarc.sensors.log.SensorLog` (its ``truth`` and ``metadata``: the
+    module docstring).
     """
     spec, array = _checked_sensors(traj, spec, rng, array)
     air_sd, gnss_velocity_std, gnss_rate_hz = _checked_noise(
@@ -103,6 +109,22 @@ def measure(
     s_gyro, s_array, s_triad, s_air, s_gnss = rng.spawn(5)
     time = np.asarray(traj.time, dtype=float)
     gy = simulate_gyro(time, traj.omega, spec.gyro, s_gyro)
+    truth = _truth(traj, gy)
+    arr_readings, saturated, accel, accel_source = _accelerometers(
+        traj, array, spec.accelerometer, (s_array, s_triad), truth)
+    air = _air_data(traj, air_sd, s_air)
+    gnss, gnss_meta = _gnss(traj, time, gnss_velocity_std, gnss_rate_hz, s_gnss)
+    meta = _metadata(traj, spec, rng, reference=reference, accel_source=accel_source,
+                     air_sd=air_sd, gnss_velocity_std=gnss_velocity_std, gnss_meta=gnss_meta)
+    return SensorLog(
+        time=time, gyro=gy.readings, accel=accel, array=arr_readings, geometry=array, **air,
+        gnss_velocity=gnss, saturated=saturated, truth=truth, metadata=meta,
+        reference_quaternion=np.array(traj.quaternion, dtype=float) if reference else None)
+
+
+def _truth(traj: Trajectory, gy: Any) -> dict[str, np.ndarray]:
+    """The gyro's truth (bias, scale factor, saturation) and the trajectory's fields of
+    :data:`_TRUTH_FIELDS` (copies)."""
     truth: dict[str, np.ndarray] = {
         "gyro_bias": gy.bias,
         "gyro_scale_factor": gy.scale_factor,
@@ -110,30 +132,7 @@ def measure(
     }
     for name in _TRUTH_FIELDS:
         truth[name] = np.array(getattr(traj, name), dtype=float)
-    arr_readings, saturated, accel, accel_source = _accelerometers(
-        traj, array, spec.accelerometer, (s_array, s_triad), truth)
-    air = _air_data(traj, air_sd, s_air)
-    gnss, gnss_meta = _gnss(traj, time, gnss_velocity_std, gnss_rate_hz, s_gnss)
-    air_meta = None if air_sd is None else {"airspeed_std_m_s": air_sd[0],
-                                            "angle_std_rad": air_sd[1]}
-    meta = _metadata(traj, spec, rng, reference=reference, accel_source=accel_source,
-                     air_meta=air_meta, gnss_velocity_std=gnss_velocity_std,
-                     gnss_meta=gnss_meta)
-    return SensorLog(
-        time=time,
-        gyro=gy.readings,
-        accel=accel,
-        array=arr_readings,
-        geometry=array,
-        airspeed=air["airspeed"],
-        alpha=air["alpha"],
-        beta=air["beta"],
-        gnss_velocity=gnss,
-        reference_quaternion=np.array(traj.quaternion, dtype=float) if reference else None,
-        saturated=saturated,
-        truth=truth,
-        metadata=meta,
-    )
+    return truth
 
 
 # ---------------------------------------------------------------------------------- checks
@@ -295,10 +294,12 @@ def _rng_info(rng: np.random.Generator) -> dict[str, Any] | None:
 
 
 def _metadata(traj: Trajectory, spec: SensorSpec, rng: np.random.Generator, *,
-              reference: bool, accel_source: str, air_meta: dict[str, float] | None,
+              reference: bool, accel_source: str, air_sd: tuple[float, float] | None,
               gnss_velocity_std: float | None, gnss_meta: dict[str, Any] | None
               ) -> dict[str, Any]:
-    """The simulated log's metadata (see :func:`measure`)."""
+    """The simulated log's metadata (see the module docstring)."""
+    air_meta = None if air_sd is None else {"airspeed_std_m_s": air_sd[0],
+                                            "angle_std_rad": air_sd[1]}
     return {
         "source": "simulation (dualarc.sensors.measure)",
         "units": dict(UNITS),
