@@ -254,6 +254,20 @@ def estimate(gyr: Any, acc: Any = None, *, rate_hz: float | None = None, frame: 
     >>> import dualarc as da                                           # doctest: +SKIP
     >>> est = da.estimate(gyr, acc, rate_hz=100, frame="FLU", output_frame="ENU")  # +SKIP
     """
+    log = _input_log(gyr, acc, rate_hz, mag, time, log_fields)
+    if frame is None:
+        frame = log.metadata.get("frame", "FRD")
+    label = F.frame_label(frame)
+    output_frame = choice("output_frame", output_frame, tuple(F.NAV_FRAMES))
+    order = choice("quaternion_order", quaternion_order, F.QUATERNION_ORDERS)
+    est = _estimated(log_in_body(log, frame), models, config, smoother)
+    return _in_frames(est, frame, label, output_frame, order)
+
+
+def _input_log(gyr: Any, acc: Any, rate_hz: float | None, mag: Any, time: Any,
+               log_fields: dict[str, Any]) -> SensorLog:
+    """The log :func:`estimate` was given (a SensorLog, a DataFrame, or arrays and log
+    fields), checked: with a log or a DataFrame the other data must be left out."""
     if isinstance(gyr, SensorLog) or _is_dataframe(gyr):
         what = "a SensorLog" if isinstance(gyr, SensorLog) else "a DataFrame"
         extra = {"acc": acc, "mag": mag, "time": time}
@@ -264,23 +278,21 @@ def estimate(gyr: Any, acc: Any = None, *, rate_hz: float | None = None, frame: 
         if given:
             raise TypeError(f"da.estimate: with 'gyr' {what}, the log holds the data: leave "
                             f"out {given} (got them)")
-        log = gyr if isinstance(gyr, SensorLog) else _log_from_dataframe(
+        return gyr if isinstance(gyr, SensorLog) else _log_from_dataframe(
             gyr, rate_hz, log_fields.get("metadata"))
-    else:
-        if acc is None:
-            raise TypeError("da.estimate: argument 'acc' (accelerometer, (N, 3) m/s^2) is "
-                            f"required with 'gyr' given as an array; got gyr={describe(gyr)} "
-                            "and no acc")
-        if mag is not None:
-            log_fields["magnetometer"] = mag
-        log = SensorLog.from_arrays(gyr, acc, rate_hz=rate_hz, time=time, **log_fields)
-    if frame is None:
-        frame = log.metadata.get("frame", "FRD")
-    label = F.frame_label(frame)
-    output_frame = choice("output_frame", output_frame, tuple(F.NAV_FRAMES))
-    order = choice("quaternion_order", quaternion_order, F.QUATERNION_ORDERS)
-    body_log = log_in_body(log, frame)
-    est = _estimated(body_log, models, config, smoother)
+    if acc is None:
+        raise TypeError("da.estimate: argument 'acc' (accelerometer, (N, 3) m/s^2) is "
+                        f"required with 'gyr' given as an array; got gyr={describe(gyr)} "
+                        "and no acc")
+    if mag is not None:
+        log_fields["magnetometer"] = mag
+    return SensorLog.from_arrays(gyr, acc, rate_hz=rate_hz, time=time, **log_fields)
+
+
+def _in_frames(est: AttitudeEstimate, frame: Any, label: str, output_frame: str,
+               order: str) -> Estimate:
+    """The body-frame estimate ``est`` as an :class:`Estimate` whose quaternion rotates
+    ``frame`` sensor vectors into ``output_frame``, its components in ``order``."""
     q = F.quaternion_to_frames(est.quaternion, frame, output_frame, order)
     meta = {**est.metadata, "frame": label, "output_frame": output_frame,
             "quaternion_order": order,
