@@ -50,53 +50,19 @@ def section_numbers(*, runs: int = 50, seed: int = 0, fdi_runs: int = 20,
     """The numbers of the section (deg/s unless named otherwise); ``grades`` of the baseline
     rows (default every grade of the study)."""
     from ..design import array_study as S
-    from ..estimators.array_rates import ArrayRates, bias_crb
-    from ..estimators.filter import FilterConfig, estimate
     from ..plant.scenarios import run_scenario
     from ..sensors.array import thesis_array
-    from ..sensors.errors import get_preset
-    from ..sensors.simulate import measure
 
     rng = np.random.default_rng(seed)
     p3 = run_scenario("phase3")
     out: dict[str, Any] = {"runs": runs, "seed": seed}
-    # the thesis device, Phase III, filter vs bound (initial bias drawn from a 5 deg/s prior)
-    sp = get_preset("thesis")
-    log = measure(p3.repeat_run(runs), sp, rng, air_data_noise=None, gnss_velocity_std=None,
-                  reference=False)
-    p0 = 5 * DEG
-    b0 = log.truth["gyro_bias"][:, 0] + rng.standard_normal((runs, 3)) * p0
-    est = estimate(log, ArrayRates(), config=FilterConfig(bias_sigma=p0, bias_clip=50 * DEG),
-                   initial_bias=b0)
-    rmse = np.sqrt(np.mean((est.bias[:, -1] - log.truth["gyro_bias"][:, -1]) ** 2, axis=0))
-    b = bias_crb(p3.omega[0], geometry=thesis_array(), accel_noise=sp.accelerometer.noise_std,
-                 gyro_noise=sp.gyro.noise_std, prior_std=p0)
-    out["thesis_device"] = {"crb": (b.std[-1] / DEG).tolist(), "rmse": (rmse / DEG).tolist(),
-                            "rest": float(b.rest_std[-1] / DEG)}
-    # the chosen geometry, default filter, nothing from the truth
+    out["thesis_device"] = _thesis_device(p3, runs, rng)
     fam, L, grade = CHOSEN
     geo = S.study_geometry(fam, L)
-    log = measure(p3.repeat_run(runs), grade, rng, array=geo, reference=False)
-    est = estimate(log, ArrayRates())
-    rmse = np.sqrt(np.mean((est.bias[:, -1] - log.truth["gyro_bias"][:, -1]) ** 2, axis=0))
-    spg = get_preset(grade)
-    b = bias_crb(p3.omega[0], geometry=geo, accel_noise=spg.accelerometer.noise_std,
-                 gyro_noise=spg.gyro.noise_std, prior_std=0.5 * DEG)
-    out["chosen"] = {"geometry": f"{fam}, L = {L:g} m, {geo.M} sensors", "grade": grade,
-                     "crb": (b.std[-1] / DEG).tolist(), "rmse": (rmse / DEG).tolist()}
-    # the bound against the baseline, Phase III and a sustained 0.3 rad/s, every grade
-    radii = (3 * INCH, 0.3, 1.0, 2.0, 4.0)
-    con = S.rate_manoeuvre(0.3, 10.0)
-    rows = []
+    out["chosen"] = _chosen_geometry(p3, geo, runs, rng)
     grades = S.GRADES if grades is None else tuple(grades)
-    for g in grades:
-        for r in radii:
-            geo_r = S.study_geometry("arc", r)
-            rows.append({"grade": g, "radius_m": r,
-                         "phase3": (S.crb_for(p3, geo_r, g).std[-1] / DEG).tolist(),
-                         "coning": (S.crb_for(con, geo_r, g).std[-1] / DEG).tolist(),
-                         "rest": float(S.crb_for(p3, geo_r, g).rest_std[-1] / DEG)})
-    out["baseline"] = rows
+    con = S.rate_manoeuvre(0.3, 10.0)
+    out["baseline"] = _baseline_rows(p3, con, grades)
     out["breakeven_m"] = {g: S.breakeven_radius("arc", g, con) for g in grades}
     # fault detection: a stuck axis, Phase III in turbulence, thesis device and chosen
     fdi = {}
@@ -113,6 +79,69 @@ def section_numbers(*, runs: int = 50, seed: int = 0, fdi_runs: int = 20,
     out["fdi"] = fdi
     out["thesis_claim"] = _thesis_claim()
     return out
+
+
+def _final_rmse(est: Any, log: Any) -> np.ndarray:
+    """The RMSE over the runs (3,) of the bias estimate at the end, rad/s."""
+    return np.sqrt(np.mean((est.bias[:, -1] - log.truth["gyro_bias"][:, -1]) ** 2, axis=0))
+
+
+def _thesis_device(p3: Any, runs: int, rng: np.random.Generator) -> dict[str, Any]:
+    """The thesis device on Phase III: the filter (initial bias drawn from a 5 deg/s prior)
+    beside the bound, and the gyro at rest."""
+    from ..estimators.array_rates import ArrayRates, bias_crb
+    from ..estimators.filter import FilterConfig, estimate
+    from ..sensors.array import thesis_array
+    from ..sensors.errors import get_preset
+    from ..sensors.simulate import measure
+
+    sp = get_preset("thesis")
+    log = measure(p3.repeat_run(runs), sp, rng, air_data_noise=None, gnss_velocity_std=None,
+                  reference=False)
+    p0 = 5 * DEG
+    b0 = log.truth["gyro_bias"][:, 0] + rng.standard_normal((runs, 3)) * p0
+    est = estimate(log, ArrayRates(), config=FilterConfig(bias_sigma=p0, bias_clip=50 * DEG),
+                   initial_bias=b0)
+    rmse = _final_rmse(est, log)
+    b = bias_crb(p3.omega[0], geometry=thesis_array(), accel_noise=sp.accelerometer.noise_std,
+                 gyro_noise=sp.gyro.noise_std, prior_std=p0)
+    return {"crb": (b.std[-1] / DEG).tolist(), "rmse": (rmse / DEG).tolist(),
+            "rest": float(b.rest_std[-1] / DEG)}
+
+
+def _chosen_geometry(p3: Any, geo: Any, runs: int, rng: np.random.Generator) -> dict[str, Any]:
+    """The chosen geometry on Phase III: the default filter (nothing from the truth) beside
+    the bound."""
+    from ..estimators.array_rates import ArrayRates, bias_crb
+    from ..estimators.filter import estimate
+    from ..sensors.errors import get_preset
+    from ..sensors.simulate import measure
+
+    fam, L, grade = CHOSEN
+    log = measure(p3.repeat_run(runs), grade, rng, array=geo, reference=False)
+    rmse = _final_rmse(estimate(log, ArrayRates()), log)
+    spg = get_preset(grade)
+    b = bias_crb(p3.omega[0], geometry=geo, accel_noise=spg.accelerometer.noise_std,
+                 gyro_noise=spg.gyro.noise_std, prior_std=0.5 * DEG)
+    return {"geometry": f"{fam}, L = {L:g} m, {geo.M} sensors", "grade": grade,
+            "crb": (b.std[-1] / DEG).tolist(), "rmse": (rmse / DEG).tolist()}
+
+
+def _baseline_rows(p3: Any, con: Any, grades: tuple[str, ...]) -> list[dict[str, Any]]:
+    """The bound against the baseline, Phase III and a sustained 0.3 rad/s (``con``), per
+    grade."""
+    from ..design import array_study as S
+
+    radii = (3 * INCH, 0.3, 1.0, 2.0, 4.0)
+    rows = []
+    for g in grades:
+        for r in radii:
+            geo_r = S.study_geometry("arc", r)
+            rows.append({"grade": g, "radius_m": r,
+                         "phase3": (S.crb_for(p3, geo_r, g).std[-1] / DEG).tolist(),
+                         "coning": (S.crb_for(con, geo_r, g).std[-1] / DEG).tolist(),
+                         "rest": float(S.crb_for(p3, geo_r, g).rest_std[-1] / DEG)})
+    return rows
 
 
 def _figure(nums: dict[str, Any], path: Path) -> Path:
@@ -159,13 +188,6 @@ def array_rate_section(out_dir: str | Path, *, runs: int = 50, seed: int = 0,
         figs.append(_figure(n, out_dir / "array_rates_section.png"))
     except ImportError:
         pass
-    td, ch = n["thesis_device"], n["chosen"]
-    claim = n.get("thesis_claim") or {}
-
-    def trip(v, f=".3g"):
-        return " / ".join(format(x, f) for x in v)
-
-    be = n["breakeven_m"]
     L = ["## The array as a rate sensor", ""]
     L.append("The thesis's title claim is gyro-bias estimation *utilizing the accelerometer "
              "array*. The array's one real measurement of rotation is the centripetal terms "
@@ -174,52 +196,74 @@ def array_rate_section(out_dir: str | Path, *, runs: int = 50, seed: int = 0,
              "sensor against the gyro (`dualarc.estimators.array_rates`), this is what it "
              "can honestly do (`docs/array-rates.md`).")
     L.append("")
-    L.append("| result | label | bias x / y / z (deg/s) |")
-    L.append("|---|---|---|")
+    L += _results_table(n)
+    L.append("")
+    L.append(_bound_paragraph(n))
+    L.append("")
+    L.append(_faults_paragraph(n["fdi"]))
+    for p in figs:
+        L += ["", f"![the array's bias bound against the baseline]({p.name})"]
+    L.append("")
+    return "\n".join(L), figs
+
+
+def _trip(v: Any, f: str = ".3g") -> str:
+    return " / ".join(format(x, f) for x in v)
+
+
+def _results_table(n: dict[str, Any]) -> list[str]:
+    """The table of the section: the thesis's claim as published beside the honest bound and
+    filter, on the thesis device and the chosen geometry."""
+    td, ch = n["thesis_device"], n["chosen"]
+    claim = n.get("thesis_claim") or {}
+    L = ["| result | label | bias x / y / z (deg/s) |", "|---|---|---|"]
     if claim:
         xyz = [claim.get("roll_rate_bias_error"), claim.get("pitch_rate_bias_error")]
         L.append("| thesis, Table 4.20: pipeline bias error, Phase III calm, mean abs (x roll "
                  "rate, y pitch rate; z not published) | TRUTH-FED (published) | "
                  + " / ".join("-" if v is None else f"{v:.3g}" for v in xyz) + " / - |")
     L.append(f"| thesis device, Phase III 10 s: Cramer-Rao bound (1 sigma) | honest | "
-             f"{trip(td['crb'])} |")
+             f"{_trip(td['crb'])} |")
     L.append(f"| thesis device, Phase III 10 s: filter RMSE, {n['runs']} runs | honest | "
-             f"{trip(td['rmse'])} |")
+             f"{_trip(td['rmse'])} |")
     L.append(f"| gyro alone at rest, 10 s | honest | {td['rest']:.3g} |")
-    L.append(f"| {ch['geometry']}, {ch['grade']}: bound | honest | {trip(ch['crb'])} |")
+    L.append(f"| {ch['geometry']}, {ch['grade']}: bound | honest | {_trip(ch['crb'])} |")
     L.append(f"| {ch['geometry']}, {ch['grade']}: filter RMSE, default tuning | honest | "
-             f"{trip(ch['rmse'])} |")
-    L.append("")
+             f"{_trip(ch['rmse'])} |")
+    return L
+
+
+def _bound_paragraph(n: dict[str, Any]) -> str:
+    """What the bound on the thesis device says, and the break-even baselines."""
+    td, be = n["thesis_device"], n["breakeven_m"]
     crb = np.asarray(td["crb"], dtype=float)
     ratio = np.asarray(td["rmse"], dtype=float) / crb
-    L.append(f"On the thesis device the bound after the 10 s of Phase III is "
-             f"{crb.min():.2g}-{crb.max():.2g} deg/s, {crb.min() / 0.2:.0f} to "
-             f"{crb.max() / 0.2:.0f} times the 0.2 deg/s bias it is meant to resolve; the "
-             f"filter's error over {n['runs']} run(s) is {ratio.min():.2f}-{ratio.max():.2f} "
-             "times the bound: the array does not estimate the bias of the thesis's gyro; the "
-             "published bias errors come from a pipeline fed the true attitude. The bound falls as "
-             "1 / radius (the centripetal signal is r |w|^2) until the gyro's own noise "
-             "dominates; at a sustained 0.3 rad/s the array's rate noise equals the gyro's at "
-             "a lever arm of "
-             + ", ".join(f"{_m(be[g])} ({g})" for g in be)
-             + ". It can never beat the gyro at rest over the same time: the bias is seen as "
-             "the gyro minus the array's rate, so the gyro's noise is in it.")
-    L.append("")
-    f = n["fdi"]
-    L.append("Gyro faults: a stuck axis (Phase III, severe turbulence) is flagged within 1 s "
-             f"in {100 * f['thesis device']['with_frozen_within_1s']:.0f} % of runs on the "
-             "thesis device by its frozen output; the array's innovations alone manage "
-             f"{100 * f['thesis device']['innovations_within_1s']:.0f} % (thesis device) and "
-             f"{100 * f['chosen']['innovations_within_1s']:.0f} % (chosen geometry; the rest "
-             "are axes whose true rate stays at the stuck value). False alarms: "
-             f"{f['thesis device']['false_alarms']['with_frozen_check']} and "
-             f"{f['chosen']['false_alarms']['with_frozen_check']} in "
-             f"{f['thesis device']['flight_h'] * 60:.0f} min of flight each "
-             "(docs/array-rates.md: none in 3 h).")
-    for p in figs:
-        L += ["", f"![the array's bias bound against the baseline]({p.name})"]
-    L.append("")
-    return "\n".join(L), figs
+    return (f"On the thesis device the bound after the 10 s of Phase III is "
+            f"{crb.min():.2g}-{crb.max():.2g} deg/s, {crb.min() / 0.2:.0f} to "
+            f"{crb.max() / 0.2:.0f} times the 0.2 deg/s bias it is meant to resolve; the "
+            f"filter's error over {n['runs']} run(s) is {ratio.min():.2f}-{ratio.max():.2f} "
+            "times the bound: the array does not estimate the bias of the thesis's gyro; the "
+            "published bias errors come from a pipeline fed the true attitude. The bound falls as "
+            "1 / radius (the centripetal signal is r |w|^2) until the gyro's own noise "
+            "dominates; at a sustained 0.3 rad/s the array's rate noise equals the gyro's at "
+            "a lever arm of "
+            + ", ".join(f"{_m(be[g])} ({g})" for g in be)
+            + ". It can never beat the gyro at rest over the same time: the bias is seen as "
+            "the gyro minus the array's rate, so the gyro's noise is in it.")
+
+
+def _faults_paragraph(f: dict[str, Any]) -> str:
+    """What the fault detection found (a stuck axis)."""
+    return ("Gyro faults: a stuck axis (Phase III, severe turbulence) is flagged within 1 s "
+            f"in {100 * f['thesis device']['with_frozen_within_1s']:.0f} % of runs on the "
+            "thesis device by its frozen output; the array's innovations alone manage "
+            f"{100 * f['thesis device']['innovations_within_1s']:.0f} % (thesis device) and "
+            f"{100 * f['chosen']['innovations_within_1s']:.0f} % (chosen geometry; the rest "
+            "are axes whose true rate stays at the stuck value). False alarms: "
+            f"{f['thesis device']['false_alarms']['with_frozen_check']} and "
+            f"{f['chosen']['false_alarms']['with_frozen_check']} in "
+            f"{f['thesis device']['flight_h'] * 60:.0f} min of flight each "
+            "(docs/array-rates.md: none in 3 h).")
 
 
 def _m(x: float) -> str:
