@@ -329,6 +329,34 @@ def write_as_published(run: AsPublishedRun, folder: str | Path) -> Path:
     ``as_published_envelope.csv`` and ``as_published.json`` in ``folder``."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    lines = _as_published_head(run)
+    if run.envelopes:
+        lines += ["", "## Why a table misses the factor 1.5: every tried configuration", "",
+                  "Per row, the smallest and largest value over every configuration of the "
+                  "table's grid (computed in this run); where the thesis's value is outside "
+                  "that range, no tested configuration produces it. within_1_5: how many "
+                  "configurations bring the row within the factor 1.5; closest: the value "
+                  "nearest the thesis's, its factor and its configuration. A table whose "
+                  "every row some configuration reaches, but no one configuration all, asks "
+                  "for incompatible configurations.", ""]
+        for table, res in run.searches.items():
+            lines += _envelope_lines(run, table, res)
+    path = folder / "as_published.md"
+    path.write_text("\n".join(lines) + "\n")
+    _write_csv(run.rows, ROW_COLUMNS, folder / "as_published.csv")
+    env_rows = [e for env in run.envelopes.values() for e in env]
+    _write_csv(env_rows, ENVELOPE_COLUMNS, folder / "as_published_envelope.csv")
+    (folder / "as_published.json").write_text(json.dumps(
+        {"runs": run.base.runs, "seed": run.base.seed, "seed_stream": run.base.seed_stream,
+         "quick": run.quick,
+         "summary": run.summary(), "rows": run.rows, "envelopes": run.envelopes,
+         "turbulence_ratios": {t: r.turbulence for t, r in run.searches.items()}},
+        indent=1, default=str) + "\n")
+    return path
+
+
+def _as_published_head(run: AsPublishedRun) -> list[str]:
+    """The title, the run's description, the summary and every row."""
     lines = ["# Chapter 4 as published: each table under its closest configuration", ""]
     if run.quick:
         lines += ["**QUICK run (smoke test): not for conclusions.**", ""]
@@ -351,54 +379,39 @@ def write_as_published(run: AsPublishedRun, folder: str | Path) -> Path:
     lines += _md_table(run.rows, ("table", "study", "phase", "turbulence", "quantity",
                                   "statistic", "unit", "thesis", "ours", "spread", "ratio",
                                   "configuration"))
-    if run.envelopes:
-        lines += ["", "## Why a table misses the factor 1.5: every tried configuration", "",
-                  "Per row, the smallest and largest value over every configuration of the "
-                  "table's grid (computed in this run); where the thesis's value is outside "
-                  "that range, no tested configuration produces it. within_1_5: how many "
-                  "configurations bring the row within the factor 1.5; closest: the value "
-                  "nearest the thesis's, its factor and its configuration. A table whose "
-                  "every row some configuration reaches, but no one configuration all, asks "
-                  "for incompatible configurations.", ""]
-        for table, res in run.searches.items():
-            env = res.envelope
-            out = [e for e in env if not e["thesis_inside"]]
-            lines += [f"### Table {table}: {why_text(res.coverage)}", "",
-                      f"{len(out)} of {len(env)} rows lie outside the range of every tried "
-                      f"configuration ({res.coverage['configurations']} tried).", ""]
-            lines += _md_table(env, ENVELOPE_MD)
-            lines += _turbulence_lines(res.turbulence)
-            match = next(m for m in run.matches if m.table == table)
-            tiny = roundoff_rows(match)
-            if tiny:
-                lines += ["", "Round-off: the values in units of the double-precision spacing "
-                              "at 1 (2^-52 = 2.2e-16, here of an angle in degrees). Both the "
-                              "thesis's and ours are a few to a few hundred units: the "
-                              "arithmetic's last bits, whose ratio says nothing about the "
-                              "method.", ""]
-                lines += _md_table(tiny, ("phase", "turbulence", "quantity", "statistic",
-                                          "thesis_ulps", "ours_ulps"))
-            shape = shape_rows(match)
-            if shape and not tiny:
-                lines += ["", "The shape of the error: maximum / mean over the record, thesis "
-                              "and ours (for white Gaussian noise over 1001 samples about 4; "
-                              "for a uniform error 2; for a one-step lag of a smooth "
-                              "manoeuvre about 4-5).", ""]
-                lines += _md_table(shape, ("study", "phase", "turbulence", "quantity",
-                                           "thesis_max_mean", "ours_max_mean"))
-            lines.append("")
-    path = folder / "as_published.md"
-    path.write_text("\n".join(lines) + "\n")
-    _write_csv(run.rows, ROW_COLUMNS, folder / "as_published.csv")
-    env_rows = [e for env in run.envelopes.values() for e in env]
-    _write_csv(env_rows, ENVELOPE_COLUMNS, folder / "as_published_envelope.csv")
-    (folder / "as_published.json").write_text(json.dumps(
-        {"runs": run.base.runs, "seed": run.base.seed, "seed_stream": run.base.seed_stream,
-         "quick": run.quick,
-         "summary": run.summary(), "rows": run.rows, "envelopes": run.envelopes,
-         "turbulence_ratios": {t: r.turbulence for t, r in run.searches.items()}},
-        indent=1, default=str) + "\n")
-    return path
+    return lines
+
+
+def _envelope_lines(run: AsPublishedRun, table: str, res: SearchResult) -> list[str]:
+    """One table's envelope over its grid, its turbulence ratios, and its round-off or its
+    error shape."""
+    env = res.envelope
+    out = [e for e in env if not e["thesis_inside"]]
+    lines = [f"### Table {table}: {why_text(res.coverage)}", "",
+             f"{len(out)} of {len(env)} rows lie outside the range of every tried "
+             f"configuration ({res.coverage['configurations']} tried).", ""]
+    lines += _md_table(env, ENVELOPE_MD)
+    lines += _turbulence_lines(res.turbulence)
+    match = next(m for m in run.matches if m.table == table)
+    tiny = roundoff_rows(match)
+    if tiny:
+        lines += ["", "Round-off: the values in units of the double-precision spacing "
+                      "at 1 (2^-52 = 2.2e-16, here of an angle in degrees). Both the "
+                      "thesis's and ours are a few to a few hundred units: the "
+                      "arithmetic's last bits, whose ratio says nothing about the "
+                      "method.", ""]
+        lines += _md_table(tiny, ("phase", "turbulence", "quantity", "statistic",
+                                  "thesis_ulps", "ours_ulps"))
+    shape = shape_rows(match)
+    if shape and not tiny:
+        lines += ["", "The shape of the error: maximum / mean over the record, thesis "
+                      "and ours (for white Gaussian noise over 1001 samples about 4; "
+                      "for a uniform error 2; for a one-step lag of a smooth "
+                      "manoeuvre about 4-5).", ""]
+        lines += _md_table(shape, ("study", "phase", "turbulence", "quantity",
+                                   "thesis_max_mean", "ours_max_mean"))
+    lines.append("")
+    return lines
 
 
 def write_search(results: list[SearchResult], folder: str | Path, *, top: int = 5) -> Path:
