@@ -7,7 +7,10 @@ Every ``import`` and ``from ... import`` counts: at module level, inside functio
 (a) no import cycle among the modules of ``src/dualarc`` (the test names the cycle);
 (b) no private name (``_name``, not a dunder) imported from another module, in ``src/dualarc``
     and ``benchmarks/``, except from or into the modules of :data:`PRIVATE_IMPORTS_ALLOWED`;
-(c) the layers: a module imports only modules of its own layer or of a lower one.
+(c) the layers: a module imports only modules of its own layer or of a lower one;
+(d) a ratchet on long functions (issue 19): no more functions of ``src/dualarc`` longer than
+    :data:`LONG_FUNCTION_LINES` lines than :data:`MAX_LONG_FUNCTIONS` (lower it when a split
+    brings the count down; never raise it).
 
 The layers, lowest first:
 
@@ -73,6 +76,14 @@ PRIVATE_IMPORTS_ALLOWED: frozenset[str] = frozenset()
 #: Imports against the layer order that are accepted for now: ``(importer, imported)`` ->
 #: the reason.  Empty: keep it so.
 LAYER_EXCEPTIONS: dict[tuple[str, str], str] = {}
+
+#: A function longer than this (lines from its ``def`` to its last line, docstring included)
+#: counts as long.
+LONG_FUNCTION_LINES = 60
+#: The most long functions ``src/dualarc`` may hold (issue 19: 66 when the ratchet was set
+#: up, 40 after the split of the studies, design, plant, sensors and api modules).
+#: Only lower it.
+MAX_LONG_FUNCTIONS = 40
 
 
 @dataclass(frozen=True)
@@ -242,3 +253,45 @@ def test_the_layer_exceptions_are_still_needed():
     edges = {(i.importer, i.source) for i in _src_imports()}
     stale = [e for e in LAYER_EXCEPTIONS if e not in edges]
     assert not stale, f"LAYER_EXCEPTIONS lists imports that are gone: {stale}"
+
+
+def _long_functions_in(source: str, where: str) -> list[tuple[int, str]]:
+    """``(lines, "where:line name")`` of every function of ``source`` longer than
+    :data:`LONG_FUNCTION_LINES` (methods and nested functions included)."""
+    out = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            n = node.end_lineno - node.lineno + 1
+            if n > LONG_FUNCTION_LINES:
+                out.append((n, f"{where}:{node.lineno} {node.name}"))
+    return out
+
+
+def _long_functions() -> list[tuple[int, str]]:
+    found = []
+    for p in MODULES.values():
+        found += _long_functions_in(p.read_text(encoding="utf-8"), str(p.relative_to(ROOT)))
+    return sorted(found, reverse=True)
+
+
+def test_the_long_function_count_sees_the_length_of_a_function():
+    # guards the counter: 60 lines is not long, 61 is; a method and a nested function count
+    def source(lines: int, indent: str = "") -> str:
+        body = "".join(f"{indent}    x = {i}\n" for i in range(lines - 1))
+        return f"{indent}def f():\n{body}"
+
+    assert _long_functions_in(source(60), "a") == []
+    assert _long_functions_in(source(61), "a") == [(61, "a:1 f")]
+    nested = "class C:\n" + source(61, "    ") + "    def g(self):\n" + source(70, "        ")
+    assert sorted(n for n, _ in _long_functions_in(nested, "b")) == [61, 70, 71]
+
+
+def test_long_functions_only_get_fewer():
+    found = _long_functions()
+    listing = "\n  ".join(f"{n} lines: {where}" for n, where in found)
+    print(f"{len(found)} functions longer than {LONG_FUNCTION_LINES} lines in src/dualarc "
+          f"(at most {MAX_LONG_FUNCTIONS}):\n  {listing}")
+    assert len(found) <= MAX_LONG_FUNCTIONS, (
+        f"{len(found)} functions of src/dualarc are longer than {LONG_FUNCTION_LINES} lines, "
+        f"more than the {MAX_LONG_FUNCTIONS} of MAX_LONG_FUNCTIONS (tests/test_layering.py): "
+        "split the new ones into well-named smaller functions:\n  " + listing)
