@@ -604,3 +604,66 @@ def test_two_direct_vectors_are_both_fused(tmp_path):
     q_disk = np.load(tmp_path / "long" / "quaternion.npy")
     np.testing.assert_array_equal(q_disk, both.quaternion)
     assert meta["models"] == ["VectorObservation", "VectorObservation"]
+
+
+def test_air_data_bias_jacobian_is_the_low_passed_compensation_sensitivity():
+    """In straight flight (``R(q_I)`` and ``V_b`` constant) the low-passed sensitivity of
+    the air-data compensation to a bias error is ``rho R(q_I) [V_b x]``, ``rho`` the
+    low-pass's step response since the air data started (what the Jacobian held before it
+    was low-passed); in a turn it lags the current ``R [V x]``."""
+    from dualarc.attitude import quat_to_dcm
+    from dualarc.estimators.models import gravity as G
+
+    cfg = np.zeros(K.N_CFG)
+    b0, b1, b2, a1, a2 = butterworth2(3.0, 0.01)
+    cfg[L.C_LP_B0], cfg[L.C_LP_B1], cfg[L.C_LP_B2] = b0, b1, b2
+    cfg[L.C_LP_A1], cfg[L.C_LP_A2] = a1, a2
+    R = quat_to_dcm(euler_to_quat(0.3, -0.2, 1.0))
+    v = np.array([150.0, 3.0, 8.0])
+    vx = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    x = np.zeros(K.NX)
+    sr = np.zeros(2)  # rho: the step response, as the kernel's X_SR recursion
+    for k in range(400):
+        G.air_jacobian_step(x, cfg, R, v, k == 0)
+        y = b0 + sr[0]
+        sr[0], sr[1] = b1 - a1 * y + sr[1], b2 - a2 * y
+        expect = 0.0 if k == 0 else y
+        np.testing.assert_allclose(x[G.X_AJ : G.X_AJ + 9].reshape(3, 3), expect * R @ vx,
+                                   rtol=1e-12, atol=1e-9)
+    # turning at 0.11 rad/s about the NED vertical (a 60 deg bank at 300 kt): L lags R [V x]
+    x[:] = 0.0
+    w, dt = 0.11, 0.01
+    for k in range(3000):
+        Rk = quat_to_dcm(euler_to_quat(0.0, 0.0, w * k * dt))
+        G.air_jacobian_step(x, cfg, Rk, v, k == 0)
+    Lm = x[G.X_AJ : G.X_AJ + 9].reshape(3, 3)
+    now = Rk @ vx
+    ang = np.degrees(np.arccos(np.sum(Lm[:2, 0] * now[:2, 0])
+                               / np.linalg.norm(Lm[:2, 0]) / np.linalg.norm(now[:2, 0])))
+    # the low-pass's own phase lag at the turn rate (its transfer function at exp(i w dt))
+    z = np.exp(1j * w * dt)
+    lag = -np.degrees(np.angle((b0 + b1 / z + b2 / z**2) / (1.0 + a1 / z + a2 / z**2)))
+    assert lag > 15.0
+    assert abs(ang - lag) < 0.1
+
+
+def test_air_data_learns_the_bias_entering_a_turn(turn_logs):
+    """The banked turn flown backwards in time (the smoother's backward pass: it starts in
+    the level flight after the roll-out, where the aircraft still pitches and no rest is
+    detected, then enters the turn) with the bias unknown: the air-data compensation's
+    Jacobian and its bias-change correction follow the turning compensation, so the bias is
+    learnt in the turn to within half its 0.2 deg/s (with the current ``[V x]`` alone:
+    0.12 deg/s off, roll 1.8 deg)."""
+    from dualarc.estimators.smoother import reversed_log
+
+    rev = reversed_log(turn_logs, "instantaneous")
+    est = estimate(rev, *models_for(rev, "gravity", "air-data", "aircraft"),
+                   initial=turn_logs.truth["quaternion"][:, -1])
+    b_true = -np.broadcast_to(turn_logs.truth["gyro_bias"], est.bias.shape)
+    turn = (rev.time >= 30.0) & (rev.time <= 75.0)
+    err = np.degrees(est.bias - b_true)[:, turn]
+    assert np.abs(err).max() < 0.1
+    z2 = ((est.bias - b_true) / est.std[..., 3:6])[:, turn] ** 2
+    assert z2.mean() < 2.0  # per-axis squared error over its variance: 1 expected
+    e = np.abs(_wrap_deg(np.flip(est.euler, axis=1) - turn_logs.truth["euler"]))
+    assert e[:, np.flip(turn), :2].max() < 1.5

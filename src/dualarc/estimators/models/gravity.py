@@ -89,6 +89,11 @@ GROSS_NORM_TOL = 0.2
  #: yet seen)
  ) = STATE.block("gravity", "nlag:9 nls:18 vlp:6 vlpy:3 vlpp:3 clp:6 clpy:3 sr:2 sry rej "
                             "pers:12 held plog age d0", defaults={"age": 1e300})
+#: The air-data compensation's bias Jacobian in the quasi-inertial frame: the low-pass of
+#: ``R(q_I) [V_b x]`` since the air data started (9, row major; its filter states: 18), the
+#: low-passed memory of a compensation whose direction turns with the aircraft
+#: (:func:`air_jacobian_step`)
+(X_AJ, X_AJS) = STATE.block("air data", "aj:9 ajs:18")
 F_GRAV_USED = FLAGS.bit("gravity", 1, "gravity (low-passed accelerometer) used")
 F_GRAV_GATED = FLAGS.bit("gravity", 2, "gravity observation rejected by the NIS gate")
 F_GRAV_PERSISTENT = FLAGS.bit(
@@ -389,6 +394,38 @@ def lag_matrix(x, RI, M):
 
 
 @K.njit
+def air_jacobian_step(x, cfg, RI, air_v, first):
+    """Advance ``L = LP[R(q_I) [V_b x]]``, the low-passed sensitivity of the air-data
+    compensation to a constant gyro-bias error: the compensation differentiates ``R(q_I)
+    V_b`` with ``q_I`` integrated with the bias estimate, so an error ``dbeta`` leaves
+    ``R(q_I) (dbeta x V_b)`` in each sample before the low-pass, ``-L dbeta`` after it.  In
+    straight flight ``L = rho R(q_I) [V_b x]`` (``rho`` the low-pass's step response since the
+    air data started); in a turn the compensation's direction turns with the aircraft and
+    the low-passed sum lags it (by 19 deg in a 60-deg-bank turn at 300 kt with ``tau = 3``
+    s), which the current ``[V_b x]`` alone would miss: the bias learnt in a turn would be
+    wrong.  The low-pass starts from zero on the first air-data sample (``first``), as the
+    compensation does."""
+    b0, b1, b2, a1, a2 = cfg[C_LP_B0], cfg[C_LP_B1], cfg[C_LP_B2], cfg[C_LP_A1], cfg[C_LP_A2]
+    v0, v1, v2 = air_v[0], air_v[1], air_v[2]
+    for i in range(3):
+        r0, r1, r2 = RI[i, 0], RI[i, 1], RI[i, 2]
+        # row i of R [V x], [V x] = [[0, -v2, v1], [v2, 0, -v0], [-v1, v0, 0]]
+        row = (r1 * v2 - r2 * v1, r2 * v0 - r0 * v2, r0 * v1 - r1 * v0)
+        for j in range(3):
+            e = 3 * i + j
+            s1 = X_AJS + 2 * e
+            if first:
+                x[s1] = 0.0
+                x[s1 + 1] = 0.0
+            u = row[j]
+            y = b0 * u + x[s1]
+            x[s1] = b1 * u - a1 * y + x[s1 + 1]
+            x[s1 + 1] = b2 * u - a2 * y
+            # no derivative on the first sample: no compensation, no sensitivity (as rho)
+            x[X_AJ + e] = 0.0 if first else y
+
+
+@K.njit
 def release_horizontal_bias(x, P, n, cfg):
     """At a re-alignment on gravity: gravity rejected for seconds on end (or a gross error),
     a gyro-bias step or ramp that the bias random walk cannot follow is the likely cause; the
@@ -592,6 +629,7 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
         x[X_SR] = b1 - a1 * ysr + x[X_SR + 1]
         x[X_SR + 1] = b2 - a2 * ysr
         x[X_SRY] = ysr if not first else 0.0
+        air_jacobian_step(x, cfg, RI, air_v, first)
         if first or not (dt_k > 0.0):
             for i in range(3):
                 x[X_VLPP + i] = x[X_VLPY + i]
@@ -615,13 +653,12 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
         if sn > 0.1 * g:
             gravity_H(x, n, g, H, h)
             if air:
-                # the compensation used beta_hat in (w - beta_hat) x V: a bias error
-                # dbeta leaves dbeta x V in the observation, y = g_b - [V x] dbeta
-                rho = x[X_SRY]
-                vx, vy, vz = rho * air_v[0], rho * air_v[1], rho * air_v[2]
-                H[0, 3], H[0, 4], H[0, 5] = 0.0, vz, -vy
-                H[1, 3], H[1, 4], H[1, 5] = -vz, 0.0, vx
-                H[2, 3], H[2, 4], H[2, 5] = vy, -vx, 0.0
+                # the compensation used beta_hat: a bias error dbeta leaves -L dbeta in the
+                # low-passed s (air_jacobian_step), y = -R(q_I)^T s: H = -R(q_I)^T L
+                for i in range(3):
+                    for j in range(3):
+                        H[i, 3 + j] = -(RI[0, i] * x[X_AJ + j] + RI[1, i] * x[X_AJ + 3 + j]
+                                        + RI[2, i] * x[X_AJ + 6 + j])
             if cfg[C_GRAV_LAG] > 0.5:
                 # the low-pass lags by M dbeta: y = g_b + [h x] (dalpha + M dbeta)
                 lag_matrix(x, RI, M)
@@ -733,20 +770,19 @@ def shift_air_lowpass_for_bias_change(x, cfg, f_ok, air_v, b_before, ws):
     # ---- air data: the low-passed acceleration holds samples compensated with the old bias ----
     if f_ok and cfg[C_AIR] > 0.5 and math.isfinite(air_v[0]) and math.isfinite(x[X_CLPY]):
         # had the new bias been used, each past derivative of V_I would differ by
-        # R_I (d_beta x V_b): add that to the correction low-pass as a constant it has been
-        # fed so far (its steady state), to decay as the filter forgets those samples
+        # R_I (d_beta x V_b), the low-passed sum of which is -L d_beta (L: the low-passed
+        # R_I [V_b x], air_jacobian_step): add that to the correction low-pass as a constant
+        # it has been fed so far (its steady state), to decay as the filter forgets those
+        # samples
         db0 = x[X_B] - b_before[0]
         db1 = x[X_B + 1] - b_before[1]
         db2 = x[X_B + 2] - b_before[2]
         if db0 != 0.0 or db1 != 0.0 or db2 != 0.0:
-            RI = ws[1, 6:9, 0:3]
             c = ws[12, 10, 0:3]
-            cb0 = db1 * air_v[2] - db2 * air_v[1]
-            cb1 = db2 * air_v[0] - db0 * air_v[2]
-            cb2 = db0 * air_v[1] - db1 * air_v[0]
             b0, b2, a2 = cfg[C_LP_B0], cfg[C_LP_B2], cfg[C_LP_A2]
             for i in range(3):
-                c[i] = RI[i, 0] * cb0 + RI[i, 1] * cb1 + RI[i, 2] * cb2
+                c[i] = -(x[X_AJ + 3 * i] * db0 + x[X_AJ + 3 * i + 1] * db1
+                         + x[X_AJ + 3 * i + 2] * db2)
                 x[X_CLP + 2 * i] += c[i] * (1.0 - b0)
                 x[X_CLP + 2 * i + 1] += c[i] * (b2 - a2)
                 x[X_CLPY + i] += c[i]
