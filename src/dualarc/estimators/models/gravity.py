@@ -304,8 +304,10 @@ class AirData(Gravity):
     frame is ``R(q_I) (dV_b/dt + w x V_b) = d/dt (R(q_I) V_b)``, so the compiled loop low-passes
     ``V_I = R(q_I) V_b`` with the same filter as the specific force (``tau``) and subtracts the
     derivative of that low-passed ``V_I``: nothing noisy is differentiated and no raw rate
-    enters ``w x V``; a gyro-bias error (which turns ``q_I``) leaves ``dbeta x V``, which the
-    Jacobian carries, so the bias is learnt from it.  Gusts make the air-relative velocity
+    enters ``w x V``; a gyro-bias error (which turns ``q_I``) leaves ``dbeta x V`` in each
+    sample, whose low-passed sum the Jacobian carries (``L``, the low-passed ``R(q_I) [V_b
+    x]``: :func:`air_jacobian_step`; in a turn it lags the current ``[V_b x]``), so the bias
+    is learnt from it.  Gusts make the air-relative velocity
     differ from the inertial one; the part left after the low-pass grows with the turbulence,
     so the observation variance grows with the measured turbulence: the rms ``sigma_t`` of the
     high-passed air-data velocity (over ``turbulence_tau``) adds ``(|w| sigma_t)^2 +
