@@ -83,9 +83,10 @@ LAYER_EXCEPTIONS: dict[tuple[str, str], str] = {}
 #: counts as long.
 LONG_FUNCTION_LINES = 60
 #: The most long functions ``src/dualarc`` may hold (issue 19: 66 when the ratchet was set
-#: up, 40 after the split of the studies, design, plant, sensors and api modules).
+#: up, 40 after the split of the studies, design, plant, sensors and api modules, 38 after
+#: read_broad's and read_px4's steps were shared with their block readers, issue 21).
 #: Only lower it.
-MAX_LONG_FUNCTIONS = 40
+MAX_LONG_FUNCTIONS = 38
 
 
 @dataclass(frozen=True)

@@ -230,19 +230,13 @@ def read_broad(path: str | Path) -> SensorLog:
     :func:`read_broad_blocks` reads the same trial block by block (a long one).
     """
     path = require_file(path)
-    fh, h5py = _broad_open(path)
-    try:
-        with fh:
-            rate_attr, info = _broad_layout(path, fh, h5py)
-            arrays = {k: np.asarray(fh[k][()]) for k in _BROAD_DATASETS if k in fh}
-    except (OSError, KeyError, RuntimeError) as exc:
-        raise ValueError(f"{path}: the HDF5 file cannot be read, truncated or corrupted "
-                         f"({type(exc).__name__}: {exc})") from None
+    arrays, rate_attr, info = _broad_arrays(path)
     _broad_shapes(path, arrays)
     rate = _broad_rate(path, rate_attr)
-    # float64 datasets are taken as they are (no copy: a long trial's arrays are large)
-    gyro = np.asarray(arrays["imu_gyr"], dtype=float)
-    accel = np.asarray(arrays["imu_acc"], dtype=float)
+    # float64 datasets are taken as they are (no copy: a long trial's arrays are large); IMU
+    # (z up) -> body (z down): y and z negated, in place (exact: sign changes only)
+    gyro = _z_up_to_body(np.asarray(arrays["imu_gyr"], dtype=float))
+    accel = _z_up_to_body(np.asarray(arrays["imu_acc"], dtype=float))
     movement = arrays["movement"].astype(bool)
     n = _broad_length(path, {k: arrays[k].shape[0] for k in _BROAD_PER_SAMPLE if k in arrays})
     meta: dict[str, Any] = {}
@@ -252,41 +246,54 @@ def read_broad(path: str | Path) -> SensorLog:
         q_opt = _padded(q_opt, n)
     if pos is not None and _broad_short(path, "opt_pos", pos.shape[0], n, rate, meta):
         pos = _padded(pos, n)
-    time = np.arange(n, dtype=float) / rate
-
-    # IMU (z up) -> body (z down): y and z negated, in place (exact: sign changes only)
-    for a in (gyro, accel):
-        a[:, 1:] *= -1.0
     # IMU->ENU to body->NED; occluded (NaN) rows stay NaN
     ok = np.all(np.isfinite(q_opt), axis=-1)
     q_ref = unit_quaternions(path, q_opt, "opt_quat", meta)
     del q_opt
     for s0 in range(0, n, ROW_BLOCK):  # row by row: block by block, in place
         _broad_reference(q_ref[s0 : s0 + ROW_BLOCK], ok[s0 : s0 + ROW_BLOCK])
-
-    rest = ~movement
-    for s0 in range(0, n, ROW_BLOCK):  # and both sensors finite, block by block
-        s1 = s0 + ROW_BLOCK
-        rest[s0:s1] &= (np.all(np.isfinite(gyro[s0:s1]), axis=-1)
-                        & np.all(np.isfinite(accel[s0:s1]), axis=-1))
-    noise = _rest_noise(gyro, accel, rest, rate)
-    del rest
-    allow_missing = not all(np.all(np.isfinite(x[s0 : s0 + ROW_BLOCK]))
-                            for x in (gyro, accel) for s0 in range(0, n, ROW_BLOCK))
+    noise, allow_missing = _broad_noise(gyro, accel, movement, rate, ROW_BLOCK)
     _broad_meta(path, meta, rate, noise, {
         "movement_samples": int(movement.sum()), "reference_missing_samples": int((~ok).sum()),
         "has_mag": "imu_mag" in arrays, "info": info, "allow_missing": allow_missing})
     truth: dict[str, np.ndarray] = {"movement": movement[None]}
     if pos is not None:
         truth["position_enu"] = pos[None]
-    mag = None
-    if "imu_mag" in arrays:
-        mag = np.array(arrays["imu_mag"], dtype=float)
-        mag[:, 1:] *= -1.0
-        mag = mag[None]
-    return build_log(path, time=time, gyro=gyro[None], accel=accel[None],
-                  reference_quaternion=q_ref[None], magnetometer=mag, truth=truth,
-                  metadata=meta)
+    mag = (_z_up_to_body(np.array(arrays["imu_mag"], dtype=float))[None] if "imu_mag" in arrays
+           else None)
+    return build_log(path, time=np.arange(n, dtype=float) / rate, gyro=gyro[None],
+                     accel=accel[None], reference_quaternion=q_ref[None], magnetometer=mag,
+                     truth=truth, metadata=meta)
+
+
+def _broad_arrays(path: Path) -> tuple[dict[str, np.ndarray], np.ndarray, Any]:
+    """A BROAD trial's datasets read whole, its ``sampling_rate`` attribute and ``info``."""
+    fh, h5py = _broad_open(path)
+    try:
+        with fh:
+            rate_attr, info = _broad_layout(path, fh, h5py)
+            arrays = {k: np.asarray(fh[k][()]) for k in _BROAD_DATASETS if k in fh}
+    except (OSError, KeyError, RuntimeError) as exc:
+        raise ValueError(f"{path}: the HDF5 file cannot be read, truncated or corrupted "
+                         f"({type(exc).__name__}: {exc})") from None
+    return arrays, rate_attr, info
+
+
+def _broad_noise(gyro: Any, accel: Any, movement: np.ndarray, rate: float, block: int
+                 ) -> tuple[Any, bool]:
+    """:func:`_rest_noise` outside the movement phase where both sensors are finite, and
+    whether a sample is missing (not finite); ``gyro``, ``accel`` (N, 3) arrays or a
+    block-read run (:meth:`~dualarc.sensors.blocks.BlockArray.run`), ``block`` rows at a
+    time."""
+    rest = ~movement
+    missing = False
+    for s0 in range(0, rest.shape[0], block):
+        s1 = min(rest.shape[0], s0 + block)
+        fin = (np.all(np.isfinite(gyro[s0:s1]), axis=-1)
+               & np.all(np.isfinite(accel[s0:s1]), axis=-1))
+        rest[s0:s1] &= fin
+        missing = missing or not bool(np.all(fin))
+    return _rest_noise(gyro, accel, rest, rate), missing
 
 
 #: The per-sample datasets of a BROAD trial whose lengths must agree.
@@ -529,16 +536,7 @@ def _broad_blocks(path: Path, ds: Mapping[str, Any], rate_attr: np.ndarray, info
         return _broad_reference(normalise_rows(q), ok)
 
     q_ref = BlockArray(n, (4,), reference, what=f"{path.name}: reference", block=block)
-    rest = ~movement
-    allow_missing = False
-    for s0 in range(0, n, block):  # and both sensors finite, block by block
-        s1 = min(n, s0 + block)
-        fin = (np.all(np.isfinite(gyro[0, s0:s1]), axis=-1)
-               & np.all(np.isfinite(accel[0, s0:s1]), axis=-1))
-        rest[s0:s1] &= fin
-        allow_missing |= not bool(np.all(fin))
-    noise = _rest_noise(gyro.run(), accel.run(), rest, rate)
-    del rest
+    noise, allow_missing = _broad_noise(gyro.run(), accel.run(), movement, rate, block)
     _broad_meta(path, meta, rate, noise, {
         "movement_samples": int(movement.sum()), "reference_missing_samples": missing[0],
         "has_mag": "imu_mag" in ds, "info": info, "allow_missing": allow_missing})
@@ -641,6 +639,39 @@ def read_px4(path: str | Path) -> SensorLog:
     :func:`read_px4_blocks` reads the same log block by block (a long one).
     """
     path = require_file(path)
+    ulog, sc, att, check_in = _px4_parse(path)
+    meta: dict[str, Any] = {}
+    check = _file_check(ulog, *check_in, meta)
+    t_us, dropped, gyro, accel, mag = _px4_sensor_arrays(path, sc)
+    time, t0 = _px4_time(t_us)
+    del t_us
+    found = {"sensor": sc.multi_id, "attitude": None, "a_field": "timestamp", "t0": t0,
+             "dropped": dropped, "dropped_att": 0}
+    ref = None
+    if att is not None:
+        found["attitude"] = att.multi_id
+        a_field = found["a_field"] = ("timestamp_sample" if "timestamp_sample" in att.data
+                                      else "timestamp")
+        ta_us = np.asarray(att.data[a_field], dtype=np.int64)
+        ka, found["dropped_att"] = _kept_rows(ta_us)
+        q_cols = _columns(att.data, "q", 4, "vehicle_attitude", path, ka, by_rows=False)
+        att.data = {}
+        ref = _px4_attitude(path, ta_us[ka], q_cols, t0, meta, check)
+        del q_cols
+    q_ref = None if ref is None or ref[1] is None else interp_components(
+        ref[0], ref[1], time, max_gap=0.2)
+    found.update(has_ref=q_ref is not None, has_mag=mag is not None,
+                 gyro_ok=bool(np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel))))
+    _px4_meta(path, ulog, meta, check, time, np.zeros(0) if ref is None else ref[0], found)
+    return build_log(path, time=time, gyro=gyro[None], accel=accel[None],
+                  reference_quaternion=None if q_ref is None else q_ref[None],
+                  magnetometer=None if mag is None else mag[None], metadata=meta)
+
+
+def _px4_parse(path: Path) -> tuple[Any, Any, Any, tuple[dict[str, Any], str]]:
+    """pyulog's parse of the two topics: the ``ULog``, the first instances of
+    ``sensor_combined`` and ``vehicle_attitude`` (None), and the walk's findings with what
+    pyulog printed (for :func:`_file_check`); the errors of :func:`read_px4`."""
     ULog = _pyulog()
     scan = walk_ulog(path)
     if scan.get("bad_header"):
@@ -650,7 +681,7 @@ def read_px4(path: str | Path) -> SensorLog:
     printed = io.StringIO()
     try:
         with contextlib.redirect_stdout(printed):
-            ulog = ULog(str(path), ["sensor_combined", "vehicle_attitude"])
+            ulog = ULog(str(path), list(PX4_TOPICS))
     except Exception as exc:  # pyulog raises bare Exceptions on bad files
         hint = (f"; the file is cut short ({scan['truncated_bytes']} bytes of a last message)"
                 if scan["truncated_bytes"] else "")
@@ -664,9 +695,14 @@ def read_px4(path: str | Path) -> SensorLog:
             raise ValueError(f"{exc}; the file is truncated or corrupted") from None
         raise
     att = _first_instance(ulog, "vehicle_attitude", path, required=False)
-    meta: dict[str, Any] = {}
-    check = _file_check(ulog, scan, printed.getvalue(), meta)
+    return ulog, sc, att, (scan, printed.getvalue())
 
+
+def _px4_sensor_arrays(path: Path, sc: Any) -> tuple[np.ndarray, int, np.ndarray, np.ndarray,
+                                                     np.ndarray | None]:
+    """``sensor_combined``'s time stamps (us, int64, increasing) and how many samples were
+    dropped to make them so, its gyro, accelerometer and magnetometer (None); pyulog's copy
+    of the topic dropped once taken."""
     if "timestamp" not in sc.data or np.asarray(sc.data["timestamp"]).size == 0:
         raise ValueError(f"{path}: topic 'sensor_combined' holds no samples")
     t_us = np.array(sc.data["timestamp"], dtype=np.int64)  # a copy of our own
@@ -681,30 +717,7 @@ def read_px4(path: str | Path) -> SensorLog:
         if not np.any(np.isfinite(mag)):
             mag = None
     sc.data = {}  # pyulog's copy of the topic goes (a long log's largest buffer)
-    time, t0 = _px4_time(t_us)
-    del t_us
-
-    ref = None
-    found = {"sensor": sc.multi_id, "attitude": None, "a_field": "timestamp", "t0": t0,
-             "dropped": dropped, "dropped_att": 0}
-    if att is not None:
-        found["attitude"] = att.multi_id
-        a_field = found["a_field"] = ("timestamp_sample" if "timestamp_sample" in att.data
-                                      else "timestamp")
-        ta_us = np.asarray(att.data[a_field], dtype=np.int64)
-        ka, found["dropped_att"] = _kept_rows(ta_us)
-        q_cols = _columns(att.data, "q", 4, "vehicle_attitude", path, ka, by_rows=False)
-        att.data = {}
-        ref = _px4_attitude(path, ta_us[ka], q_cols, t0, meta, check)
-        del q_cols
-    q_ref = None if ref is None or ref[1] is None else interp_components(
-        ref[0], ref[1], time, max_gap=0.2)
-    gyro_ok = np.all(np.isfinite(gyro)) and np.all(np.isfinite(accel))
-    _px4_meta(path, ulog, meta, check, time, (np.zeros(0) if ref is None else ref[0]),
-              q_ref is not None, mag is not None, bool(gyro_ok), found)
-    return build_log(path, time=time, gyro=gyro[None], accel=accel[None],
-                  reference_quaternion=None if q_ref is None else q_ref[None],
-                  magnetometer=None if mag is None else mag[None], metadata=meta)
+    return t_us, dropped, gyro, accel, mag
 
 
 def _pyulog() -> Any:
@@ -770,32 +783,39 @@ def _px4_attitude(path: Path, ta_us: np.ndarray, cols: np.ndarray, t0: int,
     return ta, hemisphere_columns(cols if np.all(finite) else cols[:, finite])
 
 
+def _time_gaps(meta: dict[str, Any], check: dict[str, Any], time: np.ndarray) -> None:
+    """The sensor steps over 5 times the median into ``check['time_gaps']``, and a warning
+    when the longest is over 0.1 s."""
+    if time.size <= 2:
+        return
+    steps = np.diff(time)
+    med = float(np.median(steps))
+    gaps = steps > 5.0 * med
+    if np.any(gaps):
+        k = int(np.argmax(steps))
+        check["time_gaps"] = {"count": int(gaps.sum()), "longest_s": float(steps[k]),
+                              "longest_at_s": float(time[k])}
+        if float(steps[k]) > 0.1:
+            add_warning(meta, (
+                f"sensor_combined has {int(gaps.sum())} gap(s) in time longer than 5 "
+                f"sample steps; the longest {float(steps[k]):.3g} s at t = "
+                f"{float(time[k]):.6g} s (metadata['file_check']['time_gaps'])"),
+                stacklevel=5)
+
+
 def _px4_meta(path: Path, ulog: Any, meta: dict[str, Any], check: dict[str, Any],
-              time: np.ndarray, ta: np.ndarray, has_ref: bool, has_mag: bool, gyro_ok: bool,
-              found: Mapping[str, Any]) -> None:
+              time: np.ndarray, ta: np.ndarray, found: Mapping[str, Any]) -> None:
     """A PX4 log's metadata into ``meta`` (``check``: its ``file_check``): the rates, the
     time gaps and dropped samples with their warnings; ``found``: the topics' instances
-    (``sensor``, ``attitude``), the attitude's time field (``a_field``) and the samples
-    dropped to keep time increasing (``dropped``, ``dropped_att``)."""
-    dropped = found["dropped"]
+    (``sensor``, ``attitude``), the attitude's time field (``a_field``), the samples
+    dropped to keep time increasing (``dropped``, ``dropped_att``), the first time stamp
+    (``t0``), whether the log has a reference, a magnetometer and every gyro and
+    accelerometer sample (``has_ref``, ``has_mag``, ``gyro_ok``)."""
+    dropped, has_ref = found["dropped"], found["has_ref"]
     rate = 1.0 / float(np.median(np.diff(time))) if time.size > 1 else 0.0
     att_rate = 1.0 / float(np.median(np.diff(ta))) if ta.size > 1 else 0.0
     info = dict(getattr(ulog, "msg_info_dict", {}) or {})
-    if time.size > 2:
-        steps = np.diff(time)
-        med = float(np.median(steps))
-        gaps = steps > 5.0 * med
-        if np.any(gaps):
-            k = int(np.argmax(steps))
-            check["time_gaps"] = {"count": int(gaps.sum()), "longest_s": float(steps[k]),
-                                  "longest_at_s": float(time[k])}
-            if float(steps[k]) > 0.1:
-                add_warning(meta, (
-                    f"sensor_combined has {int(gaps.sum())} gap(s) in time longer than 5 "
-                    f"sample steps; the longest {float(steps[k]):.3g} s at t = "
-                    f"{float(time[k]):.6g} s (metadata['file_check']['time_gaps'])"),
-                    stacklevel=4)
-        del steps, gaps
+    _time_gaps(meta, check, time)
     check["sensor_samples"] = int(time.size)
     check["reference_samples"] = int(ta.size)
     if dropped:
@@ -814,7 +834,7 @@ def _px4_meta(path: Path, ulog: Any, meta: dict[str, Any], check: dict[str, Any]
         "units": dict(UNITS),
         "frames": "body = PX4 FRD (as the project's body axes); navigation NED",
         "magnetometer": ("sensor_combined.magnetometer_ga, gauss, FRD (held between samples)"
-                         if has_mag else "none in the log"),
+                         if found["has_mag"] else "none in the log"),
         "topics": {"sensor": f"sensor_combined (multi_id {found['sensor']})",
                    "reference": None if not has_ref else
                    f"vehicle_attitude (multi_id {found['attitude']}, time from "
@@ -829,7 +849,7 @@ def _px4_meta(path: Path, ulog: Any, meta: dict[str, Any], check: dict[str, Any]
     if dropped:
         meta["note"] = (f"{dropped} sensor_combined sample(s) with a repeated or earlier time "
                         "stamp dropped to keep time strictly increasing")
-    if not gyro_ok:
+    if not found["gyro_ok"]:
         meta["allow_missing"] = True
 
 
@@ -910,7 +930,33 @@ def _px4_blocks(path: Path, ulog: Any, meta: dict[str, Any], check: dict[str, An
     t_us = t_us[keep]
     if not isinstance(keep, slice):
         records = UlogRecords(path, records.offsets[keep], dtype)
-    n = len(records)
+    gyro, accel, mag = _px4_sensor_fields(path, records, block)
+    time, t0 = _px4_time(t_us)
+    del t_us
+    found = {"sensor": sc.multi_id, "attitude": None, "a_field": "timestamp", "t0": t0,
+             "dropped": dropped, "dropped_att": 0}
+    ref = None if att is None else _px4_attitude_blocks(
+        path, UlogRecords(path, att.offsets[: att.count], types["vehicle_attitude"]),
+        att.multi_id, (meta, check, found), block)
+    q_ref = None
+    if ref is not None and ref[1] is not None:
+        ta, comps = ref
+        q_ref = BlockArray(len(records), (4,), lambda s0, s1, k: interp_components(
+            ta, comps, time[s0:s1:k], max_gap=0.2), what=f"{path.name}: reference",
+            block=block)
+    found.update(has_ref=q_ref is not None, has_mag=mag is not None, gyro_ok=all(
+        np.all(np.isfinite(x[0, s0 : s0 + block]))
+        for x in (gyro, accel) for s0 in range(0, len(records), block)))
+    _px4_meta(path, ulog, meta, check, time, np.zeros(0) if ref is None else ref[0], found)
+    return build_log(path, BlockSensorLog, time=time, gyro=gyro, accel=accel,
+                     reference_quaternion=q_ref, magnetometer=mag, metadata=meta)
+
+
+def _px4_sensor_fields(path: Path, records: UlogRecords, block: int
+                       ) -> tuple[BlockArray, BlockArray, BlockArray | None]:
+    """The gyro, accelerometer and magnetometer (None: not in the topic, or never a sample)
+    of ``sensor_combined``'s records, as :func:`read_px4` takes them, read block by block."""
+    dtype, n = records.dtype, len(records)
 
     def field(stem: str, what: str, fn: Any = None) -> BlockArray:
         keys = _topic_fields(path, dtype, stem, 3, "sensor_combined")
@@ -929,35 +975,24 @@ def _px4_blocks(path: Path, ulog: Any, meta: dict[str, Any], check: dict[str, An
         mag = field("magnetometer_ga", "magnetometer", _no_field_as_nan)
         if not any(np.any(np.isfinite(mag[0, s0 : s0 + block])) for s0 in range(0, n, block)):
             mag = None
-    time, t0 = _px4_time(t_us)
-    del t_us
-    found = {"sensor": sc.multi_id, "attitude": None, "a_field": "timestamp", "t0": t0,
-             "dropped": dropped, "dropped_att": 0}
-    ref = None
-    if att is not None:
-        adt = types["vehicle_attitude"]
-        found["attitude"] = att.multi_id
-        a_field = found["a_field"] = ("timestamp_sample" if "timestamp_sample" in adt.names
-                                      else "timestamp")
-        arec = UlogRecords(path, att.offsets[: att.count], adt)
-        ta_us = arec.field(a_field, np.int64, block)
-        ka, found["dropped_att"] = _kept_rows(ta_us)
-        q_cols = _record_columns(UlogRecords(path, arec.offsets[ka], adt), path,
-                                 _topic_fields(path, adt, "q", 4, "vehicle_attitude"), block)
-        ref = _px4_attitude(path, ta_us[ka], q_cols, t0, meta, check)
-        del q_cols, ta_us
-    q_ref = None
-    if ref is not None and ref[1] is not None:
-        ta, comps = ref
-        q_ref = BlockArray(n, (4,), lambda s0, s1, k: interp_components(
-            ta, comps, time[s0:s1:k], max_gap=0.2), what=f"{path.name}: reference",
-            block=block)
-    gyro_ok = all(np.all(np.isfinite(x[0, s0 : s0 + block]))
-                  for x in (gyro, accel) for s0 in range(0, n, block))
-    _px4_meta(path, ulog, meta, check, time, (np.zeros(0) if ref is None else ref[0]),
-              q_ref is not None, mag is not None, gyro_ok, found)
-    return build_log(path, BlockSensorLog, time=time, gyro=gyro, accel=accel,
-                     reference_quaternion=q_ref, magnetometer=mag, metadata=meta)
+    return gyro, accel, mag
+
+
+def _px4_attitude_blocks(path: Path, arec: UlogRecords, multi_id: int,
+                         into: tuple[dict[str, Any], dict[str, Any], dict[str, Any]],
+                         block: int) -> tuple[np.ndarray, list[np.ndarray] | None]:
+    """:func:`_px4_attitude` of ``vehicle_attitude``'s records, read block by block;
+    ``into``: the log's metadata, its file check and what :func:`_px4_meta` is told of the
+    topics."""
+    meta, check, found = into
+    found["attitude"] = multi_id
+    a_field = found["a_field"] = ("timestamp_sample" if "timestamp_sample" in
+                                  (arec.dtype.names or ()) else "timestamp")
+    ta_us = arec.field(a_field, np.int64, block)
+    ka, found["dropped_att"] = _kept_rows(ta_us)
+    q_cols = _record_columns(UlogRecords(path, arec.offsets[ka], arec.dtype), path,
+                             _topic_fields(path, arec.dtype, "q", 4, "vehicle_attitude"), block)
+    return _px4_attitude(path, ta_us[ka], q_cols, found["t0"], meta, check)
 
 
 def _record_columns(records: UlogRecords, path: Path, keys: list[str], block: int
