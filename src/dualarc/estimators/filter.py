@@ -1318,6 +1318,10 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     a chunk at its start gets a longer first chunk (the low-passes start on the first finite
     sample, as in one run).
 
+    ``log`` may be a :class:`~dualarc.sensors.log.BlockSensorLog` (a long recorded log whose
+    fields are read from their file as the chunks slice them; nothing of it is converted
+    whole).
+
     Returns the metadata :func:`estimate` puts on its result (label, models, health, ...); the
     arrays open with ``numpy.load(path, mmap_mode='r')``."""
     from pathlib import Path
