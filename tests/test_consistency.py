@@ -63,7 +63,7 @@ def _case(name: str, models: str, seed: int, seconds: float = 30.0,
     # measured over seeds 1-10 (docs/estimators.md); the entries left out are named with how
     # many of the 10 seeds are inside
     ("level-calm", "none", ("tilt", "heading", "bias")),
-    ("level-calm", "air-data", ("heading", "bias")),  # tilt conservative: 9/10 below
+    ("level-calm", "air-data", ("heading", "bias")),  # tilt conservative: 10/10 below
     ("level-calm", "gnss", ("tilt", "heading")),  # bias 9/10
     ("level-light", "none", ("tilt", "heading", "bias")),
     ("level-light", "air-data", ("tilt", "heading", "bias")),
@@ -105,7 +105,7 @@ def test_time_averaged_nees_inside_the_99_percent_band(name, models, what, seed)
 def test_conservative_cases_are_below_their_band(seed):
     """Where the covariance errs, it errs on the safe side here: the time-averaged NEES never
     above its band, below it on most seeds (measured, 12 runs, seeds 1-10).  Calm level
-    flight with air data, tilt 0.27-0.85 (band 0.82-3.80; below on 9 of the 10 seeds):
+    flight with air data, tilt 0.27-0.62 (band 0.82-3.80; below on all 10 seeds):
     ``AirData``'s model error of the differentiated air data (0.02 m/s^2 white-equivalent over
     its low-pass) is what turbulence and manoeuvres need, and pessimistic in calm straight
     flight.  The handheld tumble, bias 0.81-1.41 (band
@@ -120,7 +120,7 @@ def test_conservative_cases_are_below_their_band(seed):
 
 
 def test_calm_level_flight_with_air_data_is_conservative_in_tilt():
-    """Below its band on at least 8 of the ten seeds (measured 9)."""
+    """Below its band on at least 8 of the ten seeds (measured 10)."""
     lo_t, _ = C.band(2, RUNS)
     below = [_case("level-calm", "air-data", s).time_average("tilt") < lo_t for s in TEN_SEEDS]
     assert sum(below) >= 8
