@@ -93,7 +93,7 @@ def _same(est, folder, meta):
     np.testing.assert_array_equal(out["bias"], est.bias)
     np.testing.assert_array_equal(out["std"], est.std.astype(np.float32))
     np.testing.assert_array_equal(out["nis"], est.nis.astype(np.float32))
-    np.testing.assert_array_equal(out["flags"], est.flags.astype(np.int32))
+    np.testing.assert_array_equal(out["flags"], est.flags.astype(np.uint32))
     _close(meta["health"], est.metadata["health"])
     assert meta["label"] == est.label
     assert meta["heading_from"] == est.metadata["heading_from"]

@@ -115,7 +115,7 @@ def test_cli_chunked_path_writes_the_in_memory_numbers(tmp_path, monkeypatch, ca
     """``dualarc estimate`` on a CSV log with a reference, read 7 rows and 1000 bytes at a
     time and estimated in chunks of 333 samples (the long-log path, causal), writes every
     array of the in-memory causal run (``--causal``) to the last bit (``std`` and ``nis`` as
-    float32 of its values, ``flags`` as int32) and the same metrics."""
+    float32 of its values, ``flags`` as uint32) and the same metrics."""
     import json
 
     from dualarc.cli import main
@@ -141,7 +141,7 @@ def test_cli_chunked_path_writes_the_in_memory_numbers(tmp_path, monkeypatch, ca
     folder = Path(long["estimate_folder"])
     for name, dtype in (("quaternion", np.float64), ("euler", np.float64),
                         ("bias", np.float64), ("std", np.float32), ("nis", np.float32),
-                        ("flags", np.int32)):
+                        ("flags", np.uint32)):
         got = np.load(folder / f"{name}.npy")
         assert got.dtype == dtype
         np.testing.assert_array_equal(got, ref[name].astype(dtype), err_msg=name)

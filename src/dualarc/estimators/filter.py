@@ -1303,8 +1303,9 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     state carried across (the models' low-passes and detectors, the filter's state: the same
     numbers as one run), and the outputs are appended to ``.npy`` files in ``folder``
     (created; one that holds them already is refused): ``quaternion`` (B, N, 4), ``euler``
-    (B, N, 3, rad), ``bias`` (B, N, 3), ``std`` (B, N, n, float32), ``nis`` (B, N, 7,
-    float32) and ``flags`` (B, N, int32).  No covariance history is kept (``std`` only).
+    (B, N, 3, rad), ``bias`` (B, N, 3), ``std`` (B, N, n, float32), ``nis`` (B, N,
+    :data:`.filter_kernel.N_NIS`, float32) and ``flags`` (B, N, uint32: the flag bits reach
+    2**31).  No covariance history is kept (``std`` only).
 
     Memory beyond the log itself: one chunk of inputs and outputs (about 450 bytes per
     sample of ``chunk``: 30 MB at the default), the flags (4 bytes per sample) and, before the
@@ -1324,7 +1325,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     folder = Path(folder)
     specs = {"quaternion": (np.float64, 4), "euler": (np.float64, 3),
              "bias": (np.float64, 3), "std": (np.float32, None), "nis": (np.float32, K.N_NIS),
-             "flags": (np.int32, 0)}
+             "flags": (np.uint32, 0)}
     if any((folder / f"{k}.npy").exists() for k in specs):
         raise FileExistsError(f"argument 'folder': {folder} already holds estimate files; "
                               "choose an empty folder")
@@ -1354,7 +1355,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
             np.dtype(dtype)), "fortran_order": False, "shape": shape})
         handles[name] = (fh, dtype)
     status = np.full(b, -1, dtype=np.int64)
-    flags_all = np.zeros((b, n_s), dtype=np.int32)
+    flags_all = np.zeros((b, n_s), dtype=np.uint32)
     nis_sum: dict[tuple[int, int], tuple[float, int]] = {}
     ws = K.workspace()
     c = min(chunk, n_s)
