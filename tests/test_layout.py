@@ -74,7 +74,7 @@ def test_every_flag_has_a_name_and_one_owner():
 def test_the_health_sources_come_from_the_models():
     src = L.SLOTS.health_sources()
     assert list(src) == ["gravity", "vector", "gnss_velocity", "bias_observation",
-                         "magnetometer", "gnss_heading", "vector #2"]
+                         "magnetometer", "gnss_heading", "vector #2", "bias_observation #2"]
     used, gated, slot, white = src["magnetometer"]
     assert (used, gated, slot, white) == (magnetometer.F_MAG_USED, magnetometer.F_MAG_GATED,
                                           magnetometer.NIS_MAG, False)

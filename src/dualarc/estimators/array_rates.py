@@ -96,6 +96,7 @@ from ..sensors.geometry import (
 from ..units import DEG
 from ..validation import describe, positive
 from .models import BiasObservation, KernelInputs, MeasurementModel
+from .models.bias import MAX_BIAS_OBSERVATIONS
 
 __all__ = [
     "PRIOR_RATE_STD",
@@ -458,6 +459,9 @@ class ArrayRates(MeasurementModel):
     gyro_noise: float | None = None
     max_std: float = 2.0
     name: str = "gyro bias from the accelerometer array's rates"
+
+    claims = ("gyro-bias observation",)
+    max_instances = MAX_BIAS_OBSERVATIONS
 
     @property
     def label(self) -> str:  # type: ignore[override]

@@ -464,6 +464,17 @@ def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply, c0=
 
 
 @njit
+def update3_correction(ws, nu, n, dx):
+    """The correction ``dx = K nu`` (n,) of the last :func:`update3` made without ``apply``
+    (its gain ``K`` is left in ``ws[7, :n, 0:3]``), as :func:`update3` computes it: for a
+    model that fuses several observations of additive states before applying the sum of their
+    corrections once (:func:`apply_dx`), which makes the result independent of their order."""
+    K = ws[7, :n, 0:3]
+    for i in range(n):
+        dx[i] = K[i, 0] * nu[0] + K[i, 1] * nu[1] + K[i, 2] * nu[2]
+
+
+@njit
 def update1(x, P, n, H, nu, r, gate, ws, innov, nis, slot, nis_slot):
     """Kalman update with a scalar innovation ``nu``, model row ``H`` (n,) and variance ``r``
     (the scalar twin of :func:`update3`): Joseph form ``P - K U - U^T K^T + K S K^T`` with

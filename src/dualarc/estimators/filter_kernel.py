@@ -77,7 +77,7 @@ from .filter_core import (
     quat_mul_inc,
 )
 from .models.air_velocity import COL_AIRV, COL_WIND_S2, update_air_velocity
-from .models.bias import COL_BIAS_R, COL_BIAS_Y, update_bias
+from .models.bias import update_bias
 from .models.gnss import COL_VEL_R, COL_VEL_Y, update_gnss_velocity
 from .models.gnss_heading import COL_HDG, COL_HDG_R, update_gnss_heading
 from .models.gravity import (
@@ -651,9 +651,8 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_u
     if math.isfinite(y_mag[0]) and math.isfinite(y_mag[1]) and math.isfinite(y_mag[2]):
         flags |= update_heading(x, P, n, cfg, gyro, y_mag, dt_k, due, scale, ws, innov, nis,
                                 dt_upd)
-    # ---- gyro-bias observation: the gyro minus an independent rate (e.g. the array's) ----
-    flags |= update_bias(x, P, n, cfg, o[COL_BIAS_Y : COL_BIAS_Y + 3],
-                         o[COL_BIAS_R : COL_BIAS_R + 3], H, nu, Rm, ws, innov, nis)
+    # ---- gyro-bias observations: the gyro minus an independent rate (e.g. the array's) ----
+    flags |= update_bias(x, P, n, cfg, o, H, nu, Rm, ws, innov, nis)
     # ---- direct vector observation y = A(q) ref ----
     flags |= update_vector(x, P, n, cfg, o, ws, innov, nis)
     # ---- air-relative velocity (INS with wind states) ----

@@ -127,7 +127,7 @@ class MeasurementModel:
     #: one would overwrite each other.
     claims: tuple[str, ...] = ()
     #: How many models may hold each of these claims in one run (a model kind with that
-    #: many column sets: the direct vector observation has two).
+    #: many column sets: the direct vector and the gyro-bias observation have two each).
     max_instances: int = 1
 
     def prepare(self, log: Any, inputs: KernelInputs) -> None:  # pragma: no cover - abstract
@@ -147,9 +147,10 @@ def check_claims(models: tuple[MeasurementModel, ...]) -> None:
     filling one part of the filter (:attr:`MeasurementModel.claims`) than it has column sets
     for (:attr:`MeasurementModel.max_instances`, the least of the claimants'), which would
     silently overwrite each other: a third ``VectorObservation`` (two direct vectors per run,
-    each its own columns, slots and flags), ``AirDataVelocity`` with any direct vector (it
-    reports through the first one's slots), ``AirData`` and ``AirDataVelocity`` (one
-    air-relative velocity, two meanings), ``GnssVelocity`` with accelerometer-bias states and
+    each its own columns, slots and flags), a third ``BiasObservation`` or ``ArrayRates``
+    (two gyro-bias observations per run, likewise), ``AirDataVelocity`` with any direct
+    vector (it reports through the first one's slots), ``AirData`` and ``AirDataVelocity``
+    (one air-relative velocity, two meanings), ``GnssVelocity`` with accelerometer-bias states and
     ``AirDataVelocity`` (error states 9:12 are one or the other)."""
     owners: dict[str, list[MeasurementModel]] = {}
     for model in models:
