@@ -99,6 +99,8 @@ def update_bias(x, P, n, cfg, o, H, nu, Rm, ws, innov, nis):
     order (applied one by one, the two attitude increments would not commute).  Returns flag
     bits."""
     flags = 0
+    if not (math.isfinite(o[COL_BIAS_Y]) or math.isfinite(o[COL_BIAS2_Y])):
+        return flags  # neither observes (most samples of most runs)
     gate = cfg[C_GATE]
     dx = ws[13, 1, :n]  # the sum of the corrections
     d = ws[13, 2, :n]
