@@ -31,7 +31,7 @@ from dualarc.sensors.log import BlockSensorLog, SensorLog
 RATE = 100.0
 N = 4000  # 40 s: a 4 s rest, then rolling while the heading swings
 ESTIMATE_FILES = (("quaternion", np.float64), ("euler", np.float64), ("bias", np.float64),
-                  ("std", np.float32), ("nis", np.float32), ("flags", np.int32))
+                  ("std", np.float32), ("nis", np.float32), ("flags", np.uint32))
 METRICS = ("inclination_rmse_deg", "inclination_max_deg", "inclination_mean_deg",
            "roll_rmse_deg", "pitch_rmse_deg", "heading_rmse_deg", "heading_offset_deg",
            "scored_samples", "scored_on", "sample_rate_hz", "samples", "duration_s",
