@@ -26,7 +26,7 @@ from dualarc.cli import main
 from dualarc.commands import estimate as cmd
 from dualarc.estimators.filter import estimate
 from dualarc.sensors.blocks import BlockArray
-from dualarc.sensors.log import BlockSensorLog, SensorLog
+from dualarc.sensors.log import BlockSensorLog, SensorLog, SensorLogWarning
 
 RATE = 100.0
 N = 4000  # 40 s: a 4 s rest, then rolling while the heading swings
@@ -298,6 +298,10 @@ def test_px4_read_in_blocks_holds_read_px4s_log(tmp_path, monkeypatch, variant):
     assert a.metadata["system"] == {"sys_name": "dualarc", "ver_hw": "SITL"}
     if variant == "stamps out of order":
         assert a.metadata["dropped_samples"] == 1 and a.n_samples == N - 1
+        # more than N - 1 messages, but N - 1 samples once the repeated stamp is dropped
+        assert readers.read_px4_blocks(path, more_than=N - 1) == (None, "")
+        with pytest.warns(SensorLogWarning, match="dropped to keep time strictly"):
+            assert readers.read_px4_blocks(path, more_than=N - 2)[0].n_samples == N - 1
     if variant == "magnetometer late":
         assert np.isnan(a.magnetometer[0, :300]).all()
 

@@ -903,8 +903,9 @@ def read_px4_blocks(path: str | Path, *, more_than: int = 0,
         return None, f"{path.name}: pyulog finds the file corrupted: read whole"
     meta: dict[str, Any] = {}
     check = _file_check(ulog, scan, printed.getvalue(), meta)
-    return _px4_blocks(path, ulog, meta, check, (sc, topics["vehicle_attitude"], types),
-                       block), ""
+    log = _px4_blocks(path, ulog, (meta, check, more_than),
+                      (sc, topics["vehicle_attitude"], types), block)
+    return log, ""
 
 
 def _topic_fields(path: Path, dtype: np.dtype, stem: str, n: int, topic: str) -> list[str]:
@@ -915,12 +916,13 @@ def _topic_fields(path: Path, dtype: np.dtype, stem: str, n: int, topic: str) ->
     return keys
 
 
-def _px4_blocks(path: Path, ulog: Any, meta: dict[str, Any], check: dict[str, Any],
+def _px4_blocks(path: Path, ulog: Any, into: tuple[dict[str, Any], dict[str, Any], int],
                 found_topics: tuple[Any, Any, dict[str, np.dtype]], block: int
-                ) -> BlockSensorLog:
+                ) -> BlockSensorLog | None:
     """The :class:`BlockSensorLog` of :func:`read_px4_blocks` (its topics found by the
-    walk)."""
-    sc, att, types = found_topics
+    walk; ``into``: its metadata, its file check and ``more_than``), or None when fewer
+    samples than that are left once those with a repeated time stamp are dropped."""
+    (meta, check, more_than), (sc, att, types) = into, found_topics
     dtype = types["sensor_combined"]
     if "timestamp" not in (dtype.names or ()):
         raise ValueError(f"{path}: topic 'sensor_combined' holds no samples")
@@ -930,6 +932,8 @@ def _px4_blocks(path: Path, ulog: Any, meta: dict[str, Any], check: dict[str, An
     t_us = t_us[keep]
     if not isinstance(keep, slice):
         records = UlogRecords(path, records.offsets[keep], dtype)
+    if len(records) <= more_than:
+        return None
     gyro, accel, mag = _px4_sensor_fields(path, records, block)
     time, t0 = _px4_time(t_us)
     del t_us
