@@ -25,7 +25,7 @@ what ``/usr/bin/time -v`` reports as "Maximum resident set size"), and its own `
 (``/proc/self/status``, read by the process as it exits).  They differ where the case's
 own peak is below this process's: Linux carries the parent's high-water mark into the child
 (``fork`` copies it, ``exec`` keeps it in ``ru_maxrss``), and writing the 10 M sample files
-takes this process to some 535 MiB (HDF5) and 660 MiB (ULog); ``VmHWM`` counts the case's
+takes this process to some 535 MiB (HDF5) and 659 MiB (ULog); ``VmHWM`` counts the case's
 process alone.
 """
 
