@@ -10,6 +10,10 @@ Every executor has the same small interface, used by :func:`dualarc.scale.sweep.
     have been stored by then, so the sweep resumes from there.
 ``workers``
     How many tasks run at once (for progress messages and block sizing).
+``same_cache``
+    Whether the workers load numba's kernels from this machine's cache (true but for a Dask
+    cluster reached by address or through a client handed in): the sweep then compiles the
+    kernels it needs in this process first, with a progress line per kernel.
 ``close()`` / context manager
     Release the pool or the Dask client (and the ``LocalCluster`` it started, if any).
 
@@ -18,7 +22,8 @@ Every executor has the same small interface, used by :func:`dualarc.scale.sweep.
     the other executors).
 :class:`LocalExecutor` (the default)
     ``concurrent.futures.ProcessPoolExecutor``: one worker process per core.  Each process
-    loads the numba kernels once (from the on-disk cache when present).
+    loads the numba kernels once, from the on-disk cache, which the sweep fills first when
+    it is cold (:mod:`dualarc.scale.warm`).
 :class:`DaskExecutor`
     A Dask ``distributed`` cluster, through Dask's own ``Client.submit`` and ``as_completed``.
     Given a scheduler address (``tcp://HOST:PORT``) it connects to a running cluster, whose
@@ -202,6 +207,9 @@ class Executor:
     """Base class: the interface described in the module docstring."""
 
     workers: int = 1
+    #: whether the workers run on this machine and load numba's cache from where this
+    #: process does (the sweep then compiles the kernels here first, a line per kernel)
+    same_cache: bool = True
 
     def imap_unordered(self, fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]:
         raise NotImplementedError
@@ -334,6 +342,9 @@ class DaskExecutor(Executor):
             ) from exc
         self.address = address
         self._own_client = client is None
+        # a LocalCluster started here shares this machine's cache; a cluster reached by
+        # address, or a client handed in, has workers of its own
+        self.same_cache = address is None and client is None
         self._cluster = None
         if client is not None:
             self.client = client

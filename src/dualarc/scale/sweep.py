@@ -45,6 +45,10 @@ Storage (the store is a folder, :mod:`dualarc.scale.store`)
 ``histories/<cell>/run-<index>.npz``
     Only with ``histories=True``: the figure data of each run (truth, sensor log, estimates).
 
+A fresh install's first sweep compiles the numba kernels in this process before the first
+block, a progress line per kernel (:mod:`~dualarc.scale.warm`); the workers load them from the
+cache, and a block whose worker compiles anyway says so (``BlockResult.compiled``).
+
 Memory stays bounded: a worker holds one run's time histories at a time and returns only its
 metric rows; at most ``window`` blocks are in flight; the final tables and the summary are
 built by streaming the block files (the summary keeps one accumulator per cell and metric).
@@ -68,6 +72,7 @@ from typing import Any
 
 import numpy as np
 
+from .._jit import watch_compiles
 from ..studies.feasibility import CaseConfig, run_case
 from .builtins import (
     ARRAY_ESTIMATORS,
@@ -97,6 +102,7 @@ from .summary import (
     summarise_arc_radius,
     summarise_trend,
 )
+from .warm import compiled_note, remote_note, warm_sweep
 
 __all__ = [
     "ARRAY_ESTIMATORS",
@@ -157,6 +163,9 @@ class BlockResult:
     histories: dict[int, bytes]
     wall_s: float
     notes: list[str]
+    #: kernels numba compiled while the block ran (``module:function`` -> s): none when the
+    #: sweep's warm-up (:mod:`dualarc.scale.warm`) compiled them first
+    compiled: dict[str, float] = field(default_factory=dict)
 
 
 def _flatten(prefix: str, obj: Any, out: dict[str, np.ndarray]) -> None:
@@ -204,8 +213,21 @@ def run_block(task: BlockTask) -> BlockResult:
     Module-level (picklable by reference) so that process pools and Dask workers can run it.
     Runtime warnings of the numerics (e.g. empty slices when an estimator returns NaN) are
     silenced: non-finite metrics show in the table and in the summary's ``n_nonfinite``.
+    Every kernel numba compiles meanwhile is timed (``BlockResult.compiled``).
     """
     t0 = time.perf_counter()
+    compiled: dict[str, float] = {}
+
+    def timed(name: str, seconds: float, _callees: list[str]) -> None:
+        compiled[name] = compiled.get(name, 0.0) + seconds
+
+    with watch_compiles(lambda _name: None, timed):
+        rows, hist, notes = _run_runs(task)
+    return BlockResult(task.block_id, rows, hist, time.perf_counter() - t0, notes, compiled)
+
+
+def _run_runs(task: BlockTask) -> tuple[list[tuple], dict[int, bytes], list[str]]:
+    """The rows, histories and notes of the runs of one block (:func:`run_block`)."""
     rows: list[tuple] = []
     hist: dict[int, bytes] = {}
     notes: list[str] = []
@@ -229,7 +251,7 @@ def run_block(task: BlockTask) -> BlockResult:
             buf = io.BytesIO()
             np.savez_compressed(buf, **flat)
             hist[run] = buf.getvalue()
-    return BlockResult(task.block_id, rows, hist, time.perf_counter() - t0, notes)
+    return rows, hist, notes
 
 
 @dataclass
@@ -267,6 +289,16 @@ class SweepResult:
 
 
 
+def _warm(spec: Sweep, ex: Executor, progress: Any, say: Callable[[str], None]) -> None:
+    """Before the first block: compile here the kernels numba has not cached, a progress
+    line per kernel (:func:`dualarc.scale.warm.warm_sweep`), when the executor's workers
+    share this machine's cache; else say that they compile their own."""
+    if getattr(ex, "same_cache", True):
+        warm_sweep(spec, progress)
+    else:
+        say(f"{spec.name}: {remote_note(spec, ex.describe())}")
+
+
 def run_sweep(
     spec: Sweep,
     store: str | Path,
@@ -297,7 +329,10 @@ def run_sweep(
         :class:`~dualarc.scale.executors.DaskExecutor`.  Default: a ``LocalExecutor`` with
         one process per core, closed at the end (an executor passed in is left open).
     progress:
-        Called with one-line messages (``[done/total] cell ... runs a-b: s``).
+        Called with one-line messages (``[done/total] cell ... runs a-b: s``).  Before the
+        first block, the kernels numba has not cached are compiled in this process, a line
+        per kernel (:mod:`dualarc.scale.warm`; a :class:`~dualarc.progress.Progress` shows
+        each with its time left), so that the workers load them.
     block:
         Runs per block (default ``min(runs, 20)``; fixed by the manifest on resume).
     histories:
@@ -351,6 +386,7 @@ def run_sweep(
     try:
         if todo:
             say(f"{spec.name}: {len(todo)} block(s) to run on {ex.describe()}")
+            _warm(spec, ex, progress, say)
         for res in ex.imap_unordered(run_block, tasks):
             b = by_id[res.block_id]
             for run, data in res.histories.items():
@@ -358,6 +394,11 @@ def run_sweep(
             st.write_block(b.id, res.rows)
             computed.append(b.id)
             notes.extend(f"cell {b.cell.key}: {n}" for n in res.notes)
+            if res.compiled:
+                note = (f"block {b.id}: its worker compiled kernels itself, with no "
+                        f"progress line: {compiled_note(res.compiled)}")
+                notes.append(note)
+                say(f"{spec.name}: {note}")
             say(f"[{skipped + len(computed)}/{len(blocks)}] {b.cell.describe()} runs "
                 f"{b.start}-{b.stop - 1}: {res.wall_s:.1f} s")
     finally:
