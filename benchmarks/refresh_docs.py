@@ -34,22 +34,18 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
-NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?")
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
-
-@dataclass(frozen=True)
-class Claim:
-    """One number a document states, and where its measurement comes from."""
-
-    name: str
-    file: str  # relative to the repository root
-    pattern: str  # finds the number: its first group, or the nth number after the match
-    measure: str  # a key of the measures mapping
-    key: str  # which value of that measurement
-    nth: int | None = None
-    tolerance: float | None = None  # relative; None: equal at the printed precision
-    slow: bool = False
-    needs: str | None = None  # a file under the shared data folder
+import doc_claims  # noqa: E402  (the benchmarks folder is not a package)
+import doc_listed  # noqa: E402
+from doc_registry import (  # noqa: E402
+    Claim,
+    audit,
+    coverage_report,
+    locate_at,
+    not_regenerated,
+    row_claims,
+)
 
 
 @dataclass
@@ -64,31 +60,15 @@ class Result:
 
 def locate(claim: Claim, root: Path) -> tuple[int, str] | None:
     """``(line number, claimed number as printed)`` of a claim in its file, or ``None``."""
-    path = root / claim.file
-    if not path.is_file():
-        return None
-    text = path.read_text(encoding="utf-8")
-    m = re.search(claim.pattern, text, flags=re.M)
-    if m is None:
-        return None
-    if claim.nth is None:
-        if m.lastindex is None:
-            return None
-        value, at = m.group(1), m.start(1)
-    else:
-        end = text.find("\n", m.end())
-        numbers = list(NUMBER.finditer(text, m.end(), len(text) if end < 0 else end))
-        if claim.nth >= len(numbers):
-            return None
-        value, at = numbers[claim.nth].group(0), numbers[claim.nth].start()
-    return text.count("\n", 0, at) + 1, value
+    where = locate_at(claim, root)
+    return None if where is None else (where[0], where[2])
 
 
 def agrees(claimed: str, measured: float, tolerance: float | None) -> bool:
     """Whether ``measured`` agrees with the number ``claimed`` as printed: within half a
     unit of its last printed digit, or within ``tolerance`` (relative) when given."""
     try:
-        c = Decimal(claimed)
+        c = Decimal(claimed.replace(",", ""))
     except InvalidOperation:
         return False
     if not math.isfinite(measured):
@@ -354,13 +334,7 @@ MEASURES: dict[str, Callable[[], dict]] = {
 # --------------------------------------------------------------------------- the claims
 
 
-def _row(name: str, file: str, label: str, measure: str, keys: list[str], **kw: Any
-         ) -> list[Claim]:
-    """A claim per number of a Markdown table row (the numbers after ``label``, in order;
-    ``keys[i]`` the measured value of the i-th, ``""`` for a number not claimed here)."""
-    pattern = r"^\| " + re.escape(label) + r"[^|]*\|"
-    return [Claim(f"{name}[{i}]", file, pattern, measure, k, nth=i, **kw)
-            for i, k in enumerate(keys) if k]
+_row = row_claims
 
 
 def _honest_row(est: str, label: str, means: bool = False) -> list[Claim]:
@@ -492,6 +466,12 @@ CLAIMS: list[Claim] = [
 ]
 
 
+CLAIMS += doc_claims.CLAIMS
+MEASURES.update(doc_claims.MEASURES)
+#: The figures no claim re-measures, each with its reason (benchmarks/doc_listed.py).
+LISTED = doc_listed.LISTED
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--only", default=None, metavar="NAME,...",
@@ -500,7 +480,18 @@ def main(argv: list[str] | None = None) -> int:
                    help="also the slow claims (the default job from a clean clone, a cold "
                         "compile)")
     p.add_argument("--list", action="store_true", help="list the claims, measure nothing")
+    p.add_argument("--coverage", action="store_true",
+                   help="audit, measure nothing: every figure of README.md and docs/*.md "
+                        "that no claim covers and no entry of doc_listed.py lists, and every "
+                        "figure not regenerated, with its reason (exit 1 when any is "
+                        "uncovered)")
+    p.add_argument("-v", "--verbose", action="store_true",
+                   help="with --coverage: also every listed figure, with its kind and reason")
     args = p.parse_args(argv)
+    if args.coverage:
+        result = audit(ROOT, CLAIMS, LISTED)
+        print(coverage_report(result, verbose=args.verbose))
+        return 1 if result.uncovered or result.unused_entries else 0
     claims = CLAIMS
     if args.only:
         claims = select(CLAIMS, args.only)
@@ -518,6 +509,11 @@ def main(argv: list[str] | None = None) -> int:
                     progress=lambda m: print(m, file=sys.stderr, flush=True))
     print(report(results))
     bad = [r for r in results if r.status in ("STALE", "MISSING")]
+    if not args.only:
+        nr = not_regenerated(audit(ROOT, CLAIMS, LISTED))
+        print(f"\nfigures that no command regenerates ({len(nr)} groups; "
+              "--coverage audits every figure):")
+        print("\n".join(nr))
     print(f"\n{len(results)} claim(s): {sum(r.status == 'ok' for r in results)} ok, "
           f"{sum(r.status == 'STALE' for r in results)} STALE, "
           f"{sum(r.status == 'MISSING' for r in results)} MISSING, "

@@ -97,3 +97,72 @@ def test_every_registered_claim_finds_its_number_and_its_measurement():
         assert R.locate(c, ROOT) is not None, f"{c.name}: {c.pattern!r} in {c.file}"
     names = [c.name for c in R.CLAIMS]
     assert len(names) == len(set(names))
+
+
+# --------------------------------------------------------------------------- coverage
+import doc_figures as F  # noqa: E402
+import doc_registry as G  # noqa: E402
+
+
+@pytest.fixture
+def figures_doc(tmp_path):
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "README.md").write_text(
+        "# Title (issue 19)\n\n"
+        "The filter took 42.5 s on Python 3.11.7 (Tables 4.1/4.2 and\n"
+        "4.8), `dualarc study --runs 20` ran 20 runs on a 2-core machine, dated 2024-01-31.\n"
+        "\n"
+        "    an indented code block 3.14 s\n"
+        "\n"
+        "```\n"
+        "fenced 2.71 s\n"
+        "```\n"
+        "\n"
+        "| case | error |\n"
+        "|---|---|\n"
+        "| calm | 17 |\n"
+        "1. a list item of 0.25 deg at [a link](https://x.org/1.5) and 4x faster.\n")
+    (tmp_path / "docs" / "a.md").write_text("A noise of 0.00387 g, measured 5.8 s.\n")
+    return tmp_path
+
+
+def test_a_figure_is_a_decimal_a_number_with_a_unit_or_a_table_cell_not_code_or_a_reference(
+        figures_doc):
+    got = [(f.file, f.line, f.text) for f in F.figures(figures_doc)]
+    assert got == [("README.md", 3, "42.5"), ("README.md", 14, "17"), ("README.md", 15, "0.25"),
+                   ("README.md", 15, "4"), ("docs/a.md", 1, "0.00387"), ("docs/a.md", 1, "5.8")]
+    table = {f.text: f.table for f in F.figures(figures_doc)}
+    assert table["17"] and not table["42.5"]
+
+
+def test_the_audit_puts_each_figure_under_a_claim_an_entry_or_uncovered(figures_doc):
+    claims = [G.Claim("t", "README.md", r"took ([\d.]+) s", "m", "k"),
+              G.Claim("noise", "docs/a.md", r"noise of ([\d.]+) g", "m", "k")]
+    entries = [G.Listed("docs/a.md", r"A noise of", "thesis", "the thesis's noise"),
+               G.Listed("README.md", r"^\| case \|", "config", "the cases", by="table"),
+               G.Listed("README.md", r"a list item", "not regenerated", "by hand",
+                        numbers=r"0\.25"),
+               G.Listed("README.md", r"no such text", "config", "stale entry")]
+    a = G.audit(figures_doc, claims, entries)
+    assert a.claims == {f: n for f, n in a.claims.items()} and sorted(a.claims.values()) == [
+        "noise", "t"]
+    assert {f.text: e.kind for f, e in a.listed.items()} == {"17": "config", "0.25":
+                                                              "not regenerated", "5.8": "thesis"}
+    assert [f.text for f in a.uncovered] == ["4"]  # 4x: not allowed through by numbers
+    assert a.unused_entries == [entries[3]]
+    text = G.coverage_report(a)
+    assert "1 UNCOVERED" in text and "README.md:15  4" in text
+    assert "not regenerated: README.md:15  [0.25]  by hand" in text
+    assert "no such text" in text
+    with pytest.raises(ValueError, match="kind must be one of"):
+        G.Listed("README.md", "x", "measured", "?")
+
+
+def test_every_figure_of_the_documents_is_claimed_or_listed_with_its_reason():
+    """A number added to README.md or docs/*.md with neither a claim that re-measures it nor an
+    entry in benchmarks/doc_listed.py (with its reason) fails here; so does an entry whose
+    text changed (python benchmarks/refresh_docs.py --coverage lists both)."""
+    a = G.audit(ROOT, R.CLAIMS, R.LISTED)
+    assert not a.uncovered, G.coverage_report(a)
+    assert not a.unused_entries, G.coverage_report(a)
+    assert len(a.claims) > sum(e.kind == "not regenerated" for e in a.listed.values())
