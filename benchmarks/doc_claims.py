@@ -7,6 +7,7 @@ the unit the document prints; its docstring names the command behind the figures
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable
 from typing import Any
 
@@ -294,12 +295,481 @@ def _design_claims() -> list[Claim]:
     return out + _pcrb_claims()
 
 
+# --------------------------------------------------------------------------- docs/scale.md
+def _bench(name: str):
+    """A benchmark module of this folder, imported."""
+    import importlib
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    return importlib.import_module(name)
+
+
+def _json_run(*argv: str) -> dict[str, Any]:
+    """A benchmark run as a command, its ``--json`` output parsed (its own process: its peak
+    memory is its own)."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    out = subprocess.run([sys.executable, str(Path(__file__).resolve().parent / argv[0]),
+                          *argv[1:], "--json"], check=True, capture_output=True,
+                         text=True).stdout
+    return json.loads(out)
+
+
+def _store() -> dict[str, float]:
+    """``python benchmarks/bench_store.py`` (200 blocks of 20 runs, 1,000 flips, best of 3),
+    through its own functions, and the template block's run time (ms a run)."""
+    import tempfile
+    import time
+    from pathlib import Path
+
+    B = _bench("bench_store")
+    out: dict[str, float] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        template = B.template_rows(Path(tmp))
+        out["run_ms"] = (time.perf_counter() - t0) / B.RUNS * 1e3
+        spec, blocks, rows = B.workload(template, 200)
+        for fmt in ("csv", "parquet"):
+            r = B.one_format(fmt, spec, blocks, rows, Path(tmp), 3, 1000)
+            for k in ("block_bytes_mean", "results_csv_bytes", "write_s", "verify_s",
+                      "finalise_s", "read_results_csv_s"):
+                out[f"{fmt}/{k}"] = r[k]
+            out[f"{fmt}/blocks_mb"] = r["blocks_bytes"] / 1e6
+            for k, v in r["format_alone"].items():
+                out[f"{fmt}/flips_{k}"] = v
+                out[f"{fmt}/flips_{k}_pct"] = 100.0 * v / 1000
+            out[f"{fmt}/store_work_s"] = r["write_s"] + r["verify_s"] + r["finalise_s"]
+            if fmt == "parquet":
+                out["parquet/results_parquet_mb"] = r["results_parquet_bytes"] / 1e6
+                out["parquet/read_results_parquet_s"] = r["read_results_parquet_s"]
+    out["size_ratio"] = out["csv/block_bytes_mean"] / out["parquet/block_bytes_mean"]
+    out["runs_4000_s"] = out["run_ms"] * 4000 / 1e3
+    return out
+
+
+def _arc_sweeps() -> dict[str, float]:
+    """``dualarc sweep arc_count --runs 100`` and ``dualarc sweep arc_radius --runs 100``
+    (seed 0, 2 local processes), timed, with their trend tables (``summarise_arc_count``,
+    ``summarise_arc_radius``): means and 95 % half-intervals (deg), the fitted exponents."""
+    import tempfile
+    import time
+    from pathlib import Path
+
+    from dualarc.scale import (
+        LocalExecutor,
+        arc_count,
+        arc_radius,
+        run_sweep,
+        summarise_arc_count,
+        summarise_arc_radius,
+    )
+
+    out: dict[str, float] = {}
+    for name, make, summarise, x in (("count", arc_count, summarise_arc_count, "n_per_arc"),
+                                     ("radius", arc_radius, summarise_arc_radius,
+                                      "radius_in")):
+        with tempfile.TemporaryDirectory() as tmp, LocalExecutor(2) as ex:
+            t0 = time.perf_counter()
+            res = run_sweep(make(runs=100, seed=0), Path(tmp) / name, executor=ex)
+            out[f"{name}/wall_s"] = time.perf_counter() - t0
+            table = summarise(res)
+        for r in table.rows:
+            at = f"{name}/{r['estimator']}/{r[x]:g}"
+            for q in ("pitch", "roll"):
+                m = r[f"{q}_error_mean"]
+                out[f"{at}/{q}"] = m
+                out[f"{at}/{q}_half"] = r[f"{q}_error_ci95_high"] - m
+        for f in table.fits:
+            at = f"{name}/{f['estimator']}/{f['quantity'].split('_')[0]}"
+            out[f"{at}/k"] = f["exponent"]
+            out[f"{at}/k_low"] = f["exponent_ci95_low"]
+            out[f"{at}/k_high"] = f["exponent_ci95_high"]
+    return out
+
+
+def _sf_std() -> dict[str, float]:
+    """The least-squares specific force's standard deviation per axis (m/s^2) for 3, 13 and
+    25 sensors per arc (:func:`dualarc.design.pcrb.specific_force_covariance`)."""
+    import numpy as np
+
+    from dualarc.design.pcrb import specific_force_covariance
+    from dualarc.sensors.array import thesis_array
+
+    out = {}
+    for n in (3, 13, 25):
+        sd = np.sqrt(np.diag(specific_force_covariance(thesis_array(n))))
+        out[f"{n}/x"], out[f"{n}/z"] = float(sd[0]), float(sd[2])
+    return out
+
+
+def _montecarlo(runs: int) -> Callable[[], dict[str, float]]:
+    """``python benchmarks/bench_montecarlo.py --runs N --single 0 --json`` (the sweep
+    engine's figure too for 1,000 runs)."""
+    def measure() -> dict[str, float]:
+        argv = ["bench_montecarlo.py", "--runs", str(runs), "--single", "0"]
+        if runs > 1000:
+            argv.append("--no-sweep")
+        r = _json_run(*argv)
+        out = {k: float(v) for k, v in r.items() if isinstance(v, (int, float))}
+        out["bytes_per_run_mb"] = r["bytes_per_run_held"] / 1e6
+        out["all_held_gb"] = r["bytes_per_run_held"] * runs / 1e9
+        out["serial_cpu_ms_per_run"] = r["serial_wall_s"] / runs * 1e3
+        return out
+    return measure
+
+
+def _sweep_cold() -> dict[str, float]:
+    """``dualarc sweep arc_count --quick --runs 1`` in an empty ``NUMBA_CACHE_DIR``: the
+    kernels' compile times (``dualarc-compile-times.json``) and when the first block's line
+    came (its progress time stamp)."""
+    import json
+    import os
+    import re
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {**os.environ, "NUMBA_CACHE_DIR": str(Path(tmp) / "numba")}
+        err = subprocess.run([sys.executable, "-m", "dualarc", "sweep", "arc_count", "--quick",
+                              "--runs", "1", "--out", str(Path(tmp) / "s")], env=env,
+                             check=True, capture_output=True, text=True).stderr
+        times: dict[str, float] = {}
+        for f in (Path(tmp) / "numba").rglob("dualarc-compile-times.json"):
+            times.update(json.loads(f.read_text()))
+    first = re.search(r"^\s*([\d.]+) s  \[1/", err, flags=re.M)
+    return {"filter_kernel_s": times["dualarc.estimators.filter_kernel:run"],
+            "all_s": sum(times.values()), "kernels": len(times),
+            "first_block_s": float(first.group(1)) if first else float("nan")}
+
+
+def _sf_speed() -> dict[str, float]:
+    """The least-squares specific force of 100 runs of Phase III (1001 samples each, the
+    29-sensor array), best of 3 calls (s)."""
+    import numpy as np
+
+    from dualarc.estimators.specific_force import specific_force_lsq
+    from dualarc.plant.scenarios import run_scenario
+    from dualarc.sensors.simulate import measure
+
+    rng = np.random.default_rng(0)
+    log = measure(run_scenario("phase3", turbulence=True, rng=rng, batch=100), "thesis", rng)
+    import time
+
+    specific_force_lsq(log)
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        specific_force_lsq(log)
+        best = min(best, time.perf_counter() - t0)
+    return {"best_s": best}
+
+
+def _trend_row(name: str, label: str, n: str, cols: list[str]) -> list[Claim]:
+    """A row of the arc-count table: per column (estimator/quantity) its mean, and the
+    half-interval where the column has one."""
+    keys = []
+    for c in cols:
+        est, q, half = c.split("/")
+        keys.append(f"count/{est}/{n}/{q}")
+        if half == "+":
+            keys.append(f"count/{est}/{n}/{q}_half")
+    return row_claims(name, "docs/scale.md", label, "arc_sweeps", keys)
+
+
+def _fit_row(label: str, est: str) -> list[Claim]:
+    keys = [f"count/{est}/{q}/{s}" for q in ("pitch", "roll") for s in ("k", "k_low", "k_high")]
+    return row_claims(f"scale_fit_{est}", "docs/scale.md", label, "arc_sweeps", keys)
+
+
+def _scale_claims() -> list[Claim]:
+    f = "docs/scale.md"
+    cols = ["mekf_reference/pitch/+", "mekf_reference/roll/+", "mekf_gnss/pitch/+",
+            "mekf_gnss/roll/+", "ekf/pitch/-", "array_signal_differencing/pitch/-"]
+    out: list[Claim] = []
+    for n, m in ((5, 13), (9, 21), (13, 29), (17, 37), (21, 45), (25, 53)):
+        out += [c for c in _trend_row(f"scale_count_{n}", f"{n} ({m})", str(n), cols)]
+    out += _fit_row("`mekf_reference`", "mekf_reference")
+    out += _fit_row("`mekf_gnss`", "mekf_gnss") + _fit_row("`mekf_air_data`", "mekf_air_data")
+    out += _fit_row("`mekf_none`", "mekf_none") + _fit_row("thesis `ekf`", "ekf")
+    rng = {"tolerance": 0.4}
+    out += [
+        Claim("scale_count_wall", f, r"12 cells x 100 runs, ([\d.]*\d) s on 2 processes",
+              "arc_sweeps", "count/wall_s", **rng),
+        Claim("scale_radius_wall", f, r"arc_radius --runs 100` \(7 cells, ([\d.]*\d) s\)",
+              "arc_sweeps", "radius/wall_s", **rng),
+        Claim("scale_sf_3", f, r"geometry: ([\d.]*\d) m/s\^2 at n = 3", "sf_std", "3/x"),
+        Claim("scale_sf_13", f, r"m/s\^2 at n = 3, ([\d.]*\d) at n = 13", "sf_std", "13/x"),
+        Claim("scale_sf_25", f, r"at n = 13, ([\d.]*\d) at n = 25 on x", "sf_std", "25/x"),
+        Claim("scale_sf_25z", f, r"on x and y; ([\d.]*\d) on z at", "sf_std", "25/z"),
+        Claim("scale_ref_13", f, r"cuts its error by \d+ % \(([\d.]*\d) ->", "arc_sweeps",
+              "count/mekf_reference/13/pitch"),
+        Claim("scale_ref_25", f, r"->\s+([\d.]*\d) deg pitch\); going down to 5", "arc_sweeps",
+              "count/mekf_reference/25/pitch"),
+        Claim("scale_radius_ref_1", f, r"`mekf_reference` ([\d.]*\d) deg at 1 in", "arc_sweeps",
+              "radius/mekf_reference/1/pitch"),
+        Claim("scale_radius_ref_12", f, r"`mekf_reference` ([\d.]*\d) deg at 1 in", "arc_sweeps",
+              "radius/mekf_reference/12/pitch"),
+    ]
+    out += _store_claims() + _montecarlo_claims()
+    return out
+
+
+def _store_claims() -> list[Claim]:
+    f = "docs/scale.md"
+    t = {"tolerance": 0.4}
+    out = row_claims("scale_store_bytes", f, "bytes per block", "store",
+                     ["csv/block_bytes_mean", "parquet/block_bytes_mean", "size_ratio"])
+    out += row_claims("scale_store_all", f, "all 200 blocks", "store",
+                      ["csv/blocks_mb", "parquet/blocks_mb"])
+    for label, key in (("write every block", "write_s"), ("verify every block", "verify_s"),
+                       ("finalise into", "finalise_s"), ("`read_table(results.csv)`",
+                                                         "read_results_csv_s")):
+        pattern = r"^\| " + label.replace("(", r"\(").replace(")", r"\)") + r"[^|]*\|"
+        fmts = ("csv",) if key == "read_results_csv_s" else ("csv", "parquet")
+        for j, fmt in enumerate(fmts):
+            for k, bound in enumerate(("low", "high")):
+                out.append(Claim(f"scale_store_{key}_{fmt}_{bound}", f, pattern, "store",
+                                 f"{fmt}/{key}", nth=2 * j + k, bound=bound, **t))
+    out.append(Claim("scale_store_results", f, r"^\| `results\.csv` \|", "store",
+                     "csv/results_csv_bytes", nth=0))
+    out += row_claims("scale_store_flips", f, "1,000 single-bit flips", "store",
+                      ["csv/flips_refused", "csv/flips_silent", "csv/flips_unchanged",
+                       "parquet/flips_refused", "parquet/flips_silent",
+                       "parquet/flips_unchanged"])
+    out += [
+        Claim("scale_store_ratio", f, r"smaller by a factor of ([\d.]*\d);", "store",
+              "size_ratio"),
+        Claim("scale_store_work_low", f, r"finalise: ([\d.]*\d)-\d+ s either way", "store",
+              "csv/store_work_s", bound="low", **t),
+        Claim("scale_store_work_high", f, r"finalise: \d+-([\d.]*\d) s either way", "store",
+              "parquet/store_work_s", bound="high", **t),
+        Claim("scale_store_run_ms", f, r"\((\d+) ms a run for this cell", "store", "run_ms", **t),
+        Claim("scale_store_4000", f, r"measured on the same machine: (\d+) s\)", "store",
+              "runs_4000_s", **t),
+        Claim("scale_store_csv_silent", f, r"decoded without it, (\d+) % of single-bit", "store",
+              "csv/flips_silent_pct"),
+        Claim("scale_store_pq_silent", f, r"flips in a CSV block and (\d+) % in a Parquet",
+              "store", "parquet/flips_silent_pct"),
+        Claim("scale_store_parquet_mb", f, r"`results.parquet` \(([\d.]*\d) MB for the", "store",
+              "parquet/results_parquet_mb"),
+        Claim("scale_store_parquet_read_low", f, r"read back in ([\d.]*\d)-", "store",
+              "parquet/read_results_parquet_s", bound="low", **t),
+        Claim("scale_store_parquet_read_high", f, r"read back in [\d.]+-([\d.]*\d) s", "store",
+              "parquet/read_results_parquet_s", bound="high", **t),
+        Claim("scale_store_csv_read_low", f, r"s against ([\d.]*\d)-[\d.]+ s for `read_table`",
+              "store", "csv/read_results_csv_s", bound="low", **t),
+        Claim("scale_store_csv_read_high", f, r"s against [\d.]+-([\d.]*\d) s for `read_table`",
+              "store", "csv/read_results_csv_s", bound="high", **t),
+    ]
+    return out
+
+
+def _montecarlo_claims() -> list[Claim]:
+    f = "docs/scale.md"
+    t = {"tolerance": 0.4}
+    slow = {"tolerance": 0.4, "slow": True}
+    out = []
+    for i, key in enumerate(("serial_wall_s", "plant_s", "sensors_s", "filter_s",
+                             "serial_runs_per_s")):
+        out.append(Claim(f"scale_mc1000_{key}", f, r"^\| serial wall \(plant / sensors / "
+                         r"filter\) \|", "montecarlo_1000", key, nth=i, **t))
+        out.append(Claim(f"scale_mc10000_{key}", f, r"^\| serial wall \(plant / sensors / "
+                         r"filter\) \|[^|]*\|", "montecarlo_10000", key, nth=i, **slow))
+    out += [
+        Claim("scale_mc1000_pool", f, r"^\| process pool, 2 workers \| ([\d.]*\d) s",
+              "montecarlo_1000", "pool_wall_s", **t),
+        Claim("scale_mc1000_speedup", f, r"^\| process pool, 2 workers \| [\d.]+ s "
+              r"\(([\d.]*\d)x serial", "montecarlo_1000", "pool_speedup", **t),
+        Claim("scale_mc10000_quiet_pool", f, r"on the quiet machine at `527eb59`: ([\d.]*\d) s",
+              "montecarlo_10000", "pool_wall_s", **slow),
+        Claim("scale_mc10000_quiet_speedup", f, r"at `527eb59`: [\d.]+ s \(([\d.]*\d)x its",
+              "montecarlo_10000", "pool_speedup", **slow),
+        Claim("scale_mc10000_quiet_serial", f, r"x its ([\d.]*\d) s serial\)",
+              "montecarlo_10000", "serial_wall_s", **slow),
+        Claim("scale_mc10000_target", f, r"met on a quiet machine \(([\d.]*\d) s\)",
+              "montecarlo_10000", "pool_wall_s", **slow),
+        Claim("scale_mc10000_quiet_serial2", f, r"`527eb59` \(serial ([\d.]*\d) s: plant",
+              "montecarlo_10000", "serial_wall_s", **slow),
+        Claim("scale_mc10000_quiet_plant", f, r"s: plant ([\d.]*\d), sensors", "montecarlo_10000",
+              "plant_s", **slow),
+        Claim("scale_mc10000_quiet_sensors", f, r", sensors ([\d.]*\d), filter [\d.]+ s; peak",
+              "montecarlo_10000", "sensors_s", **slow),
+        Claim("scale_mc10000_quiet_filter", f, r", filter ([\d.]*\d) s; peak RSS",
+              "montecarlo_10000", "filter_s", **slow),
+        Claim("scale_mc10000_quiet_rss", f, r"s; peak RSS ([\d.]*\d) /", "montecarlo_10000",
+              "serial_peak_rss_gb", tolerance=0.2, slow=True),
+        Claim("scale_mc10000_quiet_rss_worker", f, r"s; peak RSS [\d.]+ / ([\d.]*\d)",
+              "montecarlo_10000", "pool_worker_peak_rss_gb", tolerance=0.2, slow=True),
+        Claim("scale_mc_cpu_per_run", f, r"about equal parts, (\d+) ms of CPU a run",
+              "montecarlo_10000", "serial_cpu_ms_per_run", **slow),
+        Claim("scale_sf_speed", f, r"0\.59 -> ([\d.]*\d) s for 100 runs", "sf_speed", "best_s",
+              **t),
+    ]
+    for i, key in enumerate(("serial_peak_rss_gb", "pool_worker_peak_rss_gb")):
+        out.append(Claim(f"scale_mc1000_{key}", f, r"^\| peak RSS, serial process",
+                         "montecarlo_1000", key, nth=i, tolerance=0.2))
+        out.append(Claim(f"scale_mc10000_{key}", f, r"^\| peak RSS, serial process[^|]*\|"
+                         r"[^|]*\|", "montecarlo_10000", key, nth=i, tolerance=0.2, slow=True))
+    out += [Claim("scale_mc1000_held", f, r"^\| histories held per run in a chunk \| "
+                  r"([\d.]*\d) MB", "montecarlo_1000", "bytes_per_run_mb"),
+            Claim("scale_mc1000_all", f, r"MB \(([\d.]*\d) GB if all were held at once",
+                  "montecarlo_1000", "all_held_gb"),
+            Claim("scale_mc10000_held", f, r"held at once\) \| ([\d.]*\d) MB",
+                  "montecarlo_10000", "bytes_per_run_mb", slow=True),
+            Claim("scale_mc10000_all", f, r"MB \(([\d.]*\d) GB if all were held\)",
+                  "montecarlo_10000", "all_held_gb", slow=True)]
+    cold = {"slow": True, "tolerance": 0.5}
+    out += [Claim("scale_cold_filter", f, r"The filter kernel took ([\d.]*\d) s, and the eight",
+                  "sweep_cold", "filter_kernel_s", **cold),
+            Claim("scale_cold_all", f, r"and the eight together ([\d.]*\d) s", "sweep_cold",
+                  "all_s", **cold),
+            Claim("scale_cold_first", f, r"The first block's line came at ([\d.]*\d) s",
+                  "sweep_cold", "first_block_s", **cold)]
+    return out
+
+
+# --------------------------------------------------------------------------- docs/study.md
+def _default_study() -> dict[str, float]:
+    """The default study's cases (``dualarc study``: 20 runs, seed 0; the peers left out),
+    on 2 processes: every row's value keyed ``estimator/phase/calm|turb/quantity/statistic``,
+    and per estimator and quantity the largest over the cases (``.../all/...``)."""
+    from dualarc.scale import LocalExecutor
+    from dualarc.studies.feasibility import StudyConfig, run_cases
+
+    cases = StudyConfig(runs=20, seed=0).cases(peers=())
+    with LocalExecutor(2) as ex:
+        results = run_cases(cases, executor=ex)
+    out: dict[str, float] = {}
+    for res in results:
+        for r in res.rows:
+            t = "turb" if r["turbulence"] else "calm"
+            if r["sensors"] != "thesis":
+                continue
+            key = f"{r['estimator']}/{r['scenario']}/{t}/{r['quantity']}/{r['statistic']}"
+            out[key] = r["value"]
+            top = f"{r['estimator']}/all/{r['quantity']}/{r['statistic']}"
+            out[top] = max(out.get(top, float("-inf")), r["value"])
+    return out
+
+
+def _study_claims() -> list[Claim]:
+    f = "docs/study.md"
+
+    def row(label: str, keys: list[str]) -> list[Claim]:
+        pattern = r"^\| " + label + r"[^|]*\|"  # past the thesis's column
+        name = "study_table_" + keys[0].split("/")[0] + "_" + keys[0].split("/")[-2]
+        return [Claim(f"{name}[{i}]", f, pattern, "default_study", k, nth=i)
+                for i, k in enumerate(keys)]
+
+    out = [
+        *row(r"4\.3 / 4\.4 \| SD array pitch / roll, max \|",
+             ["array_signal_differencing/all/pitch_error/max_abs",
+              "array_signal_differencing/all/roll_error/max_abs"]),
+        *row(r"\(new\) \| SD array in closed loop, Phase III max \|",
+             ["array_sd_closed_loop/phase3/calm/pitch_error/max_abs",
+              "array_sd_closed_loop/phase3/calm/roll_error/max_abs"]),
+        *row(r"4\.1 / 4\.2 \| rate-gyro array, Phase I max / mean \|",
+             ["array_rate_based/phase1/calm/pitch_error/max_abs",
+              "array_rate_based/phase1/calm/pitch_error/mean_abs"]),
+        *row(r"4\.8 \| thesis EKF, Phase I pitch max / mean \|",
+             ["ekf/phase1/calm/pitch_error/max_abs", "ekf/phase1/calm/pitch_error/mean_abs"]),
+        *row(r"4\.8 \| thesis EKF, q-bias max \|",
+             ["ekf/phase1/calm/pitch_rate_bias_error/max_abs"]),
+        *row(r"\(new\) \| same pipeline, array reference = the filter, Phase III \|",
+             ["ekf_closed_loop/phase3/calm/pitch_error/max_abs",
+              "ekf_closed_loop/phase3/calm/roll_error/max_abs"]),
+        *row(r"4\.37-4\.42 \| complementary filter, Phase I pitch max \|",
+             ["complementary_filter/phase1/calm/pitch_error/max_abs"]),
+        *row(r"4\.43 \| dead reckoning, Phase I calm, z max \|",
+             ["dead_reckoning/phase1/calm/position_z_error/max_abs"]),
+    ]
+    out += _plant_rows()
+    stored = "stored_as_published"
+    out += [Claim(f"study_stored_{i}", f, rx, stored, k) for i, (k, rx) in enumerate((
+        ("confirmation/4.41", r"within 1\.5 in the search only: ([\d.]*\d)\s+on the fresh"),
+        ("search/4.8", r"within a factor 1\.5 \(largest ([\d.]*\d) in the 10-run search"),
+        ("confirmation/4.8", r"in the 10-run search and ([\d.]*\d) on 20\s+runs of a seed"),
+        ("search/4.1", r"factor 1\.5 \(the closest ([\d.]*\d) /"),
+        ("search/4.2", r"factor 1\.5 \(the closest [\d.]+ /\s+([\d.]*\d);"),
+        ("search/4.13", r"Table 4\.13's largest\s+factor \((\d+)\)"),
+        ("search/4.41", r"within 1\.5 in the 10-run search \(([\d.]*\d): thresholds"),
+        ("search/4.39", r"in a 5-run search and is at ([\d.]*\d) with 10")))]
+    for t in _AS_PUBLISHED_TABLES:
+        head = (r"(?s)\| fresh seed \(20 runs\) \|.*?\n\| " + t.replace(".", r"\.")
+                + r" [^|]*\|[^|]*\|[^|]*\|[^|]*\|")
+        keys = [f"default/{t}"] + ([] if t in _WITHIN_1_5 else
+                                   [f"unreachable/{t}", f"joint/{t}", f"rows/{t}"])
+        out += [Claim(f"study_as_published_{t}[{i}]", f, head, "stored_as_published", k, nth=i)
+                for i, k in enumerate(keys)]
+    return out
+
+
+def _jsbsim_study() -> dict[str, float]:
+    """``dualarc study --plant jsbsim --runs 3``'s Phase III cases (seed 0, the peers left
+    out): keys as :func:`_default_study`'s."""
+    from dataclasses import replace
+
+    from dualarc.studies.feasibility import StudyConfig, run_case
+
+    out: dict[str, float] = {}
+    for case in StudyConfig(runs=3, seed=0).cases(peers=()):
+        if case.scenario != "phase3" or case.sensors != "thesis":
+            continue
+        for r in run_case(replace(case, plant="jsbsim")).rows:
+            t = "turb" if r["turbulence"] else "calm"
+            out[f"{r['estimator']}/phase3/{t}/{r['quantity']}/{r['statistic']}"] = r["value"]
+    return out
+
+
+def _plant_rows() -> list[Claim]:
+    """docs/study.md's table of the study on both plants: Phase III mean absolute pitch /
+    roll error, the built-in plant (the default study, 20 runs) and JSBSim's f16 (3 runs)."""
+    out = []
+    for label, est in (("SD array, TRUTH-FED", "array_signal_differencing"),
+                       ("thesis EKF, TRUTH-FED", "ekf"),
+                       ("thesis pipeline, closed loop", "ekf_closed_loop"),
+                       ("the one filter, a = 0 (`mekf_none`)", "mekf_none"),
+                       ("the one filter, air data (`mekf_air_data`)", "mekf_air_data"),
+                       ("the one filter, GNSS velocity (`mekf_gnss`)", "mekf_gnss"),
+                       ("the one filter, true acceleration, TRUTH-FED", "mekf_reference")):
+        pattern = r"^\| " + re.escape(label) + r" \|"
+        i = 0
+        for measure in ("default_study", "jsbsim_study"):
+            for t in ("calm", "turb"):
+                for q in ("pitch", "roll"):
+                    out.append(Claim(f"study_plants_{est}[{i}]", "docs/study.md", pattern,
+                                     measure, f"{est}/phase3/{t}/{q}_error/mean_abs", nth=i))
+                    i += 1
+    return out
+
+
+#: The tables the search brings within a factor 1.5 (their coverage column reads "all").
+_WITHIN_1_5 = ("4.8", "4.14", "4.41")
+_AS_PUBLISHED_TABLES = ("4.1", "4.2", "4.3", "4.4", "4.8", "4.9", "4.16", "4.14", "4.15",
+                        "4.20", "4.21", "4.28", "4.29", "4.37", "4.38", "4.39", "4.40", "4.41",
+                        "4.42", "4.43", "4.10", "4.11", "4.12", "4.13", "4.17", "4.18", "4.19",
+                        "4.22", "4.23", "4.24", "4.25", "4.34", "4.35", "4.36")
+
+
 MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "design": _design, "design_more": _design_more,
     "design_400": _pcrb_monte_carlo(400, 1, "builtin"),
     "design_jsbsim": _pcrb_monte_carlo(50, 0, "jsbsim"),
+    "store": _store, "arc_sweeps": _arc_sweeps, "sf_std": _sf_std, "sf_speed": _sf_speed,
+    "montecarlo_1000": _montecarlo(1000), "montecarlo_10000": _montecarlo(10000),
+    "sweep_cold": _sweep_cold, "default_study": _default_study,
+    "jsbsim_study": _jsbsim_study,
 }
 
 CLAIMS: list[Claim] = [
     *_design_claims(),
+    *_scale_claims(),
+    *_study_claims(),
 ]

@@ -37,8 +37,9 @@ __all__ = ["DOCUMENTS", "UNITS", "Figure", "documents", "figures", "masked", "ma
 #: The documents whose figures are audited (relative to the repository root; globbed).
 DOCUMENTS = ("README.md", "docs/*.md")
 
-NUMBER = re.compile(r"(?<![\w.\\/#$^])(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d+)?(?:[eE][-+]?\d+)?"
-                    r"(?![\dA-Za-wyz_]|x\w|\.\d)")
+#: A number: not a digit of a word, an exponent (``m/s^2``) or a name (``SHA-256``).
+NUMBER = re.compile(r"(?<![\w.\\/#$^])(?<![A-Za-z]-)(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d+)?"
+                    r"(?:[eE][-+]?\d+)?(?![\dA-Za-wyz_]|x\w|\.\d)")
 #: Units that make a number a figure (what follows it, after an optional space).
 UNITS = (
     r"%", r"x\b", r"times\b", r"s\b", r"ms\b", r"us\b", r"µs\b", r"ns\b", r"min\b", r"h\b",

@@ -21,7 +21,7 @@ from typing import Any
 from doc_figures import Figure, figures
 
 __all__ = ["KINDS", "NUMBER", "Audit", "Claim", "Listed", "audit", "coverage_report", "locate_at",
-           "not_regenerated", "row_claims"]
+           "md_values", "not_regenerated", "row_claims", "table_claims"]
 
 #: A number as a claim reads it: a sign (not after a digit: ``0.55-1.67`` is a range), thousands
 #: separators, a point, an exponent; not a digit of a word or of an exponent (``m/s^2``).
@@ -34,7 +34,11 @@ KINDS: dict[str, str] = {
     "config": "not a measurement: a configuration value, input, threshold or design constant",
     "example": "not a measurement: an example (an input shown, a message's wording)",
     "definition": "not a measurement: a physical constant, a definition or arithmetic",
+    "reference": "not a measurement: a table, equation or section number",
     "tested": "asserted by a named test (the test suite regenerates it)",
+    "not compared": "a measurement that the command named in the reason regenerates, which "
+                    "no claim compares yet (too long for the slow pass, or its output not "
+                    "parsed)",
     "not regenerated": "a measurement that no command regenerates",
 }
 
@@ -52,6 +56,10 @@ class Claim:
     tolerance: float | None = None  # relative; None: equal at the printed precision
     slow: bool = False
     needs: str | None = None  # a file under the shared data folder
+    #: ``"low"`` / ``"high"``: the claimed number is one end of a range over several runs
+    #: (``0.55-1.67 s``); one measurement agrees when it is not below the low end (above the
+    #: high end) by more than ``tolerance``
+    bound: str | None = None
 
 
 @dataclass(frozen=True)
@@ -106,6 +114,49 @@ def row_claims(name: str, file: str, label: str, measure: str, keys: list[str], 
             for i, k in enumerate(keys) if k]
 
 
+def md_values(lines: Iterable[str], label_map: dict[str, str] | None = None
+              ) -> dict[str, float]:
+    """The numbers of Markdown table rows (a benchmark's printed table), keyed
+    ``"<row label>#<i>"``: the i-th number after the row's first cell, read as
+    :data:`NUMBER` reads a claimed one; ``label_map`` renames row labels."""
+    out: dict[str, float] = {}
+    for line in lines:
+        cells = line.strip().split("|")
+        if len(cells) < 3 or not line.strip().startswith("|") or set(line) <= set("|-: \n"):
+            continue
+        label = cells[1].strip()
+        label = (label_map or {}).get(label, label)
+        rest = "|".join(cells[2:])
+        for i, m in enumerate(NUMBER.finditer(rest)):
+            out[f"{label}#{i}"] = float(m.group().replace(",", ""))
+    return out
+
+
+def table_claims(name: str, file: str, header: str, measure: str, root: Path, *,
+                 rows: Iterable[str] | None = None, label_map: dict[str, str] | None = None,
+                 **kw: Any) -> list[Claim]:
+    """A claim per number of every data row (or of ``rows``, by label) of the table of
+    ``file`` whose header row is ``header`` (the line, literal): the i-th number after the
+    row's label cell, measured as ``"<label>#<i>"`` of ``measure`` (:func:`md_values` of the
+    benchmark's own table; ``label_map`` maps the document's labels to the benchmark's)."""
+    lines = (root / file).read_text(encoding="utf-8").split("\n")
+    at = lines.index(header)
+    out = []
+    for line in lines[at + 2:]:
+        if not line.lstrip().startswith("|"):
+            break
+        label = line.split("|")[1].strip()
+        if rows is not None and label not in rows:
+            continue
+        pattern = (re.escape(header) + r"\n(?:[^\n]*\n)*?\| " + re.escape(label)
+                   + r"\s*\|")
+        rest = "|".join(line.split("|")[2:])
+        key = (label_map or {}).get(label, label)
+        out += [Claim(f"{name}[{label}][{i}]", file, pattern, measure, f"{key}#{i}", nth=i,
+                      **kw) for i, _ in enumerate(NUMBER.finditer(rest))]
+    return out
+
+
 def _heading_level(line: str) -> int:
     m = re.match(r"(#+) ", line)
     return len(m.group(1)) if m else 0
@@ -116,8 +167,8 @@ def _scope_lines(entry: Listed, lines: list[str]) -> set[int]:
     rx = re.compile(entry.scope)
     if entry.by == "file":
         return set(range(1, len(lines) + 1))
-    if entry.by == "line":
-        return {i + 1 for i, line in enumerate(lines) if rx.search(line)}
+    if entry.by == "line":  # matched against the line without its indentation
+        return {i + 1 for i, line in enumerate(lines) if rx.search(line.lstrip())}
     out: set[int] = set()
     for i, line in enumerate(lines):
         if entry.by == "section" and _heading_level(line) and rx.search(line):
@@ -126,7 +177,7 @@ def _scope_lines(entry: Listed, lines: list[str]) -> set[int]:
             while j < len(lines) and not 0 < _heading_level(lines[j]) <= level:
                 j += 1
             out.update(range(i + 1, j + 1))
-        if entry.by == "table" and line.lstrip().startswith("|") and rx.search(line):
+        if entry.by == "table" and line.lstrip().startswith("|") and rx.search(line.lstrip()):
             j = i + 1
             while j < len(lines) and lines[j].lstrip().startswith("|"):
                 out.add(j + 1)
@@ -213,9 +264,11 @@ def _lines(figs: list[Figure]) -> str:
 
 
 def not_regenerated(result: Audit) -> list[str]:
-    """One line per listed entry of kind ``not regenerated``: where, the figures, why."""
-    items = [(f, e) for f, e in result.listed.items() if e.kind == "not regenerated"]
-    return [f"  not regenerated: {file}:{_lines(figs)}  "
+    """One line per listed entry of kind ``not regenerated`` or ``not compared``: where, the
+    figures, why."""
+    items = [(f, e) for f, e in result.listed.items()
+             if e.kind in ("not regenerated", "not compared")]
+    return [f"  {e.kind}: {file}:{_lines(figs)}  "
             f"[{', '.join(f.text for f in figs[:8])}{', ...' if len(figs) > 8 else ''}]  "
             f"{e.reason}" for file, figs, e in _group(items)]
 
@@ -241,11 +294,13 @@ def coverage_report(result: Audit, *, verbose: bool = False) -> str:
         out += [f"  {e.file}: {e.scope!r} ({e.kind})" for e in result.unused_entries]
     nr = not_regenerated(result)
     if nr:
-        out.append(f"\nnot regenerated ({kinds.get('not regenerated', 0)} figures):")
+        out.append(f"\nnot regenerated ({kinds.get('not regenerated', 0)} figures) and not "
+                   f"compared ({kinds.get('not compared', 0)} figures):")
         out += nr
     if verbose:
         out.append("\nlisted, not re-measured:")
-        items = [(f, e) for f, e in result.listed.items() if e.kind != "not regenerated"]
+        items = [(f, e) for f, e in result.listed.items()
+                 if e.kind not in ("not regenerated", "not compared")]
         out += [f"  {e.kind}: {file}:{_lines(figs)}  [{', '.join(f.text for f in figs[:8])}"
                 f"{', ...' if len(figs) > 8 else ''}]  {e.reason}"
                 for file, figs, e in _group(items)]

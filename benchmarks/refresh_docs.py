@@ -64,6 +64,16 @@ def locate(claim: Claim, root: Path) -> tuple[int, str] | None:
     return None if where is None else (where[0], where[2])
 
 
+def agrees_bound(claimed: str, measured: float, tolerance: float | None, bound: str) -> bool:
+    """Whether one measurement is inside a range's ``bound`` end (``"low"`` or ``"high"``),
+    allowing ``tolerance`` (relative)."""
+    c = float(claimed.replace(",", ""))
+    tol = tolerance or 0.0
+    if not math.isfinite(measured):
+        return False
+    return measured >= c * (1 - tol) if bound == "low" else measured <= c * (1 + tol)
+
+
 def agrees(claimed: str, measured: float, tolerance: float | None) -> bool:
     """Whether ``measured`` agrees with the number ``claimed`` as printed: within half a
     unit of its last printed digit, or within ``tolerance`` (relative) when given."""
@@ -111,9 +121,19 @@ def check(claims: Iterable[Claim], root: Path, measures: dict[str, Callable[[], 
             out.append(Result(claim, line, claimed, None, "STALE",
                               f"measurement failed: {type(got).__name__}: {got}"))
             continue
+        if claim.key not in got:
+            out.append(Result(claim, line, claimed, None, "STALE",
+                              f"the measurement has no value {claim.key!r}"))
+            continue
         value = float(got[claim.key])
-        status = "ok" if agrees(claimed, value, claim.tolerance) else "STALE"
+        if claim.bound is not None:
+            ok = agrees_bound(claimed, value, claim.tolerance, claim.bound)
+        else:
+            ok = agrees(claimed, value, claim.tolerance)
+        status = "ok" if ok else "STALE"
         note = f"tolerance {claim.tolerance:.0%}" if claim.tolerance is not None else ""
+        if claim.bound is not None:
+            note = f"{claim.bound} end of a range" + (f", {note}" if note else "")
         out.append(Result(claim, line, claimed, value, status, note))
     return out
 
@@ -188,8 +208,24 @@ def _stored_as_published() -> dict[str, float]:
 
     doc = json.loads((resources.files("dualarc") / "data/as_published.json").read_text())
     out = {f"search/{t}": e["max_ratio"] for t, e in doc["tables"].items()}
+    for t, e in doc["tables"].items():  # the search's corrected default and its coverage
+        out[f"default/{t}"] = e["default_max_ratio"]
+        out[f"rows/{t}"] = e["rows_compared"]
+        if not e["within_1_5"]:
+            out[f"unreachable/{t}"] = e["unreachable_rows"]
+            out[f"joint/{t}"] = e["joint_rows_within_1_5"]
     out.update({f"confirmation/{t}": e["max_ratio"]
                 for t, e in doc["confirmation"]["tables"].items()})
+    # the README's ranges: the tables not within 1.5 (4.13, a misprinted cell, apart), and the
+    # corrected default over all of them
+    rest = [t for t, e in doc["tables"].items() if not e["within_1_5"] and t != "4.13"]
+    for stream in ("search", "confirmation"):
+        values = [out[f"{stream}/{t}"] for t in rest]
+        out[f"{stream}/rest_min"], out[f"{stream}/rest_max"] = min(values), max(values)
+    values = [out[f"default/{t}"] for t in doc["tables"]]
+    out["default/min"], out["default/max"] = min(values), max(values)
+    out["rest_tables"] = len(rest) + 1
+    out["tables"] = len(doc["tables"])
     return out
 
 
@@ -410,6 +446,16 @@ CLAIMS: list[Claim] = [
     Claim("study_4.41_alt_fresh", "docs/study.md",
           r"at 20 on the search's stream and ([\d.]+) on the fresh one", "cf_4.41_alternatives",
           "alt_20_fresh"),
+    *[Claim(f"readme_other_{k}", "README.md", rx, "stored_as_published", k) for k, rx in (
+        ("rest_tables", r"The other (\d+) searched tables"),
+        ("search/rest_min", r"stay\s+a factor of ([\d.]*\d) to"),
+        ("search/rest_max", r"stay\s+a factor of [\d.]+ to ([\d.]*\d) off"),
+        ("confirmation/rest_min", r"search and ([\d.]*\d) to [\d.]+ on the fresh"),
+        ("confirmation/rest_max", r"search and [\d.]+ to ([\d.]*\d) on the fresh"),
+        ("confirmation/4.13", r"seed, ([\d.]*\d) for Table 4\.13"),
+        ("default/min", r"the corrected\s+study: ([\d.]*\d) to"),
+        ("default/max", r"the corrected\s+study: [\d.]+ to ([\d.]*\d) over all"),
+        ("tables", r"to [\d.]+ over all (\d+), in the search"))],
     Claim("readme_rate_gyro_min", "README.md", r"rate-gyro array \(Tables 4\.1/4\.2\) ([\d.]+)",
           "rate_gyro_ratios", "min"),
     Claim("readme_rate_gyro_max", "README.md",
