@@ -758,6 +758,93 @@ _AS_PUBLISHED_TABLES = ("4.1", "4.2", "4.3", "4.4", "4.8", "4.9", "4.16", "4.14"
                         "4.22", "4.23", "4.24", "4.25", "4.34", "4.35", "4.36")
 
 
+# --------------------------------------------------------------------------- README.md
+def _kernel_defaults() -> dict[str, float]:
+    """The development machine's compile times that ``dualarc.kernels.KERNELS`` holds (s):
+    the filter kernel's and the default job's (the study's kernels) together."""
+    from dualarc.kernels import JOBS, KERNELS
+
+    return {"filter": KERNELS["dualarc.estimators.filter_kernel:run"].default_s,
+            "study": sum(KERNELS[n].default_s for n in JOBS["study"])}
+
+
+def _suite_cold() -> dict[str, float]:
+    """``python benchmarks/bench_suite.py --warm 0 --json``: the test suite on a fresh
+    install (a clean clone, compiling the kernels)."""
+    r = _json_run("bench_suite.py", "--warm", "0")["runs"][0]
+    return {"wall_s": r["wall_s"]}
+
+
+def _broad_trials() -> dict[str, float]:
+    """The two shared BROAD trials (inclination RMSE over the movement samples, deg; heading
+    RMSE with the constant offset removed): the causal filter's defaults (``estimate``, with
+    the magnetometer), its 6-axis run, the smoother, and the peers as
+    ``benchmarks/bench_accuracy.py`` and ``bench_smoother.py`` run them."""
+    import numpy as np
+    import vqf
+
+    from dualarc.estimators import peers
+    from dualarc.estimators.filter import default_models, estimate
+    from dualarc.estimators.smoother import smooth
+    from dualarc.frames import quaternion_from_frames, vectors_from_body
+    from dualarc.readers import broad_rmse, heading_rmse, read_broad
+
+    out: dict[str, float] = {}
+    folder = _bench("bench_accuracy")._data_dir() / "broad"
+    for name, key in (("02_undisturbed_slow_rotation_B", "02"),
+                      ("15_undisturbed_fast_translation_A", "15")):
+        log = read_broad(folder / f"{name}.hdf5")
+
+        def incl(q, log=log) -> float:
+            return float(np.degrees(broad_rmse(q, log)))
+
+        nine, six = estimate(log), estimate(log, *default_models(log, magnetometer=False))
+        out[f"{key}/causal"], out[f"{key}/six"] = incl(nine), incl(six)
+        out[f"{key}/smoothed"] = incl(smooth(log))
+        out[f"{key}/heading_six"] = float(np.degrees(heading_rmse(six, log)[0]))
+        out[f"{key}/heading_nine"] = float(np.degrees(heading_rmse(nine, log)[0]))
+        for p in ("fusion", "madgwick", "mahony"):
+            out[f"{key}/{p}"] = incl(peers.run_peer(p, log))
+        g, a, m = (np.ascontiguousarray(vectors_from_body(x[0], "FLU"))
+                   for x in (log.gyro, log.accel, log.magnetometer))
+        res = vqf.VQF(log.dt).updateBatch(g, a, m)
+        for q in ("6D", "9D"):
+            qq = quaternion_from_frames(res[f"quat{q}"], "FLU", "ENU")[None]
+            out[f"{key}/heading_vqf{q}"] = float(np.degrees(heading_rmse(qq, log)[0]))
+        causal = vqf.VQF(log.dt).updateBatch(g, a)["quat6D"]
+        offline = vqf.offlineVQF(g, a, None, log.dt)["quat6D"]
+        out[f"{key}/vqf"] = incl(quaternion_from_frames(causal, "FLU", "ENU")[None])
+        out[f"{key}/offline_vqf"] = incl(quaternion_from_frames(offline, "FLU", "ENU")[None])
+        out[f"{key}/smooth_over_offline"] = out[f"{key}/smoothed"] / out[f"{key}/offline_vqf"]
+    return out
+
+
+def _readme_claims() -> list[Claim]:
+    f = "README.md"
+    broad = {"measure": "broad_trials", "needs": "broad"}
+    return [
+        Claim("readme_kernel_filter", f, r"the filter kernel ([\d.]*\d) s of the default job",
+              "kernel_defaults", "filter"),
+        Claim("readme_kernel_study", f, r"of the default job's ([\d.]*\d) s\)",
+              "kernel_defaults", "study"),
+        Claim("readme_suite_cold", f, r"--wait-quiet 60` \| ([\d.]*\d) s \| under 240 s",
+              "suite_cold", "wall_s", tolerance=0.3, slow=True),
+        Claim("readme_cold_cpu_d4c31bf", f, r"the cold one ([\d.]*\d) s: compiling takes",
+              "default_job", "cold_cpu_s", tolerance=0.25, slow=True),
+        Claim("readme_warm_cpu_d4c31bf", f, r"The warm default job uses ([\d.]*\d) s of CPU",
+              "default_job", "warm_cpu_s", tolerance=0.25, slow=True),
+        *[Claim(f"readme_broad_{k.replace('/', '_')}", f, rx, key=k, **broad) for k, rx in (
+            ("02/causal", r"inclination RMSE of ([\d.]*\d) deg \(trial 02\)"),
+            ("15/causal", r"\(trial 02\) and ([\d.]*\d) deg\s+\(trial 15\)"),
+            ("02/vqf", r"`VQF\.updateBatch`\) ([\d.]*\d) and"),
+            ("15/vqf", r"`VQF\.updateBatch`\) [\d.]+ and ([\d.]*\d) on the same"),
+            ("02/smoothed", r"default,\s+scores ([\d.]*\d) and"),
+            ("15/smoothed", r"default,\s+scores [\d.]+ and ([\d.]*\d), offline"),
+            ("02/offline_vqf", r"offline VQF \(`offlineVQF`\) ([\d.]*\d) and"),
+            ("15/offline_vqf", r"offline VQF \(`offlineVQF`\) [\d.]+ and ([\d.]*\d)"))],
+    ]
+
+
 MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "design": _design, "design_more": _design_more,
     "design_400": _pcrb_monte_carlo(400, 1, "builtin"),
@@ -765,11 +852,13 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "store": _store, "arc_sweeps": _arc_sweeps, "sf_std": _sf_std, "sf_speed": _sf_speed,
     "montecarlo_1000": _montecarlo(1000), "montecarlo_10000": _montecarlo(10000),
     "sweep_cold": _sweep_cold, "default_study": _default_study,
-    "jsbsim_study": _jsbsim_study,
+    "jsbsim_study": _jsbsim_study, "kernel_defaults": _kernel_defaults,
+    "suite_cold": _suite_cold, "broad_trials": _broad_trials,
 }
 
 CLAIMS: list[Claim] = [
     *_design_claims(),
     *_scale_claims(),
     *_study_claims(),
+    *_readme_claims(),
 ]
