@@ -845,6 +845,48 @@ def _readme_claims() -> list[Claim]:
     ]
 
 
+def _readers_speed() -> dict[str, float]:
+    """``python benchmarks/bench_readers.py`` (best of 3): its printed times (s)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    text = subprocess.run([sys.executable, str(Path(__file__).resolve().parent /
+                                               "bench_readers.py")], check=True,
+                          capture_output=True, text=True).stdout
+    dataflash = re.search(r"^DataFlash.*: ([\d.]+) s \(", text, flags=re.M)
+    bag = re.search(r"^ROS 2 bag.*: ([\d.]+) s$", text, flags=re.M)
+    return {"dataflash_s": float(dataflash.group(1)), "bag_s": float(bag.group(1))}
+
+
+def _isa() -> dict[str, float]:
+    """ISA density at 20,000 ft (slug/ft^3) and the altitude (ft) where the ISA density is the
+    thesis's printed 0.001496 slug/ft^3 (:func:`dualarc.plant.atmosphere.air_density`)."""
+    from scipy.optimize import brentq
+
+    from dualarc.plant.atmosphere import air_density
+    from dualarc.units import FT
+    from dualarc.units import SLUG_PER_FT3 as slug_ft3
+    rho = air_density(20000 * FT) / slug_ft3
+    h = brentq(lambda x: air_density(x * FT) / slug_ft3 - 0.001496, 0.0, 30000.0)
+    return {"rho_20000": rho, "alt_0.001496": h}
+
+
+def _small_claims() -> list[Claim]:
+    f = "docs/sensor-log.md"
+    t = {"tolerance": 0.4}
+    d = "docs/thesis-deviations.md"
+    return [Claim("deviations_isa_20000", d, r"by default \(([\d.]*\d) at 20,000 ft\)", "isa",
+                  "rho_20000"),
+            Claim("deviations_isa_alt", d, r"0\.001496 is ISA at about (\d+(?:,\d{3})*) ft",
+                  "isa", "alt_0.001496", tolerance=0.05),
+            Claim("deviations_isa_alt2", d, r"\(ISA at about (\d+(?:,\d{3})*) ft\) at 20,000",
+                  "isa", "alt_0.001496", tolerance=0.05),Claim("readers_dataflash", f, r"parses every message in Python\) in ([\d.]*\d) s",
+                  "readers_speed", "dataflash_s", **t),
+            Claim("readers_bag", f, r"MagneticField\s+messages in ([\d.]*\d) s", "readers_speed",
+                  "bag_s", **t)]
+
+
 MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "design": _design, "design_more": _design_more,
     "design_400": _pcrb_monte_carlo(400, 1, "builtin"),
@@ -854,6 +896,7 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "sweep_cold": _sweep_cold, "default_study": _default_study,
     "jsbsim_study": _jsbsim_study, "kernel_defaults": _kernel_defaults,
     "suite_cold": _suite_cold, "broad_trials": _broad_trials,
+    "readers_speed": _readers_speed, "isa": _isa,
 }
 
 CLAIMS: list[Claim] = [
@@ -861,4 +904,5 @@ CLAIMS: list[Claim] = [
     *_scale_claims(),
     *_study_claims(),
     *_readme_claims(),
+    *_small_claims(),
 ]
