@@ -881,7 +881,8 @@ def _small_claims() -> list[Claim]:
             Claim("deviations_isa_alt", d, r"0\.001496 is ISA at about (\d+(?:,\d{3})*) ft",
                   "isa", "alt_0.001496", tolerance=0.05),
             Claim("deviations_isa_alt2", d, r"\(ISA at about (\d+(?:,\d{3})*) ft\) at 20,000",
-                  "isa", "alt_0.001496", tolerance=0.05),Claim("readers_dataflash", f, r"parses every message in Python\) in ([\d.]*\d) s",
+                  "isa", "alt_0.001496", tolerance=0.05),
+            Claim("readers_dataflash", f, r"parses every message in Python\) in ([\d.]*\d) s",
                   "readers_speed", "dataflash_s", **t),
             Claim("readers_bag", f, r"MagneticField\s+messages in ([\d.]*\d) s", "readers_speed",
                   "bag_s", **t)]
