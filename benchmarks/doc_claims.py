@@ -888,6 +888,100 @@ def _small_claims() -> list[Claim]:
                   "bag_s", **t)]
 
 
+# --------------------------------------------------------------------------- docs/reliability.md
+def _fault_table() -> dict[str, float]:
+    """``python benchmarks/fault_table.py`` (every case of ``tests/fault_cases.py``): per case
+    its largest tilt (and heading) error (deg), their largest ratio to the filter's sigma, the
+    time of its first flag (``at t = ...``: for the bias steps the time after the step at
+    30 s, for the turned field after 60 s) and the error at the case's check time."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    text = subprocess.run([sys.executable, str(Path(__file__).resolve().parent /
+                                               "fault_table.py")], check=True,
+                          capture_output=True, text=True).stdout
+    out: dict[str, float] = {}
+    for line in text.splitlines()[1:]:
+        name, rest = line.split(maxsplit=1)
+        numbers = [float(x) for x in re.findall(r"-?\d+\.\d+", rest.split("ok (")[0]
+                                                  .split("degraded (")[0])]
+        out[f"{name}/tilt"], out[f"{name}/tilt_sigma"] = numbers[0], numbers[1]
+        if len(numbers) >= 4:
+            out[f"{name}/hdg"], out[f"{name}/hdg_sigma"] = numbers[2], numbers[3]
+        first = re.search(r"at t = ([\d.]+) s\)?", rest)
+        if first:
+            out[f"{name}/t_first"] = float(first.group(1))
+            start = 60.0 if name.startswith("mag_") else 30.0
+            out[f"{name}/after_start"] = float(first.group(1)) - start
+        missing = re.search(r"missing for ([\d.]+) s", rest)
+        if missing:
+            out[f"{name}/missing_s"] = float(missing.group(1))
+        after = re.search(r"\[([\d.]+) deg at t = ", rest)
+        if after:
+            out[f"{name}/after"] = float(after.group(1))
+    return out
+
+
+def _fault_claims() -> list[Claim]:
+    f = "docs/reliability.md"
+    rows = (
+        ("gyro_stuck/tilt", r"roll every 10 s, ([\d.]*\d) deg at its end within"),
+        ("gyro_stuck/tilt_sigma", r"deg at its end within ([\d.]*\d) sigma"),
+        ("gyro_stuck/after", r"sigma, ([\d.]*\d) deg 5 s later; before"),
+        ("gyro_nan_block/tilt", r"5 % of a 20 s log: ([\d.]*\d) deg within"),
+        ("gyro_nan_block/tilt_sigma", r"5 % of a 20 s log: [\d.]+ deg within ([\d.]*\d) sigma"),
+        ("gyro_nan_block/after", r"sigma, ([\d.]*\d) deg 6 s after"),
+        ("gyro_clipped/tilt", r"a gyro clipped at 20 deg/s found, ([\d.]*\d) deg at most"),
+        ("gyro_clipped/tilt_sigma", r"deg at most within ([\d.]*\d) sigma \(`python"),
+        ("bias_step_motion/tilt", r"2 deg/s step in motion ([\d.]*\d) deg"),
+        ("bias_step_motion/after_start", r"step in motion [\d.]+ deg, flagged ([\d.]*\d) s"),
+        ("bias_step_rest/tilt", r"after it; at rest ([\d.]*\d) deg"),
+        ("bias_step_rest/after_start", r"at rest [\d.]+ deg, flagged after ([\d.]*\d) s"),
+        ("bias_step_5_rest/tilt", r"5 deg/s at rest ([\d.]*\d) deg"),
+        ("bias_step_5_rest/after_start", r"5 deg/s at rest [\d.]+ deg, flagged after "
+                                         r"([\d.]*\d) s"),
+        ("bias_ramp_rest/tilt", r"over 60 s at rest ([\d.]*\d) deg"),
+        ("bias_ramp_rest/t_first", r"over 60 s at rest [\d.]+ deg, flagged at (\d+) s"),
+        ("mag_turned/after_start", r"the field turned 20 deg at once in a tumble: flagged "
+                                   r"(\d+) s later"),
+        ("mag_turned/hdg", r"flagged \d+ s later, the heading ([\d.]*\d) deg off"),
+        ("mag_turned_ramp/hdg", r"\(its statistic reaches [\d.]+ against [\d.]+: heading "
+                                r"([\d.]*\d) deg"),
+        ("mag_turned_ramp/hdg_sigma", r"heading [\d.]+ deg, (\d+) sigma, `ok`"),
+    )
+    out = [Claim(f"faults_{k.replace('/', '_')}", f, rx, "fault_table", k) for k, rx in rows]
+    # the table of the fault cases, its "now" column (after the row's "before" cell)
+    table = (
+        ("clean roll oscillation (300 s) / rest", ["clean_motion/tilt", "clean_motion/tilt_sigma",
+                                                   "clean_rest/tilt", "clean_rest/tilt_sigma"]),
+        ("20 gyro spikes", ["gyro_spikes/tilt"]),
+        ("gyro clipped at 20 deg/s", ["gyro_clipped/tilt", "gyro_clipped/tilt_sigma"]),
+        ("accelerometer sign flipped", ["accel_flipped/tilt"]),
+        ("bias step 5 deg/s at rest", ["bias_step_5_rest/tilt"]),
+        ("bias step 2 deg/s in motion / at rest", ["bias_step_motion/tilt", "bias_step_rest/tilt"]),
+        ("bias ramp 0 -> 3 deg/s in motion / at rest", ["bias_ramp_motion/tilt",
+                                                        "bias_ramp_motion/tilt_sigma",
+                                                        "bias_ramp_rest/tilt"]),
+        ("gyro NaN for 1 s (5 % of the log)", ["gyro_nan_block/tilt",
+                                               "gyro_nan_block/tilt_sigma",
+                                               "gyro_nan_block/missing_s",
+                                               "gyro_nan_block/after"]),
+        ("gyro frozen for 3 s", ["gyro_stuck/tilt", "gyro_stuck/tilt_sigma",
+                                 "gyro_stuck/after"]),
+        ("field turned 20 deg at once (norm, dip kept)", ["mag_turned/hdg"]),
+        ("field turned 20 deg over 30 s (left out of the claim)",
+         ["mag_turned_ramp/hdg", "mag_turned_ramp/hdg_sigma"]),
+    )
+    for label, keys in table:
+        pattern = r"^\| " + re.escape(label) + r" \|[^|]*\|"
+        out += [Claim(f"faults_table_{keys[0].split('/')[0]}[{i}]", f, pattern, "fault_table", k,
+                      nth=i) for i, k in enumerate(keys)]
+    out.append(Claim("faults_table_flu", f, r"^\| FLU axes, FRD reference \| (\d+) deg",
+                     "fault_table", "flu_with_reference/tilt"))
+    return out
+
+
 MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "design": _design, "design_more": _design_more,
     "design_400": _pcrb_monte_carlo(400, 1, "builtin"),
@@ -897,7 +991,7 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "sweep_cold": _sweep_cold, "default_study": _default_study,
     "jsbsim_study": _jsbsim_study, "kernel_defaults": _kernel_defaults,
     "suite_cold": _suite_cold, "broad_trials": _broad_trials,
-    "readers_speed": _readers_speed, "isa": _isa,
+    "readers_speed": _readers_speed, "isa": _isa, "fault_table": _fault_table,
 }
 
 CLAIMS: list[Claim] = [
@@ -906,4 +1000,5 @@ CLAIMS: list[Claim] = [
     *_study_claims(),
     *_readme_claims(),
     *_small_claims(),
+    *_fault_claims(),
 ]
