@@ -923,6 +923,48 @@ def _fault_table() -> dict[str, float]:
     return out
 
 
+def _memory(*argv: str) -> Callable[[], dict[str, float]]:
+    """``python benchmarks/bench_memory.py ARGV``: each path's peak resident memory (MiB, of
+    its own process), keyed by the path (``cli-npz``, ``api-top``, ...)."""
+    def measure() -> dict[str, float]:
+        import json
+        import subprocess
+        import sys
+        from pathlib import Path
+
+        text = subprocess.run([sys.executable, str(Path(__file__).resolve().parent /
+                                                   "bench_memory.py"), *argv], check=True,
+                              capture_output=True, text=True).stdout
+        rows = [json.loads(line) for line in text.splitlines() if line.startswith("{")]
+        return {r["path"]: float(r["peak_rss_mib"]) for r in rows}
+    return measure
+
+
+def _memory_claims() -> list[Claim]:
+    f = "docs/reliability.md"
+    kw = {"tolerance": 0.1, "slow": True}
+    out = []
+    for label, path in (("`dualarc estimate log.npz`", "cli-npz"),
+                        ("`dualarc estimate log.csv`", "cli-csv"),
+                        ("`dualarc estimate log.hdf5` (BROAD layout)", "cli-hdf5"),
+                        ("`dualarc estimate log.ulg` (PX4)", "cli-ulog"),
+                        ("API `filter.estimate_to_disk(log, folder)`", "api"),
+                        ("API `filter.estimate(log)` (the result in memory)", "api-estimate"),
+                        ("API `dualarc.estimate(gyr, acc, rate_hz=100)` (causal above 1 M "
+                         "samples)", "api-top")):
+        out.append(Claim(f"memory_10M_{path}", f, r"^\| " + re.escape(label) + r" \|",
+                         "memory_10M", path, nth=2, **kw))
+    one_shot = (r"^\| `dualarc estimate` one-shot \(causal\), with the plot: npz / csv / hdf5 / "
+                r"ulg \|")
+    out += [Claim(f"memory_2M_{p}", f, one_shot, "memory_2M", p, nth=5 + i, **kw)
+            for i, p in enumerate(("cli-npz", "cli-csv", "cli-hdf5", "cli-ulog"))]
+    out += [Claim(f"memory_300k_{p}", f, rx, "memory_300k", p, **kw) for p, rx in (
+        ("cli-npz", r"--plot`\s+gives ([\d,]*\d) MiB \(npz\)"),
+        ("cli-hdf5", r"MiB \(npz\), ([\d,]*\d) MiB \(hdf5\)"),
+        ("api-top", r"MiB \(hdf5\) and ([\d,]*\d) MiB \(`dualarc\.estimate`\)"))]
+    return out
+
+
 def _fault_claims() -> list[Claim]:
     f = "docs/reliability.md"
     rows = (
@@ -992,6 +1034,10 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "jsbsim_study": _jsbsim_study, "kernel_defaults": _kernel_defaults,
     "suite_cold": _suite_cold, "broad_trials": _broad_trials,
     "readers_speed": _readers_speed, "isa": _isa, "fault_table": _fault_table,
+    "memory_10M": _memory(), "memory_2M": _memory("--samples", "2000000", "--plot", "--paths",
+                                                   "cli-npz", "cli-csv", "cli-hdf5", "cli-ulog"),
+    "memory_300k": _memory("--samples", "300000", "--paths", "cli-npz", "cli-hdf5", "api-top",
+                           "--plot"),
 }
 
 CLAIMS: list[Claim] = [
@@ -1001,4 +1047,5 @@ CLAIMS: list[Claim] = [
     *_readme_claims(),
     *_small_claims(),
     *_fault_claims(),
+    *_memory_claims(),
 ]

@@ -72,6 +72,8 @@ class Listed:
     reason: str
     by: str = "line"
     numbers: str | None = None
+    #: only the figures in this cell of a table row (0: the row's label cell)
+    column: int | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -157,6 +159,13 @@ def table_claims(name: str, file: str, header: str, measure: str, root: Path, *,
     return out
 
 
+def cell_of(f: Figure) -> int:
+    """The 0-based cell of a table row that a figure stands in (``|`` separators before it,
+    escaped ``\\|`` not counted)."""
+    before = f.context[:f.col].replace("\\|", "")
+    return before.lstrip().count("|") - 1
+
+
 def _heading_level(line: str) -> int:
     m = re.match(r"(#+) ", line)
     return len(m.group(1)) if m else 0
@@ -236,7 +245,8 @@ def audit(root: Path, claims: Iterable[Claim], entries: Iterable[Listed]) -> Aud
             if k not in scopes:
                 scopes[k] = _scope_lines(e, lines)
             if f.line in scopes[k] and (e.numbers is None
-                                        or re.fullmatch(e.numbers, f.text)):
+                                        or re.fullmatch(e.numbers, f.text)) and (
+                    e.column is None or cell_of(f) == e.column):
                 result.listed[f] = e
                 used[k] = True
                 break
