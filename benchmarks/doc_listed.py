@@ -748,7 +748,8 @@ def _long_logs(L, history: str) -> list[Listed]:
         L(r"^flags\), 1,907 MiB at 10 M samples, so it cannot fit in 1 GB", DEFINITION,
           arithmetic),
         L(r"^for such a log \(821 MiB\)", DEFINITION, "restates the table's row (claimed there)"),
-        L(r"\*\*The smoothed default\*\* \(`dualarc estimate` and `dualarc\.estimate`\): about 2 KiB",
+        L(r"\*\*The smoothed default\*\* \(`dualarc estimate` and `dualarc\.estimate`\): "
+          r"about 2 KiB",
           NOT_COMPARED, "bench_memory.py --samples 400000 --plot (smoothed; minutes, not in "
           "the slow pass)"),
         L(r"^plan, the backward pass its flipped copies\): 2\.2 GB at 1 M samples, 980 MiB",
