@@ -11,7 +11,7 @@ import re
 from collections.abc import Callable
 from typing import Any
 
-from doc_registry import Claim, row_claims
+from doc_registry import NUMBER, Claim, row_claims
 
 __all__ = ["CLAIMS", "MEASURES"]
 
@@ -1024,6 +1024,208 @@ def _fault_claims() -> list[Claim]:
     return out
 
 
+# --------------------------------------------------------------------------- docs/estimators.md
+#: The aircraft table's rows: the document's label -> benchmarks/bench_accuracy.py's.
+AIRCRAFT_ROWS = {
+    "no aiding, aircraft regimes (default for an aircraft log without air data or GNSS)":
+        "dualarc, no aiding (aircraft regimes)",
+    "no aiding, generic IMU (`Gravity`, no flight regimes)": "dualarc, no aiding (generic IMU)",
+    "air data (`AirData`, default without GNSS)": "dualarc, air data (default without GNSS)",
+    "air-data INS with wind states (`AirDataVelocity`)": "dualarc, air-data INS with wind states",
+    "GNSS velocity (default with GNSS)": "dualarc, GNSS velocity (default)",
+    "TRUTH-FED: the true acceleration": "TRUTH-FED dualarc, true acceleration",
+    "VQF": "vqf", "Fusion": "fusion", "Madgwick": "madgwick", "Mahony": "mahony",
+    "gyro integration": "gyro-only"}
+
+
+def _aircraft() -> dict[str, float]:
+    """``python benchmarks/bench_accuracy.py --no-broad`` (2 runs, seed 7): the turn60 table,
+    its numbers keyed by row and position (:func:`doc_registry.md_values`)."""
+    from doc_registry import md_values
+
+    lines: list[str] = []
+    _bench("bench_accuracy").aircraft_table(lines, 2, 7)
+    return md_values(lines)
+
+
+def _gnss_aiding() -> dict[str, float]:
+    """``python benchmarks/bench_gnss_aiding.py`` (seed 21, 3 runs, both plants): its rows."""
+    from doc_registry import md_values
+
+    B = _bench("bench_gnss_aiding")
+    lines = [B.row(plant, scenario, turbulence, 3, 21) for plant in ("builtin", "jsbsim")
+             for scenario in ("phase1", "phase2", "phase3", "turn60")
+             for turbulence in (None, "severe")]
+    return md_values(lines)
+
+
+def _consistency(smoothed: bool) -> Callable[[], dict[str, float]]:
+    """The consistency matrix of ``tests/test_consistency.py`` (12 runs, seeds 1-10, as its
+    ``_case`` runs them): per case, aiding and quantity the mean of the ten time-averaged
+    NEES, their range and on how many seeds it is inside its 99 % band; with ``smoothed``
+    the smoother's on the same flights."""
+    def measure() -> dict[str, float]:
+        import numpy as np
+
+        from dualarc.estimators import consistency as C
+
+        cases = {"level-calm": ("none", "air-data", "gnss"),
+                 "level-light": ("none", "air-data", "gnss"),
+                 "turn60-calm": ("none", "air-data", "gnss"),
+                 "phase3-severe": ("none", "air-data", "gnss"), "handheld": ("none",)}
+        if smoothed:
+            cases = {k: tuple(m for m in v if m != "air-data" or k == "phase3-severe")
+                     for k, v in cases.items() if k != "handheld"}
+        out: dict[str, float] = {}
+        for name, aidings in cases.items():
+            for models in aidings:
+                stats: dict[str, list] = {}
+                for seed in range(1, 11):
+                    rng = np.random.default_rng(seed)
+                    kw = {"runs": 12, "models": models, "smoothed": smoothed}
+                    if name.startswith("level"):
+                        light = {"turbulence": "light"} if name == "level-light" else {}
+                        res = C.monte_carlo(C.level_scenario(30.0), rng=rng, **light, **kw)
+                    elif name == "phase3-severe":
+                        res = C.monte_carlo("phase3", rng=rng, turbulence="severe", **kw)
+                    elif name == "turn60-calm":
+                        res = C.monte_carlo("turn60", rng=rng, **kw)
+                    else:
+                        r_log, r_est = rng.spawn(2)
+                        res = C.monte_carlo(rng=r_est, log=C.handheld_log(12, r_log), **kw)
+                    for w, v in res.summary().items():
+                        stats.setdefault(w, []).append((v["nees"], v["inside"]))
+                for w, vs in stats.items():
+                    m = [x for x, _ in vs]
+                    key = f"{name}/{models}/{w}"
+                    out[f"{key}/mean"] = float(np.mean(m))
+                    out[f"{key}/min"], out[f"{key}/max"] = float(min(m)), float(max(m))
+                    out[f"{key}/inside"] = float(sum(bool(i) for _, i in vs))
+        return out
+    return measure
+
+
+def _px4_default() -> dict[str, float]:
+    """The PX4 sample against PX4's own estimate, the filter's defaults (its magnetometer
+    included): ``attitude_metrics`` (deg)."""
+    from dualarc.estimators import filter as F
+    from dualarc.readers import attitude_metrics, read_px4
+
+    log = read_px4(_bench("bench_accuracy")._data_dir() / "px4" / "sample.ulg")
+    return attitude_metrics(F.estimate(log), log)
+
+
+def _anchored(header: str, label: str) -> str:
+    """A pattern for the row ``label`` of the table whose header line is ``header``."""
+    return (re.escape(header) + r"\n(?:[^\n]*\n)*?\s*\| " + re.escape(label) + r" \|")
+
+
+def _consistency_claims() -> list[Claim]:
+    """The two NEES matrices of docs/estimators.md: per cell the mean, the range and the
+    seeds inside (the ``/10`` and any further number of a cell is not claimed)."""
+    from pathlib import Path
+
+    f = "docs/estimators.md"
+    text = (Path(__file__).resolve().parents[1] / f).read_text(encoding="utf-8").split("\n")
+    names = {"level flight, calm, 30 s": "level-calm",
+             "level flight, light turbulence": "level-light",
+             "60 deg turn, calm, 100 s": "turn60-calm", "Phase III, severe turbulence":
+             "phase3-severe", "handheld tumble, 60 s": "handheld"}
+    aiding = {"none": "none", "air data": "air-data", "GNSS": "gnss", "gnss": "gnss",
+              "air-data": "air-data"}
+    out: list[Claim] = []
+    for header, whats, measure in (
+            ("| case | aiding | tilt | heading | bias |", ("tilt", "heading", "bias"),
+             "consistency"),
+            ("| case | aiding | tilt | bias |", ("tilt", "bias"), "consistency_smoothed")):
+        at = next(i for i, line in enumerate(text) if line.strip() == header)
+        case = case_line = None
+        for line in text[at + 2:]:
+            if not line.strip().startswith("|"):
+                break
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            if cells[0]:
+                case, case_line = names.get(cells[0], cells[0]), line.strip()
+                pattern = r"^\s*" + re.escape("| " + cells[0] + " | " + cells[1] + " |")
+            else:
+                pattern = (re.escape(case_line) + r"\n(?:[^\n]*\n)*?\s*"
+                           + re.escape("| | " + cells[1] + " |"))
+            nth = 0
+            for w, cell in zip(whats, cells[2:], strict=True):
+                count = len(NUMBER.findall(cell))
+                for i, stat in enumerate(("mean", "min", "max", "inside")):
+                    out.append(Claim(f"{measure}_{case}_{aiding[cells[1]]}_{w}_{stat}", f,
+                                     pattern, measure, f"{case}/{aiding[cells[1]]}/{w}/{stat}",
+                                     nth=nth + i, slow=True))
+                nth += count
+    return out
+
+
+def _estimators_claims() -> list[Claim]:
+    from pathlib import Path
+
+    from doc_registry import table_claims
+
+    root = Path(__file__).resolve().parents[1]
+    f = "docs/estimators.md"
+    broad = {"needs": "broad"}
+    out = table_claims("est_aircraft", f, "| estimator | built-in calm | built-in severe | "
+                       "JSBSim f16 calm | JSBSim severe |", "aircraft", root,
+                       label_map=AIRCRAFT_ROWS)
+    out += table_claims("est_gnss_aiding", f, "| case | grav F | grav S | air F | air S | "
+                        "gnss F | gnss S |", "gnss_aiding", root, slow=True)
+    for header, keys in (
+            ("| trial | dualarc | causal VQF 2.1 6D (`updateBatch`) | Fusion | Madgwick | "
+             "Mahony |", ("causal", "vqf", "fusion", "madgwick", "mahony")),
+            ("| trial | dualarc 6-axis | dualarc with the magnetometer (default) | causal VQF "
+             "6D | causal VQF 9D |", ("heading_six", "heading_nine", "heading_vqf6D",
+                                      "heading_vqf9D")),
+            ("| trial | forward `estimate` | `smooth` | `vqf.VQF(dt).updateBatch` (causal) | "
+             "`vqf.offlineVQF` |", ("causal", "smoothed", "vqf", "offline_vqf")),
+            ("| trial | forward `estimate` | `smooth` | `vqf.VQF(dt).updateBatch` | "
+             "`vqf.offlineVQF` | smooth / offlineVQF |",
+             ("causal", "smoothed", "vqf", "offline_vqf", "smooth_over_offline"))):
+        labels = ((("02 slow rotation B", "02"), ("15 fast translation A", "15"))
+                  if "smooth / offlineVQF" not in header else
+                  (("02_undisturbed_slow_rotation_B", "02"),
+                   ("15_undisturbed_fast_translation_A", "15")))
+        for label, trial in labels:
+            out += [Claim(f"est_broad_{keys[0]}_{trial}_{k}", f, _anchored(header, label),
+                          "broad_trials", f"{trial}/{k}", nth=i, **broad)
+                    for i, k in enumerate(keys)]
+    real = "| log | the one filter, 6-axis | causal VQF | Fusion |"
+    for label, trial in (("BROAD 02 slow rotation B: inclination RMSE", "02"),
+                         ("BROAD 15 fast translation A", "15")):
+        out += [Claim(f"est_real_{trial}_{k}", f, _anchored(real, label) + r"[^|]*\|",
+                      "broad_trials", f"{trial}/{k}", nth=i, **broad)
+                for i, k in enumerate(("vqf", "fusion"))]
+    out += [Claim("est_px4_inclination", f, r"GNSS\): inclination ([\d.]*\d) deg RMSE",
+                  "px4_default", "inclination_rmse_deg", needs="px4"),
+            Claim("est_px4_heading", f, r"deg RMSE, heading ([\d.]*\d) deg \(re-measured",
+                  "px4_default", "heading_rmse_deg", needs="px4"),
+            Claim("est_mag_trial15", f, r"VQF's 9D \(([\d.]*\d) against", "broad_trials",
+                  "15/heading_nine", **broad),
+            Claim("est_vqf9_trial15", f, r"VQF's 9D \([\d.]+ against ([\d.]*\d) deg\)",
+                  "broad_trials", "15/heading_vqf9D", **broad),
+            Claim("est_mag_trial02", f, r"on trial 02 better \(([\d.]*\d)", "broad_trials",
+                  "02/heading_nine", **broad),
+            Claim("est_vqf9_trial02", f, r"^against ([\d.]*\d)\)\. PX4 sample", "broad_trials",
+                  "02/heading_vqf9D", **broad),
+            Claim("est_nine_incl_02", f, r"give the same inclination, ([\d.]*\d) /", "broad_trials",
+                  "02/causal", **broad),
+            Claim("est_nine_incl_15", f, r"give the same inclination, [\d.]+ / ([\d.]*\d)\)",
+                  "broad_trials", "15/causal", **broad),
+            Claim("est_tie_ours", f, r"Trial 02 is a tie \(([\d.]*\d) against", "broad_trials",
+                  "02/causal", **broad),
+            Claim("est_tie_vqf", f, r"Trial 02 is a tie \([\d.]+ against ([\d.]*\d),",
+                  "broad_trials", "02/vqf", **broad),
+            Claim("est_15_ours", f, r"2 % below VQF \(([\d.]*\d)", "broad_trials", "15/causal",
+                  **broad),
+            Claim("est_15_vqf", f, r"^against ([\d.]*\d)\)\. Before issue 20", "broad_trials",
+                  "15/vqf", **broad)]
+    return out + _consistency_claims()
+
+
 MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "design": _design, "design_more": _design_more,
     "design_400": _pcrb_monte_carlo(400, 1, "builtin"),
@@ -1036,6 +1238,8 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "readers_speed": _readers_speed, "isa": _isa, "fault_table": _fault_table,
     "memory_10M": _memory(), "memory_2M": _memory("--samples", "2000000", "--plot", "--paths",
                                                    "cli-npz", "cli-csv", "cli-hdf5", "cli-ulog"),
+    "aircraft": _aircraft, "gnss_aiding": _gnss_aiding, "px4_default": _px4_default,
+    "consistency": _consistency(False), "consistency_smoothed": _consistency(True),
     "memory_300k": _memory("--samples", "300000", "--paths", "cli-npz", "cli-hdf5", "api-top",
                            "--plot"),
 }
@@ -1048,4 +1252,5 @@ CLAIMS: list[Claim] = [
     *_small_claims(),
     *_fault_claims(),
     *_memory_claims(),
+    *_estimators_claims(),
 ]
