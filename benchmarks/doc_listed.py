@@ -973,7 +973,7 @@ def _estimators() -> list[Listed]:
           "a range of the table above (claimed there)", numbers=r"60"),
         L(r"^plants, where every accelerometer-aided peer loses 38-68 deg", DEFINITION,
           "a range of the table above (claimed there), rounded"),
-        L(r"^does it \(the generic filter, which trusts the low-passed accelerometer, loses 52-112",
+        L(r"^does it \(the generic filter, which trusts the low-passed accelerometer, loses 43-73",
           DEFINITION, "a range of the table above (claimed there), rounded"),
         L(r"\*\*Severe turbulence \(MIL-F-8785C, probability 1e-5\)", CONFIG,
           "the turbulence's probability level and the issue's 2 deg target"),
