@@ -1226,6 +1226,218 @@ def _estimators_claims() -> list[Claim]:
     return out + _consistency_claims()
 
 
+# --------------------------------------------------------------------------- docs/plant.md
+def _trim() -> dict[str, float]:
+    """``dualarc trim --json`` with the ISA density and with the thesis's."""
+    out: dict[str, float] = {}
+    for density in ("isa", "thesis"):
+        import json
+        import subprocess
+        import sys
+
+        r = json.loads(subprocess.run([sys.executable, "-m", "dualarc", "trim", "--density",
+                                       density, "--json"], check=True, capture_output=True,
+                                      text=True).stdout)
+        for k in ("alpha_deg", "elevator_deg", "thrust_lbf", "max_residual_accel_m_s2"):
+            out[f"{density}/{k}"] = r[k]
+    return out
+
+
+def _jumps() -> dict[str, float]:
+    """The command of docs/plant.md's jump table (Phase III, severe von Karman, L = 2500 ft,
+    20 runs, seed 0, each smoothing time) and the gust w standard deviation; the consecutive
+    and second differences of the specific force, severe (the default gust) and calm."""
+    import numpy as np
+
+    from dualarc.plant.scenarios import THESIS_SCALE_LENGTH, run_scenario
+    from dualarc.plant.simulate import specific_force_jumps
+    from dualarc.plant.turbulence import TurbulenceConfig
+
+    out: dict[str, float] = {}
+    for T in (0.0, 0.01, 0.02, 0.05, 0.1):
+        cfg = TurbulenceConfig(model="von_karman", level="severe",
+                               scale_length=THESIS_SCALE_LENGTH, smoothing_time=T)
+        tr = run_scenario("phase3", turbulence=cfg, rng=np.random.default_rng(0), batch=20)
+        m = np.linalg.norm(specific_force_jumps(tr), axis=-1)[:, 1:-1]
+        key = f"{T:g}"
+        out[f"{key}/rms"], out[f"{key}/max"] = float(np.sqrt(np.mean(m**2))), float(m.max())
+        out[f"{key}/median_max"] = float(np.median(m.max(axis=1)))
+        out[f"{key}/gust_w_std"] = float(np.std(tr.gust_velocity[..., 2]))
+        if T == 0.0:
+            f = tr.specific_force
+            out["severe/diff_z"] = float(np.abs(np.diff(f[..., 2], axis=1)).max())
+            out["severe/diff2"] = float(np.abs(np.diff(f, n=2, axis=1)).max())
+    calm = run_scenario("phase3", batch=1)
+    out["calm/diff_z"] = float(np.abs(np.diff(calm.specific_force[..., 2], axis=1)).max())
+    out["calm/diff2"] = float(np.abs(np.diff(calm.specific_force, n=2, axis=1)).max())
+    out["calm/jump"] = float(np.abs(specific_force_jumps(calm)).max())
+    return out
+
+
+def _peaks(traj) -> dict[str, float]:
+    import numpy as np
+
+    w = np.degrees(np.abs(traj.omega))
+    e = np.degrees(np.abs(np.diff(traj.euler, axis=1)))
+    return {"p": float(w[..., 0].max()), "q": float(w[..., 1].max()),
+            "nz": float(traj.load_factor.max()), "dpitch": float(e[..., 1].max()),
+            "droll": float(e[..., 0].max())}
+
+
+def _scenarios() -> dict[str, float]:
+    """The thesis manoeuvres in calm air (built-in plant and JSBSim's f16): peak rates (deg/s),
+    the largest load factor (g) and change of pitch and roll in one step (deg); in severe
+    turbulence over 30 seeds (built-in): the medians of the peaks and the worst load."""
+    import numpy as np
+
+    from dualarc.plant.jsbsim_plant import fly_jsbsim
+    from dualarc.plant.scenarios import run_scenario
+
+    out: dict[str, float] = {}
+    for sc in ("phase1", "phase2", "phase3"):
+        for k, v in _peaks(run_scenario(sc)).items():
+            out[f"{sc}/{k}"] = v
+        for k, v in _peaks(fly_jsbsim(sc)).items():
+            out[f"jsbsim/{sc}/{k}"] = v
+    rng = np.random.default_rng(0)
+    runs = {sc: run_scenario(sc, turbulence=True, rng=rng, batch=30)
+            for sc in ("phase1", "phase2", "phase3")}
+    w = {sc: np.degrees(np.abs(t.omega)).max(axis=1) for sc, t in runs.items()}
+    nz = {sc: t.load_factor.max(axis=1) for sc, t in runs.items()}
+    out["severe/p"] = float(np.median(w["phase2"][:, 0]))
+    out["severe/q"] = float(np.median(w["phase1"][:, 1]))
+    out["severe/nz_low"] = float(min(np.median(nz[sc]) for sc in ("phase1", "phase3")))
+    out["severe/nz_high"] = float(max(np.median(nz[sc]) for sc in ("phase1", "phase3")))
+    out["severe/nz_worst"] = float(max(v.max() for v in nz.values()))
+    from dualarc.units import FT
+
+    gust = {sc: (np.linalg.norm(t.gust_velocity, axis=-1).max(axis=1) / FT)
+            for sc, t in runs.items()}
+    med = [float(np.median(g)) for g in gust.values()]
+    out["severe/gust_low"], out["severe/gust_high"] = min(med), max(med)
+    return out
+
+
+def _turns() -> dict[str, float]:
+    """The banked turns over the hold (30-85 s) as tests/test_scenarios.py and
+    tests/test_jsbsim_plant.py fly them: the bank's mean and range, n_z's mean and range,
+    |f| / g0's mean, the altitude change over the run, |beta|'s largest in the hold."""
+    import numpy as np
+
+    from dualarc.plant.jsbsim_plant import fly_jsbsim
+    from dualarc.plant.scenarios import run_scenario
+
+    out: dict[str, float] = {}
+    cases = [("builtin", n, t) for n in ("turn60", "turn30") for t in (False, True)]
+    cases += [("jsbsim", "turn60", False), ("jsbsim", "turn60", True),
+              ("jsbsim", "turn30", False)]
+    for plant, name, turb in cases:
+        rng = np.random.default_rng(0) if turb else None
+        if plant == "builtin":
+            tr = run_scenario(name, turbulence=turb, rng=rng)
+        else:
+            tr = fly_jsbsim(name, turbulence="severe" if turb else None, rng=rng)
+        t = tr.time
+        hold = (t >= 30.0) & (t <= 85.0)
+        phi = np.degrees(tr.euler[0, :, 0])[hold]
+        nz = tr.load_factor[0][hold]
+        f = np.linalg.norm(tr.specific_force[0], axis=-1)[hold] / G0
+        h = -tr.position_ned[0, :, 2]
+        dh = h - h[0]
+        key = f"{plant}/{name}/{'severe' if turb else 'calm'}"
+        out.update({f"{key}/bank": phi.mean(), f"{key}/bank_min": phi.min(),
+                    f"{key}/bank_max": phi.max(), f"{key}/nz": nz.mean(),
+                    f"{key}/nz_min": nz.min(), f"{key}/nz_max": nz.max(),
+                    f"{key}/f": f.mean(), f"{key}/dh_min": dh.min(), f"{key}/dh_max": dh.max(),
+                    f"{key}/beta": float(np.degrees(np.abs(tr.beta[0, hold])).max())})
+    return {k: float(v) for k, v in out.items()}
+
+
+def _bench_plant() -> dict[str, float]:
+    """``python benchmarks/bench_plant.py --json``."""
+    r = _json_run("bench_plant.py")
+    return {k: float(v) for k, v in r.items() if isinstance(v, (int, float))}
+
+
+def _plant_claims() -> list[Claim]:
+    f = "docs/plant.md"
+    out = row_claims("plant_trim_isa", f, "ISA (default)", "trim",
+                     ["isa/alpha_deg", "isa/elevator_deg", "isa/thrust_lbf"])
+    out += row_claims("plant_trim_thesis", f, "thesis 0.001496 slug/ft^3", "trim",
+                      ["thesis/alpha_deg", "thesis/elevator_deg", "thesis/thrust_lbf"])
+    out.append(Claim("plant_trim_residual", f, r"Residual accelerations are below ([\de.-]*\d)",
+                     "trim", "isa/max_residual_accel_m_s2", bound="high"))
+    for label, T in (("as generated (default)", "0"), ("`smoothing_time = 0.01 s`", "0.01"),
+                     ("`smoothing_time = 0.02 s`", "0.02"), ("`smoothing_time = 0.05 s`", "0.05"),
+                     ("`smoothing_time = 0.1 s`", "0.1")):
+        out += row_claims(f"plant_jumps_{T}", f, label, "jumps",
+                          [f"{T}/rms", f"{T}/max", f"{T}/median_max", f"{T}/gust_w_std"])
+    out += [Claim(f"plant_{k.replace('/', '_')}", f, rx, "jumps", k) for k, rx in (
+        ("severe/diff_z", r"reaches ([\d.]*\d) m/s\^2 \(z\) in severe turbulence"),
+        ("calm/diff_z", r"in severe turbulence against ([\d.]*\d) m/s\^2 from the"),
+        ("severe/diff2", r"^reaches ([\d.]*\d) m/s\^2 in turbulence against"),
+        ("calm/diff2", r"m/s\^2 in turbulence against ([\d.]*\d) m/s\^2 calm"))]
+    for label, sc, keys in (("phase1 (elevator)", "phase1", ("p", "q", "nz", "dpitch")),
+                            ("phase2 (aileron, rudder)", "phase2", ("p", "q", "nz", "droll")),
+                            ("phase3 (combined)", "phase3", ("p", "q", "nz"))):
+        out += row_claims(f"plant_scenario_{sc}", f, label, "scenarios",
+                          [f"{sc}/{k}" for k in keys])
+    out += [Claim(f"plant_{k.replace('/', '_')}", f, rx, "scenarios", k) for k, rx in (
+        ("severe/p", r"the peaks become p (\d+) deg/s"),
+        ("severe/q", r"the peaks become p \d+ deg/s, q (\d+) deg/s"),
+        ("severe/nz_low", r"^n_max ([\d.]*\d)-"),
+        ("severe/nz_high", r"^n_max [\d.]+-([\d.]*\d) g"),
+        ("severe/nz_worst", r"worst of 30 seeds ([\d.]*\d) g"),
+        ("severe/gust_low", r"gust peaks (\d+)-\d+ ft/s in the median"),
+        ("severe/gust_high", r"gust peaks \d+-(\d+) ft/s in the median"),
+        ("jsbsim/phase1/q", r"\(peaks:\s+Phase I ([\d.]*\d) deg/s"),
+        ("jsbsim/phase1/nz", r"Phase I [\d.]+ deg/s and ([\d.]*\d) g"),
+        ("jsbsim/phase2/p", r"Phase II ([\d.]*\d) deg/s roll"),
+        ("jsbsim/phase3/q", r"Phase III ([\d.]*\d) / [\d.]+ deg/s"),
+        ("jsbsim/phase3/p", r"Phase III [\d.]+ / ([\d.]*\d) deg/s"),
+        ("jsbsim/phase3/nz", r"Phase III [\d.]+ / [\d.]+ deg/s, ([\d.]*\d) g"))]
+    for label, key in (("turn60, calm", "builtin/turn60/calm"),
+                       ("turn60, severe (seed 0)", "builtin/turn60/severe"),
+                       ("turn30, calm", "builtin/turn30/calm"),
+                       ("turn30, severe (seed 0)", "builtin/turn30/severe")):
+        ranged = "severe" in key or "turn60" in key
+        keys = ([f"{key}/bank", f"{key}/bank_min", f"{key}/bank_max"] if ranged else
+                [f"{key}/bank"])
+        keys += ([f"{key}/nz", f"{key}/nz_min", f"{key}/nz_max"] if ranged else [f"{key}/nz"])
+        keys += [f"{key}/f"] + (["", "", ""] if key == "builtin/turn60/calm" else
+                                [""] if key == "builtin/turn30/calm" else [])
+        keys += [f"{key}/dh_min", f"{key}/dh_max", f"{key}/beta"]
+        pattern = (r"\| scenario \| bank \(mean, range\) \| n_z = -f_z / g0 \(mean\)[^\n]*\n"
+                   r"(?:[^\n]*\n)*?\| " + re.escape(label) + r" \|")
+        out += [Claim(f"plant_turn_{key.replace('/', '_')}[{i}]", f, pattern, "turns", k,
+                      nth=i) for i, k in enumerate(keys) if k]
+    for label, key, ranged in (("turn60, calm", "jsbsim/turn60/calm", True),
+                               ("turn60, severe Milspec (`rng=default_rng(0)`)",
+                                "jsbsim/turn60/severe", True),
+                               ("turn30, calm", "jsbsim/turn30/calm", False)):
+        keys = ([f"{key}/bank", f"{key}/bank_min", f"{key}/bank_max"] if ranged else
+                [f"{key}/bank"])
+        keys += [f"{key}/nz", f"{key}/f", f"{key}/dh_min", f"{key}/dh_max", f"{key}/beta"]
+        pattern = (r"\| scenario \| bank \(mean, range\) \| n_z \(mean\)[^\n]*\n"
+                   r"(?:[^\n]*\n)*?\| " + re.escape(label) + r" \|")
+        out += [Claim(f"plant_turn_{key.replace('/', '_')}[{i}]", f, pattern, "turns", k,
+                      nth=i) for i, k in enumerate(keys)]
+    t = {"tolerance": 0.4}
+    out += [Claim(f"plant_speed_{k}", f, rx, "bench_plant", k, **t) for k, rx in (
+        ("single_run_s", r"the record, takes ([\d.]*\d) ms"),
+        ("single_run_rtf", r"ms \(real-time factor about (\d+)\)"),
+        ("single_run_plant_only_s", r"the plant loop alone ([\d.]*\d) ms"),
+        ("single_run_plant_only_rtf", r"the plant loop alone [\d.]+ ms \(about (\d+)x\)"),
+        ("batch100_s", r"a batch of 100 runs ([\d.]*\d) s"),
+        ("batch100_aggregate_rtf", r"\(aggregate (\d+)x\)"),
+        ("jsbsim_f16_s", r"flies 10 s in (\d+) ms"),
+        ("jsbsim_f16_rtf", r"ms \(about (\d+)x, at its default"),
+        ("jsbsim_f16_with_reads_s", r"^(\d+) ms while reading a truth record"),
+        ("jsbsim_f16_with_reads_rtf", r"each step \((\d+)x\)"),
+        ("ratio_single_rtf_to_jsbsim", r"our single run is about ([\d.]*\d)x JSBSim's"))]
+    return out
+
+
 MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "design": _design, "design_more": _design_more,
     "design_400": _pcrb_monte_carlo(400, 1, "builtin"),
@@ -1239,6 +1451,8 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "memory_10M": _memory(), "memory_2M": _memory("--samples", "2000000", "--plot", "--paths",
                                                    "cli-npz", "cli-csv", "cli-hdf5", "cli-ulog"),
     "aircraft": _aircraft, "gnss_aiding": _gnss_aiding, "px4_default": _px4_default,
+    "trim": _trim, "jumps": _jumps, "scenarios": _scenarios, "turns": _turns,
+    "bench_plant": _bench_plant,
     "consistency": _consistency(False), "consistency_smoothed": _consistency(True),
     "memory_300k": _memory("--samples", "300000", "--paths", "cli-npz", "cli-hdf5", "api-top",
                            "--plot"),
@@ -1253,4 +1467,5 @@ CLAIMS: list[Claim] = [
     *_fault_claims(),
     *_memory_claims(),
     *_estimators_claims(),
+    *_plant_claims(),
 ]

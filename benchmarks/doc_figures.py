@@ -37,8 +37,9 @@ __all__ = ["DOCUMENTS", "UNITS", "Figure", "documents", "figures", "masked", "ma
 #: The documents whose figures are audited (relative to the repository root; globbed).
 DOCUMENTS = ("README.md", "docs/*.md")
 
-#: A number: not a digit of a word, an exponent (``m/s^2``) or a name (``SHA-256``).
-NUMBER = re.compile(r"(?<![\w.\\/#$^])(?<![A-Za-z]-)(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d+)?"
+#: A number: not a digit of a word, an exponent (``m/s^2``) or a name (``SHA-256``); the end of
+#: a range ``a..b`` is one.
+NUMBER = re.compile(r"(?<![\w\\/#$^])(?<![^.]\.)(?<![A-Za-z]-)(?:\d{1,3}(?:,\d{3})+|\d+)(?:\.\d+)?"
                     r"(?:[eE][-+]?\d+)?(?![\dA-Za-wyz_]|x\w|\.\d)")
 #: Units that make a number a figure (what follows it, after an optional space).
 UNITS = (

@@ -24,8 +24,10 @@ __all__ = ["KINDS", "NUMBER", "Audit", "Claim", "Listed", "audit", "coverage_rep
            "md_values", "not_regenerated", "row_claims", "table_claims"]
 
 #: A number as a claim reads it: a sign (not after a digit: ``0.55-1.67`` is a range), thousands
-#: separators, a point, an exponent; not a digit of a word or of an exponent (``m/s^2``).
-NUMBER = re.compile(r"(?:(?<![\w^.)\]])[-+])?(?<![\w^.])(?:\d{1,3}(?:,\d{3})+(?!\d)|\d+)"
+#: separators, a point, an exponent; not a digit of a word or of an exponent (``m/s^2``); the
+#: end of a range ``a..b`` is a number.
+NUMBER = re.compile(r"(?:(?<![\w^.)\]])[-+]|(?<=\.\.)[-+])?(?<![\w^])(?<![^.]\.)"
+                    r"(?:\d{1,3}(?:,\d{3})+(?!\d)|\d+)"
                     r"(?:\.\d+)?(?:[eE][-+]?\d+)?")
 
 #: What a listed figure is, and what the coverage report says of it.
