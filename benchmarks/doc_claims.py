@@ -1299,22 +1299,24 @@ def _scenarios() -> dict[str, float]:
             out[f"{sc}/{k}"] = v
         for k, v in _peaks(fly_jsbsim(sc)).items():
             out[f"jsbsim/{sc}/{k}"] = v
-    rng = np.random.default_rng(0)
-    runs = {sc: run_scenario(sc, turbulence=True, rng=rng, batch=30)
-            for sc in ("phase1", "phase2", "phase3")}
-    w = {sc: np.degrees(np.abs(t.omega)).max(axis=1) for sc, t in runs.items()}
-    nz = {sc: t.load_factor.max(axis=1) for sc, t in runs.items()}
-    out["severe/p"] = float(np.median(w["phase2"][:, 0]))
-    out["severe/q"] = float(np.median(w["phase1"][:, 1]))
-    out["severe/nz_low"] = float(min(np.median(nz[sc]) for sc in ("phase1", "phase3")))
-    out["severe/nz_high"] = float(max(np.median(nz[sc]) for sc in ("phase1", "phase3")))
-    out["severe/nz_worst"] = float(max(v.max() for v in nz.values()))
     from dualarc.units import FT
 
-    gust = {sc: (np.linalg.norm(t.gust_velocity, axis=-1).max(axis=1) / FT)
-            for sc, t in runs.items()}
-    med = [float(np.median(g)) for g in gust.values()]
-    out["severe/gust_low"], out["severe/gust_high"] = min(med), max(med)
+    peaks: dict[str, list] = {}
+    for sc in ("phase1", "phase2", "phase3"):
+        for seed in range(30):  # one run per seed, seeds 0-29
+            t = run_scenario(sc, turbulence=True, rng=np.random.default_rng(seed))
+            peaks.setdefault(sc, []).append((
+                *np.degrees(np.abs(t.omega[0])).max(axis=0)[:2], t.load_factor.max(),
+                *(np.abs(t.gust_velocity[0]).max(axis=0) / FT)))
+    arr = {sc: np.array(v) for sc, v in peaks.items()}
+    med = {sc: np.median(a, axis=0) for sc, a in arr.items()}
+    out["severe/p"] = float(med["phase2"][0])
+    out["severe/q"] = float(med["phase1"][1])
+    out["severe/nz_low"] = float(min(med[sc][2] for sc in ("phase1", "phase3")))
+    out["severe/nz_high"] = float(max(med[sc][2] for sc in ("phase1", "phase3")))
+    out["severe/nz_worst"] = float(max(a[:, 2].max() for a in arr.values()))
+    gusts = np.concatenate([med[sc][3:] for sc in med])
+    out["severe/gust_low"], out["severe/gust_high"] = float(gusts.min()), float(gusts.max())
     return out
 
 
@@ -1354,9 +1356,13 @@ def _turns() -> dict[str, float]:
 
 
 def _bench_plant() -> dict[str, float]:
-    """``python benchmarks/bench_plant.py --json``."""
+    """``python benchmarks/bench_plant.py --json`` (the one-run times in ms)."""
     r = _json_run("bench_plant.py")
-    return {k: float(v) for k, v in r.items() if isinstance(v, (int, float))}
+    out = {k: float(v) for k, v in r.items() if isinstance(v, (int, float))}
+    for k in ("single_run_s", "single_run_plant_only_s", "jsbsim_f16_s",
+              "jsbsim_f16_with_reads_s"):
+        out[k[:-2] + "_ms"] = out[k] * 1e3
+    return out
 
 
 def _plant_claims() -> list[Claim]:
@@ -1383,13 +1389,13 @@ def _plant_claims() -> list[Claim]:
         out += row_claims(f"plant_scenario_{sc}", f, label, "scenarios",
                           [f"{sc}/{k}" for k in keys])
     out += [Claim(f"plant_{k.replace('/', '_')}", f, rx, "scenarios", k) for k, rx in (
-        ("severe/p", r"the peaks become p (\d+) deg/s"),
-        ("severe/q", r"the peaks become p \d+ deg/s, q (\d+) deg/s"),
-        ("severe/nz_low", r"^n_max ([\d.]*\d)-"),
-        ("severe/nz_high", r"^n_max [\d.]+-([\d.]*\d) g"),
-        ("severe/nz_worst", r"worst of 30 seeds ([\d.]*\d) g"),
-        ("severe/gust_low", r"gust peaks (\d+)-\d+ ft/s in the median"),
-        ("severe/gust_high", r"gust peaks \d+-(\d+) ft/s in the median"),
+        ("severe/p", r"the peaks become\s+p (\d+) deg/s"),
+        ("severe/q", r"the peaks become\s+p \d+ deg/s, q (\d+) deg/s"),
+        ("severe/nz_low", r"q \d+ deg/s and n_max ([\d.]*\d)-"),
+        ("severe/nz_high", r"q \d+ deg/s and n_max [\d.]+-([\d.]*\d) g"),
+        ("severe/nz_worst", r"worst of the 30: ([\d.]*\d) g"),
+        ("severe/gust_low", r"gust peaks' medians\s+are (\d+)-\d+ ft/s"),
+        ("severe/gust_high", r"gust peaks' medians\s+are \d+-(\d+) ft/s"),
         ("jsbsim/phase1/q", r"\(peaks:\s+Phase I ([\d.]*\d) deg/s"),
         ("jsbsim/phase1/nz", r"Phase I [\d.]+ deg/s and ([\d.]*\d) g"),
         ("jsbsim/phase2/p", r"Phase II ([\d.]*\d) deg/s roll"),
@@ -1424,15 +1430,15 @@ def _plant_claims() -> list[Claim]:
                       nth=i) for i, k in enumerate(keys)]
     t = {"tolerance": 0.4}
     out += [Claim(f"plant_speed_{k}", f, rx, "bench_plant", k, **t) for k, rx in (
-        ("single_run_s", r"the record, takes ([\d.]*\d) ms"),
+        ("single_run_ms", r"the record, takes ([\d.]*\d) ms"),
         ("single_run_rtf", r"ms \(real-time factor about (\d+)\)"),
-        ("single_run_plant_only_s", r"the plant loop alone ([\d.]*\d) ms"),
+        ("single_run_plant_only_ms", r"the plant loop alone ([\d.]*\d) ms"),
         ("single_run_plant_only_rtf", r"the plant loop alone [\d.]+ ms \(about (\d+)x\)"),
         ("batch100_s", r"a batch of 100 runs ([\d.]*\d) s"),
         ("batch100_aggregate_rtf", r"\(aggregate (\d+)x\)"),
-        ("jsbsim_f16_s", r"flies 10 s in (\d+) ms"),
+        ("jsbsim_f16_ms", r"flies 10 s in (\d+) ms"),
         ("jsbsim_f16_rtf", r"ms \(about (\d+)x, at its default"),
-        ("jsbsim_f16_with_reads_s", r"^(\d+) ms while reading a truth record"),
+        ("jsbsim_f16_with_reads_ms", r"^(\d+) ms while reading a truth record"),
         ("jsbsim_f16_with_reads_rtf", r"each step \((\d+)x\)"),
         ("ratio_single_rtf_to_jsbsim", r"our single run is about ([\d.]*\d)x JSBSim's"))]
     return out
