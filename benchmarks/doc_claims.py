@@ -1444,6 +1444,69 @@ def _plant_claims() -> list[Claim]:
     return out
 
 
+# --------------------------------------------------------------------------- docs/array-rates.md
+GRADE_LABELS = {"thesis": "thesis", "Table 4.32 A": "adxrs450-adxl326-a",
+                "Table 4.32 B": "adxrs450-adxl326-b", "Table 4.32 C": "adxrs450-adxl326-c"}
+
+
+def _array_bounds() -> dict[str, float]:
+    """The design study's bounds (``dualarc.design.array_study``, as ``bias_study`` computes
+    them): the dual arc's x-bias bound after 10 s of a sustained rate per grade and baseline
+    and the gyro-at-rest bound (deg/s), and the break-even baselines (m) of ``sqrt(2)`` and
+    of 10 % per manoeuvre and grade (Phase III per axis)."""
+    from dualarc.design import array_study as S
+
+    out: dict[str, float] = {}
+    radii = {"3 in": S.RADII_M[0], "6 in": S.RADII_M[1], "12 in": S.RADII_M[2], "0.5 m": 0.5,
+             "1 m": 1.0, "2 m": 2.0, "4 m": 4.0}
+    trajs = {w: S.rate_manoeuvre(w, 10.0) for w in (0.1, 0.3, 1.0)}
+    for label, grade in GRADE_LABELS.items():
+        for w, tr in trajs.items():
+            for name, L in radii.items():
+                b = S.crb_for(tr, S.study_geometry("arc", L), grade)
+                out[f"crb/{w:g}/{label}/{name}"] = float(b.std[-1][0] / DEG)
+                out[f"crb/{w:g}/{label}/rest"] = float(b.rest_std[-1] / DEG)
+    p3 = S._phase3() if hasattr(S, "_phase3") else None
+    for label in ("thesis", "Table 4.32 A", "Table 4.32 C"):
+        grade = GRADE_LABELS[label]
+        for w, tr in trajs.items():
+            out[f"breakeven/{w:g}/{label}"] = S.breakeven_radius("arc", grade, tr)
+            out[f"breakeven10/{w:g}/{label}"] = S.breakeven_radius("arc", grade, tr, 1.1)
+        if p3 is not None:
+            for a in range(3):
+                out[f"breakeven/phase3/{label}/{a}"] = S.breakeven_radius("arc", grade, p3,
+                                                                          axis=a)
+    return out
+
+
+def _array_claims() -> list[Claim]:
+    f = "docs/array-rates.md"
+    out: list[Claim] = []
+    radii = ("3 in", "6 in", "12 in", "0.5 m", "1 m", "2 m", "4 m")
+    for w, label in (("0.1", "thesis"), ("0.3", "thesis"), ("1", "thesis"),
+                     ("0.3", "Table 4.32 A"), ("0.3", "Table 4.32 B"), ("0.3", "Table 4.32 C")):
+        keys = [f"crb/{w}/{label}/{r}" for r in radii] + [f"crb/{w}/{label}/rest"]
+        pattern = r"^\| " + re.escape(f"{w} rad/s | {label}") + r" \|"
+        out += [Claim(f"array_crb_{w}_{label.replace(' ', '_')}[{i}]", f, pattern,
+                      "array_bounds", k, nth=i) for i, k in enumerate(keys)]
+    for w, row in (("1", "sustained 1 rad/s, 10 s"), ("0.3", "sustained 0.3 rad/s, 10 s"),
+                   ("0.1", "sustained 0.1 rad/s, 10 s")):
+        keys = []
+        for label in ("thesis", "Table 4.32 A", "Table 4.32 C"):
+            keys += [f"breakeven/{w}/{label}", f"breakeven10/{w}/{label}"]
+        pattern = r"^\| " + re.escape(row) + r" \|"
+        # the first row's thesis cell reads "2.6 m (10 %: 7.1 m)": its "10" is not claimed
+        nth = [0, 2, 3, 4, 5, 6] if w == "1" else [0, 1, 2, 3, 4, 5]
+        out += [Claim(f"array_breakeven_{w}[{i}]", f, pattern, "array_bounds", k, nth=n)
+                for i, (k, n) in enumerate(zip(keys, nth, strict=True))]
+    keys = [f"breakeven/phase3/{label}/{a}" for label in ("thesis", "Table 4.32 A",
+                                                           "Table 4.32 C") for a in range(3)]
+    pattern = r"^\| Phase III, 10 s \(x / y / z\) \|"
+    out += [Claim(f"array_breakeven_phase3[{i}]", f, pattern, "array_bounds", k, nth=i,
+                  tolerance=0.05) for i, k in enumerate(keys)]
+    return out
+
+
 MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "design": _design, "design_more": _design_more,
     "design_400": _pcrb_monte_carlo(400, 1, "builtin"),
@@ -1458,7 +1521,7 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
                                                    "cli-npz", "cli-csv", "cli-hdf5", "cli-ulog"),
     "aircraft": _aircraft, "gnss_aiding": _gnss_aiding, "px4_default": _px4_default,
     "trim": _trim, "jumps": _jumps, "scenarios": _scenarios, "turns": _turns,
-    "bench_plant": _bench_plant,
+    "bench_plant": _bench_plant, "array_bounds": _array_bounds,
     "consistency": _consistency(False), "consistency_smoothed": _consistency(True),
     "memory_300k": _memory("--samples", "300000", "--paths", "cli-npz", "cli-hdf5", "api-top",
                            "--plot"),
@@ -1474,4 +1537,5 @@ CLAIMS: list[Claim] = [
     *_memory_claims(),
     *_estimators_claims(),
     *_plant_claims(),
+    *_array_claims(),
 ]
