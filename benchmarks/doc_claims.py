@@ -1174,7 +1174,7 @@ def _estimators_claims() -> list[Claim]:
                        label_map=AIRCRAFT_ROWS)
     out += table_claims("est_gnss_aiding", f, "| case | grav F | grav S | air F | air S | "
                         "gnss F | gnss S |", "gnss_aiding", root, slow=True)
-    for header, keys in (
+    for t, (header, keys) in enumerate((
             ("| trial | dualarc | causal VQF 2.1 6D (`updateBatch`) | Fusion | Madgwick | "
              "Mahony |", ("causal", "vqf", "fusion", "madgwick", "mahony")),
             ("| trial | dualarc 6-axis | dualarc with the magnetometer (default) | causal VQF "
@@ -1184,13 +1184,13 @@ def _estimators_claims() -> list[Claim]:
              "`vqf.offlineVQF` |", ("causal", "smoothed", "vqf", "offline_vqf")),
             ("| trial | forward `estimate` | `smooth` | `vqf.VQF(dt).updateBatch` | "
              "`vqf.offlineVQF` | smooth / offlineVQF |",
-             ("causal", "smoothed", "vqf", "offline_vqf", "smooth_over_offline"))):
+             ("causal", "smoothed", "vqf", "offline_vqf", "smooth_over_offline")))):
         labels = ((("02 slow rotation B", "02"), ("15 fast translation A", "15"))
                   if "smooth / offlineVQF" not in header else
                   (("02_undisturbed_slow_rotation_B", "02"),
                    ("15_undisturbed_fast_translation_A", "15")))
         for label, trial in labels:
-            out += [Claim(f"est_broad_{keys[0]}_{trial}_{k}", f, _anchored(header, label),
+            out += [Claim(f"est_broad_table{t}_{trial}_{k}", f, _anchored(header, label),
                           "broad_trials", f"{trial}/{k}", nth=i, **broad)
                     for i, k in enumerate(keys)]
     real = "| log | the one filter, 6-axis | causal VQF | Fusion |"
