@@ -7,8 +7,9 @@ numbers)::
     python benchmarks/refresh_docs.py --slow              # also the default job's timings
     python benchmarks/refresh_docs.py --only broad_02_6axis_inclination,filter_speed_loop
     python benchmarks/refresh_docs.py --list              # the registry, nothing run
+    python benchmarks/refresh_docs.py --coverage          # which figures no claim covers
 
-Every claim of :data:`CLAIMS` is a file, a regular expression that finds the number in the
+Every claim of :data:`CLAIMS` (here and in ``doc_claims.py``) is a file, a regular expression that finds the number in the
 file's text (its first group, or the ``nth`` number after the match on that line), and a
 measurement (:data:`MEASURES`: a function returning a dict of values, run once and shared by
 the claims that quote it) with the key of its value.  A claim is ``ok`` when the measured
@@ -17,7 +18,20 @@ value agrees with the claimed one at the precision it is printed with (``5.77`` 
 ``MISSING`` when the expression no longer finds the number (the text changed: update the
 registry); ``skipped`` when the data it needs are absent (``DUALARC_SHARED_DATA``) or it is
 ``slow`` without ``--slow``.  Printed per claim: ``file:line``, the name, claimed, measured
-and the status.  The exit status is 1 when any claim is STALE or MISSING, else 0.
+and the status; a range's end (``0.55-1.67 s`` over several runs, ``bound``) agrees when one
+measurement is not beyond it by more than ``tolerance``.  The exit status is 1 when any claim
+is STALE or MISSING, else 0.  Then every figure that no command regenerates, or that one
+regenerates but no claim compares yet, is printed with its reason (grouped by entry).
+
+``--coverage`` measures nothing: it finds every **figure** of README.md and docs/*.md
+(``doc_figures.py``: a decimal, a number with a unit or a number in a table's data row, in
+the prose, not in code, not a reference, a version, a date or a list marker) and puts each
+under the claim that re-measures it, or under the first entry of :data:`LISTED`
+(``doc_listed.py``) that covers it, with its kind (``doc_registry.KINDS``: the thesis's
+published value, a configuration value, an example, a definition or arithmetic, a reference,
+asserted by a named test, not compared, not regenerated) and its reason.  A figure neither
+claimed nor listed is UNCOVERED, and so is an entry that covers no figure (its text changed):
+both make the exit status 1, and ``tests/test_refresh_docs.py`` fails on them.
 """
 
 from __future__ import annotations

@@ -166,3 +166,48 @@ def test_every_figure_of_the_documents_is_claimed_or_listed_with_its_reason():
     assert not a.uncovered, G.coverage_report(a)
     assert not a.unused_entries, G.coverage_report(a)
     assert len(a.claims) > sum(e.kind == "not regenerated" for e in a.listed.values())
+
+
+def test_a_range_end_agrees_when_one_measurement_is_inside_it_within_the_tolerance():
+    assert R.agrees_bound("0.55", 0.40, 0.4, "low") and not R.agrees_bound("0.55", 0.30, 0.4,
+                                                                           "low")
+    assert R.agrees_bound("1.67", 2.2, 0.4, "high") and not R.agrees_bound("1.67", 2.4, 0.4,
+                                                                           "high")
+    assert not R.agrees_bound("1e-14", float("nan"), None, "high")
+    assert R.agrees_bound("1e-14", 1.8e-15, None, "high")
+
+
+def test_a_number_is_read_with_its_sign_its_separators_and_a_range_s_ends():
+    got = [m.group() for m in G.NUMBER.finditer(
+        "0.55-1.67 s, -0.28 [-0.30, +0.27], 10,000 runs, m/s^2, 60.18 (59.86..60.79), x.5")]
+    assert got == ["0.55", "1.67", "-0.28", "-0.30", "+0.27", "10,000", "60.18", "59.86",
+                   "60.79"]
+    assert R.agrees("10,000", 10000.4, None)
+
+
+def test_a_benchmark_table_is_compared_number_by_number_with_the_document_s(tmp_path):
+    (tmp_path / "d.md").write_text(
+        "| case | a | b |\n|---|---|---|\n| calm | 1.5 / 2.5 | 3 |\n| turbulent | 4.25 | 7 |\n"
+        "\n| case | a |\n|---|---|\n| calm | 9.9 |\n")
+    printed = ["| case | a | b |", "|---|---|---|", "| calm air | 1.52 / 2.47 | 3.6 |",
+               "| turbulent | 4.25 | 7 |"]
+    values = G.md_values(printed, label_map={"calm air": "calm"})
+    assert values == {"calm#0": 1.52, "calm#1": 2.47, "calm#2": 3.6, "turbulent#0": 4.25,
+                      "turbulent#1": 7.0}
+    claims = G.table_claims("t", "d.md", "| case | a | b |", "m", tmp_path)
+    assert [(c.name, R.locate(c, tmp_path)) for c in claims] == [
+        ("t[calm][0]", (3, "1.5")), ("t[calm][1]", (3, "2.5")), ("t[calm][2]", (3, "3")),
+        ("t[turbulent][0]", (4, "4.25")), ("t[turbulent][1]", (4, "7"))]
+    status = [r.status for r in R.check(claims, tmp_path, {"m": lambda: values})]
+    assert status == ["ok", "ok", "STALE", "ok", "ok"]  # 3 stands for 2.5-3.5; 3.6 measured
+
+
+def test_a_listed_entry_can_cover_one_column_of_a_table_only(tmp_path):
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "README.md").write_text(
+        "| fault | threshold | result |\n|---|---|---|\n| spike \\| jump | 3 rad/s | 5.6 deg |\n")
+    figs = {f.text: f for f in F.figures(tmp_path)}
+    assert G.cell_of(figs["3"]) == 1 and G.cell_of(figs["5.6"]) == 2
+    entry = G.Listed("README.md", r"^\| fault \|", "config", "thresholds", by="table", column=1)
+    a = G.audit(tmp_path, [], [entry])
+    assert [f.text for f in a.listed] == ["3"] and [f.text for f in a.uncovered] == ["5.6"]
