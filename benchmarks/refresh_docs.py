@@ -12,9 +12,9 @@ numbers)::
 Every claim of :data:`CLAIMS` (here and in ``doc_claims.py``) is a file, a regular expression
 that finds the number in the file's text (its first group, or the ``nth`` number after the
 match on that line), and a measurement (:data:`MEASURES`: a function returning a dict of
-values, run once and shared by the claims that quote it) with the key of its value.  A claim is ``ok`` when the measured
-value agrees with the claimed one at the precision it is printed with (``5.77`` agrees with
-5.765-5.775), or within ``tolerance`` (relative) for timings; ``STALE`` otherwise;
+values, run once and shared by the claims that quote it) with the key of its value.  A claim
+is ``ok`` when the measured value agrees with the claimed one at the precision it is printed
+with (``5.77`` agrees with 5.765-5.775), or within ``tolerance`` (relative) for timings; ``STALE`` otherwise;
 ``MISSING`` when the expression no longer finds the number (the text changed: update the
 registry); ``skipped`` when the data it needs are absent (``DUALARC_SHARED_DATA``) or it is
 ``slow`` without ``--slow``.  Printed per claim: ``file:line``, the name, claimed, measured
