@@ -9,14 +9,25 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from doc_registry import NUMBER, Claim, row_claims
 
-__all__ = ["CLAIMS", "MEASURES"]
+__all__ = ["CLAIMS", "MEASURES", "shared_data"]
 
 DEG = math.pi / 180.0
 G0 = 9.80665
+
+
+def shared_data() -> Path:
+    """The shared data folder (``DUALARC_SHARED_DATA``, else ``../shared/data`` beside the
+    repository), as the benchmarks find it."""
+    import os
+
+    env = os.environ.get("DUALARC_SHARED_DATA")
+    return Path(env) if env else (Path(__file__).resolve().parents[1] / ".." / "shared" /
+                                  "data").resolve()
 
 
 # --------------------------------------------------------------------------- docs/design.md
@@ -790,7 +801,7 @@ def _broad_trials() -> dict[str, float]:
     from dualarc.readers import broad_rmse, heading_rmse, read_broad
 
     out: dict[str, float] = {}
-    folder = _bench("bench_accuracy")._data_dir() / "broad"
+    folder = shared_data() / "broad"
     for name, key in (("02_undisturbed_slow_rotation_B", "02"),
                       ("15_undisturbed_fast_translation_A", "15")):
         log = read_broad(folder / f"{name}.hdf5")
@@ -1111,7 +1122,7 @@ def _px4_default() -> dict[str, float]:
     from dualarc.estimators import filter as F
     from dualarc.readers import attitude_metrics, read_px4
 
-    log = read_px4(_bench("bench_accuracy")._data_dir() / "px4" / "sample.ulg")
+    log = read_px4(shared_data() / "px4" / "sample.ulg")
     return attitude_metrics(F.estimate(log), log)
 
 
@@ -1466,16 +1477,16 @@ def _array_bounds() -> dict[str, float]:
                 b = S.crb_for(tr, S.study_geometry("arc", L), grade)
                 out[f"crb/{w:g}/{label}/{name}"] = float(b.std[-1][0] / DEG)
                 out[f"crb/{w:g}/{label}/rest"] = float(b.rest_std[-1] / DEG)
-    p3 = S._phase3() if hasattr(S, "_phase3") else None
+    from dualarc.plant.scenarios import run_scenario
+
+    p3 = run_scenario("phase3")  # the study's Phase III (array_study's own, calm, one run)
     for label in ("thesis", "Table 4.32 A", "Table 4.32 C"):
         grade = GRADE_LABELS[label]
         for w, tr in trajs.items():
             out[f"breakeven/{w:g}/{label}"] = S.breakeven_radius("arc", grade, tr)
             out[f"breakeven10/{w:g}/{label}"] = S.breakeven_radius("arc", grade, tr, 1.1)
-        if p3 is not None:
-            for a in range(3):
-                out[f"breakeven/phase3/{label}/{a}"] = S.breakeven_radius("arc", grade, p3,
-                                                                          axis=a)
+        for a in range(3):  # Phase III per axis
+            out[f"breakeven/phase3/{label}/{a}"] = S.breakeven_radius("arc", grade, p3, axis=a)
     return out
 
 
