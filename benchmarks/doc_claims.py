@@ -419,13 +419,10 @@ def _sf_std() -> dict[str, float]:
 
 
 def _montecarlo(runs: int) -> Callable[[], dict[str, float]]:
-    """``python benchmarks/bench_montecarlo.py --runs N --single 0 --json`` (the sweep
-    engine's figure too for 1,000 runs)."""
+    """``python benchmarks/bench_montecarlo.py --runs N --single 0 --no-sweep --json``, the
+    commands of docs/scale.md's table."""
     def measure() -> dict[str, float]:
-        argv = ["bench_montecarlo.py", "--runs", str(runs), "--single", "0"]
-        if runs > 1000:
-            argv.append("--no-sweep")
-        r = _json_run(*argv)
+        r = _json_run("bench_montecarlo.py", "--runs", str(runs), "--single", "0", "--no-sweep")
         out = {k: float(v) for k, v in r.items() if isinstance(v, (int, float))}
         out["bytes_per_run_mb"] = r["bytes_per_run_held"] / 1e6
         out["all_held_gb"] = r["bytes_per_run_held"] * runs / 1e9
@@ -702,6 +699,8 @@ def _study_claims() -> list[Claim]:
              ["dead_reckoning/phase1/calm/position_z_error/max_abs"]),
     ]
     out += _plant_rows()
+    out.append(Claim("study_ekf_remeasured", f, r"^`31a5b30`, reads ([\d.]*\d) deg",
+                     "default_study", "ekf/phase1/calm/pitch_error/max_abs"))
     stored = "stored_as_published"
     out += [Claim(f"study_stored_{i}", f, rx, stored, k) for i, (k, rx) in enumerate((
         ("confirmation/4.41", r"within 1\.5 in the search only: ([\d.]*\d)\s+on the fresh"),

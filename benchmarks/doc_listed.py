@@ -224,6 +224,8 @@ def _study() -> list[Listed]:
         L(r"its rows within a factor 1\.5 and its worst", CONFIG, FACTOR),
         L(r"with a badge: within 1\.5, outside 1\.5", CONFIG, FACTOR),
         L(r"^below 1e-10: exactly zero error", CONFIG, "the report's round-off threshold"),
+        L(r"re-measures the column: the EKF's Phase I pitch maximum, 0\.017 deg at",
+          NOT_REGENERATED, history),
         L(r"^compared and both worst factors \(Table 4\.8 in a Phase I run; 4\.14", REFERENCE,
           "the thesis's table numbers"),
         L(r"names 4\.41, within 1\.5 in the search only", REFERENCE,
