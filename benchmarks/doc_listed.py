@@ -1284,7 +1284,9 @@ def _plant() -> list[Listed]:
           "tests/test_jsbsim_plant.py integrates the record's rates (its bound)"),
         L(r"WGS84 Earth: its local gravity at 20,000 ft is 9\.7615 m/s\^2", NOT_REGENERATED,
           "JSBSim's gravity as its record gave it when written (docs/design.md's claim "
-          "design_jsbsim_8 measures its value on Phase III)"),
+          "design_jsbsim_8 measures its value on Phase III)", numbers=r"9\.7615"),
+        L(r"WGS84 Earth: its local gravity at 20,000 ft is", CONFIG, "the trim altitude",
+          numbers=r"20,000"),
         L(r"^2\.5 times its information bound there\)", NOT_REGENERATED,
           "the retired MEKF with standard gravity on JSBSim (issue 19)"),
         L(r"the turns' default `duration` is their 100 s", CONFIG, turn),
