@@ -894,8 +894,8 @@ def _small_claims() -> list[Claim]:
                   "isa", "alt_0.001496", tolerance=0.05),
             Claim("readers_dataflash", f, r"parses every message in Python\) in ([\d.]*\d) s",
                   "readers_speed", "dataflash_s", **t),
-            Claim("readers_bag", f, r"MagneticField\s+messages in ([\d.]*\d) s", "readers_speed",
-                  "bag_s", **t)]
+            Claim("readers_bag", f, r"MagneticField\s+messages in ([\d.]*\d) s \(re-measured",
+                  "readers_speed", "bag_s", **t)]
 
 
 # --------------------------------------------------------------------------- docs/reliability.md
