@@ -1001,8 +1001,8 @@ def _estimators() -> list[Listed]:
         L(r"^the true acceleration 0\.063\. Pitch in the 60 deg bank stays at 0\.33 deg",
           NOT_COMPARED, limits),
         L(r"^0\.16 deg there\)\. The results do not depend on the heading", NOT_COMPARED, limits),
-        L(r"^by 90 and 200 deg gives the same pitch and roll to 1e-6 deg", TESTED,
-          "the heading-independence test (tests/test_filter_rotation.py) asserts 1e-6 deg"),
+        L(r"^by 90 and 200 deg gives the same pitch and roll to 1e-6 rad", TESTED,
+          "tests/test_filter.py::test_gnss_mode_is_heading_independent asserts atol=1e-6 rad"),
         L(r"^On a shared 2-core machine, one run; timings move by 20-40 % with the load",
           NOT_REGENERATED, "the spread of the speeds on the shared machine, seen over reruns"),
         L(r"^The first call compiles the kernel \(51 s and 56 s in two cold default jobs",
@@ -1283,7 +1283,8 @@ def _plant() -> list[Listed]:
         L(r"^20,000 ft, flies the three manoeuvre types", THESIS, cond),
         L(r"returns the same `Trajectory` record at 100 Hz", CONFIG, "the record's rate"),
         L(r"^0\.016 deg over 10 s; its specific force is its forces over its mass", TESTED,
-          "tests/test_jsbsim_plant.py integrates the record's rates (its bound)"),
+          "printed by python -m pytest -s tests/test_jsbsim_plant.py (the test integrates the "
+          "record's rates and asserts under 0.03 deg)"),
         L(r"WGS84 Earth: its local gravity at 20,000 ft is 9\.7615 m/s\^2", NOT_REGENERATED,
           "JSBSim's gravity as its record gave it when written (docs/design.md's claim "
           "design_jsbsim_8 measures its value on Phase III)", numbers=r"9\.7615"),
