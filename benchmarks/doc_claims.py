@@ -317,17 +317,23 @@ def _bench(name: str):
     return importlib.import_module(name)
 
 
+#: Runs its arguments as a command from a small process of its own: Linux keeps a process's
+#: peak resident memory (``ru_maxrss``) across ``execve``, so a benchmark started straight
+#: from this process (large by then) would report this process's peak as its own.
+LAUNCHER = "import subprocess, sys; sys.exit(subprocess.run(sys.argv[1:]).returncode)"
+
+
 def _json_run(*argv: str) -> dict[str, Any]:
-    """A benchmark run as a command, its ``--json`` output parsed (its own process: its peak
-    memory is its own)."""
+    """A benchmark run as a command, its ``--json`` output parsed; started through
+    :data:`LAUNCHER`, so that its peak memory is its own."""
     import json
     import subprocess
     import sys
     from pathlib import Path
 
-    out = subprocess.run([sys.executable, str(Path(__file__).resolve().parent / argv[0]),
-                          *argv[1:], "--json"], check=True, capture_output=True,
-                         text=True).stdout
+    out = subprocess.run([sys.executable, "-c", LAUNCHER, sys.executable,
+                          str(Path(__file__).resolve().parent / argv[0]), *argv[1:], "--json"],
+                         check=True, capture_output=True, text=True).stdout
     return json.loads(out)
 
 
@@ -942,9 +948,9 @@ def _memory(*argv: str) -> Callable[[], dict[str, float]]:
         import sys
         from pathlib import Path
 
-        text = subprocess.run([sys.executable, str(Path(__file__).resolve().parent /
-                                                   "bench_memory.py"), *argv], check=True,
-                              capture_output=True, text=True).stdout
+        text = subprocess.run([sys.executable, "-c", LAUNCHER, sys.executable,
+                               str(Path(__file__).resolve().parent / "bench_memory.py"), *argv],
+                              check=True, capture_output=True, text=True).stdout
         rows = [json.loads(line) for line in text.splitlines() if line.startswith("{")]
         return {r["path"]: float(r["peak_rss_mib"]) for r in rows}
     return measure
