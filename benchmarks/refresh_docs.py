@@ -7,17 +7,31 @@ numbers)::
     python benchmarks/refresh_docs.py --slow              # also the default job's timings
     python benchmarks/refresh_docs.py --only broad_02_6axis_inclination,filter_speed_loop
     python benchmarks/refresh_docs.py --list              # the registry, nothing run
+    python benchmarks/refresh_docs.py --coverage          # which figures no claim covers
 
-Every claim of :data:`CLAIMS` is a file, a regular expression that finds the number in the
-file's text (its first group, or the ``nth`` number after the match on that line), and a
-measurement (:data:`MEASURES`: a function returning a dict of values, run once and shared by
-the claims that quote it) with the key of its value.  A claim is ``ok`` when the measured
-value agrees with the claimed one at the precision it is printed with (``5.77`` agrees with
-5.765-5.775), or within ``tolerance`` (relative) for timings; ``STALE`` otherwise;
-``MISSING`` when the expression no longer finds the number (the text changed: update the
-registry); ``skipped`` when the data it needs are absent (``DUALARC_SHARED_DATA``) or it is
-``slow`` without ``--slow``.  Printed per claim: ``file:line``, the name, claimed, measured
-and the status.  The exit status is 1 when any claim is STALE or MISSING, else 0.
+Every claim of :data:`CLAIMS` (here and in ``doc_claims.py``) is a file, a regular expression
+that finds the number in the file's text (its first group, or the ``nth`` number after the
+match on that line), and a measurement (:data:`MEASURES`: a function returning a dict of
+values, run once and shared by the claims that quote it) with the key of its value. A claim is
+``ok`` when the measured value agrees with the claimed one at the precision it is printed with
+(``5.77`` agrees with 5.765-5.775), or within ``tolerance`` (relative) for timings; ``STALE``
+otherwise; ``MISSING`` when the expression no longer finds the number (the text changed:
+update the registry); ``skipped`` when the data it needs are absent (``DUALARC_SHARED_DATA``)
+or it is ``slow`` without ``--slow``. Printed per claim: ``file:line``, the name, claimed,
+measured and the status; a range's end (``0.55-1.67 s`` over several runs, ``bound``) agrees
+when one measurement is not beyond it by more than ``tolerance``. The exit status is 1 when
+any claim is STALE or MISSING, else 0. Then every figure that no command regenerates, or that
+one regenerates but no claim compares yet, is printed with its reason (grouped by entry).
+
+``--coverage`` measures nothing: it finds every **figure** of README.md and docs/*.md
+(``doc_figures.py``: a decimal, a number with a unit or a number in a table's data row, in
+the prose, not in code, not a reference, a version, a date or a list marker) and puts each
+under the claim that re-measures it, or under the first entry of :data:`LISTED`
+(``doc_listed.py``) that covers it, with its kind (``doc_registry.KINDS``: the thesis's
+published value, a configuration value, an example, a definition or arithmetic, a reference,
+asserted by a named test, not compared, not regenerated) and its reason.  A figure neither
+claimed nor listed is UNCOVERED, and so is an entry that covers no figure (its text changed):
+both make the exit status 1, and ``tests/test_refresh_docs.py`` fails on them.
 """
 
 from __future__ import annotations
@@ -34,22 +48,18 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
-NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?")
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
-
-@dataclass(frozen=True)
-class Claim:
-    """One number a document states, and where its measurement comes from."""
-
-    name: str
-    file: str  # relative to the repository root
-    pattern: str  # finds the number: its first group, or the nth number after the match
-    measure: str  # a key of the measures mapping
-    key: str  # which value of that measurement
-    nth: int | None = None
-    tolerance: float | None = None  # relative; None: equal at the printed precision
-    slow: bool = False
-    needs: str | None = None  # a file under the shared data folder
+import doc_claims  # noqa: E402  (the benchmarks folder is not a package)
+import doc_listed  # noqa: E402
+from doc_registry import (  # noqa: E402
+    Claim,
+    audit,
+    coverage_report,
+    locate_at,
+    not_regenerated,
+    row_claims,
+)
 
 
 @dataclass
@@ -64,31 +74,25 @@ class Result:
 
 def locate(claim: Claim, root: Path) -> tuple[int, str] | None:
     """``(line number, claimed number as printed)`` of a claim in its file, or ``None``."""
-    path = root / claim.file
-    if not path.is_file():
-        return None
-    text = path.read_text(encoding="utf-8")
-    m = re.search(claim.pattern, text, flags=re.M)
-    if m is None:
-        return None
-    if claim.nth is None:
-        if m.lastindex is None:
-            return None
-        value, at = m.group(1), m.start(1)
-    else:
-        end = text.find("\n", m.end())
-        numbers = list(NUMBER.finditer(text, m.end(), len(text) if end < 0 else end))
-        if claim.nth >= len(numbers):
-            return None
-        value, at = numbers[claim.nth].group(0), numbers[claim.nth].start()
-    return text.count("\n", 0, at) + 1, value
+    where = locate_at(claim, root)
+    return None if where is None else (where[0], where[2])
+
+
+def agrees_bound(claimed: str, measured: float, tolerance: float | None, bound: str) -> bool:
+    """Whether one measurement is inside a range's ``bound`` end (``"low"`` or ``"high"``),
+    allowing ``tolerance`` (relative)."""
+    c = float(claimed.replace(",", ""))
+    tol = tolerance or 0.0
+    if not math.isfinite(measured):
+        return False
+    return measured >= c * (1 - tol) if bound == "low" else measured <= c * (1 + tol)
 
 
 def agrees(claimed: str, measured: float, tolerance: float | None) -> bool:
     """Whether ``measured`` agrees with the number ``claimed`` as printed: within half a
     unit of its last printed digit, or within ``tolerance`` (relative) when given."""
     try:
-        c = Decimal(claimed)
+        c = Decimal(claimed.replace(",", ""))
     except InvalidOperation:
         return False
     if not math.isfinite(measured):
@@ -131,9 +135,19 @@ def check(claims: Iterable[Claim], root: Path, measures: dict[str, Callable[[], 
             out.append(Result(claim, line, claimed, None, "STALE",
                               f"measurement failed: {type(got).__name__}: {got}"))
             continue
+        if claim.key not in got:
+            out.append(Result(claim, line, claimed, None, "STALE",
+                              f"the measurement has no value {claim.key!r}"))
+            continue
         value = float(got[claim.key])
-        status = "ok" if agrees(claimed, value, claim.tolerance) else "STALE"
+        if claim.bound is not None:
+            ok = agrees_bound(claimed, value, claim.tolerance, claim.bound)
+        else:
+            ok = agrees(claimed, value, claim.tolerance)
+        status = "ok" if ok else "STALE"
         note = f"tolerance {claim.tolerance:.0%}" if claim.tolerance is not None else ""
+        if claim.bound is not None:
+            note = f"{claim.bound} end of a range" + (f", {note}" if note else "")
         out.append(Result(claim, line, claimed, value, status, note))
     return out
 
@@ -208,8 +222,24 @@ def _stored_as_published() -> dict[str, float]:
 
     doc = json.loads((resources.files("dualarc") / "data/as_published.json").read_text())
     out = {f"search/{t}": e["max_ratio"] for t, e in doc["tables"].items()}
+    for t, e in doc["tables"].items():  # the search's corrected default and its coverage
+        out[f"default/{t}"] = e["default_max_ratio"]
+        out[f"rows/{t}"] = e["rows_compared"]
+        if not e["within_1_5"]:
+            out[f"unreachable/{t}"] = e["unreachable_rows"]
+            out[f"joint/{t}"] = e["joint_rows_within_1_5"]
     out.update({f"confirmation/{t}": e["max_ratio"]
                 for t, e in doc["confirmation"]["tables"].items()})
+    # the README's ranges: the tables not within 1.5 (4.13, a misprinted cell, apart), and the
+    # corrected default over all of them
+    rest = [t for t, e in doc["tables"].items() if not e["within_1_5"] and t != "4.13"]
+    for stream in ("search", "confirmation"):
+        values = [out[f"{stream}/{t}"] for t in rest]
+        out[f"{stream}/rest_min"], out[f"{stream}/rest_max"] = min(values), max(values)
+    values = [out[f"default/{t}"] for t in doc["tables"]]
+    out["default/min"], out["default/max"] = min(values), max(values)
+    out["rest_tables"] = len(rest) + 1
+    out["tables"] = len(doc["tables"])
     return out
 
 
@@ -354,13 +384,7 @@ MEASURES: dict[str, Callable[[], dict]] = {
 # --------------------------------------------------------------------------- the claims
 
 
-def _row(name: str, file: str, label: str, measure: str, keys: list[str], **kw: Any
-         ) -> list[Claim]:
-    """A claim per number of a Markdown table row (the numbers after ``label``, in order;
-    ``keys[i]`` the measured value of the i-th, ``""`` for a number not claimed here)."""
-    pattern = r"^\| " + re.escape(label) + r"[^|]*\|"
-    return [Claim(f"{name}[{i}]", file, pattern, measure, k, nth=i, **kw)
-            for i, k in enumerate(keys) if k]
+_row = row_claims
 
 
 def _honest_row(est: str, label: str, means: bool = False) -> list[Claim]:
@@ -436,6 +460,16 @@ CLAIMS: list[Claim] = [
     Claim("study_4.41_alt_fresh", "docs/study.md",
           r"at 20 on the search's stream and ([\d.]+) on the fresh one", "cf_4.41_alternatives",
           "alt_20_fresh"),
+    *[Claim(f"readme_other_{k}", "README.md", rx, "stored_as_published", k) for k, rx in (
+        ("rest_tables", r"The other (\d+) searched tables"),
+        ("search/rest_min", r"stay\s+a factor of ([\d.]*\d) to"),
+        ("search/rest_max", r"stay\s+a factor of [\d.]+ to ([\d.]*\d) off"),
+        ("confirmation/rest_min", r"search and ([\d.]*\d) to [\d.]+ on the fresh"),
+        ("confirmation/rest_max", r"search and [\d.]+ to ([\d.]*\d) on the fresh"),
+        ("confirmation/4.13", r"seed, ([\d.]*\d) for Table 4\.13"),
+        ("default/min", r"the corrected\s+study: ([\d.]*\d) to"),
+        ("default/max", r"the corrected\s+study: [\d.]+ to ([\d.]*\d) over all"),
+        ("tables", r"to [\d.]+ over all (\d+), in the search"))],
     Claim("readme_rate_gyro_min", "README.md", r"rate-gyro array \(Tables 4\.1/4\.2\) ([\d.]+)",
           "rate_gyro_ratios", "min"),
     Claim("readme_rate_gyro_max", "README.md",
@@ -492,6 +526,12 @@ CLAIMS: list[Claim] = [
 ]
 
 
+CLAIMS += doc_claims.CLAIMS
+MEASURES.update(doc_claims.MEASURES)
+#: The figures no claim re-measures, each with its reason (benchmarks/doc_listed.py).
+LISTED = doc_listed.LISTED
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--only", default=None, metavar="NAME,...",
@@ -500,7 +540,18 @@ def main(argv: list[str] | None = None) -> int:
                    help="also the slow claims (the default job from a clean clone, a cold "
                         "compile)")
     p.add_argument("--list", action="store_true", help="list the claims, measure nothing")
+    p.add_argument("--coverage", action="store_true",
+                   help="audit, measure nothing: every figure of README.md and docs/*.md "
+                        "that no claim covers and no entry of doc_listed.py lists, and every "
+                        "figure not regenerated, with its reason (exit 1 when any is "
+                        "uncovered)")
+    p.add_argument("-v", "--verbose", action="store_true",
+                   help="with --coverage: also every listed figure, with its kind and reason")
     args = p.parse_args(argv)
+    if args.coverage:
+        result = audit(ROOT, CLAIMS, LISTED)
+        print(coverage_report(result, verbose=args.verbose))
+        return 1 if result.uncovered or result.unused_entries else 0
     claims = CLAIMS
     if args.only:
         claims = select(CLAIMS, args.only)
@@ -518,6 +569,11 @@ def main(argv: list[str] | None = None) -> int:
                     progress=lambda m: print(m, file=sys.stderr, flush=True))
     print(report(results))
     bad = [r for r in results if r.status in ("STALE", "MISSING")]
+    if not args.only:
+        nr = not_regenerated(audit(ROOT, CLAIMS, LISTED))
+        print(f"\nfigures that no command regenerates ({len(nr)} groups; "
+              "--coverage audits every figure):")
+        print("\n".join(nr))
     print(f"\n{len(results)} claim(s): {sum(r.status == 'ok' for r in results)} ok, "
           f"{sum(r.status == 'STALE' for r in results)} STALE, "
           f"{sum(r.status == 'MISSING' for r in results)} MISSING, "

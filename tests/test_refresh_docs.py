@@ -97,3 +97,117 @@ def test_every_registered_claim_finds_its_number_and_its_measurement():
         assert R.locate(c, ROOT) is not None, f"{c.name}: {c.pattern!r} in {c.file}"
     names = [c.name for c in R.CLAIMS]
     assert len(names) == len(set(names))
+
+
+# --------------------------------------------------------------------------- coverage
+import doc_figures as F  # noqa: E402
+import doc_registry as G  # noqa: E402
+
+
+@pytest.fixture
+def figures_doc(tmp_path):
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "README.md").write_text(
+        "# Title (issue 19)\n\n"
+        "The filter took 42.5 s on Python 3.11.7 (Tables 4.1/4.2 and\n"
+        "4.8), `dualarc study --runs 20` ran 20 runs on a 2-core machine, dated 2024-01-31.\n"
+        "\n"
+        "    an indented code block 3.14 s\n"
+        "\n"
+        "```\n"
+        "fenced 2.71 s\n"
+        "```\n"
+        "\n"
+        "| case | error |\n"
+        "|---|---|\n"
+        "| calm | 17 |\n"
+        "1. a list item of 0.25 deg at [a link](https://x.org/1.5) and 4x faster.\n")
+    (tmp_path / "docs" / "a.md").write_text("A noise of 0.00387 g, measured 5.8 s.\n")
+    return tmp_path
+
+
+def test_a_figure_is_a_decimal_a_number_with_a_unit_or_a_table_cell_not_code_or_a_reference(
+        figures_doc):
+    got = [(f.file, f.line, f.text) for f in F.figures(figures_doc)]
+    assert got == [("README.md", 3, "42.5"), ("README.md", 14, "17"), ("README.md", 15, "0.25"),
+                   ("README.md", 15, "4"), ("docs/a.md", 1, "0.00387"), ("docs/a.md", 1, "5.8")]
+    table = {f.text: f.table for f in F.figures(figures_doc)}
+    assert table["17"] and not table["42.5"]
+
+
+def test_the_audit_puts_each_figure_under_a_claim_an_entry_or_uncovered(figures_doc):
+    claims = [G.Claim("t", "README.md", r"took ([\d.]+) s", "m", "k"),
+              G.Claim("noise", "docs/a.md", r"noise of ([\d.]+) g", "m", "k")]
+    entries = [G.Listed("docs/a.md", r"A noise of", "thesis", "the thesis's noise"),
+               G.Listed("README.md", r"^\| case \|", "config", "the cases", by="table"),
+               G.Listed("README.md", r"a list item", "not regenerated", "by hand",
+                        numbers=r"0\.25"),
+               G.Listed("README.md", r"no such text", "config", "stale entry")]
+    a = G.audit(figures_doc, claims, entries)
+    assert a.claims == {f: n for f, n in a.claims.items()} and sorted(a.claims.values()) == [
+        "noise", "t"]
+    assert {f.text: e.kind for f, e in a.listed.items()} == {"17": "config", "0.25":
+                                                              "not regenerated", "5.8": "thesis"}
+    assert [f.text for f in a.uncovered] == ["4"]  # 4x: not allowed through by numbers
+    assert a.unused_entries == [entries[3]]
+    text = G.coverage_report(a)
+    assert "1 UNCOVERED" in text and "README.md:15  4" in text
+    assert "not regenerated: README.md:15  [0.25]  by hand" in text
+    assert "no such text" in text
+    with pytest.raises(ValueError, match="kind must be one of"):
+        G.Listed("README.md", "x", "measured", "?")
+
+
+def test_every_figure_of_the_documents_is_claimed_or_listed_with_its_reason():
+    """A number added to README.md or docs/*.md with neither a claim that re-measures it nor an
+    entry in benchmarks/doc_listed.py (with its reason) fails here; so does an entry whose
+    text changed (python benchmarks/refresh_docs.py --coverage lists both)."""
+    a = G.audit(ROOT, R.CLAIMS, R.LISTED)
+    assert not a.uncovered, G.coverage_report(a)
+    assert not a.unused_entries, G.coverage_report(a)
+    assert len(a.claims) > sum(e.kind == "not regenerated" for e in a.listed.values())
+
+
+def test_a_range_end_agrees_when_one_measurement_is_inside_it_within_the_tolerance():
+    assert R.agrees_bound("0.55", 0.40, 0.4, "low") and not R.agrees_bound("0.55", 0.30, 0.4,
+                                                                           "low")
+    assert R.agrees_bound("1.67", 2.2, 0.4, "high") and not R.agrees_bound("1.67", 2.4, 0.4,
+                                                                           "high")
+    assert not R.agrees_bound("1e-14", float("nan"), None, "high")
+    assert R.agrees_bound("1e-14", 1.8e-15, None, "high")
+
+
+def test_a_number_is_read_with_its_sign_its_separators_and_a_range_s_ends():
+    got = [m.group() for m in G.NUMBER.finditer(
+        "0.55-1.67 s, -0.28 [-0.30, +0.27], 10,000 runs, m/s^2, 60.18 (59.86..60.79), x.5")]
+    assert got == ["0.55", "1.67", "-0.28", "-0.30", "+0.27", "10,000", "60.18", "59.86",
+                   "60.79"]
+    assert R.agrees("10,000", 10000.4, None)
+
+
+def test_a_benchmark_table_is_compared_number_by_number_with_the_document_s(tmp_path):
+    (tmp_path / "d.md").write_text(
+        "| case | a | b |\n|---|---|---|\n| calm | 1.5 / 2.5 | 3 |\n| turbulent | 4.25 | 7 |\n"
+        "\n| case | a |\n|---|---|\n| calm | 9.9 |\n")
+    printed = ["| case | a | b |", "|---|---|---|", "| calm air | 1.52 / 2.47 | 3.6 |",
+               "| turbulent | 4.25 | 7 |"]
+    values = G.md_values(printed, label_map={"calm air": "calm"})
+    assert values == {"calm#0": 1.52, "calm#1": 2.47, "calm#2": 3.6, "turbulent#0": 4.25,
+                      "turbulent#1": 7.0}
+    claims = G.table_claims("t", "d.md", "| case | a | b |", "m", tmp_path)
+    assert [(c.name, R.locate(c, tmp_path)) for c in claims] == [
+        ("t[calm][0]", (3, "1.5")), ("t[calm][1]", (3, "2.5")), ("t[calm][2]", (3, "3")),
+        ("t[turbulent][0]", (4, "4.25")), ("t[turbulent][1]", (4, "7"))]
+    status = [r.status for r in R.check(claims, tmp_path, {"m": lambda: values})]
+    assert status == ["ok", "ok", "STALE", "ok", "ok"]  # 3 stands for 2.5-3.5; 3.6 measured
+
+
+def test_a_listed_entry_can_cover_one_column_of_a_table_only(tmp_path):
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "README.md").write_text(
+        "| fault | threshold | result |\n|---|---|---|\n| spike \\| jump | 3 rad/s | 5.6 deg |\n")
+    figs = {f.text: f for f in F.figures(tmp_path)}
+    assert G.cell_of(figs["3"]) == 1 and G.cell_of(figs["5.6"]) == 2
+    entry = G.Listed("README.md", r"^\| fault \|", "config", "thresholds", by="table", column=1)
+    a = G.audit(tmp_path, [], [entry])
+    assert [f.text for f in a.listed] == ["3"] and [f.text for f in a.uncovered] == ["5.6"]

@@ -1,0 +1,1557 @@
+"""More claims of ``benchmarks/refresh_docs.py``: the figures of the documents' results tables
+and sentences, each with the measurement that regenerates it (:data:`MEASURES`, :data:`CLAIMS`,
+added to the registry of ``refresh_docs``).  Each measurement returns a flat dict of values in
+the unit the document prints; its docstring names the command behind the figures.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from doc_registry import NUMBER, Claim, row_claims
+
+__all__ = ["CLAIMS", "MEASURES", "shared_data"]
+
+DEG = math.pi / 180.0
+G0 = 9.80665
+
+
+def shared_data() -> Path:
+    """The shared data folder (``DUALARC_SHARED_DATA``, else ``../shared/data`` beside the
+    repository), as the benchmarks find it."""
+    import os
+
+    env = os.environ.get("DUALARC_SHARED_DATA")
+    return Path(env) if env else (Path(__file__).resolve().parents[1] / ".." / "shared" /
+                                  "data").resolve()
+
+
+# --------------------------------------------------------------------------- docs/design.md
+def _design() -> dict[str, float]:
+    """``python -m dualarc design --runs 50`` (seed 0), timed: its ``design.json``."""
+    import json
+    import subprocess
+    import sys
+    import tempfile
+    import time
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "dualarc", "design", "--runs", "50", "--out",
+                        str(Path(tmp) / "d"), "-q"], check=True, capture_output=True)
+        wall = time.perf_counter() - t0
+        rep = json.loads((Path(tmp) / "d" / "design.json").read_text())
+    out: dict[str, float] = {"wall_s": wall}
+    o = rep["observability"]
+    for q in ("f_x", "f_z", "p^2", "r^2", "pr"):
+        out[f"crb/{q}"] = o["crb_per_sample"][q]
+        out[f"crb_after/{q}"] = o["crb_after"][q]
+        out[f"crb_mg/{q}"] = o["crb_per_sample"][q] / G0 * 1000.0
+    for r in rep["rate_bounds"]["table"]:
+        if r["motion"] != "pure pitch":
+            continue
+        w = f"{r['rate_rad_s']:g}"
+        for k in ("array_per_sample_deg_s", "array_after_deg_s", "arcs_only_per_sample_deg_s",
+                  "arcs_only_after_deg_s", "time_to_resolve_bias_s"):
+            out[f"rate/{w}/{k}"] = r[k]
+    qr = rep["rate_bounds"]["q_and_r_unknown_at_pure_pitch"]
+    out["rate/r_through_qr"] = qr["per_sample_deg_s"]["r"]
+    out["rate/0.1/minutes_to_resolve"] = out["rate/0.1/time_to_resolve_bias_s"] / 60.0
+    sc = rep["scaling"]
+    for r, x in zip(sc["radius_in"], sc["radius_after_deg_s"], strict=True):
+        out[f"radius/{r:g}"] = x
+    for n, m, x in zip(sc["n_per_arc"], sc["sensors"], sc["count_after_deg_s"], strict=True):
+        out[f"count/{n}"] = x
+        out[f"sensors/{n}"] = m
+    out["exponent_arc_sensors"] = sc["exponent_arc_sensors"]
+    out["exponent_arc_sensors_end"] = sc["exponent_arc_sensors_end"]
+    for i, s in enumerate(rep["suggestions"]):
+        out[f"suggestion/{i}/added"] = s["sensors_added"]
+        out[f"suggestion/{i}/rank_before"] = s["rank_before"]
+        out[f"suggestion/{i}/rank_after"] = s["rank_after"]
+        for k, v in s["crb_per_sample"].items():
+            out[f"suggestion/{i}/{k}"] = v
+    for mode, c in rep["pcrb"]["modes"].items():
+        for name, v in c["states"].items():
+            k = 1.0 if name.startswith(("dv", "dba")) else 1.0 / DEG
+            for stat in ("bound_rms", "rmse_rms", "bound_final", "rmse_final"):
+                out[f"pcrb/{mode}/{name}/{stat}"] = v[stat] * k
+            out[f"pcrb/{mode}/{name}/ratio"] = v["ratio"]
+        for key in ("tilt", "body_xy"):
+            for stat in ("bound_rms", "rmse_rms", "bound_final", "rmse_final"):
+                out[f"pcrb/{mode}/{key}/{stat}"] = c[key][f"{stat}_deg"]
+    prior = rep["pcrb"]["prior"]["accel_bias_m_s2"]
+    dba = [out[f"pcrb/gnss/dba_{a}/rmse_rms"] / prior for a in "xyz"]
+    out["pcrb/gnss/dba_rmse_over_prior_min"], out["pcrb/gnss/dba_rmse_over_prior_max"] = (
+        min(dba), max(dba))
+    bias = [out[f"pcrb/reference/dbeta_{a}/bound_final"] for a in "xyz"]
+    out["pcrb/reference/bias_final_min"], out["pcrb/reference/bias_final_max"] = (
+        min(bias), max(bias))
+    return out
+
+
+def _design_more() -> dict[str, float]:
+    """The design page's other figures, from the code ``dualarc design`` runs: the
+    least-squares specific force's standard deviation per axis, the GNSS bound along Phase III
+    at 5 s, the efficiency test's chi-square band (99 %, Bonferroni over 6 states, M = 96)."""
+    import numpy as np
+    from scipy import stats
+
+    from dualarc.design import pcrb as P
+    from dualarc.plant.scenarios import get_scenario, run_scenario
+
+    sd = np.sqrt(np.diag(P.specific_force_covariance("thesis")))
+    traj = run_scenario(get_scenario("phase3").with_options(duration=10.0, dt=0.01))
+    b = P.attitude_pcrb(traj, mode="gnss")
+    i = int(np.searchsorted(b.time, 5.0))
+    euler = traj.euler[0] if traj.euler.ndim == 3 else traj.euler
+    return {"sf_x": sd[0], "sf_y": sd[1], "sf_z": sd[2],
+            "gnss_tilt_5s_deg": float(np.degrees(b.tilt[i])),
+            "gnss_body_xy_5s_deg": float(np.degrees(b.body_xy[i])),
+            "bank_5s_deg": float(np.degrees(euler[i, 0])),
+            "chi2_low": stats.chi2.ppf(0.005 / 6, 96) / 96,
+            "chi2_high": stats.chi2.ppf(1 - 0.005 / 6, 96) / 96}
+
+
+def _pcrb_monte_carlo(runs: int, seed: int, plant: str) -> Callable[[], dict[str, float]]:
+    """The bound beside the one filter over ``runs`` Monte Carlo logs of Phase III (10 s,
+    calm), as ``dualarc design`` runs them (:func:`dualarc.design.pcrb.mekf_monte_carlo`), on
+    the built-in plant or JSBSim's f16: per mode the range of the time-rms ratios over the
+    states and of the per-state median of the filter's own sigma over the bound."""
+    def measure() -> dict[str, float]:
+        import numpy as np
+
+        from dualarc.design import pcrb as P
+        from dualarc.plant.scenarios import get_scenario, run_scenario
+
+        if plant == "jsbsim":
+            from dualarc.plant.jsbsim_plant import fly_jsbsim
+
+            traj = fly_jsbsim("phase3", turbulence=None, rng=np.random.default_rng(0),
+                              duration=10.0)
+        else:
+            traj = run_scenario(get_scenario("phase3").with_options(duration=10.0, dt=0.01))
+        rng = np.random.default_rng(seed)
+        out: dict[str, float] = {}
+        for mode in P.MODES:
+            bound = P.attitude_pcrb(traj, mode=mode)
+            mc = P.mekf_monte_carlo(traj, runs=runs, rng=rng, mode=mode)
+            c = P.compare(bound, mc)
+            ratios = [v["ratio"] for v in c["states"].values()]
+            out[f"{mode}/ratio_min"], out[f"{mode}/ratio_max"] = min(ratios), max(ratios)
+            med = np.median(mc.filter_std / bound.std, axis=0)
+            out[f"{mode}/cov_median_min"], out[f"{mode}/cov_median_max"] = (
+                float(med.min()), float(med.max()))
+            out[f"{mode}/body_xy_final_deg"] = c["body_xy"]["rmse_final_deg"]
+            out[f"{mode}/body_xy_bound_final_deg"] = c["body_xy"]["bound_final_deg"]
+            s = c["states"]
+            if "dba_x" in s:
+                out[f"{mode}/dba_ratio"] = min(s[f"dba_{a}"]["ratio"] for a in "xyz")
+            if "dv_d" in s:
+                out[f"{mode}/dv_d_final_over_bound"] = (s["dv_d"]["rmse_final"]
+                                                        / s["dv_d"]["bound_final"])
+        for stat, pick in (("cov_median_min", min), ("cov_median_max", max)):
+            out[f"all/{stat}"] = pick(out[f"{m}/{stat}"] for m in P.MODES)
+        g = traj.metadata.get("gravity_m_s2") if isinstance(traj.metadata, dict) else None
+        if g is not None:
+            out["gravity_m_s2"] = float(g)
+        return out
+    return measure
+
+
+def _pcrb_claims() -> list[Claim]:
+    """The PCRB table: per row the bound and the RMSE (time rms, then at 10 s), each over the
+    row's states in order; a GNSS row is found after the table's GNSS line."""
+    f = "docs/design.md"
+    gnss = r"^\| GNSS velocity, 10 Hz[^\n]*\n(?:[^\n]*\n)*?"
+    rows = (("reference", r"^\| gravity, true acceleration \| tilt", ("tilt",)),
+            ("reference", r"^\| \| body x/y attitude", ("body_xy",)),
+            ("reference", r"^\| \| yaw error", ("dalpha_z",)),
+            ("reference", r"^\| \| bias x / y / z", ("dbeta_x", "dbeta_y", "dbeta_z")),
+            ("gnss", r"^\| GNSS velocity, 10 Hz, 0\.1 m/s \| tilt", ("tilt",)),
+            ("gnss", gnss + r"\| \| body x/y attitude", ("body_xy",)),
+            ("gnss", gnss + r"\| \| bias x / y / z", ("dbeta_x", "dbeta_y", "dbeta_z")),
+            ("gnss", gnss + r"\| \| velocity n / e / d", ("dv_n", "dv_e", "dv_d")),
+            ("gnss", gnss + r"\| \| accelerometer bias", ("dba_x", "dba_y", "dba_z")))
+    out = []
+    for mode, head, states in rows:
+        keys = [f"pcrb/{mode}/{s}/{stat}" for stat in ("bound_rms", "rmse_rms", "bound_final",
+                                                       "rmse_final") for s in states]
+        name = f"design_pcrb_{mode}_{states[0]}"
+        out += [Claim(f"{name}[{i}]", f, head + r"[^|]*\|", "design", k, nth=i)
+                for i, k in enumerate(keys)]
+    return out
+
+
+def _design_claims() -> list[Claim]:
+    f = "docs/design.md"
+    out = [
+        *row_claims("design_crb_fxy", f, "f_x, f_y ", "design",
+                    ["crb/f_x", "crb_mg/f_x", "crb_after/f_x"]),
+        *row_claims("design_crb_fz", f, "f_z", "design",
+                    ["crb/f_z", "crb_mg/f_z", "crb_after/f_z"]),
+        *row_claims("design_crb_p2", f, "p^2, q^2", "design", ["crb/p^2", "crb_after/p^2"]),
+        *row_claims("design_crb_r2", f, "r^2", "design", ["crb/r^2", "crb_after/r^2"]),
+        *row_claims("design_crb_pr", f, "pr, qr", "design", ["crb/pr", "crb_after/pr"]),
+    ]
+    for w in ("0.1", "0.5", "1.0"):
+        key = f"rate/{float(w):g}/"
+        out += row_claims(f"design_rate_{w}", f, f"{w} rad/s", "design",
+                          [key + "array_per_sample_deg_s", key + "array_after_deg_s",
+                           key + "arcs_only_per_sample_deg_s", key + "arcs_only_after_deg_s",
+                           key + "time_to_resolve_bias_s"])
+    out += [Claim("design_r_through_qr", f, r"\(([\d.]*\d) deg/s per sample at q = 0.5", "design",
+                  "rate/r_through_qr"),
+            Claim("design_minutes_at_0.1", f, r"it would take about (\d+) minutes", "design",
+                  "rate/0.1/minutes_to_resolve"),
+            Claim("design_exponent", f, r"fitted exponent (-[\d.]*\d)", "design",
+                  "exponent_arc_sensors"),
+            Claim("design_exponent_end", f, r"locally (-[\d.]*\d) at the top", "design",
+                  "exponent_arc_sensors_end"),
+            Claim("design_halving_29", f, r"\n([\d.]*\d) -> [\d.]+ deg/s\)\. A 6 in", "design",
+                  "count/13"),
+            Claim("design_halving_101", f, r"\n[\d.]+ -> ([\d.]*\d) deg/s\)\. A 6 in", "design",
+                  "count/49"),
+            Claim("design_6in", f, r"A 6 in device reaches ([\d.]*\d) deg/s", "design",
+                  "radius/6")]
+    radii = ("1", "1.5", "2", "3", "4", "6", "9", "12")
+    out += [Claim(f"design_radius[{i}]", f, r"^\| radius \(in\).*\n.*\n\| deg/s \|", "design",
+                  f"radius/{r}", nth=i) for i, r in enumerate(radii)]
+    counts = (3, 5, 7, 9, 13, 19, 25, 37, 49)
+    out += [Claim(f"design_count_sensors[{i}]", f, r"^\| sensors per arc .*\n.*\n\| sensors \|",
+                  "design", f"sensors/{n}", nth=i) for i, n in enumerate(counts)]
+    out += [Claim(f"design_count[{i}]", f, r"^\| sensors per arc .*\n.*\n.*\n\| deg/s \|",
+                  "design", f"count/{n}", nth=i) for i, n in enumerate(counts)]
+    suggestions = (
+        ("tangential sensor at every longitudinal-arc position", ["qdot"]),
+        ("one tangential sensor at the middle of the longitudinal arc", ["qdot"]),
+        ("tangential sensor at every transverse-arc position", ["pdot"]),
+        ("one tangential sensor at the middle of the transverse arc", ["pdot"]),
+        ("+y sensors at the fore and aft ends of the longitudinal arc", []),
+        ("+x sensors at the two ends of the transverse arc", []),
+        ("both end pairs", ["rdot"]),
+        ("one tangential per arc and both end pairs", ["pdot", "qdot", "rdot", "pq"]))
+    for i, (label, crbs) in enumerate(suggestions):
+        base = f"suggestion/{i}/"
+        out += row_claims(f"design_suggestion_{i}", f, label, "design",
+                          [base + "added", base + "rank_before", base + "rank_after",
+                           *(base + q for q in crbs)])
+    out += [
+        Claim("design_wall", f, r"design --runs 50`, ([\d.]*\d) s wall", "design", "wall_s",
+              tolerance=0.4),
+        Claim("design_mc_bound", f, r"\(0\.404 against ([\d.]*\d) deg/s, 400 trials",
+              "design", "rate/0.5/array_after_deg_s"),
+        Claim("design_sf_x", f, r"sensor-equivalents, ([\d.]*\d) /", "design_more", "sf_x"),
+        Claim("design_sf_y", f, r"sensor-equivalents, [\d.]+ / ([\d.]*\d)", "design_more",
+              "sf_y"),
+        Claim("design_sf_z", f, r"sensor-equivalents, [\d.]+ / [\d.]+ / ([\d.]*\d)",
+              "design_more", "sf_z"),
+        Claim("design_rmse_over_prior_min", f, r"\(([\d.]*\d)-[\d.]+ of the prior", "design",
+              "pcrb/gnss/dba_rmse_over_prior_min"),
+        Claim("design_rmse_over_prior_max", f, r"\([\d.]+-([\d.]*\d) of the prior", "design",
+              "pcrb/gnss/dba_rmse_over_prior_max"),
+        Claim("design_gnss_tilt_rmse", f, r"GNSS tilt RMSE ([\d.]*\d) deg", "design",
+              "pcrb/gnss/tilt/rmse_rms"),
+        Claim("design_body_xy_10s", f, r"heading uncertainty \(([\d.]*\d) deg against", "design",
+              "pcrb/reference/body_xy/bound_final"),
+        Claim("design_tilt_10s", f, r"against a true tilt of\s+([\d.]*\d) deg at 10 s", "design",
+              "pcrb/reference/tilt/bound_final"),
+        Claim("design_bank_5s", f, r"while the aircraft is banked \((\d+) deg at 5 s",
+              "design_more", "bank_5s_deg"),
+        Claim("design_gnss_tilt_5s", f, r"the true tilt \(([\d.]*\d) deg at 5 s", "design_more",
+              "gnss_tilt_5s_deg"),
+        Claim("design_gnss_body_xy_5s", f, r"body x/y error \(([\d.]*\d) deg\)", "design_more",
+              "gnss_body_xy_5s_deg"),
+        Claim("design_chi2_low", f, r"Bonferroni over the states: ([\d.]*\d)-", "design_more",
+              "chi2_low"),
+        Claim("design_chi2_high", f, r"Bonferroni over the states: [\d.]+-([\d.]*\d)",
+              "design_more", "chi2_high"),
+        Claim("design_known_tilt", f, r"the tilt is ([\d.]*\d) deg after 10 s of", "design",
+              "pcrb/reference/tilt/bound_final"),
+        Claim("design_known_bias_min", f, r"Phase III and the bias ([\d.]*\d)-", "design",
+              "pcrb/reference/bias_final_min"),
+        Claim("design_known_bias_max", f, r"Phase III and the bias [\d.]+-([\d.]*\d)", "design",
+              "pcrb/reference/bias_final_max"),
+        Claim("design_rate_info", f, r"the section above \(([\d.]*\d) deg/s after 10 s", "design",
+              "rate/0.5/array_after_deg_s"),
+        Claim("design_gravity_bias_min", f, r"beside the ([\d.]*\d)-[\d.]+ deg/s that gravity",
+              "design", "pcrb/reference/bias_final_min"),
+        Claim("design_gravity_bias_max", f, r"beside the [\d.]+-([\d.]*\d) deg/s that gravity",
+              "design", "pcrb/reference/bias_final_max"),
+    ]
+    for i, (mode, stat, rx) in enumerate((
+            ("reference", "ratio_min", r"seed\s+1: time-rms ratios ([\d.]*\d)-"),
+            ("reference", "ratio_max", r"seed\s+1: time-rms ratios [\d.]+-([\d.]*\d)"),
+            ("gnss", "ratio_min", r"reference aiding, ([\d.]*\d)-[\d.]+ with GNSS over all 12"),
+            ("gnss", "ratio_max", r"reference aiding, [\d.]+-([\d.]*\d) with GNSS over all 12"),
+            ("all", "cov_median_min", r"\(median ratio ([\d.]*\d)-"),
+            ("all", "cov_median_max", r"\(median ratio [\d.]+-([\d.]*\d);"))):
+        out.append(Claim(f"design_400_{i}_{mode}_{stat}", f, rx, "design_400", f"{mode}/{stat}"))
+    for i, (key, rx) in enumerate((
+            ("reference/ratio_min", r"reference aiding, with time-rms ratios ([\d.]*\d)-"),
+            ("reference/ratio_max", r"reference aiding, with time-rms ratios [\d.]+-([\d.]*\d)"),
+            ("gnss/ratio_min", r"With\s+GNSS the ratios are ([\d.]*\d)-"),
+            ("gnss/ratio_max", r"With\s+GNSS the ratios are [\d.]+-([\d.]*\d)"),
+            ("gnss/dba_ratio", r"over all 12 states; the ([\d.]*\d) is the accelerometer bias"),
+            ("gnss/body_xy_final_deg", r"GNSS body x/y attitude error is ([\d.]*\d)\s+deg"),
+            ("gnss/body_xy_bound_final_deg", r"against the bound's ([\d.]*\d) deg, and the down"),
+            ("gnss/dv_d_final_over_bound", r"down velocity error is ([\d.]*\d) times its bound"),
+            ("gravity_m_s2", r"plumb-bob gravity is\s+([\d.]*\d) m/s\^2"))):
+        out.append(Claim(f"design_jsbsim_{i}", f, rx, "design_jsbsim", key))
+    return out + _pcrb_claims()
+
+
+# --------------------------------------------------------------------------- docs/scale.md
+def _bench(name: str):
+    """A benchmark module of this folder, imported."""
+    import importlib
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    return importlib.import_module(name)
+
+
+#: Runs its arguments as a command from a small process of its own: Linux keeps a process's
+#: peak resident memory (``ru_maxrss``) across ``execve``, so a benchmark started straight
+#: from this process (large by then) would report this process's peak as its own.
+LAUNCHER = "import subprocess, sys; sys.exit(subprocess.run(sys.argv[1:]).returncode)"
+
+
+def _json_run(*argv: str) -> dict[str, Any]:
+    """A benchmark run as a command, its ``--json`` output parsed; started through
+    :data:`LAUNCHER`, so that its peak memory is its own."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    out = subprocess.run([sys.executable, "-c", LAUNCHER, sys.executable,
+                          str(Path(__file__).resolve().parent / argv[0]), *argv[1:], "--json"],
+                         check=True, capture_output=True, text=True).stdout
+    return json.loads(out)
+
+
+def _store() -> dict[str, float]:
+    """``python benchmarks/bench_store.py`` (200 blocks of 20 runs, 1,000 flips, best of 3),
+    through its own functions, and the template block's run time (ms a run)."""
+    import tempfile
+    import time
+    from pathlib import Path
+
+    B = _bench("bench_store")
+    out: dict[str, float] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        template = B.template_rows(Path(tmp))
+        out["run_ms"] = (time.perf_counter() - t0) / B.RUNS * 1e3
+        spec, blocks, rows = B.workload(template, 200)
+        for fmt in ("csv", "parquet"):
+            r = B.one_format(fmt, spec, blocks, rows, Path(tmp), 3, 1000)
+            for k in ("block_bytes_mean", "results_csv_bytes", "write_s", "verify_s",
+                      "finalise_s", "read_results_csv_s"):
+                out[f"{fmt}/{k}"] = r[k]
+            out[f"{fmt}/blocks_mb"] = r["blocks_bytes"] / 1e6
+            for k, v in r["format_alone"].items():
+                out[f"{fmt}/flips_{k}"] = v
+                out[f"{fmt}/flips_{k}_pct"] = 100.0 * v / 1000
+            out[f"{fmt}/store_work_s"] = r["write_s"] + r["verify_s"] + r["finalise_s"]
+            if fmt == "parquet":
+                out["parquet/results_parquet_mb"] = r["results_parquet_bytes"] / 1e6
+                out["parquet/read_results_parquet_s"] = r["read_results_parquet_s"]
+    out["size_ratio"] = out["csv/block_bytes_mean"] / out["parquet/block_bytes_mean"]
+    out["runs_4000_s"] = out["run_ms"] * 4000 / 1e3
+    return out
+
+
+def _arc_sweeps() -> dict[str, float]:
+    """``dualarc sweep arc_count --runs 100`` and ``dualarc sweep arc_radius --runs 100``
+    (seed 0, 2 local processes), timed, with their trend tables (``summarise_arc_count``,
+    ``summarise_arc_radius``): means and 95 % half-intervals (deg), the fitted exponents."""
+    import tempfile
+    import time
+    from pathlib import Path
+
+    from dualarc.scale import (
+        LocalExecutor,
+        arc_count,
+        arc_radius,
+        run_sweep,
+        summarise_arc_count,
+        summarise_arc_radius,
+    )
+
+    out: dict[str, float] = {}
+    for name, make, summarise, x in (("count", arc_count, summarise_arc_count, "n_per_arc"),
+                                     ("radius", arc_radius, summarise_arc_radius,
+                                      "radius_in")):
+        with tempfile.TemporaryDirectory() as tmp, LocalExecutor(2) as ex:
+            t0 = time.perf_counter()
+            res = run_sweep(make(runs=100, seed=0), Path(tmp) / name, executor=ex)
+            out[f"{name}/wall_s"] = time.perf_counter() - t0
+            table = summarise(res)
+        for r in table.rows:
+            at = f"{name}/{r['estimator']}/{r[x]:g}"
+            for q in ("pitch", "roll"):
+                m = r[f"{q}_error_mean"]
+                out[f"{at}/{q}"] = m
+                out[f"{at}/{q}_half"] = r[f"{q}_error_ci95_high"] - m
+        for f in table.fits:
+            at = f"{name}/{f['estimator']}/{f['quantity'].split('_')[0]}"
+            out[f"{at}/k"] = f["exponent"]
+            out[f"{at}/k_low"] = f["exponent_ci95_low"]
+            out[f"{at}/k_high"] = f["exponent_ci95_high"]
+    return out
+
+
+def _sf_std() -> dict[str, float]:
+    """The least-squares specific force's standard deviation per axis (m/s^2) for 3, 13 and
+    25 sensors per arc (:func:`dualarc.design.pcrb.specific_force_covariance`)."""
+    import numpy as np
+
+    from dualarc.design.pcrb import specific_force_covariance
+    from dualarc.sensors.array import thesis_array
+
+    out = {}
+    for n in (3, 13, 25):
+        sd = np.sqrt(np.diag(specific_force_covariance(thesis_array(n))))
+        out[f"{n}/x"], out[f"{n}/z"] = float(sd[0]), float(sd[2])
+    return out
+
+
+def _montecarlo(runs: int) -> Callable[[], dict[str, float]]:
+    """``python benchmarks/bench_montecarlo.py --runs N --single 0 --no-sweep --json``, the
+    commands of docs/scale.md's table."""
+    def measure() -> dict[str, float]:
+        r = _json_run("bench_montecarlo.py", "--runs", str(runs), "--single", "0", "--no-sweep")
+        out = {k: float(v) for k, v in r.items() if isinstance(v, (int, float))}
+        out["bytes_per_run_mb"] = r["bytes_per_run_held"] / 1e6
+        out["all_held_gb"] = r["bytes_per_run_held"] * runs / 1e9
+        out["serial_cpu_ms_per_run"] = r["serial_wall_s"] / runs * 1e3
+        return out
+    return measure
+
+
+def _sweep_cold() -> dict[str, float]:
+    """``dualarc sweep arc_count --quick --runs 1`` in an empty ``NUMBA_CACHE_DIR``: the
+    kernels' compile times (``dualarc-compile-times.json``) and when the first block's line
+    came (its progress time stamp)."""
+    import json
+    import os
+    import re
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {**os.environ, "NUMBA_CACHE_DIR": str(Path(tmp) / "numba")}
+        err = subprocess.run([sys.executable, "-m", "dualarc", "sweep", "arc_count", "--quick",
+                              "--runs", "1", "--out", str(Path(tmp) / "s")], env=env,
+                             check=True, capture_output=True, text=True).stderr
+        times: dict[str, float] = {}
+        for f in (Path(tmp) / "numba").rglob("dualarc-compile-times.json"):
+            times.update(json.loads(f.read_text()))
+    first = re.search(r"^\s*([\d.]+) s  \[1/", err, flags=re.M)
+    return {"filter_kernel_s": times["dualarc.estimators.filter_kernel:run"],
+            "all_s": sum(times.values()), "kernels": len(times),
+            "first_block_s": float(first.group(1)) if first else float("nan")}
+
+
+def _sf_speed() -> dict[str, float]:
+    """The least-squares specific force of 100 runs of Phase III (1001 samples each, the
+    29-sensor array), best of 3 calls (s)."""
+    import numpy as np
+
+    from dualarc.estimators.specific_force import specific_force_lsq
+    from dualarc.plant.scenarios import run_scenario
+    from dualarc.sensors.simulate import measure
+
+    rng = np.random.default_rng(0)
+    log = measure(run_scenario("phase3", turbulence=True, rng=rng, batch=100), "thesis", rng)
+    import time
+
+    specific_force_lsq(log)
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        specific_force_lsq(log)
+        best = min(best, time.perf_counter() - t0)
+    return {"best_s": best}
+
+
+def _trend_row(name: str, label: str, n: str, cols: list[str]) -> list[Claim]:
+    """A row of the arc-count table: per column (estimator/quantity) its mean, and the
+    half-interval where the column has one."""
+    keys = []
+    for c in cols:
+        est, q, half = c.split("/")
+        keys.append(f"count/{est}/{n}/{q}")
+        if half == "+":
+            keys.append(f"count/{est}/{n}/{q}_half")
+    return row_claims(name, "docs/scale.md", label, "arc_sweeps", keys)
+
+
+def _fit_row(label: str, est: str) -> list[Claim]:
+    keys = [f"count/{est}/{q}/{s}" for q in ("pitch", "roll") for s in ("k", "k_low", "k_high")]
+    return row_claims(f"scale_fit_{est}", "docs/scale.md", label, "arc_sweeps", keys)
+
+
+def _scale_claims() -> list[Claim]:
+    f = "docs/scale.md"
+    cols = ["mekf_reference/pitch/+", "mekf_reference/roll/+", "mekf_gnss/pitch/+",
+            "mekf_gnss/roll/+", "ekf/pitch/-", "array_signal_differencing/pitch/-"]
+    out: list[Claim] = []
+    for n, m in ((5, 13), (9, 21), (13, 29), (17, 37), (21, 45), (25, 53)):
+        out += [c for c in _trend_row(f"scale_count_{n}", f"{n} ({m})", str(n), cols)]
+    out += _fit_row("`mekf_reference`", "mekf_reference")
+    out += _fit_row("`mekf_gnss`", "mekf_gnss") + _fit_row("`mekf_air_data`", "mekf_air_data")
+    out += _fit_row("`mekf_none`", "mekf_none") + _fit_row("thesis `ekf`", "ekf")
+    rng = {"tolerance": 0.4}
+    out += [
+        Claim("scale_count_wall", f, r"12 cells x 100 runs, ([\d.]*\d) s on 2 processes",
+              "arc_sweeps", "count/wall_s", **rng),
+        Claim("scale_radius_wall", f, r"arc_radius --runs 100` \(7 cells, ([\d.]*\d) s\)",
+              "arc_sweeps", "radius/wall_s", **rng),
+        Claim("scale_sf_3", f, r"geometry: ([\d.]*\d) m/s\^2 at n = 3", "sf_std", "3/x"),
+        Claim("scale_sf_13", f, r"m/s\^2 at n = 3, ([\d.]*\d) at n = 13", "sf_std", "13/x"),
+        Claim("scale_sf_25", f, r"at n = 13, ([\d.]*\d) at n = 25 on x", "sf_std", "25/x"),
+        Claim("scale_sf_25z", f, r"on x and y; ([\d.]*\d) on z at", "sf_std", "25/z"),
+        Claim("scale_ref_13", f, r"cuts its error by \d+ % \(([\d.]*\d) ->", "arc_sweeps",
+              "count/mekf_reference/13/pitch"),
+        Claim("scale_ref_25", f, r"->\s+([\d.]*\d) deg pitch\); going down to 5", "arc_sweeps",
+              "count/mekf_reference/25/pitch"),
+        Claim("scale_radius_ref_1", f, r"`mekf_reference` ([\d.]*\d) deg at 1 in", "arc_sweeps",
+              "radius/mekf_reference/1/pitch"),
+        Claim("scale_radius_ref_12", f, r"`mekf_reference` ([\d.]*\d) deg at 1 in", "arc_sweeps",
+              "radius/mekf_reference/12/pitch"),
+    ]
+    out += _store_claims() + _montecarlo_claims()
+    return out
+
+
+def _store_claims() -> list[Claim]:
+    f = "docs/scale.md"
+    t = {"tolerance": 0.4}
+    out = row_claims("scale_store_bytes", f, "bytes per block", "store",
+                     ["csv/block_bytes_mean", "parquet/block_bytes_mean", "size_ratio"])
+    out += row_claims("scale_store_all", f, "all 200 blocks", "store",
+                      ["csv/blocks_mb", "parquet/blocks_mb"])
+    for label, key in (("write every block", "write_s"), ("verify every block", "verify_s"),
+                       ("finalise into", "finalise_s"), ("`read_table(results.csv)`",
+                                                         "read_results_csv_s")):
+        pattern = r"^\| " + label.replace("(", r"\(").replace(")", r"\)") + r"[^|]*\|"
+        fmts = ("csv",) if key == "read_results_csv_s" else ("csv", "parquet")
+        for j, fmt in enumerate(fmts):
+            for k, bound in enumerate(("low", "high")):
+                out.append(Claim(f"scale_store_{key}_{fmt}_{bound}", f, pattern, "store",
+                                 f"{fmt}/{key}", nth=2 * j + k, bound=bound, **t))
+    out.append(Claim("scale_store_results", f, r"^\| `results\.csv` \|", "store",
+                     "csv/results_csv_bytes", nth=0))
+    out += row_claims("scale_store_flips", f, "1,000 single-bit flips", "store",
+                      ["csv/flips_refused", "csv/flips_silent", "csv/flips_unchanged",
+                       "parquet/flips_refused", "parquet/flips_silent",
+                       "parquet/flips_unchanged"])
+    out += [
+        Claim("scale_store_ratio", f, r"smaller by a factor of ([\d.]*\d);", "store",
+              "size_ratio"),
+        Claim("scale_store_work_low", f, r"finalise: ([\d.]*\d)-\d+ s either way", "store",
+              "csv/store_work_s", bound="low", **t),
+        Claim("scale_store_work_high", f, r"finalise: \d+-([\d.]*\d) s either way", "store",
+              "parquet/store_work_s", bound="high", **t),
+        Claim("scale_store_run_ms", f, r"\((\d+) ms a run for this cell", "store", "run_ms", **t),
+        Claim("scale_store_4000", f, r"measured on the same machine: (\d+) s\)", "store",
+              "runs_4000_s", **t),
+        Claim("scale_store_csv_silent", f, r"decoded without it, (\d+) % of single-bit", "store",
+              "csv/flips_silent_pct"),
+        Claim("scale_store_pq_silent", f, r"flips in a CSV block and (\d+) % in a Parquet",
+              "store", "parquet/flips_silent_pct"),
+        Claim("scale_store_parquet_mb", f, r"`results.parquet` \(([\d.]*\d) MB for the", "store",
+              "parquet/results_parquet_mb"),
+        Claim("scale_store_parquet_read_low", f, r"read back in ([\d.]*\d)-", "store",
+              "parquet/read_results_parquet_s", bound="low", **t),
+        Claim("scale_store_parquet_read_high", f, r"read back in [\d.]+-([\d.]*\d) s", "store",
+              "parquet/read_results_parquet_s", bound="high", **t),
+        Claim("scale_store_csv_read_low", f, r"s against ([\d.]*\d)-[\d.]+ s for `read_table`",
+              "store", "csv/read_results_csv_s", bound="low", **t),
+        Claim("scale_store_csv_read_high", f, r"s against [\d.]+-([\d.]*\d) s for `read_table`",
+              "store", "csv/read_results_csv_s", bound="high", **t),
+    ]
+    return out
+
+
+def _montecarlo_claims() -> list[Claim]:
+    f = "docs/scale.md"
+    t = {"tolerance": 0.4}
+    slow = {"tolerance": 0.4, "slow": True}
+    out = []
+    for i, key in enumerate(("serial_wall_s", "plant_s", "sensors_s", "filter_s",
+                             "serial_runs_per_s")):
+        out.append(Claim(f"scale_mc1000_{key}", f, r"^\| serial wall \(plant / sensors / "
+                         r"filter\) \|", "montecarlo_1000", key, nth=i, **t))
+        out.append(Claim(f"scale_mc10000_{key}", f, r"^\| serial wall \(plant / sensors / "
+                         r"filter\) \|[^|]*\|", "montecarlo_10000", key, nth=i, **slow))
+    out += [
+        Claim("scale_mc1000_pool", f, r"^\| process pool, 2 workers \| ([\d.]*\d) s",
+              "montecarlo_1000", "pool_wall_s", **t),
+        Claim("scale_mc1000_speedup", f, r"^\| process pool, 2 workers \| [\d.]+ s "
+              r"\(([\d.]*\d)x serial", "montecarlo_1000", "pool_speedup", **t),
+        Claim("scale_mc10000_quiet_pool", f, r"on the quiet machine at `527eb59`: ([\d.]*\d) s",
+              "montecarlo_10000", "pool_wall_s", **slow),
+        Claim("scale_mc10000_quiet_speedup", f, r"at `527eb59`: [\d.]+ s \(([\d.]*\d)x its",
+              "montecarlo_10000", "pool_speedup", **slow),
+        Claim("scale_mc10000_quiet_serial", f, r"x its ([\d.]*\d) s serial\)",
+              "montecarlo_10000", "serial_wall_s", **slow),
+        Claim("scale_mc10000_target", f, r"met on a quiet machine \(([\d.]*\d) s\)",
+              "montecarlo_10000", "pool_wall_s", **slow),
+        Claim("scale_mc10000_quiet_serial2", f, r"`527eb59` \(serial ([\d.]*\d) s: plant",
+              "montecarlo_10000", "serial_wall_s", **slow),
+        Claim("scale_mc10000_quiet_plant", f, r"s: plant ([\d.]*\d), sensors", "montecarlo_10000",
+              "plant_s", **slow),
+        Claim("scale_mc10000_quiet_sensors", f, r", sensors ([\d.]*\d), filter [\d.]+ s; peak",
+              "montecarlo_10000", "sensors_s", **slow),
+        Claim("scale_mc10000_quiet_filter", f, r", filter ([\d.]*\d) s; peak RSS",
+              "montecarlo_10000", "filter_s", **slow),
+        Claim("scale_mc10000_quiet_rss", f, r"s; peak RSS ([\d.]*\d) /", "montecarlo_10000",
+              "serial_peak_rss_gb", tolerance=0.2, slow=True),
+        Claim("scale_mc10000_quiet_rss_worker", f, r"s; peak RSS [\d.]+ / ([\d.]*\d)",
+              "montecarlo_10000", "pool_worker_peak_rss_gb", tolerance=0.2, slow=True),
+        Claim("scale_mc_cpu_per_run", f, r"about equal parts, (\d+) ms of CPU a run",
+              "montecarlo_10000", "serial_cpu_ms_per_run", **slow),
+        Claim("scale_sf_speed", f, r"0\.59 -> ([\d.]*\d) s for 100 runs", "sf_speed", "best_s",
+              **t),
+    ]
+    for i, key in enumerate(("serial_peak_rss_gb", "pool_worker_peak_rss_gb")):
+        out.append(Claim(f"scale_mc1000_{key}", f, r"^\| peak RSS, serial process",
+                         "montecarlo_1000", key, nth=i, tolerance=0.2))
+        out.append(Claim(f"scale_mc10000_{key}", f, r"^\| peak RSS, serial process[^|]*\|"
+                         r"[^|]*\|", "montecarlo_10000", key, nth=i, tolerance=0.2, slow=True))
+    out += [Claim("scale_mc1000_held", f, r"^\| histories held per run in a chunk \| "
+                  r"([\d.]*\d) MB", "montecarlo_1000", "bytes_per_run_mb"),
+            Claim("scale_mc1000_all", f, r"MB \(([\d.]*\d) GB if all were held at once",
+                  "montecarlo_1000", "all_held_gb"),
+            Claim("scale_mc10000_held", f, r"held at once\) \| ([\d.]*\d) MB",
+                  "montecarlo_10000", "bytes_per_run_mb", slow=True),
+            Claim("scale_mc10000_all", f, r"MB \(([\d.]*\d) GB if all were held\)",
+                  "montecarlo_10000", "all_held_gb", slow=True)]
+    cold = {"slow": True, "tolerance": 0.5}
+    out += [Claim("scale_cold_filter", f, r"The filter kernel took ([\d.]*\d) s, and the eight",
+                  "sweep_cold", "filter_kernel_s", **cold),
+            Claim("scale_cold_all", f, r"and the eight together ([\d.]*\d) s", "sweep_cold",
+                  "all_s", **cold),
+            Claim("scale_cold_first", f, r"The first block's line came at ([\d.]*\d) s",
+                  "sweep_cold", "first_block_s", **cold)]
+    return out
+
+
+# --------------------------------------------------------------------------- docs/study.md
+def _default_study() -> dict[str, float]:
+    """The default study's cases (``dualarc study``: 20 runs, seed 0; the peers left out),
+    on 2 processes: every row's value keyed ``estimator/phase/calm|turb/quantity/statistic``,
+    and per estimator and quantity the largest over the cases (``.../all/...``)."""
+    from dualarc.scale import LocalExecutor
+    from dualarc.studies.feasibility import StudyConfig, run_cases
+
+    cases = StudyConfig(runs=20, seed=0).cases(peers=())
+    with LocalExecutor(2) as ex:
+        results = run_cases(cases, executor=ex)
+    out: dict[str, float] = {}
+    for res in results:
+        for r in res.rows:
+            t = "turb" if r["turbulence"] else "calm"
+            if r["sensors"] != "thesis":
+                continue
+            key = f"{r['estimator']}/{r['scenario']}/{t}/{r['quantity']}/{r['statistic']}"
+            out[key] = r["value"]
+            top = f"{r['estimator']}/all/{r['quantity']}/{r['statistic']}"
+            out[top] = max(out.get(top, float("-inf")), r["value"])
+    return out
+
+
+def _study_claims() -> list[Claim]:
+    f = "docs/study.md"
+
+    def row(label: str, keys: list[str]) -> list[Claim]:
+        pattern = r"^\| " + label + r"[^|]*\|"  # past the thesis's column
+        name = "study_table_" + keys[0].split("/")[0] + "_" + keys[0].split("/")[-2]
+        return [Claim(f"{name}[{i}]", f, pattern, "default_study", k, nth=i)
+                for i, k in enumerate(keys)]
+
+    out = [
+        *row(r"4\.3 / 4\.4 \| SD array pitch / roll, max \|",
+             ["array_signal_differencing/all/pitch_error/max_abs",
+              "array_signal_differencing/all/roll_error/max_abs"]),
+        *row(r"\(new\) \| SD array in closed loop, Phase III max \|",
+             ["array_sd_closed_loop/phase3/calm/pitch_error/max_abs",
+              "array_sd_closed_loop/phase3/calm/roll_error/max_abs"]),
+        *row(r"4\.1 / 4\.2 \| rate-gyro array, Phase I max / mean \|",
+             ["array_rate_based/phase1/calm/pitch_error/max_abs",
+              "array_rate_based/phase1/calm/pitch_error/mean_abs"]),
+        *row(r"4\.8 \| thesis EKF, Phase I pitch max / mean \|",
+             ["ekf/phase1/calm/pitch_error/max_abs", "ekf/phase1/calm/pitch_error/mean_abs"]),
+        *row(r"4\.8 \| thesis EKF, q-bias max \|",
+             ["ekf/phase1/calm/pitch_rate_bias_error/max_abs"]),
+        *row(r"\(new\) \| same pipeline, array reference = the filter, Phase III \|",
+             ["ekf_closed_loop/phase3/calm/pitch_error/max_abs",
+              "ekf_closed_loop/phase3/calm/roll_error/max_abs"]),
+        *row(r"4\.37-4\.42 \| complementary filter, Phase I pitch max \|",
+             ["complementary_filter/phase1/calm/pitch_error/max_abs"]),
+        *row(r"4\.43 \| dead reckoning, Phase I calm, z max \|",
+             ["dead_reckoning/phase1/calm/position_z_error/max_abs"]),
+    ]
+    out += _plant_rows()
+    out.append(Claim("study_ekf_remeasured", f, r"^`31a5b30`, reads ([\d.]*\d) deg",
+                     "default_study", "ekf/phase1/calm/pitch_error/max_abs"))
+    stored = "stored_as_published"
+    out += [Claim(f"study_stored_{i}", f, rx, stored, k) for i, (k, rx) in enumerate((
+        ("confirmation/4.41", r"within 1\.5 in the search only: ([\d.]*\d)\s+on the fresh"),
+        ("search/4.8", r"within a factor 1\.5 \(largest ([\d.]*\d) in the 10-run search"),
+        ("confirmation/4.8", r"in the 10-run search and ([\d.]*\d) on 20\s+runs of a seed"),
+        ("search/4.1", r"factor 1\.5 \(the closest ([\d.]*\d) /"),
+        ("search/4.2", r"factor 1\.5 \(the closest [\d.]+ /\s+([\d.]*\d);"),
+        ("search/4.13", r"Table 4\.13's largest\s+factor \((\d+)\)"),
+        ("search/4.41", r"within 1\.5 in the 10-run search \(([\d.]*\d): thresholds"),
+        ("search/4.39", r"in a 5-run search and is at ([\d.]*\d) with 10")))]
+    for t in _AS_PUBLISHED_TABLES:
+        head = (r"(?s)\| fresh seed \(20 runs\) \|.*?\n\| " + t.replace(".", r"\.")
+                + r" [^|]*\|[^|]*\|[^|]*\|[^|]*\|")
+        keys = [f"default/{t}"] + ([] if t in _WITHIN_1_5 else
+                                   [f"unreachable/{t}", f"joint/{t}", f"rows/{t}"])
+        out += [Claim(f"study_as_published_{t}[{i}]", f, head, "stored_as_published", k, nth=i)
+                for i, k in enumerate(keys)]
+    return out
+
+
+def _jsbsim_study() -> dict[str, float]:
+    """``dualarc study --plant jsbsim --runs 3``'s Phase III cases (seed 0, the peers left
+    out): keys as :func:`_default_study`'s."""
+    from dataclasses import replace
+
+    from dualarc.studies.feasibility import StudyConfig, run_case
+
+    out: dict[str, float] = {}
+    for case in StudyConfig(runs=3, seed=0).cases(peers=()):
+        if case.scenario != "phase3" or case.sensors != "thesis":
+            continue
+        for r in run_case(replace(case, plant="jsbsim")).rows:
+            t = "turb" if r["turbulence"] else "calm"
+            out[f"{r['estimator']}/phase3/{t}/{r['quantity']}/{r['statistic']}"] = r["value"]
+    return out
+
+
+def _plant_rows() -> list[Claim]:
+    """docs/study.md's table of the study on both plants: Phase III mean absolute pitch /
+    roll error, the built-in plant (the default study, 20 runs) and JSBSim's f16 (3 runs)."""
+    out = []
+    for label, est in (("SD array, TRUTH-FED", "array_signal_differencing"),
+                       ("thesis EKF, TRUTH-FED", "ekf"),
+                       ("thesis pipeline, closed loop", "ekf_closed_loop"),
+                       ("the one filter, a = 0 (`mekf_none`)", "mekf_none"),
+                       ("the one filter, air data (`mekf_air_data`)", "mekf_air_data"),
+                       ("the one filter, GNSS velocity (`mekf_gnss`)", "mekf_gnss"),
+                       ("the one filter, true acceleration, TRUTH-FED", "mekf_reference")):
+        pattern = r"^\| " + re.escape(label) + r" \|"
+        i = 0
+        for measure in ("default_study", "jsbsim_study"):
+            for t in ("calm", "turb"):
+                for q in ("pitch", "roll"):
+                    out.append(Claim(f"study_plants_{est}[{i}]", "docs/study.md", pattern,
+                                     measure, f"{est}/phase3/{t}/{q}_error/mean_abs", nth=i))
+                    i += 1
+    return out
+
+
+#: The tables the search brings within a factor 1.5 (their coverage column reads "all").
+_WITHIN_1_5 = ("4.8", "4.14", "4.41")
+_AS_PUBLISHED_TABLES = ("4.1", "4.2", "4.3", "4.4", "4.8", "4.9", "4.16", "4.14", "4.15",
+                        "4.20", "4.21", "4.28", "4.29", "4.37", "4.38", "4.39", "4.40", "4.41",
+                        "4.42", "4.43", "4.10", "4.11", "4.12", "4.13", "4.17", "4.18", "4.19",
+                        "4.22", "4.23", "4.24", "4.25", "4.34", "4.35", "4.36")
+
+
+# --------------------------------------------------------------------------- README.md
+def _kernel_defaults() -> dict[str, float]:
+    """The development machine's compile times that ``dualarc.kernels.KERNELS`` holds (s):
+    the filter kernel's and the default job's (the study's kernels) together."""
+    from dualarc.kernels import JOBS, KERNELS
+
+    return {"filter": KERNELS["dualarc.estimators.filter_kernel:run"].default_s,
+            "study": sum(KERNELS[n].default_s for n in JOBS["study"])}
+
+
+def _suite_cold() -> dict[str, float]:
+    """``python benchmarks/bench_suite.py --warm 0 --json``: the test suite on a fresh
+    install (a clean clone, compiling the kernels)."""
+    r = _json_run("bench_suite.py", "--warm", "0")["runs"][0]
+    return {"wall_s": r["wall_s"]}
+
+
+def _broad_trials() -> dict[str, float]:
+    """The two shared BROAD trials (inclination RMSE over the movement samples, deg; heading
+    RMSE with the constant offset removed): the causal filter's defaults (``estimate``, with
+    the magnetometer), its 6-axis run, the smoother, and the peers as
+    ``benchmarks/bench_accuracy.py`` and ``bench_smoother.py`` run them."""
+    import numpy as np
+    import vqf
+
+    from dualarc.estimators import peers
+    from dualarc.estimators.filter import default_models, estimate
+    from dualarc.estimators.smoother import smooth
+    from dualarc.frames import quaternion_from_frames, vectors_from_body
+    from dualarc.readers import broad_rmse, heading_rmse, read_broad
+
+    out: dict[str, float] = {}
+    folder = shared_data() / "broad"
+    for name, key in (("02_undisturbed_slow_rotation_B", "02"),
+                      ("15_undisturbed_fast_translation_A", "15")):
+        log = read_broad(folder / f"{name}.hdf5")
+
+        def incl(q, log=log) -> float:
+            return float(np.degrees(broad_rmse(q, log)))
+
+        nine, six = estimate(log), estimate(log, *default_models(log, magnetometer=False))
+        out[f"{key}/causal"], out[f"{key}/six"] = incl(nine), incl(six)
+        out[f"{key}/smoothed"] = incl(smooth(log))
+        out[f"{key}/heading_six"] = float(np.degrees(heading_rmse(six, log)[0]))
+        out[f"{key}/heading_nine"] = float(np.degrees(heading_rmse(nine, log)[0]))
+        for p in ("fusion", "madgwick", "mahony"):
+            out[f"{key}/{p}"] = incl(peers.run_peer(p, log))
+        g, a, m = (np.ascontiguousarray(vectors_from_body(x[0], "FLU"))
+                   for x in (log.gyro, log.accel, log.magnetometer))
+        res = vqf.VQF(log.dt).updateBatch(g, a, m)
+        for q in ("6D", "9D"):
+            qq = quaternion_from_frames(res[f"quat{q}"], "FLU", "ENU")[None]
+            out[f"{key}/heading_vqf{q}"] = float(np.degrees(heading_rmse(qq, log)[0]))
+        causal = vqf.VQF(log.dt).updateBatch(g, a)["quat6D"]
+        offline = vqf.offlineVQF(g, a, None, log.dt)["quat6D"]
+        out[f"{key}/vqf"] = incl(quaternion_from_frames(causal, "FLU", "ENU")[None])
+        out[f"{key}/offline_vqf"] = incl(quaternion_from_frames(offline, "FLU", "ENU")[None])
+        out[f"{key}/smooth_over_offline"] = out[f"{key}/smoothed"] / out[f"{key}/offline_vqf"]
+    return out
+
+
+def _readme_claims() -> list[Claim]:
+    f = "README.md"
+    broad = {"measure": "broad_trials", "needs": "broad"}
+    return [
+        Claim("readme_kernel_filter", f, r"the filter kernel ([\d.]*\d) s of the default job",
+              "kernel_defaults", "filter"),
+        Claim("readme_kernel_study", f, r"of the default job's ([\d.]*\d) s\)",
+              "kernel_defaults", "study"),
+        Claim("readme_suite_cold", f, r"--wait-quiet 60` \| ([\d.]*\d) s \| under 240 s",
+              "suite_cold", "wall_s", tolerance=0.3, slow=True),
+        Claim("readme_cold_cpu_d4c31bf", f, r"the cold one ([\d.]*\d) s: compiling takes",
+              "default_job", "cold_cpu_s", tolerance=0.25, slow=True),
+        Claim("readme_warm_cpu_d4c31bf", f, r"The warm default job uses ([\d.]*\d) s of CPU",
+              "default_job", "warm_cpu_s", tolerance=0.25, slow=True),
+        *[Claim(f"readme_broad_{k.replace('/', '_')}", f, rx, key=k, **broad) for k, rx in (
+            ("02/causal", r"inclination RMSE of ([\d.]*\d) deg \(trial 02\)"),
+            ("15/causal", r"\(trial 02\) and ([\d.]*\d) deg\s+\(trial 15\)"),
+            ("02/vqf", r"`VQF\.updateBatch`\) ([\d.]*\d) and"),
+            ("15/vqf", r"`VQF\.updateBatch`\) [\d.]+ and ([\d.]*\d) on the same"),
+            ("02/smoothed", r"default,\s+scores ([\d.]*\d) and"),
+            ("15/smoothed", r"default,\s+scores [\d.]+ and ([\d.]*\d), offline"),
+            ("02/offline_vqf", r"offline VQF \(`offlineVQF`\) ([\d.]*\d) and"),
+            ("15/offline_vqf", r"offline VQF \(`offlineVQF`\) [\d.]+ and ([\d.]*\d)"))],
+    ]
+
+
+def _readers_speed() -> dict[str, float]:
+    """``python benchmarks/bench_readers.py`` (best of 3): its printed times (s)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    text = subprocess.run([sys.executable, str(Path(__file__).resolve().parent /
+                                               "bench_readers.py")], check=True,
+                          capture_output=True, text=True).stdout
+    dataflash = re.search(r"^DataFlash.*: ([\d.]+) s \(", text, flags=re.M)
+    bag = re.search(r"^ROS 2 bag.*: ([\d.]+) s$", text, flags=re.M)
+    return {"dataflash_s": float(dataflash.group(1)), "bag_s": float(bag.group(1))}
+
+
+def _isa() -> dict[str, float]:
+    """ISA density at 20,000 ft (slug/ft^3) and the altitude (ft) where the ISA density is the
+    thesis's printed 0.001496 slug/ft^3 (:func:`dualarc.plant.atmosphere.air_density`)."""
+    from scipy.optimize import brentq
+
+    from dualarc.plant.atmosphere import air_density
+    from dualarc.units import FT
+    from dualarc.units import SLUG_PER_FT3 as slug_ft3
+    rho = air_density(20000 * FT) / slug_ft3
+    h = brentq(lambda x: air_density(x * FT) / slug_ft3 - 0.001496, 0.0, 30000.0)
+    return {"rho_20000": rho, "alt_0.001496": h}
+
+
+def _small_claims() -> list[Claim]:
+    f = "docs/sensor-log.md"
+    t = {"tolerance": 0.4}
+    d = "docs/thesis-deviations.md"
+    return [Claim("deviations_isa_20000", d, r"by default \(([\d.]*\d) at 20,000 ft\)", "isa",
+                  "rho_20000"),
+            Claim("deviations_isa_alt", d, r"0\.001496 is ISA at about (\d+(?:,\d{3})*) ft",
+                  "isa", "alt_0.001496", tolerance=0.05),
+            Claim("deviations_isa_alt2", d, r"\(ISA at about (\d+(?:,\d{3})*) ft\) at 20,000",
+                  "isa", "alt_0.001496", tolerance=0.05),
+            Claim("readers_dataflash", f, r"parses every message in Python\) in ([\d.]*\d) s",
+                  "readers_speed", "dataflash_s", **t),
+            Claim("readers_bag", f, r"MagneticField\s+messages in ([\d.]*\d) s \(re-measured",
+                  "readers_speed", "bag_s", **t)]
+
+
+# --------------------------------------------------------------------------- docs/reliability.md
+def _fault_table() -> dict[str, float]:
+    """``python benchmarks/fault_table.py`` (every case of ``tests/fault_cases.py``): per case
+    its largest tilt (and heading) error (deg), their largest ratio to the filter's sigma, the
+    time of its first flag (``at t = ...``: for the bias steps the time after the step at
+    30 s, for the turned field after 60 s) and the error at the case's check time."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    text = subprocess.run([sys.executable, str(Path(__file__).resolve().parent /
+                                               "fault_table.py")], check=True,
+                          capture_output=True, text=True).stdout
+    out: dict[str, float] = {}
+    for line in text.splitlines()[1:]:
+        name, rest = line.split(maxsplit=1)
+        numbers = [float(x) for x in re.findall(r"-?\d+\.\d+", rest.split("ok (")[0]
+                                                  .split("degraded (")[0])]
+        out[f"{name}/tilt"], out[f"{name}/tilt_sigma"] = numbers[0], numbers[1]
+        if len(numbers) >= 4:
+            out[f"{name}/hdg"], out[f"{name}/hdg_sigma"] = numbers[2], numbers[3]
+        first = re.search(r"at t = ([\d.]+) s\)?", rest)
+        if first:
+            out[f"{name}/t_first"] = float(first.group(1))
+            start = 60.0 if name.startswith("mag_") else 30.0
+            out[f"{name}/after_start"] = float(first.group(1)) - start
+        missing = re.search(r"missing for ([\d.]+) s", rest)
+        if missing:
+            out[f"{name}/missing_s"] = float(missing.group(1))
+        after = re.search(r"\[([\d.]+) deg at t = ", rest)
+        if after:
+            out[f"{name}/after"] = float(after.group(1))
+    return out
+
+
+def _memory(*argv: str) -> Callable[[], dict[str, float]]:
+    """``python benchmarks/bench_memory.py ARGV``: each path's peak resident memory (MiB, of
+    its own process), keyed by the path (``cli-npz``, ``api-top``, ...)."""
+    def measure() -> dict[str, float]:
+        import json
+        import subprocess
+        import sys
+        from pathlib import Path
+
+        text = subprocess.run([sys.executable, "-c", LAUNCHER, sys.executable,
+                               str(Path(__file__).resolve().parent / "bench_memory.py"), *argv],
+                              check=True, capture_output=True, text=True).stdout
+        rows = [json.loads(line) for line in text.splitlines() if line.startswith("{")]
+        return {r["path"]: float(r["peak_rss_mib"]) for r in rows}
+    return measure
+
+
+def _memory_claims() -> list[Claim]:
+    f = "docs/reliability.md"
+    kw = {"tolerance": 0.1, "slow": True}
+    out = []
+    for label, path in (("`dualarc estimate log.npz`", "cli-npz"),
+                        ("`dualarc estimate log.csv`", "cli-csv"),
+                        ("`dualarc estimate log.hdf5` (BROAD layout)", "cli-hdf5"),
+                        ("`dualarc estimate log.ulg` (PX4)", "cli-ulog"),
+                        ("API `filter.estimate_to_disk(log, folder)`", "api"),
+                        ("API `filter.estimate(log)` (the result in memory)", "api-estimate"),
+                        ("API `dualarc.estimate(gyr, acc, rate_hz=100)` (causal above 1 M "
+                         "samples)", "api-top")):
+        out.append(Claim(f"memory_10M_{path}", f, r"^\| " + re.escape(label) + r" \|",
+                         "memory_10M", path, nth=2, **kw))
+    one_shot = (r"^\| `dualarc estimate` one-shot \(causal\), with the plot: npz / csv / hdf5 / "
+                r"ulg \|")
+    out += [Claim(f"memory_2M_{p}", f, one_shot, "memory_2M", p, nth=5 + i, **kw)
+            for i, p in enumerate(("cli-npz", "cli-csv", "cli-hdf5", "cli-ulog"))]
+    out += [Claim(f"memory_300k_{p}", f, rx, "memory_300k", p, **kw) for p, rx in (
+        ("cli-npz", r"--plot`\s+gives ([\d,]*\d) MiB \(npz\)"),
+        ("cli-hdf5", r"MiB \(npz\), ([\d,]*\d) MiB \(hdf5\)"),
+        ("api-top", r"MiB \(hdf5\) and ([\d,]*\d) MiB \(`dualarc\.estimate`\)"))]
+    return out
+
+
+def _fault_claims() -> list[Claim]:
+    f = "docs/reliability.md"
+    rows = (
+        ("gyro_stuck/tilt", r"roll every 10 s, ([\d.]*\d) deg at its end within"),
+        ("gyro_stuck/tilt_sigma", r"deg at its end within ([\d.]*\d) sigma"),
+        ("gyro_stuck/after", r"sigma, ([\d.]*\d) deg 5 s later; before"),
+        ("gyro_nan_block/tilt", r"5 % of a 20 s log: ([\d.]*\d) deg within"),
+        ("gyro_nan_block/tilt_sigma", r"5 % of a 20 s log: [\d.]+ deg within ([\d.]*\d) sigma"),
+        ("gyro_nan_block/after", r"sigma, ([\d.]*\d) deg 6 s after"),
+        ("gyro_clipped/tilt", r"a gyro clipped at 20 deg/s found, ([\d.]*\d) deg at most"),
+        ("gyro_clipped/tilt_sigma", r"deg at most within ([\d.]*\d) sigma \(`python"),
+        ("bias_step_motion/tilt", r"2 deg/s step in motion ([\d.]*\d) deg"),
+        ("bias_step_motion/after_start", r"step in motion [\d.]+ deg, flagged ([\d.]*\d) s"),
+        ("bias_step_rest/tilt", r"after it; at rest ([\d.]*\d) deg"),
+        ("bias_step_rest/after_start", r"at rest [\d.]+ deg, flagged after ([\d.]*\d) s"),
+        ("bias_step_5_rest/tilt", r"5 deg/s at rest ([\d.]*\d) deg"),
+        ("bias_step_5_rest/after_start", r"5 deg/s at rest [\d.]+ deg, flagged after "
+                                         r"([\d.]*\d) s"),
+        ("bias_ramp_rest/tilt", r"over 60 s at rest ([\d.]*\d) deg"),
+        ("bias_ramp_rest/t_first", r"over 60 s at rest [\d.]+ deg, flagged at (\d+) s"),
+        ("mag_turned/after_start", r"the field turned 20 deg at once in a tumble: flagged "
+                                   r"(\d+) s later"),
+        ("mag_turned/hdg", r"flagged \d+ s later, the heading ([\d.]*\d) deg off"),
+        ("mag_turned_ramp/hdg", r"\(its statistic reaches [\d.]+ against [\d.]+: heading "
+                                r"([\d.]*\d) deg"),
+        ("mag_turned_ramp/hdg_sigma", r"heading [\d.]+ deg, (\d+) sigma, `ok`"),
+    )
+    out = [Claim(f"faults_{k.replace('/', '_')}", f, rx, "fault_table", k) for k, rx in rows]
+    # the table of the fault cases, its "now" column (after the row's "before" cell)
+    table = (
+        ("clean roll oscillation (300 s) / rest", ["clean_motion/tilt", "clean_motion/tilt_sigma",
+                                                   "clean_rest/tilt", "clean_rest/tilt_sigma"]),
+        ("20 gyro spikes", ["gyro_spikes/tilt"]),
+        ("gyro clipped at 20 deg/s", ["gyro_clipped/tilt", "gyro_clipped/tilt_sigma"]),
+        ("accelerometer sign flipped", ["accel_flipped/tilt"]),
+        ("bias step 5 deg/s at rest", ["bias_step_5_rest/tilt"]),
+        ("bias step 2 deg/s in motion / at rest", ["bias_step_motion/tilt", "bias_step_rest/tilt"]),
+        ("bias ramp 0 -> 3 deg/s in motion / at rest", ["bias_ramp_motion/tilt",
+                                                        "bias_ramp_motion/tilt_sigma",
+                                                        "bias_ramp_rest/tilt"]),
+        ("gyro NaN for 1 s (5 % of the log)", ["gyro_nan_block/tilt",
+                                               "gyro_nan_block/tilt_sigma",
+                                               "gyro_nan_block/missing_s",
+                                               "gyro_nan_block/after"]),
+        ("gyro frozen for 3 s", ["gyro_stuck/tilt", "gyro_stuck/tilt_sigma",
+                                 "gyro_stuck/after"]),
+        ("field turned 20 deg at once (norm, dip kept)", ["mag_turned/hdg"]),
+        ("field turned 20 deg over 30 s (left out of the claim)",
+         ["mag_turned_ramp/hdg", "mag_turned_ramp/hdg_sigma"]),
+    )
+    for label, keys in table:
+        pattern = r"^\| " + re.escape(label) + r" \|[^|]*\|"
+        out += [Claim(f"faults_table_{keys[0].split('/')[0]}[{i}]", f, pattern, "fault_table", k,
+                      nth=i) for i, k in enumerate(keys)]
+    out.append(Claim("faults_table_flu", f, r"^\| FLU axes, FRD reference \| (\d+) deg",
+                     "fault_table", "flu_with_reference/tilt"))
+    return out
+
+
+# --------------------------------------------------------------------------- docs/estimators.md
+#: The aircraft table's rows: the document's label -> benchmarks/bench_accuracy.py's.
+AIRCRAFT_ROWS = {
+    "no aiding, aircraft regimes (default for an aircraft log without air data or GNSS)":
+        "dualarc, no aiding (aircraft regimes)",
+    "no aiding, generic IMU (`Gravity`, no flight regimes)": "dualarc, no aiding (generic IMU)",
+    "air data (`AirData`, default without GNSS)": "dualarc, air data (default without GNSS)",
+    "air-data INS with wind states (`AirDataVelocity`)": "dualarc, air-data INS with wind states",
+    "GNSS velocity (default with GNSS)": "dualarc, GNSS velocity (default)",
+    "TRUTH-FED: the true acceleration": "TRUTH-FED dualarc, true acceleration",
+    "VQF": "vqf", "Fusion": "fusion", "Madgwick": "madgwick", "Mahony": "mahony",
+    "gyro integration": "gyro-only"}
+
+
+def _aircraft() -> dict[str, float]:
+    """``python benchmarks/bench_accuracy.py --no-broad`` (2 runs, seed 7): the turn60 table,
+    its numbers keyed by row and position (:func:`doc_registry.md_values`)."""
+    from doc_registry import md_values
+
+    lines: list[str] = []
+    _bench("bench_accuracy").aircraft_table(lines, 2, 7)
+    return md_values(lines)
+
+
+def _gnss_aiding() -> dict[str, float]:
+    """``python benchmarks/bench_gnss_aiding.py`` (seed 21, 3 runs, both plants): its rows."""
+    from doc_registry import md_values
+
+    B = _bench("bench_gnss_aiding")
+    lines = [B.row(plant, scenario, turbulence, 3, 21) for plant in ("builtin", "jsbsim")
+             for scenario in ("phase1", "phase2", "phase3", "turn60")
+             for turbulence in (None, "severe")]
+    return md_values(lines)
+
+
+def _consistency(smoothed: bool) -> Callable[[], dict[str, float]]:
+    """The consistency matrix of ``tests/test_consistency.py`` (12 runs, seeds 1-10, as its
+    ``_case`` runs them): per case, aiding and quantity the mean of the ten time-averaged
+    NEES, their range and on how many seeds it is inside its 99 % band; with ``smoothed``
+    the smoother's on the same flights."""
+    def measure() -> dict[str, float]:
+        import numpy as np
+
+        from dualarc.estimators import consistency as C
+
+        cases = {"level-calm": ("none", "air-data", "gnss"),
+                 "level-light": ("none", "air-data", "gnss"),
+                 "turn60-calm": ("none", "air-data", "gnss"),
+                 "phase3-severe": ("none", "air-data", "gnss"), "handheld": ("none",)}
+        if smoothed:
+            cases = {k: tuple(m for m in v if m != "air-data" or k == "phase3-severe")
+                     for k, v in cases.items() if k != "handheld"}
+        out: dict[str, float] = {}
+        for name, aidings in cases.items():
+            for models in aidings:
+                stats: dict[str, list] = {}
+                for seed in range(1, 11):
+                    rng = np.random.default_rng(seed)
+                    kw = {"runs": 12, "models": models, "smoothed": smoothed}
+                    if name.startswith("level"):
+                        light = {"turbulence": "light"} if name == "level-light" else {}
+                        res = C.monte_carlo(C.level_scenario(30.0), rng=rng, **light, **kw)
+                    elif name == "phase3-severe":
+                        res = C.monte_carlo("phase3", rng=rng, turbulence="severe", **kw)
+                    elif name == "turn60-calm":
+                        res = C.monte_carlo("turn60", rng=rng, **kw)
+                    else:
+                        r_log, r_est = rng.spawn(2)
+                        res = C.monte_carlo(rng=r_est, log=C.handheld_log(12, r_log), **kw)
+                    for w, v in res.summary().items():
+                        stats.setdefault(w, []).append((v["nees"], v["inside"]))
+                for w, vs in stats.items():
+                    m = [x for x, _ in vs]
+                    key = f"{name}/{models}/{w}"
+                    out[f"{key}/mean"] = float(np.mean(m))
+                    out[f"{key}/min"], out[f"{key}/max"] = float(min(m)), float(max(m))
+                    out[f"{key}/inside"] = float(sum(bool(i) for _, i in vs))
+        return out
+    return measure
+
+
+def _px4_default() -> dict[str, float]:
+    """The PX4 sample against PX4's own estimate, the filter's defaults (its magnetometer
+    included): ``attitude_metrics`` (deg)."""
+    from dualarc.estimators import filter as F
+    from dualarc.readers import attitude_metrics, read_px4
+
+    log = read_px4(shared_data() / "px4" / "sample.ulg")
+    return attitude_metrics(F.estimate(log), log)
+
+
+def _anchored(header: str, label: str) -> str:
+    """A pattern for the row ``label`` of the table whose header line is ``header``."""
+    return (re.escape(header) + r"\n(?:[^\n]*\n)*?\s*\| " + re.escape(label) + r" \|")
+
+
+def _consistency_claims() -> list[Claim]:
+    """The two NEES matrices of docs/estimators.md: per cell the mean, the range and the
+    seeds inside (the ``/10`` and any further number of a cell is not claimed)."""
+    from pathlib import Path
+
+    f = "docs/estimators.md"
+    text = (Path(__file__).resolve().parents[1] / f).read_text(encoding="utf-8").split("\n")
+    names = {"level flight, calm, 30 s": "level-calm",
+             "level flight, light turbulence": "level-light",
+             "60 deg turn, calm, 100 s": "turn60-calm", "Phase III, severe turbulence":
+             "phase3-severe", "handheld tumble, 60 s": "handheld"}
+    aiding = {"none": "none", "air data": "air-data", "GNSS": "gnss", "gnss": "gnss",
+              "air-data": "air-data"}
+    out: list[Claim] = []
+    for header, whats, measure in (
+            ("| case | aiding | tilt | heading | bias |", ("tilt", "heading", "bias"),
+             "consistency"),
+            ("| case | aiding | tilt | bias |", ("tilt", "bias"), "consistency_smoothed")):
+        at = next(i for i, line in enumerate(text) if line.strip() == header)
+        case = case_line = None
+        for line in text[at + 2:]:
+            if not line.strip().startswith("|"):
+                break
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            if cells[0]:
+                case, case_line = names.get(cells[0], cells[0]), line.strip()
+                pattern = r"^\s*" + re.escape("| " + cells[0] + " | " + cells[1] + " |")
+            else:
+                pattern = (re.escape(case_line) + r"\n(?:[^\n]*\n)*?\s*"
+                           + re.escape("| | " + cells[1] + " |"))
+            nth = 0
+            for w, cell in zip(whats, cells[2:], strict=True):
+                count = len(NUMBER.findall(cell))
+                for i, stat in enumerate(("mean", "min", "max", "inside")):
+                    out.append(Claim(f"{measure}_{case}_{aiding[cells[1]]}_{w}_{stat}", f,
+                                     pattern, measure, f"{case}/{aiding[cells[1]]}/{w}/{stat}",
+                                     nth=nth + i, slow=True))
+                nth += count
+    return out
+
+
+def _estimators_claims() -> list[Claim]:
+    from pathlib import Path
+
+    from doc_registry import table_claims
+
+    root = Path(__file__).resolve().parents[1]
+    f = "docs/estimators.md"
+    broad = {"needs": "broad"}
+    out = table_claims("est_aircraft", f, "| estimator | built-in calm | built-in severe | "
+                       "JSBSim f16 calm | JSBSim severe |", "aircraft", root,
+                       label_map=AIRCRAFT_ROWS)
+    out += table_claims("est_gnss_aiding", f, "| case | grav F | grav S | air F | air S | "
+                        "gnss F | gnss S |", "gnss_aiding", root, slow=True)
+    for t, (header, keys) in enumerate((
+            ("| trial | dualarc | causal VQF 2.1 6D (`updateBatch`) | Fusion | Madgwick | "
+             "Mahony |", ("causal", "vqf", "fusion", "madgwick", "mahony")),
+            ("| trial | dualarc 6-axis | dualarc with the magnetometer (default) | causal VQF "
+             "6D | causal VQF 9D |", ("heading_six", "heading_nine", "heading_vqf6D",
+                                      "heading_vqf9D")),
+            ("| trial | forward `estimate` | `smooth` | `vqf.VQF(dt).updateBatch` (causal) | "
+             "`vqf.offlineVQF` |", ("causal", "smoothed", "vqf", "offline_vqf")),
+            ("| trial | forward `estimate` | `smooth` | `vqf.VQF(dt).updateBatch` | "
+             "`vqf.offlineVQF` | smooth / offlineVQF |",
+             ("causal", "smoothed", "vqf", "offline_vqf", "smooth_over_offline")))):
+        labels = ((("02 slow rotation B", "02"), ("15 fast translation A", "15"))
+                  if "smooth / offlineVQF" not in header else
+                  (("02_undisturbed_slow_rotation_B", "02"),
+                   ("15_undisturbed_fast_translation_A", "15")))
+        for label, trial in labels:
+            out += [Claim(f"est_broad_table{t}_{trial}_{k}", f, _anchored(header, label),
+                          "broad_trials", f"{trial}/{k}", nth=i, **broad)
+                    for i, k in enumerate(keys)]
+    real = "| log | the one filter, 6-axis | causal VQF | Fusion |"
+    for label, trial in (("BROAD 02 slow rotation B: inclination RMSE", "02"),
+                         ("BROAD 15 fast translation A", "15")):
+        out += [Claim(f"est_real_{trial}_{k}", f, _anchored(real, label) + r"[^|]*\|",
+                      "broad_trials", f"{trial}/{k}", nth=i, **broad)
+                for i, k in enumerate(("vqf", "fusion"))]
+    out += [Claim("est_px4_inclination", f, r"GNSS\): inclination ([\d.]*\d) deg RMSE",
+                  "px4_default", "inclination_rmse_deg", needs="px4"),
+            Claim("est_px4_heading", f, r"deg RMSE, heading ([\d.]*\d) deg \(re-measured",
+                  "px4_default", "heading_rmse_deg", needs="px4"),
+            Claim("est_mag_trial15", f, r"VQF's 9D \(([\d.]*\d) against", "broad_trials",
+                  "15/heading_nine", **broad),
+            Claim("est_vqf9_trial15", f, r"VQF's 9D \([\d.]+ against ([\d.]*\d) deg\)",
+                  "broad_trials", "15/heading_vqf9D", **broad),
+            Claim("est_mag_trial02", f, r"on trial 02 better \(([\d.]*\d)", "broad_trials",
+                  "02/heading_nine", **broad),
+            Claim("est_vqf9_trial02", f, r"^against ([\d.]*\d)\)\. PX4 sample", "broad_trials",
+                  "02/heading_vqf9D", **broad),
+            Claim("est_nine_incl_02", f, r"give the same inclination, ([\d.]*\d) /", "broad_trials",
+                  "02/causal", **broad),
+            Claim("est_nine_incl_15", f, r"give the same inclination, [\d.]+ / ([\d.]*\d)\)",
+                  "broad_trials", "15/causal", **broad),
+            Claim("est_tie_ours", f, r"Trial 02 is a tie \(([\d.]*\d) against", "broad_trials",
+                  "02/causal", **broad),
+            Claim("est_tie_vqf", f, r"Trial 02 is a tie \([\d.]+ against ([\d.]*\d),",
+                  "broad_trials", "02/vqf", **broad),
+            Claim("est_15_ours", f, r"2 % below VQF \(([\d.]*\d)", "broad_trials", "15/causal",
+                  **broad),
+            Claim("est_15_vqf", f, r"^against ([\d.]*\d)\)\. Before issue 20", "broad_trials",
+                  "15/vqf", **broad)]
+    return out + _consistency_claims()
+
+
+# --------------------------------------------------------------------------- docs/plant.md
+def _trim() -> dict[str, float]:
+    """``dualarc trim --json`` with the ISA density and with the thesis's."""
+    out: dict[str, float] = {}
+    for density in ("isa", "thesis"):
+        import json
+        import subprocess
+        import sys
+
+        r = json.loads(subprocess.run([sys.executable, "-m", "dualarc", "trim", "--density",
+                                       density, "--json"], check=True, capture_output=True,
+                                      text=True).stdout)
+        for k in ("alpha_deg", "elevator_deg", "thrust_lbf", "max_residual_accel_m_s2"):
+            out[f"{density}/{k}"] = r[k]
+    return out
+
+
+def _jumps() -> dict[str, float]:
+    """The command of docs/plant.md's jump table (Phase III, severe von Karman, L = 2500 ft,
+    20 runs, seed 0, each smoothing time) and the gust w standard deviation; the consecutive
+    and second differences of the specific force, severe (the default gust) and calm."""
+    import numpy as np
+
+    from dualarc.plant.scenarios import THESIS_SCALE_LENGTH, run_scenario
+    from dualarc.plant.simulate import specific_force_jumps
+    from dualarc.plant.turbulence import TurbulenceConfig
+
+    out: dict[str, float] = {}
+    for T in (0.0, 0.01, 0.02, 0.05, 0.1):
+        cfg = TurbulenceConfig(model="von_karman", level="severe",
+                               scale_length=THESIS_SCALE_LENGTH, smoothing_time=T)
+        tr = run_scenario("phase3", turbulence=cfg, rng=np.random.default_rng(0), batch=20)
+        m = np.linalg.norm(specific_force_jumps(tr), axis=-1)[:, 1:-1]
+        key = f"{T:g}"
+        out[f"{key}/rms"], out[f"{key}/max"] = float(np.sqrt(np.mean(m**2))), float(m.max())
+        out[f"{key}/median_max"] = float(np.median(m.max(axis=1)))
+        out[f"{key}/gust_w_std"] = float(np.std(tr.gust_velocity[..., 2]))
+        if T == 0.0:
+            f = tr.specific_force
+            out["severe/diff_z"] = float(np.abs(np.diff(f[..., 2], axis=1)).max())
+            out["severe/diff2"] = float(np.abs(np.diff(f, n=2, axis=1)).max())
+    calm = run_scenario("phase3", batch=1)
+    out["calm/diff_z"] = float(np.abs(np.diff(calm.specific_force[..., 2], axis=1)).max())
+    out["calm/diff2"] = float(np.abs(np.diff(calm.specific_force, n=2, axis=1)).max())
+    out["calm/jump"] = float(np.abs(specific_force_jumps(calm)).max())
+    return out
+
+
+def _peaks(traj) -> dict[str, float]:
+    import numpy as np
+
+    w = np.degrees(np.abs(traj.omega))
+    e = np.degrees(np.abs(np.diff(traj.euler, axis=1)))
+    return {"p": float(w[..., 0].max()), "q": float(w[..., 1].max()),
+            "nz": float(traj.load_factor.max()), "dpitch": float(e[..., 1].max()),
+            "droll": float(e[..., 0].max())}
+
+
+def _scenarios() -> dict[str, float]:
+    """The thesis manoeuvres in calm air (built-in plant and JSBSim's f16): peak rates (deg/s),
+    the largest load factor (g) and change of pitch and roll in one step (deg); in severe
+    turbulence over 30 seeds (built-in): the medians of the peaks and the worst load."""
+    import numpy as np
+
+    from dualarc.plant.jsbsim_plant import fly_jsbsim
+    from dualarc.plant.scenarios import run_scenario
+
+    out: dict[str, float] = {}
+    for sc in ("phase1", "phase2", "phase3"):
+        for k, v in _peaks(run_scenario(sc)).items():
+            out[f"{sc}/{k}"] = v
+        for k, v in _peaks(fly_jsbsim(sc)).items():
+            out[f"jsbsim/{sc}/{k}"] = v
+    from dualarc.units import FT
+
+    peaks: dict[str, list] = {}
+    for sc in ("phase1", "phase2", "phase3"):
+        for seed in range(30):  # one run per seed, seeds 0-29
+            t = run_scenario(sc, turbulence=True, rng=np.random.default_rng(seed))
+            peaks.setdefault(sc, []).append((
+                *np.degrees(np.abs(t.omega[0])).max(axis=0)[:2], t.load_factor.max(),
+                *(np.abs(t.gust_velocity[0]).max(axis=0) / FT)))
+    arr = {sc: np.array(v) for sc, v in peaks.items()}
+    med = {sc: np.median(a, axis=0) for sc, a in arr.items()}
+    out["severe/p"] = float(med["phase2"][0])
+    out["severe/q"] = float(med["phase1"][1])
+    out["severe/nz_low"] = float(min(med[sc][2] for sc in ("phase1", "phase3")))
+    out["severe/nz_high"] = float(max(med[sc][2] for sc in ("phase1", "phase3")))
+    out["severe/nz_worst"] = float(max(a[:, 2].max() for a in arr.values()))
+    gusts = np.concatenate([med[sc][3:] for sc in med])
+    out["severe/gust_low"], out["severe/gust_high"] = float(gusts.min()), float(gusts.max())
+    return out
+
+
+def _turns() -> dict[str, float]:
+    """The banked turns over the hold (30-85 s) as tests/test_scenarios.py and
+    tests/test_jsbsim_plant.py fly them: the bank's mean and range, n_z's mean and range,
+    |f| / g0's mean, the altitude change over the run, |beta|'s largest in the hold."""
+    import numpy as np
+
+    from dualarc.plant.jsbsim_plant import fly_jsbsim
+    from dualarc.plant.scenarios import run_scenario
+
+    out: dict[str, float] = {}
+    cases = [("builtin", n, t) for n in ("turn60", "turn30") for t in (False, True)]
+    cases += [("jsbsim", "turn60", False), ("jsbsim", "turn60", True),
+              ("jsbsim", "turn30", False)]
+    for plant, name, turb in cases:
+        rng = np.random.default_rng(0) if turb else None
+        if plant == "builtin":
+            tr = run_scenario(name, turbulence=turb, rng=rng)
+        else:
+            tr = fly_jsbsim(name, turbulence="severe" if turb else None, rng=rng)
+        t = tr.time
+        hold = (t >= 30.0) & (t <= 85.0)
+        phi = np.degrees(tr.euler[0, :, 0])[hold]
+        nz = tr.load_factor[0][hold]
+        f = np.linalg.norm(tr.specific_force[0], axis=-1)[hold] / G0
+        h = -tr.position_ned[0, :, 2]
+        dh = h - h[0]
+        key = f"{plant}/{name}/{'severe' if turb else 'calm'}"
+        out.update({f"{key}/bank": phi.mean(), f"{key}/bank_min": phi.min(),
+                    f"{key}/bank_max": phi.max(), f"{key}/nz": nz.mean(),
+                    f"{key}/nz_min": nz.min(), f"{key}/nz_max": nz.max(),
+                    f"{key}/f": f.mean(), f"{key}/dh_min": dh.min(), f"{key}/dh_max": dh.max(),
+                    f"{key}/beta": float(np.degrees(np.abs(tr.beta[0, hold])).max())})
+    return {k: float(v) for k, v in out.items()}
+
+
+def _bench_plant() -> dict[str, float]:
+    """``python benchmarks/bench_plant.py --json`` (the one-run times in ms)."""
+    r = _json_run("bench_plant.py")
+    out = {k: float(v) for k, v in r.items() if isinstance(v, (int, float))}
+    for k in ("single_run_s", "single_run_plant_only_s", "jsbsim_f16_s",
+              "jsbsim_f16_with_reads_s"):
+        out[k[:-2] + "_ms"] = out[k] * 1e3
+    return out
+
+
+def _plant_claims() -> list[Claim]:
+    f = "docs/plant.md"
+    out = row_claims("plant_trim_isa", f, "ISA (default)", "trim",
+                     ["isa/alpha_deg", "isa/elevator_deg", "isa/thrust_lbf"])
+    out += row_claims("plant_trim_thesis", f, "thesis 0.001496 slug/ft^3", "trim",
+                      ["thesis/alpha_deg", "thesis/elevator_deg", "thesis/thrust_lbf"])
+    out.append(Claim("plant_trim_residual", f, r"Residual accelerations are below ([\de.-]*\d)",
+                     "trim", "isa/max_residual_accel_m_s2", bound="high"))
+    for label, T in (("as generated (default)", "0"), ("`smoothing_time = 0.01 s`", "0.01"),
+                     ("`smoothing_time = 0.02 s`", "0.02"), ("`smoothing_time = 0.05 s`", "0.05"),
+                     ("`smoothing_time = 0.1 s`", "0.1")):
+        out += row_claims(f"plant_jumps_{T}", f, label, "jumps",
+                          [f"{T}/rms", f"{T}/max", f"{T}/median_max", f"{T}/gust_w_std"])
+    out += [Claim(f"plant_{k.replace('/', '_')}", f, rx, "jumps", k) for k, rx in (
+        ("severe/diff_z", r"reaches ([\d.]*\d) m/s\^2 \(z\) in severe turbulence"),
+        ("calm/diff_z", r"in severe turbulence against ([\d.]*\d) m/s\^2 from the"),
+        ("severe/diff2", r"^reaches ([\d.]*\d) m/s\^2 in turbulence against"),
+        ("calm/diff2", r"m/s\^2 in turbulence against ([\d.]*\d) m/s\^2 calm"))]
+    for label, sc, keys in (("phase1 (elevator)", "phase1", ("p", "q", "nz", "dpitch")),
+                            ("phase2 (aileron, rudder)", "phase2", ("p", "q", "nz", "droll")),
+                            ("phase3 (combined)", "phase3", ("p", "q", "nz"))):
+        out += row_claims(f"plant_scenario_{sc}", f, label, "scenarios",
+                          [f"{sc}/{k}" for k in keys])
+    out += [Claim(f"plant_{k.replace('/', '_')}", f, rx, "scenarios", k) for k, rx in (
+        ("severe/p", r"the peaks become\s+p (\d+) deg/s"),
+        ("severe/q", r"the peaks become\s+p \d+ deg/s, q (\d+) deg/s"),
+        ("severe/nz_low", r"q \d+ deg/s and n_max ([\d.]*\d)-"),
+        ("severe/nz_high", r"q \d+ deg/s and n_max [\d.]+-([\d.]*\d) g"),
+        ("severe/nz_worst", r"worst of the 30: ([\d.]*\d) g"),
+        ("severe/gust_low", r"gust peaks' medians\s+are (\d+)-\d+ ft/s"),
+        ("severe/gust_high", r"gust peaks' medians\s+are \d+-(\d+) ft/s"),
+        ("jsbsim/phase1/q", r"\(peaks:\s+Phase I ([\d.]*\d) deg/s"),
+        ("jsbsim/phase1/nz", r"Phase I [\d.]+ deg/s and ([\d.]*\d) g"),
+        ("jsbsim/phase2/p", r"Phase II ([\d.]*\d) deg/s roll"),
+        ("jsbsim/phase3/q", r"Phase III ([\d.]*\d) / [\d.]+ deg/s"),
+        ("jsbsim/phase3/p", r"Phase III [\d.]+ / ([\d.]*\d) deg/s"),
+        ("jsbsim/phase3/nz", r"Phase III [\d.]+ / [\d.]+ deg/s, ([\d.]*\d) g"))]
+    for label, key in (("turn60, calm", "builtin/turn60/calm"),
+                       ("turn60, severe (seed 0)", "builtin/turn60/severe"),
+                       ("turn30, calm", "builtin/turn30/calm"),
+                       ("turn30, severe (seed 0)", "builtin/turn30/severe")):
+        ranged = "severe" in key or "turn60" in key
+        keys = ([f"{key}/bank", f"{key}/bank_min", f"{key}/bank_max"] if ranged else
+                [f"{key}/bank"])
+        keys += ([f"{key}/nz", f"{key}/nz_min", f"{key}/nz_max"] if ranged else [f"{key}/nz"])
+        keys += [f"{key}/f"] + (["", "", ""] if key == "builtin/turn60/calm" else
+                                [""] if key == "builtin/turn30/calm" else [])
+        keys += [f"{key}/dh_min", f"{key}/dh_max", f"{key}/beta"]
+        pattern = (r"\| scenario \| bank \(mean, range\) \| n_z = -f_z / g0 \(mean\)[^\n]*\n"
+                   r"(?:[^\n]*\n)*?\| " + re.escape(label) + r" \|")
+        out += [Claim(f"plant_turn_{key.replace('/', '_')}[{i}]", f, pattern, "turns", k,
+                      nth=i) for i, k in enumerate(keys) if k]
+    for label, key, ranged in (("turn60, calm", "jsbsim/turn60/calm", True),
+                               ("turn60, severe Milspec (`rng=default_rng(0)`)",
+                                "jsbsim/turn60/severe", True),
+                               ("turn30, calm", "jsbsim/turn30/calm", False)):
+        keys = ([f"{key}/bank", f"{key}/bank_min", f"{key}/bank_max"] if ranged else
+                [f"{key}/bank"])
+        keys += [f"{key}/nz", f"{key}/f", f"{key}/dh_min", f"{key}/dh_max", f"{key}/beta"]
+        pattern = (r"\| scenario \| bank \(mean, range\) \| n_z \(mean\)[^\n]*\n"
+                   r"(?:[^\n]*\n)*?\| " + re.escape(label) + r" \|")
+        out += [Claim(f"plant_turn_{key.replace('/', '_')}[{i}]", f, pattern, "turns", k,
+                      nth=i) for i, k in enumerate(keys)]
+    t = {"tolerance": 0.4}
+    out += [Claim(f"plant_speed_{k}", f, rx, "bench_plant", k, **t) for k, rx in (
+        ("single_run_ms", r"the record, takes ([\d.]*\d) ms"),
+        ("single_run_rtf", r"ms \(real-time factor about (\d+)\)"),
+        ("single_run_plant_only_ms", r"the plant loop alone ([\d.]*\d) ms"),
+        ("single_run_plant_only_rtf", r"the plant loop alone [\d.]+ ms \(about (\d+)x\)"),
+        ("batch100_s", r"a batch of 100 runs ([\d.]*\d) s"),
+        ("batch100_aggregate_rtf", r"\(aggregate (\d+)x\)"),
+        ("jsbsim_f16_ms", r"flies 10 s in (\d+) ms"),
+        ("jsbsim_f16_rtf", r"ms \(about (\d+)x, at its default"),
+        ("jsbsim_f16_with_reads_ms", r"^(\d+) ms while reading a truth record"),
+        ("jsbsim_f16_with_reads_rtf", r"each step \((\d+)x\)"),
+        ("ratio_single_rtf_to_jsbsim", r"our single run is about ([\d.]*\d)x JSBSim's"))]
+    return out
+
+
+# --------------------------------------------------------------------------- docs/array-rates.md
+GRADE_LABELS = {"thesis": "thesis", "Table 4.32 A": "adxrs450-adxl326-a",
+                "Table 4.32 B": "adxrs450-adxl326-b", "Table 4.32 C": "adxrs450-adxl326-c"}
+
+
+def _array_bounds() -> dict[str, float]:
+    """The design study's bounds (``dualarc.design.array_study``, as ``bias_study`` computes
+    them): the dual arc's x-bias bound after 10 s of a sustained rate per grade and baseline
+    and the gyro-at-rest bound (deg/s), and the break-even baselines (m) of ``sqrt(2)`` and
+    of 10 % per manoeuvre and grade (Phase III per axis)."""
+    from dualarc.design import array_study as S
+
+    out: dict[str, float] = {}
+    radii = {"3 in": S.RADII_M[0], "6 in": S.RADII_M[1], "12 in": S.RADII_M[2], "0.5 m": 0.5,
+             "1 m": 1.0, "2 m": 2.0, "4 m": 4.0}
+    trajs = {w: S.rate_manoeuvre(w, 10.0) for w in (0.1, 0.3, 1.0)}
+    for label, grade in GRADE_LABELS.items():
+        for w, tr in trajs.items():
+            for name, L in radii.items():
+                b = S.crb_for(tr, S.study_geometry("arc", L), grade)
+                out[f"crb/{w:g}/{label}/{name}"] = float(b.std[-1][0] / DEG)
+                out[f"crb/{w:g}/{label}/rest"] = float(b.rest_std[-1] / DEG)
+    from dualarc.plant.scenarios import run_scenario
+
+    p3 = run_scenario("phase3")  # the study's Phase III (array_study's own, calm, one run)
+    for label in ("thesis", "Table 4.32 A", "Table 4.32 C"):
+        grade = GRADE_LABELS[label]
+        for w, tr in trajs.items():
+            out[f"breakeven/{w:g}/{label}"] = S.breakeven_radius("arc", grade, tr)
+            out[f"breakeven10/{w:g}/{label}"] = S.breakeven_radius("arc", grade, tr, 1.1)
+        for a in range(3):  # Phase III per axis
+            out[f"breakeven/phase3/{label}/{a}"] = S.breakeven_radius("arc", grade, p3, axis=a)
+    return out
+
+
+def _array_claims() -> list[Claim]:
+    f = "docs/array-rates.md"
+    out: list[Claim] = []
+    radii = ("3 in", "6 in", "12 in", "0.5 m", "1 m", "2 m", "4 m")
+    for w, label in (("0.1", "thesis"), ("0.3", "thesis"), ("1", "thesis"),
+                     ("0.3", "Table 4.32 A"), ("0.3", "Table 4.32 B"), ("0.3", "Table 4.32 C")):
+        keys = [f"crb/{w}/{label}/{r}" for r in radii] + [f"crb/{w}/{label}/rest"]
+        pattern = r"^\| " + re.escape(f"{w} rad/s | {label}") + r" \|"
+        out += [Claim(f"array_crb_{w}_{label.replace(' ', '_')}[{i}]", f, pattern,
+                      "array_bounds", k, nth=i) for i, k in enumerate(keys)]
+    for w, row in (("1", "sustained 1 rad/s, 10 s"), ("0.3", "sustained 0.3 rad/s, 10 s"),
+                   ("0.1", "sustained 0.1 rad/s, 10 s")):
+        keys = []
+        for label in ("thesis", "Table 4.32 A", "Table 4.32 C"):
+            keys += [f"breakeven/{w}/{label}", f"breakeven10/{w}/{label}"]
+        pattern = r"^\| " + re.escape(row) + r" \|"
+        # the first row's thesis cell reads "2.6 m (10 %: 7.1 m)": its "10" is not claimed
+        nth = [0, 2, 3, 4, 5, 6] if w == "1" else [0, 1, 2, 3, 4, 5]
+        out += [Claim(f"array_breakeven_{w}[{i}]", f, pattern, "array_bounds", k, nth=n)
+                for i, (k, n) in enumerate(zip(keys, nth, strict=True))]
+    keys = [f"breakeven/phase3/{label}/{a}" for label in ("thesis", "Table 4.32 A",
+                                                           "Table 4.32 C") for a in range(3)]
+    pattern = r"^\| Phase III, 10 s \(x / y / z\) \|"
+    out += [Claim(f"array_breakeven_phase3[{i}]", f, pattern, "array_bounds", k, nth=i,
+                  tolerance=0.05) for i, k in enumerate(keys)]
+    return out
+
+
+MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
+    "design": _design, "design_more": _design_more,
+    "design_400": _pcrb_monte_carlo(400, 1, "builtin"),
+    "design_jsbsim": _pcrb_monte_carlo(50, 0, "jsbsim"),
+    "store": _store, "arc_sweeps": _arc_sweeps, "sf_std": _sf_std, "sf_speed": _sf_speed,
+    "montecarlo_1000": _montecarlo(1000), "montecarlo_10000": _montecarlo(10000),
+    "sweep_cold": _sweep_cold, "default_study": _default_study,
+    "jsbsim_study": _jsbsim_study, "kernel_defaults": _kernel_defaults,
+    "suite_cold": _suite_cold, "broad_trials": _broad_trials,
+    "readers_speed": _readers_speed, "isa": _isa, "fault_table": _fault_table,
+    "memory_10M": _memory(), "memory_2M": _memory("--samples", "2000000", "--plot", "--paths",
+                                                   "cli-npz", "cli-csv", "cli-hdf5", "cli-ulog"),
+    "aircraft": _aircraft, "gnss_aiding": _gnss_aiding, "px4_default": _px4_default,
+    "trim": _trim, "jumps": _jumps, "scenarios": _scenarios, "turns": _turns,
+    "bench_plant": _bench_plant, "array_bounds": _array_bounds,
+    "consistency": _consistency(False), "consistency_smoothed": _consistency(True),
+    "memory_300k": _memory("--samples", "300000", "--paths", "cli-npz", "cli-hdf5", "api-top",
+                           "--plot"),
+}
+
+CLAIMS: list[Claim] = [
+    *_design_claims(),
+    *_scale_claims(),
+    *_study_claims(),
+    *_readme_claims(),
+    *_small_claims(),
+    *_fault_claims(),
+    *_memory_claims(),
+    *_estimators_claims(),
+    *_plant_claims(),
+    *_array_claims(),
+]
