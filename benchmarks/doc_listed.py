@@ -437,8 +437,6 @@ def _study() -> list[Listed]:
           "the model's assumption a = 0, not a figure", by="table", numbers=r"0"),
         L(r"^the air-data compensation's start-up share entered the gravity variance: before",
           NOT_REGENERATED, history),
-        L(r"^0\.92 / 1\.39, 0\.40 / 1\.31, 0\.51 / 1\.49\); the earlier private MEKF",
-          NOT_REGENERATED, history),
         L(r"^7\.8 deg \(calm\) to 5\.6 / 25\.4 \(turbulence\) with a = 0", NOT_REGENERATED,
           "the private MEKF kernel retired in issue 19: no command runs it"),
         L(r"the attitude best in manoeuvres and turbulence \(0\.2-0\.4 deg mean\)", DEFINITION,
@@ -706,7 +704,6 @@ def _long_logs(L, history: str) -> list[Listed]:
           "the log's length, and the paths' own limits", by="table", column=1),
         L(r"^\| path \| samples \| before \| now \| what is left \|", CONFIG,
           "the API's limit for the smoother (1 M samples then)", by="table", column=0),
-        L(r"^So at 10 million samples the CLI on NPZ and CSV", CONFIG, "the target (1 GB)"),
         L(r"^\| path \| samples \| before \| now \| what is left \|", NOT_REGENERATED,
           "main at 503dd20, before issue 21's second pass: kept as history", by="table",
           column=2),
@@ -719,7 +716,6 @@ def _long_logs(L, history: str) -> list[Listed]:
         L(r"^\| API `dualarc\.estimate`, smoothed \(its default\) \| 1,000,000", NOT_REGENERATED,
           "measured when the default smoothed logs of up to 1 M samples; it now estimates them "
           "causally (SMOOTH_MAX_SAMPLES)"),
-        L(r"^\(822-890 MiB: 0\.86-0\.93 x 10\^9 bytes\)", DEFINITION, arithmetic),
         L(r"^samples\) under 1 GiB on every CLI path \(862-984 MiB", DEFINITION, arithmetic),
         L(r"^reference on every sample, at 1\.01-1\.03 x 10\^9 bytes\)", DEFINITION, arithmetic),
         L(r"^array of the in-memory causal run, and that a CSV log is held once: 1\.00 times",
@@ -739,15 +735,6 @@ def _long_logs(L, history: str) -> list[Listed]:
           "the readers' block size"),
         L(r"^of seven lines \(420 MiB at 2 M samples\)", NOT_REGENERATED, history),
         L(r"^Not under 1 GB at 10 M samples, and why", CONFIG, "the target"),
-        L(r"^is 849 MiB \(time, gyro, accelerometer, a float64 reference quaternion of 32 bytes",
-          DEFINITION, arithmetic),
-        L(r"^sample, the movement mask\) or 839 MiB, and with the interpreter's 178-188 MiB",
-          DEFINITION, arithmetic + " and the interpreter's measured memory (above)"),
-        L(r"^1 GB before anything runs; the ULog reader also holds", CONFIG, "the target"),
-        L(r"^\(44 bytes a sample\) while it takes its fields \(1,214 MiB then\)", NOT_REGENERATED,
-          "the reader's peak during the topics' copy, measured by hand (issue 21)"),
-        L(r"^BROAD trial also holds `imu_mag` and `opt_pos` \(another 48 bytes a sample\)",
-          DEFINITION, arithmetic),
         L(r"^returns is 200 bytes a sample in float64", DEFINITION, arithmetic),
         L(r"^flags\), 1,907 MiB at 10 M samples, so it cannot fit in 1 GB", DEFINITION,
           arithmetic),
@@ -1040,8 +1027,6 @@ def _estimators() -> list[Listed]:
         L(r"^that 10 s of 0\.1 m/s velocity fixes cannot pin down", CONFIG, "the cases' settings"),
         L(r"^pitch stays at 0\.22-0\.28 deg\.", DEFINITION,
           "a range of the GNSS-aiding table (claimed there)"),
-        L(r"^forward filter in 9 of the 16 cases \(roll or pitch\), by up to 0\.72 deg",
-          DEFINITION, "arithmetic on the GNSS-aiding table (claimed there)"),
         L(r"^\| trial \| forward `estimate` \| `smooth` \| `vqf\.VQF\(dt\)\.updateBatch` \| "
           r"`vqf\.offlineVQF` \| smooth / offlineVQF \|", NOT_REGENERATED, broad22, by="table"),
         L(r"^Means over the 22: forward 0\.603, smoothed 0\.498", NOT_REGENERATED, broad22),
@@ -1444,7 +1429,101 @@ def _array_rates() -> list[Listed]:
     ]
 
 
+# ------------------------------------------- the turning air-data Jacobian, block-read logs
+def _air_turn_and_blocks() -> list[Listed]:
+    E = partial(Listed, "docs/estimators.md")
+    R = partial(Listed, "docs/reliability.md")
+    S = partial(Listed, "docs/study.md")
+    air_turn = r"^The calm turn with air data \(measured, not asserted\)"
+    before = ("measured at the commit before the air-data Jacobian followed the turning "
+              "compensation (3f36cd5^): the code it measured is gone")
+    mem = ("printed by python benchmarks/bench_memory.py --paths cli-hdf5 cli-ulog (10 M "
+           "samples, minutes on 2 cores); not parsed by a claim")
+    steps = ("the per-step VmRSS of the block-read CLI cases, measured once by the helper "
+             "that wrote them (issue 21); no command prints it")
+    return [
+        E(r"asserted to 1e-12 on the bias, the quaternion and the", TESTED,
+          "tests/test_bias_instances.py asserts both orders and the stacked measurement to "
+          "1e-12"),
+        E(air_turn, DEFINITION, "the 99 % chi-square band of the 10-run average "
+          "(consistency.band(3, 10))", numbers=r"1\.38|5\.37"),
+        E(air_turn, NOT_COMPARED, "printed by python benchmarks/bench_air_turn.py (seed 21, 10 "
+          "runs, about a minute); not parsed by a claim",
+          numbers=r"3\.69|5\.12|18\.1|23\.9|0\.52|13\.8|22\.0"),
+        E(air_turn, NOT_REGENERATED, before, numbers=r"47\.9|58\.1|20\.6|39\.9"),
+        E(air_turn, CONFIG, "the benchmark's segments of 20 s", numbers=r"20"),
+        E(r"^forward filter in 8 of the 16 cases \(roll or pitch\), by up to 0\.72 deg",
+          DEFINITION, "arithmetic on the GNSS-aiding table (claimed there)"),
+        E(r"^in the 10 s manoeuvres each filter is told its default 2 deg attitude prior",
+          CONFIG, "the cases' 10 s and FilterConfig's default 2 deg attitude prior"),
+        E(r"^estimate is now at or below the forward one but for JSBSim's calm turn in roll",
+          DEFINITION, "a cell of the GNSS-aiding table (claimed there)"),
+        E(r"^0\.63\): the air-data Jacobian follows the compensation", DEFINITION,
+          "a cell of the GNSS-aiding table (claimed there)"),
+        E(r"^longer learns it wrong \(built-in calm turn, smoothed pitch", DEFINITION,
+          "a cell of the GNSS-aiding table (claimed there)", numbers=r"0\.58"),
+        E(r"^longer learns it wrong \(built-in calm turn, smoothed pitch", NOT_REGENERATED,
+          before, numbers=r"1\.02"),
+        E(r"^\| \| air data \| 0\.47 \[0\.27-0\.62\] 0/10, conservative \(10 below\)",
+          DEFINITION, "the count of the ten seeds below the band", numbers=r"10"),
+        R(r"^`VmHWM`, started after its parent had held 527 MiB", NOT_REGENERATED,
+          "a one-off experiment on how ru_maxrss carries a parent's high-water mark across "
+          "fork and exec (issue 21's helper); no command reruns it"),
+        R(r"^Writing the 10 M sample files takes the benchmark to 535 MiB", NOT_COMPARED, mem,
+          numbers=r"535|659"),
+        R(r"^Writing the 10 M sample files takes the benchmark to 535 MiB", CONFIG,
+          "the benchmark's log length", numbers=r"10"),
+        R(r"^\| `dualarc estimate log\.hdf5` \(BROAD layout\)", NOT_COMPARED, mem,
+          numbers=r"536"),
+        R(r"^1 GB \(418-890 MiB: 0\.44-0\.93 x 10\^9 bytes\)", DEFINITION,
+          "the table's range above, and the same in bytes", numbers=r"418|890|0\.44|0\.93|1"),
+        R(r"^1 GB \(418-890 MiB: 0\.44-0\.93 x 10\^9 bytes\)", CONFIG,
+          "LONG_LOG_SAMPLES, the CLI's limit of a log estimated in one go", numbers=r"2"),
+        R(r"^1db463e, measured in the same series, the two paths peaked at 1,153 and 1,222 MiB",
+          NOT_REGENERATED, "the read-whole paths at main 1db463e, before the block readers"),
+        R(r"^`SensorLog` alone 849 and 839 MiB\)", NOT_REGENERATED,
+          "the read-whole paths at main 1db463e, before the block readers"),
+        R(r"^\* \*\*Read whole, as before\*\* \(at main 1db463e the synthetic 10 M", CONFIG,
+          "the benchmark's log length", numbers=r"10"),
+        R(r"^1,153 and 1,222 MiB\):", NOT_REGENERATED,
+          "the read-whole paths at main 1db463e, before the block readers"),
+        R(r"^held: the time base and the movement mask \(9 bytes a sample\)", DEFINITION,
+          "the bytes of what is held: a float64 time and a bool mask"),
+        R(r"^outside the movement phase is read whole for the noise estimate \(48 bytes",
+          DEFINITION, "six float64 per sample (gyro and accelerometer)"),
+        R(r"^the synthetic log's is 10 s\)\.", CONFIG, "the synthetic log's rest stretch"),
+        R(r"^A walk over the file's messages \(4 MiB at a time", CONFIG,
+          "walk_ulog's read size"),
+        R(r"^the offsets and the time base \(16 bytes a sensor sample\)", DEFINITION,
+          "an int64 offset and a float64 time per sample"),
+        R(r"^418 MiB \(`ru_maxrss` 536 MiB, the benchmark's own from writing the file\)",
+          NOT_COMPARED, mem),
+        R(r"^case's 672 MiB, 48\.3 s \(at 82bb631 in the same series", NOT_COMPARED, mem,
+          numbers=r"672|48\.3"),
+        R(r"^case's 672 MiB, 48\.3 s \(at 82bb631 in the same series", NOT_REGENERATED,
+          "the same benchmark at an earlier commit of the block readers (82bb631)",
+          numbers=r"679|22\.5|54\.6"),
+        R(r"^wall times vary with the other jobs; main 1db463e: 1,153 MiB", NOT_REGENERATED,
+          "the read-whole paths at main 1db463e, before the block readers"),
+        R(r"^files, a process of its own\): 115 MiB before the log", NOT_REGENERATED, steps),
+        R(r"^15 M messages\), 464 MiB with the log read", NOT_REGENERATED, steps),
+        R(r"^the peak while it is read \(the time steps' median\), 672 MiB", NOT_REGENERATED,
+          steps),
+        R(r"^HDF5 case holds 254 MiB with the log read, 395 MiB", NOT_REGENERATED, steps),
+        S(r"^0\.92 / 1\.39, 0\.40 / 1\.31, 0\.51 / 1\.49; not re-run after the air-data",
+          NOT_REGENERATED, "the JSBSim row before the air-data start-up share (an earlier "
+          "commit)"),
+        S(r"^the turning compensation, which moved the built-in default study's calm Phase III",
+          DEFINITION, "the change of the calm Phase III row, 1.10 -> 1.11 deg",
+          numbers=r"0\.01"),
+        S(r"^the turning compensation, which moved the built-in default study's calm Phase III",
+          NOT_REGENERATED, "the retired private MEKF's figure (removed in issue 19)",
+          numbers=r"4\.3"),
+    ]
+
+
 LISTED: list[Listed] = [
+    *_air_turn_and_blocks(),
     *_array_rates(),
     *_plant(),
     *_estimators(),
