@@ -666,67 +666,66 @@ def _runs_text(runs: np.ndarray) -> str:
     return f"[{shown}]" if runs.size <= 10 else f"[{shown}, ...] ({runs.size} runs)"
 
 
-def initial_conditions(log: Any, inputs: KernelInputs, config: FilterConfig,
-             models: tuple[MeasurementModel, ...], initial, initial_bias,
-             y_vel: np.ndarray | None = None,
-             level: tuple[np.ndarray, np.ndarray] | None = None):
-    """``(x0, P0, heading_from)``.  ``inputs``: the whole log's, or (a long log) its first
-    samples, with ``y_vel`` the whole log's GNSS velocity for the initial course and
-    ``level`` the levelling window of :func:`level_window` (default: from ``inputs``)."""
-    b, n = inputs.b, inputs.n_states
-    x0 = np.zeros((b, K.NX))
-    x0[:, L.X_LP : L.X_LP + 6] = np.nan
-    x0[:, L.X_QI] = 1.0
-    for model in models:  # each model's own state block
-        model.initial_state(x0)
+def _levelled_attitude(inputs: KernelInputs, x0: np.ndarray,
+                       y_vel: np.ndarray | None,
+                       level: tuple[np.ndarray, np.ndarray] | None):
+    """The initial attitude of a log given none: level from the median specific force over
+    the first 0.1 s of valid samples (robust to a spike), taken where the log's specific
+    force begins when it begins late; the heading from the GNSS course or the magnetometer
+    where the log has one.  Starts the quasi-inertial low-pass in ``x0`` at that median.
+    Returns (q0, heading_from)."""
+    b = inputs.b
     heading_from = "none (heading of a 6-axis estimate is arbitrary: 0 at the start)"
-    if initial is None:
-        # level from the median specific force over the first 0.1 s of valid samples (robust
-        # to a spike), taken where the log's specific force begins when it begins late
-        k = level_samples(inputs)
-        if level is None:
-            level = level_window(inputs.f, k)
-        f0, start = level
-        late = np.flatnonzero(start > 0)
-        if late.size:
-            inputs.notes.append(
-                f"run(s) {_runs_text(late)}: no valid specific force at the start; levelled "
-                f"from the first valid 0.1 s (from t = {float(start[late[0]]) * inputs.dt:.3g} "
-                "s in the first of them)")
-        none = np.flatnonzero(start < 0)
-        if none.size:
-            inputs.notes.append(f"run(s) {_runs_text(none)}: no valid specific force in the "
-                                "whole log; started level")
-        f0 = np.where(np.isfinite(f0), f0, np.array([0.0, 0.0, -inputs.gravity]))
-        _upside_down_warning(f0, inputs)
-        roll = np.arctan2(-f0[:, 1], -f0[:, 2])
-        pitch = np.arctan2(f0[:, 0], np.hypot(f0[:, 1], f0[:, 2]))
-        # start the quasi-inertial low-pass at that median too (q_I starts at identity), not
-        # at one noisy (or faulty) first sample
-        cfg = inputs.cfg
-        b0, b2, a2 = cfg[L.C_LP_B0], cfg[L.C_LP_B2], cfg[L.C_LP_A2]
-        for i in range(3):
-            x0[:, L.X_LP + 2 * i] = f0[:, i] * (1.0 - b0)
-            x0[:, L.X_LP + 2 * i + 1] = f0[:, i] * (b2 - a2)
-        yaw = np.zeros(b)
-        if inputs.get(COL_VEL_Y) is not None:
-            yaw, ok = _course(inputs.get(COL_VEL_Y) if y_vel is None else y_vel)
-            if np.any(ok):
-                heading_from = "GNSS course of the first fix faster than 5 m/s"
-        elif inputs.get(COL_MAG) is not None:
-            yaw, ok = _magnetic_heading(inputs.get(COL_MAG)[:, :k], roll, pitch,
-                                        inputs.cfg[C_MAG_DECL])
-            if np.any(ok):
-                heading_from = "magnetometer over the first 0.1 s"
-        q0 = euler_to_quat(roll, pitch, yaw)
-    else:
-        q0 = np.broadcast_to(as_array("initial", initial, trailing=(4,)), (b, 4))
-        q0 = q0 / np.linalg.norm(q0, axis=-1, keepdims=True)
-        heading_from = "given"
-    x0[:, L.X_Q : L.X_Q + 4] = q0
-    if initial_bias is not None:
-        x0[:, L.X_B : L.X_B + 3] = np.broadcast_to(
-            as_array("initial_bias", initial_bias, trailing=(3,)), (b, 3))
+    k = level_samples(inputs)
+    if level is None:
+        level = level_window(inputs.f, k)
+    f0 = _start_specific_force(inputs, *level)
+    roll = np.arctan2(-f0[:, 1], -f0[:, 2])
+    pitch = np.arctan2(f0[:, 0], np.hypot(f0[:, 1], f0[:, 2]))
+    # start the quasi-inertial low-pass at that median too (q_I starts at identity), not
+    # at one noisy (or faulty) first sample
+    cfg = inputs.cfg
+    b0, b2, a2 = cfg[L.C_LP_B0], cfg[L.C_LP_B2], cfg[L.C_LP_A2]
+    for i in range(3):
+        x0[:, L.X_LP + 2 * i] = f0[:, i] * (1.0 - b0)
+        x0[:, L.X_LP + 2 * i + 1] = f0[:, i] * (b2 - a2)
+    yaw = np.zeros(b)
+    if inputs.get(COL_VEL_Y) is not None:
+        yaw, ok = _course(inputs.get(COL_VEL_Y) if y_vel is None else y_vel)
+        if np.any(ok):
+            heading_from = "GNSS course of the first fix faster than 5 m/s"
+    elif inputs.get(COL_MAG) is not None:
+        yaw, ok = _magnetic_heading(inputs.get(COL_MAG)[:, :k], roll, pitch,
+                                    inputs.cfg[C_MAG_DECL])
+        if np.any(ok):
+            heading_from = "magnetometer over the first 0.1 s"
+    return euler_to_quat(roll, pitch, yaw), heading_from
+
+
+def _start_specific_force(inputs: KernelInputs, f0: np.ndarray, start: np.ndarray
+                          ) -> np.ndarray:
+    """The levelling specific force (B, 3), gravity straight down for a run with none; notes
+    the runs whose specific force starts late or never, and warns of one upside down."""
+    late = np.flatnonzero(start > 0)
+    if late.size:
+        inputs.notes.append(
+            f"run(s) {_runs_text(late)}: no valid specific force at the start; levelled "
+            f"from the first valid 0.1 s (from t = {float(start[late[0]]) * inputs.dt:.3g} "
+            "s in the first of them)")
+    none = np.flatnonzero(start < 0)
+    if none.size:
+        inputs.notes.append(f"run(s) {_runs_text(none)}: no valid specific force in the "
+                            "whole log; started level")
+    f0 = np.where(np.isfinite(f0), f0, np.array([0.0, 0.0, -inputs.gravity]))
+    _upside_down_warning(f0, inputs)
+    return f0
+
+
+def _initial_covariance(inputs: KernelInputs, config: FilterConfig, q0: np.ndarray,
+                        x0: np.ndarray, y_vel: np.ndarray | None) -> np.ndarray:
+    """P0 (B, n, n) about the initial attitude ``q0``; the initial velocity (the first GNSS
+    fix, or the first air-data velocity) into ``x0`` for a filter with velocity states."""
+    b, n = inputs.b, inputs.n_states
     P0 = np.zeros((b, n, n))
     att = np.asarray(config.attitude_sigma, dtype=float)
     # navigation-frame covariance into the body error state: P_b = R^T diag(att^2) R
@@ -747,7 +746,33 @@ def initial_conditions(log: Any, inputs: KernelInputs, config: FilterConfig,
             P0[:, 6:9, 6:9] += P0[:, 9:12, 9:12]
         else:
             P0[:, 9:12, 9:12] = np.eye(3) * config.accel_bias_sigma**2
-    return x0, P0, heading_from
+    return P0
+
+
+def initial_conditions(log: Any, inputs: KernelInputs, config: FilterConfig,
+             models: tuple[MeasurementModel, ...], initial, initial_bias,
+             y_vel: np.ndarray | None = None,
+             level: tuple[np.ndarray, np.ndarray] | None = None):
+    """``(x0, P0, heading_from)``.  ``inputs``: the whole log's, or (a long log) its first
+    samples, with ``y_vel`` the whole log's GNSS velocity for the initial course and
+    ``level`` the levelling window of :func:`level_window` (default: from ``inputs``)."""
+    b = inputs.b
+    x0 = np.zeros((b, K.NX))
+    x0[:, L.X_LP : L.X_LP + 6] = np.nan
+    x0[:, L.X_QI] = 1.0
+    for model in models:  # each model's own state block
+        model.initial_state(x0)
+    if initial is None:
+        q0, heading_from = _levelled_attitude(inputs, x0, y_vel, level)
+    else:
+        q0 = np.broadcast_to(as_array("initial", initial, trailing=(4,)), (b, 4))
+        q0 = q0 / np.linalg.norm(q0, axis=-1, keepdims=True)
+        heading_from = "given"
+    x0[:, L.X_Q : L.X_Q + 4] = q0
+    if initial_bias is not None:
+        x0[:, L.X_B : L.X_B + 3] = np.broadcast_to(
+            as_array("initial_bias", initial_bias, trailing=(3,)), (b, 3))
+    return x0, _initial_covariance(inputs, config, q0, x0, y_vel), heading_from
 
 
 #: The specific force on body z at the start above this fraction of gravity (pointing up)
@@ -1296,6 +1321,167 @@ def can_start(inputs: KernelInputs) -> bool:
                 and np.all(np.any(np.all(np.isfinite(f), axis=-1), axis=1)))
 
 
+_DISK_FILES = {"quaternion": (np.float64, 4), "euler": (np.float64, 3),
+               "bias": (np.float64, 3), "std": (np.float32, None), "nis": (np.float32, K.N_NIS),
+               "flags": (np.uint32, 0)}
+"""The files :func:`estimate_to_disk` writes: name -> (dtype, width); a width of None is the
+number of states, 0 a (B, N) file."""
+
+
+def _checked_chunk(folder: Any, chunk: Any) -> int:
+    """``chunk`` as an int, after refusing a ``folder`` that holds estimate files already."""
+    if any((folder / f"{k}.npy").exists() for k in _DISK_FILES):
+        raise FileExistsError(f"argument 'folder': {folder} already holds estimate files; "
+                              "choose an empty folder")
+    if isinstance(chunk, bool) or not (isinstance(chunk, (int, np.integer)) and chunk >= 1):
+        raise ValueError(f"argument 'chunk' must be a positive integer; got {chunk!r}")
+    return int(chunk)
+
+
+def _open_estimate_files(folder: Any, b: int, n_s: int, n: int) -> dict[str, tuple[Any, Any]]:
+    """``folder`` created and one ``.npy`` file per :data:`_DISK_FILES` opened with its header
+    written: name -> (open file, dtype); the caller closes them."""
+    folder.mkdir(parents=True, exist_ok=True)
+    handles = {}
+    for name, (dtype, width) in _DISK_FILES.items():
+        shape = (b, n_s) if width == 0 else (b, n_s, n if width is None else width)
+        fh = open(folder / f"{name}.npy", "wb")  # closed by the caller
+        np.lib.format.write_array_header_1_0(fh, {"descr": np.lib.format.dtype_to_descr(
+            np.dtype(dtype)), "fortran_order": False, "shape": shape})
+        handles[name] = (fh, dtype)
+    return handles
+
+
+class _ChunkBuffers:
+    """The kernel's output buffers for one chunk of one run (``m`` samples, ``n`` states)."""
+
+    def __init__(self, m: int, n: int):
+        self.n = n
+        self.q, self.b = np.empty((1, m, 4)), np.empty((1, m, 3))
+        self.v = np.empty((1, m if n >= 9 else 0, 3))
+        self.ba = np.empty_like(self.v)
+        self.P, self.nis = np.empty((1, m, n, 1)), np.empty((1, m, K.N_NIS))
+        self.fl = np.empty((1, m), dtype=np.int64)
+
+    def fit(self, m: int) -> _ChunkBuffers:
+        """These buffers, or new ones of ``m`` samples where they hold fewer."""
+        return self if m <= self.q.shape[1] else _ChunkBuffers(m, self.n)
+
+
+def _chunk_inputs(sl: _Slicer, r: int, s0: int, s1: int, carries: list):
+    """The inputs of samples ``s0:s1`` of run ``r``, with the carries they leave; a first chunk
+    whose inputs are missing throughout is doubled (fresh carries) until they can start, so that
+    every low-pass starts on its first finite sample as in one run.  Returns (inputs, s1,
+    carries)."""
+    inputs = sl.inputs(range(r, r + 1), s0, s1, carries)
+    while s0 == 0 and s1 < sl.n and not can_start(inputs):
+        s1 = min(sl.n, 2 * s1)
+        carries = [sl.fresh()]
+        inputs = sl.inputs(range(r, r + 1), s0, s1, carries)
+    return inputs, s1, carries
+
+
+def _run_chunk(inputs: KernelInputs, x: np.ndarray, P: np.ndarray, t: np.ndarray, s0: int,
+               s1: int, buf: _ChunkBuffers, ws: Any):
+    """The filter over samples ``s0:s1`` of one run (``x`` and ``P`` carried in place).
+    Returns the kernel's status and the views (quaternion, bias, P, nis, flags) of ``buf``,
+    the flags with the inputs' faults."""
+    m = s1 - s0
+    columns = kernel_columns(inputs)
+    dt = np.diff(t[max(0, s0 - 1) : s1])
+    if s0 == 0:
+        dt = np.concatenate([[0.0], dt])
+    q_out, b_out, P_out = buf.q[:, :m], buf.b[:, :m], buf.P[:, :m]
+    nis, fl = buf.nis[:, :m], buf.fl[:, :m]
+    fl[...] = 0
+    st = K.run_batch(x, P, buf.n, inputs.cfg, dt, inputs.gyro, inputs.f,
+                     *columns.runs(slice(None)), True, q_out, b_out, buf.v[:, :m],
+                     buf.ba[:, :m], P_out, np.empty((1, 0, K.N_INNOV)), nis, fl, ws)
+    fl |= inputs.faults
+    return st, (q_out, b_out, P_out, nis, fl)
+
+
+def _add_nis(nis_sum: dict, r: int, nis: np.ndarray, fl: np.ndarray) -> None:
+    """Add one chunk of run ``r`` to the (sum, count) of every health source's NIS."""
+    for _, (used, _g, slot, _w) in L.SLOTS.health_sources().items():
+        v = nis[0, :, slot]
+        sel = np.isfinite(v) & ((fl[0] & used) > 0)
+        s_, c_ = nis_sum.get((r, slot), (0.0, 0))
+        nis_sum[(r, slot)] = (s_ + float(v[sel].sum()), c_ + int(sel.sum()))
+
+
+def _write_chunk(handles: dict, outputs: tuple) -> None:
+    """Append one chunk's outputs to their files."""
+    q_out, b_out, P_out, nis, fl = outputs
+    for name, arr in (("quaternion", q_out),
+                      ("euler", quat_to_euler(q_out, unit=True)),
+                      ("bias", b_out),
+                      ("std", np.sqrt(np.maximum(P_out[..., 0], 0.0))),
+                      ("nis", nis), ("flags", fl)):
+        fh, dtype = handles[name]
+        fh.write(np.ascontiguousarray(arr, dtype=dtype).tobytes())
+
+
+def _filter_to_files(sl: _Slicer, x0: np.ndarray, P0: np.ndarray, n: int, chunk: int,
+                     handles: dict):
+    """Every run, chunk by chunk, its outputs appended to ``handles``.  Returns (status,
+    flags, NIS sums by (run, slot))."""
+    b, n_s = sl.b, sl.n
+    status = np.full(b, -1, dtype=np.int64)
+    flags_all = np.zeros((b, n_s), dtype=np.uint32)
+    nis_sum: dict[tuple[int, int], tuple[float, int]] = {}
+    ws = K.workspace()
+    buf = _ChunkBuffers(min(chunk, n_s), n)
+    for r in range(b):  # run by run: each run's samples are contiguous in the files
+        x = np.ascontiguousarray(x0[r : r + 1])
+        P = np.ascontiguousarray(P0[r : r + 1])
+        carries = [sl.fresh()]
+        s0 = 0
+        while s0 < n_s:
+            inputs, s1, carries = _chunk_inputs(sl, r, s0, min(n_s, s0 + chunk), carries)
+            buf = buf.fit(s1 - s0)
+            if inputs.n_states != n:
+                raise RuntimeError("the models changed the number of states between chunks")
+            st, outputs = _run_chunk(inputs, x, P, sl.t, s0, s1, buf, ws)
+            del inputs  # before the next chunk's inputs are prepared
+            if status[r] < 0 and st[0] >= 0:
+                status[r] = st[0] + s0
+            flags_all[r, s0:s1] = outputs[-1][0]
+            _add_nis(nis_sum, r, outputs[3], outputs[-1])
+            _write_chunk(handles, outputs)
+            s0 = s1
+    return status, flags_all, nis_sum
+
+
+def _disk_start(log: Any, sl: _Slicer, config: FilterConfig,
+                models: tuple[MeasurementModel, ...], initial: Any, initial_bias: Any,
+                chunk: int):
+    """The inputs of the first samples (0.1 s) of every run and the initial state taken from
+    them, as :func:`estimate` takes it.  Returns (head inputs, x0, P0, heading_from)."""
+    b, n_s = sl.b, sl.n
+    head = sl.inputs(range(b), 0, min(n_s, max(3, min(n_s, round(0.1 / sl.dt)))),
+                     [sl.fresh() for _ in range(b)])
+    y_vel = None if head.get(COL_VEL_Y) is None else sliceable(log.gnss_velocity)
+    x0, P0, heading_from = initial_conditions(
+        log, head, config, models, initial, initial_bias, y_vel=y_vel,
+        level=None if initial is not None else sl.level(level_samples(head), chunk))
+    return head, x0, P0, heading_from
+
+
+def _disk_proxy(t: np.ndarray, head: KernelInputs, n: int, flags: np.ndarray,
+                status: np.ndarray) -> AttitudeEstimate:
+    """An estimate holding no samples but the flags and status, for :func:`health_record`."""
+    b = flags.shape[0]
+    label = " + ".join(head.labels)
+    if head.truth_fed:
+        label = f"{TRUTH_FED} {label}"
+    return AttitudeEstimate(
+        time=t, quaternion=np.empty((b, 0, 4)), euler=np.empty((b, 0, 3)),
+        bias=np.empty((b, 0, 3)), velocity=None, covariance=None, std=np.empty((b, 0, n)),
+        innovations=None, nis=np.empty((b, 0, K.N_NIS)), flags=flags, status=status,
+        label=f"filter: {label}", metadata={})
+
+
 def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                      config: FilterConfig | None = None, initial=None, initial_bias=None,
                      chunk: int = CHUNK) -> dict[str, Any]:
@@ -1328,117 +1514,26 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     from pathlib import Path
 
     folder = Path(folder)
-    specs = {"quaternion": (np.float64, 4), "euler": (np.float64, 3),
-             "bias": (np.float64, 3), "std": (np.float32, None), "nis": (np.float32, K.N_NIS),
-             "flags": (np.uint32, 0)}
-    if any((folder / f"{k}.npy").exists() for k in specs):
-        raise FileExistsError(f"argument 'folder': {folder} already holds estimate files; "
-                              "choose an empty folder")
-    if isinstance(chunk, bool) or not (isinstance(chunk, (int, np.integer)) and chunk >= 1):
-        raise ValueError(f"argument 'chunk' must be a positive integer; got {chunk!r}")
-    chunk = int(chunk)
+    chunk = _checked_chunk(folder, chunk)
     _check_length(log)
     config = checked_config(config, log)
     if not models:
         models = default_models(log)
     sl = _Slicer(log, tuple(models), config)
     b, n_s, t = sl.b, sl.n, sl.t
-    # the initial state from the first samples (0.1 s) of every run, as estimate() takes it
-    head = sl.inputs(range(b), 0, min(n_s, max(3, min(n_s, round(0.1 / sl.dt)))),
-                     [sl.fresh() for _ in range(b)])
-    y_vel = None if head.get(COL_VEL_Y) is None else sliceable(log.gnss_velocity)
-    x0, P0, heading_from = initial_conditions(
-        log, head, config, tuple(models), initial, initial_bias, y_vel=y_vel,
-        level=None if initial is not None else sl.level(level_samples(head), chunk))
+    head, x0, P0, heading_from = _disk_start(log, sl, config, tuple(models), initial,
+                                             initial_bias, chunk)
     n = head.n_states
-    folder.mkdir(parents=True, exist_ok=True)
-    handles = {}
-    for name, (dtype, width) in specs.items():
-        shape = (b, n_s) if width == 0 else (b, n_s, n if width is None else width)
-        fh = open(folder / f"{name}.npy", "wb")  # closed in the finally below
-        np.lib.format.write_array_header_1_0(fh, {"descr": np.lib.format.dtype_to_descr(
-            np.dtype(dtype)), "fortran_order": False, "shape": shape})
-        handles[name] = (fh, dtype)
-    status = np.full(b, -1, dtype=np.int64)
-    flags_all = np.zeros((b, n_s), dtype=np.uint32)
-    nis_sum: dict[tuple[int, int], tuple[float, int]] = {}
-    ws = K.workspace()
-    c = min(chunk, n_s)
-    q_buf, b_buf = np.empty((1, c, 4)), np.empty((1, c, 3))
-    v_buf = np.empty((1, c if n >= 9 else 0, 3))
-    ba_buf = np.empty_like(v_buf)
-    P_buf, nis_buf = np.empty((1, c, n, 1)), np.empty((1, c, K.N_NIS))
-    fl_buf = np.empty((1, c), dtype=np.int64)
-    no_innov = np.empty((1, 0, K.N_INNOV))
+    handles = _open_estimate_files(folder, b, n_s, n)
     try:
-        for r in range(b):  # run by run: each run's samples are contiguous in the files
-            x = np.ascontiguousarray(x0[r : r + 1])
-            P = np.ascontiguousarray(P0[r : r + 1])
-            carries = [sl.fresh()]
-            s0 = 0
-            while s0 < n_s:
-                s1 = min(n_s, s0 + chunk)
-                inputs = sl.inputs(range(r, r + 1), s0, s1, carries)
-                while s0 == 0 and s1 < n_s and not can_start(inputs):
-                    # inputs missing for longer than a chunk: a longer first chunk, so that
-                    # every low-pass starts on its first finite sample as in one run
-                    s1 = min(n_s, 2 * s1)
-                    carries = [sl.fresh()]
-                    inputs = sl.inputs(range(r, r + 1), s0, s1, carries)
-                m = s1 - s0
-                if m > q_buf.shape[1]:
-                    q_buf, b_buf = np.empty((1, m, 4)), np.empty((1, m, 3))
-                    v_buf = np.empty((1, m if n >= 9 else 0, 3))
-                    ba_buf = np.empty_like(v_buf)
-                    P_buf, nis_buf = np.empty((1, m, n, 1)), np.empty((1, m, K.N_NIS))
-                    fl_buf = np.empty((1, m), dtype=np.int64)
-                if inputs.n_states != n:
-                    raise RuntimeError("the models changed the number of states between "
-                                       "chunks")
-                columns = kernel_columns(inputs)
-                dt = np.diff(t[max(0, s0 - 1) : s1])
-                if s0 == 0:
-                    dt = np.concatenate([[0.0], dt])
-                q_out, b_out, P_out = q_buf[:, :m], b_buf[:, :m], P_buf[:, :m]
-                v_out = v_buf[:, :m]
-                nis, fl = nis_buf[:, :m], fl_buf[:, :m]
-                fl[...] = 0
-                st = K.run_batch(x, P, n, inputs.cfg, dt, inputs.gyro, inputs.f,
-                                 *columns.runs(slice(None)), True,
-                           q_out,
-                           b_out, v_out, ba_buf[:, :m], P_out, no_innov, nis, fl, ws)
-                if status[r] < 0 and st[0] >= 0:
-                    status[r] = st[0] + s0
-                fl |= inputs.faults
-                flags_all[r, s0:s1] = fl[0]
-                for _, (used, _g, slot, _w) in L.SLOTS.health_sources().items():
-                    v = nis[0, :, slot]
-                    sel = np.isfinite(v) & ((fl[0] & used) > 0)
-                    s_, c_ = nis_sum.get((r, slot), (0.0, 0))
-                    nis_sum[(r, slot)] = (s_ + float(v[sel].sum()), c_ + int(sel.sum()))
-                for name, arr in (("quaternion", q_out),
-                                  ("euler", quat_to_euler(q_out, unit=True)),
-                                  ("bias", b_out),
-                                  ("std", np.sqrt(np.maximum(P_out[..., 0], 0.0))),
-                                  ("nis", nis), ("flags", fl)):
-                    fh, dtype = handles[name]
-                    fh.write(np.ascontiguousarray(arr, dtype=dtype).tobytes())
-                del inputs, columns
-                s0 = s1
+        status, flags_all, nis_sum = _filter_to_files(sl, x0, P0, n, chunk, handles)
     finally:
         for fh, _ in handles.values():
             fh.close()
-    label = " + ".join(head.labels)
-    if head.truth_fed:
-        label = f"{TRUTH_FED} {label}"
-    proxy = AttitudeEstimate(
-        time=t, quaternion=np.empty((b, 0, 4)), euler=np.empty((b, 0, 3)),
-        bias=np.empty((b, 0, 3)), velocity=None, covariance=None, std=np.empty((b, 0, n)),
-        innovations=None, nis=np.empty((b, 0, K.N_NIS)), flags=flags_all, status=status,
-        label=f"filter: {label}", metadata={})
+    proxy = _disk_proxy(t, head, n, flags_all, status)
     return {
         "estimator": "dualarc.estimators.filter (chunked, to disk)",
-        "label": proxy.label, "folder": str(folder), "files": [f"{k}.npy" for k in specs],
+        "label": proxy.label, "folder": str(folder), "files": [f"{k}.npy" for k in _DISK_FILES],
         "models": [type(m).__name__ for m in models], "gravity_m_s2": sl.g,
         "gyro_sample": _gyro_sample(log, config), "n_states": n, "heading_from": heading_from,
         "notes": head.notes, "chunk": chunk,
@@ -1506,93 +1601,8 @@ def health_record(est: AttitudeEstimate, dt: float,
     must see (a likely frame or sign error at the start), kept in the record's ``warnings``;
     ``disagreeing``: warnings that the estimate disagrees with the log's own reference
     attitude, which also make the verdict ``degraded``."""
-    fl = est.flags
-    b = fl.shape[0]
-    runs = []
     names = L.SLOTS.health_sources()  # each model's, as it declares them
-    for i in range(b):
-        f = fl[i]
-        n = f.size
-        rec: dict[str, Any] = {}
-        for key, (bit, when) in L.SLOTS.fractions.items():
-            if when == 0 or ((f & when) > 0).any():
-                rec[key] = float(np.mean((f & bit) > 0))
-        degraded = []
-        for name, (used, gated, slot, white) in names.items():
-            nu = int(np.sum((f & used) > 0))
-            ng = int(np.sum((f & gated) > 0))
-            if nu + ng == 0:
-                continue
-            if nis_sums is not None:
-                total, count = nis_sums.get((i, slot), (0.0, 0))
-            else:
-                vals = est.nis[i, :, slot]
-                vals = vals[np.isfinite(vals) & ((f & used) > 0)]
-                total, count = float(np.sum(vals)), int(vals.size)
-            mean = total / count if count else None
-            lo, hi = (chi2.ppf([0.025, 0.975], 3 * count) / max(count, 1)
-                      if count and white else (None, None))
-            rec[name] = {"used": nu, "gated": ng, "gated_fraction": ng / (nu + ng),
-                         "mean_nis": mean,
-                         "nis_band_95": None if lo is None else [float(lo), float(hi)]}
-            if ng / (nu + ng) > 0.05:
-                degraded.append(f"{name} gated on {100 * ng / (nu + ng):.0f} % of its samples")
-        realign = np.flatnonzero((f & L.F_REALIGN) > 0)
-        rec["realignments"] = int(realign.size)
-        rec["realignment_times_s"] = [float(est.time[k]) for k in realign[:10]]
-        if realign.size:
-            degraded.append(f"{realign.size} re-alignment(s)")
-        clipped = int(np.sum((f & L.F_BIAS_CLIPPED) > 0))
-        rec["bias_clipped_samples"] = clipped
-        if clipped:
-            degraded.append("gyro bias estimate clipped")
-        rec["gyro_missing_samples"] = int(np.sum((f & L.F_GYRO_HELD) > 0))
-        rec["accel_missing_samples"] = int(np.sum((f & L.F_ACC_MISSING) > 0))
-        for what, key in (("gyro", "gyro_missing_samples"),
-                          ("accelerometer", "accel_missing_samples")):
-            if rec[key] > MISSING_DEGRADES * n:
-                degraded.append(f"{what} missing on {100 * rec[key] / n:.0f} % of the samples")
-        held = _held_gyro(f, est.time)
-        if held is not None:
-            rec["gyro_held"] = held
-            if held["longest_s"] > MAX_TOLERATED_GAP and not any(
-                    r.startswith("gyro missing on") for r in degraded):
-                degraded.append(f"gyro missing for {held['longest_s']:.2f} s at t = "
-                                f"{held['longest_at_s']:.3f} s (the last rate held: the "
-                                "attitude is uncertain)")
-        for key, (bit, reason) in L.SLOTS.events.items():
-            idx = np.flatnonzero((f & bit) > 0)
-            if idx.size:
-                starts = idx[np.concatenate([[True], np.diff(idx) > 1])]
-                rec[key] = {"samples": int(idx.size), "episodes": int(starts.size),
-                            "first_at_s": float(est.time[idx[0]]),
-                            "episodes_start_s": [float(est.time[k]) for k in starts[:10]]}
-                degraded.append(f"{reason} at t = {est.time[idx[0]]:.3f} s")
-        faults = []
-        for bit in (L.F_GYRO_FROZEN, L.F_GYRO_SATURATED, L.F_GYRO_SPIKE, L.F_ACC_OUTLIER,
-                    L.F_ACC_FROZEN, L.F_TIME_GAP):
-            idx = np.flatnonzero((f & bit) > 0)
-            if idx.size:
-                starts = idx[np.concatenate([[True], np.diff(idx) > 1])]
-                rec_f = {"fault": L.FLAG_NAMES[bit], "samples": int(idx.size),
-                         "first_at_s": float(est.time[idx[0]]),
-                         "episodes_start_s": [float(est.time[k]) for k in starts[:10]]}
-                if bit == L.F_TIME_GAP:
-                    longest = float(np.max(est.time[idx] - est.time[idx - 1]))
-                    rec_f["longest_gap_s"] = longest
-                    if longest <= MAX_TOLERATED_GAP:
-                        faults.append(rec_f)  # recorded, but short gaps do not degrade
-                        continue
-                faults.append(rec_f)
-                degraded.append(f"{L.FLAG_NAMES[bit].split(':')[0]} at t = "
-                                f"{est.time[idx[0]]:.3f} s")
-        rec["faults"] = faults
-        failed = int(est.status[i]) >= 0
-        rec["failed_at_s"] = float(est.time[int(est.status[i])]) if failed else None
-        rec["verdict"] = "failed" if failed else ("degraded" if degraded else "ok")
-        rec["reasons"] = degraded if not failed else ["non-finite state or covariance"]
-        rec["samples"] = n
-        runs.append(rec)
+    runs = [_run_health(est, i, names, nis_sums) for i in range(est.flags.shape[0])]
     worst = ("failed" if any(r["verdict"] == "failed" for r in runs) else
              "degraded" if any(r["verdict"] == "degraded" for r in runs) or disagreeing
              else "ok")
@@ -1600,6 +1610,124 @@ def health_record(est: AttitudeEstimate, dt: float,
     if warnings or disagreeing:
         record["warnings"] = [*(warnings or []), *(disagreeing or [])]
     return record
+
+
+def _run_health(est: AttitudeEstimate, i: int, names: dict,
+                nis_sums: dict[tuple[int, int], tuple[float, int]] | None) -> dict[str, Any]:
+    """The health record of run ``i`` of ``est`` (see :func:`health_record`)."""
+    f = est.flags[i]
+    n = f.size
+    rec: dict[str, Any] = {}
+    for key, (bit, when) in L.SLOTS.fractions.items():
+        if when == 0 or ((f & when) > 0).any():
+            rec[key] = float(np.mean((f & bit) > 0))
+    degraded: list[str] = []
+    for name, (used, gated, slot, white) in names.items():
+        source = _source_health(est, i, used, gated, slot, white, nis_sums)
+        if source is None:
+            continue
+        rec[name] = source
+        if source["gated_fraction"] > 0.05:
+            share = 100 * source["gated"] / (source["used"] + source["gated"])
+            degraded.append(f"{name} gated on {share:.0f} % of its samples")
+    _missing_health(rec, degraded, f, est.time)
+    _event_health(rec, degraded, f, est.time)
+    rec["faults"] = _fault_health(degraded, f, est.time)
+    failed = int(est.status[i]) >= 0
+    rec["failed_at_s"] = float(est.time[int(est.status[i])]) if failed else None
+    rec["verdict"] = "failed" if failed else ("degraded" if degraded else "ok")
+    rec["reasons"] = degraded if not failed else ["non-finite state or covariance"]
+    rec["samples"] = n
+    return rec
+
+
+def _source_health(est: AttitudeEstimate, i: int, used: int, gated: int, slot: int,
+                   white: bool, nis_sums: dict[tuple[int, int], tuple[float, int]] | None
+                   ) -> dict[str, Any] | None:
+    """One source's samples used and gated and its mean NIS (with the chi-square band of a
+    white source) in run ``i``; None for a source it never saw."""
+    f = est.flags[i]
+    nu = int(np.sum((f & used) > 0))
+    ng = int(np.sum((f & gated) > 0))
+    if nu + ng == 0:
+        return None
+    if nis_sums is not None:
+        total, count = nis_sums.get((i, slot), (0.0, 0))
+    else:
+        vals = est.nis[i, :, slot]
+        vals = vals[np.isfinite(vals) & ((f & used) > 0)]
+        total, count = float(np.sum(vals)), int(vals.size)
+    mean = total / count if count else None
+    lo, hi = (chi2.ppf([0.025, 0.975], 3 * count) / max(count, 1)
+              if count and white else (None, None))
+    return {"used": nu, "gated": ng, "gated_fraction": ng / (nu + ng), "mean_nis": mean,
+            "nis_band_95": None if lo is None else [float(lo), float(hi)]}
+
+
+def _missing_health(rec: dict[str, Any], degraded: list[str], f: np.ndarray,
+                    time: np.ndarray) -> None:
+    """Re-alignments, clipped-bias samples and the gyro's and accelerometer's missing samples
+    of one run's flags ``f`` into ``rec``, with the reasons they degrade it."""
+    n = f.size
+    realign = np.flatnonzero((f & L.F_REALIGN) > 0)
+    rec["realignments"] = int(realign.size)
+    rec["realignment_times_s"] = [float(time[k]) for k in realign[:10]]
+    if realign.size:
+        degraded.append(f"{realign.size} re-alignment(s)")
+    clipped = int(np.sum((f & L.F_BIAS_CLIPPED) > 0))
+    rec["bias_clipped_samples"] = clipped
+    if clipped:
+        degraded.append("gyro bias estimate clipped")
+    rec["gyro_missing_samples"] = int(np.sum((f & L.F_GYRO_HELD) > 0))
+    rec["accel_missing_samples"] = int(np.sum((f & L.F_ACC_MISSING) > 0))
+    for what, key in (("gyro", "gyro_missing_samples"),
+                      ("accelerometer", "accel_missing_samples")):
+        if rec[key] > MISSING_DEGRADES * n:
+            degraded.append(f"{what} missing on {100 * rec[key] / n:.0f} % of the samples")
+    held = _held_gyro(f, time)
+    if held is not None:
+        rec["gyro_held"] = held
+        if held["longest_s"] > MAX_TOLERATED_GAP and not any(
+                r.startswith("gyro missing on") for r in degraded):
+            degraded.append(f"gyro missing for {held['longest_s']:.2f} s at t = "
+                            f"{held['longest_at_s']:.3f} s (the last rate held: the "
+                            "attitude is uncertain)")
+
+
+def _event_health(rec: dict[str, Any], degraded: list[str], f: np.ndarray,
+                  time: np.ndarray) -> None:
+    """Each model's events (``SLOTS.events``) in one run's flags ``f`` into ``rec``."""
+    for key, (bit, reason) in L.SLOTS.events.items():
+        idx = np.flatnonzero((f & bit) > 0)
+        if idx.size:
+            starts = idx[np.concatenate([[True], np.diff(idx) > 1])]
+            rec[key] = {"samples": int(idx.size), "episodes": int(starts.size),
+                        "first_at_s": float(time[idx[0]]),
+                        "episodes_start_s": [float(time[k]) for k in starts[:10]]}
+            degraded.append(f"{reason} at t = {time[idx[0]]:.3f} s")
+
+
+def _fault_health(degraded: list[str], f: np.ndarray, time: np.ndarray) -> list[dict]:
+    """The input faults flagged in one run's flags ``f``, with the reasons they degrade it (a
+    time gap no longer than ``MAX_TOLERATED_GAP`` is recorded but does not)."""
+    faults = []
+    for bit in (L.F_GYRO_FROZEN, L.F_GYRO_SATURATED, L.F_GYRO_SPIKE, L.F_ACC_OUTLIER,
+                L.F_ACC_FROZEN, L.F_TIME_GAP):
+        idx = np.flatnonzero((f & bit) > 0)
+        if idx.size:
+            starts = idx[np.concatenate([[True], np.diff(idx) > 1])]
+            rec_f = {"fault": L.FLAG_NAMES[bit], "samples": int(idx.size),
+                     "first_at_s": float(time[idx[0]]),
+                     "episodes_start_s": [float(time[k]) for k in starts[:10]]}
+            if bit == L.F_TIME_GAP:
+                longest = float(np.max(time[idx] - time[idx - 1]))
+                rec_f["longest_gap_s"] = longest
+                if longest <= MAX_TOLERATED_GAP:
+                    faults.append(rec_f)  # recorded, but short gaps do not degrade
+                    continue
+            faults.append(rec_f)
+            degraded.append(f"{L.FLAG_NAMES[bit].split(':')[0]} at t = {time[idx[0]]:.3f} s")
+    return faults
 
 
 class AttitudeFilter:
