@@ -189,43 +189,8 @@ def _check_npz_sizes(path: Path, zf: zipfile.ZipFile) -> None:
     (``ZipInfo.file_size``) are checked against :data:`NPZ_MAX_ELEMENTS`, the length the log's
     ``time`` and ``gyro`` entries declare (:data:`NPZ_BYTES_PER_SAMPLE`), the compression
     ratio (:data:`NPZ_MAX_RATIO`) and the memory available.  Memory used: one header."""
-    damaged = (OSError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError)
     infos = [i for i in zf.infolist() if not i.is_dir()]
-    declared: dict[str, tuple[tuple[int, ...], np.dtype] | None] = {}
-    for info in infos:
-        name = info.filename[:-4] if info.filename.endswith(".npy") else info.filename
-        with zf.open(info) as fp:
-            try:
-                head = _npz_header(fp)
-            except damaged:
-                raise
-            except Exception as exc:  # numpy parses the header with ast and
-                # tokenize: SyntaxError, tokenize.TokenError, RecursionError, ... all mean
-                # a damaged header
-                raise ValueError(f"{path}: entry '{name}' has a damaged .npy header "
-                                 f"({type(exc).__name__}: {exc})") from None
-        if head is None:
-            declared[name] = None
-            continue
-        shape, dtype, header_bytes = head
-        if any(d < 0 for d in shape):
-            raise ValueError(f"{path}: entry '{name}' declares the negative shape {shape}; the "
-                             ".npy header is damaged")
-        elements = math.prod(shape)
-        if elements > NPZ_MAX_ELEMENTS:
-            raise ValueError(
-                f"{path}: entry '{name}' declares shape {shape} ({elements:,} elements of "
-                f"{dtype}, {elements * dtype.itemsize:,} bytes): more than the "
-                f"{NPZ_MAX_ELEMENTS:,} (2**31) elements an entry of a sensor log may hold; "
-                "refused before reading it (a damaged or crafted file?)")
-        data_bytes = elements * dtype.itemsize
-        if not dtype.hasobject and header_bytes + data_bytes > info.file_size:
-            raise ValueError(
-                f"{path}: entry '{name}' declares shape {shape} of {dtype} ({data_bytes:,} "
-                f"bytes) but the archive member holds {info.file_size:,} bytes: its header is "
-                "damaged or the member truncated")
-        declared[name] = (shape, dtype)
-
+    declared = {_entry_name(info): _declared_entry(path, zf, info) for info in infos}
     time_decl, gyro_decl = declared.get("time"), declared.get("gyro")
     n = time_decl[0][0] if time_decl is not None and len(time_decl[0]) == 1 else 1
     b = gyro_decl[0][0] if gyro_decl is not None and len(gyro_decl[0]) == 3 else 1
@@ -233,31 +198,82 @@ def _check_npz_sizes(path: Path, zf: zipfile.ZipFile) -> None:
     allowed = max(NPZ_BYTES_PER_SAMPLE * n * b, NPZ_FREE_BYTES)
     total = 0
     for info in infos:
-        name = info.filename[:-4] if info.filename.endswith(".npy") else info.filename
-        size = int(info.file_size)
-        total += size
-        got = declared.get(name)
-        what = (f"declares shape {got[0]} of {got[1]} and inflates to {size:,} bytes"
-                if got is not None else f"inflates to {size:,} bytes")
-        if size > allowed:
-            raise ValueError(
-                f"{path}: entry '{name}' {what}, more than a log of {n:,} sample(s) and {b} "
-                f"run(s) (as its 'time' and 'gyro' entries declare) can hold: at most "
-                f"{allowed:,} bytes ({NPZ_BYTES_PER_SAMPLE} per sample and run, at least "
-                f"{NPZ_FREE_BYTES:,}); refused before inflating it (a damaged or crafted file?)")
-        ratio = size / max(int(info.compress_size), 1)
-        boolean = got is not None and got[1] == np.dtype(bool)
-        if size > NPZ_FREE_BYTES and ratio > NPZ_MAX_RATIO and not boolean:
-            raise ValueError(
-                f"{path}: entry '{name}' {what} from {info.compress_size:,} stored bytes, a "
-                f"compression ratio of {ratio:,.0f}:1 (at most {NPZ_MAX_RATIO:g}:1 for an entry "
-                f"over {NPZ_FREE_BYTES:,} bytes; recorded data compress less than 10:1): "
-                "refused before inflating it (a zip bomb?)")
+        total += int(info.file_size)
+        _check_inflated(path, info, declared.get(_entry_name(info)), allowed, n, b)
     avail = _available_memory()
     if avail is not None and total > avail:
         raise ValueError(
             f"{path}: the archive's entries inflate to {total:,} bytes, more than the "
             f"{avail:,} bytes of memory available; refused before reading them")
+
+
+def _entry_name(info: zipfile.ZipInfo) -> str:
+    """An archive member's entry name (its file name less ``.npy``)."""
+    return info.filename[:-4] if info.filename.endswith(".npy") else info.filename
+
+
+def _declared_entry(path: Path, zf: zipfile.ZipFile, info: zipfile.ZipInfo
+                    ) -> tuple[tuple[int, ...], np.dtype] | None:
+    """``(shape, dtype)`` an archive member's ``.npy`` header declares (None for a member that
+    is not ``.npy``), refused when damaged, over :data:`NPZ_MAX_ELEMENTS` or larger than the
+    member holds."""
+    damaged = (OSError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError)
+    name = _entry_name(info)
+    with zf.open(info) as fp:
+        try:
+            head = _npz_header(fp)
+        except damaged:
+            raise
+        except Exception as exc:  # numpy parses the header with ast and
+            # tokenize: SyntaxError, tokenize.TokenError, RecursionError, ... all mean
+            # a damaged header
+            raise ValueError(f"{path}: entry '{name}' has a damaged .npy header "
+                             f"({type(exc).__name__}: {exc})") from None
+    if head is None:
+        return None
+    shape, dtype, header_bytes = head
+    if any(d < 0 for d in shape):
+        raise ValueError(f"{path}: entry '{name}' declares the negative shape {shape}; the "
+                         ".npy header is damaged")
+    elements = math.prod(shape)
+    if elements > NPZ_MAX_ELEMENTS:
+        raise ValueError(
+            f"{path}: entry '{name}' declares shape {shape} ({elements:,} elements of "
+            f"{dtype}, {elements * dtype.itemsize:,} bytes): more than the "
+            f"{NPZ_MAX_ELEMENTS:,} (2**31) elements an entry of a sensor log may hold; "
+            "refused before reading it (a damaged or crafted file?)")
+    data_bytes = elements * dtype.itemsize
+    if not dtype.hasobject and header_bytes + data_bytes > info.file_size:
+        raise ValueError(
+            f"{path}: entry '{name}' declares shape {shape} of {dtype} ({data_bytes:,} "
+            f"bytes) but the archive member holds {info.file_size:,} bytes: its header is "
+            "damaged or the member truncated")
+    return shape, dtype
+
+
+def _check_inflated(path: Path, info: zipfile.ZipInfo,
+                    got: tuple[tuple[int, ...], np.dtype] | None, allowed: int, n: int,
+                    b: int) -> None:
+    """Refuse a member that inflates to more than ``allowed`` bytes (a log of ``n`` samples
+    and ``b`` runs) or, over :data:`NPZ_FREE_BYTES`, by more than :data:`NPZ_MAX_RATIO`."""
+    name = _entry_name(info)
+    size = int(info.file_size)
+    what = (f"declares shape {got[0]} of {got[1]} and inflates to {size:,} bytes"
+            if got is not None else f"inflates to {size:,} bytes")
+    if size > allowed:
+        raise ValueError(
+            f"{path}: entry '{name}' {what}, more than a log of {n:,} sample(s) and {b} "
+            f"run(s) (as its 'time' and 'gyro' entries declare) can hold: at most "
+            f"{allowed:,} bytes ({NPZ_BYTES_PER_SAMPLE} per sample and run, at least "
+            f"{NPZ_FREE_BYTES:,}); refused before inflating it (a damaged or crafted file?)")
+    ratio = size / max(int(info.compress_size), 1)
+    boolean = got is not None and got[1] == np.dtype(bool)
+    if size > NPZ_FREE_BYTES and ratio > NPZ_MAX_RATIO and not boolean:
+        raise ValueError(
+            f"{path}: entry '{name}' {what} from {info.compress_size:,} stored bytes, a "
+            f"compression ratio of {ratio:,.0f}:1 (at most {NPZ_MAX_RATIO:g}:1 for an entry "
+            f"over {NPZ_FREE_BYTES:,} bytes; recorded data compress less than 10:1): "
+            "refused before inflating it (a zip bomb?)")
 
 
 class SensorLogWarning(UserWarning):
@@ -572,6 +588,202 @@ def _stacked(col: dict[str, np.ndarray],
     return out
 
 
+def _csv_columns(path: Path) -> tuple[list[str], dict[str, np.ndarray]]:
+    """The header of a CSV sensor log and its columns by name (refused: an empty file, a
+    repeated column, a cell that is not a number)."""
+    bound = _utf8_lines_bound(path, "CSV sensor log")
+    lines = _csv_lines(path)
+    first = next(lines, None)
+    header = [] if first is None else [h.strip() for h in next(csv.reader([first]), [])]
+    if not header:
+        raise ValueError(f"{path}: empty file (expected a header row of column names)")
+    if len(set(header)) != len(header):
+        dup = sorted({h for h in header if header.count(h) > 1})
+        raise ValueError(f"{path}: repeated column(s) {dup}")
+    return header, dict(zip(header, _csv_values(path, lines, header, bound - 1), strict=True))
+
+
+def _csv_required(path: Path, header: list[str], col: dict[str, np.ndarray]) -> set[str]:
+    """The required columns (time, gyro, accelerometer), refused when one is missing with a
+    hint for gyro columns in degrees or accelerometer columns in g."""
+    required = ["time_s", *_GYRO, *_ACCEL]
+    missing = [c for c in required if c not in col]
+    if missing:
+        hint = ""
+        if any("deg" in h for h in header if h.startswith("gyro")):
+            hint = " (gyro columns must be in rad/s: gyro_x_rad_s, ...)"
+        elif any(h.startswith("accel") and h.endswith("_g") for h in header):
+            hint = " (accelerometer columns must be in m/s^2: accel_x_m_s2, ...)"
+        raise ValueError(f"{path}: missing required column(s) {missing}{hint}")
+    return set(required)
+
+
+def _csv_geometry(path: Path, geometry: Any) -> AccelerometerArray | None:
+    """``geometry``, or by default the sidecar ``<path>.geometry.json``'s when it exists."""
+    side_geo = Path(str(path) + ".geometry.json")
+    if geometry is None and side_geo.exists():
+        try:
+            side_data = _read_json(side_geo, "geometry sidecar")
+            geometry = AccelerometerArray.from_dict(side_data)
+        except (KeyError, TypeError, ValueError) as exc:
+            if str(exc).startswith(str(side_geo)):
+                raise
+            raise ValueError(f"{side_geo}: not a valid array geometry ({exc})") from None
+    if geometry is not None and not isinstance(geometry, AccelerometerArray):
+        raise TypeError(
+            f"argument 'geometry' must be an AccelerometerArray; got {describe(geometry)}"
+        )
+    return geometry
+
+
+def _csv_groups(path: Path, col: dict[str, np.ndarray], geometry: AccelerometerArray | None,
+                used: set[str]) -> tuple[dict[str, list[str] | None], dict[str, np.ndarray]]:
+    """The optional column groups of a CSV sensor log (each present whole or absent; the
+    array's when ``geometry`` is given) for :func:`_stacked`, and the air-data columns by
+    field; every column taken is added to ``used``."""
+
+    def group(names: tuple[str, ...] | list[str], label: str) -> list[str] | None:
+        present = [c for c in names if c in col]
+        if not present:
+            return None
+        if len(present) != len(names):
+            absent = [c for c in names if c not in col]
+            raise ValueError(f"{path}: {label} columns incomplete, missing {absent}")
+        used.update(names)
+        return list(names)
+
+    array = saturated = None
+    if geometry is not None:
+        acols = [f"{nm}_m_s2" for nm in geometry.names]
+        array = group(acols, "array")
+        if array is None:
+            raise ValueError(
+                f"{path}: geometry given ({geometry.M} sensors) but no array columns "
+                f"({acols[0]}, ...) in the file"
+            )
+        saturated = group([f"{nm}_saturated" for nm in geometry.names], "saturated")
+    air = {}
+    for fld, c in _AIR.items():
+        if c in col:
+            air[fld] = col[c][None]
+            used.add(c)
+    gnss = group(_GNSS, "GNSS velocity")
+    ref = group(_REF, "reference quaternion")
+    mag = group(_MAG, "magnetometer")
+    return {"gyro": list(_GYRO), "accel": list(_ACCEL), "array": array,
+            "saturated": saturated, "gnss": gnss, "ref": ref, "mag": mag}, air
+
+
+def _csv_unknown(path: Path, header: list[str], col: dict[str, np.ndarray], used: set[str],
+                 policy: str, geometry: AccelerometerArray | None) -> None:
+    """Refuse the columns not in ``used`` (policy ``"error"``) or drop them from ``col``."""
+    unknown = [h for h in header if h not in used]
+    if unknown and policy == "error":
+        hint = ""
+        if geometry is None and any(h.endswith("_m_s2") for h in unknown):
+            hint = (" - columns ending in _m_s2 look like array readings: pass "
+                    "geometry= or put the geometry in "
+                    + Path(str(path) + ".geometry.json").name)
+        raise ValueError(
+            f"{path}: unrecognised column(s) {unknown}{hint}; see docs/sensor-log.md "
+            "(or pass unknown_columns='ignore')"
+        )
+    for h in unknown:  # ignored: not held
+        del col[h]
+
+
+def _csv_metadata(path: Path, has_reference: bool, metadata: Mapping[str, Any] | None,
+                  allow_missing: bool) -> dict[str, Any]:
+    """A CSV log's metadata: the sidecar ``<path>.metadata.json`` (a JSON object) or the
+    defaults, the file, then ``metadata`` over them."""
+    meta: dict[str, Any] = {}
+    side_meta = Path(str(path) + ".metadata.json")
+    if side_meta.exists():
+        side = _read_json(side_meta, "metadata sidecar")
+        if not isinstance(side, dict):
+            raise ValueError(f"{side_meta}: the metadata sidecar must be a JSON object; got "
+                             f"{type(side).__name__}")
+        meta.update(side)
+    else:
+        meta.update({"source": f"csv file {path.name}", "units": dict(UNITS),
+                     "reference": "from file" if has_reference else None})
+    meta["file"] = str(path)
+    if metadata:
+        meta.update(metadata)
+    if allow_missing:
+        meta["allow_missing"] = True
+    return meta
+
+
+def _checked_time(value: Any, meta: Mapping[str, Any]) -> np.ndarray:
+    """A log's time base: at least one sample, strictly increasing and (unless
+    ``meta['unit_check']`` is False) in seconds."""
+    t = _field_array("time", value, (None,), nan=False)
+    if t.size < 1:
+        raise ValueError("SensorLog field 'time' must hold at least one sample")
+    back = t[1:] <= t[:-1]  # (not np.diff: no float copy of a long time base)
+    if np.any(back):
+        k = int(np.flatnonzero(back)[0]) + 1
+        bad = int(np.count_nonzero(back))
+        raise ValueError(
+            "SensorLog field 'time' must be strictly increasing; sample "
+            f"{k} (t = {float(t[k])!r} s) follows t = {float(t[k - 1])!r} s"
+            + (f" ({bad} such steps in all)" if bad > 1 else "")
+        )
+    if meta.get("unit_check", True):
+        problem = time_unit_problem(t)
+        if problem is not None:
+            raise ValueError(f"SensorLog field 'time': {problem}; {_OPT_OUT}")
+    return t
+
+
+#: What reading a damaged ``.npz`` archive raises.
+_NPZ_DAMAGED = (OSError, EOFError, KeyError, zipfile.BadZipFile, zlib.error, NotImplementedError)
+
+
+def _npz_entry(path: Path, data: Any, name: str) -> np.ndarray:
+    """Entry ``name`` of the open archive ``data``: a fresh array of its own (no copy
+    needed); refused: pickled objects, an entry that cannot be read, a damaged archive."""
+    try:
+        return data[name]
+    except ValueError as exc:
+        if "allow_pickle" in str(exc) or "pickled" in str(exc):
+            raise ValueError(
+                f"{path}: entry '{name}' holds Python objects (pickled); a sensor "
+                "log holds numbers and strings only, and pickled data are never "
+                "loaded (they can run code)") from None
+        raise ValueError(f"{path}: entry '{name}' cannot be read ({exc})") from None
+    except _NPZ_DAMAGED as exc:
+        raise ValueError(
+            f"{path}: damaged .npz archive, entry '{name}' cannot be read, "
+            f"truncated or corrupted ({type(exc).__name__}: {exc})") from None
+
+
+def _npz_metadata(path: Path, data: Any) -> dict[str, Any]:
+    """The archive's ``metadata`` entry: a JSON object."""
+    try:
+        meta = json.loads(str(_npz_entry(path, data, "metadata")))
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: entry 'metadata' is not valid JSON ({exc})") from None
+    except RecursionError:
+        raise _too_deep(f"{path}: entry 'metadata'") from None
+    if not isinstance(meta, dict):
+        raise ValueError(f"{path}: entry 'metadata' must be a JSON object; got "
+                         f"{type(meta).__name__}")
+    return meta
+
+
+def _npz_geometry(path: Path, data: Any) -> AccelerometerArray:
+    """The archive's ``geometry`` entry: an array geometry as JSON."""
+    try:
+        return AccelerometerArray.from_dict(json.loads(str(_npz_entry(path, data, "geometry"))))
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+        raise ValueError(f"{path}: entry 'geometry' is not a valid array "
+                         f"geometry ({type(exc).__name__}: {exc})") from None
+    except RecursionError:
+        raise _too_deep(f"{path}: entry 'geometry'") from None
+
+
 def _json_default(obj: Any) -> Any:
     if isinstance(obj, np.ndarray):
         return obj.tolist()
@@ -615,22 +827,7 @@ class SensorLog:
         missing_ok = bool(meta.get("allow_missing", False))
         set_ = object.__setattr__
 
-        t = _field_array("time", self.time, (None,), nan=False)
-        if t.size < 1:
-            raise ValueError("SensorLog field 'time' must hold at least one sample")
-        back = t[1:] <= t[:-1]  # (not np.diff: no float copy of a long time base)
-        if np.any(back):
-            k = int(np.flatnonzero(back)[0]) + 1
-            bad = int(np.count_nonzero(back))
-            raise ValueError(
-                "SensorLog field 'time' must be strictly increasing; sample "
-                f"{k} (t = {float(t[k])!r} s) follows t = {float(t[k - 1])!r} s"
-                + (f" ({bad} such steps in all)" if bad > 1 else "")
-            )
-        if meta.get("unit_check", True):
-            problem = time_unit_problem(t)
-            if problem is not None:
-                raise ValueError(f"SensorLog field 'time': {problem}; {_OPT_OUT}")
+        t = _checked_time(self.time, meta)
         n = t.size
         if np.ndim(self.gyro) == 2:
             # one recording given as (N, 3) arrays (as vqf, imufusion and ahrs take it): add
@@ -645,7 +842,17 @@ class SensorLog:
         set_(self, "time", t)
         set_(self, "gyro", gyro)
         set_(self, "accel", accel)
+        self._check_array(b, n, missing_ok)
+        self._check_optional(b, n, missing_ok, blocks)
+        self._check_saturated()
+        self._check_truth(b, blocks)
+        _check_gravity(meta)
+        set_(self, "metadata", meta)
+        if meta.get("unit_check", True):
+            self._check_units(meta)
 
+    def _check_array(self, b: int, n: int, missing_ok: bool) -> None:
+        """The array readings (B, N, M) against their geometry, each needing the other."""
         if self.array is not None:
             if not isinstance(self.geometry, AccelerometerArray):
                 raise ValueError(
@@ -653,10 +860,14 @@ class SensorLog:
                     f"the sensors); got geometry={describe(self.geometry)}"
                 )
             arr = _field_array("array", self.array, (b, n, self.geometry.M), nan=missing_ok)
-            set_(self, "array", arr)
+            object.__setattr__(self, "array", arr)
         elif self.geometry is not None:
             raise ValueError("SensorLog field 'geometry' is given but 'array' (readings) is not")
 
+    def _check_optional(self, b: int, n: int, missing_ok: bool, blocks: bool) -> None:
+        """The optional per-sample fields: air data, GNSS velocity, magnetometer and the
+        reference attitude."""
+        set_ = object.__setattr__
         for name in ("airspeed", "alpha", "beta"):
             val = getattr(self, name)
             if val is not None:
@@ -673,6 +884,9 @@ class SensorLog:
             q = _field_array("reference_quaternion", self.reference_quaternion, (b, n, 4),
                              nan=True, blocks=blocks, rows=True, unit=True)
             set_(self, "reference_quaternion", q)
+
+    def _check_saturated(self) -> None:
+        """The array's saturation flags: booleans (or 0/1) of the array's shape."""
         if self.saturated is not None:
             if self.array is None:
                 raise ValueError("SensorLog field 'saturated' is given but 'array' is not")
@@ -686,8 +900,10 @@ class SensorLog:
                 if not np.all(np.isin(sat, (0, 1))):
                     raise ValueError("SensorLog field 'saturated' must hold booleans (or 0/1)")
                 sat = sat.astype(bool)
-            set_(self, "saturated", sat)
+            object.__setattr__(self, "saturated", sat)
 
+    def _check_truth(self, b: int, blocks: bool) -> None:
+        """``truth``: a mapping of batch-first arrays of ``b`` runs, held as a dict."""
         if not isinstance(self.truth, Mapping):
             raise TypeError(
                 f"SensorLog field 'truth' must be a mapping; got {describe(self.truth)}"
@@ -701,11 +917,7 @@ class SensorLog:
                     f"runs; got shape {arr.shape}"
                 )
             truth[key] = arr
-        set_(self, "truth", truth)
-        _check_gravity(meta)
-        set_(self, "metadata", meta)
-        if meta.get("unit_check", True):
-            self._check_units(meta)
+        object.__setattr__(self, "truth", truth)
 
     def _add_batch_axis(self, n: int) -> None:
         """Single-run form: ``gyro`` (N, 3) etc. become (1, N, 3); truth arrays too."""
@@ -1027,102 +1239,14 @@ class SensorLog:
         if not path.exists():
             raise FileNotFoundError(f"sensor log file not found: {path}")
         policy = choice("unknown_columns", unknown_columns, ("error", "ignore"))
-        bound = _utf8_lines_bound(path, "CSV sensor log")
-        lines = _csv_lines(path)
-        first = next(lines, None)
-        header = [] if first is None else [h.strip() for h in next(csv.reader([first]), [])]
-        if not header:
-            raise ValueError(f"{path}: empty file (expected a header row of column names)")
-        if len(set(header)) != len(header):
-            dup = sorted({h for h in header if header.count(h) > 1})
-            raise ValueError(f"{path}: repeated column(s) {dup}")
-        col = dict(zip(header, _csv_values(path, lines, header, bound - 1), strict=True))
-        del lines
-
-        required = ["time_s", *_GYRO, *_ACCEL]
-        missing = [c for c in required if c not in col]
-        if missing:
-            hint = ""
-            if any("deg" in h for h in header if h.startswith("gyro")):
-                hint = " (gyro columns must be in rad/s: gyro_x_rad_s, ...)"
-            elif any(h.startswith("accel") and h.endswith("_g") for h in header):
-                hint = " (accelerometer columns must be in m/s^2: accel_x_m_s2, ...)"
-            raise ValueError(f"{path}: missing required column(s) {missing}{hint}")
-
-        side_geo = Path(str(path) + ".geometry.json")
-        if geometry is None and side_geo.exists():
-            try:
-                side_data = _read_json(side_geo, "geometry sidecar")
-                geometry = AccelerometerArray.from_dict(side_data)
-            except (KeyError, TypeError, ValueError) as exc:
-                if str(exc).startswith(str(side_geo)):
-                    raise
-                raise ValueError(f"{side_geo}: not a valid array geometry ({exc})") from None
-        if geometry is not None and not isinstance(geometry, AccelerometerArray):
-            raise TypeError(
-                f"argument 'geometry' must be an AccelerometerArray; got {describe(geometry)}"
-            )
-        used = set(required)
-
-        def group(names: tuple[str, ...] | list[str], label: str) -> list[str] | None:
-            present = [c for c in names if c in col]
-            if not present:
-                return None
-            if len(present) != len(names):
-                absent = [c for c in names if c not in col]
-                raise ValueError(f"{path}: {label} columns incomplete, missing {absent}")
-            used.update(names)
-            return list(names)
-
-        array = saturated = None
-        if geometry is not None:
-            acols = [f"{nm}_m_s2" for nm in geometry.names]
-            array = group(acols, "array")
-            if array is None:
-                raise ValueError(
-                    f"{path}: geometry given ({geometry.M} sensors) but no array columns "
-                    f"({acols[0]}, ...) in the file"
-                )
-            saturated = group([f"{nm}_saturated" for nm in geometry.names], "saturated")
-        air = {}
-        for fld, c in _AIR.items():
-            if c in col:
-                air[fld] = col[c][None]
-                used.add(c)
-        gnss = group(_GNSS, "GNSS velocity")
-        ref = group(_REF, "reference quaternion")
-        mag = group(_MAG, "magnetometer")
-        unknown = [h for h in header if h not in used]
-        if unknown and policy == "error":
-            hint = ""
-            if geometry is None and any(h.endswith("_m_s2") for h in unknown):
-                hint = (" - columns ending in _m_s2 look like array readings: pass "
-                        "geometry= or put the geometry in " + side_geo.name)
-            raise ValueError(
-                f"{path}: unrecognised column(s) {unknown}{hint}; see docs/sensor-log.md "
-                "(or pass unknown_columns='ignore')"
-            )
-        for h in unknown:  # ignored: not held
-            del col[h]
-
-        meta: dict[str, Any] = {}
-        side_meta = Path(str(path) + ".metadata.json")
-        if side_meta.exists():
-            side = _read_json(side_meta, "metadata sidecar")
-            if not isinstance(side, dict):
-                raise ValueError(f"{side_meta}: the metadata sidecar must be a JSON object; got "
-                                 f"{type(side).__name__}")
-            meta.update(side)
-        else:
-            meta.update({"source": f"csv file {path.name}", "units": dict(UNITS),
-                         "reference": "from file" if ref is not None else None})
-        meta["file"] = str(path)
-        if metadata:
-            meta.update(metadata)
-        if allow_missing:
-                meta["allow_missing"] = True
-        g = _stacked(col, {"gyro": list(_GYRO), "accel": list(_ACCEL), "array": array,
-                           "saturated": saturated, "gnss": gnss, "ref": ref, "mag": mag})
+        header, col = _csv_columns(path)
+        used = _csv_required(path, header, col)
+        geometry = _csv_geometry(path, geometry)
+        groups, air = _csv_groups(path, col, geometry, used)
+        _csv_unknown(path, header, col, used, policy, geometry)
+        meta = _csv_metadata(path, groups["ref"] is not None, metadata, allow_missing)
+        saturated = groups["saturated"]
+        g = _stacked(col, groups)
         try:
             return cls(
                 time=col["time_s"],
@@ -1204,34 +1328,16 @@ class SensorLog:
 
     @classmethod
     def _read_npz(cls, path: Path) -> dict[str, Any]:
-        damaged = (OSError, EOFError, KeyError, zipfile.BadZipFile, zlib.error,
-                   NotImplementedError)
         try:
             with zipfile.ZipFile(path) as zf:
                 _check_npz_sizes(path, zf)
             data = np.load(path, allow_pickle=False)
-        except damaged as exc:
+        except _NPZ_DAMAGED as exc:
             raise ValueError(f"{path}: damaged .npz archive, truncated or corrupted "
                              f"({type(exc).__name__}: {exc})") from None
         with data:
             files = set(data.files)
-
-            def entry(name: str) -> np.ndarray:
-                try:
-                    return data[name]  # a fresh array of its own (no copy needed)
-                except ValueError as exc:
-                    if "allow_pickle" in str(exc) or "pickled" in str(exc):
-                        raise ValueError(
-                            f"{path}: entry '{name}' holds Python objects (pickled); a sensor "
-                            "log holds numbers and strings only, and pickled data are never "
-                            "loaded (they can run code)") from None
-                    raise ValueError(f"{path}: entry '{name}' cannot be read ({exc})") from None
-                except damaged as exc:
-                    raise ValueError(
-                        f"{path}: damaged .npz archive, entry '{name}' cannot be read, "
-                        f"truncated or corrupted ({type(exc).__name__}: {exc})") from None
-
-            fmt = str(entry("format")) if "format" in files else ""
+            fmt = str(_npz_entry(path, data, "format")) if "format" in files else ""
             if not fmt.startswith("dualarc.SensorLog"):
                 raise ValueError(f"{path} is not a dualarc sensor log (no 'format' entry "
                                  "'dualarc.SensorLog/1'; entries: "
@@ -1242,28 +1348,13 @@ class SensorLog:
                     f"{path}: the archive lacks the entr{'y' if len(missing) == 1 else 'ies'} "
                     f"{missing} (a dualarc sensor log holds format, metadata, time, gyro, "
                     "accel and optional fields); it may be incomplete")
-            kw: dict[str, Any] = {n: entry(n) for n in cls._ARRAYS if n in files}
-            kw["truth"] = {k[len("truth__"):]: entry(k) for k in sorted(files)
+            kw: dict[str, Any] = {n: _npz_entry(path, data, n) for n in cls._ARRAYS
+                                  if n in files}
+            kw["truth"] = {k[len("truth__"):]: _npz_entry(path, data, k) for k in sorted(files)
                            if k.startswith("truth__")}
-            try:
-                meta = json.loads(str(entry("metadata")))
-            except json.JSONDecodeError as exc:
-                raise ValueError(f"{path}: entry 'metadata' is not valid JSON ({exc})") from None
-            except RecursionError:
-                raise _too_deep(f"{path}: entry 'metadata'") from None
-            if not isinstance(meta, dict):
-                raise ValueError(f"{path}: entry 'metadata' must be a JSON object; got "
-                                 f"{type(meta).__name__}")
-            kw["metadata"] = meta
+            kw["metadata"] = _npz_metadata(path, data)
             if "geometry" in files:
-                try:
-                    kw["geometry"] = AccelerometerArray.from_dict(
-                        json.loads(str(entry("geometry"))))
-                except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
-                    raise ValueError(f"{path}: entry 'geometry' is not a valid array "
-                                     f"geometry ({type(exc).__name__}: {exc})") from None
-                except RecursionError:
-                    raise _too_deep(f"{path}: entry 'geometry'") from None
+                kw["geometry"] = _npz_geometry(path, data)
         return kw
 
 
