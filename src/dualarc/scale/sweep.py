@@ -267,19 +267,87 @@ class SweepResult:
 
 
 
-def run_sweep(
-    spec: Sweep,
-    store: str | Path,
-    *,
-    executor: Executor | None = None,
-    progress: Callable[[str], None] | None = None,
-    block: int | None = None,
-    histories: bool = False,
-    format: str = "csv",
-    max_blocks: int | None = None,
-    force: bool = False,
-    block_format: str | None = None,
-) -> SweepResult:
+def _check_sweep_arguments(spec: Any, format: Any, max_blocks: Any) -> None:
+    """Refuse a ``spec`` that is not a :class:`Sweep`, an unknown table ``format`` (or
+    Parquet without ``pyarrow``) and a ``max_blocks`` that is not a non-negative integer."""
+    if not isinstance(spec, Sweep):
+        raise TypeError(f"argument 'spec' must be a Sweep; got {spec!r}")
+    if format not in ("csv", "parquet"):
+        raise ValueError(f"argument 'format' must be 'csv' or 'parquet'; got {format!r}")
+    if format == "parquet":
+        require_pyarrow()
+    if max_blocks is not None and (isinstance(max_blocks, bool)
+                                   or not isinstance(max_blocks, int) or max_blocks < 0):
+        raise ValueError(
+            f"argument 'max_blocks' must be a non-negative integer; got {max_blocks!r}")
+
+
+def _blocks_to_run(spec: Sweep, st: Store, blocks: list, root: Path, max_blocks: int | None,
+                   say: Callable[[str], None]) -> tuple[list, int]:
+    """The blocks not yet done and verified in the store (at most ``max_blocks``), and how
+    many are; the store's notes said and its manifest flushed."""
+    todo = [b for b in blocks if not st.verify(b)]
+    for note in st.notes:
+        say(f"{spec.name}: {note}")
+    st.flush(force=True)
+    skipped = len(blocks) - len(todo)
+    if max_blocks is not None:
+        todo = todo[:max_blocks]
+    if skipped:
+        say(f"{spec.name}: {skipped} of {len(blocks)} block(s) already done in {root}")
+    return todo, skipped
+
+
+def _run_blocks(spec: Sweep, st: Store, todo: list, skipped: int, total: int,
+                executor: Executor | None, histories: bool,
+                say: Callable[[str], None]) -> list[str]:
+    """Run the blocks ``todo`` on ``executor`` (default: a :class:`LocalExecutor`, closed at
+    the end), each written to the store as it arrives (its notes onto the store's), the
+    manifest flushed at the end even when interrupted.  Returns the ids computed."""
+    by_id = {b.id: b for b in todo}
+    tasks = (BlockTask(spec.name, b.id, b.cell.key, b.cell.config, b.start, b.stop, spec.seed,
+                       histories) for b in todo)
+    own = executor is None
+    ex = LocalExecutor() if own else executor
+    computed: list[str] = []
+    try:
+        if todo:
+            say(f"{spec.name}: {len(todo)} block(s) to run on {ex.describe()}")
+        for res in ex.imap_unordered(run_block, tasks):
+            b = by_id[res.block_id]
+            for run, data in res.histories.items():
+                st.write_history(b.cell.key, run, data)
+            st.write_block(b.id, res.rows)
+            computed.append(b.id)
+            st.notes.extend(f"cell {b.cell.key}: {n}" for n in res.notes)
+            say(f"[{skipped + len(computed)}/{total}] {b.cell.describe()} runs "
+                f"{b.start}-{b.stop - 1}: {res.wall_s:.1f} s")
+    finally:
+        try:
+            st.flush(force=True)  # the finished blocks' records survive an interruption
+        finally:
+            if own:
+                ex.close()
+    return computed
+
+
+def _sweep_result(spec: Sweep, root: Path, st: Store, blocks: list, computed: list[str],
+                  skipped: int, format: str, t0: float) -> SweepResult:
+    """The :class:`SweepResult`, with the final tables written when every block is done."""
+    complete = skipped + len(computed) == len(blocks)
+    result = SweepResult(spec, root, complete, len(blocks), len(computed), skipped,
+                         time.perf_counter() - t0, notes=st.notes, computed_ids=computed)
+    if complete:
+        (result.results_csv, result.results_parquet, result.summary_csv,
+         result.summary_parquet, result.summary) = st.finalise(blocks, format)
+        result.wall_s = time.perf_counter() - t0
+    return result
+
+
+def run_sweep(spec: Sweep, store: str | Path, *, executor: Executor | None = None,
+              progress: Callable[[str], None] | None = None, block: int | None = None,
+              histories: bool = False, format: str = "csv", max_blocks: int | None = None,
+              force: bool = False, block_format: str | None = None) -> SweepResult:
     """Run (or resume) a sweep into the folder ``store`` and return where its tables are.
 
     Parameters
@@ -316,61 +384,13 @@ def run_sweep(
         ``"parquet"`` or ``"csv"`` block files for a new store (default: Parquet when
         ``pyarrow`` is installed); a resumed store keeps its own.
     """
-    if not isinstance(spec, Sweep):
-        raise TypeError(f"argument 'spec' must be a Sweep; got {spec!r}")
-    if format not in ("csv", "parquet"):
-        raise ValueError(f"argument 'format' must be 'csv' or 'parquet'; got {format!r}")
-    if format == "parquet":
-        require_pyarrow()
-    if max_blocks is not None and (isinstance(max_blocks, bool)
-                                   or not isinstance(max_blocks, int) or max_blocks < 0):
-        raise ValueError(
-            f"argument 'max_blocks' must be a non-negative integer; got {max_blocks!r}")
+    _check_sweep_arguments(spec, format, max_blocks)
     t0 = time.perf_counter()
     root = Path(store)
     st = Store.open(spec, root, block=block, histories=histories, force=force,
                     block_format=block_format)
     blocks = spec.blocks(st.block)
     say = progress or (lambda _msg: None)
-    todo = [b for b in blocks if not st.verify(b)]
-    for note in st.notes:
-        say(f"{spec.name}: {note}")
-    st.flush(force=True)
-    skipped = len(blocks) - len(todo)
-    if max_blocks is not None:
-        todo = todo[:max_blocks]
-    if skipped:
-        say(f"{spec.name}: {skipped} of {len(blocks)} block(s) already done in {root}")
-    by_id = {b.id: b for b in todo}
-    tasks = (BlockTask(spec.name, b.id, b.cell.key, b.cell.config, b.start, b.stop, spec.seed,
-                       histories) for b in todo)
-    own = executor is None
-    ex = LocalExecutor() if own else executor
-    computed: list[str] = []
-    notes = st.notes
-    try:
-        if todo:
-            say(f"{spec.name}: {len(todo)} block(s) to run on {ex.describe()}")
-        for res in ex.imap_unordered(run_block, tasks):
-            b = by_id[res.block_id]
-            for run, data in res.histories.items():
-                st.write_history(b.cell.key, run, data)
-            st.write_block(b.id, res.rows)
-            computed.append(b.id)
-            notes.extend(f"cell {b.cell.key}: {n}" for n in res.notes)
-            say(f"[{skipped + len(computed)}/{len(blocks)}] {b.cell.describe()} runs "
-                f"{b.start}-{b.stop - 1}: {res.wall_s:.1f} s")
-    finally:
-        try:
-            st.flush(force=True)  # the finished blocks' records survive an interruption
-        finally:
-            if own:
-                ex.close()
-    complete = skipped + len(computed) == len(blocks)
-    result = SweepResult(spec, root, complete, len(blocks), len(computed), skipped,
-                         time.perf_counter() - t0, notes=notes, computed_ids=computed)
-    if complete:
-        (result.results_csv, result.results_parquet, result.summary_csv,
-         result.summary_parquet, result.summary) = st.finalise(blocks, format)
-        result.wall_s = time.perf_counter() - t0
-    return result
+    todo, skipped = _blocks_to_run(spec, st, blocks, root, max_blocks, say)
+    computed = _run_blocks(spec, st, todo, skipped, len(blocks), executor, histories, say)
+    return _sweep_result(spec, root, st, blocks, computed, skipped, format, t0)
