@@ -121,28 +121,32 @@ def _print_summary(name: str, result) -> None:
         print(TRUTH_FED_NOTE)
 
 
-def cmd_sweep(args: argparse.Namespace) -> int:
-    """Run the ``sweep`` sub-command; returns the exit code (0 ok, 1 error, 2 usage,
-    130 interrupted: rerun the same command to resume)."""
-    from .executors import check_scheduler_address, make_executor
-    from .store import check_target
-    from .sweep import BUILTIN_SWEEPS, run_sweep
+def _sweep_usage(args: argparse.Namespace) -> str | None:
+    """What is wrong with the ``sweep`` arguments (a usage error), or None."""
+    from .executors import check_scheduler_address
 
     if args.runs is not None and args.runs < 1:
-        return _usage(f"--runs must be at least 1; got {args.runs}")
+        return f"--runs must be at least 1; got {args.runs}"
     if args.seed < 0:
-        return _usage(f"--seed must be non-negative; got {args.seed}")
+        return f"--seed must be non-negative; got {args.seed}"
     if args.workers is not None and args.workers < 1:
-        return _usage(f"--workers must be at least 1; got {args.workers}")
+        return f"--workers must be at least 1; got {args.workers}"
     if args.block is not None and args.block < 1:
-        return _usage(f"--block must be at least 1; got {args.block}")
+        return f"--block must be at least 1; got {args.block}"
     if args.scheduler is not None:
         try:
             check_scheduler_address(args.scheduler)
         except ValueError as exc:
-            return _usage(f"--scheduler: {exc}")
+            return f"--scheduler: {exc}"
         if args.workers is not None:
-            return _usage("--workers applies to local processes; the Dask cluster sets its own")
+            return "--workers applies to local processes; the Dask cluster sets its own"
+    return None
+
+
+def _sweep_spec(args: argparse.Namespace):
+    """The built-in sweep ``args.name`` with the command line's seed, runs and plant."""
+    from .sweep import BUILTIN_SWEEPS
+
     kw = {"seed": args.seed, "quick": args.quick}
     if args.runs is not None:
         kw["runs"] = args.runs
@@ -150,20 +154,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         from ..studies.feasibility import CaseConfig
 
         kw["base"] = CaseConfig(plant=args.plant)
+    return BUILTIN_SWEEPS[args.name](**kw)
+
+
+def _sweep_executor(args: argparse.Namespace):
+    """The executor the command line asks for, or the exit code when it cannot start."""
+    from .executors import make_executor
+
     try:
-        spec = BUILTIN_SWEEPS[args.name](**kw)
-    except ValueError as exc:
-        return _usage(str(exc))
-    out = args.out if args.out is not None else Path("dualarc-sweeps") / args.name
-    force = bool(getattr(args, "force", False))
-    try:
-        check_target(out, force=force)  # before any executor starts or anything runs
-    except ValueError as exc:
-        print(f"dualarc: error: --out: {exc}", file=sys.stderr)
-        return EXIT_ERROR
-    progress = Progress(not args.no_progress)
-    try:
-        executor = make_executor(args.workers, args.scheduler)
+        return make_executor(args.workers, args.scheduler)
     except ImportError as exc:
         print(f"dualarc: error: {exc}", file=sys.stderr)
         return EXIT_ERROR
@@ -171,11 +170,19 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(f"dualarc: error: cannot reach the Dask scheduler {args.scheduler}: {exc}",
               file=sys.stderr)
         return EXIT_ERROR
+
+
+def _sweep_run(args: argparse.Namespace, spec, out: Path, executor, progress: Progress,
+               force: bool):
+    """:func:`run_sweep` on the command line's options: its result, or the exit code of an
+    interruption (the finished blocks kept) or an error."""
+    from .sweep import run_sweep
+
     try:
         with executor:
-            result = run_sweep(spec, out, executor=executor, progress=progress,
-                               block=args.block, histories=args.histories, format=args.format,
-                               force=force)
+            return run_sweep(spec, out, executor=executor, progress=progress,
+                             block=args.block, histories=args.histories, format=args.format,
+                             force=force)
     except KeyboardInterrupt:
         progress.done()
         print(f"dualarc: interrupted; finished blocks are kept in {out}: run the same command "
@@ -189,7 +196,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         progress.done()
         print(f"dualarc: error: {exc}", file=sys.stderr)
         return EXIT_ERROR
-    progress.done()
+
+
+def _print_sweep(args: argparse.Namespace, spec, executor, result) -> None:
+    """The finished sweep's report: what ran, its summary, its tables and its notes."""
     cells = spec.n_cells
     print(f"dualarc {__version__}: sweep {spec.name}: {cells} cell(s) x {spec.runs} run(s) on "
           f"{executor.describe()}: {result.blocks_computed} block(s) computed, "
@@ -205,4 +215,34 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(f"  note: {note}")
     if len(result.notes) > 10:
         print(f"  ... and {len(result.notes) - 10} more note(s)")
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Run the ``sweep`` sub-command; returns the exit code (0 ok, 1 error, 2 usage,
+    130 interrupted: rerun the same command to resume)."""
+    from .store import check_target
+
+    problem = _sweep_usage(args)
+    if problem is not None:
+        return _usage(problem)
+    try:
+        spec = _sweep_spec(args)
+    except ValueError as exc:
+        return _usage(str(exc))
+    out = args.out if args.out is not None else Path("dualarc-sweeps") / args.name
+    force = bool(getattr(args, "force", False))
+    try:
+        check_target(out, force=force)  # before any executor starts or anything runs
+    except ValueError as exc:
+        print(f"dualarc: error: --out: {exc}", file=sys.stderr)
+        return EXIT_ERROR
+    progress = Progress(not args.no_progress)
+    executor = _sweep_executor(args)
+    if isinstance(executor, int):
+        return executor
+    result = _sweep_run(args, spec, out, executor, progress, force)
+    if isinstance(result, int):
+        return result
+    progress.done()
+    _print_sweep(args, spec, executor, result)
     return EXIT_OK
