@@ -279,6 +279,30 @@ def check_target(root: str | Path, *, force: bool = False) -> Path:
     return root
 
 
+def _check_resumable(man: dict[str, Any], spec: Sweep, root: Path, block: int | None,
+                     histories: bool) -> None:
+    """Refuse to resume the store whose manifest is ``man`` with another sweep, block size
+    or ``histories`` setting."""
+    old = man["_spec"]
+    if man.get("fingerprint") != spec.fingerprint():
+        new = spec.to_dict()
+        diff = sorted(k for k in set(old.to_dict()) | set(new)
+                      if k != "description" and old.to_dict().get(k) != new.get(k))
+        raise ValueError(
+            f"{root} holds a different sweep ({old.name!r}; differs in "
+            f"{', '.join(diff) or 'configuration'}): resume it with the same "
+            "settings, or choose another output folder"
+        )
+    if block is not None and block != man["block"]:
+        raise ValueError(f"{root} was started with block={man['block']}; got "
+                         f"block={block}")
+    if man["histories"] != bool(histories):
+        raise ValueError(
+            f"{root} was started with histories={man['histories']}; resume it with "
+            "the same setting"
+        )
+
+
 @dataclass
 class Store:
     """An open store (create it with :meth:`open`)."""
@@ -306,42 +330,38 @@ class Store:
         root = Path(root)
         check_target(root, force=force)
         man_path = root / "manifest.json"
-        notes: list[str] = []
         if man_path.exists():
-            man = _read_manifest(man_path)
-            old = man["_spec"]
-            if man.get("fingerprint") != spec.fingerprint():
-                new = spec.to_dict()
-                diff = sorted(k for k in set(old.to_dict()) | set(new)
-                              if k != "description" and old.to_dict().get(k) != new.get(k))
-                raise ValueError(
-                    f"{root} holds a different sweep ({old.name!r}; differs in "
-                    f"{', '.join(diff) or 'configuration'}): resume it with the same "
-                    "settings, or choose another output folder"
-                )
-            if block is not None and block != man["block"]:
-                raise ValueError(f"{root} was started with block={man['block']}; got "
-                                 f"block={block}")
-            if man["histories"] != bool(histories):
-                raise ValueError(
-                    f"{root} was started with histories={man['histories']}; resume it with "
-                    "the same setting"
-                )
-            if man["block_format"] == "parquet":
-                require_pyarrow(f"resuming {root} (its blocks are Parquet files)")
-            if man.get("dualarc") != __version__:
-                notes.append(f"resumed a sweep started with dualarc {man.get('dualarc')} "
-                             f"(now {__version__})")
-            if man["format"] in _OLD_FORMATS:
-                notes.append(f"{man_path} is of the earlier format {man['format']} (no block "
-                             "checksums): its blocks are recomputed")
-                man["format"] = MANIFEST_FORMAT
-            store = cls(root, spec, man["block"], man["block_format"], man["histories"],
-                        man, notes)
-            store._dirty = True
-            store.cleanup()
-            store.flush(force=True)
-            return store
+            return cls._resume(spec, root, man_path, block, histories)
+        return cls._create(spec, root, block, histories, block_format)
+
+    @classmethod
+    def _resume(cls, spec: Sweep, root: Path, man_path: Path, block: int | None,
+                histories: bool) -> Store:
+        """The store of ``spec`` already in ``root``, its manifest checked against the
+        settings, its leftovers cleaned and its manifest rewritten."""
+        notes: list[str] = []
+        man = _read_manifest(man_path)
+        _check_resumable(man, spec, root, block, histories)
+        if man["block_format"] == "parquet":
+            require_pyarrow(f"resuming {root} (its blocks are Parquet files)")
+        if man.get("dualarc") != __version__:
+            notes.append(f"resumed a sweep started with dualarc {man.get('dualarc')} "
+                         f"(now {__version__})")
+        if man["format"] in _OLD_FORMATS:
+            notes.append(f"{man_path} is of the earlier format {man['format']} (no block "
+                         "checksums): its blocks are recomputed")
+            man["format"] = MANIFEST_FORMAT
+        store = cls(root, spec, man["block"], man["block_format"], man["histories"],
+                    man, notes)
+        store._dirty = True
+        store.cleanup()
+        store.flush(force=True)
+        return store
+
+    @classmethod
+    def _create(cls, spec: Sweep, root: Path, block: int | None, histories: bool,
+                block_format: str | None) -> Store:
+        """A new store of ``spec`` in ``root`` (created), its manifest written."""
         size = block if block is not None else min(spec.runs, DEFAULT_BLOCK)
         if isinstance(size, bool) or not isinstance(size, int) or size < 1:
             raise ValueError(f"argument 'block' must be a positive integer; got {block!r}")
@@ -365,7 +385,7 @@ class Store:
             "columns": list(ROW_NAMES),
             "done": {},
         }
-        store = cls(root, spec, size, block_format, bool(histories), man, notes)
+        store = cls(root, spec, size, block_format, bool(histories), man, [])
         store.cleanup()
         store._dirty = True
         store.flush(force=True)
@@ -483,10 +503,28 @@ class Store:
         """Concatenate the blocks in canonical order (streamed, each verified) into
         ``results.csv`` (and ``results.parquet``), and write the summary.  Returns
         ``(results_csv, results_parquet, summary_csv, summary_parquet, summary rows)``."""
+        res_csv, res_pq, summary, count = self._write_results(blocks, fmt)
+        sha = hashlib.sha256()
+        with open(res_csv, "rb") as fh:
+            for chunk in iter(lambda: fh.read(1 << 20), b""):
+                sha.update(chunk)
+        sum_csv, sum_pq, sum_bytes = self._write_summary(summary, fmt)
+        self.manifest["outputs"] = {
+            "results.csv": {"rows": count, "sha256": sha.hexdigest()},
+            "summary.csv": {"rows": len(summary), "sha256": _sha256(sum_bytes)},
+        }
+        self._dirty = True
+        self.flush(force=True)
+        return res_csv, res_pq, sum_csv, sum_pq, summary
+
+    def _write_results(self, blocks: list[Block], fmt: str):
+        """The blocks' rows streamed into ``results.csv`` (and ``results.parquet``), each
+        written to a temporary file and moved into place, the summary accumulated as they
+        pass.  Returns ``(results_csv, results_parquet, summary rows, row count)``."""
         from .summary import summarise
 
         pq_writer = None
-        res_pq = sum_pq = tmp_pq = None
+        res_pq = tmp_pq = None
         if fmt == "parquet":
             import pyarrow.parquet as pq
 
@@ -496,7 +534,6 @@ class Store:
             pq_writer = pq.ParquetWriter(tmp_pq, schema)
         res_csv = self.root / "results.csv"
         tmp = tmp_path(res_csv)
-        sha = hashlib.sha256()
         count = 0
         try:
             def stream() -> Iterator[tuple]:
@@ -526,9 +563,12 @@ class Store:
                 pq_writer.close()
             if tmp_pq is not None:
                 tmp_pq.unlink(missing_ok=True)
-        with open(res_csv, "rb") as fh:
-            for chunk in iter(lambda: fh.read(1 << 20), b""):
-                sha.update(chunk)
+        return res_csv, res_pq, summary, count
+
+    def _write_summary(self, summary: list[dict[str, Any]], fmt: str):
+        """``summary.csv`` (and ``summary.parquet``) written atomically.  Returns
+        ``(summary_csv, summary_parquet, the CSV's bytes)``."""
+        sum_pq = None
         sum_csv = self.root / "summary.csv"
         sum_bytes = csv_bytes(SUMMARY_NAMES, ([r[n] for n in SUMMARY_NAMES] for r in summary))
         atomic_write_bytes(sum_csv, sum_bytes)
@@ -544,13 +584,7 @@ class Store:
                 os.replace(tmp_s, sum_pq)
             finally:
                 tmp_s.unlink(missing_ok=True)
-        self.manifest["outputs"] = {
-            "results.csv": {"rows": count, "sha256": sha.hexdigest()},
-            "summary.csv": {"rows": len(summary), "sha256": _sha256(sum_bytes)},
-        }
-        self._dirty = True
-        self.flush(force=True)
-        return res_csv, res_pq, sum_csv, sum_pq, summary
+        return sum_csv, sum_pq, sum_bytes
 
 
 class _Tee:
