@@ -164,6 +164,53 @@ def _summary_rows(results: Any) -> list[dict[str, Any]]:
     return rows
 
 
+def _trend_rows(mine: list[dict[str, Any]], est: str, param: str, x_name: str
+                ) -> list[dict[str, Any]]:
+    """One trend row per value of ``param`` of the estimator ``est`` (its summary rows
+    ``mine``): the pitch and roll error statistics and the number of runs."""
+    rows = []
+    xs = sorted({float(r[param]) for r in mine})
+    for x in xs:
+        at = {r["quantity"]: r for r in mine if float(r[param]) == x}
+        n_arc = int(next(iter(at.values()))["n_per_arc"])
+        row = {"estimator": est, "truth_fed": is_truth_fed(next(iter(at.values()))),
+               x_name: float(x / INCH) if param == "radius_m" else int(x),
+               "accelerometers": 2 * n_arc + 3}
+        for q in ("pitch_error", "roll_error"):
+            s = at.get(q)
+            for k in ("mean", "ci95_low", "ci95_high", "std"):
+                row[f"{q}_{k}"] = float(s[k]) if s is not None else float("nan")
+        row["n"] = int(min(int(s["n"]) for s in at.values()))
+        rows.append(row)
+    return rows
+
+
+def _trend_fit(rows: list[dict[str, Any]], est: str, q: str, param: str, x_name: str,
+               fit_range: tuple[float, float] | None) -> dict[str, Any]:
+    """The power-law exponent of ``q`` against the accelerometer count (or the radius) of the
+    estimator ``est``'s trend rows (see :func:`summarise_trend`), with its 95 % interval."""
+    from scipy import stats
+
+    pts = [(r["accelerometers"] if param == "n_per_arc" else r[x_name],
+            r[f"{q}_mean"]) for r in rows if r["estimator"] == est
+           and (fit_range is None or fit_range[0] <= r[x_name] <= fit_range[1])]
+    good = [(x, y) for x, y in pts if math.isfinite(y) and y > 1e-9]
+    fit = {"estimator": est, "quantity": q, "points": len(good),
+           "exponent": float("nan"), "exponent_ci95_low": float("nan"),
+           "exponent_ci95_high": float("nan"), "note": ""}
+    if len(good) >= 3:
+        lx = np.log([g[0] for g in good])
+        ly = np.log([g[1] for g in good])
+        lr = stats.linregress(lx, ly)
+        half = float(stats.t.ppf(0.975, len(good) - 2)) * lr.stderr
+        fit.update(exponent=float(lr.slope), exponent_ci95_low=float(lr.slope - half),
+                   exponent_ci95_high=float(lr.slope + half))
+    else:
+        fit["note"] = ("no fit: errors at round-off (identity)" if len(pts) >= 3
+                       else "no fit: fewer than 3 points")
+    return fit
+
+
 def summarise_trend(results: Any, param: str = "n_per_arc", *, statistic: str = "rmse",
                     estimators: Sequence[str] | None = None,
                     fit_range: tuple[float, float] | None = None) -> TrendTable:
@@ -177,7 +224,6 @@ def summarise_trend(results: Any, param: str = "n_per_arc", *, statistic: str = 
     ``M = 2 n_per_arc + 3`` or the radius; ``fit_range=(lo, hi)`` keeps the cells with
     ``lo <= n_per_arc`` (or radius in inches) ``<= hi``.
     """
-    from scipy import stats
 
     if param not in ("n_per_arc", "radius_m"):
         raise ValueError(f"argument 'param' must be 'n_per_arc' or 'radius_m'; got {param!r}")
@@ -191,39 +237,9 @@ def summarise_trend(results: Any, param: str = "n_per_arc", *, statistic: str = 
         order = [e for e in order if e in estimators]
     rows, fits = [], []
     for est in order:
-        mine = [r for r in summ if r["estimator"] == est]
-        xs = sorted({float(r[param]) for r in mine})
-        for x in xs:
-            at = {r["quantity"]: r for r in mine if float(r[param]) == x}
-            n_arc = int(next(iter(at.values()))["n_per_arc"])
-            row = {"estimator": est, "truth_fed": is_truth_fed(next(iter(at.values()))),
-                   x_name: float(x / INCH) if param == "radius_m" else int(x),
-                   "accelerometers": 2 * n_arc + 3}
-            for q in ("pitch_error", "roll_error"):
-                s = at.get(q)
-                for k in ("mean", "ci95_low", "ci95_high", "std"):
-                    row[f"{q}_{k}"] = float(s[k]) if s is not None else float("nan")
-            row["n"] = int(min(int(s["n"]) for s in at.values()))
-            rows.append(row)
+        rows.extend(_trend_rows([r for r in summ if r["estimator"] == est], est, param, x_name))
         for q in ("pitch_error", "roll_error"):
-            pts = [(r["accelerometers"] if param == "n_per_arc" else r[x_name],
-                    r[f"{q}_mean"]) for r in rows if r["estimator"] == est
-                   and (fit_range is None or fit_range[0] <= r[x_name] <= fit_range[1])]
-            good = [(x, y) for x, y in pts if math.isfinite(y) and y > 1e-9]
-            fit = {"estimator": est, "quantity": q, "points": len(good),
-                   "exponent": float("nan"), "exponent_ci95_low": float("nan"),
-                   "exponent_ci95_high": float("nan"), "note": ""}
-            if len(good) >= 3:
-                lx = np.log([g[0] for g in good])
-                ly = np.log([g[1] for g in good])
-                lr = stats.linregress(lx, ly)
-                half = float(stats.t.ppf(0.975, len(good) - 2)) * lr.stderr
-                fit.update(exponent=float(lr.slope), exponent_ci95_low=float(lr.slope - half),
-                           exponent_ci95_high=float(lr.slope + half))
-            else:
-                fit["note"] = ("no fit: errors at round-off (identity)" if len(pts) >= 3
-                               else "no fit: fewer than 3 points")
-            fits.append(fit)
+            fits.append(_trend_fit(rows, est, q, param, x_name, fit_range))
     fit_x = "M" if param == "n_per_arc" else "radius"
     return TrendTable(param, x_name, fit_x, rows, fits)
 
