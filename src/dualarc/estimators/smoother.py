@@ -102,7 +102,7 @@ from __future__ import annotations
 import math
 import os
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -660,6 +660,43 @@ def smooth(log: Any, *models: MeasurementModel, config: FilterConfig | None = No
     fusion = choice("fusion", fusion, FUSIONS)
     if config is not None and not isinstance(config, FilterConfig):
         raise TypeError(f"argument 'config' must be a FilterConfig or None; got {config!r}")
+    p = _two_passes(log, models, config, initial, initial_bias)
+    est_f, n = p.est_f, p.n_states
+    q_out, b_out, P6, kept, forward_only, psis = _fuse_passes(p, fusion)
+    std = np.array(est_f.std)
+    std[..., :N_FUSED] = np.sqrt(np.maximum(np.einsum("bnii->bni", P6), 0.0))
+    cov = P6 if n == N_FUSED else _with_ins_states(est_f.covariance, P6)
+    meta = dict(est_f.metadata)
+    meta["estimator"] = "dualarc.estimators.smoother"
+    meta["forward_label"] = est_f.label
+    meta["smoother"] = _smoother_record(p, fusion, kept, forward_only, psis)
+    return AttitudeEstimate(
+        time=est_f.time, quaternion=q_out, euler=quat_to_euler(q_out, unit=True), bias=b_out,
+        velocity=est_f.velocity, covariance=cov, std=std,
+        innovations=None, nis=est_f.nis, flags=est_f.flags, status=est_f.status,
+        label=f"smoothed (two-filter) {est_f.label}", metadata=meta,
+        truth_fed=est_f.truth_fed)
+
+
+@dataclass
+class _TwoPasses:
+    """The forward and backward passes of :func:`smooth` and what made them."""
+
+    est_f: AttitudeEstimate
+    est_b: AttitudeEstimate
+    cfg_f: FilterConfig
+    models_b: tuple[MeasurementModel, ...]
+    dropped: Any
+    heading_b: bool
+    gyro_sample: str
+    b0: np.ndarray
+    n_states: int
+
+
+def _two_passes(log: Any, models: tuple[MeasurementModel, ...], config: FilterConfig | None,
+                initial: Any, initial_bias: Any) -> _TwoPasses:
+    """The forward filter over ``log`` and the backward one over the time-reversed log,
+    started from the forward one's final attitude and covariance."""
     plan_f = prepare(log, *models, config=config, initial=initial, initial_bias=initial_bias)
     models = plan_f.models
     cfg_f = plan_f.config
@@ -679,52 +716,71 @@ def smooth(log: Any, *models: MeasurementModel, config: FilterConfig | None = No
                                  initial_bias=-b0)
     plan_b = replace(plan_b, P0=_backward_prior(plan_b.P0, est_f.covariance[:, -1]))
     est_b = run(plan_b, covariance="full")
-    n = plan_f.n_states
-    sig_b = np.broadcast_to(np.asarray(cfg_f.bias_sigma, dtype=float), (3,))
-    y0 = 1.0 / sig_b**2
+    return _TwoPasses(est_f, est_b, cfg_f, models_b, dropped, heading_b, est_meta_sample, b0,
+                      plan_f.n_states)
+
+
+def _backward_run(p: _TwoPasses, r: int):
+    """Run ``r`` of the backward pass in forward time: attitude (turned about the vertical
+    onto the forward heading at the last sample unless the backward heading is fused), bias
+    and fused-state covariance (signs of the bias block turned).  Returns (q, bias, P, the
+    heading turned through in rad or None)."""
+    est_f, est_b = p.est_f, p.est_b
     sign = np.array([1.0, 1.0, 1.0, -1.0, -1.0, -1.0])
+    qb = np.flip(est_b.quaternion[r], axis=0)
+    psi = None
+    if not p.heading_b:
+        # the backward heading onto the forward one at the last sample (navigation frame
+        # turned about the vertical: the body-frame error state is unchanged)
+        dq = quat_multiply(est_f.quaternion[r, -1], quat_conjugate(qb[-1]))
+        psi = float(2.0 * np.arctan2(dq[3], dq[0])) if np.all(np.isfinite(dq)) else 0.0
+        qb = quat_multiply(_yaw_quat(psi), qb)
+    bb = -np.flip(est_b.bias[r], axis=0)
+    Pb = np.flip(est_b.covariance[r, :, :N_FUSED, :N_FUSED], axis=0) * np.outer(sign, sign)
+    return qb, bb, Pb, psi
+
+
+def _fuse_passes(p: _TwoPasses, fusion: str):
+    """The two passes fused run by run.  Returns (quaternion, bias, fused covariance, samples
+    with the prior counted twice, forward-only samples, heading alignments)."""
+    est_f, est_b = p.est_f, p.est_b
+    sig_b = np.broadcast_to(np.asarray(p.cfg_f.bias_sigma, dtype=float), (3,))
+    y0 = 1.0 / sig_b**2
     q_out = np.empty_like(est_f.quaternion)
     b_out = np.empty_like(est_f.bias)
     P6 = np.empty((*est_f.quaternion.shape[:2], N_FUSED, N_FUSED))
     kept = forward_only = 0
     psis = []
     assert est_f.covariance is not None and est_b.covariance is not None
-    for r in range(b):
-        qb = np.flip(est_b.quaternion[r], axis=0)
-        if not heading_b:
-            # the backward heading onto the forward one at the last sample (navigation frame
-            # turned about the vertical: the body-frame error state is unchanged)
-            dq = quat_multiply(est_f.quaternion[r, -1], quat_conjugate(qb[-1]))
-            psi = float(2.0 * np.arctan2(dq[3], dq[0])) if np.all(np.isfinite(dq)) else 0.0
-            qb = quat_multiply(_yaw_quat(psi), qb)
+    for r in range(est_f.quaternion.shape[0]):
+        qb, bb, Pb, psi = _backward_run(p, r)
+        if psi is not None:
             psis.append(float(psi))
-        bb = -np.flip(est_b.bias[r], axis=0)
-        Pb = np.flip(est_b.covariance[r, :, :N_FUSED, :N_FUSED], axis=0) * np.outer(sign, sign)
         k_, f_ = _fuse_threads(
             (np.ascontiguousarray(est_f.quaternion[r]), np.ascontiguousarray(est_f.bias[r]),
              np.ascontiguousarray(est_f.covariance[r, :, :N_FUSED, :N_FUSED]),
              np.ascontiguousarray(qb), np.ascontiguousarray(bb), np.ascontiguousarray(Pb)),
-            np.ascontiguousarray(b0[r]), y0, heading_b, fusion == "joint",
+            np.ascontiguousarray(p.b0[r]), y0, p.heading_b, fusion == "joint",
             (q_out[r], b_out[r], P6[r]))
         kept += k_
         forward_only += f_
-    std = np.array(est_f.std)
-    std[..., :N_FUSED] = np.sqrt(np.maximum(np.einsum("bnii->bni", P6), 0.0))
-    cov = P6 if n == N_FUSED else _with_ins_states(est_f.covariance, P6)
-    meta = dict(est_f.metadata)
-    meta["estimator"] = "dualarc.estimators.smoother"
-    meta["forward_label"] = est_f.label
-    meta["smoother"] = {
+    return q_out, b_out, P6, kept, forward_only, psis
+
+
+def _smoother_record(p: _TwoPasses, fusion: str, kept: int, forward_only: int,
+                     psis: list[float]) -> dict[str, Any]:
+    """``metadata['smoother']``: how the smoothed estimate was made."""
+    return {
         "method": "two-filter: forward filter + backward filter on the time-reversed log, "
                   "fused per sample in information form on the body-frame error state "
                   "[dalpha, dbeta], the bias prior counted once",
         "fused_states": N_FUSED,
-        "backward_models": [type(m).__name__ for m in models_b],
-        "dropped_backward": dropped,
-        "gyro_sample": est_meta_sample,
+        "backward_models": [type(m).__name__ for m in p.models_b],
+        "dropped_backward": p.dropped,
+        "gyro_sample": p.gyro_sample,
         "backward_start": "the forward estimate's final attitude, its covariance added to the "
                           "turn-on prior's",
-        "backward_heading": ("own (magnetometer): fused" if heading_b else
+        "backward_heading": ("own (magnetometer): fused" if p.heading_b else
                              "not fused: the backward estimate turned about the vertical onto "
                              "the forward heading at the last sample, its heading "
                              "marginalised out (the smoothed heading is the forward one, "
@@ -733,13 +789,7 @@ def smooth(log: Any, *models: MeasurementModel, config: FilterConfig | None = No
         "fusion": fusion,
         "prior_twice_samples": kept,
         "forward_only_samples": forward_only,
-        "backward_status": [int(s) for s in est_b.status],
-        "backward_health": est_b.metadata.get("health"),
-        "states_not_smoothed": list(range(N_FUSED, n)),
+        "backward_status": [int(s) for s in p.est_b.status],
+        "backward_health": p.est_b.metadata.get("health"),
+        "states_not_smoothed": list(range(N_FUSED, p.n_states)),
     }
-    return AttitudeEstimate(
-        time=est_f.time, quaternion=q_out, euler=quat_to_euler(q_out, unit=True), bias=b_out,
-        velocity=est_f.velocity, covariance=cov, std=std,
-        innovations=None, nis=est_f.nis, flags=est_f.flags, status=est_f.status,
-        label=f"smoothed (two-filter) {est_f.label}", metadata=meta,
-        truth_fed=est_f.truth_fed)
