@@ -649,7 +649,7 @@ def array_rate_estimate(log: Any, *, geometry: AccelerometerArray | None = None,
             "add a tangential sensor to each arc and the two end pairs, see dualarc design); "
             f"this geometry leaves {', '.join(missing)} unobservable")
     t = np.asarray(log.time, dtype=float)
-    b, n = pe.score.shape[:2]
+    b = pe.score.shape[0]
     w0 = _rank1_rates(pe.products)
     w_ls, cov_ls = rates_from_products(pe, w0, iterations=iterations, max_step=0.5)
     # covariance at the estimate
@@ -669,6 +669,25 @@ def array_rate_estimate(log: Any, *, geometry: AccelerometerArray | None = None,
     if np.all(np.isnan(pe.wdot)):
         raise ValueError("without a sign reference the gyro-free rates need the angular "
                          "acceleration observable (tangential sensors); give reference=")
+    out_w, out_P, nis = _both_sign_filter(pe, t, w_ls, cov_ls, ls_std, lam, rate_noise)
+    pick = nis[b:] < nis[:b]  # True: the negated start fits better
+    evidence = np.abs(nis[b:] - nis[:b])
+    rates = np.where(pick[:, None, None], out_w[b:], out_w[:b])
+    Pw = np.where(pick[:, None, None, None], out_P[b:], out_P[:b])
+    std = np.sqrt(np.maximum(np.einsum("...ii->...i", Pw), 0.0))
+    s = np.where(np.einsum("...i,...i->...", w_ls, np.nan_to_num(rates)) < 0, -1.0, 1.0)
+    return GyroFreeRates(time=t, rates=rates, std=std, ls_rates=w_ls * s[..., None],
+                         ls_std=ls_std, sign_determined=evidence > SIGN_EVIDENCE,
+                         sign_evidence=evidence, reference="wdot", products=pe)
+
+
+def _both_sign_filter(pe: Any, t: np.ndarray, w_ls: np.ndarray, cov_ls: np.ndarray,
+                      ls_std: np.ndarray, lam: np.ndarray, rate_noise: float):
+    """The rate filter of :func:`array_rate_estimate` run from both signs of each run's first
+    confident least-squares rate (the first B rows: as estimated, the last B: negated).
+    Returns the rates (2B, N, 3) and covariances (2B, N, 3, 3), NaN before the start, and
+    each row's summed NIS (2B,)."""
+    b, n = pe.score.shape[:2]
     dts = np.diff(t)
     wd = np.nan_to_num(pe.wdot)
     wd_var = np.nan_to_num(pe.wdot_std, nan=PRIOR_RATE_STD) ** 2
@@ -687,7 +706,6 @@ def array_rate_estimate(log: Any, *, geometry: AccelerometerArray | None = None,
     wd2 = np.concatenate([wd, wd])
     wv2 = np.concatenate([wd_var, wd_var])
     has = np.concatenate([pe.pattern >= 0, pe.pattern >= 0])
-    idx = np.arange(2 * b)
     for k in range(n):
         if k > 0:
             dt = float(dts[k - 1])
@@ -699,34 +717,34 @@ def array_rate_estimate(log: Any, *, geometry: AccelerometerArray | None = None,
             P = np.where(act[:, None, None], P + Q, P)
         upd = (k >= kk0) & has[:, k] & (k != kk0)
         if np.any(upd):
-            Gk = rate_product_jacobians(W[upd])
-            Lk = lam2[upd, k]
-            Pi = np.linalg.inv(P[upd])
-            # innovation in the products' information form: nu = b - Lambda pi(w)
-            nu = score[upd, k] - np.einsum("...ij,...j->...i", Lk, rate_products(W[upd]))
-            # NIS = nu^T (Lambda + Lambda G P G^T Lambda)^-1 nu  (= e^T S^-1 e, e = pi_hat -
-            # pi(w), S = Lambda^-1 + G P G^T)
-            LG = Lk @ Gk
-            Sinfo = Lk + LG @ P[upd] @ np.swapaxes(LG, -1, -2)
-            nis[idx[upd]] += np.einsum("...i,...i->...", nu,
-                                       np.linalg.solve(Sinfo, nu[..., None])[..., 0])
-            Jn = Pi + np.swapaxes(Gk, -1, -2) @ LG
-            Pn = np.linalg.inv(Jn)
-            W[upd] = W[upd] + np.einsum("...ij,...j->...i", Pn,
-                                        np.einsum("...ji,...j->...i", Gk, nu))
-            P[upd] = 0.5 * (Pn + np.swapaxes(Pn, -1, -2))
+            _update_rates(W, P, nis, upd, score[upd, k], lam2[upd, k])
         live = k >= kk0
         out_w[live, k] = W[live]
         out_P[live, k] = P[live]
-    pick = nis[b:] < nis[:b]  # True: the negated start fits better
-    evidence = np.abs(nis[b:] - nis[:b])
-    rates = np.where(pick[:, None, None], out_w[b:], out_w[:b])
-    Pw = np.where(pick[:, None, None, None], out_P[b:], out_P[:b])
-    std = np.sqrt(np.maximum(np.einsum("...ii->...i", Pw), 0.0))
-    s = np.where(np.einsum("...i,...i->...", w_ls, np.nan_to_num(rates)) < 0, -1.0, 1.0)
-    return GyroFreeRates(time=t, rates=rates, std=std, ls_rates=w_ls * s[..., None],
-                         ls_std=ls_std, sign_determined=evidence > SIGN_EVIDENCE,
-                         sign_evidence=evidence, reference="wdot", products=pe)
+    return out_w, out_P, nis
+
+
+def _update_rates(W: np.ndarray, P: np.ndarray, nis: np.ndarray, upd: np.ndarray,
+                  score: np.ndarray, Lk: np.ndarray) -> None:
+    """One update of the rows ``upd`` of the rate filter with the products' information
+    (``score`` = Lambda pi_hat, ``Lk`` = Lambda): ``W``, ``P`` and the summed ``nis`` in
+    place."""
+    Gk = rate_product_jacobians(W[upd])
+    Pi = np.linalg.inv(P[upd])
+    # innovation in the products' information form: nu = b - Lambda pi(w)
+    nu = score - np.einsum("...ij,...j->...i", Lk, rate_products(W[upd]))
+    # NIS = nu^T (Lambda + Lambda G P G^T Lambda)^-1 nu  (= e^T S^-1 e, e = pi_hat -
+    # pi(w), S = Lambda^-1 + G P G^T)
+    LG = Lk @ Gk
+    Sinfo = Lk + LG @ P[upd] @ np.swapaxes(LG, -1, -2)
+    idx = np.arange(nis.size)
+    nis[idx[upd]] += np.einsum("...i,...i->...", nu,
+                               np.linalg.solve(Sinfo, nu[..., None])[..., 0])
+    Jn = Pi + np.swapaxes(Gk, -1, -2) @ LG
+    Pn = np.linalg.inv(Jn)
+    W[upd] = W[upd] + np.einsum("...ij,...j->...i", Pn,
+                                np.einsum("...ji,...j->...i", Gk, nu))
+    P[upd] = 0.5 * (Pn + np.swapaxes(Pn, -1, -2))
 
 
 def integrate_attitude(rates: np.ndarray, time: np.ndarray, q0) -> np.ndarray:
