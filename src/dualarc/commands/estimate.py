@@ -67,28 +67,9 @@ LONG_LOG_CHUNK: int | None = None
 LONG_LOG_BLOCK: int | None = None
 
 
-def add_parser(subparsers: argparse._SubParsersAction,
-               common: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    """Add the ``estimate`` sub-command (with the ``common`` options) to ``subparsers``."""
-    e = subparsers.add_parser(
-        "estimate", parents=[common],
-        help="estimate attitude and gyro bias from a sensor log (CSV, NPZ, BROAD HDF5, PX4 "
-             "ULog, ArduPilot DataFlash, ROS 2 bag)",
-        description="Estimate attitude and gyro bias from a sensor log (.csv, .npz, BROAD "
-                    ".hdf5/.h5, PX4 .ulg, ArduPilot .bin, a ROS 2 bag's folder or its "
-                    ".db3/.mcap) with the composable error-state filter "
-                    "(dualarc.estimators.filter): by default it fuses every aiding source "
-                    "the log holds (GNSS velocity, else air data, else the accelerometer "
-                    "alone, with rest and turn detection; the magnetometer's heading when "
-                    "there is one).  Writes <stem>-estimate.npz, "
-                    "<stem>-metrics.json (with the filter's health record) and "
-                    "<stem>-estimate.png (<stem>-2-... when another log of the same stem "
-                    "already wrote there).  A log of more than 2,000,000 samples runs in "
-                    "chunks, in bounded memory, into <stem>-estimate/ (.npy files that open "
-                    "memory-mapped), its metrics on at most 1,000,000 samples per run, no "
-                    "plot; a long BROAD .hdf5 or PX4 .ulg log is read from its file block by "
-                    "block.")
-    e.add_argument("log", type=Path, help="sensor log file (or a ROS 2 bag's folder)")
+def _add_model_arguments(e: argparse.ArgumentParser) -> None:
+    """The ``estimate`` options that choose the filter: aiding, acceleration model,
+    magnetometer, smoothed or causal, vehicle."""
     e.add_argument("--mode", default="auto", choices=("auto", "gravity", "gnss", "thesis"),
                    help="aiding: auto (every source the log holds; default), gravity from "
                         "the accelerometers, GNSS velocity, or the thesis pipeline fed the "
@@ -115,6 +96,11 @@ def add_parser(subparsers: argparse._SubParsersAction,
     e.add_argument("--vehicle", default=None, choices=("generic", "aircraft"),
                    help="vehicle dynamics for the flight-regime logic (default: the log's "
                         "metadata 'vehicle', else generic)")
+
+
+def _add_log_arguments(e: argparse.ArgumentParser) -> None:
+    """The ``estimate`` options that say what the log holds: gravity, gyro sample, missing
+    samples, unknown columns, sensor axes."""
     e.add_argument("--gravity", type=float, default=None, metavar="M_S2",
                    help="local gravity magnitude (m/s^2, 9.0 to 10.5); default: the log's "
                         "metadata 'gravity_m_s2', else 9.80665")
@@ -133,6 +119,11 @@ def add_parser(subparsers: argparse._SubParsersAction,
                         "forward, y left, z up: z-up data as for vqf/ahrs/imufusion) or RFU "
                         "(x right, y forward, z up); default: the log's metadata 'frame' (a "
                         "CSV's <log>.metadata.json), else FRD")
+
+
+def _add_output_arguments(e: argparse.ArgumentParser) -> None:
+    """The ``estimate`` options of what it writes (frame, quaternion order, folder, plot) and
+    of the sensors' noise."""
     e.add_argument("--output-frame", default="NED", type=str.upper, choices=("NED", "ENU"),
                    help="navigation frame of the written quaternions: they rotate the "
                         "sensor axes (--frame) into it (default: NED)")
@@ -148,6 +139,33 @@ def add_parser(subparsers: argparse._SubParsersAction,
     e.add_argument("--accel-noise", type=float, default=None, metavar="M_S2",
                    help="accelerometer white noise per sample (m/s^2); default: the log's "
                         "metadata, else 0.04 m/s^2")
+
+
+def add_parser(subparsers: argparse._SubParsersAction,
+               common: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Add the ``estimate`` sub-command (with the ``common`` options) to ``subparsers``."""
+    e = subparsers.add_parser(
+        "estimate", parents=[common],
+        help="estimate attitude and gyro bias from a sensor log (CSV, NPZ, BROAD HDF5, PX4 "
+             "ULog, ArduPilot DataFlash, ROS 2 bag)",
+        description="Estimate attitude and gyro bias from a sensor log (.csv, .npz, BROAD "
+                    ".hdf5/.h5, PX4 .ulg, ArduPilot .bin, a ROS 2 bag's folder or its "
+                    ".db3/.mcap) with the composable error-state filter "
+                    "(dualarc.estimators.filter): by default it fuses every aiding source "
+                    "the log holds (GNSS velocity, else air data, else the accelerometer "
+                    "alone, with rest and turn detection; the magnetometer's heading when "
+                    "there is one).  Writes <stem>-estimate.npz, "
+                    "<stem>-metrics.json (with the filter's health record) and "
+                    "<stem>-estimate.png (<stem>-2-... when another log of the same stem "
+                    "already wrote there).  A log of more than 2,000,000 samples runs in "
+                    "chunks, in bounded memory, into <stem>-estimate/ (.npy files that open "
+                    "memory-mapped), its metrics on at most 1,000,000 samples per run, no "
+                    "plot; a long BROAD .hdf5 or PX4 .ulg log is read from its file block by "
+                    "block.")
+    e.add_argument("log", type=Path, help="sensor log file (or a ROS 2 bag's folder)")
+    _add_model_arguments(e)
+    _add_log_arguments(e)
+    _add_output_arguments(e)
     return e
 
 
