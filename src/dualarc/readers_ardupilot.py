@@ -348,19 +348,7 @@ def read_ardupilot(path: str | Path) -> SensorLog:
       as a DataFlash log, or has no IMU message, is refused naming the file.
     """
     path = require_file(path)
-    scan = _scan_file(path)
-    if scan.get("bad_header"):
-        raise ValueError(
-            f"{path}: not an ArduPilot DataFlash log (a DataFlash .bin log starts with the "
-            f"bytes A3 95 80, its first FMT message; this file has {scan['file_bytes']} "
-            "bytes and starts otherwise)")
-    found, names, printed = _collect(path, scan["bad_bytes"] > 0)
-    if not found["IMU"]:
-        damaged = scan["truncated_bytes"] or scan["bad_bytes"]
-        raise ValueError(
-            f"{path}: no IMU message in the log, so no gyro and accelerometer samples "
-            f"(message types defined: {names})"
-            + ("; the file is truncated or corrupted" if damaged else ""))
+    scan, found, printed = _scanned(path)
     meta: dict[str, Any] = {}
     check = _file_check(scan, printed, meta)
     t_us, gyro, accel, imu = _imu(found, path, meta)
@@ -375,17 +363,7 @@ def read_ardupilot(path: str | Path) -> SensorLog:
                  imu_unhealthy_samples=imu["unhealthy_samples"])
     _time_gaps(time, check, meta)
     meta.update({
-        "source": f"ArduPilot DataFlash log {path.name}",
-        "file": str(path),
-        "reference": ARDUPILOT_REFERENCE if q_ref is not None else None,
-        "sample_rate_hz": rate,
-        "dt": 1.0 / rate if rate else None,
-        "reference_rate_hz": ref_rate,
-        "units": dict(UNITS, magnetometer="uT (MAG milligauss x 0.1), body FRD",
-                      airspeed="m/s, ARSP.Airspeed (equivalent airspeed, used as true)"),
-        "frames": "body = ArduPilot's FRD, navigation = ArduPilot's NED: the project's own "
-                  "frames, no conversion (nothing rotated)",
-        "gyro_sample": "instantaneous",
+        **_log_description(path, q_ref is not None, rate, ref_rate),
         "messages": {"imu": f"IMU (instance {imu['instance']} of {imu['instances']})",
                      "gnss": vel_text, "airspeed": air_text, "magnetometer": mag_text,
                      "reference": ref_text},
@@ -404,6 +382,43 @@ def read_ardupilot(path: str | Path) -> SensorLog:
                      magnetometer=None if mag is None else mag[None],
                      reference_quaternion=None if q_ref is None else q_ref[None],
                      metadata=meta)
+
+
+def _scanned(path: Path) -> tuple[dict[str, Any], dict[str, list[dict[str, Any]]], str]:
+    """The file's scan and its messages by type, with what pymavlink printed; refused: a file
+    that does not start as a DataFlash log, a log with no IMU message."""
+    scan = _scan_file(path)
+    if scan.get("bad_header"):
+        raise ValueError(
+            f"{path}: not an ArduPilot DataFlash log (a DataFlash .bin log starts with the "
+            f"bytes A3 95 80, its first FMT message; this file has {scan['file_bytes']} "
+            "bytes and starts otherwise)")
+    found, names, printed = _collect(path, scan["bad_bytes"] > 0)
+    if not found["IMU"]:
+        damaged = scan["truncated_bytes"] or scan["bad_bytes"]
+        raise ValueError(
+            f"{path}: no IMU message in the log, so no gyro and accelerometer samples "
+            f"(message types defined: {names})"
+            + ("; the file is truncated or corrupted" if damaged else ""))
+    return scan, found, printed
+
+
+def _log_description(path: Path, has_reference: bool, rate: float,
+                     ref_rate: Any) -> dict[str, Any]:
+    """The metadata describing the log: its source, rates, units, frames and gyro sample."""
+    return {
+        "source": f"ArduPilot DataFlash log {path.name}",
+        "file": str(path),
+        "reference": ARDUPILOT_REFERENCE if has_reference else None,
+        "sample_rate_hz": rate,
+        "dt": 1.0 / rate if rate else None,
+        "reference_rate_hz": ref_rate,
+        "units": dict(UNITS, magnetometer="uT (MAG milligauss x 0.1), body FRD",
+                      airspeed="m/s, ARSP.Airspeed (equivalent airspeed, used as true)"),
+        "frames": "body = ArduPilot's FRD, navigation = ArduPilot's NED: the project's own "
+                  "frames, no conversion (nothing rotated)",
+        "gyro_sample": "instantaneous",
+    }
 
 
 def _time_gaps(time: np.ndarray, check: dict[str, Any], meta: dict[str, Any]) -> None:
