@@ -216,6 +216,23 @@ def _imu(reader, typestore, conn, path: Path, meta: dict[str, Any]):
     return stamps[keep], rows[keep], dropped
 
 
+def _bag_description(path: Path, has_reference: bool, rate: float) -> dict[str, Any]:
+    """The metadata describing a bag's log: its source, rate, units and frames."""
+    return {
+        "source": f"ROS 2 bag {path.name}",
+        "file": str(path),
+        "reference": ROS_REFERENCE if has_reference else None,
+        "sample_rate_hz": rate,
+        "dt": 1.0 / rate if rate else None,
+        "units": dict(UNITS, magnetometer="uT (MagneticField tesla x 1e6), body FRD"),
+        "frames": ("converted by the reader from ROS REP-103/105: body FLU -> FRD (x, -y, -z) "
+                   "for gyro, accelerometer and magnetometer; world ENU -> NED (y, x, -z) for "
+                   "velocity; orientation q_NED<-FRD = q_NED<-ENU (x) q_ENU<-FLU (x) "
+                   "q_FLU<-FRD, scalar first (frames.quaternion_from_frames('FLU', 'ENU', "
+                   "'xyzw')); message frame_ids taken as they are (no tf)"),
+    }
+
+
 def read_rosbag(path: str | Path, *, topic: str | None = None,
                 velocity_topic: str | None = None,
                 magnetometer_topic: str | None = None) -> SensorLog:
@@ -253,17 +270,7 @@ def read_rosbag(path: str | Path, *, topic: str | None = None,
     q_ref = _reference(path, rows, meta)
     rate = 1.0 / float(np.median(np.diff(time))) if time.size > 1 else 0.0
     meta.update({
-        "source": f"ROS 2 bag {path.name}",
-        "file": str(path),
-        "reference": ROS_REFERENCE if q_ref is not None else None,
-        "sample_rate_hz": rate,
-        "dt": 1.0 / rate if rate else None,
-        "units": dict(UNITS, magnetometer="uT (MagneticField tesla x 1e6), body FRD"),
-        "frames": ("converted by the reader from ROS REP-103/105: body FLU -> FRD (x, -y, -z) "
-                   "for gyro, accelerometer and magnetometer; world ENU -> NED (y, x, -z) for "
-                   "velocity; orientation q_NED<-FRD = q_NED<-ENU (x) q_ENU<-FLU (x) "
-                   "q_FLU<-FRD, scalar first (frames.quaternion_from_frames('FLU', 'ENU', "
-                   "'xyzw')); message frame_ids taken as they are (no tf)"),
+        **_bag_description(path, q_ref is not None, rate),
         "topics": {"imu": f"{imu_conn.topic} ({IMU_TYPE}, {time.size} messages)",
                    "velocity": vel_text, "magnetometer": mag_text},
         "imu_topics": imu_topics,
