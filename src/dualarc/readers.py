@@ -1245,6 +1245,30 @@ def _roll_pitch_differences(q: np.ndarray, ref: np.ndarray) -> np.ndarray:
                     axis=-1)
 
 
+def _scored_metrics(q: np.ndarray, ref: np.ndarray, inc: np.ndarray, mask: np.ndarray
+                    ) -> dict[str, Any]:
+    """The inclination, roll, pitch and heading errors (deg) of the quaternions ``q`` against
+    ``ref`` over the scored samples ``mask`` (``inc``: the inclination error per sample);
+    see :func:`attitude_metrics`."""
+    d = by_sample_blocks(_roll_pitch_differences, q, ref)
+    d_roll, d_pitch = d[..., 0][mask], d[..., 1][mask]
+    del d
+    i = inc[mask]
+    e_head, offset = _heading_residual(by_sample_blocks(heading_error, q, ref), mask)
+    d_head = e_head[mask]
+    has_run = mask.any(axis=-1)
+    offsets = [float(to_deg(o)) if ok else None for o, ok in zip(offset, has_run, strict=True)]
+    return dict(
+        inclination_rmse_deg=float(to_deg(np.sqrt(np.mean(i * i)))),
+        inclination_max_deg=float(to_deg(np.max(i))),
+        inclination_mean_deg=float(to_deg(np.mean(i))),
+        roll_rmse_deg=float(to_deg(np.sqrt(np.mean(d_roll**2)))),
+        pitch_rmse_deg=float(to_deg(np.sqrt(np.mean(d_pitch**2)))),
+        heading_rmse_deg=float(to_deg(np.sqrt(np.mean(d_head**2)))),
+        heading_offset_deg=offsets[0] if len(offsets) == 1 else offsets,
+    )
+
+
 def attitude_metrics(est: Any, log: SensorLog) -> dict[str, Any]:
     """Summary of an estimate against the log's reference, degrees (a reporting edge).
 
@@ -1289,21 +1313,5 @@ def attitude_metrics(est: Any, log: SensorLog) -> dict[str, Any]:
                    inclination_mean_deg=None, roll_rmse_deg=None, pitch_rmse_deg=None,
                    heading_rmse_deg=None, heading_offset_deg=None)
         return out
-    d = by_sample_blocks(_roll_pitch_differences, q, ref)
-    d_roll, d_pitch = d[..., 0][mask], d[..., 1][mask]
-    del d
-    i = inc[mask]
-    e_head, offset = _heading_residual(by_sample_blocks(heading_error, q, ref), mask)
-    d_head = e_head[mask]
-    has_run = mask.any(axis=-1)
-    offsets = [float(to_deg(o)) if ok else None for o, ok in zip(offset, has_run, strict=True)]
-    out.update(
-        inclination_rmse_deg=float(to_deg(np.sqrt(np.mean(i * i)))),
-        inclination_max_deg=float(to_deg(np.max(i))),
-        inclination_mean_deg=float(to_deg(np.mean(i))),
-        roll_rmse_deg=float(to_deg(np.sqrt(np.mean(d_roll**2)))),
-        pitch_rmse_deg=float(to_deg(np.sqrt(np.mean(d_pitch**2)))),
-        heading_rmse_deg=float(to_deg(np.sqrt(np.mean(d_head**2)))),
-        heading_offset_deg=offsets[0] if len(offsets) == 1 else offsets,
-    )
+    out.update(_scored_metrics(q, ref, inc, mask))
     return out
