@@ -193,16 +193,10 @@ class ThesisMekf:
         per sample, the arcs of every run at once, then one call of the one filter's compiled
         loop over that sample of every run (it writes the state back)."""
         from . import filter as F
-        from . import filter_core as L
         from . import filter_kernel as K
         from .models import VectorObservation
         from .models.vector import COL_VEC_Y
-        from .thesis_array import (
-            ArcReadings,
-            arc_readings_from_log,
-            imposed_loading,
-            present_angles,
-        )
+        from .thesis_array import arc_readings_from_log
 
         readings = arc_readings_from_log(log)
         gyro = np.asarray(log.gyro, dtype=float)
@@ -221,12 +215,7 @@ class ThesisMekf:
         full = self.covariance == "full"
         # one sample of every run per call of the compiled loop (it writes the final state
         # back into x, P): contiguous buffers of one sample, the loop's usual argument types
-        one = F.LoopOutputs(
-            quaternion=np.empty((b, 1, 4)), bias=np.empty((b, 1, 3)),
-            velocity=np.empty((b, 0, 3)), accel_bias=np.empty((b, 0, 3)),
-            covariance=np.empty((b, 1, n, n if full else 1)),
-            innovations=np.empty((b, 0, K.N_INNOV)), nis=np.empty((b, 1, K.N_NIS)),
-            flags=np.zeros((b, 1), dtype=np.int64))
+        one = _one_sample_outputs(b, n, full)
         q_out = np.empty((b, n_s, 4))
         b_out = np.empty((b, n_s, 3))
         p_out = np.empty((b, n_s, n, n if full else 1))
@@ -235,18 +224,9 @@ class ThesisMekf:
         status = np.full(b, -1)
         dense = np.empty((b, 1, cols.dense.shape[-1]))
         for k in range(n_s):
-            e = quat_to_euler(x[:, L.X_Q : L.X_Q + 4])[:, None]
-            sel = (slice(None), slice(k, k + 1))
-            sub = ArcReadings(readings.lon[sel], readings.lat[sel], readings.cg[sel],
-                              readings.theta_i, readings.phi_i, readings.radius, readings.g)
-            loads = imposed_loading(sub, e[..., 1], e[..., 0], method=self.method,
-                                    rates=gyro[:, k : k + 1])
-            p_arr, r_arr = present_angles(sub, loads, e[..., 0], "atan")
-            pitch, roll = p_arr[:, 0], r_arr[:, 0]
+            vec = _array_gravity(readings, x, gyro[:, k : k + 1], k, self.method, g)
             dense[:] = cols.dense[:, k : k + 1]
-            dense[:, 0, at : at + 3] = g * np.stack(
-                [-np.sin(pitch), np.sin(roll) * np.cos(pitch), np.cos(roll) * np.cos(pitch)],
-                axis=-1)
+            dense[:, 0, at : at + 3] = vec
             st = K.run_batch(x, P, n, inp.cfg, plan.dt[k : k + 1], inp.gyro[:, k : k + 1],
                              inp.f[:, k : k + 1], dense, cols.dense_at, cols.held, not full,
                              *one.arrays(), K.workspace())
@@ -263,6 +243,38 @@ class ThesisMekf:
             velocity=None, covariance=cov, std=std, innovations=None, nis=nis,
             flags=flags, status=status, label="", metadata={"models": ["VectorObservation"]},
             truth_fed=False)
+
+
+def _one_sample_outputs(b: int, n: int, full: bool) -> Any:
+    """The compiled loop's output buffers for one sample of ``b`` runs of ``n`` states."""
+    from . import filter as F
+    from . import filter_kernel as K
+
+    return F.LoopOutputs(
+        quaternion=np.empty((b, 1, 4)), bias=np.empty((b, 1, 3)),
+        velocity=np.empty((b, 0, 3)), accel_bias=np.empty((b, 0, 3)),
+        covariance=np.empty((b, 1, n, n if full else 1)),
+        innovations=np.empty((b, 0, K.N_INNOV)), nis=np.empty((b, 1, K.N_NIS)),
+        flags=np.zeros((b, 1), dtype=np.int64))
+
+
+def _array_gravity(readings: Any, x: np.ndarray, rates: np.ndarray, k: int, method: str,
+                   g: float) -> np.ndarray:
+    """The gravity vector (B, 3) the array sees at sample ``k`` of every run, its reference
+    attitude the filter's present estimate (the state ``x``): the imposed loading removed
+    from the arcs' readings, the present pitch and roll (Section 4.2.1)."""
+    from . import filter_core as L
+    from .thesis_array import ArcReadings, imposed_loading, present_angles
+
+    e = quat_to_euler(x[:, L.X_Q : L.X_Q + 4])[:, None]
+    sel = (slice(None), slice(k, k + 1))
+    sub = ArcReadings(readings.lon[sel], readings.lat[sel], readings.cg[sel],
+                      readings.theta_i, readings.phi_i, readings.radius, readings.g)
+    loads = imposed_loading(sub, e[..., 1], e[..., 0], method=method, rates=rates)
+    p_arr, r_arr = present_angles(sub, loads, e[..., 0], "atan")
+    pitch, roll = p_arr[:, 0], r_arr[:, 0]
+    return g * np.stack(
+        [-np.sin(pitch), np.sin(roll) * np.cos(pitch), np.cos(roll) * np.cos(pitch)], axis=-1)
 
 
 def without_bias_cap(plan: Any) -> Any:
