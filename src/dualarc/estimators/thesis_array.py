@@ -207,39 +207,56 @@ def imposed_loading(
     2..n-1; y: all but the centre).
     """
     method = choice("method", method, METHODS)
-    lon, lat, cg = readings.lon, readings.lat, readings.cg
-    th_i, ph_i = readings.theta_i, readings.phi_i
-    st, ct = np.sin(th_i), np.cos(th_i)
-    sp, cp = np.sin(ph_i), np.cos(ph_i)
-    ax, ay, az = cg[..., 0], cg[..., 1], cg[..., 2]
+    ax = readings.cg[..., 0]
     th = np.broadcast_to(np.asarray(theta_ref, dtype=float), ax.shape)
     ph = np.broadcast_to(np.asarray(phi_ref, dtype=float), ax.shape)
+    r_lon, r_lat = _brackets(readings, method, rates)
+    return _arc_loads(readings, r_lon, r_lat, th, ph, method == "signal-differencing")
+
+
+def _brackets(readings: ArcReadings, method: str, rates: Any
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """The rate brackets ``R_i`` of the longitudinal and transverse arcs' sensors by
+    ``method`` (see :func:`imposed_loading`)."""
+    lon, lat, cg = readings.lon, readings.lat, readings.cg
+    th_i, ph_i = readings.theta_i, readings.phi_i
+    ax, ay, az = cg[..., 0], cg[..., 1], cg[..., 2]
     if method == "rate-gyro":
         if rates is None:
             raise ValueError("argument 'rates' (gyro, rad/s) is required for method='rate-gyro'")
         w = as_array("rates", rates, trailing=(3,))
-        r_lon = _rate_bracket_lon(w, th_i, readings.radius, readings.g)
-        r_lat = _rate_bracket_lat(w, ph_i, readings.radius, readings.g)
-    elif method == "signal-differencing":
+        return (_rate_bracket_lon(w, th_i, readings.radius, readings.g),
+                _rate_bracket_lat(w, ph_i, readings.radius, readings.g))
+    if method == "signal-differencing":
         for name, arr in (("lon", lon), ("lat", lat)):
             if arr.shape[-1] < 5:
                 raise ValueError(
                     f"signal differencing needs at least 5 sensors per arc (mirror pairs off "
                     f"the arc's ends and centre); the '{name}' arc has {arr.shape[-1]}"
                 )
-        r_lon = _sd_bracket(lon, st, ct, ax, az)
-        r_lat = _sd_bracket(lat, cp, sp, ay, az)
-    else:
-        n_lon, n_lat = lon.shape[-1], lat.shape[-1]
-        r_lon = np.broadcast_to((lon[..., n_lon // 2] - az)[..., None], lon.shape)
-        r_lat = np.broadcast_to((lat[..., n_lat // 2] - az)[..., None], lat.shape)
+        return (_sd_bracket(lon, np.sin(th_i), np.cos(th_i), ax, az),
+                _sd_bracket(lat, np.cos(ph_i), np.sin(ph_i), ay, az))
+    n_lon, n_lat = lon.shape[-1], lat.shape[-1]
+    return (np.broadcast_to((lon[..., n_lon // 2] - az)[..., None], lon.shape),
+            np.broadcast_to((lat[..., n_lat // 2] - az)[..., None], lat.shape))
 
+
+def _arc_loads(readings: ArcReadings, r_lon: np.ndarray, r_lat: np.ndarray, th: np.ndarray,
+               ph: np.ndarray, differencing: bool) -> dict[str, np.ndarray]:
+    """Eqs 4.5-4.6 and 4.15-4.16: the imposed loads of both arcs given their rate brackets
+    and the reference pitch ``th`` and roll ``ph`` (B, N), averaged over the sensors the
+    thesis lists (without the centre one too for signal differencing)."""
+    lon, lat, cg = readings.lon, readings.lat, readings.cg
+    th_i, ph_i = readings.theta_i, readings.phi_i
+    st, ct = np.sin(th_i), np.cos(th_i)
+    sp, cp = np.sin(ph_i), np.cos(ph_i)
+    ax, ay, az = cg[..., 0], cg[..., 1], cg[..., 2]
     n_lon, n_lat = lon.shape[-1], lat.shape[-1]
     not_centre_lon = np.arange(n_lon) != n_lon // 2
     not_centre_lat = np.arange(n_lat) != n_lat // 2
     inner_lon = (np.arange(n_lon) > 0) & (np.arange(n_lon) < n_lon - 1)
     inner_lat = (np.arange(n_lat) > 0) & (np.arange(n_lat) < n_lat - 1)
-    if method == "signal-differencing":
+    if differencing:
         inner_lon = inner_lon & not_centre_lon
         inner_lat = inner_lat & not_centre_lat
     g_x = -np.sin(th)
