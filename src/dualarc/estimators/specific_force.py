@@ -26,6 +26,15 @@ def specific_force_lsq(log: Any, *, accel_noise: float | None = None,
     case) the information matrix is the same at every sample: one gain matrix serves them all;
     the other samples are solved one by one with their valid sensors.
     """
+    U, Y, wgt = _sensor_rows(log, accel_noise, array_noise, use_array)
+    return _weighted_lsq(U, Y, wgt)
+
+
+def _sensor_rows(log: Any, accel_noise: float | None, array_noise: float | None,
+                 use_array: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every accelerometer's sensing axis (M, 3), its reading less the centripetal term
+    (B, N, M; NaN where saturated or missing) and its weight 1/sigma^2 (M,): the log's centre
+    triad (unless the array holds it) and the array's sensors."""
     acc = np.asarray(log.accel, dtype=float)
     meta = dict(getattr(log, "metadata", {}) or {})
     s_c = float(accel_noise if accel_noise is not None
@@ -57,6 +66,15 @@ def specific_force_lsq(log: Any, *, accel_noise: float | None = None,
     U = np.concatenate(axes, axis=0)  # (M, 3)
     Y = np.concatenate(ys, axis=-1)  # (B, N, M)
     wgt = 1.0 / np.concatenate(sig) ** 2  # (M,)
+    return U, Y, wgt
+
+
+def _weighted_lsq(U: np.ndarray, Y: np.ndarray, wgt: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """The weighted least-squares specific force (B, N, 3) and its covariance from the
+    readings ``Y`` of sensors with axes ``U`` and weights ``wgt``: one gain for the samples
+    whose sensors are all valid, the others solved one by one (NaN where their valid sensors
+    do not span all three axes)."""
     valid = np.isfinite(Y)
     full = np.all(valid, axis=-1)  # (B, N): every sensor valid, the usual case
     # every sensor valid: one information matrix, one gain (3, M) for all those samples
