@@ -62,6 +62,39 @@ def _body_accel(vb, f, w, roll, pitch, g):
     )
 
 
+def _heading(w: np.ndarray, ph: np.ndarray, th: np.ndarray, yaw: Any, yaw0: Any,
+             dt: np.ndarray, euler: bool) -> np.ndarray:
+    """The heading (B, N): ``yaw`` as given, or the Euler yaw rate of ``w`` integrated from
+    ``yaw0`` (forward Euler or trapezoidal)."""
+    b, n = ph.shape
+    if yaw is not None:
+        return np.broadcast_to(as_array("yaw", yaw, ndim=2), (b, n))
+    y0 = np.broadcast_to(np.asarray(yaw0, dtype=float), (b,))[:, None]
+    psi = np.empty((b, n))
+    psi[:, :1] = y0
+    psi_dot = (w[..., 1] * np.sin(ph) + w[..., 2] * np.cos(ph)) / np.cos(th)
+    step = psi_dot[:, :-1] if euler else 0.5 * (psi_dot[:, 1:] + psi_dot[:, :-1])
+    psi[:, 1:] = y0 + np.cumsum(step * dt, axis=1)
+    return psi
+
+
+def _body_velocity(v0: np.ndarray, f: np.ndarray, w: np.ndarray, ph: np.ndarray,
+                   th: np.ndarray, dt: np.ndarray, g: float, euler: bool) -> np.ndarray:
+    """Eqs 4.42-4.44: the body velocity (B, N, 3) from ``v0``, forward Euler or Heun."""
+    b, n = ph.shape
+    vb = np.empty((b, n, 3))
+    vb[:, 0] = v0
+    for k in range(n - 1):
+        a0 = _body_accel(vb[:, k], f[:, k], w[:, k], ph[:, k], th[:, k], g)
+        pred = vb[:, k] + dt[k] * a0
+        if euler:
+            vb[:, k + 1] = pred
+            continue
+        a1 = _body_accel(pred, f[:, k + 1], w[:, k + 1], ph[:, k + 1], th[:, k + 1], g)
+        vb[:, k + 1] = vb[:, k] + 0.5 * dt[k] * (a0 + a1)
+    return vb
+
+
 def dead_reckon(
     time,
     specific_force,
@@ -101,25 +134,8 @@ def dead_reckon(
     p0 = np.zeros((b, 3)) if position0 is None else np.broadcast_to(
         as_array("position0", position0, trailing=(3,)), (b, 3))
     dt = np.diff(t)
-    if yaw is None:
-        y0 = np.broadcast_to(np.asarray(yaw0, dtype=float), (b,))[:, None]
-        psi = np.empty((b, n))
-        psi[:, :1] = y0
-        psi_dot = (w[..., 1] * np.sin(ph) + w[..., 2] * np.cos(ph)) / np.cos(th)
-        step = psi_dot[:, :-1] if euler else 0.5 * (psi_dot[:, 1:] + psi_dot[:, :-1])
-        psi[:, 1:] = y0 + np.cumsum(step * dt, axis=1)
-    else:
-        psi = np.broadcast_to(as_array("yaw", yaw, ndim=2), (b, n))
-    vb = np.empty((b, n, 3))
-    vb[:, 0] = v0
-    for k in range(n - 1):
-        a0 = _body_accel(vb[:, k], f[:, k], w[:, k], ph[:, k], th[:, k], g)
-        pred = vb[:, k] + dt[k] * a0
-        if euler:
-            vb[:, k + 1] = pred
-            continue
-        a1 = _body_accel(pred, f[:, k + 1], w[:, k + 1], ph[:, k + 1], th[:, k + 1], g)
-        vb[:, k + 1] = vb[:, k] + 0.5 * dt[k] * (a0 + a1)
+    psi = _heading(w, ph, th, yaw, yaw0, dt, euler)
+    vb = _body_velocity(v0, f, w, ph, th, dt, g, euler)
     rot = euler_to_dcm(ph, th, psi)
     vn = np.einsum("bnij,bnj->bni", rot, vb)
     pos = np.empty((b, n, 3))
