@@ -159,6 +159,30 @@ def _vectors(name: str, value: Any, rows: int | None) -> np.ndarray:
     return v
 
 
+def _checked_rate(rate_hz: Any) -> float:
+    """``rate_hz`` as a float: a finite positive sample rate (not a bool)."""
+    try:
+        rate = float(rate_hz)
+    except (TypeError, ValueError):
+        rate = math.nan
+    if isinstance(rate_hz, bool) or not (math.isfinite(rate) and rate > 0.0):
+        raise ValueError(f"argument 'rate_hz' must be a positive sample rate in Hz; got "
+                         f"{rate_hz!r}")
+    return rate
+
+
+def _checked_clip(clip_level: Any) -> float:
+    """``clip_level`` as a float: the gyro's finite, non-negative full-scale plateau."""
+    try:
+        clip = float(clip_level)
+    except (TypeError, ValueError):
+        clip = math.nan
+    if not (math.isfinite(clip) and clip >= 0.0):
+        raise ValueError("argument 'clip_level' must be the gyro's full-scale plateau in "
+                         f"rad/s (0: none) ; got {clip_level!r}")
+    return clip
+
+
 class StreamingFilter:
     """:func:`dualarc.estimate` sample by sample: ``update(gyr, acc, mag=None)`` with (3,)
     arrays (rad/s, m/s^2 specific force, the field in any unit), or ``update_batch`` with
@@ -183,20 +207,8 @@ class StreamingFilter:
                  config: FilterConfig | None = None, output_frame: str = "NED",
                  quaternion_order: str = "wxyz", clip_level: float = 0.0,
                  initial: Any = None, initial_bias: Any = None, **metadata: Any) -> None:
-        try:
-            rate = float(rate_hz)
-        except (TypeError, ValueError):
-            rate = math.nan
-        if isinstance(rate_hz, bool) or not (math.isfinite(rate) and rate > 0.0):
-            raise ValueError(f"argument 'rate_hz' must be a positive sample rate in Hz; got "
-                             f"{rate_hz!r}")
-        try:
-            clip = float(clip_level)
-        except (TypeError, ValueError):
-            clip = math.nan
-        if not (math.isfinite(clip) and clip >= 0.0):
-            raise ValueError("argument 'clip_level' must be the gyro's full-scale plateau in "
-                             f"rad/s (0: none) ; got {clip_level!r}")
+        rate = _checked_rate(rate_hz)
+        clip = _checked_clip(clip_level)
         self.rate_hz = rate
         self.dt = 1.0 / rate
         self._R = F.sensor_to_body(frame)
@@ -216,6 +228,11 @@ class StreamingFilter:
         self._cfg0 = config_vector(self._hdr, self.config, self.dt, self.gravity)
         self.models = _check_models(models)
         self._initial, self._initial_bias = initial, initial_bias
+        self._init_buffers()
+        self._init_filter()
+
+    def _init_buffers(self) -> None:
+        """The buffer of raw samples (body FRD), empty."""
         # raw samples (body FRD) from absolute index self._base on
         self._cap = 256
         self._g = np.empty((self._cap, 3))
@@ -227,7 +244,9 @@ class StreamingFilter:
         self._received = 0
         self._done = 0
         self._finished = False
-        # the filter
+
+    def _init_filter(self) -> None:
+        """The filter's state before its first sample, and what it will report."""
         self._x: np.ndarray | None = None
         self._P: np.ndarray | None = None
         self._carries: list[dict[str, Any]] = []
