@@ -84,9 +84,11 @@ LAYER_EXCEPTIONS: dict[tuple[str, str], str] = {}
 LONG_FUNCTION_LINES = 60
 #: The most long functions ``src/dualarc`` may hold (issue 19: 66 when the ratchet was set
 #: up, 40 after the split of the studies, design, plant, sensors and api modules, 38 after
-#: read_broad's and read_px4's steps were shared with their block readers, issue 21).
+#: read_broad's and read_px4's steps were shared with their block readers, issue 21; 15
+#: after the split of the filter, sensor log, smoother, scale, reader and thesis functions,
+#: the rest being compiled kernels but complementary_filter).
 #: Only lower it.
-MAX_LONG_FUNCTIONS = 38
+MAX_LONG_FUNCTIONS = 15
 
 
 @dataclass(frozen=True)
