@@ -1259,9 +1259,9 @@ def _plant() -> list[Listed]:
           tests_then + " (tests/test_scenarios.py asserts the airspeed)"),
         L(r"^through 405 deg \(`turn30`: 136 deg\)", NOT_REGENERATED,
           "the heading change of the turns, computed when they were added"),
-        L(r"On the 2-core development machine \(x86_64, numba 0\.68\): one 10 s Phase III",
+        L(r"^re-measured with the machine quiet\): one 10 s Phase III run with severe",
           CONFIG, "the benchmark's case"),
-        L(r"^f16 trimmed at the same condition flies 10 s in 16 ms", CONFIG,
+        L(r"^f16 trimmed at the same condition flies 10 s in 10 ms", CONFIG,
           "the JSBSim rate and the benchmark's flight", numbers=r"10|120"),
         L(r"^`fly_jsbsim\(scenario, turbulence=\.\.\., rng=\.\.\., batch=\.\.\.\)` trims JSBSim's",
           THESIS, cond),
@@ -1510,15 +1510,17 @@ def _air_turn_and_blocks() -> list[Listed]:
         R(r"^the peak while it is read \(the time steps' median\), 672 MiB", NOT_REGENERATED,
           steps),
         R(r"^HDF5 case holds 254 MiB with the log read, 395 MiB", NOT_REGENERATED, steps),
-        S(r"^0\.92 / 1\.39, 0\.40 / 1\.31, 0\.51 / 1\.49; not re-run after the air-data",
+        S(r"^0\.92 / 1\.39, 0\.40 / 1\.31, 0\.51 / 1\.49; re-measured by",
           NOT_REGENERATED, "the JSBSim row before the air-data start-up share (an earlier "
           "commit)"),
-        S(r"^the turning compensation, which moved the built-in default study's calm Phase III",
-          DEFINITION, "the change of the calm Phase III row, 1.10 -> 1.11 deg",
+        S(r"^0\.01 deg, the others unchanged\); the earlier private MEKF gave 4\.3",
+          DEFINITION, "the change of the built-in calm cell, 0.63 / 1.54 -> 0.64 / 1.53 deg",
           numbers=r"0\.01"),
-        S(r"^the turning compensation, which moved the built-in default study's calm Phase III",
+        S(r"^0\.01 deg, the others unchanged\); the earlier private MEKF gave 4\.3",
           NOT_REGENERATED, "the retired private MEKF's figure (removed in issue 19)",
           numbers=r"4\.3"),
+        Listed("docs/scale.md", r"^by 0\.001\):", DEFINITION,
+               "the change of one interval end, -0.041 -> -0.042"),
     ]
 
 
