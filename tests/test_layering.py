@@ -86,9 +86,10 @@ LONG_FUNCTION_LINES = 60
 #: up, 40 after the split of the studies, design, plant, sensors and api modules, 38 after
 #: read_broad's and read_px4's steps were shared with their block readers, issue 21; 15
 #: after the split of the filter, sensor log, smoother, scale, reader and thesis functions,
-#: the rest being compiled kernels but complementary_filter).
+#: the rest being compiled kernels but complementary_filter; 14 after it, every one left a
+#: compiled kernel, whose split measured slower: issue 19's notes).
 #: Only lower it.
-MAX_LONG_FUNCTIONS = 15
+MAX_LONG_FUNCTIONS = 14
 
 
 @dataclass(frozen=True)

@@ -76,23 +76,10 @@ def trigger_angles(theta_i, phi_i, roll_estimate=0.0):
     return pitch, roll
 
 
-def complementary_filter(
-    time,
-    gyro,
-    pitch_man,
-    roll_man,
-    pr_lon,
-    pr_lat,
-    theta_i,
-    phi_i,
-    *,
-    tau: float = 1.0,
-    threshold_lon: float = 0.0003,
-    threshold_lat: float = 0.0005,
-    initial=None,
-    reinitialise: bool = True,
-    label: str = "complementary filter",
-) -> ComplementaryResult:
+def complementary_filter(time, gyro, pitch_man, roll_man, pr_lon, pr_lat, theta_i, phi_i, *,
+                         tau: float = 1.0, threshold_lon: float = 0.0003,
+                         threshold_lat: float = 0.0005, initial=None, reinitialise: bool = True,
+                         label: str = "complementary filter") -> ComplementaryResult:
     """Run Eq 4.41 with dynamic triggering over a record.
 
     ``gyro`` (B, N, 3) rad/s; ``pitch_man``/``roll_man`` (B, N) rad, the array attitude;
@@ -101,60 +88,26 @@ def complementary_filter(
     rad (default: the first array attitude).  Integration: explicit Euler at the sample
     interval, as a digital filter would run.
     """
-    t = as_array("time", time, ndim=1)
-    w = as_array("gyro", gyro, trailing=(3,), ndim=3)
-    b, n = w.shape[:2]
-    if t.size != n:
-        raise ValueError(f"argument 'time' has {t.size} samples but 'gyro' has {n}")
-    th_m = as_array("pitch_man", pitch_man, ndim=2)
-    ph_m = as_array("roll_man", roll_man, ndim=2)
-    lon = as_array("pr_lon", pr_lon, ndim=3)
-    lat = as_array("pr_lat", pr_lat, ndim=3)
-    for name, arr in (("pitch_man", th_m), ("roll_man", ph_m)):
-        if arr.shape != (b, n):
-            raise ValueError(f"argument '{name}' must have shape {(b, n)}; got {arr.shape}")
+    t, w, th_m, ph_m, lon, lat = _checked_inputs(time, gyro, pitch_man, roll_man, pr_lon,
+                                                 pr_lat)
     tau = positive("tau", tau, unit="s")
     positive("threshold_lon", threshold_lon, unit="g")
     positive("threshold_lat", threshold_lat, unit="g")
     th_i = np.asarray(theta_i, dtype=float)
     ph_i = np.asarray(phi_i, dtype=float)
-
+    b, n = w.shape[:2]
     pitch = np.empty((b, n))
     roll = np.empty((b, n))
-    trig_lon = np.full((b, n), -1, dtype=np.int64)
-    trig_lat = np.full((b, n), -1, dtype=np.int64)
-    trig_th = np.full((b, n), np.nan)
-    trig_ph = np.full((b, n), np.nan)
-    if initial is None:
-        x_th, x_ph = th_m[:, 0].copy(), ph_m[:, 0].copy()
-    else:
-        init = as_array("initial", initial, trailing=(2,))
-        x_th = np.broadcast_to(init[..., 0], (b,)).astype(float).copy()
-        x_ph = np.broadcast_to(init[..., 1], (b,)).astype(float).copy()
+    trig = _Triggers.empty(b, n)
+    x_th, x_ph = _initial_angles(initial, th_m, ph_m, b)
     b_th = np.zeros(b)
     b_ph = np.zeros(b)
     k1, k2 = 2.0 / tau, 1.0 / tau**2
-    rows = np.arange(b)
     _, roll_pairs = trigger_angles(th_i, ph_i)
     for k in range(n):
         if reinitialise:
-            d_lon = np.abs(np.diff(lon[:, k, :], axis=-1))
-            i_lon = np.argmin(d_lon, axis=-1)
-            fire = d_lon[rows, i_lon] < threshold_lon
-            if np.any(fire):
-                pitch_pairs, _ = trigger_angles(th_i, ph_i, x_ph)
-                val = pitch_pairs[rows, i_lon]
-                x_th = np.where(fire, val, x_th)
-                trig_lon[fire, k] = i_lon[fire]
-                trig_th[fire, k] = val[fire]
-            d_lat = np.abs(np.diff(lat[:, k, :], axis=-1))
-            i_lat = np.argmin(d_lat, axis=-1)
-            fire = d_lat[rows, i_lat] < threshold_lat
-            if np.any(fire):
-                val = roll_pairs[i_lat]
-                x_ph = np.where(fire, val, x_ph)
-                trig_lat[fire, k] = i_lat[fire]
-                trig_ph[fire, k] = val[fire]
+            x_th = trig.pitch(k, lon[:, k, :], threshold_lon, th_i, ph_i, x_th, x_ph)
+            x_ph = trig.roll(k, lat[:, k, :], threshold_lat, roll_pairs, x_ph)
         pitch[:, k] = x_th
         roll[:, k] = x_ph
         if k == n - 1:
@@ -170,6 +123,76 @@ def complementary_filter(
         x_ph = x_ph + dt * (phi_dot + b_ph + k1 * e_ph)
         b_th = b_th + dt * k2 * e_th
         b_ph = b_ph + dt * k2 * e_ph
-    return ComplementaryResult(t, pitch, roll, trig_lon, trig_lat, trig_th, trig_ph, tau, label,
+    return ComplementaryResult(t, pitch, roll, trig.lon, trig.lat, trig.th, trig.ph, tau, label,
                                {"threshold_lon_g": threshold_lon, "threshold_lat_g": threshold_lat,
                                 "reinitialise": reinitialise})
+
+
+def _checked_inputs(time, gyro, pitch_man, roll_man, pr_lon, pr_lat):
+    """:func:`complementary_filter`'s record as arrays, checked (shapes named)."""
+    t = as_array("time", time, ndim=1)
+    w = as_array("gyro", gyro, trailing=(3,), ndim=3)
+    b, n = w.shape[:2]
+    if t.size != n:
+        raise ValueError(f"argument 'time' has {t.size} samples but 'gyro' has {n}")
+    th_m = as_array("pitch_man", pitch_man, ndim=2)
+    ph_m = as_array("roll_man", roll_man, ndim=2)
+    lon = as_array("pr_lon", pr_lon, ndim=3)
+    lat = as_array("pr_lat", pr_lat, ndim=3)
+    for name, arr in (("pitch_man", th_m), ("roll_man", ph_m)):
+        if arr.shape != (b, n):
+            raise ValueError(f"argument '{name}' must have shape {(b, n)}; got {arr.shape}")
+    return t, w, th_m, ph_m, lon, lat
+
+
+def _initial_angles(initial, th_m: np.ndarray, ph_m: np.ndarray, b: int
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """The filter's starting pitch and roll (B,): ``initial`` or the first array attitude."""
+    if initial is None:
+        return th_m[:, 0].copy(), ph_m[:, 0].copy()
+    init = as_array("initial", initial, trailing=(2,))
+    return (np.broadcast_to(init[..., 0], (b,)).astype(float).copy(),
+            np.broadcast_to(init[..., 1], (b,)).astype(float).copy())
+
+
+@dataclass
+class _Triggers:
+    """The dynamic re-initialisation's events per run and sample: the pair index that fired
+    (-1: none) and the angle it set, longitudinal (pitch) and lateral (roll)."""
+
+    lon: np.ndarray
+    lat: np.ndarray
+    th: np.ndarray
+    ph: np.ndarray
+
+    @classmethod
+    def empty(cls, b: int, n: int) -> _Triggers:
+        return cls(np.full((b, n), -1, dtype=np.int64), np.full((b, n), -1, dtype=np.int64),
+                   np.full((b, n), np.nan), np.full((b, n), np.nan))
+
+    def pitch(self, k, lon_k, threshold, th_i, ph_i, x_th, x_ph) -> np.ndarray:
+        """Pitch re-set where two longitudinal pure-rotation readings agree within
+        ``threshold`` (g) at sample ``k``; returns the pitch."""
+        d = np.abs(np.diff(lon_k, axis=-1))
+        i = np.argmin(d, axis=-1)
+        rows = np.arange(d.shape[0])
+        fire = d[rows, i] < threshold
+        if not np.any(fire):
+            return x_th
+        pitch_pairs, _ = trigger_angles(th_i, ph_i, x_ph)
+        val = pitch_pairs[rows, i]
+        self.lon[fire, k] = i[fire]
+        self.th[fire, k] = val[fire]
+        return np.where(fire, val, x_th)
+
+    def roll(self, k, lat_k, threshold, roll_pairs, x_ph) -> np.ndarray:
+        """Roll re-set where two lateral readings agree within ``threshold`` (g)."""
+        d = np.abs(np.diff(lat_k, axis=-1))
+        i = np.argmin(d, axis=-1)
+        fire = d[np.arange(d.shape[0]), i] < threshold
+        if not np.any(fire):
+            return x_ph
+        val = roll_pairs[i]
+        self.lat[fire, k] = i[fire]
+        self.ph[fire, k] = val[fire]
+        return np.where(fire, val, x_ph)
