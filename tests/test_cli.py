@@ -430,6 +430,23 @@ def test_estimate_smooths_a_recorded_trial_by_default(tmp_path, capsys):
             < runs["causal"]["inclination_rmse_deg"] - 0.03)
 
 
+def test_estimate_in_another_sensor_frame_on_a_reference_with_gaps(tmp_path, capsys):
+    """`--frame` on a recorded trial whose reference has NaN rows (BROAD trial 15: the
+    tracker lost the markers on 344 samples) is estimated, not refused with 'argument p
+    must be finite'; the reference's lost rows stay lost (the frames keep NaN rows)."""
+    from golden_cases import BROAD, data_dir
+
+    path = data_dir() / BROAD["15"]
+    if not path.exists():
+        pytest.skip(f"real data not found: {path} (set DUALARC_SHARED_DATA to the folder that "
+                    "holds broad/ and px4/)")
+    out = tmp_path / "rfu"
+    assert main(["estimate", str(path), "--out", str(out), "--json", "-q", "--no-plot",
+                 "--causal", "--frame", "FLU"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert np.isfinite(res["inclination_rmse_deg"])
+
+
 def test_estimate_too_long_to_smooth_is_causal_and_says_so(tmp_path, capsys, monkeypatch):
     """A log longer than the smoothing limit is estimated causally with a note; `--smooth`
     on it is refused, naming the limit and `--causal`; `--smooth --causal` is refused.  The

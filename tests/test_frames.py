@@ -180,3 +180,20 @@ def test_converted_estimate_matches_vqf_on_a_static_flu_log():
     # the whole attitude, heading included: the filter's magnetometer heading settles within
     # 0.05-0.3 deg on such logs (vqf's within 0.05 deg); a frame error would be >= 90 deg
     assert _angle_deg(ours9, q9) < 0.15, _angle_deg(ours9, q9)
+
+
+@pytest.mark.parametrize("frame, output_frame", [("RFU", "NED"), ("FLU", "ENU"), ("FRD", "ENU")])
+def test_quaternion_rows_that_are_not_finite_stay_nan_both_ways(frame, output_frame):
+    """A reference the tracker lost (NaN rows, as in BROAD trial 15) or a failed run's
+    estimate: those rows stay NaN, every other row is what the all-finite call gives
+    (``dualarc estimate --frame RFU`` failed on such a log: 'argument p must be finite')."""
+    q = Rotation.random(40, random_state=5).as_quat(scalar_first=True)[None]
+    bad = q.copy()
+    bad[0, [3, 17, 18]] = np.nan
+    bad[0, 30, 2] = np.inf
+    for fn in (F.quaternion_to_frames, F.quaternion_from_frames):
+        full = fn(q, frame, output_frame)
+        part = fn(bad, frame, output_frame)
+        lost = ~np.all(np.isfinite(bad), axis=-1)
+        assert np.all(np.isnan(part[lost]))
+        np.testing.assert_array_equal(part[~lost], full[~lost])

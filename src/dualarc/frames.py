@@ -159,6 +159,19 @@ def reorder_quaternion(q: Any, from_order: str = "wxyz", to_order: str = "xyzw")
     return np.concatenate([arr[..., 3:], arr[..., :3]], axis=-1)
 
 
+def _times(left: np.ndarray | None, q: np.ndarray, right: np.ndarray | None) -> np.ndarray:
+    """``left (x) q (x) right`` (either side ``None``: left out) for every row of ``q``
+    (..., 4); a row that is not finite (a failed run, a reference the tracker lost) stays
+    NaN, the others are exactly the product of the whole array."""
+    ok = np.all(np.isfinite(q), axis=-1)
+    rows = q if ok.all() else np.where(ok[..., None], q, np.array([1.0, 0.0, 0.0, 0.0]))
+    if left is not None:
+        rows = quat_multiply(left, rows)
+    if right is not None:
+        rows = quat_multiply(rows, right)
+    return rows if ok.all() else np.where(ok[..., None], rows, np.nan)
+
+
 def quaternion_to_frames(q_bn: Any, frame: Any = "FRD", output_frame: str = "NED",
                          quaternion_order: str = "wxyz") -> np.ndarray:
     """The filter's quaternions ``q_bn`` (..., 4), body FRD -> NED, scalar first, as the
@@ -170,21 +183,22 @@ def quaternion_to_frames(q_bn: Any, frame: Any = "FRD", output_frame: str = "NED
     order = choice("quaternion_order", quaternion_order, QUATERNION_ORDERS)
     q = as_array("q_bn", q_bn, trailing=(4,), finite=False)
     if not is_identity(R_sb):
-        q = quat_multiply(q, dcm_to_quat(R_sb))
+        q = _times(None, q, dcm_to_quat(R_sb))
     if not is_identity(R_nav):
-        q = quat_multiply(dcm_to_quat(R_nav), q)
+        q = _times(dcm_to_quat(R_nav), q, None)
     return reorder_quaternion(q, "wxyz", order)
 
 
 def quaternion_from_frames(q: Any, frame: Any = "FRD", output_frame: str = "NED",
                            quaternion_order: str = "wxyz") -> np.ndarray:
     """The inverse of :func:`quaternion_to_frames`: quaternions rotating ``frame`` sensor
-    vectors into ``output_frame`` (in ``quaternion_order``) -> body FRD -> NED, scalar first."""
+    vectors into ``output_frame`` (in ``quaternion_order``) -> body FRD -> NED, scalar first.
+    NaN rows stay NaN."""
     R_sb = sensor_to_body(frame)
     R_nav = nav_rotation(output_frame)
     out = reorder_quaternion(q, quaternion_order, "wxyz")
     if not is_identity(R_nav):
-        out = quat_multiply(quat_conjugate(dcm_to_quat(R_nav)), out)
+        out = _times(quat_conjugate(dcm_to_quat(R_nav)), out, None)
     if not is_identity(R_sb):
-        out = quat_multiply(out, quat_conjugate(dcm_to_quat(R_sb)))
+        out = _times(None, out, quat_conjugate(dcm_to_quat(R_sb)))
     return out
