@@ -66,6 +66,7 @@ from .readers_base import (
     missing_extra,
     normalise_rows,
     require_file,
+    source_metadata,
     unit_quaternions,
 )
 from .readers_blocks import H5Rows, UlogRecords, record_dtype, walk_ulog
@@ -825,11 +826,8 @@ def _px4_meta(path: Path, ulog: Any, meta: dict[str, Any], check: dict[str, Any]
             "dropped to keep time strictly increasing (metadata['dropped_samples'])"),
             stacklevel=4)
     meta.update({
-        "source": f"PX4 ULog {path.name}",
-        "file": str(path),
-        "reference": PX4_REFERENCE if has_ref else None,
-        "sample_rate_hz": rate,
-        "dt": 1.0 / rate if rate else None,
+        **source_metadata(f"PX4 ULog {path.name}", path,
+                          PX4_REFERENCE if has_ref else None, rate),
         "reference_rate_hz": att_rate,
         "units": dict(UNITS),
         "frames": "body = PX4 FRD (as the project's body axes); navigation NED",

@@ -45,6 +45,7 @@ from .readers_base import (
     missing_extra,
     place_events,
     require_file,
+    source_metadata,
 )
 from .sensors.log import UNITS, SensorLog, add_warning
 from .units import DEG
@@ -407,11 +408,8 @@ def _log_description(path: Path, has_reference: bool, rate: float,
                      ref_rate: Any) -> dict[str, Any]:
     """The metadata describing the log: its source, rates, units, frames and gyro sample."""
     return {
-        "source": f"ArduPilot DataFlash log {path.name}",
-        "file": str(path),
-        "reference": ARDUPILOT_REFERENCE if has_reference else None,
-        "sample_rate_hz": rate,
-        "dt": 1.0 / rate if rate else None,
+        **source_metadata(f"ArduPilot DataFlash log {path.name}", path,
+                          ARDUPILOT_REFERENCE if has_reference else None, rate),
         "reference_rate_hz": ref_rate,
         "units": dict(UNITS, magnetometer="uT (MAG milligauss x 0.1), body FRD",
                       airspeed="m/s, ARSP.Airspeed (equivalent airspeed, used as true)"),

@@ -61,6 +61,15 @@ def missing_extra(package: str, what: str, extra: str = "logs") -> ImportError:
     )
 
 
+def source_metadata(source: str, path: Path, reference: str | None, rate: float
+                    ) -> dict[str, Any]:
+    """The metadata every reader opens with: the log's ``source`` (``"PX4 ULog x.ulg"``),
+    its file, what its reference attitude is (``None``: none in the log), its sample rate
+    and interval (``None`` for a rate of 0: fewer than two samples)."""
+    return {"source": source, "file": str(path), "reference": reference,
+            "sample_rate_hz": rate, "dt": 1.0 / rate if rate else None}
+
+
 def require_file(path: str | Path) -> Path:
     """``path`` as a :class:`~pathlib.Path`, checked to be an existing file."""
     path = Path(path)

@@ -51,6 +51,7 @@ from .readers_base import (
     increasing_order,
     missing_extra,
     place_events,
+    source_metadata,
     unit_quaternions,
 )
 from .sensors.log import UNITS, SensorLog, add_warning
@@ -219,11 +220,8 @@ def _imu(reader, typestore, conn, path: Path, meta: dict[str, Any]):
 def _bag_description(path: Path, has_reference: bool, rate: float) -> dict[str, Any]:
     """The metadata describing a bag's log: its source, rate, units and frames."""
     return {
-        "source": f"ROS 2 bag {path.name}",
-        "file": str(path),
-        "reference": ROS_REFERENCE if has_reference else None,
-        "sample_rate_hz": rate,
-        "dt": 1.0 / rate if rate else None,
+        **source_metadata(f"ROS 2 bag {path.name}", path,
+                          ROS_REFERENCE if has_reference else None, rate),
         "units": dict(UNITS, magnetometer="uT (MagneticField tesla x 1e6), body FRD"),
         "frames": ("converted by the reader from ROS REP-103/105: body FLU -> FRD (x, -y, -z) "
                    "for gyro, accelerometer and magnetometer; world ENU -> NED (y, x, -z) for "
