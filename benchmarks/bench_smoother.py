@@ -5,6 +5,7 @@ Run on demand::
 
     python benchmarks/bench_smoother.py                 # the BROAD table, 200,000 samples timed
     python benchmarks/bench_smoother.py --samples 400000 --repeats 3
+    python benchmarks/bench_smoother.py --zero-phase    # also: where offlineVQF's lead comes from
 
 The table is the inclination RMSE (deg) over the movement samples (``broad_rmse``) of
 ``estimate(log)`` (the forward filter, default models), ``smooth(log)`` (same models),
@@ -12,11 +13,17 @@ The table is the inclination RMSE (deg) over the movement samples (``broad_rmse`
 timing: BROAD trial 02 tiled to ``--samples``, best of ``--repeats`` (a shared machine: the
 minimum is the least disturbed run), ``smooth`` on a ready ``SensorLog`` (both passes and the
 fusion) against ``offlineVQF`` on the arrays, in the same process.
+
+``--zero-phase`` adds a diagnosis (:func:`zero_phase_table`): ``offlineVQF``'s last step,
+restated in :func:`zero_phase_inclination`, run on three gyro-bias series (VQF's own fused
+bias, ``smooth``'s, the forward filter's).  If the three give the same RMSE, the bias is not
+what separates ``smooth`` from ``offlineVQF``; the zero-phase low-pass is.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import platform
 import time
@@ -60,6 +67,82 @@ def table(files: list[Path]) -> list[str]:
     return out
 
 
+def _integrate(gyro: np.ndarray, bias: np.ndarray, dt: float) -> np.ndarray:
+    """Body -> quasi-inertial quaternions (N, 4), ``q_k = q_{k-1} (x) exp((w_k - b_k) dt / 2)``
+    from the identity (a rate sample is the mean over the interval before it)."""
+    from dualarc.attitude import rotvec_to_quat
+
+    steps = rotvec_to_quat((gyro - bias) * dt)
+    q = np.empty_like(steps)
+    w, x, y, z = 1.0, 0.0, 0.0, 0.0
+    for k, (a, b, c, d) in enumerate(steps.tolist()):
+        w, x, y, z = (w * a - x * b - y * c - z * d, w * b + x * a + y * d - z * c,
+                      w * c - x * d + y * a + z * b, w * d + x * c - y * b + z * a)
+        n = math.sqrt(w * w + x * x + y * y + z * z)
+        w, x, y, z = w / n, x / n, y / n, z / n
+        q[k] = (w, x, y, z)
+    return q
+
+
+def zero_phase_inclination(gyro: np.ndarray, accel: np.ndarray, bias: np.ndarray, dt: float,
+                           tau: float = 3.0) -> np.ndarray:
+    """Body FRD -> NED quaternions (N, 4; heading arbitrary) from the algorithm of
+    ``vqf.offlineVQF``'s last step (``vqf/cpp/offline_vqf.cpp``, ``../shared/notes/smoothing.md``)
+    on a given gyro bias (N, 3) rad/s: the gyro integrated with that bias into a quasi-inertial
+    frame, the accelerometer rotated into it and low-passed forward and backward (the
+    second-order Butterworth of time constant ``tau``, VQF's ``tauAcc``), and each sample
+    turned so that its zero-phase low-passed specific force points up.  Written for this
+    diagnosis from the published algorithm (its start of the low-pass differs: the forward
+    pass starts at the mean over the first ``tau``, the backward one at the last output)."""
+    from scipy.signal import lfilter, lfilter_zi
+
+    from dualarc.attitude import quat_multiply, quat_rotate
+    from dualarc.estimators.models.signals import butterworth2
+
+    q3 = _integrate(gyro, bias, dt)
+    f = quat_rotate(q3, accel)
+    b0, b1, b2, a1, a2 = butterworth2(tau, dt)
+    b, a = np.array([b0, b1, b2]), np.array([1.0, a1, a2])
+    zi = lfilter_zi(b, a)
+    first = max(1, int(tau / dt))
+    for j in range(3):
+        fwd, _ = lfilter(b, a, f[:, j], zi=zi * f[:first, j].mean())
+        f[:, j] = lfilter(b, a, fwd[::-1], zi=zi * fwd[-1])[0][::-1]
+    up = f / np.linalg.norm(f, axis=1, keepdims=True)  # specific force at rest: up, -z in NED
+    axis = np.cross(up, [0.0, 0.0, -1.0])
+    s = np.linalg.norm(axis, axis=1)
+    half = 0.5 * np.arctan2(s, -up[:, 2])
+    s[s == 0.0] = 1.0
+    turn = np.column_stack([np.cos(half), (np.sin(half) / s)[:, None] * axis])
+    return quat_multiply(turn, q3)
+
+
+def zero_phase_table(files: list[Path]) -> list[str]:
+    """Inclination RMSE (deg) of :func:`zero_phase_inclination` on three biases beside
+    ``offlineVQF`` and ``smooth``."""
+    import vqf
+
+    out = ["| trial | `vqf.offlineVQF` | its last step on VQF's fused bias | ... on `smooth`'s "
+           "bias | ... on the forward filter's bias | `smooth` |", "|---|---|---|---|---|---|"]
+    means = []
+    for f in files:
+        log = read_broad(f)
+        g = np.ascontiguousarray(vectors_from_body(log.gyro[0], "FLU"))
+        a = np.ascontiguousarray(vectors_from_body(log.accel[0], "FLU"))
+        off = vqf.offlineVQF(g, a, None, log.dt)
+        sm = smooth(log)
+        biases = (vectors_from_body(off["bias"], "FLU"), sm.bias[0], estimate(log).bias[0])
+        r = [broad_rmse(quaternion_from_frames(off["quat6D"], "FLU", "ENU")[None], log)]
+        r += [broad_rmse(zero_phase_inclination(log.gyro[0], log.accel[0], b, log.dt)[None],
+                         log) for b in biases]
+        r.append(broad_rmse(sm, log))
+        means.append(r)
+        out.append(f"| {f.stem} | " + " | ".join(f"{np.degrees(v):.3f}" for v in r) + " |")
+    m = np.degrees(np.mean(means, axis=0))
+    out.append(f"| mean of {len(files)} | " + " | ".join(f"{v:.3f}" for v in m) + " |")
+    return out
+
+
 def timing(samples: int, repeats: int) -> list[str]:
     import vqf
 
@@ -88,6 +171,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=200_000)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--zero-phase", action="store_true",
+                    help="also offlineVQF's last step on three gyro-bias series")
     args = ap.parse_args(argv)
     files = sorted(_broad_dir().glob("*.hdf5"))
     if not files:
@@ -98,6 +183,11 @@ def main(argv=None) -> int:
     print("Inclination RMSE (deg) over the movement samples, default models\n")
     print("\n".join(table(files)))
     print()
+    if args.zero_phase:
+        print("offlineVQF's last step (the zero-phase low-pass) on three gyro biases, "
+              "inclination RMSE (deg)\n")
+        print("\n".join(zero_phase_table(files)))
+        print()
     print("\n".join(timing(args.samples, args.repeats)))
     return 0
 

@@ -1038,6 +1038,14 @@ def _estimators() -> list[Listed]:
           broad22 + "; the value before the fix"),
         L(r"^forward 15\.1 -> 0\.622 deg, smoothed 2\.77 -> 0\.532", NOT_REGENERATED,
           broad22 + "; before and after the fix"),
+        L(r"^same 22 trials\): its last step", NOT_REGENERATED, broad22),
+        L(r"^`zero_phase_inclination`\) gives `offlineVQF`'s RMSE on every trial to the printed",
+          NOT_REGENERATED, broad22 + "; the printed resolution of the table"),
+        L(r"^on VQF's own fused bias, and within 0\.003 deg", NOT_REGENERATED, broad22),
+        L(r"^\(mean 0\.473 deg on all three biases\)", NOT_REGENERATED, broad22),
+        L(r"^`smooth` stays ahead on trials 15, 30 and 31", NOT_REGENERATED,
+          broad22 + "; trial 15's two figures are the shared trial's, printed by the same "
+          "command on the shared data"),
         L(r"^1\.447 s \(the two passes now run one after the other", NOT_COMPARED,
           "printed by python benchmarks/bench_smoother.py (its timing part, with the data); "
           "not parsed by a claim"),
