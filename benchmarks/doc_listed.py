@@ -1038,7 +1038,6 @@ def _estimators() -> list[Listed]:
           broad22 + "; the value before the fix"),
         L(r"^forward 15\.1 -> 0\.622 deg, smoothed 2\.77 -> 0\.532", NOT_REGENERATED,
           broad22 + "; before and after the fix"),
-        L(r"^same 22 trials\): its last step", NOT_REGENERATED, broad22),
         L(r"^`zero_phase_inclination`\) gives `offlineVQF`'s RMSE on every trial to the printed",
           NOT_REGENERATED, broad22 + "; the printed resolution of the table"),
         L(r"^on VQF's own fused bias, and within 0\.003 deg", NOT_REGENERATED, broad22),
