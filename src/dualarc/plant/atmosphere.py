@@ -3,7 +3,9 @@
 * ``"isa"`` (default): International Standard Atmosphere troposphere (valid to 11 km) and the
   isothermal layer to 20 km.
 * ``"thesis"``: the constant 0.001496 slug/ft^3 of thesis Table E.7, which is the ISA value at
-  about 15,000 ft, not at the 20,000 ft the thesis flies (ISA gives 0.0012673 slug/ft^3 there).
+  about 15,000 ft, not at the 20,000 ft the thesis flies (ISA gives 0.0012664 slug/ft^3 at
+  20,000 ft geopotential, the altitude :func:`isa` takes; the tables' 0.0012673 is 20,000 ft
+  geometric, 6,090 m geopotential).
 """
 
 from __future__ import annotations
