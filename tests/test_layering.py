@@ -10,7 +10,10 @@ Every ``import`` and ``from ... import`` counts: at module level, inside functio
 (c) the layers: a module imports only modules of its own layer or of a lower one;
 (d) a ratchet on long functions (issue 19): no more functions of ``src/dualarc`` longer than
     :data:`LONG_FUNCTION_LINES` lines than :data:`MAX_LONG_FUNCTIONS` (lower it when a split
-    brings the count down; never raise it).
+    brings the count down; never raise it);
+(e) a ratchet on wide functions (issue 19): no more Python functions of ``src/dualarc`` with
+    more than :data:`WIDE_FUNCTION_PARAMETERS` parameters than :data:`MAX_WIDE_FUNCTIONS`
+    (compiled kernels are left out: a numba kernel takes its arrays one by one).
 
 The layers, lowest first:
 
@@ -90,6 +93,15 @@ LONG_FUNCTION_LINES = 60
 #: compiled kernel, whose split measured slower: issue 19's notes).
 #: Only lower it.
 MAX_LONG_FUNCTIONS = 14
+
+#: A function with more parameters than this (``self`` / ``cls``, ``*args`` and ``**kwargs``
+#: not counted) counts as wide: the brief's "more than about eight parameters
+#: is a design smell".
+WIDE_FUNCTION_PARAMETERS = 8
+#: The most wide Python functions ``src/dualarc`` may hold (issue 19: 19 when the ratchet was
+#: set up, most of them public entry points whose keywords a user passes by name: simulate,
+#: estimate, monte_carlo, run_sweep, the thesis's filters).  Only lower it.
+MAX_WIDE_FUNCTIONS = 19
 
 
 @dataclass(frozen=True)
@@ -278,6 +290,66 @@ def _long_functions() -> list[tuple[int, str]]:
     for p in MODULES.values():
         found += _long_functions_in(p.read_text(encoding="utf-8"), str(p.relative_to(ROOT)))
     return sorted(found, reverse=True)
+
+
+def _compiled(node: ast.FunctionDef | ast.AsyncFunctionDef) -> bool:
+    """Decorated with a compiling decorator: ``njit``, ``jit`` or one of ``_jit``'s variants
+    (``njit_inline``, ``njit_alloc``, ``K.njit``, ``_njit``), bare or called."""
+    for d in node.decorator_list:
+        f = d.func if isinstance(d, ast.Call) else d
+        name = (f.attr if isinstance(f, ast.Attribute) else getattr(f, "id", "")).lstrip("_")
+        if name == "jit" or name.startswith("njit"):
+            return True
+    return False
+
+
+def _wide_functions_in(source: str, where: str) -> list[tuple[int, str]]:
+    """(parameters, "where:line name") of every function of ``source`` with more than
+    :data:`WIDE_FUNCTION_PARAMETERS` parameters that is not a compiled kernel."""
+    out = []
+    for node in ast.walk(ast.parse(source)):
+        if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) or _compiled(node):
+            continue
+        a = node.args
+        names = [x.arg for x in (*a.posonlyargs, *a.args, *a.kwonlyargs)]
+        n = len(names) - (1 if names and names[0] in ("self", "cls") else 0)
+        if n > WIDE_FUNCTION_PARAMETERS:
+            out.append((n, f"{where}:{node.lineno} {node.name}"))
+    return out
+
+
+def test_the_wide_function_count_sees_parameters_and_skips_kernels():
+    # guards the counter: 8 parameters are not wide, 9 are; self, *args, **kwargs, the
+    # compiled kernels and a nested function as the brief counts them
+    def sig(n: int, first: str = "") -> str:
+        return ", ".join([first] * bool(first) + [f"a{i}" for i in range(n)])
+
+    src = (f"def f({sig(8)}):\n    pass\n"
+           f"def g({sig(9)}, *args, **kw):\n    pass\n"
+           f"def g2({sig(8)}, *args, **kw):\n    pass\n"
+           f"class C:\n    def m({sig(8, 'self')}):\n        pass\n"
+           f"    def w({sig(9, 'self')}):\n        def inner({sig(10)}):\n            pass\n"
+           f"@njit(cache=True)\ndef k({sig(20)}):\n    pass\n"
+           f"@_jit.njit\ndef k2({sig(20)}):\n    pass\n"
+           f"@K.njit_inline\ndef k3({sig(20)}):\n    pass\n"
+           f"@jit(nopython=True)\ndef k4({sig(20)}):\n    pass\n")
+    assert sorted(_wide_functions_in(src, "a")) == [(9, "a:10 w"), (9, "a:3 g"),
+                                                    (10, "a:11 inner")]
+
+
+def test_wide_functions_only_get_fewer():
+    found = []
+    for p in MODULES.values():
+        found += _wide_functions_in(p.read_text(encoding="utf-8"), str(p.relative_to(ROOT)))
+    found.sort(reverse=True)
+    listing = "\n  ".join(f"{n} parameters: {where}" for n, where in found)
+    print(f"{len(found)} Python functions with more than {WIDE_FUNCTION_PARAMETERS} parameters "
+          f"in src/dualarc (at most {MAX_WIDE_FUNCTIONS}):\n  {listing}")
+    assert len(found) <= MAX_WIDE_FUNCTIONS, (
+        f"{len(found)} Python functions of src/dualarc take more than "
+        f"{WIDE_FUNCTION_PARAMETERS} parameters, more than the {MAX_WIDE_FUNCTIONS} of "
+        "MAX_WIDE_FUNCTIONS (tests/test_layering.py): group the new ones' parameters into an "
+        "object that carries them (a config dataclass, a model):\n  " + listing)
 
 
 def test_the_long_function_count_sees_the_length_of_a_function():
