@@ -449,8 +449,6 @@ def _readme() -> list[Listed]:
     L = partial(Listed, "README.md")
     review = ("ratios quoted from the independent review of issue 13 (its selection of rows "
               "is not coded; the report's ratio column of dualarc study shows every row)")
-    commits = ("a benchmark run of a named earlier commit on a busy machine, kept as history "
-               "(python benchmarks/bench_default_job.py --warm 1 measures the current one)")
     others = ("the CPU time other processes used during the quoted runs (the benchmarks "
               "print it): a condition of that run, not a result")
     return [
@@ -488,32 +486,13 @@ def _readme() -> list[Listed]:
           "the targets of issue 14", numbers=r"45"),
         L(r"^\| the test suite on a fresh install", CONFIG, "the targets of issue 14",
           numbers=r"240"),
-        L(r"^\| the test suite on a fresh install", NOT_REGENERATED,
-          "the suite's test count at commit 1836d2e (it grows with every test)",
-          numbers=r"724"),
         L(r"processes used 0\.2 s meanwhile\), the cold one", NOT_REGENERATED, others,
           numbers=r"0\.2"),
         L(r"^\s*43 s of wall time \(every estimator of the study", DEFINITION,
           "the difference of the claimed cold and warm CPU times, rounded"),
-        L(r"At commit `390cf26` the same benchmark gave 87\.1 s cold and 32\.7", NOT_REGENERATED,
-          commits),
-        L(r"each kernel compiles once per job, before the cases start \(it compiled 15 times",
-          NOT_REGENERATED, "the compile count before each kernel compiled once per job "
-          "(an earlier commit)"),
-        L(r"they used 104-247 s of CPU during each run", NOT_REGENERATED, others),
-        L(r"^\| `616176f` \(before\) \|", NOT_REGENERATED, commits),
-        L(r"^\| `fd2fdc5` \(one compile per kernel\) \|", NOT_REGENERATED, commits),
-        L(r"^The compile \(cold CPU minus warm CPU\) fell from 62\.1 / 59\.4 s", DEFINITION,
-          "differences of the table's CPU times, an earlier commit's"),
-        L(r"^kernel took 56 s and 51 s of it \(its progress line\)", NOT_REGENERATED, commits),
-        L(r"^under the 120 s target and no warm one under 45 s", CONFIG,
-          "the targets of issue 14"),
         L(r"The suite's cold run is 15 s under its", DEFINITION,
           "the target less the claimed suite time (240 - 224.7 s)"),
         L(r"^target \(other processes used 5\.2 s of CPU meanwhile\)", NOT_REGENERATED, others),
-        L(r"^checks of the array as a rate sensor \(32 s and 17 s\) and the CLI study \(21 s\)",
-          NOT_REGENERATED, "the slowest tests of the suite run at 1836d2e (bench_suite.py "
-          "prints them: a condition of that run)"),
         L(r"their 99 % bands in level flight", CONFIG, "the consistency test's level"),
     ]
 
