@@ -71,9 +71,6 @@ def _design() -> list[Listed]:
           "the simulated GNSS: 10 Hz, 0.1 m/s", numbers=r"10|0\.1"),
         L(r"The accelerometer bias is barely observable in 10 s", CONFIG,
           "the prior of the accelerometer bias, 0.001 m/s^2 = 0.1 mg (design_config)"),
-        L(r"^against 1\.23 deg\) to within 0\.5 %", NOT_REGENERATED,
-          "the retired 9-state MEKF's figure (estimators/mekf.py, removed in issue 19): no "
-          "command runs it now"),
         L(r"^0\.025 deg at 10 s with reference aiding", CONFIG, "the time of the figure",
           numbers=r"10"),
         L(r"while the aircraft is banked \(38 deg at 5 s\)", CONFIG, "the time of the figures",
@@ -96,12 +93,6 @@ def _design() -> list[Listed]:
           CONFIG, inputs, numbers=r"10|0\.5"),
         L(r"of 50 prior draws as on the built-in plant\. At 10 s", CONFIG,
           "the time of the figures", numbers=r"10"),
-        L(r"an earlier run of the one filter gave 0\.404 deg there", NOT_REGENERATED,
-          "the JSBSim figure an earlier commit gave (the current one is claimed beside it)"),
-        L(r"retired\) had a GNSS-mode model error there \(body x/y 0\.98 deg", NOT_REGENERATED,
-          "the retired MEKF's figures (estimators/mekf.py, removed in issue 19)"),
-        L(r"^against 0\.39 deg\): its velocity model used", NOT_REGENERATED,
-          "the retired MEKF's figures (estimators/mekf.py, removed in issue 19)"),
     ]
 
 
