@@ -1242,8 +1242,8 @@ def _estimators_claims() -> list[Claim]:
                   "broad_trials", "02/vqf", **broad),
             Claim("est_15_ours", f, r"2 % below VQF \(([\d.]*\d)", "broad_trials", "15/causal",
                   **broad),
-            Claim("est_15_vqf", f, r"^against ([\d.]*\d)\)\. Before issue 20", "broad_trials",
-                  "15/vqf", **broad)]
+            Claim("est_15_vqf", f, r"^against ([\d.]*\d)\)\. Issue 20's gravity variance",
+                  "broad_trials", "15/vqf", **broad)]
     return out + _consistency_claims()
 
 

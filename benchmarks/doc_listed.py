@@ -856,7 +856,6 @@ def _estimators() -> list[Listed]:
               "minutes); not parsed by a claim")
     mekf = ("printed by python benchmarks/bench_mekf.py (speeds on a shared machine); not "
             "parsed by a claim")
-    history = "an earlier commit's figure, kept as history: the code that gave it has changed"
     tests_then = ("a test's scenario result when the test was written (the test asserts its "
                   "bound, nothing prints the value)")
     broad22 = ("the 20 BROAD trials outside the shared data (DUALARC_SHARED_DATA=<their folder> "
@@ -868,10 +867,7 @@ def _estimators() -> list[Listed]:
           models),
         L(r"^\| `CoordinatedTurn` \|", CONFIG, models),
         L(r"^\| `Magnetometer` \| heading only", CONFIG, models),
-        L(r"heading drifted by 23 deg RMS, on a still synthetic sensor by 1\.6 deg in 30 s",
-          NOT_REGENERATED, "the heading drift before the decoupling (an earlier commit): " +
-          history),
-        L(r"^axes \(tilt 2 deg, heading 10 deg\) and rotated into the body error state", CONFIG,
+        L(r"navigation axes \(tilt 2 deg, heading 10 deg\) and rotated", CONFIG,
           tuning),
         L(r"`R\(q_I\)` \(about the low-pass's group delay, 3 s", CONFIG, models),
         L(r"^turning steadily at 23 deg/s learns a bias 0\.5 deg/s off", NOT_REGENERATED,
@@ -889,11 +885,6 @@ def _estimators() -> list[Listed]:
           tuning),
         L(r"^\| (?:02 slow rotation B|15 fast translation A) \|", REFERENCE,
           "the BROAD trial numbers", numbers=r"02|15", column=0),
-        L(r"^body axes \(before: 0\.606 / 3\.27; every other column identical to 1e-6 deg",
-          NOT_REGENERATED, "Madgwick's and the other columns before the BROAD reader's frame "
-          "change (an earlier commit)"),
-        L(r"^arithmetic to 4e-7 deg\)\. ahrs's `Madgwick\.updateIMU`", NOT_REGENERATED,
-          "the other columns' change at the BROAD reader's frame change (an earlier commit)"),
         L(r"renormalisation, i\.e\. its effective gain, depends on the body axes", NOT_REGENERATED,
           "a computation by hand of Madgwick's effective gain at one attitude"),
         L(r"^one frame, 0\.984 in the other\)", NOT_REGENERATED,
@@ -905,9 +896,7 @@ def _estimators() -> list[Listed]:
           numbers=r"10"),
         L(r"trial 15 is 2 % below VQF \(0\.4591", DEFINITION,
           "arithmetic on the claimed 0.4591 and 0.4705", numbers=r"2"),
-        L(r"^against 0\.4705\)\. Before issue 20 the defaults gave 0\.4288 / 0\.4222",
-          NOT_REGENERATED, "the defaults before issue 20: " + history, numbers=r"0\.4288|0\.4222"),
-        L(r"^\(what VQF does\); as instantaneous samples both trials lose about 0\.1 deg",
+        L(r"^trials lose about 0\.1 deg\.",
           NOT_REGENERATED, "an experiment with --gyro-sample instantaneous when the default "
           "was chosen; no command reruns it"),
         L(r"^Both trials are 3 minutes long and undisturbed", CONFIG, "the trials' length"),
@@ -962,10 +951,6 @@ def _estimators() -> list[Listed]:
           "tests/test_filter.py::test_gnss_mode_is_heading_independent asserts atol=1e-6 rad"),
         L(r"^On a shared 2-core machine, one run; timings move by 20-40 % with the load",
           NOT_REGENERATED, "the spread of the speeds on the shared machine, seen over reruns"),
-        L(r"^The first call compiles the kernel \(51 s and 56 s in two cold default jobs",
-          NOT_REGENERATED, "the filter kernel's compile in two cold default jobs at fd2fdc5 "
-          "(the cold compile claim compile_filter_kernel measures the current one)",
-          numbers=r"56"),
         L(r"^run-steps/s \(6\.8 us a step: the array's observation 0\.9", NOT_COMPARED, mekf),
         L(r"^compiled loop 1\.25, packaging and health record 1\.2\), diagonal 160,000",
           NOT_COMPARED, mekf),
@@ -1004,10 +989,6 @@ def _estimators() -> list[Listed]:
         L(r"^of the 22 trials \(the target, 10 % below on average, is not met\)", CONFIG,
           "the issue's target"),
         L(r"^1 % of causal VQF\.  Trial 24 \(tapping\)", NOT_REGENERATED, broad22),
-        L(r"^re-levelled the estimate onto its single first sample, 73 deg off", NOT_REGENERATED,
-          broad22 + "; the value before the fix"),
-        L(r"^forward 15\.1 -> 0\.622 deg, smoothed 2\.77 -> 0\.532", NOT_REGENERATED,
-          broad22 + "; before and after the fix"),
         L(r"^`zero_phase_inclination`\) gives `offlineVQF`'s RMSE on every trial to the printed",
           NOT_REGENERATED, broad22 + "; the printed resolution of the table"),
         L(r"^on VQF's own fused bias, and within 0\.003 deg", NOT_REGENERATED, broad22),
@@ -1028,25 +1009,6 @@ def _estimators() -> list[Listed]:
         L(r"^0\.82-3\.80, bias 1\.49-5\.13\):", DEFINITION, bands),
         L(r"the accelerometer's white noise and the gyro's angle random walk over the 3 s",
           CONFIG, models),
-        L(r"^1\.96 \(25 runs, band 1\.12-3\.18\) against 7\.02 with the former fixed",
-          NOT_REGENERATED, "the change of issue 20 measured when it was made: " + history),
-        L(r"^believed where the error is 0\.06 deg\)\. The price is a lower gain", NOT_REGENERATED,
-          "the change of issue 20 measured when it was made: " + history),
-        L(r"^0\.4288 -> 0\.4326 deg on trial 02 \(1\.1 standard errors", NOT_REGENERATED,
-          "the change of issue 20 measured when it was made: " + history),
-        L(r"^noise\) and 0\.4222 -> 0\.4317 on trial 15", NOT_REGENERATED,
-          "the change of issue 20 measured when it was made: " + history),
-        L(r"^0\.08 -> 0\.150 deg rms\.", NOT_REGENERATED,
-          "the change of issue 20 measured when it was made: " + history),
-        L(r"offset over the stretch\)\. Light turbulence, level flight: bias NEES 24\.3 / 20\.8",
-          NOT_REGENERATED, "the zero-rate change of issue 20 measured when it was made: " +
-          history),
-        L(r"^\(seeds 1 / 2; with GNSS 21\.0 / 17\.2 -> 4\.6 / 5\.6\)", NOT_REGENERATED,
-          "the zero-rate change of issue 20 measured when it was made: " + history),
-        L(r"^then has a tilt NEES of 18\. With both changes BROAD's inclination RMSE was 0\.4272",
-          NOT_REGENERATED, history),
-        L(r"^deg \(trials 02 / 15; causal `VQF\.updateBatch` 0\.4288 / 0\.4705\)",
-          NOT_REGENERATED, history),
         L(r"^pytest tests/test_consistency\.py`, 99 s on the 2-core machine\)", NOT_REGENERATED,
           "the test file's run time when the matrix was measured"),
         L(r"^time-averaged NEES, their range, and on how many seeds it is inside the 99 % band",
@@ -1086,13 +1048,9 @@ def _estimators() -> list[Listed]:
         L(r"^the one filter against `expm\(F dt\)` and Van Loan's `Q` \(exact at `w = 0`; a "
           r"relative 1e-7", TESTED, "tests/test_thesis_mekf.py asserts it"),
         L(r"^`Q` at 3\.7 rad/s, where the closed form neglects", CONFIG, "the test's rate"),
-        L(r"an initial attitude variance up to 1e4 rad\^2 the preset reproduces it to 1e-11 deg",
-          NOT_REGENERATED, "the retired private MEKF kernel against the preset (issue 19)"),
-        L(r"^4\.7's 1e9 rad\^2 the two differ by up to 0\.007 deg \(roll\)", NOT_REGENERATED,
-          "the retired private MEKF kernel against the preset (issue 19)"),
-        L(r"^samples of Phase III: against a 1e-3 \(m/s\^2\)\^2 observation", THESIS,
+        L(r"against a 1e-3 \(m/s\^2\)\^2 observation", THESIS,
           "the thesis's observation variance"),
-        L(r"^its 1e-14 relative digits, and two correct implementations", DEFINITION,
+        L(r"only in its 1e-14 relative digits, and two correct implementations", DEFINITION,
           "arithmetic: 1e-3 against 1e9 x g^2"),
         L(r"Parameters: `MekfParameters\.table_4_7\(\)` \(thesis: P0 = diag\(1e9, 1e-4\)", THESIS,
           "the thesis's parameters (Table 4.7)"),
@@ -1114,14 +1072,6 @@ def _estimators() -> list[Listed]:
           bands),
         L(r"^the fraction of samples inside the 95 % bounds is no usable test", CONFIG,
           "the bounds' level"),
-        L(r"^attitude manifold\)\. With the plain EKF update, a 2 deg initial error",
-          NOT_REGENERATED, "the plain EKF update before the iterated one (an earlier commit)"),
-        L(r"^measurement \(0\.08 deg\) left a second-order linearisation error", NOT_REGENERATED,
-          "the plain EKF update before the iterated one (an earlier commit)"),
-        L(r"^the NEES rose to 8\.3 \(inside the bounds 3 % of the time\)", NOT_REGENERATED,
-          "the plain EKF update before the iterated one (an earlier commit)"),
-        L(r"^Table 4\.26 the NIS gate rejected every later update of a run that started 3 deg off",
-          NOT_REGENERATED, "the plain EKF update before the iterated one (an earlier commit)"),
         L(r"^\| BROAD 02 slow rotation B: inclination RMSE \| 0\.427 deg \(test bound 0\.71\)",
           CONFIG, "tests/test_readers.py's bound", numbers=r"0\.71", column=1),
         L(r"^\| BROAD 15 fast translation A \| 0\.461 deg \(test bound 0\.47\)", CONFIG,
@@ -1412,8 +1362,6 @@ def _air_turn_and_blocks() -> list[Listed]:
     R = partial(Listed, "docs/reliability.md")
     S = partial(Listed, "docs/study.md")
     air_turn = r"^The calm turn with air data \(measured, not asserted\)"
-    before = ("measured at the commit before the air-data Jacobian followed the turning "
-              "compensation (3f36cd5^): the code it measured is gone")
     mem = ("printed by python benchmarks/bench_memory.py --paths cli-hdf5 cli-ulog (10 M "
            "samples, minutes on 2 cores); not parsed by a claim")
     steps = ("the per-step VmRSS of the block-read CLI cases, measured once by the helper "
@@ -1427,7 +1375,6 @@ def _air_turn_and_blocks() -> list[Listed]:
         E(air_turn, NOT_COMPARED, "printed by python benchmarks/bench_air_turn.py (seed 21, 10 "
           "runs, about a minute); not parsed by a claim",
           numbers=r"3\.69|5\.12|18\.1|23\.9|0\.52|13\.8|22\.0"),
-        E(air_turn, NOT_REGENERATED, before, numbers=r"47\.9|58\.1|20\.6|39\.9"),
         E(air_turn, CONFIG, "the benchmark's segments of 20 s", numbers=r"20"),
         E(r"^forward filter in 8 of the 16 cases \(roll or pitch\), by up to 0\.72 deg",
           DEFINITION, "arithmetic on the GNSS-aiding table (claimed there)"),
@@ -1439,8 +1386,6 @@ def _air_turn_and_blocks() -> list[Listed]:
           "a cell of the GNSS-aiding table (claimed there)"),
         E(r"^longer learns it wrong \(built-in calm turn, smoothed pitch", DEFINITION,
           "a cell of the GNSS-aiding table (claimed there)", numbers=r"0\.58"),
-        E(r"^longer learns it wrong \(built-in calm turn, smoothed pitch", NOT_REGENERATED,
-          before, numbers=r"1\.02"),
         E(r"^\| \| air data \| 0\.47 \[0\.27-0\.62\] 0/10, conservative \(10 below\)",
           DEFINITION, "the count of the ten seeds below the band", numbers=r"10"),
         R(r"^`VmHWM`, started after its parent had held 527 MiB", NOT_REGENERATED,
