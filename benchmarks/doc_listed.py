@@ -1202,8 +1202,6 @@ def _plant() -> list[Listed]:
           "design_jsbsim_8 measures its value on Phase III)", numbers=r"9\.7615"),
         L(r"WGS84 Earth: its local gravity at 20,000 ft is", CONFIG, "the trim altitude",
           numbers=r"20,000"),
-        L(r"^2\.5 times its information bound there\)", NOT_REGENERATED,
-          "the retired MEKF with standard gravity on JSBSim (issue 19)"),
         L(r"the turns' default `duration` is their 100 s", CONFIG, turn),
         L(r"`F16_ALPHA_PER_G` = 5\.6 deg per g, measured:", CONFIG,
           "jsbsim_plant.F16_ALPHA_PER_G"),
