@@ -971,13 +971,13 @@ def _memory_claims() -> list[Claim]:
                         ("`dualarc estimate log.ulg` (PX4)", "cli-ulog"),
                         ("API `filter.estimate_to_disk(log, folder)`", "api"),
                         ("API `filter.estimate(log)` (the result in memory)", "api-estimate"),
-                        ("API `dualarc.estimate(gyr, acc, rate_hz=100)` (causal above 1 M "
-                         "samples)", "api-top")):
+                        ("API `dualarc.estimate(gyr, acc, rate_hz=100)` (causal above "
+                         "`smooth_limit`)", "api-top")):
         out.append(Claim(f"memory_10M_{path}", f, r"^\| " + re.escape(label) + r" \|",
-                         "memory_10M", path, nth=2, **kw))
+                         "memory_10M", path, nth=1, **kw))
     one_shot = (r"^\| `dualarc estimate` one-shot \(causal\), with the plot: npz / csv / hdf5 / "
                 r"ulg \|")
-    out += [Claim(f"memory_2M_{p}", f, one_shot, "memory_2M", p, nth=5 + i, **kw)
+    out += [Claim(f"memory_2M_{p}", f, one_shot, "memory_2M", p, nth=1 + i, **kw)
             for i, p in enumerate(("cli-npz", "cli-csv", "cli-hdf5", "cli-ulog"))]
     out += [Claim(f"memory_300k_{p}", f, rx, "memory_300k", p, **kw) for p, rx in (
         ("cli-npz", r"--plot`\s+gives ([\d,]*\d) MiB \(npz\)"),
@@ -991,7 +991,7 @@ def _fault_claims() -> list[Claim]:
     rows = (
         ("gyro_stuck/tilt", r"roll every 10 s, ([\d.]*\d) deg at its end within"),
         ("gyro_stuck/tilt_sigma", r"deg at its end within ([\d.]*\d) sigma"),
-        ("gyro_stuck/after", r"sigma, ([\d.]*\d) deg 5 s later; before"),
+        ("gyro_stuck/after", r"sigma, ([\d.]*\d) deg 5 s later; 5 deg/s"),
         ("gyro_nan_block/tilt", r"5 % of a 20 s log: ([\d.]*\d) deg within"),
         ("gyro_nan_block/tilt_sigma", r"5 % of a 20 s log: [\d.]+ deg within ([\d.]*\d) sigma"),
         ("gyro_nan_block/after", r"sigma, ([\d.]*\d) deg 6 s after"),
@@ -1014,7 +1014,7 @@ def _fault_claims() -> list[Claim]:
         ("mag_turned_ramp/hdg_sigma", r"heading [\d.]+ deg, (\d+) sigma, `ok`"),
     )
     out = [Claim(f"faults_{k.replace('/', '_')}", f, rx, "fault_table", k) for k, rx in rows]
-    # the table of the fault cases, its "now" column (after the row's "before" cell)
+    # the table of the fault cases (the numbers after the row's label)
     table = (
         ("clean roll oscillation (300 s) / rest", ["clean_motion/tilt", "clean_motion/tilt_sigma",
                                                    "clean_rest/tilt", "clean_rest/tilt_sigma"]),
@@ -1037,7 +1037,7 @@ def _fault_claims() -> list[Claim]:
          ["mag_turned_ramp/hdg", "mag_turned_ramp/hdg_sigma"]),
     )
     for label, keys in table:
-        pattern = r"^\| " + re.escape(label) + r" \|[^|]*\|"
+        pattern = r"^\| " + re.escape(label) + r" \|"
         out += [Claim(f"faults_table_{keys[0].split('/')[0]}[{i}]", f, pattern, "fault_table", k,
                       nth=i) for i, k in enumerate(keys)]
     out.append(Claim("faults_table_flu", f, r"^\| FLU axes, FRD reference \| (\d+) deg",
