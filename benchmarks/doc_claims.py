@@ -628,8 +628,8 @@ def _montecarlo_claims() -> list[Claim]:
               "montecarlo_10000", "pool_worker_peak_rss_gb", tolerance=0.2, slow=True),
         Claim("scale_mc_cpu_per_run", f, r"about equal parts, (\d+) ms of CPU a run",
               "montecarlo_10000", "serial_cpu_ms_per_run", **slow),
-        Claim("scale_sf_speed", f, r"0\.59 -> ([\d.]*\d) s for 100 runs", "sf_speed", "best_s",
-              **t),
+        Claim("scale_sf_speed", f, r"one by one\):\s+([\d.]*\d) s for 100 runs", "sf_speed",
+              "best_s", **t),
     ]
     for i, key in enumerate(("serial_peak_rss_gb", "pool_worker_peak_rss_gb")):
         out.append(Claim(f"scale_mc1000_{key}", f, r"^\| peak RSS, serial process",

@@ -107,9 +107,6 @@ def _scale() -> list[Listed]:
         L(r"lies inside its 95 % bounds", CONFIG, level),
         L(r"95 % interval of k; the thesis pipeline", CONFIG, level),
         L(r"\(Student t with n - 1 degrees of freedom", DEFINITION, "the formula's n - 1"),
-        L(r"path is about 2\.4x slower per run than the batched", NOT_REGENERATED,
-          "the ratio of the earlier MEKF's one-run sweep (37.4 s for 1,000 runs, below) to the "
-          "batched benchmark of its day; not re-measured since"),
         L(r"the rows of a real block of 2 s of Phase I", CONFIG, "the benchmark's workload"),
         L(r"four runs \(each figure the fastest of 3 calls, 5 in one run", CONFIG,
           "the benchmark's repeats"),
@@ -148,8 +145,6 @@ def _scale() -> list[Listed]:
           "the table; the others are in its summary.csv)"),
         L(r"^\s*2\.1-2\.4 deg with air data, come from", DEFINITION,
           "ranges over the cells of the arc-count sweep's rows (its summary.csv)"),
-        L(r"0\.7-0\.8 / 0\.4 deg with GNSS, 30 deg without aiding", NOT_REGENERATED,
-          "the thesis study's private MEKF before issue 19 (retired): no command runs it now"),
         L(r"over 1-12 in for any estimator \(k between", DEFINITION,
           "the range of the arc-radius sweep's fitted exponents (dualarc sweep arc_radius "
           "prints them; not claimed one by one)", numbers=r"0\.05|0\.08"),
@@ -171,32 +166,8 @@ def _scale() -> list[Listed]:
           numbers=r"2|10,000|60"),
         L(r"^\| peak RSS, serial process / largest pool worker", CONFIG,
           "issue 19's memory target", numbers=r"2"),
-        L(r"specific force was sped up the same benchmark took 20\.8 s", NOT_REGENERATED,
-          "the benchmark before the specific force was sped up (an earlier commit)"),
-        L(r"^1,000 runs and 297\.0 s / 262\.9 s for 10,000", NOT_REGENERATED,
-          "the benchmark before the specific force was sped up (an earlier commit), on a "
-          "machine at load 1.3-4.7"),
-        L(r"solved one by one\): 0\.59 -> ", NOT_REGENERATED,
-          "the specific force before it was sped up (an earlier commit)", numbers=r"0\.59"),
-        L(r"^2e-14 m/s\^2 \(the goldens of the array logs", NOT_REGENERATED,
-          "the difference between the old and new specific force when it changed (the old "
-          "code is gone); the goldens hold the new one"),
         L(r"two idle cores would need about 6 ms", DEFINITION,
           "half the claimed 12 ms of CPU a run", numbers=r"6"),
-        L(r"change\): serial 32\.0 s \(MEKF 24\.0 s\) against 20\.0 s", NOT_REGENERATED,
-          "the retired MEKF back to back with the one filter (issue 19): no command runs it"),
-        L(r"^25\.7 s, says only how busy the machine was", NOT_REGENERATED,
-          "the retired MEKF back to back with the one filter (issue 19)"),
-        L(r"^quieter machine: 30\.3 s serial, 15\.8 s on the pool, 1\.92x", NOT_REGENERATED,
-          "the retired MEKF's figures (issue 19)"),
-        L(r"seeded cases on 2 processes took 37\.4 s", NOT_REGENERATED,
-          "the sweep engine while the study's MEKF modes were the retired MEKF"),
-        L(r"profile of `run_case`, 49 ms a run", NOT_REGENERATED,
-          "a profile of the retired MEKF's one-run path"),
-        L(r"MEKF modes\): MEKF 20 ms, plant 15 ms", NOT_REGENERATED,
-          "a profile of the retired MEKF's one-run path"),
-        L(r"^\(both recomputed for every run\), sensors 6 ms", NOT_REGENERATED,
-          "a profile of the retired MEKF's one-run path"),
     ]
 
 
