@@ -532,8 +532,6 @@ def _small() -> list[Listed]:
           "the formats' units, conversion factors, message ids and gravity", by="table"),
         S(r"best of 3, on a machine other jobs shared\): a DataFlash log of 60 s at 400 Hz",
           CONFIG, "the benchmark's logs"),
-        S(r"0\.31 s when first measured, on a", NOT_REGENERATED,
-          "the first measurement, kept as history", numbers=r"0\.31"),
         S(r"specific force, the gyro from the body rates \(bias 0\.2 deg/s \+ 0\.05 deg/s/hr",
           THESIS, "the thesis's simulated gyro bias and slope"),
     ]
