@@ -710,7 +710,7 @@ def _study_claims() -> list[Claim]:
              ["dead_reckoning/phase1/calm/position_z_error/max_abs"]),
     ]
     out += _plant_rows()
-    out.append(Claim("study_ekf_remeasured", f, r"^`31a5b30`, reads ([\d.]*\d) deg",
+    out.append(Claim("study_ekf_remeasured", f, r"Phase I pitch maximum\s+reads ([\d.]*\d) deg",
                      "default_study", "ekf/phase1/calm/pitch_error/max_abs"))
     stored = "stored_as_published"
     out += [Claim(f"study_stored_{i}", f, rx, stored, k) for i, (k, rx) in enumerate((

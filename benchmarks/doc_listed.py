@@ -176,7 +176,6 @@ def _study() -> list[Listed]:
     L = partial(Listed, "docs/study.md")
     sensors = ("the thesis's simulated sensors and cases (Section 4.1): 3 in arcs, 0.2 deg/s "
                "bias, 0.05 deg/s/hr slope, variances 0.000015 g^2 and 0.15 (deg/s)^2")
-    history = "an earlier commit's figure, kept as history: the code that gave it has changed"
     return [
         L(r"simulates the thesis's sensors \(13 \+ 13 arc accelerometers at 3 in", THESIS,
           sensors),
@@ -186,8 +185,6 @@ def _study() -> list[Listed]:
         L(r"its rows within a factor 1\.5 and its worst", CONFIG, FACTOR),
         L(r"with a badge: within 1\.5, outside 1\.5", CONFIG, FACTOR),
         L(r"^below 1e-10: exactly zero error", CONFIG, "the report's round-off threshold"),
-        L(r"re-measures the column: the EKF's Phase I pitch maximum, 0\.017 deg at",
-          NOT_REGENERATED, history),
         L(r"^compared and both worst factors \(Table 4\.8 in a Phase I run; 4\.14", REFERENCE,
           "the thesis's table numbers"),
         L(r"names 4\.41, within 1\.5 in the search only", REFERENCE,
@@ -221,9 +218,7 @@ def _study() -> list[Listed]:
           r"4\.37|4\.42|4\.43"),
         L(r"the one filter, gravity with a = 0 \(`mekf_none`\) \|", DEFINITION,
           "the model's assumption a = 0, not a figure", numbers=r"0"),
-        L(r"a private MEKF kernel with its own gravity modes gave 11\.3", NOT_REGENERATED,
-          "the private MEKF kernel retired in issue 19: no command runs it"),
-        L(r"^with GNSS in calm air\), started from the truth with an alignment error", CONFIG,
+        L(r"^docs/study\.md\), started from the truth with an alignment error", CONFIG,
           "the prior of the alignment error"),
         L(r"^\(The honest MEKF modes start from an attitude error drawn from P0", CONFIG,
           "the prior of the alignment error"),
@@ -283,16 +278,11 @@ def _study() -> list[Listed]:
         L(r"^configuration brings within 1\.5 at once\. A table", CONFIG, FACTOR),
         L(r"a ratio no configuration comes within 1\.5", CONFIG, FACTOR),
         L(r"^1\.5, and the search's coverage\. Before the seed stream", CONFIG, FACTOR),
-        L(r"1178 s on a clean clone of", NOT_REGENERATED,
-          "the search's run time at e47ad54, kept as history (25 minutes: not timed by the "
-          "slow pass)"),
-        L(r"^filter, in 1487 s on the same machine while other jobs ran", NOT_REGENERATED,
-          "the search's run time after issue 19 on a busy machine, kept as history"),
+        L(r"^EKF moved onto the one filter, in 1487 s on the 2-core machine while other jobs",
+          NOT_REGENERATED, "the search's run time after issue 19 on a busy machine, kept as "
+          "history"),
         L(r"runs the search never drew; 1442 s on the", NOT_REGENERATED,
           "the confirmation's run time on a busy machine, kept as history"),
-        L(r"^read 1\.31 for Table 4\.8, 1\.24 for 4\.14 and 1\.51 for 4\.41", NOT_REGENERATED,
-          "the 20-run column before the seed stream (it shared runs with the search): " +
-          history),
         L(r"^\| table \| closest configuration \(`ThesisHypotheses` fields\)", CONFIG,
           "the configurations' switch values", by="table",
           numbers=r"50\.0|1|0\.1|10\.0|0\.02|0\.3|3\.0"),
@@ -397,10 +387,6 @@ def _study() -> list[Listed]:
           "the thesis's table numbers", numbers=r"4\.24"),
         L(r"^\| estimator \| built-in calm \| built-in turbulence \| JSBSim calm", DEFINITION,
           "the model's assumption a = 0, not a figure", by="table", numbers=r"0"),
-        L(r"^the air-data compensation's start-up share entered the gravity variance: before",
-          NOT_REGENERATED, history),
-        L(r"^7\.8 deg \(calm\) to 5\.6 / 25\.4 \(turbulence\) with a = 0", NOT_REGENERATED,
-          "the private MEKF kernel retired in issue 19: no command runs it"),
         L(r"the attitude best in manoeuvres and turbulence \(0\.2-0\.4 deg mean\)", DEFINITION,
           "the range of the GNSS row of the table above (claimed there), rounded"),
     ]
@@ -1269,7 +1255,6 @@ def _array_rates() -> list[Listed]:
 def _air_turn_and_blocks() -> list[Listed]:
     E = partial(Listed, "docs/estimators.md")
     R = partial(Listed, "docs/reliability.md")
-    S = partial(Listed, "docs/study.md")
     air_turn = r"^The calm turn with air data \(measured, not asserted\)"
     mem = ("printed by python benchmarks/bench_memory.py --paths cli-hdf5 cli-ulog (10 M "
            "samples, minutes on 2 cores); not parsed by a claim")
@@ -1328,15 +1313,6 @@ def _air_turn_and_blocks() -> list[Listed]:
         R(r"^the peak while it is read \(the time steps' median\), 672 MiB", NOT_REGENERATED,
           steps),
         R(r"^HDF5 case holds 254 MiB with the log read, 395 MiB", NOT_REGENERATED, steps),
-        S(r"^0\.92 / 1\.39, 0\.40 / 1\.31, 0\.51 / 1\.49; re-measured by",
-          NOT_REGENERATED, "the JSBSim row before the air-data start-up share (an earlier "
-          "commit)"),
-        S(r"^0\.01 deg, the others unchanged\); the earlier private MEKF gave 4\.3",
-          DEFINITION, "the change of the built-in calm cell, 0.63 / 1.54 -> 0.64 / 1.53 deg",
-          numbers=r"0\.01"),
-        S(r"^0\.01 deg, the others unchanged\); the earlier private MEKF gave 4\.3",
-          NOT_REGENERATED, "the retired private MEKF's figure (removed in issue 19)",
-          numbers=r"4\.3"),
         Listed("docs/scale.md", r"^by 0\.001\):", DEFINITION,
                "the change of one interval end, -0.041 -> -0.042"),
     ]
