@@ -71,9 +71,6 @@ def _design() -> list[Listed]:
           "the simulated GNSS: 10 Hz, 0.1 m/s", numbers=r"10|0\.1"),
         L(r"The accelerometer bias is barely observable in 10 s", CONFIG,
           "the prior of the accelerometer bias, 0.001 m/s^2 = 0.1 mg (design_config)"),
-        L(r"^against 1\.23 deg\) to within 0\.5 %", NOT_REGENERATED,
-          "the retired 9-state MEKF's figure (estimators/mekf.py, removed in issue 19): no "
-          "command runs it now"),
         L(r"^0\.025 deg at 10 s with reference aiding", CONFIG, "the time of the figure",
           numbers=r"10"),
         L(r"while the aircraft is banked \(38 deg at 5 s\)", CONFIG, "the time of the figures",
@@ -96,12 +93,6 @@ def _design() -> list[Listed]:
           CONFIG, inputs, numbers=r"10|0\.5"),
         L(r"of 50 prior draws as on the built-in plant\. At 10 s", CONFIG,
           "the time of the figures", numbers=r"10"),
-        L(r"an earlier run of the one filter gave 0\.404 deg there", NOT_REGENERATED,
-          "the JSBSim figure an earlier commit gave (the current one is claimed beside it)"),
-        L(r"retired\) had a GNSS-mode model error there \(body x/y 0\.98 deg", NOT_REGENERATED,
-          "the retired MEKF's figures (estimators/mekf.py, removed in issue 19)"),
-        L(r"^against 0\.39 deg\): its velocity model used", NOT_REGENERATED,
-          "the retired MEKF's figures (estimators/mekf.py, removed in issue 19)"),
     ]
 
 
@@ -116,9 +107,6 @@ def _scale() -> list[Listed]:
         L(r"lies inside its 95 % bounds", CONFIG, level),
         L(r"95 % interval of k; the thesis pipeline", CONFIG, level),
         L(r"\(Student t with n - 1 degrees of freedom", DEFINITION, "the formula's n - 1"),
-        L(r"path is about 2\.4x slower per run than the batched", NOT_REGENERATED,
-          "the ratio of the earlier MEKF's one-run sweep (37.4 s for 1,000 runs, below) to the "
-          "batched benchmark of its day; not re-measured since"),
         L(r"the rows of a real block of 2 s of Phase I", CONFIG, "the benchmark's workload"),
         L(r"four runs \(each figure the fastest of 3 calls, 5 in one run", CONFIG,
           "the benchmark's repeats"),
@@ -157,8 +145,6 @@ def _scale() -> list[Listed]:
           "the table; the others are in its summary.csv)"),
         L(r"^\s*2\.1-2\.4 deg with air data, come from", DEFINITION,
           "ranges over the cells of the arc-count sweep's rows (its summary.csv)"),
-        L(r"0\.7-0\.8 / 0\.4 deg with GNSS, 30 deg without aiding", NOT_REGENERATED,
-          "the thesis study's private MEKF before issue 19 (retired): no command runs it now"),
         L(r"over 1-12 in for any estimator \(k between", DEFINITION,
           "the range of the arc-radius sweep's fitted exponents (dualarc sweep arc_radius "
           "prints them; not claimed one by one)", numbers=r"0\.05|0\.08"),
@@ -180,32 +166,8 @@ def _scale() -> list[Listed]:
           numbers=r"2|10,000|60"),
         L(r"^\| peak RSS, serial process / largest pool worker", CONFIG,
           "issue 19's memory target", numbers=r"2"),
-        L(r"specific force was sped up the same benchmark took 20\.8 s", NOT_REGENERATED,
-          "the benchmark before the specific force was sped up (an earlier commit)"),
-        L(r"^1,000 runs and 297\.0 s / 262\.9 s for 10,000", NOT_REGENERATED,
-          "the benchmark before the specific force was sped up (an earlier commit), on a "
-          "machine at load 1.3-4.7"),
-        L(r"solved one by one\): 0\.59 -> ", NOT_REGENERATED,
-          "the specific force before it was sped up (an earlier commit)", numbers=r"0\.59"),
-        L(r"^2e-14 m/s\^2 \(the goldens of the array logs", NOT_REGENERATED,
-          "the difference between the old and new specific force when it changed (the old "
-          "code is gone); the goldens hold the new one"),
         L(r"two idle cores would need about 6 ms", DEFINITION,
           "half the claimed 12 ms of CPU a run", numbers=r"6"),
-        L(r"change\): serial 32\.0 s \(MEKF 24\.0 s\) against 20\.0 s", NOT_REGENERATED,
-          "the retired MEKF back to back with the one filter (issue 19): no command runs it"),
-        L(r"^25\.7 s, says only how busy the machine was", NOT_REGENERATED,
-          "the retired MEKF back to back with the one filter (issue 19)"),
-        L(r"^quieter machine: 30\.3 s serial, 15\.8 s on the pool, 1\.92x", NOT_REGENERATED,
-          "the retired MEKF's figures (issue 19)"),
-        L(r"seeded cases on 2 processes took 37\.4 s", NOT_REGENERATED,
-          "the sweep engine while the study's MEKF modes were the retired MEKF"),
-        L(r"profile of `run_case`, 49 ms a run", NOT_REGENERATED,
-          "a profile of the retired MEKF's one-run path"),
-        L(r"MEKF modes\): MEKF 20 ms, plant 15 ms", NOT_REGENERATED,
-          "a profile of the retired MEKF's one-run path"),
-        L(r"^\(both recomputed for every run\), sensors 6 ms", NOT_REGENERATED,
-          "a profile of the retired MEKF's one-run path"),
     ]
 
 
@@ -214,7 +176,6 @@ def _study() -> list[Listed]:
     L = partial(Listed, "docs/study.md")
     sensors = ("the thesis's simulated sensors and cases (Section 4.1): 3 in arcs, 0.2 deg/s "
                "bias, 0.05 deg/s/hr slope, variances 0.000015 g^2 and 0.15 (deg/s)^2")
-    history = "an earlier commit's figure, kept as history: the code that gave it has changed"
     return [
         L(r"simulates the thesis's sensors \(13 \+ 13 arc accelerometers at 3 in", THESIS,
           sensors),
@@ -224,8 +185,6 @@ def _study() -> list[Listed]:
         L(r"its rows within a factor 1\.5 and its worst", CONFIG, FACTOR),
         L(r"with a badge: within 1\.5, outside 1\.5", CONFIG, FACTOR),
         L(r"^below 1e-10: exactly zero error", CONFIG, "the report's round-off threshold"),
-        L(r"re-measures the column: the EKF's Phase I pitch maximum, 0\.017 deg at",
-          NOT_REGENERATED, history),
         L(r"^compared and both worst factors \(Table 4\.8 in a Phase I run; 4\.14", REFERENCE,
           "the thesis's table numbers"),
         L(r"names 4\.41, within 1\.5 in the search only", REFERENCE,
@@ -259,9 +218,7 @@ def _study() -> list[Listed]:
           r"4\.37|4\.42|4\.43"),
         L(r"the one filter, gravity with a = 0 \(`mekf_none`\) \|", DEFINITION,
           "the model's assumption a = 0, not a figure", numbers=r"0"),
-        L(r"a private MEKF kernel with its own gravity modes gave 11\.3", NOT_REGENERATED,
-          "the private MEKF kernel retired in issue 19: no command runs it"),
-        L(r"^with GNSS in calm air\), started from the truth with an alignment error", CONFIG,
+        L(r"^docs/study\.md\), started from the truth with an alignment error", CONFIG,
           "the prior of the alignment error"),
         L(r"^\(The honest MEKF modes start from an attitude error drawn from P0", CONFIG,
           "the prior of the alignment error"),
@@ -321,16 +278,11 @@ def _study() -> list[Listed]:
         L(r"^configuration brings within 1\.5 at once\. A table", CONFIG, FACTOR),
         L(r"a ratio no configuration comes within 1\.5", CONFIG, FACTOR),
         L(r"^1\.5, and the search's coverage\. Before the seed stream", CONFIG, FACTOR),
-        L(r"1178 s on a clean clone of", NOT_REGENERATED,
-          "the search's run time at e47ad54, kept as history (25 minutes: not timed by the "
-          "slow pass)"),
-        L(r"^filter, in 1487 s on the same machine while other jobs ran", NOT_REGENERATED,
-          "the search's run time after issue 19 on a busy machine, kept as history"),
+        L(r"^EKF moved onto the one filter, in 1487 s on the 2-core machine while other jobs",
+          NOT_REGENERATED, "the search's run time after issue 19 on a busy machine, kept as "
+          "history"),
         L(r"runs the search never drew; 1442 s on the", NOT_REGENERATED,
           "the confirmation's run time on a busy machine, kept as history"),
-        L(r"^read 1\.31 for Table 4\.8, 1\.24 for 4\.14 and 1\.51 for 4\.41", NOT_REGENERATED,
-          "the 20-run column before the seed stream (it shared runs with the search): " +
-          history),
         L(r"^\| table \| closest configuration \(`ThesisHypotheses` fields\)", CONFIG,
           "the configurations' switch values", by="table",
           numbers=r"50\.0|1|0\.1|10\.0|0\.02|0\.3|3\.0"),
@@ -435,10 +387,6 @@ def _study() -> list[Listed]:
           "the thesis's table numbers", numbers=r"4\.24"),
         L(r"^\| estimator \| built-in calm \| built-in turbulence \| JSBSim calm", DEFINITION,
           "the model's assumption a = 0, not a figure", by="table", numbers=r"0"),
-        L(r"^the air-data compensation's start-up share entered the gravity variance: before",
-          NOT_REGENERATED, history),
-        L(r"^7\.8 deg \(calm\) to 5\.6 / 25\.4 \(turbulence\) with a = 0", NOT_REGENERATED,
-          "the private MEKF kernel retired in issue 19: no command runs it"),
         L(r"the attitude best in manoeuvres and turbulence \(0\.2-0\.4 deg mean\)", DEFINITION,
           "the range of the GNSS row of the table above (claimed there), rounded"),
     ]
@@ -449,8 +397,6 @@ def _readme() -> list[Listed]:
     L = partial(Listed, "README.md")
     review = ("ratios quoted from the independent review of issue 13 (its selection of rows "
               "is not coded; the report's ratio column of dualarc study shows every row)")
-    commits = ("a benchmark run of a named earlier commit on a busy machine, kept as history "
-               "(python benchmarks/bench_default_job.py --warm 1 measures the current one)")
     others = ("the CPU time other processes used during the quoted runs (the benchmarks "
               "print it): a condition of that run, not a result")
     return [
@@ -488,32 +434,13 @@ def _readme() -> list[Listed]:
           "the targets of issue 14", numbers=r"45"),
         L(r"^\| the test suite on a fresh install", CONFIG, "the targets of issue 14",
           numbers=r"240"),
-        L(r"^\| the test suite on a fresh install", NOT_REGENERATED,
-          "the suite's test count at commit 1836d2e (it grows with every test)",
-          numbers=r"724"),
         L(r"processes used 0\.2 s meanwhile\), the cold one", NOT_REGENERATED, others,
           numbers=r"0\.2"),
         L(r"^\s*43 s of wall time \(every estimator of the study", DEFINITION,
           "the difference of the claimed cold and warm CPU times, rounded"),
-        L(r"At commit `390cf26` the same benchmark gave 87\.1 s cold and 32\.7", NOT_REGENERATED,
-          commits),
-        L(r"each kernel compiles once per job, before the cases start \(it compiled 15 times",
-          NOT_REGENERATED, "the compile count before each kernel compiled once per job "
-          "(an earlier commit)"),
-        L(r"they used 104-247 s of CPU during each run", NOT_REGENERATED, others),
-        L(r"^\| `616176f` \(before\) \|", NOT_REGENERATED, commits),
-        L(r"^\| `fd2fdc5` \(one compile per kernel\) \|", NOT_REGENERATED, commits),
-        L(r"^The compile \(cold CPU minus warm CPU\) fell from 62\.1 / 59\.4 s", DEFINITION,
-          "differences of the table's CPU times, an earlier commit's"),
-        L(r"^kernel took 56 s and 51 s of it \(its progress line\)", NOT_REGENERATED, commits),
-        L(r"^under the 120 s target and no warm one under 45 s", CONFIG,
-          "the targets of issue 14"),
         L(r"The suite's cold run is 15 s under its", DEFINITION,
           "the target less the claimed suite time (240 - 224.7 s)"),
         L(r"^target \(other processes used 5\.2 s of CPU meanwhile\)", NOT_REGENERATED, others),
-        L(r"^checks of the array as a rate sensor \(32 s and 17 s\) and the CLI study \(21 s\)",
-          NOT_REGENERATED, "the slowest tests of the suite run at 1836d2e (bench_suite.py "
-          "prints them: a condition of that run)"),
         L(r"their 99 % bands in level flight", CONFIG, "the consistency test's level"),
     ]
 
@@ -591,8 +518,6 @@ def _small() -> list[Listed]:
           "the formats' units, conversion factors, message ids and gravity", by="table"),
         S(r"best of 3, on a machine other jobs shared\): a DataFlash log of 60 s at 400 Hz",
           CONFIG, "the benchmark's logs"),
-        S(r"0\.31 s when first measured, on a", NOT_REGENERATED,
-          "the first measurement, kept as history", numbers=r"0\.31"),
         S(r"specific force, the gyro from the body rates \(bias 0\.2 deg/s \+ 0\.05 deg/s/hr",
           THESIS, "the thesis's simulated gyro bias and slope"),
     ]
@@ -639,10 +564,7 @@ def _deviations() -> list[Listed]:
         L(r"^\| Eqs 2\.66-2\.68 \| one linearised update", CONFIG, "the prior of the case"),
         L(r"^\| Table 4\.7, `P0 = 1e9 rad\^2`", THESIS,
           "the thesis's P0 and observation variance, and the relative precision they leave",
-          numbers=r"1e-3|1e-14|1e4"),
-        L(r"^\| Table 4\.7, `P0 = 1e9 rad\^2`", NOT_REGENERATED,
-          "the retired private MEKF kernel against the preset (issue 19): no command runs it",
-          numbers=r"0\.01|0\.007|0\.010|1e-11"),
+          numbers=r"1e-3|1e-14"),
         L(r"^\| `rate_gyro_printed` \| Eqs 4\.1, 3\.12", REFERENCE, eq),
         L(r"^\| `density = \"thesis\"` \| Table E\.7 \| 0\.001496", THESIS,
           "the thesis's density", numbers=r"0\.001496"),
@@ -657,11 +579,9 @@ def _deviations() -> list[Listed]:
     ]
 
 
-def _long_logs(L, history: str) -> list[Listed]:
+def _long_logs(L) -> list[Listed]:
     """docs/reliability.md's long-log and memory sections."""
     chunk = "the chunked path's settings (estimate_to_disk: chunk, context, dtypes)"
-    before21 = ("measured before issue 21's second pass with benchmarks/bench_long_log.py "
-                "(the per-path table below is the current one), kept as history")
     arithmetic = "arithmetic on the table's figures or on the log's bytes per sample"
     return [
         L(r"screens the inputs \(with 0\.2 s of", CONFIG, chunk),
@@ -670,58 +590,24 @@ def _long_logs(L, history: str) -> list[Listed]:
           "tests/test_long_log.py compares the health record to 1e-12"),
         L(r"^\(4 bytes per sample, for the health record\), one chunk of inputs and outputs",
           DEFINITION, arithmetic),
-        L(r"^the default chunk of 65,536 samples; 105 MiB at the 262,144 it was", NOT_REGENERATED,
-          "the chunk sizes compared when the default was lowered (issue 21), by hand"),
-        L(r"^against 1\.59-1\.78 s for 1 M samples on the 2-core machine\)", NOT_REGENERATED,
-          "the chunk sizes compared when the default was lowered (issue 21), by hand"),
         L(r"^the sample intervals \(8 bytes per sample\)", DEFINITION, arithmetic),
-        L(r"a synthetic single IMU at 100 Hz,", CONFIG, "the benchmark's log"),
-        L(r"^seeded, that rests 10 s of every minute", CONFIG, "the benchmark's log"),
-        L(r"^numpy 2\.4; the fastest of 3 calls, 2 for the magnetometer at 10 M", CONFIG,
-          "the benchmark's repeats"),
-        L(r"^\| log \| the log itself \| before the log", NOT_REGENERATED, before21,
-          by="table"),
-        L(r"^\(239 MiB and 905 MiB when the process had to compile", NOT_REGENERATED, before21),
-        L(r"^or an edited kernel\.\) So a 10-million-sample single-IMU log runs in under 1 GB",
-          CONFIG, "the target (1 GB)"),
-        L(r"^of the one-shot `estimate` \(the compiled loop is about 70 % of the time",
-          NOT_REGENERATED, before21),
-        L(r"^about 10 %; the two differ by less than the spread", NOT_REGENERATED, before21),
-        L(r"^the same call varies by 30 %\)\. With a magnetometer the log alone is 763 MiB",
-          NOT_REGENERATED, before21),
-        L(r"^interpreter's 220 MiB it does not fit in 1 GB", NOT_REGENERATED, before21),
-        L(r"^interpreter is about 130 MiB, as without the magnetometer", NOT_REGENERATED,
-          before21),
-        L(r"^the peak: the `SensorLog` checks read every page", NOT_REGENERATED, before21),
-        L(r"Before this, 10 million samples needed 1\.54 GB", NOT_REGENERATED, history),
-        L(r"^\(the models' inputs for the whole log\) and 10\.7 GB with `estimate`",
-          NOT_REGENERATED, history),
+        L(r"measures this path alone \(a synthetic single IMU at 100$", CONFIG,
+          "the benchmark's log"),
+        L(r"^Hz, seeded, that rests 10 s of every minute", CONFIG, "the benchmark's log"),
         L(r"Measured with `python benchmarks/bench_memory.py` \(default: 10 M samples", CONFIG,
           "the benchmark's sizes"),
         L(r"^the synthetic single IMU of `bench_long_log\.py` \(100 Hz, seeded\)", CONFIG,
           "the benchmark's log"),
-        L(r"^\| path \| samples \| before \| now \| what is left \|", CONFIG,
+        L(r"^\| path \| samples \| peak \| what is left \|", CONFIG,
           "the log's length, and the paths' own limits", by="table", column=1),
-        L(r"^\| path \| samples \| before \| now \| what is left \|", CONFIG,
-          "the API's limit for the smoother (1 M samples then)", by="table", column=0),
-        L(r"^\| path \| samples \| before \| now \| what is left \|", NOT_REGENERATED,
-          "main at 503dd20, before issue 21's second pass: kept as history", by="table",
-          column=2),
-        L(r"^\| path \| samples \| before \| now \| what is left \|", DEFINITION,
+        L(r"^\| path \| samples \| peak \| what is left \|", DEFINITION,
           "the log's and the result's bytes per sample (below), times 10 million",
-          by="table", column=4),
-        L(r"^\| `dualarc estimate`, smoothed \(the default up to 1 M samples\)", NOT_REGENERATED,
-          "measured when the default smoothed logs of up to 1 M samples; it now estimates them "
-          "causally (SMOOTH_MAX_SAMPLES), so bench_memory.py no longer measures this path"),
-        L(r"^\| API `dualarc\.estimate`, smoothed \(its default\) \| 1,000,000", NOT_REGENERATED,
-          "measured when the default smoothed logs of up to 1 M samples; it now estimates them "
-          "causally (SMOOTH_MAX_SAMPLES)"),
+          by="table", column=3),
         L(r"^samples\) under 1 GiB on every CLI path \(862-984 MiB", DEFINITION, arithmetic),
         L(r"^reference on every sample, at 1\.01-1\.03 x 10\^9 bytes\)", DEFINITION, arithmetic),
         L(r"^array of the in-memory causal run, and that a CSV log is held once: 1\.00 times",
           TESTED, "tests/test_long_log_memory.py measures how many times the CSV log's arrays "
           "are held"),
-        L(r"^kept, 1\.86 before\):", NOT_REGENERATED, history),
         L(r"the filter took its chi-square quantiles from `scipy\.stats` \(47 MiB", NOT_REGENERATED,
           "measured when scipy.stats was dropped (issue 21), by hand"),
         L(r"^process holds before the log is 178 MiB", NOT_REGENERATED,
@@ -729,11 +615,10 @@ def _long_logs(L, history: str) -> list[Listed]:
           "(issue 21)"),
         L(r"^kernels, after estimating a 3,000-sample log; 188 MiB with h5py", NOT_REGENERATED,
           "the interpreter's resident memory, measured by hand (issue 21)"),
-        L(r"^block: 345 -> 240 bytes per sample beyond the log", NOT_REGENERATED,
+        L(r"^block: 240 bytes per sample beyond the log", NOT_REGENERATED,
           "measured by hand when estimate was trimmed (issue 21); 200 is arithmetic"),
         L(r"^without int64 copies; PX4's ULog headers are walked 4 MiB at a time", CONFIG,
           "the readers' block size"),
-        L(r"^of seven lines \(420 MiB at 2 M samples\)", NOT_REGENERATED, history),
         L(r"^Not under 1 GB at 10 M samples, and why", CONFIG, "the target"),
         L(r"^returns is 200 bytes a sample in float64", DEFINITION, arithmetic),
         L(r"^flags\), 1,907 MiB at 10 M samples, so it cannot fit in 1 GB", DEFINITION,
@@ -763,13 +648,9 @@ def _reliability() -> list[Listed]:
     test_then = ("a result of the fault's test scenario (tests/test_faults.py) when it was "
                  "written; the test asserts its bounds (within 3 sigma, or flagged), and "
                  "benchmarks/fault_table.py prints only each case's largest error: not parsed")
-    history = "the filter before the change the row describes (an earlier commit)"
     return [
         L(r"^\| input \| what the user sees \|", TESTED, bad, by="table"),
         L(r"^\| finding \| where it is recorded \|", TESTED, bad, by="table"),
-        L(r"value above 35 rad/s\) missed every realistic log: a flight peaking at 24 deg/s",
-          NOT_REGENERATED, "the old test's miss on a flight, measured when the checks were "
-          "rewritten (issue 12); the old check is gone", numbers=r"24|105"),
         L(r"value above 35 rad/s\) missed every realistic log", CONFIG, checks,
           numbers=r"35"),
         L(r"over 0\.2 s windows the gyro read as rad/s", CONFIG, checks),
@@ -829,8 +710,7 @@ def _reliability() -> list[Listed]:
         L(r"^\| fault \| detected as \| what the filter does \| verdict \|", CONFIG, fault,
           by="table", column=3),
         L(r"^\| fault \| detected as \| what the filter does \| verdict \|", NOT_REGENERATED,
-          test_then + "; a value after 'before' is the filter before the fix (an earlier "
-          "commit); the settings in this column (2 s of spread, 6 s windows) are "
+          test_then + "; the settings in this column (2 s of spread, 6 s windows) are "
           "FilterConfig's", by="table", column=2),
         L(r"`ok`, the tilt error stays within 3 times the filter's own tilt sigma", CONFIG,
           "the test's bound (3 sigma) and its start (6 s)"),
@@ -848,32 +728,16 @@ def _reliability() -> list[Listed]:
           NOT_REGENERATED, test_then),
         L(r"^17 deg/s\)\. `python benchmarks/fault_table.py` prints the table", CONFIG,
           "the tumble's rate"),
-        L(r"^\| case \| before: tilt \(heading\) max, verdict \|", NOT_REGENERATED, history,
-          by="table", column=1),
-        L(r"^\| case \| before: tilt \(heading\) max, verdict \|", CONFIG,
+        L(r"^\| case \| tilt \(heading\) max \(largest ratio to sigma\), verdict", CONFIG,
           "the cases' settings", by="table", column=0),
-        L(r"^\| case \| before: tilt \(heading\) max, verdict \|", CONFIG,
-          "the time after the fault of the check", by="table", column=2, numbers=r"5|6"),
+        L(r"^\| case \| tilt \(heading\) max \(largest ratio to sigma\), verdict", CONFIG,
+          "the time after the fault of the check", by="table", column=1, numbers=r"5|6"),
         L(r"^\| fault \| detected as \| what the filter does \| verdict \|", CONFIG, fault,
           by="table", column=0),
         L(r"^north-east attitude covariance\) from 6 s on", CONFIG, "the test's start"),
-        L(r"^detector got its steady-specific-force test: once the x bias passes 2 deg/s",
-          NOT_REGENERATED, history),
-        L(r"^The ramp in motion was 25\.5 deg \(with re-alignments", NOT_REGENERATED, history),
-        L(r"^rate at a peak of the oscillation \(-4\.2 deg/s true\)", NOT_REGENERATED, history),
-        L(r"^2 deg/s, so rest was taken there and the zero-rate update", NOT_REGENERATED,
-          history),
-        L(r"^\(-1\.8 deg/s at t = 75 s\); the accelerometer there turns", NOT_REGENERATED,
-          history),
-        L(r"It is now 1\.65 deg, still 15 sigma", DEFINITION,
+        L(r"^1\.65 deg, still 15 sigma", DEFINITION,
           "restates the table's bias ramp in motion (claimed there)"),
-        L(r"^inclination where the honest covariance put it \(0\.4272 / 0\.4591 deg then",
-          NOT_REGENERATED, history + "; the current BROAD figures are claimed in README.md"),
-        *_long_logs(L, history),
-        L(r"^`ok`\); before that merge, outside rest the gravity persistence statistic",
-          NOT_REGENERATED, history),
-        L(r"^against its threshold of 27\.6, the heading's at 0\.33 / 0\.16 against 23\.9",
-          NOT_REGENERATED, history),
+        *_long_logs(L),
     ]
 
 
@@ -886,7 +750,6 @@ def _estimators() -> list[Listed]:
               "minutes); not parsed by a claim")
     mekf = ("printed by python benchmarks/bench_mekf.py (speeds on a shared machine); not "
             "parsed by a claim")
-    history = "an earlier commit's figure, kept as history: the code that gave it has changed"
     tests_then = ("a test's scenario result when the test was written (the test asserts its "
                   "bound, nothing prints the value)")
     broad22 = ("the 20 BROAD trials outside the shared data (DUALARC_SHARED_DATA=<their folder> "
@@ -898,10 +761,7 @@ def _estimators() -> list[Listed]:
           models),
         L(r"^\| `CoordinatedTurn` \|", CONFIG, models),
         L(r"^\| `Magnetometer` \| heading only", CONFIG, models),
-        L(r"heading drifted by 23 deg RMS, on a still synthetic sensor by 1\.6 deg in 30 s",
-          NOT_REGENERATED, "the heading drift before the decoupling (an earlier commit): " +
-          history),
-        L(r"^axes \(tilt 2 deg, heading 10 deg\) and rotated into the body error state", CONFIG,
+        L(r"navigation axes \(tilt 2 deg, heading 10 deg\) and rotated", CONFIG,
           tuning),
         L(r"`R\(q_I\)` \(about the low-pass's group delay, 3 s", CONFIG, models),
         L(r"^turning steadily at 23 deg/s learns a bias 0\.5 deg/s off", NOT_REGENERATED,
@@ -919,11 +779,6 @@ def _estimators() -> list[Listed]:
           tuning),
         L(r"^\| (?:02 slow rotation B|15 fast translation A) \|", REFERENCE,
           "the BROAD trial numbers", numbers=r"02|15", column=0),
-        L(r"^body axes \(before: 0\.606 / 3\.27; every other column identical to 1e-6 deg",
-          NOT_REGENERATED, "Madgwick's and the other columns before the BROAD reader's frame "
-          "change (an earlier commit)"),
-        L(r"^arithmetic to 4e-7 deg\)\. ahrs's `Madgwick\.updateIMU`", NOT_REGENERATED,
-          "the other columns' change at the BROAD reader's frame change (an earlier commit)"),
         L(r"renormalisation, i\.e\. its effective gain, depends on the body axes", NOT_REGENERATED,
           "a computation by hand of Madgwick's effective gain at one attitude"),
         L(r"^one frame, 0\.984 in the other\)", NOT_REGENERATED,
@@ -935,9 +790,7 @@ def _estimators() -> list[Listed]:
           numbers=r"10"),
         L(r"trial 15 is 2 % below VQF \(0\.4591", DEFINITION,
           "arithmetic on the claimed 0.4591 and 0.4705", numbers=r"2"),
-        L(r"^against 0\.4705\)\. Before issue 20 the defaults gave 0\.4288 / 0\.4222",
-          NOT_REGENERATED, "the defaults before issue 20: " + history, numbers=r"0\.4288|0\.4222"),
-        L(r"^\(what VQF does\); as instantaneous samples both trials lose about 0\.1 deg",
+        L(r"^trials lose about 0\.1 deg\.",
           NOT_REGENERATED, "an experiment with --gyro-sample instantaneous when the default "
           "was chosen; no command reruns it"),
         L(r"^Both trials are 3 minutes long and undisturbed", CONFIG, "the trials' length"),
@@ -992,10 +845,6 @@ def _estimators() -> list[Listed]:
           "tests/test_filter.py::test_gnss_mode_is_heading_independent asserts atol=1e-6 rad"),
         L(r"^On a shared 2-core machine, one run; timings move by 20-40 % with the load",
           NOT_REGENERATED, "the spread of the speeds on the shared machine, seen over reruns"),
-        L(r"^The first call compiles the kernel \(51 s and 56 s in two cold default jobs",
-          NOT_REGENERATED, "the filter kernel's compile in two cold default jobs at fd2fdc5 "
-          "(the cold compile claim compile_filter_kernel measures the current one)",
-          numbers=r"56"),
         L(r"^run-steps/s \(6\.8 us a step: the array's observation 0\.9", NOT_COMPARED, mekf),
         L(r"^compiled loop 1\.25, packaging and health record 1\.2\), diagonal 160,000",
           NOT_COMPARED, mekf),
@@ -1034,10 +883,6 @@ def _estimators() -> list[Listed]:
         L(r"^of the 22 trials \(the target, 10 % below on average, is not met\)", CONFIG,
           "the issue's target"),
         L(r"^1 % of causal VQF\.  Trial 24 \(tapping\)", NOT_REGENERATED, broad22),
-        L(r"^re-levelled the estimate onto its single first sample, 73 deg off", NOT_REGENERATED,
-          broad22 + "; the value before the fix"),
-        L(r"^forward 15\.1 -> 0\.622 deg, smoothed 2\.77 -> 0\.532", NOT_REGENERATED,
-          broad22 + "; before and after the fix"),
         L(r"^`zero_phase_inclination`\) gives `offlineVQF`'s RMSE on every trial to the printed",
           NOT_REGENERATED, broad22 + "; the printed resolution of the table"),
         L(r"^on VQF's own fused bias, and within 0\.003 deg", NOT_REGENERATED, broad22),
@@ -1058,25 +903,6 @@ def _estimators() -> list[Listed]:
         L(r"^0\.82-3\.80, bias 1\.49-5\.13\):", DEFINITION, bands),
         L(r"the accelerometer's white noise and the gyro's angle random walk over the 3 s",
           CONFIG, models),
-        L(r"^1\.96 \(25 runs, band 1\.12-3\.18\) against 7\.02 with the former fixed",
-          NOT_REGENERATED, "the change of issue 20 measured when it was made: " + history),
-        L(r"^believed where the error is 0\.06 deg\)\. The price is a lower gain", NOT_REGENERATED,
-          "the change of issue 20 measured when it was made: " + history),
-        L(r"^0\.4288 -> 0\.4326 deg on trial 02 \(1\.1 standard errors", NOT_REGENERATED,
-          "the change of issue 20 measured when it was made: " + history),
-        L(r"^noise\) and 0\.4222 -> 0\.4317 on trial 15", NOT_REGENERATED,
-          "the change of issue 20 measured when it was made: " + history),
-        L(r"^0\.08 -> 0\.150 deg rms\.", NOT_REGENERATED,
-          "the change of issue 20 measured when it was made: " + history),
-        L(r"offset over the stretch\)\. Light turbulence, level flight: bias NEES 24\.3 / 20\.8",
-          NOT_REGENERATED, "the zero-rate change of issue 20 measured when it was made: " +
-          history),
-        L(r"^\(seeds 1 / 2; with GNSS 21\.0 / 17\.2 -> 4\.6 / 5\.6\)", NOT_REGENERATED,
-          "the zero-rate change of issue 20 measured when it was made: " + history),
-        L(r"^then has a tilt NEES of 18\. With both changes BROAD's inclination RMSE was 0\.4272",
-          NOT_REGENERATED, history),
-        L(r"^deg \(trials 02 / 15; causal `VQF\.updateBatch` 0\.4288 / 0\.4705\)",
-          NOT_REGENERATED, history),
         L(r"^pytest tests/test_consistency\.py`, 99 s on the 2-core machine\)", NOT_REGENERATED,
           "the test file's run time when the matrix was measured"),
         L(r"^time-averaged NEES, their range, and on how many seeds it is inside the 99 % band",
@@ -1116,13 +942,9 @@ def _estimators() -> list[Listed]:
         L(r"^the one filter against `expm\(F dt\)` and Van Loan's `Q` \(exact at `w = 0`; a "
           r"relative 1e-7", TESTED, "tests/test_thesis_mekf.py asserts it"),
         L(r"^`Q` at 3\.7 rad/s, where the closed form neglects", CONFIG, "the test's rate"),
-        L(r"an initial attitude variance up to 1e4 rad\^2 the preset reproduces it to 1e-11 deg",
-          NOT_REGENERATED, "the retired private MEKF kernel against the preset (issue 19)"),
-        L(r"^4\.7's 1e9 rad\^2 the two differ by up to 0\.007 deg \(roll\)", NOT_REGENERATED,
-          "the retired private MEKF kernel against the preset (issue 19)"),
-        L(r"^samples of Phase III: against a 1e-3 \(m/s\^2\)\^2 observation", THESIS,
+        L(r"against a 1e-3 \(m/s\^2\)\^2 observation", THESIS,
           "the thesis's observation variance"),
-        L(r"^its 1e-14 relative digits, and two correct implementations", DEFINITION,
+        L(r"only in its 1e-14 relative digits, and two correct implementations", DEFINITION,
           "arithmetic: 1e-3 against 1e9 x g^2"),
         L(r"Parameters: `MekfParameters\.table_4_7\(\)` \(thesis: P0 = diag\(1e9, 1e-4\)", THESIS,
           "the thesis's parameters (Table 4.7)"),
@@ -1144,14 +966,6 @@ def _estimators() -> list[Listed]:
           bands),
         L(r"^the fraction of samples inside the 95 % bounds is no usable test", CONFIG,
           "the bounds' level"),
-        L(r"^attitude manifold\)\. With the plain EKF update, a 2 deg initial error",
-          NOT_REGENERATED, "the plain EKF update before the iterated one (an earlier commit)"),
-        L(r"^measurement \(0\.08 deg\) left a second-order linearisation error", NOT_REGENERATED,
-          "the plain EKF update before the iterated one (an earlier commit)"),
-        L(r"^the NEES rose to 8\.3 \(inside the bounds 3 % of the time\)", NOT_REGENERATED,
-          "the plain EKF update before the iterated one (an earlier commit)"),
-        L(r"^Table 4\.26 the NIS gate rejected every later update of a run that started 3 deg off",
-          NOT_REGENERATED, "the plain EKF update before the iterated one (an earlier commit)"),
         L(r"^\| BROAD 02 slow rotation B: inclination RMSE \| 0\.427 deg \(test bound 0\.71\)",
           CONFIG, "tests/test_readers.py's bound", numbers=r"0\.71", column=1),
         L(r"^\| BROAD 15 fast translation A \| 0\.461 deg \(test bound 0\.47\)", CONFIG,
@@ -1282,8 +1096,6 @@ def _plant() -> list[Listed]:
           "design_jsbsim_8 measures its value on Phase III)", numbers=r"9\.7615"),
         L(r"WGS84 Earth: its local gravity at 20,000 ft is", CONFIG, "the trim altitude",
           numbers=r"20,000"),
-        L(r"^2\.5 times its information bound there\)", NOT_REGENERATED,
-          "the retired MEKF with standard gravity on JSBSim (issue 19)"),
         L(r"the turns' default `duration` is their 100 s", CONFIG, turn),
         L(r"`F16_ALPHA_PER_G` = 5\.6 deg per g, measured:", CONFIG,
           "jsbsim_plant.F16_ALPHA_PER_G"),
@@ -1440,10 +1252,7 @@ def _array_rates() -> list[Listed]:
 def _air_turn_and_blocks() -> list[Listed]:
     E = partial(Listed, "docs/estimators.md")
     R = partial(Listed, "docs/reliability.md")
-    S = partial(Listed, "docs/study.md")
     air_turn = r"^The calm turn with air data \(measured, not asserted\)"
-    before = ("measured at the commit before the air-data Jacobian followed the turning "
-              "compensation (3f36cd5^): the code it measured is gone")
     mem = ("printed by python benchmarks/bench_memory.py --paths cli-hdf5 cli-ulog (10 M "
            "samples, minutes on 2 cores); not parsed by a claim")
     steps = ("the per-step VmRSS of the block-read CLI cases, measured once by the helper "
@@ -1457,7 +1266,6 @@ def _air_turn_and_blocks() -> list[Listed]:
         E(air_turn, NOT_COMPARED, "printed by python benchmarks/bench_air_turn.py (seed 21, 10 "
           "runs, about a minute); not parsed by a claim",
           numbers=r"3\.69|5\.12|18\.1|23\.9|0\.52|13\.8|22\.0"),
-        E(air_turn, NOT_REGENERATED, before, numbers=r"47\.9|58\.1|20\.6|39\.9"),
         E(air_turn, CONFIG, "the benchmark's segments of 20 s", numbers=r"20"),
         E(r"^forward filter in 8 of the 16 cases \(roll or pitch\), by up to 0\.72 deg",
           DEFINITION, "arithmetic on the GNSS-aiding table (claimed there)"),
@@ -1469,8 +1277,6 @@ def _air_turn_and_blocks() -> list[Listed]:
           "a cell of the GNSS-aiding table (claimed there)"),
         E(r"^longer learns it wrong \(built-in calm turn, smoothed pitch", DEFINITION,
           "a cell of the GNSS-aiding table (claimed there)", numbers=r"0\.58"),
-        E(r"^longer learns it wrong \(built-in calm turn, smoothed pitch", NOT_REGENERATED,
-          before, numbers=r"1\.02"),
         E(r"^\| \| air data \| 0\.47 \[0\.27-0\.62\] 0/10, conservative \(10 below\)",
           DEFINITION, "the count of the ten seeds below the band", numbers=r"10"),
         R(r"^`VmHWM`, started after its parent had held 527 MiB", NOT_REGENERATED,
@@ -1486,14 +1292,6 @@ def _air_turn_and_blocks() -> list[Listed]:
           "the table's range above, and the same in bytes", numbers=r"418|890|0\.44|0\.93|1"),
         R(r"^1 GB \(418-890 MiB: 0\.44-0\.93 x 10\^9 bytes\)", CONFIG,
           "LONG_LOG_SAMPLES, the CLI's limit of a log estimated in one go", numbers=r"2"),
-        R(r"^1db463e, measured in the same series, the two paths peaked at 1,153 and 1,222 MiB",
-          NOT_REGENERATED, "the read-whole paths at main 1db463e, before the block readers"),
-        R(r"^`SensorLog` alone 849 and 839 MiB\)", NOT_REGENERATED,
-          "the read-whole paths at main 1db463e, before the block readers"),
-        R(r"^\* \*\*Read whole, as before\*\* \(at main 1db463e the synthetic 10 M", CONFIG,
-          "the benchmark's log length", numbers=r"10"),
-        R(r"^1,153 and 1,222 MiB\):", NOT_REGENERATED,
-          "the read-whole paths at main 1db463e, before the block readers"),
         R(r"^held: the time base and the movement mask \(9 bytes a sample\)", DEFINITION,
           "the bytes of what is held: a float64 time and a bool mask"),
         R(r"^outside the movement phase is read whole for the noise estimate \(48 bytes",
@@ -1505,27 +1303,13 @@ def _air_turn_and_blocks() -> list[Listed]:
           "an int64 offset and a float64 time per sample"),
         R(r"^418 MiB \(`ru_maxrss` 536 MiB, the benchmark's own from writing the file\)",
           NOT_COMPARED, mem),
-        R(r"^case's 672 MiB, 48\.3 s \(at 82bb631 in the same series", NOT_COMPARED, mem,
+        R(r"^case's 672 MiB, 48\.3 s \(the wall times vary with the other jobs", NOT_COMPARED, mem,
           numbers=r"672|48\.3"),
-        R(r"^case's 672 MiB, 48\.3 s \(at 82bb631 in the same series", NOT_REGENERATED,
-          "the same benchmark at an earlier commit of the block readers (82bb631)",
-          numbers=r"679|22\.5|54\.6"),
-        R(r"^wall times vary with the other jobs; main 1db463e: 1,153 MiB", NOT_REGENERATED,
-          "the read-whole paths at main 1db463e, before the block readers"),
         R(r"^files, a process of its own\): 115 MiB before the log", NOT_REGENERATED, steps),
         R(r"^15 M messages\), 464 MiB with the log read", NOT_REGENERATED, steps),
         R(r"^the peak while it is read \(the time steps' median\), 672 MiB", NOT_REGENERATED,
           steps),
         R(r"^HDF5 case holds 254 MiB with the log read, 395 MiB", NOT_REGENERATED, steps),
-        S(r"^0\.92 / 1\.39, 0\.40 / 1\.31, 0\.51 / 1\.49; re-measured by",
-          NOT_REGENERATED, "the JSBSim row before the air-data start-up share (an earlier "
-          "commit)"),
-        S(r"^0\.01 deg, the others unchanged\); the earlier private MEKF gave 4\.3",
-          DEFINITION, "the change of the built-in calm cell, 0.63 / 1.54 -> 0.64 / 1.53 deg",
-          numbers=r"0\.01"),
-        S(r"^0\.01 deg, the others unchanged\); the earlier private MEKF gave 4\.3",
-          NOT_REGENERATED, "the retired private MEKF's figure (removed in issue 19)",
-          numbers=r"4\.3"),
         Listed("docs/scale.md", r"^by 0\.001\):", DEFINITION,
                "the change of one interval end, -0.041 -> -0.042"),
     ]
