@@ -24,7 +24,7 @@ import dualarc.readers_blocks as rb
 from dualarc.attitude import euler_to_quat, quat_conjugate, quat_multiply, quat_rotate
 from dualarc.cli import main
 from dualarc.commands import estimate as cmd
-from dualarc.estimators.filter import estimate
+from dualarc.estimators.filter import estimate, prepare
 from dualarc.sensors.blocks import BlockArray
 from dualarc.sensors.log import BlockSensorLog, SensorLog, SensorLogWarning
 
@@ -254,7 +254,12 @@ def test_a_sensor_log_refuses_block_fields_and_a_block_log_refuses_whole_use():
         SensorLog(time=t, gyro=gyro, accel=accel)
     log = BlockSensorLog(time=t, gyro=gyro, accel=accel)
     with pytest.raises(TypeError, match="read block by block"):
-        estimate(log)  # the one-shot filter needs the log whole
+        prepare(log)  # the one-shot filter's plan needs the log whole
+    # estimate(log) takes the chunked path (tests/test_long_log_api.py), which keeps no
+    # covariance history
+    with pytest.raises(ValueError, match="with a log read block by block the estimate is "
+                                         "written to files in chunks"):
+        estimate(log, covariance="full")
     for call in (lambda: log.save("x.npz"), lambda: log.to_csv("x.csv"), lambda: log.run(0)):
         with pytest.raises(TypeError, match="not held in memory"):
             call()

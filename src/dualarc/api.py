@@ -21,13 +21,15 @@ import numpy as np
 from . import frames as F
 from . import readers
 from .attitude import quat_conjugate, quat_multiply, quat_to_rotvec
+from .estimators import filter as filter_module
 from .estimators.attitude_estimate import AttitudeEstimate
-from .estimators.filter import default_models
+from .estimators.filter import default_models, estimate_mapped, is_long
 from .estimators.filter import estimate as filter_estimate
+from .estimators.mapped import MappedFolder, convert_blocks
 from .estimators.smoother import causal_note, smooth, smooth_limit
 from .estimators.streaming import StreamingFilter
 from .sensors.blocks import BlockArray
-from .sensors.log import CSV_COLUMNS, SensorLog
+from .sensors.log import CSV_COLUMNS, SensorLog, SensorLogWarning
 from .validation import as_array, choice, describe
 
 __all__ = ["DATAFRAME_COLUMNS", "Estimate", "Filter", "estimate", "log_in_body",
@@ -99,14 +101,35 @@ class Estimate(AttitudeEstimate):
         return quat_to_rotvec(quat_multiply(quat_conjugate(qh), qt))
 
 
-def read_log(path: str | Path, **kwargs: Any) -> SensorLog:
+def read_log(path: str | Path, *, blocks: bool = True, **kwargs: Any) -> SensorLog:
     """Read a sensor log of any supported format (.csv, .npz, BROAD .hdf5/.h5, PX4 .ulg,
     ArduPilot .bin, a ROS 2 bag's folder or its .db3/.mcap): :func:`dualarc.readers.read_log`
     (``kwargs`` go to the CSV reader: ``allow_missing``, ``unknown_columns``, ``metadata``,
     ``geometry``; or to the bag reader: ``topic``, ``velocity_topic``,
     ``magnetometer_topic``).  A CSV sidecar's ``"frame"`` key (e.g. ``"FLU"``) is kept in
     ``log.metadata`` and honoured by :func:`estimate`; the readers of BROAD, PX4, ArduPilot
-    and ROS logs return body FRD / NED themselves (``log.metadata['frames']``)."""
+    and ROS logs return body FRD / NED themselves (``log.metadata['frames']``).
+
+    A BROAD or PX4 log of more than
+    :data:`~dualarc.estimators.filter.LONG_LOG_SAMPLES` samples is read block by block, as
+    ``dualarc estimate`` reads it (``readers.read_log_in_blocks``): a
+    :class:`~dualarc.sensors.log.BlockSensorLog` whose fields are read from the file as they
+    are sliced, which :func:`estimate` estimates in chunks; a file that cannot be read so
+    is read whole, with a :class:`~dualarc.sensors.log.SensorLogWarning` saying why.
+    ``blocks=False`` reads every log whole."""
+    if not isinstance(blocks, bool):
+        raise TypeError(f"da.read_log: argument 'blocks' must be True or False; got "
+                        f"{blocks!r}")
+    p = Path(path)
+    if blocks and p.suffix.lower() in readers.BLOCK_FORMATS and p.is_file():
+        log, why = readers.read_log_in_blocks(
+            p, more_than=filter_module.LONG_LOG_SAMPLES)
+        if log is not None:
+            return log
+        if why:
+            import warnings
+
+            warnings.warn(why, SensorLogWarning, stacklevel=2)
     return readers.read_log(path, **kwargs)
 
 
@@ -198,28 +221,84 @@ def quaternion_sentence(label: Any, output_frame: str, order: str) -> str:
     return f"rotates {axes} sensor vectors into {output_frame}, {comp}"
 
 
-def _estimated(log: SensorLog, models: tuple[Any, ...], config: Any, smoother: bool
-               ) -> AttitudeEstimate:
-    """The smoothed estimate of ``log`` (or the causal one: ``smoother=False``, or a log too
-    long to smooth in memory, noted)."""
+def _estimated(log: SensorLog, models: tuple[Any, ...], config: Any, smoother: bool,
+               out_dir: Any, frames: tuple[Any, str, str, str]) -> Estimate:
+    """The smoothed estimate of ``log`` (body FRD) in ``frames`` (frame, its label, output
+    frame, order), or the causal one: ``smoother=False``, a log too long to smooth in memory
+    (noted), a long log or one given ``out_dir`` (in files: :func:`_in_files`)."""
     if not isinstance(smoother, bool):
         raise TypeError(f"da.estimate: argument 'smoother' must be True or False; got "
                         f"{smoother!r}")
-    total = log.n_runs * log.n_samples
     models = tuple(models) or default_models(log)
+    if out_dir is not None or is_long(log):
+        return _in_files(log, models, config, smoother, out_dir, frames)
+    total = log.n_runs * log.n_samples
     limit = smooth_limit(models)
     if smoother and total <= limit:
-        return smooth(log, *models, config=config)
-    est = filter_estimate(log, *models, config=config)
-    if smoother:
-        est.metadata.setdefault("notes", []).append(causal_note(total, limit))
-    return est
+        est = smooth(log, *models, config=config)
+    else:
+        est = filter_estimate(log, *models, config=config)
+        if smoother:
+            est.metadata.setdefault("notes", []).append(causal_note(total, limit))
+    return _in_frames(est, *frames)
+
+
+def _chunk_note(log: SensorLog, models: tuple[Any, ...], smoother: bool) -> str | None:
+    """What the chunked (causal) estimate of ``log`` says of the smoother: the existing
+    causal note for a log too long to smooth, else why it was not smoothed; None with
+    ``smoother=False``."""
+    if not smoother:
+        return None
+    total, limit = log.n_runs * log.n_samples, smooth_limit(models)
+    if total > limit:
+        return causal_note(total, limit)
+    why = ("read block by block" if getattr(log, "block_fields", False) else
+           f"more than LONG_LOG_SAMPLES = {filter_module.LONG_LOG_SAMPLES}")
+    return (f"causal estimate: the log ({total} samples, {why}) is estimated in chunks, which "
+            "the smoother does not do")
+
+
+def _in_files(log: SensorLog, models: tuple[Any, ...], config: Any, smoother: bool,
+              out_dir: Any, frames: tuple[Any, str, str, str]) -> Estimate:
+    """:func:`estimate` of a long log (:func:`~dualarc.estimators.filter.is_long`: more
+    than :data:`~dualarc.estimators.filter.LONG_LOG_SAMPLES` samples, or a
+    :class:`~dualarc.sensors.log.BlockSensorLog` that :func:`read_log` read block by block),
+    or of one given ``out_dir``: the causal estimate in chunks, in bounded memory
+    (:func:`~dualarc.estimators.filter.estimate_mapped`; with ``smoother=True``
+    ``metadata['notes']`` says it is causal), every array that of the causal estimate to the
+    last bit, as read-only memory maps of files in a private temporary folder removed once
+    they are mapped (:mod:`dualarc.estimators.mapped`), or in ``out_dir``, kept (a log that
+    would be smoothed needs ``smoother=False`` there); the quaternion in the asked frames
+    converted block by block into a file of its own (``output_quaternion.npy``) where they
+    are not the filter's."""
+    frame, label, output_frame, order = frames
+    total = log.n_runs * log.n_samples
+    if (out_dir is not None and smoother and total <= smooth_limit(models)
+            and not is_long(log)):
+        raise ValueError(f"argument 'out_dir': the smoothed estimate (the default for a log "
+                         f"of up to {smooth_limit(models)} samples with these models; this "
+                         f"one has {total}) is held in memory, not written to files; pass "
+                         "smoother=False for the causal estimate written to out_dir")
+    note = _chunk_note(log, models, smoother)
+    with MappedFolder(out_dir) as folder:
+        est = estimate_mapped(log, folder, *models, config=config)
+        if note:
+            est.metadata["notes"].append(note)
+        q = est.quaternion
+        if not (F.is_identity(F.sensor_to_body(frame)) and output_frame == "NED"
+                and order == "wxyz"):
+            convert_blocks(folder.path / "quaternion.npy", folder.path /
+                           "output_quaternion.npy", lambda x: F.quaternion_to_frames(
+                               x, frame, output_frame, order))
+            q = folder.map("output_quaternion")
+        return folder.own(_in_frames(est, frame, label, output_frame, order, q=q))
 
 
 def estimate(gyr: Any, acc: Any = None, *, rate_hz: float | None = None, frame: Any = None,
              mag: Any = None, time: Any = None, output_frame: str = "NED",
              quaternion_order: str = "wxyz", models: tuple[Any, ...] = (),
-             config: Any = None, smoother: bool = True, **log_fields: Any) -> Estimate:
+             config: Any = None, smoother: bool = True, out_dir: Any = None,
+             **log_fields: Any) -> Estimate:
     """Estimate attitude and gyro bias with the composable filter
     (:func:`dualarc.estimators.filter.estimate`).
 
@@ -258,6 +337,9 @@ def estimate(gyr: Any, acc: Any = None, *, rate_hz: float | None = None, frame: 
     estimated causally, and ``est.metadata['notes']`` says so); ``smoother=False``: the
     forward (causal) filter alone.
 
+    A long log is estimated causally in chunks, its arrays memory-mapped (:func:`_in_files`;
+    ``out_dir``: a folder to keep their files in).
+
     Returns an :class:`Estimate` (batch first: ``est.quaternion[0]`` is (N, 4)), with
     ``est.to_dataframe()`` and ``est.quaternion_in(frame, order)``.
 
@@ -270,8 +352,8 @@ def estimate(gyr: Any, acc: Any = None, *, rate_hz: float | None = None, frame: 
     label = F.frame_label(frame)
     output_frame = choice("output_frame", output_frame, tuple(F.NAV_FRAMES))
     order = choice("quaternion_order", quaternion_order, F.QUATERNION_ORDERS)
-    est = _estimated(log_in_body(log, frame), models, config, smoother)
-    return _in_frames(est, frame, label, output_frame, order)
+    return _estimated(log_in_body(log, frame), models, config, smoother, out_dir,
+                      (frame, label, output_frame, order))
 
 
 def _input_log(gyr: Any, acc: Any, rate_hz: float | None, mag: Any, time: Any,
@@ -300,10 +382,12 @@ def _input_log(gyr: Any, acc: Any, rate_hz: float | None, mag: Any, time: Any,
 
 
 def _in_frames(est: AttitudeEstimate, frame: Any, label: str, output_frame: str,
-               order: str) -> Estimate:
+               order: str, q: np.ndarray | None = None) -> Estimate:
     """The body-frame estimate ``est`` as an :class:`Estimate` whose quaternion rotates
-    ``frame`` sensor vectors into ``output_frame``, its components in ``order``."""
-    q = F.quaternion_to_frames(est.quaternion, frame, output_frame, order)
+    ``frame`` sensor vectors into ``output_frame``, its components in ``order`` (``q``: that
+    quaternion, converted already)."""
+    if q is None:
+        q = F.quaternion_to_frames(est.quaternion, frame, output_frame, order)
     meta = {**est.metadata, "frame": label, "output_frame": output_frame,
             "quaternion_order": order,
             "quaternion": quaternion_sentence(label, output_frame, order)}

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from ..estimators.filter import LONG_LOG_SAMPLES as FILTER_LONG_LOG_SAMPLES
 from ..estimators.smoother import SMOOTH_MAX_SAMPLES, causal_note, smooth_limit
 from ..kernels import JOBS, compile_progress
 from ..outputs import Staging, check_out
@@ -57,8 +58,11 @@ GYRO_NOISE_MAX = 1.0
 ACCEL_NOISE_MAX = 10.0
 
 #: Above this many samples (all runs together) `dualarc estimate` runs the filter chunk by
-#: chunk into .npy files (bounded memory: estimate_to_disk) instead of one .npz.
-LONG_LOG_SAMPLES = 2_000_000
+#: chunk into .npy files (bounded memory: estimate_to_disk) instead of one .npz, and reads a
+#: BROAD or PX4 log block by block: the API's limit,
+#: :data:`dualarc.estimators.filter.LONG_LOG_SAMPLES` (2,000,000), where ``filter.estimate``
+#: and ``dualarc.estimate`` return a memory-mapped result.
+LONG_LOG_SAMPLES = FILTER_LONG_LOG_SAMPLES
 #: The reference metrics of a long log are computed on at most this many samples per run.
 LONG_LOG_METRIC_SAMPLES = 1_000_000
 #: Samples per chunk of a long log's estimate (None: estimate_to_disk's default, CHUNK).

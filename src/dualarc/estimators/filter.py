@@ -40,6 +40,7 @@ from . import filter_core as L
 from . import filter_kernel as K
 from .attitude_estimate import AttitudeEstimate
 from .chi2 import chi2
+from .mapped import MappedFolder
 from .metrics import by_sample_blocks
 from .models import (
     AirData,
@@ -59,6 +60,7 @@ from .models.turn import F_TURN
 
 __all__ = [
     "GYRO_SAMPLE_CONVENTIONS",
+    "LONG_LOG_SAMPLES",
     "AttitudeFilter",
     "FilterConfig",
     "FilterPlan",
@@ -66,8 +68,10 @@ __all__ = [
     "default_models",
     "estimate",
     "estimate_arrays",
+    "estimate_mapped",
     "estimate_to_disk",
     "health_record",
+    "is_long",
     "kernel_columns",
     "load_every_kth",
     "loop_outputs",
@@ -1096,9 +1100,30 @@ def run_loop(plan: FilterPlan, outputs: LoopOutputs) -> np.ndarray:
                         outputs.covariance.shape[-1] == 1, outputs.arrays())
 
 
+#: Samples per chunk of :func:`estimate_to_disk` (65,536: some 30 MB of inputs and outputs
+#: per chunk, as fast as 262,144, which held 105 MB; ``docs/reliability.md``).
+CHUNK = 1 << 16
+
+
+#: Above this many samples (all runs together) :func:`estimate` runs the filter chunk by
+#: chunk into files and returns its result memory-mapped (:func:`estimate_mapped`), and
+#: ``dualarc estimate`` writes its chunked ``.npy`` files (the command's own
+#: ``LONG_LOG_SAMPLES`` is this value); ``dualarc.read_log`` reads a longer BROAD or PX4 log
+#: block by block.  A test may lower it to take the long-log path on a short log.
+LONG_LOG_SAMPLES = 2_000_000
+
+
+def is_long(log: Any) -> bool:
+    """Whether :func:`estimate` maps its result for ``log``: more than
+    :data:`LONG_LOG_SAMPLES` samples in all its runs, or a log read block by block
+    (:class:`~dualarc.sensors.log.BlockSensorLog`, which only the chunked path reads)."""
+    b, n = np.shape(log.gyro)[:2]
+    return bool(getattr(log, "block_fields", False)) or b * n > LONG_LOG_SAMPLES
+
+
 def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = None,
              initial=None, initial_bias=None, covariance: str = "diag",
-             innovations: bool = False) -> AttitudeEstimate:
+             innovations: bool = False, out_dir: Any = None) -> AttitudeEstimate:
     """Run the filter over every run of ``log`` (a :class:`~dualarc.sensors.log.SensorLog`).
 
     ``models``: measurement models (default :func:`default_models`: every aiding source the log
@@ -1110,8 +1135,30 @@ def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = 
     :data:`.filter_kernel.N_INNOV`; each model's slots, e.g. ``models.gravity.I_GRAV``); by
     default only the NIS (B, N, :data:`.filter_kernel.N_NIS`) is kept.
     The result's ``metadata['health']`` is :func:`health_record`.
+
+    A long log (:func:`is_long`: more than :data:`LONG_LOG_SAMPLES` samples, or one read block
+    by block) is estimated in chunks (:func:`estimate_mapped`): the same result, every array
+    the same to the last bit, its per-sample arrays read-only memory maps of files in a
+    private temporary folder that is removed once they are mapped
+    (:mod:`.mapped`; ``metadata['notes']`` says so).  ``out_dir`` (a folder, created): the
+    files are written there and kept, for any log.  A long log held in memory with
+    ``covariance="full"`` or ``innovations=True`` is estimated in memory, as asked (those are
+    not written to files); with ``out_dir`` or a log read block by block they are refused.
     """
     covariance = choice("covariance", covariance, ("full", "diag"))
+    mapped = out_dir is not None or is_long(log)
+    if mapped and (covariance == "full" or innovations):
+        if out_dir is not None or getattr(log, "block_fields", False):
+            what = "out_dir" if out_dir is not None else "a log read block by block"
+            raise ValueError(f"argument 'covariance'/'innovations': with {what} the estimate "
+                             "is written to files in chunks, which keep the sigmas and the "
+                             "NIS only: pass covariance='diag' and innovations=False; got "
+                             f"covariance={covariance!r}, innovations={innovations!r}")
+        mapped = False
+    if mapped:
+        with MappedFolder(out_dir) as folder:
+            return folder.own(estimate_mapped(log, folder, *models, config=config,
+                                              initial=initial, initial_bias=initial_bias))
     plan = prepare(log, *models, config=config, initial=initial, initial_bias=initial_bias)
     outs = loop_outputs(plan, covariance, innovations)
     status = run_loop(plan, outs)
@@ -1122,6 +1169,41 @@ def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = 
                    inputs=replace(plan.inputs, gyro=np.empty((0, 0, 3)),
                                   f=np.empty((0, 0, 3)), columns={}))
     return estimate_of(plan, outs, status, covariance, innovations)
+
+
+def estimate_mapped(log: Any, folder: MappedFolder, *models: MeasurementModel,
+                    config: FilterConfig | None = None, initial=None, initial_bias=None,
+                    chunk: int = CHUNK) -> AttitudeEstimate:
+    """:func:`estimate` of ``log`` in chunks (:func:`estimate_to_disk` with
+    ``dtypes="full"``) into ``folder`` (a :class:`~.mapped.MappedFolder`, which removes or
+    keeps the files when it is left), returned as the :class:`AttitudeEstimate` that
+    :func:`estimate` gives (``covariance="diag"``): the same fields and values, its
+    per-sample arrays (``quaternion``, ``euler``, ``bias``, ``velocity``, ``std``, ``nis``,
+    ``flags``, ``metadata['accel_bias']``) read-only memory maps of the files, ``time`` the
+    log's own; ``metadata['notes']`` says where they are mapped from.  The health record's
+    mean NIS are sums taken chunk by chunk (the same to about 1e-15 relative, not to the
+    bit)."""
+    try:
+        run = _estimate_files(log, folder.path, tuple(models), config, initial, initial_bias,
+                              chunk, "full")
+    except FileExistsError as exc:  # the user's out_dir
+        raise FileExistsError(str(exc).replace("argument 'folder'", "argument 'out_dir'")
+                              ) from None
+    meta, n = run.meta, run.meta["n_states"]
+    arrays = {name[: -len(".npy")]: folder.map(name[: -len(".npy")]) for name in meta["files"]}
+    md: dict[str, Any] = {
+        "estimator": "dualarc.estimators.filter",
+        "models": meta["models"], "config": _config_record(run.config),
+        "gravity_m_s2": meta["gravity_m_s2"], "gyro_sample": meta["gyro_sample"],
+        "n_states": n, "heading_from": meta["heading_from"],
+        "notes": [*meta["notes"], folder.note()], "failed_runs": meta["failed_runs"],
+        "accel_bias": arrays.get("accel_bias"), "health": meta["health"],
+    }
+    return AttitudeEstimate(
+        time=run.time, quaternion=arrays["quaternion"], euler=arrays["euler"],
+        bias=arrays["bias"], velocity=arrays.get("velocity"), covariance=None,
+        std=arrays["std"], innovations=None, nis=arrays["nis"], flags=arrays["flags"],
+        status=run.status, label=meta["label"], metadata=md, truth_fed=run.truth_fed)
 
 
 def run(plan: FilterPlan, *, covariance: str = "diag",
@@ -1156,8 +1238,7 @@ def estimate_of(plan: FilterPlan, outs: LoopOutputs, status: np.ndarray, covaria
     meta: dict[str, Any] = {
         "estimator": "dualarc.estimators.filter",
         "models": [type(m).__name__ for m in plan.models],
-        "config": {k: (list(v) if isinstance(v, tuple) else v)
-                   for k, v in config.__dict__.items()},
+        "config": _config_record(config),
         "gravity_m_s2": inputs.gravity,
         "gyro_sample": _gyro_sample(plan.log, config),
         "n_states": n,
@@ -1177,6 +1258,11 @@ def estimate_of(plan: FilterPlan, outs: LoopOutputs, status: np.ndarray, covaria
                                    disagreeing=_reference_warnings(
                                        q_out, getattr(plan.log, "reference_quaternion", None)))
     return est
+
+
+def _config_record(config: FilterConfig) -> dict[str, Any]:
+    """A configuration as the result's ``metadata['config']`` records it."""
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in config.__dict__.items()}
 
 
 def euler_of(q: np.ndarray, block: int = 1 << 16) -> np.ndarray:
@@ -1214,11 +1300,6 @@ def _run_threads(x0, P0, n, cfg, dt, gyro, f, columns, diag_only, outs) -> np.nd
     with ThreadPoolExecutor(max_workers=workers) as pool:
         parts = list(pool.map(call, edges[:-1], edges[1:]))
     return np.concatenate(parts)
-
-
-#: Samples per chunk of :func:`estimate_to_disk` (65,536: some 30 MB of inputs and outputs
-#: per chunk, as fast as 262,144, which held 105 MB; ``docs/reliability.md``).
-CHUNK = 1 << 16
 
 
 class _Slicer:
@@ -1327,10 +1408,29 @@ _DISK_FILES = {"quaternion": (np.float64, 4), "euler": (np.float64, 3),
 """The files :func:`estimate_to_disk` writes: name -> (dtype, width); a width of None is the
 number of states, 0 a (B, N) file."""
 
+#: What :func:`estimate_to_disk` writes with ``dtypes="full"`` (the dtypes of
+#: :func:`estimate`'s result): float64 sigmas and NIS, int64 flags, and the INS's velocity (9
+#: or more states) and accelerometer bias (12).
+_FULL_FILES = {**_DISK_FILES, "std": (np.float64, None), "nis": (np.float64, K.N_NIS),
+               "flags": (np.int64, 0)}
+DISK_DTYPES = ("compact", "full")
+
+
+def _disk_files(dtypes: str, n: int) -> dict[str, tuple[Any, Any]]:
+    """The files of :func:`estimate_to_disk` for ``dtypes`` and ``n`` states."""
+    if dtypes == "compact":
+        return dict(_DISK_FILES)
+    files = dict(_FULL_FILES)
+    if n >= 9:
+        files["velocity"] = (np.float64, 3)
+    if n >= 12:
+        files["accel_bias"] = (np.float64, 3)
+    return files
+
 
 def _checked_chunk(folder: Any, chunk: Any) -> int:
     """``chunk`` as an int, after refusing a ``folder`` that holds estimate files already."""
-    if any((folder / f"{k}.npy").exists() for k in _DISK_FILES):
+    if any((folder / f"{k}.npy").exists() for k in (*_DISK_FILES, "velocity", "accel_bias")):
         raise FileExistsError(f"argument 'folder': {folder} already holds estimate files; "
                               "choose an empty folder")
     if isinstance(chunk, bool) or not (isinstance(chunk, (int, np.integer)) and chunk >= 1):
@@ -1338,12 +1438,13 @@ def _checked_chunk(folder: Any, chunk: Any) -> int:
     return int(chunk)
 
 
-def _open_estimate_files(folder: Any, b: int, n_s: int, n: int) -> dict[str, tuple[Any, Any]]:
-    """``folder`` created and one ``.npy`` file per :data:`_DISK_FILES` opened with its header
-    written: name -> (open file, dtype); the caller closes them."""
+def _open_estimate_files(folder: Any, b: int, n_s: int, n: int, files: dict
+                         ) -> dict[str, tuple[Any, Any]]:
+    """``folder`` created and one ``.npy`` file per entry of ``files`` (:func:`_disk_files`)
+    opened with its header written: name -> (open file, dtype); the caller closes them."""
     folder.mkdir(parents=True, exist_ok=True)
     handles = {}
-    for name, (dtype, width) in _DISK_FILES.items():
+    for name, (dtype, width) in files.items():
         shape = (b, n_s) if width == 0 else (b, n_s, n if width is None else width)
         fh = open(folder / f"{name}.npy", "wb")  # closed by the caller
         np.lib.format.write_array_header_1_0(fh, {"descr": np.lib.format.dtype_to_descr(
@@ -1384,21 +1485,23 @@ def _chunk_inputs(sl: _Slicer, r: int, s0: int, s1: int, carries: list):
 def _run_chunk(inputs: KernelInputs, x: np.ndarray, P: np.ndarray, t: np.ndarray, s0: int,
                s1: int, buf: _ChunkBuffers, ws: Any):
     """The filter over samples ``s0:s1`` of one run (``x`` and ``P`` carried in place).
-    Returns the kernel's status and the views (quaternion, bias, P, nis, flags) of ``buf``,
-    the flags with the inputs' faults."""
+    Returns the kernel's status and the views of ``buf`` by name (quaternion, bias, velocity,
+    accel_bias, P, nis, flags), the flags with the inputs' faults."""
     m = s1 - s0
     columns = kernel_columns(inputs)
     dt = np.diff(t[max(0, s0 - 1) : s1])
     if s0 == 0:
         dt = np.concatenate([[0.0], dt])
-    q_out, b_out, P_out = buf.q[:, :m], buf.b[:, :m], buf.P[:, :m]
-    nis, fl = buf.nis[:, :m], buf.fl[:, :m]
-    fl[...] = 0
+    out = {"quaternion": buf.q[:, :m], "bias": buf.b[:, :m], "velocity": buf.v[:, :m],
+           "accel_bias": buf.ba[:, :m], "P": buf.P[:, :m], "nis": buf.nis[:, :m],
+           "flags": buf.fl[:, :m]}
+    out["flags"][...] = 0
     st = K.run_batch(x, P, buf.n, inputs.cfg, dt, inputs.gyro, inputs.f,
-                     *columns.runs(slice(None)), True, q_out, b_out, buf.v[:, :m],
-                     buf.ba[:, :m], P_out, np.empty((1, 0, K.N_INNOV)), nis, fl, ws)
-    fl |= inputs.faults
-    return st, (q_out, b_out, P_out, nis, fl)
+                     *columns.runs(slice(None)), True, out["quaternion"], out["bias"],
+                     out["velocity"], out["accel_bias"], out["P"], np.empty((1, 0, K.N_INNOV)),
+                     out["nis"], out["flags"], ws)
+    out["flags"] |= inputs.faults
+    return st, out
 
 
 def _add_nis(nis_sum: dict, r: int, nis: np.ndarray, fl: np.ndarray) -> None:
@@ -1410,15 +1513,16 @@ def _add_nis(nis_sum: dict, r: int, nis: np.ndarray, fl: np.ndarray) -> None:
         nis_sum[(r, slot)] = (s_ + float(v[sel].sum()), c_ + int(sel.sum()))
 
 
-def _write_chunk(handles: dict, outputs: tuple) -> None:
-    """Append one chunk's outputs to their files."""
-    q_out, b_out, P_out, nis, fl = outputs
-    for name, arr in (("quaternion", q_out),
-                      ("euler", quat_to_euler(q_out, unit=True)),
-                      ("bias", b_out),
-                      ("std", np.sqrt(np.maximum(P_out[..., 0], 0.0))),
-                      ("nis", nis), ("flags", fl)):
-        fh, dtype = handles[name]
+def _write_chunk(handles: dict, outputs: dict) -> None:
+    """Append one chunk's outputs to the files of ``handles`` (the sigmas from the variances,
+    the Euler angles from the quaternions, as :func:`estimate` takes them)."""
+    for name, (fh, dtype) in handles.items():
+        if name == "euler":
+            arr = quat_to_euler(outputs["quaternion"], unit=True)
+        elif name == "std":
+            arr = np.sqrt(np.maximum(outputs["P"][..., 0], 0.0))
+        else:
+            arr = outputs[name]
         fh.write(np.ascontiguousarray(arr, dtype=dtype).tobytes())
 
 
@@ -1446,8 +1550,8 @@ def _filter_to_files(sl: _Slicer, x0: np.ndarray, P0: np.ndarray, n: int, chunk:
             del inputs  # before the next chunk's inputs are prepared
             if status[r] < 0 and st[0] >= 0:
                 status[r] = st[0] + s0
-            flags_all[r, s0:s1] = outputs[-1][0]
-            _add_nis(nis_sum, r, outputs[3], outputs[-1])
+            flags_all[r, s0:s1] = outputs["flags"][0]
+            _add_nis(nis_sum, r, outputs["nis"], outputs["flags"])
             _write_chunk(handles, outputs)
             s0 = s1
     return status, flags_all, nis_sum
@@ -1484,7 +1588,7 @@ def _disk_proxy(t: np.ndarray, head: KernelInputs, n: int, flags: np.ndarray,
 
 def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                      config: FilterConfig | None = None, initial=None, initial_bias=None,
-                     chunk: int = CHUNK) -> dict[str, Any]:
+                     chunk: int = CHUNK, dtypes: str = "compact") -> dict[str, Any]:
     """:func:`estimate` for a log too long to keep in memory whole: the models prepare their
     per-sample inputs and the filter runs ``chunk`` samples at a time, run by run, every causal
     state carried across (the models' low-passes and detectors, the filter's state: the same
@@ -1492,7 +1596,10 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     (created; one that holds them already is refused): ``quaternion`` (B, N, 4), ``euler``
     (B, N, 3, rad), ``bias`` (B, N, 3), ``std`` (B, N, n, float32), ``nis`` (B, N,
     :data:`.filter_kernel.N_NIS`, float32) and ``flags`` (B, N, uint32: the flag bits reach
-    2**31).  No covariance history is kept (``std`` only).
+    2**31).  No covariance history is kept (``std`` only).  ``dtypes="full"`` writes the
+    dtypes of :func:`estimate`'s result instead (``std`` and ``nis`` float64, ``flags``
+    int64) and, for the INS, ``velocity`` (B, N, 3; 9 or more states) and ``accel_bias``
+    (B, N, 3; 12 states): what :func:`estimate` maps for a long log.
 
     Memory beyond the log itself: one chunk of inputs and outputs (about 450 bytes per
     sample of ``chunk``: 30 MB at the default), the flags (4 bytes per sample) and, before the
@@ -1511,9 +1618,31 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
 
     Returns the metadata :func:`estimate` puts on its result (label, models, health, ...); the
     arrays open with ``numpy.load(path, mmap_mode='r')``."""
+    return _estimate_files(log, folder, models, config, initial, initial_bias, chunk,
+                           dtypes).meta
+
+
+@dataclass(frozen=True)
+class _DiskRun:
+    """What :func:`_estimate_files` leaves: the metadata of :func:`estimate_to_disk`, the
+    status (B,), the time (N,), the checked configuration, whether the truth fed it."""
+
+    meta: dict[str, Any]
+    status: np.ndarray
+    time: np.ndarray
+    config: FilterConfig
+    truth_fed: bool
+
+
+def _estimate_files(log: Any, folder: Any, models: tuple[MeasurementModel, ...],
+                    config: FilterConfig | None, initial: Any, initial_bias: Any, chunk: Any,
+                    dtypes: str) -> _DiskRun:
+    """:func:`estimate_to_disk`; returns its metadata with the status, time, configuration
+    and provenance of the run."""
     from pathlib import Path
 
     folder = Path(folder)
+    dtypes = choice("dtypes", dtypes, DISK_DTYPES)
     chunk = _checked_chunk(folder, chunk)
     _check_length(log)
     config = checked_config(config, log)
@@ -1524,23 +1653,27 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     head, x0, P0, heading_from = _disk_start(log, sl, config, tuple(models), initial,
                                              initial_bias, chunk)
     n = head.n_states
-    handles = _open_estimate_files(folder, b, n_s, n)
+    files = _disk_files(dtypes, n)
+    handles = _open_estimate_files(folder, b, n_s, n, files)
     try:
         status, flags_all, nis_sum = _filter_to_files(sl, x0, P0, n, chunk, handles)
     finally:
         for fh, _ in handles.values():
             fh.close()
     proxy = _disk_proxy(t, head, n, flags_all, status)
-    return {
+    warnings = [*head.warnings, *aircraft_suggestion(tuple(models), flags_all, sl.dt)]
+    meta = {
         "estimator": "dualarc.estimators.filter (chunked, to disk)",
-        "label": proxy.label, "folder": str(folder), "files": [f"{k}.npy" for k in _DISK_FILES],
+        "label": proxy.label, "folder": str(folder), "files": [f"{k}.npy" for k in files],
         "models": [type(m).__name__ for m in models], "gravity_m_s2": sl.g,
         "gyro_sample": _gyro_sample(log, config), "n_states": n, "heading_from": heading_from,
         "notes": head.notes, "chunk": chunk,
         "failed_runs": [int(i) for i in np.flatnonzero(status >= 0)],
-        "health": health_record(proxy, sl.dt, nis_sums=nis_sum, warnings=head.warnings,
+        "health": health_record(proxy, sl.dt, nis_sums=nis_sum, warnings=warnings,
                                 disagreeing=_reference_warnings_on_disk(folder, log, n_s)),
     }
+    return _DiskRun(meta=meta, status=status, time=t, config=config,
+                    truth_fed=head.truth_fed)
 
 
 def estimate_arrays(gyro, accel, *models: MeasurementModel, rate_hz: float | None = None,

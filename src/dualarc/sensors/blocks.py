@@ -75,7 +75,8 @@ class BlockArray:
     def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
         raise TypeError(f"{self.what} of a log read block by block ({self.shape} float64) is "
                         "not held in memory and is not converted whole: index it (x[:, s0:s1]) "
-                        "block by block, or read the log into memory with dualarc.read_log")
+                        "block by block, or read the log into memory with "
+                        "dualarc.read_log(path, blocks=False)")
 
     def map(self, fn: Callable[[np.ndarray], np.ndarray], what: str | None = None
             ) -> BlockArray:

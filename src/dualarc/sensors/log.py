@@ -1367,17 +1367,18 @@ class BlockSensorLog(SensorLog):
     (``dualarc.readers.read_log_in_blocks``).  It is checked as a SensorLog is (every check,
     block by block: infinite and NaN values, partly NaN rows, unit reference quaternions, the
     units and plausibility), and read by what reads a log slice by slice
-    (``dualarc.estimators.filter.estimate_to_disk``, the metrics of a chunked estimate).
-    What needs its fields whole refuses it with a ``TypeError``: the one-shot ``estimate``
-    and the smoother (``np.asarray`` of a field), and :meth:`run`, :meth:`save`,
-    :meth:`to_csv`, :meth:`to_dataframe` here."""
+    (``dualarc.estimators.filter.estimate_to_disk``, the metrics of a chunked estimate;
+    ``filter.estimate`` and ``dualarc.estimate`` take that chunked path for it).  What needs
+    its fields whole refuses it with a ``TypeError``: the filter's in-memory plan
+    (``filter.prepare``) and the smoother (``np.asarray`` of a field), and :meth:`run`,
+    :meth:`save`, :meth:`to_csv`, :meth:`to_dataframe` here."""
 
     block_fields: ClassVar[bool] = True
 
     def _whole(self, what: str) -> TypeError:
         return TypeError(f"BlockSensorLog.{what}: the log ({self.n_samples} samples) is read "
                          "from its file block by block and not held in memory; read it with "
-                         "dualarc.read_log for that")
+                         "dualarc.read_log(path, blocks=False) for that")
 
     def run(self, index: int) -> SensorLog:
         raise self._whole("run")
