@@ -69,16 +69,16 @@ def long_log():
                                  metadata=meta, **air)
 
 
-def _close(a, b, path="health"):
+def health_close(a, b, path="health"):
     """The health records agree (sums of the NIS in another order: to 1e-12)."""
     if isinstance(a, dict):
         assert set(a) == set(b), path
         for k in a:
-            _close(a[k], b[k], f"{path}.{k}")
+            health_close(a[k], b[k], f"{path}.{k}")
     elif isinstance(a, list):
         assert len(a) == len(b), path
         for i, (x, y) in enumerate(zip(a, b, strict=True)):
-            _close(x, y, f"{path}[{i}]")
+            health_close(x, y, f"{path}[{i}]")
     elif isinstance(a, float):
         assert a == pytest.approx(b, rel=1e-12, abs=1e-12), path
     else:
@@ -94,7 +94,7 @@ def _same(est, folder, meta):
     np.testing.assert_array_equal(out["std"], est.std.astype(np.float32))
     np.testing.assert_array_equal(out["nis"], est.nis.astype(np.float32))
     np.testing.assert_array_equal(out["flags"], est.flags.astype(np.uint32))
-    _close(meta["health"], est.metadata["health"])
+    health_close(meta["health"], est.metadata["health"])
     assert meta["label"] == est.label
     assert meta["heading_from"] == est.metadata["heading_from"]
     return out["flags"][0]
