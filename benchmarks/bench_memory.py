@@ -1,8 +1,8 @@
 """Peak resident memory of a long log per path (issue 21): ``dualarc estimate`` on an NPZ,
 a CSV, a BROAD-style HDF5 file and a PX4 ULog file, and the API (``estimate_to_disk``, the
-one-shot ``estimate`` whose result is held in memory, and ``dualarc.estimate`` on arrays with
-its default, smoothed up to ``SMOOTH_MAX_SAMPLES``), 10 million samples each by default, each
-in a fresh process.
+one-shot ``estimate``, memory-mapped above ``LONG_LOG_SAMPLES``, and ``dualarc.estimate`` on
+arrays with its default, smoothed up to ``SMOOTH_MAX_SAMPLES``, and with z-up axes asked for
+in ENU), 10 million samples each by default, each in a fresh process.
 
 Run on demand (not a unit test; minutes per case, one process at a time)::
 
@@ -52,7 +52,8 @@ sys.path.insert(0, str(HERE))
 from bench_long_log import BLOCK, RATE  # noqa: E402
 
 META = {"gyro_noise_std": 0.003, "accel_noise_std": 0.03, "source": "bench_memory"}
-PATHS = ("cli-npz", "cli-csv", "cli-hdf5", "cli-ulog", "api", "api-estimate", "api-top")
+PATHS = ("cli-npz", "cli-csv", "cli-hdf5", "cli-ulog", "api", "api-estimate", "api-top",
+         "api-top-flu")
 
 
 def _npy_header(dtype: np.dtype, shape: tuple[int, ...]) -> bytes:
@@ -195,22 +196,38 @@ def _status_mb(field: str) -> float:
 def api_child(npy: Path, out: Path, mode: str) -> dict:
     """The API path in this (fresh) process: load the ``.npy`` log into memory, build the
     ``SensorLog``, then ``estimate_to_disk`` (``mode`` "disk") or the one-shot ``estimate``
-    ("memory": the whole result in memory) with the default models; or ("top") hand the
-    arrays to ``dualarc.estimate`` with its defaults."""
+    ("memory": above ``LONG_LOG_SAMPLES`` its result memory-mapped from files in a temporary
+    folder) with the default models; or ("top") hand the arrays to ``dualarc.estimate`` with
+    its defaults, or ("top-flu") as z-up FLU axes, its quaternion asked for in ENU, scalar
+    last (the arrays negated in place on y and z first).  The row says what the inputs take
+    (``inputs_mb``: their bytes; ``rss_inputs_mib``: ``VmRSS`` once they are loaded, before
+    the estimate) and what the result maps (``result_mib``)."""
     from dualarc.estimators.filter import estimate, estimate_to_disk
     from dualarc.sensors.log import SensorLog
 
-    if mode == "top":  # dualarc.estimate(gyr, acc, rate_hz=...): arrays in, the default
-        import dualarc  # (smoothed up to SMOOTH_MAX_SAMPLES samples, else causal)
+    if mode.startswith("top"):  # dualarc.estimate(gyr, acc, rate_hz=...): arrays in, the
+        import dualarc  # default (smoothed up to SMOOTH_MAX_SAMPLES samples, else causal)
 
         g, a = np.load(npy / "gyro.npy"), np.load(npy / "accel.npy")
+        kw: dict = {}
+        if mode == "top-flu":
+            g[:, 1:] *= -1.0
+            a[:, 1:] *= -1.0
+            kw = {"frame": "FLU", "output_frame": "ENU", "quaternion_order": "xyzw"}
+        inputs, rss = g.nbytes + a.nbytes, _status_mb("VmRSS")
         t0 = time.perf_counter()
-        est = dualarc.estimate(g, a, rate_hz=RATE, metadata=dict(META))
+        est = dualarc.estimate(g, a, rate_hz=RATE, metadata=dict(META), **kw)
+        arrays = (est.quaternion, est.body_quaternion, est.euler, est.bias, est.std, est.nis,
+                  est.flags)
         return {"samples": g.shape[0], "wall_s": round(time.perf_counter() - t0, 1),
                 "verdict": est.metadata["health"]["verdict"], "label": est.label,
+                "inputs_mb": round(inputs / 1e6), "rss_inputs_mib": round(rss),
+                "result_mib": round(sum({id(x): x.nbytes for x in arrays}.values()) / 2**20),
+                "mapped": isinstance(est.quaternion, np.memmap),
                 "vm_hwm_mb": round(_status_mb("VmHWM"), 1)}
     log = SensorLog(time=np.load(npy / "time.npy"), gyro=np.load(npy / "gyro.npy")[None],
                     accel=np.load(npy / "accel.npy")[None], metadata=dict(META))
+    rss = _status_mb("VmRSS")
     t0 = time.perf_counter()
     if mode == "disk":
         verdict = estimate_to_disk(log, out)["health"]["verdict"]
@@ -220,9 +237,11 @@ def api_child(npy: Path, out: Path, mode: str) -> dict:
         result = sum(a.nbytes for a in (est.quaternion, est.euler, est.bias, est.std, est.nis,
                                         est.flags))
     row = {"samples": log.n_samples, "wall_s": round(time.perf_counter() - t0, 1),
-           "verdict": verdict, "vm_hwm_mb": round(_status_mb("VmHWM"), 1)}
+           "verdict": verdict, "rss_inputs_mib": round(rss),
+           "vm_hwm_mb": round(_status_mb("VmHWM"), 1)}
     if mode != "disk":
         row["result_mib"] = round(result / 2**20)
+        row["mapped"] = isinstance(est.quaternion, np.memmap)
     return row
 
 
@@ -247,8 +266,12 @@ def measure(cmd: list[str], env: dict[str, str], log: Path
 
 #: Each API path: its mode in :func:`api_child` and what it is.
 API_MODES = {"api": ("disk", "API filter.estimate_to_disk"),
-             "api-estimate": ("memory", "API filter.estimate (the result in memory)"),
-             "api-top": ("top", "API dualarc.estimate(gyr, acc, rate_hz=100), its default")}
+             "api-estimate": ("memory", "API filter.estimate (memory-mapped above "
+                                        "LONG_LOG_SAMPLES)"),
+             "api-top": ("top", "API dualarc.estimate(gyr, acc, rate_hz=100), its default"),
+             "api-top-flu": ("top-flu", "API dualarc.estimate(gyr, acc, rate_hz=100, "
+                                        "frame='FLU', output_frame='ENU', "
+                                        "quaternion_order='xyzw')")}
 #: The CLI cases' process: ``dualarc`` with its arguments, then its own peak (``VmHWM``,
 #: MiB) as a JSON line on stderr when it exits.
 CLI_CHILD = ("import atexit, json, sys\n"

@@ -29,7 +29,7 @@ from .estimators.mapped import MappedFolder, convert_blocks
 from .estimators.smoother import causal_note, smooth, smooth_limit
 from .estimators.streaming import StreamingFilter
 from .sensors.blocks import BlockArray
-from .sensors.log import CSV_COLUMNS, SensorLog, SensorLogWarning
+from .sensors.log import CSV_COLUMNS, BlockSensorLog, SensorLog, SensorLogWarning
 from .validation import as_array, choice, describe
 
 __all__ = ["DATAFRAME_COLUMNS", "Estimate", "Filter", "estimate", "log_in_body",
@@ -223,15 +223,17 @@ def quaternion_sentence(label: Any, output_frame: str, order: str) -> str:
 
 def _estimated(log: SensorLog, models: tuple[Any, ...], config: Any, smoother: bool,
                out_dir: Any, frames: tuple[Any, str, str, str]) -> Estimate:
-    """The smoothed estimate of ``log`` (body FRD) in ``frames`` (frame, its label, output
-    frame, order), or the causal one: ``smoother=False``, a log too long to smooth in memory
-    (noted), a long log or one given ``out_dir`` (in files: :func:`_in_files`)."""
+    """The smoothed estimate of ``log`` (in the sensor axes ``frames[0]``) in ``frames``
+    (frame, its label, output frame, order), or the causal one: ``smoother=False``, a log
+    too long to smooth in memory (noted), a long log or one given ``out_dir`` (in files:
+    :func:`_in_files`)."""
     if not isinstance(smoother, bool):
         raise TypeError(f"da.estimate: argument 'smoother' must be True or False; got "
                         f"{smoother!r}")
-    models = tuple(models) or default_models(log)
     if out_dir is not None or is_long(log):
         return _in_files(log, models, config, smoother, out_dir, frames)
+    log = log_in_body(log, frames[0])
+    models = tuple(models) or default_models(log)
     total = log.n_runs * log.n_samples
     limit = smooth_limit(models)
     if smoother and total <= limit:
@@ -241,6 +243,26 @@ def _estimated(log: SensorLog, models: tuple[Any, ...], config: Any, smoother: b
         if smoother:
             est.metadata.setdefault("notes", []).append(causal_note(total, limit))
     return _in_frames(est, *frames)
+
+
+def _read_in_blocks(log: SensorLog) -> SensorLog:
+    """A long single-run log held in memory as a :class:`BlockSensorLog` whose sensor-axis
+    fields read slices of its arrays, so that :func:`log_in_body` turns each block as the
+    chunked filter reads it instead of copying the fields whole (``log`` itself for a log of
+    several runs, with an accelerometer array, or read block by block already)."""
+    if log.block_fields or log.n_runs != 1 or log.array is not None:
+        return log
+
+    def field(x: Any, what: str) -> BlockArray:
+        run = np.asarray(x)[0]
+        return BlockArray(run.shape[0], run.shape[1:], lambda s0, s1, k: np.array(
+            run[s0:s1:k], dtype=float), what=what)
+
+    fields = {f.name: getattr(log, f.name) for f in dataclasses.fields(SensorLog)}
+    for name in ("gyro", "accel", "magnetometer", "reference_quaternion"):
+        if fields[name] is not None:
+            fields[name] = field(fields[name], name)
+    return BlockSensorLog(**fields)
 
 
 def _chunk_note(log: SensorLog, models: tuple[Any, ...], smoother: bool) -> str | None:
@@ -272,6 +294,11 @@ def _in_files(log: SensorLog, models: tuple[Any, ...], config: Any, smoother: bo
     converted block by block into a file of its own (``output_quaternion.npy``) where they
     are not the filter's."""
     frame, label, output_frame, order = frames
+    note_of = log
+    if not F.is_identity(F.sensor_to_body(frame)) and is_long(log):
+        log = _read_in_blocks(log)
+    log = log_in_body(log, frame)
+    models = tuple(models) or default_models(log)
     total = log.n_runs * log.n_samples
     if (out_dir is not None and smoother and total <= smooth_limit(models)
             and not is_long(log)):
@@ -279,7 +306,7 @@ def _in_files(log: SensorLog, models: tuple[Any, ...], config: Any, smoother: bo
                          f"of up to {smooth_limit(models)} samples with these models; this "
                          f"one has {total}) is held in memory, not written to files; pass "
                          "smoother=False for the causal estimate written to out_dir")
-    note = _chunk_note(log, models, smoother)
+    note = _chunk_note(note_of, models, smoother)
     with MappedFolder(out_dir) as folder:
         est = estimate_mapped(log, folder, *models, config=config)
         if note:
@@ -352,7 +379,7 @@ def estimate(gyr: Any, acc: Any = None, *, rate_hz: float | None = None, frame: 
     label = F.frame_label(frame)
     output_frame = choice("output_frame", output_frame, tuple(F.NAV_FRAMES))
     order = choice("quaternion_order", quaternion_order, F.QUATERNION_ORDERS)
-    return _estimated(log_in_body(log, frame), models, config, smoother, out_dir,
+    return _estimated(log, models, config, smoother, out_dir,
                       (frame, label, output_frame, order))
 
 
