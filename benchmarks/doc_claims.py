@@ -970,11 +970,20 @@ def _memory_claims() -> list[Claim]:
                         ("`dualarc estimate log.hdf5` (BROAD layout)", "cli-hdf5"),
                         ("`dualarc estimate log.ulg` (PX4)", "cli-ulog"),
                         ("API `filter.estimate_to_disk(log, folder)`", "api"),
-                        ("API `filter.estimate(log)` (the result in memory)", "api-estimate"),
-                        ("API `dualarc.estimate(gyr, acc, rate_hz=100)` (causal above 1 M "
-                         "samples)", "api-top")):
+                        ("API `filter.estimate(log)` (chunked and memory-mapped above "
+                         "`LONG_LOG_SAMPLES`)", "api-estimate"),
+                        ("API `dualarc.estimate(gyr, acc, rate_hz=100)` (its default: causal "
+                         "and chunked above `LONG_LOG_SAMPLES`)", "api-top")):
         out.append(Claim(f"memory_10M_{path}", f, r"^\| " + re.escape(label) + r" \|",
                          "memory_10M", path, nth=2, **kw))
+    flu = ('API `dualarc.estimate(gyr, acc, rate_hz=100, frame="FLU", output_frame="ENU", '
+           'quaternion_order="xyzw")`')
+    out.append(Claim("memory_10M_api-top-flu", f, r"^\| " + re.escape(flu) + r" \|",
+                     "memory_10M", "api-top-flu", nth=1, **kw))  # no "before": a new row
+    out += [Claim(f"memory_10M_{p}_text", f, rx, "memory_10M", p, **kw) for p, rx in (
+        ("api-top", r"The\s+peak is ([\d,]*\d) MiB \(\d+ MB\): under 1 GB"),
+        ("api-top-flu", r"\(`output_quaternion\.npy`\): ([\d,]*\d) MiB, in"),
+        ("api-estimate", r"of the loaded arrays\s+peaks at ([\d,]*\d) MiB, as"))]
     one_shot = (r"^\| `dualarc estimate` one-shot \(causal\), with the plot: npz / csv / hdf5 / "
                 r"ulg \|")
     out += [Claim(f"memory_2M_{p}", f, one_shot, "memory_2M", p, nth=5 + i, **kw)

@@ -735,10 +735,12 @@ def _long_logs(L, history: str) -> list[Listed]:
           "the readers' block size"),
         L(r"^of seven lines \(420 MiB at 2 M samples\)", NOT_REGENERATED, history),
         L(r"^Not under 1 GB at 10 M samples, and why", CONFIG, "the target"),
-        L(r"^returns is 200 bytes a sample in float64", DEFINITION, arithmetic),
-        L(r"^flags\), 1,907 MiB at 10 M samples, so it cannot fit in 1 GB", DEFINITION,
-          arithmetic),
-        L(r"^for such a log \(821 MiB\)", DEFINITION, "restates the table's row (claimed there)"),
+        L(r"^result alone is then more than the 216 bytes a sample of the mapped one", DEFINITION,
+          "the mapped result's bytes per sample (quaternion, Euler angles, bias, six sigmas, "
+          "ten NIS in float64, int64 flags), times 10 million"),
+        L(r"^samples\), so it cannot fit in 1 GB\. With a log read block by block", CONFIG,
+          "the target (1 GB)"),
+        *_api_long_log(L, arithmetic),
         L(r"\*\*The smoothed default\*\* \(`dualarc estimate` and `dualarc\.estimate`\): "
           r"about 2 KiB",
           NOT_COMPARED, "bench_memory.py --samples 400000 --plot (smoothed; minutes, not in "
@@ -748,6 +750,32 @@ def _long_logs(L, history: str) -> list[Listed]:
           "from when the default smoothed 1 M samples)"),
         L(r"^`dualarc\.estimate`: 981 MiB\) and 1,005 MiB \(hdf5\) at 400,000", NOT_COMPARED,
           "bench_memory.py --samples 400000 --plot (smoothed; minutes, not in the slow pass)"),
+    ]
+
+
+def _api_long_log(L, arithmetic: str) -> list[Listed]:
+    """docs/reliability.md's "The API on a long log"."""
+    nbytes = ("the bytes of the mapped result (216 a sample) or of the inputs (gyro and "
+              "accelerometer float64, 48 a sample; the float64 time base, 8), times 10 million")
+    return [
+        L(r"^NIS to 1e-12 \(summed chunk by chunk; `tests/test_long_log_api\.py`", TESTED,
+          "tests/test_long_log_api.py compares the health record to 1e-12"),
+        L(r"^mapping of the folder is left once the last view is collected\)\. The result is 216",
+          DEFINITION, nbytes),
+        L(r"^sample for a 6-state filter \(2,060 MiB at 10 M samples\) in files", DEFINITION,
+          nbytes),
+        L(r"the input itself takes 560 MB: the caller's gyro and", DEFINITION, nbytes),
+        L(r"^accelerometer arrays \(float64\) 480 MB, the time base the log builds", DEFINITION,
+          nbytes),
+        L(r"^peak is [\d,]+ MiB \(855 MB\): under 1 GB with 145 MB to spare", DEFINITION,
+          arithmetic + " (the peak in bytes, 1 GB less it)", numbers=r"855|1|145"),
+        L(r"^38\.4 s against 16\.0 s for the body-axis call of the same run", NOT_COMPARED,
+          "the wall times python benchmarks/bench_memory.py --paths api-top api-top-flu prints "
+          "(minutes, 10 M samples; they vary with the shared machine's load): not parsed by a "
+          "claim"),
+        L(r"^0a2b53a\) it took 1,273 MiB", NOT_REGENERATED,
+          "measured by bench_memory.py api-top-flu at 0a2b53a (the fields turned and copied "
+          "whole), the code since changed"),
     ]
 
 

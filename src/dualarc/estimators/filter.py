@@ -1181,8 +1181,8 @@ def estimate_mapped(log: Any, folder: MappedFolder, *models: MeasurementModel,
     per-sample arrays (``quaternion``, ``euler``, ``bias``, ``velocity``, ``std``, ``nis``,
     ``flags``, ``metadata['accel_bias']``) read-only memory maps of the files, ``time`` the
     log's own; ``metadata['notes']`` says where they are mapped from.  The health record's
-    mean NIS are sums taken chunk by chunk (the same to about 1e-15 relative, not to the
-    bit)."""
+    mean NIS are sums taken chunk by chunk, in another order than :func:`estimate`'s
+    (``tests/test_long_log_api.py`` compares them to 1e-12)."""
     try:
         run = _estimate_files(log, folder.path, tuple(models), config, initial, initial_bias,
                               chunk, "full")
