@@ -1101,7 +1101,8 @@ def run_loop(plan: FilterPlan, outputs: LoopOutputs) -> np.ndarray:
 
 
 #: Samples per chunk of :func:`estimate_to_disk` (65,536: some 30 MB of inputs and outputs
-#: per chunk, as fast as 262,144, which held 105 MB; ``docs/reliability.md``).
+#: per chunk, as fast as 262,144, which held 105 MB: measured when the default was lowered,
+#: in commit 781ff00's ``docs/reliability.md``).
 CHUNK = 1 << 16
 
 
