@@ -181,6 +181,21 @@ def test_gnss_aided_bias_converges_on_a_level_then_manoeuvre_flight():
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("seed", (1, 2, 3))
+def test_smoothed_air_data_turn_from_the_forward_final_bias(seed):
+    """The calm 60-deg turn with air data, smoothed: the backward pass starts after the
+    roll-out and, started from a zero bias, learnt the bias on entering the turn through a
+    transient its covariance did not follow (bias NEES 8.54-20.02 over seeds 1-10, none inside
+    the band; tilt 9 of 10).  Started from the forward estimate's final bias (an artificial
+    prior the fusion divides out), its tilt NEES is inside the 99 % band (10 of 10 seeds in
+    docs/estimators.md, three here) and its bias NEES below the least of those values (inside
+    the band on 7 of the 10)."""
+    s = _case("turn60-calm", "air-data", seed, smoothed=True).summary()
+    assert s["tilt"]["inside"], s["tilt"]
+    assert s["bias"]["nees"] < 8.54, s["bias"]
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", TEN_SEEDS)
 @pytest.mark.parametrize("name, models, what", [
     # measured over seeds 1-10 (docs/estimators.md); the smoother's matrix there has the rest

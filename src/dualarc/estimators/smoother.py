@@ -51,8 +51,16 @@ The backward pass
   there reads load factor), with the turn-on prior's covariance plus the forward's final
   attitude covariance (it inherits the forward's error there; the start's information, less
   than either, is counted twice in the fusion only until the backward pass's own
-  observations outweigh it); the bias prior ``N(-b0, bias_sigma^2)`` (``b0`` =
-  ``initial_bias`` or 0).  The backward pass therefore runs after the forward one.
+  observations outweigh it); the bias prior ``N(-b_N, bias_sigma^2)``, ``b_N`` the forward
+  estimate's bias at the last sample (``initial_bias`` or 0 where that is not finite): an
+  artificial prior of the two-filter smoother, divided out in the fusion below, so its mean
+  changes nothing in a linear-Gaussian filter, while in this one it gives the backward pass a
+  linearisation point near the bias from its first sample.  Started at the forward prior's
+  mean instead (``-b0``), the backward pass had to learn the bias through a nonlinear
+  transient its covariance did not follow: where it starts after a roll-out with air data
+  (``turn60``, calm) the smoothed bias NEES was over its band on every seed
+  (``benchmarks/bench_air_turn.py``; docs/estimators.md).  The backward pass therefore runs
+  after the forward one.
 
 The fusion (``fusion="attitude"``, the default)
 -----------------------------------------------
@@ -64,10 +72,11 @@ navigation vertical in body axes).  Then, block by block, the two-filter fusion 
 
 * tilt (2): ``P_s = (P_f^-1 + P_b^-1)^-1``, ``dx = P_s P_b^-1 d`` (the backward start's
   tilt prior is not removed: see its start above);
-* bias (3): the prior ``N(b0, bias_sigma^2)`` is in both passes (the filter caps the bias
-  variance at it: it is the prior at every sample), so its information ``Y_0 = bias_sigma^-2
-  I`` is counted once: ``P_s = (P_f^-1 + P_b^-1 - Y_0)^-1``, ``dx = P_s (P_b^-1 d - Y_0 (b0 -
-  b_f))`` (where that is not positive definite the prior stays counted twice; the count is in
+* bias (3): each pass has a prior of information ``Y_0 = bias_sigma^-2 I`` (the filter caps
+  the bias variance at ``bias_sigma^2``: its prior holds at every sample), the forward one
+  about ``b0``, the backward one about ``b_N``; the backward prior is divided out:
+  ``P_s = (P_f^-1 + P_b^-1 - Y_0)^-1``, ``dx = P_s (P_b^-1 d - Y_0 (b_N - b_f))`` (where that
+  is not positive definite the prior stays counted twice; the count is in
   ``metadata['smoother']['prior_twice_samples']``);
 * heading: not fused (:data:`FUSE_HEADING`): a 6-axis log has none, and with a magnetometer
   the fused heading measured worse than the forward one; the smoothed heading is the forward
@@ -331,8 +340,9 @@ def _fuse_run(qf, bf, Pf, qb, bb, Pb, b0, y0, heading, joint, q_s, b_s, P_s):
 
     ``qf, bf, Pf`` the forward estimate; ``qb, bb, Pb`` the backward one in forward time, its
     bias and bias covariance rows already of the forward sign; ``b0`` (3,) and ``y0`` (3,) the
-    bias prior's mean and information; ``heading``: the backward pass has a heading source
-    (else its heading is marginalised out); ``joint``: fuse the tilt, heading and bias jointly
+    mean (of the forward sign) and information of the backward pass's bias prior, divided
+    out; ``heading``: the backward pass has a heading source (else its heading is
+    marginalised out); ``joint``: fuse the tilt, heading and bias jointly
     (else block by block: tilt, heading, bias)."""
     n_s = qf.shape[0]
     twice = 0
@@ -632,6 +642,20 @@ def _backward_prior(P0: np.ndarray, P_end: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(P)
 
 
+def _backward_bias_prior(b_end: np.ndarray, b0: np.ndarray) -> np.ndarray:
+    """The mean (B, 3), of the forward sign, of the backward pass's bias prior: the forward
+    estimate at the last sample, or the forward prior's mean ``b0`` where that is not finite.
+    Its spread is the filter's ``bias_sigma`` either way.  Any prior of the backward pass gives
+    the smoothed answer once divided out of the fusion (the two-filter smoother's artificial
+    prior): dividing it out is exact whatever its mean, and a mean near the bias gives the
+    backward filter a linearisation point near it from its first sample, so it does not learn
+    the bias through a nonlinear transient the linearised covariance does not follow."""
+    b = np.array(b_end, dtype=float)
+    bad = ~np.all(np.isfinite(b), axis=-1)
+    b[bad] = np.asarray(b0, dtype=float)[bad]
+    return b
+
+
 def _backward_start(q_end: np.ndarray) -> np.ndarray:
     """The backward pass's initial attitude: the forward estimate at the last sample (B, 4),
     or level with heading 0 where it is not finite."""
@@ -689,7 +713,7 @@ class _TwoPasses:
     dropped: Any
     heading_b: bool
     gyro_sample: str
-    b0: np.ndarray
+    b_prior: np.ndarray  # the backward pass's bias prior mean (B, 3), of the forward sign
     n_states: int
 
 
@@ -711,13 +735,14 @@ def _two_passes(log: Any, models: tuple[MeasurementModel, ...], config: FilterCo
     b0 = (np.zeros((b, 3)) if initial_bias is None else
           np.broadcast_to(as_array("initial_bias", initial_bias, trailing=(3,)), (b, 3)))
     est_f = run(plan_f, covariance="full")
+    b_prior = _backward_bias_prior(est_f.bias[:, -1], b0)
     plan_b: FilterPlan = prepare(log_b, *models_b, config=cfg_b,
                                  initial=_backward_start(est_f.quaternion[:, -1]),
-                                 initial_bias=-b0)
+                                 initial_bias=-b_prior)
     plan_b = replace(plan_b, P0=_backward_prior(plan_b.P0, est_f.covariance[:, -1]))
     est_b = run(plan_b, covariance="full")
-    return _TwoPasses(est_f, est_b, cfg_f, models_b, dropped, heading_b, est_meta_sample, b0,
-                      plan_f.n_states)
+    return _TwoPasses(est_f, est_b, cfg_f, models_b, dropped, heading_b, est_meta_sample,
+                      b_prior, plan_f.n_states)
 
 
 def _backward_run(p: _TwoPasses, r: int):
@@ -760,7 +785,7 @@ def _fuse_passes(p: _TwoPasses, fusion: str):
             (np.ascontiguousarray(est_f.quaternion[r]), np.ascontiguousarray(est_f.bias[r]),
              np.ascontiguousarray(est_f.covariance[r, :, :N_FUSED, :N_FUSED]),
              np.ascontiguousarray(qb), np.ascontiguousarray(bb), np.ascontiguousarray(Pb)),
-            np.ascontiguousarray(p.b0[r]), y0, p.heading_b, fusion == "joint",
+            np.ascontiguousarray(p.b_prior[r]), y0, p.heading_b, fusion == "joint",
             (q_out[r], b_out[r], P6[r]))
         kept += k_
         forward_only += f_
@@ -773,13 +798,14 @@ def _smoother_record(p: _TwoPasses, fusion: str, kept: int, forward_only: int,
     return {
         "method": "two-filter: forward filter + backward filter on the time-reversed log, "
                   "fused per sample in information form on the body-frame error state "
-                  "[dalpha, dbeta], the bias prior counted once",
+                  "[dalpha, dbeta], the backward pass's bias prior divided out",
         "fused_states": N_FUSED,
         "backward_models": [type(m).__name__ for m in p.models_b],
         "dropped_backward": p.dropped,
         "gyro_sample": p.gyro_sample,
         "backward_start": "the forward estimate's final attitude, its covariance added to the "
-                          "turn-on prior's",
+                          "turn-on prior's; the bias prior about the forward estimate's "
+                          "final bias (divided out in the fusion)",
         "backward_heading": ("own (magnetometer): fused" if p.heading_b else
                              "not fused: the backward estimate turned about the vertical onto "
                              "the forward heading at the last sample, its heading "
