@@ -902,7 +902,7 @@ def _estimators() -> list[Listed]:
         L(r"^of 0\.15 deg is not reached: the 10 s manoeuvres start from a 2 deg prior", CONFIG,
           "the issue's target and the cases' settings"),
         L(r"^that 10 s of 0\.1 m/s velocity fixes cannot pin down", CONFIG, "the cases' settings"),
-        L(r"^pitch stays at 0\.22-0\.28 deg\.", DEFINITION,
+        L(r"^pitch stays at 0\.19-0\.22 deg\.", DEFINITION,
           "a range of the GNSS-aiding table (claimed there)"),
         L(r"^\| trial \| forward `estimate` \| `smooth` \| `vqf\.VQF\(dt\)\.updateBatch` \| "
           r"`vqf\.offlineVQF` \| smooth / offlineVQF \|", NOT_REGENERATED, broad22, by="table"),

@@ -197,6 +197,33 @@ def test_gnss_aided_aircraft_smoothed_beats_the_forward_filter():
     assert np.degrees(err[1].mean()) < 0.6 * np.degrees(err[0].mean())
 
 
+@pytest.mark.parametrize("scenario", ["phase2", "phase3"])
+def test_the_ins_is_fused_jointly_by_default_and_that_is_better_there(scenario):
+    """``fusion="auto"`` fuses a filter with velocity states (the INS) jointly (tilt and bias
+    with their cross-covariance, through which the GNSS velocity reaches the tilt) and a lone
+    IMU block by block.  On the built-in plant's calm 10 s manoeuvres (seed 7, not the
+    benchmark's 21 the choice was measured on) the joint fusion's largest roll and pitch errors,
+    mean of 3 runs, are below the block fusion's."""
+    from dualarc.estimators.filter import models_for
+    from dualarc.plant.scenarios import run_scenario
+    from dualarc.sensors.simulate import measure
+
+    rng = np.random.default_rng(7)
+    log = measure(run_scenario(scenario, rng=rng, batch=3), "thesis", rng)
+    models = models_for(log, "gnss", magnetometer=False)
+    q0 = log.truth["quaternion"][:, 0]
+    auto = smooth(log, *models, initial=q0)
+    assert auto.metadata["smoother"]["fusion"] == "joint"
+    block = smooth(log, *models, initial=q0, fusion="attitude")
+    err = []
+    for est in (auto, block):
+        e = (est.euler - log.truth["euler"] + np.pi) % (2 * np.pi) - np.pi
+        err.append(np.abs(e[..., :2]).max(axis=1).mean(axis=0))
+    assert np.all(err[0] < err[1]), np.degrees(err)
+    lone = smooth(log, *models_for(log, "gravity", magnetometer=False), initial=q0)
+    assert lone.metadata["smoother"]["fusion"] == "attitude"
+
+
 @pytest.mark.parametrize("convention", ["instantaneous", "interval-mean"])
 def test_reversed_log(convention):
     log = _log(2.0)[0]

@@ -62,7 +62,7 @@ The backward pass
   (``benchmarks/bench_air_turn.py``; docs/estimators.md).  The backward pass therefore runs
   after the forward one.
 
-The fusion (``fusion="attitude"``, the default)
+The fusion (``fusion="attitude"``, the default without velocity states)
 -----------------------------------------------
 Per sample, the backward estimate is expressed as an error about the forward one (body frame,
 right-multiplicative as in the kernel: ``q = q_f (x) exp(da)``): ``d = [log(q_f^-1 (x) q_b),
@@ -86,7 +86,7 @@ navigation vertical in body axes).  Then, block by block, the two-filter fusion 
 covariance, the forward pass's correlations between the blocks kept (a congruence ``T P_f
 T^T`` with ``T`` block-diagonal, ``T_i = chol(P_s,i) chol(P_f,i)^-1``: positive definite).
 
-Why block by block and not jointly (``fusion="joint"``, kept for comparison): the joint form
+Why block by block and not jointly (``fusion="joint"``, the default for the INS): the joint form
 (tilt and bias together, ``Y_s = P_f^-1 + P_b^-1 - Y_0``) is the exact two-filter smoother for a
 linear-Gaussian filter, but it trusts each pass's tilt-bias cross-covariance, and the filter's is
 not honest while it converges (its first 20 s on a tumble: a joint tilt + bias NEES over 100 for
@@ -94,6 +94,15 @@ not honest while it converges (its first 20 s on a tumble: a joint tilt + bias N
 ``tests/test_smoother.py`` (4 seeds): joint fusion tilt RMS 0.24 deg with a NEES of 65, block
 fusion 0.13 deg with 4.7 (forward 0.56 deg, 9.4).  The block form uses less than all the
 information (it ignores the cross-correlations between the passes' blocks), never more.
+
+The INS (:class:`~.models.GnssVelocity`: a filter with velocity states) is the other way
+round: there the GNSS velocity reaches the tilt through the tilt-velocity-bias coupling, the
+cross-covariance of the tilt and the bias is what carries it, and the INS's is honest (the
+smoothed NEES of ``tests/test_consistency.py``'s GNSS cases inside their bands with either
+fusion).  Measured on the 16 aircraft cases of ``benchmarks/bench_gnss_aiding.py`` (seed 21,
+3 runs): the joint fusion's largest roll and pitch errors are at or below the block fusion's
+in 30 of the 32 cells and at most 0.02 deg above it in the other two.  So ``fusion="auto"``
+(the default) fuses jointly a filter with velocity states and block by block the others.
 
 Where either pass is not finite (a failed run) the forward estimate is kept
 (``metadata['smoother']['forward_only_samples']``).
@@ -169,8 +178,9 @@ def causal_note(samples: int, limit: int) -> str:
 REVERSIBLE_MODELS: tuple[type, ...] = (Gravity, ZeroRate, CoordinatedTurn, Magnetometer,
                                        GnssVelocity, AirData)
 
-#: How the backward pass is fused (:func:`smooth`'s ``fusion``; the module docstring).
-FUSIONS = ("attitude", "joint")
+#: How the backward pass is fused (:func:`smooth`'s ``fusion``; the module docstring):
+#: ``"auto"`` is ``"joint"`` for a filter with velocity states (the INS), else ``"attitude"``.
+FUSIONS = ("auto", "attitude", "joint")
 
 #: Fuse the backward pass's heading where it has a heading source (its magnetometer).  Off:
 #: on the synthetic 9-axis tumble of ``tests/test_magnetometer.py`` the fused heading was worse
@@ -670,11 +680,13 @@ def _has_heading_source(models: tuple[MeasurementModel, ...], log: Any) -> bool:
 
 
 def smooth(log: Any, *models: MeasurementModel, config: FilterConfig | None = None,
-           initial=None, initial_bias=None, fusion: str = "attitude") -> AttitudeEstimate:
+           initial=None, initial_bias=None, fusion: str = "auto") -> AttitudeEstimate:
     """The smoothed attitude and gyro bias of every run of ``log``: the forward filter
     (:func:`~.filter.estimate` with the same ``models``, ``config``, ``initial`` and
     ``initial_bias``) fused per sample with a filter run backward over the time-reversed log
-    (method and its limits: the module docstring).
+    (method and its limits: the module docstring).  ``fusion`` (:data:`FUSIONS`): ``"auto"``
+    (default) fuses a filter with velocity states (the INS) jointly and the others block by
+    block (``"attitude"``); ``"joint"`` fuses jointly whatever the models.
 
     Returns an :class:`~.attitude_estimate.AttitudeEstimate` of the forward one's shapes and
     conventions: ``quaternion``, ``euler``, ``bias`` and ``std`` (and ``covariance`` for a
@@ -685,6 +697,8 @@ def smooth(log: Any, *models: MeasurementModel, config: FilterConfig | None = No
     if config is not None and not isinstance(config, FilterConfig):
         raise TypeError(f"argument 'config' must be a FilterConfig or None; got {config!r}")
     p = _two_passes(log, models, config, initial, initial_bias)
+    if fusion == "auto":
+        fusion = "joint" if p.n_states > N_FUSED else "attitude"
     est_f, n = p.est_f, p.n_states
     q_out, b_out, P6, kept, forward_only, psis = _fuse_passes(p, fusion)
     std = np.array(est_f.std)
