@@ -1089,6 +1089,14 @@ def _gnss_aiding() -> dict[str, float]:
     return md_values(lines)
 
 
+def _smoothing_bound() -> dict[str, float]:
+    """``python benchmarks/bench_smoothing_bound.py`` (seed 0, 24 runs): its rows."""
+    from doc_registry import md_values
+
+    B = _bench("bench_smoothing_bound")
+    return md_values([B.row(phase, 24, 0)[0] for phase in B.PHASES])
+
+
 def _consistency(smoothed: bool) -> Callable[[], dict[str, float]]:
     """The consistency matrix of ``tests/test_consistency.py`` (12 runs, seeds 1-10, as its
     ``_case`` runs them): per case, aiding and quantity the mean of the ten time-averaged
@@ -1204,6 +1212,9 @@ def _estimators_claims() -> list[Claim]:
                        label_map=AIRCRAFT_ROWS)
     out += table_claims("est_gnss_aiding", f, "| case | grav F | grav S | air F | air S | "
                         "gnss F | gnss S |", "gnss_aiding", root, slow=True)
+    out += table_claims("est_smoothing_bound", f, "| manoeuvre | forward RMSE | causal bound | "
+                        "smoothed RMSE | smoothing bound | forward / bound | smoothed / bound |",
+                        "smoothing_bound", root)
     for t, (header, keys) in enumerate((
             ("| trial | dualarc | causal VQF 2.1 6D (`updateBatch`) | Fusion | Madgwick | "
              "Mahony |", ("causal", "vqf", "fusion", "madgwick", "mahony")),
@@ -1550,6 +1561,7 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "memory_10M": _memory(), "memory_2M": _memory("--samples", "2000000", "--plot", "--paths",
                                                    "cli-npz", "cli-csv", "cli-hdf5", "cli-ulog"),
     "aircraft": _aircraft, "gnss_aiding": _gnss_aiding, "px4_default": _px4_default,
+    "smoothing_bound": _smoothing_bound,
     "trim": _trim, "jumps": _jumps, "scenarios": _scenarios, "turns": _turns,
     "bench_plant": _bench_plant, "array_bounds": _array_bounds,
     "consistency": _consistency(False), "consistency_smoothed": _consistency(True),

@@ -1295,6 +1295,15 @@ def _air_turn_and_blocks() -> list[Listed]:
           "runs, about a minute); not parsed by a claim",
           numbers=r"3\.69|5\.12|18\.1|23\.9|0\.52|7\.39|8\.20|4\.89"),
         E(air_turn, CONFIG, "the benchmark's segments of 20 s", numbers=r"20"),
+        E(r"^whole record\) gives the per-axis tilt error, time RMS / largest over the 10 s",
+          CONFIG, "the manoeuvres' length"),
+        E(r"^The forward filter is at its bound\.  The smoothing bound itself rises to",
+          DEFINITION, "the smoothing bound's largest values of the table above (claimed "
+          "there), rounded"),
+        E(r"^sigma per axis\) within the 10 s, so the target of a largest error of 0\.15",
+          CONFIG, "the manoeuvres' length and issue 20's target"),
+        E(r"^1\.52-1\.72 times its bound in time RMS", DEFINITION,
+          "the range of the table's last column (claimed there)"),
         E(air_turn, DEFINITION, "counts and differences read off the smoothed NEES table above "
           "(claimed there) and commit 2adf17a's", numbers=r"10|0\.06"),
         E(r"^forward filter in 7 of the 16 cases \(roll or pitch\), by up to 0\.72 deg",

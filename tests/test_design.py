@@ -426,6 +426,66 @@ def test_pcrb_with_gnss_aiding(phase3):
     _assert_efficient(mc, std)
 
 
+def test_rts_covariance_is_the_inverse_of_the_whole_record_s_information():
+    """The smoothing bound's recursion (``rts_covariance``) on a random linear-Gaussian model
+    (5 states, 30 steps, a measurement of 2 components at every other step) equals the
+    inverse of the information matrix of the whole record, built independently: the prior,
+    each step's ``[[Phi^T Q^-1 Phi, -Phi^T Q^-1], [-Q^-1 Phi, Q^-1]]`` and each
+    measurement's ``H^T R^-1 H``."""
+    rng = np.random.default_rng(3)
+    n, steps = 5, 30
+    P0 = np.diag(rng.uniform(0.5, 2.0, n))
+    phis = np.empty((steps, n, n))
+    Qs = np.empty((steps, n, n))
+    Hs = [rng.normal(size=(2, n)) if k % 2 == 0 else None for k in range(steps)]
+    Ri = np.linalg.inv(np.diag([0.3, 0.7]))
+    filt, pred = np.empty((steps, n, n)), np.empty((steps, n, n))
+    Pk = P0
+    for k in range(steps):
+        phis[k] = np.eye(n) + 0.1 * rng.normal(size=(n, n)) if k else np.eye(n)
+        A = rng.normal(size=(n, n))
+        Qs[k] = 0.05 * A @ A.T + 0.01 * np.eye(n)
+        Pm = P0 if k == 0 else phis[k] @ Pk @ phis[k].T + Qs[k]
+        pred[k] = Pm
+        info = np.linalg.inv(Pm) + (Hs[k].T @ Ri @ Hs[k] if Hs[k] is not None else 0.0)
+        Pk = np.linalg.inv(info)
+        filt[k] = Pk
+    smoothed = P.rts_covariance(filt, pred, phis)
+    J = np.zeros((steps * n, steps * n))
+    J[:n, :n] += np.linalg.inv(P0)
+    for k in range(steps):
+        sl = slice(k * n, (k + 1) * n)
+        if Hs[k] is not None:
+            J[sl, sl] += Hs[k].T @ Ri @ Hs[k]
+        if k:
+            Qi = np.linalg.inv(Qs[k])
+            pr = slice((k - 1) * n, k * n)
+            J[pr, pr] += phis[k].T @ Qi @ phis[k]
+            J[pr, sl] -= phis[k].T @ Qi
+            J[sl, pr] -= Qi @ phis[k]
+            J[sl, sl] += Qi
+    cov = np.linalg.inv(J)
+    batch = np.stack([cov[k * n:(k + 1) * n, k * n:(k + 1) * n] for k in range(steps)])
+    np.testing.assert_allclose(smoothed, batch, rtol=1e-9, atol=1e-12)
+    np.testing.assert_array_equal(smoothed[-1], filt[-1])
+
+
+def test_the_smoothing_bound_is_below_the_filtering_bound_and_meets_it_at_the_end(phase3):
+    """Along Phase III with GNSS: the bound of an estimator using the whole record is at or
+    below the causal bound at every sample (their difference positive semi-definite), equal
+    at the last sample, and far below it while the filter still converges."""
+    causal = P.attitude_pcrb(phase3, mode="gnss")
+    smooth = P.attitude_pcrb(phase3, mode="gnss", smoothed=True)
+    assert smooth.smoothed and not causal.smoothed
+    gap = np.linalg.eigvalsh(causal.covariance - smooth.covariance)
+    assert gap.min() > -1e-12 * np.abs(causal.covariance).max()
+    np.testing.assert_allclose(smooth.covariance[-1], causal.covariance[-1], rtol=1e-12)
+    half = phase3.n_samples // 2
+    assert smooth.tilt[half] < 0.5 * causal.tilt[half]
+    with pytest.raises(TypeError, match="smoothed"):
+        P.attitude_pcrb(phase3, smoothed="yes")
+
+
 def test_plot_pcrb_writes_a_png(tmp_path, phase3):
     pytest.importorskip("matplotlib")
     bound = P.attitude_pcrb(phase3)

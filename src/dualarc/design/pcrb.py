@@ -53,6 +53,20 @@ plus the first measurement, as the filter.  The bound ``sqrt(diag(J^-1))`` holds
 square error *averaged over the prior* ``N(0, P_0)``: :func:`mekf_monte_carlo` therefore draws
 each run's initial errors of every state from ``P_0`` (:func:`prior_covariance`).
 
+The smoothing bound (``attitude_pcrb(..., smoothed=True)``)
+----------------------------------------------------------
+An estimator that may use the whole record (a smoother) is bounded by the posterior
+information of the state at ``k`` given every measurement, before and after ``k``.  For the
+linearised model above (linear and Gaussian along the truth) that is the covariance of the
+Rauch-Tung-Striebel smoother over the same steps::
+
+    C_k = P_k Phi_k^T (P^-_{k+1})^-1,   P^s_k = P_k + C_k (P^s_{k+1} - P^-_{k+1}) C_k^T,
+
+from the filtering bound ``P_k``, the predicted ``P^-_{k+1}`` and the transition ``Phi_k`` of
+each step; ``P^s`` equals the filtering bound at the last sample and is below it before.
+``tests/test_design.py`` checks it against the inverse of the information matrix of the whole
+record, built independently (the prior, every step's ``Phi`` and ``Q``, every measurement).
+
 :func:`mekf_monte_carlo` simulates ``runs`` sensor logs of the same trajectory
 (:func:`dualarc.sensors.simulate.measure`) and runs the one filter
 (:func:`dualarc.estimators.filter.run` on the batch) on them; :func:`compare` and
@@ -85,6 +99,7 @@ __all__ = [
     "mekf_monte_carlo",
     "plot_pcrb",
     "prior_covariance",
+    "rts_covariance",
     "specific_force_covariance",
     "tichavsky_step",
 ]
@@ -161,7 +176,8 @@ def horizontal_projection(body_to_ned: np.ndarray) -> np.ndarray:
 class Pcrb:
     """The bound along a trajectory: ``std`` (N, n) one-sigma of the error state
     ``[dalpha (rad), dbeta (rad/s), dv (m/s)]`` (``labels``), ``covariance`` (N, n, n) =
-    ``J^-1``; ``body_to_ned`` (N, 3, 3) the true attitude the bound was computed along.
+    ``J^-1``; ``body_to_ned`` (N, 3, 3) the true attitude the bound was computed along;
+    ``smoothed``: the bound of an estimator using the whole record (else a causal one's).
 
     ``tilt`` (N,): the bound on the tilt error, the error of the gravity direction,
     ``sqrt(trace(T P_aa T^T))`` with ``T`` the north and east rows of the body-to-NED matrix
@@ -178,6 +194,7 @@ class Pcrb:
     labels: tuple[str, ...]
     params: dict[str, Any] = field(default_factory=dict)
     body_to_ned: np.ndarray | None = None
+    smoothed: bool = False
 
     @property
     def body_xy(self) -> np.ndarray:
@@ -296,6 +313,7 @@ def attitude_pcrb(
     run: int = 0,
     accel_bias_sigma: float | None = None,
     accel_bias_walk: float = 0.0,
+    smoothed: bool = False,
 ) -> Pcrb:
     """PCRB of the one filter's error state along run ``run`` of ``traj`` (see the module
     docstring): 6 states with reference aiding, 12 with GNSS velocity.
@@ -305,8 +323,11 @@ def attitude_pcrb(
     process noise (GNSS mode).  ``params``: the filter's tuning, a :class:`~dualarc.estimators.
     thesis_mekf.MekfParameters` (``P_0``, ``sigma_v``, ``sigma_u``); default ``from_spec``.
     ``accel_bias_sigma``, ``accel_bias_walk``: the accelerometer-bias prior and random walk of
-    the GNSS mode (:func:`design_config`).
+    the GNSS mode (:func:`design_config`).  ``smoothed``: the bound of an estimator that uses
+    the whole record (the module docstring; :attr:`Pcrb.smoothed` says which).
     """
+    if not isinstance(smoothed, bool):
+        raise TypeError(f"argument 'smoothed' must be True or False; got {smoothed!r}")
     from ..estimators.filter import config_vector
     from ..estimators.filter_core import C_SA2
 
@@ -330,11 +351,12 @@ def attitude_pcrb(
         gnss_rate_hz = positive("gnss_rate_hz", gnss_rate_hz, unit="Hz")
         fixes[_gnss_fix_indices(t, gnss_rate_hz)] = True
     info = _measurement_information(mode, n, Rq, g, Sf, fixes, gnss_std)
-    out = _pcrb_recursion(P, tr, np.diff(t), cfg, Rq, Sf, info)
+    steps = _pcrb_recursion(P, tr, np.diff(t), cfg, Rq, Sf, info)
+    out = rts_covariance(*steps) if smoothed else steps[0]
     std = np.sqrt(np.maximum(np.einsum("nii->ni", out), 0.0))
     gnss = (gnss_std, gnss_rate_hz) if mode == "gnss" else (None, None)
     return Pcrb(time=t, std=std, covariance=out, mode=mode, labels=STATE_LABELS[:n],
-                params=_bound_params(tu, Sf, n, *gnss), body_to_ned=Rq)
+                params=_bound_params(tu, Sf, n, *gnss), body_to_ned=Rq, smoothed=smoothed)
 
 
 def _bound_params(tu: _Tuning, Sf: np.ndarray, n: int, gnss_std: float | None,
@@ -381,11 +403,27 @@ def _measurement_information(mode: str, n: int, Rq: np.ndarray, g: float, Sf: np
     return info_of_measurement
 
 
+def rts_covariance(filtered: np.ndarray, predicted: np.ndarray, phi: np.ndarray
+                   ) -> np.ndarray:
+    """The Rauch-Tung-Striebel smoothed covariance (N, n, n) of a linear-Gaussian model from
+    its filtered covariances ``P_k`` (N, n, n), the predicted ``P^-_k`` and the transitions
+    ``Phi`` into sample ``k`` (rows ``1..N-1`` used): the module docstring."""
+    out = np.array(filtered, dtype=float)
+    for k in range(out.shape[0] - 2, -1, -1):
+        C = np.linalg.solve(predicted[k + 1], phi[k + 1] @ filtered[k]).T
+        Pk = filtered[k] + C @ (out[k + 1] - predicted[k + 1]) @ C.T
+        out[k] = 0.5 * (Pk + Pk.T)
+    return out
+
+
 def _pcrb_recursion(P: np.ndarray, tr: Trajectory, dts: np.ndarray, cfg: np.ndarray,
-                    Rq: np.ndarray, Sf: np.ndarray, info: Any) -> np.ndarray:
+                    Rq: np.ndarray, Sf: np.ndarray, info: Any
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The bound's covariance ``J^-1`` (N, n, n) at every sample from the prior ``P``: the
     filter's own covariance step along the true rate and specific force of the one run
-    ``tr``, then the information of each sample's measurement (``info(k)``)."""
+    ``tr``, then the information of each sample's measurement (``info(k)``).  Returns it,
+    the predicted covariances ``P^-_k`` and the transitions into each sample ``k`` (row 0:
+    the prior and the identity), what :func:`rts_covariance` takes."""
     from ..estimators import filter_kernel as K
 
     n = P.shape[0]
@@ -394,6 +432,9 @@ def _pcrb_recursion(P: np.ndarray, tr: Trajectory, dts: np.ndarray, cfg: np.ndar
     Phi = np.eye(n)  # transition() leaves the bias rows of a 6-state Phi as they are
     scratch = np.zeros((6, 3))
     out = np.empty((dts.size + 1, n, n))
+    predicted = np.empty_like(out)
+    phis = np.empty_like(out)
+    predicted[0], phis[0] = P, np.eye(n)
     J = np.linalg.inv(P) + info(0)
     P = np.linalg.inv(J)
     out[0] = P
@@ -408,11 +449,13 @@ def _pcrb_recursion(P: np.ndarray, tr: Trajectory, dts: np.ndarray, cfg: np.ndar
         if n >= 9:
             Rm = 0.5 * (Rq[k - 1] + Rq[k])
             Pm[6:9, 6:9] += Rm @ Sf @ Rm.T * dt * dt
-        J = np.linalg.inv(0.5 * (Pm + Pm.T)) + info(k)
+        predicted[k] = 0.5 * (Pm + Pm.T)
+        phis[k] = Phi
+        J = np.linalg.inv(predicted[k]) + info(k)
         P = np.linalg.inv(J)
         P = 0.5 * (P + P.T)
         out[k] = P
-    return out
+    return out, predicted, phis
 
 
 # ----------------------------------------------------------------------------------------
