@@ -337,19 +337,27 @@ def test_the_wide_function_count_sees_parameters_and_skips_kernels():
                                                     (10, "a:11 inner")]
 
 
+def _assert_ratchet(found: list[tuple[int, str]], what: str, most: int, knob: str,
+                    fix: str) -> None:
+    """``found`` ((measure, "where name") rows) holds at most ``most`` entries; the listing
+    is printed either way."""
+    found = sorted(found, reverse=True)
+    listing = "\n  ".join(f"{n} {what}: {where}" for n, where in found)
+    print(f"{len(found)} functions of src/dualarc over the {what} limit (at most {most}):"
+          f"\n  {listing}")
+    assert len(found) <= most, (
+        f"{len(found)} functions of src/dualarc are over the {what} limit, more than the "
+        f"{most} of {knob} (tests/test_layering.py): {fix}:\n  " + listing)
+
+
 def test_wide_functions_only_get_fewer():
     found = []
     for p in MODULES.values():
         found += _wide_functions_in(p.read_text(encoding="utf-8"), str(p.relative_to(ROOT)))
-    found.sort(reverse=True)
-    listing = "\n  ".join(f"{n} parameters: {where}" for n, where in found)
-    print(f"{len(found)} Python functions with more than {WIDE_FUNCTION_PARAMETERS} parameters "
-          f"in src/dualarc (at most {MAX_WIDE_FUNCTIONS}):\n  {listing}")
-    assert len(found) <= MAX_WIDE_FUNCTIONS, (
-        f"{len(found)} Python functions of src/dualarc take more than "
-        f"{WIDE_FUNCTION_PARAMETERS} parameters, more than the {MAX_WIDE_FUNCTIONS} of "
-        "MAX_WIDE_FUNCTIONS (tests/test_layering.py): group the new ones' parameters into an "
-        "object that carries them (a config dataclass, a model):\n  " + listing)
+    _assert_ratchet(found, "parameters", MAX_WIDE_FUNCTIONS, "MAX_WIDE_FUNCTIONS",
+                    "group the new ones' parameters into an object that carries them (a "
+                    f"config dataclass, a model); the limit is {WIDE_FUNCTION_PARAMETERS} "
+                    "parameters, compiled kernels not counted")
 
 
 def test_the_long_function_count_sees_the_length_of_a_function():
@@ -365,11 +373,6 @@ def test_the_long_function_count_sees_the_length_of_a_function():
 
 
 def test_long_functions_only_get_fewer():
-    found = _long_functions()
-    listing = "\n  ".join(f"{n} lines: {where}" for n, where in found)
-    print(f"{len(found)} functions longer than {LONG_FUNCTION_LINES} lines in src/dualarc "
-          f"(at most {MAX_LONG_FUNCTIONS}):\n  {listing}")
-    assert len(found) <= MAX_LONG_FUNCTIONS, (
-        f"{len(found)} functions of src/dualarc are longer than {LONG_FUNCTION_LINES} lines, "
-        f"more than the {MAX_LONG_FUNCTIONS} of MAX_LONG_FUNCTIONS (tests/test_layering.py): "
-        "split the new ones into well-named smaller functions:\n  " + listing)
+    _assert_ratchet(_long_functions(), "lines", MAX_LONG_FUNCTIONS, "MAX_LONG_FUNCTIONS",
+                    "split the new ones into well-named smaller functions; the limit is "
+                    f"{LONG_FUNCTION_LINES} lines")
