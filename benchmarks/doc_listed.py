@@ -902,7 +902,7 @@ def _estimators() -> list[Listed]:
         L(r"^of 0\.15 deg is not reached: the 10 s manoeuvres start from a 2 deg prior", CONFIG,
           "the issue's target and the cases' settings"),
         L(r"^that 10 s of 0\.1 m/s velocity fixes cannot pin down", CONFIG, "the cases' settings"),
-        L(r"^pitch stays at 0\.19-0\.22 deg\.", DEFINITION,
+        L(r"^pitch stays at 0\.18-0\.22 deg\.", DEFINITION,
           "a range of the GNSS-aiding table (claimed there)"),
         L(r"^\| trial \| forward `estimate` \| `smooth` \| `vqf\.VQF\(dt\)\.updateBatch` \| "
           r"`vqf\.offlineVQF` \| smooth / offlineVQF \|", NOT_REGENERATED, broad22, by="table"),
@@ -1302,7 +1302,7 @@ def _air_turn_and_blocks() -> list[Listed]:
           "there), rounded"),
         E(r"^sigma per axis\) within the 10 s, so the target of a largest error of 0\.15",
           CONFIG, "the manoeuvres' length and issue 20's target"),
-        E(r"^1\.52-1\.72 times its bound in time RMS", DEFINITION,
+        E(r"^1\.22-1\.52 times its bound in time RMS", DEFINITION,
           "the range of the table's last column (claimed there)"),
         E(air_turn, DEFINITION, "counts and differences read off the smoothed NEES table above "
           "(claimed there) and commit 2adf17a's", numbers=r"10|0\.06"),

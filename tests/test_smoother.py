@@ -199,9 +199,9 @@ def test_gnss_aided_aircraft_smoothed_beats_the_forward_filter():
 
 @pytest.mark.parametrize("scenario", ["phase2", "phase3"])
 def test_the_ins_is_fused_jointly_by_default_and_that_is_better_there(scenario):
-    """``fusion="auto"`` fuses a filter with velocity states (the INS) jointly (tilt and bias
-    with their cross-covariance, through which the GNSS velocity reaches the tilt) and a lone
-    IMU block by block.  On the built-in plant's calm 10 s manoeuvres (seed 7, not the
+    """``fusion="auto"`` fuses a filter with velocity states (the INS) jointly (tilt, bias and
+    velocity with their cross-covariances, through which the GNSS velocity reaches the tilt)
+    and a lone IMU block by block.  On the built-in plant's calm 10 s manoeuvres (seed 7, not the
     benchmark's 21 the choice was measured on) the joint fusion's largest roll and pitch errors,
     mean of 3 runs, are below the block fusion's."""
     from dualarc.estimators.filter import models_for
@@ -220,6 +220,16 @@ def test_the_ins_is_fused_jointly_by_default_and_that_is_better_there(scenario):
         e = (est.euler - log.truth["euler"] + np.pi) % (2 * np.pi) - np.pi
         err.append(np.abs(e[..., :2]).max(axis=1).mean(axis=0))
     assert np.all(err[0] < err[1]), np.degrees(err)
+    # the INS's velocity is fused too: smoothed, nearer the truth than the forward pass's,
+    # and the full covariance stays symmetric positive semi-definite
+    fwd = estimate(log, *models, initial=q0)
+    v_true = log.truth["velocity_ned"]
+    rms = [float(np.sqrt(np.mean((e.velocity - v_true) ** 2))) for e in (auto, fwd)]
+    assert rms[0] < rms[1], rms
+    P = auto.covariance[:, ::50]
+    np.testing.assert_allclose(P, np.swapaxes(P, -1, -2), atol=1e-15)
+    assert np.linalg.eigvalsh(P).min() > -1e-12 * np.abs(P).max()
+    np.testing.assert_allclose(auto.std, np.sqrt(np.einsum("bnii->bni", auto.covariance)))
     lone = smooth(log, *models_for(log, "gravity", magnetometer=False), initial=q0)
     assert lone.metadata["smoother"]["fusion"] == "attitude"
 

@@ -96,20 +96,30 @@ fusion 0.13 deg with 4.7 (forward 0.56 deg, 9.4).  The block form uses less than
 information (it ignores the cross-correlations between the passes' blocks), never more.
 
 The INS (:class:`~.models.GnssVelocity`: a filter with velocity states) is the other way
-round: there the GNSS velocity reaches the tilt through the tilt-velocity-bias coupling, the
-cross-covariance of the tilt and the bias is what carries it, and the INS's is honest (the
-smoothed NEES of ``tests/test_consistency.py``'s GNSS cases inside their bands with either
-fusion).  Measured on the 16 aircraft cases of ``benchmarks/bench_gnss_aiding.py`` (seed 21,
-3 runs): the joint fusion's largest roll and pitch errors are at or below the block fusion's
-in 30 of the 32 cells and at most 0.02 deg above it in the other two.  So ``fusion="auto"``
-(the default) fuses jointly a filter with velocity states and block by block the others.
+round: there the GNSS velocity reaches the tilt through the tilt-velocity-bias coupling, and
+the cross-covariances that carry it are honest (the smoothed NEES of
+``tests/test_consistency.py``'s GNSS cases inside their bands).  Its joint fusion
+(:func:`_fuse_ins`) takes the tilt, the gyro bias and the velocity together (eight states in
+the rotated basis; the heading is not fused, the accelerometer bias keeps the forward
+estimate), the backward velocity and its error of the opposite sign (the reversed log flies
+with ``-v``), the backward pass's bias prior divided out as above; the velocity is smoothed
+too, and the full covariance follows by the congruence of :func:`_with_ins_states`'s kind on
+the fused rows.  Measured against the block fusion on the 16 aircraft cases of
+``benchmarks/bench_gnss_aiding.py`` (seed 21, 3 runs) the largest roll and pitch errors of
+the smoothed GNSS estimate are at or below the block fusion's in all 32 cells, equal in two
+(docs/estimators.md has the table), and
+``benchmarks/bench_smoothing_bound.py`` puts it nearer its Cramer-Rao bound.  So
+``fusion="auto"`` (the default) fuses jointly a filter with velocity states (``"joint"``
+fuses the tilt and bias of the others jointly, without velocity) and block by block the
+others.
 
 Where either pass is not finite (a failed run) the forward estimate is kept
 (``metadata['smoother']['forward_only_samples']``).
 
-The smoothed covariance of a 9- or 12-state filter is the forward one with its first 6 x 6
-block replaced by the fused one and the cross-covariances carried by the same congruence
-(:func:`_with_ins_states`).
+Fused by the 6-state forms (``fusion="attitude"``, or ``"joint"`` where the backward pass is
+not the INS), the smoothed covariance of a 9- or 12-state filter is the forward one with its
+first 6 x 6 block replaced by the fused one and the cross-covariances carried by the same
+congruence (:func:`_with_ins_states`), and the velocity is the forward pass's.
 
 Memory: both passes keep their full covariance at every sample (n x n floats each); a log of
 tens of millions of samples needs a chunked form that this module does not provide.
@@ -129,7 +139,10 @@ from .._jit import njit
 from ..attitude import (
     quat_conjugate,
     quat_multiply,
+    quat_to_dcm,
     quat_to_euler,
+    quat_to_rotvec,
+    rotvec_to_quat,
 )
 from ..validation import as_array, choice
 from .attitude_estimate import AttitudeEstimate
@@ -689,9 +702,10 @@ def smooth(log: Any, *models: MeasurementModel, config: FilterConfig | None = No
     block (``"attitude"``); ``"joint"`` fuses jointly whatever the models.
 
     Returns an :class:`~.attitude_estimate.AttitudeEstimate` of the forward one's shapes and
-    conventions: ``quaternion``, ``euler``, ``bias`` and ``std`` (and ``covariance`` for a
-    6-state filter) smoothed (the INS states of a 9- or 12-state filter are the forward
-    pass's); ``nis``, ``flags``, ``status`` and ``metadata['health']`` are the forward pass's;
+    conventions: ``quaternion``, ``euler``, ``bias``, ``std`` and ``covariance`` smoothed,
+    and the INS's ``velocity`` where it is fused jointly (its accelerometer bias, and the INS
+    states of the 6-state fusions, are the forward pass's); ``nis``, ``flags``, ``status``
+    and ``metadata['health']`` are the forward pass's;
     ``label`` starts with ``smoothed``; ``metadata['smoother']`` says how it was made."""
     fusion = choice("fusion", fusion, FUSIONS)
     if config is not None and not isinstance(config, FilterConfig):
@@ -700,17 +714,23 @@ def smooth(log: Any, *models: MeasurementModel, config: FilterConfig | None = No
     if fusion == "auto":
         fusion = "joint" if p.n_states > N_FUSED else "attitude"
     est_f, n = p.est_f, p.n_states
-    q_out, b_out, P6, kept, forward_only, psis = _fuse_passes(p, fusion)
-    std = np.array(est_f.std)
-    std[..., :N_FUSED] = np.sqrt(np.maximum(np.einsum("bnii->bni", P6), 0.0))
-    cov = P6 if n == N_FUSED else _with_ins_states(est_f.covariance, P6)
+    velocity = est_f.velocity
+    if fusion == "joint" and _ins_fusable(p):
+        q_out, b_out, velocity, cov, kept, forward_only, psis = _fuse_ins_runs(p)
+        std = np.array(est_f.std)
+        std[..., :n] = np.sqrt(np.maximum(np.einsum("bnii->bni", cov), 0.0))
+    else:
+        q_out, b_out, P6, kept, forward_only, psis = _fuse_passes(p, fusion)
+        std = np.array(est_f.std)
+        std[..., :N_FUSED] = np.sqrt(np.maximum(np.einsum("bnii->bni", P6), 0.0))
+        cov = P6 if n == N_FUSED else _with_ins_states(est_f.covariance, P6)
     meta = dict(est_f.metadata)
     meta["estimator"] = "dualarc.estimators.smoother"
     meta["forward_label"] = est_f.label
     meta["smoother"] = _smoother_record(p, fusion, kept, forward_only, psis)
     return AttitudeEstimate(
         time=est_f.time, quaternion=q_out, euler=quat_to_euler(q_out, unit=True), bias=b_out,
-        velocity=est_f.velocity, covariance=cov, std=std,
+        velocity=velocity, covariance=cov, std=std,
         innovations=None, nis=est_f.nis, flags=est_f.flags, status=est_f.status,
         label=f"smoothed (two-filter) {est_f.label}", metadata=meta,
         truth_fed=est_f.truth_fed)
@@ -804,6 +824,109 @@ def _fuse_passes(p: _TwoPasses, fusion: str):
         kept += k_
         forward_only += f_
     return q_out, b_out, P6, kept, forward_only, psis
+
+
+#: The INS's jointly fused error states in the rotated basis ``[tilt north, tilt east,
+#: heading, bias (3), velocity (3), accelerometer bias (3)]``: the tilt, the gyro bias and the
+#: velocity (the heading is not fused, :data:`FUSE_HEADING`; the accelerometer bias, barely
+#: observable, keeps the forward pass's estimate).
+INS_FUSED = (0, 1, 3, 4, 5, 6, 7, 8)
+
+
+def _jr_inv(phi: np.ndarray) -> np.ndarray:
+    """SO(3)'s inverse right Jacobian (N, 3, 3) at the rotation vectors ``phi`` (N, 3)."""
+    a = np.linalg.norm(phi, axis=-1)
+    Sx = np.zeros((*phi.shape[:-1], 3, 3))
+    Sx[..., 0, 1], Sx[..., 0, 2], Sx[..., 1, 2] = -phi[..., 2], phi[..., 1], -phi[..., 0]
+    Sx = Sx - np.swapaxes(Sx, -1, -2)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c = np.where(a < 1e-4, 1.0 / 12.0,
+                     1.0 / a**2 - (1.0 + np.cos(a)) / (2.0 * a * np.sin(a)))
+    return np.eye(3) + 0.5 * Sx + c[..., None, None] * (Sx @ Sx)
+
+
+def _ins_fusable(p: _TwoPasses) -> bool:
+    """Both passes are the INS with velocity states (the backward pass may have dropped it)."""
+    cb = p.est_b.covariance
+    return (p.n_states >= 9 and p.est_f.velocity is not None and p.est_b.velocity is not None
+            and cb is not None and cb.shape[-1] == p.n_states)
+
+
+def _fuse_ins(p: _TwoPasses, r: int, y0: np.ndarray, qb: np.ndarray, bb: np.ndarray):
+    """Run ``r`` of an INS fused jointly over :data:`INS_FUSED` (the module docstring's
+    two-filter fusion, with the velocity), ``qb`` and ``bb`` the backward attitude and bias in
+    forward time (:func:`_backward_run`): returns the smoothed quaternion (N, 4), bias,
+    velocity (N, 3), covariance (N, n, n), the samples where the bias prior stayed counted
+    twice and the samples where either pass is not finite (the forward estimate kept)."""
+    est_f, est_b, n = p.est_f, p.est_b, p.n_states
+    qf, bf, vf = est_f.quaternion[r], est_f.bias[r], est_f.velocity[r]
+    Pf = est_f.covariance[r]
+    vb = -np.flip(est_b.velocity[r], axis=0)  # the reversed log flies with -v
+    sign = np.ones(n)
+    sign[3:9] = -1.0  # the bias and velocity errors change sign backward, the accel bias not
+    Pb = np.flip(est_b.covariance[r], axis=0) * np.outer(sign, sign)
+    ok = (np.all(np.isfinite(qb), -1) & np.all(np.isfinite(bb), -1)
+          & np.all(np.isfinite(vb), -1) & np.all(np.isfinite(Pb), (-2, -1))
+          & np.all(np.isfinite(Pf), (-2, -1)) & np.all(np.isfinite(vf), -1))
+    N = qf.shape[0]
+    T = np.zeros((N, n, n))
+    T[:, :3, :3] = quat_to_dcm(np.where(ok[:, None], qf, [1.0, 0.0, 0.0, 0.0]))
+    T[:, 3:, 3:] = np.eye(n - 3)
+    da = quat_to_rotvec(quat_multiply(quat_conjugate(qf), np.where(ok[:, None], qb, qf)))
+    A = np.tile(np.eye(n), (N, 1, 1))
+    A[:, :3, :3] = _jr_inv(np.where(ok[:, None], da, 0.0))
+    S = list(INS_FUSED)
+    Pfr = (T @ np.where(ok[:, None, None], Pf, np.eye(n)) @ np.swapaxes(T, 1, 2))
+    TA = T @ A
+    Pbr = (TA @ np.where(ok[:, None, None], Pb, np.eye(n)) @ np.swapaxes(TA, 1, 2))
+    d = np.concatenate([np.einsum("nij,nj->ni", T[:, :3, :3], da), bb - bf, vb - vf], axis=1)
+    d = np.where(ok[:, None], d, 0.0)[:, S]  # d covers the rotated indices 0..8
+    Pf_S, Pb_S = Pfr[:, S][:, :, S], Pbr[:, S][:, :, S]
+    Yf, Yb = np.linalg.inv(Pf_S), np.linalg.inv(Pb_S)
+    Y0 = np.zeros((len(S), len(S)))
+    Y0[2:5, 2:5] = np.diag(y0)
+    mu0 = np.zeros((N, len(S)))
+    mu0[:, 2:5] = p.b_prior[r] - bf
+    Ys = Yf + Yb - Y0
+    twice = np.linalg.eigvalsh(Ys).min(axis=-1) <= 0.0
+    Ys = np.where(twice[:, None, None], Yf + Yb, Ys)
+    Y0s = np.where(twice[:, None, None], 0.0, Y0)
+    P_S = np.linalg.inv(Ys)
+    P_S = 0.5 * (P_S + np.swapaxes(P_S, 1, 2))
+    h = np.einsum("nij,nj->ni", Yb, d) - np.einsum("nij,nj->ni", Y0s, mu0)
+    dx = np.where(ok[:, None], np.einsum("nij,nj->ni", P_S, h), 0.0)
+    e_n = np.concatenate([dx[:, :2], np.zeros((N, 1))], axis=1)
+    e_b = np.einsum("nji,nj->ni", T[:, :3, :3], e_n)
+    q_s = np.where(ok[:, None], quat_multiply(qf, rotvec_to_quat(e_b)), qf)
+    b_s, v_s = bf + dx[:, 2:5], vf + dx[:, 5:8]
+    # the covariance: the fused block by a congruence that keeps the forward correlations of
+    # the states left out (K P_f K^T, K = chol(P_S) chol(P_f,S)^-1 on the fused rows)
+    K = np.tile(np.eye(n), (N, 1, 1))
+    L_s, L_f = np.linalg.cholesky(P_S), np.linalg.cholesky(Pf_S)
+    K_S = np.swapaxes(np.linalg.solve(np.swapaxes(L_f, 1, 2), np.swapaxes(L_s, 1, 2)), 1, 2)
+    K[:, np.ix_(S, S)[0], np.ix_(S, S)[1]] = K_S
+    Pout = np.swapaxes(T, 1, 2) @ (K @ Pfr @ np.swapaxes(K, 1, 2)) @ T
+    Pout = np.where(ok[:, None, None], 0.5 * (Pout + np.swapaxes(Pout, 1, 2)), Pf)
+    return q_s, b_s, v_s, Pout, int(np.sum(twice & ok)), int(np.sum(~ok))
+
+
+def _fuse_ins_runs(p: _TwoPasses):
+    """:func:`_fuse_ins` over every run: (quaternion, bias, velocity, covariance, samples with
+    the prior counted twice, forward-only samples, heading alignments)."""
+    est_f = p.est_f
+    sig_b = np.broadcast_to(np.asarray(p.cfg_f.bias_sigma, dtype=float), (3,))
+    q, b = np.empty_like(est_f.quaternion), np.empty_like(est_f.bias)
+    v, P = np.empty_like(est_f.velocity), np.empty_like(est_f.covariance)
+    kept = forward_only = 0
+    psis = []
+    for r in range(q.shape[0]):
+        qb, bb, _, psi = _backward_run(p, r)
+        if psi is not None:
+            psis.append(float(psi))
+        q[r], b[r], v[r], P[r], k_, f_ = _fuse_ins(p, r, 1.0 / sig_b**2, qb, bb)
+        kept += k_
+        forward_only += f_
+    return q, b, v, P, kept, forward_only, psis
 
 
 def _smoother_record(p: _TwoPasses, fusion: str, kept: int, forward_only: int,
