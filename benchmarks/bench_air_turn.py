@@ -33,14 +33,11 @@ from dualarc.sensors.simulate import measure
 SEGMENTS = ((0, 20), (20, 40), (40, 60), (60, 80), (80, 100))
 
 
-def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--seed", type=int, default=21)
-    p.add_argument("--runs", type=int, default=10)
-    a = p.parse_args()
-    rng = np.random.default_rng(a.seed)
-    log = measure(run_scenario("turn60", turbulence=None, rng=rng, batch=a.runs), "thesis", rng)
+def segment_nees(seed: int = 21, runs: int = 10) -> dict[str, list[float]]:
+    """The bias NEES (3 dof) averaged over the runs and each segment of :data:`SEGMENTS`, per
+    pass (``forward``, ``backward`` in forward time, ``smoothed``)."""
+    rng = np.random.default_rng(seed)
+    log = measure(run_scenario("turn60", turbulence=None, rng=rng, batch=runs), "thesis", rng)
     q_true = log.truth["quaternion"]
     b_true = np.broadcast_to(log.truth["gyro_bias"], (*q_true.shape[:-1], 3))
     models = models_for(log, "gravity", "air-data", "aircraft", magnetometer=False)
@@ -54,16 +51,28 @@ def main() -> None:
         covariance=np.flip(bwd.covariance, 1) * np.outer(sign, sign), time=fwd.time,
         label="backward")
     smo = smooth(log, *models, initial=q_true[:, 0])
+    t = log.time
+    out = {}
+    for name, est in (("forward", fwd), ("backward", bwd_fwd_time), ("smoothed", smo)):
+        r = nees(est, q_true, b_true)
+        out[name] = [float(np.nanmean(r.bias[:, (t >= s) & (t < e)])) for s, e in SEGMENTS]
+    return out
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--seed", type=int, default=21)
+    p.add_argument("--runs", type=int, default=10)
+    a = p.parse_args()
+    rows = segment_nees(a.seed, a.runs)
     lo, hi = band(3, a.runs)
     print(f"Machine: {platform.machine()}, Python {platform.python_version()}; seed {a.seed}, "
           f"{a.runs} runs; bias NEES band (99 %, run average) {lo:.2f}-{hi:.2f}\n")
     print("| pass | " + " | ".join(f"{s}-{e} s" for s, e in SEGMENTS) + " |")
     print("|---|" + "---|" * len(SEGMENTS))
-    t = log.time
-    for name, est in (("forward", fwd), ("backward", bwd_fwd_time), ("smoothed", smo)):
-        r = nees(est, q_true, b_true)
-        cells = [f"{np.nanmean(r.bias[:, (t >= s) & (t < e)]):.2f}" for s, e in SEGMENTS]
-        print(f"| {name} | " + " | ".join(cells) + " |")
+    for name, cells in rows.items():
+        print(f"| {name} | " + " | ".join(f"{v:.2f}" for v in cells) + " |")
 
 
 if __name__ == "__main__":

@@ -71,22 +71,39 @@ def fdi() -> None:
                       f"{_pct(c['innovations']['isolated'])}")
 
 
-def gyro_free() -> None:
+#: The geometries of :func:`gyro_free_rows`: family, baseline (m).
+GYRO_FREE = (("arc12", 0.0762), ("arc12", 0.3), ("arc12", 1.0), ("airframe", 4.0))
+
+
+def gyro_free_rows() -> list[dict]:
+    """Gyro-free rates on Phase III (calm, thesis sensors, 10 runs) per geometry of
+    :data:`GYRO_FREE`: the rate error's rms and the filter's std per axis (deg/s), the share
+    of runs whose sign is decided and of the samples (rate above 0.1 rad/s) of the wrong
+    sign."""
     tr = run_scenario("phase3").repeat_run(10)
-    print("== gyro-free rates, Phase III calm, thesis sensors, 10 runs")
-    for fam, L in (("arc12", 0.0762), ("arc12", 0.3), ("arc12", 1.0), ("airframe", 4.0)):
+    out = []
+    for fam, L in GYRO_FREE:
         log = measure(tr, "thesis", np.random.default_rng(2), array=S.study_geometry(fam, L))
         g = AR.array_rate_estimate(log)
         w = log.truth["omega"]
         e = g.rates - w
         live = np.isfinite(e).all(axis=-1)
-        rms = np.sqrt(np.mean(e[live] ** 2, axis=0)) / DEG
-        claim = np.sqrt(np.mean(g.std[live] ** 2, axis=0)) / DEG
         big = live & (np.linalg.norm(w, axis=-1) > 0.1)
-        wrong = np.mean(np.einsum("...i,...i->...", g.rates, w)[big] < 0)
-        print(f"  {fam} L = {L:g} m: error rms {np.round(rms, 2)} deg/s, the filter's std "
-              f"{np.round(claim, 2)}, sign decided {_pct(g.sign_determined.mean())}, wrong-sign "
-              f"samples {100 * wrong:.1f} %")
+        out.append({"family": fam, "baseline_m": L,
+                    "rms": np.sqrt(np.mean(e[live] ** 2, axis=0)) / DEG,
+                    "std": np.sqrt(np.mean(g.std[live] ** 2, axis=0)) / DEG,
+                    "decided": float(g.sign_determined.mean()),
+                    "wrong": float(np.mean(np.einsum("...i,...i->...", g.rates, w)[big] < 0))})
+    return out
+
+
+def gyro_free() -> None:
+    rows = gyro_free_rows()
+    print("== gyro-free rates, Phase III calm, thesis sensors, 10 runs")
+    for r in rows:
+        print(f"  {r['family']} L = {r['baseline_m']:g} m: error rms {np.round(r['rms'], 2)} "
+              f"deg/s, the filter's std {np.round(r['std'], 2)}, sign decided "
+              f"{_pct(r['decided'])}, wrong-sign samples {100 * r['wrong']:.1f} %")
 
 
 if __name__ == "__main__":

@@ -143,7 +143,18 @@ def zero_phase_table(files: list[Path]) -> list[str]:
     return out
 
 
-def timing(samples: int, repeats: int) -> list[str]:
+#: The timed calls of :func:`timings`: key, the row's label.
+TIMED = (("smooth", "dualarc `smooth(log)` (both passes + fusion)"),
+         ("estimate", "dualarc `estimate(log)` (forward only)"),
+         ("offline_vqf", "`vqf.offlineVQF`"),
+         ("update_batch", "`vqf.VQF.updateBatch` (causal)"))
+
+
+def timings(samples: int = 200_000, repeats: int = 3) -> dict[str, float]:
+    """BROAD trial 02 tiled to ``samples``: the best wall time (s) of ``repeats`` calls per
+    key of :data:`TIMED`, ``smooth``'s CPU time of one more call (``smooth_cpu``), the ratio
+    of ``smooth``'s wall time to ``offlineVQF``'s (``smooth_over_offline``) and the sample
+    rate (``rate_hz``)."""
     import vqf
 
     log0 = read_broad(_broad_dir() / "02_undisturbed_slow_rotation_B.hdf5")
@@ -151,19 +162,25 @@ def timing(samples: int, repeats: int) -> list[str]:
     g = np.ascontiguousarray(np.tile(log0.gyro[0], (reps, 1))[:samples])
     a = np.ascontiguousarray(np.tile(log0.accel[0], (reps, 1))[:samples])
     log = SensorLog.from_arrays(g, a, rate_hz=log0.sample_rate)
-    rows = [("dualarc `smooth(log)` (both passes + fusion)", best_of(lambda: smooth(log), repeats)),
-            ("dualarc `estimate(log)` (forward only)", best_of(lambda: estimate(log), repeats)),
-            ("`vqf.offlineVQF`", best_of(lambda: vqf.offlineVQF(g, a, None, log0.dt), repeats)),
-            ("`vqf.VQF.updateBatch` (causal)",
-             best_of(lambda: vqf.VQF(log0.dt).updateBatch(g, a), repeats))]
+    calls = {"smooth": lambda: smooth(log), "estimate": lambda: estimate(log),
+             "offline_vqf": lambda: vqf.offlineVQF(g, a, None, log0.dt),
+             "update_batch": lambda: vqf.VQF(log0.dt).updateBatch(g, a)}
+    out = {key: best_of(calls[key], repeats) for key, _ in TIMED}
     t0 = time.process_time()
     smooth(log)
-    cpu = time.process_time() - t0
-    out = [f"BROAD 02 tiled to {samples} samples at {log0.sample_rate:.1f} Hz, 6-axis, best of "
+    out["smooth_cpu"] = time.process_time() - t0
+    out["smooth_over_offline"] = out["smooth"] / out["offline_vqf"]
+    out["rate_hz"] = log0.sample_rate
+    return out
+
+
+def timing(samples: int, repeats: int) -> list[str]:
+    r = timings(samples, repeats)
+    out = [f"BROAD 02 tiled to {samples} samples at {r['rate_hz']:.1f} Hz, 6-axis, best of "
            f"{repeats}", "", "| call | time (s) | samples/s |", "|---|---|---|"]
-    out += [f"| {name} | {sec:.3f} | {samples / sec / 1e6:.2f} M |" for name, sec in rows]
-    out.append(f"\n`smooth` CPU time (both threads) {cpu:.3f} s; wall / offlineVQF "
-               f"{rows[0][1] / rows[2][1]:.2f}")
+    out += [f"| {name} | {r[key]:.3f} | {samples / r[key] / 1e6:.2f} M |" for key, name in TIMED]
+    out.append(f"\n`smooth` CPU time (both threads) {r['smooth_cpu']:.3f} s; wall / offlineVQF "
+               f"{r['smooth_over_offline']:.2f}")
     return out
 
 

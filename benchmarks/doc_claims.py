@@ -1537,6 +1537,174 @@ def _array_claims() -> list[Claim]:
     return out
 
 
+# ------------------------------------------- quick benchmarks of estimators.md, array-rates.md
+def _air_turn() -> dict[str, float]:
+    """``python benchmarks/bench_air_turn.py`` (seed 21, 10 runs): the bias NEES per 20 s
+    segment of each pass; per pass its range over all segments, over the turn and the lead-in
+    (the first four) and its last segment (the backward pass's first 20 s)."""
+    rows = _bench("bench_air_turn").segment_nees(21, 10)
+    out: dict[str, float] = {}
+    for name, cells in rows.items():
+        out[f"{name}/min"], out[f"{name}/max"] = min(cells), max(cells)
+        out[f"{name}/turn_min"], out[f"{name}/turn_max"] = min(cells[:-1]), max(cells[:-1])
+        out[f"{name}/last"] = cells[-1]
+    return out
+
+
+def _smoother_speed() -> dict[str, float]:
+    """``python benchmarks/bench_smoother.py``'s timing part (BROAD 02 tiled to 200,000
+    samples, best of 3, :func:`bench_smoother.timings`): seconds per call, and ``smooth``'s
+    time over ``offlineVQF``'s."""
+    return _bench("bench_smoother").timings(200_000, 3)
+
+
+def _mekf_speed() -> dict[str, float]:
+    """``python benchmarks/bench_mekf.py --json`` (Phase III, 20 runs, best of 3): the thesis
+    preset's run-steps/s and its split (us a step); the peers' samples/s on one run, called
+    directly (``direct/<name>``) and through :mod:`dualarc.estimators.peers`
+    (``adapter/<name>``), in M samples/s where the page prints M (``..._M``)."""
+    r = _json_run("bench_mekf.py")
+    rows = r["rows"]
+    thesis = [x for x in rows if x["estimator"] == "thesis MEKF"]
+    out = {"full": thesis[0]["per_s"], "diag": thesis[1]["per_s"], "closed": thesis[2]["per_s"]}
+    q = r["thesis_split_us"]
+    out.update({"total_us": q["total_full_us"], "observation_us": q["observation_us"],
+                "prepare_us": q["prepare_us"], "loop_us": q["loop_us"],
+                "rest_us": q["total_full_us"] - q["observation_us"] - q["prepare_us"]
+                - q["loop_us"]})
+    for x in rows[len(thesis):]:
+        kind = "direct" if x["note"] == "library called directly" else "adapter"
+        out[f"{kind}/{x['estimator']}"] = x["per_s"]
+        out[f"{kind}/{x['estimator']}_M"] = x["per_s"] / 1e6
+    return out
+
+
+def _limits() -> dict[str, float]:
+    """``python benchmarks/bench_limits.py`` (:func:`bench_limits.turbulence_errors`, seed 3,
+    4 runs; :func:`bench_limits.gnss_errors`, seed 7, 2 runs): the roll maxima's range over
+    the runs per row (deg; ``air_known``: over the three low-passes), and per GNSS case its
+    roll, pitch and roll sigma (``"<std>@<rate>/..."``), the pitch's range over the four."""
+    import numpy as np
+
+    B = _bench("bench_limits")
+    out: dict[str, float] = {}
+    turb = B.turbulence_errors()
+    turb["air_known"] = np.concatenate([turb[f"air_{t}_known"] for t in ("3", "10", "30")])
+    for key, v in turb.items():
+        out[f"{key}/min"], out[f"{key}/max"] = float(np.min(v)), float(np.max(v))
+    gnss = B.gnss_errors()
+    for case, v in gnss.items():
+        out.update({f"{case}/{k}": x for k, x in v.items()})
+    cases = [c for c in gnss if c != "truth"]
+    out["gnss/pitch_min"] = min(gnss[c]["pitch"] for c in cases)
+    out["gnss/pitch_max"] = max(gnss[c]["pitch"] for c in cases)
+    return out
+
+
+#: The gyro-free table's rows: the document's label -> the geometry of bench_array_rates.
+GYRO_FREE_ROWS = {"`arc12`, 3 in (35 sensors)": ("arc12", 0.0762),
+                  "`arc12`, 0.3 m": ("arc12", 0.3), "`arc12`, 1 m": ("arc12", 1.0),
+                  "`airframe`, 4 m": ("airframe", 4.0)}
+
+
+def _gyro_free() -> dict[str, float]:
+    """``python benchmarks/bench_array_rates.py gyro-free`` (Phase III calm, 10 runs,
+    :func:`bench_array_rates.gyro_free_rows`): per geometry (``"<family>@<m>"``) the rate
+    error rms and the filter's std per axis (deg/s) and the wrong-sign samples (%); the range
+    of the runs whose sign is decided (%) over the geometries."""
+    out: dict[str, float] = {}
+    rows = _bench("bench_array_rates").gyro_free_rows()
+    for r in rows:
+        key = f"{r['family']}@{r['baseline_m']:g}"
+        for i, axis in enumerate("xyz"):
+            out[f"{key}/rms_{axis}"], out[f"{key}/std_{axis}"] = r["rms"][i], r["std"][i]
+        out[f"{key}/wrong_pct"] = 100.0 * r["wrong"]
+    decided = [100.0 * r["decided"] for r in rows]
+    out["decided_min"], out["decided_max"] = min(decided), max(decided)
+    return out
+
+
+def _quick_bench_claims() -> list[Claim]:
+    e, a = "docs/estimators.md", "docs/array-rates.md"
+    at = "(?:the lead-in|the turn)"
+    out = [Claim(f"est_air_turn_{k.replace('/', '_')}", e, rx, "air_turn", k) for k, rx in (
+        ("forward/min", r"NEES per 20 s, forward ([\d.]*\d)-"),
+        ("forward/max", r"NEES per 20 s, forward [\d.]+-([\d.]*\d),"),
+        ("backward/turn_min", r"started from a zero bias ([\d.]*\d)-[\d.]+ over " + at),
+        ("backward/turn_max", r"started from a zero bias [\d.]+-([\d.]*\d) over " + at),
+        ("backward/last", r"\(([\d.]*\d) in its first 20 s\)"),
+        ("smoothed/turn_min", r"smoothed ([\d.]*\d)-[\d.]+ \([\d.]+ in the last 20 s\)"),
+        ("smoothed/turn_max", r"smoothed [\d.]+-([\d.]*\d) \([\d.]+ in the last 20 s\)"),
+        ("smoothed/last", r"\(([\d.]*\d) in the last 20 s\)"))]
+    t = {"tolerance": 0.4, "needs": "broad"}
+    out += [Claim(f"est_smoother_speed_{k}", e, rx, "smoother_speed", k, **t) for k, rx in (
+        ("smooth", r"while other jobs ran\): `smooth`\s+([\d.]*\d) s"),
+        ("estimate", r"forward one ends\), `estimate` ([\d.]*\d) s"),
+        ("offline_vqf", r"`offlineVQF` ([\d.]*\d) s, `VQF\.updateBatch`"),
+        ("update_batch", r"`VQF\.updateBatch` ([\d.]*\d) s;"))]
+    out.append(Claim("est_smoother_speed_ratio", e, r"`smooth` takes ([\d.]*\d) times "
+                     r"`offlineVQF`'s time", "smoother_speed", "smooth_over_offline",
+                     tolerance=0.25, needs="broad"))
+    t = {"tolerance": 0.4}
+    out += [Claim(f"est_mekf_speed_{k.replace('/', '_')}", e, rx, "mekf_speed", k, **t)
+            for k, rx in (
+        ("full", r"truth-fed, full covariance ([\d,]*\d)\s+run-steps/s"),
+        ("total_us", r"run-steps/s \(([\d.]*\d) us a step"),
+        ("observation_us", r"the array's observation ([\d.]*\d),"),
+        ("prepare_us", r"the filter's `prepare` ([\d.]*\d),"),
+        ("loop_us", r"its\s+compiled loop ([\d.]*\d), packaging"),
+        ("rest_us", r"packaging and health record ([\d.]*\d)\)"),
+        ("diag", r"health record [\d.]+\), diagonal ([\d,]*\d);"),
+        ("closed", r"of the compiled loop per sample\) ([\d,]*\d)\."),
+        ("direct/vqf-batch_M", r"called directly: VQF `updateBatch` ([\d.]*\d) M"),
+        ("direct/fusion_M", r"samples/s, Fusion ([\d.]*\d) M,"),
+        ("direct/vqf-stream_M", r"VQF `update` ([\d.]*\d) M,"),
+        ("direct/madgwick", r"ahrs Madgwick ([\d,]*\d),"),
+        ("direct/mahony", r"ahrs Madgwick [\d,]+, Mahony ([\d,]*\d),"),
+        ("direct/ahrs-ekf", r"Mahony [\d,]+, EKF ([\d,]*\d)\s+\(through"),
+        ("adapter/vqf_M", r"`estimators/peers\.py`: ([\d.]*\d) M,"),
+        ("adapter/fusion_M", r"`estimators/peers\.py`: [\d.]+ M, ([\d.]*\d) M,"),
+        ("adapter/madgwick", r"M, -, ([\d,]*\d),"),
+        ("adapter/mahony", r"M, -, [\d,]+, ([\d,]*\d),"),
+        ("adapter/ahrs-ekf", r"M, -, [\d,]+, [\d,]+, ([\d,]*\d)\)"))]
+    out += [Claim(f"est_limits_{k.replace('/', '_').replace('@', '_at_')}", e, rx, "limits", k)
+            for k, rx in (
+        ("gyro_known/min", r"gyro integration alone holds\s+([\d.]*\d)-"),
+        ("gyro_known/max", r"gyro integration alone holds\s+[\d.]+-([\d.]*\d) deg roll"),
+        ("air_known/min", r"deg roll and air data ([\d.]*\d)-[\d.]+ deg \(3 to 30 s"),
+        ("air_known/max", r"deg roll and air data [\d.]+-([\d.]*\d) deg \(3 to 30 s"),
+        ("air_3/min", r"air data gives ([\d.]*\d)-[\d.]+ deg \(3 s low-pass\)"),
+        ("air_3/max", r"air data gives [\d.]+-([\d.]*\d) deg \(3 s low-pass\)"),
+        ("gyro/min", r"against the gyro's ([\d.]*\d)-"),
+        ("gyro/max", r"against the gyro's [\d.]+-([\d.]*\d)\."),
+        ("0.1@10/roll", r"0\.1 m/s at 10 Hz ([\d.]*\d) deg"),
+        ("0.1@10/roll_sigma", r"0\.1 m/s at 10 Hz [\d.]+ deg\s+\(sigma ([\d.]*\d)\)"),
+        ("0.1@100/roll", r"\(sigma [\d.]+\), at 100 Hz ([\d.]*\d) \("),
+        ("0.1@100/roll_sigma", r"\(sigma [\d.]+\), at 100 Hz [\d.]+ \(([\d.]*\d)\)"),
+        ("0.01@10/roll", r"0\.01 m/s at 10 Hz ([\d.]*\d) \("),
+        ("0.01@10/roll_sigma", r"0\.01 m/s at 10 Hz [\d.]+ \(([\d.]*\d)\)"),
+        ("0.01@100/roll", r"0\.01 m/s at 10 Hz [\d.]+ \([\d.]+\), at 100 Hz ([\d.]*\d) \("),
+        ("0.01@100/roll_sigma", r"0\.01 m/s at 10 Hz [\d.]+ \([\d.]+\), at 100 Hz [\d.]+ "
+                                r"\(([\d.]*\d)\)"),
+        ("truth/roll", r"the true acceleration ([\d.]*\d)\. Pitch"),
+        ("gnss/pitch_min", r"bank stays at ([\d.]*\d) deg in all four"))]
+    # "stays at 0.33 deg in all four": the largest of the four as well as the smallest
+    out.append(Claim("est_limits_gnss_pitch_max", e, r"bank stays at ([\d.]*\d) deg in all four",
+                     "limits", "gnss/pitch_max"))
+    header = ("| geometry | rate error rms (deg/s) | the filter's std | wrong-sign samples |")
+    for label, (fam, L) in GYRO_FREE_ROWS.items():
+        key = f"{fam}@{L:g}/"
+        keys = ([key + f"rms_{x}" for x in "xyz"] + [key + f"std_{x}" for x in "xyz"]
+                + [key + "wrong_pct"])
+        out += [Claim(f"array_gyro_free_{fam}_{L:g}[{i}]", a, _anchored(header, label), "gyro_free",
+                      k, nth=i) for i, k in enumerate(keys)]
+    out += [Claim("array_gyro_free_decided_min", a, r"by the NIS criterion in (\d+)-\d+ %",
+                  "gyro_free", "decided_min"),
+            Claim("array_gyro_free_decided_max", a, r"by the NIS criterion in \d+-(\d+) %",
+                  "gyro_free", "decided_max")]
+    return out
+
+
 MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "design": _design, "design_more": _design_more,
     "design_400": _pcrb_monte_carlo(400, 1, "builtin"),
@@ -1555,6 +1723,8 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "consistency": _consistency(False), "consistency_smoothed": _consistency(True),
     "memory_300k": _memory("--samples", "300000", "--paths", "cli-npz", "cli-hdf5", "api-top",
                            "--plot"),
+    "air_turn": _air_turn, "smoother_speed": _smoother_speed, "mekf_speed": _mekf_speed,
+    "limits": _limits, "gyro_free": _gyro_free,
 }
 
 CLAIMS: list[Claim] = [
@@ -1568,4 +1738,5 @@ CLAIMS: list[Claim] = [
     *_estimators_claims(),
     *_plant_claims(),
     *_array_claims(),
+    *_quick_bench_claims(),
 ]

@@ -774,10 +774,7 @@ def _estimators() -> list[Listed]:
     L = partial(Listed, "docs/estimators.md")
     models = "the models' settings (low-pass, thresholds, windows: their classes' defaults)"
     tuning = "the filter's defaults (FilterConfig, the kernel's rates and gates)"
-    limits = ("printed by python benchmarks/bench_limits.py (the experiment's runs, a few "
-              "minutes); not parsed by a claim")
-    mekf = ("printed by python benchmarks/bench_mekf.py (speeds on a shared machine); not "
-            "parsed by a claim")
+    limits = "the settings of python benchmarks/bench_limits.py's runs (claimed: their results)"
     tests_then = ("a test's scenario result when the test was written (the test asserts its "
                   "bound, nothing prints the value)")
     broad22 = ("the 20 BROAD trials outside the shared data (DUALARC_SHARED_DATA=<their folder> "
@@ -853,35 +850,35 @@ def _estimators() -> list[Listed]:
           DEFINITION, "arithmetic: 0.2 deg/s x 80 s = 16 deg at most, 10 deg in the table"),
         L(r"^true gyro bias \(a TRUTH-FED initialisation, bias variance 1e-12\)", CONFIG,
           "the experiment's setting"),
-        L(r"^0\.39-0\.62 deg roll and air data 0\.38-2\.05 deg \(3 to 30 s low-pass\)",
-          NOT_COMPARED, limits),
-        L(r"^air data gives 6\.9-8\.3 deg \(3 s low-pass\) against the gyro's 8\.9-10\.2",
-          NOT_COMPARED, limits),
+        L(r"deg roll and air data [\d.]+-[\d.]+ deg \(3 to 30 s low-pass\)", CONFIG,
+          limits + ": the low-pass time constants", numbers=r"3|30"),
+        L(r"^air data gives [\d.]+-[\d.]+ deg \(3 s low-pass\)", CONFIG,
+          limits + ": the low-pass time constant", numbers=r"3"),
         L(r"^gravity itself is the other part: with the true attitude, its tilt error in the turn",
-          NOT_COMPARED, limits),
-        L(r"^median at a 3 s low-pass and 2\.5 deg at 10 s", NOT_COMPARED, limits),
+          NOT_REGENERATED, "the low-passed air-data gravity's tilt error with the true "
+          "attitude, measured when the limit was written: bench_limits.py does not print it "
+          "(the low-pass runs inside the compiled loop)"),
+        L(r"^median at a 3 s low-pass and 2\.5 deg at 10 s", NOT_REGENERATED,
+          "the low-passed air-data gravity's tilt error with the true attitude, measured when "
+          "the limit was written: bench_limits.py does not print it", numbers=r"2\.5"),
+        L(r"^median at a 3 s low-pass and 2\.5 deg at 10 s", CONFIG,
+          "the low-pass time constants", numbers=r"3|10"),
         L(r"\*\*GNSS\*\*: 0\.26-0\.32 deg roll, 4-5x the true-acceleration bound", DEFINITION,
           "ranges and ratios of the table above (claimed there)"),
         L(r"^bound is not reachable with 0\.1 m/s fixes at 10 Hz", CONFIG, "the GNSS's settings"),
-        L(r"^improves the GNSS and the roll error follows the filter's own sigma", NOT_COMPARED,
-          limits),
-        L(r"^\(sigma 0\.074\), at 100 Hz 0\.173 \(0\.056\)", NOT_COMPARED, limits),
-        L(r"^the true acceleration 0\.063\. Pitch in the 60 deg bank stays at 0\.33 deg",
-          NOT_COMPARED, limits),
-        L(r"^0\.16 deg there\)\. The results do not depend on the heading", NOT_COMPARED, limits),
+        L(r"^improves the GNSS and the roll error follows the filter's own sigma", CONFIG,
+          limits + ": the GNSS fixes' std and rate", numbers=r"0\.1|10"),
+        L(r"^\(sigma [\d.]+\), at 100 Hz [\d.]+ \([\d.]+\), 0\.01 m/s at 10 Hz", CONFIG,
+          limits + ": the GNSS fixes' std and rate", numbers=r"100|0\.01|10"),
+        L(r"^the true acceleration [\d.]+\. Pitch in the 60 deg bank", CONFIG,
+          "the turn's bank", numbers=r"60"),
+        L(r"^[\d.]+ deg there\)\. The results do not depend on the heading", NOT_REGENERATED,
+          "the sigma of the rotation about body z in the bank, read when the limit was written: "
+          "bench_limits.py prints the roll sigma only"),
         L(r"^by 90 and 200 deg gives the same pitch and roll to 1e-6 rad", TESTED,
           "tests/test_filter.py::test_gnss_mode_is_heading_independent asserts atol=1e-6 rad"),
         L(r"^On a shared 2-core machine, one run; timings move by 20-40 % with the load",
           NOT_REGENERATED, "the spread of the speeds on the shared machine, seen over reruns"),
-        L(r"^run-steps/s \(6\.8 us a step: the array's observation 0\.9", NOT_COMPARED, mekf),
-        L(r"^compiled loop 1\.25, packaging and health record 1\.2\), diagonal 160,000",
-          NOT_COMPARED, mekf),
-        L(r"^of the compiled loop per sample\) 51,000\. On one run, called directly: VQF",
-          NOT_COMPARED, mekf),
-        L(r"^samples/s, Fusion 1\.4 M, VQF `update` 0\.97 M, ahrs Madgwick 26,000", NOT_COMPARED,
-          mekf),
-        L(r"^\(through the adapters of `estimators/peers\.py`: 0\.84 M, 0\.53 M", NOT_COMPARED,
-          mekf),
         L(r"\*\*Covariance\*\*: the fused 6 x 6 block", DEFINITION, "the states' counts"),
         L(r"^Synthetic tumble, 60 s, seeds 0-9", CONFIG, "the test's case"),
         L(r"^seeds of each seed's figure\), forward -> smoothed: tilt RMS 0\.572 -> 0\.108",
@@ -918,13 +915,6 @@ def _estimators() -> list[Listed]:
         L(r"^`smooth` stays ahead on trials 15, 30 and 31", NOT_REGENERATED,
           broad22 + "; trial 15's two figures are the shared trial's, printed by the same "
           "command on the shared data"),
-        L(r"^1\.447 s \(the two passes now run one after the other", NOT_COMPARED,
-          "printed by python benchmarks/bench_smoother.py (its timing part, with the data); "
-          "not parsed by a claim"),
-        L(r"^forward one ends\), `estimate` 0\.352 s, `offlineVQF` 0\.334 s", NOT_COMPARED,
-          "printed by python benchmarks/bench_smoother.py (its timing part); not parsed"),
-        L(r"^`smooth` takes 4\.33 times `offlineVQF`'s time", NOT_COMPARED,
-          "printed by python benchmarks/bench_smoother.py (its timing part); not parsed"),
         L(r"`band\(dof, runs\)` the 99 % chi-square band", CONFIG, "the band's level"),
         L(r"\(`tests/test_consistency\.py`\)\.  What it shows \(12 runs per seed, 99 % bands",
           CONFIG, "the band's level"),
@@ -1142,8 +1132,6 @@ def _array_rates() -> list[Listed]:
              "filter's Monte Carlo cells, minutes on 2 cores); not parsed by a claim")
     tests_then = ("a result of the test (tests/test_array_rates.py) when it was written; the "
                   "test asserts its bound, prints nothing")
-    free = ("printed by python benchmarks/bench_array_rates.py gyro-free (10 runs); not parsed "
-            "by a claim")
     fdi = ("printed by python benchmarks/bench_array_rates.py fdi (fdi_monte_carlo, seeds "
            "21-23, 4 minutes); not parsed by a claim")
     model = "the model's settings (ArrayRates, array_rate_estimate, detect_gyro_faults)"
@@ -1234,10 +1222,15 @@ def _array_rates() -> list[Listed]:
         L(r"^`test_gyro_free_rates_rank12_and_refusal_on_rank8` checks the 1 m case", CONFIG,
           "the test's baseline"),
         L(r"^\| geometry \| rate error rms \(deg/s\) \| the filter's std \| wrong-sign samples \|",
-          NOT_COMPARED, free, by="table"),
-        L(r"^The sign was right in every run; \"decided\" by the NIS criterion in 30-80 %",
-          NOT_COMPARED, free),
-        L(r"^flag\)\. The std is 5-45 % optimistic", NOT_COMPARED, free),
+          CONFIG, "the geometries (the rows' label: baseline, sensor count)", by="table",
+          column=0),
+        L(r"^\| `arc12`, 3 in \(35 sensors\) \|.*\(turbulent: \d+ %\)", NOT_REGENERATED,
+          "the wrong-sign samples in turbulence, measured when the table was written: "
+          "bench_array_rates.py gyro-free flies calm air only", numbers=r"3"),
+        L(r"^flag\)\. The std is 5-45 % optimistic", NOT_COMPARED,
+          "derived from the rms and std that python benchmarks/bench_array_rates.py gyro-free "
+          "prints (claimed in the table above); which ratio of them (1 - std / rms per axis "
+          "gives 6-41 %, rms / std - 1 gives 6-70 % on a rerun) is not stated: not compared"),
         L(r"^drives a bank of two-sided Page CUSUMs \(shifts 0\.2-25\.6 deg/s, doubling\)", CONFIG,
           model),
         L(r"^log-likelihood ratio; `beta_hat` is the detector's own information-weighted", CONFIG,
@@ -1291,9 +1284,6 @@ def _air_turn_and_blocks() -> list[Listed]:
           "1e-12"),
         E(air_turn, DEFINITION, "the 99 % chi-square band of the 10-run average "
           "(consistency.band(3, 10))", numbers=r"1\.38|5\.37"),
-        E(air_turn, NOT_COMPARED, "printed by python benchmarks/bench_air_turn.py (seed 21, 10 "
-          "runs, about a minute); not parsed by a claim",
-          numbers=r"3\.69|5\.12|18\.1|23\.9|0\.52|7\.39|8\.20|4\.89"),
         E(air_turn, CONFIG, "the benchmark's segments of 20 s", numbers=r"20"),
         E(air_turn, DEFINITION, "counts and differences read off the smoothed NEES table above "
           "(claimed there) and commit 2adf17a's", numbers=r"10|0\.06"),
