@@ -945,8 +945,10 @@ def _fault_table() -> dict[str, float]:
 
 
 def _memory(*argv: str) -> Callable[[], dict[str, float]]:
-    """``python benchmarks/bench_memory.py ARGV``: each path's peak resident memory (MiB, of
-    its own process), keyed by the path (``cli-npz``, ``api-top``, ...)."""
+    """``python benchmarks/bench_memory.py ARGV``: each path's peak resident memory (MiB,
+    ``ru_maxrss`` of its own process), keyed by the path (``cli-npz``, ``api-top``, ...);
+    ``<path>/vm_hwm`` the process's own ``VmHWM`` (MiB, the CLI paths: ``ru_maxrss`` carries
+    the benchmark's peak from writing the file) and ``<path>/wall_s`` its wall time (s)."""
     def measure() -> dict[str, float]:
         import json
         import subprocess
@@ -957,7 +959,11 @@ def _memory(*argv: str) -> Callable[[], dict[str, float]]:
                                str(Path(__file__).resolve().parent / "bench_memory.py"), *argv],
                               check=True, capture_output=True, text=True).stdout
         rows = [json.loads(line) for line in text.splitlines() if line.startswith("{")]
-        return {r["path"]: float(r["peak_rss_mib"]) for r in rows}
+        out = {r["path"]: float(r["peak_rss_mib"]) for r in rows}
+        out.update({f"{r['path']}/wall_s": float(r["wall_s"]) for r in rows})
+        out.update({f"{r['path']}/vm_hwm": float(r["vm_hwm_mb"]) for r in rows
+                    if "vm_hwm_mb" in r})
+        return out
     return measure
 
 
@@ -965,17 +971,34 @@ def _memory_claims() -> list[Claim]:
     f = "docs/reliability.md"
     kw = {"tolerance": 0.1, "slow": True}
     out = []
+    # the HDF5 and ULog rows give the process's own VmHWM (ru_maxrss carries the writer's)
     for label, path in (("`dualarc estimate log.npz`", "cli-npz"),
                         ("`dualarc estimate log.csv`", "cli-csv"),
-                        ("`dualarc estimate log.hdf5` (BROAD layout)", "cli-hdf5"),
-                        ("`dualarc estimate log.ulg` (PX4)", "cli-ulog"),
+                        ("`dualarc estimate log.hdf5` (BROAD layout)", "cli-hdf5/vm_hwm"),
+                        ("`dualarc estimate log.ulg` (PX4)", "cli-ulog/vm_hwm"),
                         ("API `filter.estimate_to_disk(log, folder)`", "api"),
                         ("API `filter.estimate(log)` (chunked and memory-mapped above "
                          "`LONG_LOG_SAMPLES`)", "api-estimate"),
                         ("API `dualarc.estimate(gyr, acc, rate_hz=100)` (its default: causal "
                          "and chunked above `LONG_LOG_SAMPLES`)", "api-top")):
-        out.append(Claim(f"memory_10M_{path}", f, r"^\| " + re.escape(label) + r" \|",
+        name = path.split("/")[0]
+        out.append(Claim(f"memory_10M_{name}", f, r"^\| " + re.escape(label) + r" \|",
                          "memory_10M", path, nth=1, **kw))
+    out.append(Claim("memory_10M_cli-hdf5_ru_maxrss", f, r"^\| `dualarc estimate log\.hdf5` "
+                     r"\(BROAD layout\) \|[^|]*\| \*\*\d+ MiB\*\* \(`ru_maxrss` (\d+)\)",
+                     "memory_10M", "cli-hdf5", **kw))
+    wall = {"tolerance": 0.4, "slow": True}
+    out += [Claim(f"memory_10M_{p}_wall", f, rx, "memory_10M", f"{p}/wall_s", **wall)
+            for p, rx in (("api-top-flu", r"MiB, in\s+([\d.]*\d) s against [\d.]+ s for the"),
+                          ("api-top", r"s against ([\d.]*\d) s for the body-axis call"))]
+    blocks = r"Measured \(`python benchmarks/bench_memory\.py --paths cli-hdf5 cli-ulog`"
+    out += [Claim(f"memory_blocks_{p.replace('/', '_')}", f, rx, "memory_10M_blocks", p,
+                  **(wall if p.endswith("wall_s") else kw)) for p, rx in (
+        ("cli-hdf5/vm_hwm", blocks + r"[^)]*\):\s+the\s+HDF5\s+case's\s+own\s+peak\s+(\d+)"),
+        ("cli-hdf5", r"own peak\s+\d+ MiB \(`ru_maxrss` (\d+) MiB, the benchmark's own"),
+        ("cli-hdf5/wall_s", r"from writing the file\), ([\d.]*\d) s; the ULog"),
+        ("cli-ulog/vm_hwm", r"s; the ULog\s+case's (\d+) MiB,"),
+        ("cli-ulog/wall_s", r"s; the ULog\s+case's \d+ MiB, ([\d.]*\d) s \(the wall"))]
     flu = ('API `dualarc.estimate(gyr, acc, rate_hz=100, frame="FLU", output_frame="ENU", '
            'quaternion_order="xyzw")`')
     out.append(Claim("memory_10M_api-top-flu", f, r"^\| " + re.escape(flu) + r" \|",
@@ -1624,6 +1647,102 @@ def _gyro_free() -> dict[str, float]:
     return out
 
 
+def _array_study() -> dict[str, float]:
+    """``python -m dualarc design --array-rates --array-rates-full`` (seed 0, 20 runs a
+    filter cell): its ``array_rates.json``, in deg/s; ``phase3/<family>/<grade>/<L>/<axis>``
+    the bound on Phase III; per manoeuvre of the filter's Monte Carlo (``coning``,
+    ``phase3``) the RMSE / bound ratio's range and mean over the axis-cells (``.../cells``
+    their count) and the full-covariance combination's; ``lever/<L>/<mm>/<axis>``,
+    ``scale/<L>/<pct>/<axis>`` the filter's RMSE with a believed geometry off (and
+    ``crb/<L>`` the bound of the true one), ``lever_cost_4m_30mm_min``/``_max`` what 30 mm at
+    4 m adds (%), ``flex/<L>/<g>/<axis>`` the bound with tip vibration."""
+    import json
+    import subprocess
+    import sys
+    import tempfile
+
+    import numpy as np
+
+    with tempfile.TemporaryDirectory() as tmp:
+        subprocess.run([sys.executable, "-m", "dualarc", "design", "--array-rates",
+                        "--array-rates-full", "--no-plot", "-q", "--out", str(Path(tmp) / "a")],
+                       check=True, capture_output=True)
+        d = json.loads((Path(tmp) / "a" / "array_rates.json").read_text())
+    out: dict[str, float] = {}
+    for r in d["phase3"]:
+        for a, v in zip("xyz", r["crb_deg_s"], strict=True):
+            out[f"phase3/{r['family']}/{r['grade']}/{r['radius_m']:g}/{a}"] = v
+    for m in ("coning", "phase3"):
+        rows = [r for r in d["filter"] if r["manoeuvre"] == m]
+        ratio = np.array([r["ratio"] for r in rows])
+        full = np.array([np.divide(r["full_cov_deg_s"], r["crb_deg_s"]) for r in rows])
+        for k, v in (("ratio", ratio), ("full_ratio", full)):
+            out[f"{m}/{k}_min"], out[f"{m}/{k}_max"] = float(v.min()), float(v.max())
+            out[f"{m}/{k}_mean"] = float(v.mean())
+        out[f"{m}/cells"] = ratio.size
+        out[f"{m}/excess_max_pct"] = 100.0 * (ratio.max() - 1.0)
+        out[f"{m}/excess_mean_pct"] = 100.0 * (ratio.mean() - 1.0)
+    for sect, key, name in (("lever_arm", "lever_arm_mm", "lever"),
+                            ("lever_arm_scale", "scale_pct", "scale")):
+        for r in d[sect]:
+            out[f"crb/{r['radius_m']:g}"] = r["crb_deg_s"][0]
+            for a, v in zip("xyz", r["rmse_deg_s"], strict=True):
+                out[f"{name}/{r['radius_m']:g}/{r[key]:g}/{a}"] = v
+    cost = [out[f"lever/4/30/{a}"] / out[f"lever/4/0/{a}"] - 1.0 for a in "xyz"]
+    out["lever_cost_4m_30mm_min"] = 100.0 * min(cost)
+    out["lever_cost_4m_30mm_max"] = 100.0 * max(cost)
+    for r in d["flex"]:
+        for a, v in zip("xyz", r["crb_deg_s"], strict=True):
+            out[f"flex/{r['radius_m']:g}/{r['tip_vibration_g']:g}/{a}"] = v
+    return out
+
+
+def _array_study_claims() -> list[Claim]:
+    a = "docs/array-rates.md"
+    m = "array_study"
+    out = [Claim(f"array_study_arc_4m_a[{i}]", a, r"The same 4 m lever arm as a dual arc "
+                 r"\(`arc`, 29 sensors\) gives", m, f"phase3/arc/adxrs450-adxl326-a/4/{x}",
+                 nth=i) for i, x in enumerate("xyz")]
+    out += [Claim(f"array_study_arc_4m_thesis[{i}]", a, r"^0\.02 in Phase III \(", m,
+                  f"phase3/arc/thesis/4/{x}", nth=i) for i, x in enumerate("xy")]
+    out += [Claim(f"array_study_phase3_ratio[{i}]", a, r"on Phase III the ratio RMSE / bound is",
+                  m, k, nth=i) for i, k in enumerate(("phase3/ratio_min", "phase3/ratio_max",
+                                                      "phase3/ratio_mean", "phase3/cells"))]
+    out += [Claim(f"array_study_coning_ratio[{i}]", a, r"on the coning manoeuvre", m, k, nth=i)
+            for i, k in enumerate(("coning/ratio_min", "coning/ratio_max", "coning/ratio_mean"))]
+    full = r"full-covariance combination of the same observations gives\s+"
+    out += [Claim(f"array_study_coning_full_{k}", a, full + rx, m, f"coning/full_ratio_{k}")
+            for k, rx in (("min", r"([\d.]*\d)-"), ("max", r"[\d.]+-([\d.]*\d), mean"),
+                          ("mean", r"[\d.]+-[\d.]+, mean ([\d.]*\d)"))]
+    out += [Claim("array_study_coning_excess_max", a, r"exceeds the\s+bound by \d+-(\d+) % "
+                  r"\(mean \d+ %\)", m, "coning/excess_max_pct"),
+            Claim("array_study_coning_excess_mean", a, r"exceeds the\s+bound by \d+-\d+ % "
+                  r"\(mean (\d+) %\)", m, "coning/excess_mean_pct")]
+    little = [f"lever/1/10/{x}" for x in "xyz"] + [f"lever/1/0/{x}" for x in "xyz"]
+    out += [Claim(f"array_study_lever_1m[{i}]", a, r"costs little \(", m, k, nth=i)
+            for i, k in enumerate(little)]
+    out += [Claim(f"array_study_lever_1m_30[{i}]", a, r"30 mm doubles the error \(", m, k, nth=n)
+            for i, (k, n) in enumerate(((f"lever/1/30/{x}", j) for j, x in enumerate("xyz")))]
+    out += [Claim(f"array_study_lever_4m_cost_{k}", a, r"30 mm doubles the error \(", m,
+                  f"lever_cost_4m_30mm_{k}", nth=n) for k, n in (("min", 5), ("max", 6))]
+    at4 = [f"lever/4/30/{x}" for x in "xyz"] + [f"lever/4/0/{x}" for x in "xyz"]
+    out += [Claim(f"array_study_lever_4m[{i}]", a, r"at 4 m 30 mm costs \d+-\d+ %\s+\(", m, k,
+                  nth=i) for i, k in enumerate(at4)]
+    out += [Claim(f"array_study_{k.replace('/', '_')}", a, rx, m, k) for k, rx in (
+        ("scale/1/1/z", r"1 % gives ([\d.]*\d) deg/s on z at 1 m"),
+        ("scale/4/1/z", r"deg/s on z at 1 m and\s+([\d.]*\d) at 4 m"),
+        ("scale/1/3/z", r"at 4 m, 3 % ([\d.]*\d) and"),
+        ("scale/4/3/z", r"at 4 m, 3 % [\d.]+ and ([\d.]*\d):"),
+        ("crb/1", r"against bounds of ([\d.]*\d) and"),
+        ("crb/4", r"against bounds of [\d.]+ and ([\d.]*\d),"),
+        ("flex/4/0/x", r"x bound from ([\d.]*\d) to"),
+        ("flex/4/0.01/x", r"x bound from [\d.]+ to ([\d.]*\d) deg/s at 4 m"),
+        ("flex/1/0/x", r"deg/s at 4 m \(([\d.]*\d) to"),
+        ("flex/1/0.01/x", r"deg/s at 4 m \([\d.]+ to ([\d.]*\d) at 1 m\)"),
+        ("flex/4/0.05/x", r"0\.05 g to ([\d.]*\d);"))]
+    return out
+
+
 def _quick_bench_claims() -> list[Claim]:
     e, a = "docs/estimators.md", "docs/array-rates.md"
     at = "(?:the lead-in|the turn)"
@@ -1715,7 +1834,8 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "jsbsim_study": _jsbsim_study, "kernel_defaults": _kernel_defaults,
     "suite_cold": _suite_cold, "broad_trials": _broad_trials,
     "readers_speed": _readers_speed, "isa": _isa, "fault_table": _fault_table,
-    "memory_10M": _memory(), "memory_2M": _memory("--samples", "2000000", "--plot", "--paths",
+    "memory_10M": _memory(), "memory_10M_blocks": _memory("--paths", "cli-hdf5", "cli-ulog"),
+    "memory_2M": _memory("--samples", "2000000", "--plot", "--paths",
                                                    "cli-npz", "cli-csv", "cli-hdf5", "cli-ulog"),
     "aircraft": _aircraft, "gnss_aiding": _gnss_aiding, "px4_default": _px4_default,
     "trim": _trim, "jumps": _jumps, "scenarios": _scenarios, "turns": _turns,
@@ -1724,7 +1844,7 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "memory_300k": _memory("--samples", "300000", "--paths", "cli-npz", "cli-hdf5", "api-top",
                            "--plot"),
     "air_turn": _air_turn, "smoother_speed": _smoother_speed, "mekf_speed": _mekf_speed,
-    "limits": _limits, "gyro_free": _gyro_free,
+    "limits": _limits, "gyro_free": _gyro_free, "array_study": _array_study,
 }
 
 CLAIMS: list[Claim] = [
@@ -1739,4 +1859,5 @@ CLAIMS: list[Claim] = [
     *_plant_claims(),
     *_array_claims(),
     *_quick_bench_claims(),
+    *_array_study_claims(),
 ]

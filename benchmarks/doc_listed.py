@@ -583,6 +583,11 @@ def _long_logs(L) -> list[Listed]:
     """docs/reliability.md's long-log and memory sections."""
     chunk = "the chunked path's settings (estimate_to_disk: chunk, context, dtypes)"
     arithmetic = "arithmetic on the table's figures or on the log's bytes per sample"
+    smoothed_400k = ("measured with bench_memory.py --samples 400000 --plot when the default "
+                     "smoothed a log of 400,000 samples; it now smooths up to "
+                     "SMOOTH_MAX_SAMPLES (300,000) and estimates that log causally, so the "
+                     "command no longer measures the smoothed default (at 300,000 samples it "
+                     "does: claimed below)")
     return [
         L(r"screens the inputs \(with 0\.2 s of", CONFIG, chunk),
         L(r"on 104 s with chunks", CONFIG, "the test's log (tests/test_long_log.py)"),
@@ -627,14 +632,11 @@ def _long_logs(L) -> list[Listed]:
           "the target (1 GB)"),
         *_api_long_log(L, arithmetic),
         L(r"\*\*The smoothed default\*\* \(`dualarc estimate` and `dualarc\.estimate`\): "
-          r"about 2 KiB",
-          NOT_COMPARED, "bench_memory.py --samples 400000 --plot (smoothed; minutes, not in "
-          "the slow pass)"),
-        L(r"^plan, the backward pass its flipped copies\): 2\.2 GB at 1 M samples, 980 MiB",
-          NOT_COMPARED, "bench_memory.py --samples 400000 --plot (smoothed; the 1 M figure is "
-          "from when the default smoothed 1 M samples)"),
-        L(r"^`dualarc\.estimate`: 981 MiB\) and 1,005 MiB \(hdf5\) at 400,000", NOT_COMPARED,
-          "bench_memory.py --samples 400000 --plot (smoothed; minutes, not in the slow pass)"),
+          r"about 2 KiB", NOT_REGENERATED, smoothed_400k),
+        L(r"^plan, the backward pass its flipped copies\): [\d.]+ GB at 1 M samples, [\d,]+ MiB",
+          NOT_REGENERATED, smoothed_400k + "; the 1 M figure from when it smoothed 1 M samples"),
+        L(r"^`dualarc\.estimate`: [\d,]+ MiB\) and [\d,]+ MiB \(hdf5\) at 400,000",
+          NOT_REGENERATED, smoothed_400k),
     ]
 
 
@@ -654,10 +656,6 @@ def _api_long_log(L, arithmetic: str) -> list[Listed]:
           nbytes),
         L(r"^peak is [\d,]+ MiB \(855 MB\): under 1 GB with 145 MB to spare", DEFINITION,
           arithmetic + " (the peak in bytes, 1 GB less it)", numbers=r"855|1|145"),
-        L(r"^38\.4 s against 16\.0 s for the body-axis call of the same run", NOT_COMPARED,
-          "the wall times python benchmarks/bench_memory.py --paths api-top api-top-flu prints "
-          "(minutes, 10 M samples; they vary with the shared machine's load): not parsed by a "
-          "claim"),
         L(r"^0a2b53a\) it took 1,273 MiB", NOT_REGENERATED,
           "measured by bench_memory.py api-top-flu at 0a2b53a (the fields turned and copied "
           "whole), the code since changed"),
@@ -1128,8 +1126,11 @@ def _plant() -> list[Listed]:
 # --------------------------------------------------------------------------- docs/array-rates.md
 def _array_rates() -> list[Listed]:
     L = partial(Listed, "docs/array-rates.md")
-    study = ("printed by dualarc design --array-rates --array-rates-full (array_rates.md; the "
-             "filter's Monte Carlo cells, minutes on 2 cores); not parsed by a claim")
+    study = ("derived from what dualarc design --array-rates --array-rates-full prints "
+             "(array_rates.md, claimed where the page quotes it); which cells and axes the "
+             "range spans is not stated (1 - arc12 / arc over every bound cell and axis: "
+             "1.6-18 %), so it is not compared")
+    settings = "the study's settings (baselines, lever-arm errors, vibration levels, rates)"
     tests_then = ("a result of the test (tests/test_array_rates.py) when it was written; the "
                   "test asserts its bound, prints nothing")
     fdi = ("printed by python benchmarks/bench_array_rates.py fdi (fdi_monte_carlo, seeds "
@@ -1144,8 +1145,9 @@ def _array_rates() -> list[Listed]:
           NOT_REGENERATED, tests_then),
         L(r"^Samples whose every axis is less certain than `max_std` \(2 rad/s", CONFIG, model),
         L(r"^array\) carry no observation; an axis above it gets 1000 rad/s", CONFIG, model),
-        L(r"^bound by 0-80 % \(mean 35 %\); combining the very same observations", NOT_COMPARED,
-          study),
+        L(r"^bound by \d+-\d+ % \(mean \d+ %\); combining the very same observations",
+          DEFINITION, "the bias observation's full 3 x 3 covariance; the range's low end is "
+          "the coning ratio's (claimed below) as an excess, rounded", numbers=r"3|0"),
         L(r"^### The thesis device \(29 sensors, r = 3 in, thesis noise\), Phase III, 10 s",
           THESIS, "the thesis device and the phase's length"),
         L(r"^calm air, the array the only aiding, initial bias error drawn from a 5 deg/s prior",
@@ -1174,9 +1176,10 @@ def _array_rates() -> list[Listed]:
           by="table"),
         L(r"^\| bias at 10 s \(deg/s\) \| x \| y \| z \|", CONFIG, "the prior and the count",
           numbers=r"10|30|0\.5"),
-        L(r"^The same 4 m lever arm as a dual arc \(`arc`, 29 sensors\) gives 0\.011", NOT_COMPARED,
-          study),
-        L(r"^0\.02 in Phase III \(0\.029 / 0\.040 at 4 m\)", NOT_COMPARED, study),
+        L(r"^The same 4 m lever arm as a dual arc \(`arc`, 29 sensors\) gives", CONFIG,
+          "the geometry's baseline", numbers=r"4"),
+        L(r"^0\.02 in Phase III \([\d.]+ / [\d.]+ at 4 m\)", CONFIG,
+          "the design target (0.02 deg/s) and the baseline", numbers=r"0\.02|4"),
         L(r"^cells: 3 geometry families x 7 baselines from 3 in to 4 m", CONFIG,
           "the study's grid"),
         L(r"^and Tables 4\.30-4\.32 x sustained rates 0\.1 / 0\.3 / 1 rad/s", CONFIG,
@@ -1194,27 +1197,25 @@ def _array_rates() -> list[Listed]:
         L(r"^\| manoeuvre \| thesis \| Table 4\.32 A \| Table 4\.32 C \|", CONFIG,
           "the manoeuvres (the rows' label) and the 10 % criterion", by="table",
           numbers=r"1|0\.3|0\.1|10"),
-        L(r"^on Phase III the ratio RMSE / bound is 0\.69-1\.36", NOT_COMPARED, study),
-        L(r"^sampling error of one cell is 16 %\); on the coning manoeuvre 0\.97-1\.84",
-          NOT_COMPARED, study),
-        L(r"^0\.70-1\.35, mean 0\.97\.", NOT_COMPARED, study),
+        L(r"^sampling error of one cell is 16 %\); on the coning manoeuvre", DEFINITION,
+          "the sampling error of a 20-run RMSE, 1/sqrt(2 x 20)", numbers=r"16"),
         L(r"^component \(true geometry in the log\), coning at 0\.3 rad/s, Table 4\.32 A: at 1 m",
-          NOT_COMPARED, study),
-        L(r"^costs little \(0\.047 / 0\.036 / 0\.072", NOT_COMPARED, study),
-        L(r"^geometry\), 30 mm doubles the error \(0\.073 / 0\.076 / 0\.12\)", NOT_COMPARED, study),
-        L(r"^\(0\.016 / 0\.016 / 0\.027 against 0\.014 / 0\.012 / 0\.009\)", NOT_COMPARED, study),
-        L(r"^mean rate\. On the coning \(a steady 0\.15 rad/s on z\) 1 % gives 0\.065",
-          NOT_COMPARED, study),
-        L(r"^0\.040 at 4 m, 3 % 0\.13 and 0\.12: against bounds of 0\.032 and 0\.0098",
-          NOT_COMPARED, study),
+          CONFIG, settings),
+        L(r"^geometry\), 30 mm doubles the error \(", CONFIG, settings, numbers=r"30|4"),
+        L(r"^mean rate\. On the coning \(a steady 0\.15 rad/s on z\) 1 % gives", DEFINITION,
+          "the coning's rate on z (0.3 rad/s x sin 30 deg), the errors' sizes and baselines",
+          numbers=r"0\.15|1"),
+        L(r"^[\d.]+ at 4 m, 3 % [\d.]+ and [\d.]+: against bounds of", CONFIG, settings,
+          numbers=r"4|3"),
         L(r"^the error is about `e/2` times the rate\. \*\*A 4 m installation", CONFIG,
           "the baseline"),
         L(r"^few tenths of a percent \(about 10 mm\) to keep its bound\*\* \(0\.3 % costs",
-          NOT_COMPARED, study),
+          DEFINITION, "the study's smallest scale error (0.3 %) and a few tenths of a percent of "
+          "the 4 m baseline in mm (0.3 % is 12 mm)"),
         L(r"^wing tips of the airframe geometry \(Phase III, Table 4\.32 A, bound\): 0\.01 g rms",
-          NOT_COMPARED, study),
-        L(r"^x bound from 0\.0135 to 0\.045 deg/s at 4 m \(0\.044 to 0\.18 at 1 m\)",
-          NOT_COMPARED, study),
+          CONFIG, settings),
+        L(r"^x bound from [\d.]+ to [\d.]+ deg/s at 4 m \([\d.]+ to [\d.]+ at 1 m\)", CONFIG,
+          settings, numbers=r"4|1|0\.05"),
         L(r"`a \|f\|` of gravity alone \(`perturbed_geometry\(misalignment_std=\)` models it; "
           r"1 mrad", DEFINITION, "arithmetic: 1 mrad x g"),
         L(r"^misalignment is a 0\.01 m/s\^2 bias, a quarter of the thesis sensor's noise",
@@ -1274,8 +1275,6 @@ def _air_turn_and_blocks() -> list[Listed]:
     E = partial(Listed, "docs/estimators.md")
     R = partial(Listed, "docs/reliability.md")
     air_turn = r"^The calm turn with air data \(measured, not asserted\)"
-    mem = ("printed by python benchmarks/bench_memory.py --paths cli-hdf5 cli-ulog (10 M "
-           "samples, minutes on 2 cores); not parsed by a claim")
     steps = ("the per-step VmRSS of the block-read CLI cases, measured once by the helper "
              "that wrote them (issue 21); no command prints it")
     return [
@@ -1298,12 +1297,12 @@ def _air_turn_and_blocks() -> list[Listed]:
         R(r"^`VmHWM`, started after its parent had held 527 MiB", NOT_REGENERATED,
           "a one-off experiment on how ru_maxrss carries a parent's high-water mark across "
           "fork and exec (issue 21's helper); no command reruns it"),
-        R(r"^Writing the 10 M sample files takes the benchmark to 535 MiB", NOT_COMPARED, mem,
-          numbers=r"535|659"),
+        R(r"^Writing the 10 M sample files takes the benchmark to \d+ MiB", NOT_REGENERATED,
+          "the benchmark's own peak after writing each file, read when the section was "
+          "written: bench_memory.py prints each case's peaks, not its own (the HDF5 case's "
+          "ru_maxrss, claimed in the table, carries it)", numbers=r"535|659"),
         R(r"^Writing the 10 M sample files takes the benchmark to 535 MiB", CONFIG,
           "the benchmark's log length", numbers=r"10"),
-        R(r"^\| `dualarc estimate log\.hdf5` \(BROAD layout\)", NOT_COMPARED, mem,
-          numbers=r"536"),
         R(r"^1 GB \(418-890 MiB: 0\.44-0\.93 x 10\^9 bytes\)", DEFINITION,
           "the table's range above, and the same in bytes", numbers=r"418|890|0\.44|0\.93|1"),
         R(r"^1 GB \(418-890 MiB: 0\.44-0\.93 x 10\^9 bytes\)", CONFIG,
@@ -1317,10 +1316,6 @@ def _air_turn_and_blocks() -> list[Listed]:
           "walk_ulog's read size"),
         R(r"^the offsets and the time base \(16 bytes a sensor sample\)", DEFINITION,
           "an int64 offset and a float64 time per sample"),
-        R(r"^418 MiB \(`ru_maxrss` 536 MiB, the benchmark's own from writing the file\)",
-          NOT_COMPARED, mem),
-        R(r"^case's 672 MiB, 48\.3 s \(the wall times vary with the other jobs", NOT_COMPARED, mem,
-          numbers=r"672|48\.3"),
         R(r"^files, a process of its own\): 115 MiB before the log", NOT_REGENERATED, steps),
         R(r"^15 M messages\), 464 MiB with the log read", NOT_REGENERATED, steps),
         R(r"^the peak while it is read \(the time steps' median\), 672 MiB", NOT_REGENERATED,
