@@ -36,31 +36,56 @@ def _pct(x: float) -> str:
     return f"{100 * x:.0f} %"
 
 
-def fdi() -> None:
-    for name, (geo, grade) in (("thesis device", (thesis_array(), "thesis")),
-                               ("chosen geometry", CHOSEN)):
-        print(f"== {name} ({geo.M} sensors, {grade})")
+#: The geometries of :func:`fdi_results`: name, (geometry, grade).
+FDI_GEOMETRIES = (("thesis device", (thesis_array(), "thesis")), ("chosen geometry", CHOSEN))
+
+#: The bias faults of :func:`fdi_results`: kind, magnitude (rad/s, or rad/s per s).
+FDI_BIAS_FAULTS = (("jump", 1.0 * DEG), ("jump", 5.0 * DEG), ("drift", 0.5 * DEG))
+
+
+def fdi_results() -> dict[str, dict]:
+    """Per geometry of :data:`FDI_GEOMETRIES` the Monte Carlo of ``fdi_monte_carlo``:
+    ``phases`` (Phases I-III, seed 21: false alarms and the stuck axes), ``turns`` (the
+    banked turns' false alarms, seed 22) and ``bias`` (per fault of :data:`FDI_BIAS_FAULTS`:
+    kind, magnitude and its result, Phase III, seed 23)."""
+    out = {}
+    for name, (geo, grade) in FDI_GEOMETRIES:
         r = S.fdi_monte_carlo(geo, grade, runs=40, false_alarm_runs=120, seed=21,
                               kinds=("stuck", "stuck-noisy"))
         t = S.fdi_monte_carlo(geo, grade, runs=0, false_alarm_runs=10, seed=22, kinds=(),
                               scenarios=("turn60", "turn30"))
+        bias = [(kind, mag, S.fdi_monte_carlo(geo, grade, runs=40, false_alarm_runs=0, seed=23,
+                                              kinds=(kind,), magnitude=mag,
+                                              scenarios=("phase3",), onset_window=(2.0, 4.0)))
+                for kind, mag in FDI_BIAS_FAULTS]
+        out[name] = {"geometry": geo, "grade": grade, "phases": r, "turns": t, "bias": bias}
+    return out
+
+
+def moved_within_1s(cell: dict) -> float:
+    """The share of a stuck cell's runs flagged within 1 s by the innovations alone, among
+    those whose true rate moved by more than 2 deg/s in that second (NaN: none moved)."""
+    moved = np.array(cell["rate_moved_within_1s_deg_s"])
+    d = np.array(cell["innovations"]["delay_s"])
+    return float(np.mean(d[moved > 2.0] <= 1.0)) if np.any(moved > 2.0) else float("nan")
+
+
+def fdi() -> None:
+    for name, res in fdi_results().items():
+        geo, grade, r, t = res["geometry"], res["grade"], res["phases"], res["turns"]
+        print(f"== {name} ({geo.M} sensors, {grade})")
         print(f"  false alarms: {r['false_alarms']} in {r['flight_h']:.2f} h of Phases I-III, "
               f"{t['false_alarms']} in {t['flight_h']:.2f} h of banked turns")
         for c in r["cells"]:
             if c["fault"] is None:
                 continue
             inn, frz = c["innovations"], c["with_frozen_check"]
-            moved = np.array(c["rate_moved_within_1s_deg_s"])
-            d = np.array(inn["delay_s"])
-            cond = np.mean(d[moved > 2.0] <= 1.0) if np.any(moved > 2.0) else float("nan")
             print(f"  {c['scenario']} turbulence={c['turbulence']!s:5} {c['fault']:11s} "
                   f"innovations within 1 s {_pct(inn['within_1s'])}, where the rate moved "
-                  f"> 2 deg/s {_pct(cond)}; with the frozen check {_pct(frz['within_1s'])} "
-                  f"(isolated {_pct(frz['isolated'])}, max {np.max(frz['delay_s']):.2f} s)")
-        for kind, mag in (("jump", 1.0 * DEG), ("jump", 5.0 * DEG), ("drift", 0.5 * DEG)):
-            j = S.fdi_monte_carlo(geo, grade, runs=40, false_alarm_runs=0, seed=23,
-                                  kinds=(kind,), magnitude=mag, scenarios=("phase3",),
-                                  onset_window=(2.0, 4.0))
+                  f"> 2 deg/s {_pct(moved_within_1s(c))}; with the frozen check "
+                  f"{_pct(frz['within_1s'])} (isolated {_pct(frz['isolated'])}, max "
+                  f"{np.max(frz['delay_s']):.2f} s)")
+        for kind, mag, j in res["bias"]:
             for c in j["cells"]:
                 if c["fault"] is None:
                     continue

@@ -1743,6 +1743,86 @@ def _array_study_claims() -> list[Claim]:
     return out
 
 
+def _fdi() -> dict[str, float]:
+    """``python benchmarks/bench_array_rates.py fdi`` (:func:`bench_array_rates.fdi_results`,
+    seeds 21-23, about 4 minutes), per geometry (``thesis`` / ``chosen``): the fault-free
+    hours and alarms (either detector's, the larger), and over the scenario x turbulence
+    cells (%): the stuck axis flagged within 1 s with the frozen-output check (its smallest
+    share, the largest delay in s), by the innovations alone (range), where the true rate
+    moved by more than 2 deg/s (range over both stuck kinds), stuck with its noise on
+    (range); per bias fault its range within 1 s / 3 s, the smallest isolated share and the
+    largest median delay (s)."""
+    import numpy as np
+
+    B = _bench("bench_array_rates")
+    out: dict[str, float] = {}
+    for name, res in B.fdi_results().items():
+        g = name.split()[0]
+        for part, key in (("phases", "phases"), ("turns", "turns")):
+            r = res[part]
+            out[f"{g}/{key}_h"] = r["flight_h"]
+            out[f"{g}/{key}_alarms"] = max(r["false_alarms"].values())
+        cells = {k: [c for c in res["phases"]["cells"] if c["fault"] == k]
+                 for k in ("stuck", "stuck-noisy")}
+        frozen = [c["with_frozen_check"] for c in cells["stuck"]]
+        out[f"{g}/frozen_within_1s_min"] = 100.0 * min(f["within_1s"] for f in frozen)
+        out[f"{g}/frozen_isolated_min"] = 100.0 * min(f["isolated"] for f in frozen)
+        out[f"{g}/frozen_delay_max"] = max(max(f["delay_s"]) for f in frozen)
+        values = {"stuck": [100.0 * c["innovations"]["within_1s"] for c in cells["stuck"]],
+                  "moved": [100.0 * B.moved_within_1s(c)
+                            for c in cells["stuck"] + cells["stuck-noisy"]],
+                  "noisy": [100.0 * c["innovations"]["within_1s"] for c in cells["stuck-noisy"]]}
+        for k, v in values.items():
+            out[f"{g}/{k}_min"], out[f"{g}/{k}_max"] = float(np.nanmin(v)), float(np.nanmax(v))
+        for kind, mag, j in res["bias"]:
+            at = f"{g}/{kind}_{mag / DEG:g}"
+            faults = [c["innovations"] for c in j["cells"] if c["fault"] is not None]
+            for t in (1, 3):
+                share = [100.0 * np.mean(np.array(c["delay_s"]) <= t) for c in faults]
+                out[f"{at}/within_{t}s_min"], out[f"{at}/within_{t}s_max"] = (
+                    float(min(share)), float(max(share)))
+            out[f"{at}/isolated_min"] = 100.0 * min(c["isolated"] for c in faults)
+            out[f"{at}/median_max"] = max(float(np.median(c["delay_s"])) for c in faults)
+    return out
+
+
+def _fdi_claims() -> list[Claim]:
+    a = "docs/array-rates.md"
+    slow = {"slow": True}
+    out = []
+    rows = (
+        ("phases", "fault-free flight, Phases I-III calm and severe turbulence, 100 Hz",
+         ["thesis/phases_h", "thesis/phases_alarms", "chosen/phases_h", "chosen/phases_alarms"]),
+        ("turns", "fault-free, 60 / 30 deg banked turns, calm and turbulent",
+         ["thesis/turns_h", "thesis/turns_alarms", "chosen/turns_h", "chosen/turns_alarms"]),
+        ("frozen", "stuck axis (output frozen), flagged within 1 s, right axis",
+         ["thesis/frozen_within_1s_min", "thesis/frozen_delay_max",
+          "chosen/frozen_within_1s_min", "chosen/frozen_delay_max"]),
+        ("stuck", "stuck axis from the innovations alone, within 1 s",
+         ["thesis/stuck_min", "thesis/stuck_max", "chosen/stuck_min", "chosen/stuck_max"]),
+        ("moved", "... where the true rate moved by > 2 deg/s in that second",
+         ["thesis/moved_min", "thesis/moved_max", "chosen/moved_min", "chosen/moved_max"]),
+        ("noisy", "stuck with its noise still on, within 1 s",
+         ["thesis/noisy_min", "thesis/noisy_max", "chosen/noisy_min", "chosen/noisy_max"]),
+        ("jump_1", "bias jump 1 deg/s (Phase III), within 1 s / 3 s",
+         ["thesis/jump_1/within_1s_max", "thesis/jump_1/within_3s_max",
+          "chosen/jump_1/within_1s_min", "chosen/jump_1/within_1s_max",
+          "chosen/jump_1/within_3s_min", "chosen/jump_1/isolated_min"]),
+        # "100 % within 1 s (median 0.02 s)": the 1 s (and the 3 s below) not claimed
+        ("jump_5", "bias jump 5 deg/s", ["chosen/jump_5/within_1s_min", "",
+                                         "chosen/jump_5/median_max"]),
+        ("drift", "drift 0.5 deg/s per s", ["chosen/drift_0.5/within_3s_min", "",
+                                            "chosen/drift_0.5/median_max"]))
+    for name, label, keys in rows:
+        out += row_claims(f"array_fdi_{name}", a, label, "fdi", keys, **slow)
+    out += [Claim(f"array_fdi_text_{k.replace('/', '_')}", a, rx, "fdi", k, **slow)
+            for k, rx in (
+        ("thesis/stuck_max", r"for longer than a second \(the experiment above: \d+-(\d+) %\)"),
+        ("chosen/moved_min", r"geometry the innovations flag (\d+)-\d+ % of the cases"),
+        ("chosen/moved_max", r"geometry the innovations flag \d+-(\d+) % of the cases"))]
+    return out
+
+
 def _quick_bench_claims() -> list[Claim]:
     e, a = "docs/estimators.md", "docs/array-rates.md"
     at = "(?:the lead-in|the turn)"
@@ -1845,6 +1925,7 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
                            "--plot"),
     "air_turn": _air_turn, "smoother_speed": _smoother_speed, "mekf_speed": _mekf_speed,
     "limits": _limits, "gyro_free": _gyro_free, "array_study": _array_study,
+    "fdi": _fdi,
 }
 
 CLAIMS: list[Claim] = [
@@ -1860,4 +1941,5 @@ CLAIMS: list[Claim] = [
     *_array_claims(),
     *_quick_bench_claims(),
     *_array_study_claims(),
+    *_fdi_claims(),
 ]

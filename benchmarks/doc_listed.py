@@ -1133,8 +1133,8 @@ def _array_rates() -> list[Listed]:
     settings = "the study's settings (baselines, lever-arm errors, vibration levels, rates)"
     tests_then = ("a result of the test (tests/test_array_rates.py) when it was written; the "
                   "test asserts its bound, prints nothing")
-    fdi = ("printed by python benchmarks/bench_array_rates.py fdi (fdi_monte_carlo, seeds "
-           "21-23, 4 minutes); not parsed by a claim")
+    fdi = ("read when the section was written: python benchmarks/bench_array_rates.py fdi "
+           "prints the detections, not this")
     model = "the model's settings (ArrayRates, array_rate_estimate, detect_gyro_faults)"
     grades = ("the study's grades: the thesis's noise and Table 4.32 study A's sensors (the "
               "thesis's values)")
@@ -1244,21 +1244,25 @@ def _array_rates() -> list[Listed]:
         L(r"^gyro alone when its output repeats exactly for 0\.1 s", CONFIG, model),
         L(r"^seeds 21-23, 4 minutes; 40 runs per fault cell, onset uniform in 1-8 s", CONFIG,
           "the experiment's settings"),
-        L(r"^\| \| thesis device \| chosen geometry \|", NOT_COMPARED, fdi, by="table"),
+        L(r"^\| \| thesis device \| chosen geometry \|", CONFIG,
+          "the cases (the rows' label: scenarios, faults, rates and windows)", by="table",
+          column=0),
+        L(r"^\| (?:bias jump 5 deg/s|drift 0\.5 deg/s per s) \|", CONFIG,
+          "the detection window of the cell", numbers=r"1|3"),
         L(r"^Zero false alarms in 3\.1 h on each geometry \(6\.2 h in all\)", DEFINITION,
-          "sums of the table's hours (not compared, above)"),
+          "sums of the table's hours (claimed above)"),
         L(r"^95 % confidence \(Poisson: 3 / 3\.1 h = 0\.97 per hour on each\)", DEFINITION,
           "the Poisson bound: arithmetic"),
         L(r"^test_false_alarm_rate_below_one_per_hour` repeats 3 h of it \(1080 runs of 10 s, 19",
           TESTED, "tests/test_array_rates.py (its runs; 19 s was its run time)"),
         L(r"^its rate noise \(20-60 deg/s per sample at Phase III rates\) buries a discrepancy",
-          NOT_COMPARED, fdi),
-        L(r"^for longer than a second \(the experiment above: 0-8 %\)", NOT_COMPARED, fdi),
-        L(r"^geometry the innovations flag 73-100 % of the cases", NOT_COMPARED, fdi),
+          NOT_REGENERATED, "the thesis device's array-rate noise at Phase III rates, " + fdi),
+        L(r"^geometry the innovations flag \d+-\d+ % of the cases", CONFIG,
+          "the criterion (the true rate moved by more than 2 deg/s)", numbers=r"2"),
         L(r"^within the second\. The frozen output gives every stuck axis away in 0\.1 s", CONFIG,
           model),
-        L(r"^device is never detected: the detector cannot arm below the 1-2 deg/s", NOT_COMPARED,
-          fdi),
+        L(r"^device is never detected: the detector cannot arm below the 1-2 deg/s",
+          NOT_REGENERATED, "the thesis device's bias reference's uncertainty, " + fdi),
         L(r"^\(`array_rates_section\.png`, about 15 s with its defaults", NOT_REGENERATED,
           "the section's run time when it was written"),
         L(r"^the study's own number of runs and seed \(`StudyRun\.array_rates`, 10 fault runs",
