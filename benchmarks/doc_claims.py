@@ -984,9 +984,12 @@ def _memory_claims() -> list[Claim]:
         name = path.split("/")[0]
         out.append(Claim(f"memory_10M_{name}", f, r"^\| " + re.escape(label) + r" \|",
                          "memory_10M", path, nth=1, **kw))
-    out.append(Claim("memory_10M_cli-hdf5_ru_maxrss", f, r"^\| `dualarc estimate log\.hdf5` "
-                     r"\(BROAD layout\) \|[^|]*\| \*\*\d+ MiB\*\* \(`ru_maxrss` (\d+)\)",
-                     "memory_10M", "cli-hdf5", **kw))
+    # the HDF5 row's ru_maxrss is the file's writer's peak: in the run of every path it
+    # carries the CSV writer's larger one (588 MiB), so it is the two-path run's (as below)
+    out.append(Claim("memory_blocks_cli-hdf5_table_ru_maxrss", f,
+                     r"^\| `dualarc estimate log\.hdf5` \(BROAD layout\) \|[^|]*\| "
+                     r"\*\*\d+ MiB\*\* \(`ru_maxrss` (\d+)\)", "memory_10M_blocks", "cli-hdf5",
+                     **kw))
     wall = {"tolerance": 0.4, "slow": True}
     out += [Claim(f"memory_10M_{p}_wall", f, rx, "memory_10M", f"{p}/wall_s", **wall)
             for p, rx in (("api-top-flu", r"MiB, in\s+([\d.]*\d) s against [\d.]+ s for the"),
