@@ -1588,16 +1588,16 @@ def _mekf_speed() -> dict[str, float]:
     """``python benchmarks/bench_mekf.py --json`` (Phase III, 20 runs, best of 3): the thesis
     preset's run-steps/s and its split (us a step); the peers' samples/s on one run, called
     directly (``direct/<name>``) and through :mod:`dualarc.estimators.peers`
-    (``adapter/<name>``), in M samples/s where the page prints M (``..._M``)."""
+    (``adapter/<name>``), in M samples/s where the page prints M (``..._M``).  The split's
+    remainder (packaging and health record: the total less three parts timed apart) is left
+    out: it moved from -0.03 to 2.6 us over four reruns on the shared machine."""
     r = _json_run("bench_mekf.py")
     rows = r["rows"]
     thesis = [x for x in rows if x["estimator"] == "thesis MEKF"]
     out = {"full": thesis[0]["per_s"], "diag": thesis[1]["per_s"], "closed": thesis[2]["per_s"]}
     q = r["thesis_split_us"]
     out.update({"total_us": q["total_full_us"], "observation_us": q["observation_us"],
-                "prepare_us": q["prepare_us"], "loop_us": q["loop_us"],
-                "rest_us": q["total_full_us"] - q["observation_us"] - q["prepare_us"]
-                - q["loop_us"]})
+                "prepare_us": q["prepare_us"], "loop_us": q["loop_us"]})
     for x in rows[len(thesis):]:
         kind = "direct" if x["note"] == "library called directly" else "adapter"
         out[f"{kind}/{x['estimator']}"] = x["per_s"]
@@ -1855,7 +1855,6 @@ def _quick_bench_claims() -> list[Claim]:
         ("observation_us", r"the array's observation ([\d.]*\d),"),
         ("prepare_us", r"the filter's `prepare` ([\d.]*\d),"),
         ("loop_us", r"its\s+compiled loop ([\d.]*\d), packaging"),
-        ("rest_us", r"packaging and health record ([\d.]*\d)\)"),
         ("diag", r"health record [\d.]+\), diagonal ([\d,]*\d);"),
         ("closed", r"of the compiled loop per sample\) ([\d,]*\d)\."),
         ("direct/vqf-batch_M", r"called directly: VQF `updateBatch` ([\d.]*\d) M"),

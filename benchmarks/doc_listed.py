@@ -875,6 +875,10 @@ def _estimators() -> list[Listed]:
           "bench_limits.py prints the roll sigma only"),
         L(r"^by 90 and 200 deg gives the same pitch and roll to 1e-6 rad", TESTED,
           "tests/test_filter.py::test_gnss_mode_is_heading_independent asserts atol=1e-6 rad"),
+        L(r"^compiled loop [\d.]+, packaging and health record [\d.]+\), diagonal", NOT_COMPARED,
+          "the remainder of bench_mekf.py's split (its total less three parts timed apart, "
+          "which it prints): -0.03 to 2.6 us over four reruns on the shared machine, so no "
+          "claim compares it", numbers=r"1\.2"),
         L(r"^On a shared 2-core machine, one run; timings move by 20-40 % with the load",
           NOT_REGENERATED, "the spread of the speeds on the shared machine, seen over reruns"),
         L(r"\*\*Covariance\*\*: the fused 6 x 6 block", DEFINITION, "the states' counts"),
