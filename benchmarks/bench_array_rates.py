@@ -36,31 +36,56 @@ def _pct(x: float) -> str:
     return f"{100 * x:.0f} %"
 
 
-def fdi() -> None:
-    for name, (geo, grade) in (("thesis device", (thesis_array(), "thesis")),
-                               ("chosen geometry", CHOSEN)):
-        print(f"== {name} ({geo.M} sensors, {grade})")
+#: The geometries of :func:`fdi_results`: name, (geometry, grade).
+FDI_GEOMETRIES = (("thesis device", (thesis_array(), "thesis")), ("chosen geometry", CHOSEN))
+
+#: The bias faults of :func:`fdi_results`: kind, magnitude (rad/s, or rad/s per s).
+FDI_BIAS_FAULTS = (("jump", 1.0 * DEG), ("jump", 5.0 * DEG), ("drift", 0.5 * DEG))
+
+
+def fdi_results() -> dict[str, dict]:
+    """Per geometry of :data:`FDI_GEOMETRIES` the Monte Carlo of ``fdi_monte_carlo``:
+    ``phases`` (Phases I-III, seed 21: false alarms and the stuck axes), ``turns`` (the
+    banked turns' false alarms, seed 22) and ``bias`` (per fault of :data:`FDI_BIAS_FAULTS`:
+    kind, magnitude and its result, Phase III, seed 23)."""
+    out = {}
+    for name, (geo, grade) in FDI_GEOMETRIES:
         r = S.fdi_monte_carlo(geo, grade, runs=40, false_alarm_runs=120, seed=21,
                               kinds=("stuck", "stuck-noisy"))
         t = S.fdi_monte_carlo(geo, grade, runs=0, false_alarm_runs=10, seed=22, kinds=(),
                               scenarios=("turn60", "turn30"))
+        bias = [(kind, mag, S.fdi_monte_carlo(geo, grade, runs=40, false_alarm_runs=0, seed=23,
+                                              kinds=(kind,), magnitude=mag,
+                                              scenarios=("phase3",), onset_window=(2.0, 4.0)))
+                for kind, mag in FDI_BIAS_FAULTS]
+        out[name] = {"geometry": geo, "grade": grade, "phases": r, "turns": t, "bias": bias}
+    return out
+
+
+def moved_within_1s(cell: dict) -> float:
+    """The share of a stuck cell's runs flagged within 1 s by the innovations alone, among
+    those whose true rate moved by more than 2 deg/s in that second (NaN: none moved)."""
+    moved = np.array(cell["rate_moved_within_1s_deg_s"])
+    d = np.array(cell["innovations"]["delay_s"])
+    return float(np.mean(d[moved > 2.0] <= 1.0)) if np.any(moved > 2.0) else float("nan")
+
+
+def fdi() -> None:
+    for name, res in fdi_results().items():
+        geo, grade, r, t = res["geometry"], res["grade"], res["phases"], res["turns"]
+        print(f"== {name} ({geo.M} sensors, {grade})")
         print(f"  false alarms: {r['false_alarms']} in {r['flight_h']:.2f} h of Phases I-III, "
               f"{t['false_alarms']} in {t['flight_h']:.2f} h of banked turns")
         for c in r["cells"]:
             if c["fault"] is None:
                 continue
             inn, frz = c["innovations"], c["with_frozen_check"]
-            moved = np.array(c["rate_moved_within_1s_deg_s"])
-            d = np.array(inn["delay_s"])
-            cond = np.mean(d[moved > 2.0] <= 1.0) if np.any(moved > 2.0) else float("nan")
             print(f"  {c['scenario']} turbulence={c['turbulence']!s:5} {c['fault']:11s} "
                   f"innovations within 1 s {_pct(inn['within_1s'])}, where the rate moved "
-                  f"> 2 deg/s {_pct(cond)}; with the frozen check {_pct(frz['within_1s'])} "
-                  f"(isolated {_pct(frz['isolated'])}, max {np.max(frz['delay_s']):.2f} s)")
-        for kind, mag in (("jump", 1.0 * DEG), ("jump", 5.0 * DEG), ("drift", 0.5 * DEG)):
-            j = S.fdi_monte_carlo(geo, grade, runs=40, false_alarm_runs=0, seed=23,
-                                  kinds=(kind,), magnitude=mag, scenarios=("phase3",),
-                                  onset_window=(2.0, 4.0))
+                  f"> 2 deg/s {_pct(moved_within_1s(c))}; with the frozen check "
+                  f"{_pct(frz['within_1s'])} (isolated {_pct(frz['isolated'])}, max "
+                  f"{np.max(frz['delay_s']):.2f} s)")
+        for kind, mag, j in res["bias"]:
             for c in j["cells"]:
                 if c["fault"] is None:
                     continue
@@ -71,22 +96,39 @@ def fdi() -> None:
                       f"{_pct(c['innovations']['isolated'])}")
 
 
-def gyro_free() -> None:
+#: The geometries of :func:`gyro_free_rows`: family, baseline (m).
+GYRO_FREE = (("arc12", 0.0762), ("arc12", 0.3), ("arc12", 1.0), ("airframe", 4.0))
+
+
+def gyro_free_rows() -> list[dict]:
+    """Gyro-free rates on Phase III (calm, thesis sensors, 10 runs) per geometry of
+    :data:`GYRO_FREE`: the rate error's rms and the filter's std per axis (deg/s), the share
+    of runs whose sign is decided and of the samples (rate above 0.1 rad/s) of the wrong
+    sign."""
     tr = run_scenario("phase3").repeat_run(10)
-    print("== gyro-free rates, Phase III calm, thesis sensors, 10 runs")
-    for fam, L in (("arc12", 0.0762), ("arc12", 0.3), ("arc12", 1.0), ("airframe", 4.0)):
+    out = []
+    for fam, L in GYRO_FREE:
         log = measure(tr, "thesis", np.random.default_rng(2), array=S.study_geometry(fam, L))
         g = AR.array_rate_estimate(log)
         w = log.truth["omega"]
         e = g.rates - w
         live = np.isfinite(e).all(axis=-1)
-        rms = np.sqrt(np.mean(e[live] ** 2, axis=0)) / DEG
-        claim = np.sqrt(np.mean(g.std[live] ** 2, axis=0)) / DEG
         big = live & (np.linalg.norm(w, axis=-1) > 0.1)
-        wrong = np.mean(np.einsum("...i,...i->...", g.rates, w)[big] < 0)
-        print(f"  {fam} L = {L:g} m: error rms {np.round(rms, 2)} deg/s, the filter's std "
-              f"{np.round(claim, 2)}, sign decided {_pct(g.sign_determined.mean())}, wrong-sign "
-              f"samples {100 * wrong:.1f} %")
+        out.append({"family": fam, "baseline_m": L,
+                    "rms": np.sqrt(np.mean(e[live] ** 2, axis=0)) / DEG,
+                    "std": np.sqrt(np.mean(g.std[live] ** 2, axis=0)) / DEG,
+                    "decided": float(g.sign_determined.mean()),
+                    "wrong": float(np.mean(np.einsum("...i,...i->...", g.rates, w)[big] < 0))})
+    return out
+
+
+def gyro_free() -> None:
+    rows = gyro_free_rows()
+    print("== gyro-free rates, Phase III calm, thesis sensors, 10 runs")
+    for r in rows:
+        print(f"  {r['family']} L = {r['baseline_m']:g} m: error rms {np.round(r['rms'], 2)} "
+              f"deg/s, the filter's std {np.round(r['std'], 2)}, sign decided "
+              f"{_pct(r['decided'])}, wrong-sign samples {100 * r['wrong']:.1f} %")
 
 
 if __name__ == "__main__":

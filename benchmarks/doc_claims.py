@@ -945,8 +945,10 @@ def _fault_table() -> dict[str, float]:
 
 
 def _memory(*argv: str) -> Callable[[], dict[str, float]]:
-    """``python benchmarks/bench_memory.py ARGV``: each path's peak resident memory (MiB, of
-    its own process), keyed by the path (``cli-npz``, ``api-top``, ...)."""
+    """``python benchmarks/bench_memory.py ARGV``: each path's peak resident memory (MiB,
+    ``ru_maxrss`` of its own process), keyed by the path (``cli-npz``, ``api-top``, ...);
+    ``<path>/vm_hwm`` the process's own ``VmHWM`` (MiB, the CLI paths: ``ru_maxrss`` carries
+    the benchmark's peak from writing the file) and ``<path>/wall_s`` its wall time (s)."""
     def measure() -> dict[str, float]:
         import json
         import subprocess
@@ -957,7 +959,11 @@ def _memory(*argv: str) -> Callable[[], dict[str, float]]:
                                str(Path(__file__).resolve().parent / "bench_memory.py"), *argv],
                               check=True, capture_output=True, text=True).stdout
         rows = [json.loads(line) for line in text.splitlines() if line.startswith("{")]
-        return {r["path"]: float(r["peak_rss_mib"]) for r in rows}
+        out = {r["path"]: float(r["peak_rss_mib"]) for r in rows}
+        out.update({f"{r['path']}/wall_s": float(r["wall_s"]) for r in rows})
+        out.update({f"{r['path']}/vm_hwm": float(r["vm_hwm_mb"]) for r in rows
+                    if "vm_hwm_mb" in r})
+        return out
     return measure
 
 
@@ -965,17 +971,37 @@ def _memory_claims() -> list[Claim]:
     f = "docs/reliability.md"
     kw = {"tolerance": 0.1, "slow": True}
     out = []
+    # the HDF5 and ULog rows give the process's own VmHWM (ru_maxrss carries the writer's)
     for label, path in (("`dualarc estimate log.npz`", "cli-npz"),
                         ("`dualarc estimate log.csv`", "cli-csv"),
-                        ("`dualarc estimate log.hdf5` (BROAD layout)", "cli-hdf5"),
-                        ("`dualarc estimate log.ulg` (PX4)", "cli-ulog"),
+                        ("`dualarc estimate log.hdf5` (BROAD layout)", "cli-hdf5/vm_hwm"),
+                        ("`dualarc estimate log.ulg` (PX4)", "cli-ulog/vm_hwm"),
                         ("API `filter.estimate_to_disk(log, folder)`", "api"),
                         ("API `filter.estimate(log)` (chunked and memory-mapped above "
                          "`LONG_LOG_SAMPLES`)", "api-estimate"),
                         ("API `dualarc.estimate(gyr, acc, rate_hz=100)` (its default: causal "
                          "and chunked above `LONG_LOG_SAMPLES`)", "api-top")):
-        out.append(Claim(f"memory_10M_{path}", f, r"^\| " + re.escape(label) + r" \|",
+        name = path.split("/")[0]
+        out.append(Claim(f"memory_10M_{name}", f, r"^\| " + re.escape(label) + r" \|",
                          "memory_10M", path, nth=1, **kw))
+    # the HDF5 row's ru_maxrss is the file's writer's peak: in the run of every path it
+    # carries the CSV writer's larger one (588 MiB), so it is the two-path run's (as below)
+    out.append(Claim("memory_blocks_cli-hdf5_table_ru_maxrss", f,
+                     r"^\| `dualarc estimate log\.hdf5` \(BROAD layout\) \|[^|]*\| "
+                     r"\*\*\d+ MiB\*\* \(`ru_maxrss` (\d+)\)", "memory_10M_blocks", "cli-hdf5",
+                     **kw))
+    wall = {"tolerance": 0.4, "slow": True}
+    out += [Claim(f"memory_10M_{p}_wall", f, rx, "memory_10M", f"{p}/wall_s", **wall)
+            for p, rx in (("api-top-flu", r"MiB, in\s+([\d.]*\d) s against [\d.]+ s for the"),
+                          ("api-top", r"s against ([\d.]*\d) s for the body-axis call"))]
+    blocks = r"Measured \(`python benchmarks/bench_memory\.py --paths cli-hdf5 cli-ulog`"
+    out += [Claim(f"memory_blocks_{p.replace('/', '_')}", f, rx, "memory_10M_blocks", p,
+                  **(wall if p.endswith("wall_s") else kw)) for p, rx in (
+        ("cli-hdf5/vm_hwm", blocks + r"[^)]*\):\s+the\s+HDF5\s+case's\s+own\s+peak\s+(\d+)"),
+        ("cli-hdf5", r"own peak\s+\d+ MiB \(`ru_maxrss` (\d+) MiB, the benchmark's own"),
+        ("cli-hdf5/wall_s", r"from writing the file\), ([\d.]*\d) s; the ULog"),
+        ("cli-ulog/vm_hwm", r"s; the ULog\s+case's (\d+) MiB,"),
+        ("cli-ulog/wall_s", r"s; the ULog\s+case's \d+ MiB, ([\d.]*\d) s \(the wall"))]
     flu = ('API `dualarc.estimate(gyr, acc, rate_hz=100, frame="FLU", output_frame="ENU", '
            'quaternion_order="xyzw")`')
     out.append(Claim("memory_10M_api-top-flu", f, r"^\| " + re.escape(flu) + r" \|",
@@ -1548,6 +1574,349 @@ def _array_claims() -> list[Claim]:
     return out
 
 
+# ------------------------------------------- quick benchmarks of estimators.md, array-rates.md
+def _air_turn() -> dict[str, float]:
+    """``python benchmarks/bench_air_turn.py`` (seed 21, 10 runs): the bias NEES per 20 s
+    segment of each pass; per pass its range over all segments, over the turn and the lead-in
+    (the first four) and its last segment (the backward pass's first 20 s)."""
+    rows = _bench("bench_air_turn").segment_nees(21, 10)
+    out: dict[str, float] = {}
+    for name, cells in rows.items():
+        out[f"{name}/min"], out[f"{name}/max"] = min(cells), max(cells)
+        out[f"{name}/turn_min"], out[f"{name}/turn_max"] = min(cells[:-1]), max(cells[:-1])
+        out[f"{name}/last"] = cells[-1]
+    return out
+
+
+def _smoother_speed() -> dict[str, float]:
+    """``python benchmarks/bench_smoother.py``'s timing part (BROAD 02 tiled to 200,000
+    samples, best of 3, :func:`bench_smoother.timings`): seconds per call, and ``smooth``'s
+    time over ``offlineVQF``'s."""
+    return _bench("bench_smoother").timings(200_000, 3)
+
+
+def _mekf_speed() -> dict[str, float]:
+    """``python benchmarks/bench_mekf.py --json`` (Phase III, 20 runs, best of 3): the thesis
+    preset's run-steps/s and its split (us a step); the peers' samples/s on one run, called
+    directly (``direct/<name>``) and through :mod:`dualarc.estimators.peers`
+    (``adapter/<name>``), in M samples/s where the page prints M (``..._M``).  The split's
+    remainder (packaging and health record: the total less three parts timed apart) is left
+    out: it moved from -0.03 to 2.6 us over four reruns on the shared machine."""
+    r = _json_run("bench_mekf.py")
+    rows = r["rows"]
+    thesis = [x for x in rows if x["estimator"] == "thesis MEKF"]
+    out = {"full": thesis[0]["per_s"], "diag": thesis[1]["per_s"], "closed": thesis[2]["per_s"]}
+    q = r["thesis_split_us"]
+    out.update({"total_us": q["total_full_us"], "observation_us": q["observation_us"],
+                "prepare_us": q["prepare_us"], "loop_us": q["loop_us"]})
+    for x in rows[len(thesis):]:
+        kind = "direct" if x["note"] == "library called directly" else "adapter"
+        out[f"{kind}/{x['estimator']}"] = x["per_s"]
+        out[f"{kind}/{x['estimator']}_M"] = x["per_s"] / 1e6
+    return out
+
+
+def _limits() -> dict[str, float]:
+    """``python benchmarks/bench_limits.py`` (:func:`bench_limits.turbulence_errors`, seed 3,
+    4 runs; :func:`bench_limits.gnss_errors`, seed 7, 2 runs): the roll maxima's range over
+    the runs per row (deg; ``air_known``: over the three low-passes), and per GNSS case its
+    roll, pitch and roll sigma (``"<std>@<rate>/..."``), the pitch's range over the four."""
+    import numpy as np
+
+    B = _bench("bench_limits")
+    out: dict[str, float] = {}
+    turb = B.turbulence_errors()
+    turb["air_known"] = np.concatenate([turb[f"air_{t}_known"] for t in ("3", "10", "30")])
+    for key, v in turb.items():
+        out[f"{key}/min"], out[f"{key}/max"] = float(np.min(v)), float(np.max(v))
+    gnss = B.gnss_errors()
+    for case, v in gnss.items():
+        out.update({f"{case}/{k}": x for k, x in v.items()})
+    cases = [c for c in gnss if c != "truth"]
+    out["gnss/pitch_min"] = min(gnss[c]["pitch"] for c in cases)
+    out["gnss/pitch_max"] = max(gnss[c]["pitch"] for c in cases)
+    return out
+
+
+#: The gyro-free table's rows: the document's label -> the geometry of bench_array_rates.
+GYRO_FREE_ROWS = {"`arc12`, 3 in (35 sensors)": ("arc12", 0.0762),
+                  "`arc12`, 0.3 m": ("arc12", 0.3), "`arc12`, 1 m": ("arc12", 1.0),
+                  "`airframe`, 4 m": ("airframe", 4.0)}
+
+
+def _gyro_free() -> dict[str, float]:
+    """``python benchmarks/bench_array_rates.py gyro-free`` (Phase III calm, 10 runs,
+    :func:`bench_array_rates.gyro_free_rows`): per geometry (``"<family>@<m>"``) the rate
+    error rms and the filter's std per axis (deg/s) and the wrong-sign samples (%); the range
+    of the runs whose sign is decided (%) over the geometries."""
+    out: dict[str, float] = {}
+    rows = _bench("bench_array_rates").gyro_free_rows()
+    for r in rows:
+        key = f"{r['family']}@{r['baseline_m']:g}"
+        for i, axis in enumerate("xyz"):
+            out[f"{key}/rms_{axis}"], out[f"{key}/std_{axis}"] = r["rms"][i], r["std"][i]
+        out[f"{key}/wrong_pct"] = 100.0 * r["wrong"]
+    decided = [100.0 * r["decided"] for r in rows]
+    out["decided_min"], out["decided_max"] = min(decided), max(decided)
+    return out
+
+
+def _array_study() -> dict[str, float]:
+    """``python -m dualarc design --array-rates --array-rates-full`` (seed 0, 20 runs a
+    filter cell): its ``array_rates.json``, in deg/s; ``phase3/<family>/<grade>/<L>/<axis>``
+    the bound on Phase III; per manoeuvre of the filter's Monte Carlo (``coning``,
+    ``phase3``) the RMSE / bound ratio's range and mean over the axis-cells (``.../cells``
+    their count) and the full-covariance combination's; ``lever/<L>/<mm>/<axis>``,
+    ``scale/<L>/<pct>/<axis>`` the filter's RMSE with a believed geometry off (and
+    ``crb/<L>`` the bound of the true one), ``lever_cost_4m_30mm_min``/``_max`` what 30 mm at
+    4 m adds (%), ``flex/<L>/<g>/<axis>`` the bound with tip vibration."""
+    import json
+    import subprocess
+    import sys
+    import tempfile
+
+    import numpy as np
+
+    with tempfile.TemporaryDirectory() as tmp:
+        subprocess.run([sys.executable, "-m", "dualarc", "design", "--array-rates",
+                        "--array-rates-full", "--no-plot", "-q", "--out", str(Path(tmp) / "a")],
+                       check=True, capture_output=True)
+        d = json.loads((Path(tmp) / "a" / "array_rates.json").read_text())
+    out: dict[str, float] = {}
+    for r in d["phase3"]:
+        for a, v in zip("xyz", r["crb_deg_s"], strict=True):
+            out[f"phase3/{r['family']}/{r['grade']}/{r['radius_m']:g}/{a}"] = v
+    for m in ("coning", "phase3"):
+        rows = [r for r in d["filter"] if r["manoeuvre"] == m]
+        ratio = np.array([r["ratio"] for r in rows])
+        full = np.array([np.divide(r["full_cov_deg_s"], r["crb_deg_s"]) for r in rows])
+        for k, v in (("ratio", ratio), ("full_ratio", full)):
+            out[f"{m}/{k}_min"], out[f"{m}/{k}_max"] = float(v.min()), float(v.max())
+            out[f"{m}/{k}_mean"] = float(v.mean())
+        out[f"{m}/cells"] = ratio.size
+        out[f"{m}/excess_max_pct"] = 100.0 * (ratio.max() - 1.0)
+        out[f"{m}/excess_mean_pct"] = 100.0 * (ratio.mean() - 1.0)
+    for sect, key, name in (("lever_arm", "lever_arm_mm", "lever"),
+                            ("lever_arm_scale", "scale_pct", "scale")):
+        for r in d[sect]:
+            out[f"crb/{r['radius_m']:g}"] = r["crb_deg_s"][0]
+            for a, v in zip("xyz", r["rmse_deg_s"], strict=True):
+                out[f"{name}/{r['radius_m']:g}/{r[key]:g}/{a}"] = v
+    cost = [out[f"lever/4/30/{a}"] / out[f"lever/4/0/{a}"] - 1.0 for a in "xyz"]
+    out["lever_cost_4m_30mm_min"] = 100.0 * min(cost)
+    out["lever_cost_4m_30mm_max"] = 100.0 * max(cost)
+    for r in d["flex"]:
+        for a, v in zip("xyz", r["crb_deg_s"], strict=True):
+            out[f"flex/{r['radius_m']:g}/{r['tip_vibration_g']:g}/{a}"] = v
+    return out
+
+
+def _array_study_claims() -> list[Claim]:
+    a = "docs/array-rates.md"
+    m = "array_study"
+    out = [Claim(f"array_study_arc_4m_a[{i}]", a, r"The same 4 m lever arm as a dual arc "
+                 r"\(`arc`, 29 sensors\) gives", m, f"phase3/arc/adxrs450-adxl326-a/4/{x}",
+                 nth=i) for i, x in enumerate("xyz")]
+    out += [Claim(f"array_study_arc_4m_thesis[{i}]", a, r"^0\.02 in Phase III \(", m,
+                  f"phase3/arc/thesis/4/{x}", nth=i) for i, x in enumerate("xy")]
+    out += [Claim(f"array_study_phase3_ratio[{i}]", a, r"on Phase III the ratio RMSE / bound is",
+                  m, k, nth=i) for i, k in enumerate(("phase3/ratio_min", "phase3/ratio_max",
+                                                      "phase3/ratio_mean", "phase3/cells"))]
+    out += [Claim(f"array_study_coning_ratio[{i}]", a, r"on the coning manoeuvre", m, k, nth=i)
+            for i, k in enumerate(("coning/ratio_min", "coning/ratio_max", "coning/ratio_mean"))]
+    full = r"full-covariance combination of the same observations gives\s+"
+    out += [Claim(f"array_study_coning_full_{k}", a, full + rx, m, f"coning/full_ratio_{k}")
+            for k, rx in (("min", r"([\d.]*\d)-"), ("max", r"[\d.]+-([\d.]*\d), mean"),
+                          ("mean", r"[\d.]+-[\d.]+, mean ([\d.]*\d)"))]
+    out += [Claim("array_study_coning_excess_max", a, r"exceeds the\s+bound by \d+-(\d+) % "
+                  r"\(mean \d+ %\)", m, "coning/excess_max_pct"),
+            Claim("array_study_coning_excess_mean", a, r"exceeds the\s+bound by \d+-\d+ % "
+                  r"\(mean (\d+) %\)", m, "coning/excess_mean_pct")]
+    little = [f"lever/1/10/{x}" for x in "xyz"] + [f"lever/1/0/{x}" for x in "xyz"]
+    out += [Claim(f"array_study_lever_1m[{i}]", a, r"costs little \(", m, k, nth=i)
+            for i, k in enumerate(little)]
+    out += [Claim(f"array_study_lever_1m_30[{i}]", a, r"30 mm doubles the error \(", m, k, nth=n)
+            for i, (k, n) in enumerate(((f"lever/1/30/{x}", j) for j, x in enumerate("xyz")))]
+    out += [Claim(f"array_study_lever_4m_cost_{k}", a, r"30 mm doubles the error \(", m,
+                  f"lever_cost_4m_30mm_{k}", nth=n) for k, n in (("min", 5), ("max", 6))]
+    at4 = [f"lever/4/30/{x}" for x in "xyz"] + [f"lever/4/0/{x}" for x in "xyz"]
+    out += [Claim(f"array_study_lever_4m[{i}]", a, r"at 4 m 30 mm costs \d+-\d+ %\s+\(", m, k,
+                  nth=i) for i, k in enumerate(at4)]
+    out += [Claim(f"array_study_{k.replace('/', '_')}", a, rx, m, k) for k, rx in (
+        ("scale/1/1/z", r"1 % gives ([\d.]*\d) deg/s on z at 1 m"),
+        ("scale/4/1/z", r"deg/s on z at 1 m and\s+([\d.]*\d) at 4 m"),
+        ("scale/1/3/z", r"at 4 m, 3 % ([\d.]*\d) and"),
+        ("scale/4/3/z", r"at 4 m, 3 % [\d.]+ and ([\d.]*\d):"),
+        ("crb/1", r"against bounds of ([\d.]*\d) and"),
+        ("crb/4", r"against bounds of [\d.]+ and ([\d.]*\d),"),
+        ("flex/4/0/x", r"x bound from ([\d.]*\d) to"),
+        ("flex/4/0.01/x", r"x bound from [\d.]+ to ([\d.]*\d) deg/s at 4 m"),
+        ("flex/1/0/x", r"deg/s at 4 m \(([\d.]*\d) to"),
+        ("flex/1/0.01/x", r"deg/s at 4 m \([\d.]+ to ([\d.]*\d) at 1 m\)"),
+        ("flex/4/0.05/x", r"0\.05 g to ([\d.]*\d);"))]
+    return out
+
+
+def _fdi() -> dict[str, float]:
+    """``python benchmarks/bench_array_rates.py fdi`` (:func:`bench_array_rates.fdi_results`,
+    seeds 21-23, about 4 minutes), per geometry (``thesis`` / ``chosen``): the fault-free
+    hours and alarms (either detector's, the larger), and over the scenario x turbulence
+    cells (%): the stuck axis flagged within 1 s with the frozen-output check (its smallest
+    share, the largest delay in s), by the innovations alone (range), where the true rate
+    moved by more than 2 deg/s (range over both stuck kinds), stuck with its noise on
+    (range); per bias fault its range within 1 s / 3 s, the smallest isolated share and the
+    largest median delay (s)."""
+    import numpy as np
+
+    B = _bench("bench_array_rates")
+    out: dict[str, float] = {}
+    for name, res in B.fdi_results().items():
+        g = name.split()[0]
+        for part, key in (("phases", "phases"), ("turns", "turns")):
+            r = res[part]
+            out[f"{g}/{key}_h"] = r["flight_h"]
+            out[f"{g}/{key}_alarms"] = max(r["false_alarms"].values())
+        cells = {k: [c for c in res["phases"]["cells"] if c["fault"] == k]
+                 for k in ("stuck", "stuck-noisy")}
+        frozen = [c["with_frozen_check"] for c in cells["stuck"]]
+        out[f"{g}/frozen_within_1s_min"] = 100.0 * min(f["within_1s"] for f in frozen)
+        out[f"{g}/frozen_isolated_min"] = 100.0 * min(f["isolated"] for f in frozen)
+        out[f"{g}/frozen_delay_max"] = max(max(f["delay_s"]) for f in frozen)
+        values = {"stuck": [100.0 * c["innovations"]["within_1s"] for c in cells["stuck"]],
+                  "moved": [100.0 * B.moved_within_1s(c)
+                            for c in cells["stuck"] + cells["stuck-noisy"]],
+                  "noisy": [100.0 * c["innovations"]["within_1s"] for c in cells["stuck-noisy"]]}
+        for k, v in values.items():
+            out[f"{g}/{k}_min"], out[f"{g}/{k}_max"] = float(np.nanmin(v)), float(np.nanmax(v))
+        for kind, mag, j in res["bias"]:
+            at = f"{g}/{kind}_{mag / DEG:g}"
+            faults = [c["innovations"] for c in j["cells"] if c["fault"] is not None]
+            for t in (1, 3):
+                share = [100.0 * np.mean(np.array(c["delay_s"]) <= t) for c in faults]
+                out[f"{at}/within_{t}s_min"], out[f"{at}/within_{t}s_max"] = (
+                    float(min(share)), float(max(share)))
+            out[f"{at}/isolated_min"] = 100.0 * min(c["isolated"] for c in faults)
+            out[f"{at}/median_max"] = max(float(np.median(c["delay_s"])) for c in faults)
+    return out
+
+
+def _fdi_claims() -> list[Claim]:
+    a = "docs/array-rates.md"
+    slow = {"slow": True}
+    out = []
+    rows = (
+        ("phases", "fault-free flight, Phases I-III calm and severe turbulence, 100 Hz",
+         ["thesis/phases_h", "thesis/phases_alarms", "chosen/phases_h", "chosen/phases_alarms"]),
+        ("turns", "fault-free, 60 / 30 deg banked turns, calm and turbulent",
+         ["thesis/turns_h", "thesis/turns_alarms", "chosen/turns_h", "chosen/turns_alarms"]),
+        ("frozen", "stuck axis (output frozen), flagged within 1 s, right axis",
+         ["thesis/frozen_within_1s_min", "thesis/frozen_delay_max",
+          "chosen/frozen_within_1s_min", "chosen/frozen_delay_max"]),
+        ("stuck", "stuck axis from the innovations alone, within 1 s",
+         ["thesis/stuck_min", "thesis/stuck_max", "chosen/stuck_min", "chosen/stuck_max"]),
+        ("moved", "... where the true rate moved by > 2 deg/s in that second",
+         ["thesis/moved_min", "thesis/moved_max", "chosen/moved_min", "chosen/moved_max"]),
+        ("noisy", "stuck with its noise still on, within 1 s",
+         ["thesis/noisy_min", "thesis/noisy_max", "chosen/noisy_min", "chosen/noisy_max"]),
+        ("jump_1", "bias jump 1 deg/s (Phase III), within 1 s / 3 s",
+         ["thesis/jump_1/within_1s_max", "thesis/jump_1/within_3s_max",
+          "chosen/jump_1/within_1s_min", "chosen/jump_1/within_1s_max",
+          "chosen/jump_1/within_3s_min", "chosen/jump_1/isolated_min"]),
+        # "100 % within 1 s (median 0.02 s)": the 1 s (and the 3 s below) not claimed
+        ("jump_5", "bias jump 5 deg/s", ["chosen/jump_5/within_1s_min", "",
+                                         "chosen/jump_5/median_max"]),
+        ("drift", "drift 0.5 deg/s per s", ["chosen/drift_0.5/within_3s_min", "",
+                                            "chosen/drift_0.5/median_max"]))
+    for name, label, keys in rows:
+        out += row_claims(f"array_fdi_{name}", a, label, "fdi", keys, **slow)
+    out += [Claim(f"array_fdi_text_{k.replace('/', '_')}", a, rx, "fdi", k, **slow)
+            for k, rx in (
+        ("thesis/stuck_max", r"for longer than a second \(the experiment above: \d+-(\d+) %\)"),
+        ("chosen/moved_min", r"geometry the innovations flag (\d+)-\d+ % of the cases"),
+        ("chosen/moved_max", r"geometry the innovations flag \d+-(\d+) % of the cases"))]
+    return out
+
+
+def _quick_bench_claims() -> list[Claim]:
+    e, a = "docs/estimators.md", "docs/array-rates.md"
+    at = "(?:the lead-in|the turn)"
+    out = [Claim(f"est_air_turn_{k.replace('/', '_')}", e, rx, "air_turn", k) for k, rx in (
+        ("forward/min", r"NEES per 20 s, forward ([\d.]*\d)-"),
+        ("forward/max", r"NEES per 20 s, forward [\d.]+-([\d.]*\d),"),
+        ("backward/turn_min", r"started from a zero bias ([\d.]*\d)-[\d.]+ over " + at),
+        ("backward/turn_max", r"started from a zero bias [\d.]+-([\d.]*\d) over " + at),
+        ("backward/last", r"\(([\d.]*\d) in its first 20 s\)"),
+        ("smoothed/turn_min", r"smoothed ([\d.]*\d)-[\d.]+ \([\d.]+ in the last 20 s\)"),
+        ("smoothed/turn_max", r"smoothed [\d.]+-([\d.]*\d) \([\d.]+ in the last 20 s\)"),
+        ("smoothed/last", r"\(([\d.]*\d) in the last 20 s\)"))]
+    t = {"tolerance": 0.4, "needs": "broad"}
+    out += [Claim(f"est_smoother_speed_{k}", e, rx, "smoother_speed", k, **t) for k, rx in (
+        ("smooth", r"while other jobs ran\): `smooth`\s+([\d.]*\d) s"),
+        ("estimate", r"forward one ends\), `estimate` ([\d.]*\d) s"),
+        ("offline_vqf", r"`offlineVQF` ([\d.]*\d) s, `VQF\.updateBatch`"),
+        ("update_batch", r"`VQF\.updateBatch` ([\d.]*\d) s;"))]
+    out.append(Claim("est_smoother_speed_ratio", e, r"`smooth` takes ([\d.]*\d) times "
+                     r"`offlineVQF`'s time", "smoother_speed", "smooth_over_offline",
+                     tolerance=0.25, needs="broad"))
+    t = {"tolerance": 0.4}
+    out += [Claim(f"est_mekf_speed_{k.replace('/', '_')}", e, rx, "mekf_speed", k, **t)
+            for k, rx in (
+        ("full", r"truth-fed, full covariance ([\d,]*\d)\s+run-steps/s"),
+        ("total_us", r"run-steps/s \(([\d.]*\d) us a step"),
+        ("observation_us", r"the array's observation ([\d.]*\d),"),
+        ("prepare_us", r"the filter's `prepare` ([\d.]*\d),"),
+        ("loop_us", r"its\s+compiled loop ([\d.]*\d), packaging"),
+        ("diag", r"health record [\d.]+\), diagonal ([\d,]*\d);"),
+        ("closed", r"of the compiled loop per sample\) ([\d,]*\d)\."),
+        ("direct/vqf-batch_M", r"called directly: VQF `updateBatch` ([\d.]*\d) M"),
+        ("direct/fusion_M", r"samples/s, Fusion ([\d.]*\d) M,"),
+        ("direct/vqf-stream_M", r"VQF `update` ([\d.]*\d) M,"),
+        ("direct/madgwick", r"ahrs Madgwick ([\d,]*\d),"),
+        ("direct/mahony", r"ahrs Madgwick [\d,]+, Mahony ([\d,]*\d),"),
+        ("direct/ahrs-ekf", r"Mahony [\d,]+, EKF ([\d,]*\d)\s+\(through"),
+        ("adapter/vqf_M", r"`estimators/peers\.py`: ([\d.]*\d) M,"),
+        ("adapter/fusion_M", r"`estimators/peers\.py`: [\d.]+ M, ([\d.]*\d) M,"),
+        ("adapter/madgwick", r"M, -, ([\d,]*\d),"),
+        ("adapter/mahony", r"M, -, [\d,]+, ([\d,]*\d),"),
+        ("adapter/ahrs-ekf", r"M, -, [\d,]+, [\d,]+, ([\d,]*\d)\)"))]
+    out += [Claim(f"est_limits_{k.replace('/', '_').replace('@', '_at_')}", e, rx, "limits", k)
+            for k, rx in (
+        ("gyro_known/min", r"gyro integration alone holds\s+([\d.]*\d)-"),
+        ("gyro_known/max", r"gyro integration alone holds\s+[\d.]+-([\d.]*\d) deg roll"),
+        ("air_known/min", r"deg roll and air data ([\d.]*\d)-[\d.]+ deg \(3 to 30 s"),
+        ("air_known/max", r"deg roll and air data [\d.]+-([\d.]*\d) deg \(3 to 30 s"),
+        ("air_3/min", r"air data gives ([\d.]*\d)-[\d.]+ deg \(3 s low-pass\)"),
+        ("air_3/max", r"air data gives [\d.]+-([\d.]*\d) deg \(3 s low-pass\)"),
+        ("gyro/min", r"against the gyro's ([\d.]*\d)-"),
+        ("gyro/max", r"against the gyro's [\d.]+-([\d.]*\d)\."),
+        ("0.1@10/roll", r"0\.1 m/s at 10 Hz ([\d.]*\d) deg"),
+        ("0.1@10/roll_sigma", r"0\.1 m/s at 10 Hz [\d.]+ deg\s+\(sigma ([\d.]*\d)\)"),
+        ("0.1@100/roll", r"\(sigma [\d.]+\), at 100 Hz ([\d.]*\d) \("),
+        ("0.1@100/roll_sigma", r"\(sigma [\d.]+\), at 100 Hz [\d.]+ \(([\d.]*\d)\)"),
+        ("0.01@10/roll", r"0\.01 m/s at 10 Hz ([\d.]*\d) \("),
+        ("0.01@10/roll_sigma", r"0\.01 m/s at 10 Hz [\d.]+ \(([\d.]*\d)\)"),
+        ("0.01@100/roll", r"0\.01 m/s at 10 Hz [\d.]+ \([\d.]+\), at 100 Hz ([\d.]*\d) \("),
+        ("0.01@100/roll_sigma", r"0\.01 m/s at 10 Hz [\d.]+ \([\d.]+\), at 100 Hz [\d.]+ "
+                                r"\(([\d.]*\d)\)"),
+        ("truth/roll", r"the true acceleration ([\d.]*\d)\. Pitch"),
+        ("gnss/pitch_min", r"bank stays at ([\d.]*\d) deg in all four"))]
+    # "stays at 0.33 deg in all four": the largest of the four as well as the smallest
+    out.append(Claim("est_limits_gnss_pitch_max", e, r"bank stays at ([\d.]*\d) deg in all four",
+                     "limits", "gnss/pitch_max"))
+    header = ("| geometry | rate error rms (deg/s) | the filter's std | wrong-sign samples |")
+    for label, (fam, L) in GYRO_FREE_ROWS.items():
+        key = f"{fam}@{L:g}/"
+        keys = ([key + f"rms_{x}" for x in "xyz"] + [key + f"std_{x}" for x in "xyz"]
+                + [key + "wrong_pct"])
+        out += [Claim(f"array_gyro_free_{fam}_{L:g}[{i}]", a, _anchored(header, label), "gyro_free",
+                      k, nth=i) for i, k in enumerate(keys)]
+    out += [Claim("array_gyro_free_decided_min", a, r"by the NIS criterion in (\d+)-\d+ %",
+                  "gyro_free", "decided_min"),
+            Claim("array_gyro_free_decided_max", a, r"by the NIS criterion in \d+-(\d+) %",
+                  "gyro_free", "decided_max")]
+    return out
+
+
 MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "design": _design, "design_more": _design_more,
     "design_400": _pcrb_monte_carlo(400, 1, "builtin"),
@@ -1558,7 +1927,8 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "jsbsim_study": _jsbsim_study, "kernel_defaults": _kernel_defaults,
     "suite_cold": _suite_cold, "broad_trials": _broad_trials,
     "readers_speed": _readers_speed, "isa": _isa, "fault_table": _fault_table,
-    "memory_10M": _memory(), "memory_2M": _memory("--samples", "2000000", "--plot", "--paths",
+    "memory_10M": _memory(), "memory_10M_blocks": _memory("--paths", "cli-hdf5", "cli-ulog"),
+    "memory_2M": _memory("--samples", "2000000", "--plot", "--paths",
                                                    "cli-npz", "cli-csv", "cli-hdf5", "cli-ulog"),
     "aircraft": _aircraft, "gnss_aiding": _gnss_aiding, "px4_default": _px4_default,
     "smoothing_bound": _smoothing_bound,
@@ -1567,6 +1937,9 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "consistency": _consistency(False), "consistency_smoothed": _consistency(True),
     "memory_300k": _memory("--samples", "300000", "--paths", "cli-npz", "cli-hdf5", "api-top",
                            "--plot"),
+    "air_turn": _air_turn, "smoother_speed": _smoother_speed, "mekf_speed": _mekf_speed,
+    "limits": _limits, "gyro_free": _gyro_free, "array_study": _array_study,
+    "fdi": _fdi,
 }
 
 CLAIMS: list[Claim] = [
@@ -1580,4 +1953,7 @@ CLAIMS: list[Claim] = [
     *_estimators_claims(),
     *_plant_claims(),
     *_array_claims(),
+    *_quick_bench_claims(),
+    *_array_study_claims(),
+    *_fdi_claims(),
 ]

@@ -583,6 +583,11 @@ def _long_logs(L) -> list[Listed]:
     """docs/reliability.md's long-log and memory sections."""
     chunk = "the chunked path's settings (estimate_to_disk: chunk, context, dtypes)"
     arithmetic = "arithmetic on the table's figures or on the log's bytes per sample"
+    smoothed_400k = ("measured with bench_memory.py --samples 400000 --plot when the default "
+                     "smoothed a log of 400,000 samples; it now smooths up to "
+                     "SMOOTH_MAX_SAMPLES (300,000) and estimates that log causally, so the "
+                     "command no longer measures the smoothed default (at 300,000 samples it "
+                     "does: claimed below)")
     return [
         L(r"screens the inputs \(with 0\.2 s of", CONFIG, chunk),
         L(r"on 104 s with chunks", CONFIG, "the test's log (tests/test_long_log.py)"),
@@ -627,14 +632,11 @@ def _long_logs(L) -> list[Listed]:
           "the target (1 GB)"),
         *_api_long_log(L, arithmetic),
         L(r"\*\*The smoothed default\*\* \(`dualarc estimate` and `dualarc\.estimate`\): "
-          r"about 2 KiB",
-          NOT_COMPARED, "bench_memory.py --samples 400000 --plot (smoothed; minutes, not in "
-          "the slow pass)"),
-        L(r"^plan, the backward pass its flipped copies\): 2\.2 GB at 1 M samples, 980 MiB",
-          NOT_COMPARED, "bench_memory.py --samples 400000 --plot (smoothed; the 1 M figure is "
-          "from when the default smoothed 1 M samples)"),
-        L(r"^`dualarc\.estimate`: 981 MiB\) and 1,005 MiB \(hdf5\) at 400,000", NOT_COMPARED,
-          "bench_memory.py --samples 400000 --plot (smoothed; minutes, not in the slow pass)"),
+          r"about 2 KiB", NOT_REGENERATED, smoothed_400k),
+        L(r"^plan, the backward pass its flipped copies\): [\d.]+ GB at 1 M samples, [\d,]+ MiB",
+          NOT_REGENERATED, smoothed_400k + "; the 1 M figure from when it smoothed 1 M samples"),
+        L(r"^`dualarc\.estimate`: [\d,]+ MiB\) and [\d,]+ MiB \(hdf5\) at 400,000",
+          NOT_REGENERATED, smoothed_400k),
     ]
 
 
@@ -654,10 +656,6 @@ def _api_long_log(L, arithmetic: str) -> list[Listed]:
           nbytes),
         L(r"^peak is [\d,]+ MiB \(855 MB\): under 1 GB with 145 MB to spare", DEFINITION,
           arithmetic + " (the peak in bytes, 1 GB less it)", numbers=r"855|1|145"),
-        L(r"^38\.4 s against 16\.0 s for the body-axis call of the same run", NOT_COMPARED,
-          "the wall times python benchmarks/bench_memory.py --paths api-top api-top-flu prints "
-          "(minutes, 10 M samples; they vary with the shared machine's load): not parsed by a "
-          "claim"),
         L(r"^0a2b53a\) it took 1,273 MiB", NOT_REGENERATED,
           "measured by bench_memory.py api-top-flu at 0a2b53a (the fields turned and copied "
           "whole), the code since changed"),
@@ -774,10 +772,7 @@ def _estimators() -> list[Listed]:
     L = partial(Listed, "docs/estimators.md")
     models = "the models' settings (low-pass, thresholds, windows: their classes' defaults)"
     tuning = "the filter's defaults (FilterConfig, the kernel's rates and gates)"
-    limits = ("printed by python benchmarks/bench_limits.py (the experiment's runs, a few "
-              "minutes); not parsed by a claim")
-    mekf = ("printed by python benchmarks/bench_mekf.py (speeds on a shared machine); not "
-            "parsed by a claim")
+    limits = "the settings of python benchmarks/bench_limits.py's runs (claimed: their results)"
     tests_then = ("a test's scenario result when the test was written (the test asserts its "
                   "bound, nothing prints the value)")
     broad22 = ("the 20 BROAD trials outside the shared data (DUALARC_SHARED_DATA=<their folder> "
@@ -853,35 +848,39 @@ def _estimators() -> list[Listed]:
           DEFINITION, "arithmetic: 0.2 deg/s x 80 s = 16 deg at most, 10 deg in the table"),
         L(r"^true gyro bias \(a TRUTH-FED initialisation, bias variance 1e-12\)", CONFIG,
           "the experiment's setting"),
-        L(r"^0\.39-0\.62 deg roll and air data 0\.38-2\.05 deg \(3 to 30 s low-pass\)",
-          NOT_COMPARED, limits),
-        L(r"^air data gives 6\.9-8\.3 deg \(3 s low-pass\) against the gyro's 8\.9-10\.2",
-          NOT_COMPARED, limits),
+        L(r"deg roll and air data [\d.]+-[\d.]+ deg \(3 to 30 s low-pass\)", CONFIG,
+          limits + ": the low-pass time constants", numbers=r"3|30"),
+        L(r"^air data gives [\d.]+-[\d.]+ deg \(3 s low-pass\)", CONFIG,
+          limits + ": the low-pass time constant", numbers=r"3"),
         L(r"^gravity itself is the other part: with the true attitude, its tilt error in the turn",
-          NOT_COMPARED, limits),
-        L(r"^median at a 3 s low-pass and 2\.5 deg at 10 s", NOT_COMPARED, limits),
+          NOT_REGENERATED, "the low-passed air-data gravity's tilt error with the true "
+          "attitude, measured when the limit was written: bench_limits.py does not print it "
+          "(the low-pass runs inside the compiled loop)"),
+        L(r"^median at a 3 s low-pass and 2\.5 deg at 10 s", NOT_REGENERATED,
+          "the low-passed air-data gravity's tilt error with the true attitude, measured when "
+          "the limit was written: bench_limits.py does not print it", numbers=r"2\.5"),
+        L(r"^median at a 3 s low-pass and 2\.5 deg at 10 s", CONFIG,
+          "the low-pass time constants", numbers=r"3|10"),
         L(r"\*\*GNSS\*\*: 0\.26-0\.32 deg roll, 4-5x the true-acceleration bound", DEFINITION,
           "ranges and ratios of the table above (claimed there)"),
         L(r"^bound is not reachable with 0\.1 m/s fixes at 10 Hz", CONFIG, "the GNSS's settings"),
-        L(r"^improves the GNSS and the roll error follows the filter's own sigma", NOT_COMPARED,
-          limits),
-        L(r"^\(sigma 0\.074\), at 100 Hz 0\.173 \(0\.056\)", NOT_COMPARED, limits),
-        L(r"^the true acceleration 0\.063\. Pitch in the 60 deg bank stays at 0\.33 deg",
-          NOT_COMPARED, limits),
-        L(r"^0\.16 deg there\)\. The results do not depend on the heading", NOT_COMPARED, limits),
+        L(r"^improves the GNSS and the roll error follows the filter's own sigma", CONFIG,
+          limits + ": the GNSS fixes' std and rate", numbers=r"0\.1|10"),
+        L(r"^\(sigma [\d.]+\), at 100 Hz [\d.]+ \([\d.]+\), 0\.01 m/s at 10 Hz", CONFIG,
+          limits + ": the GNSS fixes' std and rate", numbers=r"100|0\.01|10"),
+        L(r"^the true acceleration [\d.]+\. Pitch in the 60 deg bank", CONFIG,
+          "the turn's bank", numbers=r"60"),
+        L(r"^[\d.]+ deg there\)\. The results do not depend on the heading", NOT_REGENERATED,
+          "the sigma of the rotation about body z in the bank, read when the limit was written: "
+          "bench_limits.py prints the roll sigma only"),
         L(r"^by 90 and 200 deg gives the same pitch and roll to 1e-6 rad", TESTED,
           "tests/test_filter.py::test_gnss_mode_is_heading_independent asserts atol=1e-6 rad"),
+        L(r"^compiled loop [\d.]+, packaging and health record [\d.]+\), diagonal", NOT_COMPARED,
+          "the remainder of bench_mekf.py's split (its total less three parts timed apart, "
+          "which it prints): -0.03 to 2.6 us over four reruns on the shared machine, so no "
+          "claim compares it", numbers=r"1\.2"),
         L(r"^On a shared 2-core machine, one run; timings move by 20-40 % with the load",
           NOT_REGENERATED, "the spread of the speeds on the shared machine, seen over reruns"),
-        L(r"^run-steps/s \(6\.8 us a step: the array's observation 0\.9", NOT_COMPARED, mekf),
-        L(r"^compiled loop 1\.25, packaging and health record 1\.2\), diagonal 160,000",
-          NOT_COMPARED, mekf),
-        L(r"^of the compiled loop per sample\) 51,000\. On one run, called directly: VQF",
-          NOT_COMPARED, mekf),
-        L(r"^samples/s, Fusion 1\.4 M, VQF `update` 0\.97 M, ahrs Madgwick 26,000", NOT_COMPARED,
-          mekf),
-        L(r"^\(through the adapters of `estimators/peers\.py`: 0\.84 M, 0\.53 M", NOT_COMPARED,
-          mekf),
         L(r"\*\*Covariance\*\*: the fused 6 x 6 block", DEFINITION, "the states' counts"),
         L(r"^Synthetic tumble, 60 s, seeds 0-9", CONFIG, "the test's case"),
         L(r"^seeds of each seed's figure\), forward -> smoothed: tilt RMS 0\.572 -> 0\.108",
@@ -918,13 +917,6 @@ def _estimators() -> list[Listed]:
         L(r"^`smooth` stays ahead on trials 15, 30 and 31", NOT_REGENERATED,
           broad22 + "; trial 15's two figures are the shared trial's, printed by the same "
           "command on the shared data"),
-        L(r"^1\.447 s \(the two passes now run one after the other", NOT_COMPARED,
-          "printed by python benchmarks/bench_smoother.py (its timing part, with the data); "
-          "not parsed by a claim"),
-        L(r"^forward one ends\), `estimate` 0\.352 s, `offlineVQF` 0\.334 s", NOT_COMPARED,
-          "printed by python benchmarks/bench_smoother.py (its timing part); not parsed"),
-        L(r"^`smooth` takes 4\.33 times `offlineVQF`'s time", NOT_COMPARED,
-          "printed by python benchmarks/bench_smoother.py (its timing part); not parsed"),
         L(r"`band\(dof, runs\)` the 99 % chi-square band", CONFIG, "the band's level"),
         L(r"\(`tests/test_consistency\.py`\)\.  What it shows \(12 runs per seed, 99 % bands",
           CONFIG, "the band's level"),
@@ -1138,14 +1130,15 @@ def _plant() -> list[Listed]:
 # --------------------------------------------------------------------------- docs/array-rates.md
 def _array_rates() -> list[Listed]:
     L = partial(Listed, "docs/array-rates.md")
-    study = ("printed by dualarc design --array-rates --array-rates-full (array_rates.md; the "
-             "filter's Monte Carlo cells, minutes on 2 cores); not parsed by a claim")
+    study = ("derived from what dualarc design --array-rates --array-rates-full prints "
+             "(array_rates.md, claimed where the page quotes it); which cells and axes the "
+             "range spans is not stated (1 - arc12 / arc over every bound cell and axis: "
+             "1.6-18 %), so it is not compared")
+    settings = "the study's settings (baselines, lever-arm errors, vibration levels, rates)"
     tests_then = ("a result of the test (tests/test_array_rates.py) when it was written; the "
                   "test asserts its bound, prints nothing")
-    free = ("printed by python benchmarks/bench_array_rates.py gyro-free (10 runs); not parsed "
-            "by a claim")
-    fdi = ("printed by python benchmarks/bench_array_rates.py fdi (fdi_monte_carlo, seeds "
-           "21-23, 4 minutes); not parsed by a claim")
+    fdi = ("read when the section was written: python benchmarks/bench_array_rates.py fdi "
+           "prints the detections, not this")
     model = "the model's settings (ArrayRates, array_rate_estimate, detect_gyro_faults)"
     grades = ("the study's grades: the thesis's noise and Table 4.32 study A's sensors (the "
               "thesis's values)")
@@ -1156,8 +1149,9 @@ def _array_rates() -> list[Listed]:
           NOT_REGENERATED, tests_then),
         L(r"^Samples whose every axis is less certain than `max_std` \(2 rad/s", CONFIG, model),
         L(r"^array\) carry no observation; an axis above it gets 1000 rad/s", CONFIG, model),
-        L(r"^bound by 0-80 % \(mean 35 %\); combining the very same observations", NOT_COMPARED,
-          study),
+        L(r"^bound by \d+-\d+ % \(mean \d+ %\); combining the very same observations",
+          DEFINITION, "the bias observation's full 3 x 3 covariance; the range's low end is "
+          "the coning ratio's (claimed below) as an excess, rounded", numbers=r"3|0"),
         L(r"^### The thesis device \(29 sensors, r = 3 in, thesis noise\), Phase III, 10 s",
           THESIS, "the thesis device and the phase's length"),
         L(r"^calm air, the array the only aiding, initial bias error drawn from a 5 deg/s prior",
@@ -1186,9 +1180,10 @@ def _array_rates() -> list[Listed]:
           by="table"),
         L(r"^\| bias at 10 s \(deg/s\) \| x \| y \| z \|", CONFIG, "the prior and the count",
           numbers=r"10|30|0\.5"),
-        L(r"^The same 4 m lever arm as a dual arc \(`arc`, 29 sensors\) gives 0\.011", NOT_COMPARED,
-          study),
-        L(r"^0\.02 in Phase III \(0\.029 / 0\.040 at 4 m\)", NOT_COMPARED, study),
+        L(r"^The same 4 m lever arm as a dual arc \(`arc`, 29 sensors\) gives", CONFIG,
+          "the geometry's baseline", numbers=r"4"),
+        L(r"^0\.02 in Phase III \([\d.]+ / [\d.]+ at 4 m\)", CONFIG,
+          "the design target (0.02 deg/s) and the baseline", numbers=r"0\.02|4"),
         L(r"^cells: 3 geometry families x 7 baselines from 3 in to 4 m", CONFIG,
           "the study's grid"),
         L(r"^and Tables 4\.30-4\.32 x sustained rates 0\.1 / 0\.3 / 1 rad/s", CONFIG,
@@ -1206,27 +1201,25 @@ def _array_rates() -> list[Listed]:
         L(r"^\| manoeuvre \| thesis \| Table 4\.32 A \| Table 4\.32 C \|", CONFIG,
           "the manoeuvres (the rows' label) and the 10 % criterion", by="table",
           numbers=r"1|0\.3|0\.1|10"),
-        L(r"^on Phase III the ratio RMSE / bound is 0\.69-1\.36", NOT_COMPARED, study),
-        L(r"^sampling error of one cell is 16 %\); on the coning manoeuvre 0\.97-1\.84",
-          NOT_COMPARED, study),
-        L(r"^0\.70-1\.35, mean 0\.97\.", NOT_COMPARED, study),
+        L(r"^sampling error of one cell is 16 %\); on the coning manoeuvre", DEFINITION,
+          "the sampling error of a 20-run RMSE, 1/sqrt(2 x 20)", numbers=r"16"),
         L(r"^component \(true geometry in the log\), coning at 0\.3 rad/s, Table 4\.32 A: at 1 m",
-          NOT_COMPARED, study),
-        L(r"^costs little \(0\.047 / 0\.036 / 0\.072", NOT_COMPARED, study),
-        L(r"^geometry\), 30 mm doubles the error \(0\.073 / 0\.076 / 0\.12\)", NOT_COMPARED, study),
-        L(r"^\(0\.016 / 0\.016 / 0\.027 against 0\.014 / 0\.012 / 0\.009\)", NOT_COMPARED, study),
-        L(r"^mean rate\. On the coning \(a steady 0\.15 rad/s on z\) 1 % gives 0\.065",
-          NOT_COMPARED, study),
-        L(r"^0\.040 at 4 m, 3 % 0\.13 and 0\.12: against bounds of 0\.032 and 0\.0098",
-          NOT_COMPARED, study),
+          CONFIG, settings),
+        L(r"^geometry\), 30 mm doubles the error \(", CONFIG, settings, numbers=r"30|4"),
+        L(r"^mean rate\. On the coning \(a steady 0\.15 rad/s on z\) 1 % gives", DEFINITION,
+          "the coning's rate on z (0.3 rad/s x sin 30 deg), the errors' sizes and baselines",
+          numbers=r"0\.15|1"),
+        L(r"^[\d.]+ at 4 m, 3 % [\d.]+ and [\d.]+: against bounds of", CONFIG, settings,
+          numbers=r"4|3"),
         L(r"^the error is about `e/2` times the rate\. \*\*A 4 m installation", CONFIG,
           "the baseline"),
         L(r"^few tenths of a percent \(about 10 mm\) to keep its bound\*\* \(0\.3 % costs",
-          NOT_COMPARED, study),
+          DEFINITION, "the study's smallest scale error (0.3 %) and a few tenths of a percent of "
+          "the 4 m baseline in mm (0.3 % is 12 mm)"),
         L(r"^wing tips of the airframe geometry \(Phase III, Table 4\.32 A, bound\): 0\.01 g rms",
-          NOT_COMPARED, study),
-        L(r"^x bound from 0\.0135 to 0\.045 deg/s at 4 m \(0\.044 to 0\.18 at 1 m\)",
-          NOT_COMPARED, study),
+          CONFIG, settings),
+        L(r"^x bound from [\d.]+ to [\d.]+ deg/s at 4 m \([\d.]+ to [\d.]+ at 1 m\)", CONFIG,
+          settings, numbers=r"4|1|0\.05"),
         L(r"`a \|f\|` of gravity alone \(`perturbed_geometry\(misalignment_std=\)` models it; "
           r"1 mrad", DEFINITION, "arithmetic: 1 mrad x g"),
         L(r"^misalignment is a 0\.01 m/s\^2 bias, a quarter of the thesis sensor's noise",
@@ -1234,10 +1227,15 @@ def _array_rates() -> list[Listed]:
         L(r"^`test_gyro_free_rates_rank12_and_refusal_on_rank8` checks the 1 m case", CONFIG,
           "the test's baseline"),
         L(r"^\| geometry \| rate error rms \(deg/s\) \| the filter's std \| wrong-sign samples \|",
-          NOT_COMPARED, free, by="table"),
-        L(r"^The sign was right in every run; \"decided\" by the NIS criterion in 30-80 %",
-          NOT_COMPARED, free),
-        L(r"^flag\)\. The std is 5-45 % optimistic", NOT_COMPARED, free),
+          CONFIG, "the geometries (the rows' label: baseline, sensor count)", by="table",
+          column=0),
+        L(r"^\| `arc12`, 3 in \(35 sensors\) \|.*\(turbulent: \d+ %\)", NOT_REGENERATED,
+          "the wrong-sign samples in turbulence, measured when the table was written: "
+          "bench_array_rates.py gyro-free flies calm air only", numbers=r"3"),
+        L(r"^flag\)\. The std is 5-45 % optimistic", NOT_COMPARED,
+          "derived from the rms and std that python benchmarks/bench_array_rates.py gyro-free "
+          "prints (claimed in the table above); which ratio of them (1 - std / rms per axis "
+          "gives 6-41 %, rms / std - 1 gives 6-70 % on a rerun) is not stated: not compared"),
         L(r"^drives a bank of two-sided Page CUSUMs \(shifts 0\.2-25\.6 deg/s, doubling\)", CONFIG,
           model),
         L(r"^log-likelihood ratio; `beta_hat` is the detector's own information-weighted", CONFIG,
@@ -1250,21 +1248,25 @@ def _array_rates() -> list[Listed]:
         L(r"^gyro alone when its output repeats exactly for 0\.1 s", CONFIG, model),
         L(r"^seeds 21-23, 4 minutes; 40 runs per fault cell, onset uniform in 1-8 s", CONFIG,
           "the experiment's settings"),
-        L(r"^\| \| thesis device \| chosen geometry \|", NOT_COMPARED, fdi, by="table"),
+        L(r"^\| \| thesis device \| chosen geometry \|", CONFIG,
+          "the cases (the rows' label: scenarios, faults, rates and windows)", by="table",
+          column=0),
+        L(r"^\| (?:bias jump 5 deg/s|drift 0\.5 deg/s per s) \|", CONFIG,
+          "the detection window of the cell", numbers=r"1|3"),
         L(r"^Zero false alarms in 3\.1 h on each geometry \(6\.2 h in all\)", DEFINITION,
-          "sums of the table's hours (not compared, above)"),
+          "sums of the table's hours (claimed above)"),
         L(r"^95 % confidence \(Poisson: 3 / 3\.1 h = 0\.97 per hour on each\)", DEFINITION,
           "the Poisson bound: arithmetic"),
         L(r"^test_false_alarm_rate_below_one_per_hour` repeats 3 h of it \(1080 runs of 10 s, 19",
           TESTED, "tests/test_array_rates.py (its runs; 19 s was its run time)"),
         L(r"^its rate noise \(20-60 deg/s per sample at Phase III rates\) buries a discrepancy",
-          NOT_COMPARED, fdi),
-        L(r"^for longer than a second \(the experiment above: 0-8 %\)", NOT_COMPARED, fdi),
-        L(r"^geometry the innovations flag 73-100 % of the cases", NOT_COMPARED, fdi),
+          NOT_REGENERATED, "the thesis device's array-rate noise at Phase III rates, " + fdi),
+        L(r"^geometry the innovations flag \d+-\d+ % of the cases", CONFIG,
+          "the criterion (the true rate moved by more than 2 deg/s)", numbers=r"2"),
         L(r"^within the second\. The frozen output gives every stuck axis away in 0\.1 s", CONFIG,
           model),
-        L(r"^device is never detected: the detector cannot arm below the 1-2 deg/s", NOT_COMPARED,
-          fdi),
+        L(r"^device is never detected: the detector cannot arm below the 1-2 deg/s",
+          NOT_REGENERATED, "the thesis device's bias reference's uncertainty, " + fdi),
         L(r"^\(`array_rates_section\.png`, about 15 s with its defaults", NOT_REGENERATED,
           "the section's run time when it was written"),
         L(r"^the study's own number of runs and seed \(`StudyRun\.array_rates`, 10 fault runs",
@@ -1281,8 +1283,6 @@ def _air_turn_and_blocks() -> list[Listed]:
     E = partial(Listed, "docs/estimators.md")
     R = partial(Listed, "docs/reliability.md")
     air_turn = r"^The calm turn with air data \(measured, not asserted\)"
-    mem = ("printed by python benchmarks/bench_memory.py --paths cli-hdf5 cli-ulog (10 M "
-           "samples, minutes on 2 cores); not parsed by a claim")
     steps = ("the per-step VmRSS of the block-read CLI cases, measured once by the helper "
              "that wrote them (issue 21); no command prints it")
     return [
@@ -1291,9 +1291,6 @@ def _air_turn_and_blocks() -> list[Listed]:
           "1e-12"),
         E(air_turn, DEFINITION, "the 99 % chi-square band of the 10-run average "
           "(consistency.band(3, 10))", numbers=r"1\.38|5\.37"),
-        E(air_turn, NOT_COMPARED, "printed by python benchmarks/bench_air_turn.py (seed 21, 10 "
-          "runs, about a minute); not parsed by a claim",
-          numbers=r"3\.69|5\.12|18\.1|23\.9|0\.52|7\.39|8\.20|4\.89"),
         E(air_turn, CONFIG, "the benchmark's segments of 20 s", numbers=r"20"),
         E(r"^whole record\) gives the per-axis tilt error, time RMS / largest over the 10 s",
           CONFIG, "the manoeuvres' length"),
@@ -1317,12 +1314,12 @@ def _air_turn_and_blocks() -> list[Listed]:
         R(r"^`VmHWM`, started after its parent had held 527 MiB", NOT_REGENERATED,
           "a one-off experiment on how ru_maxrss carries a parent's high-water mark across "
           "fork and exec (issue 21's helper); no command reruns it"),
-        R(r"^Writing the 10 M sample files takes the benchmark to 535 MiB", NOT_COMPARED, mem,
-          numbers=r"535|659"),
+        R(r"^Writing the 10 M sample files takes the benchmark to \d+ MiB", NOT_REGENERATED,
+          "the benchmark's own peak after writing each file, read when the section was "
+          "written: bench_memory.py prints each case's peaks, not its own (the HDF5 case's "
+          "ru_maxrss, claimed in the table, carries it)", numbers=r"535|659"),
         R(r"^Writing the 10 M sample files takes the benchmark to 535 MiB", CONFIG,
           "the benchmark's log length", numbers=r"10"),
-        R(r"^\| `dualarc estimate log\.hdf5` \(BROAD layout\)", NOT_COMPARED, mem,
-          numbers=r"536"),
         R(r"^1 GB \(418-890 MiB: 0\.44-0\.93 x 10\^9 bytes\)", DEFINITION,
           "the table's range above, and the same in bytes", numbers=r"418|890|0\.44|0\.93|1"),
         R(r"^1 GB \(418-890 MiB: 0\.44-0\.93 x 10\^9 bytes\)", CONFIG,
@@ -1336,10 +1333,6 @@ def _air_turn_and_blocks() -> list[Listed]:
           "walk_ulog's read size"),
         R(r"^the offsets and the time base \(16 bytes a sensor sample\)", DEFINITION,
           "an int64 offset and a float64 time per sample"),
-        R(r"^418 MiB \(`ru_maxrss` 536 MiB, the benchmark's own from writing the file\)",
-          NOT_COMPARED, mem),
-        R(r"^case's 672 MiB, 48\.3 s \(the wall times vary with the other jobs", NOT_COMPARED, mem,
-          numbers=r"672|48\.3"),
         R(r"^files, a process of its own\): 115 MiB before the log", NOT_REGENERATED, steps),
         R(r"^15 M messages\), 464 MiB with the log read", NOT_REGENERATED, steps),
         R(r"^the peak while it is read \(the time steps' median\), 672 MiB", NOT_REGENERATED,
