@@ -1851,7 +1851,7 @@ def _quick_bench_claims() -> list[Claim]:
         ("smoothed/last", r"\(([\d.]*\d) in the last 20 s\)"))]
     t = {"tolerance": 0.4, "needs": "broad"}
     out += [Claim(f"est_smoother_speed_{k}", e, rx, "smoother_speed", k, **t) for k, rx in (
-        ("smooth", r"while other jobs ran\): `smooth`\s+([\d.]*\d) s"),
+        ("smooth", r"on the 2-core machine, quiet\): `smooth`\s+([\d.]*\d) s"),
         ("estimate", r"forward one ends\), `estimate` ([\d.]*\d) s"),
         ("offline_vqf", r"`offlineVQF` ([\d.]*\d) s, `VQF\.updateBatch`"),
         ("update_batch", r"`VQF\.updateBatch` ([\d.]*\d) s;"))]
@@ -1899,9 +1899,10 @@ def _quick_bench_claims() -> list[Claim]:
         ("0.01@100/roll_sigma", r"0\.01 m/s at 10 Hz [\d.]+ \([\d.]+\), at 100 Hz [\d.]+ "
                                 r"\(([\d.]*\d)\)"),
         ("truth/roll", r"the true acceleration ([\d.]*\d)\. Pitch"),
-        ("gnss/pitch_min", r"bank stays at ([\d.]*\d) deg in all four"))]
-    # "stays at 0.33 deg in all four": the largest of the four as well as the smallest
-    out.append(Claim("est_limits_gnss_pitch_max", e, r"bank stays at ([\d.]*\d) deg in all four",
+        ("gnss/pitch_min", r"bank stays at ([\d.]*\d)-[\d.]+ deg in all four"))]
+    # "stays at 0.33-0.36 deg in all four": the smallest and the largest of the four
+    out.append(Claim("est_limits_gnss_pitch_max", e,
+                     r"bank stays at [\d.]+-([\d.]*\d) deg in all four",
                      "limits", "gnss/pitch_max"))
     header = ("| geometry | rate error rms (deg/s) | the filter's std | wrong-sign samples |")
     for label, (fam, L) in GYRO_FREE_ROWS.items():

@@ -878,7 +878,7 @@ def _estimators() -> list[Listed]:
         L(r"^compiled loop [\d.]+, packaging and health record [\d.]+\), diagonal", NOT_COMPARED,
           "the remainder of bench_mekf.py's split (its total less three parts timed apart, "
           "which it prints): -0.03 to 2.6 us over four reruns on the shared machine, so no "
-          "claim compares it", numbers=r"1\.2"),
+          "claim compares it", numbers=r"1\.3"),
         L(r"^On a shared 2-core machine, one run; timings move by 20-40 % with the load",
           NOT_REGENERATED, "the spread of the speeds on the shared machine, seen over reruns"),
         L(r"\*\*Covariance\*\*: the fused 6 x 6 block", DEFINITION, "the states' counts"),
