@@ -92,7 +92,7 @@ def add_design_parser(subparsers, parents=()) -> argparse.ArgumentParser:
                    help="Monte Carlo runs per filter cell of --array-rates (default: 20)")
     d.add_argument("--array-rates-full", action="store_true",
                    help="with --array-rates: the full grid (every radius in the filter "
-                        "Monte Carlo; several minutes)")
+                        "Monte Carlo; about a minute on 2 cores)")
     return d
 
 
