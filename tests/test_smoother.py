@@ -232,6 +232,11 @@ def test_the_ins_is_fused_jointly_by_default_and_that_is_better_there(scenario):
     np.testing.assert_allclose(auto.std, np.sqrt(np.einsum("bnii->bni", auto.covariance)))
     lone = smooth(log, *models_for(log, "gravity", magnetometer=False), initial=q0)
     assert lone.metadata["smoother"]["fusion"] == "attitude"
+    # the air-data INS runs backward as the 6-state filter: block by block
+    from dualarc.estimators.models import AirDataVelocity, ZeroRate
+
+    air = smooth(log, AirDataVelocity(), ZeroRate(), initial=q0)
+    assert air.metadata["smoother"]["fusion"] == "attitude"
 
 
 @pytest.mark.parametrize("convention", ["instantaneous", "interval-mean"])

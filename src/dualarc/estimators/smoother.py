@@ -109,9 +109,9 @@ the fused rows.  Measured against the block fusion on the 16 aircraft cases of
 the smoothed GNSS estimate are at or below the block fusion's in all 32 cells, equal in two
 (docs/estimators.md has the table), and
 ``benchmarks/bench_smoothing_bound.py`` puts it nearer its Cramer-Rao bound.  So
-``fusion="auto"`` (the default) fuses jointly a filter with velocity states (``"joint"``
-fuses the tilt and bias of the others jointly, without velocity) and block by block the
-others.
+``fusion="auto"`` (the default) fuses the GNSS INS jointly, where both passes carry the
+velocity, and the others block by block: the air-data INS too, whose backward pass is the
+6-state filter (``"joint"`` fuses the tilt and bias of those jointly, without velocity).
 
 Where either pass is not finite (a failed run) the forward estimate is kept
 (``metadata['smoother']['forward_only_samples']``).
@@ -192,7 +192,8 @@ REVERSIBLE_MODELS: tuple[type, ...] = (Gravity, ZeroRate, CoordinatedTurn, Magne
                                        GnssVelocity, AirData)
 
 #: How the backward pass is fused (:func:`smooth`'s ``fusion``; the module docstring):
-#: ``"auto"`` is ``"joint"`` for a filter with velocity states (the INS), else ``"attitude"``.
+#: ``"auto"`` is ``"joint"`` where both passes are the INS (velocity states), else
+#: ``"attitude"`` (the air-data INS, whose backward pass is the 6-state filter, included).
 FUSIONS = ("auto", "attitude", "joint")
 
 #: Fuse the backward pass's heading where it has a heading source (its magnetometer).  Off:
@@ -698,8 +699,9 @@ def smooth(log: Any, *models: MeasurementModel, config: FilterConfig | None = No
     (:func:`~.filter.estimate` with the same ``models``, ``config``, ``initial`` and
     ``initial_bias``) fused per sample with a filter run backward over the time-reversed log
     (method and its limits: the module docstring).  ``fusion`` (:data:`FUSIONS`): ``"auto"``
-    (default) fuses a filter with velocity states (the INS) jointly and the others block by
-    block (``"attitude"``); ``"joint"`` fuses jointly whatever the models.
+    (default) fuses the INS jointly where its backward pass is the INS too (GNSS velocity)
+    and the others block by block (``"attitude"``); ``"joint"`` fuses jointly whatever the
+    models.
 
     Returns an :class:`~.attitude_estimate.AttitudeEstimate` of the forward one's shapes and
     conventions: ``quaternion``, ``euler``, ``bias``, ``std`` and ``covariance`` smoothed,
@@ -711,8 +713,8 @@ def smooth(log: Any, *models: MeasurementModel, config: FilterConfig | None = No
     if config is not None and not isinstance(config, FilterConfig):
         raise TypeError(f"argument 'config' must be a FilterConfig or None; got {config!r}")
     p = _two_passes(log, models, config, initial, initial_bias)
-    if fusion == "auto":
-        fusion = "joint" if p.n_states > N_FUSED else "attitude"
+    if fusion == "auto":  # jointly where both passes are the INS (GNSS velocity)
+        fusion = "joint" if _ins_fusable(p) else "attitude"
     est_f, n = p.est_f, p.n_states
     velocity = est_f.velocity
     if fusion == "joint" and _ins_fusable(p):
