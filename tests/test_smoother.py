@@ -239,6 +239,34 @@ def test_the_ins_is_fused_jointly_by_default_and_that_is_better_there(scenario):
     assert air.metadata["smoother"]["fusion"] == "attitude"
 
 
+def test_the_ins_fusion_keeps_the_forward_estimate_where_a_pass_is_not_positive_definite():
+    """A backward covariance that is not positive definite at some samples (here negated:
+    what a diverged or failed pass leaves) keeps the forward estimate and covariance there,
+    counted as forward-only, and the other samples are fused as before; the fusion does not
+    raise on the whole log."""
+    from dualarc.estimators import smoother as S
+    from dualarc.estimators.filter import models_for
+    from dualarc.plant.scenarios import run_scenario
+    from dualarc.sensors.simulate import measure
+
+    rng = np.random.default_rng(9)
+    log = measure(run_scenario("phase3", rng=rng, batch=1), "thesis", rng)
+    models = models_for(log, "gnss", magnetometer=False)
+    p = S._two_passes(log, models, None, log.truth["quaternion"][:, 0], None)
+    clean = S._fuse_ins_runs(p)
+    bad = np.array([100, 101, 500])  # forward-time samples; the backward pass is reversed
+    n = p.est_b.quaternion.shape[1]
+    p.est_b.covariance[0, n - 1 - bad] *= -1.0
+    q, b, v, P, _, forward_only, _ = S._fuse_ins_runs(p)
+    assert forward_only == clean[5] + bad.size
+    np.testing.assert_array_equal(q[0, bad], p.est_f.quaternion[0, bad])
+    np.testing.assert_array_equal(b[0, bad], p.est_f.bias[0, bad])
+    np.testing.assert_array_equal(v[0, bad], p.est_f.velocity[0, bad])
+    np.testing.assert_array_equal(P[0, bad], p.est_f.covariance[0, bad])
+    keep = np.setdiff1d(np.arange(n), bad)
+    np.testing.assert_array_equal(q[0, keep], clean[0][0, keep])
+
+
 @pytest.mark.parametrize("convention", ["instantaneous", "interval-mean"])
 def test_reversed_log(convention):
     log = _log(2.0)[0]

@@ -12,6 +12,7 @@ quaternion may be asked for in ENU and scalar last (``output_frame=``,
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -127,8 +128,6 @@ def read_log(path: str | Path, *, blocks: bool = True, **kwargs: Any) -> SensorL
         if log is not None:
             return log
         if why:
-            import warnings
-
             warnings.warn(why, SensorLogWarning, stacklevel=2)
     return readers.read_log(path, **kwargs)
 

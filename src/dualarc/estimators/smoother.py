@@ -630,6 +630,25 @@ def _yaw_quat(psi: float) -> np.ndarray:
     return np.array([math.cos(0.5 * psi), 0.0, 0.0, math.sin(0.5 * psi)])
 
 
+def _positive_definite(M: np.ndarray) -> np.ndarray:
+    """Per matrix of the stack ``M`` (..., m, m): finite and positive definite."""
+    m = M.shape[-1]
+    with np.errstate(invalid="ignore"):
+        ok = np.all(np.isfinite(M), axis=(-2, -1))
+        ok &= np.linalg.eigvalsh(np.where(ok[..., None, None], M, np.eye(m))).min(-1) > 0.0
+    return ok
+
+
+def _congruence(P_new: np.ndarray, P_old: np.ndarray) -> np.ndarray:
+    """``T = chol(P_new) chol(P_old)^-1`` per matrix of the stacks (positive definite), so that
+    ``T P_old T^T = P_new``: the congruence that carries a fused block's new covariance onto
+    the correlations of the states left out of it."""
+    Lo, Ln = np.linalg.cholesky(P_old), np.linalg.cholesky(P_new)
+    # T^T = solve(Lo^T, Ln^T)
+    return np.swapaxes(np.linalg.solve(np.swapaxes(Lo, -1, -2), np.swapaxes(Ln, -1, -2)),
+                       -1, -2)
+
+
 def _with_ins_states(P_f: np.ndarray, P6: np.ndarray) -> np.ndarray:
     """The full smoothed covariance of a 9- or 12-state filter: ``T P_f T^T`` with ``T =
     diag(T6, I)``, ``T6 = chol(P6) chol(P_f[:6, :6])^-1`` (so its first block is the fused
@@ -639,14 +658,9 @@ def _with_ins_states(P_f: np.ndarray, P6: np.ndarray) -> np.ndarray:
     out = np.array(P_f, dtype=float)
     m = N_FUSED
     Pf6 = P_f[..., :m, :m]
-    with np.errstate(invalid="ignore"):
-        ok = np.all(np.isfinite(Pf6), axis=(-2, -1)) & np.all(np.isfinite(P6), axis=(-2, -1))
-        ok &= (np.linalg.eigvalsh(np.where(ok[..., None, None], Pf6, np.eye(m))).min(-1) > 0)
-        ok &= (np.linalg.eigvalsh(np.where(ok[..., None, None], P6, np.eye(m))).min(-1) > 0)
-    Lf = np.linalg.cholesky(np.where(ok[..., None, None], Pf6, np.eye(m)))
-    Ls = np.linalg.cholesky(np.where(ok[..., None, None], P6, np.eye(m)))
-    # T6 = Ls Lf^-1:  T6^T = solve(Lf^T, Ls^T)
-    T6 = np.swapaxes(np.linalg.solve(np.swapaxes(Lf, -1, -2), np.swapaxes(Ls, -1, -2)), -1, -2)
+    ok = _positive_definite(Pf6) & _positive_definite(P6)
+    T6 = _congruence(np.where(ok[..., None, None], P6, np.eye(m)),
+                     np.where(ok[..., None, None], Pf6, np.eye(m)))
     cross = T6 @ P_f[..., :m, m:]
     out[..., :m, :m] = np.where(ok[..., None, None], P6, Pf6)
     out[..., :m, m:] = np.where(ok[..., None, None], cross, P_f[..., :m, m:])
@@ -854,6 +868,26 @@ def _ins_fusable(p: _TwoPasses) -> bool:
             and cb is not None and cb.shape[-1] == p.n_states)
 
 
+def _information_fusion(Pf: np.ndarray, Pb: np.ndarray, d: np.ndarray, Y0: np.ndarray,
+                        mu0: np.ndarray, ok: np.ndarray):
+    """The two-filter fusion per sample of a forward marginal ``N(0, Pf)`` and a backward one
+    ``N(d, Pb)`` (stacks, positive definite where ``ok``), the backward prior (information
+    ``Y0``, mean ``mu0``) divided out where that stays positive definite.  Returns the fused
+    covariance, the correction ``dx`` (0 where not ``ok``), where the prior stayed counted
+    twice, and ``ok`` less the samples whose fused information is not positive definite."""
+    Yf, Yb = np.linalg.inv(Pf), np.linalg.inv(Pb)
+    Ys = Yf + Yb - Y0
+    twice = ~_positive_definite(Ys)
+    Ys = np.where(twice[:, None, None], Yf + Yb, Ys)
+    Y0s = np.where(twice[:, None, None], 0.0, Y0)
+    ok = ok & _positive_definite(Ys)
+    P = np.linalg.inv(np.where(ok[:, None, None], Ys, np.eye(Ys.shape[-1])))
+    P = 0.5 * (P + np.swapaxes(P, 1, 2))
+    h = np.einsum("nij,nj->ni", Yb, d) - np.einsum("nij,nj->ni", Y0s, mu0)
+    dx = np.where(ok[:, None], np.einsum("nij,nj->ni", P, h), 0.0)
+    return P, dx, twice, ok
+
+
 def _fuse_ins(p: _TwoPasses, r: int, y0: np.ndarray, qb: np.ndarray, bb: np.ndarray):
     """Run ``r`` of an INS fused jointly over :data:`INS_FUSED` (the module docstring's
     two-filter fusion, with the velocity), ``qb`` and ``bb`` the backward attitude and bias in
@@ -883,20 +917,18 @@ def _fuse_ins(p: _TwoPasses, r: int, y0: np.ndarray, qb: np.ndarray, bb: np.ndar
     Pbr = (TA @ np.where(ok[:, None, None], Pb, np.eye(n)) @ np.swapaxes(TA, 1, 2))
     d = np.concatenate([np.einsum("nij,nj->ni", T[:, :3, :3], da), bb - bf, vb - vf], axis=1)
     d = np.where(ok[:, None], d, 0.0)[:, S]  # d covers the rotated indices 0..8
+    eye = np.eye(len(S))
     Pf_S, Pb_S = Pfr[:, S][:, :, S], Pbr[:, S][:, :, S]
-    Yf, Yb = np.linalg.inv(Pf_S), np.linalg.inv(Pb_S)
+    # a marginal that is not positive definite keeps the forward estimate there (as the
+    # 6-state fusion does)
+    ok &= _positive_definite(Pf_S) & _positive_definite(Pb_S)
+    Pf_S = np.where(ok[:, None, None], Pf_S, eye)
     Y0 = np.zeros((len(S), len(S)))
     Y0[2:5, 2:5] = np.diag(y0)
     mu0 = np.zeros((N, len(S)))
     mu0[:, 2:5] = p.b_prior[r] - bf
-    Ys = Yf + Yb - Y0
-    twice = np.linalg.eigvalsh(Ys).min(axis=-1) <= 0.0
-    Ys = np.where(twice[:, None, None], Yf + Yb, Ys)
-    Y0s = np.where(twice[:, None, None], 0.0, Y0)
-    P_S = np.linalg.inv(Ys)
-    P_S = 0.5 * (P_S + np.swapaxes(P_S, 1, 2))
-    h = np.einsum("nij,nj->ni", Yb, d) - np.einsum("nij,nj->ni", Y0s, mu0)
-    dx = np.where(ok[:, None], np.einsum("nij,nj->ni", P_S, h), 0.0)
+    P_S, dx, twice, ok = _information_fusion(Pf_S, np.where(ok[:, None, None], Pb_S, eye),
+                                             d, Y0, mu0, ok)
     e_n = np.concatenate([dx[:, :2], np.zeros((N, 1))], axis=1)
     e_b = np.einsum("nji,nj->ni", T[:, :3, :3], e_n)
     q_s = np.where(ok[:, None], quat_multiply(qf, rotvec_to_quat(e_b)), qf)
@@ -904,9 +936,7 @@ def _fuse_ins(p: _TwoPasses, r: int, y0: np.ndarray, qb: np.ndarray, bb: np.ndar
     # the covariance: the fused block by a congruence that keeps the forward correlations of
     # the states left out (K P_f K^T, K = chol(P_S) chol(P_f,S)^-1 on the fused rows)
     K = np.tile(np.eye(n), (N, 1, 1))
-    L_s, L_f = np.linalg.cholesky(P_S), np.linalg.cholesky(Pf_S)
-    K_S = np.swapaxes(np.linalg.solve(np.swapaxes(L_f, 1, 2), np.swapaxes(L_s, 1, 2)), 1, 2)
-    K[:, np.ix_(S, S)[0], np.ix_(S, S)[1]] = K_S
+    K[:, np.ix_(S, S)[0], np.ix_(S, S)[1]] = _congruence(P_S, Pf_S)
     Pout = np.swapaxes(T, 1, 2) @ (K @ Pfr @ np.swapaxes(K, 1, 2)) @ T
     Pout = np.where(ok[:, None, None], 0.5 * (Pout + np.swapaxes(Pout, 1, 2)), Pf)
     return q_s, b_s, v_s, Pout, int(np.sum(twice & ok)), int(np.sum(~ok))
