@@ -254,7 +254,15 @@ def _backward_models(models: tuple[MeasurementModel, ...], log_b: Any
     return keep, dropped
 
 
-@njit
+def _kernel(func):
+    """``numba.njit`` for the fusion's per-sample functions, as the filter's own
+    (:func:`.filter_core.njit`): numpy's error model, and no reference counting (they never
+    allocate; with it every array argument and view costs an incref and a decref per call,
+    more than the arithmetic of a 3 x 3 block)."""
+    return njit(error_model="numpy", _nrt=False)(func)
+
+
+@_kernel
 def _chol_inv(A, m, out, L) -> bool:
     """``out[:m, :m] = A[:m, :m]^-1`` for a symmetric positive-definite ``A`` (Cholesky, ``L``
     scratch); False (``out`` undefined) when ``A`` is not positive definite."""
@@ -284,7 +292,7 @@ def _chol_inv(A, m, out, L) -> bool:
     return True
 
 
-@njit
+@_kernel
 def _chol(A, m, L) -> bool:
     """Lower Cholesky factor of ``A[:m, :m]`` into ``L`` (upper part zeroed)."""
     for i in range(m):
@@ -305,7 +313,7 @@ def _chol(A, m, L) -> bool:
     return True
 
 
-@njit
+@_kernel
 def _sub(P, idx, m, out) -> None:
     """``out[:m, :m] = P[idx, idx]`` (a principal submatrix)."""
     for i in range(m):
@@ -313,7 +321,7 @@ def _sub(P, idx, m, out) -> None:
             out[i, j] = P[idx[i], idx[j]]
 
 
-@njit
+@_kernel
 def _fuse_block(Pf, Pb, d, idx, m, prior, y0, mu0, joint_out, dx, Pn, Yf, Yb, Ys, L) -> int:
     """Two-filter fusion of the block ``idx`` (m states) of the rotated error state: the
     forward marginal (mean 0, ``Pf[idx, idx]``) and the backward one (mean ``d[idx]``,
@@ -357,241 +365,490 @@ def _fuse_block(Pf, Pb, d, idx, m, prior, y0, mu0, joint_out, dx, Pn, Yf, Yb, Ys
     return twice
 
 
-@njit(nogil=True)
-def _fuse_run(qf, bf, Pf, qb, bb, Pb, b0, y0, heading, joint, q_s, b_s, P_s):
+@njit(nogil=True, error_model="numpy")
+def _fuse_run(qf, bf, Pf, qb, bb, Pb, yaw, b0, y0, heading, joint, q_s, b_s, P_s):
     """One run (the module docstring): fills ``q_s`` (N, 4), ``b_s`` (N, 3), ``P_s`` (N, 6, 6);
     returns ``(samples where the bias prior stayed counted twice, forward-only samples)``.
 
-    ``qf, bf, Pf`` the forward estimate; ``qb, bb, Pb`` the backward one in forward time, its
-    bias and bias covariance rows already of the forward sign; ``b0`` (3,) and ``y0`` (3,) the
-    mean (of the forward sign) and information of the backward pass's bias prior, divided
-    out; ``heading``: the backward pass has a heading source (else its heading is
-    marginalised out); ``joint``: fuse the tilt, heading and bias jointly
-    (else block by block: tilt, heading, bias)."""
+    ``qf, bf, Pf`` the forward estimate (``Pf`` (N, n, n), its first 6 x 6 block read);
+    ``qb, bb, Pb`` the backward pass's own outputs, in backward time (sample ``k`` of the
+    forward is its ``N - 1 - k``; its bias and the bias rows of its covariance of the
+    backward sign, turned here), ``yaw`` (4,) the rotation about the vertical applied to its
+    attitude (:func:`_yaw_quat`; the identity where its heading is fused); ``b0`` (3,) and
+    ``y0`` (3,) the mean (of the forward sign) and information of the backward pass's bias
+    prior, divided out; ``heading``: the backward pass has a heading source (else its heading
+    is marginalised out); ``joint``: fuse the tilt, heading and bias jointly (else block by
+    block: tilt, heading, bias).  The scratch is allocated once per call, not per sample."""
     n_s = qf.shape[0]
+    ws = np.zeros((_WS, 6, 6))
+    e, dx = np.empty(6), np.empty(6)
+    idx = np.empty(6, dtype=np.int64)
     twice = 0
     fwd_only = 0
-    d = np.empty(6)
-    dx = np.zeros(6)
-    tmp = np.empty(6)
-    J = np.empty((3, 3))
-    S = np.empty((3, 3))
-    G = np.zeros((6, 6))   # body error -> rotated error [tilt1, tilt2, heading, bias]
-    Pfr = np.empty((6, 6))
-    Pbr = np.empty((6, 6))
-    M = np.empty((6, 6))
-    Pn = np.empty((6, 6))
-    T = np.zeros((6, 6))
-    Lf = np.empty((6, 6))
-    Ln = np.empty((6, 6))
-    W0 = np.empty((6, 6))
-    W1 = np.empty((6, 6))
-    W2 = np.empty((6, 6))
-    W3 = np.empty((6, 6))
-    mu0 = np.empty(6)
-    y0v = np.empty(6)
-    m_att = 3 if heading else 2
-    all_idx = np.array([0, 1, 2, 3, 4, 5]) if heading else np.array([0, 1, 3, 4, 5, 2])
-    m_all = m_att + 3
-    tilt_idx = np.array([0, 1])
-    head_idx = np.array([2])
-    bias_idx = np.array([3, 4, 5])
     for k in range(n_s):
-        acc = 0.0  # NaN or inf anywhere makes the sum non-finite
-        for i in range(4):
-            acc += qf[k, i] + qb[k, i]
-        for i in range(3):
-            acc += bf[k, i] + bb[k, i]
-        for i in range(6):
-            for j in range(6):
-                acc += Pf[k, i, j] * 0.0 + Pb[k, i, j] * 0.0
-        ok = math.isfinite(acc)
-        for i in range(4):
-            q_s[k, i] = qf[k, i]
-        for i in range(3):
-            b_s[k, i] = bf[k, i]
-        for i in range(6):
-            for j in range(6):
-                P_s[k, i, j] = Pf[k, i, j]
-        if not ok:
+        r = _fuse_sample(k, n_s - 1 - k, qf, bf, Pf, qb, bb, Pb, yaw, b0, y0, heading, joint,
+                         ws, e, dx, idx)
+        if r < 0:
             fwd_only += 1
-            continue
-        # ---- the backward estimate as an error about the forward one (body frame) ----
-        w0, x0, y0_, z0 = qf[k, 0], -qf[k, 1], -qf[k, 2], -qf[k, 3]
-        w1, x1, y1, z1 = qb[k, 0], qb[k, 1], qb[k, 2], qb[k, 3]
-        ew = w0 * w1 - x0 * x1 - y0_ * y1 - z0 * z1
-        ex = w0 * x1 + x0 * w1 + y0_ * z1 - z0 * y1
-        ey = w0 * y1 - x0 * z1 + y0_ * w1 + z0 * x1
-        ez = w0 * z1 + x0 * y1 - y0_ * x1 + z0 * w1
-        if ew < 0.0:
-            ew, ex, ey, ez = -ew, -ex, -ey, -ez
-        sv = math.sqrt(ex * ex + ey * ey + ez * ez)
-        ang = 2.0 * math.atan2(sv, ew)
-        kk = ang / sv if sv > 1e-12 else 2.0 / ew
-        tmp[0], tmp[1], tmp[2] = kk * ex, kk * ey, kk * ez
-        for i in range(3):
-            tmp[3 + i] = bb[k, i] - bf[k, i]
-        # J_r^-1(d_a) = I + S/2 + c S^2: the backward error covariance about q_f
-        c = (1.0 / 12.0 if ang < 1e-4 else
-             1.0 / (ang * ang) - (1.0 + math.cos(ang)) / (2.0 * ang * math.sin(ang)))
-        S[0, 0], S[0, 1], S[0, 2] = 0.0, -tmp[2], tmp[1]
-        S[1, 0], S[1, 1], S[1, 2] = tmp[2], 0.0, -tmp[0]
-        S[2, 0], S[2, 1], S[2, 2] = -tmp[1], tmp[0], 0.0
-        for i in range(3):
-            for j in range(3):
-                s2 = S[i, 0] * S[0, j] + S[i, 1] * S[1, j] + S[i, 2] * S[2, j]
-                J[i, j] = (1.0 if i == j else 0.0) + 0.5 * S[i, j] + c * s2
-        # ---- rotated basis: two tilt axes and the heading axis (the navigation vertical in
-        # body axes, the third row of R(q_f)), then the bias ----
-        qw, qx, qy, qz = qf[k, 0], qf[k, 1], qf[k, 2], qf[k, 3]
-        ux = 2.0 * (qx * qz - qw * qy)
-        uy = 2.0 * (qy * qz + qw * qx)
-        uz = qw * qw - qx * qx - qy * qy + qz * qz
-        nu = math.sqrt(ux * ux + uy * uy + uz * uz)
-        ux, uy, uz = ux / nu, uy / nu, uz / nu
-        if abs(ux) < 0.9:
-            ax, ay, az = 1.0, 0.0, 0.0
-        else:
-            ax, ay, az = 0.0, 1.0, 0.0
-        t1x, t1y, t1z = uy * az - uz * ay, uz * ax - ux * az, ux * ay - uy * ax
-        nt = math.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
-        t1x, t1y, t1z = t1x / nt, t1y / nt, t1z / nt
-        t2x, t2y, t2z = uy * t1z - uz * t1y, uz * t1x - ux * t1z, ux * t1y - uy * t1x
-        G[0, 0], G[0, 1], G[0, 2] = t1x, t1y, t1z
-        G[1, 0], G[1, 1], G[1, 2] = t2x, t2y, t2z
-        G[2, 0], G[2, 1], G[2, 2] = ux, uy, uz
-        for i in range(3):
-            G[3 + i, 3 + i] = 1.0
-        # forward: G Pf G^T; backward: (G A) Pb (G A)^T with A = diag(J, I); d = G tmp
-        for i in range(6):
-            v = 0.0
-            for j in range(6):
-                v += G[i, j] * tmp[j]
-            d[i] = v
-        for i in range(6):
-            for j in range(6):
-                M[i, j] = 0.0
-        for i in range(3):
-            for j in range(3):
-                v = 0.0
-                for u in range(3):
-                    v += G[i, u] * J[u, j]
-                M[i, j] = v
-            M[3 + i, 3 + i] = 1.0
-        _abat(G, Pf[k], Ln, Pfr)
-        _abat(M, Pb[k], Ln, Pbr)
-        for i in range(6):
-            dx[i] = 0.0
-        for i in range(3):
-            y0v[i] = y0[i]
-            mu0[i] = b0[i] - bf[k, i]
-        bad = False
-        if joint:
-            # the prior on the bias rows of the joint block (tilt, [heading,] bias)
-            for i in range(m_all):
-                y0v[i] = y0[all_idx[i] - 3] if all_idx[i] >= 3 else 0.0
-                mu0[i] = (b0[all_idx[i] - 3] - bf[k, all_idx[i] - 3]) if all_idx[i] >= 3 else 0.0
-            r = _fuse_block(Pfr, Pbr, d, all_idx, m_all, True, y0v, mu0, tmp, dx, Pn,
-                            W0, W1, W2, W3)
-            bad = r < 0
-            if not bad:
-                twice += r
-                # the fused covariance of the fused rows; a row left out (heading) keeps
-                # its forward variance and its correlations scaled with the congruence below
-                _sub(Pfr, all_idx, m_all, M)
-                bad = not (_chol(M, m_all, Lf) and _chol(Pn, m_all, Ln))
-                if not bad:
-                    for i in range(6):
-                        for j in range(6):
-                            T[i, j] = 0.0
-                        T[i, i] = 1.0
-                    _congruence_rows(T, Lf, Ln, all_idx, m_all)
-        else:
-            r = _fuse_block(Pfr, Pbr, d, tilt_idx, 2, False, y0v, mu0, tmp, dx, Pn,
-                            W0, W1, W2, W3)
-            bad = r < 0
+            for i in range(4):
+                q_s[k, i] = qf[k, i]
+            for i in range(3):
+                b_s[k, i] = bf[k, i]
             for i in range(6):
                 for j in range(6):
-                    T[i, j] = 0.0
-                T[i, i] = 1.0
-            if not bad:
-                _sub(Pfr, tilt_idx, 2, M)
-                bad = not (_chol(M, 2, Lf) and _chol(Pn, 2, Ln))
-                if not bad:
-                    _congruence_rows(T, Lf, Ln, tilt_idx, 2)
-            if not bad and heading:
-                r = _fuse_block(Pfr, Pbr, d, head_idx, 1, False, y0v, mu0, tmp, dx, Pn,
-                            W0, W1, W2, W3)
-                bad = r < 0
-                if not bad:
-                    T[2, 2] = math.sqrt(Pn[0, 0] / Pfr[2, 2])
-            if not bad:
-                r = _fuse_block(Pfr, Pbr, d, bias_idx, 3, True, y0v, mu0, tmp, dx, Pn,
-                            W0, W1, W2, W3)
-                bad = r < 0
-                if not bad:
-                    twice += r
-                    _sub(Pfr, bias_idx, 3, M)
-                    bad = not (_chol(M, 3, Lf) and _chol(Pn, 3, Ln))
-                    if not bad:
-                        _congruence_rows(T, Lf, Ln, bias_idx, 3)
-        if bad:
-            fwd_only += 1
+                    P_s[k, i, j] = Pf[k, i, j]
             continue
-        # P_s = G^T T (G Pf G^T) T^T G: each block's fused covariance, the forward
-        # correlations between the blocks kept (a congruence: positive definite)
-        _abat(T, Pfr, Ln, Pn)
-        for i in range(6):
-            for j in range(6):
-                Lf[i, j] = G[j, i]
-        _abat(Lf, Pn, Ln, M)
-        for i in range(6):
-            for j in range(6):
-                Pn[i, j] = M[i, j]
-        for i in range(6):
-            for j in range(6):
-                P_s[k, i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
-        # the correction back into the body frame: da = G_att^T dx_att
-        for i in range(3):
-            tmp[i] = G[0, i] * dx[0] + G[1, i] * dx[1] + G[2, i] * dx[2]
-        th = math.sqrt(tmp[0] * tmp[0] + tmp[1] * tmp[1] + tmp[2] * tmp[2])
-        ch = math.cos(0.5 * th)
-        sk = 0.5 - th * th / 48.0 if th < 1e-6 else math.sin(0.5 * th) / th
-        rw, rx, ry, rz = ch, sk * tmp[0], sk * tmp[1], sk * tmp[2]
-        nw = qw * rw - qx * rx - qy * ry - qz * rz
-        nx = qw * rx + qx * rw + qy * rz - qz * ry
-        ny = qw * ry - qx * rz + qy * rw + qz * rx
-        nz = qw * rz + qx * ry - qy * rx + qz * rw
-        nn = math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
-        q_s[k, 0], q_s[k, 1], q_s[k, 2], q_s[k, 3] = nw / nn, nx / nn, ny / nn, nz / nn
-        for i in range(3):
-            b_s[k, i] = bf[k, i] + dx[3 + i]
+        twice += r
+        _corrected(qf, bf, k, ws[_R], dx, q_s, b_s)
+        _congruence_out(ws[_V], Pf, k, not joint, ws[_W0], P_s)
     return twice, fwd_only
 
 
-@njit
-def _abat(A, P, W, out) -> None:
-    """``out = A P A^T`` (6 x 6; the zeros of ``A`` skipped; ``W`` scratch)."""
-    for i in range(6):
-        for j in range(6):
-            W[i, j] = 0.0
-        for u in range(6):
-            a = A[i, u]
-            if a != 0.0:
-                for j in range(6):
-                    W[i, j] += a * P[u, j]
-    for i in range(6):
-        for j in range(6):
-            out[i, j] = 0.0
-    for j in range(6):
-        for u in range(6):
-            a = A[j, u]
-            if a != 0.0:
-                for i in range(6):
-                    out[i, j] += W[i, u] * a
+#: The scratch matrices of :func:`_fuse_run` (6 x 6 each): the rotated basis (its 3 x 3
+#: attitude block), ``J_r^-1``, the rotated forward and backward covariances, the body-frame
+#: transform ``V`` of the fused covariance, and work space.
+_R, _J, _PFR, _PBR, _V, _T, _W0, _W1, _W2, _W3, _W4, _W5 = range(12)
+_WS = 12
 
 
-@njit
+@_kernel
+def _fuse_sample(k, kb, qf, bf, Pf, qb, bb, Pb, yaw, b0, y0, heading, joint, ws, e, dx,
+                 idx) -> int:
+    """Sample ``k`` (the backward pass's ``kb``) of :func:`_fuse_run`: the correction ``dx``
+    (rotated basis) and the transform ``ws[_V]`` of the forward covariance into the fused one
+    (``P_s = V P_f V^T``).  Returns 0, 1 (the bias prior left counted twice) or -1 (forward
+    only: a pass not finite, or a marginal or the fused information not positive
+    definite)."""
+    if not _finite_pair(qf, bf, Pf, qb, bb, Pb, k, kb):
+        return -1
+    R, J = ws[_R], ws[_J]
+    _error_about_forward(qf, bf, qb, bb, k, kb, yaw, e, J)
+    _rotated_basis(qf, k, R)
+    Pfr, Pbr = ws[_PFR], ws[_PBR]
+    _rotated_covariances(R, J, Pf, Pb, k, kb, joint, ws[_W0], Pfr, Pbr)
+    d = ws[_W1, 0]
+    for i in range(3):
+        d[i] = R[i, 0] * e[0] + R[i, 1] * e[1] + R[i, 2] * e[2]
+        d[3 + i] = e[3 + i]
+    for i in range(6):
+        dx[i] = 0.0
+    if joint:
+        return _fuse_jointly(Pfr, Pbr, d, bf, k, b0, y0, heading, ws, dx, idx)
+    return _fuse_blockwise(Pfr, Pbr, d, bf, k, b0, y0, heading, ws, dx, idx)
+
+
+@_kernel
+def _finite_pair(qf, bf, Pf, qb, bb, Pb, k, kb) -> bool:
+    """Both passes' attitude, bias and fused-state covariance finite at the sample."""
+    acc = 0.0  # NaN or inf anywhere makes the sum non-finite
+    for i in range(4):
+        acc += qf[k, i] + qb[kb, i]
+    for i in range(3):
+        acc += bf[k, i] + bb[kb, i]
+    for i in range(6):
+        for j in range(6):
+            acc += Pf[k, i, j] * 0.0 + Pb[kb, i, j] * 0.0
+    return math.isfinite(acc)
+
+
+@_kernel
+def _error_about_forward(qf, bf, qb, bb, k, kb, yaw, e, J) -> None:
+    """The backward estimate (its attitude turned by ``yaw``, its bias of the forward sign) as
+    an error about the forward one, body frame: ``e = [log(q_f^-1 (x) q_b), b_b - b_f]``, and
+    ``J = J_r^-1(e[:3])`` (SO(3)'s inverse right Jacobian)."""
+    c, s = yaw[0], yaw[3]
+    w1 = c * qb[kb, 0] - s * qb[kb, 3]
+    x1 = c * qb[kb, 1] - s * qb[kb, 2]
+    y1 = c * qb[kb, 2] + s * qb[kb, 1]
+    z1 = c * qb[kb, 3] + s * qb[kb, 0]
+    w0, x0, y0_, z0 = qf[k, 0], -qf[k, 1], -qf[k, 2], -qf[k, 3]
+    ew = w0 * w1 - x0 * x1 - y0_ * y1 - z0 * z1
+    ex = w0 * x1 + x0 * w1 + y0_ * z1 - z0 * y1
+    ey = w0 * y1 - x0 * z1 + y0_ * w1 + z0 * x1
+    ez = w0 * z1 + x0 * y1 - y0_ * x1 + z0 * w1
+    if ew < 0.0:
+        ew, ex, ey, ez = -ew, -ex, -ey, -ez
+    sv = math.sqrt(ex * ex + ey * ey + ez * ez)
+    ang = 2.0 * math.atan2(sv, ew)
+    kk = ang / sv if sv > 1e-12 else 2.0 / ew
+    e[0], e[1], e[2] = kk * ex, kk * ey, kk * ez
+    for i in range(3):
+        e[3 + i] = -bb[kb, i] - bf[k, i]
+    # J_r^-1(d_a) = I + S/2 + c S^2, S = [d_a x]
+    c2 = (1.0 / 12.0 if ang < 1e-4 else
+          1.0 / (ang * ang) - (1.0 + math.cos(ang)) / (2.0 * ang * math.sin(ang)))
+    a0, a1, a2 = e[0], e[1], e[2]
+    S00, S01, S02 = 0.0, -a2, a1
+    S10, S11, S12 = a2, 0.0, -a0
+    S20, S21, S22 = -a1, a0, 0.0
+    J[0, 0] = 1.0 + 0.5 * S00 + c2 * (S00 * S00 + S01 * S10 + S02 * S20)
+    J[0, 1] = 0.0 + 0.5 * S01 + c2 * (S00 * S01 + S01 * S11 + S02 * S21)
+    J[0, 2] = 0.0 + 0.5 * S02 + c2 * (S00 * S02 + S01 * S12 + S02 * S22)
+    J[1, 0] = 0.0 + 0.5 * S10 + c2 * (S10 * S00 + S11 * S10 + S12 * S20)
+    J[1, 1] = 1.0 + 0.5 * S11 + c2 * (S10 * S01 + S11 * S11 + S12 * S21)
+    J[1, 2] = 0.0 + 0.5 * S12 + c2 * (S10 * S02 + S11 * S12 + S12 * S22)
+    J[2, 0] = 0.0 + 0.5 * S20 + c2 * (S20 * S00 + S21 * S10 + S22 * S20)
+    J[2, 1] = 0.0 + 0.5 * S21 + c2 * (S20 * S01 + S21 * S11 + S22 * S21)
+    J[2, 2] = 1.0 + 0.5 * S22 + c2 * (S20 * S02 + S21 * S12 + S22 * S22)
+
+
+@_kernel
+def _rotated_basis(qf, k, R) -> None:
+    """``R`` (3 x 3): two tilt axes and the heading axis (the navigation vertical in body
+    axes, the third row of ``R(q_f)``) as rows: the body attitude error onto the rotated
+    basis."""
+    qw, qx, qy, qz = qf[k, 0], qf[k, 1], qf[k, 2], qf[k, 3]
+    ux = 2.0 * (qx * qz - qw * qy)
+    uy = 2.0 * (qy * qz + qw * qx)
+    uz = qw * qw - qx * qx - qy * qy + qz * qz
+    nu = math.sqrt(ux * ux + uy * uy + uz * uz)
+    ux, uy, uz = ux / nu, uy / nu, uz / nu
+    if abs(ux) < 0.9:
+        ax, ay, az = 1.0, 0.0, 0.0
+    else:
+        ax, ay, az = 0.0, 1.0, 0.0
+    t1x, t1y, t1z = uy * az - uz * ay, uz * ax - ux * az, ux * ay - uy * ax
+    nt = math.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
+    t1x, t1y, t1z = t1x / nt, t1y / nt, t1z / nt
+    t2x, t2y, t2z = uy * t1z - uz * t1y, uz * t1x - ux * t1z, ux * t1y - uy * t1x
+    R[0, 0], R[0, 1], R[0, 2] = t1x, t1y, t1z
+    R[1, 0], R[1, 1], R[1, 2] = t2x, t2y, t2z
+    R[2, 0], R[2, 1], R[2, 2] = ux, uy, uz
+
+
+@_kernel
+def _rotated_covariances(R, J, Pf, Pb, k, kb, cross, W, Pfr, Pbr) -> None:
+    """The fused states' covariances in the rotated basis: ``Pfr = G P_f G^T`` and ``Pbr =
+    (G A) P_b (G A)^T`` with ``G = diag(R, I)``, ``A = diag(J, I)``, the backward bias rows
+    of the forward sign.  Their attitude and bias blocks; the attitude-bias blocks only where
+    ``cross`` (the joint fusion: the block one reads none)."""
+    M = W[3:6, 0:3]  # R J
+    for i in range(3):
+        for j in range(3):
+            M[i, j] = R[i, 0] * J[0, j] + R[i, 1] * J[1, j] + R[i, 2] * J[2, j]
+    _rotate_att(R, Pf[k], W[0:3, 0:3], Pfr)
+    _rotate_att(M, Pb[kb], W[0:3, 3:6], Pbr)
+    for i in range(3):
+        for j in range(3):
+            Pfr[3 + i, 3 + j] = Pf[k, 3 + i, 3 + j]
+            Pbr[3 + i, 3 + j] = Pb[kb, 3 + i, 3 + j]
+    if not cross:
+        return
+    for i in range(3):
+        for j in range(3):
+            vf = R[i, 0] * Pf[k, 0, 3 + j] + R[i, 1] * Pf[k, 1, 3 + j] + R[i, 2] * Pf[k, 2, 3 + j]
+            vb = -(M[i, 0] * Pb[kb, 0, 3 + j] + M[i, 1] * Pb[kb, 1, 3 + j]
+                   + M[i, 2] * Pb[kb, 2, 3 + j])
+            Pfr[i, 3 + j], Pfr[3 + j, i] = vf, vf
+            Pbr[i, 3 + j], Pbr[3 + j, i] = vb, vb
+
+
+@_kernel
+def _rotate_att(M, P, W, out) -> None:
+    """``out[:3, :3] = M P[:3, :3] M^T`` (``W`` 3 x 3 scratch)."""
+    for i in range(3):
+        for j in range(3):
+            W[i, j] = M[i, 0] * P[0, j] + M[i, 1] * P[1, j] + M[i, 2] * P[2, j]
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = W[i, 0] * M[j, 0] + W[i, 1] * M[j, 1] + W[i, 2] * M[j, 2]
+
+
+@_kernel
+def _fuse_blockwise(Pfr, Pbr, d, bf, k, b0, y0, heading, ws, dx, idx) -> int:
+    """The block fusion (tilt, [heading,] bias; the module docstring): the correction ``dx``
+    and ``ws[_V] = diag(R^T T_a R, T_b)``, ``T_a`` and ``T_b`` the congruences of the
+    attitude and bias blocks in the rotated basis.  Returns :func:`_fuse_sample`'s code."""
+    T = ws[_T]
+    for i in range(6):
+        for j in range(6):
+            T[i, j] = 0.0
+        T[i, i] = 1.0
+    if not _fuse_tilt(Pfr, Pbr, d, dx, T):
+        return -1
+    if heading:
+        y0v, mu0, tmp = ws[_W1, 1], ws[_W1, 2], ws[_W1, 3]
+        idx[0] = 2
+        if _fuse_block(Pfr, Pbr, d, idx, 1, False, y0v, mu0, tmp, dx, ws[_W0], ws[_W4],
+                       ws[_W5], ws[_W2], ws[_W3]) < 0:
+            return -1
+        T[2, 2] = math.sqrt(ws[_W0, 0, 0] / Pfr[2, 2])
+    twice = _fuse_bias(Pfr, Pbr, d, bf, k, b0, y0, dx, T, ws)
+    if twice < 0:
+        return -1
+    # V = G^T T G: its attitude block R^T T_a R, its bias block T_b
+    R, V, W = ws[_R], ws[_V], ws[_W4]
+    for i in range(3):
+        for j in range(3):
+            W[i, j] = T[i, 0] * R[0, j] + T[i, 1] * R[1, j] + T[i, 2] * R[2, j]
+    for i in range(3):
+        for j in range(3):
+            V[i, j] = R[0, i] * W[0, j] + R[1, i] * W[1, j] + R[2, i] * W[2, j]
+            V[i, 3 + j] = 0.0
+            V[3 + i, j] = 0.0
+            V[3 + i, 3 + j] = T[3 + i, 3 + j]
+    return twice
+
+
+@_kernel
+def _fuse_tilt(Pfr, Pbr, d, dx, T) -> bool:
+    """The tilt block (2 x 2, no prior) in closed form: with ``a``, ``b`` the forward and
+    backward marginals, ``(a^-1 + b^-1)^-1 = a (a + b)^-1 b`` and the correction ``a (a +
+    b)^-1 d``; ``T[:2, :2] = chol(P_s) chol(a)^-1``.  False where a marginal or the fused
+    covariance is not positive definite."""
+    a00, a10, a11 = Pfr[0, 0], Pfr[1, 0], Pfr[1, 1]
+    b00, b10, b11 = Pbr[0, 0], Pbr[1, 0], Pbr[1, 1]
+    if not (a00 > 0.0 and a00 * a11 - a10 * a10 > 0.0 and b00 > 0.0
+            and b00 * b11 - b10 * b10 > 0.0):
+        return False
+    s00, s10, s11 = a00 + b00, a10 + b10, a11 + b11
+    idet = 1.0 / (s00 * s11 - s10 * s10)
+    # K = a (a + b)^-1
+    k00 = (a00 * s11 - a10 * s10) * idet
+    k01 = (a10 * s00 - a00 * s10) * idet
+    k10 = (a10 * s11 - a11 * s10) * idet
+    k11 = (a11 * s00 - a10 * s10) * idet
+    dx[0] = k00 * d[0] + k01 * d[1]
+    dx[1] = k10 * d[0] + k11 * d[1]
+    p00 = k00 * b00 + k01 * b10
+    p10 = 0.5 * ((k00 * b10 + k01 * b11) + (k10 * b00 + k11 * b10))
+    p11 = k10 * b10 + k11 * b11
+    lf0 = math.sqrt(a00)
+    lf1 = a10 / lf0
+    lf2 = math.sqrt(a11 - lf1 * lf1)
+    if not (p00 > 0.0):
+        return False
+    ln0 = math.sqrt(p00)
+    ln1 = p10 / ln0
+    s = p11 - ln1 * ln1
+    if not (s > 0.0 and lf2 > 0.0):
+        return False
+    ln2 = math.sqrt(s)
+    T[0, 0] = ln0 / lf0
+    T[1, 1] = ln2 / lf2
+    T[1, 0] = (ln1 - T[1, 1] * lf1) / lf0
+    return True
+
+
+@_kernel
+def _fuse_bias(Pfr, Pbr, d, bf, k, b0, y0, dx, T, ws) -> int:
+    """The bias block (3 x 3) with the backward pass's prior (information ``diag(y0)``, mean
+    ``b0 - b_f``) divided out where that stays positive definite: ``dx[3:6]`` and ``T[3:6,
+    3:6] = chol(P_s) chol(P_f)^-1``.  Returns 0, 1 (the prior left counted twice) or -1 (not
+    positive definite)."""
+    Cf, Cb = Pfr[3:6, 3:6], Pbr[3:6, 3:6]
+    Yf, Yb, Ys, Pn = ws[_W0, 0:3, 0:3], ws[_W0, 3:6, 0:3], ws[_W0, 0:3, 3:6], ws[_W0, 3:6, 3:6]
+    Lf, Ln = ws[_W2, 0:3, 0:3], ws[_W2, 3:6, 0:3]
+    if not (_inv3_spd(Cf, Yf) and _inv3_spd(Cb, Yb)):
+        return -1
+    for i in range(3):
+        for j in range(3):
+            Ys[i, j] = Yf[i, j] + Yb[i, j]
+        Ys[i, i] -= y0[i]
+    twice = 0
+    if not _inv3_spd(Ys, Pn):
+        twice = 1
+        for i in range(3):
+            Ys[i, i] += y0[i]
+        if not _inv3_spd(Ys, Pn):
+            return -1
+    h = ws[_W1, 3]
+    for i in range(3):
+        v = Yb[i, 0] * d[3] + Yb[i, 1] * d[4] + Yb[i, 2] * d[5]
+        if twice == 0:
+            v -= y0[i] * (b0[i] - bf[k, i])
+        h[i] = v
+    for i in range(3):
+        dx[3 + i] = Pn[i, 0] * h[0] + Pn[i, 1] * h[1] + Pn[i, 2] * h[2]
+    if not (_chol3(Cf, Lf) and _chol3(Pn, Ln)):
+        return -1
+    # T_b = Ln Lf^-1 (both lower triangular)
+    i00, i11, i22 = 1.0 / Lf[0, 0], 1.0 / Lf[1, 1], 1.0 / Lf[2, 2]
+    i10 = -Lf[1, 0] * i00 * i11
+    i21 = -Lf[2, 1] * i11 * i22
+    i20 = -(Lf[2, 0] * i00 + Lf[2, 1] * i10) * i22
+    T[3, 3] = Ln[0, 0] * i00
+    T[4, 3] = Ln[1, 0] * i00 + Ln[1, 1] * i10
+    T[4, 4] = Ln[1, 1] * i11
+    T[5, 3] = Ln[2, 0] * i00 + Ln[2, 1] * i10 + Ln[2, 2] * i20
+    T[5, 4] = Ln[2, 1] * i11 + Ln[2, 2] * i21
+    T[5, 5] = Ln[2, 2] * i22
+    return twice
+
+
+@_kernel
+def _inv3_spd(A, out) -> bool:
+    """``out = A^-1`` for a symmetric 3 x 3 ``A`` (its lower triangle read), by cofactors;
+    False where ``A`` is not positive definite (a leading minor not positive)."""
+    a00, a10, a11 = A[0, 0], A[1, 0], A[1, 1]
+    a20, a21, a22 = A[2, 0], A[2, 1], A[2, 2]
+    m2 = a00 * a11 - a10 * a10
+    c00 = a11 * a22 - a21 * a21
+    c10 = a21 * a20 - a10 * a22
+    c20 = a10 * a21 - a11 * a20
+    det = a00 * c00 + a10 * c10 + a20 * c20
+    if not (a00 > 0.0 and m2 > 0.0 and det > 0.0):
+        return False
+    idet = 1.0 / det
+    c11 = a00 * a22 - a20 * a20
+    c21 = a10 * a20 - a00 * a21
+    out[0, 0], out[1, 1], out[2, 2] = c00 * idet, c11 * idet, m2 * idet
+    out[1, 0] = out[0, 1] = c10 * idet
+    out[2, 0] = out[0, 2] = c20 * idet
+    out[2, 1] = out[1, 2] = c21 * idet
+    return True
+
+
+@_kernel
+def _chol3(A, L) -> bool:
+    """The lower Cholesky factor of a symmetric 3 x 3 ``A`` (its lower triangle read) into
+    ``L``'s lower triangle; False where ``A`` is not positive definite."""
+    s = A[0, 0]
+    if not (s > 0.0):
+        return False
+    L[0, 0] = math.sqrt(s)
+    r = 1.0 / L[0, 0]
+    L[1, 0] = A[1, 0] * r
+    L[2, 0] = A[2, 0] * r
+    s = A[1, 1] - L[1, 0] * L[1, 0]
+    if not (s > 0.0):
+        return False
+    L[1, 1] = math.sqrt(s)
+    L[2, 1] = (A[2, 1] - L[2, 0] * L[1, 0]) / L[1, 1]
+    s = A[2, 2] - L[2, 0] * L[2, 0] - L[2, 1] * L[2, 1]
+    if not (s > 0.0):
+        return False
+    L[2, 2] = math.sqrt(s)
+    return True
+
+
+@_kernel
+def _block_congruence(T, Pfr, Pn, idx, m, Lf, Ln, W) -> bool:
+    """``T[idx, idx] = chol(Pn) chol(Pfr[idx, idx])^-1`` (:func:`_congruence_rows`), the
+    fused block's covariance ``Pn`` (m x m); False where either is not positive definite."""
+    _sub(Pfr, idx, m, W)
+    if not (_chol(W, m, Lf) and _chol(Pn, m, Ln)):
+        return False
+    _congruence_rows(T, Lf, Ln, idx, m)
+    return True
+
+
+@_kernel
+def _fuse_jointly(Pfr, Pbr, d, bf, k, b0, y0, heading, ws, dx, idx) -> int:
+    """The joint fusion of the tilt, [the heading,] and the bias (the module docstring): the
+    correction ``dx`` and ``ws[_V] = G^T T G``.  Returns :func:`_fuse_sample`'s code."""
+    T, L0, L1 = ws[_T], ws[_W2], ws[_W3]
+    y0v, mu0, tmp = ws[_W1, 1], ws[_W1, 2], ws[_W1, 3]
+    m = 6 if heading else 5
+    for i in range(m):
+        a = i if heading or i < 2 else i + 1  # tilt, [heading,] bias
+        idx[i] = a
+        y0v[i] = y0[a - 3] if a >= 3 else 0.0
+        mu0[i] = (b0[a - 3] - bf[k, a - 3]) if a >= 3 else 0.0
+    twice = _fuse_block(Pfr, Pbr, d, idx, m, True, y0v, mu0, tmp, dx, ws[_W0], ws[_W4],
+                        ws[_W5], L0, L1)
+    if twice < 0:
+        return -1
+    # the fused covariance of the fused rows; a row left out (heading) keeps its forward
+    # variance and its correlations scaled with the congruence
+    for i in range(6):
+        for j in range(6):
+            T[i, j] = 0.0
+        T[i, i] = 1.0
+    if not _block_congruence(T, Pfr, ws[_W0], idx, m, L0, L1, ws[_W4]):
+        return -1
+    # V = G^T T G, G = diag(R, I)
+    R, V, W = ws[_R], ws[_V], ws[_W4]
+    for i in range(6):
+        for j in range(6):
+            v = 0.0
+            if j < 3:
+                for u in range(3):
+                    v += T[i, u] * R[u, j]
+            else:
+                v = T[i, j]
+            W[i, j] = v
+    for i in range(6):
+        for j in range(6):
+            if i < 3:
+                v = 0.0
+                for u in range(3):
+                    v += R[u, i] * W[u, j]
+            else:
+                v = W[i, j]
+            V[i, j] = v
+    return twice
+
+
+@_kernel
+def _congruence_out(V, Pf, k, diagonal, W, P_s) -> None:
+    """``P_s[k] = V P_f V^T`` (the fused block's covariance, the forward correlations between
+    the blocks kept: a congruence, positive definite), symmetrised; ``diagonal``: ``V`` is
+    block-diagonal (attitude, bias: the block fusion), its blocks multiplied alone."""
+    if not diagonal:
+        for i in range(6):
+            for j in range(6):
+                v = 0.0
+                for u in range(6):
+                    v += V[i, u] * Pf[k, u, j]
+                W[i, j] = v
+        for i in range(6):
+            for j in range(i + 1):
+                v = 0.0
+                w = 0.0
+                for u in range(6):
+                    v += W[i, u] * V[j, u]
+                    w += W[j, u] * V[i, u]
+                P_s[k, i, j] = 0.5 * (v + w)
+                P_s[k, j, i] = 0.5 * (v + w)
+        return
+    # W[:3] = U P_f[:3, :] (U the attitude block of V), W[3:, 3:] = T_b P_f[3:, 3:]
+    for i in range(3):
+        for j in range(6):
+            W[i, j] = V[i, 0] * Pf[k, 0, j] + V[i, 1] * Pf[k, 1, j] + V[i, 2] * Pf[k, 2, j]
+        for j in range(3):
+            W[3 + i, 3 + j] = (V[3 + i, 3] * Pf[k, 3, 3 + j] + V[3 + i, 4] * Pf[k, 4, 3 + j]
+                               + V[3 + i, 5] * Pf[k, 5, 3 + j])
+    for i in range(3):
+        for j in range(i + 1):
+            a = 0.5 * (W[i, 0] * V[j, 0] + W[i, 1] * V[j, 1] + W[i, 2] * V[j, 2]
+                       + W[j, 0] * V[i, 0] + W[j, 1] * V[i, 1] + W[j, 2] * V[i, 2])
+            P_s[k, i, j] = a
+            P_s[k, j, i] = a
+            c = 0.5 * (W[3 + i, 3] * V[3 + j, 3] + W[3 + i, 4] * V[3 + j, 4]
+                       + W[3 + i, 5] * V[3 + j, 5] + W[3 + j, 3] * V[3 + i, 3]
+                       + W[3 + j, 4] * V[3 + i, 4] + W[3 + j, 5] * V[3 + i, 5])
+            P_s[k, 3 + i, 3 + j] = c
+            P_s[k, 3 + j, 3 + i] = c
+        for j in range(3):
+            b = W[i, 3] * V[3 + j, 3] + W[i, 4] * V[3 + j, 4] + W[i, 5] * V[3 + j, 5]
+            P_s[k, i, 3 + j] = b
+            P_s[k, 3 + j, i] = b
+
+
+@_kernel
+def _corrected(qf, bf, k, R, dx, q_s, b_s) -> None:
+    """``q_s = q_f (x) exp(R^T dx_att)`` (the correction back into the body frame),
+    ``b_s = b_f + dx_bias``."""
+    t0 = R[0, 0] * dx[0] + R[1, 0] * dx[1] + R[2, 0] * dx[2]
+    t1 = R[0, 1] * dx[0] + R[1, 1] * dx[1] + R[2, 1] * dx[2]
+    t2 = R[0, 2] * dx[0] + R[1, 2] * dx[1] + R[2, 2] * dx[2]
+    th = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+    ch = math.cos(0.5 * th)
+    sk = 0.5 - th * th / 48.0 if th < 1e-6 else math.sin(0.5 * th) / th
+    rw, rx, ry, rz = ch, sk * t0, sk * t1, sk * t2
+    qw, qx, qy, qz = qf[k, 0], qf[k, 1], qf[k, 2], qf[k, 3]
+    nw = qw * rw - qx * rx - qy * ry - qz * rz
+    nx = qw * rx + qx * rw + qy * rz - qz * ry
+    ny = qw * ry - qx * rz + qy * rw + qz * rx
+    nz = qw * rz + qx * ry - qy * rx + qz * rw
+    nn = math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
+    q_s[k, 0], q_s[k, 1], q_s[k, 2], q_s[k, 3] = nw / nn, nx / nn, ny / nn, nz / nn
+    for i in range(3):
+        b_s[k, i] = bf[k, i] + dx[3 + i]
+
+
+@_kernel
 def _congruence_rows(T, Lf, Ln, idx, m) -> None:
     """``T[idx, idx] = Ln Lf^-1`` (``Lf``, ``Ln`` lower Cholesky factors of the forward and
     the fused covariance of the block): ``T Pf T^T`` then has the fused block."""
@@ -607,16 +864,19 @@ def _congruence_rows(T, Lf, Ln, idx, m) -> None:
 FUSE_THREAD_MIN = 50_000
 
 
-def _fuse_threads(ins, b0, y0, heading: bool, joint: bool, outs) -> tuple[int, int]:
+def _fuse_threads(ins, yaw, b0, y0, heading: bool, joint: bool, outs) -> tuple[int, int]:
     """:func:`_fuse_run` over contiguous slices of the samples in threads (each sample is
-    independent; the compiled loop releases the GIL)."""
+    independent; the compiled loop releases the GIL).  ``ins``: the forward quaternion, bias,
+    covariance, then the backward ones in backward time (a forward slice ``[lo, hi)`` is the
+    backward ``[N - hi, N - lo)``)."""
     n_s = ins[0].shape[0]
     workers = max(1, min(os.cpu_count() or 1, n_s // FUSE_THREAD_MIN))
     edges = np.linspace(0, n_s, workers + 1).round().astype(int)
 
     def call(lo: int, hi: int) -> tuple[int, int]:
-        return _fuse_run(*(a[lo:hi] for a in ins), b0, y0, heading, joint,
-                         *(o[lo:hi] for o in outs))
+        fwd = (a[lo:hi] for a in ins[:3])
+        bwd = (a[n_s - hi : n_s - lo] for a in ins[3:])
+        return _fuse_run(*fwd, *bwd, yaw, b0, y0, heading, joint, *(o[lo:hi] for o in outs))
 
     if workers == 1:
         return call(0, n_s)
@@ -795,20 +1055,30 @@ def _two_passes(log: Any, models: tuple[MeasurementModel, ...], config: FilterCo
                       b_prior, plan_f.n_states)
 
 
+def _heading_alignment(p: _TwoPasses, r: int) -> float | None:
+    """The rotation about the vertical (rad) that turns run ``r``'s backward heading onto the
+    forward one at the last sample (the navigation frame turned about the vertical: the
+    body-frame error state is unchanged), 0 where either is not finite; ``None`` where the
+    backward heading is fused."""
+    if p.heading_b:
+        return None
+    qf, qb = p.est_f.quaternion[r, -1], p.est_b.quaternion[r, 0]  # the backward pass's first
+    if not (np.all(np.isfinite(qf)) and np.all(np.isfinite(qb))):
+        return 0.0
+    dq = quat_multiply(qf, quat_conjugate(qb))
+    return float(2.0 * np.arctan2(dq[3], dq[0]))
+
+
 def _backward_run(p: _TwoPasses, r: int):
     """Run ``r`` of the backward pass in forward time: attitude (turned about the vertical
     onto the forward heading at the last sample unless the backward heading is fused), bias
     and fused-state covariance (signs of the bias block turned).  Returns (q, bias, P, the
     heading turned through in rad or None)."""
-    est_f, est_b = p.est_f, p.est_b
+    est_b = p.est_b
     sign = np.array([1.0, 1.0, 1.0, -1.0, -1.0, -1.0])
     qb = np.flip(est_b.quaternion[r], axis=0)
-    psi = None
-    if not p.heading_b:
-        # the backward heading onto the forward one at the last sample (navigation frame
-        # turned about the vertical: the body-frame error state is unchanged)
-        dq = quat_multiply(est_f.quaternion[r, -1], quat_conjugate(qb[-1]))
-        psi = float(2.0 * np.arctan2(dq[3], dq[0])) if np.all(np.isfinite(dq)) else 0.0
+    psi = _heading_alignment(p, r)
+    if psi is not None:
         qb = quat_multiply(_yaw_quat(psi), qb)
     bb = -np.flip(est_b.bias[r], axis=0)
     Pb = np.flip(est_b.covariance[r, :, :N_FUSED, :N_FUSED], axis=0) * np.outer(sign, sign)
@@ -816,8 +1086,10 @@ def _backward_run(p: _TwoPasses, r: int):
 
 
 def _fuse_passes(p: _TwoPasses, fusion: str):
-    """The two passes fused run by run.  Returns (quaternion, bias, fused covariance, samples
-    with the prior counted twice, forward-only samples, heading alignments)."""
+    """The two passes fused run by run (:func:`_fuse_run` on each pass's own outputs: the
+    backward one read in reverse, its signs turned, in the compiled loop).  Returns
+    (quaternion, bias, fused covariance, samples with the prior counted twice, forward-only
+    samples, heading alignments)."""
     est_f, est_b = p.est_f, p.est_b
     sig_b = np.broadcast_to(np.asarray(p.cfg_f.bias_sigma, dtype=float), (3,))
     y0 = 1.0 / sig_b**2
@@ -828,14 +1100,15 @@ def _fuse_passes(p: _TwoPasses, fusion: str):
     psis = []
     assert est_f.covariance is not None and est_b.covariance is not None
     for r in range(est_f.quaternion.shape[0]):
-        qb, bb, Pb, psi = _backward_run(p, r)
+        psi = _heading_alignment(p, r)
         if psi is not None:
-            psis.append(float(psi))
+            psis.append(psi)
+        yaw = np.array([1.0, 0.0, 0.0, 0.0]) if psi is None else _yaw_quat(psi)
         k_, f_ = _fuse_threads(
-            (np.ascontiguousarray(est_f.quaternion[r]), np.ascontiguousarray(est_f.bias[r]),
-             np.ascontiguousarray(est_f.covariance[r, :, :N_FUSED, :N_FUSED]),
-             np.ascontiguousarray(qb), np.ascontiguousarray(bb), np.ascontiguousarray(Pb)),
-            np.ascontiguousarray(p.b_prior[r]), y0, p.heading_b, fusion == "joint",
+            tuple(np.ascontiguousarray(a[r]) for a in (
+                est_f.quaternion, est_f.bias, est_f.covariance,
+                est_b.quaternion, est_b.bias, est_b.covariance)),
+            yaw, np.ascontiguousarray(p.b_prior[r]), y0, p.heading_b, fusion == "joint",
             (q_out[r], b_out[r], P6[r]))
         kept += k_
         forward_only += f_
