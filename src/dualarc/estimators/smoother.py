@@ -146,7 +146,17 @@ from ..attitude import (
 )
 from ..validation import as_array, choice
 from .attitude_estimate import AttitudeEstimate
-from .filter import FilterConfig, FilterPlan, prepare, run
+from .filter import (
+    FilterConfig,
+    FilterPlan,
+    LoopOutputs,
+    estimate_of,
+    initial_conditions,
+    loop_outputs,
+    prepare,
+    run,
+    run_loop,
+)
 from .models import (
     AirData,
     CoordinatedTurn,
@@ -1030,29 +1040,57 @@ class _TwoPasses:
 def _two_passes(log: Any, models: tuple[MeasurementModel, ...], config: FilterConfig | None,
                 initial: Any, initial_bias: Any) -> _TwoPasses:
     """The forward filter over ``log`` and the backward one over the time-reversed log,
-    started from the forward one's final attitude and covariance."""
+    started from the forward one's final attitude and covariance.  On two threads (the
+    compiled loop releases the GIL): the reversed log and its model inputs are prepared while
+    the forward pass runs, the forward estimate is packaged while the backward pass runs;
+    each pass's numbers are those of :func:`~.filter.run`."""
     plan_f = prepare(log, *models, config=config, initial=initial, initial_bias=initial_bias)
-    models = plan_f.models
     cfg_f = plan_f.config
-    est_meta_sample = (cfg_f.gyro_sample if cfg_f.gyro_sample is not None else
-                       str(dict(getattr(log, "metadata", {}) or {}).get("gyro_sample",
-                                                                        "interval-mean")))
-    log_b = reversed_log(log, est_meta_sample)
-    models_b, dropped = _backward_models(models, log_b)
-    heading_b = FUSE_HEADING and _has_heading_source(models_b, log_b)
-    cfg_b = replace(cfg_f, gyro_sample=est_meta_sample)
+    gyro_sample = (cfg_f.gyro_sample if cfg_f.gyro_sample is not None else
+                   str(dict(getattr(log, "metadata", {}) or {}).get("gyro_sample",
+                                                                    "interval-mean")))
     b = plan_f.runs
     b0 = (np.zeros((b, 3)) if initial_bias is None else
           np.broadcast_to(as_array("initial_bias", initial_bias, trailing=(3,)), (b, 3)))
-    est_f = run(plan_f, covariance="full")
-    b_prior = _backward_bias_prior(est_f.bias[:, -1], b0)
-    plan_b: FilterPlan = prepare(log_b, *models_b, config=cfg_b,
-                                 initial=_backward_start(est_f.quaternion[:, -1]),
-                                 initial_bias=-b_prior)
-    plan_b = replace(plan_b, P0=_backward_prior(plan_b.P0, est_f.covariance[:, -1]))
-    est_b = run(plan_b, covariance="full")
-    return _TwoPasses(est_f, est_b, cfg_f, models_b, dropped, heading_b, est_meta_sample,
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        later = pool.submit(_backward_plan, log, plan_f, gyro_sample)
+        outs_f = loop_outputs(plan_f, "full")
+        status_f = run_loop(plan_f, outs_f)
+        log_b, dropped, plan_b = later.result()
+        b_prior = _backward_bias_prior(outs_f.bias[:, -1], b0)
+        plan_b = _backward_started(plan_b, log_b, outs_f, b_prior)
+        packaged = pool.submit(estimate_of, plan_f, outs_f, status_f, "full", False)
+        est_b = run(plan_b, covariance="full")
+        est_f = packaged.result()
+    heading_b = FUSE_HEADING and _has_heading_source(plan_b.models, log_b)
+    return _TwoPasses(est_f, est_b, cfg_f, plan_b.models, dropped, heading_b, gyro_sample,
                       b_prior, plan_f.n_states)
+
+
+def _backward_plan(log: Any, plan_f: FilterPlan, gyro_sample: str
+                   ) -> tuple[Any, list[str], FilterPlan]:
+    """The reversed log, the forward models it drops, and its plan (the reversible models'
+    inputs), started at a placeholder (the level attitude, zero bias) until the forward pass
+    has given its start (:func:`_backward_started`)."""
+    log_b = reversed_log(log, gyro_sample)
+    models_b, dropped = _backward_models(plan_f.models, log_b)
+    b = plan_f.runs
+    plan_b = prepare(log_b, *models_b, config=replace(plan_f.config, gyro_sample=gyro_sample),
+                     initial=np.tile([1.0, 0.0, 0.0, 0.0], (b, 1)), initial_bias=np.zeros((b, 3)))
+    return log_b, dropped, plan_b
+
+
+def _backward_started(plan_b: FilterPlan, log_b: Any, outs_f: LoopOutputs,
+                      b_prior: np.ndarray) -> FilterPlan:
+    """The backward plan started where the forward pass ended (its outputs ``outs_f``): the
+    forward's final attitude, the bias prior ``-b_prior`` (the module docstring), the
+    turn-on covariance plus the forward's final attitude covariance."""
+    x0, P0, heading_from = initial_conditions(log_b, plan_b.inputs, plan_b.config,
+                                              plan_b.models,
+                                              _backward_start(outs_f.quaternion[:, -1]),
+                                              -b_prior)
+    return replace(plan_b, x0=x0, heading_from=heading_from,
+                   P0=_backward_prior(np.ascontiguousarray(P0), outs_f.covariance[:, -1]))
 
 
 def _heading_alignment(p: _TwoPasses, r: int) -> float | None:
