@@ -267,6 +267,32 @@ def test_the_ins_fusion_keeps_the_forward_estimate_where_a_pass_is_not_positive_
     np.testing.assert_array_equal(q[0, keep], clean[0][0, keep])
 
 
+@pytest.mark.parametrize("fusion", ["attitude", "joint"])
+def test_the_fusion_keeps_the_forward_estimate_where_the_backward_pass_failed(fusion):
+    """The 6-state fusion: where the backward pass is not finite (a NaN attitude: what a
+    failed run leaves) or its covariance not positive definite (negated), the forward
+    estimate and covariance are kept and counted as forward-only; the other samples are fused
+    as before (the heading alignment, taken at the backward pass's first sample, included)."""
+    from dualarc.estimators import smoother as S
+
+    log = _log()[0]
+    p = S._two_passes(log, (), CFG, None, None)
+    clean = S._fuse_passes(p, fusion)
+    n = p.est_b.quaternion.shape[1]
+    bad = np.array([100, 101, 500, 700, n - 1])  # forward-time samples
+    p.est_b.covariance[0, n - 1 - bad[:3]] *= -1.0
+    p.est_b.quaternion[0, n - 1 - bad[3:]] = np.nan
+    q, b, P, _, forward_only, psis = S._fuse_passes(p, fusion)
+    assert forward_only == clean[4] + bad.size
+    assert psis == [0.0]  # the backward pass's first sample is not finite: no alignment
+    np.testing.assert_array_equal(q[0, bad], p.est_f.quaternion[0, bad])
+    np.testing.assert_array_equal(b[0, bad], p.est_f.bias[0, bad])
+    np.testing.assert_array_equal(P[0, bad], p.est_f.covariance[0, bad])
+    keep = np.setdiff1d(np.arange(n), bad)
+    assert np.all(np.isfinite(q[0, keep])) and np.all(np.isfinite(P[0, keep]))
+    assert not np.array_equal(q[0, keep], p.est_f.quaternion[0, keep])  # fused there
+
+
 @pytest.mark.parametrize("convention", ["instantaneous", "interval-mean"])
 def test_reversed_log(convention):
     log = _log(2.0)[0]

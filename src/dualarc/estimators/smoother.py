@@ -140,7 +140,6 @@ from ..attitude import (
     quat_conjugate,
     quat_multiply,
     quat_to_dcm,
-    quat_to_euler,
     quat_to_rotvec,
     rotvec_to_quat,
 )
@@ -151,6 +150,7 @@ from .filter import (
     FilterPlan,
     LoopOutputs,
     estimate_of,
+    euler_of,
     initial_conditions,
     loop_outputs,
     prepare,
@@ -1015,7 +1015,7 @@ def smooth(log: Any, *models: MeasurementModel, config: FilterConfig | None = No
     meta["forward_label"] = est_f.label
     meta["smoother"] = _smoother_record(p, fusion, kept, forward_only, psis)
     return AttitudeEstimate(
-        time=est_f.time, quaternion=q_out, euler=quat_to_euler(q_out, unit=True), bias=b_out,
+        time=est_f.time, quaternion=q_out, euler=euler_of(q_out), bias=b_out,
         velocity=velocity, covariance=cov, std=std,
         innovations=None, nis=est_f.nis, flags=est_f.flags, status=est_f.status,
         label=f"smoothed (two-filter) {est_f.label}", metadata=meta,
