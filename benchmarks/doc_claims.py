@@ -1851,7 +1851,7 @@ def _quick_bench_claims() -> list[Claim]:
         ("smoothed/last", r"\(([\d.]*\d) in the last 20 s\)"))]
     t = {"tolerance": 0.4, "needs": "broad"}
     out += [Claim(f"est_smoother_speed_{k}", e, rx, "smoother_speed", k, **t) for k, rx in (
-        ("smooth", r"on the 2-core machine, quiet\): `smooth`\s+([\d.]*\d) s"),
+        ("smooth", r"on the 2-core machine, other jobs running\): `smooth`\s+([\d.]*\d) s"),
         ("estimate", r"forward one ends\), `estimate` ([\d.]*\d) s"),
         ("offline_vqf", r"`offlineVQF` ([\d.]*\d) s, `VQF\.updateBatch`"),
         ("update_batch", r"`VQF\.updateBatch` ([\d.]*\d) s;"))]

@@ -879,8 +879,10 @@ def _estimators() -> list[Listed]:
           "the remainder of bench_mekf.py's split (its total less three parts timed apart, "
           "which it prints): -0.03 to 2.6 us over four reruns on the shared machine, so no "
           "claim compares it", numbers=r"1\.3"),
-        L(r"^On a shared 2-core machine, one run; timings move by 20-40 % with the load",
-          NOT_REGENERATED, "the spread of the speeds on the shared machine, seen over reruns"),
+        L(r"^run; timings move by 20-40 % with the load", NOT_REGENERATED,
+          "the spread of the speeds on the shared machine, seen over reruns"),
+        L(r"while other jobs ran \(load average 3\.5\), one$", NOT_REGENERATED,
+          "the machine's load average while bench_filter_speed.py ran (uptime), not a result"),
         L(r"\*\*Covariance\*\*: the fused 6 x 6 block", DEFINITION, "the states' counts"),
         L(r"^Synthetic tumble, 60 s, seeds 0-9", CONFIG, "the test's case"),
         L(r"^seeds of each seed's figure\), forward -> smoothed: tilt RMS 0\.572 -> 0\.108",

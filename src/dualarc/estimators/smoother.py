@@ -264,7 +264,7 @@ def _backward_models(models: tuple[MeasurementModel, ...], log_b: Any
     return keep, dropped
 
 
-def _kernel(func):
+def _njit_sample(func):
     """``numba.njit`` for the fusion's per-sample functions, as the filter's own
     (:func:`.filter_core.njit`): numpy's error model, and no reference counting (they never
     allocate; with it every array argument and view costs an incref and a decref per call,
@@ -272,7 +272,7 @@ def _kernel(func):
     return njit(error_model="numpy", _nrt=False)(func)
 
 
-@_kernel
+@_njit_sample
 def _chol_inv(A, m, out, L) -> bool:
     """``out[:m, :m] = A[:m, :m]^-1`` for a symmetric positive-definite ``A`` (Cholesky, ``L``
     scratch); False (``out`` undefined) when ``A`` is not positive definite."""
@@ -302,7 +302,7 @@ def _chol_inv(A, m, out, L) -> bool:
     return True
 
 
-@_kernel
+@_njit_sample
 def _chol(A, m, L) -> bool:
     """Lower Cholesky factor of ``A[:m, :m]`` into ``L`` (upper part zeroed)."""
     for i in range(m):
@@ -323,7 +323,7 @@ def _chol(A, m, L) -> bool:
     return True
 
 
-@_kernel
+@_njit_sample
 def _sub(P, idx, m, out) -> None:
     """``out[:m, :m] = P[idx, idx]`` (a principal submatrix)."""
     for i in range(m):
@@ -331,7 +331,7 @@ def _sub(P, idx, m, out) -> None:
             out[i, j] = P[idx[i], idx[j]]
 
 
-@_kernel
+@_njit_sample
 def _fuse_block(Pf, Pb, d, idx, m, prior, y0, mu0, joint_out, dx, Pn, Yf, Yb, Ys, L) -> int:
     """Two-filter fusion of the block ``idx`` (m states) of the rotated error state: the
     forward marginal (mean 0, ``Pf[idx, idx]``) and the backward one (mean ``d[idx]``,
@@ -421,7 +421,7 @@ _R, _J, _PFR, _PBR, _V, _T, _W0, _W1, _W2, _W3, _W4, _W5 = range(12)
 _WS = 12
 
 
-@_kernel
+@_njit_sample
 def _fuse_sample(k, kb, qf, bf, Pf, qb, bb, Pb, yaw, b0, y0, heading, joint, ws, e, dx,
                  idx) -> int:
     """Sample ``k`` (the backward pass's ``kb``) of :func:`_fuse_run`: the correction ``dx``
@@ -447,7 +447,7 @@ def _fuse_sample(k, kb, qf, bf, Pf, qb, bb, Pb, yaw, b0, y0, heading, joint, ws,
     return _fuse_blockwise(Pfr, Pbr, d, bf, k, b0, y0, heading, ws, dx, idx)
 
 
-@_kernel
+@_njit_sample
 def _finite_pair(qf, bf, Pf, qb, bb, Pb, k, kb) -> bool:
     """Both passes' attitude, bias and fused-state covariance finite at the sample."""
     acc = 0.0  # NaN or inf anywhere makes the sum non-finite
@@ -461,7 +461,7 @@ def _finite_pair(qf, bf, Pf, qb, bb, Pb, k, kb) -> bool:
     return math.isfinite(acc)
 
 
-@_kernel
+@_njit_sample
 def _error_about_forward(qf, bf, qb, bb, k, kb, yaw, e, J) -> None:
     """The backward estimate (its attitude turned by ``yaw``, its bias of the forward sign) as
     an error about the forward one, body frame: ``e = [log(q_f^-1 (x) q_b), b_b - b_f]``, and
@@ -502,7 +502,7 @@ def _error_about_forward(qf, bf, qb, bb, k, kb, yaw, e, J) -> None:
     J[2, 2] = 1.0 + 0.5 * S22 + c2 * (S20 * S02 + S21 * S12 + S22 * S22)
 
 
-@_kernel
+@_njit_sample
 def _rotated_basis(qf, k, R) -> None:
     """``R`` (3 x 3): two tilt axes and the heading axis (the navigation vertical in body
     axes, the third row of ``R(q_f)``) as rows: the body attitude error onto the rotated
@@ -526,7 +526,7 @@ def _rotated_basis(qf, k, R) -> None:
     R[2, 0], R[2, 1], R[2, 2] = ux, uy, uz
 
 
-@_kernel
+@_njit_sample
 def _rotated_covariances(R, J, Pf, Pb, k, kb, cross, W, Pfr, Pbr) -> None:
     """The fused states' covariances in the rotated basis: ``Pfr = G P_f G^T`` and ``Pbr =
     (G A) P_b (G A)^T`` with ``G = diag(R, I)``, ``A = diag(J, I)``, the backward bias rows
@@ -553,7 +553,7 @@ def _rotated_covariances(R, J, Pf, Pb, k, kb, cross, W, Pfr, Pbr) -> None:
             Pbr[i, 3 + j], Pbr[3 + j, i] = vb, vb
 
 
-@_kernel
+@_njit_sample
 def _rotate_att(M, P, W, out) -> None:
     """``out[:3, :3] = M P[:3, :3] M^T`` (``W`` 3 x 3 scratch)."""
     for i in range(3):
@@ -564,7 +564,7 @@ def _rotate_att(M, P, W, out) -> None:
             out[i, j] = W[i, 0] * M[j, 0] + W[i, 1] * M[j, 1] + W[i, 2] * M[j, 2]
 
 
-@_kernel
+@_njit_sample
 def _fuse_blockwise(Pfr, Pbr, d, bf, k, b0, y0, heading, ws, dx, idx) -> int:
     """The block fusion (tilt, [heading,] bias; the module docstring): the correction ``dx``
     and ``ws[_V] = diag(R^T T_a R, T_b)``, ``T_a`` and ``T_b`` the congruences of the
@@ -600,7 +600,7 @@ def _fuse_blockwise(Pfr, Pbr, d, bf, k, b0, y0, heading, ws, dx, idx) -> int:
     return twice
 
 
-@_kernel
+@_njit_sample
 def _fuse_tilt(Pfr, Pbr, d, dx, T) -> bool:
     """The tilt block (2 x 2, no prior) in closed form: with ``a``, ``b`` the forward and
     backward marginals, ``(a^-1 + b^-1)^-1 = a (a + b)^-1 b`` and the correction ``a (a +
@@ -640,7 +640,7 @@ def _fuse_tilt(Pfr, Pbr, d, dx, T) -> bool:
     return True
 
 
-@_kernel
+@_njit_sample
 def _fuse_bias(Pfr, Pbr, d, bf, k, b0, y0, dx, T, ws) -> int:
     """The bias block (3 x 3) with the backward pass's prior (information ``diag(y0)``, mean
     ``b0 - b_f``) divided out where that stays positive definite: ``dx[3:6]`` and ``T[3:6,
@@ -686,7 +686,7 @@ def _fuse_bias(Pfr, Pbr, d, bf, k, b0, y0, dx, T, ws) -> int:
     return twice
 
 
-@_kernel
+@_njit_sample
 def _inv3_spd(A, out) -> bool:
     """``out = A^-1`` for a symmetric 3 x 3 ``A`` (its lower triangle read), by cofactors;
     False where ``A`` is not positive definite (a leading minor not positive)."""
@@ -709,7 +709,7 @@ def _inv3_spd(A, out) -> bool:
     return True
 
 
-@_kernel
+@_njit_sample
 def _chol3(A, L) -> bool:
     """The lower Cholesky factor of a symmetric 3 x 3 ``A`` (its lower triangle read) into
     ``L``'s lower triangle; False where ``A`` is not positive definite."""
@@ -732,7 +732,7 @@ def _chol3(A, L) -> bool:
     return True
 
 
-@_kernel
+@_njit_sample
 def _block_congruence(T, Pfr, Pn, idx, m, Lf, Ln, W) -> bool:
     """``T[idx, idx] = chol(Pn) chol(Pfr[idx, idx])^-1`` (:func:`_congruence_rows`), the
     fused block's covariance ``Pn`` (m x m); False where either is not positive definite."""
@@ -743,7 +743,7 @@ def _block_congruence(T, Pfr, Pn, idx, m, Lf, Ln, W) -> bool:
     return True
 
 
-@_kernel
+@_njit_sample
 def _fuse_jointly(Pfr, Pbr, d, bf, k, b0, y0, heading, ws, dx, idx) -> int:
     """The joint fusion of the tilt, [the heading,] and the bias (the module docstring): the
     correction ``dx`` and ``ws[_V] = G^T T G``.  Returns :func:`_fuse_sample`'s code."""
@@ -790,7 +790,7 @@ def _fuse_jointly(Pfr, Pbr, d, bf, k, b0, y0, heading, ws, dx, idx) -> int:
     return twice
 
 
-@_kernel
+@_njit_sample
 def _congruence_out(V, Pf, k, diagonal, W, P_s) -> None:
     """``P_s[k] = V P_f V^T`` (the fused block's covariance, the forward correlations between
     the blocks kept: a congruence, positive definite), symmetrised; ``diagonal``: ``V`` is
@@ -836,7 +836,7 @@ def _congruence_out(V, Pf, k, diagonal, W, P_s) -> None:
             P_s[k, 3 + j, i] = b
 
 
-@_kernel
+@_njit_sample
 def _corrected(qf, bf, k, R, dx, q_s, b_s) -> None:
     """``q_s = q_f (x) exp(R^T dx_att)`` (the correction back into the body frame),
     ``b_s = b_f + dx_bias``."""
@@ -858,7 +858,7 @@ def _corrected(qf, bf, k, R, dx, q_s, b_s) -> None:
         b_s[k, i] = bf[k, i] + dx[3 + i]
 
 
-@_kernel
+@_njit_sample
 def _congruence_rows(T, Lf, Ln, idx, m) -> None:
     """``T[idx, idx] = Ln Lf^-1`` (``Lf``, ``Ln`` lower Cholesky factors of the forward and
     the fused covariance of the block): ``T Pf T^T`` then has the fused block."""
