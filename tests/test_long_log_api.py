@@ -13,6 +13,7 @@ import io
 import json
 import tempfile
 import warnings
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -53,11 +54,13 @@ def private_tmp(monkeypatch, tmp_path):
     return root
 
 
-def _assert_mapped_equal(est: AttitudeEstimate, ref: AttitudeEstimate) -> None:
+def _assert_mapped_equal(est: AttitudeEstimate, ref: AttitudeEstimate,
+                         kept: tuple[str, ...] = ()) -> None:
     """``est`` (mapped) holds ``ref`` (in memory): every array to the last bit, read-only
     memory maps; the same metadata but one note more and the health record to 1e-12 (its
-    NIS summed chunk by chunk)."""
-    for name in PER_SAMPLE:
+    NIS summed chunk by chunk).  ``kept``: the optional arrays asked for (``covariance``,
+    ``innovations``), the others None."""
+    for name in (*PER_SAMPLE, *kept):
         a, b = getattr(est, name), getattr(ref, name)
         assert (a is None) == (b is None), name
         if b is None:
@@ -67,7 +70,8 @@ def _assert_mapped_equal(est: AttitudeEstimate, ref: AttitudeEstimate) -> None:
         np.testing.assert_array_equal(a, b, err_msg=name)
     np.testing.assert_array_equal(est.time, ref.time)
     np.testing.assert_array_equal(est.status, ref.status)
-    assert est.covariance is None and est.innovations is None
+    for name in {"covariance", "innovations"} - set(kept):
+        assert getattr(est, name) is None and getattr(ref, name) is None, name
     assert (est.label, est.truth_fed) == (ref.label, ref.truth_fed)
     assert set(est.metadata) == set(ref.metadata)
     for key, value in ref.metadata.items():
@@ -174,8 +178,40 @@ def test_out_dir_keeps_the_files(long_log, tmp_path, private_tmp):  # noqa: F811
         estimate(long_log, *LONE_IMU, out_dir=out)
     with pytest.raises(NotADirectoryError, match="argument 'out_dir' must be a folder"):
         estimate(long_log, out_dir=out / "quaternion.npy")
-    with pytest.raises(ValueError, match="argument 'covariance'/'innovations': with out_dir"):
-        estimate(long_log, covariance="full", out_dir=tmp_path / "full")
+    est = estimate(long_log, *LONE_IMU, covariance="full", out_dir=tmp_path / "full")
+    assert est.covariance.shape == (1, long_log.n_samples, 6, 6)
+    np.testing.assert_array_equal(np.load(tmp_path / "full" / "covariance.npy"),
+                                  est.covariance)
+
+
+@pytest.mark.parametrize("models", ["defaults (GNSS, 12 states)", "lone IMU"])
+def test_full_covariance_and_innovations_of_a_long_log_are_mapped(
+        long_log, monkeypatch, private_tmp, tmp_path, models):  # noqa: F811
+    """``covariance="full"`` and ``innovations=True`` on a long log: written chunk by chunk
+    beside the other files and mapped, the in-memory arrays to the last bit (before: the
+    long log was estimated whole in memory for them)."""
+    chosen = () if models.startswith("defaults") else LONE_IMU
+    kept = ("covariance", "innovations")
+    ref = estimate(long_log, *chosen, covariance="full", innovations=True)
+    assert ref.covariance is not None and ref.innovations is not None
+    monkeypatch.setattr(one_filter, "LONG_LOG_SAMPLES", 1000)
+    est = estimate(long_log, *chosen, covariance="full", innovations=True)
+    _assert_mapped_equal(est, ref, kept)
+    assert list(private_tmp.iterdir()) == []  # removed once mapped
+    # a chunk holds at most FULL_COVARIANCE_VALUES covariance values: here 50 samples
+    n = ref.covariance.shape[-1]
+    monkeypatch.setattr(one_filter, "FULL_COVARIANCE_VALUES", 50 * n * n)
+    with MappedFolder(tmp_path / "capped") as folder:
+        capped = estimate_mapped(long_log, folder, *chosen, chunk=333, covariance="full")
+    _assert_mapped_equal(capped, replace(ref, innovations=None), ("covariance",))
+    meta = one_filter.estimate_to_disk(long_log, tmp_path / "disk", *chosen,
+                                       innovations=True, chunk=333)
+    assert meta["chunk"] == 333 and "innovations.npy" in meta["files"]
+    assert "covariance.npy" not in meta["files"]
+    np.testing.assert_array_equal(np.load(tmp_path / "disk" / "innovations.npy"),
+                                  ref.innovations)
+    with pytest.raises(ValueError, match="argument 'covariance' must be one of"):
+        one_filter.estimate_to_disk(long_log, tmp_path / "bad", covariance="whole")
 
 
 def _flu(n: int = 3000):

@@ -255,11 +255,10 @@ def test_a_sensor_log_refuses_block_fields_and_a_block_log_refuses_whole_use():
     log = BlockSensorLog(time=t, gyro=gyro, accel=accel)
     with pytest.raises(TypeError, match="read block by block"):
         prepare(log)  # the one-shot filter's plan needs the log whole
-    # estimate(log) takes the chunked path (tests/test_long_log_api.py), which keeps no
-    # covariance history
-    with pytest.raises(ValueError, match="with a log read block by block the estimate is "
-                                         "written to files in chunks"):
-        estimate(log, covariance="full")
+    # estimate(log) takes the chunked path (tests/test_long_log_api.py), which writes the
+    # whole covariance to a file, mapped
+    full = estimate(log, covariance="full")
+    assert isinstance(full.covariance, np.memmap) and full.covariance.shape == (1, n, 6, 6)
     for call in (lambda: log.save("x.npz"), lambda: log.to_csv("x.csv"), lambda: log.run(0)):
         with pytest.raises(TypeError, match="not held in memory"):
             call()

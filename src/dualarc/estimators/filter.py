@@ -1147,24 +1147,16 @@ def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = 
     the same to the last bit, its per-sample arrays read-only memory maps of files in a
     private temporary folder that is removed once they are mapped
     (:mod:`.mapped`; ``metadata['notes']`` says so).  ``out_dir`` (a folder, created): the
-    files are written there and kept, for any log.  A long log held in memory with
-    ``covariance="full"`` or ``innovations=True`` is estimated in memory, as asked (those are
-    not written to files); with ``out_dir`` or a log read block by block they are refused.
+    files are written there and kept, for any log.  ``covariance="full"`` and
+    ``innovations=True`` are written the same way (``covariance.npy``, ``innovations.npy``
+    beside the others), chunk by chunk.
     """
     covariance = choice("covariance", covariance, ("full", "diag"))
-    mapped = out_dir is not None or is_long(log)
-    if mapped and (covariance == "full" or innovations):
-        if out_dir is not None or getattr(log, "block_fields", False):
-            what = "out_dir" if out_dir is not None else "a log read block by block"
-            raise ValueError(f"argument 'covariance'/'innovations': with {what} the estimate "
-                             "is written to files in chunks, which keep the sigmas and the "
-                             "NIS only: pass covariance='diag' and innovations=False; got "
-                             f"covariance={covariance!r}, innovations={innovations!r}")
-        mapped = False
-    if mapped:
+    if out_dir is not None or is_long(log):
         with MappedFolder(out_dir) as folder:
             return folder.own(estimate_mapped(log, folder, *models, config=config,
-                                              initial=initial, initial_bias=initial_bias))
+                                              initial=initial, initial_bias=initial_bias,
+                                              covariance=covariance, innovations=innovations))
     plan = prepare(log, *models, config=config, initial=initial, initial_bias=initial_bias)
     outs = loop_outputs(plan, covariance, innovations)
     status = run_loop(plan, outs)
@@ -1179,19 +1171,21 @@ def estimate(log: Any, *models: MeasurementModel, config: FilterConfig | None = 
 
 def estimate_mapped(log: Any, folder: MappedFolder, *models: MeasurementModel,
                     config: FilterConfig | None = None, initial=None, initial_bias=None,
-                    chunk: int = CHUNK) -> AttitudeEstimate:
+                    chunk: int = CHUNK, covariance: str = "diag",
+                    innovations: bool = False) -> AttitudeEstimate:
     """:func:`estimate` of ``log`` in chunks (:func:`estimate_to_disk` with
     ``dtypes="full"``) into ``folder`` (a :class:`~.mapped.MappedFolder`, which removes or
     keeps the files when it is left), returned as the :class:`AttitudeEstimate` that
-    :func:`estimate` gives (``covariance="diag"``): the same fields and values, its
-    per-sample arrays (``quaternion``, ``euler``, ``bias``, ``velocity``, ``std``, ``nis``,
-    ``flags``, ``metadata['accel_bias']``) read-only memory maps of the files, ``time`` the
-    log's own; ``metadata['notes']`` says where they are mapped from.  The health record's
-    mean NIS are sums taken chunk by chunk, in another order than :func:`estimate`'s
-    (``tests/test_long_log_api.py`` compares them to 1e-12)."""
+    :func:`estimate` gives: the same fields and values, its per-sample arrays
+    (``quaternion``, ``euler``, ``bias``, ``velocity``, ``std``, ``nis``, ``flags``,
+    ``metadata['accel_bias']``, and ``covariance`` with ``covariance="full"``,
+    ``innovations`` with ``innovations=True``) read-only memory maps of the files, ``time``
+    the log's own; ``metadata['notes']`` says where they are mapped from.  The health
+    record's mean NIS are sums taken chunk by chunk, in another order than
+    :func:`estimate`'s (``tests/test_long_log_api.py`` compares them to 1e-12)."""
     try:
         run = _estimate_files(log, folder.path, tuple(models), config, initial, initial_bias,
-                              chunk, "full")
+                              chunk, "full", _Kept(covariance, innovations))
     except FileExistsError as exc:  # the user's out_dir
         raise FileExistsError(str(exc).replace("argument 'folder'", "argument 'out_dir'")
                               ) from None
@@ -1207,8 +1201,9 @@ def estimate_mapped(log: Any, folder: MappedFolder, *models: MeasurementModel,
     }
     return AttitudeEstimate(
         time=run.time, quaternion=arrays["quaternion"], euler=arrays["euler"],
-        bias=arrays["bias"], velocity=arrays.get("velocity"), covariance=None,
-        std=arrays["std"], innovations=None, nis=arrays["nis"], flags=arrays["flags"],
+        bias=arrays["bias"], velocity=arrays.get("velocity"),
+        covariance=arrays.get("covariance"), std=arrays["std"],
+        innovations=arrays.get("innovations"), nis=arrays["nis"], flags=arrays["flags"],
         status=run.status, label=meta["label"], metadata=md, truth_fed=run.truth_fed)
 
 
@@ -1420,23 +1415,50 @@ number of states, 0 a (B, N) file."""
 _FULL_FILES = {**_DISK_FILES, "std": (np.float64, None), "nis": (np.float64, K.N_NIS),
                "flags": (np.int64, 0)}
 DISK_DTYPES = ("compact", "full")
+#: The optional files: the whole covariance (B, N, n, n) and the innovations (B, N,
+#: :data:`.filter_kernel.N_INNOV`), float64 as :func:`estimate` keeps them.
+_KEPT_FILES = {"covariance": (np.float64, -1), "innovations": (np.float64, K.N_INNOV)}
+#: Samples of a chunk with ``covariance="full"``: at most this many covariance values
+#: (2**21: 16 MiB of float64) in the chunk's buffer, whatever the chunk asked for.
+FULL_COVARIANCE_VALUES = 1 << 21
 
 
-def _disk_files(dtypes: str, n: int) -> dict[str, tuple[Any, Any]]:
-    """The files of :func:`estimate_to_disk` for ``dtypes`` and ``n`` states."""
-    if dtypes == "compact":
-        return dict(_DISK_FILES)
-    files = dict(_FULL_FILES)
-    if n >= 9:
+@dataclass(frozen=True)
+class _Kept:
+    """What :func:`estimate_to_disk` keeps beside the sigmas: ``covariance`` ``"diag"`` or
+    ``"full"`` (the whole covariance), ``innovations`` (every observation's innovation)."""
+
+    covariance: str = "diag"
+    innovations: bool = False
+
+    @property
+    def full(self) -> bool:
+        return self.covariance == "full"
+
+    def checked(self) -> _Kept:
+        """This, its ``covariance`` checked and ``innovations`` a bool."""
+        return _Kept(choice("covariance", self.covariance, ("full", "diag")),
+                     bool(self.innovations))
+
+
+def _disk_files(dtypes: str, n: int, kept: _Kept = _Kept()) -> dict[str, tuple[Any, Any]]:
+    """The files of :func:`estimate_to_disk` for ``dtypes``, ``n`` states and ``kept``."""
+    files = dict(_DISK_FILES if dtypes == "compact" else _FULL_FILES)
+    if dtypes == "full" and n >= 9:
         files["velocity"] = (np.float64, 3)
-    if n >= 12:
+    if dtypes == "full" and n >= 12:
         files["accel_bias"] = (np.float64, 3)
+    if kept.full:
+        files["covariance"] = _KEPT_FILES["covariance"]
+    if kept.innovations:
+        files["innovations"] = _KEPT_FILES["innovations"]
     return files
 
 
 def _checked_chunk(folder: Any, chunk: Any) -> int:
     """``chunk`` as an int, after refusing a ``folder`` that holds estimate files already."""
-    if any((folder / f"{k}.npy").exists() for k in (*_DISK_FILES, "velocity", "accel_bias")):
+    if any((folder / f"{k}.npy").exists() for k in (*_DISK_FILES, *_KEPT_FILES, "velocity",
+                                                     "accel_bias")):
         raise FileExistsError(f"argument 'folder': {folder} already holds estimate files; "
                               "choose an empty folder")
     if isinstance(chunk, bool) or not (isinstance(chunk, (int, np.integer)) and chunk >= 1):
@@ -1446,12 +1468,14 @@ def _checked_chunk(folder: Any, chunk: Any) -> int:
 
 def _open_estimate_files(folder: Any, b: int, n_s: int, n: int, files: dict
                          ) -> dict[str, tuple[Any, Any]]:
-    """``folder`` created and one ``.npy`` file per entry of ``files`` (:func:`_disk_files`)
-    opened with its header written: name -> (open file, dtype); the caller closes them."""
+    """``folder`` created and one ``.npy`` file per entry of ``files`` (:func:`_disk_files`;
+    a width of -1 is an (n, n) matrix per sample) opened with its header written: name ->
+    (open file, dtype); the caller closes them."""
     folder.mkdir(parents=True, exist_ok=True)
     handles = {}
     for name, (dtype, width) in files.items():
-        shape = (b, n_s) if width == 0 else (b, n_s, n if width is None else width)
+        shape = ((b, n_s) if width == 0 else (b, n_s, n, n) if width == -1 else
+                 (b, n_s, n if width is None else width))
         fh = open(folder / f"{name}.npy", "wb")  # closed by the caller
         np.lib.format.write_array_header_1_0(fh, {"descr": np.lib.format.dtype_to_descr(
             np.dtype(dtype)), "fortran_order": False, "shape": shape})
@@ -1460,19 +1484,22 @@ def _open_estimate_files(folder: Any, b: int, n_s: int, n: int, files: dict
 
 
 class _ChunkBuffers:
-    """The kernel's output buffers for one chunk of one run (``m`` samples, ``n`` states)."""
+    """The kernel's output buffers for one chunk of one run (``m`` samples, ``n`` states;
+    the whole covariance and the innovations as ``kept`` asks)."""
 
-    def __init__(self, m: int, n: int):
-        self.n = n
+    def __init__(self, m: int, n: int, kept: _Kept = _Kept()):
+        self.n, self.kept = n, kept
         self.q, self.b = np.empty((1, m, 4)), np.empty((1, m, 3))
         self.v = np.empty((1, m if n >= 9 else 0, 3))
         self.ba = np.empty_like(self.v)
-        self.P, self.nis = np.empty((1, m, n, 1)), np.empty((1, m, K.N_NIS))
+        self.P = np.empty((1, m, n, n if kept.full else 1))
+        self.innov = np.empty((1, m if kept.innovations else 0, K.N_INNOV))
+        self.nis = np.empty((1, m, K.N_NIS))
         self.fl = np.empty((1, m), dtype=np.int64)
 
     def fit(self, m: int) -> _ChunkBuffers:
         """These buffers, or new ones of ``m`` samples where they hold fewer."""
-        return self if m <= self.q.shape[1] else _ChunkBuffers(m, self.n)
+        return self if m <= self.q.shape[1] else _ChunkBuffers(m, self.n, self.kept)
 
 
 def _chunk_inputs(sl: _Slicer, r: int, s0: int, s1: int, carries: list):
@@ -1499,13 +1526,13 @@ def _run_chunk(inputs: KernelInputs, x: np.ndarray, P: np.ndarray, t: np.ndarray
     if s0 == 0:
         dt = np.concatenate([[0.0], dt])
     out = {"quaternion": buf.q[:, :m], "bias": buf.b[:, :m], "velocity": buf.v[:, :m],
-           "accel_bias": buf.ba[:, :m], "P": buf.P[:, :m], "nis": buf.nis[:, :m],
-           "flags": buf.fl[:, :m]}
+           "accel_bias": buf.ba[:, :m], "P": buf.P[:, :m], "innovations": buf.innov[:, :m],
+           "nis": buf.nis[:, :m], "flags": buf.fl[:, :m]}
     out["flags"][...] = 0
     st = K.run_batch(x, P, buf.n, inputs.cfg, dt, inputs.gyro, inputs.f,
-                     *columns.runs(slice(None)), True, out["quaternion"], out["bias"],
-                     out["velocity"], out["accel_bias"], out["P"], np.empty((1, 0, K.N_INNOV)),
-                     out["nis"], out["flags"], ws)
+                     *columns.runs(slice(None)), not buf.kept.full, out["quaternion"],
+                     out["bias"], out["velocity"], out["accel_bias"], out["P"],
+                     out["innovations"], out["nis"], out["flags"], ws)
     out["flags"] |= inputs.faults
     return st, out
 
@@ -1520,20 +1547,25 @@ def _add_nis(nis_sum: dict, r: int, nis: np.ndarray, fl: np.ndarray) -> None:
 
 
 def _write_chunk(handles: dict, outputs: dict) -> None:
-    """Append one chunk's outputs to the files of ``handles`` (the sigmas from the variances,
-    the Euler angles from the quaternions, as :func:`estimate` takes them)."""
+    """Append one chunk's outputs to the files of ``handles`` (the sigmas from the variances
+    or the whole covariance's diagonal, the Euler angles from the quaternions, as
+    :func:`estimate` takes them)."""
+    P = outputs["P"]
     for name, (fh, dtype) in handles.items():
         if name == "euler":
             arr = quat_to_euler(outputs["quaternion"], unit=True)
         elif name == "std":
-            arr = np.sqrt(np.maximum(outputs["P"][..., 0], 0.0))
+            var = P[..., 0] if P.shape[-1] == 1 else np.einsum("bnii->bni", P)
+            arr = np.sqrt(np.maximum(var, 0.0))
+        elif name == "covariance":
+            arr = P
         else:
             arr = outputs[name]
         fh.write(np.ascontiguousarray(arr, dtype=dtype).tobytes())
 
 
 def _filter_to_files(sl: _Slicer, x0: np.ndarray, P0: np.ndarray, n: int, chunk: int,
-                     handles: dict):
+                     handles: dict, kept: _Kept = _Kept()):
     """Every run, chunk by chunk, its outputs appended to ``handles``.  Returns (status,
     flags, NIS sums by (run, slot))."""
     b, n_s = sl.b, sl.n
@@ -1541,7 +1573,7 @@ def _filter_to_files(sl: _Slicer, x0: np.ndarray, P0: np.ndarray, n: int, chunk:
     flags_all = np.zeros((b, n_s), dtype=np.uint32)
     nis_sum: dict[tuple[int, int], tuple[float, int]] = {}
     ws = K.workspace()
-    buf = _ChunkBuffers(min(chunk, n_s), n)
+    buf = _ChunkBuffers(min(chunk, n_s), n, kept)
     for r in range(b):  # run by run: each run's samples are contiguous in the files
         x = np.ascontiguousarray(x0[r : r + 1])
         P = np.ascontiguousarray(P0[r : r + 1])
@@ -1594,7 +1626,8 @@ def _disk_proxy(t: np.ndarray, head: KernelInputs, n: int, flags: np.ndarray,
 
 def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                      config: FilterConfig | None = None, initial=None, initial_bias=None,
-                     chunk: int = CHUNK, dtypes: str = "compact") -> dict[str, Any]:
+                     chunk: int = CHUNK, dtypes: str = "compact", covariance: str = "diag",
+                     innovations: bool = False) -> dict[str, Any]:
     """:func:`estimate` for a log too long to keep in memory whole: the models prepare their
     per-sample inputs and the filter runs ``chunk`` samples at a time, run by run, every causal
     state carried across (the models' low-passes and detectors, the filter's state: the same
@@ -1602,10 +1635,13 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     (created; one that holds them already is refused): ``quaternion`` (B, N, 4), ``euler``
     (B, N, 3, rad), ``bias`` (B, N, 3), ``std`` (B, N, n, float32), ``nis`` (B, N,
     :data:`.filter_kernel.N_NIS`, float32) and ``flags`` (B, N, uint32: the flag bits reach
-    2**31).  No covariance history is kept (``std`` only).  ``dtypes="full"`` writes the
-    dtypes of :func:`estimate`'s result instead (``std`` and ``nis`` float64, ``flags``
-    int64) and, for the INS, ``velocity`` (B, N, 3; 9 or more states) and ``accel_bias``
-    (B, N, 3; 12 states): what :func:`estimate` maps for a long log.
+    2**31).  ``dtypes="full"`` writes the dtypes of :func:`estimate`'s result instead
+    (``std`` and ``nis`` float64, ``flags`` int64) and, for the INS, ``velocity`` (B, N, 3;
+    9 or more states) and ``accel_bias`` (B, N, 3; 12 states): what :func:`estimate` maps
+    for a long log.  ``covariance="full"`` also writes the whole covariance, ``covariance``
+    (B, N, n, n, float64; a chunk then holds at most :data:`FULL_COVARIANCE_VALUES` of its
+    values), and ``innovations=True`` every observation's innovation, ``innovations`` (B, N,
+    :data:`.filter_kernel.N_INNOV`, float64), as :func:`estimate` keeps them on request.
 
     Memory beyond the log itself: one chunk of inputs and outputs (about 450 bytes per
     sample of ``chunk``: 30 MB at the default), the flags (4 bytes per sample) and, before the
@@ -1625,7 +1661,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     Returns the metadata :func:`estimate` puts on its result (label, models, health, ...); the
     arrays open with ``numpy.load(path, mmap_mode='r')``."""
     return _estimate_files(log, folder, models, config, initial, initial_bias, chunk,
-                           dtypes).meta
+                           dtypes, _Kept(covariance, innovations)).meta
 
 
 @dataclass(frozen=True)
@@ -1642,13 +1678,14 @@ class _DiskRun:
 
 def _estimate_files(log: Any, folder: Any, models: tuple[MeasurementModel, ...],
                     config: FilterConfig | None, initial: Any, initial_bias: Any, chunk: Any,
-                    dtypes: str) -> _DiskRun:
+                    dtypes: str, kept: _Kept = _Kept()) -> _DiskRun:
     """:func:`estimate_to_disk`; returns its metadata with the status, time, configuration
     and provenance of the run."""
     from pathlib import Path
 
     folder = Path(folder)
     dtypes = choice("dtypes", dtypes, DISK_DTYPES)
+    kept = kept.checked()
     chunk = _checked_chunk(folder, chunk)
     _check_length(log)
     config = checked_config(config, log)
@@ -1659,10 +1696,12 @@ def _estimate_files(log: Any, folder: Any, models: tuple[MeasurementModel, ...],
     head, x0, P0, heading_from = _disk_start(log, sl, config, tuple(models), initial,
                                              initial_bias, chunk)
     n = head.n_states
-    files = _disk_files(dtypes, n)
+    files = _disk_files(dtypes, n, kept)
+    if kept.full:
+        chunk = max(1, min(chunk, FULL_COVARIANCE_VALUES // (n * n)))
     handles = _open_estimate_files(folder, b, n_s, n, files)
     try:
-        status, flags_all, nis_sum = _filter_to_files(sl, x0, P0, n, chunk, handles)
+        status, flags_all, nis_sum = _filter_to_files(sl, x0, P0, n, chunk, handles, kept)
     finally:
         for fh, _ in handles.values():
             fh.close()
