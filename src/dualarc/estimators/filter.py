@@ -335,12 +335,17 @@ def _specific_force(log: Any, convert: bool = True) -> tuple[np.ndarray, float, 
     """Specific force at the CG (B, N, 3), its per-component noise std, and the number of
     accelerometers behind it: the least-squares combination of every accelerometer when the log
     carries an array, else the centre triad (``convert=False``: the log's own array, whatever
-    its float type, or its block-read field, converted slice by slice by the caller)."""
+    its float type, or its block-read field, converted slice by slice by the caller; for a
+    log with an array a :class:`~.specific_force.SlicedSpecificForce`, combined slice by
+    slice as the caller asks, its noise std taken in one pass of slices)."""
     meta = _meta(log)
     s = float(meta.get("accel_noise_std") or DEFAULT_ACCEL_NOISE)
     if getattr(log, "array", None) is not None and getattr(log, "geometry", None) is not None:
-        from .specific_force import specific_force_lsq
+        from .specific_force import SlicedSpecificForce, specific_force_lsq
 
+        if not convert:
+            sliced = SlicedSpecificForce(log)
+            return sliced, sliced.noise_std(), int(log.geometry.M)
         f, cov = specific_force_lsq(log)
         m = int(log.geometry.M)
         std = float(np.sqrt(np.nanmedian(np.trace(cov, axis1=-2, axis2=-1)) / 3.0))
@@ -1646,8 +1651,10 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     Memory beyond the log itself: one chunk of inputs and outputs (about 450 bytes per
     sample of ``chunk``: 30 MB at the default), the flags (4 bytes per sample) and, before the
     loop, one float per sample for the median interval; a log of an accelerometer array
-    combines its accelerometers for the whole log at once.  Measured per path on 10 million
-    samples in ``docs/reliability.md`` ("Long logs"; ``benchmarks/bench_memory.py``,
+    combines its accelerometers chunk by chunk too
+    (:class:`.specific_force.SlicedSpecificForce`; its noise std keeps 8 bytes per sample
+    whose sensors are not all valid).  Measured per path on 10 million samples in
+    ``docs/reliability.md`` ("Long logs"; ``benchmarks/bench_memory.py``,
     ``benchmarks/bench_long_log.py``).  Statistics of the whole log (the median interval, the
     peak rate, the first GNSS fix) are taken in a first pass; the models' causal states
     (``KernelInputs.carry``) cross the chunks; a run whose inputs are missing for longer than
