@@ -308,13 +308,17 @@ def test_read_log_of_a_long_file_is_read_in_blocks_and_estimated_as_the_cli_does
 
 
 def test_read_log_says_why_a_long_file_is_read_whole(tmp_path, lowered, monkeypatch):
-    path = write_broad(tmp_path / "chunked.hdf5", chunks=2000)
-    monkeypatch.setattr(readers, "H5_MAX_CHUNK_ROWS", 1000)
-    with pytest.warns(SensorLogWarning, match="stored in chunks of 2,000 rows"):
+    pytest.importorskip("pyulog")
+    path = write_ulog(tmp_path / "odd.ulg", bad_size_at=1500)
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always", SensorLogWarning)
         log = da.read_log(path)
     assert type(log) is SensorLog
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", SensorLogWarning)
+    assert any(issubclass(w.category, SensorLogWarning) and "a sensor_combined message of "
+               "54 bytes" in str(w.message) and "read whole" in str(w.message) for w in said)
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always", SensorLogWarning)
         assert type(da.read_log(path, blocks=False)) is SensorLog
+    assert not any("read whole" in str(w.message) for w in seen)
     with pytest.raises(TypeError, match="argument 'blocks' must be True or False; got 'no'"):
         da.read_log(path, blocks="no")

@@ -66,7 +66,8 @@ def write_broad(path: Path, seed: int = 1, *, occluded: bool = False, short: int
     """A BROAD-style trial of the synthetic motion: the IMU's z-up axes (y and z negated),
     ``opt_quat`` IMU->ENU (the reader's conversion undone), ``movement``, ``opt_pos`` and
     ``imu_mag``; optionally occluded reference rows (NaN), rows off unit length, ``short``
-    rows missing at the end of the optical data, datasets in gzip chunks."""
+    rows missing at the end of the optical data, datasets in gzip chunks of ``chunks`` rows
+    (more than the data: resizable datasets, as HDF5 then needs)."""
     h5py = pytest.importorskip("h5py")
     rng = np.random.default_rng(seed)
     t, gyro, accel, m, q = _motion(N, rng)
@@ -88,8 +89,12 @@ def write_broad(path: Path, seed: int = 1, *, occluded: bool = False, short: int
                                 rng.standard_normal((rows, 3)), axis=0)),
                             *((("imu_mag", m * z_up),) if mag else ())):
             c = {} if chunks is None else {"chunks": (chunks, value.shape[1])}
+            if chunks is not None and chunks > value.shape[0]:  # a chunk longer than the data
+                c["maxshape"] = (None, value.shape[1])
             fh.create_dataset(name, data=value, **{**kw, **c})
         c = {} if chunks is None else {"chunks": (chunks,)}
+        if chunks is not None and chunks > N:
+            c["maxshape"] = (None,)
         fh.create_dataset("movement", data=t >= 4.0, **{**kw, **c})
     return path
 
@@ -362,10 +367,24 @@ def test_irregular_files_are_read_whole_and_say_why(tmp_path, monkeypatch, long_
     assert out["chunked"] and not out["log_read_in_blocks"]
     assert out["notes"] == [why]
     h5 = write_broad(tmp_path / "chunked.hdf5", chunks=2000)
-    monkeypatch.setattr(readers, "H5_MAX_CHUNK_ROWS", 1000)
-    log, why = readers.read_broad_blocks(h5)
-    assert log is None and "stored in chunks of 2,000 rows" in why
     assert readers.read_log_in_blocks(h5, more_than=N) == (None, "")  # a short log
+
+
+def test_hdf5_chunked_in_more_rows_than_a_million_is_read_in_blocks(tmp_path, monkeypatch,
+                                                                   long_paths):
+    """A dataset stored in gzip chunks of 2,000,000 rows (more than the 1,048,576 above
+    which the file was read whole before) is read in blocks of 1,500 rows (each read
+    inflates the 48 MB chunk again: a few blocks keep the test short): the log of
+    read_broad, and dualarc estimate's numbers of the log read whole."""
+    path = write_broad(tmp_path / "big-chunks.hdf5", chunks=2_000_000)
+    import h5py
+
+    with h5py.File(path) as fh:
+        assert fh["imu_gyr"].chunks == (2_000_000, 3)
+    a, b = _read_both(path, readers.read_broad, readers.read_broad_blocks, block=1500)
+    assert_same_log(a, b)
+    monkeypatch.setattr(cmd, "LONG_LOG_BLOCK", 1500)
+    _chunked_vs_in_memory(path, tmp_path, monkeypatch)
 
 
 # --------------------------------------------------------------------------- the command

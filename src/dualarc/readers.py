@@ -78,7 +78,6 @@ from .units import to_deg
 __all__ = [
     "BLOCK_FORMATS",
     "BROAD_CITATION",
-    "H5_MAX_CHUNK_ROWS",
     "PX4_TOPICS",
     "Q_BODY_TO_IMU",
     "Q_ENU_TO_NED",
@@ -453,11 +452,6 @@ def _broad_meta(path: Path, meta: dict[str, Any], rate: float, noise: Any,
         meta["allow_missing"] = True
 
 
-#: An HDF5 dataset stored in chunks of more rows than this is read whole (each block read
-#: would inflate a whole chunk again).
-H5_MAX_CHUNK_ROWS = 1 << 20
-
-
 def _z_up_to_body(blk: np.ndarray) -> np.ndarray:
     """Vectors of BROAD's IMU frame (z up) in the body frame (y and z negated), in place."""
     blk[:, 1:] *= -1.0
@@ -472,9 +466,11 @@ def read_broad_blocks(path: str | Path, *, more_than: int = 0,
     ``block`` rows at a time (the time base and the movement mask are held: 9 bytes a
     sample), with the same values, metadata and checks as :func:`read_broad`'s (the
     reference's unit check, the rest noise, missing samples: block by block; the rest
-    stretch the noise is measured on is read whole).  ``(None, "")`` for a shorter trial,
-    ``(None, why)`` for one whose datasets are stored in chunks of more than
-    :data:`H5_MAX_CHUNK_ROWS` rows: read those with :func:`read_broad`."""
+    stretch the noise is measured on is read whole).  ``(None, "")`` for a shorter trial.
+    Whatever the file's chunking: h5py reads the chunks a block's rows lie in, so a dataset
+    stored in chunks of more rows than ``block`` costs one chunk's memory at a time (a
+    compressed chunk is inflated again for each block read in it: time, not memory;
+    ``docs/reliability.md``)."""
     path = require_file(path)
     fh, h5py = _broad_open(path)
     try:
@@ -482,14 +478,9 @@ def read_broad_blocks(path: str | Path, *, more_than: int = 0,
         ds = {k: fh[k] for k in _BROAD_DATASETS if k in fh}
         _broad_shapes(path, ds)
         n = int(ds["imu_gyr"].shape[0])
-        chunked = {k: d.chunks[0] for k, d in ds.items() if d.chunks is not None
-                   and d.chunks[0] > H5_MAX_CHUNK_ROWS}
-        if n <= more_than or chunked:
+        if n <= more_than:
             fh.close()
-            return None, "" if n <= more_than else (
-                f"{path.name}: its datasets are stored in chunks of {max(chunked.values()):,} "
-                f"rows ({sorted(chunked)}), more than the {H5_MAX_CHUNK_ROWS:,} read block by "
-                "block: read whole")
+            return None, ""
         return _broad_blocks(path, ds, rate_attr, info, block), ""  # the file stays open
     except (OSError, KeyError, RuntimeError) as exc:
         fh.close()
