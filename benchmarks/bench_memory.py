@@ -54,6 +54,15 @@ from bench_long_log import BLOCK, RATE  # noqa: E402
 META = {"gyro_noise_std": 0.003, "accel_noise_std": 0.03, "source": "bench_memory"}
 PATHS = ("cli-npz", "cli-csv", "cli-hdf5", "cli-ulog", "api", "api-estimate", "api-top",
          "api-top-flu")
+#: Paths run only when asked for (``--paths``): a log with an accelerometer array, the full
+#: covariance and innovations kept, an HDF5 file in chunks of more rows than a block.
+EXTRA_PATHS = ("api-array", "api-array-estimate", "api-full", "cli-hdf5-big-chunks")
+#: The accelerometer array of the array cases: the thesis's dual arc with 3 sensors per arc
+#: and the centre triad (9 single-axis accelerometers; 72 bytes a sample as float64).
+ARRAY_PER_ARC = 3
+#: Rows per HDF5 chunk of the ``cli-hdf5-big-chunks`` case (gzip): more than the 1,048,576
+#: above which the reader used to read the file whole.
+BIG_CHUNK_ROWS = 2_097_152
 
 
 def _npy_header(dtype: np.dtype, shape: tuple[int, ...]) -> bytes:
@@ -97,7 +106,7 @@ def write_csv(npy: Path, out: Path, rows: int) -> None:
     Path(str(out) + ".metadata.json").write_text(json.dumps(META))
 
 
-def write_hdf5(npy: Path, out: Path) -> None:
+def write_hdf5(npy: Path, out: Path, chunk_rows: int | None = None) -> None:
     """A BROAD-style trial: the synthetic IMU as ``imu_gyr`` / ``imu_acc`` (float64) in
     BROAD's z-up IMU axes (the synthetic FRD readings with y and z negated, which the reader
     negates back), the attitude of a level sensor at rest as ``opt_quat`` (ENU, the same on
@@ -108,12 +117,19 @@ def write_hdf5(npy: Path, out: Path) -> None:
     g = np.load(npy / "gyro.npy", mmap_mode="r")
     a = np.load(npy / "accel.npy", mmap_mode="r")
     n = g.shape[0]
+    def kw(width: int) -> dict:
+        """``chunk_rows`` (gzip) chunks, or contiguous datasets."""
+        if chunk_rows is None:
+            return {}
+        return {"chunks": (chunk_rows, width) if width else (chunk_rows,),
+                "compression": "gzip", "maxshape": (None, width) if width else (None,)}
+
     with h5py.File(out, "w") as fh:
         fh.attrs["sampling_rate"] = RATE
-        dg = fh.create_dataset("imu_gyr", (n, 3), dtype="f8")
-        da = fh.create_dataset("imu_acc", (n, 3), dtype="f8")
-        dq = fh.create_dataset("opt_quat", (n, 4), dtype="f8")
-        dm = fh.create_dataset("movement", (n,), dtype="u1")
+        dg = fh.create_dataset("imu_gyr", (n, 3), dtype="f8", **kw(3))
+        da = fh.create_dataset("imu_acc", (n, 3), dtype="f8", **kw(3))
+        dq = fh.create_dataset("opt_quat", (n, 4), dtype="f8", **kw(4))
+        dm = fh.create_dataset("movement", (n,), dtype="u1", **kw(0))
         # IMU->ENU of a level IMU lying z up (BROAD's IMU frame)
         q = np.array([1.0, 0.0, 0.0, 0.0])
         z_up = np.array([1.0, -1.0, -1.0])  # FRD -> the IMU's z-up axes
@@ -205,6 +221,8 @@ def api_child(npy: Path, out: Path, mode: str) -> dict:
     from dualarc.estimators.filter import estimate, estimate_to_disk
     from dualarc.sensors.log import SensorLog
 
+    if mode.startswith("array") or mode == "full":
+        return _api_array_or_full(npy, out, mode)
     if mode.startswith("top"):  # dualarc.estimate(gyr, acc, rate_hz=...): arrays in, the
         import dualarc  # default (smoothed up to SMOOTH_MAX_SAMPLES samples, else causal)
 
@@ -245,6 +263,59 @@ def api_child(npy: Path, out: Path, mode: str) -> dict:
     return row
 
 
+def _array_log(npy: Path):
+    """The synthetic log with the array of :data:`ARRAY_PER_ARC` sensors per arc: its
+    readings those of the array on the rigid body (the synthetic specific force and rate,
+    the angular acceleration taken as zero), computed block by block."""
+    from dualarc.sensors.array import thesis_array
+    from dualarc.sensors.log import SensorLog
+
+    geo = thesis_array(ARRAY_PER_ARC)
+    g, a = np.load(npy / "gyro.npy"), np.load(npy / "accel.npy")
+    arr = np.empty((1, g.shape[0], geo.M))
+    for s0 in range(0, g.shape[0], BLOCK):
+        sl = slice(s0, s0 + BLOCK)
+        arr[0, sl] = geo.readings(a[sl], g[sl], np.zeros_like(g[sl]))
+    return SensorLog(time=np.load(npy / "time.npy"), gyro=g[None], accel=a[None], array=arr,
+                     geometry=geo, metadata=dict(META))
+
+
+def _api_array_or_full(npy: Path, out: Path, mode: str) -> dict:
+    """:func:`api_child`'s array cases (``array-disk``: ``estimate_to_disk``,
+    ``array-memory``: ``estimate``, on the log with an array) and ``full``
+    (``estimate(log, covariance="full", innovations=True)`` on the single IMU).  Its
+    ``vm_hwm_mb`` is the estimate's own peak (the high-water mark reset once the log is
+    built), ``vm_hwm_log_mb`` the peak while the log was built."""
+    from dualarc.estimators.filter import estimate, estimate_to_disk
+    from dualarc.sensors.log import SensorLog
+
+    if mode == "full":
+        log = SensorLog(time=np.load(npy / "time.npy"), gyro=np.load(npy / "gyro.npy")[None],
+                        accel=np.load(npy / "accel.npy")[None], metadata=dict(META))
+    else:
+        log = _array_log(npy)
+    rss = _status_mb("VmRSS")
+    row: dict = {"samples": log.n_samples, "vm_hwm_log_mb": round(_status_mb("VmHWM"), 1)}
+    # the high-water mark reset (Linux: "5" into clear_refs), so that VmHWM is the
+    # estimate's own peak, not building the log's (SensorLog's unit check of an array takes
+    # whole-log medians)
+    Path("/proc/self/clear_refs").write_text("5")
+    t0 = time.perf_counter()
+    if mode == "array-disk":
+        row["verdict"] = estimate_to_disk(log, out)["health"]["verdict"]
+    else:
+        kw = {"covariance": "full", "innovations": True} if mode == "full" else {}
+        est = estimate(log, **kw)
+        row["verdict"] = est.metadata["health"]["verdict"]
+        arrays = [est.quaternion, est.euler, est.bias, est.std, est.nis, est.flags,
+                  est.covariance, est.innovations]
+        row["result_mib"] = round(sum(x.nbytes for x in arrays if x is not None) / 2**20)
+        row["mapped"] = isinstance(est.quaternion, np.memmap)
+    row.update({"wall_s": round(time.perf_counter() - t0, 1), "rss_inputs_mib": round(rss),
+                "vm_hwm_mb": round(_status_mb("VmHWM"), 1)})
+    return row
+
+
 def measure(cmd: list[str], env: dict[str, str], log: Path
             ) -> tuple[float, float, str, str]:
     """Run ``cmd`` in a process of its own; its peak RSS (MiB: ``ru_maxrss`` of that child,
@@ -271,7 +342,13 @@ API_MODES = {"api": ("disk", "API filter.estimate_to_disk"),
              "api-top": ("top", "API dualarc.estimate(gyr, acc, rate_hz=100), its default"),
              "api-top-flu": ("top-flu", "API dualarc.estimate(gyr, acc, rate_hz=100, "
                                         "frame='FLU', output_frame='ENU', "
-                                        "quaternion_order='xyzw')")}
+                                        "quaternion_order='xyzw')"),
+             "api-array": ("array-disk", "API filter.estimate_to_disk(log, folder), a log "
+                                         "with an array of 9 accelerometers"),
+             "api-array-estimate": ("array-memory", "API filter.estimate(log), a log with "
+                                                    "an array of 9 accelerometers"),
+             "api-full": ("full", "API filter.estimate(log, covariance='full', "
+                                  "innovations=True)")}
 #: The CLI cases' process: ``dualarc`` with its arguments, then its own peak (``VmHWM``,
 #: MiB) as a JSON line on stderr when it exits.
 CLI_CHILD = ("import atexit, json, sys\n"
@@ -300,6 +377,9 @@ def case(path: str, a: argparse.Namespace, root: Path, npy: Path
     if path == "cli-csv":
         f, n = root / "log.csv", a.csv_rows
         write_csv(npy, f, n)
+    elif path == "cli-hdf5-big-chunks":
+        f, n = root / "log.hdf5", a.samples
+        write_hdf5(npy, f, BIG_CHUNK_ROWS)
     else:
         ext, write = WRITERS[path]
         f, n = root / f"log.{ext}", a.samples
@@ -317,7 +397,9 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=10_000_000)
     ap.add_argument("--csv-rows", type=int, default=None,
                     help="rows of the CSV case (default: --samples)")
-    ap.add_argument("--paths", nargs="+", choices=PATHS, default=list(PATHS))
+    ap.add_argument("--paths", nargs="+", choices=(*PATHS, *EXTRA_PATHS), default=list(PATHS),
+                    help="the paths to run (default: %(default)s; also "
+                         f"{', '.join(EXTRA_PATHS)})")
     ap.add_argument("--plot", action="store_true",
                     help="the CLI cases with their plot (default: --no-plot)")
     ap.add_argument("--src", type=Path, default=HERE.parent / "src",

@@ -963,6 +963,10 @@ def _memory(*argv: str) -> Callable[[], dict[str, float]]:
         out.update({f"{r['path']}/wall_s": float(r["wall_s"]) for r in rows})
         out.update({f"{r['path']}/vm_hwm": float(r["vm_hwm_mb"]) for r in rows
                     if "vm_hwm_mb" in r})
+        out.update({f"{r['path']}/vm_hwm_log": float(r["vm_hwm_log_mb"]) for r in rows
+                    if "vm_hwm_log_mb" in r})
+        out.update({f"{r['path']}/inputs": float(r["rss_inputs_mib"]) for r in rows
+                    if "rss_inputs_mib" in r})
         return out
     return measure
 
