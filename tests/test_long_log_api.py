@@ -205,13 +205,14 @@ def test_full_covariance_and_innovations_of_a_long_log_are_mapped(
         capped = estimate_mapped(long_log, folder, *chosen, chunk=333, covariance="full")
     _assert_mapped_equal(capped, replace(ref, innovations=None), ("covariance",))
     meta = one_filter.estimate_to_disk(long_log, tmp_path / "disk", *chosen,
-                                       innovations=True, chunk=333)
+                                       keep=("innovations",), chunk=333)
     assert meta["chunk"] == 333 and "innovations.npy" in meta["files"]
     assert "covariance.npy" not in meta["files"]
     np.testing.assert_array_equal(np.load(tmp_path / "disk" / "innovations.npy"),
                                   ref.innovations)
-    with pytest.raises(ValueError, match="argument 'covariance' must be one of"):
-        one_filter.estimate_to_disk(long_log, tmp_path / "bad", covariance="whole")
+    with pytest.raises(ValueError, match=r"argument 'keep' must name files of \('covariance', "
+                                         r"'innovations'\); got \('whole',\)"):
+        one_filter.estimate_to_disk(long_log, tmp_path / "bad", keep=("whole",))
 
 
 def _flu(n: int = 3000):

@@ -1190,7 +1190,7 @@ def estimate_mapped(log: Any, folder: MappedFolder, *models: MeasurementModel,
     :func:`estimate`'s (``tests/test_long_log_api.py`` compares them to 1e-12)."""
     try:
         run = _estimate_files(log, folder.path, tuple(models), config, initial, initial_bias,
-                              chunk, "full", _Kept(covariance, innovations))
+                              chunk, _Kept(covariance, innovations, "full"))
     except FileExistsError as exc:  # the user's out_dir
         raise FileExistsError(str(exc).replace("argument 'folder'", "argument 'out_dir'")
                               ) from None
@@ -1430,24 +1430,40 @@ FULL_COVARIANCE_VALUES = 1 << 21
 
 @dataclass(frozen=True)
 class _Kept:
-    """What :func:`estimate_to_disk` keeps beside the sigmas: ``covariance`` ``"diag"`` or
-    ``"full"`` (the whole covariance), ``innovations`` (every observation's innovation)."""
+    """What :func:`estimate_to_disk` writes: its ``dtypes`` (:data:`DISK_DTYPES`) and, beside
+    the sigmas, ``covariance`` ``"diag"`` or ``"full"`` (the whole covariance),
+    ``innovations`` (every observation's innovation)."""
 
     covariance: str = "diag"
     innovations: bool = False
+    dtypes: str = "compact"
 
     @property
     def full(self) -> bool:
         return self.covariance == "full"
 
     def checked(self) -> _Kept:
-        """This, its ``covariance`` checked and ``innovations`` a bool."""
+        """This, its ``covariance`` and ``dtypes`` checked and ``innovations`` a bool."""
         return _Kept(choice("covariance", self.covariance, ("full", "diag")),
-                     bool(self.innovations))
+                     bool(self.innovations), choice("dtypes", self.dtypes, DISK_DTYPES))
 
 
-def _disk_files(dtypes: str, n: int, kept: _Kept = _Kept()) -> dict[str, tuple[Any, Any]]:
-    """The files of :func:`estimate_to_disk` for ``dtypes``, ``n`` states and ``kept``."""
+#: What :func:`estimate_to_disk`'s ``keep`` may name.
+KEEP_FILES = ("covariance", "innovations")
+
+
+def _kept_of(keep: Any, dtypes: str) -> _Kept:
+    """``keep`` (a sequence of :data:`KEEP_FILES`) and ``dtypes`` as a :class:`_Kept`."""
+    names = (keep,) if isinstance(keep, str) else tuple(keep)
+    bad = [k for k in names if k not in KEEP_FILES]
+    if bad:
+        raise ValueError(f"argument 'keep' must name files of {KEEP_FILES}; got {keep!r}")
+    return _Kept("full" if "covariance" in names else "diag", "innovations" in names, dtypes)
+
+
+def _disk_files(n: int, kept: _Kept = _Kept()) -> dict[str, tuple[Any, Any]]:
+    """The files of :func:`estimate_to_disk` for ``n`` states and ``kept``."""
+    dtypes = kept.dtypes
     files = dict(_DISK_FILES if dtypes == "compact" else _FULL_FILES)
     if dtypes == "full" and n >= 9:
         files["velocity"] = (np.float64, 3)
@@ -1631,8 +1647,8 @@ def _disk_proxy(t: np.ndarray, head: KernelInputs, n: int, flags: np.ndarray,
 
 def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
                      config: FilterConfig | None = None, initial=None, initial_bias=None,
-                     chunk: int = CHUNK, dtypes: str = "compact", covariance: str = "diag",
-                     innovations: bool = False) -> dict[str, Any]:
+                     chunk: int = CHUNK, dtypes: str = "compact",
+                     keep: tuple[str, ...] = ()) -> dict[str, Any]:
     """:func:`estimate` for a log too long to keep in memory whole: the models prepare their
     per-sample inputs and the filter runs ``chunk`` samples at a time, run by run, every causal
     state carried across (the models' low-passes and detectors, the filter's state: the same
@@ -1643,10 +1659,11 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     2**31).  ``dtypes="full"`` writes the dtypes of :func:`estimate`'s result instead
     (``std`` and ``nis`` float64, ``flags`` int64) and, for the INS, ``velocity`` (B, N, 3;
     9 or more states) and ``accel_bias`` (B, N, 3; 12 states): what :func:`estimate` maps
-    for a long log.  ``covariance="full"`` also writes the whole covariance, ``covariance``
-    (B, N, n, n, float64; a chunk then holds at most :data:`FULL_COVARIANCE_VALUES` of its
-    values), and ``innovations=True`` every observation's innovation, ``innovations`` (B, N,
-    :data:`.filter_kernel.N_INNOV`, float64), as :func:`estimate` keeps them on request.
+    for a long log.  ``keep`` (of :data:`KEEP_FILES`): ``"covariance"`` also writes the whole
+    covariance, ``covariance`` (B, N, n, n, float64; a chunk then holds at most
+    :data:`FULL_COVARIANCE_VALUES` of its values), and ``"innovations"`` every observation's
+    innovation, ``innovations`` (B, N, :data:`.filter_kernel.N_INNOV`, float64), as
+    :func:`estimate` keeps them with ``covariance="full"`` and ``innovations=True``.
 
     Memory beyond the log itself: one chunk of inputs and outputs (about 450 bytes per
     sample of ``chunk``: 30 MB at the default), the flags (4 bytes per sample) and, before the
@@ -1668,7 +1685,7 @@ def estimate_to_disk(log: Any, folder, *models: MeasurementModel,
     Returns the metadata :func:`estimate` puts on its result (label, models, health, ...); the
     arrays open with ``numpy.load(path, mmap_mode='r')``."""
     return _estimate_files(log, folder, models, config, initial, initial_bias, chunk,
-                           dtypes, _Kept(covariance, innovations)).meta
+                           _kept_of(keep, dtypes)).meta
 
 
 @dataclass(frozen=True)
@@ -1685,13 +1702,12 @@ class _DiskRun:
 
 def _estimate_files(log: Any, folder: Any, models: tuple[MeasurementModel, ...],
                     config: FilterConfig | None, initial: Any, initial_bias: Any, chunk: Any,
-                    dtypes: str, kept: _Kept = _Kept()) -> _DiskRun:
+                    kept: _Kept = _Kept()) -> _DiskRun:
     """:func:`estimate_to_disk`; returns its metadata with the status, time, configuration
     and provenance of the run."""
     from pathlib import Path
 
     folder = Path(folder)
-    dtypes = choice("dtypes", dtypes, DISK_DTYPES)
     kept = kept.checked()
     chunk = _checked_chunk(folder, chunk)
     _check_length(log)
@@ -1703,7 +1719,7 @@ def _estimate_files(log: Any, folder: Any, models: tuple[MeasurementModel, ...],
     head, x0, P0, heading_from = _disk_start(log, sl, config, tuple(models), initial,
                                              initial_bias, chunk)
     n = head.n_states
-    files = _disk_files(dtypes, n, kept)
+    files = _disk_files(n, kept)
     if kept.full:
         chunk = max(1, min(chunk, FULL_COVARIANCE_VALUES // (n * n)))
     handles = _open_estimate_files(folder, b, n_s, n, files)
