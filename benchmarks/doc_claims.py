@@ -1014,6 +1014,21 @@ def _memory_claims() -> list[Claim]:
         ("api-top", r"The\s+peak is ([\d,]*\d) MiB \(\d+ MB\): under 1 GB"),
         ("api-top-flu", r"\(`output_quaternion\.npy`\): ([\d,]*\d) MiB, in"),
         ("api-estimate", r"of the loaded arrays\s+peaks at ([\d,]*\d) MiB, as"))]
+    # the optional paths (bench_memory.py EXTRA_PATHS): the estimate's own peak (VmHWM, reset
+    # once the log is built) for the array log; the process's for the others
+    for label, path in (("API `filter.estimate(log, covariance=\"full\", innovations=True)`",
+                         "api-full/vm_hwm"),
+                        ("API `filter.estimate_to_disk(log, folder)`, a log with an "
+                         "accelerometer array", "api-array/vm_hwm"),
+                        ("API `filter.estimate(log)`, a log with an accelerometer array",
+                         "api-array-estimate/vm_hwm")):
+        name = path.split("/")[0]
+        out.append(Claim(f"memory_10M_extra_{name}", f, r"^\| " + re.escape(label) + r" \|",
+                         "memory_10M_extra", path, nth=1, **kw))
+    out += [Claim(f"memory_10M_extra_{p.replace('/', '_')}", f, rx, "memory_10M_extra", p,
+                  **kw) for p, rx in (
+        ("api-array/inputs", r"array log holds ([\d,]*\d) MiB resident"),
+        ("api-array/vm_hwm_log", r"building it peaks at ([\d,]*\d) MiB"))]
     one_shot = (r"^\| `dualarc estimate` one-shot \(causal\), with the plot: npz / csv / hdf5 / "
                 r"ulg \|")
     out += [Claim(f"memory_2M_{p}", f, one_shot, "memory_2M", p, nth=1 + i, **kw)
@@ -1933,6 +1948,7 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "suite_cold": _suite_cold, "broad_trials": _broad_trials,
     "readers_speed": _readers_speed, "isa": _isa, "fault_table": _fault_table,
     "memory_10M": _memory(), "memory_10M_blocks": _memory("--paths", "cli-hdf5", "cli-ulog"),
+    "memory_10M_extra": _memory("--paths", "api-array", "api-array-estimate", "api-full"),
     "memory_2M": _memory("--samples", "2000000", "--plot", "--paths",
                                                    "cli-npz", "cli-csv", "cli-hdf5", "cli-ulog"),
     "aircraft": _aircraft, "gnss_aiding": _gnss_aiding, "px4_default": _px4_default,

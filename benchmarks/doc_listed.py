@@ -625,11 +625,18 @@ def _long_logs(L) -> list[Listed]:
         L(r"^without int64 copies; PX4's ULog headers are walked 4 MiB at a time", CONFIG,
           "the readers' block size"),
         L(r"^Not under 1 GB at 10 M samples, and why", CONFIG, "the target"),
-        L(r"^result alone is then more than the 216 bytes a sample of the mapped one", DEFINITION,
-          "the mapped result's bytes per sample (quaternion, Euler angles, bias, six sigmas, "
-          "ten NIS in float64, int64 flags), times 10 million"),
-        L(r"^samples\), so it cannot fit in 1 GB\. With a log read block by block", CONFIG,
-          "the target (1 GB)"),
+        L(r"^keeping 8 bytes per sample whose sensors are not all valid", DEFINITION,
+          "a float64 trace per such sample (specific_force.SlicedSpecificForce.noise_std)"),
+        L(r"its unit check takes medians of the whole array, about 3 times the", NOT_REGENERATED,
+          "measured by hand with tracemalloc when the array's specific force was sliced "
+          "(issue 21): SensorLog's construction peaked at 230 MiB for a 69 MiB array of 1 M "
+          "samples"),
+        L(r"^log holds 131 MiB beyond the log \(1,508 against 1,377 MiB\)", DEFINITION,
+          arithmetic + " (the array rows' peak less the log's resident memory; both "
+          "claimed in the table and the paragraph; 1 GB the target)"),
+        L(r"^GB at 10 M samples\.$", CONFIG, "the target"),
+        L(r"^array alone 687 MiB\), and building it peaks at", DEFINITION,
+          "the array's bytes: 10 million samples x 9 float64 readings", numbers=r"687"),
         *_api_long_log(L, arithmetic),
         L(r"\*\*The smoothed default\*\* \(`dualarc estimate` and `dualarc\.estimate`\): "
           r"about 2 KiB", NOT_REGENERATED, smoothed_400k),
