@@ -24,7 +24,7 @@ from ..filter_core import (
 )
 from .base import KernelInputs, MeasurementModel
 from .gravity import air_fill, air_velocity_body
-from .signals import ffill, lowpass, lowpass_state
+from .signals import ffill, lowpass, lowpass_state, running_mean, running_mean_state
 from .vector import F_VEC_GATED, F_VEC_USED, I_VEC, NIS_VEC
 
 # ---- what the air-data INS owns of the filter (it reports through the direct vector's
@@ -72,7 +72,7 @@ class AirDataVelocity(MeasurementModel):
             c["air_fill"] = air_fill(log, inputs)
             c["air_last"] = np.full((inputs.b, 3), np.nan)
             c["air_lp"] = lowpass_state(inputs.b, 3)
-            c["air_var"] = lowpass_state(inputs.b, 1)
+            c["air_var"] = running_mean_state(inputs.b, 1)
         speed = c["speed"]
         raw = air_velocity_body(log, inputs)
         vb = ffill(raw, c["air_last"], c["air_fill"])
@@ -80,8 +80,8 @@ class AirDataVelocity(MeasurementModel):
         inputs.cfg[K.C_WIND] = 1.0
         inputs.cfg[K.C_WIND_TAU] = max(self.scale_length / max(speed, 1.0), 10 * dt)
         hp = vb - lowpass(vb, self.turbulence_tau, dt, state=c["air_lp"])
-        var = lowpass(np.sum(hp**2, axis=-1, keepdims=True) / 3.0, self.turbulence_tau,
-                      dt, state=c["air_var"])[..., 0]
+        var = running_mean(np.sum(hp**2, axis=-1, keepdims=True) / 3.0, self.turbulence_tau,
+                           dt, state=c["air_var"])[..., 0]
         # the high-pass keeps the part of the gust spectrum above 1 / turbulence_tau; the
         # total variance of a process with correlation time L / V is larger by about that ratio
         ratio = max(inputs.cfg[K.C_WIND_TAU] / self.turbulence_tau, 1.0)

@@ -20,6 +20,7 @@ from ..filter_core import (
     C_LP_B1,
     C_LP_B2,
     C_P0_BIAS,
+    C_SV2,
     C_TILT_ONLY,
     C_WIND,
     COLUMNS,
@@ -50,7 +51,16 @@ from ..filter_core import (
     update3,
 )
 from .base import BLOCK, KernelInputs, MeasurementModel, persistence_threshold
-from .signals import butterworth2, ffill, lowpass, lowpass_state, norm3
+from .signals import (
+    butterworth2,
+    ffill,
+    highpass_power,
+    lowpass,
+    lowpass_state,
+    norm3,
+    running_mean,
+    running_mean_state,
+)
 
 #: A gross re-levelling (more than 60 deg between the observed and the predicted gravity)
 #: takes an observation within this fraction of ``g`` of gravity's magnitude only.
@@ -218,13 +228,12 @@ class Gravity(MeasurementModel):
         cfg[C_GRAV_LAG] = 1.0 if self.bias_lag else 0.0
         weight = np.ones((inputs.b, inputs.n_samples))
         if self.motion_leakage > 0.0:
-            lp = inputs.carry.setdefault("motion", lowpass_state(inputs.b))
+            lp = inputs.carry.setdefault("motion", running_mean_state(inputs.b))
             # motion-aware weighting: the part of the vehicle's acceleration that survives the
             # low-pass grows with the acceleration itself; its rms is at least the rms of
             # | |f| - g | (rotation-invariant, so a pure rotation does not count as motion)
             dev = (norm3(inputs.f) - inputs.gravity)[..., None]
-            m2 = np.maximum(lowpass(np.nan_to_num(dev) ** 2, self.tau, inputs.dt,
-                                    state=lp)[..., 0], 0.0)
+            m2 = running_mean(np.nan_to_num(dev) ** 2, self.tau, inputs.dt, state=lp)[..., 0]
             weight = self.residual_std**2 / (self.residual_std**2 + self.motion_leakage**2 * m2)
         prev = inputs.get(COL_WEIGHT)
         inputs.put(COL_WEIGHT, weight if prev is None else prev * weight)
@@ -310,8 +319,12 @@ class AirData(Gravity):
     is learnt from it.  Gusts make the air-relative velocity
     differ from the inertial one; the part left after the low-pass grows with the turbulence,
     so the observation variance grows with the measured turbulence: the rms ``sigma_t`` of the
-    high-passed air-data velocity (over ``turbulence_tau``) adds ``(|w| sigma_t)^2 +
-    (sigma_t / tau)^2`` to ``residual_std^2``.
+    high-passed air-data velocity (over ``turbulence_tau``, a running mean:
+    :meth:`turbulence_weight`) adds ``(|w| sigma_t)^2 + (sigma_t / tau)^2`` to
+    ``residual_std^2``.  The gyro's white noise turns the quasi-inertial frame and so the
+    velocity in it: its share, ``sigma_v^2 / dt (|V|^2 I - V V^T)`` per sample, is added too
+    (:func:`gyro_through_airspeed`; from the sensor, at 154 m/s with the thesis gyro four
+    times ``residual_std``'s).
     """
 
     turbulence_tau: float = 2.0
@@ -319,6 +332,10 @@ class AirData(Gravity):
 
     label = "gravity from the accelerometer minus the air-data acceleration"
     claims = ("gravity observation", "air-relative velocity")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        positive("turbulence_tau", self.turbulence_tau, unit="s")
 
     def initial_state(self, x0: np.ndarray) -> None:
         super().initial_state(x0)
@@ -335,29 +352,40 @@ class AirData(Gravity):
                              "lacks " + ", ".join(k for k in ("airspeed", "alpha", "beta")
                                                   if getattr(log, k, None) is None))
         super().prepare(log, inputs)
-        dt = inputs.dt
         c = inputs.carry
         if "air_fill" not in c:
             c["air_fill"] = air_fill(log, inputs)
             c["air_last"] = np.full((inputs.b, 3), np.nan)
-            for name, width in (("air_lp", 3), ("air_var", 1), ("air_w", 3)):
-                c[name] = lowpass_state(inputs.b, width)
+            c["air_w"] = lowpass_state(inputs.b, 3)
         vb = ffill(air_velocity_body(log, inputs), c["air_last"], c["air_fill"])
         inputs.put(COL_AIR_V, vb)
         inputs.cfg[C_AIR] = 1.0
-        # turbulence level: rms of the high-passed air-relative velocity
-        hp = vb - lowpass(vb, self.turbulence_tau, dt, state=c["air_lp"])
-        var = lowpass(np.sum(hp**2, axis=-1, keepdims=True), self.turbulence_tau, dt,
-                      state=c["air_var"])[..., 0]
-        sig_t2 = np.maximum(var, 0.0)
+        inputs.put(COL_WEIGHT, self.turbulence_weight(vb, inputs))
+        inputs.labels[-1] = self.label
+
+    def turbulence_weight(self, vb: np.ndarray, inputs: KernelInputs) -> np.ndarray:
+        """The gravity weight (B, N) for the turbulence the air data show: ``sigma_t^2``, the
+        mean square of the high-passed air-relative velocity ``vb`` (B, N, 3)
+        (:func:`.signals.highpass_power`), adds ``sigma_t^2 (|w|^2 + 1 / tau^2)`` to
+        ``residual_std^2``.  Its mean is a running mean, never below zero: the second-order
+        low-pass it was before swung below zero for seconds after a roll-in (whose change of
+        angle of attack is a large high-passed velocity), the variance clipped there to 0 made
+        the observation some hundred times too confident and the bias NEES of a 60-deg turn in
+        light turbulence 26-54 (``tests/test_consistency.py``).  The air data's own white
+        noise is counted in ``sigma_t`` (conservative: the derivative of its low-pass, which
+        is what reaches the compensation, holds little power at low frequency; without it
+        calm level flight was over-confident, the bias NEES inside its band on 7 of 10
+        seeds)."""
+        dt = inputs.dt
+        c = inputs.carry
+        sig_t2, _ = highpass_power(vb, self.turbulence_tau, dt, c.setdefault("gusts", {}))
         wlp = lowpass(np.asarray(inputs.gyro, dtype=float), self.turbulence_tau, dt,
                       state=c["air_w"])
         w2 = np.sum(wlp**2, axis=-1)
         extra = sig_t2 * (w2 + 1.0 / self.tau**2)
         weight = self.residual_std**2 / (self.residual_std**2 + extra)
         prev = inputs.get(COL_WEIGHT)
-        inputs.put(COL_WEIGHT, weight if prev is None else prev * weight)
-        inputs.labels[-1] = self.label
+        return weight if prev is None else prev * weight
 
 
 # ---------------------------------------------------------------------------------------
@@ -581,6 +609,23 @@ def unprimed_air_variance(x, air_v):
     return miss * miss * (c0 * c0 + c1 * c1 + c2 * c2)
 
 
+@K.njit
+def gyro_through_airspeed(cfg, air_v, scale, dt_k, Rm):
+    """Add to ``Rm`` (body axes) the gyro's white noise as the air-data compensation sees it:
+    the quasi-inertial frame is integrated with the measured rate, so each sample's noise
+    ``n`` turns ``V_I = R(q_I) V_b`` by ``n dt x V`` and the derivative of its low-pass holds
+    the low-passed ``n x V``, white with the covariance ``sigma_v^2 / dt (|V|^2 I - V V^T)``
+    per sample (``sigma_v^2`` the angle random walk, ``cfg[C_SV2]``; unit gain at zero
+    frequency), times ``scale`` for an update every few samples."""
+    if not dt_k > 0.0:
+        return
+    rv = cfg[C_SV2] / dt_k * scale
+    vv = air_v[0] * air_v[0] + air_v[1] * air_v[1] + air_v[2] * air_v[2]
+    for i in range(3):
+        for j in range(3):
+            Rm[i, j] += rv * ((vv if i == j else 0.0) - air_v[i] * air_v[j])
+
+
 @K.njit_inline
 def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h, nu, Rm, M, ws,
                    innov, nis, dt_upd, at_rest):
@@ -692,6 +737,8 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
             for i in range(3):
                 for j in range(3):
                     Rm[i, j] = r if i == j else 0.0
+            if air:
+                gyro_through_airspeed(cfg, air_v, scale, dt_k, Rm)
             if gross:
                 relevel(x, h, nu, g)
                 realign(x, P, n, cfg)

@@ -35,6 +35,8 @@ from .signals import (
     lp_save,
     lp_start,
     norm3,
+    running_mean,
+    running_mean_state,
 )
 
 # ---- what the turn pseudo-measurement owns of the filter ----
@@ -86,8 +88,9 @@ class CoordinatedTurn(MeasurementModel):
         if "turn" not in c:
             c["turn"] = np.full((inputs.b, TURN_STATE), np.nan)
             c["ring"] = np.zeros((inputs.b, lag, 3))
-            for name, width in (("wm", 3), ("fm", 3), ("fd", 3), ("dist", 1)):
+            for name, width in (("wm", 3), ("fm", 3), ("fd", 3)):
                 c[name] = lowpass_state(inputs.b, width)
+            c["dist"] = running_mean_state(inputs.b, 1)
             c["held"] = np.zeros(inputs.b, dtype=np.int64)
         turn = np.zeros(inputs.gyro.shape[:2])
         _turn_loop(kernel_input(inputs.gyro), kernel_input(inputs.f), *butterworth2(self.tau, dt),
@@ -112,9 +115,8 @@ class CoordinatedTurn(MeasurementModel):
             fd = lowpass(f_raw, self.manoeuvre_tau, dt, state=c["fd"])
             # turbulence: the specific force fluctuating about its low-pass by more than
             # `max_disturbance` g rms (gusts tilt the low-passed specific force too)
-            dist = np.sqrt(np.maximum(lowpass(np.sum((f_raw - fd) ** 2, axis=-1,
-                                                     keepdims=True), self.manoeuvre_tau,
-                                              dt, state=c["dist"])[..., 0], 0.0))
+            dist = np.sqrt(running_mean(np.sum((f_raw - fd) ** 2, axis=-1, keepdims=True),
+                                        self.manoeuvre_tau, dt, state=c["dist"])[..., 0])
             with np.errstate(invalid="ignore"):
                 man = ((norm3(wm) > self.min_rate)
                        | (np.abs(norm3(fm) - g) > self.min_load * g)

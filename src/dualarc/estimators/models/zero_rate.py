@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -24,7 +23,16 @@ from ..filter_core import (
     update3,
 )
 from .base import KernelInputs, MeasurementModel
-from .signals import butterworth2, lp_load, lp_save, lp_start
+from .gravity import air_fill, air_velocity_body
+from .signals import (
+    butterworth2,
+    ffill,
+    highpass_gain,
+    highpass_power,
+    lp_load,
+    lp_save,
+    lp_start,
+)
 
 # ---- what the zero-rate update owns of the filter ----
 F_REST = FLAGS.bit("zero rate", 64, "at rest: zero-rate update")
@@ -91,23 +99,6 @@ def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
                steady_rate, gravity * math.sin(steady_tilt),
                highpass_gain(*lp) * gyro_noise**2, out, state, ex)
     return out
-
-
-@functools.lru_cache(maxsize=32)
-def highpass_gain(b0: float, b1: float, b2: float, a1: float, a2: float) -> float:
-    """The fraction of a white input's variance in ``x - LP(x)`` for the low-pass ``LP``
-    with these coefficients: the sum of squares of the impulse response of ``1 - LP``."""
-    h = np.zeros(4096)
-    z1 = z2 = 0.0
-    for k in range(h.size):
-        u = 1.0 if k == 0 else 0.0
-        y = b0 * u + z1
-        z1 = b1 * u - a1 * y + z2
-        z2 = b2 * u - a2 * y
-        h[k] = y
-    h = -h
-    h[0] += 1.0
-    return float(np.sum(h * h))
 
 
 #: Length of a run's state in :func:`rest_detection`: the gyro and specific-force low-passes
@@ -257,6 +248,7 @@ class ZeroRate(MeasurementModel):
     load_tolerance: float = 0.02
     steady_rate: float = 0.5 * DEG
     steady_tilt: float = 0.5 * DEG
+    air_tau: float = 2.0
 
     label = "zero rate at rest"
     claims = ("rest detection",)
@@ -274,6 +266,9 @@ class ZeroRate(MeasurementModel):
                               excess=excess, gyro_noise=math.sqrt(noise2))
         # the observation's variance per sample at rest (0: not at rest)
         var = noise2 + excess
+        if self.air_tau > 0.0 and all(getattr(log, k, None) is not None
+                                      for k in ("airspeed", "alpha", "beta")):
+            rest &= self.air_steady(log, inputs)
         inputs.put(COL_REST, np.where(rest, var, 0.0))
         inputs.labels.append(self.label)
 
@@ -281,6 +276,22 @@ class ZeroRate(MeasurementModel):
 # ---------------------------------------------------------------------------------------
 # compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
 # ---------------------------------------------------------------------------------------
+    def air_steady(self, log: Any, inputs: KernelInputs) -> np.ndarray:
+        """(B, N) True where the log's air-relative velocity is steady: its scatter about its
+        low-pass (``air_tau``) no more than its own white noise explains
+        (:func:`.signals.highpass_power`).  A sensor at rest sees still air (or none,
+        on the ground); an aircraft in turbulence, whose gyro and accelerometer can read
+        steady for a second or two, sees gusts, and the rates they drive are no bias."""
+        c = inputs.carry
+        if "air_fill" not in c:
+            c["air_fill"] = air_fill(log, inputs)
+            c["air_last"] = np.full((inputs.b, 3), np.nan)
+        vb = ffill(air_velocity_body(log, inputs), c["air_last"], c["air_fill"])
+        total, floor = highpass_power(vb, self.air_tau, inputs.dt,
+                                      c.setdefault("air_gusts", {}))
+        return total <= floor
+
+
 @K.njit_inline
 def update_zero_rate(x, P, n, cfg, rest, due, H, nu, Rm, ws, innov, nis):
     """The zero-rate update at rest: the mean gyro since the last update reads the bias.
