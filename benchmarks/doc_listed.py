@@ -1291,7 +1291,7 @@ def _array_rates() -> list[Listed]:
 def _air_turn_and_blocks() -> list[Listed]:
     E = partial(Listed, "docs/estimators.md")
     R = partial(Listed, "docs/reliability.md")
-    air_turn = r"^The calm turn with air data \(measured, not asserted\)"
+    air_turn = r"^The calm turn with air data was over-confident in the smoothed bias"
     steps = ("the per-step VmRSS of the block-read CLI cases, measured once by the helper "
              "that wrote them (issue 21); no command prints it")
     return [
@@ -1311,15 +1311,29 @@ def _air_turn_and_blocks() -> list[Listed]:
         E(r"^1\.22-1\.52 times its bound in time RMS", DEFINITION,
           "the range of the table's last column (claimed there)"),
         E(air_turn, DEFINITION, "counts and differences read off the smoothed NEES table above "
-          "(claimed there) and commit 2adf17a's", numbers=r"10|0\.06"),
+          "(claimed there), its band's top and commit 2adf17a's",
+          numbers=r"10|0\.06|3\.91|3\.80"),
+        E(r"^\| turn60-calm \| air-data \| 0\.43 \[0\.32-0\.74\] 0/10 \(10 below\)", DEFINITION,
+          "the count of the ten seeds below the band", numbers=r"10"),
         E(r"^forward filter in 7 of the 16 cases \(roll or pitch\), by up to 0\.72 deg",
           DEFINITION, "arithmetic on the GNSS-aiding table (claimed there)"),
         E(r"^in the 10 s manoeuvres each filter is told its default 2 deg attitude prior",
           CONFIG, "the cases' 10 s and FilterConfig's default 2 deg attitude prior"),
         E(r"^calm turn, smoothed pitch 0\.49 deg\)\.", DEFINITION,
           "a cell of the GNSS-aiding table (claimed there)"),
-        E(r"^\| \| air data \| 0\.47 \[0\.27-0\.62\] 0/10, conservative \(10 below\)",
-          DEFINITION, "the count of the ten seeds below the band", numbers=r"10"),
+        E(r"^\| \| air data \| 0\.(?:71|59) \[0\.4[14]-(?:0\.93|1\.04)\] 1/10, conservative "
+          r"\(9 below\)", DEFINITION, "the count of the ten seeds below the band",
+          numbers=r"9"),
+        E(r"in light turbulence with air data \(seeds 11-15\), had tilt NEES 5\.97",
+          NOT_REGENERATED, "measured with the model before its variances became running "
+          "means (commit 2d704b9's message); no command runs the old model",
+          numbers=r"5\.97|27\.6"),
+        E(r"the same turn on seeds 11-20 is inside the band on 8 of 10", NOT_REGENERATED,
+          "consistency.monte_carlo over seeds 11-20 when the change was made; "
+          "tests/test_consistency.py asserts seeds 11-13 at or below the band"),
+        E(r"A rest stretch there \(0\.3 s in light turbulence", NOT_REGENERATED,
+          "the one run (seed 15) diagnosed when the air-data test of rest was added; "
+          "tests/test_signals.py tests the test itself"),
         R(r"^`VmHWM`, started after its parent had held 527 MiB", NOT_REGENERATED,
           "a one-off experiment on how ru_maxrss carries a parent's high-water mark across "
           "fork and exec (issue 21's helper); no command reruns it"),
