@@ -28,6 +28,20 @@ def butterworth2(tau: float, dt: float) -> tuple[float, float, float, float, flo
     return b0, 2.0 * b0, b0, 2.0 * (c * c - 1.0) / d, (1.0 - math.sqrt(2.0) * c + c * c) / d
 
 
+def _series(x: np.ndarray, state: np.ndarray | None, fresh: Any
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``x`` as floats, as (B, N, C), and the filter's ``state`` (``fresh(B, C)`` when None,
+    else checked against that shape)."""
+    x = np.asarray(x, dtype=float)
+    x3 = x.reshape(x.shape[0], x.shape[1], -1)
+    want = fresh(x3.shape[0], x3.shape[2])
+    if state is None:
+        state = want
+    elif state.shape != want.shape:
+        raise ValueError(f"argument 'state' must have shape {want.shape}; got {state.shape}")
+    return x, x3, state
+
+
 def lowpass(x: np.ndarray, tau: float, dt: float, state: np.ndarray | None = None
             ) -> np.ndarray:
     """Causal second-order Butterworth low-pass of ``x`` (B, N[, C]) along axis 1 (time),
@@ -39,13 +53,7 @@ def lowpass(x: np.ndarray, tau: float, dt: float, state: np.ndarray | None = Non
     gives the numbers of one call on the whole series; all NaN (:func:`lowpass_state`) starts
     the filter as above, on the first finite sample of the slice."""
     b0, b1, b2, a1, a2 = butterworth2(tau, dt)
-    x = np.asarray(x, dtype=float)
-    x3 = x.reshape(x.shape[0], x.shape[1], -1)
-    if state is None:
-        state = lowpass_state(x3.shape[0], x3.shape[2])
-    elif state.shape != (x3.shape[0], x3.shape[2], 3):
-        raise ValueError(f"argument 'state' must have shape ({x3.shape[0]}, {x3.shape[2]}, 3); "
-                         f"got {state.shape}")
+    x, x3, state = _series(x, state, lowpass_state)
     out = np.empty_like(x3)
     lowpass_series(kernel_input(x3), b0, b1, b2, a1, a2, out, state)
     return out.reshape(x.shape)
@@ -116,13 +124,7 @@ def running_mean(x: np.ndarray, tau: float, dt: float, state: np.ndarray | None 
     sample."""
     positive("tau", tau, unit="s")
     positive("dt", dt, unit="s")
-    x = np.asarray(x, dtype=float)
-    x3 = x.reshape(x.shape[0], x.shape[1], -1)
-    if state is None:
-        state = running_mean_state(x3.shape[0], x3.shape[2])
-    elif state.shape != (x3.shape[0], x3.shape[2], 3):
-        raise ValueError(f"argument 'state' must have shape ({x3.shape[0]}, {x3.shape[2]}, 3); "
-                         f"got {state.shape}")
+    x, x3, state = _series(x, state, running_mean_state)
     out = np.empty_like(x3)
     running_mean_series(kernel_input(x3), 1.0 - math.exp(-dt / tau), out, state)
     return out.reshape(x.shape)
