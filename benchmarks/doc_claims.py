@@ -1157,7 +1157,8 @@ def _consistency(smoothed: bool) -> Callable[[], dict[str, float]]:
                  "turn60-calm": ("none", "air-data", "gnss"),
                  "phase3-severe": ("none", "air-data", "gnss"), "handheld": ("none",)}
         if smoothed:
-            cases = {k: tuple(m for m in v if m != "air-data" or k == "phase3-severe")
+            cases = {k: tuple(m for m in v
+                              if m != "air-data" or k in ("phase3-severe", "turn60-calm"))
                      for k, v in cases.items() if k != "handheld"}
         out: dict[str, float] = {}
         for name, aidings in cases.items():
