@@ -177,8 +177,8 @@ def highpass_power(v: np.ndarray, tau: float, dt: float, state: dict[str, Any],
     high-pass keeps the fraction :func:`highpass_gain`; ``floor`` is that plus three standard
     errors of the two means (each from the samples it holds so far, at most ``2 tau / dt``
     and ``2 noise_window tau / dt``), so that ``total > floor`` for a signal of noise alone
-    with a probability of about 0.1 %.  ``state``: a dict (empty to start) that carries the
-    filters between slices."""
+    with a probability of about 0.1 % (plus what rounding leaves in a noise-free signal).
+    ``state``: a dict (empty to start) that carries the filters between slices."""
     b, n, ch = v.shape
     if not state:
         # the low-pass starts steady at the mean of the first ``tau`` (not at the first
@@ -202,6 +202,8 @@ def highpass_power(v: np.ndarray, tau: float, dt: float, state: dict[str, Any],
     rel = np.sqrt(2.0 / (ch * np.minimum(k, 2.0 * tau / dt))
                   + 2.0 / (ch * np.minimum(k, 2.0 * noise_window * tau / dt)))
     floor = highpass_gain(*butterworth2(tau, dt)) * noise[..., 0] * (1.0 + 3.0 * rel)
+    # and what rounding leaves in a noise-free signal (1e-8 of its size, squared)
+    floor += 1e-16 * np.sum((v - hp) ** 2, axis=-1)
     return total[..., 0], floor
 
 
