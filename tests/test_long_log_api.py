@@ -310,13 +310,13 @@ def test_read_log_of_a_long_file_is_read_in_blocks_and_estimated_as_the_cli_does
 
 def test_read_log_says_why_a_long_file_is_read_whole(tmp_path, lowered, monkeypatch):
     pytest.importorskip("pyulog")
-    path = write_ulog(tmp_path / "odd.ulg", bad_size_at=1500)
+    path = write_ulog(tmp_path / "odd.ulg", appended=True)
     with warnings.catch_warnings(record=True) as said:
         warnings.simplefilter("always", SensorLogWarning)
         log = da.read_log(path)
     assert type(log) is SensorLog
-    assert any(issubclass(w.category, SensorLogWarning) and "a sensor_combined message of "
-               "54 bytes" in str(w.message) and "read whole" in str(w.message) for w in said)
+    assert any(issubclass(w.category, SensorLogWarning) and "data appended to the log"
+               in str(w.message) and "read whole" in str(w.message) for w in said)
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always", SensorLogWarning)
         assert type(da.read_log(path, blocks=False)) is SensorLog

@@ -113,19 +113,23 @@ def _msg(kind: str, payload: bytes) -> bytes:
 
 
 def write_ulog(path: Path, seed: int = 2, *, stamps: np.ndarray | None = None,
-               bad_size_at: int | None = None, mag_from: int = 0) -> Path:
+               resize: dict[int, int] | None = None, mag_from: int = 0,
+               insert: dict[int, bytes] | None = None, appended: bool = False) -> Path:
     """A PX4 log of the synthetic motion as PX4 writes one: flag bits, formats (with
     trailing padding, not logged), info and a parameter; then subscriptions, and per sample
     ``sensor_combined`` (float32, the magnetometer zero before ``mag_from``), every second
     sample ``vehicle_attitude``, now and then ``vehicle_status``, a dropout and a logged
-    message.  ``stamps``: the sensor time stamps (us; default 10 ms apart);
-    ``bad_size_at``: one ``sensor_combined`` message there two bytes short."""
+    message.  ``stamps``: the sensor time stamps (us; default 10 ms apart); ``resize``:
+    sample -> bytes cut from (< 0) or zeros added to (> 0) its ``sensor_combined`` message;
+    ``insert``: sample -> bytes written after its messages; ``appended``: the flag bits
+    say data is appended (none is)."""
     rng = np.random.default_rng(seed)
     _, gyro, accel, m, q = _motion(N, rng)
     m[:mag_from] = 0.0
     ts = (np.arange(N) * 10_000 + 1_000_000) if stamps is None else stamps
+    resize, insert = resize or {}, insert or {}
     out = bytearray(b"ULog\x01\x12\x35\x01" + struct.pack("<Q", 1_000_000))
-    out += _msg("B", bytes(40))
+    out += _msg("B", bytes(8) + bytes([int(appended)]) + bytes(31))
     for fmt in (SC_FORMAT, ATT_FORMAT, STATUS_FORMAT):
         out += _msg("F", fmt.encode())
     for key, value in ((b"char[7] sys_name", b"dualarc"), (b"char[4] ver_hw", b"SITL")):
@@ -136,7 +140,9 @@ def write_ulog(path: Path, seed: int = 2, *, stamps: np.ndarray | None = None,
         out += _msg("A", struct.pack("<BH", 0, msg_id) + name)
     for k in range(N):
         rec = struct.pack("<Q3ffi3ff3f", int(ts[k]), *gyro[k], 0.01, 0, *accel[k], 0.01, *m[k])
-        out += _msg("D", struct.pack("<H", 0) + (rec[:-2] if k == bad_size_at else rec))
+        cut = resize.get(k, 0)
+        rec = rec[:cut] if cut < 0 else rec + bytes(cut)
+        out += _msg("D", struct.pack("<H", 0) + rec)
         if k % 2 == 1:
             out += _msg("D", struct.pack("<H", 1) + struct.pack(
                 "<QQ4f4fB", int(ts[k]) + 300, int(ts[k]), *q[k], 0, 0, 0, 0, 0))
@@ -146,6 +152,7 @@ def write_ulog(path: Path, seed: int = 2, *, stamps: np.ndarray | None = None,
             out += _msg("O", struct.pack("<H", 35))
         if k == 10:
             out += _msg("L", struct.pack("<BQ", 54, int(ts[k])) + b"ready")
+        out += insert.get(k, b"")
     path.write_bytes(bytes(out))
     return path
 
@@ -315,6 +322,83 @@ def test_px4_read_in_blocks_holds_read_px4s_log(tmp_path, monkeypatch, variant):
         assert np.isnan(a.magnetometer[0, :300]).all()
 
 
+SYNC = b"\x2f\x73\x13\x20\x25\x0c\xbb\x12"  # the ULog sync sequence
+
+
+def _subscribe(msg_id: int, name: bytes, multi_id: int = 0) -> bytes:
+    return _msg("A", struct.pack("<BH", multi_id, msg_id) + name)
+
+
+#: Files pyulog parses its own way (issue 21: read whole before), as written by write_ulog,
+#: and what pyulog makes of them (the log read whole: sensor samples, reference samples,
+#: corrupted, a line pyulog printed or a warning).
+ODD_ULOGS = {
+    "message 2 bytes short": ({"resize": {1500: -2}}, N - 1, N // 2, True, None),
+    # pyulog's largest size accepted is counted without the trailing padding: skipped too
+    "message with its padding": ({"resize": {1500: 4}}, N - 1, N // 2, True, None),
+    "message longer than its padding": ({"resize": {1500: 9}}, N - 1, N // 2, True, None),
+    "data of no subscription": ({"insert": {1200: _msg("D", struct.pack("<H", 9) + bytes(20))}},
+                                N, N // 2, True, "no subscription found for message id 9"),
+    # the attitude's subscription taken again: its data before is lost
+    "attitude subscribed again": ({"insert": {1000: _subscribe(1, b"vehicle_attitude")}},
+                                  N, (N - 1000) // 2, False, None),
+    # a filtered topic on the sensor's message id: the sensor's subscription stays
+    "sensor id given to a filtered topic": ({"insert": {1000: _subscribe(0, b"vehicle_status")}},
+                                            N, N // 2, False, None),
+    "unknown message type": ({"insert": {1300: _msg("X", b"12345")}}, N, N // 2, True,
+                             "first unknown message type at byte"),
+    # the sync sequence inside an unknown message: read on from there (garbage, then the
+    # header of the next message found byte by byte)
+    "sync in an unknown message": ({"insert": {1300: _msg("X", b"ab" + SYNC + b"cd")}},
+                                   N, N // 2, True, None),
+    # a corrupt header (size 0, type 0), 3,000 random bytes (walk blocks of 1,000), a sync
+    "garbage, then a sync": ({"insert": {1300: b"\0\0\0" + np.random.default_rng(5).integers(
+        1, 256, 3000, dtype=np.uint8).tobytes() + _msg("S", SYNC)}}, N, N // 2, True, None),
+    # zeros and no sync in the file: pyulog steps on byte by byte to the next header
+    "zeros, no sync": ({"insert": {1300: bytes(50)}}, N, N // 2, True, None),
+    # a dropout message of 3 bytes: pyulog's read of the file ends there
+    "a dropout pyulog stops at": ({"insert": {2500: _msg("O", b"\x01\x02\x03")}}, 2501,
+                                  1250, False, "pyulog stops reading the file at byte"),
+}
+
+
+@pytest.mark.parametrize("case", list(ODD_ULOGS))
+def test_px4_odd_files_read_in_blocks_hold_pyulogs_whole_read(tmp_path, monkeypatch, case):
+    """A ULog file pyulog parses its own way (a data message of another size, of no
+    subscription, a message id subscribed again, an unknown message type with or without a
+    sync sequence after it, a message pyulog's read stops at) is read block by block (it was
+    read whole before) as pyulog reads it whole: the same samples, metadata, warnings."""
+    pytest.importorskip("pyulog")
+    kw, sensor, reference, corrupted, said = ODD_ULOGS[case]
+    path = write_ulog(tmp_path / "odd.ulg", **kw)
+    monkeypatch.setattr(rb, "ULOG_WALK_BLOCK", 1000)
+    monkeypatch.setattr(rb, "ULOG_SPAN", 3000)
+    a, b = _read_both(path, readers.read_px4, readers.read_px4_blocks, block=97)
+    assert_same_log(a, b)
+    check = a.metadata["file_check"]
+    assert (check["sensor_samples"], check["reference_samples"]) == (sensor, reference)
+    assert check["corrupted"] is corrupted
+    if said is not None:
+        assert any(said in line for line in (*check.get("reader_messages", ()),
+                                             *a.metadata["warnings"])), said
+
+
+def test_px4_a_skipped_message_and_a_parse_error_are_read_whole(tmp_path):
+    """A sensor message of another size, then a subscription of a topic without a format:
+    pyulog read whole prints no error for the second (the file is corrupted already), its
+    read without topics does; which came first is not known to the walk: read whole."""
+    pytest.importorskip("pyulog")
+    path = write_ulog(tmp_path / "odd.ulg", resize={1500: -2},
+                      insert={2000: _subscribe(5, b"no_such_topic")})
+    log, why = readers.read_px4_blocks(path)
+    assert log is None and why.endswith("and a message it fails on: read whole")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        whole = readers.read_px4(path)
+    assert whole.n_samples == N - 1 and whole.metadata["file_check"]["corrupted"]
+    assert "reader_messages" not in whole.metadata["file_check"]
+
+
 def _shared_data() -> Path:
     env = os.environ.get("DUALARC_SHARED_DATA")
     return Path(env) if env else (Path(__file__).resolve().parents[1] / ".." / "shared"
@@ -356,11 +440,9 @@ def test_block_readers_refuse_what_the_readers_refuse(tmp_path, damage):
 
 def test_irregular_files_are_read_whole_and_say_why(tmp_path, monkeypatch, long_paths):
     pytest.importorskip("pyulog")
-    path = write_ulog(tmp_path / "odd.ulg", bad_size_at=1500)
+    path = write_ulog(tmp_path / "odd.ulg", appended=True)
     log, why = readers.read_px4_blocks(path)
-    assert log is None and "a sensor_combined message of 54 bytes" in why
-    assert "its format has 56" in why
-    assert "read whole" in why
+    assert log is None and why == "odd.ulg: data appended to the log (ULog flag bits): read whole"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         out = _estimate(path, tmp_path / "out")

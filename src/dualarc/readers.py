@@ -844,6 +844,8 @@ def _px4_meta(path: Path, ulog: Any, meta: dict[str, Any], check: dict[str, Any]
 
 #: The ULog topics read.
 PX4_TOPICS = ("sensor_combined", "vehicle_attitude")
+#: What pyulog prints at the first error it catches while parsing the data section.
+_DATA_ERROR = "File corruption detected while reading file data!"
 
 
 def read_px4_blocks(path: str | Path, *, more_than: int = 0,
@@ -859,7 +861,9 @@ def read_px4_blocks(path: str | Path, *, more_than: int = 0,
     time base); the attitude record is held (40 bytes per attitude sample) and interpolated
     onto the sensor times block by block.  ``(None, "")`` for a shorter log or one pyulog
     would refuse (:func:`read_px4` says why), ``(None, why)`` for a file the walk does not
-    read as pyulog does (corrupted, data appended, ...: read it with :func:`read_px4`)."""
+    read as pyulog does (data appended, two subscriptions of one topic instance, ...:
+    read it with :func:`read_px4`; a damaged file the walk reads as pyulog does is read in
+    blocks, :func:`~dualarc.readers_blocks.walk_ulog`)."""
     path = require_file(path)
     ULog = _pyulog()
     try:
@@ -888,8 +892,11 @@ def read_px4_blocks(path: str | Path, *, more_than: int = 0,
             ulog = ULog(str(path), [])
     except Exception:
         return None, ""
-    if ulog.file_corruption:
-        return None, f"{path.name}: pyulog finds the file corrupted: read whole"
+    if scan["skipped"] and _DATA_ERROR in printed.getvalue():
+        # pyulog prints this at the first corruption it meets if it is an error, and a
+        # data message skipped for its size (filtered out here) is one: which came first?
+        return None, (f"{path.name}: a data message of a size pyulog skips (byte "
+                      f"{scan['skipped_at']}) and a message it fails on: read whole")
     meta: dict[str, Any] = {}
     check = _file_check(ulog, scan, printed.getvalue(), meta)
     log = _px4_blocks(path, ulog, (meta, check, more_than),
@@ -1009,7 +1016,7 @@ def _file_check(ulog: Any, scan: Mapping[str, Any], printed: str, meta: dict[str
         "file_bytes": int(scan["file_bytes"]),
         "truncated_bytes": int(scan["truncated_bytes"]),
         "corrupted": bool(getattr(ulog, "file_corruption", False))
-        or scan["unknown_type_at"] is not None,
+        or scan["unknown_type_at"] is not None or bool(scan.get("skipped")),
         "logger_dropouts": {"count": len(drops),
                             "total_ms": int(sum(int(d.duration) for d in drops))},
         "dropped_samples": 0,
@@ -1018,6 +1025,12 @@ def _file_check(ulog: Any, scan: Mapping[str, Any], printed: str, meta: dict[str
         add_warning(meta, (
             f"the file is truncated: its last message is cut short ({scan['truncated_bytes']} "
             "bytes); read up to there"), stacklevel=4)
+    if scan.get("unread_from") is not None:
+        at = int(scan["unread_from"])
+        check["unread_from_byte"] = at
+        add_warning(meta, (
+            f"pyulog stops reading the file at byte {at}, a message it cannot parse: the "
+            f"{int(scan['file_bytes']) - at} bytes from there are not read"), stacklevel=4)
     if check["corrupted"]:
         where = (f" (first unknown message type at byte {scan['unknown_type_at']})"
                  if scan["unknown_type_at"] is not None else "")

@@ -4,12 +4,18 @@ a PX4 ULog file walked message by message to find the data messages of the topic
 rows of an HDF5 dataset read a block at a time.
 
 The ULog walk follows the message framing of the ULog format (PX4 docs, "ULog File Format":
-a 16-byte header, then messages of a 2-byte size, a 1-byte type and their payload) as pyulog
-parses it, and calls a file *irregular* where pyulog would take a path of its own that the
-walk does not repeat: an unknown message type (pyulog then searches for a sync sequence), a
-format or flag message after the definitions, a removed or re-used subscription, two
-subscriptions of one topic instance, a data message of an unknown subscription or of
-another size than its format's.  The reader then reads such a file whole, as before.
+a 16-byte header, then messages of a 2-byte size, a 1-byte type and their payload) as
+pyulog's parse (version 1.3) takes it, with the wanted topics as its filter: the
+definitions end at the first subscription or logged string; a data message of a wanted
+topic of another size than its record is skipped (pyulog then finds the file corrupted),
+one of any other or of no subscription is skipped; a subscription of a wanted topic replaces
+what its message id held, one of another topic leaves it; after a message of a type pyulog
+does not parse where it stands, the walk reads on where pyulog does (one byte on after a
+corrupt header, else after the message, or after a sync sequence pyulog searches for); at a
+message pyulog's parse fails on with an error that ends its read, the walk ends too.  It
+calls a file *irregular* where pyulog would read it otherwise in a way the walk does not
+repeat: two subscriptions of one topic instance, a wanted topic without an 8-byte time
+stamp.  The reader then reads such a file whole, as before.
 """
 
 from __future__ import annotations
@@ -39,7 +45,15 @@ ULOG_SPAN = 1 << 24
 _MAGIC = b"ULog\x01\x12\x35"
 #: Every ULog message type; and those pyulog handles after the definitions.
 _TYPES = frozenset(b"BFIMPQARDLCSO")
+#: The types pyulog parses in the definitions (a subscription or logged string ends them),
+#: and in the data section.
+_DEFINITIONS = frozenset(b"IMFPQB")
 _DATA_SECTION = frozenset(b"IMPQALCDOS")
+#: The least payload of a message of the data section pyulog parses without an error that
+#: ends its read.
+_LEAST = {ord("D"): 2, ord("A"): 3, ord("L"): 9, ord("C"): 11, ord("M"): 1, ord("Q"): 1}
+#: The sync sequence (ULog format: a ``S`` message's payload) pyulog searches for.
+_SYNC = b"\x2f\x73\x13\x20\x25\x0c\xbb\x12"
 
 
 def record_dtype(formats: Mapping[str, Any], topic: str) -> np.dtype:
@@ -83,44 +97,77 @@ class UlogTopic:
 
 @dataclass
 class _Walk:
-    """The walk's state (:func:`walk_ulog`)."""
+    """The walk's state (:func:`walk_ulog`), carried across its blocks: the subscriptions
+    of the wanted topics (message id -> :class:`UlogTopic`), the offsets found since the
+    last flush, whether pyulog would still search for a sync sequence, and what it found
+    (``skipped``: data messages of a wanted topic of another size than its format's, the
+    first one's offset; ``irregular``: why it stopped)."""
 
     wanted: Mapping[str, np.dtype] | None
     capacity: int
-    subs: dict[int, str] = field(default_factory=dict)
     topics: dict[int, UlogTopic] = field(default_factory=dict)
+    found: dict[int, list[int]] = field(default_factory=dict)
     irregular: str | None = None
     data_section: bool = False
+    has_sync: bool = True
+    unknown_at: int | None = None
+    stopped_at: int | None = None
+    skipped: int = 0
+    skipped_at: int | None = None
 
     def subscribe(self, payload: bytes, at: int) -> None:
+        """A subscription message (``payload`` of 3 bytes or more) as pyulog takes it with
+        the wanted topics as its filter: a wanted topic's replaces what the message id held
+        (its data so far lost); any other leaves a wanted topic's subscription in place."""
         multi_id, msg_id = payload[0], struct.unpack_from("<H", payload, 1)[0]
         name = str(payload[3:], "utf-8", "ignore")
-        if msg_id in self.subs:
-            self.irregular = f"message id {msg_id} subscribed twice (byte {at})"
-            return
-        self.subs[msg_id] = name
         if self.wanted is None or name not in self.wanted:
             return
-        if any(t.name == name and t.multi_id == multi_id for t in self.topics.values()):
+        if any(t.name == name and t.multi_id == multi_id and i != msg_id
+               for i, t in self.topics.items()):
             self.irregular = f"topic {name} instance {multi_id} subscribed twice (byte {at})"
             return
         dtype = self.wanted[name]
+        fields = dtype.fields or {}
+        if "timestamp" not in fields or fields["timestamp"][1] + 8 > dtype.itemsize:
+            # pyulog reads a uint64 time stamp from each message and stops where it cannot
+            self.irregular = f"topic {name} has no 8-byte timestamp field (byte {at})"
+            return
+        self.found.pop(msg_id, None)
         self.topics[msg_id] = UlogTopic(name, multi_id, msg_id, dtype.itemsize,
                                         np.empty(self.capacity, dtype=np.int64))
 
+    def skip(self, at: int) -> None:
+        """A wanted topic's data message of another size than its format's at ``at``:
+        pyulog skips it and marks the file corrupted (its largest size accepted, counted
+        after the format's trailing padding is dropped, is the record's size)."""
+        self.skipped += 1
+        if self.skipped_at is None:
+            self.skipped_at = at
+
+    def flush(self) -> None:
+        for msg_id, offs in self.found.items():
+            self.topics[msg_id].add(offs)
+        self.found.clear()
+
 
 def walk_ulog(path: Path, wanted: Mapping[str, np.dtype] | None = None) -> dict[str, Any]:
-    """Walk the messages of the ULog file ``path``: ``file_bytes``, ``truncated_bytes``
-    (bytes of a last message cut short), ``unknown_type_at`` (the offset of the first
-    unknown message type: the walk stops there), ``messages``, or ``bad_header``.  With
-    ``wanted`` (topic name -> record type, :func:`record_dtype`) also ``irregular`` (why
-    pyulog would parse the file otherwise than the walk, module docstring: the walk stops
-    there; None) and ``topics`` (message id -> :class:`UlogTopic` of each subscription of a
-    wanted topic).  :data:`ULOG_WALK_BLOCK` bytes at a time; what it keeps is the offsets (8
-    bytes per data message of the wanted topics)."""
+    """Walk the messages of the ULog file ``path`` as pyulog's parse does (module
+    docstring): ``file_bytes``, ``truncated_bytes`` (bytes of a last message cut short),
+    ``unknown_type_at`` (the offset of the first message of a type the format does not
+    have), ``unread_from`` (where pyulog's parse stops reading, a message it fails on;
+    None), ``messages``, or ``bad_header``.  With ``wanted`` (topic name -> record type,
+    :func:`record_dtype`) also ``topics`` (message id -> :class:`UlogTopic` of each
+    subscription of a wanted topic, as pyulog keeps it), ``skipped`` and ``skipped_at``
+    (the data messages of a wanted topic pyulog skips, of another size than the record's,
+    and the first one's offset: pyulog then finds the file corrupted) and ``irregular``
+    (why pyulog would parse the file otherwise than the walk: the walk stops there; None).
+    :data:`ULOG_WALK_BLOCK` bytes at a time; what it keeps is the offsets (8 bytes per data
+    message of the wanted topics)."""
     size = path.stat().st_size
     out: dict[str, Any] = {"file_bytes": size, "truncated_bytes": 0, "unknown_type_at": None,
-                           "messages": 0, "irregular": None, "topics": {}}
+                           "unread_from": None, "messages": 0, "irregular": None,
+                           "topics": {}, "skipped": 0, "skipped_at": None}
     least = min((d.itemsize for d in (wanted or {}).values()), default=1) + 5
     walk = _Walk(wanted, capacity=size // least + 1)
     with path.open("rb") as fh:
@@ -129,68 +176,143 @@ def walk_ulog(path: Path, wanted: Mapping[str, np.dtype] | None = None) -> dict[
             out["bad_header"] = True
             return out
         _walk_blocks(fh, data, walk, out)
-    out["irregular"] = walk.irregular
-    out["topics"] = walk.topics
+    out.update(irregular=walk.irregular, topics=walk.topics, unknown_type_at=walk.unknown_at,
+               unread_from=walk.stopped_at, skipped=walk.skipped, skipped_at=walk.skipped_at)
     return out
 
 
 def _walk_blocks(fh: Any, data: bytes, walk: _Walk, out: dict[str, Any]) -> None:
     """The message loop of :func:`walk_ulog` (the Python loop over every message: kept
-    lean, its lookups bound to locals)."""
+    lean, its lookups bound to locals; a data message of the data section is taken here,
+    any other by :func:`_message`)."""
     unpack = struct.Struct("<HB").unpack_from
     unpack_id = struct.Struct("<H").unpack_from
-    types, data_types, topics = _TYPES, _DATA_SECTION, walk.topics
-    strict = walk.wanted is not None
-    base, pos, n, eof = 0, 16, 0, False
-    found: dict[int, list[int]] = {}
-    while walk.irregular is None:
+    topics, found, strict = walk.topics, walk.found, walk.wanted is not None
+    base, pos, n, eof, in_data = 0, 16, 0, False, False
+    while walk.irregular is None and walk.stopped_at is None:
         end = len(data)
         if pos + 3 <= end:
             length, kind = unpack(data, pos)
-            if kind not in types:
-                out["unknown_type_at"] = base + pos
-                walk.irregular = f"unknown message type at byte {base + pos}"
-                break
             if pos + 3 + length <= end:
-                if not strict:  # the framing only
-                    pass
-                elif kind == 68:  # 'D'
-                    msg_id = unpack_id(data, pos + 3)[0] if length >= 2 else -1
-                    topic = topics.get(msg_id)
-                    if topic is not None:
-                        if length != topic.itemsize + 2:
-                            walk.irregular = (f"a {topic.name} message of {length - 2} bytes "
-                                              f"at byte {base + pos}, its format has "
-                                              f"{topic.itemsize}")
-                            break
-                        found.setdefault(msg_id, []).append(base + pos + 5)
-                    elif msg_id not in walk.subs:
-                        walk.irregular = (f"a data message of unknown subscription {msg_id} "
-                                          f"at byte {base + pos}")
-                        break
-                elif walk.data_section and kind not in data_types:
-                    walk.irregular = (f"message type {chr(kind)!r} after the definitions "
-                                      f"(byte {base + pos})")
-                    break
-                elif kind in (65, 76, 67):  # 'A', 'L', 'C': the data section begins
-                    walk.data_section = True
-                    if kind == 65:
-                        walk.subscribe(data[pos + 3 : pos + 3 + length], base + pos)
-                pos += 3 + length
                 n += 1
+                if kind == 68 and in_data and length >= 2:  # 'D'
+                    if strict:
+                        msg_id = unpack_id(data, pos + 3)[0]
+                        topic = topics.get(msg_id)
+                        if topic is None:  # another topic's, or no subscription's: skipped
+                            pass
+                        elif length == topic.itemsize + 2:
+                            found.setdefault(msg_id, []).append(base + pos + 5)
+                        else:
+                            walk.skip(base + pos)
+                    pos += 3 + length
+                    continue
+                at = _message(walk, fh, data, pos, base)
+                in_data = walk.data_section
+                if at <= base + end:
+                    pos = at - base
+                else:  # past a sync sequence beyond this block
+                    walk.flush()
+                    fh.seek(at)
+                    data, base, pos, eof = fh.read(ULOG_WALK_BLOCK), at, 0, False
                 continue
         if eof:  # what is left is a cut message (or nothing)
             out["truncated_bytes"] = end - pos
             break
-        for msg_id, offs in found.items():
-            topics[msg_id].add(offs)
-        found.clear()
+        walk.flush()
         more = fh.read(ULOG_WALK_BLOCK)
         eof = not more
         data, base, pos = data[pos:] + more, base + pos, 0
-    for msg_id, offs in found.items():
-        topics[msg_id].add(offs)
+    walk.flush()
     out["messages"] = n
+
+
+def _message(walk: _Walk, fh: Any, data: bytes, pos: int, base: int) -> int:
+    """The message at ``pos`` of ``data`` (at ``base`` in the file; complete, not a data
+    message of the data section) as pyulog's parse takes it: the file offset of the message
+    read next.  The definitions end at a subscription or a logged string; a type pyulog
+    does not parse in the section it is in is an unknown one (:func:`_unknown`); a message
+    pyulog's parse stops its read at (:func:`_stops_pyulog`) ends the walk there."""
+    length, kind = struct.unpack_from("<HB", data, pos)
+    at = base + pos
+    if kind not in _TYPES and walk.unknown_at is None:
+        walk.unknown_at = at
+    payload = data[pos + 3 : pos + 3 + length]
+    if not walk.data_section:
+        if kind in _DEFINITIONS:
+            return at + 3 + length
+        if kind not in (65, 76, 67):  # 'A', 'L', 'C' begin the data section
+            return _unknown(walk, fh, at, kind, payload, sync=False)
+        walk.data_section = True
+    if kind not in _DATA_SECTION:
+        return _unknown(walk, fh, at, kind, payload, sync=True)
+    if _stops_pyulog(kind, payload):
+        walk.stopped_at = at
+    elif kind == 65:
+        walk.subscribe(payload, at)
+    return at + 3 + length
+
+
+def _unknown(walk: _Walk, fh: Any, at: int, kind: int, payload: bytes, sync: bool) -> int:
+    """Where pyulog reads on after a message of a type it does not parse at ``at``: a
+    corrupt header (type 0, size 0 or over 10,000 bytes) one byte on, else after the
+    message; in the data section (``sync``), while a search has not failed, after the first
+    sync sequence from there to the end of the file (corrupt header; a failed search ends
+    the searches) or in the message's payload (:func:`_find_sync`)."""
+    length = len(payload)
+    if kind == 0 or length == 0 or length > 10000:
+        if sync and walk.has_sync:
+            found = _find_sync(fh, at + 1)
+            if found is not None:
+                return found + len(_SYNC)
+            walk.has_sync = False
+        return at + 1
+    if sync and walk.has_sync:
+        i = payload.find(_SYNC)
+        if i >= 0:
+            return at + 3 + i + len(_SYNC)
+    return at + 3 + length
+
+
+def _find_sync(fh: Any, start: int) -> int | None:
+    """The file offset of the first sync sequence at ``start`` or after (None: none),
+    :data:`ULOG_WALK_BLOCK` bytes read at a time; the file's position left as it was."""
+    back = fh.tell()
+    fh.seek(start)
+    at, tail = start, b""
+    try:
+        while True:
+            chunk = fh.read(ULOG_WALK_BLOCK)
+            if not chunk:
+                return None
+            buf = tail + chunk
+            i = buf.find(_SYNC)
+            if i >= 0:
+                return at - len(tail) + i
+            at += len(chunk)
+            tail = buf[-(len(_SYNC) - 1) :]
+    finally:
+        fh.seek(back)
+
+
+def _stops_pyulog(kind: int, payload: bytes) -> bool:
+    """Whether pyulog's parse of a message of the data section fails on ``payload`` with a
+    ``struct.error``, which ends its read of the file (silently): a payload shorter than
+    its fixed part, a dropout not of 2 bytes, an information or parameter value not of its
+    type's size."""
+    if len(payload) < _LEAST.get(kind, 0):
+        return True
+    if kind == 79:  # 'O'
+        return len(payload) != 2
+    if kind not in (73, 77, 80, 81):  # 'I', 'M', 'P', 'Q'
+        return False
+    p = payload[1:] if kind in (77, 81) else payload
+    if not p:
+        return True
+    key = str(p[1 : 1 + p[0]], "utf-8", "ignore").split(" ")
+    if len(key) < 2 or key[0] not in ULOG_FIELD_TYPES:  # an error pyulog catches, a string
+        return False
+    return len(p) - 1 - p[0] != np.dtype(ULOG_FIELD_TYPES[key[0]]).itemsize
 
 
 class UlogRecords:
