@@ -234,6 +234,83 @@ def test_unit_checks():
     assert log.accel[0, 0, 2] == pytest.approx(-1.0)
 
 
+def _random_values(rng: np.random.Generator, n: int, kind: int) -> np.ndarray:
+    """``n`` values with NaNs: normal, heavy ties, nearly equal, signed zeros and
+    infinities, or spread over 600 decades."""
+    if kind == 0:
+        x = rng.standard_normal(n)
+    elif kind == 1:
+        x = rng.integers(0, 4, n).astype(float)
+    elif kind == 2:
+        x = 9.8 + 1e-12 * rng.standard_normal(n)
+    elif kind == 3:
+        x = rng.choice([0.0, -0.0, np.inf, -np.inf, 1.0, -2.0], n)
+    else:
+        x = rng.standard_normal(n) * 10.0 ** rng.integers(-300, 300, n)
+    x[rng.random(n) < 0.25] = np.nan
+    return x
+
+
+@pytest.mark.parametrize("gather", [1 << 20, 7, 0])
+def test_bounded_median_is_nanmedian(monkeypatch, gather):
+    """The bounded median of the unit check is np.nanmedian's value to the last bit (odd
+    and even counts, ties, infinities, blocks of any size), also when every pass narrows
+    (``gather`` 0: down to all 64 bits); and the finite count."""
+    import dualarc.sensors.plausibility as pl
+
+    monkeypatch.setattr(pl, "MEDIAN_GATHER", gather)
+    rng = np.random.default_rng(11)
+    seen = set()
+    for trial in range(250):
+        n = int(rng.integers(1, 300))
+        x = _random_values(rng, n, trial % 5)
+        size = int(rng.integers(1, 60))
+        got, finite = pl.nanmedian_blocks(
+            lambda x=x, size=size: (x[i : i + size] for i in range(0, x.size, size)))
+        assert finite == int(np.isfinite(x).sum())
+        if np.isnan(x).all():
+            assert math.isnan(got)
+            continue
+        want = np.nanmedian(x)
+        assert got == want, (trial, got, want)
+        seen.add(int(np.count_nonzero(~np.isnan(x)) % 2))
+    assert seen == {0, 1}
+    two = np.array([[1.0, np.nan], [3.0, 8.0]])  # 3 values, then 2 (their mean)
+    assert pl.nanmedian_blocks(lambda: iter([two]))[0] == 3.0
+    assert pl.nanmedian_blocks(lambda: iter([two[1]]))[0] == 5.5
+
+
+def test_array_unit_check_takes_the_whole_arrays_medians_in_blocks(monkeypatch):
+    """The array's unit check, blocks of 5 samples: the medians of |predicted| and |array|
+    are np.nanmedian's of the whole arrays (two runs, NaN readings)."""
+    import dualarc.sensors.log as log_mod
+
+    ok = _minimal(n=50, b=2)
+    accel = ok.accel + 0.5 * np.random.default_rng(4).standard_normal(ok.accel.shape)
+    geo = thesis_array()
+    ideal = geo.readings(accel, np.zeros(3), np.zeros(3))
+    ideal[0, 3, 4] = ideal[1, 40, :] = np.nan
+    missing = {"allow_missing": True}
+    real, got = log_mod.nanmedian_blocks, []
+
+    def record(blocks):
+        got.append(real(blocks))
+        return got[-1]
+
+    monkeypatch.setattr(log_mod, "CHUNK", 5 * 2 * 29)
+    monkeypatch.setattr(log_mod, "nanmedian_blocks", record)
+    with pytest.raises(ValueError, match="field 'array': array looks like it is in g"):
+        SensorLog(time=ok.time, gyro=ok.gyro, accel=accel, array=ideal / G0, geometry=geo,
+                  metadata=missing)
+    pred = np.abs(np.einsum("bnk,mk->bnm", accel, geo.axes))
+    assert got[0] == (np.nanmedian(pred), int(np.isfinite(pred).sum()))
+    assert got[1] == (np.nanmedian(np.abs(ideal / G0)), int(np.isfinite(ideal).sum()))
+    got.clear()
+    SensorLog(time=ok.time, gyro=ok.gyro, accel=accel, array=ideal, geometry=geo,
+              metadata=missing)
+    assert got[1][0] == np.nanmedian(np.abs(ideal))
+
+
 def test_run_and_properties(traj3):
     log = measure(traj3, "thesis", np.random.default_rng(1))
     r = log.run(2)

@@ -65,9 +65,11 @@ from .array import AccelerometerArray
 from .blocks import BlockArray
 from .plausibility import (
     ACCEL_OUTLIER_LIMIT,
+    CHUNK,
     GYRO_DEG_LIMIT,
     Peaks,
     gyro_unit_evidence,
+    nanmedian_blocks,
     peaks,
     subsample,
     time_unit_problem,
@@ -1002,17 +1004,34 @@ class SensorLog:
                     f"convert to rad (multiply by {DEG:.7f}); " + _OPT_OUT
                 )
         if self.array is not None and self.geometry is not None:
-            # Readings predicted from the centre triad alone (rotation terms left out).
-            pred = np.abs(np.einsum("bnk,mk->bnm", self.accel, self.geometry.axes))
-            obs = np.abs(self.array)
-            pm = float(np.nanmedian(pred)) if np.any(np.isfinite(pred)) else 0.0
-            om = float(np.nanmedian(obs)) if np.any(np.isfinite(obs)) else 0.0
-            if pm > 1.0 and 0.06 < om / pm < 0.17:
-                raise ValueError(
-                    "SensorLog field 'array': array looks like it is in g (median |y| = "
-                    f"{om:.3g}, about 1/{pm / max(om, 1e-300):.1f} of what 'accel' predicts); "
-                    f"convert to m/s^2 (multiply by {G0}); " + _OPT_OUT
-                )
+            self._check_array_units()
+
+    def _check_array_units(self) -> None:
+        """The array's readings against those the centre triad predicts (rotation terms
+        left out): their medians of |y|, exact (``np.nanmedian``'s) and taken in bounded
+        passes over blocks of samples (:func:`~dualarc.sensors.plausibility.nanmedian_blocks`),
+        about 1/9.8 of the prediction for an array in g."""
+        arr, accel, axes = self.array, self.accel, self.geometry.axes
+        step = max(1, CHUNK // max(1, arr.shape[0] * arr.shape[2]))
+        n = arr.shape[1]
+
+        def predicted():
+            for s0 in range(0, n, step):
+                yield np.abs(np.einsum("bnk,mk->bnm", accel[:, s0 : s0 + step], axes))
+
+        def observed():
+            for s0 in range(0, n, step):
+                yield np.abs(arr[:, s0 : s0 + step])
+
+        pm, p_finite = nanmedian_blocks(predicted)
+        om, o_finite = nanmedian_blocks(observed)
+        pm, om = (pm if p_finite else 0.0), (om if o_finite else 0.0)
+        if pm > 1.0 and 0.06 < om / pm < 0.17:
+            raise ValueError(
+                "SensorLog field 'array': array looks like it is in g (median |y| = "
+                f"{om:.3g}, about 1/{pm / max(om, 1e-300):.1f} of what 'accel' predicts); "
+                f"convert to m/s^2 (multiply by {G0}); " + _OPT_OUT
+            )
 
     def _flag_outliers(self, meta: dict[str, Any], name: str, pk: Peaks, limit: float,
                        unit: str, confirmed: bool = False) -> None:

@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -55,6 +56,7 @@ __all__ = [
     "GyroEvidence",
     "Peaks",
     "gyro_unit_evidence",
+    "nanmedian_blocks",
     "peaks",
     "subsample",
     "time_unit_problem",
@@ -248,6 +250,82 @@ def peaks(x: np.ndarray, limit: float, *, norm: bool = False, keep: int = 20) ->
 def subsample(n: int, most: int = 1_000_000) -> slice:
     """A stride that keeps at most ``most`` of ``n`` samples (for medians of long logs)."""
     return slice(None, None, max(1, -(-n // most)))
+
+
+#: Values a bounded median (:func:`nanmedian_blocks`) gathers at most to select among.
+MEDIAN_GATHER = 1 << 20
+_SIGN = np.uint64(1 << 63)
+_DIGIT = 16  # bits of the key a pass narrows by (a histogram of 65,536 bins)
+
+
+def _keys(x: np.ndarray) -> np.ndarray:
+    """The non-NaN values of ``x`` as float64 bit patterns that sort as the values do."""
+    x = np.asarray(x, dtype=np.float64).ravel()
+    bits = x[~np.isnan(x)].view(np.uint64)
+    return np.where(bits >= _SIGN, ~bits, bits | _SIGN)
+
+
+def _from_key(key: np.uint64) -> float:
+    bits = key ^ _SIGN if key >= _SIGN else ~key
+    return float(np.array([bits], dtype=np.uint64).view(np.float64)[0])
+
+
+def nanmedian_blocks(blocks: Callable[[], Iterable[np.ndarray]]) -> tuple[float, int]:
+    """``np.nanmedian`` of the values ``blocks()`` yields (float arrays, any shape), exactly
+    (the middle value, or the mean of the two middle ones as ``np.median`` takes it), and how
+    many are finite; NaN for no value.  Memory bounded by a block and
+    :data:`MEDIAN_GATHER` values: a pass counts the values per leading 16 bits of their bit
+    patterns (sorted as the values), each further pass narrows the rank's bin by 16 more
+    bits until it holds no more than :data:`MEDIAN_GATHER` values, which one more pass
+    gathers to select from (``blocks()`` is called once per pass: 2 to 5 passes, one more
+    for an even count)."""
+    hist = np.zeros(1 << _DIGIT, dtype=np.int64)
+    n = finite = 0
+    for b in blocks():
+        k = _keys(b)
+        n += k.size
+        finite += int(np.count_nonzero(np.isfinite(np.asarray(b, dtype=np.float64))))
+        hist += np.bincount((k >> np.uint64(64 - _DIGIT)).astype(np.intp),
+                            minlength=1 << _DIGIT)
+    if n == 0:
+        return math.nan, 0
+    low = _select(blocks, (n - 1) // 2, hist)
+    if n % 2:
+        return _from_key(low), finite
+    below, above = 0, None  # the values up to the lower middle one, the least one above it
+    for b in blocks():
+        k = _keys(b)
+        below += int(np.count_nonzero(k <= low))
+        up = k[k > low]
+        if up.size:
+            above = up.min() if above is None else min(above, up.min())
+    high = low if below > n // 2 or above is None else above
+    return float(np.mean(np.array([_from_key(low), _from_key(high)]))), finite
+
+
+def _select(blocks: Callable[[], Iterable[np.ndarray]], rank: int, hist: np.ndarray
+            ) -> np.uint64:
+    """The key of rank ``rank`` (0-based) among the keys of ``blocks()``, ``hist`` the
+    count per leading :data:`_DIGIT` bits (:func:`nanmedian_blocks`)."""
+    prefix, known = 0, 0
+    while True:
+        cum = np.cumsum(hist)
+        d = int(np.searchsorted(cum, rank, side="right"))
+        rank -= int(cum[d - 1]) if d else 0
+        prefix, known = (prefix << _DIGIT) | d, known + _DIGIT
+        if known == 64:
+            return np.uint64(prefix)
+        shift, want = np.uint64(64 - known), np.uint64(prefix)
+        if int(hist[d]) <= MEDIAN_GATHER:
+            part = [k[(k >> shift) == want] for k in map(_keys, blocks())]
+            return np.partition(np.concatenate(part), rank)[rank]
+        hist = np.zeros(1 << _DIGIT, dtype=np.int64)
+        low = np.uint64((1 << _DIGIT) - 1)
+        for b in blocks():
+            k = _keys(b)
+            k = k[(k >> shift) == want]
+            hist += np.bincount(((k >> np.uint64(64 - known - _DIGIT)) & low).astype(np.intp),
+                                minlength=1 << _DIGIT)
 
 
 def _robust_noise(w: np.ndarray) -> float | None:
