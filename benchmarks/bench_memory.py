@@ -297,8 +297,7 @@ def _api_array_or_full(npy: Path, out: Path, mode: str) -> dict:
     rss = _status_mb("VmRSS")
     row: dict = {"samples": log.n_samples, "vm_hwm_log_mb": round(_status_mb("VmHWM"), 1)}
     # the high-water mark reset (Linux: "5" into clear_refs), so that VmHWM is the
-    # estimate's own peak, not building the log's (SensorLog's unit check of an array takes
-    # whole-log medians)
+    # estimate's own peak, not building the log's (SensorLog's checks of the log)
     Path("/proc/self/clear_refs").write_text("5")
     t0 = time.perf_counter()
     if mode == "array-disk":

@@ -627,10 +627,9 @@ def _long_logs(L) -> list[Listed]:
         L(r"^Not under 1 GB at 10 M samples, and why", CONFIG, "the target"),
         L(r"^keeping 8 bytes per sample whose sensors are not all valid", DEFINITION,
           "a float64 trace per such sample (specific_force.SlicedSpecificForce.noise_std)"),
-        L(r"its unit check takes medians of the whole array, about 3 times the", NOT_REGENERATED,
-          "measured by hand with tracemalloc when the array's specific force was sliced "
-          "(issue 21): SensorLog's construction peaked at 230 MiB for a 69 MiB array of 1 M "
-          "samples"),
+        L(r"`np\.nanmedian` of the whole arrays, 3,437 MiB\)", NOT_REGENERATED,
+          "measured by hand at main 78b32be (bench_memory.py --paths api-array --src), before "
+          "the unit check's medians were taken in blocks; that code is gone"),
         L(r"^log holds 131 MiB beyond the log \(1,508 against 1,377 MiB\)", DEFINITION,
           arithmetic + " (the array rows' peak less the log's resident memory; both "
           "claimed in the table and the paragraph; 1 GB the target)"),
