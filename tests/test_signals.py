@@ -144,3 +144,9 @@ def test_rest_needs_steady_air_data():
     gusty = _air_log(True, 2)
     steady = ZeroRate().air_steady(gusty, prepare(gusty, ZeroRate(air_tau=0.0)).inputs)
     assert steady[:, 500:].mean() < 0.2
+
+
+def test_the_rest_test_on_air_data_refuses_a_negative_time_constant():
+    with pytest.raises(ValueError, match="argument 'air_tau' must be a finite non-negative"):
+        ZeroRate(air_tau=-1.0)
+    assert ZeroRate(air_tau=0.0).air_tau == 0.0  # 0: the test is off

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..._jit import kernel_input, njit
 from ...units import DEG, G0
+from ...validation import positive
 from .. import filter_core as K
 from ..filter_core import (
     C_REST_R,
@@ -239,7 +240,9 @@ class ZeroRate(MeasurementModel):
     rest" in turbulence (an aircraft in level flight, a hand holding a sensor) the true rates
     make it larger and the update does not read them as bias with the confidence of a still
     sensor
-    (``tests/test_consistency.py``)."""
+    (``tests/test_consistency.py``).  Where the log has air data (``airspeed``, ``alpha``,
+    ``beta``), rest also needs them steady over ``air_tau`` s (:meth:`air_steady`; 0: not
+    tested)."""
 
     gyro_threshold: float = 2.0 * DEG
     accel_threshold: float = 0.5
@@ -252,6 +255,9 @@ class ZeroRate(MeasurementModel):
 
     label = "zero rate at rest"
     claims = ("rest detection",)
+
+    def __post_init__(self) -> None:
+        positive("air_tau", self.air_tau, allow_zero=True, unit="s")
 
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
         noise2 = float(inputs.cfg[C_REST_R])  # the gyro's white noise per sample, squared
@@ -272,10 +278,6 @@ class ZeroRate(MeasurementModel):
         inputs.put(COL_REST, np.where(rest, var, 0.0))
         inputs.labels.append(self.label)
 
-
-# ---------------------------------------------------------------------------------------
-# compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
-# ---------------------------------------------------------------------------------------
     def air_steady(self, log: Any, inputs: KernelInputs) -> np.ndarray:
         """(B, N) True where the log's air-relative velocity is steady: its scatter about its
         low-pass (``air_tau``) no more than its own white noise explains
@@ -292,6 +294,9 @@ class ZeroRate(MeasurementModel):
         return total <= floor
 
 
+# ---------------------------------------------------------------------------------------
+# compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
+# ---------------------------------------------------------------------------------------
 @K.njit_inline
 def update_zero_rate(x, P, n, cfg, rest, due, H, nu, Rm, ws, innov, nis):
     """The zero-rate update at rest: the mean gyro since the last update reads the bias.
