@@ -23,8 +23,8 @@ from ..filter_core import (
     update3,
 )
 from .base import KernelInputs, MeasurementModel
-from .gravity import air_fill, air_velocity_body
-from .signals import ffill, lowpass, lowpass_state, running_mean, running_mean_state
+from .gravity import filled_air_velocity
+from .signals import lowpass, lowpass_state, running_mean, running_mean_state
 from .vector import F_VEC_GATED, F_VEC_USED, I_VEC, NIS_VEC
 
 # ---- what the air-data INS owns of the filter (it reports through the direct vector's
@@ -69,13 +69,10 @@ class AirDataVelocity(MeasurementModel):
         c = inputs.carry
         if "speed" not in c:  # statistics of the whole log, then the causal filters' states
             c["speed"] = float(np.nanmedian(np.asarray(log.airspeed, dtype=float)))
-            c["air_fill"] = air_fill(log, inputs)
-            c["air_last"] = np.full((inputs.b, 3), np.nan)
             c["air_lp"] = lowpass_state(inputs.b, 3)
             c["air_var"] = running_mean_state(inputs.b, 1)
         speed = c["speed"]
-        raw = air_velocity_body(log, inputs)
-        vb = ffill(raw, c["air_last"], c["air_fill"])
+        raw, vb = filled_air_velocity(log, inputs)
         inputs.put(COL_AIRV, np.where(np.isfinite(raw), vb, np.nan))
         inputs.cfg[K.C_WIND] = 1.0
         inputs.cfg[K.C_WIND_TAU] = max(self.scale_length / max(speed, 1.0), 10 * dt)

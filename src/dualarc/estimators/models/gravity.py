@@ -304,6 +304,18 @@ def air_fill(log: Any, inputs: KernelInputs) -> np.ndarray | None:
         return np.nan_to_num(total / count)
 
 
+def filled_air_velocity(log: Any, inputs: KernelInputs) -> tuple[np.ndarray, np.ndarray]:
+    """The slice's air-relative velocity in body axes (B, N, 3), raw (NaN where absent) and
+    forward filled (:func:`~.signals.ffill`; a leading gap takes :func:`air_fill`), the fill's
+    state carried in ``inputs.carry`` from slice to slice."""
+    c = inputs.carry
+    if "air_last" not in c:
+        c["air_fill"] = air_fill(log, inputs)
+        c["air_last"] = np.full((inputs.b, 3), np.nan)
+    raw = air_velocity_body(log, inputs)
+    return raw, ffill(raw, c["air_last"], c["air_fill"])
+
+
 @dataclass(frozen=True)
 class AirData(Gravity):
     """Gravity from the accelerometer after subtracting the air-data acceleration.
@@ -353,11 +365,9 @@ class AirData(Gravity):
                                                   if getattr(log, k, None) is None))
         super().prepare(log, inputs)
         c = inputs.carry
-        if "air_fill" not in c:
-            c["air_fill"] = air_fill(log, inputs)
-            c["air_last"] = np.full((inputs.b, 3), np.nan)
+        if "air_w" not in c:
             c["air_w"] = lowpass_state(inputs.b, 3)
-        vb = ffill(air_velocity_body(log, inputs), c["air_last"], c["air_fill"])
+        _, vb = filled_air_velocity(log, inputs)
         inputs.put(COL_AIR_V, vb)
         inputs.cfg[C_AIR] = 1.0
         inputs.put(COL_WEIGHT, self.turbulence_weight(vb, inputs))

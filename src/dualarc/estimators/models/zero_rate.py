@@ -24,10 +24,9 @@ from ..filter_core import (
     update3,
 )
 from .base import KernelInputs, MeasurementModel
-from .gravity import air_fill, air_velocity_body
+from .gravity import filled_air_velocity
 from .signals import (
     butterworth2,
-    ffill,
     highpass_gain,
     highpass_power,
     lp_load,
@@ -284,13 +283,9 @@ class ZeroRate(MeasurementModel):
         (:func:`.signals.highpass_power`).  A sensor at rest sees still air (or none,
         on the ground); an aircraft in turbulence, whose gyro and accelerometer can read
         steady for a second or two, sees gusts, and the rates they drive are no bias."""
-        c = inputs.carry
-        if "air_fill" not in c:
-            c["air_fill"] = air_fill(log, inputs)
-            c["air_last"] = np.full((inputs.b, 3), np.nan)
-        vb = ffill(air_velocity_body(log, inputs), c["air_last"], c["air_fill"])
+        _, vb = filled_air_velocity(log, inputs)
         total, floor = highpass_power(vb, self.air_tau, inputs.dt,
-                                      c.setdefault("air_gusts", {}))
+                                      inputs.carry.setdefault("air_gusts", {}))
         return total <= floor
 
 
