@@ -455,9 +455,9 @@ def test_irregular_files_are_read_whole_and_say_why(tmp_path, monkeypatch, long_
 def test_hdf5_chunked_in_more_rows_than_a_million_is_read_in_blocks(tmp_path, monkeypatch,
                                                                    long_paths):
     """A dataset stored in gzip chunks of 2,000,000 rows (more than the 1,048,576 above
-    which the file was read whole before) is read in blocks of 1,500 rows (each read
-    inflates the 48 MB chunk again: a few blocks keep the test short): the log of
-    read_broad, and dualarc estimate's numbers of the log read whole."""
+    which the file was read whole before) is read in blocks of 1,500 rows (its chunk, 48
+    MB, inflated once in its cache: ``h5_dataset``): the log of read_broad, and dualarc
+    estimate's numbers of the log read whole."""
     path = write_broad(tmp_path / "big-chunks.hdf5", chunks=2_000_000)
     import h5py
 
@@ -467,6 +467,54 @@ def test_hdf5_chunked_in_more_rows_than_a_million_is_read_in_blocks(tmp_path, mo
     assert_same_log(a, b)
     monkeypatch.setattr(cmd, "LONG_LOG_BLOCK", 1500)
     _chunked_vs_in_memory(path, tmp_path, monkeypatch)
+
+
+class _CountingFile(io.BytesIO):
+    """An in-memory HDF5 file that counts the bytes HDF5 reads from it."""
+
+    read_bytes = 0
+
+    def read(self, size=-1):
+        out = super().read(size)
+        self.read_bytes += len(out)
+        return out
+
+    def readinto(self, b):
+        k = super().readinto(b)
+        self.read_bytes += k
+        return k
+
+
+def test_hdf5_chunks_larger_than_the_cache_are_inflated_once_per_pass(monkeypatch):
+    """A dataset in gzip chunks larger than the file's chunk cache (1 MiB here, 2.4 MB
+    chunks): read in blocks of 1,000 rows as opened by the file, each block reads (and
+    inflates) its whole chunk again, 100 times the file; opened by ``h5_dataset``, whose
+    cache holds a chunk, the pass reads the file once, and the same rows.  A chunk above
+    ``H5_CHUNK_CACHE_MAX`` keeps the file's cache."""
+    h5py = pytest.importorskip("h5py")
+    x = np.random.default_rng(4).standard_normal((200_000, 3))
+    buf = io.BytesIO()
+    with h5py.File(buf, "w") as fh:
+        fh.create_dataset("imu_gyr", data=x, chunks=(100_000, 3), compression="gzip")
+    raw = buf.getvalue()
+    read = {}
+    for how in ("file", "h5_dataset"):
+        fo = _CountingFile(raw)
+        with h5py.File(fo, "r", rdcc_nbytes=1 << 20) as fh:
+            ds = fh["imu_gyr"] if how == "file" else rb.h5_dataset(fh, "imu_gyr", h5py)
+            rows = rb.H5Rows(Path("mem.hdf5"), ds, 3)
+            got = np.concatenate([rows.read(s0, s0 + 1000) for s0 in range(0, x.shape[0],
+                                                                             1000)])
+            np.testing.assert_array_equal(got, x)
+            read[how] = fo.read_bytes
+            if how == "h5_dataset":
+                assert ds.id.get_access_plist().get_chunk_cache()[1] == 100_000 * 3 * 8
+    assert read["file"] > 50 * len(raw)
+    assert read["h5_dataset"] < 1.1 * len(raw)
+    monkeypatch.setattr(rb, "H5_CHUNK_CACHE_MAX", 100_000 * 3 * 8 - 1)
+    with h5py.File(io.BytesIO(raw), "r", rdcc_nbytes=1 << 20) as fh:
+        cache = rb.h5_dataset(fh, "imu_gyr", h5py).id.get_access_plist().get_chunk_cache()
+        assert cache[1] == 1 << 20
 
 
 # --------------------------------------------------------------------------- the command

@@ -69,7 +69,7 @@ from .readers_base import (
     source_metadata,
     unit_quaternions,
 )
-from .readers_blocks import H5Rows, UlogRecords, record_dtype, walk_ulog
+from .readers_blocks import H5Rows, UlogRecords, h5_dataset, record_dtype, walk_ulog
 from .readers_ros import read_rosbag
 from .sensors.blocks import BLOCK, BlockArray
 from .sensors.log import UNITS, BlockSensorLog, SensorLog, add_warning
@@ -467,15 +467,15 @@ def read_broad_blocks(path: str | Path, *, more_than: int = 0,
     sample), with the same values, metadata and checks as :func:`read_broad`'s (the
     reference's unit check, the rest noise, missing samples: block by block; the rest
     stretch the noise is measured on is read whole).  ``(None, "")`` for a shorter trial.
-    Whatever the file's chunking: h5py reads the chunks a block's rows lie in, so a dataset
-    stored in chunks of more rows than ``block`` costs one chunk's memory at a time (a
-    compressed chunk is inflated again for each block read in it: time, not memory;
-    ``docs/reliability.md``)."""
+    Whatever the file's chunking: h5py reads the chunks a block's rows lie in, and a dataset
+    whose chunks are larger than the file's chunk cache is opened with a cache of one chunk
+    (:func:`~dualarc.readers_blocks.h5_dataset`: each chunk inflated once per pass, one
+    chunk's memory per dataset; ``docs/reliability.md``)."""
     path = require_file(path)
     fh, h5py = _broad_open(path)
     try:
         rate_attr, info = _broad_layout(path, fh, h5py)
-        ds = {k: fh[k] for k in _BROAD_DATASETS if k in fh}
+        ds = {k: h5_dataset(fh, k, h5py) for k in _BROAD_DATASETS if k in fh}
         _broad_shapes(path, ds)
         n = int(ds["imu_gyr"].shape[0])
         if n <= more_than:

@@ -28,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ULOG_FIELD_TYPES", "ULOG_SPAN", "ULOG_WALK_BLOCK", "H5Rows", "UlogRecords",
-           "UlogTopic", "record_dtype", "walk_ulog"]
+__all__ = ["H5_CHUNK_CACHE_MAX", "ULOG_FIELD_TYPES", "ULOG_SPAN", "ULOG_WALK_BLOCK", "H5Rows",
+           "UlogRecords", "UlogTopic", "h5_dataset", "record_dtype", "walk_ulog"]
 
 #: The ULog format's field types as numpy types (little endian), as pyulog reads them
 #: (``bool`` and ``char`` as int8).
@@ -371,6 +371,34 @@ class UlogRecords:
             s1 = min(len(self), s0 + block)
             out[s0:s1] = self.read(s0, s1, fields=(name,))[name]
         return out
+
+
+#: The largest chunk (bytes, inflated) an HDF5 dataset read block by block keeps in its chunk
+#: cache (:func:`h5_dataset`); a dataset of larger chunks inflates a chunk again for every
+#: read in it.
+H5_CHUNK_CACHE_MAX = 1 << 27
+
+
+def h5_dataset(fh: Any, name: str, h5py: Any) -> Any:
+    """The object ``name`` of the open HDF5 file ``fh`` (``fh[name]``); a dataset whose
+    chunks are larger than the file's chunk cache (HDF5 keeps a cache per dataset, of the
+    size the file was opened with: 8 MiB by default with HDF5 2.0) opened again with a
+    cache that holds one of its chunks (up to :data:`H5_CHUNK_CACHE_MAX` bytes).  HDF5
+    keeps an inflated chunk only if it fits the cache: without it, every read of a block,
+    or of a few rows, of a dataset in larger chunks inflates the whole chunk again; with
+    it, a pass over the rows in order inflates each chunk once.  It costs one chunk's
+    memory per such dataset, once read."""
+    obj = fh[name]
+    chunks = getattr(obj, "chunks", None) if isinstance(obj, h5py.Dataset) else None
+    if not chunks:
+        return obj
+    nbytes = int(np.prod(chunks)) * obj.dtype.itemsize
+    if nbytes <= fh.id.get_access_plist().get_cache()[2] or nbytes > H5_CHUNK_CACHE_MAX:
+        return obj
+    obj.id.close()  # a dataset's cache is its first opening's: this one closed first
+    dapl = h5py.h5p.create(h5py.h5p.DATASET_ACCESS)
+    dapl.set_chunk_cache(101, nbytes, 1.0)
+    return h5py.Dataset(h5py.h5d.open(fh.id, name.encode(), dapl))
 
 
 class H5Rows:
