@@ -489,8 +489,8 @@ def test_hdf5_chunks_larger_than_the_cache_are_inflated_once_per_pass(monkeypatc
     """A dataset in gzip chunks larger than the file's chunk cache (1 MiB here, 2.4 MB
     chunks): read in blocks of 1,000 rows as opened by the file, each block reads (and
     inflates) its whole chunk again, 100 times the file; opened by ``h5_dataset``, whose
-    cache holds a chunk, the pass reads the file once, and the same rows.  A chunk above
-    ``H5_CHUNK_CACHE_MAX`` keeps the file's cache."""
+    cache holds a chunk, the pass reads the file once, and the same rows (strided reads
+    too).  A chunk above ``H5_CHUNK_CACHE_MAX`` keeps the file's cache."""
     h5py = pytest.importorskip("h5py")
     x = np.random.default_rng(4).standard_normal((200_000, 3))
     buf = io.BytesIO()
@@ -509,6 +509,13 @@ def test_hdf5_chunks_larger_than_the_cache_are_inflated_once_per_pass(monkeypatc
             read[how] = fo.read_bytes
             if how == "h5_dataset":
                 assert ds.id.get_access_plist().get_chunk_cache()[1] == 100_000 * 3 * 8
+                # every k-th row (the metrics' stride) across a chunk's end and past the data
+                for s0, s1, step in ((99_000, 101_500, 10), (5, 20_000, 3), (7, 50, 40),
+                                     (199_000, 200_400, 7)):
+                    want = np.full((len(range(s0, s1, step)), 3), np.nan)
+                    part = x[s0:s1:step]
+                    want[: part.shape[0]] = part
+                    np.testing.assert_array_equal(rows.read(s0, s1, step), want)
     assert read["file"] > 50 * len(raw)
     assert read["h5_dataset"] < 1.1 * len(raw)
     monkeypatch.setattr(rb, "H5_CHUNK_CACHE_MAX", 100_000 * 3 * 8 - 1)

@@ -414,7 +414,7 @@ class H5Rows:
         count = len(range(s0, s1, step))
         stop = min(s1, self.rows)
         try:
-            part = (np.asarray(self.dataset[s0:stop:step], dtype=float) if stop > s0
+            part = (self._rows(s0, stop, step, count) if stop > s0
                     else np.empty((0, self.width)))
         except (OSError, KeyError, RuntimeError) as exc:
             raise ValueError(f"{self.path}: the HDF5 file cannot be read, truncated or "
@@ -423,4 +423,19 @@ class H5Rows:
             return part
         out = np.full((count, self.width), np.nan)
         out[: part.shape[0]] = part
+        return out
+
+    def _rows(self, s0: int, stop: int, step: int, count: int) -> np.ndarray:
+        """Rows ``s0:stop:step`` of the dataset as float64.  Of a chunked dataset, every
+        ``step``-th row is taken from contiguous reads of ``step * max(1, count // step)``
+        rows (no more than ``count`` or ``step``): HDF5's strided read of a chunked dataset
+        whose chunk cache holds a chunk (:func:`h5_dataset`) kept a chunk's memory for every
+        chunk it crossed (64 MiB more per chunk of 2,097,152 rows of 4 float64)."""
+        if step == 1 or not self.dataset.chunks:
+            return np.asarray(self.dataset[s0:stop:step], dtype=float)
+        out = np.empty((len(range(s0, stop, step)), self.width))
+        piece = step * max(1, count // step)
+        for j, p0 in enumerate(range(s0, stop, piece)):
+            rows = np.asarray(self.dataset[p0 : min(stop, p0 + piece)], dtype=float)[::step]
+            out[j * (piece // step) : j * (piece // step) + rows.shape[0]] = rows
         return out
