@@ -112,25 +112,36 @@ def _msg(kind: str, payload: bytes) -> bytes:
     return struct.pack("<HB", len(payload), ord(kind)) + payload
 
 
+def _sensor_msg(msg_id: int, t_us: int, gyro, accel, mag) -> bytes:
+    """A ``sensor_combined`` data message (the record of ``SC_FORMAT``, padding not logged)."""
+    return _msg("D", struct.pack("<H", msg_id) + struct.pack(
+        "<Q3ffi3ff3f", int(t_us), *gyro, 0.01, 0, *accel, 0.01, *mag))
+
+
 def write_ulog(path: Path, seed: int = 2, *, stamps: np.ndarray | None = None,
                resize: dict[int, int] | None = None, mag_from: int = 0,
-               insert: dict[int, bytes] | None = None, appended: bool = False) -> Path:
+               insert: dict[int, bytes] | None = None, appended: bool = False,
+               att_format: str = ATT_FORMAT, att_from: int = 0,
+               append: tuple[int, bytes] | None = None) -> Path:
     """A PX4 log of the synthetic motion as PX4 writes one: flag bits, formats (with
     trailing padding, not logged), info and a parameter; then subscriptions, and per sample
     ``sensor_combined`` (float32, the magnetometer zero before ``mag_from``), every second
-    sample ``vehicle_attitude``, now and then ``vehicle_status``, a dropout and a logged
-    message.  ``stamps``: the sensor time stamps (us; default 10 ms apart); ``resize``:
-    sample -> bytes cut from (< 0) or zeros added to (> 0) its ``sensor_combined`` message;
+    sample from ``att_from`` on ``vehicle_attitude`` (of the format ``att_format``, packed
+    as ``ATT_FORMAT``), now and then ``vehicle_status``, a dropout and a logged message.
+    ``stamps``: the sensor time stamps (us; default 10 ms apart); ``resize``: sample ->
+    bytes cut from (< 0) or zeros added to (> 0) its ``sensor_combined`` message;
     ``insert``: sample -> bytes written after its messages; ``appended``: the flag bits
-    say data is appended (none is)."""
+    say data is appended (with no offset: none is); ``append``: ``(shift, data)``: ``data``
+    appended after the log, the flag bits' first appended offset where it begins plus
+    ``shift`` bytes."""
     rng = np.random.default_rng(seed)
     _, gyro, accel, m, q = _motion(N, rng)
     m[:mag_from] = 0.0
     ts = (np.arange(N) * 10_000 + 1_000_000) if stamps is None else stamps
     resize, insert = resize or {}, insert or {}
     out = bytearray(b"ULog\x01\x12\x35\x01" + struct.pack("<Q", 1_000_000))
-    out += _msg("B", bytes(8) + bytes([int(appended)]) + bytes(31))
-    for fmt in (SC_FORMAT, ATT_FORMAT, STATUS_FORMAT):
+    out += _msg("B", bytes(8) + bytes([int(appended or append is not None)]) + bytes(31))
+    for fmt in (SC_FORMAT, att_format, STATUS_FORMAT):
         out += _msg("F", fmt.encode())
     for key, value in ((b"char[7] sys_name", b"dualarc"), (b"char[4] ver_hw", b"SITL")):
         out += _msg("I", bytes([len(key)]) + key + value)
@@ -139,11 +150,11 @@ def write_ulog(path: Path, seed: int = 2, *, stamps: np.ndarray | None = None,
     for msg_id, name in enumerate((b"sensor_combined", b"vehicle_attitude", b"vehicle_status")):
         out += _msg("A", struct.pack("<BH", 0, msg_id) + name)
     for k in range(N):
-        rec = struct.pack("<Q3ffi3ff3f", int(ts[k]), *gyro[k], 0.01, 0, *accel[k], 0.01, *m[k])
+        msg = _sensor_msg(0, ts[k], gyro[k], accel[k], m[k])
         cut = resize.get(k, 0)
-        rec = rec[:cut] if cut < 0 else rec + bytes(cut)
-        out += _msg("D", struct.pack("<H", 0) + rec)
-        if k % 2 == 1:
+        msg = msg[:cut] if cut < 0 else msg + bytes(cut)
+        out += struct.pack("<H", len(msg) - 3) + msg[2:]
+        if k % 2 == 1 and k >= att_from:
             out += _msg("D", struct.pack("<H", 1) + struct.pack(
                 "<QQ4f4fB", int(ts[k]) + 300, int(ts[k]), *q[k], 0, 0, 0, 0, 0))
         if k % 500 == 7:
@@ -153,6 +164,9 @@ def write_ulog(path: Path, seed: int = 2, *, stamps: np.ndarray | None = None,
         if k == 10:
             out += _msg("L", struct.pack("<BQ", 54, int(ts[k])) + b"ready")
         out += insert.get(k, b"")
+    if append is not None:
+        struct.pack_into("<Q", out, 16 + 3 + 16, len(out) + append[0])
+        out += append[1]
     path.write_bytes(bytes(out))
     return path
 
@@ -329,6 +343,14 @@ def _subscribe(msg_id: int, name: bytes, multi_id: int = 0) -> bytes:
     return _msg("A", struct.pack("<BH", multi_id, msg_id) + name)
 
 
+def _appended_sensor(count: int, msg_id: int = 0, t0_us: int = 1_000_000 + N * 10_000
+                     ) -> bytes:
+    """``count`` sensor_combined messages of a sensor at rest, 10 ms apart from ``t0_us``
+    (after the log's last sample by default)."""
+    return b"".join(_sensor_msg(msg_id, t0_us + 10_000 * k, (0.01, 0.0, 0.0),
+                                (0.0, 0.0, -9.8), (20.0, 1.0, 45.0)) for k in range(count))
+
+
 #: Files pyulog parses its own way (issue 21: read whole before), as written by write_ulog,
 #: and what pyulog makes of them (the log read whole: sensor samples, reference samples,
 #: corrupted, a line pyulog printed or a warning).
@@ -359,6 +381,33 @@ ODD_ULOGS = {
     # a dropout message of 3 bytes: pyulog's read of the file ends there
     "a dropout pyulog stops at": ({"insert": {2500: _msg("O", b"\x01\x02\x03")}}, 2501,
                                   1250, False, "pyulog stops reading the file at byte"),
+    # pyulog prints no error for the parse error (the file is corrupted already), its parse
+    # without topics would: read whole before
+    "a skipped message and a parse error": (
+        {"resize": {1500: -2}, "insert": {2000: _subscribe(5, b"no_such_topic")}}, N - 1,
+        N // 2, True, None),
+    # data appended (the flag bits' offset): pyulog reads the log up to the offset, then the
+    # appended section, whose subscriptions are its own; the log's instance comes first
+    "data appended, subscribed again": ({"append": (0, _subscribe(0, b"sensor_combined")
+                                                    + _appended_sensor(50))},
+                                        N, N // 2, False, None),
+    # the appended section's data on the log's message id, not subscribed there again
+    "data appended, not subscribed again": ({"append": (0, _appended_sensor(50))}, N, N // 2,
+                                            True, "no subscription found for message id 0"),
+    # the offset 10 bytes into the log's last message (an attitude record, lost): pyulog
+    # reads on from there (zeros: a corrupt header, byte by byte) into the appended section
+    "appended offset inside a message": ({"append": (-10, _subscribe(0, b"sensor_combined")
+                                                     + _appended_sensor(50))},
+                                         N, N // 2 - 1, True, None),
+    # a second subscription of the sensor's instance (message id 7, 30 records): pyulog
+    # holds both, and the later subscription's comes first in its data list
+    "two subscriptions of the sensor instance": ({"insert": {1000: _subscribe(
+        7, b"sensor_combined") + _appended_sensor(30, msg_id=7, t0_us=11_005_000)}},
+        30, N // 2, False, None),
+    # an attitude format without a field named timestamp: pyulog's read ends (a struct error
+    # it does not catch) after the first attitude record, at sample 3001
+    "attitude without timestamp": ({"att_format": ATT_FORMAT.replace(
+        "uint64_t timestamp;", "uint64_t time_us;"), "att_from": 3001}, 3002, 1, False, None),
 }
 
 
@@ -381,22 +430,6 @@ def test_px4_odd_files_read_in_blocks_hold_pyulogs_whole_read(tmp_path, monkeypa
     if said is not None:
         assert any(said in line for line in (*check.get("reader_messages", ()),
                                              *a.metadata["warnings"])), said
-
-
-def test_px4_a_skipped_message_and_a_parse_error_are_read_whole(tmp_path):
-    """A sensor message of another size, then a subscription of a topic without a format:
-    pyulog read whole prints no error for the second (the file is corrupted already), its
-    read without topics does; which came first is not known to the walk: read whole."""
-    pytest.importorskip("pyulog")
-    path = write_ulog(tmp_path / "odd.ulg", resize={1500: -2},
-                      insert={2000: _subscribe(5, b"no_such_topic")})
-    log, why = readers.read_px4_blocks(path)
-    assert log is None and why.endswith("and a message it fails on: read whole")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        whole = readers.read_px4(path)
-    assert whole.n_samples == N - 1 and whole.metadata["file_check"]["corrupted"]
-    assert "reader_messages" not in whole.metadata["file_check"]
 
 
 def _shared_data() -> Path:
@@ -438,11 +471,25 @@ def test_block_readers_refuse_what_the_readers_refuse(tmp_path, damage):
             "deg/s": "gyro looks like deg/s"}[damage] in str(whole.value)
 
 
-def test_irregular_files_are_read_whole_and_say_why(tmp_path, monkeypatch, long_paths):
-    pytest.importorskip("pyulog")
+def test_a_ulog_pyulog_parses_otherwise_is_read_whole_and_says_why(tmp_path, monkeypatch,
+                                                                    long_paths):
+    """Where pyulog's parse cannot be followed (a pyulog whose ULog has no subscription
+    class to give offset buffers, unlike 1.3's), the command reads the log whole and says
+    why; a file with the appended-data flag but no offset is read in blocks, as pyulog
+    reads it; a short HDF5 trial is not read in blocks."""
+    pyulog = pytest.importorskip("pyulog")
     path = write_ulog(tmp_path / "odd.ulg", appended=True)
     log, why = readers.read_px4_blocks(path)
-    assert log is None and why == "odd.ulg: data appended to the log (ULog flag bits): read whole"
+    assert log is not None and why == "" and log.n_samples == N
+
+    class Otherwise(pyulog.ULog):
+        _MessageAddLogged = None
+
+    monkeypatch.setattr(readers, "ulog_offsets",
+                        lambda ULog, *a: rb.ulog_offsets(Otherwise, *a))
+    log, why = readers.read_px4_blocks(path)
+    assert log is None and why == ("odd.ulg: pyulog's parse cannot be followed (pyulog's ULog "
+                                   "has no _MessageAddLogged subscription class): read whole")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         out = _estimate(path, tmp_path / "out")
@@ -456,8 +503,8 @@ def test_hdf5_chunked_in_more_rows_than_a_million_is_read_in_blocks(tmp_path, mo
                                                                    long_paths):
     """A dataset stored in gzip chunks of 2,000,000 rows (more than the 1,048,576 above
     which the file was read whole before) is read in blocks of 1,500 rows (its chunk, 48
-    MB, inflated once in its cache: ``h5_dataset``): the log of read_broad, and dualarc
-    estimate's numbers of the log read whole."""
+    MB, read once and kept: ``H5Rows``): the log of read_broad, and dualarc estimate's
+    numbers of the log read whole."""
     path = write_broad(tmp_path / "big-chunks.hdf5", chunks=2_000_000)
     import h5py
 
@@ -487,10 +534,10 @@ class _CountingFile(io.BytesIO):
 
 def test_hdf5_chunks_larger_than_the_cache_are_inflated_once_per_pass(monkeypatch):
     """A dataset in gzip chunks larger than the file's chunk cache (1 MiB here, 2.4 MB
-    chunks): read in blocks of 1,000 rows as opened by the file, each block reads (and
-    inflates) its whole chunk again, 100 times the file; opened by ``h5_dataset``, whose
-    cache holds a chunk, the pass reads the file once, and the same rows (strided reads
-    too).  A chunk above ``H5_CHUNK_CACHE_MAX`` keeps the file's cache."""
+    chunks): read by h5py in blocks of 1,000 rows, each block reads (and inflates) its whole
+    chunk again, 100 times the file; read by ``H5Rows``, which keeps the last chunk read,
+    the pass reads the file once, and the same rows (strided reads too).  A chunk above
+    ``H5_CHUNK_CACHE_MAX`` is read by h5py."""
     h5py = pytest.importorskip("h5py")
     x = np.random.default_rng(4).standard_normal((200_000, 3))
     buf = io.BytesIO()
@@ -498,30 +545,27 @@ def test_hdf5_chunks_larger_than_the_cache_are_inflated_once_per_pass(monkeypatc
         fh.create_dataset("imu_gyr", data=x, chunks=(100_000, 3), compression="gzip")
     raw = buf.getvalue()
     read = {}
-    for how in ("file", "h5_dataset"):
+    for cache in (False, True):
         fo = _CountingFile(raw)
         with h5py.File(fo, "r", rdcc_nbytes=1 << 20) as fh:
-            ds = fh["imu_gyr"] if how == "file" else rb.h5_dataset(fh, "imu_gyr", h5py)
-            rows = rb.H5Rows(Path("mem.hdf5"), ds, 3)
+            rows = rb.H5Rows(Path("mem.hdf5"), fh["imu_gyr"], 3, chunk_cache=cache)
+            assert rows.chunk_rows == (100_000 if cache else 0)
             got = np.concatenate([rows.read(s0, s0 + 1000) for s0 in range(0, x.shape[0],
                                                                              1000)])
             np.testing.assert_array_equal(got, x)
-            read[how] = fo.read_bytes
-            if how == "h5_dataset":
-                assert ds.id.get_access_plist().get_chunk_cache()[1] == 100_000 * 3 * 8
-                # every k-th row (the metrics' stride) across a chunk's end and past the data
-                for s0, s1, step in ((99_000, 101_500, 10), (5, 20_000, 3), (7, 50, 40),
-                                     (199_000, 200_400, 7)):
-                    want = np.full((len(range(s0, s1, step)), 3), np.nan)
-                    part = x[s0:s1:step]
-                    want[: part.shape[0]] = part
-                    np.testing.assert_array_equal(rows.read(s0, s1, step), want)
-    assert read["file"] > 50 * len(raw)
-    assert read["h5_dataset"] < 1.1 * len(raw)
+            read[cache] = fo.read_bytes
+            # every k-th row (the metrics' stride) across a chunk's end and past the data
+            for s0, s1, step in ((99_000, 101_500, 10), (5, 20_000, 3), (7, 50, 40),
+                                 (199_000, 200_400, 7), (150, 180_000, 999)):
+                want = np.full((len(range(s0, s1, step)), 3), np.nan)
+                part = x[s0:s1:step]
+                want[: part.shape[0]] = part
+                np.testing.assert_array_equal(rows.read(s0, s1, step), want)
+    assert read[False] > 50 * len(raw)
+    assert read[True] < 1.1 * len(raw)
     monkeypatch.setattr(rb, "H5_CHUNK_CACHE_MAX", 100_000 * 3 * 8 - 1)
     with h5py.File(io.BytesIO(raw), "r", rdcc_nbytes=1 << 20) as fh:
-        cache = rb.h5_dataset(fh, "imu_gyr", h5py).id.get_access_plist().get_chunk_cache()
-        assert cache[1] == 1 << 20
+        assert rb.H5Rows(Path("mem.hdf5"), fh["imu_gyr"], 3).chunk_rows == 0
 
 
 # --------------------------------------------------------------------------- the command
@@ -587,12 +631,14 @@ def test_ulog_is_read_a_block_at_a_time_and_pyulog_loads_no_topic(tmp_path, monk
 
     class Recorded(pyulog.ULog):
         def __init__(self, path, names=None, *a, **k):
-            filters.append(names)
             super().__init__(path, names, *a, **k)
+            # the filter, and the records its topic arrays hold
+            filters.append((names, sum(v.size for d in self.data_list for v in d.data.values())))
 
     monkeypatch.setattr(rb.UlogRecords, "read", recording)
     monkeypatch.setattr(pyulog, "ULog", Recorded)
     out = _estimate(path, tmp_path / "out")
     assert out["log_read_in_blocks"] and out["health"]["verdict"] == "ok"
-    assert filters == [[], []]  # the definitions, then the metadata: no topic's data
+    # the definitions, then the parse that keeps the two topics' offsets: no record held
+    assert filters == [([], 0), (["sensor_combined", "vehicle_attitude"], 0)]
     assert asked and max(asked) <= 97 and sum(asked) >= 3 * N

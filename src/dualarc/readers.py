@@ -69,7 +69,13 @@ from .readers_base import (
     source_metadata,
     unit_quaternions,
 )
-from .readers_blocks import H5Rows, UlogRecords, h5_dataset, record_dtype, walk_ulog
+from .readers_blocks import (
+    H5Rows,
+    UlogRecords,
+    record_dtype,
+    ulog_offsets,
+    walk_ulog,
+)
 from .readers_ros import read_rosbag
 from .sensors.blocks import BLOCK, BlockArray
 from .sensors.log import UNITS, BlockSensorLog, SensorLog, add_warning
@@ -468,14 +474,14 @@ def read_broad_blocks(path: str | Path, *, more_than: int = 0,
     reference's unit check, the rest noise, missing samples: block by block; the rest
     stretch the noise is measured on is read whole).  ``(None, "")`` for a shorter trial.
     Whatever the file's chunking: h5py reads the chunks a block's rows lie in, and a dataset
-    whose chunks are larger than the file's chunk cache is opened with a cache of one chunk
-    (:func:`~dualarc.readers_blocks.h5_dataset`: each chunk inflated once per pass, one
-    chunk's memory per dataset; ``docs/reliability.md``)."""
+    whose chunks are larger than the file's chunk cache is read a chunk at a time, the last
+    one kept (:class:`~dualarc.readers_blocks.H5Rows`: each chunk inflated once per pass in
+    order, one chunk's memory per dataset; ``docs/reliability.md``)."""
     path = require_file(path)
     fh, h5py = _broad_open(path)
     try:
         rate_attr, info = _broad_layout(path, fh, h5py)
-        ds = {k: h5_dataset(fh, k, h5py) for k in _BROAD_DATASETS if k in fh}
+        ds = {k: fh[k] for k in _BROAD_DATASETS if k in fh}
         _broad_shapes(path, ds)
         n = int(ds["imu_gyr"].shape[0])
         if n <= more_than:
@@ -844,26 +850,20 @@ def _px4_meta(path: Path, ulog: Any, meta: dict[str, Any], check: dict[str, Any]
 
 #: The ULog topics read.
 PX4_TOPICS = ("sensor_combined", "vehicle_attitude")
-#: What pyulog prints at the first error it catches while parsing the data section.
-_DATA_ERROR = "File corruption detected while reading file data!"
-
-
 def read_px4_blocks(path: str | Path, *, more_than: int = 0,
                     block: int = BLOCK) -> tuple[BlockSensorLog | None, str]:
     """:func:`read_px4` block by block, for a log of more than ``more_than`` sensor samples:
     ``(log, "")``, the log a :class:`~dualarc.sensors.log.BlockSensorLog` with the values,
-    metadata and checks of :func:`read_px4`'s.  pyulog reads the file's definitions,
-    parameters, information and dropouts with no topic loaded
-    (``ULog(path, [])``); the data messages of ``sensor_combined`` and ``vehicle_attitude``
-    are found by a walk over the file that keeps their offsets
-    (:func:`~dualarc.readers_blocks.walk_ulog`) and read back ``block`` samples at a time
-    (gyro, accelerometer, magnetometer: 8 bytes a sample held for their offsets, 8 for the
-    time base); the attitude record is held (40 bytes per attitude sample) and interpolated
-    onto the sensor times block by block.  ``(None, "")`` for a shorter log or one pyulog
-    would refuse (:func:`read_px4` says why), ``(None, why)`` for a file the walk does not
-    read as pyulog does (data appended, two subscriptions of one topic instance, ...:
-    read it with :func:`read_px4`; a damaged file the walk reads as pyulog does is read in
-    blocks, :func:`~dualarc.readers_blocks.walk_ulog`)."""
+    metadata and checks of :func:`read_px4`'s.  pyulog parses the file as :func:`read_px4`
+    has it parse it, every decision its own (the records it accepts, skips or stops at, the
+    subscriptions, appended data), with each record it accepts kept as its file offset
+    (:func:`~dualarc.readers_blocks.ulog_offsets`); the records of ``sensor_combined`` and
+    ``vehicle_attitude`` are read back ``block`` samples at a time (gyro, accelerometer,
+    magnetometer: 8 bytes a sample held for their offsets, 8 for the time base); the
+    attitude record is held (40 bytes per attitude sample) and interpolated onto the sensor
+    times block by block.  ``(None, "")`` for a shorter log or one pyulog would refuse
+    (:func:`read_px4` says why), ``(None, why)`` where pyulog's parse cannot be followed
+    (another pyulog than 1.3's: read it with :func:`read_px4`)."""
     path = require_file(path)
     ULog = _pyulog()
     try:
@@ -876,27 +876,20 @@ def read_px4_blocks(path: str | Path, *, more_than: int = 0,
     if "sensor_combined" not in types or path.stat().st_size // (
             types["sensor_combined"].itemsize + 5) <= more_than:
         return None, ""
-    if head.has_data_appended:
-        return None, f"{path.name}: data appended to the log (ULog flag bits): read whole"
-    scan = walk_ulog(path, types)
-    if scan["irregular"]:
-        return None, f"{path.name}: {scan['irregular']}: read whole"
-    topics = {t: min((v for v in scan["topics"].values() if v.name == t and v.count),
-                     key=lambda v: v.multi_id, default=None) for t in PX4_TOPICS}
-    sc = topics["sensor_combined"]
-    if sc is None or sc.count <= more_than:
-        return None, ""
+    scan = walk_ulog(path)
     printed = io.StringIO()
     try:
         with contextlib.redirect_stdout(printed):
-            ulog = ULog(str(path), [])
+            ulog, topic_of = ulog_offsets(ULog, path, list(PX4_TOPICS))
+            topics = {t: _first_instance(ulog, t, path, required=False) for t in PX4_TOPICS}
+            topics = {t: None if d is None else topic_of(d) for t, d in topics.items()}
+    except TypeError as exc:
+        return None, f"{path.name}: pyulog's parse cannot be followed ({exc}): read whole"
     except Exception:
         return None, ""
-    if scan["skipped"] and _DATA_ERROR in printed.getvalue():
-        # pyulog prints this at the first corruption it meets if it is an error, and a
-        # data message skipped for its size (filtered out here) is one: which came first?
-        return None, (f"{path.name}: a data message of a size pyulog skips (byte "
-                      f"{scan['skipped_at']}) and a message it fails on: read whole")
+    sc = topics["sensor_combined"]
+    if sc is None or sc.count <= more_than:
+        return None, ""
     meta: dict[str, Any] = {}
     check = _file_check(ulog, scan, printed.getvalue(), meta)
     log = _px4_blocks(path, ulog, (meta, check, more_than),
@@ -922,7 +915,7 @@ def _px4_blocks(path: Path, ulog: Any, into: tuple[dict[str, Any], dict[str, Any
     dtype = types["sensor_combined"]
     if "timestamp" not in (dtype.names or ()):
         raise ValueError(f"{path}: topic 'sensor_combined' holds no samples")
-    records = UlogRecords(path, sc.offsets[: sc.count], dtype)
+    records = UlogRecords(path, sc.offsets, dtype)
     t_us = records.field("timestamp", np.int64, block)
     keep, dropped = _kept_rows(t_us)
     t_us = t_us[keep]
@@ -936,7 +929,7 @@ def _px4_blocks(path: Path, ulog: Any, into: tuple[dict[str, Any], dict[str, Any
     found = {"sensor": sc.multi_id, "attitude": None, "a_field": "timestamp", "t0": t0,
              "dropped": dropped, "dropped_att": 0}
     ref = None if att is None else _px4_attitude_blocks(
-        path, UlogRecords(path, att.offsets[: att.count], types["vehicle_attitude"]),
+        path, UlogRecords(path, att.offsets, types["vehicle_attitude"]),
         att.multi_id, (meta, check, found), block)
     q_ref = None
     if ref is not None and ref[1] is not None:
@@ -1016,7 +1009,7 @@ def _file_check(ulog: Any, scan: Mapping[str, Any], printed: str, meta: dict[str
         "file_bytes": int(scan["file_bytes"]),
         "truncated_bytes": int(scan["truncated_bytes"]),
         "corrupted": bool(getattr(ulog, "file_corruption", False))
-        or scan["unknown_type_at"] is not None or bool(scan.get("skipped")),
+        or scan["unknown_type_at"] is not None,
         "logger_dropouts": {"count": len(drops),
                             "total_ms": int(sum(int(d.duration) for d in drops))},
         "dropped_samples": 0,

@@ -1,35 +1,34 @@
 """The file side of the logs read block by block (``dualarc.readers.read_log_in_blocks``):
-a PX4 ULog file walked message by message to find the data messages of the topics it needs
-(their file offsets, nothing else kept), those messages read back a block at a time, and the
-rows of an HDF5 dataset read a block at a time.
+the file offsets of the data messages of the topics a PX4 ULog log needs, found by pyulog's
+own parse (:func:`ulog_offsets`: each record it accepts kept as its offset, not its bytes),
+those records read back a block at a time (:class:`UlogRecords`), a walk over the file's
+message framing for what pyulog does not say (:func:`walk_ulog`: a last message cut short,
+an unknown message type, where pyulog's read stops), and the rows of an HDF5 dataset read a
+block at a time (:class:`H5Rows`).
 
-The ULog walk follows the message framing of the ULog format (PX4 docs, "ULog File Format":
-a 16-byte header, then messages of a 2-byte size, a 1-byte type and their payload) as
-pyulog's parse (version 1.3) takes it, with the wanted topics as its filter: the
-definitions end at the first subscription or logged string; a data message of a wanted
-topic of another size than its record is skipped (pyulog then finds the file corrupted),
-one of any other or of no subscription is skipped; a subscription of a wanted topic replaces
-what its message id held, one of another topic leaves it; after a message of a type pyulog
-does not parse where it stands, the walk reads on where pyulog does (one byte on after a
-corrupt header, else after the message, or after a sync sequence pyulog searches for); at a
-message pyulog's parse fails on with an error that ends its read, the walk ends too.  It
-calls a file *irregular* where pyulog would read it otherwise in a way the walk does not
-repeat: two subscriptions of one topic instance, a wanted topic without an 8-byte time
-stamp.  The reader then reads such a file whole, as before.
+The walk follows the message framing of the ULog format (PX4 docs, "ULog File Format": a
+16-byte header, then messages of a 2-byte size, a 1-byte type and their payload) as pyulog's
+parse (version 1.3) takes it: the definitions end at the first subscription or logged
+string; after a message of a type pyulog does not parse where it stands, the walk reads on
+where pyulog does (one byte on after a corrupt header, else after the message, or after a
+sync sequence pyulog searches for); at a message pyulog's parse fails on with an error that
+ends its read, the walk ends too.
 """
 
 from __future__ import annotations
 
 import struct
-from collections.abc import Mapping
-from dataclasses import dataclass, field
+from array import array
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 __all__ = ["H5_CHUNK_CACHE_MAX", "ULOG_FIELD_TYPES", "ULOG_SPAN", "ULOG_WALK_BLOCK", "H5Rows",
-           "UlogRecords", "UlogTopic", "h5_dataset", "record_dtype", "walk_ulog"]
+           "UlogRecords", "UlogTopic", "record_dtype", "ulog_offsets",
+           "walk_ulog"]
 
 #: The ULog format's field types as numpy types (little endian), as pyulog reads them
 #: (``bool`` and ``char`` as int8).
@@ -80,131 +79,135 @@ def record_dtype(formats: Mapping[str, Any], topic: str) -> np.dtype:
 
 @dataclass
 class UlogTopic:
-    """One subscribed instance of a topic: its data messages' file offsets (where each
-    record begins, after its message id), ``count`` of them."""
+    """One topic instance of a ULog file as pyulog holds it (an item of its ``data_list``):
+    the file offsets of its records (where each begins, after its message id) in the order
+    pyulog accepted them."""
 
     name: str
     multi_id: int
     msg_id: int
-    itemsize: int
     offsets: np.ndarray
-    count: int = 0
 
-    def add(self, found: list[int]) -> None:
-        self.offsets[self.count : self.count + len(found)] = found
-        self.count += len(found)
+    @property
+    def count(self) -> int:
+        return int(self.offsets.shape[0])
+
+
+class _Offsets(bytearray):
+    """A subscription's buffer in pyulog's parse (:func:`ulog_offsets`): for each record
+    pyulog appends to it (its ``+=``, after its own checks), the file offset where the
+    record begins (``tell`` is the position just after it) instead of its bytes.  It stays
+    empty: pyulog's topic array of it (``numpy.frombuffer``) holds no record; ``len`` is
+    the records' count, which pyulog asks to keep a topic instance with data."""
+
+    def __init__(self, tell: Callable[[], int]) -> None:
+        super().__init__()
+        self.offsets = array("q")
+        self._tell = tell
+
+    def __iadd__(self, record: Any) -> _Offsets:
+        self.offsets.append(self._tell() - len(record))
+        return self
+
+    def __len__(self) -> int:
+        return len(self.offsets)
+
+
+def _offsets_parser(ULog: Any) -> Any:
+    """pyulog's ``ULog`` with each subscription's buffer an :class:`_Offsets` (pyulog 1.3
+    makes a subscription with ``self._MessageAddLogged(...)`` and appends each accepted
+    record to its ``buffer``; its file is ``self._file_handle``)."""
+
+    class Subscription(ULog._MessageAddLogged):  # type: ignore[name-defined]
+        owner: Any = None
+
+        def __init__(self, *args: Any) -> None:
+            super().__init__(*args)
+            self.buffer = _Offsets(Subscription.owner._file_handle.tell)
+
+    class OffsetsULog(ULog):  # type: ignore[misc, valid-type]
+        _MessageAddLogged = Subscription
+
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            Subscription.owner = self
+            super().__init__(*args, **kwargs)
+
+    return OffsetsULog
+
+
+def ulog_offsets(ULog: Any, path: Path, topics: list[str]) -> tuple[Any, Callable[[Any],
+                                                                                  UlogTopic]]:
+    """pyulog's own parse of the ULog file ``path`` with ``topics`` as its filter, as
+    ``ULog(str(path), topics)`` (``ULog``: pyulog's class), every decision pyulog's (which
+    data message it accepts, skips or stops at, which subscription and which appended
+    section it reads), each record it accepts kept as its file offset (8 bytes) instead of
+    its bytes (:class:`_Offsets`).  Returns the ``ULog`` (its ``data_list`` the topic
+    instances pyulog would hold, in its order, their arrays empty; its metadata, dropouts
+    and corruption flag pyulog's) and ``topic(item)``: the :class:`UlogTopic` of one of its
+    ``data_list`` items.  pyulog's exceptions pass; ``TypeError`` where its parse is not
+    pyulog 1.3's (no subscription class or buffer to replace)."""
+    if not isinstance(getattr(ULog, "_MessageAddLogged", None), type):
+        raise TypeError("pyulog's ULog has no _MessageAddLogged subscription class")
+    ulog = _offsets_parser(ULog)(str(path), list(topics))
+
+    def topic(item: Any) -> UlogTopic:
+        base: Any = next(iter(item.data.values()), None)
+        while isinstance(base, np.ndarray):
+            base = base.base
+        sink = base.obj if isinstance(base, memoryview) else base
+        if not isinstance(sink, _Offsets):
+            raise TypeError(f"pyulog's topic {item.name} is not held by its offsets")
+        return UlogTopic(item.name, int(item.multi_id), int(item.msg_id),
+                         np.frombuffer(sink.offsets, dtype=np.int64))
+    return ulog, topic
 
 
 @dataclass
 class _Walk:
-    """The walk's state (:func:`walk_ulog`), carried across its blocks: the subscriptions
-    of the wanted topics (message id -> :class:`UlogTopic`), the offsets found since the
-    last flush, whether pyulog would still search for a sync sequence, and what it found
-    (``skipped``: data messages of a wanted topic of another size than its format's, the
-    first one's offset; ``irregular``: why it stopped)."""
+    """The walk's state (:func:`walk_ulog`), carried across its blocks: whether it is in
+    the data section, whether pyulog would still search for a sync sequence, the first
+    message of an unknown type and where pyulog's read stops."""
 
-    wanted: Mapping[str, np.dtype] | None
-    capacity: int
-    topics: dict[int, UlogTopic] = field(default_factory=dict)
-    found: dict[int, list[int]] = field(default_factory=dict)
-    irregular: str | None = None
     data_section: bool = False
     has_sync: bool = True
     unknown_at: int | None = None
     stopped_at: int | None = None
-    skipped: int = 0
-    skipped_at: int | None = None
-
-    def subscribe(self, payload: bytes, at: int) -> None:
-        """A subscription message (``payload`` of 3 bytes or more) as pyulog takes it with
-        the wanted topics as its filter: a wanted topic's replaces what the message id held
-        (its data so far lost); any other leaves a wanted topic's subscription in place."""
-        multi_id, msg_id = payload[0], struct.unpack_from("<H", payload, 1)[0]
-        name = str(payload[3:], "utf-8", "ignore")
-        if self.wanted is None or name not in self.wanted:
-            return
-        if any(t.name == name and t.multi_id == multi_id and i != msg_id
-               for i, t in self.topics.items()):
-            self.irregular = f"topic {name} instance {multi_id} subscribed twice (byte {at})"
-            return
-        dtype = self.wanted[name]
-        fields = dtype.fields or {}
-        if "timestamp" not in fields or fields["timestamp"][1] + 8 > dtype.itemsize:
-            # pyulog reads a uint64 time stamp from each message and stops where it cannot
-            self.irregular = f"topic {name} has no 8-byte timestamp field (byte {at})"
-            return
-        self.found.pop(msg_id, None)
-        self.topics[msg_id] = UlogTopic(name, multi_id, msg_id, dtype.itemsize,
-                                        np.empty(self.capacity, dtype=np.int64))
-
-    def skip(self, at: int) -> None:
-        """A wanted topic's data message of another size than its format's at ``at``:
-        pyulog skips it and marks the file corrupted (its largest size accepted, counted
-        after the format's trailing padding is dropped, is the record's size)."""
-        self.skipped += 1
-        if self.skipped_at is None:
-            self.skipped_at = at
-
-    def flush(self) -> None:
-        for msg_id, offs in self.found.items():
-            self.topics[msg_id].add(offs)
-        self.found.clear()
 
 
-def walk_ulog(path: Path, wanted: Mapping[str, np.dtype] | None = None) -> dict[str, Any]:
+def walk_ulog(path: Path) -> dict[str, Any]:
     """Walk the messages of the ULog file ``path`` as pyulog's parse does (module
     docstring): ``file_bytes``, ``truncated_bytes`` (bytes of a last message cut short),
     ``unknown_type_at`` (the offset of the first message of a type the format does not
     have), ``unread_from`` (where pyulog's parse stops reading, a message it fails on;
-    None), ``messages``, or ``bad_header``.  With ``wanted`` (topic name -> record type,
-    :func:`record_dtype`) also ``topics`` (message id -> :class:`UlogTopic` of each
-    subscription of a wanted topic, as pyulog keeps it), ``skipped`` and ``skipped_at``
-    (the data messages of a wanted topic pyulog skips, of another size than the record's,
-    and the first one's offset: pyulog then finds the file corrupted) and ``irregular``
-    (why pyulog would parse the file otherwise than the walk: the walk stops there; None).
-    :data:`ULOG_WALK_BLOCK` bytes at a time; what it keeps is the offsets (8 bytes per data
-    message of the wanted topics)."""
+    None), ``messages``, or ``bad_header``.  :data:`ULOG_WALK_BLOCK` bytes at a time; it
+    keeps nothing per message."""
     size = path.stat().st_size
     out: dict[str, Any] = {"file_bytes": size, "truncated_bytes": 0, "unknown_type_at": None,
-                           "unread_from": None, "messages": 0, "irregular": None,
-                           "topics": {}, "skipped": 0, "skipped_at": None}
-    least = min((d.itemsize for d in (wanted or {}).values()), default=1) + 5
-    walk = _Walk(wanted, capacity=size // least + 1)
+                           "unread_from": None, "messages": 0}
+    walk = _Walk()
     with path.open("rb") as fh:
         data = fh.read(max(16, ULOG_WALK_BLOCK))
         if len(data) < 16 or not data.startswith(_MAGIC):
             out["bad_header"] = True
             return out
         _walk_blocks(fh, data, walk, out)
-    out.update(irregular=walk.irregular, topics=walk.topics, unknown_type_at=walk.unknown_at,
-               unread_from=walk.stopped_at, skipped=walk.skipped, skipped_at=walk.skipped_at)
+    out.update(unknown_type_at=walk.unknown_at, unread_from=walk.stopped_at)
     return out
 
 
 def _walk_blocks(fh: Any, data: bytes, walk: _Walk, out: dict[str, Any]) -> None:
     """The message loop of :func:`walk_ulog` (the Python loop over every message: kept
-    lean, its lookups bound to locals; a data message of the data section is taken here,
-    any other by :func:`_message`)."""
+    lean; a data message of the data section is stepped over here, any other message taken
+    by :func:`_message`)."""
     unpack = struct.Struct("<HB").unpack_from
-    unpack_id = struct.Struct("<H").unpack_from
-    topics, found, strict = walk.topics, walk.found, walk.wanted is not None
     base, pos, n, eof, in_data = 0, 16, 0, False, False
-    while walk.irregular is None and walk.stopped_at is None:
+    while walk.stopped_at is None:
         end = len(data)
         if pos + 3 <= end:
             length, kind = unpack(data, pos)
             if pos + 3 + length <= end:
                 n += 1
                 if kind == 68 and in_data and length >= 2:  # 'D'
-                    if strict:
-                        msg_id = unpack_id(data, pos + 3)[0]
-                        topic = topics.get(msg_id)
-                        if topic is None:  # another topic's, or no subscription's: skipped
-                            pass
-                        elif length == topic.itemsize + 2:
-                            found.setdefault(msg_id, []).append(base + pos + 5)
-                        else:
-                            walk.skip(base + pos)
                     pos += 3 + length
                     continue
                 at = _message(walk, fh, data, pos, base)
@@ -212,18 +215,15 @@ def _walk_blocks(fh: Any, data: bytes, walk: _Walk, out: dict[str, Any]) -> None
                 if at <= base + end:
                     pos = at - base
                 else:  # past a sync sequence beyond this block
-                    walk.flush()
                     fh.seek(at)
                     data, base, pos, eof = fh.read(ULOG_WALK_BLOCK), at, 0, False
                 continue
         if eof:  # what is left is a cut message (or nothing)
             out["truncated_bytes"] = end - pos
             break
-        walk.flush()
         more = fh.read(ULOG_WALK_BLOCK)
         eof = not more
         data, base, pos = data[pos:] + more, base + pos, 0
-    walk.flush()
     out["messages"] = n
 
 
@@ -248,8 +248,6 @@ def _message(walk: _Walk, fh: Any, data: bytes, pos: int, base: int) -> int:
         return _unknown(walk, fh, at, kind, payload, sync=True)
     if _stops_pyulog(kind, payload):
         walk.stopped_at = at
-    elif kind == 65:
-        walk.subscribe(payload, at)
     return at + 3 + length
 
 
@@ -373,48 +371,45 @@ class UlogRecords:
         return out
 
 
-#: The largest chunk (bytes, inflated) an HDF5 dataset read block by block keeps in its chunk
-#: cache (:func:`h5_dataset`); a dataset of larger chunks inflates a chunk again for every
+#: The largest chunk (bytes, as float64) of an HDF5 dataset that :class:`H5Rows` keeps
+#: inflated (one at a time); a dataset of larger chunks inflates a chunk again for every
 #: read in it.
 H5_CHUNK_CACHE_MAX = 1 << 27
-
-
-def h5_dataset(fh: Any, name: str, h5py: Any) -> Any:
-    """The object ``name`` of the open HDF5 file ``fh`` (``fh[name]``); a dataset whose
-    chunks are larger than the file's chunk cache (HDF5 keeps a cache per dataset, of the
-    size the file was opened with: 8 MiB by default with HDF5 2.0) opened again with a
-    cache that holds one of its chunks (up to :data:`H5_CHUNK_CACHE_MAX` bytes).  HDF5
-    keeps an inflated chunk only if it fits the cache: without it, every read of a block,
-    or of a few rows, of a dataset in larger chunks inflates the whole chunk again; with
-    it, a pass over the rows in order inflates each chunk once.  It costs one chunk's
-    memory per such dataset, once read."""
-    obj = fh[name]
-    chunks = getattr(obj, "chunks", None) if isinstance(obj, h5py.Dataset) else None
-    if not chunks:
-        return obj
-    nbytes = int(np.prod(chunks)) * obj.dtype.itemsize
-    if nbytes <= fh.id.get_access_plist().get_cache()[2] or nbytes > H5_CHUNK_CACHE_MAX:
-        return obj
-    obj.id.close()  # a dataset's cache is its first opening's: this one closed first
-    dapl = h5py.h5p.create(h5py.h5p.DATASET_ACCESS)
-    dapl.set_chunk_cache(101, nbytes, 1.0)
-    return h5py.Dataset(h5py.h5d.open(fh.id, name.encode(), dapl))
 
 
 class H5Rows:
     """Rows ``s0:s1:step`` of an HDF5 dataset (``width`` columns) as float64, NaN beyond its
     ``rows`` (a reference shorter than the IMU data); read errors raise ``ValueError``
-    naming the file."""
+    naming the file.
 
-    def __init__(self, path: Path, dataset: Any, width: int) -> None:
+    A dataset whose chunks are larger than the file's chunk cache (HDF5 keeps a cache per
+    dataset of the size the file was opened with, 8 MiB by default with HDF5 2.0) and no
+    larger than :data:`H5_CHUNK_CACHE_MAX` (``chunk_cache``) is read a chunk at a time,
+    the last chunk read kept as float64 and the rows asked for taken from it: HDF5 keeps an
+    inflated chunk only if it fits its cache, so every read of a block, or of a few rows,
+    in a larger chunk inflated the whole chunk again (reading one in chunks of 2,097,152
+    rows took minutes per thousand small reads); and a cache of one chunk given to HDF5
+    (its dataset access list) held memory beyond that chunk after reads out of order
+    (1,218 MiB at 10 M samples, the benchmark's ``cli-hdf5-big-chunks``).  Any other
+    dataset is read by h5py request by request."""
+
+    def __init__(self, path: Path, dataset: Any, width: int, chunk_cache: bool = True
+                 ) -> None:
         self.path, self.dataset, self.width = path, dataset, width
         self.rows = int(dataset.shape[0])
+        self.chunk_rows = 0
+        self._chunk: tuple[int, np.ndarray] | None = None
+        chunks = getattr(dataset, "chunks", None)
+        if chunk_cache and chunks:
+            nbytes = int(np.prod(chunks)) * 8
+            if dataset.file.id.get_access_plist().get_cache()[2] < nbytes <= H5_CHUNK_CACHE_MAX:
+                self.chunk_rows = int(chunks[0])
 
     def read(self, s0: int, s1: int, step: int = 1) -> np.ndarray:
         count = len(range(s0, s1, step))
         stop = min(s1, self.rows)
         try:
-            part = (self._rows(s0, stop, step, count) if stop > s0
+            part = (self._rows(s0, stop, step) if stop > s0
                     else np.empty((0, self.width)))
         except (OSError, KeyError, RuntimeError) as exc:
             raise ValueError(f"{self.path}: the HDF5 file cannot be read, truncated or "
@@ -425,17 +420,28 @@ class H5Rows:
         out[: part.shape[0]] = part
         return out
 
-    def _rows(self, s0: int, stop: int, step: int, count: int) -> np.ndarray:
-        """Rows ``s0:stop:step`` of the dataset as float64.  Of a chunked dataset, every
-        ``step``-th row is taken from contiguous reads of ``step * max(1, count // step)``
-        rows (no more than ``count`` or ``step``): HDF5's strided read of a chunked dataset
-        whose chunk cache holds a chunk (:func:`h5_dataset`) kept a chunk's memory for every
-        chunk it crossed (64 MiB more per chunk of 2,097,152 rows of 4 float64)."""
-        if step == 1 or not self.dataset.chunks:
+    def _rows(self, s0: int, stop: int, step: int) -> np.ndarray:
+        """Rows ``s0:stop:step`` (within the dataset) as float64: by h5py, or from the
+        chunks they lie in, each read whole once (:meth:`_chunk_at`)."""
+        if not self.chunk_rows:
             return np.asarray(self.dataset[s0:stop:step], dtype=float)
         out = np.empty((len(range(s0, stop, step)), self.width))
-        piece = step * max(1, count // step)
-        for j, p0 in enumerate(range(s0, stop, piece)):
-            rows = np.asarray(self.dataset[p0 : min(stop, p0 + piece)], dtype=float)[::step]
-            out[j * (piece // step) : j * (piece // step) + rows.shape[0]] = rows
+        j, r = 0, s0
+        while r < stop:
+            c0, chunk = self._chunk_at(r)
+            c1 = min(stop, c0 + chunk.shape[0])
+            rows = chunk[r - c0 : c1 - c0 : step]
+            out[j : j + rows.shape[0]] = rows
+            j += rows.shape[0]
+            r += rows.shape[0] * step
         return out
+
+    def _chunk_at(self, r: int) -> tuple[int, np.ndarray]:
+        """The first row and the rows (float64) of the chunk row ``r`` lies in: the one
+        kept, or read (the one kept dropped first)."""
+        c0 = r - r % self.chunk_rows
+        if self._chunk is None or self._chunk[0] != c0:
+            self._chunk = None
+            self._chunk = (c0, np.asarray(self.dataset[c0 : c0 + self.chunk_rows],
+                                          dtype=float).reshape(-1, self.width))
+        return self._chunk
