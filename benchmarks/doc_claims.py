@@ -1006,6 +1006,17 @@ def _memory_claims() -> list[Claim]:
         ("cli-hdf5/wall_s", r"from writing the file\), ([\d.]*\d) s; the ULog"),
         ("cli-ulog/vm_hwm", r"s; the ULog\s+case's (\d+) MiB,"),
         ("cli-ulog/wall_s", r"s; the ULog\s+case's \d+ MiB, ([\d.]*\d) s \(the wall"))]
+    big = "cli-hdf5-big-chunks"
+    out.append(Claim(f"memory_10M_{big}", f, r"^\| " + re.escape(
+        "`dualarc estimate log.hdf5` (BROAD layout), datasets in gzip chunks of 2,097,152 "
+        "rows") + r" \|", "memory_10M_big_chunks", f"{big}/vm_hwm", nth=1, **kw))
+    out.append(Claim(f"memory_10M_{big}_ru_maxrss", f, r"^\| `dualarc estimate log\.hdf5` "
+                     r"\(BROAD layout\), datasets in gzip chunks[^|]*\|[^|]*\| \*\*[\d,]+ "
+                     r"MiB\*\* \(`ru_maxrss` ([\d,]+)\)", "memory_10M_big_chunks", big, **kw))
+    out += [Claim(f"memory_10M_{big}_{k}", f, rx, "memory_10M_big_chunks", f"{big}/{k}",
+                  **(wall if k == "wall_s" else kw)) for k, rx in (
+        ("vm_hwm", r"2,097,152 rows, its own peak ([\d,]*\d) MiB, "),
+        ("wall_s", r"2,097,152 rows, its own peak [\d,]+ MiB, ([\d.]*\d) s \(the table\)"))]
     flu = ('API `dualarc.estimate(gyr, acc, rate_hz=100, frame="FLU", output_frame="ENU", '
            'quaternion_order="xyzw")`')
     out.append(Claim("memory_10M_api-top-flu", f, r"^\| " + re.escape(flu) + r" \|",
@@ -1950,6 +1961,7 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "readers_speed": _readers_speed, "isa": _isa, "fault_table": _fault_table,
     "memory_10M": _memory(), "memory_10M_blocks": _memory("--paths", "cli-hdf5", "cli-ulog"),
     "memory_10M_extra": _memory("--paths", "api-array", "api-array-estimate", "api-full"),
+    "memory_10M_big_chunks": _memory("--paths", "cli-hdf5-big-chunks"),
     "memory_2M": _memory("--samples", "2000000", "--plot", "--paths",
                                                    "cli-npz", "cli-csv", "cli-hdf5", "cli-ulog"),
     "aircraft": _aircraft, "gnss_aiding": _gnss_aiding, "px4_default": _px4_default,

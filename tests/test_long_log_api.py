@@ -309,14 +309,21 @@ def test_read_log_of_a_long_file_is_read_in_blocks_and_estimated_as_the_cli_does
 
 
 def test_read_log_says_why_a_long_file_is_read_whole(tmp_path, lowered, monkeypatch):
-    pytest.importorskip("pyulog")
+    pyulog = pytest.importorskip("pyulog")
+    import dualarc.readers_blocks as rb
+
+    class Otherwise(pyulog.ULog):  # a pyulog whose parse the block reader cannot follow
+        _MessageAddLogged = None
+
+    monkeypatch.setattr(readers, "ulog_offsets",
+                        lambda ULog, *a: rb.ulog_offsets(Otherwise, *a))
     path = write_ulog(tmp_path / "odd.ulg", appended=True)
     with warnings.catch_warnings(record=True) as said:
         warnings.simplefilter("always", SensorLogWarning)
         log = da.read_log(path)
     assert type(log) is SensorLog
-    assert any(issubclass(w.category, SensorLogWarning) and "data appended to the log"
-               in str(w.message) and "read whole" in str(w.message) for w in said)
+    assert any(issubclass(w.category, SensorLogWarning) and "pyulog's parse cannot be "
+               "followed" in str(w.message) and "read whole" in str(w.message) for w in said)
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always", SensorLogWarning)
         assert type(da.read_log(path, blocks=False)) is SensorLog
