@@ -1379,6 +1379,8 @@ def _air_turn_and_blocks() -> list[Listed]:
           "that code is gone", numbers=r"1"),
         R(r"was fast but held more than 1 GB at 10 M", CONFIG, "the benchmark's log length",
           numbers=r"10"),
+        R(r"pyulog parsed the file with no topic, the same peak and 48\.3 s", NOT_REGENERATED,
+          "bench_memory.py --paths cli-hdf5 cli-ulog at ae39eba, whose ULog walk is gone"),
         R(r"`H5_CHUNK_CACHE_MAX` \(128 MiB as float64\)", CONFIG,
           "readers_blocks.H5_CHUNK_CACHE_MAX"),
         R(r"^files, a process of its own\): 115 MiB before the log", NOT_REGENERATED, steps),
