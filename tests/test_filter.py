@@ -39,6 +39,7 @@ from dualarc.estimators.models import (
     rest_detection,
 )
 from dualarc.estimators.models.bias import F_BIASOBS_GATED
+from dualarc.estimators.models.zero_rate import RestDetector
 from dualarc.plant.scenarios import run_scenario
 from dualarc.sensors.log import SensorLog
 from dualarc.sensors.simulate import measure
@@ -241,9 +242,17 @@ def test_rest_detection_needs_a_steady_accelerometer():
     f = (f + 0.02 * rng.standard_normal(f.shape))[None]
     gyro = 0.003 * rng.standard_normal((1, t.size, 3))  # true rate + bias = 0
     assert not rest_detection(gyro, f, dt).any()
-    assert rest_detection(gyro, f, dt, steady_tilt=np.radians(90.0))[:, 200:].all()
+    assert rest_detection(gyro, f, dt, RestDetector(steady_tilt=np.radians(90.0)))[:, 200:].all()
     still = np.array([0.0, 0.0, -9.81]) + 0.02 * rng.standard_normal((1, t.size, 3))
     assert rest_detection(gyro, still, dt)[:, 200:].all()
+
+
+@pytest.mark.parametrize("field", ["gyro_threshold", "min_duration", "steady_tilt"])
+def test_rest_detector_refuses_a_threshold_that_is_not_positive(field):
+    with pytest.raises(ValueError, match=f"argument '{field}' must be a finite positive"):
+        RestDetector(**{field: 0.0})
+    with pytest.raises(TypeError, match="argument 'detector' must be a RestDetector"):
+        rest_detection(np.zeros((1, 5, 3)), np.zeros((1, 5, 3)), 0.01, {"tau": 0.5})
 
 
 def test_banked_turn_without_aiding_holds_roll(turn_logs):

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..._jit import kernel_input, njit
 from ...units import DEG, G0
-from ...validation import positive
+from ...validation import describe, positive
 from .. import filter_core as K
 from ..filter_core import (
     C_REST_R,
@@ -42,16 +42,43 @@ SLOTS.health_fraction("rest_fraction", F_REST)
 COL_REST = COLUMNS.column("zero rate", "at rest", 1, fill=0.0)
 
 
-def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
-                   accel_threshold: float = 0.5, min_duration: float = 1.5,
-                   tau: float = 0.5, max_rate: float = 2.0 * DEG,
-                   gravity: float = G0, load_tolerance: float = 0.02,
-                   steady_rate: float = 0.5 * DEG,
-                   steady_tilt: float = 0.5 * DEG,
-                   state: np.ndarray | None = None,
+@dataclass(frozen=True)
+class RestDetector:
+    """The thresholds of :func:`rest_detection` (VQF's rest detector, Laidig & Seel 2023, and
+    the tests added here); the defaults are VQF's, and :class:`ZeroRate`'s.
+
+    ``gyro_threshold`` (rad/s, 2 deg/s) and ``accel_threshold`` (m/s^2, 0.5): the gyro's and
+    the accelerometer's largest deviation from their own low-pass; ``min_duration`` (s, 1.5):
+    how long both must stay within them; ``tau`` (s, 0.5): the low-passes' time constant;
+    ``max_rate`` (rad/s, 2 deg/s): the largest low-passed rate; ``load_tolerance`` (0.02): the
+    low-passed specific force's largest relative departure from gravity; ``steady_rate``
+    (rad/s, 0.5 deg/s): the low-passed rate's largest range over the stretch;
+    ``steady_tilt`` (rad, 0.5 deg): the low-passed specific force's largest range over it,
+    as a tilt (``gravity sin(steady_tilt)`` per axis)."""
+
+    gyro_threshold: float = 2.0 * DEG
+    accel_threshold: float = 0.5
+    min_duration: float = 1.5
+    tau: float = 0.5
+    max_rate: float = 2.0 * DEG
+    load_tolerance: float = 0.02
+    steady_rate: float = 0.5 * DEG
+    steady_tilt: float = 0.5 * DEG
+
+    def __post_init__(self) -> None:
+        for name, unit in (("gyro_threshold", "rad/s"), ("accel_threshold", "m/s^2"),
+                           ("min_duration", "s"), ("tau", "s"), ("max_rate", "rad/s"),
+                           ("load_tolerance", ""), ("steady_rate", "rad/s"),
+                           ("steady_tilt", "rad")):
+            positive(name, getattr(self, name), unit=unit)
+
+
+def rest_detection(gyro, accel, dt: float, detector: RestDetector | None = None, *,
+                   gravity: float = G0, state: np.ndarray | None = None,
                    excess: np.ndarray | None = None,
                    gyro_noise: float = 0.0) -> np.ndarray:
-    """Rest mask (B, N) as VQF detects rest (Laidig & Seel 2023): the gyro and accelerometer
+    """Rest mask (B, N) as VQF detects rest (Laidig & Seel 2023), with the thresholds of
+    ``detector`` (:class:`RestDetector`; default its defaults): the gyro and accelerometer
     each stay within ``gyro_threshold`` (rad/s) and ``accel_threshold`` (m/s^2) of their own
     low-pass (``tau`` s) and the low-passed rate within ``max_rate``, for ``min_duration`` s;
     and (added here) the low-passed specific force within ``load_tolerance`` of ``gravity``:
@@ -93,10 +120,13 @@ def rest_detection(gyro, accel, dt: float, *, gyro_threshold: float = 2.0 * DEG,
     ex = np.zeros(g.shape[:2]) if excess is None else excess
     if ex.shape != g.shape[:2]:
         raise ValueError(f"argument 'excess' must have shape {g.shape[:2]}; got {ex.shape}")
-    lp = butterworth2(tau, dt)
-    _rest_loop(kernel_input(g), kernel_input(a), *lp, gyro_threshold**2, accel_threshold**2,
-               max_rate, max(1, round(min_duration / dt)), gravity, load_tolerance * gravity,
-               steady_rate, gravity * math.sin(steady_tilt),
+    d = RestDetector() if detector is None else detector
+    if not isinstance(d, RestDetector):
+        raise TypeError(f"argument 'detector' must be a RestDetector; got {describe(d)}")
+    lp = butterworth2(d.tau, dt)
+    _rest_loop(kernel_input(g), kernel_input(a), *lp, d.gyro_threshold**2,
+               d.accel_threshold**2, d.max_rate, max(1, round(d.min_duration / dt)), gravity,
+               d.load_tolerance * gravity, d.steady_rate, gravity * math.sin(d.steady_tilt),
                highpass_gain(*lp) * gyro_noise**2, out, state, ex)
     return out
 
@@ -261,12 +291,13 @@ class ZeroRate(MeasurementModel):
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
         noise2 = float(inputs.cfg[C_REST_R])  # the gyro's white noise per sample, squared
         excess = np.zeros((inputs.b, inputs.n_samples))
-        rest = rest_detection(inputs.gyro, inputs.f, inputs.dt,
-                              gyro_threshold=self.gyro_threshold,
-                              accel_threshold=self.accel_threshold,
-                              min_duration=self.min_duration, tau=self.tau,
-                              gravity=inputs.gravity, load_tolerance=self.load_tolerance,
-                              steady_rate=self.steady_rate, steady_tilt=self.steady_tilt,
+        detector = RestDetector(gyro_threshold=self.gyro_threshold,
+                                accel_threshold=self.accel_threshold,
+                                min_duration=self.min_duration, tau=self.tau,
+                                load_tolerance=self.load_tolerance,
+                                steady_rate=self.steady_rate, steady_tilt=self.steady_tilt)
+        rest = rest_detection(inputs.gyro, inputs.f, inputs.dt, detector,
+                              gravity=inputs.gravity,
                               state=inputs.carry.setdefault("rest", rest_state(inputs.b)),
                               excess=excess, gyro_noise=math.sqrt(noise2))
         # the observation's variance per sample at rest (0: not at rest)
