@@ -14,8 +14,13 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from dualarc.attitude import euler_to_quat, quat_to_dcm_ned_to_body
-from dualarc.estimators.complementary import complementary_filter, trigger_angles
-from dualarc.estimators.dead_reckoning import dead_reckon
+from dualarc.estimators.complementary import (
+    ComplementaryConfig,
+    TriggerReadings,
+    complementary_filter,
+    trigger_angles,
+)
+from dualarc.estimators.dead_reckoning import DeadReckoningStart, dead_reckon
 from dualarc.estimators.thesis_array import (
     ArcReadings,
     array_attitude,
@@ -170,7 +175,8 @@ def test_triggers_fire_where_gravity_bisects_neighbouring_sensors():
         loads = imposed_loading(r, pitch[None], roll[None], method="signal-differencing")
         pr_lon, pr_lat = pure_rotation_readings(r, loads)
         gyro = np.zeros((1, n, 3))
-        res = complementary_filter(t, gyro, pitch[None], roll[None], pr_lon, pr_lat, TH_I, PH_I)
+        res = complementary_filter(t, gyro, pitch[None], roll[None],
+                                   TriggerReadings(pr_lon, pr_lat, TH_I, PH_I))
         fired = res.trigger_lon[0] >= 0 if axis == "pitch" else res.trigger_lat[0] >= 0
         implied = (res.trigger_pitch if axis == "pitch" else res.trigger_roll)[0, fired]
         truth = sweep[fired]
@@ -199,8 +205,9 @@ def test_complementary_filter_tracks_with_truth_fed_array_and_reports_triggers(p
     arr = array_attitude(r, reference="truth", true_euler=phase3.euler)
     pr_lon, pr_lat = pure_rotation_readings(r, arr.loads)
     gyro = phase3.omega + 0.2 * DEG
-    res = complementary_filter(phase3.time, gyro, arr.pitch, arr.roll, pr_lon, pr_lat, TH_I,
-                               PH_I, label=f"complementary filter on {arr.label}")
+    res = complementary_filter(phase3.time, gyro, arr.pitch, arr.roll,
+                               TriggerReadings(pr_lon, pr_lat, TH_I, PH_I),
+                               label=f"complementary filter on {arr.label}")
     err = np.abs(to_deg(res.pitch - phase3.euler[..., 1])).max()
     print(f"CF on truth-fed array: max pitch error {err:.3f} deg, triggers {res.n_triggers}")
     assert err < 1.0
@@ -211,16 +218,15 @@ def test_dead_reckoning_with_perfect_inputs_reproduces_the_truth(phase3):
     """True specific force, rates and attitude: position error over 10 s (about 1.5 km flown)
     below 0.15 m, the second-order truncation of integrating 100 Hz samples."""
     e = phase3.euler
-    dr = dead_reckon(phase3.time, phase3.specific_force, phase3.omega, e[..., 0], e[..., 1],
-                     velocity0=phase3.velocity_body[:, 0], position0=phase3.position_ned[:, 0],
-                     yaw=e[..., 2])
+    dr = dead_reckon(phase3.time, phase3.specific_force, phase3.omega, e,
+                     DeadReckoningStart(phase3.velocity_body[:, 0], phase3.position_ned[:, 0]))
     pos_err = np.abs(dr.position_ned - phase3.position_ned).max()
     vel_err = np.abs(dr.velocity_ned - phase3.velocity_ned).max()
     print(f"dead reckoning, perfect inputs: position {pos_err:.3f} m, velocity {vel_err:.4f} m/s")
     assert pos_err < 0.15 and vel_err < 0.05
-    dr_yaw = dead_reckon(phase3.time, phase3.specific_force, phase3.omega, e[..., 0], e[..., 1],
-                         velocity0=phase3.velocity_body[:, 0], yaw0=e[0, 0, 2],
-                         position0=phase3.position_ned[:, 0])
+    dr_yaw = dead_reckon(phase3.time, phase3.specific_force, phase3.omega, e[..., :2],
+                         DeadReckoningStart(phase3.velocity_body[:, 0],
+                                            phase3.position_ned[:, 0], yaw=e[0, 0, 2]))
     assert np.abs(dr_yaw.yaw - e[..., 2]).max() < 1e-3
 
 
@@ -249,12 +255,29 @@ def test_bad_arc_readings():
         ArcReadings(z, z, np.zeros((1, 3, 3)), TH_I, PH_I, RD)
     with pytest.raises(ValueError, match="radius"):
         ArcReadings(z, z, np.zeros((1, 2, 3)), TH_I, PH_I, -1.0)
-    with pytest.raises(ValueError, match="tau"):
+    with pytest.raises(ValueError, match="argument 'tau' must be a finite positive"):
+        ComplementaryConfig(tau=0.0)
+    with pytest.raises(ValueError, match="argument 'threshold_lat' must be a finite positive"):
+        ComplementaryConfig(threshold_lat=-1.0)
+    with pytest.raises(TypeError, match="argument 'reinitialise' must be True or False"):
+        ComplementaryConfig(reinitialise="yes")
+    with pytest.raises(ValueError, match="argument 'lon' must have 3 dimension"):
+        TriggerReadings(np.zeros((2, 13)), z, TH_I, PH_I)
+    with pytest.raises(TypeError, match="argument 'config' must be a ComplementaryConfig"):
         complementary_filter(np.arange(2.0), np.zeros((1, 2, 3)), np.zeros((1, 2)),
-                             np.zeros((1, 2)), z, z, TH_I, PH_I, tau=0.0)
+                             np.zeros((1, 2)), TriggerReadings(z, z, TH_I, PH_I), {"tau": 1.0})
+    start = DeadReckoningStart(np.zeros(3))
     with pytest.raises(ValueError, match="omega"):
-        dead_reckon(np.arange(2.0), np.zeros((1, 2, 3)), np.zeros((1, 3, 3)), np.zeros((1, 2)),
-                    np.zeros((1, 2)), velocity0=np.zeros(3))
+        dead_reckon(np.arange(2.0), np.zeros((1, 2, 3)), np.zeros((1, 3, 3)),
+                    np.zeros((1, 2, 2)), start)
+    with pytest.raises(ValueError, match="argument 'attitude' must have shape"):
+        dead_reckon(np.arange(2.0), np.zeros((1, 2, 3)), np.zeros((1, 2, 3)),
+                    np.zeros((1, 2, 4)), start)
+    with pytest.raises(ValueError, match="argument 'velocity_body' must have shape"):
+        DeadReckoningStart(np.zeros(2))
+    with pytest.raises(TypeError, match="argument 'start' must be a DeadReckoningStart"):
+        dead_reckon(np.arange(2.0), np.zeros((1, 2, 3)), np.zeros((1, 2, 3)),
+                    np.zeros((1, 2, 2)), np.zeros(3))
 
 
 def test_signal_differencing_needs_five_sensors_per_arc():

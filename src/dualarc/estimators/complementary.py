@@ -29,9 +29,10 @@ from typing import Any
 
 import numpy as np
 
-from ..validation import as_array, positive
+from ..validation import as_array, describe, positive
 
-__all__ = ["ComplementaryResult", "complementary_filter", "trigger_angles"]
+__all__ = ["ComplementaryConfig", "ComplementaryResult", "TriggerReadings", "complementary_filter",
+           "trigger_angles"]
 
 
 @dataclass(frozen=True)
@@ -60,6 +61,47 @@ class ComplementaryResult:
         return int(np.sum(self.trigger_lon >= 0)), int(np.sum(self.trigger_lat >= 0))
 
 
+@dataclass(frozen=True)
+class ComplementaryConfig:
+    """The complementary filter's settings: ``tau`` (s, default 1; the thesis does not publish
+    it) the time constant of Eq 4.41; ``threshold_lon`` and ``threshold_lat`` (g, default
+    0.0003 and 0.0005: Section 4.5) how close two neighbouring pure-rotation readings of the
+    longitudinal and the transverse arc must agree to trigger; ``reinitialise`` (default
+    True): reset the angles at a trigger (False: the filter alone)."""
+
+    tau: float = 1.0
+    threshold_lon: float = 0.0003
+    threshold_lat: float = 0.0005
+    reinitialise: bool = True
+
+    def __post_init__(self) -> None:
+        positive("tau", self.tau, unit="s")
+        positive("threshold_lon", self.threshold_lon, unit="g")
+        positive("threshold_lat", self.threshold_lat, unit="g")
+        if not isinstance(self.reinitialise, bool):
+            raise TypeError(f"argument 'reinitialise' must be True or False; got "
+                            f"{self.reinitialise!r}")
+
+
+@dataclass(frozen=True)
+class TriggerReadings:
+    """What the dynamic triggering reads: the pure-rotation readings (g) of the longitudinal
+    arc ``lon`` (B, N, n_lon) and the transverse arc ``lat`` (B, N, n_lat)
+    (:func:`~dualarc.estimators.thesis_array.pure_rotation_readings`), and the arcs' sensor
+    angles ``theta_i`` (n_lon,) and ``phi_i`` (n_lat,) rad."""
+
+    lon: np.ndarray
+    lat: np.ndarray
+    theta_i: np.ndarray
+    phi_i: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "lon", as_array("lon", self.lon, ndim=3))
+        object.__setattr__(self, "lat", as_array("lat", self.lat, ndim=3))
+        object.__setattr__(self, "theta_i", np.asarray(self.theta_i, dtype=float))
+        object.__setattr__(self, "phi_i", np.asarray(self.phi_i, dtype=float))
+
+
 def trigger_angles(theta_i, phi_i, roll_estimate=0.0):
     """Attitudes at which gravity bisects each neighbouring pair of sensors.
 
@@ -76,25 +118,26 @@ def trigger_angles(theta_i, phi_i, roll_estimate=0.0):
     return pitch, roll
 
 
-def complementary_filter(time, gyro, pitch_man, roll_man, pr_lon, pr_lat, theta_i, phi_i, *,
-                         tau: float = 1.0, threshold_lon: float = 0.0003,
-                         threshold_lat: float = 0.0005, initial=None, reinitialise: bool = True,
+def complementary_filter(time, gyro, pitch_man, roll_man, triggers: TriggerReadings,
+                         config: ComplementaryConfig | None = None, *, initial=None,
                          label: str = "complementary filter") -> ComplementaryResult:
     """Run Eq 4.41 with dynamic triggering over a record.
 
     ``gyro`` (B, N, 3) rad/s; ``pitch_man``/``roll_man`` (B, N) rad, the array attitude;
-    ``pr_lon`` (B, N, n_lon) and ``pr_lat`` (B, N, n_lat) the pure-rotation readings (g);
-    ``theta_i``, ``phi_i`` the arc angles (rad); thresholds in g.  ``initial`` = (pitch, roll)
-    rad (default: the first array attitude).  Integration: explicit Euler at the sample
-    interval, as a digital filter would run.
+    ``triggers`` the pure-rotation readings and arc angles (:class:`TriggerReadings`);
+    ``config`` the time constant and thresholds (:class:`ComplementaryConfig`, default its
+    defaults).  ``initial`` = (pitch, roll) rad (default: the first array attitude).
+    Integration: explicit Euler at the sample interval, as a digital filter would run.
     """
-    t, w, th_m, ph_m, lon, lat = _checked_inputs(time, gyro, pitch_man, roll_man, pr_lon,
-                                                 pr_lat)
-    tau = positive("tau", tau, unit="s")
-    positive("threshold_lon", threshold_lon, unit="g")
-    positive("threshold_lat", threshold_lat, unit="g")
-    th_i = np.asarray(theta_i, dtype=float)
-    ph_i = np.asarray(phi_i, dtype=float)
+    cfg = ComplementaryConfig() if config is None else config
+    if not isinstance(cfg, ComplementaryConfig):
+        raise TypeError(f"argument 'config' must be a ComplementaryConfig; got {describe(cfg)}")
+    if not isinstance(triggers, TriggerReadings):
+        raise TypeError(f"argument 'triggers' must be a TriggerReadings; got "
+                        f"{describe(triggers)}")
+    t, w, th_m, ph_m = _checked_inputs(time, gyro, pitch_man, roll_man)
+    lon, lat, th_i, ph_i = triggers.lon, triggers.lat, triggers.theta_i, triggers.phi_i
+    tau = float(cfg.tau)
     b, n = w.shape[:2]
     pitch = np.empty((b, n))
     roll = np.empty((b, n))
@@ -105,9 +148,9 @@ def complementary_filter(time, gyro, pitch_man, roll_man, pr_lon, pr_lat, theta_
     k1, k2 = 2.0 / tau, 1.0 / tau**2
     _, roll_pairs = trigger_angles(th_i, ph_i)
     for k in range(n):
-        if reinitialise:
-            x_th = trig.pitch(k, lon[:, k, :], threshold_lon, th_i, ph_i, x_th, x_ph)
-            x_ph = trig.roll(k, lat[:, k, :], threshold_lat, roll_pairs, x_ph)
+        if cfg.reinitialise:
+            x_th = trig.pitch(k, lon[:, k, :], cfg.threshold_lon, th_i, ph_i, x_th, x_ph)
+            x_ph = trig.roll(k, lat[:, k, :], cfg.threshold_lat, roll_pairs, x_ph)
         pitch[:, k] = x_th
         roll[:, k] = x_ph
         if k == n - 1:
@@ -124,11 +167,12 @@ def complementary_filter(time, gyro, pitch_man, roll_man, pr_lon, pr_lat, theta_
         b_th = b_th + dt * k2 * e_th
         b_ph = b_ph + dt * k2 * e_ph
     return ComplementaryResult(t, pitch, roll, trig.lon, trig.lat, trig.th, trig.ph, tau, label,
-                               {"threshold_lon_g": threshold_lon, "threshold_lat_g": threshold_lat,
-                                "reinitialise": reinitialise})
+                               {"threshold_lon_g": cfg.threshold_lon,
+                                "threshold_lat_g": cfg.threshold_lat,
+                                "reinitialise": cfg.reinitialise})
 
 
-def _checked_inputs(time, gyro, pitch_man, roll_man, pr_lon, pr_lat):
+def _checked_inputs(time, gyro, pitch_man, roll_man):
     """:func:`complementary_filter`'s record as arrays, checked (shapes named)."""
     t = as_array("time", time, ndim=1)
     w = as_array("gyro", gyro, trailing=(3,), ndim=3)
@@ -137,12 +181,10 @@ def _checked_inputs(time, gyro, pitch_man, roll_man, pr_lon, pr_lat):
         raise ValueError(f"argument 'time' has {t.size} samples but 'gyro' has {n}")
     th_m = as_array("pitch_man", pitch_man, ndim=2)
     ph_m = as_array("roll_man", roll_man, ndim=2)
-    lon = as_array("pr_lon", pr_lon, ndim=3)
-    lat = as_array("pr_lat", pr_lat, ndim=3)
     for name, arr in (("pitch_man", th_m), ("roll_man", ph_m)):
         if arr.shape != (b, n):
             raise ValueError(f"argument '{name}' must have shape {(b, n)}; got {arr.shape}")
-    return t, w, th_m, ph_m, lon, lat
+    return t, w, th_m, ph_m
 
 
 def _initial_angles(initial, th_m: np.ndarray, ph_m: np.ndarray, b: int

@@ -29,9 +29,9 @@ import numpy as np
 
 from ..attitude import euler_to_dcm
 from ..units import G0
-from ..validation import as_array, choice
+from ..validation import as_array, choice, describe
 
-__all__ = ["DeadReckoning", "dead_reckon"]
+__all__ = ["DeadReckoning", "DeadReckoningStart", "dead_reckon"]
 
 
 @dataclass(frozen=True)
@@ -45,6 +45,26 @@ class DeadReckoning:
     yaw: np.ndarray
     label: str
     metadata: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class DeadReckoningStart:
+    """Where :func:`dead_reckon` starts: ``velocity_body`` (B, 3) or (3,) the body velocity
+    (m/s), ``position_ned`` (B, 3) or (3,) the NED position (m; default zero) and ``yaw``
+    (B,) or scalar the heading (rad; default 0), used only where the heading is integrated
+    from the gyro (an attitude given without it)."""
+
+    velocity_body: Any
+    position_ned: Any = None
+    yaw: Any = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "velocity_body",
+                           as_array("velocity_body", self.velocity_body, trailing=(3,)))
+        if self.position_ned is not None:
+            object.__setattr__(self, "position_ned",
+                               as_array("position_ned", self.position_ned, trailing=(3,)))
+        object.__setattr__(self, "yaw", as_array("yaw", self.yaw, ndim=(0, 1)))
 
 
 def _body_accel(vb, f, w, roll, pitch, g):
@@ -62,14 +82,15 @@ def _body_accel(vb, f, w, roll, pitch, g):
     )
 
 
-def _heading(w: np.ndarray, ph: np.ndarray, th: np.ndarray, yaw: Any, yaw0: Any,
-             dt: np.ndarray, euler: bool) -> np.ndarray:
-    """The heading (B, N): ``yaw`` as given, or the Euler yaw rate of ``w`` integrated from
-    ``yaw0`` (forward Euler or trapezoidal)."""
-    b, n = ph.shape
-    if yaw is not None:
-        return np.broadcast_to(as_array("yaw", yaw, ndim=2), (b, n))
-    y0 = np.broadcast_to(np.asarray(yaw0, dtype=float), (b,))[:, None]
+def _heading(w: np.ndarray, att: np.ndarray, yaw0: np.ndarray, dt: np.ndarray,
+             euler: bool) -> np.ndarray:
+    """The heading (B, N): the third column of ``att`` where given, else the Euler yaw rate of
+    ``w`` integrated from ``yaw0`` (forward Euler or trapezoidal)."""
+    b, n = att.shape[:2]
+    if att.shape[2] == 3:
+        return att[..., 2]
+    ph, th = att[..., 0], att[..., 1]
+    y0 = np.broadcast_to(yaw0, (b,))[:, None]
     psi = np.empty((b, n))
     psi[:, :1] = y0
     psi_dot = (w[..., 1] * np.sin(ph) + w[..., 2] * np.cos(ph)) / np.cos(th)
@@ -95,30 +116,21 @@ def _body_velocity(v0: np.ndarray, f: np.ndarray, w: np.ndarray, ph: np.ndarray,
     return vb
 
 
-def dead_reckon(
-    time,
-    specific_force,
-    omega,
-    roll,
-    pitch,
-    *,
-    velocity0,
-    position0=None,
-    yaw=None,
-    yaw0=0.0,
-    g: float = G0,
-    label: str = "dead reckoning",
-    integrator: str = "heun",
-) -> DeadReckoning:
+def dead_reckon(time, specific_force, omega, attitude, start: DeadReckoningStart, *,
+                g: float = G0, label: str = "dead reckoning",
+                integrator: str = "heun") -> DeadReckoning:
     """Integrate Eqs 4.42-4.44 and 3.57.
 
-    ``specific_force`` and ``omega`` (B, N, 3) in SI; ``roll``, ``pitch`` (B, N) rad from an
-    estimator; ``velocity0`` (B, 3) or (3,) initial body velocity (m/s); ``position0`` initial
-    NED position (default zero); ``yaw`` (B, N) rad, or None to integrate the Euler yaw rate of
-    the given ``omega`` from ``yaw0``.  ``integrator``: ``"heun"`` (default) or ``"euler"``.
+    ``specific_force`` and ``omega`` (B, N, 3) in SI; ``attitude`` (B, N, 2) roll and pitch
+    (rad, from an estimator), or (B, N, 3) roll, pitch and yaw; without the yaw, the Euler yaw
+    rate of the given ``omega`` is integrated from ``start.yaw``; ``start`` the initial body
+    velocity, NED position and heading (:class:`DeadReckoningStart`).  ``integrator``:
+    ``"heun"`` (default) or ``"euler"``.
     """
     integrator = choice("integrator", integrator, ("heun", "euler"))
     euler = integrator == "euler"
+    if not isinstance(start, DeadReckoningStart):
+        raise TypeError(f"argument 'start' must be a DeadReckoningStart; got {describe(start)}")
     t = as_array("time", time, ndim=1)
     f = as_array("specific_force", specific_force, trailing=(3,), ndim=3)
     w = as_array("omega", omega, trailing=(3,), ndim=3)
@@ -128,13 +140,17 @@ def dead_reckon(
             f"arguments 'specific_force' {f.shape}, 'omega' {w.shape} and 'time' ({t.size},) "
             "must agree"
         )
-    ph = np.broadcast_to(as_array("roll", roll, ndim=2), (b, n))
-    th = np.broadcast_to(as_array("pitch", pitch, ndim=2), (b, n))
-    v0 = np.broadcast_to(as_array("velocity0", velocity0, trailing=(3,)), (b, 3))
-    p0 = np.zeros((b, 3)) if position0 is None else np.broadcast_to(
-        as_array("position0", position0, trailing=(3,)), (b, 3))
+    att = as_array("attitude", attitude, ndim=3)
+    if att.shape[2] not in (2, 3):
+        raise ValueError("argument 'attitude' must have shape (B, N, 2) (roll, pitch) or "
+                         f"(B, N, 3) (roll, pitch, yaw); got shape {att.shape}")
+    att = np.broadcast_to(att, (b, n, att.shape[2]))
+    ph, th = att[..., 0], att[..., 1]
+    v0 = np.broadcast_to(start.velocity_body, (b, 3))
+    p0 = np.zeros((b, 3)) if start.position_ned is None else np.broadcast_to(
+        start.position_ned, (b, 3))
     dt = np.diff(t)
-    psi = _heading(w, ph, th, yaw, yaw0, dt, euler)
+    psi = _heading(w, att, start.yaw, dt, euler)
     vb = _body_velocity(v0, f, w, ph, th, dt, g, euler)
     rot = euler_to_dcm(ph, th, psi)
     vn = np.einsum("bnij,bnj->bni", rot, vb)

@@ -51,8 +51,12 @@ import numpy as np
 
 from ..attitude import quat_multiply, rotvec_to_quat
 from ..estimators import filter as one_filter
-from ..estimators.complementary import complementary_filter
-from ..estimators.dead_reckoning import dead_reckon
+from ..estimators.complementary import (
+    ComplementaryConfig,
+    TriggerReadings,
+    complementary_filter,
+)
+from ..estimators.dead_reckoning import DeadReckoningStart, dead_reckon
 from ..estimators.metrics import consistency, nees, rmse, thesis_table_row, wrap
 from ..estimators.thesis_array import (
     arc_readings_from_log,
@@ -560,11 +564,11 @@ def _cf_rows(c: _PartInputs, arr_sd: Any, rows: _PartRows) -> None:
     """The complementary filter on the signal-differencing array, with its trigger counts."""
     hyp, true_e = c.cfg.hypotheses, c.true_e
     pr_lon, pr_lat = pure_rotation_readings(c.readings, arr_sd.loads)
-    cf = complementary_filter(c.log.time, c.log.gyro, arr_sd.pitch, arr_sd.roll, pr_lon, pr_lat,
-                              c.readings.theta_i, c.readings.phi_i,
-                              tau=c.cfg.cf_tau if hyp.cf_tau is None else hyp.cf_tau,
-                              **_cf_triggers(hyp),
-                              label=f"complementary filter on the {arr_sd.label}")
+    triggers = TriggerReadings(pr_lon, pr_lat, c.readings.theta_i, c.readings.phi_i)
+    config = ComplementaryConfig(tau=c.cfg.cf_tau if hyp.cf_tau is None else hyp.cf_tau,
+                                 **_cf_triggers(hyp))
+    cf = complementary_filter(c.log.time, c.log.gyro, arr_sd.pitch, arr_sd.roll, triggers,
+                              config, label=f"complementary filter on the {arr_sd.label}")
     est_e = np.stack([cf.roll, cf.pitch, true_e[..., 2]], axis=-1)
     per_run = _attitude_metrics(est_e, true_e)
     for b, r in enumerate(per_run):
@@ -598,9 +602,9 @@ def _dr_rows(c: _PartInputs, name: str, est: Any, label: str, rows: _PartRows) -
         [traj.airspeed[:, 0], np.zeros(traj.n_runs), np.zeros(traj.n_runs)], axis=-1)
     f_in, w_in = (log.accel, log.gyro - bias) if h.dr_inputs == "sensors" else (
         traj.specific_force, traj.omega)
-    dr = dead_reckon(log.time, f_in, w_in, e[..., 0], e[..., 1],
-                     velocity0=v0, position0=traj.position_ned[:, 0],
-                     yaw0=true_e[:, 0, 2], label=label, integrator=h.dr_integrator)
+    start = DeadReckoningStart(v0, traj.position_ned[:, 0], yaw=true_e[:, 0, 2])
+    dr = dead_reckon(log.time, f_in, w_in, e[..., :2], start, label=label,
+                     integrator=h.dr_integrator)
     err = np.abs(to_ft(dr.position_ned - _reference_position(traj, h)))
     per_run = []
     for b in range(traj.n_runs):
@@ -738,7 +742,8 @@ def _nees_metrics(per_run: list[dict[str, float]], est: Any, q_true: np.ndarray,
 
 
 def _cf_triggers(h: ThesisHypotheses) -> dict[str, Any]:
-    """Keyword arguments of the complementary filter's triggering under the hypotheses (none
+    """The :class:`~dualarc.estimators.complementary.ComplementaryConfig` fields of the
+    complementary filter's triggering under the hypotheses (none
     for the default: the filter's own thresholds)."""
     if h.cf_trigger == "g":
         return {}
