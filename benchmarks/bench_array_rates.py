@@ -50,13 +50,13 @@ def fdi_results() -> dict[str, dict]:
     kind, magnitude and its result, Phase III, seed 23)."""
     out = {}
     for name, (geo, grade) in FDI_GEOMETRIES:
-        r = S.fdi_monte_carlo(geo, grade, runs=40, false_alarm_runs=120, seed=21,
-                              kinds=("stuck", "stuck-noisy"))
-        t = S.fdi_monte_carlo(geo, grade, runs=0, false_alarm_runs=10, seed=22, kinds=(),
-                              scenarios=("turn60", "turn30"))
-        bias = [(kind, mag, S.fdi_monte_carlo(geo, grade, runs=40, false_alarm_runs=0, seed=23,
-                                              kinds=(kind,), magnitude=mag,
-                                              scenarios=("phase3",), onset_window=(2.0, 4.0)))
+        r = S.fdi_monte_carlo(geo, grade, S.FdiSettings(runs=40, false_alarm_runs=120, seed=21,
+                                                        kinds=("stuck", "stuck-noisy")))
+        t = S.fdi_monte_carlo(geo, grade, S.FdiSettings(runs=0, false_alarm_runs=10, seed=22,
+                                                        kinds=(), scenarios=("turn60", "turn30")))
+        bias = [(kind, mag, S.fdi_monte_carlo(geo, grade, S.FdiSettings(
+                    runs=40, false_alarm_runs=0, seed=23, kinds=(kind,), magnitude=mag,
+                    scenarios=("phase3",), onset_window=(2.0, 4.0))))
                 for kind, mag in FDI_BIAS_FAULTS]
         out[name] = {"geometry": geo, "grade": grade, "phases": r, "turns": t, "bias": bias}
     return out

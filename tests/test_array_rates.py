@@ -249,8 +249,8 @@ def test_stuck_axis_flagged_within_1s_and_isolated():
     the chosen geometry the innovations alone flag it within 1 s wherever the true rate
     moves by more than 2 deg/s in that second (the rest is undetectable by any rate
     comparison: the stuck value is still right)."""
-    r = S.fdi_monte_carlo(thesis_array(), "thesis", runs=20, false_alarm_runs=0, seed=12,
-                          kinds=("stuck",))
+    r = S.fdi_monte_carlo(thesis_array(), "thesis",
+                          S.FdiSettings(runs=20, false_alarm_runs=0, seed=12, kinds=("stuck",)))
     for c in r["cells"]:
         if c["fault"] is None:
             continue
@@ -260,8 +260,9 @@ def test_stuck_axis_flagged_within_1s_and_isolated():
     innov = np.mean([c["innovations"]["within_1s"] for c in r["cells"] if c["fault"]])
     assert innov < 0.1  # the thesis device's innovations: out of reach
     fam, L, grade = CHOSEN
-    r = S.fdi_monte_carlo(S.study_geometry(fam, L), grade, runs=20, false_alarm_runs=0,
-                          seed=13, kinds=("stuck-noisy",), scenarios=("phase3",))
+    r = S.fdi_monte_carlo(S.study_geometry(fam, L), grade,
+                          S.FdiSettings(runs=20, false_alarm_runs=0, seed=13,
+                                        kinds=("stuck-noisy",), scenarios=("phase3",)))
     for c in r["cells"]:
         if c["fault"] is None:
             continue
@@ -274,9 +275,9 @@ def test_jump_and_drift_detected_and_isolated():
     fam, L, grade = CHOSEN
     geo = S.study_geometry(fam, L)
     for kind, mag in (("jump", 2.0 * DEG), ("drift", 1.0 * DEG)):
-        r = S.fdi_monte_carlo(geo, grade, runs=10, false_alarm_runs=0, seed=14, kinds=(kind,),
-                              magnitude=mag, scenarios=("phase3",), turbulence=(True,),
-                              onset_window=(3.0, 5.0))
+        r = S.fdi_monte_carlo(geo, grade, S.FdiSettings(
+            runs=10, false_alarm_runs=0, seed=14, kinds=(kind,), magnitude=mag,
+            scenarios=("phase3",), turbulence=(True,), onset_window=(3.0, 5.0)))
         c = next(c for c in r["cells"] if c["fault"])
         assert c["innovations"]["within_1s" if kind == "jump" else "isolated"] >= 0.8, c
 
@@ -291,8 +292,8 @@ def test_false_alarm_rate_below_one_per_hour():
     fam, L, grade = CHOSEN
     hours, alarms = 0.0, 0
     for geo, g in ((thesis_array(), "thesis"), (S.study_geometry(fam, L), grade)):
-        r = S.fdi_monte_carlo(geo, g, runs=0, false_alarm_runs=90, kinds=(), seed=15,
-                              batch=90)
+        r = S.fdi_monte_carlo(geo, g, S.FdiSettings(runs=0, false_alarm_runs=90, kinds=(),
+                                                    seed=15, batch=90))
         hours += r["flight_h"]
         alarms += r["false_alarms"]["with_frozen_check"] + r["false_alarms"]["innovations"]
     assert hours >= 2.99
@@ -365,3 +366,33 @@ def test_report_section_markdown_and_figure(tmp_path):
     assert md.startswith("## The array as a rate sensor")
     assert "TRUTH-FED" in md and "honest" in md
     assert all(p.is_file() for p in figs) and figs[0].suffix == ".png"
+
+
+@pytest.mark.parametrize(
+    ("make", "error", "match"),
+    [
+        (lambda: AR.FaultDetector(shifts=(0.01, -0.02)), ValueError, "argument 'shifts'"),
+        (lambda: AR.FaultDetector(shifts=()), ValueError, "argument 'shifts'"),
+        (lambda: AR.FaultDetector(arming=0.0), ValueError, "argument 'arming'"),
+        (lambda: AR.FaultDetector(frozen_time=-0.1), ValueError, "argument 'frozen_time'"),
+        (lambda: AR.FaultDetector(bias_lag=-1.0), ValueError, "argument 'bias_lag'"),
+        (lambda: S.FdiSettings(runs=-1), ValueError, "argument 'runs' must be an integer >= 0"),
+        (lambda: S.FdiSettings(batch=2.5), TypeError, "argument 'batch' must be an integer"),
+        (lambda: S.FdiSettings(kinds=("melted",)), ValueError, "argument 'kinds'"),
+        (lambda: S.FdiSettings(onset_window=(5.0, 2.0)), ValueError,
+         "argument 'onset_window'"),
+        (lambda: S.fdi_monte_carlo(thesis_array(), "thesis", {"runs": 2}), TypeError,
+         "argument 'settings' must be an FdiSettings"),
+        (lambda: AR.detect_gyro_faults(None, {"arming": 8.0}), TypeError,
+         "argument 'detector' must be a FaultDetector"),
+    ],
+)
+def test_fault_detector_and_fdi_settings_refuse_bad_values(make, error, match):
+    with pytest.raises(error, match=match):
+        make()
+
+
+def test_fault_detector_keeps_its_shifts_as_floats():
+    d = AR.FaultDetector(shifts=np.array([0.01, 0.02]))
+    assert d.shifts == (0.01, 0.02)
+    assert AR.FaultDetector().shifts == AR.DEFAULT_SHIFTS

@@ -99,6 +99,15 @@ def finite_scalar(name: str, value: Any, *, unit: str = "") -> float:
     return x
 
 
+def integer(name: str, value: Any, *, low: int = 0) -> int:
+    """Check ``value`` is an integer (not a bool) of at least ``low`` and return it as int."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"argument '{name}' must be an integer; got {describe(value)}")
+    if value < low:
+        raise ValueError(f"argument '{name}' must be an integer >= {low}; got {value!r}")
+    return int(value)
+
+
 def choice(name: str, value: Any, allowed: Iterable[str]) -> str:
     """Check ``value`` is one of the ``allowed`` strings (case-insensitive) and return it."""
     options = tuple(allowed)

@@ -46,7 +46,7 @@ import json
 import math
 import time as _time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -56,11 +56,13 @@ from ..outputs import json_ready
 from ..sensors.array import AccelerometerArray, thesis_array
 from ..trajectory import Trajectory
 from ..units import DEG, G0, INCH
+from ..validation import choice, describe, finite_scalar, integer, positive
 
 __all__ = [
     "FAMILIES",
     "FAULTS",
     "GRADES",
+    "FdiSettings",
     "bias_study",
     "breakeven_radius",
     "cmd_array_rates",
@@ -343,40 +345,80 @@ def inject_gyro_fault(gyro: np.ndarray, time: np.ndarray, kind: str, axis: np.nd
     return g
 
 
-def fdi_monte_carlo(geometry: AccelerometerArray, grade: str, *,
-                    scenarios: Sequence[str] = ("phase1", "phase2", "phase3"),
-                    turbulence: Sequence[bool] = (False, True), runs: int = 40,
-                    kinds: Sequence[str] = ("stuck", "stuck-noisy"), magnitude: float = 0.0,
-                    onset_window: tuple[float, float] = (1.0, 8.0), seed: int = 0,
-                    frozen_time: float | None = 0.1, batch: int = 50,
-                    false_alarm_runs: int | None = None, **detect_kw: Any) -> dict[str, Any]:
-    """Detection delay, isolation and false alarms of
-    :func:`~dualarc.estimators.array_rates.detect_gyro_faults` on the thesis's scenarios.
+@dataclass(frozen=True)
+class FdiSettings:
+    """What :func:`fdi_monte_carlo` flies: each of ``scenarios`` (default Phases I-III) x
+    ``turbulence`` (default calm and severe); per cell ``false_alarm_runs`` (default ``runs``)
+    fault-free runs, flown ``batch`` (50) at a time, and per fault of ``kinds`` (of
+    :data:`FAULTS`; default the stuck ones) ``runs`` (40) runs with the fault of
+    ``magnitude`` (rad/s, or rad/s per s for a drift; 0) on a random axis from a random
+    onset in ``onset_window`` (s, 1 to 8); ``seed`` (0) the generator's."""
 
-    For each scenario x turbulence: ``false_alarm_runs`` (default ``runs``) fault-free runs
-    counted for false alarms (every alarm is one), and for each fault kind ``runs`` runs with
-    the fault on a random axis from a random onset in ``onset_window``; ``delay`` is the
-    first alarm on the faulty axis at or after the onset (``inf``: none before the end), with
-    and without the frozen-output check (``innovations`` only: ``frozen_time=None``).
+    scenarios: Sequence[str] = ("phase1", "phase2", "phase3")
+    turbulence: Sequence[bool] = (False, True)
+    runs: int = 40
+    kinds: Sequence[str] = ("stuck", "stuck-noisy")
+    magnitude: float = 0.0
+    onset_window: tuple[float, float] = (1.0, 8.0)
+    seed: int = 0
+    batch: int = 50
+    false_alarm_runs: int | None = None
+
+    def __post_init__(self) -> None:
+        integer("runs", self.runs)
+        integer("seed", self.seed)
+        integer("batch", self.batch, low=1)
+        if self.false_alarm_runs is not None:
+            integer("false_alarm_runs", self.false_alarm_runs)
+        for kind in self.kinds:
+            choice("kinds", kind, FAULTS)
+        positive("magnitude", self.magnitude, allow_zero=True)
+        lo, hi = (finite_scalar("onset_window", v, unit="s") for v in self.onset_window)
+        if not 0.0 <= lo < hi:
+            raise ValueError("argument 'onset_window' must be (start, end) s with "
+                             f"0 <= start < end; got {self.onset_window!r}")
+
+
+def fdi_monte_carlo(geometry: AccelerometerArray, grade: str,
+                    settings: FdiSettings | None = None,
+                    detector: Any = None) -> dict[str, Any]:
+    """Detection delay, isolation and false alarms of
+    :func:`~dualarc.estimators.array_rates.detect_gyro_faults` on the thesis's scenarios,
+    flown as ``settings`` say (:class:`FdiSettings`, default its defaults), detected with
+    ``detector`` (a :class:`~dualarc.estimators.array_rates.FaultDetector`, default its
+    defaults).
+
+    For each scenario x turbulence: ``false_alarm_runs`` fault-free runs counted for false
+    alarms (every alarm is one), and for each fault kind ``runs`` runs with the fault on a
+    random axis from a random onset in ``onset_window``; ``delay`` is the first alarm on the
+    faulty axis at or after the onset (``inf``: none before the end), with and without the
+    frozen-output check (``innovations`` only: the detector with ``frozen_time=None``).
     Returns ``cells`` (rows), ``flight_h`` (fault-free hours) and ``false_alarms``."""
+    from ..estimators.array_rates import FaultDetector
     from ..plant.scenarios import get_scenario
 
-    fdi = _Fdi(geometry, _spec(grade), np.random.default_rng(seed), frozen_time, detect_kw)
+    st = FdiSettings() if settings is None else settings
+    if not isinstance(st, FdiSettings):
+        raise TypeError(f"argument 'settings' must be an FdiSettings; got {describe(st)}")
+    det = FaultDetector() if detector is None else detector
+    if not isinstance(det, FaultDetector):
+        raise TypeError(f"argument 'detector' must be a FaultDetector; got {describe(det)}")
+    fdi = _Fdi(geometry, _spec(grade), np.random.default_rng(st.seed), det)
     cells = []
     total_s = 0.0
     total_fa = {"innovations": 0, "with_frozen_check": 0}
-    fa_runs = runs if false_alarm_runs is None else false_alarm_runs
-    for sc in scenarios:
+    fa_runs = st.runs if st.false_alarm_runs is None else st.false_alarm_runs
+    for sc in st.scenarios:
         dur = get_scenario(sc).duration
-        for turb in turbulence:
-            cell = fdi.false_alarm_cell(sc, turb, fa_runs, batch)
+        for turb in st.turbulence:
+            cell = fdi.false_alarm_cell(sc, turb, fa_runs, st.batch)
             total_s += cell["flight_s"]
             for k in total_fa:
                 total_fa[k] += cell["false_alarms"][k]
             cells.append(cell)
-            for kind in kinds:
-                lo, hi = onset_window
-                cells.append(fdi.fault_cell(sc, turb, kind, runs, magnitude,
+            for kind in st.kinds:
+                lo, hi = st.onset_window
+                cells.append(fdi.fault_cell(sc, turb, kind, st.runs, st.magnitude,
                                             (lo, min(hi, dur - 1.0))))
     return {"cells": cells, "flight_h": total_s / 3600.0, "false_alarms": total_fa,
             "grade": grade, "sensors": geometry.M}
@@ -389,13 +431,12 @@ _DETECTORS = ("innovations", "with_frozen_check")
 
 @dataclass(frozen=True)
 class _Fdi:
-    """The sensors, the generator and the detector settings of :func:`fdi_monte_carlo`."""
+    """The sensors, the generator and the detector of :func:`fdi_monte_carlo`."""
 
     geometry: AccelerometerArray
     sp: Any
     rng: np.random.Generator
-    frozen_time: float | None
-    detect_kw: dict[str, Any]
+    detector: Any
 
     def fly(self, sc: str, n: int, turb: bool) -> tuple[Any, Any]:
         """``n`` runs of the scenario ``sc`` and their log (the array only)."""
@@ -411,8 +452,9 @@ class _Fdi:
         from ..estimators.array_rates import array_rates, detect_gyro_faults
 
         res = array_rates(log)
-        return {label: detect_gyro_faults(log, rates=res, frozen_time=ft, **self.detect_kw)
-                for label, ft in zip(_DETECTORS, (None, self.frozen_time), strict=True)}
+        detectors = (replace(self.detector, frozen_time=None), self.detector)
+        return {label: detect_gyro_faults(log, det, rates=res)
+                for label, det in zip(_DETECTORS, detectors, strict=True)}
 
     def false_alarm_cell(self, sc: str, turb: bool, fa_runs: int, batch: int
                          ) -> dict[str, Any]:
@@ -435,8 +477,6 @@ class _Fdi:
                    window: tuple[float, float]) -> dict[str, Any]:
         """``runs`` runs with the fault ``kind`` on a random axis from a random onset in
         ``window``: each detector's delay and isolation."""
-        from dataclasses import replace as dc_replace
-
         _, log = self.fly(sc, runs, turb)
         axis = self.rng.integers(0, 3, runs)
         onset = self.rng.uniform(window[0], window[1], runs)
@@ -444,7 +484,7 @@ class _Fdi:
                               self.sp.gyro.noise_std)
         row = {"scenario": sc, "turbulence": turb, "fault": kind, "runs": runs,
                "magnitude": magnitude}
-        for label, rep in self.detect(dc_replace(log, gyro=g)).items():
+        for label, rep in self.detect(replace(log, gyro=g)).items():
             row[label] = _detection(rep, log.time, onset, axis)
         # how far the true rate moved from the stuck value within 1 s of the onset
         if kind.startswith("stuck"):

@@ -103,6 +103,7 @@ __all__ = [
     "UNINFORMATIVE_STD",
     "ArrayRateResult",
     "ArrayRates",
+    "FaultDetector",
     "GyroFaultReport",
     "GyroFreeRates",
     "ProductEstimate",
@@ -805,6 +806,51 @@ class GyroFaultReport:
         return a[0]["axis"] if a else None
 
 
+@dataclass(frozen=True)
+class FaultDetector:
+    """The settings of :func:`detect_gyro_faults` (the defaults: ``docs/array-rates.md``).
+
+    ``shifts`` (rad/s; 0.2 to 25.6 deg/s, doubling): the bias shifts ``delta`` of the bank of
+    CUSUMs, per axis and sign; ``arming`` (8): a CUSUM for ``delta`` is armed once the std of
+    ``beta_hat`` is below ``delta / arming``; ``false_alarm_per_hour`` (1/h, 0.1): what sets
+    the threshold (:func:`cusum_threshold`) unless ``threshold`` (the CUSUM threshold ``h``;
+    default ``None``: from ``false_alarm_per_hour``) is given; ``frozen_time`` (s, 0.1;
+    ``None``: off) how long an axis's output must repeat exactly to be flagged stuck;
+    ``bias_tau`` (s, 60), ``bias_lag`` (s, 1) and ``bias_prior`` (rad/s, 0.5 deg/s): the
+    detector's own bias reference, the information-weighted mean of the bias observations up
+    to ``bias_lag`` before each sample, forgetting over ``bias_tau``, prior
+    ``N(0, bias_prior^2)``."""
+
+    shifts: tuple[float, ...] = DEFAULT_SHIFTS
+    arming: float = 8.0
+    false_alarm_per_hour: float = 0.1
+    threshold: float | None = None
+    frozen_time: float | None = 0.1
+    bias_tau: float = 60.0
+    bias_lag: float = 1.0
+    bias_prior: float = 0.5 * DEG
+
+    def __post_init__(self) -> None:
+        try:
+            d = np.asarray(tuple(self.shifts), dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise TypeError("argument 'shifts' must be a sequence of shift sizes (rad/s); "
+                            f"got {describe(self.shifts)}") from exc
+        if d.ndim != 1 or d.size == 0 or np.any(~(d > 0)) or not np.all(np.isfinite(d)):
+            raise ValueError("argument 'shifts' must hold positive shift sizes (rad/s); got "
+                             f"{self.shifts!r}")
+        object.__setattr__(self, "shifts", tuple(float(x) for x in d))
+        positive("arming", self.arming)
+        positive("false_alarm_per_hour", self.false_alarm_per_hour, unit="1/h")
+        if self.threshold is not None:
+            positive("threshold", self.threshold)
+        if self.frozen_time is not None:
+            positive("frozen_time", self.frozen_time, unit="s")
+        positive("bias_tau", self.bias_tau, unit="s")
+        positive("bias_lag", self.bias_lag, allow_zero=True, unit="s")
+        positive("bias_prior", self.bias_prior, unit="rad/s")
+
+
 def cusum_threshold(false_alarm_per_hour: float, rate_hz: float, n_cusums: int) -> float:
     """CUSUM threshold ``h`` such that ``n_cusums`` Page CUSUMs on exact log-likelihood ratios
     raise fewer than ``false_alarm_per_hour`` false alarms per hour at ``rate_hz``: each one's
@@ -831,16 +877,14 @@ def _running_bias(y: np.ndarray, s: np.ndarray, tau_samples: float, lag: int,
     return swy / sw, 1.0 / sw
 
 
-def detect_gyro_faults(log: Any, *, rates: ArrayRateResult | None = None,
-                       bias: np.ndarray | None = None, bias_std: np.ndarray | None = None,
-                       shifts=DEFAULT_SHIFTS, arming: float = 8.0,
-                       false_alarm_per_hour: float = 0.1, threshold: float | None = None,
-                       frozen_time: float | None = 0.1, bias_tau: float = 60.0,
-                       bias_lag: float = 1.0, bias_prior: float = 0.5 * DEG,
+def detect_gyro_faults(log: Any, detector: FaultDetector | None = None, *,
+                       rates: ArrayRateResult | None = None, bias: np.ndarray | None = None,
+                       bias_std: np.ndarray | None = None,
                        geometry: AccelerometerArray | None = None,
                        noise_std: Any = None) -> GyroFaultReport:
     """Detect and isolate a gyro axis that sticks, jumps in bias or drifts, from the
-    innovations of the array's bias observation.
+    innovations of the array's bias observation, with the settings of ``detector``
+    (:class:`FaultDetector`, default its defaults).
 
     ``rates``: :func:`array_rates` of the log (computed when not given, with ``geometry`` and
     ``noise_std``).  ``bias`` (B, N, 3): the bias estimate ``beta_hat`` to compare with (e.g. a
@@ -858,6 +902,11 @@ def detect_gyro_faults(log: Any, *, rates: ArrayRateResult | None = None,
     false alarm).  ``frozen_time`` (s; ``None`` off): flag an axis whose output repeats
     exactly that long (a stuck sensor; a noisy one never repeats).
     """
+    det = FaultDetector() if detector is None else detector
+    if not isinstance(det, FaultDetector):
+        raise TypeError(f"argument 'detector' must be a FaultDetector; got {describe(det)}")
+    shifts, arming, threshold = det.shifts, det.arming, det.threshold
+    frozen_time, false_alarm_per_hour = det.frozen_time, det.false_alarm_per_hour
     res = rates if rates is not None else array_rates(log, geometry=geometry,
                                                       noise_std=noise_std)
     t = np.asarray(log.time, dtype=float)
@@ -867,7 +916,8 @@ def detect_gyro_faults(log: Any, *, rates: ArrayRateResult | None = None,
     s = res.bias_std
     b, n = y.shape[:2]
     if bias is None:
-        bh, bv = _running_bias(y, s, bias_tau * fs, max(0, round(bias_lag * fs)), bias_prior)
+        bh, bv = _running_bias(y, s, det.bias_tau * fs, max(0, round(det.bias_lag * fs)),
+                               det.bias_prior)
     else:
         bh = np.broadcast_to(np.asarray(bias, dtype=float), y.shape)
         bv = (np.zeros(y.shape) if bias_std is None

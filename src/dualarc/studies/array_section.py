@@ -68,9 +68,9 @@ def section_numbers(*, runs: int = 50, seed: int = 0, fdi_runs: int = 20,
     fdi = {}
     for name, geo_f, g in (("thesis device", thesis_array(), "thesis"),
                            ("chosen", geo, grade)):
-        r = S.fdi_monte_carlo(geo_f, g, runs=fdi_runs, false_alarm_runs=fdi_runs,
-                              scenarios=("phase3",), turbulence=(True,), seed=seed + 1,
-                              kinds=("stuck",))
+        r = S.fdi_monte_carlo(geo_f, g, S.FdiSettings(
+            runs=fdi_runs, false_alarm_runs=fdi_runs, scenarios=("phase3",),
+            turbulence=(True,), seed=seed + 1, kinds=("stuck",)))
         c = next(c for c in r["cells"] if c["fault"])
         fdi[name] = {"innovations_within_1s": c["innovations"]["within_1s"],
                      "with_frozen_within_1s": c["with_frozen_check"]["within_1s"],
