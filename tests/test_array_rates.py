@@ -205,7 +205,7 @@ def test_lever_arm_error_in_the_believed_geometry_costs_accuracy():
     grade = "adxrs450-adxl326-a"
     good = S.filter_monte_carlo(tr, geo, grade, runs=12, rng=np.random.default_rng(9))
     bad = S.filter_monte_carlo(tr, geo, grade, runs=12, rng=np.random.default_rng(9),
-                               lever_arm_std=0.03)
+                               believed=S.GeometryError(lever_arm_std=0.03))
     assert np.max(bad["final"]) > 1.5 * np.max(good["final"])
     # the believed geometry keeps the centre triad at the CG
     g = S.perturbed_geometry(geo, 0.01, np.random.default_rng(0))
@@ -314,9 +314,10 @@ def test_bias_observation_gated_when_the_gyro_fails(phase3):
 # the design study, its figure and the report section
 # ---------------------------------------------------------------------------------------
 def test_study_bounds_fall_with_baseline_and_never_beat_rest(tmp_path):
-    st = S.bias_study(radii=(0.0762, 1.0), grades=("thesis",), rates=(0.3,), durations=(10.0,),
-                      families=("arc",), runs=3, mc_radii=(1.0,), mc_grades=("thesis",),
-                      lever_arm_mm=(0.0,), lever_arm_radii=(1.0,))
+    st = S.bias_study(S.BiasStudySettings(
+        radii=(0.0762, 1.0), grades=("thesis",), rates=(0.3,), durations=(10.0,),
+        families=("arc",), runs=3, mc_radii=(1.0,), mc_grades=("thesis",),
+        lever_arm_mm=(0.0,), lever_arm_radii=(1.0,)))
     rows = sorted(st["crb"], key=lambda r: r["radius_m"])
     assert rows[0]["crb_deg_s"][0] > 5 * rows[1]["crb_deg_s"][0]
     assert all(min(r["crb_deg_s"]) > r["rest_deg_s"] for r in rows)
@@ -343,10 +344,10 @@ def test_design_cli_array_rates(tmp_path, monkeypatch, capsys):
     from dualarc.cli import main
 
     def tiny(runs=20, seed=0, progress=None):
-        return S.bias_study(radii=(0.0762, 1.0), grades=("thesis",), rates=(0.3,),
-                            durations=(10.0,), families=("arc",), runs=runs, seed=seed,
-                            mc_radii=(1.0,), mc_grades=("thesis",), lever_arm_mm=(0.0,),
-                            lever_arm_radii=(1.0,), lever_arm_scale_pct=(1.0,))
+        return S.bias_study(S.BiasStudySettings(
+            radii=(0.0762, 1.0), grades=("thesis",), rates=(0.3,), durations=(10.0,),
+            families=("arc",), runs=runs, seed=seed, mc_radii=(1.0,), mc_grades=("thesis",),
+            lever_arm_mm=(0.0,), lever_arm_radii=(1.0,), lever_arm_scale_pct=(1.0,)))
 
     monkeypatch.setattr(S, "quick_study", tiny)
     out = tmp_path / "design"
@@ -385,9 +386,15 @@ def test_report_section_markdown_and_figure(tmp_path):
          "argument 'settings' must be an FdiSettings"),
         (lambda: AR.detect_gyro_faults(None, {"arming": 8.0}), TypeError,
          "argument 'detector' must be a FaultDetector"),
+        (lambda: S.GeometryError(lever_arm_std=-0.01), ValueError, "argument 'lever_arm_std'"),
+        (lambda: S.BiasStudySettings(runs=0), ValueError, "argument 'runs'"),
+        (lambda: S.BiasStudySettings(radii=(0.3, -1.0)), ValueError, "argument 'radii'"),
+        (lambda: S.BiasStudySettings(families=("wing",)), ValueError, "argument 'families'"),
+        (lambda: S.bias_study({"runs": 3}), TypeError,
+         "argument 'settings' must be a BiasStudySettings"),
     ],
 )
-def test_fault_detector_and_fdi_settings_refuse_bad_values(make, error, match):
+def test_study_settings_refuse_bad_values(make, error, match):
     with pytest.raises(error, match=match):
         make()
 

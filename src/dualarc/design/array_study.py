@@ -62,7 +62,9 @@ __all__ = [
     "FAMILIES",
     "FAULTS",
     "GRADES",
+    "BiasStudySettings",
     "FdiSettings",
+    "GeometryError",
     "bias_study",
     "breakeven_radius",
     "cmd_array_rates",
@@ -206,16 +208,37 @@ def _noise_vector(geometry, sp, extra):
     return s
 
 
+@dataclass(frozen=True)
+class GeometryError:
+    """How wrong the geometry a filter believes is (:func:`perturbed_geometry`):
+    ``lever_arm_std`` (m, default 0) per position component, ``misalignment_std`` (rad,
+    default 0) per axis, ``scale`` (default 0) every position scaled by ``1 + scale``."""
+
+    lever_arm_std: float = 0.0
+    misalignment_std: float = 0.0
+    scale: float = 0.0
+
+    def __post_init__(self) -> None:
+        positive("lever_arm_std", self.lever_arm_std, allow_zero=True, unit="m")
+        positive("misalignment_std", self.misalignment_std, allow_zero=True, unit="rad")
+        finite_scalar("scale", self.scale)
+
+    @property
+    def is_zero(self) -> bool:
+        """True where the filter believes the true geometry."""
+        return not (self.lever_arm_std > 0 or self.misalignment_std > 0 or self.scale != 0)
+
+
 def filter_monte_carlo(traj: Trajectory, geometry: AccelerometerArray, grade: str, *,
-                       runs: int, rng: np.random.Generator, lever_arm_std: float = 0.0,
-                       misalignment_std: float = 0.0, lever_arm_scale: float = 0.0,
+                       runs: int, rng: np.random.Generator,
+                       believed: GeometryError | None = None,
                        prior_std: float = MC_PRIOR) -> dict[str, Any]:
     """RMSE of the filter's bias (aided only by :class:`~.estimators.array_rates.ArrayRates`;
     initial attitude levelled from the log, nothing taken from the truth but the scoring)
     over ``runs`` logs of run 0 of ``traj``.  Each run draws its sensor noise, its initial
-    bias error from ``N(0, prior_std^2)`` and (``lever_arm_std`` > 0) the geometry the filter
-    believes (:func:`perturbed_geometry`, also ``lever_arm_scale``); the log uses the true
-    one.  Returns ``rmse`` (N, 3)
+    bias error from ``N(0, prior_std^2)`` and (``believed`` not zero: a
+    :class:`GeometryError`) the geometry the filter believes (:func:`perturbed_geometry`);
+    the log uses the true one.  Returns ``rmse`` (N, 3)
     rad/s, ``final`` (3,) the RMSE at the end, ``final_se`` its standard error,
     ``filter_std`` (3,) the filter's own final std (rms over runs) and ``wall_s``."""
     from ..estimators.array_rates import ArrayRates
@@ -231,16 +254,19 @@ def filter_monte_carlo(traj: Trajectory, geometry: AccelerometerArray, grade: st
     tb = log.truth["gyro_bias"]
     b0 = tb[:, 0] + s_init.standard_normal((runs, 3)) * prior_std
     cfg = FilterConfig(bias_sigma=prior_std, bias_clip=max(50 * DEG, 20 * prior_std))
-    perturbed = lever_arm_std > 0 or misalignment_std > 0 or lever_arm_scale != 0
+    err = GeometryError() if believed is None else believed
+    if not isinstance(err, GeometryError):
+        raise TypeError(f"argument 'believed' must be a GeometryError; got {describe(err)}")
+    perturbed = not err.is_zero
     if perturbed:
         errs = np.empty((runs, traj.n_samples, 3))
         fstd = np.empty((runs, 3))
         gens = s_geo.spawn(runs)
         for i in range(runs):
-            believed = perturbed_geometry(geometry, lever_arm_std, gens[i], misalignment_std,
-                                          lever_arm_scale)
+            wrong = perturbed_geometry(geometry, err.lever_arm_std, gens[i],
+                                       err.misalignment_std, err.scale)
             one = log.run(i)
-            est = estimate(one, ArrayRates(geometry=believed), config=cfg, initial_bias=b0[i])
+            est = estimate(one, ArrayRates(geometry=wrong), config=cfg, initial_bias=b0[i])
             errs[i] = est.bias[0] - one.truth["gyro_bias"][0]
             fstd[i] = est.std[0, -1, 3:6]
     else:
@@ -527,15 +553,52 @@ def _phase3(batch: int = 1) -> Trajectory:
     return run_scenario("phase3", batch=batch)
 
 
-def bias_study(*, radii: Sequence[float] = RADII_M, grades: Sequence[str] = GRADES,
-               rates: Sequence[float] = RATES, durations: Sequence[float] = DURATIONS,
-               families: Sequence[str] = FAMILIES, runs: int = 20, seed: int = 0,
-               mc_radii: Sequence[float] | None = None, mc_grades: Sequence[str] | None = None,
-               mc_rate: float = 0.3, lever_arm_mm: Sequence[float] = (0.0, 1.0, 3.0, 10.0, 30.0),
-               lever_arm_radii: Sequence[float] = (0.3, 1.0, 4.0),
-               lever_arm_scale_pct: Sequence[float] = (0.3, 1.0, 3.0),
-               progress=None) -> dict[str, Any]:
-    """Every number of the study (SI inside; see the module docstring).
+@dataclass(frozen=True)
+class BiasStudySettings:
+    """The grid of :func:`bias_study` (SI): the bound over ``families`` (:data:`FAMILIES`) x
+    ``radii`` (m) x ``grades`` (sensor presets) x ``rates`` (rad/s) x ``durations`` (s) of the
+    coning; the filter's Monte Carlo (``runs`` runs per cell, generator seeded by ``seed``)
+    at ``mc_radii`` (default ``radii``) x ``mc_grades`` (default the thesis's and Table 4.32
+    A) on the coning at ``mc_rate`` (rad/s) for the first duration, and Phase III; the
+    filter believing a geometry off by ``lever_arm_mm`` (mm, per component) or scaled by
+    ``1 + lever_arm_scale_pct / 100``, at ``lever_arm_radii`` (m)."""
+
+    radii: Sequence[float] = RADII_M
+    grades: Sequence[str] = GRADES
+    rates: Sequence[float] = RATES
+    durations: Sequence[float] = DURATIONS
+    families: Sequence[str] = FAMILIES
+    runs: int = 20
+    seed: int = 0
+    mc_radii: Sequence[float] | None = None
+    mc_grades: Sequence[str] | None = None
+    mc_rate: float = 0.3
+    lever_arm_mm: Sequence[float] = (0.0, 1.0, 3.0, 10.0, 30.0)
+    lever_arm_radii: Sequence[float] = (0.3, 1.0, 4.0)
+    lever_arm_scale_pct: Sequence[float] = (0.3, 1.0, 3.0)
+
+    def __post_init__(self) -> None:
+        integer("runs", self.runs, low=1)
+        integer("seed", self.seed)
+        positive("mc_rate", self.mc_rate, unit="rad/s")
+        for name, unit in (("radii", "m"), ("rates", "rad/s"), ("durations", "s"),
+                           ("lever_arm_radii", "m"), ("mc_radii", "m")):
+            for v in getattr(self, name) or ():
+                positive(name, v, unit=unit)
+        for v in self.lever_arm_mm:
+            positive("lever_arm_mm", v, allow_zero=True, unit="mm")
+        for f in self.families:
+            choice("families", f, FAMILIES)
+        if not self.durations:
+            raise ValueError("argument 'durations' must hold at least one duration (s); "
+                             "got none")
+
+
+def bias_study(settings: BiasStudySettings | None = None, *,
+               progress: Any = None) -> dict[str, Any]:
+    """Every number of the study on the grid ``settings`` (:class:`BiasStudySettings`,
+    default its defaults; SI inside; see the module docstring).  ``progress``: called with
+    a message per step (default: silent).
 
     ``crb``: rows (family, grade, rate, duration, radius) with the bound at the end on each
     axis and the rest bound; ``phase3``: the same on the thesis's Phase III (10 s);
@@ -546,36 +609,46 @@ def bias_study(*, radii: Sequence[float] = RADII_M, grades: Sequence[str] = GRAD
     ``lever_arm_scale``: every position scaled by ``1 + lever_arm_scale_pct / 100`` (a
     systematic error); ``flex``: the bound with white vibration at the wing tips.
     """
+    st = BiasStudySettings() if settings is None else settings
+    if not isinstance(st, BiasStudySettings):
+        raise TypeError(f"argument 'settings' must be a BiasStudySettings; got "
+                        f"{describe(st)}")
+
     def say(msg: str) -> None:
         if progress is not None:
             progress(msg)
 
     t_start = _time.perf_counter()
-    rng = np.random.default_rng(seed)
-    mc_radii = tuple(radii) if mc_radii is None else tuple(mc_radii)
-    mc_grades = ("thesis", "adxrs450-adxl326-a") if mc_grades is None else tuple(mc_grades)
+    rng = np.random.default_rng(st.seed)
+    radii, grades, rates, families, runs = st.radii, st.grades, st.rates, st.families, st.runs
+    mc_radii = tuple(radii) if st.mc_radii is None else tuple(st.mc_radii)
+    mc_grades = ("thesis", "adxrs450-adxl326-a") if st.mc_grades is None else tuple(
+        st.mc_grades)
     out: dict[str, Any] = {"params": {"radii_m": list(radii), "grades": list(grades),
-                                      "rates_rad_s": list(rates), "durations_s": list(durations),
-                                      "families": list(families), "runs": runs, "seed": seed,
-                                      "mc_rate": mc_rate, "mc_prior_deg_s": MC_PRIOR / DEG,
+                                      "rates_rad_s": list(rates),
+                                      "durations_s": list(st.durations),
+                                      "families": list(families), "runs": runs,
+                                      "seed": st.seed, "mc_rate": st.mc_rate,
+                                      "mc_prior_deg_s": MC_PRIOR / DEG,
                                       "manoeuvre": "coning 0.25 Hz, rate vector 30 deg out of "
                                                    "the x-y plane, rate table"}}
-    trajs = {(w, T): rate_manoeuvre(w, T) for w in rates for T in durations}
-    say(f"bounds: {len(families) * len(grades) * len(rates) * len(durations) * len(radii)} "
-        "cells")
+    trajs = {(w, T): rate_manoeuvre(w, T) for w in rates for T in st.durations}
+    say(f"bounds: {len(families) * len(grades) * len(rates) * len(st.durations) * len(radii)}"
+        " cells")
     out["crb"] = _crb_rows_of(families, radii, grades, trajs)
     p3 = _phase3()
     out["phase3"] = _phase3_crb_rows(families, radii, grades, p3)
     say("break-even radii")
-    T0 = durations[0]
+    T0 = st.durations[0]
     out["breakeven"] = _breakeven_rows(families, grades, rates, trajs, T0, p3)
-    mc_traj = rate_manoeuvre(mc_rate, T0)
-    out["filter"] = _filter_rows(mc_grades, mc_radii, mc_traj, p3, mc_rate, runs, rng, say)
-    base = {"rate_rad_s": mc_rate, "duration_s": T0}
-    out["lever_arm"] = _lever_arm_rows("lever_arm_mm", lever_arm_radii, lever_arm_mm,
+    mc_traj = rate_manoeuvre(st.mc_rate, T0)
+    out["filter"] = _filter_rows(mc_grades, mc_radii, mc_traj, p3, st.mc_rate, runs, rng, say)
+    base = {"rate_rad_s": st.mc_rate, "duration_s": T0}
+    out["lever_arm"] = _lever_arm_rows("lever_arm_mm", st.lever_arm_radii, st.lever_arm_mm,
                                        mc_traj, base, runs, rng, say)
-    out["lever_arm_scale"] = _lever_arm_rows("scale_pct", lever_arm_radii, lever_arm_scale_pct,
-                                             mc_traj, base, runs, rng, say)
+    out["lever_arm_scale"] = _lever_arm_rows("scale_pct", st.lever_arm_radii,
+                                             st.lever_arm_scale_pct, mc_traj, base, runs, rng,
+                                             say)
     out["flex"] = _flex_rows(p3)
     out["wall_s"] = _time.perf_counter() - t_start
     return out
@@ -662,12 +735,12 @@ def _filter_rows(mc_grades: tuple[str, ...], mc_radii: tuple[float, ...], mc_tra
     return rows
 
 
-#: The lever-arm rows of :func:`bias_study`: the row's key -> the keywords of
+#: The lever-arm rows of :func:`bias_study`: the row's key -> the :class:`GeometryError` of
 #: :func:`filter_monte_carlo` for a value of it, and the progress message.
 _LEVER_ARM_ERRORS: dict[str, tuple[Any, str]] = {
-    "lever_arm_mm": (lambda mm: {"lever_arm_std": mm * 1e-3},
+    "lever_arm_mm": (lambda mm: GeometryError(lever_arm_std=mm * 1e-3),
                      "lever-arm error {v:g} mm at L = {L:g} m"),
-    "scale_pct": (lambda pc: {"lever_arm_scale": pc / 100.0},
+    "scale_pct": (lambda pc: GeometryError(scale=pc / 100.0),
                   "lever-arm scale error {v:g} % at L = {L:g} m"),
 }
 
@@ -687,7 +760,7 @@ def _lever_arm_rows(key: str, radii: Sequence[float], values: Sequence[float],
         b = crb_for(traj, geo, g, prior_std=MC_PRIOR)
         for v in values:
             say(message.format(v=v, L=L))
-            mc = filter_monte_carlo(traj, geo, g, runs=runs, rng=rng, **error_of(v))
+            mc = filter_monte_carlo(traj, geo, g, runs=runs, rng=rng, believed=error_of(v))
             rows.append({"family": "arc", "grade": g, "radius_m": L, key: v, **base,
                          "crb_deg_s": (b.std[-1] / DEG).tolist(),
                          "rmse_deg_s": (mc["final"] / DEG).tolist(),
@@ -1016,10 +1089,10 @@ def write_study(study: dict[str, Any], out: Path, *, plot: bool = True) -> list[
 
 def quick_study(runs: int = 10, seed: int = 0, progress=None) -> dict[str, Any]:
     """A smaller grid (about a minute): radii 3 in, 1 m, 4 m for the filter."""
-    return bias_study(runs=runs, seed=seed, mc_radii=(3 * INCH, 1.0, 4.0),
-                      lever_arm_mm=(0.0, 3.0, 30.0), lever_arm_radii=(1.0,),
-                      lever_arm_scale_pct=(1.0,),
-                      durations=(10.0, 60.0), progress=progress)
+    return bias_study(BiasStudySettings(runs=runs, seed=seed, mc_radii=(3 * INCH, 1.0, 4.0),
+                                        lever_arm_mm=(0.0, 3.0, 30.0), lever_arm_radii=(1.0,),
+                                        lever_arm_scale_pct=(1.0,), durations=(10.0, 60.0)),
+                      progress=progress)
 
 
 def cmd_array_rates(args: Any) -> int:
@@ -1047,7 +1120,8 @@ def cmd_array_rates(args: Any) -> int:
               file=sys.stderr)
         return 2
     full = bool(getattr(args, "array_rates_full", False))
-    study = (bias_study(runs=runs, seed=args.seed, progress=progress) if full
+    study = (bias_study(BiasStudySettings(runs=runs, seed=args.seed), progress=progress)
+             if full
              else quick_study(runs=runs, seed=args.seed, progress=progress))
     with Staging(Path(args.out), command="design") as stage:
         paths = write_study(study, stage.folder, plot=not args.no_plot)
