@@ -32,7 +32,7 @@ import platform
 import numpy as np
 
 from dualarc.attitude import quat_conjugate, quat_multiply, quat_to_dcm, quat_to_rotvec
-from dualarc.design.pcrb import attitude_pcrb
+from dualarc.design.pcrb import PcrbSetup, attitude_pcrb
 from dualarc.estimators.consistency import draw_initial
 from dualarc.estimators.filter import FilterConfig, estimate, models_for, resolved
 from dualarc.estimators.smoother import smooth
@@ -60,10 +60,10 @@ def bounds(traj, config: FilterConfig, log) -> tuple[np.ndarray, np.ndarray]:
         MekfParameters.from_spec(spec, traj.dt),
         p0_attitude=tuple(float(s) ** 2 for s in config.attitude_sigma),
         p0_bias=float(np.max(config.bias_sigma)) ** 2, p0_velocity=config.velocity_sigma**2)
-    kw = dict(array=None, spec=spec, mode="gnss", params=params,
-              accel_bias_sigma=resolved(config, log).accel_bias_sigma)
-    causal = attitude_pcrb(traj, **kw)
-    smoothed = attitude_pcrb(traj, smoothed=True, **kw)
+    setup = PcrbSetup(array=None, spec=spec, mode="gnss", params=params,
+                      accel_bias_sigma=resolved(config, log).accel_bias_sigma)
+    causal = attitude_pcrb(traj, setup)
+    smoothed = attitude_pcrb(traj, setup, smoothed=True)
     return causal.tilt / np.sqrt(2.0), smoothed.tilt / np.sqrt(2.0)
 
 

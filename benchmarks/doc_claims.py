@@ -107,7 +107,7 @@ def _design_more() -> dict[str, float]:
 
     sd = np.sqrt(np.diag(P.specific_force_covariance("thesis")))
     traj = run_scenario(get_scenario("phase3").with_options(duration=10.0, dt=0.01))
-    b = P.attitude_pcrb(traj, mode="gnss")
+    b = P.attitude_pcrb(traj, P.PcrbSetup(mode="gnss"))
     i = int(np.searchsorted(b.time, 5.0))
     euler = traj.euler[0] if traj.euler.ndim == 3 else traj.euler
     return {"sf_x": sd[0], "sf_y": sd[1], "sf_z": sd[2],
@@ -139,8 +139,8 @@ def _pcrb_monte_carlo(runs: int, seed: int, plant: str) -> Callable[[], dict[str
         rng = np.random.default_rng(seed)
         out: dict[str, float] = {}
         for mode in P.MODES:
-            bound = P.attitude_pcrb(traj, mode=mode)
-            mc = P.mekf_monte_carlo(traj, runs=runs, rng=rng, mode=mode)
+            bound = P.attitude_pcrb(traj, P.PcrbSetup(mode=mode))
+            mc = P.mekf_monte_carlo(traj, P.PcrbSetup(mode=mode), runs=runs, rng=rng)
             c = P.compare(bound, mc)
             ratios = [v["ratio"] for v in c["states"].values()]
             out[f"{mode}/ratio_min"], out[f"{mode}/ratio_max"] = min(ratios), max(ratios)

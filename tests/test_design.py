@@ -363,7 +363,7 @@ def test_pcrb_is_below_the_mekf_rmse_and_the_mekf_is_efficient(phase3):
     from dualarc.estimators.thesis_mekf import MekfParameters
     from dualarc.sensors.errors import get_preset
 
-    bound = P.attitude_pcrb(phase3, mode="reference")
+    bound = P.attitude_pcrb(phase3, P.PcrbSetup(mode="reference"))
     assert bound.std.shape == (phase3.n_samples, 6) and np.all(np.isfinite(bound.std))
     prior = MekfParameters.from_spec(get_preset("thesis"), phase3.dt)
     std, tilt = _independent_pcrb(phase3, p0_attitude=prior.p0_attitude,
@@ -379,7 +379,8 @@ def test_pcrb_is_below_the_mekf_rmse_and_the_mekf_is_efficient(phase3):
     print(f"  at 10 s: tilt {tilt[-1] / DEG:.4f} deg, body x/y {bound.body_xy[-1] / DEG:.4f} deg")
     assert tilt[-1] < 0.03 * DEG and bound.body_xy[-1] > 4 * tilt[-1]
 
-    mc = P.mekf_monte_carlo(phase3, runs=96, rng=np.random.default_rng(5), mode="reference")
+    mc = P.mekf_monte_carlo(phase3, P.PcrbSetup(mode="reference"), runs=96,
+                            rng=np.random.default_rng(5))
     assert mc.runs == 96 and not mc.failed_runs
     assert mc.label.startswith("filter: ") and "TRUTH-FED" in mc.label
     print("reference aiding, Phase III, 96 runs:")
@@ -405,7 +406,7 @@ def test_pcrb_with_gnss_aiding(phase3):
     from dualarc.sensors.errors import get_preset
 
     short = run_scenario(get_scenario("phase3").with_options(duration=6.0))
-    bound = P.attitude_pcrb(short, mode="gnss")
+    bound = P.attitude_pcrb(short, P.PcrbSetup(mode="gnss"))
     assert bound.std.shape == (short.n_samples, 12) and bound.labels[6] == "dv_n"
     assert bound.labels[9:] == ("dba_x", "dba_y", "dba_z")
     prior = MekfParameters.from_spec(get_preset("thesis"), short.dt)
@@ -419,7 +420,8 @@ def test_pcrb_with_gnss_aiding(phase3):
     print("independent / module bound, max relative difference per state:", rel.round(5))
     assert np.all(rel < 0.01)
     assert np.abs(tilt / bound.tilt - 1).max() < 0.01
-    mc = P.mekf_monte_carlo(short, runs=64, rng=np.random.default_rng(6), mode="gnss")
+    mc = P.mekf_monte_carlo(short, P.PcrbSetup(mode="gnss"), runs=64,
+                            rng=np.random.default_rng(6))
     assert mc.errors.shape == (64, short.n_samples, 12) and not mc.failed_runs
     assert mc.rest_samples == 0
     print("GNSS aiding, Phase III (6 s), 64 runs:")
@@ -474,8 +476,8 @@ def test_the_smoothing_bound_is_below_the_filtering_bound_and_meets_it_at_the_en
     """Along Phase III with GNSS: the bound of an estimator using the whole record is at or
     below the causal bound at every sample (their difference positive semi-definite), equal
     at the last sample, and far below it while the filter still converges."""
-    causal = P.attitude_pcrb(phase3, mode="gnss")
-    smooth = P.attitude_pcrb(phase3, mode="gnss", smoothed=True)
+    causal = P.attitude_pcrb(phase3, P.PcrbSetup(mode="gnss"))
+    smooth = P.attitude_pcrb(phase3, P.PcrbSetup(mode="gnss"), smoothed=True)
     assert smooth.smoothed and not causal.smoothed
     gap = np.linalg.eigvalsh(causal.covariance - smooth.covariance)
     assert gap.min() > -1e-12 * np.abs(causal.covariance).max()
@@ -484,6 +486,12 @@ def test_the_smoothing_bound_is_below_the_filtering_bound_and_meets_it_at_the_en
     assert smooth.tilt[half] < 0.5 * causal.tilt[half]
     with pytest.raises(TypeError, match="smoothed"):
         P.attitude_pcrb(phase3, smoothed="yes")
+    with pytest.raises(TypeError, match="argument 'setup' must be a PcrbSetup"):
+        P.attitude_pcrb(phase3, {"mode": "gnss"})
+    with pytest.raises(ValueError, match="argument 'mode' must be one of"):
+        P.PcrbSetup(mode="gps")
+    with pytest.raises(ValueError, match="argument 'gnss_std' must be a finite positive"):
+        P.PcrbSetup(gnss_std=0.0)
 
 
 def test_plot_pcrb_writes_a_png(tmp_path, phase3):
@@ -569,9 +577,23 @@ def test_design_reports_a_non_finite_bound_as_a_failure(tmp_path, capsys, monkey
     nan = float("nan")
     fake = {"pcrb": {"modes": {"reference": {"states": {"dalpha_x": {"bound_rms": nan}},
                                              "tilt": {"bound_rms_deg": nan}}}}}
-    monkeypatch.setattr(D, "design_report", lambda **kw: fake)
+    monkeypatch.setattr(D, "design_report", lambda settings, **kw: fake)
     args = _parser().parse_args(["design", "--out", str(tmp_path / "d"), "--runs", "2"])
     assert D.cmd_design(args) == 1
     err = capsys.readouterr().err
     assert "not finite" in err and "nan" not in err.lower().split("error:")[0]
     assert not (tmp_path / "d").exists()
+
+
+@pytest.mark.parametrize(("field", "value", "match"), [
+    ("n_per_arc", 2, "argument 'n_per_arc' must be an integer >= 3"),
+    ("runs", 1.5, "argument 'runs' must be an integer"),
+    ("noise", -1.0, "argument 'noise' must be a finite positive"),
+])
+def test_report_settings_refuse_bad_values(field, value, match):
+    from dualarc.design.cli import ReportSettings, design_report
+
+    with pytest.raises((TypeError, ValueError), match=match):
+        ReportSettings(**{field: value})
+    with pytest.raises(TypeError, match="argument 'settings' must be a ReportSettings"):
+        design_report({"runs": 2})

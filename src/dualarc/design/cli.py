@@ -24,15 +24,16 @@ import json
 import math
 import sys
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..units import DEG, G0, INCH
+from ..validation import describe, integer, positive
 
-__all__ = ["add_design_parser", "cmd_design", "design_report"]
+__all__ = ["ReportSettings", "add_design_parser", "cmd_design", "design_report"]
 
 EXIT_OK = 0
 EXIT_ERROR = 1
@@ -100,15 +101,50 @@ def _inf(x: float) -> float | None:
     return None if not np.isfinite(x) else float(x)
 
 
-def design_report(*, n_per_arc: int = 13, radius: float = 3 * INCH,
-                  noise: float = THESIS_NOISE_G * G0, rate_hz: float = 100.0,
-                  duration: float = 10.0, scenario: str = "phase3", runs: int = 50,
-                  seed: int = 0, keep: bool = False) -> dict[str, Any]:
-    """Every number of the report (SI inside; ``*_deg*`` entries in degrees).  With ``keep``
-    the result also holds the objects needed for the figures under ``"_objects"``."""
+@dataclass(frozen=True)
+class ReportSettings:
+    """What :func:`design_report` analyses (SI; the defaults are ``dualarc design``'s): the
+    thesis's dual arc of ``n_per_arc`` (13) sensors per arc and ``radius`` (m, 3 in), each
+    accelerometer's white noise ``noise`` (m/s^2, the thesis's 0.0039 g) sampled at
+    ``rate_hz`` (Hz, 100) for ``duration`` (s, 10); the posterior bound along the manoeuvre
+    ``scenario`` (``"phase3"``) beside ``runs`` (50) Monte Carlo runs of the one filter per
+    aiding mode, the generator seeded by ``seed`` (0)."""
+
+    n_per_arc: int = 13
+    radius: float = 3 * INCH
+    noise: float = THESIS_NOISE_G * G0
+    rate_hz: float = 100.0
+    duration: float = 10.0
+    scenario: str = "phase3"
+    runs: int = 50
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        integer("n_per_arc", self.n_per_arc, low=3)
+        positive("radius", self.radius, unit="m")
+        positive("noise", self.noise, unit="m/s^2")
+        positive("rate_hz", self.rate_hz, unit="Hz")
+        positive("duration", self.duration, unit="s")
+        if not isinstance(self.scenario, str):
+            raise TypeError(f"argument 'scenario' must be a scenario name; got "
+                            f"{describe(self.scenario)}")
+        integer("runs", self.runs, low=2)
+        integer("seed", self.seed)
+
+
+def design_report(settings: ReportSettings | None = None, *,
+                  keep: bool = False) -> dict[str, Any]:
+    """Every number of the report on ``settings`` (:class:`ReportSettings`, default its
+    defaults; SI inside; ``*_deg*`` entries in degrees).  With ``keep`` the result also holds
+    the objects needed for the figures under ``"_objects"``."""
     from ..sensors.array import thesis_array
     from . import observability as O
 
+    st = ReportSettings() if settings is None else settings
+    if not isinstance(st, ReportSettings):
+        raise TypeError(f"argument 'settings' must be a ReportSettings; got {describe(st)}")
+    n_per_arc, radius, noise, rate_hz = st.n_per_arc, st.radius, st.noise, st.rate_hz
+    duration = st.duration
     arr = thesis_array(n_per_arc, radius)
     rep = O.analyse(arr, noise, rate_hz=rate_hz, duration=duration)
     out: dict[str, Any] = {
@@ -128,7 +164,8 @@ def design_report(*, n_per_arc: int = 13, radius: float = 3 * INCH,
     out["scaling"], sr, sc = _scaling(n_per_arc, radius, noise, rate_hz, duration)
     out["suggestions"] = _suggestions(arr, noise, rate_hz, duration)
     objects: dict[str, Any] = {"array": arr, "sweep_radius": sr, "sweep_count": sc}
-    out["pcrb"] = _pcrb_section(arr, noise, rate_hz, duration, scenario, runs, seed, objects)
+    out["pcrb"] = _pcrb_section(arr, noise, rate_hz, duration, st.scenario, st.runs, st.seed,
+                                objects)
     if keep:
         out["_objects"] = objects
     return out
@@ -232,8 +269,9 @@ def _pcrb_section(arr: Any, noise: float, rate_hz: float, duration: float, scena
     pc: dict[str, Any] = {"scenario": sce.name, "description": sce.description,
                           "turbulence": None, "runs": runs, "seed": seed, "modes": {}}
     for mode in P.MODES:
-        bound = P.attitude_pcrb(traj, array=arr, spec=spec, mode=mode)
-        mc = P.mekf_monte_carlo(traj, runs=runs, rng=rng, array=arr, spec=spec, mode=mode)
+        setup = P.PcrbSetup(array=arr, spec=spec, mode=mode)
+        bound = P.attitude_pcrb(traj, setup)
+        mc = P.mekf_monte_carlo(traj, setup, runs=runs, rng=rng)
         pc["modes"][mode] = P.compare(bound, mc, skip=0.0)
         pc["modes"][mode]["label"] = mc.label
         pc["modes"][mode]["rest_samples"] = mc.rest_samples
@@ -595,10 +633,11 @@ def _analysed(args: argparse.Namespace) -> dict[str, Any] | int:
         with progress.phase(f"design: bounds and {args.runs} filter runs per mode",
                             estimate_s=1.0 + 0.02 * args.runs * args.duration
                             * args.rate_hz / 100.0, tick=True), np.errstate(all="ignore"):
-            rep = design_report(n_per_arc=args.n_per_arc, radius=args.radius_in * INCH,
-                                noise=args.noise_g * G0, rate_hz=args.rate_hz,
-                                duration=args.duration, scenario=args.scenario,
-                                runs=args.runs, seed=args.seed, keep=True)
+            settings = ReportSettings(n_per_arc=args.n_per_arc, radius=args.radius_in * INCH,
+                                      noise=args.noise_g * G0, rate_hz=args.rate_hz,
+                                      duration=args.duration, scenario=args.scenario,
+                                      runs=args.runs, seed=args.seed)
+            rep = design_report(settings, keep=True)
     except (ValueError, TypeError, RuntimeError, ArithmeticError) as exc:
         print(f"dualarc design: error: the analysis failed for these settings "
               f"({type(exc).__name__}: {exc})", file=sys.stderr)

@@ -92,6 +92,7 @@ __all__ = [
     "MODES",
     "MonteCarlo",
     "Pcrb",
+    "PcrbSetup",
     "attitude_pcrb",
     "compare",
     "design_config",
@@ -287,43 +288,70 @@ class _Tuning:
     config: Any
 
 
-def _tuning(traj: Trajectory, spec: Any, array: AccelerometerArray | str | None, params: Any,
-            accel_bias_sigma: float | None, accel_bias_walk: float) -> _Tuning:
-    """The sensors and the filter's tuning along ``traj`` (``params`` default: ``from_spec``
-    at the trajectory's median step)."""
-    spec = _spec(spec)
-    arr = _array(array)
+def _tuning(traj: Trajectory, setup: PcrbSetup) -> _Tuning:
+    """The sensors and the filter's tuning of ``setup`` along ``traj`` (``params`` default:
+    ``from_spec`` at the trajectory's median step)."""
+    spec = _spec(setup.spec)
+    arr = _array(setup.array)
     t = np.asarray(traj.time, dtype=float)
     dt = float(np.median(np.diff(t))) if t.size > 1 else 0.01
-    params = params if params is not None else _default_params(spec, dt)
-    config = design_config(params, spec, dt, array=arr, accel_bias_sigma=accel_bias_sigma,
-                           accel_bias_walk=accel_bias_walk)
+    params = setup.params if setup.params is not None else _default_params(spec, dt)
+    config = design_config(params, spec, dt, array=arr,
+                           accel_bias_sigma=setup.accel_bias_sigma,
+                           accel_bias_walk=setup.accel_bias_walk)
     return _Tuning(spec, arr, t, dt, params, config)
 
 
-def attitude_pcrb(
-    traj: Trajectory,
-    *,
-    array: AccelerometerArray | str | None = "thesis",
-    spec: Any = "thesis",
-    mode: str = "reference",
-    params: Any = None,
-    gnss_std: float = 0.1,
-    gnss_rate_hz: float = 10.0,
-    run: int = 0,
-    accel_bias_sigma: float | None = None,
-    accel_bias_walk: float = 0.0,
-    smoothed: bool = False,
-) -> Pcrb:
-    """PCRB of the one filter's error state along run ``run`` of ``traj`` (see the module
-    docstring): 6 states with reference aiding, 12 with GNSS velocity.
+@dataclass(frozen=True)
+class PcrbSetup:
+    """What :func:`attitude_pcrb` bounds and :func:`mekf_monte_carlo` flies: the sensors, the
+    aiding and the filter's tuning.
 
-    ``spec``: the sensor set (preset name or :class:`~dualarc.sensors.errors.SensorSpec`);
-    its accelerometer noise and the array geometry give ``R`` (reference mode) or the velocity
-    process noise (GNSS mode).  ``params``: the filter's tuning, a :class:`~dualarc.estimators.
-    thesis_mekf.MekfParameters` (``P_0``, ``sigma_v``, ``sigma_u``); default ``from_spec``.
-    ``accel_bias_sigma``, ``accel_bias_walk``: the accelerometer-bias prior and random walk of
-    the GNSS mode (:func:`design_config`).  ``smoothed``: the bound of an estimator that uses
+    ``array``: the accelerometer array (an :class:`~dualarc.sensors.array.AccelerometerArray`,
+    ``"thesis"`` (default) or ``None``: the centre triad alone); ``spec``: the sensor set
+    (preset name, default ``"thesis"``, or :class:`~dualarc.sensors.errors.SensorSpec`); its
+    accelerometer noise and the array geometry give ``R`` (reference mode) or the velocity
+    process noise (GNSS mode).  ``mode``: the aiding, ``"reference"`` (6 states, gravity from
+    the true acceleration) or ``"gnss"`` (12, GNSS velocity); ``gnss_std`` (m/s, 0.1) and
+    ``gnss_rate_hz`` (Hz, 10) its fixes.  ``params``: the filter's tuning, a
+    :class:`~dualarc.estimators.thesis_mekf.MekfParameters` (``P_0``, ``sigma_v``,
+    ``sigma_u``); default ``from_spec``.  ``accel_bias_sigma`` (m/s^2; default the
+    filter's) and ``accel_bias_walk`` (m/s^2 per sqrt(s), 0): the accelerometer-bias prior and
+    random walk of the GNSS mode (:func:`design_config`)."""
+
+    array: AccelerometerArray | str | None = "thesis"
+    spec: Any = "thesis"
+    mode: str = "reference"
+    params: Any = None
+    gnss_std: float = 0.1
+    gnss_rate_hz: float = 10.0
+    accel_bias_sigma: float | None = None
+    accel_bias_walk: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mode", choice("mode", self.mode, MODES))
+        positive("gnss_std", self.gnss_std, unit="m/s")
+        positive("gnss_rate_hz", self.gnss_rate_hz, unit="Hz")
+        if self.accel_bias_sigma is not None:
+            positive("accel_bias_sigma", self.accel_bias_sigma, allow_zero=True, unit="m/s^2")
+        positive("accel_bias_walk", self.accel_bias_walk, allow_zero=True,
+                 unit="m/s^2 per sqrt(s)")
+
+
+def _setup(setup: PcrbSetup | None) -> PcrbSetup:
+    """``setup``, or the default one; anything else is refused."""
+    su = PcrbSetup() if setup is None else setup
+    if not isinstance(su, PcrbSetup):
+        raise TypeError(f"argument 'setup' must be a PcrbSetup; got {describe(su)}")
+    return su
+
+
+def attitude_pcrb(traj: Trajectory, setup: PcrbSetup | None = None, *, run: int = 0,
+                  smoothed: bool = False) -> Pcrb:
+    """PCRB of the one filter's error state along run ``run`` of ``traj`` (see the module
+    docstring) for the sensors, aiding and tuning of ``setup`` (:class:`PcrbSetup`, default
+    its defaults): 6 states with reference aiding, 12 with GNSS velocity.  ``smoothed``: the
+    bound of an estimator that uses
     the whole record (the module docstring; :attr:`Pcrb.smoothed` says which).
     """
     if not isinstance(smoothed, bool):
@@ -333,8 +361,9 @@ def attitude_pcrb(
 
     if not isinstance(traj, Trajectory):
         raise TypeError(f"argument 'traj' must be a Trajectory; got {describe(traj)}")
-    mode = choice("mode", mode, MODES)
-    tu = _tuning(traj, spec, array, params, accel_bias_sigma, accel_bias_walk)
+    su = _setup(setup)
+    mode, gnss_std, gnss_rate_hz = su.mode, su.gnss_std, su.gnss_rate_hz
+    tu = _tuning(traj, su)
     t = tu.t
     g = _gravity(traj)
     # the filter's configuration vector; the velocity random walk is the true one, below
@@ -504,23 +533,11 @@ def _cg_accel_bias(log: Any, arr: AccelerometerArray | None) -> np.ndarray:
     return np.concatenate(biases, axis=-1) @ np.linalg.pinv(U).T
 
 
-def mekf_monte_carlo(
-    traj: Trajectory,
-    *,
-    runs: int = 50,
-    rng: np.random.Generator,
-    array: AccelerometerArray | str | None = "thesis",
-    spec: Any = "thesis",
-    mode: str = "reference",
-    params: Any = None,
-    gnss_std: float = 0.1,
-    gnss_rate_hz: float = 10.0,
-    run: int = 0,
-    accel_bias_sigma: float | None = None,
-    accel_bias_walk: float = 0.0,
-) -> MonteCarlo:
-    """Run the one filter on ``runs`` simulated logs of run ``run`` of ``traj``; return its
-    RMSE.
+def mekf_monte_carlo(traj: Trajectory, setup: PcrbSetup | None = None, *, runs: int = 50,
+                     rng: np.random.Generator, run: int = 0) -> MonteCarlo:
+    """Run the one filter on ``runs`` simulated logs of run ``run`` of ``traj`` with the
+    sensors, aiding and tuning of ``setup`` (:class:`PcrbSetup`, default its defaults, as
+    :func:`attitude_pcrb` bounds them); return its RMSE.
 
     Each log gets its own sensor noise (``dualarc.sensors.simulate.measure`` with ``spec`` and
     ``array``), and each filter its own initial errors drawn from the prior ``P_0`` of the
@@ -540,16 +557,17 @@ def mekf_monte_carlo(
     if not isinstance(traj, Trajectory):
         raise TypeError(f"argument 'traj' must be a Trajectory; got {describe(traj)}")
     generator("rng", rng)
-    mode = choice("mode", mode, MODES)
+    su = _setup(setup)
+    mode = su.mode
     if isinstance(runs, bool) or not isinstance(runs, (int, np.integer)) or runs < 2:
         raise ValueError(f"argument 'runs' must be an integer >= 2; got {runs!r}")
     runs = int(runs)
-    tu = _tuning(traj, spec, array, params, accel_bias_sigma, accel_bias_walk)
+    tu = _tuning(traj, su)
     rep = traj.repeat_run(runs, run)
     s_log, s_init = rng.spawn(2)
     log = measure(rep, tu.spec, s_log, array=tu.arr, air_data_noise=None,
-                  gnss_velocity_std=gnss_std if mode == "gnss" else None,
-                  gnss_rate_hz=gnss_rate_hz, reference=True)
+                  gnss_velocity_std=su.gnss_std if mode == "gnss" else None,
+                  gnss_rate_hz=su.gnss_rate_hz, reference=True)
     n = N_STATES[mode]
     P0 = prior_covariance(tu.params, tu.config, n)
     sd0 = np.sqrt(np.diag(P0))
