@@ -11,7 +11,7 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from dualarc.estimators.thesis_euler_filter import euler_axes_filter
+from dualarc.estimators.thesis_euler_filter import EulerAxesTuning, euler_axes_filter
 from dualarc.estimators.thesis_mekf import MekfParameters
 from dualarc.studies import published_search as PS
 from dualarc.studies.as_published import load_found
@@ -99,9 +99,15 @@ def test_euler_axes_filter_tracks_a_constant_bias_and_absorbs_coupling():
     gyro[..., 1] = q_true + 0.01  # 0.01 rad/s bias on q
     meas = theta + 1e-4 * rng.standard_normal((1, n))
     params = MekfParameters(sigma_v=1e-3, sigma_u=1e-6, p0_attitude=1.0, p0_bias=1e-2)
-    est = euler_axes_filter(t, gyro, np.zeros((1, n)), meas, params, sigma_angle=1e-4)
+    est = euler_axes_filter(t, gyro, np.zeros((1, n)), meas, EulerAxesTuning(params, 1e-4))
     assert est.bias[0, -1, 1] == pytest.approx(0.01, abs=5e-4)
     assert np.abs(est.euler[0, -500:, 1] - theta[0, -500:]).max() < 1e-3
+    with pytest.raises(ValueError, match="argument 'sigma_angle' must be a finite positive"):
+        EulerAxesTuning(params, 0.0)
+    with pytest.raises(TypeError, match="argument 'params' must be a MekfParameters"):
+        EulerAxesTuning({"sigma_v": 1e-3}, 1e-4)
+    with pytest.raises(TypeError, match="argument 'tuning' must be an EulerAxesTuning"):
+        euler_axes_filter(t, gyro, np.zeros((1, n)), meas, params)
 
 
 def test_printed_rate_gyro_forms_matter_only_once_the_aircraft_rolls():

@@ -26,10 +26,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..validation import as_array, positive
+from ..validation import as_array, describe, positive
 from .thesis_mekf import MekfParameters
 
-__all__ = ["EulerAxesEstimate", "euler_axes_filter"]
+__all__ = ["EulerAxesEstimate", "EulerAxesTuning", "euler_axes_filter"]
 
 
 @dataclass(frozen=True)
@@ -46,28 +46,49 @@ class EulerAxesEstimate:
     metadata: dict[str, Any] = field(default_factory=dict)
 
 
+@dataclass(frozen=True)
+class EulerAxesTuning:
+    """The per-axis filter's tuning: ``params`` the process noise (``sigma_v``, ``sigma_u``)
+    and ``P_0`` (:class:`~.thesis_mekf.MekfParameters`); ``sigma_angle`` (rad) the standard
+    deviation of the measured angle; ``initial_bias`` (3,) rad/s (default zero)."""
+
+    params: MekfParameters
+    sigma_angle: float
+    initial_bias: ArrayLike | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.params, MekfParameters):
+            raise TypeError(f"argument 'params' must be a MekfParameters; got "
+                            f"{describe(self.params)}")
+        positive("sigma_angle", self.sigma_angle, unit="rad")
+        b0 = np.zeros(3) if self.initial_bias is None else as_array(
+            "initial_bias", self.initial_bias, trailing=(3,), ndim=1)
+        object.__setattr__(self, "initial_bias", b0)
+
+
 def _first(value: float | tuple[float, float, float], axis: int) -> float:
     v = np.atleast_1d(np.asarray(value, dtype=float))
     return float(v[axis] if v.size == 3 else v[0])
 
 
 def euler_axes_filter(time: ArrayLike, gyro: ArrayLike, roll_meas: ArrayLike,
-                      pitch_meas: ArrayLike, params: MekfParameters, *, sigma_angle: float,
-                      yaw: ArrayLike | None = None, initial_bias: ArrayLike | None = None,
+                      pitch_meas: ArrayLike, tuning: EulerAxesTuning, *,
+                      yaw: ArrayLike | None = None,
                       label: str = "per-axis Euler-angle filter") -> EulerAxesEstimate:
     """Run the two independent axis filters over a record.
 
-    ``gyro`` (B, N, 3) rad/s; ``roll_meas``/``pitch_meas`` (B, N) rad; ``sigma_angle`` (rad)
-    the measurement standard deviation; ``yaw`` (B, N) carried into ``euler`` (default 0);
-    ``initial_bias`` (3,) rad/s (default zero).  The angles start at zero (the thesis starts
+    ``gyro`` (B, N, 3) rad/s; ``roll_meas``/``pitch_meas`` (B, N) rad; ``tuning`` the process
+    and measurement noise, the prior and the initial bias (:class:`EulerAxesTuning`); ``yaw``
+    (B, N) carried into ``euler`` (default 0).  The angles start at zero (the thesis starts
     its filter at zero, Section 3.4.1)."""
+    if not isinstance(tuning, EulerAxesTuning):
+        raise TypeError(f"argument 'tuning' must be an EulerAxesTuning; got "
+                        f"{describe(tuning)}")
     t = as_array("time", time, ndim=1)
     w = as_array("gyro", gyro, trailing=(3,), ndim=3)
     b, n = w.shape[:2]
     meas = [as_array("roll_meas", roll_meas, ndim=2), as_array("pitch_meas", pitch_meas, ndim=2)]
-    positive("sigma_angle", sigma_angle, unit="rad")
-    b0 = np.zeros(3) if initial_bias is None else as_array("initial_bias", initial_bias,
-                                                          trailing=(3,), ndim=1)
+    params, sigma_angle, b0 = tuning.params, tuning.sigma_angle, tuning.initial_bias
     dt = np.diff(t)
     sv2, su2 = params.sigma_v**2, params.sigma_u**2
     r2 = sigma_angle**2

@@ -767,13 +767,13 @@ def _thesis_ekf(log, ref_e: np.ndarray, params: MekfParameters, hyp: ThesisHypot
     # that specific-force error at 1 g)
     sigma_g = THESIS_SIGMA_G * hyp.ekf_r_scale
     if hyp.ekf_model == "euler-axes":
-        from ..estimators.thesis_euler_filter import euler_axes_filter
+        from ..estimators.thesis_euler_filter import EulerAxesTuning, euler_axes_filter
 
         att = array_attitude(arc_readings_from_log(log), method="signal-differencing",
                              reference="truth", true_euler=ref_e)
-        return euler_axes_filter(log.time, log.gyro, att.roll, att.pitch, params,
-                                 sigma_angle=sigma_g,
-                                 yaw=log.truth["euler"][..., 2], initial_bias=np.full(3, b0 * DEG),
+        tuning = EulerAxesTuning(params, sigma_g, initial_bias=np.full(3, b0 * DEG))
+        return euler_axes_filter(log.time, log.gyro, att.roll, att.pitch, tuning,
+                                 yaw=log.truth["euler"][..., 2],
                                  label=f"{TRUTH_FED} per-axis Euler filter on the {att.label} "
                                        f"(hypotheses: {describe(hyp)})")
     est = ThesisMekf(params, sigma_g=sigma_g,
