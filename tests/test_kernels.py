@@ -32,6 +32,19 @@ def test_a_phase_past_its_estimate_says_so_never_about_0_s_left():
     ph.stop()
 
 
+def test_a_phase_shows_itself_only_once_started():
+    from dualarc.progress import Phase
+
+    stream = io.StringIO()
+    p = Progress(stream=stream)
+    ph = Phase(p, "reading", 3, detail="log.csv")
+    assert stream.getvalue() == "" and p.suspend() == []
+    assert ph.start(announce=True) is ph
+    assert "reading" in stream.getvalue() and "log.csv" in stream.getvalue()
+    assert p.suspend() == [ph]
+    ph.stop()
+
+
 def test_a_held_phase_is_silent_and_its_estimate_moves_on_by_the_time_held():
     stream = io.StringIO()
     p = Progress(stream=stream)

@@ -80,7 +80,8 @@ class Progress:
         once (a phase that may be short but should not pass unseen).  ``detail``: the text
         after the counts (:meth:`Phase.advance` may change it)."""
         return Phase(self, name, total, unit=unit, estimate_s=estimate_s,
-                     total_weight=total_weight, tick=tick, announce=announce, detail=detail)
+                     total_weight=total_weight, detail=detail).start(tick=tick,
+                                                                      announce=announce)
 
     def suspend(self) -> list[Phase]:
         """Hold every open phase (no line of theirs) while something else shows its own, such
@@ -105,11 +106,12 @@ class Progress:
 
 
 class Phase:
-    """One phase of a :class:`Progress` (see the module docstring)."""
+    """One phase of a :class:`Progress` (see the module docstring): made and started by
+    :meth:`Progress.phase` (a phase made here shows nothing until :meth:`start`)."""
 
     def __init__(self, progress: Progress, name: str, total: int, *, unit: str = "",
                  estimate_s: float | None = None, total_weight: float | None = None,
-                 tick: bool = False, announce: bool = False, detail: str = "") -> None:
+                 detail: str = "") -> None:
         self.progress = progress
         self.name = name
         self.total = int(total)
@@ -125,12 +127,17 @@ class Phase:
         self._finished = False
         self._held_at: float | None = None
         self._stop = threading.Event()
-        progress._phases.append(self)
+        self._thread: threading.Thread | None = None
+
+    def start(self, *, tick: bool = False, announce: bool = False) -> Phase:
+        """Show the phase and return it.  ``tick``: on a terminal, redraw its line every
+        second; ``announce``: in a log file too, a line at once (:meth:`Progress.phase`)."""
+        self.progress._phases.append(self)
         self._show(force=announce)
-        self._thread = None
-        if tick and progress.enabled:
+        if tick and self.progress.enabled:
             self._thread = threading.Thread(target=self._ticker, daemon=True)
             self._thread.start()
+        return self
 
     def _ticker(self) -> None:
         while not self._stop.wait(1.0):
