@@ -99,9 +99,11 @@ MAX_LONG_FUNCTIONS = 14
 #: is a design smell".
 WIDE_FUNCTION_PARAMETERS = 8
 #: The most wide Python functions ``src/dualarc`` may hold (issue 19: 19 when the ratchet was
-#: set up, most of them public entry points whose keywords a user passes by name: simulate,
-#: estimate, monte_carlo, run_sweep, the thesis's filters).  Only lower it.
-MAX_WIDE_FUNCTIONS = 19
+#: set up; 7 once the detectors', filters' and studies' settings became frozen dataclasses:
+#: left are the public entry points whose keywords a user passes by name (``da.estimate``,
+#: ``simulate``, ``monte_carlo``, ``run_sweep``, ``da.Filter``) and the kernel's two batch
+#: runners).  Only lower it.
+MAX_WIDE_FUNCTIONS = 7
 
 
 @dataclass(frozen=True)
