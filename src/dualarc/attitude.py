@@ -182,7 +182,7 @@ def euler_to_dcm(phi, theta, psi) -> np.ndarray:
     return quat_to_dcm(euler_to_quat(phi, theta, psi))
 
 
-def quat_to_euler(q, *, unit: bool = False) -> np.ndarray:
+def quat_to_euler(q, *, unit: bool = False, out: np.ndarray | None = None) -> np.ndarray:
     """3-2-1 Euler angles ``[phi, theta, psi]`` (rad) from a unit quaternion, Eqs 2.48-2.49.
 
     Returns shape ``(..., 3)``.  At gimbal lock (``|q0 qy - qx qz| = 1/2``, pitch +/-90 deg)
@@ -197,14 +197,31 @@ def quat_to_euler(q, *, unit: bool = False) -> np.ndarray:
     (which moves the matrix by less than ``4e-12``).
 
     ``unit=True``: the quaternions are known to be unit (an estimator's output, renormalised at
-    every step), so the normalisation is skipped (NaN rows then give NaN angles).
+    every step), so the normalisation is skipped (NaN rows then give NaN angles).  ``out``: an
+    array of the result's shape to write the angles into (returned).
     """
     q = as_array("q", q, trailing=(4,), finite=False) if unit else quat_normalize(q)
-    q0, x, y, z = np.moveaxis(q, -1, 0)
-    s = q0 * y - x * z
+    # the components as contiguous arrays (one copy: every product below then runs on
+    # contiguous memory), the squares and products shared by the three angles
+    q0, x, y, z = np.ascontiguousarray(np.moveaxis(q, -1, 0))
+    s = q0 * y
+    s -= x * z
     theta = np.arcsin(np.clip(2.0 * s, -1.0, 1.0))
-    phi = np.arctan2(2 * (q0 * x + y * z), q0 * q0 - x * x - y * y + z * z)
-    psi = np.arctan2(2 * (q0 * z + x * y), q0 * q0 + x * x - y * y - z * z)
+    w2, x2, y2, z2 = q0 * q0, x * x, y * y, z * z
+    num = q0 * x
+    num += y * z
+    num *= 2
+    den = w2 - x2
+    den -= y2
+    den += z2
+    phi = np.arctan2(num, den)
+    num = q0 * z
+    num += x * y
+    num *= 2
+    den = w2 + x2
+    den -= y2
+    den -= z2
+    psi = np.arctan2(num, den)
     lock = np.abs(np.abs(s) - 0.5) < 1e-10
     if np.any(lock):
         # Near +/-90 deg pitch only phi -/+ psi is well conditioned, and it follows exactly from
@@ -223,7 +240,10 @@ def quat_to_euler(q, *, unit: bool = False) -> np.ndarray:
         phi = np.where(lock, phi_lock, phi)
         psi = np.where(lock, psi_lock, psi)
         theta = np.where(lock, theta_lock, theta)
-    return np.stack([phi, theta, psi], -1)
+    if out is None:
+        return np.stack([phi, theta, psi], -1)
+    out[..., 0], out[..., 1], out[..., 2] = phi, theta, psi
+    return out
 
 
 def euler_rates(euler, omega) -> np.ndarray:

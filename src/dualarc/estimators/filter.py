@@ -439,29 +439,35 @@ GYRO_SPIKE_CONTRAST = 2.0
 def clip_level(blocks: Callable[[], Iterable[np.ndarray]]) -> float:
     """The gyro's full-scale plateau (rad/s) when the log shows one, else 0.
 
-    ``blocks()`` yields the gyro (any shape, rad/s) block by block; it is called twice (the
-    peak, then the samples near it).  The log's largest absolute rate is a plateau when more
-    than one sample sits exactly at it and either it is above 1 rad/s (a rate only a
-    full-scale range stops at), or the samples exactly at it outnumber twice those just below
-    it (within 1 % of it or two quantisation steps): a clipped signal piles up at its limit,
-    a smooth one passes its maximum once."""
+    ``blocks()`` yields the gyro (any shape, rad/s) block by block; it is called up to three
+    times (the peak, the samples at it, those near it; once where it yields a single block).
+    The log's largest absolute rate is a plateau when more than one sample sits exactly at it
+    and either it is above 1 rad/s (a rate only a full-scale range stops at), or the samples
+    exactly at it outnumber twice those just below it (within 1 % of it or two quantisation
+    steps): a clipped signal piles up at its limit, a smooth one passes its maximum once."""
     peak = 0.0
-    for c in blocks():
+    first: list[np.ndarray] = []  # a single block's absolute values, kept for the next pass
+    for i, c in enumerate(blocks()):
         a = np.abs(np.asarray(c, dtype=float))
-        if np.any(np.isfinite(a)):
-            peak = max(peak, float(np.nanmax(a)))
+        first = [a] if i == 0 else []
+        if a.size:
+            m = float(np.fmax.reduce(a, axis=None))  # the largest, NaN left out
+            if m == math.inf and not np.any(np.isfinite(a)):
+                continue  # a block of infinities and NaN: no reading
+            if m > peak:
+                peak = m
     if not peak > 0.0:
         return 0.0
-    exact = 0
-    near: list[np.ndarray] = []
-    for c in blocks():
-        a = np.abs(np.asarray(c, dtype=float))
-        exact += int(np.sum(a == peak))
-        near.append(a[(a >= 0.95 * peak) & (a < peak)])
+
+    def absolute() -> Iterable[np.ndarray]:
+        return first if first else (np.abs(np.asarray(c, dtype=float)) for c in blocks())
+
+    exact = sum(int(np.count_nonzero(a == peak)) for a in absolute())
     if exact < 2:
         return 0.0
     if peak > 1.0:
         return peak
+    near = [a[(a >= 0.95 * peak) & (a < peak)] for a in absolute()]
     below = np.concatenate(near) if near else np.empty(0)
     levels = np.unique(np.append(below, peak))
     lsb = float(np.min(np.diff(levels))) if levels.size > 1 else 0.0
@@ -470,7 +476,8 @@ def clip_level(blocks: Callable[[], Iterable[np.ndarray]]) -> float:
     return peak if exact >= 5 and exact > 2 * band else 0.0
 
 
-def screen_inputs(time: np.ndarray, gyro: np.ndarray, f: np.ndarray):
+def screen_inputs(time: np.ndarray, gyro: np.ndarray, f: np.ndarray,
+                  dts: np.ndarray | None = None):
     """Input faults found before the filter runs: frozen or saturated gyro, accelerometer
     spikes and frozen or dead accelerometer, gaps in time.  Returns ``(gyro, f, flags)``: the
     faulty gyro samples replaced by NaN (the filter holds the last good rate), the faulty
@@ -488,8 +495,10 @@ def screen_inputs(time: np.ndarray, gyro: np.ndarray, f: np.ndarray):
     * accelerometer spike: farther than ``SPIKE_JUMP`` from both neighbours (a step or a steep
       ramp is close to one of them), or beyond ``SPIKE_LIMIT``;
     * gap: an interval longer than ``GAP_FACTOR`` median intervals.
+
+    ``dts``: ``numpy.diff(time)`` where the caller has it already.
     """
-    dts = np.diff(time)
+    dts = np.diff(time) if dts is None else dts
     dt = float(np.median(dts)) if dts.size else 0.01
     frozen_n = max(3, round(FROZEN_TIME / dt))
     clip = clip_level(lambda: (gyro,))
@@ -639,7 +648,7 @@ def _inputs(log: Any, models: tuple[MeasurementModel, ...], config: FilterConfig
     dt = float(np.median(dts)) if dts.size else 0.01
     g = gravity_of(log, config)
     f, f_std, m = _specific_force(log)
-    gyro, f, faults = screen_inputs(t, gyro, f)
+    gyro, f, faults = screen_inputs(t, gyro, f, dts)
     inputs = KernelInputs(b=b, n_samples=n_s, dt=dt, gravity=g, gyro=gyro, f=f,
                           cfg=config_vector(log, config, dt, g), f_std=f_std)
     put_faults(inputs, faults)
@@ -647,7 +656,7 @@ def _inputs(log: Any, models: tuple[MeasurementModel, ...], config: FilterConfig
     for model in models:
         model.prepare(log, inputs)
     inputs.notes.append(f"specific force from {m} accelerometer(s)")
-    return t, inputs
+    return t, np.concatenate([[0.0], dts]), inputs
 
 
 def level_samples(inputs: KernelInputs) -> int:
@@ -659,14 +668,27 @@ def level_window(f: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
     """Per run of ``f`` (B, N, 3): the median over the valid samples of the ``k`` beginning
     at its first valid one, and that sample's index (-1: none valid, the median NaN)."""
     b = f.shape[0]
-    ok = np.all(np.isfinite(f), axis=-1)
-    first = np.where(ok.any(axis=1), ok.argmax(axis=1), -1)
+    first = np.array([_first_valid(f[i], k) for i in range(b)], dtype=np.int64)
     f0 = np.full((b, 3), np.nan)
     for i in range(b):
         if first[i] >= 0:
-            w = slice(first[i], first[i] + k)
-            f0[i] = np.median(f[i, w][ok[i, w]], axis=0)
+            w = f[i, first[i] : first[i] + k]
+            f0[i] = np.median(w[np.all(np.isfinite(w), axis=-1)], axis=0)
     return f0, first
+
+
+def _first_valid(f: np.ndarray, k: int) -> int:
+    """The index of the first all-finite row of ``f`` (N, 3), -1 for none: searched from the
+    start in blocks that grow fourfold (the first ``k`` rows first), so that a log whose
+    specific force begins at once costs no pass over the whole of it."""
+    s0, step = 0, max(k, 64)
+    while s0 < f.shape[0]:
+        ok = np.all(np.isfinite(f[s0 : s0 + step]), axis=-1)
+        if ok.any():
+            return s0 + int(ok.argmax())
+        s0 += step
+        step *= 4
+    return -1
 
 
 def _runs_text(runs: np.ndarray) -> str:
@@ -1051,11 +1073,11 @@ def prepare(log: Any, *models: MeasurementModel, config: FilterConfig | None = N
     config = checked_config(config, log)
     if not models:
         models = default_models(log)
-    t, inputs = _inputs(log, tuple(models), config)
+    t, dt, inputs = _inputs(log, tuple(models), config)
     x0, P0, heading_from = initial_conditions(log, inputs, config, tuple(models), initial,
                                               initial_bias)
     return FilterPlan(log=log, models=tuple(models), config=config, time=t,
-                      dt=np.concatenate([[0.0], np.diff(t)]), inputs=inputs,
+                      dt=dt, inputs=inputs,
                       columns=kernel_columns(inputs), x0=x0,
                       P0=np.ascontiguousarray(P0), heading_from=heading_from)
 
@@ -1277,7 +1299,7 @@ def euler_of(q: np.ndarray, block: int = 1 << 16) -> np.ndarray:
     row its own), without the full-length temporaries (about 57 bytes per sample at once)."""
     out = np.empty((*q.shape[:-1], 3))
     for s0 in range(0, q.shape[1], block):
-        out[:, s0 : s0 + block] = quat_to_euler(q[:, s0 : s0 + block], unit=True)
+        quat_to_euler(q[:, s0 : s0 + block], unit=True, out=out[:, s0 : s0 + block])
     return out
 
 
@@ -1818,22 +1840,24 @@ def _run_health(est: AttitudeEstimate, i: int, names: dict,
     """The health record of run ``i`` of ``est`` (see :func:`health_record`)."""
     f = est.flags[i]
     n = f.size
+    # every bit any sample carries: a bit no sample carries needs no pass over the flags
+    seen = _Seen(f)
     rec: dict[str, Any] = {}
     for key, (bit, when) in L.SLOTS.fractions.items():
-        if when == 0 or ((f & when) > 0).any():
-            rec[key] = float(np.mean((f & bit) > 0))
+        if when == 0 or seen.any(when):
+            rec[key] = seen.count(bit) / n
     degraded: list[str] = []
     for name, (used, gated, slot, white) in names.items():
-        source = _source_health(est, i, used, gated, slot, white, nis_sums)
+        source = _source_health(est, i, used, gated, slot, white, nis_sums, seen)
         if source is None:
             continue
         rec[name] = source
         if source["gated_fraction"] > 0.05:
             share = 100 * source["gated"] / (source["used"] + source["gated"])
             degraded.append(f"{name} gated on {share:.0f} % of its samples")
-    _missing_health(rec, degraded, f, est.time)
-    _event_health(rec, degraded, f, est.time)
-    rec["faults"] = _fault_health(degraded, f, est.time)
+    _missing_health(rec, degraded, f, est.time, seen)
+    _event_health(rec, degraded, f, est.time, seen)
+    rec["faults"] = _fault_health(degraded, f, est.time, seen)
     failed = int(est.status[i]) >= 0
     rec["failed_at_s"] = float(est.time[int(est.status[i])]) if failed else None
     rec["verdict"] = "failed" if failed else ("degraded" if degraded else "ok")
@@ -1842,14 +1866,37 @@ def _run_health(est: AttitudeEstimate, i: int, names: dict,
     return rec
 
 
+class _Seen:
+    """One run's flags (N,) with the bits any of its samples carries (one pass): what a bit
+    that no sample carries counts (nothing) is known without another pass."""
+
+    def __init__(self, f: np.ndarray) -> None:
+        self.f = f
+        self.bits = int(np.bitwise_or.reduce(f)) if f.size else 0
+
+    def any(self, bits: int) -> bool:
+        """Whether a sample carries any of ``bits``."""
+        return bool(self.bits & bits)
+
+    def count(self, bit: int) -> int:
+        """The samples that carry ``bit`` (or any of several bits)."""
+        return int(np.count_nonzero(self.f & bit)) if self.bits & bit else 0
+
+    def where(self, bit: int) -> np.ndarray:
+        """The indices of the samples that carry ``bit``."""
+        return np.flatnonzero(self.f & bit) if self.bits & bit else np.empty(0, np.int64)
+
+
 def _source_health(est: AttitudeEstimate, i: int, used: int, gated: int, slot: int,
-                   white: bool, nis_sums: dict[tuple[int, int], tuple[float, int]] | None
-                   ) -> dict[str, Any] | None:
+                   white: bool, nis_sums: dict[tuple[int, int], tuple[float, int]] | None,
+                   seen: _Seen | None = None) -> dict[str, Any] | None:
     """One source's samples used and gated and its mean NIS (with the chi-square band of a
-    white source) in run ``i``; None for a source it never saw."""
+    white source) in run ``i``; None for a source it never saw.  ``seen``: the run's
+    :class:`_Seen` (made here when not given)."""
     f = est.flags[i]
-    nu = int(np.sum((f & used) > 0))
-    ng = int(np.sum((f & gated) > 0))
+    seen = _Seen(f) if seen is None else seen
+    nu = seen.count(used)
+    ng = seen.count(gated)
     if nu + ng == 0:
         return None
     if nis_sums is not None:
@@ -1866,26 +1913,27 @@ def _source_health(est: AttitudeEstimate, i: int, used: int, gated: int, slot: i
 
 
 def _missing_health(rec: dict[str, Any], degraded: list[str], f: np.ndarray,
-                    time: np.ndarray) -> None:
+                    time: np.ndarray, seen: _Seen | None = None) -> None:
     """Re-alignments, clipped-bias samples and the gyro's and accelerometer's missing samples
     of one run's flags ``f`` into ``rec``, with the reasons they degrade it."""
     n = f.size
-    realign = np.flatnonzero((f & L.F_REALIGN) > 0)
+    seen = _Seen(f) if seen is None else seen
+    realign = seen.where(L.F_REALIGN)
     rec["realignments"] = int(realign.size)
     rec["realignment_times_s"] = [float(time[k]) for k in realign[:10]]
     if realign.size:
         degraded.append(f"{realign.size} re-alignment(s)")
-    clipped = int(np.sum((f & L.F_BIAS_CLIPPED) > 0))
+    clipped = seen.count(L.F_BIAS_CLIPPED)
     rec["bias_clipped_samples"] = clipped
     if clipped:
         degraded.append("gyro bias estimate clipped")
-    rec["gyro_missing_samples"] = int(np.sum((f & L.F_GYRO_HELD) > 0))
-    rec["accel_missing_samples"] = int(np.sum((f & L.F_ACC_MISSING) > 0))
+    rec["gyro_missing_samples"] = seen.count(L.F_GYRO_HELD)
+    rec["accel_missing_samples"] = seen.count(L.F_ACC_MISSING)
     for what, key in (("gyro", "gyro_missing_samples"),
                       ("accelerometer", "accel_missing_samples")):
         if rec[key] > MISSING_DEGRADES * n:
             degraded.append(f"{what} missing on {100 * rec[key] / n:.0f} % of the samples")
-    held = _held_gyro(f, time)
+    held = _held_gyro(f, time) if seen.any(L.F_GYRO_HELD) else None
     if held is not None:
         rec["gyro_held"] = held
         if held["longest_s"] > MAX_TOLERATED_GAP and not any(
@@ -1896,10 +1944,11 @@ def _missing_health(rec: dict[str, Any], degraded: list[str], f: np.ndarray,
 
 
 def _event_health(rec: dict[str, Any], degraded: list[str], f: np.ndarray,
-                  time: np.ndarray) -> None:
+                  time: np.ndarray, seen: _Seen | None = None) -> None:
     """Each model's events (``SLOTS.events``) in one run's flags ``f`` into ``rec``."""
+    seen = _Seen(f) if seen is None else seen
     for key, (bit, reason) in L.SLOTS.events.items():
-        idx = np.flatnonzero((f & bit) > 0)
+        idx = seen.where(bit)
         if idx.size:
             starts = idx[np.concatenate([[True], np.diff(idx) > 1])]
             rec[key] = {"samples": int(idx.size), "episodes": int(starts.size),
@@ -1908,13 +1957,15 @@ def _event_health(rec: dict[str, Any], degraded: list[str], f: np.ndarray,
             degraded.append(f"{reason} at t = {time[idx[0]]:.3f} s")
 
 
-def _fault_health(degraded: list[str], f: np.ndarray, time: np.ndarray) -> list[dict]:
+def _fault_health(degraded: list[str], f: np.ndarray, time: np.ndarray,
+                  seen: _Seen | None = None) -> list[dict]:
     """The input faults flagged in one run's flags ``f``, with the reasons they degrade it (a
     time gap no longer than ``MAX_TOLERATED_GAP`` is recorded but does not)."""
+    seen = _Seen(f) if seen is None else seen
     faults = []
     for bit in (L.F_GYRO_FROZEN, L.F_GYRO_SATURATED, L.F_GYRO_SPIKE, L.F_ACC_OUTLIER,
                 L.F_ACC_FROZEN, L.F_TIME_GAP):
-        idx = np.flatnonzero((f & bit) > 0)
+        idx = seen.where(bit)
         if idx.size:
             starts = idx[np.concatenate([[True], np.diff(idx) > 1])]
             rec_f = {"fault": L.FLAG_NAMES[bit], "samples": int(idx.size),
