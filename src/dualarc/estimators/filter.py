@@ -1293,10 +1293,12 @@ def _config_record(config: FilterConfig) -> dict[str, Any]:
     return {k: (list(v) if isinstance(v, tuple) else v) for k, v in config.__dict__.items()}
 
 
-def euler_of(q: np.ndarray, block: int = 1 << 16) -> np.ndarray:
+def euler_of(q: np.ndarray, block: int = 1 << 14) -> np.ndarray:
     """:func:`~dualarc.attitude.quat_to_euler` (``unit=True``) of an estimate's quaternions
     (B, N, 4), ``block`` samples at a time into one (B, N, 3) array: the same angles (each
-    row its own), without the full-length temporaries (about 57 bytes per sample at once)."""
+    row its own), without the full-length temporaries (about 57 bytes per sample at once;
+    16,384 samples a block keep them in the cache: 8.9 ms for 200,000 samples against 11.2
+    with 65,536, measured on the 2-core KVM guest)."""
     out = np.empty((*q.shape[:-1], 3))
     for s0 in range(0, q.shape[1], block):
         quat_to_euler(q[:, s0 : s0 + block], unit=True, out=out[:, s0 : s0 + block])

@@ -411,7 +411,10 @@ def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply, c0=
     ``dx = K nu`` is applied to the nominal state.  Returns True if used."""
     if c1 < 0:
         c1 = n
-    U = ws[5, 0:3, :n]
+    # U, K and KS are whole blocks of the workspace (C-contiguous 12 x 12, of which rows or
+    # columns :n are used): a view cut to n columns has run-time strides, and the loops
+    # below were about 10 % slower on it (measured per update3 call, n = 6)
+    U = ws[5]
     for r in range(3):
         for j in range(n):
             v = 0.0
@@ -438,13 +441,13 @@ def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply, c0=
     nis[nis_slot] = v
     if gate > 0.0 and not (v <= gate):
         return False
-    K = ws[7, :n, 0:3]
+    K = ws[7]
     for i in range(n):
         for c in range(3):
             K[i, c] = U[0, i] * Si[0, c] + U[1, i] * Si[1, c] + U[2, i] * Si[2, c]
     if tilt_only:
         remove_heading_gain(K, x)
-    KS = ws[9, :n, 0:3]
+    KS = ws[9]
     for i in range(n):
         for c in range(3):
             KS[i, c] = K[i, 0] * S[0, c] + K[i, 1] * S[1, c] + K[i, 2] * S[2, c]

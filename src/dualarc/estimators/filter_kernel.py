@@ -266,9 +266,10 @@ def propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws, due, saturated=False)
 
 @njit_inline
 def transition(w, fb, R0, dt, n, cfg, Phi, S):
-    """The error-state transition ``Phi`` (n x n) over ``dt``, in closed form (a series for
-    small ``|w| dt``), at the mean bias-corrected rate ``w`` (3,) and specific force ``fb``
-    (3, body axes) of the interval, ``R0`` (3, 3) body to NED at its start (n >= 9):
+    """The error-state transition ``Phi`` (its n x n corner) over ``dt``, in closed form (a
+    series for small ``|w| dt``), at the mean bias-corrected rate ``w`` (3,) and specific
+    force ``fb`` (3, body axes) of the interval, ``R0`` (3, 3) body to NED at its start
+    (n >= 9):
 
     * attitude: ``exp(-[w x] dt)`` and its integral against the bias error;
     * velocity (n >= 9): ``-R0 [fb x] dt`` on the attitude, ``R0 [fb x] dt^2 / 2`` on the
@@ -406,7 +407,7 @@ def propagate_cov(x, P, n, cfg, wind_s2, ws):
     R0 = ws[1, 0:3, 0:3]
     if n >= 9:
         dcm(x[X_Q : X_Q + 4], R0)
-    Phi = ws[2, :n, :n]
+    Phi = ws[2]  # its n x n corner (a whole block: C-contiguous, as update3's scratch)
     ew = transition(w, fb, R0, dt, n, cfg, Phi, ws[3])
     if n == 6:
         _propagate6(P, Phi, ws)
@@ -418,7 +419,7 @@ def propagate_cov(x, P, n, cfg, wind_s2, ws):
             x[X_BA + i] *= ew  # the nominal wind decays with the covariance step
     # ---- P <- Phi P Phi^T + Q, with the structure of Phi: rows 0:3 touch columns 0:6, rows
     # 3:6 are the identity, rows 6:9 touch 0:6, themselves and 9:12, rows 9:12 are diagonal
-    T = ws[4, :n, :n]
+    T = ws[4]
     _phi_times(Phi, P, T, n, ew)
     for i in range(n):
         for j in range(i, n):
