@@ -620,7 +620,7 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_u
     b_before = ws[12, 9, 0:3]
     for i in range(3):
         b_before[i] = x[X_B + i]
-    H = ws[11, 0:3, :n]
+    H = ws[11]  # rows 0:3, columns :n (a whole block: C-contiguous, see update3)
     h = ws[12, 0, 0:3]
     nu = ws[12, 1, 0:3]
     Rm = ws[12, 2:5, 0:3]
