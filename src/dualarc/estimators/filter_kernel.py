@@ -624,7 +624,9 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_u
     h = ws[12, 0, 0:3]
     nu = ws[12, 1, 0:3]
     Rm = ws[12, 2:5, 0:3]
-    scale = cfg[C_DT] / dt_upd if dt_upd > 0.0 and cfg[C_DT] > 0.0 else 1.0
+    # the dense observations' variance scale, read only where they update (due): no division
+    # on the other samples
+    scale = cfg[C_DT] / dt_upd if due and dt_upd > 0.0 and cfg[C_DT] > 0.0 else 1.0
     M = ws[15, 1:4, 0:3]  # the gravity low-pass's lag matrix, once computed this sample
     air_v = o[COL_AIR_V : COL_AIR_V + 3]  # the air data's, for AirData's compensation
     # ---- zero-rate update at rest (mean gyro since the last update) ----
