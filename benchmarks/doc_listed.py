@@ -887,7 +887,7 @@ def _estimators() -> list[Listed]:
           "claim compares it", numbers=r"1\.3"),
         L(r"^run; timings move by 20-40 % with the load", NOT_REGENERATED,
           "the spread of the speeds on the shared machine, seen over reruns"),
-        L(r"while other jobs ran \(load average 3\.5\), one$", NOT_REGENERATED,
+        L(r"while other jobs ran \(load average 1\.8\), one$", NOT_REGENERATED,
           "the machine's load average while bench_filter_speed.py ran (uptime), not a result"),
         L(r"\*\*Covariance\*\*: the fused 6 x 6 block", DEFINITION, "the states' counts"),
         L(r"^Synthetic tumble, 60 s, seeds 0-9", CONFIG, "the test's case"),
