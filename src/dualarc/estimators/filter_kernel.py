@@ -266,9 +266,10 @@ def propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws, due, saturated=False)
 
 @njit_inline
 def transition(w, fb, R0, dt, n, cfg, Phi, S):
-    """The error-state transition ``Phi`` (n x n) over ``dt``, in closed form (a series for
-    small ``|w| dt``), at the mean bias-corrected rate ``w`` (3,) and specific force ``fb``
-    (3, body axes) of the interval, ``R0`` (3, 3) body to NED at its start (n >= 9):
+    """The error-state transition ``Phi`` (its n x n corner) over ``dt``, in closed form (a
+    series for small ``|w| dt``), at the mean bias-corrected rate ``w`` (3,) and specific
+    force ``fb`` (3, body axes) of the interval, ``R0`` (3, 3) body to NED at its start
+    (n >= 9):
 
     * attitude: ``exp(-[w x] dt)`` and its integral against the bias error;
     * velocity (n >= 9): ``-R0 [fb x] dt`` on the attitude, ``R0 [fb x] dt^2 / 2`` on the
@@ -406,7 +407,7 @@ def propagate_cov(x, P, n, cfg, wind_s2, ws):
     R0 = ws[1, 0:3, 0:3]
     if n >= 9:
         dcm(x[X_Q : X_Q + 4], R0)
-    Phi = ws[2, :n, :n]
+    Phi = ws[2]  # its n x n corner (a whole block: C-contiguous, as update3's scratch)
     ew = transition(w, fb, R0, dt, n, cfg, Phi, ws[3])
     if n == 6:
         _propagate6(P, Phi, ws)
@@ -418,7 +419,7 @@ def propagate_cov(x, P, n, cfg, wind_s2, ws):
             x[X_BA + i] *= ew  # the nominal wind decays with the covariance step
     # ---- P <- Phi P Phi^T + Q, with the structure of Phi: rows 0:3 touch columns 0:6, rows
     # 3:6 are the identity, rows 6:9 touch 0:6, themselves and 9:12, rows 9:12 are diagonal
-    T = ws[4, :n, :n]
+    T = ws[4]
     _phi_times(Phi, P, T, n, ew)
     for i in range(n):
         for j in range(i, n):
@@ -619,11 +620,13 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_u
     b_before = ws[12, 9, 0:3]
     for i in range(3):
         b_before[i] = x[X_B + i]
-    H = ws[11, 0:3, :n]
+    H = ws[11]  # rows 0:3, columns :n (a whole block: C-contiguous, see update3)
     h = ws[12, 0, 0:3]
     nu = ws[12, 1, 0:3]
     Rm = ws[12, 2:5, 0:3]
-    scale = cfg[C_DT] / dt_upd if dt_upd > 0.0 and cfg[C_DT] > 0.0 else 1.0
+    # the dense observations' variance scale, read only where they update (due): no division
+    # on the other samples
+    scale = cfg[C_DT] / dt_upd if due and dt_upd > 0.0 and cfg[C_DT] > 0.0 else 1.0
     M = ws[15, 1:4, 0:3]  # the gravity low-pass's lag matrix, once computed this sample
     air_v = o[COL_AIR_V : COL_AIR_V + 3]  # the air data's, for AirData's compensation
     # ---- zero-rate update at rest (mean gyro since the last update) ----
