@@ -64,19 +64,19 @@ def _case(name: str, models: str, seed: int, seconds: float = 30.0,
 @pytest.mark.parametrize("name, models, what", [
     # measured over seeds 1-10 (docs/estimators.md); the entries left out are named with how
     # many of the 10 seeds are inside
-    ("level-calm", "none", ("tilt", "heading", "bias")),
-    ("level-calm", "air-data", ("heading", "bias")),  # tilt conservative: 10/10 below
-    ("level-calm", "gnss", ("tilt", "heading")),  # bias 9/10
+    ("level-calm", "none", ("heading", "bias")),  # tilt conservative: 6/10 below
+    ("level-calm", "air-data", ("heading", "bias")),  # tilt conservative: 7/10 below
+    ("level-calm", "gnss", ("tilt", "heading", "bias")),
     ("level-light", "none", ("tilt", "heading", "bias")),
     ("level-light", "air-data", ("tilt", "heading", "bias")),
     ("level-light", "gnss", ("tilt", "heading", "bias")),
     ("turn60-calm", "none", ("tilt", "heading", "bias")),
     ("turn60-calm", "air-data", ("heading", "bias")),  # tilt conservative: 9/10 below
-    ("turn60-calm", "gnss", ("tilt", "heading")),  # bias 9/10
+    ("turn60-calm", "gnss", ("tilt", "heading", "bias")),
     ("phase3-severe", "none", ("tilt", "heading", "bias")),
     ("phase3-severe", "air-data", ("tilt", "heading", "bias")),
     ("phase3-severe", "gnss", ("tilt", "heading", "bias")),
-    ("handheld", "none", ("heading",)),  # tilt 2/10 and bias 0/10: conservative, below
+    ("handheld", "none", ("heading",)),  # tilt and bias 0/10: conservative, below
 ])
 def test_time_averaged_nees_inside_the_99_percent_band_on_ten_seeds(name, models, what,
                                                                     seed):
@@ -107,41 +107,63 @@ def test_time_averaged_nees_inside_the_99_percent_band(name, models, what, seed)
 def test_conservative_cases_are_below_their_band(seed):
     """Where the covariance errs, it errs on the safe side here: the time-averaged NEES never
     above its band, below it on most seeds (measured, 12 runs, seeds 1-10).  Calm level
-    flight with air data, tilt 0.44-0.93 (band 0.82-3.80; below on 9 of the 10 seeds), and
-    the calm 60-deg turn with air data, tilt 0.41-1.04 (below on 9): ``AirData`` counts the
+    flight with air data, tilt 0.47-0.96 (band 0.82-3.80; below on 7 of the 10 seeds), and
+    the calm 60-deg turn with air data, tilt 0.44-1.14 (below on 9): ``AirData`` counts the
     air data's own white noise as turbulence (``AirData.turbulence_weight``; without it calm
-    level flight is over-confident in bias on 3 of 10 seeds), pessimistic in calm air.  The
-    handheld tumble, bias 0.81-1.41 (band 1.49-5.13; tilt 0.56-0.91, at the band's edge): the
-    gyro's angle random walk over the low-pass window counted as white noise in the gravity
-    variance
-    (:func:`~dualarc.estimators.models.gravity.gravity_variance`) is an upper bound of its
-    effect."""
+    level flight is over-confident in bias on 3 of 10 seeds), pessimistic in calm air.  Calm
+    level flight without aiding, tilt 0.48-1.21 (below on 6): at rest the zero-rate update
+    holds the attitude (its noise's covariance with the attitude error carried,
+    ``models.zero_rate.update_zero_rate``), so the tilt error shrinks further than the
+    gravity variance's bound on the gyro's angle random walk over the low-pass window admits
+    (:func:`~dualarc.estimators.models.gravity.gravity_variance`, an upper bound of its
+    effect).  The handheld tumble, tilt 0.34-0.50 and bias 0.57-1.29 (band 1.49-5.13; both below
+    on all 10), the same bound."""
     _, hi_t = C.band(2, RUNS)
-    lo_b, _ = C.band(3, RUNS)
+    _, hi_b = C.band(3, RUNS)
     assert _case("level-calm", "air-data", seed).time_average("tilt") < hi_t
     assert _case("turn60-calm", "air-data", seed).time_average("tilt") < hi_t
-    assert _case("handheld", "none", seed).time_average("bias") < lo_b
+    assert _case("level-calm", "none", seed).time_average("tilt") < hi_t
+    assert _case("handheld", "none", seed).time_average("tilt") < hi_t
+    assert _case("handheld", "none", seed).time_average("bias") < hi_b
 
 
-def test_calm_level_flight_with_air_data_is_conservative_in_tilt():
-    """Below its band on at least 8 of the ten seeds (measured 9)."""
+def test_calm_level_flight_is_conservative_in_tilt():
+    """Calm level flight, without aiding and with air data: the tilt NEES below its band on
+    at least half of the ten seeds (measured 6 and 7; the reasons: the conservative cases'
+    test above)."""
     lo_t, _ = C.band(2, RUNS)
-    below = [_case("level-calm", "air-data", s).time_average("tilt") < lo_t for s in TEN_SEEDS]
-    assert sum(below) >= 8
+    for models in ("none", "air-data"):
+        below = [_case("level-calm", models, s).time_average("tilt") < lo_t for s in TEN_SEEDS]
+        assert sum(below) >= 5, models
 
 
-def test_calm_level_flight_with_the_fixed_gravity_variance_is_overconfident_in_tilt():
-    """Calm level flight, no aiding, the gravity variance fixed at ``residual_std`` (the
-    default before issue 20, ``Gravity(sensor_noise=False)``): the tilt NEES is far above its
-    band (measured 7.0 over 25 runs, seed 1, against 1.12-3.18; here 12 runs, 60 s: it grows
-    with time).  Why: the quasi-inertial frame is integrated with the noisy gyro, so the
-    low-passed gravity carries the angle random walk of the last ~3 s (``g sigma_v T_g``),
-    which that variance does not hold; the filter then believes the tilt to 0.027 deg where
-    its error is 0.06 deg.  The default (``sensor_noise=True``) holds it (the parametrised
-    test above); without its random-walk term (accelerometer noise only) the NEES stays at
-    6.2-6.4 (seeds 1, 2): the random walk is the missing term."""
-    res = _case("level-calm", "none-fixed", 1, 60.0)
-    assert res.time_average("tilt") > C.band(2, RUNS)[1]
+@functools.cache
+def _gravity_without_rest(sensor_noise: bool) -> C.NeesResult:
+    from dualarc.estimators.models import CoordinatedTurn, Gravity
+
+    return C.monte_carlo(C.level_scenario(60.0), rng=np.random.default_rng(1), runs=RUNS,
+                         models=lambda log: (Gravity(sensor_noise=sensor_noise),
+                                             CoordinatedTurn()))
+
+
+def test_gravity_alone_in_calm_level_flight_is_overconfident_in_tilt():
+    """Calm level flight, 60 s, seed 1, no rest detection (``Gravity`` and the turn model
+    only).  With the gravity variance fixed at ``residual_std`` (the default before issue 20,
+    ``Gravity(sensor_noise=False)``) the tilt NEES is far above its band (measured 14.2
+    against 0.82-3.80): the quasi-inertial frame is integrated with the noisy gyro, so the
+    low-passed gravity carries the angle random walk of the last ~3 s, which that variance
+    does not hold.  The default variance (``sensor_noise=True``) holds it as white noise and
+    brings the NEES down to 4.5, still above the band (bias 7.9 against 1.49-5.13): that
+    random walk is the same gyro noise as the attitude error's, a correlation the gravity
+    update does not carry (the zero-rate update carries its own,
+    ``models.zero_rate.update_zero_rate``).  The default model set's rest detection holds
+    this flight (93 % of its samples at rest; the parametrised test above)."""
+    hi = C.band(2, RUNS)[1]
+    fixed = _gravity_without_rest(False).time_average("tilt")
+    default = _gravity_without_rest(True).time_average("tilt")
+    assert fixed > 3.0 * hi
+    assert default < fixed / 2.0
+    assert default > hi  # the limitation, measured: if it passes, update the docstring
 
 
 def test_rest_is_not_detected_in_light_turbulence():

@@ -41,7 +41,8 @@ def test_declared_defaults_fill_the_configuration_vector():
     cfg = L.CONFIG.vector()
     assert cfg[L.C_LP_B0] == 1.0  # the low-pass passes everything until Gravity sets it
     assert cfg[vector.C_ITER] == 1.0 and cfg[vector.C_ITER2] == 1.0  # each direct vector's
-    assert np.count_nonzero(cfg) == 3
+    assert cfg[L.C_RESET] == 1.0  # the error-state reset, on unless a config turns it off
+    assert np.count_nonzero(cfg) == 4
 
 
 def test_a_late_block_is_refused():

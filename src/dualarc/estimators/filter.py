@@ -134,6 +134,13 @@ class FilterConfig:
       gyro's recent spread, its variance about its mean over this time; the attitude
       variance grows by that variance times the time held squared (a constant error of the
       held rate; :func:`.filter_kernel.hold_rate`).  0: by the angle random walk only.
+    * ``error_reset`` (default True): after each sample's corrections the covariance follows
+      the error-state reset, ``P <- G P G^T`` with ``G = I - [a/2 x]`` for the rotation ``a``
+      the corrections turned the estimate by (:func:`.filter_core.reset_covariance`): the new
+      error is measured from the corrected attitude, in its turned axes.  It matters where
+      the heading is far less certain than the tilt: each tilt correction turns a share of
+      the heading variance into tilt (calm level flight with GNSS velocity: heading NEES 2.59
+      without, 1.31 with, seeds 1-10).  False: the plain MEKF (the thesis's, Table 2.5).
 
     "The sensor spec" is ``metadata['spec_parameters']``, which
     :func:`~dualarc.sensors.simulate.measure` records; a recorded log has none.
@@ -157,6 +164,7 @@ class FilterConfig:
     update_rate_hz: float | None = 200.0
     decouple_heading: bool = True
     held_rate_time: float = 2.0
+    error_reset: bool = True
 
     def __post_init__(self) -> None:
         if self.gyro_noise is not None:
@@ -410,6 +418,7 @@ def config_vector(log: Any, config: FilterConfig, dt: float, g: float) -> np.nda
     cfg[L.C_DT] = dt
     cfg[L.C_UPD_DT] = 1.0 / config.update_rate_hz if config.update_rate_hz else 0.0
     cfg[L.C_TILT_ONLY] = 1.0 if config.decouple_heading else 0.0
+    cfg[L.C_RESET] = 1.0 if config.error_reset else 0.0
     cfg[L.C_HOLD_A] = (1.0 - math.exp(-dt / config.held_rate_time)
                        if config.held_rate_time > 0.0 else 0.0)
     return cfg

@@ -256,9 +256,11 @@ SLOTS = SlotTable()
  #: decoupling of tilt and heading: their gain's projection on the body vertical removed)
  C_HOLD_A,  # weight of a new gyro sample in the recent mean and variance of the rate
  #: (1 - exp(-dt / held_rate_time); 0: a held rate adds no attitude variance)
+ C_RESET,  # 1: the covariance follows the error-state reset of each sample's corrections
  ) = CONFIG.block("core", "sv2 su2 sa2 sba2 g gyro_mean lp_b0 lp_b1 lp_b2 lp_a1 lp_a2 gate "
                           "rest_r p0_bias bias_clip max_rej p0_att sf2 sf_t p0_vel p0_ba wind "
-                          "wind_tau dt upd_dt tilt_only hold_a", defaults={"lp_b0": 1.0})
+                          "wind_tau dt upd_dt tilt_only hold_a reset",
+                 defaults={"lp_b0": 1.0, "reset": 1.0})
 
 # ---- the core's flags (the models declare theirs in their own modules) ----
 F_GYRO_HELD = FLAGS.bit("core", 256, "gyro sample missing: last one held")
@@ -400,13 +402,19 @@ def inv3(S, Si):
 
 @njit
 def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply, c0=0, c1=-1,
-            tilt_only=False):
+            tilt_only=False, cross=False):
     """Kalman update with a 3-dimensional innovation ``nu`` and model ``H`` (3, n) whose
     non-zero columns are ``c0:c1`` (``c1 = -1``: all ``n``).
 
     Joseph form ``P = (I - K H) P (I - K H)^T + K R K^T``, expanded as ``P - K U - U^T K^T +
     K S K^T`` with ``U = H P`` and ``S = H P H^T + R`` (the same sum term by term; it costs
     ``9 n^2 / 2`` instead of ``2 n^3``; it stays symmetric positive semi-definite for any gain).
+    ``cross``: the observation's noise is correlated with the state's error, ``M = E[e v^T]``
+    (n, 3) in ``ws[8, :n, 0:3]`` (an observation that reads the same sensor samples the
+    propagation integrated): then ``U = H P + M^T`` and ``S = H P H^T + R + H M + M^T H^T``,
+    the innovation's covariance with the state and its own (Simon, *Optimal State
+    Estimation*, 2006, sec. 7.1), and the same expanded form is the exact covariance of
+    ``e - K nu`` for any gain.
     Gated when ``gate > 0`` and NIS > gate: nothing changes.  With ``apply`` the correction
     ``dx = K nu`` is applied to the nominal state.  Returns True if used."""
     if c1 < 0:
@@ -429,6 +437,8 @@ def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply, c0=
             for k in range(c0, c1):
                 v += U[r, k] * H[c, k]
             S[r, c] = v
+    if cross:
+        add_cross_covariance(U, S, H, ws[8, :n, 0:3], n, c0, c1)
     for i in range(3):
         innov[slot + i] = nu[i]
     if not inv3(S, Si):
@@ -464,6 +474,20 @@ def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply, c0=
             dx[i] = K[i, 0] * nu[0] + K[i, 1] * nu[1] + K[i, 2] * nu[2]
         apply_dx(x, dx, n)
     return True
+
+
+@njit
+def add_cross_covariance(U, S, H, M, n, c0, c1):
+    """``S += H M + M^T H^T`` and then ``U += M^T``: :func:`update3` with ``cross``."""
+    for r in range(3):
+        for c in range(3):
+            v = 0.0
+            for k in range(c0, c1):
+                v += H[r, k] * M[k, c] + M[k, r] * H[c, k]
+            S[r, c] += v
+    for r in range(3):
+        for j in range(n):
+            U[r, j] += M[j, r]
 
 
 @njit
@@ -609,6 +633,26 @@ def remove_heading_gain(K, x):
         K[0, c] -= d * v0
         K[1, c] -= d * v1
         K[2, c] -= d * v2
+
+
+@njit
+def reset_covariance(P, n, dx):
+    """The covariance of the error after the correction ``dx`` is injected (the error-state
+    reset): the nominal attitude turned by ``a = dx[0:3]`` leaves the new error ``G`` times
+    the old, ``G = I - [a/2 x]`` on the attitude block (the identity elsewhere), so ``P <- G
+    P G^T`` (Sola, *Quaternion kinematics for the error-state Kalman filter*, 2017, sec. 7.2;
+    the exact ``exp(-a) (x) exp(e)`` to first order in ``e``)."""
+    hx, hy, hz = 0.5 * dx[0], 0.5 * dx[1], 0.5 * dx[2]
+    for j in range(n):
+        p0, p1, p2 = P[0, j], P[1, j], P[2, j]
+        P[0, j] = p0 + hz * p1 - hy * p2
+        P[1, j] = p1 - hz * p0 + hx * p2
+        P[2, j] = p2 + hy * p0 - hx * p1
+    for i in range(n):
+        p0, p1, p2 = P[i, 0], P[i, 1], P[i, 2]
+        P[i, 0] = p0 + hz * p1 - hy * p2
+        P[i, 1] = p1 - hz * p0 + hx * p2
+        P[i, 2] = p2 + hy * p0 - hx * p1
 
 
 @njit

@@ -32,6 +32,7 @@ from .filter_core import (
     C_HOLD_A,
     C_P0_BA,
     C_P0_BIAS,
+    C_RESET,
     C_REST_R,
     C_SA2,
     C_SBA2,
@@ -49,6 +50,7 @@ from .filter_core import (
     F_BIAS_CLIPPED,
     F_FAILED,
     F_GYRO_HELD,
+    F_REALIGN,
     SLOTS,
     STATE,
     X_ADT,
@@ -75,6 +77,7 @@ from .filter_core import (
     njit_alloc,
     njit_inline,
     quat_mul_inc,
+    reset_covariance,
 )
 from .models.air_velocity import COL_AIRV, COL_WIND_S2, update_air_velocity
 from .models.bias import update_bias
@@ -601,6 +604,21 @@ def run(x0, P0, n, cfg, time_dt, gyro, f_meas, dense, dense_at, held, diag_only,
 
 
 @njit
+def reset_for_rotation(x, P, n, q_before, a):
+    """:func:`~.filter_core.reset_covariance` for the rotation ``a`` (3, scratch) that this
+    sample's corrections turned the nominal attitude by, from ``q_before`` to ``x[X_Q]``
+    (``a = 2 vec(q_before^-1 (x) q)``, first order: the corrections are small)."""
+    w0, x0, y0, z0 = q_before[0], q_before[1], q_before[2], q_before[3]
+    w1, x1, y1, z1 = x[X_Q], x[X_Q + 1], x[X_Q + 2], x[X_Q + 3]
+    s = 2.0 if w0 * w1 + x0 * x1 + y0 * y1 + z0 * z1 >= 0.0 else -2.0
+    a[0] = s * (w0 * x1 - x0 * w1 - y0 * z1 + z0 * y1)
+    a[1] = s * (w0 * y1 + x0 * z1 - y0 * w1 - z0 * x1)
+    a[2] = s * (w0 * z1 - x0 * y1 + y0 * x1 - z0 * w1)
+    if a[0] != 0.0 or a[1] != 0.0 or a[2] != 0.0:
+        reset_covariance(P, n, a)
+
+
+@njit
 def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_upd):
     """All measurement updates of one sample, each model's compiled update in a fixed order:
     zero rate (rest), low-passed gravity, turn pseudo-measurement, magnetometer heading, gyro-bias
@@ -618,8 +636,11 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_u
     for i in range(N_NIS):
         nis[i] = math.nan
     b_before = ws[12, 9, 0:3]
+    q_before = ws[15, 0, 0:4]
     for i in range(3):
         b_before[i] = x[X_B + i]
+    for i in range(4):
+        q_before[i] = x[X_Q + i]
     H = ws[11]  # rows 0:3, columns :n (a whole block: C-contiguous, see update3)
     h = ws[12, 0, 0:3]
     nu = ws[12, 1, 0:3]
@@ -630,7 +651,8 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_u
     M = ws[15, 1:4, 0:3]  # the gravity low-pass's lag matrix, once computed this sample
     air_v = o[COL_AIR_V : COL_AIR_V + 3]  # the air data's, for AirData's compensation
     # ---- zero-rate update at rest (mean gyro since the last update) ----
-    rest = update_zero_rate(x, P, n, cfg, o[COL_REST], due, H, nu, Rm, ws, innov, nis)
+    rest = update_zero_rate(x, P, n, cfg, o[COL_REST], due, dt_upd, H, nu, Rm, ws, innov,
+                            nis)
     flags |= rest
     if due:
         for i in range(3):
@@ -676,6 +698,10 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_u
             elif x[X_B + i] < -clip:
                 x[X_B + i] = -clip
                 flags |= F_BIAS_CLIPPED
+    # ---- the error-state reset: the covariance follows the corrections' rotation ----
+    # (not after a re-alignment: a jump, not a small correction of the error state)
+    if cfg[C_RESET] > 0.5 and not (flags & F_REALIGN):
+        reset_for_rotation(x, P, n, q_before, ws[15, 11, 0:3])
     # ---- the low-passes hold samples rotated or compensated with the old bias ----
     shift_lowpass_for_bias_change(x, cfg, f_ok, b_before, M, have_m, h, ws)
     shift_air_lowpass_for_bias_change(x, cfg, f_ok, air_v, b_before, ws)

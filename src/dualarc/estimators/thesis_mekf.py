@@ -130,7 +130,7 @@ def thesis_config(params: MekfParameters, dt: float) -> Any:
         gyro_noise=params.sigma_v / np.sqrt(dt), bias_walk=params.sigma_u,
         bias_sigma=tuple(float(b) for b in bias), bias_clip=0.0,
         attitude_sigma=tuple(float(a) for a in att), gate=None, max_rejection_time=0.0,
-        scale_factor=0.0, update_rate_hz=None, decouple_heading=False,
+        scale_factor=0.0, update_rate_hz=None, decouple_heading=False, error_reset=False,
         gyro_sample="instantaneous")
 
 

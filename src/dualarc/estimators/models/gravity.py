@@ -526,8 +526,10 @@ def restart_variance(x, P, cfg, dt_k, a):
     still owes its first sample, and whether it has settled.  The low-pass starts as if that
     sample had been read for ever: its output keeps the share ``e^(-t/tau) (cos(t/tau) +
     sin(t/tau))`` of it (the initial-condition response of the second-order Butterworth of
-    time constant ``tau``: 51 % after ``tau``, 7 % after ``2 tau``), and that sample may hold
-    any acceleration: a single sample after a hold (a tap on a hand-held sensor) can point
+    time constant ``tau``: 51 % after ``tau``, 7 % after ``2 tau``), with its white noise
+    (at the filter's start too: a still sensor's first sample, 0.03 m/s^2 of noise, held
+    0.10 deg of tilt error 3 s on, 2.5 times the sigma the filter gave without it), and that
+    sample may hold any acceleration: a single sample after a hold (a tap on a hand-held sensor) can point
     anywhere, with gravity's size.  Its acceleration is measured on it, as its distance from
     the specific force the estimate predicts (``a`` (3,) the body specific force) beyond what
     the attitude's uncertainty explains (``P``; 3 sigma); the share
@@ -561,8 +563,12 @@ def restart_variance(x, P, cfg, dt_k, a):
     share = math.exp(-u) * (math.cos(u) + math.sin(u))
     # one error shared by the low-pass's whole window: its white-equivalent, as for the
     # un-modelled acceleration (Gravity's residual_std), is 2 tau / dt times its variance
+    # and that sample's own white noise (the accelerometer's, per axis), which the low-pass
+    # holds with the same share where the samples after it enter with their small weights
     d0 = x[X_GRAV_D0]
-    return share * share * d0 * 2.0 * tau / cfg[K.C_DT], abs(share) < 0.05 or d0 == 0.0
+    noise = cfg[K.C_SA2] / cfg[K.C_DT]
+    return (share * share * (d0 + noise) * 2.0 * tau / cfg[K.C_DT],
+            abs(share) < 0.05 or d0 == 0.0)
 
 
 @K.njit
