@@ -143,13 +143,13 @@ def _tilt_after(models: str, seed: int, t0: float = 10.0):
     traj = run_scenario(C.level_scenario(30.0), rng=r_plant, batch=12)
     log = measure(traj, "thesis", r_sens)
     qt = log.truth["quaternion"]
-    b0 = np.broadcast_to(log.truth["gyro_bias"], qt.shape[:-1] + (3,))[:, 0]
+    b0 = np.broadcast_to(log.truth["gyro_bias"], (*qt.shape[:-1], 3))[:, 0]
     ini, ini_b = C.draw_initial(qt[:, 0], b0, FilterConfig(), r_init)
     est = estimate(log, *C.MODEL_SETS[models](log), initial=ini, initial_bias=ini_b,
                    covariance="full")
     k = est.time >= t0
     e = np.array([_body_error(a, b) for a, b in zip(est.quaternion[:, k].reshape(-1, 4),
-                                                   qt[:, k].reshape(-1, 4))])
+                                                   qt[:, k].reshape(-1, 4), strict=True)])
     R = quat_to_dcm(est.quaternion[:, k].reshape(-1, 4))
     en = np.einsum("kij,kj->ki", R, e)
     Pn = np.einsum("kij,kjl,kml->kim", R, est.covariance[:, k, :3, :3].reshape(-1, 3, 3), R)

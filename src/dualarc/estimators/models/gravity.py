@@ -529,11 +529,11 @@ def restart_variance(x, P, cfg, dt_k, a):
     time constant ``tau``: 51 % after ``tau``, 7 % after ``2 tau``), with its white noise
     (at the filter's start too: a still sensor's first sample, 0.03 m/s^2 of noise, held
     0.10 deg of tilt error 3 s on, 2.5 times the sigma the filter gave without it), and that
-    sample may hold any acceleration: a single sample after a hold (a tap on a hand-held sensor) can point
-    anywhere, with gravity's size.  Its acceleration is measured on it, as its distance from
-    the specific force the estimate predicts (``a`` (3,) the body specific force) beyond what
-    the attitude's uncertainty explains (``P``; 3 sigma); the share
-    of it squared, as the white-equivalent of an error the whole window shares, is added.
+    sample may hold any acceleration: a single sample after a hold (a tap on a hand-held
+    sensor) can point anywhere, with gravity's size.  Its acceleration is measured on it, as
+    its distance from the specific force the estimate predicts (``a`` (3,) the body specific
+    force) beyond what the attitude's uncertainty explains (``P``; 3 sigma); the share of it
+    squared, as the white-equivalent of an error the whole window shares, is added.
     While the share is above 5 % (and that sample held an acceleration) the observation never
     re-levels the estimate, nor feeds the persistence test (its innovations lean towards that
     sample).
