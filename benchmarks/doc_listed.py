@@ -25,6 +25,11 @@ THESIS, CONFIG, EXAMPLE, DEFINITION, REFERENCE, TESTED, NOT_COMPARED, NOT_REGENE
 AS_PUBLISHED = ("printed by dualarc study --as-published (its envelopes, 5 runs per case) and "
                 "dualarc study as-published-search (search.md); 24 and 25 minutes on 2 cores, "
                 "longer than the slow pass; not parsed by a claim")
+#: The figures of the zero-rate / reset / start-up change (issue 20), before and after.
+REST_CHANGE = ("measured with consistency.monte_carlo and the filter's own error and sigma "
+               "(12 runs per seed, the seeds named) when the change was made, before it on "
+               "the parent commit; the after-values of the matrix cells are claimed in its "
+               "table; no command prints the rest")
 FACTOR = "the as-published criterion: every row within a factor 1.5 (published_search)"
 
 
@@ -902,8 +907,6 @@ def _estimators() -> list[Listed]:
           "the recordings of tests/test_smoother.py when it was written"),
         L(r"seeds inside the 99 % band, tilt 0\.82-3\.80, bias 1\.49-5\.13\):", DEFINITION,
           bands),
-        L(r"^\| level-calm \| none \| 0\.93", CONFIG, "the count below the band",
-          numbers=r"2"),
         L(r"^GNSS \(`tests/test_smoother\.py` asserts it on the built-in plant's six 10 s cases\)",
           CONFIG, "the cases' length"),
         L(r"^of 0\.15 deg is not reached: the 10 s manoeuvres start from a 2 deg prior", CONFIG,
@@ -1312,8 +1315,10 @@ def _air_turn_and_blocks() -> list[Listed]:
         E(air_turn, DEFINITION, "counts and differences read off the smoothed NEES table above "
           "(claimed there), its band's top and commit 2adf17a's",
           numbers=r"10|0\.06|3\.91|3\.80"),
-        E(r"^\| turn60-calm \| air-data \| 0\.43 \[0\.32-0\.74\] 0/10 \(10 below\)", DEFINITION,
-          "the count of the ten seeds below the band", numbers=r"10"),
+        E(r"^\| (?:level|turn60)-calm \| (?:none|gnss|air-data) \| 0\.\d\d \[0\.\d\d-\d\.\d\d\] "
+          r"\d+/10 \(\d+ below\)", DEFINITION,
+          "the count of the ten seeds below the band (the smoothed table; the mean, range and "
+          "seeds inside are claimed)", numbers=r"8|10"),
         E(r"^forward filter in 2 of the 16 cases \(roll or pitch\), by up to 0\.11 deg",
           DEFINITION, "arithmetic on the GNSS-aiding table (claimed there)"),
         E(r"^running means, 7 of the 16, by up to 0\.72 deg; in the 10 s manoeuvres the air",
@@ -1327,9 +1332,37 @@ def _air_turn_and_blocks() -> list[Listed]:
           CONFIG, "the cases' 10 s and FilterConfig's default 2 deg attitude prior"),
         E(r"^calm turn, smoothed pitch 0\.38 deg\)\.", DEFINITION,
           "a cell of the GNSS-aiding table (claimed there)"),
-        E(r"^\| \| air data \| 0\.(?:71|59) \[0\.4[14]-(?:0\.93|1\.04)\] 1/10, conservative "
-          r"\(9 below\)", DEFINITION, "the count of the ten seeds below the band",
-          numbers=r"9"),
+        E(r"^\|(?: [^|]*)? \| (?:none|air data) \| 0\.\d\d \[0\.\d\d-\d\.\d\d\] \d+/10, "
+          r"conservative \(\d+ below\)", DEFINITION,
+          "the count of the ten seeds below the band (the mean, range and seeds inside are "
+          "claimed)", numbers=r"6|7|9|10"),
+        E(r"of Simon 2006, sec\. 7\.1\)", REFERENCE, "the section of Simon (2006) cited",
+          numbers=r"7\.1"),
+        E(r"^sec\. 7\.2; `FilterConfig\.error_reset`", REFERENCE,
+          "the section of Sola (2017) cited", numbers=r"7\.2"),
+        E(r"^zero there\)\.  Calm level flight with GNSS: bias NEES 4\.15 -> 2\.90", NOT_REGENERATED,
+          REST_CHANGE, numbers=r"4\.15|2\.90|10"),
+        E(r"^was 9\), the tilt error after 10 s 0\.065 -> 0\.013 deg rms", NOT_REGENERATED,
+          REST_CHANGE + "; tests/test_error_state.py asserts the error under 0.03 deg and "
+          "within 0.5-1.5 of the sigma (seeds 1, 2)"),
+        E(r"^1-3\); the calm turn with GNSS: bias 4\.14 -> 3\.07", NOT_REGENERATED, REST_CHANGE,
+          numbers=r"4\.14|3\.07|1|3|10"),
+        E(r"^tilt was: calm GNSS-aided flight had a heading NEES of 2\.59", NOT_REGENERATED,
+          REST_CHANGE),
+        E(r"^the first change alone, 1\.77 \(2 above\) with the half turn too, and 1\.31",
+          NOT_REGENERATED, REST_CHANGE),
+        E(r"^0\.10 deg of tilt error 3 s on where the filter said 0\.04", NOT_REGENERATED,
+          REST_CHANGE + "; tests/test_faults.py asserts the clean still sensor within 3 sigma"),
+        E(r"^tumble's tilt NEES had a start-up spike of 18\.5", NOT_REGENERATED, REST_CHANGE),
+        E(r"^without it the tumble is conservative in tilt \(0\.41", DEFINITION,
+          "the handheld row's tilt mean (claimed in the table above)"),
+        E(r"^the true attitude, 12 runs, seed 1: 3\.6 deg rms after 30 s", NOT_REGENERATED,
+          REST_CHANGE),
+        E(r"^0\.2 deg; 3\.1 before these changes\) while its sigma stays near its 10 deg",
+          NOT_REGENERATED, REST_CHANGE),
+        E(r"^tilt 4\.5 against 3\.80\): the low-passed gravity", TESTED,
+          "tests/test_consistency.py::test_gravity_alone_in_calm_level_flight_is_"
+          "overconfident_in_tilt asserts it above the band (3.80, consistency.band(2, 12))"),
         E(r"in light turbulence with air data \(seeds 11-15\), had tilt NEES 5\.97",
           NOT_REGENERATED, "measured with the model before its variances became running "
           "means (commit 2d704b9's message); no command runs the old model",

@@ -164,8 +164,8 @@ def test_at_rest_with_gnss_the_tilt_is_held_and_its_sigma_says_so(seed):
     92 % of its samples: with the zero-rate noise's covariance with the attitude error
     carried, the update holds the attitude (the noise it reads is the noise the attitude
     integrated), so the tilt error after 10 s is a fraction of what the angle random walk
-    left before (measured seeds 1-3: 0.0135 deg rms against 0.065 without it), and the
-    filter's sigma follows it (0.0168 deg)."""
+    left before (measured seeds 1-3: 0.013 deg rms against 0.065 without it), and the
+    filter's sigma follows it (0.015 deg)."""
     err, sig = _tilt_after("gnss", seed)  # degrees
     assert err < 0.03
     assert 0.5 < err / sig < 1.5

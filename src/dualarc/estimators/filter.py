@@ -139,8 +139,9 @@ class FilterConfig:
       the corrections turned the estimate by (:func:`.filter_core.reset_covariance`): the new
       error is measured from the corrected attitude, in its turned axes.  It matters where
       the heading is far less certain than the tilt: each tilt correction turns a share of
-      the heading variance into tilt (calm level flight with GNSS velocity: heading NEES 2.59
-      without, 1.31 with, seeds 1-10).  False: the plain MEKF (the thesis's, Table 2.5).
+      the heading variance into tilt (calm level flight with GNSS velocity, seeds 1-10:
+      heading NEES 1.77 without it, above the band on 2 seeds; 1.31 with it, on none).
+      False: the plain MEKF (the thesis's, Table 2.5).
 
     "The sensor spec" is ``metadata['spec_parameters']``, which
     :func:`~dualarc.sensors.simulate.measure` records; a recorded log has none.

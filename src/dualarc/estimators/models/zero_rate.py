@@ -344,7 +344,7 @@ def update_zero_rate(x, P, n, cfg, rest, due, dt_upd, H, nu, Rm, ws, innov, nis)
       update counts that noise twice, through the bias and again through every later tilt
       observation, which saw it as tilt (calm level flight with GNSS velocity: bias NEES 4.15
       against 3 over seeds 1-10, above the band on seed 2; with it 2.90, and the tilt error
-      after 10 s 0.065 -> 0.014 deg).  The true rate the detector admitted (``rest`` beyond
+      after 10 s 0.065 -> 0.013 deg).  The true rate the detector admitted (``rest`` beyond
       the white noise) is not in the attitude error: the propagation integrated it.
     * At rest the true rate is zero, and the body-frame error turns at the mean of the true
       and the estimated rates (``d(e)/dt = -[(w + w_hat)/2 x] e - (w_hat - w)``), half the
