@@ -822,8 +822,8 @@ def _estimators() -> list[Listed]:
           "computes it, prints nothing)", numbers=r"3e-3"),
         L(r"^the mean squared errors over 10 s blocks", CONFIG, "the block length",
           numbers=r"10"),
-        L(r"trial 15 is 2 % below VQF \(0\.4591", DEFINITION,
-          "arithmetic on the claimed 0.4591 and 0.4705", numbers=r"2"),
+        L(r"trial 15 is 3 % below VQF \(0\.4579", DEFINITION,
+          "arithmetic on the claimed 0.4579 and 0.4705", numbers=r"3"),
         L(r"^trials lose about 0\.1 deg\.",
           NOT_REGENERATED, "an experiment with --gyro-sample instantaneous when the default "
           "was chosen; no command reruns it"),
@@ -917,7 +917,7 @@ def _estimators() -> list[Listed]:
         L(r"^\| trial \| forward `estimate` \| `smooth` \| `vqf\.VQF\(dt\)\.updateBatch` \| "
           r"`vqf\.offlineVQF` \| smooth / offlineVQF \|", NOT_REGENERATED, broad22, by="table"),
         L(r"^Means over the 22: forward 0\.603, smoothed 0\.498", NOT_REGENERATED, broad22),
-        L(r"^`offlineVQF` 0\.473 deg: the smoother is 5\.2 % above", NOT_REGENERATED, broad22),
+        L(r"^`offlineVQF` 0\.473 deg: the smoother is 5\.3 % above", NOT_REGENERATED, broad22),
         L(r"^of the 22 trials \(the target, 10 % below on average, is not met\)", CONFIG,
           "the issue's target"),
         L(r"^1 % of causal VQF\.  Trial 24 \(tapping\)", NOT_REGENERATED, broad22),
@@ -999,7 +999,7 @@ def _estimators() -> list[Listed]:
           "the bounds' level"),
         L(r"^\| BROAD 02 slow rotation B: inclination RMSE \| 0\.427 deg \(test bound 0\.71\)",
           CONFIG, "tests/test_readers.py's bound", numbers=r"0\.71", column=1),
-        L(r"^\| BROAD 15 fast translation A \| 0\.461 deg \(test bound 0\.47\)", CONFIG,
+        L(r"^\| BROAD 15 fast translation A \| 0\.460 deg \(test bound 0\.47\)", CONFIG,
           "tests/test_readers.py's bound", numbers=r"0\.47", column=1),
         L(r"^\| (?:BROAD 02|BROAD 15) ", REFERENCE, "the BROAD trial numbers",
           numbers=r"02|15", column=0),
