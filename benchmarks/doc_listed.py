@@ -1340,8 +1340,8 @@ def _air_turn_and_blocks() -> list[Listed]:
           numbers=r"7\.1"),
         E(r"^sec\. 7\.2; `FilterConfig\.error_reset`", REFERENCE,
           "the section of Sola (2017) cited", numbers=r"7\.2"),
-        E(r"^zero there\)\.  Calm level flight with GNSS: bias NEES 4\.15 -> 2\.90", NOT_REGENERATED,
-          REST_CHANGE, numbers=r"4\.15|2\.90|10"),
+        E(r"^zero there\)\.  Calm level flight with GNSS: bias NEES 4\.15 -> 2\.90",
+          NOT_REGENERATED, REST_CHANGE, numbers=r"4\.15|2\.90|10"),
         E(r"^was 9\), the tilt error after 10 s 0\.065 -> 0\.013 deg rms", NOT_REGENERATED,
           REST_CHANGE + "; tests/test_error_state.py asserts the error under 0.03 deg and "
           "within 0.5-1.5 of the sigma (seeds 1, 2)"),
