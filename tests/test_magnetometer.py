@@ -196,23 +196,29 @@ def test_magnetometer_never_tilts_the_estimate():
 @pytest.mark.parametrize("roll", [0.0, 178.0])
 def test_gravity_updates_do_not_turn_a_still_sensor(roll):
     """At rest, its bias known, a sensor's heading cannot change: gravity carries none.
-    With the plain EKF gain the linearisation leaks tilt corrections into the heading
-    (measured at seed 0: 1.6 / 1.8 deg in 30 s, level / upside down); the decoupling keeps
-    it to 0.4 / 0.3 deg (what remains comes through the vertical bias, which gravity still
-    corrects: past rotations make it observable)."""
+    With the plain EKF gain and no error-state reset the linearisation leaks tilt
+    corrections into the heading (measured at seed 0: 1.8 / 1.1 deg in 30 s, level / upside
+    down): each correction turns the estimate, and a covariance left in the old axes holds
+    a share of the large heading variance where the tilt was.  The reset
+    (``FilterConfig.error_reset``, the default) takes most of it away (0.83 / 0.48 deg), the
+    decoupling of heading (the default too) keeps it to 0.29 / 0.25 deg (what remains comes
+    through the vertical bias, which gravity still corrects: past rotations make it
+    observable)."""
     q0 = euler_to_quat(roll * DEG, -1.4 * DEG, 30.0 * DEG)
     bias = np.array([-0.1, -0.08, 0.45])
     _t, g, a, _, _q = _recording(30.0, _still, q0=q0, bias=bias)
     turn = {}
-    for decouple in (True, False):
-        # the fixed gravity variance (a higher gain) shows the leak the option removes
+    for decouple, reset in ((True, True), (False, True), (False, False)):
+        # the fixed gravity variance (a higher gain) shows the leak the options remove
         est = estimate_arrays(g, a, Gravity(sensor_noise=False), rate_hz=RATE,
                               initial_bias=bias * DEG,
-                              config=FilterConfig(decouple_heading=decouple))
-        turn[decouple] = np.degrees(np.abs(heading_error(est.quaternion[0],
-                                                          est.quaternion[0, :1]))).max()
-    assert turn[True] < 0.5
-    assert turn[False] > 3.0 * turn[True]  # the leak this option removes
+                              config=FilterConfig(decouple_heading=decouple,
+                                                  error_reset=reset))
+        turn[decouple, reset] = np.degrees(np.abs(heading_error(est.quaternion[0],
+                                                                est.quaternion[0, :1]))).max()
+    assert turn[True, True] < 0.5
+    assert turn[False, False] > 3.0 * turn[True, True]  # the leak the options remove
+    assert turn[False, True] < turn[False, False] / 1.5  # the reset's share of it
 
 
 def test_streaming_equals_batch_with_magnetometer():

@@ -128,7 +128,8 @@ class FilterConfig:
       heading (VQF's decoupling of inclination and heading): they carry no heading, but with
       the plain EKF gain (False) the linearisation leaks tilt corrections into it wherever
       the heading is far less certain than the tilt (every 6-axis run): a still sensor's
-      heading then wanders by degrees (``tests/test_magnetometer.py``).
+      heading then wanders (0.83 deg in 30 s with the error-state reset below, 1.8 without;
+      ``tests/test_magnetometer.py``).
     * ``held_rate_time`` (s, default 2): where the gyro is held (missing, frozen, a spike:
       the last good rate stands in), the true rate differs from the held one by about the
       gyro's recent spread, its variance about its mean over this time; the attitude
