@@ -351,6 +351,13 @@ def update_zero_rate(x, P, n, cfg, rest, due, dt_upd, H, nu, Rm, ws, innov, nis)
       estimated rotation ``a = w_hat dt_upd`` that the covariance step, which cannot know
       rest, applied: ``P`` is turned back by ``a / 2``
       (:func:`~.filter_core.reset_covariance` with ``-a``).
+
+    With the noise's covariance carried the update holds the attitude (it removes the rotation
+    the noise caused), so a rest the detector still reports for a moment after a motion
+    starts (its low-passes lag: 0.14-0.27 s into a roll-in at up to 1.9 deg/s) would hold it
+    against a real rotation: the update is gated by its NIS as every other observation is
+    (``cfg[C_GATE]``; the calm 30-deg turn without aiding, seeds 11-15: tilt NEES 3.73-5.00
+    ungated, 3.17-3.81 gated).
     Returns flag bits."""
     flags = 0
     if due and rest > 0.0 and x[X_AN] > 0.5:
@@ -369,7 +376,7 @@ def update_zero_rate(x, P, n, cfg, rest, due, dt_upd, H, nu, Rm, ws, innov, nis)
             for j in range(3):
                 Rm[i, j] = rest / cnt if i == j else 0.0
         reset_covariance(P, n, a)
-        update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, I_REST, NIS_REST, True, 3, 6,
-                cfg[C_TILT_ONLY] > 0.5, True)
+        update3(x, P, n, H, nu, Rm, cfg[K.C_GATE], ws, innov, nis, I_REST, NIS_REST, True, 3,
+                6, cfg[C_TILT_ONLY] > 0.5, True)
         flags |= F_REST
     return flags
