@@ -375,8 +375,10 @@ def update_zero_rate(x, P, n, cfg, rest, due, dt_upd, H, nu, Rm, ws, innov, nis)
             a[i] = -nu[i] * dt_upd
             for j in range(3):
                 Rm[i, j] = rest / cnt if i == j else 0.0
-        reset_covariance(P, n, a)
-        update3(x, P, n, H, nu, Rm, cfg[K.C_GATE], ws, innov, nis, I_REST, NIS_REST, True, 3,
-                6, cfg[C_TILT_ONLY] > 0.5, True)
-        flags |= F_REST
+        if update3(x, P, n, H, nu, Rm, cfg[K.C_GATE], ws, innov, nis, I_REST, NIS_REST, True,
+                   3, 6, cfg[C_TILT_ONLY] > 0.5, True):
+            # at rest indeed (not gated): the half turn the covariance step applied too much
+            # (first order in the small a: before or after the update alike)
+            reset_covariance(P, n, a)
+            flags |= F_REST
     return flags
