@@ -107,16 +107,16 @@ def test_time_averaged_nees_inside_the_99_percent_band(name, models, what, seed)
 def test_conservative_cases_are_below_their_band(seed):
     """Where the covariance errs, it errs on the safe side here: the time-averaged NEES never
     above its band, below it on most seeds (measured, 12 runs, seeds 1-10).  Calm level
-    flight with air data, tilt 0.47-0.96 (band 0.82-3.80; below on 7 of the 10 seeds), and
-    the calm 60-deg turn with air data, tilt 0.44-1.14 (below on 9): ``AirData`` counts the
+    flight with air data, tilt 0.47-0.97 (band 0.82-3.80; below on 7 of the 10 seeds), and
+    the calm 60-deg turn with air data, tilt 0.42-1.13 (below on 9): ``AirData`` counts the
     air data's own white noise as turbulence (``AirData.turbulence_weight``; without it calm
     level flight is over-confident in bias on 3 of 10 seeds), pessimistic in calm air.  Calm
-    level flight without aiding, tilt 0.48-1.21 (below on 6): at rest the zero-rate update
+    level flight without aiding, tilt 0.50-1.22 (below on 6): at rest the zero-rate update
     holds the attitude (its noise's covariance with the attitude error carried,
     ``models.zero_rate.update_zero_rate``), so the tilt error shrinks further than the
     gravity variance's bound on the gyro's angle random walk over the low-pass window admits
     (:func:`~dualarc.estimators.models.gravity.gravity_variance`, an upper bound of its
-    effect).  The handheld tumble, tilt 0.34-0.50 and bias 0.57-1.29 (band 1.49-5.13; both below
+    effect).  The handheld tumble, tilt 0.26-0.42 and bias 0.41-0.99 (band 1.49-5.13; both below
     on all 10), the same bound."""
     _, hi_t = C.band(2, RUNS)
     _, hi_b = C.band(3, RUNS)
