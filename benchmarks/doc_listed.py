@@ -1352,6 +1352,12 @@ def _air_turn_and_blocks() -> list[Listed]:
         E(r"^without aiding, seeds 11-15: tilt NEES 3\.73-5\.00 ungated, 3\.17-3\.81 gated",
           NOT_REGENERATED, REST_CHANGE + "; python benchmarks/bench_heldout_nees.py prints "
           "the gated range (its turn30 calm row)"),
+        E(r"^1 % of the band's top: the calm 30-deg turn's tilt without aiding \(3\.81 against",
+          NOT_REGENERATED, "python benchmarks/bench_heldout_nees.py (seeds 11-15) prints the "
+          "cells, their range and the band (consistency.band: 3.80, 5.13); no claim parses it"),
+        E(r"^Phase I in severe turbulence with GNSS, its bias \(5\.15 against 5\.13\)",
+          NOT_REGENERATED, "python benchmarks/bench_heldout_nees.py (seeds 11-15) prints the "
+          "cells, their range and the band (consistency.band: 3.80, 5.13); no claim parses it"),
         E(r"^tilt was: calm GNSS-aided flight had a heading NEES of 2\.59", NOT_REGENERATED,
           REST_CHANGE),
         E(r"^the first change alone, 1\.77 \(2 above\) with the half turn too, and 1\.31",

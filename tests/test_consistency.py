@@ -240,7 +240,7 @@ def test_air_data_turn_in_light_turbulence_is_not_over_confident(seed):
 @pytest.mark.parametrize("seed", TEN_SEEDS)
 @pytest.mark.parametrize("name, models, what", [
     # measured over seeds 1-10 (docs/estimators.md); the smoother's matrix there has the rest
-    ("level-calm", "gnss", ("bias",)),  # tilt conservative: 8/10 below
+    ("level-calm", "gnss", ("bias",)),  # tilt conservative: 6/10 below
     ("level-light", "gnss", ("tilt", "bias")),
     ("turn60-calm", "gnss", ("tilt", "bias")),
     ("phase3-severe", "gnss", ("tilt", "bias")),
