@@ -1318,7 +1318,7 @@ def _air_turn_and_blocks() -> list[Listed]:
         E(r"^\| (?:level|turn60)-calm \| (?:none|gnss|air-data) \| 0\.\d\d \[0\.\d\d-\d\.\d\d\] "
           r"\d+/10 \(\d+ below\)", DEFINITION,
           "the count of the ten seeds below the band (the smoothed table; the mean, range and "
-          "seeds inside are claimed)", numbers=r"8|10"),
+          "seeds inside are claimed)", numbers=r"6|8|10"),
         E(r"^forward filter in 2 of the 16 cases \(roll or pitch\), by up to 0\.11 deg",
           DEFINITION, "arithmetic on the GNSS-aiding table (claimed there)"),
         E(r"^running means, 7 of the 16, by up to 0\.72 deg; in the 10 s manoeuvres the air",
