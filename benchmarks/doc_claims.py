@@ -1317,7 +1317,7 @@ def _estimators_claims() -> list[Claim]:
                   "02/causal", **broad),
             Claim("est_tie_vqf", f, r"Trial 02 is a tie \([\d.]+ against ([\d.]*\d),",
                   "broad_trials", "02/vqf", **broad),
-            Claim("est_15_ours", f, r"3 % below VQF \(([\d.]*\d)", "broad_trials", "15/causal",
+            Claim("est_15_ours", f, r"5 % below VQF \(([\d.]*\d)", "broad_trials", "15/causal",
                   **broad),
             Claim("est_15_vqf", f, r"^against ([\d.]*\d)\)\. Issue 20's gravity variance",
                   "broad_trials", "15/vqf", **broad)]
