@@ -1882,7 +1882,8 @@ def _quick_bench_claims() -> list[Claim]:
         ("smoothed/last", r"\(([\d.]*\d) in the last 20 s\)"))]
     t = {"tolerance": 0.4, "needs": "broad"}
     out += [Claim(f"est_smoother_speed_{k}", e, rx, "smoother_speed", k, **t) for k, rx in (
-        ("smooth", r"on the 2-core machine, other jobs running\): `smooth`\s+([\d.]*\d) s"),
+        ("smooth", r"on the 2-core machine, no other job running, at commit\s+`[0-9a-f]+`\): "
+                   r"`smooth`\s+([\d.]*\d) s"),
         ("estimate", r"forward one ends\), `estimate` ([\d.]*\d) s"),
         ("offline_vqf", r"`offlineVQF` ([\d.]*\d) s, `VQF\.updateBatch`"),
         ("update_batch", r"`VQF\.updateBatch` ([\d.]*\d) s;"))]
