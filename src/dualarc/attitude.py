@@ -201,27 +201,11 @@ def quat_to_euler(q, *, unit: bool = False, out: np.ndarray | None = None) -> np
     array of the result's shape to write the angles into (returned).
     """
     q = as_array("q", q, trailing=(4,), finite=False) if unit else quat_normalize(q)
-    # the components as contiguous arrays (one copy: every product below then runs on
-    # contiguous memory), the squares and products shared by the three angles
-    q0, x, y, z = np.ascontiguousarray(np.moveaxis(q, -1, 0))
-    s = q0 * y
-    s -= x * z
+    q0, x, y, z = np.moveaxis(q, -1, 0)
+    s = q0 * y - x * z
     theta = np.arcsin(np.clip(2.0 * s, -1.0, 1.0))
-    w2, x2, y2, z2 = q0 * q0, x * x, y * y, z * z
-    num = q0 * x
-    num += y * z
-    num *= 2
-    den = w2 - x2
-    den -= y2
-    den += z2
-    phi = np.arctan2(num, den)
-    num = q0 * z
-    num += x * y
-    num *= 2
-    den = w2 + x2
-    den -= y2
-    den -= z2
-    psi = np.arctan2(num, den)
+    phi = np.arctan2(2 * (q0 * x + y * z), q0 * q0 - x * x - y * y + z * z)
+    psi = np.arctan2(2 * (q0 * z + x * y), q0 * q0 + x * x - y * y - z * z)
     lock = np.abs(np.abs(s) - 0.5) < 1e-10
     if np.any(lock):
         # Near +/-90 deg pitch only phi -/+ psi is well conditioned, and it follows exactly from
