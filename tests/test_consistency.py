@@ -128,42 +128,61 @@ def test_conservative_cases_are_below_their_band(seed):
 
 
 def test_calm_level_flight_is_conservative_in_tilt():
-    """Calm level flight, without aiding and with air data: the tilt NEES below its band on
-    at least half of the ten seeds (measured 6 and 7; the reasons: the conservative cases'
-    test above)."""
-    lo_t, _ = C.band(2, RUNS)
+    """Calm level flight, without aiding and with air data: the tilt NEES averaged over the
+    ten seeds below half its expectation of 2 (measured 0.87, below the band on 4 seeds,
+    and 0.66, below on 9; the reasons: the conservative cases' test above)."""
     for models in ("none", "air-data"):
-        below = [_case("level-calm", models, s).time_average("tilt") < lo_t for s in TEN_SEEDS]
-        assert sum(below) >= 5, models
+        mean = np.mean([_case("level-calm", models, s).time_average("tilt")
+                        for s in TEN_SEEDS])
+        assert mean < 1.0, models
 
 
 @functools.cache
-def _gravity_without_rest(sensor_noise: bool) -> C.NeesResult:
+def _gravity_without_rest(sensor_noise: bool, sensors: str = "thesis", seed: int = 1,
+                          seconds: float = 60.0) -> C.NeesResult:
     from dualarc.estimators.models import CoordinatedTurn, Gravity
 
-    return C.monte_carlo(C.level_scenario(60.0), rng=np.random.default_rng(1), runs=RUNS,
+    return C.monte_carlo(C.level_scenario(seconds), rng=np.random.default_rng(seed),
+                         runs=RUNS, sensors=sensors,
                          models=lambda log: (Gravity(sensor_noise=sensor_noise),
                                              CoordinatedTurn()))
 
 
-def test_gravity_alone_in_calm_level_flight_is_overconfident_in_tilt():
+def test_gravity_alone_in_calm_level_flight_is_consistent():
     """Calm level flight, 60 s, seed 1, no rest detection (``Gravity`` and the turn model
     only).  With the gravity variance fixed at ``residual_std`` (the default before issue 20,
-    ``Gravity(sensor_noise=False)``) the tilt NEES is far above its band (measured 14.2
-    against 0.82-3.80): the quasi-inertial frame is integrated with the noisy gyro, so the
-    low-passed gravity carries the angle random walk of the last ~3 s, which that variance
-    does not hold.  The default variance (``sensor_noise=True``) holds it as white noise and
-    brings the NEES down to 4.5, still above the band (bias 7.9 against 1.49-5.13): that
-    random walk is the same gyro noise as the attitude error's, a correlation the gravity
-    update does not carry (the zero-rate update carries its own,
-    ``models.zero_rate.update_zero_rate``).  The default model set's rest detection holds
-    this flight (93 % of its samples at rest; the parametrised test above)."""
-    hi = C.band(2, RUNS)[1]
+    ``Gravity(sensor_noise=False)``) the tilt NEES is above its band (measured 6.1; 14.2
+    with the constant-input shift below): the quasi-inertial frame is integrated with the
+    noisy gyro, so the low-passed gravity carries the angle random walk of the last ~3 s,
+    which that variance does not hold.  The default variance
+    (``sensor_noise=True``) holds it, and tilt and bias are inside their bands (measured 1.83
+    and 3.08; 4.5 and 7.9 while the low-pass was shifted for a bias correction as by a
+    constant input, ``models.gravity.shift_lowpass_for_bias_change``)."""
+    lo_t, hi_t = C.band(2, RUNS)
+    lo_b, hi_b = C.band(3, RUNS)
     fixed = _gravity_without_rest(False).time_average("tilt")
-    default = _gravity_without_rest(True).time_average("tilt")
-    assert fixed > 3.0 * hi
-    assert default < fixed / 2.0
-    assert default > hi  # the limitation, measured: if it passes, update the docstring
+    default = _gravity_without_rest(True)
+    assert fixed > hi_t
+    assert lo_t < default.time_average("tilt") < hi_t
+    assert lo_b < default.time_average("bias") < hi_b
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_a_low_noise_sensor_learning_its_bias_keeps_an_honest_covariance(seed):
+    """The same flight, 60 s, sensed by the thesis's alternative sensor (Table 4.26: gyro
+    0.03 deg/s, accelerometer 2e-4 g per sample): the filter learns its initial bias error
+    (drawn from its prior, 0.5 deg/s per axis) from gravity alone.  While the bias estimate
+    moves, the low-pass holds samples rotated with the older estimates; shifted as by a
+    constant input, its correction decayed at the wrong rate and the tilt stayed up to 0.7
+    deg off where the filter said 0.07 (tilt NEES 47.8 and bias 118.7 on seed 1, 47.6 and
+    98.1 on seed 2).  Shifted exactly (the low-pass states of the frame's lag,
+    ``models.gravity.shift_lowpass_for_bias_change``), both are inside their bands
+    (measured 1.08 and 3.22, 1.12 and 3.24; seeds 3-7: tilt 0.94-1.25, bias 1.60-3.59)."""
+    lo_t, hi_t = C.band(2, RUNS)
+    lo_b, hi_b = C.band(3, RUNS)
+    res = _gravity_without_rest(True, "table-4.26", seed, 60.0)
+    assert lo_t < res.time_average("tilt") < hi_t
+    assert lo_b < res.time_average("bias") < hi_b
 
 
 def test_rest_is_not_detected_in_light_turbulence():

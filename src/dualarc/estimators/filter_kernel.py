@@ -704,5 +704,5 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_u
         reset_for_rotation(x, P, n, q_before, ws[15, 11, 0:3])
     # ---- the low-passes hold samples rotated or compensated with the old bias ----
     shift_lowpass_for_bias_change(x, cfg, f_ok, b_before, M, have_m, h, ws)
-    shift_air_lowpass_for_bias_change(x, cfg, f_ok, air_v, b_before, ws)
+    shift_air_lowpass_for_bias_change(x, cfg, f_ok, air_v, b_before)
     return flags

@@ -799,15 +799,28 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
 @K.njit_inline
 def shift_lowpass_for_bias_change(x, cfg, f_ok, b_before, M, have_m, h, ws):
     """After the updates: the low-passed specific force was rotated with the old bias; shift it
-    as if the new one had been used."""
+    as if the new one had been used.
+
+    Had the bias been ``dbeta`` different over the window, the quasi-inertial frame of a past
+    sample ``j`` would be turned by ``(C_k - C_j) dbeta`` against the current one (``C`` the
+    running integral of ``R(q_I) dt``, :func:`lag_step`), and that sample's rotated specific
+    force, about ``g_I = R(q_I) h``, by ``g_I x (C_k - C_j) dbeta``.  The low-pass is linear,
+    so its state shifts by the state it holds of that sequence: its output by
+    ``g_I x N dbeta`` (``N = C_k - LP[C]_k``, the lag), and its two internal states by
+    ``g_I x`` the low-pass states of ``C_k - C``, which :func:`lag_step` keeps (``X_NLS``,
+    relative to ``C_k``'s steady state, with the sign turned).  The shifted state then
+    forgets the correction as it forgets those samples.  (A shift of the internal states as
+    by a constant input, the form before, forgets it at the wrong rate: learning a 0.5 deg/s
+    bias error in level flight with a low-noise sensor left the tilt up to 0.7 deg off where
+    the filter said 0.07.)"""
     # ---- gravity: the low-passed specific force was rotated with the old bias ----
     if f_ok and cfg[C_GRAV_LAG] > 0.5 and math.isfinite(x[X_LPY]):
         db0 = x[X_B] - b_before[0]
         db1 = x[X_B + 1] - b_before[1]
         db2 = x[X_B + 2] - b_before[2]
         if db0 != 0.0 or db1 != 0.0 or db2 != 0.0:
-            # had the new bias been used, the observation would hold M dbeta less: shift the
-            # low-pass as by a constant input (it decays as the low-pass forgets)
+            # had the new bias been used, the observation would hold M dbeta less: the
+            # output shifts by R_I (h x M dbeta) = g_I x N dbeta
             RI = ws[1, 6:9, 0:3]
             if not have_m:
                 lag_matrix(x, RI, M)
@@ -820,34 +833,43 @@ def shift_lowpass_for_bias_change(x, cfg, f_ok, b_before, M, have_m, h, ws):
             c0 = h[1] * u[2] - h[2] * u[1]
             c1 = h[2] * u[0] - h[0] * u[2]
             c2 = h[0] * u[1] - h[1] * u[0]
-            b0, b2, a2 = cfg[C_LP_B0], cfg[C_LP_B2], cfg[C_LP_A2]
+            # g_I = R_I h and the low-pass states of C_k - C times dbeta (I-frame)
+            gi = ws[13, 3, 0:3]
+            r1 = ws[13, 4, 0:3]
+            r2 = ws[13, 5, 0:3]
             for i in range(3):
-                c = RI[i, 0] * c0 + RI[i, 1] * c1 + RI[i, 2] * c2
-                x[X_LP + 2 * i] += c * (1.0 - b0)
-                x[X_LP + 2 * i + 1] += c * (b2 - a2)
-                x[X_LPY + i] += c
+                gi[i] = RI[i, 0] * h[0] + RI[i, 1] * h[1] + RI[i, 2] * h[2]
+                e = X_NLS + 6 * i
+                r1[i] = -(x[e] * db0 + x[e + 2] * db1 + x[e + 4] * db2)
+                r2[i] = -(x[e + 1] * db0 + x[e + 3] * db1 + x[e + 5] * db2)
+            for i in range(3):
+                i1 = (i + 1) % 3
+                i2 = (i + 2) % 3
+                x[X_LP + 2 * i] += gi[i1] * r1[i2] - gi[i2] * r1[i1]
+                x[X_LP + 2 * i + 1] += gi[i1] * r2[i2] - gi[i2] * r2[i1]
+                x[X_LPY + i] += RI[i, 0] * c0 + RI[i, 1] * c1 + RI[i, 2] * c2
 
 
 @K.njit_inline
-def shift_air_lowpass_for_bias_change(x, cfg, f_ok, air_v, b_before, ws):
+def shift_air_lowpass_for_bias_change(x, cfg, f_ok, air_v, b_before):
     """After the updates: the low-passed air-data acceleration holds samples compensated with the
     old bias; correct it."""
     # ---- air data: the low-passed acceleration holds samples compensated with the old bias ----
     if f_ok and cfg[C_AIR] > 0.5 and math.isfinite(air_v[0]) and math.isfinite(x[X_CLPY]):
         # had the new bias been used, each past derivative of V_I would differ by
-        # R_I (d_beta x V_b), the low-passed sum of which is -L d_beta (L: the low-passed
-        # R_I [V_b x], air_jacobian_step): add that to the correction low-pass as a constant
-        # it has been fed so far (its steady state), to decay as the filter forgets those
-        # samples
+        # -R_I [V_b x] d_beta, whose low-passed sum is -L d_beta (L: the low-passed
+        # R_I [V_b x], air_jacobian_step): the correction low-pass is linear, so its output
+        # shifts by that and its two internal states by the low-pass states of R_I [V_b x]
+        # (X_AJS) times -d_beta, to forget it as the low-pass forgets those samples (a shift
+        # as by a constant input, the form before, is exact only while R_I [V_b x] stays
+        # constant over the window)
         db0 = x[X_B] - b_before[0]
         db1 = x[X_B + 1] - b_before[1]
         db2 = x[X_B + 2] - b_before[2]
         if db0 != 0.0 or db1 != 0.0 or db2 != 0.0:
-            c = ws[12, 10, 0:3]
-            b0, b2, a2 = cfg[C_LP_B0], cfg[C_LP_B2], cfg[C_LP_A2]
             for i in range(3):
-                c[i] = -(x[X_AJ + 3 * i] * db0 + x[X_AJ + 3 * i + 1] * db1
-                         + x[X_AJ + 3 * i + 2] * db2)
-                x[X_CLP + 2 * i] += c[i] * (1.0 - b0)
-                x[X_CLP + 2 * i + 1] += c[i] * (b2 - a2)
-                x[X_CLPY + i] += c[i]
+                e = X_AJS + 6 * i
+                x[X_CLP + 2 * i] -= x[e] * db0 + x[e + 2] * db1 + x[e + 4] * db2
+                x[X_CLP + 2 * i + 1] -= x[e + 1] * db0 + x[e + 3] * db1 + x[e + 5] * db2
+                x[X_CLPY + i] -= (x[X_AJ + 3 * i] * db0 + x[X_AJ + 3 * i + 1] * db1
+                                  + x[X_AJ + 3 * i + 2] * db2)
