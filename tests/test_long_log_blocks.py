@@ -407,7 +407,8 @@ ODD_ULOGS = {
     # an attitude format without a field named timestamp: pyulog's read ends (a struct error
     # it does not catch) after the first attitude record, at sample 3001
     "attitude without timestamp": ({"att_format": ATT_FORMAT.replace(
-        "uint64_t timestamp;", "uint64_t time_us;"), "att_from": 3001}, 3002, 1, False, None),
+        "uint64_t timestamp;", "uint64_t time_us;"), "att_from": 3001}, 3002, 1, False,
+        "has no field 'timestamp'"),
 }
 
 
@@ -430,6 +431,60 @@ def test_px4_odd_files_read_in_blocks_hold_pyulogs_whole_read(tmp_path, monkeypa
     if said is not None:
         assert any(said in line for line in (*check.get("reader_messages", ()),
                                              *a.metadata["warnings"])), said
+
+
+UNTIMED_ATT_FORMAT = ATT_FORMAT.replace("uint64_t timestamp;", "uint64_t time_us;")
+
+
+@pytest.mark.parametrize("appended", [False, True])
+def test_px4_topic_without_timestamp_says_where_pyulogs_read_stops(tmp_path, monkeypatch,
+                                                                   appended):
+    """pyulog 1.3 reads each record's time stamp at its field ``timestamp``; after the first
+    record of a topic whose format has none, its read of the file ends (a struct error it
+    takes for the end of the file), silently.  Both readers say so (issue 21): the topic,
+    the byte where the read stops and the bytes not read from there; with data appended,
+    pyulog reads on from the appended offset, and the warning says so."""
+    pytest.importorskip("pyulog")
+    tail = _subscribe(0, b"sensor_combined") + _appended_sensor(50)
+    path = write_ulog(tmp_path / "untimed.ulg", att_format=UNTIMED_ATT_FORMAT, att_from=3001,
+                      **({"append": (0, tail)} if appended else {}))
+    data = path.read_bytes()
+    # the first attitude message (after sample 3001), as write_ulog packs it
+    q, ts = _motion(N, np.random.default_rng(2))[4][3001], 3001 * 10_000 + 1_000_000
+    first = _msg("D", struct.pack("<H", 1) + struct.pack("<QQ4f4fB", ts + 300, ts, *q,
+                                                         0, 0, 0, 0, 0))
+    stop = data.index(first) + len(first)
+    resumes = len(data) - len(tail) if appended else len(data)
+    monkeypatch.setattr(rb, "ULOG_WALK_BLOCK", 1000)
+    a, b = _read_both(path, readers.read_px4, readers.read_px4_blocks, block=97)
+    assert_same_log(a, b)
+    check = a.metadata["file_check"]
+    # the appended section's instance (50 samples) comes after the log's, which is used
+    assert check["sensor_samples"] == 3002
+    assert check["unread_from_byte"] == stop
+    assert check["unread_after_topic"] == "vehicle_attitude"
+    said = [w for w in a.metadata["warnings"] if "no field 'timestamp'" in w]
+    assert len(said) == 1, a.metadata["warnings"]
+    assert "'vehicle_attitude'" in said[0] and f"at byte {stop}" in said[0]
+    assert f"the {resumes - stop} bytes from there" in said[0]
+    assert (f"up to the data appended at byte {resumes}" in said[0]) is appended
+
+
+@pytest.mark.parametrize("reader", ["read_px4", "read_px4_blocks"])
+def test_px4_sensor_topic_without_timestamp_is_refused_by_name(tmp_path, reader):
+    """A ``sensor_combined`` format without ``timestamp``: refused naming the file, the topic
+    and the field (it was 'holds no samples', though pyulog had read one)."""
+    pytest.importorskip("pyulog")
+    path = write_ulog(tmp_path / "untimed-sensor.ulg")
+    fmt = _msg("F", SC_FORMAT.encode())
+    untimed = _msg("F", SC_FORMAT.replace("uint64_t timestamp;", "uint64_t tstamp_us;").encode())
+    path.write_bytes(path.read_bytes().replace(fmt, untimed, 1))
+    with warnings.catch_warnings(), pytest.raises(ValueError) as err:
+        warnings.simplefilter("ignore")
+        getattr(readers, reader)(path)
+    assert str(err.value) == (f"{path}: topic 'sensor_combined' has no field 'timestamp' in "
+                              "its format, so its samples have no time (and pyulog's read of "
+                              "the file ends after its first record)")
 
 
 def _shared_data() -> Path:

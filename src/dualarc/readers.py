@@ -45,7 +45,7 @@ from __future__ import annotations
 import contextlib
 import io
 import math
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -630,7 +630,9 @@ def read_px4(path: str | Path) -> SensorLog:
       as lost, count and total ms; ``sensor_samples`` / ``reference_samples``: what was
       read; ``dropped_samples``: samples removed to keep time increasing;
       ``reference_left_out``: attitude samples not used; ``time_gaps``: steps over 5x the
-      median), and every such finding is a
+      median; ``unread_from_byte``: where pyulog's read of the file stops, at a message it
+      cannot parse or after the first record of a topic without a ``timestamp`` field,
+      named in ``unread_after_topic``), and every such finding is a
       sentence in ``metadata['warnings']`` (also emitted as a ``SensorLogWarning``).  What
       pyulog prints about the file is kept there too, not printed.
 
@@ -640,6 +642,7 @@ def read_px4(path: str | Path) -> SensorLog:
     ulog, sc, att, check_in = _px4_parse(path)
     meta: dict[str, Any] = {}
     check = _file_check(ulog, *check_in, meta)
+    _untimed_stop(path, ulog, check, meta)
     t_us, dropped, gyro, accel, mag = _px4_sensor_arrays(path, sc)
     time, t0 = _px4_time(t_us)
     del t_us
@@ -696,12 +699,20 @@ def _px4_parse(path: Path) -> tuple[Any, Any, Any, tuple[dict[str, Any], str]]:
     return ulog, sc, att, (scan, printed.getvalue())
 
 
+#: A ``sensor_combined`` format without the field ``timestamp`` (both readers).
+_NO_SENSOR_TIME = ("{path}: topic 'sensor_combined' has no field 'timestamp' in its format, "
+                   "so its samples have no time (and pyulog's read of the file ends after "
+                   "its first record)")
+
+
 def _px4_sensor_arrays(path: Path, sc: Any) -> tuple[np.ndarray, int, np.ndarray, np.ndarray,
                                                      np.ndarray | None]:
     """``sensor_combined``'s time stamps (us, int64, increasing) and how many samples were
     dropped to make them so, its gyro, accelerometer and magnetometer (None); pyulog's copy
     of the topic dropped once taken."""
-    if "timestamp" not in sc.data or np.asarray(sc.data["timestamp"]).size == 0:
+    if "timestamp" not in sc.data:
+        raise ValueError(_NO_SENSOR_TIME.format(path=path))
+    if np.asarray(sc.data["timestamp"]).size == 0:
         raise ValueError(f"{path}: topic 'sensor_combined' holds no samples")
     t_us = np.array(sc.data["timestamp"], dtype=np.int64)  # a copy of our own
     keep, dropped = _kept_rows(t_us)
@@ -892,6 +903,7 @@ def read_px4_blocks(path: str | Path, *, more_than: int = 0,
         return None, ""
     meta: dict[str, Any] = {}
     check = _file_check(ulog, scan, printed.getvalue(), meta)
+    _untimed_stop(path, ulog, check, meta, topic_of)
     log = _px4_blocks(path, ulog, (meta, check, more_than),
                       (sc, topics["vehicle_attitude"], types), block)
     return log, ""
@@ -914,7 +926,7 @@ def _px4_blocks(path: Path, ulog: Any, into: tuple[dict[str, Any], dict[str, Any
     (meta, check, more_than), (sc, att, types) = into, found_topics
     dtype = types["sensor_combined"]
     if "timestamp" not in (dtype.names or ()):
-        raise ValueError(f"{path}: topic 'sensor_combined' holds no samples")
+        raise ValueError(_NO_SENSOR_TIME.format(path=path))
     records = UlogRecords(path, sc.offsets, dtype)
     t_us = records.field("timestamp", np.int64, block)
     keep, dropped = _kept_rows(t_us)
@@ -999,6 +1011,62 @@ def _record_columns(records: UlogRecords, path: Path, keys: list[str], block: in
         for i, k in enumerate(keys):
             out[i, s0:s1] = rec[k]
     return out
+
+
+def _untimed_stop(path: Path, ulog: Any, check: dict[str, Any], meta: dict[str, Any],
+                  topic_of: Callable[[Any], Any] | None = None) -> None:
+    """Where pyulog's read stopped at a topic whose format has no field ``timestamp``: pyulog
+    1.3 reads each accepted record's time stamp at that field's offset, past the end of such
+    a record, a struct error it takes for the end of the file, so its read of the file (or
+    of the section before an appended offset) ends, silently, after that topic's first
+    record.  Each such topic instance is a warning (the topic, the byte where the read
+    stops and the bytes not read from there) and ``check['unread_from_byte']`` /
+    ``check['unread_after_topic']``.  The byte is the end of the topic's first record, from
+    its file offset (``topic_of``: :func:`~dualarc.readers_blocks.ulog_offsets`'s; without
+    it, pyulog's parse is followed again, for this rare file only; None where it cannot be)."""
+    untimed = [i for i, d in enumerate(ulog.data_list) if "timestamp" not in d.data]
+    if not untimed:
+        return
+    items = ulog.data_list
+    if topic_of is None:
+        try:
+            with contextlib.redirect_stdout(io.StringIO()):
+                again, topic_of = ulog_offsets(type(ulog), path, list(PX4_TOPICS))
+            items = again.data_list
+        except Exception:  # another pyulog (TypeError): the byte is not known
+            topic_of = None
+    size, appended = int(check["file_bytes"]), sorted(
+        int(a) for a in getattr(ulog, "_appended_offsets", []) or [])
+    for i in untimed:
+        d = ulog.data_list[i]
+        at = None
+        if topic_of is not None and i < len(items):
+            first = topic_of(items[i]).offsets
+            at = (int(first[0]) + record_dtype(ulog.message_formats, d.name).itemsize
+                  if first.size else None)
+        _untimed_warning(meta, check, (d.name, int(d.multi_id), at), size, appended)
+
+
+def _untimed_warning(meta: dict[str, Any], check: dict[str, Any],
+                     topic: tuple[str, int, int | None], size: int, appended: list[int]
+                     ) -> None:
+    """The warning of :func:`_untimed_stop` for one topic instance (name, multi_id, the byte
+    where pyulog's read stops or None), in a file of ``size`` bytes with data appended at
+    the offsets ``appended``."""
+    name, multi_id, at = topic
+    what = (f"topic '{name}' (multi_id {multi_id}) has no field 'timestamp', and pyulog's "
+            "read of the file ends after its first record")
+    if at is None:
+        add_warning(meta, f"{what}: the data after that record is not read", stacklevel=5)
+        check.setdefault("unread_after_topic", name)
+        return
+    resumes = next((a for a in appended if a > at), None)
+    upto = f" up to the data appended at byte {resumes}, read from there" if resumes else ""
+    add_warning(meta, (
+        f"{what}, at byte {at}: the {(resumes or size) - at} bytes from there{upto} are not "
+        "read"), stacklevel=5)
+    if at < check.get("unread_from_byte", size + 1):
+        check.update(unread_from_byte=at, unread_after_topic=name)
 
 
 def _file_check(ulog: Any, scan: Mapping[str, Any], printed: str, meta: dict[str, Any]
