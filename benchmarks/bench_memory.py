@@ -55,8 +55,11 @@ META = {"gyro_noise_std": 0.003, "accel_noise_std": 0.03, "source": "bench_memor
 PATHS = ("cli-npz", "cli-csv", "cli-hdf5", "cli-ulog", "api", "api-estimate", "api-top",
          "api-top-flu")
 #: Paths run only when asked for (``--paths``): a log with an accelerometer array, the full
-#: covariance and innovations kept, an HDF5 file in chunks of more rows than a block.
-EXTRA_PATHS = ("api-array", "api-array-estimate", "api-full", "cli-hdf5-big-chunks")
+#: covariance and innovations kept, an HDF5 file in chunks of more rows than a block, an HDF5
+#: file stored as BROAD stores its trials (one gzip chunk per dataset: 240 MB for the gyro,
+#: 320 MB for the reference at 10 M samples).
+EXTRA_PATHS = ("api-array", "api-array-estimate", "api-full", "cli-hdf5-big-chunks",
+               "cli-hdf5-one-chunk")
 #: The accelerometer array of the array cases: the thesis's dual arc with 3 sensors per arc
 #: and the centre triad (9 single-axis accelerometers; 72 bytes a sample as float64).
 ARRAY_PER_ARC = 3
@@ -111,34 +114,54 @@ def write_hdf5(npy: Path, out: Path, chunk_rows: int | None = None) -> None:
     BROAD's z-up IMU axes (the synthetic FRD readings with y and z negated, which the reader
     negates back), the attitude of a level sensor at rest as ``opt_quat`` (ENU, the same on
     every row: the reference is not the synthetic truth, only its memory matters here),
-    ``movement`` (False in the first 10 s of every minute) and ``sampling_rate``."""
+    ``movement`` (False in the first 10 s of every minute) and ``sampling_rate``.
+    ``chunk_rows``: gzip chunks of that many rows (resizable datasets), or 0: one gzip
+    chunk per dataset, as BROAD stores its trials (written a dataset at a time through a
+    chunk cache that holds the chunk, so that it is compressed once); None: contiguous."""
     import h5py
 
     g = np.load(npy / "gyro.npy", mmap_mode="r")
     a = np.load(npy / "accel.npy", mmap_mode="r")
     n = g.shape[0]
     def kw(width: int) -> dict:
-        """``chunk_rows`` (gzip) chunks, or contiguous datasets."""
+        """``chunk_rows`` (gzip) chunks, one chunk, or contiguous datasets."""
         if chunk_rows is None:
             return {}
+        if chunk_rows == 0:
+            return {"chunks": (n, width) if width else (n,), "compression": "gzip"}
         return {"chunks": (chunk_rows, width) if width else (chunk_rows,),
                 "compression": "gzip", "maxshape": (None, width) if width else (None,)}
 
-    with h5py.File(out, "w") as fh:
-        fh.attrs["sampling_rate"] = RATE
-        dg = fh.create_dataset("imu_gyr", (n, 3), dtype="f8", **kw(3))
-        da = fh.create_dataset("imu_acc", (n, 3), dtype="f8", **kw(3))
-        dq = fh.create_dataset("opt_quat", (n, 4), dtype="f8", **kw(4))
-        dm = fh.create_dataset("movement", (n,), dtype="u1", **kw(0))
-        # IMU->ENU of a level IMU lying z up (BROAD's IMU frame)
-        q = np.array([1.0, 0.0, 0.0, 0.0])
-        z_up = np.array([1.0, -1.0, -1.0])  # FRD -> the IMU's z-up axes
+    # IMU->ENU of a level IMU lying z up (BROAD's IMU frame)
+    q = np.array([1.0, 0.0, 0.0, 0.0])
+    z_up = np.array([1.0, -1.0, -1.0])  # FRD -> the IMU's z-up axes
+    rows = {"imu_gyr": (3, "f8", lambda s0, s1: g[s0:s1] * z_up),
+            "imu_acc": (3, "f8", lambda s0, s1: a[s0:s1] * z_up),
+            "opt_quat": (4, "f8", lambda s0, s1: np.ascontiguousarray(
+                np.broadcast_to(q, (s1 - s0, 4)))),
+            "movement": (0, "u1", lambda s0, s1: (
+                (np.arange(s0, s1) / RATE) % 60.0 >= 10.0).astype(np.uint8))}
+
+    def make(fh, name: str):
+        width, dtype, _ = rows[name]
+        return fh.create_dataset(name, (n, width) if width else (n,), dtype=dtype,
+                                 **kw(width))
+
+    def fill(made: dict) -> None:
         for s0 in range(0, n, BLOCK):
             s1 = min(n, s0 + BLOCK)
-            dg[s0:s1] = g[s0:s1] * z_up
-            da[s0:s1] = a[s0:s1] * z_up
-            dq[s0:s1] = np.ascontiguousarray(np.broadcast_to(q, (s1 - s0, 4)))
-            dm[s0:s1] = ((np.arange(s0, s1) / RATE) % 60.0 >= 10.0).astype(np.uint8)
+            for name, ds in made.items():
+                ds[s0:s1] = rows[name][2](s0, s1)
+
+    one = chunk_rows == 0
+    with h5py.File(out, "w", **({"rdcc_nbytes": n * 4 * 8 + (1 << 20)} if one else {})) as fh:
+        fh.attrs["sampling_rate"] = RATE
+        if one:
+            for name in rows:  # a dataset at a time: the cache holds its chunk while written
+                fill({name: make(fh, name)})
+                fh.flush()
+        else:
+            fill({name: make(fh, name) for name in rows})
 
 
 #: The ULog topics :func:`write_ulog` writes (PX4's field names and types; the payload
@@ -376,9 +399,9 @@ def case(path: str, a: argparse.Namespace, root: Path, npy: Path
     if path == "cli-csv":
         f, n = root / "log.csv", a.csv_rows
         write_csv(npy, f, n)
-    elif path == "cli-hdf5-big-chunks":
+    elif path in ("cli-hdf5-big-chunks", "cli-hdf5-one-chunk"):
         f, n = root / "log.hdf5", a.samples
-        write_hdf5(npy, f, BIG_CHUNK_ROWS)
+        write_hdf5(npy, f, BIG_CHUNK_ROWS if path == "cli-hdf5-big-chunks" else 0)
     else:
         ext, write = WRITERS[path]
         f, n = root / f"log.{ext}", a.samples

@@ -14,7 +14,9 @@ import json
 import os
 import struct
 import warnings
+import zlib
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 import pytest
@@ -621,6 +623,112 @@ def test_hdf5_chunks_larger_than_the_cache_are_inflated_once_per_pass(monkeypatc
     monkeypatch.setattr(rb, "H5_CHUNK_CACHE_MAX", 100_000 * 3 * 8 - 1)
     with h5py.File(io.BytesIO(raw), "r", rdcc_nbytes=1 << 20) as fh:
         assert rb.H5Rows(Path("mem.hdf5"), fh["imu_gyr"], 3).chunk_rows == 0
+
+
+_ZLIB_DECOMPRESSOBJ = zlib.decompressobj
+
+
+class _CountingInflate:
+    """``zlib.decompressobj`` counting the bytes it inflates (into ``total``)."""
+
+    total: ClassVar[list[int]] = [0]
+
+    def __init__(self, *a):
+        self._z = _ZLIB_DECOMPRESSOBJ(*a)
+
+    def decompress(self, data, max_length=0):
+        out = self._z.decompress(data, max_length)
+        self.total[0] += len(out)
+        return out
+
+    def __getattr__(self, name):
+        return getattr(self._z, name)
+
+
+def test_hdf5_chunks_too_large_to_keep_are_inflated_as_a_stream(tmp_path, monkeypatch):
+    """A dataset in deflate chunks larger than ``H5_CHUNK_CACHE_MAX`` (a BROAD trial is one
+    chunk per dataset, 240-320 MB at 10 M samples; h5py inflated the whole chunk for every
+    read in it, 2.2 s a read) is inflated from the file as a stream: a pass in blocks, each
+    read starting 40 rows before the last one ended, inflates the data once, h5py reads none
+    of it, and every read (strided, out of order, past the data, into a chunk never
+    written) gives h5py's rows; damaged compressed bytes are an error naming the file."""
+    h5py = pytest.importorskip("h5py")
+    x = np.random.default_rng(6).standard_normal((200_000, 3))
+    path = tmp_path / "one-chunk.hdf5"
+    with h5py.File(path, "w") as fh:
+        fh.create_dataset("two", data=x, chunks=(100_000, 3), compression="gzip")
+        fh.create_dataset("one", data=x, chunks=(250_000, 3), maxshape=(None, 3),
+                          compression="gzip", compression_opts=9)
+        sparse = fh.create_dataset("sparse", (200_000, 3), dtype="f8", chunks=(100_000, 3),
+                                   compression="gzip", fillvalue=7.0)
+        sparse[:100_000] = x[:100_000]
+    monkeypatch.setattr(rb, "H5_CHUNK_CACHE_MAX", 1 << 20)  # the chunks are 2.4 and 6 MB
+    monkeypatch.setattr(rb, "H5_STREAM_ROWS", 1000, raising=False)
+    monkeypatch.setattr(zlib, "decompressobj", _CountingInflate)
+    asked = []
+    get = h5py.Dataset.__getitem__
+    with h5py.File(path, "r") as fh:
+        monkeypatch.setattr(h5py.Dataset, "__getitem__",
+                            lambda self, key: asked.append(self.name) or get(self, key))
+        for name in ("two", "one"):
+            rows = rb.H5Rows(path, fh[name], 3)
+            assert rows.chunk_rows == 0  # not kept whole: too large
+            _CountingInflate.total[0] = 0
+            n = x.shape[0]
+            got = np.concatenate([rows.read(max(0, s0 - 40), min(n, s0 + 997))[min(s0, 40):]
+                                  for s0 in range(0, n, 997)])
+            np.testing.assert_array_equal(got, x)
+            assert asked == []
+            assert _CountingInflate.total[0] <= x.nbytes
+            for s0, s1, step in ((99_000, 101_500, 10), (5, 20_000, 3), (7, 50, 40),
+                                 (199_000, 200_400, 7), (150, 180_000, 999), (0, 3, 1)):
+                want = np.full((len(range(s0, s1, step)), 3), np.nan)
+                part = x[s0:s1:step]
+                want[: part.shape[0]] = part
+                np.testing.assert_array_equal(rows.read(s0, s1, step), want)
+        rows = rb.H5Rows(path, fh["sparse"], 3)
+        np.testing.assert_array_equal(rows.read(99_990, 100_010, 1), np.concatenate(
+            [x[99_990:100_000], np.full((10, 3), 7.0)]))
+        info = fh["one"].id.get_chunk_info(0)
+    data = bytearray(path.read_bytes())
+    data[info.byte_offset + 1000 : info.byte_offset + 5000] = np.random.default_rng(1).integers(
+        0, 256, 4000, dtype=np.uint8).tobytes()
+    bad = tmp_path / "damaged.hdf5"
+    bad.write_bytes(bytes(data))
+    with h5py.File(bad, "r") as fh:
+        rows = rb.H5Rows(bad, fh["one"], 3)
+        with pytest.raises(ValueError, match=r"damaged\.hdf5: the HDF5 file cannot be read, "
+                                             r"truncated or corrupted \(error: Error -3"):
+            for s0 in range(0, x.shape[0], 997):
+                rows.read(s0, s0 + 997)
+
+
+def test_a_one_chunk_broad_trial_through_the_command_is_streamed(tmp_path, monkeypatch,
+                                                                 long_paths):
+    """A BROAD trial as BROAD stores one (a gzip chunk per dataset) whose chunks are too
+    large to keep (``H5_CHUNK_CACHE_MAX`` set below them): ``dualarc estimate`` streams its
+    datasets (h5py reads none of the IMU rows) and writes the numbers of the log read
+    whole."""
+    import h5py
+
+    path = write_broad(tmp_path / "one-chunk.hdf5", chunks=N)
+    with h5py.File(path) as fh:
+        assert fh["imu_gyr"].chunks == (N, 3)
+    monkeypatch.setattr(rb, "H5_CHUNK_CACHE_MAX", 50_000)  # the chunks: 96,000 bytes or more
+    monkeypatch.setattr(rb, "H5_STREAM_ROWS", 500, raising=False)
+    asked: set[str] = set()
+    get = h5py.Dataset.__getitem__
+
+    def recording(self, key):
+        asked.add(self.name.strip("/"))
+        return get(self, key)
+
+    with monkeypatch.context() as m:
+        m.setattr(h5py.Dataset, "__getitem__", recording)
+        blocks = _estimate(path, tmp_path / "blocks")
+    assert blocks["log_read_in_blocks"]
+    assert not asked & {"imu_gyr", "imu_acc", "imu_mag", "opt_quat"}, asked
+    _chunked_vs_in_memory(path, tmp_path / "again", monkeypatch)
 
 
 # --------------------------------------------------------------------------- the command

@@ -18,6 +18,7 @@ ends its read, the walk ends too.
 from __future__ import annotations
 
 import struct
+import zlib
 from array import array
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -26,8 +27,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["H5_CHUNK_CACHE_MAX", "ULOG_FIELD_TYPES", "ULOG_SPAN", "ULOG_WALK_BLOCK", "H5Rows",
-           "UlogRecords", "UlogTopic", "record_dtype", "ulog_offsets",
+__all__ = ["H5_CHUNK_CACHE_MAX", "H5_STREAM_ROWS", "ULOG_FIELD_TYPES", "ULOG_SPAN",
+           "ULOG_WALK_BLOCK", "H5Rows", "UlogRecords", "UlogTopic", "record_dtype", "ulog_offsets",
            "walk_ulog"]
 
 #: The ULog format's field types as numpy types (little endian), as pyulog reads them
@@ -375,6 +376,13 @@ class UlogRecords:
 #: inflated (one at a time); a dataset of larger chunks inflates a chunk again for every
 #: read in it.
 H5_CHUNK_CACHE_MAX = 1 << 27
+#: Rows inflated at a time from a chunk read as a stream (:class:`_DeflateStream`), and the
+#: rows before the stream's position kept for a read that starts a little before it.
+H5_STREAM_ROWS = 1 << 16
+#: Compressed bytes read from the file at a time by :class:`_DeflateStream`.
+_STREAM_READ = 1 << 20
+#: HDF5's filter id of deflate (gzip), fixed by the file format (``H5Z_FILTER_DEFLATE``).
+_H5_DEFLATE = 1
 
 
 class H5Rows:
@@ -390,8 +398,11 @@ class H5Rows:
     in a larger chunk inflated the whole chunk again (reading one in chunks of 2,097,152
     rows took minutes per thousand small reads); and a cache of one chunk given to HDF5
     (its dataset access list) held memory beyond that chunk after reads out of order
-    (1,218 MiB at 10 M samples, the benchmark's ``cli-hdf5-big-chunks``).  Any other
-    dataset is read by h5py request by request."""
+    (1,218 MiB at 10 M samples, the benchmark's ``cli-hdf5-big-chunks``).  A dataset of
+    larger chunks (a BROAD trial is one chunk per dataset: 240-320 MB at 10 M samples) whose
+    only filter is deflate is inflated from the file as a stream (:class:`_DeflateStream`:
+    each chunk once per pass in order, with a few rows held).  Any other dataset is read by
+    h5py request by request."""
 
     def __init__(self, path: Path, dataset: Any, width: int, chunk_cache: bool = True
                  ) -> None:
@@ -399,11 +410,14 @@ class H5Rows:
         self.rows = int(dataset.shape[0])
         self.chunk_rows = 0
         self._chunk: tuple[int, np.ndarray] | None = None
+        self.stream: _DeflateStream | None = None
         chunks = getattr(dataset, "chunks", None)
         if chunk_cache and chunks:
             nbytes = int(np.prod(chunks)) * 8
             if dataset.file.id.get_access_plist().get_cache()[2] < nbytes <= H5_CHUNK_CACHE_MAX:
                 self.chunk_rows = int(chunks[0])
+            elif nbytes > H5_CHUNK_CACHE_MAX and _streams(dataset, width):
+                self.stream = _DeflateStream(path, dataset, width)
 
     def read(self, s0: int, s1: int, step: int = 1) -> np.ndarray:
         count = len(range(s0, s1, step))
@@ -411,7 +425,7 @@ class H5Rows:
         try:
             part = (self._rows(s0, stop, step) if stop > s0
                     else np.empty((0, self.width)))
-        except (OSError, KeyError, RuntimeError) as exc:
+        except (OSError, KeyError, RuntimeError, zlib.error) as exc:
             raise ValueError(f"{self.path}: the HDF5 file cannot be read, truncated or "
                              f"corrupted ({type(exc).__name__}: {exc})") from None
         if part.shape[0] == count:
@@ -422,7 +436,10 @@ class H5Rows:
 
     def _rows(self, s0: int, stop: int, step: int) -> np.ndarray:
         """Rows ``s0:stop:step`` (within the dataset) as float64: by h5py, or from the
-        chunks they lie in, each read whole once (:meth:`_chunk_at`)."""
+        chunks they lie in, each read whole once (:meth:`_chunk_at`), or inflated as a
+        stream (:class:`_DeflateStream`)."""
+        if self.stream is not None:
+            return self.stream.rows(s0, stop, step)
         if not self.chunk_rows:
             return np.asarray(self.dataset[s0:stop:step], dtype=float)
         out = np.empty((len(range(s0, stop, step)), self.width))
@@ -445,3 +462,100 @@ class H5Rows:
             self._chunk = (c0, np.asarray(self.dataset[c0 : c0 + self.chunk_rows],
                                           dtype=float).reshape(-1, self.width))
         return self._chunk
+
+
+def _streams(dataset: Any, width: int) -> bool:
+    """Whether :class:`_DeflateStream` can read ``dataset``: a file on disk, rows of
+    ``width`` numeric values, chunks that span whole rows, deflate its only filter."""
+    shape, chunks = tuple(dataset.shape), tuple(dataset.chunks)
+    if len(shape) != 2 or shape[1] != width or chunks[1:] != shape[1:]:
+        return False
+    if dataset.dtype.kind not in "fiub" or dataset.dtype.fields is not None:
+        return False
+    if not Path(str(dataset.file.filename)).is_file():
+        return False
+    plist = dataset.id.get_create_plist()
+    return plist.get_nfilters() == 1 and plist.get_filter(0)[0] == _H5_DEFLATE
+
+
+class _DeflateStream:
+    """The rows of an HDF5 dataset stored in deflate (gzip) chunks too large to keep
+    inflated (:class:`H5Rows`), inflated from the file as a stream (``zlib``, from the
+    chunk's file offset, ``get_chunk_info_by_coord``): a read goes on from where the last
+    one stopped, :data:`H5_STREAM_ROWS` rows at a time, and keeps the last
+    :data:`H5_STREAM_ROWS` rows inflated (a read that starts a little before, the
+    estimate's context); a read before those starts its chunk's stream again.  One pass in
+    order inflates each chunk once; h5py inflated the whole chunk for every read in it
+    (2.2 s a read in a chunk of 240 MB on the 2-core machine).  A chunk not stored
+    deflated (never written, or its filter skipped) is read by h5py."""
+
+    def __init__(self, path: Path, dataset: Any, width: int) -> None:
+        self.path, self.dataset, self.width = path, dataset, width
+        self.file = Path(str(dataset.file.filename))
+        self.dtype = dataset.dtype
+        self.chunk_rows = int(dataset.chunks[0])
+        self.rows_in_file = int(dataset.shape[0])
+        self._c0 = -1  # the chunk streamed, and whether it is (else h5py reads it)
+        self._deflated = False
+        self._z: Any = None
+        self._src = self._end = 0  # the chunk's compressed bytes still to read
+        self._at = 0  # the first row not inflated yet
+        self._tail = np.empty((0, width))  # the rows just before _at
+
+    def rows(self, s0: int, stop: int, step: int) -> np.ndarray:
+        """Rows ``s0:stop:step`` (within the dataset) as float64."""
+        out = np.empty((len(range(s0, stop, step)), self.width))
+        j, r = 0, s0
+        with self.file.open("rb") as fh:
+            while r < stop:
+                c0 = r - r % self.chunk_rows
+                c1 = min(stop, c0 + self.chunk_rows)
+                if c0 != self._c0 or r < self._at - self._tail.shape[0]:
+                    self._start(c0)
+                while r < c1:
+                    if not self._deflated:
+                        got = np.asarray(self.dataset[r:c1:step], dtype=float)
+                    else:
+                        if r >= self._at:
+                            self._advance(fh, c0)
+                        t0 = self._at - self._tail.shape[0]
+                        got = self._tail[r - t0 : min(c1, self._at) - t0 : step]
+                    got = got.reshape(-1, self.width)  # none: r lies past this piece
+                    out[j : j + got.shape[0]] = got
+                    j += got.shape[0]
+                    r += got.shape[0] * step
+        return out
+
+    def _start(self, c0: int) -> None:
+        """The stream of the chunk whose first row is ``c0``, from its beginning."""
+        info = self.dataset.id.get_chunk_info_by_coord((c0, 0))
+        self._c0 = self._at = c0
+        self._tail = np.empty((0, self.width))
+        self._deflated = info.byte_offset is not None and info.filter_mask == 0
+        if self._deflated:
+            self._z = zlib.decompressobj()
+            self._src, self._end = int(info.byte_offset), int(info.byte_offset) + int(info.size)
+
+    def _advance(self, fh: Any, c0: int) -> None:
+        """Inflate the next :data:`H5_STREAM_ROWS` rows of the chunk (fewer at its end),
+        kept with the rows before them up to :data:`H5_STREAM_ROWS` in all."""
+        k = min(H5_STREAM_ROWS, min(c0 + self.chunk_rows, self.rows_in_file) - self._at)
+        nbytes = k * self.width * self.dtype.itemsize
+        data = bytearray()
+        while len(data) < nbytes:
+            raw = self._z.unconsumed_tail
+            if not raw:
+                if self._src >= self._end or self._z.eof:
+                    raise ValueError(f"{self.path}: the HDF5 file cannot be read, truncated or "
+                                     f"corrupted (dataset '{self.dataset.name.lstrip('/')}': "
+                                     f"its chunk at row {c0} inflates to fewer rows than "
+                                     "it holds)")
+                fh.seek(self._src)
+                raw = fh.read(min(_STREAM_READ, self._end - self._src))
+                self._src = self._src + len(raw) if raw else self._end
+            data += self._z.decompress(raw, nbytes - len(data))
+        new = np.frombuffer(bytes(data), dtype=self.dtype).astype(float).reshape(k,
+                                                                                 self.width)
+        keep = self._tail[max(0, self._tail.shape[0] + k - H5_STREAM_ROWS):]
+        self._tail = np.concatenate([keep, new]) if keep.shape[0] else new
+        self._at += k
