@@ -1,12 +1,14 @@
 """Fuzzing the CSV and NPZ readers (issue 21, item 6): whatever the bytes, the columns, the
 shapes, the header or the values, reading gives a log or a ValueError / TypeError / OSError
-whose message names the file, never another exception.  Inputs stay small (bounded memory)."""
+whose message names the file, never another exception.  Inputs stay small; an entry whose
+header declares a huge shape allocates nothing near it (``tracemalloc``: bounded memory)."""
 
 from __future__ import annotations
 
 import io
 import math
 import os
+import tracemalloc
 import zipfile
 from pathlib import Path
 
@@ -148,6 +150,44 @@ def test_npz_valid_layout_random_values(tmp_path_factory, n, b, t_scale, g):
         time=t_scale * np.arange(n) / 100.0, gyro=rng.standard_normal((b, n, 3)),
         accel=g * rng.standard_normal((b, n, 3)))
     _read(p, read_log)
+
+
+_dim = st.one_of(st.integers(0, 5), st.integers(1_000, 10**10))
+
+
+def _npy_header(shape: tuple[int, ...], dtype: np.dtype) -> bytes:
+    buf = io.BytesIO()
+    np.lib.format.write_array_header_1_0(buf, {"descr": np.lib.format.dtype_to_descr(dtype),
+                                               "fortran_order": False, "shape": shape})
+    return buf.getvalue()
+
+
+@FUZZ
+@given(name=_names, shape=st.lists(_dim, min_size=0, max_size=4).map(tuple), dtype=_dtype,
+       data=st.integers(0, 64), stored=st.booleans())
+def test_npz_declared_shapes_never_allocate_them(tmp_path_factory, name, shape, dtype, data,
+                                                 stored):
+    """An entry of an otherwise valid log whose ``.npy`` header declares any shape (up to
+    10**40 elements) over at most 64 bytes of data: a log or a clean error naming the file,
+    and under 64 MiB allocated while reading (tracemalloc; numpy's arrays are traced)."""
+    rng = np.random.default_rng(len(shape) + data)
+    n = 50
+    members = {"format": _npy(np.array("dualarc.SensorLog/1")), "metadata": _npy(np.array("{}")),
+               "time": _npy(np.arange(n) / 100.0),
+               "gyro": _npy(0.002 * rng.standard_normal((1, n, 3))),
+               "accel": _npy(np.tile([0.0, 0.0, -9.80665], (1, n, 1)))}
+    members[name] = _npy_header(shape, dtype) + bytes(data)
+    p = tmp_path_factory.mktemp("n") / "declared.npz"
+    with zipfile.ZipFile(p, "w", zipfile.ZIP_STORED if stored else zipfile.ZIP_DEFLATED) as zf:
+        for key, raw in members.items():
+            zf.writestr(key + ".npy", raw)
+    tracemalloc.start()
+    try:
+        _read(p, read_log)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 64 * 2**20, f"{peak / 2**20:.0f} MiB allocated for {name} {shape} {dtype}"
 
 
 def test_npy_header_that_does_not_tokenize_is_a_damaged_header(tmp_path):

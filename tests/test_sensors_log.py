@@ -183,6 +183,26 @@ def test_validation_shapes_and_time():
         _minimal(truth={"x": np.zeros((2, 50))})
 
 
+def test_complex_fields_are_refused_not_cast_to_real(tmp_path):
+    """A complex field (a crafted .npz entry, found by tests/test_fuzz_readers.py) was cast to
+    float with a ComplexWarning, its imaginary part dropped; it is refused naming the
+    field and the dtype, also from a file (naming the file)."""
+    ok = _minimal()
+    with pytest.raises(TypeError, match=r"SensorLog field 'gyro' must be real numbers; got "
+                                        r"complex128 values"):
+        SensorLog(time=ok.time, gyro=ok.gyro + 1e-3j, accel=ok.accel)
+    with pytest.raises(TypeError, match=r"field 'airspeed' must be real numbers; got complex64"):
+        _minimal(airspeed=np.ones((1, 50), dtype=np.complex64))
+    p = tmp_path / "complex.npz"
+    ok.save(p)
+    with np.load(p) as data:
+        entries = {k: data[k] for k in data.files}
+    entries["time"] = entries["time"].astype(complex)
+    np.savez(p, **entries)
+    with pytest.raises(TypeError, match=r"complex\.npz: SensorLog field 'time' must be real"):
+        SensorLog.load(p)
+
+
 def test_validation_nan_and_missing():
     ok = _minimal()
     g = ok.gyro.copy()

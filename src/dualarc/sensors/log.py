@@ -382,6 +382,9 @@ def _field_array(name: str, value: Any, shape: tuple[int | None, ...], *, nan: b
                             "magnetometer, reference_quaternion, truth), a SensorLog arrays")
         arr = value
     else:
+        if np.iscomplexobj(value):  # np.asarray(dtype=float) drops the imaginary part
+            raise TypeError(f"SensorLog field '{name}' must be real numbers; got "
+                            f"{np.asarray(value).dtype} values")
         try:
             arr = np.asarray(value, dtype=float)
         except (TypeError, ValueError) as exc:
