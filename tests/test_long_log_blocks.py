@@ -648,10 +648,12 @@ class _CountingInflate:
 def test_hdf5_chunks_too_large_to_keep_are_inflated_as_a_stream(tmp_path, monkeypatch):
     """A dataset in deflate chunks larger than ``H5_CHUNK_CACHE_MAX`` (a BROAD trial is one
     chunk per dataset, 240-320 MB at 10 M samples; h5py inflated the whole chunk for every
-    read in it, 2.2 s a read) is inflated from the file as a stream: a pass in blocks, each
-    read starting 40 rows before the last one ended, inflates the data once, h5py reads none
-    of it, and every read (strided, out of order, past the data, into a chunk never
-    written) gives h5py's rows; damaged compressed bytes are an error naming the file."""
+    read in it, 2.2 s a read) is inflated from the file as a stream: a pass in blocks read
+    with 40 rows of context on either side (as the estimate reads its chunks: each read goes
+    into the stream's next piece and the next one starts before it) inflates the data once,
+    h5py reads none of it, and every read (strided, out of order, past the data, into a
+    chunk never written) gives h5py's rows; damaged compressed bytes are an error naming
+    the file."""
     h5py = pytest.importorskip("h5py")
     x = np.random.default_rng(6).standard_normal((200_000, 3))
     path = tmp_path / "one-chunk.hdf5"
@@ -675,8 +677,8 @@ def test_hdf5_chunks_too_large_to_keep_are_inflated_as_a_stream(tmp_path, monkey
             assert rows.chunk_rows == 0  # not kept whole: too large
             _CountingInflate.total[0] = 0
             n = x.shape[0]
-            got = np.concatenate([rows.read(max(0, s0 - 40), min(n, s0 + 997))[min(s0, 40):]
-                                  for s0 in range(0, n, 997)])
+            got = np.concatenate([rows.read(max(0, s0 - 40), min(n, s0 + 1040))[
+                min(s0, 40) : min(s0, 40) + 1000] for s0 in range(0, n, 1000)])
             np.testing.assert_array_equal(got, x)
             assert asked == []
             assert _CountingInflate.total[0] <= x.nbytes

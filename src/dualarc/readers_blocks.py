@@ -376,8 +376,8 @@ class UlogRecords:
 #: inflated (one at a time); a dataset of larger chunks inflates a chunk again for every
 #: read in it.
 H5_CHUNK_CACHE_MAX = 1 << 27
-#: Rows inflated at a time from a chunk read as a stream (:class:`_DeflateStream`), and the
-#: rows before the stream's position kept for a read that starts a little before it.
+#: Rows inflated at a time from a chunk read as a stream (:class:`_DeflateStream`); twice as
+#: many are kept before the stream's position, for a read that starts a little before it.
 H5_STREAM_ROWS = 1 << 16
 #: Compressed bytes read from the file at a time by :class:`_DeflateStream`.
 _STREAM_READ = 1 << 20
@@ -480,27 +480,22 @@ def _streams(dataset: Any, width: int) -> bool:
 
 class _DeflateStream:
     """The rows of an HDF5 dataset stored in deflate (gzip) chunks too large to keep
-    inflated (:class:`H5Rows`), inflated from the file as a stream (``zlib``, from the
-    chunk's file offset, ``get_chunk_info_by_coord``): a read goes on from where the last
-    one stopped, :data:`H5_STREAM_ROWS` rows at a time, and keeps the last
-    :data:`H5_STREAM_ROWS` rows inflated (a read that starts a little before, the
-    estimate's context); a read before those starts its chunk's stream again.  One pass in
-    order inflates each chunk once; h5py inflated the whole chunk for every read in it
-    (2.2 s a read in a chunk of 240 MB on the 2-core machine).  A chunk not stored
-    deflated (never written, or its filter skipped) is read by h5py."""
+    inflated (:class:`H5Rows`), inflated from the file as a stream (``zlib``, from each
+    chunk's file offset, ``get_chunk_info_by_coord``; :class:`_ChunkStream`): a read goes on
+    from where the last one in its chunk stopped, :data:`H5_STREAM_ROWS` rows at a time,
+    and the last two such pieces stay inflated (a read that starts a little before where the
+    last one ended, the estimate's context, when that one went just into a new piece); the
+    streams of the last two chunks read are kept (the context across a chunk's end); a read
+    before what a stream keeps starts its chunk's stream again.  One pass in order inflates
+    each chunk once; h5py inflated the whole chunk for every read in it (2.2 s a read in a
+    chunk of 240 MB on the 2-core machine).  A chunk not stored deflated (never written,
+    or its filter skipped) is read by h5py."""
 
     def __init__(self, path: Path, dataset: Any, width: int) -> None:
         self.path, self.dataset, self.width = path, dataset, width
         self.file = Path(str(dataset.file.filename))
-        self.dtype = dataset.dtype
         self.chunk_rows = int(dataset.chunks[0])
-        self.rows_in_file = int(dataset.shape[0])
-        self._c0 = -1  # the chunk streamed, and whether it is (else h5py reads it)
-        self._deflated = False
-        self._z: Any = None
-        self._src = self._end = 0  # the chunk's compressed bytes still to read
-        self._at = 0  # the first row not inflated yet
-        self._tail = np.empty((0, width))  # the rows just before _at
+        self._streams: dict[int, _ChunkStream | None] = {}  # by first row; None: by h5py
 
     def rows(self, s0: int, stop: int, step: int) -> np.ndarray:
         """Rows ``s0:stop:step`` (within the dataset) as float64."""
@@ -510,52 +505,73 @@ class _DeflateStream:
             while r < stop:
                 c0 = r - r % self.chunk_rows
                 c1 = min(stop, c0 + self.chunk_rows)
-                if c0 != self._c0 or r < self._at - self._tail.shape[0]:
-                    self._start(c0)
+                stream = self._stream(c0, r)
                 while r < c1:
-                    if not self._deflated:
-                        got = np.asarray(self.dataset[r:c1:step], dtype=float)
-                    else:
-                        if r >= self._at:
-                            self._advance(fh, c0)
-                        t0 = self._at - self._tail.shape[0]
-                        got = self._tail[r - t0 : min(c1, self._at) - t0 : step]
-                    got = got.reshape(-1, self.width)  # none: r lies past this piece
-                    out[j : j + got.shape[0]] = got
+                    got = (np.asarray(self.dataset[r:c1:step], dtype=float) if stream is None
+                           else stream.rows(fh, r, c1, step)).reshape(-1, self.width)
+                    out[j : j + got.shape[0]] = got  # none: r lies past this piece
                     j += got.shape[0]
                     r += got.shape[0] * step
         return out
 
-    def _start(self, c0: int) -> None:
-        """The stream of the chunk whose first row is ``c0``, from its beginning."""
-        info = self.dataset.id.get_chunk_info_by_coord((c0, 0))
-        self._c0 = self._at = c0
-        self._tail = np.empty((0, self.width))
-        self._deflated = info.byte_offset is not None and info.filter_mask == 0
-        if self._deflated:
-            self._z = zlib.decompressobj()
-            self._src, self._end = int(info.byte_offset), int(info.byte_offset) + int(info.size)
+    def _stream(self, c0: int, r: int) -> _ChunkStream | None:
+        """The stream of the chunk whose first row is ``c0`` that can give row ``r`` (kept,
+        or started; the streams of the last two chunks kept); None where h5py reads it."""
+        stream = self._streams.pop(c0, None)
+        if stream is None or r < stream.first_kept:
+            info = self.dataset.id.get_chunk_info_by_coord((c0, 0))
+            stream = (_ChunkStream(self, c0, info) if info.byte_offset is not None
+                      and info.filter_mask == 0 else None)
+        self._streams[c0] = stream
+        while len(self._streams) > 2:
+            del self._streams[next(iter(self._streams))]
+        return stream
 
-    def _advance(self, fh: Any, c0: int) -> None:
+
+class _ChunkStream:
+    """One chunk of a :class:`_DeflateStream`, inflated from its beginning (``info``: its
+    ``StoreInfo``): the rows inflated last (two pieces) and the stream's state."""
+
+    def __init__(self, owner: _DeflateStream, c0: int, info: Any) -> None:
+        self.owner, self.c0 = owner, c0
+        self.dtype = owner.dataset.dtype
+        self.end_row = min(c0 + owner.chunk_rows, int(owner.dataset.shape[0]))
+        self._z = zlib.decompressobj()
+        self._src, self._end = int(info.byte_offset), int(info.byte_offset) + int(info.size)
+        self.at = c0  # the first row not inflated yet
+        self._tail = np.empty((0, owner.width))  # the rows just before it
+
+    @property
+    def first_kept(self) -> int:
+        return self.at - self._tail.shape[0]
+
+    def rows(self, fh: Any, r: int, c1: int, step: int) -> np.ndarray:
+        """Rows ``r:c1:step`` of the chunk that it keeps or inflates next (at least one
+        where ``r`` is inflated next; none where ``r`` lies past the next piece)."""
+        if r >= self.at:
+            self._advance(fh)
+        return self._tail[r - self.first_kept : min(c1, self.at) - self.first_kept : step]
+
+    def _advance(self, fh: Any) -> None:
         """Inflate the next :data:`H5_STREAM_ROWS` rows of the chunk (fewer at its end),
-        kept with the rows before them up to :data:`H5_STREAM_ROWS` in all."""
-        k = min(H5_STREAM_ROWS, min(c0 + self.chunk_rows, self.rows_in_file) - self._at)
-        nbytes = k * self.width * self.dtype.itemsize
+        kept with the rows before them up to twice :data:`H5_STREAM_ROWS` in all."""
+        width = self.owner.width
+        k = min(H5_STREAM_ROWS, self.end_row - self.at)
+        nbytes = k * width * self.dtype.itemsize
         data = bytearray()
         while len(data) < nbytes:
             raw = self._z.unconsumed_tail
             if not raw:
                 if self._src >= self._end or self._z.eof:
-                    raise ValueError(f"{self.path}: the HDF5 file cannot be read, truncated or "
-                                     f"corrupted (dataset '{self.dataset.name.lstrip('/')}': "
-                                     f"its chunk at row {c0} inflates to fewer rows than "
-                                     "it holds)")
+                    name = self.owner.dataset.name.lstrip("/")
+                    raise ValueError(f"{self.owner.path}: the HDF5 file cannot be read, "
+                                     f"truncated or corrupted (dataset '{name}': its chunk "
+                                     f"at row {self.c0} inflates to fewer rows than it holds)")
                 fh.seek(self._src)
                 raw = fh.read(min(_STREAM_READ, self._end - self._src))
                 self._src = self._src + len(raw) if raw else self._end
             data += self._z.decompress(raw, nbytes - len(data))
-        new = np.frombuffer(bytes(data), dtype=self.dtype).astype(float).reshape(k,
-                                                                                 self.width)
-        keep = self._tail[max(0, self._tail.shape[0] + k - H5_STREAM_ROWS):]
+        new = np.frombuffer(bytes(data), dtype=self.dtype).astype(float).reshape(k, width)
+        keep = self._tail[max(0, self._tail.shape[0] + k - 2 * H5_STREAM_ROWS):]
         self._tail = np.concatenate([keep, new]) if keep.shape[0] else new
-        self._at += k
+        self.at += k
