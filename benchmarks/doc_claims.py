@@ -1017,6 +1017,19 @@ def _memory_claims() -> list[Claim]:
                   **(wall if k == "wall_s" else kw)) for k, rx in (
         ("vm_hwm", r"2,097,152 rows, its own peak ([\d,]*\d) MiB, "),
         ("wall_s", r"2,097,152 rows, its own peak [\d,]+ MiB, ([\d.]*\d) s \(the table\)"))]
+    one = "cli-hdf5-one-chunk"
+    out.append(Claim(f"memory_10M_{one}", f, r"^\| " + re.escape(
+        "`dualarc estimate log.hdf5` (BROAD layout), one gzip chunk per dataset, as BROAD "
+        "stores its trials") + r" \|", "memory_10M_one_chunk", f"{one}/vm_hwm", nth=1, **kw))
+    out.append(Claim(f"memory_10M_{one}_ru_maxrss", f, r"^\| `dualarc estimate log\.hdf5` "
+                     r"\(BROAD layout\), one gzip chunk per dataset[^|]*\|[^|]*\| \*\*[\d,]+ "
+                     r"MiB\*\* \(`ru_maxrss` ([\d,]+)\)", "memory_10M_one_chunk", one, **kw))
+    out += [Claim(f"memory_10M_{p.replace('/', '_')}_text", f, rx, "memory_10M_one_chunk", p,
+                  **(wall if p.endswith("wall_s") else kw)) for p, rx in (
+        (f"{one}/vm_hwm", r"as float64\),\s+its own peak ([\d,]*\d) MiB, [\d.]+ s \(the table"),
+        (f"{one}/wall_s", r"as float64\),\s+its own peak [\d,]+ MiB, ([\d.]*\d) s \(the table"),
+        ("cli-hdf5/vm_hwm", r"contiguous file of the same run took\s+([\d,]*\d) MiB"),
+        ("cli-hdf5/wall_s", r"contiguous file of the same run took\s+[\d,]+ MiB, ([\d.]*\d) s"))]
     flu = ('API `dualarc.estimate(gyr, acc, rate_hz=100, frame="FLU", output_frame="ENU", '
            'quaternion_order="xyzw")`')
     out.append(Claim("memory_10M_api-top-flu", f, r"^\| " + re.escape(flu) + r" \|",
@@ -1963,6 +1976,7 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "memory_10M": _memory(), "memory_10M_blocks": _memory("--paths", "cli-hdf5", "cli-ulog"),
     "memory_10M_extra": _memory("--paths", "api-array", "api-array-estimate", "api-full"),
     "memory_10M_big_chunks": _memory("--paths", "cli-hdf5-big-chunks"),
+    "memory_10M_one_chunk": _memory("--paths", "cli-hdf5", "cli-hdf5-one-chunk"),
     "memory_2M": _memory("--samples", "2000000", "--plot", "--paths",
                                                    "cli-npz", "cli-csv", "cli-hdf5", "cli-ulog"),
     "aircraft": _aircraft, "gnss_aiding": _gnss_aiding, "px4_default": _px4_default,

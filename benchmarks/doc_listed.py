@@ -630,6 +630,13 @@ def _long_logs(L) -> list[Listed]:
         L(r"^without int64 copies; PX4's ULog headers are walked 4 MiB at a time", CONFIG,
           "the readers' block size"),
         L(r"^Not under 1 GB at 10 M samples, and why", CONFIG, "the target"),
+        L(r"^chunk whole for every read in it \(2\.2 s a read of 65,536 rows", NOT_REGENERATED,
+          "timed by hand (h5py reading 65,536 rows of a 10 M-row gzip chunk, issue 21); the "
+          "code that read such chunks by h5py is gone", numbers=r"2\.2"),
+        L(r"^chunk whole for every read in it \(2\.2 s a read of 65,536 rows", CONFIG,
+          "the block read and the file's length", numbers=r"10"),
+        L(r"^gzip chunk per dataset \(240 MB of the gyro's, 320 MB of the reference's",
+          DEFINITION, "10 million rows of 3 and 4 float64 values"),
         L(r"^keeping 8 bytes per sample whose sensors are not all valid", DEFINITION,
           "a float64 trace per such sample (specific_force.SlicedSpecificForce.noise_std)"),
         L(r"`np\.nanmedian` of the whole arrays, 3,437 MiB\)", NOT_REGENERATED,
