@@ -1269,6 +1269,89 @@ def _consistency_claims() -> list[Claim]:
     return out
 
 
+def _gravity_alone() -> dict[str, float]:
+    """Calm level flight, 60 s, 12 runs per seed, ``Gravity`` and ``CoordinatedTurn`` only
+    (no rest detection), the initial errors drawn from the filter's prior
+    (``consistency.monte_carlo``, as ``tests/test_consistency.py``'s gravity-alone tests):
+    the time-averaged tilt and bias NEES on seed 1 and their ranges over seeds 3-7, for the
+    thesis's sensors and Table 4.26's (``table-4.26``)."""
+    import numpy as np
+
+    from dualarc.estimators import consistency as C
+    from dualarc.estimators.models import CoordinatedTurn, Gravity
+
+    out: dict[str, float] = {}
+    for sensors in ("thesis", "table-4.26"):
+        vals = {}
+        for seed in (1, 3, 4, 5, 6, 7):
+            r = C.monte_carlo(C.level_scenario(60.0), rng=np.random.default_rng(seed), runs=12,
+                              sensors=sensors,
+                              models=lambda log: (Gravity(), CoordinatedTurn()))
+            vals[seed] = (r.time_average("tilt"), r.time_average("bias"))
+        out[f"{sensors}/tilt"], out[f"{sensors}/bias"] = vals[1]
+        for i, what in enumerate(("tilt", "bias")):
+            v = [vals[s][i] for s in (3, 4, 5, 6, 7)]
+            out[f"{sensors}/{what}_lo"], out[f"{sensors}/{what}_hi"] = min(v), max(v)
+    return out
+
+
+def _gravity_alone_claims(f: str) -> list[Claim]:
+    n = r"[\d.]+"
+    g = r"([\d.]*\d)"
+    spec = (
+        ("tilt", r"Gravity alone, calm level flight: tilt " + g + " and", "thesis/tilt"),
+        ("bias", r"calm level flight: tilt " + n + " and bias " + g + r" \(seed 1;",
+         "thesis/bias"),
+        ("tilt_lo", r"^\s*seeds 3-7 tilt " + g + "-", "thesis/tilt_lo"),
+        ("tilt_hi", r"^\s*seeds 3-7 tilt " + n + "-" + g + ",", "thesis/tilt_hi"),
+        ("bias_lo", r"^\s*seeds 3-7 tilt " + n + "-" + n + ", bias " + g + "-", "thesis/bias_lo"),
+        ("bias_hi", r"^\s*seeds 3-7 tilt " + n + "-" + n + ", bias " + n + "-" + g + r"\); the",
+         "thesis/bias_hi"),
+        ("426_tilt", r"the low-noise sensor " + g + " and", "table-4.26/tilt"),
+        ("426_bias", r"the low-noise sensor " + n + " and " + g + r" \(seeds",
+         "table-4.26/bias"),
+        ("426_tilt_lo", r"^\s*tilt " + g + "-" + n + ", bias " + n + "-" + n + r"\), all inside",
+         "table-4.26/tilt_lo"),
+        ("426_tilt_hi", r"^\s*tilt " + n + "-" + g + ", bias " + n + "-" + n + r"\), all inside",
+         "table-4.26/tilt_hi"),
+        ("426_bias_lo", r"^\s*tilt " + n + "-" + n + ", bias " + g + "-" + n + r"\), all inside",
+         "table-4.26/bias_lo"),
+        ("426_bias_hi", r"^\s*tilt " + n + "-" + n + ", bias " + n + "-" + g + r"\), all inside",
+         "table-4.26/bias_hi"))
+    return [Claim(f"est_gravity_alone_{name}", f, pattern, "gravity_alone", key)
+            for name, pattern, key in spec]
+
+
+def _rest_onset() -> dict[str, float]:
+    """The calm 30-deg turn without aiding (``consistency.monte_carlo("turn30")``, 12 runs,
+    the ``none`` model set with ``ZeroRate(onset_window=w)``): the time-averaged tilt NEES on
+    seeds 1 and 2 with the onset test off (``w = 0``), at its default (0.1 s), and the range
+    over windows of 0.05 and 0.2 s on both seeds (``tests/test_consistency.py``'s onset test)."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from dualarc.estimators import consistency as C
+    from dualarc.estimators.models import ZeroRate
+
+    out: dict[str, float] = {}
+    others = []
+    for seed in (1, 2):
+        for w in (0.0, 0.1, 0.05, 0.2):
+            def models(log, w=w):
+                return tuple(replace(m, onset_window=w) if isinstance(m, ZeroRate) else m
+                             for m in C.MODEL_SETS["none"](log))
+
+            v = C.monte_carlo("turn30", rng=np.random.default_rng(seed), runs=12,
+                              models=models).time_average("tilt")
+            if w in (0.0, 0.1):
+                out[f"{seed}/{w:g}"] = v
+            else:
+                others.append(v)
+    out["windows_lo"], out["windows_hi"] = min(others), max(others)
+    return out
+
+
 def _estimators_claims() -> list[Claim]:
     from pathlib import Path
 
@@ -1282,6 +1365,18 @@ def _estimators_claims() -> list[Claim]:
                        label_map=AIRCRAFT_ROWS)
     out += table_claims("est_gnss_aiding", f, "| case | grav F | grav S | air F | air S | "
                         "gnss F | gnss S |", "gnss_aiding", root, slow=True)
+    out += _gravity_alone_claims(f)
+    g, n = r"([\d.]*\d)", r"[\d.]+"
+    turn = r"calm 30-deg turn without aiding: tilt NEES "
+    out += [Claim(f"est_rest_onset_{k.replace('/', '_')}", f, pattern, "rest_onset", k,
+                  slow=True)
+            for k, pattern in (
+                ("1/0", r"^\s*" + turn + g + " -> "),
+                ("1/0.1", r"^\s*" + turn + n + " -> " + g + " and"),
+                ("2/0", r"^\s*" + turn + n + " -> " + n + " and " + g + " -> "),
+                ("2/0.1", r"^\s*" + turn + n + " -> " + n + " and " + n + " -> " + g + " on"),
+                ("windows_lo", r"windows of 0\.05-0\.2 s give " + g + "-"),
+                ("windows_hi", r"windows of 0\.05-0\.2 s give " + n + "-" + g + r"\)"))]
     out += table_claims("est_smoothing_bound", f, "| manoeuvre | forward RMSE | causal bound | "
                         "smoothed RMSE | smoothing bound | forward / bound | smoothed / bound |",
                         "smoothing_bound", root)
@@ -1988,7 +2083,8 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
                            "--plot"),
     "air_turn": _air_turn, "smoother_speed": _smoother_speed, "mekf_speed": _mekf_speed,
     "limits": _limits, "gyro_free": _gyro_free, "array_study": _array_study,
-    "fdi": _fdi,
+    "fdi": _fdi, "gravity_alone": _gravity_alone,
+    "rest_onset": _rest_onset,
 }
 
 CLAIMS: list[Claim] = [

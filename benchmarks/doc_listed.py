@@ -30,6 +30,17 @@ REST_CHANGE = ("measured with consistency.monte_carlo and the filter's own error
                "(12 runs per seed, the seeds named) when the change was made, before it on "
                "the parent commit; the after-values of the matrix cells are claimed in its "
                "table; no command prints the rest")
+#: The figures of the low-pass shift's change (issue 20) before it.
+SHIFT_CHANGE = ("measured on the parent commit of the exact low-pass shift (c440238) with "
+                "consistency.monte_carlo, 12 runs, the seed named; the test names in the text "
+                "fail there with these values; the after-values are claimed (gravity_alone)")
+#: The figures of the zero-rate onset test's change (issue 20) before it.
+ONSET_CHANGE = ("measured with consistency.monte_carlo (12 runs per seed, the seeds named) on "
+                "the parent commit of the zero-rate onset test and after it; no command prints "
+                "the before-values")
+ONSET_HELDOUT = ("the held-out battery before and after the zero-rate onset test: python "
+                 "benchmarks/bench_heldout_nees.py (seeds 11-15) prints the after-values, the "
+                 "before-values came from its parent commit; no claim parses it")
 FACTOR = "the as-published criterion: every row within a factor 1.5 (published_search)"
 
 
@@ -923,8 +934,8 @@ def _estimators() -> list[Listed]:
           "a range of the GNSS-aiding table (claimed there)"),
         L(r"^\| trial \| forward `estimate` \| `smooth` \| `vqf\.VQF\(dt\)\.updateBatch` \| "
           r"`vqf\.offlineVQF` \| smooth / offlineVQF \|", NOT_REGENERATED, broad22, by="table"),
-        L(r"^Means over the 22: forward 0\.602, smoothed 0\.499", NOT_REGENERATED, broad22),
-        L(r"^`offlineVQF` 0\.473 deg: the smoother is 5\.5 % above", NOT_REGENERATED, broad22),
+        L(r"^Means over the 22: forward 0\.600, smoothed 0\.498", NOT_REGENERATED, broad22),
+        L(r"^`offlineVQF` 0\.473 deg: the smoother is 5\.3 % above", NOT_REGENERATED, broad22),
         L(r"^of the 22 trials \(the target, 10 % below on average, is not met\)", CONFIG,
           "the issue's target"),
         L(r"^1 % of causal VQF\.  Trial 24 \(tapping\)", NOT_REGENERATED, broad22),
@@ -1378,9 +1389,35 @@ def _air_turn_and_blocks() -> list[Listed]:
           REST_CHANGE),
         E(r"^0\.2 deg; 3\.1 before these changes\) while its sigma stays near its 10 deg",
           NOT_REGENERATED, REST_CHANGE),
-        E(r"^tilt 4\.5 against 3\.80\): the low-passed gravity", TESTED,
-          "tests/test_consistency.py::test_gravity_alone_in_calm_level_flight_is_"
-          "overconfident_in_tilt asserts it above the band (3.80, consistency.band(2, 12))"),
+        E(r"^detection was over-confident in calm level flight \(tilt 4\.5 against 3\.80",
+          NOT_REGENERATED, SHIFT_CHANGE + "; the band is consistency.band(2, 12)"),
+        E(r"^against 5\.13; seed 1, 60 s\), and far more with a low-noise sensor", NOT_REGENERATED,
+          SHIFT_CHANGE + "; the band is consistency.band(3, 12)", numbers=r"5\.13|60"),
+        E(r"^47\.8, bias 118\.7\): its tilt stayed up to 0\.7 deg off", NOT_REGENERATED,
+          SHIFT_CHANGE),
+        E(r"^for a moment into a motion \(0\.14-0\.27 s into a roll-in\)", NOT_REGENERATED,
+          REST_CHANGE),
+        E(r"^rotation: in the calm 30-deg turn without aiding the roll error grew from 0\.04",
+          NOT_REGENERATED, ONSET_CHANGE),
+        E(r"^exponential mean over `ZeroRate\.onset_window` \(0\.1 s\)", CONFIG,
+          "ZeroRate.onset_window's default"),
+        E(r"^chi-square\(3\) quantile for a false-alarm probability of 1e-6", CONFIG,
+          "ZeroRate.onset_false_alarm's default"),
+        E(r"^test off; windows of 0\.05-0\.2 s give", CONFIG, "the windows tried",
+          numbers=r"0\.05|0\.2"),
+        E(r"^without aiding 3\.51 \[3\.19-3\.81\] -> 1\.91", NOT_REGENERATED, ONSET_HELDOUT),
+        E(r"^GNSS 2\.94 -> 2\.09, its bias 3\.91 -> 3\.00 without aiding", NOT_REGENERATED,
+          ONSET_HELDOUT),
+        E(r"^band on all 5 \(0\.65, conservative\)", NOT_REGENERATED, ONSET_HELDOUT),
+        E(r"^turbulence with GNSS \(bias 5\.15 against 5\.13, one seed of five\)",
+          NOT_REGENERATED, ONSET_HELDOUT),
+        E(r"^more conservative \(tilt 0\.24 -> 0\.23, bias 0\.60 -> 0\.55", NOT_REGENERATED,
+          ONSET_CHANGE + "; the after-values are the handheld row of the matrix (claimed)"),
+        E(r"^22 trials moved by at most 0\.003 deg \(trials 12, 24, 35\)", NOT_REGENERATED,
+          "the 20 BROAD trials outside the shared data, before and after (not here)"),
+        E(r"^before\)\.  BROAD's 22 trials: the means in the table above \(0\.602 and 0\.499",
+          NOT_REGENERATED, "the 22-trial means before the change, measured on its parent "
+          "commit with the 20 trials outside the shared data (not here)"),
         E(r"in light turbulence with air data \(seeds 11-15\), had tilt NEES 5\.97",
           NOT_REGENERATED, "measured with the model before its variances became running "
           "means (commit 2d704b9's message); no command runs the old model",

@@ -64,8 +64,8 @@ def _case(name: str, models: str, seed: int, seconds: float = 30.0,
 @pytest.mark.parametrize("name, models, what", [
     # measured over seeds 1-10 (docs/estimators.md); the entries left out are named with how
     # many of the 10 seeds are inside
-    ("level-calm", "none", ("heading", "bias")),  # tilt conservative: 6/10 below
-    ("level-calm", "air-data", ("heading", "bias")),  # tilt conservative: 7/10 below
+    ("level-calm", "none", ("heading", "bias")),  # tilt: 6/10 inside, 4 below
+    ("level-calm", "air-data", ("heading", "bias")),  # tilt conservative: 9/10 below
     ("level-calm", "gnss", ("tilt", "heading", "bias")),
     ("level-light", "none", ("tilt", "heading", "bias")),
     ("level-light", "air-data", ("tilt", "heading", "bias")),
@@ -107,16 +107,16 @@ def test_time_averaged_nees_inside_the_99_percent_band(name, models, what, seed)
 def test_conservative_cases_are_below_their_band(seed):
     """Where the covariance errs, it errs on the safe side here: the time-averaged NEES never
     above its band, below it on most seeds (measured, 12 runs, seeds 1-10).  Calm level
-    flight with air data, tilt 0.47-0.97 (band 0.82-3.80; below on 7 of the 10 seeds), and
-    the calm 60-deg turn with air data, tilt 0.42-1.13 (below on 9): ``AirData`` counts the
+    flight with air data, tilt 0.38-1.05 (band 0.82-3.80; below on 9 of the 10 seeds), and
+    the calm 60-deg turn with air data, tilt 0.37-1.00 (below on 9): ``AirData`` counts the
     air data's own white noise as turbulence (``AirData.turbulence_weight``; without it calm
     level flight is over-confident in bias on 3 of 10 seeds), pessimistic in calm air.  Calm
-    level flight without aiding, tilt 0.50-1.22 (below on 6): at rest the zero-rate update
+    level flight without aiding, tilt 0.57-1.31 (below on 4): at rest the zero-rate update
     holds the attitude (its noise's covariance with the attitude error carried,
     ``models.zero_rate.update_zero_rate``), so the tilt error shrinks further than the
     gravity variance's bound on the gyro's angle random walk over the low-pass window admits
     (:func:`~dualarc.estimators.models.gravity.gravity_variance`, an upper bound of its
-    effect).  The handheld tumble, tilt 0.26-0.42 and bias 0.41-0.99 (band 1.49-5.13; both below
+    effect).  The handheld tumble, tilt 0.18-0.38 and bias 0.41-0.98 (band 1.49-5.13; both below
     on all 10), the same bound."""
     _, hi_t = C.band(2, RUNS)
     _, hi_b = C.band(3, RUNS)
@@ -183,6 +183,36 @@ def test_a_low_noise_sensor_learning_its_bias_keeps_an_honest_covariance(seed):
     res = _gravity_without_rest(True, "table-4.26", seed, 60.0)
     assert lo_t < res.time_average("tilt") < hi_t
     assert lo_b < res.time_average("bias") < hi_b
+
+
+@functools.cache
+def _turn30(seed: int, onset_window: float) -> C.NeesResult:
+    from dataclasses import replace
+
+    from dualarc.estimators.models import ZeroRate
+
+    def models(log):
+        return tuple(replace(m, onset_window=onset_window) if isinstance(m, ZeroRate) else m
+                     for m in C.MODEL_SETS["none"](log))
+
+    return C.monte_carlo("turn30", rng=np.random.default_rng(seed), runs=RUNS, models=models)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_a_motion_starting_at_rest_is_not_held_by_the_zero_rate_update(seed):
+    """The calm 30-deg turn without aiding (20 s of level flight at rest, then the roll-in):
+    the rest detector's low-passes still report rest for a moment into the roll-in, while
+    the rate ramps up with each zero-rate innovation inside its gate, and the update held
+    the attitude against the real rotation (tilt NEES 3.48 and 3.55 on seeds 1 and 2 with
+    the onset test off, ``ZeroRate(onset_window=0)``: inside the band's top, 3.80, but
+    1.75 times the expectation of 2; on one of the held-out seeds 11-15, 3.81, above it).  The persistence of the innovations
+    over 0.1 s withholds it (``models.zero_rate.onset``): 1.83 and 1.92, inside the band
+    (windows of 0.05-0.2 s give 1.88-2.03)."""
+    lo, _ = C.band(2, RUNS)
+    off = _turn30(seed, 0.0).time_average("tilt")
+    on = _turn30(seed, 0.1).time_average("tilt")
+    assert off > 3.0
+    assert lo < on < 2.5
 
 
 def test_rest_is_not_detected_in_light_turbulence():

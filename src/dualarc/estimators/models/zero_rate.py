@@ -16,15 +16,20 @@ from ..filter_core import (
     C_REST_R,
     C_TILT_ONLY,
     COLUMNS,
+    CONFIG,
     FLAGS,
     SLOTS,
+    STATE,
     X_AG,
     X_AN,
     X_B,
+    inv3,
+    persistence3,
+    persistence_weight,
     reset_covariance,
     update3,
 )
-from .base import KernelInputs, MeasurementModel
+from .base import KernelInputs, MeasurementModel, persistence_threshold
 from .gravity import filled_air_velocity
 from .signals import (
     butterworth2,
@@ -36,6 +41,11 @@ from .signals import (
 )
 
 # ---- what the zero-rate update owns of the filter ----
+(C_REST_OW,  # the onset test's window (s; 0: off)
+ C_REST_OTH,  # its threshold (the chi-square(3) quantile of its false-alarm probability)
+ ) = CONFIG.block("zero rate", "ow oth")
+#: The onset test's exponential mean of the innovations and its covariance (12).
+(X_REST_ONSET,) = STATE.block("zero rate", "onset:12")
 F_REST = FLAGS.bit("zero rate", 64, "at rest: zero-rate update")
 I_REST, NIS_REST = SLOTS.declare("zero rate", 9, 3, 3)
 SLOTS.health_fraction("rest_fraction", F_REST)
@@ -272,7 +282,15 @@ class ZeroRate(MeasurementModel):
     sensor
     (``tests/test_consistency.py``).  Where the log has air data (``airspeed``, ``alpha``,
     ``beta``), rest also needs them steady over ``air_tau`` s (:meth:`air_steady`; 0: not
-    tested)."""
+    tested).
+
+    ``onset_window`` (s, 0.1) and ``onset_false_alarm`` (1e-6): a motion that starts while the
+    detector still reports rest (its low-passes lag: 0.14-0.27 s into a roll-in) raises the
+    rate slowly, each innovation inside the gate; the exponential mean of the innovations
+    over ``onset_window``, normalised by its own covariance, beyond its chi-square(3)
+    quantile for ``onset_false_alarm`` withholds the update (:func:`onset`; the calm
+    30-deg turn without aiding: tilt NEES 3.48 -> 1.83 on seed 1).  ``onset_window = 0``:
+    off."""
 
     gyro_threshold: float = 2.0 * DEG
     accel_threshold: float = 0.5
@@ -282,15 +300,27 @@ class ZeroRate(MeasurementModel):
     steady_rate: float = 0.5 * DEG
     steady_tilt: float = 0.5 * DEG
     air_tau: float = 2.0
+    onset_window: float = 0.1
+    onset_false_alarm: float = 1e-6
 
     label = "zero rate at rest"
     claims = ("rest detection",)
 
     def __post_init__(self) -> None:
         positive("air_tau", self.air_tau, allow_zero=True, unit="s")
+        positive("onset_window", self.onset_window, allow_zero=True, unit="s")
+        if not 0.0 < self.onset_false_alarm < 1.0:
+            raise ValueError("argument 'onset_false_alarm' must be a probability in (0, 1); "
+                             f"got {self.onset_false_alarm!r}")
+
+    def initial_state(self, x0: np.ndarray) -> None:
+        # the onset test starts on the first innovation of a rest stretch
+        x0[:, X_REST_ONSET : X_REST_ONSET + 12] = np.nan
 
     def prepare(self, log: Any, inputs: KernelInputs) -> None:
         noise2 = float(inputs.cfg[C_REST_R])  # the gyro's white noise per sample, squared
+        inputs.cfg[C_REST_OW] = self.onset_window
+        inputs.cfg[C_REST_OTH] = persistence_threshold(self.onset_false_alarm, 3)
         excess = np.zeros((inputs.b, inputs.n_samples))
         detector = RestDetector(gyro_threshold=self.gyro_threshold,
                                 accel_threshold=self.accel_threshold,
@@ -324,6 +354,27 @@ class ZeroRate(MeasurementModel):
 # ---------------------------------------------------------------------------------------
 # compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
 # ---------------------------------------------------------------------------------------
+@K.njit
+def onset(x, P, cfg, nu, Rm, dt_upd, ws):
+    """The zero-rate update's onset test (:func:`update_zero_rate`): whether the exponential
+    mean of its innovations ``nu`` (covariance ``S = P_bb + Rm``: the observation reads the
+    bias) over ``cfg[C_REST_OW]`` s has left its chi-square(3) bound ``cfg[C_REST_OTH]``."""
+    S = ws[15, 5:8, 0:3]
+    Si = ws[15, 8:11, 0:3]
+    for i in range(3):
+        for j in range(3):
+            S[i, j] = P[3 + i, 3 + j] + Rm[i, j]
+    if not inv3(S, Si):
+        return False
+    nis_k = 0.0
+    for i in range(3):
+        for j in range(3):
+            nis_k += nu[i] * Si[i, j] * nu[j]
+    d = persistence3(x, X_REST_ONSET, nu, S, persistence_weight(dt_upd, cfg[C_REST_OW]),
+                     nis_k, cfg[K.C_GATE], ws[13, 6:9, 0:3], Si)
+    return d > cfg[C_REST_OTH]
+
+
 @K.njit_inline
 def update_zero_rate(x, P, n, cfg, rest, due, dt_upd, H, nu, Rm, ws, innov, nis):
     """The zero-rate update at rest: the mean gyro since the last update reads the bias.
@@ -358,8 +409,18 @@ def update_zero_rate(x, P, n, cfg, rest, due, dt_upd, H, nu, Rm, ws, innov, nis)
     against a real rotation: the update is gated by its NIS as every other observation is
     (``cfg[C_GATE]``; the calm 30-deg turn without aiding, seeds 11-15: tilt NEES 3.73-5.00
     ungated, 3.17-3.81 gated).
+    The gate sees one update; a motion that starts while the detector still reports rest
+    raises the rate slowly, each innovation inside the gate.  So the innovations also feed a
+    persistence test over ``cfg[C_REST_OW]`` s (:func:`~.filter_core.persistence3`, as
+    ``Gravity``'s: at rest a consistent filter's innovations are white with the covariance
+    ``S = P_bb + R`` it computes, and their exponential mean is chi-square(3) normalised by
+    its own covariance); beyond the quantile of its false-alarm probability
+    (``cfg[C_REST_OTH]``) the update is withheld (as a gated one: no ``F_REST``) until the
+    mean falls back or the detector ends the stretch, where the test starts again.
     Returns flag bits."""
     flags = 0
+    if not (rest > 0.0):
+        x[X_REST_ONSET] = math.nan  # the onset test starts again with the next stretch
     if due and rest > 0.0 and x[X_AN] > 0.5:
         cnt = x[X_AN]
         M = ws[8, :n, 0:3]
@@ -375,8 +436,10 @@ def update_zero_rate(x, P, n, cfg, rest, due, dt_upd, H, nu, Rm, ws, innov, nis)
             a[i] = -nu[i] * dt_upd
             for j in range(3):
                 Rm[i, j] = rest / cnt if i == j else 0.0
-        if update3(x, P, n, H, nu, Rm, cfg[K.C_GATE], ws, innov, nis, I_REST, NIS_REST, True,
-                   3, 6, cfg[C_TILT_ONLY] > 0.5, True):
+        withheld = (cfg[C_REST_OW] > 0.0 and dt_upd > 0.0
+                    and onset(x, P, cfg, nu, Rm, dt_upd, ws))
+        if not withheld and update3(x, P, n, H, nu, Rm, cfg[K.C_GATE], ws, innov, nis, I_REST,
+                                    NIS_REST, True, 3, 6, cfg[C_TILT_ONLY] > 0.5, True):
             # at rest indeed (not gated): the half turn the covariance step applied too much
             # (first order in the small a: before or after the update alike)
             reset_covariance(P, n, a)
