@@ -28,7 +28,8 @@ The layers, lowest first:
 1. ``plant/``: the simulated aircraft (truth);
 2. ``sensors/``: sensor models, the array's geometry, the sensor log;
 3. ``estimators/``: filters and the array algorithms;
-4. ``readers``, ``readers_base``, ``readers_blocks``, ``readers_ardupilot``, ``readers_ros``,
+4. ``readers``, ``readers_base``, ``readers_blocks``, ``readers_rows``, ``readers_ardupilot``,
+   ``readers_ros``,
    ``api``: recorded
    logs (BROAD HDF5, PX4 ULog, ArduPilot DataFlash, ROS 2 bags, CSV) read into a
    :class:`~dualarc.sensors.log.SensorLog`, and attitude metrics against their reference; it
@@ -71,7 +72,7 @@ TOP_LEVEL = {"": FOUNDATION, "units": FOUNDATION, "validation": FOUNDATION,
              "progress": FOUNDATION, "outputs": FOUNDATION, "trajectory": FOUNDATION,
              "frames": FOUNDATION, "kernels": FOUNDATION,
              "readers": READERS, "readers_base": READERS, "readers_blocks": READERS,
-             "readers_ardupilot": READERS,
+             "readers_ardupilot": READERS, "readers_rows": READERS,
              "readers_ros": READERS, "api": READERS, "cli": CLI, "__main__": CLI}
 
 #: Modules that may import private names of other modules, or whose private names others

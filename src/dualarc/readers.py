@@ -77,6 +77,7 @@ from .readers_blocks import (
     walk_ulog,
 )
 from .readers_ros import read_rosbag
+from .readers_rows import check_missing_rows
 from .sensors.blocks import BLOCK, BlockArray
 from .sensors.log import UNITS, BlockSensorLog, SensorLog, add_warning
 from .units import to_deg
@@ -220,7 +221,8 @@ def read_broad(path: str | Path) -> SensorLog:
       about ``(0, 0, -9.81)`` lying flat), ``C = diag(1, -1, -1)``: the IMU sensor frame
       (z up) turned half a turn about x into the project's z-down body frame (module
       docstring; ``metadata['frames']`` says so).
-    * ``time`` = ``k / sampling_rate`` (285.714 Hz; the file has no time stamps).
+    * ``time`` = ``k / sampling_rate`` (285.714 Hz; the file has no time stamps; rows missing
+      are looked for: :func:`~dualarc.readers_rows.check_missing_rows`).
     * ``reference_quaternion`` = ``Q_ENU_TO_NED (x) opt_quat (x) Q_BODY_TO_IMU`` (body->NED),
       renormalised, ``q0 >= 0``; rows where the markers were occluded stay NaN.
     * ``truth['movement']`` (1, N) bool: the benchmark's movement mask, the samples that count
@@ -259,6 +261,7 @@ def read_broad(path: str | Path) -> SensorLog:
     for s0 in range(0, n, ROW_BLOCK):  # row by row: block by block, in place
         _broad_reference(q_ref[s0 : s0 + ROW_BLOCK], ok[s0 : s0 + ROW_BLOCK])
     noise, allow_missing = _broad_noise(gyro, accel, movement, rate, ROW_BLOCK)
+    check_missing_rows(q_ref, gyro, rate, meta)
     _broad_meta(path, meta, rate, noise, {
         "movement_samples": int(movement.sum()), "reference_missing_samples": int((~ok).sum()),
         "has_mag": "imu_mag" in arrays, "info": info, "allow_missing": allow_missing})
@@ -535,6 +538,7 @@ def _broad_blocks(path: Path, ds: Mapping[str, Any], rate_attr: np.ndarray, info
 
     q_ref = BlockArray(n, (4,), reference, what=f"{path.name}: reference", block=block)
     noise, allow_missing = _broad_noise(gyro.run(), accel.run(), movement, rate, block)
+    check_missing_rows(q_ref.run(), gyro.run(), rate, meta)
     _broad_meta(path, meta, rate, noise, {
         "movement_samples": int(movement.sum()), "reference_missing_samples": missing[0],
         "has_mag": "imu_mag" in ds, "info": info, "allow_missing": allow_missing})

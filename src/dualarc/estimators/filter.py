@@ -871,6 +871,15 @@ def _reference_warnings(quaternion: np.ndarray, reference: Any) -> list[str]:
             "a reference body -> NED (docs/conventions.md)"]
 
 
+def log_findings(log: Any) -> list[str]:
+    """The reader's findings about the log that make an estimate of it ``degraded``: rows
+    missing from a file whose time comes from its rate, where the reference shows them
+    (``metadata['rows_missing']``, :func:`dualarc.readers_rows.check_missing_rows`)."""
+    meta = getattr(log, "metadata", None) or {}
+    found = meta.get("rows_missing")
+    return [str(found["warning"])] if isinstance(found, dict) and "warning" in found else []
+
+
 def _reference_warnings_on_disk(folder: Any, log: Any, n_s: int) -> list[str]:
     """:func:`_reference_warnings` for an estimate written by :func:`estimate_to_disk`, on
     every k-th sample (at most 200,000 per run: a median needs no more)."""
@@ -1294,8 +1303,8 @@ def estimate_of(plan: FilterPlan, outs: LoopOutputs, status: np.ndarray, covaria
         status=status, label=f"filter: {label}", metadata=meta, truth_fed=inputs.truth_fed)
     warnings = [*inputs.warnings, *aircraft_suggestion(plan.models, flags, inputs.dt)]
     meta["health"] = health_record(est, inputs.dt, warnings=warnings,
-                                   disagreeing=_reference_warnings(
-                                       q_out, getattr(plan.log, "reference_quaternion", None)))
+                                   disagreeing=[*log_findings(plan.log), *_reference_warnings(
+                                       q_out, getattr(plan.log, "reference_quaternion", None))])
     return est
 
 
@@ -1773,7 +1782,8 @@ def _estimate_files(log: Any, folder: Any, models: tuple[MeasurementModel, ...],
         "notes": head.notes, "chunk": chunk,
         "failed_runs": [int(i) for i in np.flatnonzero(status >= 0)],
         "health": health_record(proxy, sl.dt, nis_sums=nis_sum, warnings=warnings,
-                                disagreeing=_reference_warnings_on_disk(folder, log, n_s)),
+                                disagreeing=[*log_findings(log),
+                                             *_reference_warnings_on_disk(folder, log, n_s)]),
     }
     return _DiskRun(meta=meta, status=status, time=t, config=config,
                     truth_fed=head.truth_fed)
@@ -1836,7 +1846,8 @@ def health_record(est: AttitudeEstimate, dt: float,
     clipped bias, an event, or a fault) or ``failed``.  ``warnings``: what the user
     must see (a likely frame or sign error at the start), kept in the record's ``warnings``;
     ``disagreeing``: warnings that the estimate disagrees with the log's own reference
-    attitude, which also make the verdict ``degraded``."""
+    attitude, or that the log itself does (rows missing: :func:`log_findings`), which also
+    make the verdict ``degraded``."""
     names = L.SLOTS.health_sources()  # each model's, as it declares them
     runs = [_run_health(est, i, names, nis_sums) for i in range(est.flags.shape[0])]
     worst = ("failed" if any(r["verdict"] == "failed" for r in runs) else
