@@ -683,8 +683,8 @@ def _api_long_log(L, arithmetic: str) -> list[Listed]:
 # --------------------------------------------------------------------------- docs/reliability.md
 def _reliability() -> list[Listed]:
     L = partial(Listed, "docs/reliability.md")
-    bad = ("the bad inputs and the messages tests/test_bad_inputs.py and "
-           "tests/test_sweep_integrity.py write and assert (every row is exercised)")
+    bad = ("the bad inputs and the messages that the tests each row of the failure-mode "
+           "table names write and assert")
     checks = "the thresholds of the checks (dualarc.sensors.plausibility, sensors.log)"
     limits = "the limits of dualarc.sensors.log (NPZ_MAX_ELEMENTS, NPZ_BYTES_PER_SAMPLE, ...)"
     fault = ("the fault table's thresholds and settings (the filter's screening, models and "
@@ -693,8 +693,28 @@ def _reliability() -> list[Listed]:
                  "written; the test asserts its bounds (within 3 sigma, or flagged), and "
                  "benchmarks/fault_table.py prints only each case's largest error: not parsed")
     return [
-        L(r"^\| input \| what the user sees \|", TESTED, bad, by="table"),
-        L(r"^\| finding \| where it is recorded \|", TESTED, bad, by="table"),
+        # the one failure-mode table: the estimator's rows by column (1: the fault, 2: how it
+        # is detected, 3: what the filter does, 4: the verdict), the not-detectable rows, the
+        # missing-rows row, then every other row (the bad inputs and their messages)
+        L(r"^\| estimator \|", CONFIG, fault, column=1),
+        L(r"^\| estimator \|", CONFIG, fault, column=2),
+        L(r"^\| estimator \|", NOT_REGENERATED, test_then + "; the settings in this column "
+          "(2 s of spread, 6 s windows) are FilterConfig's", column=3),
+        L(r"^\| estimator \|", CONFIG, fault, column=4),
+        L(r"^\| not detectable \| \*\*Gyro scale errors other than deg/s\*\*", EXAMPLE,
+          "examples of a scale error, and the factor looked for (180 / pi, rounded)"),
+        L(r"spec\*\* \(noise below 0\.05 deg/s, calmest stretch below 0\.1 deg/s",
+          CONFIG, checks),
+        L(r"^\| BROAD \| rows missing from the trial", NOT_REGENERATED, "issue 21's report",
+          numbers=r"25"),
+        L(r"^\| BROAD \| rows missing from the trial", CONFIG,
+          "dualarc.readers_rows.ROWS_FALSE_ALARM", numbers=r"1e-8"),
+        L(r"^\| BROAD \| rows missing from the trial", TESTED,
+          "the message of tests/test_missing_rows.py's synthetic trial, 30 rows removed (the "
+          "test asserts the row and the gap)"),
+        L(r"\*\*Time in the wrong unit that still gives 1 Hz - 10 kHz\*\*", CONFIG, checks),
+        L(r"\*\*A wrong `gravity_m_s2` inside 9\.0-10\.5\*\*", CONFIG, checks),
+        L(r"^\| category \| failure mode \| detected as \|", TESTED, bad, by="table"),
         L(r"value above 35 rad/s\) missed every realistic log", CONFIG, checks,
           numbers=r"35"),
         L(r"over 0\.2 s windows the gyro read as rad/s", CONFIG, checks),
@@ -737,25 +757,6 @@ def _reliability() -> list[Listed]:
           "tests/test_sweep_integrity.py asserts under 5 s", numbers=r"0\.25"),
         L(r"^SIGKILL and requires both workers gone within 5 s", TESTED,
           "tests/test_sweep_integrity.py asserts the workers gone within 5 s", numbers=r"5"),
-        L(r"^spec\*\* \(noise below 0\.05 deg/s, calmest stretch below 0\.1 deg/s", CONFIG,
-          checks),
-        L(r"\*\*Time in the wrong unit that still gives 1 Hz - 10 kHz\*\*", CONFIG, checks),
-        L(r"\*\*A wrong `gravity_m_s2` inside 9\.0-10\.5\*\*", CONFIG, checks),
-        L(r"^early and the estimate misses the rotation made during it \(issue 21 reports 25",
-          NOT_REGENERATED, "issue 21's report"),
-        L(r"^\(0\.105 s\) mid-trial: the reference turns 10\.2 deg in that one step",
-          NOT_REGENERATED, "an experiment by hand (30 rows removed from each BROAD trial); "
-          "no command reruns it"),
-        L(r"^0\.42 deg \(trial 02\), 1\.8 deg against 0\.50 deg \(trial 15", NOT_REGENERATED,
-          "an experiment by hand (30 rows removed from each BROAD trial); no command reruns "
-          "it"),
-        L(r"^\| fault \| detected as \| what the filter does \| verdict \|", CONFIG, fault,
-          by="table", column=1),
-        L(r"^\| fault \| detected as \| what the filter does \| verdict \|", CONFIG, fault,
-          by="table", column=3),
-        L(r"^\| fault \| detected as \| what the filter does \| verdict \|", NOT_REGENERATED,
-          test_then + "; the settings in this column (2 s of spread, 6 s windows) are "
-          "FilterConfig's", by="table", column=2),
         L(r"`ok`, the tilt error stays within 3 times the filter's own tilt sigma", CONFIG,
           "the test's bound (3 sigma) and its start (6 s)"),
         L(r"^degraded with its reason named\. 3 sigma: a consistent filter's", DEFINITION,
@@ -776,9 +777,18 @@ def _reliability() -> list[Listed]:
           "the cases' settings", by="table", column=0),
         L(r"^\| case \| tilt \(heading\) max \(largest ratio to sigma\), verdict", CONFIG,
           "the time after the fault of the check", by="table", column=1, numbers=r"5|6"),
-        L(r"^\| fault \| detected as \| what the filter does \| verdict \|", CONFIG, fault,
-          by="table", column=0),
         L(r"^north-east attitude covariance\) from 6 s on", CONFIG, "the test's start"),
+        L(r"^### Rows missing from a BROAD trial", CONFIG,
+          "the test's settings (dualarc.readers_rows: the MAD's Gaussian factor, the tail's "
+          "99th percentile, ROWS_FALSE_ALARM, ROWS_ISOLATION) and the benchmark's (20 places, "
+          "3, 10 and 30 rows; 22 trials)", by="section",
+          numbers=r"1\.4826|99|1e-8|2|3|10|20|22|30|440"),
+        L(r"^### Rows missing from a BROAD trial", NOT_REGENERATED,
+          "python benchmarks/bench_missing_rows.py /tmp/broad_all prints the thresholds and the "
+          "gaps found; the 20 BROAD trials outside the shared data are not here (on the shared "
+          "02 and 15 alone it prints their rows); the maxima of z, the tail shapes and the first "
+          "version's false alarms were measured by hand when the test was chosen",
+          by="section"),
         L(r"^1\.65 deg, still 15 sigma", DEFINITION,
           "restates the table's bias ramp in motion (claimed there)"),
         *_long_logs(L),
