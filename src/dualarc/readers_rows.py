@@ -126,11 +126,11 @@ def check_missing_rows(q: Any, gyro: Any, rate: float, meta: dict[str, Any],
         check["note"] = (f"not tested: {tested} step(s) with a reference on both rows, fewer "
                          f"than {ROWS_MIN_STEPS}")
         return
-    fin = e[ok].astype(np.float64)
+    fin = e[ok]  # float32, 4 bytes a step: a long log's statistics in bounded memory
     med = float(np.median(fin))
-    scale = max(1.4826 * float(np.median(np.abs(fin - med))), ROWS_MIN_SCALE)
-    fin -= med
-    fin /= scale
+    fin -= np.float32(med)
+    scale = max(1.4826 * float(np.median(np.abs(fin))), ROWS_MIN_SCALE)
+    fin /= np.float32(scale)
     thr, u, beta = _threshold(fin)
     del fin
     check.update({"median_rad": med, "scale_rad": scale, "tail_start_z": u,
