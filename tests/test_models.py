@@ -1,6 +1,7 @@
 """Measurement models checked through the models themselves (navlie-style): each compiled
-observation's Jacobian against finite differences of its own prediction, and the worked
-example of a new model (:mod:`dualarc.estimators.models.gnss_heading`) end to end."""
+observation's Jacobian against finite differences of its own prediction, the worked
+example of a new model (:mod:`dualarc.estimators.models.gnss_heading`) end to end, and the
+registry the kernel runs the models' updates from (:data:`dualarc.estimators.models.UPDATES`)."""
 
 from __future__ import annotations
 
@@ -11,8 +12,10 @@ from dualarc.attitude import euler_to_quat, quat_to_euler
 from dualarc.estimators import filter_core as L
 from dualarc.estimators import filter_kernel as K
 from dualarc.estimators.filter import default_models, estimate
-from dualarc.estimators.models import GnssHeading
+from dualarc.estimators.models import UPDATES, GnssHeading
 from dualarc.estimators.models.gnss_heading import F_HDG_USED, NIS_HDG, heading_observation
+from dualarc.estimators.models.gravity import update_gravity
+from dualarc.estimators.models.zero_rate import update_zero_rate
 from dualarc.sensors.log import SensorLog
 
 
@@ -145,3 +148,64 @@ def test_the_persistence_statistic_is_chi_square_for_consistent_innovations():
                   for _ in range(200)])
     past = d > chi2.isf(1e-6, 1)
     assert past.any() and np.argmax(past) < 1.0 / a
+
+
+def _recording(bit, calls):
+    """A stand-in model update that records its call, adds its bit to ``ctx[0]`` (the context
+    the updates after it see) and returns its bit as its flags."""
+    def update(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
+        calls.append((bit, float(ctx[0])))
+        ctx[0] += bit
+        return bit
+    return update
+
+
+def _stand_in_core(calls):
+    """A stand-in context, begin and end of a sample (:func:`compose_sample`'s)."""
+    ctx = np.zeros(4)
+
+    def context(ws):
+        return ctx
+
+    def begin(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_upd, ctx):
+        calls.append(("begin", float(ctx[0])))
+        ctx[0] = 100.0
+        return 16
+
+    def end(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_upd, ctx, flags):
+        calls.append(("end", float(ctx[0])))
+        return flags | 32
+
+    return context, begin, end
+
+
+def test_the_composed_sample_runs_begin_each_registered_update_in_order_then_end():
+    """:func:`~dualarc.estimators.filter_core.compose_sample` (the kernel's ``update_sample``):
+    the core's begin, each update in turn, each seeing the context the ones before it left,
+    the core's end with their flag bits ORed; the kernel's has every registered update at
+    its place."""
+    calls = []
+    context, begin, end = _stand_in_core(calls)
+    updates = (_recording(1, calls), _recording(8, calls), _recording(2, calls))
+    composed = L.compose_sample("three_updates", context, begin, updates, end)
+    flags = composed.py_func(*(None,) * len(L.SAMPLE_ARGS))
+    assert flags == 16 | 1 | 8 | 2 | 32
+    assert calls == [("begin", 0.0), (1, 100.0), (8, 101.0), (2, 109.0), ("end", 111.0)]
+    # the kernel's: every registered update, the zero rate before the gravity that reads
+    # its result in the context
+    assert UPDATES.index(update_zero_rate) < UPDATES.index(update_gravity)
+    scope = K.update_sample.py_func.__globals__
+    assert (scope["context"], scope["begin"], scope["end"]) == (
+        K.sample_context, K.begin_sample, K.end_sample)
+    for i, update in enumerate(UPDATES):
+        assert scope[f"update_{i}"] is update
+    assert f"update_{len(UPDATES)}" not in scope
+
+
+def test_an_update_of_another_signature_is_refused_by_name():
+    def update_wrong(x, P, n, cfg, o, ws, innov, nis):
+        return 0
+
+    context, begin, end = _stand_in_core([])
+    with pytest.raises(TypeError, match=r"must take .*'ctx'.*update_wrong takes"):
+        L.compose_sample("wrong", context, begin, (*UPDATES, update_wrong), end)

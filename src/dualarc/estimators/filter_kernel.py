@@ -6,8 +6,9 @@ gated Joseph update live in :mod:`.filter_core`; each measurement model's compil
 (its ``h(x)``, Jacobian, noise and gate handed to :func:`~.filter_core.update3`) lives in the
 model's own module under :mod:`.models`.  This module propagates (closed-form ``Phi`` and
 ``Q_k``; the gyro sample convention ``cfg[C_GYRO_MEAN]``: 0 = instantaneous samples,
-trapezoidal mean over each step; 1 = interval means), calls the models' updates in a fixed
-order (:func:`update_sample`), and loops over samples and runs (:func:`run`); the streaming
+trapezoidal mean over each step; 1 = interval means), runs the registered models' updates in
+their order between the core's steps before and after them (:data:`update_sample`, composed
+from :data:`.models.UPDATES`), and loops over samples and runs (:func:`run`); the streaming
 filter calls :func:`step`, the same code, so batch and streaming agree to the last bit.
 
 The packed nominal state also carries what the measurement models need between samples: the
@@ -46,6 +47,12 @@ from .filter_core import (
     COL_GYRO_SAT,
     COLUMNS,
     CONFIG,
+    CONTEXT,
+    CTX_DT,
+    CTX_DT_UPD,
+    CTX_DUE,
+    CTX_F_OK,
+    CTX_SCALE,
     F_ACC_MISSING,
     F_BIAS_CLIPPED,
     F_FAILED,
@@ -72,6 +79,7 @@ from .filter_core import (
     X_V,
     X_WM,
     X_WV,
+    compose_sample,
     dcm,
     njit,
     njit_alloc,
@@ -79,21 +87,12 @@ from .filter_core import (
     quat_mul_inc,
     reset_covariance,
 )
-from .models.air_velocity import COL_AIRV, COL_WIND_S2, update_air_velocity
-from .models.bias import update_bias
-from .models.gnss import COL_VEL_R, COL_VEL_Y, update_gnss_velocity
-from .models.gnss_heading import COL_HDG, COL_HDG_R, update_gnss_heading
+from .models import UPDATES
+from .models.air_velocity import COL_WIND_S2
 from .models.gravity import (
-    COL_AIR_V,
-    COL_WEIGHT,
     shift_air_lowpass_for_bias_change,
     shift_lowpass_for_bias_change,
-    update_gravity,
 )
-from .models.magnetometer import COL_MAG, update_heading
-from .models.turn import COL_TURN, update_turn
-from .models.vector import update_vector
-from .models.zero_rate import COL_REST, update_zero_rate
 
 #: The layouts are complete once every model module has declared its blocks (the imports
 #: above): freeze them, so that a block declared later fails loudly.
@@ -101,6 +100,13 @@ NX = STATE.freeze()
 N_CFG = CONFIG.freeze()
 N_COLUMNS = COLUMNS.freeze()
 N_INNOV, N_NIS = SLOTS.freeze()
+N_CTX = CONTEXT.freeze()
+#: The sample's context (:data:`~.filter_core.CONTEXT`) is the workspace's row
+#: ``ws[WS_CTX]`` (block 13's last row; its first rows are the vector and bias observations'
+#: scratch).
+WS_CTX = (13, 11)
+if N_CTX > 12:
+    raise RuntimeError(f"the sample context has {N_CTX} slots; its workspace row holds 12")
 #: The columns whose finite value is an event observation (a covariance step at once).
 EVENT_COLUMNS = np.array(COLUMNS.events, dtype=np.int64)
 
@@ -464,7 +470,7 @@ def healthy(x, P, n):
 
 @njit
 def step(x, P, n, cfg, gyro, f_meas, dt, o, ws, innov, nis):
-    """One sample: :func:`propagate` then :func:`update_sample`; ``o`` is the sample's row of
+    """One sample: :func:`propagate` then :data:`update_sample`; ``o`` is the sample's row of
     input columns (:data:`~.filter_core.COLUMNS`).  Returns the flag bits."""
     # a covariance step (and the dense updates) when the update interval has elapsed, or at
     # once for an event observation (a GNSS fix, a direct vector, the air-data INS)
@@ -618,18 +624,17 @@ def reset_for_rotation(x, P, n, q_before, a):
         reset_covariance(P, n, a)
 
 
-@njit
-def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_upd):
-    """All measurement updates of one sample, each model's compiled update in a fixed order:
-    zero rate (rest), low-passed gravity, turn pseudo-measurement, magnetometer heading, gyro-bias
-    observation, direct vector, air-data velocity, GNSS velocity; then the bias clip and the
-    low-passes' shift for the bias change.  ``o`` is the sample's row of input columns, each
-    model's at the offsets it declares.  The low-passes run at every sample; the dense
-    observations (zero rate, gravity, turn) update only when ``due`` (a covariance step over
-    ``dt_upd`` s just happened), their per-sample variances scaled by ``dt / dt_upd`` (the same
-    information per second), the zero rate on the mean gyro since the last update.  A new
-    model adds its call here (and its import above).
-    """
+@njit_inline
+def sample_context(ws):
+    """The sample's context row ``ctx`` (:data:`~.filter_core.CONTEXT`), ``ws[WS_CTX]``."""
+    return ws[WS_CTX]
+
+
+@njit_inline
+def begin_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_upd, ctx):
+    """Before the models' updates (:data:`update_sample`): the innovations and NIS to NaN, the
+    bias and attitude kept for the steps after the updates, the context filled (every slot 0,
+    then the core's).  Returns flag bits (``F_ACC_MISSING``)."""
     flags = 0
     for i in range(N_INNOV):
         innov[i] = math.nan
@@ -641,53 +646,34 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_u
         b_before[i] = x[X_B + i]
     for i in range(4):
         q_before[i] = x[X_Q + i]
-    H = ws[11]  # rows 0:3, columns :n (a whole block: C-contiguous, see update3)
-    h = ws[12, 0, 0:3]
-    nu = ws[12, 1, 0:3]
-    Rm = ws[12, 2:5, 0:3]
+    for i in range(N_CTX):
+        ctx[i] = 0.0
+    ctx[CTX_DUE] = 1.0 if due else 0.0
+    ctx[CTX_DT] = dt_k
+    ctx[CTX_DT_UPD] = dt_upd
     # the dense observations' variance scale, read only where they update (due): no division
     # on the other samples
-    scale = cfg[C_DT] / dt_upd if due and dt_upd > 0.0 and cfg[C_DT] > 0.0 else 1.0
-    M = ws[15, 1:4, 0:3]  # the gravity low-pass's lag matrix, once computed this sample
-    air_v = o[COL_AIR_V : COL_AIR_V + 3]  # the air data's, for AirData's compensation
-    # ---- zero-rate update at rest (mean gyro since the last update) ----
-    rest = update_zero_rate(x, P, n, cfg, o[COL_REST], due, dt_upd, H, nu, Rm, ws, innov,
-                            nis)
-    flags |= rest
+    ctx[CTX_SCALE] = cfg[C_DT] / dt_upd if due and dt_upd > 0.0 and cfg[C_DT] > 0.0 else 1.0
+    if math.isfinite(f_meas[0]) and math.isfinite(f_meas[1]) and math.isfinite(f_meas[2]):
+        ctx[CTX_F_OK] = 1.0
+    else:
+        flags |= F_ACC_MISSING
+    return flags
+
+
+@njit_inline
+def end_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_upd, ctx, flags):
+    """After the models' updates (:data:`update_sample`), the core's steps: the zero-rate
+    update's gyro sums start again, the bias clip, the error-state reset, the low-passes'
+    shift for the bias change.  Returns the sample's flag bits (``flags``, the updates', and
+    the core's)."""
+    b_before = ws[12, 9, 0:3]
+    q_before = ws[15, 0, 0:4]
+    # ---- the zero-rate update's gyro sums start again at each update (it alone reads them) ----
     if due:
         for i in range(3):
             x[X_AG + i] = 0.0
         x[X_AN] = 0.0
-    # ---- gravity from the accelerometer, low-passed in the quasi-inertial frame ----
-    f_ok = math.isfinite(f_meas[0]) and math.isfinite(f_meas[1]) and math.isfinite(f_meas[2])
-    have_m = False
-    if not f_ok:
-        flags |= F_ACC_MISSING
-    else:
-        fl, have_m = update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, o[COL_WEIGHT], due,
-                                    scale, H, h, nu, Rm, M, ws, innov, nis, dt_upd,
-                                    rest != 0)
-        flags |= fl
-    # ---- steady coordinated turn: the rate vector is vertical ----
-    flags |= update_turn(x, P, n, cfg, gyro, o[COL_TURN], due, scale, H, h, nu, Rm, ws, innov,
-                         nis)
-    # ---- magnetometer: heading only ----
-    y_mag = o[COL_MAG : COL_MAG + 3]
-    if math.isfinite(y_mag[0]) and math.isfinite(y_mag[1]) and math.isfinite(y_mag[2]):
-        flags |= update_heading(x, P, n, cfg, gyro, y_mag, dt_k, due, scale, ws, innov, nis,
-                                dt_upd)
-    # ---- gyro-bias observations: the gyro minus an independent rate (e.g. the array's) ----
-    flags |= update_bias(x, P, n, cfg, o, H, nu, Rm, ws, innov, nis)
-    # ---- direct vector observation y = A(q) ref ----
-    flags |= update_vector(x, P, n, cfg, o, ws, innov, nis)
-    # ---- air-relative velocity (INS with wind states) ----
-    flags |= update_air_velocity(x, P, n, cfg, o[COL_AIRV : COL_AIRV + 3], H, h, nu, Rm, ws,
-                                 innov, nis)
-    # ---- GNSS velocity ----
-    flags |= update_gnss_velocity(x, P, n, cfg, o[COL_VEL_Y : COL_VEL_Y + 3],
-                                  o[COL_VEL_R : COL_VEL_R + 9], H, nu, Rm, ws, innov, nis)
-    # ---- GNSS heading (the worked example of docs/architecture.md) ----
-    flags |= update_gnss_heading(x, P, n, cfg, o[COL_HDG], o[COL_HDG_R], ws, innov, nis)
     # ---- bias clip ----
     clip = cfg[C_BIAS_CLIP]
     if clip > 0.0:
@@ -703,6 +689,21 @@ def update_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_u
     if cfg[C_RESET] > 0.5 and not (flags & F_REALIGN):
         reset_for_rotation(x, P, n, q_before, ws[15, 11, 0:3])
     # ---- the low-passes hold samples rotated or compensated with the old bias ----
-    shift_lowpass_for_bias_change(x, cfg, f_ok, b_before, M, have_m, h, ws)
-    shift_air_lowpass_for_bias_change(x, cfg, f_ok, air_v, b_before, ws)
+    shift_lowpass_for_bias_change(x, cfg, b_before, ws, ctx)
+    shift_air_lowpass_for_bias_change(x, cfg, o, b_before, ws, ctx)
     return flags
+
+
+#: All measurement updates of one sample, ``update_sample(x, P, n, cfg, gyro, f_meas, dt_k, o,
+#: ws, innov, nis, due, dt_upd)``: :func:`begin_sample`, every registered model's compiled
+#: update in the registry's order (:data:`.models.UPDATES`: zero rate, low-passed gravity, turn
+#: pseudo-measurement, magnetometer heading, gyro-bias observation, direct vector, air-data
+#: velocity, GNSS velocity, GNSS heading), then :func:`end_sample` (composed by
+#: :func:`~.filter_core.compose_sample`).  ``o`` is the sample's row of input columns, each
+#: model's at the offsets it declares; the sample's shared values go to the updates in the
+#: context row ``ctx``.  The low-passes run at every sample; the dense observations (zero rate,
+#: gravity, turn) update only when ``due`` (a covariance step over ``dt_upd`` s just
+#: happened), their per-sample variances scaled by ``dt / dt_upd`` (the same information per
+#: second), the zero rate on the mean gyro since the last update.  Returns flag bits.
+update_sample = compose_sample("update_sample", sample_context, begin_sample, UPDATES,
+                               end_sample)

@@ -32,20 +32,39 @@ Models that are fed the simulation truth say so: their ``label`` starts with ``T
 
 from __future__ import annotations
 
-from .air_velocity import AirDataVelocity
+from .air_velocity import AirDataVelocity, update_air_velocity
 from .base import BLOCK, KernelInputs, MeasurementModel, check_claims
-from .bias import BiasObservation
-from .gnss import GnssVelocity
-from .gnss_heading import GnssHeading
-from .gravity import AirData, Gravity
-from .magnetometer import MagneticRejection, Magnetometer
+from .bias import BiasObservation, update_bias
+from .gnss import GnssVelocity, update_gnss_velocity
+from .gnss_heading import GnssHeading, update_gnss_heading
+from .gravity import AirData, Gravity, update_gravity
+from .magnetometer import MagneticRejection, Magnetometer, update_heading
 from .signals import butterworth2, lowpass, lowpass_state
-from .turn import CoordinatedTurn
-from .vector import ReferenceAcceleration, ThesisPipeline, VectorObservation
-from .zero_rate import ZeroRate, rest_detection, rest_state
+from .turn import CoordinatedTurn, update_turn
+from .vector import ReferenceAcceleration, ThesisPipeline, VectorObservation, update_vector
+from .zero_rate import ZeroRate, rest_detection, rest_state, update_zero_rate
+
+#: The models' compiled updates, in the order the kernel runs them at every sample
+#: (:data:`.filter_kernel.update_sample`, composed by :func:`.filter_core.compose_sample`); each
+#: takes :data:`.filter_core.UPDATE_ARGS`.  A model registers here: one entry (its update,
+#: imported on its export line above).  The order is part of the results (each update sees
+#: the state the ones before it left): the zero rate first (gravity reads its result,
+#: ``CTX_REST``), the low-passed gravity next.
+UPDATES = (
+    update_zero_rate,
+    update_gravity,
+    update_turn,
+    update_heading,
+    update_bias,
+    update_vector,
+    update_air_velocity,
+    update_gnss_velocity,
+    update_gnss_heading,
+)
 
 __all__ = [
     "BLOCK",
+    "UPDATES",
     "AirData",
     "AirDataVelocity",
     "BiasObservation",

@@ -19,6 +19,7 @@ from ..filter_core import (
     X_Q,
     X_V,
     dcm,
+    observation_scratch,
     skew_H,
     update3,
 )
@@ -98,10 +99,12 @@ class AirDataVelocity(MeasurementModel):
 # compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
 # ---------------------------------------------------------------------------------------
 @K.njit_inline
-def update_air_velocity(x, P, n, cfg, air_v, H, h, nu, Rm, ws, innov, nis):
-    """The air-relative velocity observes ``A(q) (v - w)`` (INS with wind states).  Returns flag
-    bits."""
+def update_air_velocity(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
+    """The air-relative velocity ``o[COL_AIRV]`` observes ``A(q) (v - w)`` (INS with wind
+    states).  Returns flag bits."""
     flags = 0
+    air_v = o[COL_AIRV : COL_AIRV + 3]
+    H, h, nu, Rm = observation_scratch(ws)
     gate = cfg[C_GATE]
     # ---- air-relative velocity (INS with wind states) ----
     if (n >= 12 and cfg[C_WIND] > 0.5 and math.isfinite(air_v[0]) and math.isfinite(air_v[1])

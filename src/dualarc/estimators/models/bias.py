@@ -16,6 +16,7 @@ from ..filter_core import (
     SLOTS,
     X_B,
     apply_dx,
+    observation_scratch,
     update3,
     update3_correction,
 )
@@ -90,7 +91,7 @@ class BiasObservation(MeasurementModel):
 # compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
 # ---------------------------------------------------------------------------------------
 @K.njit_inline
-def update_bias(x, P, n, cfg, o, H, nu, Rm, ws, innov, nis):
+def update_bias(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
     """Each gyro-bias observation (the gyro minus an independent rate) of the input row
     ``o``, the first instance, then the second, each gated on its own NIS.  The observation
     is linear in the additive bias, so the corrections are summed in the error state (the
@@ -101,6 +102,7 @@ def update_bias(x, P, n, cfg, o, H, nu, Rm, ws, innov, nis):
     flags = 0
     if not (math.isfinite(o[COL_BIAS_Y]) or math.isfinite(o[COL_BIAS2_Y])):
         return flags  # neither observes (most samples of most runs)
+    H, _, nu, Rm = observation_scratch(ws)
     gate = cfg[C_GATE]
     dx = ws[13, 1, :n]  # the sum of the corrections
     d = ws[13, 2, :n]

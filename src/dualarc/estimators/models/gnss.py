@@ -19,6 +19,7 @@ from ..filter_core import (
     SLOTS,
     STATE,
     X_V,
+    observation_scratch,
     realign,
     rejected,
     reset_block,
@@ -78,9 +79,13 @@ class GnssVelocity(MeasurementModel):
 # compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
 # ---------------------------------------------------------------------------------------
 @K.njit_inline
-def update_gnss_velocity(x, P, n, cfg, y_vel, r_vel, H, nu, Rm, ws, innov, nis):
-    """GNSS NED velocity, with re-alignment after consecutive rejections.  Returns flag bits."""
+def update_gnss_velocity(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
+    """GNSS NED velocity ``o[COL_VEL_Y]`` (its covariance ``o[COL_VEL_R]``, 9 row major), with
+    re-alignment after consecutive rejections.  Returns flag bits."""
     flags = 0
+    y_vel = o[COL_VEL_Y : COL_VEL_Y + 3]
+    r_vel = o[COL_VEL_R : COL_VEL_R + 9]
+    H, _, nu, Rm = observation_scratch(ws)
     gate = cfg[C_GATE]
     # ---- GNSS velocity ----
     if n >= 9 and math.isfinite(y_vel[0]) and math.isfinite(y_vel[1]) and math.isfinite(y_vel[2]):

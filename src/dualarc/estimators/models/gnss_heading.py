@@ -6,8 +6,10 @@ is imported, fills its columns in :meth:`GnssHeading.prepare`, and supplies its 
 observation: :func:`heading_observation` (the predicted heading and its Jacobian, which
 ``tests/test_models.py`` checks against finite differences) and :func:`update_gnss_heading`,
 which hands them to the core's generic gated Joseph update
-(:func:`~dualarc.estimators.filter_core.update1`).  Registering it with the filter is one
-call in :func:`dualarc.estimators.filter_kernel.update_sample` (and its import).
+(:func:`~dualarc.estimators.filter_core.update1`).  Its update takes the arguments every
+model's does (:data:`~dualarc.estimators.filter_core.UPDATE_ARGS`); registering it with the
+filter is one entry in :data:`dualarc.estimators.models.UPDATES` (the kernel's
+:data:`~dualarc.estimators.filter_kernel.update_sample` runs every registered update in order).
 
 The observation: a dual-antenna receiver measures the heading of its baseline, mounted along
 body x: ``psi = atan2(R[1, 0], R[0, 0])`` (3-2-1 yaw), per fix, with its standard deviation.
@@ -101,10 +103,13 @@ def heading_observation(x, n, R, H):
 
 
 @K.njit_inline
-def update_gnss_heading(x, P, n, cfg, y, r, ws, innov, nis):
-    """The GNSS heading fix ``y`` (rad) with variance ``r``.  Returns flag bits."""
+def update_gnss_heading(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
+    """The GNSS heading fix ``o[COL_HDG]`` (rad) with its variance ``o[COL_HDG_R]``.  Returns
+    flag bits."""
+    y = o[COL_HDG]
     if not math.isfinite(y):
         return 0
+    r = o[COL_HDG_R]
     H = ws[12, 11, :n]
     psi = heading_observation(x, n, ws[1, 9:12, 0:3], H)
     if not math.isfinite(psi):

@@ -25,6 +25,13 @@ from ..filter_core import (
     C_WIND,
     COLUMNS,
     CONFIG,
+    CONTEXT,
+    CTX_DT,
+    CTX_DT_UPD,
+    CTX_DUE,
+    CTX_F_OK,
+    CTX_REST,
+    CTX_SCALE,
     F_REALIGN,
     FLAGS,
     SLOTS,
@@ -43,6 +50,7 @@ from ..filter_core import (
     gravity_H,
     gravity_h,
     lowpass3,
+    observation_scratch,
     persistence3,
     persistence_weight,
     realign,
@@ -121,6 +129,9 @@ SLOTS.health_source("gravity", F_GRAV_USED, F_GRAV_GATED, NIS_GRAV, white=False)
 #: velocity in body axes whose acceleration AirData subtracts.
 COL_WEIGHT = COLUMNS.column("gravity", "weight", 1, fill=0.0)
 COL_AIR_V = COLUMNS.column("air data", "velocity", 3)
+#: In the sample's context: 1 where the update computed the lag matrix (:func:`lag_scratch`)
+#: this sample, for the low-pass's shift after the updates.
+(CTX_HAVE_M,) = CONTEXT.block("gravity", "have_m")
 
 
 @dataclass(frozen=True)
@@ -643,19 +654,33 @@ def gyro_through_airspeed(cfg, air_v, scale, dt_k, Rm):
 
 
 @K.njit_inline
-def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h, nu, Rm, M, ws,
-                   innov, nis, dt_upd, at_rest):
-    """Gravity from the low-passed specific force (a finite sample ``f_meas``): the low-passes
-    step at every sample, the observation updates when ``due``.  With air data
-    (``cfg[C_AIR]``) the derivative of the low-passed ``R(q_I) V_b`` is subtracted.  The
-    persistence test of the innovations (:func:`~.filter_core.persistence3`) runs outside
-    rest (``at_rest``: a zero-rate update this sample): at rest the bias is observed
-    directly, and the test starts again after it.  Returns ``(flags, have_m)``: whether the
-    lag matrix ``M`` was computed this sample."""
+def lag_scratch(ws):
+    """The lag matrix ``M`` (3, 3) of the low-pass (:func:`lag_matrix`), a view of the
+    workspace: computed once per sample, by the update or by the shift after it."""
+    return ws[15, 1:4, 0:3]
+
+
+@K.njit_inline
+def update_gravity(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
+    """Gravity from the low-passed specific force (where the sample ``f_meas`` is finite): the
+    low-passes step at every sample, the observation (its weight ``o[COL_WEIGHT]``) updates
+    when due.  With air data (``cfg[C_AIR]``) the derivative of the low-passed ``R(q_I) V_b``
+    (``V_b``: the air-relative velocity ``o[COL_AIR_V]``) is subtracted.  The persistence test
+    of the innovations (:func:`~.filter_core.persistence3`) runs outside rest (a zero-rate
+    update this sample, ``ctx[CTX_REST]``: the update runs after it): at rest the bias is
+    observed directly, and the test starts again after it.  Sets ``ctx[CTX_HAVE_M]`` where it
+    computed the lag matrix ``M`` this sample.  Returns flag bits."""
+    if not ctx[CTX_F_OK] > 0.5:
+        return 0
+    dt_k, dt_upd, scale = ctx[CTX_DT], ctx[CTX_DT_UPD], ctx[CTX_SCALE]
+    due, at_rest = ctx[CTX_DUE] > 0.5, ctx[CTX_REST] > 0.5
+    air_v = o[COL_AIR_V : COL_AIR_V + 3]
+    use_grav = o[COL_WEIGHT]
+    H, h, nu, Rm = observation_scratch(ws)
+    M = lag_scratch(ws)
     flags = 0
     gate = cfg[C_GATE]
     g = cfg[C_G]
-    have_m = False
     held = hold_watch(x, cfg)
     a = ws[12, 5, 0:3]
     for i in range(3):
@@ -725,7 +750,7 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
             if cfg[C_GRAV_LAG] > 0.5:
                 # the low-pass lags by M dbeta: y = g_b + [h x] (dalpha + M dbeta)
                 lag_matrix(x, RI, M)
-                have_m = True
+                ctx[CTX_HAVE_M] = 1.0
                 for i in range(3):
                     for j in range(3):
                         H[i, 3 + j] += (H[i, 0] * M[0, j] + H[i, 1] * M[1, j]
@@ -793,15 +818,15 @@ def update_gravity(x, P, n, cfg, f_meas, dt_k, air_v, use_grav, due, scale, H, h
                             K.reset_block(P, n, 0, 3, cfg[K.C_P0_ATT])
                             release_horizontal_bias(x, P, n, cfg)
                             x[X_GRAV_PERS] = math.nan
-    return flags, have_m
+    return flags
 
 
 @K.njit_inline
-def shift_lowpass_for_bias_change(x, cfg, f_ok, b_before, M, have_m, h, ws):
-    """After the updates: the low-passed specific force was rotated with the old bias; shift it
-    as if the new one had been used."""
+def shift_lowpass_for_bias_change(x, cfg, b_before, ws, ctx):
+    """After the updates: the low-passed specific force was rotated with the old bias
+    ``b_before``; shift it as if the new one had been used."""
     # ---- gravity: the low-passed specific force was rotated with the old bias ----
-    if f_ok and cfg[C_GRAV_LAG] > 0.5 and math.isfinite(x[X_LPY]):
+    if ctx[CTX_F_OK] > 0.5 and cfg[C_GRAV_LAG] > 0.5 and math.isfinite(x[X_LPY]):
         db0 = x[X_B] - b_before[0]
         db1 = x[X_B + 1] - b_before[1]
         db2 = x[X_B + 2] - b_before[2]
@@ -809,13 +834,15 @@ def shift_lowpass_for_bias_change(x, cfg, f_ok, b_before, M, have_m, h, ws):
             # had the new bias been used, the observation would hold M dbeta less: shift the
             # low-pass as by a constant input (it decays as the low-pass forgets)
             RI = ws[1, 6:9, 0:3]
-            if not have_m:
+            M = lag_scratch(ws)
+            if not ctx[CTX_HAVE_M] > 0.5:
                 lag_matrix(x, RI, M)
             u = ws[15, 4, 0:3]
             for i in range(3):
                 u[i] = M[i, 0] * db0 + M[i, 1] * db1 + M[i, 2] * db2
             # body-frame change of the observed gravity: -[h x] u with h = A(q) g, i.e.
             # y_b = -R_I^T s changes by -(h x u), so s changes by R_I (h x u)
+            h = observation_scratch(ws)[1]
             gravity_h(x, cfg[C_G], h)
             c0 = h[1] * u[2] - h[2] * u[1]
             c1 = h[2] * u[0] - h[0] * u[2]
@@ -829,11 +856,12 @@ def shift_lowpass_for_bias_change(x, cfg, f_ok, b_before, M, have_m, h, ws):
 
 
 @K.njit_inline
-def shift_air_lowpass_for_bias_change(x, cfg, f_ok, air_v, b_before, ws):
+def shift_air_lowpass_for_bias_change(x, cfg, o, b_before, ws, ctx):
     """After the updates: the low-passed air-data acceleration holds samples compensated with the
-    old bias; correct it."""
+    old bias ``b_before``; correct it."""
     # ---- air data: the low-passed acceleration holds samples compensated with the old bias ----
-    if f_ok and cfg[C_AIR] > 0.5 and math.isfinite(air_v[0]) and math.isfinite(x[X_CLPY]):
+    if (ctx[CTX_F_OK] > 0.5 and cfg[C_AIR] > 0.5 and math.isfinite(o[COL_AIR_V])
+            and math.isfinite(x[X_CLPY])):
         # had the new bias been used, each past derivative of V_I would differ by
         # R_I (d_beta x V_b), the low-passed sum of which is -L d_beta (L: the low-passed
         # R_I [V_b x], air_jacobian_step): add that to the correction low-pass as a constant

@@ -14,6 +14,10 @@ from .. import filter_core as K
 from ..filter_core import (
     COLUMNS,
     CONFIG,
+    CTX_DT,
+    CTX_DT_UPD,
+    CTX_DUE,
+    CTX_SCALE,
     F_REALIGN,
     FLAGS,
     SLOTS,
@@ -279,12 +283,18 @@ def mag_disturbance(x, cfg, nrm, dip, rate, dt_k):
 
 
 @K.njit_inline
-def update_heading(x, P, n, cfg, gyro, mag, dt_k, due, scale, ws, innov, nis, dt_upd):
-    """Heading from the magnetometer, VQF-style: the field is brought into the navigation frame
-    with the current attitude and only its horizontal direction is used, so that a magnetic
-    disturbance can turn the heading but never tilt the estimate.  The observation is the
+def update_heading(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
+    """Heading from the magnetometer (its field ``o[COL_MAG]``, where finite), VQF-style: the
+    field is brought into the navigation frame with the current attitude and only its
+    horizontal direction is used, so that a magnetic disturbance can turn the heading but
+    never tilt the estimate.  The observation is the
     heading error ``e3^T R(q) dalpha`` (a rotation about the navigation vertical; its
     correlation with the gyro bias makes the body-z bias observable).  Returns flag bits."""
+    mag = o[COL_MAG : COL_MAG + 3]
+    if not (math.isfinite(mag[0]) and math.isfinite(mag[1]) and math.isfinite(mag[2])):
+        return 0
+    dt_k, dt_upd, scale = ctx[CTX_DT], ctx[CTX_DT_UPD], ctx[CTX_SCALE]
+    due = ctx[CTX_DUE] > 0.5
     R = ws[1, 9:12, 0:3]
     dcm(x[X_Q : X_Q + 4], R)
     me0 = R[0, 0] * mag[0] + R[0, 1] * mag[1] + R[0, 2] * mag[2]

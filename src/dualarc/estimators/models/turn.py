@@ -17,11 +17,14 @@ from ..filter_core import (
     C_TILT_ONLY,
     COLUMNS,
     CONFIG,
+    CTX_DUE,
+    CTX_SCALE,
     FLAGS,
     SLOTS,
     X_B,
     direction_only,
     gravity_H,
+    observation_scratch,
     update3,
 )
 from .base import KernelInputs, MeasurementModel
@@ -239,10 +242,14 @@ def _turn_loop(gyro, f, b0, b1, b2, a1, a2, lag, g, min_rate, min_load, level_to
 # compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
 # ---------------------------------------------------------------------------------------
 @K.njit_inline
-def update_turn(x, P, n, cfg, gyro, turn, due, scale, H, h, nu, Rm, ws, innov, nis):
-    """The steady coordinated turn: the bias-corrected rate vector is vertical.  Returns flag
-    bits."""
+def update_turn(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
+    """The steady coordinated turn (``o[COL_TURN]``, its weight): the bias-corrected rate
+    vector is vertical.  Returns flag bits."""
     flags = 0
+    turn = o[COL_TURN]
+    due = ctx[CTX_DUE] > 0.5
+    scale = ctx[CTX_SCALE]
+    H, h, nu, Rm = observation_scratch(ws)
     gate = cfg[C_GATE]
     g = cfg[C_G]
     # ---- steady coordinated turn: the rate vector is vertical ----

@@ -241,7 +241,7 @@ def update_direct(x, P, n, cfg, y, r, ref, ws, innov, nis, c_iter, i_slot, nis_s
 
 
 @K.njit_inline
-def update_vector(x, P, n, cfg, o, ws, innov, nis):
+def update_vector(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
     """Each direct vector observation ``y = A(q) ref`` of the input row ``o`` (the first
     instance, then the second), with re-alignment after consecutive rejections.  Returns flag
     bits."""

@@ -16,11 +16,15 @@ from ..filter_core import (
     C_REST_R,
     C_TILT_ONLY,
     COLUMNS,
+    CTX_DT_UPD,
+    CTX_DUE,
+    CTX_REST,
     FLAGS,
     SLOTS,
     X_AG,
     X_AN,
     X_B,
+    observation_scratch,
     reset_covariance,
     update3,
 )
@@ -325,8 +329,10 @@ class ZeroRate(MeasurementModel):
 # compiled observation (called by dualarc.estimators.filter_kernel.update_sample)
 # ---------------------------------------------------------------------------------------
 @K.njit_inline
-def update_zero_rate(x, P, n, cfg, rest, due, dt_upd, H, nu, Rm, ws, innov, nis):
-    """The zero-rate update at rest: the mean gyro since the last update reads the bias.
+def update_zero_rate(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
+    """The zero-rate update at rest (``o[COL_REST]``, its variance per sample): the mean gyro
+    since the last update reads the bias.  It runs first: where it is applied it sets
+    ``ctx[CTX_REST]``, which the gravity update reads.
 
     Two things set it apart from an independent observation of the bias:
 
@@ -360,6 +366,10 @@ def update_zero_rate(x, P, n, cfg, rest, due, dt_upd, H, nu, Rm, ws, innov, nis)
     ungated, 3.17-3.81 gated).
     Returns flag bits."""
     flags = 0
+    rest = o[COL_REST]
+    due = ctx[CTX_DUE] > 0.5
+    dt_upd = ctx[CTX_DT_UPD]
+    H, _, nu, Rm = observation_scratch(ws)
     if due and rest > 0.0 and x[X_AN] > 0.5:
         cnt = x[X_AN]
         M = ws[8, :n, 0:3]
@@ -381,4 +391,5 @@ def update_zero_rate(x, P, n, cfg, rest, due, dt_upd, H, nu, Rm, ws, innov, nis)
             # (first order in the small a: before or after the update alike)
             reset_covariance(P, n, a)
             flags |= F_REST
+            ctx[CTX_REST] = 1.0
     return flags
