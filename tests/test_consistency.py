@@ -205,9 +205,9 @@ def test_a_motion_starting_at_rest_is_not_held_by_the_zero_rate_update(seed):
     the rate ramps up with each zero-rate innovation inside its gate, and the update held
     the attitude against the real rotation (tilt NEES 3.48 and 3.55 on seeds 1 and 2 with
     the onset test off, ``ZeroRate(onset_window=0)``: inside the band's top, 3.80, but
-    1.75 times the expectation of 2; on one of the held-out seeds 11-15, 3.81, above it).  The persistence of the innovations
-    over 0.1 s withholds it (``models.zero_rate.onset``): 1.83 and 1.92, inside the band
-    (windows of 0.05-0.2 s give 1.88-2.03)."""
+    1.75 times the expectation of 2; on one of the held-out seeds 11-15, 3.81, above it).
+    The persistence of the innovations over 0.1 s withholds it (``models.zero_rate.onset``):
+    1.83 and 1.92, inside the band (windows of 0.05-0.2 s give 1.88-2.03)."""
     lo, _ = C.band(2, RUNS)
     off = _turn30(seed, 0.0).time_average("tilt")
     on = _turn30(seed, 0.1).time_average("tilt")

@@ -17,6 +17,9 @@ from ..filter_core import (
     C_TILT_ONLY,
     COLUMNS,
     CONFIG,
+    CTX_DT_UPD,
+    CTX_DUE,
+    CTX_REST,
     FLAGS,
     SLOTS,
     STATE,
@@ -24,6 +27,7 @@ from ..filter_core import (
     X_AN,
     X_B,
     inv3,
+    observation_scratch,
     persistence3,
     persistence_weight,
     reset_covariance,
@@ -376,8 +380,10 @@ def onset(x, P, cfg, nu, Rm, dt_upd, ws):
 
 
 @K.njit_inline
-def update_zero_rate(x, P, n, cfg, rest, due, dt_upd, H, nu, Rm, ws, innov, nis):
-    """The zero-rate update at rest: the mean gyro since the last update reads the bias.
+def update_zero_rate(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
+    """The zero-rate update at rest (``o[COL_REST]``, its variance per sample): the mean gyro
+    since the last update reads the bias.  It runs first: where it is applied it sets
+    ``ctx[CTX_REST]``, which the gravity update reads.
 
     Two things set it apart from an independent observation of the bias:
 
@@ -419,6 +425,10 @@ def update_zero_rate(x, P, n, cfg, rest, due, dt_upd, H, nu, Rm, ws, innov, nis)
     mean falls back or the detector ends the stretch, where the test starts again.
     Returns flag bits."""
     flags = 0
+    rest = o[COL_REST]
+    due = ctx[CTX_DUE] > 0.5
+    dt_upd = ctx[CTX_DT_UPD]
+    H, _, nu, Rm = observation_scratch(ws)
     if not (rest > 0.0):
         x[X_REST_ONSET] = math.nan  # the onset test starts again with the next stretch
     if due and rest > 0.0 and x[X_AN] > 0.5:
@@ -444,4 +454,5 @@ def update_zero_rate(x, P, n, cfg, rest, due, dt_upd, H, nu, Rm, ws, innov, nis)
             # (first order in the small a: before or after the update alike)
             reset_covariance(P, n, a)
             flags |= F_REST
+            ctx[CTX_REST] = 1.0
     return flags
