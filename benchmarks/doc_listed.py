@@ -1421,6 +1421,11 @@ def _air_turn_and_blocks() -> list[Listed]:
         E(r"^band on all 5 \(0\.65, conservative\)", NOT_REGENERATED, ONSET_HELDOUT),
         E(r"^turbulence with GNSS \(bias 5\.15 against 5\.13, one seed of five\)",
           NOT_REGENERATED, ONSET_HELDOUT),
+        E(r"^lands above a 99 % band on 0\.5 % of its tests by chance", DEFINITION,
+          "the upper tail of a two-sided 99 % band (consistency.band): arithmetic"),
+        E(r"^quantities and 5 seeds are 315 tests, about 1\.6 of them expected above",
+          DEFINITION, "0.5 % of the battery's 315 tests (bench_heldout_nees.py: 7 cases x 3 "
+          "aidings, tilt/heading/bias, seeds 11-15): arithmetic"),
         E(r"^more conservative \(tilt 0\.24 -> 0\.23, bias 0\.60 -> 0\.55", NOT_REGENERATED,
           ONSET_CHANGE + "; the after-values are the handheld row of the matrix (claimed)"),
         E(r"^22 trials moved by at most 0\.003 deg \(trials 12, 24, 35\)", NOT_REGENERATED,

@@ -150,3 +150,14 @@ def test_the_rest_test_on_air_data_refuses_a_negative_time_constant():
     with pytest.raises(ValueError, match="argument 'air_tau' must be a finite non-negative"):
         ZeroRate(air_tau=-1.0)
     assert ZeroRate(air_tau=0.0).air_tau == 0.0  # 0: the test is off
+
+
+def test_zero_rate_onset_settings_are_checked():
+    """``ZeroRate``'s onset test: a window in seconds (0: off) and a false-alarm
+    probability in (0, 1), each refused by name otherwise."""
+    with pytest.raises(ValueError, match="argument 'onset_window' must be a finite non-negative"):
+        ZeroRate(onset_window=-0.1)
+    for p in (0.0, 1.0, float("nan")):
+        with pytest.raises(ValueError, match="argument 'onset_false_alarm' must be a probability"):
+            ZeroRate(onset_false_alarm=p)
+    assert ZeroRate(onset_window=0.0).onset_window == 0.0  # 0: the test is off
