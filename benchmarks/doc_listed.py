@@ -1363,7 +1363,7 @@ def _air_turn_and_blocks() -> list[Listed]:
         E(r"^\|(?: [^|]*)? \| (?:none|air data) \| 0\.\d\d \[0\.\d\d-\d\.\d\d\] \d+/10, "
           r"conservative \(\d+ below\)", DEFINITION,
           "the count of the ten seeds below the band (the mean, range and seeds inside are "
-          "claimed)", numbers=r"6|7|9|10"),
+          "claimed)", numbers=r"4|6|7|9|10"),
         E(r"of Simon 2006, sec\. 7\.1\)", REFERENCE, "the section of Simon (2006) cited",
           numbers=r"7\.1"),
         E(r"^sec\. 7\.2; `FilterConfig\.error_reset`", REFERENCE,
