@@ -87,6 +87,18 @@ def positive(name: str, value: Any, *, allow_zero: bool = False, unit: str = "")
     return x
 
 
+def probability(name: str, value: Any) -> float:
+    """Check a scalar is a probability strictly between 0 and 1 (a false-alarm rate) and
+    return it as float."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"argument '{name}' must be a number; got {describe(value)}") from exc
+    if not 0.0 < x < 1.0:
+        raise ValueError(f"argument '{name}' must be a probability in (0, 1); got {value!r}")
+    return x
+
+
 def finite_scalar(name: str, value: Any, *, unit: str = "") -> float:
     """Check a scalar is a finite number and return it as float."""
     try:

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ...validation import positive
+from ...validation import positive, probability
 from .. import filter_core as K
 from ..filter_core import (
     C_G,
@@ -212,9 +212,7 @@ class Gravity(MeasurementModel):
         positive("adaptive", self.adaptive, allow_zero=True)
         positive("tolerance", self.tolerance, allow_zero=True)
         positive("persistence_window", self.persistence_window, allow_zero=True, unit="s")
-        if not 0.0 < self.persistence_false_alarm < 1.0:
-            raise ValueError("argument 'persistence_false_alarm' must be a probability in "
-                             f"(0, 1); got {self.persistence_false_alarm!r}")
+        probability("persistence_false_alarm", self.persistence_false_alarm)
 
     def initial_state(self, x0: np.ndarray) -> None:
         # the persistence test starts on the first innovation

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..._jit import kernel_input, njit
 from ...units import DEG, G0
-from ...validation import describe, positive
+from ...validation import describe, positive, probability
 from .. import filter_core as K
 from ..filter_core import (
     C_REST_R,
@@ -313,9 +313,7 @@ class ZeroRate(MeasurementModel):
     def __post_init__(self) -> None:
         positive("air_tau", self.air_tau, allow_zero=True, unit="s")
         positive("onset_window", self.onset_window, allow_zero=True, unit="s")
-        if not 0.0 < self.onset_false_alarm < 1.0:
-            raise ValueError("argument 'onset_false_alarm' must be a probability in (0, 1); "
-                             f"got {self.onset_false_alarm!r}")
+        probability("onset_false_alarm", self.onset_false_alarm)
 
     def initial_state(self, x0: np.ndarray) -> None:
         # the onset test starts on the first innovation of a rest stretch
