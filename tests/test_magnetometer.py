@@ -197,13 +197,16 @@ def test_magnetometer_never_tilts_the_estimate():
 def test_gravity_updates_do_not_turn_a_still_sensor(roll):
     """At rest, its bias known, a sensor's heading cannot change: gravity carries none.
     With the plain EKF gain and no error-state reset the linearisation leaks tilt
-    corrections into the heading (measured at seed 0: 1.8 / 1.1 deg in 30 s, level / upside
-    down): each correction turns the estimate, and a covariance left in the old axes holds
-    a share of the large heading variance where the tilt was.  The reset
-    (``FilterConfig.error_reset``, the default) takes most of it away (0.83 / 0.48 deg), the
-    decoupling of heading (the default too) keeps it to 0.29 / 0.25 deg (what remains comes
-    through the vertical bias, which gravity still corrects: past rotations make it
-    observable)."""
+    corrections into the heading (measured at seed 0: 0.66 / 0.38 deg in 30 s, level /
+    upside down): each correction turns the estimate, and a covariance left in the old axes
+    holds a share of the large heading variance where the tilt was.  The reset
+    (``FilterConfig.error_reset``, the default) takes a share of it away (0.37 / 0.23 deg),
+    the decoupling of heading (the default too) keeps it to 0.22 / 0.17 deg (what remains
+    comes through the vertical bias, which gravity still corrects: past rotations make it
+    observable).  Before the gravity low-pass was shifted exactly for a bias correction
+    (``models.gravity.shift_lowpass_for_bias_change``) the leak was 1.8 / 1.1 deg, 0.83 /
+    0.48 with the reset, 0.29 / 0.25 with both (commit c40b81c): most of the leak came
+    through that shift."""
     q0 = euler_to_quat(roll * DEG, -1.4 * DEG, 30.0 * DEG)
     bias = np.array([-0.1, -0.08, 0.45])
     _t, g, a, _, _q = _recording(30.0, _still, q0=q0, bias=bias)
@@ -217,7 +220,7 @@ def test_gravity_updates_do_not_turn_a_still_sensor(roll):
         turn[decouple, reset] = np.degrees(np.abs(heading_error(est.quaternion[0],
                                                                 est.quaternion[0, :1]))).max()
     assert turn[True, True] < 0.5
-    assert turn[False, False] > 3.0 * turn[True, True]  # the leak the options remove
+    assert turn[False, False] > 2.0 * turn[True, True]  # the leak the options remove
     assert turn[False, True] < turn[False, False] / 1.5  # the reset's share of it
 
 
