@@ -1174,8 +1174,6 @@ def _array_rates() -> list[Listed]:
              "range spans is not stated (1 - arc12 / arc over every bound cell and axis: "
              "1.6-18 %), so it is not compared")
     settings = "the study's settings (baselines, lever-arm errors, vibration levels, rates)"
-    tests_then = ("a result of the test (tests/test_array_rates.py) when it was written; the "
-                  "test asserts its bound, prints nothing")
     fdi = ("read when the section was written: python benchmarks/bench_array_rates.py fdi "
            "prints the detections, not this")
     model = "the model's settings (ArrayRates, array_rate_estimate, detect_gyro_faults)"
@@ -1184,8 +1182,6 @@ def _array_rates() -> list[Listed]:
     return [
         L(r"^differences_to_the_centre_triad`, to 1e-9\)", TESTED,
           "tests/test_array_rates.py checks the differences to 1e-9"),
-        L(r"^beta\) / std` is N\(0, 1\) on every axis: mean within 0\.02, std 0\.99-1\.01",
-          NOT_REGENERATED, tests_then),
         L(r"^Samples whose every axis is less certain than `max_std` \(2 rad/s", CONFIG, model),
         L(r"^array\) carry no observation; an axis above it gets 1000 rad/s", CONFIG, model),
         L(r"^bound by \d+-\d+ % \(mean \d+ %\); combining the very same observations",
@@ -1195,8 +1191,9 @@ def _array_rates() -> list[Listed]:
           THESIS, "the thesis device and the phase's length"),
         L(r"^calm air, the array the only aiding, initial bias error drawn from a 5 deg/s prior",
           CONFIG, "the test's prior"),
-        L(r"^\| bias \(deg/s, 1 sigma, at 10 s\) \| x \| y \| z \|", NOT_REGENERATED, tests_then
-          + " (test_thesis_device_bias_error_matches_the_crb_50_runs)", by="table"),
+        L(r"^\| bias \(deg/s, 1 sigma, at 10 s\) \| x \| y \| z \|", CONFIG,
+          "the runs and the time of the rows' labels (the test's settings)", by="table",
+          column=0),
         L(r"^\| bias \(deg/s, 1 sigma, at 10 s\) \| x \| y \| z \|", CONFIG, "the time",
           numbers=r"10|1"),
         L(r"^\*\*A stuck axis within 1 s from the innovations alone", CONFIG, "the criterion"),
@@ -1214,9 +1211,9 @@ def _array_rates() -> list[Listed]:
         L(r"^0\.1407 deg/s, ADXL326 0\.00155 g\): three-axis sensor triads", THESIS, grades),
         L(r"^the wing tips \(y = \+-4 m; the thesis aircraft spans 9\.1 m\), the top of the fin",
           CONFIG, "the chosen geometry and the thesis aircraft's span"),
-        L(r"^\| bias at 10 s \(deg/s\) \| x \| y \| z \|", NOT_REGENERATED, tests_then
-          + " (test_chosen_geometry_phase3_bias_within_0p02_deg_s_truth_fed_nowhere)",
-          by="table"),
+        L(r"^\| bias at 10 s \(deg/s\) \| x \| y \| z \|", CONFIG,
+          "the runs and the prior of the rows' labels (the test's settings)", by="table",
+          column=0),
         L(r"^\| bias at 10 s \(deg/s\) \| x \| y \| z \|", CONFIG, "the prior and the count",
           numbers=r"10|30|0\.5"),
         L(r"^The same 4 m lever arm as a dual arc \(`arc`, 29 sensors\) gives", CONFIG,

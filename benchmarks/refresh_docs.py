@@ -9,19 +9,20 @@ numbers)::
     python benchmarks/refresh_docs.py --list              # the registry, nothing run
     python benchmarks/refresh_docs.py --coverage          # which figures no claim covers
 
-Every claim of :data:`CLAIMS` (here and in ``doc_claims.py``) is a file, a regular expression
-that finds the number in the file's text (its first group, or the ``nth`` number after the
-match on that line), and a measurement (:data:`MEASURES`: a function returning a dict of
-values, run once and shared by the claims that quote it) with the key of its value. A claim is
-``ok`` when the measured value agrees with the claimed one at the precision it is printed with
-(``5.77`` agrees with 5.765-5.775), or within ``tolerance`` (relative) for timings; ``STALE``
-otherwise; ``MISSING`` when the expression no longer finds the number (the text changed:
-update the registry); ``skipped`` when the data it needs are absent (``DUALARC_SHARED_DATA``)
-or it is ``slow`` without ``--slow``. Printed per claim: ``file:line``, the name, claimed,
-measured and the status; a range's end (``0.55-1.67 s`` over several runs, ``bound``) agrees
-when one measurement is not beyond it by more than ``tolerance``. The exit status is 1 when
-any claim is STALE or MISSING, else 0. Then every figure that no command regenerates, or that
-one regenerates but no claim compares yet, is printed with its reason (grouped by entry).
+Every claim of :data:`CLAIMS` (here, in ``doc_claims.py`` and in ``doc_claims_tests.py``) is a
+file, a regular expression that finds the number in the file's text (its first group, or the
+``nth`` number after the match on that line), and a measurement (:data:`MEASURES`: a function
+returning a dict of values, run once and shared by the claims that quote it) with the key of
+its value. A claim is ``ok`` when the measured value agrees with the claimed one at the
+precision it is printed with (``5.77`` agrees with 5.765-5.775), or within ``tolerance``
+(relative) for timings; ``STALE`` otherwise; ``MISSING`` when the expression no longer finds
+the number (the text changed: update the registry); ``skipped`` when the data it needs are
+absent (``DUALARC_SHARED_DATA``) or it is ``slow`` without ``--slow``. Printed per claim:
+``file:line``, the name, claimed, measured and the status; a range's end (``0.55-1.67 s`` over
+several runs, ``bound``) agrees when one measurement is not beyond it by more than
+``tolerance``. The exit status is 1 when any claim is STALE or MISSING, else 0. Then every
+figure that no command regenerates, or that one regenerates but no claim compares yet, is
+printed with its reason (grouped by entry).
 
 ``--coverage`` measures nothing: it finds every **figure** of README.md and docs/*.md
 (``doc_figures.py``: a decimal, a number with a unit or a number in a table's data row, in
@@ -51,6 +52,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 import doc_claims  # noqa: E402  (the benchmarks folder is not a package)
+import doc_claims_tests  # noqa: E402
 import doc_listed  # noqa: E402
 from doc_registry import (  # noqa: E402
     Claim,
@@ -526,8 +528,10 @@ CLAIMS: list[Claim] = [
 ]
 
 
-CLAIMS += doc_claims.CLAIMS
-MEASURES.update(doc_claims.MEASURES)
+CLAIMS += doc_claims.CLAIMS + doc_claims_tests.CLAIMS
+for _extra in (doc_claims.MEASURES, doc_claims_tests.MEASURES):
+    assert not set(_extra) & set(MEASURES), sorted(set(_extra) & set(MEASURES))
+    MEASURES.update(_extra)
 #: The figures no claim re-measures, each with its reason (benchmarks/doc_listed.py).
 LISTED = doc_listed.LISTED
 
