@@ -1529,11 +1529,15 @@ def _scenarios() -> dict[str, float]:
 def _turns() -> dict[str, float]:
     """The banked turns over the hold (30-85 s) as tests/test_scenarios.py and
     tests/test_jsbsim_plant.py fly them: the bank's mean and range, n_z's mean and range,
-    |f| / g0's mean, the altitude change over the run, |beta|'s largest in the hold."""
+    |f| / g0's mean, the altitude change over the run, |beta|'s largest in the hold; over the
+    run |theta|'s and |beta|'s largest, the airspeed's largest distance from 300 kt (kt), the
+    heading turned (deg); the angle of attack at the start (trim) and its mean in the hold;
+    the record's gravity (``metadata['gravity_m_s2']``, m/s^2, JSBSim only)."""
     import numpy as np
 
     from dualarc.plant.jsbsim_plant import fly_jsbsim
     from dualarc.plant.scenarios import run_scenario
+    from dualarc.units import KT
 
     out: dict[str, float] = {}
     cases = [("builtin", n, t) for n in ("turn60", "turn30") for t in (False, True)]
@@ -1558,7 +1562,69 @@ def _turns() -> dict[str, float]:
                     f"{key}/nz_min": nz.min(), f"{key}/nz_max": nz.max(),
                     f"{key}/f": f.mean(), f"{key}/dh_min": dh.min(), f"{key}/dh_max": dh.max(),
                     f"{key}/beta": float(np.degrees(np.abs(tr.beta[0, hold])).max())})
+        psi = np.unwrap(tr.euler[0, :, 2])
+        alpha = np.degrees(tr.alpha[0])
+        out.update({f"{key}/theta_max": np.degrees(np.abs(tr.euler[0, :, 1])).max(),
+                    f"{key}/beta_run": np.degrees(np.abs(tr.beta[0])).max(),
+                    f"{key}/airspeed_dev_kt": np.abs(tr.airspeed[0] / KT - 300.0).max(),
+                    f"{key}/heading_deg": np.degrees(psi[-1] - psi[0]),
+                    f"{key}/alpha_trim": alpha[0], f"{key}/alpha_hold": alpha[hold].mean()})
+        if "gravity_m_s2" in tr.metadata:
+            out[f"{key}/gravity"] = tr.metadata["gravity_m_s2"]
     return {k: float(v) for k, v in out.items()}
+
+
+def _no_altitude_hold() -> dict[str, float]:
+    """The built-in ``turn60`` flown without its altitude loop (``Inputs.loops`` less
+    ``"altitude"``), calm and in severe turbulence (seed 0): the altitude's largest change
+    over the run (m)."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from dualarc.plant.scenarios import get_scenario, run_scenario
+
+    sc = get_scenario("turn60")
+    sc = replace(sc, inputs=replace(sc.inputs, loops=tuple(
+        loop for loop in sc.inputs.loops if loop != "altitude")))
+    out = {}
+    for turb in (False, True):
+        tr = run_scenario(sc, turbulence=turb, rng=np.random.default_rng(0) if turb else None)
+        h = -tr.position_ned[0, :, 2]
+        out["severe" if turb else "calm"] = float(np.abs(h - h[0]).max())
+    return out
+
+
+def _short_period() -> dict[str, float]:
+    """The short period of the thesis aircraft at its default trim (ISA, 300 kt, 20,000 ft):
+    the eigenvalues of the longitudinal plant (u, w, q, theta; controls held at trim),
+    linearised by central differences of ``dualarc.plant.simulate.derivative``: the pair of
+    the larger modulus' real part, imaginary part and damping ratio."""
+    import numpy as np
+
+    from dualarc.attitude import euler_to_quat, quat_to_euler
+    from dualarc.plant.simulate import derivative, trim
+
+    tr = trim()
+    x0, c = tr.state, tr.controls
+    e0 = quat_to_euler(x0[6:10])
+
+    def f(z):
+        x = x0.copy()
+        x[3], x[5], x[11] = z[0], z[1], z[2]
+        x[6:10] = euler_to_quat(e0[0], z[3], e0[2])
+        xd, _ = derivative(x, c, condition=tr.condition)
+        return np.array([xd[3], xd[5], xd[11], z[2]])  # theta_dot = q, wings level
+
+    z0 = np.array([x0[3], x0[5], x0[11], e0[1]])
+    jac = np.zeros((4, 4))
+    for i in range(4):
+        dz = np.zeros(4)
+        dz[i] = 1e-5 * max(1.0, abs(z0[i]))
+        jac[:, i] = (f(z0 + dz) - f(z0 - dz)) / (2 * dz[i])
+    ev = max(np.linalg.eigvals(jac), key=abs)
+    return {"real": float(ev.real), "imag": float(abs(ev.imag)),
+            "damping": float(-ev.real / abs(ev))}
 
 
 def _bench_plant() -> dict[str, float]:
@@ -1634,6 +1700,7 @@ def _plant_claims() -> list[Claim]:
                    r"(?:[^\n]*\n)*?\| " + re.escape(label) + r" \|")
         out += [Claim(f"plant_turn_{key.replace('/', '_')}[{i}]", f, pattern, "turns", k,
                       nth=i) for i, k in enumerate(keys)]
+    out += _plant_turn_claims(f)
     t = {"tolerance": 0.4}
     out += [Claim(f"plant_speed_{k}", f, rx, "bench_plant", k, **t) for k, rx in (
         ("single_run_ms", r"the record, takes ([\d.]*\d) ms"),
@@ -1647,6 +1714,44 @@ def _plant_claims() -> list[Claim]:
         ("jsbsim_f16_with_reads_ms", r"^(\d+) ms while reading a truth record"),
         ("jsbsim_f16_with_reads_rtf", r"each step \((\d+)x\)"),
         ("ratio_single_rtf_to_jsbsim", r"our single run is about ([\d.]*\d)x JSBSim's"))]
+    return out
+
+
+def _plant_turn_claims(f: str) -> list[Claim]:
+    """docs/plant.md's sentences on the short period and the turns (and the JSBSim record's
+    gravity, which docs/conventions.md repeats)."""
+    g = r"([\d.]*\d)"
+    b, j = "builtin/turn60/calm", "jsbsim/turn60/calm"
+    out = [Claim("plant_short_period_real", f, r"\(eigenvalues (-[\d.]*\d) \+/-",
+                 "short_period", "real"),
+           Claim("plant_short_period_imag", f, r"\(eigenvalues -[\d.]+ \+/- " + g + "j",
+                 "short_period", "imag"),
+           Claim("plant_short_period_damping", f, r"j, damping ratio " + g + ": `C_mq",
+                 "short_period", "damping"),
+           Claim("plant_turn_theta_max", f, r"taken as 1; theta stays within (\d+) deg",
+                 "turns", f"{b}/theta_max", bound="high"),
+           Claim("plant_no_hold_calm", f, r"Without it the altitude drifts by (\d+) m in calm",
+                 "no_altitude_hold", "calm"),
+           Claim("plant_no_hold_severe", f, r"^\s*by (\d+) m in severe turbulence \(seed 0\)",
+                 "no_altitude_hold", "severe"),
+           Claim("plant_turn_alpha", f, r"angle of attack about (\d+) deg in the turn", "turns",
+                 f"{b}/alpha_hold"),
+           Claim("plant_turn_airspeed", f, r"Airspeed stays within " + g + " kt of 300 kt",
+                 "turns", f"{b}/airspeed_dev_kt", bound="high"),
+           Claim("plant_turn60_heading", f, r"^\s*through (\d+) deg \(`turn30`", "turns",
+                 f"{b}/heading_deg"),
+           Claim("plant_turn30_heading", f, r"^\s*through \d+ deg \(`turn30`: (\d+) deg\)",
+                 "turns", "builtin/turn30/calm/heading_deg"),
+           Claim("plant_jsbsim_gravity", f, r"its local gravity at 20,000 ft is ([\d.]*\d) m/s",
+                 "turns", f"{j}/gravity"),
+           Claim("conventions_jsbsim_gravity", "docs/conventions.md",
+                 r"JSBSim's plant records ([\d.]*\d) at", "turns", f"{j}/gravity"),
+           Claim("plant_f16_alpha_trim", f, r"^\s*" + g + r" deg in trim, [\d.]+ deg in the 2 g",
+                 "turns", f"{j}/alpha_trim"),
+           Claim("plant_f16_alpha_turn", f, r"^\s*[\d.]+ deg in trim, " + g + " deg in the 2 g",
+                 "turns", f"{j}/alpha_hold"),
+           Claim("plant_f16_roll_in_beta", f, r"0\.13 deg \(" + g + " deg in the roll-in",
+                 "turns", f"{j}/beta_run")]
     return out
 
 
@@ -2077,6 +2182,7 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "aircraft": _aircraft, "gnss_aiding": _gnss_aiding, "px4_default": _px4_default,
     "smoothing_bound": _smoothing_bound,
     "trim": _trim, "jumps": _jumps, "scenarios": _scenarios, "turns": _turns,
+    "no_altitude_hold": _no_altitude_hold, "short_period": _short_period,
     "bench_plant": _bench_plant, "array_bounds": _array_bounds,
     "consistency": _consistency(False), "consistency_smoothed": _consistency(True),
     "memory_300k": _memory("--samples", "300000", "--paths", "cli-npz", "cli-hdf5", "api-top",
