@@ -8,7 +8,9 @@ beside ``doc_claims.py``'s.
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from doc_registry import Claim, row_claims
@@ -146,11 +148,147 @@ def _array_claims() -> list[Claim]:
     return out
 
 
+# --------------------------------------------------------------------------- docs/reliability.md
+def _tests_folder() -> None:
+    """Put ``tests/`` on the path for ``fault_cases`` (the fault suite's logs, which
+    ``benchmarks/fault_table.py`` imports the same way)."""
+    folder = str(Path(__file__).resolve().parents[1] / "tests")
+    if folder not in sys.path:
+        sys.path.insert(0, folder)
+
+
+def _roll_error_deg(est, roll):
+    import numpy as np
+
+    from dualarc.attitude import quat_to_euler
+
+    return np.degrees(np.abs(quat_to_euler(est.quaternion)[0, :, 0] - roll))
+
+
+def _fault_tests() -> dict[str, float]:
+    """The figures of the fault tests that print nothing, as the tests compute them:
+    ``tests/test_filter.py::test_filter_recovers_from_a_stuck_gyro_and_flags_it_with_its_time``
+    (a level log at rest, seed 5, the gyro stuck 5 deg/s off for 2 s from 10 s: the tilt at
+    its end and 8 s later, deg); ``tests/test_faults.py::test_no_re_levelling_onto_a_low_pass_
+    restarted_after_a_hold`` (the largest roll error after the 70 deg sample, deg);
+    ``test_no_rest_at_the_turning_points_of_an_oscillation`` (the 600 s oscillation with a
+    0.2 deg/s x bias: the largest roll error after 10 s, deg, and the x bias's error at the
+    end, deg/s)."""
+    import dataclasses
+
+    import numpy as np
+
+    _tests_folder()
+    import fault_cases
+    from dualarc.attitude import quat_to_euler
+    from dualarc.estimators.filter import estimate
+    from dualarc.sensors.log import SensorLog
+    from dualarc.units import DEG, G0
+
+    out: dict[str, float] = {}
+    rng = np.random.default_rng(5)  # tests/test_filter.py's _level_log
+    gyro = np.radians(0.2) + 0.002 * rng.standard_normal((3000, 3))
+    acc = np.array([0.0, 0.0, -G0]) + 0.03 * rng.standard_normal((3000, 3))
+    log = SensorLog.from_arrays(gyro, acc, rate_hz=100.0, metadata={
+        "gyro_noise_std": 0.002, "accel_noise_std": 0.03})
+    g = log.gyro.copy()
+    g[0, 1000:1200] = g[0, 1000] + np.radians([5.0, 0.0, 0.0])
+    e = quat_to_euler(estimate(dataclasses.replace(log, gyro=g)).quaternion)
+    tilt = np.degrees(np.hypot(e[..., 0], e[..., 1]))[0]
+    out["stuck_rest/end"], out["stuck_rest/after_8s"] = tilt[1199], tilt[2000]
+
+    t, gyro, f, roll, meta = fault_cases.still(seconds=30.0)
+    meta["allow_missing"] = True
+    g = gyro.copy()
+    k1 = 1150
+    g[1000:k1] = np.nan
+    fa = f.copy()
+    fa[k1] = G0 * np.array([0.0, np.sin(70.0 * DEG), -np.cos(70.0 * DEG)])
+    est = estimate(SensorLog.from_arrays(g, fa, time=t, metadata=meta))
+    out["no_relevel/max"] = _roll_error_deg(est, roll)[k1:].max()
+
+    t, gyro, f, roll, meta = fault_cases.oscillation(seconds=600.0, bias=(0.2 * DEG, 0.0, 0.0))
+    est = estimate(SensorLog.from_arrays(gyro, f, time=t, metadata=meta))
+    out["no_rest/roll_max"] = _roll_error_deg(est, roll)[1000:].max()
+    out["no_rest/bias_err"] = abs(np.degrees(est.bias[0, -1, 0]) - 0.2)
+    return {k: float(v) for k, v in out.items()}
+
+
+def _fault_suite() -> dict[str, float]:
+    """``tests/test_faults.py``'s suite (``fault_cases.suite()``, the default models, the full
+    covariance) and its errors against the filter's own tilt sigma (``fault_cases.errors``):
+    over the clean runs after the settling time (6 s) the largest ratio and the mean tilt NEES
+    of each; before it, the largest tilt error (deg) and ratio on the clean 120 s oscillation
+    (``fault_cases.oscillation()``) and on the tumble (the ``mag_turned`` case's)."""
+    import numpy as np
+
+    _tests_folder()
+    import fault_cases
+    from dualarc.estimators.filter import estimate
+    from dualarc.sensors.log import SensorLog
+
+    def run(log, q_true, models=()):
+        est = estimate(log, *models, covariance="full")
+        e = fault_cases.errors(est, q_true)
+        return est.time >= est.time[0] + 6.0, e, e["tilt"] / e["tilt_sigma"]
+
+    out: dict[str, float] = {}
+    ratios = []
+    for case in fault_cases.suite():
+        if case.name not in ("clean_motion", "clean_rest", "mag_turned"):
+            continue
+        k, e, r = run(case.log, case.q_true, case.models(case.log) if case.models else ())
+        if case.name == "mag_turned":
+            out["tumble/start_tilt"] = np.degrees(e["tilt"][~k]).max()
+            out["tumble/start_ratio"] = r[~k].max()
+            continue
+        ratios.append(r[k].max())
+        out[f"{case.name}/nees"] = e["tilt_nees"][k].mean()
+    out["clean/ratio_max"] = max(ratios)
+    t, gyro, f, roll, meta = fault_cases.oscillation()
+    k, e, r = run(SensorLog.from_arrays(gyro, f, time=t, metadata=meta),
+                  fault_cases.roll_quaternion(roll))
+    out["oscillation/start_tilt"] = np.degrees(e["tilt"][~k]).max()
+    out["oscillation/start_ratio"] = r[~k].max()
+    return {k: float(v) for k, v in out.items()}
+
+
+def _fault_claims() -> list[Claim]:
+    f = "docs/reliability.md"
+    return [Claim(f"tests_faults_{name}", f, pattern, measure, key)
+            for name, pattern, measure, key in (
+        ("stuck_rest_end", r"stuck for 2 s at rest: " + G + " deg at its end", "fault_tests",
+         "stuck_rest/end"),
+        ("stuck_rest_after", r"stuck for 2 s at rest: " + N + " deg at its end, " + G
+         + " deg 8 s later", "fault_tests", "stuck_rest/after_8s"),
+        ("no_relevel", r"after a 1\.5 s dropout, " + G + r" deg\)", "fault_tests",
+         "no_relevel/max"),
+        ("no_rest_roll", r"no rest, roll within " + G + " deg", "fault_tests",
+         "no_rest/roll_max"),
+        ("no_rest_bias", r"no rest, roll within " + N + " deg and the bias within " + G
+         + " deg/s", "fault_tests", "no_rest/bias_err"),
+        ("clean_ratio", r"^\s*clean runs stay under " + G + " sigma", "fault_suite",
+         "clean/ratio_max"),
+        ("clean_nees_motion", r"their tilt NEES averages " + G + " in motion", "fault_suite",
+         "clean_motion/nees"),
+        ("clean_nees_rest", r"averages " + N + " in motion and " + G + " at rest",
+         "fault_suite", "clean_rest/nees"),
+        ("start_oscillation_tilt", r"\(a start in motion: " + G + " deg and", "fault_suite",
+         "oscillation/start_tilt"),
+        ("start_oscillation_ratio", r"\(a start in motion: " + N + " deg and " + G
+         + r"\s+sigma at most", "fault_suite", "oscillation/start_ratio"),
+        ("start_tumble_tilt", r"on the oscillation; " + G + " deg,", "fault_suite",
+         "tumble/start_tilt"),
+        ("start_tumble_ratio", r"on the oscillation; " + N + " deg, " + G + " sigma",
+         "fault_suite", "tumble/start_ratio"))]
+
+
 MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "array_normalised": _array_normalised, "array_thesis_device": _array_thesis_device,
-    "array_chosen": _array_chosen,
+    "array_chosen": _array_chosen, "fault_tests": _fault_tests, "fault_suite": _fault_suite,
 }
 
 CLAIMS: list[Claim] = [
     *_array_claims(),
+    *_fault_claims(),
 ]

@@ -705,8 +705,22 @@ def _reliability() -> list[Listed]:
         # missing-rows row, then every other row (the bad inputs and their messages)
         L(r"^\| estimator \|", CONFIG, fault, column=1),
         L(r"^\| estimator \|", CONFIG, fault, column=2),
-        L(r"^\| estimator \|", NOT_REGENERATED, test_then + "; the settings in this column "
-          "(2 s of spread, 6 s windows) are FilterConfig's", column=3),
+        L(r"exactly those 20 flagged, the roll error within 0\.1 deg of the clean run's", TESTED,
+          "tests/test_faults.py::test_gyro_spikes_are_screened_held_over_and_named asserts the "
+          "roll error within 0.1 deg of the clean run's", numbers=r"0\.1"),
+        L(r"bank whose accelerometer starts 0\.5 s late starts at 30 deg", TESTED,
+          "the test log's bank, where tests/test_bad_inputs.py::test_an_accelerometer_that_"
+          "starts_late_levels_from_its_first_valid_samples asserts the start (within 0.3 deg)",
+          numbers=r"30"),
+        L(r"\(test: a magnet flagged within 0\.1 s, the heading held within 0\.5 deg", TESTED,
+          "tests/test_magnetometer.py::test_disturbance_is_detected_at_once_and_rejected "
+          "asserts both bounds", numbers=r"0\.1|0\.5"),
+        L(r"its bias NEES is inside its band on 10 of 10 seeds", TESTED,
+          "tests/test_consistency.py asserts the band on every seed", numbers=r"10"),
+        L(r"^\| estimator \|", CONFIG, "the settings of the tests' scenarios in this column "
+          "(durations, amplitudes, rates, counts, the times after a fault) and FilterConfig's "
+          "(2 s of spread, 6 s windows); its results are claimed (fault_table, fault_tests)",
+          column=3),
         L(r"^\| estimator \|", CONFIG, fault, column=4),
         L(r"^\| not detectable \| \*\*Gyro scale errors other than deg/s\*\*", EXAMPLE,
           "examples of a scale error, and the factor looked for (180 / pi, rounded)"),
@@ -770,16 +784,12 @@ def _reliability() -> list[Listed]:
           "the chi-square(2) tail beyond 3 sigma: exp(-9/2) = 1.1 %"),
         L(r"^beyond it with probability at most 1\.1 % at a sample", DEFINITION,
           "the chi-square(2) tail beyond 3 sigma: exp(-9/2) = 1.1 %"),
-        L(r"^clean runs stay under 1\.9 sigma \(their tilt NEES averages 0\.5 in motion",
-          NOT_REGENERATED, test_then),
         L(r"^fault reaches 10 to 400 sigma\. The first 6 s", NOT_REGENERATED,
           test_then + " (the range over the fault cases; the 6 s is the test's start)"),
         L(r"^the low-pass starts at the median specific force of the first 0\.1 s", CONFIG,
           "the levelling window"),
-        L(r"^0\.19 deg, 3\.0 sigma, at 0\.07 s on the oscillation; 0\.65 deg, 8\.8 sigma",
-          NOT_REGENERATED, test_then),
-        L(r"^17 deg/s\)\. `python benchmarks/fault_table.py` prints the table", CONFIG,
-          "the tumble's rate"),
+        L(r"sigma at most before 6 s on the oscillation; [\d.]+ deg, [\d.]+ sigma, for a tumble",
+          CONFIG, "the test's start (6 s) and the tumble's rate", numbers=r"6|17"),
         L(r"^\| case \| tilt \(heading\) max \(largest ratio to sigma\), verdict", CONFIG,
           "the cases' settings", by="table", column=0),
         L(r"^\| case \| tilt \(heading\) max \(largest ratio to sigma\), verdict", CONFIG,
