@@ -283,12 +283,72 @@ def _fault_claims() -> list[Claim]:
          "fault_suite", "tumble/start_ratio"))]
 
 
+# --------------------------------------------------------------------------- docs/design.md
+def _rate_monte_carlo() -> dict[str, float]:
+    """``tests/test_design.py::test_rate_estimator_monte_carlo_matches_the_rate_bound``: ``q``
+    from the least squares of ``(f, q^2)`` over 10 s at 100 Hz on the thesis array (0.5 rad/s,
+    400 trials, seed 7): the spread (std, deg/s) of ``sqrt(q^2)`` and the bound of
+    ``rate_crb``."""
+    import numpy as np
+
+    from dualarc.design import observability as O
+    from dualarc.sensors.array import thesis_array
+    from dualarc.sensors.errors import THESIS_ACCEL_NOISE_STD as SIGMA
+
+    arr = thesis_array()
+    H = O.design_matrix(arr)
+    G = np.column_stack([H[:, 0:3], H[:, 7]])
+    f, q = np.array([0.8, 0.0, -9.7]), 0.5
+    rng = np.random.default_rng(7)
+    y = arr.readings(f, (0.0, q, 0.0), np.zeros(3)) + SIGMA * rng.standard_normal(
+        (400, 1000, arr.M))
+    sol = np.linalg.lstsq(G, y.mean(axis=1).T, rcond=None)[0].T
+    bound = O.rate_crb(arr, SIGMA, (0.0, q, 0.0), unknown=("q",), duration=10.0).after["q"]
+    return {"std": float(np.sqrt(sol[:, 3]).std(ddof=1) / DEG), "bound": float(bound / DEG)}
+
+
+# --------------------------------------------------------------------------- docs/architecture.md
+def _free_heading() -> dict[str, float]:
+    """``tests/test_models.py::test_the_worked_example_model_fixes_the_heading_and_reports_
+    itself``: the tilted sensor turning at 5 deg/s with a 0.3 deg/s z bias (seed 4, 60 s),
+    ``default_models(log)`` without aiding: the heading error at the end (deg, its size)."""
+    import numpy as np
+
+    from dualarc.attitude import euler_to_quat, quat_to_dcm, quat_to_euler
+    from dualarc.estimators.filter import default_models, estimate
+    from dualarc.sensors.log import SensorLog
+
+    rng = np.random.default_rng(4)
+    n = 6000
+    yaw = np.radians(5.0) * np.arange(n) / 100.0
+    R = quat_to_dcm(euler_to_quat(np.full(n, 0.1), np.full(n, -0.05), yaw))
+    w_body = np.einsum("nji,j->ni", R, np.array([0.0, 0.0, np.radians(5.0)]))
+    f = np.einsum("nji,j->ni", R, np.array([0.0, 0.0, -9.80665]))
+    gyro = w_body + np.radians([0.0, 0.0, 0.3]) + 0.002 * rng.standard_normal((n, 3))
+    acc = f + 0.03 * rng.standard_normal((n, 3))
+    log = SensorLog.from_arrays(gyro, acc, rate_hz=100.0, metadata={
+        "gyro_noise_std": 0.002, "accel_noise_std": 0.03})
+    est = estimate(log, *default_models(log), initial=euler_to_quat(0.1, -0.05, 0.0))
+    e = quat_to_euler(est.quaternion)[0, -1, 2] - yaw[-1]
+    return {"drift_deg": float(abs(np.degrees(np.arctan2(np.sin(e), np.cos(e)))))}
+
+
+def _small_claims() -> list[Claim]:
+    return [Claim("tests_design_rate_monte_carlo", "docs/design.md",
+                  r"has the spread of the bound \(" + G + " against", "rate_monte_carlo", "std"),
+            Claim("tests_architecture_free_heading", "docs/architecture.md",
+                  r"without aiding its heading drifts\s+" + G + " deg in 60 s", "free_heading",
+                  "drift_deg")]
+
+
 MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "array_normalised": _array_normalised, "array_thesis_device": _array_thesis_device,
     "array_chosen": _array_chosen, "fault_tests": _fault_tests, "fault_suite": _fault_suite,
+    "rate_monte_carlo": _rate_monte_carlo, "free_heading": _free_heading,
 }
 
 CLAIMS: list[Claim] = [
     *_array_claims(),
     *_fault_claims(),
+    *_small_claims(),
 ]
