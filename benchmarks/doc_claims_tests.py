@@ -341,14 +341,68 @@ def _small_claims() -> list[Claim]:
                   "drift_deg")]
 
 
+# --------------------------------------------------------------------------- docs/estimators.md
+def _magnet_attached() -> dict[str, float]:
+    """``tests/test_magnetometer.py::test_magnet_attached_to_the_sensor``: the slow tumble
+    (120 s, seed 0, gyro bias (0.1, -0.1, 0.3) deg/s), a magnet fixed to the sensor from 40 s
+    (15, -10, 8 uT in body axes); ``Gravity``, ``ZeroRate`` and ``Magnetometer`` with and
+    without its rejection (``FilterConfig(scale_factor=0.002)``): over 40-100 s the share of
+    the samples flagged disturbed (%) and the largest heading error of each (deg)."""
+    import numpy as np
+
+    from dualarc.attitude import euler_to_quat, quat_conjugate, quat_propagate, quat_rotate
+    from dualarc.estimators.filter import FilterConfig, estimate_arrays
+    from dualarc.estimators.models import Gravity, Magnetometer, ZeroRate
+    from dualarc.estimators.models.magnetometer import F_MAG_DISTURBED
+    from dualarc.readers import heading_error
+
+    rate, field = 100.0, 48.0 * np.array([np.cos(65 * DEG), 0.0, np.sin(65 * DEG)])
+    rng = np.random.default_rng(0)
+    t = np.arange(12001) / rate
+    w = np.stack([0.4 * np.sin(0.3 * t), 0.3 * np.cos(0.23 * t), 0.25 + 0.0 * t], axis=-1)
+    q = np.empty((t.size, 4))
+    q[0] = euler_to_quat(0.0, 0.0, 0.0)
+    for k in range(1, t.size):
+        q[k] = quat_propagate(q[k - 1], 0.5 * (w[k - 1] + w[k]), 1.0 / rate)
+    a_q = quat_conjugate(q)
+    gyro = w + np.array([0.1, -0.1, 0.3]) * DEG + rng.normal(0.0, 0.003, (t.size, 3))
+    accel = quat_rotate(a_q, np.array([0.0, 0.0, -9.81])) + rng.normal(0.0, 0.02, (t.size, 3))
+    mag = quat_rotate(a_q, field) + rng.normal(0.0, 0.3, (t.size, 3))
+    mag = mag + np.where((t >= 40.0)[:, None], np.array([15.0, -10.0, 8.0]), 0.0)
+    cfg = FilterConfig(scale_factor=0.002)
+    first = (t >= 40.0) & (t < 100.0)
+    out = {}
+    for name, mag_model in (("guarded", Magnetometer()), ("naive", Magnetometer(rejection=None))):
+        est = estimate_arrays(gyro, accel, Gravity(), ZeroRate(), mag_model, rate_hz=rate,
+                              magnetometer=mag, config=cfg)
+        out[f"{name}/heading_max"] = float(np.degrees(np.abs(
+            heading_error(est.quaternion[0], q)))[first].max())
+        if name == "guarded":
+            out["flagged_pct"] = float(100.0 * ((est.flags[0] & F_MAG_DISTURBED) > 0)[first]
+                                       .mean())
+    return out
+
+
+def _estimators_claims() -> list[Claim]:
+    f = "docs/estimators.md"
+    return [Claim("tests_magnet_flagged", f, r"it is flagged on (\d+) % of the samples of its",
+                  "magnet_attached", "flagged_pct"),
+            Claim("tests_magnet_guarded", f, r"the Earth's \(heading error " + G + " deg, against",
+                  "magnet_attached", "guarded/heading_max"),
+            Claim("tests_magnet_naive", f, r"\(heading error " + N + " deg, against " + G
+                  + " deg without the rejection", "magnet_attached", "naive/heading_max")]
+
+
 MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "array_normalised": _array_normalised, "array_thesis_device": _array_thesis_device,
     "array_chosen": _array_chosen, "fault_tests": _fault_tests, "fault_suite": _fault_suite,
     "rate_monte_carlo": _rate_monte_carlo, "free_heading": _free_heading,
+    "magnet_attached": _magnet_attached,
 }
 
 CLAIMS: list[Claim] = [
     *_array_claims(),
     *_fault_claims(),
     *_small_claims(),
+    *_estimators_claims(),
 ]
