@@ -64,10 +64,6 @@ def _design() -> list[Listed]:
         L(r"^\| sustained rate \|", CONFIG, inputs),
         L(r"^\| (?:0\.1|0\.5|1\.0) rad/s \|", CONFIG, inputs, numbers=r"0\.1|0\.5|1\.0"),
         L(r"per sample at q = 0\.5 rad/s", CONFIG, inputs, numbers=r"0\.5"),
-        L(r"squares over 10 s has the spread of the bound", NOT_REGENERATED,
-          "the spread of a Monte Carlo that tests/test_design.py draws (400 trials) and "
-          "checks against the bound within its sampling band; the test does not print it",
-          numbers=r"0\.404"),
         L(r"squares over 10 s has the spread of the bound", CONFIG, inputs, numbers=r"10"),
         L(r"So the thesis's 0\.2 deg/s gyro bias is at the edge", CONFIG, inputs),
         L(r"sustained rates of 0\.5 rad/s and more; at 0\.1 rad/s", CONFIG, inputs),
@@ -483,19 +479,12 @@ def _small() -> list[Listed]:
         C(r"\(sensor 7 of each arc reads \+1 g level", DEFINITION, gravity),
         C(r"^magnitude in m/s\^2, 9\.0-10\.5; default standard gravity\. JSBSim's", CONFIG,
           "the accepted range of local gravity", numbers=r"9\.0|10\.5"),
-        C(r"^magnitude in m/s\^2, 9\.0-10\.5; default standard gravity\. JSBSim's",
-          NOT_REGENERATED, "JSBSim's gravity at 20,000 ft as its record gave it when written "
-          "(docs/design.md's claim design_jsbsim_8 measures its value at Phase III's start)",
-          numbers=r"9\.7615"),
         C(r"^20,000 ft\.", CONFIG, "the trim altitude"),
         A(r"a tilted sensor turning at 5 deg/s with a 0\.3 deg/s z bias", CONFIG,
           "the test's case (tests/test_models.py)"),
-        A(r"^6\.3 deg in 60 s, with a 10 Hz compass it stays within 1 deg", NOT_REGENERATED,
-          "the free heading's drift when tests/test_models.py was written (it asserts over "
-          "5 deg; nothing prints it)", numbers=r"6\.3"),
-        A(r"^6\.3 deg in 60 s, with a 10 Hz compass it stays within 1 deg", CONFIG,
+        A(r"^[\d.]+ deg in 60 s, with a 10 Hz compass it stays within 1 deg", CONFIG,
           "the test's case", numbers=r"60|10"),
-        A(r"^6\.3 deg in 60 s, with a 10 Hz compass it stays within 1 deg", TESTED,
+        A(r"^[\d.]+ deg in 60 s, with a 10 Hz compass it stays within 1 deg", TESTED,
           "tests/test_models.py asserts the aided heading within 1 deg", numbers=r"1"),
         S(r"level\) reads \*\*\(0, 0, -9\.81\)\*\*", DEFINITION, gravity),
         S(r"`sensor_combined` in FRD reads about -9\.8 on z at rest", DEFINITION, gravity),
@@ -709,8 +698,22 @@ def _reliability() -> list[Listed]:
         # missing-rows row, then every other row (the bad inputs and their messages)
         L(r"^\| estimator \|", CONFIG, fault, column=1),
         L(r"^\| estimator \|", CONFIG, fault, column=2),
-        L(r"^\| estimator \|", NOT_REGENERATED, test_then + "; the settings in this column "
-          "(2 s of spread, 6 s windows) are FilterConfig's", column=3),
+        L(r"exactly those 20 flagged, the roll error within 0\.1 deg of the clean run's", TESTED,
+          "tests/test_faults.py::test_gyro_spikes_are_screened_held_over_and_named asserts the "
+          "roll error within 0.1 deg of the clean run's", numbers=r"0\.1"),
+        L(r"bank whose accelerometer starts 0\.5 s late starts at 30 deg", TESTED,
+          "the test log's bank, where tests/test_bad_inputs.py::test_an_accelerometer_that_"
+          "starts_late_levels_from_its_first_valid_samples asserts the start (within 0.3 deg)",
+          numbers=r"30"),
+        L(r"\(test: a magnet flagged within 0\.1 s, the heading held within 0\.5 deg", TESTED,
+          "tests/test_magnetometer.py::test_disturbance_is_detected_at_once_and_rejected "
+          "asserts both bounds", numbers=r"0\.1|0\.5"),
+        L(r"its bias NEES is inside its band on 10 of 10 seeds", TESTED,
+          "tests/test_consistency.py asserts the band on every seed", numbers=r"10"),
+        L(r"^\| estimator \|", CONFIG, "the settings of the tests' scenarios in this column "
+          "(durations, amplitudes, rates, counts, the times after a fault) and FilterConfig's "
+          "(2 s of spread, 6 s windows); its results are claimed (fault_table, fault_tests)",
+          column=3),
         L(r"^\| estimator \|", CONFIG, fault, column=4),
         L(r"^\| not detectable \| \*\*Gyro scale errors other than deg/s\*\*", EXAMPLE,
           "examples of a scale error, and the factor looked for (180 / pi, rounded)"),
@@ -774,16 +777,12 @@ def _reliability() -> list[Listed]:
           "the chi-square(2) tail beyond 3 sigma: exp(-9/2) = 1.1 %"),
         L(r"^beyond it with probability at most 1\.1 % at a sample", DEFINITION,
           "the chi-square(2) tail beyond 3 sigma: exp(-9/2) = 1.1 %"),
-        L(r"^clean runs stay under 1\.9 sigma \(their tilt NEES averages 0\.5 in motion",
-          NOT_REGENERATED, test_then),
         L(r"^fault reaches 10 to 400 sigma\. The first 6 s", NOT_REGENERATED,
           test_then + " (the range over the fault cases; the 6 s is the test's start)"),
         L(r"^the low-pass starts at the median specific force of the first 0\.1 s", CONFIG,
           "the levelling window"),
-        L(r"^0\.19 deg, 3\.0 sigma, at 0\.07 s on the oscillation; 0\.65 deg, 8\.8 sigma",
-          NOT_REGENERATED, test_then),
-        L(r"^17 deg/s\)\. `python benchmarks/fault_table.py` prints the table", CONFIG,
-          "the tumble's rate"),
+        L(r"sigma at most before 6 s on the oscillation; [\d.]+ deg, [\d.]+ sigma, for a tumble",
+          CONFIG, "the test's start (6 s) and the tumble's rate", numbers=r"6|17"),
         L(r"^\| case \| tilt \(heading\) max \(largest ratio to sigma\), verdict", CONFIG,
           "the cases' settings", by="table", column=0),
         L(r"^\| case \| tilt \(heading\) max \(largest ratio to sigma\), verdict", CONFIG,
@@ -863,10 +862,6 @@ def _estimators() -> list[Listed]:
         L(r"^2 minutes with a 0\.3 deg/s vertical bias", CONFIG, "the test's case"),
         L(r"^magnetometer holds it within 1\.5 deg; a magnet in the room is flagged within 0\.1 s",
           TESTED, "tests/test_magnetometer.py asserts both"),
-        L(r"^the sensor turns: it is flagged on 96 % of the samples of its first minute",
-          NOT_REGENERATED, tests_then + " (tests/test_magnetometer.py)"),
-        L(r"^they happen to match the Earth's \(heading error 3\.1 deg, against 9\.9 deg",
-          NOT_REGENERATED, tests_then + " (tests/test_magnetometer.py)"),
         L(r"^and after 60 s of rejection the field is used with twice", CONFIG,
           "MagneticRejection's settings"),
         L(r"^Aircraft, the 100 s banked turn \(`turn60`: 20 s level, 60 deg bank held 60 s\)",
@@ -1041,8 +1036,6 @@ def _plant() -> list[Listed]:
     L = partial(Listed, "docs/plant.md")
     cond = "the thesis's flight condition and manoeuvres (300 kt, 20,000 ft, 10 s)"
     turn = "the turn manoeuvres' profile and the control laws' gains (plant/scenarios.py)"
-    tests_then = ("a result of the test scenario when it was written (the test asserts its "
-                  "bound, prints nothing)")
     return [
         L(r"^the three 10 s manoeuvres at 300 kt and 20,000 ft", THESIS, cond),
         L(r"^\(a digital flight-control computer at 100 Hz\)", CONFIG, "the control rate"),
@@ -1062,9 +1055,6 @@ def _plant() -> list[Listed]:
         L(r"^## Trim \(300 kt TAS, 20,000 ft, straight and level\)", THESIS, cond),
         L(r"^\| thesis 0\.001496 slug/ft\^3 \|", THESIS, "the thesis's density",
           numbers=r"0\.001496", column=0),
-        L(r"^\(eigenvalues -0\.78 \+/- 5\.89j, damping ratio 0\.13", NOT_REGENERATED,
-          "the short period's eigenvalues, computed by hand from the linearised trim when the "
-          "published set was checked; no command prints them", numbers=r"0\.78|5\.89|0\.13"),
         L(r"`C_m_alphadot = -11`\)\. The trimmed aircraft holds its state exactly for 10 s",
           TESTED, "tests/test_plant.py holds the trim for 10 s"),
         L(r"^\(light 1e-2, moderate 1e-3, severe 1e-5\)", CONFIG,
@@ -1114,12 +1104,6 @@ def _plant() -> list[Listed]:
         L(r"^roll-out over 85-90 s; wings level to 100 s", CONFIG, turn),
         L(r"the rate of the bank command is the roll-rate feed forward \(peak 19 deg/s\)",
           DEFINITION, "the bank command's largest rate (arithmetic on its profile)"),
-        L(r"^\(`cos\(theta\)` taken as 1; theta stays within 4 deg\)", NOT_REGENERATED,
-          tests_then + " (tests/test_scenarios.py)"),
-        L(r"^the altitude of the initial state\. Without it the altitude drifts by 49 m",
-          NOT_REGENERATED, "the turn without the altitude hold, flown when the hold was added"),
-        L(r"^by 445 m in severe turbulence \(seed 0\) over the run", NOT_REGENERATED,
-          "the turn without the altitude hold, flown when the hold was added"),
         L(r"^aerodynamic model \(per g: alpha \+8\.0 deg, elevator -18\.6 deg, drag \+12\.9 kN",
           DEFINITION, "the feed forwards computed from the linear aerodynamic model "
           "(plant/scenarios.py)"),
@@ -1128,17 +1112,12 @@ def _plant() -> list[Listed]:
           by="table", numbers=r"1|60|2\.000|1\.155"),
         L(r"^\| scenario \| bank \(mean, range\) \|", CONFIG, "the seed", by="table",
           numbers=r"0", column=0),
-        L(r"^\| turn60, calm \| 60\.29 deg", NOT_REGENERATED,
-          "the roll-in's largest sideslip (1.5 deg) when the JSBSim turn was tuned; the test "
-          "prints the hold only", numbers=r"1\.5"),
-        L(r"^`n_z` is the body-z part of the 2 g \(angle of attack about 7 deg in the turn\)",
-          NOT_REGENERATED, tests_then + " (the angle of attack; 2 g is 1/cos 60 deg)"),
+        L(r"^`n_z` is the body-z part of the 2 g \(angle of attack about", DEFINITION,
+          "2 g is 1/cos 60 deg", numbers=r"2"),
         L(r"^0\.2 deg above the command in `turn60`", DEFINITION,
           "the table's bank less the command (claimed there)"),
-        L(r"^the turn against `k_phi`\)\. Airspeed stays within 0\.5 kt of 300 kt", NOT_REGENERATED,
-          tests_then + " (tests/test_scenarios.py asserts the airspeed)"),
-        L(r"^through 405 deg \(`turn30`: 136 deg\)", NOT_REGENERATED,
-          "the heading change of the turns, computed when they were added"),
+        L(r"^the turn against `k_phi`\)\. Airspeed stays within [\d.]+ kt of 300 kt", CONFIG,
+          "the trim airspeed", numbers=r"300"),
         L(r"^re-measured with the machine quiet\): one 10 s Phase III run with severe",
           CONFIG, "the benchmark's case"),
         L(r"^f16 trimmed at the same condition flies 10 s in 10 ms", CONFIG,
@@ -1150,16 +1129,13 @@ def _plant() -> list[Listed]:
         L(r"^0\.016 deg over 10 s; its specific force is its forces over its mass", TESTED,
           "printed by python -m pytest -s tests/test_jsbsim_plant.py (the test integrates the "
           "record's rates and asserts under 0.03 deg)"),
-        L(r"WGS84 Earth: its local gravity at 20,000 ft is 9\.7615 m/s\^2", NOT_REGENERATED,
-          "JSBSim's gravity as its record gave it when written (docs/design.md's claim "
-          "design_jsbsim_8 measures its value on Phase III)", numbers=r"9\.7615"),
         L(r"WGS84 Earth: its local gravity at 20,000 ft is", CONFIG, "the trim altitude",
           numbers=r"20,000"),
         L(r"the turns' default `duration` is their 100 s", CONFIG, turn),
         L(r"`F16_ALPHA_PER_G` = 5\.6 deg per g, measured:", CONFIG,
           "jsbsim_plant.F16_ALPHA_PER_G"),
-        L(r"^4\.9 deg in trim, 10\.6 deg in the 2 g turn\)", NOT_REGENERATED,
-          "the f16's angle of attack measured when F16_ALPHA_PER_G was set"),
+        L(r"^[\d.]+ deg in trim, [\d.]+ deg in the 2 g turn\)", DEFINITION,
+          "2 g is 1/cos 60 deg", numbers=r"2"),
         L(r"manoeuvres\)\. Hold 30-85 s", CONFIG, "the hold window"),
         L(r"against JSBSim's local 9\.7615 m/s\^2 the calm `turn60` gives 1\.98 g", DEFINITION,
           "standard gravity, JSBSim's (as above) and the table's n_z rescaled to it"),
@@ -1174,8 +1150,6 @@ def _array_rates() -> list[Listed]:
              "range spans is not stated (1 - arc12 / arc over every bound cell and axis: "
              "1.6-18 %), so it is not compared")
     settings = "the study's settings (baselines, lever-arm errors, vibration levels, rates)"
-    tests_then = ("a result of the test (tests/test_array_rates.py) when it was written; the "
-                  "test asserts its bound, prints nothing")
     fdi = ("read when the section was written: python benchmarks/bench_array_rates.py fdi "
            "prints the detections, not this")
     model = "the model's settings (ArrayRates, array_rate_estimate, detect_gyro_faults)"
@@ -1184,8 +1158,6 @@ def _array_rates() -> list[Listed]:
     return [
         L(r"^differences_to_the_centre_triad`, to 1e-9\)", TESTED,
           "tests/test_array_rates.py checks the differences to 1e-9"),
-        L(r"^beta\) / std` is N\(0, 1\) on every axis: mean within 0\.02, std 0\.99-1\.01",
-          NOT_REGENERATED, tests_then),
         L(r"^Samples whose every axis is less certain than `max_std` \(2 rad/s", CONFIG, model),
         L(r"^array\) carry no observation; an axis above it gets 1000 rad/s", CONFIG, model),
         L(r"^bound by \d+-\d+ % \(mean \d+ %\); combining the very same observations",
@@ -1195,8 +1167,9 @@ def _array_rates() -> list[Listed]:
           THESIS, "the thesis device and the phase's length"),
         L(r"^calm air, the array the only aiding, initial bias error drawn from a 5 deg/s prior",
           CONFIG, "the test's prior"),
-        L(r"^\| bias \(deg/s, 1 sigma, at 10 s\) \| x \| y \| z \|", NOT_REGENERATED, tests_then
-          + " (test_thesis_device_bias_error_matches_the_crb_50_runs)", by="table"),
+        L(r"^\| bias \(deg/s, 1 sigma, at 10 s\) \| x \| y \| z \|", CONFIG,
+          "the runs and the time of the rows' labels (the test's settings)", by="table",
+          column=0),
         L(r"^\| bias \(deg/s, 1 sigma, at 10 s\) \| x \| y \| z \|", CONFIG, "the time",
           numbers=r"10|1"),
         L(r"^\*\*A stuck axis within 1 s from the innovations alone", CONFIG, "the criterion"),
@@ -1214,9 +1187,9 @@ def _array_rates() -> list[Listed]:
         L(r"^0\.1407 deg/s, ADXL326 0\.00155 g\): three-axis sensor triads", THESIS, grades),
         L(r"^the wing tips \(y = \+-4 m; the thesis aircraft spans 9\.1 m\), the top of the fin",
           CONFIG, "the chosen geometry and the thesis aircraft's span"),
-        L(r"^\| bias at 10 s \(deg/s\) \| x \| y \| z \|", NOT_REGENERATED, tests_then
-          + " (test_chosen_geometry_phase3_bias_within_0p02_deg_s_truth_fed_nowhere)",
-          by="table"),
+        L(r"^\| bias at 10 s \(deg/s\) \| x \| y \| z \|", CONFIG,
+          "the runs and the prior of the rows' labels (the test's settings)", by="table",
+          column=0),
         L(r"^\| bias at 10 s \(deg/s\) \| x \| y \| z \|", CONFIG, "the prior and the count",
           numbers=r"10|30|0\.5"),
         L(r"^The same 4 m lever arm as a dual arc \(`arc`, 29 sensors\) gives", CONFIG,
