@@ -124,7 +124,8 @@ def write_ulog(path: Path, seed: int = 2, *, stamps: np.ndarray | None = None,
                resize: dict[int, int] | None = None, mag_from: int = 0,
                insert: dict[int, bytes] | None = None, appended: bool = False,
                att_format: str = ATT_FORMAT, att_from: int = 0,
-               append: tuple[int, bytes] | None = None) -> Path:
+               append: tuple[int, bytes] | None = None,
+               q_scale: dict[int, float] | None = None) -> Path:
     """A PX4 log of the synthetic motion as PX4 writes one: flag bits, formats (with
     trailing padding, not logged), info and a parameter; then subscriptions, and per sample
     ``sensor_combined`` (float32, the magnetometer zero before ``mag_from``), every second
@@ -135,12 +136,13 @@ def write_ulog(path: Path, seed: int = 2, *, stamps: np.ndarray | None = None,
     ``insert``: sample -> bytes written after its messages; ``appended``: the flag bits
     say data is appended (with no offset: none is); ``append``: ``(shift, data)``: ``data``
     appended after the log, the flag bits' first appended offset where it begins plus
-    ``shift`` bytes."""
+    ``shift`` bytes; ``q_scale``: sample -> factor its ``vehicle_attitude`` quaternion is
+    multiplied by (off unit length)."""
     rng = np.random.default_rng(seed)
     _, gyro, accel, m, q = _motion(N, rng)
     m[:mag_from] = 0.0
     ts = (np.arange(N) * 10_000 + 1_000_000) if stamps is None else stamps
-    resize, insert = resize or {}, insert or {}
+    resize, insert, q_scale = resize or {}, insert or {}, q_scale or {}
     out = bytearray(b"ULog\x01\x12\x35\x01" + struct.pack("<Q", 1_000_000))
     out += _msg("B", bytes(8) + bytes([int(appended or append is not None)]) + bytes(31))
     for fmt in (SC_FORMAT, att_format, STATUS_FORMAT):
@@ -158,7 +160,8 @@ def write_ulog(path: Path, seed: int = 2, *, stamps: np.ndarray | None = None,
         out += struct.pack("<H", len(msg) - 3) + msg[2:]
         if k % 2 == 1 and k >= att_from:
             out += _msg("D", struct.pack("<H", 1) + struct.pack(
-                "<QQ4f4fB", int(ts[k]) + 300, int(ts[k]), *q[k], 0, 0, 0, 0, 0))
+                "<QQ4f4fB", int(ts[k]) + 300, int(ts[k]), *(q[k] * q_scale.get(k, 1.0)),
+                0, 0, 0, 0, 0))
         if k % 500 == 7:
             out += _msg("D", struct.pack("<H", 2) + struct.pack("<QB", int(ts[k]), 1))
         if k == N // 2:
@@ -336,6 +339,80 @@ def test_px4_read_in_blocks_holds_read_px4s_log(tmp_path, monkeypatch, variant):
             assert readers.read_px4_blocks(path, more_than=N - 2)[0].n_samples == N - 1
     if variant == "magnetometer late":
         assert np.isnan(a.magnetometer[0, :300]).all()
+
+
+
+@pytest.mark.parametrize("longest", ["short", "long"])
+def test_px4_time_gaps_are_counted_and_the_long_one_warned(tmp_path, monkeypatch, longest):
+    """Steps of the sensor time over 5 median steps: counted in ``file_check['time_gaps']``
+    with the longest and where it starts; a warning only when the longest exceeds 0.1 s
+    (both readers).  A step of 8 sample steps (0.08 s) is a gap without a warning, one of
+    exactly 5 steps is no gap, one of 0.5 s is warned."""
+    pytest.importorskip("pyulog")
+    stamps = np.arange(N) * 10_000 + 1_000_000
+    stamps[1001:] += 70_000   # 10.00 -> 10.08 s: 8 steps
+    stamps[2001:] += 40_000   # 5 steps: not more than 5
+    if longest == "long":
+        stamps[3001:] += 490_000  # 30.11 -> 30.61 s
+    path = write_ulog(tmp_path / "gaps.ulg", stamps=stamps)
+    monkeypatch.setattr(rb, "ULOG_WALK_BLOCK", 1000)
+    a, b = _read_both(path, readers.read_px4, readers.read_px4_blocks, block=97)
+    assert_same_log(a, b)
+    gaps = a.metadata["file_check"]["time_gaps"]
+    said = [w for w in a.metadata.get("warnings", []) if "gap(s)" in w]
+    if longest == "short":
+        assert gaps == {"count": 1, "longest_s": pytest.approx(0.08, abs=1e-9),
+                        "longest_at_s": pytest.approx(10.0, abs=1e-9)}
+        assert said == []
+    else:
+        assert gaps == {"count": 2, "longest_s": pytest.approx(0.5, abs=1e-9),
+                        "longest_at_s": pytest.approx(30.11, abs=1e-9)}
+        assert said == ["sensor_combined has 2 gap(s) in time longer than 5 sample steps; "
+                        "the longest 0.5 s at t = 30.11 s "
+                        "(metadata['file_check']['time_gaps'])"]
+    # without gaps: nothing recorded
+    plain = readers.read_px4(write_ulog(tmp_path / "plain.ulg"))
+    assert "time_gaps" not in plain.metadata["file_check"]
+
+
+def test_px4_attitude_off_unit_length_is_renormalised_or_left_out(tmp_path, monkeypatch):
+    """``vehicle_attitude`` samples off unit length: by up to 1e-2, renormalised
+    (``reference_renormalised``: how many, the largest error); beyond, left out of the
+    reference (``file_check['reference_left_out']``); a warning for each (both readers).
+    The reference interpolated onto the sensor times stays unit and on the true attitude
+    (the samples left out bridged by their neighbours)."""
+    pytest.importorskip("pyulog")
+    scale = {101: 1.0 + 3e-4, 203: 1.0 - 5e-3, 301: 1.5, 403: 0.9}
+    path = write_ulog(tmp_path / "offunit.ulg", q_scale=scale)
+    monkeypatch.setattr(rb, "ULOG_WALK_BLOCK", 1000)
+    a, b = _read_both(path, readers.read_px4, readers.read_px4_blocks, block=97)
+    assert_same_log(a, b)
+    meta, check = a.metadata, a.metadata["file_check"]
+    assert meta["reference_renormalised"] == {"samples": 2,
+                                              "max_norm_error": pytest.approx(5e-3, abs=1e-6)}
+    assert check["reference_left_out"] == 2
+    assert check["reference_samples"] == N // 2 - 2  # every second sample, less the two
+    said = [w for w in meta["warnings"] if w.startswith("vehicle_attitude:")]
+    assert said == [
+        "vehicle_attitude: 2 sample(s) with |q| off unit length by more than 0.01 "
+        "(corrupted) left out of the reference",
+        "vehicle_attitude: 2 sample(s) not of unit length (|q| off by up to 0.005); "
+        "renormalised (metadata['reference_renormalised'])"]
+    ref = a.reference_quaternion[0, 1:]  # the first attitude sample is at sensor sample 1
+    np.testing.assert_allclose(np.linalg.norm(ref, axis=-1), 1.0, rtol=0, atol=1e-9)
+    clean = readers.read_px4(write_ulog(tmp_path / "unit.ulg"))
+    # the renormalised samples are the clean log's (to float32); where a sample was left out
+    # its neighbours are interpolated across it, within 1e-3 rad of the true attitude
+    bridged = np.r_[300:303, 402:405]
+    same = np.setdiff1d(np.arange(1, N), bridged)
+    np.testing.assert_allclose(a.reference_quaternion[0, same],
+                               clean.reference_quaternion[0, same], rtol=0, atol=1e-6)
+    q_true = _motion(N, np.random.default_rng(2))[4][bridged]
+    dots = np.abs(np.sum(a.reference_quaternion[0, bridged] * q_true, axis=-1))
+    assert np.all(2.0 * np.arccos(np.minimum(dots, 1.0)) < 1e-3)
+    assert "reference_renormalised" not in clean.metadata
+    assert clean.metadata["file_check"]["reference_left_out"] == 0
+    assert not any(w.startswith("vehicle_attitude:") for w in clean.metadata.get("warnings", []))
 
 
 SYNC = b"\x2f\x73\x13\x20\x25\x0c\xbb\x12"  # the ULog sync sequence
