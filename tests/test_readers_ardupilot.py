@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import struct
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -322,3 +323,77 @@ def test_missing_pymavlink_names_the_extra(tmp_path, written, monkeypatch):
     monkeypatch.setitem(sys.modules, "pymavlink", None)
     with pytest.raises(ImportError, match=r"pymavlink.*dualarc\[ardupilot\]"):
         read_ardupilot(path)
+
+
+# ------------------------------------------------------------------------------ IMU rows
+def _imu_only(path: Path, n: int = 300, *, stamps=None, unhealthy=None) -> np.ndarray:
+    """A log of ``n`` IMU samples of a still sensor at 100 Hz, instance 0 and 1, each
+    sample's gyro x its row number x 1e-4 rad/s (to tell the rows apart); ``stamps``:
+    instance 0's TimeUS (default 10 ms apart); ``unhealthy``: row -> (GH, AH) of instance
+    0.  Instance 1 is unhealthy on every row.  Returns instance 0's gyro as logged."""
+    df = DataFlash()
+    us = T0_US + 10_000 * np.arange(n) if stamps is None else np.asarray(stamps)
+    gyro = np.zeros((n, 3), np.float32)
+    gyro[:, 0] = 1e-4 * np.arange(n)
+    for k in range(n):
+        gh, ah = (unhealthy or {}).get(k, (1, 1))
+        df.msg("IMU", int(us[k]), 0, *gyro[k], 0.0, 0.0, -9.8, 0, 0, 25.0, gh, ah, 400, 400)
+        df.msg("IMU", int(us[k]), 1, *gyro[k], 0.0, 0.0, -9.8, 0, 0, 25.0, 0, 0, 400, 400)
+    df.write(path)
+    return gyro.astype(float)
+
+
+def test_imu_samples_flagged_unhealthy_are_counted_and_kept(tmp_path):
+    """IMU rows with ``GH`` or ``AH`` = 0 (ArduPilot's own health bits): counted in
+    ``file_check['imu_unhealthy_samples']``, one warning, every sample kept as logged; the
+    instance not read (1, unhealthy throughout) does not count."""
+    bad = {**{k: (0, 1) for k in range(50, 55)}, **{k: (1, 0) for k in range(120, 123)},
+           200: (0, 0)}
+    logged = _imu_only(tmp_path / "unhealthy.bin", unhealthy=bad)
+    with pytest.warns(UserWarning, match="flagged unhealthy"):
+        log = read_ardupilot(tmp_path / "unhealthy.bin")
+    assert log.metadata["file_check"]["imu_unhealthy_samples"] == 9
+    said = [w for w in log.metadata["warnings"] if "unhealthy" in w]
+    assert said == ["9 IMU sample(s) flagged unhealthy by ArduPilot (GH or AH = 0) kept as "
+                    "logged"]
+    assert log.n_samples == 300
+    np.testing.assert_array_equal(log.gyro[0], logged)
+    _imu_only(tmp_path / "healthy.bin")
+    clean = read_ardupilot(tmp_path / "healthy.bin")
+    assert clean.metadata["file_check"]["imu_unhealthy_samples"] == 0
+    assert not any("unhealthy" in w for w in clean.metadata.get("warnings", []))
+
+
+def test_imu_samples_with_a_repeated_time_stamp_are_dropped_and_said(tmp_path):
+    """Two IMU samples with the TimeUS of the one before them: dropped (the first of the
+    three kept), ``metadata['dropped_samples']`` and ``file_check['dropped_samples']`` 2,
+    one warning; the time then strictly increasing."""
+    stamps = T0_US + 10_000 * np.arange(300)
+    stamps[[100, 101]] = stamps[99]
+    logged = _imu_only(tmp_path / "repeated.bin", stamps=stamps)
+    with pytest.warns(UserWarning, match="dropped to keep time strictly increasing"):
+        log = read_ardupilot(tmp_path / "repeated.bin")
+    assert log.metadata["dropped_samples"] == 2
+    assert log.metadata["file_check"]["dropped_samples"] == 2
+    said = [w for w in log.metadata["warnings"] if "dropped" in w]
+    assert said == ["2 IMU sample(s) with a repeated or earlier TimeUS dropped to keep time "
+                    "strictly increasing (metadata['file_check'])"]
+    assert log.n_samples == 298 and np.all(np.diff(log.time) > 0)
+    np.testing.assert_array_equal(log.gyro[0], np.delete(logged, [100, 101], axis=0))
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "docs/reliability.md says DataFlash samples with an earlier time stamp are dropped and "
+    "warned; readers_base.increasing_order sorts such a sample into place instead, "
+    "uncounted and silently"))
+def test_an_imu_sample_with_an_earlier_time_stamp_is_dropped_and_said(tmp_path):
+    """An IMU sample stamped before the one logged ahead of it (and repeating no stamp):
+    dropped, counted and warned, as the failure-mode table says."""
+    stamps = T0_US + 10_000 * np.arange(300)
+    stamps[200] = stamps[150] + 5_000
+    _imu_only(tmp_path / "earlier.bin", stamps=stamps)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        log = read_ardupilot(tmp_path / "earlier.bin")
+    assert log.metadata["dropped_samples"] == 1 and log.n_samples == 299
+    assert any("dropped" in w for w in log.metadata.get("warnings", []))

@@ -310,3 +310,48 @@ def test_missing_rosbags_names_the_extra(bag, monkeypatch):
     monkeypatch.setitem(sys.modules, "rosbags.rosbag2", None)
     with pytest.raises(ImportError, match=r"rosbags.*dualarc\[ros\]"):
         read_rosbag(path)
+
+
+# ------------------------------------------------------------------------------ stamps
+def _stamped_bag(path: Path, stamps: np.ndarray) -> np.ndarray:
+    """A bag of still Imu messages received 10 ms apart, their header stamps ``stamps``
+    (ns), each message's gyro x (FLU) its row number x 1e-4 rad/s; returns those rates."""
+    bag = Bag(path)
+    gx = 1e-4 * np.arange(stamps.size)
+    for k in range(stamps.size):
+        bag.imu("/imu", T0_NS + k * 10_000_000, [gx[k], 0.0, 0.0], [0.0, 0.0, 9.8],
+                [0.0, 0.0, 0.0, 1.0], stamp=int(stamps[k]))
+    bag.close()
+    return gx
+
+
+def test_imu_messages_with_a_repeated_stamp_are_dropped_and_said(tmp_path):
+    """Two Imu messages with the header stamp of the one before them: dropped (the first of
+    the three kept), ``metadata['dropped_samples']`` 2 and one warning; the time then
+    strictly increasing."""
+    stamps = T0_NS + 10_000_000 * np.arange(200)
+    stamps[[60, 61]] = stamps[59]
+    gx = _stamped_bag(tmp_path / "repeated", stamps)
+    with pytest.warns(UserWarning, match="dropped to keep time strictly increasing"):
+        log = read_rosbag(tmp_path / "repeated")
+    assert log.metadata["dropped_samples"] == 2
+    said = [w for w in log.metadata["warnings"] if "dropped" in w]
+    assert said == ["2 Imu message(s) with a repeated or earlier stamp dropped to keep time "
+                    "strictly increasing (metadata['dropped_samples'])"]
+    assert log.n_samples == 198 and np.all(np.diff(log.time) > 0)
+    np.testing.assert_allclose(log.gyro[0, :, 0], np.delete(gx, [60, 61]), rtol=0, atol=1e-12)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "docs/reliability.md says bag samples with an earlier time stamp are dropped and warned; "
+    "readers_base.increasing_order sorts such a message into place instead, uncounted and "
+    "silently"))
+def test_an_imu_message_with_an_earlier_stamp_is_dropped_and_said(tmp_path):
+    """An Imu message stamped before the one received ahead of it (and repeating no stamp):
+    dropped, counted and warned, as the failure-mode table says."""
+    stamps = T0_NS + 10_000_000 * np.arange(200)
+    stamps[150] = stamps[100] + 5_000_000
+    _stamped_bag(tmp_path / "earlier", stamps)
+    log = read_rosbag(tmp_path / "earlier")
+    assert log.metadata["dropped_samples"] == 1 and log.n_samples == 199
+    assert any("dropped" in w for w in log.metadata.get("warnings", []))
