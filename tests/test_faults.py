@@ -10,7 +10,13 @@ import numpy as np
 import pytest
 
 import fault_cases
-from dualarc.attitude import euler_to_quat, quat_to_euler
+from dualarc.attitude import (
+    euler_to_quat,
+    quat_conjugate,
+    quat_rotate,
+    quat_to_dcm,
+    quat_to_euler,
+)
 from dualarc.estimators import filter_core as L
 from dualarc.estimators.filter import clip_level, estimate
 from dualarc.sensors.log import SensorLog
@@ -432,3 +438,128 @@ def test_no_re_levelling_onto_a_low_pass_restarted_after_a_hold():
     err = _roll_error_deg(est, roll)
     assert not (est.flags[0, k1:] & L.F_REALIGN).any()
     assert err[k1:].max() < 1.0
+
+
+# --------------------------------------------------------------------------- re-alignment
+#: Consecutive rejections before a re-alignment: ``FilterConfig.max_rejection_time`` (2 s)
+#: at the 100 Hz of these logs.
+MAX_REJ = 200
+
+
+def _rejected_run_before(flags: np.ndarray, gated: int, k: int) -> np.ndarray:
+    """The samples of the unbroken run of ``gated`` flags that ends at sample ``k``."""
+    start = k
+    while start > 0 and flags[start - 1] & gated:
+        start -= 1
+    return np.arange(start, k + 1)
+
+
+def _nav_bias_cov(est, k: int) -> np.ndarray:
+    """The gyro-bias covariance at sample ``k`` in navigation axes (the error state's bias
+    is in body axes)."""
+    R = quat_to_dcm(est.quaternion[0, k])
+    return R @ est.covariance[0, k, 3:6, 3:6] @ R.T
+
+
+def test_gravity_rejected_for_2_s_running_is_realigned_and_relevelled():
+    """A still sensor tipped 25 deg in roll at 10 s without its gyro seeing it: gravity
+    disagrees far beyond its gate (not a gross error: under 60 deg).  After 200 rejections
+    running (2 s at 100 Hz) the filter re-aligns (``F_REALIGN``, counted and timed in the
+    health record): the attitude covariance re-inflated (the largest initial sigma, 10 deg,
+    about every axis), the estimate re-levelled onto the observed gravity, the horizontal
+    gyro bias as uncertain as at turn-on, and the next observation taken; the roll then
+    converges on the new one (the released bias takes up part of the rest of the tip first:
+    33 deg at 15 s, 25.05 at 40 s).  The persistence test of the gravity innovations is off
+    (``persistence_window=0``): with it on, its threshold is crossed first (at 1.97 s of
+    rejections here) and resets the covariance before the 200th rejection."""
+    from dualarc.estimators.filter import FilterConfig
+    from dualarc.estimators.models import CoordinatedTurn, Gravity, ZeroRate
+    from dualarc.estimators.models.gravity import F_GRAV_GATED, F_GRAV_USED
+
+    t, gyro, f, _, meta = fault_cases.still(45.0)
+    tip = fault_cases.roll_quaternion(np.array([25.0 * DEG]))[0]
+    f = f.copy()
+    f[t >= 10.0] = quat_rotate(quat_conjugate(tip), f[t >= 10.0])
+    log = SensorLog.from_arrays(gyro, f, time=t, metadata=meta)
+    est = estimate(log, Gravity(persistence_window=0.0), ZeroRate(), CoordinatedTurn(),
+                   covariance="full")
+    flags = est.flags[0]
+    realigned = np.flatnonzero(flags & L.F_REALIGN)
+    assert realigned.size == 1
+    k = int(realigned[0])
+    run = _rejected_run_before(flags, F_GRAV_GATED, k)
+    assert run.size == MAX_REJ and t[run[0]] > 10.0  # rejected from the tip on, 2 s running
+    assert np.count_nonzero(flags & F_GRAV_GATED) == MAX_REJ
+    assert flags[k + 1] & F_GRAV_USED  # the next observation is taken
+    p0 = float(np.max(FilterConfig().attitude_sigma)) ** 2
+    np.testing.assert_allclose(est.covariance[0, k, 0:3, 0:3], p0 * np.eye(3), rtol=1e-9,
+                               atol=1e-15)
+    assert np.all(np.diag(est.covariance[0, k - 1, 0:2, 0:2]) < 0.01 * p0)  # the tilt's
+    bias0 = FilterConfig().bias_sigma ** 2
+    before, after = _nav_bias_cov(est, k - 1), _nav_bias_cov(est, k)
+    assert np.all(np.diag(before)[:2] < 0.01 * bias0)
+    assert np.all(np.diag(after)[:2] >= bias0)       # north, east: as at turn-on
+    assert after[2, 2] < 0.1 * bias0                 # down, unseen by gravity: kept
+    roll = np.degrees(quat_to_euler(est.quaternion[0])[:, 0])
+    assert abs(roll[k - 1]) < 1.0 and roll[k] - roll[k - 1] > 10.0  # re-levelled at once
+    assert abs(roll[-1] - 25.0) < 0.1  # 35 s after the tip
+    run0 = est.metadata["health"]["runs"][0]
+    assert run0["realignments"] == 1 and run0["realignment_times_s"] == [float(t[k])]
+    assert run0["verdict"] == "degraded" and "1 re-alignment(s)" in run0["reasons"]
+
+
+def test_a_vector_rejected_for_2_s_running_re_inflates_the_attitude_covariance():
+    """A direct vector observation (a unit reference along north, 100 Hz) that turns 15 deg
+    about the vertical at 10 s on a still sensor: rejected from then on; at the 200th
+    rejection running (2 s) the attitude covariance is back to the largest initial sigma
+    about every axis (``F_REALIGN``), the next observation is taken and the heading follows
+    the vector."""
+    from dualarc.estimators.filter import FilterConfig
+    from dualarc.estimators.models import Gravity, VectorObservation, ZeroRate
+    from dualarc.estimators.models.vector import F_VEC_GATED, F_VEC_USED
+
+    t, gyro, f, _, meta = fault_cases.still(30.0)
+    a = np.where(t >= 10.0, 15.0 * DEG, 0.0)
+    rng = np.random.default_rng(4)
+    y = np.stack([np.cos(a), -np.sin(a), np.zeros_like(a)], axis=-1)
+    y += 0.02 * rng.standard_normal(y.shape)
+    est = estimate(SensorLog.from_arrays(gyro, f, time=t, metadata=meta), Gravity(),
+                   ZeroRate(), VectorObservation(y, 0.02, reference=(1.0, 0.0, 0.0)),
+                   covariance="full")
+    flags = est.flags[0]
+    realigned = np.flatnonzero(flags & L.F_REALIGN)
+    assert realigned.size == 1
+    k = int(realigned[0])
+    run = _rejected_run_before(flags, F_VEC_GATED, k)
+    assert run.size == MAX_REJ and t[run[0]] == 10.0
+    assert flags[k + 1] & F_VEC_USED
+    p0 = float(np.max(FilterConfig().attitude_sigma)) ** 2
+    np.testing.assert_allclose(est.covariance[0, k, 0:3, 0:3], p0 * np.eye(3), rtol=1e-9,
+                               atol=1e-15)
+    heading = np.degrees(quat_to_euler(est.quaternion[0])[:, 2])
+    assert abs(heading[k]) < 0.5 and abs(heading[-1] - 15.0) < 0.5
+    assert est.metadata["health"]["runs"][0]["realignments"] == 1
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "the re-alignment counts rejections, not time: FilterConfig.max_rejection_time / the "
+    "sample interval (200 at 100 Hz), so GNSS fixes at 10 Hz re-align after 200 rejected "
+    "fixes, 20 s, not the 2 s docs/reliability.md and FilterConfig say"))
+def test_gnss_velocity_rejected_for_2_s_running_is_realigned():
+    """GNSS velocity fixes at 10 Hz off by 5 m/s from 10 s on (a still sensor): rejected,
+    and re-aligned 2 s after the first rejection, as the failure-mode table says."""
+    from dualarc.estimators.models.gnss import F_VEL_GATED
+
+    t, gyro, f, _, meta = fault_cases.still(40.0)
+    rng = np.random.default_rng(5)
+    v = np.full((t.size, 3), np.nan)
+    fix = np.arange(0, t.size, 10)
+    v[fix] = 0.05 * rng.standard_normal((fix.size, 3))
+    v[fix[t[fix] >= 10.0], 0] += 5.0
+    est = estimate(SensorLog.from_arrays(gyro, f, time=t, gnss_velocity=v,
+                                         metadata=dict(meta, gnss_velocity_std=0.05)))
+    flags = est.flags[0]
+    first = t[np.argmax(flags & F_VEL_GATED)]
+    realigned = t[np.flatnonzero(flags & L.F_REALIGN)]
+    assert first == 10.0 and realigned.size >= 1
+    assert realigned[0] <= first + 2.0
