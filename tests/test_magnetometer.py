@@ -11,7 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import fault_cases
 from dualarc.attitude import euler_to_quat, quat_conjugate, quat_propagate, quat_rotate
+from dualarc.estimators import filter_core as L
 from dualarc.estimators.filter import (
     AttitudeFilter,
     FilterConfig,
@@ -25,7 +27,7 @@ from dualarc.estimators.models import (
     Magnetometer,
     ZeroRate,
 )
-from dualarc.estimators.models.magnetometer import F_MAG_DISTURBED, F_MAG_USED
+from dualarc.estimators.models.magnetometer import F_MAG_DISTURBED, F_MAG_GATED, F_MAG_USED
 from dualarc.readers import attitude_metrics, heading_error, heading_rmse, inclination_error
 from dualarc.sensors.log import SensorLog
 
@@ -281,3 +283,31 @@ def test_heading_rmse_removes_the_constant_offset():
     m = attitude_metrics(np.stack([est_q[0], other]), batch)
     assert m["heading_rmse_deg"] < 1e-7
     assert m["heading_offset_deg"] == pytest.approx([25.0, -70.0], abs=1e-7)
+
+
+def test_heading_rejected_for_2_s_running_is_realigned_on_the_magnetometer():
+    """The field turned 60 deg about the vertical at once at 60 s of a tumble (norm and dip
+    kept), seen by a magnetometer trusted to 0.2 deg (its NIS gate then at 25 deg; at the
+    default 3 deg over 5 s it lies beyond 180 deg at 100 Hz, so no heading is ever rejected)
+    and without disturbance rejection: the heading is rejected from 60 s, and at the 200th
+    rejection running (2 s) re-aligned on the magnetometer, a turn about the vertical
+    (``F_REALIGN``, counted): the heading error jumps to the field's 60 deg, the tilt does
+    not move, and the next heading is used."""
+    case = fault_cases.mag_turned(angle=60.0 * DEG)
+    t = case.log.time
+    est = estimate(case.log, Gravity(), ZeroRate(),
+                   Magnetometer(heading_std=0.2 * DEG, rejection=None))
+    flags = est.flags[0]
+    gated = np.flatnonzero(flags & F_MAG_GATED)
+    np.testing.assert_array_equal(gated, np.arange(6000, 6200))  # from 60 s, 2 s running
+    realigned = np.flatnonzero(flags & L.F_REALIGN)
+    np.testing.assert_array_equal(realigned, [6199])
+    k = 6199
+    assert flags[k + 1] & F_MAG_USED
+    heading = np.degrees(heading_error(est.quaternion[0], case.q_true))
+    assert abs(heading[k - 1]) < 0.5 and abs(heading[k] + 60.0) < 2.0
+    assert abs(heading[-1] + 60.0) < 1.0  # it stays on the field
+    tilt = np.degrees(inclination_error(est.quaternion[0], case.q_true))
+    assert abs(tilt[k] - tilt[k - 1]) < 0.01
+    run = est.metadata["health"]["runs"][0]
+    assert run["realignments"] == 1 and run["realignment_times_s"] == [float(t[k])]
