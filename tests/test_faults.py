@@ -541,10 +541,6 @@ def test_a_vector_rejected_for_2_s_running_re_inflates_the_attitude_covariance()
     assert est.metadata["health"]["runs"][0]["realignments"] == 1
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the re-alignment counts rejections, not time: FilterConfig.max_rejection_time / the "
-    "sample interval (200 at 100 Hz), so GNSS fixes at 10 Hz re-align at the 200th rejected "
-    "fix, 19.9 s after the first, not the 2 s docs/reliability.md and FilterConfig say"))
 def test_gnss_velocity_rejected_for_2_s_running_is_realigned():
     """GNSS velocity fixes at 10 Hz off by 5 m/s from 10 s on (a still sensor): rejected,
     and re-aligned 2 s after the first rejection, as the failure-mode table says."""

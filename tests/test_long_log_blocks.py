@@ -332,11 +332,13 @@ def test_px4_read_in_blocks_holds_read_px4s_log(tmp_path, monkeypatch, variant):
     assert a.metadata["file_check"]["logger_dropouts"] == {"count": 1, "total_ms": 35}
     assert a.metadata["system"] == {"sys_name": "dualarc", "ver_hw": "SITL"}
     if variant == "stamps out of order":
-        assert a.metadata["dropped_samples"] == 1 and a.n_samples == N - 1
-        # more than N - 1 messages, but N - 1 samples once the repeated stamp is dropped
-        assert readers.read_px4_blocks(path, more_than=N - 1) == (None, "")
+        # the sample stamped before the one logged ahead of it and the repeated stamp:
+        # dropped, in logged order (never sorted into place)
+        assert a.metadata["dropped_samples"] == 2 and a.n_samples == N - 2
+        # N messages, but N - 2 samples once those two are dropped
+        assert readers.read_px4_blocks(path, more_than=N - 2) == (None, "")
         with pytest.warns(SensorLogWarning, match="dropped to keep time strictly"):
-            assert readers.read_px4_blocks(path, more_than=N - 2)[0].n_samples == N - 1
+            assert readers.read_px4_blocks(path, more_than=N - 3)[0].n_samples == N - 2
     if variant == "magnetometer late":
         assert np.isnan(a.magnetometer[0, :300]).all()
 

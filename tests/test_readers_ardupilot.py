@@ -382,10 +382,6 @@ def test_imu_samples_with_a_repeated_time_stamp_are_dropped_and_said(tmp_path):
     np.testing.assert_array_equal(log.gyro[0], np.delete(logged, [100, 101], axis=0))
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "docs/reliability.md says DataFlash samples with an earlier time stamp are dropped and "
-    "warned; readers_base.increasing_order sorts such a sample into place instead, "
-    "uncounted and silently"))
 def test_an_imu_sample_with_an_earlier_time_stamp_is_dropped_and_said(tmp_path):
     """An IMU sample stamped before the one logged ahead of it (and repeating no stamp):
     dropped, counted and warned, as the failure-mode table says."""

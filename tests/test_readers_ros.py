@@ -342,10 +342,6 @@ def test_imu_messages_with_a_repeated_stamp_are_dropped_and_said(tmp_path):
     np.testing.assert_allclose(log.gyro[0, :, 0], np.delete(gx, [60, 61]), rtol=0, atol=1e-12)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "docs/reliability.md says bag samples with an earlier time stamp are dropped and warned; "
-    "readers_base.increasing_order sorts such a message into place instead, uncounted and "
-    "silently"))
 def test_an_imu_message_with_an_earlier_stamp_is_dropped_and_said(tmp_path):
     """An Imu message stamped before the one received ahead of it (and repeating no stamp):
     dropped, counted and warned, as the failure-mode table says."""

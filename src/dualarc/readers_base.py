@@ -150,12 +150,16 @@ def check_unit_quaternions(path: Path, blocks: Iterable[tuple[int, np.ndarray]],
 
 
 def increasing_order(t: np.ndarray) -> tuple[np.ndarray, int]:
-    """Indices that sort the time stamps ``t`` and keep the first of repeated ones; and how
-    many samples were dropped."""
-    order = np.argsort(t, kind="stable")
-    ts = t[order]
-    keep = np.concatenate([[True], np.diff(ts) > 0])
-    return order[keep], int((~keep).sum())
+    """Indices of the samples to keep, in their logged order, so that the time stamps ``t``
+    increase strictly: a sample stamped at or before one logged ahead of it (a repeated
+    stamp, or a clock that went back) is dropped, never sorted into place; and how many
+    samples were dropped (the readers warn with the count)."""
+    t = np.asarray(t)
+    if t.size == 0:
+        return np.zeros(0, dtype=np.int64), 0
+    ahead = np.fmax.accumulate(t)
+    keep = np.concatenate([[bool(np.isfinite(t[0]))], t[1:] > ahead[:-1]])
+    return np.flatnonzero(keep), int((~keep).sum())
 
 
 def hemisphere_components(q_src: np.ndarray) -> list[np.ndarray]:

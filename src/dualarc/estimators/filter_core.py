@@ -285,7 +285,7 @@ SLOTS = SlotTable()
  C_REST_R,  # the gyro's white-noise variance per sample ((rad/s)^2; the zero-rate update's)
  C_P0_BIAS,  # cap of the gyro-bias variance ((rad/s)^2)
  C_BIAS_CLIP,  # |beta_hat| clip (rad/s)
- C_MAX_REJ,  # consecutive rejections before re-alignment (samples; 0: never)
+ C_MAX_REJ,  # span of consecutive rejections before re-alignment (samples; 0: never)
  C_P0_ATT,  # attitude variance restored at a re-alignment (rad^2)
  C_SF2,  # gyro scale-factor uncertainty squared (per unit rate), attitude process noise
  C_SF_T,  # its correlation time (s)
@@ -843,10 +843,16 @@ def reset_block(P, n, i0, i1, var):
 
 @njit
 def rejected(x, cfg, counter):
-    """One more consecutive rejection of an observation, counted in ``x[counter]``: True when
-    they reach ``cfg[C_MAX_REJ]`` (the count then starts again), time to re-align."""
-    x[counter] += 1.0
-    if cfg[C_MAX_REJ] > 0.0 and x[counter] >= cfg[C_MAX_REJ]:
+    """One more rejection in a run of consecutive rejections of an observation:
+    ``x[counter]`` holds the sample at which the run started, plus one (0: no run; the model
+    sets it to 0 when an observation is used).  True when the run spans ``cfg[C_MAX_REJ]``
+    samples (``FilterConfig.max_rejection_time`` over the sample interval; the run then
+    starts again): time to re-align.  The span is time, whatever the observation's own rate
+    (a 10 Hz GNSS fix rejected for 2 s re-aligns after 2 s, not after 200 fixes)."""
+    k = x[X_NSEEN]  # this sample's index (step counts it after the updates)
+    if x[counter] < 0.5:
+        x[counter] = k + 1.0
+    if cfg[C_MAX_REJ] > 0.0 and k + 2.0 - x[counter] >= cfg[C_MAX_REJ]:
         x[counter] = 0.0
         return True
     return False
