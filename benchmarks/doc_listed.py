@@ -799,7 +799,7 @@ def _reliability() -> list[Listed]:
           "02 and 15 alone it prints their rows); the maxima of z, the tail shapes and the first "
           "version's false alarms were measured by hand when the test was chosen",
           by="section"),
-        L(r"^1\.65 deg, still 15 sigma", DEFINITION,
+        L(r"^1\.67 deg, still 16 sigma", DEFINITION,
           "restates the table's bias ramp in motion (claimed there)"),
         *_long_logs(L),
     ]
