@@ -689,9 +689,6 @@ def _reliability() -> list[Listed]:
     limits = "the limits of dualarc.sensors.log (NPZ_MAX_ELEMENTS, NPZ_BYTES_PER_SAMPLE, ...)"
     fault = ("the fault table's thresholds and settings (the filter's screening, models and "
              "FilterConfig)")
-    test_then = ("a result of the fault's test scenario (tests/test_faults.py) when it was "
-                 "written; the test asserts its bounds (within 3 sigma, or flagged), and "
-                 "benchmarks/fault_table.py prints only each case's largest error: not parsed")
     return [
         # the one failure-mode table: the estimator's rows by column (1: the fault, 2: how it
         # is detected, 3: what the filter does, 4: the verdict), the not-detectable rows, the
@@ -777,8 +774,11 @@ def _reliability() -> list[Listed]:
           "the chi-square(2) tail beyond 3 sigma: exp(-9/2) = 1.1 %"),
         L(r"^beyond it with probability at most 1\.1 % at a sample", DEFINITION,
           "the chi-square(2) tail beyond 3 sigma: exp(-9/2) = 1.1 %"),
-        L(r"^fault reaches 10 to 400 sigma\. The first 6 s", NOT_REGENERATED,
-          test_then + " (the range over the fault cases; the 6 s is the test's start)"),
+        L(r"^fault beyond the bound reaches 16 to 1,940 sigma", NOT_REGENERATED,
+          "the range of python benchmarks/fault_table.py's /sigma column over the cases beyond "
+          "3 sigma (measured at this page's last edit); no claim parses that column"),
+        L(r"^the /sigma column of `python benchmarks/fault_table\.py`\)\. The first 6 s", CONFIG,
+          "the test's start (SETTLE, tests/test_faults.py)"),
         L(r"^the low-pass starts at the median specific force of the first 0\.1 s", CONFIG,
           "the levelling window"),
         L(r"sigma at most before 6 s on the oscillation; [\d.]+ deg, [\d.]+ sigma, for a tumble",

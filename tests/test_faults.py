@@ -174,8 +174,8 @@ def test_no_rest_at_the_turning_points_of_an_oscillation():
     sweeps through zero; the detector requires the low-passed rate steady (within 0.5 deg/s
     over the stretch), so no rest is detected and the default models do as well as gravity
     alone (before: rest on 22 % of the samples, roll 5.2 deg max, x bias 0.89 deg/s, 'ok').
-    Measured: roll error 0.208 deg max after 10 s (still converging: the sensor-derived
-    gravity variance gives a gain of about 1/T_g), 0.04 deg over the last minute."""
+    Measured: roll error 0.11 deg max after 10 s (docs/reliability.md, claimed by
+    ``benchmarks/doc_claims_tests.py``; 0.208 before the exact low-pass shift of issue 20)."""
     from dualarc.estimators.models import Gravity
 
     t, gyro, f, roll, meta = _oscillation(seconds=600.0, bias=(0.2 * DEG, 0.0, 0.0))
@@ -195,16 +195,17 @@ def test_no_rest_at_the_turning_points_of_an_oscillation():
 #: error is a 2-dimensional Gaussian: beyond 3 times its larger standard deviation it lies
 #: with probability at most exp(-9/2) = 1.1 % at a sample, and the error is correlated over
 #: the gravity low-pass (seconds), so a run holds a few tens of independent samples; the
-#: clean runs here stay under 1.9 sigma after SETTLE (their tilt NEES averages 0.5 in motion
-#: and 0.1 at rest against 2: the default residual of 1 mg is conservative for these
-#: simulations), while an unmodelled fault reaches 10 to 400 sigma: 3 separates them with
-#: margin on both sides.
+#: clean runs here stay under 1.2 sigma after SETTLE (their tilt NEES averages 0.3 in motion
+#: and 0.1 at rest against 2: the gravity variance's allowance for the gyro's random walk is
+#: an upper bound), while an unmodelled fault reaches tens to thousands of sigma: 3 separates
+#: them with margin on both sides (the figures: docs/reliability.md, claimed).
 K_SIGMA = 3.0
 #: The claim is checked after the gravity low-pass has forgotten its start (2 tau, 6 s): it
 #: starts at the median specific force of the first 0.1 s, which the initial attitude is
 #: also taken from, so at first the observation and the estimate share one error that the
-#: filter counts twice (a start in motion: 0.19 deg, 3.0 sigma, at 0.07 s on the clean
-#: oscillation; 0.65 deg, 8.8 sigma, at 0.05 s for the tumble that turns at 17 deg/s).
+#: filter counts twice (measured when it was chosen, a start in motion: 0.19 deg, 3.0 sigma
+#: on the clean oscillation, 0.65 deg, 8.8 sigma, for the tumble that turns at 17 deg/s;
+#: now 0.50 and 1.3 sigma: docs/reliability.md).
 SETTLE = 6.0
 
 

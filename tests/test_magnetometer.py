@@ -162,7 +162,7 @@ def test_magnet_attached_to_the_sensor():
     norm and dip then change as the sensor turns, so it is flagged on most samples and never
     becomes the reference; where its norm and dip happen to match the Earth's for half a
     second it slips through.  Measured at seed 0: flagged on 96 % of the samples of its first
-    60 s, heading error 3.1 deg against 9.9 deg unguarded; after the 60 s of rejection
+    60 s, heading error 3.3 deg against 9.9 deg unguarded; after the 60 s of rejection
     the field is used with twice its standard deviation (VQF's rule) and the error grows."""
     def attached(t, q):
         return np.where((t >= 40.0)[:, None], np.array([15.0, -10.0, 8.0]), 0.0)

@@ -89,8 +89,11 @@ def _yaw_error_deg(est, yaw):
 
 def test_the_worked_example_model_fixes_the_heading_and_reports_itself():
     """A tilted sensor turning at 5 deg/s whose gyro z drifts 0.3 deg/s: without aiding its
-    6-axis heading drifts (6.3 deg in 60 s, the tilt making the bias partly observable); a
-    GNSS compass at 10 Hz (0.5 deg) holds it
+    6-axis heading drifts (18.7 deg in 60 s: at this tilt nearly all of the bias lies along
+    the vertical, which gravity cannot observe, 0.3 deg/s x 60 s; 6.3 deg while the gravity
+    low-pass was shifted as by a constant input for a bias correction, which lent gravity
+    information on the vertical bias it does not hold); a GNSS compass at 10 Hz (0.5 deg)
+    holds it
     and learns the z bias, is flagged as used, has its own NIS slot (chi-square(1): mean
     about 1) and health entry, and its label is in the run's."""
     log, yaw, rng = _turning_6axis()
