@@ -1087,7 +1087,7 @@ def _fault_claims() -> list[Claim]:
         ("mag_turned/after_start", r"the field turned 20 deg at once in a tumble: flagged "
                                    r"(\d+) s later"),
         ("mag_turned/hdg", r"flagged \d+ s later, the heading ([\d.]*\d) deg off"),
-        ("mag_turned_ramp/hdg", r"\(its statistic reaches [\d.]+ against [\d.]+: heading "
+        ("mag_turned_ramp/hdg", r"\(its statistic stays under its threshold: heading "
                                 r"([\d.]*\d) deg"),
         ("mag_turned_ramp/hdg_sigma", r"heading [\d.]+ deg, (\d+) sigma, `ok`"),
     )
