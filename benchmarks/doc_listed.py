@@ -41,6 +41,9 @@ ONSET_CHANGE = ("measured with consistency.monte_carlo (12 runs per seed, the se
 ONSET_HELDOUT = ("the held-out battery before and after the zero-rate onset test: python "
                  "benchmarks/bench_heldout_nees.py (seeds 11-15) prints the after-values, the "
                  "before-values came from its parent commit; no claim parses it")
+HELDOUT_SMOOTHED = ("python benchmarks/bench_heldout_nees.py --smoothed (seeds 11-15) prints "
+                    "the cells and their ranges; no claim parses it (about 4 minutes on 2 "
+                    "cores)")
 FACTOR = "the as-published criterion: every row within a factor 1.5 (published_search)"
 
 
@@ -1394,6 +1397,18 @@ def _air_turn_and_blocks() -> list[Listed]:
         E(r"^band on all 5 \(0\.65, conservative\)", NOT_REGENERATED, ONSET_HELDOUT),
         E(r"^turbulence with GNSS \(bias 5\.15 against 5\.13, one seed of five\)",
           NOT_REGENERATED, ONSET_HELDOUT),
+        E(r"^above their band \(the forward filter's: 1; a consistent filter's expectation: "
+          r"1\.6\)",
+          NOT_REGENERATED, HELDOUT_SMOOTHED + "; 1.6 is 0.5 % of 315 (arithmetic)"),
+        E(r"^10 s manoeuvres \(Phase I in severe turbulence with GNSS, tilt up to 6\.29",
+          NOT_REGENERATED,
+          HELDOUT_SMOOTHED),
+        E(r"^severe 60-deg turn without aiding, tilt up to 4\.69 on 2 seeds", NOT_REGENERATED,
+          HELDOUT_SMOOTHED),
+        E(r"^3\.85 -> 2\.94\) and made Phase I with GNSS worse \(6\.29 -> 6\.88\)",
+          NOT_REGENERATED,
+          "an experiment by hand (the backward start's attitude covariance times 100, "
+          "seeds 11-15), not kept"),
         E(r"^lands above a 99 % band on 0\.5 % of its tests by chance", DEFINITION,
           "the upper tail of a two-sided 99 % band (consistency.band): arithmetic"),
         E(r"^quantities and 5 seeds are 315 tests, about 1\.6 of them expected above",
