@@ -37,6 +37,30 @@ def test_nees_of_the_truth_is_zero_and_draws_follow_the_prior():
     assert np.mean(np.sum((b / cfg.bias_sigma) ** 2, axis=1)) == pytest.approx(3.0, rel=0.05)
 
 
+#: The flights of the matrix's cases: scenario and turbulence.
+FLIGHTS = {"level-calm": (None, None), "level-light": (None, "light"),
+           "phase3-severe": ("phase3", "severe"), "turn60-calm": ("turn60", None),
+           "turn60-light": ("turn60", "light")}
+
+
+@functools.cache
+def _flight(name: str, seed: int, seconds: float) -> tuple:
+    """The simulated flights of a case, ``(log, q_true, bias_true)`` (cached: every aiding
+    and the smoother fly the same ones), drawn as :func:`~.consistency.monte_carlo` draws
+    them: the plant and the sensors from the first two children of ``default_rng(seed)``,
+    so a case given them is bit for bit the case it would have flown itself."""
+    from dualarc.plant.scenarios import run_scenario
+    from dualarc.sensors.simulate import measure
+
+    scenario, turbulence = FLIGHTS[name]
+    r_plant, r_sens, _ = np.random.default_rng(seed).spawn(3)
+    traj = run_scenario(C.level_scenario(seconds) if scenario is None else scenario,
+                        turbulence=turbulence, rng=r_plant, batch=RUNS)
+    log = measure(traj, "thesis", r_sens)
+    return (log, np.asarray(log.truth["quaternion"], dtype=float),
+            np.asarray(log.truth["gyro_bias"], dtype=float))
+
+
 @functools.cache
 def _case(name: str, models: str, seed: int, seconds: float = 30.0,
           smoothed: bool = False) -> C.NeesResult:
@@ -44,20 +68,11 @@ def _case(name: str, models: str, seed: int, seconds: float = 30.0,
     same flights and initial draws, estimated by the smoother."""
     rng = np.random.default_rng(seed)
     kw = dict(runs=RUNS, models=models, smoothed=smoothed)
-    if name == "level-calm":
-        return C.monte_carlo(C.level_scenario(seconds), rng=rng, **kw)
-    if name == "level-light":
-        return C.monte_carlo(C.level_scenario(seconds), rng=rng, turbulence="light", **kw)
-    if name == "phase3-severe":
-        return C.monte_carlo("phase3", rng=rng, turbulence="severe", **kw)
-    if name == "turn60-calm":
-        return C.monte_carlo("turn60", rng=rng, **kw)
-    if name == "turn60-light":
-        return C.monte_carlo("turn60", rng=rng, turbulence="light", **kw)
     if name == "handheld":
         r_log, r_est = rng.spawn(2)
         return C.monte_carlo(rng=r_est, log=C.handheld_log(RUNS, r_log), **kw)
-    raise KeyError(name)
+    # the initial draws come from the third child of default_rng(seed), as when flown
+    return C.monte_carlo(rng=rng, log=_flight(name, seed, seconds), **kw)
 
 
 @pytest.mark.parametrize("seed", TEN_SEEDS)
