@@ -18,7 +18,7 @@ from dualarc.attitude import (
     quat_to_euler,
 )
 from dualarc.estimators import filter_core as L
-from dualarc.estimators.filter import clip_level, estimate
+from dualarc.estimators.filter import FilterConfig, clip_level, estimate
 from dualarc.sensors.log import SensorLog
 from dualarc.units import DEG, G0
 
@@ -455,6 +455,23 @@ def _rejected_run_before(flags: np.ndarray, gated: int, k: int) -> np.ndarray:
     return np.arange(start, k + 1)
 
 
+#: The attitude variance a re-alignment restores about every axis: the largest initial one.
+P0_ATT = float(np.max(FilterConfig().attitude_sigma)) ** 2
+
+
+def _one_realignment(est, gated: int) -> tuple[np.ndarray, int, np.ndarray]:
+    """Run 0's flags, the sample ``k`` of its one re-alignment (asserted the only one, with
+    the attitude covariance there back to :data:`P0_ATT` about every axis, decorrelated) and
+    the run of ``gated`` rejections that ends at it."""
+    flags = est.flags[0]
+    realigned = np.flatnonzero(flags & L.F_REALIGN)
+    assert realigned.size == 1
+    k = int(realigned[0])
+    np.testing.assert_allclose(est.covariance[0, k, 0:3, 0:3], P0_ATT * np.eye(3), rtol=1e-9,
+                               atol=1e-15)
+    return flags, k, _rejected_run_before(flags, gated, k)
+
+
 def _nav_bias_cov(est, k: int) -> np.ndarray:
     """The gyro-bias covariance at sample ``k`` in navigation axes (the error state's bias
     is in body axes)."""
@@ -473,7 +490,6 @@ def test_gravity_rejected_for_2_s_running_is_realigned_and_relevelled():
     33 deg at 15 s, 25.05 at 40 s).  The persistence test of the gravity innovations is off
     (``persistence_window=0``): with it on, its threshold is crossed first (at 1.97 s of
     rejections here) and resets the covariance before the 200th rejection."""
-    from dualarc.estimators.filter import FilterConfig
     from dualarc.estimators.models import CoordinatedTurn, Gravity, ZeroRate
     from dualarc.estimators.models.gravity import F_GRAV_GATED, F_GRAV_USED
 
@@ -484,18 +500,11 @@ def test_gravity_rejected_for_2_s_running_is_realigned_and_relevelled():
     log = SensorLog.from_arrays(gyro, f, time=t, metadata=meta)
     est = estimate(log, Gravity(persistence_window=0.0), ZeroRate(), CoordinatedTurn(),
                    covariance="full")
-    flags = est.flags[0]
-    realigned = np.flatnonzero(flags & L.F_REALIGN)
-    assert realigned.size == 1
-    k = int(realigned[0])
-    run = _rejected_run_before(flags, F_GRAV_GATED, k)
+    flags, k, run = _one_realignment(est, F_GRAV_GATED)
     assert run.size == MAX_REJ and t[run[0]] > 10.0  # rejected from the tip on, 2 s running
     assert np.count_nonzero(flags & F_GRAV_GATED) == MAX_REJ
     assert flags[k + 1] & F_GRAV_USED  # the next observation is taken
-    p0 = float(np.max(FilterConfig().attitude_sigma)) ** 2
-    np.testing.assert_allclose(est.covariance[0, k, 0:3, 0:3], p0 * np.eye(3), rtol=1e-9,
-                               atol=1e-15)
-    assert np.all(np.diag(est.covariance[0, k - 1, 0:2, 0:2]) < 0.01 * p0)  # the tilt's
+    assert np.all(np.diag(est.covariance[0, k - 1, 0:2, 0:2]) < 0.01 * P0_ATT)  # the tilt's
     bias0 = FilterConfig().bias_sigma ** 2
     before, after = _nav_bias_cov(est, k - 1), _nav_bias_cov(est, k)
     assert np.all(np.diag(before)[:2] < 0.01 * bias0)
@@ -515,7 +524,6 @@ def test_a_vector_rejected_for_2_s_running_re_inflates_the_attitude_covariance()
     rejection running (2 s) the attitude covariance is back to the largest initial sigma
     about every axis (``F_REALIGN``), the next observation is taken and the heading follows
     the vector."""
-    from dualarc.estimators.filter import FilterConfig
     from dualarc.estimators.models import Gravity, VectorObservation, ZeroRate
     from dualarc.estimators.models.vector import F_VEC_GATED, F_VEC_USED
 
@@ -527,16 +535,9 @@ def test_a_vector_rejected_for_2_s_running_re_inflates_the_attitude_covariance()
     est = estimate(SensorLog.from_arrays(gyro, f, time=t, metadata=meta), Gravity(),
                    ZeroRate(), VectorObservation(y, 0.02, reference=(1.0, 0.0, 0.0)),
                    covariance="full")
-    flags = est.flags[0]
-    realigned = np.flatnonzero(flags & L.F_REALIGN)
-    assert realigned.size == 1
-    k = int(realigned[0])
-    run = _rejected_run_before(flags, F_VEC_GATED, k)
+    flags, k, run = _one_realignment(est, F_VEC_GATED)
     assert run.size == MAX_REJ and t[run[0]] == 10.0
     assert flags[k + 1] & F_VEC_USED
-    p0 = float(np.max(FilterConfig().attitude_sigma)) ** 2
-    np.testing.assert_allclose(est.covariance[0, k, 0:3, 0:3], p0 * np.eye(3), rtol=1e-9,
-                               atol=1e-15)
     heading = np.degrees(quat_to_euler(est.quaternion[0])[:, 2])
     assert abs(heading[k]) < 0.5 and abs(heading[-1] - 15.0) < 0.5
     assert est.metadata["health"]["runs"][0]["realignments"] == 1
@@ -559,4 +560,4 @@ def test_gnss_velocity_rejected_for_2_s_running_is_realigned():
     first = t[np.argmax(flags & F_VEL_GATED)]
     realigned = t[np.flatnonzero(flags & L.F_REALIGN)]
     assert first == 10.0 and realigned.size >= 1
-    assert realigned[0] <= first + 2.0
+    assert first < realigned[0] <= first + 2.0  # this run's re-alignment, within 2 s
