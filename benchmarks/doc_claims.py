@@ -1832,6 +1832,70 @@ def _air_turn() -> dict[str, float]:
     return out
 
 
+def _heldout_smoothed() -> dict[str, float]:
+    """``python benchmarks/bench_heldout_nees.py --smoothed`` (seeds 11-15, 12 runs): the
+    number of its tests above their 99 % band (``above``) and per case, aiding and quantity
+    the largest of the five seeds' time-averaged NEES (``<scenario> <turbulence>/<aiding>/
+    <quantity>/max``, the turbulence ``calm`` where there is none)."""
+    import numpy as np
+
+    from dualarc.estimators import consistency as C
+
+    bench = _bench("bench_heldout_nees")
+    seeds = list(range(11, 16))
+    out: dict[str, float] = {"above": 0.0}
+    for scenario, turbulence in bench.CASES:
+        for aiding in bench.AIDINGS:
+            r = bench.case_nees(scenario, turbulence, aiding, seeds, smoothed=True)
+            for w, dof in C.DOF.items():
+                x = np.asarray(r[w])
+                out[f"{scenario} {turbulence or 'calm'}/{aiding}/{w}/max"] = float(x.max())
+                out["above"] += float(np.sum(x > C.band(dof, bench.RUNS)[1]))
+    return out
+
+
+def _gnss_fusions() -> dict[str, float]:
+    """Phase I in severe turbulence with GNSS, the held-out seeds 11-15 (12 runs, flown and
+    drawn as ``consistency.monte_carlo`` flies and draws them), smoothed with each
+    ``fusion`` of :func:`~dualarc.estimators.smoother.smooth`: per fusion the largest of the
+    seeds' time-averaged tilt NEES (``<fusion>/nees_max``), the range of the seeds' rms tilt
+    error (deg, ``<fusion>/rms_min``, ``/rms_max``) and its mean over the seeds
+    (``<fusion>/rms_mean``); ``ratio``: attitude's mean over joint's."""
+    import numpy as np
+
+    from dualarc.attitude import quat_conjugate, quat_multiply, quat_rotate, quat_to_rotvec
+    from dualarc.estimators import consistency as C
+    from dualarc.estimators.filter import FilterConfig
+    from dualarc.estimators.smoother import smooth
+    from dualarc.plant.scenarios import run_scenario
+    from dualarc.sensors.simulate import measure
+
+    stats: dict[str, dict[str, list[float]]] = {f: {"nees": [], "rms": []}
+                                                for f in ("joint", "attitude")}
+    for seed in range(11, 16):
+        r_plant, r_sens, r_init = np.random.default_rng(seed).spawn(3)
+        slog = measure(run_scenario("phase1", turbulence="severe", rng=r_plant, batch=12),
+                       "thesis", r_sens)
+        q = np.asarray(slog.truth["quaternion"], dtype=float)
+        b = np.broadcast_to(np.asarray(slog.truth["gyro_bias"], dtype=float),
+                            (*q.shape[:-1], 3))
+        initial, initial_bias = C.draw_initial(q[:, 0], b[:, 0], FilterConfig(), r_init)
+        for fusion, st in stats.items():
+            est = smooth(slog, *C.MODEL_SETS["gnss"](slog), initial=initial,
+                         initial_bias=initial_bias, fusion=fusion)
+            st["nees"].append(C.nees(est, q, b, stride=5).time_average("tilt"))
+            e = quat_rotate(q, quat_to_rotvec(quat_multiply(quat_conjugate(q),
+                                                            est.quaternion)))
+            st["rms"].append(float(np.degrees(np.sqrt(np.mean(e[..., 0]**2 + e[..., 1]**2)))))
+    out: dict[str, float] = {}
+    for fusion, st in stats.items():
+        out[f"{fusion}/nees_max"] = max(st["nees"])
+        out[f"{fusion}/rms_min"], out[f"{fusion}/rms_max"] = min(st["rms"]), max(st["rms"])
+        out[f"{fusion}/rms_mean"] = float(np.mean(st["rms"]))
+    out["ratio"] = out["attitude/rms_mean"] / out["joint/rms_mean"]
+    return out
+
+
 def _smoother_speed() -> dict[str, float]:
     """``python benchmarks/bench_smoother.py``'s timing part (BROAD 02 tiled to 200,000
     samples, best of 3, :func:`bench_smoother.timings`): seconds per call, and ``smooth``'s
@@ -2093,6 +2157,25 @@ def _quick_bench_claims() -> list[Claim]:
         ("smoothed/turn_min", r"smoothed ([\d.]*\d)-[\d.]+ \([\d.]+ in the last 20 s\)"),
         ("smoothed/turn_max", r"smoothed [\d.]+-([\d.]*\d) \([\d.]+ in the last 20 s\)"),
         ("smoothed/last", r"\(([\d.]*\d) in the last 20 s\)"))]
+    out += [Claim(f"est_heldout_smoothed_{i}", e, rx, "heldout_smoothed", k, slow=True)
+            for i, (k, rx) in enumerate((
+        ("above", r"^\s*(\d+) of the smoothed covariance's 315 tests are above their band"),
+        ("phase1 severe/gnss/tilt/max", r"GNSS: Phase I in severe turbulence \(tilt up\s+to "
+                                        r"([\d.]*\d) on 2 seeds of 5\)"),
+        ("phase2 calm/none/tilt/max", r"\(Phase II calm without aiding tilt\s+at most "
+                                      r"([\d.]*\d), the severe turn"),
+        ("turn60 severe/none/tilt/max", r"at most\s+[\d.]+, the severe turn ([\d.]*\d)\)")))]
+    out.append(Claim("est_smoothed_air_phase3_since", e,
+                     r"counting the forward's final tilt twice \(above; ([\d.]*\d) at most since\)",
+                     "consistency_smoothed", "phase3-severe/air-data/tilt/max", slow=True))
+    out += [Claim(f"est_gnss_fusions_{i}", e, rx, "gnss_fusions", k, slow=True)
+            for i, (k, rx) in enumerate((
+        ("attitude/nees_max", r"severe turbulence a tilt NEES of\s+([\d.]*\d) at most"),
+        ("ratio", r"but a tilt error ([\d.]*\d) times larger"),
+        ("attitude/rms_min", r"times larger \(rms ([\d.]*\d)-"),
+        ("attitude/rms_max", r"times larger \(rms [\d.]+-([\d.]*\d)"),
+        ("joint/rms_min", r"^\s*against ([\d.]*\d)-[\d.]+ deg per seed\)"),
+        ("joint/rms_max", r"^\s*against [\d.]+-([\d.]*\d) deg per seed\)")))]
     t = {"tolerance": 0.4, "needs": "broad"}
     out += [Claim(f"est_smoother_speed_{k}", e, rx, "smoother_speed", k, **t) for k, rx in (
         ("smooth", r"on the 2-core machine, no other job running, at commit\s+`[0-9a-f]+`\): "
@@ -2187,7 +2270,8 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "consistency": _consistency(False), "consistency_smoothed": _consistency(True),
     "memory_300k": _memory("--samples", "300000", "--paths", "cli-npz", "cli-hdf5", "api-top",
                            "--plot"),
-    "air_turn": _air_turn, "smoother_speed": _smoother_speed, "mekf_speed": _mekf_speed,
+    "air_turn": _air_turn, "heldout_smoothed": _heldout_smoothed, "gnss_fusions": _gnss_fusions,
+    "smoother_speed": _smoother_speed, "mekf_speed": _mekf_speed,
     "limits": _limits, "gyro_free": _gyro_free, "array_study": _array_study,
     "fdi": _fdi, "gravity_alone": _gravity_alone,
     "rest_onset": _rest_onset,

@@ -44,6 +44,14 @@ ONSET_HELDOUT = ("the held-out battery before and after the zero-rate onset test
 HELDOUT_SMOOTHED = ("python benchmarks/bench_heldout_nees.py --smoothed (seeds 11-15) prints "
                     "the cells and their ranges; no claim parses it (about 4 minutes on 2 "
                     "cores)")
+JOINT_NEES = ("each pass's joint NEES over tilt, bias (and velocity) on Phase I in severe "
+              "turbulence with GNSS, 12 runs per seed, measured by hand from smoother's two "
+              "passes when the joint fusion's over-confidence was diagnosed; no command "
+              "prints a joint NEES")
+BACKWARD_ONCE = ("measured with the backward start adding the forward's final tilt covariance "
+                 "once (smoother.BACKWARD_TILT_DILUTION = 1, as on the parent commit): "
+                 "bench_heldout_nees.py --smoothed and consistency.monte_carlo, 12 runs per "
+                 "seed, the seeds named; no command runs that start")
 FACTOR = "the as-published criterion: every row within a factor 1.5 (published_search)"
 
 
@@ -1397,16 +1405,36 @@ def _air_turn_and_blocks() -> list[Listed]:
         E(r"^band on all 5 \(0\.65, conservative\)", NOT_REGENERATED, ONSET_HELDOUT),
         E(r"^turbulence with GNSS \(bias 5\.15 against 5\.13, one seed of five\)",
           NOT_REGENERATED, ONSET_HELDOUT),
-        E(r"^above their band \(the forward filter's: 1; a consistent filter's expectation: "
-          r"1\.6\)",
-          NOT_REGENERATED, HELDOUT_SMOOTHED + "; 1.6 is 0.5 % of 315 (arithmetic)"),
-        E(r"^10 s manoeuvres \(Phase I in severe turbulence with GNSS, tilt up to 6\.29",
-          NOT_REGENERATED,
-          HELDOUT_SMOOTHED),
-        E(r"^severe 60-deg turn without aiding, tilt up to 4\.69 on 2 seeds", NOT_REGENERATED,
-          HELDOUT_SMOOTHED),
-        E(r"^3\.85 -> 2\.94\) and made Phase I with GNSS worse \(6\.29 -> 6\.88\)",
-          NOT_REGENERATED,
+        E(r"^turns in light and severe turbulence \(bias\), one seed each\.  In the 10 s",
+          CONFIG, "the manoeuvres' length (the thesis's Phases I-III fly 10 s)"),
+        E(r"^which trusts cross-covariances the filter has not yet made honest in 10 s",
+          CONFIG, "the manoeuvres' length (the thesis's Phases I-III fly 10 s)"),
+        E(r"^seeds 11, 14 and 15 its joint NEES of tilt and bias \(5 dof, band top 7\.66\)",
+          NOT_REGENERATED, JOINT_NEES + "; the band is consistency.band's chi2(60)/12 at "
+          "99.5 %, arithmetic", numbers=r"6\.19|8\.10|7\.66"),
+        E(r"^of tilt, bias and velocity \(8 dof\) 10\.2-12\.3, while the backward", NOT_REGENERATED,
+          JOINT_NEES),
+        E(r"^8\.17-8\.49 \(it starts from the forward's final estimate", NOT_REGENERATED,
+          JOINT_NEES),
+        E(r"^consistent filter's expectation: 1\.6\), all with GNSS", DEFINITION,
+          "0.5 % of the battery's 315 tests: arithmetic"),
+        E(r"^it: the 10 s manoeuvres without aiding \(Phase II calm: tilt NEES up to 3\.85",
+          NOT_REGENERATED, BACKWARD_ONCE),
+        E(r"^seeds, 4\.24 on seed 1 of `tests/test_consistency\.py`\)", NOT_REGENERATED,
+          BACKWARD_ONCE + "; the test named below fails there with it"),
+        E(r"^turbulence \(tilt up to 4\.69\)\.", NOT_REGENERATED, BACKWARD_ONCE),
+        E(r"^`smoother\.BACKWARD_TILT_DILUTION` \(100\) times, so it holds at most 1 %",
+          CONFIG, "smoother.BACKWARD_TILT_DILUTION and its reciprocal"),
+        E(r"^at most [\d.]+, the severe turn [\d.]+\); 10 and 1000 in place of 100",
+          CONFIG, "the dilutions tried (smoother.BACKWARD_TILT_DILUTION's default 100)",
+          numbers=r"10|1000|100"),
+        E(r"^0\.16 of it on the rows without aiding", NOT_REGENERATED,
+          "an experiment by hand (BACKWARD_TILT_DILUTION 10 and 1000 against 100 on the "
+          "held-out rows without aiding, seeds 11-15); no command runs other dilutions"),
+        E(r"^the printed digits \(22-trial mean 0\.498 deg\)", NOT_REGENERATED,
+          "the 20 BROAD trials outside the shared data (DUALARC_SHARED_DATA=<their folder> "
+          "python benchmarks/bench_smoother.py regenerates them; they are not here)"),
+        E(r"^with GNSS worse \(6\.29 -> 6\.88\) and diverged", NOT_REGENERATED,
           "an experiment by hand (the backward start's attitude covariance times 100, "
           "seeds 11-15), not kept"),
         E(r"^lands above a 99 % band on 0\.5 % of its tests by chance", DEFINITION,

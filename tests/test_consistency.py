@@ -40,7 +40,7 @@ def test_nees_of_the_truth_is_zero_and_draws_follow_the_prior():
 #: The flights of the matrix's cases: scenario and turbulence.
 FLIGHTS = {"level-calm": (None, None), "level-light": (None, "light"),
            "phase3-severe": ("phase3", "severe"), "turn60-calm": ("turn60", None),
-           "turn60-light": ("turn60", "light")}
+           "turn60-light": ("turn60", "light"), "phase2-calm": ("phase2", None)}
 
 
 @functools.cache
@@ -285,6 +285,20 @@ def test_smoothed_air_data_turn_from_the_forward_final_bias(seed):
     assert s["tilt"]["nees"] < s["tilt"]["band"][1], s["tilt"]
 
 
+@pytest.mark.parametrize("seed", TEN_SEEDS)
+def test_a_short_manoeuvre_smoothed_without_aiding_is_not_over_confident(seed):
+    """Phase II (10 s, calm) without aiding, smoothed: the backward pass starts at the forward
+    pass's final attitude and so inherits its error, which 10 s of a manoeuvre leave it no
+    time to forget.  With the forward's final tilt covariance added to the start once (the
+    start counted twice in the fusion) the smoothed tilt NEES was 1.63-4.24 over seeds 1-10,
+    above the 99 % band on seed 1; with it added ``BACKWARD_TILT_DILUTION`` (100) times
+    (an uninformative start) 1.23-3.12, inside on all ten, as the forward filter's."""
+    s = _case("phase2-calm", "none", seed, smoothed=True).summary()
+    assert s["tilt"]["inside"], s["tilt"]
+    f = _case("phase2-calm", "none", seed).summary()
+    assert f["tilt"]["inside"], f["tilt"]
+
+
 @pytest.mark.parametrize("seed", (11, 12, 13))
 def test_air_data_turn_in_light_turbulence_is_not_over_confident(seed):
     """The 60-deg turn in light turbulence with air data, held-out seeds: the variance of the
@@ -304,17 +318,23 @@ def test_air_data_turn_in_light_turbulence_is_not_over_confident(seed):
 @pytest.mark.parametrize("seed", TEN_SEEDS)
 @pytest.mark.parametrize("name, models, what", [
     # measured over seeds 1-10 (docs/estimators.md); the smoother's matrix there has the rest
+    ("level-calm", "none", ("bias",)),  # tilt conservative: 10/10 below
     ("level-calm", "gnss", ("bias",)),  # tilt conservative: 6/10 below
+    ("level-light", "none", ("tilt", "bias")),
     ("level-light", "gnss", ("tilt", "bias")),
+    ("turn60-calm", "none", ("tilt", "bias")),
     ("turn60-calm", "gnss", ("tilt", "bias")),
+    ("phase3-severe", "none", ("tilt", "bias")),
     ("phase3-severe", "gnss", ("tilt", "bias")),
-    ("phase3-severe", "air-data", ("bias",)),  # tilt 9/10 (seed 1: 3.91, above)
+    ("phase3-severe", "air-data", ("tilt", "bias")),
 ])
 def test_smoothed_nees_inside_the_99_percent_band_on_ten_seeds(name, models, what, seed):
     """The smoothed estimate's covariance (issue 20: "the smoothed covariance as consistent as
     the forward one"): its time-averaged NEES inside ``chi2(dof R)/R`` (99 %) on each of ten
-    seeds, for the aircraft cases with GNSS and air data, whose backward pass runs the same
-    models (the INS and the air-data model reversed)."""
+    seeds.  Without aiding and with air data, the tilt in light and severe turbulence was
+    above the band on one seed of ten each (level-light 3.83, phase3-severe 3.96 without
+    aiding and 3.91 with air data) while the backward pass's start counted the forward's
+    final tilt covariance twice (``smoother.BACKWARD_TILT_DILUTION``)."""
     s = _case(name, models, seed, smoothed=True).summary()
     for w in what:
         assert s[w]["inside"], (name, models, seed, w, s[w])

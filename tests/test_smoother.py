@@ -20,7 +20,12 @@ from scipy.stats import chi2
 
 from dualarc.attitude import quat_conjugate, quat_multiply, quat_to_dcm, quat_to_rotvec
 from dualarc.estimators.filter import estimate
-from dualarc.estimators.smoother import reversed_log, smooth
+from dualarc.estimators.smoother import (
+    BACKWARD_TILT_DILUTION,
+    _backward_prior,
+    reversed_log,
+    smooth,
+)
 from dualarc.sensors.log import SensorLog
 from test_magnetometer import CONFIG, RATE, _recording, _wander
 
@@ -364,3 +369,25 @@ def test_the_default_smooths_up_to_a_size_that_scales_with_the_states():
     log = _log(2.0)[0]
     est = da.estimate(log, models=(Gravity(), ZeroRate()))
     assert est.label.startswith("smoothed")
+
+
+def test_the_backward_start_holds_little_of_the_forward_tilt_information():
+    """The backward pass's start adds the forward's final tilt covariance (about the two
+    axes normal to the vertical) ``BACKWARD_TILT_DILUTION`` times and its heading part once,
+    to the turn-on prior; the rest of the covariance is the prior's."""
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=(2, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    L = rng.normal(size=(2, 6, 6))
+    P_end = L @ np.swapaxes(L, 1, 2) * 1e-4
+    P0 = np.tile(np.diag([1e-3, 1e-3, 3e-2, 1e-6, 1e-6, 1e-6]), (2, 1, 1))
+    P = _backward_prior(P0, P_end, q)
+    u = quat_to_dcm(q)[:, 2, :]  # the vertical in body axes
+    T = np.eye(3) - u[:, :, None] * u[:, None, :]
+    added = P[:, :3, :3] - P0[:, :3, :3]
+    tilt = T @ P_end[:, :3, :3] @ T
+    np.testing.assert_allclose(T @ added @ T, BACKWARD_TILT_DILUTION * tilt, rtol=1e-9)
+    np.testing.assert_allclose(np.einsum("bi,bij,bj->b", u, added, u),
+                               np.einsum("bi,bij,bj->b", u, P_end[:, :3, :3], u), rtol=1e-9)
+    np.testing.assert_array_equal(P[:, 3:, :], P0[:, 3:, :])
+    assert np.all(np.linalg.eigvalsh(P) > 0.0)

@@ -49,9 +49,13 @@ The backward pass
 * Its start: the forward estimate's attitude at the last sample (the linearisation point a
   backward pass started in a turn or a pull could not find by levelling: the accelerometer
   there reads load factor), with the turn-on prior's covariance plus the forward's final
-  attitude covariance (it inherits the forward's error there; the start's information, less
-  than either, is counted twice in the fusion only until the backward pass's own
-  observations outweigh it); the bias prior ``N(-b_N, bias_sigma^2)``, ``b_N`` the forward
+  attitude covariance, its tilt part :data:`BACKWARD_TILT_DILUTION` (100) times (it inherits
+  the forward's error there: an uninformative start, as the two-filter smoother's backward
+  information filter has, holds none of it, and this one holds at most 1 % of the forward's
+  final tilt information; added once, the start counted twice in the fusion over-stated the
+  smoothed tilt's information where a short log or a turn in turbulence leaves the backward
+  pass no time to forget it, :func:`_backward_prior`); the bias prior
+  ``N(-b_N, bias_sigma^2)``, ``b_N`` the forward
   estimate's bias at the last sample (``initial_bias`` or 0 where that is not finite): an
   artificial prior of the two-filter smoother, divided out in the fusion below, so its mean
   changes nothing in a linear-Gaussian filter, while in this one it gives the backward pass a
@@ -167,8 +171,8 @@ from .models import (
     ZeroRate,
 )
 
-__all__ = ["FUSIONS", "REVERSIBLE_MODELS", "SMOOTH_MAX_SAMPLES", "causal_note", "reversed_log",
-           "smooth", "smooth_limit"]
+__all__ = ["BACKWARD_TILT_DILUTION", "FUSIONS", "REVERSIBLE_MODELS", "SMOOTH_MAX_SAMPLES",
+           "causal_note", "reversed_log", "smooth", "smooth_limit"]
 
 #: Samples (runs x samples) of a 6-state filter up to which ``dualarc estimate`` and
 #: ``dualarc.estimate`` smooth by default; a longer log is estimated causally, with a note
@@ -212,6 +216,17 @@ FUSIONS = ("auto", "attitude", "joint")
 #: magnetometer heading's covariance not honest enough to fuse; the smoothed heading is the
 #: forward pass's, the tilt and the bias are smoothed.
 FUSE_HEADING = False
+
+#: How many times the forward pass's final tilt covariance the backward pass's start adds
+#: (:func:`_backward_prior`): its start then holds at most 1 % of the forward's final tilt
+#: information.  Added once (1, before issue 20's held-out check), the start counted twice
+#: made the smoothed tilt over-confident wherever the backward pass cannot forget it: on the
+#: held-out battery's 10 s manoeuvres without aiding and the 60-deg turn in severe
+#: turbulence (``benchmarks/bench_heldout_nees.py --smoothed``, seeds 11-15: tilt NEES up to
+#: 3.85 and 4.69 against the band's 3.80).  The answer is insensitive to the value once the
+#: start is uninformative: 10, 100 and 1000 give tilt NEES within 0.16 of each other on those
+#: cases (docs/estimators.md), and the BROAD trials' smoothed RMSE is unchanged.
+BACKWARD_TILT_DILUTION = 100.0
 
 #: Error states the smoother fuses: attitude (3) and gyro bias (3).
 N_FUSED = 6
@@ -938,15 +953,24 @@ def _with_ins_states(P_f: np.ndarray, P6: np.ndarray) -> np.ndarray:
     return out
 
 
-def _backward_prior(P0: np.ndarray, P_end: np.ndarray) -> np.ndarray:
-    """The backward pass's initial covariance: its own turn-on prior ``P0`` (B, n, n) with the
-    forward pass's final attitude covariance added (the backward pass starts at the forward's
-    final attitude, and so inherits its error): the start's information is less than either,
-    and counted twice in the fusion only until the backward pass's own observations outweigh
-    it."""
+def _backward_prior(P0: np.ndarray, P_end: np.ndarray, q_end: np.ndarray) -> np.ndarray:
+    """The backward pass's initial covariance (B, n, n): its own turn-on prior ``P0`` with
+    the forward pass's final attitude covariance ``P_end`` added (the backward pass starts at
+    the forward's final attitude ``q_end`` (B, 4), and so inherits its error), the tilt part of
+    that covariance (about the two axes normal to the navigation vertical in body axes, the
+    third row of ``R(q_end)``) :data:`BACKWARD_TILT_DILUTION` times: the start then holds at
+    most 1 / :data:`BACKWARD_TILT_DILUTION` of the forward's final tilt information, so the
+    fusion's count of it twice, and the share of the forward's final error that the backward
+    estimate keeps, are that small (the uninformative start of the two-filter smoother,
+    without the linearisation point it would lose).  The heading part is added once: the
+    heading is not fused (:data:`FUSE_HEADING`), and a backward INS started with a heading
+    that uncertain would be linearised far from its own error."""
     P = np.array(P0, dtype=float)
     add = np.nan_to_num(np.asarray(P_end, dtype=float)[:, :3, :3])
-    P[:, :3, :3] += 0.5 * (add + np.swapaxes(add, -1, -2))
+    add = 0.5 * (add + np.swapaxes(add, -1, -2))
+    u = quat_to_dcm(_backward_start(q_end))[:, 2, :]  # the vertical in body axes (B, 3)
+    T = np.eye(3) - u[:, :, None] * u[:, None, :]
+    P[:, :3, :3] += add + (BACKWARD_TILT_DILUTION - 1.0) * (T @ add @ T)
     return np.ascontiguousarray(P)
 
 
@@ -1084,13 +1108,14 @@ def _backward_started(plan_b: FilterPlan, log_b: Any, outs_f: LoopOutputs,
                       b_prior: np.ndarray) -> FilterPlan:
     """The backward plan started where the forward pass ended (its outputs ``outs_f``): the
     forward's final attitude, the bias prior ``-b_prior`` (the module docstring), the
-    turn-on covariance plus the forward's final attitude covariance."""
+    turn-on covariance plus the forward's final attitude covariance (:func:`_backward_prior`)."""
     x0, P0, heading_from = initial_conditions(log_b, plan_b.inputs, plan_b.config,
                                               plan_b.models,
                                               _backward_start(outs_f.quaternion[:, -1]),
                                               -b_prior)
     return replace(plan_b, x0=x0, heading_from=heading_from,
-                   P0=_backward_prior(np.ascontiguousarray(P0), outs_f.covariance[:, -1]))
+                   P0=_backward_prior(np.ascontiguousarray(P0), outs_f.covariance[:, -1],
+                                      outs_f.quaternion[:, -1]))
 
 
 def _heading_alignment(p: _TwoPasses, r: int) -> float | None:
@@ -1284,7 +1309,8 @@ def _smoother_record(p: _TwoPasses, fusion: str, kept: int, forward_only: int,
         "dropped_backward": p.dropped,
         "gyro_sample": p.gyro_sample,
         "backward_start": "the forward estimate's final attitude, its covariance added to the "
-                          "turn-on prior's; the bias prior about the forward estimate's "
+                          f"turn-on prior's (the tilt part {BACKWARD_TILT_DILUTION:g} times); "
+                          "the bias prior about the forward estimate's "
                           "final bias (divided out in the fusion)",
         "backward_heading": ("own (magnetometer): fused" if p.heading_b else
                              "not fused: the backward estimate turned about the vertical onto "
