@@ -85,7 +85,7 @@ def _integrate(gyro: np.ndarray, bias: np.ndarray, dt: float) -> np.ndarray:
 
 
 def zero_phase_inclination(gyro: np.ndarray, accel: np.ndarray, bias: np.ndarray, dt: float,
-                           tau: float = 3.0) -> np.ndarray:
+                           tau: float = 3.0, combine: str = "cascade") -> np.ndarray:
     """Body FRD -> NED quaternions (N, 4; heading arbitrary) from the algorithm of
     ``vqf.offlineVQF``'s last step (``vqf/cpp/offline_vqf.cpp``, ``../shared/notes/smoothing.md``)
     on a given gyro bias (N, 3) rad/s: the gyro integrated with that bias into a quasi-inertial
@@ -93,7 +93,13 @@ def zero_phase_inclination(gyro: np.ndarray, accel: np.ndarray, bias: np.ndarray
     second-order Butterworth of time constant ``tau``, VQF's ``tauAcc``), and each sample
     turned so that its zero-phase low-passed specific force points up.  Written for this
     diagnosis from the published algorithm (its start of the low-pass differs: the forward
-    pass starts at the mean over the first ``tau``, the backward one at the last output)."""
+    pass starts at the mean over the first ``tau``, the backward one at the last output).
+    ``combine="average"`` instead averages the two one-sided low-passes, each run over the
+    raw samples in its own direction (the backward one started at the mean over the last
+    ``tau``): the structure of a two-filter smoother whose passes each low-pass the
+    accelerometer causally in their own time.  Above the cut-off the cascade attenuates a
+    frequency ``w`` as ``|H(w)|^2`` (about ``(w_c / w)^4``), the average as ``Re H(w)``
+    (about ``(w_c / w)^2``); at the cut-off the average passes nothing and the cascade half."""
     from scipy.signal import lfilter, lfilter_zi
 
     from dualarc.attitude import quat_multiply, quat_rotate
@@ -105,9 +111,15 @@ def zero_phase_inclination(gyro: np.ndarray, accel: np.ndarray, bias: np.ndarray
     b, a = np.array([b0, b1, b2]), np.array([1.0, a1, a2])
     zi = lfilter_zi(b, a)
     first = max(1, int(tau / dt))
+    if combine not in ("cascade", "average"):
+        raise ValueError(f"argument 'combine' must be 'cascade' or 'average'; got {combine!r}")
     for j in range(3):
         fwd, _ = lfilter(b, a, f[:, j], zi=zi * f[:first, j].mean())
-        f[:, j] = lfilter(b, a, fwd[::-1], zi=zi * fwd[-1])[0][::-1]
+        if combine == "cascade":
+            f[:, j] = lfilter(b, a, fwd[::-1], zi=zi * fwd[-1])[0][::-1]
+        else:
+            bwd = lfilter(b, a, f[::-1, j], zi=zi * f[-first:, j].mean())[0][::-1]
+            f[:, j] = 0.5 * (fwd + bwd)
     up = f / np.linalg.norm(f, axis=1, keepdims=True)  # specific force at rest: up, -z in NED
     axis = np.cross(up, [0.0, 0.0, -1.0])
     s = np.linalg.norm(axis, axis=1)
@@ -117,14 +129,23 @@ def zero_phase_inclination(gyro: np.ndarray, accel: np.ndarray, bias: np.ndarray
     return quat_multiply(turn, q3)
 
 
-def zero_phase_table(files: list[Path]) -> list[str]:
-    """Inclination RMSE (deg) of :func:`zero_phase_inclination` on three biases beside
-    ``offlineVQF`` and ``smooth``."""
+#: The columns of :func:`zero_phase_rows`: key, the table's header.
+ZERO_PHASE = (("offline_vqf", "`vqf.offlineVQF`"),
+              ("cascade_vqf_bias", "its last step on VQF's fused bias"),
+              ("cascade_smooth_bias", "... on `smooth`'s bias"),
+              ("cascade_forward_bias", "... on the forward filter's bias"),
+              ("average_smooth_bias", "the two one-sided low-passes averaged, on `smooth`'s "
+                                      "bias"),
+              ("smooth", "`smooth`"))
+
+
+def zero_phase_rows(files: list[Path]) -> dict[str, dict[str, float]]:
+    """Per trial (its file's stem) the inclination RMSE (deg) of each column of
+    :data:`ZERO_PHASE`: ``offlineVQF``, :func:`zero_phase_inclination` on three biases
+    (``cascade_*``), its ``combine="average"`` on ``smooth``'s bias, and ``smooth``."""
     import vqf
 
-    out = ["| trial | `vqf.offlineVQF` | its last step on VQF's fused bias | ... on `smooth`'s "
-           "bias | ... on the forward filter's bias | `smooth` |", "|---|---|---|---|---|---|"]
-    means = []
+    out: dict[str, dict[str, float]] = {}
     for f in files:
         log = read_broad(f)
         g = np.ascontiguousarray(vectors_from_body(log.gyro[0], "FLU"))
@@ -135,11 +156,22 @@ def zero_phase_table(files: list[Path]) -> list[str]:
         r = [broad_rmse(quaternion_from_frames(off["quat6D"], "FLU", "ENU")[None], log)]
         r += [broad_rmse(zero_phase_inclination(log.gyro[0], log.accel[0], b, log.dt)[None],
                          log) for b in biases]
+        r.append(broad_rmse(zero_phase_inclination(log.gyro[0], log.accel[0], sm.bias[0],
+                                                   log.dt, combine="average")[None], log))
         r.append(broad_rmse(sm, log))
-        means.append(r)
-        out.append(f"| {f.stem} | " + " | ".join(f"{np.degrees(v):.3f}" for v in r) + " |")
-    m = np.degrees(np.mean(means, axis=0))
-    out.append(f"| mean of {len(files)} | " + " | ".join(f"{v:.3f}" for v in m) + " |")
+        out[f.stem] = {k: float(np.degrees(v)) for (k, _), v in zip(ZERO_PHASE, r, strict=True)}
+    return out
+
+
+def zero_phase_table(files: list[Path]) -> list[str]:
+    """:func:`zero_phase_rows` as a Markdown table, with the mean over the trials."""
+    rows = zero_phase_rows(files)
+    out = ["| trial | " + " | ".join(h for _, h in ZERO_PHASE) + " |",
+           "|---|" + "---|" * len(ZERO_PHASE)]
+    for stem, r in rows.items():
+        out.append(f"| {stem} | " + " | ".join(f"{r[k]:.3f}" for k, _ in ZERO_PHASE) + " |")
+    m = [np.mean([r[k] for r in rows.values()]) for k, _ in ZERO_PHASE]
+    out.append(f"| mean of {len(rows)} | " + " | ".join(f"{v:.3f}" for v in m) + " |")
     return out
 
 

@@ -1896,6 +1896,17 @@ def _gnss_fusions() -> dict[str, float]:
     return out
 
 
+def _zero_phase() -> dict[str, float]:
+    """``python benchmarks/bench_smoother.py --zero-phase`` on the shared BROAD trials 02 and
+    15 (:func:`bench_smoother.zero_phase_rows`): ``<trial>/<column>`` in deg, the columns of
+    ``bench_smoother.ZERO_PHASE``."""
+    bench = _bench("bench_smoother")
+    folder = shared_data() / "broad"
+    rows = bench.zero_phase_rows([folder / "02_undisturbed_slow_rotation_B.hdf5",
+                                  folder / "15_undisturbed_fast_translation_A.hdf5"])
+    return {f"{stem[:2]}/{k}": v for stem, r in rows.items() for k, v in r.items()}
+
+
 def _smoother_speed() -> dict[str, float]:
     """``python benchmarks/bench_smoother.py``'s timing part (BROAD 02 tiled to 200,000
     samples, best of 3, :func:`bench_smoother.timings`): seconds per call, and ``smooth``'s
@@ -2157,6 +2168,11 @@ def _quick_bench_claims() -> list[Claim]:
         ("smoothed/turn_min", r"smoothed ([\d.]*\d)-[\d.]+ \([\d.]+ in the last 20 s\)"),
         ("smoothed/turn_max", r"smoothed [\d.]+-([\d.]*\d) \([\d.]+ in the last 20 s\)"),
         ("smoothed/last", r"\(([\d.]*\d) in the last 20 s\)"))]
+    out += [Claim(f"est_zero_phase_{i}", e, rx, "zero_phase", k, needs="broad")
+            for i, (k, rx) in enumerate((
+        ("15/average_smooth_bias", r"^\s*included \(([\d.]*\d) against [\d.]+; the cascade"),
+        ("15/smooth", r"^\s*included \([\d.]+ against ([\d.]*\d); the cascade"),
+        ("15/cascade_smooth_bias", r"against [\d.]+; the cascade ([\d.]*\d)\)\.")))]
     out += [Claim(f"est_heldout_smoothed_{i}", e, rx, "heldout_smoothed", k, slow=True)
             for i, (k, rx) in enumerate((
         ("above", r"^\s*(\d+) of the smoothed covariance's 315 tests are above their band"),
@@ -2271,7 +2287,7 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "memory_300k": _memory("--samples", "300000", "--paths", "cli-npz", "cli-hdf5", "api-top",
                            "--plot"),
     "air_turn": _air_turn, "heldout_smoothed": _heldout_smoothed, "gnss_fusions": _gnss_fusions,
-    "smoother_speed": _smoother_speed, "mekf_speed": _mekf_speed,
+    "smoother_speed": _smoother_speed, "zero_phase": _zero_phase, "mekf_speed": _mekf_speed,
     "limits": _limits, "gyro_free": _gyro_free, "array_study": _array_study,
     "fdi": _fdi, "gravity_alone": _gravity_alone,
     "rest_onset": _rest_onset,

@@ -959,9 +959,12 @@ def _estimators() -> list[Listed]:
           NOT_REGENERATED, broad22 + "; the printed resolution of the table"),
         L(r"^on VQF's own fused bias, and within 0\.003 deg", NOT_REGENERATED, broad22),
         L(r"^\(mean 0\.473 deg on all three biases\)", NOT_REGENERATED, broad22),
-        L(r"^`smooth` stays ahead on trials 15, 30 and 31", NOT_REGENERATED,
-          broad22 + "; trial 15's two figures are the shared trial's, printed by the same "
-          "command on the shared data"),
+        L(r"^`smooth` on every trial, within 0\.026 deg \(mean 0\.493 against", NOT_REGENERATED,
+          broad22 + " (the largest difference of the average column from smooth's, and "
+          "the two columns' means)"),
+        L(r"^translations \(trials 10-14: 0\.193-0\.261 for the cascade against", NOT_REGENERATED,
+          broad22 + " (the ranges of two columns over trials 10, 11, 12 and 14)",
+          numbers=r"0\.\d+"),
         L(r"`band\(dof, runs\)` the 99 % chi-square band", CONFIG, "the band's level"),
         L(r"\(`tests/test_consistency\.py`\)\.  What it shows \(12 runs per seed, 99 % bands",
           CONFIG, "the band's level"),
