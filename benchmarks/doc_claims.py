@@ -914,7 +914,8 @@ def _fault_table() -> dict[str, float]:
     """``python benchmarks/fault_table.py`` (every case of ``tests/fault_cases.py``): per case
     its largest tilt (and heading) error (deg), their largest ratio to the filter's sigma, the
     time of its first flag (``at t = ...``: for the bias steps the time after the step at
-    30 s, for the turned field after 60 s) and the error at the case's check time."""
+    30 s, for the turned field after 60 s) and the error at the case's check time; over the
+    cases whose tilt error exceeds 3 sigma, the range of that ratio (``beyond/...``)."""
     import subprocess
     import sys
     from pathlib import Path
@@ -941,6 +942,8 @@ def _fault_table() -> dict[str, float]:
         after = re.search(r"\[([\d.]+) deg at t = ", rest)
         if after:
             out[f"{name}/after"] = float(after.group(1))
+    beyond = [v for k, v in out.items() if k.endswith("/tilt_sigma") and v > 3.0]
+    out["beyond/tilt_sigma_min"], out["beyond/tilt_sigma_max"] = min(beyond), max(beyond)
     return out
 
 
@@ -1927,8 +1930,10 @@ def _mekf_speed() -> dict[str, float]:
 def _limits() -> dict[str, float]:
     """``python benchmarks/bench_limits.py`` (:func:`bench_limits.turbulence_errors`, seed 3,
     4 runs; :func:`bench_limits.gnss_errors`, seed 7, 2 runs): the roll maxima's range over
-    the runs per row (deg; ``air_known``: over the three low-passes), and per GNSS case its
-    roll, pitch and roll sigma (``"<std>@<rate>/..."``), the pitch's range over the four."""
+    the runs per row (deg; ``air_known``: over the three low-passes), the low-passed air-data
+    gravity's median tilt error with the true attitude (``air_gravity/<tau>``,
+    :func:`bench_limits.air_gravity_errors`), and per GNSS case its roll, pitch, roll sigma
+    and body-z sigma in the bank (``"<std>@<rate>/..."``), the pitch's range over the four."""
     import numpy as np
 
     B = _bench("bench_limits")
@@ -1937,12 +1942,15 @@ def _limits() -> dict[str, float]:
     turb["air_known"] = np.concatenate([turb[f"air_{t}_known"] for t in ("3", "10", "30")])
     for key, v in turb.items():
         out[f"{key}/min"], out[f"{key}/max"] = float(np.min(v)), float(np.max(v))
+    out.update({f"air_gravity/{k}": v for k, v in B.air_gravity_errors().items()})
     gnss = B.gnss_errors()
     for case, v in gnss.items():
         out.update({f"{case}/{k}": x for k, x in v.items()})
     cases = [c for c in gnss if c != "truth"]
     out["gnss/pitch_min"] = min(gnss[c]["pitch"] for c in cases)
     out["gnss/pitch_max"] = max(gnss[c]["pitch"] for c in cases)
+    out["gnss/z_sigma_bank_min"] = min(gnss[c]["z_sigma_bank"] for c in cases)
+    out["gnss/z_sigma_bank_max"] = max(gnss[c]["z_sigma_bank"] for c in cases)
     return out
 
 
@@ -2246,6 +2254,172 @@ def _quick_bench_claims() -> list[Claim]:
     return out
 
 
+# ------------------------------------- figures of the current code once measured by hand
+def _thesis_phase3() -> dict[str, float]:
+    """The default study's Phase III calm case (``dualarc study``: 20 runs, seed 0, the
+    thesis device): the complementary filter's re-initialisations (``run_case`` with
+    ``keep_data``), the attitude each implied against the true one at its sample (deg): the
+    median over every re-initialisation of pitch and roll (``reset/median``), the largest of
+    each (``reset/pitch_max``, ``reset/roll_max``); and the rate-gyro array in closed loop
+    (``array_attitude(method="rate-gyro", reference="estimate")`` on the case's own log, as
+    the study flies and senses it): its largest pitch and roll error over the runs
+    (``rate_gyro_closed/...``)."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from dualarc.estimators.thesis_array import arc_readings_from_log, array_attitude
+    from dualarc.sensors.array import thesis_array
+    from dualarc.sensors.errors import get_preset
+    from dualarc.sensors.simulate import measure
+    from dualarc.studies.feasibility import CaseConfig, fly, run_case
+
+    cfg = CaseConfig(scenario="phase3", turbulence=False, runs=20,
+                     estimators=("complementary_filter",), keep_data=True)
+    cf = run_case(cfg).data["complementary_filter"]
+    r_plant, r_sensor = np.random.default_rng(cfg.seed_root()).spawn(2)
+    traj = fly(cfg, r_plant)
+    true_e = traj.euler
+    d_p = np.abs(cf.trigger_pitch - true_e[..., 1])[np.isfinite(cf.trigger_pitch)]
+    d_r = np.abs(cf.trigger_roll - true_e[..., 0])[np.isfinite(cf.trigger_roll)]
+    out = {"reset/median": float(np.degrees(np.median(np.concatenate([d_p, d_r])))),
+           "reset/pitch_max": float(np.degrees(d_p.max())),
+           "reset/roll_max": float(np.degrees(d_r.max()))}
+    spec = get_preset(cfg.sensors)  # as the study senses a case (its default hypotheses)
+    spec = replace(spec, gyro=replace(spec.gyro, bias=(cfg.gyro_bias,) * 3,
+                                      bias_slope=(cfg.bias_slope,) * 3))
+    log = measure(traj, spec, r_sensor, array=thesis_array(cfg.n_per_arc, cfg.radius))
+    att = array_attitude(arc_readings_from_log(log), method="rate-gyro", reference="estimate",
+                         rates=log.gyro)
+    for name, est, i in (("pitch", att.pitch, 1), ("roll", att.roll, 0)):
+        err = (est - true_e[..., i] + np.pi) % (2 * np.pi) - np.pi
+        out[f"rate_gyro_closed/{name}_max"] = float(np.degrees(np.abs(err).max()))
+    return out
+
+
+def _heldout_forward() -> dict[str, float]:
+    """``python benchmarks/bench_heldout_nees.py`` (the forward filter, seeds 11-15, 12 runs):
+    the cells the zero-rate onset test's paragraph quotes, the calm 30-deg turn with every
+    aiding and Phase I in severe turbulence with GNSS: per case, aiding and quantity the mean
+    of the five seeds' time-averaged NEES, their range and how many are inside, below and
+    above the 99 % band (``<scenario> <turbulence>/<aiding>/<quantity>/<stat>``); the bands'
+    tops (``band/<quantity>``)."""
+    import numpy as np
+
+    from dualarc.estimators import consistency as C
+
+    bench = _bench("bench_heldout_nees")
+    out: dict[str, float] = {}
+    for scenario, turbulence, aiding in (("turn30", None, "none"), ("turn30", None, "gnss"),
+                                         ("turn30", None, "air-data"),
+                                         ("phase1", "severe", "gnss")):
+        r = bench.case_nees(scenario, turbulence, aiding, list(range(11, 16)))
+        for w, dof in C.DOF.items():
+            x = np.asarray(r[w])
+            lo, hi = C.band(dof, bench.RUNS)
+            key = f"{scenario} {turbulence or 'calm'}/{aiding}/{w}"
+            out.update({f"{key}/mean": float(x.mean()), f"{key}/min": float(x.min()),
+                        f"{key}/max": float(x.max()), f"{key}/below": float(np.sum(x < lo)),
+                        f"{key}/above": float(np.sum(x > hi)),
+                        f"{key}/inside": float(np.sum((x >= lo) & (x <= hi)))})
+    for w, dof in C.DOF.items():
+        out[f"band/{w}"] = C.band(dof, bench.RUNS)[1]
+    return out
+
+
+def _gust_rate_smoothing() -> dict[str, float]:
+    """The share of each angular gust rate's standard deviation that
+    ``TurbulenceConfig(smoothing_time=0.05)`` keeps, ``sqrt(int Phi / (1 + (omega T)^2) / int
+    Phi)`` over the forming filter's spectrum (:func:`~dualarc.plant.turbulence.analytic_psd`)
+    at the thesis condition (Phase III's airspeed and altitude, severe von Karman, L = 2500
+    ft, a 9.144 m span), as ``tests/test_turbulence.py`` computes it for u, v and w: per rate
+    and the range over p, q, r."""
+    import math
+
+    import numpy as np
+    from scipy import integrate
+
+    from dualarc.plant.scenarios import THESIS_SCALE_LENGTH, get_scenario
+    from dualarc.plant.turbulence import TurbulenceConfig, analytic_psd
+
+    cond = get_scenario("phase3").condition
+    cfg = TurbulenceConfig(model="von_karman", level="severe", scale_length=THESIS_SCALE_LENGTH)
+    T = 0.05
+    out: dict[str, float] = {}
+    for c in "pqr":
+        def psd(w, c=c):
+            return analytic_psd(c, np.array([w]), cfg, cond.airspeed, cond.altitude, 9.144)[0]
+        total = integrate.quad(psd, 0, np.inf, limit=400)[0]
+        kept = integrate.quad(lambda w, psd=psd: psd(w) / (1 + (w * T) ** 2), 0, np.inf,
+                              limit=400)[0]
+        out[c] = math.sqrt(kept / total)
+    out["min"], out["max"] = min(out.values()), max(out.values())
+    return out
+
+
+def _hand_measured_claims() -> list[Claim]:
+    """Claims of figures of the current code that were measured by hand when written."""
+    e, g, n = "docs/estimators.md", r"([\d.]*\d)", r"[\d.]+"
+    spec = [
+        (e, "est_cf_reset_median", r"re-initialisation is off by " + g + " deg in the median",
+         "thesis_phase3", "reset/median"),
+        (e, "est_cf_reset_pitch", r"deg in the median and up to " + g + r" deg\s+\(pitch\)",
+         "thesis_phase3", "reset/pitch_max"),
+        (e, "est_cf_reset_roll", r"\(pitch\) / " + g + r" deg \(roll\) \(the default study",
+         "thesis_phase3", "reset/roll_max"),
+        (e, "est_rate_gyro_closed_pitch", r"variant in closed loop fails too \(" + g
+         + " deg pitch", "thesis_phase3", "rate_gyro_closed/pitch_max"),
+        (e, "est_rate_gyro_closed_roll", r"variant in closed loop fails too \(" + n
+         + " deg pitch and " + g + " deg roll", "thesis_phase3", "rate_gyro_closed/roll_max"),
+        (e, "est_limits_air_gravity_3", r"its tilt error in the turn is " + g
+         + r" deg\s+median at a 3 s", "limits", "air_gravity/3"),
+        (e, "est_limits_air_gravity_10", r"median at a 3 s low-pass and " + g + " deg at 10 s",
+         "limits", "air_gravity/10"),
+        (e, "est_limits_z_sigma_min", r"which the bank turns into pitch \(its sigma is\s+" + g
+         + "-", "limits", "gnss/z_sigma_bank_min"),
+        (e, "est_limits_z_sigma_max", r"which the bank turns into pitch \(its sigma is\s+" + n
+         + "-" + g + " deg there", "limits", "gnss/z_sigma_bank_max"),
+        ("docs/plant.md", "plant_gust_rate_smoothing_min",
+         r"more for the angular gust rates \(" + g + "-", "gust_rate_smoothing", "min"),
+        ("docs/plant.md", "plant_gust_rate_smoothing_max",
+         r"more for the angular gust rates \(" + n + "-" + g + ", by the same integral",
+         "gust_rate_smoothing", "max"),
+        ("docs/reliability.md", "faults_beyond_min", r"fault beyond the bound reaches " + g
+         + " to", "fault_table", "beyond/tilt_sigma_min"),
+        ("docs/reliability.md", "faults_beyond_max", r"fault beyond the bound reaches " + n
+         + r" to ([\d,]*\d) sigma", "fault_table", "beyond/tilt_sigma_max"),
+    ]
+    out = [Claim(name, f, rx, m, k) for f, name, rx, m, k in spec]
+    t30, p1 = "turn30 calm", "phase1 severe"
+    held = [
+        ("none_tilt_mean", r"without aiding [\d.]+ \[[\d.-]+\] -> " + g, f"{t30}/none/tilt/mean"),
+        ("none_tilt_min", r"without aiding [\d.]+ \[[\d.-]+\] -> [\d.]+ \[" + g + "-",
+         f"{t30}/none/tilt/min"),
+        ("none_tilt_max", r"without aiding [\d.]+ \[[\d.-]+\] -> [\d.]+ \[[\d.]+-" + g + r"\]",
+         f"{t30}/none/tilt/max"),
+        ("none_tilt_inside", r"-> [\d.]+ \[[\d.-]+\] \(inside on (\d+) of 5 seeds",
+         f"{t30}/none/tilt/inside"),
+        ("gnss_tilt_mean", r"^\s*GNSS [\d.]+ -> " + g + ", its bias", f"{t30}/gnss/tilt/mean"),
+        ("none_bias_mean", r"its bias [\d.]+ -> " + g + " without aiding", f"{t30}/none/bias/mean"),
+        ("air_tilt_below", r"with air data its tilt is below the\s+band on all (\d+) \(",
+         f"{t30}/air-data/tilt/below"),
+        ("air_tilt_mean", r"band on all \d+ \(" + g + ", conservative",
+         f"{t30}/air-data/tilt/mean"),
+        ("p1_gnss_bias_max", r"turbulence with GNSS \(bias " + g + " against",
+         f"{p1}/gnss/bias/max"),
+        ("band_bias", r"turbulence with GNSS \(bias [\d.]+ against " + g + ", one seed",
+         "band/bias"),
+        ("band_tilt", r"tilt without aiding \(3\.81\s+against " + g + r"\), which the onset",
+         "band/tilt"),
+        ("p1_gnss_bias_max_before", r"its bias \(" + g + r" against [\d.]+\), the one cell still",
+         f"{p1}/gnss/bias/max"),
+        ("band_bias_before", r"its bias \([\d.]+ against " + g + r"\), the one cell still",
+         "band/bias")]
+    out += [Claim(f"est_heldout_fwd_{name}", e, rx, "heldout_forward", k, slow=True)
+            for name, rx, k in held]
+    return out
+
+
 MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "design": _design, "design_more": _design_more,
     "design_400": _pcrb_monte_carlo(400, 1, "builtin"),
@@ -2274,7 +2448,8 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "smoother_speed": _smoother_speed, "mekf_speed": _mekf_speed,
     "limits": _limits, "gyro_free": _gyro_free, "array_study": _array_study,
     "fdi": _fdi, "gravity_alone": _gravity_alone,
-    "rest_onset": _rest_onset,
+    "rest_onset": _rest_onset, "thesis_phase3": _thesis_phase3,
+    "heldout_forward": _heldout_forward, "gust_rate_smoothing": _gust_rate_smoothing,
 }
 
 CLAIMS: list[Claim] = [
@@ -2291,4 +2466,5 @@ CLAIMS: list[Claim] = [
     *_quick_bench_claims(),
     *_array_study_claims(),
     *_fdi_claims(),
+    *_hand_measured_claims(),
 ]

@@ -383,6 +383,165 @@ def _magnet_attached() -> dict[str, float]:
     return out
 
 
+def _recording(seconds: float, body_rate: Callable, bias_deg, seed: int = 0):
+    """``tests/test_magnetometer.py::_recording`` without its magnetometer: ``(time, gyro,
+    accel, q_true)`` of an attitude history from ``body_rate(t)`` (trapezoidal), the gyro with
+    ``bias_deg`` and white noise, the accelerometer reading gravity with white noise."""
+    import numpy as np
+
+    from dualarc.attitude import euler_to_quat, quat_conjugate, quat_propagate, quat_rotate
+
+    rng = np.random.default_rng(seed)
+    n = int(seconds * 100.0) + 1
+    t = np.arange(n) / 100.0
+    w = body_rate(t)
+    q = np.empty((n, 4))
+    q[0] = euler_to_quat(0.0, 0.0, 0.0)
+    for k in range(1, n):
+        q[k] = quat_propagate(q[k - 1], 0.5 * (w[k - 1] + w[k]), 1.0 / 100.0)
+    gyro = w + np.asarray(bias_deg) * DEG + rng.normal(0.0, 0.003, (n, 3))
+    accel = (quat_rotate(quat_conjugate(q), np.array([0.0, 0.0, -9.81]))
+             + rng.normal(0.0, 0.02, (n, 3)))
+    return t, gyro, accel, q
+
+
+def _wander(t):
+    """``tests/test_magnetometer.py::_wander``: the slow tumble."""
+    import numpy as np
+
+    return np.stack([0.4 * np.sin(0.3 * t), 0.3 * np.cos(0.23 * t), 0.25 + 0.0 * t], axis=-1)
+
+
+def _slow(t):
+    """``tests/test_smoother.py::_slow``: the slower tumble."""
+    import numpy as np
+
+    return np.stack([0.1 * np.sin(0.3 * t), 0.1 * np.cos(0.23 * t), 0.05 + 0.0 * t], axis=-1)
+
+
+def _lag_turn() -> dict[str, float]:
+    """``tests/test_filter_rotation.py::test_lag_aware_gravity_learns_the_bias_of_a_turning_
+    sensor``, the steady turn (23 deg/s about the vertical, 120 s, seed 0, gyro bias (0.1,
+    -0.1, 0.3) deg/s): ``Gravity(bias_lag=..., sensor_noise=False)`` and ``ZeroRate()``,
+    ``FilterConfig(scale_factor=0.002)``; with and without the lag term the inclination
+    error's rms and largest value after 20 s (deg) and the final bias error's largest axis
+    (deg/s)."""
+    import numpy as np
+
+    from dualarc.estimators.filter import FilterConfig, estimate_arrays
+    from dualarc.estimators.models import Gravity, ZeroRate
+    from dualarc.readers import inclination_error
+
+    bias = np.array([0.1, -0.1, 0.3])
+
+    def turning(t):
+        return np.stack([0.02 * np.sin(0.5 * t), 0.02 * np.cos(0.4 * t), 0.4 + 0.0 * t],
+                        axis=-1)
+
+    t, g, a, q = _recording(120.0, turning, bias)
+    late = t > 20.0
+    out: dict[str, float] = {}
+    for name, lag in (("lag", True), ("no_lag", False)):
+        est = estimate_arrays(g, a, Gravity(bias_lag=lag, sensor_noise=False), ZeroRate(),
+                              rate_hz=100.0, config=FilterConfig(scale_factor=0.002))
+        inc = np.degrees(inclination_error(est.quaternion[0], q))[late]
+        out[f"{name}/tilt_rms"] = float(np.sqrt(np.mean(inc**2)))
+        out[f"{name}/tilt_max"] = float(np.max(np.abs(inc)))
+        out[f"{name}/bias_err"] = float(np.max(np.abs(np.degrees(est.bias[0, -1]) - bias)))
+    return out
+
+
+def _smoother_scores(est, q, t) -> dict[str, Any]:
+    """``tests/test_smoother.py::_scores``: run 0's navigation-frame tilt error rms (deg),
+    over the first 5 s, the bias error rms per axis (deg/s) and the tilt NEES (2 dof) on
+    samples 5 s apart."""
+    import numpy as np
+
+    from dualarc.attitude import quat_conjugate, quat_multiply, quat_to_dcm, quat_to_rotvec
+
+    qe = est.quaternion[0]
+    R = quat_to_dcm(qe)
+    e = np.einsum("nij,nj->ni", R, quat_to_rotvec(quat_multiply(quat_conjugate(qe), q)))[:, :2]
+    P = (R @ est.covariance[0, :, :3, :3] @ np.swapaxes(R, -1, -2))[:, :2, :2]
+    every = slice(0, None, 500)
+    nees = np.einsum("ni,nij,nj->n", e[every], np.linalg.inv(P[every]), e[every])
+    bias_err = np.degrees(est.bias[0]) - np.array([0.1, -0.1, 0.3])
+    return {"tilt": float(np.degrees(np.sqrt(np.mean(np.sum(e**2, -1))))),
+            "start": float(np.degrees(np.sqrt(np.mean(np.sum(e[t < 5.0] ** 2, -1))))),
+            "bias": float(np.sqrt(np.mean(bias_err**2))), "nees": nees}
+
+
+def _smoother_tumbles() -> dict[str, float]:
+    """The recordings of ``tests/test_smoother.py`` (60 s at 100 Hz, the tumble and the slow
+    tumble, gyro bias (0.1, -0.1, 0.3) deg/s), seeds 0-9 (the test runs 0-2), the forward
+    filter (``estimate``, full covariance) and ``smooth``, both told the gyro samples are
+    instantaneous: per motion and pass the rms over the seeds of each seed's tilt rms, its
+    first 5 s and the bias rms (deg, deg/s), and the mean tilt NEES of every seed's samples 5 s
+    apart (``<tumble|slow>/<forward|smoothed>/<tilt|start|bias|nees>``)."""
+    import numpy as np
+
+    from dualarc.estimators.filter import FilterConfig, estimate
+    from dualarc.estimators.smoother import smooth
+    from dualarc.sensors.log import SensorLog
+
+    cfg = FilterConfig(scale_factor=0.002, gyro_sample="instantaneous")
+    out: dict[str, float] = {}
+    for name, motion in (("tumble", _wander), ("slow", _slow)):
+        scores: dict[str, list] = {"forward": [], "smoothed": []}
+        for seed in range(10):
+            t, g, a, q = _recording(60.0, motion, (0.1, -0.1, 0.3), seed)
+            log = SensorLog.from_arrays(g, a, rate_hz=100.0)
+            scores["forward"].append(_smoother_scores(
+                estimate(log, config=cfg, covariance="full"), q, t))
+            scores["smoothed"].append(_smoother_scores(smooth(log, config=cfg), q, t))
+        for p, s in scores.items():
+            for k in ("tilt", "start", "bias"):
+                out[f"{name}/{p}/{k}"] = float(np.sqrt(np.mean([x[k] ** 2 for x in s])))
+            out[f"{name}/{p}/nees"] = float(np.mean(np.concatenate([x["nees"] for x in s])))
+    return out
+
+
+def _reference_nees() -> dict[str, float]:
+    """``tests/test_consistency.py::test_time_averaged_nees_inside_the_99_percent_band``'s
+    case on seeds 1-3 (the test asserts 1 and 2): Phase III in severe turbulence, 12 runs,
+    the true acceleration (``models="reference"``, TRUTH-FED), the initial errors drawn from
+    the filter's prior: the time-averaged NEES of tilt, bias and heading per seed
+    (``<what>/<seed>``) and the heading's range over the three."""
+    import numpy as np
+
+    from dualarc.estimators import consistency as C
+
+    out: dict[str, float] = {}
+    for seed in (1, 2, 3):
+        res = C.monte_carlo("phase3", rng=np.random.default_rng(seed), runs=12,
+                            turbulence="severe", models="reference")
+        for w in ("tilt", "bias", "heading"):
+            out[f"{w}/{seed}"] = res.time_average(w)
+    out["heading/min"] = min(out[f"heading/{s}"] for s in (1, 2, 3))
+    out["heading/max"] = max(out[f"heading/{s}"] for s in (1, 2, 3))
+    return out
+
+
+def _air_turn_light() -> dict[str, float]:
+    """``tests/test_consistency.py::test_air_data_turn_in_light_turbulence_is_not_over_
+    confident``'s case on seeds 11-20 (the test asserts 11-13): the 60-deg turn in light
+    turbulence with air data, 12 runs: on how many seeds the tilt and the bias NEES are inside
+    the 99 % band (``<what>/inside``) and below it (``<what>/below``)."""
+    import numpy as np
+
+    from dualarc.estimators import consistency as C
+
+    out = {f"{w}/{k}": 0.0 for w in ("tilt", "bias") for k in ("inside", "below", "above")}
+    for seed in range(11, 21):
+        s = C.monte_carlo("turn60", rng=np.random.default_rng(seed), runs=12,
+                          turbulence="light", models="air-data").summary()
+        for w in ("tilt", "bias"):
+            lo, hi = s[w]["band"]
+            k = "below" if s[w]["nees"] < lo else "above" if s[w]["nees"] > hi else "inside"
+            out[f"{w}/{k}"] += 1.0
+    return out
+
+
 def _estimators_claims() -> list[Claim]:
     f = "docs/estimators.md"
     return [Claim("tests_magnet_flagged", f, r"it is flagged on (\d+) % of the samples of its",
@@ -390,14 +549,61 @@ def _estimators_claims() -> list[Claim]:
             Claim("tests_magnet_guarded", f, r"the Earth's \(heading error " + G + " deg, against",
                   "magnet_attached", "guarded/heading_max"),
             Claim("tests_magnet_naive", f, r"\(heading error " + N + " deg, against " + G
-                  + " deg without the rejection", "magnet_attached", "naive/heading_max")]
+                  + " deg without the rejection", "magnet_attached", "naive/heading_max"),
+            *_lag_and_smoother_claims(f), *_consistency_test_claims(f)]
+
+
+def _lag_and_smoother_claims(f: str) -> list[Claim]:
+    arrow = r"\s*->\s*"
+    tumble = r"forward -> smoothed: tilt RMS "
+    slow = r"slow tumble "
+    spec = [("lag_bias", r"the\s+estimate runs into its clip \(" + G + " deg/s off",
+             "lag_turn", "no_lag/bias_err"),
+            ("lag_tilt_max", r"and the tilt error reaches\s+" + G + " deg; with it",
+             "lag_turn", "no_lag/tilt_max"),
+            ("lag_tilt_rms", r"deg; with it " + G + r" deg RMS \(`tests/test_filter_rotation",
+             "lag_turn", "lag/tilt_rms")]
+    seq = [(tumble, "tumble", "tilt"), (r"deg, first 5 s ", "tumble", "start"),
+           (r"deg, bias RMS ", "tumble", "bias"), (r"samples 5 s apart,\s+mean\) ", "tumble",
+                                                   "nees"),
+           (r"; slow tumble ", "slow", "tilt"), (slow + N + arrow + N + " deg, ", "slow",
+                                                 "start"),
+           (slow + N + arrow + N + " deg, " + N + arrow + N + " deg, ", "slow", "bias"),
+           (r"deg/s,\s+NEES ", "slow", "nees")]
+    for lead, motion, what in seq:
+        for pass_, rx in (("forward", lead + G), ("smoothed", lead + N + arrow + G)):
+            spec.append((f"smoother_{motion}_{what}_{pass_}", rx, "smoother_tumbles",
+                         f"{motion}/{pass_}/{what}"))
+    return [Claim(f"tests_{name}", f, rx, m, k) for name, rx, m, k in spec]
+
+
+def _consistency_test_claims(f: str) -> list[Claim]:
+    ref = r"With the true acceleration: tilt "
+    sl = r"\s*/\s*"
+    spec = [(f"reference_tilt_{s}", ref + (N + sl) * i + G, f"tilt/{s}")
+            for i, s in enumerate((1, 2, 3))]
+    spec += [(f"reference_bias_{s}", ref + N + sl + N + sl + N + ", bias " + (N + sl) * i + G,
+              f"bias/{s}") for i, s in enumerate((1, 2, 3))]
+    spec += [("reference_heading_min", r"not consistent in that mode \(" + G + "-",
+              "heading/min"),
+             ("reference_heading_max", r"not consistent in that mode \(" + N + "-" + G
+              + " against", "heading/max")]
+    out = [Claim(f"tests_{name}", f, rx, "reference_nees", k) for name, rx, k in spec]
+    turn = r"the same turn on seeds 11-20 is inside the band on "
+    out += [Claim("tests_air_turn_light_tilt", f, turn + r"(\d+) of 10", "air_turn_light",
+                  "tilt/inside"),
+            Claim("tests_air_turn_light_bias", f, turn + r"\d+ of 10 seeds in tilt and (\d+) "
+                  "in bias", "air_turn_light", "bias/inside")]
+    return out
 
 
 MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "array_normalised": _array_normalised, "array_thesis_device": _array_thesis_device,
     "array_chosen": _array_chosen, "fault_tests": _fault_tests, "fault_suite": _fault_suite,
     "rate_monte_carlo": _rate_monte_carlo, "free_heading": _free_heading,
-    "magnet_attached": _magnet_attached,
+    "magnet_attached": _magnet_attached, "lag_turn": _lag_turn,
+    "smoother_tumbles": _smoother_tumbles, "reference_nees": _reference_nees,
+    "air_turn_light": _air_turn_light,
 }
 
 CLAIMS: list[Claim] = [

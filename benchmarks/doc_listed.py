@@ -38,9 +38,9 @@ SHIFT_CHANGE = ("measured on the parent commit of the exact low-pass shift (c440
 ONSET_CHANGE = ("measured with consistency.monte_carlo (12 runs per seed, the seeds named) on "
                 "the parent commit of the zero-rate onset test and after it; no command prints "
                 "the before-values")
-ONSET_HELDOUT = ("the held-out battery before and after the zero-rate onset test: python "
-                 "benchmarks/bench_heldout_nees.py (seeds 11-15) prints the after-values, the "
-                 "before-values came from its parent commit; no claim parses it")
+ONSET_HELDOUT = ("the held-out battery before the zero-rate onset test: python "
+                 "benchmarks/bench_heldout_nees.py (seeds 11-15) on its parent commit; the "
+                 "after-values are claimed (heldout_forward)")
 HELDOUT_SMOOTHED = ("python benchmarks/bench_heldout_nees.py --smoothed (seeds 11-15) prints "
                     "the cells and their ranges; no claim parses it (about 4 minutes on 2 "
                     "cores)")
@@ -785,9 +785,6 @@ def _reliability() -> list[Listed]:
           "the chi-square(2) tail beyond 3 sigma: exp(-9/2) = 1.1 %"),
         L(r"^beyond it with probability at most 1\.1 % at a sample", DEFINITION,
           "the chi-square(2) tail beyond 3 sigma: exp(-9/2) = 1.1 %"),
-        L(r"^fault beyond the bound reaches 16 to 1,940 sigma", NOT_REGENERATED,
-          "the range of python benchmarks/fault_table.py's /sigma column over the cases beyond "
-          "3 sigma (measured at this page's last edit); no claim parses that column"),
         L(r"^the /sigma column of `python benchmarks/fault_table\.py`\)\. The first 6 s", CONFIG,
           "the test's start (SETTLE, tests/test_faults.py)"),
         L(r"^the low-pass starts at the median specific force of the first 0\.1 s", CONFIG,
@@ -822,8 +819,6 @@ def _estimators() -> list[Listed]:
     models = "the models' settings (low-pass, thresholds, windows: their classes' defaults)"
     tuning = "the filter's defaults (FilterConfig, the kernel's rates and gates)"
     limits = "the settings of python benchmarks/bench_limits.py's runs (claimed: their results)"
-    tests_then = ("a test's scenario result when the test was written (the test asserts its "
-                  "bound, nothing prints the value)")
     broad22 = ("the 20 BROAD trials outside the shared data (DUALARC_SHARED_DATA=<their folder> "
                "python benchmarks/bench_smoother.py regenerates them; they are not here)")
     bands = "the 99 % chi-square bands of a 12-run average (consistency.band): arithmetic"
@@ -836,10 +831,6 @@ def _estimators() -> list[Listed]:
         L(r"navigation axes \(tilt 2 deg, heading 10 deg\) and rotated", CONFIG,
           tuning),
         L(r"`R\(q_I\)` \(about the low-pass's group delay, 3 s", CONFIG, models),
-        L(r"^turning steadily at 23 deg/s learns a bias 0\.5 deg/s off", NOT_REGENERATED,
-          tests_then + " (tests/test_filter_rotation.py)"),
-        L(r"^with it 0\.05 deg RMS \(`tests/test_filter_rotation\.py`\)", NOT_REGENERATED,
-          tests_then + " (tests/test_filter_rotation.py)"),
         L(r"`update_rate_hz` \(200 Hz by default", CONFIG, tuning),
         L(r"NIS gate; after 2 s of consecutive", CONFIG, tuning),
         L(r"^rejections, or at once for a gross error \(more than 60 deg", CONFIG, tuning),
@@ -897,15 +888,15 @@ def _estimators() -> list[Listed]:
           limits + ": the low-pass time constants", numbers=r"3|30"),
         L(r"^air data gives [\d.]+-[\d.]+ deg \(3 s low-pass\)", CONFIG,
           limits + ": the low-pass time constant", numbers=r"3"),
-        L(r"^gravity itself is the other part: with the true attitude, its tilt error in the turn",
-          NOT_REGENERATED, "the low-passed air-data gravity's tilt error with the true "
-          "attitude, measured when the limit was written: bench_limits.py does not print it "
-          "(the low-pass runs inside the compiled loop)"),
-        L(r"^median at a 3 s low-pass and 2\.5 deg at 10 s", NOT_REGENERATED,
-          "the low-passed air-data gravity's tilt error with the true attitude, measured when "
-          "the limit was written: bench_limits.py does not print it", numbers=r"2\.5"),
-        L(r"^median at a 3 s low-pass and 2\.5 deg at 10 s", CONFIG,
+        L(r"^median at a 3 s low-pass and [\d.]+ deg at 10 s", CONFIG,
           "the low-pass time constants", numbers=r"3|10"),
+        L(r"^the scale of the low-pass; `bench_limits\.py` forms it in NED after 20 s\)", CONFIG,
+          "the scoring window of bench_limits.py", numbers=r"20"),
+        L(r"^\(`Gravity\(bias_lag=False\)`\) a sensor turning steadily at 23 deg/s", CONFIG,
+          "the test's case (tests/test_filter_rotation.py)", numbers=r"23"),
+        L(r"^estimate runs into its clip \([\d.]+ deg/s off at the end of 120 s\)", CONFIG,
+          "the test's case (tests/test_filter_rotation.py)", numbers=r"120"),
+        L(r"^0, after 20 s\)\.", CONFIG, "the test's scoring window"),
         L(r"\*\*GNSS\*\*: 0\.26-0\.32 deg roll, 4-5x the true-acceleration bound", DEFINITION,
           "ranges and ratios of the table above (claimed there)"),
         L(r"^bound is not reachable with 0\.1 m/s fixes at 10 Hz", CONFIG, "the GNSS's settings"),
@@ -915,9 +906,6 @@ def _estimators() -> list[Listed]:
           limits + ": the GNSS fixes' std and rate", numbers=r"100|0\.01|10"),
         L(r"^the true acceleration [\d.]+\. Pitch in the 60 deg bank", CONFIG,
           "the turn's bank", numbers=r"60"),
-        L(r"^[\d.]+ deg there\)\. The results do not depend on the heading", NOT_REGENERATED,
-          "the sigma of the rotation about body z in the bank, read when the limit was written: "
-          "bench_limits.py prints the roll sigma only"),
         L(r"^by 90 and 200 deg gives the same pitch and roll to 1e-6 rad", TESTED,
           "tests/test_filter.py::test_gnss_mode_is_heading_independent asserts atol=1e-6 rad"),
         L(r"^compiled loop [\d.]+, packaging and health record [\d.]+\), diagonal", NOT_COMPARED,
@@ -930,15 +918,10 @@ def _estimators() -> list[Listed]:
           "the machine's load average while bench_filter_speed.py ran (uptime), not a result"),
         L(r"\*\*Covariance\*\*: the fused 6 x 6 block", DEFINITION, "the states' counts"),
         L(r"^Synthetic tumble, 60 s, seeds 0-9", CONFIG, "the test's case"),
-        L(r"^seeds of each seed's figure\), forward -> smoothed: tilt RMS 0\.572 -> 0\.108",
-          NOT_REGENERATED, "the recordings of tests/test_smoother.py when it was written (it "
-          "asserts the smoothed below the forward, prints nothing)"),
-        L(r"^-> 0\.093 deg, bias RMS 0\.131 -> 0\.021 deg/s per axis", NOT_REGENERATED,
-          "the recordings of tests/test_smoother.py when it was written"),
-        L(r"^mean\) 3\.36 -> 1\.05; slow tumble 0\.159 -> 0\.057 deg", NOT_REGENERATED,
-          "the recordings of tests/test_smoother.py when it was written"),
-        L(r"^NEES 0\.48 -> 0\.41\.", NOT_REGENERATED,
-          "the recordings of tests/test_smoother.py when it was written"),
+        L(r"^seeds of each seed's figure\), forward -> smoothed: tilt RMS", CONFIG,
+          "the start's window (the test's)", numbers=r"5"),
+        L(r"^-> [\d.]+ deg, bias RMS [\d.]+ -> [\d.]+ deg/s per axis, tilt NEES \(2 dof, "
+          r"samples 5 s apart", CONFIG, "the NEES's sample spacing (the test's)", numbers=r"5"),
         L(r"seeds inside the 99 % band, tilt 0\.82-3\.80, bias 1\.49-5\.13\):", DEFINITION,
           bands),
         L(r"^GNSS \(`tests/test_smoother\.py` asserts it on the built-in plant's six 10 s cases\)",
@@ -985,19 +968,10 @@ def _estimators() -> list[Listed]:
           "the study table's SD array figure (claimed in docs/study.md)", numbers=r"2\.5e-14"),
         L(r"^freezes at its initial value \(21\.8 deg pitch and 38\.4 deg roll error", DEFINITION,
           "the closed-loop array's errors claimed in docs/study.md's table"),
-        L(r"^variant in closed loop fails too \(about 38 deg\)", NOT_REGENERATED,
-          "the closed-loop rate-gyro variant measured when it was written (array_attitude "
-          "with reference='estimate' and method='rate-gyro'; no study row runs it)"),
         L(r"^With the thesis's sensor noise \(0\.00387 g per sensor, more than ten times the",
           THESIS, "the thesis's noise and threshold"),
         L(r"^threshold\) the two readings of a pair differ by noise of about 0\.0055 g",
           DEFINITION, "arithmetic: sqrt(2) x 0.00387 g"),
-        L(r"^the implied attitude of a re-initialisation is off by 0\.5 deg in the median",
-          NOT_REGENERATED, "the attitude implied by each re-initialisation on Phase III, "
-          "measured when the complementary filter was implemented; no command prints it"),
-        L(r"^\(pitch\) / 3\.75 deg \(roll\), and each reset injects that error",
-          NOT_REGENERATED, "the attitude implied by each re-initialisation on Phase III, "
-          "measured when the complementary filter was implemented; no command prints it"),
         L(r"^it behaves\. Its time constant is not published \(parameter `tau`, default 1 s\)",
           CONFIG, "the default time constant"),
         L(r"checks that this preset \*is\* Table 2\.5: on 10 s of Phase III", CONFIG,
@@ -1022,11 +996,6 @@ def _estimators() -> list[Listed]:
           "one accelerometer's thesis noise"),
         L(r"^inside the 99 % band of the run average \(`chi2\(dof R\) / R`; tilt 0\.82-3\.80",
           DEFINITION, bands),
-        L(r"^acceleration \(TRUTH-FED\)\. With the true acceleration: tilt 2\.20 / 2\.12 / 1\.99",
-          NOT_REGENERATED, "the reference mode's NEES on seeds 1-3 when the test was written "
-          "(tests/test_consistency.py asserts seeds 1 and 2 inside the band)"),
-        L(r"^3\.49 / 3\.22 on seeds 1 / 2 / 3; the heading is not consistent in that mode",
-          NOT_REGENERATED, "the reference mode's NEES on seeds 1-3 when the test was written"),
         L(r"^band 0\.26-2\.36\)\. Earlier, the private MEKF's Monte Carlo tests", DEFINITION,
           bands),
         L(r"^the fraction of samples inside the 95 % bounds is no usable test", CONFIG,
@@ -1086,11 +1055,6 @@ def _plant() -> list[Listed]:
         L(r"^multiplied by `sqrt\(int Phi/\(1 \+ \(omega T\)\^2\) / int Phi\)`, 0\.992 \(u\)",
           TESTED, "tests/test_turbulence.py checks the intensity ratio against the transfer "
           "function"),
-        L(r"^`T = 0\.05 s`, more for the angular gust rates \(0\.68-0\.78 in a 3 s sample",
-          NOT_REGENERATED, "the rates' ratio in one 3 s sample, computed when the option was "
-          "added", numbers=r"0\.68|0\.78"),
-        L(r"^`T = 0\.05 s`, more for the angular gust rates", CONFIG, "the settings",
-          numbers=r"0\.05|3"),
         L(r"^frequency\); the 3 dB point is `1/\(2 pi T\)` \(3\.2 Hz at 0\.05 s\)", DEFINITION,
           "arithmetic: 1/(2 pi 0.05 s)"),
         L(r"^finite size averaging the gust field: the chord over the airspeed is 3\.45 m",
@@ -1364,12 +1328,6 @@ def _air_turn_and_blocks() -> list[Listed]:
         E(r"^without aiding, seeds 11-15: tilt NEES 3\.73-5\.00 ungated, 3\.17-3\.81 gated",
           NOT_REGENERATED, REST_CHANGE + "; python benchmarks/bench_heldout_nees.py prints "
           "the gated range (its turn30 calm row)"),
-        E(r"^1 % of the band's top: the calm 30-deg turn's tilt without aiding \(3\.81 against",
-          NOT_REGENERATED, "python benchmarks/bench_heldout_nees.py (seeds 11-15) prints the "
-          "cells, their range and the band (consistency.band: 3.80, 5.13); no claim parses it"),
-        E(r"^Phase I in severe turbulence with GNSS, its bias \(5\.15 against 5\.13\)",
-          NOT_REGENERATED, "python benchmarks/bench_heldout_nees.py (seeds 11-15) prints the "
-          "cells, their range and the band (consistency.band: 3.80, 5.13); no claim parses it"),
         E(r"^tilt was: calm GNSS-aided flight had a heading NEES of 2\.59", NOT_REGENERATED,
           REST_CHANGE),
         E(r"^the first change alone, 1\.77 \(2 above\) with the half turn too, and 1\.31",
@@ -1399,12 +1357,14 @@ def _air_turn_and_blocks() -> list[Listed]:
           "ZeroRate.onset_false_alarm's default"),
         E(r"^test off; windows of 0\.05-0\.2 s give", CONFIG, "the windows tried",
           numbers=r"0\.05|0\.2"),
-        E(r"^without aiding 3\.51 \[3\.19-3\.81\] -> 1\.91", NOT_REGENERATED, ONSET_HELDOUT),
+        E(r"^without aiding 3\.51 \[3\.19-3\.81\] -> 1\.91", NOT_REGENERATED, ONSET_HELDOUT,
+          numbers=r"3\.51|3\.19|3\.81"),
         E(r"^GNSS 2\.94 -> 2\.09, its bias 3\.91 -> 3\.00 without aiding", NOT_REGENERATED,
-          ONSET_HELDOUT),
-        E(r"^band on all 5 \(0\.65, conservative\)", NOT_REGENERATED, ONSET_HELDOUT),
-        E(r"^turbulence with GNSS \(bias 5\.15 against 5\.13, one seed of five\)",
-          NOT_REGENERATED, ONSET_HELDOUT),
+          ONSET_HELDOUT, numbers=r"2\.94|3\.91"),
+        E(r"^five, each within 1 % of the band's top: the calm 30-deg turn's tilt without aiding "
+          r"\(3\.81", NOT_REGENERATED, ONSET_HELDOUT, numbers=r"3\.81"),
+        E(r"^five, each within 1 % of the band's top", DEFINITION,
+          "arithmetic on the claimed cells and bands (3.81 / 3.80, 5.15 / 5.13)", numbers=r"1"),
         E(r"^turns in light and severe turbulence \(bias\), one seed each\.  In the 10 s",
           CONFIG, "the manoeuvres' length (the thesis's Phases I-III fly 10 s)"),
         E(r"^which trusts cross-covariances the filter has not yet made honest in 10 s",
@@ -1453,9 +1413,6 @@ def _air_turn_and_blocks() -> list[Listed]:
           NOT_REGENERATED, "measured with the model before its variances became running "
           "means (commit 2d704b9's message); no command runs the old model",
           numbers=r"5\.97|27\.6"),
-        E(r"the same turn on seeds 11-20 is inside the band on 8 of 10", NOT_REGENERATED,
-          "consistency.monte_carlo over seeds 11-20 when the change was made; "
-          "tests/test_consistency.py asserts seeds 11-13 at or below the band"),
         E(r"A rest stretch there \(0\.3 s in light turbulence", NOT_REGENERATED,
           "the one run (seed 15) diagnosed when the air-data test of rest was added; "
           "tests/test_signals.py tests the test itself"),
