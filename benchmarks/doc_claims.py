@@ -2357,6 +2357,108 @@ def _gust_rate_smoothing() -> dict[str, float]:
     return out
 
 
+def _broad_checks() -> dict[str, float]:
+    """Checks on the two shared BROAD trials, the causal filter's defaults (``estimate(log)``,
+    with the magnetometer): the standard error of the mean of the difference of the squared
+    inclination errors against causal VQF 6D over 10 s blocks of the movement samples (deg^2,
+    ``tests/test_filter_real.py``'s ``_block_se``) and that difference (``<trial>/se``,
+    ``<trial>/diff``); the inclination RMSE lost with the gyro samples taken as instantaneous
+    (``FilterConfig(gyro_sample="instantaneous")``, deg; ``instant_loss_min``/``_max`` over the
+    trials); on trial 15 the magnetometer's horizontal direction, turned into NED with the
+    reference attitude, averaged (circular mean) over the movement samples less over the rest
+    (deg, ``15/field_turn``)."""
+    import numpy as np
+    import vqf
+
+    from dualarc.attitude import quat_to_dcm
+    from dualarc.estimators.filter import FilterConfig, estimate
+    from dualarc.frames import quaternion_from_frames, vectors_from_body
+    from dualarc.readers import broad_rmse, inclination_error, read_broad
+
+    out: dict[str, float] = {}
+    folder = shared_data() / "broad"
+    for name, key in (("02_undisturbed_slow_rotation_B", "02"),
+                      ("15_undisturbed_fast_translation_A", "15")):
+        log = read_broad(folder / f"{name}.hdf5")
+        est = estimate(log)
+        inst = estimate(log, config=FilterConfig(gyro_sample="instantaneous"))
+        out[f"{key}/instant_loss"] = float(np.degrees(broad_rmse(inst, log) - broad_rmse(est, log)))
+        g, a = (np.ascontiguousarray(vectors_from_body(x[0], "FLU")) for x in (log.gyro, log.accel))
+        peer = quaternion_from_frames(vqf.VQF(log.dt).updateBatch(g, a)["quat6D"], "FLU", "ENU")
+        e_o = np.degrees(inclination_error(est.quaternion, log.reference_quaternion)[0])
+        e_p = np.degrees(inclination_error(peer[None], log.reference_quaternion)[0])
+        move = log.truth["movement"][0]
+        m = np.isfinite(e_o) & np.isfinite(e_p) & move
+        d = e_o[m] ** 2 - e_p[m] ** 2
+        blocks = np.floor((log.time[m] - log.time[m][0]) / 10.0).astype(int)
+        means = np.array([d[blocks == k].mean() for k in np.unique(blocks)])
+        out[f"{key}/diff"] = float(d.mean())
+        out[f"{key}/se"] = float(means.std(ddof=1) / np.sqrt(means.size))
+        if key == "15":
+            q = log.reference_quaternion[0]
+            ok = np.isfinite(q).all(axis=-1) & np.isfinite(log.magnetometer[0]).all(axis=-1)
+            m_n = np.einsum("nij,nj->ni", quat_to_dcm(q[ok]), log.magnetometer[0][ok])
+            psi = np.exp(1j * np.arctan2(m_n[:, 1], m_n[:, 0]))
+            turn = np.angle(np.mean(psi[move[ok]]) / np.mean(psi[~move[ok]]))
+            out["15/field_turn"] = float(abs(np.degrees(turn)))
+    loss = [out["02/instant_loss"], out["15/instant_loss"]]
+    out["instant_loss_min"], out["instant_loss_max"] = min(loss), max(loss)
+    return out
+
+
+def _unit_check_cost() -> dict[str, float]:
+    """What ``SensorLog``'s unit and plausibility checks cost on a log of 10 million samples (a
+    still sensor with white noise, 100 Hz): ``SensorLog.from_arrays`` with them against
+    without (``metadata={"unit_check": False}``), best of 3: the extra wall time (s) and the
+    extra peak of the temporaries numpy allocates (MB, ``tracemalloc``); and what an
+    interpreter holds (``VmRSS``, MiB) after estimating a 3,000-sample log with
+    ``filter.estimate`` (numpy, scipy.special, numba and the compiled kernels), then with
+    h5py imported too, in a process of its own (``rss/estimate``, ``rss/h5py``)."""
+    import subprocess
+    import sys
+    import time
+    import tracemalloc
+
+    import numpy as np
+
+    from dualarc.sensors.log import SensorLog
+
+    n = 10_000_000
+    rng = np.random.default_rng(0)
+    gyro = 0.002 * rng.standard_normal((n, 3))
+    acc = np.array([0.0, 0.0, -9.80665]) + 0.03 * rng.standard_normal((n, 3))
+    t = np.arange(n) / 100.0
+    best: dict[bool, tuple[float, float]] = {}
+    for _ in range(3):
+        for check in (False, True):
+            tracemalloc.start()
+            t0 = time.perf_counter()
+            SensorLog.from_arrays(gyro, acc, time=t, metadata={"unit_check": check})
+            wall = time.perf_counter() - t0
+            peak = tracemalloc.get_traced_memory()[1] / 1e6
+            tracemalloc.stop()
+            w, m = best.get(check, (np.inf, np.inf))
+            best[check] = (min(w, wall), min(m, peak))
+    out = {"check_s": best[True][0] - best[False][0], "check_mb": best[True][1] - best[False][1]}
+    code = ("import numpy as np\n"
+            "from dualarc.estimators.filter import estimate\n"
+            "from dualarc.sensors.log import SensorLog\n"
+            "def rss():\n"
+            "    line = [x for x in open('/proc/self/status') if x.startswith('VmRSS:')][0]\n"
+            "    return int(line.split()[1]) / 1024.0\n"
+            "t = np.arange(3000) / 100.0\n"
+            "g = 0.1 * np.sin(t)[:, None] * np.ones(3)\n"
+            "a = np.tile([0.0, 0.0, -9.80665], (3000, 1))\n"
+            "estimate(SensorLog.from_arrays(g, a, rate_hz=100.0))\n"
+            "print(rss())\n"
+            "import h5py\n"
+            "print(rss())\n")
+    text = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
+                          text=True).stdout.split()
+    out["rss/estimate"], out["rss/h5py"] = float(text[0]), float(text[1])
+    return out
+
+
 def _hand_measured_claims() -> list[Claim]:
     """Claims of figures of the current code that were measured by hand when written."""
     e, g, n = "docs/estimators.md", r"([\d.]*\d)", r"[\d.]+"
@@ -2390,6 +2492,23 @@ def _hand_measured_claims() -> list[Claim]:
          + r" to ([\d,]*\d) sigma", "fault_table", "beyond/tilt_sigma_max"),
     ]
     out = [Claim(name, f, rx, m, k) for f, name, rx, m, k in spec]
+    r = "docs/reliability.md"
+    out += [Claim("rel_unit_check_s", r, r"go in chunks: the checks add " + g + " s",
+                  "unit_check_cost", "check_s", tolerance=0.5),
+            Claim("rel_unit_check_mb", r, r"the checks add [\d.]+ s\s+and " + g + " MB of",
+                  "unit_check_cost", "check_mb", tolerance=0.1),
+            Claim("rel_rss_estimate", r, r"process holds before the log is " + g + " MiB",
+                  "unit_check_cost", "rss/estimate", tolerance=0.1),
+            Claim("rel_rss_h5py", r, r"after estimating a 3,000-sample log; " + g
+                  + " MiB with h5py", "unit_check_cost", "rss/h5py", tolerance=0.1)]
+    broad = [("est_tie_se", r"over 10 s blocks, ([\d.]+e-\d+) deg\^2\)", "02/se"),
+             ("est_instant_loss_min", r"as instantaneous samples both\s+trials lose about " + g
+              + " deg", "instant_loss_min"),
+             ("est_instant_loss_max", r"as instantaneous samples both\s+trials lose about " + g
+              + " deg", "instant_loss_max"),
+             ("est_field_turn_15", r"its horizontal direction differs by " + g + " deg between",
+              "15/field_turn")]
+    out += [Claim(name, e, rx, "broad_checks", k, needs="broad") for name, rx, k in broad]
     t30, p1 = "turn30 calm", "phase1 severe"
     held = [
         ("none_tilt_mean", r"without aiding [\d.]+ \[[\d.-]+\] -> " + g, f"{t30}/none/tilt/mean"),
@@ -2450,6 +2569,7 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "fdi": _fdi, "gravity_alone": _gravity_alone,
     "rest_onset": _rest_onset, "thesis_phase3": _thesis_phase3,
     "heldout_forward": _heldout_forward, "gust_rate_smoothing": _gust_rate_smoothing,
+    "broad_checks": _broad_checks, "unit_check_cost": _unit_check_cost,
 }
 
 CLAIMS: list[Claim] = [

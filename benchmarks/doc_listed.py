@@ -630,12 +630,9 @@ def _long_logs(L) -> list[Listed]:
           TESTED, "tests/test_long_log_memory.py measures how many times the CSV log's arrays "
           "are held"),
         L(r"the filter took its chi-square quantiles from `scipy\.stats` \(47 MiB", NOT_REGENERATED,
-          "measured when scipy.stats was dropped (issue 21), by hand"),
-        L(r"^process holds before the log is 178 MiB", NOT_REGENERATED,
-          "the interpreter's resident memory after a 3,000-sample estimate, measured by hand "
-          "(issue 21)"),
-        L(r"^kernels, after estimating a 3,000-sample log; 188 MiB with h5py", NOT_REGENERATED,
-          "the interpreter's resident memory, measured by hand (issue 21)"),
+          "what dropping scipy.stats saved when it was dropped (issue 21), measured by hand "
+          "then; the filter no longer imports it, so no command measures that saving (importing "
+          "scipy.stats after an estimate adds 38 MiB with this machine's scipy 1.17.1)"),
         L(r"^block: 240 bytes per sample beyond the log", NOT_REGENERATED,
           "measured by hand when estimate was trimmed (issue 21); 200 is arithmetic"),
         L(r"^without int64 copies; PX4's ULog headers are walked 4 MiB at a time", CONFIG,
@@ -757,9 +754,6 @@ def _reliability() -> list[Listed]:
         L(r"A few samples beyond 35 rad/s in an otherwise plausible log", CONFIG, checks),
         L(r"^\(`table-4\.26`, 0\.03 deg/s of noise\) in the gentle 30 deg turn", CONFIG,
           "the preset's noise and the turn of the one case missed"),
-        L(r"^run, 4 runs\); the full-length scans \(time order, peaks\) go in chunks: 0\.65 s",
-          NOT_REGENERATED, "the chunked scans' time and memory on 10 million samples, "
-          "measured when they were written; no command reruns them alone"),
         L(r"an entry declaring more than `NPZ_MAX_ELEMENTS` = 2\*\*31 elements", DEFINITION,
           "arithmetic on the limit: 2**31 float64 values"),
         L(r"^70 times the gyro of a 10-million-sample log\)", DEFINITION,
@@ -846,19 +840,11 @@ def _estimators() -> list[Listed]:
           "a computation by hand of Madgwick's effective gain at one attitude"),
         L(r"^one frame, 0\.984 in the other\)", NOT_REGENERATED,
           "a computation by hand of Madgwick's effective gain at one attitude"),
-        L(r"^the mean squared errors over 10 s blocks, 3e-3 deg\^2\)", NOT_REGENERATED,
-          "the standard error computed when the tie was judged (tests/test_filter_real.py "
-          "computes it, prints nothing)", numbers=r"3e-3"),
         L(r"^the mean squared errors over 10 s blocks", CONFIG, "the block length",
           numbers=r"10"),
         L(r"trial 15 is 5 % below VQF \(0\.4447", DEFINITION,
           "arithmetic on the claimed 0.4456 and 0.4705", numbers=r"5"),
-        L(r"^trials lose about 0\.1 deg\.",
-          NOT_REGENERATED, "an experiment with --gyro-sample instantaneous when the default "
-          "was chosen; no command reruns it"),
         L(r"^Both trials are 3 minutes long and undisturbed", CONFIG, "the trials' length"),
-        L(r"^with the reference attitude, its horizontal direction differs by 3\.5 deg",
-          NOT_REGENERATED, "a computation by hand on BROAD trial 15's field"),
         L(r"^longer runs and in turns about the vertical \(`tests/test_magnetometer\.py`: a 23",
           CONFIG, "the test's case"),
         L(r"^2 minutes with a 0\.3 deg/s vertical bias", CONFIG, "the test's case"),
