@@ -13,7 +13,8 @@ Run on demand::
    runs per cell, with the innovations alone and with the frozen-output check; bias jumps of
    1 and 5 deg/s and a 0.5 deg/s/s drift in Phase III.
 2. Gyro-free rates on Phase III (calm, thesis sensors, 10 runs): rank-12 dual arcs at 3 in,
-   0.3 m, 1 m and the airframe triads at 4 m.
+   0.3 m, 1 m and the airframe triads at 4 m; the 3 in arcs again in severe turbulence (seed
+   2).
 """
 
 from __future__ import annotations
@@ -100,14 +101,16 @@ def fdi() -> None:
 GYRO_FREE = (("arc12", 0.0762), ("arc12", 0.3), ("arc12", 1.0), ("airframe", 4.0))
 
 
-def gyro_free_rows() -> list[dict]:
-    """Gyro-free rates on Phase III (calm, thesis sensors, 10 runs) per geometry of
-    :data:`GYRO_FREE`: the rate error's rms and the filter's std per axis (deg/s), the share
-    of runs whose sign is decided and of the samples (rate above 0.1 rad/s) of the wrong
-    sign."""
-    tr = run_scenario("phase3").repeat_run(10)
+def gyro_free_rows(turbulence: str | None = None,
+                   geometries: tuple[tuple[str, float], ...] = GYRO_FREE) -> list[dict]:
+    """Gyro-free rates on Phase III (calm, or ``turbulence`` flown from seed 2; thesis
+    sensors, 10 runs) per geometry of ``geometries`` (default :data:`GYRO_FREE`): the rate
+    error's rms and the filter's std per axis (deg/s), the share of runs whose sign is
+    decided and of the samples (rate above 0.1 rad/s) of the wrong sign."""
+    tr = (run_scenario("phase3").repeat_run(10) if turbulence is None else
+          run_scenario("phase3", turbulence=turbulence, rng=np.random.default_rng(2), batch=10))
     out = []
-    for fam, L in GYRO_FREE:
+    for fam, L in geometries:
         log = measure(tr, "thesis", np.random.default_rng(2), array=S.study_geometry(fam, L))
         g = AR.array_rate_estimate(log)
         w = log.truth["omega"]
@@ -123,12 +126,13 @@ def gyro_free_rows() -> list[dict]:
 
 
 def gyro_free() -> None:
-    rows = gyro_free_rows()
-    print("== gyro-free rates, Phase III calm, thesis sensors, 10 runs")
-    for r in rows:
-        print(f"  {r['family']} L = {r['baseline_m']:g} m: error rms {np.round(r['rms'], 2)} "
-              f"deg/s, the filter's std {np.round(r['std'], 2)}, sign decided "
-              f"{_pct(r['decided'])}, wrong-sign samples {100 * r['wrong']:.1f} %")
+    for turbulence, geometries in ((None, GYRO_FREE), ("severe", GYRO_FREE[:1])):
+        print(f"== gyro-free rates, Phase III {turbulence or 'calm'}, thesis sensors, 10 runs")
+        for r in gyro_free_rows(turbulence, geometries):
+            print(f"  {r['family']} L = {r['baseline_m']:g} m: error rms "
+                  f"{np.round(r['rms'], 2)} deg/s, the filter's std {np.round(r['std'], 2)}, "
+                  f"sign decided {_pct(r['decided'])}, wrong-sign samples "
+                  f"{100 * r['wrong']:.1f} %")
 
 
 if __name__ == "__main__":

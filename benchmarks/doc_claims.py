@@ -1964,7 +1964,8 @@ def _gyro_free() -> dict[str, float]:
     """``python benchmarks/bench_array_rates.py gyro-free`` (Phase III calm, 10 runs,
     :func:`bench_array_rates.gyro_free_rows`): per geometry (``"<family>@<m>"``) the rate
     error rms and the filter's std per axis (deg/s) and the wrong-sign samples (%); the range
-    of the runs whose sign is decided (%) over the geometries."""
+    of the runs whose sign is decided (%) over the geometries; the 3 in arcs' wrong-sign
+    samples in severe turbulence (``arc12@0.0762/severe/wrong_pct``)."""
     out: dict[str, float] = {}
     rows = _bench("bench_array_rates").gyro_free_rows()
     for r in rows:
@@ -1974,6 +1975,8 @@ def _gyro_free() -> dict[str, float]:
         out[f"{key}/wrong_pct"] = 100.0 * r["wrong"]
     decided = [100.0 * r["decided"] for r in rows]
     out["decided_min"], out["decided_max"] = min(decided), max(decided)
+    severe = _bench("bench_array_rates").gyro_free_rows("severe", (("arc12", 0.0762),))[0]
+    out["arc12@0.0762/severe/wrong_pct"] = 100.0 * severe["wrong"]
     return out
 
 
@@ -2247,6 +2250,9 @@ def _quick_bench_claims() -> list[Claim]:
                 + [key + "wrong_pct"])
         out += [Claim(f"array_gyro_free_{fam}_{L:g}[{i}]", a, _anchored(header, label), "gyro_free",
                       k, nth=i) for i, k in enumerate(keys)]
+    out.append(Claim("array_gyro_free_arc12_severe_wrong", a,
+                     _anchored(header, "`arc12`, 3 in (35 sensors)"), "gyro_free",
+                     "arc12@0.0762/severe/wrong_pct", nth=7))
     out += [Claim("array_gyro_free_decided_min", a, r"by the NIS criterion in (\d+)-\d+ %",
                   "gyro_free", "decided_min"),
             Claim("array_gyro_free_decided_max", a, r"by the NIS criterion in \d+-(\d+) %",
@@ -2459,6 +2465,25 @@ def _unit_check_cost() -> dict[str, float]:
     return out
 
 
+def _array_section_time() -> dict[str, float]:
+    """``dualarc.studies.array_section.array_rate_section(out_dir)`` with its defaults (50
+    filter runs, 20 fault runs), in a fresh interpreter (its imports and figure included):
+    the call's wall time (s)."""
+    import subprocess
+    import sys
+    import tempfile
+
+    code = ("import sys, time\n"
+            "from dualarc.studies.array_section import array_rate_section\n"
+            "t0 = time.perf_counter()\n"
+            "array_rate_section(sys.argv[1])\n"
+            "print(time.perf_counter() - t0)\n")
+    with tempfile.TemporaryDirectory() as tmp:
+        text = subprocess.run([sys.executable, "-c", code, tmp], check=True,
+                              capture_output=True, text=True).stdout
+    return {"wall_s": float(text.split()[-1])}
+
+
 def _hand_measured_claims() -> list[Claim]:
     """Claims of figures of the current code that were measured by hand when written."""
     e, g, n = "docs/estimators.md", r"([\d.]*\d)", r"[\d.]+"
@@ -2492,6 +2517,9 @@ def _hand_measured_claims() -> list[Claim]:
          + r" to ([\d,]*\d) sigma", "fault_table", "beyond/tilt_sigma_max"),
     ]
     out = [Claim(name, f, rx, m, k) for f, name, rx, m, k in spec]
+    out.append(Claim("array_section_time", "docs/array-rates.md",
+                     r"\(`array_rates_section\.png`, about (\d+) s with its defaults",
+                     "array_section_time", "wall_s", tolerance=0.4))
     r = "docs/reliability.md"
     out += [Claim("rel_unit_check_s", r, r"go in chunks: the checks add " + g + " s",
                   "unit_check_cost", "check_s", tolerance=0.5),
@@ -2570,6 +2598,7 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "rest_onset": _rest_onset, "thesis_phase3": _thesis_phase3,
     "heldout_forward": _heldout_forward, "gust_rate_smoothing": _gust_rate_smoothing,
     "broad_checks": _broad_checks, "unit_check_cost": _unit_check_cost,
+    "array_section_time": _array_section_time,
 }
 
 CLAIMS: list[Claim] = [

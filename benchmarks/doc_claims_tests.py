@@ -253,9 +253,30 @@ def _fault_suite() -> dict[str, float]:
     return {k: float(v) for k, v in out.items()}
 
 
+def _pool_workers_exit() -> dict[str, float]:
+    """``tests/test_sweep_integrity.py::test_pool_workers_die_with_the_killed_sweep`` run with
+    ``pytest -s`` (a sweep killed with SIGKILL, reaped and left a zombie): the seconds its
+    two workers took to exit, as the test prints them (``max``, ``min`` over the cases)."""
+    import re
+    import subprocess
+
+    root = Path(__file__).resolve().parents[1]
+    text = subprocess.run([sys.executable, "-m", "pytest", "-q", "-s", "-p", "no:cacheprovider",
+                           str(root / "tests" / "test_sweep_integrity.py"), "-k",
+                           "test_pool_workers_die_with_the_killed_sweep"], check=True,
+                          capture_output=True, text=True, cwd=root).stdout
+    times = [float(x) for x in re.findall(r"workers gone ([\d.]+) s after SIGKILL", text)]
+    if len(times) != 2:
+        raise RuntimeError(f"expected the test's two cases' times; got {times}")
+    return {"max": max(times), "min": min(times)}
+
+
 def _fault_claims() -> list[Claim]:
     f = "docs/reliability.md"
-    return [Claim(f"tests_faults_{name}", f, pattern, measure, key)
+    exit_time = Claim("tests_pool_workers_exit", f, r"within 5 s \(measured: at most " + G
+                      + " s, one 0\\.25 s poll", "pool_workers_exit", "max", bound="high",
+                      tolerance=0.2)
+    return [exit_time] + [Claim(f"tests_faults_{name}", f, pattern, measure, key)
             for name, pattern, measure, key in (
         ("stuck_rest_end", r"stuck for 2 s at rest: " + G + " deg at its end", "fault_tests",
          "stuck_rest/end"),
@@ -603,7 +624,7 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "rate_monte_carlo": _rate_monte_carlo, "free_heading": _free_heading,
     "magnet_attached": _magnet_attached, "lag_turn": _lag_turn,
     "smoother_tumbles": _smoother_tumbles, "reference_nees": _reference_nees,
-    "air_turn_light": _air_turn_light,
+    "air_turn_light": _air_turn_light, "pool_workers_exit": _pool_workers_exit,
 }
 
 CLAIMS: list[Claim] = [

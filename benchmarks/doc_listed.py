@@ -45,9 +45,11 @@ HELDOUT_SMOOTHED = ("python benchmarks/bench_heldout_nees.py --smoothed (seeds 1
                     "the cells and their ranges; no claim parses it (about 4 minutes on 2 "
                     "cores)")
 JOINT_NEES = ("each pass's joint NEES over tilt, bias (and velocity) on Phase I in severe "
-              "turbulence with GNSS, 12 runs per seed, measured by hand from smoother's two "
-              "passes when the joint fusion's over-confidence was diagnosed; no command "
-              "prints a joint NEES")
+              "turbulence with GNSS, 12 runs per seed, measured by hand from the smoother's two "
+              "passes at d05f466 when the joint fusion's over-confidence was diagnosed; the "
+              "backward pass and its covariance are not returned by smooth() (only by the "
+              "private smoother._two_passes, which a benchmark may not import: "
+              "tests/test_layering.py), so no command re-measures it without a change of src/")
 BACKWARD_ONCE = ("measured with the backward start adding the forward's final tilt covariance "
                  "once (smoother.BACKWARD_TILT_DILUTION = 1, as on the parent commit): "
                  "bench_heldout_nees.py --smoothed and consistency.monte_carlo, 12 runs per "
@@ -768,9 +770,9 @@ def _reliability() -> list[Listed]:
           "arithmetic: 10 million samples of the log's float64 fields"),
         L(r"a daemon thread polls every 0\.25 s", CONFIG,
           "executors.PARENT_POLL_S, the watchdog's poll"),
-        L(r"^SIGKILL and requires both workers gone within 5 s \(measured: 0\.25 s\)",
-          NOT_REGENERATED, "the time the workers took to exit when the test was written; "
-          "tests/test_sweep_integrity.py asserts under 5 s", numbers=r"0\.25"),
+        L(r"^SIGKILL and requires both workers gone within 5 s \(measured: at most [\d.]+ s, "
+          r"one 0\.25 s poll and the test's 0\.05 s wait\)", CONFIG,
+          "executors.PARENT_POLL_S and the test's polling sleep", numbers=r"0\.25|0\.05"),
         L(r"^SIGKILL and requires both workers gone within 5 s", TESTED,
           "tests/test_sweep_integrity.py asserts the workers gone within 5 s", numbers=r"5"),
         L(r"`ok`, the tilt error stays within 3 times the filter's own tilt sigma", CONFIG,
@@ -816,6 +818,10 @@ def _estimators() -> list[Listed]:
     broad22 = ("the 20 BROAD trials outside the shared data (DUALARC_SHARED_DATA=<their folder> "
                "python benchmarks/bench_smoother.py regenerates them; they are not here)")
     bands = "the 99 % chi-square bands of a 12-run average (consistency.band): arithmetic"
+    madgwick = ("a computation by hand of ahrs Madgwick.updateIMU's effective gain at one "
+                "attitude and one measurement, which the text does not name and which was not "
+                "kept, when the BROAD reader's change to z-down body axes moved Madgwick's "
+                "column; a property of ahrs, not of this code")
     return [
         L(r"^\| `Gravity` \| gravity from the accelerometer, low-passed \(3 s\)", CONFIG, models),
         L(r"^\| `ZeroRate` \| at rest \(VQF's detector, plus a load factor of 1 g", CONFIG,
@@ -837,9 +843,8 @@ def _estimators() -> list[Listed]:
         L(r"^\| (?:02 slow rotation B|15 fast translation A) \|", REFERENCE,
           "the BROAD trial numbers", numbers=r"02|15", column=0),
         L(r"renormalisation, i\.e\. its effective gain, depends on the body axes", NOT_REGENERATED,
-          "a computation by hand of Madgwick's effective gain at one attitude"),
-        L(r"^one frame, 0\.984 in the other\)", NOT_REGENERATED,
-          "a computation by hand of Madgwick's effective gain at one attitude"),
+          madgwick),
+        L(r"^one frame, 0\.984 in the other\)", NOT_REGENERATED, madgwick),
         L(r"^the mean squared errors over 10 s blocks", CONFIG, "the block length",
           numbers=r"10"),
         L(r"trial 15 is 5 % below VQF \(0\.4447", DEFINITION,
@@ -1111,8 +1116,6 @@ def _array_rates() -> list[Listed]:
              "range spans is not stated (1 - arc12 / arc over every bound cell and axis: "
              "1.6-18 %), so it is not compared")
     settings = "the study's settings (baselines, lever-arm errors, vibration levels, rates)"
-    fdi = ("read when the section was written: python benchmarks/bench_array_rates.py fdi "
-           "prints the detections, not this")
     model = "the model's settings (ArrayRates, array_rate_estimate, detect_gyro_faults)"
     grades = ("the study's grades: the thesis's noise and Table 4.32 study A's sensors (the "
               "thesis's values)")
@@ -1197,14 +1200,12 @@ def _array_rates() -> list[Listed]:
           r"1 mrad", DEFINITION, "arithmetic: 1 mrad x g"),
         L(r"^misalignment is a 0\.01 m/s\^2 bias, a quarter of the thesis sensor's noise",
           DEFINITION, "arithmetic: 1 mrad x g against 0.038 m/s^2"),
-        L(r"^`test_gyro_free_rates_rank12_and_refusal_on_rank8` checks the 1 m case", CONFIG,
-          "the test's baseline"),
+        L(r"^checks the 1 m case\):", CONFIG, "the test's baseline"),
+        L(r"^thesis sensors, 10 runs, the 3 in arcs also in severe turbulence \(seed 2;", CONFIG,
+          "the geometry's arc radius (the table's first row)", numbers=r"3"),
         L(r"^\| geometry \| rate error rms \(deg/s\) \| the filter's std \| wrong-sign samples \|",
           CONFIG, "the geometries (the rows' label: baseline, sensor count)", by="table",
           column=0),
-        L(r"^\| `arc12`, 3 in \(35 sensors\) \|.*\(turbulent: \d+ %\)", NOT_REGENERATED,
-          "the wrong-sign samples in turbulence, measured when the table was written: "
-          "bench_array_rates.py gyro-free flies calm air only", numbers=r"3"),
         L(r"^flag\)\. The std is 5-45 % optimistic", NOT_COMPARED,
           "derived from the rms and std that python benchmarks/bench_array_rates.py gyro-free "
           "prints (claimed in the table above); which ratio of them (1 - std / rms per axis "
@@ -1233,17 +1234,22 @@ def _array_rates() -> list[Listed]:
         L(r"^test_false_alarm_rate_below_one_per_hour` repeats 3 h of it \(1080 runs of 10 s, 19",
           TESTED, "tests/test_array_rates.py (its runs; 19 s was its run time)"),
         L(r"^its rate noise \(20-60 deg/s per sample at Phase III rates\) buries a discrepancy",
-          NOT_REGENERATED, "the thesis device's array-rate noise at Phase III rates, " + fdi),
+          NOT_REGENERATED, "the thesis device's array-rate noise at Phase III rates, read off "
+          "array_rates(log).std by hand when the section was written; which samples it "
+          "describes is not recorded (over Phase III calm that std spans 17 to over 2,000 "
+          "deg/s, growing as the rate falls), so no claim can re-measure the range as meant"),
         L(r"^geometry the innovations flag \d+-\d+ % of the cases", CONFIG,
           "the criterion (the true rate moved by more than 2 deg/s)", numbers=r"2"),
         L(r"^within the second\. The frozen output gives every stuck axis away in 0\.1 s", CONFIG,
           model),
         L(r"^device is never detected: the detector cannot arm below the 1-2 deg/s",
-          NOT_REGENERATED, "the thesis device's bias reference's uncertainty, " + fdi),
-        L(r"^\(`array_rates_section\.png`, about 15 s with its defaults", NOT_REGENERATED,
-          "the section's run time when it was written"),
+          NOT_REGENERATED, "the std of detect_gyro_faults' own bias reference on the thesis "
+          "device, read by hand when the section was written: the running mean that makes it "
+          "(array_rates._running_bias) is private and the report does not return its std, "
+          "so no command prints it (bench_array_rates.py fdi prints the detections)"),
         L(r"^the study's own number of runs and seed \(`StudyRun\.array_rates`, 10 fault runs",
-          NOT_REGENERATED, "the section's settings (counts)"),
+          CONFIG, "the section's settings: the fault runs of a quick run (a count, which the "
+          "figure finder reads as inches: \"6 in a quick run\")"),
         L(r"^`ArrayRates`\) over the arc radius \(3 in to 4 m\) by sensor grade", CONFIG,
           "the sweep's cells"),
         L(r"^the array lowers the x and y bias error below 0\.6 of the filter's without it",
