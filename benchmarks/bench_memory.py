@@ -25,8 +25,8 @@ what ``/usr/bin/time -v`` reports as "Maximum resident set size"), and its own `
 (``/proc/self/status``, read by the process as it exits).  They differ where the case's
 own peak is below this process's: Linux carries the parent's high-water mark into the child
 (``fork`` copies it, ``exec`` keeps it in ``ru_maxrss``), and writing the 10 M sample files
-takes this process to some 535 MiB (HDF5) and 659 MiB (ULog); ``VmHWM`` counts the case's
-process alone.
+raises this process's own (each row's ``writer_vm_hwm_mb``: its ``VmHWM`` once the case's
+file is written); ``VmHWM`` counts the case's process alone.
 """
 
 from __future__ import annotations
@@ -406,8 +406,8 @@ def case(path: str, a: argparse.Namespace, root: Path, npy: Path
         ext, write = WRITERS[path]
         f, n = root / f"log.{ext}", a.samples
         write(npy, f)
-    print(f"{f.name}: {f.stat().st_size / 2**20:,.0f} MiB ({time.perf_counter() - t0:.0f} s)",
-          flush=True)
+    print(f"{f.name}: {f.stat().st_size / 2**20:,.0f} MiB ({time.perf_counter() - t0:.0f} s; "
+          f"this process's own VmHWM now {_status_mb('VmHWM'):,.0f} MiB)", flush=True)
     plot = [] if a.plot else ["--no-plot"]
     return ([sys.executable, "-c", CLI_CHILD, "estimate", str(f), "--out", str(out),
              "--json", *plot], f"dualarc estimate log.{f.suffix[1:]} {' '.join(plot)}".strip(),
@@ -451,9 +451,10 @@ def main() -> None:
         print(f"synthetic log: {total:,} samples ({time.perf_counter() - t0:.0f} s)")
         for path in a.paths:
             cmd, what, n, f = case(path, a, root, npy)
+            writer = _status_mb("VmHWM")  # this process's own peak so far (writing the file)
             peak, wall, last, err = measure(cmd, env, root / f"{path}.log")
             row = {"path": path, "samples": n, "peak_rss_mib": round(peak), "wall_s":
-                   round(wall, 1), "command": what}
+                   round(wall, 1), "command": what, "writer_vm_hwm_mb": round(writer, 1)}
             if f is None:
                 row.update(json.loads(last.strip().splitlines()[-1]))
             else:

@@ -951,7 +951,8 @@ def _memory(*argv: str) -> Callable[[], dict[str, float]]:
     """``python benchmarks/bench_memory.py ARGV``: each path's peak resident memory (MiB,
     ``ru_maxrss`` of its own process), keyed by the path (``cli-npz``, ``api-top``, ...);
     ``<path>/vm_hwm`` the process's own ``VmHWM`` (MiB, the CLI paths: ``ru_maxrss`` carries
-    the benchmark's peak from writing the file) and ``<path>/wall_s`` its wall time (s)."""
+    the benchmark's peak from writing the file), ``<path>/wall_s`` its wall time (s) and
+    ``<path>/writer`` the benchmark's own ``VmHWM`` once the case's file is written (MiB)."""
     def measure() -> dict[str, float]:
         import json
         import subprocess
@@ -970,6 +971,8 @@ def _memory(*argv: str) -> Callable[[], dict[str, float]]:
                     if "vm_hwm_log_mb" in r})
         out.update({f"{r['path']}/inputs": float(r["rss_inputs_mib"]) for r in rows
                     if "rss_inputs_mib" in r})
+        out.update({f"{r['path']}/writer": float(r["writer_vm_hwm_mb"]) for r in rows
+                    if "writer_vm_hwm_mb" in r})
         return out
     return measure
 
@@ -993,6 +996,10 @@ def _memory_claims() -> list[Claim]:
                          "memory_10M", path, nth=1, **kw))
     # the HDF5 row's ru_maxrss is the file's writer's peak: in the run of every path it
     # carries the CSV writer's larger one (588 MiB), so it is the two-path run's (as below)
+    out += [Claim(f"memory_blocks_{path}_writer", f, rx, "memory_10M_blocks", f"{path}/writer",
+                  **kw) for path, rx in (
+        ("cli-hdf5", r"Writing the 10 M sample files takes the benchmark to (\d+) MiB \(HDF5\)"),
+        ("cli-ulog", r"takes the benchmark to \d+ MiB \(HDF5\) and (\d+) MiB \(ULog\)"))]
     out.append(Claim("memory_blocks_cli-hdf5_table_ru_maxrss", f,
                      r"^\| `dualarc estimate log\.hdf5` \(BROAD layout\) \|[^|]*\| "
                      r"\*\*\d+ MiB\*\* \(`ru_maxrss` (\d+)\)", "memory_10M_blocks", "cli-hdf5",
@@ -2484,6 +2491,36 @@ def _array_section_time() -> dict[str, float]:
     return {"wall_s": float(text.split()[-1])}
 
 
+def _dilution_sensitivity() -> dict[str, float]:
+    """The smoother's backward start with ``smoother.BACKWARD_TILT_DILUTION`` at 10 and 1000
+    instead of its 100 (set on the module for the run, then restored): the held-out rows
+    without aiding of ``python benchmarks/bench_heldout_nees.py --smoothed`` (seeds 11-15, 12
+    runs, :func:`bench_heldout_nees.case_nees`), the largest difference of a seed's
+    time-averaged tilt NEES from the default's over the rows, the seeds and both dilutions
+    (``tilt_diff_max``), and of a row's mean over the seeds (``tilt_mean_diff_max``)."""
+    import numpy as np
+
+    from dualarc.estimators import smoother
+
+    bench = _bench("bench_heldout_nees")
+    seeds = list(range(11, 16))
+    default = smoother.BACKWARD_TILT_DILUTION
+    tilt: dict[float, list[np.ndarray]] = {}
+    try:
+        for d in (default, 10.0, 1000.0):
+            smoother.BACKWARD_TILT_DILUTION = d
+            tilt[d] = [np.asarray(bench.case_nees(sc, tu, "none", seeds, smoothed=True)["tilt"])
+                       for sc, tu in bench.CASES]
+    finally:
+        smoother.BACKWARD_TILT_DILUTION = default
+    diff = [np.abs(a - b) for d in (10.0, 1000.0) for a, b in zip(tilt[d], tilt[default],
+                                                                  strict=True)]
+    mean = [abs(a.mean() - b.mean()) for d in (10.0, 1000.0)
+            for a, b in zip(tilt[d], tilt[default], strict=True)]
+    return {"tilt_diff_max": float(max(x.max() for x in diff)),
+            "tilt_mean_diff_max": float(max(mean))}
+
+
 def _hand_measured_claims() -> list[Claim]:
     """Claims of figures of the current code that were measured by hand when written."""
     e, g, n = "docs/estimators.md", r"([\d.]*\d)", r"[\d.]+"
@@ -2598,7 +2635,7 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "rest_onset": _rest_onset, "thesis_phase3": _thesis_phase3,
     "heldout_forward": _heldout_forward, "gust_rate_smoothing": _gust_rate_smoothing,
     "broad_checks": _broad_checks, "unit_check_cost": _unit_check_cost,
-    "array_section_time": _array_section_time,
+    "array_section_time": _array_section_time, "dilution_sensitivity": _dilution_sensitivity,
 }
 
 CLAIMS: list[Claim] = [

@@ -219,7 +219,8 @@ def _fault_suite() -> dict[str, float]:
     covariance) and its errors against the filter's own tilt sigma (``fault_cases.errors``):
     over the clean runs after the settling time (6 s) the largest ratio and the mean tilt NEES
     of each; before it, the largest tilt error (deg) and ratio on the clean 120 s oscillation
-    (``fault_cases.oscillation()``) and on the tumble (the ``mag_turned`` case's)."""
+    (``fault_cases.oscillation()``) and on the tumble (the ``mag_turned`` case's); the still
+    sensor's (``clean_rest``) tilt error and sigma 3 s on (deg)."""
     import numpy as np
 
     _tests_folder()
@@ -244,6 +245,10 @@ def _fault_suite() -> dict[str, float]:
             continue
         ratios.append(r[k].max())
         out[f"{case.name}/nees"] = e["tilt_nees"][k].mean()
+        if case.name == "clean_rest":  # 3 s on: the start-up variance's share
+            i = int(np.searchsorted(case.log.time, case.log.time[0] + 3.0))
+            out["clean_rest/tilt_3s"] = np.degrees(e["tilt"][i])
+            out["clean_rest/sigma_3s"] = np.degrees(e["tilt_sigma"][i])
     out["clean/ratio_max"] = max(ratios)
     t, gyro, f, roll, meta = fault_cases.oscillation()
     k, e, r = run(SensorLog.from_arrays(gyro, f, time=t, metadata=meta),
@@ -301,7 +306,11 @@ def _fault_claims() -> list[Claim]:
         ("start_tumble_tilt", r"on the oscillation; " + G + " deg,", "fault_suite",
          "tumble/start_tilt"),
         ("start_tumble_ratio", r"on the oscillation; " + N + " deg, " + G + " sigma",
-         "fault_suite", "tumble/start_ratio"))]
+         "fault_suite", "tumble/start_ratio"))] + [
+        Claim(f"tests_faults_clean_rest_{k}", "docs/estimators.md", rx, "fault_suite",
+              f"clean_rest/{k}_3s") for k, rx in (
+            ("tilt", r"`clean_rest`\) had\s+" + G + " deg of tilt error 3 s on"),
+            ("sigma", r"where the filter said [\d.]+ \(sigma now " + G + r"\)"))]
 
 
 # --------------------------------------------------------------------------- docs/design.md

@@ -1325,7 +1325,10 @@ def _air_turn_and_blocks() -> list[Listed]:
         E(r"^the first change alone, 1\.77 \(2 above\) with the half turn too, and 1\.31",
           NOT_REGENERATED, REST_CHANGE),
         E(r"^0\.10 deg of tilt error 3 s on where the filter said 0\.04", NOT_REGENERATED,
-          REST_CHANGE + "; tests/test_faults.py asserts the clean still sensor within 3 sigma"),
+          REST_CHANGE + "; tests/test_faults.py asserts the clean still sensor within 3 sigma",
+          numbers=r"0\.04"),
+        E(r"^0\.10 deg of tilt error 3 s on where the filter said", CONFIG, "the time of the "
+          "figures", numbers=r"3"),
         E(r"^tumble's tilt NEES had a start-up spike of 18\.5", NOT_REGENERATED, REST_CHANGE),
         E(r"^without it the tumble is conservative in tilt \(0\.34", DEFINITION,
           "the handheld row's tilt mean (claimed in the table above)"),
@@ -1411,10 +1414,6 @@ def _air_turn_and_blocks() -> list[Listed]:
         R(r"^`VmHWM`, started after its parent had held 527 MiB", NOT_REGENERATED,
           "a one-off experiment on how ru_maxrss carries a parent's high-water mark across "
           "fork and exec (issue 21's helper); no command reruns it"),
-        R(r"^Writing the 10 M sample files takes the benchmark to \d+ MiB", NOT_REGENERATED,
-          "the benchmark's own peak after writing each file, read when the section was "
-          "written: bench_memory.py prints each case's peaks, not its own (the HDF5 case's "
-          "ru_maxrss, claimed in the table, carries it)", numbers=r"535|659"),
         R(r"^Writing the 10 M sample files takes the benchmark to 535 MiB", CONFIG,
           "the benchmark's log length", numbers=r"10"),
         R(r"^1 GB \(418-890 MiB: 0\.44-0\.93 x 10\^9 bytes\)", DEFINITION,
