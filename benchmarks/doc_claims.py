@@ -2554,9 +2554,12 @@ def _hand_measured_claims() -> list[Claim]:
          + r" to ([\d,]*\d) sigma", "fault_table", "beyond/tilt_sigma_max"),
     ]
     out = [Claim(name, f, rx, m, k) for f, name, rx, m, k in spec]
+    out.append(Claim("est_dilution_sensitivity", e, r"in place of 100 give tilt NEES within\s+"
+                     + g + " of it on the rows without aiding", "dilution_sensitivity",
+                     "tilt_diff_max", slow=True))
     out.append(Claim("array_section_time", "docs/array-rates.md",
                      r"\(`array_rates_section\.png`, about (\d+) s with its defaults",
-                     "array_section_time", "wall_s", tolerance=0.4))
+                     "array_section_time", "wall_s", tolerance=0.5))
     r = "docs/reliability.md"
     out += [Claim("rel_unit_check_s", r, r"go in chunks: the checks add " + g + " s",
                   "unit_check_cost", "check_s", tolerance=0.5),

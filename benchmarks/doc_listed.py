@@ -1383,9 +1383,6 @@ def _air_turn_and_blocks() -> list[Listed]:
         E(r"^at most [\d.]+, the severe turn [\d.]+\); 10 and 1000 in place of 100",
           CONFIG, "the dilutions tried (smoother.BACKWARD_TILT_DILUTION's default 100)",
           numbers=r"10|1000|100"),
-        E(r"^0\.16 of it on the rows without aiding", NOT_REGENERATED,
-          "an experiment by hand (BACKWARD_TILT_DILUTION 10 and 1000 against 100 on the "
-          "held-out rows without aiding, seeds 11-15); no command runs other dilutions"),
         E(r"^the printed digits \(22-trial mean 0\.498 deg\)", NOT_REGENERATED,
           "the 20 BROAD trials outside the shared data (DUALARC_SHARED_DATA=<their folder> "
           "python benchmarks/bench_smoother.py regenerates them; they are not here)"),
