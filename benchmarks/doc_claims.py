@@ -914,7 +914,8 @@ def _fault_table() -> dict[str, float]:
     """``python benchmarks/fault_table.py`` (every case of ``tests/fault_cases.py``): per case
     its largest tilt (and heading) error (deg), their largest ratio to the filter's sigma, the
     time of its first flag (``at t = ...``: for the bias steps the time after the step at
-    30 s, for the turned field after 60 s) and the error at the case's check time."""
+    30 s, for the turned field after 60 s) and the error at the case's check time; over the
+    cases whose tilt error exceeds 3 sigma, the range of that ratio (``beyond/...``)."""
     import subprocess
     import sys
     from pathlib import Path
@@ -941,6 +942,8 @@ def _fault_table() -> dict[str, float]:
         after = re.search(r"\[([\d.]+) deg at t = ", rest)
         if after:
             out[f"{name}/after"] = float(after.group(1))
+    beyond = [v for k, v in out.items() if k.endswith("/tilt_sigma") and v > 3.0]
+    out["beyond/tilt_sigma_min"], out["beyond/tilt_sigma_max"] = min(beyond), max(beyond)
     return out
 
 
@@ -948,7 +951,8 @@ def _memory(*argv: str) -> Callable[[], dict[str, float]]:
     """``python benchmarks/bench_memory.py ARGV``: each path's peak resident memory (MiB,
     ``ru_maxrss`` of its own process), keyed by the path (``cli-npz``, ``api-top``, ...);
     ``<path>/vm_hwm`` the process's own ``VmHWM`` (MiB, the CLI paths: ``ru_maxrss`` carries
-    the benchmark's peak from writing the file) and ``<path>/wall_s`` its wall time (s)."""
+    the benchmark's peak from writing the file), ``<path>/wall_s`` its wall time (s) and
+    ``<path>/writer`` the benchmark's own ``VmHWM`` once the case's file is written (MiB)."""
     def measure() -> dict[str, float]:
         import json
         import subprocess
@@ -967,6 +971,8 @@ def _memory(*argv: str) -> Callable[[], dict[str, float]]:
                     if "vm_hwm_log_mb" in r})
         out.update({f"{r['path']}/inputs": float(r["rss_inputs_mib"]) for r in rows
                     if "rss_inputs_mib" in r})
+        out.update({f"{r['path']}/writer": float(r["writer_vm_hwm_mb"]) for r in rows
+                    if "writer_vm_hwm_mb" in r})
         return out
     return measure
 
@@ -990,6 +996,10 @@ def _memory_claims() -> list[Claim]:
                          "memory_10M", path, nth=1, **kw))
     # the HDF5 row's ru_maxrss is the file's writer's peak: in the run of every path it
     # carries the CSV writer's larger one (588 MiB), so it is the two-path run's (as below)
+    out += [Claim(f"memory_blocks_{path}_writer", f, rx, "memory_10M_blocks", f"{path}/writer",
+                  **kw) for path, rx in (
+        ("cli-hdf5", r"Writing the 10 M sample files takes the benchmark to (\d+) MiB \(HDF5\)"),
+        ("cli-ulog", r"takes the benchmark to \d+ MiB \(HDF5\) and (\d+) MiB \(ULog\)"))]
     out.append(Claim("memory_blocks_cli-hdf5_table_ru_maxrss", f,
                      r"^\| `dualarc estimate log\.hdf5` \(BROAD layout\) \|[^|]*\| "
                      r"\*\*\d+ MiB\*\* \(`ru_maxrss` (\d+)\)", "memory_10M_blocks", "cli-hdf5",
@@ -1938,8 +1948,10 @@ def _mekf_speed() -> dict[str, float]:
 def _limits() -> dict[str, float]:
     """``python benchmarks/bench_limits.py`` (:func:`bench_limits.turbulence_errors`, seed 3,
     4 runs; :func:`bench_limits.gnss_errors`, seed 7, 2 runs): the roll maxima's range over
-    the runs per row (deg; ``air_known``: over the three low-passes), and per GNSS case its
-    roll, pitch and roll sigma (``"<std>@<rate>/..."``), the pitch's range over the four."""
+    the runs per row (deg; ``air_known``: over the three low-passes), the low-passed air-data
+    gravity's median tilt error with the true attitude (``air_gravity/<tau>``,
+    :func:`bench_limits.air_gravity_errors`), and per GNSS case its roll, pitch, roll sigma
+    and body-z sigma in the bank (``"<std>@<rate>/..."``), the pitch's range over the four."""
     import numpy as np
 
     B = _bench("bench_limits")
@@ -1948,12 +1960,15 @@ def _limits() -> dict[str, float]:
     turb["air_known"] = np.concatenate([turb[f"air_{t}_known"] for t in ("3", "10", "30")])
     for key, v in turb.items():
         out[f"{key}/min"], out[f"{key}/max"] = float(np.min(v)), float(np.max(v))
+    out.update({f"air_gravity/{k}": v for k, v in B.air_gravity_errors().items()})
     gnss = B.gnss_errors()
     for case, v in gnss.items():
         out.update({f"{case}/{k}": x for k, x in v.items()})
     cases = [c for c in gnss if c != "truth"]
     out["gnss/pitch_min"] = min(gnss[c]["pitch"] for c in cases)
     out["gnss/pitch_max"] = max(gnss[c]["pitch"] for c in cases)
+    out["gnss/z_sigma_bank_min"] = min(gnss[c]["z_sigma_bank"] for c in cases)
+    out["gnss/z_sigma_bank_max"] = max(gnss[c]["z_sigma_bank"] for c in cases)
     return out
 
 
@@ -1967,7 +1982,8 @@ def _gyro_free() -> dict[str, float]:
     """``python benchmarks/bench_array_rates.py gyro-free`` (Phase III calm, 10 runs,
     :func:`bench_array_rates.gyro_free_rows`): per geometry (``"<family>@<m>"``) the rate
     error rms and the filter's std per axis (deg/s) and the wrong-sign samples (%); the range
-    of the runs whose sign is decided (%) over the geometries."""
+    of the runs whose sign is decided (%) over the geometries; the 3 in arcs' wrong-sign
+    samples in severe turbulence (``arc12@0.0762/severe/wrong_pct``)."""
     out: dict[str, float] = {}
     rows = _bench("bench_array_rates").gyro_free_rows()
     for r in rows:
@@ -1977,6 +1993,8 @@ def _gyro_free() -> dict[str, float]:
         out[f"{key}/wrong_pct"] = 100.0 * r["wrong"]
     decided = [100.0 * r["decided"] for r in rows]
     out["decided_min"], out["decided_max"] = min(decided), max(decided)
+    severe = _bench("bench_array_rates").gyro_free_rows("severe", (("arc12", 0.0762),))[0]
+    out["arc12@0.0762/severe/wrong_pct"] = 100.0 * severe["wrong"]
     return out
 
 
@@ -2255,10 +2273,353 @@ def _quick_bench_claims() -> list[Claim]:
                 + [key + "wrong_pct"])
         out += [Claim(f"array_gyro_free_{fam}_{L:g}[{i}]", a, _anchored(header, label), "gyro_free",
                       k, nth=i) for i, k in enumerate(keys)]
+    out.append(Claim("array_gyro_free_arc12_severe_wrong", a,
+                     _anchored(header, "`arc12`, 3 in (35 sensors)"), "gyro_free",
+                     "arc12@0.0762/severe/wrong_pct", nth=7))
     out += [Claim("array_gyro_free_decided_min", a, r"by the NIS criterion in (\d+)-\d+ %",
                   "gyro_free", "decided_min"),
             Claim("array_gyro_free_decided_max", a, r"by the NIS criterion in \d+-(\d+) %",
                   "gyro_free", "decided_max")]
+    return out
+
+
+# ------------------------------------- figures of the current code once measured by hand
+def _thesis_phase3() -> dict[str, float]:
+    """The default study's Phase III calm case (``dualarc study``: 20 runs, seed 0, the
+    thesis device): the complementary filter's re-initialisations (``run_case`` with
+    ``keep_data``), the attitude each implied against the true one at its sample (deg): the
+    median over every re-initialisation of pitch and roll (``reset/median``), the largest of
+    each (``reset/pitch_max``, ``reset/roll_max``); and the rate-gyro array in closed loop
+    (``array_attitude(method="rate-gyro", reference="estimate")`` on the case's own log, as
+    the study flies and senses it): its largest pitch and roll error over the runs
+    (``rate_gyro_closed/...``)."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from dualarc.estimators.thesis_array import arc_readings_from_log, array_attitude
+    from dualarc.sensors.array import thesis_array
+    from dualarc.sensors.errors import get_preset
+    from dualarc.sensors.simulate import measure
+    from dualarc.studies.feasibility import CaseConfig, fly, run_case
+
+    cfg = CaseConfig(scenario="phase3", turbulence=False, runs=20,
+                     estimators=("complementary_filter",), keep_data=True)
+    cf = run_case(cfg).data["complementary_filter"]
+    r_plant, r_sensor = np.random.default_rng(cfg.seed_root()).spawn(2)
+    traj = fly(cfg, r_plant)
+    true_e = traj.euler
+    d_p = np.abs(cf.trigger_pitch - true_e[..., 1])[np.isfinite(cf.trigger_pitch)]
+    d_r = np.abs(cf.trigger_roll - true_e[..., 0])[np.isfinite(cf.trigger_roll)]
+    out = {"reset/median": float(np.degrees(np.median(np.concatenate([d_p, d_r])))),
+           "reset/pitch_max": float(np.degrees(d_p.max())),
+           "reset/roll_max": float(np.degrees(d_r.max()))}
+    spec = get_preset(cfg.sensors)  # as the study senses a case (its default hypotheses)
+    spec = replace(spec, gyro=replace(spec.gyro, bias=(cfg.gyro_bias,) * 3,
+                                      bias_slope=(cfg.bias_slope,) * 3))
+    log = measure(traj, spec, r_sensor, array=thesis_array(cfg.n_per_arc, cfg.radius))
+    att = array_attitude(arc_readings_from_log(log), method="rate-gyro", reference="estimate",
+                         rates=log.gyro)
+    for name, est, i in (("pitch", att.pitch, 1), ("roll", att.roll, 0)):
+        err = (est - true_e[..., i] + np.pi) % (2 * np.pi) - np.pi
+        out[f"rate_gyro_closed/{name}_max"] = float(np.degrees(np.abs(err).max()))
+    return out
+
+
+def _heldout_forward() -> dict[str, float]:
+    """``python benchmarks/bench_heldout_nees.py`` (the forward filter, seeds 11-15, 12 runs):
+    the cells the zero-rate onset test's paragraph quotes, the calm 30-deg turn with every
+    aiding and Phase I in severe turbulence with GNSS: per case, aiding and quantity the mean
+    of the five seeds' time-averaged NEES, their range and how many are inside, below and
+    above the 99 % band (``<scenario> <turbulence>/<aiding>/<quantity>/<stat>``); the bands'
+    tops (``band/<quantity>``)."""
+    import numpy as np
+
+    from dualarc.estimators import consistency as C
+
+    bench = _bench("bench_heldout_nees")
+    out: dict[str, float] = {}
+    for scenario, turbulence, aiding in (("turn30", None, "none"), ("turn30", None, "gnss"),
+                                         ("turn30", None, "air-data"),
+                                         ("phase1", "severe", "gnss")):
+        r = bench.case_nees(scenario, turbulence, aiding, list(range(11, 16)))
+        for w, dof in C.DOF.items():
+            x = np.asarray(r[w])
+            lo, hi = C.band(dof, bench.RUNS)
+            key = f"{scenario} {turbulence or 'calm'}/{aiding}/{w}"
+            out.update({f"{key}/mean": float(x.mean()), f"{key}/min": float(x.min()),
+                        f"{key}/max": float(x.max()), f"{key}/below": float(np.sum(x < lo)),
+                        f"{key}/above": float(np.sum(x > hi)),
+                        f"{key}/inside": float(np.sum((x >= lo) & (x <= hi)))})
+    for w, dof in C.DOF.items():
+        out[f"band/{w}"] = C.band(dof, bench.RUNS)[1]
+    return out
+
+
+def _gust_rate_smoothing() -> dict[str, float]:
+    """The share of each angular gust rate's standard deviation that
+    ``TurbulenceConfig(smoothing_time=0.05)`` keeps, ``sqrt(int Phi / (1 + (omega T)^2) / int
+    Phi)`` over the forming filter's spectrum (:func:`~dualarc.plant.turbulence.analytic_psd`)
+    at the thesis condition (Phase III's airspeed and altitude, severe von Karman, L = 2500
+    ft, a 9.144 m span), as ``tests/test_turbulence.py`` computes it for u, v and w: per rate
+    and the range over p, q, r."""
+    import math
+
+    import numpy as np
+    from scipy import integrate
+
+    from dualarc.plant.scenarios import THESIS_SCALE_LENGTH, get_scenario
+    from dualarc.plant.turbulence import TurbulenceConfig, analytic_psd
+
+    cond = get_scenario("phase3").condition
+    cfg = TurbulenceConfig(model="von_karman", level="severe", scale_length=THESIS_SCALE_LENGTH)
+    T = 0.05
+    out: dict[str, float] = {}
+    for c in "pqr":
+        def psd(w, c=c):
+            return analytic_psd(c, np.array([w]), cfg, cond.airspeed, cond.altitude, 9.144)[0]
+        total = integrate.quad(psd, 0, np.inf, limit=400)[0]
+        kept = integrate.quad(lambda w, psd=psd: psd(w) / (1 + (w * T) ** 2), 0, np.inf,
+                              limit=400)[0]
+        out[c] = math.sqrt(kept / total)
+    out["min"], out["max"] = min(out.values()), max(out.values())
+    return out
+
+
+def _broad_checks() -> dict[str, float]:
+    """Checks on the two shared BROAD trials, the causal filter's defaults (``estimate(log)``,
+    with the magnetometer): the standard error of the mean of the difference of the squared
+    inclination errors against causal VQF 6D over 10 s blocks of the movement samples (deg^2,
+    ``tests/test_filter_real.py``'s ``_block_se``) and that difference (``<trial>/se``,
+    ``<trial>/diff``); the inclination RMSE lost with the gyro samples taken as instantaneous
+    (``FilterConfig(gyro_sample="instantaneous")``, deg; ``instant_loss_min``/``_max`` over the
+    trials); on trial 15 the magnetometer's horizontal direction, turned into NED with the
+    reference attitude, averaged (circular mean) over the movement samples less over the rest
+    (deg, ``15/field_turn``)."""
+    import numpy as np
+    import vqf
+
+    from dualarc.attitude import quat_to_dcm
+    from dualarc.estimators.filter import FilterConfig, estimate
+    from dualarc.frames import quaternion_from_frames, vectors_from_body
+    from dualarc.readers import broad_rmse, inclination_error, read_broad
+
+    out: dict[str, float] = {}
+    folder = shared_data() / "broad"
+    for name, key in (("02_undisturbed_slow_rotation_B", "02"),
+                      ("15_undisturbed_fast_translation_A", "15")):
+        log = read_broad(folder / f"{name}.hdf5")
+        est = estimate(log)
+        inst = estimate(log, config=FilterConfig(gyro_sample="instantaneous"))
+        out[f"{key}/instant_loss"] = float(np.degrees(broad_rmse(inst, log) - broad_rmse(est, log)))
+        g, a = (np.ascontiguousarray(vectors_from_body(x[0], "FLU")) for x in (log.gyro, log.accel))
+        peer = quaternion_from_frames(vqf.VQF(log.dt).updateBatch(g, a)["quat6D"], "FLU", "ENU")
+        e_o = np.degrees(inclination_error(est.quaternion, log.reference_quaternion)[0])
+        e_p = np.degrees(inclination_error(peer[None], log.reference_quaternion)[0])
+        move = log.truth["movement"][0]
+        m = np.isfinite(e_o) & np.isfinite(e_p) & move
+        d = e_o[m] ** 2 - e_p[m] ** 2
+        blocks = np.floor((log.time[m] - log.time[m][0]) / 10.0).astype(int)
+        means = np.array([d[blocks == k].mean() for k in np.unique(blocks)])
+        out[f"{key}/diff"] = float(d.mean())
+        out[f"{key}/se"] = float(means.std(ddof=1) / np.sqrt(means.size))
+        if key == "15":
+            q = log.reference_quaternion[0]
+            ok = np.isfinite(q).all(axis=-1) & np.isfinite(log.magnetometer[0]).all(axis=-1)
+            m_n = np.einsum("nij,nj->ni", quat_to_dcm(q[ok]), log.magnetometer[0][ok])
+            psi = np.exp(1j * np.arctan2(m_n[:, 1], m_n[:, 0]))
+            turn = np.angle(np.mean(psi[move[ok]]) / np.mean(psi[~move[ok]]))
+            out["15/field_turn"] = float(abs(np.degrees(turn)))
+    loss = [out["02/instant_loss"], out["15/instant_loss"]]
+    out["instant_loss_min"], out["instant_loss_max"] = min(loss), max(loss)
+    return out
+
+
+def _unit_check_cost() -> dict[str, float]:
+    """What ``SensorLog``'s unit and plausibility checks cost on a log of 10 million samples (a
+    still sensor with white noise, 100 Hz): ``SensorLog.from_arrays`` with them against
+    without (``metadata={"unit_check": False}``), best of 3: the extra wall time (s) and the
+    extra peak of the temporaries numpy allocates (MB, ``tracemalloc``); and what an
+    interpreter holds (``VmRSS``, MiB) after estimating a 3,000-sample log with
+    ``filter.estimate`` (numpy, scipy.special, numba and the compiled kernels), then with
+    h5py imported too, in a process of its own (``rss/estimate``, ``rss/h5py``)."""
+    import subprocess
+    import sys
+    import time
+    import tracemalloc
+
+    import numpy as np
+
+    from dualarc.sensors.log import SensorLog
+
+    n = 10_000_000
+    rng = np.random.default_rng(0)
+    gyro = 0.002 * rng.standard_normal((n, 3))
+    acc = np.array([0.0, 0.0, -9.80665]) + 0.03 * rng.standard_normal((n, 3))
+    t = np.arange(n) / 100.0
+    best: dict[bool, tuple[float, float]] = {}
+    for _ in range(3):
+        for check in (False, True):
+            tracemalloc.start()
+            t0 = time.perf_counter()
+            SensorLog.from_arrays(gyro, acc, time=t, metadata={"unit_check": check})
+            wall = time.perf_counter() - t0
+            peak = tracemalloc.get_traced_memory()[1] / 1e6
+            tracemalloc.stop()
+            w, m = best.get(check, (np.inf, np.inf))
+            best[check] = (min(w, wall), min(m, peak))
+    out = {"check_s": best[True][0] - best[False][0], "check_mb": best[True][1] - best[False][1]}
+    code = ("import numpy as np\n"
+            "from dualarc.estimators.filter import estimate\n"
+            "from dualarc.sensors.log import SensorLog\n"
+            "def rss():\n"
+            "    line = [x for x in open('/proc/self/status') if x.startswith('VmRSS:')][0]\n"
+            "    return int(line.split()[1]) / 1024.0\n"
+            "t = np.arange(3000) / 100.0\n"
+            "g = 0.1 * np.sin(t)[:, None] * np.ones(3)\n"
+            "a = np.tile([0.0, 0.0, -9.80665], (3000, 1))\n"
+            "estimate(SensorLog.from_arrays(g, a, rate_hz=100.0))\n"
+            "print(rss())\n"
+            "import h5py\n"
+            "print(rss())\n")
+    text = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
+                          text=True).stdout.split()
+    out["rss/estimate"], out["rss/h5py"] = float(text[0]), float(text[1])
+    return out
+
+
+def _array_section_time() -> dict[str, float]:
+    """``dualarc.studies.array_section.array_rate_section(out_dir)`` with its defaults (50
+    filter runs, 20 fault runs), in a fresh interpreter (its imports and figure included):
+    the call's wall time (s)."""
+    import subprocess
+    import sys
+    import tempfile
+
+    code = ("import sys, time\n"
+            "from dualarc.studies.array_section import array_rate_section\n"
+            "t0 = time.perf_counter()\n"
+            "array_rate_section(sys.argv[1])\n"
+            "print(time.perf_counter() - t0)\n")
+    with tempfile.TemporaryDirectory() as tmp:
+        text = subprocess.run([sys.executable, "-c", code, tmp], check=True,
+                              capture_output=True, text=True).stdout
+    return {"wall_s": float(text.split()[-1])}
+
+
+def _dilution_sensitivity() -> dict[str, float]:
+    """The smoother's backward start with ``smoother.BACKWARD_TILT_DILUTION`` at 10 and 1000
+    instead of its 100 (set on the module for the run, then restored): the held-out rows
+    without aiding of ``python benchmarks/bench_heldout_nees.py --smoothed`` (seeds 11-15, 12
+    runs, :func:`bench_heldout_nees.case_nees`), the largest difference of a seed's
+    time-averaged tilt NEES from the default's over the rows, the seeds and both dilutions
+    (``tilt_diff_max``), and of a row's mean over the seeds (``tilt_mean_diff_max``)."""
+    import numpy as np
+
+    from dualarc.estimators import smoother
+
+    bench = _bench("bench_heldout_nees")
+    seeds = list(range(11, 16))
+    default = smoother.BACKWARD_TILT_DILUTION
+    tilt: dict[float, list[np.ndarray]] = {}
+    try:
+        for d in (default, 10.0, 1000.0):
+            smoother.BACKWARD_TILT_DILUTION = d
+            tilt[d] = [np.asarray(bench.case_nees(sc, tu, "none", seeds, smoothed=True)["tilt"])
+                       for sc, tu in bench.CASES]
+    finally:
+        smoother.BACKWARD_TILT_DILUTION = default
+    diff = [np.abs(a - b) for d in (10.0, 1000.0) for a, b in zip(tilt[d], tilt[default],
+                                                                  strict=True)]
+    mean = [abs(a.mean() - b.mean()) for d in (10.0, 1000.0)
+            for a, b in zip(tilt[d], tilt[default], strict=True)]
+    return {"tilt_diff_max": float(max(x.max() for x in diff)),
+            "tilt_mean_diff_max": float(max(mean))}
+
+
+def _hand_measured_claims() -> list[Claim]:
+    """Claims of figures of the current code that were measured by hand when written."""
+    e, g, n = "docs/estimators.md", r"([\d.]*\d)", r"[\d.]+"
+    spec = [
+        (e, "est_cf_reset_median", r"re-initialisation is off by " + g + " deg in the median",
+         "thesis_phase3", "reset/median"),
+        (e, "est_cf_reset_pitch", r"deg in the median and up to " + g + r" deg\s+\(pitch\)",
+         "thesis_phase3", "reset/pitch_max"),
+        (e, "est_cf_reset_roll", r"\(pitch\) / " + g + r" deg \(roll\) \(the default study",
+         "thesis_phase3", "reset/roll_max"),
+        (e, "est_rate_gyro_closed_pitch", r"variant in closed loop fails too \(" + g
+         + " deg pitch", "thesis_phase3", "rate_gyro_closed/pitch_max"),
+        (e, "est_rate_gyro_closed_roll", r"variant in closed loop fails too \(" + n
+         + " deg pitch and " + g + " deg roll", "thesis_phase3", "rate_gyro_closed/roll_max"),
+        (e, "est_limits_air_gravity_3", r"its tilt error in the turn is " + g
+         + r" deg\s+median at a 3 s", "limits", "air_gravity/3"),
+        (e, "est_limits_air_gravity_10", r"median at a 3 s low-pass and " + g + " deg at 10 s",
+         "limits", "air_gravity/10"),
+        (e, "est_limits_z_sigma_min", r"which the bank turns into pitch \(its sigma is\s+" + g
+         + "-", "limits", "gnss/z_sigma_bank_min"),
+        (e, "est_limits_z_sigma_max", r"which the bank turns into pitch \(its sigma is\s+" + n
+         + "-" + g + " deg there", "limits", "gnss/z_sigma_bank_max"),
+        ("docs/plant.md", "plant_gust_rate_smoothing_min",
+         r"more for the angular gust rates \(" + g + "-", "gust_rate_smoothing", "min"),
+        ("docs/plant.md", "plant_gust_rate_smoothing_max",
+         r"more for the angular gust rates \(" + n + "-" + g + ", by the same integral",
+         "gust_rate_smoothing", "max"),
+        ("docs/reliability.md", "faults_beyond_min", r"fault beyond the bound reaches " + g
+         + " to", "fault_table", "beyond/tilt_sigma_min"),
+        ("docs/reliability.md", "faults_beyond_max", r"fault beyond the bound reaches " + n
+         + r" to ([\d,]*\d) sigma", "fault_table", "beyond/tilt_sigma_max"),
+    ]
+    out = [Claim(name, f, rx, m, k) for f, name, rx, m, k in spec]
+    out.append(Claim("est_dilution_sensitivity", e, r"in place of 100 give tilt NEES within\s+"
+                     + g + " of it on the rows without aiding", "dilution_sensitivity",
+                     "tilt_diff_max", slow=True))
+    out.append(Claim("array_section_time", "docs/array-rates.md",
+                     r"\(`array_rates_section\.png`, about (\d+) s with its defaults",
+                     "array_section_time", "wall_s", tolerance=0.5))
+    r = "docs/reliability.md"
+    out += [Claim("rel_unit_check_s", r, r"go in chunks: the checks add " + g + " s",
+                  "unit_check_cost", "check_s", tolerance=0.5),
+            Claim("rel_unit_check_mb", r, r"the checks add [\d.]+ s\s+and " + g + " MB of",
+                  "unit_check_cost", "check_mb", tolerance=0.1),
+            Claim("rel_rss_estimate", r, r"process holds before the log is " + g + " MiB",
+                  "unit_check_cost", "rss/estimate", tolerance=0.1),
+            Claim("rel_rss_h5py", r, r"after estimating a 3,000-sample log; " + g
+                  + " MiB with h5py", "unit_check_cost", "rss/h5py", tolerance=0.1)]
+    broad = [("est_tie_se", r"over 10 s blocks, ([\d.]+e-\d+) deg\^2\)", "02/se"),
+             ("est_instant_loss_min", r"as instantaneous samples both\s+trials lose about " + g
+              + " deg", "instant_loss_min"),
+             ("est_instant_loss_max", r"as instantaneous samples both\s+trials lose about " + g
+              + " deg", "instant_loss_max"),
+             ("est_field_turn_15", r"its horizontal direction differs by " + g + " deg between",
+              "15/field_turn")]
+    out += [Claim(name, e, rx, "broad_checks", k, needs="broad") for name, rx, k in broad]
+    t30, p1 = "turn30 calm", "phase1 severe"
+    held = [
+        ("none_tilt_mean", r"without aiding [\d.]+ \[[\d.-]+\] -> " + g, f"{t30}/none/tilt/mean"),
+        ("none_tilt_min", r"without aiding [\d.]+ \[[\d.-]+\] -> [\d.]+ \[" + g + "-",
+         f"{t30}/none/tilt/min"),
+        ("none_tilt_max", r"without aiding [\d.]+ \[[\d.-]+\] -> [\d.]+ \[[\d.]+-" + g + r"\]",
+         f"{t30}/none/tilt/max"),
+        ("none_tilt_inside", r"-> [\d.]+ \[[\d.-]+\] \(inside on (\d+) of 5 seeds",
+         f"{t30}/none/tilt/inside"),
+        ("gnss_tilt_mean", r"^\s*GNSS [\d.]+ -> " + g + ", its bias", f"{t30}/gnss/tilt/mean"),
+        ("none_bias_mean", r"its bias [\d.]+ -> " + g + " without aiding", f"{t30}/none/bias/mean"),
+        ("air_tilt_below", r"with air data its tilt is below the\s+band on all (\d+) \(",
+         f"{t30}/air-data/tilt/below"),
+        ("air_tilt_mean", r"band on all \d+ \(" + g + ", conservative",
+         f"{t30}/air-data/tilt/mean"),
+        ("p1_gnss_bias_max", r"turbulence with GNSS \(bias " + g + " against",
+         f"{p1}/gnss/bias/max"),
+        ("band_bias", r"turbulence with GNSS \(bias [\d.]+ against " + g + ", one seed",
+         "band/bias"),
+        ("band_tilt", r"tilt without aiding \(3\.81\s+against " + g + r"\), which the onset",
+         "band/tilt"),
+        ("p1_gnss_bias_max_before", r"its bias \(" + g + r" against [\d.]+\), the one cell still",
+         f"{p1}/gnss/bias/max"),
+        ("band_bias_before", r"its bias \([\d.]+ against " + g + r"\), the one cell still",
+         "band/bias")]
+    out += [Claim(f"est_heldout_fwd_{name}", e, rx, "heldout_forward", k, slow=True)
+            for name, rx, k in held]
     return out
 
 
@@ -2290,7 +2651,10 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "smoother_speed": _smoother_speed, "zero_phase": _zero_phase, "mekf_speed": _mekf_speed,
     "limits": _limits, "gyro_free": _gyro_free, "array_study": _array_study,
     "fdi": _fdi, "gravity_alone": _gravity_alone,
-    "rest_onset": _rest_onset,
+    "rest_onset": _rest_onset, "thesis_phase3": _thesis_phase3,
+    "heldout_forward": _heldout_forward, "gust_rate_smoothing": _gust_rate_smoothing,
+    "broad_checks": _broad_checks, "unit_check_cost": _unit_check_cost,
+    "array_section_time": _array_section_time, "dilution_sensitivity": _dilution_sensitivity,
 }
 
 CLAIMS: list[Claim] = [
@@ -2307,4 +2671,5 @@ CLAIMS: list[Claim] = [
     *_quick_bench_claims(),
     *_array_study_claims(),
     *_fdi_claims(),
+    *_hand_measured_claims(),
 ]

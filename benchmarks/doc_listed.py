@@ -38,16 +38,18 @@ SHIFT_CHANGE = ("measured on the parent commit of the exact low-pass shift (c440
 ONSET_CHANGE = ("measured with consistency.monte_carlo (12 runs per seed, the seeds named) on "
                 "the parent commit of the zero-rate onset test and after it; no command prints "
                 "the before-values")
-ONSET_HELDOUT = ("the held-out battery before and after the zero-rate onset test: python "
-                 "benchmarks/bench_heldout_nees.py (seeds 11-15) prints the after-values, the "
-                 "before-values came from its parent commit; no claim parses it")
+ONSET_HELDOUT = ("the held-out battery before the zero-rate onset test: python "
+                 "benchmarks/bench_heldout_nees.py (seeds 11-15) on its parent commit; the "
+                 "after-values are claimed (heldout_forward)")
 HELDOUT_SMOOTHED = ("python benchmarks/bench_heldout_nees.py --smoothed (seeds 11-15) prints "
                     "the cells and their ranges; no claim parses it (about 4 minutes on 2 "
                     "cores)")
 JOINT_NEES = ("each pass's joint NEES over tilt, bias (and velocity) on Phase I in severe "
-              "turbulence with GNSS, 12 runs per seed, measured by hand from smoother's two "
-              "passes when the joint fusion's over-confidence was diagnosed; no command "
-              "prints a joint NEES")
+              "turbulence with GNSS, 12 runs per seed, measured by hand from the smoother's two "
+              "passes at d05f466 when the joint fusion's over-confidence was diagnosed; the "
+              "backward pass and its covariance are not returned by smooth() (only by the "
+              "private smoother._two_passes, which a benchmark may not import: "
+              "tests/test_layering.py), so no command re-measures it without a change of src/")
 BACKWARD_ONCE = ("measured with the backward start adding the forward's final tilt covariance "
                  "once (smoother.BACKWARD_TILT_DILUTION = 1, as on the parent commit): "
                  "bench_heldout_nees.py --smoothed and consistency.monte_carlo, 12 runs per "
@@ -630,12 +632,9 @@ def _long_logs(L) -> list[Listed]:
           TESTED, "tests/test_long_log_memory.py measures how many times the CSV log's arrays "
           "are held"),
         L(r"the filter took its chi-square quantiles from `scipy\.stats` \(47 MiB", NOT_REGENERATED,
-          "measured when scipy.stats was dropped (issue 21), by hand"),
-        L(r"^process holds before the log is 178 MiB", NOT_REGENERATED,
-          "the interpreter's resident memory after a 3,000-sample estimate, measured by hand "
-          "(issue 21)"),
-        L(r"^kernels, after estimating a 3,000-sample log; 188 MiB with h5py", NOT_REGENERATED,
-          "the interpreter's resident memory, measured by hand (issue 21)"),
+          "what dropping scipy.stats saved when it was dropped (issue 21), measured by hand "
+          "then; the filter no longer imports it, so no command measures that saving (importing "
+          "scipy.stats after an estimate adds 38 MiB with this machine's scipy 1.17.1)"),
         L(r"^block: 240 bytes per sample beyond the log", NOT_REGENERATED,
           "measured by hand when estimate was trimmed (issue 21); 200 is arithmetic"),
         L(r"^without int64 copies; PX4's ULog headers are walked 4 MiB at a time", CONFIG,
@@ -757,9 +756,6 @@ def _reliability() -> list[Listed]:
         L(r"A few samples beyond 35 rad/s in an otherwise plausible log", CONFIG, checks),
         L(r"^\(`table-4\.26`, 0\.03 deg/s of noise\) in the gentle 30 deg turn", CONFIG,
           "the preset's noise and the turn of the one case missed"),
-        L(r"^run, 4 runs\); the full-length scans \(time order, peaks\) go in chunks: 0\.65 s",
-          NOT_REGENERATED, "the chunked scans' time and memory on 10 million samples, "
-          "measured when they were written; no command reruns them alone"),
         L(r"an entry declaring more than `NPZ_MAX_ELEMENTS` = 2\*\*31 elements", DEFINITION,
           "arithmetic on the limit: 2**31 float64 values"),
         L(r"^70 times the gyro of a 10-million-sample log\)", DEFINITION,
@@ -774,9 +770,9 @@ def _reliability() -> list[Listed]:
           "arithmetic: 10 million samples of the log's float64 fields"),
         L(r"a daemon thread polls every 0\.25 s", CONFIG,
           "executors.PARENT_POLL_S, the watchdog's poll"),
-        L(r"^SIGKILL and requires both workers gone within 5 s \(measured: 0\.25 s\)",
-          NOT_REGENERATED, "the time the workers took to exit when the test was written; "
-          "tests/test_sweep_integrity.py asserts under 5 s", numbers=r"0\.25"),
+        L(r"^SIGKILL and requires both workers gone within 5 s \(measured: at most [\d.]+ s, "
+          r"one 0\.25 s poll and the test's 0\.05 s wait\)", CONFIG,
+          "executors.PARENT_POLL_S and the test's polling sleep", numbers=r"0\.25|0\.05"),
         L(r"^SIGKILL and requires both workers gone within 5 s", TESTED,
           "tests/test_sweep_integrity.py asserts the workers gone within 5 s", numbers=r"5"),
         L(r"`ok`, the tilt error stays within 3 times the filter's own tilt sigma", CONFIG,
@@ -785,9 +781,6 @@ def _reliability() -> list[Listed]:
           "the chi-square(2) tail beyond 3 sigma: exp(-9/2) = 1.1 %"),
         L(r"^beyond it with probability at most 1\.1 % at a sample", DEFINITION,
           "the chi-square(2) tail beyond 3 sigma: exp(-9/2) = 1.1 %"),
-        L(r"^fault beyond the bound reaches 16 to 1,940 sigma", NOT_REGENERATED,
-          "the range of python benchmarks/fault_table.py's /sigma column over the cases beyond "
-          "3 sigma (measured at this page's last edit); no claim parses that column"),
         L(r"^the /sigma column of `python benchmarks/fault_table\.py`\)\. The first 6 s", CONFIG,
           "the test's start (SETTLE, tests/test_faults.py)"),
         L(r"^the low-pass starts at the median specific force of the first 0\.1 s", CONFIG,
@@ -822,11 +815,13 @@ def _estimators() -> list[Listed]:
     models = "the models' settings (low-pass, thresholds, windows: their classes' defaults)"
     tuning = "the filter's defaults (FilterConfig, the kernel's rates and gates)"
     limits = "the settings of python benchmarks/bench_limits.py's runs (claimed: their results)"
-    tests_then = ("a test's scenario result when the test was written (the test asserts its "
-                  "bound, nothing prints the value)")
     broad22 = ("the 20 BROAD trials outside the shared data (DUALARC_SHARED_DATA=<their folder> "
                "python benchmarks/bench_smoother.py regenerates them; they are not here)")
     bands = "the 99 % chi-square bands of a 12-run average (consistency.band): arithmetic"
+    madgwick = ("a computation by hand of ahrs Madgwick.updateIMU's effective gain at one "
+                "attitude and one measurement, which the text does not name and which was not "
+                "kept, when the BROAD reader's change to z-down body axes moved Madgwick's "
+                "column; a property of ahrs, not of this code")
     return [
         L(r"^\| `Gravity` \| gravity from the accelerometer, low-passed \(3 s\)", CONFIG, models),
         L(r"^\| `ZeroRate` \| at rest \(VQF's detector, plus a load factor of 1 g", CONFIG,
@@ -836,10 +831,6 @@ def _estimators() -> list[Listed]:
         L(r"navigation axes \(tilt 2 deg, heading 10 deg\) and rotated", CONFIG,
           tuning),
         L(r"`R\(q_I\)` \(about the low-pass's group delay, 3 s", CONFIG, models),
-        L(r"^turning steadily at 23 deg/s learns a bias 0\.5 deg/s off", NOT_REGENERATED,
-          tests_then + " (tests/test_filter_rotation.py)"),
-        L(r"^with it 0\.05 deg RMS \(`tests/test_filter_rotation\.py`\)", NOT_REGENERATED,
-          tests_then + " (tests/test_filter_rotation.py)"),
         L(r"`update_rate_hz` \(200 Hz by default", CONFIG, tuning),
         L(r"NIS gate; after 2 s of consecutive", CONFIG, tuning),
         L(r"^rejections, or at once for a gross error \(more than 60 deg", CONFIG, tuning),
@@ -852,22 +843,13 @@ def _estimators() -> list[Listed]:
         L(r"^\| (?:02 slow rotation B|15 fast translation A) \|", REFERENCE,
           "the BROAD trial numbers", numbers=r"02|15", column=0),
         L(r"renormalisation, i\.e\. its effective gain, depends on the body axes", NOT_REGENERATED,
-          "a computation by hand of Madgwick's effective gain at one attitude"),
-        L(r"^one frame, 0\.984 in the other\)", NOT_REGENERATED,
-          "a computation by hand of Madgwick's effective gain at one attitude"),
-        L(r"^the mean squared errors over 10 s blocks, 3e-3 deg\^2\)", NOT_REGENERATED,
-          "the standard error computed when the tie was judged (tests/test_filter_real.py "
-          "computes it, prints nothing)", numbers=r"3e-3"),
+          madgwick),
+        L(r"^one frame, 0\.984 in the other\)", NOT_REGENERATED, madgwick),
         L(r"^the mean squared errors over 10 s blocks", CONFIG, "the block length",
           numbers=r"10"),
         L(r"trial 15 is 5 % below VQF \(0\.4447", DEFINITION,
           "arithmetic on the claimed 0.4456 and 0.4705", numbers=r"5"),
-        L(r"^trials lose about 0\.1 deg\.",
-          NOT_REGENERATED, "an experiment with --gyro-sample instantaneous when the default "
-          "was chosen; no command reruns it"),
         L(r"^Both trials are 3 minutes long and undisturbed", CONFIG, "the trials' length"),
-        L(r"^with the reference attitude, its horizontal direction differs by 3\.5 deg",
-          NOT_REGENERATED, "a computation by hand on BROAD trial 15's field"),
         L(r"^longer runs and in turns about the vertical \(`tests/test_magnetometer\.py`: a 23",
           CONFIG, "the test's case"),
         L(r"^2 minutes with a 0\.3 deg/s vertical bias", CONFIG, "the test's case"),
@@ -897,15 +879,15 @@ def _estimators() -> list[Listed]:
           limits + ": the low-pass time constants", numbers=r"3|30"),
         L(r"^air data gives [\d.]+-[\d.]+ deg \(3 s low-pass\)", CONFIG,
           limits + ": the low-pass time constant", numbers=r"3"),
-        L(r"^gravity itself is the other part: with the true attitude, its tilt error in the turn",
-          NOT_REGENERATED, "the low-passed air-data gravity's tilt error with the true "
-          "attitude, measured when the limit was written: bench_limits.py does not print it "
-          "(the low-pass runs inside the compiled loop)"),
-        L(r"^median at a 3 s low-pass and 2\.5 deg at 10 s", NOT_REGENERATED,
-          "the low-passed air-data gravity's tilt error with the true attitude, measured when "
-          "the limit was written: bench_limits.py does not print it", numbers=r"2\.5"),
-        L(r"^median at a 3 s low-pass and 2\.5 deg at 10 s", CONFIG,
+        L(r"^median at a 3 s low-pass and [\d.]+ deg at 10 s", CONFIG,
           "the low-pass time constants", numbers=r"3|10"),
+        L(r"^the scale of the low-pass; `bench_limits\.py` forms it in NED after 20 s\)", CONFIG,
+          "the scoring window of bench_limits.py", numbers=r"20"),
+        L(r"^\(`Gravity\(bias_lag=False\)`\) a sensor turning steadily at 23 deg/s", CONFIG,
+          "the test's case (tests/test_filter_rotation.py)", numbers=r"23"),
+        L(r"^estimate runs into its clip \([\d.]+ deg/s off at the end of 120 s\)", CONFIG,
+          "the test's case (tests/test_filter_rotation.py)", numbers=r"120"),
+        L(r"^0, after 20 s\)\.", CONFIG, "the test's scoring window"),
         L(r"\*\*GNSS\*\*: 0\.26-0\.32 deg roll, 4-5x the true-acceleration bound", DEFINITION,
           "ranges and ratios of the table above (claimed there)"),
         L(r"^bound is not reachable with 0\.1 m/s fixes at 10 Hz", CONFIG, "the GNSS's settings"),
@@ -915,9 +897,6 @@ def _estimators() -> list[Listed]:
           limits + ": the GNSS fixes' std and rate", numbers=r"100|0\.01|10"),
         L(r"^the true acceleration [\d.]+\. Pitch in the 60 deg bank", CONFIG,
           "the turn's bank", numbers=r"60"),
-        L(r"^[\d.]+ deg there\)\. The results do not depend on the heading", NOT_REGENERATED,
-          "the sigma of the rotation about body z in the bank, read when the limit was written: "
-          "bench_limits.py prints the roll sigma only"),
         L(r"^by 90 and 200 deg gives the same pitch and roll to 1e-6 rad", TESTED,
           "tests/test_filter.py::test_gnss_mode_is_heading_independent asserts atol=1e-6 rad"),
         L(r"^compiled loop [\d.]+, packaging and health record [\d.]+\), diagonal", NOT_COMPARED,
@@ -930,15 +909,10 @@ def _estimators() -> list[Listed]:
           "the machine's load average while bench_filter_speed.py ran (uptime), not a result"),
         L(r"\*\*Covariance\*\*: the fused 6 x 6 block", DEFINITION, "the states' counts"),
         L(r"^Synthetic tumble, 60 s, seeds 0-9", CONFIG, "the test's case"),
-        L(r"^seeds of each seed's figure\), forward -> smoothed: tilt RMS 0\.572 -> 0\.108",
-          NOT_REGENERATED, "the recordings of tests/test_smoother.py when it was written (it "
-          "asserts the smoothed below the forward, prints nothing)"),
-        L(r"^-> 0\.093 deg, bias RMS 0\.131 -> 0\.021 deg/s per axis", NOT_REGENERATED,
-          "the recordings of tests/test_smoother.py when it was written"),
-        L(r"^mean\) 3\.36 -> 1\.05; slow tumble 0\.159 -> 0\.057 deg", NOT_REGENERATED,
-          "the recordings of tests/test_smoother.py when it was written"),
-        L(r"^NEES 0\.48 -> 0\.41\.", NOT_REGENERATED,
-          "the recordings of tests/test_smoother.py when it was written"),
+        L(r"^seeds of each seed's figure\), forward -> smoothed: tilt RMS", CONFIG,
+          "the start's window (the test's)", numbers=r"5"),
+        L(r"^-> [\d.]+ deg, bias RMS [\d.]+ -> [\d.]+ deg/s per axis, tilt NEES \(2 dof, "
+          r"samples 5 s apart", CONFIG, "the NEES's sample spacing (the test's)", numbers=r"5"),
         L(r"seeds inside the 99 % band, tilt 0\.82-3\.80, bias 1\.49-5\.13\):", DEFINITION,
           bands),
         L(r"^GNSS \(`tests/test_smoother\.py` asserts it on the built-in plant's six 10 s cases\)",
@@ -988,19 +962,10 @@ def _estimators() -> list[Listed]:
           "the study table's SD array figure (claimed in docs/study.md)", numbers=r"2\.5e-14"),
         L(r"^freezes at its initial value \(21\.8 deg pitch and 38\.4 deg roll error", DEFINITION,
           "the closed-loop array's errors claimed in docs/study.md's table"),
-        L(r"^variant in closed loop fails too \(about 38 deg\)", NOT_REGENERATED,
-          "the closed-loop rate-gyro variant measured when it was written (array_attitude "
-          "with reference='estimate' and method='rate-gyro'; no study row runs it)"),
         L(r"^With the thesis's sensor noise \(0\.00387 g per sensor, more than ten times the",
           THESIS, "the thesis's noise and threshold"),
         L(r"^threshold\) the two readings of a pair differ by noise of about 0\.0055 g",
           DEFINITION, "arithmetic: sqrt(2) x 0.00387 g"),
-        L(r"^the implied attitude of a re-initialisation is off by 0\.5 deg in the median",
-          NOT_REGENERATED, "the attitude implied by each re-initialisation on Phase III, "
-          "measured when the complementary filter was implemented; no command prints it"),
-        L(r"^\(pitch\) / 3\.75 deg \(roll\), and each reset injects that error",
-          NOT_REGENERATED, "the attitude implied by each re-initialisation on Phase III, "
-          "measured when the complementary filter was implemented; no command prints it"),
         L(r"^it behaves\. Its time constant is not published \(parameter `tau`, default 1 s\)",
           CONFIG, "the default time constant"),
         L(r"checks that this preset \*is\* Table 2\.5: on 10 s of Phase III", CONFIG,
@@ -1025,11 +990,6 @@ def _estimators() -> list[Listed]:
           "one accelerometer's thesis noise"),
         L(r"^inside the 99 % band of the run average \(`chi2\(dof R\) / R`; tilt 0\.82-3\.80",
           DEFINITION, bands),
-        L(r"^acceleration \(TRUTH-FED\)\. With the true acceleration: tilt 2\.20 / 2\.12 / 1\.99",
-          NOT_REGENERATED, "the reference mode's NEES on seeds 1-3 when the test was written "
-          "(tests/test_consistency.py asserts seeds 1 and 2 inside the band)"),
-        L(r"^3\.49 / 3\.22 on seeds 1 / 2 / 3; the heading is not consistent in that mode",
-          NOT_REGENERATED, "the reference mode's NEES on seeds 1-3 when the test was written"),
         L(r"^band 0\.26-2\.36\)\. Earlier, the private MEKF's Monte Carlo tests", DEFINITION,
           bands),
         L(r"^the fraction of samples inside the 95 % bounds is no usable test", CONFIG,
@@ -1089,11 +1049,6 @@ def _plant() -> list[Listed]:
         L(r"^multiplied by `sqrt\(int Phi/\(1 \+ \(omega T\)\^2\) / int Phi\)`, 0\.992 \(u\)",
           TESTED, "tests/test_turbulence.py checks the intensity ratio against the transfer "
           "function"),
-        L(r"^`T = 0\.05 s`, more for the angular gust rates \(0\.68-0\.78 in a 3 s sample",
-          NOT_REGENERATED, "the rates' ratio in one 3 s sample, computed when the option was "
-          "added", numbers=r"0\.68|0\.78"),
-        L(r"^`T = 0\.05 s`, more for the angular gust rates", CONFIG, "the settings",
-          numbers=r"0\.05|3"),
         L(r"^frequency\); the 3 dB point is `1/\(2 pi T\)` \(3\.2 Hz at 0\.05 s\)", DEFINITION,
           "arithmetic: 1/(2 pi 0.05 s)"),
         L(r"^finite size averaging the gust field: the chord over the airspeed is 3\.45 m",
@@ -1164,8 +1119,6 @@ def _array_rates() -> list[Listed]:
              "range spans is not stated (1 - arc12 / arc over every bound cell and axis: "
              "1.6-18 %), so it is not compared")
     settings = "the study's settings (baselines, lever-arm errors, vibration levels, rates)"
-    fdi = ("read when the section was written: python benchmarks/bench_array_rates.py fdi "
-           "prints the detections, not this")
     model = "the model's settings (ArrayRates, array_rate_estimate, detect_gyro_faults)"
     grades = ("the study's grades: the thesis's noise and Table 4.32 study A's sensors (the "
               "thesis's values)")
@@ -1250,14 +1203,12 @@ def _array_rates() -> list[Listed]:
           r"1 mrad", DEFINITION, "arithmetic: 1 mrad x g"),
         L(r"^misalignment is a 0\.01 m/s\^2 bias, a quarter of the thesis sensor's noise",
           DEFINITION, "arithmetic: 1 mrad x g against 0.038 m/s^2"),
-        L(r"^`test_gyro_free_rates_rank12_and_refusal_on_rank8` checks the 1 m case", CONFIG,
-          "the test's baseline"),
+        L(r"^checks the 1 m case\):", CONFIG, "the test's baseline"),
+        L(r"^thesis sensors, 10 runs, the 3 in arcs also in severe turbulence \(seed 2;", CONFIG,
+          "the geometry's arc radius (the table's first row)", numbers=r"3"),
         L(r"^\| geometry \| rate error rms \(deg/s\) \| the filter's std \| wrong-sign samples \|",
           CONFIG, "the geometries (the rows' label: baseline, sensor count)", by="table",
           column=0),
-        L(r"^\| `arc12`, 3 in \(35 sensors\) \|.*\(turbulent: \d+ %\)", NOT_REGENERATED,
-          "the wrong-sign samples in turbulence, measured when the table was written: "
-          "bench_array_rates.py gyro-free flies calm air only", numbers=r"3"),
         L(r"^flag\)\. The std is 5-45 % optimistic", NOT_COMPARED,
           "derived from the rms and std that python benchmarks/bench_array_rates.py gyro-free "
           "prints (claimed in the table above); which ratio of them (1 - std / rms per axis "
@@ -1286,17 +1237,22 @@ def _array_rates() -> list[Listed]:
         L(r"^test_false_alarm_rate_below_one_per_hour` repeats 3 h of it \(1080 runs of 10 s, 19",
           TESTED, "tests/test_array_rates.py (its runs; 19 s was its run time)"),
         L(r"^its rate noise \(20-60 deg/s per sample at Phase III rates\) buries a discrepancy",
-          NOT_REGENERATED, "the thesis device's array-rate noise at Phase III rates, " + fdi),
+          NOT_REGENERATED, "the thesis device's array-rate noise at Phase III rates, read off "
+          "array_rates(log).std by hand when the section was written; which samples it "
+          "describes is not recorded (over Phase III calm that std spans 17 to over 2,000 "
+          "deg/s, growing as the rate falls), so no claim can re-measure the range as meant"),
         L(r"^geometry the innovations flag \d+-\d+ % of the cases", CONFIG,
           "the criterion (the true rate moved by more than 2 deg/s)", numbers=r"2"),
         L(r"^within the second\. The frozen output gives every stuck axis away in 0\.1 s", CONFIG,
           model),
         L(r"^device is never detected: the detector cannot arm below the 1-2 deg/s",
-          NOT_REGENERATED, "the thesis device's bias reference's uncertainty, " + fdi),
-        L(r"^\(`array_rates_section\.png`, about 15 s with its defaults", NOT_REGENERATED,
-          "the section's run time when it was written"),
+          NOT_REGENERATED, "the std of detect_gyro_faults' own bias reference on the thesis "
+          "device, read by hand when the section was written: the running mean that makes it "
+          "(array_rates._running_bias) is private and the report does not return its std, "
+          "so no command prints it (bench_array_rates.py fdi prints the detections)"),
         L(r"^the study's own number of runs and seed \(`StudyRun\.array_rates`, 10 fault runs",
-          NOT_REGENERATED, "the section's settings (counts)"),
+          CONFIG, "the section's settings: the fault runs of a quick run (a count, which the "
+          "figure finder reads as inches: \"6 in a quick run\")"),
         L(r"^`ArrayRates`\) over the arc radius \(3 in to 4 m\) by sensor grade", CONFIG,
           "the sweep's cells"),
         L(r"^the array lowers the x and y bias error below 0\.6 of the filter's without it",
@@ -1367,18 +1323,15 @@ def _air_turn_and_blocks() -> list[Listed]:
         E(r"^without aiding, seeds 11-15: tilt NEES 3\.73-5\.00 ungated, 3\.17-3\.81 gated",
           NOT_REGENERATED, REST_CHANGE + "; python benchmarks/bench_heldout_nees.py prints "
           "the gated range (its turn30 calm row)"),
-        E(r"^1 % of the band's top: the calm 30-deg turn's tilt without aiding \(3\.81 against",
-          NOT_REGENERATED, "python benchmarks/bench_heldout_nees.py (seeds 11-15) prints the "
-          "cells, their range and the band (consistency.band: 3.80, 5.13); no claim parses it"),
-        E(r"^Phase I in severe turbulence with GNSS, its bias \(5\.15 against 5\.13\)",
-          NOT_REGENERATED, "python benchmarks/bench_heldout_nees.py (seeds 11-15) prints the "
-          "cells, their range and the band (consistency.band: 3.80, 5.13); no claim parses it"),
         E(r"^tilt was: calm GNSS-aided flight had a heading NEES of 2\.59", NOT_REGENERATED,
           REST_CHANGE),
         E(r"^the first change alone, 1\.77 \(2 above\) with the half turn too, and 1\.31",
           NOT_REGENERATED, REST_CHANGE),
         E(r"^0\.10 deg of tilt error 3 s on where the filter said 0\.04", NOT_REGENERATED,
-          REST_CHANGE + "; tests/test_faults.py asserts the clean still sensor within 3 sigma"),
+          REST_CHANGE + "; tests/test_faults.py asserts the clean still sensor within 3 sigma",
+          numbers=r"0\.04"),
+        E(r"^0\.10 deg of tilt error 3 s on where the filter said", CONFIG, "the time of the "
+          "figures", numbers=r"3"),
         E(r"^tumble's tilt NEES had a start-up spike of 18\.5", NOT_REGENERATED, REST_CHANGE),
         E(r"^without it the tumble is conservative in tilt \(0\.34", DEFINITION,
           "the handheld row's tilt mean (claimed in the table above)"),
@@ -1402,12 +1355,14 @@ def _air_turn_and_blocks() -> list[Listed]:
           "ZeroRate.onset_false_alarm's default"),
         E(r"^test off; windows of 0\.05-0\.2 s give", CONFIG, "the windows tried",
           numbers=r"0\.05|0\.2"),
-        E(r"^without aiding 3\.51 \[3\.19-3\.81\] -> 1\.91", NOT_REGENERATED, ONSET_HELDOUT),
+        E(r"^without aiding 3\.51 \[3\.19-3\.81\] -> 1\.91", NOT_REGENERATED, ONSET_HELDOUT,
+          numbers=r"3\.51|3\.19|3\.81"),
         E(r"^GNSS 2\.94 -> 2\.09, its bias 3\.91 -> 3\.00 without aiding", NOT_REGENERATED,
-          ONSET_HELDOUT),
-        E(r"^band on all 5 \(0\.65, conservative\)", NOT_REGENERATED, ONSET_HELDOUT),
-        E(r"^turbulence with GNSS \(bias 5\.15 against 5\.13, one seed of five\)",
-          NOT_REGENERATED, ONSET_HELDOUT),
+          ONSET_HELDOUT, numbers=r"2\.94|3\.91"),
+        E(r"^five, each within 1 % of the band's top: the calm 30-deg turn's tilt without aiding "
+          r"\(3\.81", NOT_REGENERATED, ONSET_HELDOUT, numbers=r"3\.81"),
+        E(r"^five, each within 1 % of the band's top", DEFINITION,
+          "arithmetic on the claimed cells and bands (3.81 / 3.80, 5.15 / 5.13)", numbers=r"1"),
         E(r"^turns in light and severe turbulence \(bias\), one seed each\.  In the 10 s",
           CONFIG, "the manoeuvres' length (the thesis's Phases I-III fly 10 s)"),
         E(r"^which trusts cross-covariances the filter has not yet made honest in 10 s",
@@ -1431,9 +1386,6 @@ def _air_turn_and_blocks() -> list[Listed]:
         E(r"^at most [\d.]+, the severe turn [\d.]+\); 10 and 1000 in place of 100",
           CONFIG, "the dilutions tried (smoother.BACKWARD_TILT_DILUTION's default 100)",
           numbers=r"10|1000|100"),
-        E(r"^0\.16 of it on the rows without aiding", NOT_REGENERATED,
-          "an experiment by hand (BACKWARD_TILT_DILUTION 10 and 1000 against 100 on the "
-          "held-out rows without aiding, seeds 11-15); no command runs other dilutions"),
         E(r"^the printed digits \(22-trial mean 0\.498 deg\)", NOT_REGENERATED,
           "the 20 BROAD trials outside the shared data (DUALARC_SHARED_DATA=<their folder> "
           "python benchmarks/bench_smoother.py regenerates them; they are not here)"),
@@ -1456,19 +1408,12 @@ def _air_turn_and_blocks() -> list[Listed]:
           NOT_REGENERATED, "measured with the model before its variances became running "
           "means (commit 2d704b9's message); no command runs the old model",
           numbers=r"5\.97|27\.6"),
-        E(r"the same turn on seeds 11-20 is inside the band on 8 of 10", NOT_REGENERATED,
-          "consistency.monte_carlo over seeds 11-20 when the change was made; "
-          "tests/test_consistency.py asserts seeds 11-13 at or below the band"),
         E(r"A rest stretch there \(0\.3 s in light turbulence", NOT_REGENERATED,
           "the one run (seed 15) diagnosed when the air-data test of rest was added; "
           "tests/test_signals.py tests the test itself"),
         R(r"^`VmHWM`, started after its parent had held 527 MiB", NOT_REGENERATED,
           "a one-off experiment on how ru_maxrss carries a parent's high-water mark across "
           "fork and exec (issue 21's helper); no command reruns it"),
-        R(r"^Writing the 10 M sample files takes the benchmark to \d+ MiB", NOT_REGENERATED,
-          "the benchmark's own peak after writing each file, read when the section was "
-          "written: bench_memory.py prints each case's peaks, not its own (the HDF5 case's "
-          "ru_maxrss, claimed in the table, carries it)", numbers=r"535|659"),
         R(r"^Writing the 10 M sample files takes the benchmark to 535 MiB", CONFIG,
           "the benchmark's log length", numbers=r"10"),
         R(r"^1 GB \(418-890 MiB: 0\.44-0\.93 x 10\^9 bytes\)", DEFINITION,
