@@ -57,6 +57,9 @@ class Claim:
     nth: int | None = None
     tolerance: float | None = None  # relative; None: equal at the printed precision
     slow: bool = False
+    #: measured only under ``refresh_docs.py --long`` (the as-published run's experiments:
+    #: ``dualarc study --as-published`` in full, tens of minutes; kept out of ``--slow``)
+    long: bool = False
     needs: str | None = None  # a file under the shared data folder
     #: ``"low"`` / ``"high"``: the claimed number is one end of a range over several runs
     #: (``0.55-1.67 s``); one measurement agrees when it is not below the low end (above the

@@ -5,11 +5,13 @@ numbers)::
 
     python benchmarks/refresh_docs.py                     # the cheap claims (minutes)
     python benchmarks/refresh_docs.py --slow              # also the default job's timings
+    python benchmarks/refresh_docs.py --long --only 'study_ap_*'  # the as-published run
     python benchmarks/refresh_docs.py --only broad_02_6axis_inclination,filter_speed_loop
     python benchmarks/refresh_docs.py --list              # the registry, nothing run
     python benchmarks/refresh_docs.py --coverage          # which figures no claim covers
 
-Every claim of :data:`CLAIMS` (here, in ``doc_claims.py`` and in ``doc_claims_tests.py``) is a
+Every claim of :data:`CLAIMS` (here, in ``doc_claims.py``, ``doc_claims_tests.py`` and
+``doc_claims_as_published.py``) is a
 file, a regular expression that finds the number in the file's text (its first group, or the
 ``nth`` number after the match on that line), and a measurement (:data:`MEASURES`: a function
 returning a dict of values, run once and shared by the claims that quote it) with the key of
@@ -17,7 +19,12 @@ its value. A claim is ``ok`` when the measured value agrees with the claimed one
 precision it is printed with (``5.77`` agrees with 5.765-5.775), or within ``tolerance``
 (relative) for timings; ``STALE`` otherwise; ``MISSING`` when the expression no longer finds
 the number (the text changed: update the registry); ``skipped`` when the data it needs are
-absent (``DUALARC_SHARED_DATA``) or it is ``slow`` without ``--slow``. Printed per claim:
+absent (``DUALARC_SHARED_DATA``), it is ``slow`` without ``--slow`` or ``long`` without
+``--long``. The long claims are the figures of ``dualarc study --as-published`` (docs/study.md's
+as-published experiments: its 20-run rows and its 5-run envelopes over every configuration
+tried), measured by running that command's functions in full (about 25 minutes on the 2-core
+machine, one process); ``--slow`` does not imply ``--long``, so that the slow pass stays a
+pass over timings and heavier benchmarks. Printed per claim:
 ``file:line``, the name, claimed, measured and the status; a range's end (``0.55-1.67 s`` over
 several runs, ``bound``) agrees when one measurement is not beyond it by more than
 ``tolerance``. The exit status is 1 when any claim is STALE or MISSING, else 0. Then every
@@ -52,6 +59,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 import doc_claims  # noqa: E402  (the benchmarks folder is not a package)
+import doc_claims_as_published  # noqa: E402
 import doc_claims_tests  # noqa: E402
 import doc_listed  # noqa: E402
 from doc_registry import (  # noqa: E402
@@ -106,7 +114,7 @@ def agrees(claimed: str, measured: float, tolerance: float | None) -> bool:
 
 
 def check(claims: Iterable[Claim], root: Path, measures: dict[str, Callable[[], dict]],
-          *, slow: bool = False, data: Path | None = None,
+          *, slow: bool = False, long: bool = False, data: Path | None = None,
           progress: Callable[[str], None] | None = None) -> list[Result]:
     """Locate and measure every claim (each measurement run once); see the module doc."""
     cache: dict[str, dict[str, Any] | Exception] = {}
@@ -116,6 +124,9 @@ def check(claims: Iterable[Claim], root: Path, measures: dict[str, Callable[[], 
         line, claimed = where if where is not None else (None, None)
         if claim.slow and not slow:
             out.append(Result(claim, line, claimed, None, "skipped", "slow: --slow"))
+            continue
+        if claim.long and not long:
+            out.append(Result(claim, line, claimed, None, "skipped", "long: --long"))
             continue
         if claim.needs is not None and (data is None or not (data / claim.needs).exists()):
             out.append(Result(claim, line, claimed, None, "skipped",
@@ -528,8 +539,8 @@ CLAIMS: list[Claim] = [
 ]
 
 
-CLAIMS += doc_claims.CLAIMS + doc_claims_tests.CLAIMS
-for _extra in (doc_claims.MEASURES, doc_claims_tests.MEASURES):
+CLAIMS += doc_claims.CLAIMS + doc_claims_tests.CLAIMS + doc_claims_as_published.CLAIMS
+for _extra in (doc_claims.MEASURES, doc_claims_tests.MEASURES, doc_claims_as_published.MEASURES):
     assert not set(_extra) & set(MEASURES), sorted(set(_extra) & set(MEASURES))
     MEASURES.update(_extra)
 #: The figures no claim re-measures, each with its reason (benchmarks/doc_listed.py).
@@ -543,6 +554,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--slow", action="store_true",
                    help="also the slow claims (the default job from a clean clone, a cold "
                         "compile)")
+    p.add_argument("--long", action="store_true",
+                   help="also the long claims (the as-published run's experiments: "
+                        "dualarc study --as-published in full, tens of minutes; not "
+                        "implied by --slow)")
     p.add_argument("--list", action="store_true", help="list the claims, measure nothing")
     p.add_argument("--coverage", action="store_true",
                    help="audit, measure nothing: every figure of README.md and docs/*.md "
@@ -566,10 +581,10 @@ def main(argv: list[str] | None = None) -> int:
             where = locate(c, ROOT)
             line = f":{where[0]}" if where else " (MISSING)"
             print(f"{c.name:40s} {c.file}{line}  {c.measure}[{c.key}]"
-                  f"{'  slow' if c.slow else ''}")
+                  f"{'  slow' if c.slow else ''}{'  long' if c.long else ''}")
         return 0
     sys.path.insert(0, str(ROOT / "src"))
-    results = check(claims, ROOT, MEASURES, slow=args.slow, data=_data_dir(),
+    results = check(claims, ROOT, MEASURES, slow=args.slow, long=args.long, data=_data_dir(),
                     progress=lambda m: print(m, file=sys.stderr, flush=True))
     print(report(results))
     bad = [r for r in results if r.status in ("STALE", "MISSING")]

@@ -60,6 +60,7 @@ def test_check_measures_once_and_reports_every_status(docs):
         R.Claim("speed", "doc.md", r"runs at ([\d.]+) M", "fake", "speed", tolerance=0.4),
         R.Claim("gone", "doc.md", r"was ([\d.]+) s", "fake", "err"),
         R.Claim("slow", "doc.md", r"error is ([\d.]+) deg", "fake", "err", slow=True),
+        R.Claim("long", "doc.md", r"error is ([\d.]+) deg", "fake", "err", long=True),
         R.Claim("data", "doc.md", r"error is ([\d.]+) deg", "fake", "err", needs="broad"),
         R.Claim("broken", "doc.md", r"error is ([\d.]+) deg", "boom", "err"),
     ]
@@ -70,7 +71,8 @@ def test_check_measures_once_and_reports_every_status(docs):
     results = R.check(claims, docs, {"fake": fake, "boom": boom}, data=docs / "none")
     status = {r.claim.name: r.status for r in results}
     assert status == {"err": "ok", "mean": "STALE", "speed": "ok", "gone": "MISSING",
-                      "slow": "skipped", "data": "skipped", "broken": "STALE"}
+                      "slow": "skipped", "long": "skipped", "data": "skipped",
+                      "broken": "STALE"}
     assert calls == [1]  # one measurement shared by every claim that quotes it
     by = {r.claim.name: r for r in results}
     assert by["mean"].line == 3 and by["mean"].claimed == "0.68"
@@ -79,6 +81,10 @@ def test_check_measures_once_and_reports_every_status(docs):
     text = R.report(results)
     assert "doc.md:3" in text and "STALE" in text and "MISSING" in text
     assert R.check([claims[4]], docs, {"fake": fake}, slow=True)[0].status == "ok"
+    # --slow does not imply --long: the as-published run stays out of the slow pass
+    assert by["long"].note == "long: --long"
+    assert R.check([claims[5]], docs, {"fake": fake}, slow=True)[0].status == "skipped"
+    assert R.check([claims[5]], docs, {"fake": fake}, long=True)[0].status == "ok"
 
 
 def test_only_selects_by_name_row_and_prefix():
