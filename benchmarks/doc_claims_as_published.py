@@ -77,13 +77,11 @@ def _switches() -> dict[str, float]:
 
 
 def _switch_ranges(out: dict[str, float]) -> None:
-    """The ranges docs/study.md quotes: the pitch maxima of Phases I and III (calm and
-    turbulent) per configuration, the delayed Phase II roll maxima."""
+    """The range docs/study.md quotes: the pitch maxima of Phases I and III (calm and
+    turbulent) per configuration."""
     for name in ("default", "delay"):
         pitch = [out[f"{name}/{p}/{t}/pitch"] for p in ("I", "III") for t in ("calm", "turb")]
         out[f"{name}/pitch_I_III_min"], out[f"{name}/pitch_I_III_max"] = min(pitch), max(pitch)
-    roll = [out[f"delay/II/{t}/roll"] for t in ("calm", "turb")]
-    out["delay/roll_II_min"], out["delay/roll_II_max"] = min(roll), max(roll)
 
 
 # --------------------------------------------------------------------------- the full run
@@ -212,7 +210,7 @@ def _as_published_run() -> dict[str, float]:
 
     t0 = time.perf_counter()
     run = run_as_published(StudyConfig(runs=20, seed=0))
-    out: dict[str, float] = {"wall_s": time.perf_counter() - t0}
+    out: dict[str, float] = {"wall_min": (time.perf_counter() - t0) / 60.0}
     _run_rows(run, out)
     _envelopes(run, out)
     _coverage_4_10(run, out)
@@ -240,13 +238,17 @@ _N = r"([\d.]*\d)"  # the claimed number: the pattern's first group
 #: "Why the numbers differ" and "The unit delay is the thesis's EKF pattern": one switch
 #: against the corrected default (5 runs; cheap, in the default pass)
 _SWITCH_CLAIMS = _claims((
-    ("step_phase1", _S, "step/I", rf"one 0\.01 s step, {_N} deg against the published"),
+    ("delay_phase1_pitch", _S, "delay/I/calm/pitch",
+     rf"Phase I pitch error, {_N} deg against the published 0\.206"),
+    ("step_phase1", _S, "step/I", rf"in one 0\.01 s step \({_N} deg\)"),
     ("delay_phase1_roll", _S, "delay/I/calm/roll",
      rf"with the roll error at the noise \({_N} vs 0\.013 deg\)"),
-    ("printed_phase3", _S, "rate_gyro/printed/III/calm",
-     rf"adds pitch error in Phase III only\s+\({_N} vs"),
+    ("printed_phase3", _S, "rate_gyro/printed/III/calm", rf"\(calm, 5 runs: max {_N} vs"),
     ("printed_default_phase3", _S, "rate_gyro/default/III/calm",
-     rf"adds pitch error in Phase III only\s+\([\d.]+ vs {_N} deg max\)"),
+     rf"\(calm, 5 runs: max [\d.]+ vs {_N} deg;"),
+    ("printed_phase2", _S, "rate_gyro/printed/II/calm", rf"deg; Phase II {_N} vs [\d.]+\)"),
+    ("printed_default_phase2", _S, "rate_gyro/default/II/calm",
+     rf"deg; Phase II [\d.]+ vs {_N}\)"),
     ("delay_default_pitch_min", _S, "default/pitch_I_III_min",
      rf"pitch maxima of Phases I and III from {_N} to"),
     ("delay_default_pitch_max", _S, "default/pitch_I_III_max",
@@ -262,10 +264,10 @@ _SWITCH_CLAIMS = _claims((
     ("delay_phase1_roll_5", _S, "delay/I/calm/roll", rf"\(Phase I roll {_N} vs 0\.013 deg"),
     ("delay_phase2_pitch_calm", _S, "delay/II/calm/pitch", rf"Phase II pitch {_N}/[\d.]+ vs"),
     ("delay_phase2_pitch_turb", _S, "delay/II/turb/pitch", rf"Phase II pitch [\d.]+/{_N} vs"),
-    ("delay_phase2_roll_min", _S, "delay/roll_II_min",
-     rf"the Phase II roll maxima stay at {_N} deg"),
-    ("delay_phase2_roll_max", _S, "delay/roll_II_max",
-     rf"the Phase II roll maxima stay at {_N} deg"),
+    ("delay_phase2_roll_calm", _S, "delay/II/calm/roll",
+     rf"^\s*{_N}/[\d.]+ deg \(published 0\.41/0\.46\)"),
+    ("delay_phase2_roll_turb", _S, "delay/II/turb/roll",
+     rf"^\s*[\d.]+/{_N} deg \(published 0\.41/0\.46\)"),
     ("delay_phase1_turb_roll", _S, "delay/I/turb/roll",
      rf"the Phase I turbulent roll maximum at {_N} deg"),
 ))
@@ -295,6 +297,9 @@ _RUN_CLAIMS = _claims((
      rf"above every tried configuration's \(at most {_N}\)"),
     ("cov_4.10_joint", _R, "cov_4.10/joint", rf"Table 4\.10 has {_N} of its"),
     ("cov_4.10_rows", _R, "cov_4.10/rows", rf"Table 4\.10 has \d+ of its {_N} rows"),
+    ("cov_4.10_left_turb", _R, "cov_4.10/left_turb_mean_bias",
+     rf"configuration; {_N} of the \d+ rows left are the"),
+    ("cov_4.10_left", _R, "cov_4.10/left", rf"configuration; \d+ of the {_N} rows left are the"),
     ("turb_4.10_thesis_min", _R, "turb_4.10/thesis/min",
      rf"turbulent / calm mean bias error {_N}-"),
     ("turb_4.10_thesis_max", _R, "turb_4.10/thesis/max",
@@ -329,4 +334,12 @@ _RUN_CLAIMS = _claims((
      rf"ft maxima \(factors\s+[\d.]+-{_N} at 20 runs"),
 ), long=True)
 
-CLAIMS: list[Claim] = [*_SWITCH_CLAIMS, *_RUN_CLAIMS]
+#: the run's time over several runs on the shared machine: a range, each end a bound
+_TIME = r"minutes over three runs on the 2-core\s+KVM guest"
+_TIME_CLAIMS = [
+    *_claims((("run_minutes_low", _R, "wall_min", rf"the run {_N}-\d+ {_TIME}"),),
+             long=True, tolerance=0.5, bound="low"),
+    *_claims((("run_minutes_high", _R, "wall_min", rf"the run \d+-{_N} {_TIME}"),),
+             long=True, tolerance=0.5, bound="high")]
+
+CLAIMS: list[Claim] = [*_SWITCH_CLAIMS, *_RUN_CLAIMS, *_TIME_CLAIMS]

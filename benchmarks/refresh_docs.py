@@ -11,9 +11,9 @@ numbers)::
     python benchmarks/refresh_docs.py --coverage          # which figures no claim covers
 
 Every claim of :data:`CLAIMS` (here, in ``doc_claims.py``, ``doc_claims_tests.py`` and
-``doc_claims_as_published.py``) is a
-file, a regular expression that finds the number in the file's text (its first group, or the
-``nth`` number after the match on that line), and a measurement (:data:`MEASURES`: a function
+``doc_claims_as_published.py``) is a file, a regular expression that finds the number in the
+file's text (its first group, or the ``nth`` number after the match on that line), and a
+measurement (:data:`MEASURES`: a function
 returning a dict of values, run once and shared by the claims that quote it) with the key of
 its value. A claim is ``ok`` when the measured value agrees with the claimed one at the
 precision it is printed with (``5.77`` agrees with 5.765-5.775), or within ``tolerance``
@@ -22,9 +22,9 @@ the number (the text changed: update the registry); ``skipped`` when the data it
 absent (``DUALARC_SHARED_DATA``), it is ``slow`` without ``--slow`` or ``long`` without
 ``--long``. The long claims are the figures of ``dualarc study --as-published`` (docs/study.md's
 as-published experiments: its 20-run rows and its 5-run envelopes over every configuration
-tried), measured by running that command's functions in full (about 25 minutes on the 2-core
-machine, one process); ``--slow`` does not imply ``--long``, so that the slow pass stays a
-pass over timings and heavier benchmarks. Printed per claim:
+tried), measured by running that command's functions in full (12-15 minutes on the 2-core
+machine, one process; ``doc_claims_as_published.py``); ``--slow`` does not imply ``--long``, so
+that the slow pass stays one of timings and heavier benchmarks. Printed per claim:
 ``file:line``, the name, claimed, measured and the status; a range's end (``0.55-1.67 s`` over
 several runs, ``bound``) agrees when one measurement is not beyond it by more than
 ``tolerance``. The exit status is 1 when any claim is STALE or MISSING, else 0. Then every
