@@ -1844,7 +1844,8 @@ def _air_turn() -> dict[str, float]:
 
 def _heldout_smoothed() -> dict[str, float]:
     """``python benchmarks/bench_heldout_nees.py --smoothed`` (seeds 11-15, 12 runs): the
-    number of its tests above their 99 % band (``above``) and per case, aiding and quantity
+    number of its tests above their 99 % band (``above``), the least and the largest of their
+    NEES (``above/min``, ``above/max``), and per case, aiding and quantity
     the largest of the five seeds' time-averaged NEES (``<scenario> <turbulence>/<aiding>/
     <quantity>/max``, the turbulence ``calm`` where there is none)."""
     import numpy as np
@@ -1854,13 +1855,18 @@ def _heldout_smoothed() -> dict[str, float]:
     bench = _bench("bench_heldout_nees")
     seeds = list(range(11, 16))
     out: dict[str, float] = {"above": 0.0}
+    above: list[float] = []
+    nan = float("nan")
     for scenario, turbulence in bench.CASES:
         for aiding in bench.AIDINGS:
             r = bench.case_nees(scenario, turbulence, aiding, seeds, smoothed=True)
             for w, dof in C.DOF.items():
                 x = np.asarray(r[w])
                 out[f"{scenario} {turbulence or 'calm'}/{aiding}/{w}/max"] = float(x.max())
-                out["above"] += float(np.sum(x > C.band(dof, bench.RUNS)[1]))
+                high = x[x > C.band(dof, bench.RUNS)[1]]
+                out["above"] += float(high.size)
+                above.extend(high.tolist())
+    out["above/min"], out["above/max"] = (min(above), max(above)) if above else (nan, nan)
     return out
 
 
@@ -2194,22 +2200,27 @@ def _quick_bench_claims() -> list[Claim]:
     out += [Claim(f"est_heldout_smoothed_{i}", e, rx, "heldout_smoothed", k, slow=True)
             for i, (k, rx) in enumerate((
         ("above", r"^\s*(\d+) of the smoothed covariance's 315 tests are above their band"),
-        ("phase1 severe/gnss/tilt/max", r"GNSS: Phase I in severe turbulence \(tilt up\s+to "
-                                        r"([\d.]*\d) on 2 seeds of 5\)"),
+        ("above/min", r"\(bias NEES\s+([\d.]*\d)-[\d.]+ against the band's 5\.13\)"),
+        ("above/max", r"\(bias NEES\s+[\d.]+-([\d.]*\d) against the band's 5\.13\)"),
+        ("phase1 severe/gnss/tilt/max", r"Phase I's smoothed tilt NEES is then ([\d.]*\d) at most"),
         ("phase2 calm/none/tilt/max", r"\(Phase II calm without aiding tilt\s+at most "
                                       r"([\d.]*\d), the severe turn"),
         ("turn60 severe/none/tilt/max", r"at most\s+[\d.]+, the severe turn ([\d.]*\d)\)")))]
+    out += [Claim(f"est_smoothed_level_light_gnss_{i}", e, rx, "consistency_smoothed",
+                  "level-light/gnss/bias/max", slow=True) for i, rx in enumerate((
+        r"\(level flight in light turbulence, seed 2: ([\d.]*\d)\)",
+        r"\(([\d.]*\d) with the condition, [\d.]+ without the heading\)"))]
     out.append(Claim("est_smoothed_air_phase3_since", e,
                      r"counting the forward's final tilt twice \(above; ([\d.]*\d) at most since\)",
                      "consistency_smoothed", "phase3-severe/air-data/tilt/max", slow=True))
     out += [Claim(f"est_gnss_fusions_{i}", e, rx, "gnss_fusions", k, slow=True)
             for i, (k, rx) in enumerate((
-        ("attitude/nees_max", r"severe turbulence a tilt NEES of\s+([\d.]*\d) at most"),
-        ("ratio", r"but a tilt error ([\d.]*\d) times larger"),
-        ("attitude/rms_min", r"times larger \(rms ([\d.]*\d)-"),
-        ("attitude/rms_max", r"times larger \(rms [\d.]+-([\d.]*\d)"),
-        ("joint/rms_min", r"^\s*against ([\d.]*\d)-[\d.]+ deg per seed\)"),
-        ("joint/rms_max", r"^\s*against [\d.]+-([\d.]*\d) deg per seed\)")))]
+        ("attitude/nees_max", r"in severe turbulence has a tilt NEES of ([\d.]*\d) at most"),
+        ("ratio", r"but a tilt error ([\d.]*\d) times the joint"),
+        ("attitude/rms_min", r"times the joint fusion's \(rms ([\d.]*\d)-"),
+        ("attitude/rms_max", r"times the joint fusion's \(rms [\d.]+-([\d.]*\d)"),
+        ("joint/rms_min", r"^\s*([\d.]*\d)-[\d.]+ deg per seed\), so the joint"),
+        ("joint/rms_max", r"^\s*[\d.]+-([\d.]*\d) deg per seed\), so the joint")))]
     t = {"tolerance": 0.4, "needs": "broad"}
     out += [Claim(f"est_smoother_speed_{k}", e, rx, "smoother_speed", k, **t) for k, rx in (
         ("smooth", r"on the 2-core machine, no other job running, at commit\s+`[0-9a-f]+`\): "

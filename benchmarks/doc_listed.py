@@ -862,7 +862,7 @@ def _estimators() -> list[Listed]:
         L(r"^of 0\.15 deg is not reached: the 10 s manoeuvres start from a 2 deg prior", CONFIG,
           "the issue's target and the cases' settings"),
         L(r"^that 10 s of 0\.1 m/s velocity fixes cannot pin down", CONFIG, "the cases' settings"),
-        L(r"^pitch stays at 0\.18-0\.22 deg\.", DEFINITION,
+        L(r"^pitch stays at 0\.18-0\.21 deg\.", DEFINITION,
           "a range of the GNSS-aiding table (claimed there)"),
         L(r"^\| trial \| forward `estimate` \| `smooth` \| `vqf\.VQF\(dt\)\.updateBatch` \| "
           r"`vqf\.offlineVQF` \| smooth / offlineVQF \|", NOT_REGENERATED, broad22, by="table"),
@@ -1223,11 +1223,14 @@ def _air_turn_and_blocks() -> list[Listed]:
           "there), rounded"),
         E(r"^sigma per axis\) within the 10 s, so the target of a largest error of 0\.15",
           CONFIG, "the manoeuvres' length and issue 20's target"),
-        E(r"^1\.22-1\.52 times its bound in time RMS", DEFINITION,
+        E(r"^1\.04-1\.38 times its bound in time RMS", DEFINITION,
           "the range of the table's last column (claimed there)"),
         E(air_turn, DEFINITION, "counts and differences read off the smoothed NEES table above "
           "(claimed there), its band's top and commit 2adf17a's",
           numbers=r"10|0\.06|3\.91|3\.80"),
+        E(r"^\| level-light \| gnss \| 1\.91 \[1\.61-2\.27\] 10/10 \| 3\.34 ", DEFINITION,
+          "the count of the ten seeds above the band (the smoothed table; the mean, range and "
+          "seeds inside are claimed)", numbers=r"^1$"),
         E(r"^\| (?:level|turn60)-calm \| (?:none|gnss|air-data) \| 0\.\d\d \[0\.\d\d-\d\.\d\d\] "
           r"\d+/10 \(\d+ below\)", DEFINITION,
           "the count of the ten seeds below the band (the smoothed table; the mean, range and "
@@ -1305,18 +1308,29 @@ def _air_turn_and_blocks() -> list[Listed]:
           r"\(3\.81", NOT_REGENERATED, ONSET_HELDOUT, numbers=r"3\.81"),
         E(r"^five, each within 1 % of the band's top", DEFINITION,
           "arithmetic on the claimed cells and bands (3.81 / 3.80, 5.15 / 5.13)", numbers=r"1"),
-        E(r"^turns in light and severe turbulence \(bias\), one seed each\.  In the 10 s",
-          CONFIG, "the manoeuvres' length (the thesis's Phases I-III fly 10 s)"),
-        E(r"^which trusts cross-covariances the filter has not yet made honest in 10 s",
-          CONFIG, "the manoeuvres' length (the thesis's Phases I-III fly 10 s)"),
-        E(r"^seeds 11, 14 and 15 its joint NEES of tilt and bias \(5 dof, band top 7\.66\)",
-          NOT_REGENERATED, JOINT_NEES + "; the band is consistency.band's chi2(60)/12 at "
-          "99.5 %, arithmetic", numbers=r"6\.19|8\.10|7\.66"),
-        E(r"^of tilt, bias and velocity \(8 dof\) 10\.2-12\.3, while the backward", NOT_REGENERATED,
-          JOINT_NEES),
-        E(r"^8\.17-8\.49 \(it starts from the forward's final estimate", NOT_REGENERATED,
-          JOINT_NEES),
-        E(r"^consistent filter's expectation: 1\.6\), all with GNSS", DEFINITION,
+        E(r"^5\.33-5\.50 against the band's 5\.13\)\.", DEFINITION,
+          "the 99 % band's top for the bias (consistency.band(3, 12))", numbers=r"5\.13"),
+        E(r"^only\): Phase I in severe turbulence had a smoothed tilt NEES up to 6\.29 on 2",
+          NOT_REGENERATED, "the held-out battery (bench_heldout_nees.py --smoothed) on the "
+          "parent commit, before the heading was fused", numbers=r"6\.29"),
+        E(r"^10 s manoeuvre the forward INS is still finding its heading from the 10-deg prior",
+          CONFIG, "the manoeuvre's length and FilterConfig.attitude_sigma's heading; the 12 "
+          "deg is the diagnosed run's heading error, by hand (seed 14, run 4)",
+          numbers=r"10|12"),
+        E(r"^off at 3\.7 s on one run of seed 14, within 2\.5 of its sigma\)", NOT_REGENERATED,
+          "the diagnosis by hand of the run that failed (smoother._two_passes' forward pass, "
+          "seed 14, run 4); no command prints one run"),
+        E(r"^flight's bias reached 5\.34 on seed 2 \([\d.]+ with the condition, 5\.00 without",
+          NOT_REGENERATED, "the heading fused on every sample and not at all: two fusions "
+          "not kept, measured with consistency.monte_carlo (12 runs, seed 2); no command "
+          "runs them", numbers=r"5\.34|5\.00"),
+        E(r"^its column in the aircraft table above, 24 went down, 6 stayed and 2 rose by 0\.01",
+          NOT_REGENERATED, "bench_gnss_aiding.py's table before the heading was fused (its "
+          "parent commit) against after", numbers=r"24|6|2|0\.01|32"),
+        E(r"^\(built-in Phase I calm: roll 0\.31 -> 0\.18 deg\)", NOT_REGENERATED,
+          "one cell of bench_gnss_aiding.py's table before (its parent commit) and after "
+          "(claimed in the table)"),
+        E(r"^consistent filter's expectation: 1\.6\), all of them the bias with GNSS", DEFINITION,
           "0.5 % of the battery's 315 tests: arithmetic"),
         E(r"^it: the 10 s manoeuvres without aiding \(Phase II calm: tilt NEES up to 3\.85",
           NOT_REGENERATED, BACKWARD_ONCE),

@@ -103,15 +103,16 @@ The INS (:class:`~.models.GnssVelocity`: a filter with velocity states) is the o
 round: there the GNSS velocity reaches the tilt through the tilt-velocity-bias coupling, and
 the cross-covariances that carry it are honest (the smoothed NEES of
 ``tests/test_consistency.py``'s GNSS cases inside their bands).  Its joint fusion
-(:func:`_fuse_ins`) takes the tilt, the gyro bias and the velocity together (eight states in
-the rotated basis; the heading is not fused, the accelerometer bias keeps the forward
-estimate), the backward velocity and its error of the opposite sign (the reversed log flies
+(:func:`_fuse_ins`) takes the attitude (tilt and heading), the gyro bias and the velocity
+together (nine states in the rotated basis, :data:`INS_FUSED`; the accelerometer bias keeps
+the forward estimate; the heading is the INS's own, so the backward one is not turned onto
+the forward's), the backward velocity and its error of the opposite sign (the reversed log flies
 with ``-v``), the backward pass's bias prior divided out as above; the velocity is smoothed
 too, and the full covariance follows by the congruence of :func:`_with_ins_states`'s kind on
 the fused rows.  Measured against the block fusion on the 16 aircraft cases of
 ``benchmarks/bench_gnss_aiding.py`` (seed 21, 3 runs) the largest roll and pitch errors of
-the smoothed GNSS estimate are at or below the block fusion's in all 32 cells, equal in two
-(docs/estimators.md has the table), and
+the smoothed GNSS estimate are below the block fusion's in all 32 cells (docs/estimators.md
+has the joint fusion's table; the block fusion's largest errors are 1.05-4.8 times them), and
 ``benchmarks/bench_smoothing_bound.py`` puts it nearer its Cramer-Rao bound.  So
 ``fusion="auto"`` (the default) fuses the GNSS INS jointly, where both passes carry the
 velocity, and the others block by block: the air-data INS too, whose backward pass is the
@@ -963,8 +964,12 @@ def _backward_prior(P0: np.ndarray, P_end: np.ndarray, q_end: np.ndarray) -> np.
     fusion's count of it twice, and the share of the forward's final error that the backward
     estimate keeps, are that small (the uninformative start of the two-filter smoother,
     without the linearisation point it would lose).  The heading part is added once: the
-    heading is not fused (:data:`FUSE_HEADING`), and a backward INS started with a heading
-    that uncertain would be linearised far from its own error."""
+    6-state fusions do not fuse it (:data:`FUSE_HEADING`); the INS fuses it
+    (:data:`INS_FUSED`), and there the start's heading information, less than the forward's
+    final, is counted twice near the end of the log, while a backward INS started with a
+    heading that uncertain would be linearised far from its own error (the turn-on attitude
+    covariance times 100, a 100-deg heading sigma, diverged on a turn in turbulence:
+    docs/estimators.md)."""
     P = np.array(P0, dtype=float)
     add = np.nan_to_num(np.asarray(P_end, dtype=float)[:, :3, :3])
     add = 0.5 * (add + np.swapaxes(add, -1, -2))
@@ -1132,15 +1137,15 @@ def _heading_alignment(p: _TwoPasses, r: int) -> float | None:
     return float(2.0 * np.arctan2(dq[3], dq[0]))
 
 
-def _backward_run(p: _TwoPasses, r: int):
+def _backward_run(p: _TwoPasses, r: int, align: bool = True):
     """Run ``r`` of the backward pass in forward time: attitude (turned about the vertical
-    onto the forward heading at the last sample unless the backward heading is fused), bias
-    and fused-state covariance (signs of the bias block turned).  Returns (q, bias, P, the
-    heading turned through in rad or None)."""
+    onto the forward heading at the last sample where ``align`` and the backward heading is
+    not fused), bias and fused-state covariance (signs of the bias block turned).  Returns
+    (q, bias, P, the heading turned through in rad or None)."""
     est_b = p.est_b
     sign = np.array([1.0, 1.0, 1.0, -1.0, -1.0, -1.0])
     qb = np.flip(est_b.quaternion[r], axis=0)
-    psi = _heading_alignment(p, r)
+    psi = _heading_alignment(p, r) if align else None
     if psi is not None:
         qb = quat_multiply(_yaw_quat(psi), qb)
     bb = -np.flip(est_b.bias[r], axis=0)
@@ -1179,10 +1184,17 @@ def _fuse_passes(p: _TwoPasses, fusion: str):
 
 
 #: The INS's jointly fused error states in the rotated basis ``[tilt north, tilt east,
-#: heading, bias (3), velocity (3), accelerometer bias (3)]``: the tilt, the gyro bias and the
-#: velocity (the heading is not fused, :data:`FUSE_HEADING`; the accelerometer bias, barely
-#: observable, keeps the forward pass's estimate).
-INS_FUSED = (0, 1, 3, 4, 5, 6, 7, 8)
+#: heading, bias (3), velocity (3), accelerometer bias (3)]``: the attitude, the gyro bias and
+#: the velocity (the accelerometer bias, barely observable, keeps the forward pass's
+#: estimate).  The heading is fused with them: in the INS it is an absolute state (the GNSS
+#: velocity makes it observable through the accelerations), and where the forward pass has
+#: not yet found it (a 10 s manoeuvre from the 10-deg prior) its tilt-velocity-bias
+#: covariance holds the heading's share; fused without it, Phase I in severe turbulence had
+#: a smoothed tilt NEES up to 6.29 against the band's 3.80 on the held-out seeds
+#: (``benchmarks/bench_heldout_nees.py --smoothed``).  Fused only where the backward pass has
+#: found the heading itself (:func:`_heading_own`); elsewhere over the same states less the
+#: heading.
+INS_FUSED = (0, 1, 2, 3, 4, 5, 6, 7, 8)
 
 
 def _jr_inv(phi: np.ndarray) -> np.ndarray:
@@ -1224,12 +1236,31 @@ def _information_fusion(Pf: np.ndarray, Pb: np.ndarray, d: np.ndarray, Y0: np.nd
     return P, dx, twice, ok
 
 
-def _fuse_ins(p: _TwoPasses, r: int, y0: np.ndarray, qb: np.ndarray, bb: np.ndarray):
-    """Run ``r`` of an INS fused jointly over :data:`INS_FUSED` (the module docstring's
-    two-filter fusion, with the velocity), ``qb`` and ``bb`` the backward attitude and bias in
-    forward time (:func:`_backward_run`): returns the smoothed quaternion (N, 4), bias,
-    velocity (N, 3), covariance (N, n, n), the samples where the bias prior stayed counted
-    twice and the samples where either pass is not finite (the forward estimate kept)."""
+@dataclass
+class _InsRun:
+    """One INS run's two passes in the rotated basis (:func:`_fuse_ins`): the forward
+    estimate (``qf``, ``bf``, ``vf``, its covariance ``Pf``), the rotation ``T`` (N, n, n)
+    onto ``[tilt north, tilt east, heading, ...]``, both covariances rotated (``Pfr``,
+    ``Pbr``), the backward estimate's difference from the forward one ``d`` (N, 9), the
+    samples where both are finite (``ok``), and the backward bias prior's information
+    ``y0`` (3,) and mean less the forward bias ``mu_b`` (N, 3)."""
+
+    qf: np.ndarray
+    bf: np.ndarray
+    vf: np.ndarray
+    Pf: np.ndarray
+    T: np.ndarray
+    Pfr: np.ndarray
+    Pbr: np.ndarray
+    d: np.ndarray
+    ok: np.ndarray
+    y0: np.ndarray
+    mu_b: np.ndarray
+
+
+def _ins_run(p: _TwoPasses, r: int, y0: np.ndarray, qb: np.ndarray, bb: np.ndarray) -> _InsRun:
+    """Run ``r``'s passes in the rotated basis, ``qb`` and ``bb`` the backward attitude and
+    bias in forward time (:func:`_backward_run`)."""
     est_f, est_b, n = p.est_f, p.est_b, p.n_states
     qf, bf, vf = est_f.quaternion[r], est_f.bias[r], est_f.velocity[r]
     Pf = est_f.covariance[r]
@@ -1247,35 +1278,77 @@ def _fuse_ins(p: _TwoPasses, r: int, y0: np.ndarray, qb: np.ndarray, bb: np.ndar
     da = quat_to_rotvec(quat_multiply(quat_conjugate(qf), np.where(ok[:, None], qb, qf)))
     A = np.tile(np.eye(n), (N, 1, 1))
     A[:, :3, :3] = _jr_inv(np.where(ok[:, None], da, 0.0))
-    S = list(INS_FUSED)
     Pfr = (T @ np.where(ok[:, None, None], Pf, np.eye(n)) @ np.swapaxes(T, 1, 2))
     TA = T @ A
     Pbr = (TA @ np.where(ok[:, None, None], Pb, np.eye(n)) @ np.swapaxes(TA, 1, 2))
     d = np.concatenate([np.einsum("nij,nj->ni", T[:, :3, :3], da), bb - bf, vb - vf], axis=1)
-    d = np.where(ok[:, None], d, 0.0)[:, S]  # d covers the rotated indices 0..8
+    return _InsRun(qf, bf, vf, Pf, T, Pfr, Pbr, np.where(ok[:, None], d, 0.0), ok, y0,
+                   p.b_prior[r] - bf)
+
+
+def _fuse_ins_states(u: _InsRun, S: tuple[int, ...]):
+    """The two-filter fusion of :func:`_fuse_ins` over the rotated states ``S`` (tilt first,
+    then the heading or not, the gyro bias and the velocity): the smoothed quaternion, bias,
+    velocity, covariance, the samples where the bias prior stayed counted twice, and ``ok``
+    (where both passes are finite and positive definite there)."""
+    S = list(S)
+    N, n = u.T.shape[0], u.T.shape[1]
     eye = np.eye(len(S))
-    Pf_S, Pb_S = Pfr[:, S][:, :, S], Pbr[:, S][:, :, S]
+    Pf_S, Pb_S = u.Pfr[:, S][:, :, S], u.Pbr[:, S][:, :, S]
     # a marginal that is not positive definite keeps the forward estimate there (as the
     # 6-state fusion does)
-    ok &= _positive_definite(Pf_S) & _positive_definite(Pb_S)
+    ok = u.ok & _positive_definite(Pf_S) & _positive_definite(Pb_S)
     Pf_S = np.where(ok[:, None, None], Pf_S, eye)
+    nb, nv = S.index(3), S.index(6)
     Y0 = np.zeros((len(S), len(S)))
-    Y0[2:5, 2:5] = np.diag(y0)
+    Y0[nb:nb + 3, nb:nb + 3] = np.diag(u.y0)
     mu0 = np.zeros((N, len(S)))
-    mu0[:, 2:5] = p.b_prior[r] - bf
+    mu0[:, nb:nb + 3] = u.mu_b
     P_S, dx, twice, ok = _information_fusion(Pf_S, np.where(ok[:, None, None], Pb_S, eye),
-                                             d, Y0, mu0, ok)
-    e_n = np.concatenate([dx[:, :2], np.zeros((N, 1))], axis=1)
-    e_b = np.einsum("nji,nj->ni", T[:, :3, :3], e_n)
-    q_s = np.where(ok[:, None], quat_multiply(qf, rotvec_to_quat(e_b)), qf)
-    b_s, v_s = bf + dx[:, 2:5], vf + dx[:, 5:8]
+                                             u.d[:, S], Y0, mu0, ok)
+    e_n = np.zeros((N, 3))
+    e_n[:, :nb] = dx[:, :nb]  # tilt, and the heading where it is fused
+    e_b = np.einsum("nji,nj->ni", u.T[:, :3, :3], e_n)
+    q_s = np.where(ok[:, None], quat_multiply(u.qf, rotvec_to_quat(e_b)), u.qf)
+    b_s, v_s = u.bf + dx[:, nb:nb + 3], u.vf + dx[:, nv:nv + 3]
     # the covariance: the fused block by a congruence that keeps the forward correlations of
     # the states left out (K P_f K^T, K = chol(P_S) chol(P_f,S)^-1 on the fused rows)
     K = np.tile(np.eye(n), (N, 1, 1))
     K[:, np.ix_(S, S)[0], np.ix_(S, S)[1]] = _congruence(P_S, Pf_S)
-    Pout = np.swapaxes(T, 1, 2) @ (K @ Pfr @ np.swapaxes(K, 1, 2)) @ T
-    Pout = np.where(ok[:, None, None], 0.5 * (Pout + np.swapaxes(Pout, 1, 2)), Pf)
+    Pout = np.swapaxes(u.T, 1, 2) @ (K @ u.Pfr @ np.swapaxes(K, 1, 2)) @ u.T
+    Pout = np.where(ok[:, None, None], 0.5 * (Pout + np.swapaxes(Pout, 1, 2)), u.Pf)
+    return q_s, b_s, v_s, Pout, twice, ok
+
+
+def _fuse_ins(p: _TwoPasses, r: int, y0: np.ndarray, qb: np.ndarray, bb: np.ndarray):
+    """Run ``r`` of an INS fused jointly (the module docstring's two-filter fusion, with the
+    velocity), ``qb`` and ``bb`` the backward attitude and bias in forward time
+    (:func:`_backward_run`): over :data:`INS_FUSED` where the backward pass has found the
+    heading itself (:func:`heading_own`), without the heading elsewhere.  Returns the smoothed
+    quaternion (N, 4), bias, velocity (N, 3), covariance (N, n, n), the samples where the bias
+    prior stayed counted twice and the samples where either pass is not finite (the forward
+    estimate kept)."""
+    u = _ins_run(p, r, y0, qb, bb)
+    own = _heading_own(u.Pbr[:, 2, 2])
+    with_h = _fuse_ins_states(u, INS_FUSED)
+    without = _fuse_ins_states(u, tuple(i for i in INS_FUSED if i != 2))
+    sel = [own[:, None], own[:, None], own[:, None], own[:, None, None], own, own]
+    q_s, b_s, v_s, Pout, twice, ok = (np.where(m, a, b) for m, a, b in zip(sel, with_h, without,
+                                                                            strict=True))
     return q_s, b_s, v_s, Pout, int(np.sum(twice & ok)), int(np.sum(~ok))
+
+
+def _heading_own(var_h: np.ndarray) -> np.ndarray:
+    """Where (N,) the backward INS has found the heading itself: its heading variance
+    ``var_h`` (N,, forward time, the start at the last sample) at most half its start's, so
+    that its own heading information is at least what its start lent it (the forward's final
+    heading, :func:`_backward_prior`, which a fusion of the heading would count twice).  In
+    level flight, where the GNSS velocity hardly sees the heading, it is not fused: fused
+    there, the smoothed bias of ``tests/test_consistency.py``'s level flight in light
+    turbulence went over its band on one seed of ten (5.34 against 5.13)."""
+    start = var_h[-1]
+    return np.isfinite(var_h) & (var_h <= 0.5 * start) if np.isfinite(start) else \
+        np.zeros(var_h.shape, dtype=bool)
 
 
 def _fuse_ins_runs(p: _TwoPasses):
@@ -1286,25 +1359,24 @@ def _fuse_ins_runs(p: _TwoPasses):
     q, b = np.empty_like(est_f.quaternion), np.empty_like(est_f.bias)
     v, P = np.empty_like(est_f.velocity), np.empty_like(est_f.covariance)
     kept = forward_only = 0
-    psis = []
     for r in range(q.shape[0]):
-        qb, bb, _, psi = _backward_run(p, r)
-        if psi is not None:
-            psis.append(float(psi))
+        qb, bb, _, _ = _backward_run(p, r, align=False)  # the INS's heading is fused
         q[r], b[r], v[r], P[r], k_, f_ = _fuse_ins(p, r, 1.0 / sig_b**2, qb, bb)
         kept += k_
         forward_only += f_
-    return q, b, v, P, kept, forward_only, psis
+    return q, b, v, P, kept, forward_only, []
 
 
 def _smoother_record(p: _TwoPasses, fusion: str, kept: int, forward_only: int,
                      psis: list[float]) -> dict[str, Any]:
     """``metadata['smoother']``: how the smoothed estimate was made."""
+    ins = fusion == "joint" and _ins_fusable(p)
     return {
         "method": "two-filter: forward filter + backward filter on the time-reversed log, "
                   "fused per sample in information form on the body-frame error state "
-                  "[dalpha, dbeta], the backward pass's bias prior divided out",
-        "fused_states": N_FUSED,
+                  + ("[dalpha, dbeta, dv] (the INS, jointly)" if ins else "[dalpha, dbeta]")
+                  + ", the backward pass's bias prior divided out",
+        "fused_states": len(INS_FUSED) if ins else N_FUSED,
         "backward_models": [type(m).__name__ for m in p.models_b],
         "dropped_backward": p.dropped,
         "gyro_sample": p.gyro_sample,
@@ -1312,7 +1384,8 @@ def _smoother_record(p: _TwoPasses, fusion: str, kept: int, forward_only: int,
                           f"turn-on prior's (the tilt part {BACKWARD_TILT_DILUTION:g} times); "
                           "the bias prior about the forward estimate's "
                           "final bias (divided out in the fusion)",
-        "backward_heading": ("own (magnetometer): fused" if p.heading_b else
+        "backward_heading": ("the INS's own: fused with the tilt, bias and velocity" if ins
+                             else "own (magnetometer): fused" if p.heading_b else
                              "not fused: the backward estimate turned about the vertical onto "
                              "the forward heading at the last sample, its heading "
                              "marginalised out (the smoothed heading is the forward one, "
