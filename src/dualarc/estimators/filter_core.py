@@ -150,6 +150,96 @@ class Layout:
         return v
 
 
+#: The side of a block of the workspace: the largest error state (n = 12), so that a block
+#: holds an n x n matrix and each of its rows an (n,) vector.
+WS_WIDTH = 12
+
+
+class Scratch:
+    """The per-run scratch workspace ``ws`` (:func:`.filter_kernel.workspace`): :attr:`size`
+    blocks of ``WS_WIDTH x WS_WIDTH`` floats, given out as their users declare them, in the
+    module that uses them.  Each declaration returns the index of its span into ``ws``, a
+    constant that numba compiles in:
+
+    * ``block(owner, "Phi T")``: whole blocks, an int each: ``ws[Phi]`` is a (WS_WIDTH,
+      WS_WIDTH) matrix, C-contiguous (as :func:`update3` wants its ``U``, ``K``, ``KS``),
+      ``ws[Phi, :n, :n]`` its n x n corner;
+    * ``rows(owner, "R:3 u")``: rows inside a block (a span never crosses blocks; the rows of
+      successive declarations fill a block before the next one opens): ``R:3`` three rows,
+      the tuple ``(block, slice(row, row + 3))``, ``ws[R]`` a (3, WS_WIDTH) view and
+      ``ws[R][:, 0:3]`` a 3 x 3 matrix; a bare ``u`` one row, ``(block, row)``, ``ws[u]`` an
+      (WS_WIDTH,) vector, ``ws[u][0:3]`` or ``ws[u][:n]`` the part used.
+
+    A span is its owner's alone unless it is declared ``shared``, with who writes it and who
+    reads it: the only spans one part of the kernel hands to another (:attr:`shared`).  Frozen
+    with the other layouts once the loop is built; the workspace's size follows from it."""
+
+    def __init__(self) -> None:
+        self.what = "scratch workspace"
+        self.size = 0
+        #: ``"owner.name"`` -> ``(block, first row, rows)``.
+        self.fields: dict[str, tuple[int, int, int]] = {}
+        #: ``"owner.name"`` -> its index into ``ws`` (the constant its owner holds).
+        self.indices: dict[str, int | tuple[int, int | slice]] = {}
+        #: ``"owner.name"`` -> who writes and who reads each shared span.
+        self.shared: dict[str, str] = {}
+        self.frozen = False
+        self._open = -1  # the block that rows are given out of, and its next free row
+        self._row = WS_WIDTH
+
+    def _declare(self, owner: str, name: str, at: tuple[int, int, int], index: int | tuple,
+                 shared: str) -> None:
+        if self.frozen:
+            raise RuntimeError(f"the {self.what} is frozen (the compiled loop is built): "
+                               f"{owner!r} must declare its rows when its module is imported")
+        key = f"{owner}.{name}"
+        if key in self.fields:
+            raise ValueError(f"{self.what}: {key} declared twice")
+        self.fields[key], self.indices[key] = at, index
+        if shared:
+            self.shared[key] = shared
+
+    def block(self, owner: str, names: str, shared: str = "") -> tuple[int, ...]:
+        """Whole blocks ``names`` of ``owner``: their indices (``ws[B]``), in order."""
+        out = []
+        for name in names.split():
+            self._declare(owner, name, (self.size, 0, WS_WIDTH), self.size, shared)
+            out.append(self.size)
+            self.size += 1
+        return tuple(out)
+
+    def rows(self, owner: str, fields: str, shared: str = "") -> tuple[tuple, ...]:
+        """Spans of rows ``fields`` of ``owner`` (``name:k`` k rows, a bare name one): their
+        indices, ``(block, slice(row, row + k))`` or ``(block, row)``, in order."""
+        out: list[tuple] = []
+        for item in fields.split():
+            name, _, k = item.partition(":")
+            n_rows = int(k) if k else 1
+            if not 1 <= n_rows <= WS_WIDTH:
+                raise ValueError(f"{self.what}: {owner}.{name} asks for {n_rows} rows; a span "
+                                 f"has 1 to {WS_WIDTH} (a block: Scratch.block)")
+            if self._row + n_rows > WS_WIDTH:
+                self._open, self._row = self.size, 0
+                self.size += 1
+            at = (self._open, self._row, n_rows)
+            index = (self._open, slice(self._row, self._row + n_rows)) if k else at[:2]
+            self._declare(owner, name, at, index, shared)
+            out.append(index)
+            self._row += n_rows
+        return tuple(out)
+
+    def freeze(self) -> int:
+        self.frozen = True
+        return self.size
+
+    def workspace(self) -> np.ndarray:
+        """A zeroed workspace of this layout (once frozen: every span declared)."""
+        if not self.frozen:
+            raise RuntimeError("the scratch workspace is allocated once its layout is frozen "
+                               "(the compiled loop is built: filter_kernel)")
+        return np.zeros((self.size, WS_WIDTH, WS_WIDTH))
+
+
 class FlagTable:
     """The per-sample flag bits: each owner declares its bits with their documented values
     (an output format: ``est.flags``); a bit given twice is an error."""
@@ -238,6 +328,9 @@ class SlotTable:
 
 STATE = Layout("packed nominal state")
 CONFIG = Layout("configuration vector")
+#: The scratch workspace ``ws``: the core's spans declared here and in :mod:`.filter_kernel`,
+#: each model's in its own module.
+SCRATCH = Scratch()
 FLAGS = FlagTable()
 #: The observations' innovation and NIS slots (their totals, ``N_INNOV`` and ``N_NIS``, are
 #: known once every model has declared its own: :mod:`.filter_kernel`).
@@ -379,7 +472,7 @@ COLUMNS = ColumnTable()
 COL_GYRO_SAT = COLUMNS.column("core", "gyro saturated", 1, fill=0.0)
 
 #: The sample's context ``ctx``: the values of one sample that the models' updates share, a
-#: row of the workspace (:data:`.filter_kernel.WS_CTX`).  Every slot starts the sample at 0;
+#: row of the workspace (:data:`WS_CTX`).  Every slot starts the sample at 0;
 #: :func:`.filter_kernel.begin_sample` fills the core's before the updates run, and a model
 #: may declare a slot of its own that it writes for the core steps or the models after it
 #: (gravity's lag matrix computed).
@@ -392,6 +485,11 @@ CONTEXT = Layout("sample context")
  CTX_REST,  # 1: the zero-rate update was applied this sample (written by it; the gravity
  #: update, which runs after it, reads it)
  ) = CONTEXT.block("core", "due dt dt_upd scale f_ok rest")
+#: The workspace row that holds the sample's context (``ctx = ws[WS_CTX]``; at most
+#: ``WS_WIDTH`` slots, checked when the kernel is built).
+(WS_CTX,) = SCRATCH.rows("context", "ctx", shared="the sample's context (CONTEXT): "
+                         "filter_kernel.begin_sample fills it, every model's update reads it "
+                         "and may write its own slot for what runs after it")
 
 #: The arguments of every measurement model's compiled update, in order: the filter (``x``,
 #: ``P``, ``n``, ``cfg``), the sample (the gyro and specific-force readings, the input row
@@ -447,12 +545,43 @@ def quat_mul_inc(x, i0, pw, px, py, pz):
     x[i0 + 3] = nz / nq
 
 
+# ---- the workspace of the observations and of the generic updates ----
+_OBS_SHARED = ("a model's observation (observation_scratch): each model's update writes it and "
+               "hands it to update3; the updates run one after another, so they all use the "
+               "same rows, and gravity's low-pass shift after the updates computes its h there")
+(WS_H,  # the Jacobian H (its rows 0:3, columns :n)
+ ) = SCRATCH.block("observation", "H", shared=_OBS_SHARED)
+(WS_PRED,  # the predicted h (3,)
+ WS_NU,  # the innovation nu (3,)
+ WS_RM,  # its noise Rm (3, 3)
+ ) = SCRATCH.rows("observation", "h nu Rm:3", shared=_OBS_SHARED)
+(WS_K,) = SCRATCH.block("update3", "K",
+                        shared="the gain K (n, 3) of the last update3: update3_correction "
+                               "reads it (the bias observation's summed corrections)")
+(WS_CROSS,) = SCRATCH.block("update3", "M",
+                            shared="the cross-covariance M (n, 3) of update3 with cross: the "
+                                   "zero-rate update writes it before its update3, and its "
+                                   "rotation a in column 3 (update3 reads columns 0:3)")
+(WS_U,  # U = H P (its rows 0:3)
+ WS_KS,  # K S (n, 3)
+ ) = SCRATCH.block("update3", "U KS")
+(WS_S,) = SCRATCH.rows("update3", "S:3",
+                       shared="the innovation covariance S of the last update3: gravity's "
+                              "persistence test reads it after its update")
+(WS_SI,  # S^-1 (3, 3)
+ WS_DX,  # the correction K nu (n,), of update3 and apply_scalar_gain
+ ) = SCRATCH.rows("update3", "Si:3 dx")
+(WS_U1,  # U = H P (n,)
+ WS_K1,  # the gain (n,)
+ ) = SCRATCH.rows("update1", "U Kg")
+
+
 @njit_inline
 def observation_scratch(ws):
     """The scratch of a model's observation, views of the workspace ``ws``: ``H`` (its rows
     0:3, columns :n; a whole block, C-contiguous, as :func:`update3` wants it), the predicted
     ``h`` (3,), the innovation ``nu`` (3,) and the noise ``Rm`` (3, 3)."""
-    return ws[11], ws[12, 0, 0:3], ws[12, 1, 0:3], ws[12, 2:5, 0:3]
+    return ws[WS_H], ws[WS_PRED][0:3], ws[WS_NU][0:3], ws[WS_RM][:, 0:3]
 
 
 @njit
@@ -488,27 +617,27 @@ def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply, c0=
     K S K^T`` with ``U = H P`` and ``S = H P H^T + R`` (the same sum term by term; it costs
     ``9 n^2 / 2`` instead of ``2 n^3``; it stays symmetric positive semi-definite for any gain).
     ``cross``: the observation's noise is correlated with the state's error, ``M = E[e v^T]``
-    (n, 3) in ``ws[8, :n, 0:3]`` (an observation that reads the same sensor samples the
-    propagation integrated): then ``U = H P + M^T`` and ``S = H P H^T + R + H M + M^T H^T``,
-    the innovation's covariance with the state and its own (Simon, *Optimal State
+    (n, 3) in ``ws[WS_CROSS, :n, 0:3]`` (an observation that reads the same sensor samples
+    the propagation integrated): then ``U = H P + M^T`` and ``S = H P H^T + R + H M + M^T
+    H^T``, the innovation's covariance with the state and its own (Simon, *Optimal State
     Estimation*, 2006, sec. 7.1), and the same expanded form is the exact covariance of
     ``e - K nu`` for any gain.
     Gated when ``gate > 0`` and NIS > gate: nothing changes.  With ``apply`` the correction
     ``dx = K nu`` is applied to the nominal state.  Returns True if used."""
     if c1 < 0:
         c1 = n
-    # U, K and KS are whole blocks of the workspace (C-contiguous 12 x 12, of which rows or
-    # columns :n are used): a view cut to n columns has run-time strides, and the loops
-    # below were about 10 % slower on it (measured per update3 call, n = 6)
-    U = ws[5]
+    # U, K and KS are whole blocks of the workspace (C-contiguous WS_WIDTH x WS_WIDTH, of
+    # which rows or columns :n are used): a view cut to n columns has run-time strides, and
+    # the loops below were about 10 % slower on it (measured per update3 call, n = 6)
+    U = ws[WS_U]
     for r in range(3):
         for j in range(n):
             v = 0.0
             for k in range(c0, c1):
                 v += H[r, k] * P[k, j]
             U[r, j] = v
-    S = ws[6, 0:3, 0:3]
-    Si = ws[6, 3:6, 0:3]
+    S = ws[WS_S][:, 0:3]
+    Si = ws[WS_SI][:, 0:3]
     for r in range(3):
         for c in range(3):
             v = Rm[r, c]
@@ -516,7 +645,7 @@ def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply, c0=
                 v += U[r, k] * H[c, k]
             S[r, c] = v
     if cross:
-        add_cross_covariance(U, S, H, ws[8, :n, 0:3], n, c0, c1)
+        add_cross_covariance(U, S, H, ws[WS_CROSS, :n, 0:3], n, c0, c1)
     for i in range(3):
         innov[slot + i] = nu[i]
     if not inv3(S, Si):
@@ -529,13 +658,13 @@ def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply, c0=
     nis[nis_slot] = v
     if gate > 0.0 and not (v <= gate):
         return False
-    K = ws[7]
+    K = ws[WS_K]
     for i in range(n):
         for c in range(3):
             K[i, c] = U[0, i] * Si[0, c] + U[1, i] * Si[1, c] + U[2, i] * Si[2, c]
     if tilt_only:
         remove_heading_gain(K, x)
-    KS = ws[9]
+    KS = ws[WS_KS]
     for i in range(n):
         for c in range(3):
             KS[i, c] = K[i, 0] * S[0, c] + K[i, 1] * S[1, c] + K[i, 2] * S[2, c]
@@ -547,7 +676,7 @@ def update3(x, P, n, H, nu, Rm, gate, ws, innov, nis, slot, nis_slot, apply, c0=
             P[i, j] = v
             P[j, i] = v
     if apply:
-        dx = ws[10, 0, :n]
+        dx = ws[WS_DX][:n]
         for i in range(n):
             dx[i] = K[i, 0] * nu[0] + K[i, 1] * nu[1] + K[i, 2] * nu[2]
         apply_dx(x, dx, n)
@@ -571,10 +700,11 @@ def add_cross_covariance(U, S, H, M, n, c0, c1):
 @njit
 def update3_correction(ws, nu, n, dx):
     """The correction ``dx = K nu`` (n,) of the last :func:`update3` made without ``apply``
-    (its gain ``K`` is left in ``ws[7, :n, 0:3]``), as :func:`update3` computes it: for a
-    model that fuses several observations of additive states before applying the sum of their
-    corrections once (:func:`apply_dx`), which makes the result independent of their order."""
-    K = ws[7, :n, 0:3]
+    (its gain ``K`` is left in ``ws[WS_K, :n, 0:3]``), as :func:`update3` computes it:
+    for a model that fuses several observations of additive states before applying the sum of
+    their corrections once (:func:`apply_dx`), which makes the result independent of their
+    order."""
+    K = ws[WS_K, :n, 0:3]
     for i in range(n):
         dx[i] = K[i, 0] * nu[0] + K[i, 1] * nu[1] + K[i, 2] * nu[2]
 
@@ -586,7 +716,7 @@ def update1(x, P, n, H, nu, r, gate, ws, innov, nis, slot, nis_slot):
     ``U = H P``, ``S = H P H^T + r``, ``K = U^T / S``; gated when ``gate > 0`` and
     ``nu^2 / S > gate``; the correction ``K nu`` is applied to the nominal state.  Returns
     True if used."""
-    U = ws[5, 4, :n]
+    U = ws[WS_U1][:n]
     for j in range(n):
         v = 0.0
         for k in range(n):
@@ -603,7 +733,7 @@ def update1(x, P, n, H, nu, r, gate, ws, innov, nis, slot, nis_slot):
     nis[nis_slot] = v
     if gate > 0.0 and not (v <= gate):
         return False
-    Kg = ws[10, 3, :n]
+    Kg = ws[WS_K1][:n]
     for i in range(n):
         Kg[i] = U[i] / S
     apply_scalar_gain(x, P, n, Kg, U, S, nu, ws)
@@ -690,7 +820,7 @@ def apply_scalar_gain(x, P, n, Kg, U, S, nu, ws):
             w = P[i, j] - Kg[i] * U[j] - U[i] * Kg[j] + Kg[i] * S * Kg[j]
             P[i, j] = w
             P[j, i] = w
-    dx = ws[10, 0, :n]
+    dx = ws[WS_DX][:n]
     for i in range(n):
         dx[i] = Kg[i] * nu
     apply_dx(x, dx, n)

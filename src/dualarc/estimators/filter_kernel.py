@@ -58,8 +58,11 @@ from .filter_core import (
     F_FAILED,
     F_GYRO_HELD,
     F_REALIGN,
+    SCRATCH,
     SLOTS,
     STATE,
+    WS_CTX,
+    WS_WIDTH,
     X_ADT,
     X_AF,
     X_AG,
@@ -94,19 +97,34 @@ from .models.gravity import (
     shift_lowpass_for_bias_change,
 )
 
+# ---- the workspace of the propagation and of the core's steps around the updates ----
+(WS_PHI,  # the transition Phi (n, n)
+ WS_TRANS,  # transition's scratch (6, 3)
+ WS_PT,  # Phi P (n, n)
+ ) = SCRATCH.block("propagation", "Phi transition T")
+(WS_W,  # the mean bias-corrected rate of the step (3,)
+ WS_FB,  # and specific force (3,)
+ WS_R0,  # body -> NED at the step's start (3, 3)
+ WS_R1,  # and at its end (3, 3)
+ WS_M1,  # the 6-state product's F A + G B^T (3, 3)
+ WS_M2,  # and F B + G C (3, 3)
+ ) = SCRATCH.rows("propagation", "w fb R0:3 R1:3 M1:3 M2:3")
+(WS_B_BEFORE,  # the gyro bias before the updates (3,)
+ WS_Q_BEFORE,  # the attitude before the updates (4,)
+ WS_ROT,  # the rotation the updates turned the attitude by (3,)
+ ) = SCRATCH.rows("sample", "b_before q_before rotation")
+
 #: The layouts are complete once every model module has declared its blocks (the imports
-#: above): freeze them, so that a block declared later fails loudly.
+#: above) and the core its scratch: freeze them, so that a block declared later fails loudly.
 NX = STATE.freeze()
 N_CFG = CONFIG.freeze()
 N_COLUMNS = COLUMNS.freeze()
 N_INNOV, N_NIS = SLOTS.freeze()
 N_CTX = CONTEXT.freeze()
-#: The sample's context (:data:`~.filter_core.CONTEXT`) is the workspace's row
-#: ``ws[WS_CTX]`` (block 13's last row; its first rows are the vector and bias observations'
-#: scratch).
-WS_CTX = (13, 11)
-if N_CTX > 12:
-    raise RuntimeError(f"the sample context has {N_CTX} slots; its workspace row holds 12")
+N_WS = SCRATCH.freeze()
+if N_CTX > WS_WIDTH:
+    raise RuntimeError(f"the sample context has {N_CTX} slots; its workspace row "
+                       f"(filter_core.WS_CTX) holds {WS_WIDTH}")
 #: The columns whose finite value is an event observation (a covariance step at once).
 EVENT_COLUMNS = np.array(COLUMNS.events, dtype=np.int64)
 
@@ -151,8 +169,8 @@ def _propagate6(P, Phi, ws):
     """``P <- Phi P Phi^T`` for n = 6 with ``Phi = [[F, G], [0, I]]``: with ``P = [[A, B],
     [B^T, C]]``, ``M1 = F A + G B^T`` and ``M2 = F B + G C``: ``P11 = M1 F^T + M2 G^T``,
     ``P12 = M2``, ``P22 = C`` (about 160 multiplications instead of 430)."""
-    M1 = ws[4, 0:3, 0:3]
-    M2 = ws[4, 3:6, 0:3]
+    M1 = ws[WS_M1][:, 0:3]
+    M2 = ws[WS_M2][:, 0:3]
     for i in range(3):
         for j in range(3):
             v1 = 0.0
@@ -216,8 +234,8 @@ def propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws, due, saturated=False)
     if not gyro_ok:
         flags |= F_GYRO_HELD
     mean = cfg[C_GYRO_MEAN] > 0.5
-    w = ws[0, 0, 0:3]
-    fb = ws[0, 1, 0:3]
+    w = ws[WS_W][0:3]
+    fb = ws[WS_FB][0:3]
     for i in range(3):
         g_new = gyro[i] if gyro_ok else x[X_GP + i]
         if mean or x[X_NSEEN] < 0.5:
@@ -243,7 +261,7 @@ def propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws, due, saturated=False)
         w[i] -= x[X_B + i]
         if not wind:
             fb[i] -= x[X_BA + i]
-    R0 = ws[1, 0:3, 0:3]
+    R0 = ws[WS_R0][:, 0:3]
     if n >= 9:
         dcm(x[X_Q : X_Q + 4], R0)
     # one rotation increment for the estimate and the gyro-integrated frame; its half-angle
@@ -256,7 +274,7 @@ def propagate(x, P, n, cfg, gyro, f_meas, dt, wind_s2, ws, due, saturated=False)
     quat_mul_inc(x, X_Q, ch, k * w[0], k * w[1], k * w[2])
     quat_mul_inc(x, X_QI, ch, k * w[0], k * w[1], k * w[2])
     if n >= 9:
-        R1 = ws[1, 3:6, 0:3]
+        R1 = ws[WS_R1][:, 0:3]
         dcm(x[X_Q : X_Q + 4], R1)
         g = cfg[C_G]
         for i in range(3):
@@ -405,19 +423,19 @@ def propagate_cov(x, P, n, cfg, wind_s2, ws):
     if not (dt > 0.0):
         return
     wind = cfg[C_WIND] > 0.5
-    w = ws[0, 0, 0:3]
-    fb = ws[0, 1, 0:3]
+    w = ws[WS_W][0:3]
+    fb = ws[WS_FB][0:3]
     for i in range(3):
         w[i] = x[X_AW + i] / dt
         fb[i] = x[X_AF + i] / dt
         x[X_AW + i] = 0.0
         x[X_AF + i] = 0.0
     x[X_ADT] = 0.0
-    R0 = ws[1, 0:3, 0:3]
+    R0 = ws[WS_R0][:, 0:3]
     if n >= 9:
         dcm(x[X_Q : X_Q + 4], R0)
-    Phi = ws[2]  # its n x n corner (a whole block: C-contiguous, as update3's scratch)
-    ew = transition(w, fb, R0, dt, n, cfg, Phi, ws[3])
+    Phi = ws[WS_PHI]  # its n x n corner (a whole block: C-contiguous, as update3's scratch)
+    ew = transition(w, fb, R0, dt, n, cfg, Phi, ws[WS_TRANS])
     if n == 6:
         _propagate6(P, Phi, ws)
         add_process_noise(P, n, cfg, w, dt, wind_s2, ew)
@@ -428,7 +446,7 @@ def propagate_cov(x, P, n, cfg, wind_s2, ws):
             x[X_BA + i] *= ew  # the nominal wind decays with the covariance step
     # ---- P <- Phi P Phi^T + Q, with the structure of Phi: rows 0:3 touch columns 0:6, rows
     # 3:6 are the identity, rows 6:9 touch 0:6, themselves and 9:12, rows 9:12 are diagonal
-    T = ws[4]
+    T = ws[WS_PT]
     _phi_times(Phi, P, T, n, ew)
     for i in range(n):
         for j in range(i, n):
@@ -494,9 +512,10 @@ def step(x, P, n, cfg, gyro, f_meas, dt, o, ws, innov, nis):
 
 
 def workspace() -> np.ndarray:
-    """Scratch space of :func:`step` (allocated once per run or per streaming filter): 18 KB,
-    small enough to stay in the L1 cache."""
-    return np.zeros((16, 12, 12))
+    """Scratch space of :func:`step` (allocated once per run or per streaming filter): the
+    spans every part of the kernel declared (:data:`~.filter_core.SCRATCH`, ``N_WS`` blocks of
+    ``WS_WIDTH x WS_WIDTH``), small enough to stay in the L1 cache."""
+    return SCRATCH.workspace()
 
 
 def run_batch(x0, P0, n, cfg, time_dt, gyro, f_meas, dense, dense_at, held, *rest):
@@ -640,8 +659,8 @@ def begin_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_up
         innov[i] = math.nan
     for i in range(N_NIS):
         nis[i] = math.nan
-    b_before = ws[12, 9, 0:3]
-    q_before = ws[15, 0, 0:4]
+    b_before = ws[WS_B_BEFORE][0:3]
+    q_before = ws[WS_Q_BEFORE][0:4]
     for i in range(3):
         b_before[i] = x[X_B + i]
     for i in range(4):
@@ -667,8 +686,8 @@ def end_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_upd,
     update's gyro sums start again, the bias clip, the error-state reset, the low-passes'
     shift for the bias change.  Returns the sample's flag bits (``flags``, the updates', and
     the core's)."""
-    b_before = ws[12, 9, 0:3]
-    q_before = ws[15, 0, 0:4]
+    b_before = ws[WS_B_BEFORE][0:3]
+    q_before = ws[WS_Q_BEFORE][0:4]
     # ---- the zero-rate update's gyro sums start again at each update (it alone reads them) ----
     if due:
         for i in range(3):
@@ -687,7 +706,7 @@ def end_sample(x, P, n, cfg, gyro, f_meas, dt_k, o, ws, innov, nis, due, dt_upd,
     # ---- the error-state reset: the covariance follows the corrections' rotation ----
     # (not after a re-alignment: a jump, not a small correction of the error state)
     if cfg[C_RESET] > 0.5 and not (flags & F_REALIGN):
-        reset_for_rotation(x, P, n, q_before, ws[15, 11, 0:3])
+        reset_for_rotation(x, P, n, q_before, ws[WS_ROT][0:3])
     # ---- the low-passes hold samples rotated or compensated with the old bias ----
     shift_lowpass_for_bias_change(x, cfg, b_before, ws, ctx)
     shift_air_lowpass_for_bias_change(x, cfg, o, b_before, ctx)

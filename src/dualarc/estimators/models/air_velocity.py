@@ -15,6 +15,7 @@ from ..filter_core import (
     C_WIND,
     COLUMNS,
     CONFIG,
+    SCRATCH,
     X_BA,
     X_Q,
     X_V,
@@ -36,6 +37,10 @@ from .vector import F_VEC_GATED, F_VEC_USED, I_VEC, NIS_VEC
 #: wind variance per component ((m/s)^2, its process noise).
 COL_AIRV = COLUMNS.column("air velocity", "velocity", 3, event=True)
 COL_WIND_S2 = COLUMNS.column("air velocity", "wind variance", 1, fill=0.0)
+#: The workspace rows of the update.
+(WS_AIRV_R,  # body -> NED (3, 3)
+ WS_AIRV_U,  # the air-relative velocity in NED, v - w (3,)
+ ) = SCRATCH.rows("air velocity", "R:3 u")
 
 
 @dataclass(frozen=True)
@@ -109,9 +114,9 @@ def update_air_velocity(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
     # ---- air-relative velocity (INS with wind states) ----
     if (n >= 12 and cfg[C_WIND] > 0.5 and math.isfinite(air_v[0]) and math.isfinite(air_v[1])
             and math.isfinite(air_v[2])):
-        Rq = ws[1, 9:12, 0:3]
+        Rq = ws[WS_AIRV_R][:, 0:3]
         dcm(x[X_Q : X_Q + 4], Rq)
-        u = ws[12, 7, 0:3]
+        u = ws[WS_AIRV_U][0:3]
         for i in range(3):
             u[i] = x[X_V + i] - x[X_BA + i]
         for i in range(3):

@@ -13,6 +13,7 @@ from ..filter_core import (
     C_GATE,
     COLUMNS,
     FLAGS,
+    SCRATCH,
     SLOTS,
     X_B,
     apply_dx,
@@ -50,6 +51,10 @@ COL_BIAS2_Y = COLUMNS.column("bias #2", "y", 3, event=True)
 COL_BIAS2_R = COLUMNS.column("bias #2", "variance", 3, fill=0.0)
 #: Per instance: (columns y, variance).
 BIAS_COLUMNS = ((COL_BIAS_Y, COL_BIAS_R), (COL_BIAS2_Y, COL_BIAS2_R))
+#: The workspace rows of the update.
+(WS_BIAS_DX,  # the sum of the instances' corrections (n,)
+ WS_BIAS_D,  # one instance's correction (n,)
+ ) = SCRATCH.rows("bias", "dx d")
 
 
 @dataclass(frozen=True)
@@ -104,8 +109,8 @@ def update_bias(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
         return flags  # neither observes (most samples of most runs)
     H, _, nu, Rm = observation_scratch(ws)
     gate = cfg[C_GATE]
-    dx = ws[13, 1, :n]  # the sum of the corrections
-    d = ws[13, 2, :n]
+    dx = ws[WS_BIAS_DX][:n]  # the sum of the corrections
+    d = ws[WS_BIAS_D][:n]
     used = False
     for k in range(MAX_BIAS_OBSERVATIONS):
         if k == 0:

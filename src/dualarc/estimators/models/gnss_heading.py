@@ -33,6 +33,7 @@ from ..filter_core import (
     COLUMNS,
     CONFIG,
     FLAGS,
+    SCRATCH,
     SLOTS,
     X_Q,
     dcm,
@@ -50,6 +51,10 @@ F_HDG_USED = FLAGS.bit("gnss heading", 16777216, "GNSS heading used")
 F_HDG_GATED = FLAGS.bit("gnss heading", 33554432, "GNSS heading rejected by the NIS gate")
 I_HDG, NIS_HDG = SLOTS.declare("gnss heading", 19, 1, 7)
 SLOTS.health_source("gnss_heading", F_HDG_USED, F_HDG_GATED, NIS_HDG, white=True)
+#: The workspace rows of the update.
+(WS_HDG_H,  # the observation's row H (n,)
+ WS_HDG_R,  # body -> NED (3, 3)
+ ) = SCRATCH.rows("gnss heading", "H R:3")
 
 
 @dataclass(frozen=True)
@@ -110,8 +115,8 @@ def update_gnss_heading(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
     if not math.isfinite(y):
         return 0
     r = o[COL_HDG_R]
-    H = ws[12, 11, :n]
-    psi = heading_observation(x, n, ws[1, 9:12, 0:3], H)
+    H = ws[WS_HDG_H][:n]
+    psi = heading_observation(x, n, ws[WS_HDG_R][:, 0:3], H)
     if not math.isfinite(psi):
         return 0
     nu = y - psi

@@ -34,8 +34,10 @@ from ..filter_core import (
     CTX_SCALE,
     F_REALIGN,
     FLAGS,
+    SCRATCH,
     SLOTS,
     STATE,
+    WS_S,
     X_B,
     X_BA,
     X_HOLD,
@@ -132,6 +134,23 @@ COL_AIR_V = COLUMNS.column("air data", "velocity", 3)
 #: In the sample's context: 1 where the update computed the lag matrix (:func:`lag_scratch`)
 #: this sample, for the low-pass's shift after the updates.
 (CTX_HAVE_M,) = CONTEXT.block("gravity", "have_m")
+#: The workspace rows of the update and of the low-pass shift after the updates
+#: (:func:`shift_lowpass_for_bias_change`), which reads the update's ``R(q_I)`` and lag matrix
+#: of the same sample.
+(WS_GRAV_RI,  # R(q_I) (3, 3)
+ WS_GRAV_A,  # the bias-corrected specific force (3,)
+ WS_GRAV_AI,  # it in the quasi-inertial frame (3,)
+ WS_GRAV_VI,  # the air-relative velocity in that frame (3,)
+ WS_GRAV_S,  # the observed low-passed specific force s (3,)
+ WS_GRAV_ZERO,  # the correction low-pass's zero input (3,)
+ WS_GRAV_LAG,  # the lag matrix M (3, 3): lag_scratch
+ WS_GRAV_C,  # the persistence test's covariance (3, 3)
+ WS_GRAV_CI,  # and its inverse (3, 3)
+ WS_GRAV_U,  # the shift: M dbeta (3,)
+ WS_GRAV_GI,  # g_I = R(q_I) h (3,)
+ WS_GRAV_R1,  # the low-pass states of C_k - C times dbeta (3,)
+ WS_GRAV_R2,  # (3,)
+ ) = SCRATCH.rows("gravity", "RI:3 a ai vi s zero lag:3 C:3 Ci:3 u gi r1 r2")
 
 
 @dataclass(frozen=True)
@@ -655,7 +674,7 @@ def gyro_through_airspeed(cfg, air_v, scale, dt_k, Rm):
 def lag_scratch(ws):
     """The lag matrix ``M`` (3, 3) of the low-pass (:func:`lag_matrix`), a view of the
     workspace: computed once per sample, by the update or by the shift after it."""
-    return ws[15, 1:4, 0:3]
+    return ws[WS_GRAV_LAG][:, 0:3]
 
 
 @K.njit_inline
@@ -680,12 +699,12 @@ def update_gravity(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
     gate = cfg[C_GATE]
     g = cfg[C_G]
     held = hold_watch(x, cfg)
-    a = ws[12, 5, 0:3]
+    a = ws[WS_GRAV_A][0:3]
     for i in range(3):
         a[i] = f_meas[i] - (0.0 if cfg[C_WIND] > 0.5 else x[X_BA + i])
-    RI = ws[1, 6:9, 0:3]
+    RI = ws[WS_GRAV_RI][:, 0:3]
     dcm(x[X_QI : X_QI + 4], RI)
-    ai = ws[12, 6, 0:3]
+    ai = ws[WS_GRAV_AI][0:3]
     for i in range(3):
         ai[i] = RI[i, 0] * a[0] + RI[i, 1] * a[1] + RI[i, 2] * a[2]
     lowpass3(x, cfg, ai, X_LP, X_LPY)
@@ -697,7 +716,7 @@ def update_gravity(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
         # air-data acceleration in the quasi-inertial frame: R (dV_b/dt + w x V_b) is the
         # derivative of V_I = R(q_I) V_b, so the low-passed acceleration is the derivative
         # of the low-passed V_I (no differentiated air-data noise, no w x V with raw rates)
-        vi = ws[12, 7, 0:3]
+        vi = ws[WS_GRAV_VI][0:3]
         for i in range(3):
             vi[i] = RI[i, 0] * air_v[0] + RI[i, 1] * air_v[1] + RI[i, 2] * air_v[2]
         first = not math.isfinite(x[X_VLP])
@@ -725,11 +744,11 @@ def update_gravity(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
         else:
             # the correction for bias changes decays as the low-pass forgets the samples
             # that were compensated with the old bias (input 0 from now on)
-            zero = ws[12, 10, 0:3]
+            zero = ws[WS_GRAV_ZERO][0:3]
             zero[0], zero[1], zero[2] = 0.0, 0.0, 0.0
             lowpass3(x, cfg, zero, X_CLP, X_CLPY)
     if due and use_grav > 0.0 and not held:
-        s = ws[12, 8, 0:3]
+        s = ws[WS_GRAV_S][0:3]
         for i in range(3):
             s[i] = x[X_LPY + i]
             if air and dt_k > 0.0:
@@ -807,10 +826,11 @@ def update_gravity(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
                     if realigned or at_rest or not settled:
                         x[X_GRAV_PERS] = math.nan
                     elif math.isfinite(nis[NIS_GRAV]):
-                        # the innovation and its covariance S as update3 left them (ws[6])
-                        d = persistence3(x, X_GRAV_PERS, nu, ws[6, 0:3, 0:3], wa,
-                                         nis[NIS_GRAV], gate, ws[15, 5:8, 0:3],
-                                         ws[15, 8:11, 0:3])
+                        # the innovation and its covariance S as update3 left them
+                        d = persistence3(x, X_GRAV_PERS, nu, ws[WS_S][:, 0:3], wa,
+                                         nis[NIS_GRAV], gate,
+                                         ws[WS_GRAV_C][:, 0:3],
+                                         ws[WS_GRAV_CI][:, 0:3])
                         if d > cfg[C_GRAV_PTH] and not learning:
                             flags |= F_GRAV_PERSISTENT
                             K.reset_block(P, n, 0, 3, cfg[K.C_P0_ATT])
@@ -844,11 +864,11 @@ def shift_lowpass_for_bias_change(x, cfg, b_before, ws, ctx):
         if db0 != 0.0 or db1 != 0.0 or db2 != 0.0:
             # had the new bias been used, the observation would hold M dbeta less: the
             # output shifts by R_I (h x M dbeta) = g_I x N dbeta
-            RI = ws[1, 6:9, 0:3]
+            RI = ws[WS_GRAV_RI][:, 0:3]  # as the update left it
             M = lag_scratch(ws)
             if not ctx[CTX_HAVE_M] > 0.5:
                 lag_matrix(x, RI, M)
-            u = ws[15, 4, 0:3]
+            u = ws[WS_GRAV_U][0:3]
             for i in range(3):
                 u[i] = M[i, 0] * db0 + M[i, 1] * db1 + M[i, 2] * db2
             # body-frame change of the observed gravity: -[h x] u with h = A(q) g, i.e.
@@ -859,9 +879,9 @@ def shift_lowpass_for_bias_change(x, cfg, b_before, ws, ctx):
             c1 = h[2] * u[0] - h[0] * u[2]
             c2 = h[0] * u[1] - h[1] * u[0]
             # g_I = R_I h and the low-pass states of C_k - C times dbeta (I-frame)
-            gi = ws[13, 3, 0:3]
-            r1 = ws[13, 4, 0:3]
-            r2 = ws[13, 5, 0:3]
+            gi = ws[WS_GRAV_GI][0:3]
+            r1 = ws[WS_GRAV_R1][0:3]
+            r2 = ws[WS_GRAV_R2][0:3]
             for i in range(3):
                 gi[i] = RI[i, 0] * h[0] + RI[i, 1] * h[1] + RI[i, 2] * h[2]
                 e = X_NLS + 6 * i

@@ -20,6 +20,7 @@ from ..filter_core import (
     CTX_SCALE,
     F_REALIGN,
     FLAGS,
+    SCRATCH,
     SLOTS,
     STATE,
     X_B,
@@ -90,6 +91,12 @@ SLOTS.health_fraction("magnetic_disturbance_fraction", F_MAG_DISTURBED,
                       when=F_MAG_DISTURBED | F_MAG_USED | F_MAG_GATED)
 #: Input column: the magnetic field in body axes (any unit; NaN where absent).
 COL_MAG = COLUMNS.column("magnetometer", "field", 3)
+#: The workspace rows of the heading update.
+(WS_MAG_R,  # body -> NED (3, 3)
+ WS_MAG_H,  # the observation's row H on the attitude (3,)
+ WS_MAG_U,  # U = H P (n,)
+ WS_MAG_K,  # the gain (n,)
+ ) = SCRATCH.rows("magnetometer", "R:3 H U K")
 
 
 @dataclass(frozen=True)
@@ -295,7 +302,7 @@ def update_heading(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
         return 0
     dt_k, dt_upd, scale = ctx[CTX_DT], ctx[CTX_DT_UPD], ctx[CTX_SCALE]
     due = ctx[CTX_DUE] > 0.5
-    R = ws[1, 9:12, 0:3]
+    R = ws[WS_MAG_R][:, 0:3]
     dcm(x[X_Q : X_Q + 4], R)
     me0 = R[0, 0] * mag[0] + R[0, 1] * mag[1] + R[0, 2] * mag[2]
     me1 = R[1, 0] * mag[0] + R[1, 1] * mag[1] + R[1, 2] * mag[2]
@@ -342,10 +349,10 @@ def update_heading(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
     nu = cfg[C_MAG_DECL] - math.atan2(me1, me0)
     nu = math.atan2(math.sin(nu), math.cos(nu))
     # H = e3^T R (the body components of the navigation vertical), on the attitude columns
-    H = ws[12, 11, 0:3]
+    H = ws[WS_MAG_H][0:3]
     for i in range(3):
         H[i] = R[2, i]
-    U = ws[5, 3, :n]
+    U = ws[WS_MAG_U][:n]
     for j in range(n):
         U[j] = H[0] * P[0, j] + H[1] * P[1, j] + H[2] * P[2, j]
     S = U[0] * H[0] + U[1] * H[1] + U[2] * H[2] + r
@@ -377,7 +384,7 @@ def update_heading(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
     # gain K = U / S, its attitude and bias rows kept along the vertical only (the heading
     # never tilts the estimate, nor corrects the bias it cannot see); Joseph form for that
     # gain: P - K U^T - U K^T + K S K^T
-    Kg = ws[10, 2, :n]
+    Kg = ws[WS_MAG_K][:n]
     for i in range(n):
         Kg[i] = U[i] / S
     for blk in range(2):

@@ -20,6 +20,7 @@ from ..filter_core import (
     CTX_DUE,
     CTX_SCALE,
     FLAGS,
+    SCRATCH,
     SLOTS,
     X_B,
     direction_only,
@@ -50,6 +51,8 @@ I_TURN, NIS_TURN = SLOTS.declare("turn", 12, 3, 4)
 SLOTS.health_fraction("turn_fraction", F_TURN)
 #: Input column: > 0 in a steady coordinated turn (the value scales the variance).
 COL_TURN = COLUMNS.column("turn", "weight", 1, fill=0.0)
+#: The workspace row of the update: the rate's direction (3,).
+(WS_TURN_U,) = SCRATCH.rows("turn", "u")
 
 
 @dataclass(frozen=True)
@@ -261,7 +264,7 @@ def update_turn(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
         if math.isfinite(wn) and wn > 0.0:
             gravity_H(x, n, g, H, h)
             sgn = 1.0 if (wx * h[0] + wy * h[1] + wz * h[2]) >= 0.0 else -1.0
-            u = ws[12, 7, 0:3]
+            u = ws[WS_TURN_U][0:3]
             u[0], u[1], u[2] = wx / wn, wy / wn, wz / wn
             for i in range(3):
                 nu[i] = sgn * g * u[i] - h[i]

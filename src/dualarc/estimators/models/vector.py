@@ -19,8 +19,13 @@ from ..filter_core import (
     CONFIG,
     F_REALIGN,
     FLAGS,
+    SCRATCH,
     SLOTS,
     STATE,
+    WS_H,
+    WS_NU,
+    WS_PRED,
+    WS_RM,
     X_B,
     X_Q,
     X_QI,
@@ -64,6 +69,16 @@ COL_VEC2_REF = COLUMNS.column("vector #2", "reference", 3)
 #: Per instance: (columns y, variance, reference; iterations slot).
 VECTOR_COLUMNS = ((COL_VEC_Y, COL_VEC_R, COL_VEC_REF, C_ITER),
                   (COL_VEC2_Y, COL_VEC2_R, COL_VEC2_REF, C_ITER2))
+#: The workspace rows of the iterated update (its observation goes to update3 in the core's
+#: shared rows, :func:`~.filter_core.observation_scratch`); the nominal state it changes,
+#: ``x[0:X_QI]``, is wider than a row: it takes ``VEC_PRIOR_ROWS``.
+VEC_PRIOR_ROWS = -(-X_QI // K.WS_WIDTH)
+(WS_VEC_PRIOR,  # the nominal state before the update, x[0:X_QI] (VEC_PRIOR_ROWS rows)
+ WS_VEC_R,  # body -> NED (3, 3)
+ WS_VEC_D,  # the iterate's error against the prior (n,)
+ ) = SCRATCH.rows("vector", f"prior:{VEC_PRIOR_ROWS} R:3 d")
+(WS_VEC_P0,  # the covariance before the update (n, n)
+ ) = SCRATCH.block("vector", "P0")
 
 
 @dataclass(frozen=True)
@@ -187,20 +202,22 @@ def update_direct(x, P, n, cfg, y, r, ref, ws, innov, nis, c_iter, i_slot, nis_s
     """Iterated EKF update (thesis Eqs 2.66-2.68, Gauss-Newton on the manifold) for
     ``y = A(q) ref``; ``cfg[c_iter]`` iterations (1: plain EKF), its innovation and NIS at
     ``i_slot``, ``nis_slot``.  Gate on the final NIS."""
-    H = ws[11, 0:3, :n]
-    nu = ws[12, 1, 0:3]
-    Rm = ws[12, 2:5, 0:3]
-    h = ws[12, 0, 0:3]
-    prior = ws[13, 0, :]  # the update changes only q, beta, v, ba (x[0:13])
+    H = ws[WS_H, 0:3, :n]
+    nu = ws[WS_NU][0:3]
+    Rm = ws[WS_RM][:, 0:3]
+    h = ws[WS_PRED][0:3]
+    # the update changes only q, beta, v, ba (x[0:X_QI]), kept row after row (a reshape to
+    # one vector would bring its shape check and an exception path into the loop)
+    prior = ws[WS_VEC_PRIOR]
     for i in range(X_QI):
-        prior[i] = x[i]
+        prior[i // K.WS_WIDTH, i % K.WS_WIDTH] = x[i]
     for i in range(3):
         for j in range(3):
             Rm[i, j] = r if i == j else 0.0
     iters = max(1, int(cfg[c_iter]))
-    R = ws[1, 9:12, 0:3]
-    d = ws[10, 1, :n]
-    P0 = ws[14, :n, :n]
+    R = ws[WS_VEC_R][:, 0:3]
+    d = ws[WS_VEC_D][:n]
+    P0 = ws[WS_VEC_P0, :n, :n]
     for i in range(n):
         for j in range(n):
             P0[i, j] = P[i, j]
@@ -213,9 +230,9 @@ def update_direct(x, P, n, cfg, y, r, ref, ws, innov, nis, c_iter, i_slot, nis_s
         for i in range(3):
             nu[i] = y[i] - h[i]
         if it > 0:
-            rotvec_between(prior, x, d)
+            rotvec_between(prior[0], x, d)  # q and beta are in its first row
             for i in range(3):
-                d[3 + i] = x[X_B + i] - prior[X_B + i]
+                d[3 + i] = x[X_B + i] - prior[0, X_B + i]
             for i in range(6, n):
                 d[i] = 0.0
             for i in range(3):
@@ -225,14 +242,14 @@ def update_direct(x, P, n, cfg, y, r, ref, ws, innov, nis, c_iter, i_slot, nis_s
                 for j in range(n):
                     P[i, j] = P0[i, j]
         for i in range(X_QI):
-            x[i] = prior[i]
+            x[i] = prior[i // K.WS_WIDTH, i % K.WS_WIDTH]
         ok = update3(x, P, n, H, nu, Rm, 0.0, ws, innov, nis, i_slot, nis_slot, True, 0, 6)
         if not ok:
             break
     gate = cfg[C_GATE]
     if not ok or (gate > 0.0 and not (nis[nis_slot] <= gate)):
         for i in range(X_QI):
-            x[i] = prior[i]
+            x[i] = prior[i // K.WS_WIDTH, i % K.WS_WIDTH]
         for i in range(n):
             for j in range(n):
                 P[i, j] = P0[i, j]

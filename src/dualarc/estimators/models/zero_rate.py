@@ -21,8 +21,10 @@ from ..filter_core import (
     CTX_DUE,
     CTX_REST,
     FLAGS,
+    SCRATCH,
     SLOTS,
     STATE,
+    WS_CROSS,
     X_AG,
     X_AN,
     X_B,
@@ -55,6 +57,13 @@ I_REST, NIS_REST = SLOTS.declare("zero rate", 9, 3, 3)
 SLOTS.health_fraction("rest_fraction", F_REST)
 #: Input column: at rest, the observation's variance per sample ((rad/s)^2); 0 elsewhere.
 COL_REST = COLUMNS.column("zero rate", "at rest", 1, fill=0.0)
+#: The workspace rows of the onset test (the update's cross-covariance with the attitude
+#: error goes to update3 in the core's shared block :data:`~.filter_core.WS_CROSS`, whose
+#: column 3 holds the update's rotation).
+(WS_REST_S,  # the onset test's innovation covariance (3, 3)
+ WS_REST_SI,  # its inverse (3, 3)
+ WS_REST_C,  # the persistence test's covariance (3, 3)
+ ) = SCRATCH.rows("zero rate", "S:3 Si:3 C:3")
 
 
 @dataclass(frozen=True)
@@ -361,8 +370,8 @@ def onset(x, P, cfg, nu, Rm, dt_upd, ws):
     """The zero-rate update's onset test (:func:`update_zero_rate`): whether the exponential
     mean of its innovations ``nu`` (covariance ``S = P_bb + Rm``: the observation reads the
     bias) over ``cfg[C_REST_OW]`` s has left its chi-square(3) bound ``cfg[C_REST_OTH]``."""
-    S = ws[15, 5:8, 0:3]
-    Si = ws[15, 8:11, 0:3]
+    S = ws[WS_REST_S][:, 0:3]
+    Si = ws[WS_REST_SI][:, 0:3]
     for i in range(3):
         for j in range(3):
             S[i, j] = P[3 + i, 3 + j] + Rm[i, j]
@@ -373,7 +382,7 @@ def onset(x, P, cfg, nu, Rm, dt_upd, ws):
         for j in range(3):
             nis_k += nu[i] * Si[i, j] * nu[j]
     d = persistence3(x, X_REST_ONSET, nu, S, persistence_weight(dt_upd, cfg[C_REST_OW]),
-                     nis_k, cfg[K.C_GATE], ws[13, 6:9, 0:3], Si)
+                     nis_k, cfg[K.C_GATE], ws[WS_REST_C][:, 0:3], Si)
     return d > cfg[C_REST_OTH]
 
 
@@ -431,8 +440,11 @@ def update_zero_rate(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
         x[X_REST_ONSET] = math.nan  # the onset test starts again with the next stretch
     if due and rest > 0.0 and x[X_AN] > 0.5:
         cnt = x[X_AN]
-        M = ws[8, :n, 0:3]
-        a = ws[8, 0:3, 3]
+        M = ws[WS_CROSS, :n, 0:3]
+        # the rotation, in the column after M's (where the update always kept it: in a row
+        # of its own, one compiled reset_covariance served both its callers and the loop
+        # ran about 1 % slower)
+        a = ws[WS_CROSS, 0:3, 3]
         c = -cfg[C_REST_R] * cfg[K.C_DT]
         for i in range(3):
             for j in range(n):
