@@ -431,9 +431,11 @@ def _fuse_run(qf, bf, Pf, qb, bb, Pb, yaw, b0, y0, heading, joint, q_s, b_s, P_s
 
 #: The scratch matrices of :func:`_fuse_run` (6 x 6 each): the rotated basis (its 3 x 3
 #: attitude block), ``J_r^-1``, the rotated forward and backward covariances, the body-frame
-#: transform ``V`` of the fused covariance, and work space.
-_R, _J, _PFR, _PBR, _V, _T, _W0, _W1, _W2, _W3, _W4, _W5 = range(12)
-_WS = 12
+#: transform ``V`` of the fused covariance, and work space; ``_WS`` of them.
+_R, _J, _PFR, _PBR, _V, _T, _W0, _W1, _W2, _W3, _W4, _W5, _WS = range(13)
+#: The rows of ``ws[_W1]``, vectors: the error in the rotated basis, the backward prior's
+#: information and mean on the fused rows, and work space (the bias fusion's ``h``).
+_W1_D, _W1_Y0, _W1_MU0, _W1_TMP = range(4)
 
 
 @_njit_sample
@@ -451,7 +453,7 @@ def _fuse_sample(k, kb, qf, bf, Pf, qb, bb, Pb, yaw, b0, y0, heading, joint, ws,
     _rotated_basis(qf, k, R)
     Pfr, Pbr = ws[_PFR], ws[_PBR]
     _rotated_covariances(R, J, Pf, Pb, k, kb, joint, ws[_W0], Pfr, Pbr)
-    d = ws[_W1, 0]
+    d = ws[_W1, _W1_D]
     for i in range(3):
         d[i] = R[i, 0] * e[0] + R[i, 1] * e[1] + R[i, 2] * e[2]
         d[3 + i] = e[3 + i]
@@ -592,7 +594,7 @@ def _fuse_blockwise(Pfr, Pbr, d, bf, k, b0, y0, heading, ws, dx, idx) -> int:
     if not _fuse_tilt(Pfr, Pbr, d, dx, T):
         return -1
     if heading:
-        y0v, mu0, tmp = ws[_W1, 1], ws[_W1, 2], ws[_W1, 3]
+        y0v, mu0, tmp = ws[_W1, _W1_Y0], ws[_W1, _W1_MU0], ws[_W1, _W1_TMP]
         idx[0] = 2
         if _fuse_block(Pfr, Pbr, d, idx, 1, False, y0v, mu0, tmp, dx, ws[_W0], ws[_W4],
                        ws[_W5], ws[_W2], ws[_W3]) < 0:
@@ -677,7 +679,7 @@ def _fuse_bias(Pfr, Pbr, d, bf, k, b0, y0, dx, T, ws) -> int:
             Ys[i, i] += y0[i]
         if not _inv3_spd(Ys, Pn):
             return -1
-    h = ws[_W1, 3]
+    h = ws[_W1, _W1_TMP]
     for i in range(3):
         v = Yb[i, 0] * d[3] + Yb[i, 1] * d[4] + Yb[i, 2] * d[5]
         if twice == 0:
@@ -763,7 +765,7 @@ def _fuse_jointly(Pfr, Pbr, d, bf, k, b0, y0, heading, ws, dx, idx) -> int:
     """The joint fusion of the tilt, [the heading,] and the bias (the module docstring): the
     correction ``dx`` and ``ws[_V] = G^T T G``.  Returns :func:`_fuse_sample`'s code."""
     T, L0, L1 = ws[_T], ws[_W2], ws[_W3]
-    y0v, mu0, tmp = ws[_W1, 1], ws[_W1, 2], ws[_W1, 3]
+    y0v, mu0, tmp = ws[_W1, _W1_Y0], ws[_W1, _W1_MU0], ws[_W1, _W1_TMP]
     m = 6 if heading else 5
     for i in range(m):
         a = i if heading or i < 2 else i + 1  # tilt, [heading,] bias
