@@ -2558,6 +2558,13 @@ def _hand_measured_claims() -> list[Claim]:
          "thesis_phase3", "reset/pitch_max"),
         (e, "est_cf_reset_roll", r"\(pitch\) / " + g + r" deg \(roll\) \(the default study",
          "thesis_phase3", "reset/roll_max"),
+        ("docs/study.md", "study_cf_reset_median", r"resets the filter to an attitude off by "
+         + g + " deg in the median", "thesis_phase3", "reset/median"),
+        ("docs/study.md", "study_cf_reset_pitch", r"in the median and up to\s+" + g
+         + r" deg \(pitch\) / [\d.]+ deg \(roll\) on Phase III", "thesis_phase3",
+         "reset/pitch_max"),
+        ("docs/study.md", "study_cf_reset_roll", r"deg \(pitch\) / " + g
+         + r" deg \(roll\) on Phase III", "thesis_phase3", "reset/roll_max"),
         (e, "est_rate_gyro_closed_pitch", r"variant in closed loop fails too \(" + g
          + " deg pitch", "thesis_phase3", "rate_gyro_closed/pitch_max"),
         (e, "est_rate_gyro_closed_roll", r"variant in closed loop fails too \(" + n

@@ -262,12 +262,6 @@ def _study() -> list[Listed]:
           "arithmetic on the published values of Tables 4.1/4.2", numbers=r"1\.98|2\.11"),
         L(r"^\* The complementary filter's threshold \(0\.0003 g\) is a tenth", THESIS,
           "the thesis's threshold and sensor noise"),
-        L(r"each re-initialisation resets the filter to an attitude off by 0\.5 deg",
-          NOT_REGENERATED, "the attitude implied by each re-initialisation on Phase III, "
-          "measured when the complementary filter was implemented; no command prints it"),
-        L(r"^1\.75 deg \(pitch\) / 3\.75 deg \(roll\) on Phase III", NOT_REGENERATED,
-          "the attitude implied by each re-initialisation on Phase III, measured when the "
-          "complementary filter was implemented; no command prints it"),
         L(r"^\| field \| default \| what the alternative reproduces \|", CONFIG,
           "the switches' defaults and alternatives", by="table",
           numbers=r"0|1|100|1e-2"),
