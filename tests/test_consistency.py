@@ -107,7 +107,8 @@ def test_time_averaged_nees_inside_the_99_percent_band_on_ten_seeds(name, models
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("name, models, what", [
     # the true acceleration (TRUTH-FED, the bound of perfect acceleration knowledge): tilt
-    # and bias consistent (heading is not: 3.4-6.0 against 1, outside 0.26-2.36 on seeds 1-3)
+    # and bias consistent (heading is not: 12.6-18.1 against 1 on seeds 1-3, outside
+    # 0.26-2.36; docs/estimators.md, claimed there)
     ("phase3-severe", "reference", ("tilt", "bias")),
 ])
 def test_time_averaged_nees_inside_the_99_percent_band(name, models, what, seed):

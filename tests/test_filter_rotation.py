@@ -19,8 +19,10 @@ BIAS = np.array([0.1, -0.1, 0.3])
 
 @pytest.mark.parametrize("motion", [_turning, _wander], ids=["steady turn", "tumble"])
 def test_lag_aware_gravity_learns_the_bias_of_a_turning_sensor(motion):
-    """Measured at seed 0 (inclination rms after 20 s, deg): steady 23 deg/s turn 0.84
-    without the lag term (bias 0.5 deg/s off), 0.05 with it; tumble 0.28 / 0.08.  The gravity
+    """Measured at seed 0 (inclination rms after 20 s, deg): the steady 23 deg/s turn 0.05
+    with the lag term; without it the bias runs into its 5 deg/s clip and the tilt error
+    reaches 26 deg (docs/estimators.md, claimed there; 0.84 and 0.5 deg/s off when this test
+    was written); tumble 0.28 / 0.08 when it was written.  The gravity
     variance is the fixed ``residual_std`` one (``sensor_noise=False``), which isolates the
     lag term; with the default sensor-derived variance the gain is lower and the tumble's
     rms is 0.150 deg (:func:`test_the_default_sensor_noise_still_learns_the_bias`)."""

@@ -4,7 +4,8 @@ Synthetic recordings with known truth (``tests/test_magnetometer.py``: an attitu
 a chosen body rate, the gyro with a bias, the accelerometer reading gravity, white noise); the
 propagation there is trapezoidal, so the filter is told the gyro samples are instantaneous.
 
-Measured (4 seeds, 60 s at 100 Hz, forward -> smoothed): tumble: tilt RMS 0.556 -> 0.133 deg,
+Measured when these tests were written (4 seeds, 60 s at 100 Hz, forward -> smoothed; the
+current figures are docs/estimators.md's, claimed there): tumble: tilt RMS 0.556 -> 0.133 deg,
 first 5 s 1.37 -> 0.12 deg, bias error norm RMS 0.243 -> 0.050 deg/s, tilt NEES (2 dof, every
 sample) 9.4 -> 4.7; slow tumble: 0.166 -> 0.045 deg, 0.418 -> 0.065 deg, 0.130 -> 0.011 deg/s,
 NEES 1.09 -> 0.67.

@@ -178,7 +178,7 @@ def array_rate_section(out_dir: str | Path, *, runs: int = 50, seed: int = 0,
                        ) -> tuple[str, list[Path]]:
     """``(markdown, [figure paths])`` of the section; the figure is written into
     ``out_dir`` (``array_rates_section.png``).  ``numbers``: from :func:`section_numbers`
-    (computed when not given: about 15 s)."""
+    (computed when not given: about 6 s, docs/array-rates.md)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     n = numbers if numbers is not None else section_numbers(runs=runs, seed=seed,

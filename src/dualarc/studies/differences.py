@@ -66,13 +66,13 @@ DIFFERENCES: tuple[dict, ...] = (
      "what": "our errors are smaller than published",
      "compare": ("array_rate_based", "I", False, "pitch_error", "max_abs"),
      "why": "not the printed equation forms: wings level they change the angles by less than "
-            "0.3 deg, and rolled, Eq 4.9's atan(tan theta / cos phi) adds pitch error in "
-            "Phase III only, while the published errors are about the same in every phase "
+            "0.3 deg, and rolled, Eq 4.9's atan(tan theta / cos phi) adds pitch error, most "
+            "in Phase III, while the published errors are about the same in every phase "
             "and axis, noise-like. Entering the noise variances as the power of Simulink "
-            "noise blocks (standard deviation x 10) gives the published means (within about "
-            "1.3) but maxima about twice the published: the thesis's maximum / mean is about "
-            "2 in every row, a white Gaussian error's about 4. No tested configuration gets "
-            "within a factor 1.5 (the closest: 1.9 to 2.0).",
+            "noise blocks (standard deviation x 10) gives the published means (ratios "
+            "0.69-0.98) but maxima 1.4-1.9 times the published: the thesis's maximum / "
+            "mean is about 2 in every row, a white Gaussian error's about 4. No tested "
+            "configuration gets within a factor 1.5 (the closest: 1.9 to 2.0).",
      "evidence": "tests/test_as_published.py::test_printed_rate_gyro_forms_matter_only_once_"
                  "the_aircraft_rolls; dualarc study --as-published (Tables 4.1/4.2 with the "
                  "max/mean shape); docs/thesis-deviations.md (Eqs 4.5-4.10)"},
