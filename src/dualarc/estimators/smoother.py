@@ -1326,7 +1326,7 @@ def _fuse_ins(p: _TwoPasses, r: int, y0: np.ndarray, qb: np.ndarray, bb: np.ndar
     """Run ``r`` of an INS fused jointly (the module docstring's two-filter fusion, with the
     velocity), ``qb`` and ``bb`` the backward attitude and bias in forward time
     (:func:`_backward_run`): over :data:`INS_FUSED` where the backward pass has found the
-    heading itself (:func:`heading_own`), without the heading elsewhere.  Returns the smoothed
+    heading itself (:func:`_heading_own`), without the heading elsewhere.  Returns the smoothed
     quaternion (N, 4), bias, velocity (N, 3), covariance (N, n, n), the samples where the bias
     prior stayed counted twice and the samples where either pass is not finite (the forward
     estimate kept)."""
@@ -1344,10 +1344,12 @@ def _heading_own(var_h: np.ndarray) -> np.ndarray:
     """Where (N,) the backward INS has found the heading itself: its heading variance
     ``var_h`` (N,, forward time, the start at the last sample) at most half its start's, so
     that its own heading information is at least what its start lent it (the forward's final
-    heading, :func:`_backward_prior`, which a fusion of the heading would count twice).  In
-    level flight, where the GNSS velocity hardly sees the heading, it is not fused: fused
-    there, the smoothed bias of ``tests/test_consistency.py``'s level flight in light
-    turbulence went over its band on one seed of ten (5.34 against 5.13)."""
+    heading, :func:`_backward_prior`, which a fusion of the heading would count twice).
+    Where the GNSS velocity hardly sees the heading (level flight) the backward pass keeps
+    much of its start and the heading is mostly left out.  The smoothed bias of
+    ``tests/test_consistency.py``'s level flight in light turbulence, seed 2: 5.00 with the
+    heading never fused, 5.34 fused on every sample, 5.26 with this condition (the band's
+    top 5.13; docs/estimators.md)."""
     start = var_h[-1]
     return np.isfinite(var_h) & (var_h <= 0.5 * start) if np.isfinite(start) else \
         np.zeros(var_h.shape, dtype=bool)
