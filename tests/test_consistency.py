@@ -301,6 +301,22 @@ def test_a_short_manoeuvre_smoothed_without_aiding_is_not_over_confident(seed):
     assert f["tilt"]["inside"], f["tilt"]
 
 
+@pytest.mark.slow
+def test_smoothed_gnss_bias_in_light_turbulence_is_above_its_band_on_one_seed_at_most():
+    """The smoothed bias of level flight in light turbulence with GNSS, left out of the
+    ten-seed test above: with the INS's heading fused it is above the 99 % band on seed 2
+    (5.26 against 5.13; 5.00 with the heading never fused, the forward filter's 4.41), inside
+    on the other nine; more than one seed above would be a new over-confidence."""
+    above = [seed for seed in TEN_SEEDS
+             if _case("level-light", "gnss", seed, smoothed=True).summary()["bias"]["nees"]
+             > C.band(3, RUNS)[1]]
+    assert len(above) <= 1, above
+    below = [seed for seed in TEN_SEEDS
+             if _case("level-light", "gnss", seed, smoothed=True).summary()["bias"]["nees"]
+             < C.band(3, RUNS)[0]]
+    assert not below, below
+
+
 @pytest.mark.parametrize("seed", (14, 15))
 def test_a_short_gnss_manoeuvre_smoothed_with_its_heading_is_not_over_confident(seed):
     """Phase I (10 s) in severe turbulence with GNSS, smoothed, on the two held-out seeds

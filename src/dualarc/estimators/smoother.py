@@ -1332,11 +1332,15 @@ def _fuse_ins(p: _TwoPasses, r: int, y0: np.ndarray, qb: np.ndarray, bb: np.ndar
     estimate kept)."""
     u = _ins_run(p, r, y0, qb, bb)
     own = _heading_own(u.Pbr[:, 2, 2])
-    with_h = _fuse_ins_states(u, INS_FUSED)
-    without = _fuse_ins_states(u, tuple(i for i in INS_FUSED if i != 2))
-    sel = [own[:, None], own[:, None], own[:, None], own[:, None, None], own, own]
-    q_s, b_s, v_s, Pout, twice, ok = (np.where(m, a, b) for m, a, b in zip(sel, with_h, without,
-                                                                            strict=True))
+    no_heading = tuple(i for i in INS_FUSED if i != 2)
+    if own.all() or not own.any():  # one fusion serves every sample
+        q_s, b_s, v_s, Pout, twice, ok = _fuse_ins_states(u, INS_FUSED if own.all()
+                                                          else no_heading)
+    else:
+        with_h, without = _fuse_ins_states(u, INS_FUSED), _fuse_ins_states(u, no_heading)
+        sel = [own[:, None], own[:, None], own[:, None], own[:, None, None], own, own]
+        q_s, b_s, v_s, Pout, twice, ok = (np.where(m, a, b) for m, a, b in
+                                          zip(sel, with_h, without, strict=True))
     return q_s, b_s, v_s, Pout, int(np.sum(twice & ok)), int(np.sum(~ok))
 
 
