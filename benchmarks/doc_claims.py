@@ -1097,9 +1097,12 @@ def _fault_claims() -> list[Claim]:
         ("mag_turned/after_start", r"the field turned 20 deg at once in a tumble: flagged "
                                    r"(\d+) s later"),
         ("mag_turned/hdg", r"flagged \d+ s later, the heading ([\d.]*\d) deg off"),
-        ("mag_turned_ramp/hdg", r"\(its statistic stays under its threshold: heading "
-                                r"([\d.]*\d) deg"),
-        ("mag_turned_ramp/hdg_sigma", r"heading [\d.]+ deg, (\d+) sigma, `ok`"),
+        ("mag_turned_ramp/after_start", r"turned 20 deg over 30 s: flagged (\d+) s after"),
+        ("mag_turned_ramp/hdg", r"flagged \d+ s after its start, the heading ([\d.]*\d) deg"),
+        ("mag_turned_10/hdg", r"their own variance at the test's false-alarm probability: "
+                              r"heading ([\d.]*\d) deg"),
+        ("mag_turned_10/hdg_sigma", r"false-alarm probability: heading [\d.]+ deg, (\d+) "
+                                    r"sigma, `ok`, at once"),
     )
     out = [Claim(f"faults_{k.replace('/', '_')}", f, rx, "fault_table", k) for k, rx in rows]
     # the table of the fault cases (the numbers after the row's label)
@@ -1121,8 +1124,10 @@ def _fault_claims() -> list[Claim]:
         ("gyro frozen for 3 s", ["gyro_stuck/tilt", "gyro_stuck/tilt_sigma",
                                  "gyro_stuck/after"]),
         ("field turned 20 deg at once (norm, dip kept)", ["mag_turned/hdg"]),
-        ("field turned 20 deg over 30 s (left out of the claim)",
-         ["mag_turned_ramp/hdg", "mag_turned_ramp/hdg_sigma"]),
+        ("field turned 20 deg over 30 s (norm, dip kept)", ["mag_turned_ramp/hdg"]),
+        ("field turned 10 deg at once / over 30 s (left out of the claim)",
+         ["mag_turned_10/hdg", "mag_turned_10/hdg_sigma", "mag_turned_10_ramp/hdg",
+          "mag_turned_10_ramp/hdg_sigma"]),
     )
     for label, keys in table:
         pattern = r"^\| " + re.escape(label) + r" \|"

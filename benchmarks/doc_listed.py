@@ -653,6 +653,19 @@ def _reliability() -> list[Listed]:
           "asserts both bounds", numbers=r"0\.1|0\.5"),
         L(r"its bias NEES is inside its band on 10 of 10 seeds", TESTED,
           "tests/test_consistency.py asserts the band on every seed", numbers=r"10"),
+        L(r"where the 10 s test alone left it 15\.2 deg off, 9 sigma", NOT_REGENERATED,
+          "python benchmarks/fault_table.py before MagneticRejection.follow_test (its parent "
+          "commit); tests/test_faults.py runs the case without the second test and asserts it "
+          "unflagged and over 3 deg further off", numbers=r"15\.2|9"),
+        L(r"about 30 s in the tumble", NOT_REGENERATED,
+          "arithmetic: heading_std^2 2 tau (90 deg^2 s) over the tumble's heading variance "
+          "(its sigma about 1.7 deg, fault_table's heading columns); no command prints it",
+          numbers=r"30"),
+        L(r"neither test fires on the 22 BROAD trials", NOT_REGENERATED,
+          "measured on the 22 BROAD trials (20 outside the shared data: not here) when the "
+          "second test was added; on the shared 02 and 15 tests/test_magnetometer.py::test_"
+          "the_heading_consistency_tests_stay_quiet_on_undisturbed_real_trials asserts it",
+          numbers=r"22"),
         L(r"^\| estimator \|", CONFIG, "the settings of the tests' scenarios in this column "
           "(durations, amplitudes, rates, counts, the times after a fault) and FilterConfig's "
           "(2 s of spread, 6 s windows); its results are claimed (fault_table, fault_tests)",

@@ -235,7 +235,8 @@ def mag_turned(angle: float = 20.0 * DEG, t0: float = 60.0, ramp: float = 0.0,
     log = SensorLog.from_arrays(gyro, accel, time=t, magnetometer=mag,
                                 metadata={"gyro_noise_std": 0.003, "accel_noise_std": 0.02})
     how = f"over {ramp:g} s" if ramp > 0 else "at once"
-    return FaultCase("mag_turned" + ("_ramp" if ramp > 0 else ""), log, q,
+    name = "mag_turned" + ("" if angle == 20.0 * DEG else f"_{np.degrees(angle):.0f}")
+    return FaultCase(name + ("_ramp" if ramp > 0 else ""), log, q,
                      f"magnetic field turned {np.degrees(angle):.0f} deg about the vertical "
                      f"{how} at t = {t0:g} s (norm and dip kept)", heading=True)
 
@@ -249,15 +250,16 @@ def suite() -> list[FaultCase]:
         bias_change("step", "motion", 2.0 * DEG), bias_change("step", "rest", 2.0 * DEG),
         bias_change("ramp", "motion", 3.0 * DEG), bias_change("ramp", "rest", 3.0 * DEG),
         gyro_nan_block(), gyro_stuck(),
-        mag_turned(),
+        mag_turned(), mag_turned(ramp=30.0),
     ]
 
 
 def table() -> list[FaultCase]:
     """The suite and the cases it leaves out because the filter neither recovers nor flags
-    them (``docs/reliability.md`` gives their numbers): the field turned 20 deg over 30 s
-    in the tumble (its heading test reaches 23.8 against its threshold of 23.9)."""
-    return [*suite(), mag_turned(ramp=30.0)]
+    them (``docs/reliability.md`` gives their numbers): the field turned 10 deg in the
+    tumble, at once or over 30 s (the heading follows it before the innovations it leaves
+    stand out of their own variance: ``MagneticRejection``)."""
+    return [*suite(), mag_turned(angle=10.0 * DEG), mag_turned(angle=10.0 * DEG, ramp=30.0)]
 
 
 # ---------------------------------------------------------------------------------------

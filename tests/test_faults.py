@@ -18,7 +18,7 @@ from dualarc.attitude import (
     quat_to_euler,
 )
 from dualarc.estimators import filter_core as L
-from dualarc.estimators.filter import FilterConfig, clip_level, estimate
+from dualarc.estimators.filter import FilterConfig, clip_level, default_models, estimate
 from dualarc.sensors.log import SensorLog
 from dualarc.units import DEG, G0
 
@@ -261,6 +261,7 @@ FLAGGED = {
     "bias_ramp_motion": "persistent", "bias_ramp_rest": "persistent",
     "gyro_nan_block": "gyro missing for", "gyro_stuck": "gyro frozen",
     "mag_turned": "magnetometer heading inconsistent",
+    "mag_turned_ramp": "magnetometer heading inconsistent",
 }
 
 
@@ -333,6 +334,33 @@ def test_a_field_turned_at_once_is_flagged_and_the_heading_held(suite_runs):
     assert 60.0 < est.time[flagged[0]] < 72.0
     assert np.degrees(e["heading"]).max() < 7.0
     assert not np.any(est.flags[0, est.time < 60.0] & F_MAG_INCONSISTENT)
+
+
+@pytest.mark.slow
+def test_a_field_turned_slowly_is_flagged_by_the_test_over_the_heading_s_follow_time(
+        suite_runs):
+    """The field turned 20 deg over 30 s from t = 60 s in the tumble: the heading follows it
+    as fast as the magnetometer's information allows (about 30 s at the tumble's heading
+    variance), so the 10 s test's mean never stands out (before the second test: heading
+    15.2 deg off, 9 sigma, "ok").  Its second test, over that follow time
+    (``MagneticRejection.follow_test``), flags it 4 s after the ramp's end (94 s) and the
+    heading is held there: within 10 deg (9.1); without the second test the same log is not
+    flagged and ends further off."""
+    from dualarc.estimators.models import MagneticRejection, Magnetometer
+    from dualarc.estimators.models.magnetometer import F_MAG_INCONSISTENT
+
+    case, est, e = suite_runs["mag_turned_ramp"]
+    flagged = np.flatnonzero(est.flags[0] & F_MAG_INCONSISTENT)
+    assert 60.0 < est.time[flagged[0]] < 100.0
+    assert not np.any(est.flags[0, est.time < 60.0] & F_MAG_INCONSISTENT)
+    assert np.degrees(e["heading"]).max() < 10.0
+    off = tuple(m for m in default_models(case.log) if not isinstance(m, Magnetometer))
+    est_off = estimate(case.log, *off,
+                       Magnetometer(rejection=MagneticRejection(follow_test=False)),
+                       covariance="full")
+    assert not np.any(est_off.flags[0] & F_MAG_INCONSISTENT)
+    e_off = fault_cases.errors(est_off, case.q_true)
+    assert np.degrees(e_off["heading"]).max() > np.degrees(e["heading"]).max() + 3.0
 
 
 def test_a_field_turning_like_a_gyro_bias_cannot_be_told_from_one():

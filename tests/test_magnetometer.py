@@ -8,6 +8,9 @@ constant Earth field, each with white noise; a magnet is added where a test need
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -314,3 +317,32 @@ def test_heading_rejected_for_2_s_running_is_realigned_on_the_magnetometer():
     assert abs(tilt[k] - tilt[k - 1]) < 0.01
     run = est.metadata["health"]["runs"][0]
     assert run["realignments"] == 1 and run["realignment_times_s"] == [float(t[k])]
+
+
+_SHARED = Path(os.environ.get("DUALARC_SHARED_DATA")
+               or Path(__file__).resolve().parents[1] / ".." / "shared" / "data").resolve()
+
+
+@pytest.mark.parametrize("trial", ["02_undisturbed_slow_rotation_B",
+                                   "15_undisturbed_fast_translation_A"])
+def test_the_heading_consistency_tests_stay_quiet_on_undisturbed_real_trials(trial):
+    """On the shared BROAD trials (real MEMS IMU and magnetometer, undisturbed field), 9-axis
+    with the default models, neither heading persistence test (over 10 s, and over the time
+    the heading takes to follow the field: ``MagneticRejection.follow_test``) fires on any
+    sample: the tests' false-alarm probability holds on real sensor noise, not only on the
+    simulated white noise they were derived for."""
+    from dualarc.estimators.models.magnetometer import F_MAG_INCONSISTENT
+    from dualarc.readers import read_broad
+
+    path = _SHARED / "broad" / f"{trial}.hdf5"
+    if not path.exists():
+        pytest.skip(f"real data not found: {path}; set DUALARC_SHARED_DATA to the folder "
+                    "that holds broad/")
+    log = read_broad(path)
+    est = estimate(log)
+    assert any(isinstance(m, Magnetometer) for m in default_models(log))
+    used = (est.flags[0] & F_MAG_USED) != 0
+    # the tests ran: they see the innovations of the updates that use the field (most of the
+    # covariance steps, every other sample at the trials' 285.7 Hz: 37 % of the samples)
+    assert used.mean() > 0.3
+    assert not np.any(est.flags[0] & F_MAG_INCONSISTENT)

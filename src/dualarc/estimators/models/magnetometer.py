@@ -60,17 +60,19 @@ from .base import (
  C_MAG_REJECT,  # 1: disturbance rejection on
  C_MAG_PW,  # window of the heading innovations' persistence test (s; 0: off)
  C_MAG_PTH,  # its threshold (chi-square(1) at the test's probability)
+ C_MAG_PFOLLOW,  # 1: the second test, over the time the heading takes to follow the field
  ) = CONFIG.block("magnetometer", "r gate norm_th dip_th cur_tau ref_tau new_time new_first "
                                   "new_min_gyr min_undist max_rej_t rej_factor decl reject "
-                                  "pw pth")
+                                  "pw pth pfollow")
 (X_MAG,  # disturbance detector (10): low-passed field norm and dip (2, NaN until the first
  #: sample), reference norm and dip (2; norm 0: none yet), candidate norm and dip (2; norm -1:
  #: none), candidate time, undisturbed time, rejection time (s), disturbed (1/0)
  X_MREJ,  # consecutive heading rejections by the NIS gate
  X_MPERS,  # the heading innovations' persistence test (2): their exponential mean and its
  #: variance, NaN until the first innovation (filter_core.persistence1)
- X_MINC,  # 1 while that test finds the heading inconsistent with the gyro
- ) = STATE.block("magnetometer", "mag:10 mrej mpers:2 minc")
+ X_MINC,  # 1 while that test (or the next) finds the heading inconsistent with the gyro
+ X_MFOLLOW,  # the same test over the time the heading takes to follow the field (2)
+ ) = STATE.block("magnetometer", "mag:10 mrej mpers:2 minc mfollow:2")
 F_MAG_USED = FLAGS.bit("magnetometer", 1048576, "magnetometer heading used")
 F_MAG_GATED = FLAGS.bit("magnetometer", 2097152,
                         "magnetometer heading rejected by the NIS gate")
@@ -126,9 +128,20 @@ class MagneticRejection:
     (:func:`~dualarc.estimators.filter_core.persistence1`), is chi-square(1) for a consistent
     filter; above its quantile for ``heading_false_alarm`` the heading is inconsistent:
     flagged (``F_MAG_INCONSISTENT``; the health record names it) and not used, for at most
-    ``max_rejection_time`` s as a disturbance.  A field that turns no faster than a gyro
-    bias could drift within its variance is not seen: it cannot be told from the data.
-    ``heading_window = 0``: off."""
+    ``max_rejection_time`` s as a disturbance.  A field turned slowly, or by a few
+    ``heading_std``, is followed by the heading before that 10 s mean stands out: the heading
+    follows the magnetometer within about ``T = heading_std^2 2 tau / P_hh`` s (its noise
+    density over the heading's variance ``P_hh``: the magnetometer's information per second
+    against what the filter holds), so the innovations such a field leaves last about ``T``.
+    ``follow_test`` (default on) runs the same test a second time over the window ``T``,
+    evaluated at every update and never shorter than ``heading_window``; either test
+    beyond the threshold is an inconsistency.  An offset of ``delta`` at once leaves an
+    exponential mean of at most about ``delta / e`` over ``T`` against its standard deviation
+    ``heading_std sqrt(tau / T)``: a turn by less than about ``e sqrt(threshold)`` times that
+    (some 16 deg in the tumble of ``tests/fault_cases.py``, where ``T`` is about 30 s) is
+    not seen at the test's false-alarm probability.  A field that turns no faster than a gyro
+    bias could drift within its variance is not seen either: it cannot be told from the data.
+    ``heading_window = 0``: both off."""
 
     norm_tolerance: float = 0.1
     dip_tolerance: float = 10.0 * DEG
@@ -142,6 +155,7 @@ class MagneticRejection:
     rejection_factor: float = 2.0
     heading_window: float = 10.0
     heading_false_alarm: float = 1e-6
+    follow_test: bool = True
 
     def __post_init__(self) -> None:
         for name in ("norm_tolerance", "dip_tolerance", "new_field_time", "first_field_time",
@@ -150,6 +164,9 @@ class MagneticRejection:
         for name in ("current_tau", "reference_tau", "new_field_min_rate",
                      "min_undisturbed_time", "max_rejection_time", "heading_window"):
             positive(f"MagneticRejection.{name}", getattr(self, name), allow_zero=True)
+        if not isinstance(self.follow_test, bool):
+            raise TypeError("argument 'MagneticRejection.follow_test' must be True or False; "
+                            f"got {self.follow_test!r}")
         if not 0.0 < self.heading_false_alarm < 1.0:
             raise ValueError("argument 'MagneticRejection.heading_false_alarm' must be a "
                              f"probability in (0, 1); got {self.heading_false_alarm!r}")
@@ -203,6 +220,7 @@ class Magnetometer(MeasurementModel):
         x0[:, X_MAG + 9] = 1.0
         x0[:, X_MPERS : X_MPERS + 2] = np.nan
         x0[:, X_MINC] = 0.0
+        x0[:, X_MFOLLOW : X_MFOLLOW + 2] = np.nan
 
     def available(self, log: Any) -> bool:
         m = getattr(log, "magnetometer", None)
@@ -239,6 +257,7 @@ class Magnetometer(MeasurementModel):
             cfg[C_MAG_REJ_FACTOR] = rej.rejection_factor
             cfg[C_MAG_PW] = rej.heading_window
             cfg[C_MAG_PTH] = persistence_threshold(rej.heading_false_alarm, 1)
+            cfg[C_MAG_PFOLLOW] = 1.0 if rej.follow_test else 0.0
         inputs.labels.append(self.label if rej is not None else "magnetometer heading")
 
 
@@ -365,6 +384,19 @@ def update_heading(x, P, n, cfg, gyro, f_meas, o, ws, innov, nis, ctx):
     gate = cfg[C_MAG_GATE]
     if cfg[C_MAG_PW] > 0.0 and cfg[C_MAG_REJECT] > 0.5 and dt_upd > 0.0 and not disturbed:
         d = persistence1(x, X_MPERS, nu, S, persistence_weight(dt_upd, cfg[C_MAG_PW]), gate)
+        if cfg[C_MAG_PFOLLOW] > 0.5:
+            # a field turned slowly (or by less than the 10 s test sees) is followed by the
+            # heading as fast as the magnetometer's information per second against the
+            # heading's variance allows: the innovations it leaves last about that long, the
+            # window of this second test (never shorter than the first's)
+            r_c = r * dt_upd  # the heading noise density, rad^2 s
+            p_hh = S - r
+            follow = r_c / p_hh if p_hh > 0.0 else cfg[C_MAG_PW]
+            if not (follow > cfg[C_MAG_PW]):
+                follow = cfg[C_MAG_PW]
+            d2 = persistence1(x, X_MFOLLOW, nu, S, persistence_weight(dt_upd, follow), gate)
+            if d2 > d:
+                d = d2
         now = d > cfg[C_MAG_PTH]
         x[X_MINC] = 1.0 if now else 0.0
         if now and not inconsistent:
