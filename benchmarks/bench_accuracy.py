@@ -87,9 +87,12 @@ def broad_table(out: list[str]) -> None:
 
 
 def broad_heading_table(out: list[str]) -> None:
-    """Heading RMSE (constant offset removed) on the BROAD trials: the 6-axis default, the
-    default with the magnetometer, VQF's 6D and 9D (``updateBatch`` with ``imu_mag``)."""
+    """Heading RMSE (constant offset removed) on the BROAD trials: the causal filter 6-axis and
+    with the magnetometer (its default), the smoother with it (``smooth``, what
+    ``dualarc.estimate`` returns for a recorded log), VQF's 6D and 9D (causal ``updateBatch``
+    with ``imu_mag``) and ``offlineVQF``'s 9D; with more than two trials, their mean."""
     from dualarc.estimators.filter import default_models
+    from dualarc.estimators.smoother import smooth
     from dualarc.frames import quaternion_from_frames, vectors_from_body
     from dualarc.readers import broad_rmse, heading_rmse, read_broad
 
@@ -102,29 +105,35 @@ def broad_heading_table(out: list[str]) -> None:
         vqf = None
     out.append("### BROAD: heading RMSE, constant offset removed (deg); inclination RMSE of "
                "the 9-axis runs in brackets\n")
-    out.append("| trial | dualarc 6-axis | dualarc with magnetometer (default) | causal VQF 6D | "
-               "causal VQF 9D |")
-    out.append("|---|---|---|---|---|")
+    out.append("| trial | dualarc causal 6-axis | dualarc causal with magnetometer (default) | "
+               "dualarc smoothed with magnetometer (default) | causal VQF 6D | causal VQF 9D | "
+               "`offlineVQF` 9D |")
+    out.append("|---|---|---|---|---|---|---|")
+    table = []
     for f in files:
         log = read_broad(f)
         if log.magnetometer is None:
             continue
         six = estimate(log, *default_models(log, magnetometer=False))
-        nine = estimate(log)
-        row = [f.stem, f"{np.degrees(heading_rmse(six, log)[0]):.3f}",
-               f"{np.degrees(heading_rmse(nine, log)[0]):.3f} "
-               f"({np.degrees(broad_rmse(nine, log)):.3f})"]
+        nine, smoothed = estimate(log), smooth(log)
+        values = [heading_rmse(six, log)[0], heading_rmse(nine, log)[0],
+                  heading_rmse(smoothed, log)[0]]
         if vqf is not None:
             # VQF on the IMU's own z-up axes (FLU); its ENU quaternion into body FRD -> NED
-            res = vqf.VQF(log.dt).updateBatch(
-                *(np.ascontiguousarray(vectors_from_body(x[0], "FLU"))
-                  for x in (log.gyro, log.accel, log.magnetometer)))
-            for key in ("quat6D", "quat9D"):
-                q = quaternion_from_frames(res[key], "FLU", "ENU")[None]
-                row.append(f"{np.degrees(heading_rmse(q, log)[0]):.3f}")
-        else:
-            row += ["(vqf not installed)"] * 2
-        out.append("| " + " | ".join(row) + " |")
+            g, a, m = (np.ascontiguousarray(vectors_from_body(x[0], "FLU"))
+                       for x in (log.gyro, log.accel, log.magnetometer))
+            res = vqf.VQF(log.dt).updateBatch(g, a, m)
+            qs = [res["quat6D"], res["quat9D"], vqf.offlineVQF(g, a, m, log.dt)["quat9D"]]
+            values += [heading_rmse(quaternion_from_frames(q, "FLU", "ENU")[None], log)[0]
+                       for q in qs]
+        table.append(np.degrees(values))
+        row = [f"{v:.3f}" for v in table[-1]]
+        row[1] += f" ({np.degrees(broad_rmse(nine, log)):.3f})"
+        row += ["(vqf not installed)"] * (6 - len(row))
+        out.append(f"| {f.stem} | " + " | ".join(row) + " |")
+    if len(table) > 2 and len({len(r) for r in table}) == 1:
+        out.append(f"| mean of {len(table)} | "
+                   + " | ".join(f"{v:.3f}" for v in np.mean(table, axis=0)) + " |")
     out.append("")
 
 

@@ -809,6 +809,7 @@ def _broad_trials() -> dict[str, float]:
     from dualarc.estimators.smoother import smooth
     from dualarc.frames import quaternion_from_frames, vectors_from_body
     from dualarc.readers import broad_rmse, heading_rmse, read_broad
+    from dualarc.sensors.timing import magnetometer_delay
 
     out: dict[str, float] = {}
     folder = shared_data() / "broad"
@@ -821,9 +822,13 @@ def _broad_trials() -> dict[str, float]:
 
         nine, six = estimate(log), estimate(log, *default_models(log, magnetometer=False))
         out[f"{key}/causal"], out[f"{key}/six"] = incl(nine), incl(six)
-        out[f"{key}/smoothed"] = incl(smooth(log))
+        smoothed = smooth(log)
+        out[f"{key}/smoothed"] = incl(smoothed)
         out[f"{key}/heading_six"] = float(np.degrees(heading_rmse(six, log)[0]))
         out[f"{key}/heading_nine"] = float(np.degrees(heading_rmse(nine, log)[0]))
+        out[f"{key}/heading_smoothed"] = float(np.degrees(heading_rmse(smoothed, log)[0]))
+        delay = magnetometer_delay(log.gyro[0], log.magnetometer[0], log.dt)[0]
+        out[f"{key}/mag_delay"], out[f"{key}/mag_delay_ms"] = delay, 1e3 * delay * log.dt
         for p in ("fusion", "madgwick", "mahony"):
             out[f"{key}/{p}"] = incl(peers.run_peer(p, log))
         g, a, m = (np.ascontiguousarray(vectors_from_body(x[0], "FLU"))
@@ -832,6 +837,8 @@ def _broad_trials() -> dict[str, float]:
         for q in ("6D", "9D"):
             qq = quaternion_from_frames(res[f"quat{q}"], "FLU", "ENU")[None]
             out[f"{key}/heading_vqf{q}"] = float(np.degrees(heading_rmse(qq, log)[0]))
+        q9 = quaternion_from_frames(vqf.offlineVQF(g, a, m, log.dt)["quat9D"], "FLU", "ENU")
+        out[f"{key}/heading_offline9D"] = float(np.degrees(heading_rmse(q9[None], log)[0]))
         causal = vqf.VQF(log.dt).updateBatch(g, a)["quat6D"]
         offline = vqf.offlineVQF(g, a, None, log.dt)["quat6D"]
         out[f"{key}/vqf"] = incl(quaternion_from_frames(causal, "FLU", "ENU")[None])
@@ -1398,9 +1405,11 @@ def _estimators_claims() -> list[Claim]:
     for t, (header, keys) in enumerate((
             ("| trial | dualarc | causal VQF 2.1 6D (`updateBatch`) | Fusion | Madgwick | "
              "Mahony |", ("causal", "vqf", "fusion", "madgwick", "mahony")),
-            ("| trial | dualarc 6-axis | dualarc with the magnetometer (default) | causal VQF "
-             "6D | causal VQF 9D |", ("heading_six", "heading_nine", "heading_vqf6D",
-                                      "heading_vqf9D")),
+            ("| trial | dualarc causal 6-axis | dualarc causal with the magnetometer (default) "
+             "| dualarc smoothed with the magnetometer (default) | causal VQF 6D | causal VQF "
+             "9D | `offlineVQF` 9D |", ("heading_six", "heading_nine", "heading_smoothed",
+                                        "heading_vqf6D", "heading_vqf9D",
+                                        "heading_offline9D")),
             ("| trial | forward `estimate` | `smooth` | `vqf.VQF(dt).updateBatch` (causal) | "
              "`vqf.offlineVQF` |", ("causal", "smoothed", "vqf", "offline_vqf")),
             ("| trial | forward `estimate` | `smooth` | `vqf.VQF(dt).updateBatch` | "
@@ -1424,11 +1433,19 @@ def _estimators_claims() -> list[Claim]:
                   "px4_default", "inclination_rmse_deg", needs="px4"),
             Claim("est_px4_heading", f, r"deg RMSE, heading ([\d.]*\d) deg \(re-measured",
                   "px4_default", "heading_rmse_deg", needs="px4"),
+            Claim("est_mag_delay_02", f, r"finds ([\d.]*\d) / [\d.]+ samples on trials 02 / 15",
+                  "broad_trials", "02/mag_delay", **broad),
+            Claim("est_mag_delay_15", f, r"finds [\d.]+ / ([\d.]*\d) samples on trials 02 / 15",
+                  "broad_trials", "15/mag_delay", **broad),
+            Claim("est_mag_delay_ms_02", f, r"samples on trials 02 / 15 \(([\d.]*\d) /",
+                  "broad_trials", "02/mag_delay_ms", **broad),
+            Claim("est_mag_delay_ms_15", f, r"^([\d.]*\d) ms at 285\.7 Hz", "broad_trials",
+                  "15/mag_delay_ms", **broad),
             Claim("est_mag_trial15", f, r"VQF's 9D \(([\d.]*\d) against", "broad_trials",
                   "15/heading_nine", **broad),
             Claim("est_vqf9_trial15", f, r"VQF's 9D \([\d.]+ against ([\d.]*\d) deg\)",
                   "broad_trials", "15/heading_vqf9D", **broad),
-            Claim("est_mag_trial02", f, r"on trial 02 better \(([\d.]*\d)", "broad_trials",
+            Claim("est_mag_trial02", f, r"trial 02 better \(([\d.]*\d)", "broad_trials",
                   "02/heading_nine", **broad),
             Claim("est_vqf9_trial02", f, r"^against ([\d.]*\d)\)\. PX4 sample", "broad_trials",
                   "02/heading_vqf9D", **broad),

@@ -1364,6 +1364,17 @@ def _air_turn_and_blocks() -> list[Listed]:
           ONSET_CHANGE + "; the after-values are the handheld row of the matrix (claimed)"),
         E(r"^22 trials moved by at most 0\.003 deg \(trials 12, 24, 35\)", NOT_REGENERATED,
           "the 20 BROAD trials outside the shared data, before and after (not here)"),
+        E(r"^(1\.682 causal 6-axis, 1\.914|with it \(1\.415 with the heading fused|1\.393 for "
+          r"causal VQF 9D and 0\.807|hurts most is a magnet fixed to the sensor \(trial 32|"
+          r"smoothed 5\.593\), whose field)", NOT_REGENERATED,
+          "bench_accuracy.py --no-aircraft on the 22 BROAD trials (20 of them outside the "
+          "shared data: not here); on the shared 02 and 15 the table above is claimed",
+          numbers=r"[\d.]+"),
+        E(r"^0\.1 s windows, the hard iron fitted with it", CONFIG,
+          "magnetometer_delay's window (its default)", numbers=r"0\.1"),
+        E(r"ms at 285\.7 Hz; `tests/test_timing\.py` holds them within 3\.3-4\.0", TESTED,
+          "tests/test_timing.py::test_the_shared_real_trials_magnetometer_is_late asserts the "
+          "range; 285.7 Hz is the trials' rate", numbers=r"285\.7|3\.3|4\.0"),
         E(r"^before\)\.  BROAD's 22 trials: the means in the table above \(0\.602 and 0\.499",
           NOT_REGENERATED, "the 22-trial means before the change, measured on its parent "
           "commit with the 20 trials outside the shared data (not here)"),

@@ -392,3 +392,52 @@ def test_the_backward_start_holds_little_of_the_forward_tilt_information():
                                np.einsum("bi,bij,bj->b", u, P_end[:, :3, :3], u), rtol=1e-9)
     np.testing.assert_array_equal(P[:, 3:, :], P0[:, 3:, :])
     assert np.all(np.linalg.eigvalsh(P) > 0.0)
+
+
+@pytest.mark.parametrize("motion", ["wander", "turning"])
+def test_the_backward_magnetometer_heading_is_fused(motion):
+    """With a magnetometer the backward pass has a heading of its own, and the smoother fuses
+    it (``smoother.FUSE_HEADING``): on the 9-axis tumble and the 23 deg/s turn about the
+    vertical of ``tests/test_magnetometer.py`` (60 s, seeds 0-2) the smoothed heading's RMS
+    error after 5 s is at most 0.6 times the forward one (0.18-0.46 when written), never
+    beyond 3 of its own sigma, and its sigma below the forward one's.  (Until commit
+    ``e5497db`` the smoothed heading was the forward one.)"""
+    import fault_cases
+    from test_magnetometer import _turning
+
+    body_rate = {"wander": _wander, "turning": _turning}[motion]
+    for seed in SEEDS:
+        t, g, a, m, q = _recording(60.0, body_rate, seed=seed, bias=BIAS_DEG)
+        log = SensorLog.from_arrays(g, a, time=t, magnetometer=m)
+        fwd, smo = estimate(log, config=CFG, covariance="full"), smooth(log, config=CFG)
+        assert smo.metadata["smoother"]["backward_heading"].startswith("own (magnetometer)")
+        ef, es = fault_cases.errors(fwd, q), fault_cases.errors(smo, q)
+        k = t >= 5.0
+        rms = [np.sqrt(np.mean(e["heading"][k] ** 2)) for e in (ef, es)]
+        assert rms[1] < 0.6 * rms[0], (motion, seed, np.degrees(rms))
+        assert np.max(es["heading"][k] / es["heading_sigma"][k]) < 3.0
+        assert np.median(es["heading_sigma"][k]) < np.median(ef["heading_sigma"][k])
+
+
+@pytest.mark.parametrize("trial", ["02_undisturbed_slow_rotation_B",
+                                   "15_undisturbed_fast_translation_A"])
+def test_the_smoothed_heading_of_a_real_9_axis_log_is_better_than_the_causal_one(trial):
+    """The shared BROAD trials with their magnetometers, default models: the smoothed heading
+    RMSE (the constant offset against the optical reference removed) below the causal one
+    (when written, with the magnetometer's delay found: 0.326 against 0.542 deg on 02, 0.634
+    against 1.333 on 15), and the smoothed inclination below the causal one too."""
+    import os
+    from pathlib import Path
+
+    from dualarc.readers import broad_rmse, heading_rmse, read_broad
+
+    data = Path(os.environ.get("DUALARC_SHARED_DATA")
+                or Path(__file__).resolve().parents[1] / ".." / "shared" / "data").resolve()
+    path = data / "broad" / f"{trial}.hdf5"
+    if not path.exists():
+        pytest.skip(f"real data not found: {path}; set DUALARC_SHARED_DATA to the folder "
+                    "that holds broad/")
+    log = read_broad(path)
+    causal, smoothed = estimate(log), smooth(log)
+    assert heading_rmse(smoothed, log)[0] < heading_rmse(causal, log)[0]
+    assert broad_rmse(smoothed, log) < broad_rmse(causal, log)

@@ -188,14 +188,20 @@ def test_refusals_name_the_argument(imu):
 def test_broad_02_streaming_equals_batch():
     """BROAD trial 02 (285.7 Hz, 9-axis): ``update`` sample by sample for 3000 samples and
     ``update_batch`` in uneven chunks for the whole log, against ``estimate_arrays`` on the
-    whole recording with the same models (its times ``k / rate``: the streaming filter's)."""
+    whole recording with the same models (its times ``k / rate``: the streaming filter's),
+    the magnetometer read as it comes (``delay=0.0``: a stream takes the field so, where the
+    batch default fits the trial's delay of about 13 ms)."""
+    from dataclasses import replace
+
+    from dualarc.estimators.models import Magnetometer
     from test_readers import _broad
 
     log = _broad("02")
     rate = float(log.metadata["sample_rate_hz"])
     g, a, m = log.gyro[0], log.accel[0], log.magnetometer[0]
     meta = {k: log.metadata[k] for k in ("gyro_noise_std", "accel_noise_std")}
-    models = default_models(log)
+    models = tuple(replace(x, delay=0.0) if isinstance(x, Magnetometer) else x
+                   for x in default_models(log))
     est = estimate_arrays(g, a, *models, rate_hz=rate, magnetometer=m, metadata=meta)
     clip = clip_level(lambda: (g,))
     sf = da.Filter(rate_hz=rate, models=models, clip_level=clip, **meta)

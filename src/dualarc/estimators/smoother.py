@@ -82,9 +82,12 @@ navigation vertical in body axes).  Then, block by block, the two-filter fusion 
   ``P_s = (P_f^-1 + P_b^-1 - Y_0)^-1``, ``dx = P_s (P_b^-1 d - Y_0 (b_N - b_f))`` (where that
   is not positive definite the prior stays counted twice; the count is in
   ``metadata['smoother']['prior_twice_samples']``);
-* heading: not fused (:data:`FUSE_HEADING`): a 6-axis log has none, and with a magnetometer
-  the fused heading measured worse than the forward one; the smoothed heading is the forward
-  pass's (turned only by the tilt correction's rotation).
+* heading (1), where the backward pass has a heading source (a magnetometer,
+  :data:`FUSE_HEADING`): ``P_s = (P_f^-1 + P_b^-1)^-1`` as the tilt (the backward start's
+  heading holds the forward's final heading covariance once: counted twice only near the
+  end, where the backward magnetometer has not yet taken over).  A 6-axis log has no heading
+  source: there the backward heading is turned onto the forward one at the last sample and
+  the smoothed heading is the forward pass's (turned only by the tilt correction's rotation).
 
 ``q_s = q_f (x) exp(dx_a)``, ``b_s = b_f + dx_b``.  The smoothed covariance: each block's fused
 covariance, the forward pass's correlations between the blocks kept (a congruence ``T P_f
@@ -167,10 +170,12 @@ from .models import (
     CoordinatedTurn,
     GnssVelocity,
     Gravity,
+    KernelInputs,
     Magnetometer,
     MeasurementModel,
     ZeroRate,
 )
+from .models.magnetometer import DELAY_CARRY
 
 __all__ = ["BACKWARD_TILT_DILUTION", "FUSIONS", "REVERSIBLE_MODELS", "SMOOTH_MAX_SAMPLES",
            "causal_note", "reversed_log", "smooth", "smooth_limit"]
@@ -211,12 +216,13 @@ REVERSIBLE_MODELS: tuple[type, ...] = (Gravity, ZeroRate, CoordinatedTurn, Magne
 #: ``"attitude"`` (the air-data INS, whose backward pass is the 6-state filter, included).
 FUSIONS = ("auto", "attitude", "joint")
 
-#: Fuse the backward pass's heading where it has a heading source (its magnetometer).  Off:
-#: on the synthetic 9-axis tumble of ``tests/test_magnetometer.py`` the fused heading was worse
-#: than the forward one (0.41 -> 0.48 and 0.47 -> 0.64 deg RMS, seeds 0 and 1), the
-#: magnetometer heading's covariance not honest enough to fuse; the smoothed heading is the
-#: forward pass's, the tilt and the bias are smoothed.
-FUSE_HEADING = False
+#: Fuse the backward pass's heading where it has a heading source (its magnetometer).  It was
+#: off from commit 14b2b42 to e5497db: on the synthetic 9-axis tumble of
+#: ``tests/test_magnetometer.py`` the fused heading had measured worse than the forward one
+#: (0.41 -> 0.48 and 0.47 -> 0.64 deg RMS, seeds 0 and 1) with the filter of then.  With
+#: the honest covariances of issue 20 it halves the heading error on every seed of the tumbles
+#: (``tests/test_smoother.py``) and lowers it on the BROAD trials (docs/estimators.md).
+FUSE_HEADING = True
 
 #: How many times the forward pass's final tilt covariance the backward pass's start adds
 #: (:func:`_backward_prior`): its start then holds at most 1 % of the forward's final tilt
@@ -271,12 +277,22 @@ def reversed_log(log: Any, gyro_sample: str) -> Any:
                      magnetometer=_flip(getattr(log, "magnetometer", None)), metadata=meta)
 
 
-def _backward_models(models: tuple[MeasurementModel, ...], log_b: Any
+def _backward_models(models: tuple[MeasurementModel, ...], log_b: Any,
+                     inputs_f: KernelInputs | None = None
                      ) -> tuple[tuple[MeasurementModel, ...], list[str]]:
+    """The forward ``models`` that run on the reversed log ``log_b`` (a lone
+    :class:`ZeroRate` where none does), and the names of those dropped.  A magnetometer late
+    by ``d`` samples in the forward log (found or given: ``inputs_f.carry``, the forward
+    inputs) is early by ``d`` in the reversed one: its backward model gets ``-d``, not a fit
+    of its own."""
     keep = tuple(m for m in models if type(m) in REVERSIBLE_MODELS and m.available(log_b))
     dropped = [type(m).__name__ for m in models if m not in keep]
     if not keep:
         keep = (ZeroRate(),)
+    lags = None if inputs_f is None else inputs_f.carry.get(DELAY_CARRY)
+    if lags is not None:
+        turned = tuple(float(-d * inputs_f.dt) for d in lags)
+        keep = tuple(replace(m, delay=turned) if type(m) is Magnetometer else m for m in keep)
     return keep, dropped
 
 
@@ -965,10 +981,10 @@ def _backward_prior(P0: np.ndarray, P_end: np.ndarray, q_end: np.ndarray) -> np.
     most 1 / :data:`BACKWARD_TILT_DILUTION` of the forward's final tilt information, so the
     fusion's count of it twice, and the share of the forward's final error that the backward
     estimate keeps, are that small (the uninformative start of the two-filter smoother,
-    without the linearisation point it would lose).  The heading part is added once: the
-    6-state fusions do not fuse it (:data:`FUSE_HEADING`); the INS fuses it
-    (:data:`INS_FUSED`), and there the start's heading information, less than the forward's
-    final, is counted twice near the end of the log, while a backward INS started with a
+    without the linearisation point it would lose).  The heading part is added once: where
+    it is fused (a magnetometer in the 6-state fusions, :data:`FUSE_HEADING`; the INS,
+    :data:`INS_FUSED`) the start's heading information, less than the forward's final, is
+    counted twice near the end of the log, while a backward pass started with a
     heading that uncertain would be linearised far from its own error (the turn-on attitude
     covariance times 100, a 100-deg heading sigma, diverged on a turn in turbulence:
     docs/estimators.md)."""
@@ -1104,7 +1120,7 @@ def _backward_plan(log: Any, plan_f: FilterPlan, gyro_sample: str
     inputs), started at a placeholder (the level attitude, zero bias) until the forward pass
     has given its start (:func:`_backward_started`)."""
     log_b = reversed_log(log, gyro_sample)
-    models_b, dropped = _backward_models(plan_f.models, log_b)
+    models_b, dropped = _backward_models(plan_f.models, log_b, plan_f.inputs)
     b = plan_f.runs
     plan_b = prepare(log_b, *models_b, config=replace(plan_f.config, gyro_sample=gyro_sample),
                      initial=np.tile([1.0, 0.0, 0.0, 0.0], (b, 1)), initial_bias=np.zeros((b, 3)))

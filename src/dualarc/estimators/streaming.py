@@ -40,7 +40,10 @@ chunks) under three rules:
   :func:`.filter.clip_level`); and only the models whose inputs are causal and come from
   the IMU alone are supported: :data:`SUPPORTED_MODELS` (:class:`Gravity`,
   :class:`ZeroRate`, :class:`CoordinatedTurn`, :class:`Magnetometer` on the field given to
-  ``update``: the defaults of a 6- or 9-axis log).  Others are refused with the reason: air
+  ``update``: the defaults of a 6- or 9-axis log); the magnetometer's delay against the
+  gyro, which the batch estimate fits over the log's first minute (``Magnetometer.delay``,
+  ``"auto"``), is taken as 0: the field is read as it comes, so a 9-axis stream equals the
+  batch estimate with ``Magnetometer(delay=0.0)``.  Others are refused with the reason: air
   data (the models use the whole log's median airspeed or mean air-data velocity), GNSS (its
   initial heading and velocity are the first fix's, wherever it lies in the log), direct
   vectors and reference accelerations (whole-log arrays).
@@ -137,6 +140,11 @@ def _check_models(models: Any) -> tuple[MeasurementModel, ...] | None:
                              "field; the streaming filter takes the field per sample (the "
                              "'mag' of update / update_batch): pass Magnetometer() without "
                              "values")
+        if isinstance(m, Magnetometer) and m.delay != "auto" and m.delay != 0.0:
+            raise ValueError("argument 'models': Magnetometer(delay=...) reads each field "
+                             "sample that much later, which a stream has not yet seen; the "
+                             "streaming filter takes the field as it comes (delay 'auto' or "
+                             f"0); got delay={m.delay!r}")
     check_claims(models)
     return models
 

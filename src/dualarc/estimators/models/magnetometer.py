@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from ...sensors.timing import delayed_rows, magnetometer_delay
 from ...units import DEG
 from ...validation import positive
 from .. import filter_core as K
@@ -91,6 +92,10 @@ SLOTS.health_event("magnetic_heading_inconsistent", F_MAG_INCONSISTENT,
 SLOTS.health_source("magnetometer", F_MAG_USED, F_MAG_GATED, NIS_MAG, white=False)
 SLOTS.health_fraction("magnetic_disturbance_fraction", F_MAG_DISTURBED,
                       when=F_MAG_DISTURBED | F_MAG_USED | F_MAG_GATED)
+#: The key of ``KernelInputs.carry`` under which :class:`Magnetometer` keeps each run's delay
+#: (samples) once found: the later slices of a long log read it, and the smoother turns it
+#: round for its backward pass.
+DELAY_CARRY = "magnetometer_delay_samples"
 #: Input column: the magnetic field in body axes (any unit; NaN where absent).
 COL_MAG = COLUMNS.column("magnetometer", "field", 3)
 #: The workspace rows of the heading update.
@@ -190,13 +195,21 @@ class Magnetometer(MeasurementModel):
     ``heading_std^2 * 2 tau / dt``; the defaults (3 deg over 5 s) stand for the field
     distortion of a building or an airframe, a few degrees that change as the sensor moves.
     ``rejection``: :class:`MagneticRejection` (``None``:
-    every sample is used)."""
+    every sample is used).  ``delay``: how many seconds the magnetometer's samples lag the
+    gyro's (its sample at ``t`` describes the attitude at ``t - delay``; each run's field is
+    read that much later, interpolated, NaN past the log's end; a tuple: one per run);
+    ``"auto"`` (default): found
+    per run from the log's first minute by :func:`~dualarc.sensors.timing.magnetometer_delay`
+    (0 where the fit cannot tell it from none: no delay, too little turning, a field that
+    does not stay put); the streaming filter takes the field as it comes (``"auto"`` is 0
+    there)."""
 
     values: Any = None
     heading_std: float = 3.0 * DEG
     tau: float = 5.0
     declination: float = 0.0
     rejection: MagneticRejection | None = MagneticRejection()
+    delay: float | str | tuple[float, ...] = "auto"
 
     label = "magnetometer heading (disturbance rejection)"
     claims = ("magnetometer heading",)
@@ -208,6 +221,15 @@ class Magnetometer(MeasurementModel):
                 and abs(self.declination) <= math.pi):
             raise ValueError("Magnetometer.declination must be an angle in rad within +-pi; "
                              f"got {self.declination!r}")
+        def seconds(d: Any) -> bool:
+            return (isinstance(d, (int, float)) and not isinstance(d, bool)
+                    and math.isfinite(d) and abs(d) <= 1.0)
+
+        if not (self.delay == "auto" or seconds(self.delay)
+                or (isinstance(self.delay, tuple) and self.delay
+                    and all(seconds(d) for d in self.delay))):
+            raise ValueError("Magnetometer.delay must be 'auto', a delay in s within +-1 or a "
+                             f"tuple of them (one per run); got {self.delay!r}")
         if self.rejection is not None and not isinstance(self.rejection, MagneticRejection):
             raise TypeError("Magnetometer.rejection must be a MagneticRejection or None; got "
                             f"{self.rejection!r}")
@@ -236,7 +258,7 @@ class Magnetometer(MeasurementModel):
             if not any_field(y):
                 raise ValueError("Magnetometer.values: no finite, non-zero field sample")
             inputs.carry["checked"] = True
-        inputs.put(COL_MAG, inputs.part(y))
+        inputs.put(COL_MAG, self._delayed(log, y, inputs))
         cfg = inputs.cfg
         cfg[C_MAG_R] = self.heading_std**2 * 2.0 * self.tau / inputs.dt
         if cfg[K.C_GATE] > 0.0:
@@ -258,7 +280,37 @@ class Magnetometer(MeasurementModel):
             cfg[C_MAG_PW] = rej.heading_window
             cfg[C_MAG_PTH] = persistence_threshold(rej.heading_false_alarm, 1)
             cfg[C_MAG_PFOLLOW] = 1.0 if rej.follow_test else 0.0
-        inputs.labels.append(self.label if rej is not None else "magnetometer heading")
+        label = self.label if rej is not None else "magnetometer heading"
+        lags = inputs.carry[DELAY_CARRY]
+        if np.any(lags != 0.0):
+            ms = ", ".join(f"{1e3 * lag * inputs.dt:.1f}" for lag in lags)
+            label += (f" (its samples {ms} ms behind the gyro"
+                      + (": found in the log)" if self.delay == "auto" else ")"))
+        inputs.labels.append(label)
+
+    def _delayed(self, log: Any, y: Any, inputs: KernelInputs) -> np.ndarray:
+        """``inputs``' slice of the field ``y`` (the whole log's, (B, N, 3)) read each run's
+        delay later (:attr:`delay`; per run in ``inputs.carry[DELAY_CARRY]``, in samples,
+        found once per run)."""
+        lags = inputs.carry.get(DELAY_CARRY)
+        if lags is None:
+            if self.delay == "auto":
+                gyro = getattr(log, "gyro", None)
+                lags = np.array([
+                    magnetometer_delay(gyro[r], y[r], inputs.dt,
+                                       interval_mean=bool(inputs.cfg[K.C_GYRO_MEAN] > 0.5))[0]
+                    if gyro is not None and gyro.shape[:2] == y.shape[:2] else 0.0
+                    for r in range(y.shape[0])])
+            else:
+                lags = np.broadcast_to(np.asarray(self.delay, dtype=float) / inputs.dt,
+                                       (y.shape[0],)).copy()
+            inputs.carry[DELAY_CARRY] = lags
+        runs = range(y.shape[0])[inputs.runs] if inputs.log_shape is not None else None
+        if not np.any(lags != 0.0):
+            return inputs.part(y)
+        start = inputs.start if inputs.log_shape is not None else 0
+        rows = runs if runs is not None else range(y.shape[0])
+        return np.stack([delayed_rows(y[r], start, inputs.n_samples, lags[r]) for r in rows])
 
 
 # ---------------------------------------------------------------------------------------

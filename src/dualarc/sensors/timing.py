@@ -1,0 +1,124 @@
+"""How late a magnetometer's samples are against the gyro's, found from the log itself.
+
+A magnetometer reads the Earth's field in body axes, ``m = R^T m_n + b`` (``b``: what is left
+of the hard iron), so while the body turns at ``w`` its reading turns the other way:
+``dm/dt = -w x (m - b)``.  Over a short window of ``w`` samples, with ``theta`` the gyro's
+rotation over it, ``m(k + w) - m(k) = -theta x (m(k) - b)`` to first order.  A magnetometer
+whose sample ``k`` describes the attitude of ``delay`` samples earlier (a slower sensor
+sampled and held, a filter inside it, a bus) fits that relation best with the gyro taken
+``delay`` samples earlier.  :func:`magnetometer_delay` fits ``b`` and the residual for every
+whole-sample delay within ``+-max_delay``, refines the best by a parabola through its
+neighbours, and keeps it only where it beats no delay by more than ``z_min`` standard errors
+(the residuals' improvement summed over 1 s blocks: errors correlated within a block,
+independent between them); elsewhere the answer is 0.  A field that does not stay put in
+the navigation frame (a magnet in the room, one fixed to the sensor) breaks the relation,
+and its fit is ambiguous: 0 there too.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..validation import as_array, positive
+
+#: Samples of the log the fit reads at most (from the start): the delay is a property of the
+#: sensor, not of the motion, and a minute or more of turning fixes it.
+FIT_SAMPLES = 60_000
+
+
+def magnetometer_delay(gyro: np.ndarray, mag: np.ndarray, dt: float, *,
+                       interval_mean: bool = True, max_delay: float = 0.05,
+                       window: float = 0.1, z_min: float = 5.0) -> tuple[float, float]:
+    """(delay in samples, its z score): how many samples the magnetometer ``mag`` (N, 3, any
+    unit, NaN where absent) lags the gyro ``gyro`` (N, 3, rad/s) sampled every ``dt`` s, from
+    the module's fit over at most :data:`FIT_SAMPLES` samples; the delay is 0 where its
+    improvement over no delay is not ``z_min`` standard errors (or the log too short to
+    tell).  Positive: the magnetometer is late (its sample ``k`` describes the attitude at
+    ``k - delay``).  ``interval_mean``: gyro sample ``k`` is the mean rate over the interval
+    that ends at sample ``k`` (the filter's default convention, VQF's); else the rate at the
+    sample, the interval's rotation the trapezoid of its two ends (the filter's
+    ``gyro_sample="instantaneous"``).  A rate that never changes makes every delay fit alike
+    (the delay is then a constant heading offset, which no fit can see): 0."""
+    g = as_array("gyro", np.asarray(gyro[:FIT_SAMPLES], dtype=float), ndim=2, trailing=(3,),
+                 finite=False)
+    m = as_array("mag", np.asarray(mag[:FIT_SAMPLES], dtype=float), ndim=2, trailing=(3,),
+                 finite=False)
+    if g.shape != m.shape:
+        raise ValueError(f"arguments 'gyro' and 'mag' must have the same shape; got "
+                         f"{g.shape} and {m.shape}")
+    positive("dt", dt, unit="s")
+    positive("max_delay", max_delay, unit="s")
+    positive("window", window, unit="s")
+    w = max(1, round(window / dt))
+    lags = np.arange(-int(max_delay / dt), int(max_delay / dt) + 1)
+    block = max(1, round(1.0 / dt))
+    pad = int(np.abs(lags).max()) + w + 1
+    if len(lags) < 3 or g.shape[0] < 2 * pad + 3 * block + 1:
+        return 0.0, 0.0
+    # window starts a few samples apart: neighbouring windows share nearly all their samples
+    step = max(1, w // 8)
+    k = np.arange(pad, g.shape[0] - 1 - pad, step)
+    block = max(1, block // step)
+    m0, dm = m[k], m[k + w] - m[k]
+    ok = np.all(np.isfinite(dm), axis=1) & np.all(np.isfinite(g[k]), axis=1)
+    k, m0, dm = k[ok], m0[ok], dm[ok]
+    if k.size < 3 * block:
+        return 0.0, 0.0
+    # the rotation over each interval (i, i + 1), summed: turned[j] - turned[i] is the
+    # rotation from sample i to sample j
+    rate = np.nan_to_num(g)
+    step_rate = rate[1:] if interval_mean else 0.5 * (rate[:-1] + rate[1:])
+    turned = np.concatenate([np.zeros((1, 3)), np.cumsum(step_rate, axis=0) * dt])
+    res = np.empty((lags.size, k.size))
+    for i, lag in enumerate(lags):
+        res[i] = _residual(turned[k + w - lag] - turned[k - lag], m0, dm)
+    total = res.sum(axis=1)
+    best = int(np.argmin(total))
+    zero = int(np.flatnonzero(lags == 0)[0])
+    gain = res[zero] - res[best]
+    n_blocks = gain.size // block
+    sums = gain[: n_blocks * block].reshape(n_blocks, block).sum(axis=1)
+    spread = sums.std(ddof=1)
+    z = float(sums.mean() / (spread / np.sqrt(n_blocks))) if spread > 0.0 else 0.0
+    if best in (0, lags.size - 1) or not z > z_min:
+        return 0.0, z
+    a, c, e = total[best - 1], total[best], total[best + 1]
+    return float(lags[best] + 0.5 * (a - e) / (a - 2.0 * c + e)), z
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise ``a x b`` ((N, 3) or (3,) each)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def _residual(theta: np.ndarray, m0: np.ndarray, dm: np.ndarray) -> np.ndarray:
+    """Per sample, ``|dm + theta x m0 - theta x b|^2`` with the hard iron ``b`` fitted by least
+    squares (``theta x b = [theta x] b``, normal equations ``sum (|theta|^2 I - theta
+    theta^T) b = sum (y x theta)``)."""
+    y = dm + _cross(theta, m0)
+    normal = np.eye(3) * np.sum(theta * theta) - theta.T @ theta
+    try:
+        b = np.linalg.solve(normal, _cross(y, theta).sum(axis=0))
+    except np.linalg.LinAlgError:
+        b = np.zeros(3)
+    r = y - _cross(theta, b)
+    return np.sum(r * r, axis=1)
+
+
+def delayed_rows(values: np.ndarray, start: int, n: int, delay: float) -> np.ndarray:
+    """Rows ``start .. start + n`` of ``values`` (N, 3) read ``delay`` samples later (linear
+    interpolation between samples; NaN beyond the log's ends): what the sensor read of the
+    attitude at those samples when its sample ``k`` describes ``k - delay``."""
+    n_log = values.shape[0]
+    lo = max(0, start + int(np.floor(delay)))
+    hi = min(n_log, start + n + int(np.ceil(delay)) + 1)
+    out = np.full((n, values.shape[1]), np.nan)
+    if hi - lo < 2:
+        return out
+    part = np.asarray(values[lo:hi], dtype=float)
+    at = np.arange(start, start + n) + delay - lo
+    for i in range(values.shape[1]):
+        out[:, i] = np.interp(at, np.arange(hi - lo), part[:, i], left=np.nan, right=np.nan)
+    return out

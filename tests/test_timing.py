@@ -1,0 +1,177 @@
+"""The magnetometer's delay against the gyro, found from the log
+(:mod:`dualarc.sensors.timing`), and the magnetometer model that reads its field that much
+later (``Magnetometer.delay``).
+
+Synthetic recordings of ``tests/test_magnetometer.py`` (instantaneous gyro samples, the
+attitude propagated trapezoidally, white noise on every sensor) with the magnetometer's
+samples held back by whole samples.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dualarc.estimators.filter import FilterConfig, default_models, estimate
+from dualarc.estimators.models import Magnetometer
+from dualarc.sensors.log import SensorLog
+from dualarc.sensors.timing import delayed_rows, magnetometer_delay
+from test_magnetometer import RATE, _heading_dev, _recording, _turning
+
+CFG = FilterConfig(scale_factor=0.002, gyro_sample="instantaneous")
+
+
+def _shake(t):
+    """A hand shaking the sensor: rates of about 1 rad/s changing at 0.5-0.7 Hz (the
+    angular acceleration is what makes a delay visible)."""
+    return np.stack([1.2 * np.sin(2 * np.pi * 0.7 * t), 0.9 * np.sin(2 * np.pi * 0.5 * t + 1),
+                     1.0 * np.sin(2 * np.pi * 0.6 * t + 2)], axis=-1)
+
+
+def _late(mag: np.ndarray, samples: int) -> np.ndarray:
+    """The field read ``samples`` late: sample k holds the reading of k - samples."""
+    if samples == 0:
+        return mag
+    return np.vstack([np.full((samples, 3), np.nan), mag[:-samples]])
+
+
+@pytest.mark.parametrize("late", [1, 3])
+def test_a_late_magnetometer_is_found_to_a_tenth_of_a_sample(late):
+    for seed in (0, 1):
+        _, g, _, m, _ = _recording(60.0, _shake, seed=seed)
+        delay, z = magnetometer_delay(g, _late(m, late), 1.0 / RATE, interval_mean=False)
+        assert abs(delay - late) < 0.1 and z > 10.0, (seed, delay, z)
+
+
+def test_no_delay_and_an_unobservable_delay_are_zero():
+    """No delay: 0 (the best lag's gain over none is noise, under 5 standard errors).  A
+    constant rate (the 23 deg/s turn about the vertical) makes every delay fit alike, the
+    delay then a constant heading offset: 0 too, even with the field 3 samples late."""
+    for seed in (0, 1, 2):
+        _, g, _, m, _ = _recording(60.0, _shake, seed=seed)
+        assert magnetometer_delay(g, m, 1.0 / RATE, interval_mean=False)[0] == 0.0
+        _, g, _, m, _ = _recording(60.0, _turning, seed=seed)
+        assert magnetometer_delay(g, _late(m, 3), 1.0 / RATE, interval_mean=False)[0] == 0.0
+
+
+def test_the_gyro_sample_convention_sets_where_no_delay_is():
+    """Interval means (sample k the mean rate over the interval ending at k) put the gyro's
+    rotation half a sample earlier than instantaneous samples (the trapezoid of the
+    interval's ends) do: the same readings, taken as interval means, fit half a sample
+    more."""
+    _, g, _, m, _ = _recording(60.0, _shake, seed=0)
+    inst = magnetometer_delay(g, _late(m, 3), 1.0 / RATE, interval_mean=False)[0]
+    mean = magnetometer_delay(g, _late(m, 3), 1.0 / RATE, interval_mean=True)[0]
+    assert mean - inst == pytest.approx(0.5, abs=0.1)
+
+
+def test_bad_arguments_are_named():
+    g = np.zeros((100, 3))
+    with pytest.raises(ValueError, match="'gyro' and 'mag' must have the same shape"):
+        magnetometer_delay(g, np.zeros((99, 3)), 0.01)
+    with pytest.raises(ValueError, match="'dt'"):
+        magnetometer_delay(g, g, -0.01)
+    with pytest.raises(ValueError, match=r"Magnetometer\.delay"):
+        Magnetometer(delay=2.0)
+    with pytest.raises(ValueError, match=r"Magnetometer\.delay"):
+        Magnetometer(delay="late")
+
+
+def test_delayed_rows_read_later_and_interpolate():
+    v = np.arange(30.0).reshape(10, 3)
+    np.testing.assert_array_equal(delayed_rows(v, 0, 10, 0.0), v)
+    out = delayed_rows(v, 5, 5, 2.0)
+    np.testing.assert_array_equal(out[:3], v[7:10])
+    assert np.all(np.isnan(out[3:]))  # past the log's end
+    np.testing.assert_allclose(delayed_rows(v, 0, 3, 0.5), 0.5 * (v[0:3] + v[1:4]))
+    assert np.all(np.isnan(delayed_rows(v, 0, 2, -1.0)[0]))  # before its start
+
+
+def test_the_filter_reads_a_late_field_later():
+    """A shaken sensor whose magnetometer is 30 ms late: with ``delay="auto"`` (the default)
+    the filter finds the delay, says so in its label, and its heading error is within 2 % of
+    the heading error on the same log read on time; read as it comes (``delay=0``) it is
+    worse by more than 4 % (when written: 1.182 on time, 1.184 found, 1.256 deg as read; the
+    magnetometer's heading weighs little against the gyro's here, as its ``heading_std``
+    says)."""
+    t, g, a, m, q = _recording(60.0, _shake, seed=0)
+    meta = {"gyro_noise_std": 0.003, "accel_noise_std": 0.02}
+
+    def heading_rms(mag, magnetometer):
+        log = SensorLog.from_arrays(g, a, time=t, magnetometer=mag, metadata=meta)
+        models = tuple(x for x in default_models(log) if not isinstance(x, Magnetometer))
+        est = estimate(log, *models, magnetometer, config=CFG)
+        return float(np.sqrt(np.mean(_heading_dev(est, q)[t > 10.0] ** 2))), est.label
+
+    on_time, _ = heading_rms(m, Magnetometer())
+    found, label = heading_rms(_late(m, 3), Magnetometer())
+    as_read, label0 = heading_rms(_late(m, 3), Magnetometer(delay=0.0))
+    found_ms = float(label.split("its samples ")[1].split(" ms behind the gyro: found")[0])
+    assert found_ms == pytest.approx(30.0, abs=1.0)
+    assert "behind the gyro" not in label0
+    assert found < 1.02 * on_time and as_read > 1.04 * on_time, (on_time, found, as_read)
+
+
+def test_the_smoother_turns_the_delay_round_for_its_backward_pass():
+    """The reversed log's magnetometer is early by what the forward one is late: the backward
+    pass's model gets the forward delay negated, not a fit of its own."""
+    from dualarc.estimators.filter import prepare
+    from dualarc.estimators.smoother import _backward_models, reversed_log
+
+    t, g, a, m, _ = _recording(60.0, _shake, seed=0)
+    log = SensorLog.from_arrays(g, a, time=t, magnetometer=_late(m, 3))
+    plan = prepare(log, config=CFG)
+    models_b, _ = _backward_models(plan.models, reversed_log(log, "instantaneous"),
+                                   plan.inputs)
+    (mag_b,) = [x for x in models_b if isinstance(x, Magnetometer)]
+    assert mag_b.delay == pytest.approx((-0.03,), abs=1e-3)
+
+
+def test_the_streaming_filter_takes_the_field_as_it_comes():
+    from dualarc.estimators.streaming import StreamingFilter
+
+    with pytest.raises(ValueError, match=r"Magnetometer\(delay=\.\.\.\)"):
+        StreamingFilter(rate_hz=RATE, models=(Magnetometer(delay=0.01),))
+
+
+def test_the_shared_real_trials_magnetometer_is_late():
+    """BROAD's IMU (real MEMS, interval-mean gyro samples at 285.7 Hz): its magnetometer is
+    found 3.3-4.0 samples (12-14 ms) late on both shared trials, far beyond the fit's noise
+    (z over 5)."""
+    from dualarc.readers import heading_rmse, read_broad
+
+    data = Path(os.environ.get("DUALARC_SHARED_DATA")
+                or Path(__file__).resolve().parents[1] / ".." / "shared" / "data").resolve()
+    for trial in ("02_undisturbed_slow_rotation_B", "15_undisturbed_fast_translation_A"):
+        path = data / "broad" / f"{trial}.hdf5"
+        if not path.exists():
+            pytest.skip(f"real data not found: {path}; set DUALARC_SHARED_DATA to the folder "
+                        "that holds broad/")
+        log = read_broad(path)
+        delay, z = magnetometer_delay(log.gyro[0], log.magnetometer[0], log.dt)
+        assert 3.3 < delay < 4.0 and z > 5.0, (trial, delay, z)
+        if trial.startswith("02"):
+            # the causal heading with the delay found, and with the field read as it comes
+            # (when written: 0.542 against 0.639 deg)
+            models = tuple(x for x in default_models(log) if not isinstance(x, Magnetometer))
+            found = heading_rmse(estimate(log), log)[0]
+            as_read = heading_rmse(estimate(log, *models, Magnetometer(delay=0.0)), log)[0]
+            assert found < 0.9 * as_read
+
+
+def test_a_long_log_in_chunks_reads_the_late_field_as_one_run_does(tmp_path):
+    """``estimate_to_disk`` prepares the field slice by slice: each slice reads its rows the
+    run's delay later (into the next slice's), the delay fitted once per run, so the
+    chunked estimate is the one-shot estimate to the last bit."""
+    from dualarc.estimators.filter import estimate_to_disk
+
+    t, g, a, m, _ = _recording(30.0, _shake, seed=1)
+    log = SensorLog.from_arrays(g, a, time=t, magnetometer=_late(m, 3))
+    est = estimate(log, config=CFG)
+    assert "ms behind the gyro: found in the log" in est.label
+    estimate_to_disk(log, tmp_path / "est", config=CFG, chunk=777)
+    np.testing.assert_array_equal(np.load(tmp_path / "est" / "quaternion.npy"),
+                                  est.quaternion)
