@@ -796,6 +796,37 @@ def _suite_cold() -> dict[str, float]:
     return {"wall_s": r["wall_s"]}
 
 
+def _real_consistency() -> dict[str, float]:
+    """The causal filter's tilt covariance against the optical reference on the two shared
+    BROAD trials (default models, from 10 s on): the share of samples (%) whose inclination
+    error exceeds 3 times the tilt sigma (the larger std of the north-east attitude
+    covariance), the median tilt sigma at rest and in motion, and the inclination RMSE at
+    rest and in motion (deg; rest: the trial's own ``movement`` marks)."""
+    import numpy as np
+
+    from dualarc.attitude import quat_to_dcm
+    from dualarc.estimators.filter import estimate
+    from dualarc.readers import inclination_error, read_broad
+
+    out: dict[str, float] = {}
+    for name, key in (("02_undisturbed_slow_rotation_B", "02"),
+                      ("15_undisturbed_fast_translation_A", "15")):
+        log = read_broad(shared_data() / "broad" / f"{name}.hdf5")
+        est = estimate(log, covariance="full")
+        q = est.quaternion[0]
+        R = quat_to_dcm(q)
+        P = R @ est.covariance[0, :, :3, :3] @ np.swapaxes(R, -1, -2)
+        sigma = np.sqrt(np.linalg.eigvalsh(P[:, :2, :2])[:, 1])
+        err = inclination_error(q, log.reference_quaternion[0])
+        moving = np.asarray(log.truth["movement"]).reshape(-1).astype(bool)
+        k = np.isfinite(err) & (est.time >= est.time[0] + 10.0)
+        out[f"{key}/beyond_3_sigma_pct"] = float(100.0 * np.mean(err[k] > 3.0 * sigma[k]))
+        for part, m in (("rest", k & ~moving), ("moving", k & moving)):
+            out[f"{key}/sigma_{part}"] = float(np.degrees(np.median(sigma[m])))
+            out[f"{key}/rmse_{part}"] = float(np.degrees(np.sqrt(np.mean(err[m] ** 2))))
+    return out
+
+
 def _broad_trials() -> dict[str, float]:
     """The two shared BROAD trials (inclination RMSE over the movement samples, deg; heading
     RMSE with the constant offset removed): the causal filter's defaults (``estimate``, with
@@ -1441,6 +1472,19 @@ def _estimators_claims() -> list[Claim]:
                   "broad_trials", "02/mag_delay_ms", **broad),
             Claim("est_mag_delay_ms_15", f, r"^([\d.]*\d) ms at 285\.7 Hz", "broad_trials",
                   "15/mag_delay_ms", **broad),
+            *[Claim(f"est_real_consistency_{k.replace('/', '_')}", f, rx, "real_consistency",
+                    k, needs="broad")
+              for k, rx in (
+                  ("02/beyond_3_sigma_pct", r"sigmas on (\d+) % \(trial 02\)"),
+                  ("15/beyond_3_sigma_pct", r"and (\d+) % \(trial 15\) of the samples"),
+                  ("02/sigma_rest", r"^is ([\d.]*\d) / [\d.]+ deg while its error"),
+                  ("15/sigma_rest", r"^is [\d.]+ / ([\d.]*\d) deg while its error"),
+                  ("02/rmse_rest", r"while its error is ([\d.]*\d) /"),
+                  ("15/rmse_rest", r"while its error is [\d.]+ / ([\d.]*\d) deg"),
+                  ("02/sigma_moving", r"deg; in motion ([\d.]*\d) /"),
+                  ("15/sigma_moving", r"deg; in motion [\d.]+ / ([\d.]*\d) deg"),
+                  ("02/rmse_moving", r"^against ([\d.]*\d) / [\d.]+ deg\. At rest"),
+                  ("15/rmse_moving", r"^against [\d.]+ / ([\d.]*\d) deg\. At rest"))],
             Claim("est_mag_trial15", f, r"VQF's 9D \(([\d.]*\d) against", "broad_trials",
                   "15/heading_nine", **broad),
             Claim("est_vqf9_trial15", f, r"VQF's 9D \([\d.]+ against ([\d.]*\d) deg\)",
@@ -2672,6 +2716,7 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "sweep_cold": _sweep_cold, "default_study": _default_study,
     "jsbsim_study": _jsbsim_study, "kernel_defaults": _kernel_defaults,
     "suite_cold": _suite_cold, "broad_trials": _broad_trials,
+    "real_consistency": _real_consistency,
     "readers_speed": _readers_speed, "isa": _isa, "fault_table": _fault_table,
     "memory_10M": _memory(), "memory_10M_blocks": _memory("--paths", "cli-hdf5", "cli-ulog"),
     "memory_10M_extra": _memory("--paths", "api-array", "api-array-estimate", "api-full"),

@@ -1370,6 +1370,13 @@ def _air_turn_and_blocks() -> list[Listed]:
           "bench_accuracy.py --no-aircraft on the 22 BROAD trials (20 of them outside the "
           "shared data: not here); on the shared 02 and 15 the table above is claimed",
           numbers=r"[\d.]+"),
+        E(r"^causal default, from 10 s on; `python benchmarks/refresh_docs\.py --only", CONFIG,
+          "the measure's start (after the start-up)", numbers=r"10"),
+        E(r"a bias of 0\.04 m/s\^2 tilts by 0\.23", DEFINITION,
+          "arithmetic: atan(0.04 / 9.81) = 0.23 deg", numbers=r"0\.04|0\.23"),
+        E(r"accel_bias_sigma`, 0\.1 m/s\^2\) that is 0\.58 deg", DEFINITION,
+          "FilterConfig's unspecified default and arithmetic: 0.1 / 9.81 rad = 0.58 deg",
+          numbers=r"0\.1|0\.58"),
         E(r"^0\.1 s windows, the hard iron fitted with it", CONFIG,
           "magnetometer_delay's window (its default)", numbers=r"0\.1"),
         E(r"ms at 285\.7 Hz; `tests/test_timing\.py` holds them within 3\.3-4\.0", TESTED,
