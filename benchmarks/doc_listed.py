@@ -653,6 +653,9 @@ def _reliability() -> list[Listed]:
           "asserts both bounds", numbers=r"0\.1|0\.5"),
         L(r"its bias NEES is inside its band on 10 of 10 seeds", TESTED,
           "tests/test_consistency.py asserts the band on every seed", numbers=r"10"),
+        L(r"^reference exceeds 3 sigma on a large share of the samples", DEFINITION,
+          "the verdict's bound (3 sigma, above); the shares are docs/estimators.md's "
+          "(claimed: est_real_consistency)", numbers=r"3"),
         L(r"where the 10 s test alone left it 15\.2 deg off, 9 sigma", NOT_REGENERATED,
           "python benchmarks/fault_table.py before MagneticRejection.follow_test (its parent "
           "commit); tests/test_faults.py runs the case without the second test and asserts it "
