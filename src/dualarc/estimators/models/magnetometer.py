@@ -305,12 +305,12 @@ class Magnetometer(MeasurementModel):
                 lags = np.broadcast_to(np.asarray(self.delay, dtype=float) / inputs.dt,
                                        (y.shape[0],)).copy()
             inputs.carry[DELAY_CARRY] = lags
-        runs = range(y.shape[0])[inputs.runs] if inputs.log_shape is not None else None
         if not np.any(lags != 0.0):
             return inputs.part(y)
-        start = inputs.start if inputs.log_shape is not None else 0
-        rows = runs if runs is not None else range(y.shape[0])
-        return np.stack([delayed_rows(y[r], start, inputs.n_samples, lags[r]) for r in rows])
+        whole = inputs.log_shape is None
+        runs = range(y.shape[0]) if whole else range(y.shape[0])[inputs.runs]
+        start = 0 if whole else inputs.start
+        return np.stack([delayed_rows(y[r], start, inputs.n_samples, lags[r]) for r in runs])
 
 
 # ---------------------------------------------------------------------------------------
