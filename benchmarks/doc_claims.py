@@ -886,7 +886,7 @@ def _readme_claims() -> list[Claim]:
               "kernel_defaults", "filter"),
         Claim("readme_kernel_study", f, r"of the default job's ([\d.]*\d) s\)",
               "kernel_defaults", "study"),
-        Claim("readme_suite_cold", f, r"--wait-quiet 60` \| ([\d.]*\d) s \| under 240 s",
+        Claim("readme_suite_cold", f, r"--wait-quiet 60` \| ([\d.]*\d) s \| under 900 s",
               "suite_cold", "wall_s", tolerance=0.3, slow=True),
         Claim("readme_cold_cpu_d4c31bf", f, r"the cold one ([\d.]*\d) s: compiling takes",
               "default_job", "cold_cpu_s", tolerance=0.25, slow=True),

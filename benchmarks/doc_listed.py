@@ -388,20 +388,25 @@ def _readme() -> list[Listed]:
           "the development machine's memory"),
         L(r"benchmarks report the CPU time other processes used meanwhile: under 1 s",
           NOT_REGENERATED, others),
-        L(r"^\s*5\.1 s for the suite\):", NOT_REGENERATED, others),
+        L(r"^\s*8\.8 s for the suite\):", NOT_REGENERATED, others),
         L(r"^\| `dualarc` on a fresh install \(compiles the kernels\)", CONFIG,
           "the targets of issue 14", numbers=r"120"),
         L(r"^\| `dualarc` again \(kernels cached\), same commit", CONFIG,
           "the targets of issue 14", numbers=r"45"),
-        L(r"^\| the test suite on a fresh install", CONFIG, "the targets of issue 14",
-          numbers=r"240"),
+        L(r"^\| the test suite on a fresh install", CONFIG, "CI's bound (the brief's 15 "
+          "minutes) and issue 14's target", numbers=r"900|15|240"),
+        L(r"^\| the test suite on a fresh install", NOT_REGENERATED, "the suite's cold run at "
+          "commit 1836d2e, before issue 20's ten-seed tests (history)", numbers=r"224\.7"),
         L(r"processes used 0\.2 s meanwhile\), the cold one", NOT_REGENERATED, others,
           numbers=r"0\.2"),
-        L(r"^\s*43 s of wall time \(every estimator of the study", DEFINITION,
-          "the difference of the claimed cold and warm CPU times, rounded"),
-        L(r"The suite's cold run is 15 s under its", DEFINITION,
-          "the target less the claimed suite time (240 - 224.7 s)"),
-        L(r"^target \(other processes used 5\.2 s of CPU meanwhile\)", NOT_REGENERATED, others),
+        L(r"^\s*52 s of wall time \(every estimator of the study", DEFINITION,
+          "the difference of the table's cold and warm wall times (89.2 - 37.6 s), rounded"),
+        L(r"^240 s target \(other processes used 8\.8 s of CPU meanwhile\)", NOT_REGENERATED,
+          others + "; 240 s: issue 14's target", numbers=r"240|8\.8"),
+        L(r"^smoothed estimate \(59 s: the smoother's kernels compile|^Carlo \(20 s\) and the "
+          r"ten-seed|^`bench_suite\.py` prints each run's slowest|^Carlo \(20 s\)",
+          NOT_REGENERATED, "the slowest tests that bench_suite.py --warm 0 printed for the run "
+          "in the table (one run; a rerun prints its own)", numbers=r"[\d.]+"),
         L(r"their 99 % bands in level flight", CONFIG, "the consistency test's level"),
     ]
 

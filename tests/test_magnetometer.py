@@ -8,9 +8,6 @@ constant Earth field, each with white noise; a magnet is added where a test need
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -319,12 +316,8 @@ def test_heading_rejected_for_2_s_running_is_realigned_on_the_magnetometer():
     assert run["realignments"] == 1 and run["realignment_times_s"] == [float(t[k])]
 
 
-_SHARED = Path(os.environ.get("DUALARC_SHARED_DATA")
-               or Path(__file__).resolve().parents[1] / ".." / "shared" / "data").resolve()
 
-
-@pytest.mark.parametrize("trial", ["02_undisturbed_slow_rotation_B",
-                                   "15_undisturbed_fast_translation_A"])
+@pytest.mark.parametrize("trial", ["02", "15"])
 def test_the_heading_consistency_tests_stay_quiet_on_undisturbed_real_trials(trial):
     """On the shared BROAD trials (real MEMS IMU and magnetometer, undisturbed field), 9-axis
     with the default models, neither heading persistence test (over 10 s, and over the time
@@ -332,13 +325,9 @@ def test_the_heading_consistency_tests_stay_quiet_on_undisturbed_real_trials(tri
     sample: the tests' false-alarm probability holds on real sensor noise, not only on the
     simulated white noise they were derived for."""
     from dualarc.estimators.models.magnetometer import F_MAG_INCONSISTENT
-    from dualarc.readers import read_broad
+    from test_readers import _broad
 
-    path = _SHARED / "broad" / f"{trial}.hdf5"
-    if not path.exists():
-        pytest.skip(f"real data not found: {path}; set DUALARC_SHARED_DATA to the folder "
-                    "that holds broad/")
-    log = read_broad(path)
+    log = _broad(trial)
     est = estimate(log)
     assert any(isinstance(m, Magnetometer) for m in default_models(log))
     used = (est.flags[0] & F_MAG_USED) != 0

@@ -419,25 +419,16 @@ def test_the_backward_magnetometer_heading_is_fused(motion):
         assert np.median(es["heading_sigma"][k]) < np.median(ef["heading_sigma"][k])
 
 
-@pytest.mark.parametrize("trial", ["02_undisturbed_slow_rotation_B",
-                                   "15_undisturbed_fast_translation_A"])
+@pytest.mark.parametrize("trial", ["02", "15"])
 def test_the_smoothed_heading_of_a_real_9_axis_log_is_better_than_the_causal_one(trial):
     """The shared BROAD trials with their magnetometers, default models: the smoothed heading
     RMSE (the constant offset against the optical reference removed) below the causal one
     (when written, with the magnetometer's delay found: 0.326 against 0.542 deg on 02, 0.634
     against 1.333 on 15), and the smoothed inclination below the causal one too."""
-    import os
-    from pathlib import Path
+    from dualarc.readers import broad_rmse, heading_rmse
+    from test_readers import _broad
 
-    from dualarc.readers import broad_rmse, heading_rmse, read_broad
-
-    data = Path(os.environ.get("DUALARC_SHARED_DATA")
-                or Path(__file__).resolve().parents[1] / ".." / "shared" / "data").resolve()
-    path = data / "broad" / f"{trial}.hdf5"
-    if not path.exists():
-        pytest.skip(f"real data not found: {path}; set DUALARC_SHARED_DATA to the folder "
-                    "that holds broad/")
-    log = read_broad(path)
+    log = _broad(trial)
     causal, smoothed = estimate(log), smooth(log)
     assert heading_rmse(smoothed, log)[0] < heading_rmse(causal, log)[0]
     assert broad_rmse(smoothed, log) < broad_rmse(causal, log)

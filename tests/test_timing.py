@@ -9,9 +9,6 @@ samples held back by whole samples.
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -141,19 +138,14 @@ def test_the_shared_real_trials_magnetometer_is_late():
     """BROAD's IMU (real MEMS, interval-mean gyro samples at 285.7 Hz): its magnetometer is
     found 3.3-4.0 samples (12-14 ms) late on both shared trials, far beyond the fit's noise
     (z over 5)."""
-    from dualarc.readers import heading_rmse, read_broad
+    from dualarc.readers import heading_rmse
+    from test_readers import _broad
 
-    data = Path(os.environ.get("DUALARC_SHARED_DATA")
-                or Path(__file__).resolve().parents[1] / ".." / "shared" / "data").resolve()
-    for trial in ("02_undisturbed_slow_rotation_B", "15_undisturbed_fast_translation_A"):
-        path = data / "broad" / f"{trial}.hdf5"
-        if not path.exists():
-            pytest.skip(f"real data not found: {path}; set DUALARC_SHARED_DATA to the folder "
-                        "that holds broad/")
-        log = read_broad(path)
+    for trial in ("02", "15"):
+        log = _broad(trial)
         delay, z = magnetometer_delay(log.gyro[0], log.magnetometer[0], log.dt)
         assert 3.3 < delay < 4.0 and z > 5.0, (trial, delay, z)
-        if trial.startswith("02"):
+        if trial == "02":
             # the causal heading with the delay found, and with the field read as it comes
             # (when written: 0.542 against 0.639 deg)
             models = tuple(x for x in default_models(log) if not isinstance(x, Magnetometer))
