@@ -1385,6 +1385,12 @@ def _air_turn_and_blocks() -> list[Listed]:
         E(r"accel_bias_sigma`, 0\.1 m/s\^2\) that is 0\.58 deg", DEFINITION,
           "FilterConfig's unspecified default and arithmetic: 0.1 / 9.81 rad = 0.58 deg",
           numbers=r"0\.1|0\.58"),
+        E(r"^29-30 % of its samples on each of the 22 trials \(a sensor read at about 200 Hz",
+          NOT_REGENERATED, "the share of BROAD's magnetometer rows equal to the row before, "
+          "counted by hand on the 22 trials (20 outside the shared data) when the delay fit "
+          "was added; 200 Hz is 71 % of 285.7 Hz", numbers=r"29-30|29|30|22|200|285\.7"),
+        E(r"^285\.7 Hz log\) and lags the gyro: the fit", REFERENCE, "the BROAD trials' rate",
+          numbers=r"285\.7"),
         E(r"^0\.1 s windows, the hard iron fitted with it", CONFIG,
           "magnetometer_delay's window (its default)", numbers=r"0\.1"),
         E(r"ms at 285\.7 Hz; `tests/test_timing\.py` holds them within 3\.3-4\.0", TESTED,
