@@ -167,3 +167,18 @@ def test_a_long_log_in_chunks_reads_the_late_field_as_one_run_does(tmp_path):
     estimate_to_disk(log, tmp_path / "est", config=CFG, chunk=777)
     np.testing.assert_array_equal(np.load(tmp_path / "est" / "quaternion.npy"),
                                   est.quaternion)
+
+
+def test_a_field_given_on_some_rows_only_keeps_its_rows_when_delayed():
+    """A magnetometer sampled slower than the log, NaN between its samples: a delay moves its
+    rows (the nearer finite neighbour within half a sample) instead of interpolating every
+    row with a NaN neighbour away."""
+    v = np.arange(30.0).reshape(10, 3)
+    sparse = v.copy()
+    sparse[1::2] = np.nan
+    out = delayed_rows(sparse, 0, 10, 0.4)
+    np.testing.assert_array_equal(out[0::2], v[0::2])
+    assert np.all(np.isnan(out[1::2]))
+    out = delayed_rows(sparse, 0, 10, 1.0)
+    np.testing.assert_array_equal(out[1:8:2], v[2:9:2])
+    assert np.isfinite(out).all(axis=1).sum() == 4  # the last sample moved past the log's end

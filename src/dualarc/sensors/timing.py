@@ -108,17 +108,29 @@ def _residual(theta: np.ndarray, m0: np.ndarray, dm: np.ndarray) -> np.ndarray:
 
 
 def delayed_rows(values: np.ndarray, start: int, n: int, delay: float) -> np.ndarray:
-    """Rows ``start .. start + n`` of ``values`` (N, 3) read ``delay`` samples later (linear
-    interpolation between samples; NaN beyond the log's ends): what the sensor read of the
-    attitude at those samples when its sample ``k`` describes ``k - delay``."""
+    """Rows ``start .. start + n`` of ``values`` (N, 3) read ``delay`` samples later: what the
+    sensor read of the attitude at those samples when its sample ``k`` describes ``k -
+    delay``.  Linear interpolation between the two rows around each position where both are
+    finite; where one is not (a field sampled slower than the log, NaN between its samples),
+    the nearer finite one of the two within half a sample, else NaN; NaN beyond the log's
+    ends.  A field given on some rows only thus keeps as many rows, moved by the delay."""
     n_log = values.shape[0]
-    lo = max(0, start + int(np.floor(delay)))
-    hi = min(n_log, start + n + int(np.ceil(delay)) + 1)
     out = np.full((n, values.shape[1]), np.nan)
-    if hi - lo < 2:
+    at = np.arange(start, start + n) + delay  # positions in the whole log's rows
+    i0 = np.floor(at).astype(np.int64)
+    inside = (i0 >= 0) & (i0 + 1 <= n_log - 1) | (at == n_log - 1)
+    if not np.any(inside):
         return out
+    lo, hi = int(i0[inside].min()), int(min(n_log, i0[inside].max() + 2))
     part = np.asarray(values[lo:hi], dtype=float)
-    at = np.arange(start, start + n) + delay - lo
-    for i in range(values.shape[1]):
-        out[:, i] = np.interp(at, np.arange(hi - lo), part[:, i], left=np.nan, right=np.nan)
+    a = np.clip(i0 - lo, 0, part.shape[0] - 1)
+    b = np.clip(i0 + 1 - lo, 0, part.shape[0] - 1)
+    f = (at - i0)[:, None]
+    va, vb = part[a], part[b]
+    ok_a = np.all(np.isfinite(va), axis=1)[:, None]
+    ok_b = np.all(np.isfinite(vb), axis=1)[:, None]
+    mixed = (1.0 - f) * np.where(ok_a, va, 0.0) + f * np.where(ok_b, vb, 0.0)
+    near = np.where(ok_a & (f <= 0.5), va, np.where(ok_b & (f >= 0.5), vb, np.nan))
+    both = ok_a & ok_b
+    out[inside] = np.where(both, mixed, near)[inside]
     return out
