@@ -290,8 +290,8 @@ def _backward_models(models: tuple[MeasurementModel, ...], log_b: Any,
     if not keep:
         keep = (ZeroRate(),)
     lags = None if inputs_f is None else inputs_f.carry.get(DELAY_CARRY)
-    if lags is not None:
-        turned = tuple(float(-d * inputs_f.dt) for d in lags)
+    if lags:
+        turned = tuple(-lags[r] * inputs_f.dt for r in sorted(lags))
         keep = tuple(replace(m, delay=turned) if type(m) is Magnetometer else m for m in keep)
     return keep, dropped
 

@@ -93,8 +93,8 @@ SLOTS.health_source("magnetometer", F_MAG_USED, F_MAG_GATED, NIS_MAG, white=Fals
 SLOTS.health_fraction("magnetic_disturbance_fraction", F_MAG_DISTURBED,
                       when=F_MAG_DISTURBED | F_MAG_USED | F_MAG_GATED)
 #: The key of ``KernelInputs.carry`` under which :class:`Magnetometer` keeps each run's delay
-#: (samples) once found: the later slices of a long log read it, and the smoother turns it
-#: round for its backward pass.
+#: (a dict: log run -> samples) once found: the later slices of a long log read it, and the
+#: smoother turns it round for its backward pass.
 DELAY_CARRY = "magnetometer_delay_samples"
 #: Input column: the magnetic field in body axes (any unit; NaN where absent).
 COL_MAG = COLUMNS.column("magnetometer", "field", 3)
@@ -281,36 +281,46 @@ class Magnetometer(MeasurementModel):
             cfg[C_MAG_PTH] = persistence_threshold(rej.heading_false_alarm, 1)
             cfg[C_MAG_PFOLLOW] = 1.0 if rej.follow_test else 0.0
         label = self.label if rej is not None else "magnetometer heading"
-        lags = inputs.carry[DELAY_CARRY]
+        lags = self._lags(log, y, inputs)
         if np.any(lags != 0.0):
             ms = ", ".join(f"{1e3 * lag * inputs.dt:.1f}" for lag in lags)
             label += (f" (its samples {ms} ms behind the gyro"
                       + (": found in the log)" if self.delay == "auto" else ")"))
         inputs.labels.append(label)
 
+    def _lags(self, log: Any, y: Any, inputs: KernelInputs) -> np.ndarray:
+        """The delay (samples) of each run of ``inputs`` (:attr:`delay`), kept per log run in
+        ``inputs.carry[DELAY_CARRY]`` (a dict: run -> samples), so that a run is fitted once
+        whatever the slices it is prepared in, and only the runs a slice holds are."""
+        whole = inputs.log_shape is None
+        runs = range(y.shape[0]) if whole else range(y.shape[0])[inputs.runs]
+        known = inputs.carry.setdefault(DELAY_CARRY, {})
+        gyro = getattr(log, "gyro", None)
+        for r in runs:
+            if r in known:
+                continue
+            if self.delay != "auto":
+                d = np.broadcast_to(np.asarray(self.delay, dtype=float), (y.shape[0],))[r]
+                known[r] = float(d) / inputs.dt
+            elif gyro is not None and gyro.shape[:2] == y.shape[:2]:
+                known[r] = magnetometer_delay(
+                    gyro[r], y[r], inputs.dt,
+                    interval_mean=bool(inputs.cfg[K.C_GYRO_MEAN] > 0.5))[0]
+            else:
+                known[r] = 0.0
+        return np.array([known[r] for r in runs])
+
     def _delayed(self, log: Any, y: Any, inputs: KernelInputs) -> np.ndarray:
         """``inputs``' slice of the field ``y`` (the whole log's, (B, N, 3)) read each run's
-        delay later (:attr:`delay`; per run in ``inputs.carry[DELAY_CARRY]``, in samples,
-        found once per run)."""
-        lags = inputs.carry.get(DELAY_CARRY)
-        if lags is None:
-            if self.delay == "auto":
-                gyro = getattr(log, "gyro", None)
-                lags = np.array([
-                    magnetometer_delay(gyro[r], y[r], inputs.dt,
-                                       interval_mean=bool(inputs.cfg[K.C_GYRO_MEAN] > 0.5))[0]
-                    if gyro is not None and gyro.shape[:2] == y.shape[:2] else 0.0
-                    for r in range(y.shape[0])])
-            else:
-                lags = np.broadcast_to(np.asarray(self.delay, dtype=float) / inputs.dt,
-                                       (y.shape[0],)).copy()
-            inputs.carry[DELAY_CARRY] = lags
+        delay later (:meth:`_lags`)."""
+        lags = self._lags(log, y, inputs)
         if not np.any(lags != 0.0):
             return inputs.part(y)
         whole = inputs.log_shape is None
         runs = range(y.shape[0]) if whole else range(y.shape[0])[inputs.runs]
         start = 0 if whole else inputs.start
-        return np.stack([delayed_rows(y[r], start, inputs.n_samples, lags[r]) for r in runs])
+        return np.stack([delayed_rows(y[r], start, inputs.n_samples, lag)
+                         for r, lag in zip(runs, lags, strict=True)])
 
 
 # ---------------------------------------------------------------------------------------
