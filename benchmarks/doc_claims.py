@@ -797,33 +797,49 @@ def _suite_cold() -> dict[str, float]:
 
 
 def _real_consistency() -> dict[str, float]:
-    """The causal filter's tilt covariance against the optical reference on the two shared
-    BROAD trials (default models, from 10 s on): the share of samples (%) whose inclination
-    error exceeds 3 times the tilt sigma (the larger std of the north-east attitude
-    covariance), the median tilt sigma at rest and in motion, and the inclination RMSE at
-    rest and in motion (deg; rest: the trial's own ``movement`` marks)."""
+    """The tilt covariance against the optical reference on the two shared BROAD trials
+    (default models, from 10 s on): the share of samples (%) whose inclination error exceeds
+    3 times the tilt sigma (the larger std of the north-east attitude covariance), causal with
+    the accelerometer bias considered (the default), smoothed, and with the filter's own
+    covariance (``accel_bias_sigma=0``, ``own_``); the median tilt sigma at rest and in
+    motion, the inclination RMSE there (deg; rest: the trial's own ``movement`` marks) and
+    the ratio of the two at rest; the 9-axis heading's median sigma and its RMSE (deg)."""
     import numpy as np
 
     from dualarc.attitude import quat_to_dcm
-    from dualarc.estimators.filter import estimate
-    from dualarc.readers import inclination_error, read_broad
+    from dualarc.estimators.filter import FilterConfig, estimate
+    from dualarc.estimators.smoother import smooth
+    from dualarc.readers import heading_rmse, inclination_error, read_broad
 
     out: dict[str, float] = {}
     for name, key in (("02_undisturbed_slow_rotation_B", "02"),
                       ("15_undisturbed_fast_translation_A", "15")):
         log = read_broad(shared_data() / "broad" / f"{name}.hdf5")
-        est = estimate(log, covariance="full")
-        q = est.quaternion[0]
-        R = quat_to_dcm(q)
-        P = R @ est.covariance[0, :, :3, :3] @ np.swapaxes(R, -1, -2)
-        sigma = np.sqrt(np.linalg.eigvalsh(P[:, :2, :2])[:, 1])
-        err = inclination_error(q, log.reference_quaternion[0])
+        err = inclination_error(estimate(log).quaternion[0], log.reference_quaternion[0])
         moving = np.asarray(log.truth["movement"]).reshape(-1).astype(bool)
-        k = np.isfinite(err) & (est.time >= est.time[0] + 10.0)
-        out[f"{key}/beyond_3_sigma_pct"] = float(100.0 * np.mean(err[k] > 3.0 * sigma[k]))
-        for part, m in (("rest", k & ~moving), ("moving", k & moving)):
-            out[f"{key}/sigma_{part}"] = float(np.degrees(np.median(sigma[m])))
-            out[f"{key}/rmse_{part}"] = float(np.degrees(np.sqrt(np.mean(err[m] ** 2))))
+        runs = (("", estimate(log, covariance="full")), ("smoothed_", smooth(log)),
+                ("own_", estimate(log, covariance="full",
+                                  config=FilterConfig(accel_bias_sigma=0.0))))
+        for prefix, est in runs:
+            q = est.quaternion[0]
+            R = quat_to_dcm(q)
+            P = R @ est.covariance[0, :, :3, :3] @ np.swapaxes(R, -1, -2)
+            sigma = np.sqrt(np.linalg.eigvalsh(P[:, :2, :2])[:, 1])
+            e = inclination_error(q, log.reference_quaternion[0])
+            k = np.isfinite(e) & (est.time >= est.time[0] + 10.0)
+            out[f"{key}/{prefix}beyond_3_sigma_pct"] = float(100.0 * np.mean(
+                e[k] > 3.0 * sigma[k]))
+            if prefix == "smoothed_":
+                continue
+            for part, m in (("rest", k & ~moving), ("moving", k & moving)):
+                out[f"{key}/{prefix}sigma_{part}"] = float(np.degrees(np.median(sigma[m])))
+                out[f"{key}/rmse_{part}"] = float(np.degrees(np.sqrt(np.mean(e[m] ** 2))))
+            if prefix == "":
+                out[f"{key}/rest_ratio"] = out[f"{key}/sigma_rest"] / out[f"{key}/rmse_rest"]
+                out[f"{key}/heading_sigma"] = float(np.degrees(np.median(np.sqrt(
+                    P[k, 2, 2]))))
+                out[f"{key}/heading_rmse"] = float(np.degrees(heading_rmse(est, log)[0]))
+    del err
     return out
 
 
@@ -1475,16 +1491,28 @@ def _estimators_claims() -> list[Claim]:
             *[Claim(f"est_real_consistency_{k.replace('/', '_')}", f, rx, "real_consistency",
                     k, needs="broad")
               for k, rx in (
-                  ("02/beyond_3_sigma_pct", r"sigmas on (\d+) % \(trial 02\)"),
-                  ("15/beyond_3_sigma_pct", r"and (\d+) % \(trial 15\) of the samples"),
-                  ("02/sigma_rest", r"^is ([\d.]*\d) / [\d.]+ deg while its error"),
-                  ("15/sigma_rest", r"^is [\d.]+ / ([\d.]*\d) deg while its error"),
-                  ("02/rmse_rest", r"while its error is ([\d.]*\d) /"),
-                  ("15/rmse_rest", r"while its error is [\d.]+ / ([\d.]*\d) deg"),
-                  ("02/sigma_moving", r"deg; in motion ([\d.]*\d) /"),
-                  ("15/sigma_moving", r"deg; in motion [\d.]+ / ([\d.]*\d) deg"),
-                  ("02/rmse_moving", r"^against ([\d.]*\d) / [\d.]+ deg\. At rest"),
-                  ("15/rmse_moving", r"^against [\d.]+ / ([\d.]*\d) deg\. At rest"))],
+                  ("02/own_beyond_3_sigma_pct", r"3 of its tilt sigmas on (\d+) % \(trial 02\)"),
+                  ("15/own_beyond_3_sigma_pct", r"and\n(\d+) % \(trial 15\) of the samples"),
+                  ("02/own_sigma_rest", r"At rest its tilt sigma is ([\d.]*\d) /"),
+                  ("15/own_sigma_rest", r"tilt sigma is [\d.]+ / ([\d.]*\d) deg while the error"),
+                  ("02/rmse_rest", r"while the error\nis ([\d.]*\d) /"),
+                  ("15/rmse_rest", r"while the error\nis [\d.]+ / ([\d.]*\d) deg"),
+                  ("02/own_sigma_moving", r"deg; in motion ([\d.]*\d) /"),
+                  ("15/own_sigma_moving", r"deg; in motion [\d.]+ / ([\d.]*\d) deg"),
+                  ("02/rmse_moving", r"deg against ([\d.]*\d) / [\d.]+ deg\. At rest"),
+                  ("15/rmse_moving", r"deg against [\d.]+ / ([\d.]*\d) deg\. At rest"),
+                  ("02/beyond_3_sigma_pct", r"exceeds 3 reported sigmas on\n([\d.]+) % /"),
+                  ("15/beyond_3_sigma_pct", r"sigmas on\n[\d.]+ % / ([\d.]+) % of the samples"),
+                  ("02/smoothed_beyond_3_sigma_pct", r"of the samples \(([\d.]+) % /"),
+                  ("15/smoothed_beyond_3_sigma_pct", r"\([\d.]+ % / ([\d.]+) % smoothed\)"),
+                  ("02/sigma_rest", r"the tilt sigma at rest is ([\d.]*\d) /\n"),
+                  ("15/sigma_rest", r"at rest is [\d.]+ /\n([\d.]*\d) deg: conservative"),
+                  ("02/rest_ratio", r"conservative there, ([\d.]*\d) /"),
+                  ("15/rest_ratio", r"conservative there, [\d.]+ / ([\d.]*\d) times"),
+                  ("02/heading_sigma", r"heading sigma \(median\n([\d.]*\d) /"),
+                  ("15/heading_sigma", r"\(median\n[\d.]+ / ([\d.]*\d) deg\) is already"),
+                  ("02/heading_rmse", r"\(RMSE ([\d.]*\d) /"),
+                  ("15/heading_rmse", r"\(RMSE [\d.]+ / ([\d.]*\d) deg\)\."))],
             Claim("est_mag_trial15", f, r"VQF's 9D \(([\d.]*\d) against", "broad_trials",
                   "15/heading_nine", **broad),
             Claim("est_vqf9_trial15", f, r"VQF's 9D \([\d.]+ against ([\d.]*\d) deg\)",

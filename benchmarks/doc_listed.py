@@ -361,6 +361,9 @@ def _readme() -> list[Listed]:
     others = ("the CPU time other processes used during the quoted runs (the benchmarks "
               "print it): a condition of that run, not a result")
     return [
+        L(r"accel_bias_std']`, else 0\.1 m/s\^2\), and the result's", CONFIG,
+          "FilterConfig.accel_bias_sigma's default for a log that names no sensor "
+          "(filter._UNSPECIFIED)", numbers=r"0\.1"),
         L(r"independent review of issue 13: EKF attitude on the manoeuvre axis 0\.04-0\.08",
           NOT_REGENERATED, review),
         L(r"^\s*errors 0\.03-2; complementary filter \(Tables 4\.37-4\.42\) 0\.26 to 128",
@@ -658,9 +661,6 @@ def _reliability() -> list[Listed]:
           "asserts both bounds", numbers=r"0\.1|0\.5"),
         L(r"its bias NEES is inside its band on 10 of 10 seeds", TESTED,
           "tests/test_consistency.py asserts the band on every seed", numbers=r"10"),
-        L(r"^reference exceeds 3 sigma on a large share of the samples", DEFINITION,
-          "the verdict's bound (3 sigma, above); the shares are docs/estimators.md's "
-          "(claimed: est_real_consistency)", numbers=r"3"),
         L(r"where the 10 s test alone left it 15\.2 deg off, 9 sigma", NOT_REGENERATED,
           "python benchmarks/fault_table.py before MagneticRejection.follow_test (its parent "
           "commit); tests/test_faults.py runs the case without the second test and asserts it "
@@ -1382,9 +1382,15 @@ def _air_turn_and_blocks() -> list[Listed]:
           "the measure's start (after the start-up)", numbers=r"10"),
         E(r"a bias of 0\.04 m/s\^2 tilts by 0\.23", DEFINITION,
           "arithmetic: atan(0.04 / 9.81) = 0.23 deg", numbers=r"0\.04|0\.23"),
-        E(r"accel_bias_sigma`, 0\.1 m/s\^2\) that is 0\.58 deg", DEFINITION,
-          "FilterConfig's unspecified default and arithmetic: 0.1 / 9.81 rad = 0.58 deg",
-          numbers=r"0\.1|0\.58"),
+        E(r"else 0\.1 m/s\^2 \(about 10 mg, a calibrated consumer MEMS", CONFIG,
+          "FilterConfig.accel_bias_sigma's default for a log that names no sensor "
+          "(filter._UNSPECIFIED); 0.1 m/s^2 / 9.81 m/s^2 per g = 10 mg", numbers=r"0\.1|10"),
+        E(r"^0\.1 m/s\^2 is larger than these sensors' bias", CONFIG,
+          "the same default", numbers=r"0\.1"),
+        E(r"calm level flight with the accelerometers biased by 0\.05", TESTED,
+          "tests/test_considered.py::test_a_simulated_accelerometer_bias_keeps_the_tilt_nees_in_"
+          "its_band: the simulated bias std, and the band asserted on each of 10 seeds",
+          numbers=r"0\.05"),
         E(r"^29-30 % of its samples on each of the 22 trials \(a sensor read at about 200 Hz",
           NOT_REGENERATED, "the share of BROAD's magnetometer rows equal to the row before, "
           "counted by hand on the 22 trials (20 outside the shared data) when the delay fit "

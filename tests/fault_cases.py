@@ -29,7 +29,9 @@ from dualarc.sensors.log import SensorLog
 from dualarc.units import DEG, G0
 
 RATE = 100.0
-META = {"gyro_noise_std": 0.003, "accel_noise_std": 0.03}
+#: The logs' sensor: its noise, and no accelerometer bias (none is simulated, so none is
+#: considered in the reported tilt covariance: dualarc.estimators.considered).
+META = {"gyro_noise_std": 0.003, "accel_noise_std": 0.03, "accel_bias_std": 0.0}
 
 
 def oscillation(seconds=120.0, amplitude=20.0 * DEG, period=30.0, bias=(0.0, 0.0, 0.0),

@@ -410,8 +410,13 @@ def test_pcrb_with_gnss_aiding(phase3):
     assert bound.std.shape == (short.n_samples, 12) and bound.labels[6] == "dv_n"
     assert bound.labels[9:] == ("dba_x", "dba_y", "dba_z")
     prior = MekfParameters.from_spec(get_preset("thesis"), short.dt)
-    # the accelerometer-bias prior: the filter's default for the thesis sensors (0.1 mg)
-    s_ba = P.design_config(prior, "thesis", short.dt).accel_bias_sigma
+    # the accelerometer-bias prior: the filter's default for the thesis sensors (their spec's
+    # bias std, 0, floored at 0.1 mg)
+    from dualarc.estimators.filter import accel_bias_prior
+
+    cfg = P.design_config(prior, "thesis", short.dt)
+    assert cfg.accel_bias_sigma == 0.0
+    s_ba = accel_bias_prior(cfg)
     assert s_ba == pytest.approx(1e-3)
     std, tilt = _independent_pcrb(short, mode="gnss", p0_attitude=prior.p0_attitude,
                                   p0_bias=prior.p0_bias, p0_velocity=prior.p0_velocity,

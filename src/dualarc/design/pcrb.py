@@ -270,7 +270,9 @@ def prior_covariance(params: Any, config: Any, n: int) -> np.ndarray:
     if n >= 9:
         var += [float(params.p0_velocity)] * 3
     if n >= 12:
-        var += [float(config.accel_bias_sigma) ** 2] * 3
+        from ..estimators.filter import accel_bias_prior
+
+        var += [accel_bias_prior(config) ** 2] * 3
     return np.diag(np.asarray(var, dtype=float))
 
 
@@ -393,11 +395,13 @@ def _bound_params(tu: _Tuning, Sf: np.ndarray, n: int, gnss_std: float | None,
     """The parameters a bound of ``n`` error states was computed with (:attr:`Pcrb.params`):
     the filter's tuning, the specific force's covariance ``Sf``, the GNSS fixes (``None``
     without)."""
+    from ..estimators.filter import accel_bias_prior
+
     params, config, arr = tu.params, tu.config, tu.arr
     return {"sigma_v": params.sigma_v, "sigma_u": params.sigma_u,
             "p0_attitude": params.p0_attitude, "p0_bias": params.p0_bias,
             "p0_velocity": params.p0_velocity,
-            "accel_bias_sigma": config.accel_bias_sigma if n >= 12 else None,
+            "accel_bias_sigma": accel_bias_prior(config) if n >= 12 else None,
             "accel_bias_walk": config.accel_bias_walk if n >= 12 else None,
             "accel_noise_std": tu.spec.accelerometer.noise_std,
             "specific_force_cov": Sf.tolist(),

@@ -162,7 +162,8 @@ def handheld_log(runs: int, rng: np.random.Generator, *, seconds: float = 60.0,
                  bias_std: float = 0.5 * math.pi / 180.0):
     """A handheld-style rotating IMU (no translation): a slow tumble whose tilt reaches
     +-30 deg and whose heading sweeps round, with rests and turning points; gyro white noise
-    and a constant bias drawn per run (``bias_std``), accelerometer white noise.  Returns
+    and a constant bias drawn per run (``bias_std``), accelerometer white noise (no bias:
+    ``metadata['accel_bias_std']`` 0).  Returns
     ``(log, q_true (B, N, 4), bias (B, N, 3))``."""
     from ..sensors.log import SensorLog
 
@@ -191,6 +192,7 @@ def handheld_log(runs: int, rng: np.random.Generator, *, seconds: float = 60.0,
                     + rng.standard_normal((n, 3)) * accel_noise)
     log = SensorLog(time=t, gyro=gyro, accel=accel,
                     metadata={"gyro_noise_std": gyro_noise, "accel_noise_std": accel_noise,
+                              "accel_bias_std": 0.0,  # none drawn
                               "gravity_m_s2": 9.81, "vehicle": "generic",
                               "gyro_sample": "instantaneous"})
     return log, q, bias

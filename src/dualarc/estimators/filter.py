@@ -40,6 +40,7 @@ from . import filter_core as L
 from . import filter_kernel as K
 from .attitude_estimate import AttitudeEstimate
 from .chi2 import chi2
+from .considered import add_tilt_variance, considered_record, tilt_variance
 from .mapped import MappedFolder
 from .metrics import by_sample_blocks
 from .models import (
@@ -109,8 +110,14 @@ class FilterConfig:
       attitude (set about the body z axis, a sensor started tilted or upside down would leak
       heading uncertainty into tilt, and every tilt correction would turn the heading).
     * GNSS mode: ``velocity_sigma`` (m/s), ``accel_noise`` (m/s^2 per sample, default
-      ``metadata['accel_noise_std']``), ``accel_bias_sigma`` (m/s^2; default from the sensor
-      spec, else 0.1), ``accel_bias_walk`` (m/s^2.5).
+      ``metadata['accel_noise_std']``), ``accel_bias_walk`` (m/s^2.5).
+    * ``accel_bias_sigma`` the accelerometer bias std per axis (m/s^2; default the sensor
+      spec's ``bias_std``, else ``metadata['accel_bias_std']``, else 0.1 for a log that
+      names no sensor: a calibrated consumer MEMS accelerometer's offset): the prior of the bias
+      states where GNSS velocity carries them (floored at :data:`ACCEL_BIAS_PRIOR_FLOOR`),
+      and, where no state estimates the bias, an error considered in the reported tilt
+      covariance, ``accel_bias_sigma / g`` on each horizontal axis (:mod:`.considered`; 0:
+      none).
     * ``gravity`` (m/s^2, default ``metadata['gravity_m_s2']``, else standard gravity).
     * ``gyro_sample``: ``"instantaneous"`` (a rate at ``t_k``: trapezoidal mean over each
       step) or ``"interval-mean"`` (the mean rate over ``(t_{k-1}, t_k]``, as integrating IMUs
@@ -186,7 +193,8 @@ class FilterConfig:
         if self.accel_noise is not None:
             positive("accel_noise", self.accel_noise, unit="m/s^2")
         if self.accel_bias_sigma is not None:
-            positive("accel_bias_sigma", self.accel_bias_sigma, unit="m/s^2")
+            positive("accel_bias_sigma", self.accel_bias_sigma, allow_zero=True,
+                     unit="m/s^2")
         positive("accel_bias_walk", self.accel_bias_walk, allow_zero=True, unit="m/s^2.5")
         if self.gravity is not None:
             _local_gravity("argument 'gravity'", self.gravity)
@@ -363,6 +371,27 @@ def _specific_force(log: Any, convert: bool = True) -> tuple[np.ndarray, float, 
     return (np.asarray(log.accel, dtype=float) if convert else sliceable(log.accel)), s, 3
 
 
+#: The least accelerometer-bias prior std of the bias states (m/s^2): a sensor spec of no
+#: bias still starts them uncertain.
+ACCEL_BIAS_PRIOR_FLOOR = 1e-3
+
+
+def accel_bias_prior(config: FilterConfig) -> float:
+    """The prior std (m/s^2) of the accelerometer-bias states: ``accel_bias_sigma``,
+    floored at :data:`ACCEL_BIAS_PRIOR_FLOOR`."""
+    return max(float(config.accel_bias_sigma), ACCEL_BIAS_PRIOR_FLOOR)
+
+
+def combined_accel_bias(config: FilterConfig, log: Any, f_std: float) -> float:
+    """The bias std (m/s^2 per axis) of the specific force the filter reads: the sensor's
+    ``accel_bias_sigma``, through the least-squares combination of an accelerometer array
+    as its noise goes through it (``f_std``, the combined noise std, over the one sensor's
+    ``metadata['accel_noise_std']``: independent biases of the array's accelerometers
+    average down as their noise does; 1 for the centre triad)."""
+    single = float(_meta(log).get("accel_noise_std") or DEFAULT_ACCEL_NOISE)
+    return float(config.accel_bias_sigma) * float(f_std) / single
+
+
 #: Defaults of the spec-derived fields for a log without a sensor spec.
 _UNSPECIFIED = {"bias_walk": 1e-4, "accel_bias_sigma": 0.1, "scale_factor": 0.02}
 
@@ -370,7 +399,8 @@ _UNSPECIFIED = {"bias_walk": 1e-4, "accel_bias_sigma": 0.1, "scale_factor": 0.02
 def resolved(config: FilterConfig, log: Any) -> FilterConfig:
     """``config`` with its ``None`` fields filled from the log's sensor spec
     (``metadata['spec_parameters']``) or the defaults of a log without one: the gyro bias
-    random walk (floor 1e-6 rad/s^1.5), the accelerometer bias std (floor 1e-3 m/s^2) and the
+    random walk (floor 1e-6 rad/s^1.5), the accelerometer bias std (as the spec gives it:
+    the bias states' prior is floored where it is used, :func:`accel_bias_prior`) and the
     gyro scale-factor plus misalignment std (floor 1e-4)."""
     spec = _meta(log).get("spec_parameters")
     changes: dict[str, Any] = {}
@@ -379,12 +409,14 @@ def resolved(config: FilterConfig, log: Any) -> FilterConfig:
         ac = dict(spec.get("accelerometer") or {})
         from_spec = {
             "bias_walk": max(float(gy.get("rate_random_walk") or 0.0), 1e-6),
-            "accel_bias_sigma": max(float(ac.get("bias_std") or 0.0), 1e-3),
+            "accel_bias_sigma": float(ac.get("bias_std") or 0.0),
             "scale_factor": max(math.hypot(float(gy.get("scale_factor_std") or 0.0),
                                            float(gy.get("misalignment_std") or 0.0)), 1e-4),
         }
     else:
         from_spec = dict(_UNSPECIFIED)
+        if _meta(log).get("accel_bias_std") is not None:  # a log that knows its sensor's
+            from_spec["accel_bias_sigma"] = float(_meta(log)["accel_bias_std"])
     for name, value in from_spec.items():
         if getattr(config, name) is None:
             changes[name] = value
@@ -414,7 +446,7 @@ def config_vector(log: Any, config: FilterConfig, dt: float, g: float) -> np.nda
     cfg[L.C_MAX_REJ] = float(round(config.max_rejection_time / dt))
     cfg[L.C_P0_ATT] = float(np.max(config.attitude_sigma)) ** 2
     cfg[L.C_P0_VEL] = config.velocity_sigma**2
-    cfg[L.C_P0_BA] = config.accel_bias_sigma**2
+    cfg[L.C_P0_BA] = accel_bias_prior(config) ** 2
     cfg[L.C_SF2] = config.scale_factor**2
     cfg[L.C_SF_T] = config.scale_factor_time
     cfg[L.C_DT] = dt
@@ -787,7 +819,7 @@ def _initial_covariance(inputs: KernelInputs, config: FilterConfig, q0: np.ndarr
             P0[:, 9:12, 9:12] = np.eye(3) * np.nan_to_num(inputs.get(COL_WIND_S2)[:, :1, None])
             P0[:, 6:9, 6:9] += P0[:, 9:12, 9:12]
         else:
-            P0[:, 9:12, 9:12] = np.eye(3) * config.accel_bias_sigma**2
+            P0[:, 9:12, 9:12] = np.eye(3) * accel_bias_prior(config) ** 2
     return P0
 
 
@@ -1031,7 +1063,9 @@ class FilterPlan:
     ``columns`` the models' input columns (:func:`kernel_columns`); ``x0`` (B, NX) and
     ``P0`` (B, n, n) the initial state and covariance (never changed by a run: each run starts
     from copies); ``heading_from`` where the initial heading came from; ``config`` the
-    resolved :class:`FilterConfig`."""
+    resolved :class:`FilterConfig`; ``considered`` the tilt variance (rad^2 per horizontal
+    axis) of the unestimated accelerometer bias that :func:`estimate_of` adds to the reported
+    covariance (:mod:`.considered`; 0: none)."""
 
     log: Any
     models: tuple[MeasurementModel, ...]
@@ -1043,6 +1077,7 @@ class FilterPlan:
     x0: np.ndarray
     P0: np.ndarray
     heading_from: str
+    considered: float = 0.0
 
     @property
     def n_states(self) -> int:
@@ -1099,7 +1134,10 @@ def prepare(log: Any, *models: MeasurementModel, config: FilterConfig | None = N
     return FilterPlan(log=log, models=tuple(models), config=config, time=t,
                       dt=dt, inputs=inputs,
                       columns=kernel_columns(inputs), x0=x0,
-                      P0=np.ascontiguousarray(P0), heading_from=heading_from)
+                      P0=np.ascontiguousarray(P0), heading_from=heading_from,
+                      considered=tilt_variance(tuple(models),
+                                               combined_accel_bias(config, log, inputs.f_std),
+                                               inputs.gravity))
 
 
 @dataclass
@@ -1245,6 +1283,7 @@ def estimate_mapped(log: Any, folder: MappedFolder, *models: MeasurementModel,
         "n_states": n, "heading_from": meta["heading_from"],
         "notes": [*meta["notes"], folder.note()], "failed_runs": meta["failed_runs"],
         "accel_bias": arrays.get("accel_bias"), "health": meta["health"],
+        "considered": meta["considered"],
     }
     return AttitudeEstimate(
         time=run.time, quaternion=arrays["quaternion"], euler=arrays["euler"],
@@ -1268,10 +1307,12 @@ def run(plan: FilterPlan, *, covariance: str = "diag",
 def estimate_of(plan: FilterPlan, outs: LoopOutputs, status: np.ndarray, covariance: str,
                 innovations: bool) -> AttitudeEstimate:
     """The :class:`AttitudeEstimate` of a plan's loop outputs (:func:`run_loop`), with its
-    metadata and health record; the variances in ``outs`` become the sigmas in place."""
+    metadata and health record; the variances in ``outs`` become the sigmas in place, the
+    considered tilt variance (``plan.considered``) added to them first."""
     inputs, config, n = plan.inputs, plan.config, plan.n_states
     flags = outs.flags
     flags |= inputs.faults
+    add_tilt_variance(outs.quaternion, outs.covariance, plan.considered)
     if covariance == "full":
         cov = outs.covariance
         std = np.sqrt(np.maximum(np.einsum("bnii->bni", cov), 0.0))
@@ -1294,6 +1335,7 @@ def estimate_of(plan: FilterPlan, outs: LoopOutputs, status: np.ndarray, covaria
         "notes": inputs.notes,
         "failed_runs": [int(i) for i in np.flatnonzero(status >= 0)],
         "accel_bias": outs.accel_bias if n >= 12 else None,
+        "considered": considered_record(plan.considered, config.accel_bias_sigma),
     }
     q_out = outs.quaternion
     est = AttitudeEstimate(
@@ -1611,11 +1653,12 @@ def _add_nis(nis_sum: dict, r: int, nis: np.ndarray, fl: np.ndarray) -> None:
         nis_sum[(r, slot)] = (s_ + float(v[sel].sum()), c_ + int(sel.sum()))
 
 
-def _write_chunk(handles: dict, outputs: dict) -> None:
+def _write_chunk(handles: dict, outputs: dict, considered: float) -> None:
     """Append one chunk's outputs to the files of ``handles`` (the sigmas from the variances
-    or the whole covariance's diagonal, the Euler angles from the quaternions, as
-    :func:`estimate` takes them)."""
+    or the whole covariance's diagonal, the considered tilt variance added, the Euler angles
+    from the quaternions, as :func:`estimate` takes them)."""
     P = outputs["P"]
+    add_tilt_variance(outputs["quaternion"], P, considered)
     for name, (fh, dtype) in handles.items():
         if name == "euler":
             arr = quat_to_euler(outputs["quaternion"], unit=True)
@@ -1630,9 +1673,10 @@ def _write_chunk(handles: dict, outputs: dict) -> None:
 
 
 def _filter_to_files(sl: _Slicer, x0: np.ndarray, P0: np.ndarray, n: int, chunk: int,
-                     handles: dict, kept: _Kept = _Kept()):
-    """Every run, chunk by chunk, its outputs appended to ``handles``.  Returns (status,
-    flags, NIS sums by (run, slot))."""
+                     handles: dict, kept: _Kept = _Kept(), considered: float = 0.0):
+    """Every run, chunk by chunk, its outputs appended to ``handles`` (``considered``: the
+    tilt variance added to the reported covariance).  Returns (status, flags, NIS sums by
+    (run, slot))."""
     b, n_s = sl.b, sl.n
     status = np.full(b, -1, dtype=np.int64)
     flags_all = np.zeros((b, n_s), dtype=np.uint32)
@@ -1655,7 +1699,7 @@ def _filter_to_files(sl: _Slicer, x0: np.ndarray, P0: np.ndarray, n: int, chunk:
                 status[r] = st[0] + s0
             flags_all[r, s0:s1] = outputs["flags"][0]
             _add_nis(nis_sum, r, outputs["nis"], outputs["flags"])
-            _write_chunk(handles, outputs)
+            _write_chunk(handles, outputs, considered)
             s0 = s1
     return status, flags_all, nis_sum
 
@@ -1767,8 +1811,10 @@ def _estimate_files(log: Any, folder: Any, models: tuple[MeasurementModel, ...],
     if kept.full:
         chunk = max(1, min(chunk, FULL_COVARIANCE_VALUES // (n * n)))
     handles = _open_estimate_files(folder, b, n_s, n, files)
+    var = tilt_variance(tuple(models), combined_accel_bias(config, log, sl.f_std), sl.g)
     try:
-        status, flags_all, nis_sum = _filter_to_files(sl, x0, P0, n, chunk, handles, kept)
+        status, flags_all, nis_sum = _filter_to_files(sl, x0, P0, n, chunk, handles, kept,
+                                                      var)
     finally:
         for fh, _ in handles.values():
             fh.close()
@@ -1781,6 +1827,7 @@ def _estimate_files(log: Any, folder: Any, models: tuple[MeasurementModel, ...],
         "gyro_sample": _gyro_sample(log, config), "n_states": n, "heading_from": heading_from,
         "notes": head.notes, "chunk": chunk,
         "failed_runs": [int(i) for i in np.flatnonzero(status >= 0)],
+        "considered": considered_record(var, config.accel_bias_sigma),
         "health": health_record(proxy, sl.dt, nis_sums=nis_sum, warnings=warnings,
                                 disagreeing=[*log_findings(log),
                                              *_reference_warnings_on_disk(folder, log, n_s)]),

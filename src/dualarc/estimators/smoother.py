@@ -153,6 +153,7 @@ from ..attitude import (
 )
 from ..validation import as_array, choice
 from .attitude_estimate import AttitudeEstimate
+from .considered import add_tilt_variance, considered_record
 from .filter import (
     FilterConfig,
     FilterPlan,
@@ -1050,14 +1051,17 @@ def smooth(log: Any, *models: MeasurementModel, config: FilterConfig | None = No
     velocity = est_f.velocity
     if fusion == "joint" and _ins_fusable(p):
         q_out, b_out, velocity, cov, kept, forward_only, psis = _fuse_ins_runs(p)
+        add_tilt_variance(q_out, cov, p.considered)
         std = np.array(est_f.std)
         std[..., :n] = np.sqrt(np.maximum(np.einsum("bnii->bni", cov), 0.0))
     else:
         q_out, b_out, P6, kept, forward_only, psis = _fuse_passes(p, fusion)
+        add_tilt_variance(q_out, P6, p.considered)
         std = np.array(est_f.std)
         std[..., :N_FUSED] = np.sqrt(np.maximum(np.einsum("bnii->bni", P6), 0.0))
         cov = P6 if n == N_FUSED else _with_ins_states(est_f.covariance, P6)
     meta = dict(est_f.metadata)
+    meta["considered"] = considered_record(p.considered, p.cfg_f.accel_bias_sigma)
     meta["estimator"] = "dualarc.estimators.smoother"
     meta["forward_label"] = est_f.label
     meta["smoother"] = _smoother_record(p, fusion, kept, forward_only, psis)
@@ -1082,6 +1086,7 @@ class _TwoPasses:
     gyro_sample: str
     b_prior: np.ndarray  # the backward pass's bias prior mean (B, 3), of the forward sign
     n_states: int
+    considered: float  # the forward plan's considered tilt variance, added after the fusion
 
 
 def _two_passes(log: Any, models: tuple[MeasurementModel, ...], config: FilterConfig | None,
@@ -1090,8 +1095,11 @@ def _two_passes(log: Any, models: tuple[MeasurementModel, ...], config: FilterCo
     started from the forward one's final attitude and covariance.  On two threads (the
     compiled loop releases the GIL): the reversed log and its model inputs are prepared while
     the forward pass runs, the forward estimate is packaged while the backward pass runs;
-    each pass's numbers are those of :func:`~.filter.run`."""
+    each pass's numbers are those of :func:`~.filter.run`, their covariances the filter's
+    own (the considered accelerometer bias is added to the smoothed one, :func:`smooth`)."""
     plan_f = prepare(log, *models, config=config, initial=initial, initial_bias=initial_bias)
+    considered = plan_f.considered
+    plan_f = replace(plan_f, considered=0.0)
     cfg_f = plan_f.config
     gyro_sample = (cfg_f.gyro_sample if cfg_f.gyro_sample is not None else
                    str(dict(getattr(log, "metadata", {}) or {}).get("gyro_sample",
@@ -1107,11 +1115,11 @@ def _two_passes(log: Any, models: tuple[MeasurementModel, ...], config: FilterCo
         b_prior = _backward_bias_prior(outs_f.bias[:, -1], b0)
         plan_b = _backward_started(plan_b, log_b, outs_f, b_prior)
         packaged = pool.submit(estimate_of, plan_f, outs_f, status_f, "full", False)
-        est_b = run(plan_b, covariance="full")
+        est_b = run(replace(plan_b, considered=0.0), covariance="full")
         est_f = packaged.result()
     heading_b = FUSE_HEADING and _has_heading_source(plan_b.models, log_b)
     return _TwoPasses(est_f, est_b, cfg_f, plan_b.models, dropped, heading_b, gyro_sample,
-                      b_prior, plan_f.n_states)
+                      b_prior, plan_f.n_states, considered)
 
 
 def _backward_plan(log: Any, plan_f: FilterPlan, gyro_sample: str

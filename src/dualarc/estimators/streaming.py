@@ -73,6 +73,7 @@ from ..validation import choice
 from . import filter_core as L
 from . import filter_kernel as K
 from .attitude_estimate import AttitudeEstimate
+from .considered import add_tilt_variance, tilt_variance
 from .filter import (
     DEFAULT_ACCEL_NOISE,
     FROZEN_TIME,
@@ -266,6 +267,7 @@ class StreamingFilter:
         self._q = np.full(4, np.nan)
         self._b = np.full(3, np.nan)
         self._std = np.full(6, np.nan)
+        self._considered = 0.0
         self.heading_from: str | None = None
         self.labels: list[str] = []
         self.notes: list[str] = []
@@ -388,6 +390,7 @@ class StreamingFilter:
             _Chunk(self.metadata), inputs, self.config, models, self._initial,
             self._initial_bias, level=level if self._initial is None else None)
         self.models = models
+        self._considered = tilt_variance(models, self.config.accel_bias_sigma, self.gravity)
         self._carries = carries
         self._x = np.ascontiguousarray(x0)
         self._P = np.ascontiguousarray(P0)
@@ -455,7 +458,9 @@ class StreamingFilter:
             self._nis_sum[(0, slot)] = (s_ + float(v[sel].sum()), c_ + int(sel.sum()))
         self._q = q_out[0, -1].copy()
         self._b = b_out[0, -1].copy()
-        self._std = np.sqrt(np.maximum(P_out[0, -1, :, 0], 0.0))
+        var = P_out[0, -1]
+        add_tilt_variance(q_out[0, -1], var, self._considered)
+        self._std = np.sqrt(np.maximum(var[:, 0], 0.0))
         self._done = s1
         return fl[0].copy()
 
@@ -500,15 +505,20 @@ class StreamingFilter:
 
     @property
     def std(self) -> np.ndarray:
-        """The error-state standard deviations (n,): attitude (rad), gyro bias (rad/s)."""
+        """The error-state standard deviations (n,): attitude (rad), gyro bias (rad/s); the
+        attitude's with the considered accelerometer bias (:mod:`.considered`), as
+        :func:`.filter.estimate` reports them."""
         return self._std.copy()
 
     @property
     def covariance(self) -> np.ndarray:
-        """The error-state covariance (n, n) (NaN before the start)."""
+        """The error-state covariance (n, n) (NaN before the start), with the considered
+        accelerometer bias as :attr:`std`."""
         if self._P is None:
             return np.full((self._n, self._n), np.nan)
-        return self._P[0].copy()
+        P = self._P[0].copy()
+        add_tilt_variance(self._q, P, self._considered)
+        return P
 
     @property
     def flags(self) -> np.ndarray:

@@ -64,6 +64,7 @@ class AirDataVelocity(MeasurementModel):
     label = "INS with air-data velocity and wind states"
     # it reports through the direct vector observation's flags and NIS slot
     claims = ("air-relative velocity", "error states 9:12", "direct vector observation")
+    reads_accelerometer = True  # the INS integrates it; states 9:12 are the wind
 
     def available(self, log: Any) -> bool:
         return all(getattr(log, k, None) is not None for k in ("airspeed", "alpha", "beta"))

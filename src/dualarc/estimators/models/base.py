@@ -130,6 +130,11 @@ class MeasurementModel:
     #: How many models may hold each of these claims in one run (a model kind with that
     #: many column sets: the direct vector and the gyro-bias observation have two each).
     max_instances: int = 1
+    #: Whether this model takes the tilt from the accelerometer (an unestimated bias of it
+    #: then tilts the estimate by ``b/g``: :mod:`..considered`), and whether it estimates
+    #: that bias (then nothing is considered).
+    reads_accelerometer: bool = False
+    estimates_accel_bias: bool = False
 
     def prepare(self, log: Any, inputs: KernelInputs) -> None:  # pragma: no cover - abstract
         raise NotImplementedError

@@ -52,6 +52,11 @@ class GnssVelocity(MeasurementModel):
     accel_bias: bool = True
 
     label = "INS with GNSS velocity aiding"
+    reads_accelerometer = True
+
+    @property
+    def estimates_accel_bias(self) -> bool:  # type: ignore[override]
+        return self.accel_bias
 
     @property
     def claims(self) -> tuple[str, ...]:  # type: ignore[override]

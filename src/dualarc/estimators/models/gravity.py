@@ -224,6 +224,7 @@ class Gravity(MeasurementModel):
 
     label = "gravity from the accelerometer (low-passed in the quasi-inertial frame)"
     claims = ("gravity observation",)
+    reads_accelerometer = True
 
     def __post_init__(self) -> None:
         positive("tau", self.tau, unit="s")

@@ -135,6 +135,7 @@ class ReferenceAcceleration(MeasurementModel):
     iterations: int = 3
 
     claims = ("direct vector observation",)
+    reads_accelerometer = True  # a - f: the bias is in f
     max_instances = MAX_VECTORS
 
     @property
