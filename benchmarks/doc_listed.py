@@ -361,7 +361,7 @@ def _readme() -> list[Listed]:
     others = ("the CPU time other processes used during the quoted runs (the benchmarks "
               "print it): a condition of that run, not a result")
     return [
-        L(r"accel_bias_std']`, else 0\.1 m/s\^2\), and the result's", CONFIG,
+        L(r"accel_bias_std']`, else 0\.1 m/s\^2; `dualarc estimate", CONFIG,
           "FilterConfig.accel_bias_sigma's default for a log that names no sensor "
           "(filter._UNSPECIFIED)", numbers=r"0\.1"),
         L(r"independent review of issue 13: EKF attitude on the manoeuvre axis 0\.04-0\.08",

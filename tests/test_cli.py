@@ -490,3 +490,25 @@ def test_plot_envelope_keeps_every_extreme_in_few_points():
     ts, ys = t[:5000], y[:5000]
     out = estimate_cmd.plot_envelope(ts, ys)
     assert out[0] is ts and out[1] is ys  # drawn as they are
+
+
+def test_estimate_reports_the_accelerometer_bias_it_considered(tmp_path, capsys):
+    """``--accel-bias`` is the bias the reported tilt sigma carries (``considered`` in the
+    metrics, a summary line saying where it came from); 0 adds none; GNSS velocity estimates
+    it in its own states (the log's default mode), so nothing is added there."""
+    log = _tiny_log(tmp_path)
+    assert main(["estimate", str(log), "--out", str(tmp_path / "g"), "--json", "-q",
+                 "--no-plot", "--accel-bias", "0.05"]) == 0
+    assert json.loads(capsys.readouterr().out)["considered"] is None
+    assert main(["estimate", str(log), "--out", str(tmp_path / "a"), "--json", "-q",
+                 "--no-plot", "--accel-bias", "0.05", "--mode", "gravity"]) == 0
+    e = json.loads(capsys.readouterr().out)
+    assert e["considered"]["accel_bias_sigma_m_s2"] == 0.05
+    assert e["considered"]["tilt_sigma_rad"] == pytest.approx(0.05 / e["gravity_m_s2"])
+    assert main(["estimate", str(log), "--out", str(tmp_path / "b"), "--no-plot",
+                 "--accel-bias", "0.05", "--mode", "gravity"]) == 0
+    line = [s for s in capsys.readouterr().out.splitlines() if "accel_bias_considered" in s]
+    assert len(line) == 1 and "0.05 m/s^2 (--accel-bias)" in line[0]
+    assert main(["estimate", str(log), "--out", str(tmp_path / "c"), "--json", "-q",
+                 "--no-plot", "--accel-bias", "0", "--mode", "gravity"]) == 0
+    assert json.loads(capsys.readouterr().out)["considered"] is None

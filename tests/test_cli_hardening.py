@@ -96,7 +96,8 @@ def test_simulate_refuses_a_duration_above_the_config_files_limit(tmp_path, caps
 @pytest.mark.parametrize("flag,value,expect", [
     ("--gyro-noise", "1e9", "57.3 deg/s"), ("--gyro-noise", "0", "57.3 deg/s"),
     ("--gyro-noise", "60", "1 rad/s"), ("--accel-noise", "1e9", "10 m/s^2"),
-    ("--accel-noise", "-1", "10 m/s^2")])
+    ("--accel-noise", "-1", "10 m/s^2"), ("--accel-bias", "20", "2 m/s^2"),
+    ("--accel-bias", "-0.1", "2 m/s^2")])
 def test_estimate_noise_options_have_a_plausible_range(tmp_path, capsys, flag, value, expect):
     log = tmp_path / "log.npz"
     log.write_bytes(b"")  # never read: the options are checked first

@@ -56,6 +56,9 @@ __all__ = ["LONG_LOG_METRIC_SAMPLES", "LONG_LOG_SAMPLES", "add_parser", "estimat
 #: 0.04 m/s^2); a value beyond it is taken for a unit mistake.
 GYRO_NOISE_MAX = 1.0
 ACCEL_NOISE_MAX = 10.0
+#: The largest accelerometer bias std --accel-bias accepts (m/s^2, about 0.2 g): a
+#: plausibility bound; a value beyond it is taken for a unit mistake (mg for m/s^2).
+ACCEL_BIAS_MAX = 2.0
 
 #: Above this many samples (all runs together) `dualarc estimate` runs the filter chunk by
 #: chunk into .npy files (bounded memory: estimate_to_disk) instead of one .npz, and reads a
@@ -143,6 +146,11 @@ def _add_output_arguments(e: argparse.ArgumentParser) -> None:
     e.add_argument("--accel-noise", type=float, default=None, metavar="M_S2",
                    help="accelerometer white noise per sample (m/s^2); default: the log's "
                         "metadata, else 0.04 m/s^2")
+    e.add_argument("--accel-bias", type=float, default=None, metavar="M_S2",
+                   help="the accelerometer's bias std per axis (m/s^2, from its datasheet or "
+                        "calibration): no lone-IMU observation separates it from a tilt, so "
+                        "the reported tilt sigma carries it (bias / g); default: the log's "
+                        "metadata (accel_bias_std), else 0.1 m/s^2; 0: none")
 
 
 def add_parser(subparsers: argparse._SubParsersAction,
@@ -302,6 +310,8 @@ def _check_inputs(args: argparse.Namespace) -> None:
                          f"at most {ACCEL_NOISE_MAX:g} m/s^2 (without one from the log: "
                          f"0.04 m/s^2); got {args.accel_noise:g} m/s^2")
     check_float("--gravity", args.gravity, low=9.0, high=10.5, unit="m/s^2")
+    check_float("--accel-bias", args.accel_bias, positive=False, low=0.0,
+                high=ACCEL_BIAS_MAX, unit="m/s^2")
     if not args.log.exists():
         raise FileNotFoundError(f"sensor log file not found: {args.log}")
     log_format(args.log)  # a format read_log knows, or the error listing them
@@ -417,7 +427,8 @@ def run(args: argparse.Namespace) -> int:
     progress = make_progress(args)
     config = FilterConfig(
         gyro_noise=None if args.gyro_noise is None else args.gyro_noise * DEG,
-        accel_noise=args.accel_noise, gravity=args.gravity, gyro_sample=args.gyro_sample)
+        accel_noise=args.accel_noise, gravity=args.gravity, gyro_sample=args.gyro_sample,
+        accel_bias_sigma=args.accel_bias)
     try:
         models = models_for(log, args.mode, args.acceleration, args.vehicle,
                             magnetometer=not args.no_magnetometer)
@@ -482,6 +493,7 @@ def _estimate_once(args: argparse.Namespace, log: Any, models: Any, config: Any,
                     "models": est.metadata["models"], "config": est.metadata["config"],
                     "gravity_m_s2": est.metadata["gravity_m_s2"],
                     "gyro_sample": est.metadata["gyro_sample"], "health": health,
+                    "considered": est.metadata["considered"],
                     "wall_time_s": wall, **_frame_record(args)})
     if size_note:
         metrics["notes"] = [*metrics.get("notes", []), size_note]
@@ -593,7 +605,8 @@ def _estimate_long(args: argparse.Namespace, log: Any, models: Any, config: Any,
         metrics.update({"log": str(args.log), "mode": args.mode,
                         "acceleration": args.acceleration, "models": meta["models"],
                         "gravity_m_s2": meta["gravity_m_s2"], "gyro_sample": meta["gyro_sample"],
-                        "health": health, "wall_time_s": wall, "chunked": True,
+                        "health": health, "considered": meta["considered"],
+                        "wall_time_s": wall, "chunked": True,
                         "log_read_in_blocks": isinstance(log, BlockSensorLog),
                         "metrics_on": f"every {k} sample(s)" if k > 1 else "every sample",
                         "estimate_files": [f"{name}.npy" for name in files],
@@ -630,6 +643,16 @@ def _emit_estimate(args: argparse.Namespace, log: Any, metrics: dict[str, Any], 
     return EXIT_OK
 
 
+def _bias_source(args: argparse.Namespace, log: Any) -> str:
+    """Where the considered accelerometer bias came from, for the summary line."""
+    meta = dict(getattr(log, "metadata", None) or {})
+    if args.accel_bias is not None:
+        return "--accel-bias"
+    if isinstance(meta.get("spec_parameters"), dict) or meta.get("accel_bias_std") is not None:
+        return "the log's sensor"
+    return "an unspecified sensor's; --accel-bias for yours"
+
+
 def _print_estimate(args: argparse.Namespace, log: Any, metrics: dict[str, Any], label: str,
                     final_bias: np.ndarray, final: dict[str, Path], notes: list[str]) -> None:
     health = metrics["health"]
@@ -644,6 +667,11 @@ def _print_estimate(args: argparse.Namespace, log: Any, metrics: dict[str, Any],
         if metrics.get(key) is not None:
             print(f"  {key:24s} {metrics[key]:.4g}{on}")
     print(f"  {'final_bias_deg_s':24s} " + ", ".join(f"{v:.4g}" for v in to_deg(final_bias)))
+    considered = metrics.get("considered")
+    if considered:
+        print(f"  {'accel_bias_considered':24s} {considered['accel_bias_sigma_m_s2']:.4g} m/s^2 "
+              f"({_bias_source(args, log)}): tilt sigma at least "
+              f"{to_deg(considered['tilt_sigma_rad']):.3g} deg")
     if metrics.get("failed_runs"):
         print(f"  {'failed_runs':24s} {metrics['failed_runs']}")
     for i, run_health in enumerate(health["runs"]):
