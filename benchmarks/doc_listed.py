@@ -1387,6 +1387,15 @@ def _air_turn_and_blocks() -> list[Listed]:
           "(filter._UNSPECIFIED); 0.1 m/s^2 / 9.81 m/s^2 per g = 10 mg", numbers=r"0\.1|10"),
         E(r"^0\.1 m/s\^2 is larger than these sensors' bias", CONFIG,
           "the same default", numbers=r"0\.1"),
+        E(r"^benchmarks/bench_real_consistency\.py`\) the share beyond 3 reported sigmas",
+          NOT_REGENERATED, "python benchmarks/bench_real_consistency.py with "
+          "DUALARC_SHARED_DATA at the 22 BROAD trials (20 of them outside the shared data: not "
+          "here; on the shared 02 and 15 alone it prints their rows, claimed above as "
+          "est_real_consistency)", numbers=r"3|0\.63"),
+        E(r"^\(the filter's own covariance: 47\.8 %\) and is largest on the fast motions, 4\.74",
+          NOT_REGENERATED, "the same command on the 22 trials", numbers=r"47\.8|4\.74|30"),
+        E(r"^\(beside a magnet\) and 3\.91 % on trial 07", NOT_REGENERATED,
+          "the same command on the 22 trials", numbers=r"3\.91|07"),
         E(r"calm level flight with the accelerometers biased by 0\.05", TESTED,
           "tests/test_considered.py::test_a_simulated_accelerometer_bias_keeps_the_tilt_nees_in_"
           "its_band: the simulated bias std, and the band asserted on each of 10 seeds",
