@@ -1397,9 +1397,12 @@ def _air_turn_and_blocks() -> list[Listed]:
         E(r"^\(beside a magnet\) and 3\.91 % on trial 07", NOT_REGENERATED,
           "the same command on the 22 trials", numbers=r"3\.91|07"),
         E(r"calm level flight with the accelerometers biased by 0\.05", TESTED,
-          "tests/test_considered.py::test_a_simulated_accelerometer_bias_keeps_the_tilt_nees_in_"
-          "its_band: the simulated bias std, and the band asserted on each of 10 seeds",
+          "tests/test_considered.py::test_an_accelerometer_bias_or_misalignment_keeps_the_tilt_"
+          "nees_in_its_band: the simulated bias std, and the band asserted on each of 10 seeds",
           numbers=r"0\.05"),
+        E(r"^m/s\^2 each, and again with their axes misaligned by 0\.005 rad", TESTED,
+          "the same test's simulated misalignment, its band asserted on each of 10 seeds",
+          numbers=r"0\.005|10"),
         E(r"^29-30 % of its samples on each of the 22 trials \(a sensor read at about 200 Hz",
           NOT_REGENERATED, "the share of BROAD's magnetometer rows equal to the row before, "
           "counted by hand on the 22 trials (20 outside the shared data) when the delay fit "

@@ -93,16 +93,18 @@ def _vertical(q: np.ndarray) -> np.ndarray:
 
 
 @functools.cache
-def _biased_flight(seed: int, bias_std: float) -> tuple:
+def _biased_flight(seed: int, bias_std: float, misalignment_std: float) -> tuple:
     """Calm level flight (30 s, 12 runs) sensed by the thesis sensors with an accelerometer
-    bias of ``bias_std`` per sensor drawn per run, the plant and sensor streams of
+    bias of ``bias_std`` (m/s^2) and a misalignment of each sensing axis of
+    ``misalignment_std`` (rad) per sensor, drawn per run, the plant and sensor streams of
     :func:`~dualarc.estimators.consistency.monte_carlo`."""
     from dualarc.plant.scenarios import run_scenario
     from dualarc.sensors.errors import get_preset
     from dualarc.sensors.simulate import measure
 
     spec = get_preset("thesis")
-    spec = replace(spec, accelerometer=replace(spec.accelerometer, bias_std=bias_std))
+    spec = replace(spec, accelerometer=replace(spec.accelerometer, bias_std=bias_std,
+                                               misalignment_std=misalignment_std))
     r_plant, r_sens, _ = np.random.default_rng(seed).spawn(3)
     traj = run_scenario(C.level_scenario(30.0), rng=r_plant, batch=RUNS)
     log = measure(traj, spec, r_sens)
@@ -111,17 +113,22 @@ def _biased_flight(seed: int, bias_std: float) -> tuple:
 
 
 @pytest.mark.parametrize("seed", range(1, 11))
-def test_a_simulated_accelerometer_bias_keeps_the_tilt_nees_in_its_band(seed):
+@pytest.mark.parametrize("bias_std, misalignment_std", [(0.05, 0.0), (0.0, 0.005)])
+def test_an_accelerometer_bias_or_misalignment_keeps_the_tilt_nees_in_its_band(
+        seed, bias_std, misalignment_std):
     """Calm level flight, no aiding, the accelerometers biased by 0.05 m/s^2 each (per axis,
-    drawn per run; behind the array's least-squares combination): the time-averaged tilt
-    NEES inside its 99 % band on each of ten seeds with the bias considered (measured 1.38 -
-    2.55 against 0.82 - 3.80 over seeds 1-10), above it without (``accel_bias_sigma=0``:
-    4.8 - 10.9), the filter's own covariance then blind to a tilt error the bias sets."""
-    flight = _biased_flight(seed, 0.05)
+    drawn per run; behind the array's least-squares combination), or their axes misaligned
+    by 0.005 rad (a misaligned axis reads g times its tilt: the spec's misalignment counts as
+    a bias of ``g`` times it): the time-averaged tilt NEES inside its 99 % band on each of
+    ten seeds with the error considered (measured over seeds 1-10: bias 1.38 - 2.55,
+    misalignment 1.34 - 1.73 on seeds 1-3, against 0.82 - 3.80), above it without
+    (``accel_bias_sigma=0``: the filter's own covariance, blind to a tilt error the
+    accelerometer sets)."""
+    flight = _biased_flight(seed, bias_std, misalignment_std)
     kw = dict(rng=np.random.default_rng(seed), log=flight, runs=RUNS, models="none")
-    with_bias = C.monte_carlo(**kw).summary()["tilt"]
+    considered = C.monte_carlo(**kw).summary()["tilt"]
     _, hi = C.band(2, RUNS)
-    assert with_bias["inside"], with_bias
+    assert considered["inside"], considered
     blind = C.monte_carlo(**kw, config=FilterConfig(accel_bias_sigma=0.0)).summary()["tilt"]
     assert blind["nees"] > hi, blind
 

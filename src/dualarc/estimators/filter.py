@@ -112,12 +112,13 @@ class FilterConfig:
     * GNSS mode: ``velocity_sigma`` (m/s), ``accel_noise`` (m/s^2 per sample, default
       ``metadata['accel_noise_std']``), ``accel_bias_walk`` (m/s^2.5).
     * ``accel_bias_sigma`` the accelerometer bias std per axis (m/s^2; default the sensor
-      spec's ``bias_std``, else ``metadata['accel_bias_std']``, else 0.1 for a log that
-      names no sensor: a calibrated consumer MEMS accelerometer's offset): the prior of the bias
-      states where GNSS velocity carries them (floored at :data:`ACCEL_BIAS_PRIOR_FLOOR`),
-      and, where no state estimates the bias, an error considered in the reported tilt
-      covariance, ``accel_bias_sigma / g`` on each horizontal axis (:mod:`.considered`; 0:
-      none).
+      spec's ``bias_std`` with ``g`` times its axes' ``misalignment_std`` (a misaligned axis
+      reads gravity's share as a bias would), else ``metadata['accel_bias_std']``, else 0.1
+      for a log that names no sensor: a calibrated consumer MEMS accelerometer's offset): the
+      prior of the bias states where GNSS velocity carries them (floored at
+      :data:`ACCEL_BIAS_PRIOR_FLOOR`), and, where no state estimates the bias, an error
+      considered in the reported tilt covariance, ``accel_bias_sigma / g`` on each horizontal
+      axis (:mod:`.considered`; 0: none).
     * ``gravity`` (m/s^2, default ``metadata['gravity_m_s2']``, else standard gravity).
     * ``gyro_sample``: ``"instantaneous"`` (a rate at ``t_k``: trapezoidal mean over each
       step) or ``"interval-mean"`` (the mean rate over ``(t_{k-1}, t_k]``, as integrating IMUs
@@ -399,9 +400,10 @@ _UNSPECIFIED = {"bias_walk": 1e-4, "accel_bias_sigma": 0.1, "scale_factor": 0.02
 def resolved(config: FilterConfig, log: Any) -> FilterConfig:
     """``config`` with its ``None`` fields filled from the log's sensor spec
     (``metadata['spec_parameters']``) or the defaults of a log without one: the gyro bias
-    random walk (floor 1e-6 rad/s^1.5), the accelerometer bias std (as the spec gives it:
-    the bias states' prior is floored where it is used, :func:`accel_bias_prior`) and the
-    gyro scale-factor plus misalignment std (floor 1e-4)."""
+    random walk (floor 1e-6 rad/s^1.5), the accelerometer bias std with its axes'
+    misalignment times g (as the spec gives them: the bias states' prior is floored where it
+    is used, :func:`accel_bias_prior`) and the gyro scale-factor plus misalignment std (floor
+    1e-4)."""
     spec = _meta(log).get("spec_parameters")
     changes: dict[str, Any] = {}
     if isinstance(spec, dict):
@@ -409,7 +411,11 @@ def resolved(config: FilterConfig, log: Any) -> FilterConfig:
         ac = dict(spec.get("accelerometer") or {})
         from_spec = {
             "bias_walk": max(float(gy.get("rate_random_walk") or 0.0), 1e-6),
-            "accel_bias_sigma": float(ac.get("bias_std") or 0.0),
+            # a misaligned sensing axis reads g times its tilt from gravity: at rest the
+            # same error as a bias (of each horizontal axis of a level sensor), and as
+            # inseparable from a tilt
+            "accel_bias_sigma": math.hypot(float(ac.get("bias_std") or 0.0),
+                                           G0 * float(ac.get("misalignment_std") or 0.0)),
             "scale_factor": max(math.hypot(float(gy.get("scale_factor_std") or 0.0),
                                            float(gy.get("misalignment_std") or 0.0)), 1e-4),
         }
