@@ -22,7 +22,6 @@ from pathlib import Path
 
 import numpy as np
 
-from dualarc.attitude import quat_to_dcm
 from dualarc.estimators.filter import FilterConfig, estimate
 from dualarc.readers import inclination_error, read_broad
 
@@ -35,13 +34,6 @@ def _broad_dir() -> Path:
     return data / "broad"
 
 
-def tilt_sigma(est) -> np.ndarray:
-    """The larger std (rad) of the north-east block of the attitude covariance, run 0 (N,)."""
-    R = quat_to_dcm(est.quaternion[0])
-    P = R @ est.covariance[0, :, :3, :3] @ np.swapaxes(R, -1, -2)
-    return np.sqrt(np.linalg.eigvalsh(P[:, :2, :2])[:, 1])
-
-
 def row(path: Path, skip_s: float = 10.0) -> dict[str, float]:
     """One trial's figures: shares (%) beyond 3 sigma (considered, own), the largest ratio,
     the median sigma and the RMSE (deg)."""
@@ -50,7 +42,7 @@ def row(path: Path, skip_s: float = 10.0) -> dict[str, float]:
     own = estimate(log, covariance="full", config=FilterConfig(accel_bias_sigma=0.0))
     err = inclination_error(est.quaternion[0], log.reference_quaternion[0])
     k = np.isfinite(err) & (est.time >= est.time[0] + skip_s)
-    s, s_own = tilt_sigma(est)[k], tilt_sigma(own)[k]
+    s, s_own = est.tilt_sigma()[k], own.tilt_sigma()[k]
     e = err[k]
     return {"beyond_pct": 100.0 * float(np.mean(e > 3.0 * s)),
             "own_beyond_pct": 100.0 * float(np.mean(e > 3.0 * s_own)),

@@ -806,7 +806,6 @@ def _real_consistency() -> dict[str, float]:
     the ratio of the two at rest; the 9-axis heading's median sigma and its RMSE (deg)."""
     import numpy as np
 
-    from dualarc.attitude import quat_to_dcm
     from dualarc.estimators.filter import FilterConfig, estimate
     from dualarc.estimators.smoother import smooth
     from dualarc.readers import heading_rmse, inclination_error, read_broad
@@ -815,17 +814,13 @@ def _real_consistency() -> dict[str, float]:
     for name, key in (("02_undisturbed_slow_rotation_B", "02"),
                       ("15_undisturbed_fast_translation_A", "15")):
         log = read_broad(shared_data() / "broad" / f"{name}.hdf5")
-        err = inclination_error(estimate(log).quaternion[0], log.reference_quaternion[0])
         moving = np.asarray(log.truth["movement"]).reshape(-1).astype(bool)
         runs = (("", estimate(log, covariance="full")), ("smoothed_", smooth(log)),
                 ("own_", estimate(log, covariance="full",
                                   config=FilterConfig(accel_bias_sigma=0.0))))
         for prefix, est in runs:
-            q = est.quaternion[0]
-            R = quat_to_dcm(q)
-            P = R @ est.covariance[0, :, :3, :3] @ np.swapaxes(R, -1, -2)
-            sigma = np.sqrt(np.linalg.eigvalsh(P[:, :2, :2])[:, 1])
-            e = inclination_error(q, log.reference_quaternion[0])
+            sigma = est.tilt_sigma()
+            e = inclination_error(est.quaternion[0], log.reference_quaternion[0])
             k = np.isfinite(e) & (est.time >= est.time[0] + 10.0)
             out[f"{key}/{prefix}beyond_3_sigma_pct"] = float(100.0 * np.mean(
                 e[k] > 3.0 * sigma[k]))
@@ -837,9 +832,8 @@ def _real_consistency() -> dict[str, float]:
             if prefix == "":
                 out[f"{key}/rest_ratio"] = out[f"{key}/sigma_rest"] / out[f"{key}/rmse_rest"]
                 out[f"{key}/heading_sigma"] = float(np.degrees(np.median(np.sqrt(
-                    P[k, 2, 2]))))
+                    est.navigation_covariance()[k, 2, 2]))))
                 out[f"{key}/heading_rmse"] = float(np.degrees(heading_rmse(est, log)[0]))
-    del err
     return out
 
 

@@ -152,11 +152,8 @@ def test_on_real_trials_the_reported_tilt_sigma_bounds_the_error(trial):
     log = _broad(trial)
 
     def beyond(est) -> float:
-        q = est.quaternion[0]
-        R = quat_to_dcm(q)
-        P = R @ est.covariance[0, :, :3, :3] @ np.swapaxes(R, -1, -2)
-        sigma = np.sqrt(np.linalg.eigvalsh(P[:, :2, :2])[:, 1])
-        err = inclination_error(q, log.reference_quaternion[0])
+        sigma = est.tilt_sigma()
+        err = inclination_error(est.quaternion[0], log.reference_quaternion[0])
         k = np.isfinite(err) & (est.time >= est.time[0] + 10.0)
         return float(np.mean(err[k] > 3.0 * sigma[k]))
 
@@ -191,3 +188,24 @@ def test_the_chunked_path_reports_the_considered_covariance_of_one_run(tmp_path)
                                   est.covariance)
     own = estimate(log, covariance="full", config=FilterConfig(accel_bias_sigma=0.0))
     assert np.all(est.std[0, :, :2] > own.std[0, :, :2])
+
+
+def test_the_estimate_gives_its_covariance_about_the_navigation_axes_and_its_tilt_sigma():
+    """``navigation_covariance`` is ``R P_aa R^T``; ``tilt_sigma`` the larger std of its
+    north-east block (on a level run: the larger of the body x and y sigmas); both need the
+    full covariance and say so."""
+    from dualarc.sensors.log import SensorLog
+
+    rng = np.random.default_rng(2)
+    n = 1001
+    gyro = rng.standard_normal((n, 3)) * 0.003
+    accel = np.array([0.0, 0.0, -9.81]) + rng.standard_normal((n, 3)) * 0.02
+    log = SensorLog.from_arrays(gyro, accel, rate_hz=100.0)
+    est = estimate(log, covariance="full")
+    P = est.navigation_covariance()
+    R = quat_to_dcm(est.quaternion[0])
+    np.testing.assert_allclose(P, R @ est.covariance[0, :, :3, :3] @ np.swapaxes(R, 1, 2))
+    np.testing.assert_allclose(est.tilt_sigma(), np.max(est.std[0, :, :2], axis=-1),
+                               rtol=2e-3)
+    with pytest.raises(ValueError, match="covariance='full'"):
+        estimate(log).tilt_sigma()

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ..attitude import quat_conjugate, quat_multiply, quat_to_rotvec
+from ..attitude import quat_conjugate, quat_multiply, quat_to_dcm, quat_to_rotvec
 from ..validation import as_array
 
 __all__ = ["AttitudeEstimate"]
@@ -77,6 +77,23 @@ class AttitudeEstimate:
             cols[f"bias_std_{c}_deg_s"] = np.degrees(self.std[r, :, 3 + i])
         cols["flags"] = self.flags[r]
         return pd.DataFrame(cols)
+
+    def navigation_covariance(self, run: int = 0) -> np.ndarray:
+        """The attitude covariance of run ``run`` about the navigation axes north, east and
+        down (N, 3, 3) rad^2: ``R(q) P_aa R(q)^T`` of the body-axis error state (needs the
+        full ``covariance``)."""
+        if self.covariance is None:
+            raise ValueError("navigation_covariance needs the full covariance: estimate with "
+                             "covariance='full'")
+        R = quat_to_dcm(self.quaternion[run])
+        return R @ self.covariance[run, :, :3, :3] @ np.swapaxes(R, -1, -2)
+
+    def tilt_sigma(self, run: int = 0) -> np.ndarray:
+        """The tilt's one-sigma (N,) rad of run ``run``: the larger std of the north-east
+        block of :meth:`navigation_covariance` (the bound an inclination error is read
+        against)."""
+        P = self.navigation_covariance(run)[:, :2, :2]
+        return np.sqrt(np.linalg.eigvalsh(P)[:, 1])
 
     def attitude_error(self, true_quaternion) -> np.ndarray:
         """Body-frame attitude error ``2 vec(q_hat^-1 (x) q_true)`` as a rotation vector (rad)."""
