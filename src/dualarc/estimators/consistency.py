@@ -171,25 +171,25 @@ def handheld_log(runs: int, rng: np.random.Generator, *, seconds: float = 60.0,
     dt = 1.0 / rate_hz
     t = np.arange(n) * dt
     q = np.empty((runs, n, 4))
-    gyro = np.empty((runs, n, 3))
-    accel = np.empty((runs, n, 3))
+    w = np.empty((runs, n, 3))
     bias = np.empty((runs, n, 3))
-    for r in range(runs):
+    gyro_noise_draw = np.empty((runs, n, 3))
+    accel_noise_draw = np.empty((runs, n, 3))
+    # moving from 5 s on, amplitude ramped in (a rest at the start)
+    env = np.clip((t - 5.0) / 2.0, 0.0, 1.0)[:, None]
+    for r in range(runs):  # each run's draws in their order
         ph = rng.uniform(0.0, 2.0 * math.pi, 3)
-        # moving from 5 s on, amplitude ramped in (a rest at the start)
-        env = np.clip((t - 5.0) / 2.0, 0.0, 1.0)[:, None]
-        w = env * np.stack([0.4 * np.sin(0.3 * t + ph[0]), 0.3 * np.cos(0.23 * t + ph[1]),
-                            0.25 * np.sin(0.11 * t + ph[2]) + 0.1], axis=-1)
-        qr = np.empty((n, 4))
-        qr[0] = euler_to_quat(0.0, 0.0, rng.uniform(-math.pi, math.pi))
-        for k in range(1, n):
-            qr[k] = quat_propagate(qr[k - 1], 0.5 * (w[k - 1] + w[k]), dt)
-        b = rng.standard_normal(3) * bias_std
-        q[r] = qr
-        bias[r] = b
-        gyro[r] = w + b + rng.standard_normal((n, 3)) * gyro_noise
-        accel[r] = (quat_rotate(quat_conjugate(qr), np.array([0.0, 0.0, -9.81]))
-                    + rng.standard_normal((n, 3)) * accel_noise)
+        w[r] = env * np.stack([0.4 * np.sin(0.3 * t + ph[0]), 0.3 * np.cos(0.23 * t + ph[1]),
+                               0.25 * np.sin(0.11 * t + ph[2]) + 0.1], axis=-1)
+        q[r, 0] = euler_to_quat(0.0, 0.0, rng.uniform(-math.pi, math.pi))
+        bias[r] = rng.standard_normal(3) * bias_std
+        gyro_noise_draw[r] = rng.standard_normal((n, 3))
+        accel_noise_draw[r] = rng.standard_normal((n, 3))
+    for k in range(1, n):  # every run at once: the same arithmetic per run as one by one
+        q[:, k] = quat_propagate(q[:, k - 1], 0.5 * (w[:, k - 1] + w[:, k]), dt)
+    gyro = w + bias + gyro_noise_draw * gyro_noise
+    accel = (quat_rotate(quat_conjugate(q), np.array([0.0, 0.0, -9.81]))
+             + accel_noise_draw * accel_noise)
     log = SensorLog(time=t, gyro=gyro, accel=accel,
                     metadata={"gyro_noise_std": gyro_noise, "accel_noise_std": accel_noise,
                               "accel_bias_std": 0.0,  # none drawn
