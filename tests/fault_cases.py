@@ -182,7 +182,7 @@ def bias_step_5_rest() -> FaultCase:
     a = np.array([0.0, 0.0, -G0]) + 0.03 * rng.standard_normal((n, 3))
     g[3000:, 0] += 5.0 * DEG
     log = SensorLog.from_arrays(g, a, rate_hz=RATE, metadata={
-        "gyro_noise_std": 0.002, "accel_noise_std": 0.03})
+        "gyro_noise_std": 0.002, "accel_noise_std": 0.03, "accel_bias_std": 0.0})
     return FaultCase("bias_step_5_rest", log, roll_quaternion(np.zeros(n)),
                      "gyro bias step 5 deg/s on x, at rest")
 
@@ -235,7 +235,8 @@ def mag_turned(angle: float = 20.0 * DEG, t0: float = 60.0, ramp: float = 0.0,
 
     t, gyro, accel, mag, q = _turning_recording(seconds, field_ned)
     log = SensorLog.from_arrays(gyro, accel, time=t, magnetometer=mag,
-                                metadata={"gyro_noise_std": 0.003, "accel_noise_std": 0.02})
+                                metadata={"gyro_noise_std": 0.003, "accel_noise_std": 0.02,
+                                          "accel_bias_std": 0.0})
     how = f"over {ramp:g} s" if ramp > 0 else "at once"
     name = "mag_turned" + ("" if angle == 20.0 * DEG else f"_{np.degrees(angle):.0f}")
     return FaultCase(name + ("_ramp" if ramp > 0 else ""), log, q,
