@@ -209,3 +209,13 @@ def test_the_estimate_gives_its_covariance_about_the_navigation_axes_and_its_til
                                rtol=2e-3)
     with pytest.raises(ValueError, match="covariance='full'"):
         estimate(log).tilt_sigma()
+
+
+@pytest.mark.parametrize("value", [-0.1, float("nan"), "0.1 m/s^2", 98.1])
+def test_a_log_s_stated_accelerometer_bias_is_checked(value):
+    from dualarc.estimators.filter import estimate_arrays
+
+    gyro = np.zeros((300, 3))
+    accel = np.tile([0.0, 0.0, -9.81], (300, 1))
+    with pytest.raises(ValueError, match=r"metadata\['accel_bias_std'\].*got"):
+        estimate_arrays(gyro, accel, rate_hz=100.0, metadata={"accel_bias_std": value})

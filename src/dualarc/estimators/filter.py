@@ -393,6 +393,18 @@ def combined_accel_bias(config: FilterConfig, log: Any, f_std: float) -> float:
     return float(config.accel_bias_sigma) * float(f_std) / single
 
 
+def _metadata_bias(value: Any) -> float:
+    """``metadata['accel_bias_std']`` checked: a finite std >= 0 in m/s^2."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        v = math.nan
+    if not (math.isfinite(v) and 0.0 <= v <= 20.0):
+        raise ValueError("metadata['accel_bias_std'] must be the accelerometer bias std in "
+                         f"m/s^2, finite, 0 to 20; got {value!r}")
+    return v
+
+
 #: Defaults of the spec-derived fields for a log without a sensor spec.
 _UNSPECIFIED = {"bias_walk": 1e-4, "accel_bias_sigma": 0.1, "scale_factor": 0.02}
 
@@ -422,7 +434,7 @@ def resolved(config: FilterConfig, log: Any) -> FilterConfig:
     else:
         from_spec = dict(_UNSPECIFIED)
         if _meta(log).get("accel_bias_std") is not None:  # a log that knows its sensor's
-            from_spec["accel_bias_sigma"] = float(_meta(log)["accel_bias_std"])
+            from_spec["accel_bias_sigma"] = _metadata_bias(_meta(log)["accel_bias_std"])
     for name, value in from_spec.items():
         if getattr(config, name) is None:
             changes[name] = value
