@@ -520,7 +520,8 @@ def _smoother_tumbles() -> dict[str, float]:
         scores: dict[str, list] = {"forward": [], "smoothed": []}
         for seed in range(10):
             t, g, a, q = _recording(60.0, motion, (0.1, -0.1, 0.3), seed)
-            log = SensorLog.from_arrays(g, a, rate_hz=100.0)
+            # no accelerometer bias simulated: none considered, as the test's logs say
+            log = SensorLog.from_arrays(g, a, rate_hz=100.0, metadata={"accel_bias_std": 0.0})
             scores["forward"].append(_smoother_scores(
                 estimate(log, config=cfg, covariance="full"), q, t))
             scores["smoothed"].append(_smoother_scores(smooth(log, config=cfg), q, t))

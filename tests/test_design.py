@@ -418,6 +418,9 @@ def test_pcrb_with_gnss_aiding(phase3):
     assert cfg.accel_bias_sigma == 0.0
     s_ba = accel_bias_prior(cfg)
     assert s_ba == pytest.approx(1e-3)
+    # the same value given explicitly (benchmarks/bench_smoothing_bound.py passes it)
+    given = P.design_config(prior, "thesis", short.dt, accel_bias_sigma=cfg.accel_bias_sigma)
+    assert accel_bias_prior(given) == s_ba
     std, tilt = _independent_pcrb(short, mode="gnss", p0_attitude=prior.p0_attitude,
                                   p0_bias=prior.p0_bias, p0_velocity=prior.p0_velocity,
                                   p0_accel_bias=s_ba**2)

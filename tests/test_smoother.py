@@ -59,12 +59,17 @@ def _scores(est, q, t):
             "nees": nees}
 
 
+#: The recordings' sensor: no accelerometer bias is simulated, so none is considered in the
+#: reported tilt covariance (dualarc.estimators.considered).
+NO_ACCEL_BIAS = {"accel_bias_std": 0.0}
+
+
 @pytest.fixture(scope="module", params=[_wander, _slow], ids=["tumble", "slow tumble"])
 def monte_carlo(request):
     fwd, smo = [], []
     for seed in SEEDS:
         t, g, a, _, q = _recording(60.0, request.param, bias=BIAS_DEG, seed=seed)
-        log = SensorLog.from_arrays(g, a, rate_hz=RATE)
+        log = SensorLog.from_arrays(g, a, rate_hz=RATE, metadata=NO_ACCEL_BIAS)
         fwd.append(_scores(estimate(log, config=CFG, covariance="full"), q, t))
         smo.append(_scores(smooth(log, config=CFG), q, t))
     return fwd, smo
@@ -93,7 +98,7 @@ def test_smoothed_nees_no_more_over_confident_than_the_forward(monte_carlo):
 
 def _log(seconds=20.0, seed=0, **kw):
     _, g, a, m, q = _recording(seconds, _wander, bias=BIAS_DEG, seed=seed)
-    return SensorLog.from_arrays(g, a, rate_hz=RATE, **kw), q, m
+    return SensorLog.from_arrays(g, a, rate_hz=RATE, metadata=NO_ACCEL_BIAS, **kw), q, m
 
 
 def test_shapes_label_metadata_and_batch():

@@ -251,7 +251,8 @@ def design_config(params: Any, spec: Any, dt: float, *,
     spec = _spec(spec)
     Sf = specific_force_covariance(_array(array), spec.accelerometer.noise_std)
     if accel_bias_sigma is not None:
-        accel_bias_sigma = positive("accel_bias_sigma", accel_bias_sigma, unit="m/s^2")
+        accel_bias_sigma = positive("accel_bias_sigma", accel_bias_sigma, allow_zero=True,
+                                    unit="m/s^2")
     config = replace(thesis_config(params, dt), velocity_sigma=float(np.sqrt(params.p0_velocity)),
                      accel_noise=float(np.sqrt(np.trace(Sf) / 3.0)),
                      accel_bias_sigma=accel_bias_sigma,
