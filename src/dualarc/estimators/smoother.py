@@ -1360,12 +1360,21 @@ def _fuse_ins(p: _TwoPasses, r: int, y0: np.ndarray, qb: np.ndarray, bb: np.ndar
     if own.all() or not own.any():  # one fusion serves every sample
         q_s, b_s, v_s, Pout, twice, ok = _fuse_ins_states(u, INS_FUSED if own.all()
                                                           else no_heading)
-    else:
-        with_h, without = _fuse_ins_states(u, INS_FUSED), _fuse_ins_states(u, no_heading)
-        sel = [own[:, None], own[:, None], own[:, None], own[:, None, None], own, own]
-        q_s, b_s, v_s, Pout, twice, ok = (np.where(m, a, b) for m, a, b in
-                                          zip(sel, with_h, without, strict=True))
+    else:  # each sample's fusion is its own: each set of states over its samples only
+        parts = ((own, _fuse_ins_states(_ins_samples(u, own), INS_FUSED)),
+                 (~own, _fuse_ins_states(_ins_samples(u, ~own), no_heading)))
+        q_s, b_s, v_s, Pout, twice, ok = (np.empty((own.size, *a.shape[1:]), dtype=a.dtype)
+                                          for a in parts[0][1])
+        for m, fused in parts:
+            for whole, part in zip((q_s, b_s, v_s, Pout, twice, ok), fused, strict=True):
+                whole[m] = part
     return q_s, b_s, v_s, Pout, int(np.sum(twice & ok)), int(np.sum(~ok))
+
+
+def _ins_samples(u: _InsRun, m: np.ndarray) -> _InsRun:
+    """The samples ``m`` (N,) bool of an INS run's passes."""
+    return _InsRun(u.qf[m], u.bf[m], u.vf[m], u.Pf[m], u.T[m], u.Pfr[m], u.Pbr[m], u.d[m],
+                   u.ok[m], u.y0, u.mu_b[m])
 
 
 def _heading_own(var_h: np.ndarray) -> np.ndarray:
