@@ -828,8 +828,9 @@ def _real_consistency() -> dict[str, float]:
                 continue
             for part, m in (("rest", k & ~moving), ("moving", k & moving)):
                 out[f"{key}/{prefix}sigma_{part}"] = float(np.degrees(np.median(sigma[m])))
-                out[f"{key}/rmse_{part}"] = float(np.degrees(np.sqrt(np.mean(e[m] ** 2))))
-            if prefix == "":
+            if prefix == "":  # the error: the same attitude with or without the bias considered
+                for part, m in (("rest", k & ~moving), ("moving", k & moving)):
+                    out[f"{key}/rmse_{part}"] = float(np.degrees(np.sqrt(np.mean(e[m] ** 2))))
                 out[f"{key}/rest_ratio"] = out[f"{key}/sigma_rest"] / out[f"{key}/rmse_rest"]
                 out[f"{key}/heading_sigma"] = float(np.degrees(np.median(np.sqrt(
                     est.navigation_covariance()[k, 2, 2]))))

@@ -86,24 +86,17 @@ def magnetometer_delay(gyro: np.ndarray, mag: np.ndarray, dt: float, *,
     return float(lags[best] + 0.5 * (a - e) / (a - 2.0 * c + e)), z
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise ``a x b`` ((N, 3) or (3,) each)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
-
-
 def _residual(theta: np.ndarray, m0: np.ndarray, dm: np.ndarray) -> np.ndarray:
     """Per sample, ``|dm + theta x m0 - theta x b|^2`` with the hard iron ``b`` fitted by least
     squares (``theta x b = [theta x] b``, normal equations ``sum (|theta|^2 I - theta
     theta^T) b = sum (y x theta)``)."""
-    y = dm + _cross(theta, m0)
+    y = dm + np.cross(theta, m0)
     normal = np.eye(3) * np.sum(theta * theta) - theta.T @ theta
     try:
-        b = np.linalg.solve(normal, _cross(y, theta).sum(axis=0))
+        b = np.linalg.solve(normal, np.cross(y, theta).sum(axis=0))
     except np.linalg.LinAlgError:
         b = np.zeros(3)
-    r = y - _cross(theta, b)
+    r = y - np.cross(theta, b)
     return np.sum(r * r, axis=1)
 
 

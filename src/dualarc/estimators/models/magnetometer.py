@@ -258,7 +258,8 @@ class Magnetometer(MeasurementModel):
             if not any_field(y):
                 raise ValueError("Magnetometer.values: no finite, non-zero field sample")
             inputs.carry["checked"] = True
-        inputs.put(COL_MAG, self._delayed(log, y, inputs))
+        lags = self._lags(log, y, inputs)
+        inputs.put(COL_MAG, _delayed(y, inputs, lags))
         cfg = inputs.cfg
         cfg[C_MAG_R] = self.heading_std**2 * 2.0 * self.tau / inputs.dt
         if cfg[K.C_GATE] > 0.0:
@@ -281,7 +282,6 @@ class Magnetometer(MeasurementModel):
             cfg[C_MAG_PTH] = persistence_threshold(rej.heading_false_alarm, 1)
             cfg[C_MAG_PFOLLOW] = 1.0 if rej.follow_test else 0.0
         label = self.label if rej is not None else "magnetometer heading"
-        lags = self._lags(log, y, inputs)
         if np.any(lags != 0.0):
             ms = ", ".join(f"{1e3 * lag * inputs.dt:.1f}" for lag in lags)
             label += (f" (its samples {ms} ms behind the gyro"
@@ -292,8 +292,7 @@ class Magnetometer(MeasurementModel):
         """The delay (samples) of each run of ``inputs`` (:attr:`delay`), kept per log run in
         ``inputs.carry[DELAY_CARRY]`` (a dict: run -> samples), so that a run is fitted once
         whatever the slices it is prepared in, and only the runs a slice holds are."""
-        whole = inputs.log_shape is None
-        runs = range(y.shape[0]) if whole else range(y.shape[0])[inputs.runs]
+        runs = _runs(y, inputs)
         known = inputs.carry.setdefault(DELAY_CARRY, {})
         gyro = getattr(log, "gyro", None)
         for r in runs:
@@ -310,17 +309,20 @@ class Magnetometer(MeasurementModel):
                 known[r] = 0.0
         return np.array([known[r] for r in runs])
 
-    def _delayed(self, log: Any, y: Any, inputs: KernelInputs) -> np.ndarray:
-        """``inputs``' slice of the field ``y`` (the whole log's, (B, N, 3)) read each run's
-        delay later (:meth:`_lags`)."""
-        lags = self._lags(log, y, inputs)
-        if not np.any(lags != 0.0):
-            return inputs.part(y)
-        whole = inputs.log_shape is None
-        runs = range(y.shape[0]) if whole else range(y.shape[0])[inputs.runs]
-        start = 0 if whole else inputs.start
-        return np.stack([delayed_rows(y[r], start, inputs.n_samples, lag)
-                         for r, lag in zip(runs, lags, strict=True)])
+
+def _runs(y: Any, inputs: KernelInputs) -> range:
+    """The log runs of the field ``y`` (the whole log's, (B, N, 3)) that ``inputs`` holds."""
+    return range(y.shape[0]) if inputs.log_shape is None else range(y.shape[0])[inputs.runs]
+
+
+def _delayed(y: Any, inputs: KernelInputs, lags: np.ndarray) -> np.ndarray:
+    """``inputs``' slice of the field ``y`` (the whole log's, (B, N, 3)), each run read its
+    delay ``lags`` (samples, :meth:`Magnetometer._lags`) later."""
+    if not np.any(lags != 0.0):
+        return inputs.part(y)
+    start = 0 if inputs.log_shape is None else inputs.start
+    return np.stack([delayed_rows(y[r], start, inputs.n_samples, lag)
+                     for r, lag in zip(_runs(y, inputs), lags, strict=True)])
 
 
 # ---------------------------------------------------------------------------------------
