@@ -86,8 +86,9 @@ def broad_table(out: list[str]) -> None:
                    f"over {len(ratios)} trial(s)\n")
 
 
-def broad_heading_table(out: list[str]) -> None:
-    """Heading RMSE (constant offset removed) on the BROAD trials: the causal filter 6-axis and
+def broad_heading_table(out: list[str], files: list[Path] | None = None) -> None:
+    """Heading RMSE (constant offset removed) on the BROAD trials (``files``, default: every
+    trial of the shared data's ``broad`` folder): the causal filter 6-axis and
     with the magnetometer (its default), the smoother with it (``smooth``, what
     ``dualarc.estimate`` returns for a recorded log), VQF's 6D and 9D (causal ``updateBatch``
     with ``imu_mag``) and ``offlineVQF``'s 9D; with more than two trials, their mean."""
@@ -96,7 +97,8 @@ def broad_heading_table(out: list[str]) -> None:
     from dualarc.frames import quaternion_from_frames, vectors_from_body
     from dualarc.readers import broad_rmse, heading_rmse, read_broad
 
-    files = sorted((_data_dir() / "broad").glob("*.hdf5"))
+    if files is None:
+        files = sorted((_data_dir() / "broad").glob("*.hdf5"))
     if not files:
         return
     try:

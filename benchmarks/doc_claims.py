@@ -889,6 +889,197 @@ def _broad_trials() -> dict[str, float]:
     return out
 
 
+#: The 22 BROAD trials of docs/estimators.md's benchmark tables: the two shared ones and the 20
+#: more whose files the dataset's public repository (github.com/dlaidig/broad) holds.  Their
+#: claims run where ``DUALARC_SHARED_DATA``'s ``broad`` folder holds all 22 (skipped otherwise).
+BROAD_BENCHMARK = tuple(f"{n:02d}_{name}" for n, name in (
+    (2, "undisturbed_slow_rotation_B"), (3, "undisturbed_slow_rotation_C"),
+    (5, "undisturbed_slow_rotation_with_breaks_B"), (7, "undisturbed_fast_rotation_B"),
+    (9, "undisturbed_fast_rotation_with_breaks_B"), (10, "undisturbed_slow_translation_A"),
+    (11, "undisturbed_slow_translation_B"), (12, "undisturbed_slow_translation_C"),
+    (14, "undisturbed_slow_translation_with_breaks_B"), (15, "undisturbed_fast_translation_A"),
+    (16, "undisturbed_fast_translation_B"), (18, "undisturbed_fast_translation_with_breaks_B"),
+    (24, "disturbed_tapping_A"), (25, "disturbed_tapping_B"),
+    (27, "disturbed_phone_vibration_B"), (30, "disturbed_stationary_magnet_C"),
+    (31, "disturbed_stationary_magnet_D"), (32, "disturbed_attached_magnet_1cm"),
+    (33, "disturbed_attached_magnet_2cm"), (34, "disturbed_attached_magnet_3cm"),
+    (35, "disturbed_attached_magnet_4cm"), (36, "disturbed_attached_magnet_5cm")))
+BROAD_BENCHMARK_NEEDS = tuple(f"broad/{stem}.hdf5" for stem in BROAD_BENCHMARK)
+
+
+def _benchmark_files() -> list[Path]:
+    folder = shared_data() / "broad"
+    return [folder / f"{stem}.hdf5" for stem in BROAD_BENCHMARK]
+
+
+def _broad_benchmark() -> dict[str, float]:
+    """``python benchmarks/bench_smoother.py`` on the 22 trials of :data:`BROAD_BENCHMARK`
+    (its inclination table, :func:`bench_smoother.table`, read back as printed:
+    ``"<trial>#<column>"``), the columns' means (``mean/<column>``), how far ``smooth``'s
+    mean is above ``offlineVQF``'s (``above_pct``) and on how many trials ``smooth`` is below
+    it (``below``), and how far the forward filter's mean is from causal VQF's
+    (``forward_vs_vqf_pct``)."""
+    import numpy as np
+
+    from doc_registry import md_values
+
+    out = md_values(_bench("bench_smoother").table(_benchmark_files()))
+    for i, col in enumerate(("causal", "smoothed", "vqf", "offline_vqf")):
+        out[f"mean/{col}"] = float(np.mean([out[f"{s}#{i}"] for s in BROAD_BENCHMARK]))
+    out["above_pct"] = 100.0 * (out["mean/smoothed"] / out["mean/offline_vqf"] - 1.0)
+    out["below"] = float(sum(out[f"{s}#4"] < 1.0 for s in BROAD_BENCHMARK))
+    out["forward_vs_vqf_pct"] = 100.0 * abs(out["mean/causal"] / out["mean/vqf"] - 1.0)
+    return out
+
+
+def _broad_benchmark_zero_phase() -> dict[str, float]:
+    """``python benchmarks/bench_smoother.py --zero-phase`` on the 22 trials
+    (:func:`bench_smoother.zero_phase_rows`): the largest difference, as printed, of the
+    cascade from ``offlineVQF`` on VQF's bias (``vqf_bias_dev``) and on ``smooth``'s or the forward
+    filter's (``other_bias_dev``), of the averaged low-passes from ``smooth``
+    (``average_dev``), the columns' means (``mean/<column>``), trial 15's and the ranges over
+    the slow translations 10, 11, 12 and 14 (``translations/<column>/lo``, ``/hi``)."""
+    import numpy as np
+
+    rows = _bench("bench_smoother").zero_phase_rows(_benchmark_files())
+
+    def dev(a: str, b: str) -> float:  # as the table prints them (to 0.001 deg)
+        return round(max(abs(round(r[a], 3) - round(r[b], 3)) for r in rows.values()), 3)
+
+    out = {"vqf_bias_dev": dev("cascade_vqf_bias", "offline_vqf"),
+           "other_bias_dev": max(dev("cascade_smooth_bias", "offline_vqf"),
+                                 dev("cascade_forward_bias", "offline_vqf")),
+           "average_dev": dev("average_smooth_bias", "smooth")}
+    cols = next(iter(rows.values())).keys()
+    out.update({f"mean/{k}": float(np.mean([r[k] for r in rows.values()])) for k in cols})
+    out.update({f"15/{k}": v for k, v in rows["15_undisturbed_fast_translation_A"].items()})
+    slow = [r for stem, r in rows.items() if stem[:2] in ("10", "11", "12", "14")]
+    for k in ("cascade_smooth_bias", "average_smooth_bias"):
+        out[f"translations/{k}/lo"] = min(r[k] for r in slow)
+        out[f"translations/{k}/hi"] = max(r[k] for r in slow)
+    return out
+
+
+def _broad_benchmark_consistency() -> dict[str, float]:
+    """``python benchmarks/bench_real_consistency.py`` on the 22 trials: its table's mean row
+    (``mean#<column>``), the largest share beyond 3 sigma and the next (``top1``, ``top2``,
+    with their trials' numbers ``top1_trial``, ``top2_trial``)."""
+    from doc_registry import md_values
+
+    lines = _bench("bench_real_consistency").table(_benchmark_files())
+    out = md_values(lines, {f"mean of {len(BROAD_BENCHMARK)}": "mean"})
+    ranked = sorted(BROAD_BENCHMARK, key=lambda s: -out[f"{s}#0"])
+    for i, stem in enumerate(ranked[:2], start=1):
+        out[f"top{i}"], out[f"top{i}_trial"] = out[f"{stem}#0"], float(stem[:2])
+    return out
+
+
+def _broad_benchmark_heading() -> dict[str, float]:
+    """``python benchmarks/bench_accuracy.py --no-aircraft``'s heading table on the 22 trials
+    (:func:`bench_accuracy.broad_heading_table`; deg, the constant offset removed): the mean
+    row (``mean/<column>``), on how many trials the smoothed heading is below the causal
+    one and below causal VQF 9D's (``below_causal``, ``below_vqf9D``), trial 32's row
+    (``32/<column>``), and the share of magnetometer rows equal to the row before, least and
+    most over the trials (``repeat_lo``, ``repeat_hi``, %)."""
+    import numpy as np
+
+    from doc_registry import md_values
+    from dualarc.readers import read_broad
+
+    lines: list[str] = []
+    _bench("bench_accuracy").broad_heading_table(lines, _benchmark_files())
+    values = md_values(lines, {f"mean of {len(BROAD_BENCHMARK)}": "mean"})
+    cols = ("six", "nine", "smoothed", "vqf6D", "vqf9D", "offline9D")
+    index = (0, 1, 3, 4, 5, 6)  # the causal 9-axis cell also prints its inclination (#2)
+    out: dict[str, float] = {}
+    for label in (*BROAD_BENCHMARK, "mean"):
+        at = (0, 1, 2, 3, 4, 5) if label == "mean" else index
+        for c, i in zip(cols, at, strict=True):
+            out[f"{label}/{c}"] = values[f"{label}#{i}"]
+    out["below_causal"] = float(sum(out[f"{s}/smoothed"] < out[f"{s}/nine"]
+                                    for s in BROAD_BENCHMARK))
+    out["below_vqf9D"] = float(sum(out[f"{s}/smoothed"] < out[f"{s}/vqf9D"]
+                                   for s in BROAD_BENCHMARK))
+    out.update({f"32/{c}": out[f"32_disturbed_attached_magnet_1cm/{c}"] for c in cols})
+    repeats = []
+    for f in _benchmark_files():
+        m = read_broad(f).magnetometer[0]
+        repeats.append(100.0 * float(np.mean(np.all(m[1:] == m[:-1], axis=1))))
+    out["repeat_lo"], out["repeat_hi"] = min(repeats), max(repeats)
+    return out
+
+
+def _broad_benchmark_claims(f: str, root: Path) -> list[Claim]:
+    """docs/estimators.md's figures of the 22 BROAD trials (:data:`BROAD_BENCHMARK`): the
+    smoother's table (its two shared rows are claimed from ``broad_trials``), the means and
+    the zero-phase diagnosis below it, the real-data consistency and the heading means."""
+    from doc_registry import table_claims
+
+    kw = {"needs": BROAD_BENCHMARK_NEEDS}
+    g, n = r"([\d.]*\d)", r"[\d.]+"
+    out = table_claims("est_broad_benchmark", f, "| trial | forward `estimate` | `smooth` | "
+                       "`vqf.VQF(dt).updateBatch` | `vqf.offlineVQF` | smooth / offlineVQF |",
+                       "broad_benchmark", root, rows=[s for s in BROAD_BENCHMARK
+                                                      if s[:2] not in ("02", "15")], **kw)
+    means = (("mean_causal", r"Means over the 22: forward " + g, "mean/causal"),
+             ("mean_smoothed", r"Means over the 22: forward [\d.]+, smoothed " + g,
+              "mean/smoothed"),
+             ("mean_vqf", r"smoothed [\d.]+, causal `VQF\.updateBatch` " + g, "mean/vqf"),
+             ("mean_offline", r"^`offlineVQF` " + g + " deg: the smoother is", "mean/offline_vqf"),
+             ("above_pct", r"deg: the smoother is " + g + " % above", "above_pct"),
+             ("below", r"on average and below it on (\d+)\s+of the 22 trials", "below"),
+             ("dilution_mean", r"\(22-trial mean " + g + r" deg\)", "mean/smoothed"))
+    out += [Claim(f"est_broad_benchmark_{name}", f, rx, "broad_benchmark", k, **kw)
+            for name, rx, k in means]
+    out.append(Claim("est_broad_benchmark_forward_vs_vqf", f,
+                     r"the forward filter is within\s+(\d+) % of causal VQF", "broad_benchmark",
+                     "forward_vs_vqf_pct", bound="high", **kw))
+    zero = (("vqf_bias_dev", r"RMSE on every trial to the printed " + g + " deg", "vqf_bias_dev",
+             "high"),
+            ("other_bias_dev", r"and within " + g + " deg on `smooth`'s bias", "other_bias_dev",
+             "high"),
+            *((f"cascade_mean_{b}", r"\(mean " + g + r" deg on all three biases\)",
+               f"mean/cascade_{b}_bias", None) for b in ("vqf", "smooth", "forward")),
+            ("average_dev", r"`smooth` on every trial, within " + g + " deg", "average_dev", None),
+            ("average_mean", r"within [\d.]+ deg \(mean " + g + " against",
+             "mean/average_smooth_bias", None),
+            ("smooth_mean", r"\(mean [\d.]+ against `smooth`'s " + g + r"\)", "mean/smooth",
+             None),
+            *((f"translations_{k}_{end}", r"\(trials 10-14: " + rx, f"translations/{k}/{end}",
+               None) for k, end, rx in (
+                ("cascade_smooth_bias", "lo", g + "-"),
+                ("cascade_smooth_bias", "hi", n + "-" + g + " for the cascade"),
+                ("average_smooth_bias", "lo", n + "-" + n + " for the cascade against " + g),
+                ("average_smooth_bias", "hi", n + "-" + n + " for the cascade against " + n
+                 + "-" + g + " averaged"))))
+    out += [Claim(f"est_broad_benchmark_zero_{name}", f, rx, "broad_benchmark_zero_phase", k,
+                  bound=bound, **kw) for name, rx, k, bound in zero]
+    cons = (("mean", r"share beyond 3 reported sigmas averages " + g + " %", "mean#0"),
+            ("own", r"\(the filter's own covariance: " + g + r" %\)", "mean#1"),
+            ("top1", r"fast motions, " + g + " % on trial", "top1"),
+            ("top1_trial", r"fast motions, [\d.]+ % on trial (\d+)", "top1_trial"),
+            ("top2", r"and " + g + r" % on trial \d+ \(fast rotation\)", "top2"),
+            ("top2_trial", r"% on trial (\d+) \(fast rotation\)", "top2_trial"))
+    out += [Claim(f"est_broad_benchmark_consistency_{name}", f, rx,
+                  "broad_benchmark_consistency", k, **kw) for name, rx, k in cons]
+    head = (("six", r"the mean heading RMSE is\s+" + g + " causal 6-axis", "mean/six"),
+            ("nine", r"causal 6-axis, " + g + " causal with the magnetometer", "mean/nine"),
+            ("smoothed", r"read as logged\), " + g + " smoothed", "mean/smoothed"),
+            ("vqf6D", r"against " + g + " for causal VQF 6D", "mean/vqf6D"),
+            ("vqf9D", r"^" + g + " for causal VQF 9D and", "mean/vqf9D"),
+            ("offline9D", r"causal VQF 9D and " + g + " for `offlineVQF` 9D", "mean/offline9D"),
+            ("below_causal", r"causal one on (\d+) of the 22 trials", "below_causal"),
+            ("below_vqf9D", r"than causal VQF 9D's on (\d+)", "below_vqf9D"),
+            ("32_nine", r"\(trial 32: causal " + g + " against", "32/nine"),
+            ("32_vqf9D", r"against VQF 9D's " + g, "32/vqf9D"),
+            ("32_smoothed", r"^smoothed " + g + r"\), whose field", "32/smoothed"),
+            ("repeat_lo", r"^(\d+)-\d+ % of its samples on each of the 22", "repeat_lo"),
+            ("repeat_hi", r"^\d+-(\d+) % of its samples on each of the 22", "repeat_hi"))
+    out += [Claim(f"est_broad_benchmark_heading_{name}", f, rx, "broad_benchmark_heading", k,
+                  **kw) for name, rx, k in head]
+    return out
+
+
 def _readme_claims() -> list[Claim]:
     f = "README.md"
     broad = {"measure": "broad_trials", "needs": "broad"}
@@ -1465,6 +1656,7 @@ def _estimators_claims() -> list[Claim]:
             out += [Claim(f"est_broad_table{t}_{trial}_{k}", f, _anchored(header, label),
                           "broad_trials", f"{trial}/{k}", nth=i, **broad)
                     for i, k in enumerate(keys)]
+    out += _broad_benchmark_claims(f, root)
     real = "| log | the one filter, 6-axis | causal VQF | Fusion |"
     for label, trial in (("BROAD 02 slow rotation B: inclination RMSE", "02"),
                          ("BROAD 15 fast translation A", "15")):
@@ -2763,6 +2955,9 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "heldout_forward": _heldout_forward, "gust_rate_smoothing": _gust_rate_smoothing,
     "broad_checks": _broad_checks, "unit_check_cost": _unit_check_cost,
     "array_section_time": _array_section_time, "dilution_sensitivity": _dilution_sensitivity,
+    "broad_benchmark": _broad_benchmark, "broad_benchmark_zero_phase": _broad_benchmark_zero_phase,
+    "broad_benchmark_consistency": _broad_benchmark_consistency,
+    "broad_benchmark_heading": _broad_benchmark_heading,
 }
 
 CLAIMS: list[Claim] = [

@@ -772,8 +772,6 @@ def _estimators() -> list[Listed]:
     models = "the models' settings (low-pass, thresholds, windows: their classes' defaults)"
     tuning = "the filter's defaults (FilterConfig, the kernel's rates and gates)"
     limits = "the settings of python benchmarks/bench_limits.py's runs (claimed: their results)"
-    broad22 = ("the 20 BROAD trials outside the shared data (DUALARC_SHARED_DATA=<their folder> "
-               "python benchmarks/bench_smoother.py regenerates them; they are not here)")
     bands = "the 99 % chi-square bands of a 12-run average (consistency.band): arithmetic"
     madgwick = ("a computation by hand of ahrs Madgwick.updateIMU's effective gain at one "
                 "attitude and one measurement, which the text does not name and which was not "
@@ -879,23 +877,8 @@ def _estimators() -> list[Listed]:
         L(r"^that 10 s of 0\.1 m/s velocity fixes cannot pin down", CONFIG, "the cases' settings"),
         L(r"^pitch stays at 0\.18-0\.21 deg\.", DEFINITION,
           "a range of the GNSS-aiding table (claimed there)"),
-        L(r"^\| trial \| forward `estimate` \| `smooth` \| `vqf\.VQF\(dt\)\.updateBatch` \| "
-          r"`vqf\.offlineVQF` \| smooth / offlineVQF \|", NOT_REGENERATED, broad22, by="table"),
-        L(r"^Means over the 22: forward 0\.600, smoothed 0\.498", NOT_REGENERATED, broad22),
-        L(r"^`offlineVQF` 0\.473 deg: the smoother is 5\.3 % above", NOT_REGENERATED, broad22),
         L(r"^of the 22 trials \(the target, 10 % below on average, is not met\)", CONFIG,
           "the issue's target"),
-        L(r"^1 % of causal VQF\.  Trial 24 \(tapping\)", NOT_REGENERATED, broad22),
-        L(r"^`zero_phase_inclination`\) gives `offlineVQF`'s RMSE on every trial to the printed",
-          NOT_REGENERATED, broad22 + "; the printed resolution of the table"),
-        L(r"^on VQF's own fused bias, and within 0\.003 deg", NOT_REGENERATED, broad22),
-        L(r"^\(mean 0\.473 deg on all three biases\)", NOT_REGENERATED, broad22),
-        L(r"^`smooth` on every trial, within 0\.026 deg \(mean 0\.493 against", NOT_REGENERATED,
-          broad22 + " (the largest difference of the average column from smooth's, and "
-          "the two columns' means)"),
-        L(r"^translations \(trials 10-14: 0\.193-0\.261 for the cascade against", NOT_REGENERATED,
-          broad22 + " (the ranges of two columns over trials 10, 11, 12 and 14)",
-          numbers=r"0\.\d+"),
         L(r"`band\(dof, runs\)` the 99 % chi-square band", CONFIG, "the band's level"),
         L(r"\(`tests/test_consistency\.py`\)\.  What it shows \(12 runs per seed, 99 % bands",
           CONFIG, "the band's level"),
@@ -1357,9 +1340,6 @@ def _air_turn_and_blocks() -> list[Listed]:
         E(r"^at most [\d.]+, the severe turn [\d.]+\); 10 and 1000 in place of 100",
           CONFIG, "the dilutions tried (smoother.BACKWARD_TILT_DILUTION's default 100)",
           numbers=r"10|1000|100"),
-        E(r"^the printed digits \(22-trial mean 0\.498 deg\)", NOT_REGENERATED,
-          "the 20 BROAD trials outside the shared data (DUALARC_SHARED_DATA=<their folder> "
-          "python benchmarks/bench_smoother.py regenerates them; they are not here)"),
         E(r"^with GNSS worse \(6\.29 -> 6\.88\) and diverged", NOT_REGENERATED,
           "an experiment by hand (the backward start's attitude covariance times 100, "
           "seeds 11-15), not kept"),
@@ -1372,12 +1352,11 @@ def _air_turn_and_blocks() -> list[Listed]:
           ONSET_CHANGE + "; the after-values are the handheld row of the matrix (claimed)"),
         E(r"^22 trials moved by at most 0\.003 deg \(trials 12, 24, 35\)", NOT_REGENERATED,
           "the 20 BROAD trials outside the shared data, before and after (not here)"),
-        E(r"^(1\.682 causal 6-axis, 1\.914|with it \(1\.415 with the heading fused|1\.393 for "
-          r"causal VQF 9D and 0\.807|hurts most is a magnet fixed to the sensor \(trial 32|"
-          r"smoothed 5\.593\), whose field)", NOT_REGENERATED,
-          "bench_accuracy.py --no-aircraft on the 22 BROAD trials (20 of them outside the "
-          "shared data: not here); on the shared 02 and 15 the table above is claimed",
-          numbers=r"[\d.]+"),
+        E(r"^(1\.682 causal 6-axis, 1\.914|with it \(1\.415 with the heading fused)",
+          NOT_REGENERATED, "the magnetometer read as logged (no delay), measured with "
+          "bench_accuracy.py --no-aircraft on the 22 BROAD trials on the parent commit of the "
+          "delay fit (e5497db); no command reads it as logged now (the means beside them are "
+          "claimed)", numbers=r"2\.024|1\.415"),
         E(r"^causal default, from 10 s on; `python benchmarks/refresh_docs\.py --only", CONFIG,
           "the measure's start (after the start-up)", numbers=r"10"),
         E(r"a bias of 0\.04 m/s\^2 tilts by 0\.23", DEFINITION,
@@ -1387,15 +1366,6 @@ def _air_turn_and_blocks() -> list[Listed]:
           "(filter._UNSPECIFIED); 0.1 m/s^2 / 9.81 m/s^2 per g = 10 mg", numbers=r"0\.1|10"),
         E(r"^0\.1 m/s\^2 is larger than these sensors' bias", CONFIG,
           "the same default", numbers=r"0\.1"),
-        E(r"^benchmarks/bench_real_consistency\.py`\) the share beyond 3 reported sigmas",
-          NOT_REGENERATED, "python benchmarks/bench_real_consistency.py with "
-          "DUALARC_SHARED_DATA at the 22 BROAD trials (20 of them outside the shared data: not "
-          "here; on the shared 02 and 15 alone it prints their rows, claimed above as "
-          "est_real_consistency)", numbers=r"3|0\.63"),
-        E(r"^\(the filter's own covariance: 47\.8 %\) and is largest on the fast motions, 4\.74",
-          NOT_REGENERATED, "the same command on the 22 trials", numbers=r"47\.8|4\.74|30"),
-        E(r"^\(beside a magnet\) and 3\.91 % on trial 07", NOT_REGENERATED,
-          "the same command on the 22 trials", numbers=r"3\.91|07"),
         E(r"calm level flight with the accelerometers biased by 0\.05", TESTED,
           "tests/test_considered.py::test_an_accelerometer_bias_or_misalignment_keeps_the_tilt_"
           "nees_in_its_band: the simulated bias std, and the band asserted on each of 10 seeds",
@@ -1404,9 +1374,8 @@ def _air_turn_and_blocks() -> list[Listed]:
           "the same test's simulated misalignment, its band asserted on each of 10 seeds",
           numbers=r"0\.005|10"),
         E(r"^29-30 % of its samples on each of the 22 trials \(a sensor read at about 200 Hz",
-          NOT_REGENERATED, "the share of BROAD's magnetometer rows equal to the row before, "
-          "counted by hand on the 22 trials (20 outside the shared data) when the delay fit "
-          "was added; 200 Hz is 71 % of 285.7 Hz", numbers=r"29-30|29|30|22|200|285\.7"),
+          DEFINITION, "arithmetic: a sensor whose rows repeat 30 % of the time is read at "
+          "about 70 % of the log's 285.7 Hz, 200 Hz", numbers=r"200|285\.7"),
         E(r"^285\.7 Hz log\) and lags the gyro: the fit", REFERENCE, "the BROAD trials' rate",
           numbers=r"285\.7"),
         E(r"^0\.1 s windows, the hard iron fitted with it", CONFIG,

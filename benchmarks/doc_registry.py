@@ -21,7 +21,7 @@ from typing import Any
 from doc_figures import Figure, figures
 
 __all__ = ["KINDS", "NUMBER", "Audit", "Claim", "Listed", "audit", "coverage_report", "locate_at",
-           "md_values", "not_regenerated", "row_claims", "table_claims"]
+           "md_values", "missing_data", "not_regenerated", "row_claims", "table_claims"]
 
 #: A number as a claim reads it: a sign (not after a digit: ``0.55-1.67`` is a range), thousands
 #: separators, a point, an exponent; not a digit of a word or of an exponent (``m/s^2``); the
@@ -60,11 +60,19 @@ class Claim:
     #: measured only under ``refresh_docs.py --long`` (the as-published run's experiments:
     #: ``dualarc study --as-published`` in full, tens of minutes; kept out of ``--slow``)
     long: bool = False
-    needs: str | None = None  # a file under the shared data folder
+    #: a file under the shared data folder, or several (all must be there)
+    needs: str | tuple[str, ...] | None = None
     #: ``"low"`` / ``"high"``: the claimed number is one end of a range over several runs
     #: (``0.55-1.67 s``); one measurement agrees when it is not below the low end (above the
     #: high end) by more than ``tolerance``
     bound: str | None = None
+
+
+def missing_data(claim: Claim, data: Path | None) -> list[str]:
+    """The files of ``claim.needs`` (relative to the shared data folder ``data``) that are not
+    there (all of them when ``data`` is ``None``)."""
+    needs = (claim.needs,) if isinstance(claim.needs, str) else (claim.needs or ())
+    return [n for n in needs if data is None or not (data / n).exists()]
 
 
 @dataclass(frozen=True)

@@ -67,6 +67,7 @@ from doc_registry import (  # noqa: E402
     audit,
     coverage_report,
     locate_at,
+    missing_data,
     not_regenerated,
     row_claims,
 )
@@ -128,9 +129,11 @@ def check(claims: Iterable[Claim], root: Path, measures: dict[str, Callable[[], 
         if claim.long and not long:
             out.append(Result(claim, line, claimed, None, "skipped", "long: --long"))
             continue
-        if claim.needs is not None and (data is None or not (data / claim.needs).exists()):
+        absent = missing_data(claim, data)
+        if absent:
+            what = absent[0] if len(absent) == 1 else f"{absent[0]} and {len(absent) - 1} more"
             out.append(Result(claim, line, claimed, None, "skipped",
-                              f"no {claim.needs} (DUALARC_SHARED_DATA)"))
+                              f"no {what} (DUALARC_SHARED_DATA)"))
             continue
         if where is None:
             out.append(Result(claim, None, None, None, "MISSING",

@@ -87,6 +87,26 @@ def test_check_measures_once_and_reports_every_status(docs):
     assert R.check([claims[5]], docs, {"fake": fake}, long=True)[0].status == "ok"
 
 
+def test_a_claim_needing_several_data_files_runs_only_when_all_are_there(docs):
+    (docs / "data" / "broad").mkdir(parents=True)
+    (docs / "data" / "broad" / "a.hdf5").write_text("")
+
+    def fake():
+        return {"err": 5.7723}
+
+    one = R.Claim("one", "doc.md", r"error is ([\d.]+) deg", "fake", "err", needs="broad/a.hdf5")
+    both = R.Claim("both", "doc.md", r"error is ([\d.]+) deg", "fake", "err",
+                   needs=("broad/a.hdf5", "broad/b.hdf5", "broad/c.hdf5"))
+    results = R.check([one, both], docs, {"fake": fake}, data=docs / "data")
+    assert [r.status for r in results] == ["ok", "skipped"]
+    assert "no broad/b.hdf5 and 1 more" in results[1].note
+    assert G.missing_data(both, docs / "data") == ["broad/b.hdf5", "broad/c.hdf5"]
+    assert G.missing_data(both, None) == list(both.needs)
+    (docs / "data" / "broad" / "b.hdf5").write_text("")
+    (docs / "data" / "broad" / "c.hdf5").write_text("")
+    assert R.check([both], docs, {"fake": fake}, data=docs / "data")[0].status == "ok"
+
+
 def test_only_selects_by_name_row_and_prefix():
     claims = [R.Claim("a[0]", "f", "x", "m", "k"), R.Claim("a[1]", "f", "x", "m", "k"),
               R.Claim("ab", "f", "x", "m", "k"), R.Claim("b", "f", "x", "m", "k")]
