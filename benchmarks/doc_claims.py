@@ -980,10 +980,14 @@ def _broad_benchmark_heading() -> dict[str, float]:
     row (``mean/<column>``), on how many trials the smoothed heading is below the causal
     one and below causal VQF 9D's (``below_causal``, ``below_vqf9D``), trial 32's row
     (``32/<column>``), and the share of magnetometer rows equal to the row before, least and
-    most over the trials (``repeat_lo``, ``repeat_hi``, %)."""
+    most over the trials (``repeat_lo``, ``repeat_hi``, %), and on how many trials neither
+    heading persistence test fires (``mag_quiet``: no sample of the causal default flagged
+    ``F_MAG_INCONSISTENT``)."""
     import numpy as np
 
     from doc_registry import md_values
+    from dualarc.estimators.filter import estimate
+    from dualarc.estimators.models.magnetometer import F_MAG_INCONSISTENT
     from dualarc.readers import read_broad
 
     lines: list[str] = []
@@ -1001,18 +1005,42 @@ def _broad_benchmark_heading() -> dict[str, float]:
     out["below_vqf9D"] = float(sum(out[f"{s}/smoothed"] < out[f"{s}/vqf9D"]
                                    for s in BROAD_BENCHMARK))
     out.update({f"32/{c}": out[f"32_disturbed_attached_magnet_1cm/{c}"] for c in cols})
-    repeats = []
+    repeats, quiet = [], 0
     for f in _benchmark_files():
-        m = read_broad(f).magnetometer[0]
+        log = read_broad(f)
+        m = log.magnetometer[0]
         repeats.append(100.0 * float(np.mean(np.all(m[1:] == m[:-1], axis=1))))
+        quiet += not np.any(estimate(log).flags[0] & F_MAG_INCONSISTENT)
     out["repeat_lo"], out["repeat_hi"] = min(repeats), max(repeats)
+    out["mag_quiet"] = float(quiet)
+    return out
+
+
+def _broad_benchmark_rows() -> dict[str, float]:
+    """``python benchmarks/bench_missing_rows.py <the 22 trials> --rows 3 10 30`` (20 places
+    per trial, seed 1, the trials in :data:`BROAD_BENCHMARK`'s order as the benchmark sorts
+    them): the intact trials flagged (``flagged``), the least and largest threshold
+    (``threshold_lo``, ``threshold_hi``) and the blocks found at their row per size
+    (``found/<rows>``, of 440)."""
+    import numpy as np
+
+    bench = _bench("bench_missing_rows")
+    rng = np.random.default_rng(1)
+    lines = [bench.trial(f, [3, 10, 30], 20, rng) for f in _benchmark_files()]
+    thresholds = [float(re.search(r"threshold z\s+([\d.]+)", t).group(1)) for t in lines]
+    out = {"flagged": float(sum("FLAGGED" in t for t in lines)),
+           "threshold_lo": min(thresholds), "threshold_hi": max(thresholds)}
+    for m in (3, 10, 30):
+        out[f"found/{m}"] = float(sum(int(x) for t in lines
+                                      for x in re.findall(rf" {m} rows: (\d+)/", t)))
     return out
 
 
 def _broad_benchmark_claims(f: str, root: Path) -> list[Claim]:
-    """docs/estimators.md's figures of the 22 BROAD trials (:data:`BROAD_BENCHMARK`): the
-    smoother's table (its two shared rows are claimed from ``broad_trials``), the means and
-    the zero-phase diagnosis below it, the real-data consistency and the heading means."""
+    """The figures of the 22 BROAD trials (:data:`BROAD_BENCHMARK`): docs/estimators.md's
+    smoother table (its two shared rows are claimed from ``broad_trials``), the means and the
+    zero-phase diagnosis below it, the real-data consistency and the heading means, and
+    docs/reliability.md's missing-rows test."""
     from doc_registry import table_claims
 
     kw = {"needs": BROAD_BENCHMARK_NEEDS}
@@ -1077,6 +1105,16 @@ def _broad_benchmark_claims(f: str, root: Path) -> list[Claim]:
             ("repeat_hi", r"^\d+-(\d+) % of its samples on each of the 22", "repeat_hi"))
     out += [Claim(f"est_broad_benchmark_heading_{name}", f, rx, "broad_benchmark_heading", k,
                   **kw) for name, rx, k in head]
+    rel = "docs/reliability.md"
+    rows = (("threshold_lo", r"thresholds `z` " + g + "-", "threshold_lo"),
+            ("threshold_hi", r"thresholds `z` [\d.]+-" + g + r"\)", "threshold_hi"),
+            ("found_3", r"found at their row (\d+) of 440 times for 3 rows", "found/3"),
+            ("found_10", r"for 3 rows, (\d+) of 440 for 10 rows", "found/10"),
+            ("found_30", r"for 10 rows and (\d+) of 440\s+for 30 rows", "found/30"))
+    out += [Claim(f"rel_broad_benchmark_rows_{name}", rel, rx, "broad_benchmark_rows", k, **kw)
+            for name, rx, k in rows]
+    out.append(Claim("rel_broad_benchmark_mag_quiet", rel, r"neither test fires on the (\d+) "
+                     "BROAD trials", "broad_benchmark_heading", "mag_quiet", **kw))
     return out
 
 
@@ -2958,6 +2996,7 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "broad_benchmark": _broad_benchmark, "broad_benchmark_zero_phase": _broad_benchmark_zero_phase,
     "broad_benchmark_consistency": _broad_benchmark_consistency,
     "broad_benchmark_heading": _broad_benchmark_heading,
+    "broad_benchmark_rows": _broad_benchmark_rows,
 }
 
 CLAIMS: list[Claim] = [

@@ -669,11 +669,6 @@ def _reliability() -> list[Listed]:
           "arithmetic: heading_std^2 2 tau (90 deg^2 s) over the tumble's heading variance "
           "(its sigma about 1.7 deg, fault_table's heading columns); no command prints it",
           numbers=r"30"),
-        L(r"neither test fires on the 22 BROAD trials", NOT_REGENERATED,
-          "measured on the 22 BROAD trials (20 outside the shared data: not here) when the "
-          "second test was added; on the shared 02 and 15 tests/test_magnetometer.py::test_"
-          "the_heading_consistency_tests_stay_quiet_on_undisturbed_real_trials asserts it",
-          numbers=r"22"),
         L(r"^\| estimator \|", CONFIG, "the settings of the tests' scenarios in this column "
           "(durations, amplitudes, rates, counts, the times after a fault) and FilterConfig's "
           "(2 s of spread, 6 s windows); its results are claimed (fault_table, fault_tests)",
@@ -755,10 +750,9 @@ def _reliability() -> list[Listed]:
           "3, 10 and 30 rows; 22 trials)", by="section",
           numbers=r"1\.4826|99|1e-8|2|3|10|20|22|30|440"),
         L(r"^### Rows missing from a BROAD trial", NOT_REGENERATED,
-          "python benchmarks/bench_missing_rows.py /tmp/broad_all prints the thresholds and the "
-          "gaps found; the 20 BROAD trials outside the shared data are not here (on the shared "
-          "02 and 15 alone it prints their rows); the maxima of z, the tail shapes and the first "
-          "version's false alarms were measured by hand when the test was chosen",
+          "the maxima of z, the tail shapes and the first version's false alarms, measured by "
+          "hand when the test was chosen, and the reference's turn across 30 rows before the "
+          "test (the thresholds and the gaps found are claimed: rel_broad_benchmark_rows)",
           by="section"),
         L(r"^1\.67 deg, still 16 sigma", DEFINITION,
           "restates the table's bias ramp in motion (claimed there)"),
