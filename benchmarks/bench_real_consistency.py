@@ -12,6 +12,12 @@ Run on demand::
 
 A consistent 2-dof Gaussian error lies beyond 3 sigmas of its larger axis with probability at
 most exp(-4.5), 1.1 %.
+
+The last three columns score the same estimate against the reference read at the gyro's
+times: the reference's delay against the gyro (``dualarc.sensors.timing.reference_delay``,
+samples, found from the two's rates alone; negative: the reference is early), and the share
+beyond 3 sigmas and the RMSE against the reference so aligned
+(``dualarc.sensors.timing.aligned_reference``).
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ import numpy as np
 
 from dualarc.estimators.filter import FilterConfig, estimate
 from dualarc.readers import inclination_error, read_broad
+from dualarc.sensors.timing import aligned_reference, reference_delay
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -36,34 +43,47 @@ def _broad_dir() -> Path:
 
 def row(path: Path, skip_s: float = 10.0) -> dict[str, float]:
     """One trial's figures: shares (%) beyond 3 sigma (considered, own), the largest ratio,
-    the median sigma and the RMSE (deg)."""
+    the median sigma and the RMSE (deg); the reference's delay (samples), and the share
+    beyond 3 sigma and the RMSE against the reference aligned to the gyro."""
     log = read_broad(path)
     est = estimate(log, covariance="full")
     own = estimate(log, covariance="full", config=FilterConfig(accel_bias_sigma=0.0))
-    err = inclination_error(est.quaternion[0], log.reference_quaternion[0])
-    k = np.isfinite(err) & (est.time >= est.time[0] + skip_s)
+    ref = log.reference_quaternion[0]
+    delay = reference_delay(log.gyro[0], ref, log.dt)[0]
+    err = inclination_error(est.quaternion[0], ref)
+    err_aligned = inclination_error(est.quaternion[0], aligned_reference(ref, delay))
+    start = est.time >= est.time[0] + skip_s
+    k = np.isfinite(err) & start
     s, s_own = est.tilt_sigma()[k], own.tilt_sigma()[k]
     e = err[k]
+    ka = np.isfinite(err_aligned) & start
+    ea, sa = err_aligned[ka], est.tilt_sigma()[ka]
     return {"beyond_pct": 100.0 * float(np.mean(e > 3.0 * s)),
             "own_beyond_pct": 100.0 * float(np.mean(e > 3.0 * s_own)),
             "max_ratio": float(np.max(e / s)), "sigma_deg": float(np.degrees(np.median(s))),
-            "rmse_deg": float(np.degrees(np.sqrt(np.mean(e * e))))}
+            "rmse_deg": float(np.degrees(np.sqrt(np.mean(e * e)))),
+            "delay": delay, "aligned_beyond_pct": 100.0 * float(np.mean(ea > 3.0 * sa)),
+            "aligned_rmse_deg": float(np.degrees(np.sqrt(np.mean(ea * ea))))}
+
+
+def _cells(r: dict[str, float]) -> str:
+    return (f"{r['beyond_pct']:.2f} | {r['own_beyond_pct']:.1f} | {r['max_ratio']:.2f} | "
+            f"{r['sigma_deg']:.3f} | {r['rmse_deg']:.3f} | {r['delay']:.2f} | "
+            f"{r['aligned_beyond_pct']:.2f} | {r['aligned_rmse_deg']:.3f} |")
 
 
 def table(files: list[Path]) -> list[str]:
     out = ["| trial | beyond 3 sigma, considered (%) | beyond 3 sigma, own (%) | "
-           "largest error / sigma | median sigma (deg) | RMSE (deg) |",
-           "|---|---|---|---|---|---|"]
+           "largest error / sigma | median sigma (deg) | RMSE (deg) | reference delay "
+           "(samples) | beyond 3 sigma, aligned (%) | RMSE, aligned (deg) |",
+           "|---|---|---|---|---|---|---|---|---|"]
     rows = []
     for f in files:
-        r = row(f)
-        rows.append(r)
-        out.append(f"| {f.stem} | {r['beyond_pct']:.2f} | {r['own_beyond_pct']:.1f} | "
-                   f"{r['max_ratio']:.2f} | {r['sigma_deg']:.3f} | {r['rmse_deg']:.3f} |")
+        rows.append(row(f))
+        out.append(f"| {f.stem} | " + _cells(rows[-1]))
     if rows:
         m = {key: float(np.mean([r[key] for r in rows])) for key in rows[0]}
-        out.append(f"| mean of {len(rows)} | {m['beyond_pct']:.2f} | {m['own_beyond_pct']:.1f} | "
-                   f"{m['max_ratio']:.2f} | {m['sigma_deg']:.3f} | {m['rmse_deg']:.3f} |")
+        out.append(f"| mean of {len(rows)} | " + _cells(m))
     return out
 
 

@@ -803,17 +803,22 @@ def _real_consistency() -> dict[str, float]:
     the accelerometer bias considered (the default), smoothed, and with the filter's own
     covariance (``accel_bias_sigma=0``, ``own_``); the median tilt sigma at rest and in
     motion, the inclination RMSE there (deg; rest: the trial's own ``movement`` marks) and
-    the ratio of the two at rest; the 9-axis heading's median sigma and its RMSE (deg)."""
+    the ratio of the two at rest; the 9-axis heading's median sigma and its RMSE (deg); how
+    many samples early the reference is against the gyro (``reference_early``,
+    :func:`~dualarc.sensors.timing.reference_delay` negated)."""
     import numpy as np
 
     from dualarc.estimators.filter import FilterConfig, estimate
     from dualarc.estimators.smoother import smooth
     from dualarc.readers import heading_rmse, inclination_error, read_broad
+    from dualarc.sensors.timing import reference_delay
 
     out: dict[str, float] = {}
     for name, key in (("02_undisturbed_slow_rotation_B", "02"),
                       ("15_undisturbed_fast_translation_A", "15")):
         log = read_broad(shared_data() / "broad" / f"{name}.hdf5")
+        out[f"{key}/reference_early"] = -reference_delay(log.gyro[0], log.reference_quaternion[0],
+                                                         log.dt)[0]
         moving = np.asarray(log.truth["movement"]).reshape(-1).astype(bool)
         runs = (("", estimate(log, covariance="full")), ("smoothed_", smooth(log)),
                 ("own_", estimate(log, covariance="full",
@@ -963,7 +968,11 @@ def _broad_benchmark_zero_phase() -> dict[str, float]:
 def _broad_benchmark_consistency() -> dict[str, float]:
     """``python benchmarks/bench_real_consistency.py`` on the 22 trials: its table's mean row
     (``mean#<column>``), the largest share beyond 3 sigma and the next (``top1``, ``top2``,
-    with their trials' numbers ``top1_trial``, ``top2_trial``)."""
+    with their trials' numbers ``top1_trial``, ``top2_trial``); the reference's delay as
+    how many samples early it is, least, most and mean (``delay_early_lo``, ``_hi``,
+    ``_mean``; ``delay_ms`` the mean at the trials' 285.7 Hz), the largest share beyond 3
+    sigma against the aligned reference (``aligned_top``, its trial ``aligned_top_trial``)
+    and trial 07's RMSE as recorded and aligned (``07/rmse``, ``07/aligned_rmse``)."""
     from doc_registry import md_values
 
     lines = _bench("bench_real_consistency").table(_benchmark_files())
@@ -971,6 +980,15 @@ def _broad_benchmark_consistency() -> dict[str, float]:
     ranked = sorted(BROAD_BENCHMARK, key=lambda s: -out[f"{s}#0"])
     for i, stem in enumerate(ranked[:2], start=1):
         out[f"top{i}"], out[f"top{i}_trial"] = out[f"{stem}#0"], float(stem[:2])
+    # the reference's delay (#5, samples), beyond 3 sigma (#6) and RMSE (#7) aligned
+    delays = [out[f"{s}#5"] for s in BROAD_BENCHMARK]
+    out["delay_early_lo"], out["delay_early_hi"] = -max(delays), -min(delays)
+    out["delay_early_mean"] = -out["mean#5"]
+    out["delay_ms"] = out["delay_early_mean"] * 1e3 / 285.7142857
+    worst = max(BROAD_BENCHMARK, key=lambda s: out[f"{s}#6"])
+    out["aligned_top"], out["aligned_top_trial"] = out[f"{worst}#6"], float(worst[:2])
+    out.update({f"07/{k}": out[f"07_undisturbed_fast_rotation_B#{i}"]
+                for k, i in (("rmse", 4), ("aligned_rmse", 7))})
     return out
 
 
@@ -1082,6 +1100,22 @@ def _broad_benchmark_claims(f: str, root: Path) -> list[Claim]:
                  + "-" + g + " averaged"))))
     out += [Claim(f"est_broad_benchmark_zero_{name}", f, rx, "broad_benchmark_zero_phase", k,
                   bound=bound, **kw) for name, rx, k, bound in zero]
+    clock = (("delay_lo", r"and between " + g + r" and [\d.]+ samples earlier on every one",
+              "delay_early_lo"),
+             ("delay_hi", r"and between [\d.]+ and " + g + r" samples earlier on every one",
+              "delay_early_hi"),
+             ("delay_mean", r"22 trials \(mean " + g + ", about", "delay_early_mean"),
+             ("delay_ms", r"22 trials \(mean [\d.]+, about (\d+) ms at 285\.7 Hz", "delay_ms"),
+             ("aligned_mean", r"sigmas on " + g + " % of the samples on average", "mean#6"),
+             ("aligned_top", r"and on at most " + g + " %\nof any trial's", "aligned_top"),
+             ("aligned_top_trial", r"of any trial's \(trial (\d+)\)", "aligned_top_trial"),
+             ("rmse_mean", r"RMSE from 10 s on falls from " + g + " to", "mean#4"),
+             ("aligned_rmse_mean", r"falls from [\d.]+ to " + g + " deg on average",
+              "mean#7"),
+             ("rmse_07", r"\(trial 07:\n" + g + " -> ", "07/rmse"),
+             ("aligned_rmse_07", r"\(trial 07:\n[\d.]+ -> " + g + r"\)", "07/aligned_rmse"))
+    out += [Claim(f"est_broad_benchmark_clock_{name}", f, rx, "broad_benchmark_consistency",
+                  k, **kw) for name, rx, k in clock]
     cons = (("mean", r"share beyond 3 reported sigmas averages " + g + " %", "mean#0"),
             ("own", r"\(the filter's own covariance: " + g + r" %\)", "mean#1"),
             ("top1", r"fast motions, " + g + " % on trial", "top1"),
@@ -1717,6 +1751,8 @@ def _estimators_claims() -> list[Claim]:
                     k, needs="broad")
               for k, rx in (
                   ("02/own_beyond_3_sigma_pct", r"3 of its tilt sigmas on (\d+) % \(trial 02\)"),
+                  ("02/reference_early", r"read ([\d.]*\d) / [\d.]+\nsamples earlier on trials 02"),
+                  ("15/reference_early", r"read [\d.]+ / ([\d.]*\d)\nsamples earlier on trials 02"),
                   ("15/own_beyond_3_sigma_pct", r"and\n(\d+) % \(trial 15\) of the samples"),
                   ("02/own_sigma_rest", r"At rest its tilt sigma is ([\d.]*\d) /"),
                   ("15/own_sigma_rest", r"tilt sigma is [\d.]+ / ([\d.]*\d) deg while the error"),

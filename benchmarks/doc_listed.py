@@ -1351,6 +1351,17 @@ def _air_turn_and_blocks() -> list[Listed]:
           "bench_accuracy.py --no-aircraft on the 22 BROAD trials on the parent commit of the "
           "delay fit (e5497db); no command reads it as logged now (the means beside them are "
           "claimed)", numbers=r"2\.024|1\.415"),
+        E(r"over the samples turning faster than 0\.5 rad/s", CONFIG,
+          "reference_delay's min_rate (its default)", numbers=r"0\.5"),
+        E(r"about 2 ms at 285\.7 Hz; an IMU's internal low-pass", REFERENCE,
+          "the BROAD trials' rate", numbers=r"285\.7"),
+        E(r"(cannot tell which\)\.  At 20 rad/s,|^2 ms is 2\.3 deg of rotation)", DEFINITION,
+          "arithmetic: 20 rad/s for 2 ms turns 0.04 rad, 2.3 deg", numbers=r"20|2|2\.3"),
+        E(r"inside the 1\.1 % a consistent error allows on every trial", DEFINITION,
+          "exp(-4.5): a 2-dof Gaussian error beyond 3 sigmas of its larger axis",
+          numbers=r"1\.1"),
+        E(r"their inclination RMSE from 10 s on falls from", CONFIG,
+          "the measure's start (after the start-up)", numbers=r"10"),
         E(r"^causal default, from 10 s on; `python benchmarks/refresh_docs\.py --only", CONFIG,
           "the measure's start (after the start-up)", numbers=r"10"),
         E(r"a bias of 0\.04 m/s\^2 tilts by 0\.23", DEFINITION,

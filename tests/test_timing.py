@@ -1,6 +1,7 @@
 """The magnetometer's delay against the gyro, found from the log
 (:mod:`dualarc.sensors.timing`), and the magnetometer model that reads its field that much
-later (``Magnetometer.delay``).
+later (``Magnetometer.delay``); an in-log reference attitude's clock against the gyro's
+(``reference_delay``, ``aligned_reference``).
 
 Synthetic recordings of ``tests/test_magnetometer.py`` (instantaneous gyro samples, the
 attitude propagated trapezoidally, white noise on every sensor) with the magnetometer's
@@ -182,3 +183,112 @@ def test_a_field_given_on_some_rows_only_keeps_its_rows_when_delayed():
     out = delayed_rows(sparse, 0, 10, 1.0)
     np.testing.assert_array_equal(out[1:8:2], v[2:9:2])
     assert np.isfinite(out).all(axis=1).sum() == 4  # the last sample moved past the log's end
+
+
+# ------------------------------------------------------------- a reference's clock (BROAD's)
+FINE = 40  # integration steps per sample of the synthetic truth
+
+
+def _clocked(seconds: float, early: float, noise: float = 0.005, seed: int = 0):
+    """(gyro (N, 3), reference (N, 4), dt): the hand's shake integrated finely; gyro sample k
+    the mean rate over the interval ending at k (the rotation between the two samples), with
+    white noise; reference sample k the attitude ``early`` samples later than k (a
+    reference whose clock runs ``early`` samples ahead)."""
+    from dualarc.attitude import quat_multiply, rotvec_to_quat
+
+    dt = 1.0 / RATE
+    n = int(seconds * RATE)
+    pad = 3 * FINE
+    t = (np.arange((n + 6) * FINE) - pad) * dt / FINE
+    steps = rotvec_to_quat(_shake(t) * dt / FINE)
+    q = np.empty_like(steps)
+    acc = np.array([1.0, 0.0, 0.0, 0.0])
+    for i, s in enumerate(steps):
+        acc = quat_multiply(acc, s)
+        q[i] = acc / np.linalg.norm(acc)
+    at = pad + np.arange(n) * FINE
+    ref = q[at + round(early * FINE)]
+    a, b = q[at - FINE], q[at]
+    d = quat_multiply(a * [1.0, -1.0, -1.0, -1.0], b)
+    d = np.where(d[:, :1] < 0, -d, d)
+    s = np.linalg.norm(d[:, 1:], axis=1)
+    gyro = d[:, 1:] * (2.0 * np.arctan2(s, d[:, 0]) / s)[:, None] / dt
+    gyro += noise * np.random.default_rng(seed).standard_normal(gyro.shape)
+    return gyro, ref, dt
+
+
+@pytest.mark.parametrize("early", [0.6, -1.3, 0.0])
+def test_a_reference_clock_offset_is_found_from_the_rates_alone(early):
+    """The reference's delay against the gyro (its rates read off consecutive attitudes) to
+    a fiftieth of a sample: -0.6 for a reference 0.6 samples early, +1.3 for one that late;
+    none found (0) where the clocks agree."""
+    from dualarc.sensors.timing import reference_delay
+
+    gyro, ref, dt = _clocked(30.0, early)
+    delay, z = reference_delay(gyro, ref, dt)
+    if early == 0.0:
+        assert delay == 0.0 or abs(delay) < 0.02, (delay, z)
+    else:
+        assert delay == pytest.approx(-early, abs=0.02) and z > 10.0, (delay, z)
+
+
+def test_the_aligned_reference_reads_the_reference_at_the_gyro_s_times():
+    """Read ``delay`` samples later (earlier for a negative one), the reference of a clock
+    0.6 samples early is the attitude at the gyro's times to the interpolation's error
+    (under 2 % of the offset's); a delay of 0 gives it back unchanged, its missing rows kept;
+    rows read next to a missing one, or beyond the ends, are NaN."""
+    from dualarc.readers import inclination_error
+    from dualarc.sensors.timing import aligned_reference, reference_delay
+
+    _, truth, _ = _clocked(20.0, 0.0, noise=0.0)
+    gyro, ref, dt = _clocked(20.0, 0.6, noise=0.0)
+    delay = reference_delay(gyro, ref, dt)[0]
+    aligned = aligned_reference(ref, delay)
+    raw = np.degrees(inclination_error(truth, ref))
+    err = np.degrees(inclination_error(truth, aligned))
+    assert np.nanmax(err) < 0.02 * np.nanmax(raw)
+    # read 0.6 samples earlier: the first row lies before the log, the last inside it
+    assert np.isnan(aligned[0]).all() and np.isfinite(aligned[-1]).all()
+    gap = ref.copy()
+    gap[100:103] = np.nan
+    same = aligned_reference(gap, 0.0)
+    assert np.array_equal(same, gap, equal_nan=True)
+    assert np.isnan(aligned_reference(gap, -0.5)[100:104]).all()
+
+
+def test_reference_delay_arguments_are_checked_and_a_still_log_finds_none():
+    from dualarc.sensors.timing import aligned_reference, reference_delay
+
+    gyro, ref, dt = _clocked(5.0, 0.0)
+    with pytest.raises(ValueError, match="'reference_quaternion' must be"):
+        reference_delay(gyro, ref[:-1], dt)
+    with pytest.raises(ValueError, match="'dt'"):
+        reference_delay(gyro, ref, -dt)
+    with pytest.raises(ValueError, match="'delay'"):
+        aligned_reference(ref, float("nan"))
+    still = np.tile([1.0, 0.0, 0.0, 0.0], (gyro.shape[0], 1))
+    assert reference_delay(np.zeros_like(gyro), still, dt) == (0.0, 0.0)
+
+
+def test_the_shared_real_trials_reference_is_early_and_scored_aligned_is_closer():
+    """BROAD's optical reference runs 0.5-0.7 samples (about 2 ms) ahead of the IMU on both
+    shared trials (z over 5); scored against it aligned, the filter's inclination RMSE falls
+    and its error stays within 3 reported sigmas on the 1.1 % a consistent 2-dof error
+    allows."""
+    from dualarc.readers import inclination_error
+    from dualarc.sensors.timing import aligned_reference, reference_delay
+    from test_readers import _broad
+
+    for trial in ("02", "15"):
+        log = _broad(trial)
+        ref = log.reference_quaternion[0]
+        delay, z = reference_delay(log.gyro[0], ref, log.dt)
+        assert -0.7 < delay < -0.5 and z > 5.0, (trial, delay, z)
+        est = estimate(log, covariance="full")
+        k = est.time >= est.time[0] + 10.0
+        sigma = est.tilt_sigma()
+        raw = inclination_error(est.quaternion[0], ref)
+        aligned = inclination_error(est.quaternion[0], aligned_reference(ref, delay))
+        ok, ka = k & np.isfinite(raw), k & np.isfinite(aligned)
+        assert np.sqrt(np.mean(aligned[ka] ** 2)) < 0.95 * np.sqrt(np.mean(raw[ok] ** 2))
+        assert np.mean(aligned[ka] > 3.0 * sigma[ka]) < 0.011

@@ -1,4 +1,5 @@
-"""How late a magnetometer's samples are against the gyro's, found from the log itself.
+"""How late a magnetometer's samples, or an in-log reference attitude, are against the gyro's,
+found from the log itself.
 
 A magnetometer reads the Earth's field in body axes, ``m = R^T m_n + b`` (``b``: what is left
 of the hard iron), so while the body turns at ``w`` its reading turns the other way:
@@ -13,6 +14,16 @@ neighbours, and keeps it only where it beats no delay by more than ``z_min`` sta
 independent between them); elsewhere the answer is 0.  A field that does not stay put in
 the navigation frame (a magnet in the room, one fixed to the sensor) breaks the relation,
 and its fit is ambiguous: 0 there too.
+
+A reference attitude recorded beside the IMU (an optical motion capture, resampled at the
+IMU's times) turns as the gyro says, ``q_ref(k - 1)^-1 q_ref(k) = exp(w dt)`` for the
+interval's mean rate, but its clock need not be the IMU's: a sensor's internal low-pass
+delays its samples, a capture system its frames.  :func:`reference_delay` finds the lag at
+which the reference's rates, read off consecutive reference attitudes, best match the gyro
+(no attitude estimate enters), and :func:`aligned_reference` reads the reference that much
+later or earlier, at the gyro's times.  What it is for: scoring an estimate against a
+reference whose clock is not the IMU's counts their offset as the estimate's error, which
+in fast rotation dominates it (1 ms at 20 rad/s is 1.1 deg).
 """
 
 from __future__ import annotations
@@ -126,4 +137,114 @@ def delayed_rows(values: np.ndarray, start: int, n: int, delay: float) -> np.nda
     near = np.where(ok_a & (f <= 0.5), va, np.where(ok_b & (f >= 0.5), vb, np.nan))
     both = ok_a & ok_b
     out[inside] = np.where(both, mixed, near)[inside]
+    return out
+
+
+def _rotation_vectors(d: np.ndarray) -> np.ndarray:
+    """Rotation vectors (N, 3) of unit quaternions ``d`` (N, 4), NaN rows kept NaN."""
+    d = np.where(d[:, :1] < 0.0, -d, d)
+    s = np.linalg.norm(d[:, 1:], axis=1)
+    angle = 2.0 * np.arctan2(s, d[:, 0])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        f = np.where(s > 1e-12, angle / s, 2.0)
+    return d[:, 1:] * f[:, None]
+
+
+def reference_rates(reference_quaternion: np.ndarray, dt: float) -> np.ndarray:
+    """The body-axis mean rate (N, 3, rad/s) of a reference attitude over each interval
+    ending at a sample (row 0 and rows next to a missing reference NaN), from consecutive
+    body-to-navigation quaternions ``reference_quaternion`` (N, 4, NaN where absent):
+    ``2 log(q(k - 1)^-1 q(k)) / dt``, the interval-mean convention of the gyro."""
+    q = as_array("reference_quaternion", np.asarray(reference_quaternion, dtype=float),
+                 ndim=2, trailing=(4,), finite=False)
+    positive("dt", dt, unit="s")
+    a, b = q[:-1], q[1:]
+    w = a[:, :1] * b[:, 1:] - b[:, :1] * a[:, 1:] - np.cross(a[:, 1:], b[:, 1:])
+    d = np.column_stack([np.sum(a * b, axis=1), w])  # conj(a) (x) b
+    return np.vstack([np.full((1, 3), np.nan), _rotation_vectors(d) / dt])
+
+
+def reference_delay(gyro: np.ndarray, reference_quaternion: np.ndarray, dt: float, *,
+                    interval_mean: bool = True, max_delay: float = 0.02,
+                    min_rate: float = 0.5, z_min: float = 5.0) -> tuple[float, float]:
+    """(delay in samples, its z score): how many samples a reference attitude
+    ``reference_quaternion`` (N, 4, body to navigation, NaN where absent) lags the gyro
+    ``gyro`` (N, 3, rad/s) sampled every ``dt`` s, found from their rates alone (at most
+    :data:`FIT_SAMPLES` samples): the lag, within ``+-max_delay`` s, at which the reference's
+    rates (:func:`reference_rates`, interpolated linearly between samples) are nearest the
+    gyro's in the mean square over the samples turning faster than ``min_rate`` rad/s.
+    Positive: the reference is late (its sample ``k`` describes the attitude at ``k -
+    delay``); negative: it is early, or the IMU late.  ``interval_mean``: as
+    :func:`magnetometer_delay`'s.  0 where the best lag's improvement over none is not
+    ``z_min`` standard errors (summed over 1 s blocks), or too few samples turn."""
+    from scipy.optimize import minimize_scalar  # not on the estimate's import path
+
+    g = as_array("gyro", np.asarray(gyro[:FIT_SAMPLES], dtype=float), ndim=2, trailing=(3,),
+                 finite=False)
+    q = np.asarray(reference_quaternion[:FIT_SAMPLES], dtype=float)
+    if q.shape != (g.shape[0], 4):
+        raise ValueError(f"argument 'reference_quaternion' must be ({g.shape[0]}, 4), one "
+                         f"quaternion per gyro sample; got {q.shape}")
+    positive("max_delay", max_delay, unit="s")
+    positive("min_rate", min_rate, unit="rad/s")
+    wr = reference_rates(q, dt)
+    if not interval_mean:  # an instantaneous rate is the mean of the interval around it
+        wr = np.vstack([0.5 * (wr[1:] + wr[:-1]), np.full((1, 3), np.nan)])
+    span = max(1, int(np.ceil(max_delay / dt)))
+    n = g.shape[0]
+    k = np.arange(span, n - span - 1)
+    turning = np.linalg.norm(np.nan_to_num(g[k]), axis=1) > min_rate
+    k = k[turning & np.all(np.isfinite(g[k]), axis=1)]
+    block = max(1, round(1.0 / dt))
+
+    def residual(lag: float, rows: np.ndarray) -> np.ndarray:
+        at = rows + lag
+        i0 = np.floor(at).astype(np.int64)
+        f = (at - i0)[:, None]
+        r = g[rows] - ((1.0 - f) * wr[i0] + f * wr[i0 + 1])
+        return np.sum(r * r, axis=1)
+
+    # the samples whose residual is finite at every lag tried (a missing reference row
+    # leaves them out whatever the lag)
+    lags = np.arange(-span, span + 1, dtype=float)
+    res = np.array([residual(lag, k) for lag in lags])
+    ok = np.all(np.isfinite(res), axis=0)
+    k, res = k[ok], res[:, ok]
+    if k.size < 3 * block:
+        return 0.0, 0.0
+    best = int(np.argmin(res.mean(axis=1)))
+    lo, hi = lags[max(best - 1, 0)], lags[min(best + 1, lags.size - 1)]
+    found = minimize_scalar(lambda lag: float(residual(lag, k).mean()), bounds=(lo, hi),
+                            method="bounded", options={"xatol": 1e-3}).x
+    gain = residual(0.0, k) - residual(float(found), k)
+    n_blocks = gain.size // block
+    sums = gain[: n_blocks * block].reshape(n_blocks, block).sum(axis=1)
+    spread = sums.std(ddof=1) if n_blocks > 1 else 0.0
+    z = float(sums.mean() / (spread / np.sqrt(n_blocks))) if spread > 0.0 else 0.0
+    if not z > z_min or abs(found) >= span:
+        return 0.0, z
+    return float(found), z
+
+
+def aligned_reference(reference_quaternion: np.ndarray, delay: float) -> np.ndarray:
+    """The reference attitude (N, 4) at the gyro's times, for a reference ``delay`` samples
+    late (:func:`reference_delay`): row ``k`` is the reference at ``k + delay``, interpolated
+    between its two neighbouring rows (component-wise in one hemisphere, normalised), NaN
+    where either is missing or beyond the log's ends."""
+    q = as_array("reference_quaternion", np.asarray(reference_quaternion, dtype=float),
+                 ndim=2, trailing=(4,), finite=False)
+    if not np.isfinite(delay):
+        raise ValueError(f"argument 'delay' must be a finite number of samples; got {delay!r}")
+    n = q.shape[0]
+    at = np.arange(n) + float(delay)
+    i0 = np.floor(at).astype(np.int64)
+    f = at - i0
+    inside = (i0 >= 0) & ((i0 <= n - 2) | ((i0 == n - 1) & (f == 0.0)))
+    i0 = np.clip(i0, 0, n - 1)
+    a, b = q[i0], q[np.minimum(i0 + 1, n - 1)]
+    b = np.where((np.sum(a * b, axis=1) < 0.0)[:, None], -b, b)
+    mixed = (1.0 - f)[:, None] * a + f[:, None] * b
+    out = np.where((f == 0.0)[:, None], a, mixed / np.linalg.norm(mixed, axis=1,
+                                                                 keepdims=True))
+    out[~inside] = np.nan
     return out
