@@ -6,6 +6,7 @@ Run on demand::
     python benchmarks/bench_smoother.py                 # the BROAD table, 200,000 samples timed
     python benchmarks/bench_smoother.py --samples 400000 --repeats 3
     python benchmarks/bench_smoother.py --zero-phase    # also: where offlineVQF's lead comes from
+    python benchmarks/bench_smoother.py --aligned       # also: against the reference aligned
 
 The table is the inclination RMSE (deg) over the movement samples (``broad_rmse``) of
 ``estimate(log)`` (the forward filter, default models), ``smooth(log)`` (same models),
@@ -18,11 +19,16 @@ fusion) against ``offlineVQF`` on the arrays, in the same process.
 restated in :func:`zero_phase_inclination`, run on three gyro-bias series (VQF's own fused
 bias, ``smooth``'s, the forward filter's).  If the three give the same RMSE, the bias is not
 what separates ``smooth`` from ``offlineVQF``; the zero-phase low-pass is.
+
+``--aligned`` adds the same table scored against the reference read at the gyro's times
+(``dualarc.sensors.timing.reference_delay`` and ``aligned_reference``: BROAD's reference runs
+about half a sample ahead of its IMU), which no longer counts the clocks' offset as error.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
 import platform
@@ -37,6 +43,7 @@ from dualarc.estimators.smoother import smooth
 from dualarc.frames import quaternion_from_frames, vectors_from_body
 from dualarc.readers import broad_rmse, read_broad
 from dualarc.sensors.log import SensorLog
+from dualarc.sensors.timing import aligned_reference, reference_delay
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -47,7 +54,16 @@ def _broad_dir() -> Path:
     return data / "broad"
 
 
-def table(files: list[Path]) -> list[str]:
+def aligned(log: SensorLog) -> SensorLog:
+    """``log`` with its reference read at the gyro's times (its delay found from the rates)."""
+    ref = log.reference_quaternion[0]
+    delay = reference_delay(log.gyro[0], ref, log.dt)[0]
+    return dataclasses.replace(log, reference_quaternion=aligned_reference(ref, delay)[None])
+
+
+def table(files: list[Path], align: bool = False) -> list[str]:
+    """The inclination table (see the module doc); ``align``: against the reference read at
+    the gyro's times (:func:`aligned`)."""
     import vqf
 
     out = ["| trial | forward `estimate` | `smooth` | `vqf.VQF(dt).updateBatch` | "
@@ -59,9 +75,10 @@ def table(files: list[Path]) -> list[str]:
         a = np.ascontiguousarray(vectors_from_body(log.accel[0], "FLU"))
         causal = vqf.VQF(log.dt).updateBatch(g, a)["quat6D"]
         offline = vqf.offlineVQF(g, a, None, log.dt)["quat6D"]
-        r = [broad_rmse(estimate(log), log), broad_rmse(smooth(log), log),
-             broad_rmse(quaternion_from_frames(causal, "FLU", "ENU")[None], log),
-             broad_rmse(quaternion_from_frames(offline, "FLU", "ENU")[None], log)]
+        scored = aligned(log) if align else log
+        r = [broad_rmse(estimate(log), scored), broad_rmse(smooth(log), scored),
+             broad_rmse(quaternion_from_frames(causal, "FLU", "ENU")[None], scored),
+             broad_rmse(quaternion_from_frames(offline, "FLU", "ENU")[None], scored)]
         deg = [f"{np.degrees(v):.3f}" for v in r]
         out.append(f"| {f.stem} | " + " | ".join(deg) + f" | {r[1] / r[3]:.3f} |")
     return out
@@ -222,6 +239,8 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--zero-phase", action="store_true",
                     help="also offlineVQF's last step on three gyro-bias series")
+    ap.add_argument("--aligned", action="store_true",
+                    help="also the table against the reference aligned to the gyro's clock")
     args = ap.parse_args(argv)
     files = sorted(_broad_dir().glob("*.hdf5"))
     if not files:
@@ -232,6 +251,10 @@ def main(argv=None) -> int:
     print("Inclination RMSE (deg) over the movement samples, default models\n")
     print("\n".join(table(files)))
     print()
+    if args.aligned:
+        print("The same against the reference read at the gyro's times (reference_delay)\n")
+        print("\n".join(table(files, align=True)))
+        print()
     if args.zero_phase:
         print("offlineVQF's last step (the zero-phase low-pass) on three gyro biases, "
               "inclination RMSE (deg)\n")

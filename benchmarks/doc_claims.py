@@ -917,24 +917,36 @@ def _benchmark_files() -> list[Path]:
     return [folder / f"{stem}.hdf5" for stem in BROAD_BENCHMARK]
 
 
-def _broad_benchmark() -> dict[str, float]:
-    """``python benchmarks/bench_smoother.py`` on the 22 trials of :data:`BROAD_BENCHMARK`
-    (its inclination table, :func:`bench_smoother.table`, read back as printed:
-    ``"<trial>#<column>"``), the columns' means (``mean/<column>``), how far ``smooth``'s
-    mean is above ``offlineVQF``'s (``above_pct``) and on how many trials ``smooth`` is below
-    it (``below``), and how far the forward filter's mean is from causal VQF's
-    (``forward_vs_vqf_pct``)."""
+def _smoother_table(align: bool) -> dict[str, float]:
+    """:func:`bench_smoother.table` on the 22 trials of :data:`BROAD_BENCHMARK`, read back as
+    printed (``"<trial>#<column>"``), with the columns' means (``mean/<column>``), how far
+    ``smooth``'s mean is above ``offlineVQF``'s (``above_pct``) and on how many trials
+    ``smooth`` is below it (``below``); ``align``: against the reference read at the gyro's
+    times."""
     import numpy as np
 
     from doc_registry import md_values
 
-    out = md_values(_bench("bench_smoother").table(_benchmark_files()))
+    out = md_values(_bench("bench_smoother").table(_benchmark_files(), align=align))
     for i, col in enumerate(("causal", "smoothed", "vqf", "offline_vqf")):
         out[f"mean/{col}"] = float(np.mean([out[f"{s}#{i}"] for s in BROAD_BENCHMARK]))
     out["above_pct"] = 100.0 * (out["mean/smoothed"] / out["mean/offline_vqf"] - 1.0)
     out["below"] = float(sum(out[f"{s}#4"] < 1.0 for s in BROAD_BENCHMARK))
+    return out
+
+
+def _broad_benchmark() -> dict[str, float]:
+    """``python benchmarks/bench_smoother.py`` on the 22 trials (:func:`_smoother_table`),
+    and how far the forward filter's mean is from causal VQF's (``forward_vs_vqf_pct``)."""
+    out = _smoother_table(align=False)
     out["forward_vs_vqf_pct"] = 100.0 * abs(out["mean/causal"] / out["mean/vqf"] - 1.0)
     return out
+
+
+def _broad_benchmark_aligned() -> dict[str, float]:
+    """``python benchmarks/bench_smoother.py --aligned``'s second table on the 22 trials (the
+    reference read at the gyro's times; :func:`_smoother_table`)."""
+    return _smoother_table(align=True)
 
 
 def _broad_benchmark_zero_phase() -> dict[str, float]:
@@ -1080,6 +1092,17 @@ def _broad_benchmark_claims(f: str, root: Path) -> list[Claim]:
     out.append(Claim("est_broad_benchmark_forward_vs_vqf", f,
                      r"the forward filter is within\s+(\d+) % of causal VQF", "broad_benchmark",
                      "forward_vs_vqf_pct", bound="high", **kw))
+    aligned = (("causal", r"the 22: forward " + g + r", smoothed [\d.]+, causal VQF [\d.]+,\s+"
+                 "`offlineVQF`", "mean/causal"),
+               ("smoothed", r"the 22: forward [\d.]+, smoothed " + g + ", causal VQF",
+                "mean/smoothed"),
+               ("vqf", r"smoothed [\d.]+, causal VQF " + g + r",\s+`offlineVQF`", "mean/vqf"),
+               ("offline", r"causal VQF [\d.]+,\s+`offlineVQF` " + g + " deg; the smoother",
+                "mean/offline_vqf"),
+               ("above_pct", r"deg; the smoother " + g + " % above", "above_pct"),
+               ("below", r"% above it, below it on (\d+) of the 22", "below"))
+    out += [Claim(f"est_broad_benchmark_aligned_{name}", f, rx, "broad_benchmark_aligned", k,
+                  **kw) for name, rx, k in aligned]
     zero = (("vqf_bias_dev", r"RMSE on every trial to the printed " + g + " deg", "vqf_bias_dev",
              "high"),
             ("other_bias_dev", r"and within " + g + " deg on `smooth`'s bias", "other_bias_dev",
@@ -3033,6 +3056,7 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "broad_benchmark_consistency": _broad_benchmark_consistency,
     "broad_benchmark_heading": _broad_benchmark_heading,
     "broad_benchmark_rows": _broad_benchmark_rows,
+    "broad_benchmark_aligned": _broad_benchmark_aligned,
 }
 
 CLAIMS: list[Claim] = [
