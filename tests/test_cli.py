@@ -428,6 +428,11 @@ def test_estimate_smooths_a_recorded_trial_by_default(tmp_path, capsys):
     assert runs["smooth"]["inclination_rmse_deg"] == runs["default"]["inclination_rmse_deg"]
     assert (runs["default"]["inclination_rmse_deg"]
             < runs["causal"]["inclination_rmse_deg"] - 0.03)
+    # the summary names the reference's clock and the score against it aligned
+    assert main(["estimate", str(path), "--out", str(tmp_path / "text"), "--no-plot"]) == 0
+    text = capsys.readouterr().out
+    assert "reference_delay_samples" in text and "ms ahead of the gyro" in text
+    assert "inclination_rmse_aligned_deg" in text
 
 
 def test_estimate_in_another_sensor_frame_on_a_reference_with_gaps(tmp_path, capsys):

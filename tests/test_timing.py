@@ -292,3 +292,28 @@ def test_the_shared_real_trials_reference_is_early_and_scored_aligned_is_closer(
         ok, ka = k & np.isfinite(raw), k & np.isfinite(aligned)
         assert np.sqrt(np.mean(aligned[ka] ** 2)) < 0.95 * np.sqrt(np.mean(raw[ok] ** 2))
         assert np.mean(aligned[ka] > 3.0 * sigma[ka]) < 0.011
+
+
+def test_the_metrics_name_the_reference_s_clock_and_score_against_it_aligned():
+    """``attitude_metrics`` (what ``dualarc estimate`` prints and writes) gives the reference's
+    delay against the gyro and the inclination RMSE against the reference aligned, beside
+    the one against it as recorded; a reference on the IMU's clock: delay 0, no aligned
+    score; a log without a gyro (the chunked estimate's view): neither key."""
+    from types import SimpleNamespace
+
+    from dualarc.readers import attitude_metrics
+    from test_readers import _broad
+
+    log = _broad("02")
+    m = attitude_metrics(estimate(log), log)
+    assert -0.7 < m["reference_delay_samples"] < -0.5
+    assert m["inclination_rmse_aligned_deg"] < 0.95 * m["inclination_rmse_deg"]
+    gyro, ref, dt = _clocked(20.0, 0.0, noise=0.0)
+    acc = np.tile([0.0, 0.0, -9.80665], (gyro.shape[0], 1))
+    synth = SensorLog.from_arrays(gyro, acc, rate_hz=1.0 / dt, reference_quaternion=ref)
+    m = attitude_metrics(SimpleNamespace(quaternion=ref[None], label="truth"), synth)
+    assert m["reference_delay_samples"] == 0.0 and m["inclination_rmse_aligned_deg"] is None
+    view = SimpleNamespace(reference_quaternion=ref[None], truth={}, metadata={}, n_runs=1,
+                           n_samples=ref.shape[0], time=synth.time, sample_rate=1.0 / dt)
+    m = attitude_metrics(SimpleNamespace(quaternion=ref[None], label="truth"), view)
+    assert "reference_delay_samples" not in m and m["inclination_rmse_deg"] < 1e-12

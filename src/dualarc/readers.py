@@ -1349,7 +1349,11 @@ def attitude_metrics(est: Any, log: SensorLog) -> dict[str, Any]:
     ``heading_rmse_deg`` and ``heading_offset_deg`` (:func:`heading_rmse`: the heading error
     after removing its mean per run, which a 6-axis estimate or a magnetometer's north cannot
     know; the offsets a list for more than one run),
-    ``scored_samples`` and ``scored_on``.
+    ``scored_samples`` and ``scored_on``.  With the log's gyro as well (:func:`_clock_metrics`):
+    ``reference_delay_samples`` (per run, :func:`~dualarc.sensors.timing.reference_delay`:
+    negative where the reference's clock runs ahead of the IMU's, 0 where no offset is
+    found) and ``inclination_rmse_aligned_deg``, the same estimate scored against the
+    reference read at the gyro's times (None where no offset is found).
     """
     q = _quaternions(est)
     out: dict[str, Any] = {
@@ -1381,4 +1385,32 @@ def attitude_metrics(est: Any, log: SensorLog) -> dict[str, Any]:
                    heading_rmse_deg=None, heading_offset_deg=None)
         return out
     out.update(_scored_metrics(q, ref, inc, mask))
+    out.update(_clock_metrics(q, ref, log))
+    return out
+
+
+def _clock_metrics(q: np.ndarray, ref: np.ndarray, log: Any) -> dict[str, Any]:
+    """The reference's clock against the gyro's, and the inclination RMSE (deg) against the
+    reference so aligned (see :func:`attitude_metrics`); nothing for a log without a gyro."""
+    from .sensors.timing import aligned_reference, reference_delay
+
+    gyro = getattr(log, "gyro", None)
+    if gyro is None or not hasattr(log, "dt"):
+        return {}
+    delays = [reference_delay(gyro[r], ref[r], log.dt)[0] for r in range(ref.shape[0])]
+    out: dict[str, Any] = {"reference_delay_samples": delays[0] if len(delays) == 1 else delays,
+                           "inclination_rmse_aligned_deg": None}
+    if not any(delays):
+        return out
+    total, count = 0.0, 0
+    mv = (log.truth or {}).get("movement")
+    for r, delay in enumerate(delays):
+        inc = inclination_error(q[r], aligned_reference(ref[r], delay))
+        keep = np.isfinite(inc)
+        if mv is not None:
+            keep &= np.asarray(mv[r] if np.ndim(mv) > 1 else mv, dtype=bool)
+        total += float(np.sum(inc[keep] ** 2))
+        count += int(keep.sum())
+    if count:
+        out["inclination_rmse_aligned_deg"] = float(to_deg(np.sqrt(total / count)))
     return out

@@ -666,6 +666,16 @@ def _print_estimate(args: argparse.Namespace, log: Any, metrics: dict[str, Any],
                 "pitch_rmse_deg", "heading_rmse_deg"):
         if metrics.get(key) is not None:
             print(f"  {key:24s} {metrics[key]:.4g}{on}")
+    delay = metrics.get("reference_delay_samples")
+    if isinstance(delay, float) and delay != 0.0:
+        side = "ahead of" if delay < 0.0 else "behind"
+        print(f"  {'reference_delay_samples':24s} {delay:.3g} (the reference "
+              f"{abs(delay) * 1e3 / metrics['sample_rate_hz']:.2g} ms {side} the gyro, found "
+              "from their rates)")
+        if metrics.get("inclination_rmse_aligned_deg") is not None:
+            print(f"  {'inclination_rmse_aligned_deg':24s} "
+                  f"{metrics['inclination_rmse_aligned_deg']:.4g}{on} (against the reference "
+                  "read at the gyro's times)")
     print(f"  {'final_bias_deg_s':24s} " + ", ".join(f"{v:.4g}" for v in to_deg(final_bias)))
     considered = metrics.get("considered")
     if considered:
