@@ -406,10 +406,6 @@ def _readme() -> list[Listed]:
           "the difference of the table's cold and warm wall times (89.2 - 37.6 s), rounded"),
         L(r"^240 s target \(other processes used 8\.8 s of CPU meanwhile\)", NOT_REGENERATED,
           others + "; 240 s: issue 14's target", numbers=r"240|8\.8"),
-        L(r"^smoothed estimate \(59 s: the smoother's kernels compile|^Carlo \(20 s\) and the "
-          r"ten-seed|^`bench_suite\.py` prints each run's slowest|^Carlo \(20 s\)",
-          NOT_REGENERATED, "the slowest tests that bench_suite.py --warm 0 printed for the run "
-          "in the table (one run; a rerun prints its own)", numbers=r"[\d.]+"),
         L(r"their 99 % bands in level flight", CONFIG, "the consistency test's level"),
     ]
 
@@ -1170,20 +1166,12 @@ def _array_rates() -> list[Listed]:
           "the Poisson bound: arithmetic"),
         L(r"^test_false_alarm_rate_below_one_per_hour` repeats 3 h of it \(1080 runs of 10 s, 19",
           TESTED, "tests/test_array_rates.py (its runs; 19 s was its run time)"),
-        L(r"^its rate noise \(20-60 deg/s per sample at Phase III rates\) buries a discrepancy",
-          NOT_REGENERATED, "the thesis device's array-rate noise at Phase III rates, read off "
-          "array_rates(log).std by hand when the section was written; which samples it "
-          "describes is not recorded (over Phase III calm that std spans 17 to over 2,000 "
-          "deg/s, growing as the rate falls), so no claim can re-measure the range as meant"),
+        L(r"buries a discrepancy of 20 deg/s", CONFIG,
+          "the stuck-axis experiment's discrepancy (its setting)", numbers=r"20"),
         L(r"^geometry the innovations flag \d+-\d+ % of the cases", CONFIG,
           "the criterion (the true rate moved by more than 2 deg/s)", numbers=r"2"),
         L(r"^within the second\. The frozen output gives every stuck axis away in 0\.1 s", CONFIG,
           model),
-        L(r"^device is never detected: the detector cannot arm below the 1-2 deg/s",
-          NOT_REGENERATED, "the std of detect_gyro_faults' own bias reference on the thesis "
-          "device, read by hand when the section was written: the running mean that makes it "
-          "(array_rates._running_bias) is private and the report does not return its std, "
-          "so no command prints it (bench_array_rates.py fdi prints the detections)"),
         L(r"^the study's own number of runs and seed \(`StudyRun\.array_rates`, 10 fault runs",
           CONFIG, "the section's settings: the fault runs of a quick run (a count, which the "
           "figure finder reads as inches: \"6 in a quick run\")"),
