@@ -168,6 +168,32 @@ def test_a_gyro_bias_step_at_rest_is_relearnt():
     assert any(r.startswith("gravity innovations persistent") for r in run["reasons"])
 
 
+@pytest.mark.parametrize("moving", [False, True])
+def test_an_accelerometer_bias_step_is_flagged_and_named_among_the_causes(moving):
+    """An x accelerometer bias stepping by 0.5 m/s^2 at t = 30 s, on a still sensor and on
+    the roll oscillation: no observation of a lone IMU tells it from a tilt, so the filter
+    follows it, but the gravity innovations stay on one side until the persistence test
+    fires (1.8 / 2.3 s after the step when written) and the health reason names an
+    accelerometer-bias step among its causes (before: a gyro-bias jump or a tilt error only)."""
+    if moving:
+        t, gyro, f, _, meta = _oscillation()
+        f = f.copy()
+        f[np.searchsorted(t, 30.0):, 0] += 0.5
+        log = SensorLog.from_arrays(gyro, f, time=t, metadata=meta)
+    else:
+        rng = np.random.default_rng(0)
+        g = 0.002 * rng.standard_normal((12000, 3))
+        a = np.array([0.0, 0.0, -G0]) + 0.03 * rng.standard_normal((12000, 3))
+        a[3000:, 0] += 0.5
+        log = SensorLog.from_arrays(g, a, rate_hz=RATE, metadata={
+            "gyro_noise_std": 0.002, "accel_noise_std": 0.03})
+    run = estimate(log).metadata["health"]["runs"][0]
+    assert run["verdict"] == "degraded"
+    assert 30.0 < run["persistent_gravity_innovation"]["first_at_s"] < 34.0
+    assert any(r.startswith("gravity innovations persistent") and "accelerometer-bias step"
+               in r for r in run["reasons"]), run["reasons"]
+
+
 def test_no_rest_at_the_turning_points_of_an_oscillation():
     """A clean 600 s roll oscillation (+-20 deg, 30 s period) with a 0.2 deg/s x bias: near
     each turning point the rate stays under the rest detector's 2 deg/s for seconds, but it

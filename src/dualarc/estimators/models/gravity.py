@@ -123,7 +123,8 @@ F_GRAV_PERSISTENT = FLAGS.bit(
 I_GRAV, NIS_GRAV = SLOTS.declare("gravity", 0, 3, 0)
 SLOTS.health_event("persistent_gravity_innovation", F_GRAV_PERSISTENT,
                    "gravity innovations persistent beyond their covariance (a gyro-bias jump "
-                   "or drift, or a tilt error beyond its sigma): bias relearnt")
+                   "or drift, an accelerometer-bias step, or a tilt error beyond its sigma): "
+                   "bias relearnt")
 # the low-passed observation is correlated by design: its NIS is not chi-square
 SLOTS.health_source("gravity", F_GRAV_USED, F_GRAV_GATED, NIS_GRAV, white=False)
 #: Input columns: the gravity observation's weight per sample (0 skips it, 1 nominal; its
