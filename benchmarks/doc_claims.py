@@ -1066,15 +1066,26 @@ def _broad_benchmark_rows() -> dict[str, float]:
     return out
 
 
+#: What every claim of the 22 BROAD trials needs, and the patterns' number groups.
+_BENCH_KW = {"needs": BROAD_BENCHMARK_NEEDS}
+_G, _N = r"([\d.]*\d)", r"[\d.]+"
+
+
 def _broad_benchmark_claims(f: str, root: Path) -> list[Claim]:
     """The figures of the 22 BROAD trials (:data:`BROAD_BENCHMARK`): docs/estimators.md's
     smoother table (its two shared rows are claimed from ``broad_trials``), the means and the
     zero-phase diagnosis below it, the real-data consistency and the heading means, and
     docs/reliability.md's missing-rows test."""
+    return [*_benchmark_smoother_claims(f, root), *_benchmark_consistency_claims(f),
+            *_benchmark_heading_claims(f), *_benchmark_reliability_claims()]
+
+
+def _benchmark_smoother_claims(f: str, root: Path) -> list[Claim]:
+    """The smoother's 22-trial table, its means, recorded and aligned, and the zero-phase
+    diagnosis."""
     from doc_registry import table_claims
 
-    kw = {"needs": BROAD_BENCHMARK_NEEDS}
-    g, n = r"([\d.]*\d)", r"[\d.]+"
+    kw, g, n = _BENCH_KW, _G, _N
     out = table_claims("est_broad_benchmark", f, "| trial | forward `estimate` | `smooth` | "
                        "`vqf.VQF(dt).updateBatch` | `vqf.offlineVQF` | smooth / offlineVQF |",
                        "broad_benchmark", root, rows=[s for s in BROAD_BENCHMARK
@@ -1123,6 +1134,13 @@ def _broad_benchmark_claims(f: str, root: Path) -> list[Claim]:
                  + "-" + g + " averaged"))))
     out += [Claim(f"est_broad_benchmark_zero_{name}", f, rx, "broad_benchmark_zero_phase", k,
                   bound=bound, **kw) for name, rx, k, bound in zero]
+    return out
+
+
+def _benchmark_consistency_claims(f: str) -> list[Claim]:
+    """The real-data consistency on the 22 trials, against the reference as recorded and
+    aligned to the gyro's clock."""
+    kw, g = _BENCH_KW, _G
     clock = (("delay_lo", r"and between " + g + r" and [\d.]+ samples earlier on every one",
               "delay_early_lo"),
              ("delay_hi", r"and between [\d.]+ and " + g + r" samples earlier on every one",
@@ -1137,16 +1155,21 @@ def _broad_benchmark_claims(f: str, root: Path) -> list[Claim]:
               "mean#7"),
              ("rmse_07", r"\(trial 07:\n" + g + " -> ", "07/rmse"),
              ("aligned_rmse_07", r"\(trial 07:\n[\d.]+ -> " + g + r"\)", "07/aligned_rmse"))
-    out += [Claim(f"est_broad_benchmark_clock_{name}", f, rx, "broad_benchmark_consistency",
-                  k, **kw) for name, rx, k in clock]
+    out = [Claim(f"est_broad_benchmark_clock_{name}", f, rx, "broad_benchmark_consistency",
+                 k, **kw) for name, rx, k in clock]
     cons = (("mean", r"share beyond 3 reported sigmas averages " + g + " %", "mean#0"),
             ("own", r"\(the filter's own covariance: " + g + r" %\)", "mean#1"),
             ("top1", r"fast motions, " + g + " % on trial", "top1"),
             ("top1_trial", r"fast motions, [\d.]+ % on trial (\d+)", "top1_trial"),
             ("top2", r"and " + g + r" % on trial \d+ \(fast rotation\)", "top2"),
             ("top2_trial", r"% on trial (\d+) \(fast rotation\)", "top2_trial"))
-    out += [Claim(f"est_broad_benchmark_consistency_{name}", f, rx,
-                  "broad_benchmark_consistency", k, **kw) for name, rx, k in cons]
+    return out + [Claim(f"est_broad_benchmark_consistency_{name}", f, rx,
+                        "broad_benchmark_consistency", k, **kw) for name, rx, k in cons]
+
+
+def _benchmark_heading_claims(f: str) -> list[Claim]:
+    """The 9-axis heading's means on the 22 trials, and the magnetometer's repeated rows."""
+    kw, g = _BENCH_KW, _G
     head = (("six", r"the mean heading RMSE is\s+" + g + " causal 6-axis", "mean/six"),
             ("nine", r"causal 6-axis, " + g + " causal with the magnetometer", "mean/nine"),
             ("smoothed", r"read as logged\), " + g + " smoothed", "mean/smoothed"),
@@ -1160,16 +1183,22 @@ def _broad_benchmark_claims(f: str, root: Path) -> list[Claim]:
             ("32_smoothed", r"^smoothed " + g + r"\), whose field", "32/smoothed"),
             ("repeat_lo", r"^(\d+)-\d+ % of its samples on each of the 22", "repeat_lo"),
             ("repeat_hi", r"^\d+-(\d+) % of its samples on each of the 22", "repeat_hi"))
-    out += [Claim(f"est_broad_benchmark_heading_{name}", f, rx, "broad_benchmark_heading", k,
+    return [Claim(f"est_broad_benchmark_heading_{name}", f, rx, "broad_benchmark_heading", k,
                   **kw) for name, rx, k in head]
+
+
+def _benchmark_reliability_claims() -> list[Claim]:
+    """docs/reliability.md's missing-rows test on the 22 trials, and the heading persistence
+    tests' silence there."""
+    kw, g = _BENCH_KW, _G
     rel = "docs/reliability.md"
     rows = (("threshold_lo", r"thresholds `z` " + g + "-", "threshold_lo"),
             ("threshold_hi", r"thresholds `z` [\d.]+-" + g + r"\)", "threshold_hi"),
             ("found_3", r"found at their row (\d+) of 440 times for 3 rows", "found/3"),
             ("found_10", r"for 3 rows, (\d+) of 440 for 10 rows", "found/10"),
             ("found_30", r"for 10 rows and (\d+) of 440\s+for 30 rows", "found/30"))
-    out += [Claim(f"rel_broad_benchmark_rows_{name}", rel, rx, "broad_benchmark_rows", k, **kw)
-            for name, rx, k in rows]
+    out = [Claim(f"rel_broad_benchmark_rows_{name}", rel, rx, "broad_benchmark_rows", k, **kw)
+           for name, rx, k in rows]
     out.append(Claim("rel_broad_benchmark_mag_quiet", rel, r"neither test fires on the (\d+) "
                      "BROAD trials", "broad_benchmark_heading", "mag_quiet", **kw))
     return out
