@@ -362,16 +362,18 @@ def _readme() -> list[Listed]:
               "print it): a condition of that run, not a result")
     amd = ("measured on another kind of 2-core machine (an AMD EPYC KVM guest, 2026-12-21) by "
            "the benchmarks named there (bench_default_job.py --warm 1 --wait-quiet 30, "
-           "bench_filter_speed.py); the claims re-measure on the development machine, whose "
-           "figures the README quotes; 48.5 s is dualarc.kernels' default for the filter kernel")
+           "bench_filter_speed.py, and .ci/run on a clean clone); the claims re-measure on the "
+           "development machine, whose figures the README quotes; 48.5 s is dualarc.kernels' "
+           "default for the filter kernel; 15 minutes: CI's limit")
     amd_opt = ("timed by hand on that machine (a first estimate of BROAD 02 in a fresh numba "
                "cache, NUMBA_OPT 3 and 1, one run each); no command reruns it")
     return [
         L(r"^(\*\*On another kind of 2-core machine|on an AMD EPYC KVM guest \(2 vCPUs|other "
           r"processes used 15\.6 s of CPU during the cold run|both targets: the compile alone|"
           r"path on BROAD trial 02 compiled in|optimisation\), and its compiled loops|"
-          r"\(`python benchmarks/bench_filter_speed\.py`: the compiled loop)",
-          NOT_COMPARED, amd, numbers=r"23\.5|15\.6|244\.5|53\.8|48\.5|1\.7|1\.26"),
+          r"\(`python benchmarks/bench_filter_speed\.py`: the compiled loop|the same machine a "
+          r"clean clone's `CI=true bash \.ci/run`|passed, but its pytest took)",
+          NOT_COMPARED, amd, numbers=r"23\.5|15\.6|244\.5|53\.8|48\.5|1\.7|1\.26|1453\.96|15"),
         L(r"^(path on BROAD trial 02 compiled in|`NUMBA_OPT=1` cut it only)", NOT_REGENERATED,
           amd_opt, numbers=r"115\.5|101\.9"),
         L(r"accel_bias_std']`, else 0\.1 m/s\^2; `dualarc estimate", CONFIG,
