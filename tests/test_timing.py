@@ -194,7 +194,7 @@ def _clocked(seconds: float, early: float, noise: float = 0.005, seed: int = 0):
     the mean rate over the interval ending at k (the rotation between the two samples), with
     white noise; reference sample k the attitude ``early`` samples later than k (a
     reference whose clock runs ``early`` samples ahead)."""
-    from dualarc.attitude import quat_multiply, rotvec_to_quat
+    from dualarc.attitude import quat_conjugate, quat_multiply, quat_to_rotvec, rotvec_to_quat
 
     dt = 1.0 / RATE
     n = int(seconds * RATE)
@@ -208,11 +208,7 @@ def _clocked(seconds: float, early: float, noise: float = 0.005, seed: int = 0):
         q[i] = acc / np.linalg.norm(acc)
     at = pad + np.arange(n) * FINE
     ref = q[at + round(early * FINE)]
-    a, b = q[at - FINE], q[at]
-    d = quat_multiply(a * [1.0, -1.0, -1.0, -1.0], b)
-    d = np.where(d[:, :1] < 0, -d, d)
-    s = np.linalg.norm(d[:, 1:], axis=1)
-    gyro = d[:, 1:] * (2.0 * np.arctan2(s, d[:, 0]) / s)[:, None] / dt
+    gyro = quat_to_rotvec(quat_multiply(quat_conjugate(q[at - FINE]), q[at])) / dt
     gyro += noise * np.random.default_rng(seed).standard_normal(gyro.shape)
     return gyro, ref, dt
 

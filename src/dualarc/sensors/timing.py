@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..attitude import quat_conjugate, quat_multiply, quat_to_rotvec
 from ..validation import as_array, positive
 
 #: Samples of the log the fit reads at most (from the start): the delay is a property of the
@@ -140,16 +141,6 @@ def delayed_rows(values: np.ndarray, start: int, n: int, delay: float) -> np.nda
     return out
 
 
-def _rotation_vectors(d: np.ndarray) -> np.ndarray:
-    """Rotation vectors (N, 3) of unit quaternions ``d`` (N, 4), NaN rows kept NaN."""
-    d = np.where(d[:, :1] < 0.0, -d, d)
-    s = np.linalg.norm(d[:, 1:], axis=1)
-    angle = 2.0 * np.arctan2(s, d[:, 0])
-    with np.errstate(invalid="ignore", divide="ignore"):
-        f = np.where(s > 1e-12, angle / s, 2.0)
-    return d[:, 1:] * f[:, None]
-
-
 def reference_rates(reference_quaternion: np.ndarray, dt: float) -> np.ndarray:
     """The body-axis mean rate (N, 3, rad/s) of a reference attitude over each interval
     ending at a sample (row 0 and rows next to a missing reference NaN), from consecutive
@@ -158,10 +149,12 @@ def reference_rates(reference_quaternion: np.ndarray, dt: float) -> np.ndarray:
     q = as_array("reference_quaternion", np.asarray(reference_quaternion, dtype=float),
                  ndim=2, trailing=(4,), finite=False)
     positive("dt", dt, unit="s")
-    a, b = q[:-1], q[1:]
-    w = a[:, :1] * b[:, 1:] - b[:, :1] * a[:, 1:] - np.cross(a[:, 1:], b[:, 1:])
-    d = np.column_stack([np.sum(a * b, axis=1), w])  # conj(a) (x) b
-    return np.vstack([np.full((1, 3), np.nan), _rotation_vectors(d) / dt])
+    rates = np.full((q.shape[0], 3), np.nan)
+    ok = np.all(np.isfinite(q[:-1]), axis=1) & np.all(np.isfinite(q[1:]), axis=1)
+    if np.any(ok):
+        step = quat_multiply(quat_conjugate(q[:-1][ok]), q[1:][ok])
+        rates[1:][ok] = quat_to_rotvec(step) / dt
+    return rates
 
 
 def reference_delay(gyro: np.ndarray, reference_quaternion: np.ndarray, dt: float, *,
