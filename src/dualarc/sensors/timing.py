@@ -73,17 +73,24 @@ def magnetometer_delay(gyro: np.ndarray, mag: np.ndarray, dt: float, *,
     block = max(1, block // step)
     m0, dm = m[k], m[k + w] - m[k]
     ok = np.all(np.isfinite(dm), axis=1) & np.all(np.isfinite(g[k]), axis=1)
-    k, m0, dm = k[ok], m0[ok], dm[ok]
-    if k.size < 3 * block:
+    every = bool(ok.all())
+    m0, dm = (m0, dm) if every else (m0[ok], dm[ok])
+    if int(ok.sum()) < 3 * block:
         return 0.0, 0.0
+
+    def rows(offset: int) -> np.ndarray:
+        """``turned[k + offset]`` of the windows kept: a strided view of the regular grid,
+        gathered only where some windows were dropped."""
+        view = turned[k[0] + offset: k[-1] + offset + 1: step]
+        return view if every else view[ok]
     # the rotation over each interval (i, i + 1), summed: turned[j] - turned[i] is the
     # rotation from sample i to sample j
     rate = np.nan_to_num(g)
     step_rate = rate[1:] if interval_mean else 0.5 * (rate[:-1] + rate[1:])
     turned = np.concatenate([np.zeros((1, 3)), np.cumsum(step_rate, axis=0) * dt])
-    res = np.empty((lags.size, k.size))
+    res = np.empty((lags.size, m0.shape[0]))
     for i, lag in enumerate(lags):
-        res[i] = _residual(turned[k + w - lag] - turned[k - lag], m0, dm)
+        res[i] = _residual(rows(w - lag) - rows(-lag), m0, dm)
     total = res.sum(axis=1)
     best = int(np.argmin(total))
     zero = int(np.flatnonzero(lags == 0)[0])
@@ -102,14 +109,26 @@ def _residual(theta: np.ndarray, m0: np.ndarray, dm: np.ndarray) -> np.ndarray:
     """Per sample, ``|dm + theta x m0 - theta x b|^2`` with the hard iron ``b`` fitted by least
     squares (``theta x b = [theta x] b``, normal equations ``sum (|theta|^2 I - theta
     theta^T) b = sum (y x theta)``)."""
-    y = dm + np.cross(theta, m0)
+    y = dm + _cross(theta, m0)
     normal = np.eye(3) * np.sum(theta * theta) - theta.T @ theta
     try:
-        b = np.linalg.solve(normal, np.cross(y, theta).sum(axis=0))
+        b = np.linalg.solve(normal, _cross(y, theta).sum(axis=0))
     except np.linalg.LinAlgError:
         b = np.zeros(3)
-    r = y - np.cross(theta, b)
-    return np.sum(r * r, axis=1)
+    r = y - _cross(theta, b)
+    return r[:, 0] * r[:, 0] + r[:, 1] * r[:, 1] + r[:, 2] * r[:, 2]
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross(a, b)`` for rows ``a`` (N, 3) and rows or one vector ``b``, term by term as
+    numpy forms it (the same values to the last bit) without its general-axis machinery,
+    which took six times as long on the fit's rows."""
+    b0, b1, b2 = (b[..., 0], b[..., 1], b[..., 2])
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    np.subtract(a[:, 1] * b2, a[:, 2] * b1, out=out[:, 0])
+    np.subtract(a[:, 2] * b0, a[:, 0] * b2, out=out[:, 1])
+    np.subtract(a[:, 0] * b1, a[:, 1] * b0, out=out[:, 2])
+    return out
 
 
 def delayed_rows(values: np.ndarray, start: int, n: int, delay: float) -> np.ndarray:
