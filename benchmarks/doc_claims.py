@@ -2774,6 +2774,36 @@ def _heldout_forward() -> dict[str, float]:
     return out
 
 
+def _heldout_fresh() -> dict[str, float]:
+    """``python benchmarks/bench_heldout_nees.py --seeds 101-104`` and the same with
+    ``--smoothed`` (12 runs a seed): seeds first drawn at commit ``e192de7``, after every
+    change the held-out paragraphs describe.  Per pass (``forward``, ``smoothed``) the
+    number of seed-cells (a case, an aiding, a quantity, a seed) whose time-averaged NEES
+    lies above its 99 % band, below it, and in all (``<pass>/above``, ``/below``,
+    ``/cells``)."""
+    import numpy as np
+
+    from dualarc.estimators import consistency as C
+
+    bench = _bench("bench_heldout_nees")
+    seeds = list(range(101, 105))
+    out: dict[str, float] = {}
+    for name, smoothed in (("forward", False), ("smoothed", True)):
+        above = below = cells = 0
+        for scenario, turbulence in bench.CASES:
+            for aiding in bench.AIDINGS:
+                r = bench.case_nees(scenario, turbulence, aiding, seeds, smoothed=smoothed)
+                for w, dof in C.DOF.items():
+                    x = np.asarray(r[w])
+                    lo, hi = C.band(dof, bench.RUNS)
+                    above += int(np.sum(x > hi))
+                    below += int(np.sum(x < lo))
+                    cells += x.size
+        out.update({f"{name}/above": float(above), f"{name}/below": float(below),
+                    f"{name}/cells": float(cells)})
+    return out
+
+
 def _gust_rate_smoothing() -> dict[str, float]:
     """The share of each angular gust rate's standard deviation that
     ``TurbulenceConfig(smoothing_time=0.05)`` keeps, ``sqrt(int Phi / (1 + (omega T)^2) / int
@@ -3045,6 +3075,13 @@ def _hand_measured_claims() -> list[Claim]:
          "band/bias")]
     out += [Claim(f"est_heldout_fwd_{name}", e, rx, "heldout_forward", k, slow=True)
             for name, rx, k in held]
+    fresh = [("cells", r"seeds 101-104 \(12 runs each, (\d+) seed-cells", "forward/cells"),
+             ("fwd_above", r"`--smoothed`\): forward (\d+) above its band", "forward/above"),
+             ("sm_above", r"forward \d+ above its band and smoothed (\d+);", "smoothed/above"),
+             ("fwd_below", r"below it:\s+forward (\d+), smoothed", "forward/below"),
+             ("sm_below", r"forward \d+, smoothed (\d+), all in", "smoothed/below")]
+    out += [Claim(f"est_heldout_fresh_{name}", e, rx, "heldout_fresh", k, slow=True)
+            for name, rx, k in fresh]
     return out
 
 
@@ -3078,7 +3115,7 @@ MEASURES: dict[str, Callable[[], dict[str, Any]]] = {
     "limits": _limits, "gyro_free": _gyro_free, "array_study": _array_study,
     "fdi": _fdi, "gravity_alone": _gravity_alone,
     "rest_onset": _rest_onset, "thesis_phase3": _thesis_phase3,
-    "heldout_forward": _heldout_forward, "gust_rate_smoothing": _gust_rate_smoothing,
+    "heldout_forward": _heldout_forward, "heldout_fresh": _heldout_fresh, "gust_rate_smoothing": _gust_rate_smoothing,
     "broad_checks": _broad_checks, "unit_check_cost": _unit_check_cost,
     "array_section_time": _array_section_time, "dilution_sensitivity": _dilution_sensitivity,
     "broad_benchmark": _broad_benchmark, "broad_benchmark_zero_phase": _broad_benchmark_zero_phase,

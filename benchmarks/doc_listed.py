@@ -360,22 +360,25 @@ def _readme() -> list[Listed]:
               "is not coded; the report's ratio column of dualarc study shows every row)")
     others = ("the CPU time other processes used during the quoted runs (the benchmarks "
               "print it): a condition of that run, not a result")
-    amd = ("measured on another kind of 2-core machine (an AMD EPYC KVM guest, 2026-12-21) by "
-           "the benchmarks named there (bench_default_job.py --warm 1 --wait-quiet 30, "
-           "bench_filter_speed.py, and .ci/run on a clean clone); the claims re-measure on the "
-           "development machine, whose figures the README quotes; 48.5 s is dualarc.kernels' "
-           "default for the filter kernel; 15 minutes: CI's limit")
-    amd_opt = ("timed by hand on that machine (a first estimate of BROAD 02 in a fresh numba "
-               "cache, NUMBA_OPT 3 and 1, one run each); no command reruns it")
+    amd = ("measured on another kind of 2-core machine (an AMD EPYC KVM guest, two sessions of "
+           "2026-12-21) by the benchmarks named there (bench_default_job.py --warm 1 "
+           "--wait-quiet 30, bench_filter_speed.py, and .ci/run on a clean clone); the claims "
+           "re-measure on the development machine, whose figures the README quotes; 45 and "
+           "120 s: the default job's targets (bench_default_job.TARGET_WARM_S, TARGET_COLD_S)")
+    amd_var = ("timed by hand on that machine: a first estimate of BROAD 02 in a fresh numba "
+               "cache (NUMBA_CACHE_DIR a new folder), 8 runs of commit 911217c's code in one "
+               "session; no command reruns it")
     return [
-        L(r"^(\*\*On another kind of 2-core machine|on an AMD EPYC KVM guest \(2 vCPUs|other "
-          r"processes used 15\.6 s of CPU during the cold run|both targets: the compile alone|"
-          r"path on BROAD trial 02 compiled in|optimisation\), and its compiled loops|"
-          r"\(`python benchmarks/bench_filter_speed\.py`: the compiled loop|the same machine a "
-          r"clean clone's `CI=true bash \.ci/run`|passed, but its pytest took)",
-          NOT_COMPARED, amd, numbers=r"23\.5|15\.6|244\.5|53\.8|48\.5|1\.7|1\.26|1453\.96|15"),
-        L(r"^(path on BROAD trial 02 compiled in|`NUMBA_OPT=1` cut it only)", NOT_REGENERATED,
-          amd_opt, numbers=r"115\.5|101\.9"),
+        L(r"^(\*\*On another kind of 2-core machine the times vary|KVM guest \(2 vCPUs, 23\.5 "
+          r"GiB|sessions of one day, one run each|during the cold run\): 126\.0 s cold|commit "
+          r"`42e441a`, hours earlier|and `python benchmarks/bench_filter_speed\.py` gave|"
+          r"`VQF\.updateBatch`'s 2\.16 M|clean clone's `CI=true bash \.ci/run` \(no shared|"
+          r"at commit `e192de7` \(1453\.96 s)",
+          NOT_COMPARED, amd,
+          numbers=r"23\.5|0\.6|126\.0|120|28\.6|45|15\.6|244\.5|53\.8|0\.78|2\.16|1\.26|"
+                  r"1453\.96|CI_SECONDS"),
+        L(r"^(fresh numba cache, the same code each time\) took 59\.3)", NOT_REGENERATED,
+          amd_var, numbers=r"59\.3|99\.0|8"),
         L(r"accel_bias_std']`, else 0\.1 m/s\^2; `dualarc estimate", CONFIG,
           "FilterConfig.accel_bias_sigma's default for a log that names no sensor "
           "(filter._UNSPECIFIED)", numbers=r"0\.1"),

@@ -73,16 +73,10 @@ def magnetometer_delay(gyro: np.ndarray, mag: np.ndarray, dt: float, *,
     block = max(1, block // step)
     m0, dm = m[k], m[k + w] - m[k]
     ok = np.all(np.isfinite(dm), axis=1) & np.all(np.isfinite(g[k]), axis=1)
-    every = bool(ok.all())
-    m0, dm = (m0, dm) if every else (m0[ok], dm[ok])
+    keep = None if ok.all() else ok
+    m0, dm = (m0, dm) if keep is None else (m0[ok], dm[ok])
     if int(ok.sum()) < 3 * block:
         return 0.0, 0.0
-
-    def rows(offset: int) -> np.ndarray:
-        """``turned[k + offset]`` of the windows kept: a strided view of the regular grid,
-        gathered only where some windows were dropped."""
-        view = turned[k[0] + offset: k[-1] + offset + 1: step]
-        return view if every else view[ok]
     # the rotation over each interval (i, i + 1), summed: turned[j] - turned[i] is the
     # rotation from sample i to sample j
     rate = np.nan_to_num(g)
@@ -90,19 +84,35 @@ def magnetometer_delay(gyro: np.ndarray, mag: np.ndarray, dt: float, *,
     turned = np.concatenate([np.zeros((1, 3)), np.cumsum(step_rate, axis=0) * dt])
     res = np.empty((lags.size, m0.shape[0]))
     for i, lag in enumerate(lags):
-        res[i] = _residual(rows(w - lag) - rows(-lag), m0, dm)
+        res[i] = _residual(_grid_rows(turned, k, step, keep, w - lag)
+                           - _grid_rows(turned, k, step, keep, -lag), m0, dm)
     total = res.sum(axis=1)
     best = int(np.argmin(total))
     zero = int(np.flatnonzero(lags == 0)[0])
-    gain = res[zero] - res[best]
-    n_blocks = gain.size // block
-    sums = gain[: n_blocks * block].reshape(n_blocks, block).sum(axis=1)
-    spread = sums.std(ddof=1)
-    z = float(sums.mean() / (spread / np.sqrt(n_blocks))) if spread > 0.0 else 0.0
+    z = _block_z(res[zero] - res[best], block)
     if best in (0, lags.size - 1) or not z > z_min:
         return 0.0, z
     a, c, e = total[best - 1], total[best], total[best + 1]
     return float(lags[best] + 0.5 * (a - e) / (a - 2.0 * c + e)), z
+
+
+def _grid_rows(values: np.ndarray, k: np.ndarray, step: int, keep: np.ndarray | None,
+               offset: int) -> np.ndarray:
+    """``values[k + offset]`` for the regular grid ``k`` (``step`` apart), the rows where
+    ``keep`` holds (every row where it is ``None``): a strided view of ``values``, gathered
+    only where rows are dropped."""
+    view = values[k[0] + offset: k[-1] + offset + 1: step]
+    return view if keep is None else view[keep]
+
+
+def _block_z(gain: np.ndarray, block: int) -> float:
+    """The z score of a fit's improvement ``gain`` (per sample): its sums over blocks of
+    ``block`` samples, their mean over its standard error; 0 where fewer than two blocks
+    or no spread leave it unknown."""
+    n_blocks = gain.size // block
+    sums = gain[: n_blocks * block].reshape(n_blocks, block).sum(axis=1)
+    spread = sums.std(ddof=1) if n_blocks > 1 else 0.0
+    return float(sums.mean() / (spread / np.sqrt(n_blocks))) if spread > 0.0 else 0.0
 
 
 def _residual(theta: np.ndarray, m0: np.ndarray, dm: np.ndarray) -> np.ndarray:
@@ -228,11 +238,7 @@ def reference_delay(gyro: np.ndarray, reference_quaternion: np.ndarray, dt: floa
     lo, hi = lags[max(best - 1, 0)], lags[min(best + 1, lags.size - 1)]
     found = minimize_scalar(lambda lag: float(residual(lag, k).mean()), bounds=(lo, hi),
                             method="bounded", options={"xatol": 1e-3}).x
-    gain = residual(0.0, k) - residual(float(found), k)
-    n_blocks = gain.size // block
-    sums = gain[: n_blocks * block].reshape(n_blocks, block).sum(axis=1)
-    spread = sums.std(ddof=1) if n_blocks > 1 else 0.0
-    z = float(sums.mean() / (spread / np.sqrt(n_blocks))) if spread > 0.0 else 0.0
+    z = _block_z(residual(0.0, k) - residual(float(found), k), block)
     if not z > z_min or abs(found) >= span:
         return 0.0, z
     return float(found), z
