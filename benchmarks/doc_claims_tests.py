@@ -260,13 +260,15 @@ def _fault_suite() -> dict[str, float]:
 
 def _pool_workers_exit() -> dict[str, float]:
     """``tests/test_sweep_integrity.py::test_pool_workers_die_with_the_killed_sweep`` run with
-    ``pytest -s`` (a sweep killed with SIGKILL, reaped and left a zombie): the seconds its
-    two workers took to exit, as the test prints them (``max``, ``min`` over the cases)."""
+    ``pytest -n 0 -s`` (in one process, so that its prints show; a sweep killed with SIGKILL,
+    reaped and left a zombie): the seconds its two workers took to exit, as the test prints
+    them (``max``, ``min`` over the cases)."""
     import re
     import subprocess
 
     root = Path(__file__).resolve().parents[1]
-    text = subprocess.run([sys.executable, "-m", "pytest", "-q", "-s", "-p", "no:cacheprovider",
+    text = subprocess.run([sys.executable, "-m", "pytest", "-q", "-n", "0", "-s", "-p",
+                           "no:cacheprovider",
                            str(root / "tests" / "test_sweep_integrity.py"), "-k",
                            "test_pool_workers_die_with_the_killed_sweep"], check=True,
                           capture_output=True, text=True, cwd=root).stdout

@@ -96,10 +96,10 @@ def _design() -> list[Listed]:
         L(r"while the aircraft is banked \(38 deg at 5 s\)", CONFIG, "the time of the figures",
           numbers=r"5"),
         L(r"it printed 2e-5 in", TESTED,
-          "printed by python -m pytest -s tests/test_design.py -k pcrb ('max relative "
+          "printed by python -m pytest -n 0 -s tests/test_design.py -k pcrb ('max relative "
           "difference per state'); the test asserts under 1 %", numbers=r"2e-5"),
         L(r"^reference mode and 0\.8 % in GNSS mode", TESTED,
-          "printed by python -m pytest -s tests/test_design.py -k pcrb ('max relative "
+          "printed by python -m pytest -n 0 -s tests/test_design.py -k pcrb ('max relative "
           "difference per state'); the test asserts under 1 %"),
         L(r"within 1 % in both modes, which the test asserts", TESTED,
           "tests/test_design.py asserts rel < 0.01 in both modes"),
@@ -373,10 +373,16 @@ def _readme() -> list[Listed]:
           r"GiB|sessions of one day, one run each|during the cold run\): 126\.0 s cold|commit "
           r"`42e441a`, hours earlier|and `python benchmarks/bench_filter_speed\.py` gave|"
           r"`VQF\.updateBatch`'s 2\.16 M|clean clone's `CI=true bash \.ci/run` \(no shared|"
-          r"at commit `e192de7` \(1453\.96 s)",
+          r"one process in 901\.68 s|session; one test failed at)",
           NOT_COMPARED, amd,
           numbers=r"23\.5|0\.6|126\.0|120|28\.6|45|15\.6|244\.5|53\.8|0\.78|2\.16|1\.26|"
-                  r"1453\.96|CI_SECONDS"),
+                  r"901\.68|1453\.96|15"),
+        L(r"^(runs the test files on up to 4 worker|extra; `pyproject\.toml`'s `addopts`|the "
+          r"AMD EPYC guest, a clean clone of|`python -m pytest -p no:cacheprovider`|one process "
+          r"and 558\.62 s on two workers|the same hour; both passed 1525)", NOT_COMPARED,
+          "measured by hand on the AMD EPYC guest (2026-12-21), the two suite runs named there, "
+          "one after the other; 4: pyproject.toml's --maxprocesses; 0: pytest-xdist's "
+          "one-process setting", numbers=r"4|0|910\.38|2|558\.62|1525|39"),
         L(r"^(fresh numba cache, the same code each time\) took 59\.3)", NOT_REGENERATED,
           amd_var, numbers=r"59\.3|99\.0|8"),
         L(r"accel_bias_std']`, else 0\.1 m/s\^2; `dualarc estimate", CONFIG,
@@ -987,7 +993,7 @@ def _plant() -> list[Listed]:
           "MIL-F-8785C's severe sigma at 20,000 ft and the thesis's scale length "
           "(tests/test_turbulence.py asserts the intensity)"),
         L(r"^peaks are then 2\.0 sigma \(42 ft/s\) in the median and 2\.85 sigma \(60 ft/s\)",
-          TESTED, "printed by python -m pytest -s tests/test_turbulence.py -k "
+          TESTED, "printed by python -m pytest -n 0 -s tests/test_turbulence.py -k "
           "thesis_condition (200 seeds; it asserts the median within 1.5-3 sigma)"),
         L(r"^matching the 50-60 ft/s of Tables 3\.4-3\.6", THESIS, "the thesis's gust peaks"),
         L(r"\"up to 0\.47 m/s\^2\"; the figure depends on the runs", NOT_REGENERATED,
@@ -1044,7 +1050,7 @@ def _plant() -> list[Listed]:
         L(r"^20,000 ft, flies the three manoeuvre types", THESIS, cond),
         L(r"returns the same `Trajectory` record at 100 Hz", CONFIG, "the record's rate"),
         L(r"^0\.016 deg over 10 s; its specific force is its forces over its mass", TESTED,
-          "printed by python -m pytest -s tests/test_jsbsim_plant.py (the test integrates the "
+          "printed by python -m pytest -n 0 -s tests/test_jsbsim_plant.py (the test integrates the "
           "record's rates and asserts under 0.03 deg)"),
         L(r"WGS84 Earth: its local gravity at 20,000 ft is", CONFIG, "the trim altitude",
           numbers=r"20,000"),

@@ -17,7 +17,7 @@ def test_missing_data_skips_name_the_variable_at_their_own_test(tmp_path):
     env["PYTHONPATH"] = os.pathsep.join(
         [str(ROOT / "src"), *filter(None, [os.environ.get("PYTHONPATH")])])
     out = subprocess.run(
-        [sys.executable, "-m", "pytest", "-q", "-rs", "-p", "no:cacheprovider",
+        [sys.executable, "-m", "pytest", "-q", "-n", "0", "-rs", "-p", "no:cacheprovider",
          "tests/test_bad_inputs.py", "-k", "real or ulog"],
         cwd=ROOT, env=env, capture_output=True, text=True, timeout=300).stdout
     skips = re.findall(r"SKIPPED \[\d+\] (\S+?):(\d+): (.*)", out)
