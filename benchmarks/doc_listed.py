@@ -379,10 +379,12 @@ def _readme() -> list[Listed]:
                   r"901\.68|1453\.96|15"),
         L(r"^(runs the test files on up to 4 worker|extra; `pyproject\.toml`'s `addopts`|the "
           r"AMD EPYC guest, a clean clone of|`python -m pytest -p no:cacheprovider`|one process "
-          r"and 558\.62 s on two workers|the same hour; both passed 1525)", NOT_COMPARED,
+          r"and 558\.62 s on two workers|the same hour; both passed 1525|\.ci/run` at "
+          r"`98c9b2b`, which runs them so)", NOT_COMPARED,
           "measured by hand on the AMD EPYC guest (2026-12-21), the two suite runs named there, "
-          "one after the other; 4: pyproject.toml's --maxprocesses; 0: pytest-xdist's "
-          "one-process setting", numbers=r"4|0|910\.38|2|558\.62|1525|39"),
+          "one after the other, and .ci/run on a clean clone; 4: pyproject.toml's "
+          "--maxprocesses; 0: pytest-xdist's one-process setting",
+          numbers=r"4|0|910\.38|2|558\.62|1525|39|637\.07"),
         L(r"^(fresh numba cache, the same code each time\) took 59\.3)", NOT_REGENERATED,
           amd_var, numbers=r"59\.3|99\.0|8"),
         L(r"accel_bias_std']`, else 0\.1 m/s\^2; `dualarc estimate", CONFIG,
