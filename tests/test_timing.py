@@ -15,6 +15,7 @@ import pytest
 
 from dualarc.estimators.filter import FilterConfig, default_models, estimate
 from dualarc.estimators.models import Magnetometer
+from dualarc.sensors import timing
 from dualarc.sensors.log import SensorLog
 from dualarc.sensors.timing import delayed_rows, magnetometer_delay
 from test_magnetometer import RATE, _heading_dev, _recording, _turning
@@ -313,3 +314,13 @@ def test_the_metrics_name_the_reference_s_clock_and_score_against_it_aligned():
                            n_samples=ref.shape[0], time=synth.time, sample_rate=1.0 / dt)
     m = attitude_metrics(SimpleNamespace(quaternion=ref[None], label="truth"), view)
     assert "reference_delay_samples" not in m and m["inclination_rmse_deg"] < 1e-12
+
+
+@pytest.mark.parametrize("second", [(500, 3), (3,)])
+def test_the_fits_cross_product_is_numpys_to_the_last_bit(second):
+    """The delay fit's own cross product (faster than ``np.cross`` on its rows) gives
+    numpy's values exactly, for rows by rows and rows by one vector: the fitted delays of a
+    log do not depend on which of the two computed them."""
+    rng = np.random.default_rng(7)
+    a, b = rng.standard_normal((500, 3)), rng.standard_normal(second)
+    assert np.array_equal(timing._cross(a, b), np.cross(a, b))
