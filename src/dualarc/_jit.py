@@ -28,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["HAVE_NUMBA", "cache_folder", "drop_stale_caches", "is_cached", "kernel_input",
-           "njit", "uncached", "watch_compiles"]
+__all__ = ["HAVE_NUMBA", "cache_folder", "compile_once", "drop_stale_caches", "is_cached",
+           "kernel_input", "njit", "uncached", "watch_compiles"]
 
 try:  # pragma: no cover - depends on the environment
     if os.environ.get("DUALARC_NO_JIT", "") not in ("", "0"):
@@ -42,10 +42,12 @@ except ImportError:  # pragma: no cover
     HAVE_NUMBA = False
 
 
-def njit(*args: Any, **kwargs: Any) -> Callable:
+def njit(*args: Any, unliteral: bool = False, **kwargs: Any) -> Callable:
     """``numba.njit(cache=True, ...)`` when numba is available, otherwise the identity.
 
     The undecorated Python function stays reachable as ``.py_func`` in both cases.
+    ``unliteral``: a call from compiled code types its constant arguments as their plain
+    types (:func:`compile_once`).
     """
     kwargs.setdefault("cache", True)
 
@@ -53,11 +55,41 @@ def njit(*args: Any, **kwargs: Any) -> Callable:
         if _numba is None:
             func.py_func = func  # type: ignore[attr-defined]
             return func
-        return _numba.njit(**kwargs)(func)
+        disp = _numba.njit(**kwargs)(func)
+        return compile_once(disp) if unliteral else disp
 
     if args and callable(args[0]):
         return wrap(args[0])
     return wrap
+
+
+def compile_once(dispatcher: Any) -> Any:
+    """``dispatcher`` (a numba dispatcher), made to compile one specialisation for every
+    call from compiled code whatever constants the call passes: numba types a constant
+    argument (``update3(..., I_GRAV, NIS_GRAV, True, 0, 6)``) as a literal, ``Literal[int](0)``,
+    and compiles the callee once per distinct set of literals (the generic update was
+    compiled once per model, seven times in the default filter), and an argument left at its
+    default as ``omitted(default=...)``, one more specialisation per set of arguments left
+    out.  Here each call's arguments are folded onto the signature and their types made
+    plain (``int64``, ``bool``; a default as its value's type) before the dispatcher
+    compiles or looks up its specialisation.  The machine code computes the same values:
+    the constants only reach the callee as run-time arguments."""
+    from numba.core import types
+    from numba.core.typing.typeof import Purpose, typeof
+
+    get_template = dispatcher.get_call_template
+
+    def plain(t: Any) -> Any:
+        if isinstance(t, types.Omitted):
+            return typeof(t.value, Purpose.argument)
+        return types.unliteral(t)
+
+    def get_call_template(args: tuple, kws: dict) -> tuple:
+        _, folded = dispatcher.fold_argument_types(args, kws)
+        return get_template(tuple(plain(a) for a in folded), {})
+
+    dispatcher.get_call_template = get_call_template
+    return dispatcher
 
 
 def kernel_input(a: Any, dtype: Any = float) -> np.ndarray:

@@ -40,7 +40,7 @@ def njit(func):
     check on every division) and no reference counting (``_nrt=False``: these functions never
     allocate; with it, every array argument and every view of the scratch space cost an
     indirect incref/decref call per sample, about 20 ns each, more than the arithmetic)."""
-    return _njit(error_model="numpy", _nrt=False)(func)
+    return _njit(error_model="numpy", _nrt=False, unliteral=True)(func)
 
 
 def njit_inline(func):

@@ -301,8 +301,9 @@ def _njit_sample(func):
     """``numba.njit`` for the fusion's per-sample functions, as the filter's own
     (:func:`.filter_core.njit`): numpy's error model, and no reference counting (they never
     allocate; with it every array argument and view costs an incref and a decref per call,
-    more than the arithmetic of a 3 x 3 block)."""
-    return njit(error_model="numpy", _nrt=False)(func)
+    more than the arithmetic of a 3 x 3 block); one specialisation whatever constants a call
+    passes (:func:`dualarc._jit.compile_once`)."""
+    return njit(error_model="numpy", _nrt=False, unliteral=True)(func)
 
 
 @_njit_sample

@@ -288,7 +288,7 @@ def lp_start(x, b, z, u, b0, b2, a2):
         z[c, 1] = u[c] * (b2 - a2)
 
 
-@njit
+@njit(unliteral=True)
 def lp_load(state, b, at, z, u):
     """Low-pass ``z`` (3, 2) and held input ``u`` (3) from ``state[b, at : at + 9]``."""
     for c in range(3):
@@ -297,7 +297,7 @@ def lp_load(state, b, at, z, u):
         u[c] = state[b, at + 6 + c]
 
 
-@njit
+@njit(unliteral=True)
 def lp_save(state, b, at, z, u):
     for c in range(3):
         state[b, at + 2 * c] = z[c, 0]

@@ -203,7 +203,7 @@ def update_direct(x, P, n, cfg, y, r, ref, ws, innov, nis, c_iter, i_slot, nis_s
     """Iterated EKF update (thesis Eqs 2.66-2.68, Gauss-Newton on the manifold) for
     ``y = A(q) ref``; ``cfg[c_iter]`` iterations (1: plain EKF), its innovation and NIS at
     ``i_slot``, ``nis_slot``.  Gate on the final NIS."""
-    H = ws[WS_H, 0:3, :n]
+    H = ws[WS_H]  # a whole block, C-contiguous: update3's one specialisation
     nu = ws[WS_NU][0:3]
     Rm = ws[WS_RM][:, 0:3]
     h = ws[WS_PRED][0:3]
