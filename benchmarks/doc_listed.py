@@ -360,8 +360,8 @@ def _readme() -> list[Listed]:
               "is not coded; the report's ratio column of dualarc study shows every row)")
     others = ("the CPU time other processes used during the quoted runs (the benchmarks "
               "print it): a condition of that run, not a result")
-    amd = ("measured on another kind of 2-core machine (an AMD EPYC KVM guest, two sessions of "
-           "2026-12-21) by the benchmarks named there (bench_default_job.py --warm 1 "
+    amd = ("measured on another kind of 2-core machine (an AMD EPYC KVM guest, sessions of "
+           "2026-12-21 and 2026-12-22) by the benchmarks named there (bench_default_job.py --warm 1 "
            "--wait-quiet 30, bench_filter_speed.py, and .ci/run on a clean clone); the claims "
            "re-measure on the development machine, whose figures the README quotes; 45 and "
            "120 s: the default job's targets (bench_default_job.TARGET_WARM_S, TARGET_COLD_S)")
@@ -370,12 +370,15 @@ def _readme() -> list[Listed]:
                "session; no command reruns it")
     return [
         L(r"^(\*\*On another kind of 2-core machine the times vary|KVM guest \(2 vCPUs, 23\.5 "
-          r"GiB|sessions of one day, one run each|during the cold run\): 126\.0 s cold|commit "
-          r"`42e441a`, hours earlier|and `python benchmarks/bench_filter_speed\.py` gave|"
+          r"GiB|sessions\.  On 2026-12-22, commit|callers pass, `dualarc\._jit|cold and 53\.6 s "
+          r"warm, then 64\.4|131\.1 s and 65\.4 s; the commit|\(other processes used at most "
+          r"1\.0 s|`911217c`: 126\.0 s cold|15\.6 s\): 244\.5 s and 53\.8 s|and `python "
+          r"benchmarks/bench_filter_speed\.py` gave|"
           r"`VQF\.updateBatch`'s 2\.16 M|clean clone's `CI=true bash \.ci/run` \(no shared|"
           r"one process in 901\.68 s|session; one test failed at)",
           NOT_COMPARED, amd,
-          numbers=r"23\.5|0\.6|126\.0|120|28\.6|45|15\.6|244\.5|53\.8|0\.78|2\.16|1\.26|"
+          numbers=r"23\.5|2026|12|22|21|118\.9|53\.6|64\.4|27\.2|120|45|131\.1|65\.4|92\.6|"
+                  r"63\.7|1\.0|20|126\.0|28\.6|15\.6|244\.5|53\.8|0\.78|2\.16|1\.26|"
                   r"901\.68|1453\.96|15"),
         L(r"^(runs the test files on up to 4 worker|extra; `pyproject\.toml`'s `addopts`|the "
           r"AMD EPYC guest, a clean clone of|`python -m pytest -p no:cacheprovider`|one process "
