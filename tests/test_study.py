@@ -218,6 +218,60 @@ def test_parallel_cases_give_exactly_the_serial_rows():
                                   parallel[0].data["mekf_gnss"]["euler"])
 
 
+def test_on_a_cold_cache_the_peers_run_on_a_worker_while_the_filter_compiles(monkeypatch):
+    """A fresh install's first study: the peers' tasks start on a worker once the plant's
+    kernels are compiled, the filter's compile goes on here, and the rows are those of the
+    serial run (the cold cache is simulated: every kernel reported uncached)."""
+    import dualarc.kernels as kernels
+    from dualarc.scale.executors import LocalExecutor
+    from dualarc.studies import feasibility
+
+    cases = [CaseConfig(scenario="phase1", turbulence=True, runs=2, duration=3.0,
+                        peers=("gyro-only", "madgwick", "mahony"))]
+    serial = feasibility.run_cases(cases)
+    calls = []
+    monkeypatch.setattr(kernels, "cold_kernels", lambda names: list(names))
+    warm_up = feasibility.warm_up
+    monkeypatch.setattr(feasibility, "warm_up",
+                        lambda estimators=feasibility._WARM_ESTIMATORS: (
+                            calls.append(estimators), warm_up(estimators))[-1])
+    finish = feasibility._EarlyTasks.finish
+    early: list = []
+    monkeypatch.setattr(feasibility._EarlyTasks, "finish",
+                        lambda self: early.extend(finish(self)) or list(early))
+    with LocalExecutor(2) as ex:
+        parallel = feasibility.run_cases(cases, executor=ex)
+    assert calls == [(), feasibility._WARM_ESTIMATORS]  # the plant's kernels, then all
+    peers = [k for k, t in enumerate(feasibility.plan_tasks(cases)) if t.kind == "peers"]
+    assert early and {k for k, _ in early} <= set(peers)
+    assert parallel[0].rows == serial[0].rows
+    assert parallel[0].labels == serial[0].labels
+
+
+def test_early_tasks_stop_sending_when_finished_and_reraise_a_tasks_error():
+    from dualarc.scale.executors import SerialExecutor
+    from dualarc.studies import feasibility
+
+    import threading
+
+    sent = threading.Event()
+
+    class Failing(SerialExecutor):
+        def imap_unordered(self, fn, tasks):
+            sent.set()
+            raise RuntimeError("worker lost")
+
+    cases = [CaseConfig(scenario="phase1", runs=1, duration=1.0, peers=("madgwick",))]
+    items = [(k, t) for k, t in enumerate(feasibility.plan_tasks(cases)) if t.kind == "peers"]
+    idle = feasibility._EarlyTasks(SerialExecutor(), items)
+    assert idle.finish() == []  # finished before release: nothing was sent
+    failing = feasibility._EarlyTasks(Failing(), items)
+    failing.release()
+    assert sent.wait(10.0)
+    with pytest.raises(RuntimeError, match="worker lost"):
+        failing.finish()
+
+
 def test_a_case_split_by_runs_joins_into_the_whole_case():
     from dataclasses import replace
 

@@ -214,6 +214,11 @@ class Executor:
     def imap_unordered(self, fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]:
         raise NotImplementedError
 
+    def start(self) -> None:
+        """Start the workers now, if the executor has any of its own (else nothing): a caller
+        about to compile in this process starts them first, so that no worker is forked in
+        the middle of a compile."""
+
     def close(self) -> None:
         """Release resources (idempotent)."""
 
@@ -276,6 +281,11 @@ class LocalExecutor(Executor):
                                              initializer=_worker_init,
                                              initargs=(os.getpid(), self._single_threaded))
         return self._pool
+
+    def start(self) -> None:
+        """Launch the worker processes now (forked from this thread, on Linux, at the pool's
+        first task: here a no-op one)."""
+        self._get_pool().submit(int).result()
 
     def imap_unordered(self, fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]:
         pool = self._get_pool()

@@ -43,7 +43,7 @@ from __future__ import annotations
 
 import itertools
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Protocol
 
@@ -981,28 +981,96 @@ _WARM_ESTIMATORS = ("ekf", "mekf_none", "mekf_air_data", "mekf_gnss", "mekf_refe
 _WARM_PEERS = ("gyro-only",)
 
 
-def warm_up() -> None:
-    """Run the warm-up cases in this process (compiling or loading every study kernel)."""
+def warm_up(estimators: tuple[str, ...] = _WARM_ESTIMATORS) -> None:
+    """Run the warm-up cases in this process (compiling or loading every study kernel;
+    ``estimators=()``: the plant's and the peers' only)."""
     for turbulence in (True, False):
         run_part(CaseConfig(scenario="phase3", turbulence=turbulence, runs=1, duration=1.0,
-                            estimators=_WARM_ESTIMATORS, peers=_WARM_PEERS))
+                            estimators=estimators, peers=_WARM_PEERS))
 
 
-def warm_kernels(executor=None, *, progress=None) -> float:
+def warm_kernels(executor=None, *, progress=None, plant_ready: Callable[[], None] | None = None
+                 ) -> float:
     """Compile the study's kernels that have no on-disk cache yet (a fresh install's first
     run), in this process, before the cases start: a progress line per kernel with its
     estimate (:func:`dualarc.kernels.compile_progress`); the executor's workers then load
     them from the cache.  Returns the seconds it took (0 when every kernel was cached).
-    ``executor`` is accepted for the callers' symmetry; the compile does not use it (on 2
-    cores one kernel, the filter's, takes most of the time, and compiles in one process)."""
+    ``plant_ready``: called once the plant's kernels are compiled (their cache written), before
+    the filter's, which take most of the time: :func:`run_cases` then starts the peers'
+    tasks on a worker (:class:`_EarlyTasks`).  ``executor`` is accepted for the callers'
+    symmetry; the compile does not use it."""
     from ..kernels import JOBS, cold_kernels, compile_progress
 
     if not cold_kernels(JOBS["study"]):
         return 0.0
     t0 = time.perf_counter()
     with compile_progress(progress, JOBS["study"]):
+        if plant_ready is not None:
+            warm_up(estimators=())
+            plant_ready()
         warm_up()
     return time.perf_counter() - t0
+
+
+class _EarlyTasks:
+    """Tasks run one at a time on an executor's worker while this process compiles the
+    filter's kernels (a fresh install's first study): the peers' (pure Python, the plant's
+    kernels only), so that one core works on them instead of waiting for the compile, and
+    the other core compiles undisturbed.  The worker processes are started before any
+    compile (:meth:`~dualarc.scale.executors.Executor.start`: none is forked while this
+    process holds numba's compiler lock or watches its compiles), and the first task is
+    sent once the plant's kernels are in numba's cache (:meth:`release`).  :meth:`finish`
+    stops sending, waits for the task in flight and returns what ran; the rest run with the
+    others.  Each task computes what it would have later (its runs' own draws), so the
+    study's rows are the same."""
+
+    def __init__(self, executor: Any, items: list[tuple[int, Task]]) -> None:
+        import threading
+
+        self._items = items
+        self._ready = threading.Event()
+        self._stop = threading.Event()
+        self.results: list[tuple[int, tuple[int, CasePart]]] = []
+        self._error: BaseException | None = None
+        executor.start()
+        self._thread = threading.Thread(target=self._run, args=(executor,), daemon=True,
+                                        name="dualarc-early-tasks")
+        self._thread.start()
+
+    def _run(self, executor: Any) -> None:
+        try:
+            self._ready.wait()
+            for item in self._items:
+                if self._stop.is_set():
+                    return
+                self.results.extend(executor.imap_unordered(_run_indexed, [item]))
+        except BaseException as exc:  # re-raised by finish(), in the caller's thread
+            self._error = exc
+
+    def release(self) -> None:
+        """The plant's kernels are cached: start sending the tasks."""
+        self._ready.set()
+
+    def finish(self) -> list[tuple[int, tuple[int, CasePart]]]:
+        """Stop sending, wait for the task in flight; the results of the tasks that ran."""
+        self._stop.set()
+        self._ready.set()
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self.results
+
+
+def _start_early(executor: Any, tasks: list[Task]) -> _EarlyTasks | None:
+    """:class:`_EarlyTasks` of the peers' tasks, where the study compiles (a cold numba cache)
+    and the executor has a worker to spare on this machine's cache; else ``None``."""
+    from ..kernels import JOBS, cold_kernels
+
+    items = [(k, t) for k, t in enumerate(tasks) if t.kind == "peers"]
+    if (not items or getattr(executor, "workers", 1) < 2
+            or not getattr(executor, "same_cache", False) or not cold_kernels(JOBS["study"])):
+        return None
+    return _EarlyTasks(executor, items)
 
 
 def _progress_phase(progress, name, total, estimate_s, total_weight=None, tick=False, unit=""):
@@ -1035,35 +1103,50 @@ def run_cases(cases: list[CaseConfig], *, progress: Callable[[str], None] | None
             out.append(run_case(c, progress=tagged))
         return out
 
-    warm_kernels(executor, progress=progress)
     tasks = plan_tasks(cases)
+    early = _start_early(executor, tasks)
+    try:
+        warm_kernels(executor, progress=progress,
+                     plant_ready=None if early is None else early.release)
+    finally:
+        ran = [] if early is None else early.finish()
+    parts: dict[int, list[CasePart]] = {i: [] for i in range(len(cases))}
+    for i, part in _run_tasks(executor, tasks, ran, len(cases), progress):
+        parts[i].append(part)
+    return [merge_parts(c, parts[i]) for i, c in enumerate(cases)]
+
+
+def _run_tasks(executor, tasks: list[Task], ran: list, n_cases: int,
+               progress) -> Iterator[tuple[int, CasePart]]:
+    """``(case index, part)`` of every task: those that ``ran`` while the kernels compiled
+    (:class:`_EarlyTasks`) first, then the others on ``executor``, with a progress phase over
+    the others (its time left from their costs alone; the detail counts all)."""
     workers = max(1, getattr(executor, "workers", 1))
-    total_cost = sum(t.cost for t in tasks)
+    done = {k for k, _ in ran}
+    later = [(k, t) for k, t in enumerate(tasks) if k not in done]
+    cost = sum(t.cost for _, t in later)
     n_est = sum(t.kind == "estimators" for t in tasks)
     n_peer = len(tasks) - n_est
     name = "cases and peers" if n_peer else "cases"
-    ph = _progress_phase(progress, f"{name} ({len(cases)} cases on {workers} processes)",
-                         len(tasks), total_cost / workers, total_weight=total_cost,
-                         unit="tasks")
-    parts: dict[int, list[CasePart]] = {i: [] for i in range(len(cases))}
+    ph = _progress_phase(progress, f"{name} ({n_cases} cases on {workers} processes)",
+                         len(later), cost / workers, total_weight=cost, unit="tasks")
     done_est = done_peer = 0
-    for k, (i, part) in executor.imap_unordered(_run_indexed, list(enumerate(tasks))):
-        parts[i].append(part)
+    for k, (i, part) in itertools.chain(ran, executor.imap_unordered(_run_indexed, later)):
         t = tasks[k]
         if t.kind == "estimators":
             done_est += 1
         else:
             done_peer += 1
-        if ph is not None:
+        if ph is not None and k not in done:
             detail = f"estimators {done_est}/{n_est}" + (
                 f", peers {done_peer}/{n_peer}" if n_peer else "")
             ph.advance(weight=t.cost, detail=detail)
-        elif progress is not None:
+        elif ph is None and progress is not None:
             progress(f"[{done_est + done_peer}/{len(tasks)}] {t.config.study} "
                      f"{t.config.scenario} turbulence={t.config.turbulence}")
+        yield i, part
     if ph is not None:
         ph.finish()
-    return [merge_parts(c, parts[i]) for i, c in enumerate(cases)]
 
 
 def _run_indexed(item: tuple[int, Task]) -> tuple[int, tuple[int, CasePart]]:
