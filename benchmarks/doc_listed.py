@@ -361,9 +361,9 @@ def _readme() -> list[Listed]:
     others = ("the CPU time other processes used during the quoted runs (the benchmarks "
               "print it): a condition of that run, not a result")
     amd = ("measured on another kind of 2-core machine (an AMD EPYC KVM guest, sessions of "
-           "2026-12-21 and 2026-12-22) by the benchmarks named there (bench_default_job.py --warm 1 "
-           "--wait-quiet 30, bench_filter_speed.py, and .ci/run on a clean clone); the claims "
-           "re-measure on the development machine, whose figures the README quotes; 45 and "
+           "2026-12-21 and 2026-12-22) by the benchmarks named there (bench_default_job.py "
+           "--warm 1 --wait-quiet 30, bench_filter_speed.py, and .ci/run on a clean clone); the "
+           "claims re-measure on the development machine, whose figures the README quotes; 45 and "
            "120 s: the default job's targets (bench_default_job.TARGET_WARM_S, TARGET_COLD_S)")
     amd_var = ("timed by hand on that machine: a first estimate of BROAD 02 in a fresh numba "
                "cache (NUMBA_CACHE_DIR a new folder), 8 runs of commit 911217c's code in one "
@@ -372,7 +372,8 @@ def _readme() -> list[Listed]:
         L(r"^(\*\*On another kind of 2-core machine the times vary|KVM guest \(2 vCPUs, 23\.5 "
           r"GiB|sessions\.  On 2026-12-22, commit|callers pass, `dualarc\._jit|cold and 53\.6 s "
           r"warm, then 64\.4|131\.1 s and 65\.4 s; the commit|and `3de08e6`, one after the other: "
-          r"139\.7|and 26\.5 s against 60\.0|processes used at most 1\.4 s|`911217c`: 126\.0 s cold|15\.6 s\): 244\.5 s and 53\.8 s|and `python "
+          r"139\.7|and 26\.5 s against 60\.0|processes used at most 1\.4 s|`911217c`: 126\.0 "
+          r"s cold|15\.6 s\): 244\.5 s and 53\.8 s|and `python "
           r"benchmarks/bench_filter_speed\.py` gave|"
           r"`VQF\.updateBatch`'s 2\.16 M|clean clone's `CI=true bash \.ci/run` \(no shared|"
           r"one process in 901\.68 s|session; one test failed at)",

@@ -249,10 +249,10 @@ def test_on_a_cold_cache_the_peers_run_on_a_worker_while_the_filter_compiles(mon
 
 
 def test_early_tasks_stop_sending_when_finished_and_reraise_a_tasks_error():
+    import threading
+
     from dualarc.scale.executors import SerialExecutor
     from dualarc.studies import feasibility
-
-    import threading
 
     sent = threading.Event()
 
