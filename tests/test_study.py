@@ -229,16 +229,20 @@ def test_on_a_cold_cache_the_peers_run_on_a_worker_while_the_filter_compiles(mon
     cases = [CaseConfig(scenario="phase1", turbulence=True, runs=2, duration=3.0,
                         peers=("gyro-only", "madgwick", "mahony"))]
     serial = feasibility.run_cases(cases)
-    calls = []
     monkeypatch.setattr(kernels, "cold_kernels", lambda names: list(names))
-    warm_up = feasibility.warm_up
-    monkeypatch.setattr(feasibility, "warm_up",
-                        lambda estimators=feasibility._WARM_ESTIMATORS: (
-                            calls.append(estimators), warm_up(estimators))[-1])
-    finish = feasibility._EarlyTasks.finish
-    early: list = []
-    monkeypatch.setattr(feasibility._EarlyTasks, "finish",
-                        lambda self: early.extend(finish(self)) or list(early))
+    calls, early = [], []
+    warm_up, finish = feasibility.warm_up, feasibility._EarlyTasks.finish
+
+    def recorded_warm_up(estimators=feasibility._WARM_ESTIMATORS):
+        calls.append(estimators)
+        warm_up(estimators)
+
+    def recorded_finish(self):
+        early.extend(finish(self))
+        return list(early)
+
+    monkeypatch.setattr(feasibility, "warm_up", recorded_warm_up)
+    monkeypatch.setattr(feasibility._EarlyTasks, "finish", recorded_finish)
     with LocalExecutor(2) as ex:
         parallel = feasibility.run_cases(cases, executor=ex)
     assert calls == [(), feasibility._WARM_ESTIMATORS]  # the plant's kernels, then all
