@@ -375,12 +375,13 @@ def _readme() -> list[Listed]:
           r"139\.7|and 26\.5 s against 60\.0|processes used at most 1\.4 s|`911217c`: 126\.0 "
           r"s cold|15\.6 s\): 244\.5 s and 53\.8 s|and `python "
           r"benchmarks/bench_filter_speed\.py` gave|"
-          r"`VQF\.updateBatch`'s 2\.16 M|clean clone's `CI=true bash \.ci/run` \(no shared|"
+          r"`VQF\.updateBatch`'s 2\.16 M|commit `a34475c`, two runs gave|"
+          r"clean clone's `CI=true bash \.ci/run` \(no shared|"
           r"one process in 901\.68 s|session; one test failed at)",
           NOT_COMPARED, amd,
           numbers=r"23\.5|2026|12|22|21|118\.9|53\.6|64\.4|27\.2|120|45|131\.1|65\.4|92\.6|"
                   r"63\.7|139\.7|78\.5|131\.0|52\.0|53\.9|26\.5|60\.0|26\.9|55\.5|40\.3|97\.2|40\.9|"
-                  r"1\.4|20|126\.0|28\.6|15\.6|244\.5|53\.8|0\.78|2\.16|1\.26|"
+                  r"1\.4|20|126\.0|28\.6|15\.6|244\.5|53\.8|0\.78|2\.16|1\.26|1\.24|3\.15|3\.19|"
                   r"901\.68|1453\.96|15"),
         L(r"^(runs the test files on up to 4 worker|extra; `pyproject\.toml`'s `addopts`|the "
           r"AMD EPYC guest, a clean clone of|`python -m pytest -p no:cacheprovider`|one process "
