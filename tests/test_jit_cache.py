@@ -83,5 +83,10 @@ def test_the_filters_generic_update_compiles_once_for_every_models_call():
     args = (np.zeros(fk.NX), np.eye(12), 6, H, nu, Rm, ws, np.zeros(fk.N_INNOV),
             np.zeros(fk.N_NIS))
     numba.njit(cache=False)(two_models).compile(tuple(numba.typeof(a) for a in args))
-    assert len(set(fc.update3.overloads) - before) <= 1
-    assert len(fc.update3.overloads) <= len(before) + 1
+    new = set(fc.update3.overloads) - before
+    assert len(new) <= 1
+    # a specialisation the calls from compiled code made holds none of their constants (a
+    # literal or a default); a call from Python (another test's) is typed by numba itself
+    from numba.core import types
+
+    assert all(not isinstance(t, (types.Literal, types.Omitted)) for sig in new for t in sig)
